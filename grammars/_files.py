@@ -1,0 +1,118 @@
+"""Package-data access and crash-safe file writes shared by every layer."""
+
+from __future__ import annotations
+
+import contextlib
+import errno
+import fcntl
+import os
+import tempfile
+import time
+from collections.abc import Iterator
+from importlib import resources
+from pathlib import Path
+
+__all__ = [
+    "FileLockTimeout",
+    "atomic_write",
+    "default_workspace",
+    "domain_file",
+    "domain_files",
+    "file_lock",
+]
+
+
+class FileLockTimeout(TimeoutError):
+    """Raised when a workspace lock cannot be taken in time."""
+
+
+def domain_file(name: str, domain: str = "default") -> str:
+    """Return the text of one shipped domain file, e.g. ``domain_file("lexicon.ccg")``.
+
+    Raises:
+        FileNotFoundError: if the domain has no such file.
+    """
+    ref = resources.files("grammars").joinpath(domain, name)
+    if not ref.is_file():
+        raise FileNotFoundError(f"shipped domain {domain!r} has no file {name!r}")
+    return ref.read_text(encoding="utf-8")
+
+
+def domain_files(suffix: str = "", domain: str = "default") -> dict[str, str]:
+    """Return ``{name: text}`` of the shipped domain files whose name ends with ``suffix``, sorted by name."""
+    root = resources.files("grammars").joinpath(domain)
+    names = sorted(p.name for p in root.iterdir() if p.is_file() and p.name.endswith(suffix))
+    return {name: root.joinpath(name).read_text(encoding="utf-8") for name in names}
+
+
+def default_workspace() -> Path:
+    """The default workspace: ``$CCGDIALOG_WORKSPACE``, else ``$XDG_DATA_HOME/ccgdialog``, else ``~/.local/share/ccgdialog``."""
+    env = os.environ.get("CCGDIALOG_WORKSPACE")
+    if env:
+        return Path(env)
+    base = os.environ.get("XDG_DATA_HOME") or os.path.join(Path.home(), ".local", "share")
+    return Path(base) / "ccgdialog"
+
+
+def _fsync_dir(directory: Path) -> None:
+    fd = os.open(directory, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+def atomic_write(path: str | os.PathLike[str], text: str | bytes) -> None:
+    """Replace ``path`` with ``text`` so that readers see the old or the new content, never a mix.
+
+    Writes a temporary file in the same directory, fsyncs it, renames it over
+    ``path`` and fsyncs the directory, so the change survives a crash or power
+    loss at any point. Creates the parent directory when missing.
+    """
+    target = Path(path)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    data = text.encode("utf-8") if isinstance(text, str) else text
+    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as handle:
+            handle.write(data)
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.replace(tmp, target)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
+        raise
+    _fsync_dir(target.parent)
+
+
+@contextlib.contextmanager
+def file_lock(path: str | os.PathLike[str], timeout: float = 30.0) -> Iterator[None]:
+    """Hold an exclusive advisory lock on ``path`` (created if missing) for the ``with`` block.
+
+    Processes that write one workspace take the same lock file, so concurrent
+    writers serialise instead of losing each other's changes.
+
+    Raises:
+        FileLockTimeout: if the lock is not free within ``timeout`` seconds.
+    """
+    lock_path = Path(path)
+    lock_path.parent.mkdir(parents=True, exist_ok=True)
+    fd = os.open(lock_path, os.O_RDWR | os.O_CREAT, 0o644)
+    deadline = time.monotonic() + timeout
+    try:
+        while True:
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                break
+            except OSError as exc:
+                if exc.errno not in (errno.EAGAIN, errno.EACCES):
+                    raise
+                if time.monotonic() >= deadline:
+                    raise FileLockTimeout(f"could not lock {lock_path} within {timeout} s") from None
+                time.sleep(0.01)
+        yield
+    finally:
+        with contextlib.suppress(OSError):
+            fcntl.flock(fd, fcntl.LOCK_UN)
+        os.close(fd)
