@@ -1,6 +1,47 @@
 """POMDP dialog management: models from the KB, solving, belief tracking and the dual-track agent."""
 
+from dialog.belief import entropy, entropy_fluctuation, lookahead_action, uniform, update
+from dialog.errors import BeliefError, CassandraError, DialogError, DialogFileError, ModelParamsError, PolicyFileError
+from dialog.model import (
+    UNKNOWN,
+    DialogAction,
+    DialogModel,
+    DialogObservation,
+    KnowledgeModel,
+    ModelParams,
+    build_dialog_model,
+    build_knowledge_model,
+    load_params,
+    synthetic_requests,
+    transfer_belief,
+)
 from dialog.policy import AlphaVectorPolicy
 from dialog.pomdp import POMDP, POMDPError
 
-__all__ = ["AlphaVectorPolicy", "POMDP", "POMDPError"]
+__all__ = [
+    "AlphaVectorPolicy",
+    "BeliefError",
+    "build_dialog_model",
+    "build_knowledge_model",
+    "CassandraError",
+    "DialogAction",
+    "DialogError",
+    "DialogFileError",
+    "DialogModel",
+    "DialogObservation",
+    "entropy",
+    "entropy_fluctuation",
+    "KnowledgeModel",
+    "load_params",
+    "lookahead_action",
+    "ModelParams",
+    "ModelParamsError",
+    "PolicyFileError",
+    "POMDP",
+    "POMDPError",
+    "synthetic_requests",
+    "transfer_belief",
+    "uniform",
+    "UNKNOWN",
+    "update",
+]

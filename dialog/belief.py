@@ -1,0 +1,139 @@
+"""Belief tracking as pure functions: Bayes update, entropy, the paper's entropy fluctuation, marginals.
+
+A belief is a 1-D numpy array over a POMDP's states that sums to one. No
+function here changes its arguments.
+
+>>> import numpy as np
+>>> bool(np.isclose(entropy(uniform(4)), np.log(4)))
+True
+>>> entropy_fluctuation(1.0, 2.0, 1.5)
+True
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from dialog.errors import BeliefError
+from dialog.policy import AlphaVectorPolicy
+from dialog.pomdp import POMDP
+
+__all__ = [
+    "BeliefError",
+    "entropy",
+    "entropy_fluctuation",
+    "lookahead_action",
+    "marginal",
+    "predict",
+    "uniform",
+    "update",
+]
+
+
+def uniform(n: int) -> np.ndarray:
+    """The uniform belief over ``n`` states.
+
+    Raises:
+        ValueError: if ``n < 1``.
+    """
+    if n < 1:
+        raise ValueError(f"a belief needs at least one state, found n = {n}")
+    return np.full(n, 1.0 / n)
+
+
+def predict(pomdp: POMDP, belief: np.ndarray, action: int) -> np.ndarray:
+    """The distribution of the next state after ``action`` from ``belief``: ``b'(s') = Σ_s T(s, a, s') b(s)``."""
+    return np.asarray(pomdp.transitions[action].T @ belief, dtype=np.float64)
+
+
+def _check(pomdp: POMDP, belief: np.ndarray, action: int, observation: int | None = None) -> None:
+    if belief.shape != (pomdp.n_states,):
+        raise BeliefError(f"belief has shape {belief.shape}, the POMDP has {pomdp.n_states} states")
+    if not 0 <= action < pomdp.n_actions:
+        raise BeliefError(f"action index {action} out of range 0..{pomdp.n_actions - 1}")
+    if observation is not None and not 0 <= observation < pomdp.n_observations:
+        raise BeliefError(f"observation index {observation} out of range 0..{pomdp.n_observations - 1}")
+
+
+def update(pomdp: POMDP, belief: np.ndarray, action: int, observation: int) -> np.ndarray:
+    """The Bayes update ``b'(s') ∝ O(z | a, s') Σ_s T(s, a, s') b(s)``.
+
+    Args:
+        pomdp: the model.
+        belief: the current belief ``(|S|,)``.
+        action, observation: indices of the action taken and the observation made.
+
+    Returns:
+        A new belief summing to one.
+
+    Raises:
+        BeliefError: if the observation has zero likelihood under ``belief`` and ``action``
+            (the model says it cannot happen), or for a shape or index out of range.
+    """
+    _check(pomdp, belief, action, observation)
+    joint = predict(pomdp, belief, action) * pomdp.observation_probs[action, :, observation]
+    total = float(joint.sum())
+    if not total > 0.0 or not np.isfinite(total):
+        raise BeliefError(
+            f"observation {pomdp.observations[observation]!r} has zero likelihood after action "
+            f"{pomdp.actions[action]!r} from this belief"
+        )
+    out = joint / total
+    np.maximum(out, 0.0, out=out)
+    return out
+
+
+def entropy(belief: np.ndarray) -> float:
+    """The paper's ``H(b) = -Σ b(s) log b(s)`` with the natural logarithm (``0 log 0 = 0``)."""
+    p = np.asarray(belief, dtype=np.float64)
+    p = p[p > 0.0]
+    return float(-np.sum(p * np.log(p)))
+
+
+def entropy_fluctuation(h0: float, h1: float, h2: float, atol: float = 1e-12) -> bool:
+    """The paper's ``f(b) = sign(H(b[1]) - H(b[0])) ⊕ sign(H(b[2]) - H(b[1]))``.
+
+    ``h0, h1, h2`` are the entropies of the last three beliefs, oldest first. True when the
+    entropy turns: the middle one is strictly the highest or strictly the lowest of the three.
+    A difference of at most ``atol`` counts as zero, and a zero difference is no change of
+    direction, so a flat step (``h1 == h0`` or ``h2 == h1``) never counts as a fluctuation.
+
+    >>> entropy_fluctuation(2.0, 1.0, 1.5), entropy_fluctuation(2.0, 1.5, 1.0), entropy_fluctuation(1.0, 1.0, 2.0)
+    (True, False, False)
+    """
+    d1 = h1 - h0
+    d2 = h2 - h1
+    if abs(d1) <= atol or abs(d2) <= atol:
+        return False
+    return (d1 > 0) != (d2 > 0)
+
+
+def marginal(belief: np.ndarray, labels: np.ndarray, n_labels: int) -> np.ndarray:
+    """Sum ``belief`` by label: ``out[k] = Σ_{s: labels[s] = k} belief[s]``; states labelled ``-1`` are left out.
+
+    >>> marginal(np.array([0.2, 0.3, 0.5]), np.array([1, 0, -1]), 2).tolist()
+    [0.3, 0.2]
+    """
+    keep = labels >= 0
+    return np.bincount(labels[keep], weights=belief[keep], minlength=n_labels)
+
+
+def lookahead_action(pomdp: POMDP, policy: AlphaVectorPolicy, belief: np.ndarray) -> int:
+    """The action of a one-step lookahead on the policy's value function.
+
+    ``argmax_a R(b, a) + γ Σ_z max_k α_k · (O(z|a,·) ⊙ T_a^T b)``, i.e. the expected reward now
+    plus the discounted value of every possible next belief, weighted by its probability.
+    One vectorised product per action.
+    """
+    if belief.shape != (pomdp.n_states,):
+        raise BeliefError(f"belief has shape {belief.shape}, the POMDP has {pomdp.n_states} states")
+    vectors = policy.vectors
+    best_value = -np.inf
+    best = 0
+    for a in range(pomdp.n_actions):
+        joint = predict(pomdp, belief, a)[:, None] * pomdp.observation_probs[a]  # (|S|, |Z|)
+        future = float(np.max(vectors @ joint, axis=0).sum())
+        value = float(pomdp.rewards[a] @ belief) + pomdp.discount * future
+        if value > best_value + 1e-12:
+            best_value, best = value, a
+    return best

@@ -1,0 +1,644 @@
+"""The dialog-track and knowledge-track POMDPs of the paper (section III-A/B), built from requests.
+
+The **dialog track** has one state per valid request ``<task, item, recipient>``
+plus an absorbing terminal state; one wh-question per slot, one confirming
+question per slot value and one report per request; observations are the slot
+values, ``yes``, ``no`` and ``none``. Questions keep the state, reports go to the
+terminal state (reward 0 there for ever).
+
+The **knowledge track** adds, for every known ``(task, item)`` pair, the state
+whose recipient is unknown, and for every known ``(task, recipient)`` pair, the
+state whose item is unknown; the unknown entity is one more value of its slot
+(:data:`UNKNOWN`), so the track also has a confirming question and an observation
+for it and a report for every state.
+
+All numbers come from :class:`ModelParams` (shipped in
+``grammars/default/dialog.yaml``, section ``pomdp``). Matrices are built with
+array operations per kind of action, never cell by cell.
+
+>>> from kb import Request
+>>> m = build_dialog_model(synthetic_requests(2, 2))
+>>> m.pomdp.n_states, m.pomdp.n_actions, m.pomdp.n_observations
+(5, 10, 8)
+>>> m.pomdp.actions[:3]
+('ask-item', 'ask-recipient', 'confirm-item-item1')
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+import scipy.sparse as sp
+import yaml
+
+from dialog.belief import marginal
+from dialog.errors import ModelParamsError
+from dialog.pomdp import POMDP
+from grammars import domain_file
+from kb.request import Request
+
+__all__ = [
+    "SLOTS",
+    "UNKNOWN",
+    "DialogAction",
+    "DialogModel",
+    "DialogObservation",
+    "KnowledgeModel",
+    "ModelParams",
+    "build_dialog_model",
+    "build_knowledge_model",
+    "load_params",
+    "synthetic_requests",
+    "transfer_belief",
+]
+
+#: The slots of a request, in the order used for actions and observations.
+SLOTS: tuple[str, ...] = ("task", "item", "recipient")
+
+#: The value standing for an entity the KB does not know. ASP constants start
+#: with a lower-case letter, so it can never be a real entity's identifier.
+UNKNOWN = "UNKNOWN"
+
+_NONE_NAME = "NONE"  # the name of an absent slot (the item of a guidance request) in state names
+
+
+# --------------------------------------------------------------------------- parameters
+
+
+@dataclass(frozen=True, slots=True)
+class ModelParams:
+    """The numbers of both POMDPs; see ``grammars/default/dialog.yaml`` for their meaning.
+
+    Build it with :func:`load_params` (the shipped values, optionally overridden);
+    the constructor checks every range.
+
+    Raises:
+        ModelParamsError: for a value out of range.
+    """
+
+    discount: float
+    reward_confirm: float
+    reward_wh: float
+    reward_correct_report: float
+    reward_wrong_report: float
+    yes_no_accuracy: float
+    wh_accuracy: float
+    wh_reference_size: int
+    wh_accuracy_decay: float
+    wh_accuracy_min: float
+    none_when_absent: float
+    unknown_accuracy: float | None = None
+
+    def __post_init__(self) -> None:
+        if not 0.0 < self.discount <= 1.0:
+            raise ModelParamsError(f"discount must be in (0, 1], found {self.discount}")
+        for name in ("yes_no_accuracy", "wh_accuracy", "wh_accuracy_min", "none_when_absent"):
+            value = getattr(self, name)
+            if not 0.0 <= value <= 1.0:
+                raise ModelParamsError(f"{name} must be a probability in [0, 1], found {value}")
+        if self.unknown_accuracy is not None and not 0.0 <= self.unknown_accuracy <= 1.0:
+            raise ModelParamsError(f"unknown_accuracy must be null or in [0, 1], found {self.unknown_accuracy}")
+        if self.wh_accuracy_min > self.wh_accuracy:
+            raise ModelParamsError(
+                f"wh_accuracy_min ({self.wh_accuracy_min}) must not exceed wh_accuracy ({self.wh_accuracy})"
+            )
+        if self.wh_reference_size < 1:
+            raise ModelParamsError(f"wh_reference_size must be at least 1, found {self.wh_reference_size}")
+        if self.wh_accuracy_decay < 0:
+            raise ModelParamsError(f"wh_accuracy_decay must be non-negative, found {self.wh_accuracy_decay}")
+
+    def wh_accuracy_for(self, n_values: int) -> float:
+        """P(a wh-answer names the true value) for a slot with ``n_values`` values.
+
+        ``p(n) = min(p0, max(p_min, p0 - k * (n - n0)))`` with ``p0 = wh_accuracy``,
+        ``n0 = wh_reference_size``, ``k = wh_accuracy_decay``, ``p_min = wh_accuracy_min``.
+
+        >>> p = load_params()
+        >>> [round(p.wh_accuracy_for(n), 2) for n in (2, 4, 5, 6, 10, 20)]
+        [0.8, 0.8, 0.78, 0.76, 0.68, 0.5]
+        """
+        p = self.wh_accuracy - self.wh_accuracy_decay * (n_values - self.wh_reference_size)
+        return float(min(self.wh_accuracy, max(self.wh_accuracy_min, p)))
+
+    def to_dict(self) -> dict[str, Any]:
+        """The parameters as a plain ``{name: value}`` dict (the ``pomdp`` section of ``dialog.yaml``)."""
+        return dataclasses.asdict(self)
+
+
+_PARAM_FIELDS = {f.name: f for f in dataclasses.fields(ModelParams)}
+
+
+def _coerce(name: str, value: Any, origin: str) -> Any:
+    kind = _PARAM_FIELDS[name].type
+    if value is None and "None" in str(kind):
+        return None
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ModelParamsError(f"{origin}: parameter {name!r} must be a number, found {value!r}")
+    if str(kind) == "int":
+        if float(value) != int(value):
+            raise ModelParamsError(f"{origin}: parameter {name!r} must be an integer, found {value!r}")
+        return int(value)
+    if not math.isfinite(float(value)):
+        raise ModelParamsError(f"{origin}: parameter {name!r} must be finite, found {value!r}")
+    return float(value)
+
+
+def _merge(values: dict[str, Any], section: Mapping[str, Any], origin: str) -> None:
+    if not isinstance(section, Mapping):
+        raise ModelParamsError(f"{origin}: the pomdp parameters must be a mapping, found {type(section).__name__}")
+    for name, value in section.items():
+        if name not in _PARAM_FIELDS:
+            known = ", ".join(sorted(_PARAM_FIELDS))
+            raise ModelParamsError(f"{origin}: unknown parameter {name!r} (known: {known})")
+        values[name] = _coerce(name, value, origin)
+
+
+def _yaml_section(text: str, origin: str) -> Mapping[str, Any]:
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f"{origin}:{mark.line + 1}:{mark.column + 1}" if mark is not None else origin
+        raise ModelParamsError(f"{where}: not valid YAML: {getattr(exc, 'problem', exc)}") from None
+    if data is None:
+        return {}
+    if not isinstance(data, Mapping):
+        raise ModelParamsError(f"{origin}: expected a mapping with a 'pomdp' section, found {type(data).__name__}")
+    section = data.get("pomdp", {})
+    return section if section is not None else {}
+
+
+def load_params(
+    overrides: Mapping[str, Any] | None = None, *, workspace: str | os.PathLike[str] | None = None
+) -> ModelParams:
+    """The model parameters: shipped defaults, then ``WORKSPACE/dialog.yaml``, then ``overrides``.
+
+    Args:
+        overrides: ``{parameter: value}`` taking precedence over both files.
+        workspace: a workspace directory whose ``dialog.yaml`` (section ``pomdp``), if present,
+            overrides the shipped values. ``None``: the shipped values only.
+
+    Raises:
+        ModelParamsError: for an unknown parameter name, a wrong type, a value out of range or
+            a workspace file that is not valid YAML.
+
+    >>> load_params({"discount": 0.9}).discount
+    0.9
+    """
+    values: dict[str, Any] = {}
+    _merge(values, _yaml_section(domain_file("dialog.yaml"), "grammars/default/dialog.yaml"), "grammars/default/dialog.yaml")
+    if workspace is not None:
+        path = Path(workspace) / "dialog.yaml"
+        if path.is_file():
+            _merge(values, _yaml_section(path.read_text(encoding="utf-8"), str(path)), str(path))
+    if overrides:
+        _merge(values, overrides, "overrides")
+    missing = sorted(set(_PARAM_FIELDS) - set(values) - {"unknown_accuracy"})
+    if missing:
+        raise ModelParamsError(f"missing parameters: {', '.join(missing)}")
+    return ModelParams(**values)
+
+
+def _as_params(params: ModelParams | Mapping[str, Any] | None) -> ModelParams:
+    if isinstance(params, ModelParams):
+        return params
+    return load_params(params)
+
+
+# --------------------------------------------------------------------------- values
+
+
+@dataclass(frozen=True, slots=True)
+class DialogAction:
+    """One action of a dialog or knowledge POMDP.
+
+    ``kind`` is ``"ask"`` (a wh-question about ``slot``), ``"confirm"`` (is ``slot`` equal to
+    ``value``? ``value`` may be :data:`UNKNOWN`) or ``"report"`` (the robot reports ``request``).
+    """
+
+    kind: Literal["ask", "confirm", "report"]
+    slot: str | None = None
+    value: str | None = None
+    request: Request | None = None
+
+    @property
+    def name(self) -> str:
+        """The action's name in the POMDP (also its Cassandra identifier)."""
+        if self.kind == "ask":
+            return f"ask-{self.slot}"
+        if self.kind == "confirm":
+            return f"confirm-{self.slot}-{self.value}"
+        assert self.request is not None
+        return f"report-{_request_name(self.request)}"
+
+
+@dataclass(frozen=True, slots=True)
+class DialogObservation:
+    """One observation: a slot value (``kind="value"``), ``"yes"``, ``"no"`` or ``"none"``."""
+
+    kind: Literal["value", "yes", "no", "none"]
+    slot: str | None = None
+    value: str | None = None
+
+    @property
+    def name(self) -> str:
+        """The observation's name in the POMDP (also its Cassandra identifier)."""
+        if self.kind == "value":
+            return f"{self.slot}-{self.value}"
+        return self.kind
+
+
+def _request_name(request: Request) -> str:
+    return "-".join(_NONE_NAME if v is None else v for v in (request.task, request.item, request.recipient))
+
+
+def _sort_key(request: Request) -> tuple[Any, ...]:
+    # Unknown entities sort after the known ones, absent slots before them.
+    def part(v: str | None) -> tuple[int, str]:
+        return (0, "") if v is None else ((2, "") if v == UNKNOWN else (1, v))
+
+    return (part(request.task), part(request.item), part(request.recipient))
+
+
+def synthetic_requests(n_items: int, n_recipients: int, tasks: Sequence[str] = ("delivery",)) -> tuple[Request, ...]:
+    """Requests of a synthetic domain: every task with every item ``item1..`` and recipient ``person1..``.
+
+    A task named ``guidance`` has no item, so it gives one request per recipient.
+
+    >>> [str(r) for r in synthetic_requests(1, 2, ("delivery", "guidance"))]
+    ['<delivery, item1, person1>', '<delivery, item1, person2>', '<guidance, -, person1>', '<guidance, -, person2>']
+    """
+    if n_items < 0 or n_recipients < 1:
+        raise ValueError(f"need n_items >= 0 and n_recipients >= 1, found {n_items} and {n_recipients}")
+    items = [f"item{i + 1}" for i in range(n_items)]
+    people = [f"person{j + 1}" for j in range(n_recipients)]
+    out: list[Request] = []
+    for task in tasks:
+        if task == "guidance":
+            out.extend(Request(task, None, r) for r in people)
+        else:
+            out.extend(Request(task, i, r) for i in items for r in people)
+    return tuple(out)
+
+
+# --------------------------------------------------------------------------- models
+
+
+@dataclass(frozen=True, eq=False, slots=True)
+class DialogModel:
+    """A dialog-track POMDP together with what each index means.
+
+    Attributes:
+        pomdp: the POMDP; states ``0 .. len(requests)-1`` are ``requests``, the last state is the terminal.
+        params: the parameters it was built with.
+        requests: the request of each non-terminal state, in state order (sorted, duplicates removed).
+        slot_values: for each slot present in some state, its values in observation order
+            (the knowledge track ends the item and recipient lists with :data:`UNKNOWN`).
+        state_values: for each slot of ``slot_values``, an int array ``(|S|,)``: the index in
+            ``slot_values[slot]`` of the state's value, ``-1`` where the slot is absent and for the terminal.
+        action_info, observation_info: the :class:`DialogAction` / :class:`DialogObservation` of each index.
+        terminal: the terminal state's index.
+    """
+
+    pomdp: POMDP
+    params: ModelParams
+    requests: tuple[Request, ...]
+    slot_values: Mapping[str, tuple[str, ...]]
+    state_values: Mapping[str, np.ndarray]
+    action_info: tuple[DialogAction, ...]
+    observation_info: tuple[DialogObservation, ...]
+    terminal: int
+    _state_index: dict[Request, int] = field(repr=False)
+    _action_index: dict[DialogAction, int] = field(repr=False)
+    _observation_index: dict[DialogObservation, int] = field(repr=False)
+
+    track = "dialog"
+
+    # -- lookups -------------------------------------------------------------
+
+    def state_index(self, request: Request) -> int:
+        """The state of ``request``. Raises ``KeyError`` if the model has no such state."""
+        return self._state_index[request]
+
+    def request_of(self, state: int) -> Request | None:
+        """The request of state ``state``, ``None`` for the terminal state."""
+        return None if state == self.terminal else self.requests[state]
+
+    def action_index(self, action: DialogAction) -> int:
+        """The index of ``action``. Raises ``KeyError`` if the model has no such action."""
+        return self._action_index[action]
+
+    def ask(self, slot: str) -> int | None:
+        """The wh-question about ``slot``, or ``None`` if the model asks no such question."""
+        return self._action_index.get(DialogAction("ask", slot))
+
+    def confirm(self, slot: str, value: str) -> int:
+        """The confirming question "is ``slot`` ``value``?" (``value`` may be :data:`UNKNOWN`)."""
+        return self._action_index[DialogAction("confirm", slot, value)]
+
+    def report(self, request: Request) -> int:
+        """The action reporting ``request``."""
+        return self._action_index[DialogAction("report", request=request)]
+
+    def observation_index(self, observation: DialogObservation) -> int:
+        """The index of ``observation``. Raises ``KeyError`` if the model has no such observation."""
+        return self._observation_index[observation]
+
+    def value_observation(self, slot: str, value: str) -> int:
+        """The observation "the answer names ``value`` for ``slot``"."""
+        return self._observation_index[DialogObservation("value", slot, value)]
+
+    @property
+    def yes(self) -> int:
+        """The index of the ``yes`` observation."""
+        return self._observation_index[DialogObservation("yes")]
+
+    @property
+    def no(self) -> int:
+        """The index of the ``no`` observation."""
+        return self._observation_index[DialogObservation("no")]
+
+    @property
+    def none(self) -> int:
+        """The index of the ``none`` observation (nothing applicable heard; also after a report)."""
+        return self._observation_index[DialogObservation("none")]
+
+    def actions_of_kind(self, kind: str) -> np.ndarray:
+        """The indices of the actions of ``kind`` (``"ask"``, ``"confirm"`` or ``"report"``)."""
+        return np.array([i for i, a in enumerate(self.action_info) if a.kind == kind], dtype=np.int64)
+
+    def report_state(self, action: int) -> int | None:
+        """The state a report action names (``None`` for questions)."""
+        info = self.action_info[action]
+        return None if info.request is None else self._state_index[info.request]
+
+    # -- beliefs ---------------------------------------------------------------
+
+    def uniform_belief(self) -> np.ndarray:
+        """The uniform belief over the non-terminal states (the paper's initial belief)."""
+        return self.pomdp.start.copy()
+
+    def marginal(self, belief: np.ndarray, slot: str) -> dict[str, float]:
+        """``{value: P(slot = value)}`` under ``belief`` (absent slot and terminal mass left out)."""
+        values = self.slot_values[slot]
+        probs = marginal(belief, self.state_values[slot], len(values))
+        return {v: float(p) for v, p in zip(values, probs)}
+
+
+@dataclass(frozen=True, eq=False, slots=True)
+class KnowledgeModel(DialogModel):
+    """The knowledge-track POMDP (S+, A+, Z+) with the indices of its unknown-entity states.
+
+    Attributes (besides :class:`DialogModel`'s):
+        unknown_item_states, unknown_recipient_states: int arrays of the states whose item /
+            recipient is :data:`UNKNOWN`.
+        dialog_state_of: int array ``(|S+|,)``; for each state the index of the same request in the
+            dialog model built from the same requests with the same parameters (the terminal maps
+            to its terminal), ``-1`` for the unknown-entity states.
+    """
+
+    unknown_item_states: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    unknown_recipient_states: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    dialog_state_of: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+
+    track = "knowledge"
+
+    def unknown_item_marginal(self, belief: np.ndarray) -> float:
+        """``P(item is unknown)`` under ``belief`` (the paper's sum over ``s^I = ŝ^I``)."""
+        return float(np.sum(belief[self.unknown_item_states]))
+
+    def unknown_recipient_marginal(self, belief: np.ndarray) -> float:
+        """``P(recipient is unknown)`` under ``belief`` (the paper's sum over ``s^R = ŝ^R``)."""
+        return float(np.sum(belief[self.unknown_recipient_states]))
+
+
+# --------------------------------------------------------------------------- construction
+
+
+def _canonical(requests: Iterable[Request]) -> tuple[Request, ...]:
+    unique = set()
+    for r in requests:
+        if not isinstance(r, Request):
+            raise TypeError(f"expected kb.Request values, found {type(r).__name__}")
+        unique.add(r)
+    if not unique:
+        raise ValueError("a dialog model needs at least one request")
+    return tuple(sorted(unique, key=_sort_key))
+
+
+def _build(requests: tuple[Request, ...], params: ModelParams, knowledge: bool) -> dict[str, Any]:
+    n_req = len(requests)
+    n_s = n_req + 1
+    term = n_req
+
+    # Slot values (sorted; UNKNOWN last) and each state's value index per slot.
+    slot_values: dict[str, tuple[str, ...]] = {}
+    state_values: dict[str, np.ndarray] = {}
+    for slot in SLOTS:
+        raw = [getattr(r, slot) for r in requests]
+        present = sorted({v for v in raw if v is not None and v != UNKNOWN})
+        if any(v == UNKNOWN for v in raw):
+            present.append(UNKNOWN)
+        if not present:
+            continue
+        index = {v: i for i, v in enumerate(present)}
+        values = np.full(n_s, -1, dtype=np.int64)
+        values[:n_req] = [index.get(v, -1) if v is not None else -1 for v in raw]
+        slot_values[slot] = tuple(present)
+        state_values[slot] = values
+
+    # Actions: asks, confirms (slots with at least two values), reports.
+    asked = [s for s in SLOTS if s in slot_values and len(slot_values[s]) >= 2]
+    action_info: list[DialogAction] = [DialogAction("ask", s) for s in asked]
+    action_info += [DialogAction("confirm", s, v) for s in asked for v in slot_values[s]]
+    action_info += [DialogAction("report", request=r) for r in requests]
+    n_ask = len(asked)
+    n_conf = len(action_info) - n_ask - n_req
+    n_a = len(action_info)
+
+    # Observations: every slot value, then yes, no, none.
+    observation_info: list[DialogObservation] = []
+    offset: dict[str, int] = {}
+    for s in SLOTS:
+        if s in slot_values:
+            offset[s] = len(observation_info)
+            observation_info += [DialogObservation("value", s, v) for v in slot_values[s]]
+    z_yes = len(observation_info)
+    observation_info += [DialogObservation("yes"), DialogObservation("no"), DialogObservation("none")]
+    z_no, z_none = z_yes + 1, z_yes + 2
+    n_z = len(observation_info)
+
+    # Transitions: questions keep the state, reports (and the terminal) go to the terminal.
+    stay = sp.csr_array(sp.eye(n_s, format="csr"))
+    to_term = sp.csr_array((np.ones(n_s), (np.arange(n_s), np.full(n_s, term))), shape=(n_s, n_s))
+    transitions = (stay,) * (n_ask + n_conf) + (to_term,) * n_req
+
+    obs = np.zeros((n_a, n_s, n_z))
+    live = np.arange(n_s) != term
+
+    # Wh-questions: the true value with p(n), another value of the slot otherwise; "none" mostly
+    # when the slot is absent from the true request.
+    for a, slot in enumerate(asked):
+        v = state_values[slot]
+        n = len(slot_values[slot])
+        off = offset[slot]
+        p = np.full(n_s, params.wh_accuracy_for(n))
+        if knowledge and params.unknown_accuracy is not None and slot_values[slot][-1] == UNKNOWN:
+            p[v == n - 1] = params.unknown_accuracy
+        has = np.flatnonzero(v >= 0)
+        absent = np.flatnonzero((v < 0) & live)
+        obs[a, has, off : off + n] = ((1.0 - p[has]) / (n - 1))[:, None]
+        obs[a, has, off + v[has]] = p[has]
+        obs[a, absent, off : off + n] = (1.0 - params.none_when_absent) / n
+        obs[a, absent, z_none] = params.none_when_absent
+
+    # Confirming questions: yes/no right with yes_no_accuracy, all confirms in one array operation.
+    if n_conf:
+        conf = action_info[n_ask : n_ask + n_conf]
+        slot_row = {s: i for i, s in enumerate(asked)}
+        table = np.stack([state_values[s] for s in asked])  # (slots asked, |S|)
+        rows = np.array([slot_row[c.slot] for c in conf])  # type: ignore[index]
+        wanted = np.array([slot_values[c.slot].index(c.value) for c in conf])  # type: ignore[index, arg-type]
+        match = table[rows] == wanted[:, None]  # (confirms, |S|)
+        q = params.yes_no_accuracy
+        p_yes = np.where(match, q, 1.0 - q) * live
+        obs[n_ask : n_ask + n_conf, :, z_yes] = p_yes
+        obs[n_ask : n_ask + n_conf, :, z_no] = (1.0 - p_yes) * live
+    # After a report (and in the terminal) nothing applicable is heard.
+    obs[:, term, :] = 0.0
+    obs[:, term, z_none] = 1.0
+    obs[n_ask + n_conf :, :, z_none] = 1.0
+
+    rewards = np.zeros((n_a, n_s))
+    rewards[:n_ask] = params.reward_wh
+    rewards[n_ask : n_ask + n_conf] = params.reward_confirm
+    rewards[n_ask + n_conf :, :] = params.reward_wrong_report
+    rewards[n_ask + n_conf + np.arange(n_req), np.arange(n_req)] = params.reward_correct_report
+    rewards[:, term] = 0.0
+
+    start = np.where(live, 1.0 / n_req, 0.0)
+    states = tuple(_request_name(r) for r in requests) + ("TERMINAL",)
+    pomdp = POMDP(
+        states=states,
+        actions=tuple(a.name for a in action_info),
+        observations=tuple(o.name for o in observation_info),
+        transitions=transitions,
+        observation_probs=obs,
+        rewards=rewards,
+        discount=params.discount,
+        start=start,
+        terminal=(term,),
+    )
+    return dict(
+        pomdp=pomdp,
+        params=params,
+        requests=requests,
+        slot_values=slot_values,
+        state_values=state_values,
+        action_info=tuple(action_info),
+        observation_info=tuple(observation_info),
+        terminal=term,
+        _state_index={r: i for i, r in enumerate(requests)},
+        _action_index={a: i for i, a in enumerate(action_info)},
+        _observation_index={o: i for i, o in enumerate(observation_info)},
+    )
+
+
+def build_dialog_model(
+    requests: Iterable[Request], params: ModelParams | Mapping[str, Any] | None = None
+) -> DialogModel:
+    """The dialog-track POMDP (paper section III-A) over ``requests``.
+
+    Args:
+        requests: the valid requests (e.g. ``KnowledgeBase.requests()``); order and duplicates
+            do not matter, states are sorted.
+        params: a :class:`ModelParams`, a dict of overrides of the shipped parameters, or
+            ``None`` for the shipped ones.
+
+    Raises:
+        ValueError: for no requests; ModelParamsError for bad parameters.
+    """
+    known = tuple(r for r in _canonical(requests) if UNKNOWN not in (r.item, r.recipient))
+    if not known:
+        raise ValueError("a dialog model needs at least one request without unknown entities")
+    return DialogModel(**_build(known, _as_params(params), knowledge=False))
+
+
+def build_knowledge_model(
+    requests: Iterable[Request], params: ModelParams | Mapping[str, Any] | None = None
+) -> KnowledgeModel:
+    """The knowledge-track POMDP (paper section III-B) over ``requests`` and their unknown-entity variants.
+
+    S+ = the requests, ``(task, item, UNKNOWN)`` for every known ``(task, item)`` pair of a request
+    that has a recipient (the item may be absent: guidance to an unknown person), and
+    ``(task, UNKNOWN, recipient)`` for every known ``(task, recipient)`` pair of a request that has
+    an item, plus the terminal state. Arguments and errors as :func:`build_dialog_model`.
+    """
+    known = tuple(r for r in _canonical(requests) if UNKNOWN not in (r.item, r.recipient))
+    if not known:
+        raise ValueError("a knowledge model needs at least one request without unknown entities")
+    extra = {Request(r.task, r.item, UNKNOWN) for r in known if r.recipient is not None}
+    extra |= {Request(r.task, UNKNOWN, r.recipient) for r in known if r.item is not None}
+    states = tuple(sorted(set(known) | extra, key=_sort_key))
+    parts = _build(states, _as_params(params), knowledge=True)
+    reqs = parts["requests"]
+    item_unknown = np.array([r.item == UNKNOWN for r in reqs] + [False])
+    recipient_unknown = np.array([r.recipient == UNKNOWN for r in reqs] + [False])
+    # The dialog model sorts the same known requests the same way, so known states keep their rank.
+    dialog_of = np.full(len(reqs) + 1, -1, dtype=np.int64)
+    known_mask = ~(item_unknown | recipient_unknown)
+    known_mask[-1] = False
+    dialog_of[np.flatnonzero(known_mask)] = np.arange(int(known_mask.sum()))
+    dialog_of[-1] = int(known_mask.sum())
+    return KnowledgeModel(
+        **parts,
+        unknown_item_states=np.flatnonzero(item_unknown),
+        unknown_recipient_states=np.flatnonzero(recipient_unknown),
+        dialog_state_of=dialog_of,
+    )
+
+
+def transfer_belief(
+    belief: np.ndarray,
+    source: DialogModel,
+    target: DialogModel,
+    *,
+    new_item: str | None = None,
+    new_recipient: str | None = None,
+) -> np.ndarray:
+    """Map ``belief`` over ``source``'s states onto ``target``'s states, by request.
+
+    Used after an augmentation: ``b := b+`` mapped onto the new dialog state space. A source
+    state whose unknown item (recipient) is named by ``new_item`` (``new_recipient``) becomes that
+    request; requests the target lacks (e.g. the other unknown slot) lose their mass, and the
+    result is renormalised. The terminal's mass is dropped too. If nothing is left, the target's
+    uniform belief is returned.
+
+    >>> k = build_knowledge_model(synthetic_requests(1, 1))
+    >>> d = build_dialog_model(synthetic_requests(1, 2))
+    >>> b = np.zeros(k.pomdp.n_states); b[k.unknown_recipient_states] = 1.0
+    >>> transfer_belief(b, k, d, new_recipient="person2").tolist()
+    [0.0, 1.0, 0.0]
+    """
+    if belief.shape != (source.pomdp.n_states,):
+        raise ValueError(f"belief has shape {belief.shape}, the source model has {source.pomdp.n_states} states")
+    out = np.zeros(target.pomdp.n_states)
+    for s, request in enumerate(source.requests):
+        if belief[s] == 0.0:
+            continue
+        item = new_item if (request.item == UNKNOWN and new_item is not None) else request.item
+        recipient = new_recipient if (request.recipient == UNKNOWN and new_recipient is not None) else request.recipient
+        t = target._state_index.get(Request(request.task, item, recipient))
+        if t is not None:
+            out[t] += belief[s]
+    total = out.sum()
+    if total <= 0.0:
+        return target.uniform_belief()
+    return out / total
