@@ -724,7 +724,14 @@ def beta_reduce(term: Term) -> Term:
     Raises :class:`~ccgparse.errors.LogicTypeError` if reduction does not end within a step
     limit (only possible for ill-typed terms such as ``(lambda $x ($x $x))`` applied to itself).
     """
-    return _reduce(term, _Fresh(), _Steps(_STEP_LIMIT), flatten=False)
+    return _reduce_guarded(term, flatten=False)
+
+
+def _reduce_guarded(term: Term, flatten: bool) -> Term:
+    try:
+        return _reduce(term, _Fresh(), _Steps(_STEP_LIMIT), flatten)
+    except RecursionError:
+        raise LogicTypeError("beta reduction nested too deeply (the term is ill-typed or far too large)") from None
 
 
 def _rename(term: Term, env: dict[Variable, Variable], counter: list[int], avoid: frozenset[str]) -> Term:
@@ -768,7 +775,7 @@ def normalize(term: Term) -> Term:
     hit = _NORM_CACHE.get(term)
     if hit is not None:
         return hit
-    reduced = _reduce(term, _Fresh(), _Steps(_STEP_LIMIT), flatten=True)
+    reduced = _reduce_guarded(term, flatten=True)
     avoid = _names(free_variables(reduced))
     res = _rename(reduced, {}, [0], avoid)
     if len(_NORM_CACHE) > 200_000:
