@@ -1,0 +1,581 @@
+"""The dual-track dialog manager: the paper's Algorithm 1 on observations.
+
+:class:`DialogManager` is the one mutable engine of a dialog. It holds the
+dialog-track belief ``b`` (over S, used to pick actions), the knowledge-track
+belief ``b+`` (over S+, used only to decide when the KB is missing an entity),
+the entropy-fluctuation (EF) counter ``δ`` and the queue of the last three
+dialog beliefs. It works on *observations* (indices into the models' Z), never
+on text, so the same manager drives the chat agent (:mod:`dialog.agent`, which
+turns parses into observations with :mod:`dialog.observe`) and simulated users
+that answer with observations directly.
+
+One iteration of Algorithm 1 is::
+
+    decision = manager.decide()          # Augment? else (after the EF count) Reword / Ask / Report
+    ...                                  # the caller asks, the user answers
+    manager.observe([Observation(...)])  # b every time, b+ after confirming questions
+
+and, when the decision is :class:`Augment`, the caller learns the entity's
+name, rebuilds the models and calls :meth:`DialogManager.augment` before the
+next :meth:`DialogManager.decide`.
+
+Thresholds (paper, section III-D; ``n = ⌊√|KB|⌋`` with ``|KB|`` the number of
+dialog-track states, terminal included — 17 for a 4 x 4 domain)::
+
+    τ_b(|KB|) = 1 / (1 + e^(−n)) − 1 / n        marginal threshold on b+
+    Δ(|KB|)   = max(0, n)                       EF count threshold
+    h(|I|)    = 0.40358 · |I| + 0.771449        entropy threshold (the authors' code;
+                                                the paper gives no value), |I| = known items
+
+Every threshold can be overridden in :class:`ManagerParams`; the augmentation
+trigger is a plain function (see :class:`TriggerState`), so other strategies
+(baselines, a static KB, a fixed number of turns) plug in without changing the
+manager.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections import deque
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+import numpy as np
+
+from dialog import belief as _belief
+from dialog.errors import BeliefError, DialogError
+from dialog.model import UNKNOWN, DialogModel, KnowledgeModel
+from dialog.policy import AlphaVectorPolicy
+from kb.request import Request
+
+__all__ = [
+    "Ask",
+    "Augment",
+    "AugmentationTrigger",
+    "Decision",
+    "DialogManager",
+    "ManagerError",
+    "ManagerParams",
+    "Observation",
+    "Report",
+    "Reword",
+    "Stop",
+    "TriggerState",
+    "TurnRecord",
+    "dual_track",
+    "ef_test",
+    "entropy_threshold",
+    "ef_threshold",
+    "marginal_test",
+    "never",
+    "tau_b",
+]
+
+Kind = Literal["item", "recipient"]
+
+
+class ManagerError(DialogError, RuntimeError):
+    """A call that does not fit the manager's state (e.g. observing after the report)."""
+
+
+# --------------------------------------------------------------------------- thresholds
+
+
+def _root(kb_size: int) -> int:
+    if kb_size < 1:
+        raise ValueError(f"|KB| must be at least 1, found {kb_size}")
+    return math.isqrt(kb_size)
+
+
+def tau_b(kb_size: int) -> float:
+    """The paper's marginal threshold ``τ_b(|KB|) = 1/(1+e^(−⌊√|KB|⌋)) − 1/⌊√|KB|⌋``.
+
+    >>> round(tau_b(17), 4), round(tau_b(26), 4), round(tau_b(37), 4)
+    (0.732, 0.7933, 0.8309)
+    """
+    n = _root(kb_size)
+    return 1.0 / (1.0 + math.exp(-n)) - 1.0 / n
+
+
+def ef_threshold(kb_size: int) -> int:
+    """The paper's EF-count threshold ``Δ(|KB|) = max(0, ⌊√|KB|⌋)``.
+
+    >>> ef_threshold(17), ef_threshold(26), ef_threshold(37)
+    (4, 5, 6)
+    """
+    return max(0, _root(kb_size))
+
+
+def entropy_threshold(n_items: int) -> float:
+    """The entropy threshold ``h`` of the authors' code: ``0.40358 · |items| + 0.771449``.
+
+    The paper names ``h`` but gives no value; this linear fit is the one the authors'
+    public simulator uses (nats, natural logarithm). At the uniform belief it is below
+    ``H = ln |S|`` for the paper's domains, so the first turn asks for the whole request.
+
+    >>> round(entropy_threshold(4), 4)
+    2.386
+    """
+    return 0.40358 * n_items + 0.771449
+
+
+# --------------------------------------------------------------------------- values
+
+
+@dataclass(frozen=True, slots=True)
+class ManagerParams:
+    """Parameters of Algorithm 1; ``None`` means "the paper's formula".
+
+    Attributes:
+        tau_b: marginal threshold on ``b+``; ``None``: :func:`tau_b` of ``|KB|``.
+        ef_threshold: Δ, the EF count that must be *exceeded*; ``None``: :func:`ef_threshold`.
+        entropy_threshold: h in nats; ``None``: :func:`entropy_threshold` of the known items
+            (of the current dialog model, so it grows with the KB).
+        kb_size: ``|KB|`` for the formulas; ``None``: the dialog model's state count
+            (requests + terminal), re-read after every augmentation.
+        update_plus_on_wh: also update ``b+`` after wh-questions and full requests
+            (the paper: only after confirming questions).
+        plus_reset_mix: after an augmentation ``b+`` becomes ``(1 − ε)·b + ε·uniform`` on the
+            new S+, with ``ε`` this value, so a second unknown entity can still be detected.
+        max_turns: after this many answered turns :meth:`DialogManager.decide` returns
+            :class:`Stop`; ``None``: no cap.
+        ef_atol: entropy differences up to this count as no change in the EF test.
+    """
+
+    tau_b: float | None = None
+    ef_threshold: int | None = None
+    entropy_threshold: float | None = None
+    kb_size: int | None = None
+    update_plus_on_wh: bool = False
+    plus_reset_mix: float = 0.1
+    max_turns: int | None = None
+    ef_atol: float = 1e-9
+
+    def __post_init__(self) -> None:
+        if not 0.0 <= self.plus_reset_mix <= 1.0:
+            raise ValueError(f"plus_reset_mix must be in [0, 1], found {self.plus_reset_mix}")
+        if self.max_turns is not None and self.max_turns < 1:
+            raise ValueError(f"max_turns must be at least 1, found {self.max_turns}")
+        if self.kb_size is not None and self.kb_size < 1:
+            raise ValueError(f"kb_size must be at least 1, found {self.kb_size}")
+
+    @classmethod
+    def from_mapping(cls, values: Mapping[str, Any] | None) -> ManagerParams:
+        """Build from a ``{name: value}`` mapping (e.g. a YAML section); unknown names raise ``ValueError``."""
+        values = dict(values or {})
+        known = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(values) - known)
+        if unknown:
+            raise ValueError(f"unknown manager parameter(s) {', '.join(unknown)} (known: {', '.join(sorted(known))})")
+        return cls(**values)
+
+
+@dataclass(frozen=True, slots=True)
+class Observation:
+    """One observation ``z`` made after dialog-track action ``action``.
+
+    Attributes:
+        action: index of the dialog-track action whose answer this is (for a full request,
+            the wh-question of the slot: the paper's "sequence of three observations").
+        observation: index in the dialog track's Z.
+        random: True when the parse gave nothing usable and ``z`` was drawn at random.
+        plus_observation: index in the knowledge track's Z+ to use for ``b+`` instead of the
+            same-named observation (e.g. the unknown-entity observation); ``None``: same name.
+    """
+
+    action: int
+    observation: int
+    random: bool = False
+    plus_observation: int | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class Ask:
+    """Ask a question: a wh-question (``kind="ask"``) or a confirming one (``kind="confirm"``)."""
+
+    action: int
+    kind: Literal["ask", "confirm"]
+    slot: str
+    value: str | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class Reword:
+    """Ask for the whole request in one sentence (Algorithm 1: ``H(b) > h``); ``first`` on turn 0."""
+
+    first: bool = False
+
+
+@dataclass(frozen=True, slots=True)
+class Augment:
+    """Add a new entity of ``kind`` to the KB (ask its name, then call :meth:`DialogManager.augment`)."""
+
+    kind: Kind
+    reason: Literal["marginal", "ef", "other"] = "other"
+
+
+@dataclass(frozen=True, slots=True)
+class Report:
+    """Report the request (the dialog ends)."""
+
+    action: int
+    request: Request
+
+
+@dataclass(frozen=True, slots=True)
+class Stop:
+    """The turn cap was reached before a report (the dialog ends without a request)."""
+
+    turns: int
+
+
+Decision = Ask | Reword | Augment | Report | Stop
+
+
+@dataclass(frozen=True, slots=True)
+class TriggerState:
+    """What an augmentation trigger sees at the start of an iteration.
+
+    Attributes:
+        unknown_item, unknown_recipient: marginals of the unknown item / recipient under ``b+``.
+        ef_count: δ, the number of entropy fluctuations counted so far (since the last augmentation).
+        tau_b, ef_threshold: the thresholds in force.
+        turn: answered turns so far in this dialog.
+        augmentations: entities added so far in this dialog.
+        has_unknown_item, has_unknown_recipient: whether S+ has such states at all.
+    """
+
+    unknown_item: float
+    unknown_recipient: float
+    ef_count: int
+    tau_b: float
+    ef_threshold: int
+    turn: int
+    augmentations: int
+    has_unknown_item: bool = True
+    has_unknown_recipient: bool = True
+
+    def more_likely(self) -> Kind:
+        """The kind whose unknown marginal is larger (recipient on a tie, as Algorithm 1 tests it first)."""
+        if not self.has_unknown_recipient:
+            return "item"
+        if not self.has_unknown_item:
+            return "recipient"
+        return "item" if self.unknown_item > self.unknown_recipient else "recipient"
+
+
+#: A trigger returns the kind of entity to add, or ``None``; it must be a pure function of its state.
+AugmentationTrigger = Callable[[TriggerState], Augment | None]
+
+
+def marginal_test(state: TriggerState) -> Augment | None:
+    """Algorithm 1 lines 5-8: unknown recipient, then unknown item, marginal above ``τ_b``."""
+    if state.has_unknown_recipient and state.unknown_recipient > state.tau_b:
+        return Augment("recipient", "marginal")
+    if state.has_unknown_item and state.unknown_item > state.tau_b:
+        return Augment("item", "marginal")
+    return None
+
+
+def ef_test(state: TriggerState) -> Augment | None:
+    """Algorithm 1 lines 9-10: ``δ > Δ`` adds the more likely kind."""
+    if state.ef_count > state.ef_threshold:
+        return Augment(state.more_likely(), "ef")
+    return None
+
+
+def dual_track(state: TriggerState) -> Augment | None:
+    """The paper's trigger: :func:`marginal_test`, else :func:`ef_test`."""
+    return marginal_test(state) or ef_test(state)
+
+
+def never(state: TriggerState) -> Augment | None:
+    """A static KB: never augment."""
+    return None
+
+
+@dataclass(frozen=True, slots=True)
+class TurnRecord:
+    """What one :meth:`DialogManager.observe` did, for transcripts and explanations.
+
+    Attributes:
+        observations: the observations applied, in order.
+        skipped: observations not applied because the model gives them zero likelihood.
+        plus_updated: how many of them also updated ``b+``.
+        entropy, entropy_plus: ``H(b)`` and ``H(b+)`` after the turn.
+    """
+
+    observations: tuple[Observation, ...]
+    skipped: tuple[Observation, ...]
+    plus_updated: int
+    entropy: float
+    entropy_plus: float
+
+
+# --------------------------------------------------------------------------- the manager
+
+
+class DialogManager:
+    """Algorithm 1 of the paper over a dialog model, a knowledge model and a dialog policy.
+
+    Args:
+        dialog: the dialog-track model (:func:`dialog.model.build_dialog_model`).
+        knowledge: the knowledge-track model built from the same requests.
+        policy: an alpha-vector policy for ``dialog.pomdp``.
+        params: thresholds and options (:class:`ManagerParams`).
+        trigger: the augmentation strategy (default :func:`dual_track`).
+
+    Both beliefs start uniform over their non-terminal states; δ = 0; the belief queue
+    holds three copies of ``b``.
+
+    Raises:
+        ValueError: if the policy does not fit the dialog model.
+    """
+
+    def __init__(
+        self,
+        dialog: DialogModel,
+        knowledge: KnowledgeModel,
+        policy: AlphaVectorPolicy,
+        params: ManagerParams | None = None,
+        trigger: AugmentationTrigger = dual_track,
+    ) -> None:
+        self.params = params or ManagerParams()
+        self.trigger = trigger
+        self._install(dialog, knowledge, policy)
+        self.belief = dialog.uniform_belief()
+        self.belief_plus = knowledge.uniform_belief()
+        self.ef_count = 0
+        self.turn = 0
+        self.augmentations: list[tuple[Kind, str]] = []
+        self.done = False
+        self.last_decision: Decision | None = None
+        self._queue: deque[float] = deque([_belief.entropy(self.belief)] * 3, maxlen=3)
+        self._iteration_open = False  # the EF test of the current iteration has run
+
+    # -- models ----------------------------------------------------------------
+
+    def _install(self, dialog: DialogModel, knowledge: KnowledgeModel, policy: AlphaVectorPolicy) -> None:
+        if policy.n_states != dialog.pomdp.n_states or policy.n_actions != dialog.pomdp.n_actions:
+            raise ValueError(
+                f"the policy ({policy.n_states} states, {policy.n_actions} actions) does not fit the dialog "
+                f"model ({dialog.pomdp.n_states} states, {dialog.pomdp.n_actions} actions)"
+            )
+        self.dialog = dialog
+        self.knowledge = knowledge
+        self.policy = policy
+        # Dialog-track action / observation index -> knowledge-track index, by value.
+        self._plus_action = np.array(
+            [knowledge._action_index.get(a, -1) for a in dialog.action_info], dtype=np.int64
+        )
+        self._plus_observation = np.array(
+            [knowledge._observation_index.get(o, -1) for o in dialog.observation_info], dtype=np.int64
+        )
+
+    @property
+    def kb_size(self) -> int:
+        """``|KB|`` for the formulas: the override, else the dialog track's state count (terminal included)."""
+        return self.params.kb_size if self.params.kb_size is not None else self.dialog.pomdp.n_states
+
+    @property
+    def tau_b(self) -> float:
+        """The marginal threshold in force."""
+        return self.params.tau_b if self.params.tau_b is not None else tau_b(self.kb_size)
+
+    @property
+    def ef_threshold(self) -> int:
+        """Δ in force."""
+        return self.params.ef_threshold if self.params.ef_threshold is not None else ef_threshold(self.kb_size)
+
+    @property
+    def entropy_threshold(self) -> float:
+        """h in force (nats)."""
+        if self.params.entropy_threshold is not None:
+            return self.params.entropy_threshold
+        return entropy_threshold(len(self.dialog.slot_values.get("item", ())))
+
+    # -- observables -------------------------------------------------------------
+
+    @property
+    def entropy(self) -> float:
+        """``H(b)`` of the dialog belief (nats)."""
+        return _belief.entropy(self.belief)
+
+    @property
+    def entropy_plus(self) -> float:
+        """``H(b+)`` of the knowledge belief (nats)."""
+        return _belief.entropy(self.belief_plus)
+
+    @property
+    def entropies(self) -> tuple[float, float, float]:
+        """The entropies of the last three dialog beliefs, oldest first (the EF queue)."""
+        h0, h1, h2 = self._queue
+        return (h0, h1, h2)
+
+    def trigger_state(self) -> TriggerState:
+        """The :class:`TriggerState` the trigger sees now."""
+        k = self.knowledge
+        return TriggerState(
+            unknown_item=k.unknown_item_marginal(self.belief_plus),
+            unknown_recipient=k.unknown_recipient_marginal(self.belief_plus),
+            ef_count=self.ef_count,
+            tau_b=self.tau_b,
+            ef_threshold=self.ef_threshold,
+            turn=self.turn,
+            augmentations=len(self.augmentations),
+            has_unknown_item=bool(k.unknown_item_states.size),
+            has_unknown_recipient=bool(k.unknown_recipient_states.size),
+        )
+
+    def top_beliefs(self, n: int = 3) -> list[tuple[Request, float]]:
+        """The ``n`` most likely requests under ``b`` (ties broken by state order)."""
+        order = np.argsort(-self.belief, kind="stable")
+        out = []
+        for s in order:
+            request = self.dialog.request_of(int(s))
+            if request is not None:
+                out.append((request, float(self.belief[s])))
+            if len(out) == n:
+                break
+        return out
+
+    def most_likely(self) -> Request:
+        """The most likely request under ``b``."""
+        return self.top_beliefs(1)[0][0]
+
+    # -- Algorithm 1 -------------------------------------------------------------
+
+    def decide(self) -> Decision:
+        """Run Algorithm 1 up to the action choice and return the decision.
+
+        In order: the augmentation trigger on ``b+`` and δ (returns :class:`Augment`; the
+        caller then calls :meth:`augment` and ``decide`` again), the EF test on the queue
+        (once per iteration), ``H(b) > h`` gives :class:`Reword`, else ``a = π(b)`` gives
+        :class:`Ask` or :class:`Report`. The turn cap gives :class:`Stop`.
+
+        Raises:
+            ManagerError: after the dialog ended.
+        """
+        if self.done:
+            raise ManagerError("the dialog has ended; start a new manager")
+        if self.params.max_turns is not None and self.turn >= self.params.max_turns:
+            self.done = True
+            return self._remember(Stop(self.turn))
+        if not self._iteration_open:
+            augment = self.trigger(self.trigger_state())
+            if augment is not None:
+                return self._remember(augment)
+            h0, h1, h2 = self._queue
+            if _belief.entropy_fluctuation(h0, h1, h2, atol=self.params.ef_atol):
+                self.ef_count += 1
+            self._iteration_open = True
+        if self.entropy > self.entropy_threshold:
+            return self._remember(Reword(first=self.turn == 0))
+        a = self.policy.action(self.belief)
+        info = self.dialog.action_info[a]
+        if info.kind == "report":
+            assert info.request is not None
+            self.done = True
+            return self._remember(Report(a, info.request))
+        assert info.slot is not None
+        return self._remember(Ask(a, info.kind, info.slot, info.value))  # type: ignore[arg-type]
+
+    def _remember(self, decision: Decision) -> Decision:
+        self.last_decision = decision
+        return decision
+
+    def observe(self, observations: Sequence[Observation]) -> TurnRecord:
+        """Apply one turn's observations: update ``b`` for each, ``b+`` after confirming questions.
+
+        An empty sequence is a turn in which nothing was observed. An observation the model
+        gives zero likelihood is skipped (and listed in the record) instead of breaking the
+        belief. Afterwards ``H(b)`` joins the EF queue and the turn counter advances.
+
+        Raises:
+            ManagerError: after the dialog ended, or for an index outside the models.
+        """
+        if self.done:
+            raise ManagerError("the dialog has ended; no more observations")
+        applied: list[Observation] = []
+        skipped: list[Observation] = []
+        plus_updated = 0
+        for obs in observations:
+            if not 0 <= obs.action < self.dialog.pomdp.n_actions or not 0 <= obs.observation < self.dialog.pomdp.n_observations:
+                raise ManagerError(f"observation {obs} is outside the dialog model")
+            try:
+                self.belief = _belief.update(self.dialog.pomdp, self.belief, obs.action, obs.observation)
+            except BeliefError:
+                skipped.append(obs)
+                continue
+            applied.append(obs)
+            kind = self.dialog.action_info[obs.action].kind
+            if kind == "confirm" or (self.params.update_plus_on_wh and kind == "ask"):
+                a_plus = int(self._plus_action[obs.action])
+                z_plus = obs.plus_observation if obs.plus_observation is not None else int(self._plus_observation[obs.observation])
+                if a_plus >= 0 and z_plus >= 0:
+                    try:
+                        self.belief_plus = _belief.update(self.knowledge.pomdp, self.belief_plus, a_plus, z_plus)
+                        plus_updated += 1
+                    except BeliefError:
+                        pass
+        self._queue.append(self.entropy)
+        self.turn += 1
+        self._iteration_open = False
+        return TurnRecord(tuple(applied), tuple(skipped), plus_updated, self.entropy, self.entropy_plus)
+
+    def augment(
+        self,
+        kind: Kind,
+        entity: str,
+        dialog: DialogModel,
+        knowledge: KnowledgeModel,
+        policy: AlphaVectorPolicy,
+    ) -> None:
+        """Switch to models that know the new entity ``entity`` (an ASP identifier) of ``kind``.
+
+        ``b`` becomes the re-initialised ``b+`` mapped onto the new dialog states: each S+
+        state keeps its mass on the same request, the states with the unknown ``kind`` give
+        theirs to the same request with ``entity``, the states with the *other* unknown slot
+        (and the terminal) lose theirs, and the result is renormalised (uniform if nothing is
+        left). ``b+`` becomes ``(1 − ε)·b`` on the new S+ plus ``ε``·uniform (``ε =
+        params.plus_reset_mix``). δ is reset to 0 and the EF queue to three copies of ``H(b)``.
+
+        Raises:
+            ManagerError: after the dialog ended, or if the new dialog model lacks ``entity``.
+        """
+        if self.done:
+            raise ManagerError("the dialog has ended")
+        if entity not in dialog.slot_values.get(kind, ()):
+            raise ManagerError(f"the new dialog model has no {kind} {entity!r}")
+        old = self.knowledge
+        mapped = np.zeros(dialog.pomdp.n_states)
+        for s, request in enumerate(old.requests):
+            mass = self.belief_plus[s]
+            if mass == 0.0:
+                continue
+            item, recipient = request.item, request.recipient
+            if kind == "item" and item == UNKNOWN:
+                item = entity
+            if kind == "recipient" and recipient == UNKNOWN:
+                recipient = entity
+            target = dialog._state_index.get(Request(request.task, item, recipient))
+            if target is not None:
+                mapped[target] += mass
+        total = float(mapped.sum())
+        belief = mapped / total if total > 0.0 else dialog.uniform_belief()
+        self._install(dialog, knowledge, policy)
+        self.belief = belief
+        embedded = np.zeros(knowledge.pomdp.n_states)
+        for s, request in enumerate(dialog.requests):
+            t = knowledge._state_index.get(request)
+            if t is not None:
+                embedded[t] = belief[s]
+        eps = self.params.plus_reset_mix
+        plus = (1.0 - eps) * embedded + eps * knowledge.uniform_belief()
+        self.belief_plus = plus / plus.sum()
+        self.ef_count = 0
+        self._queue = deque([self.entropy] * 3, maxlen=3)
+        self._iteration_open = False
+        self.augmentations.append((kind, entity))

@@ -1,0 +1,318 @@
+"""From parses to observations: what the user's answer tells the dialog track.
+
+Given the question just asked (a :class:`~dialog.manager.Decision`) and the
+readings of the answer, the best *applicable* reading becomes one or more
+:class:`~dialog.manager.Observation` values, each tied to the dialog-track
+action whose answer it is:
+
+* a full request ("bring coffee to nate") gives the task, item and recipient
+  observations in a row, each with the wh-question of its slot — the paper's
+  "sequence of three observations"; a slot the reading leaves open gets a random
+  observation of that slot (the paper: "a random observation ... for the unknown
+  part of the request"); a missing task is inferred when the given slots allow
+  only one task; the item of a task without items is observed as ``none``;
+* an answer to a wh-question ("coffee", "it is for bob") gives that slot's value
+  (and any other slot the answer also names);
+* yes / no to a confirming question gives ``z+`` / ``z−``; "no, it is for bob"
+  gives ``z−`` and then bob for the recipient; a bare value ("bob") to "is this for
+  ellen?" gives the implied no (or yes) and the value;
+* anything else — no reading, a reading that does not fit the question, a word
+  the parser does not know — gives a random observation for the asked slot from
+  the caller's seeded :class:`numpy.random.Generator`, and the result says so.
+
+Unknown words are listed in the result but do not change the observation: like the
+paper, the robot makes a random observation for the slot it could not fill; it is
+the knowledge track (and the EF count) that notices, over several turns, that the
+word names an entity the KB lacks.
+
+Meanings are read with ``lexicon.reading.read_meaning`` when a parse result is
+given; :func:`interpret_meanings` takes meanings directly (anything with ``task``,
+``item``, ``recipient``, ``answer`` and ``entity`` attributes).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from dialog.manager import Ask, Decision, Observation, Reword
+from dialog.model import SLOTS, UNKNOWN, DialogModel
+
+__all__ = [
+    "DEFAULT_TYPE_SLOTS",
+    "Interpretation",
+    "SlotValues",
+    "interpret",
+    "interpret_meanings",
+    "slot_values_of",
+]
+
+#: Which slot a constant of each semantic type fills.
+DEFAULT_TYPE_SLOTS: Mapping[str, str] = {"pe": "recipient", "it": "item", "ta": "task", "task": "task"}
+
+
+@dataclass(frozen=True, slots=True)
+class SlotValues:
+    """What one reading says: a value per slot (ASP identifiers) and a yes/no answer.
+
+    ``item`` is the empty string for "no item" (a task without one); ``None`` means not said.
+    """
+
+    task: str | None = None
+    item: str | None = None
+    recipient: str | None = None
+    answer: bool | None = None
+
+    def slots(self) -> dict[str, str]:
+        """``{slot: value}`` of the slots it names."""
+        return {s: v for s in SLOTS if (v := getattr(self, s)) is not None}
+
+    @property
+    def empty(self) -> bool:
+        """True when the reading names no slot and no answer."""
+        return self.answer is None and not self.slots()
+
+
+@dataclass(frozen=True, slots=True)
+class Interpretation:
+    """The observations made from one answer, and why.
+
+    Attributes:
+        observations: in the order to apply them.
+        reading: the text of the reading used (``None``: none was applicable).
+        values: what that reading said.
+        unknown_words: the parser's unknown words.
+        random_slots: the slots whose observation was drawn at random.
+        note: a one-line explanation for the transcript.
+    """
+
+    observations: tuple[Observation, ...]
+    reading: str | None
+    values: SlotValues | None
+    unknown_words: tuple[str, ...]
+    random_slots: tuple[str, ...]
+    note: str
+
+    @property
+    def random(self) -> bool:
+        """True if any observation was drawn at random."""
+        return bool(self.random_slots)
+
+
+def _entity_parts(entity: Any) -> tuple[str, str | None] | None:
+    if entity is None:
+        return None
+    name = getattr(entity, "name", None)
+    if isinstance(name, str):
+        kind = getattr(entity, "type", None)
+        return name, (None if kind is None else str(kind))
+    if isinstance(entity, tuple) and len(entity) == 2:
+        return str(entity[0]), (None if entity[1] is None else str(entity[1]))
+    text = str(entity)
+    if ":" in text:
+        name, _, kind = text.partition(":")
+        return name, kind
+    return text, None
+
+
+def slot_values_of(meaning: Any, model: DialogModel, type_slots: Mapping[str, str] = DEFAULT_TYPE_SLOTS) -> SlotValues:
+    """Turn a meaning (task, item, recipient, answer, entity) into :class:`SlotValues`.
+
+    A bare entity fills the slot of its type (``pe`` -> recipient, ``it`` -> item), or,
+    without a type, the one slot of ``model`` that has that value. An answer of
+    ``"yes"``/``True`` or ``"no"``/``False`` becomes the boolean.
+    """
+
+    def ident(value: Any) -> str | None:
+        if value is None:
+            return None
+        parts = _entity_parts(value)
+        return parts[0] if parts else None
+
+    values = {s: ident(getattr(meaning, s, None)) for s in SLOTS}
+    parts = _entity_parts(getattr(meaning, "entity", None))
+    if parts is not None:
+        name, kind = parts
+        slot = type_slots.get(kind) if kind else None
+        if slot is None:
+            owners = [s for s in SLOTS if name in model.slot_values.get(s, ())]
+            slot = owners[0] if len(owners) == 1 else None
+        if slot is not None and values.get(slot) is None:
+            values[slot] = name
+    raw = getattr(meaning, "answer", None)
+    answer: bool | None
+    if isinstance(raw, bool) or raw is None:
+        answer = raw
+    else:
+        answer = {"yes": True, "no": False}.get(str(raw).lower())
+    return SlotValues(values["task"], values["item"], values["recipient"], answer)
+
+
+def _known(model: DialogModel, slot: str, value: str) -> bool:
+    return value != UNKNOWN and value in model.slot_values.get(slot, ())
+
+
+def _random(model: DialogModel, slot: str, rng: np.random.Generator) -> Observation | None:
+    action = model.ask(slot)
+    if action is None:
+        return None
+    values = [v for v in model.slot_values[slot] if v != UNKNOWN]
+    value = values[int(rng.integers(len(values)))]
+    return Observation(action, model.value_observation(slot, value), random=True)
+
+
+def _tasks_consistent(model: DialogModel, values: SlotValues) -> list[str]:
+    tasks = []
+    for task in model.slot_values.get("task", ()):
+        for r in model.requests:
+            if r.task != task:
+                continue
+            if values.item is not None and values.item != "" and r.item != values.item:
+                continue
+            if values.item == "" and r.item is not None:
+                continue
+            if values.recipient is not None and r.recipient != values.recipient:
+                continue
+            tasks.append(task)
+            break
+    return tasks
+
+
+def _task_has_items(model: DialogModel, task: str) -> bool:
+    return any(r.task == task and r.item is not None for r in model.requests)
+
+
+def _slot_observations(model: DialogModel, values: SlotValues, rng: np.random.Generator, wanted: Sequence[str]) -> tuple[list[Observation], list[str]]:
+    """Observations for every slot ``values`` names (known values), random ones for the ``wanted`` slots it leaves open."""
+    out: list[Observation] = []
+    random_slots: list[str] = []
+    given = dict(values.slots())
+    if "task" not in given and "task" in wanted:
+        tasks = _tasks_consistent(model, values)
+        if len(tasks) == 1 and (values.item is not None or values.recipient is not None):
+            given["task"] = tasks[0]
+    for slot in SLOTS:
+        action = model.ask(slot)
+        if action is None:
+            continue
+        value = given.get(slot)
+        if slot == "item" and value is None and given.get("task") and not _task_has_items(model, given["task"]):
+            value = ""
+        if value == "":
+            out.append(Observation(action, model.none))
+        elif value is not None and _known(model, slot, value):
+            out.append(Observation(action, model.value_observation(slot, value)))
+        elif slot in wanted:
+            obs = _random(model, slot, rng)
+            if obs is not None:
+                out.append(obs)
+                random_slots.append(slot)
+    return out, random_slots
+
+
+def _fits(question: Decision, values: SlotValues, model: DialogModel) -> bool:
+    known = {s: v for s, v in values.slots().items() if v == "" or _known(model, s, v)}
+    if isinstance(question, Reword):
+        return bool(known)
+    if isinstance(question, Ask) and question.kind == "ask":
+        return question.slot in known
+    if isinstance(question, Ask) and question.kind == "confirm":
+        return values.answer is not None or question.slot in known
+    return False
+
+
+def interpret_meanings(
+    question: Decision,
+    readings: Sequence[tuple[str, SlotValues]],
+    model: DialogModel,
+    rng: np.random.Generator,
+    unknown_words: Sequence[str] = (),
+) -> Interpretation:
+    """The observations for ``question`` from ``readings`` (text, values), best first.
+
+    The first reading that fits the question is used (see the module docstring); with none,
+    the asked slot gets a random observation (all three slots for a full request; yes or no
+    for a confirming question).
+
+    Raises:
+        ValueError: if ``question`` is not something a user answers (Ask or Reword).
+    """
+    if not isinstance(question, (Ask, Reword)):
+        raise ValueError(f"no answer is expected to {question!r}")
+    unknown = tuple(unknown_words)
+    wanted: tuple[str, ...] = SLOTS if isinstance(question, Reword) else (question.slot,)
+    for text, values in readings:
+        if not _fits(question, values, model):
+            continue
+        observations: list[Observation] = []
+        random_slots: list[str] = []
+        if isinstance(question, Ask) and question.kind == "confirm":
+            answer = values.answer
+            stated = values.slots().get(question.slot)
+            if answer is None and stated is not None:
+                answer = stated == question.value
+            observations.append(Observation(question.action, model.yes if answer else model.no))
+            more, _ = _slot_observations(model, values, rng, wanted=())
+            observations += more
+        else:
+            observations, random_slots = _slot_observations(model, values, rng, wanted)
+        note = f"reading {text}"
+        if random_slots:
+            note += f"; random observation for {', '.join(random_slots)} (not in the reading)"
+        if unknown:
+            note += f"; unknown words: {' '.join(unknown)}"
+        return Interpretation(tuple(observations), text, values, unknown, tuple(random_slots), note)
+    # Nothing applicable: a random observation for what was asked.
+    observations = []
+    random_slots = []
+    if isinstance(question, Ask) and question.kind == "confirm":
+        z = model.yes if rng.random() < 0.5 else model.no
+        observations.append(Observation(question.action, z, random=True))
+        random_slots.append(question.slot)
+    else:
+        for slot in wanted:
+            obs = _random(model, slot, rng)
+            if obs is not None:
+                observations.append(obs)
+                random_slots.append(slot)
+    why = "no reading" if not readings else "no reading fits the question"
+    note = f"{why}: random observation for {', '.join(random_slots) or 'nothing'}"
+    if unknown:
+        note += f"; unknown words: {' '.join(unknown)}"
+    return Interpretation(tuple(observations), None, None, unknown, tuple(random_slots), note)
+
+
+def interpret(
+    question: Decision,
+    result: Any,
+    model: DialogModel,
+    rng: np.random.Generator,
+    *,
+    read_meaning: Callable[[Any], Any] | None = None,
+    type_slots: Mapping[str, str] = DEFAULT_TYPE_SLOTS,
+) -> Interpretation:
+    """The observations for ``question`` from a ``ccgparse.ParseResult`` (or ``None`` for no parse).
+
+    Each reading's semantics is read with ``read_meaning`` (default
+    ``lexicon.reading.read_meaning``); a reading it cannot read counts as not applicable.
+    """
+    if read_meaning is None:
+        from lexicon.reading import read_meaning as _read
+
+        read_meaning = _read
+    readings: list[tuple[str, SlotValues]] = []
+    unknown: tuple[str, ...] = ()
+    if result is not None:
+        unknown = tuple(getattr(result, "unknown_words", ()) or ())
+        for reading in getattr(result, "readings", ()) or ():
+            try:
+                meaning = read_meaning(reading.semantics)
+            except Exception:  # a reading the domain cannot read is just not applicable
+                continue
+            if meaning is None:
+                continue
+            readings.append((str(reading.semantics), slot_values_of(meaning, model, type_slots)))
+    return interpret_meanings(question, readings, model, rng, unknown)

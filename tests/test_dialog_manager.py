@@ -1,0 +1,318 @@
+"""Algorithm 1 (the dual-track manager) on small hand-computable models."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from dialog.manager import (
+    Ask,
+    Augment,
+    DialogManager,
+    ManagerError,
+    ManagerParams,
+    Observation,
+    Report,
+    Reword,
+    Stop,
+    TriggerState,
+    dual_track,
+    ef_test,
+    ef_threshold,
+    entropy_threshold,
+    marginal_test,
+    never,
+    tau_b,
+)
+from dialog.model import build_dialog_model, build_knowledge_model, synthetic_requests
+from dialog.policy import AlphaVectorPolicy
+from kb.request import Request
+
+
+def constant_policy(model, action: int) -> AlphaVectorPolicy:
+    """A policy that always takes ``action``."""
+    return AlphaVectorPolicy(np.zeros((1, model.pomdp.n_states)), np.array([action]), model.pomdp.n_actions)
+
+
+def two_items():
+    """1 task, 2 items, 1 recipient: states (item1), (item2), terminal; only the item is asked."""
+    requests = synthetic_requests(2, 1)
+    return build_dialog_model(requests), build_knowledge_model(requests)
+
+
+def quiet(**kw) -> ManagerParams:
+    """Parameters that never augment unless a test says so (τ_b(3) < 0 would fire at once)."""
+    base = dict(tau_b=1.0, ef_threshold=1000)
+    base.update(kw)
+    return ManagerParams(**base)
+
+
+def state(**kw) -> TriggerState:
+    base = dict(unknown_item=0.0, unknown_recipient=0.0, ef_count=0, tau_b=0.732, ef_threshold=4, turn=0, augmentations=0)
+    base.update(kw)
+    return TriggerState(**base)
+
+
+@pytest.mark.parametrize(
+    ("size", "expected"),
+    [
+        # n = floor(sqrt(|KB|)); tau = 1/(1+e^-n) - 1/n, computed by hand:
+        (17, 1 / (1 + math.exp(-4)) - 0.25),  # 0.98201 - 0.25 = 0.73201
+        (26, 1 / (1 + math.exp(-5)) - 0.2),  # 0.99331 - 0.2 = 0.79331
+        (37, 1 / (1 + math.exp(-6)) - 1 / 6),  # 0.99753 - 0.16667 = 0.83086
+    ],
+)
+def test_tau_b_paper_formula(size: int, expected: float) -> None:
+    """τ_b follows the paper's formula at the three simulated sizes."""
+    assert tau_b(size) == pytest.approx(expected, abs=1e-12)
+    assert tau_b(size) == pytest.approx({17: 0.73201, 26: 0.79331, 37: 0.83086}[size], abs=1e-5)
+
+
+def test_delta_paper_formula() -> None:
+    """Δ(|KB|) = ⌊√|KB|⌋: 4, 5, 6 at 17, 26, 37; 1 at 3; 5 at 35 (just below 36)."""
+    assert [ef_threshold(n) for n in (17, 26, 37, 3, 35, 36)] == [4, 5, 6, 1, 5, 6]
+
+
+def test_entropy_threshold_authors_fit() -> None:
+    """h = 0.40358·|items| + 0.771449 (the authors' simulator): 2.386 at 4 items, 2.789 at 5."""
+    assert entropy_threshold(4) == pytest.approx(2.386, abs=1e-3)
+    assert entropy_threshold(5) == pytest.approx(2.789349, abs=1e-6)
+
+
+def test_manager_uses_state_count_as_kb_size() -> None:
+    """|KB| is the dialog track's state count: 4 x 4 -> 17 states, τ_b(17), Δ = 4."""
+    requests = synthetic_requests(4, 4)
+    d, k = build_dialog_model(requests), build_knowledge_model(requests)
+    m = DialogManager(d, k, constant_policy(d, 0))
+    assert m.kb_size == 17
+    assert m.ef_threshold == 4
+    assert m.tau_b == pytest.approx(0.73201, abs=1e-5)
+
+
+def test_overrides_replace_formulas() -> None:
+    """τ_b, Δ, h and |KB| given in ManagerParams win over the formulas."""
+    d, k = two_items()
+    m = DialogManager(d, k, constant_policy(d, 0), ManagerParams(tau_b=0.5, ef_threshold=9, entropy_threshold=0.1))
+    assert (m.tau_b, m.ef_threshold, m.entropy_threshold) == (0.5, 9, 0.1)
+    m2 = DialogManager(d, k, constant_policy(d, 0), ManagerParams(kb_size=37))
+    assert (m2.ef_threshold, round(m2.tau_b, 5)) == (6, 0.83086)
+
+
+def test_beliefs_start_uniform() -> None:
+    """b and b+ start uniform over their non-terminal states (2 and 4 states here)."""
+    d, k = two_items()
+    m = DialogManager(d, k, constant_policy(d, 0))
+    assert m.belief.tolist() == [0.5, 0.5, 0.0]
+    # S+: (item1, p1), (item2, p1), (item1, UNK), (item2, UNK), (UNK, p1) and the terminal.
+    live = k.pomdp.n_states - 1
+    assert live == 5
+    assert m.belief_plus[:-1].tolist() == [1 / live] * live
+    assert m.belief_plus[-1] == 0.0
+
+
+def test_reword_when_entropy_above_h() -> None:
+    """Uniform over 2 states has H = ln 2 = 0.693 > h = 0.6: Reword (first); after one item
+    observation (b = 0.8/0.2, H = 0.5004) the policy acts."""
+    d, k = two_items()
+    ask = d.ask("item")
+    m = DialogManager(d, k, constant_policy(d, ask), quiet(entropy_threshold=0.6))
+    assert m.decide() == Reword(first=True)
+    m.observe([Observation(ask, d.value_observation("item", "item1"))])
+    assert m.belief[:2] == pytest.approx([0.8, 0.2])
+    assert m.entropy == pytest.approx(-(0.8 * math.log(0.8) + 0.2 * math.log(0.2)))
+    assert m.decide() == Ask(ask, "ask", "item")
+
+
+def test_later_reword_is_not_first() -> None:
+    """A Reword after the first turn is the 'please reword' one."""
+    d, k = two_items()
+    ask = d.ask("item")
+    m = DialogManager(d, k, constant_policy(d, ask), quiet(entropy_threshold=0.6))
+    m.decide()
+    m.observe([])  # nothing heard: b stays uniform
+    assert m.decide() == Reword(first=False)
+
+
+def test_ef_count_hand_computed() -> None:
+    """Entropies ln2 -> 0.500 -> ln2 -> 0.500 -> 0.500: the queue turns after the second and
+    third answers (middle is min, then max), so δ goes 0, 0, 1, 2, 2 — counted at the next
+    decide, as Algorithm 1 tests f(b) at the start of an iteration."""
+    d, k = two_items()
+    ask = d.ask("item")
+    z1, z2 = d.value_observation("item", "item1"), d.value_observation("item", "item2")
+    m = DialogManager(d, k, constant_policy(d, ask), quiet(entropy_threshold=10.0))
+    counts = []
+    m.decide()
+    for z in (z1, z2, z1, z1):
+        m.observe([Observation(ask, z)])
+        assert m.ef_count == (counts[-1] if counts else 0)  # observe never counts
+        m.decide()
+        counts.append(m.ef_count)
+    # queue after each answer: [l,l,a] [l,a,l] [a,l,a] [l,a,b] with l = ln 2, a = 0.5004, b < a
+    assert counts == [0, 1, 2, 2]
+
+
+def test_ef_count_triggers_augmentation_above_delta() -> None:
+    """δ > Δ (strictly) adds the more likely unknown kind; δ = Δ does not."""
+    d, k = two_items()
+    ask = d.ask("item")
+    z1, z2 = d.value_observation("item", "item1"), d.value_observation("item", "item2")
+    m = DialogManager(d, k, constant_policy(d, ask), ManagerParams(entropy_threshold=10.0, ef_threshold=1, tau_b=0.99))
+    m.decide()
+    m.observe([Observation(ask, z1)])
+    m.decide()
+    m.observe([Observation(ask, z2)])
+    assert isinstance(m.decide(), Ask)  # δ becomes 1 here, after the trigger ran with δ = 0
+    m.observe([Observation(ask, z1)])
+    assert isinstance(m.decide(), Ask)  # trigger saw δ = 1 = Δ: no; then δ = 2
+    m.observe([Observation(ask, z1)])
+    decision = m.decide()
+    assert isinstance(decision, Augment) and decision.reason == "ef"
+
+
+@pytest.mark.parametrize(
+    ("kw", "expected"),
+    [
+        (dict(unknown_recipient=0.74), Augment("recipient", "marginal")),
+        (dict(unknown_recipient=0.74, unknown_item=0.9), Augment("recipient", "marginal")),  # recipient tested first
+        (dict(unknown_item=0.733), Augment("item", "marginal")),
+        (dict(unknown_item=0.732, unknown_recipient=0.732), None),  # must exceed τ_b
+        (dict(ef_count=5, unknown_item=0.3, unknown_recipient=0.2), Augment("item", "ef")),
+        (dict(ef_count=5, unknown_item=0.2, unknown_recipient=0.2), Augment("recipient", "ef")),  # tie
+        (dict(ef_count=4, unknown_item=0.3), None),  # δ = Δ is not above Δ
+    ],
+)
+def test_dual_track_trigger_table(kw: dict, expected: Augment | None) -> None:
+    """The dual-track trigger: marginal (recipient, then item) above τ_b, else δ > Δ."""
+    assert dual_track(state(**kw)) == expected
+
+
+def test_single_tests_and_never() -> None:
+    """marginal_test ignores δ, ef_test ignores the marginals, never never augments."""
+    assert marginal_test(state(ef_count=50)) is None
+    assert ef_test(state(unknown_recipient=0.99)) is None
+    assert never(state(ef_count=50, unknown_recipient=0.99)) is None
+
+
+def test_plus_updated_only_after_confirming_questions() -> None:
+    """A wh-answer leaves b+ as it is; a yes/no to a confirming question updates it."""
+    d, k = two_items()
+    m = DialogManager(d, k, constant_policy(d, 0), quiet())
+    before = m.belief_plus.copy()
+    m.observe([Observation(d.ask("item"), d.value_observation("item", "item1"))])
+    assert np.array_equal(m.belief_plus, before)
+    record = m.observe([Observation(d.confirm("item", "item1"), d.no)])
+    assert record.plus_updated == 1
+    assert not np.allclose(m.belief_plus, before)
+
+
+def test_plus_on_wh_option() -> None:
+    """With update_plus_on_wh, a wh-answer updates b+ too."""
+    d, k = two_items()
+    m = DialogManager(d, k, constant_policy(d, 0), quiet(update_plus_on_wh=True))
+    before = m.belief_plus.copy()
+    m.observe([Observation(d.ask("item"), d.value_observation("item", "item1"))])
+    assert not np.allclose(m.belief_plus, before)
+
+
+def test_no_answers_push_mass_to_unknown_recipient() -> None:
+    """Denying every known recipient moves b+ mass onto the unknown-recipient states until the
+    marginal passes τ_b and the trigger asks for a new recipient."""
+    requests = synthetic_requests(2, 2)
+    d, k = build_dialog_model(requests), build_knowledge_model(requests)
+    m = DialogManager(d, k, constant_policy(d, d.ask("recipient")), quiet(entropy_threshold=10.0, tau_b=0.6))
+    decision = m.decide()
+    for _ in range(6):
+        m.observe([Observation(d.confirm("recipient", "person1"), d.no), Observation(d.confirm("recipient", "person2"), d.no)])
+        decision = m.decide()
+        if isinstance(decision, Augment):
+            break
+    assert decision == Augment("recipient", "marginal")
+
+
+def test_augment_maps_plus_belief_by_hand() -> None:
+    """S+ of 1 item x 1 person: (i1,p1), (i1,UNK), (UNK,p1). With b+ = 0.2/0.5/0.3, adding
+    recipient nate gives b over (i1,nate), (i1,p1) = 0.5/0.7, 0.2/0.7 (the unknown item's 0.3
+    is dropped); b+ = 0.9·b + 0.1·uniform on the new S+; δ and the queue are reset."""
+    requests = synthetic_requests(1, 1)
+    d, k = build_dialog_model(requests), build_knowledge_model(requests)
+    m = DialogManager(d, k, constant_policy(d, d.report(requests[0])))
+    order = [str(r) for r in k.requests]
+    assert order == ["<delivery, item1, person1>", "<delivery, item1, UNKNOWN>", "<delivery, UNKNOWN, person1>"]
+    m.belief_plus = np.array([0.2, 0.5, 0.3, 0.0])
+    m.ef_count = 3
+    new = requests + (Request("delivery", "item1", "nate"),)
+    d2, k2 = build_dialog_model(new), build_knowledge_model(new)
+    m.augment("recipient", "nate", d2, k2, constant_policy(d2, 0))
+    assert [str(r) for r in d2.requests] == ["<delivery, item1, nate>", "<delivery, item1, person1>"]
+    assert m.belief == pytest.approx([0.5 / 0.7, 0.2 / 0.7, 0.0])
+    live = k2.pomdp.n_states - 1
+    expected_plus = np.full(k2.pomdp.n_states, 0.1 / live)
+    expected_plus[-1] = 0.0
+    expected_plus[k2.state_index(Request("delivery", "item1", "nate"))] += 0.9 * 0.5 / 0.7
+    expected_plus[k2.state_index(Request("delivery", "item1", "person1"))] += 0.9 * 0.2 / 0.7
+    assert m.belief_plus == pytest.approx(expected_plus)
+    assert m.ef_count == 0
+    assert len(set(m.entropies)) == 1
+    assert m.augmentations == [("recipient", "nate")]
+
+
+def test_augment_refuses_model_without_entity() -> None:
+    """augment() checks that the new dialog model knows the entity."""
+    requests = synthetic_requests(1, 2)
+    d, k = build_dialog_model(requests), build_knowledge_model(requests)
+    m = DialogManager(d, k, constant_policy(d, 0))
+    with pytest.raises(ManagerError, match="nate"):
+        m.augment("recipient", "nate", d, k, constant_policy(d, 0))
+
+
+def test_report_ends_dialog() -> None:
+    """A report action gives Report with its request; the manager then refuses to go on."""
+    d, k = two_items()
+    request = d.requests[1]
+    m = DialogManager(d, k, constant_policy(d, d.report(request)), quiet(entropy_threshold=10.0))
+    assert m.decide() == Report(d.report(request), request)
+    assert m.done
+    with pytest.raises(ManagerError):
+        m.observe([])
+    with pytest.raises(ManagerError):
+        m.decide()
+
+
+def test_turn_cap_stops() -> None:
+    """max_turns = 2: after two answered turns decide() gives Stop(2)."""
+    d, k = two_items()
+    m = DialogManager(d, k, constant_policy(d, d.ask("item")), quiet(entropy_threshold=10.0, max_turns=2))
+    for _ in range(2):
+        assert isinstance(m.decide(), Ask)
+        m.observe([])
+    assert m.decide() == Stop(2)
+
+
+def test_static_trigger_never_augments() -> None:
+    """With the never trigger, even a b+ all on unknown states does not augment."""
+    requests = synthetic_requests(2, 2)
+    d, k = build_dialog_model(requests), build_knowledge_model(requests)
+    m = DialogManager(d, k, constant_policy(d, d.ask("item")), ManagerParams(entropy_threshold=10.0), trigger=never)
+    m.belief_plus = np.zeros(k.pomdp.n_states)
+    m.belief_plus[k.unknown_recipient_states] = 1.0 / k.unknown_recipient_states.size
+    assert isinstance(m.decide(), Ask)
+
+
+def test_zero_likelihood_observation_is_skipped() -> None:
+    """An observation the model says cannot happen is skipped, not turned into a zero belief."""
+    d, k = two_items()
+    m = DialogManager(d, k, constant_policy(d, 0))
+    record = m.observe([Observation(d.report(d.requests[0]), d.value_observation("item", "item1"))])
+    assert record.skipped and not record.observations
+    assert m.belief.sum() == pytest.approx(1.0)
+
+
+def test_policy_must_fit_model() -> None:
+    """A policy for another model is refused."""
+    d, k = two_items()
+    other = build_dialog_model(synthetic_requests(3, 3))
+    with pytest.raises(ValueError, match="does not fit"):
+        DialogManager(d, k, constant_policy(other, 0))
