@@ -1,6 +1,7 @@
 """POMDP dialog management: models from the KB, solving, belief tracking and the dual-track agent."""
 
 from dialog.belief import entropy, entropy_fluctuation, lookahead_action, uniform, update
+from dialog.cassandra import read_pomdp, write_pomdp
 from dialog.errors import BeliefError, CassandraError, DialogError, DialogFileError, ModelParamsError, PolicyFileError
 from dialog.model import (
     UNKNOWN,
@@ -39,9 +40,11 @@ __all__ = [
     "PolicyFileError",
     "POMDP",
     "POMDPError",
+    "read_pomdp",
     "synthetic_requests",
     "transfer_belief",
     "uniform",
     "UNKNOWN",
     "update",
+    "write_pomdp",
 ]

@@ -515,6 +515,9 @@ def _build(requests: tuple[Request, ...], params: ModelParams, knowledge: bool) 
     obs[:, term, :] = 0.0
     obs[:, term, z_none] = 1.0
     obs[n_ask + n_conf :, :, z_none] = 1.0
+    # 1 - 0.8 is 0.19999999999999996 in binary; rounding keeps files and printouts readable
+    # (each row still sums to one within 1e-11).
+    obs = np.round(obs, 12)
 
     rewards = np.zeros((n_a, n_s))
     rewards[:n_ask] = params.reward_wh
