@@ -78,8 +78,8 @@ _KEYWORDS = frozenset({"template"})
 
 
 def normalize_word(word: str) -> str:
-    """Return ``word`` as the parser sees it: NFKC-normalised and lower-cased."""
-    return unicodedata.normalize("NFKC", word).lower()
+    """Return ``word`` as the parser's tokenizer leaves it: NFKC-normalised and case-folded."""
+    return unicodedata.normalize("NFKC", word).casefold()
 
 
 def format_word(word: str) -> str:
@@ -491,7 +491,8 @@ def parse_lexicon(text: str, path: str | None = None) -> LexiconFile:
 def read_lexicon(path: str | Path) -> LexiconFile:
     """Read and parse the lexicon file at ``path`` (see :func:`parse_lexicon`)."""
     p = Path(path)
-    return parse_lexicon(p.read_text(encoding="utf-8"), path=str(p))
+    with open(p, encoding="utf-8", newline="") as handle:  # keep CRLF so the writer can keep it
+        return parse_lexicon(handle.read(), path=str(p))
 
 
 def parse_types(text: str, path: str | None = None) -> TypeHierarchy:

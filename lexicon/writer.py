@@ -1,0 +1,266 @@
+"""The lexicon writer: add lexemes and entries to a lexicon file, keeping its comments and order.
+
+Changes are text-level: the new line goes after the last lexeme of the same
+type (or the last entry of the same category), every other line — comments,
+blank lines, layout — stays byte for byte. The new file is checked to load
+(syntax and types, together with the other files of its directory) before it
+replaces the old one with :func:`grammars.atomic_write`, under
+:func:`grammars.file_lock`, so a crash leaves the old file or the new one.
+
+A name is data, never code: words are tokenised as the parser tokenises
+utterances and written bare only when they are plain words, else quoted, so no
+word can add a statement; constant names must be ASP identifiers and types must
+be declared in ``types.txt``. Anything else is refused with
+:class:`~lexicon.errors.LexiconWriteError`.
+
+>>> import tempfile, pathlib
+>>> d = pathlib.Path(tempfile.mkdtemp())
+>>> _ = (d / "types.txt").write_text("pe < e\\n")
+>>> _ = (d / "people.ccg").write_text("template np(pe) :- NP : (lambda $0:pe $0)\\nalice :: alice:pe\\n")
+>>> add_lexeme(d, "Nate", "nate", "pe")
+True
+>>> print((d / "people.ccg").read_text(), end="")
+template np(pe) :- NP : (lambda $0:pe $0)
+alice :: alice:pe
+nate :: nate:pe
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import unicodedata
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from ccgparse.category import Category, parse_category
+from ccgparse.errors import CCGParseError
+from ccgparse.tokenizer import tokenize
+from ccgparse.logic import AtomicType, Constant, Term, TypeHierarchy, parse_term
+from grammars import atomic_write, file_lock
+from lexicon.errors import LexiconError, LexiconWriteError
+from lexicon.format import Entry, Lexeme, LexiconFile, compile_entries, parse_lexicon, read_lexicon, read_types
+
+__all__ = [
+    "MAX_WORDS",
+    "MAX_WORD_LENGTH",
+    "Insertion",
+    "add_entry",
+    "add_lexeme",
+    "plan_lexeme",
+]
+
+#: Longest phrase (in words) and longest word the writer accepts.
+MAX_WORDS = 8
+MAX_WORD_LENGTH = 64
+
+_ASP_IDENT = re.compile(r"[a-z][a-z0-9_]{0,63}")
+_TYPES_FILE = "types.txt"
+_SUFFIX = ".ccg"
+
+
+@dataclass(frozen=True, slots=True)
+class Insertion:
+    """A planned change: ``statement`` written as ``text`` after line ``after`` (0 = at the top) of ``path``."""
+
+    path: Path
+    statement: Lexeme | Entry
+    text: str
+    after: int
+
+
+def _tokens(words: str | Sequence[str]) -> tuple[str, ...]:
+    raw = words if isinstance(words, str) else " ".join(words)
+    if not isinstance(raw, str):
+        raise LexiconWriteError(f"expected words as a string, found {type(raw).__name__}")
+    bad = [c for c in raw if unicodedata.category(c) in ("Cc", "Cf", "Zl", "Zp") and c != " "]
+    if bad:
+        raise LexiconWriteError(f"refusing words with control characters or line breaks: {raw!r}")
+    tokens = tuple(tokenize(raw))
+    if not tokens:
+        raise LexiconWriteError(f"refusing words without any word in them: {raw!r}")
+    if len(tokens) > MAX_WORDS:
+        raise LexiconWriteError(f"refusing a phrase of {len(tokens)} words (at most {MAX_WORDS}): {raw!r}")
+    long = [t for t in tokens if len(t) > MAX_WORD_LENGTH]
+    if long:
+        raise LexiconWriteError(f"refusing a word longer than {MAX_WORD_LENGTH} characters: {long[0][:20]!r}...")
+    return tokens
+
+
+def _target(path: str | os.PathLike[str]) -> tuple[Path, Path]:
+    """(directory, types file) of a lexicon file or directory."""
+    p = Path(path)
+    directory = p if p.is_dir() else p.parent
+    return directory, directory / _TYPES_FILE
+
+
+def _files(directory: Path) -> list[Path]:
+    return sorted(q for q in directory.iterdir() if q.is_file() and q.name.endswith(_SUFFIX))
+
+
+def _load_all(directory: Path, target: Path | None) -> tuple[TypeHierarchy, dict[Path, LexiconFile]]:
+    types_path = directory / _TYPES_FILE
+    if not types_path.is_file():
+        raise LexiconWriteError(f"{types_path}: no types file beside the lexicon")
+    hierarchy = read_types(types_path)
+    paths = _files(directory)
+    if target is not None and target not in paths:
+        paths.append(target)
+    parsed = {q: read_lexicon(q) if q.exists() else parse_lexicon("", path=str(q)) for q in paths}
+    return hierarchy, parsed
+
+
+def _choose_file(path: Path, parsed: dict[Path, LexiconFile], fits: object) -> Path:
+    if not path.is_dir():
+        return path
+    candidates = [q for q, f in parsed.items() if any(fits(s) for s in f.statements)]  # type: ignore[operator]
+    if candidates:
+        return candidates[-1]
+    with_lexemes = [q for q, f in parsed.items() if f.lexemes]
+    if with_lexemes:
+        return with_lexemes[-1]
+    return next(iter(parsed), path / "lexicon.ccg")
+
+
+def _insert(text: str, after: int, line: str) -> str:
+    newline = "\r\n" if "\r\n" in text else "\n"
+    lines = text.splitlines(keepends=True)
+    if lines and not lines[-1].endswith(("\n", "\r")):
+        lines[-1] += newline
+    lines.insert(after, line + newline)
+    return "".join(lines)
+
+
+def _commit(directory: Path, target: Path, new_text: str, parsed: dict[Path, LexiconFile], hierarchy: TypeHierarchy) -> None:
+    try:
+        new_file = parse_lexicon(new_text, path=str(target))
+        files = [new_file if q == target else f for q, f in parsed.items()]
+        compile_entries(files, hierarchy)
+    except LexiconError as exc:
+        raise LexiconWriteError(f"refusing a change after which the lexicon would not load: {exc}") from exc
+    atomic_write(target, new_text)
+
+
+def plan_lexeme(
+    path: str | os.PathLike[str], words: str | Sequence[str], constant_name: str, type_name: str, *, weight: float = 0.0
+) -> Insertion | None:
+    """Work out where :func:`add_lexeme` would put the lexeme, without writing (``None``: already there)."""
+    directory, _ = _target(path)
+    hierarchy, parsed = _load_all(directory, None if Path(path).is_dir() else Path(path))
+    return _plan_lexeme(Path(path), words, constant_name, type_name, weight, hierarchy, parsed)
+
+
+def _plan_lexeme(
+    path: Path,
+    words: str | Sequence[str],
+    constant_name: str,
+    type_name: str,
+    weight: float,
+    hierarchy: TypeHierarchy,
+    parsed: dict[Path, LexiconFile],
+) -> Insertion | None:
+    tokens = _tokens(words)
+    if not isinstance(constant_name, str) or not _ASP_IDENT.fullmatch(constant_name):
+        raise LexiconWriteError(
+            f"refusing constant name {constant_name!r}: expected an ASP identifier "
+            "(a lower-case letter, then lower-case letters, digits or _; at most 64)"
+        )
+    declared = [n for n in hierarchy.declared() if n not in ("e", "t")]
+    if not isinstance(type_name, str) or type_name not in declared:
+        raise LexiconWriteError(f"refusing type {type_name!r}: expected one of the types file's types ({', '.join(declared)})")
+    if not isinstance(weight, (int, float)) or weight != weight or weight in (float("inf"), float("-inf")):
+        raise LexiconWriteError(f"refusing weight {weight!r}: expected a finite number")
+    ty = AtomicType(type_name)
+    lexeme = Lexeme(tokens, (Constant(constant_name, ty),), float(weight))
+    for f in parsed.values():
+        for lx in f.lexemes:
+            if lx.words == lexeme.words and lx.constants == lexeme.constants:
+                return None
+
+    def same_type(s: object) -> bool:
+        return isinstance(s, Lexeme) and s.types == (ty,)
+
+    target = _choose_file(path, parsed, same_type)
+    file = parsed.get(target) or parse_lexicon("", path=str(target))
+    same = [s.line for s in file.lexemes if same_type(s)]
+    related = [s.line for s in file.lexemes if len(s.types) == 1 and hierarchy.is_subtype(s.types[0], ty)]
+    any_lexeme = [s.line for s in file.lexemes]
+    after = (same or related or any_lexeme or [len(file.source.splitlines())])[-1]
+    return Insertion(target, lexeme, str(lexeme), after)
+
+
+def add_lexeme(
+    path: str | os.PathLike[str], words: str | Sequence[str], constant_name: str, type_name: str, *, weight: float = 0.0
+) -> bool:
+    """Add the lexeme ``words :: constant_name:type_name`` to a lexicon file or directory.
+
+    Args:
+        path: a lexicon file, or a lexicon directory (the new line goes to the file
+            that already has lexemes of that type).
+        words: what people say, e.g. ``"Nate"`` or ``"conference room"``; tokenised like an
+            utterance (lower-cased, punctuation split off), so the entry matches what the
+            parser will see.
+        constant_name: the KB's ASP identifier, e.g. ``nate``.
+        type_name: a declared type such as ``pe`` or ``it``.
+        weight: the lexeme's weight (added to every entry it yields).
+
+    Returns:
+        ``True`` if the file changed, ``False`` if the same lexeme was already there.
+
+    Raises:
+        LexiconWriteError: for unsafe or invalid words, names or types, or a change
+            after which the lexicon would not load; nothing is written then.
+    """
+    directory, _ = _target(path)
+    with file_lock(directory / ".lock"):
+        hierarchy, parsed = _load_all(directory, None if Path(path).is_dir() else Path(path))
+        plan = _plan_lexeme(Path(path), words, constant_name, type_name, weight, hierarchy, parsed)
+        if plan is None:
+            return False
+        old = parsed[plan.path].source if plan.path in parsed else ""
+        _commit(directory, plan.path, _insert(old, plan.after, plan.text), parsed, hierarchy)
+        return True
+
+
+def add_entry(
+    path: str | os.PathLike[str],
+    words: str | Sequence[str],
+    category: Category | str,
+    semantics: Term | str,
+    *,
+    weight: float = 0.0,
+) -> bool:
+    """Add a plain entry ``words :- category : semantics`` after the last entry of the same category.
+
+    Returns ``True`` if the file changed, ``False`` if the entry was already there.
+
+    Raises:
+        LexiconWriteError: for unsafe words, a category or meaning that does not parse, or
+            a meaning that does not type-check; nothing is written then.
+    """
+    tokens = _tokens(words)
+    try:
+        cat = parse_category(category) if isinstance(category, str) else category
+        sem = parse_term(semantics) if isinstance(semantics, str) else semantics
+    except CCGParseError as exc:
+        raise LexiconWriteError(f"refusing an entry that does not parse: {exc.message}") from exc
+    if not isinstance(weight, (int, float)) or weight != weight or weight in (float("inf"), float("-inf")):
+        raise LexiconWriteError(f"refusing weight {weight!r}: expected a finite number")
+    entry = Entry(tokens, cat, sem, float(weight))
+    directory, _ = _target(path)
+    with file_lock(directory / ".lock"):
+        hierarchy, parsed = _load_all(directory, None if Path(path).is_dir() else Path(path))
+        for f in parsed.values():
+            for e in f.entries:
+                if e.words == entry.words and e.category == entry.category and e.semantics == entry.semantics:
+                    return False
+
+        def same_category(s: object) -> bool:
+            return isinstance(s, Entry) and s.category == cat
+
+        target = _choose_file(Path(path), parsed, same_category)
+        file = parsed.get(target) or parse_lexicon("", path=str(target))
+        lines = [s.line for s in file.entries if same_category(s)] or [len(file.source.splitlines())]
+        _commit(directory, target, _insert(file.source, lines[-1], str(entry)), parsed, hierarchy)
+        return True
