@@ -1,0 +1,153 @@
+"""The two value bounds the solver refines (private to :mod:`dialog.solver`).
+
+``LowerBound`` is a growing set of alpha vectors (each the value of a policy tree, so every maximum
+over them is an achievable value). ``UpperBound`` is the sawtooth interpolation: corner values from
+the fast informed bound plus belief points whose values came from Bellman backups of the bound
+itself. Both work on unnormalised beliefs over the solver's kept states.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__: list[str] = []
+
+# Work arrays of the sawtooth are split so that no temporary exceeds this many floats.
+_CHUNK = 2_000_000
+
+
+class LowerBound:
+    """Alpha vectors with their actions; kept free of pointwise-dominated vectors."""
+
+    def __init__(self, vectors: np.ndarray, actions: np.ndarray, capacity: int = 256) -> None:
+        n = vectors.shape[1]
+        self._buf = np.empty((max(capacity, vectors.shape[0]), n))
+        self._act = np.empty(self._buf.shape[0], dtype=np.intp)
+        self.size = 0
+        for v, a in zip(vectors, actions):
+            self.add(v, int(a))
+
+    @property
+    def vectors(self) -> np.ndarray:
+        return self._buf[: self.size]
+
+    @property
+    def actions(self) -> np.ndarray:
+        return self._act[: self.size]
+
+    def values(self, beliefs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """For beliefs ``(L, n)``: (max value, index of the best vector) per row."""
+        scores = beliefs @ self.vectors.T
+        best = np.argmax(scores, axis=1)
+        return scores[np.arange(scores.shape[0]), best], best
+
+    def value(self, b: np.ndarray) -> float:
+        return float(np.max(self.vectors @ b))
+
+    def add(self, vector: np.ndarray, action: int, tol: float = 1e-12) -> bool:
+        """Add ``vector`` unless an existing one dominates it; drop those it dominates."""
+        cur = self.vectors
+        if self.size and np.any(np.all(cur >= vector - tol, axis=1)):
+            return False
+        if self.size:
+            dominated = np.all(cur <= vector + tol, axis=1)
+            if dominated.any():
+                keep = ~dominated
+                k = int(keep.sum())
+                self._buf[:k] = cur[keep]
+                self._act[:k] = self._act[: self.size][keep]
+                self.size = k
+        if self.size == self._buf.shape[0]:
+            self._buf = np.concatenate([self._buf, np.empty_like(self._buf)])
+            self._act = np.concatenate([self._act, np.empty_like(self._act)])
+        self._buf[self.size] = vector
+        self._act[self.size] = action
+        self.size += 1
+        return True
+
+    def prune(self, beliefs: np.ndarray) -> None:
+        """Keep only vectors that are best at some of ``beliefs`` (the bound there is unchanged)."""
+        if self.size <= 1 or beliefs.shape[0] == 0:
+            return
+        used = np.zeros(self.size, dtype=bool)
+        for start in range(0, beliefs.shape[0], 1024):
+            _, best = self.values(beliefs[start : start + 1024])
+            used[best] = True
+        k = int(used.sum())
+        self._buf[:k] = self.vectors[used]
+        self._act[:k] = self.actions[used]
+        self.size = k
+
+
+class UpperBound:
+    """Sawtooth upper bound: ``c.b + min(0, min_i delta_i * min_{s in supp p_i} b_s / p_i,s)``.
+
+    ``c`` holds the corner values, ``p_i`` normalised belief points and ``delta_i = v_i - c.p_i``.
+    The formula is homogeneous of degree one, as the true value is on the kept states.
+    """
+
+    def __init__(self, corners: np.ndarray, capacity: int = 256) -> None:
+        self.c = np.asarray(corners, dtype=np.float64)
+        n = self.c.size
+        self._inv = np.empty((capacity, n))
+        self._add = np.empty((capacity, n))
+        self._pts = np.empty((capacity, n))
+        self._delta = np.empty(capacity)
+        self.size = 0
+
+    @property
+    def points(self) -> np.ndarray:
+        return self._pts[: self.size]
+
+    def values(self, beliefs: np.ndarray) -> np.ndarray:
+        """The bound at each row of ``beliefs`` ``(L, n)`` (unnormalised rows allowed)."""
+        base = beliefs @ self.c
+        if self.size == 0 or beliefs.shape[0] == 0:
+            return base
+        n = self.c.size
+        inv, add, delta = self._inv[: self.size], self._add[: self.size], self._delta[: self.size]
+        corr = np.zeros(beliefs.shape[0])
+        step = max(1, _CHUNK // max(1, self.size * n))
+        for start in range(0, beliefs.shape[0], step):
+            block = beliefs[start : start + step]
+            ratio = (block[:, None, :] * inv[None] + add[None]).min(axis=2)
+            corr[start : start + step] = np.minimum(0.0, (ratio * delta[None]).min(axis=1))
+        return base + corr
+
+    def value(self, b: np.ndarray) -> float:
+        return float(self.values(b[None])[0])
+
+    def add(self, b: np.ndarray, v: float) -> bool:
+        """Add the point ``(b, v)`` (``b`` normalised) if it lowers the bound at ``b``.
+
+        Points made redundant by the new one are dropped: if the new point's sawtooth term at
+        ``p_j`` is already below ``v_j``, it is below point j's term at every belief.
+        """
+        delta = v - float(b @ self.c)
+        if delta >= 0.0:
+            return False
+        if self.size and self.value(b) <= v + 1e-12:
+            return False
+        support = b > 0
+        inv = np.where(support, 1.0 / np.where(support, b, 1.0), 0.0)
+        add = np.where(support, 0.0, np.inf)
+        if self.size:
+            pts = self.points
+            ratio = (pts * inv[None] + add[None]).min(axis=1)
+            implied = pts @ self.c + delta * ratio
+            redundant = implied <= (self._delta[: self.size] + pts @ self.c) + 1e-12
+            if redundant.any():
+                keep = ~redundant
+                k = int(keep.sum())
+                for arr in (self._inv, self._add, self._pts, self._delta):
+                    arr[:k] = arr[: self.size][keep]
+                self.size = k
+        if self.size == self._pts.shape[0]:
+            self._inv = np.concatenate([self._inv, np.empty_like(self._inv)])
+            self._add = np.concatenate([self._add, np.empty_like(self._add)])
+            self._pts = np.concatenate([self._pts, np.empty_like(self._pts)])
+            self._delta = np.concatenate([self._delta, np.empty_like(self._delta)])
+        i = self.size
+        self._inv[i], self._add[i], self._pts[i], self._delta[i] = inv, add, b, delta
+        self.size += 1
+        return True

@@ -1,0 +1,193 @@
+"""Exact value symmetries of a POMDP: interchangeable values of a state factor (private).
+
+A :class:`PermutationSymmetry` says that states, actions and observations carry values of some
+*slots* (for the dialog models: the item and the recipient) and that renaming the values of a slot
+(the same renaming in states, actions and observations) maps the POMDP onto itself. Then the optimal
+value is invariant: ``V*(sigma b) = V*(b)``. The solver uses it to store both bounds in a canonical
+frame (the values of each slot sorted by their marginal probability), so one upper-bound point or one
+alpha vector serves every belief of its orbit. Any permutation of the group gives valid bounds, so
+the canonical frame only has to be a cheap good guess, not a true canonical form.
+
+:func:`PermutationSymmetry.verify` checks invariance under a generating set of transpositions, so a
+wrong description is rejected instead of giving wrong bounds.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+
+from dialog.pomdp import POMDP
+
+__all__ = ["PermutationSymmetry", "SymmetryError"]
+
+
+class SymmetryError(ValueError):
+    """A symmetry description that does not fit the POMDP or is not an exact symmetry."""
+
+
+class _Keys:
+    """Integer codes of (fixed class, slot values) for one kind of element (states, actions, obs)."""
+
+    def __init__(self, fixed: np.ndarray, values: tuple[np.ndarray, ...], sizes: tuple[int, ...]) -> None:
+        self.fixed = np.asarray(fixed, dtype=np.int64)
+        self.values = tuple(np.asarray(v, dtype=np.int64) for v in values)
+        self.strides = []
+        stride = 1
+        for size in sizes:
+            self.strides.append(stride)
+            stride *= size + 1
+        self.base = self.fixed * stride
+        self.codes = self.encode(self.values)
+        order = np.argsort(self.codes, kind="stable")
+        self.sorted_codes = self.codes[order]
+        self.order = order
+        if np.any(np.diff(self.sorted_codes) == 0):
+            raise SymmetryError("two elements have the same fixed class and slot values")
+
+    def encode(self, values: tuple[np.ndarray, ...]) -> np.ndarray:
+        code = self.base.copy() if values[0].ndim == 1 else np.broadcast_to(self.base, values[0].shape).copy()
+        for v, stride in zip(values, self.strides):
+            code = code + (v + 1) * stride
+        return code
+
+    def lookup(self, codes: np.ndarray) -> np.ndarray:
+        """Indices of the elements with ``codes``; ``-1`` where there is none."""
+        pos = np.clip(np.searchsorted(self.sorted_codes, codes), 0, self.sorted_codes.size - 1)
+        found = self.sorted_codes[pos] == codes
+        return np.where(found, self.order[pos], -1)
+
+    def permuted(self, perms: tuple[np.ndarray, ...]) -> np.ndarray:
+        """The index each element goes to when slot k's values are renamed by ``perms[k]``."""
+        new = tuple(np.where(v >= 0, p[np.maximum(v, 0)], -1) for v, p in zip(self.values, perms))
+        return self.lookup(self.encode(new))
+
+
+@dataclass(frozen=True, eq=False, slots=True)
+class PermutationSymmetry:
+    """Slots whose values may be renamed without changing the POMDP.
+
+    Attributes:
+        n_values: number of interchangeable values of each slot.
+        state_fixed, action_fixed, obs_fixed: an int class per state / action / observation that no
+            renaming changes (e.g. the kind of action, the task); elements with different classes are
+            never mapped onto each other.
+        state_values, action_values, obs_values: per slot, an int array with each element's value
+            index in ``0 .. n_values[k]-1``, or ``-1`` when the element has no value of that slot.
+    """
+
+    n_values: tuple[int, ...]
+    state_fixed: np.ndarray
+    state_values: tuple[np.ndarray, ...]
+    action_fixed: np.ndarray
+    action_values: tuple[np.ndarray, ...]
+    obs_fixed: np.ndarray
+    obs_values: tuple[np.ndarray, ...]
+
+    def keys(self) -> tuple[_Keys, _Keys, _Keys]:
+        return (
+            _Keys(self.state_fixed, self.state_values, self.n_values),
+            _Keys(self.action_fixed, self.action_values, self.n_values),
+            _Keys(self.obs_fixed, self.obs_values, self.n_values),
+        )
+
+    def verify(self, pomdp: POMDP, atol: float = 1e-9) -> None:
+        """Check that every transposition ``(0 j)`` of every slot maps ``pomdp`` onto itself.
+
+        Transpositions ``(0 j)`` generate all permutations of a slot, so this proves invariance
+        under the whole group.
+
+        Raises:
+            SymmetryError: naming the first slot, value and part (T, O or R) that breaks it.
+        """
+        n_s, n_a, n_z = pomdp.n_states, pomdp.n_actions, pomdp.n_observations
+        for name, arrays, n in (("state", self.state_values, n_s), ("action", self.action_values, n_a),
+                                ("observation", self.obs_values, n_z)):
+            if len(arrays) != len(self.n_values) or any(v.shape != (n,) for v in arrays):
+                raise SymmetryError(f"{name} slot values do not fit the model's {n} {name}s")
+            for v, size in zip(arrays, self.n_values):
+                if v.max(initial=-1) >= size or v.min(initial=-1) < -1:
+                    raise SymmetryError(f"a {name} value index is out of range")
+        skeys, akeys, zkeys = self.keys()
+        stack = sp.csr_array(sp.vstack([sp.csr_array(t) for t in pomdp.transitions], format="csr"))
+        obs, rew = pomdp.observation_probs, pomdp.rewards
+        for k, size in enumerate(self.n_values):
+            for j in range(1, size):
+                perms = tuple(np.arange(s) for s in self.n_values)
+                swap = perms[k].copy()
+                swap[0], swap[j] = j, 0
+                perms = perms[:k] + (swap,) + perms[k + 1:]
+                sigma, pi, rho = skeys.permuted(perms), akeys.permuted(perms), zkeys.permuted(perms)
+                where = f"slot {k}, values 0 and {j}"
+                for part, p in (("state", sigma), ("action", pi), ("observation", rho)):
+                    if (p < 0).any():
+                        raise SymmetryError(f"{where}: some {part} has no image")
+                if np.max(np.abs(rew[pi][:, sigma] - rew)) > atol:
+                    raise SymmetryError(f"{where}: rewards R are not invariant")
+                if np.max(np.abs(obs[pi][:, sigma][:, :, rho] - obs)) > atol:
+                    raise SymmetryError(f"{where}: observation probabilities O are not invariant")
+                rows = (pi[:, None] * n_s + sigma[None, :]).ravel()
+                moved = stack[rows][:, sigma]
+                diff = moved - stack
+                if diff.nnz and np.max(np.abs(diff.data)) > atol:
+                    raise SymmetryError(f"{where}: transitions T are not invariant")
+
+
+class Canonicalizer:
+    """Maps beliefs over the solver's kept states to the canonical frame (slot values by marginal)."""
+
+    def __init__(self, sym: PermutationSymmetry, keep: np.ndarray) -> None:
+        skeys, akeys, _ = sym.keys()
+        self.sym = sym
+        self.n_values = sym.n_values
+        full_index = np.full(sym.state_fixed.size, -1, dtype=np.int64)
+        full_index[keep] = np.arange(keep.size)
+        self.keep = keep
+        self.values = tuple(v[keep] for v in sym.state_values)
+        self.base = skeys.base[keep]
+        self.strides = skeys.strides
+        self.skeys = skeys
+        self.akeys = akeys
+        self.full_index = full_index
+        # indicator matrices (n, n_values[k]) for slot marginals
+        self.ind = []
+        for v, size in zip(self.values, self.n_values):
+            m = np.zeros((keep.size, size))
+            rows = np.flatnonzero(v >= 0)
+            m[rows, v[rows]] = 1.0
+            self.ind.append(m)
+
+    def frames(self, x: np.ndarray) -> tuple[np.ndarray, list[np.ndarray]]:
+        """For rows ``x`` ``(L, n)``: ``target`` ``(L, n)`` (kept index each state goes to) and, per
+        slot, ``order`` ``(L, n_values)`` (the real value at each canonical position)."""
+        n_rows = x.shape[0]
+        code = np.broadcast_to(self.base, (n_rows, self.base.size)).copy()
+        orders = []
+        for v, ind, stride in zip(self.values, self.ind, self.strides):
+            marg = x @ ind
+            order = np.argsort(-marg, axis=1, kind="stable")
+            rank = np.empty_like(order)
+            np.put_along_axis(rank, order, np.arange(order.shape[1])[None, :].repeat(n_rows, 0), axis=1)
+            new = np.where(v[None, :] >= 0, np.take_along_axis(rank, np.maximum(v, 0)[None, :].repeat(n_rows, 0), 1), -1)
+            code += (new + 1) * stride
+            orders.append(order)
+        full = self.skeys.lookup(code)
+        target = self.full_index[full]
+        return target, orders
+
+    def canon(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]]:
+        """Rows of ``x`` moved to their canonical frames, with the frames."""
+        target, orders = self.frames(x)
+        out = np.zeros_like(x)
+        np.put_along_axis(out, target, x, axis=1)
+        return out, target, orders
+
+    def real_action(self, action: int, orders: list[np.ndarray]) -> int:
+        """The real action of canonical ``action`` in a frame given by one row's ``orders``."""
+        vals = tuple(
+            np.array([o[v] if v >= 0 else -1]) for v, o in zip((av[action] for av in self.akeys.values), orders)
+        )
+        code = self.akeys.base[action] + sum((v + 1) * s for v, s in zip(vals, self.akeys.strides))
+        return int(self.akeys.lookup(np.asarray(code))[0])

@@ -1,0 +1,550 @@
+"""A point-based POMDP solver in the HSVI2 / SARSOP family, anytime, with lower and upper bounds.
+
+The lower bound is a set of alpha vectors (each the exact value of a policy tree), started from the
+blind policies (always the same action). The upper bound is the sawtooth interpolation over belief
+points, started from the fast informed bound at the corners. Trials walk forward from the initial
+belief: the action is the one best for the upper bound, the observation the one whose successor has
+the largest weighted excess gap (gap above ``eps / gamma^depth``); every belief on the path is backed
+up on the way down and again on the way back. Vectors dominated pointwise, or best at none of the
+beliefs seen, are pruned; upper-bound points made redundant by a newer one are dropped. The search
+stops when the gap at the initial belief falls below ``precision``, at ``time_limit``, or after
+``max_iterations`` trials. Both bounds stay valid at every moment, so an early stop is safe.
+
+Absorbing zero-reward (terminal) states are taken out of the working state space; see
+``dialog._solver_model``.
+
+Example:
+    >>> from dialog.solver import solve
+    >>> result = solve(pomdp, time_limit=5.0)           # doctest: +SKIP
+    >>> result.lower <= result.upper                     # doctest: +SKIP
+    True
+"""
+
+from __future__ import annotations
+
+import heapq
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, TextIO
+
+import numpy as np
+
+from dialog._solver_bounds import LowerBound, UpperBound
+from dialog._solver_symmetry import Canonicalizer, PermutationSymmetry, SymmetryError
+from dialog._solver_model import MASS_EPS, SolverModel, blind_lower_bound, fast_informed_bound, mdp_values
+from dialog.policy import AlphaVectorPolicy
+from dialog.pomdp import POMDP
+
+if TYPE_CHECKING:
+    from dialog.model import DialogModel
+
+__all__ = [
+    "PermutationSymmetry",
+    "SolveProgress",
+    "SolveResult",
+    "SolverError",
+    "SymmetryError",
+    "dialog_symmetry",
+    "extend_policy",
+    "solve",
+    "stderr_progress",
+]
+
+
+class SolverError(ValueError):
+    """A POMDP or warm start the solver cannot work with (e.g. discount 1, wrong shape)."""
+
+
+@dataclass(frozen=True, slots=True)
+class SolveProgress:
+    """A snapshot of a running solve: bounds at the initial belief and sizes."""
+
+    seconds: float
+    iterations: int
+    lower: float
+    upper: float
+    n_vectors: int
+    n_points: int
+
+    @property
+    def gap(self) -> float:
+        return self.upper - self.lower
+
+
+@dataclass(frozen=True, slots=True)
+class SolveResult:
+    """What :func:`solve` returns.
+
+    Attributes:
+        policy: the lower-bound alpha vectors over all states of the POMDP.
+        lower, upper: bounds on the optimal value at the initial belief (``lower`` is achieved by
+            ``policy``).
+        gap: ``upper - lower``.
+        n_vectors: number of alpha vectors in ``policy``.
+        seconds: wall-clock time spent.
+        iterations: number of search trials.
+        converged: whether ``gap <= precision``.
+        n_points: number of upper-bound belief points.
+        history: progress snapshots, first to last (for plots and monotonicity checks).
+    """
+
+    policy: AlphaVectorPolicy
+    lower: float
+    upper: float
+    gap: float
+    n_vectors: int
+    seconds: float
+    iterations: int
+    converged: bool
+    n_points: int = 0
+    history: tuple[SolveProgress, ...] = ()
+
+
+def stderr_progress(stream: TextIO | None = None, every: float = 0.5) -> Callable[[SolveProgress], None]:
+    """A progress callback that rewrites one status line on ``stream`` (default ``sys.stderr``)."""
+    out = stream if stream is not None else sys.stderr
+    last = [-1e9]
+
+    def report(p: SolveProgress) -> None:
+        if p.seconds - last[0] < every:
+            return
+        last[0] = p.seconds
+        out.write(
+            f"\rsolve {p.seconds:6.1f}s  trials {p.iterations:6d}  lower {p.lower:10.4f}  "
+            f"upper {p.upper:10.4f}  gap {p.gap:9.4f}  vectors {p.n_vectors:5d}  points {p.n_points:5d}"
+        )
+        out.flush()
+
+    return report
+
+
+def extend_policy(
+    policy: AlphaVectorPolicy,
+    state_map: np.ndarray | list[int],
+    n_states: int,
+    action_map: np.ndarray | list[int] | None = None,
+    n_actions: int | None = None,
+    fill: float | None = None,
+) -> AlphaVectorPolicy:
+    """Carry a policy over to a grown model, for use as ``solve(..., warm_start=...)``.
+
+    Args:
+        policy: the old policy.
+        state_map: for each old state, its index in the new model (``-1``: gone).
+        n_states: number of states of the new model.
+        action_map: for each old action, its index in the new model (``-1``: gone); default identity.
+        n_actions: number of actions of the new model; default ``policy.n_actions``.
+        fill: value for new states; default each vector's minimum (a guess, not a bound).
+
+    Returns:
+        A policy on the new model. Its vectors are hints only: :func:`solve` re-evaluates them
+        exactly on the new model before trusting them as a lower bound.
+    """
+    state_map = np.asarray(state_map, dtype=np.intp)
+    if state_map.shape != (policy.n_states,):
+        raise SolverError(f"state_map has {state_map.size} entries, the policy has {policy.n_states} states")
+    n_actions = policy.n_actions if n_actions is None else int(n_actions)
+    amap = np.arange(policy.n_actions) if action_map is None else np.asarray(action_map, dtype=np.intp)
+    if amap.shape != (policy.n_actions,):
+        raise SolverError(f"action_map has {amap.size} entries, the policy has {policy.n_actions} actions")
+    new_actions = amap[policy.actions]
+    keep = new_actions >= 0
+    if not keep.any():
+        raise SolverError("no alpha vector survives the action map")
+    old = policy.vectors[keep]
+    base = old.min(axis=1, keepdims=True) if fill is None else np.full((old.shape[0], 1), float(fill))
+    vectors = np.repeat(base, n_states, axis=1)
+    ok = state_map >= 0
+    vectors[:, state_map[ok]] = old[:, ok]
+    return AlphaVectorPolicy(vectors, new_actions[keep], n_actions)
+
+
+class _Search:
+    """State of one solve: the model, both bounds, the optional symmetry frame and the belief store."""
+
+    def __init__(self, model: SolverModel, canon: Canonicalizer | None) -> None:
+        self.m = model
+        self.canon = canon
+        self.lower: LowerBound
+        self.upper: UpperBound
+
+    def frame(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+        """Rows ``x`` in the canonical frame (unchanged without a symmetry) and their targets."""
+        if self.canon is None:
+            return x, None
+        xc, target, _ = self.canon.canon(x)
+        return xc, target
+
+    def backup(self, b: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Back up both bounds at ``b``.
+
+        Returns (upper Q per action, successors in the canonical frame, lower and upper values of
+        the successors), one row per (action, observation) pair of the model.
+        """
+        m, lower, upper = self.m, self.lower, self.upper
+        x = m.successors(b)
+        mass = x.sum(axis=1)
+        live = mass > MASS_EPS
+        lv = np.zeros(mass.size)
+        uv = np.zeros(mass.size)
+        best = np.zeros(mass.size, dtype=np.intp)
+        xc_all = np.zeros_like(x)
+        targets = None
+        if live.any():
+            xc, tgt = self.frame(x[live])
+            xc_all[live] = xc
+            if tgt is not None:
+                targets = np.zeros(x.shape, dtype=np.intp)
+                targets[live] = tgt
+            lv[live], best[live] = lower.values(xc)
+            uv[live] = np.maximum(upper.values(xc), lv[live])
+        rb = m.R @ b
+        n_a = m.n_actions
+        q_low = rb + m.gamma * np.bincount(m.pair_a, weights=lv, minlength=n_a)
+        q_up = rb + m.gamma * np.bincount(m.pair_a, weights=uv, minlength=n_a)
+        bc, tb = self.frame(b[None])
+        bc = bc[0]
+        a = int(np.argmax(q_low))
+        if q_low[a] > lower.value(bc) + 1e-10:
+            sl = m.slices[a]
+            ks = best[sl].copy()
+            dead = ~live[sl]
+            if dead.any():
+                _, ks[dead] = lower.values(m.pair_o[sl][dead])
+            succ = lower.vectors[ks]
+            if targets is not None:
+                rows = np.flatnonzero(~dead)
+                succ[rows] = np.take_along_axis(succ[rows], targets[sl][rows], axis=1)
+            g = (m.pair_o[sl] * succ).sum(axis=0)
+            alpha = m.R[a] + m.gamma * (m.T[a] @ g)
+            if tb is not None:
+                moved = np.empty_like(alpha)
+                moved[tb[0]] = alpha
+                alpha = moved
+            lower.add(alpha, a if tb is None else self._canonical_action(a, b))
+        upper.add(bc, float(np.max(q_up)))
+        return q_up, xc_all, lv, uv
+
+    def _canonical_action(self, a: int, b: np.ndarray) -> int:
+        """The action ``a`` (real frame of ``b``) as seen in the canonical frame of ``b``."""
+        assert self.canon is not None
+        _, orders = self.canon.frames(b[None])
+        ranks = []
+        for o in orders:
+            r = np.empty_like(o[0])
+            r[o[0]] = np.arange(o[0].size)
+            ranks.append(r)
+        return self.canon.real_action(a, ranks)
+
+    def unfold(self, deadline: float, max_beliefs: int = 20000, min_prob: float = 1e-6) -> tuple[np.ndarray, np.ndarray]:
+        """Real-frame alpha vectors for the beliefs the canonical policy reaches from the start.
+
+        Each is a canonical vector moved into the frame of a reached belief, so it is the value of a
+        renamed policy tree and a valid lower bound; the beliefs are visited most probable first.
+        """
+        m, lower = self.m, self.lower
+        assert self.canon is not None
+        out_v: list[np.ndarray] = []
+        out_a: list[int] = []
+        have: set[tuple[int, bytes]] = set()
+        seen: set[bytes] = set()
+        heap: list[tuple[float, int, np.ndarray]] = [(-1.0, 0, m.start)]
+        counter = 1
+        while heap and len(seen) < max_beliefs and time.perf_counter() < deadline:
+            neg, _, b = heapq.heappop(heap)
+            key = np.round(b, 12).tobytes()
+            if key in seen:
+                continue
+            seen.add(key)
+            bc, target, orders = self.canon.canon(b[None])
+            k = int(np.argmax(lower.vectors @ bc[0]))
+            a = self.canon.real_action(int(lower.actions[k]), [o[0] for o in orders])
+            vkey = (k, target[0].tobytes())
+            if vkey not in have:
+                have.add(vkey)
+                out_v.append(lower.vectors[k][target[0]])
+                out_a.append(a)
+            sl = m.slices[a]
+            if sl.stop == sl.start:
+                continue
+            x = (m.T[a].T @ b)[None, :] * m.pair_o[sl]
+            mass = x.sum(axis=1)
+            for p in np.flatnonzero(-neg * mass > min_prob):
+                heapq.heappush(heap, (neg * float(mass[p]), counter, x[p] / mass[p]))
+                counter += 1
+        return np.array(out_v), np.array(out_a, dtype=np.intp)
+
+
+def _warm_vectors(model: SolverModel, warm: AlphaVectorPolicy, leaf: np.ndarray, deadline: float,
+                  max_beliefs: int = 2000) -> tuple[np.ndarray, np.ndarray]:
+    """Re-evaluate a warm-start policy exactly on ``model``; return valid vectors and actions.
+
+    The warm vectors define a finite-state controller: node ``k`` takes the vector's action and
+    moves, on observation ``z``, to the vector best at the successor of a belief where ``k`` was best
+    (found by expanding the controller from the initial belief). Evaluating the controller for ``j``
+    steps with ``leaf`` (a blind-policy vector) after them is the value of a real policy, so every
+    iterate is a valid lower bound whatever the warm vectors were.
+    """
+    vec = np.ascontiguousarray(warm.vectors[:, model.keep])
+    acts = np.asarray(warm.actions, dtype=np.intp)
+    rep: dict[int, np.ndarray] = {}
+    frontier = [model.start]
+    seen = 0
+    while frontier and seen < max_beliefs:
+        b = frontier.pop(0)
+        seen += 1
+        k = int(np.argmax(vec @ b))
+        if k in rep:
+            continue
+        rep[k] = b
+        a = int(acts[k])
+        sl = model.slices[a]
+        bt = model.T[a].T @ b
+        for row in model.pair_o[sl]:
+            x = bt * row
+            mass = x.sum()
+            if mass > MASS_EPS:
+                frontier.append(x / mass)
+    nodes = np.array(sorted(rep), dtype=np.intp)
+    index = {int(k): i for i, k in enumerate(nodes)}
+    node_act = acts[nodes]
+    nxt: list[np.ndarray] = []
+    for k in nodes:
+        a = int(acts[k])
+        sl = model.slices[a]
+        bt = model.T[a].T @ rep[int(k)]
+        x = bt[None, :] * model.pair_o[sl]
+        dead = x.sum(axis=1) <= MASS_EPS
+        x[dead] = model.pair_o[sl][dead]
+        choice = np.argmax(x @ vec[nodes].T, axis=1) if x.shape[0] else np.zeros(0, dtype=np.intp)
+        nxt.append(choice.astype(np.intp))
+    values = np.repeat(leaf[None, :], nodes.size, axis=0)
+    groups = [(a, np.flatnonzero(node_act == a)) for a in np.unique(node_act)]
+    gamma = model.gamma
+    for _ in range(5000):
+        if time.perf_counter() >= deadline:
+            break
+        new = np.empty_like(values)
+        for a, members in groups:
+            sl = model.slices[int(a)]
+            po = model.pair_o[sl]
+            succ = np.stack([nxt[i] for i in members]) if po.shape[0] else np.zeros((members.size, 0), np.intp)
+            g = np.einsum("pn,kpn->kn", po, values[succ]) if po.shape[0] else np.zeros((members.size, model.n))
+            new[members] = model.R[int(a)][None, :] + gamma * (model.T[int(a)] @ g.T).T
+        change = float(np.max(np.abs(new - values)))
+        values = new
+        if change < 1e-9:
+            break
+    del index
+    return values, node_act
+
+
+def solve(
+    pomdp: POMDP,
+    *,
+    time_limit: float = 10.0,
+    precision: float = 1e-3,
+    warm_start: AlphaVectorPolicy | None = None,
+    max_iterations: int | None = None,
+    progress: Callable[[SolveProgress], None] | None = None,
+    seed: int = 0,
+    max_depth: int = 250,
+    gap_factor: float = 0.5,
+    symmetry: PermutationSymmetry | None = None,
+) -> SolveResult:
+    """Solve ``pomdp`` from its start belief; return the policy and the bounds reached.
+
+    Args:
+        pomdp: the model; its discount must be below 1.
+        time_limit: wall-clock seconds for the whole call (bounds are valid whenever it stops).
+        precision: stop once ``upper - lower`` at the start belief is at most this.
+        warm_start: a policy on the same states and actions (see :func:`extend_policy` for a grown
+            model); it is re-evaluated exactly, never trusted as is.
+        max_iterations: stop after this many search trials.
+        progress: called with a :class:`SolveProgress` after every trial.
+        seed: seeds the tie-breaking generator (the search is otherwise deterministic).
+        max_depth: deepest belief a trial may reach.
+        gap_factor: a trial aims to cut the gap at the start belief to this fraction of its current
+            value (never below ``precision``).
+        symmetry: interchangeable slot values (e.g. from :func:`dialog_symmetry`); checked exactly
+            against the model first. Both bounds are then kept in a canonical frame, and at the end
+            the canonical policy is unfolded into plain vectors for the beliefs it reaches (most
+            probable first, within the last 15% of ``time_limit``).
+
+    Returns:
+        A :class:`SolveResult`.
+
+    Raises:
+        SolverError: discount of 1, or a warm start that does not fit the model.
+        SymmetryError: ``symmetry`` is not an exact symmetry of ``pomdp``.
+    """
+    t0 = time.perf_counter()
+    deadline = t0 + float(time_limit)
+    if not pomdp.discount < 1.0:
+        raise SolverError(f"the solver needs a discount below 1, found {pomdp.discount}")
+    if warm_start is not None and (warm_start.n_states != pomdp.n_states or warm_start.n_actions != pomdp.n_actions):
+        raise SolverError(
+            f"warm start is for {warm_start.n_states} states and {warm_start.n_actions} actions, the model has "
+            f"{pomdp.n_states} and {pomdp.n_actions}; map it with extend_policy first"
+        )
+    rng = np.random.default_rng(seed)
+    model = SolverModel(pomdp)
+    if model.n == 0 or model.start_mass <= 0.0:
+        vectors = np.zeros((1, pomdp.n_states))
+        policy = AlphaVectorPolicy(vectors, np.zeros(1, dtype=np.intp), pomdp.n_actions)
+        return SolveResult(policy, 0.0, 0.0, 0.0, 1, time.perf_counter() - t0, 0, True)
+
+    canon = None
+    if symmetry is not None:
+        symmetry.verify(pomdp)
+        canon = Canonicalizer(symmetry, model.keep)
+    search_deadline = deadline if canon is None else t0 + 0.85 * (deadline - t0)
+    blind = blind_lower_bound(model)
+    search = _Search(model, canon)
+    b0 = search.frame(model.start[None])[0][0]
+    search.lower = LowerBound(blind, np.arange(model.n_actions))
+    if warm_start is not None:
+        leaf = blind[int(np.argmax(blind @ b0))]
+        budget = t0 + 0.3 * (deadline - t0)
+        wv, wa = _warm_vectors(model, warm_start, leaf, budget)
+        for v, a in zip(wv, wa):
+            search.lower.add(v, int(a))
+    q_mdp = mdp_values(model)
+    q_fib = fast_informed_bound(model, q_mdp, t0 + 0.2 * (deadline - t0))
+    search.upper = UpperBound(q_fib.max(axis=1))
+    lower, upper = search.lower, search.upper
+
+    scale = model.start_mass
+    history: list[SolveProgress] = []
+
+    def snapshot(it: int) -> SolveProgress:
+        lo, up = lower.value(b0), upper.value(b0)
+        snap = SolveProgress(time.perf_counter() - t0, it, scale * lo, scale * max(up, lo), lower.size, upper.size)
+        history.append(snap)
+        if progress is not None:
+            progress(snap)
+        return snap
+
+    gamma = model.gamma
+    iterations = 0
+    snap = snapshot(0)
+    while snap.gap > precision and time.perf_counter() < search_deadline:
+        if max_iterations is not None and iterations >= max_iterations:
+            break
+        eps = max(precision, gap_factor * snap.gap) / scale
+        path: list[np.ndarray] = []
+        b = b0
+        depth = 0
+        while time.perf_counter() < search_deadline:
+            q_up, x, lv, uv = search.backup(b)
+            path.append(b)
+            gap = upper.value(b) - lower.value(b)
+            if gap <= eps * gamma ** (-depth) or depth >= max_depth:
+                break
+            ties = np.flatnonzero(q_up >= q_up.max() - 1e-12)
+            a = int(ties[0] if ties.size == 1 else rng.choice(ties))
+            sl = model.slices[a]
+            mass = x[sl].sum(axis=1)
+            score = (uv[sl] - lv[sl]) - mass * eps * gamma ** (-(depth + 1))
+            score[mass <= MASS_EPS] = -np.inf
+            if score.size == 0 or not np.isfinite(score).any() or score.max() <= 0.0:
+                break
+            p = int(np.argmax(score))
+            b = x[sl][p] / mass[p]
+            depth += 1
+        for node in reversed(path[:-1]):
+            search.backup(node)
+        iterations += 1
+        snap = snapshot(iterations)
+
+    if canon is None:
+        vectors, actions = lower.vectors, lower.actions.copy()
+    else:
+        vectors, actions = search.unfold(max(deadline, time.perf_counter() + 0.05))
+    policy = AlphaVectorPolicy(model.to_full(vectors), actions, pomdp.n_actions)
+    final = history[-1]
+    low = policy.value(np.asarray(pomdp.start, dtype=np.float64))
+    return SolveResult(
+        policy=policy,
+        lower=low,
+        upper=max(final.upper, low),
+        gap=max(final.upper, low) - low,
+        n_vectors=int(vectors.shape[0]),
+        seconds=time.perf_counter() - t0,
+        iterations=iterations,
+        converged=max(final.upper, low) - low <= precision,
+        n_points=upper.size,
+        history=tuple(history),
+    )
+
+
+def dialog_symmetry(model: "DialogModel") -> PermutationSymmetry | None:
+    """The renaming symmetry of a dialog or knowledge model's items and recipients, if exact.
+
+    Known items are interchangeable (so are known recipients) when every combination is a state and
+    the parameters treat values alike; :data:`dialog.model.UNKNOWN` is never renamed. Returns
+    ``None`` when the model is not symmetric (e.g. the KB allows only some combinations).
+    """
+    from dialog.model import UNKNOWN
+
+    slots = [s for s in ("item", "recipient") if s in model.slot_values]
+    names = {s: [v for v in model.slot_values[s] if v != UNKNOWN] for s in slots}
+    index = {s: {v: i for i, v in enumerate(names[s])} for s in slots}
+    classes: dict[tuple[object, ...], int] = {}
+
+    def fixed(key: tuple[object, ...]) -> int:
+        return classes.setdefault(key, len(classes))
+
+    def value_of(slot: str, value: str | None) -> int:
+        return index[slot].get(value, -1) if value is not None else -1
+
+    n_s = model.pomdp.n_states
+    s_fixed = np.zeros(n_s, dtype=np.int64)
+    s_vals = [np.full(n_s, -1, dtype=np.int64) for _ in slots]
+    for s in range(n_s):
+        req = model.request_of(s)
+        if req is None:
+            s_fixed[s] = fixed(("terminal",))
+            continue
+        parts = {"item": req.item, "recipient": req.recipient}
+        s_fixed[s] = fixed(("state", req.task) + tuple(parts[k] == UNKNOWN for k in slots)
+                           + tuple(parts[k] is None for k in slots))
+        for k, slot in enumerate(slots):
+            s_vals[k][s] = value_of(slot, parts[slot])
+    n_a = model.pomdp.n_actions
+    a_fixed = np.zeros(n_a, dtype=np.int64)
+    a_vals = [np.full(n_a, -1, dtype=np.int64) for _ in slots]
+    for a, info in enumerate(model.action_info):
+        if info.kind == "report":
+            req = info.request
+            parts = {"item": req.item, "recipient": req.recipient}
+            a_fixed[a] = fixed(("report", req.task) + tuple(parts[k] == UNKNOWN for k in slots)
+                               + tuple(parts[k] is None for k in slots))
+            for k, slot in enumerate(slots):
+                a_vals[k][a] = value_of(slot, parts[slot])
+        else:
+            symmetric = info.slot in slots and info.value not in (None, UNKNOWN)
+            a_fixed[a] = fixed((info.kind, info.slot, None if symmetric else info.value))
+            if symmetric:
+                a_vals[slots.index(info.slot)][a] = value_of(info.slot, info.value)
+    n_z = model.pomdp.n_observations
+    z_fixed = np.zeros(n_z, dtype=np.int64)
+    z_vals = [np.full(n_z, -1, dtype=np.int64) for _ in slots]
+    for z, obs in enumerate(model.observation_info):
+        symmetric = obs.slot in slots and obs.value not in (None, UNKNOWN)
+        z_fixed[z] = fixed(("obs", obs.kind, obs.slot, None if symmetric else obs.value))
+        if symmetric:
+            z_vals[slots.index(obs.slot)][z] = value_of(obs.slot, obs.value)
+    sym = PermutationSymmetry(
+        n_values=tuple(len(names[s]) for s in slots),
+        state_fixed=s_fixed, state_values=tuple(s_vals),
+        action_fixed=a_fixed, action_values=tuple(a_vals),
+        obs_fixed=z_fixed, obs_values=tuple(z_vals),
+    )
+    try:
+        sym.verify(model.pomdp)
+    except SymmetryError:
+        return None
+    return sym
