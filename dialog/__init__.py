@@ -1,6 +1,7 @@
 """POMDP dialog management: models from the KB, solving, belief tracking and the dual-track agent."""
 
 from dialog.belief import entropy, entropy_fluctuation, lookahead_action, uniform, update
+from dialog.cache import CachedPolicy, get_or_solve
 from dialog.cassandra import read_pomdp, write_pomdp
 from dialog.errors import BeliefError, CassandraError, DialogError, DialogFileError, ModelParamsError, PolicyFileError
 from dialog.model import (
@@ -17,6 +18,7 @@ from dialog.model import (
     transfer_belief,
 )
 from dialog.policy import AlphaVectorPolicy
+from dialog.policyfile import read_policy, write_policy
 from dialog.pomdp import POMDP, POMDPError
 
 __all__ = [
@@ -24,6 +26,7 @@ __all__ = [
     "BeliefError",
     "build_dialog_model",
     "build_knowledge_model",
+    "CachedPolicy",
     "CassandraError",
     "DialogAction",
     "DialogError",
@@ -32,6 +35,7 @@ __all__ = [
     "DialogObservation",
     "entropy",
     "entropy_fluctuation",
+    "get_or_solve",
     "KnowledgeModel",
     "load_params",
     "lookahead_action",
@@ -40,11 +44,13 @@ __all__ = [
     "PolicyFileError",
     "POMDP",
     "POMDPError",
+    "read_policy",
     "read_pomdp",
     "synthetic_requests",
     "transfer_belief",
     "uniform",
     "UNKNOWN",
     "update",
+    "write_policy",
     "write_pomdp",
 ]
