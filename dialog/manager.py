@@ -137,6 +137,10 @@ class ManagerParams:
             (requests + terminal), re-read after every augmentation.
         update_plus_on_wh: also update ``b+`` after wh-questions and full requests
             (the paper: only after confirming questions).
+        update_plus_on_unknown: also update ``b+`` with an observation that carries its own
+            knowledge-track observation (:attr:`Observation.plus_observation`, e.g. the
+            unknown-recipient observation for an answer whose name the parser does not know).
+            Not in the paper (default off); the chat agent turns it on (``agent.yaml``).
         plus_reset_mix: after an augmentation ``b+`` becomes ``(1 − ε)·b + ε·uniform`` on the
             new S+, with ``ε`` this value, so a second unknown entity can still be detected.
         max_turns: after this many answered turns :meth:`DialogManager.decide` returns
@@ -149,6 +153,7 @@ class ManagerParams:
     entropy_threshold: float | None = None
     kb_size: int | None = None
     update_plus_on_wh: bool = False
+    update_plus_on_unknown: bool = False
     plus_reset_mix: float = 0.1
     max_turns: int | None = None
     ef_atol: float = 1e-9
@@ -511,7 +516,11 @@ class DialogManager:
                 continue
             applied.append(obs)
             kind = self.dialog.action_info[obs.action].kind
-            if kind == "confirm" or (self.params.update_plus_on_wh and kind == "ask"):
+            if (
+                kind == "confirm"
+                or (self.params.update_plus_on_wh and kind == "ask")
+                or (self.params.update_plus_on_unknown and obs.plus_observation is not None)
+            ):
                 a_plus = int(self._plus_action[obs.action])
                 z_plus = obs.plus_observation if obs.plus_observation is not None else int(self._plus_observation[obs.observation])
                 if a_plus >= 0 and z_plus >= 0:

@@ -20,10 +20,14 @@ action whose answer it is:
   the parser does not know — gives a random observation for the asked slot from
   the caller's seeded :class:`numpy.random.Generator`, and the result says so.
 
-Unknown words are listed in the result but do not change the observation: like the
-paper, the robot makes a random observation for the slot it could not fill; it is
-the knowledge track (and the EF count) that notices, over several turns, that the
-word names an entity the KB lacks.
+Unknown words are listed in the result and, for the dialog track, change nothing:
+like the paper, the robot makes a random observation for the slot it could not
+fill. Given the knowledge model, a random observation made for a slot the answer
+left open *while it had unknown words* also carries the knowledge track's
+unknown-entity observation (``ẑ^I`` / ``ẑ^R``) in
+:attr:`~dialog.manager.Observation.plus_observation`; the manager uses it only with
+``update_plus_on_unknown`` (off in the paper, on in the chat agent). Gibberish with
+no applicable reading to a full request carries no such evidence.
 
 Meanings are read with ``lexicon.reading.read_meaning`` when a parse result is
 given; :func:`interpret_meanings` takes meanings directly (anything with ``task``,
@@ -39,7 +43,7 @@ from typing import Any
 import numpy as np
 
 from dialog.manager import Ask, Decision, Observation, Reword
-from dialog.model import SLOTS, UNKNOWN, DialogModel
+from dialog.model import SLOTS, UNKNOWN, DialogModel, DialogObservation
 
 __all__ = [
     "DEFAULT_TYPE_SLOTS",
@@ -155,13 +159,19 @@ def _known(model: DialogModel, slot: str, value: str) -> bool:
     return value != UNKNOWN and value in model.slot_values.get(slot, ())
 
 
-def _random(model: DialogModel, slot: str, rng: np.random.Generator) -> Observation | None:
+def _random(model: DialogModel, slot: str, rng: np.random.Generator, plus: int | None = None) -> Observation | None:
     action = model.ask(slot)
     if action is None:
         return None
     values = [v for v in model.slot_values[slot] if v != UNKNOWN]
     value = values[int(rng.integers(len(values)))]
-    return Observation(action, model.value_observation(slot, value), random=True)
+    return Observation(action, model.value_observation(slot, value), random=True, plus_observation=plus)
+
+
+def _unknown_observation(knowledge: DialogModel | None, slot: str) -> int | None:
+    if knowledge is None:
+        return None
+    return knowledge._observation_index.get(DialogObservation("value", slot, UNKNOWN))
 
 
 def _tasks_consistent(model: DialogModel, values: SlotValues) -> list[str]:
@@ -185,7 +195,13 @@ def _task_has_items(model: DialogModel, task: str) -> bool:
     return any(r.task == task and r.item is not None for r in model.requests)
 
 
-def _slot_observations(model: DialogModel, values: SlotValues, rng: np.random.Generator, wanted: Sequence[str]) -> tuple[list[Observation], list[str]]:
+def _slot_observations(
+    model: DialogModel,
+    values: SlotValues,
+    rng: np.random.Generator,
+    wanted: Sequence[str],
+    unknown_plus: Callable[[str], int | None] = lambda slot: None,
+) -> tuple[list[Observation], list[str]]:
     """Observations for every slot ``values`` names (known values), random ones for the ``wanted`` slots it leaves open."""
     out: list[Observation] = []
     random_slots: list[str] = []
@@ -206,7 +222,7 @@ def _slot_observations(model: DialogModel, values: SlotValues, rng: np.random.Ge
         elif value is not None and _known(model, slot, value):
             out.append(Observation(action, model.value_observation(slot, value)))
         elif slot in wanted:
-            obs = _random(model, slot, rng)
+            obs = _random(model, slot, rng, unknown_plus(slot))
             if obs is not None:
                 out.append(obs)
                 random_slots.append(slot)
@@ -230,12 +246,14 @@ def interpret_meanings(
     model: DialogModel,
     rng: np.random.Generator,
     unknown_words: Sequence[str] = (),
+    knowledge: DialogModel | None = None,
 ) -> Interpretation:
     """The observations for ``question`` from ``readings`` (text, values), best first.
 
     The first reading that fits the question is used (see the module docstring); with none,
     the asked slot gets a random observation (all three slots for a full request; yes or no
-    for a confirming question).
+    for a confirming question). With ``knowledge`` (the knowledge-track model) and unknown
+    words, random observations of open item / recipient slots carry ``ẑ`` for ``b+``.
 
     Raises:
         ValueError: if ``question`` is not something a user answers (Ask or Reword).
@@ -244,6 +262,10 @@ def interpret_meanings(
         raise ValueError(f"no answer is expected to {question!r}")
     unknown = tuple(unknown_words)
     wanted: tuple[str, ...] = SLOTS if isinstance(question, Reword) else (question.slot,)
+
+    def unknown_plus(slot: str) -> int | None:
+        return _unknown_observation(knowledge, slot) if unknown else None
+
     for text, values in readings:
         if not _fits(question, values, model):
             continue
@@ -258,7 +280,7 @@ def interpret_meanings(
             more, _ = _slot_observations(model, values, rng, wanted=())
             observations += more
         else:
-            observations, random_slots = _slot_observations(model, values, rng, wanted)
+            observations, random_slots = _slot_observations(model, values, rng, wanted, unknown_plus)
         note = f"reading {text}"
         if random_slots:
             note += f"; random observation for {', '.join(random_slots)} (not in the reading)"
@@ -274,7 +296,9 @@ def interpret_meanings(
         random_slots.append(question.slot)
     else:
         for slot in wanted:
-            obs = _random(model, slot, rng)
+            # Gibberish to a full request is no evidence that some entity is unknown.
+            plus = unknown_plus(slot) if isinstance(question, Ask) else None
+            obs = _random(model, slot, rng, plus)
             if obs is not None:
                 observations.append(obs)
                 random_slots.append(slot)
@@ -293,6 +317,7 @@ def interpret(
     *,
     read_meaning: Callable[[Any], Any] | None = None,
     type_slots: Mapping[str, str] = DEFAULT_TYPE_SLOTS,
+    knowledge: DialogModel | None = None,
 ) -> Interpretation:
     """The observations for ``question`` from a ``ccgparse.ParseResult`` (or ``None`` for no parse).
 
@@ -315,4 +340,4 @@ def interpret(
             if meaning is None:
                 continue
             readings.append((str(reading.semantics), slot_values_of(meaning, model, type_slots)))
-    return interpret_meanings(question, readings, model, rng, unknown)
+    return interpret_meanings(question, readings, model, rng, unknown, knowledge)

@@ -1,0 +1,138 @@
+"""``ccgdialog chat``: talk to the robot, or watch a scripted dialog (``--demo``).
+
+Interactive with line editing (readline) when stdin is a terminal; otherwise
+one user line per input line, so ``printf 'bring coffee to bob\\nyes\\n' |
+ccgdialog chat`` runs a whole scripted dialog and prints both sides. Every turn
+is written as a JSON line to ``WORKSPACE/transcripts/``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import tempfile
+from pathlib import Path
+from typing import Any, TextIO
+
+__all__ = ["register", "run_chat"]
+
+
+def register(subparsers: Any) -> None:
+    """Add the ``chat`` subcommand."""
+    p = subparsers.add_parser(
+        "chat",
+        help="talk to the robot (dual-track POMDP dialog that learns new people and items)",
+        description=(
+            "Talk to the robot. It asks clarification questions until it is sure of your request "
+            "and learns names it does not know. Reads lines from stdin when it is not a terminal."
+        ),
+    )
+    p.add_argument("--workspace", type=Path, default=None, help="the robot's workspace (default: $CCGDIALOG_WORKSPACE or the user data dir)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the random observations for answers that do not parse")
+    p.add_argument("--explain", action="store_true", help="after each turn show top beliefs, entropies, EF count (lines marked '[explain]')")
+    p.add_argument(
+        "--demo",
+        action="store_true",
+        help="run a whole dialog with a built-in scripted user who wants coffee for Nate, a person the robot does not know "
+        "(in a fresh temporary workspace unless --workspace is given)",
+    )
+    p.add_argument("--max-turns", type=int, default=None, help="end the dialog after this many turns")
+    p.add_argument("--no-transcript", action="store_true", help="do not write a transcript")
+    p.set_defaults(func=_handler)
+
+
+def _handler(args: argparse.Namespace) -> int:
+    return run_chat(
+        workspace=args.workspace,
+        seed=args.seed,
+        explain=args.explain,
+        demo=args.demo,
+        max_turns=args.max_turns,
+        transcript=not args.no_transcript,
+    )
+
+
+def _print(out: TextIO, text: str) -> None:
+    out.write(text + "\n")
+    out.flush()
+
+
+def run_chat(
+    workspace: Path | None = None,
+    seed: int = 0,
+    explain: bool = False,
+    demo: bool = False,
+    max_turns: int | None = None,
+    transcript: bool = True,
+    stdin: TextIO | None = None,
+    stdout: TextIO | None = None,
+    stderr: TextIO | None = None,
+) -> int:
+    """Run one dialog; return 0 when it ended (report or turn cap), 1 when the input ended first."""
+    from dialog._demo_user import ScriptedUser
+    from dialog.agent import Agent
+
+    inp = stdin if stdin is not None else sys.stdin
+    out = stdout if stdout is not None else sys.stdout
+    err = stderr if stderr is not None else sys.stderr
+    tmp: tempfile.TemporaryDirectory[str] | None = None
+    if demo and workspace is None:
+        tmp = tempfile.TemporaryDirectory(prefix="ccgdialog-demo-")
+        workspace = Path(tmp.name)
+        _print(err, f"demo workspace: {workspace} (temporary)")
+    params: dict[str, Any] = {"transcript": transcript}
+    if max_turns is not None:
+        params["max_turns"] = max_turns
+    interactive = not demo and inp.isatty()
+    if interactive:
+        try:
+            import readline  # noqa: F401  (line editing and history for input())
+        except ImportError:  # pragma: no cover - platform without readline
+            pass
+    try:
+        agent = Agent(workspace, seed=seed, params=params, progress=lambda text: _print(err, f"({text} ...)"))
+        user = ScriptedUser() if demo else None
+        _print(out, f"robot: {agent.start()}")
+        if explain:
+            for line in agent.explain().splitlines():
+                _print(out, f"  [explain] {line}")
+        while not agent.done:
+            if user is not None:
+                assert agent.pending is not None
+                line = user.answer(agent.pending)
+                _print(out, f"you:   {line}")
+            elif interactive:
+                try:
+                    line = input("you:   ")
+                except EOFError:
+                    _print(err, "\n(input ended before the dialog did)")
+                    return 1
+            else:
+                raw = inp.readline()
+                if raw == "":
+                    _print(err, "(input ended before the dialog did)")
+                    return 1
+                line = raw.rstrip("\r\n")
+                _print(out, f"you:   {line}")
+            response = agent.respond(line)
+            _print(out, f"robot: {response.text}")
+            if explain:
+                _print(out, f"  [explain] heard: {response.note or '-'}")
+                for a, z in response.observations:
+                    _print(out, f"  [explain]   observation {z} after {a}")
+                for text in agent.explain().splitlines():
+                    _print(out, f"  [explain] {text}")
+        final = agent.turns[-1] if agent.turns else {}
+        request = final.get("request")
+        _print(out, f"request: {request if request else 'none (the dialog ended without one)'}")
+        for learned in agent.learned:
+            _print(out, f"learned: {learned.kind} {learned.identifier} ({learned.surface}), word '{' '.join(learned.words)}'")
+        if agent.transcript_path is not None and tmp is None:
+            _print(err, f"transcript: {agent.transcript_path}")
+        return 0
+    except KeyboardInterrupt:
+        _print(err, "\n(interrupted)")
+        return 130
+    finally:
+        if tmp is not None:
+            tmp.cleanup()

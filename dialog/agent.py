@@ -1,0 +1,573 @@
+"""The dialog agent: Algorithm 1 at the language level, with KB and lexicon growing together.
+
+:class:`Agent` is what a robot's own loop talks to::
+
+    agent = Agent(workspace, seed=0)
+    print(agent.start())                      # "How can I help you?"
+    while True:
+        r = agent.respond(input())            # a Response (frozen)
+        print(r.text)
+        if r.done:
+            break                             # r.request, r.learned
+
+Each answer is parsed with the workspace's grammar, turned into observations
+(:mod:`dialog.observe`) for the question just asked, and given to the
+:class:`~dialog.manager.DialogManager`, whose decision becomes the next line
+(:mod:`dialog.nlg`). When the manager decides that the KB lacks an entity, the
+robot asks for its name; the answer's words (not a parse: names are unknown
+words; fillers such as "his name is" are stripped) become the name, which is
+added to the KB (safely: the KB makes the ASP identifier and escapes the surface
+form), inserted into the workspace lexicon as a lexeme of type ``pe`` / ``it``,
+and the grammar is reloaded. Both POMDPs are rebuilt from the KB, the dialog
+track is re-solved (policy cache, warm start from the previous policy — the
+knowledge track is only tracked, never solved, as in the paper) and the
+manager switches to the new models. Every later session on the workspace parses
+the new word.
+
+The agent keeps no global state and prints nothing; it may write a JSON-lines
+transcript to ``WORKSPACE/transcripts/``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import datetime as _dt
+import json
+import os
+import re
+import time
+import unicodedata
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from dialog import _agent_backends as backends
+from dialog.errors import DialogError
+from dialog.manager import (
+    Ask,
+    AugmentationTrigger,
+    Augment,
+    Decision,
+    DialogManager,
+    ManagerParams,
+    Observation,
+    Report,
+    Reword,
+    Stop,
+    TurnRecord,
+    dual_track,
+)
+from dialog.model import DialogModel, KnowledgeModel, build_dialog_model, build_knowledge_model, load_params
+from dialog.nlg import Templates
+from dialog.observe import Interpretation, interpret
+from grammars import atomic_write, default_workspace, domain_file
+from kb.request import Request
+
+__all__ = ["Agent", "AgentError", "AgentParams", "Learned", "Response", "load_agent_params"]
+
+
+class AgentError(DialogError, RuntimeError):
+    """The agent cannot go on (e.g. ``respond`` after the dialog ended, or a broken workspace)."""
+
+
+# --------------------------------------------------------------------------- parameters
+
+
+@dataclass(frozen=True, slots=True)
+class AgentParams:
+    """The agent's parameters (``grammars/default/agent.yaml``, section ``agent``) and the manager's.
+
+    See the YAML file for each field's meaning.
+    """
+
+    solve_seconds: float = 5.0
+    augment_solve_seconds: float = 1.5
+    solve_iterations: int | None = None
+    max_turns: int = 30
+    max_input_chars: int = 400
+    max_name_words: int = 3
+    max_name_attempts: int = 3
+    n_best: int = 5
+    transcript: bool = True
+    name_fillers: tuple[str, ...] = ()
+    name_trailers: tuple[str, ...] = ()
+    manager: ManagerParams = field(default_factory=ManagerParams)
+
+
+def _section(data: Any, name: str, origin: str) -> dict[str, Any]:
+    if data is None:
+        return {}
+    if not isinstance(data, Mapping):
+        raise AgentError(f"{origin}: expected a mapping with sections 'agent' and 'manager'")
+    section = data.get(name) or {}
+    if not isinstance(section, Mapping):
+        raise AgentError(f"{origin}: section {name!r} must be a mapping")
+    return dict(section)
+
+
+def _read_yaml(text: str, origin: str) -> Any:
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f"{origin}:{mark.line + 1}:{mark.column + 1}" if mark is not None else origin
+        raise AgentError(f"{where}: not valid YAML: {getattr(exc, 'problem', exc)}") from None
+
+
+def load_agent_params(
+    overrides: Mapping[str, Any] | None = None, *, workspace: str | os.PathLike[str] | None = None
+) -> AgentParams:
+    """The shipped agent parameters, then ``WORKSPACE/agent.yaml``, then ``overrides``.
+
+    ``overrides`` may set agent fields directly (``{"max_turns": 10}``) and manager fields
+    under ``"manager"`` (``{"manager": {"tau_b": 0.5}}``).
+
+    Raises:
+        AgentError: for an unknown name, a bad value or a file that is not YAML.
+    """
+    sources = [(_read_yaml(domain_file("agent.yaml"), "grammars/default/agent.yaml"), "grammars/default/agent.yaml")]
+    if workspace is not None:
+        path = Path(workspace) / "agent.yaml"
+        if path.is_file():
+            sources.append((_read_yaml(path.read_text(encoding="utf-8"), str(path)), str(path)))
+    agent: dict[str, Any] = {}
+    manager: dict[str, Any] = {}
+    for data, origin in sources:
+        agent.update(_section(data, "agent", origin))
+        manager.update(_section(data, "manager", origin))
+    if overrides:
+        extra = dict(overrides)
+        manager.update(dict(extra.pop("manager", None) or {}))
+        agent.update(extra)
+    known = {f.name for f in dataclasses.fields(AgentParams)} - {"manager"}
+    unknown = sorted(set(agent) - known)
+    if unknown:
+        raise AgentError(f"unknown agent parameter(s) {', '.join(unknown)} (known: {', '.join(sorted(known))})")
+    for key in ("name_fillers", "name_trailers"):
+        if key in agent:
+            agent[key] = tuple(str(w).lower() for w in agent[key] or ())
+    manager.setdefault("max_turns", agent.get("max_turns", AgentParams.max_turns))
+    try:
+        return AgentParams(**agent, manager=ManagerParams.from_mapping(manager))
+    except (TypeError, ValueError) as exc:
+        raise AgentError(f"bad agent parameters: {exc}") from None
+
+
+# --------------------------------------------------------------------------- values
+
+
+@dataclass(frozen=True, slots=True)
+class Learned:
+    """An entity the robot learned in this dialog: KB kind, ASP identifier, surface form, lexicon words."""
+
+    kind: str
+    identifier: str
+    surface: str
+    words: tuple[str, ...]
+
+
+@dataclass(frozen=True, slots=True)
+class Response:
+    """The robot's reply to one user line.
+
+    Attributes:
+        text: what the robot says.
+        done: the dialog is over (a report, or the turn cap).
+        action: the robot's move: ``"reword"``, an action name of the dialog POMDP
+            (``ask-item``, ``confirm-recipient-bob``, ``report-...``), ``"augment-recipient"`` /
+            ``"augment-item"`` (asking for a name) or ``"stop"``.
+        observations: ``(action, observation)`` names applied for the user's line.
+        note: how the line was understood (reading used, random observations, unknown words).
+        entropies: ``(H(b), H(b+))`` after the turn.
+        request: the reported request, once ``done`` (``None`` after the turn cap).
+        learned: entities added to the KB and lexicon so far in this dialog.
+    """
+
+    text: str
+    done: bool
+    action: str
+    observations: tuple[tuple[str, str], ...] = ()
+    note: str = ""
+    entropies: tuple[float, float] = (0.0, 0.0)
+    request: Request | None = None
+    learned: tuple[Learned, ...] = ()
+
+
+# --------------------------------------------------------------------------- names
+
+_ALLOWED_NAME = re.compile(r"^[\w\s.,!?'’-]*$", re.UNICODE)
+
+
+def extract_name(text: str, fillers: tuple[str, ...], trailers: tuple[str, ...], max_words: int) -> tuple[str, tuple[str, ...]] | None:
+    """The name in an answer such as "his name is Nate." -> ``("Nate", ("nate",))``, else ``None``.
+
+    Returns the surface form (the user's spelling, fillers and end punctuation stripped) and
+    its parser tokens. ``None`` when nothing is left, the name has more than ``max_words``
+    words, has no letter, or contains characters other than letters, digits, spaces and
+    ``. , ! ? ' -`` (so ASP or lexicon syntax is never taken as a name).
+    """
+    text = unicodedata.normalize("NFKC", text or "").strip()
+    if not text or len(text) > 200 or not _ALLOWED_NAME.match(text) or "_" in text:
+        return None
+    words = re.findall(r"[^\s.,!?]+", text)
+    lowered = [w.lower() for w in words]
+    changed = True
+    while changed and lowered:
+        changed = False
+        for filler in sorted(fillers, key=lambda f: -len(f.split())):
+            parts = filler.split()
+            if parts and lowered[: len(parts)] == parts and len(lowered) > len(parts):
+                words, lowered = words[len(parts) :], lowered[len(parts) :]
+                changed = True
+                break
+        for trailer in sorted(trailers, key=lambda f: -len(f.split())):
+            parts = trailer.split()
+            if parts and lowered[-len(parts) :] == parts and len(lowered) > len(parts):
+                words, lowered = words[: -len(parts)], lowered[: -len(parts)]
+                changed = True
+                break
+    words = [w.strip("'’-") for w in words]
+    words = [w for w in words if w]
+    if not words or len(words) > max_words or not any(ch.isalpha() for w in words for ch in w):
+        return None
+    surface = " ".join(words)
+    tokens = backends.tokenize(surface)
+    if not tokens or len(tokens) > max_words:
+        return None
+    return surface, tokens
+
+
+# --------------------------------------------------------------------------- the agent
+
+
+def _models(requests: tuple[Request, ...], workspace: Path) -> tuple[DialogModel, KnowledgeModel]:
+    params = load_params(workspace=workspace)
+    return build_dialog_model(requests, params), build_knowledge_model(requests, params)
+
+
+class Agent:
+    """A dialog agent on a workspace (see the module docstring).
+
+    Args:
+        workspace: the robot's workspace directory (default :func:`grammars.default_workspace`).
+        seed: seeds the random observations made for answers that do not parse.
+        params: overrides of the agent's parameters (see :func:`load_agent_params`), or an
+            :class:`AgentParams`.
+        trigger: the augmentation strategy (default: the paper's dual-track test).
+        progress: called with a short text before long steps (solving), e.g. to print on stderr.
+
+    Raises:
+        AgentError: for bad parameters; the KB's and lexicon's own errors for a broken workspace.
+    """
+
+    def __init__(
+        self,
+        workspace: str | os.PathLike[str] | None = None,
+        seed: int = 0,
+        params: AgentParams | Mapping[str, Any] | None = None,
+        *,
+        trigger: AugmentationTrigger = dual_track,
+        progress: Any = None,
+    ) -> None:
+        self.workspace = Path(workspace) if workspace is not None else default_workspace()
+        self.workspace.mkdir(parents=True, exist_ok=True)
+        self.params = params if isinstance(params, AgentParams) else load_agent_params(params, workspace=self.workspace)
+        self.seed = seed
+        self.rng = np.random.default_rng(seed)
+        self._progress = progress
+        self.kb = backends.open_kb(self.workspace)
+        self.grammar = backends.load_grammar(self.workspace)
+        self.templates = Templates.load(self.workspace, backends.kb_names(self.kb))
+        dialog, knowledge = _models(backends.kb_requests(self.kb), self.workspace)
+        self._say("preparing the dialog policy")
+        policy, self.policy_origin = backends.solve_policy(
+            dialog, self.workspace, self.params.solve_seconds, iterations=self.params.solve_iterations
+        )
+        self.manager = DialogManager(dialog, knowledge, policy, self.params.manager, trigger)
+        self.learned: list[Learned] = []
+        self.turns: list[dict[str, Any]] = []
+        self._pending: Decision | None = None
+        self._name_attempts = 0
+        self._started = False
+        self._done = False
+        self._request: Request | None = None
+        stamp = _dt.datetime.now(_dt.timezone.utc).strftime("%Y%m%dT%H%M%S%fZ")
+        self.transcript_path: Path | None = (
+            self.workspace / "transcripts" / f"{stamp}-seed{seed}.jsonl" if self.params.transcript else None
+        )
+
+    # -- helpers -----------------------------------------------------------------
+
+    def _say(self, text: str) -> None:
+        if self._progress is not None:
+            self._progress(text)
+
+    @property
+    def done(self) -> bool:
+        """True once the dialog has ended."""
+        return self._done
+
+    @property
+    def pending(self) -> Decision | None:
+        """The decision whose answer the agent is waiting for."""
+        return self._pending
+
+    def _likely_task(self) -> str | None:
+        dialog = self.manager.dialog
+        if "task" not in dialog.slot_values:
+            return dialog.requests[0].task if dialog.requests else None
+        marg = dialog.marginal(self.manager.belief, "task")
+        return max(marg.items(), key=lambda kv: kv[1])[0]
+
+    def _action_name(self, decision: Decision) -> str:
+        if isinstance(decision, (Ask, Report)):
+            return self.manager.dialog.pomdp.actions[decision.action]
+        if isinstance(decision, Reword):
+            return "reword"
+        if isinstance(decision, Augment):
+            return f"augment-{decision.kind}"
+        return "stop"
+
+    def _next(self, prefix: str = "") -> str:
+        """Ask the manager for the next decision and phrase it."""
+        decision = self.manager.decide()
+        self._pending = decision
+        if isinstance(decision, Augment):
+            self._name_attempts = 0
+        if isinstance(decision, (Report, Stop)):
+            self._done = True
+            self._request = decision.request if isinstance(decision, Report) else None
+        text = self.templates.render(decision, task=self._likely_task())
+        return f"{prefix} {text}".strip() if prefix else text
+
+    def _response(self, text: str, interpretation: Interpretation | None = None, note: str = "", observations: tuple[Observation, ...] = ()) -> Response:
+        d = self.manager.dialog
+        pairs = tuple((d.pomdp.actions[o.action], d.pomdp.observations[o.observation]) for o in observations)
+        assert self._pending is not None
+        return Response(
+            text=text,
+            done=self._done,
+            action=self._action_name(self._pending),
+            observations=pairs,
+            note=note or (interpretation.note if interpretation else ""),
+            entropies=(self.manager.entropy, self.manager.entropy_plus),
+            request=self._request if self._done else None,
+            learned=tuple(self.learned),
+        )
+
+    def _log(self, entry: dict[str, Any]) -> None:
+        self.turns.append(entry)
+        if self.transcript_path is None:
+            return
+        lines = "".join(json.dumps(t, ensure_ascii=False, sort_keys=True) + "\n" for t in self.turns)
+        atomic_write(self.transcript_path, lines)
+
+    def _state(self) -> dict[str, Any]:
+        m = self.manager
+        ts = m.trigger_state()
+        return {
+            "entropy": round(m.entropy, 6),
+            "entropy_plus": round(m.entropy_plus, 6),
+            "entropy_threshold": round(m.entropy_threshold, 6),
+            "ef_count": m.ef_count,
+            "ef_threshold": m.ef_threshold,
+            "tau_b": round(m.tau_b, 6),
+            "unknown_item": round(ts.unknown_item, 6),
+            "unknown_recipient": round(ts.unknown_recipient, 6),
+            "top": [[str(r), round(p, 6)] for r, p in m.top_beliefs(3)],
+        }
+
+    def explain(self) -> str:
+        """A few lines on the manager's state: top beliefs, entropies, EF count, unknown marginals."""
+        s = self._state()
+        top = ", ".join(f"{r} {p:.2f}" for r, p in s["top"])
+        return (
+            f"belief: {top}\n"
+            f"H(b) = {s['entropy']:.3f} (h = {s['entropy_threshold']:.3f})  H(b+) = {s['entropy_plus']:.3f}  "
+            f"EF = {s['ef_count']} (Δ = {s['ef_threshold']})  "
+            f"P+(unknown recipient) = {s['unknown_recipient']:.3f}  P+(unknown item) = {s['unknown_item']:.3f}  "
+            f"(τ_b = {s['tau_b']:.3f})"
+        )
+
+    # -- the dialog ----------------------------------------------------------------
+
+    def start(self) -> str:
+        """The robot's opening line (the first decision of Algorithm 1; "How can I help you?").
+
+        Raises:
+            AgentError: if the dialog was already started.
+        """
+        if self._started:
+            raise AgentError("the dialog has already started")
+        self._started = True
+        text = self._next()
+        self._log({"turn": 0, "robot": text, "action": self._action_name(self._pending), **self._state()})  # type: ignore[arg-type]
+        return text
+
+    def respond(self, text: str | None) -> Response:
+        """The robot's reply to the user's line ``text`` (any string; ``None`` counts as empty).
+
+        Raises:
+            AgentError: before :meth:`start` or after the dialog ended.
+        """
+        if not self._started:
+            raise AgentError("call start() first")
+        if self._done:
+            raise AgentError("the dialog has ended; start a new agent")
+        raw = "" if text is None else str(text)
+        line = raw[: self.params.max_input_chars]
+        truncated = len(raw) > len(line)
+        asked = self._pending
+        if isinstance(asked, Augment):
+            response, extra = self._answer_name(asked, line)
+        else:
+            assert isinstance(asked, (Ask, Reword))
+            response, extra = self._answer(asked, line)
+        self._log(
+            {
+                "turn": len(self.turns),
+                "user": line,
+                "truncated": truncated,
+                "asked": self._action_name(asked) if asked is not None else None,
+                "robot": response.text,
+                "action": response.action,
+                "observations": [list(p) for p in response.observations],
+                "note": response.note,
+                "done": response.done,
+                "request": str(response.request) if response.request else None,
+                **extra,
+                **self._state(),
+            }
+        )
+        return response
+
+    def _parse(self, line: str) -> tuple[Any, str | None]:
+        if not line.strip():
+            return None, "empty line"
+        try:
+            return self.grammar.parse(line, n=self.params.n_best), None
+        except Exception as exc:  # the dialog must go on whatever the parser does with odd input
+            return None, f"parser failed: {type(exc).__name__}: {exc}"
+
+    def _answer(self, asked: Ask | Reword, line: str) -> tuple[Response, dict[str, Any]]:
+        result, problem = self._parse(line)
+        interpretation = interpret(asked, result, self.manager.dialog, self.rng, knowledge=self.manager.knowledge)
+        record: TurnRecord = self.manager.observe(interpretation.observations)
+        note = interpretation.note if problem is None else f"{problem}; {interpretation.note}"
+        text = self._next()
+        readings = []
+        if result is not None:
+            readings = [str(r.semantics) for r in getattr(result, "readings", ())[: self.params.n_best]]
+        extra = {
+            "readings": readings,
+            "unknown_words": list(interpretation.unknown_words),
+            "random_slots": list(interpretation.random_slots),
+            "skipped": len(record.skipped),
+            "kb_changes": [],
+        }
+        return self._response(text, interpretation, note, interpretation.observations), extra
+
+    def _answer_name(self, asked: Augment, line: str) -> tuple[Response, dict[str, Any]]:
+        kind = asked.kind
+        p = self.params
+        found = extract_name(line, p.name_fillers, p.name_trailers, p.max_name_words)
+        known = self._known_entity(found[1], kind) if found else None
+        if found is None or known is False:
+            self._name_attempts += 1
+            if self._name_attempts >= p.max_name_attempts:
+                self._dismiss(kind)
+                text = self._next(self.templates.bad_name(p.max_name_words).split(".")[0] + ".")
+                return self._response(text, note=f"no usable name after {self._name_attempts} tries; going on without adding"), {"kb_changes": []}
+            return self._response(self.templates.bad_name(p.max_name_words), note="no usable name in the answer"), {"kb_changes": []}
+        surface, words = found
+        if isinstance(known, str):
+            # The user named someone the robot knows: no new entity; take it as the answer.
+            self._dismiss(kind)
+            d = self.manager.dialog
+            obs = (Observation(d.ask(kind), d.value_observation(kind, known)),) if d.ask(kind) is not None else ()
+            self.manager.observe(obs)
+            text = self._next(self.templates.known_name(self.templates.say(known)))
+            return self._response(text, note=f"{surface} is the known {kind} {known}", observations=obs), {"kb_changes": []}
+        t0 = time.perf_counter()
+        learned = self.learn(kind, surface, words)
+        seconds = time.perf_counter() - t0
+        text = self._next(self.templates.learned(learned.surface))
+        change = {"kind": learned.kind, "identifier": learned.identifier, "surface": learned.surface, "words": list(learned.words)}
+        note = f"learned {kind} {learned.identifier} ({' '.join(words)}) in {seconds:.2f} s; policy {self.policy_origin}"
+        return self._response(text, note=note), {"kb_changes": [change], "augment_seconds": round(seconds, 3)}
+
+    def _known_entity(self, words: tuple[str, ...], kind: str) -> str | bool | None:
+        """The identifier if ``words`` parse as a known entity of ``kind``; False if of another kind; else None."""
+        try:
+            result = self.grammar.parse(" ".join(words), n=3)
+        except Exception:
+            return None
+        if getattr(result, "unknown_words", ()):
+            return None
+        from lexicon.reading import read_meaning
+
+        for reading in getattr(result, "readings", ()):
+            try:
+                meaning = read_meaning(reading.semantics)
+            except Exception:
+                continue
+            value = getattr(meaning, kind, None)
+            entity = getattr(meaning, "entity", None)
+            if value is None and entity is not None:
+                value = entity.name if backends.ENTITY_TYPES.get(kind) == str(entity.type) else None
+                if value is None:
+                    return False
+            if value is not None:
+                return value if value in self.manager.dialog.slot_values.get(kind, ()) else False
+        return None
+
+    def _dismiss(self, kind: str) -> None:
+        """The user does not name a new entity: drop the unknown ``kind`` mass from ``b+`` and reset δ."""
+        m = self.manager
+        states = m.knowledge.unknown_item_states if kind == "item" else m.knowledge.unknown_recipient_states
+        plus = m.belief_plus.copy()
+        plus[states] = 0.0
+        total = plus.sum()
+        eps = m.params.plus_reset_mix
+        plus = (1 - eps) * (plus / total if total > 0 else m.knowledge.uniform_belief()) + eps * m.knowledge.uniform_belief()
+        m.belief_plus = plus / plus.sum()
+        m.ef_count = 0
+
+    def learn(self, kind: str, surface: str, words: tuple[str, ...]) -> Learned:
+        """Add a new ``kind`` ("recipient" or "item") named ``surface`` / ``words`` and switch models.
+
+        KB entity, lexicon lexeme, grammar reload, both POMDPs rebuilt from the KB, the dialog
+        POMDP re-solved (warm start from the current policy), the manager's beliefs mapped.
+        Usable on its own (e.g. a robot that learned a name some other way).
+        """
+        identifier, stored = backends.kb_add(self.kb, kind, surface)
+        backends.add_word(self.workspace, words, identifier, backends.ENTITY_TYPES[kind])
+        self.grammar = backends.load_grammar(self.workspace)
+        self.templates = self.templates.with_names(backends.kb_names(self.kb))
+        old = self.manager.dialog
+        dialog, knowledge = _models(backends.kb_requests(self.kb), self.workspace)
+        warm = self._warm_start(old, dialog)
+        self._say(f"learning {stored}: re-solving the dialog policy")
+        policy, self.policy_origin = backends.solve_policy(
+            dialog, self.workspace, self.params.augment_solve_seconds, warm, iterations=self.params.solve_iterations
+        )
+        self.manager.augment(kind, identifier, dialog, knowledge, policy)  # type: ignore[arg-type]
+        learned = Learned(kind, identifier, stored, tuple(words))
+        self.learned.append(learned)
+        return learned
+
+    def _warm_start(self, old: DialogModel, new: DialogModel) -> Any:
+        try:
+            from dialog.solver import extend_policy
+        except ImportError:
+            return None
+        state_map = [new._state_index.get(r, -1) for r in old.requests] + [new.terminal]
+        action_map = [new._action_index.get(a, -1) for a in old.action_info]
+        try:
+            return extend_policy(self.manager.policy, state_map, new.pomdp.n_states, action_map, new.pomdp.n_actions)
+        except Exception:
+            return None

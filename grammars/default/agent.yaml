@@ -1,0 +1,76 @@
+# Parameters of the dialog agent (dialog/agent.py) and its Algorithm 1 manager
+# (dialog/manager.py). Override per robot in WORKSPACE/agent.yaml (same layout,
+# only the keys you change) or from Python: Agent(workspace, params={...}).
+
+agent:
+  # Seconds the solver may spend on the dialog POMDP when no cached policy fits
+  # (first start of a workspace, or after the KB changed outside a dialog).
+  solve_seconds: 5.0
+  # Seconds for the re-solve after an augmentation (warm-started from the old policy).
+  augment_solve_seconds: 1.5
+  # If set, the solver stops after this many search trials instead (the time limits become
+  # a generous cap), so the policy does not depend on the machine's speed. null: time only.
+  solve_iterations: null
+  # The dialog ends with a clear "I could not work out your request" after this many turns.
+  max_turns: 30
+  # Longer input is cut to this many characters before parsing (and the transcript says so).
+  max_input_chars: 400
+  # A new name has at most this many words.
+  max_name_words: 3
+  # After this many unusable names in a row the robot stops asking and goes on without adding.
+  max_name_attempts: 3
+  # Readings considered per answer.
+  n_best: 5
+  # Write a JSON-lines transcript of every dialog to WORKSPACE/transcripts/.
+  transcript: true
+  # Words stripped from the start of a name answer ("his name is Nate" -> "Nate"), longest first.
+  name_fillers:
+    - "his name is"
+    - "her name is"
+    - "their name is"
+    - "its name is"
+    - "the name is"
+    - "the person is"
+    - "the item is"
+    - "it is called"
+    - "they are called"
+    - "he is called"
+    - "she is called"
+    - "name is"
+    - "my name is"
+    - "i mean"
+    - "i said"
+    - "it is"
+    - "it's"
+    - "this is"
+    - "that is"
+    - "he is"
+    - "she is"
+    - "they are"
+    - "call him"
+    - "call her"
+    - "call them"
+    - "called"
+    - "please"
+    - "a"
+    - "an"
+    - "the"
+  # Words stripped from the end of a name answer.
+  name_trailers:
+    - "please"
+    - "thanks"
+    - "thank you"
+
+# Algorithm 1 (dialog/manager.py ManagerParams). null = the paper's formula.
+manager:
+  tau_b: null            # τ_b(|KB|) = 1/(1+e^(−⌊√|KB|⌋)) − 1/⌊√|KB|⌋
+  ef_threshold: null     # Δ(|KB|) = max(0, ⌊√|KB|⌋)
+  entropy_threshold: null  # h = 0.40358·|items| + 0.771449 (the authors' code)
+  kb_size: null          # |KB| = dialog-track states (requests + terminal)
+  update_plus_on_wh: false
+  # Not in the paper: an answer whose name the parser does not know is, for b+, the
+  # unknown-entity observation of the slot it left open (the dialog track still gets
+  # the paper's random observation). Off = the paper's Algorithm 1 exactly.
+  update_plus_on_unknown: true
+  plus_reset_mix: 0.1
+  ef_atol: 1.0e-9
