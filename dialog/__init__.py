@@ -20,9 +20,23 @@ from dialog.model import (
 from dialog.policy import AlphaVectorPolicy
 from dialog.policyfile import read_policy, write_policy
 from dialog.pomdp import POMDP, POMDPError
+from dialog.manager import Ask, Augment, DialogManager, ManagerParams, Observation, Report, Reword, Stop
+from dialog.agent import Agent, AgentParams, Learned, Response
 
 __all__ = [
+    "Agent",
+    "AgentParams",
     "AlphaVectorPolicy",
+    "Ask",
+    "Augment",
+    "DialogManager",
+    "Learned",
+    "ManagerParams",
+    "Observation",
+    "Report",
+    "Response",
+    "Reword",
+    "Stop",
     "BeliefError",
     "build_dialog_model",
     "build_knowledge_model",
