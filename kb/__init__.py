@@ -1,8 +1,57 @@
-"""The robot's knowledge base: an ASP program run by clingo.
+"""The robot's knowledge base: an Answer Set Prolog program run by clingo.
 
-Only this package imports clingo.
+The knowledge base (KB) is the single source of truth for what the robot knows.
+*Entities* have a kind (``task``, ``item``, ``recipient`` — people — and
+``room``), an ASP identifier and a surface form: ``recipient(nate).
+name(nate, "Nate").`` *Rules* in ASP derive the valid requests
+(``request(delivery, I, R) :- ... item(I), recipient(R) ...``); the dialog's
+POMDP state space is built from :meth:`KnowledgeBase.requests`, and
+:meth:`KnowledgeBase.validate` says why a request is not valid. The program is
+the ``.lp`` files of a workspace's ``kb/`` directory: the shipped default
+domain copied there on first use, and any files of the user's own.
+:meth:`KnowledgeBase.add_entity` turns any text into a safe identifier and a
+quoted string (no name can inject a rule, see :mod:`kb.names`); every change is
+checked by clingo, written atomically under the workspace lock, and grounded
+incrementally where the rules allow. Only this package imports clingo.
 """
 
+from kb.entity import KINDS, Entity
+from kb.errors import (
+    ConstraintViolation,
+    KBError,
+    KBLockTimeout,
+    KBSyntaxError,
+    NotEditableError,
+    UnknownEntityError,
+    UnknownKindError,
+    UnsafeNameError,
+    UnsatisfiableError,
+)
+from kb.knowledge import KnowledgeBase
+from kb.names import MAX_NAME_LENGTH, make_identifier, normalize_surface
 from kb.request import Request
+from kb.terms import Identifier, Term, Value
+from kb.validation import Validation
 
-__all__ = ["Request"]
+__all__ = [
+    "KINDS",
+    "MAX_NAME_LENGTH",
+    "ConstraintViolation",
+    "Entity",
+    "Identifier",
+    "KBError",
+    "KBLockTimeout",
+    "KBSyntaxError",
+    "KnowledgeBase",
+    "NotEditableError",
+    "Request",
+    "Term",
+    "UnknownEntityError",
+    "UnknownKindError",
+    "UnsafeNameError",
+    "UnsatisfiableError",
+    "Validation",
+    "Value",
+    "make_identifier",
+    "normalize_surface",
+]

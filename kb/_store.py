@@ -1,0 +1,166 @@
+"""Where a knowledge base keeps its files: a workspace directory, or memory.
+
+The entity file ``domain.lp`` is written by the knowledge base alone, one entity
+per line (``recipient(nate). name(nate, "Nate").``), so it can be read back
+exactly and rewritten whole on each change. Every other ``.lp`` file of the
+directory is the user's and is only read.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import re
+from collections.abc import Iterator, Mapping
+from pathlib import Path
+
+import grammars
+from kb.entity import KINDS, Entity
+from kb.errors import KBError, KBLockTimeout, KBSyntaxError
+from kb.names import unquote_string
+
+__all__ = ["ENTITY_FILE", "FileStore", "MemoryStore", "parse_entities", "render_entities"]
+
+#: The file of entity facts the knowledge base writes.
+ENTITY_FILE = "domain.lp"
+
+_HEADER = (
+    '% Entities of the knowledge base, one per line: KIND(IDENTIFIER). name(IDENTIFIER, "SURFACE FORM").\n'
+    "% The kb package rewrites this file on every change; put rules and facts of your own in other .lp files.\n"
+)
+_KIND = "|".join(KINDS)
+_ENTITY_LINE = re.compile(
+    rf'\s*(?P<kind>{_KIND})\(\s*(?P<id>[a-z][A-Za-z0-9_\']*)\s*\)\s*\.'
+    rf'(?:\s*name\(\s*(?P<id2>[a-z][A-Za-z0-9_\']*)\s*,\s*(?P<str>"(?:[^"\\\n]|\\.)*")\s*\)\s*\.)?'
+    r"\s*(?:%.*)?\Z"
+)
+
+
+def render_entities(entities: tuple[Entity, ...]) -> str:
+    """The text of the entity file holding ``entities`` in this order."""
+    return _HEADER + "".join(entity.facts() + "\n" for entity in entities)
+
+
+def parse_entities(text: str, path: str) -> tuple[Entity, ...]:
+    """Read the entity file back.
+
+    Raises:
+        KBSyntaxError: a line that is not a comment, blank, or one entity; an identifier defined twice.
+    """
+    entities: list[Entity] = []
+    seen: dict[str, int] = {}
+    for number, line in enumerate(text.splitlines(), start=1):
+        stripped = line.strip()
+        if not stripped or stripped.startswith("%"):
+            continue
+        column = len(line) - len(line.lstrip()) + 1
+        match = _ENTITY_LINE.match(line)
+        if not match:
+            raise KBSyntaxError(
+                path,
+                number,
+                column,
+                f'expected one entity per line, `KIND(ID). name(ID, "SURFACE").` with KIND one of {", ".join(KINDS)}; '
+                "this file is written by the knowledge base, put rules of your own in another .lp file",
+                line,
+            )
+        identifier = match["id"]
+        if match["id2"] is not None and match["id2"] != identifier:
+            raise KBSyntaxError(path, number, match.start("id2") + 1, f"name/2 names `{match['id2']}`, expected `{identifier}`", line)
+        if identifier in seen:
+            raise KBSyntaxError(path, number, match.start("id") + 1, f"`{identifier}` is already defined on line {seen[identifier]}", line)
+        seen[identifier] = number
+        surface = unquote_string(match["str"]) if match["str"] is not None else identifier
+        entities.append(Entity(match["kind"], identifier, surface))
+    return tuple(entities)
+
+
+class MemoryStore:
+    """Files held in memory: nothing ever touches the disk."""
+
+    persistent = False
+
+    def __init__(self, texts: Mapping[str, str]) -> None:
+        self._texts = dict(sorted(texts.items()))
+
+    def label(self, name: str) -> str:
+        return f"<memory>/{name}"
+
+    def read(self) -> dict[str, str]:
+        return dict(self._texts)
+
+    def write(self, name: str, text: str) -> None:
+        self._texts[name] = text
+        self._texts = dict(sorted(self._texts.items()))
+
+    @contextlib.contextmanager
+    def lock(self) -> Iterator[None]:
+        yield
+
+    def __repr__(self) -> str:
+        return "MemoryStore()"
+
+
+class FileStore:
+    """The ``kb/`` directory of a workspace, written with ``grammars.atomic_write`` under ``grammars.file_lock``."""
+
+    persistent = True
+
+    def __init__(self, workspace: str | os.PathLike[str], lock_timeout: float = 30.0) -> None:
+        self.workspace = Path(workspace)
+        self.directory = self.workspace / "kb"
+        self.lock_timeout = lock_timeout
+
+    def label(self, name: str) -> str:
+        return str(self.directory / name)
+
+    @contextlib.contextmanager
+    def lock(self) -> Iterator[None]:
+        try:
+            with grammars.file_lock(self.directory / ".lock", timeout=self.lock_timeout):
+                yield
+        except grammars.FileLockTimeout as exc:
+            raise KBLockTimeout(str(exc)) from None
+
+    def initialised(self) -> bool:
+        return (self.directory / ENTITY_FILE).is_file()
+
+    def initialise(self, texts: Mapping[str, str] | None = None) -> None:
+        """Copy the shipped default domain (or ``texts``) into the directory unless it holds a KB already.
+
+        The entity file is written last: it marks a finished initialisation, so a
+        crash half-way leaves a directory that is initialised again next time.
+        """
+        if self.initialised():
+            return
+        with self.lock():
+            if self.initialised():
+                return
+            files = dict(texts) if texts is not None else grammars.domain_files(".lp")
+            for name, text in files.items():
+                if name != ENTITY_FILE and not (self.directory / name).exists():
+                    grammars.atomic_write(self.directory / name, text)
+            grammars.atomic_write(self.directory / ENTITY_FILE, files.get(ENTITY_FILE, render_entities(())))
+
+    def read(self) -> dict[str, str]:
+        """``{name: text}`` of the directory's ``.lp`` files (hidden and temporary files left out), sorted."""
+        texts: dict[str, str] = {}
+        try:
+            names = sorted(p.name for p in self.directory.iterdir() if p.name.endswith(".lp") and not p.name.startswith("."))
+        except FileNotFoundError:
+            return texts
+        for name in names:
+            path = self.directory / name
+            try:
+                texts[name] = path.read_text(encoding="utf-8")
+            except FileNotFoundError:
+                continue
+            except (OSError, UnicodeDecodeError) as exc:
+                raise KBError(f"{path}: cannot read: {exc}") from None
+        return texts
+
+    def write(self, name: str, text: str) -> None:
+        grammars.atomic_write(self.directory / name, text)
+
+    def __repr__(self) -> str:
+        return f"FileStore({str(self.workspace)!r})"

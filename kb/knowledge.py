@@ -1,0 +1,573 @@
+"""The knowledge base: the one mutable object that holds what the robot knows."""
+
+from __future__ import annotations
+
+import bisect
+import functools
+import hashlib
+import itertools
+import os
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+
+import clingo
+
+import grammars
+from kb._engine import Engine, StepUnsatisfiable, diagnose
+from kb._program import Analysis, Sig, Source, analyse
+from kb._store import ENTITY_FILE, FileStore, MemoryStore, parse_entities, render_entities
+from kb.entity import KINDS, Entity
+from kb.errors import NotEditableError, UnknownEntityError, UnknownKindError, UnsafeNameError
+from kb.names import is_identifier, make_identifier, normalize_surface, quote_string, unquote_string
+from kb.request import Request
+from kb.terms import Value, to_value
+from kb.validation import Validation
+
+__all__ = ["KnowledgeBase"]
+
+_NONE = "none"
+
+
+def _key(task: str, item: str | None, recipient: str | None) -> str:
+    # "\0" sorts below every identifier character, so string order is (task, item, recipient) order
+    # with a missing item first.
+    return f"{task}\0{item or ''}\0{recipient or ''}"
+
+
+def split_atom(text: str) -> tuple[str, list[str]]:
+    """Split an atom as clingo prints it into its name and top-level argument texts.
+
+    >>> split_atom('office(alice,(lab,"a, b"))')
+    ('office', ['alice', '(lab,"a, b")'])
+    """
+    open_at = text.find("(")
+    if open_at <= 0:
+        return text, []
+    name, inner = text[:open_at], text[open_at + 1 : -1]
+    if '"' not in inner and "(" not in inner:
+        return name, inner.split(",")
+    parts: list[str] = []
+    depth = 0
+    quoted = False
+    escaped = False
+    start = 0
+    for index, char in enumerate(inner):
+        if quoted:
+            if escaped:
+                escaped = False
+            elif char == "\\":
+                escaped = True
+            elif char == '"':
+                quoted = False
+        elif char == '"':
+            quoted = True
+        elif char == "(":
+            depth += 1
+        elif char == ")":
+            depth -= 1
+        elif char == "," and depth == 0:
+            parts.append(inner[start:index])
+            start = index + 1
+    parts.append(inner[start:])
+    return name, parts
+
+
+def _is_constant(text: str) -> bool:
+    return bool(text) and (text[0].islower() or text[0] == "_") and text.replace("_", "").replace("'", "").isalnum()
+
+
+@functools.lru_cache(maxsize=16)
+def _cached_analysis(unmanaged: tuple[tuple[str, str], ...]) -> Analysis:
+    return analyse([Source(path, text) for path, text in unmanaged])
+
+
+@dataclass(slots=True)
+class _State:
+    """One consistent view of the KB: its texts, program, engine and the caches read from the answer set.
+
+    Atoms are kept as the strings clingo prints (converting clingo symbols costs
+    microseconds each, which adds up to seconds at a quarter million requests).
+    """
+
+    texts: dict[str, str]
+    sources: tuple[Source, ...]
+    managed: tuple[Entity, ...]
+    analysis: Analysis
+    engine: Engine | None
+    groups: dict[Sig, set[str]] = field(default_factory=dict)
+    names: dict[str, str] = field(default_factory=dict)
+    kinds: dict[str, dict[str, None]] = field(default_factory=lambda: {kind: {} for kind in KINDS})
+    buckets: dict[str, tuple[list[str], list[Request]]] = field(default_factory=dict)
+    prefixes: list[str] = field(default_factory=list)
+    request_set: set[str] = field(default_factory=set)
+    requests_tuple: tuple[Request, ...] | None = None
+    answer: frozenset[str] | None = None
+
+    def absorb(self, atoms: Iterable[str]) -> None:
+        """Add answer-set atoms (as clingo prints them) to the caches."""
+        groups = self.groups
+        kinds = self.kinds
+        new_requests: list[tuple[str, Request]] = []
+        for text in atoms:
+            if text.startswith("__"):
+                continue
+            name, arguments = split_atom(text)
+            sig = (name, len(arguments))
+            bucket = groups.get(sig)
+            if bucket is None:
+                bucket = groups[sig] = set()
+            elif text in bucket:
+                continue
+            bucket.add(text)
+            if sig[1] == 1 and name in kinds:
+                if _is_constant(arguments[0]):
+                    kinds[name][arguments[0]] = None
+            elif sig == ("name", 2):
+                owner, surface = arguments
+                if _is_constant(owner) and surface.startswith('"'):
+                    value = unquote_string(surface)
+                    known = self.names.get(owner)
+                    if known is None or value < known:
+                        self.names[owner] = value
+            elif sig == ("request", 3):
+                task, item, recipient = arguments
+                if _is_constant(task) and _is_constant(item) and _is_constant(recipient):
+                    request = Request(task, None if item == _NONE else item, recipient)
+                    new_requests.append((_key(task, request.item, recipient), request))
+        if new_requests:
+            self._merge_requests(new_requests)
+        self.answer = None
+
+    def _merge_requests(self, new: list[tuple[str, Request]]) -> None:
+        # Requests are kept in buckets per (task, item), each sorted by recipient: adding a
+        # person inserts one request into each of a few hundred short lists instead of
+        # rebuilding one list of a quarter million.
+        buckets = self.buckets
+        for key, request in new:
+            if key in self.request_set:
+                continue
+            self.request_set.add(key)
+            prefix, _, recipient = key.rpartition("\0")
+            bucket = buckets.get(prefix)
+            if bucket is None:
+                bucket = buckets[prefix] = ([], [])
+                bisect.insort(self.prefixes, prefix)
+            position = bisect.bisect_left(bucket[0], recipient)
+            bucket[0].insert(position, recipient)
+            bucket[1].insert(position, request)
+        self.requests_tuple = None
+
+    def request_tuple(self) -> tuple[Request, ...]:
+        if self.requests_tuple is None:
+            buckets = self.buckets
+            self.requests_tuple = tuple(itertools.chain.from_iterable(buckets[p][1] for p in self.prefixes))
+        return self.requests_tuple
+
+    def identifiers(self) -> set[str]:
+        used = {e.identifier for e in self.managed}
+        for members in self.kinds.values():
+            used.update(members)
+        used.update(self.names)
+        return used
+
+
+class KnowledgeBase:
+    """The robot's knowledge base: an ASP program of entities and rules, run by clingo.
+
+    A knowledge base lives in a workspace directory (``WORKSPACE/kb/``, created
+    from the shipped default domain on first use) or, with :meth:`in_memory` and
+    :meth:`synthetic`, in memory only. The program is every ``.lp`` file of that
+    directory: ``domain.lp`` holds the entities and is written by the KB,
+    ``requests.lp`` the rules that derive ``request/3``, and any other file the
+    user's own facts and rules. Its meaning is the answer set of the program
+    (the atoms true in every answer set, should there be several).
+
+    Every change is made under the workspace's lock after re-reading the files,
+    checked by clingo before it is written, and written atomically, so
+    concurrent writers never lose each other's changes and a crash leaves the
+    old or the new state. Additions ground only what is new (see
+    :mod:`kb._engine`); removals and renames reload the program.
+
+    Two knowledge bases are equal when they hold the same entities and their
+    answer sets are the same atoms.
+
+    >>> kb = KnowledgeBase.in_memory()
+    >>> kb.items()
+    ('apple', 'coffee', 'coke', 'hamburger', 'sandwich')
+    >>> kb.add_entity("recipient", "Nate")
+    Entity(kind='recipient', identifier='nate', surface='Nate')
+    >>> kb.validate(Request("guidance", "coffee", "nate")).reasons
+    ('task `guidance` takes no item',)
+
+    Raises (when loading):
+        KBSyntaxError: a malformed ``.lp`` file (``path:line:col``, clingo's message).
+        UnsatisfiableError: the program has no answer set.
+    """
+
+    __hash__ = None  # type: ignore[assignment]  # mutable
+
+    def __init__(self, workspace: str | os.PathLike[str] | None = None, *, lock_timeout: float = 30.0) -> None:
+        """Open (and on first use create) the knowledge base of ``workspace`` (default: ``grammars.default_workspace()``)."""
+        store = FileStore(workspace if workspace is not None else grammars.default_workspace(), lock_timeout)
+        store.initialise()
+        self._store: FileStore | MemoryStore = store
+        self._state = self._build(store.read())
+
+    @classmethod
+    def in_memory(cls, sources: Mapping[str, str] | None = None) -> KnowledgeBase:
+        """A knowledge base that never touches the disk, from ``{file name: text}`` (default: the shipped domain)."""
+        texts = dict(sources) if sources is not None else grammars.domain_files(".lp")
+        texts.setdefault(ENTITY_FILE, render_entities(()))
+        return cls._from_store(MemoryStore(texts))
+
+    @classmethod
+    def synthetic(
+        cls,
+        n_items: int,
+        n_recipients: int,
+        tasks: Sequence[str] = ("delivery",),
+        n_rooms: int = 0,
+        workspace: str | os.PathLike[str] | None = None,
+    ) -> KnowledgeBase:
+        """A generated domain for experiments: ``item_1 … item_N``, ``person_1 … person_M``, ``room_1 …``.
+
+        The shipped rules apply (``delivery`` carries an item, other tasks do not).
+        In memory unless ``workspace`` is given, whose ``kb/`` directory must not hold a KB yet.
+
+        >>> kb = KnowledgeBase.synthetic(4, 4)
+        >>> len(kb.requests()), kb.requests()[0]
+        (16, Request(task='delivery', item='item_1', recipient='person_1'))
+        """
+        if n_items < 0 or n_recipients < 0 or n_rooms < 0:
+            raise ValueError("entity counts must not be negative")
+        entities: list[Entity] = []
+        for task in tasks:
+            if not is_identifier(task):
+                raise UnsafeNameError(f"task {task!r} is not an identifier ([a-z][a-z0-9_]*)")
+            entities.append(Entity("task", task, task.replace("_", " ")))
+        entities += [Entity("item", f"item_{k}", f"item {k}") for k in range(1, n_items + 1)]
+        entities += [Entity("recipient", f"person_{k}", f"person {k}") for k in range(1, n_recipients + 1)]
+        entities += [Entity("room", f"room_{k}", f"room {k}") for k in range(1, n_rooms + 1)]
+        texts = {name: text for name, text in grammars.domain_files(".lp").items() if name != ENTITY_FILE}
+        texts[ENTITY_FILE] = render_entities(tuple(entities))
+        if workspace is None:
+            return cls._from_store(MemoryStore(texts))
+        store = FileStore(workspace)
+        if store.initialised():
+            raise NotEditableError(f"{store.directory} already holds a knowledge base")
+        store.initialise(texts)
+        return cls(workspace)
+
+    @classmethod
+    def _from_store(cls, store: MemoryStore) -> KnowledgeBase:
+        kb = cls.__new__(cls)
+        kb._store = store
+        kb._state = kb._build(store.read())
+        return kb
+
+    # ----------------------------------------------------------------- loading
+
+    def _build(self, texts: Mapping[str, str], context: str = "") -> _State:
+        store = self._store
+        sources = tuple(Source(store.label(name), text, managed=(name == ENTITY_FILE)) for name, text in sorted(texts.items()))
+        managed: tuple[Entity, ...] = ()
+        for source in sources:
+            if source.managed:
+                managed = parse_entities(source.text, source.path)
+        analysis = _cached_analysis(tuple((s.path, s.text) for s in sources if not s.managed))
+        engine = Engine(sources, analysis, context)
+        state = _State(dict(texts), sources, managed, analysis, engine)
+        state.absorb(engine.atoms)
+        engine.atoms = []  # the caches hold them now
+        return state
+
+    def _refresh(self) -> None:
+        """Reload when another process changed the files since this object last read them."""
+        if not self._store.persistent:
+            return
+        texts = self._store.read()
+        if texts != self._state.texts:
+            self._state = self._build(texts)
+
+    def reload(self) -> None:
+        """Read the program again (e.g. after editing a user ``.lp`` file)."""
+        self._state = self._build(self._store.read())
+
+    @property
+    def workspace(self) -> str | None:
+        """The workspace directory, or None for an in-memory KB."""
+        return str(self._store.workspace) if isinstance(self._store, FileStore) else None
+
+    @property
+    def incremental(self) -> bool:
+        """Whether the next addition can be grounded incrementally (else it reloads the program)."""
+        engine = self._state.engine
+        return engine is not None and engine.incremental and not engine.poisoned
+
+    # ----------------------------------------------------------------- queries
+
+    def entities(self, kind: str | None = None) -> tuple[Entity, ...]:
+        """All entities of ``kind`` (default: all kinds), sorted by kind (in :data:`KINDS` order), then identifier."""
+        kinds = KINDS if kind is None else (self._check_kind(kind),)
+        state = self._state
+        return tuple(
+            Entity(k, identifier, state.names.get(identifier, identifier)) for k in kinds for identifier in sorted(state.kinds[k])
+        )
+
+    def entity(self, identifier: str) -> Entity:
+        """The entity named ``identifier``.
+
+        Raises:
+            UnknownEntityError: no entity has that identifier.
+        """
+        state = self._state
+        for kind in KINDS:
+            if identifier in state.kinds[kind]:
+                return Entity(kind, identifier, state.names.get(identifier, identifier))
+        raise UnknownEntityError(f"no entity `{identifier}` in the knowledge base")
+
+    def surface(self, identifier: str) -> str:
+        """The surface form of ``identifier`` (its ``name/2`` string, else the identifier itself)."""
+        return self.entity(identifier).surface
+
+    def _identifiers(self, kind: str) -> tuple[str, ...]:
+        return tuple(sorted(self._state.kinds[kind]))
+
+    def tasks(self) -> tuple[str, ...]:
+        """Identifiers of the tasks, sorted."""
+        return self._identifiers("task")
+
+    def items(self) -> tuple[str, ...]:
+        """Identifiers of the items, sorted."""
+        return self._identifiers("item")
+
+    def recipients(self) -> tuple[str, ...]:
+        """Identifiers of the recipients (people), sorted."""
+        return self._identifiers("recipient")
+
+    def rooms(self) -> tuple[str, ...]:
+        """Identifiers of the rooms, sorted."""
+        return self._identifiers("room")
+
+    def counts(self) -> dict[str, int]:
+        """``{kind: number of entities}`` for every kind, plus ``"requests"``."""
+        result = {kind: len(self._state.kinds[kind]) for kind in KINDS}
+        result["requests"] = len(self._state.request_set)
+        return result
+
+    def __len__(self) -> int:
+        """The number of entities."""
+        return sum(len(members) for members in self._state.kinds.values())
+
+    def requests(self) -> tuple[Request, ...]:
+        """The valid requests derived by the program's ``request/3``, sorted by (task, item, recipient).
+
+        ``request(T, none, R)`` becomes ``Request(T, None, R)``; a missing item sorts first.
+        """
+        return self._state.request_tuple()
+
+    def carries_item(self, task: str) -> bool:
+        """Whether ``task`` takes an item (``carries_item/1``)."""
+        return f"carries_item({task})" in self._state.groups.get(("carries_item", 1), ())
+
+    def validate(self, request: Request) -> Validation:
+        """Whether ``request`` is valid, and if not, which facts or rules are missing.
+
+        >>> kb = KnowledgeBase.in_memory()
+        >>> print(kb.validate(Request("delivery", "pizza", "alice")))
+        <delivery, pizza, alice> is not valid: unknown item `pizza` (no fact item(pizza))
+        """
+        state = self._state
+        if _key(request.task, request.item, request.recipient) in state.request_set:
+            return Validation(request, True, ())
+        reasons: list[str] = []
+        task, item, recipient = request.task, request.item, request.recipient
+        if task not in state.kinds["task"]:
+            reasons.append(f"unknown task `{task}` (no fact task({task}))")
+        else:
+            carries = self.carries_item(task)
+            if carries and item is None:
+                reasons.append(f"task `{task}` needs an item")
+            elif not carries and item is not None:
+                reasons.append(f"task `{task}` takes no item")
+        if item is not None and item not in state.kinds["item"]:
+            reasons.append(f"unknown item `{item}` (no fact item({item}))")
+        if recipient is None:
+            reasons.append(f"task `{task}` needs a recipient")
+        elif recipient not in state.kinds["recipient"]:
+            reasons.append(f"unknown recipient `{recipient}` (no fact recipient({recipient}))")
+        if not reasons:
+            atom = f"request({task}, {item or _NONE}, {recipient})"
+            excluded = f"excluded({task},{item or _NONE},{recipient})"
+            if excluded in state.groups.get(("excluded", 3), ()):
+                reasons.append(f"{atom} is excluded by a rule: excluded({task}, {item or _NONE}, {recipient}) holds")
+            else:
+                reasons.append(f"no rule derives {atom}")
+        return Validation(request, False, tuple(reasons))
+
+    def atoms(self, predicate: str, arity: int | None = None) -> tuple[tuple[Value, ...], ...]:
+        """The arguments of every true atom of ``predicate`` (of ``arity``, default any), as typed values.
+
+        Sorted by arity, then in clingo's term order.
+
+        >>> KnowledgeBase.in_memory().atoms("name", 2)[:2]
+        ((Identifier('alice'), 'Alice'), (Identifier('apple'), 'apple'))
+        """
+        sigs = sorted(sig for sig in self._state.groups if sig[0] == predicate and (arity is None or sig[1] == arity))
+        result: list[tuple[Value, ...]] = []
+        for sig in sigs:
+            for symbol in sorted(clingo.parse_term(text) for text in self._state.groups[sig]):
+                result.append(tuple(to_value(a) for a in symbol.arguments))
+        return tuple(result)
+
+    def answer_set(self) -> frozenset[str]:
+        """Every atom of the answer set as clingo prints it (internal ``__`` atoms left out)."""
+        state = self._state
+        if state.answer is None:
+            state.answer = frozenset().union(*state.groups.values())
+        return state.answer
+
+    def fingerprint(self) -> str:
+        """A SHA-256 over the entities and the requests: equal for KBs the dialog cannot tell apart."""
+        digest = hashlib.sha256()
+        for entity in self.entities():
+            digest.update(f"{entity.kind}\0{entity.identifier}\0{entity.surface}\n".encode())
+        for request in self.requests():
+            digest.update(f"{request.task}\0{request.item or ''}\0{request.recipient}\n".encode())
+        return digest.hexdigest()
+
+    def sources(self) -> dict[str, str]:
+        """``{path: text}`` of the program's files as last read."""
+        return {source.path: source.text for source in self._state.sources}
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, KnowledgeBase):
+            return NotImplemented
+        return self.entities() == other.entities() and self.answer_set() == other.answer_set()
+
+    def __repr__(self) -> str:
+        where = self.workspace or "memory"
+        counts = ", ".join(f"{k}={v}" for k, v in self.counts().items())
+        return f"<KnowledgeBase {where}: {counts}>"
+
+    # ----------------------------------------------------------------- changes
+
+    @staticmethod
+    def _check_kind(kind: str) -> str:
+        if kind not in KINDS:
+            raise UnknownKindError(f"unknown entity kind {kind!r}; the kinds are {', '.join(KINDS)}")
+        return kind
+
+    def add_entity(self, kind: str, surface_name: str) -> Entity:
+        """Add an entity of ``kind`` named ``surface_name``; return it with its new identifier.
+
+        The identifier is made by :func:`kb.names.make_identifier` (``Nate`` → ``nate``,
+        a second ``Nate`` → ``nate_2``); the surface form is stored as a quoted string.
+
+        Raises:
+            UnknownKindError: ``kind`` is not one of :data:`KINDS`.
+            UnsafeNameError: the name cannot be a name (see :mod:`kb.names`).
+            UnsatisfiableError: the new facts would break an integrity constraint; nothing is kept.
+            KBLockTimeout: another process holds the workspace lock too long.
+        """
+        self._check_kind(kind)
+        surface = normalize_surface(surface_name)
+        with self._store.lock():
+            self._refresh()
+            state = self._state
+            used = state.identifiers()
+            entity = Entity(kind, make_identifier(surface, kind, used), surface)
+            managed = state.managed + (entity,)
+            text = render_entities(managed)
+            texts = {**state.texts, ENTITY_FILE: text}
+            context = f"adding {kind} `{entity.identifier}` ({surface!r})"
+            new_atoms = None
+            engine = state.engine
+            if engine is not None:
+                facts = [f"{kind}({entity.identifier})", f"name({entity.identifier}, {quote_string(surface)})"]
+                try:
+                    new_atoms = engine.add_step(facts, frozenset({(kind, 1), ("name", 2)}))
+                except StepUnsatisfiable:
+                    state.engine = None
+                    raise self._diagnose(texts, context) from None
+                if engine.poisoned:
+                    state.engine = None
+            if new_atoms is None:
+                new_state = self._build(texts, context)
+                self._store.write(ENTITY_FILE, text)
+                self._state = new_state
+            else:
+                try:
+                    self._store.write(ENTITY_FILE, text)
+                except BaseException:
+                    state.engine = None
+                    raise
+                state.texts = texts
+                state.sources = tuple(
+                    Source(s.path, text, True) if s.managed else s for s in state.sources
+                )
+                state.managed = managed
+                state.absorb(new_atoms)
+        return entity
+
+    def _diagnose(self, texts: Mapping[str, str], context: str) -> Exception:
+        store = self._store
+        sources = tuple(Source(store.label(n), t, managed=(n == ENTITY_FILE)) for n, t in sorted(texts.items()))
+        return diagnose(sources, self._state.analysis, context)
+
+    def _managed_index(self, state: _State, identifier: str) -> int:
+        for index, entity in enumerate(state.managed):
+            if entity.identifier == identifier:
+                return index
+        if identifier in state.identifiers():
+            raise NotEditableError(
+                f"`{identifier}` is not defined in {ENTITY_FILE} but by another .lp file of yours; edit that file instead"
+            )
+        raise UnknownEntityError(f"no entity `{identifier}` in the knowledge base")
+
+    def _replace(self, managed: tuple[Entity, ...], context: str) -> None:
+        text = render_entities(managed)
+        texts = {**self._state.texts, ENTITY_FILE: text}
+        new_state = self._build(texts, context)
+        self._store.write(ENTITY_FILE, text)
+        self._state = new_state
+
+    def remove_entity(self, identifier: str) -> Entity:
+        """Remove the entity ``identifier`` (and so every request involving it); return it.
+
+        Raises:
+            UnknownEntityError: no such entity.
+            NotEditableError: the entity comes from a user file, not from ``domain.lp``.
+        """
+        with self._store.lock():
+            self._refresh()
+            state = self._state
+            index = self._managed_index(state, identifier)
+            removed = state.managed[index]
+            self._replace(state.managed[:index] + state.managed[index + 1 :], f"removing `{identifier}`")
+        return removed
+
+    def rename_entity(self, identifier: str, new_surface: str | None = None, *, new_identifier: str | None = None) -> Entity:
+        """Give ``identifier`` a new surface form and/or a new identifier; return the changed entity.
+
+        With a new identifier the requests follow (they are derived from the facts);
+        rules and facts in user files that name the old identifier are not rewritten.
+
+        Raises:
+            UnknownEntityError, NotEditableError: as for :meth:`remove_entity`.
+            UnsafeNameError: an unusable surface form, or a new identifier that is not
+                ``[a-z][a-z0-9_]*``, reserved, or already used.
+        """
+        surface = normalize_surface(new_surface) if new_surface is not None else None
+        if new_identifier is not None and not is_identifier(new_identifier):
+            raise UnsafeNameError(f"{new_identifier!r} is not an identifier ([a-z][a-z0-9_]*, not `none`/`not`)")
+        with self._store.lock():
+            self._refresh()
+            state = self._state
+            index = self._managed_index(state, identifier)
+            old = state.managed[index]
+            if new_identifier is not None and new_identifier != identifier and new_identifier in state.identifiers():
+                raise UnsafeNameError(f"the identifier `{new_identifier}` is already used")
+            changed = Entity(old.kind, new_identifier or old.identifier, surface if surface is not None else old.surface)
+            self._replace(state.managed[:index] + (changed,) + state.managed[index + 1 :], f"renaming `{identifier}`")
+        return changed

@@ -1,0 +1,160 @@
+"""Safe ASP identifiers and strings made from any text a person may give as a name.
+
+A surface name becomes an entity in two steps. :func:`normalize_surface` turns
+the text into the stored surface form (NFKC, white space collapsed to single
+spaces) or refuses it; :func:`make_identifier` turns that into an ASP constant
+of the form ``[a-z][a-z0-9_]*`` that no other entity uses. Nothing of the text
+reaches the program except through these two functions, so no name can add,
+remove or change a fact or rule: the identifier has no punctuation at all, and
+the surface form is a quoted string with ``\\`` and ``"`` escaped.
+
+Rules, in order:
+
+* NFKC normalisation (``ｆｕｌｌ`` becomes ``full``, ``ﬁ`` becomes ``fi``);
+* every run of white space (newlines and tabs too) becomes one space; leading and
+  trailing space is dropped;
+* refused (:class:`~kb.errors.UnsafeNameError`): the empty name, a name longer
+  than :data:`MAX_NAME_LENGTH` characters, a name holding control, format
+  (zero-width, bidirectional overrides), surrogate or unassigned characters,
+  and a name with no letter or digit at all;
+* identifier: ASCII letters and digits lower-cased, accented letters reduced to
+  their base letter (``é`` → ``e``; ``ß`` → ``ss``), other letters and digits
+  written as ``u`` + their code point (``王`` → ``u738b``, Cyrillic ``а`` →
+  ``u0430``, so a look-alike never turns into the name it imitates), anything
+  else a separator ``_``; runs of ``_`` collapsed, cut to
+  :data:`MAX_SLUG_LENGTH`; an identifier starting with a digit gets the kind as
+  prefix (``7up`` → ``item_7up``);
+* collisions (with another entity or a reserved word such as ``none``) are
+  resolved deterministically by the first free suffix ``_2``, ``_3``, …
+"""
+
+from __future__ import annotations
+
+import re
+import unicodedata
+from collections.abc import Callable, Collection
+
+from kb.errors import UnsafeNameError
+
+__all__ = [
+    "IDENTIFIER_PATTERN",
+    "MAX_NAME_LENGTH",
+    "MAX_SLUG_LENGTH",
+    "RESERVED",
+    "is_identifier",
+    "make_identifier",
+    "normalize_surface",
+    "quote_string",
+    "slug",
+    "unquote_string",
+]
+
+#: Longest surface name accepted, in characters after normalisation.
+MAX_NAME_LENGTH = 100
+#: Longest identifier stem before a collision suffix.
+MAX_SLUG_LENGTH = 40
+#: An identifier the knowledge base writes: a lower-case letter, then lower-case letters, digits and ``_``.
+IDENTIFIER_PATTERN = re.compile(r"[a-z][a-z0-9_]*\Z")
+#: Constants that can never name an entity: clingo's keyword ``not`` and the no-item marker ``none``.
+RESERVED: frozenset[str] = frozenset({"not", "none"})
+
+_WHITESPACE = re.compile(r"\s+")
+_UNDERSCORES = re.compile(r"_+")
+_REFUSED_CATEGORIES = {"Cc": "control", "Cf": "format", "Cs": "surrogate", "Co": "private-use", "Cn": "unassigned"}
+# Letters NFKD does not decompose to ASCII but that have a customary ASCII spelling.
+_SPECIAL = {"ß": "ss", "æ": "ae", "œ": "oe", "ø": "o", "ł": "l", "đ": "d", "ð": "d", "þ": "th", "ı": "i", "ħ": "h"}
+
+
+def normalize_surface(text: str) -> str:
+    """Return the stored surface form of ``text`` or raise :class:`~kb.errors.UnsafeNameError`.
+
+    >>> normalize_surface("  Nate\\n Smith ")
+    'Nate Smith'
+    """
+    if not isinstance(text, str):
+        raise UnsafeNameError(f"a name must be text, not {type(text).__name__}")
+    surface = _WHITESPACE.sub(" ", unicodedata.normalize("NFKC", text)).strip()
+    if not surface:
+        raise UnsafeNameError("the name is empty")
+    if len(surface) > MAX_NAME_LENGTH:
+        raise UnsafeNameError(f"the name has {len(surface)} characters; at most {MAX_NAME_LENGTH} are allowed")
+    for char in surface:
+        category = unicodedata.category(char)
+        if category in _REFUSED_CATEGORIES:
+            raise UnsafeNameError(
+                f"the name holds the {_REFUSED_CATEGORIES[category]} character U+{ord(char):04X}, which cannot be part of a name"
+            )
+    if not any(char.isalnum() for char in surface):
+        raise UnsafeNameError(f"the name {surface!r} has no letter or digit")
+    return surface
+
+
+def _char_slug(char: str) -> str:
+    if char.isascii():
+        return char.lower() if char.isalnum() else "_"
+    lower = char.lower()
+    if lower in _SPECIAL:
+        return _SPECIAL[lower]
+    base = "".join(c for c in unicodedata.normalize("NFKD", lower) if c.isascii() and c.isalnum())
+    if base:
+        return base.lower()
+    if char.isalnum():
+        return f"_u{ord(char):04x}_"
+    return "_"
+
+
+def slug(surface: str, kind: str = "x") -> str:
+    """Return the identifier stem of a normalised surface form (no collision handling).
+
+    >>> slug("Mr. O'Neil"), slug("Zoë"), slug("7up", "item")
+    ('mr_o_neil', 'zoe', 'item_7up')
+    """
+    stem = _UNDERSCORES.sub("_", "".join(_char_slug(c) for c in surface)).strip("_")
+    if not stem:
+        raise UnsafeNameError(f"the name {surface!r} has no letter or digit")
+    if not stem[0].isalpha():
+        stem = f"{kind}_{stem}"
+    return stem[:MAX_SLUG_LENGTH].rstrip("_")
+
+
+def make_identifier(surface: str, kind: str, taken: Collection[str] | Callable[[str], bool]) -> str:
+    """Return a fresh identifier for ``surface``: its :func:`slug`, or the first free ``slug_N`` (N ≥ 2).
+
+    ``taken`` is a collection of used identifiers or a predicate telling whether one is used;
+    :data:`RESERVED` words always count as used.
+
+    >>> make_identifier("Nate", "recipient", {"nate"})
+    'nate_2'
+    """
+    is_taken = taken if callable(taken) else taken.__contains__
+    stem = slug(surface, kind)
+    candidate = stem
+    number = 1
+    while candidate in RESERVED or is_taken(candidate):
+        number += 1
+        candidate = f"{stem}_{number}"
+    return candidate
+
+
+def is_identifier(text: str) -> bool:
+    """Whether ``text`` is an identifier the knowledge base may write (``[a-z][a-z0-9_]*``, not reserved)."""
+    return bool(IDENTIFIER_PATTERN.match(text)) and text not in RESERVED
+
+
+def quote_string(text: str) -> str:
+    """Quote ``text`` as an ASP string literal, escaping ``\\``, ``"`` and newlines.
+
+    >>> print(quote_string('say "hi" \\\\ bye'))
+    "say \\"hi\\" \\\\ bye"
+    """
+    escaped = text.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n")
+    return f'"{escaped}"'
+
+
+_ESCAPE = re.compile(r"\\(.)")
+
+
+def unquote_string(literal: str) -> str:
+    """Invert :func:`quote_string`: ``'"a\\\\"b"'`` → ``'a"b'``."""
+    body = literal[1:-1]
+    return _ESCAPE.sub(lambda m: "\n" if m.group(1) == "n" else m.group(1), body)
