@@ -1,0 +1,244 @@
+"""``ccgdialog pomdp``: export models to ``.pomdp``, solve ``.pomdp`` files, evaluate policies.
+
+::
+
+    ccgdialog pomdp export --items 4 --recipients 4 -o d44.pomdp
+    ccgdialog pomdp export --track knowledge --workspace ROBOT -o k.pomdp
+    ccgdialog pomdp solve d44.pomdp --time 10 --precision 0.01 -o d44.policy
+    ccgdialog pomdp evaluate d44.pomdp d44.policy --sims 2000 --seed 1
+
+Results go to stdout (``--json`` for one JSON object), progress to stderr. A
+file that cannot be read gives one line ``path:line:col: message`` on stderr
+and exit status 1.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from dialog.errors import DialogFileError, ModelParamsError
+
+__all__ = ["register"]
+
+
+def register(subparsers: Any) -> None:
+    """Add the ``pomdp`` subcommand with ``export``, ``solve`` and ``evaluate``."""
+    p = subparsers.add_parser(
+        "pomdp",
+        help="export, solve and evaluate POMDPs (Cassandra .pomdp, SARSOP .policy)",
+        description="Export the dialog or knowledge POMDP, solve .pomdp files and evaluate policies by simulation.",
+    )
+    sub = p.add_subparsers(dest="pomdp_command", metavar="ACTION")
+    p.set_defaults(func=lambda args: _usage(p))
+
+    e = sub.add_parser("export", help="write the dialog or knowledge POMDP as a Cassandra .pomdp file")
+    e.add_argument("--track", choices=("dialog", "knowledge"), default="dialog", help="which track's POMDP (default: dialog)")
+    src = e.add_mutually_exclusive_group()
+    src.add_argument("--workspace", type=Path, default=None, help="build from this workspace's KB and dialog.yaml")
+    src.add_argument("--items", type=int, default=None, metavar="N", help="a synthetic domain with N items (needs --recipients)")
+    e.add_argument("--recipients", type=int, default=None, metavar="M", help="number of recipients of the synthetic domain")
+    e.add_argument("--tasks", default="delivery", help="comma-separated tasks of the synthetic domain (default: delivery)")
+    e.add_argument("-o", "--output", type=Path, required=True, metavar="FILE.pomdp")
+    e.add_argument("--json", action="store_true", help="print a JSON summary")
+    e.set_defaults(func=_export)
+
+    s = sub.add_parser("solve", help="solve a .pomdp file with the point-based solver; write a SARSOP .policy")
+    s.add_argument("file", type=Path, metavar="FILE.pomdp")
+    s.add_argument("--time", type=float, default=10.0, metavar="S", help="time limit in seconds (default 10)")
+    s.add_argument("--precision", type=float, default=1e-3, metavar="E", help="stop when upper - lower <= E (default 0.001)")
+    s.add_argument("--seed", type=int, default=0, help="seed of the solver's tie-breaking")
+    s.add_argument("-o", "--output", type=Path, required=True, metavar="FILE.policy")
+    s.add_argument("--quiet", action="store_true", help="no progress line on stderr")
+    s.add_argument("--json", action="store_true", help="print a JSON summary")
+    s.set_defaults(func=_solve)
+
+    v = sub.add_parser("evaluate", help="simulate a policy on a .pomdp file")
+    v.add_argument("file", type=Path, metavar="FILE.pomdp")
+    v.add_argument("policy", type=Path, metavar="POLICY")
+    v.add_argument("--sims", type=int, default=2000, metavar="N", help="number of simulated runs (default 2000)")
+    v.add_argument("--seed", type=int, default=0, metavar="K", help="seed of the simulation (default 0)")
+    v.add_argument("--max-steps", type=int, default=None, help="longest run (default: until rewards are negligible)")
+    v.add_argument("--lookahead", action="store_true", help="choose actions by one-step lookahead on the policy's values")
+    v.add_argument("--json", action="store_true", help="print a JSON summary")
+    v.set_defaults(func=_evaluate)
+
+
+def _usage(parser: argparse.ArgumentParser) -> int:
+    parser.print_help(sys.stderr)
+    return 2
+
+
+def _fail(message: str) -> int:
+    sys.stderr.write(f"ccgdialog pomdp: {message}\n")
+    return 1
+
+
+def _emit(args: argparse.Namespace, data: dict[str, Any], lines: list[str]) -> None:
+    if args.json:
+        sys.stdout.write(json.dumps(data, sort_keys=True) + "\n")
+    else:
+        sys.stdout.write("\n".join(lines) + "\n")
+
+
+def _read_model(path: Path) -> Any:
+    from dialog.cassandra import read_pomdp
+
+    return read_pomdp(path)
+
+
+# --------------------------------------------------------------------------- export
+
+
+def _export(args: argparse.Namespace) -> int:
+    from dialog.cassandra import dumps
+    from dialog.model import build_dialog_model, build_knowledge_model, load_params, synthetic_requests
+    from grammars import atomic_write, default_workspace
+
+    if args.items is not None or args.recipients is not None:
+        if args.items is None or args.recipients is None:
+            return _fail("a synthetic domain needs both --items N and --recipients M")
+        if args.items < 1 or args.recipients < 1:
+            return _fail("--items and --recipients must be at least 1")
+        tasks = tuple(t.strip() for t in args.tasks.split(",") if t.strip())
+        requests = synthetic_requests(args.items, args.recipients, tasks or ("delivery",))
+        params = load_params()
+        source = f"synthetic {args.items}x{args.recipients} ({', '.join(tasks)})"
+    else:
+        from kb import KBError, KnowledgeBase
+
+        workspace = args.workspace if args.workspace is not None else default_workspace()
+        try:
+            requests = KnowledgeBase(workspace).requests()
+            params = load_params(workspace=workspace)
+        except (KBError, ModelParamsError) as exc:
+            return _fail(str(exc).splitlines()[0])
+        source = f"workspace {workspace}"
+    build = build_knowledge_model if args.track == "knowledge" else build_dialog_model
+    try:
+        model = build(requests, params)
+    except ValueError as exc:
+        return _fail(str(exc))
+    text = dumps(model.pomdp)
+    try:
+        atomic_write(args.output, text)
+    except OSError as exc:
+        return _fail(f"{args.output}: cannot write: {exc.strerror or exc}")
+    p = model.pomdp
+    data = {
+        "output": str(args.output),
+        "track": args.track,
+        "source": source,
+        "states": p.n_states,
+        "actions": p.n_actions,
+        "observations": p.n_observations,
+        "lines": text.count("\n"),
+        "fingerprint": p.fingerprint(),
+    }
+    _emit(args, data, [
+        f"wrote {args.output}: {args.track} POMDP of {source}",
+        f"|S| = {p.n_states}, |A| = {p.n_actions}, |Z| = {p.n_observations}, {data['lines']} lines",
+    ])
+    return 0
+
+
+# --------------------------------------------------------------------------- solve
+
+
+def _solve(args: argparse.Namespace) -> int:
+    from dialog.policyfile import write_policy
+
+    try:
+        pomdp = _read_model(args.file)
+    except DialogFileError as exc:
+        return _fail(exc.headline)
+    except OSError as exc:
+        return _fail(f"{args.file}: cannot read: {exc.strerror or exc}")
+    if args.time <= 0:
+        return _fail("--time must be positive")
+    try:
+        from dialog.solver import SolverError, solve, stderr_progress
+    except ImportError as exc:  # pragma: no cover - the solver ships with the package
+        return _fail(f"the solver is not available: {exc}")
+    progress = None if args.quiet else stderr_progress()
+    try:
+        result = solve(pomdp, time_limit=args.time, precision=args.precision, progress=progress, seed=args.seed)
+    except SolverError as exc:
+        if progress is not None:
+            sys.stderr.write("\n")
+        return _fail(f"{args.file}: {exc}")
+    if progress is not None:
+        line = (
+            f"solve {result.seconds:6.1f}s  trials {result.iterations:6d}  lower {result.lower:10.4f}  "
+            f"upper {result.upper:10.4f}  gap {result.gap:9.4f}  vectors {result.n_vectors:5d}  done"
+        )
+        sys.stderr.write("\r" + line.ljust(120) + "\n")
+        sys.stderr.flush()
+    try:
+        write_policy(result.policy, args.output, model=args.file.name)
+    except OSError as exc:
+        return _fail(f"{args.output}: cannot write: {exc.strerror or exc}")
+    data = {
+        "file": str(args.file),
+        "output": str(args.output),
+        "lower": result.lower,
+        "upper": result.upper,
+        "gap": result.gap,
+        "n_vectors": result.n_vectors,
+        "seconds": result.seconds,
+        "iterations": result.iterations,
+        "converged": result.converged,
+    }
+    _emit(args, data, [
+        f"wrote {args.output}",
+        f"bounds at the start belief: lower {result.lower:.4f}  upper {result.upper:.4f}  gap {result.gap:.4f}",
+        f"{result.n_vectors} vectors, {result.iterations} trials, {result.seconds:.2f} s"
+        + (" (converged)" if result.converged else ""),
+    ])
+    return 0
+
+
+# --------------------------------------------------------------------------- evaluate
+
+
+def _evaluate(args: argparse.Namespace) -> int:
+    from dialog.policyfile import read_policy
+
+    try:
+        pomdp = _read_model(args.file)
+        policy = read_policy(args.policy, pomdp=pomdp)
+    except DialogFileError as exc:
+        return _fail(exc.headline)
+    except OSError as exc:
+        return _fail(f"{getattr(exc, 'filename', '') or args.file}: cannot read: {exc.strerror or exc}")
+    if args.sims < 2:
+        return _fail("--sims must be at least 2 (for an interval)")
+    from dialog.evaluate import simulate
+
+    began = time.perf_counter()
+    ev = simulate(pomdp, policy, sims=args.sims, seed=args.seed, max_steps=args.max_steps, lookahead=args.lookahead)
+    seconds = time.perf_counter() - began
+    data = {
+        "file": str(args.file),
+        "policy": str(args.policy),
+        "sims": ev.sims,
+        "seed": args.seed,
+        "mean": ev.mean,
+        "low": ev.low,
+        "high": ev.high,
+        "std": ev.std,
+        "mean_turns": ev.mean_turns,
+        "success_rate": ev.success_rate,
+        "mean_undiscounted": ev.mean_undiscounted,
+        "seconds": seconds,
+    }
+    success = "n/a (no terminal state)" if ev.success_rate is None else f"{ev.success_rate:.3f}"
+    _emit(args, data, [
+        f"mean discounted reward {ev.mean:.4f}  95% interval [{ev.low:.4f}, {ev.high:.4f}]  ({ev.sims} runs, seed {args.seed})",
+        f"mean turns {ev.mean_turns:.2f}  success rate {success}",
+    ])
+    return 0
