@@ -1,0 +1,189 @@
+"""A grammar: the lexical entries of some lexicon files plus their type hierarchy.
+
+A lexicon *directory* holds ``*.ccg`` lexicon files (read in name order, so
+templates in one file apply to lexemes in another) and one ``types.txt``. The
+shipped default domain is such a directory inside the ``grammars`` package; a
+workspace keeps its own copy in ``WORKSPACE/lexicon/`` that the lexicon writer
+grows.
+
+>>> g = load_default()
+>>> str(g.parse("bring coffee to alice").best.semantics)
+'(delivery:<it,<pe,ta>> coffee:it alice:pe)'
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from functools import lru_cache
+from pathlib import Path
+
+from ccgparse.lexentry import LexicalEntry
+from ccgparse.logic import Type, TypeHierarchy
+from ccgparse.parser import ParseResult, Parser, ParserConfig
+from grammars import atomic_write, default_workspace, domain_files, file_lock
+from lexicon.format import Lexeme, LexiconFile, compile_entries, parse_lexicon, parse_types, read_lexicon, read_types
+
+__all__ = [
+    "LEXICON_SUFFIX",
+    "TYPES_FILE",
+    "Grammar",
+    "load",
+    "load_default",
+    "lexicon_files",
+    "parse",
+    "workspace_lexicon",
+    "workspace_lexicon_dir",
+]
+
+#: File name ending of lexicon files in a lexicon directory.
+LEXICON_SUFFIX = ".ccg"
+#: Name of the types file in a lexicon directory.
+TYPES_FILE = "types.txt"
+
+
+@dataclass(frozen=True, slots=True)
+class Grammar:
+    """Lexical entries and the type hierarchy their meanings are typed in.
+
+    Attributes:
+        entries: every lexical entry (lexemes already expanded through templates).
+        hierarchy: the semantic type hierarchy.
+        files: the parsed lexicon files, for inspection (lexemes, templates, positions).
+        source: where the grammar was read from (a directory, a file, or ``<default>``).
+    """
+
+    entries: tuple[LexicalEntry, ...]
+    hierarchy: TypeHierarchy
+    files: tuple[LexiconFile, ...] = ()
+    source: str = ""
+    _parsers: dict[object, Parser] = field(default_factory=dict, init=False, repr=False, compare=False)
+
+    @classmethod
+    def from_texts(
+        cls, lexicons: Sequence[tuple[str | None, str]], types_text: str, *, types_path: str | None = None, source: str = ""
+    ) -> Grammar:
+        """Build a grammar from ``[(path, lexicon text), ...]`` and the types file text.
+
+        Raises:
+            LexiconSyntaxError, LexiconTypeError: for the first bad line.
+        """
+        hierarchy = parse_types(types_text, path=types_path)
+        files = tuple(parse_lexicon(text, path=path) for path, text in lexicons)
+        return cls(compile_entries(files, hierarchy), hierarchy, files, source)
+
+    def parser(self, config: ParserConfig | None = None) -> Parser:
+        """A :class:`ccgparse.Parser` over this grammar (cached per config)."""
+        key = config
+        hit = self._parsers.get(key)
+        if hit is None:
+            hit = Parser(self.entries, self.hierarchy, config) if config is not None else Parser(self.entries, self.hierarchy)
+            self._parsers[key] = hit
+        return hit
+
+    def parse(self, text: str, *, n: int | None = None, config: ParserConfig | None = None) -> ParseResult:
+        """Parse ``text`` with :meth:`parser` (``n`` best distinct meanings)."""
+        return self.parser(config).parse(text, n=n)
+
+    @property
+    def lexemes(self) -> tuple[Lexeme, ...]:
+        """Every lexeme of every file, in file order."""
+        return tuple(lx for f in self.files for lx in f.lexemes)
+
+    def lexemes_of_type(self, type_: Type | str) -> tuple[Lexeme, ...]:
+        """The single-constant lexemes whose constant is of ``type_`` or a subtype of it."""
+        from ccgparse.logic import parse_type
+
+        t = parse_type(type_) if isinstance(type_, str) else type_
+        return tuple(
+            lx for lx in self.lexemes if len(lx.constants) == 1 and self.hierarchy.is_subtype(lx.constants[0].type, t)
+        )
+
+    def words(self) -> frozenset[str]:
+        """Every word some entry covers."""
+        return frozenset(tok for e in self.entries for tok in e.tokens)
+
+
+def lexicon_files(directory: str | os.PathLike[str]) -> list[Path]:
+    """The lexicon files of a lexicon directory, in name order."""
+    d = Path(directory)
+    return sorted(p for p in d.iterdir() if p.is_file() and p.name.endswith(LEXICON_SUFFIX))
+
+
+def load(path: str | os.PathLike[str]) -> Grammar:
+    """Load a grammar from a lexicon directory, or from one lexicon file and the ``types.txt`` beside it.
+
+    Raises:
+        FileNotFoundError: no such path, no lexicon file, or no types file.
+        LexiconSyntaxError, LexiconTypeError: for the first bad line.
+    """
+    p = Path(path)
+    if p.is_dir():
+        files = lexicon_files(p)
+        if not files:
+            raise FileNotFoundError(f"{p}: no *{LEXICON_SUFFIX} lexicon file in this directory")
+        types_path = p / TYPES_FILE
+    elif p.is_file():
+        files = [p]
+        types_path = p.parent / TYPES_FILE
+    else:
+        raise FileNotFoundError(f"{p}: no such lexicon file or directory")
+    if not types_path.is_file():
+        raise FileNotFoundError(f"{types_path}: the types file of lexicon {p} is missing")
+    hierarchy = read_types(types_path)
+    parsed = tuple(read_lexicon(f) for f in files)
+    return Grammar(compile_entries(parsed, hierarchy), hierarchy, parsed, str(p))
+
+
+@lru_cache(maxsize=1)
+def _default() -> Grammar:
+    lexicons = [(name, text) for name, text in domain_files(LEXICON_SUFFIX).items()]
+    types_text = domain_files(TYPES_FILE)[TYPES_FILE]
+    return Grammar.from_texts(lexicons, types_text, types_path=TYPES_FILE, source="<default>")
+
+
+def load_default() -> Grammar:
+    """The shipped default domain's grammar (read once, then shared)."""
+    return _default()
+
+
+def workspace_lexicon_dir(workspace: str | os.PathLike[str] | None = None) -> Path:
+    """The lexicon directory of ``workspace`` (default: :func:`grammars.default_workspace`), created on first use.
+
+    On first use it copies the shipped lexicon files and ``types.txt`` into
+    ``WORKSPACE/lexicon/`` (under the workspace lock, atomically per file); later
+    calls leave the directory as it is, so learned words persist.
+    """
+    root = Path(workspace) if workspace is not None else default_workspace()
+    directory = root / "lexicon"
+    marker = directory / TYPES_FILE
+    if marker.is_file() and lexicon_files(directory):
+        return directory
+    with file_lock(directory / ".lock"):
+        if not (marker.is_file() and lexicon_files(directory)):
+            for name, text in domain_files(LEXICON_SUFFIX).items():
+                if not (directory / name).exists():
+                    atomic_write(directory / name, text)
+            # types.txt last: its presence marks a complete copy.
+            if not marker.exists():
+                atomic_write(marker, domain_files(TYPES_FILE)[TYPES_FILE])
+    return directory
+
+
+def workspace_lexicon(workspace: str | os.PathLike[str] | None = None) -> Grammar:
+    """The grammar of ``workspace``'s lexicon, copying the shipped one there on first use.
+
+    Raises:
+        LexiconSyntaxError, LexiconTypeError: if someone broke the workspace's files.
+    """
+    return load(workspace_lexicon_dir(workspace))
+
+
+def parse(text: str, *, n: int | None = None) -> ParseResult:
+    """Parse ``text`` with the default domain: ``lexicon.parse("bring coffee to alice").best``.
+
+    Returns a :class:`ccgparse.ParseResult`; read its best reading's request with
+    :func:`lexicon.read_meaning` (``read_meaning(result.best.semantics)``).
+    """
+    return load_default().parse(text, n=n)
