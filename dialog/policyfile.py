@@ -28,6 +28,7 @@ accepts.
 from __future__ import annotations
 
 import os
+import warnings
 import xml.parsers.expat
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -118,6 +119,21 @@ class _Reader:
             raise self.error(f"<{node.tag}> holds a value that is not finite", node.line, node.column)
         return values
 
+    def dense(self, node: _Node, length: int) -> np.ndarray:
+        text = "".join(node.text)
+        try:
+            with warnings.catch_warnings():
+                # numpy warns when it cannot read the text to its end (a bad token): take the slow path
+                warnings.simplefilter("error")
+                values = np.fromstring(text, dtype=np.float64, sep=" ")  # C speed
+        except (DeprecationWarning, ValueError):
+            values = np.zeros(0)
+        if values.size != length or not np.all(np.isfinite(values)):
+            values = self.numbers(node, f"{length} numbers")  # the slow path finds the bad token
+            if values.size != length:
+                raise self.error(f"<Vector> holds {values.size} numbers, expected vectorLength={length}", node.line, node.column)
+        return values
+
     def policy(self, n_states: int | None, n_actions: int | None) -> AlphaVectorPolicy:
         root = self.tree()
         if root.tag != "Policy":
@@ -152,9 +168,7 @@ class _Reader:
             if "obsValue" in node.attrs and self.int_attr(node, "obsValue") != 0:
                 raise self.error(f"obsValue must be 0 for a flat POMDP, found {node.attrs['obsValue']!r}", node.line, node.column)
             if node.tag == "Vector":
-                values = self.numbers(node, f"{length} numbers")
-                if values.size != length:
-                    raise self.error(f"<Vector> holds {values.size} numbers, expected vectorLength={length}", node.line, node.column)
+                values = self.dense(node, length)
             else:
                 values = np.zeros(length)
                 for entry in node.children:
