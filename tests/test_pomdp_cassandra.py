@@ -6,9 +6,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import scipy.sparse as sp
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from dialog.cassandra import CassandraError, dumps, loads, read_pomdp, write_pomdp
 from dialog.model import build_dialog_model, build_knowledge_model, synthetic_requests
+from dialog.pomdp import POMDP
 
 SHARED = Path(__file__).resolve().parents[1].parent / "shared" / "pomdp"
 needs_shared = pytest.mark.skipif(not SHARED.is_dir(), reason="shared/pomdp benchmark files not beside the repository")
@@ -162,8 +166,6 @@ def test_writer_is_compact():
 def test_writer_falls_back_to_counts_for_bad_names():
     """Names that are not Cassandra identifiers are written as counts (and read back numbered)."""
     p = read(HEAD + BODY)
-    from dialog.pomdp import POMDP
-
     odd = POMDP(("1st", "b", "c"), p.actions, p.observations, p.transitions, p.observation_probs, p.rewards, p.discount, p.start)
     text = dumps(odd)
     assert "states: 3" in text
@@ -214,3 +216,60 @@ def test_error_shows_source_line_and_caret():
     lines = str(info.value).splitlines()
     assert lines[1].strip() == "T: x : a : d 1.0"
     assert lines[2].index("^") - lines[1].index("T") == 11
+
+
+@st.composite
+def _pomdps(draw):
+    """Small random POMDPs with repeated rows, identities, one-hot and uniform rows, so every writer path runs."""
+    n_s, n_a, n_z = draw(st.integers(1, 4)), draw(st.integers(1, 3)), draw(st.integers(1, 3))
+
+    def row(n):
+        kind = draw(st.sampled_from(["onehot", "uniform", "random"]))
+        if kind == "onehot":
+            r = np.zeros(n)
+            r[draw(st.integers(0, n - 1))] = 1.0
+            return r
+        if kind == "uniform":
+            return np.full(n, 1.0 / n)
+        w = np.array(draw(st.lists(st.integers(0, 5), min_size=n, max_size=n)), dtype=float)
+        w[draw(st.integers(0, n - 1))] += 1.0
+        return w / w.sum()
+
+    def matrix(rows, cols, square):
+        if square and draw(st.booleans()):
+            return np.eye(rows)
+        shared = row(cols)
+        return np.array([shared if draw(st.booleans()) else row(cols) for _ in range(rows)])
+
+    ts = [matrix(n_s, n_s, True) for _ in range(n_a)]
+    if n_a > 1 and draw(st.booleans()):
+        ts[-1] = ts[0]
+    obs = np.stack([matrix(n_s, n_z, n_s == n_z) for _ in range(n_a)])
+    values = st.sampled_from([0.0, -1.0, 2.5, 30.0, -0.1, 1e-7])
+    rewards = np.array(draw(st.lists(values, min_size=n_a * n_s, max_size=n_a * n_s))).reshape(n_a, n_s)
+    start = row(n_s)
+    names = st.sampled_from(["a", "b-1", "c_2", "D", "e-f-g", "x9"])
+    state_names = draw(st.lists(names, min_size=n_s, max_size=n_s, unique=True))
+    return POMDP(
+        tuple(state_names),
+        tuple(f"act{i}" for i in range(n_a)),
+        tuple(f"z{i}" for i in range(n_z)),
+        tuple(sp.csr_array(t) for t in ts),
+        obs,
+        rewards,
+        draw(st.sampled_from([0.95, 0.99, 1.0])),
+        start,
+    )
+
+
+@settings(max_examples=80, deadline=None)
+@given(_pomdps())
+def test_random_round_trip(p):
+    """dumps -> loads gives back the same names and bit-equal T, O, R, start and discount."""
+    q = loads(dumps(p))
+    assert (q.states, q.actions, q.observations, q.discount) == (p.states, p.actions, p.observations, p.discount)
+    for a in range(p.n_actions):
+        assert np.array_equal(q.transitions[a].toarray(), p.transitions[a].toarray())
+    assert np.array_equal(q.observation_probs, p.observation_probs)
+    assert np.array_equal(q.rewards, p.rewards)
+    assert np.array_equal(q.start, p.start)
