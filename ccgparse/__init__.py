@@ -6,10 +6,27 @@ lambda calculus (:mod:`ccgparse.logic`: constants ``coffee:it``, lambdas, applic
 conjunctions, over a :class:`~ccgparse.logic.TypeHierarchy` such as ``pe < th``).
 Combinators (application, composition, type raising, coordination) join adjacent
 constituents; their meanings combine by lambda application and beta reduction, and a
-combination whose meaning is ill-typed is dropped.
+combination whose meaning is ill-typed is dropped. A :class:`~ccgparse.parser.Parser`
+fills a packed CKY :class:`~ccgparse.chart.Chart` (edges keyed by span, category and
+normalised meaning, each remembering every way it was made), scores edges with a linear
+model (entry weights, rule weights, a cost per skipped word), and returns a
+:class:`~ccgparse.parser.ParseResult` with the n best *distinct* meanings, the unknown and
+skipped words, a diagnosis when no reading uses every word, and the chart itself. One
+budget of time and edges bounds every parse. :mod:`ccgparse.render` prints derivations in
+the usual CCG layout, charts as text, results as JSON and derivations as Graphviz DOT.
+
+>>> from ccgparse import LexicalEntry, Parser, parse_category, parse_term
+>>> p = Parser([LexicalEntry(("alice",), parse_category("NP"), parse_term("alice:pe")),
+...             LexicalEntry(("sleeps",), parse_category("S\\\\NP"),
+...                          parse_term("(lambda $0:pe (sleep:<pe,t> $0))"))])
+>>> str(p.parse("Alice sleeps!").best.semantics)
+'(sleep:<pe,t> alice:pe)'
 """
 
-from .category import AtomicCategory, Category, ComplexCategory, parse_category
+from .category import AtomicCategory, Category, ComplexCategory, parse_category, unify
+from .chart import Chart, Edge, Origin
+from .combinators import RULES, ConjCategory
+from .derivation import Derivation
 from .errors import (
     CategorySyntaxError,
     CCGParseError,
@@ -19,6 +36,9 @@ from .errors import (
     TypeFileError,
 )
 from .lexentry import LexicalEntry
+from .parser import Parser, ParserConfig, ParserConfigError, ParseResult, Reading
+from .render import chart_text, derivation_dot, derivation_json, derivation_text, result_json
+from .tokenizer import tokenize
 from .logic import (
     Application,
     AtomicType,
@@ -36,10 +56,30 @@ from .logic import (
     normalize,
     parse_term,
     parse_type,
+    free_variables,
     type_of,
 )
 
 __all__ = [
+    "Chart",
+    "ConjCategory",
+    "Derivation",
+    "Edge",
+    "Origin",
+    "ParseResult",
+    "Parser",
+    "ParserConfig",
+    "ParserConfigError",
+    "RULES",
+    "Reading",
+    "chart_text",
+    "derivation_dot",
+    "derivation_json",
+    "derivation_text",
+    "free_variables",
+    "result_json",
+    "tokenize",
+    "unify",
     "Application",
     "AtomicCategory",
     "AtomicType",

@@ -1,0 +1,378 @@
+"""The packed CKY chart: edges keyed by (span, category, meaning), with every way each was made.
+
+A :class:`Chart` is filled bottom-up over the tokens that some lexical entry covers
+(unknown tokens are left out and reported). An edge is one (span, category, normalised
+meaning, normal-form tag); every derivation that reaches the same key is packed into it as
+another :class:`Origin` (back-pointer), and the edge's score is the best over its origins
+(Viterbi). Inspection: :meth:`Chart.cells`, :meth:`Chart.edges`, :meth:`Chart.edge`,
+:meth:`Chart.count_derivations`.
+
+Spans are half-open ``(start, end)`` intervals of indices into the result's ``tokens``.
+"""
+
+from __future__ import annotations
+
+import heapq
+import time
+from collections.abc import Iterator
+from dataclasses import dataclass
+
+from ._tables import RULE_CODE, Tables
+from .combinators import NF_BC, NF_BT, NF_FC, NF_FT, NF_NONE, RULES, AnyCategory
+from .lexentry import LexicalEntry
+from .logic import Term
+
+__all__ = ["Chart", "Edge", "Origin", "Budget"]
+
+LEX = -1
+SKIP = -2
+
+
+class Budget:
+    """One budget of wall time and edges for a whole parse (chart building and extraction)."""
+
+    __slots__ = ("deadline", "max_edges", "started", "exceeded")
+
+    def __init__(self, max_seconds: float, max_edges: int) -> None:
+        self.started = time.perf_counter()
+        self.deadline = self.started + max_seconds
+        self.max_edges = max_edges
+        self.exceeded = False
+
+    def out_of_time(self) -> bool:
+        if time.perf_counter() > self.deadline:
+            self.exceeded = True
+        return self.exceeded
+
+    def elapsed(self) -> float:
+        return time.perf_counter() - self.started
+
+
+@dataclass(frozen=True, slots=True)
+class Origin:
+    """One way an edge was made: a lexical entry (``rule == "lex"``), a combinator over
+    child edges, or ``"skip"`` (the child edge followed by a skipped token)."""
+
+    rule: str
+    children: tuple[int, ...]
+    entry: LexicalEntry | None
+    skipped: int | None
+    weight: float
+
+
+@dataclass(frozen=True, slots=True)
+class Edge:
+    """A chart edge (a view; the chart stores edges packed in arrays)."""
+
+    id: int
+    span: tuple[int, int]
+    category: AnyCategory
+    semantics: Term
+    score: float
+    best: Origin
+    origins: tuple[Origin, ...]
+
+
+class Chart:
+    """The mutable packed chart of one parse."""
+
+    def __init__(self, tables: Tables, tokens: tuple[str, ...], positions: tuple[int, ...], nf: bool) -> None:
+        self.tables = tables
+        self.tokens = tokens
+        #: token index of each chart position (chart positions skip unknown tokens)
+        self.positions = positions
+        self.n = len(positions)
+        self.normal_form = nf
+        self.truncated = False
+        self.pruned_ill_typed = 0
+        self.blocked_normal_form = 0
+        self.seconds = 0.0
+        self.skip_inside = False
+        self.cat: list[int] = []
+        self.sem: list[int] = []
+        self.tag: list[int] = []
+        self.start: list[int] = []
+        self.end: list[int] = []
+        self.score: list[float] = []
+        self.best: list[tuple[int, int, int, float]] = []
+        self.bps: list[list[tuple[int, int, int, float]]] = []
+        self.cells_: dict[tuple[int, int], dict[tuple[int, int, int], int]] = {}
+        self.by_cat: dict[tuple[int, int], dict[int, list[int]]] = {}
+
+    # ------------------------------------------------------------------ inspection
+
+    def __len__(self) -> int:
+        return len(self.cat)
+
+    def token_span(self, i: int, j: int) -> tuple[int, int]:
+        """The token span of chart positions ``[i, j)``."""
+        return (self.positions[i], self.positions[j - 1] + 1)
+
+    def _origin(self, bp: tuple[int, int, int, float]) -> Origin:
+        rule, a, b, w = bp
+        if rule == LEX:
+            return Origin("lex", (), self.tables.entries[a], None, w)
+        if rule == SKIP:
+            return Origin("skip", (a,), None, self.positions[b], w)
+        return Origin(RULES[rule], (a, b) if b >= 0 else (a,), None, None, w)
+
+    def edge(self, eid: int) -> Edge:
+        """The edge with id ``eid``."""
+        t = self.tables
+        return Edge(
+            eid,
+            self.token_span(self.start[eid], self.end[eid]),
+            t.cats[self.cat[eid]],
+            t.terms[self.sem[eid]],
+            self.score[eid],
+            self._origin(self.best[eid]),
+            tuple(self._origin(bp) for bp in self.bps[eid]),
+        )
+
+    def cells(self) -> list[tuple[tuple[int, int], tuple[Edge, ...]]]:
+        """Every non-empty cell as ``(token span, edges best first)``, by span start then width."""
+        out = []
+        for (i, j), cell in sorted(self.cells_.items(), key=lambda kv: (kv[0][0], kv[0][1])):
+            ids = sorted(cell.values(), key=lambda e: (-self.score[e], e))
+            out.append((self.token_span(i, j), tuple(self.edge(e) for e in ids)))
+        return out
+
+    def edges(self, span: tuple[int, int] | None = None) -> tuple[Edge, ...]:
+        """All edges, or those over one token span."""
+        if span is None:
+            return tuple(self.edge(e) for e in range(len(self.cat)))
+        return tuple(e for s, es in self.cells() if s == span for e in es)
+
+    def count_derivations(self, eid: int | None = None) -> int:
+        """Number of derivation trees packed into edge ``eid``, or (``None``) into all edges
+        that span every known token."""
+        memo: dict[int, int] = {}
+
+        def count(e: int) -> int:
+            # iterative post-order to stay clear of the recursion limit
+            stack = [e]
+            while stack:
+                x = stack[-1]
+                if x in memo:
+                    stack.pop()
+                    continue
+                pending = [c for bp in self.bps[x] for c in _children(bp) if c not in memo]
+                if pending:
+                    stack.extend(pending)
+                    continue
+                total = 0
+                for bp in self.bps[x]:
+                    prod = 1
+                    for c in _children(bp):
+                        prod *= memo[c]
+                    total += prod
+                memo[x] = total
+                stack.pop()
+            return memo[e]
+
+        if eid is not None:
+            return count(eid)
+        cell = self.cells_.get((0, self.n), {})
+        return sum(count(e) for e in cell.values())
+
+    def stats(self) -> dict[str, float | int | bool]:
+        """Counters of the parse: edges, cells, pruned combinations, time, truncation."""
+        return {
+            "edges": len(self.cat),
+            "cells": len(self.cells_),
+            "pruned_ill_typed": self.pruned_ill_typed,
+            "blocked_normal_form": self.blocked_normal_form,
+            "seconds": round(self.seconds, 6),
+            "truncated": self.truncated,
+            "skipping_inside": self.skip_inside,
+        }
+
+    def iter_ids(self) -> Iterator[int]:
+        return iter(range(len(self.cat)))
+
+    # ------------------------------------------------------------------ filling
+
+    def _add(self, i: int, j: int, cat: int, sem: int, tag: int, bp: tuple[int, int, int, float], score: float) -> int:
+        key = (cat, sem, tag)
+        cell = self.cells_.get((i, j))
+        if cell is None:
+            cell = self.cells_[(i, j)] = {}
+            self.by_cat[(i, j)] = {}
+        it = cell.get(key)
+        if it is None:
+            it = len(self.cat)
+            self.cat.append(cat)
+            self.sem.append(sem)
+            self.tag.append(tag)
+            self.start.append(i)
+            self.end.append(j)
+            self.score.append(score)
+            self.best.append(bp)
+            self.bps.append([bp])
+            cell[key] = it
+            self.by_cat[(i, j)].setdefault(cat, []).append(it)
+            return it
+        self.bps[it].append(bp)
+        if score > self.score[it]:
+            self.score[it] = score
+            self.best[it] = bp
+        return it
+
+    def fill(
+        self,
+        lexical: list[tuple[int, int, int]],
+        *,
+        rule_weights: list[float],
+        skip_cost: float,
+        skip_inside: bool,
+        budget: Budget,
+    ) -> None:
+        """Run CKY over the chart positions. ``lexical`` holds ``(start, end, entry index)``."""
+        t0 = time.perf_counter()
+        tables = self.tables
+        self.skip_inside = skip_inside
+        n = self.n
+        nf = self.normal_form
+        entry_cat, entry_sem, entry_w = tables.entry_cat, tables.entry_sem, tables.entry_weight
+        pending: dict[int, set[int]] = {}
+        for (i, j, idx) in lexical:
+            self._add(i, j, entry_cat[idx], entry_sem[idx], NF_NONE, (LEX, idx, -1, entry_w[idx]), entry_w[idx])
+            pending.setdefault(j, set()).add(i)
+
+        # bitmasks of the normal-form tags each rule forbids on its left / right child
+        lmask = [0] * len(RULES)
+        rmask = [0] * len(RULES)
+        if nf:
+            for r in (">", ">B", ">B2", ">Bx"):
+                lmask[RULE_CODE[r]] |= 1 << NF_FC
+            for r in ("<", "<B", "<B2", "<Bx"):
+                rmask[RULE_CODE[r]] |= 1 << NF_BC
+            lmask[RULE_CODE[">"]] |= 1 << NF_FT
+            rmask[RULE_CODE["<"]] |= 1 << NF_BT
+
+        cats, sems, tags, scores = self.cat, self.sem, self.tag, self.score
+        by_cat = self.by_cat
+        comb_cache = tables.comb_cache
+        sem_cache = tables.sem_cache
+        combinations = tables.combinations
+        meaning = tables.meaning
+        add = self._add
+        starts_to: list[list[int]] = [[] for _ in range(n + 1)]
+        ends_from: list[list[int]] = [[] for _ in range(n + 1)]
+        max_edges = budget.max_edges
+        deadline = budget.deadline
+        clock = time.perf_counter
+        pruned = 0
+        blocked = 0
+        raising = bool(tables.raisings)
+        raisings_of = tables.raisings_of
+        raise_meaning = tables.raise_meaning
+        rule_w = rule_weights
+        stop = False
+
+        for j in range(1, n + 1):
+            if stop:
+                break
+            starts = pending.pop(j, set())
+            heap = [-i for i in starts]
+            heapq.heapify(heap)
+            seen = set(starts)
+            while heap:
+                i = -heapq.heappop(heap)
+                if clock() > deadline or len(cats) > max_edges:
+                    stop = True
+                    break
+                native_before = len(cats)
+                right_cells = [(k, by_cat.get((k, j))) for k in ends_from[i]]
+                lc_all = None
+                for k, rc in right_cells:
+                    if rc is None:
+                        continue
+                    lc = by_cat[(i, k)]
+                    lc_all = lc
+                    for lcat, litems in lc.items():
+                        for rcat, ritems in rc.items():
+                            combs = comb_cache.get((lcat, rcat))
+                            if combs is None:
+                                combs = combinations(lcat, rcat)
+                            if not combs:
+                                continue
+                            for rule, rescat, op, rtag, side in combs:
+                                lm = lmask[rule]
+                                rm = rmask[rule]
+                                w = rule_w[rule]
+                                if not nf:
+                                    rtag = NF_NONE
+                                for li in litems:
+                                    if (lm >> tags[li]) & 1:
+                                        blocked += len(ritems)
+                                        continue
+                                    ls = sems[li]
+                                    lscore = scores[li] + w
+                                    for ri in ritems:
+                                        if (rm >> tags[ri]) & 1:
+                                            blocked += 1
+                                            continue
+                                        if side == 0:
+                                            key = (op, ls, sems[ri])
+                                        else:
+                                            key = (op, sems[ri], ls)
+                                        m = sem_cache.get(key)
+                                        if m is None:
+                                            m = meaning(*key)
+                                        if m < 0:
+                                            pruned += 1
+                                            continue
+                                        add(i, j, rescat, m, rtag, (rule, li, ri, w), lscore + scores[ri])
+                    if len(cats) > max_edges or clock() > deadline:
+                        stop = True
+                        break
+                del lc_all
+                cell = self.cells_.get((i, j))
+                if cell is None:
+                    continue
+                # unary type raising of the edges made here (lexical or binary), never of raised ones
+                if raising:
+                    native = [e for e in cell.values() if e >= native_before or self.best[e][0] == LEX]
+                    w_f = rule_w[RULE_CODE[">T"]]
+                    w_b = rule_w[RULE_CODE["<T"]]
+                    for e in native:
+                        if tags[e] in (NF_FT, NF_BT):
+                            continue
+                        for rule, rcat, tid, rtag in raisings_of(cats[e]):
+                            m = raise_meaning(tid, sems[e])
+                            if m < 0:
+                                pruned += 1
+                                continue
+                            w = w_f if rule == RULE_CODE[">T"] else w_b
+                            add(i, j, rcat, m, rtag if nf else NF_NONE, (rule, e, -1, w), scores[e] + w)
+                ends_from[i].append(j)
+                starts_to[j].append(i)
+                for i2 in starts_to[i]:
+                    if i2 not in seen:
+                        seen.add(i2)
+                        heapq.heappush(heap, -i2)
+                if skip_inside and j < n:
+                    for e in list(cell.values()):
+                        add(i, j + 1, cats[e], sems[e], tags[e], (SKIP, e, j, skip_cost), scores[e] + skip_cost)
+                    pending.setdefault(j + 1, set()).add(i)
+            if stop:
+                break
+        if stop:
+            self.truncated = True
+            budget.exceeded = True
+        self.pruned_ill_typed += pruned
+        self.blocked_normal_form += blocked
+        self.seconds += time.perf_counter() - t0
+
+
+def _children(bp: tuple[int, int, int, float]) -> tuple[int, ...]:
+    rule, a, b, _ = bp
+    if rule == LEX:
+        return ()
+    if rule == SKIP:
+        return (a,)
+    return (a, b) if b >= 0 else (a,)
+
+
+_ = (NF_BC, NF_FC)

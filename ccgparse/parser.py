@@ -1,0 +1,432 @@
+"""The parser: text in, n-best distinct typed meanings out, with the chart to inspect.
+
+>>> from ccgparse import LexicalEntry, Parser, TypeHierarchy, parse_category, parse_term
+>>> lex = [LexicalEntry(("alice",), parse_category("NP"), parse_term("alice:pe")),
+...        LexicalEntry(("sleeps",), parse_category("S\\\\NP"), parse_term("(lambda $0:pe (sleep:<pe,t> $0))"))]
+>>> r = Parser(lex, TypeHierarchy()).parse("Alice sleeps.")
+>>> str(r.best.semantics), r.unknown_words
+('(sleep:<pe,t> alice:pe)', ())
+"""
+
+from __future__ import annotations
+
+import gc
+import heapq
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+
+from ._tables import RULE_CODE, Tables
+from .category import Category
+from .chart import LEX, SKIP, Budget, Chart, _children
+from .combinators import RULES, AnyCategory
+from .derivation import Derivation
+from .errors import CCGParseError, ParserInputError
+from .lexentry import LexicalEntry
+from .logic import Term, TypeHierarchy
+from .tokenizer import tokenize
+
+__all__ = ["ParserConfig", "Parser", "ParseResult", "Reading", "ParserConfigError"]
+
+
+class ParserConfigError(CCGParseError, ValueError):
+    """A :class:`ParserConfig` value out of range (unknown rule name, negative budget ...)."""
+
+
+_SKIPPING = ("auto", "always", "never")
+
+
+def _pairs(value: object, what: str) -> tuple[tuple[str, float], ...]:
+    if isinstance(value, Mapping):
+        items = list(value.items())
+    else:
+        items = list(value)  # type: ignore[call-overload]
+    out = []
+    for item in items:
+        try:
+            k, v = item
+            out.append((str(k), float(v)))
+        except (TypeError, ValueError):
+            raise ParserConfigError(f"expected {what} as name -> number pairs, found {item!r}") from None
+    return tuple(sorted(out))
+
+
+@dataclass(frozen=True, slots=True)
+class ParserConfig:
+    """Switches, weights and budget of a :class:`Parser`.
+
+    Args:
+        composition: harmonic composition ``>B``/``<B`` (and degree 2 ``>B2``/``<B2``).
+        type_raising: ``>T``/``<T``, restricted to arguments lexical categories take.
+        crossed_composition: ``>Bx``/``<Bx`` (off by default; needs ``composition``).
+        coordination: ``conj`` words coordinate like categories (``Φ``, ``<Φ>``).
+        normal_form: Eisner's constraints against spurious derivations.
+        max_composition_degree: 1 or 2.
+        skip_cost: score added per skipped token (negative: the best parse uses as many
+            words as it can).
+        skipping: ``"auto"`` (skip inside a sentence only when no reading covers every known
+            word), ``"always"``, or ``"never"`` (only readings over all known words).
+        rule_weights: combinator name -> weight added each time it is used (a mapping or pairs).
+        root_weights: category string -> weight added to a reading of that category.
+        skip_search_max_tokens: inputs with more known tokens than this are not searched for
+            skips inside the sentence (that search grows with the square of the length); their
+            readings may still leave out words at either end.
+        n_best: how many distinct meanings to return.
+        max_edges, max_seconds: the one budget for chart building and extraction.
+    """
+
+    composition: bool = True
+    type_raising: bool = True
+    crossed_composition: bool = False
+    coordination: bool = True
+    normal_form: bool = True
+    max_composition_degree: int = 2
+    skip_cost: float = -1.0
+    skipping: str = "auto"
+    rule_weights: tuple[tuple[str, float], ...] = ()
+    root_weights: tuple[tuple[str, float], ...] = ()
+    skip_search_max_tokens: int = 60
+    n_best: int = 10
+    max_edges: int = 200_000
+    max_seconds: float = 1.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "rule_weights", _pairs(self.rule_weights, "rule weights"))
+        object.__setattr__(self, "root_weights", _pairs(self.root_weights, "root weights"))
+        for name, _ in self.rule_weights:
+            if name not in RULES:
+                raise ParserConfigError(f"expected a rule name among {', '.join(RULES)}, found {name!r}")
+        if self.skipping not in _SKIPPING:
+            raise ParserConfigError(f"expected skipping to be one of {', '.join(_SKIPPING)}, found {self.skipping!r}")
+        if self.max_composition_degree not in (1, 2):
+            raise ParserConfigError(f"expected max_composition_degree 1 or 2, found {self.max_composition_degree!r}")
+        if not isinstance(self.n_best, int) or self.n_best < 1:
+            raise ParserConfigError(f"expected n_best >= 1, found {self.n_best!r}")
+        if not self.max_seconds > 0 or not self.max_edges > 0:
+            raise ParserConfigError(
+                f"expected a positive budget, found max_seconds={self.max_seconds!r}, max_edges={self.max_edges!r}"
+            )
+        object.__setattr__(self, "skip_cost", float(self.skip_cost))
+
+
+@dataclass(frozen=True, slots=True)
+class Reading:
+    """One distinct meaning of the input: its normalised ``semantics``, ``category``,
+    ``score`` (entry + rule + root weights + skip costs), best ``derivation``, the token
+    indices it ``skipped`` (unknown words included), and its chart ``edge`` id."""
+
+    semantics: Term
+    category: AnyCategory
+    score: float
+    derivation: Derivation
+    skipped: tuple[int, ...]
+    edge: int = -1
+
+
+@dataclass(frozen=True, slots=True)
+class ParseResult:
+    """What :meth:`Parser.parse` returns.
+
+    ``readings`` are the n-best distinct meanings, best first; ``unknown_words`` the tokens no
+    entry covers; ``skipped_words`` the tokens the best reading leaves out; ``truncated`` says
+    the budget ran out (the readings are what had been found); ``diagnosis`` explains, naming
+    words and spans, why no reading uses every word (``None`` when one does).
+    """
+
+    text: str
+    tokens: tuple[str, ...]
+    readings: tuple[Reading, ...]
+    unknown_words: tuple[str, ...]
+    skipped_words: tuple[str, ...]
+    truncated: bool
+    chart: Chart = field(repr=False, compare=False)
+    diagnosis: str | None = None
+    seconds: float = 0.0
+
+    @property
+    def best(self) -> Reading | None:
+        """The best reading, or ``None``."""
+        return self.readings[0] if self.readings else None
+
+    @property
+    def meanings(self) -> tuple[Term, ...]:
+        """The meanings of the readings, best first."""
+        return tuple(r.semantics for r in self.readings)
+
+
+class Parser:
+    """A CCG parser over a fixed set of lexical entries and a type hierarchy.
+
+    Grammar-level work (category combinations, meaning combinations and their type checks)
+    is cached across calls to :meth:`parse`; :meth:`clear_caches` drops those caches.
+
+    Raises :class:`~ccgparse.errors.LogicTypeError` if an entry's meaning is ill-typed.
+    """
+
+    def __init__(
+        self,
+        entries: Iterable[LexicalEntry],
+        hierarchy: TypeHierarchy | None = None,
+        config: ParserConfig | None = None,
+    ) -> None:
+        self.entries = tuple(entries)
+        for e in self.entries:
+            if not isinstance(e, LexicalEntry):
+                raise ParserInputError(f"expected LexicalEntry objects, found {type(e).__name__}")
+        self.hierarchy = hierarchy if hierarchy is not None else TypeHierarchy()
+        self.config = config if config is not None else ParserConfig()
+        self._build()
+
+    def _build(self) -> None:
+        cfg = self.config
+        self._tables = Tables(
+            self.entries,
+            self.hierarchy,
+            composition=cfg.composition,
+            crossed=cfg.crossed_composition and cfg.composition,
+            coordination=cfg.coordination,
+            type_raising=cfg.type_raising,
+            max_degree=cfg.max_composition_degree,
+        )
+        weights = dict(cfg.rule_weights)
+        self._rule_w = [weights.get(r, 0.0) for r in RULES]
+        self._root_w = dict(cfg.root_weights)
+        self._root_cache: dict[int, float] = {}
+
+    def clear_caches(self) -> None:
+        """Forget every cached combination (for cold-start timing)."""
+        self._build()
+
+    def with_config(self, config: ParserConfig) -> Parser:
+        """A parser over the same entries and hierarchy with another configuration."""
+        return Parser(self.entries, self.hierarchy, config)
+
+    # ------------------------------------------------------------------ parsing
+
+    def parse(self, text: str, *, n: int | None = None) -> ParseResult:
+        """Parse ``text``: tokenize, fill the chart, extract the ``n`` best distinct meanings.
+
+        Never hangs: one budget (``max_seconds``, ``max_edges``) covers chart building and
+        extraction; when it runs out the result holds what was found, ``truncated=True``.
+        Raises :class:`~ccgparse.errors.ParserInputError` if ``text`` is not a string.
+        """
+        if not isinstance(text, str):
+            raise ParserInputError(f"expected text (str) to parse, found {type(text).__name__}")
+        budget = Budget(self.config.max_seconds, self.config.max_edges)
+        return self._parse(text, tokenize(text), n, budget)
+
+    def parse_tokens(self, tokens: Iterable[str], *, n: int | None = None) -> ParseResult:
+        """Parse an already tokenized input (tokens are matched as given)."""
+        toks = tuple(tokens)
+        if not all(isinstance(t, str) for t in toks):
+            raise ParserInputError("expected tokens as strings")
+        budget = Budget(self.config.max_seconds, self.config.max_edges)
+        return self._parse(" ".join(toks), toks, n, budget)
+
+    def _parse(self, text: str, tokens: tuple[str, ...], n: int | None, budget: Budget) -> ParseResult:
+        # The chart allocates many small tuples and lists but makes no reference cycles, so the
+        # cyclic collector only costs time here (up to half of it on long inputs).
+        gc_was_on = gc.isenabled()
+        gc.disable()
+        try:
+            return self._parse_inner(text, tokens, n, budget)
+        finally:
+            if gc_was_on:
+                gc.enable()
+
+    def _parse_inner(self, text: str, tokens: tuple[str, ...], n: int | None, budget: Budget) -> ParseResult:
+        cfg = self.config
+        want = cfg.n_best if n is None else n
+        if not isinstance(want, int) or want < 1:
+            raise ParserInputError(f"expected n >= 1, found {n!r}")
+        tables = self._tables
+        tables.trim()
+        index = tables.lex_index
+        matches: list[tuple[int, int, int]] = []
+        covered = bytearray(len(tokens))
+        ntok = len(tokens)
+        for p, tok in enumerate(tokens):
+            for etoks, idx in index.get(tok, ()):
+                length = len(etoks)
+                if length == 1 or (p + length <= ntok and tokens[p:p + length] == etoks):
+                    matches.append((p, p + length, idx))
+                    for q in range(p, p + length):
+                        covered[q] = 1
+        positions = tuple(p for p in range(ntok) if covered[p])
+        unknown_idx = tuple(p for p in range(ntok) if not covered[p])
+        unknown = tuple(dict.fromkeys(tokens[p] for p in unknown_idx))
+        cpos = {p: i for i, p in enumerate(positions)}
+        lexical = [(cpos[s], cpos[e - 1] + 1, idx) for s, e, idx in matches]
+
+        chart = Chart(tables, tokens, positions, cfg.normal_form)
+        chart.fill(lexical, rule_weights=self._rule_w, skip_cost=cfg.skip_cost,
+                   skip_inside=cfg.skipping == "always", budget=budget)
+        truncated = chart.truncated
+        npos = chart.n
+        if (
+            cfg.skipping == "auto"
+            and not truncated
+            and 1 < npos <= cfg.skip_search_max_tokens
+            and not chart.cells_.get((0, npos))
+        ):
+            second = Chart(tables, tokens, positions, cfg.normal_form)
+            second.fill(lexical, rule_weights=self._rule_w, skip_cost=cfg.skip_cost, skip_inside=True, budget=budget)
+            if second.truncated:
+                truncated = True
+            else:
+                chart = second
+
+        readings = self._extract(chart, want, len(unknown_idx), budget)
+        if budget.exceeded:
+            truncated = True
+        chart.truncated = truncated
+        best = readings[0] if readings else None
+        skipped_words = tuple(tokens[p] for p in best.skipped) if best else tuple(tokens)
+        diagnosis = None
+        if best is None or best.skipped:
+            diagnosis = _diagnose(chart, tokens, unknown_idx, best, truncated)
+        return ParseResult(
+            text=text,
+            tokens=tokens,
+            readings=tuple(readings),
+            unknown_words=unknown,
+            skipped_words=skipped_words,
+            truncated=truncated,
+            chart=chart,
+            diagnosis=diagnosis,
+            seconds=budget.elapsed(),
+        )
+
+    def _root_weight(self, cat: int) -> float:
+        w = self._root_cache.get(cat)
+        if w is None:
+            w = self._root_w.get(str(self._tables.cats[cat]), 0.0) if self._root_w else 0.0
+            self._root_cache[cat] = w
+        return w
+
+    def _extract(self, chart: Chart, want: int, n_unknown: int, budget: Budget) -> list[Reading]:
+        cfg = self.config
+        npos = chart.n
+        skip_cost = cfg.skip_cost
+        best_by_sem: dict[int, tuple[float, int, int, int]] = {}
+        scores, starts, ends, sems, cats = chart.score, chart.start, chart.end, chart.sem, chart.cat
+        only_full = cfg.skipping == "never"
+        unknown_pen = skip_cost * n_unknown
+        best_bp = chart.best
+        raised = (RULE_CODE[">T"], RULE_CODE["<T"], RULE_CODE["Φ"])
+        for e in range(len(scores)):
+            s, t = starts[e], ends[e]
+            if only_full and (s != 0 or t != npos):
+                continue
+            if best_bp[e][0] in raised:
+                continue
+            width = t - s
+            total = scores[e] + skip_cost * (npos - width) + unknown_pen
+            if self._root_w:
+                total += self._root_weight(cats[e])
+            key = (total, width, -s, -e)
+            sem = sems[e]
+            old = best_by_sem.get(sem)
+            if old is None or key > old:
+                best_by_sem[sem] = key
+        top = heapq.nlargest(want, best_by_sem.values())
+        readings: list[Reading] = []
+        tables = self._tables
+        for total, _w, _s, neg_e in top:
+            e = -neg_e
+            deriv = build_derivation(chart, e)
+            used = set(deriv.used_tokens())
+            skipped = tuple(p for p in range(len(chart.tokens)) if p not in used)
+            readings.append(Reading(tables.terms[sems[e]], tables.cats[cats[e]], total, deriv, skipped, e))
+            if budget.out_of_time():
+                break
+        return readings
+
+
+def build_derivation(chart: Chart, eid: int) -> Derivation:
+    """The best derivation tree of chart edge ``eid`` (built without recursion)."""
+    tables = chart.tables
+    memo: dict[int, Derivation] = {}
+    stack = [eid]
+    tokens = chart.tokens
+    while stack:
+        x = stack[-1]
+        if x in memo:
+            stack.pop()
+            continue
+        bp = chart.best[x]
+        kids = _children(bp)
+        missing = [c for c in kids if c not in memo]
+        if missing:
+            stack.extend(missing)
+            continue
+        stack.pop()
+        span = chart.token_span(chart.start[x], chart.end[x])
+        cat = tables.cats[chart.cat[x]]
+        sem = tables.terms[chart.sem[x]]
+        rule = bp[0]
+        if rule == LEX:
+            entry = tables.entries[bp[1]]
+            memo[x] = Derivation("lex", span, cat, sem, (), entry, tokens[span[0]:span[1]], chart.score[x])
+        elif rule == SKIP:
+            p = chart.positions[bp[2]]
+            leaf = Derivation("skip", (p, p + 1), None, None, (), None, (tokens[p],), bp[3])
+            memo[x] = Derivation("+skip", span, cat, sem, (memo[bp[1]], leaf), None, (), chart.score[x])
+        else:
+            children = tuple(memo[c] for c in kids)
+            memo[x] = Derivation(RULES[rule], span, cat, sem, children, None, (), chart.score[x])
+    return memo[eid]
+
+
+def _quote(words: Iterable[str], limit: int = 8) -> str:
+    ws = list(words)
+    shown = ", ".join(repr(w if len(w) <= 40 else w[:37] + "...") for w in ws[:limit])
+    return shown + (f" and {len(ws) - limit} more" if len(ws) > limit else "")
+
+
+def _diagnose(chart: Chart, tokens: tuple[str, ...], unknown_idx: tuple[int, ...], best: Reading | None,
+              truncated: bool) -> str:
+    parts: list[str] = []
+    if not tokens:
+        return "no words to parse: the input is empty or only punctuation/spaces"
+    if unknown_idx:
+        parts.append(f"unknown words (no lexical entry): {_quote(dict.fromkeys(tokens[p] for p in unknown_idx))}")
+    if chart.n == 0:
+        parts.append("no word has a lexical entry, so the chart is empty")
+        return "; ".join(parts)
+    if truncated:
+        parts.append(f"the budget ran out after {len(chart)} edges; the chart is incomplete")
+    if not chart.cells_.get((0, chart.n)):
+        # the maximal spans that have edges, and adjacent pairs of them that do not combine
+        maximal = []
+        reach = -1
+        for s in sorted(chart.cells_, key=lambda sp: (sp[0], -sp[1])):
+            if s[1] > reach:
+                maximal.append(s)
+                reach = s[1]
+        shown = []
+        for (i, j) in maximal[:8]:
+            a, b = chart.token_span(i, j)
+            raised = (RULE_CODE[">T"], RULE_CODE["<T"])
+            cats = sorted({str(chart.tables.cats[chart.cat[e]]) for e in chart.cells_[(i, j)].values()
+                           if chart.best[e][0] not in raised})
+            cat_txt = ", ".join(cats[:4]) + (" ..." if len(cats) > 4 else "")
+            words = " ".join(tokens[a:b])
+            words = words if len(words) <= 60 else words[:57] + "..."
+            shown.append(f"[{a},{b}) {words!r} as {cat_txt}")
+        parts.append(
+            "no edge spans all known words; the largest spans with edges are " + "; ".join(shown)
+            + (f" and {len(maximal) - 8} more" if len(maximal) > 8 else "")
+        )
+        empty = []
+        for (i, j), (k, m) in zip(maximal, maximal[1:]):
+            if j >= k:
+                a, b = chart.token_span(i, m)
+                empty.append(f"[{a},{b})")
+        if empty:
+            parts.append("empty cells joining them: " + ", ".join(empty[:8]))
+    if best is not None and best.skipped:
+        parts.append(f"the best reading skips {_quote(tokens[p] for p in best.skipped)}")
+    return "; ".join(parts)
+
+
+_ = (RULE_CODE, Category)

@@ -1,0 +1,242 @@
+"""Rendering parses for people and tools: CCG derivation layout, chart listing, JSON, DOT.
+
+>>> from ccgparse import LexicalEntry, Parser, parse_category as c, parse_term as t
+>>> p = Parser([LexicalEntry(("alice",), c("NP"), t("alice:pe")),
+...             LexicalEntry(("sleeps",), c("S\\\\NP"), t("(lambda $0:pe (sleep:<pe,t> $0))"))])
+>>> print(derivation_text(p.parse("alice sleeps").best.derivation))
+alice  sleeps
+NP     S\\NP
+-------------<
+S
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+from .chart import Chart
+from .derivation import Derivation
+
+__all__ = ["derivation_text", "chart_text", "result_json", "derivation_json", "derivation_dot"]
+
+_SKIP_MARK = "(skip)"
+
+
+def _collapse(d: Derivation) -> Derivation:
+    """Drop ``+skip`` wrappers: in the layout a skipped token is just a column marked (skip)."""
+    while d.rule == "+skip":
+        d = d.children[0]
+    if not d.children:
+        return d
+    kids = tuple(_collapse(c) for c in d.children)
+    return Derivation(d.rule, d.span, d.category, d.semantics, kids, d.entry, d.words, d.score)
+
+
+def derivation_text(derivation: Derivation, tokens: Sequence[str] | None = None, *, semantics: bool = False) -> str:
+    """The derivation in the usual CCG layout: words on top, each leaf's category under it,
+    then one underline per combination with the combinator mark (``>``, ``<``, ``>B``, ``<T``,
+    ``<Φ>`` ...) at its end and the resulting category below.
+
+    ``tokens`` (the whole input) adds columns for tokens outside the derivation, marked
+    ``(skip)``; ``semantics=True`` adds the final meaning as a last line.
+    """
+    root = _collapse(derivation)
+    leaves = [d for d in root.leaves() if d.rule == "lex"]
+    if tokens is None:
+        lo = min((d.span[0] for d in leaves), default=derivation.span[0])
+        hi = max((d.span[1] for d in leaves), default=derivation.span[1])
+        words_all: dict[int, str] = {}
+        for d in derivation.leaves():
+            for k, w in zip(range(*d.span), d.words):
+                words_all[k] = w
+        cols = list(range(lo, hi))
+        word_of = {k: words_all.get(k, "?") for k in cols}
+    else:
+        cols = list(range(len(tokens)))
+        word_of = {k: tokens[k] for k in cols}
+    # a column per token; a multi-word leaf spans its tokens' columns
+    index = {k: n for n, k in enumerate(cols)}
+    leaf_at: dict[int, Derivation] = {d.span[0]: d for d in leaves}
+    covered = {k for d in leaves for k in range(*d.span)}
+
+    widths = [len(word_of[k]) + 2 for k in cols]
+    for d in leaves:
+        a, b = index[d.span[0]], index[d.span[1] - 1]
+        need = len(str(d.category)) + 2
+        have = sum(widths[a:b + 1])
+        if need > have:
+            widths[b] += need - have
+    for k in cols:
+        if k not in covered:
+            widths[index[k]] = max(widths[index[k]], len(_SKIP_MARK) + 2)
+
+    # levels: height above the leaves
+    height: dict[int, int] = {}
+    extent: dict[int, tuple[int, int]] = {}
+    order: list[Derivation] = []
+    stack: list[tuple[Derivation, bool]] = [(root, False)]
+    while stack:
+        d, done = stack.pop()
+        if not d.children:
+            height[id(d)] = 0
+            extent[id(d)] = (index.get(d.span[0], 0), index.get(d.span[1] - 1, 0))
+            continue
+        if not done:
+            stack.append((d, True))
+            stack.extend((c, False) for c in d.children)
+            continue
+        height[id(d)] = 1 + max(height[id(c)] for c in d.children)
+        extent[id(d)] = (min(extent[id(c)][0] for c in d.children), max(extent[id(c)][1] for c in d.children))
+        order.append(d)
+    for d in order:
+        a, b = extent[id(d)]
+        need = max(len(str(d.category)), len(d.rule) + 1) + 2
+        have = sum(widths[a:b + 1])
+        if need > have:
+            widths[b] += need - have
+    starts = [0]
+    for w in widths:
+        starts.append(starts[-1] + w)
+
+    def put(row: list[str], col: int, text: str) -> None:
+        while len(row) < col + len(text):
+            row.append(" ")
+        row[col:col + len(text)] = list(text)
+
+    lines: list[list[str]] = [[], []]
+    for k in cols:
+        n = index[k]
+        put(lines[0], starts[n], word_of[k])
+        if k in leaf_at:
+            put(lines[1], starts[n], str(leaf_at[k].category))
+        elif k not in covered:
+            put(lines[1], starts[n], _SKIP_MARK)
+    top = max((height[id(d)] for d in order), default=0)
+    for level in range(1, top + 1):
+        under: list[str] = []
+        cats: list[str] = []
+        for d in order:
+            if height[id(d)] != level:
+                continue
+            a, b = extent[id(d)]
+            x0, x1 = starts[a], starts[b + 1] - 1
+            mark = d.rule
+            put(under, x0, "-" * max(1, x1 - x0 - len(mark)) + mark)
+            put(cats, x0, str(d.category))
+        lines.append(under)
+        lines.append(cats)
+    out = ["".join(r).rstrip() for r in lines]
+    if semantics and derivation.semantics is not None:
+        out.append(str(derivation.semantics))
+    return "\n".join(out)
+
+
+def chart_text(chart: Chart, *, max_edges_per_cell: int | None = None) -> str:
+    """The chart as text: each non-empty cell (token span and words), then its edges with
+    category, meaning, score and every way the edge was made (entry origin, or combinator
+    and child edge ids)."""
+    tokens = chart.tokens
+    lines = [
+        f"chart: {len(chart)} edges in {len(chart.cells_)} cells over {len(tokens)} tokens"
+        + (" (truncated: budget ran out)" if chart.truncated else "")
+    ]
+    for span, edges in chart.cells():
+        words = " ".join(tokens[span[0]:span[1]])
+        lines.append(f"[{span[0]},{span[1]}) {words!r}")
+        shown = edges if max_edges_per_cell is None else edges[:max_edges_per_cell]
+        for e in shown:
+            made = []
+            for o in e.origins:
+                if o.rule == "lex":
+                    src = o.entry.origin if o.entry is not None and o.entry.origin else "lexicon"
+                    made.append(f"lex {src}")
+                elif o.rule == "skip":
+                    made.append(f"#{o.children[0]} skipping {tokens[o.skipped]!r}" if o.skipped is not None else "skip")
+                else:
+                    made.append(f"{o.rule} " + " ".join(f"#{c}" for c in o.children))
+            lines.append(f"  #{e.id} {e.category} : {e.semantics}  score {e.score:.3f}  <= " + " | ".join(made))
+        if len(shown) < len(edges):
+            lines.append(f"  ... {len(edges) - len(shown)} more edges")
+    return "\n".join(lines)
+
+
+def derivation_json(d: Derivation) -> dict[str, Any]:
+    """A derivation as nested JSON-ready dicts."""
+    node: dict[str, Any] = {
+        "rule": d.rule,
+        "span": list(d.span),
+        "category": None if d.category is None else str(d.category),
+        "semantics": None if d.semantics is None else str(d.semantics),
+        "score": d.score,
+    }
+    if d.words:
+        node["words"] = list(d.words)
+    if d.entry is not None:
+        node["entry"] = {"tokens": list(d.entry.tokens), "weight": d.entry.weight, "origin": d.entry.origin}
+    if d.children:
+        node["children"] = [derivation_json(c) for c in d.children]
+    return node
+
+
+def result_json(result: Any, *, derivations: bool = True) -> dict[str, Any]:
+    """A :class:`~ccgparse.parser.ParseResult` as a JSON-ready dict: text, tokens, readings
+    (meaning, category, score, skipped token indices, derivation), unknown and skipped words,
+    truncation, diagnosis, timing and chart counters."""
+    readings = []
+    for r in result.readings:
+        item: dict[str, Any] = {
+            "semantics": str(r.semantics),
+            "category": str(r.category),
+            "score": r.score,
+            "skipped": list(r.skipped),
+        }
+        if derivations:
+            item["derivation"] = derivation_json(r.derivation)
+        readings.append(item)
+    return {
+        "text": result.text,
+        "tokens": list(result.tokens),
+        "readings": readings,
+        "unknown_words": list(result.unknown_words),
+        "skipped_words": list(result.skipped_words),
+        "truncated": result.truncated,
+        "diagnosis": result.diagnosis,
+        "seconds": result.seconds,
+        "chart": result.chart.stats(),
+    }
+
+
+def _dot_label(text: str) -> str:
+    return text.replace("\\", "\\\\").replace('"', '\\"')
+
+
+def derivation_dot(derivation: Derivation, *, name: str = "derivation") -> str:
+    """A Graphviz DOT digraph of the derivation: one box per node (category, meaning, rule),
+    words as leaves."""
+    lines = [f"digraph {name} {{", "  node [shape=box, fontname=monospace];"]
+    ids: dict[int, str] = {}
+    stack = [derivation]
+    n = 0
+    edges: list[tuple[str, str]] = []
+    while stack:
+        d = stack.pop()
+        nid = f"n{n}"
+        n += 1
+        ids[id(d)] = nid
+        if d.rule == "skip":
+            label = f"{' '.join(d.words)}\\n(skipped)"
+            lines.append(f'  {nid} [label="{_dot_label(" ".join(d.words))}\\n(skipped)", style=dashed];')
+            del label
+        else:
+            cat = "" if d.category is None else str(d.category)
+            sem = "" if d.semantics is None else str(d.semantics)
+            head = " ".join(d.words) if d.rule == "lex" else d.rule
+            lines.append(f'  {nid} [label="{_dot_label(head)}\\n{_dot_label(cat)}\\n{_dot_label(sem)}"];')
+        for c in d.children:
+            stack.append(c)
+            edges.append((nid, str(id(c))))
+    for parent, child in edges:
+        lines.append(f"  {parent} -> {ids[int(child)]};")
+    lines.append("}")
+    return "\n".join(lines)
