@@ -1,0 +1,136 @@
+"""``ccgdialog lexicon``: inspect and grow a workspace's lexicon.
+
+    ccgdialog lexicon list [--type T]          lexemes (of type T and its subtypes)
+    ccgdialog lexicon add WORDS CONSTANT TYPE  add a lexeme, e.g. add "nate" nate pe
+    ccgdialog lexicon check                    load the lexicon and report the first error
+
+Each command works on ``--workspace DIR`` (default: the user's workspace; its
+lexicon is copied from the shipped one on first use) or ``--lexicon PATH``
+(a lexicon directory or file). New commands are one ``_COMMANDS`` row: a name,
+a function adding its arguments and a handler ``(args) -> int``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+__all__ = ["register"]
+
+
+def _where(args: argparse.Namespace) -> Path:
+    from lexicon.grammar import workspace_lexicon_dir
+
+    if getattr(args, "lexicon", None):
+        return Path(args.lexicon)
+    return workspace_lexicon_dir(getattr(args, "workspace", None))
+
+
+def _list_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--type", dest="type_name", metavar="T", default=None, help="only lexemes of type T (or a subtype)")
+
+
+def _list(args: argparse.Namespace) -> int:
+    from lexicon.grammar import load
+
+    grammar = load(_where(args))
+    lexemes = grammar.lexemes_of_type(args.type_name) if args.type_name else grammar.lexemes
+    if args.type_name and args.type_name not in grammar.hierarchy.declared():
+        print(f"ccgdialog lexicon: error: unknown type {args.type_name!r}", file=sys.stderr)
+        return 1
+    if args.json:
+        rows = [{"words": list(lx.words), "constants": [str(c) for c in lx.constants], "weight": lx.weight} for lx in lexemes]
+        print(json.dumps(rows, ensure_ascii=False))
+    else:
+        for lx in lexemes:
+            print(lx)
+    return 0
+
+
+def _add_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("words", help='what people say, e.g. "nate" or "conference room"')
+    p.add_argument("constant", help="the KB identifier, e.g. nate")
+    p.add_argument("type_name", metavar="type", help="its type, e.g. pe (person) or it (item)")
+    p.add_argument("--weight", type=float, default=0.0, help="the lexeme's weight (default 0)")
+
+
+def _add(args: argparse.Namespace) -> int:
+    from lexicon.writer import add_lexeme
+
+    changed = add_lexeme(_where(args), args.words, args.constant, args.type_name, weight=args.weight)
+    if args.json:
+        print(json.dumps({"ok": True, "changed": changed}))
+    else:
+        print("added" if changed else "already there")
+    return 0
+
+
+def _check(args: argparse.Namespace) -> int:
+    from lexicon.grammar import load
+
+    grammar = load(_where(args))
+    if args.json:
+        print(json.dumps({"ok": True, "entries": len(grammar.entries), "lexemes": len(grammar.lexemes)}))
+    else:
+        print(f"ok: {len(grammar.entries)} entries from {len(grammar.lexemes)} lexemes and the plain entries")
+    return 0
+
+
+#: (name, help, add-arguments, handler) of each ``lexicon`` command.
+_COMMANDS: tuple[tuple[str, str, Callable[[argparse.ArgumentParser], None], Callable[[argparse.Namespace], int]], ...] = (
+    ("list", "list lexemes", _list_args, _list),
+    ("add", "add a lexeme (words :: constant:type)", _add_args, _add),
+    ("check", "load the lexicon and report the first error", lambda p: None, _check),
+)
+
+
+def _options(default: Any) -> argparse.ArgumentParser:
+    options = argparse.ArgumentParser(add_help=False)
+    where = options.add_mutually_exclusive_group()
+    where.add_argument("--workspace", metavar="DIR", default=default, help="workspace directory")
+    where.add_argument("--lexicon", metavar="PATH", default=default, help="a lexicon directory or .ccg file instead")
+    options.add_argument("--json", action="store_true", default=default, help="print JSON on stdout")
+    return options
+
+
+def _guarded(handler: Callable[[argparse.Namespace], int]) -> Callable[[argparse.Namespace], int]:
+    def run(args: argparse.Namespace) -> int:
+        from lexicon.errors import LexiconError
+
+        try:
+            return int(handler(args))
+        except (LexiconError, OSError) as exc:
+            if getattr(args, "json", False):
+                print(json.dumps({"ok": False, "error": str(exc), "type": type(exc).__name__}, ensure_ascii=False))
+            print(f"ccgdialog lexicon: error: {exc}", file=sys.stderr)
+            return 1
+
+    return run
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    """Add the ``lexicon`` subcommand and its commands to ``subparsers``."""
+    top = _options(None)
+    common = _options(argparse.SUPPRESS)
+    parser = subparsers.add_parser(
+        "lexicon",
+        help="the parser's lexicon (list, add, check)",
+        description=__doc__,
+        parents=[top],
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    commands = parser.add_subparsers(dest="lexicon_command", metavar="LEXCOMMAND")
+    for name, help_text, add_args, handler in _COMMANDS:
+        p = commands.add_parser(name, help=help_text, parents=[common])
+        add_args(p)
+        p.set_defaults(func=_guarded(handler))
+
+    def usage(args: argparse.Namespace) -> int:
+        parser.print_help(sys.stderr)
+        return 2
+
+    parser.set_defaults(func=usage)
