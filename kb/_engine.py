@@ -56,7 +56,7 @@ class Engine:
             self._ctl.ground([("base", [])])
         except RuntimeError as exc:
             raise _ground_error(self.sources, self._messages, str(exc)) from None
-        models: list[list[clingo.Symbol]] = []
+        models: list[Sequence[clingo.Symbol]] = []
         result = self._ctl.solve(on_model=lambda m: models.append(m.symbols(atoms=True)))
         if not result.satisfiable:
             raise diagnose(self.sources, analysis, context)

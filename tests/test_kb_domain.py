@@ -1,0 +1,178 @@
+"""The shipped default domain, the request space derived by ASP, validation and queries."""
+
+from __future__ import annotations
+
+import pytest
+
+from kb import Entity, Identifier, KnowledgeBase, Request, Term, UnknownEntityError, UnknownKindError
+
+ITEMS = ("apple", "coffee", "coke", "hamburger", "sandwich")
+PEOPLE = ("alice", "bob", "carol", "dave", "ellen")
+
+
+def _shipped_texts() -> dict[str, str]:
+    import grammars
+
+    return grammars.domain_files(".lp")
+
+
+def test_default_domain_entities() -> None:
+    """The default domain holds the tasks, items, people and rooms of DESIGN.md, under those identifiers."""
+    kb = KnowledgeBase.in_memory()
+    assert kb.tasks() == ("delivery", "guidance")
+    assert kb.items() == ITEMS
+    assert kb.recipients() == PEOPLE
+    assert kb.rooms() == ("conference_room", "kitchen", "lab", "office")
+    assert kb.counts() == {"task": 2, "item": 5, "recipient": 5, "room": 4, "requests": 30}
+    assert len(kb) == 16
+
+
+def test_default_requests_sorted_and_complete() -> None:
+    """requests() is every delivery (item x person) and every guidance (no item), in (task, item, recipient) order."""
+    expected = [Request("delivery", i, p) for i in ITEMS for p in PEOPLE] + [Request("guidance", None, p) for p in PEOPLE]
+    assert list(KnowledgeBase.in_memory().requests()) == expected
+
+
+def test_entities_sorted_with_surface_forms() -> None:
+    """entities(kind) is sorted by identifier and carries the name/2 surface form."""
+    kb = KnowledgeBase.in_memory()
+    assert kb.entities("recipient")[0] == Entity("recipient", "alice", "Alice")
+    assert kb.entities("room")[0] == Entity("room", "conference_room", "conference room")
+    assert kb.surface("conference_room") == "conference room"
+    assert [e.kind for e in kb.entities()][:3] == ["task", "task", "item"]
+
+
+def test_unknown_kind_and_entity() -> None:
+    """An unknown kind or identifier raises an error naming it."""
+    kb = KnowledgeBase.in_memory()
+    with pytest.raises(UnknownKindError, match="vehicle"):
+        kb.entities("vehicle")
+    with pytest.raises(UnknownEntityError, match="nobody"):
+        kb.surface("nobody")
+
+
+@pytest.mark.parametrize(
+    ("request_", "fragments"),
+    [
+        (Request("delivery", "coffee", "alice"), ()),
+        (Request("guidance", None, "bob"), ()),
+        (Request("delivery", "pizza", "alice"), ("unknown item `pizza`",)),
+        (Request("delivery", "coffee", "nate"), ("unknown recipient `nate`",)),
+        (Request("guidance", "coffee", "bob"), ("task `guidance` takes no item",)),
+        (Request("delivery", None, "bob"), ("task `delivery` needs an item",)),
+        (Request("dance", None, "bob"), ("unknown task `dance`",)),
+        (Request("delivery", "kitchen", "alice"), ("unknown item `kitchen`",)),
+        (Request("delivery", "pizza", "nate"), ("unknown item `pizza`", "unknown recipient `nate`")),
+    ],
+)
+def test_validate_table(request_: Request, fragments: tuple[str, ...]) -> None:
+    """validate() accepts the derived requests and names every missing fact of the others."""
+    result = KnowledgeBase.in_memory().validate(request_)
+    assert bool(result) is (not fragments)
+    assert len(result.reasons) == len(fragments)
+    for reason, fragment in zip(result.reasons, fragments):
+        assert fragment in reason
+
+
+def test_adding_a_person_adds_exactly_their_requests() -> None:
+    """A new recipient adds one delivery per item and one guidance, and changes no other request."""
+    kb = KnowledgeBase.in_memory()
+    before = set(kb.requests())
+    nate = kb.add_entity("recipient", "Nate")
+    after = set(kb.requests())
+    assert before <= after
+    assert after - before == {Request("delivery", i, "nate") for i in ITEMS} | {Request("guidance", None, "nate")}
+    assert nate == Entity("recipient", "nate", "Nate")
+    assert kb.validate(Request("delivery", "coke", "nate"))
+
+
+def test_adding_an_item_adds_one_delivery_per_person() -> None:
+    """A new item adds a delivery to each of the five people and nothing else; a new room adds no request."""
+    kb = KnowledgeBase.in_memory()
+    before = set(kb.requests())
+    kb.add_entity("item", "Juice")
+    assert set(kb.requests()) - before == {Request("delivery", "juice", p) for p in PEOPLE}
+    kb.add_entity("room", "Library")
+    assert len(kb.requests()) == 35
+
+
+def test_user_rules_restrict_guidance() -> None:
+    """A user file with offices and a rule excluding guidance to people without one changes requests()."""
+    texts = _shipped_texts()
+    texts["offices.lp"] = (
+        "office(alice, lab). office(bob, office).\n"
+        "has_office(R) :- office(R, _).\n"
+        "excluded(guidance, none, R) :- recipient(R), not has_office(R).\n"
+    )
+    kb = KnowledgeBase.in_memory(texts)
+    guidance = [r for r in kb.requests() if r.task == "guidance"]
+    assert guidance == [Request("guidance", None, "alice"), Request("guidance", None, "bob")]
+    assert len(kb.requests()) == 27
+    kb.add_entity("recipient", "Nate")
+    assert Request("guidance", None, "nate") not in kb.requests()
+    assert len(kb.requests()) == 32
+    reason = kb.validate(Request("guidance", None, "nate")).reasons[0]
+    assert "excluded by a rule" in reason
+    assert kb.atoms("office") == ((Identifier("alice"), Identifier("lab")), (Identifier("bob"), Identifier("office")))
+
+
+def test_user_item_classes_derive_requests() -> None:
+    """A user rule may derive items from classes: drink(X) facts make X an item and a delivery target."""
+    texts = _shipped_texts()
+    texts["drinks.lp"] = "drink(tea). drink(juice).\nitem(X) :- drink(X).\n"
+    kb = KnowledgeBase.in_memory(texts)
+    assert kb.items() == ("apple", "coffee", "coke", "hamburger", "juice", "sandwich", "tea")
+    assert len(kb.requests()) == 7 * 5 + 5
+
+
+def test_a_new_task_without_item() -> None:
+    """A task added at run time carries no item unless a user file says carries_item(T)."""
+    kb = KnowledgeBase.in_memory()
+    kb.add_entity("task", "Fetch")
+    assert {r for r in kb.requests() if r.task == "fetch"} == {Request("fetch", None, p) for p in PEOPLE}
+
+
+def test_atoms_typed_values() -> None:
+    """atoms() converts numbers, strings, constants, tuples and compound terms to Python values."""
+    texts = _shipped_texts()
+    texts["facts.lp"] = 'weight(coffee, 250). label(coffee, "hot \\"drink\\""). pair((a, 1)). at(f(x, -3)).\n'
+    kb = KnowledgeBase.in_memory(texts)
+    assert kb.atoms("weight") == ((Identifier("coffee"), 250),)
+    (label,) = kb.atoms("label", 2)
+    assert label == ("coffee", 'hot "drink"') and isinstance(label[0], Identifier) and not isinstance(label[1], Identifier)
+    assert kb.atoms("pair") == (((Identifier("a"), 1),),)
+    assert kb.atoms("at") == ((Term("f", (Identifier("x"), -3)),),)
+    assert kb.atoms("nothing") == ()
+    assert len(kb.atoms("request", 3)) == 30
+
+
+def test_synthetic_domain() -> None:
+    """synthetic(n, m) builds n items, m people and n*m deliveries, with guidance when asked for."""
+    kb = KnowledgeBase.synthetic(4, 3)
+    assert kb.items() == ("item_1", "item_2", "item_3", "item_4")
+    assert kb.recipients() == ("person_1", "person_2", "person_3")
+    assert len(kb.requests()) == 12
+    assert kb.workspace is None
+    both = KnowledgeBase.synthetic(2, 2, tasks=("delivery", "guidance"), n_rooms=1)
+    assert len(both.requests()) == 2 * 2 + 2 and both.rooms() == ("room_1",)
+
+
+def test_in_memory_touches_no_disk(tmp_path, monkeypatch) -> None:
+    """An in-memory KB writes nothing: not to the default workspace, not to the current directory."""
+    import os
+
+    monkeypatch.setenv("CCGDIALOG_WORKSPACE", str(tmp_path / "ws"))
+    monkeypatch.chdir(tmp_path)
+    kb = KnowledgeBase.synthetic(3, 3)
+    kb.add_entity("recipient", "Nate")
+    kb.remove_entity("item_1")
+    kb.rename_entity("person_2", "Pat")
+    assert os.listdir(tmp_path) == []
+
+
+def test_equality_and_fingerprint() -> None:
+    """Two KBs with the same program are equal and share a fingerprint; a change makes them differ."""
+    first, second = KnowledgeBase.in_memory(), KnowledgeBase.in_memory()
+    assert first == second and first.fingerprint() == second.fingerprint()
+    second.add_entity("item", "tea")
+    assert first != second and first.fingerprint() != second.fingerprint()
