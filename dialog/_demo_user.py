@@ -48,7 +48,7 @@ class ScriptedUser:
         if isinstance(decision, Ask):
             if decision.kind == "ask":
                 if decision.slot == "task":
-                    return f"a {self.task}"
+                    return self.request()
                 if decision.slot == "item":
                     return f"a {self.item}" if self.item else "nothing"
                 return f"it is for {self.recipient}"

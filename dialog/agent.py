@@ -220,13 +220,13 @@ def extract_name(text: str, fillers: tuple[str, ...], trailers: tuple[str, ...],
         changed = False
         for filler in sorted(fillers, key=lambda f: -len(f.split())):
             parts = filler.split()
-            if parts and lowered[: len(parts)] == parts and len(lowered) > len(parts):
+            if parts and lowered[: len(parts)] == parts:
                 words, lowered = words[len(parts) :], lowered[len(parts) :]
                 changed = True
                 break
         for trailer in sorted(trailers, key=lambda f: -len(f.split())):
             parts = trailer.split()
-            if parts and lowered[-len(parts) :] == parts and len(lowered) > len(parts):
+            if parts and lowered[-len(parts) :] == parts:
                 words, lowered = words[: -len(parts)], lowered[: -len(parts)]
                 changed = True
                 break
@@ -439,6 +439,10 @@ class Agent:
                 "note": response.note,
                 "done": response.done,
                 "request": str(response.request) if response.request else None,
+                "readings": [],
+                "unknown_words": [],
+                "random_slots": [],
+                "kb_changes": [],
                 **extra,
                 **self._state(),
             }

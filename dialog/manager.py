@@ -141,6 +141,12 @@ class ManagerParams:
             knowledge-track observation (:attr:`Observation.plus_observation`, e.g. the
             unknown-recipient observation for an answer whose name the parser does not know).
             Not in the paper (default off); the chat agent turns it on (``agent.yaml``).
+        augment_belief: what ``b`` becomes after an augmentation. ``"plus"`` (the paper):
+            the re-initialised ``b+`` mapped onto the new states. ``"combined"``: the other
+            slots' joint distribution from ``b`` (which heard every wh-answer) times the
+            augmented slot's conditional distribution from the mapped ``b+`` (which knows
+            about the unknown entity): ``b(t, i, r) = P_b(t, i) · P_b+(r | t, i)`` for a new
+            recipient, ``P_b(t, r) · P_b+(i | t, r)`` for a new item.
         plus_reset_mix: after an augmentation ``b+`` becomes ``(1 − ε)·b + ε·uniform`` on the
             new S+, with ``ε`` this value, so a second unknown entity can still be detected.
         max_turns: after this many answered turns :meth:`DialogManager.decide` returns
@@ -154,6 +160,7 @@ class ManagerParams:
     kb_size: int | None = None
     update_plus_on_wh: bool = False
     update_plus_on_unknown: bool = False
+    augment_belief: Literal["plus", "combined"] = "plus"
     plus_reset_mix: float = 0.1
     max_turns: int | None = None
     ef_atol: float = 1e-9
@@ -163,6 +170,8 @@ class ManagerParams:
             raise ValueError(f"plus_reset_mix must be in [0, 1], found {self.plus_reset_mix}")
         if self.max_turns is not None and self.max_turns < 1:
             raise ValueError(f"max_turns must be at least 1, found {self.max_turns}")
+        if self.augment_belief not in ("plus", "combined"):
+            raise ValueError(f"augment_belief must be 'plus' or 'combined', found {self.augment_belief!r}")
         if self.kb_size is not None and self.kb_size < 1:
             raise ValueError(f"kb_size must be at least 1, found {self.kb_size}")
 
@@ -534,6 +543,29 @@ class DialogManager:
         self._iteration_open = False
         return TurnRecord(tuple(applied), tuple(skipped), plus_updated, self.entropy, self.entropy_plus)
 
+    def _combined(self, kind: Kind, plus: np.ndarray, dialog: DialogModel) -> np.ndarray:
+        """``P_b(other slots) · P_b+(kind | other slots)`` on the new dialog states."""
+        others = ("task", "recipient") if kind == "item" else ("task", "item")
+
+        def key(request: Request) -> tuple[str | None, ...]:
+            return tuple(getattr(request, slot) for slot in others)
+
+        prior: dict[tuple[str | None, ...], float] = {}
+        for s, request in enumerate(self.dialog.requests):
+            prior[key(request)] = prior.get(key(request), 0.0) + float(self.belief[s])
+        group: dict[tuple[str | None, ...], float] = {}
+        size: dict[tuple[str | None, ...], int] = {}
+        for s, request in enumerate(dialog.requests):
+            group[key(request)] = group.get(key(request), 0.0) + float(plus[s])
+            size[key(request)] = size.get(key(request), 0) + 1
+        out = np.zeros(dialog.pomdp.n_states)
+        for s, request in enumerate(dialog.requests):
+            k = key(request)
+            conditional = plus[s] / group[k] if group[k] > 0.0 else 1.0 / size[k]
+            out[s] = prior.get(k, 0.0) * conditional
+        total = float(out.sum())
+        return out / total if total > 0.0 else plus
+
     def augment(
         self,
         kind: Kind,
@@ -548,7 +580,8 @@ class DialogManager:
         state keeps its mass on the same request, the states with the unknown ``kind`` give
         theirs to the same request with ``entity``, the states with the *other* unknown slot
         (and the terminal) lose theirs, and the result is renormalised (uniform if nothing is
-        left). ``b+`` becomes ``(1 − ε)·b`` on the new S+ plus ``ε``·uniform (``ε =
+        left). With ``params.augment_belief == "combined"`` that mapped ``b+`` only supplies
+        the new slot's conditional distribution; the other slots keep ``b``'s. ``b+`` becomes ``(1 − ε)·b`` on the new S+ plus ``ε``·uniform (``ε =
         params.plus_reset_mix``). δ is reset to 0 and the EF queue to three copies of ``H(b)``.
 
         Raises:
@@ -574,6 +607,8 @@ class DialogManager:
                 mapped[target] += mass
         total = float(mapped.sum())
         belief = mapped / total if total > 0.0 else dialog.uniform_belief()
+        if self.params.augment_belief == "combined":
+            belief = self._combined(kind, belief, dialog)
         self._install(dialog, knowledge, policy)
         self.belief = belief
         embedded = np.zeros(knowledge.pomdp.n_states)

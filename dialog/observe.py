@@ -14,7 +14,9 @@ action whose answer it is:
 * an answer to a wh-question ("coffee", "it is for bob") gives that slot's value
   (and any other slot the answer also names);
 * yes / no to a confirming question gives ``z+`` / ``z−``; "no, it is for bob"
-  gives ``z−`` and then bob for the recipient; a bare value ("bob") to "is this for
+  gives ``z−`` and then bob for the recipient (a lower-ranked reading that says
+  the same as the best one and more refines it); a bare yes/no reading that only
+  came about by skipping an unknown word ("it is for nate" as "it is") is not used; a bare value ("bob") to "is this for
   ellen?" gives the implied no (or yes) and the value;
 * anything else — no reading, a reading that does not fit the question, a word
   the parser does not know — gives a random observation for the asked slot from
@@ -240,6 +242,16 @@ def _fits(question: Decision, values: SlotValues, model: DialogModel) -> bool:
     return False
 
 
+def _refines(more: SlotValues, base: SlotValues) -> bool:
+    """True if ``more`` says everything ``base`` says and something else."""
+    a, b = more.slots(), base.slots()
+    if any(a.get(k) != v for k, v in b.items()):
+        return False
+    if base.answer is not None and more.answer != base.answer:
+        return False
+    return len(a) > len(b) or (base.answer is None and more.answer is not None)
+
+
 def interpret_meanings(
     question: Decision,
     readings: Sequence[tuple[str, SlotValues]],
@@ -266,9 +278,14 @@ def interpret_meanings(
     def unknown_plus(slot: str) -> int | None:
         return _unknown_observation(knowledge, slot) if unknown else None
 
-    for text, values in readings:
-        if not _fits(question, values, model):
-            continue
+    fitting = [(text, values) for text, values in readings if _fits(question, values, model)]
+    for index, (text, values) in enumerate(fitting):
+        # A lower-ranked reading that says the same and more refines the best one
+        # ("no, it is for bob": no:yn, then (and no:yn bob:pe)).
+        for text2, values2 in fitting[index + 1 :]:
+            if _refines(values2, values):
+                text, values = text2, values2
+                break
         observations: list[Observation] = []
         random_slots: list[str] = []
         if isinstance(question, Ask) and question.kind == "confirm":
@@ -332,6 +349,7 @@ def interpret(
     unknown: tuple[str, ...] = ()
     if result is not None:
         unknown = tuple(getattr(result, "unknown_words", ()) or ())
+        tokens = tuple(getattr(result, "tokens", ()) or ())
         for reading in getattr(result, "readings", ()) or ():
             try:
                 meaning = read_meaning(reading.semantics)
@@ -339,5 +357,10 @@ def interpret(
                 continue
             if meaning is None:
                 continue
-            readings.append((str(reading.semantics), slot_values_of(meaning, model, type_slots)))
+            values = slot_values_of(meaning, model, type_slots)
+            skipped = {tokens[i] for i in getattr(reading, "skipped", ()) if 0 <= i < len(tokens)}
+            if values.answer is not None and not values.slots() and skipped & set(unknown):
+                # "it is for nate" must not read as "yes" just because "nate" was skipped.
+                continue
+            readings.append((str(reading.semantics), values))
     return interpret_meanings(question, readings, model, rng, unknown, knowledge)

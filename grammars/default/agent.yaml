@@ -72,5 +72,9 @@ manager:
   # unknown-entity observation of the slot it left open (the dialog track still gets
   # the paper's random observation). Off = the paper's Algorithm 1 exactly.
   update_plus_on_unknown: true
+  # What b becomes after an augmentation: "plus" (the paper: the mapped b+, which has
+  # not heard the wh-answers) or "combined" (b's distribution of the other slots times
+  # b+'s distribution of the new one), so "coffee" need not be asked again.
+  augment_belief: combined
   plus_reset_mix: 0.1
   ef_atol: 1.0e-9

@@ -1,0 +1,274 @@
+"""The paper's story at the language level: the agent, its KB and lexicon growing together."""
+
+from __future__ import annotations
+
+import io
+import json
+import shutil
+from pathlib import Path
+
+import pytest
+
+from dialog._cli_chat import run_chat
+from dialog._demo_user import ScriptedUser
+from dialog.agent import Agent, AgentError, extract_name
+from dialog.manager import Augment
+from kb import KnowledgeBase
+from kb.request import Request
+from lexicon.grammar import workspace_lexicon, workspace_lexicon_dir
+
+#: Solve by a fixed number of trials so the policies do not depend on the machine's speed.
+PARAMS = {"solve_iterations": 8}
+DEFAULT_PEOPLE = {"alice", "bob", "carol", "dave", "ellen"}
+DEFAULT_ITEMS = {"coffee", "coke", "hamburger", "sandwich", "apple"}
+
+
+@pytest.fixture(scope="session")
+def policies(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """Solve once per test session: run the story in a template workspace and keep its policy cache
+    (the default domain's policy and the one after learning nate)."""
+    ws = tmp_path_factory.mktemp("template")
+    agent = Agent(ws, params=PARAMS)
+    play(agent, ScriptedUser())
+    return ws / "policies"
+
+
+@pytest.fixture
+def workspace(tmp_path: Path, policies: Path) -> Path:
+    """A fresh workspace that already holds the solved policies."""
+    ws = tmp_path / "ws"
+    shutil.copytree(policies, ws / "policies")
+    return ws
+
+
+def play(agent: Agent, user: ScriptedUser, noise: dict[int, str] | None = None, limit: int = 40):
+    """Run a dialog with ``user``; before the answer at prompt ``k`` first send ``noise[k]``."""
+    agent.start()
+    responses = []
+    prompt = 0
+    while not agent.done and len(responses) < limit:
+        if noise and prompt in noise:
+            responses.append(agent.respond(noise[prompt]))
+            if agent.done:
+                break
+        responses.append(agent.respond(user.answer(agent.pending)))
+        prompt += 1
+    return responses
+
+
+def test_story_learns_nate(workspace: Path) -> None:
+    """A user who wants coffee for nate (unknown): the dialog ends with <delivery, coffee, nate>,
+    nate in the KB, nate in the workspace lexicon, and says so in the response."""
+    agent = Agent(workspace, params=PARAMS)
+    responses = play(agent, ScriptedUser("delivery", "coffee", "Nate"))
+    last = responses[-1]
+    assert last.done
+    assert last.request == Request("delivery", "coffee", "nate")
+    assert [(l.kind, l.identifier, l.words) for l in last.learned] == [("recipient", "nate", ("nate",))]
+    assert any(r.action == "augment-recipient" for r in responses)
+    assert last.text.lower().endswith("i will bring coffee to nate.")
+    kb = KnowledgeBase(workspace)
+    assert "nate" in {e.identifier for e in kb.entities("recipient")}
+    assert Request("delivery", "coffee", "nate") in kb.requests()
+    lexicon_text = "".join(p.read_text() for p in workspace_lexicon_dir(workspace).glob("*.ccg"))
+    assert "nate :: nate:pe" in lexicon_text
+
+
+def test_second_session_understands_nate(workspace: Path) -> None:
+    """After the story, a new agent on the same workspace parses "bring coffee to nate" at once:
+    all three observations come from the parse (none random), and the request is reported."""
+    play(Agent(workspace, params=PARAMS), ScriptedUser())
+    agent = Agent(workspace, seed=1, params=PARAMS)
+    agent.start()
+    first = agent.respond("bring coffee to nate")
+    assert ("ask-recipient", "recipient-nate") in first.observations
+    assert ("ask-item", "item-coffee") in first.observations
+    assert "random" not in first.note
+    user = ScriptedUser("delivery", "coffee", "nate")
+    while not agent.done:
+        last = agent.respond(user.answer(agent.pending))
+        first = last
+    assert first.request == Request("delivery", "coffee", "nate")
+    assert not agent.learned  # nothing new to learn
+    parse = workspace_lexicon(workspace).parse("bring coffee to nate")
+    assert parse.unknown_words == ()
+
+
+@pytest.mark.parametrize(
+    "user",
+    [ScriptedUser("delivery", "coffee", "Bob"), ScriptedUser("guidance", None, "Carol"), ScriptedUser("delivery", "apple", "Ellen")],
+    ids=str,
+)
+def test_known_words_few_turns(workspace: Path, user: ScriptedUser) -> None:
+    """A request in known words ends with the right request in at most 4 answers and learns nothing."""
+    agent = Agent(workspace, params=PARAMS)
+    responses = play(agent, user)
+    assert responses[-1].done
+    assert len(responses) <= 4
+    assert responses[-1].request == Request(user.task, user.item, user.recipient.lower())
+    assert not responses[-1].learned
+
+
+BAD_INPUTS = ["", "   ", "asdf qwer zxcv", "x" * 10_000, "\x00\x1b[2J", "bring bring to to to"]
+
+
+def test_bad_input_at_every_prompt_keeps_dialog_going(workspace: Path) -> None:
+    """Empty lines, gibberish, 10,000 characters and control characters before every answer:
+    no exception, the dialog ends (report or turn cap), the KB and lexicon keep every entity."""
+    agent = Agent(workspace, seed=3, params=PARAMS)
+    noise = {k: BAD_INPUTS[k % len(BAD_INPUTS)] for k in range(40)}
+    responses = play(agent, ScriptedUser(), noise=noise, limit=60)
+    assert agent.done
+    kb = KnowledgeBase(workspace)
+    assert DEFAULT_PEOPLE <= {e.identifier for e in kb.entities("recipient")}
+    assert DEFAULT_ITEMS <= {e.identifier for e in kb.entities("item")}
+    grammar = workspace_lexicon(workspace)
+    assert grammar.parse("bring coffee to alice").readings
+    assert len(agent.turns) == len(responses) + 1  # every turn is in the transcript
+    assert all(len(json.dumps(t)) < 20_000 for t in agent.turns)  # long input was cut
+
+
+HOSTILE_NAMES = [
+    "bob). item(x",
+    "x :- y.",
+    'nate". recipient(evil',
+    "nate :: nate:pe",
+    "#include \"/etc/passwd\".",
+    "% comment",
+    "a\\b",
+    "one two three four five",
+    "",
+]
+
+
+def test_hostile_names_are_refused_and_dialog_goes_on(workspace: Path) -> None:
+    """At the name prompt, names that try to inject ASP or lexicon syntax are refused (the robot
+    asks again, nothing is written); then "Nate" is learned and the dialog ends right."""
+    agent = Agent(workspace, params={**PARAMS, "max_name_attempts": 100})
+    user = ScriptedUser()
+    agent.start()
+    before_lexicon = None
+    refused = 0
+    while not agent.done:
+        if isinstance(agent.pending, Augment) and refused < len(HOSTILE_NAMES):
+            if before_lexicon is None:
+                before_lexicon = {p.name: p.read_text() for p in workspace_lexicon_dir(workspace).glob("*.ccg")}
+                before_kb = KnowledgeBase(workspace).entities()
+            response = agent.respond(HOSTILE_NAMES[refused])
+            refused += 1
+            assert isinstance(agent.pending, Augment), response.text
+            assert "Sorry" in response.text
+            assert {p.name: p.read_text() for p in workspace_lexicon_dir(workspace).glob("*.ccg")} == before_lexicon
+            assert KnowledgeBase(workspace).entities() == before_kb
+            continue
+        last = agent.respond(user.answer(agent.pending))
+    assert refused == len(HOSTILE_NAMES)
+    assert last.request == Request("delivery", "coffee", "nate")
+    people = {e.identifier for e in KnowledgeBase(workspace).entities("recipient")}
+    assert people == DEFAULT_PEOPLE | {"nate"}
+
+
+def test_known_name_is_not_added_twice(workspace: Path) -> None:
+    """If the "new" person turns out to be bob, the robot says it knows him and adds nothing."""
+    agent = Agent(workspace, params=PARAMS)
+    user = ScriptedUser()
+    agent.start()
+    while not isinstance(agent.pending, Augment):
+        agent.respond(user.answer(agent.pending))
+    response = agent.respond("his name is Bob")
+    assert response.text.startswith("I already know Bob.")
+    assert not response.learned
+    assert ("ask-recipient", "recipient-bob") in response.observations
+    assert {e.identifier for e in KnowledgeBase(workspace).entities("recipient")} == DEFAULT_PEOPLE
+
+
+def test_turn_cap_ends_clearly(workspace: Path) -> None:
+    """With max_turns = 3 and only gibberish, the third answer ends the dialog with no request."""
+    agent = Agent(workspace, params={**PARAMS, "max_turns": 3, "manager": {"tau_b": 1.0, "ef_threshold": 100}})
+    agent.start()
+    responses = [agent.respond("qwerty") for _ in range(3)]
+    assert [r.done for r in responses] == [False, False, True]
+    assert responses[-1].request is None
+    assert "3 turns" in responses[-1].text
+    with pytest.raises(AgentError):
+        agent.respond("hello")
+
+
+def test_api_misuse_raises(workspace: Path) -> None:
+    """respond() before start() and a second start() are errors, not silent no-ops."""
+    agent = Agent(workspace, params=PARAMS)
+    with pytest.raises(AgentError):
+        agent.respond("hi")
+    agent.start()
+    with pytest.raises(AgentError):
+        agent.start()
+
+
+def test_transcript_records_each_turn(workspace: Path) -> None:
+    """The JSON-lines transcript has the opening and one line per answer with text, readings,
+    observations, action, entropies and KB changes (the learned nate)."""
+    agent = Agent(workspace, params=PARAMS)
+    responses = play(agent, ScriptedUser())
+    path = agent.transcript_path
+    assert path is not None and path.parent == workspace / "transcripts"
+    lines = [json.loads(line) for line in path.read_text().splitlines()]
+    assert len(lines) == len(responses) + 1
+    for entry in lines[1:]:
+        assert {"user", "robot", "readings", "observations", "action", "entropy", "entropy_plus", "kb_changes"} <= set(entry)
+    changes = [c for entry in lines for c in entry.get("kb_changes", [])]
+    assert changes == [{"kind": "recipient", "identifier": "nate", "surface": "Nate", "words": ["nate"]}]
+    assert lines[-1]["request"] == "<delivery, coffee, nate>"
+
+
+@pytest.mark.parametrize(
+    ("text", "expected"),
+    [
+        ("Nate", ("Nate", ("nate",))),
+        ("His name is Nate.", ("Nate", ("nate",))),
+        ("their name is Mary Ann please", ("Mary Ann", ("mary", "ann"))),
+        ("it's Dennis!", ("Dennis", ("dennis",))),
+        ("  the item is pop ", ("pop", ("pop",))),
+        ("bob). item(x", None),
+        ("x :- y", None),
+        ("", None),
+        ("his name is", None),
+        ("one two three four", None),
+        ("x" * 10_000, None),
+        ("1234", None),
+    ],
+)
+def test_extract_name(text: str, expected) -> None:
+    """Names come from the answer's words with fillers stripped; syntax characters are refused."""
+    from dialog.agent import load_agent_params
+
+    p = load_agent_params()
+    assert extract_name(text, p.name_fillers, p.name_trailers, p.max_name_words) == expected
+
+
+def test_chat_reads_lines_from_stdin(workspace: Path) -> None:
+    """`printf ... | ccgdialog chat`: lines from a non-terminal stdin, both sides printed, exit 0 at the end."""
+    user_lines = "\n".join(["bring coffee to bob"] + ["yes"] * 4 + ["a coffee", "it is for bob"] * 6) + "\n"
+    out, err = io.StringIO(), io.StringIO()
+    status = run_chat(workspace=workspace, stdin=io.StringIO(user_lines), stdout=out, stderr=err, max_turns=12)
+    text = out.getvalue()
+    assert status == 0
+    assert text.startswith("robot: How can I help you?\nyou:   bring coffee to bob\n")
+    assert "request:" in text
+
+
+def test_chat_input_ends_early(workspace: Path) -> None:
+    """If stdin ends before the dialog, chat says so and exits 1."""
+    out, err = io.StringIO(), io.StringIO()
+    assert run_chat(workspace=workspace, stdin=io.StringIO("bring coffee\n"), stdout=out, stderr=err) == 1
+    assert "input ended" in err.getvalue()
+
+
+def test_chat_demo_and_explain(workspace: Path) -> None:
+    """`ccgdialog chat --demo --explain` runs the coffee-for-Nate story and marks explanations."""
+    out, err = io.StringIO(), io.StringIO()
+    status = run_chat(workspace=workspace, demo=True, explain=True, stdin=io.StringIO(""), stdout=out, stderr=err)
+    text = out.getvalue()
+    assert status == 0
+    assert "I will bring coffee to Nate.\n" in text
+    assert "learned: recipient nate (Nate)" in text
+    assert "[explain] H(b) =" in text and "EF = " in text
