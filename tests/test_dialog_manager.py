@@ -316,3 +316,46 @@ def test_policy_must_fit_model() -> None:
     other = build_dialog_model(synthetic_requests(3, 3))
     with pytest.raises(ValueError, match="does not fit"):
         DialogManager(d, k, constant_policy(other, 0))
+
+
+def test_combined_belief_after_augmentation_by_hand() -> None:
+    """2 items x 1 person. b = 0.9/0.1 on item1/item2; b+ over (i1,p1), (i1,UNK), (i2,p1), (i2,UNK),
+    (UNK,p1) = 0.1/0.3/0.1/0.1/0.4. Adding recipient nate:
+    "plus" (paper): (i1,nate), (i1,p1), (i2,nate), (i2,p1) = 0.3, 0.1, 0.1, 0.1 over 0.6;
+    "combined": P_b(item) · P_b+(recipient | item) = 0.9·0.75, 0.9·0.25, 0.1·0.5, 0.1·0.5."""
+    requests = synthetic_requests(2, 1)
+    grown = requests + (Request("delivery", "item1", "nate"), Request("delivery", "item2", "nate"))
+    d2, k2 = build_dialog_model(grown), build_knowledge_model(grown)
+    results = {}
+    for mode in ("plus", "combined"):
+        d, k = build_dialog_model(requests), build_knowledge_model(requests)
+        m = DialogManager(d, k, constant_policy(d, 0), quiet(augment_belief=mode))
+        assert [str(r) for r in k.requests] == [
+            "<delivery, item1, person1>", "<delivery, item1, UNKNOWN>", "<delivery, item2, person1>",
+            "<delivery, item2, UNKNOWN>", "<delivery, UNKNOWN, person1>",
+        ]
+        m.belief = np.array([0.9, 0.1, 0.0])
+        m.belief_plus = np.array([0.1, 0.3, 0.1, 0.1, 0.4, 0.0])
+        m.augment("recipient", "nate", d2, k2, constant_policy(d2, 0))
+        results[mode] = m.belief
+    assert [str(r) for r in d2.requests] == [
+        "<delivery, item1, nate>", "<delivery, item1, person1>", "<delivery, item2, nate>", "<delivery, item2, person1>",
+    ]
+    assert results["plus"] == pytest.approx([0.5, 1 / 6, 1 / 6, 1 / 6, 0.0])
+    assert results["combined"] == pytest.approx([0.675, 0.225, 0.05, 0.05, 0.0])
+
+
+def test_unknown_evidence_only_when_enabled() -> None:
+    """An ask-recipient answer carrying ẑ^R for b+: ignored by default (the paper); with
+    update_plus_on_unknown the unknown-recipient marginal goes from 2/8 to
+    0.25·0.8 / (0.25·0.8 + 0.5·0.1 + 0.25·0.1) = 0.7273 (p = 0.8 with 3 recipient values)."""
+    requests = synthetic_requests(2, 2)
+    d, k = build_dialog_model(requests), build_knowledge_model(requests)
+    z_hat = k.value_observation("recipient", "UNKNOWN")
+    obs = Observation(d.ask("recipient"), d.value_observation("recipient", "person1"), random=True, plus_observation=z_hat)
+    paper = DialogManager(d, k, constant_policy(d, 0), quiet())
+    paper.observe([obs])
+    assert paper.trigger_state().unknown_recipient == pytest.approx(0.25)
+    ours = DialogManager(d, k, constant_policy(d, 0), quiet(update_plus_on_unknown=True))
+    ours.observe([obs])
+    assert ours.trigger_state().unknown_recipient == pytest.approx(0.2 / 0.275)

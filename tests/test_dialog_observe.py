@@ -164,3 +164,46 @@ def test_interpret_reads_parse_result_with_reader() -> None:
     assert out.reading == "good"
     assert out.unknown_words == ("nate",)
     assert out.random_slots == ("recipient",)
+
+
+KNOWLEDGE = __import__("dialog.model", fromlist=["build_knowledge_model"]).build_knowledge_model(REQUESTS)
+
+
+def test_unknown_word_carries_knowledge_evidence() -> None:
+    """"bring coffee to nate": the random recipient observation carries ẑ^R for b+; gibberish with
+    no applicable reading to a full request carries none."""
+    z_hat = KNOWLEDGE.value_observation("recipient", "UNKNOWN")
+    result = interpret_meanings(
+        Reword(True), [("r", SlotValues(None, "coffee", None))], MODEL, np.random.default_rng(0), ("nate",), KNOWLEDGE
+    )
+    recipient = [o for o in result.observations if o.action == MODEL.ask("recipient")]
+    assert recipient[0].random and recipient[0].plus_observation == z_hat
+    assert all(o.plus_observation is None for o in result.observations if o.action != MODEL.ask("recipient"))
+    gibberish = interpret_meanings(Reword(True), [], MODEL, np.random.default_rng(0), ("blorp",), KNOWLEDGE)
+    assert all(o.plus_observation is None for o in gibberish.observations)
+    to_wh = interpret_meanings(ask("recipient"), [], MODEL, np.random.default_rng(0), ("nate",), KNOWLEDGE)
+    assert to_wh.observations[0].plus_observation == z_hat
+
+
+def test_yes_from_skipped_unknown_word_is_not_used() -> None:
+    """"it is for nate" to "Is this delivery for ellen?": the parser's "yes" reading that skipped
+    "nate" is dropped, so the answer is a random yes/no, not a confident yes."""
+    result = SimpleNamespace(
+        tokens=("it", "is", "for", "nate"),
+        unknown_words=("nate",),
+        readings=(SimpleNamespace(semantics="yes", skipped=(2, 3)),),
+    )
+
+    def reader(term):
+        return SimpleNamespace(task=None, item=None, recipient=None, answer="yes", entity=None)
+
+    out = interpret(confirm("recipient", "ellen"), result, MODEL, np.random.default_rng(0), read_meaning=reader)
+    assert out.reading is None and out.random_slots == ("recipient",)
+
+
+def test_lower_reading_refines_best() -> None:
+    """"no, it is for bob": best reading no:yn, a lower one (and no:yn bob:pe) says more and wins."""
+    readings = [("no:yn", SlotValues(answer=False)), ("(and no:yn bob:pe)", SlotValues(recipient="bob", answer=False))]
+    result = interpret_meanings(confirm("recipient", "ellen"), readings, MODEL, np.random.default_rng(0))
+    assert result.reading == "(and no:yn bob:pe)"
+    assert names(result)[1] == (ASK_R, obs_name("recipient", "bob"))
