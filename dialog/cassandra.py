@@ -80,6 +80,14 @@ class _Stmt:
     value: Any  # float, 1-D/2-D array, or "identity" / "uniform" / "reset"
     tok: int  # token index of the entry's first token (for error positions)
 
+    def sets_all(self) -> bool:
+        """Whether the entry sets every cell of the action's matrix (so earlier entries do not matter)."""
+        if self.kind == "matrix":
+            return True
+        if self.kind == "row":
+            return self.s is None
+        return self.s is None and self.s2 is None and self.z is None
+
 
 class _Reader:
     def __init__(self, text: str, path: str) -> None:
@@ -412,33 +420,22 @@ class _Reader:
         n_a, n_s, n_z = self.sizes["actions"], self.sizes["states"], self.sizes["observations"]
         start = self.start if self.start is not None else np.full(n_s, 1.0 / n_s)
 
-        per_action: list[list[_Stmt]] = [[] for _ in range(n_a)]
-        for st in self.t_stmts:
+        per_action: list[list[int]] = [[] for _ in range(n_a)]
+        for i, st in enumerate(self.t_stmts):
             for a in range(n_a) if st.a is None else (st.a,):
-                per_action[a].append(st)
+                per_action[a].append(i)
         transitions: list[sp.csr_array] = []
+        built: dict[tuple[Any, ...], sp.csr_array] = {}
         for a in range(n_a):
-            m = np.zeros((n_s, n_s))
-            for st in per_action[a]:
-                si = slice(None) if st.s is None else st.s
-                v = st.value
-                if st.kind == "matrix":
-                    m[:] = v if not isinstance(v, str) else (np.eye(n_s) if v == "identity" else 1.0 / n_s)
-                elif st.kind == "row":
-                    m[si, :] = v if not isinstance(v, str) else (1.0 / n_s if v == "uniform" else start)
-                else:
-                    m[si, slice(None) if st.s2 is None else st.s2] = st.value
-            sums = m.sum(axis=1)
-            bad = np.flatnonzero(np.abs(sums - 1.0) > 1e-4)
-            if bad.size:
-                tok = per_action[a][-1].tok if per_action[a] else len(self.toks)
-                raise self.error(
-                    f"T({self.name('actions', a)}, {self.name('states', int(bad[0]))}, *) sums to "
-                    f"{sums[bad[0]]:.6g}, expected 1",
-                    tok,
-                )
-            _renormalise(m, sums[:, None])
-            transitions.append(sp.csr_array(m))
+            # Only the entries from the last one that sets the whole matrix on matter; actions with
+            # the same such entries (e.g. every action under a '*' default) share one matrix.
+            ids = per_action[a]
+            last_full = max((k for k, i in enumerate(ids) if self.t_stmts[i].sets_all()), default=-1)
+            ids = ids[max(last_full, 0) :]
+            key = ("identity",) if len(ids) == 1 and self.t_stmts[ids[0]].value == "identity" else tuple(ids)
+            if key not in built:
+                built[key] = self.transition_matrix(a, [self.t_stmts[i] for i in ids], start)
+            transitions.append(built[key])
 
         obs = self.obs
         sums = obs.sum(axis=2)
@@ -456,8 +453,8 @@ class _Reader:
             rewards = -rewards
         # Absorbing zero-reward states end an episode.
         stays = np.ones(n_s, dtype=bool)
-        for t in transitions:
-            stays &= np.isclose(t.diagonal(), 1.0, rtol=0.0, atol=1e-12)
+        for t in {id(t): t for t in transitions}.values():
+            stays &= np.abs(t.diagonal() - 1.0) <= 1e-12
         terminal = tuple(int(s) for s in np.flatnonzero(stays & np.all(rewards == 0.0, axis=0)))
         try:
             return POMDP(
@@ -474,6 +471,33 @@ class _Reader:
         except POMDPError as exc:  # pragma: no cover - the checks above come first
             raise CassandraError(str(exc), self.path) from None
 
+    def transition_matrix(self, a: int, stmts: list[_Stmt], start: np.ndarray) -> sp.csr_array:
+        """Apply ``stmts`` in order to a zero matrix; check and renormalise the rows."""
+        n_s = self.sizes["states"]
+        if len(stmts) == 1 and isinstance(stmts[0].value, str) and stmts[0].value == "identity":
+            return sp.csr_array(sp.eye(n_s, format="csr"))
+        m = np.zeros((n_s, n_s))
+        for st in stmts:
+            si = slice(None) if st.s is None else st.s
+            v = st.value
+            if st.kind == "matrix":
+                m[:] = v if not isinstance(v, str) else (np.eye(n_s) if v == "identity" else 1.0 / n_s)
+            elif st.kind == "row":
+                m[si, :] = v if not isinstance(v, str) else (1.0 / n_s if v == "uniform" else start)
+            else:
+                m[si, slice(None) if st.s2 is None else st.s2] = st.value
+        sums = m.sum(axis=1)
+        bad = np.flatnonzero(np.abs(sums - 1.0) > 1e-4)
+        if bad.size:
+            tok = stmts[-1].tok if stmts else len(self.toks)
+            raise self.error(
+                f"T({self.name('actions', a)}, {self.name('states', int(bad[0]))}, *) sums to "
+                f"{sums[bad[0]]:.6g}, expected 1",
+                tok,
+            )
+        _renormalise(m, sums[:, None])
+        return sp.csr_array(m)
+
     def expected_rewards(self, transitions: Sequence[sp.csr_array], obs: np.ndarray) -> np.ndarray:
         """``R(a, s) = Σ_{s', o} T(s, a, s') O(o | a, s') R(a, s, s', o)``, over the support cells only."""
         n_a, n_s = len(transitions), self.sizes["states"]
@@ -484,6 +508,11 @@ class _Reader:
                 per_action[a].append(st)
         for a in range(n_a):
             if not per_action[a]:
+                continue
+            if all(st.kind == "cell" and st.s2 is None and st.z is None for st in per_action[a]):
+                # R(a, s, *, *) = v: the expectation is v itself, no need to visit the cells.
+                for st in per_action[a]:
+                    rewards[a, slice(None) if st.s is None else st.s] = st.value
                 continue
             t = sp.coo_array(transitions[a])
             t_s, t_s2, t_p = t.row, t.col, t.data
