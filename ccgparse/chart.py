@@ -96,6 +96,8 @@ class Chart:
         self.score: list[float] = []
         self.best: list[tuple[int, int, int, float]] = []
         self.bps: list[list[tuple[int, int, int, float]]] = []
+        #: how many skipped tokens in a row end the edge (0 for edges not made by skipping)
+        self.run: list[int] = []
         self.cells_: dict[tuple[int, int], dict[tuple[int, int, int], int]] = {}
         self.by_cat: dict[tuple[int, int], dict[int, list[int]]] = {}
 
@@ -192,7 +194,9 @@ class Chart:
 
     # ------------------------------------------------------------------ filling
 
-    def _add(self, i: int, j: int, cat: int, sem: int, tag: int, bp: tuple[int, int, int, float], score: float) -> int:
+    def _add(
+        self, i: int, j: int, cat: int, sem: int, tag: int, bp: tuple[int, int, int, float], score: float, run: int = 0
+    ) -> int:
         key = (cat, sem, tag)
         cell = self.cells_.get((i, j))
         if cell is None:
@@ -209,10 +213,13 @@ class Chart:
             self.score.append(score)
             self.best.append(bp)
             self.bps.append([bp])
+            self.run.append(run)
             cell[key] = it
             self.by_cat[(i, j)].setdefault(cat, []).append(it)
             return it
         self.bps[it].append(bp)
+        if run < self.run[it]:
+            self.run[it] = run
         if score > self.score[it]:
             self.score[it] = score
             self.best[it] = bp
@@ -226,6 +233,7 @@ class Chart:
         skip_cost: float,
         skip_inside: bool,
         budget: Budget,
+        max_skip_run: int = 3,
     ) -> None:
         """Run CKY over the chart positions. ``lexical`` holds ``(start, end, entry index)``."""
         t0 = time.perf_counter()
@@ -249,8 +257,16 @@ class Chart:
                 rmask[RULE_CODE[r]] |= 1 << NF_BC
             lmask[RULE_CODE[">"]] |= 1 << NF_FT
             rmask[RULE_CODE["<"]] |= 1 << NF_BT
+            # a raised category as the secondary functor of composition only re-derives,
+            # as a raised category, what composing first and raising never would give
+            for r in (">B", ">B2", ">Bx"):
+                rmask[RULE_CODE[r]] |= 1 << NF_FT
+            for r in ("<B", "<B2", "<Bx"):
+                lmask[RULE_CODE[r]] |= 1 << NF_BT
 
         cats, sems, tags, scores = self.cat, self.sem, self.tag, self.score
+        starts_, ends_, best_, bps_, runs = self.start, self.end, self.best, self.bps, self.run
+        cells_ = self.cells_
         by_cat = self.by_cat
         comb_cache = tables.comb_cache
         sem_cache = tables.sem_cache
@@ -268,6 +284,9 @@ class Chart:
         raisings_of = tables.raisings_of
         raise_meaning = tables.raise_meaning
         rule_w = rule_weights
+        fwd_raise = RULE_CODE[">T"]
+        w_f = rule_w[fwd_raise]
+        w_b = rule_w[RULE_CODE["<T"]]
         stop = False
 
         for j in range(1, n + 1):
@@ -283,13 +302,14 @@ class Chart:
                     stop = True
                     break
                 native_before = len(cats)
-                right_cells = [(k, by_cat.get((k, j))) for k in ends_from[i]]
-                lc_all = None
-                for k, rc in right_cells:
+                span = (i, j)
+                cell = cells_.get(span)
+                cell_cats = by_cat.get(span)
+                for k in ends_from[i]:
+                    rc = by_cat.get((k, j))
                     if rc is None:
                         continue
                     lc = by_cat[(i, k)]
-                    lc_all = lc
                     for lcat, litems in lc.items():
                         for rcat, ritems in rc.items():
                             combs = comb_cache.get((lcat, rcat))
@@ -313,38 +333,60 @@ class Chart:
                                         if (rm >> tags[ri]) & 1:
                                             blocked += 1
                                             continue
-                                        if side == 0:
-                                            key = (op, ls, sems[ri])
-                                        else:
-                                            key = (op, sems[ri], ls)
+                                        key = (op, ls, sems[ri]) if side == 0 else (op, sems[ri], ls)
                                         m = sem_cache.get(key)
                                         if m is None:
                                             m = meaning(*key)
                                         if m < 0:
                                             pruned += 1
                                             continue
-                                        add(i, j, rescat, m, rtag, (rule, li, ri, w), lscore + scores[ri])
+                                        sc = lscore + scores[ri]
+                                        bp = (rule, li, ri, w)
+                                        if cell is None:
+                                            cell = cells_[span] = {}
+                                            cell_cats = by_cat[span] = {}
+                                        ikey = (rescat, m, rtag)
+                                        it = cell.get(ikey)
+                                        if it is None:
+                                            it = len(cats)
+                                            cats.append(rescat)
+                                            sems.append(m)
+                                            tags.append(rtag)
+                                            starts_.append(i)
+                                            ends_.append(j)
+                                            scores.append(sc)
+                                            best_.append(bp)
+                                            bps_.append([bp])
+                                            runs.append(0)
+                                            cell[ikey] = it
+                                            lst = cell_cats.get(rescat)  # type: ignore[union-attr]
+                                            if lst is None:
+                                                cell_cats[rescat] = [it]  # type: ignore[index]
+                                            else:
+                                                lst.append(it)
+                                        else:
+                                            bps_[it].append(bp)
+                                            runs[it] = 0
+                                            if sc > scores[it]:
+                                                scores[it] = sc
+                                                best_[it] = bp
                     if len(cats) > max_edges or clock() > deadline:
                         stop = True
                         break
-                del lc_all
-                cell = self.cells_.get((i, j))
                 if cell is None:
                     continue
                 # unary type raising of the edges made here (lexical or binary), never of raised ones
                 if raising:
-                    native = [e for e in cell.values() if e >= native_before or self.best[e][0] == LEX]
-                    w_f = rule_w[RULE_CODE[">T"]]
-                    w_b = rule_w[RULE_CODE["<T"]]
+                    native = [e for e in cell.values() if e >= native_before or best_[e][0] == LEX]
                     for e in native:
-                        if tags[e] in (NF_FT, NF_BT):
+                        if tags[e] >= NF_FT:
                             continue
                         for rule, rcat, tid, rtag in raisings_of(cats[e]):
                             m = raise_meaning(tid, sems[e])
                             if m < 0:
                                 pruned += 1
                                 continue
-                            w = w_f if rule == RULE_CODE[">T"] else w_b
+                            w = w_f if rule == fwd_raise else w_b
                             add(i, j, rcat, m, rtag if nf else NF_NONE, (rule, e, -1, w), scores[e] + w)
                 ends_from[i].append(j)
                 starts_to[j].append(i)
@@ -353,9 +395,16 @@ class Chart:
                         seen.add(i2)
                         heapq.heappush(heap, -i2)
                 if skip_inside and j < n:
+                    copied = False
                     for e in list(cell.values()):
-                        add(i, j + 1, cats[e], sems[e], tags[e], (SKIP, e, j, skip_cost), scores[e] + skip_cost)
-                    pending.setdefault(j + 1, set()).add(i)
+                        r = runs[e]
+                        if r >= max_skip_run:
+                            continue
+                        c = add(i, j + 1, cats[e], sems[e], tags[e], (SKIP, e, j, skip_cost), scores[e] + skip_cost, r + 1)
+                        copied = True
+                        del c
+                    if copied:
+                        pending.setdefault(j + 1, set()).add(i)
             if stop:
                 break
         if stop:

@@ -134,6 +134,10 @@ def nf_allows(rule: str, left_tag: int, right_tag: int) -> bool:
         return False
     if right_tag == NF_BT and rule == "<":
         return False
+    if right_tag == NF_FT and rule in (">B", ">B2", ">Bx"):
+        return False
+    if left_tag == NF_BT and rule in ("<B", "<B2", "<Bx"):
+        return False
     return True
 
 

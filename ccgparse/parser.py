@@ -70,6 +70,8 @@ class ParserConfig:
         skip_search_max_tokens: inputs with more known tokens than this are not searched for
             skips inside the sentence (that search grows with the square of the length); their
             readings may still leave out words at either end.
+        max_skip_run: at most this many known tokens in a row are skipped inside a sentence
+            (any number may be left out at either end).
         n_best: how many distinct meanings to return.
         max_edges, max_seconds: the one budget for chart building and extraction.
     """
@@ -85,6 +87,7 @@ class ParserConfig:
     rule_weights: tuple[tuple[str, float], ...] = ()
     root_weights: tuple[tuple[str, float], ...] = ()
     skip_search_max_tokens: int = 60
+    max_skip_run: int = 3
     n_best: int = 10
     max_edges: int = 200_000
     max_seconds: float = 1.0
@@ -97,6 +100,8 @@ class ParserConfig:
                 raise ParserConfigError(f"expected a rule name among {', '.join(RULES)}, found {name!r}")
         if self.skipping not in _SKIPPING:
             raise ParserConfigError(f"expected skipping to be one of {', '.join(_SKIPPING)}, found {self.skipping!r}")
+        if not isinstance(self.max_skip_run, int) or self.max_skip_run < 1:
+            raise ParserConfigError(f"expected max_skip_run >= 1, found {self.max_skip_run!r}")
         if self.max_composition_degree not in (1, 2):
             raise ParserConfigError(f"expected max_composition_degree 1 or 2, found {self.max_composition_degree!r}")
         if not isinstance(self.n_best, int) or self.n_best < 1:
@@ -259,7 +264,7 @@ class Parser:
 
         chart = Chart(tables, tokens, positions, cfg.normal_form)
         chart.fill(lexical, rule_weights=self._rule_w, skip_cost=cfg.skip_cost,
-                   skip_inside=cfg.skipping == "always", budget=budget)
+                   skip_inside=cfg.skipping == "always", budget=budget, max_skip_run=cfg.max_skip_run)
         truncated = chart.truncated
         npos = chart.n
         if (
@@ -269,7 +274,8 @@ class Parser:
             and not chart.cells_.get((0, npos))
         ):
             second = Chart(tables, tokens, positions, cfg.normal_form)
-            second.fill(lexical, rule_weights=self._rule_w, skip_cost=cfg.skip_cost, skip_inside=True, budget=budget)
+            second.fill(lexical, rule_weights=self._rule_w, skip_cost=cfg.skip_cost, skip_inside=True, budget=budget,
+                        max_skip_run=cfg.max_skip_run)
             if second.truncated:
                 truncated = True
             else:

@@ -376,3 +376,16 @@ def test_ill_typed_entry_is_rejected_with_its_origin() -> None:
 
 
 _ = full_meanings
+
+
+def test_inner_skip_runs_are_bounded_by_max_skip_run() -> None:
+    """'alice the the the the sleeps': four unusable words in a row; with max_skip_run=4 the
+    best is (sleep alice) at -4, with the default 3 it is out of reach and the best fragment
+    costs 5 skips."""
+    text = "alice the the the the sleeps"
+    four = Parser(BASE, H, ParserConfig(max_skip_run=4)).parse(text)
+    assert four.best.semantics == T("(sleep:<pe,t> alice:pe)")
+    assert four.best.score == pytest.approx(-4.0)
+    three = Parser(BASE, H).parse(text)
+    assert T("(sleep:<pe,t> alice:pe)") not in set(three.meanings)
+    assert three.best.score == pytest.approx(-5.0)
