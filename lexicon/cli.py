@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import os
 import sys
 import unicodedata
 from collections.abc import Sequence
@@ -205,7 +206,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (OSError, ValueError) as exc:
         print(f"ccgparse: {exc}", file=sys.stderr)
         return 1
-    return _report(args, result, grammar.hierarchy)
+    try:
+        return _report(args, result, grammar.hierarchy)
+    except BrokenPipeError:
+        # the reader (e.g. `| head`) went away: stop quietly instead of a traceback
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 1
 
 
 def _report(args: argparse.Namespace, result: Any, hierarchy: Any) -> int:
