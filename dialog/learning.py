@@ -1,0 +1,127 @@
+"""Learning from a dialog that ended well: store the training pair, learn new words at once.
+
+The agent calls :func:`learn_from_dialog` after a dialog that ended with a
+confirmed or executed request. It turns the request into its logical form
+(``<delivery, coffee, bob>`` -> ``(delivery:<it,<pe,ta>> coffee:it bob:pe)``, with
+the constants' types taken from the workspace lexicon), appends the pair (the
+user's first utterance, that form, the transcript) to ``WORKSPACE/pairs/``, and
+runs :func:`lexicon.learn.learn` on the workspace lexicon with that pair as the
+new one (the perceptron and the evidence run over every stored pair). The next
+dialog loads the grown lexicon, so "fetch java for bob" needs fewer turns.
+
+It never raises for learning's own reasons: a request the lexicon cannot
+express, a corrupt pair store, a write that would break the lexicon — each comes
+back in the report's ``problems`` and the dialog's result stands.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from ccgparse.errors import CCGParseError
+from ccgparse.logic import Application, AtomicType, Constant, FunctionType, Term, TypeHierarchy, constants, normalize, type_of
+from grammars import default_workspace
+from kb.request import Request
+from lexicon.errors import LexiconError
+from lexicon.grammar import Grammar, workspace_lexicon, workspace_lexicon_dir
+from lexicon.learn import LearnParams, LearnReport, learn
+from lexicon.pairs import PairStore
+
+__all__ = ["learn_from_dialog", "request_meaning"]
+
+_DEFAULT_TYPES = {"item": "it", "recipient": "pe"}
+
+
+def _constants_by_name(grammar: Grammar) -> dict[str, list[Constant]]:
+    out: dict[str, list[Constant]] = {}
+    for e in grammar.entries:
+        for c in constants(e.semantics):
+            if c not in out.setdefault(c.name, []):
+                out[c.name].append(c)
+    return out
+
+
+def _entity(name: str, slot: str, known: dict[str, list[Constant]], h: TypeHierarchy) -> Constant:
+    want = AtomicType(_DEFAULT_TYPES[slot])
+    for c in known.get(name, ()):
+        if not isinstance(c.type, FunctionType) and h.is_subtype(c.type, want):
+            return c
+    return Constant(name, want)
+
+
+def request_meaning(request: Request, grammar: Grammar) -> Term:
+    """The logical form of ``request`` in ``grammar``'s constants.
+
+    The task is the action constant of that name whose result is a task (``ta``);
+    its arguments are the item and the recipient, each put where its type fits the
+    action's argument types (``delivery:<it,<pe,ta>>`` takes item then recipient,
+    ``guidance:<th,ta>`` the recipient alone).
+
+    Raises:
+        ValueError: the lexicon has no such task, or the request does not fit its type.
+    """
+    h = grammar.hierarchy
+    known = _constants_by_name(grammar)
+    actions = [c for c in known.get(request.task, ()) if isinstance(c.type, FunctionType)]
+    if not actions:
+        raise ValueError(f"the lexicon has no action constant {request.task!r} for the request {request}")
+    values = [("item", request.item), ("recipient", request.recipient)]
+    fillers = [_entity(v, slot, known, h) for slot, v in values if v is not None]
+    for action in actions:
+        args: list[Constant] = []
+        t = action.type
+        left = list(fillers)
+        while isinstance(t, FunctionType):
+            pick = next((c for c in left if h.is_subtype(c.type, t.arg)), None)
+            if pick is None:
+                break
+            args.append(pick)
+            left.remove(pick)
+            t = t.result
+        if left or isinstance(t, FunctionType):
+            continue
+        term = normalize(Application(action, tuple(args)))
+        try:
+            type_of(term, h)
+        except CCGParseError:
+            continue
+        return term
+    raise ValueError(f"the request {request} does not fit the type of {request.task!r} in the lexicon")
+
+
+def learn_from_dialog(
+    workspace: str | os.PathLike[str] | None,
+    first_utterance: str,
+    request: Request,
+    transcript_ref: str | os.PathLike[str] | None = None,
+    *,
+    params: LearnParams | None = None,
+) -> LearnReport:
+    """Store the pair of a successful dialog and learn from it at once.
+
+    Args:
+        workspace: the robot's workspace (default :func:`grammars.default_workspace`).
+        first_utterance: the user's first line of the dialog.
+        request: the confirmed or executed request.
+        transcript_ref: the dialog's transcript file (stored relative to the workspace).
+        params: learning parameters (default :class:`lexicon.learn.LearnParams`).
+
+    Returns:
+        the :class:`lexicon.learn.LearnReport`: what was added and pruned, how many
+        stored pairs parse right before and after, and any problems (skipped pair-store
+        lines, a request that could not be stored). Never raises for those.
+    """
+    root = Path(workspace) if workspace is not None else default_workspace()
+    problems: list[str] = []
+    try:
+        directory = workspace_lexicon_dir(root)
+        grammar = workspace_lexicon(root)
+        meaning = request_meaning(request, grammar)
+        store = PairStore(root)
+        pair = store.append(first_utterance, meaning, transcript=transcript_ref, source="dialog", hierarchy=grammar.hierarchy)
+        loaded = store.load(grammar.hierarchy)
+        return learn(directory, loaded.pairs, new=[pair], params=params, problems=[str(p) for p in loaded.problems])
+    except (LexiconError, ValueError, OSError) as exc:
+        problems.append(f"not learned: {exc}")
+        return LearnReport(problems=tuple(problems))

@@ -1,0 +1,150 @@
+"""Lexical induction (template GENLEX) against a small hand-built lexicon."""
+
+from __future__ import annotations
+
+import pytest
+
+from ccgparse import LexicalEntry, TypeHierarchy, parse_category, parse_term
+from lexicon.format import Entry, Lexeme, compile_entries, parse_lexicon
+from lexicon.learn import LearnedStatement, LearningContext, induce, meaning_matches
+
+TYPES = "th < e\npe < th\nsp < pe\nob < th\nit < ob\nta < e\n"
+LEXICON = """\
+template item_n(it) :- N : (lambda $0:it $0)
+template item_np(it) :- NP : (lambda $0:it $0)
+template person_np(pe) :- NP : (lambda $0:pe $0)
+coffee :: coffee:it
+coke :: coke:it
+alice :: alice:pe
+bob :: bob:pe
+bring :- (S/PP)/NP : (lambda $0:it (lambda $1:pe (delivery:<it,<pe,ta>> $0 $1)))
+bring :- (S/NP)/NP : (lambda $0:pe (lambda $1:it (delivery:<it,<pe,ta>> $1 $0)))
+take :- (S/PP)/NP : (lambda $0:sp (lambda $1:th (guidance:<th,ta> $1)))
+the :- NP/N : (lambda $0:th $0)
+a :- NP/N : (lambda $0:th $0)
+to :- PP/NP : (lambda $0:th $0)
+for :- PP/NP : (lambda $0:pe $0)
+me :- NP : me:sp
+"""
+BRING_PP = "(lambda $0:it (lambda $1:pe (delivery:<it,<pe,ta>> $0 $1)))"
+BRING_NP = "(lambda $0:pe (lambda $1:it (delivery:<it,<pe,ta>> $1 $0)))"
+
+
+def _ctx() -> LearningContext:
+    h = TypeHierarchy.from_text(TYPES)
+    file = parse_lexicon(LEXICON, path="mini.ccg")
+    return LearningContext(compile_entries([file], h), h, file.templates)
+
+
+def _d(item: str, person: str) -> object:
+    return parse_term(f"(delivery:<it,<pe,ta>> {item}:it {person}:pe)")
+
+
+def _entry(words: str, cat: str, sem: str) -> Entry:
+    return Entry(tuple(words.split()), parse_category(cat), parse_term(sem), -0.5)
+
+
+def _lexeme(words: str, const: str) -> Lexeme:
+    return parse_lexicon(f"{words} :: {const} @ -0.5\n").lexemes[0]
+
+
+def test_new_verb_gets_the_verb_frames_of_bring() -> None:
+    """'fetch' with the delivery meaning becomes bring's (S/PP)/NP frame, and its double-object frame too."""
+    got = induce("fetch coffee for bob", _d("coffee", "bob"), _ctx())  # type: ignore[arg-type]
+    assert got == (_entry("fetch", "(S/PP)/NP", BRING_PP), _entry("fetch", "(S/NP)/NP", BRING_NP))
+
+
+def test_entity_synonym_is_a_lexeme_through_the_item_templates() -> None:
+    """'java' meaning coffee is learned as the lexeme java :: coffee:it (so it gets N and NP)."""
+    got = induce("bring java to bob", _d("coffee", "bob"), _ctx())  # type: ignore[arg-type]
+    assert got == (_lexeme("java", "coffee:it"),)
+
+
+def test_soda_for_coke_with_a_new_verb_and_the_speaker() -> None:
+    """'grab me a soda' confirmed as coke for alice: grab (double object, plus its PP frame) and soda :: coke."""
+    got = induce("grab me a soda", _d("coke", "alice"), _ctx())  # type: ignore[arg-type]
+    assert set(got) == {
+        _entry("grab", "(S/NP)/NP", BRING_NP),
+        _entry("grab", "(S/PP)/NP", BRING_PP),
+        _lexeme("soda", "coke:it"),
+    }
+
+
+def test_multi_word_name_for_a_person() -> None:
+    """'the big boss' meaning alice is one three-word lexeme (no person template makes an N for 'the')."""
+    got = induce("bring coffee to the big boss", _d("coffee", "alice"), _ctx())  # type: ignore[arg-type]
+    assert got == (_lexeme("the big boss", "alice:pe"),)
+
+
+def test_two_unknown_words_are_learned_together() -> None:
+    """'fetch java for bob': neither word alone makes the parse; GENLEX proposes both at once."""
+    got = induce("fetch java for bob", _d("coffee", "bob"), _ctx())  # type: ignore[arg-type]
+    assert set(got) == {
+        _entry("fetch", "(S/PP)/NP", BRING_PP),
+        _entry("fetch", "(S/NP)/NP", BRING_NP),
+        _lexeme("java", "coffee:it"),
+    }
+
+
+def test_words_are_learned_as_the_tokenizer_sees_them() -> None:
+    """Case and punctuation of the utterance do not reach the learned words."""
+    got = induce("Bring JAVA to Bob!", _d("coffee", "bob"), _ctx())  # type: ignore[arg-type]
+    assert got == (_lexeme("java", "coffee:it"),)
+
+
+def test_nothing_is_learned_when_the_utterance_already_parses() -> None:
+    """A known request proposes nothing."""
+    assert induce("bring coffee to bob", _d("coffee", "bob"), _ctx()) == ()  # type: ignore[arg-type]
+
+
+def test_known_words_alone_are_never_given_new_entries() -> None:
+    """'take coffee to bob' as a delivery: only known words, so 'take' is not given bring's frame."""
+    assert induce("take coffee to bob", _d("coffee", "bob"), _ctx()) == ()  # type: ignore[arg-type]
+
+
+def test_a_forgotten_phrase_is_not_proposed() -> None:
+    """With 'java' forgotten, nothing else makes 'bring java to bob' parse, so nothing is learned."""
+    got = induce("bring java to bob", _d("coffee", "bob"), _ctx(), forgotten=[("java",)])  # type: ignore[arg-type]
+    assert got == ()
+
+
+def test_no_entry_when_no_candidate_gives_the_confirmed_meaning() -> None:
+    """A confirmed meaning the sentence cannot have (guidance to bob for 'bring java to bob') teaches nothing."""
+    assert induce("bring java to bob", parse_term("(guidance:<th,ta> bob:pe)"), _ctx()) == ()
+
+
+def test_a_wrong_learned_word_can_be_relearned() -> None:
+    """If 'java' was learned as coke, a pair with coffee proposes java :: coffee (the word is not locked)."""
+    wrong = LearnedStatement(_lexeme("java", "coke:it"), 1)
+    got = induce("bring java to bob", _d("coffee", "bob"), _ctx(), [wrong])  # type: ignore[arg-type]
+    assert got == (_lexeme("java", "coffee:it"),)
+
+
+def test_plain_entries_without_templates_copy_the_entity_entry() -> None:
+    """With a lexicon of LexicalEntry objects only, 'java' copies coffee's NP entry."""
+    h = TypeHierarchy.from_text(TYPES)
+    c = parse_category
+    base = (
+        LexicalEntry(("bring",), c("(S/PP)/NP"), parse_term(BRING_PP)),
+        LexicalEntry(("to",), c("PP/NP"), parse_term("(lambda $0:pe $0)")),
+        LexicalEntry(("coffee",), c("NP"), parse_term("coffee:it")),
+        LexicalEntry(("bob",), c("NP"), parse_term("bob:pe")),
+    )
+    got = induce("bring java to bob", _d("coffee", "bob"), LearningContext(base, h))  # type: ignore[arg-type]
+    assert got == (_entry("java", "NP", "coffee:it"),)
+
+
+@pytest.mark.parametrize(
+    "reading, target, expected",
+    [
+        ("(delivery:<it,<pe,ta>> coffee:it bob:pe)", "(delivery:<it,<pe,ta>> coffee:it bob:pe)", True),
+        ("(delivery:<it,<pe,ta>> coffee:it me:sp)", "(delivery:<it,<pe,ta>> coffee:it bob:pe)", True),
+        ("(delivery:<it,<pe,ta>> coke:it me:sp)", "(delivery:<it,<pe,ta>> coffee:it bob:pe)", False),
+        ("(delivery:<it,<pe,ta>> coffee:it alice:pe)", "(delivery:<it,<pe,ta>> coffee:it bob:pe)", False),
+        ("(lambda $0:pe (delivery:<it,<pe,ta>> coffee:it $0))", "(delivery:<it,<pe,ta>> coffee:it bob:pe)", False),
+    ],
+)
+def test_meaning_matches(reading: str, target: str, expected: bool) -> None:
+    """Equal meanings match; 'me' stands for the confirmed recipient; partial or different requests do not."""
+    h = TypeHierarchy.from_text(TYPES)
+    assert meaning_matches(parse_term(reading), parse_term(target), h) is expected

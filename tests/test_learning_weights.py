@@ -1,0 +1,164 @@
+"""Weight learning, evidence, pruning, forgetting and the learned.ccg file, on a hand-built lexicon directory."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ccgparse.logic import parse_term
+from lexicon.format import parse_lexicon
+from lexicon.grammar import load
+from lexicon.learn import (
+    LEARNED_FILE,
+    LearnedStatement,
+    LearningContext,
+    LearnParams,
+    forget,
+    learn,
+    read_learned,
+    train,
+)
+from lexicon.pairs import PairStore, TrainingPair
+
+TYPES = "th < e\npe < th\nsp < pe\nob < th\nit < ob\nta < e\n"
+LEXICON = """\
+# a small lexicon
+template item_n(it) :- N : (lambda $0:it $0)
+template item_np(it) :- NP : (lambda $0:it $0) @ -0.1
+template person_np(pe) :- NP : (lambda $0:pe $0)
+coffee :: coffee:it
+coke :: coke:it
+alice :: alice:pe
+bob :: bob:pe
+bring :- (S/PP)/NP : (lambda $0:it (lambda $1:pe (delivery:<it,<pe,ta>> $0 $1))) @ 0.2
+the :- NP/N : (lambda $0:th $0)
+a :- NP/N : (lambda $0:th $0)
+to :- PP/NP : (lambda $0:th $0)
+for :- PP/NP : (lambda $0:pe $0)
+"""
+
+
+def _d(item: str, person: str) -> str:
+    return f"(delivery:<it,<pe,ta>> {item}:it {person}:pe)"
+
+
+def _lexdir(tmp_path: Path) -> Path:
+    d = tmp_path / "lexicon"
+    d.mkdir(parents=True)
+    (d / "types.txt").write_text(TYPES, encoding="utf-8")
+    (d / "mini.ccg").write_text(LEXICON, encoding="utf-8")
+    return d
+
+
+def _pair(utterance: str, meaning: str, i: int) -> TrainingPair:
+    return TrainingPair(utterance, parse_term(meaning), id=f"p{i}")
+
+
+def _words(d: Path) -> dict[str, str]:
+    return {" ".join(s.words): str(s.statement.constants[0]) if hasattr(s.statement, "constants") else str(s.statement) for s in read_learned(d).statements}
+
+
+def test_an_entry_from_one_mistaken_dialog_fades_and_is_pruned(tmp_path: Path) -> None:
+    """java learned as coke once, then confirmed as coffee three times: coffee stays (evidence 3), coke goes."""
+    d = _lexdir(tmp_path)
+    pairs = [_pair("bring java to bob", _d("coke", "bob"), 0)]
+    learn(d, pairs, new=pairs[-1:])
+    assert _words(d) == {"java": "coke:it"}
+    for i, person in enumerate(["alice", "bob", "alice"], start=1):
+        pairs.append(_pair(f"bring java to {person}", _d("coffee", person), i))
+        learn(d, pairs, new=pairs[-1:])
+    (only,) = read_learned(d).statements
+    assert str(only.statement.constants[0]) == "coffee:it"  # type: ignore[union-attr]
+    assert only.evidence == 3 and set(only.pairs) == {"p1", "p2", "p3"}
+
+
+def test_evidence_counts_the_pairs_an_entry_helps_parse(tmp_path: Path) -> None:
+    """Two pairs use 'java', one uses 'soda': evidence 2 and 1."""
+    d = _lexdir(tmp_path)
+    pairs = [
+        _pair("bring java to bob", _d("coffee", "bob"), 0),
+        _pair("bring a soda to alice", _d("coke", "alice"), 1),
+        _pair("bring java to alice", _d("coffee", "alice"), 2),
+    ]
+    report = learn(d, pairs)
+    assert {" ".join(s.words): s.evidence for s in report.learned} == {"java": 2, "soda": 1}
+    assert (report.parsed_before, report.parsed_after) == (0, 3)
+
+
+def test_a_statement_that_never_helps_is_pruned(tmp_path: Path) -> None:
+    """A learned word that no stored pair uses does not survive training."""
+    d = _lexdir(tmp_path)
+    ctx = LearningContext.from_directory(d)
+    useless = LearnedStatement(parse_lexicon("soda :: coke:it @ -0.5\n").lexemes[0], 4)
+    kept, right = train([_pair("bring coffee to bob", _d("coffee", "bob"), 0)], ctx, [useless])
+    assert kept == () and right == 1
+
+
+def test_learned_weights_stay_in_their_range(tmp_path: Path) -> None:
+    """However many pairs push, a learned weight stays within [min_weight, max_weight]."""
+    d = _lexdir(tmp_path)
+    params = LearnParams(epochs=10, learning_rate=1.0, max_weight=0.3, min_weight=-1.0)
+    pairs = [_pair("bring java to bob", _d("coffee", "bob"), i) for i in range(6)]
+    report = learn(d, pairs, params=params)
+    assert report.learned and all(-1.0 <= s.weight <= 0.3 for s in report.learned)
+
+
+def test_the_base_lexicon_is_never_changed(tmp_path: Path) -> None:
+    """Learning writes learned.ccg only; the other lexicon file stays byte for byte."""
+    d = _lexdir(tmp_path)
+    learn(d, [_pair("bring java to bob", _d("coffee", "bob"), 0)])
+    assert (d / "mini.ccg").read_text(encoding="utf-8") == LEXICON
+    assert (d / LEARNED_FILE).is_file()
+
+
+def test_learned_statements_are_marked_in_the_file_and_load_with_the_lexicon(tmp_path: Path) -> None:
+    """Each learned line ends in '# learned evidence=N', and the directory's grammar parses the new word."""
+    d = _lexdir(tmp_path)
+    learn(d, [_pair("bring java to bob", _d("coffee", "bob"), 0)])
+    lines = [x for x in (d / LEARNED_FILE).read_text(encoding="utf-8").splitlines() if x and not x.startswith("#")]
+    assert lines and all("# learned evidence=1 pairs=p0" in x for x in lines)
+    best = load(d).parse("bring java to alice").best
+    assert best is not None and str(best.semantics) == _d("coffee", "alice")
+
+
+def test_forget_removes_the_word_and_it_is_not_learned_again(tmp_path: Path) -> None:
+    """After 'forget java', re-learning from the same pairs leaves java out but keeps soda."""
+    d = _lexdir(tmp_path)
+    pairs = [_pair("bring java to bob", _d("coffee", "bob"), 0), _pair("bring a soda to bob", _d("coke", "bob"), 1)]
+    learn(d, pairs)
+    removed = forget(d, "Java")
+    assert [" ".join(s.words) for s in removed] == ["java"]
+    learn(d, pairs, reset=True)
+    assert sorted(" ".join(s.words) for s in read_learned(d).statements) == ["soda"]
+    assert read_learned(d).forgotten == (("java",),)
+
+
+def test_relearning_from_all_pairs_gives_what_learning_one_by_one_gave(tmp_path: Path) -> None:
+    """`lexicon learn` (reset, all pairs) ends with the same learned statements as the agent's one-pair steps."""
+    d1, d2 = _lexdir(tmp_path / "a"), _lexdir(tmp_path / "b")
+    pairs = [
+        _pair("bring java to bob", _d("coffee", "bob"), 0),
+        _pair("bring a soda to the big boss", _d("coke", "alice"), 1),
+        _pair("bring java to the big boss", _d("coffee", "alice"), 2),
+    ]
+    for i in range(len(pairs)):
+        learn(d1, pairs[: i + 1], new=pairs[i : i + 1])
+    learn(d2, pairs, reset=True)
+    assert {s.key for s in read_learned(d1).statements} == {s.key for s in read_learned(d2).statements}
+
+
+def test_lines_without_the_learned_mark_are_kept(tmp_path: Path) -> None:
+    """A statement someone else put into learned.ccg survives a learning step unchanged."""
+    d = _lexdir(tmp_path)
+    (d / LEARNED_FILE).write_text("nate :: nate:pe\n", encoding="utf-8")
+    learn(d, [_pair("bring java to bob", _d("coffee", "bob"), 0)])
+    text = (d / LEARNED_FILE).read_text(encoding="utf-8")
+    assert "\nnate :: nate:pe\n" in text and "java :: coffee:it" in text
+
+
+def test_pairs_from_the_store_feed_learning(tmp_path: Path) -> None:
+    """Pairs appended to a workspace store and loaded back teach the same words as in-memory pairs."""
+    d = _lexdir(tmp_path)
+    store = PairStore(tmp_path)
+    store.append("bring java to bob", _d("coffee", "bob"))
+    report = learn(d, store.load().pairs)
+    assert [" ".join(s.words) for s in report.learned] == ["java"]
