@@ -478,7 +478,9 @@ class KnowledgeBase:
             used = state.identifiers()
             entity = Entity(kind, make_identifier(surface, kind, used), surface)
             managed = state.managed + (entity,)
-            text = render_entities(managed)
+            # Append one line: keeps whatever comments the file has, and costs nothing per existing entity.
+            current = state.texts.get(ENTITY_FILE, "")
+            text = (current if not current or current.endswith("\n") else current + "\n") + entity.facts() + "\n"
             texts = {**state.texts, ENTITY_FILE: text}
             context = f"adding {kind} `{entity.identifier}` ({surface!r})"
             new_atoms = None
