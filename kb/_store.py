@@ -160,7 +160,15 @@ class FileStore:
         return texts
 
     def write(self, name: str, text: str) -> None:
+        """Replace ``name`` atomically; call with the lock held.
+
+        Also removes temporary files that a writer killed mid-write left behind:
+        with the lock held no other writer can be half-way through one.
+        """
         grammars.atomic_write(self.directory / name, text)
+        for stale in self.directory.glob(f".{name}.*.tmp"):
+            with contextlib.suppress(OSError):
+                stale.unlink()
 
     def __repr__(self) -> str:
         return f"FileStore({str(self.workspace)!r})"

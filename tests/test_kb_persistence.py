@@ -105,3 +105,5 @@ def test_sigkill_during_writes_leaves_a_consistent_prefix(tmp_path: Path) -> Non
         seen = len(added)
     assert kills == 40
     assert seen > 0
+    KnowledgeBase(tmp_path).add_entity("item", "last")
+    assert list((tmp_path / "kb").glob(".*.tmp")) == []  # leftovers of killed writes are cleaned up
