@@ -1,0 +1,154 @@
+"""Learning in the agent: after a successful dialog the robot knows the user's words (default domain)."""
+
+from __future__ import annotations
+
+import importlib.util
+import shutil
+from pathlib import Path
+
+import pytest
+
+from ccgparse.logic import parse_term
+from dialog._demo_user import ScriptedUser
+from dialog.agent import Agent
+from dialog.learning import learn_from_dialog, request_meaning
+from kb.request import Request
+from lexicon.grammar import workspace_lexicon, workspace_lexicon_dir
+from lexicon.pairs import PairStore
+from lexicon.reading import read_meaning
+from lexicon.writer import add_lexeme
+
+PARAMS = {"solve_iterations": 8}
+
+
+def _triple(workspace: Path, text: str) -> tuple[str | None, str | None, str | None]:
+    best = workspace_lexicon(workspace).parse(text).best
+    assert best is not None
+    return read_meaning(best.semantics).triple()
+
+
+# (first utterance, confirmed request, a new sentence with the learned word, its request)
+SYNONYMS = [
+    ("bring java to bob", Request("delivery", "coffee", "bob"), "deliver a java to carol", ("delivery", "coffee", "carol")),
+    ("bring a soda to dave", Request("delivery", "coke", "dave"), "take the soda to ellen", ("delivery", "coke", "ellen")),
+    ("fetch a coffee for bob", Request("delivery", "coffee", "bob"), "fetch an apple for dave", ("delivery", "apple", "dave")),
+    ("grab carol a sandwich", Request("delivery", "sandwich", "carol"), "grab a coke for alice", ("delivery", "coke", "alice")),
+    ("bring coffee to the big boss", Request("delivery", "coffee", "alice"), "take an apple to the big boss", ("delivery", "apple", "alice")),
+    ("escort me to dave", Request("guidance", None, "dave"), "please escort me to bob", ("guidance", None, "bob")),
+]
+
+
+@pytest.mark.parametrize("first, request_, probe, expected", SYNONYMS, ids=[s[0] for s in SYNONYMS])
+def test_each_kind_of_new_word_is_learned_from_one_dialog(
+    tmp_path: Path, first: str, request_: Request, probe: str, expected: tuple[str | None, ...]
+) -> None:
+    """Entity synonyms (java, soda), verbs (fetch, grab, escort) and a multi-word name (the big boss)
+    are learned from one confirmed dialog and understood in a new sentence."""
+    assert _triple(tmp_path, probe) != expected
+    report = learn_from_dialog(tmp_path, first, request_, None)
+    assert report.added and not report.problems
+    assert _triple(tmp_path, probe) == expected
+
+
+def test_the_pair_is_stored_with_its_transcript(tmp_path: Path) -> None:
+    """learn_from_dialog stores (first utterance, request form, transcript reference) in WORKSPACE/pairs/."""
+    learn_from_dialog(tmp_path, "bring java to bob", Request("delivery", "coffee", "bob"), tmp_path / "transcripts" / "t.jsonl")
+    (pair,) = PairStore(tmp_path).load().pairs
+    assert (pair.utterance, str(pair.meaning), pair.transcript) == (
+        "bring java to bob",
+        "(delivery:<it,<pe,ta>> coffee:it bob:pe)",
+        "transcripts/t.jsonl",
+    )
+
+
+@pytest.mark.parametrize(
+    "request_, expected",
+    [
+        (Request("delivery", "coffee", "bob"), "(delivery:<it,<pe,ta>> coffee:it bob:pe)"),
+        (Request("guidance", None, "dave"), "(guidance:<th,ta> dave:pe)"),
+    ],
+)
+def test_request_meaning_uses_the_lexicon_constants(tmp_path: Path, request_: Request, expected: str) -> None:
+    """A request becomes the action applied to item and recipient, in the order of the action's type."""
+    assert request_meaning(request_, workspace_lexicon(tmp_path)) == parse_term(expected)
+
+
+def test_request_meaning_of_a_newly_added_person(tmp_path: Path) -> None:
+    """A person the agent added to the lexicon (nate :: nate:pe) is typed from the lexicon."""
+    add_lexeme(workspace_lexicon_dir(tmp_path), "nate", "nate", "pe")
+    got = request_meaning(Request("delivery", "coke", "nate"), workspace_lexicon(tmp_path))
+    assert got == parse_term("(delivery:<it,<pe,ta>> coke:it nate:pe)")
+
+
+def test_a_request_the_lexicon_cannot_express_is_reported_not_raised(tmp_path: Path) -> None:
+    """An unknown task gives a report with a problem; nothing is stored or learned."""
+    report = learn_from_dialog(tmp_path, "launch the rocket", Request("launch", "rocket", "bob"), None)
+    assert report.problems and "launch" in report.problems[0] and not report.learned
+    assert PairStore(tmp_path).load().pairs == ()
+
+
+def test_a_corrupt_pair_store_is_reported_and_learning_goes_on(tmp_path: Path) -> None:
+    """A bad line in the store shows up in the report as path:line, and the new pair is still learned."""
+    store = PairStore(tmp_path)
+    store.directory.mkdir(parents=True)
+    store.path.write_text("{broken\n", encoding="utf-8")
+    report = learn_from_dialog(tmp_path, "bring java to bob", Request("delivery", "coffee", "bob"), None)
+    (problem,) = report.problems
+    assert problem.startswith(f"{store.path}:1: not JSON") and problem.endswith("line skipped")
+    assert [" ".join(s.words) for s in report.added] == ["java"]
+
+
+def _devset() -> list[tuple[str, str | None, str | None, str | None, str | None, tuple[str, ...]]]:
+    path = Path(__file__).with_name("test_lexicon_devset.py")
+    spec = importlib.util.spec_from_file_location("_learning_devset", path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return list(module.DEVSET)
+
+
+def test_the_development_set_still_parses_after_learning(tmp_path: Path) -> None:
+    """After learning every synonym above, each development sentence still reads exactly as listed (100%)."""
+    for first, request_, _, _ in SYNONYMS:
+        learn_from_dialog(tmp_path, first, request_, None)
+    grammar = workspace_lexicon(tmp_path)
+    wrong = []
+    for text, task, item, recipient, answer, unknown in _devset():
+        result = grammar.parse(text)
+        m = read_meaning(result.best.semantics) if result.best else None
+        if m is None or (m.task, m.item, m.recipient, m.answer) != (task, item, recipient, answer) or result.unknown_words != unknown:
+            wrong.append(text)
+    assert wrong == []
+
+
+@pytest.fixture(scope="module")
+def policies(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The default domain's solved dialog policy, solved once for this module."""
+    ws = tmp_path_factory.mktemp("learning-template")
+    Agent(ws, params=PARAMS)
+    return ws / "policies"
+
+
+def _dialog(workspace: Path, first: str, user: ScriptedUser) -> tuple[int, Request | None, Path | None]:
+    agent = Agent(workspace, seed=0, params=PARAMS)
+    agent.start()
+    response = agent.respond(first)
+    turns = 1
+    while not response.done and turns < 30:
+        response = agent.respond(user.answer(agent.pending))
+        turns += 1
+    return turns, response.request, agent.transcript_path
+
+
+def test_after_one_learning_dialog_the_same_request_needs_fewer_turns(tmp_path: Path, policies: Path) -> None:
+    """'fetch java for bob': the first dialog must ask for item and recipient; once learned, the
+    utterance gives all three slots and the robot reports sooner, with the same request."""
+    shutil.copytree(policies, tmp_path / "policies")
+    user = ScriptedUser("delivery", "coffee", "bob")
+    before, request_, transcript = _dialog(tmp_path, "fetch java for bob", user)
+    assert request_ == Request("delivery", "coffee", "bob")
+    report = learn_from_dialog(tmp_path, "fetch java for bob", request_, transcript)
+    assert {" ".join(s.words) for s in report.added} == {"fetch", "java"}
+    assert PairStore(tmp_path).load().pairs[0].transcript == transcript.relative_to(tmp_path).as_posix()  # type: ignore[union-attr]
+    after, again, _ = _dialog(tmp_path, "fetch java for bob", user)
+    assert again == request_ and after < before
