@@ -93,6 +93,8 @@ class UpperBound:
         self._add = np.empty((capacity, n))
         self._pts = np.empty((capacity, n))
         self._delta = np.empty(capacity)
+        self._inv32 = np.empty((capacity, n), dtype=np.float32)
+        self._add32 = np.empty((capacity, n), dtype=np.float32)
         self.size = 0
 
     @property
@@ -100,19 +102,27 @@ class UpperBound:
         return self._pts[: self.size]
 
     def values(self, beliefs: np.ndarray) -> np.ndarray:
-        """The bound at each row of ``beliefs`` ``(L, n)`` (unnormalised rows allowed)."""
+        """The bound at each row of ``beliefs`` ``(L, n)`` (unnormalised rows allowed).
+
+        The best point for each row is picked with single-precision ratios (twice as fast); its
+        term is then recomputed in double precision, so the value returned is exactly the term of
+        a real point and a valid upper bound even when rounding picked a slightly worse point.
+        """
         base = beliefs @ self.c
         if self.size == 0 or beliefs.shape[0] == 0:
             return base
         n = self.c.size
-        inv, add, delta = self._inv[: self.size], self._add[: self.size], self._delta[: self.size]
-        corr = np.zeros(beliefs.shape[0])
+        inv, add = self._inv32[: self.size], self._add32[: self.size]
+        delta32 = self._delta[: self.size].astype(np.float32)
+        pick = np.empty(beliefs.shape[0], dtype=np.intp)
         step = max(1, _CHUNK // max(1, self.size * n))
+        b32 = beliefs.astype(np.float32)
         for start in range(0, beliefs.shape[0], step):
-            block = beliefs[start : start + step]
+            block = b32[start : start + step]
             ratio = (block[:, None, :] * inv[None] + add[None]).min(axis=2)
-            corr[start : start + step] = np.minimum(0.0, (ratio * delta[None]).min(axis=1))
-        return base + corr
+            pick[start : start + step] = np.argmin(ratio * delta32[None], axis=1)
+        ratio64 = (beliefs * self._inv[pick] + self._add[pick]).min(axis=1)
+        return base + np.minimum(0.0, self._delta[pick] * ratio64)
 
     def value(self, b: np.ndarray) -> float:
         return float(self.values(b[None])[0])
@@ -139,7 +149,7 @@ class UpperBound:
             if redundant.any():
                 keep = ~redundant
                 k = int(keep.sum())
-                for arr in (self._inv, self._add, self._pts, self._delta):
+                for arr in (self._inv, self._add, self._pts, self._delta, self._inv32, self._add32):
                     arr[:k] = arr[: self.size][keep]
                 self.size = k
         if self.size == self._pts.shape[0]:
@@ -147,7 +157,11 @@ class UpperBound:
             self._add = np.concatenate([self._add, np.empty_like(self._add)])
             self._pts = np.concatenate([self._pts, np.empty_like(self._pts)])
             self._delta = np.concatenate([self._delta, np.empty_like(self._delta)])
+            self._inv32 = np.concatenate([self._inv32, np.empty_like(self._inv32)])
+            self._add32 = np.concatenate([self._add32, np.empty_like(self._add32)])
         i = self.size
+        self._inv32[i] = np.minimum(inv, 1e38).astype(np.float32)  # only used to pick points
+        self._add32[i] = add.astype(np.float32)
         self._inv[i], self._add[i], self._pts[i], self._delta[i] = inv, add, b, delta
         self.size += 1
         return True

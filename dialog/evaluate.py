@@ -36,8 +36,9 @@ class Evaluation:
         low, high: the 95% confidence interval of ``mean`` (normal approximation).
         std: standard deviation of the per-run discounted reward.
         mean_turns: mean number of steps per run.
-        success_rate: share of runs that ended in a terminal state with a positive last reward;
-            ``None`` when the model has no terminal states.
+        success_rate: share of runs that ended in a terminal state (or, with
+            ``end_on_positive_reward``, at a positive reward) with a positive last reward; ``None``
+            when the model has no terminal states and runs do not end on rewards.
         sims: number of runs.
         mean_undiscounted: mean undiscounted reward per run.
     """
@@ -73,6 +74,7 @@ def simulate(
     seed: int = 0,
     max_steps: int | None = None,
     lookahead: bool = False,
+    end_on_positive_reward: bool = False,
     chunk: int = 4096,
 ) -> Evaluation:
     """Run ``policy`` on ``pomdp`` ``sims`` times from states drawn from ``pomdp.start``.
@@ -85,6 +87,8 @@ def simulate(
             (at most 1000 steps).
         lookahead: choose each action by a one-step lookahead on the policy's values instead of the
             best alpha vector's action.
+        end_on_positive_reward: also end a run at its first positive reward and count it a
+            success (the convention of the Hallway benchmarks, whose goal states reset the robot).
         chunk: runs simulated at once (memory bound).
 
     Returns:
@@ -106,7 +110,7 @@ def simulate(
     returns, undiscounted, turns, success = [], [], [], []
     for start in range(0, sims, chunk):
         k = min(chunk, sims - start)
-        r, u, t, s = _run(world, policy, k, steps, rng, lookahead)
+        r, u, t, s = _run(world, policy, k, steps, rng, lookahead, end_on_positive_reward)
         returns.append(r)
         undiscounted.append(u)
         turns.append(t)
@@ -115,7 +119,7 @@ def simulate(
     mean = float(ret.mean())
     std = float(ret.std(ddof=1)) if sims > 1 else 0.0
     half = 1.96 * std / math.sqrt(sims)
-    rate = float(np.concatenate(success).mean()) if len(pomdp.terminal) else None
+    rate = float(np.concatenate(success).mean()) if len(pomdp.terminal) or end_on_positive_reward else None
     return Evaluation(
         mean=mean,
         low=mean - half,
@@ -185,7 +189,7 @@ def _lookahead_actions(world: _World, policy: AlphaVectorPolicy, beliefs: np.nda
 
 
 def _run(world: _World, policy: AlphaVectorPolicy, k: int, steps: int, rng: np.random.Generator,
-         lookahead: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+         lookahead: bool, end_on_positive: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     pomdp = world.pomdp
     gamma = pomdp.discount
     states = np.minimum(np.searchsorted(world.cum_start, rng.random(k) * world.cum_start[-1], side="right"),
@@ -222,7 +226,7 @@ def _run(world: _World, policy: AlphaVectorPolicy, k: int, steps: int, rng: np.r
         nb /= np.where(mass > 0, mass, 1.0)[:, None]
         beliefs[idx] = nb
         states[idx] = s2
-        done = world.terminal[s2]
+        done = world.terminal[s2] | (end_on_positive & (r > 0))
         ended[idx[done]] = True
         active[idx[done]] = False
         discount *= gamma

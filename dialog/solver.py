@@ -198,14 +198,25 @@ class _Search:
             if tgt is not None:
                 targets = np.zeros(x.shape, dtype=np.intp)
                 targets[live] = tgt
-            lv[live], best[live] = lower.values(xc)
-            uv[live] = np.maximum(upper.values(xc), lv[live])
+                # renamed copies of one successor (e.g. confirming any of several equally likely
+                # values) coincide in the canonical frame: evaluate each distinct row once
+                keys = np.ascontiguousarray(np.round(xc, 13)).view(np.dtype((np.void, xc.shape[1] * 8))).ravel()
+                _, first, inverse = np.unique(keys, return_index=True, return_inverse=True)
+                uniq = xc[first]
+                lvu, bestu = lower.values(uniq)
+                uvu = upper.values(uniq)
+                lv[live], best[live] = lvu[inverse], bestu[inverse]
+                uv[live] = np.maximum(uvu[inverse], lv[live])
+            else:
+                lv[live], best[live] = lower.values(xc)
+                uv[live] = np.maximum(upper.values(xc), lv[live])
         rb = m.R @ b
         n_a = m.n_actions
         q_low = rb + m.gamma * np.bincount(m.pair_a, weights=lv, minlength=n_a)
         q_up = rb + m.gamma * np.bincount(m.pair_a, weights=uv, minlength=n_a)
-        bc, tb = self.frame(b[None])
-        bc = bc[0]
+        # b itself is stored in its own frame: trials only visit canonical beliefs, and any frame
+        # gives valid bounds
+        bc, tb = b, None
         a = int(np.argmax(q_low))
         if q_low[a] > lower.value(bc) + 1e-10:
             sl = m.slices[a]
@@ -223,7 +234,7 @@ class _Search:
                 moved = np.empty_like(alpha)
                 moved[tb[0]] = alpha
                 alpha = moved
-            lower.add(alpha, a if tb is None else self._canonical_action(a, b))
+            lower.add(alpha, a)
         upper.add(bc, float(np.max(q_up)))
         return q_up, xc_all, lv, uv
 
