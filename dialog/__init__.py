@@ -20,6 +20,17 @@ from dialog.model import (
 from dialog.policy import AlphaVectorPolicy
 from dialog.policyfile import read_policy, write_policy
 from dialog.pomdp import POMDP, POMDPError
+from dialog.evaluate import Evaluation, simulate
+from dialog.solver import (
+    PermutationSymmetry,
+    SolveProgress,
+    SolveResult,
+    SolverError,
+    SymmetryError,
+    dialog_symmetry,
+    extend_policy,
+    solve,
+)
 from dialog.manager import Ask, Augment, DialogManager, ManagerParams, Observation, Report, Reword, Stop
 from dialog.agent import Agent, AgentParams, Learned, Response
 
@@ -67,4 +78,14 @@ __all__ = [
     "update",
     "write_policy",
     "write_pomdp",
+    "Evaluation",
+    "PermutationSymmetry",
+    "SolveProgress",
+    "SolveResult",
+    "SolverError",
+    "SymmetryError",
+    "dialog_symmetry",
+    "extend_policy",
+    "simulate",
+    "solve",
 ]
