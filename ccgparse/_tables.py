@@ -19,6 +19,7 @@ from .combinators import (
     apply_semantics,
     combine,
     coordinate,
+    nf_allows,
     raise_category,
     raise_semantics,
     raising_candidates,
@@ -50,6 +51,7 @@ class Tables:
         coordination: bool,
         type_raising: bool,
         max_degree: int,
+        normal_form: bool = True,
     ) -> None:
         self.hierarchy = hierarchy
         self.entries = tuple(entries)
@@ -57,6 +59,7 @@ class Tables:
         self.crossed = crossed
         self.coordination = coordination
         self.max_degree = max_degree
+        self.normal_form = normal_form
         self.cat_ids: dict[AnyCategory, int] = {}
         self.cats: list[AnyCategory] = []
         self.term_ids: dict[Term, int] = {}
@@ -141,32 +144,43 @@ class Tables:
 
     # ------------------------------------------------------------------ combination
 
-    def combinations(self, lc: int, rc: int) -> tuple[tuple[int, int, int, int, int], ...]:
-        """``(rule code, result category id, op, nf tag, functor side)`` for a category pair.
+    def combinations(self, lc: int, rc: int) -> tuple[tuple[int, int, int, int, int, int, int], ...]:
+        """``(rule code, result category id, op, nf tag, functor side, left raising, right
+        raising)`` for a category pair.
 
         ``op`` is the composition degree (0 = application), ``OP_CONJ1`` or ``OP_COORD``;
-        functor side is 0 when the left meaning is the functor, 1 when the right one is.
+        functor side is 0 when the left meaning is the functor, 1 when the right one is. Type
+        raising is folded in: a left (right) raising index ``r >= 0`` says the combination is
+        of the ``r``-th raised form (:meth:`raisings_of`) of the left (right) category, so
+        raised edges are only made when they combine with a neighbour. Combinations the normal
+        form forbids for a raised child are left out here already.
         """
         key = (lc, rc)
         hit = self.comb_cache.get(key)
         if hit is not None:
             return hit
         out = []
-        for c in combine(
-            self.cats[lc],
-            self.cats[rc],
-            composition=self.composition,
-            crossed=self.crossed,
-            coordination=self.coordination,
-            max_degree=self.max_degree,
-        ):
-            if c.rule == "Φ":
-                op, side = OP_CONJ1, 1
-            elif c.rule == "<Φ>":
-                op, side = OP_COORD, 0
-            else:
-                op, side = c.degree, 0 if c.functor == "left" else 1
-            out.append((RULE_CODE[c.rule], self.cat_id(c.result), op, c.tag, side))
+        lefts = [(lc, -1, -1)] + [(rcat, k, tag) for k, (_r, rcat, _t, tag) in enumerate(self.raisings_of(lc))]
+        rights = [(rc, -1, -1)] + [(rcat, k, tag) for k, (_r, rcat, _t, tag) in enumerate(self.raisings_of(rc))]
+        for lcat, lk, ltag in lefts:
+            for rcat, rk, rtag in rights:
+                for c in combine(
+                    self.cats[lcat],
+                    self.cats[rcat],
+                    composition=self.composition,
+                    crossed=self.crossed,
+                    coordination=self.coordination,
+                    max_degree=self.max_degree,
+                ):
+                    if self.normal_form and not nf_allows(c.rule, max(ltag, 0), max(rtag, 0)):
+                        continue
+                    if c.rule == "Φ":
+                        op, side = OP_CONJ1, 1
+                    elif c.rule == "<Φ>":
+                        op, side = OP_COORD, 0
+                    else:
+                        op, side = c.degree, 0 if c.functor == "left" else 1
+                    out.append((RULE_CODE[c.rule], self.cat_id(c.result), op, c.tag, side, lk, rk))
         res = tuple(out)
         self.comb_cache[key] = res
         return res

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 from ._tables import RULE_CODE, Tables
 from .combinators import NF_BC, NF_BT, NF_FC, NF_FT, NF_NONE, RULES, AnyCategory
+from .derivation import Derivation
 from .lexentry import LexicalEntry
 from .logic import Term
 
@@ -98,6 +99,8 @@ class Chart:
         self.bps: list[list[tuple[int, int, int, float]]] = []
         #: how many skipped tokens in a row end the edge (0 for edges not made by skipping)
         self.run: list[int] = []
+        self._derivations: dict[int, Derivation] = {}
+        self._raised: dict[tuple[int, int], int] = {}
         self.cells_: dict[tuple[int, int], dict[tuple[int, int, int], int]] = {}
         self.by_cat: dict[tuple[int, int], dict[int, list[int]]] = {}
 
@@ -144,6 +147,65 @@ class Chart:
         if span is None:
             return tuple(self.edge(e) for e in range(len(self.cat)))
         return tuple(e for s, es in self.cells() if s == span for e in es)
+
+    def used_tokens(self, eid: int) -> set[int]:
+        """Token indices the best derivation of edge ``eid`` takes from lexical entries."""
+        if not self.skip_inside:
+            return set(self.positions[self.start[eid]:self.end[eid]])
+        used: set[int] = set()
+        skipped: set[int] = set()
+        stack = [eid]
+        best = self.best
+        while stack:
+            x = stack.pop()
+            rule, a, b, _ = best[x]
+            if rule == SKIP:
+                skipped.add(b)
+                stack.append(a)
+            elif rule == LEX:
+                continue
+            else:
+                stack.append(a)
+                if b >= 0:
+                    stack.append(b)
+        return {self.positions[q] for q in range(self.start[eid], self.end[eid]) if q not in skipped}
+
+    def derivation(self, eid: int) -> Derivation:
+        """The best derivation tree of edge ``eid`` (built without recursion, cached)."""
+        hit = self._derivations.get(eid)
+        if hit is not None:
+            return hit
+        tables = self.tables
+        memo = self._derivations
+        stack = [eid]
+        tokens = self.tokens
+        while stack:
+            x = stack[-1]
+            if x in memo:
+                stack.pop()
+                continue
+            bp = self.best[x]
+            kids = _children(bp)
+            missing = [c for c in kids if c not in memo]
+            if missing:
+                stack.extend(missing)
+                continue
+            stack.pop()
+            span = self.token_span(self.start[x], self.end[x])
+            cat = tables.cats[self.cat[x]]
+            sem = tables.terms[self.sem[x]]
+            rule = bp[0]
+            if rule == LEX:
+                entry = tables.entries[bp[1]]
+                memo[x] = Derivation("lex", span, cat, sem, (), entry, tokens[span[0]:span[1]], self.score[x])
+            elif rule == SKIP:
+                p = self.positions[bp[2]]
+                leaf = Derivation("skip", (p, p + 1), None, None, (), None, (tokens[p],), bp[3])
+                memo[x] = Derivation("+skip", span, cat, sem, (memo[bp[1]], leaf), None, (), self.score[x])
+            else:
+                children = tuple(memo[c] for c in kids)
+                memo[x] = Derivation(RULES[rule], span, cat, sem, children, None, (), self.score[x])
+        return memo[eid]
 
     def count_derivations(self, eid: int | None = None) -> int:
         """Number of derivation trees packed into edge ``eid``, or (``None``) into all edges
@@ -195,8 +257,19 @@ class Chart:
     # ------------------------------------------------------------------ filling
 
     def _add(
-        self, i: int, j: int, cat: int, sem: int, tag: int, bp: tuple[int, int, int, float], score: float, run: int = 0
+        self,
+        i: int,
+        j: int,
+        cat: int,
+        sem: int,
+        tag: int,
+        bp: tuple[int, int, int, float],
+        score: float,
+        run: int = 0,
+        visible: bool = True,
     ) -> int:
+        """Insert (or pack into) the edge (i, j, cat, sem, tag). Invisible edges (type-raised
+        forms) are kept in the cell for inspection but do not enter combination loops."""
         key = (cat, sem, tag)
         cell = self.cells_.get((i, j))
         if cell is None:
@@ -215,7 +288,8 @@ class Chart:
             self.bps.append([bp])
             self.run.append(run)
             cell[key] = it
-            self.by_cat[(i, j)].setdefault(cat, []).append(it)
+            if visible:
+                self.by_cat[(i, j)].setdefault(cat, []).append(it)
             return it
         self.bps[it].append(bp)
         if run < self.run[it]:
@@ -288,6 +362,24 @@ class Chart:
         w_f = rule_w[fwd_raise]
         w_b = rule_w[RULE_CODE["<T"]]
         stop = False
+        raised_memo = self._raised
+
+        def raised(e: int, k: int) -> int:
+            """The k-th type-raised form of edge e, made on first use (-1 if ill-typed)."""
+            rkey = (e, k)
+            r = raised_memo.get(rkey)
+            if r is not None:
+                return r
+            rule, rcat, tid, rtag = raisings_of(cats[e])[k]
+            m = raise_meaning(tid, sems[e])
+            if m < 0:
+                self.pruned_ill_typed += 1
+                raised_memo[rkey] = -1
+                return -1
+            w = w_f if rule == fwd_raise else w_b
+            r = add(starts_[e], ends_[e], rcat, m, rtag if nf else NF_NONE, (rule, e, -1, w), scores[e] + w, 0, False)
+            raised_memo[rkey] = r
+            return r
 
         for j in range(1, n + 1):
             if stop:
@@ -301,7 +393,6 @@ class Chart:
                 if clock() > deadline or len(cats) > max_edges:
                     stop = True
                     break
-                native_before = len(cats)
                 span = (i, j)
                 cell = cells_.get(span)
                 cell_cats = by_cat.get(span)
@@ -317,19 +408,27 @@ class Chart:
                                 combs = combinations(lcat, rcat)
                             if not combs:
                                 continue
-                            for rule, rescat, op, rtag, side in combs:
+                            for rule, rescat, op, rtag, side, lk, rk in combs:
                                 lm = lmask[rule]
                                 rm = rmask[rule]
                                 w = rule_w[rule]
                                 if not nf:
                                     rtag = NF_NONE
                                 for li in litems:
+                                    if lk >= 0:
+                                        li = raised(li, lk)
+                                        if li < 0:
+                                            continue
                                     if (lm >> tags[li]) & 1:
                                         blocked += len(ritems)
                                         continue
                                     ls = sems[li]
                                     lscore = scores[li] + w
                                     for ri in ritems:
+                                        if rk >= 0:
+                                            ri = raised(ri, rk)
+                                            if ri < 0:
+                                                continue
                                         if (rm >> tags[ri]) & 1:
                                             blocked += 1
                                             continue
@@ -375,19 +474,6 @@ class Chart:
                         break
                 if cell is None:
                     continue
-                # unary type raising of the edges made here (lexical or binary), never of raised ones
-                if raising:
-                    native = [e for e in cell.values() if e >= native_before or best_[e][0] == LEX]
-                    for e in native:
-                        if tags[e] >= NF_FT:
-                            continue
-                        for rule, rcat, tid, rtag in raisings_of(cats[e]):
-                            m = raise_meaning(tid, sems[e])
-                            if m < 0:
-                                pruned += 1
-                                continue
-                            w = w_f if rule == fwd_raise else w_b
-                            add(i, j, rcat, m, rtag if nf else NF_NONE, (rule, e, -1, w), scores[e] + w)
                 ends_from[i].append(j)
                 starts_to[j].append(i)
                 for i2 in starts_to[i]:
@@ -396,7 +482,7 @@ class Chart:
                         heapq.heappush(heap, -i2)
                 if skip_inside and j < n:
                     copied = False
-                    for e in list(cell.values()):
+                    for e in [x for lst in cell_cats.values() for x in lst]:  # type: ignore[union-attr]
                         r = runs[e]
                         if r >= max_skip_run:
                             continue

@@ -17,8 +17,8 @@ from dataclasses import dataclass, field
 
 from ._tables import RULE_CODE, Tables
 from .category import Category
-from .chart import LEX, SKIP, Budget, Chart, _children
-from .combinators import RULES, AnyCategory
+from .chart import Budget, Chart
+from .combinators import RULES, AnyCategory, Raising
 from .derivation import Derivation
 from .errors import CCGParseError, ParserInputError
 from .lexentry import LexicalEntry
@@ -116,15 +116,23 @@ class ParserConfig:
 @dataclass(frozen=True, slots=True)
 class Reading:
     """One distinct meaning of the input: its normalised ``semantics``, ``category``,
-    ``score`` (entry + rule + root weights + skip costs), best ``derivation``, the token
-    indices it ``skipped`` (unknown words included), and its chart ``edge`` id."""
+    ``score`` (entry + rule + root weights + skip costs), the token indices it ``skipped``
+    (unknown words included), its chart ``edge`` id, and (built on first access) its best
+    ``derivation``."""
 
     semantics: Term
     category: AnyCategory
     score: float
-    derivation: Derivation
     skipped: tuple[int, ...]
     edge: int = -1
+    chart: Chart | None = field(default=None, compare=False, repr=False)
+
+    @property
+    def derivation(self) -> Derivation:
+        """The best derivation of this reading (built from the chart on first use, then cached)."""
+        if self.chart is None:
+            raise ValueError("this reading has no chart to build its derivation from")
+        return self.chart.derivation(self.edge)
 
 
 @dataclass(frozen=True, slots=True)
@@ -191,11 +199,17 @@ class Parser:
             coordination=cfg.coordination,
             type_raising=cfg.type_raising,
             max_degree=cfg.max_composition_degree,
+            normal_form=cfg.normal_form,
         )
         weights = dict(cfg.rule_weights)
         self._rule_w = [weights.get(r, 0.0) for r in RULES]
         self._root_w = dict(cfg.root_weights)
         self._root_cache: dict[int, float] = {}
+
+    @property
+    def type_raisings(self) -> tuple[Raising, ...]:
+        """The type raisings this lexicon licenses (see :func:`~ccgparse.combinators.raising_candidates`)."""
+        return self._tables.raisings
 
     def clear_caches(self) -> None:
         """Forget every cached combination (for cold-start timing)."""
@@ -337,50 +351,20 @@ class Parser:
         top = heapq.nlargest(want, best_by_sem.values())
         readings: list[Reading] = []
         tables = self._tables
+        ntok = len(chart.tokens)
         for total, _w, _s, neg_e in top:
             e = -neg_e
-            deriv = build_derivation(chart, e)
-            used = set(deriv.used_tokens())
-            skipped = tuple(p for p in range(len(chart.tokens)) if p not in used)
-            readings.append(Reading(tables.terms[sems[e]], tables.cats[cats[e]], total, deriv, skipped, e))
+            used = chart.used_tokens(e)
+            skipped = tuple(p for p in range(ntok) if p not in used)
+            readings.append(Reading(tables.terms[sems[e]], tables.cats[cats[e]], total, skipped, e, chart))
             if budget.out_of_time():
                 break
         return readings
 
 
 def build_derivation(chart: Chart, eid: int) -> Derivation:
-    """The best derivation tree of chart edge ``eid`` (built without recursion)."""
-    tables = chart.tables
-    memo: dict[int, Derivation] = {}
-    stack = [eid]
-    tokens = chart.tokens
-    while stack:
-        x = stack[-1]
-        if x in memo:
-            stack.pop()
-            continue
-        bp = chart.best[x]
-        kids = _children(bp)
-        missing = [c for c in kids if c not in memo]
-        if missing:
-            stack.extend(missing)
-            continue
-        stack.pop()
-        span = chart.token_span(chart.start[x], chart.end[x])
-        cat = tables.cats[chart.cat[x]]
-        sem = tables.terms[chart.sem[x]]
-        rule = bp[0]
-        if rule == LEX:
-            entry = tables.entries[bp[1]]
-            memo[x] = Derivation("lex", span, cat, sem, (), entry, tokens[span[0]:span[1]], chart.score[x])
-        elif rule == SKIP:
-            p = chart.positions[bp[2]]
-            leaf = Derivation("skip", (p, p + 1), None, None, (), None, (tokens[p],), bp[3])
-            memo[x] = Derivation("+skip", span, cat, sem, (memo[bp[1]], leaf), None, (), chart.score[x])
-        else:
-            children = tuple(memo[c] for c in kids)
-            memo[x] = Derivation(RULES[rule], span, cat, sem, children, None, (), chart.score[x])
-    return memo[eid]
+    """The best derivation tree of chart edge ``eid``."""
+    return chart.derivation(eid)
 
 
 def _quote(words: Iterable[str], limit: int = 8) -> str:

@@ -132,9 +132,8 @@ def test_type_raising_is_restricted_to_lexical_arguments() -> None:
     """(S\\NP)/NP licenses exactly NP => S/(S\\NP) and NP => (S\\NP)\\((S\\NP)/NP); nothing raises to PP."""
     got = raising_candidates([(parse_category("(S\\NP)/NP"), parse_type("<th,<pe,t>>"))])
     assert {(r.rule, str(r.argument), str(r.target)) for r in got} == {(">T", "NP", "S"), ("<T", "NP", "S\\NP")}
-    r = Parser(BASE[:3] + BASE[4:5], H).parse("alice")
-    cats = {str(e.category) for _, es in r.chart.cells() for e in es}
-    assert cats == {"NP", "S/(S\\NP)"}
+    p = Parser(BASE[:3] + BASE[4:5], H)
+    assert {(r.rule, str(r.argument), str(r.target)) for r in p.type_raisings} == {(">T", "NP", "S")}
 
 
 def test_raised_edges_are_not_readings() -> None:
