@@ -74,13 +74,16 @@ def policies() -> None:
         t_write, text = best(lambda: dumps_policy(policy))
         t_read, _ = best(lambda: loads_policy(text, n_actions=5))
         print(f"| {k} x {n} | {t_write:.3f} | {t_read:.3f} | |")
-    pomdp = build_dialog_model(synthetic_requests(6, 6)).pomdp
-    with tempfile.TemporaryDirectory() as ws:
-        stub = AlphaVectorPolicy(rng.normal(size=(1000, pomdp.n_states)), rng.integers(0, pomdp.n_actions, size=1000), pomdp.n_actions)
-        get_or_solve(pomdp, ws, lambda p, warm_start=None: stub)
-        t_hit, hit = best(lambda: get_or_solve(pomdp, ws, lambda p, warm_start=None: stub))
-        assert hit.from_cache
-        print(f"| 1000 x {pomdp.n_states} (6x6 dialog model, fingerprint + read) | | | {t_hit:.3f} |")
+    for n, k in ((6, 1000), (20, 5000)):
+        pomdp = build_dialog_model(synthetic_requests(n, n)).pomdp
+        with tempfile.TemporaryDirectory() as ws:
+            stub = AlphaVectorPolicy(
+                rng.normal(size=(k, pomdp.n_states)), rng.integers(0, pomdp.n_actions, size=k), pomdp.n_actions
+            )
+            get_or_solve(pomdp, ws, lambda p, warm_start=None: stub)
+            t_hit, hit = best(lambda: get_or_solve(pomdp, ws, lambda p, warm_start=None: stub))
+            assert hit.from_cache
+            print(f"| {k} x {pomdp.n_states} ({n}x{n} dialog model: fingerprint + cached .npz) | | | {t_hit:.3f} |")
 
 
 def main() -> int:

@@ -2,7 +2,9 @@
 
 A policy is stored under the SHA-256 fingerprint of its POMDP
 (:meth:`dialog.POMDP.fingerprint`), in SARSOP's XML format (so ``pomdpeval``
-can check it), written atomically. A model seen before — the default domain at
+can check it), written atomically, with a binary copy ``<fingerprint>.npz``
+beside it that loads in milliseconds even for thousands of long vectors (the
+XML is the reference: without the ``.npz``, or if it does not fit, the XML is read). A model seen before — the default domain at
 start-up, a KB that grew back to a known size — then loads in milliseconds
 instead of being solved again. A cached file that cannot be read, or that does
 not fit the model, is solved again and replaced.
@@ -10,6 +12,7 @@ not fit the model, is solved again and replaced.
 
 from __future__ import annotations
 
+import io
 import logging
 import os
 import time
@@ -18,11 +21,13 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from dialog.errors import PolicyFileError
 from dialog.policy import AlphaVectorPolicy
 from dialog.policyfile import read_policy, write_policy
 from dialog.pomdp import POMDP
-from grammars import default_workspace
+from grammars import atomic_write, default_workspace
 
 __all__ = ["CachedPolicy", "cached_policy", "get_or_solve", "policy_path", "store_policy"]
 
@@ -68,12 +73,27 @@ def cached_policy(pomdp: POMDP, workspace: str | os.PathLike[str] | None = None)
 
 
 def _load(path: Path, pomdp: POMDP) -> AlphaVectorPolicy | None:
+    fast = _load_npz(path.with_suffix(".npz"), pomdp)
+    if fast is not None and path.is_file():
+        return fast
     try:
         return read_policy(path, pomdp=pomdp)
     except FileNotFoundError:
         return None
     except (PolicyFileError, OSError, ValueError) as exc:
         _log.warning("ignoring unusable cached policy %s: %s", path, exc)
+        return None
+
+
+def _load_npz(path: Path, pomdp: POMDP) -> AlphaVectorPolicy | None:
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            vectors = np.asarray(data["vectors"], dtype=np.float64)
+            actions = np.asarray(data["actions"], dtype=np.int64)
+        if vectors.ndim != 2 or vectors.shape[1] != pomdp.n_states:
+            return None
+        return AlphaVectorPolicy(vectors, actions, pomdp.n_actions)
+    except (OSError, KeyError, ValueError):
         return None
 
 
@@ -90,6 +110,9 @@ def store_policy(pomdp: POMDP, policy: AlphaVectorPolicy, workspace: str | os.Pa
         )
     path = policy_path(pomdp, workspace)
     write_policy(policy, path, model=f"{path.stem}.pomdp")
+    buffer = io.BytesIO()
+    np.savez(buffer, vectors=policy.vectors, actions=policy.actions)
+    atomic_write(path.with_suffix(".npz"), buffer.getvalue())
     return path
 
 

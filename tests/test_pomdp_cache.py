@@ -75,3 +75,26 @@ def test_default_workspace_used(tmp_path, monkeypatch):
     pomdp = build_dialog_model(synthetic_requests(2, 2)).pomdp
     out = get_or_solve(pomdp, solve_fn=CountingSolver())
     assert out.path.parent == tmp_path / "ws" / "policies"
+
+
+def test_binary_copy_used_and_xml_fallback(tmp_path):
+    """The .npz copy is read when present; without it the XML policy gives the same vectors."""
+    pomdp = build_dialog_model(synthetic_requests(2, 2)).pomdp
+    first = get_or_solve(pomdp, tmp_path, CountingSolver())
+    npz = first.path.with_suffix(".npz")
+    assert npz.is_file()
+    npz.unlink()
+    solver = CountingSolver()
+    again = get_or_solve(pomdp, tmp_path, solver)
+    assert again.from_cache and solver.calls == 0
+    assert np.array_equal(again.policy.vectors, first.policy.vectors)
+
+
+def test_broken_binary_copy_falls_back_to_xml(tmp_path):
+    """A damaged .npz is ignored and the XML policy is read instead."""
+    pomdp = build_dialog_model(synthetic_requests(2, 2)).pomdp
+    first = get_or_solve(pomdp, tmp_path, CountingSolver())
+    first.path.with_suffix(".npz").write_bytes(b"not a zip file")
+    again = get_or_solve(pomdp, tmp_path, CountingSolver())
+    assert again.from_cache
+    assert np.array_equal(again.policy.vectors, first.policy.vectors)
