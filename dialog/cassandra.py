@@ -173,9 +173,8 @@ class _Reader:
                 try:
                     float(t)
                 except ValueError:
-                    raise self.error(
-                        f"expected {n} numbers for {what}, found {t!r} after {k}", self.pos + k
-                    ) from None
+                    expected = f"a number for {what}" if n == 1 else f"{n} numbers for {what} (found {k} before it)"
+                    raise self.error(f"expected {expected}, found {t!r}", self.pos + k) from None
             raise  # pragma: no cover - numpy and float() disagree
         if not np.all(np.isfinite(values)):
             bad = int(np.flatnonzero(~np.isfinite(values))[0])
