@@ -72,6 +72,13 @@ def split_atom(text: str) -> tuple[str, list[str]]:
     return name, parts
 
 
+_START = frozenset("abcdefghijklmnopqrstuvwxyz_")
+
+
+def _first(pair: tuple[str, Request]) -> str:
+    return pair[0]
+
+
 def _is_constant(text: str) -> bool:
     return bool(text) and (text[0].islower() or text[0] == "_") and text.replace("_", "").replace("'", "").isalnum()
 
@@ -107,8 +114,23 @@ class _State:
         """Add answer-set atoms (as clingo prints them) to the caches."""
         groups = self.groups
         kinds = self.kinds
+        request_sig = ("request", 3)
+        request_bucket = groups.get(request_sig)
         new_requests: list[tuple[str, Request]] = []
         for text in atoms:
+            if text.startswith("request(") and '"' not in text and text.count("(") == 1:
+                # The bulk of a large KB: take the quick path.
+                parts = text[8:-1].split(",")
+                if len(parts) == 3 and parts[0][:1] in _START and parts[1][:1] in _START and parts[2][:1] in _START:
+                    if request_bucket is None:
+                        request_bucket = groups[request_sig] = set()
+                    elif text in request_bucket:
+                        continue
+                    request_bucket.add(text)
+                    task, item, recipient = parts
+                    real_item = None if item == _NONE else item
+                    new_requests.append((f"{task}\0{real_item or ''}\0{recipient}", Request(task, real_item, recipient)))
+                    continue
             if text.startswith("__"):
                 continue
             name, arguments = split_atom(text)
@@ -116,6 +138,8 @@ class _State:
             bucket = groups.get(sig)
             if bucket is None:
                 bucket = groups[sig] = set()
+                if sig == request_sig:
+                    request_bucket = bucket
             elif text in bucket:
                 continue
             bucket.add(text)
@@ -129,7 +153,7 @@ class _State:
                     known = self.names.get(owner)
                     if known is None or value < known:
                         self.names[owner] = value
-            elif sig == ("request", 3):
+            elif sig == request_sig:
                 task, item, recipient = arguments
                 if _is_constant(task) and _is_constant(item) and _is_constant(recipient):
                     request = Request(task, None if item == _NONE else item, recipient)
@@ -143,12 +167,30 @@ class _State:
         # person inserts one request into each of a few hundred short lists instead of
         # rebuilding one list of a quarter million.
         buckets = self.buckets
+        request_set = self.request_set
+        if not buckets:
+            new.sort(key=_first)
+            last_prefix = None
+            bucket: tuple[list[str], list[Request]] = ([], [])
+            for key, request in new:
+                if key in request_set:
+                    continue
+                request_set.add(key)
+                prefix, _, recipient = key.rpartition("\0")
+                if prefix != last_prefix:
+                    bucket = buckets[prefix] = ([], [])
+                    self.prefixes.append(prefix)
+                    last_prefix = prefix
+                bucket[0].append(recipient)
+                bucket[1].append(request)
+            self.requests_tuple = None
+            return
         for key, request in new:
-            if key in self.request_set:
+            if key in request_set:
                 continue
-            self.request_set.add(key)
+            request_set.add(key)
             prefix, _, recipient = key.rpartition("\0")
-            bucket = buckets.get(prefix)
+            bucket = buckets.get(prefix)  # type: ignore[assignment]
             if bucket is None:
                 bucket = buckets[prefix] = ([], [])
                 bisect.insort(self.prefixes, prefix)
