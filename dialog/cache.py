@@ -16,6 +16,7 @@ import io
 import logging
 import os
 import time
+import zipfile
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -93,7 +94,7 @@ def _load_npz(path: Path, pomdp: POMDP) -> AlphaVectorPolicy | None:
         if vectors.ndim != 2 or vectors.shape[1] != pomdp.n_states:
             return None
         return AlphaVectorPolicy(vectors, actions, pomdp.n_actions)
-    except (OSError, KeyError, ValueError):
+    except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile):
         return None
 
 
@@ -108,7 +109,10 @@ def store_policy(pomdp: POMDP, policy: AlphaVectorPolicy, workspace: str | os.Pa
             f"policy for {policy.n_states} states / {policy.n_actions} actions does not fit a model with "
             f"{pomdp.n_states} / {pomdp.n_actions}"
         )
-    path = policy_path(pomdp, workspace)
+    return _store(policy_path(pomdp, workspace), policy)
+
+
+def _store(path: Path, policy: AlphaVectorPolicy) -> Path:
     write_policy(policy, path, model=f"{path.stem}.pomdp")
     buffer = io.BytesIO()
     np.savez(buffer, vectors=policy.vectors, actions=policy.actions)
@@ -157,6 +161,11 @@ def get_or_solve(
     fn = solve_fn if solve_fn is not None else _default_solver(time_limit, precision, progress)
     result = fn(pomdp, warm_start=warm_start)
     solved = result if isinstance(result, AlphaVectorPolicy) else result.policy
-    store_policy(pomdp, solved, workspace)
+    if solved.n_states != pomdp.n_states or solved.n_actions != pomdp.n_actions:
+        raise ValueError(
+            f"the solve function returned a policy for {solved.n_states} states / {solved.n_actions} actions, "
+            f"the model has {pomdp.n_states} / {pomdp.n_actions}"
+        )
+    _store(path, solved)
     seconds = time.perf_counter() - began
     return CachedPolicy(solved, path, f"solved in {seconds:.2f} s", seconds, result)

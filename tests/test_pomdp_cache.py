@@ -98,3 +98,13 @@ def test_broken_binary_copy_falls_back_to_xml(tmp_path):
     again = get_or_solve(pomdp, tmp_path, CountingSolver())
     assert again.from_cache
     assert np.array_equal(again.policy.vectors, first.policy.vectors)
+
+
+def test_truncated_binary_copy_falls_back_to_xml(tmp_path):
+    """A .npz cut short by a crash (zip magic, no content) is ignored too."""
+    pomdp = build_dialog_model(synthetic_requests(2, 2)).pomdp
+    first = get_or_solve(pomdp, tmp_path, CountingSolver())
+    npz = first.path.with_suffix(".npz")
+    npz.write_bytes(npz.read_bytes()[:40])
+    again = get_or_solve(pomdp, tmp_path, CountingSolver())
+    assert again.from_cache and np.array_equal(again.policy.vectors, first.policy.vectors)
