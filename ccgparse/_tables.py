@@ -27,7 +27,7 @@ from .combinators import (
 from .category import AtomicCategory
 from .errors import LogicTypeError
 from .lexentry import LexicalEntry
-from .logic import Term, Type, TypeHierarchy, normalize, type_of
+from .logic import FunctionType, Term, Type, TypeHierarchy, normalize, type_of
 
 __all__ = ["Tables", "RULE_CODE", "OP_COORD", "OP_CONJ1"]
 
@@ -225,11 +225,28 @@ class Tables:
                 res = -1
             else:
                 res = self.intern_meaning(raise_semantics(terms[gsem], fty))
+        elif not self._well_typed(op, fsem, gsem):
+            # checked on the unreduced combination: a lambda that drops its argument must
+            # still have been given an argument of the right type
+            res = -1
         else:
             t = apply_semantics("left", op, terms[fsem], terms[gsem], self.term_types[gsem])
             res = -1 if t is None else self.intern_meaning(t)
         self.sem_cache[key] = res
         return res
+
+    def _well_typed(self, op: int, fsem: int, gsem: int) -> bool:
+        """Whether functor ``fsem`` accepts ``gsem`` (application, op 0) or the result of
+        ``gsem`` after ``op`` arguments (composition of degree ``op``), under the hierarchy."""
+        fty = self.term_types[fsem]
+        if not isinstance(fty, FunctionType):
+            return False
+        gty = self.term_types[gsem]
+        for _ in range(op):
+            if not isinstance(gty, FunctionType):
+                return False
+            gty = gty.result
+        return self.hierarchy.is_subtype(gty, fty.arg)
 
     def raise_meaning(self, type_id: int, sem: int) -> int:
         """The meaning id of type-raising ``sem`` with functor type ``type_id``; -1 if ill-typed."""

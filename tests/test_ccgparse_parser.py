@@ -388,3 +388,16 @@ def test_inner_skip_runs_are_bounded_by_max_skip_run() -> None:
     three = Parser(BASE, H).parse(text)
     assert T("(sleep:<pe,t> alice:pe)") not in set(three.meanings)
     assert three.best.score == pytest.approx(-5.0)
+
+
+def test_argument_dropped_by_a_vacuous_lambda_is_still_type_checked() -> None:
+    """(lambda $0:pe done:t) applied to coffee:it reduces to a well-typed done:t, but the
+    application itself is ill-typed, so it is pruned; with alice:pe it stands."""
+    lex = [
+        E("forget", "S/NP", "(lambda $0:pe done:t)"),
+        E("coffee", "NP", "coffee:it"),
+        E("alice", "NP", "alice:pe"),
+    ]
+    p = Parser(lex, H, ParserConfig(skipping="never"))
+    assert p.parse("forget coffee").readings == ()
+    assert set(p.parse("forget alice").meanings) == {T("done:t")}
