@@ -154,3 +154,30 @@ def test_rename_identifier_requests_follow() -> None:
         kb.rename_entity("cola", new_identifier="alice")
     with pytest.raises(UnsafeNameError, match="not an identifier"):
         kb.rename_entity("cola", new_identifier="Cola). item(x")
+
+
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.text(max_size=40), st.sampled_from(("task", "item", "recipient", "room")))
+def test_any_text_is_refused_or_becomes_exactly_two_facts(text: str, kind: str) -> None:
+    """For any text: refused, or its entity line is exactly kind(id) and name(id, surface) to clingo, and reads back."""
+    from kb import Entity
+    from kb._store import parse_entities, render_entities
+
+    try:
+        surface = normalize_surface(text)
+    except UnsafeNameError:
+        return
+    identifier = make_identifier(surface, kind, set())
+    assert is_identifier(identifier)
+    entity = Entity(kind, identifier, surface)
+    line = entity.facts()
+    ctl = clingo.Control(["--warn=none"])
+    ctl.add("base", [], line)
+    ctl.ground([("base", [])])
+    atoms = sorted(str(a.symbol) for a in ctl.symbolic_atoms)
+    assert atoms == sorted([f"{kind}({identifier})", f"name({identifier},{clingo.String(surface)})"])
+    assert parse_entities(render_entities((entity,)), "domain.lp") == (entity,)
