@@ -94,10 +94,10 @@ class PermutationSymmetry:
         )
 
     def verify(self, pomdp: POMDP, atol: float = 1e-9) -> None:
-        """Check that every transposition ``(0 j)`` of every slot maps ``pomdp`` onto itself.
+        """Check that renaming the values of any slot maps ``pomdp`` onto itself.
 
-        Transpositions ``(0 j)`` generate all permutations of a slot, so this proves invariance
-        under the whole group.
+        It checks the swap of values 0 and 1 and the cyclic shift of all values; the two generate
+        every permutation of a slot, so this proves invariance under the whole group.
 
         Raises:
             SymmetryError: naming the first slot, value and part (T, O or R) that breaks it.
@@ -114,13 +114,15 @@ class PermutationSymmetry:
         stack = sp.csr_array(sp.vstack([sp.csr_array(t) for t in pomdp.transitions], format="csr"))
         obs, rew = pomdp.observation_probs, pomdp.rewards
         for k, size in enumerate(self.n_values):
-            for j in range(1, size):
+            # the swap (0 1) and the cycle (0 1 ... n-1) generate all permutations of a slot
+            for name, gen in (("swap", np.r_[1, 0, 2:size]), ("cycle", np.r_[1:size, 0])):
+                if size < 2:
+                    continue
                 perms = tuple(np.arange(s) for s in self.n_values)
-                swap = perms[k].copy()
-                swap[0], swap[j] = j, 0
-                perms = perms[:k] + (swap,) + perms[k + 1:]
+                perms = perms[:k] + (gen.astype(np.int64),) + perms[k + 1:]
+                j = name
                 sigma, pi, rho = skeys.permuted(perms), akeys.permuted(perms), zkeys.permuted(perms)
-                where = f"slot {k}, values 0 and {j}"
+                where = f"slot {k}, {j} of its values"
                 for part, p in (("state", sigma), ("action", pi), ("observation", rho)):
                     if (p < 0).any():
                         raise SymmetryError(f"{where}: some {part} has no image")

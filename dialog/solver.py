@@ -27,7 +27,7 @@ import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, TextIO
+from typing import TYPE_CHECKING, Literal, TextIO
 
 import numpy as np
 
@@ -46,6 +46,7 @@ __all__ = [
     "SolveResult",
     "SolverError",
     "SymmetryError",
+    "detect_symmetry",
     "dialog_symmetry",
     "extend_policy",
     "solve",
@@ -363,7 +364,7 @@ def solve(
     seed: int = 0,
     max_depth: int = 250,
     gap_factor: float = 0.5,
-    symmetry: PermutationSymmetry | None = None,
+    symmetry: PermutationSymmetry | Literal["auto"] | None = "auto",
 ) -> SolveResult:
     """Solve ``pomdp`` from its start belief; return the policy and the bounds reached.
 
@@ -379,8 +380,9 @@ def solve(
         max_depth: deepest belief a trial may reach.
         gap_factor: a trial aims to cut the gap at the start belief to this fraction of its current
             value (never below ``precision``).
-        symmetry: interchangeable slot values (e.g. from :func:`dialog_symmetry`); checked exactly
-            against the model first. Both bounds are then kept in a canonical frame, and at the end
+        symmetry: interchangeable slot values; ``"auto"`` (default) looks for the dialog models'
+            item/recipient symmetry with :func:`detect_symmetry`, ``None`` turns it off. It is checked
+            exactly against the model first. Both bounds are then kept in a canonical frame, and at the end
             the canonical policy is unfolded into plain vectors for the beliefs it reaches (most
             probable first, within the last 15% of ``time_limit``).
 
@@ -408,6 +410,10 @@ def solve(
         return SolveResult(policy, 0.0, 0.0, 0.0, 1, time.perf_counter() - t0, 0, True)
 
     canon = None
+    if isinstance(symmetry, str):
+        if symmetry != "auto":
+            raise SolverError(f"symmetry must be a PermutationSymmetry, 'auto' or None, found {symmetry!r}")
+        symmetry = detect_symmetry(pomdp)
     if symmetry is not None:
         symmetry.verify(pomdp)
         canon = Canonicalizer(symmetry, model.keep)
@@ -494,68 +500,100 @@ def solve(
 def dialog_symmetry(model: "DialogModel") -> PermutationSymmetry | None:
     """The renaming symmetry of a dialog or knowledge model's items and recipients, if exact.
 
-    Known items are interchangeable (so are known recipients) when every combination is a state and
-    the parameters treat values alike; :data:`dialog.model.UNKNOWN` is never renamed. Returns
-    ``None`` when the model is not symmetric (e.g. the KB allows only some combinations).
+    Same as :func:`detect_symmetry` on ``model.pomdp`` (the model's names carry the slots).
     """
-    from dialog.model import UNKNOWN
+    return detect_symmetry(model.pomdp)
 
-    slots = [s for s in ("item", "recipient") if s in model.slot_values]
-    names = {s: [v for v in model.slot_values[s] if v != UNKNOWN] for s in slots}
-    index = {s: {v: i for i, v in enumerate(names[s])} for s in slots}
+
+_SLOTS = ("item", "recipient")
+_NOT_RENAMED = ("UNKNOWN", "NONE")
+
+
+def detect_symmetry(pomdp: POMDP) -> PermutationSymmetry | None:
+    """Find the item/recipient renaming symmetry of a POMDP named like the dialog models.
+
+    The names are those of :mod:`dialog.model` (also in its exported ``.pomdp`` files): states
+    ``task-item-recipient``, actions ``ask-SLOT``, ``confirm-SLOT-VALUE``, ``report-task-item-recipient``,
+    observations ``SLOT-VALUE``, ``yes``, ``no``, ``none``. Known items are interchangeable (so are
+    known recipients) when the numbers treat them alike; ``UNKNOWN`` and ``NONE`` are never renamed.
+    The result is verified exactly against the matrices; ``None`` when the names do not fit or the
+    model is not symmetric (e.g. the KB allows only some combinations).
+    """
+    values: dict[str, dict[str, int]] = {slot: {} for slot in _SLOTS}
     classes: dict[tuple[object, ...], int] = {}
 
-    def fixed(key: tuple[object, ...]) -> int:
-        return classes.setdefault(key, len(classes))
+    def request(parts: list[str]) -> tuple[tuple[object, ...], dict[str, str]] | None:
+        if len(parts) != 3:
+            return None
+        task, item, recipient = parts
+        slot_vals = {"item": item, "recipient": recipient}
+        key = (task,) + tuple(v if v in _NOT_RENAMED else None for v in slot_vals.values())
+        return key, {k: v for k, v in slot_vals.items() if v not in _NOT_RENAMED}
 
-    def value_of(slot: str, value: str | None) -> int:
-        return index[slot].get(value, -1) if value is not None else -1
-
-    n_s = model.pomdp.n_states
-    s_fixed = np.zeros(n_s, dtype=np.int64)
-    s_vals = [np.full(n_s, -1, dtype=np.int64) for _ in slots]
-    for s in range(n_s):
-        req = model.request_of(s)
-        if req is None:
-            s_fixed[s] = fixed(("terminal",))
-            continue
-        parts = {"item": req.item, "recipient": req.recipient}
-        s_fixed[s] = fixed(("state", req.task) + tuple(parts[k] == UNKNOWN for k in slots)
-                           + tuple(parts[k] is None for k in slots))
-        for k, slot in enumerate(slots):
-            s_vals[k][s] = value_of(slot, parts[slot])
-    n_a = model.pomdp.n_actions
-    a_fixed = np.zeros(n_a, dtype=np.int64)
-    a_vals = [np.full(n_a, -1, dtype=np.int64) for _ in slots]
-    for a, info in enumerate(model.action_info):
-        if info.kind == "report":
-            req = info.request
-            parts = {"item": req.item, "recipient": req.recipient}
-            a_fixed[a] = fixed(("report", req.task) + tuple(parts[k] == UNKNOWN for k in slots)
-                               + tuple(parts[k] is None for k in slots))
-            for k, slot in enumerate(slots):
-                a_vals[k][a] = value_of(slot, parts[slot])
+    states = []
+    for name in pomdp.states:
+        parsed = request(name.split("-"))
+        if parsed is None:
+            parsed = (("other", name), {})
+        states.append((("state",) + parsed[0], parsed[1]))
+    actions = []
+    for name in pomdp.actions:
+        kind, _, rest = name.partition("-")
+        if kind == "report":
+            parsed = request(rest.split("-"))
+            if parsed is None:
+                return None
+            actions.append((("report",) + parsed[0], parsed[1]))
+        elif kind == "confirm":
+            slot, _, value = rest.partition("-")
+            if slot in _SLOTS and value and value not in _NOT_RENAMED:
+                actions.append((("confirm", slot), {slot: value}))
+            else:
+                actions.append((("confirm", slot, value), {}))
+        elif kind == "ask":
+            actions.append((("ask", rest), {}))
         else:
-            symmetric = info.slot in slots and info.value not in (None, UNKNOWN)
-            a_fixed[a] = fixed((info.kind, info.slot, None if symmetric else info.value))
-            if symmetric:
-                a_vals[slots.index(info.slot)][a] = value_of(info.slot, info.value)
-    n_z = model.pomdp.n_observations
-    z_fixed = np.zeros(n_z, dtype=np.int64)
-    z_vals = [np.full(n_z, -1, dtype=np.int64) for _ in slots]
-    for z, obs in enumerate(model.observation_info):
-        symmetric = obs.slot in slots and obs.value not in (None, UNKNOWN)
-        z_fixed[z] = fixed(("obs", obs.kind, obs.slot, None if symmetric else obs.value))
-        if symmetric:
-            z_vals[slots.index(obs.slot)][z] = value_of(obs.slot, obs.value)
-    sym = PermutationSymmetry(
-        n_values=tuple(len(names[s]) for s in slots),
-        state_fixed=s_fixed, state_values=tuple(s_vals),
-        action_fixed=a_fixed, action_values=tuple(a_vals),
-        obs_fixed=z_fixed, obs_values=tuple(z_vals),
-    )
+            return None
+    observations = []
+    for name in pomdp.observations:
+        slot, _, value = name.partition("-")
+        if slot in _SLOTS and value and value not in _NOT_RENAMED:
+            observations.append((("value", slot), {slot: value}))
+        else:
+            observations.append((("fixed", name), {}))
+    for _, vals in states:
+        for slot, v in vals.items():
+            values[slot].setdefault(v, len(values[slot]))
+    slots = [slot for slot in _SLOTS if len(values[slot]) >= 2]
+    if not slots:
+        return None
+
+    def arrays(elements: list[tuple[tuple[object, ...], dict[str, str]]]) -> tuple[np.ndarray, tuple[np.ndarray, ...]]:
+        fixed = np.array([classes.setdefault(key, len(classes)) for key, _ in elements], dtype=np.int64)
+        per_slot = []
+        for slot in slots:
+            col = np.full(len(elements), -1, dtype=np.int64)
+            for i, (_, vals) in enumerate(elements):
+                if slot in vals:
+                    if vals[slot] not in values[slot]:
+                        return fixed, ()
+                    col[i] = values[slot][vals[slot]]
+            per_slot.append(col)
+        return fixed, tuple(per_slot)
+
+    s_fixed, s_vals = arrays(states)
+    a_fixed, a_vals = arrays(actions)
+    z_fixed, z_vals = arrays(observations)
+    if not (s_vals and a_vals and z_vals):
+        return None
     try:
-        sym.verify(model.pomdp)
+        sym = PermutationSymmetry(
+            n_values=tuple(len(values[slot]) for slot in slots),
+            state_fixed=s_fixed, state_values=s_vals,
+            action_fixed=a_fixed, action_values=a_vals,
+            obs_fixed=z_fixed, obs_values=z_vals,
+        )
+        sym.verify(pomdp)
     except SymmetryError:
         return None
     return sym
