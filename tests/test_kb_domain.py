@@ -176,3 +176,14 @@ def test_equality_and_fingerprint() -> None:
     assert first == second and first.fingerprint() == second.fingerprint()
     second.add_entity("item", "tea")
     assert first != second and first.fingerprint() != second.fingerprint()
+
+
+def test_user_file_in_workspace_takes_part(tmp_path) -> None:
+    """A .lp file dropped into WORKSPACE/kb/ joins the program on the next load."""
+    KnowledgeBase(tmp_path)
+    (tmp_path / "kb" / "offices.lp").write_text(
+        "office(alice, lab).\nexcluded(guidance, none, R) :- recipient(R), not office(R, _).\n", encoding="utf-8"
+    )
+    kb = KnowledgeBase(tmp_path)
+    assert [r for r in kb.requests() if r.task == "guidance"] == [Request("guidance", None, "alice")]
+    assert len(kb.requests()) == 26
