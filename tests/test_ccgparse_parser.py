@@ -8,6 +8,8 @@ import json
 import time
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from ccgparse import (
     LexicalEntry,
@@ -401,3 +403,29 @@ def test_argument_dropped_by_a_vacuous_lambda_is_still_type_checked() -> None:
     p = Parser(lex, H, ParserConfig(skipping="never"))
     assert p.parse("forget coffee").readings == ()
     assert set(p.parse("forget alice").meanings) == {T("done:t")}
+
+
+WORDS = ["alice", "bob", "coffee", "bread", "sleeps", "likes", "hates", "eats", "and", "bring", "to", "the", "conference room"]
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.lists(st.sampled_from(WORDS), min_size=1, max_size=6), st.booleans())
+def test_normal_form_never_changes_the_meaning_set(words: list[str], crossed: bool) -> None:
+    """On random word sequences the full-span meanings with and without normal form agree."""
+    text = " ".join(words)
+    a = parser(crossed_composition=crossed).parse(text)
+    b = parser(crossed_composition=crossed, normal_form=False).parse(text)
+    assert set(a.meanings) == set(b.meanings)
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.lists(st.sampled_from(WORDS + ["xyzzy"]), min_size=0, max_size=7))
+def test_readings_are_distinct_and_best_first(words: list[str]) -> None:
+    """Readings never repeat a meaning and come in non-increasing score order; skipped
+    indices are exactly the tokens the derivation does not use."""
+    r = Parser(BASE, H).parse(" ".join(words))
+    assert len(set(r.meanings)) == len(r.meanings)
+    assert all(x.score >= y.score for x, y in zip(r.readings, r.readings[1:]))
+    for x in r.readings:
+        used = set(x.derivation.used_tokens())
+        assert set(x.skipped) == set(range(len(r.tokens))) - used
