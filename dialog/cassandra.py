@@ -583,7 +583,12 @@ def loads(text: str, path: str = "<string>") -> POMDP:
 
 def read_pomdp(path: str | os.PathLike[str]) -> POMDP:
     """Read a Cassandra ``.pomdp`` file. Raises :class:`CassandraError` (see :func:`loads`) or ``OSError``."""
-    return loads(Path(path).read_text(encoding="utf-8"), str(path))
+    raw = Path(path).read_bytes()
+    try:
+        text = raw.decode("utf-8-sig")
+    except UnicodeDecodeError:  # the format is ASCII; tolerate Latin-1 comments
+        text = raw.decode("latin-1")
+    return loads(text, str(path))
 
 
 # --------------------------------------------------------------------------- writing

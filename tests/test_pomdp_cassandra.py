@@ -274,3 +274,12 @@ def test_random_round_trip(p):
     assert np.array_equal(q.observation_probs, p.observation_probs)
     assert np.array_equal(q.rewards, p.rewards)
     assert np.array_equal(q.start, p.start)
+
+
+def test_crlf_bom_and_latin1_comments(tmp_path):
+    """Windows line ends, a UTF-8 byte-order mark and Latin-1 bytes in comments do not matter."""
+    text = "\ufeff" + (HEAD + BODY).replace("\n", "\r\n")
+    (tmp_path / "a.pomdp").write_bytes(text.encode("utf-8"))
+    assert read_pomdp(tmp_path / "a.pomdp").n_states == 3
+    (tmp_path / "b.pomdp").write_bytes(("# caf\xe9\n" + HEAD + BODY).encode("latin-1"))
+    assert read_pomdp(tmp_path / "b.pomdp").n_states == 3
