@@ -78,7 +78,11 @@ def test_sigkill_during_writes_leaves_a_consistent_prefix(tmp_path: Path) -> Non
     ready = tmp_path / "ready"
     seen = 0
     kills = 0
-    for _round in range(40):
+    # 40 kills at random moments; on a loaded machine a few more, later ones, make sure some additions land.
+    delays = [rng.uniform(0.0, 0.03) for _ in range(40)]
+    extra = 0
+    while delays:
+        delay = delays.pop(0)
         if ready.exists():
             ready.unlink()
 
@@ -93,7 +97,7 @@ def test_sigkill_during_writes_leaves_a_consistent_prefix(tmp_path: Path) -> Non
         pid = _child(writer)
         while not ready.exists():
             time.sleep(0.0005)
-        time.sleep(rng.uniform(0.0, 0.03))
+        time.sleep(delay)
         os.kill(pid, signal.SIGKILL)
         _, status = os.waitpid(pid, 0)
         kills += os.WIFSIGNALED(status)
@@ -103,7 +107,10 @@ def test_sigkill_during_writes_leaves_a_consistent_prefix(tmp_path: Path) -> Non
         assert len(added) >= seen, "an addition was lost"
         assert set(kb.recipients()) == {"alice", "bob", "carol", "dave", "ellen"}
         seen = len(added)
-    assert kills == 40
+        if not delays and seen == 0 and extra < 10:
+            extra += 1
+            delays.append(0.3)
+    assert kills == 40 + extra
     assert seen > 0
     KnowledgeBase(tmp_path).add_entity("item", "last")
     assert list((tmp_path / "kb").glob(".*.tmp")) == []  # leftovers of killed writes are cleaned up
