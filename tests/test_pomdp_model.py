@@ -234,3 +234,56 @@ def test_workspace_yaml_syntax_error(tmp_path):
     with pytest.raises(ModelParamsError) as info:
         load_params(workspace=tmp_path)
     assert str(tmp_path / "dialog.yaml") + ":" in str(info.value)
+
+
+def _naive_observation(model, action, request, p):
+    """The observation distribution of the README's rules, written cell by cell (an independent oracle)."""
+    out = {}
+    if request is None or action.kind == "report":
+        return {"none": 1.0}
+    if action.kind == "confirm":
+        true = getattr(request, action.slot) == action.value
+        q = p.yes_no_accuracy
+        return {"yes": q if true else 1 - q, "no": 1 - q if true else q}
+    values = model.slot_values[action.slot]
+    n = len(values)
+    truth = getattr(request, action.slot)
+    if truth is None:
+        out["none"] = p.none_when_absent
+        for v in values:
+            out[f"{action.slot}-{v}"] = (1 - p.none_when_absent) / n
+        return out
+    acc = p.wh_accuracy_for(n)
+    if truth == UNKNOWN and p.unknown_accuracy is not None:
+        acc = p.unknown_accuracy
+    for v in values:
+        out[f"{action.slot}-{v}"] = acc if v == truth else (1 - acc) / (n - 1)
+    return out
+
+
+@pytest.mark.parametrize("knowledge", [False, True])
+@pytest.mark.parametrize("overrides", [{}, {"unknown_accuracy": 0.9, "yes_no_accuracy": 0.7, "none_when_absent": 0.6}])
+def test_matrices_match_cell_by_cell_rules(knowledge, overrides):
+    """Every O, T and R cell of a mixed delivery/guidance 3x5 domain equals the rules applied one cell at a time."""
+    reqs = synthetic_requests(3, 5, ("delivery", "guidance"))
+    model = (build_knowledge_model if knowledge else build_dialog_model)(reqs, overrides)
+    p = load_params(overrides)
+    pomdp = model.pomdp
+    z_index = {name: i for i, name in enumerate(pomdp.observations)}
+    for a, action in enumerate(model.action_info):
+        t = pomdp.transitions[a].toarray()
+        for s in range(pomdp.n_states):
+            request = model.request_of(s)
+            expected = np.zeros(pomdp.n_observations)
+            for name, prob in _naive_observation(model, action, request, p).items():
+                expected[z_index[name]] = prob
+            np.testing.assert_allclose(pomdp.observation_probs[a, s], expected, atol=1e-11)
+            goes_to = model.terminal if action.kind == "report" or request is None else s
+            assert t[s, goes_to] == 1.0
+            if request is None:
+                reward = 0.0
+            elif action.kind == "report":
+                reward = 30.0 if action.request == request else -30.0
+            else:
+                reward = -1.5 if action.kind == "ask" else -1.0
+            assert pomdp.rewards[a, s] == reward
