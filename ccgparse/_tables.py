@@ -65,7 +65,7 @@ class Tables:
         self.term_ids: dict[Term, int] = {}
         self.terms: list[Term] = []
         self.term_types: list[Type] = []
-        self.comb_cache: dict[tuple[int, int], tuple[tuple[int, int, int, int, int], ...]] = {}
+        self.comb_cache: dict[tuple[int, int], tuple[tuple[int, int, int, int, int, int, int], ...]] = {}
         self.raise_cache: dict[int, tuple[tuple[int, int, int, int], ...]] = {}
         self.sem_cache: dict[tuple[int, int, int], int] = {}
         self.pruned_cache: set[tuple[int, int, int]] = set()

@@ -483,12 +483,11 @@ class Chart:
                 if skip_inside and j < n:
                     copied = False
                     for e in [x for lst in cell_cats.values() for x in lst]:  # type: ignore[union-attr]
-                        r = runs[e]
-                        if r >= max_skip_run:
+                        run = runs[e]
+                        if run >= max_skip_run:
                             continue
-                        c = add(i, j + 1, cats[e], sems[e], tags[e], (SKIP, e, j, skip_cost), scores[e] + skip_cost, r + 1)
+                        add(i, j + 1, cats[e], sems[e], tags[e], (SKIP, e, j, skip_cost), scores[e] + skip_cost, run + 1)
                         copied = True
-                        del c
                     if copied:
                         pending.setdefault(j + 1, set()).add(i)
             if stop:

@@ -149,7 +149,6 @@ class TypeHierarchy:
             def fail(msg: str, col: int) -> TypeFileError:
                 return TypeFileError(msg, path=path, line=lineno, column=col, source_line=raw)
 
-            pos = 0
             tokens: list[tuple[str, int]] = []
             for m in re.finditer(r"\S+?(?=\s|<|,|$)|<|,", line):
                 tokens.append((m.group(0), m.start() + 1))
@@ -184,12 +183,14 @@ class TypeHierarchy:
                 expect_name = not expect_name
             if expect_name:
                 raise fail("expected a supertype name after ',', found end of line", len(line.rstrip()) + 1)
-            del pos
         try:
             return cls(tuple((k, tuple(v)) for k, v in parents.items()))
         except TypeFileError as exc:
             first = exc.message.split(": ", 1)[-1].split(" < ")[0]
-            lineno, col, raw = origin.get(first, (None, None, None))
+            where = origin.get(first)
+            if where is None:
+                raise TypeFileError(exc.message, path=path) from None
+            lineno, col, raw = where
             raise TypeFileError(exc.message, path=path, line=lineno, column=col, source_line=raw) from None
 
     def declared(self) -> tuple[str, ...]:

@@ -96,8 +96,8 @@ def derivation_text(derivation: Derivation, tokens: Sequence[str] | None = None,
         if need > have:
             widths[b] += need - have
     starts = [0]
-    for w in widths:
-        starts.append(starts[-1] + w)
+    for width in widths:
+        starts.append(starts[-1] + width)
 
     def put(row: list[str], col: int, text: str) -> None:
         while len(row) < col + len(text):
