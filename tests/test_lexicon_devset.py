@@ -58,18 +58,13 @@ def test_devset_sentence_uses_every_word(text: str) -> None:
     assert result.best is not None and result.best.skipped == ()
 
 
-# ccgparse type-checks a combination only after beta reduction, so an argument that a vacuous
-# lambda drops is never checked (reported to parser-core); these rows wait for that fix.
-_AFTER_REDUCTION = pytest.mark.xfail(reason="ccgparse type-checks after beta reduction", strict=False)
-
-
 @pytest.mark.parametrize(
     "text",
     [
         "bring coffee to alice",
-        pytest.param("take the coke to dave", marks=_AFTER_REDUCTION),
+        "take the coke to dave",
         "take me to alice",
-        pytest.param("no it is not", marks=_AFTER_REDUCTION),
+        "no it is not",
         "it is for dave",
     ],
 )
@@ -81,7 +76,6 @@ def test_devset_best_meaning_is_the_only_full_reading(text: str) -> None:
     assert len(full) == 1, full
 
 
-@_AFTER_REDUCTION
 def test_correction_reads_as_no_and_recipient() -> None:
     """'no it is for bob' is a no with the right recipient."""
     meaning = read_meaning(lexicon.parse("no it is for bob").best.semantics)  # type: ignore[union-attr]
@@ -98,3 +92,11 @@ def test_get_me_names_the_speaker() -> None:
     """'get me a coffee' is a delivery of coffee to the speaker, who is no KB recipient."""
     meaning = read_meaning(lexicon.parse("get me a coffee").best.semantics)  # type: ignore[union-attr]
     assert (meaning.task, meaning.item, meaning.recipient, meaning.speaker) == ("delivery", "coffee", None, True)
+
+
+def test_seventeen_token_command() -> None:
+    """The benchmark's 17-token command parses, using every word, to the delivery it asks for."""
+    result = lexicon.parse("i want you to bring a coffee from the kitchen to alice in the conference room please")
+    assert len(result.tokens) == 17 and result.best is not None and not result.best.skipped
+    meaning = read_meaning(result.best.semantics)
+    assert (meaning.task, meaning.item, meaning.recipient, meaning.room) == ("delivery", "coffee", "alice", "kitchen")

@@ -58,21 +58,7 @@ def _our_meanings(text: str) -> set[str]:
     return {str(r.semantics) for r in result.readings if not r.skipped and isinstance(r.category, AtomicCategory)}
 
 
-# Sentences whose meaning set currently differs because ccgparse type-checks a combination only
-# after beta reduction, so an argument dropped by a vacuous lambda is never checked (reported to
-# parser-core); NLTK's replay on our typed terms checks the application itself.
-_VACUOUS = {"take the coke to dave", "no it is not", "no it is for bob"}
-
-
-@pytest.mark.parametrize(
-    "text",
-    [
-        pytest.param(t, marks=pytest.mark.xfail(reason="ccgparse type-checks after reduction", strict=False))
-        if t in _VACUOUS
-        else t
-        for t in SENTENCES
-    ],
-)
+@pytest.mark.parametrize("text", SENTENCES)
 def test_same_meaning_sets_as_nltk(text: str) -> None:
     """Application only, every start category: NLTK and ours find the same set of well-typed meanings."""
     ours = _our_meanings(text)

@@ -28,6 +28,11 @@ SHAPES: list[tuple[str, tuple[object, ...]]] = [
         "(and (delivery:<it,<pe,ta>> coffee:it alice:pe) (delivery:<it,<pe,ta>> coke:it bob:pe))",
         ("delivery", "coffee", "alice", None, None, None, False),
     ),
+    # locations said about the item and the person keep the request readable
+    (
+        "(delivery:<it,<pe,ta>> (from:<it,<ro,it>> coffee:it kitchen:ro) (in:<pe,<ro,pe>> alice:pe lab:ro))",
+        ("delivery", "coffee", "alice", None, None, "kitchen", False),
+    ),
     # constants of no role read as nothing
     ("pronoun:rf", (None, None, None, None, None, None, False)),
     ("(lambda $0:ta $0)", (None, None, None, None, None, None, False)),
