@@ -292,14 +292,8 @@ def _analyse_rule(node: ast.AST, source: Source) -> _Rule:
     )
 
 
+# Statements that neither read nor define atoms of the answer set.
 _IGNORED = {
-    ast.ASTType.Program,
-    ast.ASTType.ShowSignature,
-    ast.ASTType.ShowTerm,
-    ast.ASTType.Defined,
-    ast.ASTType.Definition,
-    ast.ASTType.Comment,
-} if hasattr(ast.ASTType, "Comment") else {
     ast.ASTType.Program,
     ast.ASTType.ShowSignature,
     ast.ASTType.ShowTerm,

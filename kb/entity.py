@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from kb.names import quote_string
+
 __all__ = ["KINDS", "Entity"]
 
 #: The entity kinds, in display order. Each is a unary ASP predicate (``item(coffee).``).
@@ -26,6 +28,4 @@ class Entity:
 
     def facts(self) -> str:
         """The entity's two ASP facts on one line, the surface form quoted and escaped."""
-        from kb.names import quote_string
-
         return f"{self.kind}({self.identifier}). name({self.identifier}, {quote_string(self.surface)})."
