@@ -25,12 +25,28 @@ _SKIP_MARK = "(skip)"
 
 def _collapse(d: Derivation) -> Derivation:
     """Drop ``+skip`` wrappers: in the layout a skipped token is just a column marked (skip)."""
+    done: dict[int, Derivation] = {}
+    stack: list[tuple[Derivation, bool]] = [(d, False)]
+    while stack:
+        node, ready = stack.pop()
+        while node.rule == "+skip":
+            node = node.children[0]
+        if not node.children:
+            done[id(node)] = node
+            continue
+        if not ready:
+            stack.append((node, True))
+            stack.extend((c, False) for c in node.children)
+            continue
+        kids = tuple(done[id(_unwrap(c))] for c in node.children)
+        done[id(node)] = Derivation(node.rule, node.span, node.category, node.semantics, kids, node.entry, node.words, node.score)
+    return done[id(_unwrap(d))]
+
+
+def _unwrap(d: Derivation) -> Derivation:
     while d.rule == "+skip":
         d = d.children[0]
-    if not d.children:
-        return d
-    kids = tuple(_collapse(c) for c in d.children)
-    return Derivation(d.rule, d.span, d.category, d.semantics, kids, d.entry, d.words, d.score)
+    return d
 
 
 def derivation_text(derivation: Derivation, tokens: Sequence[str] | None = None, *, semantics: bool = False) -> str:
@@ -162,21 +178,31 @@ def chart_text(chart: Chart, *, max_edges_per_cell: int | None = None) -> str:
 
 
 def derivation_json(d: Derivation) -> dict[str, Any]:
-    """A derivation as nested JSON-ready dicts."""
-    node: dict[str, Any] = {
-        "rule": d.rule,
-        "span": list(d.span),
-        "category": None if d.category is None else str(d.category),
-        "semantics": None if d.semantics is None else str(d.semantics),
-        "score": d.score,
-    }
-    if d.words:
-        node["words"] = list(d.words)
-    if d.entry is not None:
-        node["entry"] = {"tokens": list(d.entry.tokens), "weight": d.entry.weight, "origin": d.entry.origin}
-    if d.children:
-        node["children"] = [derivation_json(c) for c in d.children]
-    return node
+    """A derivation as nested JSON-ready dicts (rule, span, category, semantics, score,
+    words and entry for leaves, children)."""
+    made: dict[int, dict[str, Any]] = {}
+    stack: list[tuple[Derivation, bool]] = [(d, False)]
+    while stack:
+        x, ready = stack.pop()
+        if x.children and not ready:
+            stack.append((x, True))
+            stack.extend((c, False) for c in x.children)
+            continue
+        node: dict[str, Any] = {
+            "rule": x.rule,
+            "span": list(x.span),
+            "category": None if x.category is None else str(x.category),
+            "semantics": None if x.semantics is None else str(x.semantics),
+            "score": x.score,
+        }
+        if x.words:
+            node["words"] = list(x.words)
+        if x.entry is not None:
+            node["entry"] = {"tokens": list(x.entry.tokens), "weight": x.entry.weight, "origin": x.entry.origin}
+        if x.children:
+            node["children"] = [made[id(c)] for c in x.children]
+        made[id(x)] = node
+    return made[id(d)]
 
 
 def result_json(result: Any, *, derivations: bool = True) -> dict[str, Any]:
