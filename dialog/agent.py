@@ -85,7 +85,7 @@ class AgentParams:
     """
 
     solve_seconds: float = 5.0
-    augment_solve_seconds: float = 1.5
+    augment_solve_seconds: float = 1.2
     solve_iterations: int | None = None
     max_turns: int = 30
     max_input_chars: int = 400

@@ -149,6 +149,11 @@ class ManagerParams:
             recipient, ``P_b(t, r) · P_b+(i | t, r)`` for a new item.
         plus_reset_mix: after an augmentation ``b+`` becomes ``(1 − ε)·b + ε·uniform`` on the
             new S+, with ``ε`` this value, so a second unknown entity can still be detected.
+        lookahead: choose among a few candidate actions (the policy's, each slot's wh-question,
+            the confirmation of each slot's most likely value, the report of the most likely
+            request) by a one-step lookahead on the policy's value function instead of taking
+            ``π(b)`` as it is; guards against a report a weakly solved policy makes too early.
+            Not in the paper (default off); the chat agent turns it on.
         max_turns: after this many answered turns :meth:`DialogManager.decide` returns
             :class:`Stop`; ``None``: no cap.
         ef_atol: entropy differences up to this count as no change in the EF test.
@@ -162,6 +167,7 @@ class ManagerParams:
     update_plus_on_unknown: bool = False
     augment_belief: Literal["plus", "combined"] = "plus"
     plus_reset_mix: float = 0.1
+    lookahead: bool = False
     max_turns: int | None = None
     ef_atol: float = 1e-9
 
@@ -488,6 +494,8 @@ class DialogManager:
         if self.entropy > self.entropy_threshold:
             return self._remember(Reword(first=self.turn == 0))
         a = self.policy.action(self.belief)
+        if self.params.lookahead:
+            a = self._lookahead(a)
         info = self.dialog.action_info[a]
         if info.kind == "report":
             assert info.request is not None
@@ -495,6 +503,31 @@ class DialogManager:
             return self._remember(Report(a, info.request))
         assert info.slot is not None
         return self._remember(Ask(a, info.kind, info.slot, info.value))  # type: ignore[arg-type]
+
+    def _lookahead(self, chosen: int) -> int:
+        """The best of a few candidate actions by ``R(b, a) + γ Σ_z P(z | b, a) V(b_az)``."""
+        d = self.dialog
+        candidates = [chosen]
+        for slot, values in d.slot_values.items():
+            ask = d.ask(slot)
+            if ask is None:
+                continue
+            candidates.append(ask)
+            marg = d.marginal(self.belief, slot)
+            best = max(values, key=lambda v: marg.get(v, 0.0))
+            candidates.append(d.confirm(slot, best))
+        candidates.append(d.report(self.most_likely()))
+        pomdp = d.pomdp
+        vectors = self.policy.vectors
+        best_action, best_value = chosen, -np.inf
+        for a in dict.fromkeys(candidates):
+            predicted = _belief.predict(pomdp, self.belief, a)
+            joint = predicted[:, None] * pomdp.observation_probs[a]  # (|S|, |Z|)
+            future = float(np.max(vectors @ joint, axis=0).sum())
+            value = float(pomdp.rewards[a] @ self.belief) + pomdp.discount * future
+            if value > best_value + 1e-9:
+                best_action, best_value = a, value
+        return best_action
 
     def _remember(self, decision: Decision) -> Decision:
         self.last_decision = decision

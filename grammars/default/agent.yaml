@@ -7,7 +7,7 @@ agent:
   # (first start of a workspace, or after the KB changed outside a dialog).
   solve_seconds: 5.0
   # Seconds for the re-solve after an augmentation (warm-started from the old policy).
-  augment_solve_seconds: 1.5
+  augment_solve_seconds: 1.2
   # If set, the solver stops after this many search trials instead (the time limits become
   # a generous cap), so the policy does not depend on the machine's speed. null: time only.
   solve_iterations: null
@@ -77,4 +77,7 @@ manager:
   # b+'s distribution of the new one), so "coffee" need not be asked again.
   augment_belief: combined
   plus_reset_mix: 0.1
+  # Not in the paper: pick among pi(b), each slot's wh-question and top confirmation and the
+  # top report by a one-step lookahead on the policy's values (guards against early reports).
+  lookahead: true
   ef_atol: 1.0e-9
