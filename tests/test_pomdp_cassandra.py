@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import functools
+
 from pathlib import Path
 
 import numpy as np
@@ -25,6 +27,12 @@ observations: u v
 """
 # The transitions and observations every model below needs unless it overrides them.
 BODY = "T: * identity\nO: * uniform\n"
+
+
+@functools.cache
+def shared(name: str) -> POMDP:
+    """Each shared benchmark file is read once per test process (POMDP values are immutable)."""
+    return read_pomdp(SHARED / f"{name}.pomdp")
 
 
 def read(text: str):
@@ -124,7 +132,7 @@ def test_tiger_values():
 @pytest.mark.parametrize(("name", "sizes"), [("Hallway", (60, 5, 21)), ("Hallway2", (92, 5, 17)), ("TagAvoid", (870, 5, 30))])
 def test_shared_benchmarks_read(name, sizes):
     """The classic benchmarks read into valid POMDPs of the published sizes and round-trip."""
-    p = read_pomdp(SHARED / f"{name}.pomdp")
+    p = shared(name)
     assert (p.n_states, p.n_actions, p.n_observations) == sizes
     q = loads(dumps(p))
     assert q.fingerprint() == p.fingerprint()
@@ -133,7 +141,7 @@ def test_shared_benchmarks_read(name, sizes):
 @needs_shared
 def test_tagavoid_rewards():
     """TagAvoid: moving costs 1; tagging is +10 where the robot is on the opponent and -10 elsewhere."""
-    p = read_pomdp(SHARED / "TagAvoid.pomdp")
+    p = shared("TagAvoid")
     assert set(np.unique(p.rewards).tolist()) <= {-10.0, -1.0, 0.0, 10.0}
     assert (p.rewards[p.actions.index("North")] == -1.0).sum() > 800
 
