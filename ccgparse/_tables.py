@@ -68,7 +68,6 @@ class Tables:
         self.comb_cache: dict[tuple[int, int], tuple[tuple[int, int, int, int, int, int, int], ...]] = {}
         self.raise_cache: dict[int, tuple[tuple[int, int, int, int], ...]] = {}
         self.sem_cache: dict[tuple[int, int, int], int] = {}
-        self.pruned_cache: set[tuple[int, int, int]] = set()
         self.type_ids: dict[Type, int] = {}
         self.type_list: list[Type] = []
 
@@ -136,11 +135,10 @@ class Tables:
             return -1
         return self._add_term(norm, ty)
 
-    def trim(self) -> None:
-        """Drop the meaning caches when they grow past a bound (long-running parsers)."""
-        if len(self.sem_cache) > _CACHE_LIMIT:
-            self.sem_cache.clear()
-            self.pruned_cache.clear()
+    def oversized(self) -> bool:
+        """Whether the caches have grown past their bound (a long-running parser then
+        starts afresh; interned ids are only meaningful within one set of tables)."""
+        return len(self.sem_cache) > _CACHE_LIMIT or len(self.terms) > _CACHE_LIMIT or len(self.cats) > _CACHE_LIMIT
 
     # ------------------------------------------------------------------ combination
 

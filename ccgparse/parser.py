@@ -257,8 +257,9 @@ class Parser:
         want = cfg.n_best if n is None else n
         if not isinstance(want, int) or want < 1:
             raise ParserInputError(f"expected n >= 1, found {n!r}")
+        if self._tables.oversized():
+            self._build()
         tables = self._tables
-        tables.trim()
         index = tables.lex_index
         matches: list[tuple[int, int, int]] = []
         covered = bytearray(len(tokens))
