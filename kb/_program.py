@@ -16,6 +16,7 @@ from __future__ import annotations
 import re
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import clingo
 import clingo.ast as ast
@@ -24,6 +25,7 @@ from kb.errors import KBSyntaxError
 
 __all__ = [
     "Analysis",
+    "program_warnings",
     "Constraint",
     "Sig",
     "Source",
@@ -366,3 +368,48 @@ def diagnosis_statements(analysis: Analysis) -> tuple[list[tuple[Source, list[as
                 out.append(node)
         rewritten.append((source, out))
     return rewritten, table
+
+
+def _relocate(node: Any, path: str) -> Any:
+    """A copy of ``node`` whose locations name ``path`` (clingo's parser says ``<string>``)."""
+    if isinstance(node, ast.AST):
+        changes: dict[str, Any] = {key: _relocate(getattr(node, key), path) for key in node.child_keys}
+        if "location" in node.keys():
+            loc = node.location
+            changes["location"] = ast.Location(
+                ast.Position(path, loc.begin.line, loc.begin.column), ast.Position(path, loc.end.line, loc.end.column)
+            )
+        return node.update(**changes)
+    if isinstance(node, (list, tuple, ast.ASTSequence)):
+        return [_relocate(child, path) for child in node]
+    return node
+
+
+def program_warnings(sources: Sequence[Source]) -> list[str]:
+    """clingo's warnings about the program (e.g. an atom no rule defines: often a typo), as ``path:line:col: warning: ...``."""
+    messages: list[str] = []
+    ctl = clingo.Control(logger=lambda _code, message: messages.append(message), message_limit=100)
+    for source in sources:
+        if source.managed:
+            ctl.add("base", [], source.text)
+            continue
+        with ast.ProgramBuilder(ctl) as builder:
+
+            def take(node: ast.AST, path: str = source.path, builder: ast.ProgramBuilder = builder) -> None:
+                builder.add(_relocate(node, path))
+
+            ast.parse_string(source.text, take)
+    try:
+        ctl.ground([("base", [])])
+    except RuntimeError:
+        pass
+    found: list[str] = []
+    for message in messages:
+        lines = message.rstrip("\n").split("\n")
+        head = _MESSAGE.match(lines[0])
+        detail = " ".join(line.strip() for line in lines[1:] if line.strip())
+        if head:
+            found.append(f"{head['file']}:{head['line']}:{head['col']}: warning: {head['text']} {detail}".rstrip())
+        else:
+            found.append(f"warning: {message.strip()}")
+    return found

@@ -75,8 +75,9 @@ def _check(args: argparse.Namespace) -> int:
     kb = _open(args)
     counts = kb.counts()
     summary = ", ".join(f"{v} {k}" for k, v in counts.items())
-    data = {"ok": True, "files": sorted(kb.sources()), "counts": counts, "incremental": kb.incremental}
-    _emit(args, data, f"ok: {len(kb.sources())} files; {summary}")
+    warnings = kb.warnings()
+    data = {"ok": True, "files": sorted(kb.sources()), "counts": counts, "incremental": kb.incremental, "warnings": list(warnings)}
+    _emit(args, data, "\n".join([*warnings, f"ok: {len(kb.sources())} files; {summary}"]))
     return 0
 
 

@@ -14,7 +14,7 @@ import clingo
 
 import grammars
 from kb._engine import Engine, StepUnsatisfiable, diagnose
-from kb._program import Analysis, Sig, Source, analyse
+from kb._program import Analysis, Sig, Source, analyse, program_warnings
 from kb._store import ENTITY_FILE, FileStore, MemoryStore, parse_entities, render_entities
 from kb.entity import KINDS, Entity
 from kb.errors import NotEditableError, UnknownEntityError, UnknownKindError, UnsafeNameError
@@ -477,6 +477,11 @@ class KnowledgeBase:
         for request in self.requests():
             digest.update(f"{request.task}\0{request.item or ''}\0{request.recipient}\n".encode())
         return digest.hexdigest()
+
+    def warnings(self) -> tuple[str, ...]:
+        """clingo's warnings about the program, ``path:line:col: warning: ...`` (e.g. an atom that no rule
+        defines, often a misspelt predicate in a user file). Computed on demand by a separate grounding."""
+        return tuple(program_warnings(self._state.sources))
 
     def sources(self) -> dict[str, str]:
         """``{path: text}`` of the program's files as last read."""

@@ -83,3 +83,15 @@ def test_installed_command_never_shows_a_traceback(tmp_path: Path) -> None:
     assert done.returncode == 1
     assert "Traceback" not in done.stderr
     assert "domain.lp:1:1: expected one entity per line" in done.stderr
+
+
+def test_check_lists_warnings(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """`kb check` passes on a misspelt predicate but points at it: path:line:col and clingo's warning."""
+    assert run(["kb", "check", "--workspace", str(tmp_path)]) == 0
+    capsys.readouterr()
+    (tmp_path / "kb" / "mine.lp").write_text("has_office(R) :- ofice(R, _).\n", encoding="utf-8")
+    assert run(["kb", "check", "--workspace", str(tmp_path), "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["ok"] is True
+    (warning,) = report["warnings"]
+    assert warning.startswith(f"{tmp_path / 'kb' / 'mine.lp'}:1:18: warning: atom does not occur in any rule head")
