@@ -359,3 +359,23 @@ def test_unknown_evidence_only_when_enabled() -> None:
     ours = DialogManager(d, k, constant_policy(d, 0), quiet(update_plus_on_unknown=True))
     ours.observe([obs])
     assert ours.trigger_state().unknown_recipient == pytest.approx(0.2 / 0.275)
+
+
+def test_lookahead_prefers_confirmation_over_early_report() -> None:
+    """b = 0.6/0.4 over two items; the policy's vectors are the two reports (value ±30 per state).
+    π(b) reports item1 now (value 0.6·30 − 0.4·30 = 6); the lookahead sees that asking first is
+    worth more and asks (worked out below)."""
+    d, k = two_items()
+    report1, report2 = d.report(d.requests[0]), d.report(d.requests[1])
+    r = d.params.reward_correct_report
+    vectors = np.array([[r, -r, 0.0], [-r, r, 0.0]])
+    policy = AlphaVectorPolicy(vectors, np.array([report1, report2]), d.pomdp.n_actions)
+    plain = DialogManager(d, k, policy, quiet(entropy_threshold=10.0))
+    plain.belief = np.array([0.6, 0.4, 0.0])
+    assert isinstance(plain.decide(), Report)
+    looking = DialogManager(d, k, policy, quiet(entropy_threshold=10.0, lookahead=True))
+    looking.belief = np.array([0.6, 0.4, 0.0])
+    decision = looking.decide()
+    # Confirm item1: P(yes) = 0.6·0.8 + 0.4·0.2 = 0.56; after yes b = 0.857/0.143 (V = 30·0.714 = 21.4),
+    # after no b = 0.273/0.727 (V = 30·0.455 = 13.6): Q = −1 + 0.99·(0.56·21.4 + 0.44·13.6) = 16.8 > 6.
+    assert isinstance(decision, Ask)
