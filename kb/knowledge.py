@@ -34,10 +34,10 @@ def _key(task: str, item: str | None, recipient: str | None) -> str:
     return f"{task}\0{item or ''}\0{recipient or ''}"
 
 
-def split_atom(text: str) -> tuple[str, list[str]]:
+def _split_atom(text: str) -> tuple[str, list[str]]:
     """Split an atom as clingo prints it into its name and top-level argument texts.
 
-    >>> split_atom('office(alice,(lab,"a, b"))')
+    >>> _split_atom('office(alice,(lab,"a, b"))')
     ('office', ['alice', '(lab,"a, b")'])
     """
     open_at = text.find("(")
@@ -133,7 +133,7 @@ class _State:
                     continue
             if text.startswith("__"):
                 continue
-            name, arguments = split_atom(text)
+            name, arguments = _split_atom(text)
             sig = (name, len(arguments))
             bucket = groups.get(sig)
             if bucket is None:
