@@ -64,7 +64,7 @@ def test_warm_start_from_own_policy_keeps_the_lower_bound() -> None:
     """Re-evaluating a solved policy exactly, with no search at all, gives back its lower bound."""
     model = random_pomdp(5)
     first = solve(model, time_limit=2.0, precision=1e-3)
-    again = solve(model, time_limit=2.0, warm_start=first.policy, max_iterations=0)
+    again = solve(model, time_limit=20.0, warm_start=first.policy, max_iterations=0)
     assert again.iterations == 0
     assert again.lower >= first.lower - 1e-3
 

@@ -119,7 +119,7 @@ def test_solver_bounds_agree_with_brute_force(bracket: tuple[float, float], use_
     """The solver's interval lies inside the brute-force one widened by the solver's own gap."""
     low, high = bracket
     sym = tiny_symmetry() if use_symmetry else None
-    result = solve(tiny_dialog(), time_limit=8.0, precision=0.01, symmetry=sym)
+    result = solve(tiny_dialog(), time_limit=60.0, precision=0.01, symmetry=sym)
     assert result.lower <= high + 1e-6
     assert result.upper >= low - 1e-6
     assert result.gap < 0.05

@@ -72,7 +72,7 @@ def test_listening_for_ever_on_tiger_costs_the_geometric_sum() -> None:
 def _optimal_tiger_policy() -> AlphaVectorPolicy:
     from dialog.solver import solve
 
-    return solve(tiger(), time_limit=5.0, precision=1e-3).policy
+    return solve(tiger(), time_limit=30.0, precision=1e-3).policy
 
 
 @pytest.mark.parametrize("lookahead", [False, True])

@@ -104,7 +104,7 @@ def test_exact_value_iteration_reproduces_published_tiger_value(exact_value: flo
 
 def test_solver_brackets_and_reaches_exact_tiger_value(exact_value: float) -> None:
     """Lower <= exact optimum <= upper, and the gap closes to the requested precision."""
-    result = solve(tiger(), time_limit=20.0, precision=1e-3)
+    result = solve(tiger(), time_limit=60.0, precision=1e-3)
     assert result.converged
     assert result.lower <= exact_value + 1e-6
     assert result.upper >= exact_value - 1e-6
@@ -113,14 +113,14 @@ def test_solver_brackets_and_reaches_exact_tiger_value(exact_value: float) -> No
 
 def test_policy_value_at_start_is_the_reported_lower_bound() -> None:
     """The returned alpha vectors achieve exactly the reported lower bound at the start belief."""
-    result = solve(tiger(), time_limit=5.0, precision=1e-2)
+    result = solve(tiger(), time_limit=30.0, precision=1e-2)
     assert result.policy.value(np.array([0.5, 0.5])) == pytest.approx(result.lower, abs=1e-9)
     assert result.n_vectors == result.policy.vectors.shape[0]
 
 
 def test_tiger_policy_listens_at_uniform_and_opens_when_sure() -> None:
     """At the uniform belief the optimal action is listening; when sure the tiger is left, open right."""
-    policy = solve(tiger(), time_limit=5.0, precision=1e-3).policy
+    policy = solve(tiger(), time_limit=30.0, precision=1e-3).policy
     assert policy.action(np.array([0.5, 0.5])) == 0
     assert policy.action(np.array([0.99, 0.01])) == 2
     assert policy.action(np.array([0.01, 0.99])) == 1

@@ -1,0 +1,149 @@
+"""Benchmark of the point-based solver: synthetic dialog domains and the classic POMDP files.
+
+For each synthetic dialog domain (n items x n recipients, one task, the shipped parameters:
+gamma 0.99, reports +-30) it prints |S|, |A|, |Z|, the solve time, the lower and upper bound at the
+initial belief, the simulated discounted reward of the policy (seeded runs, 95% interval) and the
+success rate, beside the SARSOP 60 s reference numbers quoted in issue 4. Then the classic files
+(Tiger, Hallway, Hallway2, TagAvoid from ``../shared/pomdp`` next to the repository, if present)
+with their published values. When a ``pomdpsol`` binary (SARSOP) is on PATH, it solves the same
+exported ``.pomdp`` files with the same time limit, and its policy is simulated the same way.
+
+    python benchmarks/bench_solver.py                 # 4x4 .. 10x10 and the shared files, 10 s each
+    python benchmarks/bench_solver.py --sizes 4,5,6,10,20 --time 10 --sims 2000 --json
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from dialog.cassandra import read_pomdp, write_pomdp
+from dialog.evaluate import simulate
+from dialog.model import build_dialog_model, synthetic_requests
+from dialog.policyfile import read_policy
+from dialog.solver import solve
+
+# Issue 4: SARSOP given 60 s on the dialog POMDPs (lower, upper, simulated reward).
+SARSOP_60S = {4: (16.7, 24.7, 17.5), 5: (12.6, 25.5, 16.1), 6: (3.9, 25.9, 13.2), 10: (-21.7, 26.8, -7.1)}
+
+# Published reward per run for the classic files (the HSVI2 / SARSOP papers' tables; Tiger: the
+# exact optimum at the uniform start). Hallway runs end at the goal in those papers.
+PUBLISHED = {"Tiger": 19.37, "Hallway": 0.51, "Hallway2": 0.35, "TagAvoid": -6.0}
+END_AT_GOAL = {"Hallway", "Hallway2"}
+
+
+def _shared_dir() -> Path | None:
+    here = Path(__file__).resolve().parent.parent
+    for candidate in (here.parent / "shared" / "pomdp", here / "shared" / "pomdp"):
+        if candidate.is_dir():
+            return candidate
+    return None
+
+
+def _sarsop(path: Path, seconds: float, out: Path) -> tuple[float | None, float | None, float]:
+    """Run pomdpsol on ``path``; return (lower, upper, seconds) parsed from its summary."""
+    start = time.perf_counter()
+    proc = subprocess.run(
+        ["pomdpsol", "--timeout", str(seconds), "--precision", "0.001", "-o", str(out), str(path)],
+        capture_output=True, text=True, check=False,
+    )
+    elapsed = time.perf_counter() - start
+    # the last progress row: "  time  #Trial  #Backup  LBound  UBound  Precision  #Alphas  #Beliefs"
+    rows = [line.split() for line in proc.stdout.splitlines() if re.match(r"^\s*[\d.]+\s+\d+\s+\d+\s+-?[\d.]", line)]
+    if not rows:
+        return None, None, elapsed
+    last = rows[-1]
+    return float(last[3]), float(last[4]), elapsed
+
+
+def _row(name: str, pomdp, result, ev, ref: str) -> dict:
+    return {
+        "domain": name, "S": pomdp.n_states, "A": pomdp.n_actions, "Z": pomdp.n_observations,
+        "seconds": round(result.seconds, 2), "lower": round(result.lower, 3), "upper": round(result.upper, 3),
+        "gap": round(result.upper - result.lower, 3), "reward": round(ev.mean, 3), "half_width": round(ev.half_width, 3),
+        "success": None if ev.success_rate is None else round(ev.success_rate, 4),
+        "turns": round(ev.mean_turns, 2), "vectors": result.n_vectors, "reference": ref,
+    }
+
+
+def _print_table(rows: list[dict]) -> None:
+    head = f"{'domain':<16}{'|S|':>5}{'|A|':>5}{'|Z|':>5}{'time s':>8}{'lower':>9}{'upper':>9}{'gap':>8}" \
+           f"{'reward (95% CI)':>20}{'success':>9}{'turns':>7}   reference"
+    print(head)
+    print("-" * len(head))
+    for r in rows:
+        succ = "-" if r["success"] is None else f"{r['success']:.3f}"
+        reward = f"{r['reward']:.2f} ± {r['half_width']:.2f}"
+        print(f"{r['domain']:<16}{r['S']:>5}{r['A']:>5}{r['Z']:>5}{r['seconds']:>8.1f}{r['lower']:>9.2f}{r['upper']:>9.2f}"
+              f"{r['gap']:>8.2f}{reward:>20}{succ:>9}{r['turns']:>7.1f}   {r['reference']}")
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--sizes", default="4,5,6,10", help="comma-separated n for n x n dialog domains")
+    parser.add_argument("--time", type=float, default=10.0, help="solve time limit per domain in seconds")
+    parser.add_argument("--sims", type=int, default=2000, help="simulated runs per policy")
+    parser.add_argument("--seed", type=int, default=1, help="simulation seed")
+    parser.add_argument("--no-files", action="store_true", help="skip the classic .pomdp files")
+    parser.add_argument("--files-time", type=float, default=None, help="time limit for the classic files (default --time)")
+    parser.add_argument("--json", action="store_true", help="print the rows as JSON instead of a table")
+    args = parser.parse_args(argv)
+    sarsop = shutil.which("pomdpsol") is not None
+    rows: list[dict] = []
+    tmp = Path(tempfile.mkdtemp(prefix="bench_solver_"))
+    jobs: list[tuple[str, object, bool, str]] = []
+    for n in (int(x) for x in args.sizes.split(",") if x.strip()):
+        pomdp = build_dialog_model(synthetic_requests(n, n)).pomdp
+        ref = SARSOP_60S.get(n)
+        text = f"SARSOP 60 s: {ref[0]} / {ref[1]}, reward {ref[2]}" if ref else ""
+        jobs.append((f"dialog {n}x{n}", pomdp, False, text))
+    shared = None if args.no_files else _shared_dir()
+    if shared is not None:
+        for name in ("Tiger", "Hallway", "Hallway2", "TagAvoid"):
+            path = shared / f"{name}.pomdp"
+            if path.exists():
+                jobs.append((name, read_pomdp(path), name in END_AT_GOAL, f"published {PUBLISHED[name]}"))
+    for name, pomdp, end_at_goal, ref in jobs:
+        limit = args.time if name.startswith("dialog") or args.files_time is None else args.files_time
+        print(f"solving {name} ({limit:g} s) ...", file=sys.stderr)
+        result = solve(pomdp, time_limit=limit)
+        ev = simulate(pomdp, result.policy, sims=args.sims, seed=args.seed, end_on_positive_reward=end_at_goal)
+        rows.append(_row(name, pomdp, result, ev, ref))
+        if sarsop:
+            file = tmp / (re.sub(r"\W+", "_", name) + ".pomdp")
+            write_pomdp(pomdp, file)
+            out = tmp / (file.stem + ".policy")
+            lo, up, secs = _sarsop(file, limit, out)
+            if out.exists():
+                policy = read_policy(out, pomdp=pomdp)
+                sev = simulate(pomdp, policy, sims=args.sims, seed=args.seed, end_on_positive_reward=end_at_goal)
+                rows.append({"domain": f"  SARSOP {limit:g}s", "S": pomdp.n_states, "A": pomdp.n_actions,
+                             "Z": pomdp.n_observations, "seconds": round(secs, 2),
+                             "lower": lo if lo is not None else float("nan"),
+                             "upper": up if up is not None else float("nan"),
+                             "gap": (up - lo) if lo is not None and up is not None else float("nan"),
+                             "reward": round(sev.mean, 3), "half_width": round(sev.half_width, 3),
+                             "success": None if sev.success_rate is None else round(sev.success_rate, 4),
+                             "turns": round(sev.mean_turns, 2), "vectors": policy.vectors.shape[0], "reference": ""})
+    shutil.rmtree(tmp, ignore_errors=True)
+    if args.json:
+        print(json.dumps(rows, indent=1))
+    else:
+        print(f"ccgdialog solver, time limit {args.time:g} s, {args.sims} simulated runs (seed {args.seed}); "
+              f"pomdpsol {'found' if sarsop else 'not on PATH'}")
+        _print_table(rows)
+        print("Hallway/Hallway2: bounds are for the file's reset-at-goal model; rewards are per run ending at the goal.")
+    return 0
+
+
+if __name__ == "__main__":
+    os.environ.setdefault("PYTHONHASHSEED", "0")
+    sys.exit(main())
