@@ -3,15 +3,17 @@
 from __future__ import annotations
 
 import hashlib
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
 
+from dialog.errors import DialogError
+
 __all__ = ["POMDP", "POMDPError"]
 
 
-class POMDPError(ValueError):
+class POMDPError(DialogError, ValueError):
     """A POMDP whose parts do not fit together (shapes, names, probabilities)."""
 
 
@@ -40,6 +42,8 @@ class POMDP:
     discount: float
     start: np.ndarray
     terminal: tuple[int, ...] = ()
+    # Computed once on first use: hashing a large model costs as much as loading its policy.
+    _fingerprint: str | None = field(default=None, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         self.validate()
@@ -103,16 +107,24 @@ class POMDP:
 
         Equal models give equal fingerprints; used as the key of the policy cache.
         """
+        if self._fingerprint is None:
+            object.__setattr__(self, "_fingerprint", self._digest())
+        assert self._fingerprint is not None
+        return self._fingerprint
+
+    def _digest(self) -> str:
         digest = hashlib.sha256()
         for names in (self.states, self.actions, self.observations):
             digest.update("\x1f".join(names).encode("utf-8"))
             digest.update(b"\x1e")
         for matrix in self.transitions:
-            coo = sp.coo_array(matrix)
-            order = np.lexsort((coo.col, coo.row))
-            digest.update(np.ascontiguousarray(coo.row[order], dtype=np.int64).tobytes())
-            digest.update(np.ascontiguousarray(coo.col[order], dtype=np.int64).tobytes())
-            digest.update(np.round(np.ascontiguousarray(coo.data[order], dtype=np.float64), 12).tobytes())
+            # The canonical CSR form (sorted indices, no duplicates) is unique for a matrix.
+            csr = sp.csr_array(matrix, copy=True)
+            csr.sum_duplicates()
+            csr.sort_indices()
+            digest.update(np.asarray(csr.indptr, dtype=np.int64).tobytes())
+            digest.update(np.asarray(csr.indices, dtype=np.int64).tobytes())
+            digest.update(np.round(np.asarray(csr.data, dtype=np.float64), 12).tobytes())
         for array in (self.observation_probs, self.rewards, self.start):
             digest.update(np.round(np.ascontiguousarray(array, dtype=np.float64), 12).tobytes())
         digest.update(repr((float(self.discount), tuple(self.terminal))).encode())
