@@ -55,7 +55,7 @@ SENTENCES: tuple[str, ...] = (
 )
 
 
-def _time_runs(parse_one: Callable[[int], None], n: int, runs: int, warm_up: bool) -> list[list[float]]:
+def _time_runs(parse_one: Callable[[int], object], n: int, runs: int, warm_up: bool) -> list[list[float]]:
     """Seconds per sentence for each run (``runs`` lists of ``n`` times)."""
     if warm_up:
         for i in range(n):
@@ -96,11 +96,11 @@ def measure(runs: int = 5, sentences: Sequence[str] = SENTENCES, *, progress: bo
     nltk_app = nltk_chart.CCGChartParser(lexicon, nltk_chart.ApplicationRuleSet, max_time=None)
     nltk_def = nltk_chart.CCGChartParser(lexicon, nltk_chart.DefaultRuleSet, max_time=None)
 
-    def ours(parser: Parser) -> Callable[[int], None]:
-        return lambda i: parser.parse_tokens(tokens[i]) and None
+    def ours(parser: Parser) -> Callable[[int], object]:
+        return lambda i: parser.parse_tokens(tokens[i])
 
-    def nltk(parser: Any) -> Callable[[int], None]:
-        return lambda i: list(parser.parse(nltk_words[i])) and None
+    def nltk(parser: Any) -> Callable[[int], object]:
+        return lambda i: list(parser.parse(nltk_words[i]))
 
     # cold start of ours: a fresh parser, first pass over the suite (grammar caches empty)
     cold = Parser(grammar.entries, grammar.hierarchy, ParserConfig(max_seconds=30.0))
@@ -109,7 +109,7 @@ def measure(runs: int = 5, sentences: Sequence[str] = SENTENCES, *, progress: bo
         cold.parse_tokens(t)
     cold_seconds = time.perf_counter() - start
 
-    rows = []
+    rows: list[dict[str, Any]] = []
     for name, parse_one, warm_up in (
         ("ours: composition + type raising", ours(ours_full), True),
         ("ours: application only", ours(ours_app), True),

@@ -269,7 +269,7 @@ def _convert_lark_error(exc: UnexpectedInput, text: str, path: str | None) -> Le
     line = getattr(exc, "line", None)
     column = getattr(exc, "column", None)
     if isinstance(exc, UnexpectedCharacters):
-        pos = exc.pos_in_stream
+        pos = exc.pos_in_stream or 0
         expected = set(exc.allowed or ())
     elif isinstance(exc, UnexpectedToken):
         token = exc.token

@@ -239,3 +239,24 @@ def test_shipped_lexicon_round_trips() -> None:
     assert parse_lexicon(str(f)) == f
     assert parse_category("(S/PP)/NP") in {e.category for e in f.entries}
     assert parse_term("yes:yn") in {e.semantics for e in f.entries}
+
+
+# (types file text, message fragment, line, column) — the types file reports positions too.
+BAD_TYPES: list[tuple[str, str, int, int]] = [
+    ("pe < th\nit <\n", "expected a supertype name", 2, 5),
+    ("pe < th\nit ob\n", "expected '<'", 2, 4),
+    ("pe < pe\n", "cannot be its own supertype", 1, 6),
+    ("# ok\npe < th\nth < pe\n", "cycle", 2, 1),
+    ("p-e < th\n", "expected a type name", 1, 1),
+]
+
+
+@pytest.mark.parametrize("text, fragment, line, column", BAD_TYPES, ids=[r[1] for r in BAD_TYPES])
+def test_bad_types_file_reports_position(text: str, fragment: str, line: int, column: int) -> None:
+    """Types-file errors are LexiconSyntaxErrors at types.txt:line:col with the line shown."""
+    with pytest.raises(LexiconSyntaxError) as info:
+        parse_types(text, path="types.txt")
+    err = info.value
+    assert fragment in err.message
+    assert (err.path, err.line, err.column) == ("types.txt", line, column), str(err)
+    assert str(err).split("\n")[1].strip() == text.splitlines()[line - 1].strip()
