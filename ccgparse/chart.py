@@ -146,7 +146,11 @@ class Chart:
         """All edges, or those over one token span."""
         if span is None:
             return tuple(self.edge(e) for e in range(len(self.cat)))
-        return tuple(e for s, es in self.cells() if s == span for e in es)
+        for (i, j), cell in self.cells_.items():
+            if self.token_span(i, j) == tuple(span):
+                ids = sorted(cell.values(), key=lambda e: (-self.score[e], e))
+                return tuple(self.edge(e) for e in ids)
+        return ()
 
     def used_tokens(self, eid: int) -> set[int]:
         """Token indices the best derivation of edge ``eid`` takes from lexical entries."""
