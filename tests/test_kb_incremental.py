@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from hypothesis import given, settings
+from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import grammars
@@ -24,7 +24,7 @@ names = st.text(alphabet=st.sampled_from("abcXY _-'\"\\.():%é王"), min_size=1,
 )
 
 
-@settings(max_examples=12, deadline=None)
+@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.lists(st.tuples(st.sampled_from(KINDS), names), min_size=1, max_size=6))
 def test_incremental_equals_full_reload(additions: list[tuple[str, str]]) -> None:
     """Any sequence of additions, grounded step by step, equals a fresh load of the resulting files."""

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import clingo
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from kb import KBError, KnowledgeBase, UnsafeNameError, make_identifier, normalize_surface
 from kb.names import MAX_NAME_LENGTH, is_identifier, quote_string, unquote_string
@@ -156,11 +158,7 @@ def test_rename_identifier_requests_follow() -> None:
         kb.rename_entity("cola", new_identifier="Cola). item(x")
 
 
-from hypothesis import given, settings  # noqa: E402
-from hypothesis import strategies as st  # noqa: E402
-
-
-@settings(max_examples=100, deadline=None)
+@settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.text(max_size=40), st.sampled_from(("task", "item", "recipient", "room")))
 def test_any_text_is_refused_or_becomes_exactly_two_facts(text: str, kind: str) -> None:
     """For any text: refused, or its entity line is exactly kind(id) and name(id, surface) to clingo, and reads back."""
