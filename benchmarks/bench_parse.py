@@ -142,6 +142,10 @@ def measure(runs: int = 5, sentences: Sequence[str] = SENTENCES, *, progress: bo
     }
 
 
+def _num(x: float) -> str:
+    return f"{x:,.0f}" if x >= 100 else f"{x:.2f}"
+
+
 def table(data: dict[str, Any]) -> str:
     """The measurements as a Markdown table plus the target lines."""
     lines = [
@@ -153,7 +157,7 @@ def table(data: dict[str, Any]) -> str:
     ]
     for row in data["rows"]:
         lines.append(
-            f"| {row['parser']} | {row['sentences_per_second']:,.0f} | {row['ours_ratio']:,.1f} | {row['longest_ms']:,.1f} |"
+            f"| {row['parser']} | {_num(row['sentences_per_second'])} | {row['ours_ratio']:,.1f} | {row['longest_ms']:,.1f} |"
         )
     rows = data["rows"]
     lines += [
@@ -171,10 +175,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--runs", type=int, default=5, help="timed runs per parser (median; default 5, at least 5)")
     p.add_argument("--json", action="store_true", help="print the numbers as JSON")
+    p.add_argument("--save", metavar="PATH", help="also write the numbers as JSON to PATH")
     args = p.parse_args(argv)
     if args.runs < 5:
         p.error("--runs must be at least 5")
     data = measure(args.runs, progress=True)
+    if args.save:
+        with open(args.save, "w", encoding="utf-8") as handle:
+            json.dump(data, handle, indent=2)
     print(json.dumps(data, indent=2) if args.json else table(data))
     return 0
 
