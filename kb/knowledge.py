@@ -603,10 +603,13 @@ class KnowledgeBase:
         rules and facts in user files that name the old identifier are not rewritten.
 
         Raises:
-            UnknownEntityError, NotEditableError: as for :meth:`remove_entity`.
+            UnknownEntityError, NotEditableError: as for :meth:`remove_entity`; NotEditableError
+                also when neither a new surface form nor a new identifier is given.
             UnsafeNameError: an unusable surface form, or a new identifier that is not
                 ``[a-z][a-z0-9_]*``, reserved, or already used.
         """
+        if new_surface is None and new_identifier is None:
+            raise NotEditableError(f"renaming `{identifier}` needs a new surface form, a new identifier, or both")
         surface = normalize_surface(new_surface) if new_surface is not None else None
         if new_identifier is not None and not is_identifier(new_identifier):
             raise UnsafeNameError(f"{new_identifier!r} is not an identifier ([a-z][a-z0-9_]*, not `none`/`not`)")

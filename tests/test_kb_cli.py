@@ -50,10 +50,17 @@ def test_add_remove_rename_roundtrip(tmp_path: Path, capsys: pytest.CaptureFixtu
         (["remove", "nobody"], "no entity `nobody`"),
         (["add", "item", "!!!"], "no letter or digit"),
         (["rename", "bob", "--identifier", "Bad Id"], "not an identifier"),
+        (["rename", "bob"], "needs a new surface form"),
+        (["add", "vehicle", "car"], None),
     ],
 )
-def test_errors_one_line_exit_1(tmp_path: Path, capsys: pytest.CaptureFixture[str], argv: list[str], fragment: str) -> None:
+def test_errors_one_line_exit_1(tmp_path: Path, capsys: pytest.CaptureFixture[str], argv: list[str], fragment: str | None) -> None:
     """A refused command prints one error line on stderr and exits 1."""
+    if fragment is None:  # argparse refuses it: usage and exit status 2
+        with pytest.raises(SystemExit) as caught:
+            run(["kb", *argv, "--workspace", str(tmp_path)])
+        assert caught.value.code == 2 and "invalid choice: 'vehicle'" in capsys.readouterr().err
+        return
     assert run(["kb", *argv, "--workspace", str(tmp_path)]) == 1
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("ccgdialog kb: error: ") and fragment in err[0]
