@@ -40,16 +40,6 @@ def is_variable(feature: str) -> bool:
     return feature[:1].isupper()
 
 
-def _cat_eq(a: object, b: object) -> bool:
-    if a is b:
-        return True
-    if type(a) is not type(b):
-        return NotImplemented  # type: ignore[return-value]
-    if a._hash != b._hash:  # type: ignore[attr-defined]
-        return False
-    return all(getattr(a, s) == getattr(b, s) for s in a.__dataclass_fields__ if s != "_hash")  # type: ignore[attr-defined]
-
-
 @dataclass(frozen=True, slots=True, eq=False)
 class AtomicCategory:
     """An atomic category such as ``N``, ``NP[sg]`` or ``S[X]`` (``X`` a feature variable)."""
@@ -71,7 +61,12 @@ class AtomicCategory:
         object.__setattr__(self, "features", feats)
         object.__setattr__(self, "_hash", hash(("A", self.name, feats)))
 
-    __eq__ = _cat_eq
+    def __eq__(self, other: object) -> bool:
+        if self is other:
+            return True
+        if type(other) is not AtomicCategory:
+            return NotImplemented
+        return self._hash == other._hash and self.name == other.name and self.features == other.features
 
     def __hash__(self) -> int:
         return self._hash
@@ -105,7 +100,17 @@ class ComplexCategory:
             raise CategorySyntaxError("expected categories as result and argument of a functor")
         object.__setattr__(self, "_hash", hash(("C", self.result, self.slash, self.argument)))
 
-    __eq__ = _cat_eq
+    def __eq__(self, other: object) -> bool:
+        if self is other:
+            return True
+        if type(other) is not ComplexCategory:
+            return NotImplemented
+        return (
+            self._hash == other._hash
+            and self.slash == other.slash
+            and self.argument == other.argument
+            and self.result == other.result
+        )
 
     def __hash__(self) -> int:
         return self._hash
@@ -308,6 +313,20 @@ def substitute(cat: Category, subst: Substitution) -> Category:
 
 def category_variables(cat: Category) -> tuple[str, ...]:
     """The feature variables of ``cat``, in order of first appearance."""
+    hit = _VARS_CACHE.get(cat)
+    if hit is not None:
+        return hit
+    res = _category_variables(cat)
+    if len(_VARS_CACHE) > 100_000:
+        _VARS_CACHE.clear()
+    _VARS_CACHE[cat] = res
+    return res
+
+
+_VARS_CACHE: dict[Category, tuple[str, ...]] = {}
+
+
+def _category_variables(cat: Category) -> tuple[str, ...]:
     out: dict[str, None] = {}
 
     def walk(c: Category) -> None:

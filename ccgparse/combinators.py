@@ -28,6 +28,7 @@ derivations of the same meaning without removing any meaning.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Iterable
 from dataclasses import dataclass
 
@@ -189,6 +190,7 @@ def _peel(cat: Category, degree: int) -> tuple[Category, list[tuple[str, Categor
     return cat, zs
 
 
+@functools.lru_cache(maxsize=200_000)
 def combine(
     left: AnyCategory,
     right: AnyCategory,
@@ -198,7 +200,8 @@ def combine(
     coordination: bool = True,
     max_degree: int = 2,
 ) -> tuple[Combination, ...]:
-    """All ways ``left`` and ``right`` (adjacent, in this order) combine.
+    """All ways ``left`` and ``right`` (adjacent, in this order) combine (memoised: a pure
+    function of the two categories and the switches).
 
     >>> from ccgparse.category import parse_category as c
     >>> [(x.rule, str(x.result)) for x in combine(c("S/NP"), c("NP/N"))]

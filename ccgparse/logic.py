@@ -284,7 +284,10 @@ def _eq(a: object, b: object) -> bool:
         return NotImplemented  # type: ignore[return-value]
     if a._hash != b._hash:  # type: ignore[attr-defined]
         return False
-    return all(getattr(a, s) == getattr(b, s) for s in a.__dataclass_fields__ if s != "_hash")  # type: ignore[attr-defined]
+    for s in _FIELDS[type(a)]:
+        if getattr(a, s) != getattr(b, s):
+            return False
+    return True
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -386,6 +389,15 @@ class Conjunction(_TermBase):
 
 
 Term = Union[Constant, Variable, Lambda, Application, Conjunction]
+
+# the compared fields of each term class, cheapest first
+_FIELDS: dict[type, tuple[str, ...]] = {
+    Constant: ("name", "type"),
+    Variable: ("name", "type"),
+    Lambda: ("var", "body"),
+    Application: ("args", "function"),
+    Conjunction: ("args",),
+}
 
 
 def _print(term: Term, bound: dict[str, Variable], out: list[str]) -> None:
