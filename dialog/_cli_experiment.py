@@ -1,0 +1,143 @@
+"""``ccgdialog simulate`` and ``ccgdialog experiment``: simulated dialogs and the paper's experiments.
+
+::
+
+    ccgdialog simulate --kb-size 17 --agent dual-track --trials 3 --seed 1
+    ccgdialog simulate --level language --kb-size 26 --agent baseline-2
+    ccgdialog experiment --trials 3000 --kb-sizes 17,26,37 --batches 5 --agents all \\
+        --level observation --seed 0 --jobs 2 --out results/observation
+
+Transcripts and tables go to stdout (``--json`` for machines), progress to stderr.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shlex
+import sys
+from pathlib import Path
+from typing import Any
+
+__all__ = ["register"]
+
+
+def _common(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--level", choices=("observation", "language"), default="observation",
+                   help="observation: answers drawn from the knowledge-track model (as the paper); "
+                        "language: answers in words through the parser (default: observation)")
+    p.add_argument("--seed", type=int, default=0, help="root seed (default 0)")
+    p.add_argument("--max-turns", type=int, default=30, help="turn cap; reaching it costs the wrong-report penalty (default 30)")
+    p.add_argument("--unknown-share", type=float, default=0.5,
+                   help="share of goals with an item or a recipient the robot does not know (default 0.5)")
+    p.add_argument("--solve-seconds", type=float, default=10.0,
+                   help="solver time per domain shape when no cached policy fits (default 10)")
+    p.add_argument("--json", action="store_true", help="print one JSON object instead of text")
+
+
+def register(subparsers: Any) -> None:
+    """Add the ``simulate`` and ``experiment`` subcommands."""
+    s = subparsers.add_parser(
+        "simulate",
+        help="play a few dialogs with a simulated user and print the transcripts",
+        description="Play dialogs between a simulated user and an agent variant; print every move.",
+    )
+    s.add_argument("--kb-size", default="17", help="|KB| (n*n + 1) or a shape such as 4x5 (default 17)")
+    s.add_argument("--agent", default="dual-track", help="agent variant (see `ccgdialog experiment --list-agents`)")
+    s.add_argument("--trials", type=int, default=1, help="number of dialogs (default 1)")
+    s.add_argument("--first", type=int, default=0, help="index of the first trial (default 0)")
+    s.add_argument("--policies", default=None, help="directory whose policies/ caches solved policies (default: the workspace)")
+    _common(s)
+    s.set_defaults(func=_simulate)
+
+    e = subparsers.add_parser(
+        "experiment",
+        help="run the paper's simulation experiments (Table 3, Fig. 6, Fig. 8)",
+        description="Run trials per agent and |KB| size in parallel; write results.json, results.csv, "
+                    "summary.md and PNG figures to --out.",
+    )
+    e.add_argument("--trials", type=int, default=3000, help="trials per agent and size (default 3000)")
+    e.add_argument("--kb-sizes", default="17,26,37", help="comma-separated |KB| sizes or shapes (default 17,26,37)")
+    e.add_argument("--batches", type=int, default=5, help="batches for mean/std (default 5)")
+    e.add_argument("--agents", default="all", help="comma-separated agent names or 'all' (default all)")
+    e.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="worker processes (default: all cores)")
+    e.add_argument("--out", default="experiment-results", help="output directory (default experiment-results)")
+    e.add_argument("--policies", default=None, help="directory whose policies/ caches solved policies (default: --out)")
+    e.add_argument("--no-progress", action="store_true", help="no progress bar")
+    e.add_argument("--list-agents", action="store_true", help="list the agent variants and exit")
+    _common(e)
+    e.set_defaults(func=_experiment)
+
+
+def _policy_dir(args: argparse.Namespace, fallback: str) -> str:
+    if args.policies:
+        return args.policies
+    return fallback
+
+
+def _simulate(args: argparse.Namespace) -> int:
+    from dialog.agents import get_agent
+    from dialog.experiment import ExperimentConfig, ModelCache, parse_kb_sizes, run_trial
+    from dialog.metrics import accurate, success
+    from grammars import default_workspace
+
+    try:
+        (shape,) = parse_kb_sizes(args.kb_size)
+        spec = get_agent(args.agent)
+        policies = _policy_dir(args, str(default_workspace()))
+        config = ExperimentConfig(trials=max(1, args.first + args.trials), sizes=(shape,), batches=1, agents=(spec.name,),
+                                  level=args.level, seed=args.seed, max_turns=args.max_turns,
+                                  unknown_share=args.unknown_share, solve_seconds=args.solve_seconds, policy_dir=policies)
+    except (ValueError, KeyError) as exc:
+        print(f"ccgdialog simulate: {exc}", file=sys.stderr)
+        return 2
+    cache = ModelCache(policies, args.solve_seconds)
+    out = []
+    for t in range(args.first, args.first + args.trials):
+        lines: list[str] = []
+        record = run_trial(config, spec, shape[0], shape[1], t, cache, lines)
+        out.append((record, lines))
+    if args.json:
+        print(json.dumps([{"record": r.to_json(), "success": success(r), "accurate": accurate(r), "transcript": lines}
+                          for r, lines in out], indent=1))
+        return 0
+    for record, lines in out:
+        print(f"== trial {record.trial} ({spec.display}, |KB| {record.kb_size}, {args.level} level)")
+        for line in lines:
+            print(f"  {line}")
+        print(f"  success {success(record)}, accurate KB decision {accurate(record)}")
+    return 0
+
+
+def _experiment(args: argparse.Namespace) -> int:
+    from dialog.agents import agent_names, get_agent, resolve_agents
+    from dialog.experiment import ExperimentConfig, aggregate, parse_kb_sizes, run_experiment, summary_markdown, write_outputs
+
+    if args.list_agents:
+        for name in agent_names():
+            print(f"{name:12s} {get_agent(name).description}")
+        return 0
+    try:
+        sizes = parse_kb_sizes(args.kb_sizes)
+        agents = tuple(a.name for a in resolve_agents(args.agents))
+        config = ExperimentConfig(trials=args.trials, sizes=sizes, batches=args.batches, agents=agents, level=args.level,
+                                  seed=args.seed, max_turns=args.max_turns, unknown_share=args.unknown_share,
+                                  solve_seconds=args.solve_seconds, policy_dir=_policy_dir(args, args.out))
+    except (ValueError, KeyError) as exc:
+        print(f"ccgdialog experiment: {exc}", file=sys.stderr)
+        return 2
+    command = "ccgdialog " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv[1:2] == ["experiment"] else ""
+    result = run_experiment(config, jobs=args.jobs, progress=not args.no_progress)
+    paths = write_outputs(result, args.out, command)
+    if args.json:
+        agg = aggregate(result.records)
+        print(json.dumps({
+            "seconds": result.seconds,
+            "files": {k: str(v) for k, v in paths.items()},
+            "summary": {f"{s}/{a}": {m: [None if x != x else x for x in v] for m, v in ms.items()} for (s, a), ms in agg.items()},
+        }, indent=1))
+    else:
+        print(summary_markdown(result, command), end="")
+        print(f"\nwrote {', '.join(str(p) for p in paths.values())}")
+    return 0

@@ -1,0 +1,655 @@
+"""The paper's simulation experiments (section IV-A): runner, aggregation, tables and plots.
+
+:func:`run_trial` plays one dialog between a simulated user (:mod:`dialog.simulate`)
+and an agent variant (:mod:`dialog.agents`) on a domain of ``n_items x
+n_recipients``; :func:`run_experiment` plays ``trials`` of them per agent and
+``|KB|`` size in worker processes and :func:`write_outputs` writes
+``results.json``, ``results.csv`` (one row per trial), ``summary.md`` (the
+paper's Table 3 and the Fig. 8 metrics, mean and std over batches, beside the
+paper's numbers) and two PNG figures.
+
+Reproducibility: trial ``t`` of a ``n_items x n_recipients`` domain draws its goal,
+the user's answers and the robot's random observations from three generators
+seeded with ``SeedSequence(seed, spawn_key=(n_items, n_recipients, t, k))`` for
+``k = 0, 1, 2`` — the children ``SeedSequence(seed).spawn`` would give along
+that path — so a trial's numbers depend on neither ``--jobs`` nor on which
+other agents or sizes run, and every agent meets the same goals. Policies are
+solved once per domain size (the start size and the sizes after adding an item
+or a recipient), stored in ``OUT/policies/`` and reused by every process and
+every later run with the same policy directory; results are a deterministic
+function of the seed and those policies. (A policy is solved under a time limit,
+so re-solving it from scratch can change a few decisions.)
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import io
+import json
+import math
+import multiprocessing
+import os
+import re
+import sys
+import time
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from dialog.agents import AgentSpec, get_agent, resolve_agents
+from dialog.manager import Ask, Augment, DialogManager, Observation, Report, Reword, Stop
+from dialog.metrics import METRICS, TrialRecord, batch_summary, mean_std
+from dialog.model import DialogModel, KnowledgeModel, build_dialog_model, build_knowledge_model, load_params, synthetic_requests
+from dialog.policy import AlphaVectorPolicy
+from dialog.simulate import Domain, Goal, LanguageUser, NoiseModel, ObservationUser, sample_goal
+from grammars import atomic_write
+
+__all__ = [
+    "PAPER_F1",
+    "PAPER_CODE_SUCCESS",
+    "ExperimentConfig",
+    "ExperimentResult",
+    "ModelCache",
+    "parse_kb_sizes",
+    "run_experiment",
+    "run_trial",
+    "summary_markdown",
+    "write_outputs",
+]
+
+#: Table 3 of the paper: F1 (std) of the KB update per agent and |KB|.
+PAPER_F1: dict[str, dict[int, tuple[float, float]]] = {
+    "dual-track": {17: (0.79, 0.020), 26: (0.77, 0.025), 37: (0.62, 0.011)},
+    "baseline-1": {17: (0.59, 0.030), 26: (0.52, 0.016), 37: (0.47, 0.019)},
+    "baseline-2": {17: (0.61, 0.017), 26: (0.66, 0.007), 37: (0.46, 0.022)},
+}
+#: Overall success of the authors' public simulator (their code, not the paper's text) per |KB|.
+PAPER_CODE_SUCCESS: dict[int, float] = {17: 0.46, 26: 0.36, 37: 0.27}
+
+
+# --------------------------------------------------------------------------- configuration
+
+
+def parse_kb_sizes(text: str | Iterable[int | str]) -> tuple[tuple[int, int], ...]:
+    """``"17,26,37"`` -> ``((4, 4), (5, 5), (6, 6))``; ``"4x5"`` gives 4 items and 5 recipients.
+
+    A bare number is ``|KB| = n² + 1`` (n items, n recipients, one task, the terminal).
+
+    Raises:
+        ValueError: for a number that is not a square plus one, or a malformed entry.
+    """
+    parts = [p.strip() for p in text.split(",")] if isinstance(text, str) else [str(p) for p in text]
+    out = []
+    for p in parts:
+        if not p:
+            continue
+        m = re.fullmatch(r"(\d+)x(\d+)", p)
+        if m:
+            out.append((int(m.group(1)), int(m.group(2))))
+            continue
+        if not p.isdigit():
+            raise ValueError(f"bad |KB| size {p!r}: expected a number such as 17 or a shape such as 4x4")
+        n = math.isqrt(int(p) - 1) if int(p) > 1 else 0
+        if n < 1 or n * n + 1 != int(p):
+            raise ValueError(f"|KB| = {p} is not n*n + 1 (n items x n recipients + the terminal); use a shape such as 4x5")
+        out.append((n, n))
+    if not out:
+        raise ValueError("no |KB| size given")
+    return tuple(out)
+
+
+@dataclass(frozen=True, slots=True)
+class ExperimentConfig:
+    """Everything that determines an experiment's numbers.
+
+    Attributes:
+        trials: trials per agent and size.
+        sizes: ``(n_items, n_recipients)`` per size.
+        batches: the trials are split into this many consecutive batches (mean/std over them).
+        agents: agent names (see :mod:`dialog.agents`).
+        level: ``"observation"`` or ``"language"``.
+        seed: the root seed.
+        max_turns: turn cap; a dialog reaching it ends with the wrong-report penalty.
+        unknown_share: share of goals with an entity the robot lacks.
+        unknown_item_share: of those, the share lacking the item (else the recipient).
+        noise: the language-level user's noise.
+        solve_seconds: solver time per domain size (only on a policy-cache miss).
+        policy_dir: directory whose ``policies/`` holds the policy cache.
+        model_overrides: overrides of the POMDP parameters (``dialog.yaml``'s ``pomdp`` section).
+    """
+
+    trials: int = 3000
+    sizes: tuple[tuple[int, int], ...] = ((4, 4), (5, 5), (6, 6))
+    batches: int = 5
+    agents: tuple[str, ...] = ("dual-track", "baseline-1", "baseline-2", "static", "fixed-8")
+    level: str = "observation"
+    seed: int = 0
+    max_turns: int = 30
+    unknown_share: float = 0.5
+    unknown_item_share: float = 0.5
+    noise: NoiseModel = field(default_factory=NoiseModel)
+    solve_seconds: float = 10.0
+    policy_dir: str = "."
+    model_overrides: tuple[tuple[str, Any], ...] = ()
+
+    def __post_init__(self) -> None:
+        if self.trials < 1 or self.batches < 1 or self.batches > self.trials:
+            raise ValueError(f"need 1 <= batches <= trials, found {self.batches} batches of {self.trials} trials")
+        if self.level not in ("observation", "language"):
+            raise ValueError(f"level must be 'observation' or 'language', found {self.level!r}")
+        if self.max_turns < 1:
+            raise ValueError(f"max_turns must be at least 1, found {self.max_turns}")
+        for name in self.agents:
+            get_agent(name)
+
+    def batch_of(self, trial: int) -> int:
+        """The batch of trial ``trial`` (consecutive blocks)."""
+        return trial * self.batches // self.trials
+
+    def to_json(self) -> dict[str, Any]:
+        """The configuration as JSON-ready values."""
+        d = dataclasses.asdict(self)
+        d["sizes"] = [list(s) for s in self.sizes]
+        d["model_overrides"] = dict(self.model_overrides)
+        return d
+
+
+def _rng(seed: int, key: tuple[int, ...]) -> np.random.Generator:
+    return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=key))
+
+
+# --------------------------------------------------------------------------- models, policies, grammars
+
+
+def _same_structure(a: DialogModel, b: DialogModel) -> bool:
+    pa, pb = a.pomdp, b.pomdp
+    return (
+        pa.n_states == pb.n_states
+        and pa.n_actions == pb.n_actions
+        and np.array_equal(pa.observation_probs, pb.observation_probs)
+        and np.array_equal(pa.rewards, pb.rewards)
+    )
+
+
+class ModelCache:
+    """Per-process cache of models, policies and (language level) grammars, keyed by domain.
+
+    A policy depends only on the domain's shape (every item with every recipient, all
+    values treated alike), so it is solved once per ``(n_items, n_recipients)`` on the
+    synthetic model, kept in ``policy_dir/policies/`` (:mod:`dialog.cache`) and used for
+    every domain of that shape (checked: same matrices).
+    """
+
+    def __init__(self, policy_dir: str | os.PathLike[str], solve_seconds: float = 10.0,
+                 model_overrides: dict[str, Any] | None = None) -> None:
+        self.policy_dir = Path(policy_dir)
+        self.solve_seconds = float(solve_seconds)
+        self.params = load_params(model_overrides or None)
+        self._policies: dict[tuple[int, int], tuple[DialogModel, AlphaVectorPolicy]] = {}
+        self._models: dict[Domain, tuple[DialogModel, KnowledgeModel, AlphaVectorPolicy]] = {}
+        self._grammars: dict[Domain, Any] = {}
+        self.solve_log: list[tuple[tuple[int, int], str, float]] = []
+
+    def policy(self, n_items: int, n_recipients: int) -> tuple[DialogModel, AlphaVectorPolicy]:
+        """The synthetic dialog model of that shape and its policy (from the disk cache, else solved)."""
+        key = (n_items, n_recipients)
+        hit = self._policies.get(key)
+        if hit is None:
+            from dialog.cache import get_or_solve
+            from dialog.solver import dialog_symmetry, solve
+
+            model = build_dialog_model(synthetic_requests(n_items, n_recipients), self.params)
+            seconds = self.solve_seconds
+
+            def solve_fn(pomdp: Any, warm_start: Any = None) -> Any:
+                return solve(pomdp, time_limit=seconds, symmetry=dialog_symmetry(model))
+
+            got = get_or_solve(model.pomdp, workspace=self.policy_dir, solve_fn=solve_fn)
+            self.solve_log.append((key, got.origin, got.seconds))
+            hit = (model, got.policy)
+            self._policies[key] = hit
+        return hit
+
+    def models(self, domain: Domain) -> tuple[DialogModel, KnowledgeModel, AlphaVectorPolicy]:
+        """Dialog model, knowledge model and policy of ``domain``."""
+        hit = self._models.get(domain)
+        if hit is None:
+            requests = domain.requests()
+            dialog = build_dialog_model(requests, self.params)
+            knowledge = build_knowledge_model(requests, self.params)
+            synthetic, policy = self.policy(len(domain.items), len(domain.recipients))
+            if not _same_structure(dialog, synthetic):
+                raise RuntimeError(f"the model of {domain} differs from the synthetic model of its shape")
+            hit = (dialog, knowledge, policy)
+            self._models[domain] = hit
+        return hit
+
+    def grammar(self, domain: Domain) -> Any:
+        """A grammar of the shipped lexicon whose items and people are exactly the domain's."""
+        hit = self._grammars.get(domain)
+        if hit is None:
+            hit = _domain_grammar(domain)
+            self._grammars[domain] = hit
+        return hit
+
+
+_ENTITY_LEXEME = re.compile(r"^\s*[^\s#].*::\s*[A-Za-z0-9_]+:(it|pe)\s*(#.*)?$")
+
+
+def _domain_grammar(domain: Domain) -> Any:
+    from grammars import domain_files
+    from lexicon.grammar import Grammar
+
+    lexicons = []
+    for name, text in sorted(domain_files(".ccg").items()):
+        kept = "\n".join(line for line in text.splitlines() if not _ENTITY_LEXEME.match(line))
+        lexicons.append((name, kept + "\n"))
+    own = [f"{i} :: {i}:it" for i in domain.items] + [f"{r} :: {r}:pe" for r in domain.recipients]
+    lexicons.append(("zz-experiment-domain.ccg", "\n".join(own) + "\n"))
+    types_text = domain_files("types.txt")["types.txt"]
+    return Grammar.from_texts(lexicons, types_text, types_path="types.txt", source="<experiment domain>")
+
+
+def _name_settings() -> tuple[tuple[str, ...], tuple[str, ...], int]:
+    from dialog.agent import load_agent_params
+
+    p = load_agent_params()
+    return p.name_fillers, p.name_trailers, p.max_name_words
+
+
+# --------------------------------------------------------------------------- one trial
+
+
+def _dismiss(manager: DialogManager, kind: str) -> None:
+    """The user named a known entity: drop the unknown ``kind`` mass from ``b+``, reset δ (as the chat agent)."""
+    k = manager.knowledge
+    states = k.unknown_item_states if kind == "item" else k.unknown_recipient_states
+    plus = manager.belief_plus.copy()
+    plus[states] = 0.0
+    total = plus.sum()
+    eps = manager.params.plus_reset_mix
+    base = plus / total if total > 0 else k.uniform_belief()
+    plus = (1 - eps) * base + eps * k.uniform_belief()
+    manager.belief_plus = plus / plus.sum()
+    manager.ef_count = 0
+
+
+def _describe(decision: Any, dialog: DialogModel) -> str:
+    if isinstance(decision, (Ask, Report)):
+        return dialog.pomdp.actions[decision.action]
+    if isinstance(decision, Reword):
+        return "reword (say the whole request)"
+    if isinstance(decision, Augment):
+        return f"augment-{decision.kind} (asks for the new {decision.kind}'s name, trigger: {decision.reason})"
+    return "stop"
+
+
+def run_trial(
+    config: ExperimentConfig,
+    agent: AgentSpec | str,
+    n_items: int,
+    n_recipients: int,
+    trial: int,
+    cache: ModelCache,
+    transcript: list[str] | None = None,
+) -> TrialRecord:
+    """Play trial ``trial`` of ``agent`` on an ``n_items x n_recipients`` domain; return its record.
+
+    The loop is Algorithm 1 as the chat agent runs it (:mod:`dialog.agent`): the manager
+    decides; a question is answered by the simulated user (observations, or words that are
+    parsed and interpreted); a request for a name is answered with the goal's value of that
+    kind — an entity the robot lacks is added (models rebuilt, the manager switched with
+    :meth:`~dialog.manager.DialogManager.augment`), a known one is taken as the answer and the
+    unknown mass of ``b+`` dropped. ``transcript``, if given, receives one line per move.
+    """
+    spec = get_agent(agent) if isinstance(agent, str) else agent
+    began = time.perf_counter()
+    domain = Domain.of_size(n_items, n_recipients)
+    key = (n_items, n_recipients, trial)
+    goal: Goal = sample_goal(domain, _rng(config.seed, key + (0,)), config.unknown_share, config.unknown_item_share)
+    user_rng, robot_rng = _rng(config.seed, key + (1,)), _rng(config.seed, key + (2,))
+    language = config.level == "language"
+    user: Any = LanguageUser(goal, user_rng, config.noise) if language else ObservationUser(goal, user_rng)
+    dialog, knowledge, policy = cache.models(domain)
+    params = dataclasses.replace(spec.params, max_turns=None)
+    manager = DialogManager(dialog, knowledge, policy, params, spec.trigger_factory())
+    p = dialog.params
+    log = transcript.append if transcript is not None else (lambda line: None)
+    log(f"goal {goal.request}" + (f" (the robot does not know the {goal.unknown_kind} {goal.unknown_name})" if goal.unknown_kind else " (all known)"))
+    turns, cost, reward = 0, 0.0, 0.0
+    decisions: list[tuple[int, str]] = []
+    added: list[tuple[str, str]] = []
+    report: str | None = None
+    correct = stopped = False
+    fillers = _name_settings() if language else None
+    while True:
+        if turns >= config.max_turns:
+            stopped = True
+            reward += p.reward_wrong_report
+            log(f"turn cap {config.max_turns} reached: penalty {p.reward_wrong_report}")
+            break
+        decision = manager.decide()
+        if isinstance(decision, Stop):
+            stopped = True
+            reward += p.reward_wrong_report
+            break
+        if isinstance(decision, Report):
+            report = str(decision.request)
+            correct = decision.request == goal.request
+            reward += p.reward_correct_report if correct else p.reward_wrong_report
+            log(f"robot: {_describe(decision, dialog)} -> {'correct' if correct else 'WRONG'}")
+            break
+        question_cost = abs(p.reward_confirm) if isinstance(decision, Ask) and decision.kind == "confirm" else abs(p.reward_wh)
+        cost += question_cost
+        reward -= question_cost
+        turns += 1
+        log(f"robot: {_describe(decision, dialog)}")
+        if isinstance(decision, Augment):
+            kind = decision.kind
+            decisions.append((turns - 1, kind))
+            name: str | None
+            if language:
+                from dialog.agent import extract_name
+                from kb.names import slug
+
+                text = user.say(decision)
+                found = extract_name(text, fillers[0], fillers[1], fillers[2])  # type: ignore[index]
+                name = slug(found[0], kind) if found else None
+                log(f"user: {text!r} -> name {name}")
+            else:
+                name = user.name(kind)
+                log(f"user: the {kind} is {name}")
+            if name and domain.knows(kind, name):
+                _dismiss(manager, kind)
+                a = dialog.ask(kind)
+                if a is not None:
+                    manager.observe([Observation(a, dialog.value_observation(kind, name))])
+                log(f"  {name} is a known {kind}: nothing added")
+            elif name and not domain.knows("item" if kind == "recipient" else "recipient", name):
+                domain = domain.with_entity(kind, name)
+                dialog, knowledge, policy = cache.models(domain)
+                manager.augment(kind, name, dialog, knowledge, policy)  # type: ignore[arg-type]
+                added.append((kind, name))
+                log(f"  added {kind} {name} to the KB ({len(domain.items)} items x {len(domain.recipients)} recipients)")
+            else:
+                _dismiss(manager, kind)
+                manager.observe([])
+                log("  no usable name: nothing added")
+            continue
+        assert isinstance(decision, (Ask, Reword))
+        if language:
+            from dialog.observe import interpret
+
+            text = user.say(decision)
+            grammar = cache.grammar(domain)
+            try:
+                result = grammar.parse(text, n=5)
+            except Exception:  # the dialog goes on whatever the parser does, as in the chat agent
+                result = None
+            observations = list(interpret(decision, result, dialog, robot_rng, knowledge=knowledge).observations)
+            log(f"user: {text!r}")
+        else:
+            observations = user.answer(decision, dialog, knowledge, domain)
+            log("user: " + ", ".join(dialog.pomdp.observations[o.observation] + (" (heard unknown)" if o.plus_observation is not None else "") for o in observations))
+        manager.observe(observations)
+    log(f"turns {turns}, QA cost {cost:g}, reward {reward:g}")
+    return TrialRecord(
+        agent=spec.name,
+        level=config.level,
+        kb_size=n_items * n_recipients + 1,
+        n_items=n_items,
+        n_recipients=n_recipients,
+        trial=trial,
+        batch=config.batch_of(trial),
+        goal=str(goal.request),
+        unknown_kind=goal.unknown_kind,
+        unknown_name=goal.unknown_name,
+        decisions=tuple(decisions),
+        added=tuple(added),
+        report=report,
+        report_correct=correct,
+        stopped=stopped,
+        turns=turns,
+        qa_cost=cost,
+        reward=reward,
+        seconds=time.perf_counter() - began,
+    )
+
+
+# --------------------------------------------------------------------------- the experiment
+
+
+@dataclass(frozen=True, slots=True)
+class ExperimentResult:
+    """Records of every trial (sorted by size, agent, trial) and timings."""
+
+    config: ExperimentConfig
+    records: tuple[TrialRecord, ...]
+    seconds: float
+    solve_seconds: float
+    jobs: int
+
+
+_WORKER_CACHES: dict[tuple[Any, ...], ModelCache] = {}
+
+
+def _cache_for(config: ExperimentConfig) -> ModelCache:
+    key = (config.policy_dir, config.solve_seconds, config.model_overrides)
+    cache = _WORKER_CACHES.get(key)
+    if cache is None:
+        cache = ModelCache(config.policy_dir, config.solve_seconds, dict(config.model_overrides))
+        _WORKER_CACHES[key] = cache
+    return cache
+
+
+def _run_chunk(job: tuple[ExperimentConfig, str, int, int, int, int]) -> list[TrialRecord]:
+    config, agent, n_i, n_r, start, stop = job
+    cache = _cache_for(config)
+    return [run_trial(config, agent, n_i, n_r, t, cache) for t in range(start, stop)]
+
+
+def _solve_shape(job: tuple[ExperimentConfig, int, int]) -> tuple[tuple[int, int], str, float]:
+    config, n_i, n_r = job
+    cache = _cache_for(config)
+    cache.policy(n_i, n_r)
+    return cache.solve_log[-1] if cache.solve_log else ((n_i, n_r), "memory", 0.0)
+
+
+def _shapes(config: ExperimentConfig) -> list[tuple[int, int]]:
+    out: list[tuple[int, int]] = []
+    for n_i, n_r in config.sizes:
+        for shape in ((n_i, n_r), (n_i + 1, n_r), (n_i, n_r + 1)):
+            if shape not in out:
+                out.append(shape)
+    return out
+
+
+def run_experiment(config: ExperimentConfig, jobs: int = 1, progress: bool = True,
+                   chunk: int = 50) -> ExperimentResult:
+    """Run every (size, agent, trial) of ``config`` in ``jobs`` processes.
+
+    First the policies of every shape a dialog can reach (the start shape and one more item
+    or recipient) are loaded or solved (in parallel), then the trials run in chunks; a tqdm
+    bar on stderr shows the trials done. The records do not depend on ``jobs``.
+    """
+    began = time.perf_counter()
+    jobs = max(1, int(jobs))
+    shapes = _shapes(config)
+    work = []
+    for n_i, n_r in config.sizes:
+        for agent in config.agents:
+            for start in range(0, config.trials, chunk):
+                work.append((config, agent, n_i, n_r, start, min(config.trials, start + chunk)))
+    total = config.trials * len(config.sizes) * len(config.agents)
+    bar = _progress_bar(total, progress)
+    records: list[TrialRecord] = []
+    if jobs == 1:
+        for shape in shapes:
+            _solve_shape((config, *shape))
+        solve_seconds = time.perf_counter() - began
+        for job in work:
+            part = _run_chunk(job)
+            records.extend(part)
+            bar.update(len(part))
+    else:
+        methods = multiprocessing.get_all_start_methods()
+        ctx = multiprocessing.get_context("fork" if "fork" in methods else "spawn")
+        with ctx.Pool(jobs) as pool:
+            pool.map(_solve_shape, [(config, *s) for s in shapes], chunksize=1)
+            solve_seconds = time.perf_counter() - began
+            for part in pool.imap_unordered(_run_chunk, work, chunksize=1):
+                records.extend(part)
+                bar.update(len(part))
+    bar.close()
+    order = {n: i for i, n in enumerate(config.agents)}
+    records.sort(key=lambda r: (config.sizes.index((r.n_items, r.n_recipients)), order[r.agent], r.trial))
+    return ExperimentResult(config, tuple(records), time.perf_counter() - began, solve_seconds, jobs)
+
+
+class _NoBar:
+    def update(self, n: int) -> None:
+        pass
+
+    def close(self) -> None:
+        pass
+
+
+def _progress_bar(total: int, enabled: bool) -> Any:
+    if not enabled:
+        return _NoBar()
+    from tqdm import tqdm
+
+    return tqdm(total=total, unit="trial", file=sys.stderr, desc="trials", smoothing=0.1)
+
+
+# --------------------------------------------------------------------------- aggregation and outputs
+
+
+def _groups(records: Sequence[TrialRecord]) -> dict[tuple[int, str], list[TrialRecord]]:
+    out: dict[tuple[int, str], list[TrialRecord]] = {}
+    for r in records:
+        out.setdefault((r.kb_size, r.agent), []).append(r)
+    return out
+
+
+def aggregate(records: Sequence[TrialRecord]) -> dict[tuple[int, str], dict[str, tuple[float, float]]]:
+    """``{(|KB|, agent): {metric: (mean over batches, std over batches)}}``."""
+    out = {}
+    for key, rs in _groups(records).items():
+        per = batch_summary(rs)
+        out[key] = {m: mean_std(per, m) for m in METRICS}
+    return out
+
+
+def _fmt(ms: tuple[float, float], digits: int = 2) -> str:
+    m, s = ms
+    if math.isnan(m):
+        return "–"
+    return f"{m:.{digits}f} ({s:.{max(digits, 3)}f})"
+
+
+def summary_markdown(result: ExperimentResult, command: str = "") -> str:
+    """The Markdown summary: Table 3 (F1) beside the paper, then the Fig. 8 metrics and the rest."""
+    cfg = result.config
+    agg = aggregate(result.records)
+    sizes = [n_i * n_r + 1 for n_i, n_r in cfg.sizes]
+    label = {a: get_agent(a).display for a in cfg.agents}
+    lines = [f"# Experiment: {cfg.level} level, {cfg.trials} trials per agent and |KB|, {cfg.batches} batches, seed {cfg.seed}", ""]
+    if command:
+        lines += ["```", command, "```", ""]
+    lines += [
+        f"Wall time {result.seconds:.1f} s with {result.jobs} process(es) (policies: {result.solve_seconds:.1f} s). "
+        f"Unknown share {cfg.unknown_share}, turn cap {cfg.max_turns}. Values: mean (std) over batches.",
+        "",
+        "## Table 3: F1 of the KB update",
+        "",
+        "| Agent | |KB| | F1 (std) | paper F1 (std) | precision | recall |",
+        "|---|---|---|---|---|---|",
+    ]
+    for size in sizes:
+        for a in cfg.agents:
+            m = agg.get((size, a))
+            if m is None:
+                continue
+            paper = PAPER_F1.get(a, {}).get(size)
+            ptxt = f"{paper[0]:.2f} ({paper[1]:.3f})" if paper else "–"
+            lines.append(f"| {label[a]} | {size} | {_fmt(m['f1'])} | {ptxt} | {_fmt(m['precision'])} | {_fmt(m['recall'])} |")
+    lines += [
+        "",
+        "## Fig. 8: QA cost, success and reward (and Fig. 6: accuracy and the turn of the update)",
+        "",
+        "| Agent | |KB| | QA cost | success | reward | turns | accuracy | update turn |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for size in sizes:
+        for a in cfg.agents:
+            m = agg.get((size, a))
+            if m is None:
+                continue
+            lines.append(
+                f"| {label[a]} | {size} | {_fmt(m['qa_cost'])} | {_fmt(m['success'])} | {_fmt(m['reward'])} | "
+                f"{_fmt(m['turns'])} | {_fmt(m['accuracy'])} | {_fmt(m['update_turn'])} |"
+            )
+    ref = ", ".join(f"{PAPER_CODE_SUCCESS[s]:.2f} at |KB| {s}" for s in sizes if s in PAPER_CODE_SUCCESS)
+    if ref:
+        lines += ["", f"Overall success of the authors' public simulator (dual track): {ref}."]
+    return "\n".join(lines) + "\n"
+
+
+def _csv_text(records: Sequence[TrialRecord]) -> str:
+    rows = [r.to_row() for r in records]
+    out = io.StringIO()
+    if rows:
+        writer = csv.DictWriter(out, fieldnames=list(rows[0]), lineterminator="\n")
+        writer.writeheader()
+        writer.writerows(rows)
+    return out.getvalue()
+
+
+def write_outputs(result: ExperimentResult, out: str | os.PathLike[str], command: str = "") -> dict[str, Path]:
+    """Write ``results.json``, ``results.csv``, ``summary.md``, ``fig6_accuracy_turn.png`` and ``fig8_cost_success_reward.png``."""
+    root = Path(out)
+    root.mkdir(parents=True, exist_ok=True)
+    agg = aggregate(result.records)
+    summary = {
+        f"{size}/{agent}": {m: [None if math.isnan(x) else x for x in v] for m, v in metrics.items()}
+        for (size, agent), metrics in agg.items()
+    }
+    payload = {
+        "config": result.config.to_json(),
+        "command": command,
+        "seconds": result.seconds,
+        "solve_seconds": result.solve_seconds,
+        "jobs": result.jobs,
+        "summary": summary,
+        "trials": [r.to_json() for r in result.records],
+    }
+    paths = {
+        "json": root / "results.json",
+        "csv": root / "results.csv",
+        "summary": root / "summary.md",
+        "fig6": root / "fig6_accuracy_turn.png",
+        "fig8": root / "fig8_cost_success_reward.png",
+    }
+    atomic_write(paths["json"], json.dumps(payload, indent=1, sort_keys=True, default=_json_default) + "\n")
+    atomic_write(paths["csv"], _csv_text(result.records))
+    atomic_write(paths["summary"], summary_markdown(result, command))
+    from dialog._experiment_plots import plot_accuracy_turn, plot_cost_success_reward
+
+    plot_accuracy_turn(result.records, result.config.agents, paths["fig6"])
+    plot_cost_success_reward(result.records, result.config.agents, paths["fig8"])
+    return paths
+
+
+def _json_default(value: Any) -> Any:
+    if isinstance(value, float) and math.isnan(value):
+        return None
+    if dataclasses.is_dataclass(value):
+        return dataclasses.asdict(value)  # type: ignore[arg-type]
+    if isinstance(value, (np.integer, np.floating)):
+        return value.item()
+    raise TypeError(f"not JSON serialisable: {type(value).__name__}")

@@ -1,0 +1,223 @@
+"""Per-trial records and the paper's metrics, defined exactly (README, section "Experiments").
+
+A :class:`TrialRecord` is what one simulated dialog leaves behind. Everything else
+is a function of records:
+
+* ``needed`` — the goal has an entity the robot's start KB lacks.
+* **KB-update counts** per trial (:func:`update_counts`), each 0 or 1:
+  ``TP`` = the goal's unknown entity was added to the KB (with its kind);
+  ``FP`` = the robot asked to add an entity it did not need (no entity missing, or the
+  other kind) or added an entity that is not the goal's;
+  ``FN`` = an entity was missing and the goal's entity was not added.
+  A trial can count TP and FP (first the wrong kind, then the right one).
+  Precision = ΣTP / (ΣTP + ΣFP), recall = ΣTP / (ΣTP + ΣFN), F1 their harmonic mean,
+  over the trials of a batch (0 when a denominator is 0).
+* **accuracy** of the augmentation decision (:func:`accurate`): the first decision about
+  the KB was right — no entity missing and never asked to add one, or one missing and
+  the first request to add was for its kind.
+* **update turn** (:func:`update_turn`): answered turns before the first request to add
+  an entity (``None`` if there was none).
+* **success** (:func:`success`): the reported request is the goal (so a missing entity
+  was added) and no wrong entity entered the KB; the turn cap is a failure.
+* **QA cost**: the sum of the magnitudes of the question costs (confirming 1.0,
+  wh-question 1.5; the request to reword and the request for a name count as
+  wh-questions), **dialog reward**: the undiscounted sum of rewards (minus the QA cost,
+  plus the report's bonus or penalty, the penalty also at the turn cap), **turns**: the
+  user's answers.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+
+__all__ = [
+    "METRICS",
+    "TrialRecord",
+    "accurate",
+    "batch_summary",
+    "f1_score",
+    "mean_std",
+    "success",
+    "summarize",
+    "update_counts",
+    "update_turn",
+]
+
+
+@dataclass(frozen=True, slots=True)
+class TrialRecord:
+    """What one simulated dialog did.
+
+    Attributes:
+        agent, level: agent name and ``"observation"`` / ``"language"``.
+        kb_size, n_items, n_recipients: the start domain (``|KB|`` counts the terminal).
+        trial, batch: index of the trial within its size, and its batch.
+        goal: the goal request as text.
+        unknown_kind, unknown_name: the entity the start KB lacks (``None`` if none).
+        decisions: ``(turn, kind)`` of every request to add an entity, in order.
+        added: ``(kind, identifier)`` of every entity that entered the KB.
+        report: the reported request as text (``None`` after the turn cap).
+        report_correct: the report was the goal.
+        stopped: the turn cap ended the dialog.
+        turns: the user's answers.
+        qa_cost: the sum of the question costs' magnitudes.
+        reward: the undiscounted dialog reward.
+        seconds: wall-clock time of the trial.
+    """
+
+    agent: str
+    level: str
+    kb_size: int
+    n_items: int
+    n_recipients: int
+    trial: int
+    batch: int
+    goal: str
+    unknown_kind: str | None
+    unknown_name: str | None
+    decisions: tuple[tuple[int, str], ...]
+    added: tuple[tuple[str, str], ...]
+    report: str | None
+    report_correct: bool
+    stopped: bool
+    turns: int
+    qa_cost: float
+    reward: float
+    seconds: float = 0.0
+
+    @property
+    def needed(self) -> bool:
+        """Whether the start KB lacked one of the goal's entities."""
+        return self.unknown_kind is not None
+
+    def to_row(self) -> dict[str, Any]:
+        """A flat dict for CSV: raw fields plus the derived metrics."""
+        tp, fp, fn = update_counts(self)
+        turn = update_turn(self)
+        row = asdict(self)
+        row["decisions"] = ";".join(f"{t}:{k}" for t, k in self.decisions)
+        row["added"] = ";".join(f"{k}:{n}" for k, n in self.added)
+        row.update(needed=self.needed, tp=tp, fp=fp, fn=fn, accurate=accurate(self), success=success(self),
+                   update_turn="" if turn is None else turn)
+        return row
+
+    def to_json(self) -> dict[str, Any]:
+        """A JSON-ready dict (lists for tuples)."""
+        d = asdict(self)
+        d["decisions"] = [list(x) for x in self.decisions]
+        d["added"] = [list(x) for x in self.added]
+        return d
+
+    @classmethod
+    def from_json(cls, d: Mapping[str, Any]) -> TrialRecord:
+        """The inverse of :meth:`to_json`."""
+        d = dict(d)
+        d["decisions"] = tuple((int(t), str(k)) for t, k in d["decisions"])
+        d["added"] = tuple((str(k), str(n)) for k, n in d["added"])
+        return cls(**d)
+
+
+def _right_addition(r: TrialRecord) -> bool:
+    return r.needed and (r.unknown_kind, r.unknown_name) in r.added
+
+
+def update_counts(r: TrialRecord) -> tuple[int, int, int]:
+    """``(TP, FP, FN)`` of one trial's KB updates, each 0 or 1 (see the module docstring).
+
+    >>> base = dict(agent="a", level="observation", kb_size=17, n_items=4, n_recipients=4, trial=0, batch=0,
+    ...             goal="g", report=None, report_correct=False, stopped=False, turns=3, qa_cost=3.0, reward=-3.0)
+    >>> update_counts(TrialRecord(**base, unknown_kind="item", unknown_name="pop",
+    ...                           decisions=((2, "item"),), added=(("item", "pop"),)))
+    (1, 0, 0)
+    """
+    right = _right_addition(r)
+    wrong_decision = any((not r.needed) or kind != r.unknown_kind for _, kind in r.decisions)
+    wrong_addition = any((k, n) != (r.unknown_kind, r.unknown_name) for k, n in r.added)
+    tp = int(right)
+    fp = int(wrong_decision or wrong_addition)
+    fn = int(r.needed and not right)
+    return tp, fp, fn
+
+
+def accurate(r: TrialRecord) -> bool:
+    """The first decision about the KB was right (see the module docstring)."""
+    if not r.needed:
+        return not r.decisions
+    return bool(r.decisions) and r.decisions[0][1] == r.unknown_kind
+
+
+def update_turn(r: TrialRecord) -> int | None:
+    """Answered turns before the first request to add an entity, ``None`` if none."""
+    return r.decisions[0][0] if r.decisions else None
+
+
+def success(r: TrialRecord) -> bool:
+    """The report was the goal and no wrong entity entered the KB."""
+    if r.stopped or not r.report_correct:
+        return False
+    return not any((k, n) != (r.unknown_kind, r.unknown_name) for k, n in r.added)
+
+
+def f1_score(tp: float, fp: float, fn: float) -> tuple[float, float, float]:
+    """``(precision, recall, F1)`` from counts; a 0/0 ratio is 0.
+
+    >>> f1_score(3, 1, 2)
+    (0.75, 0.6, 0.6666666666666666)
+    """
+    precision = tp / (tp + fp) if tp + fp > 0 else 0.0
+    recall = tp / (tp + fn) if tp + fn > 0 else 0.0
+    f1 = 2 * precision * recall / (precision + recall) if precision + recall > 0 else 0.0
+    return precision, recall, f1
+
+
+#: The metrics of :func:`summarize`, in table order.
+METRICS: tuple[str, ...] = (
+    "f1", "precision", "recall", "accuracy", "success", "qa_cost", "reward", "turns", "update_turn", "trials",
+)
+
+
+def summarize(records: Sequence[TrialRecord]) -> dict[str, float]:
+    """The metrics of a set of trials (one batch, usually).
+
+    ``update_turn`` is the mean over trials with a request to add an entity (NaN if none);
+    the rest are means or, for precision/recall/F1, ratios of summed counts.
+    """
+    if not records:
+        return {m: math.nan for m in METRICS} | {"trials": 0.0}
+    counts = np.array([update_counts(r) for r in records], dtype=float).sum(axis=0)
+    precision, recall, f1 = f1_score(*counts)
+    turns = [t for r in records if (t := update_turn(r)) is not None]
+    return {
+        "f1": f1,
+        "precision": precision,
+        "recall": recall,
+        "accuracy": float(np.mean([accurate(r) for r in records])),
+        "success": float(np.mean([success(r) for r in records])),
+        "qa_cost": float(np.mean([r.qa_cost for r in records])),
+        "reward": float(np.mean([r.reward for r in records])),
+        "turns": float(np.mean([r.turns for r in records])),
+        "update_turn": float(np.mean(turns)) if turns else math.nan,
+        "trials": float(len(records)),
+    }
+
+
+def batch_summary(records: Iterable[TrialRecord]) -> dict[int, dict[str, float]]:
+    """:func:`summarize` per batch: ``{batch: metrics}``."""
+    by: dict[int, list[TrialRecord]] = {}
+    for r in records:
+        by.setdefault(r.batch, []).append(r)
+    return {b: summarize(rs) for b, rs in sorted(by.items())}
+
+
+def mean_std(per_batch: Mapping[int, Mapping[str, float]], metric: str) -> tuple[float, float]:
+    """Mean and (population) standard deviation of ``metric`` over batches, NaNs left out."""
+    values = np.array([m[metric] for m in per_batch.values()], dtype=float)
+    values = values[~np.isnan(values)]
+    if values.size == 0:
+        return math.nan, math.nan
+    return float(values.mean()), float(values.std())

@@ -1,0 +1,346 @@
+"""Simulated users for the paper's experiments (section IV), at two levels.
+
+A simulated user wants one request ``<task, item, recipient>`` (a :class:`Goal`);
+its item or its recipient may be unknown to the robot. It answers the robot's
+decisions (:mod:`dialog.manager`):
+
+* :class:`ObservationUser` answers with *observations*, as the paper's simulation
+  did: each answer is drawn from the knowledge-track observation model
+  ``O+(z | a, s+)`` at the user's true state ``s+`` (the goal as the robot's
+  current KB sees it, with :data:`~dialog.model.UNKNOWN` for an entity the KB
+  lacks). An unknown-entity observation ``ẑ`` has no counterpart in the dialog
+  track, so ``b`` gets a random value of the asked slot (the paper's "random
+  observation") while ``b+`` may get ``ẑ`` itself.
+* :class:`LanguageUser` answers in *words*: varied phrasings from templates,
+  yes/no variants, corrections ("no, it is for bob"), unknown names, and
+  occasional noise (a dropped word, two swapped words). Its lines go through
+  the real parser and :func:`dialog.observe.interpret`, so the whole pipeline runs.
+
+Both answer a request for a new entity's name (:class:`~dialog.manager.Augment`)
+with the goal's value of that kind, as a person would: the unknown name when the
+robot was right to ask, the known name when it was not.
+
+Domains (:class:`Domain`) are "every item with every recipient" for one task,
+named from fixed pools (:data:`KNOWN_ITEMS`, :data:`KNOWN_RECIPIENTS`); the
+entities the robot does not know come from :data:`UNKNOWN_ITEMS` /
+:data:`UNKNOWN_RECIPIENTS`. ``|KB| = n_items · n_recipients + 1`` (terminal):
+17, 26, 37 for 4x4, 5x5, 6x6.
+
+All randomness comes from the ``numpy.random.Generator`` passed in.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+
+from dialog.manager import Ask, Augment, Decision, Observation, Reword
+from dialog.model import UNKNOWN, DialogModel, DialogObservation, KnowledgeModel
+from kb.request import Request
+
+__all__ = [
+    "KNOWN_ITEMS",
+    "KNOWN_RECIPIENTS",
+    "UNKNOWN_ITEMS",
+    "UNKNOWN_RECIPIENTS",
+    "Domain",
+    "Goal",
+    "LanguageUser",
+    "NoiseModel",
+    "ObservationUser",
+    "sample_goal",
+]
+
+Kind = Literal["item", "recipient"]
+
+#: Item names the robot may know, in the order domains take them.
+KNOWN_ITEMS: tuple[str, ...] = ("coffee", "coke", "hamburger", "sandwich", "apple", "tea", "water", "cookie", "muffin")
+#: People the robot may know, in the order domains take them.
+KNOWN_RECIPIENTS: tuple[str, ...] = ("alice", "bob", "carol", "dave", "ellen", "frank", "grace", "heidi", "ivan")
+#: Items the robot never knows at the start (the goal's unknown item is one of them).
+UNKNOWN_ITEMS: tuple[str, ...] = ("pop", "juice", "donut")
+#: People the robot never knows at the start.
+UNKNOWN_RECIPIENTS: tuple[str, ...] = ("nate", "dennis", "mallory")
+
+
+@dataclass(frozen=True, slots=True)
+class Domain:
+    """What the robot knows: one task, every known item with every known recipient.
+
+    Attributes:
+        items, recipients: the known entities (ASP identifiers = the words for them).
+        task: the one task (``delivery``).
+    """
+
+    items: tuple[str, ...]
+    recipients: tuple[str, ...]
+    task: str = "delivery"
+
+    @classmethod
+    def of_size(cls, n_items: int, n_recipients: int) -> Domain:
+        """The first ``n_items`` of :data:`KNOWN_ITEMS` and ``n_recipients`` of :data:`KNOWN_RECIPIENTS`.
+
+        Raises:
+            ValueError: for sizes the name pools cannot cover.
+        """
+        if not (1 <= n_items <= len(KNOWN_ITEMS) and 1 <= n_recipients <= len(KNOWN_RECIPIENTS)):
+            raise ValueError(
+                f"domain sizes must be 1..{len(KNOWN_ITEMS)} items and 1..{len(KNOWN_RECIPIENTS)} recipients, "
+                f"found {n_items} x {n_recipients}"
+            )
+        return cls(KNOWN_ITEMS[:n_items], KNOWN_RECIPIENTS[:n_recipients])
+
+    @property
+    def kb_size(self) -> int:
+        """``|KB|``: the dialog track's states, terminal included."""
+        return len(self.items) * len(self.recipients) + 1
+
+    def requests(self) -> tuple[Request, ...]:
+        """Every valid request of the domain."""
+        return tuple(Request(self.task, i, r) for i in self.items for r in self.recipients)
+
+    def knows(self, kind: str, name: str) -> bool:
+        """Whether ``name`` is a known entity of ``kind``."""
+        return name in (self.items if kind == "item" else self.recipients)
+
+    def with_entity(self, kind: str, name: str) -> Domain:
+        """The domain after adding the entity ``name`` of ``kind`` (kept sorted)."""
+        if kind == "item":
+            return Domain(tuple(sorted({*self.items, name})), self.recipients, self.task)
+        return Domain(self.items, tuple(sorted({*self.recipients, name})), self.task)
+
+
+@dataclass(frozen=True, slots=True)
+class Goal:
+    """The request a simulated user wants; ``unknown_kind`` names the slot the robot's start KB lacks."""
+
+    request: Request
+    unknown_kind: Kind | None = None
+
+    @property
+    def needs_augmentation(self) -> bool:
+        """True if the robot's start KB lacks one of the goal's entities."""
+        return self.unknown_kind is not None
+
+    @property
+    def unknown_name(self) -> str | None:
+        """The name of the entity the robot must learn, if any."""
+        if self.unknown_kind is None:
+            return None
+        return getattr(self.request, self.unknown_kind)
+
+    def value(self, kind: str) -> str | None:
+        """The goal's value of slot ``kind``."""
+        return getattr(self.request, kind)
+
+    def seen_by(self, domain: Domain) -> Request:
+        """The goal as ``domain`` sees it: entities it lacks become :data:`UNKNOWN`."""
+        r = self.request
+        item = r.item if r.item is None or domain.knows("item", r.item) else UNKNOWN
+        recipient = r.recipient if r.recipient is None or domain.knows("recipient", r.recipient) else UNKNOWN
+        return Request(r.task, item, recipient)
+
+
+def sample_goal(
+    domain: Domain,
+    rng: np.random.Generator,
+    unknown_share: float = 0.5,
+    unknown_item_share: float = 0.5,
+) -> Goal:
+    """Draw a goal: with probability ``unknown_share`` one entity is unknown, else both are known.
+
+    An unknown goal lacks its item with probability ``unknown_item_share`` (else its
+    recipient); the unknown name is uniform over :data:`UNKNOWN_ITEMS` /
+    :data:`UNKNOWN_RECIPIENTS`, the other slot uniform over the known values. A known
+    goal is uniform over the domain's requests. (At most one entity is unknown: the
+    knowledge track's S+ has no state with both unknown, as in the paper.)
+
+    Raises:
+        ValueError: for a share outside [0, 1].
+    """
+    for name, p in (("unknown_share", unknown_share), ("unknown_item_share", unknown_item_share)):
+        if not 0.0 <= p <= 1.0:
+            raise ValueError(f"{name} must be in [0, 1], found {p}")
+    unknown = bool(rng.random() < unknown_share)
+    item = domain.items[int(rng.integers(len(domain.items)))]
+    recipient = domain.recipients[int(rng.integers(len(domain.recipients)))]
+    if not unknown:
+        return Goal(Request(domain.task, item, recipient))
+    if rng.random() < unknown_item_share:
+        new = UNKNOWN_ITEMS[int(rng.integers(len(UNKNOWN_ITEMS)))]
+        return Goal(Request(domain.task, new, recipient), "item")
+    new = UNKNOWN_RECIPIENTS[int(rng.integers(len(UNKNOWN_RECIPIENTS)))]
+    return Goal(Request(domain.task, item, new), "recipient")
+
+
+# --------------------------------------------------------------------------- observation level
+
+
+def _slots_of(decision: Decision, dialog: DialogModel) -> list[tuple[int, str]]:
+    """The (dialog action, slot) pairs a decision's answer observes: a full request gives one per asked slot."""
+    if isinstance(decision, Reword):
+        out = []
+        for slot in ("task", "item", "recipient"):
+            a = dialog.ask(slot)
+            if a is not None:
+                out.append((a, slot))
+        return out
+    if isinstance(decision, Ask):
+        return [(decision.action, decision.slot)]
+    raise ValueError(f"no answer is expected to {decision!r}")
+
+
+@dataclass(slots=True)
+class ObservationUser:
+    """A user who answers with observations drawn from the knowledge-track model (the paper's simulation).
+
+    Args:
+        goal: what the user wants.
+        rng: the generator every draw uses.
+    """
+
+    goal: Goal
+    rng: np.random.Generator
+
+    def state(self, knowledge: KnowledgeModel, domain: Domain) -> int:
+        """The user's true state in ``knowledge`` (the goal as ``domain`` sees it)."""
+        return knowledge.state_index(self.goal.seen_by(domain))
+
+    def draw(self, knowledge: KnowledgeModel, plus_action: int, state: int) -> int:
+        """One observation index of Z+ drawn from ``O+(· | plus_action, state)``."""
+        p = knowledge.pomdp.observation_probs[plus_action, state]
+        return int(self.rng.choice(p.size, p=p / p.sum()))
+
+    def answer(self, decision: Decision, dialog: DialogModel, knowledge: KnowledgeModel, domain: Domain) -> list[Observation]:
+        """The observations of the user's answer to ``decision`` (an :class:`Ask` or :class:`Reword`).
+
+        Each observation is drawn from the knowledge model at the user's state for the
+        same-named action; a value the dialog track lacks (``ẑ``) becomes a random value
+        of the slot for ``b`` (``random=True``) and is kept as ``plus_observation``.
+        """
+        s_plus = self.state(knowledge, domain)
+        out = []
+        for action, slot in _slots_of(decision, dialog):
+            a_plus = knowledge.action_index(dialog.action_info[action])
+            z_plus = self.draw(knowledge, a_plus, s_plus)
+            info = knowledge.observation_info[z_plus]
+            z = dialog._observation_index.get(info)
+            if z is not None:
+                out.append(Observation(action, z))
+                continue
+            # ẑ: the dialog track cannot hear an unknown entity; it hears a random known value.
+            values = [v for v in dialog.slot_values[slot] if v != UNKNOWN]
+            value = values[int(self.rng.integers(len(values)))]
+            out.append(Observation(action, dialog.value_observation(slot, value), random=True, plus_observation=z_plus))
+        return out
+
+    def name(self, kind: str) -> str:
+        """The answer to "what is the name of the new ``kind``?": the goal's value of that slot."""
+        value = self.goal.value(kind)
+        return value if value is not None else ""
+
+
+# --------------------------------------------------------------------------- language level
+
+
+@dataclass(frozen=True, slots=True)
+class NoiseModel:
+    """Noise in what the simulated user types.
+
+    Attributes:
+        drop: probability that one word (of a line with two or more) is left out.
+        swap: probability that two neighbouring words are swapped.
+        correction: probability that a "no" to a confirming question also names the right value.
+    """
+
+    drop: float = 0.05
+    swap: float = 0.05
+    correction: float = 0.3
+
+    def __post_init__(self) -> None:
+        for name in ("drop", "swap", "correction"):
+            p = getattr(self, name)
+            if not 0.0 <= p <= 1.0:
+                raise ValueError(f"{name} must be in [0, 1], found {p}")
+
+
+_FULL = (
+    "bring {a}{item} to {recipient}",
+    "please bring {a}{item} to {recipient}",
+    "deliver {a}{item} to {recipient}",
+    "take {a}{item} to {recipient}",
+    "get {recipient} {a}{item}",
+    "bring {recipient} {a}{item}",
+    "can you bring {a}{item} for {recipient}",
+    "could you deliver {a}{item} to {recipient} please",
+    "i want you to bring {a}{item} to {recipient}",
+)
+_ITEM = ("{item}", "a {item}", "the {item}", "it is a {item}", "{item} please")
+_RECIPIENT = ("{recipient}", "for {recipient}", "to {recipient}", "it is for {recipient}", "{recipient} please")
+_YES = ("yes", "yeah", "yep", "sure", "correct", "yes it is")
+_NO = ("no", "nope", "no it is not")
+_NO_CORRECT = {"item": "no it is a {item}", "recipient": "no it is for {recipient}"}
+_NAME = ("{name}", "{name}", "his name is {name}", "it is called {name}", "{name} please", "the name is {name}")
+_NAME_ITEM = ("{name}", "{name}", "it is called {name}", "the item is {name}", "{name} please")
+
+
+@dataclass(slots=True)
+class LanguageUser:
+    """A user who answers in words; the robot must parse them.
+
+    Args:
+        goal: what the user wants.
+        rng: the generator every draw uses.
+        noise: how often words are dropped or swapped, and how often a "no" carries a correction.
+    """
+
+    goal: Goal
+    rng: np.random.Generator
+    noise: NoiseModel = field(default_factory=NoiseModel)
+
+    def _pick(self, options: Sequence[str]) -> str:
+        return options[int(self.rng.integers(len(options)))]
+
+    def _fill(self, template: str) -> str:
+        r = self.goal.request
+        article = "a " if self.rng.random() < 0.5 else ""
+        return template.format(a=article, item=r.item or "", recipient=r.recipient or "")
+
+    def _noisy(self, text: str) -> str:
+        words = text.split()
+        if len(words) >= 2 and self.rng.random() < self.noise.drop:
+            del words[int(self.rng.integers(len(words)))]
+        if len(words) >= 2 and self.rng.random() < self.noise.swap:
+            i = int(self.rng.integers(len(words) - 1))
+            words[i], words[i + 1] = words[i + 1], words[i]
+        return " ".join(words)
+
+    def say(self, decision: Decision) -> str:
+        """The user's line in answer to ``decision``.
+
+        Full requests and wh-answers come from templates; a confirming question gets a
+        yes/no variant (true to the goal), a "no" sometimes with the right value; a name
+        question gets the goal's value of that kind in a short phrase (names are not garbled).
+        """
+        if isinstance(decision, Augment):
+            name = self.goal.value(decision.kind) or ""
+            templates = _NAME_ITEM if decision.kind == "item" else _NAME
+            return self._pick(templates).format(name=name.capitalize() if decision.kind == "recipient" else name)
+        if isinstance(decision, Reword):
+            return self._noisy(self._fill(self._pick(_FULL)))
+        if isinstance(decision, Ask):
+            if decision.kind == "ask":
+                templates = _ITEM if decision.slot == "item" else _RECIPIENT
+                if decision.slot == "task":
+                    return self._noisy(self._fill(self._pick(_FULL)))
+                return self._noisy(self._fill(self._pick(templates)))
+            truth = self.goal.value(decision.slot) == decision.value
+            if truth:
+                return self._noisy(self._pick(_YES))
+            if decision.slot in _NO_CORRECT and self.rng.random() < self.noise.correction:
+                return self._noisy(self._fill(_NO_CORRECT[decision.slot]))
+            return self._noisy(self._pick(_NO))
+        raise ValueError(f"no answer is expected to {decision!r}")
