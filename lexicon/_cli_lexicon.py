@@ -32,11 +32,16 @@ def _where(args: argparse.Namespace) -> Path:
 
 def _list_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--type", dest="type_name", metavar="T", default=None, help="only lexemes of type T (or a subtype)")
+    p.add_argument("--learned", action="store_true", help="list the learned words (learned.ccg) with their evidence")
 
 
 def _list(args: argparse.Namespace) -> int:
     from lexicon.grammar import load
 
+    if getattr(args, "learned", False):  # learning's part (lexicon/_cli_learn.py)
+        from lexicon._cli_learn import list_learned
+
+        return list_learned(args)
     grammar = load(_where(args))
     lexemes = grammar.lexemes_of_type(args.type_name) if args.type_name else grammar.lexemes
     if args.type_name and args.type_name not in grammar.hierarchy.declared():
@@ -85,6 +90,26 @@ _COMMANDS: tuple[tuple[str, str, Callable[[argparse.ArgumentParser], None], Call
     ("list", "list lexemes", _list_args, _list),
     ("add", "add a lexeme (words :: constant:type)", _add_args, _add),
     ("check", "load the lexicon and report the first error", lambda p: None, _check),
+)
+
+
+def _learn_experiment_args(p: argparse.ArgumentParser) -> None:
+    from dialog._learning_experiment import add_arguments
+
+    add_arguments(p, json_flag=False)
+
+
+def _learn_experiment(args: argparse.Namespace) -> int:
+    from dialog._learning_experiment import run
+
+    return run(args)
+
+
+# Learning's commands (lexicon/_cli_learn.py; the experiment runs the dialog agent, so it lives in dialog/).
+from lexicon._cli_learn import COMMANDS as _LEARN_COMMANDS  # noqa: E402
+
+_COMMANDS = _COMMANDS + _LEARN_COMMANDS + (
+    ("learn-experiment", "measure learning with simulated users (table, --png curve)", _learn_experiment_args, _learn_experiment),
 )
 
 

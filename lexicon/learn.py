@@ -5,10 +5,11 @@ robot confirmed for it. Learning has three steps:
 
 1. **Induction** (:func:`induce`, in the spirit of template GENLEX). Parse the
    utterance; if the best reading is not the confirmed meaning, take the tokens
-   the parser skipped or could not use (unknown words, skipped words, and words
-   covered only by earlier learned entries) and form every n-gram of up to
-   ``max_ngram`` of them that holds at least one word the base lexicon does not
-   know. Pair each n-gram with
+   the parser could not use — words the base lexicon does not know (and so also
+   words covered only by earlier learned entries) — and form every n-gram of up
+   to ``max_ngram`` tokens that holds at least one of them (with known words next
+   to it: "the big boss"). Phrases of known words alone are never learned, so a
+   sentence of known words parses as before. Pair each n-gram with
 
    - every *entity constant* of the meaning, as a lexeme ``java :: coffee:it``
      that the lexicon's templates turn into entries (``N`` and ``NP`` for an
@@ -16,8 +17,9 @@ robot confirmed for it. Learning has three steps:
    - every base entry whose meaning uses only constants of the confirmed meaning
      and at least one action constant (the verb categories of ``bring``: a new
      verb ``fetch`` gets ``(S/PP)/NP`` and ``(S/NP)/NP`` with ``delivery``);
-   - every base entry with no constant at all (function words such as ``please``,
-     ``the``), for n-grams of up to ``function_ngram`` words.
+   - every base entry with no constant at all whose category is a modifier
+     ``X/X`` or ``X\\X`` (``please :- S/S``), for n-grams of up to
+     ``function_ngram`` words (so "kindly" can be learned as a politeness word).
 
    Every candidate's meaning is type-checked; ill-typed ones are dropped. The
    parser then runs with all candidates at once (each at ``initial_weight``); the
@@ -63,6 +65,7 @@ from dataclasses import dataclass, field, replace
 from functools import lru_cache
 from pathlib import Path
 
+from ccgparse.category import ComplexCategory
 from ccgparse.errors import CCGParseError
 from ccgparse.lexentry import LexicalEntry
 from ccgparse.logic import Constant, FunctionType, Lambda, Term, TypeHierarchy, constants, normalize, type_of
@@ -418,27 +421,11 @@ def _leaf_entries(reading: Reading) -> list[LexicalEntry]:
 # --------------------------------------------------------------------------- induction
 
 
-def _learnable_positions(
-    result: ParseResult, learned_keys: set[tuple[object, ...]], base_words: frozenset[str]
-) -> set[int]:
-    tokens = result.tokens
-    positions = {i for i, tok in enumerate(tokens) if tok not in base_words}
-    best = result.best
-    if best is None:
-        return set(range(len(tokens)))
-    positions.update(best.skipped)
-    for d in best.derivation.leaves():
-        if d.rule == "lex" and d.entry is not None and _entry_key(d.entry) in learned_keys:
-            positions.update(range(*d.span))
-    return positions
-
-
-def _ngrams(tokens: tuple[str, ...], positions: set[int], base_words: frozenset[str], max_n: int) -> list[tuple[str, ...]]:
+def _ngrams(tokens: tuple[str, ...], base_words: frozenset[str], max_n: int) -> list[tuple[str, ...]]:
     out: list[tuple[str, ...]] = []
     for i in range(len(tokens)):
         for n in range(1, max_n + 1):
-            span = range(i, i + n)
-            if i + n > len(tokens) or any(p not in positions for p in span):
+            if i + n > len(tokens):
                 break
             words = tokens[i : i + n]
             if any(len(w) > _MAX_WORD_LENGTH for w in words):
@@ -451,6 +438,16 @@ def _ngrams(tokens: tuple[str, ...], positions: set[int], base_words: frozenset[
 @lru_cache(maxsize=4096)
 def _is_entity(c: Constant) -> bool:
     return not isinstance(c.type, FunctionType) and str(c.type) != "t"
+
+
+def _is_modifier(category: object) -> bool:
+    """``X/X`` or ``X\\X`` (``please :- S/S``): a word that leaves its argument's meaning as it is.
+
+    Only such constant-free entries are copied to new words ("kindly"); copying ``NP/N``
+    or ``PP/NP`` to any unknown word lets GENLEX explain a sentence it cannot parse with
+    nonsense ("take [the big]=coffee [boss]=to [a cuppa]=alice").
+    """
+    return isinstance(category, ComplexCategory) and category.result == category.argument
 
 
 def _candidate_statements(
@@ -483,7 +480,7 @@ def _candidate_statements(
         if cs:
             if all(c in wanted for c in cs) and any(not _is_entity(c) for c in cs):
                 add(Entry(words, e.category, e.semantics, w0))
-        elif len(words) <= params.function_ngram:
+        elif len(words) <= params.function_ngram and _is_modifier(e.category):
             add(Entry(words, e.category, e.semantics, w0))
     return out
 
@@ -521,12 +518,11 @@ def induce(
     result = ctx.parser(current, p.n_best).parse(utterance)
     if result.best is not None and meaning_matches(result.best.semantics, target, h):
         return ()
-    positions = _learnable_positions(result, learned_keys, ctx.words)
     banned = set(forgotten)
     known = {_entry_key(e) for e in ctx.entries} | learned_keys
     owners: dict[tuple[object, ...], Entry | Lexeme] = {}
     extra: list[LexicalEntry] = []
-    for words in _ngrams(result.tokens, positions, ctx.words, p.max_ngram):
+    for words in _ngrams(result.tokens, ctx.words, p.max_ngram):
         if words in banned:
             continue
         # While inducing, a longer phrase costs a little more, so that of two equally good

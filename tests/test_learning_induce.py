@@ -25,6 +25,7 @@ a :- NP/N : (lambda $0:th $0)
 to :- PP/NP : (lambda $0:th $0)
 for :- PP/NP : (lambda $0:pe $0)
 me :- NP : me:sp
+please :- S/S : (lambda $0:ta $0)
 """
 BRING_PP = "(lambda $0:it (lambda $1:pe (delivery:<it,<pe,ta>> $0 $1)))"
 BRING_NP = "(lambda $0:pe (lambda $1:it (delivery:<it,<pe,ta>> $1 $0)))"
@@ -90,6 +91,27 @@ def test_words_are_learned_as_the_tokenizer_sees_them() -> None:
     """Case and punctuation of the utterance do not reach the learned words."""
     got = induce("Bring JAVA to Bob!", _d("coffee", "bob"), _ctx())  # type: ignore[arg-type]
     assert got == (_lexeme("java", "coffee:it"),)
+
+
+def test_a_new_politeness_word_copies_a_modifier() -> None:
+    """'kindly' in a sentence that needs learning becomes please's S/S (the one constant-free entry that fits)."""
+    got = induce("kindly bring java to bob", _d("coffee", "bob"), _ctx())  # type: ignore[arg-type]
+    assert set(got) == {_entry("kindly", "S/S", "(lambda $0:ta $0)"), _lexeme("java", "coffee:it")}
+
+
+def test_a_skipped_word_that_does_not_matter_is_not_learned() -> None:
+    """'kindly bring coffee to bob' already reads as the confirmed request (kindly skipped): nothing to learn."""
+    assert induce("kindly bring coffee to bob", _d("coffee", "bob"), _ctx()) == ()  # type: ignore[arg-type]
+
+
+def test_no_nonsense_when_a_known_verb_lacks_the_frame() -> None:
+    """With bring's PP frame only, 'bring the big boss a java' cannot be explained by new words for the
+    unknown ones alone; nothing is learned (no 'boss :- PP/NP' or 'a java :: alice')."""
+    h = TypeHierarchy.from_text(TYPES)
+    text = "\n".join(line for line in LEXICON.splitlines() if "(S/NP)/NP" not in line) + "\n"
+    file = parse_lexicon(text, path="mini.ccg")
+    ctx = LearningContext(compile_entries([file], h), h, file.templates)
+    assert induce("bring the big boss a java", _d("coffee", "alice"), ctx) == ()  # type: ignore[arg-type]
 
 
 def test_nothing_is_learned_when_the_utterance_already_parses() -> None:

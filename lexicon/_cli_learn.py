@@ -1,0 +1,143 @@
+"""The learning commands of ``ccgdialog lexicon``: list learned words, forget one, re-learn from all pairs.
+
+    ccgdialog lexicon list --learned     learned statements with weight and evidence, and forgotten phrases
+    ccgdialog lexicon forget WORDS       remove the learned statements of a phrase and never learn it again
+    ccgdialog lexicon learn [--keep]     re-learn from every stored pair (WORKSPACE/pairs/)
+
+``lexicon/_cli_lexicon.py`` adds these rows to its command table and calls
+:func:`list_learned` for ``list --learned``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Callable
+from pathlib import Path
+
+__all__ = ["COMMANDS", "list_learned"]
+
+
+def _directory(args: argparse.Namespace) -> Path:
+    from lexicon.grammar import workspace_lexicon_dir
+
+    if getattr(args, "lexicon", None):
+        p = Path(args.lexicon)
+        return p if p.is_dir() else p.parent
+    return workspace_lexicon_dir(getattr(args, "workspace", None))
+
+
+def _row(s: object) -> dict[str, object]:
+    from lexicon.format import Lexeme
+    from lexicon.learn import LearnedStatement
+
+    assert isinstance(s, LearnedStatement)
+    st = s.statement
+    row: dict[str, object] = {"words": list(s.words), "weight": s.weight, "evidence": s.evidence, "pairs": list(s.pairs)}
+    if isinstance(st, Lexeme):
+        row["constants"] = [str(c) for c in st.constants]
+    else:
+        row["category"] = str(st.category)
+        row["semantics"] = str(st.semantics)
+    return row
+
+
+def list_learned(args: argparse.Namespace) -> int:
+    """``lexicon list --learned``: one learned statement a line with its evidence, then the forgotten phrases."""
+    from lexicon.learn import read_learned
+
+    learned = read_learned(_directory(args))
+    if getattr(args, "json", False):
+        print(
+            json.dumps(
+                {"learned": [_row(s) for s in learned.statements], "forgotten": [list(w) for w in learned.forgotten]},
+                ensure_ascii=False,
+            )
+        )
+        return 0
+    for s in learned.statements:
+        print(f"{s.statement}    # evidence {s.evidence}")
+    for words in learned.forgotten:
+        print(f"# forgotten: {' '.join(words)}")
+    if not learned.statements and not learned.forgotten:
+        print("no learned words", file=sys.stderr)
+    return 0
+
+
+def _forget_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("words", nargs="+", help='the phrase to forget, e.g. java or "the big boss"')
+
+
+def _forget(args: argparse.Namespace) -> int:
+    from lexicon.learn import forget
+
+    removed = forget(_directory(args), " ".join(args.words))
+    if args.json:
+        print(json.dumps({"ok": True, "removed": [_row(s) for s in removed]}, ensure_ascii=False))
+    else:
+        for s in removed:
+            print(f"removed {s.statement}")
+        print(f"forgot {' '.join(args.words)!r} ({len(removed)} learned statement(s) removed; it will not be learned again)")
+    return 0
+
+
+def _learn_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--keep", action="store_true", help="start from the current learned words instead of from none")
+    p.add_argument("--epochs", type=int, default=None, help="perceptron passes over the pairs")
+    p.add_argument("--seed", type=int, default=0, help="seed of the pair order (default 0)")
+
+
+def _learn(args: argparse.Namespace) -> int:
+    from dataclasses import replace
+
+    from grammars import default_workspace
+    from lexicon.learn import LearnParams, learn
+    from lexicon.pairs import PairStore
+    from lexicon.format import read_types
+
+    directory = _directory(args)
+    workspace = Path(args.workspace) if getattr(args, "workspace", None) else (
+        directory.parent if getattr(args, "lexicon", None) else default_workspace()
+    )
+    params = LearnParams(seed=args.seed)
+    if args.epochs is not None:
+        params = replace(params, epochs=args.epochs)
+    loaded = PairStore(workspace).load(read_types(directory / "types.txt"))
+    for problem in loaded.problems:
+        print(f"warning: {problem}", file=sys.stderr)
+    report = learn(directory, loaded.pairs, reset=not args.keep, params=params, problems=[str(p) for p in loaded.problems])
+    if args.json:
+        print(
+            json.dumps(
+                {
+                    "ok": True,
+                    "pairs": report.pairs,
+                    "parsed_before": report.parsed_before,
+                    "parsed_after": report.parsed_after,
+                    "added": [_row(s) for s in report.added],
+                    "removed": [_row(s) for s in report.removed],
+                    "learned": [_row(s) for s in report.learned],
+                    "problems": list(report.problems),
+                },
+                ensure_ascii=False,
+            )
+        )
+    else:
+        print(
+            f"{report.pairs} pair(s); {report.parsed_before} parsed to their confirmed meaning before, "
+            f"{report.parsed_after} after; {len(report.learned)} learned statement(s) "
+            f"(+{len(report.added)} -{len(report.removed)})"
+        )
+        for s in report.added:
+            print(f"+ {s.statement}    # evidence {s.evidence}")
+        for s in report.removed:
+            print(f"- {s.statement}")
+    return 0
+
+
+#: (name, help, add-arguments, handler) rows for ``lexicon/_cli_lexicon.py``'s command table.
+COMMANDS: tuple[tuple[str, str, Callable[[argparse.ArgumentParser], None], Callable[[argparse.Namespace], int]], ...] = (
+    ("forget", "remove a learned word or phrase and never learn it again", _forget_args, _forget),
+    ("learn", "re-learn words from every stored training pair", _learn_args, _learn),
+)

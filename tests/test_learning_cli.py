@@ -1,0 +1,78 @@
+"""`ccgdialog lexicon list --learned`, `lexicon forget WORDS`, `lexicon learn` on a workspace."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from dialog.cli import main
+from kb.request import Request
+from lexicon.grammar import workspace_lexicon, workspace_lexicon_dir
+from lexicon.learn import read_learned
+from lexicon.pairs import PairStore
+
+DELIVERY = "(delivery:<it,<pe,ta>> {}:it {}:pe)"
+
+
+def _ws(tmp_path: Path) -> Path:
+    store = PairStore(tmp_path)
+    store.append("bring java to bob", DELIVERY.format("coffee", "bob"))
+    store.append("bring a soda to the big boss", DELIVERY.format("coke", "alice"))
+    return tmp_path
+
+
+def test_learn_relearns_from_all_stored_pairs(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """`lexicon learn` learns java, soda and the big boss from the two stored pairs; both then parse."""
+    ws = _ws(tmp_path)
+    assert main(["lexicon", "learn", "--workspace", str(ws), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert (out["pairs"], out["parsed_before"], out["parsed_after"]) == (2, 0, 2)
+    assert sorted(" ".join(r["words"]) for r in out["learned"]) == ["java", "soda", "the big boss"]
+    assert workspace_lexicon(ws).parse("bring java to the big boss").best is not None
+
+
+def test_list_learned_shows_evidence(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """`lexicon list --learned` prints every learned statement with its evidence count."""
+    ws = _ws(tmp_path)
+    main(["lexicon", "learn", "--workspace", str(ws)])
+    capsys.readouterr()
+    assert main(["lexicon", "list", "--learned", "--workspace", str(ws)]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert "java :: coffee:it @ -0.5    # evidence 1" in lines
+    assert len(lines) == 3
+
+
+def test_forget_removes_a_multi_word_name(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """`lexicon forget the big boss` removes that lexeme; `list --learned --json` shows it as forgotten."""
+    ws = _ws(tmp_path)
+    main(["lexicon", "learn", "--workspace", str(ws)])
+    assert main(["lexicon", "forget", "the", "big", "boss", "--workspace", str(ws)]) == 0
+    capsys.readouterr()
+    main(["lexicon", "list", "--learned", "--json", "--workspace", str(ws)])
+    out = json.loads(capsys.readouterr().out)
+    assert ["the", "big", "boss"] in out["forgotten"]
+    assert all(r["words"] != ["the", "big", "boss"] for r in out["learned"])
+
+
+def test_learn_reports_a_corrupt_pair_store_and_goes_on(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """A bad line is a warning with path:line on stderr; the good pairs are still learned."""
+    ws = _ws(tmp_path)
+    with open(PairStore(ws).path, "a", encoding="utf-8") as handle:
+        handle.write("not a pair\n")
+    assert main(["lexicon", "learn", "--workspace", str(ws)]) == 0
+    err = capsys.readouterr().err
+    assert f"{PairStore(ws).path}:3: not JSON" in err
+    assert len(read_learned(workspace_lexicon_dir(ws)).statements) == 3
+
+
+def test_forget_without_words_is_an_error(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """A phrase with no word in it is refused with exit status 1 and a message."""
+    assert main(["lexicon", "forget", "?!", "--workspace", str(tmp_path)]) == 1
+    assert "expected a word or phrase to forget" in capsys.readouterr().err
+
+
+def test_request_type_of_the_agent_is_what_learning_takes() -> None:
+    """The hook takes kb.Request values (the agent's report type)."""
+    assert Request("delivery", "coffee", "bob").item == "coffee"
