@@ -17,6 +17,7 @@ __all__ = [
     "CategorySyntaxError",
     "LogicSyntaxError",
     "LogicTypeError",
+    "ParserConfigError",
     "ParserInputError",
     "TypeFileError",
 ]
@@ -84,3 +85,7 @@ class TypeFileError(CCGParseError, ValueError):
 
 class ParserInputError(CCGParseError, ValueError):
     """Input the parser cannot take at all (e.g. a non-string), as opposed to text it merely cannot parse."""
+
+
+class ParserConfigError(CCGParseError, ValueError):
+    """A :class:`~ccgparse.parser.ParserConfig` value out of range (unknown rule name, bad budget ...)."""

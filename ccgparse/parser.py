@@ -20,16 +20,12 @@ from .category import Category
 from .chart import Budget, Chart
 from .combinators import RULES, AnyCategory, Raising
 from .derivation import Derivation
-from .errors import CCGParseError, ParserInputError
+from .errors import ParserConfigError, ParserInputError
 from .lexentry import LexicalEntry
 from .logic import Term, TypeHierarchy
 from .tokenizer import tokenize
 
 __all__ = ["ParserConfig", "Parser", "ParseResult", "Reading", "ParserConfigError"]
-
-
-class ParserConfigError(CCGParseError, ValueError):
-    """A :class:`ParserConfig` value out of range (unknown rule name, negative budget ...)."""
 
 
 _SKIPPING = ("auto", "always", "never")
