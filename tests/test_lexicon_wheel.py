@@ -3,7 +3,8 @@
 Builds from a copy of the source tree (so the work tree gets no build/ directory), without
 build isolation when setuptools and wheel are at hand (offline, fast), else with pip's
 isolated build (fetching setuptools and wheel from the package index). The venv sees the
-system site-packages for the dependencies, and the wheel is installed with --no-deps.
+system site-packages (and, when the tests run in a venv, that venv's packages) for the
+dependencies, and the wheel is installed with --no-deps.
 """
 
 from __future__ import annotations
@@ -11,6 +12,7 @@ from __future__ import annotations
 import importlib.util
 import os
 import shutil
+import site
 import subprocess
 import sys
 from pathlib import Path
@@ -54,6 +56,12 @@ def test_wheel_installs_and_ccgparse_runs_from_elsewhere(tmp_path: Path) -> None
     done = _run([sys.executable, "-m", "venv", "--without-pip", "--system-site-packages", str(venv)], tmp_path)
     assert done.returncode == 0, done.stderr
     python = venv / "bin" / "python"
+    if sys.prefix != sys.base_prefix:
+        # We run inside a virtual environment (as .ci/run does), whose packages
+        # --system-site-packages does not show: point the new venv at them, after its own.
+        purelib = _run([str(python), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"], tmp_path)
+        parent = [p for p in site.getsitepackages() if Path(p).is_dir()]
+        (Path(purelib.stdout.strip()) / "_parent_env.pth").write_text("".join(f"{p}\n" for p in parent))
     done = _run(
         [sys.executable, "-m", "pip", "--python", str(python), "install", "--no-deps", "--no-index", "--force-reinstall", "-q", str(wheel)],
         tmp_path,
