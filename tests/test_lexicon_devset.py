@@ -100,3 +100,22 @@ def test_seventeen_token_command() -> None:
     assert len(result.tokens) == 17 and result.best is not None and not result.best.skipped
     meaning = read_meaning(result.best.semantics)
     assert (meaning.task, meaning.item, meaning.recipient, meaning.room) == ("delivery", "coffee", "alice", "kitchen")
+
+
+@pytest.mark.parametrize(
+    "text, answer, recipient, item",
+    [
+        ("yes please", "yes", None, None),
+        ("no, bob", "no", "bob", None),
+        ("no the sandwich", "no", None, "sandwich"),
+        ("it's for bob", None, "bob", None),
+        ("it's coffee", None, None, "coffee"),
+        ("it is the coke", None, None, "coke"),
+    ],
+)
+def test_common_short_answers(text: str, answer: str | None, recipient: str | None, item: str | None) -> None:
+    """Short answers people give to the robot's questions read as the answer and entity they name."""
+    result = lexicon.parse(text)
+    assert result.best is not None and not result.best.skipped
+    m = read_meaning(result.best.semantics)
+    assert (m.answer, m.recipient, m.item, m.task) == (answer, recipient, item, None)
