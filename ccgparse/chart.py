@@ -156,7 +156,6 @@ class Chart:
         """Token indices the best derivation of edge ``eid`` takes from lexical entries."""
         if not self.skip_inside:
             return set(self.positions[self.start[eid]:self.end[eid]])
-        used: set[int] = set()
         skipped: set[int] = set()
         stack = [eid]
         best = self.best
@@ -358,7 +357,6 @@ class Chart:
         clock = time.perf_counter
         pruned = 0
         blocked = 0
-        raising = bool(tables.raisings)
         raisings_of = tables.raisings_of
         raise_meaning = tables.raise_meaning
         rule_w = rule_weights
@@ -512,5 +510,3 @@ def _children(bp: tuple[int, int, int, float]) -> tuple[int, ...]:
         return (a,)
     return (a, b) if b >= 0 else (a,)
 
-
-_ = (NF_BC, NF_FC)

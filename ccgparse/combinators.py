@@ -48,7 +48,6 @@ from .logic import (
     Lambda,
     Term,
     Type,
-    TRUTH,
     Variable,
     type_of,
 )
@@ -70,6 +69,9 @@ __all__ = [
     "NF_FT",
     "NF_BT",
     "CONJ_NAME",
+    "AnyCategory",
+    "raise_semantics",
+    "meaning_type",
 ]
 
 #: Every rule name, in a fixed order (their index is the rule code used inside the chart).
@@ -223,7 +225,7 @@ def combine(
         return tuple(out)
     right = _apart(left, right)
 
-    lf, lb, rf, rb = _fwd(left), _bwd(left), _fwd(right), _bwd(right)
+    lf, rb = _fwd(left), _bwd(right)
     # application
     if lf is not None:
         s = unify(lf.argument, right)
@@ -363,6 +365,3 @@ def meaning_type(term: Term) -> Type:
     """Shorthand for :func:`ccgparse.logic.type_of` without a hierarchy (used in doc examples)."""
     return type_of(term)
 
-
-__all__ += ["raise_semantics", "meaning_type", "AnyCategory"]
-_ = TRUTH

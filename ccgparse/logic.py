@@ -165,7 +165,7 @@ class TypeHierarchy:
                 raise fail(f"expected '<' after type {child!r}, found {rest[0][0]!r}", rest[0][1])
             rest = rest[1:]
             if not rest:
-                raise fail(f"expected a supertype name after '<', found end of line", len(line.rstrip()) + 1)
+                raise fail("expected a supertype name after '<', found end of line", len(line.rstrip()) + 1)
             expect_name = True
             for tok, col in rest:
                 if expect_name:
@@ -519,7 +519,6 @@ class _Scanner:
             if m and m.group(1) == "lambda":
                 self.pos = m.end()
                 self.skip_ws()
-                vpos = self.pos
                 if not text.startswith("$", self.pos):
                     raise self.error(f"expected a typed variable such as $0:pe after 'lambda', found {self.peek_repr()}")
                 self.pos += 1
@@ -534,7 +533,6 @@ class _Scanner:
                 self.pos += 1
                 vtype = self.parse_type()
                 var = Variable(vm.group(0), vtype)
-                del vpos
                 self.skip_ws()
                 scope.append(var)
                 body = self.parse_term(scope)

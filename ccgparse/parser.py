@@ -16,7 +16,6 @@ from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 
 from ._tables import RULE_CODE, Tables
-from .category import Category
 from .chart import Budget, Chart
 from .combinators import RULES, AnyCategory, Raising
 from .derivation import Derivation
@@ -415,5 +414,3 @@ def _diagnose(chart: Chart, tokens: tuple[str, ...], unknown_idx: tuple[int, ...
         parts.append(f"the best reading skips {_quote(tokens[p] for p in best.skipped)}")
     return "; ".join(parts)
 
-
-_ = (RULE_CODE, Category)

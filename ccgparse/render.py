@@ -251,9 +251,7 @@ def derivation_dot(derivation: Derivation, *, name: str = "derivation") -> str:
         n += 1
         ids[id(d)] = nid
         if d.rule == "skip":
-            label = f"{' '.join(d.words)}\\n(skipped)"
             lines.append(f'  {nid} [label="{_dot_label(" ".join(d.words))}\\n(skipped)", style=dashed];')
-            del label
         else:
             cat = "" if d.category is None else str(d.category)
             sem = "" if d.semantics is None else str(d.semantics)
