@@ -210,6 +210,83 @@ class Chart:
                 memo[x] = Derivation(RULES[rule], span, cat, sem, children, None, (), self.score[x])
         return memo[eid]
 
+    def k_best(self, eid: int, k: int) -> list[tuple[float, Derivation]]:
+        """The ``k`` best derivations of edge ``eid`` with their scores, best first.
+
+        Lazy k-best extraction over the packed back-pointers (Huang and Chiang 2005,
+        algorithm 3): each edge keeps the derivations found so far and a priority queue of
+        candidates; the next best of an edge is popped and its neighbours (one child one rank
+        worse) are pushed, asking the children for further derivations only on demand.
+        """
+        found: dict[int, list[tuple[float, int, tuple[int, ...]]]] = {}
+        cand: dict[int, list[tuple[float, int, tuple[int, ...]]]] = {}
+        seen: dict[int, set[tuple[int, tuple[int, ...]]]] = {}
+
+        def local(bp: tuple[int, int, int, float]) -> float:
+            return bp[3]
+
+        def nth(v: int, n: int) -> tuple[float, int, tuple[int, ...]] | None:
+            lst = found.get(v)
+            if lst is None:
+                lst = found[v] = []
+                heap: list[tuple[float, int, tuple[int, ...]]] = []
+                seen[v] = set()
+                for j, bp in enumerate(self.bps[v]):
+                    kids = _children(bp)
+                    firsts = [nth(c, 0) for c in kids]
+                    if any(f is None for f in firsts):
+                        continue
+                    sc = local(bp) + sum(f[0] for f in firsts if f is not None)
+                    ranks = tuple(0 for _ in kids)
+                    heap.append((-sc, j, ranks))
+                    seen[v].add((j, ranks))
+                heapq.heapify(heap)
+                cand[v] = heap
+            heap = cand[v]
+            while len(lst) <= n and heap:
+                negsc, j, ranks = heapq.heappop(heap)
+                lst.append((-negsc, j, ranks))
+                bp = self.bps[v][j]
+                kids = _children(bp)
+                for pos in range(len(kids)):
+                    nr = ranks[:pos] + (ranks[pos] + 1,) + ranks[pos + 1:]
+                    if (j, nr) in seen[v]:
+                        continue
+                    parts = [nth(c, r) for c, r in zip(kids, nr)]
+                    if any(x is None for x in parts):
+                        continue
+                    seen[v].add((j, nr))
+                    sc = local(bp) + sum(x[0] for x in parts if x is not None)
+                    heapq.heappush(heap, (-sc, j, nr))
+            return lst[n] if n < len(lst) else None
+
+        def build(v: int, n: int) -> Derivation:
+            item = nth(v, n)
+            assert item is not None
+            sc, j, ranks = item
+            bp = self.bps[v][j]
+            span = self.token_span(self.start[v], self.end[v])
+            cat = self.tables.cats[self.cat[v]]
+            sem = self.tables.terms[self.sem[v]]
+            rule = bp[0]
+            if rule == LEX:
+                toks = self.tokens[span[0]:span[1]]
+                return Derivation("lex", span, cat, sem, (), self.tables.entries[bp[1]], toks, sc)
+            kids = tuple(build(c, r) for c, r in zip(_children(bp), ranks))
+            if rule == SKIP:
+                p = self.positions[bp[2]]
+                leaf = Derivation("skip", (p, p + 1), None, None, (), None, (self.tokens[p],), bp[3])
+                return Derivation("+skip", span, cat, sem, (kids[0], leaf), None, (), sc)
+            return Derivation(RULES[rule], span, cat, sem, kids, None, (), sc)
+
+        out = []
+        for n in range(k):
+            item = nth(eid, n)
+            if item is None:
+                break
+            out.append((item[0], build(eid, n)))
+        return out
+
     def count_derivations(self, eid: int | None = None) -> int:
         """Number of derivation trees packed into edge ``eid``, or (``None``) into all edges
         that span every known token."""

@@ -429,3 +429,20 @@ def test_readings_are_distinct_and_best_first(words: list[str]) -> None:
     for x in r.readings:
         used = set(x.derivation.used_tokens())
         assert set(x.skipped) == set(range(len(r.tokens))) - used
+
+
+def test_k_best_derivations_enumerate_every_packed_tree_best_first() -> None:
+    """Without normal form 'alice likes coffee' packs 5 derivations of one edge; k_best
+    lists them all, distinct, scores non-increasing, the first being the Viterbi one."""
+    p = Parser(BASE, H, ParserConfig(skipping="never", normal_form=False, rule_weights={">T": -0.5, "<T": -0.25}))
+    r = p.parse("alice likes coffee")
+    e = r.best.edge
+    total = r.chart.count_derivations(e)
+    got = r.chart.k_best(e, 10)
+    assert total == 5 and len(got) == 5
+    assert len({str(d.rules()) + str([x.span for x in d.nodes()]) for _, d in got}) == 5
+    assert all(a[0] >= b[0] for a, b in zip(got, got[1:]))
+    assert got[0][0] == pytest.approx(r.best.score) and got[0][1].rules() == r.best.derivation.rules()
+    # hand-derived scores: the plain derivation 0; one raising of coffee (<T, -0.25) or of
+    # alice (>T, -0.5); both raised -0.75; alice raised and composed -0.5
+    assert sorted(round(s, 2) for s, _ in got) == [-0.75, -0.5, -0.5, -0.25, 0.0]
