@@ -30,13 +30,20 @@ SKIP = -2
 
 
 class Budget:
-    """One budget of wall time and edges for a whole parse (chart building and extraction)."""
+    """One budget of wall time and edges for a whole parse (chart building and extraction).
 
-    __slots__ = ("deadline", "max_edges", "started", "exceeded")
+    Chart building may use the first 85% of the time (``chart_deadline``), so that reading
+    extraction and the diagnosis still fit in the rest.
+    """
+
+    __slots__ = ("deadline", "chart_deadline", "max_edges", "started", "exceeded")
+
+    CHART_SHARE = 0.85
 
     def __init__(self, max_seconds: float, max_edges: int) -> None:
         self.started = time.perf_counter()
         self.deadline = self.started + max_seconds
+        self.chart_deadline = self.started + self.CHART_SHARE * max_seconds
         self.max_edges = max_edges
         self.exceeded = False
 
@@ -430,7 +437,7 @@ class Chart:
         starts_to: list[list[int]] = [[] for _ in range(n + 1)]
         ends_from: list[list[int]] = [[] for _ in range(n + 1)]
         max_edges = budget.max_edges
-        deadline = budget.deadline
+        deadline = budget.chart_deadline
         clock = time.perf_counter
         pruned = 0
         blocked = 0
