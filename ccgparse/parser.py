@@ -135,7 +135,9 @@ class ParseResult:
     """What :meth:`Parser.parse` returns.
 
     ``readings`` are the n-best distinct meanings, best first; ``unknown_words`` the tokens no
-    entry covers; ``skipped_words`` the tokens the best reading leaves out; ``truncated`` says
+    entry covers (each once, in order of first appearance; the reading's ``skipped`` has their
+    positions); ``skipped_words`` the tokens the best reading leaves out (all of them when there
+    is no reading); ``truncated`` says
     the budget ran out (the readings are what had been found); ``diagnosis`` explains, naming
     words and spans, why no reading uses every word (``None`` when one does).
     """

@@ -446,3 +446,13 @@ def test_k_best_derivations_enumerate_every_packed_tree_best_first() -> None:
     # hand-derived scores: the plain derivation 0; one raising of coffee (<T, -0.25) or of
     # alice (>T, -0.5); both raised -0.75; alice raised and composed -0.5
     assert sorted(round(s, 2) for s, _ in got) == [-0.75, -0.5, -0.5, -0.25, 0.0]
+
+
+def test_always_skipping_finds_the_same_best_reading() -> None:
+    """skipping='always' searches inner skips even when a full parse exists; the best
+    reading of a fully parseable sentence is unchanged and skips nothing."""
+    text = "bring coffee to alice"
+    auto = Parser(BASE, H).parse(text)
+    always = Parser(BASE, H, ParserConfig(skipping="always")).parse(text)
+    assert always.best.semantics == auto.best.semantics == T("(deliver:<it,<pe,t>> coffee:it alice:pe)")
+    assert always.best.skipped == () and always.chart.skip_inside
