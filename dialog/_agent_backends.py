@@ -108,8 +108,9 @@ def solve_policy(
 ) -> tuple[AlphaVectorPolicy, str]:
     """A policy for ``model``: from the workspace's policy cache, else solved (and cached).
 
-    ``iterations`` bounds the solver's trials (with ``seconds`` as a generous wall-clock cap), which
-    makes the policy independent of the machine's speed; ``None``: only the time limit.
+    ``iterations`` bounds the solver's trials (with four times ``seconds`` as the wall-clock cap),
+    which makes the policy independent of the machine's speed unless the cap is hit; ``None``:
+    only the time limit.
     Returns the policy and where it came from (``"cache"`` or ``"solved in N s"``).
     """
     from dialog.cache import get_or_solve
@@ -118,7 +119,7 @@ def solve_policy(
     def run(pomdp: Any, warm_start: AlphaVectorPolicy | None = None) -> Any:
         if iterations is None:
             return solve(pomdp, time_limit=seconds, warm_start=warm_start)
-        return solve(pomdp, time_limit=max(seconds, 120.0), max_iterations=iterations, warm_start=warm_start)
+        return solve(pomdp, time_limit=4.0 * seconds, max_iterations=iterations, warm_start=warm_start)
 
     result = get_or_solve(model.pomdp, workspace, run, warm_start)
     return result.policy, result.origin

@@ -67,8 +67,12 @@ def run_chat(
     stdin: TextIO | None = None,
     stdout: TextIO | None = None,
     stderr: TextIO | None = None,
+    params: dict[str, Any] | None = None,
 ) -> int:
-    """Run one dialog; return 0 when it ended (report or turn cap), 1 when the input ended first."""
+    """Run one dialog; return 0 when it ended (report or turn cap), 1 when the input ended first.
+
+    ``params`` are agent parameter overrides (see :func:`dialog.agent.load_agent_params`).
+    """
     from dialog._demo_user import ScriptedUser
     from dialog.agent import Agent
 
@@ -80,7 +84,7 @@ def run_chat(
         tmp = tempfile.TemporaryDirectory(prefix="ccgdialog-demo-")
         workspace = Path(tmp.name)
         _print(err, f"demo workspace: {workspace} (temporary)")
-    params: dict[str, Any] = {"transcript": transcript}
+    params = {**(params or {}), "transcript": transcript}
     if max_turns is not None:
         params["max_turns"] = max_turns
     interactive = not demo and inp.isatty()

@@ -60,6 +60,7 @@ from dialog.manager import (
     Stop,
     TurnRecord,
     dual_track,
+    report_policy,
 )
 from dialog.model import DialogModel, KnowledgeModel, build_dialog_model, build_knowledge_model, load_params
 from dialog.nlg import Templates
@@ -87,6 +88,7 @@ class AgentParams:
     solve_seconds: float = 5.0
     augment_solve_seconds: float = 1.2
     solve_iterations: int | None = None
+    policy: str = "solve"
     max_turns: int = 30
     max_input_chars: int = 400
     max_name_words: int = 3
@@ -151,6 +153,10 @@ def load_agent_params(
         if key in agent:
             agent[key] = tuple(str(w).lower() for w in agent[key] or ())
     manager.setdefault("max_turns", agent.get("max_turns", AgentParams.max_turns))
+    if agent.get("policy", "solve") not in ("solve", "report"):
+        raise AgentError(f"policy must be 'solve' or 'report', found {agent.get('policy')!r}")
+    if agent.get("policy") == "report":
+        manager["lookahead"] = True  # the report policy acts only through the lookahead
     try:
         return AgentParams(**agent, manager=ManagerParams.from_mapping(manager))
     except (TypeError, ValueError) as exc:
@@ -284,9 +290,7 @@ class Agent:
         self.templates = Templates.load(self.workspace, backends.kb_names(self.kb))
         dialog, knowledge = _models(backends.kb_requests(self.kb), self.workspace)
         self._say("preparing the dialog policy")
-        policy, self.policy_origin = backends.solve_policy(
-            dialog, self.workspace, self.params.solve_seconds, iterations=self.params.solve_iterations
-        )
+        policy, self.policy_origin = self._policy(dialog, self.params.solve_seconds, None)
         self.manager = DialogManager(dialog, knowledge, policy, self.params.manager, trigger)
         self.learned: list[Learned] = []
         self.turns: list[dict[str, Any]] = []
@@ -556,15 +560,20 @@ class Agent:
         dialog, knowledge = _models(backends.kb_requests(self.kb), self.workspace)
         warm = self._warm_start(old, dialog)
         self._say(f"learning {stored}: re-solving the dialog policy")
-        policy, self.policy_origin = backends.solve_policy(
-            dialog, self.workspace, self.params.augment_solve_seconds, warm, iterations=self.params.solve_iterations
-        )
+        policy, self.policy_origin = self._policy(dialog, self.params.augment_solve_seconds, warm)
         self.manager.augment(kind, identifier, dialog, knowledge, policy)  # type: ignore[arg-type]
         learned = Learned(kind, identifier, stored, tuple(words))
         self.learned.append(learned)
         return learned
 
+    def _policy(self, dialog: DialogModel, seconds: float, warm: Any) -> tuple[Any, str]:
+        if self.params.policy == "report":
+            return report_policy(dialog), "report values + lookahead (not solved)"
+        return backends.solve_policy(dialog, self.workspace, seconds, warm, iterations=self.params.solve_iterations)
+
     def _warm_start(self, old: DialogModel, new: DialogModel) -> Any:
+        if self.params.policy == "report":
+            return None
         try:
             from dialog.solver import extend_policy
         except ImportError:

@@ -70,6 +70,7 @@ __all__ = [
     "ef_threshold",
     "marginal_test",
     "never",
+    "report_policy",
     "tau_b",
 ]
 
@@ -334,6 +335,30 @@ class TurnRecord:
     entropy_plus: float
 
 
+def report_policy(dialog: DialogModel, confidence: float = 0.8) -> AlphaVectorPolicy:
+    """A policy built without solving: one alpha vector per report plus a constant "keep asking" vector.
+
+    The report vectors are the reports' rewards; the constant one is worth what a report is
+    worth at belief ``confidence`` in its request, ``r− + confidence·(r+ − r−)``, and is tagged
+    with a wh-question. So ``π(b)`` reports once some request has probability above
+    ``confidence``, and with :attr:`ManagerParams.lookahead` the questions are chosen by a
+    one-step lookahead on these values. Instant for any domain size: a fallback when solving
+    is too slow, and a deterministic policy for tests.
+    """
+    if not 0.0 < confidence < 1.0:
+        raise ValueError(f"confidence must be in (0, 1), found {confidence}")
+    reports = dialog.actions_of_kind("report")
+    asks = dialog.actions_of_kind("ask")
+    rewards = np.array(dialog.pomdp.rewards[reports], dtype=np.float64)
+    params = dialog.params
+    floor = params.reward_wrong_report + confidence * (params.reward_correct_report - params.reward_wrong_report)
+    if asks.size == 0:
+        return AlphaVectorPolicy(rewards, reports, dialog.pomdp.n_actions)
+    keep = np.full((1, dialog.pomdp.n_states), floor)
+    keep[0, dialog.terminal] = 0.0
+    return AlphaVectorPolicy(np.vstack([rewards, keep]), np.append(reports, asks[:1]), dialog.pomdp.n_actions)
+
+
 # --------------------------------------------------------------------------- the manager
 
 
@@ -519,14 +544,20 @@ class DialogManager:
         candidates.append(d.report(self.most_likely()))
         pomdp = d.pomdp
         vectors = self.policy.vectors
-        best_action, best_value = chosen, -np.inf
+        is_report = np.array([d.action_info[int(k)].kind == "report" for k in self.policy.actions])
+        best_action, best_key = chosen, (-np.inf, -np.inf)
         for a in dict.fromkeys(candidates):
             predicted = _belief.predict(pomdp, self.belief, a)
             joint = predicted[:, None] * pomdp.observation_probs[a]  # (|S|, |Z|)
-            future = float(np.max(vectors @ joint, axis=0).sum())
+            values = vectors @ joint  # (K, |Z|)
+            future = float(np.max(values, axis=0).sum())
             value = float(pomdp.rewards[a] @ self.belief) + pomdp.discount * future
-            if value > best_value + 1e-9:
-                best_action, best_value = a, value
+            # Ties (e.g. under the report policy's constant vector) go to the action whose
+            # answers most raise the value of reporting.
+            informative = float(np.max(values[is_report], axis=0).sum()) if is_report.any() else 0.0
+            key = (round(value, 9), informative)
+            if key > best_key:
+                best_action, best_key = a, key
         return best_action
 
     def _remember(self, decision: Decision) -> Decision:

@@ -17,27 +17,34 @@ from kb import KnowledgeBase
 from kb.request import Request
 from lexicon.grammar import workspace_lexicon, workspace_lexicon_dir
 
-#: Solve by a fixed number of trials so the policies do not depend on the machine's speed.
-PARAMS = {"solve_iterations": 8}
+#: Most tests use the instant report policy (report values + lookahead; no solving), so they test
+#: the agent, not the solver; test_story_with_solved_policy runs the solver path (a fixed number of
+#: trials, so the policy does not depend on the machine's speed).
+PARAMS = {"policy": "report"}
+SOLVED = {"solve_iterations": 2, "solve_seconds": 5.0, "augment_solve_seconds": 1.0}
 DEFAULT_PEOPLE = {"alice", "bob", "carol", "dave", "ellen"}
 DEFAULT_ITEMS = {"coffee", "coke", "hamburger", "sandwich", "apple"}
 
 
+@pytest.fixture
+def workspace(tmp_path: Path) -> Path:
+    """A fresh workspace."""
+    return tmp_path / "ws"
+
+
 @pytest.fixture(scope="session")
-def policies(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """Solve once per test session: run the story in a template workspace and keep its policy cache
-    (the default domain's policy and the one after learning nate)."""
-    ws = tmp_path_factory.mktemp("template")
-    agent = Agent(ws, params=PARAMS)
-    play(agent, ScriptedUser())
+def solved_policies(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """Solve the default domain's dialog POMDP once per test session; return the policy cache."""
+    ws = tmp_path_factory.mktemp("solved")
+    Agent(ws, params=SOLVED)
     return ws / "policies"
 
 
 @pytest.fixture
-def workspace(tmp_path: Path, policies: Path) -> Path:
-    """A fresh workspace that already holds the solved policies."""
-    ws = tmp_path / "ws"
-    shutil.copytree(policies, ws / "policies")
+def solved_workspace(tmp_path: Path, solved_policies: Path) -> Path:
+    """A fresh workspace whose policy cache holds the solved default-domain policy."""
+    ws = tmp_path / "solved"
+    shutil.copytree(solved_policies, ws / "policies")
     return ws
 
 
@@ -74,6 +81,18 @@ def test_story_learns_nate(workspace: Path) -> None:
     assert "nate :: nate:pe" in lexicon_text
 
 
+def test_story_with_solved_policy(solved_workspace: Path) -> None:
+    """The same story with solved policies (the cached one, then a warm re-solve after learning
+    nate, stored in the policy cache): it ends with the request and nate learned."""
+    agent = Agent(solved_workspace, params=SOLVED)
+    assert agent.policy_origin == "cache"
+    responses = play(agent, ScriptedUser())
+    assert responses[-1].request == Request("delivery", "coffee", "nate")
+    assert [l.identifier for l in responses[-1].learned] == ["nate"]
+    assert len(list((solved_workspace / "policies").glob("*.policy"))) == 2
+    assert Agent(solved_workspace, params=SOLVED).policy_origin == "cache"
+
+
 def test_second_session_understands_nate(workspace: Path) -> None:
     """After the story, a new agent on the same workspace parses "bring coffee to nate" at once:
     all three observations come from the parse (none random), and the request is reported."""
@@ -99,9 +118,10 @@ def test_second_session_understands_nate(workspace: Path) -> None:
     [ScriptedUser("delivery", "coffee", "Bob"), ScriptedUser("guidance", None, "Carol"), ScriptedUser("delivery", "apple", "Ellen")],
     ids=str,
 )
-def test_known_words_few_turns(workspace: Path, user: ScriptedUser) -> None:
-    """A request in known words ends with the right request in at most 4 answers and learns nothing."""
-    agent = Agent(workspace, params=PARAMS)
+def test_known_words_few_turns(solved_workspace: Path, user: ScriptedUser) -> None:
+    """A request in known words ends with the right request in at most 4 answers and learns nothing
+    (solved policy)."""
+    agent = Agent(solved_workspace, params=SOLVED)
     responses = play(agent, user)
     assert responses[-1].done
     assert len(responses) <= 4
@@ -249,7 +269,7 @@ def test_chat_reads_lines_from_stdin(workspace: Path) -> None:
     """`printf ... | ccgdialog chat`: lines from a non-terminal stdin, both sides printed, exit 0 at the end."""
     user_lines = "\n".join(["bring coffee to bob"] + ["yes"] * 4 + ["a coffee", "it is for bob"] * 6) + "\n"
     out, err = io.StringIO(), io.StringIO()
-    status = run_chat(workspace=workspace, stdin=io.StringIO(user_lines), stdout=out, stderr=err, max_turns=12)
+    status = run_chat(workspace=workspace, stdin=io.StringIO(user_lines), stdout=out, stderr=err, max_turns=12, params=PARAMS)
     text = out.getvalue()
     assert status == 0
     assert text.startswith("robot: How can I help you?\nyou:   bring coffee to bob\n")
@@ -259,14 +279,14 @@ def test_chat_reads_lines_from_stdin(workspace: Path) -> None:
 def test_chat_input_ends_early(workspace: Path) -> None:
     """If stdin ends before the dialog, chat says so and exits 1."""
     out, err = io.StringIO(), io.StringIO()
-    assert run_chat(workspace=workspace, stdin=io.StringIO("bring coffee\n"), stdout=out, stderr=err) == 1
+    assert run_chat(workspace=workspace, stdin=io.StringIO("bring coffee\n"), stdout=out, stderr=err, params=PARAMS) == 1
     assert "input ended" in err.getvalue()
 
 
 def test_chat_demo_and_explain(workspace: Path) -> None:
     """`ccgdialog chat --demo --explain` runs the coffee-for-Nate story and marks explanations."""
     out, err = io.StringIO(), io.StringIO()
-    status = run_chat(workspace=workspace, demo=True, explain=True, stdin=io.StringIO(""), stdout=out, stderr=err)
+    status = run_chat(workspace=workspace, demo=True, explain=True, stdin=io.StringIO(""), stdout=out, stderr=err, params=PARAMS)
     text = out.getvalue()
     assert status == 0
     assert "I will bring coffee to Nate.\n" in text

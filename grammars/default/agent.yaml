@@ -8,9 +8,12 @@ agent:
   solve_seconds: 5.0
   # Seconds for the re-solve after an augmentation (warm-started from the old policy).
   augment_solve_seconds: 1.2
-  # If set, the solver stops after this many search trials instead (the time limits become
-  # a generous cap), so the policy does not depend on the machine's speed. null: time only.
+  # If set, the solver stops after this many search trials instead (four times the time limits
+  # become the cap), so the policy does not depend on the machine's speed. null: time only.
   solve_iterations: null
+  # "solve": the dialog POMDP's policy (cached per model). "report": no solving; alpha vectors
+  # of the reports only, acted on by the one-step lookahead (instant for any domain size).
+  policy: solve
   # The dialog ends with a clear "I could not work out your request" after this many turns.
   max_turns: 30
   # Longer input is cut to this many characters before parsing (and the transcript says so).
