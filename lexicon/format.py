@@ -12,7 +12,7 @@ A lexicon file holds one statement per line; ``#`` starts a comment::
 
 A lexeme becomes one lexical entry through every template whose parameter
 types its constants fit (by the type hierarchy), so a new person is one line
-``nate :: nate:pe``. Words are lower-cased; a word that is not plain letters,
+``nate :: nate:pe``. Words are case-folded; a word that is not plain letters,
 digits, inner ``'``, ``-`` and ``_`` (or that is the keyword ``template``) is
 written in double quotes with ``\\"`` and ``\\\\`` escapes.
 

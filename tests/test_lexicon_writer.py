@@ -209,3 +209,23 @@ def test_any_insert_sequence_keeps_the_file_valid(tmp_path: Path, ops: list[tupl
     assert len(f.lexemes) == 3 + accepted
     assert len(lines) == len(original) + accepted
     assert parse_lexicon((d / "lexicon.ccg").read_text()) == f
+
+
+def _add_many(directory: str, prefix: str, count: int) -> None:
+    for i in range(count):
+        add_lexeme(directory, f"{prefix}{i}", f"{prefix}{i}", "pe")
+
+
+def test_concurrent_writers_lose_nothing(lexdir: Path) -> None:
+    """Two processes adding lexemes at once: the lock serialises them and every lexeme arrives."""
+    import multiprocessing
+
+    ctx = multiprocessing.get_context("spawn")
+    procs = [ctx.Process(target=_add_many, args=(str(lexdir), p, 8)) for p in ("ann", "ben")]
+    for p in procs:
+        p.start()
+    for p in procs:
+        p.join(60)
+        assert p.exitcode == 0
+    names = {c.name for lx in read_lexicon(lexdir / "lexicon.ccg").lexemes for c in lx.constants}
+    assert {f"{p}{i}" for p in ("ann", "ben") for i in range(8)} <= names
