@@ -379,3 +379,16 @@ def test_lookahead_prefers_confirmation_over_early_report() -> None:
     # Confirm item1: P(yes) = 0.6·0.8 + 0.4·0.2 = 0.56; after yes b = 0.857/0.143 (V = 30·0.714 = 21.4),
     # after no b = 0.273/0.727 (V = 30·0.455 = 13.6): Q = −1 + 0.99·(0.56·21.4 + 0.44·13.6) = 16.8 > 6.
     assert isinstance(decision, Ask)
+
+
+def test_report_policy_thresholds() -> None:
+    """report_policy: the constant vector is worth r− + 0.8·(r+ − r−) = −30 + 0.8·60 = 18, so π(b)
+    reports at b = 0.85 (0.85·30 − 0.15·30 = 21 > 18) and asks at b = 0.75 (15 < 18)."""
+    from dialog.manager import report_policy
+
+    d, _ = two_items()
+    policy = report_policy(d)
+    assert policy.vectors.shape == (3, 3)
+    assert d.action_info[policy.action(np.array([0.85, 0.15, 0.0]))].kind == "report"
+    assert d.action_info[policy.action(np.array([0.75, 0.25, 0.0]))].kind == "ask"
+    assert policy.value(np.array([0.75, 0.25, 0.0])) == pytest.approx(18.0)
