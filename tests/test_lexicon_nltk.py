@@ -10,7 +10,11 @@ from ccgparse.logic import normalize, parse_term
 from ccgparse.parser import ParserConfig
 from lexicon import load_default
 from lexicon.nltk_export import from_nltk, nltk_category, nltk_semantics, nltk_variants, to_nltk
-from tests.test_lexicon_devset import DEVSET
+
+try:  # `python -m pytest` from the repository root
+    from tests.test_lexicon_devset import DEVSET
+except ImportError:  # plain `pytest`, which puts tests/ itself on sys.path
+    from test_lexicon_devset import DEVSET  # type: ignore[no-redef]
 
 GRAMMAR = load_default()
 APPLICATION_ONLY = ParserConfig(
