@@ -44,22 +44,24 @@ def measure(size: int, additions: int, reloads: int) -> dict[str, float]:
     requests = len(memory.requests())
     mem_times, mem_cpu = _additions(memory, additions, "m")
     texts = {path.rsplit("/", 1)[1]: text for path, text in memory.sources().items()}
-    mem_reload = []
+    mem_reload, mem_reload_cpu = [], []
     for _ in range(reloads):
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), time.process_time()
         fresh = KnowledgeBase.in_memory(texts)
         fresh.requests()
         mem_reload.append(time.perf_counter() - start)
+        mem_reload_cpu.append(time.process_time() - start_cpu)
     assert fresh == memory, "the reloaded KB differs from the incrementally grown one"
     with tempfile.TemporaryDirectory() as workspace:
         kb = KnowledgeBase.synthetic(half, half, workspace=workspace)
         file_times, file_cpu = _additions(kb, additions, "w")
-        reload_times = []
+        reload_times, reload_cpu = [], []
         for _ in range(reloads):
-            start = time.perf_counter()
+            start, start_cpu = time.perf_counter(), time.process_time()
             again = KnowledgeBase(workspace)
             again.requests()
             reload_times.append(time.perf_counter() - start)
+            reload_cpu.append(time.process_time() - start_cpu)
         assert again == kb, "the reloaded KB differs from the incrementally grown one"
         incremental = kb.incremental
     ms = 1000.0
@@ -73,7 +75,9 @@ def measure(size: int, additions: int, reloads: int) -> dict[str, float]:
         "add_workspace_max_ms": max(file_times) * ms,
         "add_workspace_cpu_median_ms": statistics.median(file_cpu) * ms,
         "full_reload_memory_ms": statistics.median(mem_reload) * ms,
+        "full_reload_memory_cpu_ms": statistics.median(mem_reload_cpu) * ms,
         "full_reload_ms": statistics.median(reload_times) * ms,
+        "full_reload_cpu_ms": statistics.median(reload_cpu) * ms,
         "incremental": incremental,
     }
 
@@ -93,8 +97,9 @@ def main(argv: list[str] | None = None) -> int:
         print(json.dumps(rows, indent=2))
         return 0
     print(
-        "| entities | requests | add + requests, memory: median / max / CPU ms | full reload, memory: ms "
-        "| add + requests, workspace: median / max / CPU ms | full reload, workspace: ms | speed-up memory / workspace |"
+        "| entities | requests | add + requests, memory: median / max / CPU ms | full reload, memory: wall / CPU ms "
+        "| add + requests, workspace: median / max / CPU ms | full reload, workspace: wall / CPU ms "
+        "| speed-up (wall) memory / workspace |"
     )
     print("|---:|---:|---:|---:|---:|---:|---:|")
     for r in rows:
@@ -103,9 +108,9 @@ def main(argv: list[str] | None = None) -> int:
         print(
             f"| {r['entities']:,} | {r['requests']:,} "
             f"| {r['add_memory_median_ms']:.1f} / {r['add_memory_max_ms']:.1f} / {r['add_memory_cpu_median_ms']:.1f} "
-            f"| {r['full_reload_memory_ms']:.1f} "
+            f"| {r['full_reload_memory_ms']:.1f} / {r['full_reload_memory_cpu_ms']:.1f} "
             f"| {r['add_workspace_median_ms']:.1f} / {r['add_workspace_max_ms']:.1f} / {r['add_workspace_cpu_median_ms']:.1f} "
-            f"| {r['full_reload_ms']:.1f} | {mem_speedup:.1f}x / {file_speedup:.1f}x |"
+            f"| {r['full_reload_ms']:.1f} / {r['full_reload_cpu_ms']:.1f} | {mem_speedup:.1f}x / {file_speedup:.1f}x |"
         )
     return 0
 
