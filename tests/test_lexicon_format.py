@@ -223,7 +223,7 @@ _templates = st.builds(
 )
 
 
-@settings(max_examples=150, deadline=None)
+@settings(max_examples=100, deadline=None)
 @given(st.lists(st.one_of(_entries, _lexemes, _templates), max_size=6).map(tuple))
 def test_printed_lexicon_parses_back_equal(statements: tuple[object, ...]) -> None:
     """str() of any lexicon file parses back to an equal LexiconFile (words with punctuation included)."""

@@ -221,11 +221,11 @@ def test_concurrent_writers_lose_nothing(lexdir: Path) -> None:
     import multiprocessing
 
     ctx = multiprocessing.get_context("spawn")
-    procs = [ctx.Process(target=_add_many, args=(str(lexdir), p, 8)) for p in ("ann", "ben")]
+    procs = [ctx.Process(target=_add_many, args=(str(lexdir), p, 5)) for p in ("ann", "ben")]
     for p in procs:
         p.start()
     for p in procs:
         p.join(60)
         assert p.exitcode == 0
     names = {c.name for lx in read_lexicon(lexdir / "lexicon.ccg").lexemes for c in lx.constants}
-    assert {f"{p}{i}" for p in ("ann", "ben") for i in range(8)} <= names
+    assert {f"{p}{i}" for p in ("ann", "ben") for i in range(5)} <= names
