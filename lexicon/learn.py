@@ -26,7 +26,7 @@ robot confirmed for it. Learning has three steps:
    candidates used by the best reading that has the confirmed meaning are kept.
 
 2. **Weights** (:func:`train`): a structured perceptron with a margin over all
-   stored pairs. Whenever a reading with the confirmed meaning exists but does
+   stored pairs, one batch step per epoch. Whenever a reading with the confirmed meaning exists but does
    not beat the best wrong reading by ``margin``, the learned entries of the
    right derivation gain ``learning_rate`` and those of the wrong one lose it (so
    an entry learned from one mistaken dialog loses to the one that many dialogs
@@ -608,17 +608,18 @@ def train(
     h = ctx.hierarchy
     stmts = {s.key: s.statement for s in learned}
     weights = {s.key: s.weight for s in learned}
+    # Only pairs with a learned word can change or be changed by learned weights.
+    words = {w for s in learned for w in s.words}
+    relevant = [pair for pair in pairs if words.intersection(tokenize(pair.utterance))]
     rng = random.Random(p.seed)
-    order = list(range(len(pairs)))
     for _ in range(p.epochs if stmts else 0):
-        rng.shuffle(order)
-        changed = False
-        parser: Parser | None = None
-        for i in order:
-            pair = pairs[i]
-            if parser is None:
-                entries, owner = _owners(ctx, weights, stmts)
-                parser = ctx.parser(entries, p.n_best)
+        # One batch update per epoch: every pair is parsed with the same weights (so one
+        # parser, with warm caches, serves the whole pass), then the summed steps are applied.
+        rng.shuffle(relevant)
+        entries, owner = _owners(ctx, weights, stmts)
+        parser = ctx.parser(entries, p.n_best)
+        delta: dict[tuple[object, ...], float] = {}
+        for pair in relevant:
             result = parser.parse(pair.utterance)
             good = _correct(result, pair.meaning, h)
             if good is None:
@@ -626,21 +627,20 @@ def train(
             rival = next((r for r in result.readings if not meaning_matches(r.semantics, pair.meaning, h)), None)
             if rival is None or good.score - rival.score >= p.margin:
                 continue
-            best = rival
-            delta: dict[tuple[object, ...], float] = {}
             for e in _leaf_entries(good):
                 k = owner.get(_entry_key(e))
                 if k is not None:
                     delta[k] = delta.get(k, 0.0) + p.learning_rate
-            for e in _leaf_entries(best):
+            for e in _leaf_entries(rival):
                 k = owner.get(_entry_key(e))
                 if k is not None:
                     delta[k] = delta.get(k, 0.0) - p.learning_rate
-            for k, d in delta.items():
-                if d:
-                    weights[k] = min(p.max_weight, max(p.min_weight, weights[k] + d))
-                    changed = True
-                    parser = None
+        changed = False
+        for k, d in delta.items():
+            if abs(d) > 1e-12:
+                new = min(p.max_weight, max(p.min_weight, weights[k] + d))
+                changed = changed or new != weights[k]
+                weights[k] = new
         if not changed:
             break
     # evidence: the pairs whose best reading is right and uses the statement

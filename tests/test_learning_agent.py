@@ -18,7 +18,7 @@ from lexicon.pairs import PairStore
 from lexicon.reading import read_meaning
 from lexicon.writer import add_lexeme
 
-PARAMS = {"solve_iterations": 8}
+PARAMS = {"solve_iterations": 2}
 
 
 def _triple(workspace: Path, text: str) -> tuple[str | None, str | None, str | None]:
