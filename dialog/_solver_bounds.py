@@ -17,15 +17,22 @@ _CHUNK = 2_000_000
 
 
 class LowerBound:
-    """Alpha vectors with their actions; kept free of pointwise-dominated vectors."""
+    """Alpha vectors with their actions; kept free of pointwise-dominated vectors.
 
-    def __init__(self, vectors: np.ndarray, actions: np.ndarray, capacity: int = 256) -> None:
-        n = vectors.shape[1]
-        self._buf = np.empty((max(capacity, vectors.shape[0]), n))
-        self._act = np.empty(self._buf.shape[0], dtype=np.intp)
+    Every vector also remembers what it was built from: for each (action, observation) pair of its
+    action, the id of the successor vector and the renaming (frame) it was used in. A vector that is
+    dropped because a new one dominates it is *replaced* by that one (a pointwise better successor
+    keeps every backup that used it valid), so the record stays a closed policy graph.
+    """
+
+    def __init__(self, n: int, capacity: int = 256) -> None:
+        self._buf = np.empty((capacity, n))
+        self._act = np.empty(capacity, dtype=np.intp)
+        self._ids = np.empty(capacity, dtype=np.int64)
         self.size = 0
-        for v, a in zip(vectors, actions):
-            self.add(v, int(a))
+        self.next_id = 0
+        self.succ: dict[int, tuple[np.ndarray | None, np.ndarray | None]] = {}
+        self.replaced: dict[int, int] = {}
 
     @property
     def vectors(self) -> np.ndarray:
@@ -34,6 +41,10 @@ class LowerBound:
     @property
     def actions(self) -> np.ndarray:
         return self._act[: self.size]
+
+    @property
+    def ids(self) -> np.ndarray:
+        return self._ids[: self.size]
 
     def values(self, beliefs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """For beliefs ``(L, n)``: (max value, index of the best vector) per row."""
@@ -44,39 +55,53 @@ class LowerBound:
     def value(self, b: np.ndarray) -> float:
         return float(np.max(self.vectors @ b))
 
-    def add(self, vector: np.ndarray, action: int, tol: float = 1e-12) -> bool:
-        """Add ``vector`` unless an existing one dominates it; drop those it dominates."""
+    def resolve(self, vid: int) -> int:
+        """The id of the active vector standing for ``vid`` (itself or what replaced it)."""
+        while vid in self.replaced:
+            vid = self.replaced[vid]
+        return vid
+
+    def add(self, vector: np.ndarray, action: int, succ_ids: np.ndarray | None = None,
+            frames: np.ndarray | None = None, tol: float = 1e-12) -> int:
+        """Add ``vector`` unless an existing one dominates it; drop those it dominates.
+
+        Args:
+            succ_ids: ids of the successor vectors, one per pair of ``action``; ``None``: the
+                vector is its own successor (a blind policy's value).
+            frames: per pair, the renaming the successor was used in (``None``: no renaming).
+
+        Returns:
+            The id of the vector now standing for ``vector`` (a dominating one if it was not added).
+        """
         cur = self.vectors
-        if self.size and np.any(np.all(cur >= vector - tol, axis=1)):
-            return False
+        if self.size:
+            better = np.flatnonzero(np.all(cur >= vector - tol, axis=1))
+            if better.size:
+                return int(self._ids[better[0]])
+        vid = self.next_id
+        self.next_id += 1
         if self.size:
             dominated = np.all(cur <= vector + tol, axis=1)
             if dominated.any():
+                for old in self._ids[: self.size][dominated]:
+                    self.replaced[int(old)] = vid
+                    self.succ.pop(int(old), None)
                 keep = ~dominated
                 k = int(keep.sum())
                 self._buf[:k] = cur[keep]
                 self._act[:k] = self._act[: self.size][keep]
+                self._ids[:k] = self._ids[: self.size][keep]
                 self.size = k
         if self.size == self._buf.shape[0]:
             self._buf = np.concatenate([self._buf, np.empty_like(self._buf)])
             self._act = np.concatenate([self._act, np.empty_like(self._act)])
+            self._ids = np.concatenate([self._ids, np.empty_like(self._ids)])
         self._buf[self.size] = vector
         self._act[self.size] = action
+        self._ids[self.size] = vid
         self.size += 1
-        return True
-
-    def prune(self, beliefs: np.ndarray) -> None:
-        """Keep only vectors that are best at some of ``beliefs`` (the bound there is unchanged)."""
-        if self.size <= 1 or beliefs.shape[0] == 0:
-            return
-        used = np.zeros(self.size, dtype=bool)
-        for start in range(0, beliefs.shape[0], 1024):
-            _, best = self.values(beliefs[start : start + 1024])
-            used[best] = True
-        k = int(used.sum())
-        self._buf[:k] = self.vectors[used]
-        self._act[:k] = self.actions[used]
-        self.size = k
+        self.succ[vid] = (None if succ_ids is None else np.asarray(succ_ids, dtype=np.int64), frames)
+        return vid
 
 
 class UpperBound:

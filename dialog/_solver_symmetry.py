@@ -153,6 +153,13 @@ class Canonicalizer:
         self.skeys = skeys
         self.akeys = akeys
         self.full_index = full_index
+        # per slot: a kept state holding each value (to read off the value renaming of a frame)
+        self.rep = []
+        for v, size in zip(self.values, self.n_values):
+            rep = np.full(size, -1, dtype=np.int64)
+            rows = np.flatnonzero(v >= 0)
+            rep[v[rows]] = rows
+            self.rep.append(rep)
         # indicator matrices (n, n_values[k]) for slot marginals
         self.ind = []
         for v, size in zip(self.values, self.n_values):
@@ -193,3 +200,13 @@ class Canonicalizer:
         )
         code = self.akeys.base[action] + sum((v + 1) * s for v, s in zip(vals, self.akeys.strides))
         return int(self.akeys.lookup(np.asarray(code))[0])
+
+    def action_in_frame(self, action: int, frame: np.ndarray) -> int:
+        """The real action of stored ``action`` for a vector used in ``frame`` (``vector[frame]``)."""
+        orders = []
+        for v, rep in zip(self.values, self.rep):
+            f = v[frame[rep]]  # the stored value that each real value is renamed to
+            inv = np.empty_like(f)
+            inv[f] = np.arange(f.size)
+            orders.append(inv)
+        return self.real_action(action, orders)

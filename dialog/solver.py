@@ -217,7 +217,7 @@ class _Search:
         q_up = rb + m.gamma * np.bincount(m.pair_a, weights=uv, minlength=n_a)
         # b itself is stored in its own frame: trials only visit canonical beliefs, and any frame
         # gives valid bounds
-        bc, tb = b, None
+        bc = b
         a = int(np.argmax(q_low))
         if q_low[a] > lower.value(bc) + 1e-10:
             sl = m.slices[a]
@@ -226,58 +226,67 @@ class _Search:
             if dead.any():
                 _, ks[dead] = lower.values(m.pair_o[sl][dead])
             succ = lower.vectors[ks]
+            frames = None
             if targets is not None:
                 rows = np.flatnonzero(~dead)
+                frames = targets[sl].astype(np.int32)
+                frames[dead] = np.arange(m.n, dtype=np.int32)
                 succ[rows] = np.take_along_axis(succ[rows], targets[sl][rows], axis=1)
             g = (m.pair_o[sl] * succ).sum(axis=0)
             alpha = m.R[a] + m.gamma * (m.T[a] @ g)
-            if tb is not None:
-                moved = np.empty_like(alpha)
-                moved[tb[0]] = alpha
-                alpha = moved
-            lower.add(alpha, a)
+            lower.add(alpha, a, lower.ids[ks].copy(), frames)
         upper.add(bc, float(np.max(q_up)))
         return q_up, xc_all, lv, uv
 
-    def _canonical_action(self, a: int, b: np.ndarray) -> int:
-        """The action ``a`` (real frame of ``b``) as seen in the canonical frame of ``b``."""
-        assert self.canon is not None
-        _, orders = self.canon.frames(b[None])
-        ranks = []
-        for o in orders:
-            r = np.empty_like(o[0])
-            r[o[0]] = np.arange(o[0].size)
-            ranks.append(r)
-        return self.canon.real_action(a, ranks)
+    def unfold(self, deadline: float, max_beliefs: int = 50000, min_prob: float = 1e-5) -> tuple[np.ndarray, np.ndarray, bool]:
+        """Plain (real-frame) vectors for the beliefs the canonical policy reaches from the start.
 
-    def unfold(self, deadline: float, max_beliefs: int = 20000, min_prob: float = 1e-6) -> tuple[np.ndarray, np.ndarray]:
-        """Real-frame alpha vectors for the beliefs the canonical policy reaches from the start.
-
-        Each is a canonical vector moved into the frame of a reached belief, so it is the value of a
-        renamed policy tree and a valid lower bound; the beliefs are visited most probable first.
+        Beliefs are visited most probable first. At each, the best canonical vector is moved into
+        the belief's frame (a renamed alpha vector is the value of a renamed policy tree, so it is
+        valid), and so are the successor vectors it was built from (so the policy also knows how
+        to go on one step past the last belief visited). The blind-policy vectors are added as a
+        fallback. Returns (vectors, actions, complete): ``complete`` is False if ``deadline`` or
+        ``max_beliefs`` stopped the walk before every branch above ``min_prob`` was visited.
         """
-        m, lower = self.m, self.lower
-        assert self.canon is not None
+        m, lower, canon = self.m, self.lower, self.canon
+        assert canon is not None
+        pos = {int(v): i for i, v in enumerate(lower.ids)}
         out_v: list[np.ndarray] = []
         out_a: list[int] = []
         have: set[tuple[int, bytes]] = set()
         seen: set[bytes] = set()
+
+        def emit(i: int, frame: np.ndarray) -> int:
+            vector = lower.vectors[i][frame]
+            action = canon.action_in_frame(int(lower.actions[i]), frame)
+            key = (action, np.round(vector, 9).tobytes())
+            if key not in have:
+                have.add(key)
+                out_v.append(vector)
+                out_a.append(action)
+            return action
+
         heap: list[tuple[float, int, np.ndarray]] = [(-1.0, 0, m.start)]
         counter = 1
-        while heap and len(seen) < max_beliefs and time.perf_counter() < deadline:
+        complete = True
+        while heap:
+            if len(seen) >= max_beliefs or time.perf_counter() >= deadline:
+                complete = False
+                break
             neg, _, b = heapq.heappop(heap)
-            key = np.round(b, 12).tobytes()
-            if key in seen:
+            bkey = np.round(b, 12).tobytes()
+            if bkey in seen:
                 continue
-            seen.add(key)
-            bc, target, orders = self.canon.canon(b[None])
-            k = int(np.argmax(lower.vectors @ bc[0]))
-            a = self.canon.real_action(int(lower.actions[k]), [o[0] for o in orders])
-            vkey = (k, target[0].tobytes())
-            if vkey not in have:
-                have.add(vkey)
-                out_v.append(lower.vectors[k][target[0]])
-                out_a.append(a)
+            seen.add(bkey)
+            bc, target, _ = canon.canon(b[None])
+            i = int(np.argmax(lower.vectors @ bc[0]))
+            frame = target[0]
+            a = emit(i, frame)
+            succ_ids, frames = lower.succ[int(lower.ids[i])]
+            if succ_ids is not None:
+                for p, sid in enumerate(succ_ids):
+                    j = pos[lower.resolve(int(sid))]
+                    emit(j, frame if frames is None else frames[p][frame])
             sl = m.slices[a]
             if sl.stop == sl.start:
                 continue
@@ -286,12 +295,15 @@ class _Search:
             for p in np.flatnonzero(-neg * mass > min_prob):
                 heapq.heappush(heap, (neg * float(mass[p]), counter, x[p] / mass[p]))
                 counter += 1
-        return np.array(out_v), np.array(out_a, dtype=np.intp)
+        for i in np.flatnonzero([lower.succ[int(v)][0] is None for v in lower.ids]):
+            out_v.append(lower.vectors[i])
+            out_a.append(int(lower.actions[i]))
+        return np.array(out_v), np.array(out_a, dtype=np.intp), complete
 
 
 def _warm_vectors(model: SolverModel, warm: AlphaVectorPolicy, leaf: np.ndarray, deadline: float,
-                  max_beliefs: int = 2000) -> tuple[np.ndarray, np.ndarray]:
-    """Re-evaluate a warm-start policy exactly on ``model``; return valid vectors and actions.
+                  max_beliefs: int = 2000) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]]:
+    """Re-evaluate a warm-start policy exactly on ``model``; return vectors, actions, successors.
 
     The warm vectors define a finite-state controller: node ``k`` takes the vector's action and
     moves, on observation ``z``, to the vector best at the successor of a belief where ``k`` was best
@@ -350,7 +362,7 @@ def _warm_vectors(model: SolverModel, warm: AlphaVectorPolicy, leaf: np.ndarray,
         if change < 1e-9:
             break
     del index
-    return values, node_act
+    return values, node_act, nxt
 
 
 def solve(
@@ -421,13 +433,17 @@ def solve(
     blind = blind_lower_bound(model)
     search = _Search(model, canon)
     b0 = search.frame(model.start[None])[0][0]
-    search.lower = LowerBound(blind, np.arange(model.n_actions))
+    search.lower = LowerBound(model.n)
+    for a, vector in enumerate(blind):
+        search.lower.add(vector, a)  # a blind policy's value is its own successor
     if warm_start is not None:
         leaf = blind[int(np.argmax(blind @ b0))]
         budget = t0 + 0.3 * (deadline - t0)
-        wv, wa = _warm_vectors(model, warm_start, leaf, budget)
-        for v, a in zip(wv, wa):
-            search.lower.add(v, int(a))
+        wv, wa, nxt = _warm_vectors(model, warm_start, leaf, budget)
+        ids = [search.lower.add(v, int(a), np.zeros(0, dtype=np.int64)) for v, a in zip(wv, wa)]
+        for i, vid in enumerate(ids):
+            if vid in search.lower.succ and search.lower.succ[vid][0] is not None and not search.lower.succ[vid][0].size:
+                search.lower.succ[vid] = (np.array([ids[j] for j in nxt[i]], dtype=np.int64), None)
     q_mdp = mdp_values(model)
     q_fib = fast_informed_bound(model, q_mdp, t0 + 0.2 * (deadline - t0))
     search.upper = UpperBound(q_fib.max(axis=1))
@@ -472,6 +488,8 @@ def solve(
             b = x[sl][p] / mass[p]
             depth += 1
         for node in reversed(path[:-1]):
+            if time.perf_counter() >= search_deadline:
+                break
             search.backup(node)
         iterations += 1
         snap = snapshot(iterations)
@@ -479,7 +497,7 @@ def solve(
     if canon is None:
         vectors, actions = lower.vectors, lower.actions.copy()
     else:
-        vectors, actions = search.unfold(max(deadline, time.perf_counter() + 0.05))
+        vectors, actions, complete = search.unfold(max(deadline, time.perf_counter() + 0.05))
     policy = AlphaVectorPolicy(model.to_full(vectors), actions, pomdp.n_actions)
     final = history[-1]
     low = policy.value(np.asarray(pomdp.start, dtype=np.float64))
