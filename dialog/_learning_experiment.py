@@ -273,7 +273,7 @@ def plot(rows: Sequence[Checkpoint], path: Path, title: str) -> None:
     ax.set_xticklabels([str(n) for n in ns])
     if all(r.mean_turns is not None for r in rows):
         ax2 = ax.twinx()
-        ax2.plot(ns, [r.mean_turns for r in rows], "s--", color="tab:red", label="mean dialog turns")
+        ax2.plot(ns, [r.mean_turns or 0.0 for r in rows], "s--", color="tab:red", label="mean dialog turns")
         ax2.set_ylabel("mean user turns per dialog", color="tab:red")
         ax2.set_ylim(0, max(r.mean_turns or 0 for r in rows) * 1.2 + 0.5)
     ax.set_title(title)

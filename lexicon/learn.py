@@ -542,9 +542,9 @@ def induce(
         return ()
     kept: list[Entry | Lexeme] = []
     for e in _leaf_entries(reading):
-        s = owners.get(_entry_key(e))
-        if s is not None and s not in kept:
-            kept.append(s)
+        owner = owners.get(_entry_key(e))
+        if owner is not None and owner not in kept:
+            kept.append(owner)
     for s in list(kept):
         for sibling in _siblings(s, ctx, p):
             if all(_entry_key(e) not in known for e in ctx.expand(sibling)) and sibling not in kept:
