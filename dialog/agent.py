@@ -299,6 +299,7 @@ class Agent:
         self._started = False
         self._done = False
         self._request: Request | None = None
+        self.validation: str | None = None
         stamp = _dt.datetime.now(_dt.timezone.utc).strftime("%Y%m%dT%H%M%S%fZ")
         self.transcript_path: Path | None = (
             self.workspace / "transcripts" / f"{stamp}-seed{seed}.jsonl" if self.params.transcript else None
@@ -345,6 +346,13 @@ class Agent:
         if isinstance(decision, (Report, Stop)):
             self._done = True
             self._request = decision.request if isinstance(decision, Report) else None
+            if self._request is not None:
+                # The report is checked against the KB (clingo); the states come from it, so a
+                # failure means the KB changed under the dialog, and the transcript says so.
+                try:
+                    self.validation = str(self.kb.validate(self._request))
+                except Exception as exc:  # never lose the report over a check
+                    self.validation = f"not checked: {exc}"
         text = self.templates.render(decision, task=self._likely_task())
         return f"{prefix} {text}".strip() if prefix else text
 
@@ -443,6 +451,7 @@ class Agent:
                 "note": response.note,
                 "done": response.done,
                 "request": str(response.request) if response.request else None,
+                "validation": self.validation if response.done else None,
                 "readings": [],
                 "unknown_words": [],
                 "random_slots": [],
