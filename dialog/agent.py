@@ -78,6 +78,9 @@ class AgentError(DialogError, RuntimeError):
 # --------------------------------------------------------------------------- parameters
 
 
+_DEFAULT_MAX_TURNS = 30
+
+
 @dataclass(frozen=True, slots=True)
 class AgentParams:
     """The agent's parameters (``grammars/default/agent.yaml``, section ``agent``) and the manager's.
@@ -89,7 +92,7 @@ class AgentParams:
     augment_solve_seconds: float = 1.2
     solve_iterations: int | None = None
     policy: str = "solve"
-    max_turns: int = 30
+    max_turns: int = _DEFAULT_MAX_TURNS
     max_input_chars: int = 400
     max_name_words: int = 3
     max_name_attempts: int = 3
@@ -152,7 +155,7 @@ def load_agent_params(
     for key in ("name_fillers", "name_trailers"):
         if key in agent:
             agent[key] = tuple(str(w).lower() for w in agent[key] or ())
-    manager.setdefault("max_turns", agent.get("max_turns", AgentParams.max_turns))
+    manager.setdefault("max_turns", agent.get("max_turns", _DEFAULT_MAX_TURNS))
     if agent.get("policy", "solve") not in ("solve", "report"):
         raise AgentError(f"policy must be 'solve' or 'report', found {agent.get('policy')!r}")
     if agent.get("policy") == "report":
@@ -505,7 +508,8 @@ class Agent:
             # The user named someone the robot knows: no new entity; take it as the answer.
             self._dismiss(kind)
             d = self.manager.dialog
-            obs = (Observation(d.ask(kind), d.value_observation(kind, known)),) if d.ask(kind) is not None else ()
+            ask = d.ask(kind)
+            obs = (Observation(ask, d.value_observation(kind, known)),) if ask is not None else ()
             self.manager.observe(obs)
             text = self._next(self.templates.known_name(self.templates.say(known)))
             return self._response(text, note=f"{surface} is the known {kind} {known}", observations=obs), {"kb_changes": []}
