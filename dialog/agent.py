@@ -211,11 +211,19 @@ class Response:
 _ALLOWED_NAME = re.compile(r"^[\w\s.,!?'’-]*$", re.UNICODE)
 
 
-def extract_name(text: str, fillers: tuple[str, ...], trailers: tuple[str, ...], max_words: int) -> tuple[str, tuple[str, ...]] | None:
+def extract_name(
+    text: str,
+    fillers: tuple[str, ...],
+    trailers: tuple[str, ...],
+    max_words: int,
+    known_words: frozenset[str] | None = None,
+) -> tuple[str, tuple[str, ...]] | None:
     """The name in an answer such as "his name is Nate." -> ``("Nate", ("nate",))``, else ``None``.
 
     Returns the surface form (the user's spelling, fillers and end punctuation stripped) and
-    its parser tokens. ``None`` when nothing is left, the name has more than ``max_words``
+    its parser tokens. With ``known_words`` (the grammar's words), an answer of several words
+    whose unknown words form one run keeps just that run ("it is for Nate", "bring coffee to
+    Nate" -> "Nate"). ``None`` when nothing is left, the name has more than ``max_words``
     words, has no letter, or contains characters other than letters, digits, spaces and
     ``. , ! ? ' -`` (so ASP or lexicon syntax is never taken as a name).
     """
@@ -241,6 +249,14 @@ def extract_name(text: str, fillers: tuple[str, ...], trailers: tuple[str, ...],
                 break
     words = [w.strip("'’-") for w in words]
     words = [w for w in words if w]
+    if known_words is not None and len(words) > 1:
+        unknown = [not all(t in known_words for t in backends.tokenize(w)) for w in words]
+        starts = [i for i, u in enumerate(unknown) if u and (i == 0 or not unknown[i - 1])]
+        if len(starts) == 1:
+            end = starts[0]
+            while end < len(words) and unknown[end]:
+                end += 1
+            words = words[starts[0] : end]
     if not words or len(words) > max_words or not any(ch.isalpha() for w in words for ch in w):
         return None
     surface = " ".join(words)
@@ -494,7 +510,11 @@ class Agent:
     def _answer_name(self, asked: Augment, line: str) -> tuple[Response, dict[str, Any]]:
         kind = asked.kind
         p = self.params
-        found = extract_name(line, p.name_fillers, p.name_trailers, p.max_name_words)
+        try:
+            vocabulary: frozenset[str] | None = frozenset(self.grammar.words())
+        except Exception:
+            vocabulary = None
+        found = extract_name(line, p.name_fillers, p.name_trailers, p.max_name_words, vocabulary)
         known = self._known_entity(found[1], kind) if found else None
         if found is None or known is False:
             self._name_attempts += 1

@@ -265,6 +265,26 @@ def test_extract_name(text: str, expected) -> None:
     assert extract_name(text, p.name_fillers, p.name_trailers, p.max_name_words) == expected
 
 
+@pytest.mark.parametrize(
+    ("text", "expected"),
+    [
+        ("it is for Nate", "Nate"),
+        ("bring coffee to Nate", "Nate"),
+        ("Mary Ann", "Mary Ann"),
+        ("please take me to Mary Ann", "Mary Ann"),
+        ("it is bob", "bob"),
+    ],
+)
+def test_extract_name_keeps_the_unknown_run(text: str, expected: str) -> None:
+    """With the grammar's words, the one run of unknown words is the name."""
+    from dialog.agent import load_agent_params
+    from lexicon.grammar import load_default
+
+    p = load_agent_params()
+    found = extract_name(text, p.name_fillers, p.name_trailers, p.max_name_words, load_default().words())
+    assert found is not None and found[0] == expected
+
+
 def test_chat_reads_lines_from_stdin(workspace: Path) -> None:
     """`printf ... | ccgdialog chat`: lines from a non-terminal stdin, both sides printed, exit 0 at the end."""
     user_lines = "\n".join(["bring coffee to bob"] + ["yes"] * 4 + ["a coffee", "it is for bob"] * 6) + "\n"
