@@ -312,3 +312,27 @@ def test_chat_demo_and_explain(workspace: Path) -> None:
     assert "I will bring coffee to Nate.\n" in text
     assert "learned: recipient nate (Nate)" in text
     assert "[explain] H(b) =" in text and "EF = " in text
+
+
+def test_unknown_item_is_learned(workspace: Path) -> None:
+    """A user who wants pop (an item the robot does not know) for bob: the robot asks for the item's
+    name, learns pop as an item (lexeme pop :: pop:it) and reports <delivery, pop, bob>."""
+    agent = Agent(workspace, params=PARAMS)
+    responses = play(agent, ScriptedUser("delivery", "pop", "Bob"))
+    assert responses[-1].request == Request("delivery", "pop", "bob")
+    assert [(l.kind, l.identifier) for l in responses[-1].learned] == [("item", "pop")]
+    assert any(r.action == "augment-item" for r in responses)
+    lexicon_text = "".join(p.read_text() for p in workspace_lexicon_dir(workspace).glob("*.ccg"))
+    assert "pop :: pop:it" in lexicon_text
+
+
+def test_multiword_name_parses_later(workspace: Path) -> None:
+    """"Mary Ann" becomes one entity (identifier mary_ann) whose two words parse in the next session."""
+    agent = Agent(workspace, params=PARAMS)
+    responses = play(agent, ScriptedUser("delivery", "coffee", "Mary Ann"))
+    assert [(l.identifier, l.words) for l in responses[-1].learned] == [("mary_ann", ("mary", "ann"))]
+    assert responses[-1].request == Request("delivery", "coffee", "mary_ann")
+    again = Agent(workspace, params=PARAMS)
+    again.start()
+    first = again.respond("bring coffee to mary ann")
+    assert ("ask-recipient", "recipient-mary_ann") in first.observations
