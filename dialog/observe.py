@@ -16,7 +16,10 @@ action whose answer it is:
 * yes / no to a confirming question gives ``z+`` / ``z−``; "no, it is for bob"
   gives ``z−`` and then bob for the recipient (a lower-ranked reading that says
   the same as the best one and more refines it); a bare yes/no reading that only
-  came about by skipping an unknown word ("it is for nate" as "it is") is not used; a bare value ("bob") to "is this for
+  came about by skipping an unknown word ("it is for nate" as "it is") is not used
+  unless the answer says yes or no outright (:data:`ANSWER_WORDS`); a "no" with an
+  unknown word ("no, it is for nate") also gives the confirmed slot a random
+  observation, as an unknown answer to its wh-question would; a bare value ("bob") to "is this for
   ellen?" gives the implied no (or yes) and the value;
 * anything else — no reading, a reading that does not fit the question, a word
   the parser does not know — gives a random observation for the asked slot from
@@ -48,6 +51,7 @@ from dialog.manager import Ask, Decision, Observation, Reword
 from dialog.model import SLOTS, UNKNOWN, DialogModel, DialogObservation
 
 __all__ = [
+    "ANSWER_WORDS",
     "DEFAULT_TYPE_SLOTS",
     "Interpretation",
     "SlotValues",
@@ -55,6 +59,13 @@ __all__ = [
     "interpret_meanings",
     "slot_values_of",
 ]
+
+#: Words that say yes / no outright; a yes/no reading that skipped an unknown word is kept only
+#: when the answer has such a word ("no, it is for nate" keeps its no; "it is for nate" is no yes).
+ANSWER_WORDS: Mapping[bool, frozenset[str]] = {
+    True: frozenset({"yes", "yeah", "yep", "yup", "sure", "correct", "right", "ok", "okay", "exactly"}),
+    False: frozenset({"no", "nope", "not", "wrong", "nah"}),
+}
 
 #: Which slot a constant of each semantic type fills.
 DEFAULT_TYPE_SLOTS: Mapping[str, str] = {"pe": "recipient", "it": "item", "ta": "task", "task": "task"}
@@ -296,6 +307,13 @@ def interpret_meanings(
             observations.append(Observation(question.action, model.yes if answer else model.no))
             more, _ = _slot_observations(model, values, rng, wanted=())
             observations += more
+            if not answer and unknown and question.slot in ("item", "recipient") and question.slot not in values.slots():
+                # "no, it is for nate": the correction names something unknown, which is what an
+                # unknown answer to the wh-question would be: a random observation (and ẑ for b+).
+                obs = _random(model, question.slot, rng, unknown_plus(question.slot))
+                if obs is not None:
+                    observations.append(obs)
+                    random_slots.append(question.slot)
         else:
             observations, random_slots = _slot_observations(model, values, rng, wanted, unknown_plus)
         note = f"reading {text}"
@@ -361,6 +379,7 @@ def interpret(
             skipped = {tokens[i] for i in getattr(reading, "skipped", ()) if 0 <= i < len(tokens)}
             if values.answer is not None and not values.slots() and skipped & set(unknown):
                 # "it is for nate" must not read as "yes" just because "nate" was skipped.
-                continue
+                if not ANSWER_WORDS[values.answer] & set(tokens):
+                    continue
             readings.append((str(reading.semantics), values))
     return interpret_meanings(question, readings, model, rng, unknown, knowledge)

@@ -207,3 +207,22 @@ def test_lower_reading_refines_best() -> None:
     result = interpret_meanings(confirm("recipient", "ellen"), readings, MODEL, np.random.default_rng(0))
     assert result.reading == "(and no:yn bob:pe)"
     assert names(result)[1] == (ASK_R, obs_name("recipient", "bob"))
+
+
+def test_no_with_unknown_name_keeps_no_and_adds_evidence() -> None:
+    """"no, it is for nate" to "Is this delivery for ellen?": the no stays (it is said outright) and the
+    recipient also gets a random observation carrying ẑ^R, as an unknown answer to "who?" would."""
+    result = SimpleNamespace(
+        tokens=("no", "it", "is", "for", "nate"),
+        unknown_words=("nate",),
+        readings=(SimpleNamespace(semantics="no", skipped=(4,)),),
+    )
+
+    def reader(term):
+        return SimpleNamespace(task=None, item=None, recipient=None, answer="no", entity=None)
+
+    question = confirm("recipient", "ellen")
+    out = interpret(question, result, MODEL, np.random.default_rng(0), read_meaning=reader, knowledge=KNOWLEDGE)
+    assert names(out)[0] == (MODEL.pomdp.actions[question.action], NO)
+    assert out.observations[1].action == MODEL.ask("recipient") and out.observations[1].random
+    assert out.observations[1].plus_observation == KNOWLEDGE.value_observation("recipient", "UNKNOWN")
