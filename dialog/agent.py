@@ -534,7 +534,16 @@ class Agent:
             text = self._next(self.templates.known_name(self.templates.say(known)))
             return self._response(text, note=f"{surface} is the known {kind} {known}", observations=obs), {"kb_changes": []}
         t0 = time.perf_counter()
-        learned = self.learn(kind, surface, words)
+        try:
+            learned = self.learn(kind, surface, words)
+        except Exception as exc:  # the KB or the lexicon refused the name: nothing was kept; ask again
+            self._name_attempts += 1
+            note = f"could not learn {surface!r}: {type(exc).__name__}: {exc}"
+            if self._name_attempts >= p.max_name_attempts:
+                self._dismiss(kind)
+                text = self._next(self.templates.bad_name(p.max_name_words).split(".")[0] + ".")
+                return self._response(text, note=note + "; going on without adding"), {"kb_changes": []}
+            return self._response(self.templates.bad_name(p.max_name_words), note=note), {"kb_changes": []}
         seconds = time.perf_counter() - t0
         text = self._next(self.templates.learned(learned.surface))
         change = {"kind": learned.kind, "identifier": learned.identifier, "surface": learned.surface, "words": list(learned.words)}
@@ -584,9 +593,18 @@ class Agent:
         KB entity, lexicon lexeme, grammar reload, both POMDPs rebuilt from the KB, the dialog
         POMDP re-solved (warm start from the current policy), the manager's beliefs mapped.
         Usable on its own (e.g. a robot that learned a name some other way).
+
+        Raises:
+            the KB's or the lexicon writer's error if either refuses the name; a KB entity whose
+            lexeme could not be written is removed again, so nothing half-learned stays.
         """
         identifier, stored = backends.kb_add(self.kb, kind, surface)
-        backends.add_word(self.workspace, words, identifier, backends.ENTITY_TYPES[kind])
+        try:
+            backends.add_word(self.workspace, words, identifier, backends.ENTITY_TYPES[kind])
+        except Exception:
+            # KB and lexicon grow together or not at all.
+            self.kb.remove_entity(identifier)
+            raise
         self.grammar = backends.load_grammar(self.workspace)
         self.templates = self.templates.with_names(backends.kb_names(self.kb))
         old = self.manager.dialog

@@ -336,3 +336,29 @@ def test_multiword_name_parses_later(workspace: Path) -> None:
     again.start()
     first = again.respond("bring coffee to mary ann")
     assert ("ask-recipient", "recipient-mary_ann") in first.observations
+
+
+def test_lexicon_refusal_rolls_back_kb(workspace: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """If the lexicon writer refuses the new word, the KB entity is removed again, the robot asks for
+    the name again, and the dialog goes on."""
+    from dialog import _agent_backends
+    from lexicon.errors import LexiconWriteError
+
+    agent = Agent(workspace, params=PARAMS)
+    user = ScriptedUser()
+    agent.start()
+    while not isinstance(agent.pending, Augment):
+        agent.respond(user.answer(agent.pending))
+    real = _agent_backends.add_word
+
+    def refuse(*args, **kwargs):
+        raise LexiconWriteError("refused for the test")
+
+    monkeypatch.setattr(_agent_backends, "add_word", refuse)
+    response = agent.respond("Nate")
+    assert "Sorry" in response.text and "refused for the test" in response.note
+    assert "nate" not in {e.identifier for e in KnowledgeBase(workspace).entities("recipient")}
+    monkeypatch.setattr(_agent_backends, "add_word", real)
+    while not agent.done:
+        last = agent.respond(user.answer(agent.pending))
+    assert last.request == Request("delivery", "coffee", "nate")
