@@ -545,17 +545,25 @@ class DialogManager:
         pomdp = d.pomdp
         vectors = self.policy.vectors
         is_report = np.array([d.action_info[int(k)].kind == "report" for k in self.policy.actions])
+        actions = list(dict.fromkeys(candidates))
+        n_z = pomdp.n_observations
+        # One matrix product for every candidate's successor beliefs: (K, |S|) @ (|S|, C·|Z|).
+        joints = np.hstack(
+            [_belief.predict(pomdp, self.belief, a)[:, None] * pomdp.observation_probs[a] for a in actions]
+        )
+        values = vectors @ joints
+        future = values.max(axis=0).reshape(len(actions), n_z).sum(axis=1)
+        immediate = pomdp.rewards[actions] @ self.belief
+        q = immediate + pomdp.discount * future
+        # Ties (e.g. under the report policy's constant vector) go to the action whose answers
+        # most raise the value of reporting.
+        if is_report.any():
+            informative = values[is_report].max(axis=0).reshape(len(actions), n_z).sum(axis=1)
+        else:
+            informative = np.zeros(len(actions))
         best_action, best_key = chosen, (-np.inf, -np.inf)
-        for a in dict.fromkeys(candidates):
-            predicted = _belief.predict(pomdp, self.belief, a)
-            joint = predicted[:, None] * pomdp.observation_probs[a]  # (|S|, |Z|)
-            values = vectors @ joint  # (K, |Z|)
-            future = float(np.max(values, axis=0).sum())
-            value = float(pomdp.rewards[a] @ self.belief) + pomdp.discount * future
-            # Ties (e.g. under the report policy's constant vector) go to the action whose
-            # answers most raise the value of reporting.
-            informative = float(np.max(values[is_report], axis=0).sum()) if is_report.any() else 0.0
-            key = (round(value, 9), informative)
+        for a, value, info in zip(actions, q, informative):
+            key = (round(float(value), 9), float(info))
             if key > best_key:
                 best_action, best_key = a, key
         return best_action
