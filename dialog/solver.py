@@ -238,67 +238,96 @@ class _Search:
         upper.add(bc, float(np.max(q_up)))
         return q_up, xc_all, lv, uv
 
-    def unfold(self, deadline: float, max_beliefs: int = 50000, min_prob: float = 1e-5) -> tuple[np.ndarray, np.ndarray, bool]:
-        """Plain (real-frame) vectors for the beliefs the canonical policy reaches from the start.
+    def unfold(self, deadline: float, rng: np.random.Generator, batch: int = 512,
+               max_steps: int = 100) -> tuple[np.ndarray, np.ndarray, bool]:
+        """Plain (real-frame) vectors that make the final policy act like the canonical one.
 
-        Beliefs are visited most probable first. At each, the best canonical vector is moved into
-        the belief's frame (a renamed alpha vector is the value of a renamed policy tree, so it is
-        valid), and so are the successor vectors it was built from (so the policy also knows how
-        to go on one step past the last belief visited). The blind-policy vectors are added as a
-        fallback. Returns (vectors, actions, complete): ``complete`` is False if ``deadline`` or
-        ``max_beliefs`` stopped the walk before every branch above ``min_prob`` was visited.
+        A renamed alpha vector is the value of a renamed policy tree, so every vector moved from
+        the canonical frame into a real belief's frame is valid. Which ones are needed is found by
+        simulation: batches of runs from the start belief follow the plain policy built so far;
+        wherever its value falls short of the canonical bound at the belief reached, the canonical
+        best vector is added in that belief's frame (with the successor vectors it was built from,
+        one step further) and its action taken instead. The blind-policy vectors and the start's
+        vector come first. Stops at ``deadline`` or when a whole batch needed nothing new
+        (``complete`` is then True).
         """
         m, lower, canon = self.m, self.lower, self.canon
         assert canon is not None
         pos = {int(v): i for i, v in enumerate(lower.ids)}
-        out_v: list[np.ndarray] = []
+        buf = np.empty((1024, m.n))
         out_a: list[int] = []
-        have: set[tuple[int, bytes]] = set()
-        seen: set[bytes] = set()
+        have: dict[tuple[int, bytes], int] = {}
 
         def emit(i: int, frame: np.ndarray) -> int:
+            nonlocal buf
             vector = lower.vectors[i][frame]
             action = canon.action_in_frame(int(lower.actions[i]), frame)
             key = (action, np.round(vector, 9).tobytes())
             if key not in have:
-                have.add(key)
-                out_v.append(vector)
+                if len(out_a) == buf.shape[0]:
+                    buf = np.concatenate([buf, np.empty_like(buf)])
+                buf[len(out_a)] = vector
+                have[key] = len(out_a)
                 out_a.append(action)
-            return action
+            return have[key]
 
-        heap: list[tuple[float, int, np.ndarray]] = [(-1.0, 0, m.start)]
-        counter = 1
-        complete = True
-        while heap:
-            if len(seen) >= max_beliefs or time.perf_counter() >= deadline:
-                complete = False
-                break
-            neg, _, b = heapq.heappop(heap)
-            bkey = np.round(b, 12).tobytes()
-            if bkey in seen:
-                continue
-            seen.add(bkey)
-            bc, target, _ = canon.canon(b[None])
-            i = int(np.argmax(lower.vectors @ bc[0]))
-            frame = target[0]
-            a = emit(i, frame)
+        def emit_with_successors(i: int, frame: np.ndarray) -> int:
+            k = emit(i, frame)
             succ_ids, frames = lower.succ[int(lower.ids[i])]
             if succ_ids is not None:
                 for p, sid in enumerate(succ_ids):
-                    j = pos[lower.resolve(int(sid))]
-                    emit(j, frame if frames is None else frames[p][frame])
-            sl = m.slices[a]
-            if sl.stop == sl.start:
-                continue
-            x = (m.T[a].T @ b)[None, :] * m.pair_o[sl]
-            mass = x.sum(axis=1)
-            for p in np.flatnonzero(-neg * mass > min_prob):
-                heapq.heappush(heap, (neg * float(mass[p]), counter, x[p] / mass[p]))
-                counter += 1
+                    emit(pos[lower.resolve(int(sid))], frame if frames is None else frames[p][frame])
+            return k
+
+        identity = np.arange(m.n)
         for i in np.flatnonzero([lower.succ[int(v)][0] is None for v in lower.ids]):
-            out_v.append(lower.vectors[i])
-            out_a.append(int(lower.actions[i]))
-        return np.array(out_v), np.array(out_a, dtype=np.intp), complete
+            emit(int(i), identity)
+        cum_start = np.cumsum(m.start)
+        complete = False
+        while time.perf_counter() < deadline:
+            states = np.minimum(np.searchsorted(cum_start, rng.random(batch) * cum_start[-1], side="right"), m.n - 1)
+            beliefs = np.repeat(m.start[None, :], batch, axis=0)
+            alive = np.ones(batch, dtype=bool)
+            added = 0
+            for _ in range(max_steps):
+                idx = np.flatnonzero(alive)
+                if idx.size == 0 or time.perf_counter() >= deadline:
+                    break
+                b = beliefs[idx]
+                bc, target, _ = canon.canon(b)
+                scores = bc @ lower.vectors.T
+                best = np.argmax(scores, axis=1)
+                best_val = scores[np.arange(idx.size), best]
+                plain = b @ buf[: len(out_a)].T
+                choice = np.argmax(plain, axis=1)
+                short = plain[np.arange(idx.size), choice] < best_val - 1e-9
+                for r in np.flatnonzero(short):
+                    choice[r] = emit_with_successors(int(best[r]), target[r])
+                    added += 1
+                actions = np.array(out_a, dtype=np.intp)[choice]
+                for a in np.unique(actions):
+                    rows = np.flatnonzero(actions == a)
+                    who = idx[rows]
+                    t_rows = m.T[int(a)][states[who]].toarray()
+                    stay = t_rows.sum(axis=1)
+                    u = rng.random(rows.size)
+                    ended = u >= stay
+                    cum = np.cumsum(t_rows, axis=1)
+                    nxt = np.minimum((u[:, None] >= cum).sum(axis=1), m.n - 1)
+                    o = m.O[int(a), nxt, :]
+                    z = np.minimum((rng.random(rows.size)[:, None] * o.sum(axis=1, keepdims=True) >= np.cumsum(o, axis=1)).sum(axis=1),
+                                   m.n_obs - 1)
+                    nb = (m.T[int(a)].T @ b[rows].T).T * m.O[int(a)][:, z].T
+                    mass = nb.sum(axis=1)
+                    ended |= mass <= MASS_EPS
+                    live = ~ended
+                    beliefs[who[live]] = nb[live] / mass[live][:, None]
+                    states[who[live]] = nxt[live]
+                    alive[who[ended]] = False
+            if added == 0:
+                complete = True
+                break
+        return buf[: len(out_a)].copy(), np.array(out_a, dtype=np.intp), complete
 
 
 def _warm_vectors(model: SolverModel, warm: AlphaVectorPolicy, leaf: np.ndarray, deadline: float,
@@ -388,7 +417,7 @@ def solve(
             model); it is re-evaluated exactly, never trusted as is.
         max_iterations: stop after this many search trials.
         progress: called with a :class:`SolveProgress` after every trial.
-        seed: seeds the tie-breaking generator (the search is otherwise deterministic).
+        seed: seeds the generator for tie-breaking and for the runs that unfold a symmetric policy.
         max_depth: deepest belief a trial may reach.
         gap_factor: a trial aims to cut the gap at the start belief to this fraction of its current
             value (never below ``precision``).
@@ -438,8 +467,8 @@ def solve(
         search.lower.add(vector, a)  # a blind policy's value is its own successor
     if warm_start is not None:
         leaf = blind[int(np.argmax(blind @ b0))]
-        budget = t0 + 0.3 * (deadline - t0)
-        wv, wa, nxt = _warm_vectors(model, warm_start, leaf, budget)
+        budget = t0 + 0.1 * (deadline - t0)
+        wv, wa, nxt = _warm_vectors(model, warm_start, leaf, budget, max_beliefs=500)
         ids = [search.lower.add(v, int(a), np.zeros(0, dtype=np.int64)) for v, a in zip(wv, wa)]
         for i, vid in enumerate(ids):
             if vid in search.lower.succ and search.lower.succ[vid][0] is not None and not search.lower.succ[vid][0].size:
@@ -497,7 +526,8 @@ def solve(
     if canon is None:
         vectors, actions = lower.vectors, lower.actions.copy()
     else:
-        vectors, actions, complete = search.unfold(max(deadline, time.perf_counter() + 0.05))
+        now = time.perf_counter()
+        vectors, actions, complete = search.unfold(max(min(deadline, now + 0.15 * time_limit), now + 0.05), rng)
     policy = AlphaVectorPolicy(model.to_full(vectors), actions, pomdp.n_actions)
     final = history[-1]
     low = policy.value(np.asarray(pomdp.start, dtype=np.float64))
