@@ -73,16 +73,14 @@ class SimUser:
 
         r = self.request
         if isinstance(decision, Reword):
-            if r.task == "guidance":
-                return f"take me to {r.recipient}"
-            return f"bring a {r.item} to {r.recipient}"
+            return plain(self).utterance
         if isinstance(decision, Augment):
             value = r.recipient if decision.kind == "recipient" else (r.item or "")
             return f"it is {value}"
         if isinstance(decision, Ask):
             if decision.kind == "ask":
-                if decision.slot == "task":
-                    return f"a {r.task}"
+                if decision.slot == "task":  # the lexicon has no words for task names: say the request plainly
+                    return plain(self).utterance
                 if decision.slot == "item":
                     return f"a {r.item}" if r.item else "nothing"
                 return f"it is for {r.recipient}"
@@ -123,7 +121,13 @@ def make_users(n: int, rng: random.Random, *, p_own: float = 0.7, p_guidance: fl
 
 @dataclass(frozen=True, slots=True)
 class Checkpoint:
-    """The measurements after ``n`` learning dialogs."""
+    """The measurements after ``n`` learning dialogs.
+
+    ``reference_turns`` / ``reference_success``: the same held-out dialogs with each request said in
+    the robot's own words ("bring a coffee to alice"), before learning; the floor learning aims at.
+    ``wrong_pairs``: learning dialogs so far whose reported request was not the user's (learned anyway,
+    as a robot cannot tell).
+    """
 
     n: int
     accuracy: float
@@ -133,6 +137,15 @@ class Checkpoint:
     dialog_success: float | None
     learned_statements: int
     wrong_pairs: int
+    reference_turns: float | None = None
+    reference_success: float | None = None
+
+
+def plain(user: SimUser) -> SimUser:
+    """The same user saying the request in the robot's own words (the reference for dialog length)."""
+    r = user.request
+    text = f"take me to {r.recipient}" if r.task == "guidance" else f"bring a {r.item} to {r.recipient}"
+    return SimUser(r, text)
 
 
 def _dialog(workspace: Path, user: SimUser, seed: int, params: dict[str, Any]) -> tuple[int, Request | None, Path | None]:
@@ -191,6 +204,7 @@ def run_experiment(
     ws = root / "robot"
     out: list[Checkpoint] = []
     wrong = 0
+    reference: tuple[float, float] | None = None
     try:
         bar = tqdm(total=n_max, desc="learning dialogs", disable=not progress, file=sys.stderr)
         done = 0
@@ -217,6 +231,12 @@ def run_experiment(
                     t, request, _ = _dialog(copy, user, seed * 7_919 + 1_000_000 + i, params)
                     turns.append(t)
                     success += request == user.request
+                if reference is None:  # the same dialogs in the robot's own words, before any learning
+                    ref = [_dialog(copy, plain(u), seed * 7_919 + 1_000_000 + i, params) for i, u in enumerate(evals)]
+                    reference = (
+                        round(sum(t for t, _, _ in ref) / len(ref), 3),
+                        round(sum(r == u.request for (_, r, _), u in zip(ref, evals)) / len(ref), 4),
+                    )
                 shutil.rmtree(copy, ignore_errors=True)
             from lexicon.grammar import workspace_lexicon_dir
             from lexicon.learn import read_learned
@@ -232,6 +252,7 @@ def run_experiment(
                     round(success / len(turns), 4) if turns else None,
                     learned,
                     wrong,
+                    *(reference or (None, None)),
                 )
             )
         bar.close()
@@ -252,6 +273,12 @@ def table(rows: Sequence[Checkpoint]) -> str:
         lines.append(
             f"{r.n:>5}  {r.accuracy:>10.3f}  {r.held_out:>8}  {turns:>10}  {succ:>7}  {r.learned_statements:>7}  {r.wrong_pairs:>11}"
         )
+    ref = next((r for r in rows if r.reference_turns is not None), None)
+    if ref is not None:
+        lines.append(
+            f"reference (same held-out dialogs in the robot's own words, no learning): "
+            f"mean turns {ref.reference_turns:.2f}, success {ref.reference_success:.2f}"
+        )
     return "\n".join(lines)
 
 
@@ -265,6 +292,7 @@ def plot(rows: Sequence[Checkpoint], path: Path, title: str) -> None:
     ns = [r.n for r in rows]
     fig, ax = plt.subplots(figsize=(6, 4))
     ax.plot(ns, [r.accuracy for r in rows], "o-", color="tab:blue", label="held-out parse accuracy")
+    ax.legend(loc="center left", fontsize=8)
     ax.set_xlabel("learning dialogs N")
     ax.set_ylabel("parse accuracy", color="tab:blue")
     ax.set_ylim(0, 1.05)
@@ -275,6 +303,10 @@ def plot(rows: Sequence[Checkpoint], path: Path, title: str) -> None:
         ax2 = ax.twinx()
         ax2.plot(ns, [r.mean_turns or 0.0 for r in rows], "s--", color="tab:red", label="mean dialog turns")
         ax2.set_ylabel("mean user turns per dialog", color="tab:red")
+        ref = next((r.reference_turns for r in rows if r.reference_turns is not None), None)
+        if ref is not None:
+            ax2.axhline(ref, color="tab:red", linestyle=":", linewidth=1, label="turns in the robot's own words")
+        ax2.legend(loc="center right", fontsize=8)
         ax2.set_ylim(0, max(r.mean_turns or 0 for r in rows) * 1.2 + 0.5)
     ax.set_title(title)
     fig.tight_layout()
@@ -293,6 +325,7 @@ def add_arguments(p: argparse.ArgumentParser, *, json_flag: bool = True) -> None
     p.add_argument("--p-own", type=float, default=0.7, help="probability that a user says a slot in words the robot lacks (0.7)")
     p.add_argument("--solve-iterations", type=int, default=8, help="solver trials for the dialog policy (default 8)")
     p.add_argument("--png", type=Path, default=None, help="write the learning curve here")
+    p.add_argument("--keep", type=Path, default=None, metavar="DIR", help="keep the robot's workspace in DIR/robot (to inspect)")
     if json_flag:
         p.add_argument("--json", action="store_true", default=False, help="print JSON on stdout")
 
@@ -308,6 +341,7 @@ def run(args: argparse.Namespace) -> int:
         dialogs=args.dialogs,
         p_own=args.p_own,
         solve_iterations=args.solve_iterations,
+        workspace=args.keep,
     )
     if args.png is not None:
         plot(rows, args.png, f"learning from dialogs (seed {args.seed}, {args.dialogs})")

@@ -7,9 +7,9 @@ robot confirmed for it. Learning has three steps:
    utterance; if the best reading is not the confirmed meaning, take the tokens
    the parser could not use — words the base lexicon does not know (and so also
    words covered only by earlier learned entries) — and form every n-gram of up
-   to ``max_ngram`` tokens that holds at least one of them (with known words next
-   to it: "the big boss"). Phrases of known words alone are never learned, so a
-   sentence of known words parses as before. Pair each n-gram with
+   to ``max_ngram`` tokens that holds at least one of them and at most
+   ``max_known_words`` known words ("the big boss"). Phrases of known words alone
+   are never learned, so a sentence of known words parses as before. Pair each n-gram with
 
    - every *entity constant* of the meaning, as a lexeme ``java :: coffee:it``
      that the lexicon's templates turn into entries (``N`` and ``NP`` for an
@@ -133,6 +133,8 @@ class LearnParams:
 
     Attributes:
         max_ngram: longest phrase (in words) a new entry may have.
+        max_known_words: how many words the base lexicon knows a new phrase may hold ("the" of
+            "the big boss"); more lets a mistaken dialog teach nonsense such as "to the janitor".
         function_ngram: longest phrase that may copy a constant-free entry (a function word).
         initial_weight: weight of a new entry (low: below the shipped ones).
         learning_rate: perceptron step.
@@ -146,6 +148,7 @@ class LearnParams:
     """
 
     max_ngram: int = 3
+    max_known_words: int = 1
     function_ngram: int = 1
     initial_weight: float = -0.5
     learning_rate: float = 0.25
@@ -421,7 +424,7 @@ def _leaf_entries(reading: Reading) -> list[LexicalEntry]:
 # --------------------------------------------------------------------------- induction
 
 
-def _ngrams(tokens: tuple[str, ...], base_words: frozenset[str], max_n: int) -> list[tuple[str, ...]]:
+def _ngrams(tokens: tuple[str, ...], base_words: frozenset[str], max_n: int, max_known: int) -> list[tuple[str, ...]]:
     out: list[tuple[str, ...]] = []
     for i in range(len(tokens)):
         for n in range(1, max_n + 1):
@@ -430,7 +433,8 @@ def _ngrams(tokens: tuple[str, ...], base_words: frozenset[str], max_n: int) -> 
             words = tokens[i : i + n]
             if any(len(w) > _MAX_WORD_LENGTH for w in words):
                 break
-            if any(w not in base_words for w in words) and words not in out:
+            known = sum(w in base_words for w in words)
+            if known < len(words) and known <= max_known and words not in out:
                 out.append(words)
     return out
 
@@ -522,7 +526,7 @@ def induce(
     known = {_entry_key(e) for e in ctx.entries} | learned_keys
     owners: dict[tuple[object, ...], Entry | Lexeme] = {}
     extra: list[LexicalEntry] = []
-    for words in _ngrams(result.tokens, ctx.words, p.max_ngram):
+    for words in _ngrams(result.tokens, ctx.words, p.max_ngram, p.max_known_words):
         if words in banned:
             continue
         # While inducing, a longer phrase costs a little more, so that of two equally good

@@ -6,7 +6,7 @@ import pytest
 
 from ccgparse import LexicalEntry, TypeHierarchy, parse_category, parse_term
 from lexicon.format import Entry, Lexeme, compile_entries, parse_lexicon
-from lexicon.learn import LearnedStatement, LearningContext, induce, meaning_matches
+from lexicon.learn import LearnedStatement, LearningContext, LearnParams, induce, meaning_matches
 
 TYPES = "th < e\npe < th\nsp < pe\nob < th\nit < ob\nta < e\n"
 LEXICON = """\
@@ -75,6 +75,12 @@ def test_multi_word_name_for_a_person() -> None:
     """'the big boss' meaning alice is one three-word lexeme (no person template makes an N for 'the')."""
     got = induce("bring coffee to the big boss", _d("coffee", "alice"), _ctx())  # type: ignore[arg-type]
     assert got == (_lexeme("the big boss", "alice:pe"),)
+
+
+def test_phrases_hold_at_most_max_known_words_known_words() -> None:
+    """With no known word allowed in a phrase, 'the big boss' cannot be learned; 'big boss' is (with 'the' skipped)."""
+    got = induce("bring coffee to the big boss", _d("coffee", "alice"), _ctx(), params=LearnParams(max_known_words=0))  # type: ignore[arg-type]
+    assert got == (_lexeme("big boss", "alice:pe"),)
 
 
 def test_two_unknown_words_are_learned_together() -> None:
