@@ -30,6 +30,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Literal, TextIO
 
 import numpy as np
+import scipy.sparse as sp
 
 from dialog._solver_bounds import LowerBound, UpperBound
 from dialog._solver_symmetry import Canonicalizer, PermutationSymmetry, SymmetryError
@@ -283,6 +284,10 @@ class _Search:
         for i in np.flatnonzero([lower.succ[int(v)][0] is None for v in lower.ids]):
             emit(int(i), identity)
         cum_start = np.cumsum(m.start)
+        stack = sp.csr_array(sp.vstack(m.T, format="csr"))
+        stack.sort_indices()
+        indptr, indices, cum = stack.indptr, stack.indices, np.cumsum(stack.data)
+        act_arr = np.zeros(0, dtype=np.intp)
         complete = False
         while time.perf_counter() < deadline:
             states = np.minimum(np.searchsorted(cum_start, rng.random(batch) * cum_start[-1], side="right"), m.n - 1)
@@ -301,29 +306,40 @@ class _Search:
                 plain = b @ buf[: len(out_a)].T
                 choice = np.argmax(plain, axis=1)
                 short = plain[np.arange(idx.size), choice] < best_val - 1e-9
-                for r in np.flatnonzero(short):
-                    choice[r] = emit_with_successors(int(best[r]), target[r])
-                    added += 1
-                actions = np.array(out_a, dtype=np.intp)[choice]
+                rows_short = np.flatnonzero(short)
+                if rows_short.size:
+                    # many runs share a belief (all start alike): add each distinct one once
+                    keys = np.ascontiguousarray(np.round(b[rows_short], 12)).view(np.dtype((np.void, m.n * 8))).ravel()
+                    _, first, inverse = np.unique(keys, return_index=True, return_inverse=True)
+                    made = np.array([emit_with_successors(int(best[rows_short[f]]), target[rows_short[f]]) for f in first])
+                    choice[rows_short] = made[inverse]
+                    added += first.size
+                if len(out_a) != act_arr.size:
+                    act_arr = np.array(out_a, dtype=np.intp)
+                actions = act_arr[choice]
+                # next states for all runs at once from the stacked rows of T (mass missing from a
+                # row is the chance of entering a terminal state: the run ends)
+                row = actions * m.n + states[idx]
+                lo, hi = indptr[row], indptr[row + 1]
+                base = np.where(lo > 0, cum[np.maximum(lo - 1, 0)], 0.0)
+                target_mass = base + rng.random(idx.size)
+                at = np.clip(np.searchsorted(cum, target_mass, side="right"), lo, np.maximum(hi - 1, lo))
+                ended = (hi == lo) | (target_mass >= np.where(hi > lo, cum[np.maximum(hi - 1, 0)], 0.0))
+                nxt = np.where(ended, 0, indices[np.minimum(at, indices.size - 1)] if indices.size else 0)
+                o = m.O[actions, nxt, :]
+                z = np.minimum((rng.random(idx.size)[:, None] * o.sum(axis=1, keepdims=True) >= np.cumsum(o, axis=1)).sum(axis=1),
+                               m.n_obs - 1)
+                nb = np.empty_like(b)
                 for a in np.unique(actions):
                     rows = np.flatnonzero(actions == a)
-                    who = idx[rows]
-                    t_rows = m.T[int(a)][states[who]].toarray()
-                    stay = t_rows.sum(axis=1)
-                    u = rng.random(rows.size)
-                    ended = u >= stay
-                    cum = np.cumsum(t_rows, axis=1)
-                    nxt = np.minimum((u[:, None] >= cum).sum(axis=1), m.n - 1)
-                    o = m.O[int(a), nxt, :]
-                    z = np.minimum((rng.random(rows.size)[:, None] * o.sum(axis=1, keepdims=True) >= np.cumsum(o, axis=1)).sum(axis=1),
-                                   m.n_obs - 1)
-                    nb = (m.T[int(a)].T @ b[rows].T).T * m.O[int(a)][:, z].T
-                    mass = nb.sum(axis=1)
-                    ended |= mass <= MASS_EPS
-                    live = ~ended
-                    beliefs[who[live]] = nb[live] / mass[live][:, None]
-                    states[who[live]] = nxt[live]
-                    alive[who[ended]] = False
+                    nb[rows] = (m.T[int(a)].T @ b[rows].T).T
+                nb *= m.O[actions, :, z]
+                mass = nb.sum(axis=1)
+                ended |= mass <= MASS_EPS
+                live = ~ended
+                beliefs[idx[live]] = nb[live] / mass[live][:, None]
+                states[idx[live]] = nxt[live]
+                alive[idx[ended]] = False
             if added == 0:
                 complete = True
                 break
@@ -458,7 +474,7 @@ def solve(
     if symmetry is not None:
         symmetry.verify(pomdp)
         canon = Canonicalizer(symmetry, model.keep)
-    search_deadline = deadline if canon is None else t0 + 0.85 * (deadline - t0)
+    search_deadline = deadline if canon is None else t0 + 0.75 * (deadline - t0)
     blind = blind_lower_bound(model)
     search = _Search(model, canon)
     b0 = search.frame(model.start[None])[0][0]
@@ -527,7 +543,7 @@ def solve(
         vectors, actions = lower.vectors, lower.actions.copy()
     else:
         now = time.perf_counter()
-        vectors, actions, complete = search.unfold(max(min(deadline, now + 0.15 * time_limit), now + 0.05), rng)
+        vectors, actions, complete = search.unfold(max(min(deadline, now + 0.25 * time_limit), now + 0.05), rng)
     policy = AlphaVectorPolicy(model.to_full(vectors), actions, pomdp.n_actions)
     final = history[-1]
     low = policy.value(np.asarray(pomdp.start, dtype=np.float64))

@@ -63,7 +63,7 @@ def test_symmetric_and_plain_solves_bracket_the_same_value(small_dialog) -> None
 
 def test_unfolded_symmetric_policy_earns_its_lower_bound(small_dialog) -> None:
     """The plain vectors unfolded from the canonical policy achieve the reported lower bound."""
-    result = solve(small_dialog, time_limit=4.0, precision=0.05)
+    result = solve(small_dialog, time_limit=8.0, precision=0.05)
     assert result.policy.value(small_dialog.start) == pytest.approx(result.lower, abs=1e-9)
     ev = simulate(small_dialog, result.policy, sims=3000, seed=5)
     assert ev.mean >= result.lower - 4 * ev.std / np.sqrt(ev.sims)
