@@ -440,8 +440,8 @@ def solve(
         symmetry: interchangeable slot values; ``"auto"`` (default) looks for the dialog models'
             item/recipient symmetry with :func:`detect_symmetry`, ``None`` turns it off. It is checked
             exactly against the model first. Both bounds are then kept in a canonical frame, and at the end
-            the canonical policy is unfolded into plain vectors for the beliefs it reaches (most
-            probable first, within the last 15% of ``time_limit``).
+            the canonical policy is unfolded into plain vectors for the beliefs simulated runs
+            reach (in the last quarter of ``time_limit``).
 
     Returns:
         A :class:`SolveResult`.
