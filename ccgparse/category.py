@@ -141,8 +141,14 @@ Category = Union[AtomicCategory, ComplexCategory]
 # --------------------------------------------------------------------------- parsing
 
 
+# Real categories take a handful of arguments; printing, hashing and unifying a category
+# recurse over it, so larger ones are refused here with a position instead of overflowing
+# the interpreter's stack later.
+MAX_CATEGORY_SIZE = 100
+
+
 class _CatScanner:
-    __slots__ = ("text", "pos", "path", "line", "column", "source_line")
+    __slots__ = ("text", "pos", "path", "line", "column", "source_line", "size")
 
     def __init__(self, text: str, path: str | None, line: int, column: int, source_line: str | None) -> None:
         self.text = text
@@ -151,6 +157,15 @@ class _CatScanner:
         self.line = line
         self.column = column
         self.source_line = source_line
+        self.size = 0
+
+    def grow(self) -> None:
+        """Count one more slash or bracket; refuse categories beyond :data:`MAX_CATEGORY_SIZE`."""
+        self.size += 1
+        if self.size > MAX_CATEGORY_SIZE:
+            raise self.error(
+                f"expected a category of at most {MAX_CATEGORY_SIZE} slashes and brackets, found a larger one"
+            )
 
     def error(self, message: str) -> CategorySyntaxError:
         src = self.source_line if self.source_line is not None else " " * (self.column - 1) + self.text.split("\n")[0]
@@ -171,6 +186,7 @@ class _CatScanner:
             self.ws()
             if self.pos < len(self.text) and self.text[self.pos] in "/\\":
                 slash = self.text[self.pos]
+                self.grow()
                 self.pos += 1
                 self.ws()
                 cat = ComplexCategory(cat, slash, self.primary())
@@ -181,6 +197,7 @@ class _CatScanner:
         self.ws()
         text = self.text
         if self.pos < len(text) and text[self.pos] == "(":
+            self.grow()
             self.pos += 1
             cat = self.category()
             self.ws()

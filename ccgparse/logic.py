@@ -438,10 +438,16 @@ def _print(term: Term, bound: dict[str, Variable], out: list[str]) -> None:
 # --------------------------------------------------------------------------- parsing
 
 
+# Real meanings and types nest a few levels deep; the scanner and everything that walks a
+# term afterwards (printing, hashing, reduction) recurse, so deeper input is refused here
+# with a position instead of overflowing the interpreter's stack later.
+MAX_NESTING = 100
+
+
 class _Scanner:
     """A tiny hand-written scanner; positions map back into the caller's file."""
 
-    __slots__ = ("text", "pos", "path", "line", "column", "source_line")
+    __slots__ = ("text", "pos", "path", "line", "column", "source_line", "depth")
 
     def __init__(self, text: str, path: str | None, line: int, column: int, source_line: str | None) -> None:
         if not isinstance(text, str):
@@ -452,6 +458,13 @@ class _Scanner:
         self.line = line
         self.column = column
         self.source_line = source_line
+        self.depth = 0
+
+    def enter(self, what: str) -> None:
+        """Count one more open bracket; refuse nesting deeper than :data:`MAX_NESTING`."""
+        self.depth += 1
+        if self.depth > MAX_NESTING:
+            raise self.error(f"expected a {what} nested at most {MAX_NESTING} levels deep, found deeper nesting")
 
     def error(self, message: str, pos: int | None = None) -> LogicSyntaxError:
         p = self.pos if pos is None else pos
@@ -490,6 +503,7 @@ class _Scanner:
 
     def parse_type(self) -> Type:
         if self.text.startswith("<", self.pos):
+            self.enter("type")
             self.pos += 1
             self.skip_ws()
             arg = self.parse_type()
@@ -499,6 +513,7 @@ class _Scanner:
             res = self.parse_type()
             self.skip_ws()
             self.expect(">", "'>' closing a function type")
+            self.depth -= 1
             return FunctionType(arg, res)
         m = _TYPE_NAME_RE.match(self.text, self.pos)
         if not m:
@@ -512,6 +527,7 @@ class _Scanner:
             raise self.error("expected a term (constant, $variable or '('), found end of input")
         ch = text[self.pos]
         if ch == "(":
+            self.enter("term")
             start = self.pos
             self.pos += 1
             self.skip_ws()
@@ -539,12 +555,14 @@ class _Scanner:
                 scope.pop()
                 self.skip_ws()
                 self.expect(")", "')' closing the lambda")
+                self.depth -= 1
                 return Lambda(var, body)
             if m and m.group(1) == "and":
                 self.pos = m.end()
                 args = self._parse_args(scope, "')' closing the conjunction")
                 if len(args) < 2:
                     raise self.error(f"expected at least two conjuncts after 'and', found {len(args)}", start)
+                self.depth -= 1
                 return Conjunction(tuple(args))
             if self.pos < len(text) and text[self.pos] == ")":
                 raise self.error("expected a term after '(', found ')'")
@@ -552,6 +570,7 @@ class _Scanner:
             args = self._parse_args(scope, "')' closing the application")
             if not args:
                 raise self.error("expected at least one argument in an application '(f a ...)', found ')'", self.pos - 1)
+            self.depth -= 1
             return Application(fn, tuple(args))
         if ch == "$":
             start = self.pos

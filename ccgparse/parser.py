@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import gc
 import heapq
+import math
+import numbers
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 
@@ -30,6 +32,10 @@ __all__ = ["ParserConfig", "Parser", "ParseResult", "Reading", "ParserConfigErro
 _SKIPPING = ("auto", "always", "never")
 
 
+def _is_number(value: object) -> bool:
+    return isinstance(value, numbers.Real) and not isinstance(value, bool)
+
+
 def _pairs(value: object, what: str) -> tuple[tuple[str, float], ...]:
     if isinstance(value, Mapping):
         items = list(value.items())
@@ -39,9 +45,12 @@ def _pairs(value: object, what: str) -> tuple[tuple[str, float], ...]:
     for item in items:
         try:
             k, v = item
-            out.append((str(k), float(v)))
+            weight = float(v)
         except (TypeError, ValueError):
             raise ParserConfigError(f"expected {what} as name -> number pairs, found {item!r}") from None
+        if not math.isfinite(weight):
+            raise ParserConfigError(f"expected {what} as name -> finite number pairs, found {item!r}")
+        out.append((str(k), weight))
     return tuple(sorted(out))
 
 
@@ -101,10 +110,18 @@ class ParserConfig:
             raise ParserConfigError(f"expected max_composition_degree 1 or 2, found {self.max_composition_degree!r}")
         if not isinstance(self.n_best, int) or self.n_best < 1:
             raise ParserConfigError(f"expected n_best >= 1, found {self.n_best!r}")
-        if not self.max_seconds > 0 or not self.max_edges > 0:
+        if (
+            not _is_number(self.max_seconds)
+            or not _is_number(self.max_edges)
+            or not self.max_seconds > 0
+            or not self.max_edges > 0
+        ):
             raise ParserConfigError(
                 f"expected a positive budget, found max_seconds={self.max_seconds!r}, max_edges={self.max_edges!r}"
             )
+        # a NaN or infinite cost would make every score NaN and the ranking meaningless
+        if not _is_number(self.skip_cost) or not math.isfinite(self.skip_cost):
+            raise ParserConfigError(f"expected skip_cost to be a finite number, found {self.skip_cost!r}")
         object.__setattr__(self, "skip_cost", float(self.skip_cost))
 
 
@@ -178,10 +195,16 @@ class Parser:
         hierarchy: TypeHierarchy | None = None,
         config: ParserConfig | None = None,
     ) -> None:
+        if isinstance(entries, (str, bytes)) or not isinstance(entries, Iterable):
+            raise ParserInputError(f"expected an iterable of LexicalEntry objects, found {type(entries).__name__}")
         self.entries = tuple(entries)
         for e in self.entries:
             if not isinstance(e, LexicalEntry):
                 raise ParserInputError(f"expected LexicalEntry objects, found {type(e).__name__}")
+        if hierarchy is not None and not isinstance(hierarchy, TypeHierarchy):
+            raise ParserInputError(f"expected a TypeHierarchy, found {type(hierarchy).__name__}")
+        if config is not None and not isinstance(config, ParserConfig):
+            raise ParserInputError(f"expected a ParserConfig, found {type(config).__name__}")
         self.hierarchy = hierarchy if hierarchy is not None else TypeHierarchy()
         self.config = config if config is not None else ParserConfig()
         self._build()
