@@ -7,8 +7,6 @@ reads as the paper's loop.
 
 from __future__ import annotations
 
-import re
-import unicodedata
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -32,16 +30,10 @@ __all__ = [
 #: The lexicon type of a new entity of each kind.
 ENTITY_TYPES: Mapping[str, str] = {"recipient": "pe", "item": "it"}
 
-_WORD = re.compile(r"[^\W_]+(?:['’][^\W_]+)*", re.UNICODE)
-
-
 def tokenize(text: str) -> tuple[str, ...]:
-    """The parser's tokens of ``text`` (``ccgparse.tokenize`` when present)."""
-    try:
-        from ccgparse.tokenizer import tokenize as _tokenize  # type: ignore[import-not-found]
-    except ImportError:
-        norm = unicodedata.normalize("NFKC", text).lower()
-        return tuple(_WORD.findall(norm))
+    """The parser's tokens of ``text``, so a learned word matches what the parser will see."""
+    from ccgparse.tokenizer import tokenize as _tokenize
+
     return tuple(_tokenize(text))
 
 
