@@ -488,11 +488,39 @@ def parse_lexicon(text: str, path: str | None = None) -> LexiconFile:
     return LexiconFile(tuple(statements), path=path, source=text)
 
 
+def _read_utf8(path: Path) -> str:
+    """The text of ``path`` with line ends kept; a byte that is not UTF-8 raises
+    :class:`LexiconSyntaxError` at its line and column instead of a bare ``UnicodeDecodeError``."""
+    raw = path.read_bytes()
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        good = raw[: exc.start].decode("utf-8")
+        line = good.count("\n") + 1
+        column = len(good) - (good.rfind("\n") + 1) + 1  # in characters, as the caret needs
+        start = raw.rfind(b"\n", 0, exc.start) + 1
+        end = raw.find(b"\n", exc.start)
+        shown = raw[start : end if end >= 0 else len(raw)].decode("utf-8", errors="replace")
+        # one character for one: keep the caret in place, but never echo control bytes to a terminal
+        shown = "".join(c if c == "\t" or c.isprintable() else "\ufffd" for c in shown)
+        # a binary file's "line" can be thousands of bytes: then the position says enough
+        source: str | None = shown if len(shown) <= 200 else None
+        raise LexiconSyntaxError(
+            f"expected UTF-8 text, found the byte 0x{raw[exc.start]:02x} (is this a binary file?)",
+            path=str(path),
+            line=line,
+            column=column,
+            source_line=source,
+        ) from None
+
+
 def read_lexicon(path: str | Path) -> LexiconFile:
-    """Read and parse the lexicon file at ``path`` (see :func:`parse_lexicon`)."""
+    """Read and parse the lexicon file at ``path`` (see :func:`parse_lexicon`).
+
+    Raises :class:`LexiconSyntaxError` (also for bytes that are not UTF-8) or ``OSError``.
+    """
     p = Path(path)
-    with open(p, encoding="utf-8", newline="") as handle:  # keep CRLF so the writer can keep it
-        return parse_lexicon(handle.read(), path=str(p))
+    return parse_lexicon(_read_utf8(p), path=str(p))  # line ends kept so the writer can keep CRLF
 
 
 def parse_types(text: str, path: str | None = None) -> TypeHierarchy:
@@ -516,7 +544,7 @@ def parse_types(text: str, path: str | None = None) -> TypeHierarchy:
 def read_types(path: str | Path) -> TypeHierarchy:
     """Read and parse the types file at ``path`` (see :func:`parse_types`)."""
     p = Path(path)
-    return parse_types(p.read_text(encoding="utf-8"), path=str(p))
+    return parse_types(_read_utf8(p), path=str(p))
 
 
 # --------------------------------------------------------------------------- type checking
