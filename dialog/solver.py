@@ -543,7 +543,8 @@ def solve(
         vectors, actions = lower.vectors, lower.actions.copy()
     else:
         now = time.perf_counter()
-        vectors, actions, complete = search.unfold(max(min(deadline, now + 0.25 * time_limit), now + 0.05), rng)
+        batch = int(min(512, max(32, 20000 // model.n)))  # keep a step's products small on big models
+        vectors, actions, complete = search.unfold(max(min(deadline, now + 0.25 * time_limit), now + 0.05), rng, batch)
     policy = AlphaVectorPolicy(model.to_full(vectors), actions, pomdp.n_actions)
     final = history[-1]
     low = policy.value(np.asarray(pomdp.start, dtype=np.float64))
