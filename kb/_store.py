@@ -75,6 +75,25 @@ def parse_entities(text: str, path: str) -> tuple[Entity, ...]:
     return tuple(entities)
 
 
+def _decode(raw: bytes, path: str) -> str:
+    """``raw`` as UTF-8; a byte that is not UTF-8 raises :class:`KBSyntaxError` at its line and column."""
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        good = raw[: exc.start].decode("utf-8")
+        line = good.count("\n") + 1
+        column = len(good) - (good.rfind("\n") + 1) + 1
+        start = raw.rfind(b"\n", 0, exc.start) + 1
+        end = raw.find(b"\n", exc.start)
+        shown = raw[start : end if end >= 0 else len(raw)].decode("utf-8", errors="replace")
+        shown = "".join(c if c == "\t" or c.isprintable() else "\ufffd" for c in shown)
+        # a binary file's "line" can be thousands of bytes: then the position says enough
+        source: str | None = shown if len(shown) <= 200 else None
+        raise KBSyntaxError(
+            path, line, column, f"expected UTF-8 text, found the byte 0x{raw[exc.start]:02x} (is this a binary file?)", source
+        ) from None
+
+
 class MemoryStore:
     """Files held in memory: nothing ever touches the disk."""
 
@@ -107,9 +126,17 @@ class FileStore:
     persistent = True
 
     def __init__(self, workspace: str | os.PathLike[str], lock_timeout: float = 30.0) -> None:
+        if not isinstance(workspace, (str, os.PathLike)):
+            raise KBError(f"expected a workspace directory path, found {type(workspace).__name__}")
+        if os.fspath(workspace) == "":
+            # Path("") is the current directory: never scatter a KB there by accident
+            raise KBError("expected a workspace directory, found an empty path")
         self.workspace = Path(workspace)
         self.directory = self.workspace / "kb"
         self.lock_timeout = lock_timeout
+        for place in (self.workspace, self.directory):
+            if place.exists() and not place.is_dir():
+                raise KBError(f"{place}: expected a directory for the knowledge base, found a file")
 
     def label(self, name: str) -> str:
         return str(self.directory / name)
@@ -152,11 +179,12 @@ class FileStore:
         for name in names:
             path = self.directory / name
             try:
-                texts[name] = path.read_text(encoding="utf-8")
+                raw = path.read_bytes()
             except FileNotFoundError:
                 continue
-            except (OSError, UnicodeDecodeError) as exc:
-                raise KBError(f"{path}: cannot read: {exc}") from None
+            except OSError as exc:
+                raise KBError(f"{path}: cannot read: {exc.strerror or exc}") from None
+            texts[name] = _decode(raw, str(path))
         return texts
 
     def write(self, name: str, text: str) -> None:

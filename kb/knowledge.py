@@ -6,6 +6,7 @@ import bisect
 import functools
 import hashlib
 import itertools
+import numbers
 import os
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -259,6 +260,9 @@ class KnowledgeBase:
     def in_memory(cls, sources: Mapping[str, str] | None = None) -> KnowledgeBase:
         """A knowledge base that never touches the disk, from ``{file name: text}`` (default: the shipped domain)."""
         texts = dict(sources) if sources is not None else grammars.domain_files(".lp")
+        for name, text in texts.items():
+            if not isinstance(name, str) or not isinstance(text, str):
+                raise TypeError(f"expected {{file name: program text}} as strings, found {name!r}: {type(text).__name__}")
         texts.setdefault(ENTITY_FILE, render_entities(()))
         return cls._from_store(MemoryStore(texts))
 
@@ -280,6 +284,9 @@ class KnowledgeBase:
         >>> len(kb.requests()), kb.requests()[0]
         (16, Request(task='delivery', item='item_1', recipient='person_1'))
         """
+        counts = (n_items, n_recipients, n_rooms)
+        if not all(isinstance(n, numbers.Integral) and not isinstance(n, bool) for n in counts):
+            raise TypeError(f"expected whole numbers of entities, found {counts!r}")
         if n_items < 0 or n_recipients < 0 or n_rooms < 0:
             raise ValueError("entity counts must not be negative")
         entities: list[Entity] = []
@@ -418,7 +425,11 @@ class KnowledgeBase:
         >>> kb = KnowledgeBase.in_memory()
         >>> print(kb.validate(Request("delivery", "pizza", "alice")))
         <delivery, pizza, alice> is not valid: unknown item `pizza` (no fact item(pizza))
+
+        Raises ``TypeError`` if ``request`` is not a :class:`Request`.
         """
+        if not isinstance(request, Request):
+            raise TypeError(f"expected a kb.Request, found {type(request).__name__}")
         state = self._state
         if _key(request.task, request.item, request.recipient) in state.request_set:
             return Validation(request, True, ())

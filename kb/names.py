@@ -138,7 +138,7 @@ def make_identifier(surface: str, kind: str, taken: Collection[str] | Callable[[
 
 def is_identifier(text: str) -> bool:
     """Whether ``text`` is an identifier the knowledge base may write (``[a-z][a-z0-9_]*``, not reserved)."""
-    return bool(IDENTIFIER_PATTERN.match(text)) and text not in RESERVED
+    return isinstance(text, str) and bool(IDENTIFIER_PATTERN.match(text)) and text not in RESERVED
 
 
 def quote_string(text: str) -> str:
