@@ -154,9 +154,18 @@ def workspace_lexicon_dir(workspace: str | os.PathLike[str] | None = None) -> Pa
     On first use it copies the shipped lexicon files and ``types.txt`` into
     ``WORKSPACE/lexicon/`` (under the workspace lock, atomically per file); later
     calls leave the directory as it is, so learned words persist.
+
+    Raises ``FileNotFoundError`` for an empty path and ``NotADirectoryError`` when the
+    workspace or its ``lexicon`` is a file.
     """
+    if workspace is not None and os.fspath(workspace) == "":
+        # Path("") is the current directory: never scatter a lexicon there by accident
+        raise FileNotFoundError("expected a workspace directory, found an empty path")
     root = Path(workspace) if workspace is not None else default_workspace()
     directory = root / "lexicon"
+    for place in (root, directory):
+        if place.exists() and not place.is_dir():
+            raise NotADirectoryError(f"{place}: expected a directory for the lexicon, found a file")
     marker = directory / TYPES_FILE
     if marker.is_file() and lexicon_files(directory):
         return directory
