@@ -54,6 +54,7 @@ __all__ = [
     "ExperimentConfig",
     "ExperimentResult",
     "ModelCache",
+    "aggregate",
     "parse_kb_sizes",
     "run_experiment",
     "run_trial",
