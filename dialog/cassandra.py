@@ -409,9 +409,9 @@ class _Reader:
     # -- assembling ------------------------------------------------------------------
 
     def finish(self) -> POMDP:
-        for key in ("states", "actions", "observations"):
-            if key not in self.sizes:
-                raise CassandraError(f"missing '{key}:' line", self.path, 1, 1, self.text.split("\n", 1)[0])
+        for section in ("states", "actions", "observations"):
+            if section not in self.sizes:
+                raise CassandraError(f"missing '{section}:' line", self.path, 1, 1, self.text.split("\n", 1)[0])
         if self.discount is None:
             raise CassandraError("missing 'discount:' line", self.path, 1, 1, self.text.split("\n", 1)[0])
         self.require_preamble()
