@@ -33,6 +33,10 @@ def _common(p: argparse.ArgumentParser) -> None:
                    help="share of goals with an item or a recipient the robot does not know (default 0.5)")
     p.add_argument("--solve-seconds", type=float, default=10.0,
                    help="solver time per domain shape when no cached policy fits (default 10)")
+    p.add_argument("--drop", type=float, default=0.05, help="language level: share of lines that lose a word (default 0.05)")
+    p.add_argument("--swap", type=float, default=0.05, help="language level: share of lines with two words swapped (default 0.05)")
+    p.add_argument("--mishear", type=float, default=0.0,
+                   help="language level: probability that a value comes out as another known one, a yes as a no (default 0)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of text")
 
 
@@ -70,6 +74,12 @@ def register(subparsers: Any) -> None:
     e.set_defaults(func=_experiment)
 
 
+def _noise(args: argparse.Namespace) -> Any:
+    from dialog.simulate import NoiseModel
+
+    return NoiseModel(drop=args.drop, swap=args.swap, mishear=args.mishear)
+
+
 def _policy_dir(args: argparse.Namespace, fallback: str) -> str:
     if args.policies:
         return args.policies
@@ -88,7 +98,8 @@ def _simulate(args: argparse.Namespace) -> int:
         policies = _policy_dir(args, str(default_workspace()))
         config = ExperimentConfig(trials=max(1, args.first + args.trials), sizes=(shape,), batches=1, agents=(spec.name,),
                                   level=args.level, seed=args.seed, max_turns=args.max_turns,
-                                  unknown_share=args.unknown_share, solve_seconds=args.solve_seconds, policy_dir=policies)
+                                  unknown_share=args.unknown_share, solve_seconds=args.solve_seconds, policy_dir=policies,
+                                  noise=_noise(args))
     except (ValueError, KeyError) as exc:
         print(f"ccgdialog simulate: {exc}", file=sys.stderr)
         return 2
@@ -123,7 +134,8 @@ def _experiment(args: argparse.Namespace) -> int:
         agents = tuple(a.name for a in resolve_agents(args.agents))
         config = ExperimentConfig(trials=args.trials, sizes=sizes, batches=args.batches, agents=agents, level=args.level,
                                   seed=args.seed, max_turns=args.max_turns, unknown_share=args.unknown_share,
-                                  solve_seconds=args.solve_seconds, policy_dir=_policy_dir(args, args.out))
+                                  solve_seconds=args.solve_seconds, policy_dir=_policy_dir(args, args.out),
+                                  noise=_noise(args))
     except (ValueError, KeyError) as exc:
         print(f"ccgdialog experiment: {exc}", file=sys.stderr)
         return 2

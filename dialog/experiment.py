@@ -314,7 +314,7 @@ def run_trial(
     goal: Goal = sample_goal(domain, _rng(config.seed, key + (0,)), config.unknown_share, config.unknown_item_share)
     user_rng, robot_rng = _rng(config.seed, key + (1,)), _rng(config.seed, key + (2,))
     language = config.level == "language"
-    user: Any = LanguageUser(goal, user_rng, config.noise) if language else ObservationUser(goal, user_rng)
+    user: Any = LanguageUser(goal, user_rng, config.noise, domain) if language else ObservationUser(goal, user_rng)
     dialog, knowledge, policy = cache.models(domain)
     params = dataclasses.replace(spec.params, max_turns=None)
     manager = DialogManager(dialog, knowledge, policy, params, spec.trigger_factory())

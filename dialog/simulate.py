@@ -254,14 +254,18 @@ class NoiseModel:
         drop: probability that one word (of a line with two or more) is left out.
         swap: probability that two neighbouring words are swapped.
         correction: probability that a "no" to a confirming question also names the right value.
+        mishear: probability that a value the user says comes out as another known value of its
+            slot, and a yes as a no (or the reverse) — a speech recogniser's confusion; needs the
+            user's ``domain``.
     """
 
     drop: float = 0.05
     swap: float = 0.05
     correction: float = 0.3
+    mishear: float = 0.0
 
     def __post_init__(self) -> None:
-        for name in ("drop", "swap", "correction"):
+        for name in ("drop", "swap", "correction", "mishear"):
             p = getattr(self, name)
             if not 0.0 <= p <= 1.0:
                 raise ValueError(f"{name} must be in [0, 1], found {p}")
@@ -294,20 +298,30 @@ class LanguageUser:
     Args:
         goal: what the user wants.
         rng: the generator every draw uses.
-        noise: how often words are dropped or swapped, and how often a "no" carries a correction.
+        noise: how often words are dropped, swapped or misheard, and how often a "no" carries a correction.
+        domain: the robot's start domain, the values a misheard word turns into (``None``: no mishearing).
     """
 
     goal: Goal
     rng: np.random.Generator
     noise: NoiseModel = field(default_factory=NoiseModel)
+    domain: Domain | None = None
 
     def _pick(self, options: Sequence[str]) -> str:
         return options[int(self.rng.integers(len(options)))]
 
+    def _heard(self, slot: str, value: str) -> str:
+        if self.domain is None or not self.noise.mishear or self.rng.random() >= self.noise.mishear:
+            return value
+        others = [v for v in (self.domain.items if slot == "item" else self.domain.recipients) if v != value]
+        return self._pick(others) if others else value
+
     def _fill(self, template: str) -> str:
         r = self.goal.request
         article = "a " if self.rng.random() < 0.5 else ""
-        return template.format(a=article, item=r.item or "", recipient=r.recipient or "")
+        item = self._heard("item", r.item) if r.item else ""
+        recipient = self._heard("recipient", r.recipient) if r.recipient else ""
+        return template.format(a=article, item=item, recipient=recipient)
 
     def _noisy(self, text: str) -> str:
         words = text.split()
@@ -338,6 +352,8 @@ class LanguageUser:
                     return self._noisy(self._fill(self._pick(_FULL)))
                 return self._noisy(self._fill(self._pick(templates)))
             truth = self.goal.value(decision.slot) == decision.value
+            if self.domain is not None and self.noise.mishear and self.rng.random() < self.noise.mishear:
+                truth = not truth
             if truth:
                 return self._noisy(self._pick(_YES))
             if decision.slot in _NO_CORRECT and self.rng.random() < self.noise.correction:

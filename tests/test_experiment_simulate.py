@@ -118,3 +118,15 @@ def test_bad_shares_are_refused():
     """A share outside [0, 1] raises ValueError."""
     with pytest.raises(ValueError):
         sample_goal(DOMAIN, np.random.default_rng(0), 1.5)
+
+
+def test_language_user_mishears():
+    """With mishear 1 every value comes out as another known value and every yes/no is flipped."""
+    dialog, _ = models()
+    goal = Goal(Request("delivery", "coffee", "alice"))
+    user = LanguageUser(goal, np.random.default_rng(6), NoiseModel(0, 0, 0, mishear=1.0), DOMAIN)
+    right = Ask(dialog.confirm("item", "coffee"), "confirm", "item", "coffee")
+    for _ in range(20):
+        assert user.say(right).split()[0] in {"no", "nope"}
+        line = user.say(Ask(dialog.ask("recipient"), "ask", "recipient"))
+        assert "bob" in line and "alice" not in line
