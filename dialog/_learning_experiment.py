@@ -74,15 +74,17 @@ class SimUser:
         r = self.request
         if isinstance(decision, Reword):
             return plain(self).utterance
+        # The lexicon has no words for task names, and a guidance has no item: to a question about
+        # either, the user says the request plainly ("take me to dave"), as a person would.
         if isinstance(decision, Augment):
-            value = r.recipient if decision.kind == "recipient" else (r.item or "")
-            return f"it is {value}"
+            value = r.recipient if decision.kind == "recipient" else r.item
+            return f"it is {value}" if value else plain(self).utterance
         if isinstance(decision, Ask):
             if decision.kind == "ask":
-                if decision.slot == "task":  # the lexicon has no words for task names: say the request plainly
+                if decision.slot == "task" or (decision.slot == "item" and not r.item):
                     return plain(self).utterance
                 if decision.slot == "item":
-                    return f"a {r.item}" if r.item else "nothing"
+                    return f"a {r.item}"
                 return f"it is for {r.recipient}"
             goal = getattr(r, decision.slot, None)
             return "yes" if goal is not None and decision.value == goal else "no"

@@ -1,0 +1,40 @@
+"""The learning experiment's simulated users and a small seeded run (ideal pairs, no agent)."""
+
+from __future__ import annotations
+
+import random
+
+from dialog._learning_experiment import OWN_ITEMS, OWN_PEOPLE, OWN_VERBS, SimUser, make_users, plain, run_experiment
+from dialog.manager import Ask
+from kb.request import Request
+from lexicon.grammar import load_default
+
+
+def test_users_repeat_with_the_seed() -> None:
+    """The same seed gives the same users; another seed other ones."""
+    a = make_users(20, random.Random(3))
+    assert a == make_users(20, random.Random(3))
+    assert a != make_users(20, random.Random(4))
+
+
+def test_the_users_own_words_are_unknown_to_the_shipped_lexicon() -> None:
+    """Every own word of the simulated users is one the robot must learn (none is in the default lexicon)."""
+    known = load_default().words()
+    own = set(OWN_VERBS) | {w for ws in OWN_ITEMS.values() for w in ws} | {p.split()[-1] for p in OWN_PEOPLE.values()}
+    assert not own & known
+
+
+def test_a_guidance_user_answers_an_item_question_with_the_plain_request() -> None:
+    """Asked for an item it does not want, a guidance user says 'take me to dave'."""
+    user = SimUser(Request("guidance", None, "dave"), "escort me to the janitor")
+    assert user.answer(Ask(0, "ask", "item", None)) == plain(user).utterance == "take me to dave"
+
+
+def test_a_small_run_learns_and_repeats() -> None:
+    """With ideal pairs, held-out accuracy after 6 learning pairs is above the accuracy before, and a
+    second run with the same seed gives the same numbers."""
+    kwargs = dict(seed=1, checkpoints=(0, 6), held_out=20, eval_dialogs=0, dialogs="pairs", progress=False)
+    first = run_experiment(**kwargs)  # type: ignore[arg-type]
+    assert [c.n for c in first] == [0, 6]
+    assert first[1].accuracy > first[0].accuracy
+    assert first == run_experiment(**kwargs)  # type: ignore[arg-type]
