@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 import time
 from pathlib import Path
@@ -104,8 +105,8 @@ def _export(args: argparse.Namespace) -> int:
             return _fail("a synthetic domain needs both --items N and --recipients M")
         if args.items < 1 or args.recipients < 1:
             return _fail("--items and --recipients must be at least 1")
-        tasks = tuple(t.strip() for t in args.tasks.split(",") if t.strip())
-        requests = synthetic_requests(args.items, args.recipients, tasks or ("delivery",))
+        tasks = tuple(t.strip() for t in args.tasks.split(",") if t.strip()) or ("delivery",)
+        requests = synthetic_requests(args.items, args.recipients, tasks)
         params = load_params()
         source = f"synthetic {args.items}x{args.recipients} ({', '.join(tasks)})"
     else:
@@ -152,14 +153,21 @@ def _export(args: argparse.Namespace) -> int:
 def _solve(args: argparse.Namespace) -> int:
     from dialog.policyfile import write_policy
 
+    # Options first: a bad one must not cost a file read (or a whole solve, for -o).
+    if not math.isfinite(args.time) or args.time <= 0:
+        return _fail(f"--time must be a positive number of seconds, found {args.time}")
+    if not math.isfinite(args.precision) or args.precision < 0:
+        return _fail(f"--precision must be a non-negative number, found {args.precision}")
+    if args.seed < 0:
+        return _fail(f"--seed must not be negative, found {args.seed}")
+    if args.output.is_dir():
+        return _fail(f"{args.output}: cannot write: Is a directory")
     try:
         pomdp = _read_model(args.file)
     except DialogFileError as exc:
         return _fail(exc.headline)
     except OSError as exc:
         return _fail(f"{args.file}: cannot read: {exc.strerror or exc}")
-    if args.time <= 0:
-        return _fail("--time must be positive")
     try:
         from dialog.solver import SolverError, solve, stderr_progress
     except ImportError as exc:  # pragma: no cover - the solver ships with the package
@@ -208,6 +216,12 @@ def _solve(args: argparse.Namespace) -> int:
 def _evaluate(args: argparse.Namespace) -> int:
     from dialog.policyfile import read_policy
 
+    if args.sims < 2:
+        return _fail("--sims must be at least 2 (for an interval)")
+    if args.seed < 0:
+        return _fail(f"--seed must not be negative, found {args.seed}")
+    if args.max_steps is not None and args.max_steps < 1:
+        return _fail(f"--max-steps must be at least 1, found {args.max_steps}")
     try:
         pomdp = _read_model(args.file)
         policy = read_policy(args.policy, pomdp=pomdp)
@@ -215,8 +229,6 @@ def _evaluate(args: argparse.Namespace) -> int:
         return _fail(exc.headline)
     except OSError as exc:
         return _fail(f"{getattr(exc, 'filename', '') or args.file}: cannot read: {exc.strerror or exc}")
-    if args.sims < 2:
-        return _fail("--sims must be at least 2 (for an interval)")
     from dialog.evaluate import simulate
 
     began = time.perf_counter()

@@ -70,7 +70,10 @@ def update(pomdp: POMDP, belief: np.ndarray, action: int, observation: int) -> n
         BeliefError: if the observation has zero likelihood under ``belief`` and ``action``
             (the model says it cannot happen), or for a shape or index out of range.
     """
+    belief = np.asarray(belief, dtype=np.float64)
     _check(pomdp, belief, action, observation)
+    if not np.all(np.isfinite(belief)) or np.any(belief < 0.0):
+        raise BeliefError("belief holds a negative or non-finite probability")
     joint = predict(pomdp, belief, action) * pomdp.observation_probs[action, :, observation]
     total = float(joint.sum())
     if not total > 0.0 or not np.isfinite(total):

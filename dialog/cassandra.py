@@ -53,7 +53,7 @@ from dialog.errors import CassandraError
 from dialog.pomdp import POMDP, POMDPError
 from grammars import atomic_write
 
-__all__ = ["CassandraError", "dumps", "loads", "read_pomdp", "write_pomdp"]
+__all__ = ["MAX_CELLS", "CassandraError", "dumps", "loads", "read_pomdp", "write_pomdp"]
 
 _TOKEN = re.compile(r"#[^\n]*|:|[^\s:#]+")
 _NAME = re.compile(r"[A-Za-z][A-Za-z0-9_\-]*\Z")
@@ -256,6 +256,13 @@ class _Reader:
                 raise self.error(f"'{key}:' must be given before this line")
         if self.obs is None:
             n_a, n_s, n_z = self.sizes["actions"], self.sizes["states"], self.sizes["observations"]
+            # O is dense (A, S', Z) and each T is filled in a dense (S, S) scratch matrix:
+            # refuse sizes that cannot be held instead of failing deep inside numpy
+            if n_a * n_s * n_z > MAX_CELLS or n_s * n_s > MAX_CELLS:
+                raise self.error(
+                    f"the model is too large: {n_s} states, {n_a} actions, {n_z} observations need "
+                    f"{max(n_a * n_s * n_z, n_s * n_s):,} cells in one array; at most {MAX_CELLS:,} are read"
+                )
             self.obs = np.zeros((n_a, n_s, n_z))
             self.o_last = [-1] * n_a
 
@@ -568,6 +575,10 @@ def _renormalise(m: np.ndarray, sums: np.ndarray) -> None:
         np.divide(m, np.where(off, sums, 1.0), out=m)
 
 
+#: The largest array (|A| x |S| x |Z| observation cells, or |S| x |S| transition cells) the reader builds.
+MAX_CELLS = 2**27
+
+
 def loads(text: str, path: str = "<string>") -> POMDP:
     """Parse the text of a Cassandra ``.pomdp`` file.
 
@@ -578,6 +589,8 @@ def loads(text: str, path: str = "<string>") -> POMDP:
         CassandraError: ``path:line:col: message`` for a syntax error, an unknown name, a number
             out of range or a distribution that does not sum to one.
     """
+    if not isinstance(text, str):
+        raise CassandraError(f"expected the file's text (str), found {type(text).__name__}", str(path))
     return _Reader(text, str(path)).parse()
 
 

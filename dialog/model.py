@@ -45,6 +45,7 @@ from grammars import domain_file
 from kb.request import Request
 
 __all__ = [
+    "MAX_OBSERVATION_CELLS",
     "SLOTS",
     "UNKNOWN",
     "DialogAction",
@@ -288,6 +289,10 @@ def synthetic_requests(n_items: int, n_recipients: int, tasks: Sequence[str] = (
     return tuple(out)
 
 
+#: The largest dense observation array (|A| x |S| x |Z| cells, 8 bytes each) a model builder makes.
+MAX_OBSERVATION_CELLS = 2**27
+
+
 # --------------------------------------------------------------------------- models
 
 
@@ -480,6 +485,13 @@ def _build(requests: tuple[Request, ...], params: ModelParams, knowledge: bool) 
     to_term = sp.csr_array((np.ones(n_s), (np.arange(n_s), np.full(n_s, term))), shape=(n_s, n_s))
     transitions = (stay,) * (n_ask + n_conf) + (to_term,) * n_req
 
+    cells = n_a * n_s * n_z
+    if cells > MAX_OBSERVATION_CELLS:
+        # POMDP.observation_probs is dense (A, S', Z): refuse before numpy fails deep inside
+        raise ValueError(
+            f"the model is too large: its observation array would have |A| {n_a} x |S| {n_s} x |Z| {n_z} = "
+            f"{cells:,} cells ({cells * 8 / 2**30:.1f} GiB); at most {MAX_OBSERVATION_CELLS:,} are built"
+        )
     obs = np.zeros((n_a, n_s, n_z))
     live = np.arange(n_s) != term
 

@@ -146,6 +146,8 @@ class _Reader:
             raise self.error(f"<Policy> must hold exactly one <AlphaVector>, found {len(blocks)}", root.line, root.column)
         block = blocks[0]
         length = self.int_attr(block, "vectorLength", 1)
+        if length > _MAX_LENGTH:  # every vector is held densely
+            raise self.error(f"vectorLength={length} is too large; at most {_MAX_LENGTH:,} states are read", block.line, block.column)
         if n_states is not None and length != n_states:
             raise self.error(
                 f"the policy's vectors have length {length}, the model has {n_states} states", block.line, block.column
@@ -192,6 +194,9 @@ class _Reader:
         return AlphaVectorPolicy(np.vstack(vectors), np.array(actions, dtype=np.int64), count)
 
 
+_MAX_LENGTH = 2**24
+
+
 def _is_float(token: str) -> bool:
     try:
         float(token)
@@ -218,6 +223,8 @@ def loads_policy(text: str, path: str = "<string>", *, pomdp: POMDP | None = Non
         PolicyFileError: ``path:line:col: message`` for malformed XML, missing or bad attributes,
             wrong vector lengths, actions out of range or MOMDP policies (``numObsValue > 1``).
     """
+    if not isinstance(text, str):
+        raise PolicyFileError(f"expected the file's text (str), found {type(text).__name__}", str(path))
     n_s, n_a = _limits(pomdp, n_actions)
     return _Reader(text, str(path)).policy(n_s, n_a)
 
