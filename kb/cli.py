@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from typing import Any
 
@@ -85,6 +86,11 @@ def _run(handler: Any) -> Any:
     def run(args: argparse.Namespace) -> int:
         try:
             return int(handler(args))
+        except BrokenPipeError:
+            # the reader (e.g. `| head`) went away: stop quietly; nothing more can be written there
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())
+            return 1
         except (KBError, OSError) as exc:
             message = str(exc)
             if getattr(args, "json", False):

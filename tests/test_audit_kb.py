@@ -82,3 +82,27 @@ def test_in_memory_needs_program_text():
     """in_memory() with a non-string program raises TypeError naming the file."""
     with pytest.raises(TypeError, match="x.lp"):
         KnowledgeBase.in_memory({"x.lp": None})
+
+
+def test_closed_pipe_ends_quietly(tmp_path):
+    """`ccgdialog kb --json requests | head -c 10`: the reader going away ends the command with
+    status 1 and no traceback (it used to print a BrokenPipeError traceback twice)."""
+    import subprocess
+    import sys
+
+    KnowledgeBase.synthetic(40, 40, workspace=tmp_path)  # 1,600 requests: far more than a pipe buffer
+    driver = (
+        "import argparse, sys\n"
+        "from kb.cli import register\n"
+        "p = argparse.ArgumentParser(prog='ccgdialog')\n"
+        "register(p.add_subparsers())\n"
+        "a = p.parse_args(['kb', '--workspace', sys.argv[1], '--json', 'requests'])\n"
+        "sys.exit(a.func(a))\n"
+    )
+    proc = subprocess.Popen([sys.executable, "-c", driver, str(tmp_path)], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    assert proc.stdout is not None and proc.stderr is not None
+    proc.stdout.read(10)
+    proc.stdout.close()
+    err = proc.stderr.read().decode()
+    assert proc.wait(timeout=60) == 1
+    assert "Traceback" not in err and "BrokenPipe" not in err
