@@ -14,9 +14,14 @@ exported ``.pomdp`` files with the same time limit, and its policy is simulated 
 
 from __future__ import annotations
 
+import os
+
+# one core, as the targets say: keep BLAS from spreading the small products over threads
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
 import argparse
 import json
-import os
 import re
 import shutil
 import subprocess
@@ -29,6 +34,7 @@ from dialog.cassandra import read_pomdp, write_pomdp
 from dialog.evaluate import simulate
 from dialog.model import build_dialog_model, synthetic_requests
 from dialog.policyfile import read_policy
+from dialog.pomdp import POMDP
 from dialog.solver import solve
 
 # Issue 4: SARSOP given 60 s on the dialog POMDPs (lower, upper, simulated reward).
@@ -99,11 +105,11 @@ def main(argv: list[str] | None = None) -> int:
     sarsop = shutil.which("pomdpsol") is not None
     rows: list[dict] = []
     tmp = Path(tempfile.mkdtemp(prefix="bench_solver_"))
-    jobs: list[tuple[str, object, bool, str]] = []
+    jobs: list[tuple[str, POMDP, bool, str]] = []
     for n in (int(x) for x in args.sizes.split(",") if x.strip()):
         pomdp = build_dialog_model(synthetic_requests(n, n)).pomdp
-        ref = SARSOP_60S.get(n)
-        text = f"SARSOP 60 s: {ref[0]} / {ref[1]}, reward {ref[2]}" if ref else ""
+        sarsop_ref = SARSOP_60S.get(n)
+        text = f"SARSOP 60 s: {sarsop_ref[0]} / {sarsop_ref[1]}, reward {sarsop_ref[2]}" if sarsop_ref else ""
         jobs.append((f"dialog {n}x{n}", pomdp, False, text))
     shared = None if args.no_files else _shared_dir()
     if shared is not None:
@@ -145,5 +151,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    os.environ.setdefault("PYTHONHASHSEED", "0")
     sys.exit(main())

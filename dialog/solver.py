@@ -25,7 +25,7 @@ from __future__ import annotations
 import heapq
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Literal, TextIO
 
@@ -487,7 +487,8 @@ def solve(
         wv, wa, nxt = _warm_vectors(model, warm_start, leaf, budget, max_beliefs=500)
         ids = [search.lower.add(v, int(a), np.zeros(0, dtype=np.int64)) for v, a in zip(wv, wa)]
         for i, vid in enumerate(ids):
-            if vid in search.lower.succ and search.lower.succ[vid][0] is not None and not search.lower.succ[vid][0].size:
+            recorded = search.lower.succ.get(vid, (None, None))[0]
+            if recorded is not None and not recorded.size:  # a warm vector that was kept
                 search.lower.succ[vid] = (np.array([ids[j] for j in nxt[i]], dtype=np.int64), None)
     q_mdp = mdp_values(model)
     q_fib = fast_informed_bound(model, q_mdp, t0 + 0.2 * (deadline - t0))
@@ -633,7 +634,7 @@ def detect_symmetry(pomdp: POMDP) -> PermutationSymmetry | None:
     if not slots:
         return None
 
-    def arrays(elements: list[tuple[tuple[object, ...], dict[str, str]]]) -> tuple[np.ndarray, tuple[np.ndarray, ...]]:
+    def arrays(elements: Sequence[tuple[tuple[object, ...], dict[str, str]]]) -> tuple[np.ndarray, tuple[np.ndarray, ...]]:
         fixed = np.array([classes.setdefault(key, len(classes)) for key, _ in elements], dtype=np.int64)
         per_slot = []
         for slot in slots:

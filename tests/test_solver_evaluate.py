@@ -49,7 +49,7 @@ def test_report_ends_the_run_and_success_is_the_share_of_right_reports() -> None
     n = 4000
     ev = simulate(model, constant_policy(model, 0), sims=n, seed=3)
     assert ev.mean_turns == 1
-    assert abs(ev.success_rate - 0.5) < 3 * np.sqrt(0.25 / n)
+    assert ev.success_rate is not None and abs(ev.success_rate - 0.5) < 3 * np.sqrt(0.25 / n)
     assert ev.low <= 0.0 <= ev.high or abs(ev.mean) < 4 * ev.std / np.sqrt(n)
 
 

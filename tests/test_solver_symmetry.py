@@ -67,7 +67,7 @@ def test_unfolded_symmetric_policy_earns_its_lower_bound(small_dialog) -> None:
     assert result.policy.value(small_dialog.start) == pytest.approx(result.lower, abs=1e-9)
     ev = simulate(small_dialog, result.policy, sims=3000, seed=5)
     assert ev.mean >= result.lower - 4 * ev.std / np.sqrt(ev.sims)
-    assert ev.success_rate > 0.8
+    assert ev.success_rate is not None and ev.success_rate > 0.8
 
 
 def _shared() -> Path | None:
@@ -82,6 +82,8 @@ def test_hallway_lower_bound_after_ten_trials() -> None:
     policy's 0.05 (the file resets at the goal, so the discounted value exceeds the 0.51 per run)."""
     from dialog.cassandra import read_pomdp
 
-    pomdp = read_pomdp(_shared())
+    path = _shared()
+    assert path is not None
+    pomdp = read_pomdp(path)
     result = solve(pomdp, time_limit=60.0, max_iterations=10)
     assert 0.5 < result.lower <= result.upper
