@@ -151,7 +151,8 @@ def get_or_solve(
         warm_start: passed to ``solve_fn`` on a miss (e.g. the previous policy extended to a grown KB).
 
     Returns:
-        A :class:`CachedPolicy`.
+        A :class:`CachedPolicy`. When the policy cannot be stored (a read-only workspace) it is
+        still returned, with a warning logged and ``origin`` saying it was not cached.
     """
     began = time.perf_counter()
     path = policy_path(pomdp, workspace)
@@ -166,6 +167,12 @@ def get_or_solve(
             f"the solve function returned a policy for {solved.n_states} states / {solved.n_actions} actions, "
             f"the model has {pomdp.n_states} / {pomdp.n_actions}"
         )
-    _store(path, solved)
+    try:
+        _store(path, solved)
+        stored = ""
+    except OSError as exc:
+        # a read-only or broken workspace must not throw away a policy that took seconds to solve
+        _log.warning("could not cache the policy in %s: %s", path, exc)
+        stored = f" (not cached: {exc.strerror or exc})"
     seconds = time.perf_counter() - began
-    return CachedPolicy(solved, path, f"solved in {seconds:.2f} s", seconds, result)
+    return CachedPolicy(solved, path, f"solved in {seconds:.2f} s{stored}", seconds, result)

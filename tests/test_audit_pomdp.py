@@ -130,3 +130,18 @@ def test_export_with_only_commas_as_tasks_names_delivery(tmp_path, capsys):
     """`--tasks ,` falls back to delivery and says so (it printed an empty task list)."""
     assert _run(["pomdp", "export", "--items", "2", "--recipients", "2", "--tasks", ",", "-o", str(tmp_path / "x.pomdp")]) == 0
     assert "(delivery)" in capsys.readouterr().out
+
+
+def test_a_policy_that_cannot_be_cached_is_still_returned(tmp_path, caplog):
+    """get_or_solve in a workspace whose policies/ cannot be made (a file is in the way) returns the
+    solved policy with a warning, instead of raising after the solve and losing it."""
+    from dialog.cache import get_or_solve
+    from dialog.policy import AlphaVectorPolicy
+
+    (tmp_path / "policies").write_text("in the way\n")
+    m = build_dialog_model(synthetic_requests(2, 2)).pomdp
+    solved = AlphaVectorPolicy(np.zeros((1, m.n_states)), np.array([0]), m.n_actions)
+    got = get_or_solve(m, tmp_path, solve_fn=lambda p, warm_start=None: solved)
+    assert got.policy is solved and not got.from_cache
+    assert "not cached" in got.origin
+    assert any("could not cache" in r.getMessage() for r in caplog.records)
