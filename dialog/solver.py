@@ -248,9 +248,9 @@ class _Search:
         simulation: batches of runs from the start belief follow the plain policy built so far;
         wherever its value falls short of the canonical bound at the belief reached, the canonical
         best vector is added in that belief's frame (with the successor vectors it was built from,
-        one step further) and its action taken instead. The blind-policy vectors and the start's
-        vector come first. Stops at ``deadline`` or when a whole batch needed nothing new
-        (``complete`` is then True).
+        one step further) and its action taken instead. The blind-policy vectors come first. Stops
+        at ``deadline`` or after four batches in a row that needed nothing new; ``complete`` says
+        whether the last batch was such a clean one.
         """
         m, lower, canon = self.m, self.lower, self.canon
         assert canon is not None
@@ -289,6 +289,7 @@ class _Search:
         indptr, indices, cum = stack.indptr, stack.indices, np.cumsum(stack.data)
         act_arr = np.zeros(0, dtype=np.intp)
         complete = False
+        clean = 0
         while time.perf_counter() < deadline:
             states = np.minimum(np.searchsorted(cum_start, rng.random(batch) * cum_start[-1], side="right"), m.n - 1)
             beliefs = np.repeat(m.start[None, :], batch, axis=0)
@@ -340,8 +341,10 @@ class _Search:
                 beliefs[idx[live]] = nb[live] / mass[live][:, None]
                 states[idx[live]] = nxt[live]
                 alive[idx[ended]] = False
-            if added == 0:
-                complete = True
+            # a clean batch may still have missed a rare belief: stop after several in a row
+            clean = clean + 1 if added == 0 else 0
+            complete = clean > 0
+            if clean >= 4:
                 break
         return buf[: len(out_a)].copy(), np.array(out_a, dtype=np.intp), complete
 
