@@ -294,7 +294,7 @@ def plot(rows: Sequence[Checkpoint], path: Path, title: str) -> None:
     ns = [r.n for r in rows]
     fig, ax = plt.subplots(figsize=(6, 4))
     ax.plot(ns, [r.accuracy for r in rows], "o-", color="tab:blue", label="held-out parse accuracy")
-    ax.legend(loc="center left", fontsize=8)
+    ax.legend(loc="lower right", fontsize=8)
     ax.set_xlabel("learning dialogs N")
     ax.set_ylabel("parse accuracy", color="tab:blue")
     ax.set_ylim(0, 1.05)
@@ -308,7 +308,7 @@ def plot(rows: Sequence[Checkpoint], path: Path, title: str) -> None:
         ref = next((r.reference_turns for r in rows if r.reference_turns is not None), None)
         if ref is not None:
             ax2.axhline(ref, color="tab:red", linestyle=":", linewidth=1, label="turns in the robot's own words")
-        ax2.legend(loc="center right", fontsize=8)
+        ax2.legend(loc="upper center", fontsize=8)
         ax2.set_ylim(0, max(r.mean_turns or 0 for r in rows) * 1.2 + 0.5)
     ax.set_title(title)
     fig.tight_layout()
