@@ -195,16 +195,30 @@ def load_params(
     """
     values: dict[str, Any] = {}
     _merge(values, _yaml_section(domain_file("dialog.yaml"), "grammars/default/dialog.yaml"), "grammars/default/dialog.yaml")
+    changed_by: list[str] = []
     if workspace is not None:
         path = Path(workspace) / "dialog.yaml"
-        if path.is_file():
-            _merge(values, _yaml_section(path.read_text(encoding="utf-8"), str(path)), str(path))
+        if path.exists():  # a directory or an unreadable file is an error, never silently the defaults
+            try:
+                text = path.read_text(encoding="utf-8")
+            except (OSError, UnicodeDecodeError) as exc:
+                reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
+                raise ModelParamsError(f"{path}: cannot read: {reason}") from None
+            _merge(values, _yaml_section(text, str(path)), str(path))
+            changed_by.append(str(path))
     if overrides:
         _merge(values, overrides, "overrides")
+        changed_by.append("overrides")
     missing = sorted(set(_PARAM_FIELDS) - set(values) - {"unknown_accuracy"})
     if missing:
         raise ModelParamsError(f"missing parameters: {', '.join(missing)}")
-    return ModelParams(**values)
+    try:
+        return ModelParams(**values)
+    except ModelParamsError as exc:
+        if not changed_by:
+            raise
+        # say where the out-of-range value came from
+        raise ModelParamsError(f"{' or '.join(changed_by)}: {exc}") from None
 
 
 def _as_params(params: ModelParams | Mapping[str, Any] | None) -> ModelParams:

@@ -145,3 +145,35 @@ def test_a_policy_that_cannot_be_cached_is_still_returned(tmp_path, caplog):
     assert got.policy is solved and not got.from_cache
     assert "not cached" in got.origin
     assert any("could not cache" in r.getMessage() for r in caplog.records)
+
+
+def test_workspace_dialog_yaml_that_is_a_directory(tmp_path):
+    """WORKSPACE/dialog.yaml being a directory is an error naming it, not silently the shipped values."""
+    from dialog.errors import ModelParamsError
+    from dialog.model import load_params
+
+    (tmp_path / "dialog.yaml").mkdir()
+    with pytest.raises(ModelParamsError, match="dialog.yaml: cannot read"):
+        load_params(workspace=tmp_path)
+
+
+def test_binary_dialog_yaml(tmp_path):
+    """A binary WORKSPACE/dialog.yaml is a ModelParamsError naming the file, not a UnicodeDecodeError."""
+    from dialog.errors import ModelParamsError
+    from dialog.model import load_params
+
+    (tmp_path / "dialog.yaml").write_bytes(b"\x7fELF\xd0\xff")
+    with pytest.raises(ModelParamsError, match="dialog.yaml: cannot read"):
+        load_params(workspace=tmp_path)
+
+
+def test_out_of_range_value_names_the_workspace_file(tmp_path):
+    """discount 1.5 in WORKSPACE/dialog.yaml: the message names that file."""
+    from dialog.errors import ModelParamsError
+    from dialog.model import load_params
+
+    path = tmp_path / "dialog.yaml"
+    path.write_text("pomdp:\n  discount: 1.5\n")
+    with pytest.raises(ModelParamsError, match="discount") as info:
+        load_params(workspace=tmp_path)
+    assert str(info.value).startswith(f"{path}: ")
