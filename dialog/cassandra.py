@@ -322,7 +322,10 @@ class _Reader:
             self.start[s] = 1.0
         else:
             vec = self.numbers(n, "the start belief")
-            if (vec < 0).any() or abs(vec.sum() - 1.0) > 1e-4:
+            if (vec < 0).any():
+                k = int(np.flatnonzero(vec < 0)[0])
+                raise self.error(f"the start belief must be a distribution, its entry {k} is negative ({vec[k]:.6g})", first)
+            if abs(vec.sum() - 1.0) > 1e-4:
                 raise self.error(f"the start belief must be a distribution, its entries sum to {vec.sum():.6g}", first)
             self.start = vec if abs(vec.sum() - 1.0) <= 1e-9 else vec / vec.sum()
 

@@ -177,3 +177,10 @@ def test_out_of_range_value_names_the_workspace_file(tmp_path):
     with pytest.raises(ModelParamsError, match="discount") as info:
         load_params(workspace=tmp_path)
     assert str(info.value).startswith(f"{path}: ")
+
+
+def test_negative_start_entry_is_named():
+    """start: 1.5 -0.5 sums to 1 but is no distribution: the message names the negative entry 1."""
+    text = _PREAMBLE.format(s=2, a=1, z=1) + "start: 1.5 -0.5\nT: * identity\nO: * uniform\n"
+    with pytest.raises(CassandraError, match="entry 1 is negative"):
+        loads(text)
