@@ -71,9 +71,12 @@ class Insertion:
 
 
 def _tokens(words: str | Sequence[str]) -> tuple[str, ...]:
-    raw = words if isinstance(words, str) else " ".join(words)
-    if not isinstance(raw, str):
-        raise LexiconWriteError(f"expected words as a string, found {type(raw).__name__}")
+    if isinstance(words, str):
+        raw = words
+    elif isinstance(words, (list, tuple)) and all(isinstance(w, str) for w in words):
+        raw = " ".join(words)
+    else:
+        raise LexiconWriteError(f"expected words as a string or a sequence of strings, found {words!r:.60}")
     bad = [c for c in raw if unicodedata.category(c) in ("Cc", "Cf", "Zl", "Zp") and c != " "]
     if bad:
         raise LexiconWriteError(f"refusing words with control characters or line breaks: {raw!r}")

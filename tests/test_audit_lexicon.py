@@ -50,3 +50,16 @@ def test_deeply_nested_meaning_in_a_lexicon_file(tmp_path, capsys):
     assert main(["alice", "--lexicon", str(tmp_path)]) == 1
     err = capsys.readouterr().err
     assert f"{tmp_path / 'lexicon.ccg'}:1:115: " in err and "Traceback" not in err
+
+
+@pytest.mark.parametrize("words", [None, 5, ["ok", None], b"zed"])
+def test_writer_refuses_words_that_are_not_text(tmp_path, words):
+    """add_lexeme with words that are neither text nor a list of texts is a LexiconWriteError, not a TypeError."""
+    from lexicon import add_lexeme, workspace_lexicon_dir
+    from lexicon.errors import LexiconWriteError
+
+    d = workspace_lexicon_dir(tmp_path)
+    before = (d / "lexicon.ccg").read_text()
+    with pytest.raises(LexiconWriteError, match="expected words"):
+        add_lexeme(d, words, "zed", "pe")
+    assert (d / "lexicon.ccg").read_text() == before
