@@ -8,8 +8,9 @@ robot confirmed for it. Learning has three steps:
    the parser could not use — words the base lexicon does not know (and so also
    words covered only by earlier learned entries) — and form every n-gram of up
    to ``max_ngram`` tokens that holds at least one of them and at most
-   ``max_known_words`` known words ("the big boss"). Phrases of known words alone
-   are never learned, so a sentence of known words parses as before. Pair each n-gram with
+   ``max_known_words`` known words ("the big boss"). Phrases of known words
+   alone are never learned, so a sentence of known words parses as before.
+   Pair each n-gram with
 
    - every *entity constant* of the meaning, as a lexeme ``java :: coffee:it``
      that the lexicon's templates turn into entries (``N`` and ``NP`` for an
@@ -23,11 +24,14 @@ robot confirmed for it. Learning has three steps:
 
    Every candidate's meaning is type-checked; ill-typed ones are dropped. The
    parser then runs with all candidates at once (each at ``initial_weight``); the
-   candidates used by the best reading that has the confirmed meaning are kept.
+   candidates used by the best reading that has the confirmed meaning are kept,
+   and a verb kept in one frame also gets the other frames of the verb it copied
+   ("fetch java for bob" teaches "fetch bob a java").
 
 2. **Weights** (:func:`train`): a structured perceptron with a margin over all
-   stored pairs, one batch step per epoch. Whenever a reading with the confirmed meaning exists but does
-   not beat the best wrong reading by ``margin``, the learned entries of the
+   stored pairs, one batch step per epoch. Whenever a reading with the confirmed
+   meaning exists but does not beat the best wrong reading by ``margin``, the
+   learned entries of the
    right derivation gain ``learning_rate`` and those of the wrong one lose it (so
    an entry learned from one mistaken dialog loses to the one that many dialogs
    support, instead of the two taking turns). Only learned entries change; the
