@@ -37,7 +37,7 @@ from pathlib import Path
 from lark import Lark, Token, Transformer
 from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken, VisitError
 
-from ccgparse.category import Category, parse_category
+from ccgparse.category import Category, ComplexCategory, parse_category
 from ccgparse.errors import CCGParseError
 from ccgparse.lexentry import LexicalEntry
 from ccgparse.logic import (
@@ -608,6 +608,25 @@ def _check(term: Term, hierarchy: TypeHierarchy, file: LexiconFile, line: int, c
         raise _type_error(f"meaning does not type-check: {exc.message}", file, line, column) from exc
 
 
+def _check_arity(category: Category, sem_type: Type, file: LexiconFile, line: int, column: int) -> None:
+    """A category taking k arguments needs a meaning that is a function of at least k arguments:
+    otherwise no combinator can ever use the entry (its every application is ill-typed)."""
+    wanted, cat = 0, category
+    while isinstance(cat, ComplexCategory):
+        wanted, cat = wanted + 1, cat.result
+    have, ty = 0, sem_type
+    while isinstance(ty, FunctionType) and have < wanted:
+        have, ty = have + 1, ty.result
+    if have < wanted:
+        raise _type_error(
+            f"category {category} takes {wanted} argument(s), expected a meaning that is a function of "
+            f"{wanted} argument(s), found one of type {sem_type}",
+            file,
+            line,
+            column,
+        )
+
+
 def _origin(file: LexiconFile, line: int) -> str:
     name = Path(file.path).name if file.path else "<string>"
     return f"{name}:{line}"
@@ -642,7 +661,8 @@ def compile_entries(files: Sequence[LexiconFile], hierarchy: TypeHierarchy) -> t
     for file in files:
         for stmt in file.statements:
             if isinstance(stmt, Entry):
-                _check(stmt.semantics, hierarchy, file, stmt.line, stmt.semantics_column)
+                sem_type = _check(stmt.semantics, hierarchy, file, stmt.line, stmt.semantics_column)
+                _check_arity(stmt.category, sem_type, file, stmt.line, stmt.category_column)
                 add(
                     LexicalEntry(
                         stmt.words, stmt.category, normalize(stmt.semantics), stmt.weight, _origin(file, stmt.line)
@@ -674,6 +694,7 @@ def _check_template(t: Template, hierarchy: TypeHierarchy, file: LexiconFile) ->
                 t.semantics_column,
             )
         sem_type = sem_type.result
+    _check_arity(t.category, sem_type, file, t.line, t.category_column)
     dummies = tuple(Constant(f"_{i}", p) for i, p in enumerate(t.types))
     _check(Application(t.semantics, dummies), hierarchy, file, t.line, t.semantics_column)
 

@@ -63,3 +63,32 @@ def test_writer_refuses_words_that_are_not_text(tmp_path, words):
     with pytest.raises(LexiconWriteError, match="expected words"):
         add_lexeme(d, words, "zed", "pe")
     assert (d / "lexicon.ccg").read_text() == before
+
+
+@pytest.mark.parametrize(
+    ("text", "column", "fragment"),
+    [
+        ("alice :- S/NP : alice:pe\n", 10, "category S/NP takes 1 argument(s)"),
+        ("give :- (S/NP)/NP : (lambda $0:pe alice:pe)\n", 9, "takes 2 argument(s)"),
+        ("template t(pe) :- NP/N : (lambda $0:pe $0)\nbob :: bob:pe\n", 19, "category NP/N takes 1"),
+    ],
+)
+def test_category_needs_a_meaning_of_as_many_arguments(text, column, fragment):
+    """An entry whose category takes more arguments than its meaning can take is a type error at
+    the category (it used to load, and no combinator could ever use it)."""
+    from lexicon import compile_entries, parse_lexicon, parse_types
+    from lexicon.errors import LexiconTypeError
+
+    h = parse_types("pe < e\n")
+    with pytest.raises(LexiconTypeError, match=fragment.replace("(", r"\(").replace(")", r"\)")) as info:
+        compile_entries([parse_lexicon(text, path="t.ccg")], h)
+    assert (info.value.line, info.value.column) == (1, column)
+
+
+def test_matching_arity_still_loads():
+    """A transitive verb (S\\NP)/NP with a two-argument meaning is accepted."""
+    from lexicon import compile_entries, parse_lexicon, parse_types
+
+    h = parse_types("pe < e\n")
+    text = "likes :- (S\\NP)/NP : (lambda $0:pe (lambda $1:pe (like:<pe,<pe,t>> $1 $0)))\n"
+    assert len(compile_entries([parse_lexicon(text)], h)) == 1
