@@ -259,6 +259,9 @@ class _Search:
         out_a: list[int] = []
         have: dict[tuple[int, bytes], int] = {}
 
+        origin: list[tuple[int, np.ndarray]] = []  # (vector id, frame) of each plain vector
+        expanded: list[bool] = []  # whether its successor vectors are in the plain set
+
         def emit(i: int, frame: np.ndarray) -> int:
             nonlocal buf
             vector = lower.vectors[i][frame]
@@ -270,14 +273,25 @@ class _Search:
                 buf[len(out_a)] = vector
                 have[key] = len(out_a)
                 out_a.append(action)
+                vid = int(lower.ids[i])
+                origin.append((vid, frame))
+                expanded.append(lower.succ[vid][0] is None)
             return have[key]
 
-        def emit_with_successors(i: int, frame: np.ndarray) -> int:
-            k = emit(i, frame)
-            succ_ids, frames = lower.succ[int(lower.ids[i])]
+        def expand(k: int) -> None:
+            """Add the successor vectors plain vector ``k`` was built from (in its frame)."""
+            if expanded[k]:
+                return
+            expanded[k] = True
+            vid, frame = origin[k]
+            succ_ids, frames = lower.succ[vid]
             if succ_ids is not None:
                 for p, sid in enumerate(succ_ids):
                     emit(pos[lower.resolve(int(sid))], frame if frames is None else frames[p][frame])
+
+        def emit_with_successors(i: int, frame: np.ndarray) -> int:
+            k = emit(i, frame)
+            expand(k)
             return k
 
         identity = np.arange(m.n)
@@ -315,6 +329,12 @@ class _Search:
                     made = np.array([emit_with_successors(int(best[rows_short[f]]), target[rows_short[f]]) for f in first])
                     choice[rows_short] = made[inverse]
                     added += first.size
+                # the vectors the plain policy acts on must find their successors in the set,
+                # so that acting on them earns their value (the set grows closed along runs)
+                for k in np.unique(choice):
+                    if not expanded[int(k)]:
+                        expand(int(k))
+                        added += 1
                 if len(out_a) != act_arr.size:
                     act_arr = np.array(out_a, dtype=np.intp)
                 actions = act_arr[choice]
