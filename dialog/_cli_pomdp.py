@@ -86,6 +86,18 @@ def _emit(args: argparse.Namespace, data: dict[str, Any], lines: list[str]) -> N
         sys.stdout.write("\n".join(lines) + "\n")
 
 
+def _output_problem(path: Path) -> str | None:
+    """Why ``path`` cannot be written, checked before any work is done (``None``: it looks writable)."""
+    if path.is_dir():
+        return f"{path}: cannot write: Is a directory"
+    for parent in path.parents:
+        if parent.exists():
+            if not parent.is_dir():
+                return f"{path}: cannot write: {parent} is not a directory"
+            break
+    return None
+
+
 def _read_model(path: Path) -> Any:
     from dialog.cassandra import read_pomdp
 
@@ -100,6 +112,9 @@ def _export(args: argparse.Namespace) -> int:
     from dialog.model import build_dialog_model, build_knowledge_model, load_params, synthetic_requests
     from grammars import atomic_write, default_workspace
 
+    problem = _output_problem(args.output)
+    if problem is not None:
+        return _fail(problem)
     if args.items is not None or args.recipients is not None:
         if args.items is None or args.recipients is None:
             return _fail("a synthetic domain needs both --items N and --recipients M")
@@ -160,8 +175,9 @@ def _solve(args: argparse.Namespace) -> int:
         return _fail(f"--precision must be a non-negative number, found {args.precision}")
     if args.seed < 0:
         return _fail(f"--seed must not be negative, found {args.seed}")
-    if args.output.is_dir():
-        return _fail(f"{args.output}: cannot write: Is a directory")
+    problem = _output_problem(args.output)
+    if problem is not None:
+        return _fail(problem)
     try:
         pomdp = _read_model(args.file)
     except DialogFileError as exc:

@@ -184,3 +184,14 @@ def test_negative_start_entry_is_named():
     text = _PREAMBLE.format(s=2, a=1, z=1) + "start: 1.5 -0.5\nT: * identity\nO: * uniform\n"
     with pytest.raises(CassandraError, match="entry 1 is negative"):
         loads(text)
+
+
+def test_export_into_a_file_as_directory(tmp_path, capsys):
+    """`pomdp export -o FILE/x.pomdp` where FILE is a regular file says FILE is not a directory
+    (it said 'File exists'); `-o DIR` says it is a directory."""
+    blocker = tmp_path / "f"
+    blocker.write_text("x\n")
+    assert _run(["pomdp", "export", "--items", "2", "--recipients", "2", "-o", str(blocker / "x.pomdp")]) == 1
+    assert f"{blocker} is not a directory" in capsys.readouterr().err
+    assert _run(["pomdp", "export", "--items", "2", "--recipients", "2", "-o", str(tmp_path)]) == 1
+    assert "Is a directory" in capsys.readouterr().err
