@@ -98,6 +98,7 @@ class AgentParams:
     max_name_attempts: int = 3
     n_best: int = 5
     transcript: bool = True
+    learn_words: bool = True
     name_fillers: tuple[str, ...] = ()
     name_trailers: tuple[str, ...] = ()
     manager: ManagerParams = field(default_factory=ManagerParams)
@@ -194,6 +195,8 @@ class Response:
         entropies: ``(H(b), H(b+))`` after the turn.
         request: the reported request, once ``done`` (``None`` after the turn cap).
         learned: entities added to the KB and lexicon so far in this dialog.
+        words_learned: lexicon statements learned from this dialog's first request once it
+            ended with a report (new ways of referring to known things; see :mod:`dialog.learning`).
     """
 
     text: str
@@ -204,6 +207,7 @@ class Response:
     entropies: tuple[float, float] = (0.0, 0.0)
     request: Request | None = None
     learned: tuple[Learned, ...] = ()
+    words_learned: tuple[str, ...] = ()
 
 
 # --------------------------------------------------------------------------- names
@@ -318,7 +322,9 @@ class Agent:
         self._started = False
         self._done = False
         self._request: Request | None = None
+        self._first_utterance: str | None = None
         self.validation: str | None = None
+        self.learning: Any = None
         stamp = _dt.datetime.now(_dt.timezone.utc).strftime("%Y%m%dT%H%M%S%fZ")
         self.transcript_path: Path | None = (
             self.workspace / "transcripts" / f"{stamp}-seed{seed}.jsonl" if self.params.transcript else None
@@ -453,11 +459,18 @@ class Agent:
         line = raw[: self.params.max_input_chars]
         truncated = len(raw) > len(line)
         asked = self._pending
+        if isinstance(asked, Reword) and self._first_utterance is None and line.strip():
+            self._first_utterance = line
         if isinstance(asked, Augment):
             response, extra = self._answer_name(asked, line)
         else:
             assert isinstance(asked, (Ask, Reword))
             response, extra = self._answer(asked, line)
+        if response.done and response.request is not None:
+            words = self._learn_words(response.request)
+            if words:
+                response = dataclasses.replace(response, words_learned=words)
+                extra = {**extra, "words_learned": list(words)}
         self._log(
             {
                 "turn": len(self.turns),
@@ -574,6 +587,25 @@ class Agent:
             if value is not None:
                 return value if value in self.manager.dialog.slot_values.get(kind, ()) else False
         return None
+
+    def _learn_words(self, request: Request) -> tuple[str, ...]:
+        """After a reported request: store the pair (first request, its meaning) and learn from it.
+
+        Returns the lexicon statements added. Learning never ends or breaks a dialog: its
+        problems are kept in :attr:`learning` (a :class:`lexicon.learn.LearnReport`).
+        """
+        if not self.params.learn_words or not self._first_utterance:
+            return ()
+        from dialog.learning import learn_from_dialog
+
+        self._say("learning from this dialog")
+        try:
+            self.learning = learn_from_dialog(self.workspace, self._first_utterance, request, self.transcript_path)
+        except Exception as exc:  # a report must stand whatever learning does
+            self.learning = None
+            self.validation = f"{self.validation or ''} (not learned: {type(exc).__name__}: {exc})".strip()
+            return ()
+        return tuple(str(statement) for statement in getattr(self.learning, "added", ()))
 
     def _dismiss(self, kind: str) -> None:
         """The user does not name a new entity: drop the unknown ``kind`` mass from ``b+`` and reset δ."""

@@ -26,6 +26,9 @@ agent:
   n_best: 5
   # Write a JSON-lines transcript of every dialog to WORKSPACE/transcripts/.
   transcript: true
+  # After a dialog that ends with a report, store (first request, its meaning) in
+  # WORKSPACE/pairs/ and learn new words from it at once (lexicon learning).
+  learn_words: true
   # Words stripped from the start of a name answer ("his name is Nate" -> "Nate"), longest first.
   name_fillers:
     - "his name is"
