@@ -66,8 +66,13 @@ def _rename(args: argparse.Namespace) -> int:
     return 0
 
 
+_NO_REQUESTS = "no valid requests: no rule derives request/3 (are the shipped requests.lp rules missing?)"
+
+
 def _requests(args: argparse.Namespace) -> int:
     requests = _open(args).requests()
+    if not requests:  # a valid state, but never a silent empty answer
+        print(f"ccgdialog kb: {_NO_REQUESTS}", file=sys.stderr)
     _emit(args, [_request_json(r) for r in requests], "\n".join(str(r) for r in requests))
     return 0
 
@@ -77,6 +82,8 @@ def _check(args: argparse.Namespace) -> int:
     counts = kb.counts()
     summary = ", ".join(f"{v} {k}" for k, v in counts.items())
     warnings = kb.warnings()
+    if not kb.requests():
+        warnings = (*warnings, f"warning: {_NO_REQUESTS}")
     data = {"ok": True, "files": sorted(kb.sources()), "counts": counts, "incremental": kb.incremental, "warnings": list(warnings)}
     _emit(args, data, "\n".join([*warnings, f"ok: {len(kb.sources())} files; {summary}"]))
     return 0

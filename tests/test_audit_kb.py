@@ -106,3 +106,33 @@ def test_closed_pipe_ends_quietly(tmp_path):
     err = proc.stderr.read().decode()
     assert proc.wait(timeout=60) == 1
     assert "Traceback" not in err and "BrokenPipe" not in err
+
+
+def _kb_cli(argv: list[str]) -> int:
+    import argparse
+
+    from kb.cli import register
+
+    parser = argparse.ArgumentParser(prog="ccgdialog")
+    register(parser.add_subparsers())
+    args = parser.parse_args(argv)
+    return int(args.func(args))
+
+
+def test_no_requests_is_said_not_silent(tmp_path, capsys):
+    """With the request rules deleted, `kb requests` says on stderr that no request is derived and
+    `kb check` lists it as a warning (both printed nothing / only '0 requests' before)."""
+    KnowledgeBase(tmp_path)
+    (tmp_path / "kb" / "requests.lp").unlink()
+    assert _kb_cli(["kb", "--workspace", str(tmp_path), "requests"]) == 0
+    captured = capsys.readouterr()
+    assert captured.out.strip() == "" and "no valid requests" in captured.err
+    assert _kb_cli(["kb", "--workspace", str(tmp_path), "check"]) == 0
+    assert "warning: no valid requests" in capsys.readouterr().out
+
+
+def test_requests_of_the_default_domain_print_no_warning(tmp_path, capsys):
+    """The shipped domain's 30 requests (5 items x 5 people + 5 guidance) come without the warning."""
+    assert _kb_cli(["kb", "--workspace", str(tmp_path), "requests"]) == 0
+    captured = capsys.readouterr()
+    assert len(captured.out.splitlines()) == 30 and captured.err == ""
