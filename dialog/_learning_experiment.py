@@ -200,7 +200,8 @@ def run_experiment(
         if u.utterance not in seen:
             test.append(u)
     evals = [u for u in make_users(eval_dialogs * 4, rng, p_own=p_own) if u.utterance not in seen][:eval_dialogs]
-    params = {"solve_iterations": solve_iterations}
+    # The experiment learns explicitly after each training dialog (and never from evaluation ones).
+    params = {"solve_iterations": solve_iterations, "learn_words": False}
     owned = workspace is None
     root = Path(tempfile.mkdtemp(prefix="ccgdialog-learning-")) if workspace is None else Path(workspace)
     ws = root / "robot"

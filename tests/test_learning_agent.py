@@ -5,6 +5,7 @@ from __future__ import annotations
 import importlib.util
 import shutil
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -129,7 +130,7 @@ def policies(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return ws / "policies"
 
 
-def _dialog(workspace: Path, first: str, user: ScriptedUser) -> tuple[int, Request | None, Path | None]:
+def _dialog(workspace: Path, first: str, user: ScriptedUser) -> tuple[int, Request | None, Path | None, Any]:
     agent = Agent(workspace, seed=0, params=PARAMS)
     agent.start()
     response = agent.respond(first)
@@ -137,18 +138,18 @@ def _dialog(workspace: Path, first: str, user: ScriptedUser) -> tuple[int, Reque
     while not response.done and turns < 30:
         response = agent.respond(user.answer(agent.pending))
         turns += 1
-    return turns, response.request, agent.transcript_path
+    return turns, response.request, agent.transcript_path, agent.learning
 
 
 def test_after_one_learning_dialog_the_same_request_needs_fewer_turns(tmp_path: Path, policies: Path) -> None:
-    """'fetch java for bob': the first dialog must ask for item and recipient; once learned, the
-    utterance gives all three slots and the robot reports sooner, with the same request."""
+    """'fetch java for bob': the first dialog must ask for item and recipient and, once it has
+    reported, the agent learns at once; then the utterance gives all three slots and the robot
+    reports sooner, with the same request."""
     shutil.copytree(policies, tmp_path / "policies")
     user = ScriptedUser("delivery", "coffee", "bob")
-    before, request_, transcript = _dialog(tmp_path, "fetch java for bob", user)
+    before, request_, transcript, report = _dialog(tmp_path, "fetch java for bob", user)
     assert request_ == Request("delivery", "coffee", "bob")
-    report = learn_from_dialog(tmp_path, "fetch java for bob", request_, transcript)
     assert {" ".join(s.words) for s in report.added} == {"fetch", "java"}
     assert PairStore(tmp_path).load().pairs[0].transcript == transcript.relative_to(tmp_path).as_posix()  # type: ignore[union-attr]
-    after, again, _ = _dialog(tmp_path, "fetch java for bob", user)
+    after, again, _, _ = _dialog(tmp_path, "fetch java for bob", user)
     assert again == request_ and after < before
