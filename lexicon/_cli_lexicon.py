@@ -128,6 +128,8 @@ def _guarded(handler: Callable[[argparse.Namespace], int]) -> Callable[[argparse
 
         try:
             return int(handler(args))
+        except BrokenPipeError:
+            raise  # the reader went away: the entry point ends quietly
         except (LexiconError, OSError) as exc:
             if getattr(args, "json", False):
                 print(json.dumps({"ok": False, "error": str(exc), "type": type(exc).__name__}, ensure_ascii=False))
