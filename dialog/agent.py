@@ -65,6 +65,7 @@ from dialog.manager import (
 from dialog.model import DialogModel, KnowledgeModel, build_dialog_model, build_knowledge_model, load_params
 from dialog.nlg import Templates
 from dialog.observe import Interpretation, interpret
+from ccgparse.logic import constants as _constants
 from grammars import atomic_write, default_workspace, domain_file
 from kb.request import Request
 
@@ -310,6 +311,7 @@ class Agent:
         self._progress = progress
         self.kb = backends.open_kb(self.workspace)
         self.grammar = backends.load_grammar(self.workspace)
+        self.repaired: tuple[str, ...] = self._give_words_to_wordless_entities()
         self.templates = Templates.load(self.workspace, backends.kb_names(self.kb))
         dialog, knowledge = _models(backends.kb_requests(self.kb), self.workspace)
         self._say("preparing the dialog policy")
@@ -648,6 +650,31 @@ class Agent:
         learned = Learned(kind, identifier, stored, tuple(words))
         self.learned.append(learned)
         return learned
+
+    def _give_words_to_wordless_entities(self) -> tuple[str, ...]:
+        """Keep KB and lexicon in step: an item or person the KB knows but no word names gets its name.
+
+        Learning writes the KB entity first and the lexeme second (two atomic writes); a crash
+        between them, or an entity added with ``ccgdialog kb add``, leaves a KB entity with no
+        word. Its surface form becomes its lexeme here, so nothing the robot was taught is lost.
+        Returns the identifiers repaired; a name the lexicon refuses is left as it is.
+        """
+        repaired = []
+        for kind, type_name in backends.ENTITY_TYPES.items():
+            named = {lx.constants[0].name for lx in self.grammar.lexemes_of_type(type_name)}
+            named |= {c.name for e in self.grammar.entries for c in _constants(e.semantics)}
+            for entity in self.kb.entities(kind):
+                if entity.identifier in named:
+                    continue
+                words = backends.tokenize(entity.surface)
+                try:
+                    backends.add_word(self.workspace, words, entity.identifier, type_name)
+                except Exception:  # an odd stored name must not stop the robot; it stays wordless
+                    continue
+                repaired.append(entity.identifier)
+        if repaired:
+            self.grammar = backends.load_grammar(self.workspace)
+        return tuple(repaired)
 
     def _policy(self, dialog: DialogModel, seconds: float, warm: Any) -> tuple[Any, str]:
         if self.params.policy == "report":

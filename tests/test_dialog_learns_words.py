@@ -63,3 +63,18 @@ def test_learning_can_be_switched_off(workspace: Path) -> None:
     assert response.done and response.words_learned == ()
     assert set(workspace_lexicon(workspace).parse("fetch java for bob").unknown_words) == {"fetch", "java"}
     assert not (workspace / "pairs").exists() or not any((workspace / "pairs").iterdir())
+
+
+def test_an_entity_the_kb_knows_without_a_word_gets_its_word(workspace: Path) -> None:
+    """A KB entity with no lexicon word (a crash between the two writes, or `kb add`) is named on start."""
+    from kb import KnowledgeBase
+
+    KnowledgeBase(workspace).add_entity("recipient", "Mary Ann")
+    assert set(workspace_lexicon(workspace).parse("bring coffee to mary ann").unknown_words) == {"mary", "ann"}
+    agent = Agent(workspace, params=PARAMS)
+    assert agent.repaired == ("mary_ann",)
+    result = workspace_lexicon(workspace).parse("bring coffee to mary ann")
+    assert result.unknown_words == ()
+    meaning = read_meaning(result.best.semantics)
+    assert (meaning.task, meaning.item, meaning.recipient) == ("delivery", "coffee", "mary_ann")
+    assert Agent(workspace, params=PARAMS).repaired == ()
