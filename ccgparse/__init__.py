@@ -33,6 +33,7 @@ from .errors import (
     LogicSyntaxError,
     LogicTypeError,
     ParserInputError,
+    PositionedError,
     TypeFileError,
 )
 from .lexentry import LexicalEntry
@@ -95,6 +96,7 @@ __all__ = [
     "LogicSyntaxError",
     "LogicTypeError",
     "ParserInputError",
+    "PositionedError",
     "Term",
     "Type",
     "TypeFileError",

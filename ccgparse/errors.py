@@ -14,6 +14,7 @@ from __future__ import annotations
 
 __all__ = [
     "CCGParseError",
+    "PositionedError",
     "CategorySyntaxError",
     "LogicSyntaxError",
     "LogicTypeError",
@@ -23,8 +24,8 @@ __all__ = [
 ]
 
 
-class CCGParseError(Exception):
-    """Base of every ccgparse error.
+class PositionedError(Exception):
+    """An error about a place in a text or file, rendered ``path:line:col: message`` + line + caret.
 
     Args:
         message: what was expected and what was found, without position.
@@ -33,7 +34,8 @@ class CCGParseError(Exception):
         source_line: the text of that line, shown under the message with a caret.
 
     The bare message stays available as ``.message`` so a caller that parses a
-    piece of a larger file can re-raise with its own position.
+    piece of a larger file can re-raise with its own position. Other packages that
+    build on ccgparse (the lexicon) derive their own error bases from it.
     """
 
     def __init__(
@@ -59,12 +61,16 @@ class CCGParseError(Exception):
         where = f"{self.path or '<string>'}:{self.line}:{self.column or 1}: {self.message}"
         if self.source_line is None:
             return where
-        shown = self.source_line.rstrip("\n").replace("\t", " ")
+        shown = self.source_line.rstrip("\r\n").replace("\t", " ")
         caret = " " * max(0, (self.column or 1) - 1) + "^"
         return f"{where}\n    {shown}\n    {caret}"
 
     def __str__(self) -> str:
         return self.render()
+
+
+class CCGParseError(PositionedError):
+    """Base of every ccgparse error (see :class:`PositionedError` for the position attributes)."""
 
 
 class LogicSyntaxError(CCGParseError, ValueError):

@@ -12,6 +12,8 @@ and ``column`` (1-based) and render as::
 
 from __future__ import annotations
 
+from ccgparse.errors import PositionedError
+
 __all__ = [
     "LexiconError",
     "LexiconSyntaxError",
@@ -20,45 +22,12 @@ __all__ = [
 ]
 
 
-class LexiconError(Exception):
+class LexiconError(PositionedError):
     """Base of every lexicon error.
 
-    Args:
-        message: what was expected and what was found, without the position.
-        path: the file, or ``None`` for text given in code.
-        line, column: 1-based position, or ``None`` when the error has none.
-        source_line: the text of that line, shown under the message with a caret.
+    Carries ``message``, ``path``, ``line``, ``column`` and ``source_line`` and renders
+    as ``path:line:col: message`` with the line and a caret (:class:`ccgparse.errors.PositionedError`).
     """
-
-    def __init__(
-        self,
-        message: str,
-        *,
-        path: str | None = None,
-        line: int | None = None,
-        column: int | None = None,
-        source_line: str | None = None,
-    ) -> None:
-        self.message = message
-        self.path = path
-        self.line = line
-        self.column = column
-        self.source_line = source_line
-        super().__init__(self.render())
-
-    def render(self) -> str:
-        """The full text: ``path:line:col: message``, then the source line and a caret."""
-        if self.line is None:
-            return self.message if self.path is None else f"{self.path}: {self.message}"
-        where = f"{self.path or '<string>'}:{self.line}:{self.column or 1}: {self.message}"
-        if self.source_line is None:
-            return where
-        shown = self.source_line.rstrip("\r\n").replace("\t", " ")
-        caret = " " * max(0, (self.column or 1) - 1) + "^"
-        return f"{where}\n    {shown}\n    {caret}"
-
-    def __str__(self) -> str:
-        return self.render()
 
 
 class LexiconSyntaxError(LexiconError, ValueError):
