@@ -20,6 +20,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from dialog.experiment import DEFAULT_SOLVE_ITERATIONS
+
 __all__ = ["register"]
 
 
@@ -32,7 +34,11 @@ def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--unknown-share", type=float, default=0.5,
                    help="share of goals with an item or a recipient the robot does not know (default 0.5)")
     p.add_argument("--solve-seconds", type=float, default=10.0,
-                   help="solver time per domain shape when no cached policy fits (default 10)")
+                   help="solver time per domain shape when no cached policy fits (default 10; with "
+                        "--solve-iterations only a cap of 4x, at least 60 s)")
+    p.add_argument("--solve-iterations", type=int, default=DEFAULT_SOLVE_ITERATIONS, metavar="N",
+                   help="search trials per domain shape: a counted solve, so the same command gives the "
+                        f"same numbers on any machine (default {DEFAULT_SOLVE_ITERATIONS}; 0: timed by --solve-seconds)")
     p.add_argument("--drop", type=float, default=0.05, help="language level: share of lines that lose a word (default 0.05)")
     p.add_argument("--swap", type=float, default=0.05, help="language level: share of lines with two words swapped (default 0.05)")
     p.add_argument("--mishear", type=float, default=0.0,
@@ -98,12 +104,13 @@ def _simulate(args: argparse.Namespace) -> int:
         policies = _policy_dir(args, str(default_workspace()))
         config = ExperimentConfig(trials=max(1, args.first + args.trials), sizes=(shape,), batches=1, agents=(spec.name,),
                                   level=args.level, seed=args.seed, max_turns=args.max_turns,
-                                  unknown_share=args.unknown_share, solve_seconds=args.solve_seconds, policy_dir=policies,
+                                  unknown_share=args.unknown_share, solve_seconds=args.solve_seconds,
+                                  solve_iterations=args.solve_iterations or None, policy_dir=policies,
                                   noise=_noise(args))
     except (ValueError, KeyError) as exc:
         print(f"ccgdialog simulate: {exc}", file=sys.stderr)
         return 2
-    cache = ModelCache(policies, args.solve_seconds)
+    cache = ModelCache(policies, args.solve_seconds, solve_iterations=args.solve_iterations or None)
     out = []
     for t in range(args.first, args.first + args.trials):
         lines: list[str] = []
@@ -134,7 +141,8 @@ def _experiment(args: argparse.Namespace) -> int:
         agents = tuple(a.name for a in resolve_agents(args.agents))
         config = ExperimentConfig(trials=args.trials, sizes=sizes, batches=args.batches, agents=agents, level=args.level,
                                   seed=args.seed, max_turns=args.max_turns, unknown_share=args.unknown_share,
-                                  solve_seconds=args.solve_seconds, policy_dir=_policy_dir(args, args.out),
+                                  solve_seconds=args.solve_seconds, solve_iterations=args.solve_iterations or None,
+                                  policy_dir=_policy_dir(args, args.out),
                                   noise=_noise(args))
     except (ValueError, KeyError) as exc:
         print(f"ccgdialog experiment: {exc}", file=sys.stderr)

@@ -48,6 +48,10 @@ from dialog.policy import AlphaVectorPolicy
 from dialog.simulate import Domain, Goal, LanguageUser, NoiseModel, ObservationUser, sample_goal
 from grammars import atomic_write
 
+#: Search trials per domain shape when policies are solved for an experiment (a counted solve, so
+#: an experiment's numbers do not depend on the machine's speed).
+DEFAULT_SOLVE_ITERATIONS = 40
+
 __all__ = [
     "PAPER_F1",
     "PAPER_CODE_SUCCESS",
@@ -118,7 +122,10 @@ class ExperimentConfig:
         unknown_share: share of goals with an entity the robot lacks.
         unknown_item_share: of those, the share lacking the item (else the recipient).
         noise: the language-level user's noise.
-        solve_seconds: solver time per domain size (only on a policy-cache miss).
+        solve_seconds: solver time per domain size (only on a policy-cache miss); with
+            ``solve_iterations`` set, four times this (at least 60 s) is only a cap.
+        solve_iterations: search trials per domain size (a counted solve: the same policy on
+            any machine, so the same command gives the same numbers); ``None``: timed.
         policy_dir: directory whose ``policies/`` holds the policy cache.
         model_overrides: overrides of the POMDP parameters (``dialog.yaml``'s ``pomdp`` section).
     """
@@ -134,6 +141,7 @@ class ExperimentConfig:
     unknown_item_share: float = 0.5
     noise: NoiseModel = field(default_factory=NoiseModel)
     solve_seconds: float = 10.0
+    solve_iterations: int | None = DEFAULT_SOLVE_ITERATIONS
     policy_dir: str = "."
     model_overrides: tuple[tuple[str, Any], ...] = ()
 
@@ -186,9 +194,11 @@ class ModelCache:
     """
 
     def __init__(self, policy_dir: str | os.PathLike[str], solve_seconds: float = 10.0,
-                 model_overrides: dict[str, Any] | None = None) -> None:
+                 model_overrides: dict[str, Any] | None = None,
+                 solve_iterations: int | None = DEFAULT_SOLVE_ITERATIONS) -> None:
         self.policy_dir = Path(policy_dir)
         self.solve_seconds = float(solve_seconds)
+        self.solve_iterations = solve_iterations
         self.params = load_params(model_overrides or None)
         self._policies: dict[tuple[int, int], tuple[DialogModel, AlphaVectorPolicy]] = {}
         self._models: dict[Domain, tuple[DialogModel, KnowledgeModel, AlphaVectorPolicy]] = {}
@@ -204,10 +214,11 @@ class ModelCache:
             from dialog.solver import dialog_symmetry, solve
 
             model = build_dialog_model(synthetic_requests(n_items, n_recipients), self.params)
-            seconds = self.solve_seconds
+            iterations = self.solve_iterations
+            seconds = self.solve_seconds if iterations is None else max(4 * self.solve_seconds, 60.0)
 
             def solve_fn(pomdp: Any, warm_start: Any = None) -> Any:
-                return solve(pomdp, time_limit=seconds, symmetry=dialog_symmetry(model))
+                return solve(pomdp, time_limit=seconds, max_iterations=iterations, symmetry=dialog_symmetry(model))
 
             got = get_or_solve(model.pomdp, workspace=self.policy_dir, solve_fn=solve_fn)
             self.solve_log.append((key, got.origin, got.seconds))
@@ -439,10 +450,10 @@ _WORKER_CACHES: dict[tuple[Any, ...], ModelCache] = {}
 
 
 def _cache_for(config: ExperimentConfig) -> ModelCache:
-    key = (config.policy_dir, config.solve_seconds, config.model_overrides)
+    key = (config.policy_dir, config.solve_seconds, config.model_overrides, config.solve_iterations)
     cache = _WORKER_CACHES.get(key)
     if cache is None:
-        cache = ModelCache(config.policy_dir, config.solve_seconds, dict(config.model_overrides))
+        cache = ModelCache(config.policy_dir, config.solve_seconds, dict(config.model_overrides), config.solve_iterations)
         _WORKER_CACHES[key] = cache
     return cache
 

@@ -41,6 +41,9 @@ from dialog.pomdp import POMDP
 if TYPE_CHECKING:
     from dialog.model import DialogModel
 
+#: Batches of simulated runs that unfold a symmetric policy in a counted solve (``max_iterations``).
+UNFOLD_BATCHES = 16
+
 __all__ = [
     "PermutationSymmetry",
     "SolveProgress",
@@ -240,7 +243,7 @@ class _Search:
         return q_up, xc_all, lv, uv
 
     def unfold(self, deadline: float, rng: np.random.Generator, batch: int = 512,
-               max_steps: int = 100) -> tuple[np.ndarray, np.ndarray, bool]:
+               max_steps: int = 100, max_batches: int | None = None) -> tuple[np.ndarray, np.ndarray, bool]:
         """Plain (real-frame) vectors that make the final policy act like the canonical one.
 
         A renamed alpha vector is the value of a renamed policy tree, so every vector moved from
@@ -249,8 +252,8 @@ class _Search:
         wherever its value falls short of the canonical bound at the belief reached, the canonical
         best vector is added in that belief's frame (with the successor vectors it was built from,
         one step further) and its action taken instead. The blind-policy vectors come first. Stops
-        at ``deadline`` or after four batches in a row that needed nothing new; ``complete`` says
-        whether the last batch was such a clean one.
+        at ``deadline``, after ``max_batches`` batches, or after four batches in a row that needed
+        nothing new; ``complete`` says whether the last batch was such a clean one.
         """
         m, lower, canon = self.m, self.lower, self.canon
         assert canon is not None
@@ -304,7 +307,9 @@ class _Search:
         act_arr = np.zeros(0, dtype=np.intp)
         complete = False
         clean = 0
-        while time.perf_counter() < deadline:
+        batches = 0
+        while time.perf_counter() < deadline and (max_batches is None or batches < max_batches):
+            batches += 1
             states = np.minimum(np.searchsorted(cum_start, rng.random(batch) * cum_start[-1], side="right"), m.n - 1)
             beliefs = np.repeat(m.start[None, :], batch, axis=0)
             alive = np.ones(batch, dtype=bool)
@@ -454,7 +459,10 @@ def solve(
         precision: stop once ``upper - lower`` at the start belief is at most this.
         warm_start: a policy on the same states and actions (see :func:`extend_policy` for a grown
             model); it is re-evaluated exactly, never trusted as is.
-        max_iterations: stop after this many search trials.
+        max_iterations: stop after this many search trials. The solve is then counted, not timed:
+            every phase runs to its own end (the upper bound's fixed point, at most
+            ``UNFOLD_BATCHES`` batches of unfolding runs) and ``time_limit`` is only a cap, so the
+            same call returns the same policy on any machine as long as the cap is not reached.
         progress: called with a :class:`SolveProgress` after every trial.
         seed: seeds the generator for tie-breaking and for the runs that unfold a symmetric policy.
         max_depth: deepest belief a trial may reach.
@@ -497,6 +505,9 @@ def solve(
     if symmetry is not None:
         symmetry.verify(pomdp)
         canon = Canonicalizer(symmetry, model.keep)
+    # With max_iterations the work is counted, not timed (time_limit is only a cap), so the same
+    # call gives the same policy on any machine: each phase runs to its own end.
+    counted = max_iterations is not None
     search_deadline = deadline if canon is None else t0 + 0.75 * (deadline - t0)
     blind = blind_lower_bound(model)
     search = _Search(model, canon)
@@ -506,7 +517,7 @@ def solve(
         search.lower.add(vector, a)  # a blind policy's value is its own successor
     if warm_start is not None:
         leaf = blind[int(np.argmax(blind @ b0))]
-        budget = t0 + 0.1 * (deadline - t0)
+        budget = deadline if counted else t0 + 0.1 * (deadline - t0)
         wv, wa, nxt = _warm_vectors(model, warm_start, leaf, budget, max_beliefs=500)
         ids = [search.lower.add(v, int(a), np.zeros(0, dtype=np.int64)) for v, a in zip(wv, wa)]
         for i, vid in enumerate(ids):
@@ -514,7 +525,7 @@ def solve(
             if recorded is not None and not recorded.size:  # a warm vector that was kept
                 search.lower.succ[vid] = (np.array([ids[j] for j in nxt[i]], dtype=np.int64), None)
     q_mdp = mdp_values(model)
-    q_fib = fast_informed_bound(model, q_mdp, t0 + 0.2 * (deadline - t0))
+    q_fib = fast_informed_bound(model, q_mdp, deadline if counted else t0 + 0.2 * (deadline - t0))
     search.upper = UpperBound(q_fib.max(axis=1))
     lower, upper = search.lower, search.upper
 
@@ -568,7 +579,10 @@ def solve(
     else:
         now = time.perf_counter()
         batch = int(min(512, max(32, 20000 // model.n)))  # keep a step's products small on big models
-        vectors, actions, complete = search.unfold(max(min(deadline, now + 0.25 * time_limit), now + 0.05), rng, batch)
+        if counted:
+            vectors, actions, complete = search.unfold(deadline, rng, batch, max_batches=UNFOLD_BATCHES)
+        else:
+            vectors, actions, complete = search.unfold(max(min(deadline, now + 0.25 * time_limit), now + 0.05), rng, batch)
     policy = AlphaVectorPolicy(model.to_full(vectors), actions, pomdp.n_actions)
     final = history[-1]
     low = policy.value(np.asarray(pomdp.start, dtype=np.float64))
