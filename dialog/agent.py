@@ -90,7 +90,8 @@ class AgentParams:
     """
 
     solve_seconds: float = 5.0
-    augment_solve_seconds: float = 1.2
+    augment_solve_seconds: float = 1.0
+    knowledge_solve_seconds: float = 0.3
     solve_iterations: int | None = None
     policy: str = "solve"
     max_turns: int = _DEFAULT_MAX_TURNS
@@ -316,6 +317,7 @@ class Agent:
         dialog, knowledge = _models(backends.kb_requests(self.kb), self.workspace)
         self._say("preparing the dialog policy")
         policy, self.policy_origin = self._policy(dialog, self.params.solve_seconds, None)
+        self.knowledge_policy, self.knowledge_policy_origin = self._knowledge_policy(knowledge)
         self.manager = DialogManager(dialog, knowledge, policy, self.params.manager, trigger)
         self.learned: list[Learned] = []
         self.turns: list[dict[str, Any]] = []
@@ -646,6 +648,7 @@ class Agent:
         warm = self._warm_start(old, dialog)
         self._say(f"learning {stored}: re-solving the dialog policy")
         policy, self.policy_origin = self._policy(dialog, self.params.augment_solve_seconds, warm)
+        self.knowledge_policy, self.knowledge_policy_origin = self._knowledge_policy(knowledge)
         self.manager.augment(kind, identifier, dialog, knowledge, policy)  # type: ignore[arg-type]
         learned = Learned(kind, identifier, stored, tuple(words))
         self.learned.append(learned)
@@ -675,6 +678,19 @@ class Agent:
         if repaired:
             self.grammar = backends.load_grammar(self.workspace)
         return tuple(repaired)
+
+    def _knowledge_policy(self, knowledge: KnowledgeModel) -> tuple[Any, str]:
+        """The knowledge-track POMDP's policy (policy cache, else a short solve), or ``None``.
+
+        Algorithm 1 acts on the dialog track only, so this policy is never used to choose an
+        action; it is solved and cached (``knowledge_solve_seconds``, 0 = never) so the grown
+        model's policy is in the workspace for inspection, export and evaluation
+        (``ccgdialog pomdp``) alongside the dialog track's.
+        """
+        seconds = self.params.knowledge_solve_seconds
+        if self.params.policy == "report" or seconds <= 0:
+            return None, "not solved"
+        return backends.solve_policy(knowledge, self.workspace, seconds, None, iterations=None)  # type: ignore[arg-type]
 
     def _policy(self, dialog: DialogModel, seconds: float, warm: Any) -> tuple[Any, str]:
         if self.params.policy == "report":

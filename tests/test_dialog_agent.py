@@ -82,15 +82,19 @@ def test_story_learns_nate(workspace: Path) -> None:
 
 
 def test_story_with_solved_policy(solved_workspace: Path) -> None:
-    """The same story with solved policies (the cached one, then a warm re-solve after learning
-    nate, stored in the policy cache): it ends with the request and nate learned."""
+    """The same story with solved policies (the cached ones, then a warm re-solve after learning
+    nate, stored in the policy cache): it ends with the request and nate learned. Both tracks'
+    POMDPs are solved and cached, before and after learning: four policies."""
     agent = Agent(solved_workspace, params=SOLVED)
-    assert agent.policy_origin == "cache"
+    assert agent.policy_origin == "cache" and agent.knowledge_policy_origin == "cache"
     responses = play(agent, ScriptedUser())
     assert responses[-1].request == Request("delivery", "coffee", "nate")
     assert [l.identifier for l in responses[-1].learned] == ["nate"]
-    assert len(list((solved_workspace / "policies").glob("*.policy"))) == 2
-    assert Agent(solved_workspace, params=SOLVED).policy_origin == "cache"
+    assert agent.knowledge_policy is not None
+    assert agent.knowledge_policy.n_states == agent.manager.knowledge.pomdp.n_states
+    assert len(list((solved_workspace / "policies").glob("*.policy"))) == 4
+    again = Agent(solved_workspace, params=SOLVED)
+    assert again.policy_origin == "cache" and again.knowledge_policy_origin == "cache"
 
 
 def test_second_session_understands_nate(workspace: Path) -> None:

@@ -7,7 +7,11 @@ agent:
   # (first start of a workspace, or after the KB changed outside a dialog).
   solve_seconds: 5.0
   # Seconds for the re-solve after an augmentation (warm-started from the old policy).
-  augment_solve_seconds: 1.2
+  augment_solve_seconds: 1.0
+  # Seconds for solving the knowledge-track POMDP (at start on a cache miss, and after each
+  # augmentation). Algorithm 1 never acts on it; its policy is cached in WORKSPACE/policies/
+  # beside the dialog track's. 0: do not solve it.
+  knowledge_solve_seconds: 0.3
   # If set, the solver stops after this many search trials instead (four times the time limits
   # become the cap), so the policy does not depend on the machine's speed. null: time only.
   solve_iterations: null
