@@ -68,7 +68,7 @@ def _turn_ms(agent, text: str, question, repeats: int) -> float:
     return 1000.0 * statistics.median(times)
 
 
-def _bench(n: int, turns: int, solve_seconds: float, augment_seconds: float) -> dict:
+def _bench(n: int, turns: int, solve_seconds: float, augment_seconds: float, knowledge_seconds: float = 0.3) -> dict:
     from dialog.manager import Ask, Reword
     from dialog.solver import extend_policy, solve
 
@@ -104,6 +104,9 @@ def _bench(n: int, turns: int, solve_seconds: float, augment_seconds: float) -> 
         warm_result = solve(new_dialog.pomdp, time_limit=augment_seconds, warm_start=warm)
         steps["solve"] = time.perf_counter() - t
         t = time.perf_counter()
+        solve(new_knowledge.pomdp, time_limit=knowledge_seconds)  # the knowledge track, cached by the agent
+        steps["knowledge"] = time.perf_counter() - t
+        t = time.perf_counter()
         agent.manager.augment("recipient", identifier, new_dialog, new_knowledge, warm_result.policy)
         steps["map"] = time.perf_counter() - t
         cold_result = solve(new_dialog.pomdp, time_limit=augment_seconds)
@@ -136,7 +139,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--sizes", default="17,26,37", help="|KB| values (n*n + 1), comma-separated")
     parser.add_argument("--turns", type=int, default=200, help="repetitions per turn measurement")
     parser.add_argument("--solve-seconds", type=float, default=5.0, help="budget of the first (cold) solve")
-    parser.add_argument("--augment-seconds", type=float, default=1.2, help="budget of the re-solve after an augmentation")
+    parser.add_argument("--augment-seconds", type=float, default=1.0, help="budget of the re-solve after an augmentation")
+    parser.add_argument("--knowledge-seconds", type=float, default=0.3, help="budget of the knowledge-track solve after it")
     parser.add_argument("--json", action="store_true", help="print JSON instead of the table")
     args = parser.parse_args(argv)
     rows = []
@@ -145,18 +149,18 @@ def main(argv: list[str] | None = None) -> int:
         if n * n + 1 != size:
             parser.error(f"|KB| = {size} is not n*n + 1")
         print(f"|KB| = {size} ...", file=sys.stderr, flush=True)
-        rows.append(_bench(n, args.turns, args.solve_seconds, args.augment_seconds))
+        rows.append(_bench(n, args.turns, args.solve_seconds, args.augment_seconds, args.knowledge_seconds))
     if args.json:
         print(json.dumps(rows, indent=2))
         return 0
     print(f"turn = parse + observations + b/b+ updates + decision + NLG (median of {args.turns}); "
           f"augmentation re-solve budget {args.augment_seconds} s, first solve {args.solve_seconds} s")
     print()
-    print("| \\|KB\\| | turn, full request | turn, yes/no | augmentation (warm) | of which kb / lexicon / reload / rebuild / solve / map | lower bound warm / cold (same budget) / cold 5 s | upper |")
+    print("| \\|KB\\| | turn, full request | turn, yes/no | augmentation (warm) | of which kb / lexicon / reload / rebuild / solve / knowledge solve / map | lower bound warm / cold (same budget) / cold 5 s | upper |")
     print("|---|---|---|---|---|---|---|")
     for r in rows:
         st = r["steps_seconds"]
-        parts = " / ".join(f"{st[k]:.3f}" for k in ("kb", "lexicon", "reload", "rebuild", "solve", "map"))
+        parts = " / ".join(f"{st[k]:.3f}" for k in ("kb", "lexicon", "reload", "rebuild", "solve", "knowledge", "map"))
         print(
             f"| {r['kb_size']} -> {r['new_kb_size']} | {r['turn_full_ms']:.2f} ms | {r['turn_yes_ms']:.2f} ms | "
             f"{r['augment_seconds']:.2f} s | {parts} | {r['warm_lower']:.2f} / {r['cold_lower']:.2f} / {r['cold_long_lower']:.2f} | {r['upper']:.2f} |"

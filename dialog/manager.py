@@ -544,21 +544,30 @@ class DialogManager:
         candidates.append(d.report(self.most_likely()))
         pomdp = d.pomdp
         vectors = self.policy.vectors
-        is_report = np.array([d.action_info[int(k)].kind == "report" for k in self.policy.actions])
+        report_action = np.array([info.kind == "report" for info in d.action_info], dtype=bool)
+        is_report = report_action[self.policy.actions]
         actions = list(dict.fromkeys(candidates))
         n_z = pomdp.n_observations
         # One matrix product for every candidate's successor beliefs: (K, |S|) @ (|S|, C·|Z|).
         joints = np.hstack(
             [_belief.predict(pomdp, self.belief, a)[:, None] * pomdp.observation_probs[a] for a in actions]
         )
-        values = vectors @ joints
-        future = values.max(axis=0).reshape(len(actions), n_z).sum(axis=1)
+        # Most (action, observation) pairs cannot happen (an item question is never answered
+        # "yes"): their successor is the zero vector, worth 0 under every alpha vector, so only the
+        # columns with mass go through the product.
+        live = np.flatnonzero(joints.sum(axis=0) > 0.0)
+        values = vectors @ joints[:, live]
+        best_values = np.zeros(joints.shape[1])
+        best_values[live] = values.max(axis=0)
+        future = best_values.reshape(len(actions), n_z).sum(axis=1)
         immediate = pomdp.rewards[actions] @ self.belief
         q = immediate + pomdp.discount * future
         # Ties (e.g. under the report policy's constant vector) go to the action whose answers
         # most raise the value of reporting.
         if is_report.any():
-            informative = values[is_report].max(axis=0).reshape(len(actions), n_z).sum(axis=1)
+            report_values = np.zeros(joints.shape[1])
+            report_values[live] = values[is_report].max(axis=0)
+            informative = report_values.reshape(len(actions), n_z).sum(axis=1)
         else:
             informative = np.zeros(len(actions))
         best_action, best_key = chosen, (-np.inf, -np.inf)
