@@ -1,8 +1,18 @@
-"""Shared fixtures: no test ever touches the user's real workspace."""
+"""Shared fixtures: no test ever touches the user's real workspace; property tests repeat exactly."""
 
 from __future__ import annotations
 
+import os
+
 import pytest
+from hypothesis import settings
+
+# Property tests draw the same examples on every run (derandomized, no example database), so the
+# suite gives the same verdict on every machine and CI run. HYPOTHESIS_PROFILE=explore draws fresh
+# random examples while developing.
+settings.register_profile("repeatable", derandomize=True, database=None, print_blob=True)
+settings.register_profile("explore", derandomize=False)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "repeatable"))
 
 
 @pytest.fixture(autouse=True)

@@ -405,17 +405,43 @@ def test_argument_dropped_by_a_vacuous_lambda_is_still_type_checked() -> None:
     assert set(p.parse("forget alice").meanings) == {T("done:t")}
 
 
+def test_normal_form_drops_raised_secondary_functors_by_design() -> None:
+    """With type raising on, the normal form also forbids a raised category as the secondary
+    functor of composition (speed: it re-derives raised forms). The one kind of meaning this
+    loses is an argument cluster with no verb, e.g. 'coffee to alice' alone as
+    lambda V. V coffee alice (coffee <T, 'to alice' <T, <B); sentences keep their meanings."""
+    cluster = T("(lambda $0:<it,<pe,t>> ($0 coffee:it alice:pe))")
+    assert set(parser(normal_form=False).parse("coffee to alice").meanings) == {cluster}
+    assert set(parser().parse("coffee to alice").meanings) == set()
+    sentence = T("(deliver:<it,<pe,t>> coffee:it alice:pe)")
+    assert set(parser().parse("bring coffee to alice").meanings) == {sentence}
+
+
 WORDS = ["alice", "bob", "coffee", "bread", "sleeps", "likes", "hates", "eats", "and", "bring", "to", "the", "conference room"]
 
 
-@settings(max_examples=150, deadline=None)
+@settings(max_examples=300, deadline=None)
 @given(st.lists(st.sampled_from(WORDS), min_size=1, max_size=6), st.booleans())
 def test_normal_form_never_changes_the_meaning_set(words: list[str], crossed: bool) -> None:
-    """On random word sequences the full-span meanings with and without normal form agree."""
+    """Without type raising (Eisner's setting) the full-span meanings with and without normal
+    form agree on random word sequences."""
+    text = " ".join(words)
+    a = parser(crossed_composition=crossed, type_raising=False).parse(text)
+    b = parser(crossed_composition=crossed, type_raising=False, normal_form=False).parse(text)
+    assert set(a.meanings) == set(b.meanings)
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(st.sampled_from(WORDS), min_size=1, max_size=6), st.booleans())
+def test_normal_form_never_invents_a_meaning(words: list[str], crossed: bool) -> None:
+    """With type raising, every normal-form meaning is a meaning without the normal form, and
+    every full-span meaning of category S is kept (only verbless argument clusters may go)."""
     text = " ".join(words)
     a = parser(crossed_composition=crossed).parse(text)
     b = parser(crossed_composition=crossed, normal_form=False).parse(text)
-    assert set(a.meanings) == set(b.meanings)
+    assert set(a.meanings) <= set(b.meanings)
+    sentences = {r.semantics for r in b.readings if str(r.category) == "S"}
+    assert sentences <= set(a.meanings)
 
 
 @settings(max_examples=100, deadline=None)
