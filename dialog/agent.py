@@ -43,9 +43,9 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
 from dialog import _agent_backends as backends
+from dialog._yaml import read_yaml
 from dialog.errors import DialogError
 from dialog.manager import (
     Ask,
@@ -117,15 +117,6 @@ def _section(data: Any, name: str, origin: str) -> dict[str, Any]:
     return dict(section)
 
 
-def _read_yaml(text: str, origin: str) -> Any:
-    try:
-        return yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f"{origin}:{mark.line + 1}:{mark.column + 1}" if mark is not None else origin
-        raise AgentError(f"{where}: not valid YAML: {getattr(exc, 'problem', exc)}") from None
-
-
 def load_agent_params(
     overrides: Mapping[str, Any] | None = None, *, workspace: str | os.PathLike[str] | None = None
 ) -> AgentParams:
@@ -137,11 +128,11 @@ def load_agent_params(
     Raises:
         AgentError: for an unknown name, a bad value or a file that is not YAML.
     """
-    sources = [(_read_yaml(domain_file("agent.yaml"), "grammars/default/agent.yaml"), "grammars/default/agent.yaml")]
+    sources = [(read_yaml(domain_file("agent.yaml"), "grammars/default/agent.yaml", AgentError), "grammars/default/agent.yaml")]
     if workspace is not None:
         path = Path(workspace) / "agent.yaml"
         if path.is_file():
-            sources.append((_read_yaml(path.read_text(encoding="utf-8"), str(path)), str(path)))
+            sources.append((read_yaml(path.read_text(encoding="utf-8"), str(path), AgentError), str(path)))
     agent: dict[str, Any] = {}
     manager: dict[str, Any] = {}
     for data, origin in sources:

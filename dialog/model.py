@@ -36,8 +36,8 @@ from typing import Any, Literal
 
 import numpy as np
 import scipy.sparse as sp
-import yaml
 
+from dialog._yaml import read_yaml
 from dialog.belief import marginal
 from dialog.errors import ModelParamsError
 from dialog.pomdp import POMDP
@@ -162,12 +162,7 @@ def _merge(values: dict[str, Any], section: Mapping[str, Any], origin: str) -> N
 
 
 def _yaml_section(text: str, origin: str) -> Mapping[str, Any]:
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f"{origin}:{mark.line + 1}:{mark.column + 1}" if mark is not None else origin
-        raise ModelParamsError(f"{where}: not valid YAML: {getattr(exc, 'problem', exc)}") from None
+    data = read_yaml(text, origin, ModelParamsError)
     if data is None:
         return {}
     if not isinstance(data, Mapping):

@@ -21,8 +21,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
 
+from dialog._yaml import read_yaml
 from dialog.errors import DialogError
 from dialog.manager import Ask, Augment, Decision, Report, Reword, Stop
 from grammars import domain_file
@@ -61,12 +61,7 @@ def _check(data: Mapping[str, Any], origin: str) -> None:
 
 
 def _load_yaml(text: str, origin: str) -> dict[str, Any]:
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f"{origin}:{mark.line + 1}:{mark.column + 1}" if mark is not None else origin
-        raise NLGError(f"{where}: not valid YAML: {getattr(exc, 'problem', exc)}") from None
+    data = read_yaml(text, origin, NLGError)
     if data is None:
         return {}
     if not isinstance(data, dict):
