@@ -13,15 +13,25 @@ a grounding error, or solver variables left after grounding.
 
 from __future__ import annotations
 
+import os
+import resource
+import signal
+import time
 from collections.abc import Sequence
+from importlib import resources as _resources
 
 import clingo
 import clingo.ast as ast
 
 from kb._program import DELTA, VIOLATED, Analysis, Sig, Source, diagnosis_statements, parse_messages, syntax_error
-from kb.errors import ConstraintViolation, KBSyntaxError, UnsatisfiableError
+from kb.errors import ConstraintViolation, GroundingTimeout, KBSyntaxError, UnsatisfiableError
 
-__all__ = ["Engine", "StepUnsatisfiable", "diagnose"]
+__all__ = ["GROUND_SECONDS", "Engine", "StepUnsatisfiable", "diagnose"]
+
+#: How long a program with user files may take to ground (seconds; ``CCGDIALOG_GROUND_SECONDS``).
+GROUND_SECONDS = 20.0
+#: Memory a trial grounding may take before it is stopped (bytes).
+_GROUND_MEMORY = 4 << 30
 
 _ARGS = ["--warn=none", "--enum-mode=cautious", "--models=0"]
 
@@ -52,6 +62,7 @@ class Engine:
             except RuntimeError as exc:
                 raise syntax_error(source, self._messages, str(exc)) from None
         self._messages.clear()
+        _guard_grounding(self.sources)
         try:
             self._ctl.ground([("base", [])])
         except RuntimeError as exc:
@@ -105,6 +116,66 @@ class Engine:
         new = [str(atom.symbol)[cut:-1] for atom in self._ctl.symbolic_atoms.by_signature(name, 1)]
         self.poisoned = False
         return new
+
+
+def _shipped_texts() -> frozenset[str]:
+    root = _resources.files("grammars").joinpath("default")
+    return frozenset(p.read_text(encoding="utf-8") for p in root.iterdir() if p.name.endswith(".lp"))
+
+
+def _guard_grounding(sources: Sequence[Source]) -> None:
+    """Ground a program with user files first in a child process, stopped after a time limit.
+
+    clingo's grounding cannot be interrupted from Python, so a user rule such as
+    ``p(X+1) :- p(X).`` would hang every command. The shipped files and the KB's own entity
+    file are known to ground quickly; only a program with other text takes the trial.
+
+    Raises:
+        GroundingTimeout: naming the user files, if the trial does not finish in time or runs
+            out of memory.
+    """
+    shipped = _shipped_texts()
+    user = [s for s in sources if not s.managed and s.text not in shipped]
+    if not user or not hasattr(os, "fork"):
+        return
+    seconds = float(os.environ.get("CCGDIALOG_GROUND_SECONDS", GROUND_SECONDS))
+    pid = os.fork()
+    if pid == 0:  # the child: ground, report by exit status, never return into the caller
+        status = 1
+        try:
+            resource.setrlimit(resource.RLIMIT_AS, (_GROUND_MEMORY, _GROUND_MEMORY))
+            ctl = clingo.Control(_ARGS, logger=lambda _c, _m: None)
+            for source in sources:
+                ctl.add("base", [], source.text)
+            ctl.ground([("base", [])])
+            status = 0
+        except MemoryError:
+            status = 3
+        except BaseException as exc:  # a grounding error: the parent reports it with positions
+            status = 3 if "bad_alloc" in str(exc) else 2
+        finally:
+            os._exit(status)
+    deadline = time.monotonic() + seconds
+    while True:
+        done, status = os.waitpid(pid, os.WNOHANG)
+        if done:
+            break
+        if time.monotonic() >= deadline:
+            os.kill(pid, signal.SIGKILL)
+            os.waitpid(pid, 0)
+            status = -1
+            break
+        time.sleep(0.005)
+    names = ", ".join(s.path for s in user)
+    if status == -1:
+        raise GroundingTimeout(
+            f"the program did not finish grounding within {seconds:g} s; a rule in {names} may derive "
+            "without end (e.g. p(X+1) :- p(X).) — set CCGDIALOG_GROUND_SECONDS for a larger program"
+        )
+    if os.WIFSIGNALED(status) or (os.WIFEXITED(status) and os.WEXITSTATUS(status) == 3):
+        raise GroundingTimeout(
+            f"grounding the program ran out of memory ({_GROUND_MEMORY >> 30} GiB); look at the rules in {names}"
+        )
 
 
 def _ground_error(sources: Sequence[Source], messages: Sequence[str], fallback: str) -> KBSyntaxError:

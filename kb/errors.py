@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 __all__ = [
     "ConstraintViolation",
+    "GroundingTimeout",
     "KBError",
     "KBLockTimeout",
     "KBSyntaxError",
@@ -136,3 +137,7 @@ class NotEditableError(KBError, ValueError):
 
 class KBLockTimeout(KBError, TimeoutError):
     """The workspace's knowledge-base lock could not be taken in time."""
+
+
+class GroundingTimeout(KBError, TimeoutError):
+    """The program did not finish grounding in time (a user rule that derives without end)."""
