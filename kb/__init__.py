@@ -18,6 +18,7 @@ incrementally where the rules allow. Only this package imports clingo.
 from kb.entity import KINDS, Entity
 from kb.errors import (
     ConstraintViolation,
+    GroundingTimeout,
     KBError,
     KBLockTimeout,
     KBSyntaxError,
@@ -38,6 +39,7 @@ __all__ = [
     "MAX_NAME_LENGTH",
     "ConstraintViolation",
     "Entity",
+    "GroundingTimeout",
     "Identifier",
     "KBError",
     "KBLockTimeout",
