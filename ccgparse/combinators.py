@@ -193,6 +193,35 @@ def _peel(cat: Category, degree: int) -> tuple[Category, list[tuple[str, Categor
 
 
 @functools.lru_cache(maxsize=200_000)
+def _compose(
+    functor: ComplexCategory, other: Category, degree: int, slash: str, mark: str, crossed: bool, side: str, tag: int
+) -> Combination | None:
+    """Composition of ``functor`` (the primary) into ``other`` at ``degree``, in either direction.
+
+    ``slash`` is the direction of harmonic composition (``/`` forward, ``\\`` backward) and
+    ``mark`` its rule prefix (``>`` or ``<``); crossed composition (degree 1, the other slash)
+    only when ``crossed``. ``None`` when the categories do not compose.
+    """
+    peeled = _peel(other, degree)
+    if peeled is None:
+        return None
+    core, zs = peeled
+    slashes = "".join(sl for sl, _ in zs)
+    if slashes == slash * degree:
+        rule = f"{mark}B" if degree == 1 else f"{mark}B{degree}"
+    elif crossed and degree == 1 and slashes != slash:
+        rule = f"{mark}Bx"
+    else:
+        return None
+    s = unify(functor.argument, core)
+    if s is None:
+        return None
+    res: Category = functor.result
+    for sl, z in zs:
+        res = ComplexCategory(res, sl, z)
+    return Combination(rule, _canonical(substitute(res, s)), side, degree, tag)
+
+
 def combine(
     left: AnyCategory,
     right: AnyCategory,
@@ -240,39 +269,13 @@ def combine(
     # harmonic composition of degree 1..max_degree, crossed (degree 1) when enabled
     for degree in range(1, max_degree + 1):
         if lf is not None:
-            peeled = _peel(right, degree)
-            if peeled is not None:
-                core, zs = peeled
-                slashes = "".join(sl for sl, _ in zs)
-                rule = None
-                if slashes == "/" * degree:
-                    rule = ">B" if degree == 1 else f">B{degree}"
-                elif crossed and degree == 1 and slashes == "\\":
-                    rule = ">Bx"
-                if rule is not None:
-                    s = unify(lf.argument, core)
-                    if s is not None:
-                        res: Category = lf.result
-                        for sl, z in zs:
-                            res = ComplexCategory(res, sl, z)
-                        out.append(Combination(rule, _canonical(substitute(res, s)), "left", degree, NF_FC))
+            c = _compose(lf, right, degree, "/", ">", crossed, "left", NF_FC)
+            if c is not None:
+                out.append(c)
         if rb is not None:
-            peeled = _peel(left, degree)
-            if peeled is not None:
-                core, zs = peeled
-                slashes = "".join(sl for sl, _ in zs)
-                rule = None
-                if slashes == "\\" * degree:
-                    rule = "<B" if degree == 1 else f"<B{degree}"
-                elif crossed and degree == 1 and slashes == "/":
-                    rule = "<Bx"
-                if rule is not None:
-                    s = unify(rb.argument, core)
-                    if s is not None:
-                        res = rb.result
-                        for sl, z in zs:
-                            res = ComplexCategory(res, sl, z)
-                        out.append(Combination(rule, _canonical(substitute(res, s)), "right", degree, NF_BC))
+            c = _compose(rb, left, degree, "\\", "<", crossed, "right", NF_BC)
+            if c is not None:
+                out.append(c)
     return tuple(out)
 
 
