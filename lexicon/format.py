@@ -28,11 +28,12 @@ from __future__ import annotations
 import math
 import re
 import unicodedata
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from functools import lru_cache
 from importlib import resources
 from pathlib import Path
+from typing import TypeVar
 
 from lark import Lark, Token, Transformer
 from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken, VisitError
@@ -56,6 +57,8 @@ from ccgparse.logic import (
     type_of,
 )
 from lexicon.errors import LexiconSyntaxError, LexiconTypeError
+
+_T = TypeVar("_T")
 
 __all__ = [
     "Entry",
@@ -329,20 +332,15 @@ class _Build(Transformer[Token, list[Statement]]):
         )
 
     def _category(self, token: Token) -> Category:
-        try:
-            return parse_category(
-                str(token).rstrip(),
-                path=self._path,
-                line=token.line or 1,
-                column=token.column or 1,
-                source_line=_line_of(self._text, token.line or 0),
-            )
-        except CCGParseError as exc:
-            raise self._error(exc, token.line or 0, token.column or 0) from exc
+        return self._piece(token, parse_category)
 
     def _term(self, token: Token) -> Term:
+        return self._piece(token, parse_term)
+
+    def _piece(self, token: Token, parse: Callable[..., _T]) -> _T:
+        """Parse a category or meaning token with ccgparse, positions taken from the file."""
         try:
-            return parse_term(
+            return parse(
                 str(token).rstrip(),
                 path=self._path,
                 line=token.line or 1,
