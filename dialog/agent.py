@@ -654,9 +654,9 @@ class Agent:
         Returns the identifiers repaired; a name the lexicon refuses is left as it is.
         """
         repaired = []
+        # every lexeme becomes entries through its templates, so the entries name every constant
+        named = {c.name for e in self.grammar.entries for c in _constants(e.semantics)}
         for kind, type_name in backends.ENTITY_TYPES.items():
-            named = {lx.constants[0].name for lx in self.grammar.lexemes_of_type(type_name)}
-            named |= {c.name for e in self.grammar.entries for c in _constants(e.semantics)}
             for entity in self.kb.entities(kind):
                 if entity.identifier in named:
                     continue
