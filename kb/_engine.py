@@ -13,6 +13,7 @@ a grounding error, or solver variables left after grounding.
 
 from __future__ import annotations
 
+import functools
 import os
 import resource
 import signal
@@ -118,6 +119,7 @@ class Engine:
         return new
 
 
+@functools.lru_cache(maxsize=1)
 def _shipped_texts() -> frozenset[str]:
     root = _resources.files("grammars").joinpath("default")
     return frozenset(p.read_text(encoding="utf-8") for p in root.iterdir() if p.name.endswith(".lp"))
