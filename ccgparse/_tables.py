@@ -25,6 +25,7 @@ from .combinators import (
     raising_candidates,
 )
 from .category import AtomicCategory
+from .correction import SpellingIndex
 from .errors import LogicTypeError
 from .lexentry import LexicalEntry
 from .logic import FunctionType, Term, Type, TypeHierarchy, normalize, type_of
@@ -94,6 +95,19 @@ class Tables:
             typed.append((e.category, ty))
         self.raisings: tuple[Raising, ...] = raising_candidates(typed) if type_raising else ()  # type: ignore[arg-type]
         self.raise_type_ids = [self.type_id(r.functor_type) for r in self.raisings]
+        self._spelling: SpellingIndex | None = None
+
+    @property
+    def spelling(self) -> SpellingIndex:
+        """The lexicon's words indexed for correction, built on first use (a parse with an
+        unknown word), so parsers that never meet one never pay for it."""
+        if self._spelling is None:
+            freq: dict[str, int] = {}
+            for e in self.entries:
+                for tok in dict.fromkeys(e.tokens):
+                    freq[tok] = freq.get(tok, 0) + 1
+            self._spelling = SpellingIndex(freq)
+        return self._spelling
 
     # ------------------------------------------------------------------ interning
 

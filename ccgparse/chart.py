@@ -1,7 +1,10 @@
 """The packed CKY chart: edges keyed by (span, category, meaning), with every way each was made.
 
 A :class:`Chart` is filled bottom-up over the tokens that some lexical entry covers
-(unknown tokens are left out and reported). An edge is one (span, category, normalised
+(unknown tokens are left out and reported), plus the unknown tokens a
+:class:`~ccgparse.correction.Correction` reads as lexicon words: those positions are
+*optional*, any edge may pass over one at the skip cost, so the readings that do not use
+the correction stay in the chart at the score they would have without it. An edge is one (span, category, normalised
 meaning, normal-form tag); every derivation that reaches the same key is packed into it as
 another :class:`Origin` (back-pointer), and the edge's score is the best over its origins
 (Viterbi). Inspection: :meth:`Chart.cells`, :meth:`Chart.edges`, :meth:`Chart.edge`,
@@ -19,6 +22,7 @@ from dataclasses import dataclass
 
 from ._tables import RULE_CODE, Tables
 from .combinators import NF_BC, NF_BT, NF_FC, NF_FT, NF_NONE, RULES, AnyCategory
+from .correction import Correction
 from .derivation import Derivation
 from .lexentry import LexicalEntry
 from .logic import Term
@@ -59,13 +63,16 @@ class Budget:
 @dataclass(frozen=True, slots=True)
 class Origin:
     """One way an edge was made: a lexical entry (``rule == "lex"``), a combinator over
-    child edges, or ``"skip"`` (the child edge followed by a skipped token)."""
+    child edges, or ``"skip"`` (the child edge followed by a skipped token). A lexical
+    origin read through corrections lists them in ``corrections`` (its ``weight`` includes
+    their cost)."""
 
     rule: str
     children: tuple[int, ...]
     entry: LexicalEntry | None
     skipped: int | None
     weight: float
+    corrections: tuple[Correction, ...] = ()
 
 
 @dataclass(frozen=True, slots=True)
@@ -82,14 +89,36 @@ class Edge:
 
 
 class Chart:
-    """The mutable packed chart of one parse."""
+    """The mutable packed chart of one parse.
 
-    def __init__(self, tables: Tables, tokens: tuple[str, ...], positions: tuple[int, ...], nf: bool) -> None:
+    ``optional`` holds the chart positions of unknown tokens that are in the chart only
+    because a correction reads them; ``corrections`` the corrections of each corrected
+    lexical match (a lexical back-pointer ``(LEX, entry, k, weight)`` with ``k >= 0`` was
+    read through ``corrections[k]``).
+    """
+
+    def __init__(
+        self,
+        tables: Tables,
+        tokens: tuple[str, ...],
+        positions: tuple[int, ...],
+        nf: bool,
+        *,
+        optional: tuple[int, ...] = (),
+        corrections: tuple[tuple[Correction, ...], ...] = (),
+    ) -> None:
         self.tables = tables
         self.tokens = tokens
-        #: token index of each chart position (chart positions skip unknown tokens)
+        #: token index of each chart position (chart positions leave out unknown tokens
+        #: that no correction reads)
         self.positions = positions
         self.n = len(positions)
+        #: the chart positions any edge may pass over at the skip cost
+        self.optional = optional
+        self._free = bytearray(self.n + 1)
+        for q in optional:
+            self._free[q] = 1
+        self.corrections = corrections
         self.normal_form = nf
         self.truncated = False
         self.pruned_ill_typed = 0
@@ -120,10 +149,32 @@ class Chart:
         """The token span of chart positions ``[i, j)``."""
         return (self.positions[i], self.positions[j - 1] + 1)
 
+    def known_span(self) -> tuple[int, int]:
+        """The chart positions from the first to past the last one that is not optional
+        (``(0, n)`` without corrections): an edge over them uses every known word."""
+        free = self._free
+        lo = 0
+        while lo < self.n and free[lo]:
+            lo += 1
+        hi = self.n
+        while hi > lo and free[hi - 1]:
+            hi -= 1
+        return lo, hi
+
+    def spans_known(self) -> bool:
+        """Whether some edge covers every known word (optional positions at the ends may be out)."""
+        if not self.optional:
+            return bool(self.cells_.get((0, self.n)))
+        lo, hi = self.known_span()
+        cells = self.cells_
+        if lo >= hi:
+            return bool(cells)
+        return any(cells.get((i, j)) for i in range(lo + 1) for j in range(max(hi, i + 1), self.n + 1))
+
     def _origin(self, bp: tuple[int, int, int, float]) -> Origin:
         rule, a, b, w = bp
         if rule == LEX:
-            return Origin("lex", (), self.tables.entries[a], None, w)
+            return Origin("lex", (), self.tables.entries[a], None, w, self.corrections[b] if b >= 0 else ())
         if rule == SKIP:
             return Origin("skip", (a,), None, self.positions[b], w)
         return Origin(RULES[rule], (a, b) if b >= 0 else (a,), None, None, w)
@@ -160,8 +211,9 @@ class Chart:
         return ()
 
     def used_tokens(self, eid: int) -> set[int]:
-        """Token indices the best derivation of edge ``eid`` takes from lexical entries."""
-        if not self.skip_inside:
+        """Token indices the best derivation of edge ``eid`` takes from lexical entries
+        (corrected tokens included)."""
+        if not self.skip_inside and not self.optional:
             return set(self.positions[self.start[eid]:self.end[eid]])
         skipped: set[int] = set()
         stack = [eid]
@@ -179,6 +231,26 @@ class Chart:
                 if b >= 0:
                     stack.append(b)
         return {self.positions[q] for q in range(self.start[eid], self.end[eid]) if q not in skipped}
+
+    def corrections_of(self, eid: int) -> tuple[Correction, ...]:
+        """The corrections the best derivation of edge ``eid`` reads through, left to right."""
+        if not self.corrections:
+            return ()
+        found: list[Correction] = []
+        stack = [eid]
+        best = self.best
+        while stack:
+            rule, a, b, _ = best[stack.pop()]
+            if rule == LEX:
+                if b >= 0:
+                    found.extend(self.corrections[b])
+            elif rule == SKIP:
+                stack.append(a)
+            else:
+                stack.append(a)
+                if b >= 0:
+                    stack.append(b)
+        return tuple(sorted(found, key=lambda c: (c.start, c.end)))
 
     def derivation(self, eid: int) -> Derivation:
         """The best derivation tree of edge ``eid`` (built without recursion, cached)."""
@@ -395,8 +467,11 @@ class Chart:
         skip_inside: bool,
         budget: Budget,
         max_skip_run: int = 3,
+        corrected: list[tuple[int, int, int, float, int]] | None = None,
     ) -> None:
-        """Run CKY over the chart positions. ``lexical`` holds ``(start, end, entry index)``."""
+        """Run CKY over the chart positions. ``lexical`` holds ``(start, end, entry index)``;
+        ``corrected`` the matches read through corrections, ``(start, end, entry index, cost,
+        k)`` with ``k`` indexing :attr:`corrections`."""
         t0 = time.perf_counter()
         tables = self.tables
         self.skip_inside = skip_inside
@@ -407,6 +482,12 @@ class Chart:
         for (i, j, idx) in lexical:
             self._add(i, j, entry_cat[idx], entry_sem[idx], NF_NONE, (LEX, idx, -1, entry_w[idx]), entry_w[idx])
             pending.setdefault(j, set()).add(i)
+        for (i, j, idx, cost, k) in corrected or ():
+            w = entry_w[idx] + cost
+            self._add(i, j, entry_cat[idx], entry_sem[idx], NF_NONE, (LEX, idx, k, w), w)
+            pending.setdefault(j, set()).add(i)
+        free = self._free
+        any_free = bool(self.optional)
 
         # bitmasks of the normal-form tags each rule forbids on its left / right child
         lmask = [0] * len(RULES)
@@ -566,13 +647,17 @@ class Chart:
                     if i2 not in seen:
                         seen.add(i2)
                         heapq.heappush(heap, -i2)
-                if skip_inside and j < n:
+                if j < n and (skip_inside or (any_free and free[j])):
+                    # an optional position is passed over freely (it is an unknown word, which
+                    # would not be in the chart at all without its correction); known words
+                    # count towards the run limit
+                    step = 0 if free[j] else 1
                     copied = False
                     for e in [x for lst in cell_cats.values() for x in lst]:  # type: ignore[union-attr]
                         run = runs[e]
-                        if run >= max_skip_run:
+                        if step and run >= max_skip_run:
                             continue
-                        add(i, j + 1, cats[e], sems[e], tags[e], (SKIP, e, j, skip_cost), scores[e] + skip_cost, run + 1)
+                        add(i, j + 1, cats[e], sems[e], tags[e], (SKIP, e, j, skip_cost), scores[e] + skip_cost, run + step)
                         copied = True
                     if copied:
                         pending.setdefault(j + 1, set()).add(i)

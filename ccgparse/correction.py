@@ -27,10 +27,18 @@ up its own deletions, and only the words found there have their distance compute
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
-__all__ = ["Correction", "SpellingIndex", "edit_distance", "max_distance", "MIN_LENGTH", "LONG_WORD"]
+__all__ = [
+    "Correction",
+    "LONG_WORD",
+    "MIN_LENGTH",
+    "SpellingIndex",
+    "corrected_matches",
+    "edit_distance",
+    "max_distance",
+]
 
 #: Tokens (and lexicon words) shorter than this are never corrected (nor offered).
 MIN_LENGTH = 3
@@ -174,3 +182,70 @@ class SpellingIndex:
             return None
         word = left + right
         return word if word in self.frequency else None
+
+
+#: A lexical match made through corrections: (start, end, entry index, cost, corrections).
+CorrectedMatch = tuple[int, int, int, float, tuple[Correction, ...]]
+
+
+def corrected_matches(
+    tokens: Sequence[str],
+    covered: Sequence[int],
+    index: SpellingIndex,
+    lex_index: Mapping[str, Sequence[tuple[tuple[str, ...], int]]],
+    *,
+    cost_per_edit: float,
+    per_token: int,
+) -> list[CorrectedMatch]:
+    """The lexical matches that read tokens no entry covers as lexicon words.
+
+    ``covered[p]`` is true for a token some entry matches exactly; only the others are
+    corrected. ``lex_index`` maps an entry's first token to ``(entry tokens, entry index)``
+    pairs. A match is a single-word entry read through one corrected token, a multi-word
+    entry whose tokens are typed exactly or corrected ("conferance room"), or an entry whose
+    first word was typed as two tokens ("ham burger") with any further words typed exactly;
+    at least one of the two split tokens must be uncovered, so known words are never joined.
+    Each correction costs ``cost_per_edit`` per edit (a split is one edit). Deterministic:
+    positions left to right, candidates in :meth:`SpellingIndex.candidates` order.
+    """
+    ntok = len(tokens)
+    alternatives: dict[int, tuple[tuple[str, int], ...]] = {}
+    for p in range(ntok):
+        if not covered[p]:
+            found = index.candidates(tokens[p], per_token)
+            if found:
+                alternatives[p] = found
+    out: list[CorrectedMatch] = []
+    if alternatives:
+        for p in range(ntok):
+            firsts = ((tokens[p], 0),) + alternatives.get(p, ())
+            for word, distance in firsts:
+                for etoks, idx in lex_index.get(word, ()):
+                    length = len(etoks)
+                    if p + length > ntok or (length == 1 and distance == 0):
+                        continue
+                    fixes = [(p, word, distance)] if distance else []
+                    for k in range(1, length):
+                        typed, wanted = tokens[p + k], etoks[k]
+                        if typed == wanted:
+                            continue
+                        d = next((d for w, d in alternatives.get(p + k, ()) if w == wanted), 0)
+                        if not d:
+                            break
+                        fixes.append((p + k, wanted, d))
+                    else:
+                        if fixes:
+                            corr = tuple(Correction(q, q + 1, tokens[q], w, cost_per_edit * d) for q, w, d in fixes)
+                            out.append((p, p + length, idx, sum(c.cost for c in corr), corr))
+    for p in range(ntok - 1):
+        if covered[p] and covered[p + 1]:
+            continue
+        joined = index.split(tokens[p], tokens[p + 1])
+        if joined is None:
+            continue
+        for etoks, idx in lex_index.get(joined, ()):
+            length = len(etoks)
+            if tuple(tokens[p + 2:p + 1 + length]) == etoks[1:]:
+                fix = Correction(p, p + 2, f"{tokens[p]} {tokens[p + 1]}", joined, cost_per_edit)
+                out.append((p, p + 1 + length, idx, fix.cost, (fix,)))
+    return out

@@ -6,6 +6,12 @@
 >>> r = Parser(lex, TypeHierarchy()).parse("Alice sleeps.")
 >>> str(r.best.semantics), r.unknown_words
 ('(sleep:<pe,t> alice:pe)', ())
+
+A misspelled word is read as the lexicon word it is close to, at a cost, and reported:
+
+>>> r = Parser(lex, TypeHierarchy()).parse("alice sleps")
+>>> str(r.best.semantics), r.unknown_words, [str(c) for c in r.corrections], r.partial
+('(sleep:<pe,t> alice:pe)', ('sleps',), ['sleps -> sleeps'], False)
 """
 
 from __future__ import annotations
@@ -20,6 +26,7 @@ from dataclasses import dataclass, field
 from ._tables import RULE_CODE, Tables
 from .chart import Budget, Chart
 from .combinators import RULES, AnyCategory, Raising
+from .correction import Correction, corrected_matches
 from .derivation import Derivation
 from .errors import ParserConfigError, ParserInputError
 from .lexentry import LexicalEntry
@@ -78,6 +85,17 @@ class ParserConfig:
             (any number may be left out at either end).
         n_best: how many distinct meanings to return.
         max_edges, max_seconds: the one budget for chart building and extraction.
+        corrections: read an unknown token as a lexicon word close to it (Damerau-Levenshtein
+            distance 1, or 2 for typed words of 6+ characters; never below 3 characters or
+            with a digit), and two adjacent tokens as the lexicon word they make together
+            ("ham burger"); see :mod:`ccgparse.correction`. Each is one more lexical edge in
+            the chart, not a replacement: readings with and without it compete by score.
+        correction_cost: score added per edit of a correction (a split word is one edit).
+            With the defaults a correction costs less than skipping the word
+            (``2 * -0.4 > -1.0``), so a corrected reading of every word beats one that skips;
+            a cost at or below ``skip_cost`` makes skipping win instead.
+        max_corrections_per_token: how many lexicon words one token may be read as (the
+            nearest, then those more lexical entries use, then alphabetically).
     """
 
     composition: bool = True
@@ -95,6 +113,9 @@ class ParserConfig:
     n_best: int = 10
     max_edges: int = 200_000
     max_seconds: float = 1.0
+    corrections: bool = True
+    correction_cost: float = -0.4
+    max_corrections_per_token: int = 3
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "rule_weights", _pairs(self.rule_weights, "rule weights"))
@@ -123,14 +144,29 @@ class ParserConfig:
         if not _is_number(self.skip_cost) or not math.isfinite(self.skip_cost):
             raise ParserConfigError(f"expected skip_cost to be a finite number, found {self.skip_cost!r}")
         object.__setattr__(self, "skip_cost", float(self.skip_cost))
+        if not isinstance(self.corrections, bool):
+            raise ParserConfigError(f"expected corrections to be True or False, found {self.corrections!r}")
+        if not _is_number(self.correction_cost) or not math.isfinite(self.correction_cost) or not self.correction_cost < 0:
+            raise ParserConfigError(f"expected correction_cost to be a finite negative number, found {self.correction_cost!r}")
+        object.__setattr__(self, "correction_cost", float(self.correction_cost))
+        if (
+            not isinstance(self.max_corrections_per_token, numbers.Integral)
+            or isinstance(self.max_corrections_per_token, bool)
+            or self.max_corrections_per_token < 1
+        ):
+            raise ParserConfigError(
+                f"expected max_corrections_per_token >= 1 (a whole number), found {self.max_corrections_per_token!r}"
+            )
+        object.__setattr__(self, "max_corrections_per_token", int(self.max_corrections_per_token))
 
 
 @dataclass(frozen=True, slots=True)
 class Reading:
     """One distinct meaning of the input: its normalised ``semantics``, ``category``,
-    ``score`` (entry + rule + root weights + skip costs), the token indices it ``skipped``
-    (unknown words included), its chart ``edge`` id, and (built on first access) its best
-    ``derivation``."""
+    ``score`` (entry + rule + root weights + skip and correction costs), the token indices
+    it ``skipped`` (unknown words included, corrected ones not), its chart ``edge`` id, the
+    ``corrections`` its derivation reads through (left to right), and (built on first
+    access) its best ``derivation``. ``partial`` says it leaves out some token."""
 
     semantics: Term
     category: AnyCategory
@@ -138,6 +174,13 @@ class Reading:
     skipped: tuple[int, ...]
     edge: int = -1
     chart: Chart | None = field(default=None, compare=False, repr=False)
+    corrections: tuple[Correction, ...] = ()
+
+    @property
+    def partial(self) -> bool:
+        """True when the reading skips a token (one it neither reads exactly nor through a
+        correction); the tokens are in :attr:`skipped`."""
+        return bool(self.skipped)
 
     @property
     def derivation(self) -> Derivation:
@@ -152,11 +195,14 @@ class ParseResult:
     """What :meth:`Parser.parse` returns.
 
     ``readings`` are the n-best distinct meanings, best first; ``unknown_words`` the tokens no
-    entry covers (each once, in order of first appearance; the reading's ``skipped`` has their
-    positions); ``skipped_words`` the tokens the best reading leaves out (all of them when there
-    is no reading); ``truncated`` says
-    the budget ran out (the readings are what had been found); ``diagnosis`` explains, naming
-    words and spans, why no reading uses every word (``None`` when one does).
+    entry covers exactly (each once, in order of first appearance): a token a reading reads
+    through a correction is still listed there (it is not a word of the lexicon, and may be a
+    name the robot does not know), and :attr:`corrections` says how the best reading read
+    it; a reading's ``skipped`` has the positions of the unknown tokens it does not read.
+    ``skipped_words`` are the tokens the best reading leaves out (all of them when there is
+    no reading); ``truncated`` says the budget ran out (the readings are what had been
+    found); ``diagnosis`` explains, naming words and spans, why no reading uses every word
+    (``None`` when one does).
     """
 
     text: str
@@ -178,6 +224,17 @@ class ParseResult:
     def meanings(self) -> tuple[Term, ...]:
         """The meanings of the readings, best first."""
         return tuple(r.semantics for r in self.readings)
+
+    @property
+    def corrections(self) -> tuple[Correction, ...]:
+        """The corrections of the best reading (``()`` with no reading)."""
+        return self.readings[0].corrections if self.readings else ()
+
+    @property
+    def partial(self) -> bool:
+        """Whether the best reading skips a token (``False`` with no reading; see
+        :attr:`skipped_words`)."""
+        return self.readings[0].partial if self.readings else False
 
 
 class Parser:
@@ -291,32 +348,47 @@ class Parser:
                     matches.append((p, p + length, idx))
                     for q in range(p, p + length):
                         covered[q] = 1
-        positions = tuple(p for p in range(ntok) if covered[p])
         unknown_idx = tuple(p for p in range(ntok) if not covered[p])
         unknown = tuple(dict.fromkeys(tokens[p] for p in unknown_idx))
+        fixes = []
+        if unknown_idx and cfg.corrections:
+            fixes = corrected_matches(tokens, covered, tables.spelling, index, cost_per_edit=cfg.correction_cost,
+                                      per_token=cfg.max_corrections_per_token)
+        in_chart = covered
+        if fixes:
+            in_chart = bytearray(covered)
+            for s, e, _idx, _cost, _corr in fixes:
+                for q in range(s, e):
+                    in_chart[q] = 1
+        positions = tuple(p for p in range(ntok) if in_chart[p])
         cpos = {p: i for i, p in enumerate(positions)}
         lexical = [(cpos[s], cpos[e - 1] + 1, idx) for s, e, idx in matches]
+        corrected = [(cpos[s], cpos[e - 1] + 1, idx, cost, k) for k, (s, e, idx, cost, _c) in enumerate(fixes)]
+        found = tuple(corr for *_m, corr in fixes)
+        optional = tuple(cpos[p] for p in positions if not covered[p])
+        n_left_out = ntok - len(positions)
 
-        chart = Chart(tables, tokens, positions, cfg.normal_form)
+        chart = Chart(tables, tokens, positions, cfg.normal_form, optional=optional, corrections=found)
         chart.fill(lexical, rule_weights=self._rule_w, skip_cost=cfg.skip_cost,
-                   skip_inside=cfg.skipping == "always", budget=budget, max_skip_run=cfg.max_skip_run)
+                   skip_inside=cfg.skipping == "always", budget=budget, max_skip_run=cfg.max_skip_run,
+                   corrected=corrected)
         truncated = chart.truncated
         npos = chart.n
         if (
             cfg.skipping == "auto"
             and not truncated
             and 1 < npos <= cfg.skip_search_max_tokens
-            and not chart.cells_.get((0, npos))
+            and not chart.spans_known()
         ):
-            second = Chart(tables, tokens, positions, cfg.normal_form)
+            second = Chart(tables, tokens, positions, cfg.normal_form, optional=optional, corrections=found)
             second.fill(lexical, rule_weights=self._rule_w, skip_cost=cfg.skip_cost, skip_inside=True, budget=budget,
-                        max_skip_run=cfg.max_skip_run)
+                        max_skip_run=cfg.max_skip_run, corrected=corrected)
             if second.truncated:
                 truncated = True
             else:
                 chart = second
 
-        readings = self._extract(chart, want, len(unknown_idx), budget)
+        readings = self._extract(chart, want, n_left_out, budget)
         if budget.exceeded:
             truncated = True
         chart.truncated = truncated
@@ -351,12 +423,16 @@ class Parser:
         best_by_sem: dict[int, tuple[float, int, int, int]] = {}
         scores, starts, ends, sems, cats = chart.score, chart.start, chart.end, chart.sem, chart.cat
         only_full = cfg.skipping == "never"
+        # "never" still lets a reading leave out optional (corrected, unknown) tokens at the ends
+        lo, hi = chart.known_span() if only_full else (0, npos)
+        if lo >= hi:  # no known word at all: any reading of the corrected ones will do
+            lo, hi = npos, 0
         unknown_pen = skip_cost * n_unknown
         best_bp = chart.best
         raised = (RULE_CODE[">T"], RULE_CODE["<T"], RULE_CODE["Φ"])
         for e in range(len(scores)):
             s, t = starts[e], ends[e]
-            if only_full and (s != 0 or t != npos):
+            if only_full and (s > lo or t < hi):
                 continue
             if best_bp[e][0] in raised:
                 continue
@@ -377,7 +453,8 @@ class Parser:
             e = -neg_e
             used = chart.used_tokens(e)
             skipped = tuple(p for p in range(ntok) if p not in used)
-            readings.append(Reading(tables.terms[sems[e]], tables.cats[cats[e]], total, skipped, e, chart))
+            readings.append(Reading(tables.terms[sems[e]], tables.cats[cats[e]], total, skipped, e, chart,
+                                    chart.corrections_of(e)))
             if budget.out_of_time():
                 break
         return readings
@@ -406,7 +483,7 @@ def _diagnose(chart: Chart, tokens: tuple[str, ...], unknown_idx: tuple[int, ...
         return "; ".join(parts)
     if truncated:
         parts.append(f"the budget ran out after {len(chart)} edges; the chart is incomplete")
-    if not chart.cells_.get((0, chart.n)):
+    if not chart.spans_known():
         # the maximal spans that have edges, and adjacent pairs of them that do not combine
         maximal = []
         reach = -1
