@@ -41,6 +41,7 @@ from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput
 from ccgparse.category import Category, ComplexCategory, parse_category
 from ccgparse.errors import CCGParseError
 from ccgparse.lexentry import LexicalEntry
+from ccgparse.tokenizer import split_clitics
 from ccgparse.logic import (
     Application,
     AtomicType,
@@ -368,7 +369,8 @@ class _Build(Transformer[Token, list[Statement]]):
                         column=w.column,
                         source_line=_line_of(self._text, w.line or 0),
                     )
-            out.append(normalize_word(value))
+            # a clitic is its own token, as the tokenizer makes it: "it's" is the phrase "it s"
+            out.extend(split_clitics(normalize_word(value)) or (normalize_word(value),))
         return tuple(out)
 
     def atomic_type(self, children: list[Token]) -> Type:

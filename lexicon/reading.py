@@ -36,7 +36,7 @@ from ccgparse.logic import (
     constants,
 )
 
-__all__ = ["Meaning", "ROLE_TYPES", "read_meaning"]
+__all__ = ["ANAPHOR_TYPES", "Meaning", "OPEN_TYPES", "ROLE_TYPES", "read_meaning"]
 
 #: Which field a constant fills, by the type it is a subtype of (checked in this order).
 ROLE_TYPES: tuple[tuple[str, str], ...] = (
@@ -127,8 +127,12 @@ def _role(c: Constant, h: TypeHierarchy) -> str | None:
     t = c.type
     if isinstance(t, FunctionType):
         # An action constant: a task when its result is a task (delivery:<it,<pe,ta>>).
+        # A constant that takes a task is no task itself (mention:<ta,<th,ta>> wraps one).
         result = _final_result(t)
-        return "task" if isinstance(result, AtomicType) and h.is_subtype(result, AtomicType("ta")) else None
+        ta = AtomicType("ta")
+        if any(h.is_subtype(p, ta) for p in _param_types(t)):
+            return None
+        return "task" if isinstance(result, AtomicType) and h.is_subtype(result, ta) else None
     for name, role in ROLE_TYPES:
         if h.is_subtype(t, AtomicType(name)):
             return role
@@ -141,8 +145,85 @@ def _strip_lambdas(term: Term) -> Term:
     return term
 
 
+#: Types whose constants stand for something the utterance names elsewhere (``her``, ``it``),
+#: with the role of what they stand for.
+ANAPHOR_TYPES: tuple[tuple[str, str], ...] = (("ap", "recipient"), ("ai", "item"))
+#: Types whose constants leave a slot open (``someone``, ``something``, a destination not
+#: said, a place that is no KB room): they fill nothing.
+OPEN_TYPES: tuple[str, ...] = ("up", "ui", "ud", "lo")
+
+
+def _is(t: Type, name: str, h: TypeHierarchy) -> bool:
+    return h.is_subtype(t, AtomicType(name))
+
+
+def _special(c: Constant, h: TypeHierarchy) -> str | None:
+    """``"anaphor-<role>"`` or ``"open"`` for the placeholders of the domain, else ``None``."""
+    if isinstance(c.type, FunctionType):
+        return None
+    for name, role in ANAPHOR_TYPES:
+        if _is(c.type, name, h):
+            return "anaphor-" + role
+    if any(_is(c.type, name, h) for name in OPEN_TYPES):
+        return "open"
+    return None
+
+
+def _task_call(term: Term, h: TypeHierarchy) -> tuple[Constant, tuple[Term, ...]] | None:
+    """The first (outermost, then left to right) application of a task constant, or the
+    bare task constant itself."""
+    stack = [term]
+    while stack:
+        t = stack.pop()
+        if isinstance(t, Lambda):
+            stack.append(t.body)
+        elif isinstance(t, Application):
+            f = t.function
+            if isinstance(f, Constant) and _role(f, h) == "task":
+                return f, t.args
+            stack.extend(reversed((t.function, *t.args)))
+        elif isinstance(t, Conjunction):
+            stack.extend(reversed(t.args))
+        elif isinstance(t, Constant) and _role(t, h) == "task":
+            return t, ()
+    return None
+
+
+def _head(term: Term) -> Constant | None:
+    """The entity a noun phrase's meaning is about: the constant itself, or, for a modifier
+    applied to it (a function constant whose result has the type of its first argument,
+    ``(from:<it,<ro,it>> coffee:it kitchen:ro)``), the head of that first argument."""
+    while True:
+        if isinstance(term, Constant):
+            return None if isinstance(term.type, FunctionType) else term
+        if isinstance(term, Application) and isinstance(term.function, Constant) and term.args:
+            ftype = term.function.type
+            if isinstance(ftype, FunctionType) and _final_result(ftype) == ftype.arg:
+                term = term.args[0]
+                continue
+        return None
+
+
+def _param_types(t: Type) -> list[Type]:
+    out = []
+    while isinstance(t, FunctionType):
+        out.append(t.arg)
+        t = t.result
+    return out
+
+
 def read_meaning(term: Term, hierarchy: TypeHierarchy | None = None) -> Meaning:
     """Read task, item, recipient, answer and entity off ``term`` by the types of its constants.
+
+    A request is read off its task's arguments: an argument of an item type is the
+    item, any other the destination (``recipient``: a person or a room; ``room`` too
+    when it is a room; ``speaker`` when it is ``me:sp``). An argument that stands for
+    something named elsewhere (``her``: ``that_person:ap``, ``it``: ``that_item:ai``) is
+    what the rest of the utterance names of that kind, e.g. ``alice`` in
+    ``(mention:<ta,<th,ta>> (delivery:<it,<th,ta>> sandwich:it that_person:ap) alice:pe)``
+    ("alice is hungry, bring her a sandwich"); with nothing to stand for, it fills
+    nothing. Placeholders that leave a slot open (``someone``, ``something``, a
+    destination not said, ``the table``) fill nothing either.
 
     Args:
         term: any logical form (normalised or not).
@@ -165,6 +246,8 @@ def read_meaning(term: Term, hierarchy: TypeHierarchy | None = None) -> Meaning:
     speaker = False
     entities: list[Constant] = []
     for c in constants(term):
+        if _special(c, h) is not None:
+            continue
         role = _role(c, h)
         if role is None:
             continue
@@ -174,20 +257,67 @@ def read_meaning(term: Term, hierarchy: TypeHierarchy | None = None) -> Meaning:
         found.setdefault(role, c)
         if role in ("recipient", "item", "room"):
             entities.append(c)
-    task = found.get("task")
+    call = _task_call(term, h)
+    if call is not None:
+        return _read_request(call, found, h)
     entity: Constant | None = None
-    core = _strip_lambdas(term)
-    if task is None:
-        if isinstance(core, Constant) and _role(core, h) in ("recipient", "item", "room"):
-            entity = core
-        elif len(entities) == 1:
-            entity = entities[0]
+    head = _head(_strip_lambdas(term))
+    if head is not None and _role(head, h) in ("recipient", "item", "room") and _special(head, h) is None:
+        # an answer that names one thing, however described: "alice's coffee" is the coffee
+        entity = head
+        found = {k: v for k, v in found.items() if k not in ("recipient", "item", "room")}
+        found[_role(head, h) or ""] = head
+    elif len(entities) == 1:
+        entity = entities[0]
+    if "recipient" not in found and "room" in found:
+        found["recipient"] = found["room"]  # a room answers "where to?" as a person does
     return Meaning(
-        task=task.name if task else None,
+        task=None,
         item=found["item"].name if "item" in found else None,
         recipient=found["recipient"].name if "recipient" in found else None,
         answer=found["answer"].name if "answer" in found else None,
         entity=entity,
         room=found["room"].name if "room" in found else None,
+        speaker=speaker,
+    )
+
+
+def _read_request(call: tuple[Constant, tuple[Term, ...]], found: dict[str, Constant], h: TypeHierarchy) -> Meaning:
+    task, args = call
+    item: str | None = None
+    destination: str | None = None
+    room: str | None = None
+    speaker = False
+    for ptype, arg in zip(_param_types(task.type), args):
+        head = _head(arg)
+        if head is None:
+            continue
+        special = _special(head, h)
+        if special is not None and special.startswith("anaphor-"):
+            # "her", "it": what the rest of the utterance names of that kind, if anything
+            head = found.get(special.removeprefix("anaphor-"))
+            if head is None:
+                continue
+        elif special is not None:
+            continue
+        role = _role(head, h)
+        if _is(ptype, "it", h) or role == "item":
+            if role == "item" and item is None:
+                item = head.name
+        elif role == "speaker":
+            speaker = True
+        elif role in ("recipient", "room") and destination is None:
+            destination = head.name
+            if role == "room":
+                room = head.name
+    if room is None and "room" in found:
+        room = found["room"].name
+    return Meaning(
+        task=task.name,
+        item=item,
+        recipient=destination,
+        answer=found["answer"].name if "answer" in found else None,
+        entity=None,
+        room=room,
         speaker=speaker,
     )
