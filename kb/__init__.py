@@ -3,10 +3,14 @@
 The knowledge base (KB) is the single source of truth for what the robot knows.
 *Entities* have a kind (``task``, ``item``, ``recipient`` — people — and
 ``room``), an ASP identifier and a surface form: ``recipient(nate).
-name(nate, "Nate").`` *Rules* in ASP derive the valid requests
-(``request(delivery, I, R) :- ... item(I), recipient(R) ...``); the dialog's
-POMDP state space is built from :meth:`KnowledgeBase.requests`, and
-:meth:`KnowledgeBase.validate` says why a request is not valid. The program is
+name(nate, "Nate").`` *Tasks are data*: facts say whether a task carries an
+item (``carries_item(delivery).``) and where it goes
+(``destination_kind(navigation, room).``), and one general rule in ASP derives
+the valid requests ``request(TASK, ITEM, DESTINATION)`` from them (a
+:class:`TaskSpec` per task); the dialog's POMDP state space is built from
+:meth:`KnowledgeBase.requests`, and :meth:`KnowledgeBase.validate` says why a
+request is not valid. A :class:`Role` names a person another way
+(``role(bob, lab_supervisor).``, "the lab supervisor"). The program is
 the ``.lp`` files of a workspace's ``kb/`` directory: the shipped default
 domain copied there on first use, and any files of the user's own.
 :meth:`KnowledgeBase.add_entity` turns any text into a safe identifier and a
@@ -29,8 +33,9 @@ from kb.errors import (
     UnsatisfiableError,
 )
 from kb.knowledge import KnowledgeBase
-from kb.names import MAX_NAME_LENGTH, make_identifier, normalize_surface
+from kb.names import MAX_NAME_LENGTH, make_identifier, normalize_role_phrase, normalize_surface
 from kb.request import Request
+from kb.role import Role, TaskSpec
 from kb.terms import Identifier, Term, Value
 from kb.validation import Validation
 
@@ -47,6 +52,8 @@ __all__ = [
     "KnowledgeBase",
     "NotEditableError",
     "Request",
+    "Role",
+    "TaskSpec",
     "Term",
     "UnknownEntityError",
     "UnknownKindError",
@@ -55,5 +62,6 @@ __all__ = [
     "Validation",
     "Value",
     "make_identifier",
+    "normalize_role_phrase",
     "normalize_surface",
 ]

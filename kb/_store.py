@@ -1,9 +1,10 @@
 """Where a knowledge base keeps its files: a workspace directory, or memory.
 
 The entity file ``domain.lp`` is written by the knowledge base alone, one entity
-per line (``recipient(nate). name(nate, "Nate").``), so it can be read back
-exactly and rewritten whole on each change. Every other ``.lp`` file of the
-directory is the user's and is only read.
+per line (``recipient(nate). name(nate, "Nate").``) and one role per line
+(``role(bob, lab_supervisor). name(lab_supervisor, "lab supervisor").``), so it
+can be read back exactly and rewritten whole on each change. Every other ``.lp``
+file of the directory is the user's and is only read.
 """
 
 from __future__ import annotations
@@ -16,16 +17,18 @@ from pathlib import Path
 
 import grammars
 from kb.entity import KINDS, Entity
-from kb.errors import KBError, KBLockTimeout, KBSyntaxError
-from kb.names import unquote_string
+from kb.errors import KBError, KBLockTimeout, KBSyntaxError, UnsafeNameError
+from kb.names import normalize_role_phrase, unquote_string
+from kb.role import Role
 
-__all__ = ["ENTITY_FILE", "FileStore", "MemoryStore", "parse_entities", "render_entities"]
+__all__ = ["ENTITY_FILE", "FileStore", "MemoryStore", "parse_entities", "parse_managed", "render_entities"]
 
 #: The file of entity facts the knowledge base writes.
 ENTITY_FILE = "domain.lp"
 
 _HEADER = (
     '% Entities of the knowledge base, one per line: KIND(IDENTIFIER). name(IDENTIFIER, "SURFACE FORM").\n'
+    '% and roles, one per line: role(PERSON, ROLE). name(ROLE, "PHRASE").\n'
     "% The kb package rewrites this file on every change; put rules and facts of your own in other .lp files.\n"
 )
 _KIND = "|".join(KINDS)
@@ -34,21 +37,40 @@ _ENTITY_LINE = re.compile(
     rf'(?:\s*name\(\s*(?P<id2>[a-z][A-Za-z0-9_\']*)\s*,\s*(?P<str>"(?:[^"\\\n]|\\.)*")\s*\)\s*\.)?'
     r"\s*(?:%.*)?\Z"
 )
+_ROLE_LINE = re.compile(
+    r'\s*role\(\s*(?P<person>[a-z][A-Za-z0-9_\']*)\s*,\s*(?P<id>[a-z][A-Za-z0-9_\']*)\s*\)\s*\.'
+    r'(?:\s*name\(\s*(?P<id2>[a-z][A-Za-z0-9_\']*)\s*,\s*(?P<str>"(?:[^"\\\n]|\\.)*")\s*\)\s*\.)?'
+    r"\s*(?:%.*)?\Z"
+)
 
 
-def render_entities(entities: tuple[Entity, ...]) -> str:
-    """The text of the entity file holding ``entities`` in this order."""
-    return _HEADER + "".join(entity.facts() + "\n" for entity in entities)
+def render_entities(entities: tuple[Entity, ...], roles: tuple[Role, ...] = ()) -> str:
+    """The text of the entity file holding ``entities`` and then ``roles``, each in this order."""
+    return _HEADER + "".join(entity.facts() + "\n" for entity in entities) + "".join(role.facts() + "\n" for role in roles)
 
 
 def parse_entities(text: str, path: str) -> tuple[Entity, ...]:
-    """Read the entity file back.
+    """The entities of the entity file (see :func:`parse_managed`)."""
+    return parse_managed(text, path)[0]
+
+
+def parse_managed(text: str, path: str) -> tuple[tuple[Entity, ...], tuple[Role, ...]]:
+    """Read the entity file back: its entities and its roles, each in file order.
+
+    A role line without ``name/2`` has the phrase of its identifier (``lab_supervisor``:
+    "lab supervisor").
 
     Raises:
-        KBSyntaxError: a line that is not a comment, blank, or one entity; an identifier defined twice.
+        KBSyntaxError: a line that is not a comment, blank, one entity or one role; an identifier
+            defined twice; a role phrase that is not one (:func:`kb.names.normalize_role_phrase`),
+            a role given two phrases, or a role identifier that is also an entity's.
     """
     entities: list[Entity] = []
+    roles: list[Role] = []
     seen: dict[str, int] = {}
+    role_lines: dict[tuple[str, str], int] = {}
+    phrases: dict[str, tuple[str, int]] = {}
+    first_role_line: dict[str, tuple[int, int, str]] = {}
     for number, line in enumerate(text.splitlines(), start=1):
         stripped = line.strip()
         if not stripped or stripped.startswith("%"):
@@ -56,11 +78,17 @@ def parse_entities(text: str, path: str) -> tuple[Entity, ...]:
         column = len(line) - len(line.lstrip()) + 1
         match = _ENTITY_LINE.match(line)
         if not match:
+            role = _ROLE_LINE.match(line)
+            if role:
+                roles.append(_parse_role(role, line, number, path, role_lines, phrases))
+                first_role_line.setdefault(role["id"], (number, role.start("id") + 1, line))
+                continue
             raise KBSyntaxError(
                 path,
                 number,
                 column,
-                f'expected one entity per line, `KIND(ID). name(ID, "SURFACE").` with KIND one of {", ".join(KINDS)}; '
+                f'expected one entity per line, `KIND(ID). name(ID, "SURFACE").` with KIND one of {", ".join(KINDS)}, '
+                'or one role, `role(PERSON, ROLE). name(ROLE, "PHRASE").`; '
                 "this file is written by the knowledge base, put rules of your own in another .lp file",
                 line,
             )
@@ -72,7 +100,42 @@ def parse_entities(text: str, path: str) -> tuple[Entity, ...]:
         seen[identifier] = number
         surface = unquote_string(match["str"]) if match["str"] is not None else identifier
         entities.append(Entity(match["kind"], identifier, surface))
-    return tuple(entities)
+    for identifier, (number, column, line) in first_role_line.items():
+        if identifier in seen:
+            raise KBSyntaxError(
+                path, number, column, f"the role `{identifier}` is also an entity (line {seen[identifier]}); a role needs an identifier of its own", line
+            )
+    return tuple(entities), tuple(roles)
+
+
+def _parse_role(
+    match: re.Match[str],
+    line: str,
+    number: int,
+    path: str,
+    role_lines: dict[tuple[str, str], int],
+    phrases: dict[str, tuple[str, int]],
+) -> Role:
+    person, identifier = match["person"], match["id"]
+    if match["id2"] is not None and match["id2"] != identifier:
+        raise KBSyntaxError(path, number, match.start("id2") + 1, f"name/2 names `{match['id2']}`, expected the role `{identifier}`", line)
+    key = (person, identifier)
+    if key in role_lines:
+        raise KBSyntaxError(path, number, match.start() + 1, f"role({person}, {identifier}) is already given on line {role_lines[key]}", line)
+    role_lines[key] = number
+    raw = unquote_string(match["str"]) if match["str"] is not None else identifier.replace("_", " ")
+    try:
+        phrase = normalize_role_phrase(raw)
+    except UnsafeNameError as exc:
+        at = match.start("str") + 1 if match["str"] is not None else match.start("id") + 1
+        raise KBSyntaxError(path, number, at, f"not a role phrase: {exc}", line) from None
+    known = phrases.get(identifier)
+    if known is not None and known[0] != phrase:
+        raise KBSyntaxError(
+            path, number, match.start("str") + 1 if match["str"] else 1, f"the role `{identifier}` is {known[0]!r} on line {known[1]}, not {phrase!r}", line
+        )
+    phrases.setdefault(identifier, (phrase, number))
+    return Role(person, identifier, phrase)
 
 
 def _decode(raw: bytes, path: str) -> str:

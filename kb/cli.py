@@ -1,28 +1,57 @@
-"""``ccgdialog kb``: list, add, remove, rename entities, list requests, check the program.
+"""``ccgdialog kb``: list, add, remove, rename entities and roles, list tasks and requests, check the program.
+
+    ccgdialog kb add recipient "Nate"              a person (also item, room, task)
+    ccgdialog kb add role bob "lab supervisor"     bob is also "the lab supervisor"
+    ccgdialog kb remove role bob "lab supervisor"  take the role away again
+    ccgdialog kb list role                         every role (``kb list KIND``: entities)
+    ccgdialog kb tasks                             what each task takes and where it goes
 
 Every subcommand takes ``--workspace DIR`` (default: ``grammars.default_workspace()``)
 and ``--json``. Errors print one line (file errors: ``path:line:col: message``
 and the source line) on stderr and exit with status 1, never a traceback.
+
+A role phrase is also a word of the workspace lexicon. The kb package knows no
+lexicon, so the layer that knows both registers this command with a
+``role_words`` hook (:func:`register`) that writes the phrase; the role is
+taken back if the hook refuses it.
 """
 
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import os
 import sys
+from collections.abc import Callable
 from typing import Any
 
 from kb.entity import KINDS, Entity
 from kb.errors import KBError
 from kb.knowledge import KnowledgeBase
 from kb.request import Request
+from kb.role import Role, TaskSpec
 
-__all__ = ["register"]
+__all__ = ["ROLE", "RoleWords", "register"]
+
+#: The pseudo-kind of ``kb add role`` / ``kb list role`` / ``kb remove role``.
+ROLE = "role"
+
+#: ``role_words(kb, role) -> note``: writes the role's phrase as a word for its person (the layer that
+#: knows the lexicon provides it); returns a line to show, or raises to have the role taken back.
+RoleWords = Callable[[KnowledgeBase, Role], str]
 
 
 def _entity_json(entity: Entity) -> dict[str, str]:
     return {"kind": entity.kind, "identifier": entity.identifier, "surface": entity.surface}
+
+
+def _role_json(role: Role) -> dict[str, str]:
+    return {"kind": ROLE, "person": role.person, "identifier": role.identifier, "phrase": role.phrase}
+
+
+def _task_json(spec: TaskSpec) -> dict[str, Any]:
+    return {"task": spec.task, "carries_item": spec.carries_item, "destination_kinds": list(spec.destination_kinds)}
 
 
 def _request_json(request: Request) -> dict[str, str | None]:
@@ -42,21 +71,64 @@ def _open(args: argparse.Namespace) -> KnowledgeBase:
 
 def _list(args: argparse.Namespace) -> int:
     kb = _open(args)
+    if args.kind == ROLE:
+        roles = kb.roles()
+        lines = [f"{r.person:<24} {r.identifier:<24} {r.phrase}" for r in roles]
+        _emit(args, [_role_json(r) for r in roles], "\n".join(lines))
+        return 0
     entities = kb.entities(args.kind)
     lines = [f"{e.kind:<10} {e.identifier:<24} {e.surface}" for e in entities]
     _emit(args, [_entity_json(e) for e in entities], "\n".join(lines))
     return 0
 
 
-def _add(args: argparse.Namespace) -> int:
+def _add(args: argparse.Namespace, role_words: RoleWords | None = None) -> int:
+    if args.kind == ROLE:
+        if args.phrase is None:
+            raise KBError('`kb add role` needs the person and the phrase, e.g. kb add role bob "lab supervisor"')
+        kb = _open(args)
+        had = set(kb.roles(args.name))
+        role = kb.add_role(args.name, args.phrase)
+        if role in had:
+            note = "nothing changed"
+        elif role_words is None:
+            note = "no lexicon word written: this kb command was registered without the lexicon layer"
+        else:
+            try:
+                note = role_words(kb, role)
+            except Exception:
+                # KB and lexicon grow together or not at all
+                kb.remove_role(role.person, role.identifier)
+                raise
+        data = {**_role_json(role), "note": note}
+        if role in had:
+            _emit(args, data, f"{role.person} already has the role {role.identifier} ({role.phrase}); {note}")
+        else:
+            _emit(args, data, f"added role {role.identifier} ({role.phrase}) of {role.person}; {note}")
+        return 0
+    if args.phrase is not None:
+        raise KBError(f"`kb add {args.kind}` takes one name, found also {args.phrase!r} (quote a name of several words)")
     entity = _open(args).add_entity(args.kind, args.name)
     _emit(args, _entity_json(entity), f"added {entity.kind} {entity.identifier} ({entity.surface})")
     return 0
 
 
 def _remove(args: argparse.Namespace) -> int:
+    if args.identifier == ROLE and len(args.rest) == 2:
+        role = _open(args).remove_role(*args.rest)
+        note = f'the lexicon keeps the phrase; ccgdialog lexicon forget "{role.phrase}" removes it'
+        _emit(args, {**_role_json(role), "note": note}, f"removed role {role.identifier} ({role.phrase}) of {role.person}; {note}")
+        return 0
+    if args.rest:
+        raise KBError('`kb remove` takes one identifier, or `role PERSON PHRASE`, e.g. kb remove role bob "lab supervisor"')
     entity = _open(args).remove_entity(args.identifier)
     _emit(args, _entity_json(entity), f"removed {entity.kind} {entity.identifier} ({entity.surface})")
+    return 0
+
+
+def _tasks(args: argparse.Namespace) -> int:
+    specs = _open(args).task_specs()
+    _emit(args, [_task_json(s) for s in specs], "\n".join(s.describe() for s in specs))
     return 0
 
 
@@ -81,7 +153,7 @@ def _check(args: argparse.Namespace) -> int:
     kb = _open(args)
     counts = kb.counts()
     summary = ", ".join(f"{v} {k}" for k, v in counts.items())
-    warnings = kb.warnings()
+    warnings = kb.warnings() + kb.task_warnings()
     if not kb.requests():
         warnings = (*warnings, f"warning: {_NO_REQUESTS}")
     data = {"ok": True, "files": sorted(kb.sources()), "counts": counts, "incremental": kb.incremental, "warnings": list(warnings)}
@@ -117,8 +189,12 @@ def _options(workspace_default: Any, json_default: Any) -> argparse.ArgumentPars
     return options
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
-    """Add the ``kb`` subcommand and its own subcommands to ``subparsers``."""
+def register(subparsers: argparse._SubParsersAction, *, role_words: RoleWords | None = None) -> None:  # type: ignore[type-arg]
+    """Add the ``kb`` subcommand and its own subcommands to ``subparsers``.
+
+    ``role_words`` (see :data:`RoleWords`) writes a new role's phrase into the workspace
+    lexicon; without it ``kb add role`` records the role in the KB only and says so.
+    """
     top = _options(None, False)
     # The subcommands accept the options too; SUPPRESS keeps them from resetting what was given before.
     common = _options(argparse.SUPPRESS, argparse.SUPPRESS)
@@ -131,18 +207,23 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
     )
     commands = parser.add_subparsers(dest="kb_command", metavar="KBCOMMAND")
 
-    p = commands.add_parser("list", help="list entities", parents=[common])
-    p.add_argument("kind", nargs="?", choices=KINDS, help="only this kind")
+    p = commands.add_parser("list", help="list entities (or roles)", parents=[common])
+    p.add_argument("kind", nargs="?", choices=(*KINDS, ROLE), help="only this kind (role: the roles)")
     p.set_defaults(func=_run(_list))
 
-    p = commands.add_parser("add", help="add an entity", parents=[common])
-    p.add_argument("kind", choices=KINDS)
-    p.add_argument("name", help="its surface name, any text")
-    p.set_defaults(func=_run(_add))
+    p = commands.add_parser("add", help="add an entity, or a role of a person", parents=[common])
+    p.add_argument("kind", choices=(*KINDS, ROLE))
+    p.add_argument("name", help="its surface name, any text (for a role: the person's identifier)")
+    p.add_argument("phrase", nargs="?", default=None, help='for a role only: the phrase, e.g. "lab supervisor"')
+    p.set_defaults(func=_run(functools.partial(_add, role_words=role_words)))
 
-    p = commands.add_parser("remove", help="remove an entity", parents=[common])
+    p = commands.add_parser("remove", help="remove an entity, or (role PERSON PHRASE) a role", parents=[common])
     p.add_argument("identifier")
+    p.add_argument("rest", nargs="*", metavar="PERSON PHRASE", help="after `role`: the person and the role's phrase or identifier")
     p.set_defaults(func=_run(_remove))
+
+    p = commands.add_parser("tasks", help="what each task takes and where it goes", parents=[common])
+    p.set_defaults(func=_run(_tasks))
 
     p = commands.add_parser("rename", help="give an entity a new surface name and/or identifier", parents=[common])
     p.add_argument("identifier")

@@ -16,11 +16,19 @@ import clingo
 import grammars
 from kb._engine import Engine, StepUnsatisfiable, diagnose
 from kb._program import Analysis, Sig, Source, analyse, program_warnings
-from kb._store import ENTITY_FILE, FileStore, MemoryStore, parse_entities, render_entities
+from kb._store import ENTITY_FILE, FileStore, MemoryStore, parse_managed, render_entities
 from kb.entity import KINDS, Entity
 from kb.errors import NotEditableError, UnknownEntityError, UnknownKindError, UnsafeNameError
-from kb.names import is_identifier, make_identifier, normalize_surface, quote_string, unquote_string
+from kb.names import (
+    is_identifier,
+    make_identifier,
+    normalize_role_phrase,
+    normalize_surface,
+    quote_string,
+    unquote_string,
+)
 from kb.request import Request
+from kb.role import Role, TaskSpec
 from kb.terms import Value, to_value
 from kb.validation import Validation
 
@@ -76,6 +84,11 @@ def _split_atom(text: str) -> tuple[str, list[str]]:
 _START = frozenset("abcdefghijklmnopqrstuvwxyz_")
 
 
+def _a(noun: str) -> str:
+    """``noun`` with its indefinite article: ``a room``, ``an item``."""
+    return f"{'an' if noun[:1] in 'aeiou' else 'a'} {noun}"
+
+
 def _first(pair: tuple[str, Request]) -> str:
     return pair[0]
 
@@ -100,6 +113,7 @@ class _State:
     texts: dict[str, str]
     sources: tuple[Source, ...]
     managed: tuple[Entity, ...]
+    roles: tuple[Role, ...]
     analysis: Analysis
     engine: Engine | None
     groups: dict[Sig, set[str]] = field(default_factory=dict)
@@ -208,6 +222,7 @@ class _State:
 
     def identifiers(self) -> set[str]:
         used = {e.identifier for e in self.managed}
+        used.update(role.identifier for role in self.roles)
         for members in self.kinds.values():
             used.update(members)
         used.update(self.names)
@@ -220,9 +235,10 @@ class KnowledgeBase:
     A knowledge base lives in a workspace directory (``WORKSPACE/kb/``, created
     from the shipped default domain on first use) or, with :meth:`in_memory` and
     :meth:`synthetic`, in memory only. The program is every ``.lp`` file of that
-    directory: ``domain.lp`` holds the entities and is written by the KB,
-    ``requests.lp`` the rules that derive ``request/3``, and any other file the
-    user's own facts and rules. Its meaning is the answer set of the program
+    directory: ``domain.lp`` holds the entities and roles and is written by the KB,
+    ``requests.lp`` the facts that describe the tasks (``carries_item/1``,
+    ``destination_kind/2``) and the rules that derive ``request/3`` from them, and
+    any other file the user's own facts and rules (a task of their own, say). Its meaning is the answer set of the program
     (the atoms true in every answer set, should there be several).
 
     Every change is made under the workspace's lock after re-reading the files,
@@ -241,6 +257,8 @@ class KnowledgeBase:
     Entity(kind='recipient', identifier='nate', surface='Nate')
     >>> kb.validate(Request("guidance", "coffee", "nate")).reasons
     ('task `guidance` takes no item',)
+    >>> kb.add_role("nate", "night porter").identifier
+    'night_porter'
 
     Raises (when loading):
         KBSyntaxError: a malformed ``.lp`` file (``path:line:col``, clingo's message).
@@ -277,8 +295,9 @@ class KnowledgeBase:
     ) -> KnowledgeBase:
         """A generated domain for experiments: ``item_1 … item_N``, ``person_1 … person_M``, ``room_1 …``.
 
-        The shipped rules apply (``delivery`` carries an item, other tasks do not).
-        In memory unless ``workspace`` is given, whose ``kb/`` directory must not hold a KB yet.
+        The shipped rules apply: ``delivery`` carries an item, and the shipped tasks go to people
+        and rooms; a task the shipped ``requests.lp`` does not describe (no ``destination_kind/2``
+        fact) has no request. In memory unless ``workspace`` is given, whose ``kb/`` directory must not hold a KB yet.
 
         >>> kb = KnowledgeBase.synthetic(4, 4)
         >>> len(kb.requests()), kb.requests()[0]
@@ -320,12 +339,13 @@ class KnowledgeBase:
         store = self._store
         sources = tuple(Source(store.label(name), text, managed=(name == ENTITY_FILE)) for name, text in sorted(texts.items()))
         managed: tuple[Entity, ...] = ()
+        roles: tuple[Role, ...] = ()
         for source in sources:
             if source.managed:
-                managed = parse_entities(source.text, source.path)
+                managed, roles = parse_managed(source.text, source.path)
         analysis = _cached_analysis(tuple((s.path, s.text) for s in sources if not s.managed))
         engine = Engine(sources, analysis, context)
-        state = _State(dict(texts), sources, managed, analysis, engine)
+        state = _State(dict(texts), sources, managed, roles, analysis, engine)
         state.absorb(engine.atoms)
         engine.atoms = []  # the caches hold them now
         return state
@@ -399,8 +419,9 @@ class KnowledgeBase:
         return self._identifiers("room")
 
     def counts(self) -> dict[str, int]:
-        """``{kind: number of entities}`` for every kind, plus ``"requests"``."""
+        """``{kind: number of entities}`` for every kind, plus ``"roles"`` (``role/2`` atoms) and ``"requests"``."""
         result = {kind: len(self._state.kinds[kind]) for kind in KINDS}
+        result["roles"] = len(self._state.groups.get(("role", 2), ()))
         result["requests"] = len(self._state.request_set)
         return result
 
@@ -419,6 +440,36 @@ class KnowledgeBase:
         """Whether ``task`` takes an item (``carries_item/1``)."""
         return f"carries_item({task})" in self._state.groups.get(("carries_item", 1), ())
 
+    def destination_kinds(self, task: str) -> tuple[str, ...]:
+        """The kinds of entity ``task`` goes to (the ``K`` of ``destination_kind(task, K)``), sorted.
+
+        >>> KnowledgeBase.in_memory().destination_kinds("navigation")
+        ('recipient', 'room')
+        """
+        kinds = []
+        for text in self._state.groups.get(("destination_kind", 2), ()):
+            _, (owner, kind) = _split_atom(text)
+            if owner == task:
+                kinds.append(kind)
+        return tuple(sorted(kinds))
+
+    def task_spec(self, task: str) -> TaskSpec:
+        """What the program says ``task`` takes: an item or not, and its destination kinds.
+
+        Raises:
+            UnknownEntityError: ``task`` is not a task of the knowledge base.
+
+        >>> KnowledgeBase.in_memory().task_spec("delivery")
+        TaskSpec(task='delivery', carries_item=True, destination_kinds=('recipient', 'room'))
+        """
+        if task not in self._state.kinds["task"]:
+            raise UnknownEntityError(f"no task `{task}` in the knowledge base")
+        return TaskSpec(task, self.carries_item(task), self.destination_kinds(task))
+
+    def task_specs(self) -> tuple[TaskSpec, ...]:
+        """:meth:`task_spec` of every task, sorted by task."""
+        return tuple(self.task_spec(task) for task in self.tasks())
+
     def validate(self, request: Request) -> Validation:
         """Whether ``request`` is valid, and if not, which facts or rules are missing.
 
@@ -435,6 +486,7 @@ class KnowledgeBase:
             return Validation(request, True, ())
         reasons: list[str] = []
         task, item, recipient = request.task, request.item, request.recipient
+        kinds: tuple[str, ...] | None = None  # the task's destination kinds, once it is known
         if task not in state.kinds["task"]:
             reasons.append(f"unknown task `{task}` (no fact task({task}))")
         else:
@@ -443,12 +495,15 @@ class KnowledgeBase:
                 reasons.append(f"task `{task}` needs an item")
             elif not carries and item is not None:
                 reasons.append(f"task `{task}` takes no item")
+            kinds = self.destination_kinds(task)
+            if not kinds:
+                reasons.append(f"task `{task}` has no destination kind (no fact destination_kind({task}, KIND))")
         if item is not None and item not in state.kinds["item"]:
             reasons.append(f"unknown item `{item}` (no fact item({item}))")
         if recipient is None:
-            reasons.append(f"task `{task}` needs a recipient")
-        elif recipient not in state.kinds["recipient"]:
-            reasons.append(f"unknown recipient `{recipient}` (no fact recipient({recipient}))")
+            reasons.append(f"task `{task}` needs a destination")
+        else:
+            reasons.extend(self._destination_reasons(task, recipient, kinds))
         if not reasons:
             atom = f"request({task}, {item or _NONE}, {recipient})"
             excluded = f"excluded({task},{item or _NONE},{recipient})"
@@ -457,6 +512,19 @@ class KnowledgeBase:
             else:
                 reasons.append(f"no rule derives {atom}")
         return Validation(request, False, tuple(reasons))
+
+    def _destination_reasons(self, task: str, destination: str, kinds: tuple[str, ...] | None) -> list[str]:
+        """Why ``destination`` is no destination of ``task`` (``kinds``: its destination kinds, None if unknown)."""
+        state = self._state
+        own = next((k for k in KINDS if destination in state.kinds[k]), None)
+        if kinds is None:  # the task is unknown: only say whether the destination is known at all
+            return [] if own is not None else [f"unknown destination `{destination}` (no entity `{destination}`)"]
+        if not kinds or own in kinds:
+            return []
+        if own is not None:
+            return [f"task `{task}` does not go to {_a(own)} (`{destination}`); it goes to {_a(' or '.join(kinds))}"]
+        facts = " or ".join(f"{k}({destination})" for k in kinds)
+        return [f"unknown {' or '.join(kinds)} `{destination}` (no fact {facts})"]
 
     def atoms(self, predicate: str, arity: int | None = None) -> tuple[tuple[Value, ...], ...]:
         """The arguments of every true atom of ``predicate`` (of ``arity``, default any), as typed values.
@@ -493,6 +561,23 @@ class KnowledgeBase:
         """clingo's warnings about the program, ``path:line:col: warning: ...`` (e.g. an atom that no rule
         defines, often a misspelt predicate in a user file). Computed on demand by a separate grounding."""
         return tuple(program_warnings(self._state.sources))
+
+    def task_warnings(self) -> tuple[str, ...]:
+        """Problems of the task facts that clingo cannot see: a task with no ``destination_kind/2`` (so no
+        request), a destination kind that is not an entity kind (often a misspelt ``recipients``)."""
+        found: list[str] = []
+        for spec in self.task_specs():
+            if not spec.destination_kinds:
+                found.append(
+                    f"warning: task `{spec.task}` has no destination_kind/2 fact, so no request; "
+                    f"add e.g. destination_kind({spec.task}, recipient). to an .lp file"
+                )
+            for kind in spec.destination_kinds:
+                if kind not in KINDS:
+                    found.append(
+                        f"warning: destination_kind({spec.task}, {kind}): `{kind}` is not an entity kind ({', '.join(KINDS)})"
+                    )
+        return tuple(found)
 
     def sources(self) -> dict[str, str]:
         """``{path: text}`` of the program's files as last read."""
@@ -533,42 +618,64 @@ class KnowledgeBase:
         with self._store.lock():
             self._refresh()
             state = self._state
-            used = state.identifiers()
-            entity = Entity(kind, make_identifier(surface, kind, used), surface)
-            managed = state.managed + (entity,)
-            # Append one line: keeps whatever comments the file has, and costs nothing per existing entity.
-            current = state.texts.get(ENTITY_FILE, "")
-            text = (current if not current or current.endswith("\n") else current + "\n") + entity.facts() + "\n"
-            texts = {**state.texts, ENTITY_FILE: text}
-            context = f"adding {kind} `{entity.identifier}` ({surface!r})"
-            new_atoms = None
-            engine = state.engine
-            if engine is not None:
-                facts = [f"{kind}({entity.identifier})", f"name({entity.identifier}, {quote_string(surface)})"]
-                try:
-                    new_atoms = engine.add_step(facts, frozenset({(kind, 1), ("name", 2)}))
-                except StepUnsatisfiable:
-                    state.engine = None
-                    raise self._diagnose(texts, context) from None
-                if engine.poisoned:
-                    state.engine = None
-            if new_atoms is None:
-                new_state = self._build(texts, context)
-                self._store.write(ENTITY_FILE, text)
-                self._state = new_state
-            else:
-                try:
-                    self._store.write(ENTITY_FILE, text)
-                except BaseException:
-                    state.engine = None
-                    raise
-                state.texts = texts
-                state.sources = tuple(
-                    Source(s.path, text, True) if s.managed else s for s in state.sources
-                )
-                state.managed = managed
-                state.absorb(new_atoms)
+            entity = Entity(kind, make_identifier(surface, kind, state.identifiers()), surface)
+            facts = [f"{kind}({entity.identifier})", f"name({entity.identifier}, {quote_string(surface)})"]
+            self._append(
+                entity.facts(),
+                facts,
+                frozenset({(kind, 1), ("name", 2)}),
+                f"adding {kind} `{entity.identifier}` ({surface!r})",
+                managed=state.managed + (entity,),
+            )
         return entity
+
+    def _append(
+        self,
+        line: str,
+        facts: list[str],
+        sigs: frozenset[Sig],
+        context: str,
+        *,
+        managed: tuple[Entity, ...] | None = None,
+        roles: tuple[Role, ...] | None = None,
+    ) -> None:
+        """Append ``line`` (the ``facts``, of predicates ``sigs``) to the entity file; call with the lock held.
+
+        Grounds only the new facts where the rules allow, else reloads the program; either way
+        clingo checks the change before the file is written.
+        """
+        state = self._state
+        # Append one line: keeps whatever comments the file has, and costs nothing per existing entity.
+        current = state.texts.get(ENTITY_FILE, "")
+        text = (current if not current or current.endswith("\n") else current + "\n") + line + "\n"
+        texts = {**state.texts, ENTITY_FILE: text}
+        new_atoms = None
+        engine = state.engine
+        if engine is not None:
+            try:
+                new_atoms = engine.add_step(facts, sigs)
+            except StepUnsatisfiable:
+                state.engine = None
+                raise self._diagnose(texts, context) from None
+            if engine.poisoned:
+                state.engine = None
+        if new_atoms is None:
+            new_state = self._build(texts, context)
+            self._store.write(ENTITY_FILE, text)
+            self._state = new_state
+            return
+        try:
+            self._store.write(ENTITY_FILE, text)
+        except BaseException:
+            state.engine = None
+            raise
+        state.texts = texts
+        state.sources = tuple(Source(s.path, text, True) if s.managed else s for s in state.sources)
+        if managed is not None:
+            state.managed = managed
+        if roles is not None:
+            state.roles = roles
+        state.absorb(new_atoms)
 
     def _diagnose(self, texts: Mapping[str, str], context: str) -> Exception:
         store = self._store
@@ -585,15 +692,15 @@ class KnowledgeBase:
             )
         raise UnknownEntityError(f"no entity `{identifier}` in the knowledge base")
 
-    def _replace(self, managed: tuple[Entity, ...], context: str) -> None:
-        text = render_entities(managed)
+    def _replace(self, managed: tuple[Entity, ...], context: str, roles: tuple[Role, ...] | None = None) -> None:
+        text = render_entities(managed, self._state.roles if roles is None else roles)
         texts = {**self._state.texts, ENTITY_FILE: text}
         new_state = self._build(texts, context)
         self._store.write(ENTITY_FILE, text)
         self._state = new_state
 
     def remove_entity(self, identifier: str) -> Entity:
-        """Remove the entity ``identifier`` (and so every request involving it); return it.
+        """Remove the entity ``identifier`` (and so every request involving it, and its roles); return it.
 
         Raises:
             UnknownEntityError: no such entity.
@@ -604,14 +711,16 @@ class KnowledgeBase:
             state = self._state
             index = self._managed_index(state, identifier)
             removed = state.managed[index]
-            self._replace(state.managed[:index] + state.managed[index + 1 :], f"removing `{identifier}`")
+            roles = tuple(role for role in state.roles if role.person != identifier)
+            self._replace(state.managed[:index] + state.managed[index + 1 :], f"removing `{identifier}`", roles)
         return removed
 
     def rename_entity(self, identifier: str, new_surface: str | None = None, *, new_identifier: str | None = None) -> Entity:
         """Give ``identifier`` a new surface form and/or a new identifier; return the changed entity.
 
-        With a new identifier the requests follow (they are derived from the facts);
-        rules and facts in user files that name the old identifier are not rewritten.
+        With a new identifier the requests and the person's roles follow (they are derived from
+        or written with the facts); rules and facts in user files that name the old identifier
+        are not rewritten.
 
         Raises:
             UnknownEntityError, NotEditableError: as for :meth:`remove_entity`; NotEditableError
@@ -632,5 +741,106 @@ class KnowledgeBase:
             if new_identifier is not None and new_identifier != identifier and new_identifier in state.identifiers():
                 raise UnsafeNameError(f"the identifier `{new_identifier}` is already used")
             changed = Entity(old.kind, new_identifier or old.identifier, surface if surface is not None else old.surface)
-            self._replace(state.managed[:index] + (changed,) + state.managed[index + 1 :], f"renaming `{identifier}`")
+            roles = tuple(
+                Role(changed.identifier, role.identifier, role.phrase) if role.person == identifier else role for role in state.roles
+            )
+            self._replace(state.managed[:index] + (changed,) + state.managed[index + 1 :], f"renaming `{identifier}`", roles)
         return changed
+
+    # ----------------------------------------------------------------- roles
+
+    def roles(self, person: str | None = None) -> tuple[Role, ...]:
+        """Every ``role/2`` of the program (of ``person`` only, if given), sorted by person, then role.
+
+        The phrase is the role's ``name/2`` string, else its identifier with spaces for ``_``.
+        Roles written by :meth:`add_role` and roles of user files alike.
+
+        >>> KnowledgeBase.in_memory().roles("bob")
+        (Role(person='bob', identifier='lab_supervisor', phrase='lab supervisor'),)
+        """
+        state = self._state
+        found: list[Role] = []
+        for text in state.groups.get(("role", 2), ()):
+            _, arguments = _split_atom(text)
+            holder, identifier = arguments
+            if not (_is_constant(holder) and _is_constant(identifier)):
+                continue  # a user rule's odd role term: not a role the lexicon can name
+            if person is None or holder == person:
+                found.append(Role(holder, identifier, state.names.get(identifier, identifier.replace("_", " "))))
+        return tuple(sorted(found))
+
+    def add_role(self, person: str, phrase: str) -> Role:
+        """Say that the person ``person`` is also called ``phrase`` ("lab supervisor"); return the role.
+
+        The phrase must be a role phrase (letters, spaces, hyphens inside a word; see
+        :func:`kb.names.normalize_role_phrase`). A phrase that another person's role already
+        has (compared case-insensitively) is that role again; a new phrase gets a fresh
+        identifier made like an entity's (``lab supervisor`` → ``lab_supervisor``). Adding a role
+        the person already has changes nothing. The KB only records the role: the layer that
+        also knows the lexicon writes the phrase as a word for the person.
+
+        Raises:
+            UnsafeNameError: the phrase is not a role phrase.
+            UnknownEntityError: ``person`` is not a person (``recipient``) of the knowledge base.
+            UnsatisfiableError: the new facts would break an integrity constraint; nothing is kept.
+            KBLockTimeout: another process holds the workspace lock too long.
+
+        >>> kb = KnowledgeBase.in_memory()
+        >>> kb.add_role("dave", "Head of Security")
+        Role(person='dave', identifier='head_of_security', phrase='Head of Security')
+        >>> kb.add_role("alice", "lab supervisor").identifier
+        'lab_supervisor'
+        """
+        text = normalize_role_phrase(phrase)
+        with self._store.lock():
+            self._refresh()
+            state = self._state
+            if not isinstance(person, str) or person not in state.kinds["recipient"]:
+                kind = next((k for k in KINDS if isinstance(person, str) and person in state.kinds[k]), None)
+                what = f"`{person}` is {_a(kind)}, not a person" if kind else f"no person `{person}` in the knowledge base"
+                raise UnknownEntityError(f"cannot give a role to {person!r}: {what}")
+            existing = self.roles()
+            same = next((r.identifier for r in existing if r.phrase.casefold() == text.casefold()), None)
+            if same is not None:
+                held = next((r for r in existing if r.identifier == same and r.person == person), None)
+                if held is not None:
+                    return held
+                role = Role(person, same, next(r.phrase for r in existing if r.identifier == same))
+            else:
+                role = Role(person, make_identifier(text, "role", state.identifiers()), text)
+            facts = [f"role({role.person}, {role.identifier})", f"name({role.identifier}, {quote_string(role.phrase)})"]
+            self._append(
+                role.facts(),
+                facts,
+                frozenset({("role", 2), ("name", 2)}),
+                f"adding the role {role.phrase!r} of `{person}`",
+                roles=state.roles + (role,),
+            )
+        return role
+
+    def remove_role(self, person: str, role: str) -> Role:
+        """Take the role ``role`` (its identifier or its phrase) from ``person``; return it.
+
+        Raises:
+            UnknownEntityError: ``person`` has no such role.
+            NotEditableError: the role comes from another .lp file of yours, not from ``domain.lp``.
+        """
+        with self._store.lock():
+            self._refresh()
+            state = self._state
+            wanted = role.casefold() if isinstance(role, str) else role
+
+            def matches(r: Role) -> bool:
+                return r.person == person and (r.identifier == role or r.phrase.casefold() == wanted)
+
+            index = next((i for i, r in enumerate(state.roles) if matches(r)), None)
+            if index is None:
+                if any(matches(r) for r in self.roles(person)):
+                    raise NotEditableError(
+                        f"the role {role!r} of `{person}` is not defined in {ENTITY_FILE} but by another .lp file of yours; "
+                        "edit that file instead"
+                    )
+                raise UnknownEntityError(f"`{person}` has no role {role!r}")
+            removed = state.roles[index]
+            self._replace(state.managed, f"removing the role {removed.phrase!r} of `{person}`", state.roles[:index] + state.roles[index + 1 :])
+        return removed

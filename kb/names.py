@@ -26,6 +26,11 @@ Rules, in order:
   prefix (``7up`` → ``item_7up``);
 * collisions (with another entity or a reserved word such as ``none``) are
   resolved deterministically by the first free suffix ``_2``, ``_3``, …
+
+A *role phrase* ("lab supervisor", "PR director") is stricter, since it becomes
+words of the lexicon: :func:`normalize_role_phrase` accepts only letters, single
+spaces between words and hyphens inside a word ("co-pilot"), at most
+:data:`MAX_ROLE_WORDS` words of :data:`MAX_ROLE_LENGTH` characters in all.
 """
 
 from __future__ import annotations
@@ -39,10 +44,13 @@ from kb.errors import UnsafeNameError
 __all__ = [
     "IDENTIFIER_PATTERN",
     "MAX_NAME_LENGTH",
+    "MAX_ROLE_LENGTH",
+    "MAX_ROLE_WORDS",
     "MAX_SLUG_LENGTH",
     "RESERVED",
     "is_identifier",
     "make_identifier",
+    "normalize_role_phrase",
     "normalize_surface",
     "quote_string",
     "slug",
@@ -55,6 +63,9 @@ MAX_NAME_LENGTH = 100
 MAX_SLUG_LENGTH = 40
 #: An identifier the knowledge base writes: a lower-case letter, then lower-case letters, digits and ``_``.
 IDENTIFIER_PATTERN = re.compile(r"[a-z][a-z0-9_]*\Z")
+#: Longest role phrase accepted, in characters after normalisation, and in words.
+MAX_ROLE_LENGTH = 60
+MAX_ROLE_WORDS = 5
 #: Constants that can never name an entity: clingo's keyword ``not`` and the no-item marker ``none``.
 RESERVED: frozenset[str] = frozenset({"not", "none"})
 
@@ -87,6 +98,39 @@ def normalize_surface(text: str) -> str:
     if not any(char.isalnum() for char in surface):
         raise UnsafeNameError(f"the name {surface!r} has no letter or digit")
     return surface
+
+
+# A word of a role phrase: letters, with single hyphens inside ("co-pilot"); no digits, no "_".
+_ROLE_WORD = re.compile(r"[^\W\d_]+(?:-[^\W\d_]+)*\Z")
+
+
+def normalize_role_phrase(text: str) -> str:
+    """Return the stored form of a role phrase or raise :class:`~kb.errors.UnsafeNameError`.
+
+    The phrase is NFKC-normalised and its white space collapsed, like a name; then every
+    word must be letters with at most single inner hyphens. Digits, apostrophes, quotes,
+    brackets, dots, ``%``, ``:`` and every other sign are refused, so the phrase can be
+    neither ASP nor lexicon syntax (whether a word is a function word of the language is
+    for the layer that knows the lexicon to decide).
+
+    >>> normalize_role_phrase("  Lab\tSupervisor ")
+    'Lab Supervisor'
+    >>> normalize_role_phrase("co-pilot")
+    'co-pilot'
+    """
+    phrase = normalize_surface(text)
+    if len(phrase) > MAX_ROLE_LENGTH:
+        raise UnsafeNameError(f"the role phrase has {len(phrase)} characters; at most {MAX_ROLE_LENGTH} are allowed")
+    words = phrase.split(" ")
+    if len(words) > MAX_ROLE_WORDS:
+        raise UnsafeNameError(f"the role phrase has {len(words)} words; at most {MAX_ROLE_WORDS} are allowed")
+    for word in words:
+        if not _ROLE_WORD.match(word):
+            raise UnsafeNameError(
+                f"the role phrase {phrase!r} has the word {word!r}; a role phrase is letters, spaces between "
+                "words and hyphens inside a word only"
+            )
+    return phrase
 
 
 def _char_slug(char: str) -> str:

@@ -132,7 +132,8 @@ def test_no_requests_is_said_not_silent(tmp_path, capsys):
 
 
 def test_requests_of_the_default_domain_print_no_warning(tmp_path, capsys):
-    """The shipped domain's 30 requests (5 items x 5 people + 5 guidance) come without the warning."""
+    """The shipped domain's 63 requests (5 items x (5 people + 4 rooms) deliveries, 9 guidance, 9 navigation)
+    come without the warning."""
     assert _kb_cli(["kb", "--workspace", str(tmp_path), "requests"]) == 0
     captured = capsys.readouterr()
-    assert len(captured.out.splitlines()) == 30 and captured.err == ""
+    assert len(captured.out.splitlines()) == 5 * 9 + 9 + 9 and captured.err == ""

@@ -37,11 +37,12 @@ def test_add_remove_rename_roundtrip(tmp_path: Path, capsys: pytest.CaptureFixtu
     assert "renamed nate_o_neil to nate" in capsys.readouterr().out
     assert run(["kb", "requests", "--workspace", ws]) == 0
     lines = capsys.readouterr().out.splitlines()
-    assert len(lines) == 36 and "<guidance, -, nate>" in lines
+    # the shipped 63 (5 items x 9 destinations + 9 guidance + 9 navigation), and nate's 5 + 1 + 1
+    assert len(lines) == 63 + 7 and "<guidance, -, nate>" in lines and "<navigation, -, nate>" in lines
     assert run(["kb", "remove", "nate", "--workspace", ws]) == 0
     capsys.readouterr()
     assert run(["kb", "requests", "--workspace", ws, "--json"]) == 0
-    assert len(json.loads(capsys.readouterr().out)) == 30
+    assert len(json.loads(capsys.readouterr().out)) == 63
 
 
 @pytest.mark.parametrize(

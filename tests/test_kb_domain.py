@@ -8,6 +8,9 @@ from kb import Entity, Identifier, KnowledgeBase, Request, Term, UnknownEntityEr
 
 ITEMS = ("apple", "coffee", "coke", "hamburger", "sandwich")
 PEOPLE = ("alice", "bob", "carol", "dave", "ellen")
+ROOMS = ("conference_room", "kitchen", "lab", "office")
+#: Every destination in request order: people and rooms sort together by identifier.
+DESTINATIONS = tuple(sorted(PEOPLE + ROOMS))
 
 
 def _shipped_texts() -> dict[str, str]:
@@ -19,17 +22,20 @@ def _shipped_texts() -> dict[str, str]:
 def test_default_domain_entities() -> None:
     """The default domain holds the tasks, items, people and rooms of DESIGN.md, under those identifiers."""
     kb = KnowledgeBase.in_memory()
-    assert kb.tasks() == ("delivery", "guidance")
+    assert kb.tasks() == ("delivery", "guidance", "navigation")
     assert kb.items() == ITEMS
     assert kb.recipients() == PEOPLE
-    assert kb.rooms() == ("conference_room", "kitchen", "lab", "office")
-    assert kb.counts() == {"task": 2, "item": 5, "recipient": 5, "room": 4, "requests": 30}
-    assert len(kb) == 16
+    assert kb.rooms() == ROOMS
+    # 5 items x (5 people + 4 rooms) deliveries, 9 guidance, 9 navigation
+    assert kb.counts() == {"task": 3, "item": 5, "recipient": 5, "room": 4, "roles": 2, "requests": 5 * 9 + 9 + 9}
+    assert len(kb) == 17
 
 
 def test_default_requests_sorted_and_complete() -> None:
-    """requests() is every delivery (item x person) and every guidance (no item), in (task, item, recipient) order."""
-    expected = [Request("delivery", i, p) for i in ITEMS for p in PEOPLE] + [Request("guidance", None, p) for p in PEOPLE]
+    """requests() is every delivery (item x person or room), every guidance and every navigation (no item, to a
+    person or room), in (task, item, recipient) order."""
+    expected = [Request("delivery", i, d) for i in ITEMS for d in DESTINATIONS]
+    expected += [Request(task, None, d) for task in ("guidance", "navigation") for d in DESTINATIONS]
     assert list(KnowledgeBase.in_memory().requests()) == expected
 
 
@@ -39,7 +45,7 @@ def test_entities_sorted_with_surface_forms() -> None:
     assert kb.entities("recipient")[0] == Entity("recipient", "alice", "Alice")
     assert kb.entities("room")[0] == Entity("room", "conference_room", "conference room")
     assert kb.surface("conference_room") == "conference room"
-    assert [e.kind for e in kb.entities()][:3] == ["task", "task", "item"]
+    assert [e.kind for e in kb.entities()][:4] == ["task", "task", "task", "item"]
 
 
 def test_unknown_kind_and_entity() -> None:
@@ -57,12 +63,20 @@ def test_unknown_kind_and_entity() -> None:
         (Request("delivery", "coffee", "alice"), ()),
         (Request("guidance", None, "bob"), ()),
         (Request("delivery", "pizza", "alice"), ("unknown item `pizza`",)),
-        (Request("delivery", "coffee", "nate"), ("unknown recipient `nate`",)),
+        (Request("delivery", "coffee", "kitchen"), ()),
+        (Request("navigation", None, "dave"), ()),
+        (Request("navigation", None, "lab"), ()),
+        (Request("guidance", None, "conference_room"), ()),
+        (Request("delivery", "coffee", "nate"), ("unknown recipient or room `nate` (no fact recipient(nate) or room(nate))",)),
         (Request("guidance", "coffee", "bob"), ("task `guidance` takes no item",)),
+        (Request("navigation", "coffee", "lab"), ("task `navigation` takes no item",)),
         (Request("delivery", None, "bob"), ("task `delivery` needs an item",)),
         (Request("dance", None, "bob"), ("unknown task `dance`",)),
+        (Request("dance", None, "zed"), ("unknown task `dance`", "unknown destination `zed`")),
         (Request("delivery", "kitchen", "alice"), ("unknown item `kitchen`",)),
-        (Request("delivery", "pizza", "nate"), ("unknown item `pizza`", "unknown recipient `nate`")),
+        (Request("delivery", "coffee", "apple"), ("task `delivery` does not go to an item (`apple`); it goes to a recipient or room",)),
+        (Request("navigation", None, None), ("task `navigation` needs a destination",)),
+        (Request("delivery", "pizza", "nate"), ("unknown item `pizza`", "unknown recipient or room `nate`")),
     ],
 )
 def test_validate_table(request_: Request, fragments: tuple[str, ...]) -> None:
@@ -75,25 +89,35 @@ def test_validate_table(request_: Request, fragments: tuple[str, ...]) -> None:
 
 
 def test_adding_a_person_adds_exactly_their_requests() -> None:
-    """A new recipient adds one delivery per item and one guidance, and changes no other request."""
+    """A new recipient adds one delivery per item, one guidance and one navigation, and changes no other request."""
     kb = KnowledgeBase.in_memory()
     before = set(kb.requests())
     nate = kb.add_entity("recipient", "Nate")
     after = set(kb.requests())
     assert before <= after
-    assert after - before == {Request("delivery", i, "nate") for i in ITEMS} | {Request("guidance", None, "nate")}
+    assert after - before == {Request("delivery", i, "nate") for i in ITEMS} | {
+        Request("guidance", None, "nate"),
+        Request("navigation", None, "nate"),
+    }
     assert nate == Entity("recipient", "nate", "Nate")
     assert kb.validate(Request("delivery", "coke", "nate"))
 
 
 def test_adding_an_item_adds_one_delivery_per_person() -> None:
-    """A new item adds a delivery to each of the five people and nothing else; a new room adds no request."""
+    """A new item adds a delivery to each of the nine destinations and nothing else; a new room is a
+    destination of every task: one delivery per item, one guidance, one navigation."""
     kb = KnowledgeBase.in_memory()
     before = set(kb.requests())
     kb.add_entity("item", "Juice")
-    assert set(kb.requests()) - before == {Request("delivery", "juice", p) for p in PEOPLE}
+    assert set(kb.requests()) - before == {Request("delivery", "juice", d) for d in DESTINATIONS}
+    with_juice = set(kb.requests())
     kb.add_entity("room", "Library")
-    assert len(kb.requests()) == 35
+    assert set(kb.requests()) - with_juice == {Request("delivery", i, "library") for i in (*ITEMS, "juice")} | {
+        Request("guidance", None, "library"),
+        Request("navigation", None, "library"),
+    }
+    # 6 items x 10 destinations + 10 guidance + 10 navigation
+    assert len(kb.requests()) == 6 * 10 + 10 + 10
 
 
 def test_user_rules_restrict_guidance() -> None:
@@ -106,11 +130,13 @@ def test_user_rules_restrict_guidance() -> None:
     )
     kb = KnowledgeBase.in_memory(texts)
     guidance = [r for r in kb.requests() if r.task == "guidance"]
-    assert guidance == [Request("guidance", None, "alice"), Request("guidance", None, "bob")]
-    assert len(kb.requests()) == 27
+    assert guidance == [Request("guidance", None, d) for d in DESTINATIONS if d in ("alice", "bob") or d in ROOMS]
+    # 45 deliveries, guidance to alice, bob and the 4 rooms, 9 navigation
+    assert len(kb.requests()) == 45 + 6 + 9
     kb.add_entity("recipient", "Nate")
     assert Request("guidance", None, "nate") not in kb.requests()
-    assert len(kb.requests()) == 32
+    # nate adds 5 deliveries and a navigation, no guidance
+    assert len(kb.requests()) == 45 + 6 + 9 + 5 + 1
     reason = kb.validate(Request("guidance", None, "nate")).reasons[0]
     assert "excluded by a rule" in reason
     assert kb.atoms("office") == ((Identifier("alice"), Identifier("lab")), (Identifier("bob"), Identifier("office")))
@@ -122,13 +148,20 @@ def test_user_item_classes_derive_requests() -> None:
     texts["drinks.lp"] = "drink(tea). drink(juice).\nitem(X) :- drink(X).\n"
     kb = KnowledgeBase.in_memory(texts)
     assert kb.items() == ("apple", "coffee", "coke", "hamburger", "juice", "sandwich", "tea")
-    assert len(kb.requests()) == 7 * 5 + 5
+    # 7 items x 9 destinations + 9 guidance + 9 navigation
+    assert len(kb.requests()) == 7 * 9 + 9 + 9
 
 
-def test_a_new_task_without_item() -> None:
-    """A task added at run time carries no item unless a user file says carries_item(T)."""
+def test_a_new_task_has_requests_only_where_its_facts_send_it() -> None:
+    """A task added at run time has no request until a user file gives it a destination kind; it carries
+    no item unless a user file says carries_item(T)."""
     kb = KnowledgeBase.in_memory()
     kb.add_entity("task", "Fetch")
+    assert not [r for r in kb.requests() if r.task == "fetch"]
+    assert "task `fetch` has no destination kind" in kb.validate(Request("fetch", None, "bob")).reasons[0]
+    texts = {path.rsplit("/", 1)[1]: text for path, text in kb.sources().items()}
+    texts["fetch.lp"] = "destination_kind(fetch, recipient).\n"
+    kb = KnowledgeBase.in_memory(texts)
     assert {r for r in kb.requests() if r.task == "fetch"} == {Request("fetch", None, p) for p in PEOPLE}
 
 
@@ -143,7 +176,7 @@ def test_atoms_typed_values() -> None:
     assert kb.atoms("pair") == (((Identifier("a"), 1),),)
     assert kb.atoms("at") == ((Term("f", (Identifier("x"), -3)),),)
     assert kb.atoms("nothing") == ()
-    assert len(kb.atoms("request", 3)) == 30
+    assert len(kb.atoms("request", 3)) == 63
 
 
 def test_synthetic_domain() -> None:
@@ -154,7 +187,8 @@ def test_synthetic_domain() -> None:
     assert len(kb.requests()) == 12
     assert kb.workspace is None
     both = KnowledgeBase.synthetic(2, 2, tasks=("delivery", "guidance"), n_rooms=1)
-    assert len(both.requests()) == 2 * 2 + 2 and both.rooms() == ("room_1",)
+    # 2 items x (2 people + 1 room) deliveries, 3 guidance
+    assert len(both.requests()) == 2 * 3 + 3 and both.rooms() == ("room_1",)
 
 
 def test_in_memory_touches_no_disk(tmp_path, monkeypatch) -> None:
@@ -185,5 +219,6 @@ def test_user_file_in_workspace_takes_part(tmp_path) -> None:
         "office(alice, lab).\nexcluded(guidance, none, R) :- recipient(R), not office(R, _).\n", encoding="utf-8"
     )
     kb = KnowledgeBase(tmp_path)
-    assert [r for r in kb.requests() if r.task == "guidance"] == [Request("guidance", None, "alice")]
-    assert len(kb.requests()) == 26
+    assert [r for r in kb.requests() if r.task == "guidance"] == [Request("guidance", None, d) for d in DESTINATIONS if d in ("alice", *ROOMS)]
+    # 45 deliveries, guidance to alice and the 4 rooms, 9 navigation
+    assert len(kb.requests()) == 45 + 5 + 9

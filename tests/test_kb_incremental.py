@@ -52,7 +52,8 @@ def test_chained_user_rules_stay_incremental() -> None:
     kb.add_entity("recipient", "Nate")
     assert kb.incremental
     assert ("nate", "tea") in kb.atoms("thirsty", 2)
-    assert len(kb.atoms("thirsty", 2)) == 3 * 6
+    # drinks coffee, coke, tea x destinations: 6 people (nate too) and 4 rooms
+    assert len(kb.atoms("thirsty", 2)) == 3 * (6 + 4)
     assert _reloaded(kb) == kb
 
 

@@ -11,6 +11,7 @@ from kb import KBError, KnowledgeBase, UnsafeNameError, make_identifier, normali
 from kb.names import MAX_NAME_LENGTH, is_identifier, quote_string, unquote_string
 
 ITEMS = ("apple", "coffee", "coke", "hamburger", "sandwich")
+TASKS = ("delivery", "guidance", "navigation")
 
 
 @pytest.mark.parametrize(
@@ -98,12 +99,15 @@ def test_hostile_names(name: str, stored: str | None, fragment: str | None) -> N
     entity = kb.add_entity("recipient", name)
     ident = entity.identifier
     assert entity.surface == stored and is_identifier(ident)
+    # the new person is a destination of each of the three tasks: one delivery per item, one
+    # guidance and one navigation (requests.lp: destination_kind(T, recipient) for all three)
     expected = {
         f"recipient({ident})",
         f"name({ident},{clingo.String(stored)})",
         f"entity(recipient,{ident})",
         f"request(guidance,none,{ident})",
-    } | {f"request(delivery,{item},{ident})" for item in ITEMS}
+        f"request(navigation,none,{ident})",
+    } | {f"request(delivery,{item},{ident})" for item in ITEMS} | {f"destination({task},{ident})" for task in TASKS}
     after = kb.answer_set()
     assert after - before == expected
     assert before <= after
@@ -133,7 +137,9 @@ def test_remove_entity_removes_its_requests() -> None:
     removed = kb.remove_entity("bob")
     assert removed.identifier == "bob" and "bob" not in kb.recipients()
     assert before - set(kb.requests()) == {r for r in before if r.recipient == "bob"}
-    assert len(kb.requests()) == 24
+    # 4 people + 4 rooms are left as destinations: 5 items x 8 deliveries, 8 guidance, 8 navigation
+    assert len(kb.requests()) == 5 * 8 + 8 + 8
+    assert kb.roles("bob") == ()
 
 
 def test_rename_surface_keeps_identifier() -> None:
@@ -150,7 +156,8 @@ def test_rename_identifier_requests_follow() -> None:
     kb = KnowledgeBase.in_memory()
     kb.rename_entity("coke", new_identifier="cola")
     assert "coke" not in kb.items() and kb.surface("cola") == "coke"
-    assert {r.recipient for r in kb.requests() if r.item == "cola"} == {"alice", "bob", "carol", "dave", "ellen"}
+    destinations = {"alice", "bob", "carol", "dave", "ellen", "conference_room", "kitchen", "lab", "office"}
+    assert {r.recipient for r in kb.requests() if r.item == "cola"} == destinations
     assert not any(r.item == "coke" for r in kb.requests())
     with pytest.raises(UnsafeNameError, match="already used"):
         kb.rename_entity("cola", new_identifier="alice")
