@@ -2,7 +2,7 @@
 
 Language-level simulated users want a request of the default domain and say it
 in their own words: with probability ``p_own`` each of verb, item and person is
-said with a word the shipped lexicon lacks (``fetch``/``grab``/``carry`` for
+said with a word the shipped lexicon lacks (``ferry``/``haul``/``tote`` for
 bring, ``java`` for coffee, ``soda`` for coke, ``the big boss`` for alice ...),
 inside one of several sentence frames. Questions they answer plainly (the
 robot's own words), as the demo user does.
@@ -47,9 +47,9 @@ from lexicon.learn import meaning_matches
 __all__ = ["Checkpoint", "SimUser", "main", "make_users", "run_experiment"]
 
 #: The user's own words for what the robot knows (none of them is in the shipped lexicon).
-OWN_VERBS = ("fetch", "grab", "carry", "hand")
-OWN_GUIDE = ("escort", "lead", "walk")
-OWN_ITEMS = {"coffee": ("java", "cuppa"), "coke": ("soda", "cola"), "hamburger": ("burger",), "sandwich": ("sub",)}
+OWN_VERBS = ("ferry", "haul", "tote", "schlep")
+OWN_GUIDE = ("usher", "chaperone", "conduct")
+OWN_ITEMS = {"coffee": ("java", "cuppa"), "coke": ("soda", "pop"), "hamburger": ("patty",), "sandwich": ("sub",)}
 OWN_PEOPLE = {"alice": "the big boss", "bob": "the new intern", "carol": "the chef", "dave": "the janitor"}
 KNOWN_VERBS = ("bring", "deliver", "take", "get")
 KNOWN_GUIDE = ("take", "guide")

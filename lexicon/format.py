@@ -92,7 +92,7 @@ def format_word(word: str) -> str:
     >>> format_word("coffee"), format_word("o'brien"), format_word('a:b"c')
     ('coffee', "o'brien", '"a:b\\\\"c"')
     """
-    if _WORD_RE.fullmatch(word) and word not in _KEYWORDS:
+    if _WORD_RE.fullmatch(word) and word not in _KEYWORDS and split_clitics(word) == (word,):
         return word
     if "\n" in word or "\r" in word:
         raise ValueError(f"a word cannot contain a line break: {word!r}")
@@ -369,8 +369,10 @@ class _Build(Transformer[Token, list[Statement]]):
                         column=w.column,
                         source_line=_line_of(self._text, w.line or 0),
                     )
-            # a clitic is its own token, as the tokenizer makes it: "it's" is the phrase "it s"
-            out.extend(split_clitics(normalize_word(value)) or (normalize_word(value),))
+                out.append(normalize_word(value))  # a quoted word is taken as it is
+            else:
+                # a clitic is its own token, as the tokenizer makes it: "it's" is the phrase "it s"
+                out.extend(split_clitics(normalize_word(value)))
         return tuple(out)
 
     def atomic_type(self, children: list[Token]) -> Type:

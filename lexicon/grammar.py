@@ -8,7 +8,7 @@ grows.
 
 >>> g = load_default()
 >>> str(g.parse("bring coffee to alice").best.semantics)
-'(delivery:<it,<pe,ta>> coffee:it alice:pe)'
+'(delivery:<it,<de,ta>> coffee:it alice:pe)'
 """
 
 from __future__ import annotations

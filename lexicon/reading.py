@@ -3,14 +3,14 @@
 The default domain's meanings are built so that every KB entity is a typed
 constant: ``alice:pe`` (a person, so a recipient), ``coffee:it`` (an item),
 ``kitchen:ro`` (a room), ``yes:yn``/``no:yn`` (an answer), and the task is the
-action constant whose result type is a task, ``delivery:<it,<pe,ta>>`` or
+action constant whose result type is a task, ``delivery:<it,<de,ta>>`` or
 ``guidance:<th,ta>``. :func:`read_meaning` walks the constants of any term —
 a full request, a partial one still waiting for arguments (a lambda), a bare
 entity, a conjunction such as ``(and no:yn bob:pe)`` — and fills the slots it
 finds; it never raises on a well-formed term.
 
 >>> from ccgparse.logic import parse_term
->>> m = read_meaning(parse_term("(delivery:<it,<pe,ta>> coffee:it alice:pe)"))
+>>> m = read_meaning(parse_term("(delivery:<it,<de,ta>> coffee:it alice:pe)"))
 >>> (m.task, m.item, m.recipient), str(m)
 (('delivery', 'coffee', 'alice'), '<delivery, coffee, alice>')
 >>> read_meaning(parse_term("(and no:yn bob:pe)")).answer
@@ -126,7 +126,7 @@ def _final_result(t: Type) -> Type:
 def _role(c: Constant, h: TypeHierarchy) -> str | None:
     t = c.type
     if isinstance(t, FunctionType):
-        # An action constant: a task when its result is a task (delivery:<it,<pe,ta>>).
+        # An action constant: a task when its result is a task (delivery:<it,<de,ta>>).
         # A constant that takes a task is no task itself (mention:<ta,<th,ta>> wraps one).
         result = _final_result(t)
         ta = AtomicType("ta")

@@ -12,7 +12,12 @@ from ccgparse import ParserInputError, tokenize
     [
         ("Bring Coffee to ALICE.", ("bring", "coffee", "to", "alice")),
         ("please, bring -- a coffee!!", ("please", "bring", "a", "coffee")),
-        ("don't bring alice's t-shirt", ("don't", "bring", "alice's", "t-shirt")),
+        ("don't bring alice's t-shirt", ("don't", "bring", "alice", "s", "t-shirt")),
+        # a clitic is a token of its own, without its apostrophe, however it is typed
+        ("let's go to ellen's office", ("let", "s", "go", "to", "ellen", "s", "office")),
+        ("let 's go to ellen s office", ("let", "s", "go", "to", "ellen", "s", "office")),
+        ("i'd like it, i'm sure we'll see, they've gone, you're here", ("i", "d", "like", "it", "i", "m", "sure", "we", "ll", "see", "they", "ve", "gone", "you", "re", "here")),
+        ("o'brien's rock'n'roll", ("o'brien", "s", "rock'n'roll")),
         ("don\u2019t", ("don't",)),
         ("ｃｏｆｆｅｅ", ("coffee",)),
         ("\ufb01le", ("file",)),

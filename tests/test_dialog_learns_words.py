@@ -42,15 +42,15 @@ def _talk(agent: Agent, answers: dict[str, str], first: str, max_turns: int = 20
 
 
 def test_a_reported_dialog_teaches_the_unknown_words_of_its_first_request(workspace: Path) -> None:
-    """"fetch java for bob" (fetch and java unknown) ends as <delivery, coffee, bob>; afterwards both words parse."""
-    before = workspace_lexicon(workspace).parse("fetch java for bob")
-    assert set(before.unknown_words) == {"fetch", "java"}
+    """"ferry java for bob" (ferry and java unknown) ends as <delivery, coffee, bob>; afterwards both words parse."""
+    before = workspace_lexicon(workspace).parse("ferry java for bob")
+    assert set(before.unknown_words) == {"ferry", "java"}
     agent = Agent(workspace, params=PARAMS)
-    response = _talk(agent, {"task": "bring it", "item": "coffee", "recipient": "bob"}, "fetch java for bob")
+    response = _talk(agent, {"task": "bring it", "item": "coffee", "recipient": "bob"}, "ferry java for bob")
     assert response.request == Request("delivery", "coffee", "bob")
     learned_words = " ".join(response.words_learned)
-    assert "java" in learned_words and "fetch" in learned_words
-    after = workspace_lexicon(workspace).parse("fetch java for bob")
+    assert "java" in learned_words and "ferry" in learned_words
+    after = workspace_lexicon(workspace).parse("ferry java for bob")
     assert after.unknown_words == ()
     meaning = read_meaning(after.best.semantics)
     assert (meaning.task, meaning.item, meaning.recipient) == ("delivery", "coffee", "bob")
@@ -59,9 +59,9 @@ def test_a_reported_dialog_teaches_the_unknown_words_of_its_first_request(worksp
 def test_learning_can_be_switched_off(workspace: Path) -> None:
     """With learn_words false the lexicon and the pair store stay as they were."""
     agent = Agent(workspace, params={**PARAMS, "learn_words": False})
-    response = _talk(agent, {"task": "bring it", "item": "coffee", "recipient": "bob"}, "fetch java for bob")
+    response = _talk(agent, {"task": "bring it", "item": "coffee", "recipient": "bob"}, "ferry java for bob")
     assert response.done and response.words_learned == ()
-    assert set(workspace_lexicon(workspace).parse("fetch java for bob").unknown_words) == {"fetch", "java"}
+    assert set(workspace_lexicon(workspace).parse("ferry java for bob").unknown_words) == {"ferry", "java"}
     assert not (workspace / "pairs").exists() or not any((workspace / "pairs").iterdir())
 
 

@@ -32,10 +32,10 @@ def _triple(workspace: Path, text: str) -> tuple[str | None, str | None, str | N
 SYNONYMS = [
     ("bring java to bob", Request("delivery", "coffee", "bob"), "deliver a java to carol", ("delivery", "coffee", "carol")),
     ("bring a soda to dave", Request("delivery", "coke", "dave"), "take the soda to ellen", ("delivery", "coke", "ellen")),
-    ("fetch a coffee for bob", Request("delivery", "coffee", "bob"), "fetch an apple for dave", ("delivery", "apple", "dave")),
-    ("grab carol a sandwich", Request("delivery", "sandwich", "carol"), "grab a coke for alice", ("delivery", "coke", "alice")),
+    ("ferry a coffee for bob", Request("delivery", "coffee", "bob"), "ferry an apple for dave", ("delivery", "apple", "dave")),
+    ("haul carol a sandwich", Request("delivery", "sandwich", "carol"), "haul a coke for alice", ("delivery", "coke", "alice")),
     ("bring coffee to the big boss", Request("delivery", "coffee", "alice"), "take an apple to the big boss", ("delivery", "apple", "alice")),
-    ("escort me to dave", Request("guidance", None, "dave"), "please escort me to bob", ("guidance", None, "bob")),
+    ("usher me to dave", Request("guidance", None, "dave"), "please usher me to bob", ("guidance", None, "bob")),
 ]
 
 
@@ -43,7 +43,7 @@ SYNONYMS = [
 def test_each_kind_of_new_word_is_learned_from_one_dialog(
     tmp_path: Path, first: str, request_: Request, probe: str, expected: tuple[str | None, ...]
 ) -> None:
-    """Entity synonyms (java, soda), verbs (fetch, grab, escort) and a multi-word name (the big boss)
+    """Entity synonyms (java, soda), verbs (ferry, haul, usher) and a multi-word name (the big boss)
     are learned from one confirmed dialog and understood in a new sentence."""
     assert _triple(tmp_path, probe) != expected
     report = learn_from_dialog(tmp_path, first, request_, None)
@@ -57,7 +57,7 @@ def test_the_pair_is_stored_with_its_transcript(tmp_path: Path) -> None:
     (pair,) = PairStore(tmp_path).load().pairs
     assert (pair.utterance, str(pair.meaning), pair.transcript) == (
         "bring java to bob",
-        "(delivery:<it,<pe,ta>> coffee:it bob:pe)",
+        "(delivery:<it,<de,ta>> coffee:it bob:pe)",
         "transcripts/t.jsonl",
     )
 
@@ -65,7 +65,7 @@ def test_the_pair_is_stored_with_its_transcript(tmp_path: Path) -> None:
 @pytest.mark.parametrize(
     "request_, expected",
     [
-        (Request("delivery", "coffee", "bob"), "(delivery:<it,<pe,ta>> coffee:it bob:pe)"),
+        (Request("delivery", "coffee", "bob"), "(delivery:<it,<de,ta>> coffee:it bob:pe)"),
         (Request("guidance", None, "dave"), "(guidance:<th,ta> dave:pe)"),
     ],
 )
@@ -78,7 +78,7 @@ def test_request_meaning_of_a_newly_added_person(tmp_path: Path) -> None:
     """A person the agent added to the lexicon (nate :: nate:pe) is typed from the lexicon."""
     add_lexeme(workspace_lexicon_dir(tmp_path), "nate", "nate", "pe")
     got = request_meaning(Request("delivery", "coke", "nate"), workspace_lexicon(tmp_path))
-    assert got == parse_term("(delivery:<it,<pe,ta>> coke:it nate:pe)")
+    assert got == parse_term("(delivery:<it,<de,ta>> coke:it nate:pe)")
 
 
 def test_a_request_the_lexicon_cannot_express_is_reported_not_raised(tmp_path: Path) -> None:
@@ -142,14 +142,14 @@ def _dialog(workspace: Path, first: str, user: ScriptedUser) -> tuple[int, Reque
 
 
 def test_after_one_learning_dialog_the_same_request_needs_fewer_turns(tmp_path: Path, policies: Path) -> None:
-    """'fetch java for bob': the first dialog must ask for item and recipient and, once it has
+    """'ferry java for bob': the first dialog must ask for item and recipient and, once it has
     reported, the agent learns at once; then the utterance gives all three slots and the robot
     reports sooner, with the same request."""
     shutil.copytree(policies, tmp_path / "policies")
     user = ScriptedUser("delivery", "coffee", "bob")
-    before, request_, transcript, report = _dialog(tmp_path, "fetch java for bob", user)
+    before, request_, transcript, report = _dialog(tmp_path, "ferry java for bob", user)
     assert request_ == Request("delivery", "coffee", "bob")
-    assert {" ".join(s.words) for s in report.added} == {"fetch", "java"}
+    assert {" ".join(s.words) for s in report.added} == {"ferry", "java"}
     assert PairStore(tmp_path).load().pairs[0].transcript == transcript.relative_to(tmp_path).as_posix()  # type: ignore[union-attr]
-    after, again, _, _ = _dialog(tmp_path, "fetch java for bob", user)
+    after, again, _, _ = _dialog(tmp_path, "ferry java for bob", user)
     assert again == request_ and after < before

@@ -13,24 +13,24 @@ from lexicon.grammar import workspace_lexicon, workspace_lexicon_dir
 from lexicon.learn import read_learned
 from lexicon.pairs import PairStore
 
-DELIVERY = "(delivery:<it,<pe,ta>> {}:it {}:pe)"
+DELIVERY = "(delivery:<it,<de,ta>> {}:it {}:pe)"
 
 
 def _ws(tmp_path: Path) -> Path:
     store = PairStore(tmp_path)
     store.append("bring java to bob", DELIVERY.format("coffee", "bob"))
-    store.append("bring a soda to the big boss", DELIVERY.format("coke", "alice"))
+    store.append("bring a soda to the top dog", DELIVERY.format("coke", "alice"))
     return tmp_path
 
 
 def test_learn_relearns_from_all_stored_pairs(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    """`lexicon learn` learns java, soda and the big boss from the two stored pairs; both then parse."""
+    """`lexicon learn` learns java, soda and the top dog from the two stored pairs; both then parse."""
     ws = _ws(tmp_path)
     assert main(["lexicon", "learn", "--workspace", str(ws), "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert (out["pairs"], out["parsed_before"], out["parsed_after"]) == (2, 0, 2)
-    assert sorted(" ".join(r["words"]) for r in out["learned"]) == ["java", "soda", "the big boss"]
-    assert workspace_lexicon(ws).parse("bring java to the big boss").best is not None
+    assert sorted(" ".join(r["words"]) for r in out["learned"]) == ["java", "soda", "the top dog"]
+    assert workspace_lexicon(ws).parse("bring java to the top dog").best is not None
 
 
 def test_list_learned_shows_evidence(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -45,15 +45,15 @@ def test_list_learned_shows_evidence(tmp_path: Path, capsys: pytest.CaptureFixtu
 
 
 def test_forget_removes_a_multi_word_name(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    """`lexicon forget the big boss` removes that lexeme; `list --learned --json` shows it as forgotten."""
+    """`lexicon forget the top dog` removes that lexeme; `list --learned --json` shows it as forgotten."""
     ws = _ws(tmp_path)
     main(["lexicon", "learn", "--workspace", str(ws)])
-    assert main(["lexicon", "forget", "the", "big", "boss", "--workspace", str(ws)]) == 0
+    assert main(["lexicon", "forget", "the", "top", "dog", "--workspace", str(ws)]) == 0
     capsys.readouterr()
     main(["lexicon", "list", "--learned", "--json", "--workspace", str(ws)])
     out = json.loads(capsys.readouterr().out)
-    assert ["the", "big", "boss"] in out["forgotten"]
-    assert all(r["words"] != ["the", "big", "boss"] for r in out["learned"])
+    assert ["the", "top", "dog"] in out["forgotten"]
+    assert all(r["words"] != ["the", "top", "dog"] for r in out["learned"])
 
 
 def test_learn_reports_a_corrupt_pair_store_and_goes_on(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

@@ -26,7 +26,7 @@ def test_the_users_own_words_are_unknown_to_the_shipped_lexicon() -> None:
 
 def test_a_guidance_user_answers_an_item_question_with_the_plain_request() -> None:
     """Asked for an item it does not want, a guidance user says 'take me to dave'."""
-    user = SimUser(Request("guidance", None, "dave"), "escort me to the janitor")
+    user = SimUser(Request("guidance", None, "dave"), "usher me to the janitor")
     assert user.answer(Ask(0, "ask", "item", None)) == plain(user).utterance == "take me to dave"
 
 

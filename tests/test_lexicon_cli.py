@@ -15,7 +15,7 @@ def test_default_output_lists_meanings_with_scores(capsys: pytest.CaptureFixture
     assert main(["please bring a coffee to alice"]) == 0
     out = capsys.readouterr().out
     first = [line for line in out.splitlines() if line.strip().startswith("1.")][0]
-    assert "(delivery:<it,<pe,ta>> coffee:it alice:pe)" in first
+    assert "(delivery:<it,<de,ta>> coffee:it alice:pe)" in first
     assert "<delivery, coffee, alice>" in first
 
 
@@ -29,9 +29,9 @@ def test_derivation_shows_ccg_layout(capsys: pytest.CaptureFixture[str]) -> None
 
 def test_unknown_words_are_reported(capsys: pytest.CaptureFixture[str]) -> None:
     """Unknown words are listed, and the best reading's skipped words too."""
-    assert main(["bring coffee to alice right now"]) == 0
+    assert main(["bring coffee to alice pronto"]) == 0
     out = capsys.readouterr().out
-    assert "unknown words: right now" in out
+    assert "unknown words: pronto" in out
     assert "<delivery, coffee, alice>" in out
 
 
@@ -160,4 +160,5 @@ def test_lexicon_check_reports_ok(tmp_path: Path, capsys: pytest.CaptureFixture[
 
     assert ccgdialog(["lexicon", "--workspace", str(tmp_path), "--json", "check"]) == 0
     data = json.loads(capsys.readouterr().out)
-    assert data["ok"] is True and data["lexemes"] == 14
+    # 5 items and 10 other words for them, 5 people and 2 roles, 4 rooms and "laboratory"
+    assert data["ok"] is True and data["lexemes"] == 15 + 7 + 5

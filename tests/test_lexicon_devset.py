@@ -21,7 +21,7 @@ DEVSET: list[tuple[str, str | None, str | None, str | None, str | None, tuple[st
     ("could you please deliver coffee to ellen", "delivery", "coffee", "ellen", None, ()),
     ("take me to alice", "guidance", None, "alice", None, ()),
     ("please guide me to bob", "guidance", None, "bob", None, ()),
-    ("bring coffee to alice right now", "delivery", "coffee", "alice", None, ("right", "now")),
+    ("bring coffee to alice right now", "delivery", "coffee", "alice", None, ()),
     ("coffee", None, "coffee", None, None, ()),
     ("a sandwich", None, "sandwich", None, None, ()),
     ("it is for dave", None, None, "dave", None, ()),
@@ -83,9 +83,9 @@ def test_correction_reads_as_no_and_recipient() -> None:
 
 
 def test_room_guidance_and_multiword_room() -> None:
-    """'take me to the conference room' is guidance to the multi-word room conference_room."""
+    """'take me to the conference room' is guidance to the multi-word room conference_room, its destination."""
     meaning = read_meaning(lexicon.parse("take me to the conference room").best.semantics)  # type: ignore[union-attr]
-    assert (meaning.task, meaning.room, meaning.recipient) == ("guidance", "conference_room", None)
+    assert (meaning.task, meaning.room, meaning.recipient) == ("guidance", "conference_room", "conference_room")
 
 
 def test_get_me_names_the_speaker() -> None:

@@ -23,14 +23,17 @@ def test_default_grammar_has_the_domain_words() -> None:
     assert {"alice", "bob", "carol", "dave", "ellen"} <= words
     assert {"kitchen", "office", "lab", "conference", "room"} <= words
     assert {"bring", "deliver", "take", "get", "guide", "please", "yes", "no", "nope"} <= words
-    assert not {"right", "now", "pop", "nate"} & words
+    assert not {"pop", "nate", "juice", "priya"} & words
 
 
 def test_default_grammar_lexemes_by_type() -> None:
-    """lexemes_of_type finds the five people (and th finds people and rooms)."""
+    """lexemes_of_type finds the five people and the two roles (th: also the 15 item words and 5 room words)."""
     g = load_default()
-    assert [lx.words for lx in g.lexemes_of_type("pe")] == [("alice",), ("bob",), ("carol",), ("dave",), ("ellen",)]
-    assert len(g.lexemes_of_type("th")) == 5 + 5 + 4
+    assert [lx.words for lx in g.lexemes_of_type("pe")] == [
+        ("alice",), ("bob",), ("carol",), ("dave",), ("ellen",), ("lab", "supervisor"), ("pr", "director")
+    ]
+    # items: 5 names, 10 other words (plurals, burger, cola, coca cola, coca-cola); rooms: 4 and laboratory
+    assert len(g.lexemes_of_type("th")) == 7 + (5 + 10) + (4 + 1)
 
 
 def test_load_directory_reads_every_lexicon_file_in_name_order(tmp_path: Path) -> None:
@@ -83,7 +86,7 @@ def test_workspace_copy_is_made_once_and_keeps_learned_words(tmp_path: Path) -> 
     assert lexicon.add_lexeme(directory, "nate", "nate", "pe")
     g = workspace_lexicon(tmp_path)
     assert "nate" in g.words()
-    assert str(g.parse("bring nate a coffee").best.semantics) == "(delivery:<it,<pe,ta>> coffee:it nate:pe)"  # type: ignore[union-attr]
+    assert str(g.parse("bring nate a coffee").best.semantics) == "(delivery:<it,<de,ta>> coffee:it nate:pe)"  # type: ignore[union-attr]
     assert "nate" not in load_default().words()
 
 

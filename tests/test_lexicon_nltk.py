@@ -78,13 +78,13 @@ def test_nltk_keeps_what_type_checking_prunes() -> None:
         parser = nltk_chart.CCGChartParser(lex.lexicon(), nltk_chart.ApplicationRuleSet)
         raw |= {str(t.label()[0].semantics()) for t in parser.parse("take the coke to dave".split())}
     assert raw == {"delivery(coke,dave)", "guidance(dave)"}
-    assert _nltk_meanings("take the coke to dave") == {"(delivery:<it,<pe,ta>> coke:it dave:pe)"}
+    assert _nltk_meanings("take the coke to dave") == {"(delivery:<it,<de,ta>> coke:it dave:pe)"}
 
 
 @pytest.mark.parametrize(
     "term, text",
     [
-        ("(lambda $0:it (lambda $1:pe (delivery:<it,<pe,ta>> $0 $1)))", r"(\x0.(\x1.delivery(x0,x1)))"),
+        ("(lambda $0:it (lambda $1:de (delivery:<it,<de,ta>> $0 $1)))", r"(\x0.(\x1.delivery(x0,x1)))"),
         ("(and no:yn bob:pe)", "(no & bob)"),
         ("(lambda $0:<rf,th> ($0 pronoun:rf))", r"(\F0.F0(pronoun))"),
         ("x:e", "c_x"),
@@ -106,8 +106,8 @@ def test_from_nltk_round_trip_of_a_closed_term() -> None:
     """An exported closed meaning read by NLTK's logic parser converts back to the same term."""
     from nltk.sem.logic import Expression
 
-    term = parse_term("(and (delivery:<it,<pe,ta>> coffee:it alice:pe) (guidance:<th,ta> bob:pe))")
+    term = parse_term("(and (delivery:<it,<de,ta>> coffee:it alice:pe) (guidance:<th,ta> bob:pe))")
     lex = to_nltk(GRAMMAR.entries)
-    lex.constants.setdefault("delivery", parse_term("delivery:<it,<pe,ta>>"))  # type: ignore[arg-type]
+    lex.constants.setdefault("delivery", parse_term("delivery:<it,<de,ta>>"))  # type: ignore[arg-type]
     back = from_nltk(Expression.fromstring(nltk_semantics(term)), lex.constants)
     assert back == normalize(term)

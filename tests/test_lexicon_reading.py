@@ -11,14 +11,35 @@ from lexicon.reading import Meaning, read_meaning
 SHAPES: list[tuple[str, tuple[object, ...]]] = [
     ("(delivery:<it,<pe,ta>> coffee:it alice:pe)", ("delivery", "coffee", "alice", None, None, None, False)),
     ("(guidance:<th,ta> bob:pe)", ("guidance", None, "bob", None, None, None, False)),
-    ("(guidance:<th,ta> kitchen:ro)", ("guidance", None, None, None, None, "kitchen", False)),
+    ("(guidance:<th,ta> kitchen:ro)", ("guidance", None, "kitchen", None, None, "kitchen", False)),
+    ("(navigation:<de,ta> kitchen:ro)", ("navigation", None, "kitchen", None, None, "kitchen", False)),
+    ("(delivery:<it,<de,ta>> coffee:it lab:ro)", ("delivery", "coffee", "lab", None, None, "lab", False)),
     # a partial request still waiting for its arguments ("bring" alone)
     ("(lambda $0:it (lambda $1:pe (delivery:<it,<pe,ta>> $0 $1)))", ("delivery", None, None, None, None, None, False)),
     ("(lambda $0:pe (delivery:<it,<pe,ta>> coffee:it $0))", ("delivery", "coffee", None, None, None, None, False)),
     ("(delivery:<it,<pe,ta>> coffee:it me:sp)", ("delivery", "coffee", None, None, None, None, True)),
     ("coffee:it", (None, "coffee", None, None, "coffee:it", None, False)),
     ("dave:pe", (None, None, "dave", None, "dave:pe", None, False)),
-    ("lab:ro", (None, None, None, None, "lab:ro", "lab", False)),
+    ("lab:ro", (None, None, "lab", None, "lab:ro", "lab", False)),
+    # pronouns mean what the utterance names of their kind; placeholders fill nothing
+    (
+        "(mention:<ta,<th,ta>> (delivery:<it,<de,ta>> sandwich:it that_person:ap) alice:pe)",
+        ("delivery", "sandwich", "alice", None, None, None, False),
+    ),
+    (
+        "(mention:<ta,<th,ta>> (delivery:<it,<de,ta>> that_item:ai me:sp) hamburger:it)",
+        ("delivery", "hamburger", None, None, None, None, True),
+    ),
+    ("(delivery:<it,<de,ta>> that_item:ai bob:pe)", ("delivery", None, "bob", None, None, None, False)),
+    ("(delivery:<it,<de,ta>> something:ui someone:up)", ("delivery", None, None, None, None, None, False)),
+    ("(delivery:<it,<de,ta>> coffee:it somewhere:ud)", ("delivery", "coffee", None, None, None, None, False)),
+    # the speaker's request names another person only as context: it stays the speaker's
+    (
+        "(mention:<ta,<th,ta>> (delivery:<it,<de,ta>> coffee:it me:sp) alice:pe)",
+        ("delivery", "coffee", None, None, None, None, True),
+    ),
+    # an answer that describes one thing is that thing
+    ("(owned_by:<it,<pe,it>> coffee:it alice:pe)", (None, "coffee", None, None, "coffee:it", None, False)),
     ("yes:yn", (None, None, None, "yes", None, None, False)),
     ("no:yn", (None, None, None, "no", None, None, False)),
     ("(and no:yn bob:pe)", (None, None, "bob", "no", "bob:pe", None, False)),

@@ -76,6 +76,6 @@ def test_wheel_installs_and_ccgparse_runs_from_elsewhere(tmp_path: Path) -> None
     done = _run([str(venv / "bin" / "ccgparse"), "please bring a coffee to alice", "--derivation"], elsewhere)
     assert done.returncode == 0, done.stderr
     out = done.stdout
-    assert "1.    0.20  (delivery:<it,<pe,ta>> coffee:it alice:pe)" in out
+    assert "1.    0.20  (delivery:<it,<de,ta>> coffee:it alice:pe)" in out
     assert "<delivery, coffee, alice>" in out
     assert "(S/PP)/NP" in out  # the derivation's category row
