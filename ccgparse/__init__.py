@@ -11,8 +11,11 @@ fills a packed CKY :class:`~ccgparse.chart.Chart` (edges keyed by span, category
 normalised meaning, each remembering every way it was made), scores edges with a linear
 model (entry weights, rule weights, a cost per skipped word), and returns a
 :class:`~ccgparse.parser.ParseResult` with the n best *distinct* meanings, the unknown and
-skipped words, a diagnosis when no reading uses every word, and the chart itself. One
-budget of time and edges bounds every parse. :mod:`ccgparse.render` prints derivations in
+skipped words, a diagnosis when no reading uses every word, and the chart itself. An
+unknown word close to a lexicon word ("coffe", "alcie", "ham burger") may be read as it at
+a cost, as one more lexical edge; each reading lists such a
+:class:`~ccgparse.correction.Correction` and says whether it is ``partial`` (skips words).
+One budget of time and edges bounds every parse. :mod:`ccgparse.render` prints derivations in
 the usual CCG layout, charts as text, results as JSON and derivations as Graphviz DOT.
 
 >>> from ccgparse import LexicalEntry, Parser, parse_category, parse_term
@@ -26,6 +29,7 @@ the usual CCG layout, charts as text, results as JSON and derivations as Graphvi
 from .category import AtomicCategory, Category, ComplexCategory, parse_category, unify
 from .chart import Chart, Edge, Origin
 from .combinators import RULES, ConjCategory
+from .correction import Correction
 from .derivation import Derivation
 from .errors import (
     CategorySyntaxError,
@@ -64,6 +68,7 @@ from .logic import (
 __all__ = [
     "Chart",
     "ConjCategory",
+    "Correction",
     "Derivation",
     "Edge",
     "Origin",

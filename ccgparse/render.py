@@ -8,6 +8,14 @@ alice  sleeps
 NP     S\\NP
 -------------<
 S
+
+A word read through a correction shows what was typed and, in parentheses, the word read:
+
+>>> print(derivation_text(p.parse("alcie sleeps").best.derivation))
+alcie(alice)  sleeps
+NP            S\\NP
+--------------------<
+S
 """
 
 from __future__ import annotations
@@ -18,7 +26,7 @@ from typing import Any
 from .chart import Chart
 from .derivation import Derivation
 
-__all__ = ["derivation_text", "chart_text", "result_json", "derivation_json", "derivation_dot"]
+__all__ = ["chart_text", "corrections_json", "derivation_dot", "derivation_json", "derivation_text", "read_as", "result_json"]
 
 _SKIP_MARK = "(skip)"
 
@@ -49,13 +57,30 @@ def _unwrap(d: Derivation) -> Derivation:
     return d
 
 
+def read_as(d: Derivation) -> str | None:
+    """The lexicon words a lexical leaf read its typed words as, when a correction made it
+    (``"coffee"`` for a leaf over ``coffe``); ``None`` for an exact match or another node."""
+    if d.rule != "lex" or d.entry is None or not d.words or tuple(d.words) == d.entry.tokens:
+        return None
+    return d.entry.phrase
+
+
+def _typed(d: Derivation) -> str:
+    """A leaf's typed words, with the words read in parentheses if a correction made it."""
+    shown = " ".join(d.words)
+    fixed = read_as(d)
+    return shown if fixed is None else f"{shown}({fixed})"
+
+
 def derivation_text(derivation: Derivation, tokens: Sequence[str] | None = None, *, semantics: bool = False) -> str:
     """The derivation in the usual CCG layout: words on top, each leaf's category under it,
     then one underline per combination with the combinator mark (``>``, ``<``, ``>B``, ``<T``,
     ``<Φ>`` ...) at its end and the resulting category below.
 
     ``tokens`` (the whole input) adds columns for tokens outside the derivation, marked
-    ``(skip)``; ``semantics=True`` adds the final meaning as a last line.
+    ``(skip)``; ``semantics=True`` adds the final meaning as a last line. A leaf read
+    through a correction shows its typed words and then the lexicon words in parentheses,
+    ``coffe(coffee)``, ``ham burger(hamburger)``.
     """
     root = _collapse(derivation)
     leaves = [d for d in root.leaves() if d.rule == "lex"]
@@ -71,6 +96,10 @@ def derivation_text(derivation: Derivation, tokens: Sequence[str] | None = None,
     else:
         cols = list(range(len(tokens)))
         word_of = {k: tokens[k] for k in cols}
+    for d in leaves:
+        fixed = read_as(d)
+        if fixed is not None and d.span[1] - 1 in word_of:
+            word_of[d.span[1] - 1] += f"({fixed})"
     # a column per token; a multi-word leaf spans its tokens' columns
     index = {k: n for n, k in enumerate(cols)}
     leaf_at: dict[int, Derivation] = {d.span[0]: d for d in leaves}
@@ -151,7 +180,8 @@ def derivation_text(derivation: Derivation, tokens: Sequence[str] | None = None,
 def chart_text(chart: Chart, *, max_edges_per_cell: int | None = None) -> str:
     """The chart as text: each non-empty cell (token span and words), then its edges with
     category, meaning, score and every way the edge was made (entry origin, or combinator
-    and child edge ids)."""
+    and child edge ids). A lexical origin read through corrections says so:
+    ``lex lexicon.ccg:12 reading 'coffe' as 'coffee' (-0.40)``."""
     tokens = chart.tokens
     lines = [
         f"chart: {len(chart)} edges in {len(chart.cells_)} cells over {len(tokens)} tokens"
@@ -166,7 +196,8 @@ def chart_text(chart: Chart, *, max_edges_per_cell: int | None = None) -> str:
             for o in e.origins:
                 if o.rule == "lex":
                     src = o.entry.origin if o.entry is not None and o.entry.origin else "lexicon"
-                    made.append(f"lex {src}")
+                    fixes = "".join(f" reading {c.typed!r} as {c.read_as!r} ({c.cost:.2f})" for c in o.corrections)
+                    made.append(f"lex {src}{fixes}")
                 elif o.rule == "skip":
                     made.append(f"#{o.children[0]} skipping {tokens[o.skipped]!r}" if o.skipped is not None else "skip")
                 else:
@@ -179,7 +210,7 @@ def chart_text(chart: Chart, *, max_edges_per_cell: int | None = None) -> str:
 
 def derivation_json(d: Derivation) -> dict[str, Any]:
     """A derivation as nested JSON-ready dicts (rule, span, category, semantics, score,
-    words and entry for leaves, children)."""
+    words and entry for leaves, ``read_as`` for a leaf read through a correction, children)."""
     made: dict[int, dict[str, Any]] = {}
     stack: list[tuple[Derivation, bool]] = [(d, False)]
     while stack:
@@ -199,15 +230,25 @@ def derivation_json(d: Derivation) -> dict[str, Any]:
             node["words"] = list(x.words)
         if x.entry is not None:
             node["entry"] = {"tokens": list(x.entry.tokens), "weight": x.entry.weight, "origin": x.entry.origin}
+            fixed = read_as(x)
+            if fixed is not None:
+                node["read_as"] = fixed
         if x.children:
             node["children"] = [made[id(c)] for c in x.children]
         made[id(x)] = node
     return made[id(d)]
 
 
+def corrections_json(corrections: Sequence[Any]) -> list[dict[str, Any]]:
+    """:class:`~ccgparse.correction.Correction` objects as JSON-ready dicts
+    ``{start, end, typed, read_as, cost}``."""
+    return [{"start": c.start, "end": c.end, "typed": c.typed, "read_as": c.read_as, "cost": c.cost} for c in corrections]
+
+
 def result_json(result: Any, *, derivations: bool = True) -> dict[str, Any]:
     """A :class:`~ccgparse.parser.ParseResult` as a JSON-ready dict: text, tokens, readings
-    (meaning, category, score, skipped token indices, derivation), unknown and skipped words,
+    (meaning, category, score, skipped token indices, corrections, partial, derivation),
+    unknown and skipped words, the best reading's corrections and whether it is partial,
     truncation, diagnosis, timing and chart counters."""
     readings = []
     for r in result.readings:
@@ -216,6 +257,8 @@ def result_json(result: Any, *, derivations: bool = True) -> dict[str, Any]:
             "category": str(r.category),
             "score": r.score,
             "skipped": list(r.skipped),
+            "corrections": corrections_json(r.corrections),
+            "partial": r.partial,
         }
         if derivations:
             item["derivation"] = derivation_json(r.derivation)
@@ -226,6 +269,8 @@ def result_json(result: Any, *, derivations: bool = True) -> dict[str, Any]:
         "readings": readings,
         "unknown_words": list(result.unknown_words),
         "skipped_words": list(result.skipped_words),
+        "corrections": corrections_json(result.corrections),
+        "partial": result.partial,
         "truncated": result.truncated,
         "diagnosis": result.diagnosis,
         "seconds": result.seconds,
@@ -255,7 +300,7 @@ def derivation_dot(derivation: Derivation, *, name: str = "derivation") -> str:
         else:
             cat = "" if d.category is None else str(d.category)
             sem = "" if d.semantics is None else str(d.semantics)
-            head = " ".join(d.words) if d.rule == "lex" else d.rule
+            head = _typed(d) if d.rule == "lex" else d.rule
             lines.append(f'  {nid} [label="{_dot_label(head)}\\n{_dot_label(cat)}\\n{_dot_label(sem)}"];')
         for c in d.children:
             stack.append(c)
