@@ -8,6 +8,7 @@ Examples::
     ccgparse "take me to bob" --json                     # everything, for tools
     ccgparse "bring coffee to alice" --dot | dot -Tpng > d.png
     ccgparse "bring nate a coffee" --workspace DIR       # a robot's own (learned) lexicon
+    ccgparse "bring coffe to alcie"                      # misspellings: "corrected: coffe -> coffee, ..."
 
 Exit status: 0 when the input has a reading, 1 for input with no reading or input
 refused (empty, only punctuation, too long, control characters) or a bad
@@ -146,13 +147,22 @@ def _meaning_text(semantics: Any, hierarchy: Any) -> str:
         return "-"
 
 
+def _corrected(corrections: Any) -> str:
+    return ", ".join(f"{_shown(c.typed)} -> {c.read_as}" for c in corrections)
+
+
 def _print_readings(result: Any, hierarchy: Any) -> None:
     print(f"tokens: {' '.join(_shown(t) for t in result.tokens)}")
     for i, r in enumerate(result.readings, start=1):
         skipped = f"  skipped: {' '.join(_shown(result.tokens[p]) for p in r.skipped)}" if r.skipped else ""
-        print(f"{i:3d}. {r.score:7.2f}  {r.semantics}  [{r.category}]  {_meaning_text(r.semantics, hierarchy)}{skipped}")
+        fixed = f"  corrected: {_corrected(r.corrections)}" if r.corrections else ""
+        print(f"{i:3d}. {r.score:7.2f}  {r.semantics}  [{r.category}]  {_meaning_text(r.semantics, hierarchy)}{fixed}{skipped}")
     if result.unknown_words:
         print(f"unknown words: {' '.join(_shown(w) for w in result.unknown_words)}")
+    if result.corrections:
+        print(f"corrected: {_corrected(result.corrections)}")
+    if result.partial:
+        print(f"partial: the best reading leaves out {len(result.skipped_words)} of {len(result.tokens)} words")
     if result.skipped_words and result.readings:
         print(f"skipped words (best reading): {' '.join(_shown(w) for w in result.skipped_words)}")
     if result.truncated:
