@@ -55,26 +55,50 @@ def _check(pomdp: POMDP, belief: np.ndarray, action: int, observation: int | Non
         raise BeliefError(f"observation index {observation} out of range 0..{pomdp.n_observations - 1}")
 
 
-def update(pomdp: POMDP, belief: np.ndarray, action: int, observation: int) -> np.ndarray:
-    """The Bayes update ``b'(s') ∝ O(z | a, s') Σ_s T(s, a, s') b(s)``.
+def update(pomdp: POMDP, belief: np.ndarray, action: int, observation: int, weight: float = 1.0) -> np.ndarray:
+    """The Bayes update ``b'(s') ∝ O(z | a, s')^w Σ_s T(s, a, s') b(s)``, tempered by ``w = weight``.
+
+    ``w = 1`` is the plain Bayes update. ``0 < w < 1`` treats ``z`` as weaker evidence (a
+    word read through a typo correction, a reading that left a word out): the likelihood is
+    raised to the power ``w``, which is the Bayes update under the flatter observation model
+    ``O^w`` (renormalised over states, not over ``z``) and, written out, the geometric mean
+    ``b'^w · b^(1−w)`` of the plain posterior ``b'`` and the prediction ``b``. Likelihood
+    ratios shrink from ``O(s)/O(t)`` to ``(O(s)/O(t))^w``, so ``n`` observations at ``w`` move
+    the belief as ``n·w`` plain ones would, and a state the model rules out (``O = 0``) stays
+    ruled out. ``w = 0`` leaves the prediction unchanged.
+
+    >>> import scipy.sparse as sp
+    >>> m = POMDP(("s0", "s1"), ("a",), ("z0", "z1"), (sp.csr_array(np.eye(2)),),
+    ...           np.array([[[0.8, 0.2], [0.2, 0.8]]]), np.zeros((1, 2)), 0.95, np.array([0.5, 0.5]))
+    >>> update(m, np.array([0.5, 0.5]), 0, 0).round(4).tolist()
+    [0.8, 0.2]
+    >>> update(m, np.array([0.5, 0.5]), 0, 0, weight=0.5).round(4).tolist()   # sqrt(0.8):sqrt(0.2) = 2:1
+    [0.6667, 0.3333]
 
     Args:
         pomdp: the model.
         belief: the current belief ``(|S|,)``.
         action, observation: indices of the action taken and the observation made.
+        weight: the evidence weight ``w`` in ``[0, 1]``.
 
     Returns:
         A new belief summing to one.
 
     Raises:
         BeliefError: if the observation has zero likelihood under ``belief`` and ``action``
-            (the model says it cannot happen), or for a shape or index out of range.
+            (the model says it cannot happen), for a shape or index out of range, or a
+            weight outside ``[0, 1]``.
     """
     belief = np.asarray(belief, dtype=np.float64)
     _check(pomdp, belief, action, observation)
     if not np.all(np.isfinite(belief)) or np.any(belief < 0.0):
         raise BeliefError("belief holds a negative or non-finite probability")
-    joint = predict(pomdp, belief, action) * pomdp.observation_probs[action, :, observation]
+    if not 0.0 <= weight <= 1.0:
+        raise BeliefError(f"an evidence weight must be in [0, 1], found {weight!r}")
+    likelihood = pomdp.observation_probs[action, :, observation]
+    if weight != 1.0:
+        likelihood = likelihood**weight
+    joint = predict(pomdp, belief, action) * likelihood
     total = float(joint.sum())
     if not total > 0.0 or not np.isfinite(total):
         raise BeliefError(
