@@ -19,6 +19,17 @@ and, when the decision is :class:`Augment`, the caller learns the entity's
 name, rebuilds the models and calls :meth:`DialogManager.augment` before the
 next :meth:`DialogManager.decide`.
 
+Beyond the paper, two things people do in real answers reach the manager:
+
+* *weaker evidence* — an observation carries a weight ``w`` in ``[0, 1]`` and the
+  update is tempered, ``b'(s) ∝ b(s) · O(s, a, z)^w`` (a value read through a typo
+  correction, or from a reading that left a word out). A value heard only at
+  ``w < 1`` is :attr:`DialogManager.unconfirmed`: a report that names it becomes
+  the confirming question of that value, so nothing is reported on a guessed word;
+* *no answer* — ``observe([], answered=False)`` ("i don't know") changes no belief,
+  and the next decision is not the same question again when another question is
+  worth asking (a one-step lookahead picks it; never a report in its place).
+
 Thresholds (paper, section III-D; ``n = ⌊√|KB|⌋`` with ``|KB|`` the number of
 dialog-track states, terminal included — 17 for a 4 x 4 domain)::
 
@@ -204,12 +215,29 @@ class Observation:
         random: True when the parse gave nothing usable and ``z`` was drawn at random.
         plus_observation: index in the knowledge track's Z+ to use for ``b+`` instead of the
             same-named observation (e.g. the unknown-entity observation); ``None``: same name.
+        weight: how much ``z`` counts, in ``[0, 1]``: the likelihood is tempered,
+            ``b'(s) ∝ b(s) · O(s, a, z)^w`` (:func:`dialog.belief.update`). 1 is the plain Bayes
+            update; less is weaker evidence (a value read through a typo correction or from a
+            reading that left a word out; the manager then confirms that value before it
+            reports it); 0 leaves ``b`` as it is, for an observation that only carries
+            knowledge-track evidence in ``plus_observation`` (``ẑ`` for a slot the answer left
+            open while it had unknown words), which then updates ``b+`` at full weight. When
+            ``b+`` takes the same-named observation (after a confirming question) it is
+            tempered by the same ``w``.
+
+    Raises:
+        ValueError: for a weight outside ``[0, 1]``.
     """
 
     action: int
     observation: int
     random: bool = False
     plus_observation: int | None = None
+    weight: float = 1.0
+
+    def __post_init__(self) -> None:
+        if not 0.0 <= self.weight <= 1.0:
+            raise ValueError(f"an observation's weight must be in [0, 1], found {self.weight!r}")
 
 
 @dataclass(frozen=True, slots=True)
@@ -399,6 +427,11 @@ class DialogManager:
         self.last_decision: Decision | None = None
         self._queue: deque[float] = deque([_belief.entropy(self.belief)] * 3, maxlen=3)
         self._iteration_open = False  # the EF test of the current iteration has run
+        # (slot, value) pairs heard only as weaker evidence, and those heard plainly or confirmed
+        self._weak: set[tuple[str, str]] = set()
+        self._plain: set[tuple[str, str]] = set()
+        # the question the user just could not answer ("i don't know"), not to be repeated as it is
+        self._unanswered: int | None = None
 
     # -- models ----------------------------------------------------------------
 
@@ -490,6 +523,27 @@ class DialogManager:
         """The most likely request under ``b``."""
         return self.top_beliefs(1)[0][0]
 
+    @property
+    def unconfirmed(self) -> frozenset[tuple[str, str]]:
+        """The ``(slot, value)`` pairs heard only as weaker evidence (weight below 1), never plainly
+        nor confirmed; a report that names one is replaced by the question confirming it."""
+        return frozenset(self._weak)
+
+    def top_values(self) -> dict[str, str]:
+        """The most likely value of each slot under the marginals of ``b`` (a slot whose top is
+        tied between values is left out: a yes or no could not say which was meant)."""
+        out: dict[str, str] = {}
+        for slot, values in self.dialog.slot_values.items():
+            marg = self.dialog.marginal(self.belief, slot)
+            ranked = sorted(values, key=lambda v: -marg.get(v, 0.0))
+            if not ranked:
+                continue
+            best = marg.get(ranked[0], 0.0)
+            if best <= 0.0 or (len(ranked) > 1 and marg.get(ranked[1], 0.0) >= best - 1e-12):
+                continue
+            out[slot] = ranked[0]
+        return out
+
     # -- Algorithm 1 -------------------------------------------------------------
 
     def decide(self) -> Decision:
@@ -521,6 +575,10 @@ class DialogManager:
         a = self.policy.action(self.belief)
         if self.params.lookahead:
             a = self._lookahead(a)
+        if a == self._unanswered:
+            # The user could not answer this question a moment ago: ask the best other one.
+            a = self._best_question(exclude={a}, default=a)
+        a = self._confirm_weak(a)
         info = self.dialog.action_info[a]
         if info.kind == "report":
             assert info.request is not None
@@ -528,6 +586,45 @@ class DialogManager:
             return self._remember(Report(a, info.request))
         assert info.slot is not None
         return self._remember(Ask(a, info.kind, info.slot, info.value))  # type: ignore[arg-type]
+
+    def _confirm_weak(self, a: int) -> int:
+        """``a``, unless it reports a value heard only as weaker evidence: then the question confirming it."""
+        info = self.dialog.action_info[a]
+        if info.kind != "report" or info.request is None or not self._weak:
+            return a
+        for slot in self.dialog.slot_values:
+            value = getattr(info.request, slot, None)
+            if value is not None and (slot, value) in self._weak:
+                try:
+                    return self.dialog.confirm(slot, value)
+                except KeyError:  # a model without that confirming question
+                    continue
+        return a
+
+    def _questions(self) -> list[int]:
+        """Each slot's wh-question and the confirmation of its most likely value (slots with a choice)."""
+        d = self.dialog
+        candidates = []
+        for slot, values in d.slot_values.items():
+            ask = d.ask(slot)
+            if ask is None or len(values) < 2:
+                continue
+            candidates.append(ask)
+            marg = d.marginal(self.belief, slot)
+            best = max(values, key=lambda v: marg.get(v, 0.0))
+            candidates.append(d.confirm(slot, best))
+        return candidates
+
+    def _best_question(self, exclude: set[int], default: int) -> int:
+        """The question of :meth:`_questions` outside ``exclude`` with the best one-step lookahead value.
+
+        Only questions: a report is never chosen because a question went unanswered. ``default``
+        when there is no other question.
+        """
+        candidates = [a for a in dict.fromkeys(self._questions()) if a not in exclude]
+        if not candidates:
+            return default
+        return self._lookahead_best(candidates, candidates[0])
 
     def _lookahead(self, chosen: int) -> int:
         """The best of a few candidate actions by ``R(b, a) + γ Σ_z P(z | b, a) V(b_az)``."""
@@ -542,6 +639,13 @@ class DialogManager:
             best = max(values, key=lambda v: marg.get(v, 0.0))
             candidates.append(d.confirm(slot, best))
         candidates.append(d.report(self.most_likely()))
+        return self._lookahead_best(candidates, chosen)
+
+    def _lookahead_best(self, candidates: Sequence[int], chosen: int) -> int:
+        """The candidate with the largest ``R(b, a) + γ Σ_z P(z | b, a) V(b_az)``; ties go to the one
+        whose answers most raise the value of reporting, then to the earlier candidate
+        (``chosen`` if no candidate beats it)."""
+        d = self.dialog
         pomdp = d.pomdp
         vectors = self.policy.vectors
         report_action = np.array([info.kind == "report" for info in d.action_info], dtype=bool)
@@ -581,12 +685,19 @@ class DialogManager:
         self.last_decision = decision
         return decision
 
-    def observe(self, observations: Sequence[Observation]) -> TurnRecord:
+    def observe(self, observations: Sequence[Observation], *, answered: bool = True) -> TurnRecord:
         """Apply one turn's observations: update ``b`` for each, ``b+`` after confirming questions.
 
         An empty sequence is a turn in which nothing was observed. An observation the model
         gives zero likelihood is skipped (and listed in the record) instead of breaking the
-        belief. Afterwards ``H(b)`` joins the EF queue and the turn counter advances.
+        belief. Each update is tempered by the observation's :attr:`~Observation.weight`; a
+        value heard only at a weight below 1 is remembered as :attr:`unconfirmed` until it is
+        heard plainly or confirmed with a yes. Afterwards ``H(b)`` joins the EF queue and the
+        turn counter advances.
+
+        ``answered=False`` says the user could not answer the last question ("i don't know"):
+        the next :meth:`decide` asks the best other question instead of the same one, if the
+        policy would repeat it and there is another (never a report in its place).
 
         Raises:
             ManagerError: after the dialog ended, or for an index outside the models.
@@ -599,30 +710,57 @@ class DialogManager:
         for obs in observations:
             if not 0 <= obs.action < self.dialog.pomdp.n_actions or not 0 <= obs.observation < self.dialog.pomdp.n_observations:
                 raise ManagerError(f"observation {obs} is outside the dialog model")
-            try:
-                self.belief = _belief.update(self.dialog.pomdp, self.belief, obs.action, obs.observation)
-            except BeliefError:
-                skipped.append(obs)
-                continue
-            applied.append(obs)
             kind = self.dialog.action_info[obs.action].kind
+            if obs.weight > 0.0:
+                try:
+                    self.belief = _belief.update(self.dialog.pomdp, self.belief, obs.action, obs.observation, obs.weight)
+                except BeliefError:
+                    skipped.append(obs)
+                    continue
+                self._note_evidence(obs)
+            elif obs.plus_observation is None:
+                continue  # no evidence for either track
+            applied.append(obs)
             if (
-                kind == "confirm"
-                or (self.params.update_plus_on_wh and kind == "ask")
+                (obs.weight > 0.0 and kind == "confirm")
+                or (obs.weight > 0.0 and self.params.update_plus_on_wh and kind == "ask")
                 or (self.params.update_plus_on_unknown and obs.plus_observation is not None)
             ):
                 a_plus = int(self._plus_action[obs.action])
-                z_plus = obs.plus_observation if obs.plus_observation is not None else int(self._plus_observation[obs.observation])
-                if a_plus >= 0 and z_plus >= 0:
+                own = obs.plus_observation is not None
+                z_plus = obs.plus_observation if own else int(self._plus_observation[obs.observation])
+                if a_plus >= 0 and z_plus is not None and z_plus >= 0:
                     try:
-                        self.belief_plus = _belief.update(self.knowledge.pomdp, self.belief_plus, a_plus, z_plus)
+                        weight = 1.0 if own else obs.weight
+                        self.belief_plus = _belief.update(self.knowledge.pomdp, self.belief_plus, a_plus, z_plus, weight)
                         plus_updated += 1
                     except BeliefError:
                         pass
         self._queue.append(self.entropy)
         self.turn += 1
         self._iteration_open = False
+        last = self.last_decision
+        self._unanswered = last.action if not answered and isinstance(last, Ask) else None
         return TurnRecord(tuple(applied), tuple(skipped), plus_updated, self.entropy, self.entropy_plus)
+
+    def _note_evidence(self, obs: Observation) -> None:
+        """Keep track of the values heard only as weaker evidence (see :attr:`unconfirmed`)."""
+        if obs.random:
+            return  # a random draw neither weakens nor confirms anything
+        action = self.dialog.action_info[obs.action]
+        z = self.dialog.observation_info[obs.observation]
+        if action.kind == "confirm" and z.kind == "yes" and action.slot is not None and action.value is not None:
+            key = (action.slot, action.value)
+        elif z.kind == "value" and z.slot is not None and z.value is not None:
+            key = (z.slot, z.value)
+        else:
+            return
+        if obs.weight < 1.0:
+            if key not in self._plain:
+                self._weak.add(key)
+        else:
+            self._plain.add(key)
+            self._weak.discard(key)
 
     def _combined(self, kind: Kind, plus: np.ndarray, dialog: DialogModel) -> np.ndarray:
         """``P_b(other slots) · P_b+(kind | other slots)`` on the new dialog states."""
@@ -703,4 +841,5 @@ class DialogManager:
         self.ef_count = 0
         self._queue = deque([self.entropy] * 3, maxlen=3)
         self._iteration_open = False
+        self._unanswered = None
         self.augmentations.append((kind, entity))
