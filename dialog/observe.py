@@ -3,61 +3,101 @@
 Given the question just asked (a :class:`~dialog.manager.Decision`) and the
 readings of the answer, the best *applicable* reading becomes one or more
 :class:`~dialog.manager.Observation` values, each tied to the dialog-track
-action whose answer it is:
+action whose answer it is.
+
+What a reading says is observed; what it leaves open is not:
 
 * a full request ("bring coffee to nate") gives the task, item and recipient
   observations in a row, each with the wh-question of its slot — the paper's
-  "sequence of three observations"; a slot the reading leaves open gets a random
-  observation of that slot (the paper: "a random observation ... for the unknown
-  part of the request"); a missing task is inferred when the given slots allow
-  only one task; the item of a task without items is observed as ``none``;
-* an answer to a wh-question ("coffee", "it is for bob") gives that slot's value
-  (and any other slot the answer also names);
+  "sequence of three observations". A slot the reading leaves open gets **no**
+  dialog-track observation (the robot asks for it next, instead of believing a
+  random name); a missing task is inferred when the given slots allow only one
+  task; the item of a task without items is observed as ``none``;
+* an answer to a wh-question ("coffee", "it is for bob") gives that slot's value;
+  an answer that names another slot's known value ("bob" to "What item should I
+  bring?") is an observation for *that* slot, and the asked slot gets none;
 * yes / no to a confirming question gives ``z+`` / ``z−``; "no, it is for bob"
-  gives ``z−`` and then bob for the recipient (a lower-ranked reading that says
-  the same as the best one and more refines it); a bare yes/no reading that only
-  came about by skipping an unknown word ("it is for nate" as "it is") is not used
-  unless the answer says yes or no outright (:data:`ANSWER_WORDS`); a "no" with an
-  unknown word ("no, it is for nate") also gives the confirmed slot a random
-  observation, as an unknown answer to its wh-question would; a bare value ("bob") to "is this for
-  ellen?" gives the implied no (or yes) and the value;
-* anything else — no reading, a reading that does not fit the question, a word
-  the parser does not know — gives a random observation for the asked slot from
-  the caller's seeded :class:`numpy.random.Generator`, and the result says so.
+  gives ``z−`` and then bob for the recipient (a lower-ranked reading that says the
+  same as the best one and more refines it); a bare value ("bob") to "is this for
+  ellen?" gives the implied no (or yes) and the value; a value of another slot
+  ("bob" to "Do you want coffee?") is observed for that slot, with no yes or no;
+* yes / no to a wh-question ("Who should I bring the item to?" — "yes") confirms
+  or denies the current top value of the asked slot: it is the answer ``z+`` / ``z−``
+  to the confirming question of that value (``confirm-recipient-alice`` when alice
+  tops the recipient marginal of ``b``), so the caller passes ``top_values``
+  (:meth:`~dialog.manager.DialogManager.top_values`); with no single top value
+  (a tie, or no ``top_values``) the answer does not fit the question;
+* a reading for the speaker ("get me a coffee": ``Meaning.speaker``) with no
+  recipient is a request for the person talking: with ``speaker`` (the session's
+  known speaker) it observes that person as the recipient; without one the
+  recipient is left open and :attr:`Interpretation.needs_speaker` says the robot
+  should ask who is talking — it never invents a recipient;
+* words that carry no information ("i don't know", "no idea", "whatever":
+  :data:`NO_INFORMATION`) give no observation at all (:func:`utterance_act`
+  recognises them, and "help" / "bye", by their tokens before any parsing);
+* only input with no applicable reading — no reading, or none that fits the
+  question (a yes to "How can I help you?", a name the model does not know) —
+  gets the paper's random observation for the asked slot, drawn from the caller's
+  seeded :class:`numpy.random.Generator`; the result says so (``random_slots``).
 
-Unknown words are listed in the result and, for the dialog track, change nothing:
-like the paper, the robot makes a random observation for the slot it could not
-fill. Given the knowledge model, a random observation made for a slot the answer
-left open *while it had unknown words* also carries the knowledge track's
-unknown-entity observation (``ẑ^I`` / ``ẑ^R``) in
-:attr:`~dialog.manager.Observation.plus_observation`; the manager uses it only with
-``update_plus_on_unknown`` (off in the paper, on in the chat agent). Gibberish with
-no applicable reading to a full request carries no such evidence.
+**Unknown words and the knowledge track.** Algorithm 1 needs unknown-entity
+evidence in ``b+`` to decide that the KB lacks an entity; it does not need the
+dialog track to believe a random known name (the paper's random observation only
+stirs ``b`` so the dialog moves on). So a slot the reading leaves open while the
+input had unknown words ("bring coffee to nate": recipient open, "nate" unknown)
+gets an observation of weight 0 for ``b`` — ``b`` is unchanged — carrying the
+knowledge track's unknown-entity observation ``ẑ^I`` / ``ẑ^R`` in
+:attr:`~dialog.manager.Observation.plus_observation` (given the knowledge
+model); the manager applies it to ``b+`` with ``update_plus_on_unknown`` (on in
+the chat agent, off in the paper). The same holds for "no, it is for nate" to a
+confirming question (``z−``, then ``ẑ^R``), and the random observation made for an
+unparseable answer to a wh-question with unknown words carries ``ẑ`` as before.
+Gibberish with no applicable reading to a full request carries no such evidence.
+The recipient of a speaker reading gets no ``ẑ``: the speaker is a person, not an
+unknown word.
+
+**Weaker evidence.** A reading that reads a typed word through a typo correction
+(``Reading.corrections``: "coffe" as coffee) or that leaves out a word the lexicon
+knows and that names an entity (``Reading.skipped``: "give alice a coffee" read as
+coffee, "alice" skipped) is weaker evidence for the slots it names: those
+observations get weight :data:`WEAK_WEIGHT` (the manager tempers the likelihood,
+``b'(s) ∝ b(s)·O(s, z)^w``, and confirms such a value before reporting it). A
+correction weakens the slots of the words it was read as (from the derivation's
+leaves; all the reading's slots when the derivation is not at hand). Skipping an
+unknown word or a word that names no entity ("to", "please") does not weaken a
+reading: the unknown word is reported on its own.
 
 Meanings are read with ``lexicon.reading.read_meaning`` when a parse result is
-given; :func:`interpret_meanings` takes meanings directly (anything with ``task``,
-``item``, ``recipient``, ``answer`` and ``entity`` attributes).
+given; :func:`interpret_meanings` takes :class:`SlotValues` directly.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 
+from ccgparse import tokenize
 from dialog.manager import Ask, Decision, Observation, Reword
 from dialog.model import SLOTS, UNKNOWN, DialogModel, DialogObservation
 
 __all__ = [
     "ANSWER_WORDS",
     "DEFAULT_TYPE_SLOTS",
+    "HELP",
     "Interpretation",
+    "NO_INFORMATION",
+    "QUIT",
     "SlotValues",
+    "UtteranceAct",
+    "WEAK_WEIGHT",
     "interpret",
     "interpret_meanings",
     "slot_values_of",
+    "utterance_act",
 ]
 
 #: Words that say yes / no outright; a yes/no reading that skipped an unknown word is kept only
@@ -70,18 +110,95 @@ ANSWER_WORDS: Mapping[bool, frozenset[str]] = {
 #: Which slot a constant of each semantic type fills.
 DEFAULT_TYPE_SLOTS: Mapping[str, str] = {"pe": "recipient", "it": "item", "ta": "task", "task": "task"}
 
+#: The evidence weight of a value read through a typo correction or from a partial reading.
+WEAK_WEIGHT = 0.5
+
+
+def _phrases(*texts: str) -> frozenset[tuple[str, ...]]:
+    # Tokenised with the parser's own tokenizer, so "I don't know." matches however it is typed.
+    return frozenset(tokenize(t) for t in texts)
+
+
+#: Whole answers that carry no information about the request: no observation, no belief update.
+NO_INFORMATION: frozenset[tuple[str, ...]] = _phrases(
+    "i don't know", "i do not know", "i dont know", "don't know", "dont know", "i really don't know",
+    "dunno", "i dunno", "idk", "not sure", "i'm not sure", "i am not sure", "no idea", "i have no idea",
+    "no clue", "i have no clue", "whatever", "anything", "anything is fine", "any", "doesn't matter",
+    "it doesn't matter", "does not matter", "it does not matter", "doesnt matter", "no preference",
+    "i don't care", "don't care", "i do not care", "up to you", "you choose", "you decide",
+    "i forgot", "i don't remember", "i can't remember", "can't remember", "no matter",
+)
+
+#: Whole answers that ask what the robot can do.
+HELP: frozenset[tuple[str, ...]] = _phrases(
+    "help", "help me", "what can you do", "what do you do", "what can i say", "what can i ask",
+    "what do you know", "how does this work", "what are my options", "options",
+)
+
+#: Whole answers that end the dialog.
+QUIT: frozenset[tuple[str, ...]] = _phrases(
+    "quit", "bye", "bye bye", "goodbye", "good bye", "cancel", "stop", "never mind", "nevermind",
+    "exit", "forget it", "that's all", "see you", "abort",
+)
+
+# Words around a phrase that do not change it ("sorry, i don't know", "help please", "ok bye").
+_FRAME = frozenset(tokenize("um uh erm hmm well oh sorry ok okay so please then thanks thank you"))
+
+UtteranceAct = Literal["no_information", "help", "quit"]
+
+
+def utterance_act(text: str) -> UtteranceAct | None:
+    """What a whole line does when it is not a request or an answer: ``"no_information"``
+    (:data:`NO_INFORMATION`), ``"help"`` (:data:`HELP`, or only question marks), ``"quit"``
+    (:data:`QUIT`), else ``None``.
+
+    The line's tokens (:func:`ccgparse.tokenize`) must be one of the phrases, possibly framed
+    by words such as "sorry", "please", "ok" that do not change it.
+
+    >>> utterance_act("I don't know."), utterance_act("help please"), utterance_act("?"), utterance_act("Never mind!")
+    ('no_information', 'help', 'help', 'quit')
+    >>> utterance_act("bring coffee to alice") is None, utterance_act("ok") is None
+    (True, True)
+    """
+    text = text if isinstance(text, str) else ""
+    stripped = text.strip()
+    if stripped and set(stripped) <= {"?", " "}:
+        return "help"
+    tokens = tokenize(text)
+    candidates = [tokens]
+    lo, hi = 0, len(tokens)
+    while lo < hi and tokens[lo] in _FRAME:
+        lo += 1
+    while hi > lo and tokens[hi - 1] in _FRAME:
+        hi -= 1
+    if lo < hi and (lo, hi) != (0, len(tokens)):
+        candidates.append(tokens[lo:hi])
+    for words in candidates:
+        if words in NO_INFORMATION:
+            return "no_information"
+        if words in HELP:
+            return "help"
+        if words in QUIT:
+            return "quit"
+    return None
+
 
 @dataclass(frozen=True, slots=True)
 class SlotValues:
     """What one reading says: a value per slot (ASP identifiers) and a yes/no answer.
 
     ``item`` is the empty string for "no item" (a task without one); ``None`` means not said.
+    ``speaker`` says the reading is for the person talking ("get me a coffee"). ``weak`` names
+    the slots (and ``"answer"``) the reading says only as weaker evidence (a typo correction, a
+    skipped word that names an entity).
     """
 
     task: str | None = None
     item: str | None = None
     recipient: str | None = None
     answer: bool | None = None
+    speaker: bool = False
+    weak: frozenset[str] = frozenset()
 
     def slots(self) -> dict[str, str]:
         """``{slot: value}`` of the slots it names."""
@@ -104,6 +221,9 @@ class Interpretation:
         unknown_words: the parser's unknown words.
         random_slots: the slots whose observation was drawn at random.
         note: a one-line explanation for the transcript.
+        needs_speaker: the reading is for the speaker, and no speaker is known: ask who is talking.
+        weak_slots: the slots observed as weaker evidence (weight below 1).
+        no_information: the answer says nothing about the request ("i don't know").
     """
 
     observations: tuple[Observation, ...]
@@ -112,6 +232,9 @@ class Interpretation:
     unknown_words: tuple[str, ...]
     random_slots: tuple[str, ...]
     note: str
+    needs_speaker: bool = False
+    weak_slots: tuple[str, ...] = ()
+    no_information: bool = False
 
     @property
     def random(self) -> bool:
@@ -136,10 +259,11 @@ def _entity_parts(entity: Any) -> tuple[str, str | None] | None:
 
 
 def slot_values_of(meaning: Any, model: DialogModel, type_slots: Mapping[str, str] = DEFAULT_TYPE_SLOTS) -> SlotValues:
-    """Turn a meaning (task, item, recipient, answer, entity) into :class:`SlotValues`.
+    """Turn a meaning (task, item, recipient, answer, entity, room, speaker) into :class:`SlotValues`.
 
     A bare entity fills the slot of its type (``pe`` -> recipient, ``it`` -> item), or,
-    without a type, the one slot of ``model`` that has that value. An answer of
+    without a type, the one slot of ``model`` that has that value. A room fills the recipient
+    slot when the model has it as a recipient value (a delivery to a room). An answer of
     ``"yes"``/``True`` or ``"no"``/``False`` becomes the boolean.
     """
 
@@ -159,17 +283,25 @@ def slot_values_of(meaning: Any, model: DialogModel, type_slots: Mapping[str, st
             slot = owners[0] if len(owners) == 1 else None
         if slot is not None and values.get(slot) is None:
             values[slot] = name
+    room = ident(getattr(meaning, "room", None))
+    if room is not None and values.get("recipient") is None and room in model.slot_values.get("recipient", ()):
+        values["recipient"] = room
     raw = getattr(meaning, "answer", None)
     answer: bool | None
     if isinstance(raw, bool) or raw is None:
         answer = raw
     else:
         answer = {"yes": True, "no": False}.get(str(raw).lower())
-    return SlotValues(values["task"], values["item"], values["recipient"], answer)
+    speaker = bool(getattr(meaning, "speaker", False))
+    return SlotValues(values["task"], values["item"], values["recipient"], answer, speaker)
 
 
 def _known(model: DialogModel, slot: str, value: str) -> bool:
     return value != UNKNOWN and value in model.slot_values.get(slot, ())
+
+
+def _known_slots(model: DialogModel, values: SlotValues) -> dict[str, str]:
+    return {s: v for s, v in values.slots().items() if v == "" or _known(model, s, v)}
 
 
 def _random(model: DialogModel, slot: str, rng: np.random.Generator, plus: int | None = None) -> Observation | None:
@@ -179,6 +311,14 @@ def _random(model: DialogModel, slot: str, rng: np.random.Generator, plus: int |
     values = [v for v in model.slot_values[slot] if v != UNKNOWN]
     value = values[int(rng.integers(len(values)))]
     return Observation(action, model.value_observation(slot, value), random=True, plus_observation=plus)
+
+
+def _plus_only(model: DialogModel, slot: str, plus: int | None) -> Observation | None:
+    """Knowledge-track evidence ``plus`` for ``slot`` that leaves ``b`` as it is (weight 0)."""
+    action = model.ask(slot)
+    if action is None or plus is None:
+        return None
+    return Observation(action, model.none, plus_observation=plus, weight=0.0)
 
 
 def _unknown_observation(knowledge: DialogModel | None, slot: str) -> int | None:
@@ -211,45 +351,53 @@ def _task_has_items(model: DialogModel, task: str) -> bool:
 def _slot_observations(
     model: DialogModel,
     values: SlotValues,
-    rng: np.random.Generator,
     wanted: Sequence[str],
-    unknown_plus: Callable[[str], int | None] = lambda slot: None,
-) -> tuple[list[Observation], list[str]]:
-    """Observations for every slot ``values`` names (known values), random ones for the ``wanted`` slots it leaves open."""
+    open_plus: Callable[[str], int | None],
+    weak_weight: float,
+) -> list[Observation]:
+    """Observations for every slot ``values`` names (known values); a ``wanted`` slot it leaves
+    open gets only ``open_plus(slot)`` for ``b+`` (weight 0), if that is not ``None``."""
     out: list[Observation] = []
-    random_slots: list[str] = []
     given = dict(values.slots())
+    weak = set(values.weak)
     if "task" not in given and "task" in wanted:
         tasks = _tasks_consistent(model, values)
         if len(tasks) == 1 and (values.item is not None or values.recipient is not None):
             given["task"] = tasks[0]
+            if weak & {"item", "recipient"}:
+                weak.add("task")  # inferred from weaker evidence, so no stronger than it
     for slot in SLOTS:
         action = model.ask(slot)
         if action is None:
             continue
         value = given.get(slot)
+        weight = weak_weight if slot in weak else 1.0
         if slot == "item" and value is None and given.get("task") and not _task_has_items(model, given["task"]):
             value = ""
         if value == "":
-            out.append(Observation(action, model.none))
+            out.append(Observation(action, model.none, weight=weight))
         elif value is not None and _known(model, slot, value):
-            out.append(Observation(action, model.value_observation(slot, value)))
-        elif slot in wanted:
-            obs = _random(model, slot, rng, unknown_plus(slot))
+            out.append(Observation(action, model.value_observation(slot, value), weight=weight))
+        elif value is None and slot in wanted:
+            obs = _plus_only(model, slot, open_plus(slot))
             if obs is not None:
                 out.append(obs)
-                random_slots.append(slot)
-    return out, random_slots
+    return out
 
 
-def _fits(question: Decision, values: SlotValues, model: DialogModel) -> bool:
-    known = {s: v for s, v in values.slots().items() if v == "" or _known(model, s, v)}
+def _fits(question: Decision, values: SlotValues, model: DialogModel, top_values: Mapping[str, str]) -> bool:
+    """Whether a reading is an answer to ``question`` at all (see the module docstring)."""
+    known = _known_slots(model, values)
     if isinstance(question, Reword):
         return bool(known)
     if isinstance(question, Ask) and question.kind == "ask":
-        return question.slot in known
+        if known:
+            return True
+        if values.speaker and question.slot == "recipient":
+            return True
+        return values.answer is not None and question.slot in top_values
     if isinstance(question, Ask) and question.kind == "confirm":
-        return values.answer is not None or question.slot in known
+        return values.answer is not None or bool(known)
     return False
 
 
@@ -263,6 +411,13 @@ def _refines(more: SlotValues, base: SlotValues) -> bool:
     return len(a) > len(b) or (base.answer is None and more.answer is not None)
 
 
+def _for_speaker(values: SlotValues, model: DialogModel, speaker: str | None) -> SlotValues:
+    """A speaker reading with no recipient names the session's speaker, when one is known."""
+    if values.speaker and values.recipient is None and speaker is not None and _known(model, "recipient", speaker):
+        return dataclasses.replace(values, recipient=speaker)
+    return values
+
+
 def interpret_meanings(
     question: Decision,
     readings: Sequence[tuple[str, SlotValues]],
@@ -270,13 +425,29 @@ def interpret_meanings(
     rng: np.random.Generator,
     unknown_words: Sequence[str] = (),
     knowledge: DialogModel | None = None,
+    *,
+    top_values: Mapping[str, str] | None = None,
+    speaker: str | None = None,
+    weak_weight: float = WEAK_WEIGHT,
 ) -> Interpretation:
     """The observations for ``question`` from ``readings`` (text, values), best first.
 
     The first reading that fits the question is used (see the module docstring); with none,
     the asked slot gets a random observation (all three slots for a full request; yes or no
-    for a confirming question). With ``knowledge`` (the knowledge-track model) and unknown
-    words, random observations of open item / recipient slots carry ``ẑ`` for ``b+``.
+    for a confirming question).
+
+    Args:
+        question: the decision the user answers (an :class:`Ask` or a :class:`Reword`).
+        readings: ``(text, values)`` of each reading, best first.
+        model: the dialog-track model.
+        rng: draws the random observations.
+        unknown_words: the parser's unknown words.
+        knowledge: the knowledge-track model; with it and unknown words, a slot left open
+            carries ``ẑ`` for ``b+``.
+        top_values: ``{slot: most likely value}`` under the current belief (a slot with a tied
+            top left out), for a yes or no to a wh-question.
+        speaker: the identifier of the person talking, if known, for speaker readings.
+        weak_weight: the weight of weaker evidence (corrections, partial readings).
 
     Raises:
         ValueError: if ``question`` is not something a user answers (Ask or Reword).
@@ -284,12 +455,14 @@ def interpret_meanings(
     if not isinstance(question, (Ask, Reword)):
         raise ValueError(f"no answer is expected to {question!r}")
     unknown = tuple(unknown_words)
+    tops = dict(top_values or {})
     wanted: tuple[str, ...] = SLOTS if isinstance(question, Reword) else (question.slot,)
 
     def unknown_plus(slot: str) -> int | None:
-        return _unknown_observation(knowledge, slot) if unknown else None
+        return _unknown_observation(knowledge, slot) if unknown and slot in ("item", "recipient") else None
 
-    fitting = [(text, values) for text, values in readings if _fits(question, values, model)]
+    resolved = [(text, _for_speaker(values, model, speaker)) for text, values in readings]
+    fitting = [(text, values) for text, values in resolved if _fits(question, values, model, tops)]
     for index, (text, values) in enumerate(fitting):
         # A lower-ranked reading that says the same and more refines the best one
         # ("no, it is for bob": no:yn, then (and no:yn bob:pe)).
@@ -297,32 +470,58 @@ def interpret_meanings(
             if _refines(values2, values):
                 text, values = text2, values2
                 break
+        known = _known_slots(model, values)
+        needs_speaker = values.speaker and values.recipient is None
+
+        def open_plus(slot: str) -> int | None:
+            # The speaker is a person, not an unknown word: no ẑ for their slot.
+            return None if (slot == "recipient" and needs_speaker) else unknown_plus(slot)
+
+        answer_weight = weak_weight if "answer" in values.weak else 1.0
         observations: list[Observation] = []
-        random_slots: list[str] = []
+        what = "reading"
         if isinstance(question, Ask) and question.kind == "confirm":
             answer = values.answer
-            stated = values.slots().get(question.slot)
+            stated = known.get(question.slot)
             if answer is None and stated is not None:
                 answer = stated == question.value
-            observations.append(Observation(question.action, model.yes if answer else model.no))
-            more, _ = _slot_observations(model, values, rng, wanted=())
-            observations += more
-            if not answer and unknown and question.slot in ("item", "recipient") and question.slot not in values.slots():
-                # "no, it is for nate": the correction names something unknown, which is what an
-                # unknown answer to the wh-question would be: a random observation (and ẑ for b+).
-                obs = _random(model, question.slot, rng, unknown_plus(question.slot))
+                answer_weight = weak_weight if question.slot in values.weak else 1.0
+            if answer is not None:
+                observations.append(Observation(question.action, model.yes if answer else model.no, weight=answer_weight))
+            observations += _slot_observations(model, values, (), open_plus, weak_weight)
+            if answer is False and question.slot not in values.slots():
+                # "no, it is for nate": the correction names something unknown, which is the
+                # knowledge track's ẑ; the dialog track has heard only the no.
+                obs = _plus_only(model, question.slot, open_plus(question.slot))
                 if obs is not None:
                     observations.append(obs)
-                    random_slots.append(question.slot)
+        elif isinstance(question, Ask) and not known and values.answer is not None and question.slot in tops:
+            # "yes" to "Who should I bring the item to?": the answer to "is it <the top value>?"
+            top = tops[question.slot]
+            observations.append(
+                Observation(model.confirm(question.slot, top), model.yes if values.answer else model.no, weight=answer_weight)
+            )
+            if not values.answer:
+                obs = _plus_only(model, question.slot, open_plus(question.slot))
+                if obs is not None:
+                    observations.append(obs)
+            what = f"{'yes' if values.answer else 'no'} to the top {question.slot} {top}: reading"
         else:
-            observations, random_slots = _slot_observations(model, values, rng, wanted, unknown_plus)
-        note = f"reading {text}"
-        if random_slots:
-            note += f"; random observation for {', '.join(random_slots)} (not in the reading)"
+            observations = _slot_observations(model, values, wanted, open_plus, weak_weight)
+        weak_slots = tuple(dict.fromkeys(s for s in (*SLOTS, "answer") if s in values.weak and (s in known or s == "answer")))
+        note = f"{what} {text}"
+        if isinstance(question, Ask) and question.kind == "ask" and question.slot not in known and known:
+            note += f"; it names {', '.join(known)}, not the {question.slot}"
+        if needs_speaker:
+            note += "; for the speaker, who is not known"
+        if weak_slots:
+            note += f"; weaker evidence for {', '.join(weak_slots)}"
         if unknown:
             note += f"; unknown words: {' '.join(unknown)}"
-        return Interpretation(tuple(observations), text, values, unknown, tuple(random_slots), note)
-    # Nothing applicable: a random observation for what was asked.
+        return Interpretation(
+            tuple(observations), text, values, unknown, (), note, needs_speaker=needs_speaker, weak_slots=weak_slots
+        )
+    # Nothing applicable: a random observation for what was asked (the paper's rule).
     observations = []
     random_slots = []
     if isinstance(question, Ask) and question.kind == "confirm":
@@ -344,6 +543,84 @@ def interpret_meanings(
     return Interpretation(tuple(observations), None, None, unknown, tuple(random_slots), note)
 
 
+def _leaf_slots(reading: Any, start: int, end: int, read: Callable[[Any], Any], model: DialogModel, type_slots: Mapping[str, str]) -> set[str] | None:
+    """The slots named by the derivation leaves of ``reading`` over tokens ``[start, end)``
+    (``None``: the derivation is not at hand)."""
+    try:
+        leaves = reading.derivation.leaves()
+    except Exception:  # no chart, or a reading built by hand
+        return None
+    slots: set[str] = set()
+    for leaf in leaves:
+        span = getattr(leaf, "span", None)
+        semantics = getattr(leaf, "semantics", None)
+        if span is None or semantics is None or span[1] <= start or span[0] >= end:
+            continue
+        try:
+            values = slot_values_of(read(semantics), model, type_slots)
+        except Exception:
+            continue
+        slots.update(values.slots())
+        if values.answer is not None:
+            slots.add("answer")
+        if values.speaker:
+            slots.add("recipient")
+    return slots
+
+
+def _names_something(result: Any, position: int, read: Callable[[Any], Any], model: DialogModel, type_slots: Mapping[str, str]) -> bool:
+    """Whether the known token at ``position`` names an item, a recipient or the speaker on its own
+    (by its lexical entries in the chart; True when the chart cannot say). A word that only
+    implies a task ("to" as in "coffee to bob") names no entity."""
+    chart = getattr(result, "chart", None)
+    if chart is None:
+        return True
+    try:
+        edges = chart.edges((position, position + 1))
+    except Exception:
+        return True
+    for edge in edges:
+        if getattr(getattr(edge, "best", None), "rule", None) != "lex":
+            continue
+        try:
+            values = slot_values_of(read(edge.semantics), model, type_slots)
+        except Exception:
+            continue
+        if values.item is not None or values.recipient is not None or values.speaker:
+            return True
+    return False
+
+
+def _weak_slots(
+    result: Any, reading: Any, best: bool, values: SlotValues, tokens: tuple[str, ...], unknown: tuple[str, ...],
+    read: Callable[[Any], Any], model: DialogModel, type_slots: Mapping[str, str],
+) -> frozenset[str]:
+    """The slots a reading says only as weaker evidence (see the module docstring)."""
+    named = set(values.slots()) | ({"answer"} if values.answer is not None else set())
+    if values.speaker:
+        named.add("recipient")
+    weak: set[str] = set()
+    corrections = getattr(reading, "corrections", None)
+    if corrections is None and best:
+        # A parser without per-reading corrections: the result's are the best reading's.
+        corrections = getattr(result, "corrections", None)
+    for correction in corrections or ():
+        start, end = getattr(correction, "start", None), getattr(correction, "end", None)
+        slots = None if start is None or end is None else _leaf_slots(reading, start, end, read, model, type_slots)
+        weak |= named if slots is None else (slots & named)
+    skipped = getattr(reading, "skipped", None)
+    if skipped is None:
+        partial = bool(getattr(reading, "partial", False))
+    else:
+        partial = any(
+            0 <= i < len(tokens) and tokens[i] not in unknown and _names_something(result, i, read, model, type_slots)
+            for i in skipped
+        )
+    if partial:
+        weak |= named
+    return frozenset(weak)
+
+
 def interpret(
     question: Decision,
     result: Any,
@@ -353,22 +630,34 @@ def interpret(
     read_meaning: Callable[[Any], Any] | None = None,
     type_slots: Mapping[str, str] = DEFAULT_TYPE_SLOTS,
     knowledge: DialogModel | None = None,
+    top_values: Mapping[str, str] | None = None,
+    speaker: str | None = None,
+    weak_weight: float = WEAK_WEIGHT,
 ) -> Interpretation:
     """The observations for ``question`` from a ``ccgparse.ParseResult`` (or ``None`` for no parse).
 
     Each reading's semantics is read with ``read_meaning`` (default
     ``lexicon.reading.read_meaning``); a reading it cannot read counts as not applicable.
+    An answer whose text is one of :data:`NO_INFORMATION` (or a help / quit phrase, which a
+    chat handles before parsing) gives no observation. A reading's typo corrections
+    (``corrections``) and skipped words that name an entity make its values weaker evidence;
+    both are read with ``getattr`` so parse results with or without them work. The other
+    keyword arguments are those of :func:`interpret_meanings`.
     """
     if read_meaning is None:
         from lexicon.reading import read_meaning as _read
 
         read_meaning = _read
+    text = getattr(result, "text", None)
+    if isinstance(text, str) and utterance_act(text) is not None:
+        unknown_words = tuple(getattr(result, "unknown_words", ()) or ())
+        return Interpretation((), None, None, unknown_words, (), f"no information: {text!r}", no_information=True)
     readings: list[tuple[str, SlotValues]] = []
     unknown: tuple[str, ...] = ()
     if result is not None:
         unknown = tuple(getattr(result, "unknown_words", ()) or ())
         tokens = tuple(getattr(result, "tokens", ()) or ())
-        for reading in getattr(result, "readings", ()) or ():
+        for rank, reading in enumerate(getattr(result, "readings", ()) or ()):
             try:
                 meaning = read_meaning(reading.semantics)
             except Exception:  # a reading the domain cannot read is just not applicable
@@ -381,5 +670,10 @@ def interpret(
                 # "it is for nate" must not read as "yes" just because "nate" was skipped.
                 if not ANSWER_WORDS[values.answer] & set(tokens):
                     continue
+            weak = _weak_slots(result, reading, rank == 0, values, tokens, unknown, read_meaning, model, type_slots)
+            if weak:
+                values = dataclasses.replace(values, weak=weak)
             readings.append((str(reading.semantics), values))
-    return interpret_meanings(question, readings, model, rng, unknown, knowledge)
+    return interpret_meanings(
+        question, readings, model, rng, unknown, knowledge, top_values=top_values, speaker=speaker, weak_weight=weak_weight
+    )

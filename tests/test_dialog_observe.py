@@ -76,26 +76,25 @@ def test_reading_to_observations(question, values, expected) -> None:
     assert result.reading == "r"
 
 
-def test_missing_slot_of_full_request_is_random() -> None:
-    """"bring coffee" (no recipient): task and item observed, the recipient drawn at random and marked."""
+def test_missing_slot_of_full_request_gets_no_observation() -> None:
+    """"bring coffee" (no recipient): task and item observed, the recipient left open (no random draw)."""
     result = interpret_meanings(Reword(True), [("r", SlotValues(None, "coffee", None))], MODEL, np.random.default_rng(1))
-    assert [a for a, _ in names(result)] == [ASK_T, ASK_I, ASK_R]
-    assert result.random_slots == ("recipient",)
-    assert result.observations[2].random
-    assert names(result)[2][1] in {obs_name("recipient", p) for p in PEOPLE}
+    assert names(result) == [(ASK_T, obs_name("task", "delivery")), (ASK_I, obs_name("item", "coffee"))]
+    assert result.random_slots == ()
+    assert not any(o.random for o in result.observations)
 
 
 @pytest.mark.parametrize(
     ("question", "values"),
     [
-        (ask("item"), SlotValues(answer=True)),  # yes to a wh-question
-        (ask("item"), SlotValues(recipient="bob")),  # the other slot
+        (ask("item"), SlotValues(answer=True)),  # yes to a wh-question, with no top value given
         (ask("recipient"), SlotValues(recipient="nate")),  # a value the model does not know
-        (confirm("item", "coffee"), SlotValues(recipient="bob")),
+        (confirm("item", "coffee"), SlotValues(recipient="nate")),
     ],
 )
 def test_reading_that_does_not_fit_gives_random_for_asked_slot(question, values) -> None:
-    """A reading that does not answer the question counts as none: one random observation of the asked slot."""
+    """A reading that answers nothing the model knows counts as none: one random observation of the
+    asked slot (a known value of another slot is observed for that slot instead: test_dialog_answers)."""
     result = interpret_meanings(question, [("r", values)], MODEL, np.random.default_rng(2))
     assert result.random_slots == (question.slot,)
     assert len(result.observations) == 1
@@ -163,26 +162,30 @@ def test_interpret_reads_parse_result_with_reader() -> None:
     out = interpret(Reword(True), result, MODEL, np.random.default_rng(0), read_meaning=reader)
     assert out.reading == "good"
     assert out.unknown_words == ("nate",)
-    assert out.random_slots == ("recipient",)
+    assert out.random_slots == ()
+    assert [a for a, _ in names(out)] == [ASK_T, ASK_I]
 
 
 KNOWLEDGE = __import__("dialog.model", fromlist=["build_knowledge_model"]).build_knowledge_model(REQUESTS)
 
 
 def test_unknown_word_carries_knowledge_evidence() -> None:
-    """"bring coffee to nate": the random recipient observation carries ẑ^R for b+; gibberish with
-    no applicable reading to a full request carries none."""
+    """"bring coffee to nate": the open recipient gets an observation of weight 0 for b (no random
+    value) carrying ẑ^R for b+; an unparseable answer to "who?" still gets the paper's random
+    observation with ẑ^R; gibberish with no applicable reading to a full request carries none."""
     z_hat = KNOWLEDGE.value_observation("recipient", "UNKNOWN")
     result = interpret_meanings(
         Reword(True), [("r", SlotValues(None, "coffee", None))], MODEL, np.random.default_rng(0), ("nate",), KNOWLEDGE
     )
     recipient = [o for o in result.observations if o.action == MODEL.ask("recipient")]
-    assert recipient[0].random and recipient[0].plus_observation == z_hat
+    assert len(recipient) == 1
+    assert not recipient[0].random and recipient[0].weight == 0.0 and recipient[0].plus_observation == z_hat
+    assert result.random_slots == ()
     assert all(o.plus_observation is None for o in result.observations if o.action != MODEL.ask("recipient"))
     gibberish = interpret_meanings(Reword(True), [], MODEL, np.random.default_rng(0), ("blorp",), KNOWLEDGE)
     assert all(o.plus_observation is None for o in gibberish.observations)
     to_wh = interpret_meanings(ask("recipient"), [], MODEL, np.random.default_rng(0), ("nate",), KNOWLEDGE)
-    assert to_wh.observations[0].plus_observation == z_hat
+    assert to_wh.observations[0].plus_observation == z_hat and to_wh.observations[0].random
 
 
 def test_yes_from_skipped_unknown_word_is_not_used() -> None:
@@ -211,7 +214,7 @@ def test_lower_reading_refines_best() -> None:
 
 def test_no_with_unknown_name_keeps_no_and_adds_evidence() -> None:
     """"no, it is for nate" to "Is this delivery for ellen?": the no stays (it is said outright) and the
-    recipient also gets a random observation carrying ẑ^R, as an unknown answer to "who?" would."""
+    recipient also gets ẑ^R for b+, in an observation of weight 0 for b (no random recipient)."""
     result = SimpleNamespace(
         tokens=("no", "it", "is", "for", "nate"),
         unknown_words=("nate",),
@@ -224,5 +227,7 @@ def test_no_with_unknown_name_keeps_no_and_adds_evidence() -> None:
     question = confirm("recipient", "ellen")
     out = interpret(question, result, MODEL, np.random.default_rng(0), read_meaning=reader, knowledge=KNOWLEDGE)
     assert names(out)[0] == (MODEL.pomdp.actions[question.action], NO)
-    assert out.observations[1].action == MODEL.ask("recipient") and out.observations[1].random
+    assert out.observations[1].action == MODEL.ask("recipient") and not out.observations[1].random
+    assert out.observations[1].weight == 0.0
     assert out.observations[1].plus_observation == KNOWLEDGE.value_observation("recipient", "UNKNOWN")
+    assert out.random_slots == ()
