@@ -37,6 +37,12 @@ def register(subparsers: Any) -> None:
         "(in a fresh temporary workspace unless --workspace is given)",
     )
     p.add_argument("--max-turns", type=int, default=None, help="end the dialog after this many turns")
+    p.add_argument(
+        "--speaker",
+        default=None,
+        help="the person talking (a known person, e.g. alice), so 'get me a coffee' is a delivery to them; "
+        "without it the robot asks who you are when a request is for you",
+    )
     p.add_argument("--no-transcript", action="store_true", help="do not write a transcript")
     p.set_defaults(func=_handler)
 
@@ -49,6 +55,7 @@ def _handler(args: argparse.Namespace) -> int:
         demo=args.demo,
         max_turns=args.max_turns,
         transcript=not args.no_transcript,
+        speaker=args.speaker,
     )
 
 
@@ -68,13 +75,16 @@ def run_chat(
     stdout: TextIO | None = None,
     stderr: TextIO | None = None,
     params: dict[str, Any] | None = None,
+    speaker: str | None = None,
 ) -> int:
-    """Run one dialog; return 0 when it ended (report or turn cap), 1 when the input ended first.
+    """Run one dialog; return 0 when it ended (a report, the turn cap, or the user's "bye"), 1 when
+    the input ended first, 2 for a speaker the KB does not know.
 
-    ``params`` are agent parameter overrides (see :func:`dialog.agent.load_agent_params`).
+    ``params`` are agent parameter overrides (see :func:`dialog.agent.load_agent_params`);
+    ``speaker`` is the person talking (see :class:`dialog.agent.Agent`).
     """
     from dialog._demo_user import ScriptedUser
-    from dialog.agent import Agent
+    from dialog.agent import Agent, AgentError
 
     inp = stdin if stdin is not None else sys.stdin
     out = stdout if stdout is not None else sys.stdout
@@ -94,7 +104,13 @@ def run_chat(
         except ImportError:  # pragma: no cover - platform without readline
             pass
     try:
-        agent = Agent(workspace, seed=seed, params=params, progress=lambda text: _print(err, f"({text} ...)"))
+        try:
+            agent = Agent(workspace, seed=seed, params=params, progress=lambda text: _print(err, f"({text} ...)"), speaker=speaker)
+        except AgentError as exc:
+            if speaker is None or "speaker" not in str(exc):
+                raise
+            _print(err, f"ccgdialog chat: {exc}")
+            return 2
         user = ScriptedUser() if demo else None
         _print(out, f"robot: {agent.start()}")
         if explain:
@@ -128,7 +144,12 @@ def run_chat(
                     _print(out, f"  [explain] {text}")
         final = agent.turns[-1] if agent.turns else {}
         request = final.get("request")
-        _print(out, f"request: {request if request else 'none (the dialog ended without one)'}")
+        if request:
+            _print(out, f"request: {request}")
+        elif final.get("action") == "quit":
+            _print(out, "request: none (you ended the dialog)")
+        else:
+            _print(out, "request: none (the dialog ended without one)")
         for learned in agent.learned:
             _print(out, f"learned: {learned.kind} {learned.identifier} ({learned.surface}), word '{' '.join(learned.words)}'")
         if agent.transcript_path is not None and tmp is None:

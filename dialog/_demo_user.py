@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from dialog.agent import SpeakerQuestion
 from dialog.manager import Ask, Augment, Decision, Reword
 
 __all__ = ["ScriptedUser"]
@@ -19,12 +20,14 @@ class ScriptedUser:
     """A user whose goal is ``<task, item, recipient>``, with names as the user writes them.
 
     ``item`` and ``recipient`` are the user's words (e.g. ``"coffee"``, ``"Nate"``); the robot's
-    identifiers are compared case-insensitively with them.
+    identifiers are compared case-insensitively with them. ``speaker`` is who the user is
+    (default: the recipient), said when the robot asks "Who are you?".
     """
 
     task: str = "delivery"
     item: str | None = "coffee"
     recipient: str = "Nate"
+    speaker: str | None = None
 
     def _is(self, slot: str, value: str | None) -> bool:
         goal = getattr(self, slot)
@@ -38,8 +41,10 @@ class ScriptedUser:
             return f"Please take me to {self.recipient}."
         return f"Please bring a {self.item} to {self.recipient}."
 
-    def answer(self, decision: Decision) -> str:
+    def answer(self, decision: Decision | SpeakerQuestion) -> str:
         """The user's reply to the robot's ``decision``."""
+        if isinstance(decision, SpeakerQuestion):
+            return f"I am {self.speaker or self.recipient}."
         if isinstance(decision, Reword):
             return self.request()
         if isinstance(decision, Augment):

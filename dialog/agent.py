@@ -62,14 +62,14 @@ from dialog.manager import (
     dual_track,
     report_policy,
 )
-from dialog.model import DialogModel, KnowledgeModel, build_dialog_model, build_knowledge_model, load_params
+from dialog.model import UNKNOWN, DialogModel, KnowledgeModel, build_dialog_model, build_knowledge_model, load_params
 from dialog.nlg import Templates
-from dialog.observe import Interpretation, interpret
+from dialog.observe import ANSWER_WORDS, Interpretation, interpret, utterance_act
 from ccgparse.logic import constants as _constants
 from grammars import atomic_write, default_workspace, domain_file
 from kb.request import Request
 
-__all__ = ["Agent", "AgentError", "AgentParams", "Learned", "Response", "load_agent_params"]
+__all__ = ["Agent", "AgentError", "AgentParams", "Learned", "Response", "SpeakerQuestion", "load_agent_params"]
 
 
 class AgentError(DialogError, RuntimeError):
@@ -174,6 +174,12 @@ class Learned:
 
 
 @dataclass(frozen=True, slots=True)
+class SpeakerQuestion:
+    """The robot asks who is talking ("Who are you?"): a request was for the speaker ("get me a
+    coffee") and the session has no known speaker. The answer is read as the recipient."""
+
+
+@dataclass(frozen=True, slots=True)
 class Response:
     """The robot's reply to one user line.
 
@@ -182,7 +188,9 @@ class Response:
         done: the dialog is over (a report, or the turn cap).
         action: the robot's move: ``"reword"``, an action name of the dialog POMDP
             (``ask-item``, ``confirm-recipient-bob``, ``report-...``), ``"augment-recipient"`` /
-            ``"augment-item"`` (asking for a name) or ``"stop"``.
+            ``"augment-item"`` (asking for a name), ``"ask-speaker"`` ("Who are you?"), ``"stop"``
+            (the turn cap) or ``"quit"`` (the user ended the dialog). After "help" it is the
+            pending question's, asked again.
         observations: ``(action, observation)`` names applied for the user's line.
         note: how the line was understood (reading used, random observations, unknown words).
         entropies: ``(H(b), H(b+))`` after the turn.
@@ -281,9 +289,13 @@ class Agent:
             :class:`AgentParams`.
         trigger: the augmentation strategy (default: the paper's dual-track test).
         progress: called with a short text before long steps (solving), e.g. to print on stderr.
+        speaker: the person talking to the robot (a known person's identifier or name, any
+            case), so "get me a coffee" is a delivery to them; ``None``: the robot asks
+            "Who are you?" when a request is for the speaker.
 
     Raises:
-        AgentError: for bad parameters; the KB's and lexicon's own errors for a broken workspace.
+        AgentError: for bad parameters or a speaker the KB does not know; the KB's and
+            lexicon's own errors for a broken workspace.
     """
 
     def __init__(
@@ -294,6 +306,7 @@ class Agent:
         *,
         trigger: AugmentationTrigger = dual_track,
         progress: Any = None,
+        speaker: str | None = None,
     ) -> None:
         self.workspace = Path(workspace) if workspace is not None else default_workspace()
         self.workspace.mkdir(parents=True, exist_ok=True)
@@ -310,10 +323,14 @@ class Agent:
         policy, self.policy_origin = self._policy(dialog, self.params.solve_seconds, None)
         self.knowledge_policy, self.knowledge_policy_origin = self._knowledge_policy(knowledge)
         self.manager = DialogManager(dialog, knowledge, policy, self.params.manager, trigger)
+        self.speaker: str | None = None if speaker is None else self._person(speaker)
         self.learned: list[Learned] = []
         self.turns: list[dict[str, Any]] = []
-        self._pending: Decision | None = None
+        self._pending: Decision | SpeakerQuestion | None = None
+        self._unanswered: Decision | SpeakerQuestion | None = None  # answered "i don't know" just now
         self._name_attempts = 0
+        self._asked_speaker = False
+        self._quit = False
         self._started = False
         self._done = False
         self._request: Request | None = None
@@ -337,9 +354,19 @@ class Agent:
         return self._done
 
     @property
-    def pending(self) -> Decision | None:
-        """The decision whose answer the agent is waiting for."""
+    def pending(self) -> Decision | SpeakerQuestion | None:
+        """The decision (or "Who are you?") whose answer the agent is waiting for."""
         return self._pending
+
+    def _person(self, name: str) -> str:
+        """The identifier of the known person ``name`` (identifier or surface name, any case)."""
+        people = [p for p in self.manager.dialog.slot_values.get("recipient", ()) if p != UNKNOWN]
+        names = backends.kb_names(self.kb)
+        wanted = name.strip().casefold()
+        for person in people:
+            if wanted in (person.casefold(), names.get(person, person).casefold()):
+                return person
+        raise AgentError(f"unknown speaker {name!r} (known people: {', '.join(people)})")
 
     def _likely_task(self) -> str | None:
         dialog = self.manager.dialog
@@ -348,18 +375,77 @@ class Agent:
         marg = dialog.marginal(self.manager.belief, "task")
         return max(marg.items(), key=lambda kv: kv[1])[0]
 
-    def _action_name(self, decision: Decision) -> str:
+    def _action_name(self, decision: Decision | SpeakerQuestion) -> str:
         if isinstance(decision, (Ask, Report)):
             return self.manager.dialog.pomdp.actions[decision.action]
         if isinstance(decision, Reword):
             return "reword"
         if isinstance(decision, Augment):
             return f"augment-{decision.kind}"
-        return "stop"
+        if isinstance(decision, SpeakerQuestion):
+            return "ask-speaker"
+        return "quit" if self._quit else "stop"
+
+    @staticmethod
+    def _fill(text: str, **values: str) -> str:
+        return text.format_map({k: values.get(k, "") for k in ("task", "item", "recipient", "name", "kind_noun", "turns", "max_words")})
+
+    def _line(self, key: str, default: str, **values: str) -> str:
+        """The template ``key`` of ``nlg.yaml`` (``default`` if a template file lacks it), filled."""
+        text = self.templates.data.get(key, default)
+        return self._fill(text if isinstance(text, str) else default, **values)
+
+    def _again(self, decision: Decision | SpeakerQuestion) -> str:
+        """The question ``decision`` asked another way (it was just answered "i don't know")."""
+        if isinstance(decision, Reword):
+            return self._line("reword_again", "Tell me in one sentence what you need, for example: bring coffee to alice.")
+        if isinstance(decision, Ask):
+            task = self.templates.say(self._likely_task())
+            if decision.kind == "ask":
+                again = self.templates.data.get("ask_again")
+                if isinstance(again, Mapping) and isinstance(again.get(decision.slot), str):
+                    return self._fill(str(again[decision.slot]), task=task)
+            prefix = self._line("confirm_again", "Please just say yes or no.")
+            return f"{prefix} {self.templates.render(decision, task=self._likely_task())}"
+        if isinstance(decision, SpeakerQuestion):
+            return self._who()
+        return self.templates.render(decision, task=self._likely_task())
+
+    def _who(self) -> str:
+        return self._line("who_are_you", "Who are you?")
+
+    def _help(self) -> str:
+        """What the robot can do: its tasks and the items and people it knows (a few of each)."""
+        d = self.manager.dialog
+
+        def listing(values: list[str], limit: int = 8) -> str:
+            said = [self.templates.say(v) for v in values if v != UNKNOWN]
+            shown = ", ".join(said[:limit])
+            return shown + (f" and {len(said) - limit} more" if len(said) > limit else "")
+
+        try:
+            kinds = {e.identifier: e.kind for e in self.kb.entities()}
+        except Exception:  # the help line must not fail over the KB
+            kinds = {}
+        # The recipient slot may hold people and places (a delivery to a room): say them apart.
+        groups: dict[str, list[str]] = {}
+        for value in d.slot_values.get("recipient", ()):
+            groups.setdefault(kinds.get(value, "recipient"), []).append(value)
+        recipients = listing(groups.pop("recipient", []))
+        for kind, values in groups.items():
+            recipients += f"; {kind}s: {listing(values)}"
+        tasks = listing(list(d.slot_values.get("task", ()))) or ", ".join(dict.fromkeys(r.task for r in d.requests))
+        return self._line(
+            "help", "I can do these tasks: {task}. Items I know: {item}. People I know: {recipient}.",
+            task=tasks, item=listing(list(d.slot_values.get("item", ()))), recipient=recipients,
+        )
 
     def _next(self, prefix: str = "") -> str:
         """Ask the manager for the next decision and phrase it."""
         decision = self.manager.decide()
+        last = self._unanswered
+        repeated = last is not None and (decision == last or (isinstance(decision, Reword) and isinstance(last, Reword)))
+        self._unanswered = None
         self._pending = decision
         if isinstance(decision, Augment):
             self._name_attempts = 0
@@ -373,12 +459,19 @@ class Agent:
                     self.validation = str(self.kb.validate(self._request))
                 except Exception as exc:  # never lose the report over a check
                     self.validation = f"not checked: {exc}"
-        text = self.templates.render(decision, task=self._likely_task())
+        text = self._again(decision) if repeated else self.templates.render(decision, task=self._likely_task())
         return f"{prefix} {text}".strip() if prefix else text
 
     def _response(self, text: str, interpretation: Interpretation | None = None, note: str = "", observations: tuple[Observation, ...] = ()) -> Response:
         d = self.manager.dialog
-        pairs = tuple((d.pomdp.actions[o.action], d.pomdp.observations[o.observation]) for o in observations)
+        k = self.manager.knowledge
+
+        def name(o: Observation) -> str:
+            if o.weight == 0.0 and o.plus_observation is not None:
+                return f"{k.pomdp.observations[o.plus_observation]} (b+ only)"
+            return d.pomdp.observations[o.observation]
+
+        pairs = tuple((d.pomdp.actions[o.action], name(o)) for o in observations)
         assert self._pending is not None
         return Response(
             text=text,
@@ -454,10 +547,20 @@ class Agent:
         line = raw[: self.params.max_input_chars]
         truncated = len(raw) > len(line)
         asked = self._pending
-        if isinstance(asked, Reword) and self._first_utterance is None and line.strip():
+        act = utterance_act(line)
+        if isinstance(asked, Reword) and self._first_utterance is None and line.strip() and act is None:
             self._first_utterance = line
-        if isinstance(asked, Augment):
-            response, extra = self._answer_name(asked, line)
+        if act == "quit":
+            response, extra = self._goodbye()
+        elif act == "help":
+            response, extra = self._answer_help(asked)
+        elif isinstance(asked, Augment):
+            response, extra = self._answer_name(asked, line, act == "no_information")
+        elif isinstance(asked, SpeakerQuestion):
+            response, extra = self._answer_speaker(line, act == "no_information")
+        elif act == "no_information":
+            assert isinstance(asked, (Ask, Reword))
+            response, extra = self._no_answer(asked)
         else:
             assert isinstance(asked, (Ask, Reword))
             response, extra = self._answer(asked, line)
@@ -497,12 +600,72 @@ class Agent:
         except Exception as exc:  # the dialog must go on whatever the parser does with odd input
             return None, f"parser failed: {type(exc).__name__}: {exc}"
 
+    def _goodbye(self) -> tuple[Response, dict[str, Any]]:
+        """The user ends the dialog ("bye"): a polite goodbye, no report, nothing learned from it."""
+        self._quit = True
+        self._done = True
+        self._request = None
+        self._pending = Stop(self.manager.turn)
+        text = self._line("goodbye", "Goodbye.")
+        return self._response(text, note="the user ended the dialog"), {"kb_changes": []}
+
+    def _pending_text(self, asked: Decision | SpeakerQuestion | None) -> str:
+        if isinstance(asked, SpeakerQuestion):
+            return self._who()
+        if asked is None:
+            return ""
+        return self.templates.render(asked, task=self._likely_task())
+
+    def _answer_help(self, asked: Decision | SpeakerQuestion | None) -> tuple[Response, dict[str, Any]]:
+        """ "help": what the robot can do, then the pending question again (no turn, no belief update)."""
+        text = f"{self._help()} {self._pending_text(asked)}".strip()
+        return self._response(text, note="help"), {"kb_changes": []}
+
+    def _no_answer(self, asked: Ask | Reword) -> tuple[Response, dict[str, Any]]:
+        """ "i don't know": no observation; the manager asks something else (or the same, reworded)."""
+        record = self.manager.observe([], answered=False)
+        self._unanswered = asked
+        text = self._next(self._line("no_answer", "No problem."))
+        return self._response(text, note="no information in the answer"), {"kb_changes": [], "skipped": len(record.skipped)}
+
+    def _answer_speaker(self, line: str, no_information: bool) -> tuple[Response, dict[str, Any]]:
+        """The answer to "Who are you?": read as the recipient; a known person becomes the speaker."""
+        if no_information:
+            text = self._next(self._line("no_answer", "No problem."))
+            return self._response(text, note="the speaker did not say who they are"), {"kb_changes": []}
+        d = self.manager.dialog
+        ask = d.ask("recipient")
+        if ask is None:
+            return self._response(self._next(), note="no recipient to ask for"), {"kb_changes": []}
+        question = Ask(ask, "ask", "recipient")
+        result, problem = self._parse(line)
+        interpretation = interpret(question, result, d, self.rng, knowledge=self.manager.knowledge)
+        named = interpretation.values.recipient if interpretation.values is not None else None
+        if named is not None and named in d.slot_values.get("recipient", ()):
+            self.speaker = named
+        self.manager.observe(interpretation.observations)
+        note = interpretation.note if problem is None else f"{problem}; {interpretation.note}"
+        if self.speaker is not None:
+            note += f"; the speaker is {self.speaker}"
+        text = self._next()
+        extra = {"unknown_words": list(interpretation.unknown_words), "random_slots": list(interpretation.random_slots), "kb_changes": []}
+        return self._response(text, interpretation, note, interpretation.observations), extra
+
     def _answer(self, asked: Ask | Reword, line: str) -> tuple[Response, dict[str, Any]]:
         result, problem = self._parse(line)
-        interpretation = interpret(asked, result, self.manager.dialog, self.rng, knowledge=self.manager.knowledge)
+        interpretation = interpret(
+            asked, result, self.manager.dialog, self.rng, knowledge=self.manager.knowledge,
+            top_values=self.manager.top_values(), speaker=self.speaker,
+        )
         record: TurnRecord = self.manager.observe(interpretation.observations)
         note = interpretation.note if problem is None else f"{problem}; {interpretation.note}"
-        text = self._next()
+        if interpretation.needs_speaker and self.speaker is None and not self._asked_speaker:
+            # "get me a coffee": the recipient is the person talking; ask who that is.
+            self._asked_speaker = True
+            self._pending = SpeakerQuestion()
+            text = self._who()
+        else:
+            text = self._next()
         readings = []
         if result is not None:
             readings = [str(r.semantics) for r in getattr(result, "readings", ())[: self.params.n_best]]
@@ -515,15 +678,22 @@ class Agent:
         }
         return self._response(text, interpretation, note, interpretation.observations), extra
 
-    def _answer_name(self, asked: Augment, line: str) -> tuple[Response, dict[str, Any]]:
+    def _answer_name(self, asked: Augment, line: str, no_information: bool = False) -> tuple[Response, dict[str, Any]]:
         kind = asked.kind
         p = self.params
+        if no_information:
+            # "i don't know": the user cannot name it; go on without adding (nothing is learned).
+            self._dismiss(kind)
+            text = self._next(self._line("name_unknown", "No problem, let us go on without it."))
+            return self._response(text, note="the user does not know the name; going on without adding"), {"kb_changes": []}
         try:
             vocabulary: frozenset[str] | None = frozenset(self.grammar.words())
         except Exception:
             vocabulary = None
         found = extract_name(line, p.name_fillers, p.name_trailers, p.max_name_words, vocabulary)
         known = self._known_entity(found[1], kind) if found else None
+        if found is not None and known is None and self._not_a_name(found[1], vocabulary):
+            known = False  # "yes", "to", "please": words of the grammar that name nothing
         if found is None or known is False:
             self._name_attempts += 1
             if self._name_attempts >= p.max_name_attempts:
@@ -557,6 +727,22 @@ class Agent:
         change = {"kind": learned.kind, "identifier": learned.identifier, "surface": learned.surface, "words": list(learned.words)}
         note = f"learned {kind} {learned.identifier} ({' '.join(words)}) in {seconds:.2f} s; policy {self.policy_origin}"
         return self._response(text, note=note), {"kb_changes": [change], "augment_seconds": round(seconds, 3)}
+
+    @staticmethod
+    def _not_a_name(words: tuple[str, ...], vocabulary: frozenset[str] | None) -> bool:
+        """True for words that must never become a name: a phrase such as "i don't know", "help" or
+        "bye", a yes or no word, or (with the grammar's ``vocabulary``) only words the grammar has.
+
+        Known entities are found before this test (:meth:`_known_entity`), so "only grammar words"
+        here means words such as "to", "please", "yes" that name nothing of the asked kind.
+        """
+        if not words:
+            return True
+        if utterance_act(" ".join(words)) is not None:
+            return True
+        if all(w in ANSWER_WORDS[True] | ANSWER_WORDS[False] for w in words):
+            return True
+        return vocabulary is not None and all(w in vocabulary for w in words)
 
     def _known_entity(self, words: tuple[str, ...], kind: str) -> str | bool | None:
         """The identifier if ``words`` parse as a known entity of ``kind``; False if of another kind; else None."""
@@ -622,9 +808,17 @@ class Agent:
         Usable on its own (e.g. a robot that learned a name some other way).
 
         Raises:
+            AgentError: if the words cannot be a name (a yes or no, "help", "bye", "i don't know",
+                or only words the grammar already has that name nothing).
             the KB's or the lexicon writer's error if either refuses the name; a KB entity whose
             lexeme could not be written is removed again, so nothing half-learned stays.
         """
+        try:
+            vocabulary: frozenset[str] | None = frozenset(self.grammar.words())
+        except Exception:
+            vocabulary = None
+        if self._not_a_name(tuple(words), vocabulary):
+            raise AgentError(f"{surface!r} cannot be learned as a name")
         identifier, stored = backends.kb_add(self.kb, kind, surface)
         try:
             backends.add_word(self.workspace, words, identifier, backends.ENTITY_TYPES[kind])

@@ -160,7 +160,7 @@ HOSTILE_NAMES = [
     "#include \"/etc/passwd\".",
     "% comment",
     "a\\b",
-    "one two three four five",
+    "zork blurp quux frob nitz",  # five unknown words: more than a name may have
     "",
 ]
 

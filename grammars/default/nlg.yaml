@@ -42,3 +42,23 @@ report:
 
 # The turn cap was reached without a report.
 give_up: "I am sorry, I could not work out your request in {turns} turns. Let us stop here."
+
+# Answers that are not requests (dialog/agent.py, dialog/observe.py: recognised by their words).
+# "help", "what can you do", "?": what the robot can do, then the pending question again. Here
+# {task}, {item} and {recipient} are the lists of the tasks, items and people the robot knows.
+help: "I can do these tasks: {task}. Items I know: {item}. People I know: {recipient}."
+# "bye", "quit", "cancel", "never mind": the dialog ends with no report.
+goodbye: "All right, I will not do anything. Goodbye!"
+# "i don't know", "no idea", "whatever": said before the next question.
+no_answer: "No problem."
+# "i don't know" when asked for a new name: the robot goes on without learning it.
+name_unknown: "No problem, let us go on without it."
+# The same question right after "i don't know", asked another way.
+reword_again: "Tell me in one sentence what you need, for example: bring coffee to alice."
+ask_again:
+  task: "What kind of task is it? Say help to hear what I can do."
+  item: "Which item would you like me to bring? Say help to hear the items I know."
+  recipient: "Which person is it for? Say help to hear the people I know."
+confirm_again: "Please just say yes or no."
+# A request for the person talking ("get me a coffee") when the robot does not know who that is.
+who_are_you: "Who are you?"
