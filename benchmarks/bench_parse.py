@@ -15,6 +15,11 @@ of ours to each, and the median time of the longest sentence.
 
     python benchmarks/bench_parse.py            # 5 runs (about two minutes: NLTK's default rule set is slow)
     python benchmarks/bench_parse.py --runs 5 --json
+
+A second table times the development set of people's commands (``tests/data/commands.tsv``,
+typos, fillers, pronouns and all): ours on every command, and ours against NLTK's
+application-only parser on the commands made only of known words (NLTK can neither skip a word
+nor correct one), with the median, 95th percentile and slowest command.
 """
 
 from __future__ import annotations
@@ -25,6 +30,7 @@ import statistics
 import sys
 import time
 from collections.abc import Callable, Sequence
+from pathlib import Path
 from typing import Any
 
 SENTENCES: tuple[str, ...] = (
@@ -142,6 +148,75 @@ def measure(runs: int = 5, sentences: Sequence[str] = SENTENCES, *, progress: bo
     }
 
 
+COMMANDS = Path(__file__).resolve().parent.parent / "tests" / "data" / "commands.tsv"
+
+
+def _commands() -> list[str]:
+    lines = [line for line in COMMANDS.read_text(encoding="utf-8").splitlines() if line.strip() and not line.startswith("#")]
+    return [line.split("\t")[0] for line in lines[1:]]
+
+
+def measure_commands(runs: int = 5, *, progress: bool = False) -> dict[str, Any]:
+    """Time ours on every development command, and ours against NLTK application-only on those of known words."""
+    from nltk.ccg import chart as nltk_chart
+
+    from ccgparse.parser import Parser, ParserConfig
+    from ccgparse.tokenizer import tokenize
+    from lexicon import load_default
+    from lexicon.nltk_export import to_nltk
+
+    grammar = load_default()
+    texts = _commands()
+    tokens = [tokenize(t) for t in texts]
+    ours = Parser(grammar.entries, grammar.hierarchy, ParserConfig(max_seconds=30.0))
+    ours_app = Parser(
+        grammar.entries,
+        grammar.hierarchy,
+        ParserConfig(composition=False, type_raising=False, coordination=False, corrections=False, max_seconds=30.0),
+    )
+    words = grammar.words()
+    known = [i for i, t in enumerate(tokens) if t and all(w in words for w in t)]
+    exported = to_nltk(grammar.entries)
+    nltk_words = {i: exported.tokens(tokens[i]) for i in known}
+    nltk_app = nltk_chart.CCGChartParser(exported.lexicon(), nltk_chart.ApplicationRuleSet, max_time=None)
+    if progress:
+        print(f"timing ours on {len(texts)} commands ...", file=sys.stderr, flush=True)
+    every = _time_runs(lambda i: ours.parse_tokens(tokens[i]), len(texts), runs, True)
+    per_command = [statistics.median(r[i] for r in every) for i in range(len(texts))]
+    ordered = sorted(per_command)
+    slowest = max(range(len(texts)), key=lambda i: per_command[i])
+    if progress:
+        print(f"timing ours and NLTK application-only on {len(known)} commands of known words ...", file=sys.stderr, flush=True)
+    ours_known = _time_runs(lambda j: ours_app.parse_tokens(tokens[known[j]]), len(known), runs, True)
+    nltk_known = _time_runs(lambda j: list(nltk_app.parse(nltk_words[known[j]])), len(known), runs, False)
+    ours_s = statistics.median(sum(r) for r in ours_known)
+    nltk_s = statistics.median(sum(r) for r in nltk_known)
+    return {
+        "commands": len(texts),
+        "median_ms": 1000 * statistics.median(per_command),
+        "p95_ms": 1000 * ordered[int(0.95 * (len(ordered) - 1))],
+        "max_ms": 1000 * per_command[slowest],
+        "slowest": texts[slowest],
+        "known_word_commands": len(known),
+        "ours_application_only_seconds": ours_s,
+        "nltk_application_only_seconds": nltk_s,
+        "ours_ratio": nltk_s / ours_s,
+    }
+
+
+def commands_table(data: dict[str, Any]) -> str:
+    """The command-set measurements as lines of text."""
+    return "\n".join(
+        [
+            f"development commands: {data['commands']}, per command median {data['median_ms']:.2f} ms, "
+            f"95th percentile {data['p95_ms']:.2f} ms, slowest {data['max_ms']:.2f} ms ({data['slowest']!r})",
+            f"{data['known_word_commands']} commands of known words, application only: ours "
+            f"{data['ours_application_only_seconds'] * 1000:,.0f} ms, NLTK {data['nltk_application_only_seconds'] * 1000:,.0f} ms "
+            f"(ours is {data['ours_ratio']:,.1f}x faster)",
+        ]
+    )
+
+
 def _num(x: float) -> str:
     return f"{x:,.0f}" if x >= 100 else f"{x:.2f}"
 
@@ -180,10 +255,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.runs < 5:
         p.error("--runs must be at least 5")
     data = measure(args.runs, progress=True)
+    data["commands"] = measure_commands(args.runs, progress=True)
     if args.save:
         with open(args.save, "w", encoding="utf-8") as handle:
             json.dump(data, handle, indent=2)
-    print(json.dumps(data, indent=2) if args.json else table(data))
+    print(json.dumps(data, indent=2) if args.json else table(data) + "\n\n" + commands_table(data["commands"]))
     return 0
 
 
