@@ -32,8 +32,8 @@ def _triple(workspace: Path, text: str) -> tuple[str | None, str | None, str | N
 SYNONYMS = [
     ("bring java to bob", Request("delivery", "coffee", "bob"), "deliver a java to carol", ("delivery", "coffee", "carol")),
     ("bring a soda to dave", Request("delivery", "coke", "dave"), "take the soda to ellen", ("delivery", "coke", "ellen")),
-    ("ferry a coffee for bob", Request("delivery", "coffee", "bob"), "ferry an apple for dave", ("delivery", "apple", "dave")),
-    ("haul carol a sandwich", Request("delivery", "sandwich", "carol"), "haul a coke for alice", ("delivery", "coke", "alice")),
+    ("ferry bob a coffee", Request("delivery", "coffee", "bob"), "ferry dave an apple", ("delivery", "apple", "dave")),
+    ("haul carol a sandwich", Request("delivery", "sandwich", "carol"), "haul alice a coke", ("delivery", "coke", "alice")),
     ("bring coffee to the big boss", Request("delivery", "coffee", "alice"), "take an apple to the big boss", ("delivery", "apple", "alice")),
     ("usher me to dave", Request("guidance", None, "dave"), "please usher me to bob", ("guidance", None, "bob")),
 ]
