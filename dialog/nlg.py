@@ -3,24 +3,32 @@
 :class:`Templates` renders a manager :class:`~dialog.manager.Decision` as a line
 of text. Entity names come from a ``{identifier: surface name}`` mapping (the
 KB's surface forms, e.g. ``nate -> "Nate"``); an identifier without one is said
-as it is. A workspace may override any template in ``WORKSPACE/nlg.yaml``.
+as it is. Each entity's KB kind (``room``, ``recipient`` ...) picks how it is
+named (``entity_name``: "the kitchen") and which line is used: the lines are
+data per task and per destination kind (``report.delivery_room``,
+``confirm.recipient_navigation``), so a workspace's own task gets its own
+sentences in ``WORKSPACE/nlg.yaml`` with no code change. A workspace may
+override any template there.
 
 >>> t = Templates.load()
 >>> from kb.request import Request
->>> from dialog.manager import Report
 >>> t.report(Request("delivery", "coffee", "nate"))
 'I will bring coffee to nate.'
+>>> t.with_names({"conference_room": "conference room"}).report(Request("delivery", "sandwich", "conference_room"))
+'I will bring the sandwich to the conference room.'
+>>> t.report(Request("navigation", None, "dave"))
+'I will go to dave.'
 """
 
 from __future__ import annotations
 
+import functools
 import os
 import string
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
-
 
 from dialog._yaml import read_yaml
 from dialog.errors import DialogError
@@ -35,7 +43,7 @@ class NLGError(DialogError, ValueError):
     """A template file that cannot be read, or a template with an unknown placeholder."""
 
 
-_PLACEHOLDERS = {"task", "item", "recipient", "name", "kind_noun", "turns", "max_words"}
+_PLACEHOLDERS = {"task", "item", "recipient", "destination", "name", "kind_noun", "turns", "max_words"}
 
 
 def _merge(base: dict[str, Any], extra: Mapping[str, Any], origin: str) -> None:
@@ -69,6 +77,25 @@ def _load_yaml(text: str, origin: str) -> dict[str, Any]:
     return data
 
 
+@functools.lru_cache(maxsize=1)
+def _shipped_kinds() -> tuple[tuple[str, str], ...]:
+    from kb import KnowledgeBase
+
+    return tuple((e.identifier, e.kind) for e in KnowledgeBase.in_memory().entities())
+
+
+def _entity_kinds(workspace: str | os.PathLike[str] | None) -> dict[str, str]:
+    """``{identifier: KB kind}`` of the workspace's KB if it has one, else of the shipped domain."""
+    from kb import KBError, KnowledgeBase
+
+    if workspace is not None and (Path(workspace) / "kb" / "domain.lp").is_file():
+        try:
+            return {e.identifier: e.kind for e in KnowledgeBase(workspace).entities()}
+        except KBError:
+            pass  # a broken KB is reported where it is used; the sentences fall back to the shipped kinds
+    return dict(_shipped_kinds())
+
+
 @dataclass(frozen=True, slots=True)
 class Templates:
     """The robot's sentences; build with :meth:`load`.
@@ -76,14 +103,25 @@ class Templates:
     Attributes:
         data: the template mapping (see ``grammars/default/nlg.yaml``).
         names: ``{ASP identifier: surface name}`` used in place of identifiers.
+        kinds: ``{ASP identifier: KB kind}`` (``room``, ``recipient``, ...): how an entity is named
+            (``entity_name``) and which per-kind line is used; an identifier without a kind is
+            said by its name alone (a person the robot just learned, say).
     """
 
     data: Mapping[str, Any]
     names: Mapping[str, str] = field(default_factory=dict)
+    kinds: Mapping[str, str] = field(default_factory=dict)
 
     @classmethod
-    def load(cls, workspace: str | os.PathLike[str] | None = None, names: Mapping[str, str] | None = None) -> Templates:
+    def load(
+        cls,
+        workspace: str | os.PathLike[str] | None = None,
+        names: Mapping[str, str] | None = None,
+        kinds: Mapping[str, str] | None = None,
+    ) -> Templates:
         """The shipped templates, overridden by ``WORKSPACE/nlg.yaml`` if present.
+
+        ``kinds`` defaults to the kinds of the workspace's KB (the shipped domain's without one).
 
         Raises:
             NLGError: for a file that is not YAML, an unknown template or placeholder.
@@ -94,19 +132,41 @@ class Templates:
             if path.is_file():
                 _merge(data, _load_yaml(path.read_text(encoding="utf-8"), str(path)), str(path))
         _check(data, "templates")
-        return cls(data, dict(names or {}))
+        return cls(data, dict(names or {}), dict(kinds) if kinds is not None else _entity_kinds(workspace))
 
-    def with_names(self, names: Mapping[str, str]) -> Templates:
-        """A copy that says entities by ``names``."""
-        return Templates(self.data, dict(names))
+    def with_names(self, names: Mapping[str, str], kinds: Mapping[str, str] | None = None) -> Templates:
+        """A copy that says entities by ``names`` (and ``kinds``, default: the current ones)."""
+        return Templates(self.data, dict(names), dict(self.kinds if kinds is None else kinds))
 
     def say(self, identifier: str | None) -> str:
-        """The surface name of ``identifier``."""
+        """How a sentence names ``identifier``: its surface name, in its kind's ``entity_name`` pattern.
+
+        >>> Templates.load().with_names({"conference_room": "conference room"}).say("conference_room")
+        'the conference room'
+        """
         if identifier is None:
             return ""
-        return self.names.get(identifier, identifier)
+        name = self.names.get(identifier, identifier)
+        pattern = self.data.get("entity_name", {}).get(self.kinds.get(identifier, ""))
+        if pattern is None:
+            return name
+        # a KB name that already starts like the pattern ("the hall") is not given it twice
+        head = pattern.split("{", 1)[0]
+        if head.strip() and name.casefold().startswith(head.casefold()):
+            return name
+        return self._fill(pattern, name=name)
+
+    def _line(self, section: str, *keys: str) -> str:
+        """The first of ``keys`` that ``section`` has (the last key is the section's general line)."""
+        lines = self.data[section]
+        for key in keys:
+            if key in lines:
+                return str(lines[key])
+        raise NLGError(f"templates: section {section!r} has none of {', '.join(keys)}")
 
     def _fill(self, text: str, **values: Any) -> str:
+        if "recipient" in values and "destination" not in values:
+            values["destination"] = values["recipient"]
         return text.format_map({k: values.get(k, "") for k in _PLACEHOLDERS})
 
     def opening(self) -> str:
@@ -114,17 +174,38 @@ class Templates:
         return str(self.data["opening"])
 
     def question(self, decision: Ask | Reword, task: str | None = None) -> str:
-        """The question for ``decision``; ``task`` (the most likely task) phrases recipient confirmations."""
+        """The question for ``decision``; ``task`` (the most likely task) picks the task's own lines.
+
+        A wh-question uses ``ask.SLOT_TASK``, else ``ask.SLOT``. A confirmation of the task
+        uses ``confirm.task_VALUE``, else ``confirm.task``; of another slot ``SLOT_TASK_KIND``,
+        ``SLOT_TASK``, ``SLOT_KIND``, ``SLOT`` (KIND: the KB kind of the confirmed value).
+        """
         if isinstance(decision, Reword):
             return self.opening() if decision.first else str(self.data["reword"])
+        slot = decision.slot or ""
+        named_task = self.say(task) or str(self.data.get("unnamed_task", "request"))
         if decision.kind == "ask":
-            return self._fill(self.data["ask"][decision.slot], task=self.say(task))
-        confirm = self.data["confirm"]
-        key = decision.slot
-        if decision.slot == "recipient" and task is not None and f"recipient_{task}" in confirm:
-            key = f"recipient_{task}"
-        values = {"task": self.say(task) or "delivery", decision.slot: self.say(decision.value)}
-        return self._fill(confirm[key], **values)
+            return self._fill(self._line("ask", *self._keys(slot, task, None)), task=named_task)
+        value = decision.value
+        if slot == "task":
+            keys: tuple[str, ...] = (f"task_{value}", "task")
+            named_task = self.say(value)
+        else:
+            keys = self._keys(slot, task, self.kinds.get(value or ""))
+        return self._fill(self._line("confirm", *keys), **{"task": named_task, slot: self.say(value)})
+
+    @staticmethod
+    def _keys(slot: str, task: str | None, kind: str | None) -> tuple[str, ...]:
+        """The lookup keys of a slot's line, most specific first."""
+        keys = []
+        if task is not None and kind is not None:
+            keys.append(f"{slot}_{task}_{kind}")
+        if task is not None:
+            keys.append(f"{slot}_{task}")
+        if kind is not None:
+            keys.append(f"{slot}_{kind}")
+        keys.append(slot)
+        return tuple(keys)
 
     def augment(self, kind: str) -> str:
         """Ask for the name of the unknown ``kind`` ("item" or "recipient")."""
@@ -143,9 +224,14 @@ class Templates:
         return self._fill(self.data["known_name"], name=name)
 
     def report(self, request: Request) -> str:
-        """The report of ``request`` ("I will bring coffee to nate.")."""
-        reports = self.data["report"]
-        text = reports.get(request.task, reports["default"])
+        """The report of ``request`` ("I will bring coffee to nate.", "I will go to the lab.").
+
+        Uses ``report.TASK_KIND``, ``report.TASK``, ``report.default_KIND``, ``report.default``
+        (KIND: the KB kind of the destination).
+        """
+        kind = self.kinds.get(request.recipient or "")
+        keys = [request.task] if kind is None else [f"{request.task}_{kind}", request.task, f"default_{kind}"]
+        text = self._line("report", *keys, "default")
         return self._fill(text, task=self.say(request.task), item=self.say(request.item), recipient=self.say(request.recipient))
 
     def give_up(self, turns: int) -> str:

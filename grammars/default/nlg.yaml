@@ -3,7 +3,20 @@
 #
 # Placeholders: {item}, {recipient}, {task} are replaced by the surface names
 # the KB keeps for the entities (kb: name(nate, "Nate")), falling back to the
-# ASP identifier. {kind_noun} is "person" or "item".
+# ASP identifier; {destination} is the same as {recipient} (the request's third
+# slot: a person or a room). {kind_noun} is "person" or "item".
+#
+# Lines per task are data: a key SLOT_TASK (ask, confirm) or TASK (report) is
+# used for that task, SLOT_TASK_KIND / TASK_KIND when the destination is of that
+# KB kind (room, recipient), falling back to SLOT_KIND, SLOT, default_KIND and
+# default. A workspace with a task of its own adds its lines the same way
+# (docs/tasks.md).
+
+# How an entity of a KB kind is named in a sentence ({name}: its KB name).
+entity_name:
+  room: "the {name}"
+# The word for the request while no task is likely yet ("Is this request for Bob?").
+unnamed_task: "request"
 
 # The first request of a dialog (Algorithm 1's reword branch at the uniform belief).
 opening: "How can I help you?"
@@ -12,16 +25,24 @@ reword: "Please reword your service request."
 
 # Wh-questions, one per slot.
 ask:
-  task: "What can I do for you: a delivery or a guidance?"
+  task: "What can I do for you: a delivery, a guidance or a navigation?"
   item: "What item should I bring?"
   recipient: "Who should I bring the item to?"
+  recipient_guidance: "Where should I take you?"
+  recipient_navigation: "Where should I go?"
 
-# Confirming questions, per slot; a per-task variant for the recipient.
+# Confirming questions, per slot; per-task (TASK_VALUE for the task slot) and
+# per-kind variants.
 confirm:
   task: "Do you want a {task}?"
+  task_guidance: "Should I take you somewhere?"
+  task_navigation: "Should I go somewhere?"
   item: "Do you want me to deliver {item}?"
   recipient: "Is this {task} for {recipient}?"
-  recipient_guidance: "Should I take you to {recipient}?"
+  recipient_room: "Do you mean {destination}?"
+  recipient_delivery_room: "Should I bring it to {destination}?"
+  recipient_guidance: "Should I take you to {destination}?"
+  recipient_navigation: "Should I go to {destination}?"
 
 # Knowledge augmentation: ask the name of the entity the robot does not know.
 augment:
@@ -37,8 +58,11 @@ known_name: "I already know {name}."
 # Reports, per task: the end of the dialog.
 report:
   delivery: "I will bring {item} to {recipient}."
-  guidance: "I will take you to {recipient}."
+  delivery_room: "I will bring the {item} to {destination}."
+  guidance: "I will take you to {destination}."
+  navigation: "I will go to {destination}."
   default: "I will do the {task} task for {recipient}."
+  default_room: "I will do the {task} task in {destination}."
 
 # The turn cap was reached without a report.
 give_up: "I am sorry, I could not work out your request in {turns} turns. Let us stop here."
