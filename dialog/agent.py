@@ -639,7 +639,9 @@ class Agent:
             return self._response(self._next(), note="no recipient to ask for"), {"kb_changes": []}
         question = Ask(ask, "ask", "recipient")
         result, problem = self._parse(line)
-        interpretation = interpret(question, result, d, self.rng, knowledge=self.manager.knowledge)
+        interpretation = interpret(
+            question, result, d, self.rng, knowledge=self.manager.knowledge, hierarchy=getattr(self.grammar, "hierarchy", None)
+        )
         named = interpretation.values.recipient if interpretation.values is not None else None
         if named is not None and named in d.slot_values.get("recipient", ()):
             self.speaker = named
@@ -655,7 +657,7 @@ class Agent:
         result, problem = self._parse(line)
         interpretation = interpret(
             asked, result, self.manager.dialog, self.rng, knowledge=self.manager.knowledge,
-            top_values=self.manager.top_values(), speaker=self.speaker,
+            top_values=self.manager.top_values(), speaker=self.speaker, hierarchy=getattr(self.grammar, "hierarchy", None),
         )
         record: TurnRecord = self.manager.observe(interpretation.observations)
         note = interpretation.note if problem is None else f"{problem}; {interpretation.note}"

@@ -32,6 +32,11 @@ What a reading says is observed; what it leaves open is not:
   known speaker) it observes that person as the recipient; without one the
   recipient is left open and :attr:`Interpretation.needs_speaker` says the robot
   should ask who is talking — it never invents a recipient;
+* a reading that skipped an unknown word while it still waits for a person or an
+  item ("it is for nate" read as ``(lambda $0:pe $0)``; :attr:`SlotValues.wants`)
+  names an unknown value of that slot: ``ẑ`` of that slot for ``b+`` (below), no
+  random value for the asked slot, and to a confirming question of that slot the
+  implied no;
 * words that carry no information ("i don't know", "no idea", "whatever":
   :data:`NO_INFORMATION`) give no observation at all (:func:`utterance_act`
   recognises them, and "help" / "bye", by their tokens before any parsing);
@@ -74,6 +79,7 @@ given; :func:`interpret_meanings` takes :class:`SlotValues` directly.
 from __future__ import annotations
 
 import dataclasses
+import functools
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, Literal
@@ -81,6 +87,7 @@ from typing import Any, Literal
 import numpy as np
 
 from ccgparse import tokenize
+from ccgparse.logic import AtomicType, Lambda, TypeHierarchy
 from dialog.manager import Ask, Decision, Observation, Reword
 from dialog.model import SLOTS, UNKNOWN, DialogModel, DialogObservation
 
@@ -190,7 +197,9 @@ class SlotValues:
     ``item`` is the empty string for "no item" (a task without one); ``None`` means not said.
     ``speaker`` says the reading is for the person talking ("get me a coffee"). ``weak`` names
     the slots (and ``"answer"``) the reading says only as weaker evidence (a typo correction, a
-    skipped word that names an entity).
+    skipped word that names an entity). ``wants`` names the slots the reading still waits for as
+    arguments where it skipped an unknown word ("it is for nate" as ``(lambda $0:pe $0)``): the
+    unknown word is most likely that slot's value.
     """
 
     task: str | None = None
@@ -199,6 +208,7 @@ class SlotValues:
     answer: bool | None = None
     speaker: bool = False
     weak: frozenset[str] = frozenset()
+    wants: frozenset[str] = frozenset()
 
     def slots(self) -> dict[str, str]:
         """``{slot: value}`` of the slots it names."""
@@ -388,6 +398,8 @@ def _slot_observations(
 def _fits(question: Decision, values: SlotValues, model: DialogModel, top_values: Mapping[str, str]) -> bool:
     """Whether a reading is an answer to ``question`` at all (see the module docstring)."""
     known = _known_slots(model, values)
+    if values.wants:
+        return True  # it names an entity the robot does not know, for a slot it can tell
     if isinstance(question, Reword):
         return bool(known)
     if isinstance(question, Ask) and question.kind == "ask":
@@ -473,7 +485,10 @@ def interpret_meanings(
         known = _known_slots(model, values)
         needs_speaker = values.speaker and values.recipient is None
 
-        def open_plus(slot: str) -> int | None:
+        def open_plus(slot: str, values: SlotValues = values, needs_speaker: bool = needs_speaker) -> int | None:
+            if values.wants:
+                # The reading says where the unknown word goes ("it is for nate": the recipient).
+                return unknown_plus(slot) if slot in values.wants else None
             # The speaker is a person, not an unknown word: no ẑ for their slot.
             return None if (slot == "recipient" and needs_speaker) else unknown_plus(slot)
 
@@ -486,9 +501,12 @@ def interpret_meanings(
             if answer is None and stated is not None:
                 answer = stated == question.value
                 answer_weight = weak_weight if question.slot in values.weak else 1.0
+            elif answer is None and question.slot in values.wants:
+                answer = False  # "it is for nate" to "is it for ellen?": an unknown name is not ellen
             if answer is not None:
                 observations.append(Observation(question.action, model.yes if answer else model.no, weight=answer_weight))
-            observations += _slot_observations(model, values, (), open_plus, weak_weight)
+            others = tuple(s for s in values.wants if s != question.slot)
+            observations += _slot_observations(model, values, others, open_plus, weak_weight)
             if answer is False and question.slot not in values.slots():
                 # "no, it is for nate": the correction names something unknown, which is the
                 # knowledge track's ẑ; the dialog track has heard only the no.
@@ -507,13 +525,15 @@ def interpret_meanings(
                     observations.append(obs)
             what = f"{'yes' if values.answer else 'no'} to the top {question.slot} {top}: reading"
         else:
-            observations = _slot_observations(model, values, wanted, open_plus, weak_weight)
+            observations = _slot_observations(model, values, (*wanted, *values.wants), open_plus, weak_weight)
         weak_slots = tuple(dict.fromkeys(s for s in (*SLOTS, "answer") if s in values.weak and (s in known or s == "answer")))
         note = f"{what} {text}"
         if isinstance(question, Ask) and question.kind == "ask" and question.slot not in known and known:
             note += f"; it names {', '.join(known)}, not the {question.slot}"
         if needs_speaker:
             note += "; for the speaker, who is not known"
+        if values.wants:
+            note += f"; the unknown words name the {' and the '.join(s for s in SLOTS if s in values.wants)}"
         if weak_slots:
             note += f"; weaker evidence for {', '.join(weak_slots)}"
         if unknown:
@@ -621,6 +641,39 @@ def _weak_slots(
     return frozenset(weak)
 
 
+@functools.lru_cache(maxsize=1)
+def _shipped_hierarchy() -> TypeHierarchy | None:
+    from grammars import domain_file
+
+    try:
+        return TypeHierarchy.from_text(domain_file("types.txt"), path="types.txt")
+    except Exception:  # without types every argument slot is left unknown
+        return None
+
+
+def _argument_slots(term: Any, hierarchy: TypeHierarchy | None, type_slots: Mapping[str, str]) -> frozenset[str]:
+    """The item / recipient slots a meaning still waits for as arguments (its outer lambdas).
+
+    A variable's slot is the one entity slot whose type it can hold (``$0:pe`` and ``$0:de``
+    -> recipient, ``$0:it`` -> item); a variable that could be either (``$0:th``) names none.
+    """
+    if hierarchy is None:
+        return frozenset()
+    entity_types = [(AtomicType(t), slot) for t, slot in type_slots.items() if slot in ("item", "recipient")]
+    slots: set[str] = set()
+    while isinstance(term, Lambda):
+        kind = term.var.type
+        if isinstance(kind, AtomicType):
+            fitting = {
+                slot for t, slot in entity_types
+                if hierarchy.is_subtype(kind, t) or hierarchy.is_subtype(t, kind)
+            }
+            if len(fitting) == 1:
+                slots |= fitting
+        term = term.body
+    return frozenset(slots)
+
+
 def interpret(
     question: Decision,
     result: Any,
@@ -633,6 +686,7 @@ def interpret(
     top_values: Mapping[str, str] | None = None,
     speaker: str | None = None,
     weak_weight: float = WEAK_WEIGHT,
+    hierarchy: TypeHierarchy | None = None,
 ) -> Interpretation:
     """The observations for ``question`` from a ``ccgparse.ParseResult`` (or ``None`` for no parse).
 
@@ -641,8 +695,11 @@ def interpret(
     An answer whose text is one of :data:`NO_INFORMATION` (or a help / quit phrase, which a
     chat handles before parsing) gives no observation. A reading's typo corrections
     (``corrections``) and skipped words that name an entity make its values weaker evidence;
-    both are read with ``getattr`` so parse results with or without them work. The other
-    keyword arguments are those of :func:`interpret_meanings`.
+    both are read with ``getattr`` so parse results with or without them work. A reading that
+    skipped an unknown word while it still waits for an item or a person (``(lambda $0:pe $0)``
+    for "it is for nate") says that slot's value is unknown (:attr:`SlotValues.wants`), with
+    ``hierarchy`` (the grammar's types; default the shipped ``types.txt``) telling which slot a
+    variable's type is. The other keyword arguments are those of :func:`interpret_meanings`.
     """
     if read_meaning is None:
         from lexicon.reading import read_meaning as _read
@@ -673,6 +730,11 @@ def interpret(
             weak = _weak_slots(result, reading, rank == 0, values, tokens, unknown, read_meaning, model, type_slots)
             if weak:
                 values = dataclasses.replace(values, weak=weak)
+            if skipped & set(unknown):
+                wants = _argument_slots(reading.semantics, hierarchy or _shipped_hierarchy(), type_slots)
+                wants = frozenset(s for s in wants if getattr(values, s) is None)
+                if wants:
+                    values = dataclasses.replace(values, wants=wants)
             readings.append((str(reading.semantics), values))
     return interpret_meanings(
         question, readings, model, rng, unknown, knowledge, top_values=top_values, speaker=speaker, weak_weight=weak_weight
