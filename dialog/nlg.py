@@ -43,7 +43,7 @@ class NLGError(DialogError, ValueError):
     """A template file that cannot be read, or a template with an unknown placeholder."""
 
 
-_PLACEHOLDERS = {"task", "item", "recipient", "destination", "name", "kind_noun", "turns", "max_words"}
+_PLACEHOLDERS = {"task", "item", "recipient", "destination", "tasks", "name", "kind_noun", "turns", "max_words"}
 
 
 def _merge(base: dict[str, Any], extra: Mapping[str, Any], origin: str) -> None:
@@ -185,7 +185,7 @@ class Templates:
         slot = decision.slot or ""
         named_task = self.say(task) or str(self.data.get("unnamed_task", "request"))
         if decision.kind == "ask":
-            return self._fill(self._line("ask", *self._keys(slot, task, None)), task=named_task)
+            return self._fill(self._line("ask", *self._keys(slot, task, None)), task=named_task, tasks=self.tasks())
         value = decision.value
         if slot == "task":
             keys: tuple[str, ...] = (f"task_{value}", "task")
@@ -193,6 +193,18 @@ class Templates:
         else:
             keys = self._keys(slot, task, self.kinds.get(value or ""))
         return self._fill(self._line("confirm", *keys), **{"task": named_task, slot: self.say(value)})
+
+    def tasks(self) -> str:
+        """The KB's tasks as a choice: "a delivery, a guidance or a navigation" (the ``{tasks}`` placeholder).
+
+        >>> Templates.load(kinds={"delivery": "task", "errand": "task"}).tasks()
+        'a delivery or an errand'
+        """
+        named = [self.say(identifier) for identifier, kind in sorted(self.kinds.items()) if kind == "task"]
+        said = [f"{'an' if n[:1].lower() in 'aeiou' else 'a'} {n}" for n in named]
+        if len(said) <= 1:
+            return "".join(said)
+        return ", ".join(said[:-1]) + " or " + said[-1]
 
     @staticmethod
     def _keys(slot: str, task: str | None, kind: str | None) -> tuple[str, ...]:

@@ -132,3 +132,13 @@ def test_a_workspace_task_gets_its_lines_from_nlg_yaml(tmp_path) -> None:
     # without lines of its own a task falls back to the general ones
     assert t.report(Request("dusting", None, "kitchen")) == "I will do the dusting task in the kitchen."
     assert t.report(Request("dusting", None, "nate")) == "I will do the dusting task for nate."
+
+
+def test_task_question_lists_the_kb_tasks(tmp_path) -> None:
+    """The task question names the KB's tasks, a workspace's own task too."""
+    assert Templates.load().render(Ask(0, "ask", "task")) == "What can I do for you: a delivery, a guidance or a navigation?"
+    from kb import KnowledgeBase
+
+    KnowledgeBase(tmp_path).add_entity("task", "errand")
+    # in identifier order, each with its article
+    assert Templates.load(tmp_path).render(Ask(0, "ask", "task")).endswith(": a delivery, an errand, a guidance or a navigation?")

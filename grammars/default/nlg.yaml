@@ -4,7 +4,8 @@
 # Placeholders: {item}, {recipient}, {task} are replaced by the surface names
 # the KB keeps for the entities (kb: name(nate, "Nate")), falling back to the
 # ASP identifier; {destination} is the same as {recipient} (the request's third
-# slot: a person or a room). {kind_noun} is "person" or "item".
+# slot: a person or a room). {kind_noun} is "person" or "item". {tasks} lists the
+# KB's tasks.
 #
 # Lines per task are data: a key SLOT_TASK (ask, confirm) or TASK (report) is
 # used for that task, SLOT_TASK_KIND / TASK_KIND when the destination is of that
@@ -25,7 +26,8 @@ reword: "Please reword your service request."
 
 # Wh-questions, one per slot.
 ask:
-  task: "What can I do for you: a delivery, a guidance or a navigation?"
+  # {tasks}: the KB's tasks as a choice ("a delivery, a guidance or a navigation")
+  task: "What can I do for you: {tasks}?"
   item: "What item should I bring?"
   recipient: "Who should I bring the item to?"
   recipient_guidance: "Where should I take you?"
