@@ -1,5 +1,10 @@
 """The dialog-track and knowledge-track POMDPs of the paper (section III-A/B), built from requests.
 
+Both tracks are built from whatever requests the KB derives (``request/3``),
+with no task names of their own: any number of tasks, with or without an item,
+and in the ``recipient`` slot whatever the task goes to, a person or a room
+(``<delivery, sandwich, kitchen>``, ``<navigation, -, dave>``).
+
 The **dialog track** has one state per valid request ``<task, item, recipient>``
 plus an absorbing terminal state; one wh-question per slot, one confirming
 question per slot value and one report per request; observations are the slot
@@ -7,7 +12,8 @@ values, ``yes``, ``no`` and ``none``. Questions keep the state, reports go to th
 terminal state (reward 0 there for ever).
 
 The **knowledge track** adds, for every known ``(task, item)`` pair, the state
-whose recipient is unknown, and for every known ``(task, recipient)`` pair, the
+whose recipient is unknown (an item-less task's pair is ``(task, none)``), and
+for every known ``(task, recipient)`` pair of a task that carries an item, the
 state whose item is unknown; the unknown entity is one more value of its slot
 (:data:`UNKNOWN`), so the track also has a confirming question and an observation
 for it and a report for every state.
@@ -67,7 +73,7 @@ SLOTS: tuple[str, ...] = ("task", "item", "recipient")
 #: with a lower-case letter, so it can never be a real entity's identifier.
 UNKNOWN = "UNKNOWN"
 
-_NONE_NAME = "NONE"  # the name of an absent slot (the item of a guidance request) in state names
+_NONE_NAME = "NONE"  # the name of an absent slot (the item of a task that carries none) in state names
 
 
 # --------------------------------------------------------------------------- parameters
@@ -601,9 +607,10 @@ def build_knowledge_model(
     """The knowledge-track POMDP (paper section III-B) over ``requests`` and their unknown-entity variants.
 
     S+ = the requests, ``(task, item, UNKNOWN)`` for every known ``(task, item)`` pair of a request
-    that has a recipient (the item may be absent: guidance to an unknown person), and
+    that has a recipient (the item may be absent: navigation to an unknown person), and
     ``(task, UNKNOWN, recipient)`` for every known ``(task, recipient)`` pair of a request that has
-    an item, plus the terminal state. Arguments and errors as :func:`build_dialog_model`.
+    an item (the recipient may be a room: an unknown item for the kitchen), plus the terminal
+    state. Arguments and errors as :func:`build_dialog_model`.
     """
     known = tuple(r for r in _canonical(requests) if UNKNOWN not in (r.item, r.recipient))
     if not known:

@@ -96,10 +96,10 @@ def _add(args: argparse.Namespace, role_words: RoleWords | None = None) -> int:
         else:
             try:
                 note = role_words(kb, role)
-            except Exception:
+            except Exception as exc:
                 # KB and lexicon grow together or not at all
                 kb.remove_role(role.person, role.identifier)
-                raise
+                raise KBError(f"the role {role.phrase!r} of {role.person} was not kept: {exc}") from exc
         data = {**_role_json(role), "note": note}
         if role in had:
             _emit(args, data, f"{role.person} already has the role {role.identifier} ({role.phrase}); {note}")
