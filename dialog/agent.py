@@ -360,7 +360,15 @@ class Agent:
 
     def _person(self, name: str) -> str:
         """The identifier of the known person ``name`` (identifier or surface name, any case)."""
-        people = [p for p in self.manager.dialog.slot_values.get("recipient", ()) if p != UNKNOWN]
+        try:
+            kinds = {e.identifier: e.kind for e in self.kb.entities()}
+        except Exception:
+            kinds = {}
+        # A destination may be a room; only a person can be talking.
+        people = [
+            p for p in self.manager.dialog.slot_values.get("recipient", ())
+            if p != UNKNOWN and kinds.get(p, "recipient") == "recipient"
+        ]
         names = backends.kb_names(self.kb)
         wanted = name.strip().casefold()
         for person in people:

@@ -612,10 +612,13 @@ def test_agent_without_a_speaker_asks_who_is_talking(tmp_path: Path) -> None:
     assert agent.speaker == "alice"
 
 
-def test_unknown_speaker_is_refused(tmp_path: Path) -> None:
-    """A speaker the KB does not know is an error that names the known people."""
-    with pytest.raises(AgentError, match="alice"):
-        Agent(tmp_path / "ws", params=PARAMS, speaker="zed")
+@pytest.mark.parametrize("speaker", ["zed", "kitchen"])
+def test_unknown_speaker_is_refused(tmp_path: Path, speaker: str) -> None:
+    """A speaker the KB does not know as a person (a stranger, a room) is an error that names the
+    known people and no room."""
+    with pytest.raises(AgentError, match="alice") as caught:
+        Agent(tmp_path / "ws", params=PARAMS, speaker=speaker)
+    assert "kitchen" not in str(caught.value).split("known people:")[1]
 
 
 def test_chat_speaker_option(tmp_path: Path) -> None:
