@@ -111,27 +111,27 @@ def test_a_task_the_model_never_heard_of(default_requests) -> None:
 
 # --------------------------------------------------------------------------- a workspace's own task
 
-CLEANING_LP = 'task(cleaning). name(cleaning, "cleaning").\ndestination_kind(cleaning, room).\n'
-CLEANING_NLG = (
-    "ask:\n"
-    '  recipient_cleaning: "Which room should I clean?"\n'
-    "confirm:\n"
-    '  task_cleaning: "Should I clean a room?"\n'
-    '  recipient_cleaning_room: "Should I clean {destination}?"\n'
-    "report:\n"
-    '  cleaning_room: "I will clean {destination}."\n'
-)
+DOCS = Path(__file__).resolve().parent.parent / "docs" / "tasks.md"
+
+
+def _doc_files() -> dict[str, str]:
+    """The files of docs/tasks.md's worked example: each code block after a `WORKSPACE/...`: line."""
+    import re
+
+    blocks = re.findall(r"`WORKSPACE/([^`]+)`:\n\n```\n(.*?)```", DOCS.read_text(encoding="utf-8"), re.S)
+    return dict(blocks)
 
 
 def _cleaning_workspace(ws: Path) -> Path:
-    """docs/tasks.md, step by step: the ASP facts, the lexicon entry, the NLG lines."""
-    from lexicon.grammar import workspace_lexicon_dir
-    from lexicon.writer import add_entry
-
+    """docs/tasks.md, step by step: the ASP facts, the lexicon entry, the NLG lines, copied from the page."""
+    files = _doc_files()
+    assert sorted(files) == ["kb/cleaning.lp", "lexicon/cleaning.ccg", "nlg.yaml"]
     KnowledgeBase(ws)  # the shipped domain, copied on first use
-    (ws / "kb" / "cleaning.lp").write_text(CLEANING_LP, encoding="utf-8")
-    assert add_entry(workspace_lexicon_dir(ws), "clean", "S/NP", "(lambda $0:ro (cleaning:<ro,ta> $0))", weight=0.2)
-    (ws / "nlg.yaml").write_text(CLEANING_NLG, encoding="utf-8")
+    from lexicon.grammar import workspace_lexicon_dir
+
+    workspace_lexicon_dir(ws)  # the shipped lexicon, copied on first use
+    for relative, text in files.items():
+        (ws / relative).write_text(text, encoding="utf-8")
     return ws
 
 
@@ -144,15 +144,18 @@ def test_a_workspace_task_reaches_both_tracks_with_no_code_change(tmp_path: Path
     cleaning = [r for r in kb.requests() if r.task == "cleaning"]
     assert cleaning == [Request("cleaning", None, room) for room in ROOMS]
     m = build_dialog_model(kb.requests())
-    assert m.pomdp.n_states == N_REQUESTS + 4 + 1
     assert m.slot_values["task"] == ("cleaning", "delivery", "guidance", "navigation")
+    # the numbers on the page: 4 more states and reports, one more task confirmation and observation
+    assert (m.pomdp.n_states, m.pomdp.n_actions, m.pomdp.n_observations) == (64 + 4, 83 + 4 + 1, 20 + 1)
     k = build_knowledge_model(kb.requests())
     k.state_index(Request("cleaning", None, UNKNOWN))
+    # and cleaning an unknown room in the knowledge track
+    assert (k.pomdp.n_states, k.pomdp.n_actions, k.pomdp.n_observations) == (80 + 4 + 1, 101 + 5 + 1, 22 + 1)
 
     from lexicon.grammar import workspace_lexicon
 
-    result = workspace_lexicon(ws).parse("clean the kitchen")
-    assert "(cleaning:<ro,ta> kitchen:ro)" in {str(r.semantics) for r in result.readings}
+    result = workspace_lexicon(ws).parse("please clean the kitchen")
+    assert str(result.best.semantics) == "(cleaning:<ro,ta> kitchen:ro)"
 
     t = Templates.load(ws, {e.identifier: e.surface for e in kb.entities()})
     assert t.report(Request("cleaning", None, "kitchen")) == "I will clean the kitchen."
@@ -172,13 +175,15 @@ def test_a_workspace_task_in_a_whole_dialog(tmp_path: Path) -> None:
     ws = _cleaning_workspace(tmp_path / "ws")
     agent = Agent(ws, params={"policy": "report"})
     agent.start()
-    response = agent.respond("clean the kitchen")
+    response = agent.respond("clean a room")
+    assert "clean" in response.text.lower()  # one of the task's own lines
+    response = agent.respond("the lab")
     for _ in range(12):
         if response.done:
             break
         response = agent.respond("yes")
-    assert response.done and response.request == Request("cleaning", None, "kitchen")
-    assert response.text.endswith("I will clean the kitchen.")
+    assert response.done and response.request == Request("cleaning", None, "lab")
+    assert response.text.endswith("I will clean the lab.")
 
 
 # --------------------------------------------------------------------------- roles
