@@ -5,6 +5,10 @@
 agent:
   # Seconds the solver may spend on the dialog POMDP when no cached policy fits
   # (first start of a workspace, or after the KB changed outside a dialog).
+  # The default domain (64 states: deliveries, guidance and navigation to people
+  # and rooms) needs about this much: in simulation its 5 s policy does as well
+  # as a 20 s one, a 1-2 s policy takes twice the turns. On a slow machine set
+  # solve_iterations (below) instead, e.g. 20, for the same policy everywhere.
   solve_seconds: 5.0
   # Seconds for the re-solve after an augmentation (warm-started from the old policy).
   augment_solve_seconds: 1.0

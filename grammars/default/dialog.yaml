@@ -30,9 +30,9 @@ pomdp:
   wh_accuracy_decay: 0.02
   wh_accuracy_min: 0.5
 
-  # Asking for a slot the true request does not have (the item of a guidance
-  # request): the answer is "none" with this probability, otherwise a uniformly
-  # random value of the slot.
+  # Asking for a slot the true request does not have (the item of a navigation
+  # or guidance request): the answer is "none" with this probability, otherwise
+  # a uniformly random value of the slot.
   none_when_absent: 0.8
 
   # Knowledge track: P(unknown-entity observation | the true entity is unknown)
