@@ -36,7 +36,8 @@ def _talk(agent: Agent, answers: dict[str, str], first: str, max_turns: int = 20
             value = response.action.split("-", 2)[2]
             line = "yes" if value in answers.values() or value == answers.get("task") else "no"
         else:
-            line = first
+            # asked to reword, the user says it again; asked for a name, the thing they meant
+            line = answers.get(slot, first)
         response = agent.respond(line)
     raise AssertionError("the dialog did not end")
 
