@@ -11,7 +11,10 @@ __all__ = ["Request"]
 class Request:
     """A service request ``<task, item, recipient>`` in ASP identifiers.
 
-    ``item`` is ``None`` for tasks without an item (guidance). Identifiers are the
+    ``item`` is ``None`` for tasks without an item (guidance, navigation). ``recipient`` is
+    the request's destination: a person or a room (``<delivery, sandwich, kitchen>``,
+    ``<navigation, -, dave>``), whatever the task's ``destination_kind/2`` facts allow.
+    Identifiers are the
     ASP constants of the KB, which are also the lexicon's constant names
     (``coffee`` in ``item(coffee)`` is ``coffee:it`` in a logical form).
 
