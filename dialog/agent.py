@@ -317,6 +317,10 @@ class Agent:
         self.kb = backends.open_kb(self.workspace)
         self.grammar = backends.load_grammar(self.workspace)
         self.repaired: tuple[str, ...] = self._give_words_to_wordless_entities()
+        from dialog._cli_kb import give_words_to_roles  # the kb command's role words, shared
+
+        if give_words_to_roles(self.workspace, self.kb, self.grammar):
+            self.grammar = backends.load_grammar(self.workspace)
         self.templates = Templates.load(self.workspace, backends.kb_names(self.kb))
         dialog, knowledge = _models(backends.kb_requests(self.kb), self.workspace)
         self._say("preparing the dialog policy")

@@ -20,7 +20,7 @@ __all__ = ["build_parser", "main"]
 # A module that is not there yet is simply left out.
 _SUBCOMMANDS: tuple[str, ...] = (
     "dialog._cli_chat",
-    "kb.cli",
+    "dialog._cli_kb",
     "lexicon._cli_lexicon",
     "dialog._cli_pomdp",
     "dialog._cli_experiment",
