@@ -469,6 +469,14 @@ def parse_lexicon(text: str, path: str | None = None) -> LexiconFile:
         LexiconSyntaxError: at the first line that does not parse, with its
             position, the line and a caret, and what was expected.
     """
+    return _parse_lexicon(text, path)
+
+
+@lru_cache(maxsize=64)
+def _parse_lexicon(text: str, path: str | None) -> LexiconFile:
+    # The parsed file is frozen, so one parse of a text serves every later read of the same
+    # text (a workspace's lexicon is read many times per dialog; a lark parse of the shipped
+    # file takes a few hundred milliseconds). An error is raised anew each time.
     if "\x00" in text:
         pos = text.index("\x00")
         line = text.count("\n", 0, pos) + 1
