@@ -22,6 +22,7 @@ Layout of a workspace (each part owned by one package)::
 from __future__ import annotations
 
 from grammars._files import (
+    FileLockError,
     FileLockTimeout,
     atomic_write,
     default_workspace,
@@ -31,6 +32,7 @@ from grammars._files import (
 )
 
 __all__ = [
+    "FileLockError",
     "FileLockTimeout",
     "atomic_write",
     "default_workspace",

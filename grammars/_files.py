@@ -6,6 +6,7 @@ import contextlib
 import errno
 import fcntl
 import os
+import stat
 import tempfile
 import time
 from collections.abc import Iterator
@@ -13,6 +14,7 @@ from importlib import resources
 from pathlib import Path
 
 __all__ = [
+    "FileLockError",
     "FileLockTimeout",
     "atomic_write",
     "default_workspace",
@@ -24,6 +26,13 @@ __all__ = [
 
 class FileLockTimeout(TimeoutError):
     """Raised when a workspace lock cannot be taken in time."""
+
+
+class FileLockError(OSError):
+    """Raised when a lock file cannot be used at all, e.g. it is a symbolic link (planted to redirect writes)."""
+
+    def __str__(self) -> str:  # the message alone, without OSError's "[Errno N]" prefix
+        return str(self.strerror)
 
 
 def domain_file(name: str, domain: str = "default") -> str:
@@ -81,20 +90,23 @@ def atomic_write(path: str | os.PathLike[str], text: str | bytes) -> None:
     data = text.encode("utf-8") if isinstance(text, str) else text
     fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
     try:
-        # mkstemp makes the file private (0600); keep the mode of the file it replaces, or the
-        # mode a plain open() would give (0666 less the umask).
-        try:
-            mode = os.stat(target).st_mode & 0o7777
-        except FileNotFoundError:
-            mode = 0o666 & ~_umask()
-        os.fchmod(fd, mode)
+        # fdopen first: from here on the handle owns the descriptor, so it is closed on every path
+        # (an fchmod that fails must not leak it).
         with os.fdopen(fd, "wb") as handle:
+            # mkstemp makes the file private (0600); keep the mode of the file it replaces, or the
+            # mode a plain open() would give (0666 less the umask).
+            try:
+                mode = os.stat(target).st_mode & 0o7777
+            except FileNotFoundError:
+                mode = 0o666 & ~_umask()
+            os.fchmod(handle.fileno(), mode)
             handle.write(data)
             handle.flush()
             os.fsync(handle.fileno())
         os.replace(tmp, target)
     except BaseException:
-        with contextlib.suppress(FileNotFoundError):
+        # any failure (a full disk, an interrupt, a target that is a directory) leaves no temporary file
+        with contextlib.suppress(OSError):
             os.unlink(tmp)
         raise
     _fsync_dir(target.parent)
@@ -107,12 +119,27 @@ def file_lock(path: str | os.PathLike[str], timeout: float = 30.0) -> Iterator[N
     Processes that write one workspace take the same lock file, so concurrent
     writers serialise instead of losing each other's changes.
 
+    The lock file is opened without following a symbolic link (``O_NOFOLLOW``): a link planted
+    as the lock would otherwise make every writer create or open the file it points to.
+
     Raises:
         FileLockTimeout: if the lock is not free within ``timeout`` seconds.
+        FileLockError: if ``path`` is a symbolic link or not a regular file.
     """
     lock_path = Path(path)
     lock_path.parent.mkdir(parents=True, exist_ok=True)
-    fd = os.open(lock_path, os.O_RDWR | os.O_CREAT, 0o644)
+    flags = os.O_RDWR | os.O_CREAT | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_CLOEXEC", 0)
+    try:
+        fd = os.open(lock_path, flags, 0o644)
+    except OSError as exc:
+        if exc.errno == errno.ELOOP or lock_path.is_symlink():
+            raise FileLockError(
+                exc.errno or errno.ELOOP, f"{lock_path}: the lock file is a symbolic link; remove it (a lock is never a link)"
+            ) from None
+        raise
+    if not stat.S_ISREG(os.fstat(fd).st_mode):
+        os.close(fd)
+        raise FileLockError(errno.EINVAL, f"{lock_path}: the lock file is not a regular file; remove it")
     deadline = time.monotonic() + timeout
     try:
         while True:
