@@ -25,12 +25,15 @@ import clingo
 import clingo.ast as ast
 
 from kb._program import DELTA, VIOLATED, Analysis, Sig, Source, diagnosis_statements, parse_messages, syntax_error
-from kb.errors import ConstraintViolation, GroundingTimeout, KBSyntaxError, UnsatisfiableError
+from kb.errors import ConstraintViolation, GroundingTimeout, KBError, KBSyntaxError, SolvingTimeout, UnsatisfiableError
 
-__all__ = ["GROUND_SECONDS", "Engine", "StepUnsatisfiable", "diagnose"]
+__all__ = ["GROUND_SECONDS", "SOLVE_SECONDS", "Engine", "StepUnsatisfiable", "diagnose", "solve_seconds"]
 
 #: How long a program with user files may take to ground (seconds; ``CCGDIALOG_GROUND_SECONDS``).
 GROUND_SECONDS = 20.0
+#: How long one solve of the program may take (seconds; ``CCGDIALOG_SOLVE_SECONDS``, or the
+#: ``solve_seconds`` argument of :class:`kb.KnowledgeBase`).
+SOLVE_SECONDS = 20.0
 #: Memory a trial grounding may take before it is stopped (bytes).
 _GROUND_MEMORY = 4 << 30
 
@@ -49,9 +52,10 @@ class Engine:
         UnsatisfiableError: the program has no answer set; names the broken constraints.
     """
 
-    def __init__(self, sources: Sequence[Source], analysis: Analysis, context: str = "") -> None:
+    def __init__(self, sources: Sequence[Source], analysis: Analysis, context: str = "", seconds: float | None = None) -> None:
         self.sources = tuple(sources)
         self.analysis = analysis
+        self.seconds = solve_seconds(seconds)
         self.poisoned = False
         self._step = 0
         self._messages: list[str] = []
@@ -69,9 +73,9 @@ class Engine:
         except RuntimeError as exc:
             raise _ground_error(self.sources, self._messages, str(exc)) from None
         models: list[Sequence[clingo.Symbol]] = []
-        result = self._ctl.solve(on_model=lambda m: models.append(m.symbols(atoms=True)))
+        result = _solve(self._ctl, self.sources, self.seconds, lambda m: models.append(m.symbols(atoms=True)))
         if not result.satisfiable:
-            raise diagnose(self.sources, analysis, context)
+            raise diagnose(self.sources, analysis, context, self.seconds)
         #: The atoms of the answer set, as clingo prints them.
         self.atoms: list[str] = [str(symbol) for symbol in models[-1]]
         self.incremental = not analysis.opaque and self._determined()
@@ -109,7 +113,7 @@ class Engine:
             self._ctl.ground([(part, [])])
         except RuntimeError:
             return None
-        if not self._ctl.solve().satisfiable:
+        if not _solve(self._ctl, self.sources, self.seconds).satisfiable:
             raise StepUnsatisfiable()
         if not self._determined():
             return None
@@ -117,6 +121,58 @@ class Engine:
         new = [str(atom.symbol)[cut:-1] for atom in self._ctl.symbolic_atoms.by_signature(name, 1)]
         self.poisoned = False
         return new
+
+
+def solve_seconds(seconds: float | None = None) -> float:
+    """The solving time limit: ``seconds`` if given, else ``$CCGDIALOG_SOLVE_SECONDS``, else :data:`SOLVE_SECONDS`.
+
+    Raises:
+        KBError: a limit that is not a positive number.
+    """
+    raw: object = seconds if seconds is not None else os.environ.get("CCGDIALOG_SOLVE_SECONDS", SOLVE_SECONDS)
+    try:
+        value = float(raw)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        value = float("nan")
+    if not value > 0 or value == float("inf"):
+        where = "solve_seconds" if seconds is not None else "CCGDIALOG_SOLVE_SECONDS"
+        raise KBError(f"{where} must be a positive number of seconds, found {raw!r}")
+    return value
+
+
+def _user_paths(sources: Sequence[Source]) -> tuple[str, ...]:
+    shipped = _shipped_texts()
+    return tuple(s.path for s in sources if not s.managed and s.text not in shipped)
+
+
+def _solve(
+    ctl: clingo.Control,
+    sources: Sequence[Source],
+    seconds: float,
+    on_model: object = None,
+) -> clingo.SolveResult:
+    """Solve with a time limit: clingo's search runs in its own thread and is cancelled at the limit.
+
+    Grounding is guarded by a trial in a child process (:func:`_guard_grounding`); solving can be
+    interrupted, so a program that grounds small but is hard to solve (a pigeonhole of 14 into 13)
+    is stopped here instead of hanging every command.
+
+    Raises:
+        SolvingTimeout: naming the user files, when the search does not end within ``seconds``.
+    """
+    with ctl.solve(on_model=on_model, async_=True) as handle:  # type: ignore[call-overload]
+        if not handle.wait(seconds):
+            handle.cancel()
+            handle.wait()
+            paths = _user_paths(sources)
+            where = f"a rule in {', '.join(paths)} may be hard to solve" if paths else "the program may be hard to solve"
+            raise SolvingTimeout(
+                f"the program did not finish solving within {seconds:g} s; {where} (e.g. a choice over many "
+                "combinations that no answer set satisfies) — set CCGDIALOG_SOLVE_SECONDS for a larger program",
+                seconds,
+                paths,
+            )
+        return handle.get()
 
 
 @functools.lru_cache(maxsize=1)
@@ -197,8 +253,12 @@ def _ground_error(sources: Sequence[Source], messages: Sequence[str], fallback: 
     return KBSyntaxError("<program>", line, column, text)
 
 
-def diagnose(sources: Sequence[Source], analysis: Analysis, context: str = "") -> UnsatisfiableError:
-    """Explain why the program has no answer set: solve it with constraints relaxed, violations minimised."""
+def diagnose(sources: Sequence[Source], analysis: Analysis, context: str = "", seconds: float | None = None) -> UnsatisfiableError:
+    """Explain why the program has no answer set: solve it with constraints relaxed, violations minimised.
+
+    The search has the solving time limit too (:func:`solve_seconds`); when it runs out, the error
+    says the program has no answer set without naming the constraints.
+    """
     rewritten, table = diagnosis_statements(analysis)
     ctl = clingo.Control(["--warn=none", "--opt-mode=opt"])
     for source in sources:
@@ -215,7 +275,12 @@ def diagnose(sources: Sequence[Source], analysis: Analysis, context: str = "") -
     except RuntimeError:
         return UnsatisfiableError(f"{prefix}the program has no answer set")
     models: list[list[clingo.Symbol]] = []
-    ctl.solve(on_model=lambda m: models.append([s for s in m.symbols(atoms=True) if s.match(VIOLATED, 2)]))
+    try:
+        _solve(ctl, sources, solve_seconds(seconds), lambda m: models.append([s for s in m.symbols(atoms=True) if s.match(VIOLATED, 2)]))
+    except SolvingTimeout as exc:
+        return UnsatisfiableError(
+            f"{prefix}the program has no answer set (which constraints break could not be found within {exc.seconds:g} s)"
+        )
     if not models:
         return UnsatisfiableError(
             f"{prefix}the program has no answer set, and not because of an integrity constraint "

@@ -211,6 +211,8 @@ class FileStore:
                 yield
         except grammars.FileLockTimeout as exc:
             raise KBLockTimeout(str(exc)) from None
+        except grammars.FileLockError as exc:
+            raise KBError(str(exc)) from None
 
     def initialised(self) -> bool:
         return (self.directory / ENTITY_FILE).is_file()

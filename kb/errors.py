@@ -16,6 +16,7 @@ __all__ = [
     "KBLockTimeout",
     "KBSyntaxError",
     "NotEditableError",
+    "SolvingTimeout",
     "UnknownEntityError",
     "UnknownKindError",
     "UnsafeNameError",
@@ -141,3 +142,17 @@ class KBLockTimeout(KBError, TimeoutError):
 
 class GroundingTimeout(KBError, TimeoutError):
     """The program did not finish grounding in time (a user rule that derives without end)."""
+
+
+class SolvingTimeout(KBError, TimeoutError):
+    """The program grounded but did not finish solving in time (a user rule that is hard to solve).
+
+    Attributes:
+        seconds: the limit that was reached.
+        paths: the user files the program holds (the shipped files solve at once).
+    """
+
+    def __init__(self, message: str, seconds: float = 0.0, paths: tuple[str, ...] = ()) -> None:
+        self.seconds = seconds
+        self.paths = paths
+        super().__init__(message)

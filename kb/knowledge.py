@@ -15,6 +15,7 @@ import clingo
 
 import grammars
 from kb._engine import Engine, StepUnsatisfiable, diagnose
+from kb._engine import solve_seconds as solve_seconds_checked
 from kb._program import Analysis, Sig, Source, analyse, program_warnings
 from kb._store import ENTITY_FILE, FileStore, MemoryStore, parse_managed, render_entities
 from kb.entity import KINDS, Entity
@@ -267,22 +268,33 @@ class KnowledgeBase:
 
     __hash__ = None  # type: ignore[assignment]  # mutable
 
-    def __init__(self, workspace: str | os.PathLike[str] | None = None, *, lock_timeout: float = 30.0) -> None:
-        """Open (and on first use create) the knowledge base of ``workspace`` (default: ``grammars.default_workspace()``)."""
+    def __init__(
+        self,
+        workspace: str | os.PathLike[str] | None = None,
+        *,
+        lock_timeout: float = 30.0,
+        solve_seconds: float | None = None,
+    ) -> None:
+        """Open (and on first use create) the knowledge base of ``workspace`` (default: ``grammars.default_workspace()``).
+
+        ``solve_seconds`` limits each clingo solve of the program (default ``$CCGDIALOG_SOLVE_SECONDS``,
+        else 20 s); a program that takes longer raises :class:`~kb.errors.SolvingTimeout`.
+        """
+        self._solve_seconds = None if solve_seconds is None else solve_seconds_checked(solve_seconds)
         store = FileStore(workspace if workspace is not None else grammars.default_workspace(), lock_timeout)
         store.initialise()
         self._store: FileStore | MemoryStore = store
         self._state = self._build(store.read())
 
     @classmethod
-    def in_memory(cls, sources: Mapping[str, str] | None = None) -> KnowledgeBase:
+    def in_memory(cls, sources: Mapping[str, str] | None = None, *, solve_seconds: float | None = None) -> KnowledgeBase:
         """A knowledge base that never touches the disk, from ``{file name: text}`` (default: the shipped domain)."""
         texts = dict(sources) if sources is not None else grammars.domain_files(".lp")
         for name, text in texts.items():
             if not isinstance(name, str) or not isinstance(text, str):
                 raise TypeError(f"expected {{file name: program text}} as strings, found {name!r}: {type(text).__name__}")
         texts.setdefault(ENTITY_FILE, render_entities(()))
-        return cls._from_store(MemoryStore(texts))
+        return cls._from_store(MemoryStore(texts), solve_seconds)
 
     @classmethod
     def synthetic(
@@ -327,8 +339,9 @@ class KnowledgeBase:
         return cls(workspace)
 
     @classmethod
-    def _from_store(cls, store: MemoryStore) -> KnowledgeBase:
+    def _from_store(cls, store: MemoryStore, solve_seconds: float | None = None) -> KnowledgeBase:
         kb = cls.__new__(cls)
+        kb._solve_seconds = None if solve_seconds is None else solve_seconds_checked(solve_seconds)
         kb._store = store
         kb._state = kb._build(store.read())
         return kb
@@ -344,7 +357,7 @@ class KnowledgeBase:
             if source.managed:
                 managed, roles = parse_managed(source.text, source.path)
         analysis = _cached_analysis(tuple((s.path, s.text) for s in sources if not s.managed))
-        engine = Engine(sources, analysis, context)
+        engine = Engine(sources, analysis, context, self._solve_seconds)
         state = _State(dict(texts), sources, managed, roles, analysis, engine)
         state.absorb(engine.atoms)
         engine.atoms = []  # the caches hold them now
@@ -680,7 +693,7 @@ class KnowledgeBase:
     def _diagnose(self, texts: Mapping[str, str], context: str) -> Exception:
         store = self._store
         sources = tuple(Source(store.label(n), t, managed=(n == ENTITY_FILE)) for n, t in sorted(texts.items()))
-        return diagnose(sources, self._state.analysis, context)
+        return diagnose(sources, self._state.analysis, context, self._solve_seconds)
 
     def _managed_index(self, state: _State, identifier: str) -> int:
         for index, entity in enumerate(state.managed):
