@@ -116,18 +116,21 @@ def test_state_order_does_not_depend_on_input_order():
 
 
 def test_knowledge_sizes_2x2():
-    """S+ = 4 requests + 2 unknown-recipient + 2 unknown-item states + terminal; Z+ adds the two unknowns."""
+    """S+ = 4 requests + 2 unknown-recipient + 2 unknown-item states + 1 state with both unknown +
+    terminal; the both-unknown state is in both unknown sets; Z+ adds the two unknowns."""
     k = build_knowledge_model(synthetic_requests(2, 2))
     p = k.pomdp
-    assert p.n_states == 9
-    assert len(k.unknown_recipient_states) == 2 and len(k.unknown_item_states) == 2
+    assert p.n_states == 10
+    assert len(k.unknown_recipient_states) == 3 and len(k.unknown_item_states) == 3
     assert {k.request_of(int(s)) for s in k.unknown_item_states} == {
         Request("delivery", UNKNOWN, "person1"),
         Request("delivery", UNKNOWN, "person2"),
+        Request("delivery", UNKNOWN, UNKNOWN),
     }
+    assert Request("delivery", UNKNOWN, UNKNOWN) in {k.request_of(int(s)) for s in k.unknown_recipient_states}
     assert "item-UNKNOWN" in p.observations and "recipient-UNKNOWN" in p.observations
-    # A+: asks (2) + confirms (3 items + 3 recipients) + one report per non-terminal state (8)
-    assert p.n_actions == 2 + 6 + 8
+    # A+: asks (2) + confirms (3 items + 3 recipients) + one report per non-terminal state (9)
+    assert p.n_actions == 2 + 6 + 9
     assert DialogAction("confirm", "item", UNKNOWN) in k.action_info
 
 
@@ -170,6 +173,19 @@ def test_knowledge_guidance_unknown_recipient_only():
     assert not any(r.task == "guidance" and r.item == UNKNOWN for r in reqs)
 
 
+def test_knowledge_both_unknown_state():
+    """A task with items gets one (task, UNKNOWN, UNKNOWN) state; asking the item there observes the
+    unknown item with p(3) = 0.8 (two known items plus the unknown), asking the recipient the
+    unknown recipient with p(3) = 0.8."""
+    k = build_knowledge_model(synthetic_requests(2, 2, ("delivery", "guidance")))
+    both = [r for r in k.requests if r.item == UNKNOWN and r.recipient == UNKNOWN]
+    assert both == [Request("delivery", UNKNOWN, UNKNOWN)]
+    s = k.state_index(both[0])
+    o = k.pomdp.observation_probs
+    assert o[k.ask("item"), s, k.value_observation("item", UNKNOWN)] == pytest.approx(0.8)
+    assert o[k.ask("recipient"), s, k.value_observation("recipient", UNKNOWN)] == pytest.approx(0.8)
+
+
 def test_knowledge_to_dialog_mapping_and_marginals():
     """Known states map to the dialog model's states, unknown ones to -1; marginals sum the unknown states."""
     reqs = synthetic_requests(2, 2)
@@ -183,8 +199,9 @@ def test_knowledge_to_dialog_mapping_and_marginals():
             assert d.requests[t] == r
     assert k.dialog_state_of[k.terminal] == d.terminal
     b = k.uniform_belief()
-    assert k.unknown_item_marginal(b) == pytest.approx(2 / 8)
-    assert k.unknown_recipient_marginal(b) == pytest.approx(2 / 8)
+    # 9 non-terminal states: 2 unknown-item, 2 unknown-recipient, 1 with both
+    assert k.unknown_item_marginal(b) == pytest.approx(3 / 9)
+    assert k.unknown_recipient_marginal(b) == pytest.approx(3 / 9)
 
 
 def test_transfer_belief_after_adding_recipient():
