@@ -133,7 +133,15 @@ def load(path: str | os.PathLike[str]) -> Grammar:
         raise FileNotFoundError(f"{types_path}: the types file of lexicon {p} is missing")
     hierarchy = read_types(types_path)
     parsed = tuple(read_lexicon(f) for f in files)
-    return Grammar(compile_entries(parsed, hierarchy), hierarchy, parsed, str(p))
+    return _compiled(parsed, hierarchy, str(p))
+
+
+@lru_cache(maxsize=16)
+def _compiled(parsed: tuple[LexiconFile, ...], hierarchy: TypeHierarchy, source: str) -> Grammar:
+    # The same files (equal texts parse to equal, frozen files) make the same grammar: a
+    # workspace's lexicon is loaded many times per dialog, and a shared grammar also keeps its
+    # parsers' caches warm.
+    return Grammar(compile_entries(parsed, hierarchy), hierarchy, parsed, source)
 
 
 @lru_cache(maxsize=1)
