@@ -14,7 +14,9 @@ request is not valid. A :class:`Role` names a person another way
 the ``.lp`` files of a workspace's ``kb/`` directory: the shipped default
 domain copied there on first use, and any files of the user's own.
 :meth:`KnowledgeBase.add_entity` turns any text into a safe identifier and a
-quoted string (no name can inject a rule, see :mod:`kb.names`); every change is
+quoted string (no name can inject a rule, see :mod:`kb.names`), and refuses what is
+no name at all ("yes", "i don't know", "bye", "to": :func:`is_refused_name`) and a
+name it already has (unless a second entity is asked for); every change is
 checked by clingo, written atomically under the workspace lock, and grounded
 incrementally where the rules allow. Only this package imports clingo.
 """
@@ -22,6 +24,7 @@ incrementally where the rules allow. Only this package imports clingo.
 from kb.entity import KINDS, Entity
 from kb.errors import (
     ConstraintViolation,
+    DuplicateNameError,
     GroundingTimeout,
     KBError,
     KBLockTimeout,
@@ -34,7 +37,7 @@ from kb.errors import (
     UnsatisfiableError,
 )
 from kb.knowledge import KnowledgeBase
-from kb.names import MAX_NAME_LENGTH, make_identifier, normalize_role_phrase, normalize_surface
+from kb.names import MAX_NAME_LENGTH, is_refused_name, make_identifier, normalize_role_phrase, normalize_surface
 from kb.request import Request
 from kb.role import Role, TaskSpec
 from kb.terms import Identifier, Term, Value
@@ -44,6 +47,7 @@ __all__ = [
     "KINDS",
     "MAX_NAME_LENGTH",
     "ConstraintViolation",
+    "DuplicateNameError",
     "Entity",
     "GroundingTimeout",
     "Identifier",
@@ -63,6 +67,7 @@ __all__ = [
     "UnsatisfiableError",
     "Validation",
     "Value",
+    "is_refused_name",
     "make_identifier",
     "normalize_role_phrase",
     "normalize_surface",

@@ -1,10 +1,14 @@
 """``ccgdialog kb``: list, add, remove, rename entities and roles, list tasks and requests, check the program.
 
     ccgdialog kb add recipient "Nate"              a person (also item, room, task)
+    ccgdialog kb add recipient "Nate" --another    a second person called Nate (nate_2)
     ccgdialog kb add role bob "lab supervisor"     bob is also "the lab supervisor"
     ccgdialog kb remove role bob "lab supervisor"  take the role away again
     ccgdialog kb list role                         every role (``kb list KIND``: entities)
     ccgdialog kb tasks                             what each task takes and where it goes
+
+A name is checked before it is kept: what is no name ("yes", "i don't know",
+"bye", "to") is refused with the reason, and so is a name the KB already has.
 
 Every subcommand takes ``--workspace DIR`` (default: ``grammars.default_workspace()``)
 and ``--json``. Errors print one line (file errors: ``path:line:col: message``
@@ -108,7 +112,7 @@ def _add(args: argparse.Namespace, role_words: RoleWords | None = None) -> int:
         return 0
     if args.phrase is not None:
         raise KBError(f"`kb add {args.kind}` takes one name, found also {args.phrase!r} (quote a name of several words)")
-    entity = _open(args).add_entity(args.kind, args.name)
+    entity = _open(args).add_entity(args.kind, args.name, another=args.another)
     _emit(args, _entity_json(entity), f"added {entity.kind} {entity.identifier} ({entity.surface})")
     return 0
 
@@ -215,6 +219,11 @@ def register(subparsers: argparse._SubParsersAction, *, role_words: RoleWords | 
     p.add_argument("kind", choices=(*KINDS, ROLE))
     p.add_argument("name", help="its surface name, any text (for a role: the person's identifier)")
     p.add_argument("phrase", nargs="?", default=None, help='for a role only: the phrase, e.g. "lab supervisor"')
+    p.add_argument(
+        "--another",
+        action="store_true",
+        help="add a second entity with a name the KB already has (else a known name is refused: nate_2 is never made by mistake)",
+    )
     p.set_defaults(func=_run(functools.partial(_add, role_words=role_words)))
 
     p = commands.add_parser("remove", help="remove an entity, or (role PERSON PHRASE) a role", parents=[common])

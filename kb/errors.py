@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 __all__ = [
     "ConstraintViolation",
+    "DuplicateNameError",
     "GroundingTimeout",
     "KBError",
     "KBLockTimeout",
@@ -119,6 +120,18 @@ class UnsatisfiableError(KBError, ValueError):
 
 class UnsafeNameError(KBError, ValueError):
     """A surface name that cannot name an entity (empty, only punctuation, control characters, too long)."""
+
+
+class DuplicateNameError(KBError, ValueError):
+    """A name the knowledge base already has: adding it again would make a second entity by mistake.
+
+    Attributes:
+        existing: the identifier of the entity that already has the name.
+    """
+
+    def __init__(self, message: str, existing: str = "") -> None:
+        self.existing = existing
+        super().__init__(message)
 
 
 class UnknownKindError(KBError, ValueError):

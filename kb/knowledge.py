@@ -19,9 +19,10 @@ from kb._engine import solve_seconds as solve_seconds_checked
 from kb._program import Analysis, Sig, Source, analyse, program_warnings
 from kb._store import ENTITY_FILE, FileStore, MemoryStore, parse_managed, render_entities
 from kb.entity import KINDS, Entity
-from kb.errors import NotEditableError, UnknownEntityError, UnknownKindError, UnsafeNameError
+from kb.errors import DuplicateNameError, NotEditableError, UnknownEntityError, UnknownKindError, UnsafeNameError
 from kb.names import (
     is_identifier,
+    is_refused_name,
     make_identifier,
     normalize_role_phrase,
     normalize_surface,
@@ -256,6 +257,11 @@ class KnowledgeBase:
     ('apple', 'coffee', 'coke', 'hamburger', 'sandwich')
     >>> kb.add_entity("recipient", "Nate")
     Entity(kind='recipient', identifier='nate', surface='Nate')
+    >>> kb.add_entity("recipient", "Nate", another=True).identifier
+    'nate_2'
+    >>> kb.add_entity("recipient", "i don't know")
+    Traceback (most recent call last):
+    kb.errors.UnsafeNameError: "i don't know" is a refusal to answer, not a name
     >>> kb.validate(Request("guidance", "coffee", "nate")).reasons
     ('task `guidance` takes no item',)
     >>> kb.add_role("nate", "night porter").identifier
@@ -614,23 +620,37 @@ class KnowledgeBase:
             raise UnknownKindError(f"unknown entity kind {kind!r}; the kinds are {', '.join(KINDS)}")
         return kind
 
-    def add_entity(self, kind: str, surface_name: str) -> Entity:
+    @staticmethod
+    def _check_name(surface: str, kind: str | None = None) -> str:
+        reason = is_refused_name(surface, kind)
+        if reason is not None:
+            raise UnsafeNameError(reason)
+        return surface
+
+    def add_entity(self, kind: str, surface_name: str, *, another: bool = False) -> Entity:
         """Add an entity of ``kind`` named ``surface_name``; return it with its new identifier.
 
-        The identifier is made by :func:`kb.names.make_identifier` (``Nate`` → ``nate``,
-        a second ``Nate`` → ``nate_2``); the surface form is stored as a quoted string.
+        The identifier is made by :func:`kb.names.make_identifier` (``Nate`` → ``nate``); the
+        surface form is stored as a quoted string. A name some entity already has (compared
+        case-insensitively) is refused unless ``another`` asks for a second entity of that name
+        (``Nate`` again → ``nate_2``).
 
         Raises:
             UnknownKindError: ``kind`` is not one of :data:`KINDS`.
-            UnsafeNameError: the name cannot be a name (see :mod:`kb.names`).
+            UnsafeNameError: the name cannot be a name: its characters (see :mod:`kb.names`), or
+                what it says (a yes or no, a filler, "i don't know", a greeting, "to":
+                :func:`kb.names.is_refused_name`).
+            DuplicateNameError: an entity already has the name and ``another`` is false.
             UnsatisfiableError: the new facts would break an integrity constraint; nothing is kept.
             KBLockTimeout: another process holds the workspace lock too long.
         """
         self._check_kind(kind)
-        surface = normalize_surface(surface_name)
+        surface = self._check_name(normalize_surface(surface_name), kind)
         with self._store.lock():
             self._refresh()
             state = self._state
+            if not another:
+                self._check_new_name(kind, surface)
             entity = Entity(kind, make_identifier(surface, kind, state.identifiers()), surface)
             facts = [f"{kind}({entity.identifier})", f"name({entity.identifier}, {quote_string(surface)})"]
             self._append(
@@ -641,6 +661,22 @@ class KnowledgeBase:
                 managed=state.managed + (entity,),
             )
         return entity
+
+    def _check_new_name(self, kind: str, surface: str) -> None:
+        """Refuse ``surface`` when an entity (of any kind) already has it; call with the lock held."""
+        state = self._state
+        wanted = surface.casefold()
+        for identifier, name in state.names.items():
+            if name.casefold() != wanted:
+                continue
+            owner = next((k for k in KINDS if identifier in state.kinds[k]), None)
+            if owner is None:
+                continue  # the name of a role or of something no kind holds
+            raise DuplicateNameError(
+                f"{surface!r} is already known: the {owner} `{identifier}` has that name; to add a second "
+                f"{kind} of that name ask for another (kb add --another, add_entity(..., another=True))",
+                identifier,
+            )
 
     def _append(
         self,
@@ -751,6 +787,8 @@ class KnowledgeBase:
             state = self._state
             index = self._managed_index(state, identifier)
             old = state.managed[index]
+            if surface is not None:
+                self._check_name(surface, old.kind)
             if new_identifier is not None and new_identifier != identifier and new_identifier in state.identifiers():
                 raise UnsafeNameError(f"the identifier `{new_identifier}` is already used")
             changed = Entity(old.kind, new_identifier or old.identifier, surface if surface is not None else old.surface)
@@ -804,7 +842,7 @@ class KnowledgeBase:
         >>> kb.add_role("alice", "lab supervisor").identifier
         'lab_supervisor'
         """
-        text = normalize_role_phrase(phrase)
+        text = self._check_name(normalize_role_phrase(phrase), "recipient")
         with self._store.lock():
             self._refresh()
             state = self._state

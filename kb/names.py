@@ -27,6 +27,12 @@ Rules, in order:
 * collisions (with another entity or a reserved word such as ``none``) are
   resolved deterministically by the first free suffix ``_2``, ``_3``, …
 
+A name is also *checked for meaning* before it is kept (:func:`is_refused_name`): the words
+people say at a name prompt instead of a name — a yes or no, a filler ("um"), a refusal
+("i don't know"), a greeting or farewell, a word of the request itself ("to", "the",
+"bring", "please") — are refused with the reason. The list is the shipped data file
+``grammars/default/not_names.txt``.
+
 A *role phrase* ("lab supervisor", "PR director") is stricter, since it becomes
 words of the lexicon: :func:`normalize_role_phrase` accepts only letters, single
 spaces between words and hyphens inside a word ("co-pilot"), at most
@@ -35,10 +41,12 @@ spaces between words and hyphens inside a word ("co-pilot"), at most
 
 from __future__ import annotations
 
+import functools
 import re
 import unicodedata
 from collections.abc import Callable, Collection
 
+import grammars
 from kb.errors import UnsafeNameError
 
 __all__ = [
@@ -48,8 +56,11 @@ __all__ = [
     "MAX_ROLE_WORDS",
     "MAX_SLUG_LENGTH",
     "RESERVED",
+    "NOT_NAMES_FILE",
     "is_identifier",
+    "is_refused_name",
     "make_identifier",
+    "not_names",
     "normalize_role_phrase",
     "normalize_surface",
     "quote_string",
@@ -68,6 +79,9 @@ MAX_ROLE_LENGTH = 60
 MAX_ROLE_WORDS = 5
 #: Constants that can never name an entity: clingo's keyword ``not`` and the no-item marker ``none``.
 RESERVED: frozenset[str] = frozenset({"not", "none"})
+
+#: The shipped data file of words and phrases that are never names (see :func:`is_refused_name`).
+NOT_NAMES_FILE = "not_names.txt"
 
 _WHITESPACE = re.compile(r"\s+")
 _UNDERSCORES = re.compile(r"_+")
@@ -98,6 +112,87 @@ def normalize_surface(text: str) -> str:
     if not any(char.isalnum() for char in surface):
         raise UnsafeNameError(f"the name {surface!r} has no letter or digit")
     return surface
+
+
+_APOSTROPHES = str.maketrans("", "", "'\u2019\u2018\u02bc`\u00b4")
+_EDGE_PUNCTUATION = re.compile(r"^[\W_]+|[\W_]+$")
+
+
+def _phrase_key(text: str) -> str:
+    """The form phrases are compared in: NFKC, case-folded, apostrophes dropped, punctuation at the ends cut."""
+    folded = unicodedata.normalize("NFKC", text).casefold().translate(_APOSTROPHES)
+    words = [_EDGE_PUNCTUATION.sub("", word) for word in _WHITESPACE.split(folded)]
+    return " ".join(word for word in words if word)
+
+
+_GROUP = re.compile(r"\[([^\]]+)\]\s*(?:except\s+(.+))?\Z")
+
+
+@functools.lru_cache(maxsize=1)
+def not_names() -> dict[str, tuple[str, frozenset[str]]]:
+    """``{phrase: (reason, kinds it may still name)}`` of the words that are never names, from :data:`NOT_NAMES_FILE`.
+
+    The phrases are in the compared form (lower case, no apostrophes): ``"i dont know"``.
+
+    Raises:
+        UnsafeNameError: a line of the file that is neither a phrase nor a ``[reason]`` line.
+    """
+    text = grammars.domain_file(NOT_NAMES_FILE)
+    found: dict[str, tuple[str, frozenset[str]]] = {}
+    group: tuple[str, frozenset[str]] | None = None
+    for number, raw in enumerate(text.splitlines(), 1):
+        line = raw.strip()
+        if not line or line.startswith("#"):
+            continue
+        if line.startswith("["):
+            match = _GROUP.match(line)
+            if match is None:
+                raise UnsafeNameError(f"{NOT_NAMES_FILE}:{number}:1: expected `[reason]` or `[reason] except KIND ...`")
+            group = (match.group(1).strip(), frozenset((match.group(2) or "").split()))
+            continue
+        if group is None:
+            raise UnsafeNameError(f"{NOT_NAMES_FILE}:{number}:1: a phrase before the first [reason] line")
+        found.setdefault(_phrase_key(line), group)
+    return found
+
+
+def is_refused_name(text: str, kind: str | None = None) -> str | None:
+    """Why ``text`` is not a name (a yes or no, a filler, a refusal, a greeting, a word of the request); ``None`` if it may be one.
+
+    The whole phrase is looked up in :func:`not_names` ignoring case, apostrophes and punctuation
+    at the ends of words; a phrase made only of one-word entries ("yes please", "to the") is
+    refused too. ``kind`` is the kind of entity the name is for: the words of a request
+    ("bring", "fetch") may name a ``task``; without a kind every entry counts. Only the meaning
+    is checked here: :func:`normalize_surface` checks the characters.
+
+    >>> is_refused_name("I dont know.")
+    "'I dont know.' is a refusal to answer, not a name"
+    >>> is_refused_name("Nate") is None, is_refused_name("Fetch", "task") is None
+    (True, True)
+    """
+    if not isinstance(text, str):
+        return None
+    key = _phrase_key(text)
+    if not key:
+        return None
+    table = not_names()
+
+    def refused(phrase: str) -> str | None:
+        entry = table.get(phrase)
+        if entry is None or (kind is not None and kind in entry[1]):
+            return None
+        return entry[0]
+
+    reason = refused(key)
+    if reason is None:
+        words = key.split(" ")
+        reasons = [refused(word) for word in words]
+        if len(words) > 1 and all(reasons):
+            reason = reasons[0]
+    if reason is None:
+        return None
+    shown = _WHITESPACE.sub(" ", text).strip()
+    return f"{shown!r} is {reason}, not a name"
 
 
 # A word of a role phrase: letters, with single hyphens inside ("co-pilot"); no digits, no "_".

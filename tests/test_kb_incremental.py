@@ -6,7 +6,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import grammars
-from kb import KINDS, KnowledgeBase
+from kb import KINDS, KnowledgeBase, is_refused_name
 
 
 def _reloaded(kb: KnowledgeBase) -> KnowledgeBase:
@@ -19,8 +19,9 @@ def _texts(**extra: str) -> dict[str, str]:
     return texts
 
 
+# Names that say something else ("a", "no") are refused before they reach clingo: leave them out.
 names = st.text(alphabet=st.sampled_from("abcXY _-'\"\\.():%é王"), min_size=1, max_size=8).filter(
-    lambda s: any(c.isalnum() for c in s)
+    lambda s: any(c.isalnum() for c in s) and is_refused_name(s) is None
 )
 
 
@@ -30,7 +31,7 @@ def test_incremental_equals_full_reload(additions: list[tuple[str, str]]) -> Non
     """Any sequence of additions, grounded step by step, equals a fresh load of the resulting files."""
     kb = KnowledgeBase.in_memory()
     for kind, name in additions:
-        kb.add_entity(kind, name)
+        kb.add_entity(kind, name, another=True)
     assert kb.incremental
     fresh = _reloaded(kb)
     assert fresh == kb

@@ -40,11 +40,11 @@ def test_identifier_table(surface: str, identifier: str) -> None:
 
 
 def test_collisions_count_up_deterministically() -> None:
-    """Three people called Nate become nate, nate_2, nate_3, the same way every time."""
+    """Three people called Nate (asked for with another=True) become nate, nate_2, nate_3, the same way every time."""
     kb = KnowledgeBase.in_memory()
-    ids = [kb.add_entity("recipient", name).identifier for name in ("Nate", "nate", "NATE")]
+    ids = [kb.add_entity("recipient", name, another=True).identifier for name in ("Nate", "nate", "NATE")]
     assert ids == ["nate", "nate_2", "nate_3"]
-    assert kb.add_entity("item", "Nate").identifier == "nate_4"
+    assert kb.add_entity("item", "Nate", another=True).identifier == "nate_4"
 
 
 @pytest.mark.parametrize(
@@ -71,7 +71,7 @@ HOSTILE = [
     ("#script (python) import os #end.", "#script (python) import os #end.", None),
     (":- recipient(X).", ":- recipient(X).", None),
     ("аlice", "аlice", None),
-    ("ａｌｉｃｅ", "alice", None),
+    ("ａｌｉｃｅ ｓｍｉｔｈ", "alice smith", None),  # NFKC; plain "alice" is a name the KB already has
     ("Robert'); DROP TABLE kb;--", "Robert'); DROP TABLE kb;--", None),
     ("", None, "empty"),
     ("   \n\t ", None, "empty"),
