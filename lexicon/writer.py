@@ -9,9 +9,12 @@ replaces the old one with :func:`grammars.atomic_write`, under
 
 A name is data, never code: words are tokenised as the parser tokenises
 utterances and written bare only when they are plain words, else quoted, so no
-word can add a statement; constant names must be ASP identifiers and types must
-be declared in ``types.txt``. Anything else is refused with
-:class:`~lexicon.errors.LexiconWriteError`.
+word can add a statement; constant names must be ASP identifiers, not one of
+:data:`RESERVED_CONSTANTS` (``not``, the knowledge base's ``none``), and types must
+be declared in ``types.txt``. A constant has one type: a constant the lexicon
+already has with another type (``nate:pe`` and then ``nate:it``) is refused,
+since the parser would read the one name as two things the KB cannot tell apart.
+Anything else is refused with :class:`~lexicon.errors.LexiconWriteError`.
 
 >>> import tempfile, pathlib
 >>> d = pathlib.Path(tempfile.mkdtemp())
@@ -37,7 +40,7 @@ from pathlib import Path
 from ccgparse.category import Category, parse_category
 from ccgparse.errors import CCGParseError
 from ccgparse.tokenizer import tokenize
-from ccgparse.logic import AtomicType, Constant, Term, TypeHierarchy, parse_term
+from ccgparse.logic import AtomicType, Constant, Term, TypeHierarchy, constants, parse_term
 from grammars import atomic_write, file_lock
 from lexicon.errors import LexiconError, LexiconWriteError
 from lexicon.format import Entry, Lexeme, LexiconFile, compile_entries, parse_lexicon, read_lexicon, read_types
@@ -45,6 +48,7 @@ from lexicon.format import Entry, Lexeme, LexiconFile, compile_entries, parse_le
 __all__ = [
     "MAX_WORDS",
     "MAX_WORD_LENGTH",
+    "RESERVED_CONSTANTS",
     "Insertion",
     "add_entry",
     "add_lexeme",
@@ -54,6 +58,10 @@ __all__ = [
 #: Longest phrase (in words) and longest word the writer accepts.
 MAX_WORDS = 8
 MAX_WORD_LENGTH = 64
+
+#: Constants no lexeme or entry may name: ``not`` is the one lower-case keyword of ASP (clingo's
+#: other keywords start with ``#``), ``none`` the knowledge base's no-item marker.
+RESERVED_CONSTANTS: frozenset[str] = frozenset({"not", "none"})
 
 _ASP_IDENT = re.compile(r"[a-z][a-z0-9_]{0,63}")
 _TYPES_FILE = "types.txt"
@@ -135,6 +143,32 @@ def _insert(text: str, after: int, line: str) -> str:
     return "".join(lines)
 
 
+def _check_constants(new: Sequence[Constant], parsed: dict[Path, LexiconFile]) -> None:
+    """Refuse reserved constants, and a constant the lexicon already has with another type."""
+    for constant in new:
+        if constant.name in RESERVED_CONSTANTS:
+            raise LexiconWriteError(
+                f"refusing constant name {constant.name!r}: it is reserved "
+                f"({', '.join(sorted(RESERVED_CONSTANTS))} mean something else to the knowledge base)"
+            )
+    wanted = {c.name: c for c in new}
+    for path, file in parsed.items():
+        for statement in file.statements:
+            if isinstance(statement, Lexeme):
+                have: tuple[Constant, ...] = statement.constants
+            elif isinstance(statement, Entry):
+                have = constants(statement.semantics)
+            else:
+                continue
+            for old in have:
+                mine = wanted.get(old.name)
+                if mine is not None and old.type != mine.type:
+                    raise LexiconWriteError(
+                        f"refusing {mine.name}:{mine.type}: the lexicon already has {old.name}:{old.type} "
+                        f"({path.name}:{statement.line}); a constant has one type"
+                    )
+
+
 def _commit(directory: Path, target: Path, new_text: str, parsed: dict[Path, LexiconFile], hierarchy: TypeHierarchy) -> None:
     try:
         new_file = parse_lexicon(new_text, path=str(target))
@@ -176,6 +210,7 @@ def _plan_lexeme(
         raise LexiconWriteError(f"refusing weight {weight!r}: expected a finite number")
     ty = AtomicType(type_name)
     lexeme = Lexeme(tokens, (Constant(constant_name, ty),), float(weight))
+    _check_constants(lexeme.constants, parsed)
     for f in parsed.values():
         for lx in f.lexemes:
             if lx.words == lexeme.words and lx.constants == lexeme.constants:
@@ -212,7 +247,8 @@ def add_lexeme(
         ``True`` if the file changed, ``False`` if the same lexeme was already there.
 
     Raises:
-        LexiconWriteError: for unsafe or invalid words, names or types, or a change
+        LexiconWriteError: for unsafe or invalid words, names or types, a reserved constant
+            (``not``), a constant the lexicon already has with another type, or a change
             after which the lexicon would not load; nothing is written then.
     """
     directory, _ = _target(path)
@@ -239,8 +275,9 @@ def add_entry(
     Returns ``True`` if the file changed, ``False`` if the entry was already there.
 
     Raises:
-        LexiconWriteError: for unsafe words, a category or meaning that does not parse, or
-            a meaning that does not type-check; nothing is written then.
+        LexiconWriteError: for unsafe words, a category or meaning that does not parse, a
+            meaning that does not type-check, a reserved constant (``not``), or a constant the
+            lexicon already has with another type; nothing is written then.
     """
     tokens = _tokens(words)
     try:
@@ -254,6 +291,7 @@ def add_entry(
     directory, _ = _target(path)
     with file_lock(directory / ".lock"):
         hierarchy, parsed = _load_all(directory, None if Path(path).is_dir() else Path(path))
+        _check_constants(constants(sem), parsed)
         for f in parsed.values():
             for e in f.entries:
                 if e.words == entry.words and e.category == entry.category and e.semantics == entry.semantics:
