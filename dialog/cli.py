@@ -13,8 +13,19 @@ import logging
 import os
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 
-__all__ = ["build_parser", "main"]
+from ccgparse.errors import PositionedError
+from dialog.errors import DialogError
+from grammars import FileLockError, FileLockTimeout
+from kb.errors import KBError
+
+__all__ = ["build_parser", "main", "describe_error"]
+
+#: The errors a command reports in one message instead of a traceback: the packages' own error
+#: bases (a broken workspace file, a refused name, a model that will not fit) and the operating
+#: system's (a --workspace that is a file, a file that cannot be read or written).
+_REPORTED: tuple[type[BaseException], ...] = (PositionedError, KBError, DialogError, FileLockTimeout, FileLockError, OSError)
 
 # (module, attribute) of each subcommand's register function, in help order.
 # A module that is not there yet is simply left out.
@@ -46,6 +57,21 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def describe_error(exc: BaseException) -> str:
+    """The message ``ccgdialog`` prints for ``exc``: the error's own rendering (``path:line:col: message``
+    with the source line and a caret, for a file), an OS error as ``path: reason``."""
+    if isinstance(exc, (FileExistsError, NotADirectoryError)) and exc.filename is not None:
+        # mkdir of WORKSPACE/kb when WORKSPACE is a file: name the file that is in the way
+        path = Path(os.fsdecode(exc.filename))
+        for place in (path, *path.parents):
+            if place.exists() and not place.is_dir():
+                return f"{place}: expected a directory (a workspace), found a file"
+    if isinstance(exc, OSError) and not isinstance(exc, FileLockError) and exc.strerror:
+        where = os.fsdecode(exc.filename) if exc.filename is not None else ""
+        return f"{where}: {exc.strerror}" if where else str(exc.strerror)
+    return str(exc) or type(exc).__name__
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``ccgdialog`` with ``argv`` (default: ``sys.argv[1:]``); return the exit status."""
     parser = build_parser()
@@ -69,6 +95,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
+    except _REPORTED as exc:
+        # A broken workspace (a user .lp with a syntax error, a bad lexicon line, a bad dialog.yaml,
+        # an unsatisfiable rule, --workspace naming a file) is the user's to fix: say where, once.
+        print(f"ccgdialog: {describe_error(exc)}", file=sys.stderr)
+        return 1
+    except MemoryError:
+        print("ccgdialog: out of memory (the model or knowledge base is too large for this machine)", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":
