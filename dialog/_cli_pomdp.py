@@ -9,7 +9,10 @@
 
 Results go to stdout (``--json`` for one JSON object), progress to stderr. A
 file that cannot be read gives one line ``path:line:col: message`` on stderr
-and exit status 1.
+and exit status 1. ``solve`` sizes the model before it builds anything: one
+that would not fit in memory (``CCGDIALOG_SOLVER_MEMORY``, default 80 % of
+the free memory) is refused with the numbers, and the bound precomputation
+counts inside ``--time`` (a note on stderr says what was cut to fit).
 """
 
 from __future__ import annotations
@@ -202,6 +205,8 @@ def _solve(args: argparse.Namespace) -> int:
         )
         sys.stderr.write("\r" + line.ljust(120) + "\n")
         sys.stderr.flush()
+    for note in result.notes:  # how the precomputation was cut to fit --time or the memory
+        sys.stderr.write(f"ccgdialog pomdp: note: {note}\n")
     try:
         write_policy(result.policy, args.output, model=args.file.name)
     except OSError as exc:
@@ -216,6 +221,7 @@ def _solve(args: argparse.Namespace) -> int:
         "seconds": result.seconds,
         "iterations": result.iterations,
         "converged": result.converged,
+        "notes": list(result.notes),
     }
     _emit(args, data, [
         f"wrote {args.output}",

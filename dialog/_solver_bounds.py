@@ -4,11 +4,23 @@
 over them is an achievable value). ``UpperBound`` is the sawtooth interpolation: corner values from
 the fast informed bound plus belief points whose values came from Bellman backups of the bound
 itself. Both work on unnormalised beliefs over the solver's kept states.
+
+The estimates at the end size the bound precomputation before it starts (see :func:`memory_budget`,
+:func:`working_bytes`, :func:`fib_cost`), and the iterative bounds replace the exact ones when a
+model is too large to factorise within the time limit.
 """
 
 from __future__ import annotations
 
+import os
+import resource
+import time
+from typing import TYPE_CHECKING
+
 import numpy as np
+
+if TYPE_CHECKING:
+    from dialog._solver_model import SolverModel
 
 __all__: list[str] = []
 
@@ -190,3 +202,136 @@ class UpperBound:
         self._inv[i], self._add[i], self._pts[i], self._delta[i] = inv, add, b, delta
         self.size += 1
         return True
+
+
+# --------------------------------------------------------------------------- resource estimates
+#
+# The bound precomputation (blind policies, MDP values, the fast informed bound) and every backup
+# hold matrices whose size follows from |S|, |A|, |Z| and the transitions' non-zeros alone, so
+# they are estimated before anything is built: a model that cannot fit is refused with the
+# numbers, and a phase that would not finish in its share of the time limit is done a cheaper
+# (still valid) way. The rates are deliberately low (a slow laptop), so the estimates err long.
+
+#: Bytes of one stored sparse non-zero (float64 value and int32 index).
+_NNZ_BYTES = 12
+#: Sparse LU work (``n * nnz``) and sparse products (``nnz * columns``) per second.
+_LU_RATE = 1.0e9
+_PRODUCT_RATE = 1.0e9
+#: Seconds to build one stored non-zero of the fast informed bound's matrices.
+_BUILD_SECONDS = 60e-9
+#: Alpha vectors assumed when sizing the scores of one backup.
+_VECTORS = 256
+
+
+def memory_budget(limit: float | None = None) -> int:
+    """Bytes the solver may use: ``limit``, else ``$CCGDIALOG_SOLVER_MEMORY`` (bytes, or with K/M/G), else
+    80 % of the memory the machine has free (and at most the process's address-space limit)."""
+    if limit is None:
+        raw = os.environ.get("CCGDIALOG_SOLVER_MEMORY", "").strip()
+        if raw:
+            scale = {"k": 1 << 10, "m": 1 << 20, "g": 1 << 30}.get(raw[-1].lower(), 1)
+            try:
+                limit = float(raw[:-1] if scale != 1 else raw) * scale
+            except ValueError:
+                limit = None
+    if limit is not None and limit > 0:
+        return int(limit)
+    free = 4 << 30
+    try:
+        free = int(os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
+        try:
+            with open("/proc/meminfo", encoding="ascii") as handle:  # reclaimable cache counts as free
+                for line in handle:
+                    if line.startswith("MemAvailable:"):
+                        free = int(line.split()[1]) * 1024
+                        break
+        except OSError:
+            pass
+    except (ValueError, OSError, AttributeError):
+        pass
+    soft, _ = resource.getrlimit(resource.RLIMIT_AS)
+    if soft != resource.RLIM_INFINITY and soft > 0:
+        free = min(free, soft)
+    return int(0.8 * free)
+
+
+def working_bytes(n: int, n_actions: int, n_obs: int, nnz: int) -> tuple[int, int]:
+    """(bytes of the solver's model matrices, bytes of one backup's temporaries), before the model is built.
+
+    The model keeps the observation array and one row per (action, observation) pair, and the
+    transitions twice (per action and stacked); a backup makes a few ``pairs x n`` arrays.
+    """
+    pairs = n_actions * n_obs
+    model = 8 * n_actions * n * n_obs + 8 * pairs * n + 2 * _NNZ_BYTES * nnz + 8 * n_actions * n
+    backup = 6 * 8 * pairs * n + 8 * pairs * _VECTORS
+    return int(model), int(backup)
+
+
+def lu_seconds(n: int, nnz: int) -> float:
+    """Estimated seconds of one sparse LU solve of an ``n x n`` system with ``nnz`` non-zeros."""
+    return n * max(nnz, n) / _LU_RATE
+
+
+def fib_cost(model: SolverModel) -> tuple[int, float, int]:
+    """(bytes, seconds to build it and make one sweep, stored non-zeros) of the fast informed bound.
+
+    Its matrices hold, per action, a row ``(z, s)`` for every observation the action can give with
+    the entries ``T_a(s, s') O(a, s', z)``: as many non-zeros as there are (s, s', z) with both
+    factors positive, counted exactly here without building anything.
+    """
+    m = model
+    total = 0
+    for a in range(m.n_actions):
+        t = m.T[a]
+        if t.nnz == 0:
+            continue
+        into = np.bincount(t.indices, minlength=m.n)
+        obs = (m.O[a] > 0).sum(axis=1)
+        total += int(into @ obs)
+    # the blocks, their stacked copy and the final array exist at once while it is built
+    size = 3 * _NNZ_BYTES * total
+    seconds = total * _BUILD_SECONDS + total * m.n_actions / _PRODUCT_RATE
+    return size, seconds, total
+
+
+def blind_by_iteration(model: SolverModel, deadline: float, tol: float = 1e-9) -> np.ndarray:
+    """Lower bounds on the blind policies' values by iterating ``alpha <- R_a + gamma T_a alpha`` until ``deadline``.
+
+    Started from ``min(0, min R_a) / (1 - gamma)``, below the true value, the iterates rise
+    monotonically towards it, so each is a valid alpha vector (it is at most its own backup).
+    For models too large to factorise in the time limit.
+    """
+    m = model
+    gamma = m.gamma
+    out = np.empty((m.n_actions, m.n))
+    for a, t in enumerate(m.T):
+        r = m.R[a]
+        v = np.full(m.n, min(0.0, float(r.min())) / (1.0 - gamma))
+        for _ in range(10_000):
+            new = r + gamma * (t @ v)
+            done = float(np.max(np.abs(new - v))) <= tol
+            v = np.maximum(new, v)
+            if done or time.perf_counter() >= deadline:
+                break
+        out[a] = v
+    return out
+
+
+def mdp_by_iteration(model: SolverModel, deadline: float, tol: float = 1e-9) -> np.ndarray:
+    """Upper bounds ``(n, A)`` on the MDP's optimal Q-values by value iteration from above, until ``deadline``.
+
+    Started from ``max(0, max R) / (1 - gamma)``, above the optimal value, the Bellman operator is
+    monotone and every iterate stays an upper bound; for models too large to solve exactly.
+    """
+    m = model
+    gamma = m.gamma
+    top = max(0.0, float(m.R.max()) if m.R.size else 0.0) / (1.0 - gamma)
+    q = np.full((m.n, m.n_actions), top)
+    for _ in range(10_000):
+        v = q.max(axis=1)
+        new = np.minimum(m.R.T + gamma * np.column_stack([t @ v for t in m.T]), q)
+        change = float(np.max(q - new)) if q.size else 0.0
+        q = new
+        if change <= tol or time.perf_counter() >= deadline:
+            break
+    return q

@@ -32,7 +32,17 @@ from typing import TYPE_CHECKING, Literal, TextIO
 import numpy as np
 import scipy.sparse as sp
 
-from dialog._solver_bounds import LowerBound, UpperBound
+from dialog._solver_bounds import (
+    LowerBound,
+    UpperBound,
+    blind_by_iteration,
+    fib_cost,
+    lu_seconds,
+    mdp_by_iteration,
+    memory_budget,
+    working_bytes,
+)
+from dialog.errors import DialogError
 from dialog._solver_symmetry import Canonicalizer, PermutationSymmetry, SymmetryError
 from dialog._solver_model import MASS_EPS, SolverModel, blind_lower_bound, fast_informed_bound, mdp_values
 from dialog.policy import AlphaVectorPolicy
@@ -49,6 +59,7 @@ __all__ = [
     "SolveProgress",
     "SolveResult",
     "SolverError",
+    "SolverTooLargeError",
     "SymmetryError",
     "detect_symmetry",
     "dialog_symmetry",
@@ -58,8 +69,25 @@ __all__ = [
 ]
 
 
-class SolverError(ValueError):
+class SolverError(DialogError, ValueError):
     """A POMDP or warm start the solver cannot work with (e.g. discount 1, wrong shape)."""
+
+
+class SolverTooLargeError(SolverError, MemoryError):
+    """A model whose matrices would not fit in the memory the solver may use (checked before building them).
+
+    Attributes:
+        needed, available: the estimated and the allowed bytes.
+    """
+
+    def __init__(self, message: str, needed: int = 0, available: int = 0) -> None:
+        self.needed = needed
+        self.available = available
+        super().__init__(message)
+
+
+def _gib(size: float) -> str:
+    return f"{size / (1 << 30):.2f} GiB" if size >= 1 << 28 else f"{size / (1 << 20):.0f} MiB"
 
 
 @dataclass(frozen=True, slots=True)
@@ -93,6 +121,7 @@ class SolveResult:
         converged: whether ``gap <= precision``.
         n_points: number of upper-bound belief points.
         history: progress snapshots, first to last (for plots and monotonicity checks).
+        notes: how the precomputation was cut to fit the time or memory (empty when it was not).
     """
 
     policy: AlphaVectorPolicy
@@ -105,6 +134,7 @@ class SolveResult:
     converged: bool
     n_points: int = 0
     history: tuple[SolveProgress, ...] = ()
+    notes: tuple[str, ...] = ()
 
 
 def stderr_progress(stream: TextIO | None = None, every: float = 0.5) -> Callable[[SolveProgress], None]:
@@ -438,6 +468,23 @@ def _warm_vectors(model: SolverModel, warm: AlphaVectorPolicy, leaf: np.ndarray,
     return values, node_act, nxt
 
 
+def _check_fits(pomdp: POMDP, budget: int) -> None:
+    """Refuse, before anything is built, a model whose matrices and one backup exceed ``budget`` bytes."""
+    nnz = sum(int(t.nnz) if sp.issparse(t) else int(np.count_nonzero(t)) for t in pomdp.transitions)
+    n, n_a, n_z = pomdp.n_states, pomdp.n_actions, pomdp.n_observations
+    model_bytes, backup_bytes = working_bytes(n, n_a, n_z, nnz)
+    needed = model_bytes + backup_bytes
+    if needed > budget:
+        raise SolverTooLargeError(
+            f"the model is too large to solve here: its matrices need about {_gib(model_bytes)} and each backup "
+            f"{_gib(backup_bytes)} ({n:,} states, {n_a:,} actions, {n_z:,} observations: {n_a * n_z:,} "
+            f"action-observation pairs of {n:,} states, {nnz:,} transition entries), but {_gib(budget)} of memory "
+            "may be used; shrink the model or set CCGDIALOG_SOLVER_MEMORY",
+            needed,
+            budget,
+        )
+
+
 def solve(
     pomdp: POMDP,
     *,
@@ -450,6 +497,7 @@ def solve(
     max_depth: int = 250,
     gap_factor: float = 0.5,
     symmetry: PermutationSymmetry | Literal["auto"] | None = "auto",
+    memory_limit: float | None = None,
 ) -> SolveResult:
     """Solve ``pomdp`` from its start belief; return the policy and the bounds reached.
 
@@ -474,11 +522,20 @@ def solve(
             the canonical policy is unfolded into plain vectors for the beliefs simulated runs
             reach (in the last quarter of ``time_limit``).
 
+        memory_limit: bytes the solver may use (default: ``$CCGDIALOG_SOLVER_MEMORY``, else 80 % of
+            the free memory; see :func:`dialog._solver_bounds.memory_budget`).
+
+    The bound precomputation counts inside ``time_limit``: its memory and time are estimated from
+    the model's sizes before it starts; an exact bound that would not finish in its share of the
+    time is computed by iteration instead (still a valid bound, see ``notes``), and the fast
+    informed bound is left out (the MDP bound stands in) when it would not fit.
+
     Returns:
         A :class:`SolveResult`.
 
     Raises:
         SolverError: discount of 1, or a warm start that does not fit the model.
+        SolverTooLargeError: the model's matrices and one backup would not fit in ``memory_limit``.
         SymmetryError: ``symmetry`` is not an exact symmetry of ``pomdp``.
     """
     t0 = time.perf_counter()
@@ -491,6 +548,9 @@ def solve(
             f"{pomdp.n_states} and {pomdp.n_actions}; map it with extend_policy first"
         )
     rng = np.random.default_rng(seed)
+    budget = memory_budget(memory_limit)
+    _check_fits(pomdp, budget)
+    notes: list[str] = []
     model = SolverModel(pomdp)
     if model.n == 0 or model.start_mass <= 0.0:
         vectors = np.zeros((1, pomdp.n_states))
@@ -509,7 +569,15 @@ def solve(
     # call gives the same policy on any machine: each phase runs to its own end.
     counted = max_iterations is not None
     search_deadline = deadline if canon is None else t0 + 0.75 * (deadline - t0)
-    blind = blind_lower_bound(model)
+    span = deadline - t0
+    blind_cost = sum(lu_seconds(model.n, t.nnz) for t in model.T if t.nnz)
+    if counted or blind_cost <= 0.1 * span:
+        blind = blind_lower_bound(model)
+    else:
+        notes.append(
+            f"blind policies evaluated by iteration (an exact solve would take about {blind_cost:.1f} s of the {span:g} s)"
+        )
+        blind = blind_by_iteration(model, t0 + 0.1 * span)
     search = _Search(model, canon)
     b0 = search.frame(model.start[None])[0][0]
     search.lower = LowerBound(model.n)
@@ -524,8 +592,30 @@ def solve(
             recorded = search.lower.succ.get(vid, (None, None))[0]
             if recorded is not None and not recorded.size:  # a warm vector that was kept
                 search.lower.succ[vid] = (np.array([ids[j] for j in nxt[i]], dtype=np.int64), None)
-    q_mdp = mdp_values(model)
-    q_fib = fast_informed_bound(model, q_mdp, deadline if counted else t0 + 0.2 * (deadline - t0))
+    # policy iteration: a few LU solves of the chosen actions' rows (at most the densest action's non-zeros)
+    mdp_cost = 10 * lu_seconds(model.n, max((t.nnz for t in model.T), default=0))
+    if counted or mdp_cost <= 0.1 * span:
+        q_mdp = mdp_values(model)
+    else:
+        notes.append(f"MDP bound by value iteration (policy iteration would take about {mdp_cost:.1f} s of the {span:g} s)")
+        q_mdp = mdp_by_iteration(model, time.perf_counter() + 0.1 * span)
+    fib_deadline = deadline if counted else t0 + 0.2 * span
+    fib_bytes, fib_seconds, _ = (0, 0.0, 0) if model.deterministic else fib_cost(model)
+    fib_room = budget - sum(working_bytes(model.n, model.n_actions, model.n_obs, sum(t.nnz for t in model.T)))
+    if fib_bytes > fib_room:
+        notes.append(
+            f"fast informed bound left out: it needs about {_gib(fib_bytes)} and {_gib(max(fib_room, 0))} are free "
+            "(the MDP bound stands in; the upper bound starts higher)"
+        )
+        q_fib = q_mdp
+    elif fib_seconds > fib_deadline - time.perf_counter():
+        notes.append(
+            f"fast informed bound left out: building it would take about {fib_seconds:.1f} s, more than its share of the time "
+            "(the MDP bound stands in; the upper bound starts higher)"
+        )
+        q_fib = q_mdp
+    else:
+        q_fib = fast_informed_bound(model, q_mdp, fib_deadline)
     search.upper = UpperBound(q_fib.max(axis=1))
     lower, upper = search.lower, search.upper
 
@@ -597,6 +687,7 @@ def solve(
         converged=max(final.upper, low) - low <= precision,
         n_points=upper.size,
         history=tuple(history),
+        notes=tuple(notes),
     )
 
 
