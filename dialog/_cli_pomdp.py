@@ -135,7 +135,7 @@ def _export(args: argparse.Namespace) -> int:
             requests = KnowledgeBase(workspace).requests()
             params = load_params(workspace=workspace)
         except (KBError, ModelParamsError) as exc:
-            return _fail(str(exc).splitlines()[0])
+            return _fail(str(exc))  # all of it: an unsatisfiable program names the constraint on its second line
         source = f"workspace {workspace}"
     build = build_knowledge_model if args.track == "knowledge" else build_dialog_model
     try:
