@@ -14,8 +14,9 @@ terminal state (reward 0 there for ever).
 The **knowledge track** adds, for every known ``(task, item)`` pair, the state
 whose recipient is unknown (an item-less task's pair is ``(task, none)``), and
 for every known ``(task, recipient)`` pair of a task that carries an item, the
-state whose item is unknown, and for every task that carries an item the state
-whose item and recipient are both unknown; the unknown entity is one more value of its slot
+state whose item is unknown (with ``both_unknown``, as in the chat agent, also for every
+task that carries an item the state whose item and recipient are both unknown); the
+unknown entity is one more value of its slot
 (:data:`UNKNOWN`), so the track also has a confirming question and an observation
 for it and a report for every state.
 
@@ -603,7 +604,7 @@ def build_dialog_model(
 
 
 def build_knowledge_model(
-    requests: Iterable[Request], params: ModelParams | Mapping[str, Any] | None = None
+    requests: Iterable[Request], params: ModelParams | Mapping[str, Any] | None = None, *, both_unknown: bool = False
 ) -> KnowledgeModel:
     """The knowledge-track POMDP (paper section III-B) over ``requests`` and their unknown-entity variants.
 
@@ -611,9 +612,11 @@ def build_knowledge_model(
     that has a recipient (the item may be absent: navigation to an unknown person), and
     ``(task, UNKNOWN, recipient)`` for every known ``(task, recipient)`` pair of a request that has
     an item (the recipient may be a room: an unknown item for the kitchen),
-    ``(task, UNKNOWN, UNKNOWN)`` for every task whose requests carry an item and a recipient (both
-    unknown at once), plus the terminal state. A both-unknown state counts in both unknown
-    marginals. Arguments and errors as :func:`build_dialog_model`.
+    with ``both_unknown`` also ``(task, UNKNOWN, UNKNOWN)`` for every task whose requests carry an
+    item and a recipient (both unknown at once: "bring a latte to priya" with neither known; the
+    chat agent's track; the paper's S+ has none, so experiments keep it off), plus the terminal
+    state. A both-unknown state counts in both unknown marginals. Arguments and errors as
+    :func:`build_dialog_model`.
     """
     known = tuple(r for r in _canonical(requests) if UNKNOWN not in (r.item, r.recipient))
     if not known:
@@ -622,7 +625,8 @@ def build_knowledge_model(
     extra |= {Request(r.task, UNKNOWN, r.recipient) for r in known if r.item is not None}
     # Both unknown at once ("bring a latte to priya" with neither known): one state per task
     # that carries an item and has a recipient.
-    extra |= {Request(r.task, UNKNOWN, UNKNOWN) for r in known if r.item is not None and r.recipient is not None}
+    if both_unknown:
+        extra |= {Request(r.task, UNKNOWN, UNKNOWN) for r in known if r.item is not None and r.recipient is not None}
     states = tuple(sorted(set(known) | extra, key=_sort_key))
     parts = _build(states, _as_params(params), knowledge=True)
     reqs = parts["requests"]

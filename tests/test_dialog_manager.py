@@ -101,13 +101,13 @@ def test_overrides_replace_formulas() -> None:
 
 
 def test_beliefs_start_uniform() -> None:
-    """b and b+ start uniform over their non-terminal states (2 and 6 states here)."""
+    """b and b+ start uniform over their non-terminal states (2 and 4 states here)."""
     d, k = two_items()
     m = DialogManager(d, k, constant_policy(d, 0))
     assert m.belief.tolist() == [0.5, 0.5, 0.0]
-    # S+: (item1, p1), (item2, p1), (item1, UNK), (item2, UNK), (UNK, p1), (UNK, UNK) and the terminal.
+    # S+: (item1, p1), (item2, p1), (item1, UNK), (item2, UNK), (UNK, p1) and the terminal.
     live = k.pomdp.n_states - 1
-    assert live == 6
+    assert live == 5
     assert m.belief_plus[:-1].tolist() == [1 / live] * live
     assert m.belief_plus[-1] == 0.0
 
@@ -233,17 +233,15 @@ def test_no_answers_push_mass_to_unknown_recipient() -> None:
 
 
 def test_augment_maps_plus_belief_by_hand() -> None:
-    """S+ of 1 item x 1 person: (i1,p1), (i1,UNK), (UNK,p1), (UNK,UNK). With b+ = 0.2/0.5/0.3/0, adding
+    """S+ of 1 item x 1 person: (i1,p1), (i1,UNK), (UNK,p1). With b+ = 0.2/0.5/0.3, adding
     recipient nate gives b over (i1,nate), (i1,p1) = 0.5/0.7, 0.2/0.7 (the unknown item's 0.3
     is dropped); b+ = 0.9·b + 0.1·uniform on the new S+; δ and the queue are reset."""
     requests = synthetic_requests(1, 1)
     d, k = build_dialog_model(requests), build_knowledge_model(requests)
     m = DialogManager(d, k, constant_policy(d, d.report(requests[0])))
     order = [str(r) for r in k.requests]
-    assert order == [
-        "<delivery, item1, person1>", "<delivery, item1, UNKNOWN>", "<delivery, UNKNOWN, person1>", "<delivery, UNKNOWN, UNKNOWN>",
-    ]
-    m.belief_plus = np.array([0.2, 0.5, 0.3, 0.0, 0.0])
+    assert order == ["<delivery, item1, person1>", "<delivery, item1, UNKNOWN>", "<delivery, UNKNOWN, person1>"]
+    m.belief_plus = np.array([0.2, 0.5, 0.3, 0.0])
     m.ef_count = 3
     new = requests + (Request("delivery", "item1", "nate"),)
     d2, k2 = build_dialog_model(new), build_knowledge_model(new)
@@ -322,7 +320,7 @@ def test_policy_must_fit_model() -> None:
 
 def test_combined_belief_after_augmentation_by_hand() -> None:
     """2 items x 1 person. b = 0.9/0.1 on item1/item2; b+ over (i1,p1), (i1,UNK), (i2,p1), (i2,UNK),
-    (UNK,p1), (UNK,UNK) = 0.1/0.3/0.1/0.1/0.4/0. Adding recipient nate:
+    (UNK,p1) = 0.1/0.3/0.1/0.1/0.4. Adding recipient nate:
     "plus" (paper): (i1,nate), (i1,p1), (i2,nate), (i2,p1) = 0.3, 0.1, 0.1, 0.1 over 0.6;
     "combined": P_b(item) · P_b+(recipient | item) = 0.9·0.75, 0.9·0.25, 0.1·0.5, 0.1·0.5."""
     requests = synthetic_requests(2, 1)
@@ -334,10 +332,10 @@ def test_combined_belief_after_augmentation_by_hand() -> None:
         m = DialogManager(d, k, constant_policy(d, 0), quiet(augment_belief=mode))
         assert [str(r) for r in k.requests] == [
             "<delivery, item1, person1>", "<delivery, item1, UNKNOWN>", "<delivery, item2, person1>",
-            "<delivery, item2, UNKNOWN>", "<delivery, UNKNOWN, person1>", "<delivery, UNKNOWN, UNKNOWN>",
+            "<delivery, item2, UNKNOWN>", "<delivery, UNKNOWN, person1>",
         ]
         m.belief = np.array([0.9, 0.1, 0.0])
-        m.belief_plus = np.array([0.1, 0.3, 0.1, 0.1, 0.4, 0.0, 0.0])
+        m.belief_plus = np.array([0.1, 0.3, 0.1, 0.1, 0.4, 0.0])
         m.augment("recipient", "nate", d2, k2, constant_policy(d2, 0))
         results[mode] = m.belief
     assert [str(r) for r in d2.requests] == [
@@ -349,19 +347,18 @@ def test_combined_belief_after_augmentation_by_hand() -> None:
 
 def test_unknown_evidence_only_when_enabled() -> None:
     """An ask-recipient answer carrying ẑ^R for b+: ignored by default (the paper); with
-    update_plus_on_unknown the unknown-recipient marginal goes from 3/9 to
-    3·0.8 / (3·0.8 + 6·0.1) = 0.8 (p = 0.8 with 3 recipient values; S+ has 4 known states,
-    2 with the recipient unknown, 2 with the item unknown and 1 with both)."""
+    update_plus_on_unknown the unknown-recipient marginal goes from 2/8 to
+    0.25·0.8 / (0.25·0.8 + 0.5·0.1 + 0.25·0.1) = 0.7273 (p = 0.8 with 3 recipient values)."""
     requests = synthetic_requests(2, 2)
     d, k = build_dialog_model(requests), build_knowledge_model(requests)
     z_hat = k.value_observation("recipient", "UNKNOWN")
     obs = Observation(d.ask("recipient"), d.value_observation("recipient", "person1"), random=True, plus_observation=z_hat)
     paper = DialogManager(d, k, constant_policy(d, 0), quiet())
     paper.observe([obs])
-    assert paper.trigger_state().unknown_recipient == pytest.approx(3 / 9)
+    assert paper.trigger_state().unknown_recipient == pytest.approx(0.25)
     ours = DialogManager(d, k, constant_policy(d, 0), quiet(update_plus_on_unknown=True))
     ours.observe([obs])
-    assert ours.trigger_state().unknown_recipient == pytest.approx(0.8)
+    assert ours.trigger_state().unknown_recipient == pytest.approx(0.2 / 0.275)
 
 
 def test_lookahead_prefers_confirmation_over_early_report() -> None:

@@ -116,21 +116,18 @@ def test_state_order_does_not_depend_on_input_order():
 
 
 def test_knowledge_sizes_2x2():
-    """S+ = 4 requests + 2 unknown-recipient + 2 unknown-item states + 1 state with both unknown +
-    terminal; the both-unknown state is in both unknown sets; Z+ adds the two unknowns."""
+    """S+ = 4 requests + 2 unknown-recipient + 2 unknown-item states + terminal; Z+ adds the two unknowns."""
     k = build_knowledge_model(synthetic_requests(2, 2))
     p = k.pomdp
-    assert p.n_states == 10
-    assert len(k.unknown_recipient_states) == 3 and len(k.unknown_item_states) == 3
+    assert p.n_states == 9
+    assert len(k.unknown_recipient_states) == 2 and len(k.unknown_item_states) == 2
     assert {k.request_of(int(s)) for s in k.unknown_item_states} == {
         Request("delivery", UNKNOWN, "person1"),
         Request("delivery", UNKNOWN, "person2"),
-        Request("delivery", UNKNOWN, UNKNOWN),
     }
-    assert Request("delivery", UNKNOWN, UNKNOWN) in {k.request_of(int(s)) for s in k.unknown_recipient_states}
     assert "item-UNKNOWN" in p.observations and "recipient-UNKNOWN" in p.observations
-    # A+: asks (2) + confirms (3 items + 3 recipients) + one report per non-terminal state (9)
-    assert p.n_actions == 2 + 6 + 9
+    # A+: asks (2) + confirms (3 items + 3 recipients) + one report per non-terminal state (8)
+    assert p.n_actions == 2 + 6 + 8
     assert DialogAction("confirm", "item", UNKNOWN) in k.action_info
 
 
@@ -174,16 +171,25 @@ def test_knowledge_guidance_unknown_recipient_only():
 
 
 def test_knowledge_both_unknown_state():
-    """A task with items gets one (task, UNKNOWN, UNKNOWN) state; asking the item there observes the
-    unknown item with p(3) = 0.8 (two known items plus the unknown), asking the recipient the
-    unknown recipient with p(3) = 0.8."""
-    k = build_knowledge_model(synthetic_requests(2, 2, ("delivery", "guidance")))
+    """With both_unknown a task with items gets one (task, UNKNOWN, UNKNOWN) state, in both unknown
+    sets (2x2: 4 + 2 + 2 + 1 live states, marginals 3/9 at the uniform belief); asking the item
+    there observes the unknown item with p(3) = 0.8 (two known items plus the unknown), asking the
+    recipient the unknown recipient with p(3) = 0.8. Without it (the paper's S+) there is none."""
+    assert not any(
+        r.item == UNKNOWN and r.recipient == UNKNOWN for r in build_knowledge_model(synthetic_requests(2, 2)).requests
+    )
+    k = build_knowledge_model(synthetic_requests(2, 2, ("delivery", "guidance")), both_unknown=True)
     both = [r for r in k.requests if r.item == UNKNOWN and r.recipient == UNKNOWN]
     assert both == [Request("delivery", UNKNOWN, UNKNOWN)]
     s = k.state_index(both[0])
+    assert s in set(k.unknown_item_states.tolist()) and s in set(k.unknown_recipient_states.tolist())
     o = k.pomdp.observation_probs
     assert o[k.ask("item"), s, k.value_observation("item", UNKNOWN)] == pytest.approx(0.8)
     assert o[k.ask("recipient"), s, k.value_observation("recipient", UNKNOWN)] == pytest.approx(0.8)
+    k2 = build_knowledge_model(synthetic_requests(2, 2), both_unknown=True)
+    b = k2.uniform_belief()
+    assert k2.pomdp.n_states == 10
+    assert k2.unknown_item_marginal(b) == pytest.approx(3 / 9) and k2.unknown_recipient_marginal(b) == pytest.approx(3 / 9)
 
 
 def test_knowledge_to_dialog_mapping_and_marginals():
@@ -199,9 +205,8 @@ def test_knowledge_to_dialog_mapping_and_marginals():
             assert d.requests[t] == r
     assert k.dialog_state_of[k.terminal] == d.terminal
     b = k.uniform_belief()
-    # 9 non-terminal states: 2 unknown-item, 2 unknown-recipient, 1 with both
-    assert k.unknown_item_marginal(b) == pytest.approx(3 / 9)
-    assert k.unknown_recipient_marginal(b) == pytest.approx(3 / 9)
+    assert k.unknown_item_marginal(b) == pytest.approx(2 / 8)
+    assert k.unknown_recipient_marginal(b) == pytest.approx(2 / 8)
 
 
 def test_transfer_belief_after_adding_recipient():
