@@ -57,7 +57,7 @@ import numpy as np
 
 from dialog import belief as _belief
 from dialog.errors import BeliefError, DialogError
-from dialog.model import UNKNOWN, DialogModel, KnowledgeModel
+from dialog.model import UNKNOWN, DialogAction, DialogModel, DialogObservation, KnowledgeModel
 from dialog.policy import AlphaVectorPolicy
 from kb.request import Request
 
@@ -67,6 +67,7 @@ __all__ = [
     "AugmentationTrigger",
     "Decision",
     "DialogManager",
+    "Evidence",
     "ManagerError",
     "ManagerParams",
     "Observation",
@@ -153,7 +154,12 @@ class ManagerParams:
             knowledge-track observation (:attr:`Observation.plus_observation`, e.g. the
             unknown-recipient observation for an answer whose name the parser does not know).
             Not in the paper (default off); the chat agent turns it on (``agent.yaml``).
-        augment_belief: what ``b`` becomes after an augmentation. ``"plus"`` (the paper):
+        augment_belief: what ``b`` becomes after an augmentation. ``"evidence"``: ``b`` is
+            rebuilt from the uniform belief on the new states by replaying the dialog's real
+            evidence (:attr:`DialogManager.evidence`: every observation that was not a random
+            draw, the unknown word now read as the new entity when it was the learned name), and
+            ``b+`` from that ``b`` plus the knowledge-track evidence still unresolved (``ẑ`` of the
+            other slot) — so a random observation never outlives an augmentation. ``"plus"`` (the paper):
             the re-initialised ``b+`` mapped onto the new states. ``"combined"``: the other
             slots' joint distribution from ``b`` (which heard every wh-answer) times the
             augmented slot's conditional distribution from the mapped ``b+`` (which knows
@@ -161,6 +167,9 @@ class ManagerParams:
             recipient, ``P_b(t, r) · P_b+(i | t, r)`` for a new item.
         plus_reset_mix: after an augmentation ``b+`` becomes ``(1 − ε)·b + ε·uniform`` on the
             new S+, with ``ε`` this value, so a second unknown entity can still be detected.
+        confirm_random: a value heard only through a random observation counts as unconfirmed
+            (:attr:`DialogManager.unconfirmed`): a report that names it becomes its confirming
+            question. Not in the paper (default off); the chat agent turns it on.
         lookahead: choose among a few candidate actions (the policy's, each slot's wh-question,
             the confirmation of each slot's most likely value, the report of the most likely
             request) by a one-step lookahead on the policy's value function instead of taking
@@ -177,8 +186,9 @@ class ManagerParams:
     kb_size: int | None = None
     update_plus_on_wh: bool = False
     update_plus_on_unknown: bool = False
-    augment_belief: Literal["plus", "combined"] = "plus"
+    augment_belief: Literal["plus", "combined", "evidence"] = "plus"
     plus_reset_mix: float = 0.1
+    confirm_random: bool = False
     lookahead: bool = False
     max_turns: int | None = None
     ef_atol: float = 1e-9
@@ -188,8 +198,8 @@ class ManagerParams:
             raise ValueError(f"plus_reset_mix must be in [0, 1], found {self.plus_reset_mix}")
         if self.max_turns is not None and self.max_turns < 1:
             raise ValueError(f"max_turns must be at least 1, found {self.max_turns}")
-        if self.augment_belief not in ("plus", "combined"):
-            raise ValueError(f"augment_belief must be 'plus' or 'combined', found {self.augment_belief!r}")
+        if self.augment_belief not in ("plus", "combined", "evidence"):
+            raise ValueError(f"augment_belief must be 'plus', 'combined' or 'evidence', found {self.augment_belief!r}")
         if self.kb_size is not None and self.kb_size < 1:
             raise ValueError(f"kb_size must be at least 1, found {self.kb_size}")
 
@@ -238,6 +248,27 @@ class Observation:
     def __post_init__(self) -> None:
         if not 0.0 <= self.weight <= 1.0:
             raise ValueError(f"an observation's weight must be in [0, 1], found {self.weight!r}")
+
+
+@dataclass(frozen=True, slots=True)
+class Evidence:
+    """One piece of real evidence of a dialog, kept by value (not by index) so that it can be
+    replayed on the models of a grown KB (:attr:`ManagerParams.augment_belief` ``"evidence"``).
+
+    Attributes:
+        action: the dialog-track action answered (a report with observation ``no``: the user
+            said the reported request was wrong, :meth:`DialogManager.reopen`).
+        observation: the dialog-track observation.
+        weight: its evidence weight (0: knowledge-track evidence only).
+        plus: the knowledge-track observation it carried (``ẑ``), if any.
+        words: the answer's unknown words (which name a later learned entity, or not).
+    """
+
+    action: DialogAction
+    observation: DialogObservation
+    weight: float = 1.0
+    plus: DialogObservation | None = None
+    words: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True, slots=True)
@@ -432,6 +463,12 @@ class DialogManager:
         self._plain: set[tuple[str, str]] = set()
         # the question the user just could not answer ("i don't know"), not to be repeated as it is
         self._unanswered: int | None = None
+        # (slot, value) pairs the user confirmed with a plain yes
+        self._confirmed: set[tuple[str, str]] = set()
+        # the dialog's real evidence (never a random draw), for rebuilding beliefs after an augmentation
+        self._evidence: list[Evidence] = []
+        # kinds the user could not name ("i don't know" at the name prompt)
+        self._dismissed: set[str] = set()
 
     # -- models ----------------------------------------------------------------
 
@@ -522,6 +559,16 @@ class DialogManager:
     def most_likely(self) -> Request:
         """The most likely request under ``b``."""
         return self.top_beliefs(1)[0][0]
+
+    @property
+    def confirmed(self) -> frozenset[tuple[str, str]]:
+        """The ``(slot, value)`` pairs the user confirmed with a plain yes in this dialog."""
+        return frozenset(self._confirmed)
+
+    @property
+    def evidence(self) -> tuple[Evidence, ...]:
+        """The dialog's real evidence so far, oldest first (random observations are never kept)."""
+        return tuple(self._evidence)
 
     @property
     def unconfirmed(self) -> frozenset[tuple[str, str]]:
@@ -685,7 +732,9 @@ class DialogManager:
         self.last_decision = decision
         return decision
 
-    def observe(self, observations: Sequence[Observation], *, answered: bool = True) -> TurnRecord:
+    def observe(
+        self, observations: Sequence[Observation], *, answered: bool = True, unknown_words: Sequence[str] = ()
+    ) -> TurnRecord:
         """Apply one turn's observations: update ``b`` for each, ``b+`` after confirming questions.
 
         An empty sequence is a turn in which nothing was observed. An observation the model
@@ -698,30 +747,54 @@ class DialogManager:
         ``answered=False`` says the user could not answer the last question ("i don't know"):
         the next :meth:`decide` asks the best other question instead of the same one, if the
         policy would repeat it and there is another (never a report in its place).
+        ``unknown_words`` are the answer's unknown words, kept with its evidence (:attr:`evidence`)
+        so that after an augmentation an unknown-entity observation counts for the new entity
+        only when the learned name was among them.
 
         Raises:
             ManagerError: after the dialog ended, or for an index outside the models.
         """
         if self.done:
             raise ManagerError("the dialog has ended; no more observations")
+        for obs in observations:
+            if not 0 <= obs.action < self.dialog.pomdp.n_actions or not 0 <= obs.observation < self.dialog.pomdp.n_observations:
+                raise ManagerError(f"observation {obs} is outside the dialog model")
+        applied, skipped, plus_updated = self._apply(observations)
+        words = tuple(unknown_words)
+        for obs in applied:
+            if not obs.random:
+                plus = None if obs.plus_observation is None else self.knowledge.observation_info[obs.plus_observation]
+                self._evidence.append(
+                    Evidence(self.dialog.action_info[obs.action], self.dialog.observation_info[obs.observation], obs.weight, plus, words)
+                )
+        self._queue.append(self.entropy)
+        self.turn += 1
+        self._iteration_open = False
+        last = self.last_decision
+        self._unanswered = last.action if not answered and isinstance(last, Ask) else None
+        return TurnRecord(tuple(applied), tuple(skipped), plus_updated, self.entropy, self.entropy_plus)
+
+    def _apply(
+        self, observations: Sequence[Observation], *, dialog_track: bool = True, plus_track: bool = True
+    ) -> tuple[list[Observation], list[Observation], int]:
+        """Update ``b`` (and ``b+`` where Algorithm 1 says so) with each observation, in order."""
         applied: list[Observation] = []
         skipped: list[Observation] = []
         plus_updated = 0
         for obs in observations:
-            if not 0 <= obs.action < self.dialog.pomdp.n_actions or not 0 <= obs.observation < self.dialog.pomdp.n_observations:
-                raise ManagerError(f"observation {obs} is outside the dialog model")
             kind = self.dialog.action_info[obs.action].kind
             if obs.weight > 0.0:
-                try:
-                    self.belief = _belief.update(self.dialog.pomdp, self.belief, obs.action, obs.observation, obs.weight)
-                except BeliefError:
-                    skipped.append(obs)
-                    continue
-                self._note_evidence(obs)
+                if dialog_track:
+                    try:
+                        self.belief = _belief.update(self.dialog.pomdp, self.belief, obs.action, obs.observation, obs.weight)
+                    except BeliefError:
+                        skipped.append(obs)
+                        continue
+                    self._note_evidence(obs)
             elif obs.plus_observation is None:
                 continue  # no evidence for either track
             applied.append(obs)
-            if (
+            if plus_track and (
                 (obs.weight > 0.0 and kind == "confirm")
                 or (obs.weight > 0.0 and self.params.update_plus_on_wh and kind == "ask")
                 or (self.params.update_plus_on_unknown and obs.plus_observation is not None)
@@ -736,21 +809,24 @@ class DialogManager:
                         plus_updated += 1
                     except BeliefError:
                         pass
-        self._queue.append(self.entropy)
-        self.turn += 1
-        self._iteration_open = False
-        last = self.last_decision
-        self._unanswered = last.action if not answered and isinstance(last, Ask) else None
-        return TurnRecord(tuple(applied), tuple(skipped), plus_updated, self.entropy, self.entropy_plus)
+        return applied, skipped, plus_updated
 
     def _note_evidence(self, obs: Observation) -> None:
-        """Keep track of the values heard only as weaker evidence (see :attr:`unconfirmed`)."""
-        if obs.random:
-            return  # a random draw neither weakens nor confirms anything
+        """Keep track of the values heard only as weaker evidence (see :attr:`unconfirmed`)
+        and of those confirmed with a yes (:attr:`confirmed`)."""
         action = self.dialog.action_info[obs.action]
         z = self.dialog.observation_info[obs.observation]
+        if obs.random:
+            # A random draw confirms nothing; with confirm_random its value must be confirmed
+            # before it is reported.
+            if self.params.confirm_random and z.kind == "value" and z.slot is not None and z.value is not None:
+                if (z.slot, z.value) not in self._plain:
+                    self._weak.add((z.slot, z.value))
+            return
         if action.kind == "confirm" and z.kind == "yes" and action.slot is not None and action.value is not None:
             key = (action.slot, action.value)
+            if obs.weight >= 1.0:
+                self._confirmed.add(key)
         elif z.kind == "value" and z.slot is not None and z.value is not None:
             key = (z.slot, z.value)
         else:
@@ -792,6 +868,7 @@ class DialogManager:
         dialog: DialogModel,
         knowledge: KnowledgeModel,
         policy: AlphaVectorPolicy,
+        words: Sequence[str] = (),
     ) -> None:
         """Switch to models that know the new entity ``entity`` (an ASP identifier) of ``kind``.
 
@@ -803,6 +880,11 @@ class DialogManager:
         the new slot's conditional distribution; the other slots keep ``b``'s. ``b+`` becomes ``(1 − ε)·b`` on the new S+ plus ``ε``·uniform (``ε =
         params.plus_reset_mix``). δ is reset to 0 and the EF queue to three copies of ``H(b)``.
 
+        With ``params.augment_belief == "evidence"`` both beliefs are rebuilt from
+        :attr:`evidence` instead (see :class:`ManagerParams`); ``words`` are the new entity's
+        words: an unknown-entity observation of ``kind`` made for an answer whose unknown words
+        include them becomes the observation of ``entity`` (without ``words``: every one does).
+
         Raises:
             ManagerError: after the dialog ended, or if the new dialog model lacks ``entity``.
         """
@@ -810,6 +892,10 @@ class DialogManager:
             raise ManagerError("the dialog has ended")
         if entity not in dialog.slot_values.get(kind, ()):
             raise ManagerError(f"the new dialog model has no {kind} {entity!r}")
+        if self.params.augment_belief == "evidence":
+            self._rebuild(kind, entity, dialog, knowledge, policy, tuple(words))
+            self.augmentations.append((kind, entity))
+            return
         old = self.knowledge
         mapped = np.zeros(dialog.pomdp.n_states)
         for s, request in enumerate(old.requests):
@@ -843,3 +929,131 @@ class DialogManager:
         self._iteration_open = False
         self._unanswered = None
         self.augmentations.append((kind, entity))
+
+    # -- evidence, denial, dismissal ------------------------------------------------
+
+    def _remap(self, kind: Kind, entity: str, words: tuple[str, ...]) -> list[Evidence]:
+        """The evidence with ``ẑ`` of ``kind`` read as ``entity`` where the learned words were heard."""
+        unknown = DialogObservation("value", kind, UNKNOWN)
+        out: list[Evidence] = []
+        for e in self._evidence:
+            if e.plus != unknown:
+                out.append(e)
+            elif not words or set(words) <= set(e.words):
+                # The unknown word was the name just learned: that slot's value, plainly heard.
+                out.append(Evidence(DialogAction("ask", kind), DialogObservation("value", kind, entity), 1.0, None, ()))
+                if e.weight > 0.0 and e.action.kind == "confirm":
+                    out.append(dataclasses.replace(e, plus=None))  # keep the no of "no, it is for nate"
+            elif e.weight > 0.0:
+                out.append(dataclasses.replace(e, plus=None))  # another unknown word: keep only what b heard
+        return out
+
+    def _indexed(self, e: Evidence) -> Observation | None:
+        """``e`` as an observation of the current models (``None`` if they lack its action or value)."""
+        a = self.dialog._action_index.get(e.action)
+        z = self.dialog._observation_index.get(e.observation)
+        if a is None or z is None:
+            return None
+        plus = None
+        if e.plus is not None:
+            plus = self.knowledge._observation_index.get(e.plus)
+            if plus is None and e.weight == 0.0:
+                return None
+        return Observation(a, z, plus_observation=plus, weight=e.weight)
+
+    def _rebuild(
+        self, kind: Kind, entity: str, dialog: DialogModel, knowledge: KnowledgeModel, policy: AlphaVectorPolicy,
+        words: tuple[str, ...],
+    ) -> None:
+        """``augment_belief == "evidence"``: both beliefs from the dialog's real evidence on the new models."""
+        evidence = self._remap(kind, entity, words)
+        self._install(dialog, knowledge, policy)
+        self.belief = dialog.uniform_belief()
+        self._weak, self._plain, self._confirmed = set(), set(), set()
+        unresolved: list[Observation] = []
+        for e in evidence:
+            if e.action.kind == "report" and e.observation.kind == "no" and e.action.request is not None:
+                self._deny(e.action.request)
+                continue
+            obs = self._indexed(e)
+            if obs is None:
+                continue
+            self._apply([obs], plus_track=False)
+            if obs.plus_observation is not None:
+                unresolved.append(obs)
+        embedded = np.zeros(knowledge.pomdp.n_states)
+        for s, request in enumerate(dialog.requests):
+            t = knowledge._state_index.get(request)
+            if t is not None:
+                embedded[t] = self.belief[s]
+        eps = self.params.plus_reset_mix
+        plus = (1.0 - eps) * embedded + eps * knowledge.uniform_belief()
+        self.belief_plus = plus / plus.sum()
+        # The unknown evidence not yet resolved (the other slot's ẑ) still speaks for b+.
+        self._apply(unresolved, dialog_track=False)
+        self._dismissed.discard(kind)
+        for other in tuple(self._dismissed):
+            self._drop_unknown(other)
+        self._evidence = evidence
+        self.ef_count = 0
+        self._queue = deque([self.entropy] * 3, maxlen=3)
+        self._iteration_open = False
+        self._unanswered = None
+
+    def _deny(self, request: Request) -> None:
+        """``b`` after "no, that is not right" to the report of ``request``: that state's likelihood is
+        ``1 − q`` against ``q`` for every other state (``q`` the yes/no accuracy), and the
+        request's values not confirmed with a yes become unconfirmed (confirmed before a report)."""
+        s = self.dialog._state_index.get(request)
+        if s is not None:
+            q = self.dialog.params.yes_no_accuracy
+            likelihood = np.full(self.dialog.pomdp.n_states, q)
+            likelihood[s] = 1.0 - q
+            belief = self.belief * likelihood
+            total = float(belief.sum())
+            if total > 0.0:
+                self.belief = belief / total
+        for slot in self.dialog.slot_values:
+            value = getattr(request, slot, None)
+            if value is not None and (slot, value) not in self._confirmed:
+                self._plain.discard((slot, value))
+                self._weak.add((slot, value))
+
+    def reopen(self, request: Request) -> None:
+        """Go on after the user said the reported ``request`` is wrong ("no" to "Is that right?").
+
+        The dialog is open again: ``b`` denies the reported request (:meth:`_deny`: that state is
+        weighted ``1 − q`` against ``q``, and its values not confirmed with a yes must be confirmed
+        before another report names them); the denial is kept in :attr:`evidence`; the turn
+        counts as answered.
+
+        Raises:
+            ManagerError: if the dialog has not ended with a report.
+        """
+        if not self.done or not isinstance(self.last_decision, Report):
+            raise ManagerError("only a dialog that ended with a report can be reopened")
+        self.done = False
+        self._deny(request)
+        self._evidence.append(Evidence(DialogAction("report", request=request), DialogObservation("no")))
+        self._queue.append(self.entropy)
+        self.turn += 1
+        self._iteration_open = False
+        self._unanswered = None
+
+    def _drop_unknown(self, kind: str) -> None:
+        states = self.knowledge.unknown_item_states if kind == "item" else self.knowledge.unknown_recipient_states
+        plus = self.belief_plus.copy()
+        plus[states] = 0.0
+        total = plus.sum()
+        eps = self.params.plus_reset_mix
+        uniform = self.knowledge.uniform_belief()
+        plus = (1 - eps) * (plus / total if total > 0 else uniform) + eps * uniform
+        self.belief_plus = plus / plus.sum()
+
+    def dismiss(self, kind: str) -> None:
+        """The user cannot name the new ``kind`` ("i don't know" at the name prompt): the unknown
+        ``kind`` mass of ``b+`` is dropped (then mixed with ``ε``·uniform, ``ε = plus_reset_mix``),
+        also after a later augmentation of the other kind, and δ is reset to 0."""
+        self._dismissed.add(kind)
+        self._drop_unknown(kind)
+        self.ef_count = 0
