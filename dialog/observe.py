@@ -94,6 +94,7 @@ from dialog.model import SLOTS, UNKNOWN, DialogModel, DialogObservation
 __all__ = [
     "ANSWER_WORDS",
     "DEFAULT_TYPE_SLOTS",
+    "GREETINGS",
     "HELP",
     "Interpretation",
     "NO_INFORMATION",
@@ -103,6 +104,7 @@ __all__ = [
     "WEAK_WEIGHT",
     "interpret",
     "interpret_meanings",
+    "name_problem",
     "slot_values_of",
     "utterance_act",
 ]
@@ -148,16 +150,22 @@ QUIT: frozenset[tuple[str, ...]] = _phrases(
     "exit", "forget it", "that's all", "see you", "abort",
 )
 
+#: Whole answers that greet.
+GREETINGS: frozenset[tuple[str, ...]] = _phrases(
+    "hi", "hello", "hey", "hi there", "hello there", "hey there", "good morning", "good afternoon",
+    "good evening", "greetings", "howdy", "hiya", "yo",
+)
+
 # Words around a phrase that do not change it ("sorry, i don't know", "help please", "ok bye").
 _FRAME = frozenset(tokenize("um uh erm hmm well oh sorry ok okay so please then thanks thank you"))
 
-UtteranceAct = Literal["no_information", "help", "quit"]
+UtteranceAct = Literal["no_information", "help", "quit", "greeting"]
 
 
 def utterance_act(text: str) -> UtteranceAct | None:
     """What a whole line does when it is not a request or an answer: ``"no_information"``
     (:data:`NO_INFORMATION`), ``"help"`` (:data:`HELP`, or only question marks), ``"quit"``
-    (:data:`QUIT`), else ``None``.
+    (:data:`QUIT`), ``"greeting"`` (:data:`GREETINGS`), else ``None``.
 
     The line's tokens (:func:`ccgparse.tokenize`) must be one of the phrases, possibly framed
     by words such as "sorry", "please", "ok" that do not change it.
@@ -187,6 +195,41 @@ def utterance_act(text: str) -> UtteranceAct | None:
             return "help"
         if words in QUIT:
             return "quit"
+        if words in GREETINGS:
+            return "greeting"
+    return None
+
+
+def name_problem(words: Sequence[str], vocabulary: frozenset[str] | None = None) -> str | None:
+    """Why ``words`` (parser tokens) cannot be learned as a new name, or ``None`` if they can.
+
+    Refused: "i don't know" and the like, "help", a farewell, a greeting (:func:`utterance_act`),
+    only yes / no words (:data:`ANSWER_WORDS`), only spoken fillers ("um", "please"), and, with
+    the grammar's ``vocabulary``, only words the grammar already has ("to", "the", "bring").
+    Known entities are the caller's to find first (their words are in the vocabulary too).
+
+    >>> name_problem(("priya",)), name_problem(("yes",))
+    (None, "'yes' is a yes or no, not a name")
+    >>> name_problem(("the",), frozenset({"the"}))
+    "'the' is a word I use in requests, not a name"
+    """
+    words = tuple(words)
+    if not words:
+        return "there is no name in it"
+    phrase = " ".join(words)
+    act = utterance_act(phrase)
+    if act == "no_information":
+        return "you do not know the name"
+    if act == "greeting":
+        return f"'{phrase}' is a greeting, not a name"
+    if act is not None:
+        return f"'{phrase}' is something people say to a robot, not a name"
+    if all(w in ANSWER_WORDS[True] | ANSWER_WORDS[False] for w in words):
+        return f"'{phrase}' is a yes or no, not a name"
+    if all(w in _FRAME for w in words):
+        return f"'{phrase}' is only a filler, not a name"
+    if vocabulary is not None and all(w in vocabulary for w in words):
+        return f"'{phrase}' {'is a word' if len(words) == 1 else 'are words'} I use in requests, not a name"
     return None
 
 
@@ -544,6 +587,14 @@ def interpret_meanings(
     # Nothing applicable: a random observation for what was asked (the paper's rule).
     observations = []
     random_slots = []
+    if isinstance(question, Ask) and question.kind == "confirm" and unknown:
+        # "priya" to "Is this delivery for Alice?": an unknown word is never a random yes or no
+        # (which would drift b to a known value); it is only the knowledge track's ẑ of the slot.
+        obs = _plus_only(model, question.slot, unknown_plus(question.slot))
+        if obs is not None:
+            observations.append(obs)
+        note = f"no reading fits the question: unknown words {' '.join(unknown)} (ẑ of the {question.slot} for b+ only)"
+        return Interpretation(tuple(observations), None, None, unknown, (), note)
     if isinstance(question, Ask) and question.kind == "confirm":
         z = model.yes if rng.random() < 0.5 else model.no
         observations.append(Observation(question.action, z, random=True))

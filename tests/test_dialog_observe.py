@@ -190,7 +190,8 @@ def test_unknown_word_carries_knowledge_evidence() -> None:
 
 def test_yes_from_skipped_unknown_word_is_not_used() -> None:
     """"it is for nate" to "Is this delivery for ellen?": the parser's "yes" reading that skipped
-    "nate" is dropped, so the answer is a random yes/no, not a confident yes."""
+    "nate" is dropped; the unknown word is then no random yes/no either (only ẑ for b+, and
+    without a knowledge model nothing at all)."""
     result = SimpleNamespace(
         tokens=("it", "is", "for", "nate"),
         unknown_words=("nate",),
@@ -201,7 +202,7 @@ def test_yes_from_skipped_unknown_word_is_not_used() -> None:
         return SimpleNamespace(task=None, item=None, recipient=None, answer="yes", entity=None)
 
     out = interpret(confirm("recipient", "ellen"), result, MODEL, np.random.default_rng(0), read_meaning=reader)
-    assert out.reading is None and out.random_slots == ("recipient",)
+    assert out.reading is None and out.random_slots == () and out.observations == ()
 
 
 def test_lower_reading_refines_best() -> None:
