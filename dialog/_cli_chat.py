@@ -150,8 +150,19 @@ def run_chat(
             _print(out, "request: none (you ended the dialog)")
         else:
             _print(out, "request: none (the dialog ended without one)")
+        if request:
+            _print(out, "confirmed: yes" if agent.confirmed else "confirmed: no (nothing from this dialog is kept)")
         for learned in agent.learned:
             _print(out, f"learned: {learned.kind} {learned.identifier} ({learned.surface}), word '{' '.join(learned.words)}'")
+        for undone in agent.undone:
+            _print(
+                out,
+                f"undone: {undone.kind} {undone.identifier} ({undone.surface}) removed from the KB and the lexicon "
+                "again (the dialog ended unconfirmed)",
+            )
+        words = agent.turns[-1].get("words_learned") if agent.turns else None
+        for statement in words or ():
+            _print(out, f"learned word: {statement}")
         if agent.transcript_path is not None and tmp is None:
             _print(err, f"transcript: {agent.transcript_path}")
         return 0

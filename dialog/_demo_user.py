@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from dialog.agent import SpeakerQuestion
+from dialog.agent import ReportCheck, SpeakerQuestion
 from dialog.manager import Ask, Augment, Decision, Reword
 
 __all__ = ["ScriptedUser"]
@@ -41,8 +41,12 @@ class ScriptedUser:
             return f"Please take me to {self.recipient}."
         return f"Please bring a {self.item} to {self.recipient}."
 
-    def answer(self, decision: Decision | SpeakerQuestion) -> str:
-        """The user's reply to the robot's ``decision``."""
+    def answer(self, decision: Decision | SpeakerQuestion | ReportCheck) -> str:
+        """The user's reply to the robot's ``decision`` ("Is that right?": yes only for its own request)."""
+        if isinstance(decision, ReportCheck):
+            r = decision.request
+            right = r.task == self.task and self._is("item", r.item) and self._is("recipient", r.recipient)
+            return "yes" if right else "no"
         if isinstance(decision, SpeakerQuestion):
             return f"I am {self.speaker or self.recipient}."
         if isinstance(decision, Reword):

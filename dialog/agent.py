@@ -64,12 +64,22 @@ from dialog.manager import (
 )
 from dialog.model import UNKNOWN, DialogModel, KnowledgeModel, build_dialog_model, build_knowledge_model, load_params
 from dialog.nlg import Templates
-from dialog.observe import ANSWER_WORDS, Interpretation, interpret, utterance_act
+from dialog.observe import ANSWER_WORDS, Interpretation, interpret, name_problem, slot_values_of, utterance_act
 from ccgparse.logic import constants as _constants
 from grammars import atomic_write, default_workspace, domain_file
 from kb.request import Request
 
-__all__ = ["Agent", "AgentError", "AgentParams", "Learned", "Response", "SpeakerQuestion", "load_agent_params"]
+__all__ = [
+    "Agent",
+    "AgentError",
+    "AgentParams",
+    "Learned",
+    "ReportCheck",
+    "Response",
+    "SpeakerQuestion",
+    "extract_name",
+    "load_agent_params",
+]
 
 
 class AgentError(DialogError, RuntimeError):
@@ -93,6 +103,8 @@ class AgentParams:
     augment_solve_seconds: float = 1.0
     knowledge_solve_seconds: float = 0.3
     solve_iterations: int | None = None
+    augment_solve_iterations: int | None = None
+    confirm_report: bool = True
     policy: str = "solve"
     max_turns: int = _DEFAULT_MAX_TURNS
     max_input_chars: int = 400
@@ -180,6 +192,18 @@ class SpeakerQuestion:
 
 
 @dataclass(frozen=True, slots=True)
+class ReportCheck:
+    """The robot has said its report and asks "Is that right?" (``confirm_report``).
+
+    A yes ends the dialog with ``request`` confirmed (its words, pairs and entities are kept);
+    a no reopens the dialog (:meth:`dialog.manager.DialogManager.reopen`).
+    """
+
+    request: Request
+    action: int
+
+
+@dataclass(frozen=True, slots=True)
 class Response:
     """The robot's reply to one user line.
 
@@ -195,9 +219,15 @@ class Response:
         note: how the line was understood (reading used, random observations, unknown words).
         entropies: ``(H(b), H(b+))`` after the turn.
         request: the reported request, once ``done`` (``None`` after the turn cap).
-        learned: entities added to the KB and lexicon so far in this dialog.
+        learned: entities added to the KB and lexicon so far in this dialog (once ``done``:
+            those kept).
         words_learned: lexicon statements learned from this dialog's first request once it
-            ended with a report (new ways of referring to known things; see :mod:`dialog.learning`).
+            ended with a confirmed report (new ways of referring to known things; see
+            :mod:`dialog.learning`).
+        confirmed: the dialog ended with a request the user confirmed (a yes to "Is that
+            right?", or with ``confirm_report`` off a yes to every slot's value during the dialog).
+        undone: entities learned in this dialog and removed again from the KB and lexicon
+            because it ended unconfirmed.
     """
 
     text: str
@@ -209,6 +239,8 @@ class Response:
     request: Request | None = None
     learned: tuple[Learned, ...] = ()
     words_learned: tuple[str, ...] = ()
+    confirmed: bool = False
+    undone: tuple[Learned, ...] = ()
 
 
 # --------------------------------------------------------------------------- names
@@ -276,7 +308,8 @@ def extract_name(
 
 def _models(requests: tuple[Request, ...], workspace: Path) -> tuple[DialogModel, KnowledgeModel]:
     params = load_params(workspace=workspace)
-    return build_dialog_model(requests, params), build_knowledge_model(requests, params)
+    # Item and person may both be unknown in one request ("bring a latte to priya").
+    return build_dialog_model(requests, params), build_knowledge_model(requests, params, both_unknown=True)
 
 
 class Agent:
@@ -324,13 +357,16 @@ class Agent:
         self.templates = Templates.load(self.workspace, backends.kb_names(self.kb))
         dialog, knowledge = _models(backends.kb_requests(self.kb), self.workspace)
         self._say("preparing the dialog policy")
-        policy, self.policy_origin = self._policy(dialog, self.params.solve_seconds, None)
+        policy, self.policy_origin = self._policy(dialog, self.params.solve_seconds, None, self.params.solve_iterations)
         self.knowledge_policy, self.knowledge_policy_origin = self._knowledge_policy(knowledge)
         self.manager = DialogManager(dialog, knowledge, policy, self.params.manager, trigger)
         self.speaker: str | None = None if speaker is None else self._person(speaker)
         self.learned: list[Learned] = []
+        self.undone: list[Learned] = []
+        self.confirmed = False
+        self._insertions: dict[str, Any] = {}  # identifier -> the lexicon line written for it
         self.turns: list[dict[str, Any]] = []
-        self._pending: Decision | SpeakerQuestion | None = None
+        self._pending: Decision | SpeakerQuestion | ReportCheck | None = None
         self._unanswered: Decision | SpeakerQuestion | None = None  # answered "i don't know" just now
         self._name_attempts = 0
         self._asked_speaker = False
@@ -358,8 +394,8 @@ class Agent:
         return self._done
 
     @property
-    def pending(self) -> Decision | SpeakerQuestion | None:
-        """The decision (or "Who are you?") whose answer the agent is waiting for."""
+    def pending(self) -> Decision | SpeakerQuestion | ReportCheck | None:
+        """The decision (or "Who are you?", or "Is that right?") whose answer the agent is waiting for."""
         return self._pending
 
     def _person(self, name: str) -> str:
@@ -387,7 +423,9 @@ class Agent:
         marg = dialog.marginal(self.manager.belief, "task")
         return max(marg.items(), key=lambda kv: kv[1])[0]
 
-    def _action_name(self, decision: Decision | SpeakerQuestion) -> str:
+    def _action_name(self, decision: Decision | SpeakerQuestion | ReportCheck) -> str:
+        if isinstance(decision, ReportCheck):
+            return self.manager.dialog.pomdp.actions[decision.action]
         if isinstance(decision, (Ask, Report)):
             return self.manager.dialog.pomdp.actions[decision.action]
         if isinstance(decision, Reword):
@@ -461,18 +499,26 @@ class Agent:
         self._pending = decision
         if isinstance(decision, Augment):
             self._name_attempts = 0
+        if isinstance(decision, Report):
+            # The report is checked against the KB (clingo); the states come from it, so a
+            # failure means the KB changed under the dialog, and the transcript says so.
+            try:
+                self.validation = str(self.kb.validate(decision.request))
+            except Exception as exc:  # never lose the report over a check
+                self.validation = f"not checked: {exc}"
+        if isinstance(decision, Report) and self.params.confirm_report:
+            # Learning only from confirmed outcomes: the person says whether the report is right.
+            self._pending = ReportCheck(decision.request, decision.action)
+            text = f"{self.templates.render(decision, task=self._likely_task())} {self._check_line()}"
+            return f"{prefix} {text}".strip() if prefix else text
         if isinstance(decision, (Report, Stop)):
             self._done = True
             self._request = decision.request if isinstance(decision, Report) else None
-            if self._request is not None:
-                # The report is checked against the KB (clingo); the states come from it, so a
-                # failure means the KB changed under the dialog, and the transcript says so.
-                try:
-                    self.validation = str(self.kb.validate(self._request))
-                except Exception as exc:  # never lose the report over a check
-                    self.validation = f"not checked: {exc}"
         text = self._again(decision) if repeated else self.templates.render(decision, task=self._likely_task())
         return f"{prefix} {text}".strip() if prefix else text
+
+    def _check_line(self) -> str:
+        return self._line("report_check", "Is that right?")
 
     def _response(self, text: str, interpretation: Interpretation | None = None, note: str = "", observations: tuple[Observation, ...] = ()) -> Response:
         d = self.manager.dialog
@@ -494,6 +540,8 @@ class Agent:
             entropies=(self.manager.entropy, self.manager.entropy_plus),
             request=self._request if self._done else None,
             learned=tuple(self.learned),
+            confirmed=self.confirmed if self._done else False,
+            undone=tuple(self.undone),
         )
 
     def _log(self, entry: dict[str, Any]) -> None:
@@ -566,6 +614,8 @@ class Agent:
             response, extra = self._goodbye()
         elif act == "help":
             response, extra = self._answer_help(asked)
+        elif isinstance(asked, ReportCheck):
+            response, extra = self._answer_check(asked, line, act)
         elif isinstance(asked, Augment):
             response, extra = self._answer_name(asked, line, act == "no_information")
         elif isinstance(asked, SpeakerQuestion):
@@ -573,14 +623,14 @@ class Agent:
         elif act == "no_information":
             assert isinstance(asked, (Ask, Reword))
             response, extra = self._no_answer(asked)
+        elif act == "greeting":
+            text = f"{self._line('greeting', 'Hello!')} {self._pending_text(asked)}".strip()
+            response, extra = self._response(text, note="a greeting"), {"kb_changes": []}
         else:
             assert isinstance(asked, (Ask, Reword))
             response, extra = self._answer(asked, line)
-        if response.done and response.request is not None:
-            words = self._learn_words(response.request)
-            if words:
-                response = dataclasses.replace(response, words_learned=words)
-                extra = {**extra, "words_learned": list(words)}
+        if response.done:
+            response, extra = self._finish(response, extra)
         self._log(
             {
                 "turn": len(self.turns),
@@ -612,6 +662,127 @@ class Agent:
         except Exception as exc:  # the dialog must go on whatever the parser does with odd input
             return None, f"parser failed: {type(exc).__name__}: {exc}"
 
+    # -- the end: confirmed or not ---------------------------------------------------
+
+    def _all_confirmed(self, request: Request) -> bool:
+        """Every slot of ``request`` that had a choice was confirmed with a yes during the dialog."""
+        d = self.manager.dialog
+        confirmed = self.manager.confirmed
+        for slot, values in d.slot_values.items():
+            value = getattr(request, slot, None)
+            if value is not None and len(values) > 1 and (slot, value) not in confirmed:
+                return False
+        return True
+
+    def _finish(self, response: Response, extra: dict[str, Any]) -> tuple[Response, dict[str, Any]]:
+        """The dialog ended: keep what it taught only when its request was confirmed.
+
+        Confirmed (a yes to "Is that right?", or with ``confirm_report`` off a yes to every
+        slot's value during the dialog): the pair is stored and words are learned from it, the
+        learned entities stay. Otherwise the entities learned in this dialog are removed from
+        the KB and the lexicon again, and nothing is learned from it.
+        """
+        request = response.request
+        if request is not None and not self.params.confirm_report:
+            self.confirmed = self._all_confirmed(request)
+        kept: tuple[Learned, ...] = ()
+        words: tuple[str, ...] = ()
+        if self.confirmed and request is not None:
+            words = self._learn_words(request)
+            kept = tuple(self.learned)
+        elif self.learned:
+            self._undo()
+        extra = {
+            **extra,
+            "confirmed": self.confirmed,
+            "kept": [lr.identifier for lr in kept],
+            "undone": [lr.identifier for lr in self.undone],
+        }
+        if words:
+            extra["words_learned"] = list(words)
+        note = response.note
+        if self.undone:
+            note = f"{note}; not confirmed, so undone: {', '.join(lr.identifier for lr in self.undone)}".lstrip("; ")
+        elif request is not None and not self.confirmed:
+            note = f"{note}; not confirmed, so nothing is learned".lstrip("; ")
+        response = dataclasses.replace(
+            response, words_learned=words, learned=tuple(self.learned), undone=tuple(self.undone),
+            confirmed=self.confirmed, note=note,
+        )
+        return response, extra
+
+    def _undo(self) -> None:
+        """Remove the entities learned in this dialog from the KB and the lexicon (newest first)."""
+        for learned in reversed(self.learned):
+            try:
+                self.kb.remove_entity(learned.identifier)
+            except Exception as exc:  # an entity someone else removed already: nothing to undo
+                self.validation = f"{self.validation or ''} (not removed from the KB: {learned.identifier}: {exc})".strip()
+            plan = self._insertions.pop(learned.identifier, None)
+            if plan is not None:
+                self._remove_line(plan)
+            self.undone.append(learned)
+        self.learned = []
+        try:
+            self.grammar = backends.load_grammar(self.workspace)
+        except Exception:  # the workspace is what later sessions read; this session has ended
+            pass
+
+    def _remove_line(self, plan: Any) -> None:
+        """Take the lexeme line :func:`lexicon.writer.add_lexeme` wrote (``plan``) out of its file again."""
+        from grammars import file_lock
+        from lexicon.grammar import workspace_lexicon_dir
+
+        path = Path(plan.path)
+        with file_lock(workspace_lexicon_dir(self.workspace) / ".lock"):
+            try:
+                lines = path.read_text(encoding="utf-8").splitlines(keepends=True)
+            except OSError:
+                return
+            for i, text in enumerate(lines):
+                if text.strip() == str(plan.text).strip():
+                    atomic_write(path, "".join(lines[:i] + lines[i + 1 :]))
+                    return
+
+    @staticmethod
+    def _yes_no(line: str) -> bool | None:
+        """A yes (True) or a no (False) in ``line`` by its words; a no word wins ("not right")."""
+        tokens = set(backends.tokenize(line))
+        if tokens & ANSWER_WORDS[False]:
+            return False
+        if tokens & ANSWER_WORDS[True]:
+            return True
+        return None
+
+    def _answer_check(self, asked: ReportCheck, line: str, act: str | None) -> tuple[Response, dict[str, Any]]:
+        """The answer to "Is that right?": yes ends the dialog confirmed, no reopens it."""
+        answer = None if act is not None else self._yes_no(line)
+        if answer is None:
+            text = f"{self._line('confirm_again', 'Please just say yes or no.')} {self._check_line()}"
+            return self._response(text, note="no yes or no to the report"), {"kb_changes": []}
+        if answer:
+            self.confirmed = True
+            self._done = True
+            self._request = asked.request
+            text = self._line("report_confirmed", "Great, I will do that.")
+            return self._response(text, note=f"the user confirmed {asked.request}"), {"kb_changes": []}
+        self.manager.reopen(asked.request)
+        note = f"the user said {asked.request} is not right; the dialog goes on"
+        observations: tuple[Observation, ...] = ()
+        result, _ = self._parse(line)
+        if result is not None:
+            # "no, it is for bob": what the rest of the answer says, as an answer to the whole request
+            interpretation = interpret(
+                Reword(), result, self.manager.dialog, self.rng, knowledge=self.manager.knowledge,
+                speaker=self.speaker, hierarchy=getattr(self.grammar, "hierarchy", None),
+            )
+            if interpretation.reading is not None and interpretation.observations:
+                observations = interpretation.observations
+                self.manager.observe(observations, unknown_words=interpretation.unknown_words)
+                note += f"; {interpretation.note}"
+        text = self._next(self._line("report_denied", "Sorry, let me get it right."))
+        return self._response(text, note=note, observations=observations), {"kb_changes": []}
+
     def _goodbye(self) -> tuple[Response, dict[str, Any]]:
         """The user ends the dialog ("bye"): a polite goodbye, no report, nothing learned from it."""
         self._quit = True
@@ -621,14 +792,17 @@ class Agent:
         text = self._line("goodbye", "Goodbye.")
         return self._response(text, note="the user ended the dialog"), {"kb_changes": []}
 
-    def _pending_text(self, asked: Decision | SpeakerQuestion | None) -> str:
+    def _pending_text(self, asked: Decision | SpeakerQuestion | ReportCheck | None) -> str:
         if isinstance(asked, SpeakerQuestion):
             return self._who()
+        if isinstance(asked, ReportCheck):
+            report = Report(asked.action, asked.request)
+            return f"{self.templates.render(report, task=self._likely_task())} {self._check_line()}"
         if asked is None:
             return ""
         return self.templates.render(asked, task=self._likely_task())
 
-    def _answer_help(self, asked: Decision | SpeakerQuestion | None) -> tuple[Response, dict[str, Any]]:
+    def _answer_help(self, asked: Decision | SpeakerQuestion | ReportCheck | None) -> tuple[Response, dict[str, Any]]:
         """ "help": what the robot can do, then the pending question again (no turn, no belief update)."""
         text = f"{self._help()} {self._pending_text(asked)}".strip()
         return self._response(text, note="help"), {"kb_changes": []}
@@ -657,7 +831,7 @@ class Agent:
         named = interpretation.values.recipient if interpretation.values is not None else None
         if named is not None and named in d.slot_values.get("recipient", ()):
             self.speaker = named
-        self.manager.observe(interpretation.observations)
+        self.manager.observe(interpretation.observations, unknown_words=interpretation.unknown_words)
         note = interpretation.note if problem is None else f"{problem}; {interpretation.note}"
         if self.speaker is not None:
             note += f"; the speaker is {self.speaker}"
@@ -671,7 +845,7 @@ class Agent:
             asked, result, self.manager.dialog, self.rng, knowledge=self.manager.knowledge,
             top_values=self.manager.top_values(), speaker=self.speaker, hierarchy=getattr(self.grammar, "hierarchy", None),
         )
-        record: TurnRecord = self.manager.observe(interpretation.observations)
+        record: TurnRecord = self.manager.observe(interpretation.observations, unknown_words=interpretation.unknown_words)
         note = interpretation.note if problem is None else f"{problem}; {interpretation.note}"
         if interpretation.needs_speaker and self.speaker is None and not self._asked_speaker:
             # "get me a coffee": the recipient is the person talking; ask who that is.
@@ -693,73 +867,99 @@ class Agent:
         return self._response(text, interpretation, note, interpretation.observations), extra
 
     def _answer_name(self, asked: Augment, line: str, no_information: bool = False) -> tuple[Response, dict[str, Any]]:
+        """The answer to "Please write their name": learn it, take a known entity, or refuse with a reason.
+
+        A name is taken from answers such as "her name is Priya", "it is called latte", "it's
+        Priya", "Priya please", "call her Priya" (``name_fillers`` / ``name_trailers``). Refused,
+        with the reason said and the name asked again (after ``max_name_attempts`` the robot goes
+        on without it; after a second "i don't know" at once): "i don't know" and the like, a yes
+        or no, a greeting, only fillers, only words of the grammar, a known entity of the other
+        kind ("Bob" when an item is asked for). A known entity of the asked kind is the answer
+        (nothing is learned).
+        """
         kind = asked.kind
         p = self.params
         if no_information:
-            # "i don't know": the user cannot name it; go on without adding (nothing is learned).
-            self._dismiss(kind)
-            text = self._next(self._line("name_unknown", "No problem, let us go on without it."))
-            return self._response(text, note="the user does not know the name; going on without adding"), {"kb_changes": []}
+            return self._name_refused(kind, "you do not know the name", dont_know=True)
         try:
             vocabulary: frozenset[str] | None = frozenset(self.grammar.words())
         except Exception:
             vocabulary = None
+        tokens = backends.tokenize(line)
+        whole = name_problem(tokens)  # the whole answer: a greeting, a yes or no, only fillers
+        if whole is not None:
+            return self._name_refused(kind, whole)
         found = extract_name(line, p.name_fillers, p.name_trailers, p.max_name_words, vocabulary)
-        known = self._known_entity(found[1], kind) if found else None
-        if found is not None and known is None and self._not_a_name(found[1], vocabulary):
-            known = False  # "yes", "to", "please": words of the grammar that name nothing
-        if found is None or known is False:
-            self._name_attempts += 1
-            if self._name_attempts >= p.max_name_attempts:
-                self._dismiss(kind)
-                text = self._next(self.templates.bad_name(p.max_name_words).split(".")[0] + ".")
-                return self._response(text, note=f"no usable name after {self._name_attempts} tries; going on without adding"), {"kb_changes": []}
-            return self._response(self.templates.bad_name(p.max_name_words), note="no usable name in the answer"), {"kb_changes": []}
+        if found is None:
+            # "the": nothing is left once fillers are stripped; say why the words are no name
+            problem = name_problem(tokens, vocabulary) if tokens else None
+            return self._name_refused(kind, problem or f"I found no name of at most {p.max_name_words} words, in letters")
         surface, words = found
-        if isinstance(known, str):
-            # The user named someone the robot knows: no new entity; take it as the answer.
-            self._dismiss(kind)
+        named = self._entity_named(words)
+        if named is not None and named[0] != kind:
+            other, value = named
+            noun = "a person" if other == "recipient" else ("an item" if other == "item" else f"a {other}")
+            wanted = "a person" if kind == "recipient" else "an item"
+            return self._name_refused(kind, f"{self.templates.say(value)} is {noun} I know, not {wanted}")
+        if named is not None:
+            # The user named a known entity of this kind: no new entity; take it as the answer.
+            value = named[1]
+            self.manager.dismiss(kind)
             d = self.manager.dialog
             ask = d.ask(kind)
-            obs = (Observation(ask, d.value_observation(kind, known)),) if ask is not None else ()
+            obs = (Observation(ask, d.value_observation(kind, value)),) if ask is not None else ()
             self.manager.observe(obs)
-            text = self._next(self.templates.known_name(self.templates.say(known)))
-            return self._response(text, note=f"{surface} is the known {kind} {known}", observations=obs), {"kb_changes": []}
+            text = self._next(self.templates.known_name(self.templates.say(value)))
+            return self._response(text, note=f"{surface} is the known {kind} {value}", observations=obs), {"kb_changes": []}
+        problem = name_problem(words, vocabulary)
+        if problem is None:
+            from kb import is_refused_name  # the KB's own list of words that are never names
+
+            problem = is_refused_name(surface, kind)
+        if problem is not None:
+            return self._name_refused(kind, problem)
         t0 = time.perf_counter()
         try:
             learned = self.learn(kind, surface, words)
         except Exception as exc:  # the KB or the lexicon refused the name: nothing was kept; ask again
-            self._name_attempts += 1
-            note = f"could not learn {surface!r}: {type(exc).__name__}: {exc}"
-            if self._name_attempts >= p.max_name_attempts:
-                self._dismiss(kind)
-                text = self._next(self.templates.bad_name(p.max_name_words).split(".")[0] + ".")
-                return self._response(text, note=note + "; going on without adding"), {"kb_changes": []}
-            return self._response(self.templates.bad_name(p.max_name_words), note=note), {"kb_changes": []}
+            return self._name_refused(kind, "I could not store it", note=f"could not learn {surface!r}: {type(exc).__name__}: {exc}")
         seconds = time.perf_counter() - t0
         text = self._next(self.templates.learned(learned.surface))
         change = {"kind": learned.kind, "identifier": learned.identifier, "surface": learned.surface, "words": list(learned.words)}
         note = f"learned {kind} {learned.identifier} ({' '.join(words)}) in {seconds:.2f} s; policy {self.policy_origin}"
         return self._response(text, note=note), {"kb_changes": [change], "augment_seconds": round(seconds, 3)}
 
-    @staticmethod
-    def _not_a_name(words: tuple[str, ...], vocabulary: frozenset[str] | None) -> bool:
-        """True for words that must never become a name: a phrase such as "i don't know", "help" or
-        "bye", a yes or no word, or (with the grammar's ``vocabulary``) only words the grammar has.
+    def _name_refused(self, kind: str, reason: str, *, dont_know: bool = False, note: str = "") -> tuple[Response, dict[str, Any]]:
+        """Say why the answer is not a name and ask again, or go on without the name."""
+        p = self.params
+        self._name_attempts += 1
+        noun = "person" if kind == "recipient" else "item"
+        note = note or f"not a name: {reason}"
+        if self._name_attempts >= p.max_name_attempts or (dont_know and self._name_attempts >= 2):
+            self.manager.dismiss(kind)
+            note = f"{note}; going on without adding after {self._name_attempts} tries"
+            text = self._next(self._line("name_unknown", "No problem, let us go on without it."))
+            return self._response(text, note=note), {"kb_changes": []}
+        if dont_know:
+            text = self._line(
+                "name_dont_know",
+                "That is all right. If you can, please write the {kind_noun}'s name; if not, say so and we go on without it.",
+                kind_noun=noun,
+            )
+        else:
+            text = " ".join((
+                self._line("name_refused", "Sorry, I cannot learn that as a name: {name}.", name=reason),
+                self._line("name_again", "Please write only the {kind_noun}'s name (at most {max_words} words).",
+                           kind_noun=noun, max_words=str(p.max_name_words)),
+            ))
+        return self._response(text, note=note), {"kb_changes": []}
 
-        Known entities are found before this test (:meth:`_known_entity`), so "only grammar words"
-        here means words such as "to", "please", "yes" that name nothing of the asked kind.
-        """
-        if not words:
-            return True
-        if utterance_act(" ".join(words)) is not None:
-            return True
-        if all(w in ANSWER_WORDS[True] | ANSWER_WORDS[False] for w in words):
-            return True
-        return vocabulary is not None and all(w in vocabulary for w in words)
+    def _not_a_name(self, words: tuple[str, ...], vocabulary: frozenset[str] | None) -> bool:
+        """True for words that must never become a name (:func:`dialog.observe.name_problem`)."""
+        return name_problem(words, vocabulary) is not None
 
-    def _known_entity(self, words: tuple[str, ...], kind: str) -> str | bool | None:
-        """The identifier if ``words`` parse as a known entity of ``kind``; False if of another kind; else None."""
+    def _entity_named(self, words: tuple[str, ...]) -> tuple[str, str] | None:
+        """``(slot, identifier)`` when ``words`` alone parse as a known item or recipient, else ``None``."""
         try:
             result = self.grammar.parse(" ".join(words), n=3)
         except Exception:
@@ -768,19 +968,16 @@ class Agent:
             return None
         from lexicon.reading import read_meaning
 
+        d = self.manager.dialog
         for reading in getattr(result, "readings", ()):
             try:
-                meaning = read_meaning(reading.semantics)
+                values = slot_values_of(read_meaning(reading.semantics), d)
             except Exception:
                 continue
-            value = getattr(meaning, kind, None)
-            entity = getattr(meaning, "entity", None)
-            if value is None and entity is not None:
-                value = entity.name if backends.ENTITY_TYPES.get(kind) == str(entity.type) else None
-                if value is None:
-                    return False
-            if value is not None:
-                return value if value in self.manager.dialog.slot_values.get(kind, ()) else False
+            for slot in ("recipient", "item"):
+                value = getattr(values, slot)
+                if value and value in d.slot_values.get(slot, ()):
+                    return slot, value
         return None
 
     def _learn_words(self, request: Request) -> tuple[str, ...]:
@@ -801,18 +998,6 @@ class Agent:
             self.validation = f"{self.validation or ''} (not learned: {type(exc).__name__}: {exc})".strip()
             return ()
         return tuple(str(statement) for statement in getattr(self.learning, "added", ()))
-
-    def _dismiss(self, kind: str) -> None:
-        """The user does not name a new entity: drop the unknown ``kind`` mass from ``b+`` and reset δ."""
-        m = self.manager
-        states = m.knowledge.unknown_item_states if kind == "item" else m.knowledge.unknown_recipient_states
-        plus = m.belief_plus.copy()
-        plus[states] = 0.0
-        total = plus.sum()
-        eps = m.params.plus_reset_mix
-        plus = (1 - eps) * (plus / total if total > 0 else m.knowledge.uniform_belief()) + eps * m.knowledge.uniform_belief()
-        m.belief_plus = plus / plus.sum()
-        m.ef_count = 0
 
     def learn(self, kind: str, surface: str, words: tuple[str, ...]) -> Learned:
         """Add a new ``kind`` ("recipient" or "item") named ``surface`` / ``words`` and switch models.
@@ -835,7 +1020,13 @@ class Agent:
             raise AgentError(f"{surface!r} cannot be learned as a name")
         identifier, stored = backends.kb_add(self.kb, kind, surface)
         try:
-            backends.add_word(self.workspace, words, identifier, backends.ENTITY_TYPES[kind])
+            from lexicon.grammar import workspace_lexicon_dir
+            from lexicon.writer import plan_lexeme
+
+            # Where the lexeme line goes, so an unconfirmed dialog can take it out again.
+            plan = plan_lexeme(workspace_lexicon_dir(self.workspace), list(words), identifier, backends.ENTITY_TYPES[kind])
+            if backends.add_word(self.workspace, words, identifier, backends.ENTITY_TYPES[kind]) and plan is not None:
+                self._insertions[identifier] = plan
         except Exception:
             # KB and lexicon grow together or not at all.
             self.kb.remove_entity(identifier)
@@ -846,9 +1037,12 @@ class Agent:
         dialog, knowledge = _models(backends.kb_requests(self.kb), self.workspace)
         warm = self._warm_start(old, dialog)
         self._say(f"learning {stored}: re-solving the dialog policy")
-        policy, self.policy_origin = self._policy(dialog, self.params.augment_solve_seconds, warm)
+        iterations = self.params.augment_solve_iterations
+        if iterations is None:
+            iterations = self.params.solve_iterations
+        policy, self.policy_origin = self._policy(dialog, self.params.augment_solve_seconds, warm, iterations)
         self.knowledge_policy, self.knowledge_policy_origin = self._knowledge_policy(knowledge)
-        self.manager.augment(kind, identifier, dialog, knowledge, policy)  # type: ignore[arg-type]
+        self.manager.augment(kind, identifier, dialog, knowledge, policy, words)  # type: ignore[arg-type]
         learned = Learned(kind, identifier, stored, tuple(words))
         self.learned.append(learned)
         return learned
@@ -889,12 +1083,41 @@ class Agent:
         seconds = self.params.knowledge_solve_seconds
         if self.params.policy == "report" or seconds <= 0:
             return None, "not solved"
-        return backends.solve_policy(knowledge, self.workspace, seconds, None, iterations=None)  # type: ignore[arg-type]
+        return self._solve(knowledge, seconds, None, None)
 
-    def _policy(self, dialog: DialogModel, seconds: float, warm: Any) -> tuple[Any, str]:
+    def _policy(self, dialog: DialogModel, seconds: float, warm: Any, iterations: int | None) -> tuple[Any, str]:
         if self.params.policy == "report":
             return report_policy(dialog), "report values + lookahead (not solved)"
-        return backends.solve_policy(dialog, self.workspace, seconds, warm, iterations=self.params.solve_iterations)
+        return self._solve(dialog, seconds, warm, iterations)
+
+    def _solve(self, model: DialogModel, seconds: float, warm: Any, iterations: int | None) -> tuple[Any, str]:
+        """A policy for ``model``: the workspace's policy cache, else solved and cached.
+
+        With ``iterations`` the solve is counted (that many search trials; the same policy on
+        every machine) and ``seconds`` is only a safety cap; a solve stopped by the cap says so
+        in the returned origin (and so in the transcript's notes). Without: timed, ``seconds``.
+        """
+        from dialog.cache import get_or_solve
+        from dialog.solver import solve
+
+        capped: list[str] = []
+
+        def run(pomdp: Any, warm_start: Any = None) -> Any:
+            if iterations is None:
+                return solve(pomdp, time_limit=seconds, warm_start=warm_start)
+            result = solve(pomdp, time_limit=seconds, max_iterations=iterations, warm_start=warm_start)
+            if result.seconds >= 0.98 * seconds or (result.iterations < iterations and not result.converged):
+                capped.append(
+                    f"stopped by the {seconds:g} s safety cap after {result.iterations} of {iterations} trials "
+                    "(the policy may differ on another machine)"
+                )
+            return result
+
+        cached = get_or_solve(model.pomdp, self.workspace, run, warm)
+        origin = cached.origin if not capped else f"{cached.origin}, {capped[0]}"
+        if capped:
+            self._say(capped[0])
+        return cached.policy, origin
 
     def _warm_start(self, old: DialogModel, new: DialogModel) -> Any:
         if self.params.policy == "report":

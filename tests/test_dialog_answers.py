@@ -369,10 +369,13 @@ def test_words_that_are_not_names_are_never_learned(tmp_path: Path) -> None:
 
 
 def test_i_dont_know_at_the_name_prompt_goes_on_without_learning(tmp_path: Path) -> None:
-    """"i don't know" when asked for the name: nothing is added, the robot says so and asks on."""
+    """"i don't know" when asked for the name: the robot asks once more (the name may come to
+    mind); a second "i don't know": nothing is added, the robot says so and asks on."""
     ws = tmp_path / "ws"
     agent = _at_name_prompt(ws)
     people = _people(ws)
+    response = agent.respond("i don't know")
+    assert isinstance(agent.pending, Augment) and "name" in response.text and not response.learned
     response = agent.respond("i don't know")
     assert response.text.startswith("No problem, let us go on without it.")
     assert not response.learned and _people(ws) == people

@@ -30,7 +30,9 @@ def _talk(agent: Agent, answers: dict[str, str], first: str, max_turns: int = 20
             return response
         kind = response.action.split("-")[0]
         slot = response.action.split("-")[1] if "-" in response.action else ""
-        if kind == "ask":
+        if kind == "report":
+            line = "yes"  # "I will bring coffee to bob. Is that right?"
+        elif kind == "ask":
             line = answers[slot]
         elif kind == "confirm":
             value = response.action.split("-", 2)[2]

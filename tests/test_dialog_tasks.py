@@ -178,12 +178,15 @@ def test_a_workspace_task_in_a_whole_dialog(tmp_path: Path) -> None:
     response = agent.respond("clean a room")
     assert "clean" in response.text.lower()  # one of the task's own lines
     response = agent.respond("the lab")
+    said = [response.text]
     for _ in range(12):
         if response.done:
             break
         response = agent.respond("yes")
+        said.append(response.text)
     assert response.done and response.request == Request("cleaning", None, "lab")
-    assert response.text.endswith("I will clean the lab.")
+    # the report, then "Is that right?" answered yes
+    assert said[-2].endswith("I will clean the lab. Is that right?")
 
 
 # --------------------------------------------------------------------------- roles
@@ -217,10 +220,10 @@ HOSTILE_ROLES = [
     ("-boss", "letters, spaces"),
     ("", "empty"),
     ("one two three four five six", "at most 5"),
-    ("the", "function word 'the'"),
+    ("the", "'the'"),
     ("the boss", "function word 'the'"),
     ("boss to", "function word 'to'"),
-    ("please", "function word 'please'"),
+    ("please", "'please'"),
     ("kitchen", "already names kitchen"),
     ("alice", "already names alice"),
     ("lab supervisor", "already names bob"),
@@ -262,7 +265,7 @@ def test_roles_the_kb_has_without_words_get_them(tmp_path: Path) -> None:
     ws = tmp_path / "ws"
     kb = KnowledgeBase(ws)
     porter = kb.add_role("dave", "night porter")
-    kb.add_role("ellen", "please")  # a role phrase to the KB, a function word to the lexicon
+    kb.add_role("ellen", "boss to")  # a role phrase to the KB, one ending in a function word to the lexicon
     assert _cli_kb.give_words_to_roles(ws, kb) == (porter,)
     assert _cli_kb.give_words_to_roles(ws, kb) == ()
 

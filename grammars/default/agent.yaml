@@ -3,25 +3,34 @@
 # only the keys you change) or from Python: Agent(workspace, params={...}).
 
 agent:
-  # Seconds the solver may spend on the dialog POMDP when no cached policy fits
-  # (first start of a workspace, or after the KB changed outside a dialog).
-  # The default domain (64 states: deliveries, guidance and navigation to people
-  # and rooms) needs about this much: in simulation its 5 s policy does as well
-  # as a 20 s one, a 1-2 s policy takes twice the turns. On a slow machine set
-  # solve_iterations (below) instead, e.g. 20, for the same policy everywhere.
-  solve_seconds: 5.0
-  # Seconds for the re-solve after an augmentation (warm-started from the old policy).
-  augment_solve_seconds: 1.0
+  # Counted solving (the default): the solver stops after this many search trials, so the
+  # same workspace, seed and answers give the same policy, and so the same dialog, on every
+  # run and machine. The time limits below are then only safety caps; a solve stopped by one
+  # says so (in the progress line and the transcript notes) since its policy may differ on
+  # another machine. On the default domain (64 states) 8 trials give the lower bound a 5 s
+  # timed solve reached (11.1 at the start belief) in about 9 s on one core; a policy is solved
+  # once per KB and then read from WORKSPACE/policies/. null: timed solving (solve_seconds).
+  solve_iterations: 8
+  # Trials of the re-solve after an augmentation (warm-started from the old policy).
+  # null: the same as solve_iterations.
+  augment_solve_iterations: null
+  # Seconds: with solve_iterations the safety cap of the first solve of a workspace (or after
+  # the KB changed outside a dialog); without, the time the solver may spend.
+  solve_seconds: 120.0
+  # Seconds: the cap (or budget, when timed) of the re-solve after an augmentation.
+  augment_solve_seconds: 60.0
   # Seconds for solving the knowledge-track POMDP (at start on a cache miss, and after each
-  # augmentation). Algorithm 1 never acts on it; its policy is cached in WORKSPACE/policies/
-  # beside the dialog track's. 0: do not solve it.
+  # augmentation). Algorithm 1 never acts on it, so it does not change a dialog; its policy is
+  # cached in WORKSPACE/policies/ beside the dialog track's. 0: do not solve it.
   knowledge_solve_seconds: 0.3
-  # If set, the solver stops after this many search trials instead (four times the time limits
-  # become the cap), so the policy does not depend on the machine's speed. null: time only.
-  solve_iterations: null
   # "solve": the dialog POMDP's policy (cached per model). "report": no solving; alpha vectors
   # of the reports only, acted on by the one-step lookahead (instant for any domain size).
   policy: solve
+  # After the report the robot asks "Is that right?": yes ends the dialog and only then are
+  # its words, its pair and the entities it added kept; no reopens the dialog. false: the
+  # report ends the dialog, and what it taught is kept only when every slot's value was
+  # confirmed with a yes during the dialog (otherwise the entities it added are removed again).
+  confirm_report: true
   # The dialog ends with a clear "I could not work out your request" after this many turns.
   max_turns: 30
   # Longer input is cut to this many characters before parsing (and the transcript says so).
@@ -89,7 +98,12 @@ manager:
   # What b becomes after an augmentation: "plus" (the paper: the mapped b+, which has
   # not heard the wh-answers) or "combined" (b's distribution of the other slots times
   # b+'s distribution of the new one), so "coffee" need not be asked again.
-  augment_belief: combined
+  # "evidence" (ours): b is rebuilt on the grown KB from the dialog's real evidence (the parsed
+  # answers, the unknown word read as the learned name), so no random observation outlives an
+  # augmentation.
+  augment_belief: evidence
+  # A value heard only through a random observation is confirmed before it is reported.
+  confirm_random: true
   plus_reset_mix: 0.1
   # Not in the paper: pick among pi(b), each slot's wh-question and top confirmation and the
   # top report by a one-step lookahead on the policy's values (guards against early reports).
