@@ -624,7 +624,7 @@ class Agent:
             assert isinstance(asked, (Ask, Reword))
             response, extra = self._no_answer(asked)
         elif act == "greeting":
-            text = f"{self._line('greeting', 'Hello!')} {self._pending_text(asked)}".strip()
+            text = f"{self._line('greet_back', 'Hello!')} {self._pending_text(asked)}".strip()
             response, extra = self._response(text, note="a greeting"), {"kb_changes": []}
         else:
             assert isinstance(asked, (Ask, Reword))

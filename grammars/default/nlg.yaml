@@ -88,3 +88,16 @@ ask_again:
 confirm_again: "Please just say yes or no."
 # A request for the person talking ("get me a coffee") when the robot does not know who that is.
 who_are_you: "Who are you?"
+# "Hello" to a question: a greeting back, then the question again.
+greet_back: "Hello!"
+# After the report: learning only from confirmed outcomes. The report, then this question.
+report_check: "Is that right?"
+# "yes" to it: the dialog ends and what it taught is kept.
+report_confirmed: "Great, I will do that."
+# "no" to it: the dialog goes on (followed by the next question).
+report_denied: "Sorry, let me get it right."
+# At the name prompt: an answer that is no name ({name}: why), then the prompt again.
+name_refused: "Sorry, I cannot learn that as a name: {name}."
+name_again: "Please write only the {kind_noun}'s name (at most {max_words} words)."
+# The first "i don't know" at the name prompt (the second: name_unknown).
+name_dont_know: "That is all right. If you can, please write the {kind_noun}'s name; if not, say so and we go on without it."
