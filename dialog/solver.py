@@ -548,8 +548,8 @@ def solve(
             f"{pomdp.n_states} and {pomdp.n_actions}; map it with extend_policy first"
         )
     rng = np.random.default_rng(seed)
-    budget = memory_budget(memory_limit)
-    _check_fits(pomdp, budget)
+    memory = memory_budget(memory_limit)
+    _check_fits(pomdp, memory)
     notes: list[str] = []
     model = SolverModel(pomdp)
     if model.n == 0 or model.start_mass <= 0.0:
@@ -601,7 +601,7 @@ def solve(
         q_mdp = mdp_by_iteration(model, time.perf_counter() + 0.1 * span)
     fib_deadline = deadline if counted else t0 + 0.2 * span
     fib_bytes, fib_seconds, _ = (0, 0.0, 0) if model.deterministic else fib_cost(model)
-    fib_room = budget - sum(working_bytes(model.n, model.n_actions, model.n_obs, sum(t.nnz for t in model.T)))
+    fib_room = memory - sum(working_bytes(model.n, model.n_actions, model.n_obs, sum(t.nnz for t in model.T)))
     if fib_bytes > fib_room:
         notes.append(
             f"fast informed bound left out: it needs about {_gib(fib_bytes)} and {_gib(max(fib_room, 0))} are free "
