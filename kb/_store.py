@@ -12,6 +12,7 @@ from __future__ import annotations
 import contextlib
 import os
 import re
+import stat
 from collections.abc import Iterator, Mapping
 from pathlib import Path
 
@@ -157,6 +158,22 @@ def _decode(raw: bytes, path: str) -> str:
         ) from None
 
 
+def _read_regular(path: Path) -> bytes:
+    """The bytes of ``path``, refusing anything but a regular file (a FIFO named ``x.lp`` would block every read)."""
+    fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_CLOEXEC", 0))
+    try:
+        mode = os.fstat(fd).st_mode
+        if not stat.S_ISREG(mode):
+            what = "a directory" if stat.S_ISDIR(mode) else "a pipe or device"
+            raise KBError(f"{path}: expected a program file, found {what}; move it out of the kb directory")
+        chunks = []
+        while chunk := os.read(fd, 1 << 20):
+            chunks.append(chunk)
+        return b"".join(chunks)
+    finally:
+        os.close(fd)
+
+
 class MemoryStore:
     """Files held in memory: nothing ever touches the disk."""
 
@@ -244,7 +261,7 @@ class FileStore:
         for name in names:
             path = self.directory / name
             try:
-                raw = path.read_bytes()
+                raw = _read_regular(path)
             except FileNotFoundError:
                 continue
             except OSError as exc:

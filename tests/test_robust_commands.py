@@ -9,6 +9,7 @@ would run them.
 from __future__ import annotations
 
 import io
+import os
 import sys
 import time
 from collections.abc import Callable
@@ -58,6 +59,12 @@ BROKEN: list[tuple[str, Callable[[Path], None], tuple[str, ...], str]] = [
         lambda ws: (ws / "kb" / "unsat.lp").write_text(":- recipient(alice).\n"),
         ("chat", "kb", "pomdp"),
         "unsat.lp:1:1:",
+    ),
+    (
+        "a pipe named like a program file",
+        lambda ws: os.mkfifo(ws / "kb" / "pipe.lp"),
+        ("chat", "kb", "pomdp"),
+        "pipe.lp: expected a program file, found a pipe",
     ),
     (
         "planted symlink as the kb lock",
