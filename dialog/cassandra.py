@@ -53,7 +53,7 @@ from dialog.errors import CassandraError
 from dialog.pomdp import POMDP, POMDPError
 from grammars import atomic_write
 
-__all__ = ["MAX_CELLS", "CassandraError", "dumps", "loads", "read_pomdp", "write_pomdp"]
+__all__ = ["MAX_CELLS", "MAX_ENTRIES", "CassandraError", "dumps", "loads", "read_pomdp", "write_pomdp"]
 
 _TOKEN = re.compile(r"#[^\n]*|:|[^\s:#]+")
 _NAME = re.compile(r"[A-Za-z][A-Za-z0-9_\-]*\Z")
@@ -435,6 +435,7 @@ class _Reader:
                 per_action[a].append(i)
         transitions: list[sp.csr_array] = []
         built: dict[tuple[Any, ...], sp.csr_array] = {}
+        stored = 0
         for a in range(n_a):
             # Only the entries from the last one that sets the whole matrix on matter; actions with
             # the same such entries (e.g. every action under a '*' default) share one matrix.
@@ -443,7 +444,30 @@ class _Reader:
             ids = ids[max(last_full, 0) :]
             key = ("identity",) if len(ids) == 1 and self.t_stmts[ids[0]].value == "identity" else tuple(ids)
             if key not in built:
+                first = self.t_stmts[ids[0]] if ids else None
+                if (
+                    first is not None
+                    and isinstance(first.value, str)
+                    and first.value == "uniform"
+                    and (first.kind == "matrix" or (first.kind == "row" and first.s is None))
+                    and stored + n_s * n_s > MAX_ENTRIES
+                ):
+                    # known before building: a uniform matrix has |S|^2 entries
+                    raise self.error(
+                        f"the model is too large: a uniform transition matrix of {n_s:,} states holds {n_s * n_s:,} "
+                        f"entries, {stored + n_s * n_s:,} with the actions before; at most {MAX_ENTRIES:,} are read",
+                        first.tok,
+                    )
                 built[key] = self.transition_matrix(a, [self.t_stmts[i] for i in ids], start)
+                stored += built[key].nnz
+                if stored > MAX_ENTRIES:
+                    # a short file ("T: 0 uniform", "T: 1 uniform", ...) must not grow to gigabytes
+                    tok = self.t_stmts[ids[-1]].tok if ids else len(self.toks)
+                    raise self.error(
+                        f"the model is too large: the transitions up to action {self.name('actions', a)} hold "
+                        f"{stored:,} non-zero entries; at most {MAX_ENTRIES:,} are read",
+                        tok,
+                    )
             transitions.append(built[key])
 
         obs = self.obs
@@ -530,6 +554,13 @@ class _Reader:
             counts = np.bincount(o_s2, minlength=n_s)
             starts = np.concatenate(([0], np.cumsum(counts)[:-1]))
             reps = counts[t_s2]
+            if int(reps.sum()) > MAX_CELLS:
+                st = per_action[a][-1]
+                raise self.error(
+                    f"the model is too large: the rewards of action {self.name('actions', a)} depend on "
+                    f"{int(reps.sum()):,} (state, next state, observation) cells; at most {MAX_CELLS:,} are read",
+                    st.tok,
+                )
             # cell k belongs to transition entry owner[k] and to the observation entry at obs_idx[k]
             owner = np.repeat(np.arange(t_s.size), reps)
             within = np.arange(owner.size) - np.repeat(np.cumsum(reps) - reps, reps)
@@ -580,6 +611,8 @@ def _renormalise(m: np.ndarray, sums: np.ndarray) -> None:
 
 #: The largest array (|A| x |S| x |Z| observation cells, or |S| x |S| transition cells) the reader builds.
 MAX_CELLS = 2**27
+#: The most non-zero transition entries of all distinct transition matrices together (about 400 MB).
+MAX_ENTRIES = 2**25
 
 
 def loads(text: str, path: str = "<string>") -> POMDP:

@@ -244,3 +244,18 @@ def test_solver_api_refusal_and_notes(tmp_path: Path) -> None:
     # the bounds stay bounds: the policy's value is the lower one, below the upper
     assert result.lower <= result.upper + 1e-9
     assert np.isfinite(result.lower)
+
+
+def test_a_short_file_of_huge_transitions_is_refused_at_once(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """Ten lines "T: k uniform" over 11,000 states would be 1.2 billion entries: the reader refuses before
+    building them, pointing at the line, in well under the time one matrix takes to build."""
+    path = tmp_path / "wide.pomdp"
+    lines = ["discount: 0.9", "values: reward", "states: 11000", "actions: 10", "observations: 1", "start: uniform"]
+    lines += [f"T: {a} uniform" for a in range(10)] + ["O: * uniform", "R: * : * : * : * 1"]
+    path.write_text("\n".join(lines) + "\n")
+    began = time.monotonic()
+    status = main(["pomdp", "solve", str(path), "--time", "5", "-o", str(tmp_path / "w.policy"), "--quiet"])
+    err = capsys.readouterr().err
+    assert time.monotonic() - began < 5
+    assert status == 1 and "Traceback" not in err
+    assert "wide.pomdp:7:1: the model is too large" in err, err
