@@ -3,11 +3,16 @@
 ``grammars`` is data: the default domain's lexicon, types, ASP program, dialog
 parameters and language templates live in ``grammars/default/`` and are read
 through :mod:`importlib.resources`, never relative to the current directory.
+``not_names.txt`` lists what people say instead of a name ("yes", "i don't
+know", "bye", "to"); the knowledge base refuses those as names
+(``kb.is_refused_name``).
 
 A *workspace* is a directory in which one robot keeps what it knows and learns
 (its KB, its lexicon, solved policies, transcripts). Every layer writes its
 own part of the workspace through :func:`atomic_write` under :func:`file_lock`,
-so a crash at any point leaves the old file or the new one, never a broken one.
+so a crash at any point leaves the old file or the new one, never a broken one
+(and no temporary file); a lock file that is a symbolic link is refused
+(:class:`FileLockError`), never followed.
 
 Layout of a workspace (each part owned by one package)::
 
