@@ -10,7 +10,7 @@ import pytest
 
 from dialog._demo_user import ScriptedUser
 from dialog.agent import Agent, ReportCheck
-from dialog.manager import Augment, Report
+from dialog.manager import Augment
 from kb import KnowledgeBase
 from kb.request import Request
 from lexicon.grammar import workspace_lexicon
@@ -353,3 +353,23 @@ def test_counted_solving_is_the_default() -> None:
     p = load_agent_params()
     assert p.solve_iterations is not None and p.solve_iterations > 0
     assert p.manager.augment_belief == "evidence" and p.manager.confirm_random
+
+
+def test_help_at_is_that_right_asks_it_again(tmp_path: Path) -> None:
+    """"help" at "Is that right?": the help line, then the report and the question again."""
+    agent = Agent(tmp_path / "ws", params=PARAMS)
+    until(agent, ScriptedUser("delivery", "coffee", "Bob"), ReportCheck)
+    response = agent.respond("help")
+    assert response.text.endswith("I will bring coffee to Bob. Is that right?") and not response.done
+    assert isinstance(agent.pending, ReportCheck)
+    assert agent.respond("yes").confirmed
+
+
+def test_a_greeting_is_greeted_back(tmp_path: Path) -> None:
+    """"hello" to "How can I help you?" is no request: a greeting back and the question again, no belief change."""
+    agent = Agent(tmp_path / "ws", params=PARAMS)
+    agent.start()
+    before = agent.manager.belief.copy()
+    response = agent.respond("hello")
+    assert response.text == "Hello! How can I help you?" and not response.observations
+    assert (agent.manager.belief == before).all()
