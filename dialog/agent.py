@@ -22,7 +22,10 @@ and the grammar is reloaded. Both POMDPs are rebuilt from the KB, the dialog
 track is re-solved (policy cache, warm start from the previous policy — the
 knowledge track is only tracked, never solved, as in the paper) and the
 manager switches to the new models. Every later session on the workspace parses
-the new word.
+the new word — if the dialog's request was confirmed: after the report the robot
+asks "Is that right?" (``confirm_report``); a yes keeps what the dialog taught
+(entities, the training pair, learned words), a no reopens the dialog, and a dialog
+that ends unconfirmed has its entities removed from the KB and the lexicon again.
 
 The agent keeps no global state and prints nothing; it may write a JSON-lines
 transcript to ``WORKSPACE/transcripts/``.

@@ -28,7 +28,13 @@ Beyond the paper, two things people do in real answers reach the manager:
   the confirming question of that value, so nothing is reported on a guessed word;
 * *no answer* — ``observe([], answered=False)`` ("i don't know") changes no belief,
   and the next decision is not the same question again when another question is
-  worth asking (a one-step lookahead picks it; never a report in its place).
+  worth asking (a one-step lookahead picks it; never a report in its place);
+* *evidence that outlives an augmentation* — every observation that is not a random
+  draw is kept by value (:class:`Evidence`), with the answer's unknown words; with
+  ``augment_belief="evidence"`` both beliefs are rebuilt from it on the grown models,
+  the unknown-entity observation read as the new entity where its name was heard;
+* *a denied report* — :meth:`DialogManager.reopen` goes on after "no" to "Is that
+  right?", with the reported request weakened and its values to be confirmed.
 
 Thresholds (paper, section III-D; ``n = ⌊√|KB|⌋`` with ``|KB|`` the number of
 dialog-track states, terminal included — 17 for a 4 x 4 domain)::
