@@ -225,7 +225,11 @@ _VECTORS = 256
 
 def memory_budget(limit: float | None = None) -> int:
     """Bytes the solver may use: ``limit``, else ``$CCGDIALOG_SOLVER_MEMORY`` (bytes, or with K/M/G), else
-    80 % of the memory the machine has free (and at most the process's address-space limit)."""
+    80 % of the memory the machine has free (and at most the process's address-space limit).
+
+    Raises:
+        ValueError: a limit (or the variable) that is not a positive number of bytes.
+    """
     if limit is None:
         raw = os.environ.get("CCGDIALOG_SOLVER_MEMORY", "").strip()
         if raw:
@@ -233,7 +237,11 @@ def memory_budget(limit: float | None = None) -> int:
             try:
                 limit = float(raw[:-1] if scale != 1 else raw) * scale
             except ValueError:
-                limit = None
+                limit = float("nan")
+            if not limit > 0 or limit == float("inf"):
+                raise ValueError(f"CCGDIALOG_SOLVER_MEMORY must be a number of bytes such as 2G or 512M, found {raw!r}")
+    elif not limit > 0:
+        raise ValueError(f"memory_limit must be a positive number of bytes, found {limit!r}")
     if limit is not None and limit > 0:
         return int(limit)
     free = 4 << 30

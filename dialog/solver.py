@@ -548,7 +548,10 @@ def solve(
             f"{pomdp.n_states} and {pomdp.n_actions}; map it with extend_policy first"
         )
     rng = np.random.default_rng(seed)
-    memory = memory_budget(memory_limit)
+    try:
+        memory = memory_budget(memory_limit)
+    except ValueError as exc:
+        raise SolverError(str(exc)) from None
     _check_fits(pomdp, memory)
     notes: list[str] = []
     model = SolverModel(pomdp)

@@ -259,3 +259,17 @@ def test_a_short_file_of_huge_transitions_is_refused_at_once(tmp_path: Path, cap
     assert time.monotonic() - began < 5
     assert status == 1 and "Traceback" not in err
     assert "wide.pomdp:7:1: the model is too large" in err, err
+
+
+@pytest.mark.parametrize("bad", ["lots", "0", "-2G", "G"])
+def test_a_bad_solver_memory_limit_is_refused(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch, bad: str
+) -> None:
+    """CCGDIALOG_SOLVER_MEMORY that is no positive size is one clear error, not a silent default."""
+    path = tmp_path / "tiny.pomdp"
+    path.write_text("discount: 0.9\nvalues: reward\nstates: 2\nactions: 1\nobservations: 1\nT: * uniform\nO: * uniform\nR: * : * : * : * 1\n")
+    monkeypatch.setenv("CCGDIALOG_SOLVER_MEMORY", bad)
+    status = main(["pomdp", "solve", str(path), "--time", "1", "-o", str(tmp_path / "t.policy"), "--quiet"])
+    err = capsys.readouterr().err
+    assert status == 1 and "Traceback" not in err
+    assert "CCGDIALOG_SOLVER_MEMORY must be a number of bytes" in err, err
