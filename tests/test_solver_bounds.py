@@ -100,3 +100,30 @@ def test_extend_policy_drops_vectors_of_removed_actions() -> None:
     old = AlphaVectorPolicy(np.array([[1.0], [2.0]]), np.array([0, 1]), 2)
     new = extend_policy(old, [0], 1, action_map=[-1, 0], n_actions=1)
     np.testing.assert_array_equal(new.vectors, [[2.0]])
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_iterative_bounds_stay_on_their_side_at_any_stop(seed: int) -> None:
+    """The bounds used when an exact solve would not fit in the time: blind values by iteration stay below
+    the exact (LU) blind values, MDP values by iteration stay above policy iteration's exact ones, after
+    one sweep and after many; with time enough they meet."""
+    import time
+
+    from dialog._solver_bounds import blind_by_iteration, mdp_by_iteration
+    from dialog._solver_model import SolverModel, blind_lower_bound, mdp_values
+
+    model = SolverModel(random_pomdp(seed, n_s=6, n_a=3, n_z=2))
+    exact_blind, exact_q = blind_lower_bound(model), mdp_values(model)
+    for deadline in (time.perf_counter() - 1.0, time.perf_counter() + 5.0):  # stop at once / run to the end
+        assert np.all(blind_by_iteration(model, deadline) <= exact_blind + 1e-9)
+        assert np.all(mdp_by_iteration(model, deadline) >= exact_q - 1e-9)
+    np.testing.assert_allclose(blind_by_iteration(model, time.perf_counter() + 5.0), exact_blind, atol=1e-6)
+    np.testing.assert_allclose(mdp_by_iteration(model, time.perf_counter() + 5.0), exact_q, atol=1e-6)
+
+
+def test_memory_limit_refuses_before_building() -> None:
+    """A memory limit below the model's estimate raises SolverTooLargeError naming the sizes."""
+    from dialog.solver import SolverTooLargeError
+
+    with pytest.raises(SolverTooLargeError, match="4 states, 3 actions, 3 observations"):
+        solve(random_pomdp(0), time_limit=1.0, memory_limit=100)
