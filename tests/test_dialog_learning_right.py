@@ -373,3 +373,9 @@ def test_a_greeting_is_greeted_back(tmp_path: Path) -> None:
     response = agent.respond("hello")
     assert response.text == "Hello! How can I help you?" and not response.observations
     assert (agent.manager.belief == before).all()
+
+
+def test_a_solve_stopped_by_the_safety_cap_says_so(tmp_path: Path) -> None:
+    """Counted solving with a cap too short for the trials: the policy's origin names the cap."""
+    agent = Agent(tmp_path / "ws", params={"solve_iterations": 10_000, "solve_seconds": 0.5, "knowledge_solve_seconds": 0})
+    assert "safety cap" in agent.policy_origin and "of 10000 trials" in agent.policy_origin
