@@ -168,7 +168,7 @@ def _solve(
             where = f"a rule in {', '.join(paths)} may be hard to solve" if paths else "the program may be hard to solve"
             raise SolvingTimeout(
                 f"the program did not finish solving within {seconds:g} s; {where} (e.g. a choice over many "
-                "combinations that no answer set satisfies) — set CCGDIALOG_SOLVE_SECONDS for a larger program",
+                "combinations that no answer set satisfies) — raise CCGDIALOG_SOLVE_SECONDS (kb --solve-seconds) for a larger program",
                 seconds,
                 paths,
             )

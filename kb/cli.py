@@ -10,8 +10,10 @@
 A name is checked before it is kept: what is no name ("yes", "i don't know",
 "bye", "to") is refused with the reason, and so is a name the KB already has.
 
-Every subcommand takes ``--workspace DIR`` (default: ``grammars.default_workspace()``)
-and ``--json``. Errors print one line (file errors: ``path:line:col: message``
+Every subcommand takes ``--workspace DIR`` (default: ``grammars.default_workspace()``),
+``--json`` and ``--solve-seconds S`` (each clingo solve's time limit; default
+``$CCGDIALOG_SOLVE_SECONDS``, else 20 s: a program that runs out of it is a
+``SolvingTimeout`` naming the user files). Errors print one line (file errors: ``path:line:col: message``
 and the source line) on stderr and exit with status 1, never a traceback.
 
 A role phrase is also a word of the workspace lexicon. The kb package knows no
@@ -70,7 +72,7 @@ def _emit(args: argparse.Namespace, data: Any, text: str) -> None:
 
 
 def _open(args: argparse.Namespace) -> KnowledgeBase:
-    return KnowledgeBase(args.workspace)
+    return KnowledgeBase(args.workspace, solve_seconds=getattr(args, "solve_seconds", None))
 
 
 def _list(args: argparse.Namespace) -> int:
@@ -184,12 +186,29 @@ def _run(handler: Any) -> Any:
     return run
 
 
-def _options(workspace_default: Any, json_default: Any) -> argparse.ArgumentParser:
+def _seconds(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not 0 < value < float("inf"):
+        raise argparse.ArgumentTypeError(f"expected a positive number of seconds, found {text!r}")
+    return value
+
+
+def _options(workspace_default: Any, json_default: Any, seconds_default: Any = None) -> argparse.ArgumentParser:
     options = argparse.ArgumentParser(add_help=False)
     options.add_argument(
         "--workspace", metavar="DIR", default=workspace_default, help="workspace directory (default: the user's data directory)"
     )
     options.add_argument("--json", action="store_true", default=json_default, help="print JSON on stdout")
+    options.add_argument(
+        "--solve-seconds",
+        type=_seconds,
+        metavar="S",
+        default=seconds_default,
+        help="time limit of each clingo solve (default: $CCGDIALOG_SOLVE_SECONDS, else 20)",
+    )
     return options
 
 
@@ -201,7 +220,7 @@ def register(subparsers: argparse._SubParsersAction, *, role_words: RoleWords | 
     """
     top = _options(None, False)
     # The subcommands accept the options too; SUPPRESS keeps them from resetting what was given before.
-    common = _options(argparse.SUPPRESS, argparse.SUPPRESS)
+    common = _options(argparse.SUPPRESS, argparse.SUPPRESS, argparse.SUPPRESS)
     parser = subparsers.add_parser(
         "kb",
         help="the knowledge base (ASP, clingo)",

@@ -273,3 +273,14 @@ def test_a_bad_solver_memory_limit_is_refused(
     err = capsys.readouterr().err
     assert status == 1 and "Traceback" not in err
     assert "CCGDIALOG_SOLVER_MEMORY must be a number of bytes" in err, err
+
+
+def test_kb_solve_seconds_option(tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch) -> None:
+    """`kb --solve-seconds S` sets the limit for one command (the environment says 60 here)."""
+    ws = _workspace(tmp_path)
+    (ws / "kb" / "pigeon.lp").write_text(PIGEONHOLE)
+    monkeypatch.setenv("CCGDIALOG_SOLVE_SECONDS", "60")
+    began = time.monotonic()
+    status, err = _run(["kb", "check", "--workspace", str(ws), "--solve-seconds", "0.5"], capsys, monkeypatch)
+    assert time.monotonic() - began < 15
+    assert status == 1 and "within 0.5 s" in err and "pigeon.lp" in err, err
