@@ -11,9 +11,11 @@ agent:
   # timed solve reached (11.1 at the start belief) in about 9 s on one core; a policy is solved
   # once per KB and then read from WORKSPACE/policies/. null: timed solving (solve_seconds).
   solve_iterations: 8
-  # Trials of the re-solve after an augmentation (warm-started from the old policy).
+  # Trials of the re-solve after an augmentation (warm-started from the old policy), while the
+  # person waits mid-dialog: on the default domain 2 trials take about 2.5 s, 8 about 10 s;
+  # the one-step lookahead (manager: lookahead) guards the shorter solve's choices.
   # null: the same as solve_iterations.
-  augment_solve_iterations: null
+  augment_solve_iterations: 2
   # Seconds: with solve_iterations the safety cap of the first solve of a workspace (or after
   # the KB changed outside a dialog); without, the time the solver may spend.
   solve_seconds: 120.0
