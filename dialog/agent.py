@@ -70,6 +70,7 @@ from dialog.nlg import Templates
 from dialog.observe import ANSWER_WORDS, Interpretation, interpret, name_problem, slot_values_of, utterance_act
 from ccgparse.logic import constants as _constants
 from grammars import atomic_write, default_workspace, domain_file
+from kb import is_refused_name
 from kb.request import Request
 
 __all__ = [
@@ -1063,8 +1064,8 @@ class Agent:
         named = {c.name for e in self.grammar.entries for c in _constants(e.semantics)}
         for kind, type_name in backends.ENTITY_TYPES.items():
             for entity in self.kb.entities(kind):
-                if entity.identifier in named:
-                    continue
+                if entity.identifier in named or is_refused_name(entity.surface, kind) is not None:
+                    continue  # a name that is no name ("to", "bring") never becomes a lexeme
                 words = backends.tokenize(entity.surface)
                 try:
                     backends.add_word(self.workspace, words, entity.identifier, type_name)

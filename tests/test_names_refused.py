@@ -225,3 +225,23 @@ def test_atomic_write_cleans_up_when_interrupted(tmp_path: Path, monkeypatch: py
         grammars.atomic_write(target, "new")
     monkeypatch.undo()
     assert target.read_text() == "old" and sorted(os.listdir(tmp_path)) == ["file.txt"]
+
+
+def test_start_up_repair_gives_no_word_to_a_name_that_is_no_name(tmp_path: Path) -> None:
+    """KB entities named "to", "a", "bring" (written into domain.lp by hand) get no person lexeme
+    when the agent starts; a real wordless person does."""
+    from dialog.agent import Agent
+    from kb import KnowledgeBase
+    from lexicon import workspace_lexicon
+
+    ws = tmp_path / "ws"
+    KnowledgeBase(ws)
+    domain = ws / "kb" / "domain.lp"
+    domain.write_text(
+        domain.read_text()
+        + 'recipient(to). name(to, "to").\nrecipient(a). name(a, "a").\n'
+        + 'recipient(bring). name(bring, "bring").\nrecipient(zoe). name(zoe, "Zoe").\n'
+    )
+    Agent(ws, params={"policy": "report"})
+    people = {c.name for lx in workspace_lexicon(ws).lexemes for c in lx.constants}
+    assert "zoe" in people and not {"to", "a", "bring"} & people
