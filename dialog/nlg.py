@@ -13,7 +13,7 @@ override any template there.
 >>> t = Templates.load()
 >>> from kb.request import Request
 >>> t.report(Request("delivery", "coffee", "nate"))
-'I will bring coffee to nate.'
+'I will bring the coffee to nate.'
 >>> t.with_names({"conference_room": "conference room"}).report(Request("delivery", "sandwich", "conference_room"))
 'I will bring the sandwich to the conference room.'
 >>> t.report(Request("navigation", None, "dave"))
@@ -236,7 +236,7 @@ class Templates:
         return self._fill(self.data["known_name"], name=name)
 
     def report(self, request: Request) -> str:
-        """The report of ``request`` ("I will bring coffee to nate.", "I will go to the lab.").
+        """The report of ``request`` ("I will bring the coffee to nate.", "I will go to the lab.").
 
         Uses ``report.TASK_KIND``, ``report.TASK``, ``report.default_KIND``, ``report.default``
         (KIND: the KB kind of the destination).

@@ -74,7 +74,7 @@ def test_story_learns_nate(workspace: Path) -> None:
     assert [(l.kind, l.identifier, l.words) for l in last.learned] == [("recipient", "nate", ("nate",))]
     assert any(r.action == "augment-recipient" for r in responses)
     # the report asks "Is that right?"; the user's yes ends the dialog confirmed
-    assert responses[-2].text.lower().endswith("i will bring coffee to nate. is that right?")
+    assert responses[-2].text.lower().endswith("i will bring the coffee to nate. is that right?")
     assert last.confirmed and not last.undone
     kb = KnowledgeBase(workspace)
     assert "nate" in {e.identifier for e in kb.entities("recipient")}
@@ -315,7 +315,7 @@ def test_chat_demo_and_explain(workspace: Path) -> None:
     status = run_chat(workspace=workspace, demo=True, explain=True, stdin=io.StringIO(""), stdout=out, stderr=err, params=PARAMS)
     text = out.getvalue()
     assert status == 0
-    assert "I will bring coffee to Nate. Is that right?\n" in text
+    assert "I will bring the coffee to Nate. Is that right?\n" in text
     assert "you:   yes\n" in text and "confirmed: yes" in text
     assert "learned: recipient nate (Nate)" in text
     assert "[explain] H(b) =" in text and "EF = " in text

@@ -249,7 +249,7 @@ def test_the_report_asks_is_that_right(tmp_path: Path) -> None:
     agent = Agent(tmp_path / "ws", params=PARAMS)
     until(agent, ScriptedUser("delivery", "coffee", "Bob"), ReportCheck)
     said = agent.turns[-1]["robot"]
-    assert said.endswith("I will bring coffee to Bob. Is that right?") and not agent.done
+    assert said.endswith("I will bring the coffee to Bob. Is that right?") and not agent.done
     response = agent.respond("yes")
     assert response.done and response.confirmed and response.request == Request("delivery", "coffee", "bob")
     assert agent.turns[-1]["confirmed"] is True
@@ -360,7 +360,7 @@ def test_help_at_is_that_right_asks_it_again(tmp_path: Path) -> None:
     agent = Agent(tmp_path / "ws", params=PARAMS)
     until(agent, ScriptedUser("delivery", "coffee", "Bob"), ReportCheck)
     response = agent.respond("help")
-    assert response.text.endswith("I will bring coffee to Bob. Is that right?") and not response.done
+    assert response.text.endswith("I will bring the coffee to Bob. Is that right?") and not response.done
     assert isinstance(agent.pending, ReportCheck)
     assert agent.respond("yes").confirmed
 

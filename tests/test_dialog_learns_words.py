@@ -31,7 +31,7 @@ def _talk(agent: Agent, answers: dict[str, str], first: str, max_turns: int = 20
         kind = response.action.split("-")[0]
         slot = response.action.split("-")[1] if "-" in response.action else ""
         if kind == "report":
-            line = "yes"  # "I will bring coffee to bob. Is that right?"
+            line = "yes"  # "I will bring the coffee to bob. Is that right?"
         elif kind == "ask":
             line = answers[slot]
         elif kind == "confirm":

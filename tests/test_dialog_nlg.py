@@ -25,7 +25,7 @@ def t() -> Templates:
         (Ask(0, "confirm", "item", "hamburger"), "delivery", "Do you want me to deliver hamburger?"),
         (Augment("recipient"), None, "It seems I do not know the person you are talking about. Please write their name so I can learn it."),
         (Augment("item"), None, "It seems I do not know the item you are talking about. Please write its name so I can learn it."),
-        (Report(0, Request("delivery", "coffee", "nate")), None, "I will bring coffee to nate."),
+        (Report(0, Request("delivery", "coffee", "nate")), None, "I will bring the coffee to nate."),
         (Report(0, Request("guidance", None, "bob")), None, "I will take you to bob."),
     ],
 )
@@ -37,7 +37,7 @@ def test_paper_sentences(t: Templates, decision, task, expected) -> None:
 def test_surface_names_replace_identifiers(t: Templates) -> None:
     """With KB surface names the robot says "Nate", not the identifier."""
     named = t.with_names({"nate": "Nate", "conference_room": "conference room"})
-    assert named.report(Request("delivery", "coffee", "nate")) == "I will bring coffee to Nate."
+    assert named.report(Request("delivery", "coffee", "nate")) == "I will bring the coffee to Nate."
     assert named.render(Ask(0, "confirm", "recipient", "nate"), task="delivery") == "Is this delivery for Nate?"
 
 

@@ -59,7 +59,7 @@ known_name: "I already know {name}."
 
 # Reports, per task: the end of the dialog.
 report:
-  delivery: "I will bring {item} to {recipient}."
+  delivery: "I will bring the {item} to {recipient}."
   delivery_room: "I will bring the {item} to {destination}."
   guidance: "I will take you to {destination}."
   navigation: "I will go to {destination}."
