@@ -499,6 +499,9 @@ class Agent:
         decision = self.manager.decide()
         last = self._unanswered
         repeated = last is not None and (decision == last or (isinstance(decision, Reword) and isinstance(last, Reword)))
+        # the same wh-question twice in a row is put another way, so it does not sound like a loop
+        previous = self._pending
+        repeated = repeated or (isinstance(decision, Ask) and decision.kind == "ask" and decision == previous)
         self._unanswered = None
         self._pending = decision
         if isinstance(decision, Augment):

@@ -637,3 +637,18 @@ def test_chat_speaker_option(tmp_path: Path) -> None:
 def test_scripted_user_says_who_they_are() -> None:
     """The demo user answers "Who are you?" with their name."""
     assert ScriptedUser(speaker="Bob").answer(SpeakerQuestion()) == "I am Bob."
+
+
+def test_the_same_wh_question_twice_in_a_row_is_put_another_way(tmp_path) -> None:
+    """When the robot asks the same wh-question again right after it was answered, it says it in other
+    words (the nlg.yaml ask_again line) instead of repeating itself word for word."""
+    from dialog.agent import Agent
+    from dialog.manager import Ask
+
+    agent = Agent(tmp_path / "ws", params={"policy": "report"})
+    agent.start()
+    ask_item = next(a for a in agent.manager.dialog.action_info if a.kind == "ask" and a.slot == "item")
+    agent._pending = Ask(agent.manager.dialog.pomdp.actions.index(ask_item.name), "ask", "item", None)
+    agent.manager.decide = lambda: agent._pending  # type: ignore[method-assign]
+    text = agent._next()
+    assert text == agent.templates.data["ask_again"]["item"]
