@@ -88,6 +88,12 @@ class SimUser:
                 return f"it is for {r.recipient}"
             goal = getattr(r, decision.slot, None)
             return "yes" if goal is not None and decision.value == goal else "no"
+        from dialog.agent import ReportCheck, SpeakerQuestion
+
+        if isinstance(decision, ReportCheck):  # "Is that right?"
+            return "yes" if decision.request == r else "no"
+        if isinstance(decision, SpeakerQuestion):  # "Who are you?": the user is the one it is for
+            return f"i am {r.recipient}"
         return ""
 
 

@@ -38,3 +38,15 @@ def test_a_small_run_learns_and_repeats() -> None:
     assert [c.n for c in first] == [0, 6]
     assert first[1].accuracy > first[0].accuracy
     assert first == run_experiment(**kwargs)  # type: ignore[arg-type]
+
+
+def test_the_simulated_user_answers_the_report_check_and_who_it_is() -> None:
+    """'Is that right?' gets yes for the wanted request and no for another; 'Who are you?' names the
+    person the request is for (without these the experiment's dialogs ran to the turn cap)."""
+    from dialog._learning_experiment import SimUser
+    from dialog.agent import ReportCheck, SpeakerQuestion
+
+    user = SimUser(Request("delivery", "coffee", "bob"), "ferry java to bob")
+    assert user.answer(ReportCheck(Request("delivery", "coffee", "bob"), 0)) == "yes"
+    assert user.answer(ReportCheck(Request("delivery", "coke", "bob"), 0)) == "no"
+    assert user.answer(SpeakerQuestion()) == "i am bob"
