@@ -469,6 +469,7 @@ class DialogManager:
         self._plain: set[tuple[str, str]] = set()
         # the question the user just could not answer ("i don't know"), not to be repeated as it is
         self._unanswered: int | None = None
+        self._fruitless_reword = False  # the last reword told the dialog track nothing
         # (slot, value) pairs the user confirmed with a plain yes
         self._confirmed: set[tuple[str, str]] = set()
         # the dialog's real evidence (never a random draw), for rebuilding beliefs after an augmentation
@@ -623,7 +624,7 @@ class DialogManager:
             if _belief.entropy_fluctuation(h0, h1, h2, atol=self.params.ef_atol):
                 self.ef_count += 1
             self._iteration_open = True
-        if self.entropy > self.entropy_threshold:
+        if self.entropy > self.entropy_threshold and not self._fruitless_reword:
             return self._remember(Reword(first=self.turn == 0))
         a = self.policy.action(self.belief)
         if self.params.lookahead:
@@ -765,7 +766,13 @@ class DialogManager:
         for obs in observations:
             if not 0 <= obs.action < self.dialog.pomdp.n_actions or not 0 <= obs.observation < self.dialog.pomdp.n_observations:
                 raise ManagerError(f"observation {obs} is outside the dialog model")
+        before = self.entropy
         applied, skipped, plus_updated = self._apply(observations)
+        # A reword whose answer told the dialog track nothing (an unknown name left its slot open)
+        # is not asked again at once: the next decision goes to the policy, so Algorithm 1's
+        # "H(b) > h: reword" cannot loop for ever on a request with an unknown entity.
+        # ("i don't know" to a reword is no such answer: the request is asked for again.)
+        self._fruitless_reword = answered and isinstance(self.last_decision, Reword) and self.entropy >= before - 1e-9
         words = tuple(unknown_words)
         for obs in applied:
             if not obs.random:

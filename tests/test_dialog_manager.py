@@ -131,8 +131,29 @@ def test_later_reword_is_not_first() -> None:
     ask = d.ask("item")
     m = DialogManager(d, k, constant_policy(d, ask), quiet(entropy_threshold=0.6))
     m.decide()
-    m.observe([])  # nothing heard: b stays uniform
+    m.observe([])  # nothing heard: b stays uniform, so the policy asks next (no reword loop)
+    assert m.decide() == Ask(ask, "ask", "item")
+    m.observe([])  # the question told nothing either: H(b) = ln 2 is still above h
     assert m.decide() == Reword(first=False)
+
+
+def test_a_reword_that_told_nothing_is_not_asked_again_at_once() -> None:
+    """Algorithm 1 rewords while H(b) > h; an answer that leaves b as it was (an unknown name leaves
+    its slot open: no observation) would make that a loop. After such a reword the policy acts;
+    after one that lowered H(b), though not below h, the robot may reword again. With O = 0.8 / 0.2 at
+    weight 0.5: b ∝ 0.5·sqrt(0.8) : 0.5·sqrt(0.2) = 2 : 1."""
+    d, k = two_items()
+    ask = d.ask("item")
+    m = DialogManager(d, k, constant_policy(d, ask), quiet(entropy_threshold=0.6))
+    assert m.decide() == Reword(first=True)
+    m.observe([])
+    assert m.decide() == Ask(ask, "ask", "item")
+    # a reword whose answer did lower H(b) (0.5 weight: b = 0.667/0.333, H = 0.6365 > 0.6) may come again
+    m2 = DialogManager(d, k, constant_policy(d, ask), quiet(entropy_threshold=0.6))
+    assert m2.decide() == Reword(first=True)
+    m2.observe([Observation(ask, d.value_observation("item", "item1"), weight=0.5)])
+    assert m2.entropy == pytest.approx(-(2 / 3 * math.log(2 / 3) + 1 / 3 * math.log(1 / 3)))
+    assert m2.decide() == Reword(first=False)
 
 
 def test_ef_count_hand_computed() -> None:
