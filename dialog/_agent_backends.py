@@ -19,6 +19,7 @@ __all__ = [
     "ENTITY_TYPES",
     "add_word",
     "kb_add",
+    "kb_kinds",
     "kb_names",
     "kb_requests",
     "load_grammar",
@@ -65,6 +66,11 @@ def kb_add(kb: Any, kind: str, surface: str) -> tuple[str, str]:
 def kb_names(kb: Any) -> dict[str, str]:
     """``{identifier: surface form}`` of every entity the KB knows."""
     return {e.identifier: e.surface for e in kb.entities()}
+
+
+def kb_kinds(kb: Any) -> dict[str, str]:
+    """``{identifier: kind}`` of every entity the KB knows (``recipient``, ``room`` ...)."""
+    return {e.identifier: e.kind for e in kb.entities()}
 
 
 # --------------------------------------------------------------------------- lexicon

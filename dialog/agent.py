@@ -358,7 +358,7 @@ class Agent:
 
         if give_words_to_roles(self.workspace, self.kb, self.grammar):
             self.grammar = backends.load_grammar(self.workspace)
-        self.templates = Templates.load(self.workspace, backends.kb_names(self.kb))
+        self.templates = Templates.load(self.workspace, backends.kb_names(self.kb), backends.kb_kinds(self.kb))
         dialog, knowledge = _models(backends.kb_requests(self.kb), self.workspace)
         self._say("preparing the dialog policy")
         policy, self.policy_origin = self._policy(dialog, self.params.solve_seconds, None, self.params.solve_iterations)
@@ -404,10 +404,7 @@ class Agent:
 
     def _person(self, name: str) -> str:
         """The identifier of the known person ``name`` (identifier or surface name, any case)."""
-        try:
-            kinds = {e.identifier: e.kind for e in self.kb.entities()}
-        except Exception:
-            kinds = {}
+        kinds = self.templates.kinds
         # A destination may be a room; only a person can be talking.
         people = [
             p for p in self.manager.dialog.slot_values.get("recipient", ())
@@ -477,10 +474,7 @@ class Agent:
             shown = ", ".join(said[:limit])
             return shown + (f" and {len(said) - limit} more" if len(said) > limit else "")
 
-        try:
-            kinds = {e.identifier: e.kind for e in self.kb.entities()}
-        except Exception:  # the help line must not fail over the KB
-            kinds = {}
+        kinds = self.templates.kinds
         # The recipient slot may hold people and places (a delivery to a room): say them apart.
         groups: dict[str, list[str]] = {}
         for value in d.slot_values.get("recipient", ()):
@@ -1039,7 +1033,7 @@ class Agent:
             self.kb.remove_entity(identifier)
             raise
         self.grammar = backends.load_grammar(self.workspace)
-        self.templates = self.templates.with_names(backends.kb_names(self.kb))
+        self.templates = self.templates.with_names(backends.kb_names(self.kb), backends.kb_kinds(self.kb))
         old = self.manager.dialog
         dialog, knowledge = _models(backends.kb_requests(self.kb), self.workspace)
         warm = self._warm_start(old, dialog)
