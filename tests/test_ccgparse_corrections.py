@@ -15,30 +15,17 @@ import pytest
 
 from ccgparse import (
     Correction,
-    LexicalEntry,
     Parser,
     ParserConfig,
     ParserConfigError,
     TypeHierarchy,
     chart_text,
     derivation_text,
-    normalize,
-    parse_category,
-    parse_term,
     result_json,
 )
 from ccgparse.correction import SpellingIndex, edit_distance
 from ccgparse.logic import Term
-
-
-def E(words: str, cat: str, sem: str) -> LexicalEntry:
-    """A lexical entry from its printed parts (weight 0)."""
-    return LexicalEntry(tuple(words.split()), parse_category(cat), parse_term(sem), 0.0, f"test:{words}")
-
-
-def T(text: str) -> Term:
-    """A normalised term (expected values are written by hand)."""
-    return normalize(parse_term(text))
+from test_ccgparse_parser import E, T  # entries and terms from their printed parts
 
 
 H = TypeHierarchy.from_text("pe < th\nit < th\nro < th\n")
