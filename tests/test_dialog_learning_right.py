@@ -157,6 +157,8 @@ NAMES = [
     ("Priya", "priya"),
     ("her name is Priya", "priya"),
     ("His name is Priya.", "priya"),
+    ("oh ok, his name is Priya", "priya"),
+    ("yes, her name is Priya", "priya"),
     ("it is called Priya", "priya"),
     ("it's Priya", "priya"),
     ("Priya please", "priya"),

@@ -50,6 +50,15 @@ agent:
   learn_words: true
   # Words stripped from the start of a name answer ("his name is Nate" -> "Nate"), longest first.
   name_fillers:
+    - "oh"
+    - "ok"
+    - "okay"
+    - "oh ok"
+    - "well"
+    - "so"
+    - "sure"
+    - "yes"
+    - "yeah"
     - "his name is"
     - "her name is"
     - "their name is"
