@@ -15,8 +15,8 @@ import json
 import tempfile
 import time
 
-from dialog.agents import resolve_agents
-from dialog.experiment import ExperimentConfig, ModelCache, parse_kb_sizes, run_trial
+from dialog.experiments.agents import resolve_agents
+from dialog.experiments.runner import ExperimentConfig, ModelCache, parse_kb_sizes, run_trial
 
 
 def main() -> int:

@@ -9,7 +9,7 @@ induction on the new pair, perceptron and evidence over all N pairs, validated
 atomic write), the number of learned statements, and the parse accuracy on 200
 held-out paraphrases. The users are those of the learning experiment
 (``dialog/_learning_experiment.py``), seeded. For the full experiment with
-dialog lengths run ``ccgdialog lexicon learn-experiment``.
+dialog lengths run ``ccgdialog experiment learning``.
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from dialog._learning_experiment import _accuracy, make_users
+from dialog.experiments.learning import _accuracy, make_users
 from dialog.learning import learn_from_dialog
 
 

@@ -15,11 +15,11 @@ from typing import Any
 
 import numpy as np
 
-from dialog.cache import get_or_solve
-from dialog.cassandra import dumps, loads, read_pomdp
+from dialog.pomdp.cache import get_or_solve
+from dialog.pomdp.cassandra import dumps, loads, read_pomdp
 from dialog.model import build_dialog_model, build_knowledge_model, synthetic_requests
-from dialog.policy import AlphaVectorPolicy
-from dialog.policyfile import dumps_policy, loads_policy
+from dialog.pomdp.policy import AlphaVectorPolicy
+from dialog.pomdp.policyfile import dumps_policy, loads_policy
 
 SHARED = Path(__file__).resolve().parents[1].parent / "shared" / "pomdp"
 

@@ -30,12 +30,12 @@ import tempfile
 import time
 from pathlib import Path
 
-from dialog.cassandra import read_pomdp, write_pomdp
-from dialog.evaluate import simulate
+from dialog.pomdp.cassandra import read_pomdp, write_pomdp
+from dialog.pomdp.evaluate import simulate
 from dialog.model import build_dialog_model, synthetic_requests
-from dialog.policyfile import read_policy
+from dialog.pomdp.policyfile import read_policy
 from dialog.pomdp import POMDP
-from dialog.solver import solve
+from dialog.pomdp.solver import solve
 
 # Issue 4: SARSOP given 60 s on the dialog POMDPs (lower, upper, simulated reward).
 SARSOP_60S = {4: (16.7, 24.7, 17.5), 5: (12.6, 25.5, 16.1), 6: (3.9, 25.9, 13.2), 10: (-21.7, 26.8, -7.1)}

@@ -70,7 +70,7 @@ def _turn_ms(agent, text: str, question, repeats: int) -> float:
 
 def _bench(n: int, turns: int, solve_seconds: float, augment_seconds: float, knowledge_seconds: float = 0.3) -> dict:
     from dialog.manager import Ask, Reword
-    from dialog.solver import extend_policy, solve
+    from dialog.pomdp.solver import extend_policy, solve
 
     with tempfile.TemporaryDirectory(prefix="bench-turn-") as tmp:
         ws = Path(tmp)

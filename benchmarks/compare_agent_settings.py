@@ -28,7 +28,7 @@ SETTINGS = [
 
 
 def main(argv: list[str] | None = None) -> int:
-    from dialog._demo_user import ScriptedUser
+    from dialog.experiments.demo import ScriptedUser
     from dialog.agent import Agent
     from kb.request import Request
 

@@ -30,7 +30,12 @@ from .errors import LogicTypeError
 from .lexentry import LexicalEntry
 from .logic import FunctionType, Term, Type, TypeHierarchy, normalize, type_of
 
-__all__ = ["Tables", "RULE_CODE", "OP_COORD", "OP_CONJ1"]
+__all__ = [
+    "OP_CONJ1",
+    "OP_COORD",
+    "RULE_CODE",
+    "Tables",
+]
 
 RULE_CODE = {name: i for i, name in enumerate(RULES)}
 OP_COORD = 10

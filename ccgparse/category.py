@@ -21,14 +21,14 @@ from .errors import CategorySyntaxError
 
 __all__ = [
     "AtomicCategory",
-    "ComplexCategory",
     "Category",
-    "parse_category",
-    "unify",
-    "substitute",
-    "rename_variables",
+    "ComplexCategory",
     "category_variables",
     "is_variable",
+    "parse_category",
+    "rename_variables",
+    "substitute",
+    "unify",
 ]
 
 _NAME_RE = re.compile(r"[A-Za-z][A-Za-z0-9_]*")

@@ -27,7 +27,12 @@ from .derivation import Derivation
 from .lexentry import LexicalEntry
 from .logic import Term
 
-__all__ = ["Chart", "Edge", "Origin", "Budget"]
+__all__ = [
+    "Budget",
+    "Chart",
+    "Edge",
+    "Origin",
+]
 
 LEX = -1
 SKIP = -2

@@ -14,12 +14,12 @@ from __future__ import annotations
 
 __all__ = [
     "CCGParseError",
-    "PositionedError",
     "CategorySyntaxError",
     "LogicSyntaxError",
     "LogicTypeError",
     "ParserConfigError",
     "ParserInputError",
+    "PositionedError",
     "TypeFileError",
 ]
 

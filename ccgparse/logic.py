@@ -24,26 +24,26 @@ from typing import Union
 from .errors import LogicSyntaxError, LogicTypeError, TypeFileError
 
 __all__ = [
+    "Application",
     "AtomicType",
+    "Conjunction",
+    "Constant",
+    "ENTITY",
     "FunctionType",
+    "Lambda",
+    "TRUTH",
+    "Term",
     "Type",
     "TypeHierarchy",
-    "Term",
-    "Constant",
     "Variable",
-    "Lambda",
-    "Application",
-    "Conjunction",
-    "parse_type",
-    "parse_term",
-    "beta_reduce",
-    "normalize",
     "alpha_equivalent",
-    "type_of",
+    "beta_reduce",
     "constants",
     "free_variables",
-    "TRUTH",
-    "ENTITY",
+    "normalize",
+    "parse_term",
+    "parse_type",
+    "type_of",
 ]
 
 _NAME_RE = re.compile(r"[^\W][\w.'\-]*")

@@ -33,7 +33,13 @@ from .lexentry import LexicalEntry
 from .logic import Term, TypeHierarchy
 from .tokenizer import tokenize
 
-__all__ = ["ParserConfig", "Parser", "ParseResult", "Reading", "ParserConfigError"]
+__all__ = [
+    "ParseResult",
+    "Parser",
+    "ParserConfig",
+    "ParserConfigError",
+    "Reading",
+]
 
 
 _SKIPPING = ("auto", "always", "never")

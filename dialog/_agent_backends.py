@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from dialog.model import DialogModel
-from dialog.policy import AlphaVectorPolicy
+from dialog.pomdp.policy import AlphaVectorPolicy
 from kb.request import Request
 
 __all__ = [
@@ -111,8 +111,8 @@ def solve_policy(
     only the time limit.
     Returns the policy and where it came from (``"cache"`` or ``"solved in N s"``).
     """
-    from dialog.cache import get_or_solve
-    from dialog.solver import solve
+    from dialog.pomdp.cache import get_or_solve
+    from dialog.pomdp.solver import solve
 
     def run(pomdp: Any, warm_start: AlphaVectorPolicy | None = None) -> Any:
         if iterations is None:

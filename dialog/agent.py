@@ -50,6 +50,7 @@ import numpy as np
 from dialog import _agent_backends as backends
 from dialog._yaml import read_yaml
 from dialog.errors import DialogError
+from dialog.growth import give_words_to_entities, give_words_to_roles
 from dialog.manager import (
     Ask,
     AugmentationTrigger,
@@ -68,9 +69,7 @@ from dialog.manager import (
 from dialog.model import UNKNOWN, DialogModel, KnowledgeModel, build_dialog_model, build_knowledge_model, load_params
 from dialog.nlg import Templates
 from dialog.observe import ANSWER_WORDS, Interpretation, interpret, name_problem, slot_values_of, utterance_act
-from ccgparse.logic import constants as _constants
 from grammars import atomic_write, default_workspace, domain_file
-from kb import is_refused_name
 from kb.request import Request
 
 __all__ = [
@@ -353,10 +352,10 @@ class Agent:
         self._progress = progress
         self.kb = backends.open_kb(self.workspace)
         self.grammar = backends.load_grammar(self.workspace)
-        self.repaired: tuple[str, ...] = self._give_words_to_wordless_entities()
-        from dialog._cli_kb import give_words_to_roles  # the kb command's role words, shared
-
-        if give_words_to_roles(self.workspace, self.kb, self.grammar):
+        # Keep KB and lexicon in step: an entity or role the KB knows but no word names (added with a
+        # plain KnowledgeBase, a user .lp file, a crash between the two writes) gets its word.
+        self.repaired: tuple[str, ...] = give_words_to_entities(self.workspace, self.kb, self.grammar)
+        if give_words_to_roles(self.workspace, self.kb, self.grammar) or self.repaired:
             self.grammar = backends.load_grammar(self.workspace)
         self.templates = Templates.load(self.workspace, backends.kb_names(self.kb), backends.kb_kinds(self.kb))
         dialog, knowledge = _models(backends.kb_requests(self.kb), self.workspace)
@@ -1048,31 +1047,6 @@ class Agent:
         self.learned.append(learned)
         return learned
 
-    def _give_words_to_wordless_entities(self) -> tuple[str, ...]:
-        """Keep KB and lexicon in step: an item or person the KB knows but no word names gets its name.
-
-        Learning writes the KB entity first and the lexeme second (two atomic writes); a crash
-        between them, or an entity added with ``ccgdialog kb add``, leaves a KB entity with no
-        word. Its surface form becomes its lexeme here, so nothing the robot was taught is lost.
-        Returns the identifiers repaired; a name the lexicon refuses is left as it is.
-        """
-        repaired = []
-        # every lexeme becomes entries through its templates, so the entries name every constant
-        named = {c.name for e in self.grammar.entries for c in _constants(e.semantics)}
-        for kind, type_name in backends.ENTITY_TYPES.items():
-            for entity in self.kb.entities(kind):
-                if entity.identifier in named or is_refused_name(entity.surface, kind) is not None:
-                    continue  # a name that is no name ("to", "bring") never becomes a lexeme
-                words = backends.tokenize(entity.surface)
-                try:
-                    backends.add_word(self.workspace, words, entity.identifier, type_name)
-                except Exception:  # an odd stored name must not stop the robot; it stays wordless
-                    continue
-                repaired.append(entity.identifier)
-        if repaired:
-            self.grammar = backends.load_grammar(self.workspace)
-        return tuple(repaired)
-
     def _knowledge_policy(self, knowledge: KnowledgeModel) -> tuple[Any, str]:
         """The knowledge-track POMDP's policy (policy cache, else a short solve), or ``None``.
 
@@ -1098,8 +1072,8 @@ class Agent:
         every machine) and ``seconds`` is only a safety cap; a solve stopped by the cap says so
         in the returned origin (and so in the transcript's notes). Without: timed, ``seconds``.
         """
-        from dialog.cache import get_or_solve
-        from dialog.solver import solve
+        from dialog.pomdp.cache import get_or_solve
+        from dialog.pomdp.solver import solve
 
         capped: list[str] = []
 
@@ -1124,7 +1098,7 @@ class Agent:
         if self.params.policy == "report":
             return None
         try:
-            from dialog.solver import extend_policy
+            from dialog.pomdp.solver import extend_policy
         except ImportError:
             return None
         state_map = [new._state_index.get(r, -1) for r in old.requests] + [new.terminal]

@@ -61,10 +61,10 @@ from typing import Any, Literal
 
 import numpy as np
 
-from dialog import belief as _belief
+from dialog.pomdp import belief as _belief
 from dialog.errors import BeliefError, DialogError
 from dialog.model import UNKNOWN, DialogAction, DialogModel, DialogObservation, KnowledgeModel
-from dialog.policy import AlphaVectorPolicy
+from dialog.pomdp.policy import AlphaVectorPolicy
 from kb.request import Request
 
 __all__ = [
@@ -84,8 +84,8 @@ __all__ = [
     "TurnRecord",
     "dual_track",
     "ef_test",
-    "entropy_threshold",
     "ef_threshold",
+    "entropy_threshold",
     "marginal_test",
     "never",
     "report_policy",
@@ -232,7 +232,7 @@ class Observation:
         plus_observation: index in the knowledge track's Z+ to use for ``b+`` instead of the
             same-named observation (e.g. the unknown-entity observation); ``None``: same name.
         weight: how much ``z`` counts, in ``[0, 1]``: the likelihood is tempered,
-            ``b'(s) ∝ b(s) · O(s, a, z)^w`` (:func:`dialog.belief.update`). 1 is the plain Bayes
+            ``b'(s) ∝ b(s) · O(s, a, z)^w`` (:func:`dialog.pomdp.belief.update`). 1 is the plain Bayes
             update; less is weaker evidence (a value read through a typo correction or from a
             reading that left a word out; the manager then confirms that value before it
             reports it); 0 leaves ``b`` as it is, for an observation that only carries

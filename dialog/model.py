@@ -46,23 +46,24 @@ import numpy as np
 import scipy.sparse as sp
 
 from dialog._yaml import read_yaml
-from dialog.belief import marginal
+from dialog.pomdp.belief import marginal
 from dialog.errors import ModelParamsError
-from dialog.pomdp import POMDP
+from dialog.pomdp import POMDP, PermutationSymmetry, detect_symmetry
 from grammars import domain_file
 from kb.request import Request
 
 __all__ = [
-    "MAX_OBSERVATION_CELLS",
-    "SLOTS",
-    "UNKNOWN",
     "DialogAction",
     "DialogModel",
     "DialogObservation",
     "KnowledgeModel",
+    "MAX_OBSERVATION_CELLS",
     "ModelParams",
+    "SLOTS",
+    "UNKNOWN",
     "build_dialog_model",
     "build_knowledge_model",
+    "dialog_symmetry",
     "load_params",
     "synthetic_requests",
     "transfer_belief",
@@ -683,3 +684,11 @@ def transfer_belief(
     if total <= 0.0:
         return target.uniform_belief()
     return out / total
+
+
+def dialog_symmetry(model: DialogModel | KnowledgeModel) -> PermutationSymmetry | None:
+    """The renaming symmetry of a dialog or knowledge model's items and recipients, if exact.
+
+    Same as :func:`dialog.pomdp.detect_symmetry` on ``model.pomdp`` (the model's names carry the slots).
+    """
+    return detect_symmetry(model.pomdp)

@@ -44,8 +44,6 @@ from kb.terms import Identifier, Term, Value
 from kb.validation import Validation
 
 __all__ = [
-    "KINDS",
-    "MAX_NAME_LENGTH",
     "ConstraintViolation",
     "DuplicateNameError",
     "Entity",
@@ -54,7 +52,9 @@ __all__ = [
     "KBError",
     "KBLockTimeout",
     "KBSyntaxError",
+    "KINDS",
     "KnowledgeBase",
+    "MAX_NAME_LENGTH",
     "NotEditableError",
     "Request",
     "Role",

@@ -27,7 +27,14 @@ import clingo.ast as ast
 from kb._program import DELTA, VIOLATED, Analysis, Sig, Source, diagnosis_statements, parse_messages, syntax_error
 from kb.errors import ConstraintViolation, GroundingTimeout, KBError, KBSyntaxError, SolvingTimeout, UnsatisfiableError
 
-__all__ = ["GROUND_SECONDS", "SOLVE_SECONDS", "Engine", "StepUnsatisfiable", "diagnose", "solve_seconds"]
+__all__ = [
+    "Engine",
+    "GROUND_SECONDS",
+    "SOLVE_SECONDS",
+    "StepUnsatisfiable",
+    "diagnose",
+    "solve_seconds",
+]
 
 #: How long a program with user files may take to ground (seconds; ``CCGDIALOG_GROUND_SECONDS``).
 GROUND_SECONDS = 20.0

@@ -25,12 +25,12 @@ from kb.errors import KBSyntaxError
 
 __all__ = [
     "Analysis",
-    "program_warnings",
     "Constraint",
     "Sig",
     "Source",
     "analyse",
     "parse_messages",
+    "program_warnings",
     "syntax_error",
 ]
 

@@ -38,7 +38,12 @@ from kb.knowledge import KnowledgeBase
 from kb.request import Request
 from kb.role import Role, TaskSpec
 
-__all__ = ["ROLE", "RoleWords", "register"]
+__all__ = [
+    "OpenKB",
+    "ROLE",
+    "RoleWords",
+    "register",
+]
 
 #: The pseudo-kind of ``kb add role`` / ``kb list role`` / ``kb remove role``.
 ROLE = "role"
@@ -46,6 +51,10 @@ ROLE = "role"
 #: ``role_words(kb, role) -> note``: writes the role's phrase as a word for its person (the layer that
 #: knows the lexicon provides it); returns a line to show, or raises to have the role taken back.
 RoleWords = Callable[[KnowledgeBase, Role], str]
+
+#: ``open_kb(workspace, solve_seconds=...) -> KnowledgeBase``: how the command opens the KB (the layer
+#: that knows the lexicon gives one whose ``add_entity`` writes the entity's word too).
+OpenKB = Callable[..., KnowledgeBase]
 
 
 def _entity_json(entity: Entity) -> dict[str, str]:
@@ -72,7 +81,8 @@ def _emit(args: argparse.Namespace, data: Any, text: str) -> None:
 
 
 def _open(args: argparse.Namespace) -> KnowledgeBase:
-    return KnowledgeBase(args.workspace, solve_seconds=getattr(args, "solve_seconds", None))
+    opener = getattr(args, "kb_opener", None) or KnowledgeBase
+    return opener(args.workspace, solve_seconds=getattr(args, "solve_seconds", None))
 
 
 def _list(args: argparse.Namespace) -> int:
@@ -115,7 +125,8 @@ def _add(args: argparse.Namespace, role_words: RoleWords | None = None) -> int:
     if args.phrase is not None:
         raise KBError(f"`kb add {args.kind}` takes one name, found also {args.phrase!r} (quote a name of several words)")
     entity = _open(args).add_entity(args.kind, args.name, another=args.another)
-    _emit(args, _entity_json(entity), f"added {entity.kind} {entity.identifier} ({entity.surface})")
+    words = "" if getattr(args, "kb_opener", None) is None or entity.kind == "task" else "; the lexicon knows its name"
+    _emit(args, _entity_json(entity), f"added {entity.kind} {entity.identifier} ({entity.surface}){words}")
     return 0
 
 
@@ -212,11 +223,17 @@ def _options(workspace_default: Any, json_default: Any, seconds_default: Any = N
     return options
 
 
-def register(subparsers: argparse._SubParsersAction, *, role_words: RoleWords | None = None) -> None:  # type: ignore[type-arg]
+def register(
+    subparsers: argparse._SubParsersAction,  # type: ignore[type-arg]
+    *,
+    role_words: RoleWords | None = None,
+    open_kb: OpenKB | None = None,
+) -> None:
     """Add the ``kb`` subcommand and its own subcommands to ``subparsers``.
 
     ``role_words`` (see :data:`RoleWords`) writes a new role's phrase into the workspace
     lexicon; without it ``kb add role`` records the role in the KB only and says so.
+    ``open_kb`` (see :data:`OpenKB`) opens the KB, e.g. one that writes new names into the lexicon.
     """
     top = _options(None, False)
     # The subcommands accept the options too; SUPPRESS keeps them from resetting what was given before.
@@ -228,6 +245,7 @@ def register(subparsers: argparse._SubParsersAction, *, role_words: RoleWords | 
         parents=[top],
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
+    parser.set_defaults(kb_opener=open_kb)
     commands = parser.add_subparsers(dest="kb_command", metavar="KBCOMMAND")
 
     p = commands.add_parser("list", help="list entities (or roles)", parents=[common])

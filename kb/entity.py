@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 from kb.names import quote_string
 
-__all__ = ["KINDS", "Entity"]
+__all__ = ["Entity", "KINDS"]
 
 #: The entity kinds, in display order. Each is a unary ASP predicate (``item(coffee).``).
 KINDS: tuple[str, ...] = ("task", "item", "recipient", "room")

@@ -8,7 +8,7 @@ import hashlib
 import itertools
 import numbers
 import os
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 
 import clingo
@@ -280,12 +280,18 @@ class KnowledgeBase:
         *,
         lock_timeout: float = 30.0,
         solve_seconds: float | None = None,
+        on_added: Callable[[KnowledgeBase, Entity], object] | None = None,
     ) -> None:
         """Open (and on first use create) the knowledge base of ``workspace`` (default: ``grammars.default_workspace()``).
 
         ``solve_seconds`` limits each clingo solve of the program (default ``$CCGDIALOG_SOLVE_SECONDS``,
         else 20 s); a program that takes longer raises :class:`~kb.errors.SolvingTimeout`.
+        ``on_added(kb, entity)`` runs after every :meth:`add_entity`, outside the lock; if it raises,
+        the entity is taken back and the error goes to the caller. The dialog layer uses it to write
+        the entity's word into the workspace lexicon (:func:`dialog.open_kb`), so KB and lexicon
+        grow together; this package itself knows no lexicon.
         """
+        self._on_added = on_added
         self._solve_seconds = None if solve_seconds is None else solve_seconds_checked(solve_seconds)
         store = FileStore(workspace if workspace is not None else grammars.default_workspace(), lock_timeout)
         store.initialise()
@@ -660,6 +666,13 @@ class KnowledgeBase:
                 f"adding {kind} `{entity.identifier}` ({surface!r})",
                 managed=state.managed + (entity,),
             )
+        hook = getattr(self, "_on_added", None)
+        if hook is not None:
+            try:
+                hook(self, entity)
+            except BaseException:
+                self.remove_entity(entity.identifier)  # KB and lexicon grow together or not at all
+                raise
         return entity
 
     def _check_new_name(self, kind: str, surface: str) -> None:

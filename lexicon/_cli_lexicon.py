@@ -93,24 +93,11 @@ _COMMANDS: tuple[tuple[str, str, Callable[[argparse.ArgumentParser], None], Call
 )
 
 
-def _learn_experiment_args(p: argparse.ArgumentParser) -> None:
-    from dialog._learning_experiment import add_arguments
-
-    add_arguments(p, json_flag=False)
-
-
-def _learn_experiment(args: argparse.Namespace) -> int:
-    from dialog._learning_experiment import run
-
-    return run(args)
-
-
-# Learning's commands (lexicon/_cli_learn.py; the experiment runs the dialog agent, so it lives in dialog/).
+# Learning's commands (lexicon/_cli_learn.py). The learning experiment runs the dialog agent, so it is
+# ``ccgdialog experiment learning`` (dialog/cli/experiment.py).
 from lexicon._cli_learn import COMMANDS as _LEARN_COMMANDS  # noqa: E402
 
-_COMMANDS = _COMMANDS + _LEARN_COMMANDS + (
-    ("learn-experiment", "measure learning with simulated users (table, --png curve)", _learn_experiment_args, _learn_experiment),
-)
+_COMMANDS = _COMMANDS + _LEARN_COMMANDS
 
 
 def _options(default: Any) -> argparse.ArgumentParser:

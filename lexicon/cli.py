@@ -26,7 +26,12 @@ import unicodedata
 from collections.abc import Sequence
 from typing import Any
 
-__all__ = ["MAX_TOKENS", "MAX_CHARS", "build_parser", "main"]
+__all__ = [
+    "MAX_CHARS",
+    "MAX_TOKENS",
+    "build_parser",
+    "main",
+]
 
 #: Longest input (in words, and in characters) the command accepts.
 MAX_TOKENS = 200

@@ -26,12 +26,12 @@ from grammars import atomic_write, default_workspace, domain_files, file_lock
 from lexicon.format import Lexeme, LexiconFile, compile_entries, parse_lexicon, parse_types, read_lexicon, read_types
 
 __all__ = [
+    "Grammar",
     "LEXICON_SUFFIX",
     "TYPES_FILE",
-    "Grammar",
+    "lexicon_files",
     "load",
     "load_default",
-    "lexicon_files",
     "parse",
     "workspace_lexicon",
     "workspace_lexicon_dir",

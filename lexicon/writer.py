@@ -46,10 +46,10 @@ from lexicon.errors import LexiconError, LexiconWriteError
 from lexicon.format import Entry, Lexeme, LexiconFile, compile_entries, parse_lexicon, read_lexicon, read_types
 
 __all__ = [
+    "Insertion",
     "MAX_WORDS",
     "MAX_WORD_LENGTH",
     "RESERVED_CONSTANTS",
-    "Insertion",
     "add_entry",
     "add_lexeme",
     "plan_lexeme",

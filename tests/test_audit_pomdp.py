@@ -7,15 +7,15 @@ import argparse
 import numpy as np
 import pytest
 
-from dialog.belief import update
-from dialog.cassandra import MAX_CELLS, loads
+from dialog.pomdp.belief import update
+from dialog.pomdp.cassandra import MAX_CELLS, loads
 from dialog.errors import BeliefError, CassandraError, PolicyFileError
 from dialog.model import build_dialog_model, synthetic_requests
-from dialog.policyfile import loads_policy
+from dialog.pomdp.policyfile import loads_policy
 
 
 def _run(argv: list[str]) -> int:
-    from dialog._cli_pomdp import register
+    from dialog.cli.pomdp import register
 
     parser = argparse.ArgumentParser(prog="ccgdialog")
     register(parser.add_subparsers())
@@ -135,8 +135,8 @@ def test_export_with_only_commas_as_tasks_names_delivery(tmp_path, capsys):
 def test_a_policy_that_cannot_be_cached_is_still_returned(tmp_path, caplog):
     """get_or_solve in a workspace whose policies/ cannot be made (a file is in the way) returns the
     solved policy with a warning, instead of raising after the solve and losing it."""
-    from dialog.cache import get_or_solve
-    from dialog.policy import AlphaVectorPolicy
+    from dialog.pomdp.cache import get_or_solve
+    from dialog.pomdp.policy import AlphaVectorPolicy
 
     (tmp_path / "policies").write_text("in the way\n")
     m = build_dialog_model(synthetic_requests(2, 2)).pomdp

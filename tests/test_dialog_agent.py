@@ -9,8 +9,8 @@ from pathlib import Path
 
 import pytest
 
-from dialog._cli_chat import run_chat
-from dialog._demo_user import ScriptedUser
+from dialog.cli.chat import run_chat
+from dialog.experiments.demo import ScriptedUser
 from dialog.agent import Agent, AgentError, extract_name
 from dialog.manager import Augment
 from kb import KnowledgeBase

@@ -19,9 +19,9 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 
-from dialog import belief as belief_mod
-from dialog._cli_chat import run_chat
-from dialog._demo_user import ScriptedUser
+from dialog.pomdp import belief as belief_mod
+from dialog.cli.chat import run_chat
+from dialog.experiments.demo import ScriptedUser
 from dialog.agent import Agent, AgentError, SpeakerQuestion
 from dialog.errors import BeliefError
 from dialog.manager import Ask, Augment, DialogManager, ManagerParams, Observation, Report, Reword, never, report_policy

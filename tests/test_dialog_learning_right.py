@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from dialog._demo_user import ScriptedUser
+from dialog.experiments.demo import ScriptedUser
 from dialog.agent import Agent, ReportCheck
 from dialog.manager import Augment
 from kb import KnowledgeBase

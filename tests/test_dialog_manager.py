@@ -27,7 +27,7 @@ from dialog.manager import (
     tau_b,
 )
 from dialog.model import build_dialog_model, build_knowledge_model, synthetic_requests
-from dialog.policy import AlphaVectorPolicy
+from dialog.pomdp.policy import AlphaVectorPolicy
 from kb.request import Request
 
 

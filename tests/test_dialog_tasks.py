@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from dialog import _cli_kb
+from dialog import growth as _cli_kb
 from dialog.model import UNKNOWN, DialogAction, DialogObservation, build_dialog_model, build_knowledge_model, load_params
 from dialog.nlg import Templates
 from kb import KnowledgeBase, Request, Role, UnknownEntityError, UnsafeNameError
@@ -272,7 +272,9 @@ def test_roles_the_kb_has_without_words_get_them(tmp_path: Path) -> None:
 
 def _kb_command(argv: list[str]) -> int:
     parser = argparse.ArgumentParser(prog="ccgdialog")
-    _cli_kb.register(parser.add_subparsers(dest="command"))
+    from dialog.cli import kb as kb_command
+
+    kb_command.register(parser.add_subparsers(dest="command"))
     args = parser.parse_args(argv)
     return int(args.func(args))
 

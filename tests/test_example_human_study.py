@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from dialog._demo_user import ScriptedUser
+from dialog.experiments.demo import ScriptedUser
 from dialog.agent import Agent
 from kb import KnowledgeBase
 from kb.request import Request

@@ -1,4 +1,4 @@
-"""Metric definitions of dialog.metrics on hand-made trial records (expected values worked out by hand)."""
+"""Metric definitions of dialog.experiments.metrics on hand-made trial records (expected values worked out by hand)."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from dialog.metrics import TrialRecord, accurate, f1_score, summarize, success, update_counts, update_turn
+from dialog.experiments.metrics import TrialRecord, accurate, f1_score, summarize, success, update_counts, update_turn
 
 
 def record(**kw):

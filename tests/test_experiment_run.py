@@ -6,8 +6,8 @@ import json
 
 import pytest
 
-from dialog.agents import AgentSpec, fixed_turns, get_agent, register_agent, resolve_agents
-from dialog.experiment import ExperimentConfig, ModelCache, parse_kb_sizes, run_experiment, run_trial, write_outputs
+from dialog.experiments.agents import AgentSpec, fixed_turns, get_agent, register_agent, resolve_agents
+from dialog.experiments.runner import ExperimentConfig, ModelCache, parse_kb_sizes, run_experiment, run_trial, write_outputs
 from dialog.manager import TriggerState
 
 
@@ -86,7 +86,7 @@ def test_agents_meet_the_same_goals(policies):
 
 def test_static_agent_never_adds_and_fails_when_needed(policies):
     """The static KB never asks to add, so a goal with an unknown entity is never a success."""
-    from dialog.metrics import success
+    from dialog.experiments.metrics import success
 
     records = run_experiment(tiny(policies, trials=20, agents=("static",)), jobs=1, progress=False).records
     assert all(not r.decisions and not r.added for r in records)

@@ -7,7 +7,7 @@ import pytest
 
 from dialog.manager import Ask, Augment, Reword
 from dialog.model import UNKNOWN, build_dialog_model, build_knowledge_model
-from dialog.simulate import Domain, Goal, LanguageUser, NoiseModel, ObservationUser, sample_goal
+from dialog.experiments.simulate import Domain, Goal, LanguageUser, NoiseModel, ObservationUser, sample_goal
 from kb.request import Request
 
 DOMAIN = Domain.of_size(2, 2)  # coffee, coke x alice, bob
@@ -100,7 +100,7 @@ def test_language_user_noise_drops_words():
 
 def test_language_answers_parse_to_the_goal():
     """Noise-free full requests, parsed with the domain grammar and interpreted, observe the goal's values."""
-    from dialog.experiment import ModelCache
+    from dialog.experiments.runner import ModelCache
     from dialog.observe import interpret
 
     dialog, knowledge = models()

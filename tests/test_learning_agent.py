@@ -10,7 +10,7 @@ from typing import Any
 import pytest
 
 from ccgparse.logic import parse_term
-from dialog._demo_user import ScriptedUser
+from dialog.experiments.demo import ScriptedUser
 from dialog.agent import Agent
 from dialog.learning import learn_from_dialog, request_meaning
 from kb.request import Request

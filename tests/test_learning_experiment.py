@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import random
 
-from dialog._learning_experiment import OWN_ITEMS, OWN_PEOPLE, OWN_VERBS, SimUser, make_users, plain, run_experiment
+from dialog.experiments.learning import OWN_ITEMS, OWN_PEOPLE, OWN_VERBS, SimUser, make_users, plain, run_experiment
 from dialog.manager import Ask
 from kb.request import Request
 from lexicon.grammar import load_default
@@ -43,7 +43,7 @@ def test_a_small_run_learns_and_repeats() -> None:
 def test_the_simulated_user_answers_the_report_check_and_who_it_is() -> None:
     """'Is that right?' gets yes for the wanted request and no for another; 'Who are you?' names the
     person the request is for (without these the experiment's dialogs ran to the turn cap)."""
-    from dialog._learning_experiment import SimUser
+    from dialog.experiments.learning import SimUser
     from dialog.agent import ReportCheck, SpeakerQuestion
 
     user = SimUser(Request("delivery", "coffee", "bob"), "ferry java to bob")

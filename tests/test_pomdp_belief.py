@@ -9,9 +9,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from dialog.belief import BeliefError, entropy, entropy_fluctuation, lookahead_action, marginal, uniform, update
+from dialog.pomdp.belief import BeliefError, entropy, entropy_fluctuation, lookahead_action, marginal, uniform, update
 from dialog.model import build_dialog_model, synthetic_requests
-from dialog.policy import AlphaVectorPolicy
+from dialog.pomdp.policy import AlphaVectorPolicy
 from kb import Request
 
 M22 = build_dialog_model(synthetic_requests(2, 2))

@@ -6,9 +6,9 @@ import time
 
 import numpy as np
 
-from dialog.cache import cached_policy, get_or_solve, policy_path
+from dialog.pomdp.cache import cached_policy, get_or_solve, policy_path
 from dialog.model import build_dialog_model, synthetic_requests
-from dialog.policy import AlphaVectorPolicy
+from dialog.pomdp.policy import AlphaVectorPolicy
 
 
 class CountingSolver:

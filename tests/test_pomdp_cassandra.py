@@ -12,7 +12,7 @@ import scipy.sparse as sp
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from dialog.cassandra import CassandraError, dumps, loads, read_pomdp, write_pomdp
+from dialog.pomdp.cassandra import CassandraError, dumps, loads, read_pomdp, write_pomdp
 from dialog.model import build_dialog_model, build_knowledge_model, synthetic_requests
 from dialog.pomdp import POMDP
 

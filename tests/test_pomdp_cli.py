@@ -8,10 +8,10 @@ import math
 import numpy as np
 import pytest
 
-from dialog.cassandra import read_pomdp, write_pomdp
+from dialog.pomdp.cassandra import read_pomdp, write_pomdp
 from dialog.cli import main
-from dialog.policy import AlphaVectorPolicy
-from dialog.policyfile import read_policy, write_policy
+from dialog.pomdp.policy import AlphaVectorPolicy
+from dialog.pomdp.policyfile import read_policy, write_policy
 
 TIGER = """discount: 0.95
 values: reward

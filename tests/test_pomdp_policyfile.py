@@ -10,8 +10,8 @@ from hypothesis.extra.numpy import arrays
 
 from dialog.errors import PolicyFileError
 from dialog.model import build_dialog_model, synthetic_requests
-from dialog.policy import AlphaVectorPolicy
-from dialog.policyfile import dumps_policy, loads_policy, read_policy, write_policy
+from dialog.pomdp.policy import AlphaVectorPolicy
+from dialog.pomdp.policyfile import dumps_policy, loads_policy, read_policy, write_policy
 
 SARSOP_STYLE = """<?xml version="1.0" encoding="ISO-8859-1"?>
 <Policy version="0.1" type="value" model="tiger.pomdp" xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" xsi:noNamespaceSchemaLocation="policyx.xsd">

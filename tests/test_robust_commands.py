@@ -226,16 +226,16 @@ def test_model_that_does_not_fit_is_refused_with_the_numbers(
 def test_solver_api_refusal_and_notes(tmp_path: Path) -> None:
     """solve() raises SolverTooLargeError (a SolverError and a MemoryError) past memory_limit, and reports
     in notes what it cut to keep the bound precomputation inside time_limit."""
-    from dialog.cassandra import read_pomdp
-    from dialog.errors import DialogError
-    from dialog.solver import SolverError, SolverTooLargeError, solve
+    from dialog.pomdp.cassandra import read_pomdp
+    from dialog.pomdp import POMDPError
+    from dialog.pomdp.solver import SolverError, SolverTooLargeError, solve
 
     path = tmp_path / "big.pomdp"
     _write_big_pomdp(path, 120)
     pomdp = read_pomdp(path)
     with pytest.raises(SolverTooLargeError) as info:
         solve(pomdp, time_limit=2, memory_limit=10 << 20)
-    assert isinstance(info.value, SolverError) and isinstance(info.value, MemoryError) and isinstance(info.value, DialogError)
+    assert isinstance(info.value, SolverError) and isinstance(info.value, MemoryError) and isinstance(info.value, POMDPError)
     assert info.value.needed > info.value.available == 10 << 20
     began = time.perf_counter()
     result = solve(pomdp, time_limit=2)

@@ -7,8 +7,8 @@ import pytest
 import scipy.sparse as sp
 
 from dialog import AlphaVectorPolicy, POMDP
-from dialog.evaluate import simulate
-from dialog.solver import SolverError, extend_policy, solve
+from dialog.pomdp.evaluate import simulate
+from dialog.pomdp.solver import SolverError, extend_policy, solve
 
 
 def random_pomdp(seed: int, n_s: int = 4, n_a: int = 3, n_z: int = 3, discount: float = 0.9) -> POMDP:
@@ -109,8 +109,8 @@ def test_iterative_bounds_stay_on_their_side_at_any_stop(seed: int) -> None:
     one sweep and after many; with time enough they meet."""
     import time
 
-    from dialog._solver_bounds import blind_by_iteration, mdp_by_iteration
-    from dialog._solver_model import SolverModel, blind_lower_bound, mdp_values
+    from dialog.pomdp._bounds import blind_by_iteration, mdp_by_iteration
+    from dialog.pomdp._compiled import SolverModel, blind_lower_bound, mdp_values
 
     model = SolverModel(random_pomdp(seed, n_s=6, n_a=3, n_z=2))
     exact_blind, exact_q = blind_lower_bound(model), mdp_values(model)
@@ -123,7 +123,7 @@ def test_iterative_bounds_stay_on_their_side_at_any_stop(seed: int) -> None:
 
 def test_memory_limit_refuses_before_building() -> None:
     """A memory limit below the model's estimate raises SolverTooLargeError naming the sizes."""
-    from dialog.solver import SolverTooLargeError
+    from dialog.pomdp.solver import SolverTooLargeError
 
     with pytest.raises(SolverTooLargeError, match="4 states, 3 actions, 3 observations"):
         solve(random_pomdp(0), time_limit=1.0, memory_limit=100)

@@ -4,9 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from dialog.experiment import ExperimentConfig, run_experiment
+from dialog.experiments.runner import ExperimentConfig, run_experiment
 from dialog.model import build_dialog_model, synthetic_requests
-from dialog.solver import dialog_symmetry, solve
+from dialog.model import dialog_symmetry
+from dialog.pomdp.solver import solve
 
 
 def test_counted_solve_is_repeatable() -> None:

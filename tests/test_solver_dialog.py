@@ -9,7 +9,7 @@ import pytest
 import scipy.sparse as sp
 
 from dialog import POMDP
-from dialog.solver import PermutationSymmetry, SymmetryError, solve
+from dialog.pomdp.solver import PermutationSymmetry, SymmetryError, solve
 
 GAMMA = 0.95
 P_WH, P_YN = 0.8, 0.8  # wh-answer and yes/no accuracy

@@ -9,7 +9,7 @@ import pytest
 import scipy.sparse as sp
 
 from dialog import AlphaVectorPolicy, POMDP
-from dialog.evaluate import simulate
+from dialog.pomdp.evaluate import simulate
 from test_solver_tiger import exact_tiger_value, tiger
 
 
@@ -70,7 +70,7 @@ def test_listening_for_ever_on_tiger_costs_the_geometric_sum() -> None:
 
 @lru_cache(maxsize=None)
 def _optimal_tiger_policy() -> AlphaVectorPolicy:
-    from dialog.solver import solve
+    from dialog.pomdp.solver import solve
 
     return solve(tiger(), time_limit=30.0, precision=1e-3).policy
 

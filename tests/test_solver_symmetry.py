@@ -7,9 +7,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from dialog.evaluate import simulate
+from dialog.pomdp.evaluate import simulate
 from dialog.model import build_dialog_model, build_knowledge_model, synthetic_requests
-from dialog.solver import detect_symmetry, solve
+from dialog.pomdp.solver import detect_symmetry, solve
 from kb import Request
 
 
@@ -80,7 +80,7 @@ def _shared() -> Path | None:
 def test_hallway_lower_bound_after_ten_trials() -> None:
     """Hallway (60 states, no symmetry): ten trials lift the lower bound far above the blind
     policy's 0.05 (the file resets at the goal, so the discounted value exceeds the 0.51 per run)."""
-    from dialog.cassandra import read_pomdp
+    from dialog.pomdp.cassandra import read_pomdp
 
     path = _shared()
     assert path is not None

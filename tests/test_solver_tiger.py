@@ -9,7 +9,7 @@ import pytest
 import scipy.sparse as sp
 
 from dialog import POMDP
-from dialog.solver import solve
+from dialog.pomdp.solver import solve
 
 
 def tiger(discount: float = 0.95) -> POMDP:

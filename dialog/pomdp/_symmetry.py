@@ -19,13 +19,10 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-from dialog.pomdp import POMDP
+from dialog.pomdp.errors import SymmetryError
+from dialog.pomdp.problem import POMDP
 
 __all__ = ["PermutationSymmetry", "SymmetryError"]
-
-
-class SymmetryError(ValueError):
-    """A symmetry description that does not fit the POMDP or is not an exact symmetry."""
 
 
 class _Keys:

@@ -17,24 +17,25 @@ from pathlib import Path
 
 from ccgparse.errors import PositionedError
 from dialog.errors import DialogError
+from dialog.pomdp.errors import POMDPError
 from grammars import FileLockError, FileLockTimeout
 from kb.errors import KBError
 
-__all__ = ["build_parser", "main", "describe_error"]
+__all__ = ["build_parser", "describe_error", "main"]
 
 #: The errors a command reports in one message instead of a traceback: the packages' own error
-#: bases (a broken workspace file, a refused name, a model that will not fit) and the operating
+#: bases (a broken workspace file, a refused name, a model that will not fit, a bad .pomdp file) and the operating
 #: system's (a --workspace that is a file, a file that cannot be read or written).
-_REPORTED: tuple[type[BaseException], ...] = (PositionedError, KBError, DialogError, FileLockTimeout, FileLockError, OSError)
+_REPORTED: tuple[type[BaseException], ...] = (PositionedError, KBError, DialogError, POMDPError, FileLockTimeout, FileLockError, OSError)
 
 # (module, attribute) of each subcommand's register function, in help order.
 # A module that is not there yet is simply left out.
 _SUBCOMMANDS: tuple[str, ...] = (
-    "dialog._cli_chat",
-    "dialog._cli_kb",
+    "dialog.cli.chat",
+    "dialog.cli.kb",
     "lexicon._cli_lexicon",
-    "dialog._cli_pomdp",
-    "dialog._cli_experiment",
+    "dialog.cli.pomdp",
+    "dialog.cli.experiment",
 )
 
 

@@ -11,10 +11,10 @@ stops when the gap at the initial belief falls below ``precision``, at ``time_li
 ``max_iterations`` trials. Both bounds stay valid at every moment, so an early stop is safe.
 
 Absorbing zero-reward (terminal) states are taken out of the working state space; see
-``dialog._solver_model``.
+``dialog.pomdp._compiled``.
 
 Example:
-    >>> from dialog.solver import solve
+    >>> from dialog.pomdp.solver import solve
     >>> result = solve(pomdp, time_limit=5.0)           # doctest: +SKIP
     >>> result.lower <= result.upper                     # doctest: +SKIP
     True
@@ -27,12 +27,12 @@ import sys
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Literal, TextIO
+from typing import Literal, TextIO
 
 import numpy as np
 import scipy.sparse as sp
 
-from dialog._solver_bounds import (
+from dialog.pomdp._bounds import (
     LowerBound,
     UpperBound,
     blind_by_iteration,
@@ -42,14 +42,12 @@ from dialog._solver_bounds import (
     memory_budget,
     working_bytes,
 )
-from dialog.errors import DialogError
-from dialog._solver_symmetry import Canonicalizer, PermutationSymmetry, SymmetryError
-from dialog._solver_model import MASS_EPS, SolverModel, blind_lower_bound, fast_informed_bound, mdp_values
-from dialog.policy import AlphaVectorPolicy
-from dialog.pomdp import POMDP
+from dialog.pomdp.errors import SolverError, SolverTooLargeError, SymmetryError
+from dialog.pomdp._symmetry import Canonicalizer, PermutationSymmetry
+from dialog.pomdp._compiled import MASS_EPS, SolverModel, blind_lower_bound, fast_informed_bound, mdp_values
+from dialog.pomdp.policy import AlphaVectorPolicy
+from dialog.pomdp.problem import POMDP
 
-if TYPE_CHECKING:
-    from dialog.model import DialogModel
 
 #: Batches of simulated runs that unfold a symmetric policy in a counted solve (``max_iterations``).
 UNFOLD_BATCHES = 16
@@ -62,28 +60,10 @@ __all__ = [
     "SolverTooLargeError",
     "SymmetryError",
     "detect_symmetry",
-    "dialog_symmetry",
     "extend_policy",
     "solve",
     "stderr_progress",
 ]
-
-
-class SolverError(DialogError, ValueError):
-    """A POMDP or warm start the solver cannot work with (e.g. discount 1, wrong shape)."""
-
-
-class SolverTooLargeError(SolverError, MemoryError):
-    """A model whose matrices would not fit in the memory the solver may use (checked before building them).
-
-    Attributes:
-        needed, available: the estimated and the allowed bytes.
-    """
-
-    def __init__(self, message: str, needed: int = 0, available: int = 0) -> None:
-        self.needed = needed
-        self.available = available
-        super().__init__(message)
 
 
 def _gib(size: float) -> str:
@@ -523,7 +503,7 @@ def solve(
             reach (in the last quarter of ``time_limit``).
 
         memory_limit: bytes the solver may use (default: ``$CCGDIALOG_SOLVER_MEMORY``, else 80 % of
-            the free memory; see :func:`dialog._solver_bounds.memory_budget`).
+            the free memory; see :func:`dialog.pomdp._bounds.memory_budget`).
 
     The bound precomputation counts inside ``time_limit``: its memory and time are estimated from
     the model's sizes before it starts; an exact bound that would not finish in its share of the
@@ -692,14 +672,6 @@ def solve(
         history=tuple(history),
         notes=tuple(notes),
     )
-
-
-def dialog_symmetry(model: "DialogModel") -> PermutationSymmetry | None:
-    """The renaming symmetry of a dialog or knowledge model's items and recipients, if exact.
-
-    Same as :func:`detect_symmetry` on ``model.pomdp`` (the model's names carry the slots).
-    """
-    return detect_symmetry(model.pomdp)
 
 
 _SLOTS = ("item", "recipient")

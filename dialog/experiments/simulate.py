@@ -42,15 +42,15 @@ from dialog.model import UNKNOWN, DialogModel, DialogObservation, KnowledgeModel
 from kb.request import Request
 
 __all__ = [
-    "KNOWN_ITEMS",
-    "KNOWN_RECIPIENTS",
-    "UNKNOWN_ITEMS",
-    "UNKNOWN_RECIPIENTS",
     "Domain",
     "Goal",
+    "KNOWN_ITEMS",
+    "KNOWN_RECIPIENTS",
     "LanguageUser",
     "NoiseModel",
     "ObservationUser",
+    "UNKNOWN_ITEMS",
+    "UNKNOWN_RECIPIENTS",
     "sample_goal",
 ]
 

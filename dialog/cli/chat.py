@@ -83,7 +83,7 @@ def run_chat(
     ``params`` are agent parameter overrides (see :func:`dialog.agent.load_agent_params`);
     ``speaker`` is the person talking (see :class:`dialog.agent.Agent`).
     """
-    from dialog._demo_user import ScriptedUser
+    from dialog.experiments.demo import ScriptedUser
     from dialog.agent import Agent, AgentError
 
     inp = stdin if stdin is not None else sys.stdin

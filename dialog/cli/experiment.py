@@ -20,7 +20,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from dialog.experiment import DEFAULT_SOLVE_ITERATIONS
+from dialog.experiments.runner import DEFAULT_SOLVE_ITERATIONS
 
 __all__ = ["register"]
 
@@ -78,10 +78,58 @@ def register(subparsers: Any) -> None:
     e.add_argument("--list-agents", action="store_true", help="list the agent variants and exit")
     _common(e)
     e.set_defaults(func=_experiment)
+    kinds = e.add_subparsers(dest="experiment_kind", metavar="KIND")
+    learning = kinds.add_parser(
+        "learning",
+        help="measure lexicon learning with simulated users (table, --png curve)",
+        description="Simulated users teach the robot words in dialogs; after N learning dialogs (each "
+                    "checkpoint) measure parse accuracy on held-out paraphrases and the agent's dialogs.",
+    )
+    _learning_arguments(learning)
+    learning.set_defaults(func=_learning)
+
+
+def _learning_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--seed", type=int, default=0, help="seed of the simulated users and the agent (default 0)")
+    p.add_argument("--checkpoints", default="0,10,50,200", help="N values, comma-separated (default 0,10,50,200)")
+    p.add_argument("--held-out", type=int, default=200, help="held-out paraphrases for parse accuracy (default 200)")
+    p.add_argument("--eval-dialogs", type=int, default=30, help="held-out agent dialogs per checkpoint (default 30; 0: none)")
+    p.add_argument("--dialogs", choices=("agent", "pairs"), default="agent", help="run learning dialogs with the agent, or use ideal pairs")
+    p.add_argument("--p-own", type=float, default=0.7, help="probability that a user says a slot in words the robot lacks (0.7)")
+    p.add_argument("--solve-iterations", type=int, default=8, help="solver trials for the dialog policy (default 8)")
+    p.add_argument("--png", type=Path, default=None, help="write the learning curve here")
+    p.add_argument("--keep", type=Path, default=None, metavar="DIR", help="keep the robot's workspace in DIR/robot (to inspect)")
+    p.add_argument("--json", action="store_true", default=False, help="print JSON on stdout")
+
+
+def _learning(args: argparse.Namespace) -> int:
+    """``experiment learning``: table (or JSON) on stdout, PNG if asked."""
+    from dataclasses import asdict
+
+    from dialog.experiments.learning import plot, run_experiment, table
+
+    checkpoints = sorted({int(x) for x in str(args.checkpoints).split(",") if x.strip()})
+    rows = run_experiment(
+        seed=args.seed,
+        checkpoints=checkpoints,
+        held_out=args.held_out,
+        eval_dialogs=args.eval_dialogs,
+        dialogs=args.dialogs,
+        p_own=args.p_own,
+        solve_iterations=args.solve_iterations,
+        workspace=args.keep,
+    )
+    if args.png is not None:
+        plot(rows, args.png, f"learning from dialogs (seed {args.seed}, {args.dialogs})")
+    if args.json:
+        print(json.dumps([asdict(r) for r in rows]))
+    else:
+        print(table(rows))
+    return 0
 
 
 def _noise(args: argparse.Namespace) -> Any:
-    from dialog.simulate import NoiseModel
+    from dialog.experiments.simulate import NoiseModel
 
     return NoiseModel(drop=args.drop, swap=args.swap, mishear=args.mishear)
 
@@ -93,9 +141,9 @@ def _policy_dir(args: argparse.Namespace, fallback: str) -> str:
 
 
 def _simulate(args: argparse.Namespace) -> int:
-    from dialog.agents import get_agent
-    from dialog.experiment import ExperimentConfig, ModelCache, parse_kb_sizes, run_trial
-    from dialog.metrics import accurate, success
+    from dialog.experiments.agents import get_agent
+    from dialog.experiments.runner import ExperimentConfig, ModelCache, parse_kb_sizes, run_trial
+    from dialog.experiments.metrics import accurate, success
     from grammars import default_workspace
 
     try:
@@ -129,8 +177,8 @@ def _simulate(args: argparse.Namespace) -> int:
 
 
 def _experiment(args: argparse.Namespace) -> int:
-    from dialog.agents import agent_names, get_agent, resolve_agents
-    from dialog.experiment import ExperimentConfig, aggregate, parse_kb_sizes, run_experiment, summary_markdown, write_outputs
+    from dialog.experiments.agents import agent_names, get_agent, resolve_agents
+    from dialog.experiments.runner import ExperimentConfig, aggregate, parse_kb_sizes, run_experiment, summary_markdown, write_outputs
 
     if args.list_agents:
         for name in agent_names():

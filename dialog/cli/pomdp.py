@@ -25,7 +25,8 @@ import time
 from pathlib import Path
 from typing import Any
 
-from dialog.errors import DialogFileError, ModelParamsError
+from dialog.errors import ModelParamsError
+from dialog.pomdp.errors import POMDPFileError
 
 __all__ = ["register"]
 
@@ -102,7 +103,7 @@ def _output_problem(path: Path) -> str | None:
 
 
 def _read_model(path: Path) -> Any:
-    from dialog.cassandra import read_pomdp
+    from dialog.pomdp.cassandra import read_pomdp
 
     return read_pomdp(path)
 
@@ -111,7 +112,7 @@ def _read_model(path: Path) -> Any:
 
 
 def _export(args: argparse.Namespace) -> int:
-    from dialog.cassandra import dumps
+    from dialog.pomdp.cassandra import dumps
     from dialog.model import build_dialog_model, build_knowledge_model, load_params, synthetic_requests
     from grammars import atomic_write, default_workspace
 
@@ -169,7 +170,7 @@ def _export(args: argparse.Namespace) -> int:
 
 
 def _solve(args: argparse.Namespace) -> int:
-    from dialog.policyfile import write_policy
+    from dialog.pomdp.policyfile import write_policy
 
     # Options first: a bad one must not cost a file read (or a whole solve, for -o).
     if not math.isfinite(args.time) or args.time <= 0:
@@ -183,12 +184,12 @@ def _solve(args: argparse.Namespace) -> int:
         return _fail(problem)
     try:
         pomdp = _read_model(args.file)
-    except DialogFileError as exc:
+    except POMDPFileError as exc:
         return _fail(exc.headline)
     except OSError as exc:
         return _fail(f"{args.file}: cannot read: {exc.strerror or exc}")
     try:
-        from dialog.solver import SolverError, solve, stderr_progress
+        from dialog.pomdp.solver import SolverError, solve, stderr_progress
     except ImportError as exc:  # pragma: no cover - the solver ships with the package
         return _fail(f"the solver is not available: {exc}")
     progress = None if args.quiet else stderr_progress()
@@ -236,7 +237,7 @@ def _solve(args: argparse.Namespace) -> int:
 
 
 def _evaluate(args: argparse.Namespace) -> int:
-    from dialog.policyfile import read_policy
+    from dialog.pomdp.policyfile import read_policy
 
     if args.sims < 2:
         return _fail("--sims must be at least 2 (for an interval)")
@@ -247,11 +248,11 @@ def _evaluate(args: argparse.Namespace) -> int:
     try:
         pomdp = _read_model(args.file)
         policy = read_policy(args.policy, pomdp=pomdp)
-    except DialogFileError as exc:
+    except POMDPFileError as exc:
         return _fail(exc.headline)
     except OSError as exc:
         return _fail(f"{getattr(exc, 'filename', '') or args.file}: cannot read: {exc.strerror or exc}")
-    from dialog.evaluate import simulate
+    from dialog.pomdp.evaluate import simulate
 
     began = time.perf_counter()
     ev = simulate(pomdp, policy, sims=args.sims, seed=args.seed, max_steps=args.max_steps, lookahead=args.lookahead)

@@ -1,4 +1,4 @@
-"""The two value bounds the solver refines (private to :mod:`dialog.solver`).
+"""The two value bounds the solver refines (private to :mod:`dialog.pomdp.solver`).
 
 ``LowerBound`` is a growing set of alpha vectors (each the value of a policy tree, so every maximum
 over them is an achievable value). ``UpperBound`` is the sawtooth interpolation: corner values from
@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 if TYPE_CHECKING:
-    from dialog._solver_model import SolverModel
+    from dialog.pomdp._compiled import SolverModel
 
 __all__: list[str] = []
 

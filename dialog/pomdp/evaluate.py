@@ -21,8 +21,8 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-from dialog.policy import AlphaVectorPolicy
-from dialog.pomdp import POMDP
+from dialog.pomdp.policy import AlphaVectorPolicy
+from dialog.pomdp.problem import POMDP
 
 __all__ = ["Evaluation", "simulate"]
 

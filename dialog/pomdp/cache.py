@@ -24,10 +24,10 @@ from typing import Any
 
 import numpy as np
 
-from dialog.errors import PolicyFileError
-from dialog.policy import AlphaVectorPolicy
-from dialog.policyfile import read_policy, write_policy
-from dialog.pomdp import POMDP
+from dialog.pomdp.errors import PolicyFileError
+from dialog.pomdp.policy import AlphaVectorPolicy
+from dialog.pomdp.policyfile import read_policy, write_policy
+from dialog.pomdp.problem import POMDP
 from grammars import atomic_write, default_workspace
 
 __all__ = ["CachedPolicy", "cached_policy", "get_or_solve", "policy_path", "store_policy"]
@@ -47,7 +47,7 @@ class CachedPolicy:
         origin: ``"cache"`` or ``"solved in N s"``.
         seconds: time spent in this call (loading or solving and storing).
         solve_result: what the solve function returned when it ran (e.g. a
-            ``dialog.solver.SolveResult`` with bounds), ``None`` for a cache hit.
+            ``dialog.pomdp.solver.SolveResult`` with bounds), ``None`` for a cache hit.
     """
 
     policy: AlphaVectorPolicy
@@ -121,7 +121,7 @@ def _store(path: Path, policy: AlphaVectorPolicy) -> Path:
 
 
 def _default_solver(time_limit: float, precision: float, progress: Callable[..., None] | None) -> SolveFn:
-    from dialog.solver import solve  # imported late: the solver is only needed on a cache miss
+    from dialog.pomdp.solver import solve  # imported late: the solver is only needed on a cache miss
 
     def run(pomdp: POMDP, warm_start: AlphaVectorPolicy | None = None) -> Any:
         return solve(pomdp, time_limit=time_limit, precision=precision, warm_start=warm_start, progress=progress)
@@ -146,7 +146,7 @@ def get_or_solve(
         workspace: the workspace directory (default: :func:`grammars.default_workspace`).
         solve_fn: called as ``solve_fn(pomdp, warm_start=warm_start)`` on a miss; returns an
             :class:`AlphaVectorPolicy` or an object with a ``policy`` attribute (a
-            ``SolveResult``). Default: :func:`dialog.solver.solve` with ``time_limit``,
+            ``SolveResult``). Default: :func:`dialog.pomdp.solver.solve` with ``time_limit``,
             ``precision`` and ``progress``.
         warm_start: passed to ``solve_fn`` on a miss (e.g. the previous policy extended to a grown KB).
 

@@ -1,7 +1,7 @@
 """The paper's simulation experiments (section IV-A): runner, aggregation, tables and plots.
 
-:func:`run_trial` plays one dialog between a simulated user (:mod:`dialog.simulate`)
-and an agent variant (:mod:`dialog.agents`) on a domain of ``n_items x
+:func:`run_trial` plays one dialog between a simulated user (:mod:`dialog.experiments.simulate`)
+and an agent variant (:mod:`dialog.experiments.agents`) on a domain of ``n_items x
 n_recipients``; :func:`run_experiment` plays ``trials`` of them per agent and
 ``|KB|`` size in worker processes and :func:`write_outputs` writes
 ``results.json``, ``results.csv`` (one row per trial), ``summary.md`` (the
@@ -40,12 +40,12 @@ from typing import Any
 
 import numpy as np
 
-from dialog.agents import AgentSpec, get_agent, resolve_agents
+from dialog.experiments.agents import AgentSpec, get_agent, resolve_agents
 from dialog.manager import Ask, Augment, DialogManager, Observation, Report, Reword, Stop
-from dialog.metrics import METRICS, TrialRecord, batch_summary, mean_std
+from dialog.experiments.metrics import METRICS, TrialRecord, batch_summary, mean_std
 from dialog.model import DialogModel, KnowledgeModel, build_dialog_model, build_knowledge_model, load_params, synthetic_requests
-from dialog.policy import AlphaVectorPolicy
-from dialog.simulate import Domain, Goal, LanguageUser, NoiseModel, ObservationUser, sample_goal
+from dialog.pomdp.policy import AlphaVectorPolicy
+from dialog.experiments.simulate import Domain, Goal, LanguageUser, NoiseModel, ObservationUser, sample_goal
 from grammars import atomic_write
 
 #: Search trials per domain shape when policies are solved for an experiment (a counted solve, so
@@ -53,11 +53,11 @@ from grammars import atomic_write
 DEFAULT_SOLVE_ITERATIONS = 40
 
 __all__ = [
-    "PAPER_F1",
-    "PAPER_CODE_SUCCESS",
     "ExperimentConfig",
     "ExperimentResult",
     "ModelCache",
+    "PAPER_CODE_SUCCESS",
+    "PAPER_F1",
     "aggregate",
     "parse_kb_sizes",
     "run_experiment",
@@ -115,7 +115,7 @@ class ExperimentConfig:
         trials: trials per agent and size.
         sizes: ``(n_items, n_recipients)`` per size.
         batches: the trials are split into this many consecutive batches (mean/std over them).
-        agents: agent names (see :mod:`dialog.agents`).
+        agents: agent names (see :mod:`dialog.experiments.agents`).
         level: ``"observation"`` or ``"language"``.
         seed: the root seed.
         max_turns: turn cap; a dialog reaching it ends with the wrong-report penalty.
@@ -189,7 +189,7 @@ class ModelCache:
 
     A policy depends only on the domain's shape (every item with every recipient, all
     values treated alike), so it is solved once per ``(n_items, n_recipients)`` on the
-    synthetic model, kept in ``policy_dir/policies/`` (:mod:`dialog.cache`) and used for
+    synthetic model, kept in ``policy_dir/policies/`` (:mod:`dialog.pomdp.cache`) and used for
     every domain of that shape (checked: same matrices).
     """
 
@@ -210,8 +210,9 @@ class ModelCache:
         key = (n_items, n_recipients)
         hit = self._policies.get(key)
         if hit is None:
-            from dialog.cache import get_or_solve
-            from dialog.solver import dialog_symmetry, solve
+            from dialog.pomdp.cache import get_or_solve
+            from dialog.model import dialog_symmetry
+            from dialog.pomdp.solver import solve
 
             model = build_dialog_model(synthetic_requests(n_items, n_recipients), self.params)
             iterations = self.solve_iterations
@@ -650,7 +651,7 @@ def write_outputs(result: ExperimentResult, out: str | os.PathLike[str], command
     atomic_write(paths["json"], json.dumps(payload, indent=1, sort_keys=True, default=_json_default) + "\n")
     atomic_write(paths["csv"], _csv_text(result.records))
     atomic_write(paths["summary"], summary_markdown(result, command))
-    from dialog._experiment_plots import plot_accuracy_turn, plot_cost_success_reward
+    from dialog.experiments.plots import plot_accuracy_turn, plot_cost_success_reward
 
     plot_accuracy_turn(result.records, result.config.agents, paths["fig6"])
     plot_cost_success_reward(result.records, result.config.agents, paths["fig8"])

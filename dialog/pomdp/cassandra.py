@@ -49,11 +49,19 @@ from typing import Any
 import numpy as np
 import scipy.sparse as sp
 
-from dialog.errors import CassandraError
-from dialog.pomdp import POMDP, POMDPError
+from dialog.pomdp.errors import CassandraError, POMDPError
+from dialog.pomdp.problem import POMDP
 from grammars import atomic_write
 
-__all__ = ["MAX_CELLS", "MAX_ENTRIES", "CassandraError", "dumps", "loads", "read_pomdp", "write_pomdp"]
+__all__ = [
+    "CassandraError",
+    "MAX_CELLS",
+    "MAX_ENTRIES",
+    "dumps",
+    "loads",
+    "read_pomdp",
+    "write_pomdp",
+]
 
 _TOKEN = re.compile(r"#[^\n]*|:|[^\s:#]+")
 _NAME = re.compile(r"[A-Za-z][A-Za-z0-9_\-]*\Z")

@@ -14,9 +14,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from dialog.errors import BeliefError
-from dialog.policy import AlphaVectorPolicy
-from dialog.pomdp import POMDP
+from dialog.pomdp.errors import BeliefError
+from dialog.pomdp.policy import AlphaVectorPolicy
+from dialog.pomdp.problem import POMDP
 
 __all__ = [
     "BeliefError",

@@ -1,4 +1,4 @@
-"""The solver's working form of a POMDP and its initial bounds (private to :mod:`dialog.solver`).
+"""The solver's working form of a POMDP and its initial bounds (private to :mod:`dialog.pomdp.solver`).
 
 Absorbing zero-reward states (every action keeps them, every reward is 0) are cut out: the value of
 a belief is then homogeneous in the mass left on the other states, ``V(m * b) = m * V(b)``, because
@@ -15,7 +15,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from dialog.pomdp import POMDP
+from dialog.pomdp.problem import POMDP
 
 __all__: list[str] = []
 

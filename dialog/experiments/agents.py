@@ -40,8 +40,8 @@ from dialog.manager import (
 
 __all__ = [
     "ALL",
-    "OURS",
     "AgentSpec",
+    "OURS",
     "agent_names",
     "fixed_turns",
     "get_agent",

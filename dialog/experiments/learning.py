@@ -28,14 +28,12 @@ solver bounded by iterations), so a run repeats exactly.
 
 from __future__ import annotations
 
-import argparse
-import json
 import random
 import shutil
 import sys
 import tempfile
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -44,7 +42,7 @@ from kb.request import Request
 from lexicon.grammar import workspace_lexicon
 from lexicon.learn import meaning_matches
 
-__all__ = ["Checkpoint", "SimUser", "main", "make_users", "run_experiment"]
+__all__ = ["Checkpoint", "SimUser", "make_users", "plot", "run_experiment", "table"]
 
 #: The user's own words for what the robot knows (none of them is in the shipped lexicon).
 OWN_VERBS = ("ferry", "haul", "tote", "schlep")
@@ -322,51 +320,3 @@ def plot(rows: Sequence[Checkpoint], path: Path, title: str) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=120)
     plt.close(fig)
-
-
-def add_arguments(p: argparse.ArgumentParser, *, json_flag: bool = True) -> None:
-    """The experiment's command-line options (``json_flag=False`` when the caller's parser has ``--json``)."""
-    p.add_argument("--seed", type=int, default=0, help="seed of the simulated users and the agent (default 0)")
-    p.add_argument("--checkpoints", default="0,10,50,200", help="N values, comma-separated (default 0,10,50,200)")
-    p.add_argument("--held-out", type=int, default=200, help="held-out paraphrases for parse accuracy (default 200)")
-    p.add_argument("--eval-dialogs", type=int, default=30, help="held-out agent dialogs per checkpoint (default 30; 0: none)")
-    p.add_argument("--dialogs", choices=("agent", "pairs"), default="agent", help="run learning dialogs with the agent, or use ideal pairs")
-    p.add_argument("--p-own", type=float, default=0.7, help="probability that a user says a slot in words the robot lacks (0.7)")
-    p.add_argument("--solve-iterations", type=int, default=8, help="solver trials for the dialog policy (default 8)")
-    p.add_argument("--png", type=Path, default=None, help="write the learning curve here")
-    p.add_argument("--keep", type=Path, default=None, metavar="DIR", help="keep the robot's workspace in DIR/robot (to inspect)")
-    if json_flag:
-        p.add_argument("--json", action="store_true", default=False, help="print JSON on stdout")
-
-
-def run(args: argparse.Namespace) -> int:
-    """Run from parsed arguments: table (or JSON) on stdout, PNG if asked."""
-    checkpoints = sorted({int(x) for x in str(args.checkpoints).split(",") if x.strip()})
-    rows = run_experiment(
-        seed=args.seed,
-        checkpoints=checkpoints,
-        held_out=args.held_out,
-        eval_dialogs=args.eval_dialogs,
-        dialogs=args.dialogs,
-        p_own=args.p_own,
-        solve_iterations=args.solve_iterations,
-        workspace=args.keep,
-    )
-    if args.png is not None:
-        plot(rows, args.png, f"learning from dialogs (seed {args.seed}, {args.dialogs})")
-    if getattr(args, "json", False):
-        print(json.dumps([asdict(r) for r in rows]))
-    else:
-        print(table(rows))
-    return 0
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m dialog._learning_experiment [options]``."""
-    p = argparse.ArgumentParser(prog="learn-experiment", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    add_arguments(p)
-    return run(p.parse_args(argv))
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

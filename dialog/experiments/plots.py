@@ -9,8 +9,8 @@ from pathlib import Path
 
 import numpy as np
 
-from dialog.agents import get_agent
-from dialog.metrics import TrialRecord, batch_summary, mean_std
+from dialog.experiments.agents import get_agent
+from dialog.experiments.metrics import TrialRecord, batch_summary, mean_std
 
 __all__ = ["plot_accuracy_turn", "plot_cost_success_reward"]
 

@@ -18,7 +18,7 @@ value of SARSOP's fully observed state variable (MOMDP models); a flat POMDP has
 accepts.
 
 >>> import numpy as np
->>> from dialog.policy import AlphaVectorPolicy
+>>> from dialog.pomdp.policy import AlphaVectorPolicy
 >>> p = AlphaVectorPolicy(np.array([[1.5, 0.0], [0.0, 2.0]]), np.array([0, 1]), 2)
 >>> q = loads_policy(dumps_policy(p))
 >>> q.vectors.tolist(), q.actions.tolist()
@@ -36,9 +36,9 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
-from dialog.errors import PolicyFileError
-from dialog.policy import AlphaVectorPolicy
-from dialog.pomdp import POMDP
+from dialog.pomdp.errors import PolicyFileError
+from dialog.pomdp.policy import AlphaVectorPolicy
+from dialog.pomdp.problem import POMDP
 from grammars import atomic_write
 
 __all__ = ["PolicyFileError", "dumps_policy", "loads_policy", "read_policy", "write_policy"]

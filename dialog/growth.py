@@ -1,44 +1,48 @@
-"""The ``kb`` command as the dialog layer registers it, and the words of roles.
+"""The knowledge base and the lexicon grow together, whichever door a name comes in by.
 
-A role ("lab supervisor" is Bob: ``role(bob, lab_supervisor).``) is a fact of
-the knowledge base and a word of the lexicon: the lexeme
-``lab supervisor :: bob:pe``, which every ``pe`` template turns into entries,
-so "bring coffee to the lab supervisor" reads as a delivery to Bob. The kb
-package knows no lexicon (imports run one way), so the lexicon half lives here,
-in the layer that knows both, the way a learned person's name does
-(:meth:`dialog.agent.Agent.learn` writes the KB entity first, then the word, and
-takes the entity back if the word is refused):
+An item, person or room is a fact of the knowledge base (``recipient(zoe).
+name(zoe, "Zoe").``) and a word of the lexicon (the lexeme ``zoe :: zoe:pe``, which
+every ``pe`` template turns into entries). The kb package knows no lexicon (imports
+run one way), so the lexicon half lives here, in the layer that knows both:
 
-* :func:`add_role` — the Python route: KB role, then lexeme; nothing is kept if
-  either refuses.
-* :func:`register` — ``ccgdialog kb`` with :func:`kb.cli.register`'s
-  ``role_words`` hook, so ``ccgdialog kb add role bob "lab supervisor"`` writes
-  both.
-* :func:`give_words_to_roles` — a role the KB has but no word names (added with
-  :meth:`kb.KnowledgeBase.add_role`, or a crash between the two writes) gets its
-  word, as the agent's start-up gives names to wordless entities.
+* :func:`open_kb` — a :class:`kb.KnowledgeBase` whose :meth:`~kb.KnowledgeBase.add_entity`
+  also writes the entity's word (the KB's ``on_added`` hook); :func:`add_entity` is the
+  one-call form. ``ccgdialog kb add recipient Zoe`` goes this way.
+* :func:`give_words_to_entities` — an entity the KB has but no word names (added with a
+  plain KnowledgeBase, a user ``.lp`` file, or a crash between the two writes) gets its
+  word; the agent's start-up runs it.
+* Roles ("lab supervisor" is Bob: ``role(bob, lab_supervisor).`` and the lexeme
+  ``lab supervisor :: bob:pe``): :func:`add_role` (KB role, then lexeme; nothing is kept
+  if either refuses), :func:`write_role_word`, :func:`give_words_to_roles`.
 
-A role phrase is data. The KB refuses anything but letters, spaces and inner
-hyphens (:func:`kb.names.normalize_role_phrase`); here the phrase is also
-refused when it starts or ends with a function word of the lexicon ("the",
-"to", "please", "bring": a word no entry uses to name an item, person or room;
-"the lab supervisor" is read through the grammar's own "the") or when the whole
-phrase already names another entity ("kitchen"). A function word inside the
-phrase is fine ("chief of staff").
+A name is data. The KB refuses what is no name (:func:`kb.is_refused_name`) and
+anything that could inject a rule (:mod:`kb.names`); the lexicon writer refuses what
+could inject an entry. A role phrase is also refused when it starts or ends with a
+function word of the lexicon ("the", "to", "please", "bring": a word no entry uses to
+name an item, person or room; "the lab supervisor" is read through the grammar's own
+"the") or when the whole phrase already names another entity ("kitchen"). A function
+word inside the phrase is fine ("chief of staff").
 """
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 from typing import Any
 
 from ccgparse.logic import AtomicType, constants
 from dialog._agent_backends import ENTITY_TYPES, add_word, load_grammar, tokenize
-from kb import KnowledgeBase, Role, UnsafeNameError
-from kb import cli as kb_cli
+from kb import Entity, KnowledgeBase, Role, UnsafeNameError, is_refused_name
 
-__all__ = ["add_role", "give_words_to_roles", "register", "role_phrase_problem", "write_role_word"]
+__all__ = [
+    "add_entity",
+    "add_role",
+    "give_words_to_entities",
+    "give_words_to_roles",
+    "open_kb",
+    "role_phrase_problem",
+    "write_entity_word",
+    "write_role_word",
+]
 
 #: The KB kinds whose words are content words (they may be part of a role phrase).
 _NAMED_KINDS = ("item", "recipient", "room")
@@ -145,15 +149,67 @@ def give_words_to_roles(workspace: str | Path, kb: KnowledgeBase, grammar: Any =
     return tuple(written)
 
 
-def _role_words(kb: KnowledgeBase, role: Role) -> str:
-    workspace = kb.workspace
-    if workspace is None:
-        return "no lexicon word written: the knowledge base has no workspace"
-    changed = write_role_word(workspace, kb, role)
-    words = " ".join(tokenize(role.phrase))
-    return f"the lexicon reads {words!r} as {role.person}" + ("" if changed else " (it already did)")
+#: The lexicon type of a new entity of each kind (rooms too, unlike the agent's learning).
+_WORD_TYPES = {**ENTITY_TYPES, "room": "ro"}
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
-    """Add ``ccgdialog kb`` (see :mod:`kb.cli`) with roles written into the workspace lexicon too."""
-    kb_cli.register(subparsers, role_words=_role_words)
+def write_entity_word(workspace: str | Path, entity: Entity) -> bool:
+    """Write ``entity``'s name into the workspace lexicon as a word for it; return whether it changed.
+
+    Tasks and kinds without a lexicon type get no word (``False``).
+
+    Raises:
+        LexiconWriteError: the lexicon writer refuses the lexeme; nothing is written.
+    """
+    type_name = _WORD_TYPES.get(entity.kind)
+    if type_name is None:
+        return False
+    return add_word(Path(workspace), tuple(tokenize(entity.surface)), entity.identifier, type_name)
+
+
+def open_kb(workspace: str | Path | None = None, **options: Any) -> KnowledgeBase:
+    """The workspace's knowledge base, whose ``add_entity`` writes the new entity's word too.
+
+    ``options`` go to :class:`kb.KnowledgeBase`. If the lexicon refuses the word, the entity is
+    taken back and the lexicon's error raised, so KB and lexicon never disagree.
+    """
+    from grammars import default_workspace
+
+    where = Path(workspace) if workspace is not None else default_workspace()
+
+    def grow(kb: KnowledgeBase, entity: Entity) -> None:
+        write_entity_word(where, entity)
+
+    return KnowledgeBase(where, on_added=grow, **options)
+
+
+def add_entity(workspace: str | Path | None, kind: str, name: str, *, another: bool = False) -> Entity:
+    """Add ``kind`` named ``name`` to the workspace's KB and its word to the lexicon; return the entity.
+
+    Raises what :meth:`kb.KnowledgeBase.add_entity` raises, and the lexicon writer's error (the
+    entity is then not kept).
+    """
+    return open_kb(workspace).add_entity(kind, name, another=another)
+
+
+def give_words_to_entities(workspace: str | Path, kb: KnowledgeBase, grammar: Any = None) -> tuple[str, ...]:
+    """Write the word of every item, person and room of ``kb`` that no entry of the lexicon names.
+
+    For entities added to the KB alone or left wordless by a crash between the two writes; a
+    name the KB would refuse today (``to``, ``bring``) never becomes a word, and a name the lexicon
+    refuses is left wordless (it never stops the caller). Returns the identifiers given words.
+    """
+    grammar = grammar if grammar is not None else load_grammar(Path(workspace))
+    # every lexeme becomes entries through its templates, so the entries name every constant
+    named = {c.name for e in grammar.entries for c in constants(e.semantics)}
+    given = []
+    for kind in _WORD_TYPES:
+        for entity in kb.entities(kind):
+            if entity.identifier in named or is_refused_name(entity.surface, kind) is not None:
+                continue
+            try:
+                if write_entity_word(workspace, entity):
+                    given.append(entity.identifier)
+            except Exception:  # an odd stored name must not stop the robot; it stays wordless
+                continue
+    return tuple(given)

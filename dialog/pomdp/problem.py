@@ -8,13 +8,9 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse as sp
 
-from dialog.errors import DialogError
+from dialog.pomdp.errors import POMDPError
 
 __all__ = ["POMDP", "POMDPError"]
-
-
-class POMDPError(DialogError, ValueError):
-    """A POMDP whose parts do not fit together (shapes, names, probabilities)."""
 
 
 @dataclass(frozen=True, eq=False, slots=True)

@@ -1,0 +1,120 @@
+"""Experiments: simulated users, the agent registry, metrics, the experiment runner, plots and the learning experiment.
+
+:class:`ObservationUser` and :class:`LanguageUser` answer the robot's questions
+about a sampled :class:`Goal`; :func:`get_agent` names the agents compared (the
+dual track and the paper's baselines); :func:`run_experiment` runs seeded trials
+over KB sizes and :func:`write_outputs` writes JSON, CSV, a summary and the plots."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+from dialog.pomdp._lazy import lazy_face
+
+__all__ = [
+    "ALL",
+    "AgentSpec",
+    "Checkpoint",
+    "Domain",
+    "ExperimentConfig",
+    "ExperimentResult",
+    "Goal",
+    "KNOWN_ITEMS",
+    "KNOWN_RECIPIENTS",
+    "LanguageUser",
+    "METRICS",
+    "ModelCache",
+    "NoiseModel",
+    "OURS",
+    "ObservationUser",
+    "PAPER_CODE_SUCCESS",
+    "PAPER_F1",
+    "ScriptedUser",
+    "SimUser",
+    "TrialRecord",
+    "UNKNOWN_ITEMS",
+    "UNKNOWN_RECIPIENTS",
+    "accurate",
+    "agent_names",
+    "aggregate",
+    "batch_summary",
+    "f1_score",
+    "fixed_turns",
+    "get_agent",
+    "make_users",
+    "mean_std",
+    "parse_kb_sizes",
+    "plot_accuracy_turn",
+    "plot_cost_success_reward",
+    "register_agent",
+    "resolve_agents",
+    "run_experiment",
+    "run_trial",
+    "sample_goal",
+    "success",
+    "summarize",
+    "summary_markdown",
+    "update_counts",
+    "update_turn",
+    "write_outputs",
+]
+
+#: Where each public name is defined; the module is imported when the name is first read.
+_EXPORTS = {
+    "ALL": "dialog.experiments.agents",
+    "AgentSpec": "dialog.experiments.agents",
+    "Checkpoint": "dialog.experiments.learning",
+    "Domain": "dialog.experiments.simulate",
+    "ExperimentConfig": "dialog.experiments.runner",
+    "ExperimentResult": "dialog.experiments.runner",
+    "Goal": "dialog.experiments.simulate",
+    "KNOWN_ITEMS": "dialog.experiments.simulate",
+    "KNOWN_RECIPIENTS": "dialog.experiments.simulate",
+    "LanguageUser": "dialog.experiments.simulate",
+    "METRICS": "dialog.experiments.metrics",
+    "ModelCache": "dialog.experiments.runner",
+    "NoiseModel": "dialog.experiments.simulate",
+    "OURS": "dialog.experiments.agents",
+    "ObservationUser": "dialog.experiments.simulate",
+    "PAPER_CODE_SUCCESS": "dialog.experiments.runner",
+    "PAPER_F1": "dialog.experiments.runner",
+    "ScriptedUser": "dialog.experiments.demo",
+    "SimUser": "dialog.experiments.learning",
+    "TrialRecord": "dialog.experiments.metrics",
+    "UNKNOWN_ITEMS": "dialog.experiments.simulate",
+    "UNKNOWN_RECIPIENTS": "dialog.experiments.simulate",
+    "accurate": "dialog.experiments.metrics",
+    "agent_names": "dialog.experiments.agents",
+    "aggregate": "dialog.experiments.runner",
+    "batch_summary": "dialog.experiments.metrics",
+    "f1_score": "dialog.experiments.metrics",
+    "fixed_turns": "dialog.experiments.agents",
+    "get_agent": "dialog.experiments.agents",
+    "make_users": "dialog.experiments.learning",
+    "mean_std": "dialog.experiments.metrics",
+    "parse_kb_sizes": "dialog.experiments.runner",
+    "plot_accuracy_turn": "dialog.experiments.plots",
+    "plot_cost_success_reward": "dialog.experiments.plots",
+    "register_agent": "dialog.experiments.agents",
+    "resolve_agents": "dialog.experiments.agents",
+    "run_experiment": "dialog.experiments.runner",
+    "run_trial": "dialog.experiments.runner",
+    "sample_goal": "dialog.experiments.simulate",
+    "success": "dialog.experiments.metrics",
+    "summarize": "dialog.experiments.metrics",
+    "summary_markdown": "dialog.experiments.runner",
+    "update_counts": "dialog.experiments.metrics",
+    "update_turn": "dialog.experiments.metrics",
+    "write_outputs": "dialog.experiments.runner",
+}
+
+__getattr__, __dir__ = lazy_face(__name__, _EXPORTS)
+
+if TYPE_CHECKING:  # the names as type checkers and editors see them
+    from dialog.experiments.agents import ALL, AgentSpec, OURS, agent_names, fixed_turns, get_agent, register_agent, resolve_agents
+    from dialog.experiments.demo import ScriptedUser
+    from dialog.experiments.learning import Checkpoint, SimUser, make_users
+    from dialog.experiments.metrics import METRICS, TrialRecord, accurate, batch_summary, f1_score, mean_std, success, summarize, update_counts, update_turn
+    from dialog.experiments.plots import plot_accuracy_turn, plot_cost_success_reward
+    from dialog.experiments.runner import run_experiment, ExperimentConfig, ExperimentResult, ModelCache, PAPER_CODE_SUCCESS, PAPER_F1, aggregate, parse_kb_sizes, run_trial, summary_markdown, write_outputs
+    from dialog.experiments.simulate import Domain, Goal, KNOWN_ITEMS, KNOWN_RECIPIENTS, LanguageUser, NoiseModel, ObservationUser, UNKNOWN_ITEMS, UNKNOWN_RECIPIENTS, sample_goal
