@@ -92,8 +92,8 @@ def test_story_with_solved_policy(solved_workspace: Path) -> None:
     responses = play(agent, ScriptedUser())
     assert responses[-1].request == Request("delivery", "coffee", "nate")
     assert [l.identifier for l in responses[-1].learned] == ["nate"]
-    assert agent.knowledge_policy is not None
-    assert agent.knowledge_policy.n_states == agent.manager.knowledge.pomdp.n_states
+    # the knowledge track's policy is the one solved for the grown knowledge model (nate added)
+    assert getattr(agent.knowledge_policy, "n_states", None) == agent.manager.knowledge.pomdp.n_states
     assert len(list((solved_workspace / "policies").glob("*.policy"))) == 4
     again = Agent(solved_workspace, params=SOLVED)
     assert again.policy_origin == "cache" and again.knowledge_policy_origin == "cache"

@@ -90,34 +90,44 @@ def test_static_agent_never_adds_and_fails_when_needed(policies):
 
     records = run_experiment(tiny(policies, trials=20, agents=("static",)), jobs=1, progress=False).records
     assert all(not r.decisions and not r.added for r in records)
-    assert all(not success(r) for r in records if r.needed)
+    needed = [r for r in records if r.needed]
+    assert 0 < len(needed) < len(records)  # the goal mix has goals of both sorts (unknown share 0.5)
+    assert not any(success(r) for r in needed)
 
 
 def test_turn_cap_ends_with_penalty(policies):
-    """With a cap of one turn no dialog gets past its first answer; a capped dialog costs the penalty."""
+    """With a cap of one turn every dialog stops after its first answer (no policy reports from the
+    uniform start belief), without a report, at the cost of the question plus the wrong-report penalty."""
     cfg = tiny(policies, max_turns=1, agents=("static",))
     cache = ModelCache(policies, 0.5)
     for t in range(6):
         r = run_trial(cfg, "static", 2, 2, t, cache)
-        assert r.turns <= 1
-        if r.stopped:
-            assert r.report is None and r.reward == pytest.approx(-r.qa_cost - 30.0)
+        assert (r.turns, r.stopped, r.report, r.report_correct) == (1, True, None, False)
+        assert r.qa_cost > 0
+        assert r.reward == pytest.approx(-r.qa_cost - 30.0)
 
 
 def test_custom_agent_runs(policies):
     """A user-registered agent runs through the same interface."""
     register_agent(AgentSpec("eager-test", "adds at turn 1", lambda: fixed_turns(1)), replace=True)
     records = run_experiment(tiny(policies, agents=("eager-test",), trials=6, batches=2), jobs=1, progress=False).records
-    assert all(r.decisions and r.decisions[0][0] == 1 for r in records if r.turns > 1)
+    assert len(records) == 6 and all(r.agent == "eager-test" and r.turns >= 1 for r in records)
+    # fixed_turns(1) asks to add exactly once, at the first turn, in every dialog
+    assert all(len(r.decisions) == 1 and r.decisions[0][0] == 1 for r in records)
 
 
 def test_language_level_runs_the_parser(policies):
-    """At the language level the transcript shows the user's words and the dialog ends."""
+    """At the language level the user's words go through the parser: the transcript shows them, and
+    the dual track reports each goal (known entities, and one it learns by name) before the cap."""
     cfg = tiny(policies, level="language")
+    cache = ModelCache(policies, 0.5)
     lines: list[str] = []
-    r = run_trial(cfg, "dual-track", 2, 2, 0, ModelCache(policies, 0.5), lines)
+    r = run_trial(cfg, "dual-track", 2, 2, 0, cache, lines)
     assert any(line.startswith("user: '") for line in lines)
-    assert r.report is not None or r.stopped
+    assert (r.report, r.report_correct, r.stopped) == (r.goal, True, False)
+    learned = run_trial(cfg, "dual-track", 2, 2, 1, cache)
+    assert learned.unknown_kind is not None and learned.added and learned.added[0][0] == learned.unknown_kind
+    assert (learned.report, learned.report_correct, learned.stopped) == (learned.goal, True, False)
 
 
 def test_outputs_written(policies, tmp_path):

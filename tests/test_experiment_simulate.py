@@ -91,11 +91,14 @@ def test_language_user_is_truthful_without_noise():
 
 
 def test_language_user_noise_drops_words():
-    """With drop probability 1, a multi-word line loses exactly one word."""
-    user = LanguageUser(Goal(Request("delivery", "coffee", "alice")), np.random.default_rng(5), NoiseModel(1.0, 0.0, 0.0))
-    for _ in range(20):
-        line = user.say(Reword())
-        assert 1 <= len(line.split()) <= 9
+    """With drop probability 1, a multi-word line loses exactly one word: the same user without noise
+    (same seed, so the same template and fillers) says the line with that one word still in it."""
+    goal = Goal(Request("delivery", "coffee", "alice"))
+    for seed in range(20):
+        clean = LanguageUser(goal, np.random.default_rng(seed), NoiseModel(0.0, 0.0, 0.0)).say(Reword()).split()
+        noisy = LanguageUser(goal, np.random.default_rng(seed), NoiseModel(1.0, 0.0, 0.0)).say(Reword()).split()
+        assert len(clean) >= 2 and len(noisy) == len(clean) - 1, (clean, noisy)
+        assert any(clean[:i] + clean[i + 1 :] == noisy for i in range(len(clean))), (clean, noisy)
 
 
 def test_language_answers_parse_to_the_goal():
