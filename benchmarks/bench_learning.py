@@ -8,7 +8,7 @@ the table gives the wall-clock and CPU seconds of the last step (store append,
 induction on the new pair, perceptron and evidence over all N pairs, validated
 atomic write), the number of learned statements, and the parse accuracy on 200
 held-out paraphrases. The users are those of the learning experiment
-(``dialog/_learning_experiment.py``), seeded. For the full experiment with
+(``dialog/experiments/learning.py``), seeded. For the full experiment with
 dialog lengths run ``ccgdialog experiment learning``.
 """
 

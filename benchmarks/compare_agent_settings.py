@@ -1,6 +1,6 @@
 """The chat agent with the paper's Algorithm 1 and with the agent's extensions, on scripted users.
 
-Scripted users (``dialog/_demo_user.py``) want coffee for Nate and an apple for Dennis (both
+Scripted users (``dialog/experiments/demo.py``) want coffee for Nate and an apple for Dennis (both
 unknown to the robot), coffee for Bob and guidance to Carol; each setting runs every user with
 seeds 0..N-1 in fresh workspaces of the default domain (one shared policy cache, policies solved
 with a fixed number of trials). Prints a Markdown table: mean answers per dialog, share of dialogs

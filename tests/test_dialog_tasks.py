@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from dialog import growth as _cli_kb
+from dialog import growth
 from dialog.model import UNKNOWN, DialogAction, DialogObservation, build_dialog_model, build_knowledge_model, load_params
 from dialog.nlg import Templates
 from kb import KnowledgeBase, Request, Role, UnknownEntityError, UnsafeNameError
@@ -198,7 +198,7 @@ def test_add_role_writes_kb_and_lexicon(tmp_path: Path) -> None:
     from lexicon.grammar import workspace_lexicon
 
     ws = tmp_path / "ws"
-    role = _cli_kb.add_role(ws, "dave", "Night Porter")
+    role = growth.add_role(ws, "dave", "Night Porter")
     assert role == Role("dave", "night_porter", "Night Porter")
     assert KnowledgeBase(ws).roles("dave") == (role,)
     grammar = workspace_lexicon(ws)
@@ -246,7 +246,7 @@ def test_hostile_role_phrases_change_nothing(tmp_path: Path, phrase: str, fragme
 
     before = snapshot()
     with pytest.raises(UnsafeNameError, match=fragment):
-        _cli_kb.add_role(ws, "dave", phrase)
+        growth.add_role(ws, "dave", phrase)
     assert snapshot() == before
     assert KnowledgeBase(ws).roles("dave") == ()
 
@@ -254,9 +254,9 @@ def test_hostile_role_phrases_change_nothing(tmp_path: Path, phrase: str, fragme
 def test_a_role_only_for_a_person(tmp_path: Path) -> None:
     """An item or an unknown identifier cannot have a role."""
     with pytest.raises(UnknownEntityError, match="is an item, not a person"):
-        _cli_kb.add_role(tmp_path / "ws", "coffee", "night porter")
+        growth.add_role(tmp_path / "ws", "coffee", "night porter")
     with pytest.raises(UnknownEntityError, match="no person `zed`"):
-        _cli_kb.add_role(tmp_path / "ws", "zed", "night porter")
+        growth.add_role(tmp_path / "ws", "zed", "night porter")
 
 
 def test_roles_the_kb_has_without_words_get_them(tmp_path: Path) -> None:
@@ -266,8 +266,8 @@ def test_roles_the_kb_has_without_words_get_them(tmp_path: Path) -> None:
     kb = KnowledgeBase(ws)
     porter = kb.add_role("dave", "night porter")
     kb.add_role("ellen", "boss to")  # a role phrase to the KB, one ending in a function word to the lexicon
-    assert _cli_kb.give_words_to_roles(ws, kb) == (porter,)
-    assert _cli_kb.give_words_to_roles(ws, kb) == ()
+    assert growth.give_words_to_roles(ws, kb) == (porter,)
+    assert growth.give_words_to_roles(ws, kb) == ()
 
 
 def _kb_command(argv: list[str]) -> int:
