@@ -3,7 +3,8 @@
 :class:`ObservationUser` and :class:`LanguageUser` answer the robot's questions
 about a sampled :class:`Goal`; :func:`get_agent` names the agents compared (the
 dual track and the paper's baselines); :func:`run_experiment` runs seeded trials
-over KB sizes and :func:`write_outputs` writes JSON, CSV, a summary and the plots."""
+over KB sizes and :func:`write_outputs` writes JSON, CSV, a summary and the plots;
+:func:`compare_agents` compares two agents on the same trials (McNemar, paired bootstrap)."""
 
 from __future__ import annotations
 
@@ -18,17 +19,20 @@ __all__ = [
     "Domain",
     "ExperimentConfig",
     "ExperimentResult",
+    "F1Difference",
     "Goal",
     "KNOWN_ITEMS",
     "KNOWN_RECIPIENTS",
     "LanguageUser",
     "METRICS",
+    "McNemar",
     "ModelCache",
     "NoiseModel",
     "OURS",
     "ObservationUser",
     "PAPER_CODE_SUCCESS",
     "PAPER_F1",
+    "PairedComparison",
     "ScriptedUser",
     "SimUser",
     "TrialRecord",
@@ -38,10 +42,14 @@ __all__ = [
     "agent_names",
     "aggregate",
     "batch_summary",
+    "bootstrap_f1_difference",
+    "compare_agents",
     "f1_score",
     "fixed_turns",
     "get_agent",
     "make_users",
+    "mcnemar",
+    "mean_interval",
     "mean_std",
     "parse_kb_sizes",
     "plot_accuracy_turn",
@@ -67,17 +75,20 @@ _EXPORTS = {
     "Domain": "dialog.experiments.simulate",
     "ExperimentConfig": "dialog.experiments.runner",
     "ExperimentResult": "dialog.experiments.runner",
+    "F1Difference": "dialog.experiments.stats",
     "Goal": "dialog.experiments.simulate",
     "KNOWN_ITEMS": "dialog.experiments.simulate",
     "KNOWN_RECIPIENTS": "dialog.experiments.simulate",
     "LanguageUser": "dialog.experiments.simulate",
     "METRICS": "dialog.experiments.metrics",
+    "McNemar": "dialog.experiments.stats",
     "ModelCache": "dialog.experiments.runner",
     "NoiseModel": "dialog.experiments.simulate",
     "OURS": "dialog.experiments.agents",
     "ObservationUser": "dialog.experiments.simulate",
     "PAPER_CODE_SUCCESS": "dialog.experiments.runner",
     "PAPER_F1": "dialog.experiments.runner",
+    "PairedComparison": "dialog.experiments.stats",
     "ScriptedUser": "dialog.experiments.demo",
     "SimUser": "dialog.experiments.learning",
     "TrialRecord": "dialog.experiments.metrics",
@@ -87,10 +98,14 @@ _EXPORTS = {
     "agent_names": "dialog.experiments.agents",
     "aggregate": "dialog.experiments.runner",
     "batch_summary": "dialog.experiments.metrics",
+    "bootstrap_f1_difference": "dialog.experiments.stats",
+    "compare_agents": "dialog.experiments.stats",
     "f1_score": "dialog.experiments.metrics",
     "fixed_turns": "dialog.experiments.agents",
     "get_agent": "dialog.experiments.agents",
     "make_users": "dialog.experiments.learning",
+    "mcnemar": "dialog.experiments.stats",
+    "mean_interval": "dialog.experiments.stats",
     "mean_std": "dialog.experiments.metrics",
     "parse_kb_sizes": "dialog.experiments.runner",
     "plot_accuracy_turn": "dialog.experiments.plots",
@@ -117,4 +132,5 @@ if TYPE_CHECKING:  # the names as type checkers and editors see them
     from dialog.experiments.metrics import METRICS, TrialRecord, accurate, batch_summary, f1_score, mean_std, success, summarize, update_counts, update_turn
     from dialog.experiments.plots import plot_accuracy_turn, plot_cost_success_reward
     from dialog.experiments.runner import run_experiment, ExperimentConfig, ExperimentResult, ModelCache, PAPER_CODE_SUCCESS, PAPER_F1, aggregate, parse_kb_sizes, run_trial, summary_markdown, write_outputs
+    from dialog.experiments.stats import F1Difference, McNemar, PairedComparison, bootstrap_f1_difference, compare_agents, mcnemar, mean_interval
     from dialog.experiments.simulate import Domain, Goal, KNOWN_ITEMS, KNOWN_RECIPIENTS, LanguageUser, NoiseModel, ObservationUser, UNKNOWN_ITEMS, UNKNOWN_RECIPIENTS, sample_goal
