@@ -105,6 +105,8 @@ class ModelParams:
     wh_accuracy_min: float
     none_when_absent: float
     unknown_accuracy: float | None = None
+    wh_accuracy_exponent: float | None = None
+    confirm_yes_when_unknown: float | None = None
 
     def __post_init__(self) -> None:
         if not 0.0 < self.discount <= 1.0:
@@ -113,8 +115,12 @@ class ModelParams:
             value = getattr(self, name)
             if not 0.0 <= value <= 1.0:
                 raise ModelParamsError(f"{name} must be a probability in [0, 1], found {value}")
-        if self.unknown_accuracy is not None and not 0.0 <= self.unknown_accuracy <= 1.0:
-            raise ModelParamsError(f"unknown_accuracy must be null or in [0, 1], found {self.unknown_accuracy}")
+        for name in ("unknown_accuracy", "confirm_yes_when_unknown"):
+            value = getattr(self, name)
+            if value is not None and not 0.0 <= value <= 1.0:
+                raise ModelParamsError(f"{name} must be null or in [0, 1], found {value}")
+        if self.wh_accuracy_exponent is not None and not 0.0 <= self.wh_accuracy_exponent <= 10.0:
+            raise ModelParamsError(f"wh_accuracy_exponent must be null or in [0, 10], found {self.wh_accuracy_exponent}")
         if self.wh_accuracy_min > self.wh_accuracy:
             raise ModelParamsError(
                 f"wh_accuracy_min ({self.wh_accuracy_min}) must not exceed wh_accuracy ({self.wh_accuracy})"
@@ -128,12 +134,18 @@ class ModelParams:
         """P(a wh-answer names the true value) for a slot with ``n_values`` values.
 
         ``p(n) = min(p0, max(p_min, p0 - k * (n - n0)))`` with ``p0 = wh_accuracy``,
-        ``n0 = wh_reference_size``, ``k = wh_accuracy_decay``, ``p_min = wh_accuracy_min``.
+        ``n0 = wh_reference_size``, ``k = wh_accuracy_decay``, ``p_min = wh_accuracy_min``;
+        with ``wh_accuracy_exponent`` ``e`` set, the authors' public simulator's ``p(n) = 1 / n^e``
+        instead (the linear parameters are then unused).
 
         >>> p = load_params()
         >>> [round(p.wh_accuracy_for(n), 2) for n in (2, 4, 5, 6, 10, 20)]
         [0.8, 0.8, 0.78, 0.76, 0.68, 0.5]
+        >>> [round(load_params({"wh_accuracy_exponent": 0.3}).wh_accuracy_for(n), 4) for n in (1, 5, 6)]
+        [1.0, 0.617, 0.5842]
         """
+        if self.wh_accuracy_exponent is not None:
+            return float(max(n_values, 1) ** -self.wh_accuracy_exponent)
         p = self.wh_accuracy - self.wh_accuracy_decay * (n_values - self.wh_reference_size)
         return float(min(self.wh_accuracy, max(self.wh_accuracy_min, p)))
 
@@ -213,7 +225,7 @@ def load_params(
     if overrides:
         _merge(values, overrides, "overrides")
         changed_by.append("overrides")
-    missing = sorted(set(_PARAM_FIELDS) - set(values) - {"unknown_accuracy"})
+    missing = sorted(set(_PARAM_FIELDS) - set(values) - {"unknown_accuracy", "wh_accuracy_exponent", "confirm_yes_when_unknown"})
     if missing:
         raise ModelParamsError(f"missing parameters: {', '.join(missing)}")
     try:
@@ -539,6 +551,12 @@ def _build(requests: tuple[Request, ...], params: ModelParams, knowledge: bool) 
         match = table[rows] == wanted[:, None]  # (confirms, |S|)
         q = params.yes_no_accuracy
         p_yes = np.where(match, q, 1.0 - q) * live
+        if knowledge and params.confirm_yes_when_unknown is not None:
+            # Confirming a known value while the true entity is the unknown one (the authors' public
+            # simulator: never a yes, so every "no" to a known value moves b+ towards the unknown).
+            unknown_there = np.stack([state_values[c.slot] == len(slot_values[c.slot]) - 1 for c in conf])  # type: ignore[index]
+            unknown_there &= np.array([slot_values[c.slot][-1] == UNKNOWN and c.value != UNKNOWN for c in conf])[:, None]  # type: ignore[index]
+            p_yes = np.where(unknown_there, params.confirm_yes_when_unknown, p_yes) * live
         obs[n_ask : n_ask + n_conf, :, z_yes] = p_yes
         obs[n_ask : n_ask + n_conf, :, z_no] = (1.0 - p_yes) * live
     # After a report (and in the terminal) nothing applicable is heard.

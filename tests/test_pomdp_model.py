@@ -94,6 +94,37 @@ def test_wh_accuracy_falls_with_domain_size():
     assert o[s, m.value_observation("item", "item5")] == pytest.approx(0.22 / 4)
 
 
+def test_power_law_wh_accuracy():
+    """wh_accuracy_exponent 0.3: p(n) = 1 / n^0.3 (5 items: 0.6170), the rest of the mass spread evenly."""
+    m = build_dialog_model(synthetic_requests(5, 3), {"wh_accuracy_exponent": 0.3})
+    o = m.pomdp.observation_probs[m.ask("item")]
+    s = m.state_index(Request("delivery", "item3", "person1"))
+    assert o[s, m.value_observation("item", "item3")] == pytest.approx(0.6170339)
+    assert o[s, m.value_observation("item", "item1")] == pytest.approx((1 - 0.6170339) / 4)
+    # 3 people: 1 / 3^0.3 = 0.71922
+    o = m.pomdp.observation_probs[m.ask("recipient"), s]
+    assert o[m.value_observation("recipient", "person1")] == pytest.approx(0.7192230)
+
+
+def test_knowledge_confirm_known_when_unknown():
+    """confirm_yes_when_unknown 0: "is it person1?" is never a yes when the recipient is unknown, so a
+    "no" weighs 1 / 0.8 for the unknown against a wrong known person; known states keep 0.8 / 0.2."""
+    k = build_knowledge_model(synthetic_requests(2, 2), {"confirm_yes_when_unknown": 0.0})
+    o = k.pomdp.observation_probs[k.confirm("recipient", "person1")]
+    unknown = k.state_index(Request("delivery", "item1", UNKNOWN))
+    right = k.state_index(Request("delivery", "item1", "person1"))
+    wrong = k.state_index(Request("delivery", "item1", "person2"))
+    assert (o[unknown, k.yes], o[unknown, k.no]) == (0.0, 1.0)
+    assert o[right, k.yes] == pytest.approx(0.8) and o[wrong, k.yes] == pytest.approx(0.2)
+    # confirming the unknown itself is unchanged
+    o = k.pomdp.observation_probs[k.confirm("recipient", UNKNOWN)]
+    assert o[unknown, k.yes] == pytest.approx(0.8) and o[right, k.yes] == pytest.approx(0.2)
+    # the dialog track has no unknown states, so the parameter changes nothing there
+    plain = build_dialog_model(synthetic_requests(2, 2))
+    assert np.array_equal(build_dialog_model(synthetic_requests(2, 2), {"confirm_yes_when_unknown": 0.0}).pomdp.observation_probs,
+                          plain.pomdp.observation_probs)
+
+
 def test_guidance_item_question_mostly_none():
     """Asking for the item of a guidance request gives none with 0.8, each of 2 items with 0.1."""
     m = build_dialog_model(synthetic_requests(2, 2, ("delivery", "guidance")))
@@ -264,9 +295,13 @@ def _naive_observation(model, action, request, p):
     if request is None or action.kind == "report":
         return {"none": 1.0}
     if action.kind == "confirm":
-        true = getattr(request, action.slot) == action.value
+        truth = getattr(request, action.slot)
+        true = truth == action.value
         q = p.yes_no_accuracy
-        return {"yes": q if true else 1 - q, "no": 1 - q if true else q}
+        yes = q if true else 1 - q
+        if truth == UNKNOWN and action.value != UNKNOWN and p.confirm_yes_when_unknown is not None:
+            yes = p.confirm_yes_when_unknown
+        return {"yes": yes, "no": 1 - yes}
     values = model.slot_values[action.slot]
     n = len(values)
     truth = getattr(request, action.slot)
@@ -275,7 +310,7 @@ def _naive_observation(model, action, request, p):
         for v in values:
             out[f"{action.slot}-{v}"] = (1 - p.none_when_absent) / n
         return out
-    acc = p.wh_accuracy_for(n)
+    acc = n ** -p.wh_accuracy_exponent if p.wh_accuracy_exponent is not None else p.wh_accuracy_for(n)
     if truth == UNKNOWN and p.unknown_accuracy is not None:
         acc = p.unknown_accuracy
     for v in values:
@@ -284,7 +319,14 @@ def _naive_observation(model, action, request, p):
 
 
 @pytest.mark.parametrize("knowledge", [False, True])
-@pytest.mark.parametrize("overrides", [{}, {"unknown_accuracy": 0.9, "yes_no_accuracy": 0.7, "none_when_absent": 0.6}])
+@pytest.mark.parametrize(
+    "overrides",
+    [
+        {},
+        {"unknown_accuracy": 0.9, "yes_no_accuracy": 0.7, "none_when_absent": 0.6},
+        {"wh_accuracy_exponent": 0.3, "confirm_yes_when_unknown": 0.0},  # the authors' public simulator
+    ],
+)
 def test_matrices_match_cell_by_cell_rules(knowledge, overrides):
     """Every O, T and R cell of a mixed delivery/guidance 3x5 domain equals the rules applied one cell at a time."""
     reqs = synthetic_requests(3, 5, ("delivery", "guidance"))

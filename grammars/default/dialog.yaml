@@ -40,3 +40,14 @@ pomdp:
   # unknown entity as one more value of the slot. Otherwise the answer is a
   # uniformly random known value.
   unknown_accuracy: null
+
+  # The authors' public simulator's wh-answer accuracy p(n) = 1 / n^e instead
+  # of the linear formula above (e = 0.3 there: 0.62 at 5 values, 0.58 at 6).
+  # null: the linear formula.
+  wh_accuracy_exponent: null
+
+  # Knowledge track: P(yes) to "is it X?" for a known X when the true entity is
+  # the unknown one. null: 1 - yes_no_accuracy, as for any other wrong value;
+  # the authors' public simulator uses 0 (a known value is never confirmed for
+  # an unknown entity).
+  confirm_yes_when_unknown: null
