@@ -14,8 +14,8 @@ the same category with any features (as in CCGbank).
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass, field
-from typing import Union
+from dataclasses import dataclass, field, fields
+from typing import Any, Union
 
 from .errors import CategorySyntaxError
 
@@ -71,6 +71,10 @@ class AtomicCategory:
     def __hash__(self) -> int:
         return self._hash
 
+    def __reduce__(self) -> tuple[Any, tuple[Any, ...]]:
+        # a constructor call: the cached hash hashes strings, which differ from process to process
+        return (type(self), tuple(getattr(self, f.name) for f in fields(self) if f.init))
+
     @property
     def arity(self) -> int:
         """Number of arguments (0 for an atom)."""
@@ -114,6 +118,10 @@ class ComplexCategory:
 
     def __hash__(self) -> int:
         return self._hash
+
+    def __reduce__(self) -> tuple[Any, tuple[Any, ...]]:
+        # a constructor call: the cached hash hashes strings, which differ from process to process
+        return (type(self), tuple(getattr(self, f.name) for f in fields(self) if f.init))
 
     @property
     def arity(self) -> int:

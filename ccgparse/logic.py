@@ -18,8 +18,8 @@ from __future__ import annotations
 
 import re
 from collections.abc import Iterable, Iterator
-from dataclasses import dataclass, field
-from typing import Union
+from dataclasses import dataclass, field, fields
+from typing import Any, Union
 
 from .errors import LogicSyntaxError, LogicTypeError, TypeFileError
 
@@ -267,6 +267,11 @@ class _TermBase:
     """Shared behaviour of all terms: cached hash, fast equality, printing."""
 
     __slots__ = ()
+
+    def __reduce__(self) -> tuple[Any, tuple[Any, ...]]:
+        # Pickled as a constructor call, never with the cached hash: a hash of strings differs
+        # from one process to the next (hash randomisation), so a stored one would be wrong.
+        return (type(self), tuple(getattr(self, f.name) for f in fields(self) if f.init))  # type: ignore[arg-type]
 
     def __hash__(self) -> int:
         return self._hash  # type: ignore[attr-defined, no-any-return]

@@ -21,27 +21,10 @@ checked by clingo, written atomically under the workspace lock, and grounded
 incrementally where the rules allow. Only this package imports clingo.
 """
 
-from kb.entity import KINDS, Entity
-from kb.errors import (
-    ConstraintViolation,
-    DuplicateNameError,
-    GroundingTimeout,
-    KBError,
-    KBLockTimeout,
-    KBSyntaxError,
-    NotEditableError,
-    SolvingTimeout,
-    UnknownEntityError,
-    UnknownKindError,
-    UnsafeNameError,
-    UnsatisfiableError,
-)
-from kb.knowledge import KnowledgeBase
-from kb.names import MAX_NAME_LENGTH, is_refused_name, make_identifier, normalize_role_phrase, normalize_surface
-from kb.request import Request
-from kb.role import Role, TaskSpec
-from kb.terms import Identifier, Term, Value
-from kb.validation import Validation
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
 
 __all__ = [
     "ConstraintViolation",
@@ -72,3 +55,72 @@ __all__ = [
     "normalize_role_phrase",
     "normalize_surface",
 ]
+
+#: Where each public name is defined; the module is imported when the name is first read, so
+#: ``import kb.errors`` (and ``ccgdialog --help``) does not load clingo.
+_EXPORTS = {
+    "ConstraintViolation": "kb.errors",
+    "DuplicateNameError": "kb.errors",
+    "Entity": "kb.entity",
+    "GroundingTimeout": "kb.errors",
+    "Identifier": "kb.terms",
+    "KBError": "kb.errors",
+    "KBLockTimeout": "kb.errors",
+    "KBSyntaxError": "kb.errors",
+    "KINDS": "kb.entity",
+    "KnowledgeBase": "kb.knowledge",
+    "MAX_NAME_LENGTH": "kb.names",
+    "NotEditableError": "kb.errors",
+    "Request": "kb.request",
+    "Role": "kb.role",
+    "SolvingTimeout": "kb.errors",
+    "TaskSpec": "kb.role",
+    "Term": "kb.terms",
+    "UnknownEntityError": "kb.errors",
+    "UnknownKindError": "kb.errors",
+    "UnsafeNameError": "kb.errors",
+    "UnsatisfiableError": "kb.errors",
+    "Validation": "kb.validation",
+    "Value": "kb.terms",
+    "is_refused_name": "kb.names",
+    "make_identifier": "kb.names",
+    "normalize_role_phrase": "kb.names",
+    "normalize_surface": "kb.names",
+}
+
+
+def __getattr__(name: str) -> Any:
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_EXPORTS))
+
+
+if TYPE_CHECKING:  # the names as type checkers and editors see them
+    from kb.entity import KINDS, Entity
+    from kb.errors import (
+        ConstraintViolation,
+        DuplicateNameError,
+        GroundingTimeout,
+        KBError,
+        KBLockTimeout,
+        KBSyntaxError,
+        NotEditableError,
+        SolvingTimeout,
+        UnknownEntityError,
+        UnknownKindError,
+        UnsafeNameError,
+        UnsatisfiableError,
+    )
+    from kb.knowledge import KnowledgeBase
+    from kb.names import MAX_NAME_LENGTH, is_refused_name, make_identifier, normalize_role_phrase, normalize_surface
+    from kb.request import Request
+    from kb.role import Role, TaskSpec
+    from kb.terms import Identifier, Term, Value
+    from kb.validation import Validation

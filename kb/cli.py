@@ -30,13 +30,15 @@ import json
 import os
 import sys
 from collections.abc import Callable
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from kb.entity import KINDS, Entity
 from kb.errors import KBError
-from kb.knowledge import KnowledgeBase
-from kb.request import Request
-from kb.role import Role, TaskSpec
+
+if TYPE_CHECKING:  # clingo is loaded by the handlers, not by building the parser (``--help``)
+    from kb.knowledge import KnowledgeBase
+    from kb.request import Request
+    from kb.role import Role, TaskSpec
 
 __all__ = [
     "OpenKB",
@@ -50,11 +52,11 @@ ROLE = "role"
 
 #: ``role_words(kb, role) -> note``: writes the role's phrase as a word for its person (the layer that
 #: knows the lexicon provides it); returns a line to show, or raises to have the role taken back.
-RoleWords = Callable[[KnowledgeBase, Role], str]
+RoleWords = Callable[["KnowledgeBase", "Role"], str]
 
 #: ``open_kb(workspace, solve_seconds=...) -> KnowledgeBase``: how the command opens the KB (the layer
 #: that knows the lexicon gives one whose ``add_entity`` writes the entity's word too).
-OpenKB = Callable[..., KnowledgeBase]
+OpenKB = Callable[..., "KnowledgeBase"]
 
 
 def _entity_json(entity: Entity) -> dict[str, str]:
@@ -81,7 +83,11 @@ def _emit(args: argparse.Namespace, data: Any, text: str) -> None:
 
 
 def _open(args: argparse.Namespace) -> KnowledgeBase:
-    opener = getattr(args, "kb_opener", None) or KnowledgeBase
+    opener = getattr(args, "kb_opener", None)
+    if opener is None:
+        from kb.knowledge import KnowledgeBase
+
+        opener = KnowledgeBase
     return opener(args.workspace, solve_seconds=getattr(args, "solve_seconds", None))
 
 

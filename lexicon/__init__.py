@@ -20,28 +20,8 @@ by the types of its constants.
 
 from __future__ import annotations
 
-from lexicon.errors import LexiconError, LexiconSyntaxError, LexiconTypeError, LexiconWriteError
-from lexicon.format import (
-    Entry,
-    Lexeme,
-    LexiconFile,
-    Template,
-    compile_entries,
-    parse_lexicon,
-    parse_types,
-    read_lexicon,
-    read_types,
-)
-from lexicon.grammar import (
-    Grammar,
-    load,
-    load_default,
-    parse,
-    workspace_lexicon,
-    workspace_lexicon_dir,
-)
-from lexicon.reading import Meaning, read_meaning
-from lexicon.writer import add_entry, add_lexeme
+import importlib
+from typing import TYPE_CHECKING, Any
 
 __all__ = [
     "Entry",
@@ -65,6 +45,75 @@ __all__ = [
     "read_lexicon",
     "read_meaning",
     "read_types",
+    "workspace_grammar",
     "workspace_lexicon",
     "workspace_lexicon_dir",
 ]
+
+#: Where each public name is defined; the module is imported when the name is first read, so a
+#: command that needs one module (or a compiled lexicon from the cache) does not load them all.
+_EXPORTS = {
+    "Entry": "lexicon.format",
+    "Grammar": "lexicon.grammar",
+    "Lexeme": "lexicon.format",
+    "LexiconError": "lexicon.errors",
+    "LexiconFile": "lexicon.format",
+    "LexiconSyntaxError": "lexicon.errors",
+    "LexiconTypeError": "lexicon.errors",
+    "LexiconWriteError": "lexicon.errors",
+    "Meaning": "lexicon.reading",
+    "Template": "lexicon.format",
+    "add_entry": "lexicon.writer",
+    "add_lexeme": "lexicon.writer",
+    "compile_entries": "lexicon.format",
+    "load": "lexicon.grammar",
+    "load_default": "lexicon.grammar",
+    "parse": "lexicon.grammar",
+    "parse_lexicon": "lexicon.format",
+    "parse_types": "lexicon.format",
+    "read_lexicon": "lexicon.format",
+    "read_meaning": "lexicon.reading",
+    "read_types": "lexicon.format",
+    "workspace_grammar": "lexicon.grammar",
+    "workspace_lexicon": "lexicon.grammar",
+    "workspace_lexicon_dir": "lexicon.grammar",
+}
+
+
+def __getattr__(name: str) -> Any:
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_EXPORTS))
+
+
+if TYPE_CHECKING:  # the names as type checkers and editors see them
+    from lexicon.errors import LexiconError, LexiconSyntaxError, LexiconTypeError, LexiconWriteError
+    from lexicon.format import (
+        Entry,
+        Lexeme,
+        LexiconFile,
+        Template,
+        compile_entries,
+        parse_lexicon,
+        parse_types,
+        read_lexicon,
+        read_types,
+    )
+    from lexicon.grammar import (
+        Grammar,
+        load,
+        load_default,
+        parse,
+        workspace_grammar,
+        workspace_lexicon,
+        workspace_lexicon_dir,
+    )
+    from lexicon.reading import Meaning, read_meaning
+    from lexicon.writer import add_entry, add_lexeme

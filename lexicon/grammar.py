@@ -23,7 +23,7 @@ from ccgparse.lexentry import LexicalEntry
 from ccgparse.logic import Type, TypeHierarchy
 from ccgparse.parser import ParseResult, Parser, ParserConfig
 from grammars import atomic_write, default_workspace, domain_files, file_lock
-from lexicon.format import Lexeme, LexiconFile, compile_entries, parse_lexicon, parse_types, read_lexicon, read_types
+from lexicon.format import Lexeme, LexiconFile, _read_utf8, compile_entries, parse_lexicon, parse_types
 
 __all__ = [
     "Grammar",
@@ -33,6 +33,7 @@ __all__ = [
     "load",
     "load_default",
     "parse",
+    "workspace_grammar",
     "workspace_lexicon",
     "workspace_lexicon_dir",
 ]
@@ -131,24 +132,58 @@ def load(path: str | os.PathLike[str]) -> Grammar:
         raise FileNotFoundError(f"{p}: no such lexicon file or directory")
     if not types_path.is_file():
         raise FileNotFoundError(f"{types_path}: the types file of lexicon {p} is missing")
-    hierarchy = read_types(types_path)
-    parsed = tuple(read_lexicon(f) for f in files)
-    return _compiled(parsed, hierarchy, str(p))
+    types = (str(types_path), _read_utf8(types_path))
+    lexicons = tuple((str(f), _read_utf8(f)) for f in files)
+    return _grammar_of(lexicons, types, str(p))
 
 
-@lru_cache(maxsize=16)
-def _compiled(parsed: tuple[LexiconFile, ...], hierarchy: TypeHierarchy, source: str) -> Grammar:
-    # The same files (equal texts parse to equal, frozen files) make the same grammar: a
-    # workspace's lexicon is loaded many times per dialog, and a shared grammar also keeps its
-    # parsers' caches warm.
-    return Grammar(compile_entries(parsed, hierarchy), hierarchy, parsed, source)
+#: The grammars made in this process, by the texts they were made from: a workspace's lexicon is
+#: loaded many times per dialog, and a shared grammar also keeps its parsers' caches warm.
+_MADE: dict[tuple[tuple[tuple[str | None, str], ...], tuple[str | None, str], str], Grammar] = {}
+_MADE_MAX = 16
+
+
+def _grammar_of(lexicons: tuple[tuple[str | None, str], ...], types: tuple[str | None, str], source: str) -> Grammar:
+    """The grammar of these ``(name, text)`` lexicon files and types file: made once per process, and
+    compiled once per content on this machine (:mod:`lexicon._cache`)."""
+    from lexicon._cache import cached
+
+    key = (lexicons, types, source)
+    hit = _MADE.get(key)
+    if hit is not None:
+        return hit
+
+    def build() -> tuple[tuple[LexicalEntry, ...], TypeHierarchy, tuple[LexiconFile, ...]]:
+        hierarchy = parse_types(types[1], path=types[0])
+        parsed = tuple(parse_lexicon(text, path=name) for name, text in lexicons)
+        return compile_entries(parsed, hierarchy), hierarchy, parsed
+
+    entries, hierarchy, files = cached(lexicons, types, build, _compiled_ok)
+    grammar = Grammar(entries, hierarchy, files, source)
+    if len(_MADE) >= _MADE_MAX:
+        _MADE.pop(next(iter(_MADE)))
+    _MADE[key] = grammar
+    return grammar
+
+
+def _compiled_ok(value: object) -> bool:
+    """Whether a cached value has the shape :func:`_grammar_of` stores."""
+    return (
+        isinstance(value, tuple)
+        and len(value) == 3
+        and isinstance(value[0], tuple)
+        and all(isinstance(e, LexicalEntry) for e in value[0])
+        and isinstance(value[1], TypeHierarchy)
+        and isinstance(value[2], tuple)
+        and all(isinstance(f, LexiconFile) for f in value[2])
+    )
 
 
 @lru_cache(maxsize=1)
 def _default() -> Grammar:
-    lexicons = [(name, text) for name, text in domain_files(LEXICON_SUFFIX).items()]
-    types_text = domain_files(TYPES_FILE)[TYPES_FILE]
-    return Grammar.from_texts(lexicons, types_text, types_path=TYPES_FILE, source="<default>")
+    lexicons = tuple((name, text) for name, text in domain_files(LEXICON_SUFFIX).items())
+    types = (TYPES_FILE, domain_files(TYPES_FILE)[TYPES_FILE])
+    return _grammar_of(lexicons, types, "<default>")
 
 
 def load_default() -> Grammar:
@@ -195,6 +230,29 @@ def workspace_lexicon(workspace: str | os.PathLike[str] | None = None) -> Gramma
         LexiconSyntaxError, LexiconTypeError: if someone broke the workspace's files.
     """
     return load(workspace_lexicon_dir(workspace))
+
+
+def workspace_grammar(workspace: str | os.PathLike[str]) -> Grammar:
+    """The grammar ``workspace``'s lexicon gives, for reading only: the shipped one while the workspace has
+    no ``lexicon/`` yet (its copy would be made from it on first write), else the workspace's own files.
+
+    Nothing is created for a workspace that has no lexicon, so a parse never makes a workspace.
+
+    Raises:
+        FileNotFoundError: for an empty path.
+        NotADirectoryError: when the workspace or its ``lexicon`` is a file.
+        LexiconSyntaxError, LexiconTypeError: if someone broke the workspace's files.
+    """
+    if os.fspath(workspace) == "":
+        raise FileNotFoundError("expected a workspace directory, found an empty path")
+    root = Path(workspace)
+    directory = root / "lexicon"
+    for place in (root, directory):
+        if place.exists() and not place.is_dir():
+            raise NotADirectoryError(f"{place}: expected a directory for the lexicon, found a file")
+    if not directory.exists():
+        return load_default()
+    return workspace_lexicon(root)
 
 
 def parse(text: str, *, n: int | None = None) -> ParseResult:

@@ -15,7 +15,16 @@ settings.register_profile("explore", derandomize=False)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "repeatable"))
 
 
+@pytest.fixture(scope="session")
+def _session_cache(tmp_path_factory: pytest.TempPathFactory) -> str:
+    return str(tmp_path_factory.mktemp("cache"))
+
+
 @pytest.fixture(autouse=True)
-def _isolated_workspace(tmp_path_factory: pytest.TempPathFactory, monkeypatch: pytest.MonkeyPatch) -> None:
-    """Point the default workspace at a fresh temporary directory for every test."""
+def _isolated_workspace(
+    tmp_path_factory: pytest.TempPathFactory, monkeypatch: pytest.MonkeyPatch, _session_cache: str
+) -> None:
+    """Point the default workspace at a fresh temporary directory for every test, and the user cache
+    (compiled lexicons) at one shared by the session."""
     monkeypatch.setenv("CCGDIALOG_WORKSPACE", str(tmp_path_factory.mktemp("workspace")))
+    monkeypatch.setenv("XDG_CACHE_HOME", _session_cache)
