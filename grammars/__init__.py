@@ -8,7 +8,9 @@ know", "bye", "to"); the knowledge base refuses those as names
 (``kb.is_refused_name``).
 
 A *workspace* is a directory in which one robot keeps what it knows and learns
-(its KB, its lexicon, solved policies, transcripts). Every layer writes its
+(its KB, its lexicon, solved policies, transcripts). Every command finds it by
+one rule, :func:`resolve_workspace`: the ``--workspace`` option, then the
+``CCGDIALOG_WORKSPACE`` environment variable, then the default directory. Every layer writes its
 own part of the workspace through :func:`atomic_write` under :func:`file_lock`,
 so a crash at any point leaves the old file or the new one, never a broken one
 (and no temporary file); a lock file that is a symbolic link is refused
@@ -29,19 +31,25 @@ from __future__ import annotations
 from grammars._files import (
     FileLockError,
     FileLockTimeout,
+    ResolvedWorkspace,
+    WORKSPACE_ENV,
     atomic_write,
     default_workspace,
     domain_file,
     domain_files,
     file_lock,
+    resolve_workspace,
 )
 
 __all__ = [
     "FileLockError",
     "FileLockTimeout",
+    "ResolvedWorkspace",
+    "WORKSPACE_ENV",
     "atomic_write",
     "default_workspace",
     "domain_file",
     "domain_files",
     "file_lock",
+    "resolve_workspace",
 ]

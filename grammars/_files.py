@@ -12,15 +12,19 @@ import time
 from collections.abc import Iterator
 from importlib import resources
 from pathlib import Path
+from typing import NamedTuple
 
 __all__ = [
     "FileLockError",
     "FileLockTimeout",
+    "ResolvedWorkspace",
+    "WORKSPACE_ENV",
     "atomic_write",
     "default_workspace",
     "domain_file",
     "domain_files",
     "file_lock",
+    "resolve_workspace",
 ]
 
 
@@ -54,13 +58,44 @@ def domain_files(suffix: str = "", domain: str = "default") -> dict[str, str]:
     return {name: root.joinpath(name).read_text(encoding="utf-8") for name in names}
 
 
-def default_workspace() -> Path:
-    """The default workspace: ``$CCGDIALOG_WORKSPACE``, else ``$XDG_DATA_HOME/ccgdialog``, else ``~/.local/share/ccgdialog``."""
-    env = os.environ.get("CCGDIALOG_WORKSPACE")
+#: The environment variable that names the workspace when no ``--workspace`` option is given.
+WORKSPACE_ENV = "CCGDIALOG_WORKSPACE"
+
+
+class ResolvedWorkspace(NamedTuple):
+    """A workspace directory and what chose it: ``"--workspace"``, ``"CCGDIALOG_WORKSPACE"`` or ``"default"``."""
+
+    path: Path
+    source: str
+
+    def describe(self) -> str:
+        """``workspace: PATH (from SOURCE)``, the line the commands print with ``-v``."""
+        return f"workspace: {self.path} (from {self.source})"
+
+
+def resolve_workspace(option: str | os.PathLike[str] | None = None) -> ResolvedWorkspace:
+    """The one workspace rule of every command: the ``--workspace`` option, then ``$CCGDIALOG_WORKSPACE``,
+    then the default (``$XDG_DATA_HOME/ccgdialog``, else ``~/.local/share/ccgdialog``).
+
+    Nothing is created; the directory may not exist yet.
+
+    Raises:
+        FileNotFoundError: for an empty ``option`` (an empty path would mean the current directory).
+    """
+    if option is not None:
+        if os.fspath(option) == "":
+            raise FileNotFoundError("expected a workspace directory, found an empty path")
+        return ResolvedWorkspace(Path(option), "--workspace")
+    env = os.environ.get(WORKSPACE_ENV)
     if env:
-        return Path(env)
+        return ResolvedWorkspace(Path(env), WORKSPACE_ENV)
     base = os.environ.get("XDG_DATA_HOME") or os.path.join(Path.home(), ".local", "share")
-    return Path(base) / "ccgdialog"
+    return ResolvedWorkspace(Path(base) / "ccgdialog", "default")
+
+
+def default_workspace() -> Path:
+    """The workspace when none is given: ``$CCGDIALOG_WORKSPACE``, else the default (see :func:`resolve_workspace`)."""
+    return resolve_workspace().path
 
 
 def _fsync_dir(directory: Path) -> None:

@@ -8,7 +8,13 @@ Examples::
     ccgparse "take me to bob" --json                     # everything, for tools
     ccgparse "bring coffee to alice" --dot | dot -Tpng > d.png
     ccgparse "bring nate a coffee" --workspace DIR       # a robot's own (learned) lexicon
+    ccgparse "bring nate a coffee" --shipped             # the shipped lexicon, no workspace
     ccgparse "bring coffe to alcie"                      # misspellings: "corrected: coffe -> coffee, ..."
+
+The lexicon is the workspace's (``--workspace``, else ``$CCGDIALOG_WORKSPACE``, else
+the default workspace: the same rule as every ``ccgdialog`` command, so a word
+``ccgdialog lexicon add`` just wrote is known here); a workspace without a lexicon
+yet reads the shipped one (from which its copy is made) and is not created.
 
 Exit status: 0 when the input has a reading, 1 for input with no reading or input
 refused (empty, only punctuation, too long, control characters) or a bad
@@ -29,7 +35,9 @@ from typing import Any
 __all__ = [
     "MAX_CHARS",
     "MAX_TOKENS",
+    "VersionAction",
     "build_parser",
+    "distribution_version",
     "main",
 ]
 
@@ -44,9 +52,14 @@ def build_parser() -> argparse.ArgumentParser:
     """Build the ``ccgparse`` argument parser."""
     p = argparse.ArgumentParser(
         prog="ccgparse",
-        description="Parse a sentence with a CCG lexicon (default: the shipped domain) and show its meanings.",
+        description=(
+            "Parse a sentence with a CCG lexicon and show its meanings. The lexicon is the workspace's: "
+            "--workspace, else $CCGDIALOG_WORKSPACE, else the default workspace (a workspace without a "
+            "lexicon yet reads the shipped one)."
+        ),
         epilog="Exit status: 0 a reading was found; 1 no reading, refused input or a bad lexicon; 2 bad options.",
     )
+    p.add_argument("--version", action=VersionAction)
     p.add_argument("text", nargs="+", metavar="TEXT", help="the sentence (several arguments are joined by spaces)")
     show = p.add_argument_group("what to show")
     show.add_argument("--n", type=_positive, default=5, metavar="K", help="how many distinct meanings (default 5)")
@@ -56,7 +69,8 @@ def build_parser() -> argparse.ArgumentParser:
     show.add_argument("--dot", action="store_true", help="the best derivation as a Graphviz DOT graph on stdout")
     where = p.add_argument_group("which lexicon").add_mutually_exclusive_group()
     where.add_argument("--lexicon", metavar="PATH", help="a lexicon directory, or a .ccg file with types.txt beside it")
-    where.add_argument("--workspace", metavar="DIR", help="use WORKSPACE/lexicon/ (copied from the default on first use)")
+    where.add_argument("--workspace", metavar="DIR", help="the workspace whose lexicon/ to use (default: $CCGDIALOG_WORKSPACE, else the default workspace)")
+    where.add_argument("--shipped", action="store_true", help="the shipped lexicon only, whatever the workspace holds")
     rules = p.add_argument_group("parser")
     rules.add_argument("--no-composition", action="store_true", help="no harmonic composition")
     rules.add_argument("--no-type-raising", action="store_true", help="no type raising")
@@ -65,8 +79,31 @@ def build_parser() -> argparse.ArgumentParser:
     rules.add_argument("--application-only", action="store_true", help="forward and backward application only")
     rules.add_argument("--skip-cost", type=float, default=None, metavar="X", help="score of skipping one word (default -1)")
     rules.add_argument("--max-seconds", type=_positive_float, default=None, metavar="S", help="time budget per parse")
-    p.add_argument("-v", "--verbose", action="count", default=0, help="more log output on stderr")
+    p.add_argument("-v", "--verbose", action="count", default=0, help="say which workspace is used; more log output on stderr")
     return p
+
+
+def distribution_version() -> str:
+    """The installed ``ccgdialog`` distribution's version (``importlib.metadata``)."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("ccgdialog")
+    except PackageNotFoundError:  # a source tree that was never installed
+        return "unknown"
+
+
+class VersionAction(argparse.Action):
+    """``--version``: print ``PROG VERSION`` and exit; the version is looked up only when asked for."""
+
+    def __init__(self, option_strings: Sequence[str], dest: str = argparse.SUPPRESS, default: Any = argparse.SUPPRESS,
+                 help: str = "print the version and exit") -> None:
+        super().__init__(option_strings, dest=dest, default=default, nargs=0, help=help)
+
+    def __call__(self, parser: argparse.ArgumentParser, namespace: argparse.Namespace, values: Any,
+                 option_string: str | None = None) -> None:
+        print(f"{parser.prog} {distribution_version()}")
+        parser.exit()
 
 
 def _positive(text: str) -> int:
@@ -133,14 +170,19 @@ def _config(args: argparse.Namespace) -> Any:
     return ParserConfig(**changes)
 
 
-def _grammar(args: argparse.Namespace) -> Any:
-    from lexicon.grammar import load, load_default, workspace_lexicon
+def _grammar(args: argparse.Namespace) -> tuple[Any, Any]:
+    """The grammar to parse with, and the workspace it came from (``None`` for --lexicon and --shipped)."""
+    from grammars import resolve_workspace
+    from lexicon.grammar import load, load_default, workspace_grammar
 
     if args.lexicon:
-        return load(args.lexicon)
-    if args.workspace:
-        return workspace_lexicon(args.workspace)
-    return load_default()
+        return load(args.lexicon), None
+    if args.shipped:
+        return load_default(), None
+    workspace = resolve_workspace(args.workspace)
+    if args.verbose:
+        print(f"ccgparse: {workspace.describe()}", file=sys.stderr)
+    return workspace_grammar(workspace.path), workspace
 
 
 def _meaning_text(semantics: Any, hierarchy: Any) -> str:
@@ -212,7 +254,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     from lexicon.errors import LexiconError
 
     try:
-        grammar = _grammar(args)
+        grammar, workspace = _grammar(args)
         result = grammar.parser(_config(args)).parse(text, n=args.n)
     except (LexiconError, CCGParseError) as exc:
         # file errors span three lines (position, source line, caret): keep them on stderr as they are
@@ -222,7 +264,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"ccgparse: {exc}", file=sys.stderr)
         return 1
     try:
-        return _report(args, result, grammar.hierarchy)
+        return _report(args, result, grammar.hierarchy, workspace)
     except BrokenPipeError:
         # the reader (e.g. `| head`) went away: stop quietly instead of a traceback
         devnull = os.open(os.devnull, os.O_WRONLY)
@@ -230,12 +272,17 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 1
 
 
-def _report(args: argparse.Namespace, result: Any, hierarchy: Any) -> int:
+def _report(args: argparse.Namespace, result: Any, hierarchy: Any, workspace: Any) -> int:
     from ccgparse.render import chart_text, derivation_dot, derivation_text
 
     best = result.best
     if args.json:
-        print(json.dumps(_json(result, hierarchy), ensure_ascii=False, indent=2))
+        data = _json(result, hierarchy)
+        # which lexicon answered: the workspace (and what chose it), or none for --lexicon / --shipped
+        data["workspace"] = None if workspace is None else str(workspace.path)
+        data["workspace_from"] = None if workspace is None else workspace.source
+        data["lexicon"] = args.lexicon if args.lexicon else ("<shipped>" if workspace is None else None)
+        print(json.dumps(data, ensure_ascii=False, indent=2))
     elif args.dot:
         if best is not None:
             print(derivation_dot(best.derivation))
