@@ -20,7 +20,9 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from dialog.experiments.runner import DEFAULT_SOLVE_ITERATIONS
+#: The runner's ``DEFAULT_SOLVE_ITERATIONS``, written out so that building the parser (``--help``)
+#: does not import the runner and with it numpy and the solver (a test checks that the two agree).
+DEFAULT_SOLVE_ITERATIONS = 40
 
 __all__ = ["register"]
 
@@ -30,7 +32,12 @@ def _common(p: argparse.ArgumentParser) -> None:
                    help="observation: answers drawn from the knowledge-track model (as the paper); "
                         "language: answers in words through the parser (default: observation)")
     p.add_argument("--seed", type=int, default=0, help="root seed (default 0)")
-    p.add_argument("--max-turns", type=int, default=30, help="turn cap; reaching it costs the wrong-report penalty (default 30)")
+    p.add_argument("--profile", choices=("paper", "tuned"), default="tuned",
+                   help="what every agent shares: paper = the paper's Algorithm 1 on its authors' simulator's model "
+                        "(rewards +-100, wh-answers right with 1/n^0.3, b+ only after confirming questions, "
+                        "thresholds by the paper's formulas, 50 turns); tuned = ours (default)")
+    p.add_argument("--max-turns", type=int, default=None,
+                   help="turn cap; reaching it costs the wrong-report penalty (default: the profile's, 50 paper, 30 tuned)")
     p.add_argument("--unknown-share", type=float, default=0.5,
                    help="share of goals with an item or a recipient the robot does not know (default 0.5)")
     p.add_argument("--solve-seconds", type=float, default=10.0,
@@ -151,14 +158,14 @@ def _simulate(args: argparse.Namespace) -> int:
         spec = get_agent(args.agent)
         policies = _policy_dir(args, str(default_workspace()))
         config = ExperimentConfig(trials=max(1, args.first + args.trials), sizes=(shape,), batches=1, agents=(spec.name,),
-                                  level=args.level, seed=args.seed, max_turns=args.max_turns,
+                                  level=args.level, seed=args.seed, profile=args.profile, max_turns=args.max_turns,
                                   unknown_share=args.unknown_share, solve_seconds=args.solve_seconds,
                                   solve_iterations=args.solve_iterations or None, policy_dir=policies,
                                   noise=_noise(args))
     except (ValueError, KeyError) as exc:
         print(f"ccgdialog simulate: {exc}", file=sys.stderr)
         return 2
-    cache = ModelCache(policies, args.solve_seconds, solve_iterations=args.solve_iterations or None)
+    cache = ModelCache(policies, args.solve_seconds, solve_iterations=args.solve_iterations or None, profile=args.profile)
     out = []
     for t in range(args.first, args.first + args.trials):
         lines: list[str] = []
@@ -188,7 +195,8 @@ def _experiment(args: argparse.Namespace) -> int:
         sizes = parse_kb_sizes(args.kb_sizes)
         agents = tuple(a.name for a in resolve_agents(args.agents))
         config = ExperimentConfig(trials=args.trials, sizes=sizes, batches=args.batches, agents=agents, level=args.level,
-                                  seed=args.seed, max_turns=args.max_turns, unknown_share=args.unknown_share,
+                                  seed=args.seed, profile=args.profile, max_turns=args.max_turns,
+                                  unknown_share=args.unknown_share,
                                   solve_seconds=args.solve_seconds, solve_iterations=args.solve_iterations or None,
                                   policy_dir=_policy_dir(args, args.out),
                                   noise=_noise(args))

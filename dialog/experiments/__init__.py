@@ -16,6 +16,7 @@ __all__ = [
     "ALL",
     "AgentSpec",
     "Checkpoint",
+    "Difference",
     "Domain",
     "ExperimentConfig",
     "ExperimentResult",
@@ -30,9 +31,10 @@ __all__ = [
     "NoiseModel",
     "OURS",
     "ObservationUser",
-    "PAPER_CODE_SUCCESS",
     "PAPER_F1",
+    "PROFILES",
     "PairedComparison",
+    "Profile",
     "ScriptedUser",
     "SimUser",
     "TrialRecord",
@@ -44,9 +46,11 @@ __all__ = [
     "batch_summary",
     "bootstrap_f1_difference",
     "compare_agents",
+    "differences",
     "f1_score",
     "fixed_turns",
     "get_agent",
+    "get_profile",
     "make_users",
     "mcnemar",
     "mean_interval",
@@ -72,6 +76,7 @@ _EXPORTS = {
     "ALL": "dialog.experiments.agents",
     "AgentSpec": "dialog.experiments.agents",
     "Checkpoint": "dialog.experiments.learning",
+    "Difference": "dialog.experiments.profiles",
     "Domain": "dialog.experiments.simulate",
     "ExperimentConfig": "dialog.experiments.runner",
     "ExperimentResult": "dialog.experiments.runner",
@@ -86,9 +91,10 @@ _EXPORTS = {
     "NoiseModel": "dialog.experiments.simulate",
     "OURS": "dialog.experiments.agents",
     "ObservationUser": "dialog.experiments.simulate",
-    "PAPER_CODE_SUCCESS": "dialog.experiments.runner",
     "PAPER_F1": "dialog.experiments.runner",
+    "PROFILES": "dialog.experiments.profiles",
     "PairedComparison": "dialog.experiments.stats",
+    "Profile": "dialog.experiments.profiles",
     "ScriptedUser": "dialog.experiments.demo",
     "SimUser": "dialog.experiments.learning",
     "TrialRecord": "dialog.experiments.metrics",
@@ -100,9 +106,11 @@ _EXPORTS = {
     "batch_summary": "dialog.experiments.metrics",
     "bootstrap_f1_difference": "dialog.experiments.stats",
     "compare_agents": "dialog.experiments.stats",
+    "differences": "dialog.experiments.profiles",
     "f1_score": "dialog.experiments.metrics",
     "fixed_turns": "dialog.experiments.agents",
     "get_agent": "dialog.experiments.agents",
+    "get_profile": "dialog.experiments.profiles",
     "make_users": "dialog.experiments.learning",
     "mcnemar": "dialog.experiments.stats",
     "mean_interval": "dialog.experiments.stats",
@@ -131,6 +139,7 @@ if TYPE_CHECKING:  # the names as type checkers and editors see them
     from dialog.experiments.learning import Checkpoint, SimUser, make_users
     from dialog.experiments.metrics import METRICS, TrialRecord, accurate, batch_summary, f1_score, mean_std, success, summarize, update_counts, update_turn
     from dialog.experiments.plots import plot_accuracy_turn, plot_cost_success_reward
-    from dialog.experiments.runner import run_experiment, ExperimentConfig, ExperimentResult, ModelCache, PAPER_CODE_SUCCESS, PAPER_F1, aggregate, parse_kb_sizes, run_trial, summary_markdown, write_outputs
+    from dialog.experiments.runner import run_experiment, ExperimentConfig, ExperimentResult, ModelCache, PAPER_F1, aggregate, parse_kb_sizes, run_trial, summary_markdown, write_outputs
     from dialog.experiments.stats import F1Difference, McNemar, PairedComparison, bootstrap_f1_difference, compare_agents, mcnemar, mean_interval
+    from dialog.experiments.profiles import PROFILES, Difference, Profile, differences, get_profile
     from dialog.experiments.simulate import Domain, Goal, KNOWN_ITEMS, KNOWN_RECIPIENTS, LanguageUser, NoiseModel, ObservationUser, UNKNOWN_ITEMS, UNKNOWN_RECIPIENTS, sample_goal

@@ -1,15 +1,13 @@
 """The agent variants of the experiments, behind one interface: a name, a trigger and parameters.
 
-Every variant runs the same :class:`~dialog.manager.DialogManager` (Algorithm 1);
-what differs is *when it adds an entity to the KB* — the augmentation trigger — and
-the manager's parameters:
+Every variant runs the same :class:`~dialog.manager.DialogManager` (Algorithm 1) with
+the same models, policies and belief-update rules — those of the run's profile
+(:mod:`dialog.experiments.profiles`: ``paper`` or ``tuned``); what differs is *when it
+adds an entity to the KB*, the augmentation trigger:
 
 =================  ==========================================================================
-``dual-track``     ours: the paper's dual test (unknown marginal of ``b+`` above ``τ_b``, else
-                   EF count above ``Δ``), with ``b+`` also updated after wh-questions and full
-                   requests, ``τ_b = 0.8``, ``h = 0.5`` (:data:`OURS`; the README has the tuning).
-``paper``          the dual test exactly as the paper states it (``b+`` after confirming
-                   questions only, ``τ_b`` and ``Δ`` from ``|KB|``).
+``dual-track``     the paper's dual test: the unknown marginal of ``b+`` above ``τ_b``, else
+                   the EF count above ``Δ``.
 ``baseline-1``     Baseline I: only the marginal test (``τ_b``).
 ``baseline-2``     Baseline II: only the EF test (``Δ``).
 ``static``         a static KB: never augments.
@@ -25,8 +23,9 @@ Add your own with :func:`register_agent`::
 from __future__ import annotations
 
 from collections.abc import Callable, Iterable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
+from dialog.experiments.profiles import PROFILES
 from dialog.manager import (
     Augment,
     AugmentationTrigger,
@@ -59,14 +58,15 @@ class AgentSpec:
         description: one line for tables and ``--help``.
         trigger_factory: returns the augmentation trigger (called once per dialog, so a
             trigger may be a fresh closure).
-        params: the manager's parameters (the turn cap is set by the experiment).
+        params: the manager's parameters; ``None`` (the built-in agents): the run's profile's, so
+            every agent shares the belief-update rules (the turn cap is set by the experiment).
         label: the name in tables and plots (default: ``name``).
     """
 
     name: str
     description: str
     trigger_factory: Callable[[], AugmentationTrigger]
-    params: ManagerParams = field(default_factory=ManagerParams)
+    params: ManagerParams | None = None
     label: str = ""
 
     @property
@@ -96,12 +96,12 @@ def fixed_turns(n: int = 8) -> AugmentationTrigger:
     return trigger
 
 
-#: Our agent's manager parameters (tuned on the observation-level simulation, see the README):
+#: Our manager parameters, the ``tuned`` profile's (tuned on the observation-level simulation):
 #: b+ also learns from wh-answers and full requests (where an unknown name shows up as the
 #: unknown-entity observation); τ_b = 0.8 at every size; ask for the whole request again
 #: while H(b) > 0.5 nats (one answer observes both slots for the cost of one wh-question);
 #: Δ from the paper's formula.
-OURS = ManagerParams(update_plus_on_wh=True, tau_b=0.8, entropy_threshold=0.5)
+OURS: ManagerParams = PROFILES["tuned"].manager
 
 _REGISTRY: dict[str, AgentSpec] = {}
 
@@ -157,9 +157,8 @@ def resolve_agents(names: str | Iterable[str]) -> tuple[AgentSpec, ...]:
     return tuple(get_agent(n) for n in out)
 
 
-register_agent(AgentSpec("dual-track", "ours: dual test, b+ updated on every answer, tau_b 0.8, h 0.5", lambda: dual_track, OURS, "Dual track (ours)"))
-register_agent(AgentSpec("paper", "the dual test exactly as in the paper", lambda: dual_track, ManagerParams(), "Dual track (paper)"))
-register_agent(AgentSpec("baseline-1", "Baseline I: unknown marginal of b+ above tau_b", lambda: marginal_test, ManagerParams(), "Baseline I"))
-register_agent(AgentSpec("baseline-2", "Baseline II: EF count above Delta", lambda: ef_test, ManagerParams(), "Baseline II"))
-register_agent(AgentSpec("static", "static KB: never augments", lambda: never, ManagerParams(), "Static KB"))
-register_agent(AgentSpec("fixed-8", "augments the more likely kind at turn 8", lambda: fixed_turns(8), ManagerParams(), "Fixed N=8"))
+register_agent(AgentSpec("dual-track", "the dual test: unknown marginal of b+ above tau_b, else EF count above Delta", lambda: dual_track, None, "Dual track"))
+register_agent(AgentSpec("baseline-1", "Baseline I: unknown marginal of b+ above tau_b", lambda: marginal_test, None, "Baseline I"))
+register_agent(AgentSpec("baseline-2", "Baseline II: EF count above Delta", lambda: ef_test, None, "Baseline II"))
+register_agent(AgentSpec("static", "static KB: never augments", lambda: never, None, "Static KB"))
+register_agent(AgentSpec("fixed-8", "augments the more likely kind at turn 8", lambda: fixed_turns(8), None, "Fixed N=8"))

@@ -43,7 +43,8 @@ import numpy as np
 from dialog.experiments.agents import AgentSpec, get_agent, resolve_agents
 from dialog.manager import Ask, Augment, DialogManager, Observation, Report, Reword, Stop
 from dialog.experiments.metrics import METRICS, TrialRecord, batch_summary, mean_std
-from dialog.model import DialogModel, KnowledgeModel, build_dialog_model, build_knowledge_model, load_params, synthetic_requests
+from dialog.experiments.profiles import Profile, differences, get_profile
+from dialog.model import DialogModel, KnowledgeModel, build_dialog_model, build_knowledge_model, synthetic_requests
 from dialog.pomdp.policy import AlphaVectorPolicy
 from dialog.experiments.simulate import Domain, Goal, LanguageUser, NoiseModel, ObservationUser, sample_goal
 from grammars import atomic_write
@@ -56,7 +57,6 @@ __all__ = [
     "ExperimentConfig",
     "ExperimentResult",
     "ModelCache",
-    "PAPER_CODE_SUCCESS",
     "PAPER_F1",
     "aggregate",
     "parse_kb_sizes",
@@ -72,8 +72,6 @@ PAPER_F1: dict[str, dict[int, tuple[float, float]]] = {
     "baseline-1": {17: (0.59, 0.030), 26: (0.52, 0.016), 37: (0.47, 0.019)},
     "baseline-2": {17: (0.61, 0.017), 26: (0.66, 0.007), 37: (0.46, 0.022)},
 }
-#: Overall success of the authors' public simulator (their code, not the paper's text) per |KB|.
-PAPER_CODE_SUCCESS: dict[int, float] = {17: 0.46, 26: 0.36, 37: 0.27}
 
 
 # --------------------------------------------------------------------------- configuration
@@ -118,7 +116,10 @@ class ExperimentConfig:
         agents: agent names (see :mod:`dialog.experiments.agents`).
         level: ``"observation"`` or ``"language"``.
         seed: the root seed.
-        max_turns: turn cap; a dialog reaching it ends with the wrong-report penalty.
+        profile: ``"paper"`` or ``"tuned"`` (:mod:`dialog.experiments.profiles`): the model, the
+            belief-update rules and the turn cap every agent of the run shares.
+        max_turns: turn cap; a dialog reaching it ends with the wrong-report penalty; ``None``:
+            the profile's.
         unknown_share: share of goals with an entity the robot lacks.
         unknown_item_share: of those, the share lacking the item (else the recipient).
         noise: the language-level user's noise.
@@ -127,7 +128,7 @@ class ExperimentConfig:
         solve_iterations: search trials per domain size (a counted solve: the same policy on
             any machine, so the same command gives the same numbers); ``None``: timed.
         policy_dir: directory whose ``policies/`` holds the policy cache.
-        model_overrides: overrides of the POMDP parameters (``dialog.yaml``'s ``pomdp`` section).
+        model_overrides: overrides of the profile's POMDP parameters (``dialog.yaml``'s ``pomdp`` section).
     """
 
     trials: int = 3000
@@ -136,7 +137,8 @@ class ExperimentConfig:
     agents: tuple[str, ...] = ("dual-track", "baseline-1", "baseline-2", "static", "fixed-8")
     level: str = "observation"
     seed: int = 0
-    max_turns: int = 30
+    profile: str = "tuned"
+    max_turns: int | None = None
     unknown_share: float = 0.5
     unknown_item_share: float = 0.5
     noise: NoiseModel = field(default_factory=NoiseModel)
@@ -150,10 +152,16 @@ class ExperimentConfig:
             raise ValueError(f"need 1 <= batches <= trials, found {self.batches} batches of {self.trials} trials")
         if self.level not in ("observation", "language"):
             raise ValueError(f"level must be 'observation' or 'language', found {self.level!r}")
-        if self.max_turns < 1:
+        if self.max_turns is not None and self.max_turns < 1:
             raise ValueError(f"max_turns must be at least 1, found {self.max_turns}")
+        get_profile(self.profile)
         for name in self.agents:
             get_agent(name)
+
+    @property
+    def turn_cap(self) -> int:
+        """The turn cap in force: ``max_turns``, else the profile's."""
+        return self.max_turns if self.max_turns is not None else get_profile(self.profile).max_turns
 
     def batch_of(self, trial: int) -> int:
         """The batch of trial ``trial`` (consecutive blocks)."""
@@ -195,11 +203,13 @@ class ModelCache:
 
     def __init__(self, policy_dir: str | os.PathLike[str], solve_seconds: float = 10.0,
                  model_overrides: dict[str, Any] | None = None,
-                 solve_iterations: int | None = DEFAULT_SOLVE_ITERATIONS) -> None:
+                 solve_iterations: int | None = DEFAULT_SOLVE_ITERATIONS,
+                 profile: str | Profile = "tuned") -> None:
         self.policy_dir = Path(policy_dir)
         self.solve_seconds = float(solve_seconds)
         self.solve_iterations = solve_iterations
-        self.params = load_params(model_overrides or None)
+        self.profile = get_profile(profile)
+        self.params = self.profile.model_params(model_overrides)
         self._policies: dict[tuple[int, int], tuple[DialogModel, AlphaVectorPolicy]] = {}
         self._models: dict[Domain, tuple[DialogModel, KnowledgeModel, AlphaVectorPolicy]] = {}
         self._grammars: dict[Domain, Any] = {}
@@ -328,7 +338,8 @@ def run_trial(
     language = config.level == "language"
     user: Any = LanguageUser(goal, user_rng, config.noise, domain) if language else ObservationUser(goal, user_rng)
     dialog, knowledge, policy = cache.models(domain)
-    params = dataclasses.replace(spec.params, max_turns=None)
+    shared = spec.params if spec.params is not None else get_profile(config.profile).manager
+    params = dataclasses.replace(shared, max_turns=None)
     manager = DialogManager(dialog, knowledge, policy, params, spec.trigger_factory())
     p = dialog.params
     log = transcript.append if transcript is not None else (lambda line: None)
@@ -340,10 +351,10 @@ def run_trial(
     correct = stopped = False
     fillers = _name_settings() if language else None
     while True:
-        if turns >= config.max_turns:
+        if turns >= config.turn_cap:
             stopped = True
             reward += p.reward_wrong_report
-            log(f"turn cap {config.max_turns} reached: penalty {p.reward_wrong_report}")
+            log(f"turn cap {config.turn_cap} reached: penalty {p.reward_wrong_report}")
             break
         decision = manager.decide()
         if isinstance(decision, Stop):
@@ -451,10 +462,11 @@ _WORKER_CACHES: dict[tuple[Any, ...], ModelCache] = {}
 
 
 def _cache_for(config: ExperimentConfig) -> ModelCache:
-    key = (config.policy_dir, config.solve_seconds, config.model_overrides, config.solve_iterations)
+    key = (config.policy_dir, config.solve_seconds, config.model_overrides, config.solve_iterations, config.profile)
     cache = _WORKER_CACHES.get(key)
     if cache is None:
-        cache = ModelCache(config.policy_dir, config.solve_seconds, dict(config.model_overrides), config.solve_iterations)
+        cache = ModelCache(config.policy_dir, config.solve_seconds, dict(config.model_overrides), config.solve_iterations,
+                           config.profile)
         _WORKER_CACHES[key] = cache
     return cache
 
@@ -571,12 +583,26 @@ def summary_markdown(result: ExperimentResult, command: str = "") -> str:
     agg = aggregate(result.records)
     sizes = [n_i * n_r + 1 for n_i, n_r in cfg.sizes]
     label = {a: get_agent(a).display for a in cfg.agents}
-    lines = [f"# Experiment: {cfg.level} level, {cfg.trials} trials per agent and |KB|, {cfg.batches} batches, seed {cfg.seed}", ""]
+    profile = get_profile(cfg.profile)
+    lines = [f"# Experiment: profile {profile.name}, {cfg.level} level, {cfg.trials} trials per agent and |KB|, "
+             f"{cfg.batches} batches, seed {cfg.seed}", ""]
     if command:
         lines += ["```", command, "```", ""]
     lines += [
         f"Wall time {result.seconds:.1f} s with {result.jobs} process(es) (policies: {result.solve_seconds:.1f} s). "
-        f"Unknown share {cfg.unknown_share}, turn cap {cfg.max_turns}. Values: mean (std) over batches.",
+        f"Unknown share {cfg.unknown_share}, turn cap {cfg.turn_cap}. Values: mean (std) over batches.",
+        "",
+        f"Profile `{profile.name}`: {profile.description}. Every agent shares its model, policies and "
+        "belief-update rules; only the augmentation trigger differs.",
+        "",
+    ]
+    diffs = differences(profile, dict(cfg.model_overrides), cfg.max_turns)
+    if diffs:
+        lines += ["| parameter | paper | this run |", "|---|---|---|"]
+        lines += [f"| {d.parameter} | {d.paper} | {d.value} |" for d in diffs]
+    else:
+        lines += ["No parameter differs from the paper's setting (its authors' public simulator's model)."]
+    lines += [
         "",
         "## Table 3: F1 of the KB update",
         "",
@@ -607,9 +633,6 @@ def summary_markdown(result: ExperimentResult, command: str = "") -> str:
                 f"| {label[a]} | {size} | {_fmt(m['qa_cost'])} | {_fmt(m['success'])} | {_fmt(m['reward'])} | "
                 f"{_fmt(m['turns'])} | {_fmt(m['accuracy'])} | {_fmt(m['update_turn'])} |"
             )
-    ref = ", ".join(f"{PAPER_CODE_SUCCESS[s]:.2f} at |KB| {s}" for s in sizes if s in PAPER_CODE_SUCCESS)
-    if ref:
-        lines += ["", f"Overall success of the authors' public simulator (dual track): {ref}."]
     return "\n".join(lines) + "\n"
 
 

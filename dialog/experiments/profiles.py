@@ -1,0 +1,153 @@
+"""Experiment profiles: the model, the belief-update rules and the turn cap every agent of a run shares.
+
+Within one run every agent has the same POMDPs, the same policies and the same rules
+for updating ``b`` and ``b+``; only the augmentation trigger differs
+(:mod:`dialog.experiments.agents`). A profile fixes those shared parts:
+
+``paper``
+    The paper's setting as its authors' public simulator runs it: rewards ±100 for a
+    report, -1.5 for a wh-question and -1 for a confirming one, discount 0.999, a
+    wh-answer right with ``1 / n^0.3`` for a slot of ``n`` values (wrong answers spread
+    evenly), a yes/no right with 0.8, a known value never confirmed when the entity is
+    unknown, a 50-turn cap; Algorithm 1 exactly: ``b+`` updated only after confirming
+    questions, ``τ_b`` and ``Δ`` by the paper's formulas of ``|KB|``, ``h`` by the
+    authors' linear fit.
+``tuned``
+    Ours (the shipped ``dialog.yaml``): reports ±30, discount 0.99, wh-answers right
+    with 0.8 falling 0.02 per value past 4, a 30-turn cap; ``b+`` also updated after
+    wh-answers and full requests, ``τ_b = 0.8`` at every size, ``h = 0.5`` nats.
+
+:func:`differences` lists every parameter in which a profile departs from ``paper``,
+for the summary's table.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from dialog.manager import ManagerParams
+from dialog.model import ModelParams, load_params
+
+__all__ = ["PROFILES", "Difference", "Profile", "differences", "get_profile"]
+
+
+@dataclass(frozen=True, slots=True)
+class Profile:
+    """What every agent of a run shares.
+
+    Attributes:
+        name: ``paper`` or ``tuned`` (or a name of your own).
+        description: one line for the summary.
+        model: overrides of the shipped POMDP parameters (``dialog.yaml``'s ``pomdp`` section).
+        manager: the manager's parameters: belief-update rules and thresholds (the turn cap is
+            the experiment's).
+        max_turns: the turn cap; a dialog reaching it costs the wrong-report penalty.
+    """
+
+    name: str
+    description: str
+    model: tuple[tuple[str, Any], ...]
+    manager: ManagerParams
+    max_turns: int
+
+    def model_params(self, overrides: Mapping[str, Any] | None = None) -> ModelParams:
+        """The profile's POMDP parameters, with ``overrides`` on top."""
+        return load_params({**dict(self.model), **dict(overrides or {})})
+
+
+#: The authors' public simulator's POMDP numbers (its generator and simulator scripts).
+_PAPER_MODEL: tuple[tuple[str, Any], ...] = (
+    ("discount", 0.999),
+    ("reward_confirm", -1.0),
+    ("reward_wh", -1.5),
+    ("reward_correct_report", 100.0),
+    ("reward_wrong_report", -100.0),
+    ("yes_no_accuracy", 0.8),
+    ("wh_accuracy_exponent", 0.3),
+    ("confirm_yes_when_unknown", 0.0),
+)
+
+PROFILES: dict[str, Profile] = {
+    "paper": Profile(
+        "paper",
+        "the paper's Algorithm 1 on its authors' simulator's model",
+        _PAPER_MODEL,
+        ManagerParams(),
+        50,
+    ),
+    "tuned": Profile(
+        "tuned",
+        "ours: the shipped model, b+ updated on every answer, tau_b 0.8, h 0.5",
+        (),
+        ManagerParams(update_plus_on_wh=True, tau_b=0.8, entropy_threshold=0.5),
+        30,
+    ),
+}
+
+
+def get_profile(name: str | Profile) -> Profile:
+    """The profile ``name`` (a :class:`Profile` is returned as it is).
+
+    Raises:
+        KeyError: for an unknown name, with the known ones.
+    """
+    if isinstance(name, Profile):
+        return name
+    try:
+        return PROFILES[name]
+    except KeyError:
+        raise KeyError(f"unknown profile {name!r} (known: {', '.join(sorted(PROFILES))})") from None
+
+
+@dataclass(frozen=True, slots=True)
+class Difference:
+    """One parameter in which a profile departs from the paper's setting."""
+
+    parameter: str
+    paper: str
+    value: str
+
+
+def _show(value: Any) -> str:
+    if value is None:
+        return "–"
+    if isinstance(value, float):
+        return f"{value:g}"
+    return str(value)
+
+
+def differences(profile: str | Profile, model_overrides: Mapping[str, Any] | None = None,
+                max_turns: int | None = None) -> tuple[Difference, ...]:
+    """Every model, manager and run parameter in which ``profile`` (with the overrides) differs from ``paper``.
+
+    The paper's ``τ_b``, ``Δ`` and ``h`` are formulas of the domain: a fixed value shows as a
+    difference against "formula of |KB|".
+
+    >>> [d.parameter for d in differences("paper")]
+    []
+    >>> ("tau_b", "formula of |KB|", "0.8") in [(d.parameter, d.paper, d.value) for d in differences("tuned")]
+    True
+    """
+    mine = get_profile(profile)
+    paper = PROFILES["paper"]
+    out: list[Difference] = []
+    a = dataclasses.asdict(paper.model_params())
+    b = dataclasses.asdict(mine.model_params(model_overrides))
+    for name in a:
+        if a[name] != b[name]:
+            out.append(Difference(name, _show(a[name]), _show(b[name])))
+    formulas = {"tau_b": "formula of |KB|", "ef_threshold": "formula of |KB|", "entropy_threshold": "formula of |items|",
+                "kb_size": "|S| of the dialog model"}
+    pa, pb = dataclasses.asdict(paper.manager), dataclasses.asdict(mine.manager)
+    for name in pa:
+        if name == "max_turns" or pa[name] == pb[name]:
+            continue
+        shown = formulas.get(name) if pa[name] is None else _show(pa[name])
+        out.append(Difference(name, shown or "–", _show(pb[name])))
+    turns = mine.max_turns if max_turns is None else max_turns
+    if turns != paper.max_turns:
+        out.append(Difference("max_turns", str(paper.max_turns), str(turns)))
+    return tuple(out)
