@@ -41,11 +41,38 @@ if TYPE_CHECKING:  # clingo is loaded by the handlers, not by building the parse
     from kb.role import Role, TaskSpec
 
 __all__ = [
+    "DESCRIPTION",
     "OpenKB",
     "ROLE",
     "RoleWords",
     "register",
 ]
+
+#: What ``ccgdialog kb --help`` says (the module docstring above is for developers).
+DESCRIPTION = """\
+The robot's knowledge base: the people, items, rooms and tasks it knows, and the
+requests they make possible. Examples:
+
+    ccgdialog kb list                              everything the robot knows
+    ccgdialog kb list recipient                    only the people (also item, room, task)
+    ccgdialog kb add recipient "Nate"              a person (also item, room, task)
+    ccgdialog kb add recipient "Nate" --another    a second person called Nate (nate_2)
+    ccgdialog kb add role bob "lab supervisor"     bob is also "the lab supervisor"
+    ccgdialog kb remove role bob "lab supervisor"  take the role away again
+    ccgdialog kb list role                         every role
+    ccgdialog kb tasks                             what each task takes and where it goes
+    ccgdialog kb check                             load the knowledge base and report problems
+
+A new name is also added to the parser's lexicon, so the robot understands it at once.
+A name is checked before it is kept: what is no name ("yes", "i don't know", "bye",
+"to") is refused with the reason, and so is a name the knowledge base already has.
+
+Every command takes --workspace DIR (default: $CCGDIALOG_WORKSPACE, else the default
+workspace), --json and --solve-seconds S (the time limit of each solve of the
+knowledge base; default $CCGDIALOG_SOLVE_SECONDS, else 20 s). An error is one message
+on stderr (for a broken file: path:line:column, the line and a caret) and exit
+status 1.
+"""
 
 #: The pseudo-kind of ``kb add role`` / ``kb list role`` / ``kb remove role``.
 ROLE = "role"
@@ -77,9 +104,17 @@ def _request_json(request: Request) -> dict[str, str | None]:
 
 def _emit(args: argparse.Namespace, data: Any, text: str) -> None:
     if args.json:
-        print(json.dumps(data, ensure_ascii=False, sort_keys=True))
+        print(json.dumps(_with_workspace(args, data), ensure_ascii=False, sort_keys=True))
     elif text:
         print(text)
+
+
+def _with_workspace(args: argparse.Namespace, data: Any) -> Any:
+    """``data`` with the workspace the command used, when ``data`` is an object (a list stays a list)."""
+    workspace = getattr(args, "workspace", None)
+    if isinstance(data, dict) and workspace is not None:
+        return {**data, "workspace": str(workspace), "workspace_from": getattr(args, "workspace_from", "--workspace")}
+    return data
 
 
 def _open(args: argparse.Namespace) -> KnowledgeBase:
@@ -196,7 +231,8 @@ def _run(handler: Any) -> Any:
         except (KBError, OSError) as exc:
             message = str(exc)
             if getattr(args, "json", False):
-                print(json.dumps({"ok": False, "error": message, "type": type(exc).__name__}, ensure_ascii=False))
+                failure = {"ok": False, "error": message, "type": type(exc).__name__}
+                print(json.dumps(_with_workspace(args, failure), ensure_ascii=False))
             print(f"ccgdialog kb: error: {message}", file=sys.stderr)
             return 1
 
@@ -216,7 +252,10 @@ def _seconds(text: str) -> float:
 def _options(workspace_default: Any, json_default: Any, seconds_default: Any = None) -> argparse.ArgumentParser:
     options = argparse.ArgumentParser(add_help=False)
     options.add_argument(
-        "--workspace", metavar="DIR", default=workspace_default, help="workspace directory (default: the user's data directory)"
+        "--workspace",
+        metavar="DIR",
+        default=workspace_default,
+        help="the robot's workspace (default: $CCGDIALOG_WORKSPACE, else the default workspace)",
     )
     options.add_argument("--json", action="store_true", default=json_default, help="print JSON on stdout")
     options.add_argument(
@@ -224,7 +263,7 @@ def _options(workspace_default: Any, json_default: Any, seconds_default: Any = N
         type=_seconds,
         metavar="S",
         default=seconds_default,
-        help="time limit of each clingo solve (default: $CCGDIALOG_SOLVE_SECONDS, else 20)",
+        help="time limit of each solve of the knowledge base (default: $CCGDIALOG_SOLVE_SECONDS, else 20)",
     )
     return options
 
@@ -246,8 +285,8 @@ def register(
     common = _options(argparse.SUPPRESS, argparse.SUPPRESS, argparse.SUPPRESS)
     parser = subparsers.add_parser(
         "kb",
-        help="the knowledge base (ASP, clingo)",
-        description=__doc__,
+        help="the knowledge base: list, add, remove and rename people, items, rooms and roles",
+        description=DESCRIPTION,
         parents=[top],
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
@@ -259,7 +298,7 @@ def register(
     p.set_defaults(func=_run(_list))
 
     p = commands.add_parser("add", help="add an entity, or a role of a person", parents=[common])
-    p.add_argument("kind", choices=(*KINDS, ROLE))
+    p.add_argument("kind", choices=(*KINDS, ROLE), help="what to add: an entity of this kind, or a role")
     p.add_argument("name", help="its surface name, any text (for a role: the person's identifier)")
     p.add_argument("phrase", nargs="?", default=None, help='for a role only: the phrase, e.g. "lab supervisor"')
     p.add_argument(
@@ -270,15 +309,15 @@ def register(
     p.set_defaults(func=_run(functools.partial(_add, role_words=role_words)))
 
     p = commands.add_parser("remove", help="remove an entity, or (role PERSON PHRASE) a role", parents=[common])
-    p.add_argument("identifier")
-    p.add_argument("rest", nargs="*", metavar="PERSON PHRASE", help="after `role`: the person and the role's phrase or identifier")
+    p.add_argument("identifier", help="the entity's identifier, e.g. nate (or the word 'role')")
+    p.add_argument("rest", nargs="*", metavar="PERSON PHRASE", help="after 'role': the person and the role's phrase or identifier")
     p.set_defaults(func=_run(_remove))
 
     p = commands.add_parser("tasks", help="what each task takes and where it goes", parents=[common])
     p.set_defaults(func=_run(_tasks))
 
     p = commands.add_parser("rename", help="give an entity a new surface name and/or identifier", parents=[common])
-    p.add_argument("identifier")
+    p.add_argument("identifier", help="the entity's identifier, e.g. nate")
     p.add_argument("new", nargs="?", default=None, help="the new surface name")
     p.add_argument("--identifier", dest="identifier_to", metavar="ID", default=None, help="a new identifier")
     p.set_defaults(func=_run(_rename))
@@ -286,7 +325,7 @@ def register(
     p = commands.add_parser("requests", help="list the valid requests", parents=[common])
     p.set_defaults(func=_run(_requests))
 
-    p = commands.add_parser("check", help="load the program and report errors", parents=[common])
+    p = commands.add_parser("check", help="load the knowledge base and report errors and warnings", parents=[common])
     p.set_defaults(func=_run(_check))
 
     def _help(args: argparse.Namespace) -> int:

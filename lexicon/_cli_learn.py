@@ -16,7 +16,16 @@ import sys
 from collections.abc import Callable
 from pathlib import Path
 
-__all__ = ["COMMANDS", "list_learned"]
+__all__ = ["COMMANDS", "dump", "list_learned"]
+
+
+def dump(args: argparse.Namespace, data: object, **options: object) -> str:
+    """``data`` as JSON text (``options`` as for ``json.dumps``), with the workspace the command used
+    (``workspace``, ``workspace_from``) when ``data`` is an object; a list stays a list."""
+    workspace = getattr(args, "workspace", None)
+    if isinstance(data, dict) and workspace is not None and not getattr(args, "lexicon", None):
+        data = {**data, "workspace": str(workspace), "workspace_from": getattr(args, "workspace_from", "--workspace")}
+    return json.dumps(data, **options)  # type: ignore[arg-type]
 
 
 def _directory(args: argparse.Namespace) -> Path:
@@ -50,7 +59,8 @@ def list_learned(args: argparse.Namespace) -> int:
     learned = read_learned(_directory(args))
     if getattr(args, "json", False):
         print(
-            json.dumps(
+            dump(
+                args,
                 {"learned": [_row(s) for s in learned.statements], "forgotten": [list(w) for w in learned.forgotten]},
                 ensure_ascii=False,
             )
@@ -74,7 +84,7 @@ def _forget(args: argparse.Namespace) -> int:
 
     removed = forget(_directory(args), " ".join(args.words))
     if args.json:
-        print(json.dumps({"ok": True, "removed": [_row(s) for s in removed]}, ensure_ascii=False))
+        print(dump(args, {"ok": True, "removed": [_row(s) for s in removed]}, ensure_ascii=False))
     else:
         for s in removed:
             print(f"removed {s.statement}")
@@ -109,7 +119,8 @@ def _learn(args: argparse.Namespace) -> int:
     report = learn(directory, loaded.pairs, reset=not args.keep, params=params, problems=[str(p) for p in loaded.problems])
     if args.json:
         print(
-            json.dumps(
+            dump(
+                args,
                 {
                     "ok": True,
                     "pairs": report.pairs,

@@ -19,7 +19,25 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-__all__ = ["register"]
+__all__ = ["DESCRIPTION", "register"]
+
+#: What ``ccgdialog lexicon --help`` says (the module docstring above is for developers).
+DESCRIPTION = """\
+The words the robot understands: its lexicon, kept in the workspace. Examples:
+
+    ccgdialog lexicon list                     every lexeme (word :: meaning)
+    ccgdialog lexicon list --type pe           only people (a type and its subtypes)
+    ccgdialog lexicon list --learned           the words learned from dialogs, with their evidence
+    ccgdialog lexicon add "nate" nate pe       "nate" means the person nate
+    ccgdialog lexicon check                    load the lexicon and report the first error
+    ccgdialog lexicon forget java              remove a learned word and never learn it again
+    ccgdialog lexicon learn                    learn words anew from every stored training pair
+
+Every command works on the workspace (--workspace DIR, else $CCGDIALOG_WORKSPACE,
+else the default workspace; its lexicon is copied from the shipped one on first
+use) or on --lexicon PATH (a lexicon directory, or one .ccg file). The words
+ccgdialog lexicon add writes are what ccgparse reads for the same workspace.
+"""
 
 
 def _where(args: argparse.Namespace) -> Path:
@@ -68,7 +86,7 @@ def _add(args: argparse.Namespace) -> int:
 
     changed = add_lexeme(_where(args), args.words, args.constant, args.type_name, weight=args.weight)
     if args.json:
-        print(json.dumps({"ok": True, "changed": changed}))
+        print(dump(args, {"ok": True, "changed": changed}))
     else:
         print("added" if changed else "already there")
     return 0
@@ -79,7 +97,7 @@ def _check(args: argparse.Namespace) -> int:
 
     grammar = load(_where(args))
     if args.json:
-        print(json.dumps({"ok": True, "entries": len(grammar.entries), "lexemes": len(grammar.lexemes)}))
+        print(dump(args, {"ok": True, "entries": len(grammar.entries), "lexemes": len(grammar.lexemes)}))
     else:
         print(f"ok: {len(grammar.entries)} entries from {len(grammar.lexemes)} lexemes and the plain entries")
     return 0
@@ -87,8 +105,8 @@ def _check(args: argparse.Namespace) -> int:
 
 #: (name, help, add-arguments, handler) of each ``lexicon`` command.
 _COMMANDS: tuple[tuple[str, str, Callable[[argparse.ArgumentParser], None], Callable[[argparse.Namespace], int]], ...] = (
-    ("list", "list lexemes", _list_args, _list),
-    ("add", "add a lexeme (words :: constant:type)", _add_args, _add),
+    ("list", "list the lexemes (words and what they mean)", _list_args, _list),
+    ("add", "add a word for a person, item or room (words :: constant:type)", _add_args, _add),
     ("check", "load the lexicon and report the first error", lambda p: None, _check),
 )
 
@@ -96,6 +114,7 @@ _COMMANDS: tuple[tuple[str, str, Callable[[argparse.ArgumentParser], None], Call
 # Learning's commands (lexicon/_cli_learn.py). The learning experiment runs the dialog agent, so it is
 # ``ccgdialog experiment learning`` (dialog/cli/experiment.py).
 from lexicon._cli_learn import COMMANDS as _LEARN_COMMANDS  # noqa: E402
+from lexicon._cli_learn import dump  # noqa: E402
 
 _COMMANDS = _COMMANDS + _LEARN_COMMANDS
 
@@ -103,8 +122,13 @@ _COMMANDS = _COMMANDS + _LEARN_COMMANDS
 def _options(default: Any) -> argparse.ArgumentParser:
     options = argparse.ArgumentParser(add_help=False)
     where = options.add_mutually_exclusive_group()
-    where.add_argument("--workspace", metavar="DIR", default=default, help="workspace directory")
-    where.add_argument("--lexicon", metavar="PATH", default=default, help="a lexicon directory or .ccg file instead")
+    where.add_argument(
+        "--workspace",
+        metavar="DIR",
+        default=default,
+        help="the robot's workspace (default: $CCGDIALOG_WORKSPACE, else the default workspace)",
+    )
+    where.add_argument("--lexicon", metavar="PATH", default=default, help="a lexicon directory or .ccg file instead of a workspace")
     options.add_argument("--json", action="store_true", default=default, help="print JSON on stdout")
     return options
 
@@ -119,7 +143,7 @@ def _guarded(handler: Callable[[argparse.Namespace], int]) -> Callable[[argparse
             raise  # the reader went away: the entry point ends quietly
         except (LexiconError, OSError) as exc:
             if getattr(args, "json", False):
-                print(json.dumps({"ok": False, "error": str(exc), "type": type(exc).__name__}, ensure_ascii=False))
+                print(dump(args, {"ok": False, "error": str(exc), "type": type(exc).__name__}, ensure_ascii=False))
             print(f"ccgdialog lexicon: error: {exc}", file=sys.stderr)
             return 1
 
@@ -132,8 +156,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
     common = _options(argparse.SUPPRESS)
     parser = subparsers.add_parser(
         "lexicon",
-        help="the parser's lexicon (list, add, check)",
-        description=__doc__,
+        help="the words the robot understands: list, add, check, forget and learn words",
+        description=DESCRIPTION,
         parents=[top],
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )

@@ -27,7 +27,7 @@ def register(subparsers: Any) -> None:
             "and learns names it does not know. Reads lines from stdin when it is not a terminal."
         ),
     )
-    p.add_argument("--workspace", type=Path, default=None, help="the robot's workspace (default: $CCGDIALOG_WORKSPACE or the user data dir)")
+    p.add_argument("--workspace", type=Path, default=None, help="the robot's workspace (default: $CCGDIALOG_WORKSPACE, else the default workspace)")
     p.add_argument("--seed", type=int, default=0, help="seed of the random observations for answers that do not parse")
     p.add_argument("--explain", action="store_true", help="after each turn show top beliefs, entropies, EF count (lines marked '[explain]')")
     p.add_argument(

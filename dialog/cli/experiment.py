@@ -61,7 +61,7 @@ def register(subparsers: Any) -> None:
         description="Play dialogs between a simulated user and an agent variant; print every move.",
     )
     s.add_argument("--kb-size", default="17", help="|KB| (n*n + 1) or a shape such as 4x5 (default 17)")
-    s.add_argument("--agent", default="dual-track", help="agent variant (see `ccgdialog experiment --list-agents`)")
+    s.add_argument("--agent", default="dual-track", help="agent variant ('ccgdialog experiment --list-agents' lists them)")
     s.add_argument("--trials", type=int, default=1, help="number of dialogs (default 1)")
     s.add_argument("--first", type=int, default=0, help="index of the first trial (default 0)")
     s.add_argument("--policies", default=None, help="directory whose policies/ caches solved policies (default: the workspace)")

@@ -44,27 +44,29 @@ def register(subparsers: Any) -> None:
     e = sub.add_parser("export", help="write the dialog or knowledge POMDP as a Cassandra .pomdp file")
     e.add_argument("--track", choices=("dialog", "knowledge"), default="dialog", help="which track's POMDP (default: dialog)")
     src = e.add_mutually_exclusive_group()
-    src.add_argument("--workspace", type=Path, default=None, help="build from this workspace's KB and dialog.yaml")
+    src.add_argument("--workspace", type=Path, default=None,
+                     help="build from this workspace's knowledge base and dialog.yaml "
+                          "(default: $CCGDIALOG_WORKSPACE, else the default workspace)")
     src.add_argument("--items", type=int, default=None, metavar="N", help="a synthetic domain with N items (needs --recipients)")
     e.add_argument("--recipients", type=int, default=None, metavar="M", help="number of recipients of the synthetic domain")
     e.add_argument("--tasks", default="delivery", help="comma-separated tasks of the synthetic domain (default: delivery)")
-    e.add_argument("-o", "--output", type=Path, required=True, metavar="FILE.pomdp")
+    e.add_argument("-o", "--output", type=Path, required=True, metavar="FILE.pomdp", help="the file to write")
     e.add_argument("--json", action="store_true", help="print a JSON summary")
     e.set_defaults(func=_export)
 
     s = sub.add_parser("solve", help="solve a .pomdp file with the point-based solver; write a SARSOP .policy")
-    s.add_argument("file", type=Path, metavar="FILE.pomdp")
+    s.add_argument("file", type=Path, metavar="FILE.pomdp", help="the POMDP to solve (Cassandra format)")
     s.add_argument("--time", type=float, default=10.0, metavar="S", help="time limit in seconds (default 10)")
     s.add_argument("--precision", type=float, default=1e-3, metavar="E", help="stop when upper - lower <= E (default 0.001)")
     s.add_argument("--seed", type=int, default=0, help="seed of the solver's tie-breaking")
-    s.add_argument("-o", "--output", type=Path, required=True, metavar="FILE.policy")
+    s.add_argument("-o", "--output", type=Path, required=True, metavar="FILE.policy", help="the policy file to write")
     s.add_argument("--quiet", action="store_true", help="no progress line on stderr")
     s.add_argument("--json", action="store_true", help="print a JSON summary")
     s.set_defaults(func=_solve)
 
     v = sub.add_parser("evaluate", help="simulate a policy on a .pomdp file")
-    v.add_argument("file", type=Path, metavar="FILE.pomdp")
-    v.add_argument("policy", type=Path, metavar="POLICY")
+    v.add_argument("file", type=Path, metavar="FILE.pomdp", help="the POMDP (Cassandra format)")
+    v.add_argument("policy", type=Path, metavar="POLICY", help="its policy (SARSOP .policy file)")
     v.add_argument("--sims", type=int, default=2000, metavar="N", help="number of simulated runs (default 2000)")
     v.add_argument("--seed", type=int, default=0, metavar="K", help="seed of the simulation (default 0)")
     v.add_argument("--max-steps", type=int, default=None, help="longest run (default: until rewards are negligible)")
@@ -119,6 +121,7 @@ def _export(args: argparse.Namespace) -> int:
     problem = _output_problem(args.output)
     if problem is not None:
         return _fail(problem)
+    workspace: Path | None = None
     if args.items is not None or args.recipients is not None:
         if args.items is None or args.recipients is None:
             return _fail("a synthetic domain needs both --items N and --recipients M")
@@ -153,6 +156,7 @@ def _export(args: argparse.Namespace) -> int:
         "output": str(args.output),
         "track": args.track,
         "source": source,
+        "workspace": None if workspace is None else str(workspace),
         "states": p.n_states,
         "actions": p.n_actions,
         "observations": p.n_observations,
