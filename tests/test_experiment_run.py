@@ -140,6 +140,8 @@ def test_outputs_written(policies, tmp_path):
     text = paths["summary"].read_text()
     assert "Table 3" in text and "Dual track" in text and "profile tuned" in text
     assert "| discount | 0.999 | 0.99 |" in text and "| tau_b | formula of |KB| | 0.8 |" in text
+    assert "## Paired comparisons with the dual track" in text and "| 5 | Static KB |" in text
+    assert "## Why: confirmations and the knowledge belief" in text
     for key in ("fig6", "fig8"):
         assert paths[key].read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 

@@ -84,3 +84,20 @@ def test_compare_agents_pairs_by_trial() -> None:
     assert c.f1.difference == 1.0
     with pytest.raises(ValueError):
         compare_agents(records, "a", "nobody")
+
+
+def test_ordering_verdict_says_whether_the_paper_ordering_holds() -> None:
+    """Dual track right on every needed trial, both baselines wrong: holds; the reverse: does not hold."""
+    from dialog.experiments.report import ordering_verdict
+
+    def run(dual_ok: bool) -> list[TrialRecord]:
+        out = []
+        for t in range(30):
+            out.append(_record("dual-track", t, dual_ok, True))
+            out.append(_record("baseline-1", t, not dual_ok, True))
+            out.append(_record("baseline-2", t, not dual_ok, True))
+        return out
+
+    assert "holds at every |KB|, each gap significant" in ordering_verdict(run(True), [5])
+    assert "does **not** hold" in ordering_verdict(run(False), [5])
+    assert ordering_verdict([r for r in run(True) if r.agent != "baseline-2"], [5]) == ""

@@ -51,10 +51,13 @@ __all__ = [
     "fixed_turns",
     "get_agent",
     "get_profile",
+    "interval_text",
     "make_users",
     "mcnemar",
     "mean_interval",
     "mean_std",
+    "metric_interval",
+    "ordering_verdict",
     "parse_kb_sizes",
     "plot_accuracy_turn",
     "plot_cost_success_reward",
@@ -66,6 +69,7 @@ __all__ = [
     "success",
     "summarize",
     "summary_markdown",
+    "summary_sections",
     "update_counts",
     "update_turn",
     "write_outputs",
@@ -111,10 +115,13 @@ _EXPORTS = {
     "fixed_turns": "dialog.experiments.agents",
     "get_agent": "dialog.experiments.agents",
     "get_profile": "dialog.experiments.profiles",
+    "interval_text": "dialog.experiments.report",
     "make_users": "dialog.experiments.learning",
     "mcnemar": "dialog.experiments.stats",
     "mean_interval": "dialog.experiments.stats",
     "mean_std": "dialog.experiments.metrics",
+    "metric_interval": "dialog.experiments.report",
+    "ordering_verdict": "dialog.experiments.report",
     "parse_kb_sizes": "dialog.experiments.runner",
     "plot_accuracy_turn": "dialog.experiments.plots",
     "plot_cost_success_reward": "dialog.experiments.plots",
@@ -126,6 +133,7 @@ _EXPORTS = {
     "success": "dialog.experiments.metrics",
     "summarize": "dialog.experiments.metrics",
     "summary_markdown": "dialog.experiments.runner",
+    "summary_sections": "dialog.experiments.report",
     "update_counts": "dialog.experiments.metrics",
     "update_turn": "dialog.experiments.metrics",
     "write_outputs": "dialog.experiments.runner",
@@ -142,4 +150,5 @@ if TYPE_CHECKING:  # the names as type checkers and editors see them
     from dialog.experiments.runner import run_experiment, ExperimentConfig, ExperimentResult, ModelCache, PAPER_F1, aggregate, parse_kb_sizes, run_trial, summary_markdown, write_outputs
     from dialog.experiments.stats import F1Difference, McNemar, PairedComparison, bootstrap_f1_difference, compare_agents, mcnemar, mean_interval
     from dialog.experiments.profiles import PROFILES, Difference, Profile, differences, get_profile
+    from dialog.experiments.report import interval_text, metric_interval, ordering_verdict, summary_sections
     from dialog.experiments.simulate import Domain, Goal, KNOWN_ITEMS, KNOWN_RECIPIENTS, LanguageUser, NoiseModel, ObservationUser, UNKNOWN_ITEMS, UNKNOWN_RECIPIENTS, sample_goal

@@ -68,6 +68,9 @@ class TrialRecord:
         qa_cost: the sum of the question costs' magnitudes.
         reward: the undiscounted dialog reward.
         seconds: wall-clock time of the trial.
+        confirms: the confirming questions the robot asked.
+        plus_peak: the highest unknown marginal of ``b+`` (item or recipient) during the dialog,
+            before any augmentation: how close the marginal test came to ``τ_b``.
     """
 
     agent: str
@@ -89,6 +92,8 @@ class TrialRecord:
     qa_cost: float
     reward: float
     seconds: float = 0.0
+    confirms: int = 0
+    plus_peak: float = 0.0
 
     @property
     def needed(self) -> bool:

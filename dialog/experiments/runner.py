@@ -44,6 +44,7 @@ from dialog.experiments.agents import AgentSpec, get_agent, resolve_agents
 from dialog.manager import Ask, Augment, DialogManager, Observation, Report, Reword, Stop
 from dialog.experiments.metrics import METRICS, TrialRecord, batch_summary, mean_std
 from dialog.experiments.profiles import Profile, differences, get_profile
+from dialog.experiments.report import interval_text, metric_interval, summary_sections
 from dialog.model import DialogModel, KnowledgeModel, build_dialog_model, build_knowledge_model, synthetic_requests
 from dialog.pomdp.policy import AlphaVectorPolicy
 from dialog.experiments.simulate import Domain, Goal, LanguageUser, NoiseModel, ObservationUser, sample_goal
@@ -345,6 +346,7 @@ def run_trial(
     log = transcript.append if transcript is not None else (lambda line: None)
     log(f"goal {goal.request}" + (f" (the robot does not know the {goal.unknown_kind} {goal.unknown_name})" if goal.unknown_kind else " (all known)"))
     turns, cost, reward = 0, 0.0, 0.0
+    confirms, plus_peak = 0, 0.0
     decisions: list[tuple[int, str]] = []
     added: list[tuple[str, str]] = []
     report: str | None = None
@@ -367,7 +369,9 @@ def run_trial(
             reward += p.reward_correct_report if correct else p.reward_wrong_report
             log(f"robot: {_describe(decision, dialog)} -> {'correct' if correct else 'WRONG'}")
             break
-        question_cost = abs(p.reward_confirm) if isinstance(decision, Ask) and decision.kind == "confirm" else abs(p.reward_wh)
+        confirming = isinstance(decision, Ask) and decision.kind == "confirm"
+        confirms += int(confirming)
+        question_cost = abs(p.reward_confirm) if confirming else abs(p.reward_wh)
         cost += question_cost
         reward -= question_cost
         turns += 1
@@ -420,6 +424,10 @@ def run_trial(
             observations = user.answer(decision, dialog, knowledge, domain)
             log("user: " + ", ".join(dialog.pomdp.observations[o.observation] + (" (heard unknown)" if o.plus_observation is not None else "") for o in observations))
         manager.observe(observations)
+        if not added:
+            k = manager.knowledge
+            plus_peak = max(plus_peak, k.unknown_item_marginal(manager.belief_plus),
+                            k.unknown_recipient_marginal(manager.belief_plus))
     log(f"turns {turns}, QA cost {cost:g}, reward {reward:g}")
     return TrialRecord(
         agent=spec.name,
@@ -441,6 +449,8 @@ def run_trial(
         qa_cost=cost,
         reward=reward,
         seconds=time.perf_counter() - began,
+        confirms=confirms,
+        plus_peak=plus_peak,
     )
 
 
@@ -578,9 +588,12 @@ def _fmt(ms: tuple[float, float], digits: int = 2) -> str:
 
 
 def summary_markdown(result: ExperimentResult, command: str = "") -> str:
-    """The Markdown summary: Table 3 (F1) beside the paper, then the Fig. 8 metrics and the rest."""
+    """The Markdown summary: the profile and its differences from the paper, Table 3 (F1) beside the
+    paper, the Fig. 8 metrics, then the paper's ordering, paired comparisons and diagnostics
+    (:mod:`dialog.experiments.report`)."""
     cfg = result.config
     agg = aggregate(result.records)
+    groups = _groups(result.records)
     sizes = [n_i * n_r + 1 for n_i, n_r in cfg.sizes]
     label = {a: get_agent(a).display for a in cfg.agents}
     profile = get_profile(cfg.profile)
@@ -606,8 +619,10 @@ def summary_markdown(result: ExperimentResult, command: str = "") -> str:
         "",
         "## Table 3: F1 of the KB update",
         "",
-        "| Agent | |KB| | F1 (std) | paper F1 (std) | precision | recall |",
-        "|---|---|---|---|---|---|",
+        "Paper: Table 3 of the paper (mean and std over its 5 batches). F1 ± is the 95% t-interval of the mean over this run's batches.",
+        "",
+        "| Agent | |KB| | F1 (std) | F1 ± 95% | paper F1 (std) | precision | recall |",
+        "|---|---|---|---|---|---|---|",
     ]
     for size in sizes:
         for a in cfg.agents:
@@ -616,7 +631,9 @@ def summary_markdown(result: ExperimentResult, command: str = "") -> str:
                 continue
             paper = PAPER_F1.get(a, {}).get(size)
             ptxt = f"{paper[0]:.2f} ({paper[1]:.3f})" if paper else "–"
-            lines.append(f"| {label[a]} | {size} | {_fmt(m['f1'])} | {ptxt} | {_fmt(m['precision'])} | {_fmt(m['recall'])} |")
+            rs = groups.get((size, a), [])
+            lines.append(f"| {label[a]} | {size} | {_fmt(m['f1'])} | {interval_text(*metric_interval(rs, 'f1'))} | {ptxt} | "
+                         f"{_fmt(m['precision'])} | {_fmt(m['recall'])} |")
     lines += [
         "",
         "## Fig. 8: QA cost, success and reward (and Fig. 6: accuracy and the turn of the update)",
@@ -633,6 +650,7 @@ def summary_markdown(result: ExperimentResult, command: str = "") -> str:
                 f"| {label[a]} | {size} | {_fmt(m['qa_cost'])} | {_fmt(m['success'])} | {_fmt(m['reward'])} | "
                 f"{_fmt(m['turns'])} | {_fmt(m['accuracy'])} | {_fmt(m['update_turn'])} |"
             )
+    lines += summary_sections(result.records, cfg.agents, sizes, lambda a: label[a], profile.manager.tau_b, cfg.seed)
     return "\n".join(lines) + "\n"
 
 
