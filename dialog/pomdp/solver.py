@@ -22,6 +22,7 @@ Example:
 
 from __future__ import annotations
 
+import dataclasses
 import heapq
 import sys
 import time
@@ -72,7 +73,17 @@ def _gib(size: float) -> str:
 
 @dataclass(frozen=True, slots=True)
 class SolveProgress:
-    """A snapshot of a running solve: bounds at the initial belief and sizes."""
+    """A snapshot of a running solve: bounds at the initial belief and sizes.
+
+    Attributes:
+        seconds: time since the solve began.
+        iterations: search trials done.
+        lower, upper: the bounds at the start belief.
+        n_vectors, n_points: sizes of the lower and upper bound.
+        max_iterations: the trials a counted solve will do (``None``: timed).
+        time_limit: the solve's time limit (for a counted solve only a cap).
+        done: ``True`` on the last call, once the policy is complete.
+    """
 
     seconds: float
     iterations: int
@@ -80,10 +91,25 @@ class SolveProgress:
     upper: float
     n_vectors: int
     n_points: int
+    max_iterations: int | None = None
+    time_limit: float | None = None
+    done: bool = False
 
     @property
     def gap(self) -> float:
         return self.upper - self.lower
+
+    @property
+    def fraction(self) -> float:
+        """How far the solve is, 0 to 1: trials done of ``max_iterations`` when counted, else the
+        share of ``time_limit`` spent; 1 once ``done``."""
+        if self.done:
+            return 1.0
+        if self.max_iterations:
+            return min(1.0, self.iterations / self.max_iterations)
+        if self.time_limit:
+            return min(1.0, self.seconds / self.time_limit)
+        return 0.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -123,7 +149,7 @@ def stderr_progress(stream: TextIO | None = None, every: float = 0.5) -> Callabl
     last = [-1e9]
 
     def report(p: SolveProgress) -> None:
-        if p.seconds - last[0] < every:
+        if p.seconds - last[0] < every and not p.done:
             return
         last[0] = p.seconds
         out.write(
@@ -491,7 +517,9 @@ def solve(
             every phase runs to its own end (the upper bound's fixed point, at most
             ``UNFOLD_BATCHES`` batches of unfolding runs) and ``time_limit`` is only a cap, so the
             same call returns the same policy on any machine as long as the cap is not reached.
-        progress: called with a :class:`SolveProgress` after every trial.
+        progress: called with a :class:`SolveProgress` after every trial (``iterations`` 0, 1,
+            2, ...) and once more with ``done=True`` when the policy is complete (see
+            :mod:`dialog.pomdp.progress` for a bar on stderr).
         seed: seeds the generator for tie-breaking and for the runs that unfold a symmetric policy.
         max_depth: deepest belief a trial may reach.
         gap_factor: a trial aims to cut the gap at the start belief to this fraction of its current
@@ -538,6 +566,8 @@ def solve(
     if model.n == 0 or model.start_mass <= 0.0:
         vectors = np.zeros((1, pomdp.n_states))
         policy = AlphaVectorPolicy(vectors, np.zeros(1, dtype=np.intp), pomdp.n_actions)
+        if progress is not None:
+            progress(SolveProgress(time.perf_counter() - t0, 0, 0.0, 0.0, 1, 0, max_iterations, float(time_limit), True))
         return SolveResult(policy, 0.0, 0.0, 0.0, 1, time.perf_counter() - t0, 0, True)
 
     canon = None
@@ -607,7 +637,8 @@ def solve(
 
     def snapshot(it: int) -> SolveProgress:
         lo, up = lower.value(b0), upper.value(b0)
-        snap = SolveProgress(time.perf_counter() - t0, it, scale * lo, scale * max(up, lo), lower.size, upper.size)
+        snap = SolveProgress(time.perf_counter() - t0, it, scale * lo, scale * max(up, lo), lower.size, upper.size,
+                             max_iterations, float(time_limit))
         history.append(snap)
         if progress is not None:
             progress(snap)
@@ -659,6 +690,9 @@ def solve(
     policy = AlphaVectorPolicy(model.to_full(vectors), actions, pomdp.n_actions)
     final = history[-1]
     low = policy.value(np.asarray(pomdp.start, dtype=np.float64))
+    if progress is not None:
+        progress(dataclasses.replace(final, seconds=time.perf_counter() - t0, lower=low, upper=max(final.upper, low),
+                                     n_vectors=int(vectors.shape[0]), done=True))
     return SolveResult(
         policy=policy,
         lower=low,

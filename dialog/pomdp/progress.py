@@ -1,0 +1,188 @@
+"""Progress of solves on stderr: a bar on a terminal, plain lines for a log, or nothing.
+
+:func:`dialog.pomdp.solver.solve` calls its ``progress`` callback with a
+:class:`~dialog.pomdp.solver.SolveProgress` after every search trial and once more with
+``done=True``. :class:`SolveBars` turns those calls into one bar per solve, labelled with what is
+being solved::
+
+    bars = SolveBars()                                   # the style from $CCGDIALOG_PROGRESS or the stream
+    solve(pomdp, max_iterations=8, progress=bars.callback("solving the dialog policy"))
+    bars.close()
+
+The style (:func:`progress_style`):
+
+* ``"bar"``: a tqdm bar per solve: trials done of the total for a counted solve
+  (``max_iterations``), seconds of the time limit for a timed one, and the bounds at the start
+  belief;
+* ``"lines"``: for logs, one plain line when a solve starts, one every ``every`` seconds
+  (default 10) and one when it ends;
+* ``"none"``: nothing;
+* ``"auto"`` (the default): ``$CCGDIALOG_PROGRESS`` if it is set to one of the above, else
+  ``"bar"`` when the stream is a terminal and ``"none"`` when it is not (a pipe or a log file
+  stays clean).
+
+Progress never goes to stdout.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any, TextIO
+
+if TYPE_CHECKING:  # the solver (numpy, scipy) is not needed to show progress
+    from dialog.pomdp.solver import SolveProgress
+
+__all__ = ["PROGRESS_ENV", "PROGRESS_STYLES", "SolveBars", "progress_style"]
+
+#: The environment variable that chooses the style of ``"auto"``.
+PROGRESS_ENV = "CCGDIALOG_PROGRESS"
+#: The styles :func:`progress_style` accepts.
+PROGRESS_STYLES = ("auto", "bar", "lines", "none")
+
+
+def progress_style(requested: str | bool | None = "auto", stream: TextIO | None = None) -> str:
+    """The style to use: ``"bar"``, ``"lines"`` or ``"none"``.
+
+    Args:
+        requested: one of :data:`PROGRESS_STYLES`; ``True``/``None`` mean ``"auto"``, ``False``
+            means ``"none"``.
+        stream: where progress would go (default ``sys.stderr``); ``"auto"`` asks whether it is
+            a terminal.
+
+    Raises:
+        ValueError: for an unknown style (also in ``$CCGDIALOG_PROGRESS``).
+    """
+    if requested is None or requested is True:
+        requested = "auto"
+    elif requested is False:
+        requested = "none"
+    if requested not in PROGRESS_STYLES:
+        raise ValueError(f"progress style must be one of {', '.join(PROGRESS_STYLES)}, found {requested!r}")
+    if requested != "auto":
+        return requested
+    env = os.environ.get(PROGRESS_ENV, "").strip().lower()
+    if env and env != "auto":
+        if env not in PROGRESS_STYLES:
+            raise ValueError(f"${PROGRESS_ENV} must be one of {', '.join(PROGRESS_STYLES)}, found {env!r}")
+        return env
+    out = stream if stream is not None else sys.stderr
+    try:
+        return "bar" if out.isatty() else "none"
+    except (AttributeError, ValueError):  # a closed or odd stream
+        return "none"
+
+
+def _bounds(p: SolveProgress) -> str:
+    return f"lower {p.lower:.3f} upper {p.upper:.3f}"
+
+
+class SolveBars:
+    """One progress bar (or plain line, or nothing) per solve, on ``stream`` (default ``sys.stderr``).
+
+    Call it as ``bars(label, progress)`` or hand ``bars.callback(label)`` to
+    :func:`~dialog.pomdp.solver.solve` (or :func:`~dialog.pomdp.cache.get_or_solve`, an
+    ``Agent``, ``run_experiment``). A bar ends when its solve reports ``done``, when a solve with
+    another label starts, or at :meth:`close`.
+
+    Args:
+        stream: where to write (default: ``sys.stderr`` at construction).
+        style: see :func:`progress_style` (default ``"auto"``).
+        every: seconds between two plain lines in the ``"lines"`` style.
+    """
+
+    def __init__(self, stream: TextIO | None = None, style: str | bool | None = "auto", every: float = 10.0) -> None:
+        self.stream = stream if stream is not None else sys.stderr
+        self.style = progress_style(style, self.stream)
+        self.every = float(every)
+        self._label: str | None = None
+        self._bar: Any = None
+        self._last_line = 0.0
+
+    @property
+    def enabled(self) -> bool:
+        """Whether anything is written."""
+        return self.style != "none"
+
+    def callback(self, label: str) -> Callable[[SolveProgress], None]:
+        """A ``progress`` callback for one solve, shown as ``label``."""
+
+        def report(p: SolveProgress) -> None:
+            self(label, p)
+
+        return report
+
+    def __call__(self, label: str, p: SolveProgress) -> None:
+        if self.style == "none":
+            return
+        if label != self._label:
+            self.close()
+            self._label = label
+            self._start(label, p)
+        if self.style == "bar":
+            self._update_bar(p)
+        else:
+            self._line(label, p)
+        if p.done:
+            self.close()
+
+    def close(self) -> None:
+        """End the current bar (if any)."""
+        if self._bar is not None:
+            self._bar.close()
+            self._bar = None
+        self._label = None
+
+    # -- the styles ------------------------------------------------------------------
+
+    def _start(self, label: str, p: SolveProgress) -> None:
+        self._last_line = time.monotonic()
+        if self.style == "lines":
+            kind = f"{p.max_iterations} trials" if p.max_iterations else f"up to {p.time_limit or 0:g} s"
+            self._write(f"{label}: {kind} ...")
+            return
+        from tqdm import tqdm  # imported late: only a shown bar needs it
+
+        if p.max_iterations:
+            total: float = p.max_iterations
+            fmt = "{desc}: {percentage:3.0f}%|{bar}| {n:.0f}/{total:.0f} trials [{elapsed}{postfix}]"
+        else:
+            total = float(p.time_limit or 1.0)
+            fmt = "{desc}: {percentage:3.0f}%|{bar}| {elapsed} of " + f"{total:g} s" + "{postfix}"
+        self._bar = tqdm(total=total, desc=label, file=self.stream, bar_format=fmt, leave=True,
+                         dynamic_ncols=True, mininterval=0.2)
+
+    def _update_bar(self, p: SolveProgress) -> None:
+        bar = self._bar
+        if bar is None:
+            return
+        if p.max_iterations:
+            position = float(p.max_iterations if p.done else min(p.iterations, p.max_iterations))
+            finishing = p.iterations >= p.max_iterations and not p.done
+        else:
+            position = float(bar.total if p.done else min(p.seconds, bar.total))
+            finishing = False
+        bar.n = position
+        postfix = f", trials {p.iterations}, {_bounds(p)}" if not p.max_iterations else f", {_bounds(p)}"
+        if finishing:
+            postfix += ", finishing"
+        bar.set_postfix_str(postfix.lstrip(", "), refresh=False)
+        if p.done:
+            bar.refresh()
+        else:
+            bar.update(0)  # redraws at most every mininterval
+
+    def _line(self, label: str, p: SolveProgress) -> None:
+        now = time.monotonic()
+        if p.done:
+            self._write(f"{label}: done, {p.iterations} trials in {p.seconds:.1f} s, {_bounds(p)}")
+        elif now - self._last_line >= self.every:
+            self._last_line = now
+            total = f"/{p.max_iterations}" if p.max_iterations else ""
+            self._write(f"{label}: {p.iterations}{total} trials, {p.seconds:.1f} s, {_bounds(p)}")
+
+    def _write(self, text: str) -> None:
+        self.stream.write(text + "\n")
+        self.stream.flush()
