@@ -78,21 +78,53 @@ def test_there_are_examples() -> None:
     assert len(CASES) >= 8
 
 
-@pytest.mark.parametrize(("path", "index", "line", "code"), CASES)
-def test_python_block_runs(path: Path, index: int, line: int, code: str, tmp_path: Path) -> None:
-    home = tmp_path / "home"
-    cwd = tmp_path / "cwd"
-    home.mkdir()
-    cwd.mkdir()
+def _environment(home: Path, scratch: Path) -> dict[str, str]:
+    """The reader's environment with a fresh HOME: no workspace variable, the XDG directories in HOME."""
     env = {k: v for k, v in os.environ.items() if not k.startswith(("CCGDIALOG_", "XDG_"))}
     env.update(
         HOME=str(home),
         XDG_DATA_HOME=str(home / ".local" / "share"),
         XDG_CONFIG_HOME=str(home / ".config"),
         XDG_CACHE_HOME=str(home / ".cache"),
+        TMPDIR=str(scratch),
         MPLBACKEND="Agg",
         PYTHONDONTWRITEBYTECODE="1",
     )
+    return env
+
+
+FENCES = {"python", "sh", "console", "text", "prolog", "yaml", "json", ""}
+
+
+@pytest.mark.parametrize("path", doc_files(), ids=lambda p: str(p.relative_to(ROOT)))
+def test_code_blocks_say_what_they_are(path: Path) -> None:
+    """A block is Python (and then runs) or one of the kinds that do not: no ``py`` or ``python3`` escapes."""
+    langs = [m.group(1) for m in map(_FENCE.match, path.read_text(encoding="utf-8").splitlines()) if m]
+    assert set(langs[::2]) <= FENCES, f"{path.name}: fences {sorted(set(langs[::2]) - FENCES)}"
+
+
+def test_the_fake_home_holds_the_default_workspace(tmp_path: Path) -> None:
+    """The check below looks where grammars.default_workspace() points in the blocks' environment."""
+    home, scratch = tmp_path / "home", tmp_path / "tmp"
+    home.mkdir()
+    scratch.mkdir()
+    done = subprocess.run(
+        [sys.executable, "-c", "import grammars; print(grammars.default_workspace())"],
+        cwd=tmp_path, env=_environment(home, scratch), capture_output=True, text=True, timeout=TIMEOUT,
+    )
+    assert done.returncode == 0, done.stderr
+    assert Path(done.stdout.strip()) == home / ".local" / "share" / "ccgdialog"
+    assert not (home / ".local" / "share" / "ccgdialog").exists()
+
+
+@pytest.mark.parametrize(("path", "index", "line", "code"), CASES)
+def test_python_block_runs(path: Path, index: int, line: int, code: str, tmp_path: Path) -> None:
+    home = tmp_path / "home"
+    cwd = tmp_path / "cwd"
+    scratch = tmp_path / "tmp"  # the blocks' tempfile.mkdtemp() workspaces, removed with tmp_path
+    for directory in (home, cwd, scratch):
+        directory.mkdir()
+    env = _environment(home, scratch)
     where = f"{path.relative_to(ROOT)}, python block {index} at line {line}"
     try:
         done = subprocess.run(
@@ -106,8 +138,8 @@ def test_python_block_runs(path: Path, index: int, line: int, code: str, tmp_pat
     except subprocess.TimeoutExpired:
         pytest.fail(f"{where} ran longer than {TIMEOUT} s")
     assert done.returncode == 0, f"{where} failed:\n{done.stderr}"
-    for default in (home / ".local" / "share" / "ccgdialog", home / ".ccgdialog"):
-        assert not default.exists(), f"{where} wrote to the default workspace {default}"
+    default = home / ".local" / "share" / "ccgdialog"  # grammars.default_workspace() in this environment
+    assert not default.exists(), f"{where} wrote to the default workspace {default}"
     expected = expected_output(code)
     if expected:
         printed = [line.rstrip() for line in done.stdout.splitlines()]
