@@ -40,8 +40,9 @@ import os
 import re
 import time
 import unicodedata
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
+from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -309,6 +310,18 @@ def extract_name(
 # --------------------------------------------------------------------------- the agent
 
 
+#: Solved policies of the shipped domain (package data ``grammars/default/policies/``): a fresh
+#: workspace takes its first policies from here when the model's fingerprint and the solve's recipe
+#: match (see :mod:`dialog.pomdp.cache`); ``python benchmarks/ship_policies.py`` regenerates them.
+SHIPPED_POLICIES = resources.files("grammars").joinpath("default", "policies")
+
+
+def solve_recipe(iterations: int | None, seconds: float) -> str:
+    """The recipe of the agent's solve from scratch: counted (``iterations`` trials; ``seconds`` is a
+    cap that does not change the policy) or timed (``seconds``)."""
+    return f"solve(max_iterations={iterations})" if iterations is not None else f"solve(time_limit={seconds:g})"
+
+
 def _models(requests: tuple[Request, ...], workspace: Path) -> tuple[DialogModel, KnowledgeModel]:
     params = load_params(workspace=workspace)
     # Item and person may both be unknown in one request ("bring a latte to priya").
@@ -325,6 +338,14 @@ class Agent:
             :class:`AgentParams`.
         trigger: the augmentation strategy (default: the paper's dual-track test).
         progress: called with a short text before long steps (solving), e.g. to print on stderr.
+        solve_progress: called as ``solve_progress(label, p)`` while a policy is solved, with a
+            label such as ``"solving the dialog policy"`` and a ``dialog.pomdp.solver.SolveProgress``
+            ``p`` after every trial and once with ``p.done``; a
+            ``dialog.pomdp.progress.SolveBars()`` shows a bar on stderr. Not called for a policy
+            read from the cache or the shipped ones.
+        shipped: take a fresh workspace's policies from the ones shipped for the shipped domain
+            (:data:`SHIPPED_POLICIES`) when they are exactly what this agent would solve;
+            ``False`` (or ``CCGDIALOG_NO_SHIPPED_POLICIES=1`` in the environment) always solves.
         speaker: the person talking to the robot (a known person's identifier or name, any
             case), so "get me a coffee" is a delivery to them; ``None``: the robot asks
             "Who are you?" when a request is for the speaker.
@@ -343,6 +364,8 @@ class Agent:
         trigger: AugmentationTrigger = dual_track,
         progress: Any = None,
         speaker: str | None = None,
+        solve_progress: Callable[[str, Any], None] | None = None,
+        shipped: bool = True,
     ) -> None:
         self.workspace = Path(workspace) if workspace is not None else default_workspace()
         self.workspace.mkdir(parents=True, exist_ok=True)
@@ -350,6 +373,10 @@ class Agent:
         self.seed = seed
         self.rng = np.random.default_rng(seed)
         self._progress = progress
+        self._solve_progress = solve_progress
+        self._shipped = shipped and not os.environ.get("CCGDIALOG_NO_SHIPPED_POLICIES")
+        #: The recipe of the last solve from scratch per model fingerprint (see :func:`solve_recipe`).
+        self.recipes: dict[str, str] = {}
         self.kb = backends.open_kb(self.workspace)
         self.grammar = backends.load_grammar(self.workspace)
         # Keep KB and lexicon in step: an entity or role the KB knows but no word names (added with a
@@ -360,7 +387,8 @@ class Agent:
         self.templates = Templates.load(self.workspace, backends.kb_names(self.kb), backends.kb_kinds(self.kb))
         dialog, knowledge = _models(backends.kb_requests(self.kb), self.workspace)
         self._say("preparing the dialog policy")
-        policy, self.policy_origin = self._policy(dialog, self.params.solve_seconds, None, self.params.solve_iterations)
+        policy, self.policy_origin = self._policy(dialog, self.params.solve_seconds, None, self.params.solve_iterations,
+                                                  "solving the dialog policy")
         self.knowledge_policy, self.knowledge_policy_origin = self._knowledge_policy(knowledge)
         self.manager = DialogManager(dialog, knowledge, policy, self.params.manager, trigger)
         self.speaker: str | None = None if speaker is None else self._person(speaker)
@@ -1040,7 +1068,8 @@ class Agent:
         iterations = self.params.augment_solve_iterations
         if iterations is None:
             iterations = self.params.solve_iterations
-        policy, self.policy_origin = self._policy(dialog, self.params.augment_solve_seconds, warm, iterations)
+        policy, self.policy_origin = self._policy(dialog, self.params.augment_solve_seconds, warm, iterations,
+                                                  f"learning {stored}: re-solving the dialog policy")
         self.knowledge_policy, self.knowledge_policy_origin = self._knowledge_policy(knowledge)
         self.manager.augment(kind, identifier, dialog, knowledge, policy, words)  # type: ignore[arg-type]
         learned = Learned(kind, identifier, stored, tuple(words))
@@ -1058,29 +1087,35 @@ class Agent:
         seconds = self.params.knowledge_solve_seconds
         if self.params.policy == "report" or seconds <= 0:
             return None, "not solved"
-        return self._solve(knowledge, seconds, None, None)
+        return self._solve(knowledge, seconds, None, None, "solving the knowledge-track policy")
 
-    def _policy(self, dialog: DialogModel, seconds: float, warm: Any, iterations: int | None) -> tuple[Any, str]:
+    def _policy(self, dialog: DialogModel, seconds: float, warm: Any, iterations: int | None, label: str) -> tuple[Any, str]:
         if self.params.policy == "report":
             return report_policy(dialog), "report values + lookahead (not solved)"
-        return self._solve(dialog, seconds, warm, iterations)
+        return self._solve(dialog, seconds, warm, iterations, label)
 
-    def _solve(self, model: DialogModel, seconds: float, warm: Any, iterations: int | None) -> tuple[Any, str]:
+    def _solve(self, model: DialogModel | KnowledgeModel, seconds: float, warm: Any, iterations: int | None,
+               label: str) -> tuple[Any, str]:
         """A policy for ``model``: the workspace's policy cache, else solved and cached.
 
         With ``iterations`` the solve is counted (that many search trials; the same policy on
         every machine) and ``seconds`` is only a safety cap; a solve stopped by the cap says so
         in the returned origin (and so in the transcript's notes). Without: timed, ``seconds``.
+        A solve from scratch (no warm start) may take the shipped policy of the same model and
+        recipe instead.
         """
         from dialog.pomdp.cache import get_or_solve
-        from dialog.pomdp.solver import solve
 
         capped: list[str] = []
+        report = self._solve_progress
+        progress = None if report is None else (lambda p: report(label, p))
 
         def run(pomdp: Any, warm_start: Any = None) -> Any:
+            from dialog.pomdp.solver import solve  # imported late: a cached or shipped policy needs no solver (scipy.linalg)
+
             if iterations is None:
-                return solve(pomdp, time_limit=seconds, warm_start=warm_start)
-            result = solve(pomdp, time_limit=seconds, max_iterations=iterations, warm_start=warm_start)
+                return solve(pomdp, time_limit=seconds, warm_start=warm_start, progress=progress)
+            result = solve(pomdp, time_limit=seconds, max_iterations=iterations, warm_start=warm_start, progress=progress)
             if result.seconds >= 0.98 * seconds or (result.iterations < iterations and not result.converged):
                 capped.append(
                     f"stopped by the {seconds:g} s safety cap after {result.iterations} of {iterations} trials "
@@ -1088,7 +1123,11 @@ class Agent:
                 )
             return result
 
-        cached = get_or_solve(model.pomdp, self.workspace, run, warm)
+        recipe = solve_recipe(iterations, seconds) if warm is None else None
+        if recipe is not None:
+            self.recipes[model.pomdp.fingerprint()] = recipe
+        shipped = SHIPPED_POLICIES if self._shipped and recipe is not None else None
+        cached = get_or_solve(model.pomdp, self.workspace, run, warm, shipped=shipped, recipe=recipe)
         origin = cached.origin if not capped else f"{cached.origin}, {capped[0]}"
         if capped:
             self._say(capped[0])

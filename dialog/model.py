@@ -40,7 +40,7 @@ import os
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 import scipy.sparse as sp
@@ -48,9 +48,12 @@ import scipy.sparse as sp
 from dialog._yaml import read_yaml
 from dialog.pomdp.belief import marginal
 from dialog.errors import ModelParamsError
-from dialog.pomdp import POMDP, PermutationSymmetry, detect_symmetry
+from dialog.pomdp import POMDP
 from grammars import domain_file
 from kb.request import Request
+
+if TYPE_CHECKING:  # the solver (scipy.sparse.linalg) is imported only by dialog_symmetry
+    from dialog.pomdp import PermutationSymmetry
 
 __all__ = [
     "DialogAction",
@@ -709,4 +712,6 @@ def dialog_symmetry(model: DialogModel | KnowledgeModel) -> PermutationSymmetry 
 
     Same as :func:`dialog.pomdp.detect_symmetry` on ``model.pomdp`` (the model's names carry the slots).
     """
+    from dialog.pomdp.solver import detect_symmetry
+
     return detect_symmetry(model.pomdp)

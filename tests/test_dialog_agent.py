@@ -34,9 +34,10 @@ def workspace(tmp_path: Path) -> Path:
 
 @pytest.fixture(scope="session")
 def solved_policies(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """Solve the default domain's dialog POMDP once per test session; return the policy cache."""
+    """Solve the default domain's dialog POMDP once per test session; return the policy cache
+    (both tracks solved, not taken from the shipped policies)."""
     ws = tmp_path_factory.mktemp("solved")
-    Agent(ws, params=SOLVED)
+    Agent(ws, params=SOLVED, shipped=False)
     return ws / "policies"
 
 

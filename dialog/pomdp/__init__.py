@@ -5,8 +5,9 @@ with sparse transition, observation and reward matrices; :func:`update` is the
 Bayes filter; :func:`read_pomdp` / :func:`write_pomdp` speak Cassandra's ``.pomdp``
 format and :func:`read_policy` / :func:`write_policy` SARSOP's ``.policy`` XML;
 :func:`solve` is a point-based solver with upper and lower bounds (warm starts,
-symmetry, counted trials); :func:`simulate` runs a policy; :func:`get_or_solve`
-keeps solved policies under the model's fingerprint."""
+symmetry, counted trials) whose progress :class:`SolveBars` shows on stderr;
+:func:`simulate` runs a policy; :func:`get_or_solve` keeps solved policies under
+the model's fingerprint (and reads shipped ones, :func:`ship_policy`)."""
 
 from __future__ import annotations
 
@@ -27,6 +28,7 @@ __all__ = [
     "POMDPFileError",
     "PermutationSymmetry",
     "PolicyFileError",
+    "SolveBars",
     "SolveProgress",
     "SolveResult",
     "SolverError",
@@ -46,8 +48,11 @@ __all__ = [
     "marginal",
     "policy_path",
     "predict",
+    "progress_style",
     "read_policy",
     "read_pomdp",
+    "ship_policy",
+    "shipped_policy",
     "simulate",
     "solve",
     "stderr_progress",
@@ -72,6 +77,7 @@ _EXPORTS = {
     "POMDPFileError": "dialog.pomdp.errors",
     "PermutationSymmetry": "dialog.pomdp.solver",
     "PolicyFileError": "dialog.pomdp.errors",
+    "SolveBars": "dialog.pomdp.progress",
     "SolveProgress": "dialog.pomdp.solver",
     "SolveResult": "dialog.pomdp.solver",
     "SolverError": "dialog.pomdp.errors",
@@ -91,8 +97,11 @@ _EXPORTS = {
     "marginal": "dialog.pomdp.belief",
     "policy_path": "dialog.pomdp.cache",
     "predict": "dialog.pomdp.belief",
+    "progress_style": "dialog.pomdp.progress",
     "read_policy": "dialog.pomdp.policyfile",
     "read_pomdp": "dialog.pomdp.cassandra",
+    "ship_policy": "dialog.pomdp.cache",
+    "shipped_policy": "dialog.pomdp.cache",
     "simulate": "dialog.pomdp.evaluate",
     "solve": "dialog.pomdp.solver",
     "stderr_progress": "dialog.pomdp.solver",
@@ -107,11 +116,12 @@ __getattr__, __dir__ = lazy_face(__name__, _EXPORTS)
 
 if TYPE_CHECKING:  # the names as type checkers and editors see them
     from dialog.pomdp.belief import entropy, entropy_fluctuation, lookahead_action, marginal, predict, uniform, update
-    from dialog.pomdp.cache import CachedPolicy, cached_policy, get_or_solve, policy_path, store_policy
+    from dialog.pomdp.cache import CachedPolicy, cached_policy, get_or_solve, policy_path, ship_policy, shipped_policy, store_policy
     from dialog.pomdp.cassandra import MAX_CELLS, MAX_ENTRIES, dumps, loads, read_pomdp, write_pomdp
     from dialog.pomdp.errors import BeliefError, CassandraError, POMDPError, POMDPFileError, PolicyFileError, SolverError, SolverTooLargeError, SymmetryError
     from dialog.pomdp.evaluate import Evaluation, simulate
     from dialog.pomdp.policy import AlphaVectorPolicy
     from dialog.pomdp.policyfile import dumps_policy, loads_policy, read_policy, write_policy
     from dialog.pomdp.problem import POMDP
+    from dialog.pomdp.progress import SolveBars, progress_style
     from dialog.pomdp.solver import PermutationSymmetry, SolveProgress, SolveResult, detect_symmetry, extend_policy, solve, stderr_progress

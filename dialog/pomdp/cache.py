@@ -8,12 +8,24 @@ XML is the reference: without the ``.npz``, or if it does not fit, the XML is re
 start-up, a KB that grew back to a known size — then loads in milliseconds
 instead of being solved again. A cached file that cannot be read, or that does
 not fit the model, is solved again and replaced.
+
+Shipped policies: a read-only directory (for the shipped domain, ``grammars/default/policies/``,
+see :mod:`dialog.shipped`) may hold ``<fingerprint>.npz`` files, each with the ``recipe`` that
+made it (a text naming the solve, such as ``"solve(max_iterations=8)"``). On a workspace miss,
+:func:`get_or_solve` given ``shipped=`` and ``recipe=`` takes the shipped policy whose
+fingerprint *and* recipe match — so it is the policy that solve would have computed, and never
+one for a changed model — and reports ``origin="shipped"``. It is read in place each time (not
+copied: the workspace's XML copy of a large policy takes longer to write than the shipped file
+to read). The file is compact and exact: the distinct numbers of the vectors (float64) and, per
+entry, the index of its number (xz-compressed); write one with :func:`ship_policy`.
 """
 
 from __future__ import annotations
 
 import io
 import logging
+import lzma
+from importlib.resources.abc import Traversable
 import os
 import time
 import zipfile
@@ -30,11 +42,13 @@ from dialog.pomdp.policyfile import read_policy, write_policy
 from dialog.pomdp.problem import POMDP
 from grammars import atomic_write, default_workspace
 
-__all__ = ["CachedPolicy", "cached_policy", "get_or_solve", "policy_path", "store_policy"]
+__all__ = ["CachedPolicy", "cached_policy", "get_or_solve", "policy_path", "ship_policy", "shipped_policy", "store_policy"]
 
 _log = logging.getLogger(__name__)
 
 SolveFn = Callable[..., Any]
+#: A directory of shipped policies: a path, or a package resource (``importlib.resources.files(...)``).
+ShippedDir = str | os.PathLike[str] | Traversable
 
 
 @dataclass(frozen=True, slots=True)
@@ -43,8 +57,9 @@ class CachedPolicy:
 
     Attributes:
         policy: the policy for the model.
-        path: the cache file holding it.
-        origin: ``"cache"`` or ``"solved in N s"``.
+        path: the cache file holding it (for a shipped policy, the shipped file).
+        origin: ``"cache"`` (the workspace's), ``"shipped"`` (read from the shipped policies) or
+            ``"solved in N s"``.
         seconds: time spent in this call (loading or solving and storing).
         solve_result: what the solve function returned when it ran (e.g. a
             ``dialog.pomdp.solver.SolveResult`` with bounds), ``None`` for a cache hit.
@@ -58,8 +73,8 @@ class CachedPolicy:
 
     @property
     def from_cache(self) -> bool:
-        """Whether the policy was loaded rather than solved."""
-        return self.origin == "cache"
+        """Whether the policy was loaded (from the workspace or the shipped ones) rather than solved."""
+        return self.origin in ("cache", "shipped")
 
 
 def policy_path(pomdp: POMDP, workspace: str | os.PathLike[str] | None = None) -> Path:
@@ -120,6 +135,70 @@ def _store(path: Path, policy: AlphaVectorPolicy) -> Path:
     return path
 
 
+def _shipped_file(directory: ShippedDir, pomdp: POMDP) -> Traversable:
+    root: Traversable = directory if isinstance(directory, Traversable) else Path(directory)
+    return root.joinpath(f"{pomdp.fingerprint()}.npz")
+
+
+def shipped_policy(pomdp: POMDP, directory: ShippedDir, recipe: str) -> AlphaVectorPolicy | None:
+    """The policy of ``pomdp`` shipped in ``directory`` and made with ``recipe``, or ``None``.
+
+    ``None`` when there is no ``<fingerprint>.npz`` for the model, when it was made with another
+    recipe, or when it is unreadable or does not fit the model's states and actions.
+    """
+    try:
+        with _shipped_file(directory, pomdp).open("rb") as handle, np.load(handle, allow_pickle=False) as data:
+            if str(data["recipe"]) != recipe or str(data["fingerprint"]) != pomdp.fingerprint():
+                return None
+            values = np.asarray(data["values"], dtype=np.float64)
+            shape = tuple(int(x) for x in data["shape"])
+            index = np.frombuffer(lzma.decompress(data["index_xz"].tobytes()), dtype=np.dtype(str(data["index_dtype"])))
+            actions = np.asarray(data["actions"], dtype=np.int64)
+        if len(shape) != 2 or index.size != shape[0] * shape[1] or (index.size and int(index.max()) >= values.size):
+            return None
+        vectors = values[index.reshape(shape)]
+        if vectors.ndim != 2 or vectors.shape[1] != pomdp.n_states or actions.shape != (vectors.shape[0],):
+            return None
+        if actions.size and (actions.min() < 0 or actions.max() >= pomdp.n_actions):
+            return None
+        return AlphaVectorPolicy(vectors, actions, pomdp.n_actions)
+    except (OSError, KeyError, ValueError, TypeError, EOFError, lzma.LZMAError, zipfile.BadZipFile):
+        return None
+
+
+def ship_policy(pomdp: POMDP, policy: AlphaVectorPolicy, directory: str | os.PathLike[str], recipe: str) -> Path:
+    """Write ``policy`` as the shipped policy of ``pomdp`` made with ``recipe``: ``directory/<fingerprint>.npz``
+    (compressed; atomically). Returns the file's path.
+
+    Raises:
+        ValueError: if the policy does not fit the model's states and actions.
+    """
+    if policy.n_states != pomdp.n_states or policy.n_actions != pomdp.n_actions:
+        raise ValueError(
+            f"policy for {policy.n_states} states / {policy.n_actions} actions does not fit a model with "
+            f"{pomdp.n_states} / {pomdp.n_actions}"
+        )
+    path = Path(directory) / f"{pomdp.fingerprint()}.npz"
+    vectors = np.asarray(policy.vectors, dtype=np.float64)
+    values, inverse = np.unique(vectors, return_inverse=True)
+    dtype = np.uint16 if values.size <= 1 << 16 else np.uint32
+    index = np.ascontiguousarray(inverse.reshape(vectors.shape), dtype=dtype)
+    buffer = io.BytesIO()
+    np.savez_compressed(
+        buffer,
+        values=values,
+        index_xz=np.frombuffer(lzma.compress(index.tobytes(), preset=9), dtype=np.uint8),
+        index_dtype=np.str_(np.dtype(dtype).str),
+        shape=np.asarray(vectors.shape, dtype=np.int64),
+        actions=np.asarray(policy.actions, dtype=np.int32),
+        recipe=np.str_(recipe),
+        fingerprint=np.str_(pomdp.fingerprint()),
+    )
+    path.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write(path, buffer.getvalue())
+    return path
+
+
 def _default_solver(time_limit: float, precision: float, progress: Callable[..., None] | None) -> SolveFn:
     from dialog.pomdp.solver import solve  # imported late: the solver is only needed on a cache miss
 
@@ -138,6 +217,8 @@ def get_or_solve(
     time_limit: float = 10.0,
     precision: float = 1e-3,
     progress: Callable[..., None] | None = None,
+    shipped: ShippedDir | None = None,
+    recipe: str | None = None,
 ) -> CachedPolicy:
     """The policy of ``pomdp`` from the cache, else solved, stored and returned.
 
@@ -149,6 +230,17 @@ def get_or_solve(
             ``SolveResult``). Default: :func:`dialog.pomdp.solver.solve` with ``time_limit``,
             ``precision`` and ``progress``.
         warm_start: passed to ``solve_fn`` on a miss (e.g. the previous policy extended to a grown KB).
+        time_limit, precision: of the default solver.
+        progress: the default solver's progress callback (called with a
+            ``dialog.pomdp.solver.SolveProgress`` after every trial and when done; e.g.
+            ``dialog.pomdp.progress.SolveBars().callback("solving")``). A ``solve_fn`` of your own
+            reports its own progress.
+        shipped: a directory of shipped policies (see the module docstring), looked in on a
+            workspace miss.
+        recipe: how a miss would be solved (e.g. ``"solve(max_iterations=8)"``); a shipped policy
+            is only taken when its recipe is the same. Default for the default solver:
+            ``"solve(time_limit=T, precision=P)"``; with a ``solve_fn`` and no recipe, the shipped
+            policies are not looked at.
 
     Returns:
         A :class:`CachedPolicy`. When the policy cannot be stored (a read-only workspace) it is
@@ -159,6 +251,13 @@ def get_or_solve(
     policy = _load(path, pomdp)
     if policy is not None:
         return CachedPolicy(policy, path, "cache", time.perf_counter() - began)
+    if recipe is None and solve_fn is None:
+        recipe = f"solve(time_limit={time_limit:g}, precision={precision:g})"
+    if shipped is not None and recipe is not None:
+        policy = shipped_policy(pomdp, shipped, recipe)
+        if policy is not None:
+            where = Path(str(_shipped_file(shipped, pomdp)))
+            return CachedPolicy(policy, where, "shipped", time.perf_counter() - began)
     fn = solve_fn if solve_fn is not None else _default_solver(time_limit, precision, progress)
     result = fn(pomdp, warm_start=warm_start)
     solved = result if isinstance(result, AlphaVectorPolicy) else result.policy
