@@ -40,6 +40,12 @@ def _common(p: argparse.ArgumentParser) -> None:
                    help="turn cap; reaching it costs the wrong-report penalty (default: the profile's, 50 paper, 30 tuned)")
     p.add_argument("--unknown-share", type=float, default=0.5,
                    help="share of goals with an item or a recipient the robot does not know (default 0.5)")
+    p.add_argument("--both-share", type=float, default=0.0,
+                   help="of those, the share lacking both the item and the recipient (default 0)")
+    p.add_argument("--goal-mix", choices=("single", "paper", "human-study"), default=None,
+                   help="a named goal mix instead of the shares: single = half the goals lack one entity; "
+                        "paper = the authors' simulator (half known, the rest uniform over the unknown "
+                        "states, both unknown included); human-study = 7 x 7 with 2 + 2 unknown")
     p.add_argument("--solve-seconds", type=float, default=10.0,
                    help="solver time per domain shape when no cached policy fits (default 10; with "
                         "--solve-iterations only a cap of 4x, at least 60 s)")
@@ -159,13 +165,15 @@ def _simulate(args: argparse.Namespace) -> int:
         policies = _policy_dir(args, str(default_workspace()))
         config = ExperimentConfig(trials=max(1, args.first + args.trials), sizes=(shape,), batches=1, agents=(spec.name,),
                                   level=args.level, seed=args.seed, profile=args.profile, max_turns=args.max_turns,
-                                  unknown_share=args.unknown_share, solve_seconds=args.solve_seconds,
+                                  unknown_share=args.unknown_share, both_share=args.both_share,
+                                  goal_mix=args.goal_mix, solve_seconds=args.solve_seconds,
                                   solve_iterations=args.solve_iterations or None, policy_dir=policies,
                                   noise=_noise(args))
     except (ValueError, KeyError) as exc:
         print(f"ccgdialog simulate: {exc}", file=sys.stderr)
         return 2
-    cache = ModelCache(policies, args.solve_seconds, solve_iterations=args.solve_iterations or None, profile=args.profile)
+    cache = ModelCache(policies, args.solve_seconds, solve_iterations=args.solve_iterations or None, profile=args.profile,
+                       both_unknown=config.both_unknown)
     out = []
     for t in range(args.first, args.first + args.trials):
         lines: list[str] = []
@@ -196,8 +204,8 @@ def _experiment(args: argparse.Namespace) -> int:
         agents = tuple(a.name for a in resolve_agents(args.agents))
         config = ExperimentConfig(trials=args.trials, sizes=sizes, batches=args.batches, agents=agents, level=args.level,
                                   seed=args.seed, profile=args.profile, max_turns=args.max_turns,
-                                  unknown_share=args.unknown_share,
-                                  solve_seconds=args.solve_seconds, solve_iterations=args.solve_iterations or None,
+                                  unknown_share=args.unknown_share, both_share=args.both_share,
+                                  goal_mix=args.goal_mix, solve_seconds=args.solve_seconds, solve_iterations=args.solve_iterations or None,
                                   policy_dir=_policy_dir(args, args.out),
                                   noise=_noise(args))
     except (ValueError, KeyError) as exc:

@@ -21,7 +21,9 @@ __all__ = [
     "ExperimentConfig",
     "ExperimentResult",
     "F1Difference",
+    "GOAL_MIXES",
     "Goal",
+    "GoalMix",
     "KNOWN_ITEMS",
     "KNOWN_RECIPIENTS",
     "LanguageUser",
@@ -51,6 +53,7 @@ __all__ = [
     "fixed_turns",
     "get_agent",
     "get_profile",
+    "goal_mix",
     "interval_text",
     "make_users",
     "mcnemar",
@@ -85,7 +88,9 @@ _EXPORTS = {
     "ExperimentConfig": "dialog.experiments.runner",
     "ExperimentResult": "dialog.experiments.runner",
     "F1Difference": "dialog.experiments.stats",
+    "GOAL_MIXES": "dialog.experiments.simulate",
     "Goal": "dialog.experiments.simulate",
+    "GoalMix": "dialog.experiments.simulate",
     "KNOWN_ITEMS": "dialog.experiments.simulate",
     "KNOWN_RECIPIENTS": "dialog.experiments.simulate",
     "LanguageUser": "dialog.experiments.simulate",
@@ -115,6 +120,7 @@ _EXPORTS = {
     "fixed_turns": "dialog.experiments.agents",
     "get_agent": "dialog.experiments.agents",
     "get_profile": "dialog.experiments.profiles",
+    "goal_mix": "dialog.experiments.simulate",
     "interval_text": "dialog.experiments.report",
     "make_users": "dialog.experiments.learning",
     "mcnemar": "dialog.experiments.stats",
@@ -151,4 +157,4 @@ if TYPE_CHECKING:  # the names as type checkers and editors see them
     from dialog.experiments.stats import F1Difference, McNemar, PairedComparison, bootstrap_f1_difference, compare_agents, mcnemar, mean_interval
     from dialog.experiments.profiles import PROFILES, Difference, Profile, differences, get_profile
     from dialog.experiments.report import interval_text, metric_interval, ordering_verdict, summary_sections
-    from dialog.experiments.simulate import Domain, Goal, KNOWN_ITEMS, KNOWN_RECIPIENTS, LanguageUser, NoiseModel, ObservationUser, UNKNOWN_ITEMS, UNKNOWN_RECIPIENTS, sample_goal
+    from dialog.experiments.simulate import GOAL_MIXES, GoalMix, goal_mix, Domain, Goal, KNOWN_ITEMS, KNOWN_RECIPIENTS, LanguageUser, NoiseModel, ObservationUser, UNKNOWN_ITEMS, UNKNOWN_RECIPIENTS, sample_goal

@@ -4,11 +4,12 @@ A :class:`TrialRecord` is what one simulated dialog leaves behind. Everything el
 is a function of records:
 
 * ``needed`` — the goal has an entity the robot's start KB lacks.
-* **KB-update counts** per trial (:func:`update_counts`), each 0 or 1:
-  ``TP`` = the goal's unknown entity was added to the KB (with its kind);
-  ``FP`` = the robot asked to add an entity it did not need (no entity missing, or the
-  other kind) or added an entity that is not the goal's;
-  ``FN`` = an entity was missing and the goal's entity was not added.
+* **KB-update counts** per trial (:func:`update_counts`):
+  ``TP`` = the goal's missing entities that were added to the KB (with their kinds);
+  ``FP`` = 1 if the robot asked to add an entity of a kind it did not lack (or when no
+  entity was missing) or added an entity that is not the goal's, else 0;
+  ``FN`` = the goal's missing entities that were not added. A goal lacks one entity (TP +
+  FN = 1) or, in the ``both`` mixes, its item and its recipient (TP + FN = 2).
   A trial can count TP and FP (first the wrong kind, then the right one).
   Precision = ΣTP / (ΣTP + ΣFP), recall = ΣTP / (ΣTP + ΣFN), F1 their harmonic mean,
   over the trials of a batch (0 when a denominator is 0).
@@ -100,6 +101,17 @@ class TrialRecord:
         """Whether the start KB lacked one of the goal's entities."""
         return self.unknown_kind is not None
 
+    @property
+    def missing(self) -> frozenset[tuple[str, str]]:
+        """``(kind, name)`` of every entity the start KB lacked (two when ``unknown_kind`` is ``both``,
+        whose ``unknown_name`` is ``item+recipient``)."""
+        if self.unknown_kind is None or self.unknown_name is None:
+            return frozenset()
+        if self.unknown_kind == "both":
+            item, _, recipient = self.unknown_name.partition("+")
+            return frozenset({("item", item), ("recipient", recipient)})
+        return frozenset({(self.unknown_kind, self.unknown_name)})
+
     def to_row(self) -> dict[str, Any]:
         """A flat dict for CSV: raw fields plus the derived metrics."""
         tp, fp, fn = update_counts(self)
@@ -127,12 +139,9 @@ class TrialRecord:
         return cls(**d)
 
 
-def _right_addition(r: TrialRecord) -> bool:
-    return r.needed and (r.unknown_kind, r.unknown_name) in r.added
-
-
 def update_counts(r: TrialRecord) -> tuple[int, int, int]:
-    """``(TP, FP, FN)`` of one trial's KB updates, each 0 or 1 (see the module docstring).
+    """``(TP, FP, FN)`` of one trial's KB updates (see the module docstring): TP and FN count the
+    missing entities added and not added (0 or 1 each, up to 2 for a goal lacking both), FP is 0 or 1.
 
     >>> base = dict(agent="a", level="observation", kb_size=17, n_items=4, n_recipients=4, trial=0, batch=0,
     ...             goal="g", report=None, report_correct=False, stopped=False, turns=3, qa_cost=3.0, reward=-3.0)
@@ -140,12 +149,14 @@ def update_counts(r: TrialRecord) -> tuple[int, int, int]:
     ...                           decisions=((2, "item"),), added=(("item", "pop"),)))
     (1, 0, 0)
     """
-    right = _right_addition(r)
-    wrong_decision = any((not r.needed) or kind != r.unknown_kind for _, kind in r.decisions)
-    wrong_addition = any((k, n) != (r.unknown_kind, r.unknown_name) for k, n in r.added)
-    tp = int(right)
+    missing = r.missing
+    kinds = {kind for kind, _ in missing}
+    added = set(r.added)
+    wrong_decision = any(kind not in kinds for _, kind in r.decisions)
+    wrong_addition = any(entity not in missing for entity in added)
+    tp = len(missing & added)
     fp = int(wrong_decision or wrong_addition)
-    fn = int(r.needed and not right)
+    fn = len(missing - added)
     return tp, fp, fn
 
 
@@ -153,7 +164,7 @@ def accurate(r: TrialRecord) -> bool:
     """The first decision about the KB was right (see the module docstring)."""
     if not r.needed:
         return not r.decisions
-    return bool(r.decisions) and r.decisions[0][1] == r.unknown_kind
+    return bool(r.decisions) and r.decisions[0][1] in {kind for kind, _ in r.missing}
 
 
 def update_turn(r: TrialRecord) -> int | None:
@@ -165,7 +176,7 @@ def success(r: TrialRecord) -> bool:
     """The report was the goal and no wrong entity entered the KB."""
     if r.stopped or not r.report_correct:
         return False
-    return not any((k, n) != (r.unknown_kind, r.unknown_name) for k, n in r.added)
+    return all(entity in r.missing for entity in r.added)
 
 
 def f1_score(tp: float, fp: float, fn: float) -> tuple[float, float, float]:

@@ -47,7 +47,7 @@ from dialog.experiments.profiles import Profile, differences, get_profile
 from dialog.experiments.report import interval_text, metric_interval, summary_sections
 from dialog.model import DialogModel, KnowledgeModel, build_dialog_model, build_knowledge_model, synthetic_requests
 from dialog.pomdp.policy import AlphaVectorPolicy
-from dialog.experiments.simulate import Domain, Goal, LanguageUser, NoiseModel, ObservationUser, sample_goal
+from dialog.experiments.simulate import Domain, Goal, GoalMix, LanguageUser, NoiseModel, ObservationUser, goal_mix, sample_goal
 from grammars import atomic_write
 
 #: Search trials per domain shape when policies are solved for an experiment (a counted solve, so
@@ -122,7 +122,11 @@ class ExperimentConfig:
         max_turns: turn cap; a dialog reaching it ends with the wrong-report penalty; ``None``:
             the profile's.
         unknown_share: share of goals with an entity the robot lacks.
-        unknown_item_share: of those, the share lacking the item (else the recipient).
+        unknown_item_share: of those lacking one entity, the share lacking the item (else the recipient).
+        both_share: of the goals with an entity the robot lacks, the share lacking the item and the
+            recipient.
+        goal_mix: a named mix (:data:`~dialog.experiments.simulate.GOAL_MIXES`: ``single``,
+            ``paper``, ``human-study``) instead of the three shares, computed per domain shape.
         noise: the language-level user's noise.
         solve_seconds: solver time per domain size (only on a policy-cache miss); with
             ``solve_iterations`` set, four times this (at least 60 s) is only a cap.
@@ -142,6 +146,8 @@ class ExperimentConfig:
     max_turns: int | None = None
     unknown_share: float = 0.5
     unknown_item_share: float = 0.5
+    both_share: float = 0.0
+    goal_mix: str | None = None
     noise: NoiseModel = field(default_factory=NoiseModel)
     solve_seconds: float = 10.0
     solve_iterations: int | None = DEFAULT_SOLVE_ITERATIONS
@@ -156,8 +162,20 @@ class ExperimentConfig:
         if self.max_turns is not None and self.max_turns < 1:
             raise ValueError(f"max_turns must be at least 1, found {self.max_turns}")
         get_profile(self.profile)
+        self.mix(1, 1)  # a bad share or mix name fails here, not in a worker
         for name in self.agents:
             get_agent(name)
+
+    def mix(self, n_items: int, n_recipients: int) -> GoalMix:
+        """The goal mix on an ``n_items x n_recipients`` domain: the named one, else the three shares."""
+        if self.goal_mix is not None:
+            return goal_mix(self.goal_mix, n_items, n_recipients)
+        return GoalMix(self.unknown_share, self.unknown_item_share, self.both_share)
+
+    @property
+    def both_unknown(self) -> bool:
+        """Whether some goal lacks both entities, so the knowledge track needs its both-unknown state."""
+        return any(self.mix(n_i, n_r).both > 0 for n_i, n_r in self.sizes)
 
     @property
     def turn_cap(self) -> int:
@@ -205,8 +223,9 @@ class ModelCache:
     def __init__(self, policy_dir: str | os.PathLike[str], solve_seconds: float = 10.0,
                  model_overrides: dict[str, Any] | None = None,
                  solve_iterations: int | None = DEFAULT_SOLVE_ITERATIONS,
-                 profile: str | Profile = "tuned") -> None:
+                 profile: str | Profile = "tuned", both_unknown: bool = False) -> None:
         self.policy_dir = Path(policy_dir)
+        self.both_unknown = both_unknown
         self.solve_seconds = float(solve_seconds)
         self.solve_iterations = solve_iterations
         self.profile = get_profile(profile)
@@ -244,7 +263,7 @@ class ModelCache:
         if hit is None:
             requests = domain.requests()
             dialog = build_dialog_model(requests, self.params)
-            knowledge = build_knowledge_model(requests, self.params)
+            knowledge = build_knowledge_model(requests, self.params, both_unknown=self.both_unknown)
             synthetic, policy = self.policy(len(domain.items), len(domain.recipients))
             if not _same_structure(dialog, synthetic):
                 raise RuntimeError(f"the model of {domain} differs from the synthetic model of its shape")
@@ -334,7 +353,8 @@ def run_trial(
     began = time.perf_counter()
     domain = Domain.of_size(n_items, n_recipients)
     key = (n_items, n_recipients, trial)
-    goal: Goal = sample_goal(domain, _rng(config.seed, key + (0,)), config.unknown_share, config.unknown_item_share)
+    mix = config.mix(n_items, n_recipients)
+    goal: Goal = sample_goal(domain, _rng(config.seed, key + (0,)), mix.unknown, mix.item, mix.both)
     user_rng, robot_rng = _rng(config.seed, key + (1,)), _rng(config.seed, key + (2,))
     language = config.level == "language"
     user: Any = LanguageUser(goal, user_rng, config.noise, domain) if language else ObservationUser(goal, user_rng)
@@ -344,7 +364,8 @@ def run_trial(
     manager = DialogManager(dialog, knowledge, policy, params, spec.trigger_factory())
     p = dialog.params
     log = transcript.append if transcript is not None else (lambda line: None)
-    log(f"goal {goal.request}" + (f" (the robot does not know the {goal.unknown_kind} {goal.unknown_name})" if goal.unknown_kind else " (all known)"))
+    lacks = " nor ".join(f"the {kind} {goal.value(kind)}" for kind in goal.unknown_kinds)
+    log(f"goal {goal.request}" + (f" (the robot does not know {lacks})" if lacks else " (all known)"))
     turns, cost, reward = 0, 0.0, 0.0
     confirms, plus_peak = 0, 0.0
     decisions: list[tuple[int, str]] = []
@@ -472,11 +493,12 @@ _WORKER_CACHES: dict[tuple[Any, ...], ModelCache] = {}
 
 
 def _cache_for(config: ExperimentConfig) -> ModelCache:
-    key = (config.policy_dir, config.solve_seconds, config.model_overrides, config.solve_iterations, config.profile)
+    both = config.both_unknown
+    key = (config.policy_dir, config.solve_seconds, config.model_overrides, config.solve_iterations, config.profile, both)
     cache = _WORKER_CACHES.get(key)
     if cache is None:
         cache = ModelCache(config.policy_dir, config.solve_seconds, dict(config.model_overrides), config.solve_iterations,
-                           config.profile)
+                           config.profile, both)
         _WORKER_CACHES[key] = cache
     return cache
 
@@ -587,6 +609,15 @@ def _fmt(ms: tuple[float, float], digits: int = 2) -> str:
     return f"{m:.{digits}f} ({s:.{max(digits, 3)}f})"
 
 
+def _mix_text(cfg: ExperimentConfig) -> str:
+    parts = []
+    for n_i, n_r in cfg.sizes:
+        s = cfg.mix(n_i, n_r).shares()
+        parts.append(f"|KB| {n_i * n_r + 1}: known {s['known']:.2f}, item {s['item']:.2f}, "
+                     f"recipient {s['recipient']:.2f}, both {s['both']:.2f}")
+    return "; ".join(parts)
+
+
 def summary_markdown(result: ExperimentResult, command: str = "") -> str:
     """The Markdown summary: the profile and its differences from the paper, Table 3 (F1) beside the
     paper, the Fig. 8 metrics, then the paper's ordering, paired comparisons and diagnostics
@@ -603,7 +634,7 @@ def summary_markdown(result: ExperimentResult, command: str = "") -> str:
         lines += ["```", command, "```", ""]
     lines += [
         f"Wall time {result.seconds:.1f} s with {result.jobs} process(es) (policies: {result.solve_seconds:.1f} s). "
-        f"Unknown share {cfg.unknown_share}, turn cap {cfg.turn_cap}. Values: mean (std) over batches.",
+        f"Goal mix {cfg.goal_mix or 'custom'}: {_mix_text(cfg)}; turn cap {cfg.turn_cap}. Values: mean (std) over batches.",
         "",
         f"Profile `{profile.name}`: {profile.description}. Every agent shares its model, policies and "
         "belief-update rules; only the augmentation trigger differs.",

@@ -42,8 +42,10 @@ from dialog.model import UNKNOWN, DialogModel, DialogObservation, KnowledgeModel
 from kb.request import Request
 
 __all__ = [
+    "GOAL_MIXES",
     "Domain",
     "Goal",
+    "GoalMix",
     "KNOWN_ITEMS",
     "KNOWN_RECIPIENTS",
     "LanguageUser",
@@ -51,6 +53,7 @@ __all__ = [
     "ObservationUser",
     "UNKNOWN_ITEMS",
     "UNKNOWN_RECIPIENTS",
+    "goal_mix",
     "sample_goal",
 ]
 
@@ -115,10 +118,11 @@ class Domain:
 
 @dataclass(frozen=True, slots=True)
 class Goal:
-    """The request a simulated user wants; ``unknown_kind`` names the slot the robot's start KB lacks."""
+    """The request a simulated user wants; ``unknown_kind`` names the slot the robot's start KB lacks
+    (``"both"``: the item and the recipient)."""
 
     request: Request
-    unknown_kind: Kind | None = None
+    unknown_kind: Kind | Literal["both"] | None = None
 
     @property
     def needs_augmentation(self) -> bool:
@@ -126,11 +130,18 @@ class Goal:
         return self.unknown_kind is not None
 
     @property
+    def unknown_kinds(self) -> tuple[Kind, ...]:
+        """The kinds the robot's start KB lacks: none, one, or ``("item", "recipient")``."""
+        if self.unknown_kind is None:
+            return ()
+        return ("item", "recipient") if self.unknown_kind == "both" else (self.unknown_kind,)
+
+    @property
     def unknown_name(self) -> str | None:
-        """The name of the entity the robot must learn, if any."""
+        """The name of the entity the robot must learn, if any (``item+recipient`` when both are unknown)."""
         if self.unknown_kind is None:
             return None
-        return getattr(self.request, self.unknown_kind)
+        return "+".join(getattr(self.request, kind) for kind in self.unknown_kinds)
 
     def value(self, kind: str) -> str | None:
         """The goal's value of slot ``kind``."""
@@ -144,24 +155,81 @@ class Goal:
         return Request(r.task, item, recipient)
 
 
+@dataclass(frozen=True, slots=True)
+class GoalMix:
+    """Which goals a simulated user has: the shares of goals lacking an item, a recipient, or both.
+
+    ``unknown`` is the share of goals with some entity the robot lacks; of those, ``both`` lack the
+    item and the recipient, and of the rest ``item`` lack the item (else the recipient).
+    """
+
+    unknown: float = 0.5
+    item: float = 0.5
+    both: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("unknown", "item", "both"):
+            p = getattr(self, name)
+            if not 0.0 <= p <= 1.0:
+                raise ValueError(f"goal mix: {name} share must be in [0, 1], found {p}")
+
+    def shares(self) -> dict[str, float]:
+        """The share of all goals per kind of goal: ``known``, ``item``, ``recipient``, ``both``."""
+        single = self.unknown * (1.0 - self.both)
+        return {"known": 1.0 - self.unknown, "item": single * self.item, "recipient": single * (1.0 - self.item),
+                "both": self.unknown * self.both}
+
+
+#: The goal mixes of the paper, by name. ``single``: half the goals lack one entity, item or
+#: recipient alike, never both (our default). ``paper``: the authors' public simulator — half the
+#: goals known, the other half uniform over the knowledge track's unknown states, so with ``n_i``
+#: items and ``n_r`` recipients ``n_r`` of the ``n_i + n_r + 1`` lack the item, ``n_i`` the
+#: recipient and one both (:func:`goal_mix`). ``human-study``: the paper's study with people, 7
+#: items and 7 people of which 2 and 2 are unknown, drawn independently: 24/49 of the goals lack an
+#: entity, 4/49 both.
+GOAL_MIXES: tuple[str, ...] = ("single", "paper", "human-study")
+
+
+def goal_mix(name: str, n_items: int, n_recipients: int) -> GoalMix:
+    """The goal mix ``name`` (:data:`GOAL_MIXES`) on an ``n_items x n_recipients`` domain.
+
+    >>> m = goal_mix("paper", 4, 4)
+    >>> round(m.shares()["both"], 4), round(m.shares()["item"], 4)
+    (0.0556, 0.2222)
+    >>> round(goal_mix("human-study", 7, 7).shares()["both"], 4)
+    0.0816
+
+    Raises:
+        ValueError: for an unknown name.
+    """
+    if name == "single":
+        return GoalMix(0.5, 0.5, 0.0)
+    if name == "paper":
+        return GoalMix(0.5, n_recipients / (n_items + n_recipients), 1.0 / (n_items + n_recipients + 1))
+    if name == "human-study":
+        return GoalMix(24 / 49, 0.5, 4 / 24)
+    raise ValueError(f"unknown goal mix {name!r} (known: {', '.join(GOAL_MIXES)})")
+
+
 def sample_goal(
     domain: Domain,
     rng: np.random.Generator,
     unknown_share: float = 0.5,
     unknown_item_share: float = 0.5,
+    both_share: float = 0.0,
 ) -> Goal:
-    """Draw a goal: with probability ``unknown_share`` one entity is unknown, else both are known.
+    """Draw a goal: with probability ``unknown_share`` some entity is unknown, else both are known.
 
-    An unknown goal lacks its item with probability ``unknown_item_share`` (else its
-    recipient); the unknown name is uniform over :data:`UNKNOWN_ITEMS` /
-    :data:`UNKNOWN_RECIPIENTS`, the other slot uniform over the known values. A known
-    goal is uniform over the domain's requests. (At most one entity is unknown: the
-    knowledge track's S+ has no state with both unknown, as in the paper.)
+    Of the unknown goals a share ``both_share`` lacks the item and the recipient; the others lack
+    their item with probability ``unknown_item_share`` (else their recipient). An unknown name is
+    uniform over :data:`UNKNOWN_ITEMS` / :data:`UNKNOWN_RECIPIENTS`, a known slot uniform over the
+    known values; a known goal is uniform over the domain's requests. (With ``both_share`` 0 the
+    draws are those of the one-unknown sampler, so older results reproduce.)
 
     Raises:
         ValueError: for a share outside [0, 1].
     """
-    for name, p in (("unknown_share", unknown_share), ("unknown_item_share", unknown_item_share)):
+    for name, p in (("unknown_share", unknown_share), ("unknown_item_share", unknown_item_share), ("both_share", both_share)):
         if not 0.0 <= p <= 1.0:
             raise ValueError(f"{name} must be in [0, 1], found {p}")
     unknown = bool(rng.random() < unknown_share)
@@ -169,6 +237,10 @@ def sample_goal(
     recipient = domain.recipients[int(rng.integers(len(domain.recipients)))]
     if not unknown:
         return Goal(Request(domain.task, item, recipient))
+    if both_share > 0.0 and rng.random() < both_share:
+        new_item = UNKNOWN_ITEMS[int(rng.integers(len(UNKNOWN_ITEMS)))]
+        new_recipient = UNKNOWN_RECIPIENTS[int(rng.integers(len(UNKNOWN_RECIPIENTS)))]
+        return Goal(Request(domain.task, new_item, new_recipient), "both")
     if rng.random() < unknown_item_share:
         new = UNKNOWN_ITEMS[int(rng.integers(len(UNKNOWN_ITEMS)))]
         return Goal(Request(domain.task, new, recipient), "item")
