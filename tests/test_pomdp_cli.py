@@ -70,11 +70,12 @@ def test_solve_writes_policy(tmp_path, capsys):
     model = tmp_path / "tiger.pomdp"
     model.write_text(TIGER)
     out = tmp_path / "tiger.policy"
-    assert main(["pomdp", "solve", str(model), "--time", "2", "--precision", "0.01", "-o", str(out), "--json"]) == 0
+    assert main(["pomdp", "solve", str(model), "--time", "2", "--precision", "0.01", "-o", str(out), "--json",
+                 "--progress", "lines"]) == 0
     captured = capsys.readouterr()
     data = json.loads(captured.out)
     assert data["lower"] <= data["upper"] + 1e-9
-    assert "lower" in captured.err  # the progress line
+    assert "solving tiger.pomdp: done" in captured.err and "lower" in captured.err  # the progress lines
     assert read_policy(out, pomdp=read_pomdp(model)).n_states == 2
 
 

@@ -8,6 +8,7 @@ pipe by default. No timed assertions.
 from __future__ import annotations
 
 import io
+import json
 import sys
 from pathlib import Path
 
@@ -99,11 +100,112 @@ def test_auto_is_quiet_on_a_pipe_and_a_bar_on_a_terminal(monkeypatch: pytest.Mon
         progress_style("sometimes")
 
 
-def test_a_new_label_closes_the_previous_bar() -> None:
+def test_solves_side_by_side_have_a_bar_each() -> None:
+    """Two labels open two bars (parallel solves); each ends with its done, the rest at close."""
     out = _Tty()
     bars = SolveBars(out)
     bars("first", _snap(1))
     bars("second", _snap(1, total=None))
+    bars("first", _snap(4, done=True))
+    assert list(bars._bars) == ["second"]
     bars.close()
     text = out.getvalue()
-    assert "first" in text and "second" in text and "of 10 s" in text
+    assert "first" in text and "second" in text and "of 10 s" in text and not bars._bars
+
+
+# --------------------------------------------------------------------------- commands and APIs
+
+
+def test_pomdp_solve_shows_a_bar_on_a_terminal_and_nothing_extra_on_stdout(tmp_path: Path, capsys, monkeypatch) -> None:
+    from dialog.cli import main
+    from dialog.pomdp.cassandra import write_pomdp
+
+    monkeypatch.delenv("CCGDIALOG_PROGRESS", raising=False)
+    model = tmp_path / "d22.pomdp"
+    write_pomdp(build_dialog_model(synthetic_requests(2, 2), load_params()).pomdp, model)
+    command = ["pomdp", "solve", str(model), "--time", "0.5", "-o", str(tmp_path / "d22.policy"), "--json"]
+    assert main(command) == 0  # stderr is not a terminal: no progress
+    quiet = capsys.readouterr()
+    assert "solving" not in quiet.err and set(json.loads(quiet.out)) >= {"lower", "upper"}
+    tty = _Tty()
+    monkeypatch.setattr(sys, "stderr", tty)
+    assert main(command) == 0
+    out = capsys.readouterr().out
+    assert json.loads(out).keys() == json.loads(quiet.out).keys()  # stdout is the JSON alone
+    text = tty.getvalue()
+    assert "solving d22.pomdp" in text and "100%" in text and "of 0.5 s" in text and "lower" in text
+    assert "solving" not in out
+
+
+def test_simulate_progress_goes_to_stderr_only(tmp_path: Path, capsys, monkeypatch) -> None:
+    """simulate with a bar solves the 2x2 policy (and the grown shape's) on stderr; stdout is the same as without."""
+    from dialog.cli import main
+
+    monkeypatch.delenv("CCGDIALOG_PROGRESS", raising=False)
+    command = ["simulate", "--kb-size", "2x2", "--solve-iterations", "3", "--trials", "2", "--policies", str(tmp_path)]
+    tty = _Tty()
+    monkeypatch.setattr(sys, "stderr", tty)
+    assert main(command) == 0
+    with_bar = capsys.readouterr().out
+    text = tty.getvalue()
+    assert "solving the 2x2 dialog policy" in text and "3/3 trials" in text
+    assert "solving" not in with_bar and "\r" not in with_bar
+    monkeypatch.setattr(sys, "stderr", io.StringIO())
+    assert main([*command, "--progress", "none"]) == 0
+    assert capsys.readouterr().out == with_bar
+    lines = io.StringIO()
+    monkeypatch.setattr(sys, "stderr", lines)
+    assert main([*command, "--progress", "lines", "--policies", str(tmp_path / "again")]) == 0
+    assert capsys.readouterr().out == with_bar
+    assert "solving the 2x2 dialog policy: done, 3 trials" in lines.getvalue() and "\r" not in lines.getvalue()
+
+
+def test_agent_reports_its_solves_with_labels(tmp_path: Path) -> None:
+    """Agent(solve_progress=...) gets (label, progress) for its counted solve, iterations rising to the total."""
+    from dialog.agent import Agent
+
+    calls: list[tuple[str, SolveProgress]] = []
+    agent = Agent(tmp_path / "ws", params={"solve_iterations": 2, "knowledge_solve_seconds": 0, "transcript": False},
+                  solve_progress=lambda label, p: calls.append((label, p)))
+    assert agent.policy_origin.startswith("solved")
+    assert {label for label, _ in calls} == {"solving the dialog policy"}
+    iterations = [p.iterations for _, p in calls if not p.done]
+    assert iterations == [0, 1, 2] and calls[-1][1].done and calls[-1][1].max_iterations == 2
+
+
+def test_chat_shows_the_solve_on_a_terminal_stderr(tmp_path: Path, monkeypatch) -> None:
+    from dialog.cli.chat import run_chat
+
+    monkeypatch.delenv("CCGDIALOG_PROGRESS", raising=False)
+    out, err = io.StringIO(), _Tty()
+    params = {"solve_iterations": 2, "knowledge_solve_seconds": 0}
+    assert run_chat(workspace=tmp_path / "ws", stdin=io.StringIO("bye\n"), stdout=out, stderr=err, params=params) == 0
+    assert "solving the dialog policy" in err.getvalue() and "2/2 trials" in err.getvalue()
+    assert "solving" not in out.getvalue() and out.getvalue().startswith("robot: How can I help you?")
+
+
+def test_get_or_solve_passes_progress_to_the_default_solver(small_pomdp, tmp_path: Path) -> None:
+    from dialog.pomdp.cache import get_or_solve
+
+    calls: list[SolveProgress] = []
+    got = get_or_solve(small_pomdp, tmp_path, time_limit=0.3, progress=calls.append)
+    assert got.origin.startswith("solved") and calls and calls[-1].done
+    calls.clear()
+    assert get_or_solve(small_pomdp, tmp_path, time_limit=0.3, progress=calls.append).origin == "cache" and not calls
+
+
+@pytest.mark.parametrize("jobs", [1, 2])
+def test_run_experiment_relays_every_solve(tmp_path: Path, jobs: int) -> None:
+    """run_experiment(solve_progress=...) hears every shape's solve, from worker processes too."""
+    from dialog.experiments.runner import ExperimentConfig, run_experiment
+
+    config = ExperimentConfig(trials=2, sizes=((2, 2),), batches=1, agents=("dual-track",), solve_iterations=2,
+                              policy_dir=str(tmp_path))
+    calls: list[tuple[str, SolveProgress]] = []
+    result = run_experiment(config, jobs=jobs, progress=False, solve_progress=lambda label, p: calls.append((label, p)))
+    assert len(result.records) == 2
+    done = {label for label, p in calls if p.done}
+    assert done == {"solving the 2x2 dialog policy", "solving the 3x2 dialog policy", "solving the 2x3 dialog policy"}
+    for label in done:
+        its = [p.iterations for name, p in calls if name == label and not p.done]
+        assert its == [0, 1, 2], (label, its)

@@ -44,7 +44,18 @@ def register(subparsers: Any) -> None:
         "without it the robot asks who you are when a request is for you",
     )
     p.add_argument("--no-transcript", action="store_true", help="do not write a transcript")
+    _progress_option(p)
     p.set_defaults(func=_handler)
+
+
+def _progress_option(p: argparse.ArgumentParser) -> None:
+    from dialog.pomdp.progress import PROGRESS_STYLES
+
+    p.add_argument(
+        "--progress", choices=PROGRESS_STYLES, default="auto",
+        help="how to show a policy solve on stderr: a bar, plain lines (for logs) or none; "
+             "auto (default): a bar when stderr is a terminal, else $CCGDIALOG_PROGRESS or none",
+    )
 
 
 def _handler(args: argparse.Namespace) -> int:
@@ -56,6 +67,7 @@ def _handler(args: argparse.Namespace) -> int:
         max_turns=args.max_turns,
         transcript=not args.no_transcript,
         speaker=args.speaker,
+        progress=args.progress,
     )
 
 
@@ -76,19 +88,23 @@ def run_chat(
     stderr: TextIO | None = None,
     params: dict[str, Any] | None = None,
     speaker: str | None = None,
+    progress: str = "auto",
 ) -> int:
     """Run one dialog; return 0 when it ended (a report, the turn cap, or the user's "bye"), 1 when
     the input ended first, 2 for a speaker the KB does not know.
 
     ``params`` are agent parameter overrides (see :func:`dialog.agent.load_agent_params`);
-    ``speaker`` is the person talking (see :class:`dialog.agent.Agent`).
+    ``speaker`` is the person talking (see :class:`dialog.agent.Agent`); ``progress`` is the style
+    of the bar on ``stderr`` while a policy is solved (see :func:`dialog.pomdp.progress.progress_style`).
     """
     from dialog.experiments.demo import ScriptedUser
     from dialog.agent import Agent, AgentError
+    from dialog.pomdp.progress import SolveBars
 
     inp = stdin if stdin is not None else sys.stdin
     out = stdout if stdout is not None else sys.stdout
     err = stderr if stderr is not None else sys.stderr
+    bars = SolveBars(err, progress)
     tmp: tempfile.TemporaryDirectory[str] | None = None
     if demo and workspace is None:
         tmp = tempfile.TemporaryDirectory(prefix="ccgdialog-demo-")
@@ -105,7 +121,8 @@ def run_chat(
             pass
     try:
         try:
-            agent = Agent(workspace, seed=seed, params=params, progress=lambda text: _print(err, f"({text} ...)"), speaker=speaker)
+            agent = Agent(workspace, seed=seed, params=params, progress=lambda text: _print(err, f"({text} ...)"), speaker=speaker,
+                          solve_progress=bars if bars.enabled else None)
         except AgentError as exc:
             if speaker is None or "speaker" not in str(exc):
                 raise
@@ -170,5 +187,6 @@ def run_chat(
         _print(err, "\n(interrupted)")
         return 130
     finally:
+        bars.close()
         if tmp is not None:
             tmp.cleanup()

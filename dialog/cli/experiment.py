@@ -7,7 +7,9 @@
     ccgdialog experiment --trials 3000 --kb-sizes 17,26,37 --batches 5 --agents all \\
         --level observation --seed 0 --jobs 2 --out results/observation
 
-Transcripts and tables go to stdout (``--json`` for machines), progress to stderr.
+Transcripts and tables go to stdout (``--json`` for machines), progress to stderr: a bar per
+policy solve ("solving the 4x4 dialog policy", trials done of the total and the bounds) and, for
+``experiment``, one for the trials, when stderr is a terminal (``--progress lines`` for logs).
 """
 
 from __future__ import annotations
@@ -57,6 +59,12 @@ def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--mishear", type=float, default=0.0,
                    help="language level: probability that a value comes out as another known one, a yes as a no (default 0)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of text")
+    from dialog.pomdp.progress import PROGRESS_STYLES
+
+    p.add_argument("--progress", choices=PROGRESS_STYLES, default="auto",
+                   help="progress on stderr: a bar per policy solve (trials done, bounds) and for the trials, plain "
+                        "lines (for logs) or none; auto (default): bars when stderr is a terminal, else "
+                        "$CCGDIALOG_PROGRESS or none")
 
 
 def register(subparsers: Any) -> None:
@@ -87,7 +95,7 @@ def register(subparsers: Any) -> None:
     e.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="worker processes (default: all cores)")
     e.add_argument("--out", default="experiment-results", help="output directory (default experiment-results)")
     e.add_argument("--policies", default=None, help="directory whose policies/ caches solved policies (default: --out)")
-    e.add_argument("--no-progress", action="store_true", help="no progress bar")
+    e.add_argument("--no-progress", action="store_true", help="no progress on stderr (the same as --progress none)")
     e.add_argument("--list-agents", action="store_true", help="list the agent variants and exit")
     _common(e)
     e.set_defaults(func=_experiment)
@@ -172,13 +180,19 @@ def _simulate(args: argparse.Namespace) -> int:
     except (ValueError, KeyError) as exc:
         print(f"ccgdialog simulate: {exc}", file=sys.stderr)
         return 2
+    from dialog.pomdp.progress import SolveBars
+
+    bars = SolveBars(sys.stderr, args.progress)
     cache = ModelCache(policies, args.solve_seconds, solve_iterations=args.solve_iterations or None, profile=args.profile,
-                       both_unknown=config.both_unknown)
+                       both_unknown=config.both_unknown, progress=bars if bars.enabled else None)
     out = []
-    for t in range(args.first, args.first + args.trials):
-        lines: list[str] = []
-        record = run_trial(config, spec, shape[0], shape[1], t, cache, lines)
-        out.append((record, lines))
+    try:
+        for t in range(args.first, args.first + args.trials):
+            lines: list[str] = []
+            record = run_trial(config, spec, shape[0], shape[1], t, cache, lines)
+            out.append((record, lines))
+    finally:
+        bars.close()
     if args.json:
         print(json.dumps([{"record": r.to_json(), "success": success(r), "accurate": accurate(r), "transcript": lines}
                           for r, lines in out], indent=1))
@@ -212,7 +226,7 @@ def _experiment(args: argparse.Namespace) -> int:
         print(f"ccgdialog experiment: {exc}", file=sys.stderr)
         return 2
     command = "ccgdialog " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv[1:2] == ["experiment"] else ""
-    result = run_experiment(config, jobs=args.jobs, progress=not args.no_progress)
+    result = run_experiment(config, jobs=args.jobs, progress="none" if args.no_progress else args.progress)
     paths = write_outputs(result, args.out, command)
     if args.json:
         agg = aggregate(result.records)

@@ -7,7 +7,9 @@
     ccgdialog pomdp solve d44.pomdp --time 10 --precision 0.01 -o d44.policy
     ccgdialog pomdp evaluate d44.pomdp d44.policy --sims 2000 --seed 1
 
-Results go to stdout (``--json`` for one JSON object), progress to stderr. A
+Results go to stdout (``--json`` for one JSON object), progress to stderr (a bar
+when stderr is a terminal; ``--progress lines`` for logs, see
+:mod:`dialog.pomdp.progress`). A
 file that cannot be read gives one line ``path:line:col: message`` on stderr
 and exit status 1. ``solve`` sizes the model before it builds anything: one
 that would not fit in memory (``CCGDIALOG_SOLVER_MEMORY``, default 80 % of
@@ -60,7 +62,13 @@ def register(subparsers: Any) -> None:
     s.add_argument("--precision", type=float, default=1e-3, metavar="E", help="stop when upper - lower <= E (default 0.001)")
     s.add_argument("--seed", type=int, default=0, help="seed of the solver's tie-breaking")
     s.add_argument("-o", "--output", type=Path, required=True, metavar="FILE.policy", help="the policy file to write")
-    s.add_argument("--quiet", action="store_true", help="no progress line on stderr")
+    from dialog.pomdp.progress import PROGRESS_STYLES
+
+    s.add_argument("--progress", choices=PROGRESS_STYLES, default="auto",
+                   help="progress on stderr: a bar (trials, seconds of the time limit, bounds), plain lines "
+                        "(for logs) or none; auto (default): a bar when stderr is a terminal, else "
+                        "$CCGDIALOG_PROGRESS or none")
+    s.add_argument("--quiet", action="store_true", help="no progress on stderr (the same as --progress none)")
     s.add_argument("--json", action="store_true", help="print a JSON summary")
     s.set_defaults(func=_solve)
 
@@ -193,23 +201,19 @@ def _solve(args: argparse.Namespace) -> int:
     except OSError as exc:
         return _fail(f"{args.file}: cannot read: {exc.strerror or exc}")
     try:
-        from dialog.pomdp.solver import SolverError, solve, stderr_progress
+        from dialog.pomdp.solver import SolverError, solve
     except ImportError as exc:  # pragma: no cover - the solver ships with the package
         return _fail(f"the solver is not available: {exc}")
-    progress = None if args.quiet else stderr_progress()
+    from dialog.pomdp.progress import SolveBars
+
+    bars = SolveBars(sys.stderr, "none" if args.quiet else args.progress)
+    progress = bars.callback(f"solving {args.file.name}") if bars.enabled else None
     try:
         result = solve(pomdp, time_limit=args.time, precision=args.precision, progress=progress, seed=args.seed)
     except SolverError as exc:
-        if progress is not None:
-            sys.stderr.write("\n")
         return _fail(f"{args.file}: {exc}")
-    if progress is not None:
-        line = (
-            f"solve {result.seconds:6.1f}s  trials {result.iterations:6d}  lower {result.lower:10.4f}  "
-            f"upper {result.upper:10.4f}  gap {result.gap:9.4f}  vectors {result.n_vectors:5d}  done"
-        )
-        sys.stderr.write("\r" + line.ljust(120) + "\n")
-        sys.stderr.flush()
+    finally:
+        bars.close()
     for note in result.notes:  # how the precomputation was cut to fit --time or the memory
         sys.stderr.write(f"ccgdialog pomdp: note: {note}\n")
     try:

@@ -217,14 +217,18 @@ class ModelCache:
     A policy depends only on the domain's shape (every item with every recipient, all
     values treated alike), so it is solved once per ``(n_items, n_recipients)`` on the
     synthetic model, kept in ``policy_dir/policies/`` (:mod:`dialog.pomdp.cache`) and used for
-    every domain of that shape (checked: same matrices).
+    every domain of that shape (checked: same matrices). ``progress``, if set, is called as
+    ``progress(label, p)`` while a policy is solved (label ``"solving the 4x4 dialog policy"``, ``p``
+    a ``dialog.pomdp.solver.SolveProgress``), e.g. a ``dialog.pomdp.progress.SolveBars``.
     """
 
     def __init__(self, policy_dir: str | os.PathLike[str], solve_seconds: float = 10.0,
                  model_overrides: dict[str, Any] | None = None,
                  solve_iterations: int | None = DEFAULT_SOLVE_ITERATIONS,
-                 profile: str | Profile = "tuned", both_unknown: bool = False) -> None:
+                 profile: str | Profile = "tuned", both_unknown: bool = False,
+                 progress: Callable[[str, Any], None] | None = None) -> None:
         self.policy_dir = Path(policy_dir)
+        self.progress = progress
         self.both_unknown = both_unknown
         self.solve_seconds = float(solve_seconds)
         self.solve_iterations = solve_iterations
@@ -248,8 +252,12 @@ class ModelCache:
             iterations = self.solve_iterations
             seconds = self.solve_seconds if iterations is None else max(4 * self.solve_seconds, 60.0)
 
+            report, label = self.progress, f"solving the {n_items}x{n_recipients} dialog policy"
+            progress = None if report is None else (lambda p: report(label, p))
+
             def solve_fn(pomdp: Any, warm_start: Any = None) -> Any:
-                return solve(pomdp, time_limit=seconds, max_iterations=iterations, symmetry=dialog_symmetry(model))
+                return solve(pomdp, time_limit=seconds, max_iterations=iterations, symmetry=dialog_symmetry(model),
+                             progress=progress)
 
             got = get_or_solve(model.pomdp, workspace=self.policy_dir, solve_fn=solve_fn)
             self.solve_log.append((key, got.origin, got.seconds))
@@ -509,10 +517,28 @@ def _run_chunk(job: tuple[ExperimentConfig, str, int, int, int, int]) -> list[Tr
     return [run_trial(config, agent, n_i, n_r, t, cache) for t in range(start, stop)]
 
 
-def _solve_shape(job: tuple[ExperimentConfig, int, int]) -> tuple[tuple[int, int], str, float]:
+#: In a worker process: where the solves' progress goes to the parent (set by :func:`_init_worker`).
+_PROGRESS_QUEUE: Any = None
+
+
+def _init_worker(queue: Any) -> None:
+    global _PROGRESS_QUEUE
+    _PROGRESS_QUEUE = queue
+
+
+def _send_progress(label: str, p: Any) -> None:
+    _PROGRESS_QUEUE.put((label, p))
+
+
+def _solve_shape(job: tuple[ExperimentConfig, int, int],
+                 progress: Callable[[str, Any], None] | None = None) -> tuple[tuple[int, int], str, float]:
     config, n_i, n_r = job
     cache = _cache_for(config)
-    cache.policy(n_i, n_r)
+    cache.progress = progress if progress is not None else (_send_progress if _PROGRESS_QUEUE is not None else None)
+    try:
+        cache.policy(n_i, n_r)
+    finally:
+        cache.progress = None
     return cache.solve_log[-1] if cache.solve_log else ((n_i, n_r), "memory", 0.0)
 
 
@@ -525,14 +551,30 @@ def _shapes(config: ExperimentConfig) -> list[tuple[int, int]]:
     return out
 
 
-def run_experiment(config: ExperimentConfig, jobs: int = 1, progress: bool = True,
-                   chunk: int = 50) -> ExperimentResult:
+def run_experiment(config: ExperimentConfig, jobs: int = 1, progress: bool | str = True,
+                   chunk: int = 50, solve_progress: Callable[[str, Any], None] | None = None) -> ExperimentResult:
     """Run every (size, agent, trial) of ``config`` in ``jobs`` processes.
 
     First the policies of every shape a dialog can reach (the start shape and one more item
-    or recipient) are loaded or solved (in parallel), then the trials run in chunks; a tqdm
-    bar on stderr shows the trials done. The records do not depend on ``jobs``.
+    or recipient) are loaded or solved (in parallel), then the trials run in chunks. The
+    records do not depend on ``jobs``.
+
+    Args:
+        progress: how stderr shows the work (see :func:`dialog.pomdp.progress.progress_style`):
+            ``True``/``"auto"`` a bar per policy solve ("solving the 4x4 dialog policy": trials
+            done of the total, bounds) and then one for the trials when stderr is a terminal,
+            nothing otherwise (or as ``$CCGDIALOG_PROGRESS`` says); ``"bar"``; ``"lines"``
+            (plain lines for logs); ``False``/``"none"``.
+        solve_progress: called as ``solve_progress(label, p)`` in this process for every policy
+            solve, also those in worker processes (``p`` a ``dialog.pomdp.solver.SolveProgress``,
+            ``p.done`` on the last call); default: a ``dialog.pomdp.progress.SolveBars`` in the
+            ``progress`` style.
     """
+    from dialog.pomdp.progress import SolveBars, progress_style
+
+    style = progress_style(progress, sys.stderr)
+    bars = SolveBars(sys.stderr, style) if solve_progress is None and style != "none" else None
+    report = solve_progress if solve_progress is not None else bars
     began = time.perf_counter()
     jobs = max(1, int(jobs))
     shapes = _shapes(config)
@@ -542,29 +584,58 @@ def run_experiment(config: ExperimentConfig, jobs: int = 1, progress: bool = Tru
             for start in range(0, config.trials, chunk):
                 work.append((config, agent, n_i, n_r, start, min(config.trials, start + chunk)))
     total = config.trials * len(config.sizes) * len(config.agents)
-    bar = _progress_bar(total, progress)
     records: list[TrialRecord] = []
-    if jobs == 1:
-        for shape in shapes:
-            _solve_shape((config, *shape))
-        solve_seconds = time.perf_counter() - began
-        for job in work:
-            part = _run_chunk(job)
-            records.extend(part)
-            bar.update(len(part))
-    else:
-        methods = multiprocessing.get_all_start_methods()
-        ctx = multiprocessing.get_context("fork" if "fork" in methods else "spawn")
-        with ctx.Pool(jobs) as pool:
-            pool.map(_solve_shape, [(config, *s) for s in shapes], chunksize=1)
+    try:
+        if jobs == 1:
+            for shape in shapes:
+                _solve_shape((config, *shape), report)
             solve_seconds = time.perf_counter() - began
-            for part in pool.imap_unordered(_run_chunk, work, chunksize=1):
+            if bars is not None:
+                bars.close()
+            bar = _progress_bar(total, style)
+            for job in work:
+                part = _run_chunk(job)
                 records.extend(part)
                 bar.update(len(part))
-    bar.close()
+        else:
+            methods = multiprocessing.get_all_start_methods()
+            ctx = multiprocessing.get_context("fork" if "fork" in methods else "spawn")
+            queue = ctx.Queue() if report is not None else None
+            with ctx.Pool(jobs, initializer=_init_worker, initargs=(queue,)) as pool:
+                solving = pool.map_async(_solve_shape, [(config, *s) for s in shapes], chunksize=1)
+                _relay_progress(solving, queue, report)
+                solving.get()
+                solve_seconds = time.perf_counter() - began
+                if bars is not None:
+                    bars.close()
+                bar = _progress_bar(total, style)
+                for part in pool.imap_unordered(_run_chunk, work, chunksize=1):
+                    records.extend(part)
+                    bar.update(len(part))
+        bar.close()
+    finally:
+        if bars is not None:
+            bars.close()
     order = {n: i for i, n in enumerate(config.agents)}
     records.sort(key=lambda r: (config.sizes.index((r.n_items, r.n_recipients)), order[r.agent], r.trial))
     return ExperimentResult(config, tuple(records), time.perf_counter() - began, solve_seconds, jobs)
+
+
+def _relay_progress(solving: Any, queue: Any, report: Callable[[str, Any], None] | None) -> None:
+    """Hand the workers' progress (``(label, SolveProgress)`` on ``queue``) to ``report`` until ``solving`` is ready."""
+    if queue is None or report is None:
+        return
+    import queue as queues
+
+    while True:
+        ready = solving.ready()
+        try:
+            while True:  # once the solves are done, a moment for the workers' last messages still on their way
+                report(*queue.get(timeout=0.05 if not ready else 0.2))
+        except queues.Empty:
+            pass
+        if ready:
+            return
 
 
 class _NoBar:
@@ -575,9 +646,33 @@ class _NoBar:
         pass
 
 
-def _progress_bar(total: int, enabled: bool) -> Any:
-    if not enabled:
+class _LineBar:
+    """The trials done as plain lines on stderr (for logs): at most one every ``every`` seconds, and the last."""
+
+    def __init__(self, total: int, every: float = 10.0) -> None:
+        self.total, self.n, self.every = total, 0, every
+        self.began = self.last = time.monotonic()
+
+    def update(self, n: int) -> None:
+        self.n += n
+        now = time.monotonic()
+        if now - self.last >= self.every and self.n < self.total:
+            self.last = now
+            self._write()
+
+    def close(self) -> None:
+        self._write()
+
+    def _write(self) -> None:
+        sys.stderr.write(f"trials: {self.n}/{self.total} ({time.monotonic() - self.began:.0f} s)\n")
+        sys.stderr.flush()
+
+
+def _progress_bar(total: int, style: str) -> Any:
+    if style == "none":
         return _NoBar()
+    if style == "lines":
+        return _LineBar(total)
     from tqdm import tqdm
 
     return tqdm(total=total, unit="trial", file=sys.stderr, desc="trials", smoothing=0.1)

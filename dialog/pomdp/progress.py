@@ -82,10 +82,11 @@ def _bounds(p: SolveProgress) -> str:
 class SolveBars:
     """One progress bar (or plain line, or nothing) per solve, on ``stream`` (default ``sys.stderr``).
 
-    Call it as ``bars(label, progress)`` or hand ``bars.callback(label)`` to
-    :func:`~dialog.pomdp.solver.solve` (or :func:`~dialog.pomdp.cache.get_or_solve`, an
-    ``Agent``, ``run_experiment``). A bar ends when its solve reports ``done``, when a solve with
-    another label starts, or at :meth:`close`.
+    Call it as ``bars(label, progress)`` (the form ``Agent(solve_progress=...)`` and
+    ``run_experiment(solve_progress=...)`` take) or hand ``bars.callback(label)`` to
+    :func:`~dialog.pomdp.solver.solve` or :func:`~dialog.pomdp.cache.get_or_solve`. Each label
+    has its own bar, so solves running side by side (an experiment's worker processes) each show
+    theirs; a bar ends when its solve reports ``done``, or at :meth:`close`.
 
     Args:
         stream: where to write (default: ``sys.stderr`` at construction).
@@ -97,9 +98,8 @@ class SolveBars:
         self.stream = stream if stream is not None else sys.stderr
         self.style = progress_style(style, self.stream)
         self.every = float(every)
-        self._label: str | None = None
-        self._bar: Any = None
-        self._last_line = 0.0
+        self._bars: dict[str, Any] = {}  # label -> its tqdm bar (style "bar") or None (style "lines")
+        self._last_line: dict[str, float] = {}
 
     @property
     def enabled(self) -> bool:
@@ -117,32 +117,34 @@ class SolveBars:
     def __call__(self, label: str, p: SolveProgress) -> None:
         if self.style == "none":
             return
-        if label != self._label:
-            self.close()
-            self._label = label
-            self._start(label, p)
+        if label not in self._bars:
+            self._bars[label] = self._start(label, p)
         if self.style == "bar":
-            self._update_bar(p)
+            self._update_bar(self._bars[label], p)
         else:
             self._line(label, p)
         if p.done:
-            self.close()
+            self._end(label)
 
     def close(self) -> None:
-        """End the current bar (if any)."""
-        if self._bar is not None:
-            self._bar.close()
-            self._bar = None
-        self._label = None
+        """End every open bar."""
+        for label in list(self._bars):
+            self._end(label)
+
+    def _end(self, label: str) -> None:
+        bar = self._bars.pop(label, None)
+        self._last_line.pop(label, None)
+        if bar is not None:
+            bar.close()
 
     # -- the styles ------------------------------------------------------------------
 
-    def _start(self, label: str, p: SolveProgress) -> None:
-        self._last_line = time.monotonic()
+    def _start(self, label: str, p: SolveProgress) -> Any:
+        self._last_line[label] = time.monotonic()
         if self.style == "lines":
             kind = f"{p.max_iterations} trials" if p.max_iterations else f"up to {p.time_limit or 0:g} s"
             self._write(f"{label}: {kind} ...")
-            return
+            return None
         from tqdm import tqdm  # imported late: only a shown bar needs it
 
         if p.max_iterations:
@@ -151,11 +153,10 @@ class SolveBars:
         else:
             total = float(p.time_limit or 1.0)
             fmt = "{desc}: {percentage:3.0f}%|{bar}| {elapsed} of " + f"{total:g} s" + "{postfix}"
-        self._bar = tqdm(total=total, desc=label, file=self.stream, bar_format=fmt, leave=True,
-                         dynamic_ncols=True, mininterval=0.2)
+        return tqdm(total=total, desc=label, file=self.stream, bar_format=fmt, leave=True,
+                    dynamic_ncols=True, mininterval=0.2)
 
-    def _update_bar(self, p: SolveProgress) -> None:
-        bar = self._bar
+    def _update_bar(self, bar: Any, p: SolveProgress) -> None:
         if bar is None:
             return
         if p.max_iterations:
@@ -178,8 +179,8 @@ class SolveBars:
         now = time.monotonic()
         if p.done:
             self._write(f"{label}: done, {p.iterations} trials in {p.seconds:.1f} s, {_bounds(p)}")
-        elif now - self._last_line >= self.every:
-            self._last_line = now
+        elif now - self._last_line.get(label, 0.0) >= self.every:
+            self._last_line[label] = now
             total = f"/{p.max_iterations}" if p.max_iterations else ""
             self._write(f"{label}: {p.iterations}{total} trials, {p.seconds:.1f} s, {_bounds(p)}")
 
