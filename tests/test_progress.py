@@ -32,11 +32,15 @@ def small_pomdp():
 
 
 def test_counted_solve_reports_every_trial_and_the_end(small_pomdp) -> None:
-    """A counted solve calls back with iterations 0, 1, ..., N (knowing N), then once with done."""
+    """A counted solve calls back with iterations 0, 1, ..., N (knowing N), then per batch of the
+    symmetric model's unfolding (rising, at most their known most), then once with done; the
+    fraction rises from 0 to 1."""
     calls: list[SolveProgress] = []
     result = solve(small_pomdp, max_iterations=5, time_limit=120.0, progress=calls.append, precision=0.0)
-    iterations = [c.iterations for c in calls if not c.done]
+    iterations = [c.iterations for c in calls if c.phase == "search" and not c.done]
     assert iterations == list(range(result.iterations + 1))
+    batches = [c.unfold_batches for c in calls if c.phase == "unfold" and not c.done]
+    assert batches == list(range(1, len(batches) + 1)) and 0 < len(batches) <= calls[0].max_unfold_batches
     assert result.iterations == 5 and iterations[-1] == 5
     assert all(c.max_iterations == 5 and c.time_limit == 120.0 for c in calls)
     assert [c.done for c in calls].count(True) == 1 and calls[-1].done
@@ -64,7 +68,7 @@ def test_bar_style_draws_a_bar_with_trials_and_bounds() -> None:
         bars("solving the 2x2 dialog policy", _snap(it))
     bars("solving the 2x2 dialog policy", _snap(4, done=True))
     text = out.getvalue()
-    assert "solving the 2x2 dialog policy" in text and "4/4 trials" in text and "100%" in text
+    assert "solving the 2x2 dialog policy" in text and "trials 4/4" in text and "100%" in text
     assert "lower 1.000 upper 2.000" in text
 
 
@@ -148,7 +152,7 @@ def test_simulate_progress_goes_to_stderr_only(tmp_path: Path, capsys, monkeypat
     assert main(command) == 0
     with_bar = capsys.readouterr().out
     text = tty.getvalue()
-    assert "solving the 2x2 dialog policy" in text and "3/3 trials" in text
+    assert "solving the 2x2 dialog policy" in text and "trials 3/3" in text
     assert "solving" not in with_bar and "\r" not in with_bar
     monkeypatch.setattr(sys, "stderr", io.StringIO())
     assert main([*command, "--progress", "none"]) == 0
@@ -169,7 +173,7 @@ def test_agent_reports_its_solves_with_labels(tmp_path: Path) -> None:
                   solve_progress=lambda label, p: calls.append((label, p)))
     assert agent.policy_origin.startswith("solved")
     assert {label for label, _ in calls} == {"solving the dialog policy"}
-    iterations = [p.iterations for _, p in calls if not p.done]
+    iterations = [p.iterations for _, p in calls if p.phase == "search" and not p.done]
     assert iterations == [0, 1, 2] and calls[-1][1].done and calls[-1][1].max_iterations == 2
 
 
@@ -180,7 +184,7 @@ def test_chat_shows_the_solve_on_a_terminal_stderr(tmp_path: Path, monkeypatch) 
     out, err = io.StringIO(), _Tty()
     params = {"solve_iterations": 2, "knowledge_solve_seconds": 0}
     assert run_chat(workspace=tmp_path / "ws", stdin=io.StringIO("bye\n"), stdout=out, stderr=err, params=params) == 0
-    assert "solving the dialog policy" in err.getvalue() and "2/2 trials" in err.getvalue()
+    assert "solving the dialog policy" in err.getvalue() and "trials 2/2" in err.getvalue()
     assert "solving" not in out.getvalue() and out.getvalue().startswith("robot: How can I help you?")
 
 
@@ -207,5 +211,5 @@ def test_run_experiment_relays_every_solve(tmp_path: Path, jobs: int) -> None:
     done = {label for label, p in calls if p.done}
     assert done == {"solving the 2x2 dialog policy", "solving the 3x2 dialog policy", "solving the 2x3 dialog policy"}
     for label in done:
-        its = [p.iterations for name, p in calls if name == label and not p.done]
+        its = [p.iterations for name, p in calls if name == label and p.phase == "search" and not p.done]
         assert its == [0, 1, 2], (label, its)

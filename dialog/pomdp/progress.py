@@ -11,9 +11,10 @@ being solved::
 
 The style (:func:`progress_style`):
 
-* ``"bar"``: a tqdm bar per solve: trials done of the total for a counted solve
-  (``max_iterations``), seconds of the time limit for a timed one, and the bounds at the start
-  belief;
+* ``"bar"``: a tqdm bar per solve: for a counted solve (``max_iterations``) the trials done of
+  the total, then the batches of a symmetric solve's unfolding (at most
+  ``dialog.pomdp.solver.UNFOLD_BATCHES``; the bar counts both), for a timed one the seconds of
+  the time limit; and the bounds at the start belief;
 * ``"lines"``: for logs, one plain line when a solve starts, one every ``every`` seconds
   (default 10) and one when it ends;
 * ``"none"``: nothing;
@@ -148,8 +149,8 @@ class SolveBars:
         from tqdm import tqdm  # imported late: only a shown bar needs it
 
         if p.max_iterations:
-            total: float = p.max_iterations
-            fmt = "{desc}: {percentage:3.0f}%|{bar}| {n:.0f}/{total:.0f} trials [{elapsed}{postfix}]"
+            total: float = p.max_iterations + p.max_unfold_batches
+            fmt = "{desc}: {percentage:3.0f}%|{bar}| [{elapsed}{postfix}]"
         else:
             total = float(p.time_limit or 1.0)
             fmt = "{desc}: {percentage:3.0f}%|{bar}| {elapsed} of " + f"{total:g} s" + "{postfix}"
@@ -160,16 +161,16 @@ class SolveBars:
         if bar is None:
             return
         if p.max_iterations:
-            position = float(p.max_iterations if p.done else min(p.iterations, p.max_iterations))
-            finishing = p.iterations >= p.max_iterations and not p.done
+            position = float(bar.total) if p.done else float(min(p.iterations, p.max_iterations) + p.unfold_batches)
+            trials = f"trials {p.iterations}/{p.max_iterations}"
         else:
             position = float(bar.total if p.done else min(p.seconds, bar.total))
-            finishing = False
-        bar.n = position
-        postfix = f", trials {p.iterations}, {_bounds(p)}" if not p.max_iterations else f", {_bounds(p)}"
-        if finishing:
-            postfix += ", finishing"
-        bar.set_postfix_str(postfix.lstrip(", "), refresh=False)
+            trials = f"trials {p.iterations}"
+        bar.n = min(position, float(bar.total))
+        postfix = trials
+        if p.phase == "unfold" and not p.done:
+            postfix += f", unfolding {p.unfold_batches}" + (f"/{p.max_unfold_batches}" if p.max_unfold_batches else "")
+        bar.set_postfix_str(f"{postfix}, {_bounds(p)}", refresh=False)
         if p.done:
             bar.refresh()
         else:
@@ -182,7 +183,8 @@ class SolveBars:
         elif now - self._last_line.get(label, 0.0) >= self.every:
             self._last_line[label] = now
             total = f"/{p.max_iterations}" if p.max_iterations else ""
-            self._write(f"{label}: {p.iterations}{total} trials, {p.seconds:.1f} s, {_bounds(p)}")
+            unfolding = f", unfolding batch {p.unfold_batches}" if p.phase == "unfold" else ""
+            self._write(f"{label}: {p.iterations}{total} trials{unfolding}, {p.seconds:.1f} s, {_bounds(p)}")
 
     def _write(self, text: str) -> None:
         self.stream.write(text + "\n")

@@ -83,6 +83,11 @@ class SolveProgress:
         max_iterations: the trials a counted solve will do (``None``: timed).
         time_limit: the solve's time limit (for a counted solve only a cap).
         done: ``True`` on the last call, once the policy is complete.
+        phase: ``"search"`` (the trials) or ``"unfold"`` (a symmetric solve turning its canonical
+            vectors into plain ones by simulated runs, after the trials).
+        unfold_batches: batches of unfolding runs done.
+        max_unfold_batches: the most a counted symmetric solve runs (it may stop earlier once
+            nothing new is needed); 0 when there is no counted unfolding.
     """
 
     seconds: float
@@ -94,6 +99,9 @@ class SolveProgress:
     max_iterations: int | None = None
     time_limit: float | None = None
     done: bool = False
+    phase: str = "search"
+    unfold_batches: int = 0
+    max_unfold_batches: int = 0
 
     @property
     def gap(self) -> float:
@@ -101,12 +109,13 @@ class SolveProgress:
 
     @property
     def fraction(self) -> float:
-        """How far the solve is, 0 to 1: trials done of ``max_iterations`` when counted, else the
-        share of ``time_limit`` spent; 1 once ``done``."""
+        """How far the solve is, 0 to 1: for a counted solve the trials and unfolding batches done
+        of their most, else the share of ``time_limit`` spent; 1 once ``done``."""
         if self.done:
             return 1.0
         if self.max_iterations:
-            return min(1.0, self.iterations / self.max_iterations)
+            steps = min(self.iterations, self.max_iterations) + self.unfold_batches
+            return min(1.0, steps / (self.max_iterations + self.max_unfold_batches))
         if self.time_limit:
             return min(1.0, self.seconds / self.time_limit)
         return 0.0
@@ -279,7 +288,8 @@ class _Search:
         return q_up, xc_all, lv, uv
 
     def unfold(self, deadline: float, rng: np.random.Generator, batch: int = 512,
-               max_steps: int = 100, max_batches: int | None = None) -> tuple[np.ndarray, np.ndarray, bool]:
+               max_steps: int = 100, max_batches: int | None = None,
+               on_batch: Callable[[int], None] | None = None) -> tuple[np.ndarray, np.ndarray, bool]:
         """Plain (real-frame) vectors that make the final policy act like the canonical one.
 
         A renamed alpha vector is the value of a renamed policy tree, so every vector moved from
@@ -289,7 +299,8 @@ class _Search:
         best vector is added in that belief's frame (with the successor vectors it was built from,
         one step further) and its action taken instead. The blind-policy vectors come first. Stops
         at ``deadline``, after ``max_batches`` batches, or after four batches in a row that needed
-        nothing new; ``complete`` says whether the last batch was such a clean one.
+        nothing new; ``complete`` says whether the last batch was such a clean one. ``on_batch``
+        is called with the number of batches done after each.
         """
         m, lower, canon = self.m, self.lower, self.canon
         assert canon is not None
@@ -405,6 +416,8 @@ class _Search:
             # a clean batch may still have missed a rare belief: stop after several in a row
             clean = clean + 1 if added == 0 else 0
             complete = clean > 0
+            if on_batch is not None:
+                on_batch(batches)
             if clean >= 4:
                 break
         return buf[: len(out_a)].copy(), np.array(out_a, dtype=np.intp), complete
@@ -518,7 +531,8 @@ def solve(
             ``UNFOLD_BATCHES`` batches of unfolding runs) and ``time_limit`` is only a cap, so the
             same call returns the same policy on any machine as long as the cap is not reached.
         progress: called with a :class:`SolveProgress` after every trial (``iterations`` 0, 1,
-            2, ...) and once more with ``done=True`` when the policy is complete (see
+            2, ...), after every batch of a symmetric solve's unfolding (``phase="unfold"``) and
+            once more with ``done=True`` when the policy is complete (see
             :mod:`dialog.pomdp.progress` for a bar on stderr).
         seed: seeds the generator for tie-breaking and for the runs that unfold a symmetric policy.
         max_depth: deepest belief a trial may reach.
@@ -634,11 +648,12 @@ def solve(
 
     scale = model.start_mass
     history: list[SolveProgress] = []
+    unfold_most = UNFOLD_BATCHES if counted and canon is not None else 0
 
     def snapshot(it: int) -> SolveProgress:
         lo, up = lower.value(b0), upper.value(b0)
         snap = SolveProgress(time.perf_counter() - t0, it, scale * lo, scale * max(up, lo), lower.size, upper.size,
-                             max_iterations, float(time_limit))
+                             max_iterations, float(time_limit), max_unfold_batches=unfold_most)
         history.append(snap)
         if progress is not None:
             progress(snap)
@@ -683,10 +698,17 @@ def solve(
     else:
         now = time.perf_counter()
         batch = int(min(512, max(32, 20000 // model.n)))  # keep a step's products small on big models
+        last = history[-1]
+
+        def unfolded(batches: int) -> None:
+            if progress is not None:
+                progress(dataclasses.replace(last, seconds=time.perf_counter() - t0, phase="unfold", unfold_batches=batches))
+
         if counted:
-            vectors, actions, complete = search.unfold(deadline, rng, batch, max_batches=UNFOLD_BATCHES)
+            vectors, actions, complete = search.unfold(deadline, rng, batch, max_batches=UNFOLD_BATCHES, on_batch=unfolded)
         else:
-            vectors, actions, complete = search.unfold(max(min(deadline, now + 0.25 * time_limit), now + 0.05), rng, batch)
+            vectors, actions, complete = search.unfold(max(min(deadline, now + 0.25 * time_limit), now + 0.05), rng, batch,
+                                                       on_batch=unfolded)
     policy = AlphaVectorPolicy(model.to_full(vectors), actions, pomdp.n_actions)
     final = history[-1]
     low = policy.value(np.asarray(pomdp.start, dtype=np.float64))
