@@ -51,6 +51,15 @@ def _by(records: Sequence[TrialRecord]) -> dict[tuple[int, str], list[TrialRecor
     return out
 
 
+def _identical(records: Sequence[TrialRecord], a: str, b: str) -> bool:
+    """Whether agents ``a`` and ``b`` asked and added the same in every shared trial."""
+    seen: dict[tuple[int, int, int], dict[str, tuple[object, ...]]] = {}
+    for r in records:
+        seen.setdefault((r.n_items, r.n_recipients, r.trial), {})[r.agent] = (r.decisions, r.added, r.report)
+    pairs = [v for v in seen.values() if a in v and b in v]
+    return bool(pairs) and all(v[a] == v[b] for v in pairs)
+
+
 def ordering_verdict(records: Sequence[TrialRecord], sizes: Sequence[int], seed: int = 0) -> str:
     """One line: whether the dual track's F1 is above both baselines' at every size (and significantly).
 
@@ -65,7 +74,10 @@ def ordering_verdict(records: Sequence[TrialRecord], sizes: Sequence[int], seed:
         rs = [r for r in records if r.kb_size == size]
         for b in _BASELINES:
             c = compare_agents(rs, "dual-track", b, seed=seed)
-            if c.f1.difference <= 0:
+            same = [x for x in rs if x.agent in ("dual-track", b)]
+            if c.f1.difference == 0 and _identical(same, "dual-track", b):
+                fails.append(f"|KB| {size}: the dual track is identical to {b} trial by trial (the same additions in every dialog)")
+            elif c.f1.difference <= 0:
                 fails.append(f"|KB| {size}: dual track {c.f1.difference:+.2f} F1 against {b} "
                              f"(interval {c.f1.low:+.2f} .. {c.f1.high:+.2f})")
             elif not c.f1.significant:
