@@ -62,9 +62,9 @@ def _common(p: argparse.ArgumentParser) -> None:
     from dialog.pomdp.progress import PROGRESS_STYLES
 
     p.add_argument("--progress", choices=PROGRESS_STYLES, default="auto",
-                   help="progress on stderr: a bar per policy solve (trials done, bounds) and for the trials, plain "
-                        "lines (for logs) or none; auto (default): bars when stderr is a terminal, else "
-                        "$CCGDIALOG_PROGRESS or none")
+                   help="progress on stderr: a bar per policy solve (trials done, bounds; for experiment also one "
+                        "for the trials), plain lines (for logs) or none; auto (default): bars when stderr is a "
+                        "terminal, else $CCGDIALOG_PROGRESS or none")
 
 
 def register(subparsers: Any) -> None:

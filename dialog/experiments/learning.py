@@ -154,10 +154,11 @@ def plain(user: SimUser) -> SimUser:
     return SimUser(r, text)
 
 
-def _dialog(workspace: Path, user: SimUser, seed: int, params: dict[str, Any]) -> tuple[int, Request | None, Path | None]:
+def _dialog(workspace: Path, user: SimUser, seed: int, params: dict[str, Any],
+            solve_progress: Any = None) -> tuple[int, Request | None, Path | None]:
     from dialog.agent import Agent
 
-    agent = Agent(workspace, seed=seed, params=params)
+    agent = Agent(workspace, seed=seed, params=params, solve_progress=solve_progress)
     agent.start()
     response = agent.respond(user.utterance)
     turns = 1
@@ -189,8 +190,14 @@ def run_experiment(
     workspace: Path | None = None,
     progress: bool = True,
 ) -> list[Checkpoint]:
-    """Run the experiment (see the module docstring) and return one :class:`Checkpoint` per N."""
+    """Run the experiment (see the module docstring) and return one :class:`Checkpoint` per N.
+
+    ``progress``: a bar of the learning dialogs on stderr and, when stderr is a terminal, one for a
+    policy solve (the first dialog's when no cached or shipped policy fits).
+    """
     from tqdm import tqdm
+
+    from dialog.pomdp.progress import SolveBars
 
     if dialogs not in ("agent", "pairs"):
         raise ValueError(f"expected dialogs 'agent' or 'pairs', found {dialogs!r}")
@@ -214,12 +221,14 @@ def run_experiment(
     reference: tuple[float, float] | None = None
     try:
         bar = tqdm(total=n_max, desc="learning dialogs", disable=not progress, file=sys.stderr)
+        bars = SolveBars(sys.stderr, "auto" if progress else "none")
+        solving = bars if bars.enabled else None
         done = 0
         for n in sorted(set(checkpoints)):
             while done < n:
                 user = train[done]
                 if dialogs == "agent":
-                    _, request, transcript = _dialog(ws, user, seed * 100_003 + done, params)
+                    _, request, transcript = _dialog(ws, user, seed * 100_003 + done, params, solving)
                 else:
                     request, transcript = user.request, None
                 if request is not None:
@@ -235,7 +244,7 @@ def run_experiment(
                 if ws.exists():
                     shutil.copytree(ws, copy)
                 for i, user in enumerate(evals):
-                    t, request, _ = _dialog(copy, user, seed * 7_919 + 1_000_000 + i, params)
+                    t, request, _ = _dialog(copy, user, seed * 7_919 + 1_000_000 + i, params, solving)
                     turns.append(t)
                     success += request == user.request
                 if reference is None:  # the same dialogs in the robot's own words, before any learning
