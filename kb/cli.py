@@ -10,11 +10,14 @@
 A name is checked before it is kept: what is no name ("yes", "i don't know",
 "bye", "to") is refused with the reason, and so is a name the KB already has.
 
-Every subcommand takes ``--workspace DIR`` (default: ``grammars.default_workspace()``),
+Every subcommand takes ``--workspace DIR`` (default by the one rule, :func:`grammars.resolve_workspace`),
 ``--json`` and ``--solve-seconds S`` (each clingo solve's time limit; default
 ``$CCGDIALOG_SOLVE_SECONDS``, else 20 s: a program that runs out of it is a
 ``SolvingTimeout`` naming the user files). Errors print one line (file errors: ``path:line:col: message``
 and the source line) on stderr and exit with status 1, never a traceback.
+
+``ccgdialog kb --help`` shows :data:`DESCRIPTION`, written for users, not this docstring.
+The ``--json`` objects carry the workspace the command used (``workspace``, ``workspace_from``).
 
 A role phrase is also a word of the workspace lexicon. The kb package knows no
 lexicon, so the layer that knows both registers this command with a
@@ -293,11 +296,11 @@ def register(
     parser.set_defaults(kb_opener=open_kb)
     commands = parser.add_subparsers(dest="kb_command", metavar="KBCOMMAND")
 
-    p = commands.add_parser("list", help="list entities (or roles)", parents=[common])
+    p = commands.add_parser("list", help="list the people, items, rooms and tasks (or the roles)", parents=[common])
     p.add_argument("kind", nargs="?", choices=(*KINDS, ROLE), help="only this kind (role: the roles)")
     p.set_defaults(func=_run(_list))
 
-    p = commands.add_parser("add", help="add an entity, or a role of a person", parents=[common])
+    p = commands.add_parser("add", help="add a person, item, room or task, or a role of a person", parents=[common])
     p.add_argument("kind", choices=(*KINDS, ROLE), help="what to add: an entity of this kind, or a role")
     p.add_argument("name", help="its surface name, any text (for a role: the person's identifier)")
     p.add_argument("phrase", nargs="?", default=None, help='for a role only: the phrase, e.g. "lab supervisor"')
@@ -308,7 +311,7 @@ def register(
     )
     p.set_defaults(func=_run(functools.partial(_add, role_words=role_words)))
 
-    p = commands.add_parser("remove", help="remove an entity, or (role PERSON PHRASE) a role", parents=[common])
+    p = commands.add_parser("remove", help="remove a person, item, room or task, or (role PERSON PHRASE) a role", parents=[common])
     p.add_argument("identifier", help="the entity's identifier, e.g. nate (or the word 'role')")
     p.add_argument("rest", nargs="*", metavar="PERSON PHRASE", help="after 'role': the person and the role's phrase or identifier")
     p.set_defaults(func=_run(_remove))
@@ -316,13 +319,13 @@ def register(
     p = commands.add_parser("tasks", help="what each task takes and where it goes", parents=[common])
     p.set_defaults(func=_run(_tasks))
 
-    p = commands.add_parser("rename", help="give an entity a new surface name and/or identifier", parents=[common])
+    p = commands.add_parser("rename", help="give a person, item, room or task a new name and/or identifier", parents=[common])
     p.add_argument("identifier", help="the entity's identifier, e.g. nate")
     p.add_argument("new", nargs="?", default=None, help="the new surface name")
     p.add_argument("--identifier", dest="identifier_to", metavar="ID", default=None, help="a new identifier")
     p.set_defaults(func=_run(_rename))
 
-    p = commands.add_parser("requests", help="list the valid requests", parents=[common])
+    p = commands.add_parser("requests", help="list the requests the robot can carry out", parents=[common])
     p.set_defaults(func=_run(_requests))
 
     p = commands.add_parser("check", help="load the knowledge base and report errors and warnings", parents=[common])

@@ -6,7 +6,7 @@ hundred milliseconds, far more than the parse a ``ccgparse TEXT`` asks for. The 
 (``~/.cache/ccgdialog/lexicon/``) under a key that is the SHA-256 of
 
 * the text and the name of every lexicon file and of the types file, and
-* the source of the modules that parse and compile them (``ccgparse`` and ``lexicon.format``),
+* the source of the code that parses and compiles them (``ccgparse``, ``lexicon.format``, its reader and grammar),
 
 so an edited lexicon, a new word or a changed parser gives a new key and is compiled afresh:
 the cache is never stale, only missed. A file that cannot be read, does not unpickle, is not
@@ -47,7 +47,8 @@ def _code_fingerprint() -> bytes:
     import lexicon.format
 
     digest = hashlib.sha256(_FORMAT)
-    sources = sorted(Path(ccgparse.__file__).parent.glob("*.py")) + [Path(lexicon.format.__file__)]
+    here = Path(lexicon.format.__file__).parent
+    sources = sorted(Path(ccgparse.__file__).parent.glob("*.py")) + [here / n for n in ("format.py", "_reader.py", "format.lark")]
     for path in sources:
         digest.update(path.name.encode())
         digest.update(path.read_bytes())
