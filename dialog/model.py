@@ -557,8 +557,10 @@ def _build(requests: tuple[Request, ...], params: ModelParams, knowledge: bool) 
         if knowledge and params.confirm_yes_when_unknown is not None:
             # Confirming a known value while the true entity is the unknown one (the authors' public
             # simulator: never a yes, so every "no" to a known value moves b+ towards the unknown).
-            unknown_there = np.stack([state_values[c.slot] == len(slot_values[c.slot]) - 1 for c in conf])  # type: ignore[index]
-            unknown_there &= np.array([slot_values[c.slot][-1] == UNKNOWN and c.value != UNKNOWN for c in conf])[:, None]  # type: ignore[index]
+            slots = [str(c.slot) for c in conf]
+            unknown_there: np.ndarray = np.stack([state_values[s] == len(slot_values[s]) - 1 for s in slots])
+            asks_known = np.array([slot_values[s][-1] == UNKNOWN and c.value != UNKNOWN for s, c in zip(slots, conf)])
+            unknown_there &= asks_known[:, None]
             p_yes = np.where(unknown_there, params.confirm_yes_when_unknown, p_yes) * live
         obs[n_ask : n_ask + n_conf, :, z_yes] = p_yes
         obs[n_ask : n_ask + n_conf, :, z_no] = (1.0 - p_yes) * live

@@ -142,9 +142,10 @@ def summary_sections(
     for size in sizes:
         threshold = tau_b if tau_b is not None else paper_tau_b(size)
         for a in agents:
-            rs = groups.get((size, a))
-            if not rs:
+            found = groups.get((size, a))
+            if not found:
                 continue
+            rs = found
             confirms = float(np.mean([r.confirms for r in rs]))
             peak = float(np.mean([r.plus_peak for r in rs]))
             asked = float(np.mean([bool(r.decisions) for r in rs]))
