@@ -27,6 +27,7 @@ Progress never goes to stdout.
 
 from __future__ import annotations
 
+import io
 import os
 import sys
 import time
@@ -74,6 +75,15 @@ def progress_style(requested: str | bool | None = "auto", stream: TextIO | None 
         return "bar" if out.isatty() else "none"
     except (AttributeError, ValueError):  # a closed or odd stream
         return "none"
+
+
+def _sized(stream: TextIO) -> bool:
+    """Whether ``stream`` is a terminal that reports its size."""
+    try:
+        size = os.get_terminal_size(stream.fileno())
+    except (AttributeError, ValueError, OSError, io.UnsupportedOperation):
+        return False
+    return size.columns > 0 and size.lines > 0
 
 
 def _bounds(p: SolveProgress) -> str:
@@ -154,8 +164,10 @@ class SolveBars:
         else:
             total = float(p.time_limit or 1.0)
             fmt = "{desc}: {percentage:3.0f}%|{bar}| {elapsed} of " + f"{total:g} s" + "{postfix}"
-        return tqdm(total=total, desc=label, file=self.stream, bar_format=fmt, leave=True,
-                    dynamic_ncols=True, mininterval=0.2)
+        # a terminal that reports no size (a pty made without one) would hide the bar: assume 100 x 24
+        sized = _sized(self.stream)
+        return tqdm(total=total, desc=label, file=self.stream, bar_format=fmt, leave=True, mininterval=0.2,
+                    dynamic_ncols=sized, ncols=None if sized else 100, nrows=None if sized else 24)
 
     def _update_bar(self, bar: Any, p: SolveProgress) -> None:
         if bar is None:
