@@ -13,6 +13,7 @@ grows.
 
 from __future__ import annotations
 
+import dataclasses
 import os
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -158,12 +159,21 @@ def _grammar_of(lexicons: tuple[tuple[str | None, str], ...], types: tuple[str |
         parsed = tuple(parse_lexicon(text, path=name) for name, text in lexicons)
         return compile_entries(parsed, hierarchy), hierarchy, parsed
 
-    entries, hierarchy, files = cached(lexicons, types, build, _compiled_ok)
+    # Keyed by file names without their directories: every fresh workspace holds a copy of the shipped
+    # files, and its compiled lexicon is the shipped one. The compiled entries and types carry no path;
+    # the parsed files do (for positioned errors later), so they get this call's paths back.
+    entries, hierarchy, files = cached(_by_name(lexicons), _by_name((types,))[0], build, _compiled_ok)
+    files = tuple(f if f.path == name else dataclasses.replace(f, path=name) for f, (name, _) in zip(files, lexicons))
     grammar = Grammar(entries, hierarchy, files, source)
     if len(_MADE) >= _MADE_MAX:
         _MADE.pop(next(iter(_MADE)))
     _MADE[key] = grammar
     return grammar
+
+
+def _by_name(files: Sequence[tuple[str | None, str]]) -> tuple[tuple[str | None, str], ...]:
+    """``(name, text)`` with each name cut to its last component (the cache key's view of the files)."""
+    return tuple((None if name is None else os.path.basename(name), text) for name, text in files)
 
 
 def _compiled_ok(value: object) -> bool:

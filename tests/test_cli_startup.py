@@ -314,3 +314,26 @@ def test_a_corrupt_cache_file_is_ignored_and_rebuilt(tmp_path: Path) -> None:
     stored.write_bytes(b"not a pickle at all")
     third = _run("-c", _DUMP, str(directory), env=env)
     assert third.returncode == 0 and json.loads(third.stdout) == json.loads(first.stdout)
+
+
+def test_two_workspaces_with_the_same_lexicon_share_one_compile(tmp_path: Path) -> None:
+    """A fresh workspace's lexicon is a copy of the shipped files: its compile is found in the cache
+    under the files' names and contents, whatever directory holds them, and its files carry their own
+    paths (for positioned errors); a word added in one workspace stays out of the other."""
+    env = {"XDG_CACHE_HOME": str(tmp_path / "cache")}
+    probe = (
+        "import sys, lexicon.grammar as g; gr = g.load(sys.argv[1]); "
+        "print(sorted({f.path for f in gr.files}), sorted(gr.words() & {'blorptastic'}))"
+    )
+    one, two = _lexicon_copy(tmp_path / "one"), _lexicon_copy(tmp_path / "two")
+    first = _run("-c", probe, str(one), env=env)
+    assert first.returncode == 0, first.stderr
+    (stored,) = (tmp_path / "cache" / "ccgdialog" / "lexicon").glob("*.pickle")
+    second = _run("-c", probe, str(two), env=env)
+    assert second.returncode == 0, second.stderr
+    assert list((tmp_path / "cache" / "ccgdialog" / "lexicon").glob("*.pickle")) == [stored]  # no second compile
+    assert str(two) in second.stdout and str(one) not in second.stdout
+    with open(one / "zz_extra.ccg", "w", encoding="utf-8") as handle:
+        handle.write("blorptastic :: coffee:it\n")
+    assert _run("-c", probe, str(one), env=env).stdout.strip().endswith("['blorptastic']")
+    assert _run("-c", probe, str(two), env=env).stdout.strip().endswith("[]")
