@@ -254,6 +254,10 @@ def test_transcript_records_each_turn(workspace: Path) -> None:
         ("His name is Nate.", ("Nate", ("nate",))),
         ("their name is Mary Ann please", ("Mary Ann", ("mary", "ann"))),
         ("it's Dennis!", ("Dennis", ("dennis",))),
+        ("its called a latte", ("latte", ("latte",))),  # typed without the apostrophe
+        ("shes called Priya", ("Priya", ("priya",))),
+        ("thats a flat white", ("flat white", ("flat", "white"))),
+        ("Itsuki", ("Itsuki", ("itsuki",))),
         ("  the item is pop ", ("pop", ("pop",))),
         ("bob). item(x", None),
         ("x :- y", None),
