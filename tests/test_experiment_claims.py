@@ -1,7 +1,8 @@
 """The claims docs/experiments.md makes about the two profiles, on seeded runs small enough for the suite.
 
 * ``tuned`` at |KB| 17: the dual track reaches F1 and success of 0.9; it beats Baseline II
-  significantly and is within a few hundredths of Baseline I (the marginal test does the work).
+  significantly, and Baseline I's F1 is as high or a few hundredths higher (the marginal test does
+  the work, the EF test only adds requests).
 * ``paper`` (the authors' model and Algorithm 1's own rules): the EF test fires before ``b+``'s
   unknown marginal reaches τ_b, so the dual track makes the same decisions as Baseline II in every
   dialog, and Baseline I — slower, but with the marginal alone — has the higher F1: the paper's
@@ -32,14 +33,15 @@ def _run(policy_dir: str, profile: str, shape: tuple[int, int], trials: int, see
 
 def test_tuned_profile_claims(policy_dir: str) -> None:
     """tuned, |KB| 17, 150 seeded trials: F1 and success >= 0.9 for the dual track; above Baseline II
-    (paired bootstrap interval above 0); within 0.05 F1 of Baseline I."""
+    (paired bootstrap interval above 0); Baseline I's F1 as high or at most 0.05 higher."""
     records = _run(policy_dir, "tuned", (4, 4), 150, seed=5)
     dual = summarize([r for r in records if r.agent == "dual-track"])
     assert dual["f1"] >= 0.9 and dual["success"] >= 0.9, dual
     versus_two = compare_agents(records, "dual-track", "baseline-2")
     assert versus_two.f1.low > 0.0 and versus_two.success_a > versus_two.success_b
     versus_one = compare_agents(records, "dual-track", "baseline-1")
-    assert abs(versus_one.f1.difference) <= 0.05
+    # the EF test only adds requests to the marginal test's: Baseline I's F1 is as high or higher
+    assert -0.05 <= versus_one.f1.difference <= 0.0
 
 
 def test_paper_profile_claims(policy_dir: str) -> None:
