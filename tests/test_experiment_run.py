@@ -7,7 +7,7 @@ import json
 import pytest
 
 from dialog.experiments.agents import AgentSpec, fixed_turns, get_agent, register_agent, resolve_agents
-from dialog.experiments.runner import ExperimentConfig, ModelCache, parse_kb_sizes, run_experiment, run_trial, write_outputs
+from dialog.experiments.runner import ExperimentConfig, ModelCache, parse_kb_sizes, run_experiment, run_trial, summary_markdown, write_outputs
 from dialog.manager import TriggerState
 
 
@@ -161,3 +161,19 @@ def test_cli_experiment_and_simulate(policies, tmp_path, capsys):
     text = capsys.readouterr().out
     assert "== trial 0" in text and "== trial 1" in text and "goal <delivery" in text
     assert main(["experiment", "--kb-sizes", "18", "--out", str(out)]) == 2
+
+
+def test_summary_says_which_policies_the_time_cap_stopped(tmp_path, monkeypatch):
+    """A counted solve stopped by its time cap (not by its trial count) is named in the summary, since
+    its numbers may differ on another machine; policies from the cache are counted as such."""
+    import dialog.experiments.runner as runner
+
+    monkeypatch.setattr(runner, "COUNTED_CAP_SECONDS", 0.0)
+    config = tiny(str(tmp_path), trials=4, batches=2, agents=("static",), solve_seconds=0.0005)
+    result = run_experiment(config, jobs=1, progress=False)
+    assert result.solves and all("cap" in origin for _, origin, _ in result.solves)
+    assert "**Stopped by the time cap: 2x2, 3x2, 2x3**" in summary_markdown(result)
+    monkeypatch.setattr(runner, "_WORKER_CACHES", {})
+    again = run_experiment(config, jobs=1, progress=False)
+    text = summary_markdown(again)
+    assert "0 solved by this run" in text and "Stopped by the time cap" not in text

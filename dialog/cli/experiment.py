@@ -50,7 +50,7 @@ def _common(p: argparse.ArgumentParser) -> None:
                         "states, both unknown included); human-study = 7 x 7 with 2 + 2 unknown")
     p.add_argument("--solve-seconds", type=float, default=10.0,
                    help="solver time per domain shape when no cached policy fits (default 10; with "
-                        "--solve-iterations only a cap of 4x, at least 60 s)")
+                        "--solve-iterations only a cap of 4x, at least 30 minutes)")
     p.add_argument("--solve-iterations", type=int, default=DEFAULT_SOLVE_ITERATIONS, metavar="N",
                    help="search trials per domain shape: a counted solve, so the same command gives the "
                         f"same numbers on any machine (default {DEFAULT_SOLVE_ITERATIONS}; 0: timed by --solve-seconds)")

@@ -50,6 +50,11 @@ from dialog.pomdp.policy import AlphaVectorPolicy
 from dialog.experiments.simulate import Domain, Goal, GoalMix, LanguageUser, NoiseModel, ObservationUser, goal_mix, sample_goal
 from grammars import atomic_write
 
+#: The time cap of a counted solve (at least; four times ``solve_seconds`` if that is more): far above
+#: what 40 trials take on the largest shapes of the paper, so the trial count, not the machine's
+#: speed, decides the policy.
+COUNTED_CAP_SECONDS = 1800.0
+
 #: Search trials per domain shape when policies are solved for an experiment (a counted solve, so
 #: an experiment's numbers do not depend on the machine's speed).
 DEFAULT_SOLVE_ITERATIONS = 40
@@ -129,7 +134,7 @@ class ExperimentConfig:
             ``paper``, ``human-study``) instead of the three shares, computed per domain shape.
         noise: the language-level user's noise.
         solve_seconds: solver time per domain size (only on a policy-cache miss); with
-            ``solve_iterations`` set, four times this (at least 60 s) is only a cap.
+            ``solve_iterations`` set, four times this (at least 30 minutes) is only a cap.
         solve_iterations: search trials per domain size (a counted solve: the same policy on
             any machine, so the same command gives the same numbers); ``None``: timed.
         policy_dir: directory whose ``policies/`` holds the policy cache.
@@ -250,17 +255,24 @@ class ModelCache:
 
             model = build_dialog_model(synthetic_requests(n_items, n_recipients), self.params)
             iterations = self.solve_iterations
-            seconds = self.solve_seconds if iterations is None else max(4 * self.solve_seconds, 60.0)
+            seconds = self.solve_seconds if iterations is None else max(4 * self.solve_seconds, COUNTED_CAP_SECONDS)
 
             report, label = self.progress, f"solving the {n_items}x{n_recipients} dialog policy"
             progress = None if report is None else (lambda p: report(label, p))
 
+            capped: list[bool] = []
+
             def solve_fn(pomdp: Any, warm_start: Any = None) -> Any:
-                return solve(pomdp, time_limit=seconds, max_iterations=iterations, symmetry=dialog_symmetry(model),
-                             progress=progress)
+                result = solve(pomdp, time_limit=seconds, max_iterations=iterations, symmetry=dialog_symmetry(model),
+                               progress=progress)
+                # A counted solve stopped by the time cap instead of its trial count depends on the
+                # machine's speed; the summary says so.
+                capped.append(iterations is not None and (result.iterations < iterations or result.seconds >= 0.99 * seconds))
+                return result
 
             got = get_or_solve(model.pomdp, workspace=self.policy_dir, solve_fn=solve_fn)
-            self.solve_log.append((key, got.origin, got.seconds))
+            origin = f"{got.origin} (stopped by the {seconds:g} s cap)" if any(capped) else got.origin
+            self.solve_log.append((key, origin, got.seconds))
             hit = (model, got.policy)
             self._policies[key] = hit
         return hit
@@ -495,6 +507,7 @@ class ExperimentResult:
     seconds: float
     solve_seconds: float
     jobs: int
+    solves: tuple[tuple[tuple[int, int], str, float], ...] = ()
 
 
 _WORKER_CACHES: dict[tuple[Any, ...], ModelCache] = {}
@@ -587,8 +600,7 @@ def run_experiment(config: ExperimentConfig, jobs: int = 1, progress: bool | str
     records: list[TrialRecord] = []
     try:
         if jobs == 1:
-            for shape in shapes:
-                _solve_shape((config, *shape), report)
+            solves = [_solve_shape((config, *shape), report) for shape in shapes]
             solve_seconds = time.perf_counter() - began
             if bars is not None:
                 bars.close()
@@ -604,7 +616,7 @@ def run_experiment(config: ExperimentConfig, jobs: int = 1, progress: bool | str
             with ctx.Pool(jobs, initializer=_init_worker, initargs=(queue,)) as pool:
                 solving = pool.map_async(_solve_shape, [(config, *s) for s in shapes], chunksize=1)
                 _relay_progress(solving, queue, report)
-                solving.get()
+                solves = solving.get()
                 solve_seconds = time.perf_counter() - began
                 if bars is not None:
                     bars.close()
@@ -618,7 +630,7 @@ def run_experiment(config: ExperimentConfig, jobs: int = 1, progress: bool | str
             bars.close()
     order = {n: i for i, n in enumerate(config.agents)}
     records.sort(key=lambda r: (config.sizes.index((r.n_items, r.n_recipients)), order[r.agent], r.trial))
-    return ExperimentResult(config, tuple(records), time.perf_counter() - began, solve_seconds, jobs)
+    return ExperimentResult(config, tuple(records), time.perf_counter() - began, solve_seconds, jobs, tuple(solves))
 
 
 def _relay_progress(solving: Any, queue: Any, report: Callable[[str, Any], None] | None) -> None:
@@ -704,6 +716,18 @@ def _fmt(ms: tuple[float, float], digits: int = 2) -> str:
     return f"{m:.{digits}f} ({s:.{max(digits, 3)}f})"
 
 
+def _solves_text(result: ExperimentResult) -> str:
+    capped = [f"{n_i}x{n_r}" for (n_i, n_r), origin, _ in result.solves if "cap" in origin]
+    solved = sum(1 for _, origin, _ in result.solves if origin.startswith("solved"))
+    text = (f"Policies: {len(result.solves)} shapes, {solved} solved by this run, the others from the policy cache "
+            f"(counted solves of {result.config.solve_iterations} trials)." if result.config.solve_iterations else
+            f"Policies: {len(result.solves)} shapes, solved by time ({result.config.solve_seconds:g} s): the numbers depend on the machine.")
+    if capped:
+        text += (f" **Stopped by the time cap: {', '.join(capped)}** — these policies, and so the numbers, may "
+                 "differ on another machine.")
+    return text
+
+
 def _mix_text(cfg: ExperimentConfig) -> str:
     parts = []
     for n_i, n_r in cfg.sizes:
@@ -730,6 +754,8 @@ def summary_markdown(result: ExperimentResult, command: str = "") -> str:
     lines += [
         f"Wall time {result.seconds:.1f} s with {result.jobs} process(es) (policies: {result.solve_seconds:.1f} s). "
         f"Goal mix {cfg.goal_mix or 'custom'}: {_mix_text(cfg)}; turn cap {cfg.turn_cap}. Values: mean (std) over batches.",
+        "",
+        _solves_text(result),
         "",
         f"Profile `{profile.name}`: {profile.description}. Every agent shares its model, policies and "
         "belief-update rules; only the augmentation trigger differs.",
