@@ -40,6 +40,7 @@ from grammars._files import (
     file_lock,
     resolve_workspace,
 )
+from grammars._lazy import lazy_face
 
 __all__ = [
     "FileLockError",
@@ -51,5 +52,6 @@ __all__ = [
     "domain_file",
     "domain_files",
     "file_lock",
+    "lazy_face",
     "resolve_workspace",
 ]

@@ -116,8 +116,6 @@ def test_dialog_floors_run_one_way() -> None:
         for imported in sorted(_imported_modules(path)):
             if imported.split(".")[0] != "dialog" or imported == "dialog":
                 continue
-            if imported.startswith("dialog.pomdp._lazy"):
-                continue  # the lazy package faces' helper, shared by every floor's __init__
             if _floor(imported) > own:
                 bad.append(f"{path.relative_to(ROOT)} ({DIALOG_FLOORS[own]}) imports {imported} ({DIALOG_FLOORS[_floor(imported)]})")
     assert not bad, "\n".join(bad)

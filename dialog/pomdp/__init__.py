@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from dialog.pomdp._lazy import lazy_face
+from grammars import lazy_face
 
 __all__ = [
     "AlphaVectorPolicy",

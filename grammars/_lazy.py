@@ -1,8 +1,10 @@
 """Package faces that import their modules on first use.
 
-``ccgdialog --help`` and the error classes must not pay for numpy, scipy and the
-solver; a package's ``__init__`` therefore maps each public name to the module that
-defines it, and the module is imported the first time the name is read.
+``ccgdialog --help`` and the error classes must not pay for numpy, scipy, clingo,
+lark and the solver; a package's ``__init__`` therefore maps each public name to the
+module that defines it, and the module is imported the first time the name is read.
+It lives here, in the bottom layer, so that every package's face (``kb``, ``lexicon``,
+``dialog`` and its sub-packages) uses the same one.
 """
 
 from __future__ import annotations
