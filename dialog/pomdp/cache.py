@@ -113,17 +113,22 @@ def _load_npz(path: Path, pomdp: POMDP) -> AlphaVectorPolicy | None:
         return None
 
 
+def _check_fits(pomdp: POMDP, policy: AlphaVectorPolicy) -> None:
+    """Raise ``ValueError`` unless ``policy`` has ``pomdp``'s states and actions."""
+    if policy.n_states != pomdp.n_states or policy.n_actions != pomdp.n_actions:
+        raise ValueError(
+            f"policy for {policy.n_states} states / {policy.n_actions} actions does not fit a model with "
+            f"{pomdp.n_states} / {pomdp.n_actions}"
+        )
+
+
 def store_policy(pomdp: POMDP, policy: AlphaVectorPolicy, workspace: str | os.PathLike[str] | None = None) -> Path:
     """Write ``policy`` as the cached policy of ``pomdp`` (atomically); return the file's path.
 
     Raises:
         ValueError: if the policy does not fit the model's states and actions.
     """
-    if policy.n_states != pomdp.n_states or policy.n_actions != pomdp.n_actions:
-        raise ValueError(
-            f"policy for {policy.n_states} states / {policy.n_actions} actions does not fit a model with "
-            f"{pomdp.n_states} / {pomdp.n_actions}"
-        )
+    _check_fits(pomdp, policy)
     return _store(policy_path(pomdp, workspace), policy)
 
 
@@ -173,11 +178,7 @@ def ship_policy(pomdp: POMDP, policy: AlphaVectorPolicy, directory: str | os.Pat
     Raises:
         ValueError: if the policy does not fit the model's states and actions.
     """
-    if policy.n_states != pomdp.n_states or policy.n_actions != pomdp.n_actions:
-        raise ValueError(
-            f"policy for {policy.n_states} states / {policy.n_actions} actions does not fit a model with "
-            f"{pomdp.n_states} / {pomdp.n_actions}"
-        )
+    _check_fits(pomdp, policy)
     path = Path(directory) / f"{pomdp.fingerprint()}.npz"
     vectors = np.asarray(policy.vectors, dtype=np.float64)
     values, inverse = np.unique(vectors, return_inverse=True)
