@@ -47,6 +47,7 @@ __all__ = [
     "aggregate",
     "batch_summary",
     "bootstrap_f1_difference",
+    "by_size_and_agent",
     "compare_agents",
     "differences",
     "f1_score",
@@ -114,6 +115,7 @@ _EXPORTS = {
     "aggregate": "dialog.experiments.runner",
     "batch_summary": "dialog.experiments.metrics",
     "bootstrap_f1_difference": "dialog.experiments.stats",
+    "by_size_and_agent": "dialog.experiments.metrics",
     "compare_agents": "dialog.experiments.stats",
     "differences": "dialog.experiments.profiles",
     "f1_score": "dialog.experiments.metrics",
@@ -151,7 +153,7 @@ if TYPE_CHECKING:  # the names as type checkers and editors see them
     from dialog.experiments.agents import ALL, AgentSpec, OURS, agent_names, fixed_turns, get_agent, register_agent, resolve_agents
     from dialog.experiments.demo import ScriptedUser
     from dialog.experiments.learning import Checkpoint, SimUser, make_users
-    from dialog.experiments.metrics import METRICS, TrialRecord, accurate, batch_summary, f1_score, mean_std, success, summarize, update_counts, update_turn
+    from dialog.experiments.metrics import METRICS, TrialRecord, accurate, batch_summary, by_size_and_agent, f1_score, mean_std, success, summarize, update_counts, update_turn
     from dialog.experiments.plots import plot_accuracy_turn, plot_cost_success_reward
     from dialog.experiments.runner import run_experiment, ExperimentConfig, ExperimentResult, ModelCache, PAPER_F1, aggregate, parse_kb_sizes, run_trial, summary_markdown, write_outputs
     from dialog.experiments.stats import F1Difference, McNemar, PairedComparison, bootstrap_f1_difference, compare_agents, mcnemar, mean_interval

@@ -41,6 +41,7 @@ __all__ = [
     "TrialRecord",
     "accurate",
     "batch_summary",
+    "by_size_and_agent",
     "f1_score",
     "mean_std",
     "success",
@@ -220,6 +221,14 @@ def summarize(records: Sequence[TrialRecord]) -> dict[str, float]:
         "update_turn": float(np.mean(turns)) if turns else math.nan,
         "trials": float(len(records)),
     }
+
+
+def by_size_and_agent(records: Iterable[TrialRecord]) -> dict[tuple[int, str], list[TrialRecord]]:
+    """The records grouped by ``(|KB|, agent)``, in the order they come."""
+    out: dict[tuple[int, str], list[TrialRecord]] = {}
+    for r in records:
+        out.setdefault((r.kb_size, r.agent), []).append(r)
+    return out
 
 
 def batch_summary(records: Iterable[TrialRecord]) -> dict[int, dict[str, float]]:

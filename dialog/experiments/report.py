@@ -20,8 +20,8 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from dialog.experiments.metrics import TrialRecord, batch_summary
-from dialog.experiments.stats import compare_agents, mean_interval
+from dialog.experiments.metrics import TrialRecord, batch_summary, by_size_and_agent
+from dialog.experiments.stats import PairedComparison, compare_agents, mean_interval
 from dialog.manager import tau_b as paper_tau_b
 
 __all__ = ["interval_text", "metric_interval", "ordering_verdict", "summary_sections"]
@@ -44,10 +44,16 @@ def interval_text(mean: float, half: float, digits: int = 2) -> str:
     return f"{mean:.{digits}f} ± {half:.{max(digits, 2)}f}"
 
 
-def _by(records: Sequence[TrialRecord]) -> dict[tuple[int, str], list[TrialRecord]]:
-    out: dict[tuple[int, str], list[TrialRecord]] = {}
-    for r in records:
-        out.setdefault((r.kb_size, r.agent), []).append(r)
+#: ``{(|KB|, other agent): the dual track against it}`` — the bootstraps are computed once per summary.
+Comparisons = dict[tuple[int, str], PairedComparison]
+
+
+def _comparisons(records: Sequence[TrialRecord], sizes: Sequence[int], others: Sequence[str], seed: int) -> Comparisons:
+    out: Comparisons = {}
+    for size in sizes:
+        rs = [r for r in records if r.kb_size == size]
+        for other in others:
+            out[(size, other)] = compare_agents(rs, "dual-track", other, seed=seed)
     return out
 
 
@@ -60,21 +66,23 @@ def _identical(records: Sequence[TrialRecord], a: str, b: str) -> bool:
     return bool(pairs) and all(v[a] == v[b] for v in pairs)
 
 
-def ordering_verdict(records: Sequence[TrialRecord], sizes: Sequence[int], seed: int = 0) -> str:
+def ordering_verdict(records: Sequence[TrialRecord], sizes: Sequence[int], seed: int = 0,
+                     comparisons: Comparisons | None = None) -> str:
     """One line: whether the dual track's F1 is above both baselines' at every size (and significantly).
 
+    ``comparisons`` (the dual track against each baseline per size) are computed when not given.
     Empty when the run lacks the dual track or a baseline.
     """
-    groups = _by(records)
-    agents = {a for _, a in groups}
+    agents = {r.agent for r in records}
     if "dual-track" not in agents or not all(b in agents for b in _BASELINES):
         return ""
+    if comparisons is None:
+        comparisons = _comparisons(records, sizes, _BASELINES, seed)
     fails, weak = [], []
     for size in sizes:
-        rs = [r for r in records if r.kb_size == size]
         for b in _BASELINES:
-            c = compare_agents(rs, "dual-track", b, seed=seed)
-            same = [x for x in rs if x.agent in ("dual-track", b)]
+            c = comparisons[(size, b)]
+            same = [x for x in records if x.kb_size == size and x.agent in ("dual-track", b)]
             if c.f1.difference == 0 and _identical(same, "dual-track", b):
                 fails.append(f"|KB| {size}: the dual track is identical to {b} trial by trial (the same additions in every dialog)")
             elif c.f1.difference <= 0:
@@ -102,7 +110,9 @@ def summary_sections(
     ``tau_b`` is the fixed threshold of the run's profile, ``None`` for the paper's formula.
     """
     lines: list[str] = []
-    verdict = ordering_verdict(records, sizes, seed)
+    others = [a for a in agents if a != "dual-track"] if "dual-track" in agents else []
+    comparisons = _comparisons(records, sizes, others, seed)
+    verdict = ordering_verdict(records, sizes, seed, comparisons)
     if verdict:
         lines += ["", "## The paper's ordering", "", verdict]
     if "dual-track" in agents and len(agents) > 1:
@@ -117,17 +127,14 @@ def summary_sections(
             "|---|---|---|---|---|---|",
         ]
         for size in sizes:
-            rs = [r for r in records if r.kb_size == size]
-            for other in agents:
-                if other == "dual-track":
-                    continue
-                c = compare_agents(rs, "dual-track", other, seed=seed)
+            for other in others:
+                c = comparisons[(size, other)]
                 lines.append(
                     f"| {size} | {label(other)} | {c.success_a:.3f} / {c.success_b:.3f} | "
                     f"{c.success_test.only_a} / {c.success_test.only_b} | {c.success_test.p_value:.3g} | "
                     f"{c.f1.difference:+.3f} [{c.f1.low:+.3f}, {c.f1.high:+.3f}] |"
                 )
-    groups = _by(records)
+    groups = by_size_and_agent(records)
     lines += [
         "",
         "## Why: confirmations and the knowledge belief",

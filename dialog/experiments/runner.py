@@ -42,7 +42,7 @@ import numpy as np
 
 from dialog.experiments.agents import AgentSpec, get_agent, resolve_agents
 from dialog.manager import Ask, Augment, DialogManager, Observation, Report, Reword, Stop
-from dialog.experiments.metrics import METRICS, TrialRecord, batch_summary, mean_std
+from dialog.experiments.metrics import METRICS, TrialRecord, batch_summary, by_size_and_agent, mean_std
 from dialog.experiments.profiles import Profile, differences, get_profile
 from dialog.experiments.report import interval_text, metric_interval, summary_sections
 from dialog.model import DialogModel, KnowledgeModel, build_dialog_model, build_knowledge_model, synthetic_requests
@@ -693,17 +693,10 @@ def _progress_bar(total: int, style: str) -> Any:
 # --------------------------------------------------------------------------- aggregation and outputs
 
 
-def _groups(records: Sequence[TrialRecord]) -> dict[tuple[int, str], list[TrialRecord]]:
-    out: dict[tuple[int, str], list[TrialRecord]] = {}
-    for r in records:
-        out.setdefault((r.kb_size, r.agent), []).append(r)
-    return out
-
-
 def aggregate(records: Sequence[TrialRecord]) -> dict[tuple[int, str], dict[str, tuple[float, float]]]:
     """``{(|KB|, agent): {metric: (mean over batches, std over batches)}}``."""
     out = {}
-    for key, rs in _groups(records).items():
+    for key, rs in by_size_and_agent(records).items():
         per = batch_summary(rs)
         out[key] = {m: mean_std(per, m) for m in METRICS}
     return out
@@ -743,7 +736,7 @@ def summary_markdown(result: ExperimentResult, command: str = "") -> str:
     (:mod:`dialog.experiments.report`)."""
     cfg = result.config
     agg = aggregate(result.records)
-    groups = _groups(result.records)
+    groups = by_size_and_agent(result.records)
     sizes = [n_i * n_r + 1 for n_i, n_r in cfg.sizes]
     label = {a: get_agent(a).display for a in cfg.agents}
     profile = get_profile(cfg.profile)
