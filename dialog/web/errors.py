@@ -1,0 +1,64 @@
+"""The errors of the web service: its study store, its session pool and its HTTP layer.
+
+Every error derives from :class:`WebError` (itself a :class:`dialog.errors.DialogError`) and
+from the builtin that fits it, so callers can catch either. The HTTP layer maps them to
+status codes: an unknown session is a 404, a session or survey in the wrong state a 409, too
+many live sessions a 503.
+"""
+
+from __future__ import annotations
+
+from dialog.errors import DialogError
+
+__all__ = [
+    "ParticipantExists",
+    "SessionDone",
+    "SessionExists",
+    "StoreError",
+    "SurveyExists",
+    "TooManySessions",
+    "TrialsDone",
+    "UnknownParticipant",
+    "UnknownSession",
+    "WebError",
+]
+
+
+class WebError(DialogError):
+    """Base of every error raised by :mod:`dialog.web`."""
+
+
+class StoreError(WebError, RuntimeError):
+    """The study store cannot do what was asked (a closed store, a value of the wrong type)."""
+
+
+class UnknownSession(WebError, LookupError):
+    """No session has that id (never created, expired, or a typo)."""
+
+
+class UnknownParticipant(WebError, LookupError):
+    """No participant has that id."""
+
+
+class SessionExists(StoreError, ValueError):
+    """A session id that is already stored (ids are random, so this is a caller's bug)."""
+
+
+class ParticipantExists(StoreError, ValueError):
+    """A participant id that is already stored."""
+
+
+class SurveyExists(StoreError, ValueError):
+    """A session's survey was already stored; each dialog has one survey."""
+
+
+class SessionDone(WebError, ValueError):
+    """A turn for a dialog that has ended, or a survey for one that has not (the state is wrong)."""
+
+
+class TrialsDone(WebError, ValueError):
+    """A participant who has done all their trials asks for another dialog."""
+
+
+class TooManySessions(WebError, RuntimeError):
+    """The pool holds its maximum of live sessions; try again when some have ended or expired."""
