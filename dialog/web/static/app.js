@@ -1,0 +1,373 @@
+// The browser page of `ccgdialog serve`: a chat with the robot, the study's cards and the
+// Q1-Q4 survey after each dialog. Plain JavaScript, no framework, no build step.
+//
+// Everything the robot or a person says is data: it goes into the page with textContent,
+// never as HTML (a name a user teaches the robot could be "<img onerror=...>").
+"use strict";
+
+(function () {
+  const DEFAULT_SCALE = ["strongly disagree", "disagree", "neither agree nor disagree", "agree", "strongly agree"];
+
+  const $ = (id) => document.getElementById(id);
+  const el = {
+    trial: $("trial"),
+    newDialog: $("new-dialog"),
+    intro: $("intro"),
+    items: $("items"),
+    people: $("people"),
+    chat: $("chat"),
+    transcript: $("transcript"),
+    robotLive: $("robot-live"),
+    status: $("status"),
+    error: $("error"),
+    chatForm: $("chat-form"),
+    input: $("chat-input"),
+    send: $("send"),
+    survey: $("survey"),
+    surveyForm: $("survey-form"),
+    questions: $("questions"),
+    intendedItem: $("intended-item"),
+    intendedRecipient: $("intended-recipient"),
+    surveyError: $("survey-error"),
+    surveySubmit: $("survey-submit"),
+    finish: $("finish"),
+    finishTitle: $("finish-title"),
+    finishText: $("finish-text"),
+    nextTrial: $("next-trial"),
+  };
+
+  const participant = new URLSearchParams(window.location.search).get("participant");
+  const state = {
+    study: null,     // GET /api/study
+    session: null,   // current session id
+    trial: null,
+    trials: null,
+    done: false,
+    busy: false,
+  };
+
+  // -- talking to the server --------------------------------------------------------------
+
+  class ApiError extends Error {
+    constructor(message, status) {
+      super(message);
+      this.status = status;
+    }
+  }
+
+  async function api(method, path, body) {
+    const options = { method, headers: { Accept: "application/json" } };
+    if (body !== undefined) {
+      options.headers["Content-Type"] = "application/json";
+      options.body = JSON.stringify(body);
+    }
+    let response;
+    try {
+      response = await fetch(path, options);
+    } catch (e) {
+      throw new ApiError("The robot's server cannot be reached. Check your connection and try again.", 0);
+    }
+    let data = null;
+    try {
+      data = await response.json();
+    } catch (e) {
+      data = null;
+    }
+    if (!response.ok) {
+      const message = data && typeof data.error === "string" && data.error
+        ? data.error
+        : "The server answered with status " + response.status + ".";
+      throw new ApiError(message, response.status);
+    }
+    return data;
+  }
+
+  // -- small view helpers -----------------------------------------------------------------
+
+  function showError(node, message) {
+    node.textContent = message || "";
+  }
+
+  function setBusy(busy, message) {
+    state.busy = busy;
+    el.chat.setAttribute("aria-busy", busy ? "true" : "false");
+    el.status.textContent = busy ? message : "";
+    el.status.classList.toggle("busy", busy);
+    const closed = busy || state.done || state.session === null;
+    // readOnly rather than disabled while busy, so the input keeps the keyboard focus.
+    el.input.readOnly = busy;
+    el.input.disabled = !busy && closed;
+    el.send.disabled = closed;
+  }
+
+  function addLine(who, text) {
+    const li = document.createElement("li");
+    li.className = "line " + who;
+    const speaker = document.createElement("span");
+    speaker.className = "speaker";
+    speaker.textContent = who === "robot" ? "Robot" : "You";
+    const said = document.createElement("span");
+    said.className = "said";
+    said.textContent = text;
+    li.append(speaker, said);
+    el.transcript.append(li);
+    el.transcript.scrollTop = el.transcript.scrollHeight;
+    if (who === "robot") {
+      // A separate polite live region reads the robot's line once, without repeating the
+      // participant's own words back to them.
+      el.robotLive.textContent = "";
+      window.setTimeout(() => { el.robotLive.textContent = "Robot: " + text; }, 50);
+    }
+  }
+
+  function fillCards(list, cards) {
+    list.replaceChildren();
+    // Sorted by name: the server's order (known ones first?) must not hint at which names
+    // the robot does not know yet.
+    const sorted = [...cards].sort((a, b) => String(a.name).localeCompare(String(b.name)));
+    for (const card of sorted) {
+      const li = document.createElement("li");
+      li.className = "card";
+      const badge = document.createElement("span");
+      badge.className = "badge";
+      badge.setAttribute("aria-hidden", "true");
+      badge.textContent = String(card.name).charAt(0).toUpperCase();
+      const name = document.createElement("span");
+      name.className = "name";
+      name.textContent = card.name;
+      li.append(badge, name);
+      list.append(li);
+    }
+    return sorted;
+  }
+
+  function fillSelect(select, cards, none) {
+    select.replaceChildren();
+    const empty = document.createElement("option");
+    empty.value = "";
+    empty.textContent = none;
+    select.append(empty);
+    for (const card of cards) {
+      const option = document.createElement("option");
+      option.value = card.id;
+      option.textContent = card.name;
+      select.append(option);
+    }
+  }
+
+  function buildSurvey(questions, scale) {
+    el.questions.replaceChildren();
+    questions.forEach((question, index) => {
+      const n = index + 1;
+      const fieldset = document.createElement("fieldset");
+      fieldset.className = "question";
+      fieldset.id = "q" + n + "-group";
+      const legend = document.createElement("legend");
+      legend.textContent = "Q" + n + ". " + question;
+      fieldset.append(legend);
+      const options = document.createElement("div");
+      options.className = "scale";
+      scale.forEach((word, value) => {
+        const id = "q" + n + "-" + value;
+        const label = document.createElement("label");
+        label.className = "choice";
+        label.htmlFor = id;
+        const radio = document.createElement("input");
+        radio.type = "radio";
+        radio.name = "q" + n;
+        radio.id = id;
+        radio.value = String(value);
+        const text = document.createElement("span");
+        text.textContent = value + " " + word;
+        label.append(radio, text);
+        options.append(label);
+      });
+      fieldset.append(options);
+      el.questions.append(fieldset);
+    });
+  }
+
+  function resetSurvey() {
+    el.surveyForm.reset();
+    showError(el.surveyError, "");
+    el.surveySubmit.disabled = false;
+  }
+
+  // -- the flow ---------------------------------------------------------------------------
+
+  async function loadStudy() {
+    const study = await api("GET", "/api/study");
+    state.study = study;
+    const cards = study.cards || { items: [], people: [] };
+    const items = fillCards(el.items, cards.items || []);
+    const people = fillCards(el.people, cards.people || []);
+    fillSelect(el.intendedItem, items, "(not sure / prefer not to say)");
+    fillSelect(el.intendedRecipient, people, "(not sure / prefer not to say)");
+    const questions = Array.isArray(study.questions) ? study.questions : [];
+    const scale = Array.isArray(study.scale) && study.scale.length ? study.scale : DEFAULT_SCALE;
+    buildSurvey(questions, scale);
+  }
+
+  function showTrial() {
+    if (state.trial && state.trials) {
+      el.trial.textContent = "Dialog " + state.trial + " of " + state.trials;
+      el.trial.hidden = false;
+    } else {
+      el.trial.hidden = true;
+    }
+  }
+
+  async function startSession() {
+    state.session = null;
+    state.done = false;
+    el.transcript.replaceChildren();
+    showError(el.error, "");
+    el.survey.hidden = true;
+    el.finish.hidden = true;
+    resetSurvey();
+    setBusy(true, "The robot is getting ready ...");
+    try {
+      const body = participant ? { participant } : { agent: "dual-track" };
+      const data = await api("POST", "/api/sessions", body);
+      state.session = data.session;
+      state.trial = data.trial ?? null;
+      state.trials = data.trials ?? null;
+      showTrial();
+      setBusy(false);
+      addLine("robot", data.text);
+      el.input.focus();
+    } catch (e) {
+      setBusy(false);
+      if (participant && e.status === 409) {
+        finish("You have already taken part in every dialog of this study. Thank you!", false);
+      } else {
+        showError(el.error, "The dialog could not start: " + e.message);
+        if (!participant) el.newDialog.focus();
+      }
+    }
+  }
+
+  async function sendTurn(event) {
+    event.preventDefault();
+    if (state.busy || state.done || state.session === null) return;
+    const text = el.input.value.trim();
+    if (!text) {
+      showError(el.error, "Type a message first.");
+      el.input.focus();
+      return;
+    }
+    showError(el.error, "");
+    addLine("user", text);
+    el.input.value = "";
+    setBusy(true, "The robot is thinking ...");
+    try {
+      const data = await api("POST", "/api/sessions/" + encodeURIComponent(state.session) + "/turns", { text });
+      state.done = Boolean(data.done);
+      setBusy(false);
+      addLine("robot", data.text);
+      if (state.done) {
+        showSurvey();
+      } else {
+        el.input.focus();
+      }
+    } catch (e) {
+      setBusy(false);
+      showError(el.error, e.message);
+      if (e.status === 409) {
+        // The server says this dialog is over: go on with the survey.
+        state.done = true;
+        setBusy(false);
+        showSurvey();
+        return;
+      }
+      el.input.value = text; // keep what was typed, to send again
+      el.input.focus();
+    }
+  }
+
+  function showSurvey() {
+    if (!state.study || !Array.isArray(state.study.questions) || state.study.questions.length === 0) {
+      afterSurvey();
+      return;
+    }
+    el.survey.hidden = false;
+    const first = el.questions.querySelector("input[type=radio]");
+    if (first) {
+      first.focus();
+      first.scrollIntoView({ block: "center" });
+    }
+  }
+
+  async function submitSurvey(event) {
+    event.preventDefault();
+    const body = {};
+    const count = state.study.questions.length;
+    for (let n = 1; n <= count; n++) {
+      const checked = el.surveyForm.querySelector("input[name=q" + n + "]:checked");
+      if (!checked) {
+        showError(el.surveyError, "Please answer question Q" + n + " (choose 0 to 4).");
+        el.surveyForm.querySelector("input[name=q" + n + "]").focus();
+        return;
+      }
+      body["q" + n] = Number(checked.value);
+    }
+    if (el.intendedItem.value) body.intended_item = el.intendedItem.value;
+    if (el.intendedRecipient.value) body.intended_recipient = el.intendedRecipient.value;
+    showError(el.surveyError, "");
+    el.surveySubmit.disabled = true;
+    try {
+      await api("POST", "/api/sessions/" + encodeURIComponent(state.session) + "/survey", body);
+    } catch (e) {
+      el.surveySubmit.disabled = false;
+      if (e.status !== 409) {
+        showError(el.surveyError, "Your answers were not stored: " + e.message);
+        el.surveySubmit.focus();
+        return;
+      }
+      // 409: already stored (a second click) — carry on.
+    }
+    afterSurvey();
+  }
+
+  function afterSurvey() {
+    el.survey.hidden = true;
+    if (participant) {
+      if (state.trial !== null && state.trials !== null && state.trial < state.trials) {
+        finish("Your answers are stored. Please go on with the next dialog.", true);
+      } else {
+        finish("Your answers are stored. You have finished the study: thank you for taking part!", false);
+      }
+    } else {
+      finish("Your answers are stored. Start a new dialog whenever you like.", false);
+      el.newDialog.focus();
+    }
+  }
+
+  function finish(message, next) {
+    el.finish.hidden = false;
+    el.finishText.textContent = message;
+    el.nextTrial.hidden = !next;
+    if (next) {
+      el.nextTrial.focus();
+    } else if (participant || el.newDialog.hidden) {
+      el.finishTitle.focus();
+    }
+  }
+
+  async function main() {
+    el.chatForm.addEventListener("submit", sendTurn);
+    el.surveyForm.addEventListener("submit", submitSurvey);
+    el.nextTrial.addEventListener("click", () => { startSession(); });
+    el.newDialog.addEventListener("click", () => { startSession(); });
+    el.newDialog.hidden = Boolean(participant);
+    try {
+      await loadStudy();
+    } catch (e) {
+      showError(el.error, "The page could not load the study: " + e.message);
+      return;
+    }
+    await startSession();
+  }
+
+  main();
+})();
