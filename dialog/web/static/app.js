@@ -156,6 +156,9 @@
   }
 
   function buildSurvey(questions, scale) {
+    const last = scale.length - 1;
+    $("survey-help").textContent = "How much do you agree with each statement? 0 means " + scale[0]
+      + ", " + last + " means " + scale[last] + ".";
     el.questions.replaceChildren();
     questions.forEach((question, index) => {
       const n = index + 1;
@@ -195,17 +198,34 @@
 
   // -- the flow ---------------------------------------------------------------------------
 
-  async function loadStudy() {
-    const study = await api("GET", "/api/study");
-    state.study = study;
+  function showCards(study) {
     const cards = study.cards || { items: [], people: [] };
     const items = fillCards(el.items, cards.items || []);
     const people = fillCards(el.people, cards.people || []);
     fillSelect(el.intendedItem, items, "(not sure / prefer not to say)");
     fillSelect(el.intendedRecipient, people, "(not sure / prefer not to say)");
+  }
+
+  async function loadStudy() {
+    const study = await api("GET", "/api/study");
+    state.study = study;
+    showCards(study);
     const questions = Array.isArray(study.questions) ? study.questions : [];
     const scale = Array.isArray(study.scale) && study.scale.length ? study.scale : DEFAULT_SCALE;
     buildSurvey(questions, scale);
+  }
+
+  // Without a study the cards are the KB's items and people, which a dialog may just have grown
+  // (a name it learned): read them again before the survey asks which ones were meant. A study's
+  // cards are fixed, so this changes nothing there.
+  async function refreshCards() {
+    try {
+      const study = await api("GET", "/api/study");
+      state.study = study;
+      showCards(study);
+    } catch (e) {
+      // The cards shown stay; the survey still works with them.
+    }
   }
 
   function showTrial() {
@@ -263,6 +283,7 @@
     try {
       const data = await api("POST", "/api/sessions/" + encodeURIComponent(state.session) + "/turns", { text });
       state.done = Boolean(data.done);
+      if (state.done) await refreshCards();
       setBusy(false);
       addLine("robot", data.text);
       if (state.done) {
@@ -277,6 +298,7 @@
         // The server says this dialog is over: go on with the survey.
         state.done = true;
         setBusy(false);
+        await refreshCards();
         showSurvey();
         return;
       }
