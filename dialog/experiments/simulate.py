@@ -84,17 +84,21 @@ class Domain:
 
     @classmethod
     def of_size(cls, n_items: int, n_recipients: int) -> Domain:
-        """The first ``n_items`` of :data:`KNOWN_ITEMS` and ``n_recipients`` of :data:`KNOWN_RECIPIENTS`.
+        """The first ``n_items`` of :data:`KNOWN_ITEMS` and ``n_recipients`` of :data:`KNOWN_RECIPIENTS`;
+        past the pools (an office building's 20 x 50, 50 x 200) the names go on as ``item10``, ``item11``,
+        ... and ``person10``, ... (none is an unknown entity's name).
+
+        >>> Domain.of_size(10, 2).items[-2:]
+        ('muffin', 'item10')
 
         Raises:
-            ValueError: for sizes the name pools cannot cover.
+            ValueError: for a size below 1.
         """
-        if not (1 <= n_items <= len(KNOWN_ITEMS) and 1 <= n_recipients <= len(KNOWN_RECIPIENTS)):
-            raise ValueError(
-                f"domain sizes must be 1..{len(KNOWN_ITEMS)} items and 1..{len(KNOWN_RECIPIENTS)} recipients, "
-                f"found {n_items} x {n_recipients}"
-            )
-        return cls(KNOWN_ITEMS[:n_items], KNOWN_RECIPIENTS[:n_recipients])
+        if n_items < 1 or n_recipients < 1:
+            raise ValueError(f"domain sizes must be at least 1 item and 1 recipient, found {n_items} x {n_recipients}")
+        items = KNOWN_ITEMS[:n_items] + tuple(f"item{k}" for k in range(len(KNOWN_ITEMS) + 1, n_items + 1))
+        people = KNOWN_RECIPIENTS[:n_recipients] + tuple(f"person{k}" for k in range(len(KNOWN_RECIPIENTS) + 1, n_recipients + 1))
+        return cls(items, people)
 
     @property
     def kb_size(self) -> int:

@@ -1,0 +1,425 @@
+"""A dialog policy planned in a small summary space, for domains of any size.
+
+The flat POMDP of an ``n_items x n_people`` domain has ``n_items · n_people + 1`` states and as
+many report actions; a point-based solver's effort grows with their square. But what a good
+dialog policy has to know of the belief is small: how sure it is of each slot's top value, and
+whether a second value competes. This module plans there, in the spirit of Williams and Young's
+summary POMDP (2005):
+
+* **Exact:** the belief itself. Under our observation model every answer depends on one slot's
+  value, so the belief stays a product of per-slot distributions and is tracked exactly in
+  ``O(values)`` per answer (:class:`dialog.factored.FactoredBelief`).
+* **Summary state:** per asked slot, the bin of ``logit P(top value)`` (half-unit bins from −5 to 9)
+  and the bin of the second value's share of the rest, ``P(second) / (1 − P(top))`` (below 1/3,
+  below 2/3, above): :func:`slot_feature`. The joint summary state is the tuple over the slots
+  (87 x 87 states for item and recipient).
+* **Summary actions:** ask slot ``s``, confirm slot ``s``'s top value, report the top request;
+  mapped back to the concrete action of the model (:meth:`SummaryPolicy.action`).
+* **Approximate:** the planning. Each slot's summary dynamics (:class:`SlotKernel`) are estimated
+  by sampling: many simulated slots of ``n`` values, the exact Bayes update, random asks and
+  confirmations, the bins before and after counted. An action on one slot leaves the others'
+  beliefs as they are, so the joint summary MDP is the product of the slot kernels; the report's
+  reward is the expected one, ``r− + (r+ − r−) · Π_s E[P(top_s) | bin_s]`` (the belief is a
+  product, so the top request's probability is the product of the slots' tops). Value
+  iteration on it (:func:`solve_summary`) takes well under a second; the result is kept in
+  memory and, with a directory, on disk (:func:`summary_policy`), keyed by the slots' sizes and
+  the model's numbers. Where the sampled model or the bins are coarse, the policy can be worse
+  than the flat optimum: the benchmark ``benchmarks/bench_scale.py`` measures how much.
+
+>>> from dialog.factored import FactoredBelief, FactoredModel
+>>> m = FactoredModel(("coffee", "tea"), ("alice", "bob"))
+>>> policy = summary_policy(m)
+>>> b = FactoredBelief.uniform(m)
+>>> m.action_name(policy.action(b, m)).startswith(("ask-", "confirm-"))
+True
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Literal
+
+import numpy as np
+
+from dialog.model import ModelParams
+from kb.request import Request
+
+if TYPE_CHECKING:
+    from dialog.factored import FactoredBelief, FactoredModel
+
+__all__ = [
+    "AUTO_FLAT_MAX_REQUESTS",
+    "LOGIT_EDGES",
+    "SHARE_EDGES",
+    "SlotKernel",
+    "SummaryPolicy",
+    "choose_policy",
+    "sample_kernel",
+    "slot_feature",
+    "solve_summary",
+    "summary_action_names",
+    "summary_policy",
+]
+
+#: Bin edges of ``logit P(top value)``: bins below -5, [-5, -4.5), ..., [8.5, 9), 9 and above.
+LOGIT_EDGES: np.ndarray = np.arange(-5.0, 9.01, 0.5)
+#: Bin edges of the second value's share of the mass left by the top value.
+SHARE_EDGES: np.ndarray = np.array([1.0 / 3.0, 2.0 / 3.0])
+#: Bins per slot.
+N_FEATURES = (LOGIT_EDGES.size + 1) * (SHARE_EDGES.size + 1)
+
+#: ``--policy auto`` takes the flat solver's policy up to this many requests (10 x 10), the summary policy above.
+AUTO_FLAT_MAX_REQUESTS = 100
+
+#: Bumped whenever the sampling or the solution changes, so cached policies are not reused.
+_RECIPE = 1
+
+
+def choose_policy(n_requests: int, policy: Literal["flat", "summary", "auto"] = "auto") -> Literal["flat", "summary"]:
+    """Which dialog policy a domain of ``n_requests`` requests gets: ``policy`` unless ``"auto"``, then the
+    flat solver's up to :data:`AUTO_FLAT_MAX_REQUESTS`, the summary policy above.
+
+    >>> choose_policy(36), choose_policy(100), choose_policy(101), choose_policy(16, "summary")
+    ('flat', 'flat', 'summary', 'summary')
+
+    Raises:
+        ValueError: for another ``policy`` or ``n_requests < 1``.
+    """
+    if n_requests < 1:
+        raise ValueError(f"a domain needs at least one request, found {n_requests}")
+    if policy == "auto":
+        return "flat" if n_requests <= AUTO_FLAT_MAX_REQUESTS else "summary"
+    if policy not in ("flat", "summary"):
+        raise ValueError(f"policy must be 'flat', 'summary' or 'auto', found {policy!r}")
+    return policy
+
+
+# --------------------------------------------------------------------------- the summary state
+
+
+def _features(p1: np.ndarray, p2: np.ndarray) -> np.ndarray:
+    """Vectorised :func:`slot_feature` from the top and second probabilities."""
+    p1 = np.clip(p1, 1e-300, 1.0)
+    rest = np.maximum(1.0 - p1, 0.0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        logit = np.where(rest > 0.0, np.log(p1) - np.log(np.where(rest > 0.0, rest, 1.0)), np.inf)
+        share = np.where(rest > 1e-300, p2 / np.where(rest > 1e-300, rest, 1.0), 0.0)
+    a = np.searchsorted(LOGIT_EDGES, logit, side="right")
+    b = np.searchsorted(SHARE_EDGES, share, side="right")
+    return a * (SHARE_EDGES.size + 1) + b
+
+
+def slot_feature(marginal: np.ndarray) -> int:
+    """The summary feature of one slot's distribution: ``logit bin x share bins + share bin``.
+
+    The logit bin is the number of :data:`LOGIT_EDGES` at or below ``log(p1 / (1 - p1))``, the
+    share bin the number of :data:`SHARE_EDGES` at or below ``p2 / (1 - p1)`` (``p1``, ``p2`` the
+    two largest probabilities).
+
+    >>> slot_feature(np.array([0.5, 0.3, 0.2]))   # logit 0: 11 edges (-5 .. 0) at or below; share 0.6: 1
+    34
+    >>> slot_feature(np.array([0.25, 0.25, 0.25, 0.25]))   # logit -1.0986: 8 edges (-5 .. -1.5); share 1/3: 1
+    25
+    """
+    m = np.asarray(marginal, dtype=np.float64)
+    if m.size == 1:
+        return int(_features(np.array([1.0]), np.array([0.0]))[0])
+    top2 = np.partition(m, m.size - 2)[-2:]
+    return int(_features(np.array([top2[1]]), np.array([top2[0]]))[0])
+
+
+def _top2_rows(b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    part = np.partition(b, b.shape[1] - 2, axis=1)
+    return part[:, -1], part[:, -2]
+
+
+# --------------------------------------------------------------------------- one slot's summary dynamics
+
+
+@dataclass(frozen=True, eq=False, slots=True)
+class SlotKernel:
+    """The sampled summary dynamics of one slot of ``n`` values.
+
+    Attributes:
+        n, wh_accuracy, yes_no_accuracy: the slot's size and the observation model's accuracies.
+        transitions: ``(2, F, F)``: ``P(next bin | bin, action)`` for action 0 = ask the slot,
+            1 = confirm its top value (``F`` = :data:`N_FEATURES`). A pair never sampled stays in its bin.
+        top: ``(F,)``: the mean top probability of the beliefs sampled in each bin (the bin's
+            middle where none was).
+        visits: ``(2, F)``: the samples behind each row.
+    """
+
+    n: int
+    wh_accuracy: float
+    yes_no_accuracy: float
+    transitions: np.ndarray
+    top: np.ndarray
+    visits: np.ndarray
+
+
+def _bin_middles() -> np.ndarray:
+    edges = np.concatenate([[LOGIT_EDGES[0] - 0.5], LOGIT_EDGES, [LOGIT_EDGES[-1] + 0.5]])
+    mids = (edges[:-1] + edges[1:]) / 2.0
+    p = 1.0 / (1.0 + np.exp(-mids))
+    return np.repeat(p, SHARE_EDGES.size + 1)
+
+
+def sample_kernel(n: int, wh_accuracy: float, yes_no_accuracy: float, *, episodes: int = 4000, steps: int = 30,
+                  seed: int = 0) -> SlotKernel:
+    """Estimate a slot's summary dynamics by simulating ``episodes`` slots of ``n`` values for ``steps`` turns.
+
+    Each simulated slot has a true value drawn uniformly and starts from the uniform belief; at
+    every turn it is asked (a wh-answer right with ``wh_accuracy``, else one of the other values
+    uniformly) or its top value is confirmed (yes/no right with ``yes_no_accuracy``), each with
+    probability 1/2, and the belief is updated exactly. All episodes run at once as one
+    ``(episodes, n)`` array.
+
+    Raises:
+        ValueError: for ``n < 2`` or accuracies outside ``[0, 1]``.
+    """
+    if n < 2:
+        raise ValueError(f"a slot needs at least two values to be asked, found {n}")
+    for name, p in (("wh_accuracy", wh_accuracy), ("yes_no_accuracy", yes_no_accuracy)):
+        if not 0.0 <= p <= 1.0:
+            raise ValueError(f"{name} must be in [0, 1], found {p}")
+    rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(n,)))
+    F = N_FEATURES
+    counts = np.zeros((2, F, F))
+    top_sum = np.zeros(F)
+    top_n = np.zeros(F)
+    rows = np.arange(episodes)
+    belief = np.full((episodes, n), 1.0 / n)
+    truth = rng.integers(n, size=episodes)
+    wrong = (1.0 - wh_accuracy) / (n - 1)
+    q = yes_no_accuracy
+    p1, p2 = _top2_rows(belief)
+    f = _features(p1, p2)
+    for _ in range(steps):
+        np.add.at(top_sum, f, p1)
+        np.add.at(top_n, f, 1.0)
+        action = rng.integers(2, size=episodes)
+        ask = action == 0
+        # wh-answers: the true value with wh_accuracy, else another value uniformly
+        other = rng.integers(n - 1, size=episodes)
+        other = other + (other >= truth)
+        answer = np.where(rng.random(episodes) < wh_accuracy, truth, other)
+        like = np.full((episodes, n), 1.0)
+        like[ask] = wrong
+        like[rows[ask], answer[ask]] = wh_accuracy
+        # confirmations of the top value
+        conf = ~ask
+        top = np.argmax(belief, axis=1)
+        right = top == truth
+        yes = rng.random(episodes) < np.where(right, q, 1.0 - q)
+        c_rows = rows[conf]
+        like[c_rows] = np.where(yes[conf], 1.0 - q, q)[:, None]
+        like[c_rows, top[conf]] = np.where(yes[conf], q, 1.0 - q)
+        belief = belief * like
+        belief /= belief.sum(axis=1, keepdims=True)
+        p1, p2 = _top2_rows(belief)
+        g = _features(p1, p2)
+        np.add.at(counts, (action, f, g), 1.0)
+        f = g
+    visits = counts.sum(axis=2)
+    transitions = np.zeros_like(counts)
+    for a in range(2):
+        seen = visits[a] > 0
+        transitions[a, seen] = counts[a, seen] / visits[a, seen, None]
+        unseen = np.flatnonzero(~seen)
+        transitions[a, unseen, unseen] = 1.0
+    middles = _bin_middles()
+    top = np.where(top_n > 0, top_sum / np.maximum(top_n, 1.0), middles)
+    return SlotKernel(n, float(wh_accuracy), float(yes_no_accuracy), transitions, top, visits)
+
+
+# --------------------------------------------------------------------------- the summary MDP and its policy
+
+
+def summary_action_names(slots: Sequence[str]) -> tuple[str, ...]:
+    """The summary actions over ``slots``: ``ask-<slot>`` for each, ``confirm-<slot>`` (its top value) for
+    each, then ``report`` (the top request).
+
+    >>> summary_action_names(("item", "recipient"))
+    ('ask-item', 'ask-recipient', 'confirm-item', 'confirm-recipient', 'report')
+    """
+    return tuple(f"ask-{s}" for s in slots) + tuple(f"confirm-{s}" for s in slots) + ("report",)
+
+
+@dataclass(frozen=True, eq=False, slots=True)
+class SummaryPolicy:
+    """A solved summary MDP: the best summary action in every joint summary state.
+
+    Attributes:
+        slots: the asked slots, in the model's order.
+        q: ``(F, ..., F, 2·len(slots) + 1)``: the value of each summary action
+            (:func:`summary_action_names`) in each joint state.
+        iterations: value-iteration sweeps it took.
+        key: what it was solved for (slot sizes and the model's numbers), as text.
+    """
+
+    slots: tuple[str, ...]
+    q: np.ndarray
+    iterations: int
+    key: str
+
+    @property
+    def action_names(self) -> tuple[str, ...]:
+        """The summary actions, in the order of ``q``'s last axis."""
+        return summary_action_names(self.slots)
+
+    def state(self, marginals: Mapping[str, np.ndarray]) -> tuple[int, ...]:
+        """The joint summary state of per-slot marginal distributions."""
+        return tuple(slot_feature(marginals[s]) for s in self.slots)
+
+    def summary_action(self, marginals: Mapping[str, np.ndarray]) -> int:
+        """The index (into :attr:`action_names`) of the best summary action for these marginals."""
+        return int(np.argmax(self.q[self.state(marginals)]))
+
+    def value(self, marginals: Mapping[str, np.ndarray]) -> float:
+        """The summary value of the joint state of these marginals."""
+        return float(np.max(self.q[self.state(marginals)]))
+
+    def concrete(self, summary: int, marginals: Mapping[str, np.ndarray], slot_values: Mapping[str, Sequence[str]],
+                 top_request: Request, model: Any) -> int:
+        """The concrete action of ``model`` (a :class:`dialog.factored.FactoredModel` or a flat
+        :class:`dialog.model.DialogModel`) for summary action ``summary``: the slot's wh-question,
+        the confirmation of the slot's top value, or the report of ``top_request``."""
+        k = len(self.slots)
+        if summary < k:
+            a = model.ask(self.slots[summary])
+            assert a is not None
+            return int(a)
+        if summary < 2 * k:
+            slot = self.slots[summary - k]
+            values = slot_values[slot]
+            return int(model.confirm(slot, values[int(np.argmax(marginals[slot]))]))
+        return int(model.report(top_request))
+
+    def action(self, belief: FactoredBelief, model: FactoredModel) -> int:
+        """The concrete action index of ``model`` for a factored belief (``O(values)``)."""
+        marginals = {s: belief.marginal_vector(s) for s in self.slots}
+        summary = self.summary_action(marginals)
+        top = belief.top_request(model)[0] if summary == 2 * len(self.slots) else Request(model.task, None, None)
+        return self.concrete(summary, marginals, model.slot_values, top, model)
+
+    def flat_action(self, belief: np.ndarray, model: Any) -> int:
+        """The concrete action of a flat :class:`dialog.model.DialogModel` for a flat belief (``O(|S|)``)."""
+        from dialog.pomdp.belief import marginal
+
+        marginals = {s: marginal(belief, model.state_values[s], len(model.slot_values[s])) for s in self.slots}
+        summary = self.summary_action(marginals)
+        s = int(np.argmax(belief[: model.terminal]))
+        return self.concrete(summary, marginals, model.slot_values, model.requests[s], model)
+
+
+def solve_summary(kernels: Sequence[SlotKernel], params: ModelParams, slots: Sequence[str], *,
+                  tolerance: float = 1e-6, max_iterations: int = 20000, key: str = "") -> SummaryPolicy:
+    """Value iteration on the joint summary MDP of independent slots.
+
+    ``V(f) = max(R_report(f), max_s r_wh + γ Σ T_s(f'_s | f_s, ask) V(f'), max_s r_confirm + γ Σ ...)``
+    with ``R_report(f) = r− + (r+ − r−) · Π_s top_s[f_s]``; a report ends the dialog.
+
+    Raises:
+        ValueError: for no slot or a kernel per slot missing.
+    """
+    if not slots or len(kernels) != len(slots):
+        raise ValueError(f"need one kernel per slot, found {len(kernels)} kernels for slots {tuple(slots)}")
+    k = len(slots)
+    gamma = params.discount
+    shape = (N_FEATURES,) * k
+    top = np.ones(shape)
+    for s, kern in enumerate(kernels):
+        top = top * kern.top.reshape((1,) * s + (N_FEATURES,) + (1,) * (k - s - 1))
+    report = params.reward_wrong_report + (params.reward_correct_report - params.reward_wrong_report) * top
+    value = report.copy()
+    q = np.zeros(shape + (2 * k + 1,))
+    iterations = 0
+    for iterations in range(1, max_iterations + 1):
+        for s, kern in enumerate(kernels):
+            for a, cost in ((0, params.reward_wh), (1, params.reward_confirm)):
+                # E[V] over the acted slot's next bin: contract axis s of V with T_s[a]
+                nxt = np.moveaxis(np.tensordot(kern.transitions[a], value, axes=([1], [s])), 0, s)
+                q[..., a * k + s] = cost + gamma * nxt
+        q[..., 2 * k] = report
+        new = q.max(axis=-1)
+        delta = float(np.max(np.abs(new - value)))
+        value = new
+        if delta < tolerance:
+            break
+    return SummaryPolicy(tuple(slots), q, iterations, key)
+
+
+# --------------------------------------------------------------------------- solved once, kept
+
+
+_MEMORY: dict[str, SummaryPolicy] = {}
+
+
+def _key(sizes: Sequence[tuple[str, int, float]], params: ModelParams, episodes: int, steps: int, seed: int) -> str:
+    data = {
+        "recipe": _RECIPE,
+        "slots": [list(s) for s in sizes],
+        "yes_no": params.yes_no_accuracy,
+        "rewards": [params.reward_wh, params.reward_confirm, params.reward_correct_report, params.reward_wrong_report],
+        "discount": params.discount,
+        "episodes": episodes,
+        "steps": steps,
+        "seed": seed,
+        "bins": [LOGIT_EDGES.tolist(), SHARE_EDGES.tolist()],
+    }
+    return json.dumps(data, sort_keys=True)
+
+
+def summary_policy(model: Any, directory: str | os.PathLike[str] | None = None, *, episodes: int = 4000,
+                   steps: int = 30, seed: int = 0) -> SummaryPolicy:
+    """The summary policy of a dialog model's slot sizes and numbers: from memory, from
+    ``directory/policies/summary-<hash>.npz``, else sampled and solved (about a second) and kept.
+
+    ``model`` is a :class:`dialog.factored.FactoredModel` or a flat :class:`dialog.model.DialogModel`
+    (its asked slots, their value counts and ``params``); the dialog track's accuracies are used.
+    """
+    params: ModelParams = model.params
+    slots = tuple(s for s in ("task", "item", "recipient") if len(model.slot_values.get(s, ())) >= 2)
+    if not slots:
+        raise ValueError("the model has no slot to ask about")
+    sizes = [(s, len(model.slot_values[s]), params.wh_accuracy_for(len(model.slot_values[s]))) for s in slots]
+    key = _key(sizes, params, episodes, steps, seed)
+    hit = _MEMORY.get(key)
+    if hit is not None:
+        return hit
+    digest = hashlib.sha256(key.encode()).hexdigest()[:20]
+    path = None if directory is None else Path(directory) / "policies" / f"summary-{digest}.npz"
+    if path is not None and path.exists():
+        try:
+            with np.load(path, allow_pickle=False) as data:
+                if str(data["key"]) == key:
+                    hit = SummaryPolicy(slots, np.array(data["q"]), int(data["iterations"]), key)
+        except (OSError, ValueError, KeyError):
+            hit = None  # unreadable: solved again and replaced
+    if hit is None:
+        kernels = [sample_kernel(n, p, params.yes_no_accuracy, episodes=episodes, steps=steps, seed=seed)
+                   for _, n, p in sizes]
+        hit = solve_summary(kernels, params, slots, key=key)
+        if path is not None:
+            _store(path, hit)
+    _MEMORY[key] = hit
+    return hit
+
+
+def _store(path: Path, policy: SummaryPolicy) -> None:
+    from grammars import atomic_write
+
+    import io
+
+    buffer = io.BytesIO()
+    np.savez_compressed(buffer, q=policy.q, iterations=np.array(policy.iterations), key=np.array(policy.key))
+    path.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write(path, buffer.getvalue())
+
+
