@@ -401,6 +401,7 @@ class Agent:
         self._unanswered: Decision | SpeakerQuestion | None = None  # answered "i don't know" just now
         self._name_attempts = 0
         self._asked_speaker = False
+        self._speaker_reasked = False
         self._quit = False
         self._started = False
         self._done = False
@@ -856,6 +857,11 @@ class Agent:
         interpretation = interpret(
             question, result, d, self.rng, knowledge=self.manager.knowledge, hierarchy=getattr(self.grammar, "hierarchy", None)
         )
+        if interpretation.no_information and not self._speaker_reasked:
+            # "yes" to "Who are you?": ask once more, saying what is wanted.
+            self._speaker_reasked = True
+            text = f"{self._line('yes_no_to_who', 'Sorry, I need your name.')} {self._who()}"
+            return self._response(text, interpretation, interpretation.note), {"kb_changes": []}
         named = interpretation.values.recipient if interpretation.values is not None else None
         if named is not None and named in d.slot_values.get("recipient", ()):
             self.speaker = named
@@ -873,7 +879,13 @@ class Agent:
             asked, result, self.manager.dialog, self.rng, knowledge=self.manager.knowledge,
             top_values=self.manager.top_values(), speaker=self.speaker, hierarchy=getattr(self.grammar, "hierarchy", None),
         )
-        record: TurnRecord = self.manager.observe(interpretation.observations, unknown_words=interpretation.unknown_words)
+        if interpretation.no_information:
+            # "yes" to a wh-question: nothing heard; the question again, put another way.
+            record: TurnRecord = self.manager.observe([], answered=False)
+            self._unanswered = asked
+            text = self._next(self._line("yes_no_to_wh", "Sorry, a yes or no does not tell me that."))
+            return self._response(text, interpretation, interpretation.note), {"kb_changes": [], "skipped": len(record.skipped)}
+        record = self.manager.observe(interpretation.observations, unknown_words=interpretation.unknown_words)
         note = interpretation.note if problem is None else f"{problem}; {interpretation.note}"
         if interpretation.needs_speaker and self.speaker is None and not self._asked_speaker:
             # "get me a coffee": the recipient is the person talking; ask who that is.

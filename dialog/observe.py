@@ -584,6 +584,14 @@ def interpret_meanings(
         return Interpretation(
             tuple(observations), text, values, unknown, (), note, needs_speaker=needs_speaker, weak_slots=weak_slots
         )
+    # "yes" to "What item should I bring?" (no single top value to say yes to), to "How can I
+    # help you?" or to "Who are you?": a yes or no names nothing. A random observation (the
+    # paper's rule for answers that do not parse) would make the robot believe a value nobody
+    # said, so nothing is observed and the question is asked again.
+    wh_question = isinstance(question, Reword) or question.kind == "ask"
+    if wh_question and not unknown and any(v.answer is not None and not v.slots() and not v.wants for _, v in resolved):
+        return Interpretation((), None, None, unknown, (), "a yes or no does not answer a wh-question: nothing observed",
+                              no_information=True)
     # Nothing applicable: a random observation for what was asked (the paper's rule).
     observations = []
     random_slots = []

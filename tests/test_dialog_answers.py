@@ -171,11 +171,33 @@ def test_yes_or_no_to_a_wh_question_answers_the_top_value(answer: bool, observed
     assert not result.random
 
 
-def test_yes_to_a_wh_question_without_a_single_top_value_is_random() -> None:
-    """With the recipient marginal tied at the top (no top value given) a yes cannot say whom it
-    means: no applicable reading, the paper's random observation for the asked slot."""
-    result = interpret_meanings(ask("recipient"), [("r", SlotValues(answer=True))], MODEL, np.random.default_rng(0), top_values={})
-    assert result.random_slots == ("recipient",)
+@pytest.mark.parametrize("answer", [True, False])
+def test_yes_to_a_wh_question_without_a_single_top_value_observes_nothing(answer: bool) -> None:
+    """With the recipient marginal tied at the top (no top value given) a yes or no cannot say whom
+    it means. It names nothing, so nothing is observed (a random observation would make the robot
+    believe a person nobody said) and the answer counts as no information."""
+    result = interpret_meanings(ask("recipient"), [("r", SlotValues(answer=answer))], MODEL, np.random.default_rng(0), top_values={})
+    assert result.observations == ()
+    assert result.random_slots == ()
+    assert result.no_information
+
+
+def test_yes_to_how_can_i_help_observes_nothing() -> None:
+    """ "yes" to "How can I help you?" (a Reword) names no task, item or person: no observation,
+    where gibberish gets the paper's three random observations."""
+    result = interpret_meanings(Reword(True), [("r", SlotValues(answer=True))], MODEL, np.random.default_rng(0))
+    assert result.observations == () and result.no_information
+    gibberish = interpret_meanings(Reword(True), [], MODEL, np.random.default_rng(0))
+    assert len(gibberish.random_slots) == 3
+
+
+def test_yes_with_an_unknown_word_to_a_wh_question_is_not_silenced() -> None:
+    """ "yes, nate" to "Who should I bring the item to?" with a tied top carries an unknown word:
+    the knowledge track must still hear it (ẑ for b+), so the no-information rule does not apply."""
+    result = interpret_meanings(
+        ask("recipient"), [("r", SlotValues(answer=True))], MODEL, np.random.default_rng(0), unknown_words=("nate",), top_values={}
+    )
+    assert not result.no_information
 
 
 def test_top_values_leave_out_tied_slots() -> None:
@@ -613,6 +635,49 @@ def test_agent_without_a_speaker_asks_who_is_talking(tmp_path: Path) -> None:
     answer = agent.respond("alice")
     assert ("ask-recipient", "recipient-alice") in answer.observations
     assert agent.speaker == "alice"
+
+
+@pytest.mark.parametrize("line", ["i am alice", "I'm Alice", "im alice", "my name is alice", "this is alice", "it's me, alice", "call me alice"])
+def test_a_self_introduction_names_the_speaker(tmp_path: Path, line: str) -> None:
+    """The usual ways to say who one is, answering "Who are you?", make alice the speaker and the
+    recipient of "get me a coffee" (at full weight: the introduction words are grammar, not noise)."""
+    agent = Agent(tmp_path / "ws", params=PARAMS)
+    agent.start()
+    agent.respond("get me a coffee")
+    answer = agent.respond(line)
+    assert agent.speaker == "alice"
+    assert ("ask-recipient", "recipient-alice") in answer.observations
+    assert "weaker" not in answer.note and "unknown words" not in answer.note
+
+
+def test_yes_to_who_are_you_asks_again_and_observes_nothing(tmp_path: Path) -> None:
+    """ "yes" to "Who are you?" names nobody: the robot asks again, saying it needs a name, and the
+    recipient marginal is unchanged (no random person). A second yes goes on with the dialog."""
+    agent = Agent(tmp_path / "ws", params=PARAMS)
+    agent.start()
+    agent.respond("get me a coffee")
+    d = agent.manager.dialog
+    before = d.marginal(agent.manager.belief, "recipient")
+    answer = agent.respond("yes")
+    assert answer.text == "Sorry, I need your name. Who are you?"
+    assert answer.observations == ()
+    assert isinstance(agent.pending, SpeakerQuestion)
+    assert d.marginal(agent.manager.belief, "recipient") == pytest.approx(before)
+    again = agent.respond("yes")
+    assert not isinstance(agent.pending, SpeakerQuestion) and again.observations == ()
+
+
+def test_yes_to_how_can_i_help_asks_for_the_request_again(tmp_path: Path) -> None:
+    """ "yes" to "How can I help you?": nothing is observed and the robot asks for the request in
+    other words, saying a yes does not tell it."""
+    agent = Agent(tmp_path / "ws", params=PARAMS)
+    agent.start()
+    before = agent.manager.belief.copy()
+    answer = agent.respond("yes")
+    assert answer.observations == ()
+    assert answer.text.startswith("Sorry, a yes or no does not tell me that.")
+    assert "for example" in answer.text
+    assert np.allclose(agent.manager.belief, before)
 
 
 @pytest.mark.parametrize("speaker", ["zed", "kitchen"])

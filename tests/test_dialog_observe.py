@@ -87,7 +87,6 @@ def test_missing_slot_of_full_request_gets_no_observation() -> None:
 @pytest.mark.parametrize(
     ("question", "values"),
     [
-        (ask("item"), SlotValues(answer=True)),  # yes to a wh-question, with no top value given
         (ask("recipient"), SlotValues(recipient="nate")),  # a value the model does not know
         (confirm("item", "coffee"), SlotValues(recipient="nate")),
     ],

@@ -88,6 +88,9 @@ ask_again:
 confirm_again: "Please just say yes or no."
 # A request for the person talking ("get me a coffee") when the robot does not know who that is.
 who_are_you: "Who are you?"
+# "yes" or "no" to a wh-question, or to "Who are you?": said before the question again.
+yes_no_to_wh: "Sorry, a yes or no does not tell me that."
+yes_no_to_who: "Sorry, I need your name."
 # "Hello" to a question: a greeting back, then the question again.
 greet_back: "Hello!"
 # After the report: learning only from confirmed outcomes. The report, then this question.
