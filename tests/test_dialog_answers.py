@@ -717,3 +717,22 @@ def test_the_same_wh_question_twice_in_a_row_is_put_another_way(tmp_path) -> Non
     agent.manager.decide = lambda: agent._pending  # type: ignore[method-assign]
     text = agent._next()
     assert text == agent.templates.data["ask_again"]["item"]
+
+
+@pytest.mark.parametrize("line", ["get a croissant for hiroshi", "could u get a croissant for hiroshi", "bring a latte to priya"])
+def test_a_request_with_two_unknown_names_keeps_both(tmp_path: Path, line: str) -> None:
+    """A delivery whose item and person are both unknown is read as a delivery whose unknown words
+    name the item and the recipient ("get ... for" is no navigation: that is "get to"), so both
+    unknown marginals of b+ rise."""
+    agent = Agent(tmp_path / "ws", params=PARAMS)
+    agent.start()
+    k = agent.manager.knowledge
+    def unknown() -> tuple[float, float]:
+        return k.unknown_item_marginal(agent.manager.belief_plus), k.unknown_recipient_marginal(agent.manager.belief_plus)
+
+    before = unknown()
+    response = agent.respond(line)
+    assert "navigation" not in response.note
+    assert "the unknown words name the item and the recipient" in response.note
+    after = unknown()
+    assert after[0] > before[0] + 0.3 and after[1] > before[1] + 0.3
