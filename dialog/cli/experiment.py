@@ -6,6 +6,7 @@
     ccgdialog simulate --level language --kb-size 26 --agent baseline-2
     ccgdialog experiment --trials 3000 --kb-sizes 17,26,37 --batches 5 --agents all \\
         --level observation --seed 0 --jobs 2 --out results/observation
+    ccgdialog experiment --shapes 20x50,50x200 --trials 1000 --agents dual-track --out results/scale
 
 Transcripts and tables go to stdout (``--json`` for machines), progress to stderr: a bar per
 policy solve ("solving the 4x4 dialog policy", trials done of the total and the bounds) and, for
@@ -90,6 +91,13 @@ def register(subparsers: Any) -> None:
     )
     e.add_argument("--trials", type=int, default=3000, help="trials per agent and size (default 3000)")
     e.add_argument("--kb-sizes", default="17,26,37", help="comma-separated |KB| sizes or shapes (default 17,26,37)")
+    e.add_argument("--shapes", default=None, metavar="IxP,...",
+                   help="comma-separated domain shapes, items x people, e.g. 20x50,50x200 (instead of --kb-sizes); "
+                        "shapes above 10x10 requests get the summary policy unless --policy says otherwise")
+    e.add_argument("--policy", choices=("auto", "flat", "summary"), default="auto",
+                   help="the dialog policy: flat = the point-based solver's on the flat POMDP; summary = factored "
+                        "beliefs and the summary-space policy (observation level); auto (default): flat up to "
+                        "100 requests (10x10), summary above")
     e.add_argument("--batches", type=int, default=5, help="batches for mean/std (default 5)")
     e.add_argument("--agents", default="all", help="comma-separated agent names or 'all' (default all)")
     e.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="worker processes (default: all cores)")
@@ -155,6 +163,27 @@ def _noise(args: argparse.Namespace) -> Any:
     return NoiseModel(drop=args.drop, swap=args.swap, mishear=args.mishear)
 
 
+def _shapes(text: str) -> tuple[tuple[int, int], ...]:
+    """``"20x50,50x200"`` -> ``((20, 50), (50, 200))`` (items x people).
+
+    Raises:
+        ValueError: for an entry that is not ``IxP`` with positive numbers.
+    """
+    import re
+
+    out = []
+    for part in (p.strip() for p in text.split(",")):
+        if not part:
+            continue
+        m = re.fullmatch(r"(\d+)x(\d+)", part)
+        if not m or int(m.group(1)) < 1 or int(m.group(2)) < 1:
+            raise ValueError(f"bad shape {part!r}: expected items x people such as 20x50")
+        out.append((int(m.group(1)), int(m.group(2))))
+    if not out:
+        raise ValueError("no shape given")
+    return tuple(out)
+
+
 def _policy_dir(args: argparse.Namespace, fallback: str) -> str:
     if args.policies:
         return args.policies
@@ -214,14 +243,14 @@ def _experiment(args: argparse.Namespace) -> int:
             print(f"{name:12s} {get_agent(name).description}")
         return 0
     try:
-        sizes = parse_kb_sizes(args.kb_sizes)
+        sizes = _shapes(args.shapes) if args.shapes else parse_kb_sizes(args.kb_sizes)
         agents = tuple(a.name for a in resolve_agents(args.agents))
         config = ExperimentConfig(trials=args.trials, sizes=sizes, batches=args.batches, agents=agents, level=args.level,
                                   seed=args.seed, profile=args.profile, max_turns=args.max_turns,
                                   unknown_share=args.unknown_share, both_share=args.both_share,
                                   goal_mix=args.goal_mix, solve_seconds=args.solve_seconds, solve_iterations=args.solve_iterations or None,
                                   policy_dir=_policy_dir(args, args.out),
-                                  noise=_noise(args))
+                                  noise=_noise(args), policy=args.policy)
     except (ValueError, KeyError) as exc:
         print(f"ccgdialog experiment: {exc}", file=sys.stderr)
         return 2

@@ -139,6 +139,10 @@ class ExperimentConfig:
             any machine, so the same command gives the same numbers); ``None``: timed.
         policy_dir: directory whose ``policies/`` holds the policy cache.
         model_overrides: overrides of the profile's POMDP parameters (``dialog.yaml``'s ``pomdp`` section).
+        policy: the dialog policy: ``"flat"`` (the point-based solver's, on the flat POMDP), ``"summary"``
+            (factored beliefs and the summary-space policy, :mod:`dialog.summary`; observation level
+            only) or ``"auto"`` (flat up to 10 x 10 requests, summary above:
+            :func:`dialog.summary.choose_policy`).
     """
 
     trials: int = 3000
@@ -158,6 +162,7 @@ class ExperimentConfig:
     solve_iterations: int | None = DEFAULT_SOLVE_ITERATIONS
     policy_dir: str = "."
     model_overrides: tuple[tuple[str, Any], ...] = ()
+    policy: str = "auto"
 
     def __post_init__(self) -> None:
         if self.trials < 1 or self.batches < 1 or self.batches > self.trials:
@@ -167,6 +172,14 @@ class ExperimentConfig:
         if self.max_turns is not None and self.max_turns < 1:
             raise ValueError(f"max_turns must be at least 1, found {self.max_turns}")
         get_profile(self.profile)
+        from dialog.summary import choose_policy
+
+        for n_i, n_r in self.sizes:
+            if n_i < 1 or n_r < 1:
+                raise ValueError(f"a domain needs at least 1 item and 1 recipient, found {n_i}x{n_r}")
+            if choose_policy(n_i * n_r, self.policy) == "summary" and self.level != "observation":  # type: ignore[arg-type]
+                raise ValueError(f"the summary policy ({n_i}x{n_r}) runs at the observation level only; "
+                                 "use --policy flat for the language level")
         self.mix(1, 1)  # a bad share or mix name fails here, not in a worker
         for name in self.agents:
             get_agent(name)
@@ -186,6 +199,12 @@ class ExperimentConfig:
     def turn_cap(self) -> int:
         """The turn cap in force: ``max_turns``, else the profile's."""
         return self.max_turns if self.max_turns is not None else get_profile(self.profile).max_turns
+
+    def policy_for(self, n_items: int, n_recipients: int) -> str:
+        """``"flat"`` or ``"summary"``: the dialog policy of an ``n_items x n_recipients`` domain in this run."""
+        from dialog.summary import choose_policy
+
+        return choose_policy(n_items * n_recipients, self.policy)  # type: ignore[arg-type]
 
     def batch_of(self, trial: int) -> int:
         """The batch of trial ``trial`` (consecutive blocks)."""
@@ -242,7 +261,16 @@ class ModelCache:
         self._policies: dict[tuple[int, int], tuple[DialogModel, AlphaVectorPolicy]] = {}
         self._models: dict[Domain, tuple[DialogModel, KnowledgeModel, AlphaVectorPolicy]] = {}
         self._grammars: dict[Domain, Any] = {}
+        self._factored: Any = None
         self.solve_log: list[tuple[tuple[int, int], str, float]] = []
+
+    def factored(self) -> Any:
+        """The :class:`dialog.experiments.scale.FactoredCache` of the summary policy (same directory and parameters)."""
+        if self._factored is None:
+            from dialog.experiments.scale import FactoredCache
+
+            self._factored = FactoredCache(self.policy_dir, self.params, self.both_unknown)
+        return self._factored
 
     def policy(self, n_items: int, n_recipients: int) -> tuple[DialogModel, AlphaVectorPolicy]:
         """The synthetic dialog model of that shape and its policy (from the disk cache, else solved)."""
@@ -370,6 +398,10 @@ def run_trial(
     unknown mass of ``b+`` dropped. ``transcript``, if given, receives one line per move.
     """
     spec = get_agent(agent) if isinstance(agent, str) else agent
+    if config.policy_for(n_items, n_recipients) == "summary":
+        from dialog.experiments.scale import run_factored_trial
+
+        return run_factored_trial(config, spec, n_items, n_recipients, trial, cache.factored(), transcript)
     began = time.perf_counter()
     domain = Domain.of_size(n_items, n_recipients)
     key = (n_items, n_recipients, trial)
@@ -543,10 +575,17 @@ def _send_progress(label: str, p: Any) -> None:
     _PROGRESS_QUEUE.put((label, p))
 
 
-def _solve_shape(job: tuple[ExperimentConfig, int, int],
+def _solve_shape(job: tuple[ExperimentConfig, int, int, str],
                  progress: Callable[[str, Any], None] | None = None) -> tuple[tuple[int, int], str, float]:
-    config, n_i, n_r = job
+    config, n_i, n_r, kind = job
     cache = _cache_for(config)
+    if kind == "summary":
+        from dialog.experiments.scale import FactoredCache
+
+        factored: FactoredCache = cache.factored()
+        began = time.perf_counter()
+        factored.models(Domain.of_size(n_i, n_r))
+        return ((n_i, n_r), "summary", time.perf_counter() - began)
     cache.progress = progress if progress is not None else (_send_progress if _PROGRESS_QUEUE is not None else None)
     try:
         cache.policy(n_i, n_r)
@@ -555,10 +594,12 @@ def _solve_shape(job: tuple[ExperimentConfig, int, int],
     return cache.solve_log[-1] if cache.solve_log else ((n_i, n_r), "memory", 0.0)
 
 
-def _shapes(config: ExperimentConfig) -> list[tuple[int, int]]:
-    out: list[tuple[int, int]] = []
+def _shapes(config: ExperimentConfig) -> list[tuple[int, int, str]]:
+    """Every shape a dialog can reach with the kind of policy its start shape has (a dialog keeps it)."""
+    out: list[tuple[int, int, str]] = []
     for n_i, n_r in config.sizes:
-        for shape in ((n_i, n_r), (n_i + 1, n_r), (n_i, n_r + 1)):
+        kind = config.policy_for(n_i, n_r)
+        for shape in ((n_i, n_r, kind), (n_i + 1, n_r, kind), (n_i, n_r + 1, kind)):
             if shape not in out:
                 out.append(shape)
     return out
@@ -715,6 +756,10 @@ def _solves_text(result: ExperimentResult) -> str:
     text = (f"Policies: {len(result.solves)} shapes, {solved} solved by this run, the others from the policy cache "
             f"(counted solves of {result.config.solve_iterations} trials)." if result.config.solve_iterations else
             f"Policies: {len(result.solves)} shapes, solved by time ({result.config.solve_seconds:g} s): the numbers depend on the machine.")
+    summary = [f"{n_i}x{n_r}" for (n_i, n_r), origin, _ in result.solves if origin == "summary"]
+    if summary:
+        text += (f" Of them {', '.join(summary)} have the summary-space policy (dialog/summary.py: factored beliefs, "
+                 "sampled per-slot summary dynamics; solved on a miss in seconds, no search trials).")
     if capped:
         text += (f" **Stopped by the time cap: {', '.join(capped)}** — these policies, and so the numbers, may "
                  "differ on another machine.")
