@@ -349,6 +349,10 @@ class Agent:
         speaker: the person talking to the robot (a known person's identifier or name, any
             case), so "get me a coffee" is a delivery to them; ``None``: the robot asks
             "Who are you?" when a request is for the speaker.
+        keep_learned: for dialogs sharing one workspace (a web service): called with each
+            entity an unconfirmed dialog is about to remove again; ``True`` keeps it (another
+            dialog confirmed it or still uses it). Default: keep only the entities this dialog
+            took over from another (a name another dialog added since this one read the KB).
 
     Raises:
         AgentError: for bad parameters or a speaker the KB does not know; the KB's and
@@ -366,6 +370,7 @@ class Agent:
         speaker: str | None = None,
         solve_progress: Callable[[str, Any], None] | None = None,
         shipped: bool = True,
+        keep_learned: Callable[[Learned], bool] | None = None,
     ) -> None:
         self.workspace = Path(workspace) if workspace is not None else default_workspace()
         self.workspace.mkdir(parents=True, exist_ok=True)
@@ -396,6 +401,9 @@ class Agent:
         self.undone: list[Learned] = []
         self.confirmed = False
         self._insertions: dict[str, Any] = {}  # identifier -> the lexicon line written for it
+        # Names another dialog on the workspace added while this one ran, taken over (see learn).
+        self._adopted: set[str] = set()
+        self._keep_learned = keep_learned
         self.turns: list[dict[str, Any]] = []
         self._pending: Decision | SpeakerQuestion | ReportCheck | None = None
         self._unanswered: Decision | SpeakerQuestion | None = None  # answered "i don't know" just now
@@ -717,6 +725,8 @@ class Agent:
         kept: tuple[Learned, ...] = ()
         words: tuple[str, ...] = ()
         if self.confirmed and request is not None:
+            if self.learned:
+                self._keep_confirmed()
             words = self._learn_words(request)
             kept = tuple(self.learned)
         elif self.learned:
@@ -743,6 +753,10 @@ class Agent:
     def _undo(self) -> None:
         """Remove the entities learned in this dialog from the KB and the lexicon (newest first)."""
         for learned in reversed(self.learned):
+            keep = self._keep_learned(learned) if self._keep_learned is not None else learned.identifier in self._adopted
+            if keep:  # not this dialog's alone to take back
+                self._insertions.pop(learned.identifier, None)
+                continue
             try:
                 self.kb.remove_entity(learned.identifier)
             except Exception as exc:  # an entity someone else removed already: nothing to undo
@@ -1058,7 +1072,14 @@ class Agent:
             vocabulary = None
         if self._not_a_name(tuple(words), vocabulary):
             raise AgentError(f"{surface!r} cannot be learned as a name")
-        identifier, stored = backends.kb_add(self.kb, kind, surface)
+        adopted = False
+        try:
+            identifier, stored = backends.kb_add(self.kb, kind, surface)
+        except Exception as exc:
+            taken = self._taken_over(exc, kind)
+            if taken is None:
+                raise
+            (identifier, stored), adopted = taken, True
         try:
             from lexicon.grammar import workspace_lexicon_dir
             from lexicon.writer import plan_lexeme
@@ -1069,8 +1090,11 @@ class Agent:
                 self._insertions[identifier] = plan
         except Exception:
             # KB and lexicon grow together or not at all.
-            self.kb.remove_entity(identifier)
+            if not adopted:
+                self.kb.remove_entity(identifier)
             raise
+        if adopted:
+            self._adopted.add(identifier)
         self.grammar = backends.load_grammar(self.workspace)
         self.templates = self.templates.with_names(backends.kb_names(self.kb), backends.kb_kinds(self.kb))
         old = self.manager.dialog
@@ -1087,6 +1111,31 @@ class Agent:
         learned = Learned(kind, identifier, stored, tuple(words))
         self.learned.append(learned)
         return learned
+
+    def _taken_over(self, exc: Exception, kind: str) -> tuple[str, str] | None:
+        """``(identifier, surface)`` of the entity of ``kind`` another dialog on this workspace added
+        with the name this dialog is learning (the KB's duplicate-name error ``exc``), else ``None``."""
+        from kb.errors import DuplicateNameError
+
+        if not isinstance(exc, DuplicateNameError) or not exc.existing:
+            return None
+        for entity in self.kb.entities(kind):
+            if entity.identifier == exc.existing:
+                return entity.identifier, entity.surface
+        return None
+
+    def _keep_confirmed(self) -> None:
+        """Make sure what a confirmed dialog learned is in the KB and the lexicon: on a workspace shared
+        with other dialogs, one that took a name over and ended unconfirmed may have taken it back."""
+        try:
+            self.kb.reload()
+            present = {e.identifier for e in self.kb.entities()}
+            for learned in self.learned:
+                if learned.identifier not in present:
+                    self.kb.add_entity(learned.kind, learned.surface)
+                    backends.add_word(self.workspace, learned.words, learned.identifier, backends.ENTITY_TYPES[learned.kind])
+        except Exception as exc:  # the report stands; the transcript says what could not be kept
+            self.validation = f"{self.validation or ''} (not kept: {type(exc).__name__}: {exc})".strip()
 
     def _knowledge_policy(self, knowledge: KnowledgeModel) -> tuple[Any, str]:
         """The knowledge-track POMDP's policy (policy cache, else a short solve), or ``None``.
