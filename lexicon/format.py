@@ -25,8 +25,10 @@ back equal). :func:`compile_entries` type-checks them against a
 
 from __future__ import annotations
 
+import dataclasses
 import re
 import unicodedata
+from collections import OrderedDict
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from functools import lru_cache
@@ -222,11 +224,85 @@ def parse_lexicon(text: str, path: str | None = None) -> LexiconFile:
     return _parse_lexicon(text, path)
 
 
-@lru_cache(maxsize=64)
+#: Parsed files by ``(text, path)``, newest last. A parsed file is frozen, so one parse of a text
+#: serves every later read of the same text (a workspace's lexicon is read many times per dialog;
+#: a lark parse of a lexicon of 250 names takes over 100 ms). Errors are not kept: raised anew each time.
+_PARSED: OrderedDict[tuple[str, str | None], LexiconFile] = OrderedDict()
+_PARSED_MAX = 64
+
+
+def _remember(key: tuple[str, str | None], file: LexiconFile) -> LexiconFile:
+    _PARSED[key] = file
+    _PARSED.move_to_end(key)
+    while len(_PARSED) > _PARSED_MAX:
+        _PARSED.popitem(last=False)
+    return file
+
+
 def _parse_lexicon(text: str, path: str | None) -> LexiconFile:
-    # The parsed file is frozen, so one parse of a text serves every later read of the same
-    # text (a workspace's lexicon is read many times per dialog; a lark parse of the shipped
-    # file takes a few hundred milliseconds). An error is raised anew each time.
+    key = (text, path)
+    hit = _PARSED.get(key)
+    if hit is not None:
+        _PARSED.move_to_end(key)
+        return hit
+    return _remember(key, _parse_text(text, path))
+
+
+# Line ends other than \n and \r\n: str.splitlines (the writer's view of lines) counts them, the
+# lark grammar (the parser's view) does not, so a text holding one is always parsed whole.
+_ODD_LINE_END = re.compile("\r(?!\n)|[\x0b\x0c\x1c\x1d\x1e\x85\u2028\u2029\x00]")
+
+
+def _parse_inserted(old: LexiconFile, after: int, line: str, text: str) -> LexiconFile:
+    """``parse_lexicon(text, old.path)``, where ``text`` is ``old.source`` with ``line`` inserted after
+    its line ``after`` (0: at the top), parsing only the new line.
+
+    The format is one statement per line, so the statements of ``text`` are those of ``old``,
+    the ones below the insertion one line further down, and the new line's. Whenever that
+    reasoning does not plainly hold (odd line ends, a new line that is not exactly one
+    statement, a syntax error whose position must be the whole file's), the text is parsed
+    whole, so the result and any error are always those of :func:`parse_lexicon`.
+    """
+    key = (text, old.path)
+    hit = _PARSED.get(key)
+    if hit is not None:
+        _PARSED.move_to_end(key)
+        return hit
+    source = old.source
+    lines = source.splitlines()
+    position = min(max(after, 0), len(lines))
+    fast = (
+        not _ODD_LINE_END.search(source)
+        and not _ODD_LINE_END.search(text)
+        and not _ODD_LINE_END.search(line)
+        and "\n" not in line
+        and text.splitlines() == lines[:position] + [line] + lines[position:]
+    )
+    if fast:
+        from lexicon._reader import read_statements
+
+        try:
+            new = read_statements(line, old.path)
+        except LexiconSyntaxError:
+            new = ()
+        fast = len(new) == 1
+    if not fast:
+        return _parse_lexicon(text, old.path)
+    inserted = dataclasses.replace(new[0], line=position + 1)
+    statements: list[Statement] = []
+    for statement in old.statements:
+        if statement.line > position:
+            if inserted is not None:
+                statements.append(inserted)
+                inserted = None
+            statement = dataclasses.replace(statement, line=statement.line + 1)
+        statements.append(statement)
+    if inserted is not None:
+        statements.append(inserted)
+    return _remember(key, LexiconFile(tuple(statements), path=old.path, source=text))
+
+
+def _parse_text(text: str, path: str | None) -> LexiconFile:
     if "\x00" in text:
         pos = text.index("\x00")
         line = text.count("\n", 0, pos) + 1
@@ -349,14 +425,31 @@ def _check_known(names: list[str], hierarchy: TypeHierarchy, file: LexiconFile, 
         )
 
 
+#: Types of meanings that passed :func:`_check`, by (hierarchy, meaning): a lexicon is compiled again
+#: after every word added, and all but the new word's meanings are the ones checked before.
+_CHECKED: dict[tuple[TypeHierarchy, Term], Type] = {}
+_CHECKED_MAX = 100_000
+#: The checked and normalised meaning of a lexeme's constants through a template's meaning, by
+#: (hierarchy, template meaning, constants): what :func:`_expand` computes, which depends on nothing else.
+_MEANINGS: dict[tuple[TypeHierarchy, Term, tuple[Constant, ...]], Term] = {}
+
+
 def _check(term: Term, hierarchy: TypeHierarchy, file: LexiconFile, line: int, column: int) -> Type:
+    key = (hierarchy, term)
+    hit = _CHECKED.get(key)
+    if hit is not None:
+        return hit
     found: set[str] = set()
     _term_types(term, found)
     _check_known(sorted(found - set(hierarchy.declared()) - {"e", "t"}), hierarchy, file, line, column)
     try:
-        return type_of(term, hierarchy)
+        result = type_of(term, hierarchy)
     except CCGParseError as exc:
         raise _type_error(f"meaning does not type-check: {exc.message}", file, line, column) from exc
+    if len(_CHECKED) >= _CHECKED_MAX:
+        _CHECKED.clear()
+    _CHECKED[key] = result
+    return result
 
 
 def _check_arity(category: Category, sem_type: Type, file: LexiconFile, line: int, column: int) -> None:
@@ -379,8 +472,12 @@ def _check_arity(category: Category, sem_type: Type, file: LexiconFile, line: in
 
 
 def _origin(file: LexiconFile, line: int) -> str:
-    name = Path(file.path).name if file.path else "<string>"
-    return f"{name}:{line}"
+    return f"{_file_name(file.path)}:{line}"
+
+
+@lru_cache(maxsize=256)
+def _file_name(path: str | None) -> str:
+    return Path(path).name if path else "<string>"
 
 
 def compile_entries(files: Sequence[LexiconFile], hierarchy: TypeHierarchy) -> tuple[LexicalEntry, ...]:
@@ -467,10 +564,17 @@ def _expand(
     for t, tfile in templates:
         if not _fits(lexeme, t, hierarchy):
             continue
-        sem = Application(t.semantics, lexeme.constants)
-        _check(sem, hierarchy, file, lexeme.line, lexeme.constants_column)
+        key = (hierarchy, t.semantics, lexeme.constants)
+        meaning = _MEANINGS.get(key)
+        if meaning is None:
+            sem = Application(t.semantics, lexeme.constants)
+            _check(sem, hierarchy, file, lexeme.line, lexeme.constants_column)
+            meaning = normalize(sem)
+            if len(_MEANINGS) >= _CHECKED_MAX:
+                _MEANINGS.clear()
+            _MEANINGS[key] = meaning
         origin = f"{_origin(file, lexeme.line)} via template {t.name} ({_origin(tfile, t.line)})"
-        out.append(LexicalEntry(lexeme.words, t.category, normalize(sem), lexeme.weight + t.weight, origin))
+        out.append(LexicalEntry(lexeme.words, t.category, meaning, lexeme.weight + t.weight, origin))
     if not out:
         sig = ", ".join(str(c.type) for c in lexeme.constants)
         raise _type_error(

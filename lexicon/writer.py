@@ -43,7 +43,7 @@ from ccgparse.tokenizer import tokenize
 from ccgparse.logic import AtomicType, Constant, Term, TypeHierarchy, constants, parse_term
 from grammars import atomic_write, file_lock
 from lexicon.errors import LexiconError, LexiconWriteError
-from lexicon.format import Entry, Lexeme, LexiconFile, compile_entries, parse_lexicon, read_lexicon, read_types
+from lexicon.format import Entry, Lexeme, LexiconFile, _parse_inserted, compile_entries, parse_lexicon, read_lexicon, read_types
 
 __all__ = [
     "Insertion",
@@ -169,9 +169,27 @@ def _check_constants(new: Sequence[Constant], parsed: dict[Path, LexiconFile]) -
                     )
 
 
-def _commit(directory: Path, target: Path, new_text: str, parsed: dict[Path, LexiconFile], hierarchy: TypeHierarchy) -> None:
+def _commit(
+    directory: Path,
+    target: Path,
+    new_text: str,
+    parsed: dict[Path, LexiconFile],
+    hierarchy: TypeHierarchy,
+    inserted: tuple[int, str] | None = None,
+) -> None:
+    """Check that the lexicon loads with ``target`` changed to ``new_text``, then write it atomically.
+
+    ``inserted`` is ``(after, line)`` when ``new_text`` is the parsed file with one line inserted:
+    then only that line is parsed (the result is the whole text's parse; see
+    :func:`lexicon.format._parse_inserted`), which keeps a word's insertion from costing a parse
+    of the whole lexicon.
+    """
     try:
-        new_file = parse_lexicon(new_text, path=str(target))
+        old = parsed.get(target)
+        if inserted is not None and old is not None:
+            new_file = _parse_inserted(old, inserted[0], inserted[1], new_text)
+        else:
+            new_file = parse_lexicon(new_text, path=str(target))
         files = [new_file if q == target else f for q, f in parsed.items()]
         compile_entries(files, hierarchy)
     except LexiconError as exc:
@@ -258,7 +276,7 @@ def add_lexeme(
         if plan is None:
             return False
         old = parsed[plan.path].source if plan.path in parsed else ""
-        _commit(directory, plan.path, _insert(old, plan.after, plan.text), parsed, hierarchy)
+        _commit(directory, plan.path, _insert(old, plan.after, plan.text), parsed, hierarchy, (plan.after, plan.text))
         return True
 
 
@@ -303,5 +321,5 @@ def add_entry(
         target = _choose_file(Path(path), parsed, same_category)
         file = parsed.get(target) or parse_lexicon("", path=str(target))
         lines = [s.line for s in file.entries if same_category(s)] or [len(file.source.splitlines())]
-        _commit(directory, target, _insert(file.source, lines[-1], str(entry)), parsed, hierarchy)
+        _commit(directory, target, _insert(file.source, lines[-1], str(entry)), parsed, hierarchy, (lines[-1], str(entry)))
         return True
