@@ -46,6 +46,36 @@
     busy: false,
   };
 
+  // A reload (or a phone's browser dropping the tab) must not cost a participant a trial: the
+  // open dialog is remembered for this tab and taken up again from GET /api/sessions/{id}.
+  const MEMORY_KEY = "ccgdialog.session." + (participant || "-");
+
+  function remember() {
+    try {
+      window.sessionStorage.setItem(MEMORY_KEY, JSON.stringify(
+        { session: state.session, trial: state.trial, trials: state.trials }));
+    } catch (e) {
+      // Storage may be off (private mode): a reload then starts a new dialog.
+    }
+  }
+
+  function forget() {
+    try {
+      window.sessionStorage.removeItem(MEMORY_KEY);
+    } catch (e) {
+      // See remember().
+    }
+  }
+
+  function remembered() {
+    try {
+      const value = JSON.parse(window.sessionStorage.getItem(MEMORY_KEY) || "null");
+      return value && typeof value.session === "string" ? value : null;
+    } catch (e) {
+      return null;
+    }
+  }
+
   // -- talking to the server --------------------------------------------------------------
 
   class ApiError extends Error {
@@ -106,6 +136,10 @@
     const speaker = document.createElement("span");
     speaker.className = "speaker";
     speaker.textContent = who === "robot" ? "Robot" : "You";
+    const colon = document.createElement("span");
+    colon.className = "visually-hidden";
+    colon.textContent = ": "; // read as "Robot: ...", shown as a heading line
+    speaker.append(colon);
     const said = document.createElement("span");
     said.className = "said";
     said.textContent = text;
@@ -252,6 +286,7 @@
       state.session = data.session;
       state.trial = data.trial ?? null;
       state.trials = data.trials ?? null;
+      remember();
       showTrial();
       setBusy(false);
       addLine("robot", data.text);
@@ -352,6 +387,7 @@
   }
 
   function afterSurvey() {
+    forget();
     el.survey.hidden = true;
     if (participant) {
       if (state.trial !== null && state.trials !== null && state.trial < state.trials) {
@@ -376,6 +412,37 @@
     }
   }
 
+  // Take up the dialog this tab had open; false when there is none (or it is gone).
+  async function resumeSession() {
+    const memory = remembered();
+    if (memory === null) return false;
+    let data;
+    try {
+      data = await api("GET", "/api/sessions/" + encodeURIComponent(memory.session));
+    } catch (e) {
+      forget(); // expired or unknown: start afresh
+      return false;
+    }
+    state.session = memory.session;
+    state.trial = memory.trial ?? null;
+    state.trials = memory.trials ?? null;
+    state.done = Boolean(data.done);
+    showTrial();
+    el.transcript.replaceChildren();
+    for (const turn of data.turns || []) {
+      if (turn.user !== null && turn.user !== undefined) addLine("user", turn.user);
+      if (turn.robot !== null && turn.robot !== undefined) addLine("robot", turn.robot);
+    }
+    setBusy(false);
+    if (state.done) {
+      await refreshCards();
+      showSurvey();
+    } else {
+      el.input.focus();
+    }
+    return true;
+  }
+
   async function main() {
     el.chatForm.addEventListener("submit", sendTurn);
     el.surveyForm.addEventListener("submit", submitSurvey);
@@ -388,7 +455,7 @@
       showError(el.error, "The page could not load the study: " + e.message);
       return;
     }
-    await startSession();
+    if (!(await resumeSession())) await startSession();
   }
 
   main();
