@@ -558,6 +558,7 @@ def init_study(
             shared KB that already knows a card's unknown name.
     """
     from dialog.agent import Agent
+    from dialog.growth import open_kb
 
     if preset not in PRESETS:
         raise StudyError(f"unknown study preset {preset!r} (known: {', '.join(sorted(PRESETS))})")
@@ -581,9 +582,8 @@ def init_study(
         domain = root
     tell(f"study init: preparing the base domain in {domain}")
     started = time.monotonic()
-    agent = Agent(domain, solve_progress=solve_progress, params={"transcript": False})
-    items, people = _cards(agent.kb)
-    del agent
+    items, people = _cards(open_kb(domain))  # refuses a shared KB that knows a card's name, before any solve
+    Agent(domain, solve_progress=solve_progress, params={"transcript": False})  # the base policy: shipped or solved
     if warm_up:
         scratch = Path(tempfile.mkdtemp(dir=folder, prefix=".warm-up."))
         try:
