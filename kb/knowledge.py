@@ -38,6 +38,9 @@ __all__ = ["KnowledgeBase"]
 
 _NONE = "none"
 
+#: The predicates of each kind of addition: an entity of each kind, a role.
+_ADDITIONS = tuple(frozenset({(kind, 1), ("name", 2)}) for kind in KINDS) + (frozenset({("role", 2), ("name", 2)}),)
+
 
 def _key(task: str, item: str | None, recipient: str | None) -> str:
     # "\0" sorts below every identifier character, so string order is (task, item, recipient) order
@@ -394,9 +397,14 @@ class KnowledgeBase:
 
     @property
     def incremental(self) -> bool:
-        """Whether the next addition can be grounded incrementally (else it reloads the program)."""
-        engine = self._state.engine
-        return engine is not None and engine.incremental and not engine.poisoned
+        """Whether the next addition, of an entity of any kind or of a role, is grounded incrementally
+        (else it reloads the program: a rule reads what it adds through ``not``, an aggregate, a choice
+        or a conditional literal; or the program is not one answer set determined by grounding)."""
+        state = self._state
+        engine = state.engine
+        if engine is None or not engine.incremental or engine.poisoned:
+            return False
+        return all(state.analysis.delta_rules(sigs) is not None for sigs in _ADDITIONS)
 
     # ----------------------------------------------------------------- queries
 
