@@ -1,4 +1,4 @@
-"""The ``ccgdialog`` command: chat, kb, lexicon, pomdp, simulate, experiment.
+"""The ``ccgdialog`` command: chat, kb, lexicon, pomdp, simulate, experiment, serve, study.
 
 Each subcommand lives in the module of the layer it serves and exposes
 ``register(subparsers)``, which adds its parser and sets ``func`` to a handler
@@ -54,6 +54,8 @@ _SUBCOMMANDS: tuple[str, ...] = (
     "lexicon._cli_lexicon",
     "dialog.cli.pomdp",
     "dialog.cli.experiment",
+    "dialog.cli.serve",
+    "dialog.cli.study",
 )
 
 

@@ -1,0 +1,133 @@
+"""``ccgdialog serve``: the agent as a web service (JSON API and browser page) on loopback.
+
+    ccgdialog serve --workspace W [--host 127.0.0.1] [--port 8000] [--admin-token T]
+
+It binds 127.0.0.1 unless told otherwise, builds one agent first so the first person does not
+wait for a policy, prints the URL and the admin token (given, from ``$CCGDIALOG_ADMIN_TOKEN``,
+or made up at random) and serves until interrupted. With ``--port 0`` the system picks a free
+port; the printed URL says which. FastAPI and uvicorn are imported only by the handler, so
+``ccgdialog --help`` stays fast.
+"""
+
+from __future__ import annotations
+
+import argparse
+import errno
+import os
+import secrets
+import socket
+import sys
+from pathlib import Path
+from typing import Any
+
+__all__ = ["ADMIN_TOKEN_ENV", "bind_socket", "register"]
+
+#: The environment variable an admin token may come from.
+ADMIN_TOKEN_ENV = "CCGDIALOG_ADMIN_TOKEN"
+
+
+def register(subparsers: Any) -> None:
+    """Add the ``serve`` subcommand."""
+    p = subparsers.add_parser(
+        "serve",
+        help="run the robot as a web service: a JSON API for robots' software and a browser page for people",
+        description=(
+            "Serve the dialog agent over HTTP: POST /api/sessions starts a dialog, POST /api/sessions/ID/turns "
+            "sends a line; the browser page is at /, the API docs at /docs. With a study in the workspace "
+            "(ccgdialog study init) it runs the study and stores every dialog and survey in W/study/study.sqlite3."
+        ),
+    )
+    p.add_argument("--workspace", type=Path, default=None, help="the robot's workspace (default: $CCGDIALOG_WORKSPACE, else the default workspace)")
+    p.add_argument("--host", default="127.0.0.1", help="the address to listen on (default 127.0.0.1: this machine only)")
+    p.add_argument("--port", type=int, default=8000, help="the port (default 8000; 0: any free port)")
+    p.add_argument("--admin-token", default=None,
+                   help=f"the token of the report and export endpoints (default: ${ADMIN_TOKEN_ENV}, else a random one, printed)")
+    p.add_argument("--max-sessions", type=int, default=200, help="live dialogs at once (default 200; one more gets a 503)")
+    p.add_argument("--idle-minutes", type=float, default=30.0, help="a dialog without a turn for this long ends (default 30)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the agents (the k-th dialog gets seed + k)")
+    p.add_argument("--no-warm", action="store_true", help="do not build an agent before serving (start faster, first dialog slower)")
+    p.set_defaults(func=_handler)
+
+
+def bind_socket(host: str, port: int) -> socket.socket:
+    """A listening TCP socket on ``host``:``port`` (IPv4 or IPv6).
+
+    Raises:
+        OSError: with a message that says what to do, when the port is taken or the address is not
+            this machine's.
+    """
+    try:
+        infos = socket.getaddrinfo(host, port, type=socket.SOCK_STREAM, flags=socket.AI_PASSIVE)
+    except socket.gaierror as exc:
+        raise OSError(errno.EADDRNOTAVAIL, f"cannot listen on {host!r}: {exc.strerror}") from None
+    family, kind, proto, _, address = infos[0]
+    sock = socket.socket(family, kind, proto)
+    try:
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        sock.bind(address)
+        sock.listen(128)
+    except OSError as exc:
+        sock.close()
+        if exc.errno == errno.EADDRINUSE:
+            raise OSError(exc.errno, f"port {port} on {host} is already in use; stop the other server or pick another with --port") from None
+        if exc.errno == errno.EADDRNOTAVAIL:
+            raise OSError(exc.errno, f"{host} is not an address of this machine; use --host 127.0.0.1 (or 0.0.0.0 for every address)") from None
+        raise
+    sock.set_inheritable(True)
+    return sock
+
+
+def _url(host: str, port: int) -> str:
+    shown = host if host not in ("0.0.0.0", "::", "") else "127.0.0.1"
+    if ":" in shown:
+        shown = f"[{shown}]"
+    return f"http://{shown}:{port}/"
+
+
+def _handler(args: argparse.Namespace) -> int:
+    if args.max_sessions < 1 or args.idle_minutes <= 0:
+        print("ccgdialog serve: --max-sessions must be at least 1 and --idle-minutes above 0", file=sys.stderr)
+        return 2
+    if not 0 <= args.port <= 65535:
+        print(f"ccgdialog serve: --port must be 0..65535, found {args.port}", file=sys.stderr)
+        return 2
+    try:
+        sock = bind_socket(args.host, args.port)
+    except OSError as exc:
+        print(f"ccgdialog serve: {exc.strerror or exc}", file=sys.stderr)
+        return 1
+    try:
+        return _serve(args, sock)
+    finally:
+        sock.close()
+
+
+def _serve(args: argparse.Namespace, sock: socket.socket) -> int:
+    import uvicorn
+
+    from dialog.web.app import create_app
+    from dialog.web.sessions import Limits
+
+    token = args.admin_token or os.environ.get(ADMIN_TOKEN_ENV) or secrets.token_urlsafe(24)
+    limits = Limits(max_sessions=args.max_sessions, idle_seconds=60.0 * args.idle_minutes)
+    app = create_app(args.workspace, admin_token=token, limits=limits, seed=args.seed)
+    pool = app.state.pool
+    if not args.no_warm:
+        print("ccgdialog serve: preparing the agent ...", file=sys.stderr, flush=True)
+        origin = pool.warm()
+        print(f"ccgdialog serve: agent ready (policy: {origin})", file=sys.stderr, flush=True)
+    port = sock.getsockname()[1]
+    study = getattr(pool.study, "preset", None)
+    print(f"serving {args.workspace} at {_url(args.host, port)}" + (f" (study {study})" if study else ""), flush=True)
+    print(f"API docs: {_url(args.host, port)}docs", flush=True)
+    print(f"admin token: {token}", flush=True)
+    if args.host not in ("127.0.0.1", "::1", "localhost"):
+        print(f"ccgdialog serve: listening on {args.host}: other machines can reach this service", file=sys.stderr, flush=True)
+    config = uvicorn.Config(app, log_level="warning", access_log=False, lifespan="on", timeout_graceful_shutdown=5)
+    server = uvicorn.Server(config)
+    try:
+        server.run(sockets=[sock])
+    except KeyboardInterrupt:  # uvicorn shuts down gracefully, then passes the Ctrl-C on
+        pass
+    print("ccgdialog serve: stopped", file=sys.stderr, flush=True)
+    return 0

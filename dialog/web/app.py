@@ -1,0 +1,415 @@
+"""The HTTP service: :func:`create_app` builds the FastAPI application ``ccgdialog serve`` runs.
+
+The contract (all JSON; see ``docs/web.md`` and the page at ``/docs``)::
+
+    POST /api/sessions                {"agent"?: str} | {"participant"?: id}  -> 201 {"session", "text", "trial", "trials"}
+    POST /api/sessions/{id}/turns     {"text": str}                          -> {"text", "done", "request", "learned", ...}
+    GET  /api/sessions/{id}           the session's own transcript
+    POST /api/sessions/{id}/survey    {"q1".."q4": 0..4, "intended_item"?, "intended_recipient"?} -> 201
+    POST /api/participants                                                   -> 201 {"participant", "trials"}
+    GET  /join                        303 to the page with a fresh participant id
+    GET  /api/study, /api/health      the cards and questions; a liveness check
+    GET  /api/admin/report|export|sessions    with the admin token (Authorization: Bearer T, or ?token=T)
+    GET  /, /static/{name}            the browser page and its assets (package data; no CDN)
+    GET  /docs, /openapi.json         this API, as a page and as OpenAPI
+
+Every error is ``{"error": "<one sentence>", "detail": ...}`` with a 4xx status: 404 for an
+unknown session, 409 for a turn after the end or a second survey, 401 without the admin token,
+413 for a body over the limit, 422 for a body that does not fit (with the validation errors as
+``detail``), 503 when too many dialogs are live. Bad input is never a 500. Handlers are plain
+functions, so FastAPI runs them in its thread pool: dialogs run in parallel, the turns of one
+dialog one at a time (:class:`~dialog.web.sessions.SessionPool`).
+"""
+
+# No ``from __future__ import annotations`` here: FastAPI reads the handlers' annotations at
+# definition time, and the body models are local to create_app (they carry its limits).
+import mimetypes
+import os
+import re
+import secrets
+import threading
+from contextlib import asynccontextmanager
+from importlib import resources
+from pathlib import Path
+from typing import Any, AsyncIterator, Optional
+
+from fastapi import Body, FastAPI, Query, Request
+from fastapi.exceptions import RequestValidationError
+from fastapi.responses import HTMLResponse, JSONResponse, RedirectResponse, Response
+from pydantic import BaseModel, ConfigDict, Field, StrictInt, StrictStr
+from starlette.exceptions import HTTPException as StarletteHTTPException
+
+from dialog.web.errors import (
+    SessionDone,
+    StoreError,
+    SurveyExists,
+    TooManySessions,
+    TrialsDone,
+    UnknownParticipant,
+    UnknownSession,
+    WebError,
+)
+from dialog.web.sessions import InvalidRequest, Limits, SessionPool
+from dialog.web.store import StudyStore
+
+__all__ = ["create_app"]
+
+#: The status of each error of the web layer (the first matching class wins).
+_STATUS: tuple[tuple[type[BaseException], int], ...] = (
+    (UnknownSession, 404),
+    (UnknownParticipant, 404),
+    (SessionDone, 409),
+    (SurveyExists, 409),
+    (TrialsDone, 409),
+    (TooManySessions, 503),
+    (InvalidRequest, 422),
+    (StoreError, 422),
+)
+
+#: A static asset's name: one file of the package's static folder, no path, no hidden file.
+_ASSET = re.compile(r"[A-Za-z0-9][A-Za-z0-9_-]*(\.[A-Za-z0-9]+)+")
+_TYPES = {".js": "text/javascript; charset=utf-8", ".css": "text/css; charset=utf-8",
+          ".html": "text/html; charset=utf-8", ".svg": "image/svg+xml", ".png": "image/png",
+          ".json": "application/json", ".ico": "image/x-icon", ".txt": "text/plain; charset=utf-8"}
+_PLACEHOLDER = """<!doctype html><html lang="en"><head><meta charset="utf-8"><title>ccgdialog</title></head>
+<body><h1>ccgdialog</h1><p>The browser page is not installed; the API is described at <a href="/docs">/docs</a>.</p></body></html>"""
+_DEFAULT_QUESTIONS = ("The task was easy", "The robot understood me", "The robot frustrated me",
+                      "I would use the robot in the future")
+_DEFAULT_SCALE = ("strongly disagree", "disagree", "neutral", "agree", "strongly agree")
+
+
+def _error(status: int, message: str, detail: Any = None) -> JSONResponse:
+    body: dict[str, Any] = {"error": message}
+    if detail is not None:
+        body["detail"] = detail
+    return JSONResponse(body, status_code=status)
+
+
+class _TooLarge(Exception):
+    pass
+
+
+class _BodyLimit:
+    """ASGI middleware: a request body over ``limit`` bytes is answered 413 (by its Content-Length
+    at once, or as soon as a streamed body passes the limit), never read whole."""
+
+    def __init__(self, app: Any, limit: int) -> None:
+        self.app = app
+        self.limit = limit
+
+    async def __call__(self, scope: dict[str, Any], receive: Any, send: Any) -> None:
+        if scope["type"] != "http":
+            await self.app(scope, receive, send)
+            return
+        length = dict(scope.get("headers") or ()).get(b"content-length")
+        if length is not None and (not length.isdigit() or int(length) > self.limit):
+            await _error(413, f"the request body is over the limit of {self.limit} bytes")(scope, receive, send)
+            return
+        received = 0
+        started = too_large = False
+        refusal = _error(413, f"the request body is over the limit of {self.limit} bytes")
+
+        async def limited_receive() -> dict[str, Any]:
+            nonlocal received, too_large
+            message = await receive()
+            if message.get("type") == "http.request":
+                received += len(message.get("body", b""))
+                if received > self.limit:
+                    too_large = True
+                    raise _TooLarge
+            return message
+
+        async def tracking_send(message: dict[str, Any]) -> None:
+            nonlocal started
+            if too_large:  # whatever the app made of the cut-off body, the answer is the 413
+                if message.get("type") == "http.response.start" and not started:
+                    started = True
+                    await refusal(scope, receive, send)
+                return
+            if message.get("type") == "http.response.start":
+                started = True
+            await send(message)
+
+        try:
+            await self.app(scope, limited_receive, tracking_send)
+        except _TooLarge:
+            if not started:
+                await refusal(scope, receive, send)
+
+
+def _static_dir() -> Any:
+    return resources.files("dialog.web").joinpath("static")
+
+
+def _validation_detail(exc: RequestValidationError) -> list[dict[str, Any]]:
+    """The validation errors without the input (which may be huge, or bytes): where, what, which kind."""
+    out = []
+    for error in exc.errors():
+        out.append({"loc": [str(x) for x in error.get("loc", ())], "msg": str(error.get("msg", "")),
+                    "type": str(error.get("type", ""))})
+    return out
+
+
+def create_app(
+    workspace: str | os.PathLike[str] | None = None,
+    *,
+    admin_token: str | None = None,
+    limits: Limits | None = None,
+    seed: int = 0,
+    agent_params: dict[str, Any] | None = None,
+    default_agent: str = "dual-track",
+    store: StudyStore | None = None,
+) -> FastAPI:
+    """The web service on ``workspace`` (default :func:`grammars.default_workspace`).
+
+    Args:
+        workspace: the robot's workspace; with ``study/study.yaml`` (``ccgdialog study init``) the
+            service runs that study.
+        admin_token: the token of the admin endpoints; ``None``: they always answer 401.
+        limits: body size, line length, live dialogs and idle expiry (:class:`~dialog.web.sessions.Limits`).
+        seed: seeds the agents.
+        agent_params: overrides of the agents' parameters (e.g. ``{"policy": "report"}`` for fast tests).
+        default_agent: the agent of a session that names none.
+        store: the study store (default: ``WORKSPACE/study/study.sqlite3``).
+
+    Returns:
+        A FastAPI application; ``app.state.pool`` and ``app.state.store`` are its session pool and store.
+    """
+    from grammars import default_workspace
+
+    root = Path(workspace) if workspace is not None else default_workspace()
+    root.mkdir(parents=True, exist_ok=True)
+    limits = limits or Limits()
+    store = store if store is not None else StudyStore.open(root)
+    pool = SessionPool(root, store, limits=limits, seed=seed, agent_params=agent_params, default_agent=default_agent)
+    max_chars = pool.max_input_chars
+
+    @asynccontextmanager
+    async def lifespan(app: FastAPI) -> AsyncIterator[None]:
+        yield
+        pool.close()
+
+    app = FastAPI(
+        title="ccgdialog",
+        version=_version(),
+        description="A service robot's dialog agent over HTTP: start a dialog, send the person's lines, "
+                    "read the robot's replies and the request it understood, store a survey.",
+        docs_url=None, redoc_url=None, lifespan=lifespan,
+    )
+    app.state.pool = pool
+    app.state.store = store
+    app.state.workspace = root
+    app.add_middleware(_BodyLimit, limit=limits.max_body_bytes)
+
+    # ------------------------------------------------------------------- errors
+
+    @app.exception_handler(RequestValidationError)
+    async def _invalid(request: Request, exc: RequestValidationError) -> JSONResponse:
+        detail = _validation_detail(exc)
+        first = detail[0] if detail else {"loc": [], "msg": "invalid", "type": ""}
+        if first["type"] == "json_invalid":
+            return _error(422, "the request body is not valid JSON", detail)
+        where = ".".join(x for x in first["loc"] if x != "body") or "the body"
+        return _error(422, f"the request does not fit: {where}: {first['msg']}", detail)
+
+    @app.exception_handler(StarletteHTTPException)
+    async def _http(request: Request, exc: StarletteHTTPException) -> JSONResponse:
+        message = exc.detail if isinstance(exc.detail, str) else "request refused"
+        if exc.status_code == 404 and message == "Not Found":
+            message = f"no such endpoint: {request.method} {request.url.path} (see /docs)"
+        elif exc.status_code == 405:
+            message = f"{request.method} is not allowed on {request.url.path} (see /docs)"
+        elif exc.status_code == 400 and "parsing the body" in message:
+            message = "the request body is not JSON that can be read"
+        response = _error(exc.status_code, message)
+        for key, value in (exc.headers or {}).items():
+            response.headers[key] = value
+        return response
+
+    @app.exception_handler(WebError)
+    async def _web(request: Request, exc: WebError) -> JSONResponse:
+        status = next((code for kind, code in _STATUS if isinstance(exc, kind)), 500)
+        response = _error(status, str(exc))
+        if status == 503:
+            response.headers["Retry-After"] = "60"
+        return response
+
+    @app.exception_handler(Exception)
+    async def _internal(request: Request, exc: Exception) -> JSONResponse:
+        return _error(500, f"internal error ({type(exc).__name__}); the server log has the details")
+
+    # ------------------------------------------------------------------- bodies
+
+    class SessionBody(BaseModel):
+        """Start a dialog: with an agent of the registry, or as a participant's next trial (not both)."""
+
+        model_config = ConfigDict(extra="forbid")
+        agent: Optional[StrictStr] = Field(None, max_length=64, description="an agent name, e.g. dual-track or static")
+        participant: Optional[StrictStr] = Field(None, max_length=64, description="a participant id from POST /api/participants")
+
+    class TurnBody(BaseModel):
+        """One line the person says (typed)."""
+
+        model_config = ConfigDict(extra="forbid")
+        text: StrictStr = Field(min_length=1, max_length=max_chars, description="what the person says")
+
+    class SurveyBody(BaseModel):
+        """The survey after a dialog: four answers 0 (strongly disagree) .. 4 (strongly agree)."""
+
+        model_config = ConfigDict(extra="forbid")
+        q1: StrictInt = Field(ge=0, le=4, description="The task was easy")
+        q2: StrictInt = Field(ge=0, le=4, description="The robot understood me")
+        q3: StrictInt = Field(ge=0, le=4, description="The robot frustrated me")
+        q4: StrictInt = Field(ge=0, le=4, description="I would use the robot in the future")
+        intended_item: Optional[StrictStr] = Field(None, min_length=1, max_length=64, description="the item's card id")
+        intended_recipient: Optional[StrictStr] = Field(None, min_length=1, max_length=64, description="the person's card id")
+
+    def check_admin(request: Request, token: Optional[str]) -> None:
+        given = token
+        header = request.headers.get("authorization", "")
+        if header.lower().startswith("bearer "):
+            given = header[7:].strip()
+        if admin_token is None:
+            raise StarletteHTTPException(401, "the admin endpoints are off: the server has no admin token")
+        if not given or not secrets.compare_digest(given.encode(), admin_token.encode()):
+            raise StarletteHTTPException(401, "a valid admin token is needed (Authorization: Bearer TOKEN, or ?token=TOKEN)",
+                                         headers={"WWW-Authenticate": "Bearer"})
+
+    # ------------------------------------------------------------------- the page
+
+    @app.get("/", response_class=HTMLResponse, summary="The browser page", include_in_schema=True)
+    def page() -> Response:
+        """The chat page for people (package data ``dialog/web/static/index.html``)."""
+        index = _static_dir().joinpath("index.html")
+        text = index.read_text(encoding="utf-8") if index.is_file() else _PLACEHOLDER
+        return HTMLResponse(text, headers={"Cache-Control": "no-cache"})
+
+    @app.get("/static/{name}", summary="An asset of the page")
+    def asset(name: str) -> Response:
+        """A file of the page's folder (scripts, style, images); nothing outside it."""
+        if not _ASSET.fullmatch(name):
+            raise StarletteHTTPException(404, f"no asset {name!r}")
+        path = _static_dir().joinpath(name)
+        if not path.is_file():
+            raise StarletteHTTPException(404, f"no asset {name!r}")
+        suffix = os.path.splitext(name)[1].lower()
+        kind = _TYPES.get(suffix) or mimetypes.guess_type(name)[0] or "application/octet-stream"
+        return Response(path.read_bytes(), media_type=kind, headers={"Cache-Control": "no-cache",
+                                                                     "X-Content-Type-Options": "nosniff"})
+
+    @app.get("/docs", response_class=HTMLResponse, summary="This API as a page")
+    def docs() -> Response:
+        """Every endpoint with its body and responses, from the OpenAPI schema (no CDN)."""
+        from dialog.web._docs import render_docs
+
+        return HTMLResponse(render_docs(app.openapi()))
+
+    # ------------------------------------------------------------------- study and health
+
+    cards_lock = threading.Lock()
+    kb_holder: dict[str, Any] = {}
+
+    def kb_cards() -> dict[str, list[dict[str, Any]]]:
+        """The workspace KB's items and people as cards (read again each time: dialogs may have taught new ones)."""
+        from kb import KnowledgeBase
+
+        with cards_lock:
+            kb = kb_holder.get("kb")
+            if kb is None:
+                kb = kb_holder["kb"] = KnowledgeBase(root)
+            else:
+                kb.reload()
+            items = [{"id": e.identifier, "name": e.surface, "known": True} for e in kb.entities("item")]
+            people = [{"id": e.identifier, "name": e.surface, "known": True} for e in kb.entities("recipient")]
+        return {"items": items, "people": people}
+
+    @app.get("/api/health", summary="Is the service up")
+    def health() -> dict[str, Any]:
+        """``{"ok": true, "study": preset or null, "live": live dialogs}``."""
+        study = pool.study
+        return {"ok": True, "study": getattr(study, "preset", None), "live": pool.live_count()}
+
+    @app.get("/api/study", summary="The cards and the survey")
+    def study() -> dict[str, Any]:
+        """The study's preset, design, cards (items and people), survey questions and scale. Without a
+        study: ``preset`` null and the workspace KB's items and people as cards."""
+        config = pool.study
+        if config is None:
+            return {"preset": None, "design": None, "cards": kb_cards(), "questions": list(_DEFAULT_QUESTIONS),
+                    "scale": list(_DEFAULT_SCALE), "trials": 1}
+        return {"preset": config.preset, "design": config.design, "cards": config.cards,
+                "questions": list(config.questions), "scale": list(config.scale), "trials": config.trials_per_participant}
+
+    # ------------------------------------------------------------------- participants and sessions
+
+    @app.post("/api/participants", status_code=201, summary="A new participant")
+    def participants() -> dict[str, Any]:
+        """A random participant id and its assignment (stored; the condition order is not returned)."""
+        participant, trials = pool.add_participant()
+        return {"participant": participant, "trials": trials}
+
+    @app.get("/join", summary="Join a study", status_code=303, response_class=RedirectResponse)
+    def join() -> RedirectResponse:
+        """A fresh participant, redirected to the page with their id (the link to give participants)."""
+        participant, _ = pool.add_participant()
+        return RedirectResponse(f"/?participant={participant}", status_code=303)
+
+    @app.post("/api/sessions", status_code=201, summary="Start a dialog")
+    def open_session(body: Optional[SessionBody] = Body(None)) -> dict[str, Any]:
+        """The robot's first line and the session id to send the person's lines to. With a participant,
+        the agent is their next trial's condition (409 when all trials are done)."""
+        body = body or SessionBody()
+        return pool.open(agent=body.agent, participant=body.participant).to_json()
+
+    @app.post("/api/sessions/{session}/turns", summary="Say one line")
+    def turn(session: str, body: TurnBody) -> dict[str, Any]:
+        """The robot's reply; ``done`` once the dialog ended, then ``request`` is what it will do (KB
+        identifiers) and ``learned`` the names it learned. 409 after the end."""
+        return pool.turn(session, body.text).to_json()
+
+    @app.get("/api/sessions/{session}", summary="A dialog's transcript")
+    def read_session(session: str) -> dict[str, Any]:
+        """The session's turns, whether it ended, its request and what it learned (for the holder of its id)."""
+        return pool.transcript(session)
+
+    @app.post("/api/sessions/{session}/survey", status_code=201, summary="Store the survey")
+    def survey(session: str, body: SurveyBody) -> dict[str, Any]:
+        """The four answers after an ended dialog (409 before its end, or a second time)."""
+        pool.survey(session, body.q1, body.q2, body.q3, body.q4, intended_item=body.intended_item,
+                    intended_recipient=body.intended_recipient)
+        return {"ok": True}
+
+    # ------------------------------------------------------------------- admin
+
+    @app.get("/api/admin/report", summary="The study report (admin)")
+    def report(request: Request, token: Optional[str] = Query(None, max_length=256)) -> Response:
+        """The study report as JSON (``ccgdialog study report --json``). Needs the admin token."""
+        check_admin(request, token)
+        try:
+            from dialog.web.report import study_report
+        except ImportError:
+            return _error(501, "the study report is not installed in this version")
+        return JSONResponse(study_report(store).to_json())
+
+    @app.get("/api/admin/export", summary="Everything stored (admin)")
+    def export(request: Request, token: Optional[str] = Query(None, max_length=256)) -> dict[str, Any]:
+        """Every table of the store: participants, sessions, turns, surveys. Needs the admin token."""
+        check_admin(request, token)
+        return store.export()
+
+    @app.get("/api/admin/sessions", summary="Every session (admin)")
+    def admin_sessions(request: Request, token: Optional[str] = Query(None, max_length=256)) -> dict[str, Any]:
+        """Every stored session and how many are live. Needs the admin token."""
+        check_admin(request, token)
+        return {"live": pool.live_count(), "sessions": store.sessions()}
+
+    return app
+
+
+def _version() -> str:
+    try:
+        from lexicon.cli import distribution_version
+
+        return str(distribution_version())
+    except Exception:
+        return "0"

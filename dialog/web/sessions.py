@@ -1,0 +1,510 @@
+"""The live dialogs of the web service: one :class:`dialog.agent.Agent` per session.
+
+A :class:`SessionPool` opens a session with an agent of the registry (``"dual-track"`` by
+default, or the condition of a participant's next trial), passes each user line to it and
+records every turn and the outcome in the :class:`~dialog.web.store.StudyStore`::
+
+    pool = SessionPool(workspace, store)
+    opened = pool.open()                      # Opened(session, text, trial, trials)
+    reply = pool.turn(opened.session, "bring coffee to nate")
+    ...                                       # until reply.done
+    pool.survey(opened.session, 4, 3, 0, 4)
+
+Where a session's agent works: with a study of ``kb: per-session`` on a fresh copy of the
+study's base domain (:func:`dialog.web.study.session_workspace`), else on the workspace itself,
+which every session then shares: a name one dialog learns and confirms is in the workspace's KB
+and lexicon for every later dialog. Sharing is safe: the KB and lexicon writes take the
+workspace locks, an agent that meets a name another dialog added meanwhile takes that entity
+over instead of failing, and a dialog that ends unconfirmed removes what it learned only when
+no other dialog confirmed it or still uses it.
+
+Concurrency: the pool is thread-safe. Turns of one session run one at a time (a lock per
+session); different sessions run in parallel. Agents for one workspace are built one at a time,
+so a policy that is not cached yet is solved once while the other builders wait for it and
+then read it from the cache. Ids are ``secrets.token_urlsafe(16)`` (128 random bits), so a
+session cannot be found by guessing. At most ``Limits.max_sessions`` dialogs are live; one
+idle for ``Limits.idle_seconds`` ends as if the person said "bye".
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import secrets
+import threading
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from dialog.web.errors import SessionDone, TooManySessions, TrialsDone, UnknownParticipant, UnknownSession, WebError
+from dialog.web.store import StudyStore, utc_now
+
+__all__ = [
+    "DEFAULT_AGENT",
+    "InvalidRequest",
+    "Limits",
+    "Opened",
+    "Reply",
+    "SessionPool",
+    "learned_json",
+    "request_json",
+]
+
+#: The agent of a session that names none.
+DEFAULT_AGENT = "dual-track"
+
+
+class InvalidRequest(WebError, ValueError):
+    """A request that names an unknown agent, mixes an agent with a participant, or has a bad value."""
+
+
+@dataclass(frozen=True, slots=True)
+class Limits:
+    """The service's limits.
+
+    Attributes:
+        max_sessions: live dialogs at once; one more is refused (:class:`TooManySessions`).
+        idle_seconds: a dialog without a turn for this long ends (as if the person said "bye").
+        max_body_bytes: the largest request body the HTTP layer reads.
+        max_input_chars: the longest user line (the agent's own ``max_input_chars`` by default).
+
+    Raises:
+        ValueError: naming the field, for a value out of range.
+    """
+
+    max_sessions: int = 200
+    idle_seconds: float = 1800.0
+    max_body_bytes: int = 16 * 1024
+    max_input_chars: int | None = None
+
+    def __post_init__(self) -> None:
+        for name in ("max_sessions", "max_body_bytes"):
+            value = getattr(self, name)
+            if not isinstance(value, int) or isinstance(value, bool) or value < 1:
+                raise ValueError(f"Limits.{name} must be a positive integer, found {value!r}")
+        if not isinstance(self.idle_seconds, (int, float)) or not self.idle_seconds > 0:
+            raise ValueError(f"Limits.idle_seconds must be a positive number, found {self.idle_seconds!r}")
+        chars = self.max_input_chars
+        if chars is not None and (not isinstance(chars, int) or isinstance(chars, bool) or chars < 1):
+            raise ValueError(f"Limits.max_input_chars must be a positive integer or None, found {chars!r}")
+
+
+def request_json(request: Any) -> dict[str, Any] | None:
+    """``{"task", "item", "recipient"}`` of a :class:`kb.request.Request` (KB identifiers; item ``None``
+    for a task without one), or ``None``."""
+    if request is None:
+        return None
+    item = request.item if request.item not in (None, "none") else None
+    return {"task": request.task, "item": item, "recipient": request.recipient}
+
+
+def learned_json(learned: Any) -> list[dict[str, str]]:
+    """``[{"kind", "identifier", "surface"}, ...]`` of the agent's :class:`dialog.agent.Learned` values."""
+    return [{"kind": x.kind, "identifier": x.identifier, "surface": x.surface} for x in learned]
+
+
+@dataclass(frozen=True, slots=True)
+class Opened:
+    """A new session: its id, the robot's first line, the trial (``None`` without a participant) and
+    the robot's move (:attr:`dialog.agent.Response.action`, e.g. ``"reword"``)."""
+
+    session: str
+    text: str
+    trial: int | None = None
+    trials: int | None = None
+    action: str | None = None
+
+    def to_json(self) -> dict[str, Any]:
+        """The JSON body of ``POST /api/sessions``."""
+        return {"session": self.session, "text": self.text, "trial": self.trial, "trials": self.trials,
+                "action": self.action}
+
+
+@dataclass(frozen=True, slots=True)
+class Reply:
+    """The robot's answer to one line: its text, whether the dialog ended, the request, what it learned,
+    whether the person confirmed the request, and the robot's move (:attr:`dialog.agent.Response.action`:
+    ``"ask-item"``, ``"confirm-recipient-bob"``, ``"augment-recipient"`` (asking for a name), ...)."""
+
+    text: str
+    done: bool
+    request: dict[str, Any] | None
+    learned: tuple[dict[str, str], ...]
+    confirmed: bool = False
+    action: str | None = None
+
+    def to_json(self) -> dict[str, Any]:
+        """The JSON body of ``POST /api/sessions/{id}/turns``."""
+        return {"text": self.text, "done": self.done, "request": self.request, "learned": list(self.learned),
+                "confirmed": self.confirmed, "action": self.action}
+
+
+class _Live:
+    """A live session: its agent, its lock and when it was last used (mutable; the pool's own)."""
+
+    __slots__ = ("agent", "agent_name", "id", "key", "last_used", "lock", "participant", "trial", "turns")
+
+    def __init__(self, id: str, agent: Any, agent_name: str, key: Path, participant: str | None, trial: int | None) -> None:
+        self.id = id
+        self.agent = agent
+        self.agent_name = agent_name
+        self.key = key
+        self.participant = participant
+        self.trial = trial
+        self.turns = 0
+        self.lock = threading.Lock()
+        self.last_used = time.monotonic()
+
+
+def _load_study(workspace: Path) -> Any:
+    """The workspace's study config, or ``None`` (no study, or the study module not installed)."""
+    try:
+        from dialog.web import study
+    except ImportError:
+        return None
+    return study.load_study(workspace)
+
+
+def _session_workspace(workspace: Path, config: Any, session_id: str) -> Path:
+    if config is None:
+        return workspace
+    from dialog.web.study import session_workspace
+
+    return Path(session_workspace(workspace, config, session_id))
+
+
+class SessionPool:
+    """The live dialogs of one workspace (see the module docstring).
+
+    Args:
+        workspace: the workspace (a study's, with ``study/study.yaml``, or a plain one).
+        store: where turns, outcomes and surveys are recorded.
+        limits: the pool's limits.
+        seed: seeds the agents (the k-th session gets ``seed + k``).
+        agent_params: overrides of the agents' parameters (:func:`dialog.agent.load_agent_params`);
+            the agents' JSON-lines transcripts are off unless ``{"transcript": True}`` (the store
+            has the turns).
+        default_agent: the agent of a session that names none and has no participant.
+        study: the study config; default: read from the workspace (``None`` without a study).
+        clock: seconds, for the idle expiry (tests pass a fake one).
+
+    Raises:
+        InvalidRequest: for an unknown ``default_agent``.
+    """
+
+    def __init__(
+        self,
+        workspace: str | os.PathLike[str],
+        store: StudyStore,
+        *,
+        limits: Limits | None = None,
+        seed: int = 0,
+        agent_params: Mapping[str, Any] | None = None,
+        default_agent: str = DEFAULT_AGENT,
+        study: Any = ...,
+        clock: Callable[[], float] = time.monotonic,
+    ) -> None:
+        self.workspace = Path(workspace)
+        self.store = store
+        self.limits = limits or Limits()
+        self.study = _load_study(self.workspace) if study is ... else study
+        self._seed = seed
+        self._params = {"transcript": False, **dict(agent_params or {})}
+        self._clock = clock
+        self._spec(default_agent)
+        self.default_agent = default_agent
+        self._live: dict[str, _Live] = {}
+        self._reserved = 0
+        self._created = 0
+        self._guard = threading.Lock()  # the dicts and counters below
+        self._builders: dict[Path, threading.Lock] = {}
+        self._confirmed: dict[Path, set[str]] = {}
+        self._closed = False
+
+    # ----------------------------------------------------------------- helpers
+
+    @staticmethod
+    def _spec(name: str) -> Any:
+        from dialog.experiments.agents import agent_names, get_agent
+
+        if not isinstance(name, str) or name not in agent_names():
+            raise InvalidRequest(f"unknown agent {name!r} (known: {', '.join(agent_names())})")
+        return get_agent(name)
+
+    @property
+    def trials_per_participant(self) -> int:
+        """Dialogs per participant: the study's, else 1."""
+        return int(self.study.trials_per_participant) if self.study is not None else 1
+
+    @property
+    def max_input_chars(self) -> int:
+        """The longest user line: the limit's, else the agents' ``max_input_chars``."""
+        if self.limits.max_input_chars is not None:
+            return self.limits.max_input_chars
+        from dialog.agent import load_agent_params
+
+        return load_agent_params(self._params, workspace=self.workspace).max_input_chars
+
+    def live_count(self) -> int:
+        """How many dialogs are live (not ended, not expired)."""
+        with self._guard:
+            return len(self._live)
+
+    def _agent_params(self, spec: Any, workspace: Path) -> Any:
+        from dialog.agent import load_agent_params
+
+        params = load_agent_params(self._params, workspace=workspace)
+        if spec.params is not None:  # a registered variant with manager parameters of its own
+            params = dataclasses.replace(params, manager=dataclasses.replace(spec.params, max_turns=params.max_turns))
+        return params
+
+    def _build(self, workspace: Path, agent_name: str, session_id: str, seed: int) -> Any:
+        """An agent on ``workspace``; agents of one workspace are built one at a time (see the module docstring)."""
+        from dialog.agent import Agent
+
+        spec = self._spec(agent_name)
+        key = workspace.resolve()
+        with self._guard:
+            builder = self._builders.setdefault(key, threading.Lock())
+        with builder:
+            return Agent(
+                workspace, seed=seed, params=self._agent_params(spec, workspace), trigger=spec.trigger_factory(),
+                keep_learned=lambda learned: self._keeps(session_id, key, learned),
+            )
+
+    def _keeps(self, session_id: str, key: Path, learned: Any) -> bool:
+        """Whether an unconfirmed dialog must leave ``learned`` in the workspace: another dialog confirmed
+        it, or a live one holds it (learned it too, or took it over)."""
+        with self._guard:
+            if learned.identifier in self._confirmed.get(key, set()):
+                return True
+            others = [s for s in self._live.values() if s.key == key and s.id != session_id]
+        return any(x.identifier == learned.identifier for s in others for x in list(s.agent.learned))
+
+    def warm(self) -> str:
+        """Build one agent (and throw it away) so the first session does not wait for a policy; return its origin."""
+        config = self.study
+        workspace = self.workspace
+        if config is not None and getattr(config, "kb", "shared") == "per-session":
+            from dialog.web.study import base_workspace
+
+            workspace = base_workspace(self.workspace)
+        agent = self._build(workspace, self.default_agent, "warm-up", self._seed)
+        return str(agent.policy_origin)
+
+    # ----------------------------------------------------------------- participants
+
+    def add_participant(self) -> tuple[str, int]:
+        """A new participant: a random id and the condition order of the next index (stored).
+
+        Returns ``(id, trials)``; the order itself is not returned (participants do not see it).
+        Without a study a participant has one dialog with the default agent.
+        """
+        participant = secrets.token_urlsafe(16)
+        with self._guard:  # the index and the insert together: two participants never share an index
+            index = self.store.participant_count()
+            if self.study is not None:
+                conditions = tuple(self.study.assign(index))
+            else:
+                conditions = (self.default_agent,)
+            self.store.add_participant(participant, list(conditions))
+        return participant, len(conditions)
+
+    def _next_trial(self, participant: str) -> tuple[str, int, int]:
+        """``(agent, trial, trials)`` of the participant's next dialog; call with the guard held."""
+        row = self.store.participant(participant)
+        if row is None:
+            raise UnknownParticipant(f"no participant {participant!r}; join again to get an id")
+        conditions = list(row["conditions"])
+        trial = len(self.store.sessions(participant=participant)) + 1
+        if trial > len(conditions):
+            raise TrialsDone(f"participant {participant!r} has done all {len(conditions)} dialog(s); thank you")
+        return conditions[trial - 1], trial, len(conditions)
+
+    # ----------------------------------------------------------------- sessions
+
+    def open(self, agent: str | None = None, participant: str | None = None) -> Opened:
+        """Start a dialog: the agent ``agent`` (default :attr:`default_agent`) or the participant's next trial.
+
+        Raises:
+            InvalidRequest: an unknown agent, or an agent given with a participant (the
+                assignment decides).
+            UnknownParticipant: no such participant.
+            TrialsDone: the participant has had all their dialogs.
+            TooManySessions: :attr:`Limits.max_sessions` dialogs are live.
+        """
+        if participant is not None and agent is not None:
+            raise InvalidRequest("a participant's dialogs use the agent of their assignment; leave 'agent' out")
+        if agent is not None:
+            self._spec(agent)
+        self.expire()
+        session_id = secrets.token_urlsafe(16)
+        with self._guard:
+            if self._closed:
+                raise TooManySessions("the service is shutting down")
+            if len(self._live) + self._reserved >= self.limits.max_sessions:
+                raise TooManySessions(f"{self.limits.max_sessions} dialogs are under way; please try again in a few minutes")
+            trial = trials = None
+            name = agent or self.default_agent
+            if participant is not None:
+                name, trial, trials = self._next_trial(participant)
+                # the session row claims the trial at once, so a second tab gets the next one
+                self.store.add_session(session_id, name, participant=participant, trial=trial)
+            self._reserved += 1
+            seed = self._seed + self._created
+            self._created += 1
+        try:
+            if participant is None:
+                self.store.add_session(session_id, name)
+            workspace = _session_workspace(self.workspace, self.study, session_id)
+            bot = self._build(workspace, name, session_id, seed)
+            text = bot.start()
+            pending = bot.pending
+            action = bot._action_name(pending) if pending is not None else None
+            self.store.add_turn(session_id, 0, None, text, action)
+        except BaseException:
+            with self._guard:
+                self._reserved -= 1
+            if self.store.session(session_id) is not None:
+                self.store.update_session(session_id, finished=utc_now())
+            raise
+        live = _Live(session_id, bot, name, workspace.resolve(), participant, trial)
+        live.last_used = self._clock()
+        with self._guard:
+            self._reserved -= 1
+            self._live[session_id] = live
+        return Opened(session_id, text, trial, trials, action)
+
+    def _get(self, session_id: str) -> _Live:
+        with self._guard:
+            live = self._live.get(session_id)
+        if live is not None:
+            return live
+        row = self.store.session(session_id) if isinstance(session_id, str) else None
+        if row is None:
+            raise UnknownSession(f"no session {session_id!r}")
+        if row["done"]:
+            raise SessionDone("this dialog has ended; start a new one")
+        raise UnknownSession(f"session {session_id!r} has expired; start a new one")
+
+    def turn(self, session_id: str, text: str) -> Reply:
+        """The robot's reply to ``text`` in session ``session_id`` (recorded as the next turn).
+
+        Raises:
+            UnknownSession: no such live session (never opened, or expired).
+            SessionDone: the dialog has ended.
+            InvalidRequest: ``text`` is not a string of 1 .. max_input_chars characters.
+        """
+        if not isinstance(text, str) or not text or len(text) > self.max_input_chars:
+            raise InvalidRequest(f"text must be 1 to {self.max_input_chars} characters")
+        live = self._get(session_id)
+        with live.lock:
+            with self._guard:
+                gone = self._live.get(session_id) is not live  # ended or expired while we waited
+            if gone:
+                self._get(session_id)  # raises SessionDone or UnknownSession (expired)
+            agent = live.agent
+            if agent.done:
+                raise SessionDone("this dialog has ended; start a new one")
+            live.last_used = self._clock()
+            response = agent.respond(text)
+            live.turns += 1
+            live.last_used = self._clock()
+            reply = Reply(response.text, response.done, request_json(response.request), tuple(learned_json(response.learned)),
+                          bool(response.confirmed), response.action)
+            self.store.add_turn(session_id, live.turns, text, response.text, response.action)
+            if response.done:
+                self._finish(live, reply)
+            return reply
+
+    def _finish(self, live: _Live, reply: Reply) -> None:
+        """Record the outcome and let the session go; a confirmed dialog's names are kept from now on."""
+        self.store.finish_session(
+            live.id, done=reply.done, confirmed=reply.confirmed, request=reply.request,
+            learned=list(reply.learned), turns=live.turns,
+        )
+        with self._guard:
+            if reply.confirmed:
+                self._confirmed.setdefault(live.key, set()).update(x["identifier"] for x in reply.learned)
+            self._live.pop(live.id, None)
+
+    def _end(self, live: _Live) -> None:
+        """End an abandoned dialog as if the person said "bye" (what it learned unconfirmed is undone)."""
+        try:
+            if not live.agent.done:
+                live.agent.respond("bye")
+        except Exception:  # an agent that cannot say goodbye still lets its session go
+            pass
+        with self._guard:
+            self._live.pop(live.id, None)
+        try:
+            self.store.update_session(live.id, done=False, confirmed=False, learned=[], turns=live.turns, finished=utc_now())
+        except WebError:
+            pass
+
+    def expire(self) -> int:
+        """End the dialogs idle for ``Limits.idle_seconds`` or more; return how many ended."""
+        now = self._clock()
+        with self._guard:
+            idle = [s for s in self._live.values() if now - s.last_used >= self.limits.idle_seconds]
+        ended = 0
+        for live in idle:
+            if not live.lock.acquire(blocking=False):
+                continue  # a turn is running: not idle after all
+            try:
+                if now - live.last_used >= self.limits.idle_seconds:
+                    self._end(live)
+                    ended += 1
+            finally:
+                live.lock.release()
+        return ended
+
+    def close(self) -> None:
+        """End every live dialog (unconfirmed names are undone) and refuse new ones."""
+        with self._guard:
+            self._closed = True
+            live = list(self._live.values())
+        for session in live:
+            with session.lock:
+                self._end(session)
+
+    # ----------------------------------------------------------------- reading and surveys
+
+    def transcript(self, session_id: str) -> dict[str, Any]:
+        """``{"session", "done", "confirmed", "turns": [{"user", "robot"}, ...], "request", "learned"}`` from the store.
+
+        Raises:
+            UnknownSession: no such session.
+        """
+        row = self.store.session(session_id) if isinstance(session_id, str) else None
+        if row is None:
+            raise UnknownSession(f"no session {session_id!r}")
+        turns = [{"user": t["user"], "robot": t["robot"]} for t in self.store.turns(session_id)]
+        return {"session": session_id, "done": row["done"], "confirmed": row["confirmed"], "turns": turns,
+                "request": row["request"], "learned": row["learned"], "trial": row["trial"]}
+
+    def survey(
+        self,
+        session_id: str,
+        q1: int,
+        q2: int,
+        q3: int,
+        q4: int,
+        intended_item: str | None = None,
+        intended_recipient: str | None = None,
+    ) -> None:
+        """Store the survey of an ended dialog.
+
+        Raises:
+            UnknownSession: no such session.
+            SessionDone: the dialog has not ended yet.
+            SurveyExists: the dialog has its survey.
+        """
+        row = self.store.session(session_id) if isinstance(session_id, str) else None
+        if row is None:
+            raise UnknownSession(f"no session {session_id!r}")
+        if not row["done"]:
+            raise SessionDone("the survey comes after the dialog; finish the dialog first")
+        self.store.add_survey(session_id, q1, q2, q3, q4, intended_item=intended_item, intended_recipient=intended_recipient)
