@@ -71,6 +71,23 @@ def test_only_kb_imports_clingo() -> None:
     assert not offenders
 
 
+WEB_STACK = {"fastapi", "starlette", "uvicorn", "pydantic"}
+
+
+def test_only_the_web_service_imports_the_web_stack() -> None:
+    """FastAPI, Starlette, uvicorn and pydantic are imported by dialog.web and the serve command only,
+    so the parser, the KB, the agent and the other commands work (and start) without them."""
+    offenders = [
+        str(module.relative_to(ROOT))
+        for package in sorted(OURS)
+        for module in _modules(package)
+        if _imports(module) & WEB_STACK
+        and not _dotted(module).startswith("dialog.web")
+        and _dotted(module) != "dialog.cli.serve"
+    ]
+    assert not offenders
+
+
 def test_every_module_declares_all() -> None:
     """Every public module and package names its API with ``__all__``."""
     missing = []
@@ -90,7 +107,7 @@ def test_every_module_declares_all() -> None:
 
 
 # The floors inside dialog/, lowest first: each may import the ones below it, never one above.
-DIALOG_FLOORS = ("dialog.pomdp", "dialog", "dialog.experiments", "dialog.cli")
+DIALOG_FLOORS = ("dialog.pomdp", "dialog", "dialog.experiments", "dialog.web", "dialog.cli")
 
 
 def _floor(module: str) -> int:
@@ -108,7 +125,8 @@ def _dotted(path: Path) -> str:
 
 def test_dialog_floors_run_one_way() -> None:
     """Inside dialog/: the POMDP toolkit imports nothing of the agent, the agent nothing of the
-    experiments or the commands, the experiments nothing of the commands."""
+    experiments, the web service or the commands, the experiments nothing of the web service or the
+    commands, the web service (which may use the experiments' agent registry) nothing of the commands."""
     bad = []
     for path in _modules("dialog"):
         name = _dotted(path)
@@ -134,10 +152,11 @@ def test_the_pomdp_toolkit_imports_nothing_of_ours() -> None:
 
 
 def test_dialog_keeps_few_modules_at_its_own_level() -> None:
-    """The agent's own modules sit at dialog/'s level; the toolkit, experiments and commands in sub-packages."""
+    """The agent's own modules sit at dialog/'s level; the toolkit, experiments, web service and commands
+    in sub-packages."""
     own = sorted(p.name for p in (ROOT / "dialog").glob("*.py"))
     assert len(own) <= 14, own
-    assert {p.name for p in (ROOT / "dialog").iterdir() if (p / "__init__.py").exists()} == {"pomdp", "experiments", "cli"}
+    assert {p.name for p in (ROOT / "dialog").iterdir() if (p / "__init__.py").exists()} == {"pomdp", "experiments", "web", "cli"}
 
 
 def _literal_all(path: Path) -> list[str] | None:

@@ -20,7 +20,7 @@ from lexicon.cli import build_parser as ccgparse_parser
 from lexicon.cli import main as ccgparse
 
 ROOT = Path(__file__).resolve().parent.parent
-SUBCOMMANDS = ("chat", "kb", "lexicon", "pomdp", "simulate", "experiment")
+SUBCOMMANDS = ("chat", "kb", "lexicon", "pomdp", "simulate", "experiment", "serve")
 
 
 def _run(*args: str, env: dict[str, str] | None = None) -> subprocess.CompletedProcess[str]:
@@ -200,7 +200,7 @@ def test_ccgdialog_commands_say_their_workspace(tmp_path: Path, monkeypatch: pyt
 
 # --------------------------------------------------------------------------- what start-up imports
 
-_HEAVY = ("clingo", "scipy", "numpy", "matplotlib", "dialog.pomdp.solver", "lark")
+_HEAVY = ("clingo", "scipy", "numpy", "matplotlib", "dialog.pomdp.solver", "lark", "fastapi", "starlette", "uvicorn", "pydantic")
 
 _PROBE = """
 import sys
