@@ -228,15 +228,28 @@ def _choose_radio(page: Any, value: int) -> None:
 
 SURVEY = {"q1": 3, "q2": 4, "q3": 1, "q4": 3}
 
+# Records every aria-busy value of the transcript and every status text while turns run.
+BUSY_RECORDER = """() => {
+  window.__busy = {ariaBusy: [], status: []};
+  const transcript = document.getElementById('transcript');
+  const status = document.getElementById('status');
+  new MutationObserver(() => window.__busy.ariaBusy.push(transcript.getAttribute('aria-busy')))
+    .observe(transcript, {attributes: true, attributeFilter: ['aria-busy']});
+  new MutationObserver(() => window.__busy.status.push(status.textContent))
+    .observe(status, {childList: true, characterData: true, subtree: true});
+}"""
+
 
 def test_keyboard_dialog_teaches_nate_and_stores_the_survey(server: Server, watched: Watched) -> None:
-    """Typing and Enter only: a whole dialog teaches the robot Nate; the survey, filled by keyboard,
-    is stored with the session's confirmed request and learned entity; Nate is in the KB; the page
-    asked nothing of any host but the server and logged no console error."""
+    """Typing and Enter only: a whole dialog teaches the robot Nate (the page busy while a turn runs,
+    the focus back in the input after each line, on the survey's first question at the end); the
+    survey, filled by keyboard, is stored with the session's confirmed request and learned entity;
+    Nate is in the KB; the page asked nothing of any host but the server and logged no console error."""
     page = watched.page
     page.goto(server.url + "/")
     robot = _wait_for_robot_line(page, 0)
     assert _focused(page)["id"] == "chat-input", "the input has the focus once the robot has spoken"
+    page.evaluate(BUSY_RECORDER)
 
     shot = os.environ.get("CCGDIALOG_WEB_SCREENSHOT")
     said: list[tuple[str, str]] = []
@@ -255,6 +268,10 @@ def test_keyboard_dialog_teaches_nate_and_stores_the_survey(server: Server, watc
         pytest.fail(f"no end of the dialog in {MAX_TURNS} turns: {said}")
     transcript = "\n".join(f"robot: {r}\nyou: {u}" for r, u in said) + f"\nrobot: {robot}"
     assert any("now i know nate" in r.lower() for r in _robot_lines(page)), transcript
+
+    busy = page.evaluate("() => window.__busy")
+    assert "true" in busy["ariaBusy"] and any("thinking" in t for t in busy["status"]), busy
+    assert page.get_attribute("#transcript", "aria-busy") == "false"
 
     focus = _focused(page)
     assert focus["inSurvey"] and focus["name"] == "q1", f"focus on the survey's first question, not {focus}"
@@ -322,7 +339,7 @@ def test_page_names_its_controls_for_screen_readers(server: Server, watched: Wat
     live = page.locator("[aria-live=polite]")
     assert live.count() >= 1
     page.wait_for_function("() => document.getElementById('robot-live').textContent.includes('Robot:')")
-    assert page.get_attribute("#chat", "aria-busy") == "false"
+    assert page.get_attribute("#transcript", "aria-busy") == "false"
     study = _get_json(server.url + "/api/study")
     assert page.locator("#survey fieldset").count() == len(study["questions"]) == 4
     legends = page.locator("#survey fieldset legend").all_text_contents()

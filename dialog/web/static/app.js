@@ -44,6 +44,7 @@
     trials: null,
     done: false,
     busy: false,
+    generation: 0,   // startSession calls so far: an older one's late answer is dropped
   };
 
   // A reload (or a phone's browser dropping the tab) must not cost a participant a trial: the
@@ -120,7 +121,8 @@
 
   function setBusy(busy, message) {
     state.busy = busy;
-    el.chat.setAttribute("aria-busy", busy ? "true" : "false");
+    // On the transcript, not the whole section: the status line outside it is still announced.
+    el.transcript.setAttribute("aria-busy", busy ? "true" : "false");
     el.status.textContent = busy ? message : "";
     el.status.classList.toggle("busy", busy);
     const closed = busy || state.done || state.session === null;
@@ -272,6 +274,7 @@
   }
 
   async function startSession() {
+    const generation = ++state.generation;
     state.session = null;
     state.done = false;
     el.transcript.replaceChildren();
@@ -283,6 +286,7 @@
     try {
       const body = participant ? { participant } : { agent: "dual-track" };
       const data = await api("POST", "/api/sessions", body);
+      if (generation !== state.generation) return;
       state.session = data.session;
       state.trial = data.trial ?? null;
       state.trials = data.trials ?? null;
@@ -292,6 +296,7 @@
       addLine("robot", data.text);
       el.input.focus();
     } catch (e) {
+      if (generation !== state.generation) return;
       setBusy(false);
       if (participant && e.status === 409) {
         finish("You have already taken part in every dialog of this study. Thank you!", false);
@@ -315,8 +320,10 @@
     addLine("user", text);
     el.input.value = "";
     setBusy(true, "The robot is thinking ...");
+    const session = state.session;
     try {
-      const data = await api("POST", "/api/sessions/" + encodeURIComponent(state.session) + "/turns", { text });
+      const data = await api("POST", "/api/sessions/" + encodeURIComponent(session) + "/turns", { text });
+      if (state.session !== session) return; // "New dialog" was pressed meanwhile
       state.done = Boolean(data.done);
       if (state.done) await refreshCards();
       setBusy(false);
@@ -327,6 +334,7 @@
         el.input.focus();
       }
     } catch (e) {
+      if (state.session !== session) return;
       setBusy(false);
       showError(el.error, e.message);
       if (e.status === 409) {
