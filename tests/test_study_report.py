@@ -17,6 +17,8 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from dialog.web.report import CSV_COLUMNS, EXACT_LIMIT, session_success, study_report
 from dialog.web.study import PRESETS
@@ -384,3 +386,49 @@ def test_report_from_the_store_matches_the_rows(tmp_path: Path) -> None:
         from_store = study_report(store, WITHIN)
     plain = study_report(rows, WITHIN)
     assert from_store.summaries == plain.summaries and from_store.tests == plain.tests
+
+
+@pytest.mark.parametrize(("design", "xs", "ys", "fragment"), [
+    ("within", [3.0], [1.0], "only 1 pair so far; the test needs at least 2"),
+    ("between", [3.0], [1.0, 2.0], "only 1 value for dual-track so far"),
+    ("between", [3.0, 4.0], [1.0], "only 1 value for other so far"),
+])
+def test_a_single_pair_or_value_is_too_few(design: str, xs: list[float], ys: list[float], fragment: str) -> None:
+    """One pair, or one value in a group, gives no p-value and says why (scipy's permutation test would refuse)."""
+    from dialog.web.report import _mann_whitney, _wilcoxon
+
+    t = (_wilcoxon("q1", "dual-track", "other", list(zip(xs, ys))) if design == "within"
+         else _mann_whitney("q1", "dual-track", "other", xs, ys))
+    assert t.p_value is None and fragment in t.note and not t.significant
+
+
+_answers = st.tuples(*[st.integers(0, 4)] * 4)
+_dialog = st.tuples(st.sampled_from(["dual-track", "static", "fixed-8"]), st.booleans(), st.booleans(),
+                    st.integers(0, 30), st.one_of(st.none(), _answers))
+
+
+@settings(max_examples=60, deadline=None)
+@given(people=st.lists(st.lists(_dialog, min_size=0, max_size=3), max_size=6), design=st.sampled_from(["within", "between"]))
+def test_any_small_data_set_gives_a_report(people: list[list[tuple[str, bool, bool, int, Any]]], design: str) -> None:
+    """Whatever was stored (any agents, unfinished dialogs, missing surveys), the report is made: answer
+    counts add up to n, means lie in 0..4, p-values are None or in [0, 1], and it renders as text and JSON."""
+    rows: dict[str, list[dict[str, Any]]] = {"participants": [], "sessions": [], "surveys": []}
+    for k, dialogs in enumerate(people):
+        p = f"p{k}"
+        rows["participants"].append({"id": p, "conditions": [d[0] for d in dialogs]})
+        for j, (agent, done, confirmed, turns, answers) in enumerate(dialogs):
+            sid = f"{p}-{j}"
+            rows["sessions"].append(_session(sid, agent, p, j + 1, turns=turns, confirmed=confirmed, done=done))
+            if answers is not None:
+                rows["surveys"].append(_survey(sid, answers))
+    config = WITHIN if design == "within" else BETWEEN
+    report = study_report(rows, config)
+    for s in report.summaries:
+        for r in s.ratings:
+            assert sum(r.counts) == r.n and (r.mean is None) == (r.n == 0)
+            assert r.mean is None or 0 <= r.mean <= 4
+    for t in report.tests:
+        assert t.p_value is None or 0.0 <= t.p_value <= 1.0
+        assert t.p_value is not None or t.note
+    json.dumps(report.to_json())
+    assert "Table 1" in report.table()

@@ -23,7 +23,8 @@ lists of dicts) and gives a :class:`StudyReport`:
   The rank tests are exact — the p-value counts all ``2^m`` sign assignments of the ``m``
   non-zero differences, or all ways to split the pooled values into the two groups — while that
   is at most :data:`EXACT_LIMIT` cases, and use the normal approximation (with tie correction)
-  above. Too little data gives the p-value ``None`` and the reason, never an error.
+  above. Too little data (fewer than 2 pairs, or 2 values per condition; no difference at all)
+  gives the p-value ``None`` and the reason, never an error.
 
 :meth:`StudyReport.to_json`, :meth:`~StudyReport.to_csv`, :meth:`~StudyReport.table` and
 :meth:`~StudyReport.likert_png` render it; all work on an empty store ("no surveys yet").
@@ -67,6 +68,8 @@ CSV_COLUMNS: tuple[str, ...] = (
     "note",          # why the p-value is missing, or a remark
 )
 _MEASURES = ("q1", "q2", "q3", "q4", "turns", "success")
+#: The fewest pairs (Wilcoxon) or values per condition (Mann-Whitney) a rank test is run on.
+_MIN_SAMPLE = 2
 
 
 @dataclass(frozen=True, slots=True)
@@ -149,6 +152,11 @@ class TestResult:
         return {"measure": self.measure, "a": self.a, "b": self.b, "test": self.test, "method": self.method,
                 "n": self.n, "statistic": self.statistic, "p_value": self.p_value,
                 "significant": self.significant, "note": self.note}
+
+
+def _count(n: int, word: str) -> str:
+    """``1 pair``, ``2 pairs``."""
+    return f"{n} {word}" if n == 1 else f"{n} {word}s"
 
 
 def _rounded(x: float | None, digits: int = 4) -> float | None:
@@ -281,7 +289,8 @@ class StudyReport:
         """The report as text: the study line, Table 1, dialogs/turns/success and the tests."""
         head = f"Study: {self.preset or 'no study config'} ({self.design}-subject"
         head += f": {' vs '.join(self.labels)})" if self.labels else ")"
-        lines = [head + f", {self.participants} participants, {self.dialogs} dialogs, {self.surveys} surveys"]
+        lines = [head + f", {_count(self.participants, 'participant')}, {_count(self.dialogs, 'dialog')}, "
+                        f"{_count(self.surveys, 'survey')}"]
         if self.left_out:
             lines.append(f"({self.left_out} {'session' if self.left_out == 1 else 'sessions'} left out: no participant, "
                          "or an agent that is no condition)")
@@ -420,6 +429,9 @@ def _wilcoxon(measure: str, a: str, b: str, pairs: Sequence[tuple[float, float]]
     name = "Wilcoxon signed-rank"
     if not pairs:
         return TestResult(measure, a, b, name, "–", 0, None, None, "no participant has values for both conditions yet")
+    if len(pairs) < _MIN_SAMPLE:
+        return TestResult(measure, a, b, name, "–", len(pairs), None, None,
+                          f"only {len(pairs)} pair so far; the test needs at least {_MIN_SAMPLE}")
     untied = [(x, y) for x, y in pairs if x != y]
     m = len(untied)
     if m == 0:
@@ -441,7 +453,7 @@ def _wilcoxon(measure: str, a: str, b: str, pairs: Sequence[tuple[float, float]]
     note = f"{equal} equal {'pair' if equal == 1 else 'pairs'} dropped" if equal else ""
     smallest = 2.0 / 2**m
     if exact and smallest >= ALPHA:
-        note = "; ".join(filter(None, [note, f"{m} untied pairs: p cannot fall below {smallest:.3g}"]))
+        note = "; ".join(filter(None, [note, f"{m} untied {'pair' if m == 1 else 'pairs'}: p cannot fall below {smallest:.3g}"]))
     return TestResult(measure, a, b, name, "exact" if exact else "normal approximation", len(pairs), w_plus,
                       float(min(1.0, result.pvalue)), note)
 
@@ -452,6 +464,10 @@ def _mann_whitney(measure: str, a: str, b: str, xs: Sequence[float], ys: Sequenc
     if not xs or not ys:
         what = "finished dialogs" if measure == "turns" else "surveys"
         return TestResult(measure, a, b, name, "–", n, None, None, f"no {what} of {a if not xs else b} yet")
+    if min(len(xs), len(ys)) < _MIN_SAMPLE:
+        return TestResult(measure, a, b, name, "–", n, None, None,
+                          f"only {min(len(xs), len(ys))} value for {a if len(xs) < _MIN_SAMPLE else b} so far; "
+                          f"the test needs at least {_MIN_SAMPLE} per condition")
     if len(set(xs) | set(ys)) == 1:
         return TestResult(measure, a, b, name, "–", n, None, None, f"all {n} values are equal (no difference to test)")
     import numpy as np
@@ -471,7 +487,7 @@ def _mcnemar(a: str, b: str, pairs: Sequence[tuple[bool, bool]]) -> TestResult:
     from dialog.experiments.stats import mcnemar
 
     t = mcnemar([x for x, _ in pairs], [y for _, y in pairs])
-    note = f"{t.only_a} pairs only {a} succeeded, {t.only_b} only {b}"
+    note = f"{_count(t.only_a, 'pair')} only {a} succeeded, {t.only_b} only {b}"
     if t.only_a + t.only_b == 0:
         note = "no pair where only one condition succeeded"
     return TestResult("success", a, b, "McNemar", "exact", len(pairs), float(t.only_a), t.p_value, note)
