@@ -46,6 +46,20 @@ def client(workspace: Path) -> TestClient:
         yield c
 
 
+@pytest.fixture(scope="module")
+def shared(tmp_path_factory: pytest.TempPathFactory) -> TestClient:
+    """One service for the tests that only send requests (garbage, odd lines, bad ids): fast."""
+    app = create_app(tmp_path_factory.mktemp("shared") / "w", admin_token=TOKEN, agent_params=FAST)
+    with TestClient(app) as c:
+        yield c
+
+
+@pytest.fixture(scope="module")
+def ended(shared: TestClient) -> str:
+    """A session of the shared service whose dialog has ended and has no survey (bad surveys keep it so)."""
+    return converse(shared, ScriptedPerson("delivery", "coffee", "Bob"))[0]
+
+
 def converse(client: Any, person: ScriptedPerson, body: dict[str, Any] | None = None, limit: int = 20) -> tuple[str, dict[str, Any]]:
     """A whole dialog over the API, answering each move as ``person``; returns the session id and the last reply."""
     opened = client.post("/api/sessions", json=body)
@@ -134,12 +148,11 @@ def test_session_states_give_404_and_409(client: TestClient) -> None:
 
 
 @pytest.mark.parametrize("q", [-1, 5, 2.5, "3", True, None])
-def test_survey_answers_out_of_range_are_422(client: TestClient, q: Any) -> None:
+def test_survey_answers_out_of_range_are_422(shared: TestClient, ended: str, q: Any) -> None:
     """Each answer is an integer 0..4; anything else is a 422 naming the field."""
-    session, _ = converse(client, ScriptedPerson("delivery", "coffee", "Bob"))
-    r = client.post(f"/api/sessions/{session}/survey", json={"q1": 1, "q2": q, "q3": 1, "q4": 1})
+    r = shared.post(f"/api/sessions/{ended}/survey", json={"q1": 1, "q2": q, "q3": 1, "q4": 1})
     assert r.status_code == 422 and "q2" in r.json()["error"]
-    assert client.app.state.store.survey(session) is None
+    assert shared.app.state.store.survey(ended) is None
 
 
 def test_agents_can_be_chosen_and_unknown_ones_are_refused(client: TestClient) -> None:
@@ -214,40 +227,41 @@ ODD_LINES = ["\u0000", "   ", "\u202e\u0645\u0631\u062d\u0628\u0627", "🙂" * 1
 
 
 @pytest.mark.parametrize(("label", "body", "kind"), GARBAGE, ids=[g[0] for g in GARBAGE])
-def test_garbage_turn_bodies_are_4xx_json(client: TestClient, label: str, body: bytes | None, kind: str) -> None:
+def test_garbage_turn_bodies_are_4xx_json(shared: TestClient, label: str, body: bytes | None, kind: str) -> None:
     """Every malformed turn body is a 4xx with a JSON error, and the session goes on afterwards."""
-    session = client.post("/api/sessions").json()["session"]
-    r = client.post(f"/api/sessions/{session}/turns", content=body, headers={"content-type": kind})
+    session = shared.post("/api/sessions").json()["session"]
+    r = shared.post(f"/api/sessions/{session}/turns", content=body, headers={"content-type": kind})
     assert 400 <= r.status_code < 500, (label, r.status_code, r.text)
     assert isinstance(r.json()["error"], str) and r.json()["error"]
-    assert client.post(f"/api/sessions/{session}/turns", json={"text": "bring coffee to bob"}).status_code == 200
+    assert shared.post(f"/api/sessions/{session}/turns", json={"text": "bring coffee to bob"}).status_code == 200
 
 
 @pytest.mark.parametrize(("label", "body", "kind"), GARBAGE[:12], ids=[g[0] for g in GARBAGE[:12]])
-def test_garbage_session_and_survey_bodies_are_4xx_json(client: TestClient, label: str, body: bytes | None, kind: str) -> None:
+def test_garbage_session_and_survey_bodies_are_4xx_json(shared: TestClient, ended: str, label: str, body: bytes | None,
+                                                       kind: str) -> None:
     """The same garbage to the other endpoints with a body: 4xx JSON (an empty object starts a session)."""
-    r = client.post("/api/sessions", content=body, headers={"content-type": kind})
+    r = shared.post("/api/sessions", content=body, headers={"content-type": kind})
     assert r.status_code == 201 or 400 <= r.status_code < 500, (label, r.text)
-    session, _ = converse(client, ScriptedPerson("delivery", "coffee", "Bob"))
-    s = client.post(f"/api/sessions/{session}/survey", content=body, headers={"content-type": kind})
+    s = shared.post(f"/api/sessions/{ended}/survey", content=body, headers={"content-type": kind})
     assert 400 <= s.status_code < 500 and s.json()["error"], (label, s.text)
+    assert shared.app.state.store.survey(ended) is None
 
 
-def test_odd_lines_get_a_reply(client: TestClient) -> None:
+def test_odd_lines_get_a_reply(shared: TestClient) -> None:
     """Control characters, right-to-left text, emoji, ASP and lexicon syntax, full-width letters:
     each is a line the robot answers (200), none is a 500 or learned as syntax."""
     for line in ODD_LINES:
-        session = client.post("/api/sessions").json()["session"]
-        r = client.post(f"/api/sessions/{session}/turns", json={"text": line})
+        session = shared.post("/api/sessions").json()["session"]
+        r = shared.post(f"/api/sessions/{session}/turns", json={"text": line})
         assert r.status_code == 200, (line[:20], r.text)
         assert isinstance(r.json()["text"], str)
 
 
 @pytest.mark.parametrize("session", ["..", "..%2F..%2Fetc", "a/b", "%00", "x" * 300, "😀", "study.sqlite3"])
-def test_ids_with_path_characters_are_404(client: TestClient, session: str) -> None:
+def test_ids_with_path_characters_are_404(shared: TestClient, session: str) -> None:
     """An id that is no session (path characters, NUL, huge, unicode) is a 404 JSON, on every route."""
     for method, suffix, body in [("POST", "/turns", {"text": "hi"}), ("GET", "", None), ("POST", "/survey", {"q1": 1, "q2": 1, "q3": 1, "q4": 1})]:
-        r = client.request(method, f"/api/sessions/{session}{suffix}", json=body)
+        r = shared.request(method, f"/api/sessions/{session}{suffix}", json=body)
         assert r.status_code in (404, 405), (session, suffix, r.status_code)
         assert r.json()["error"]
 
