@@ -314,3 +314,13 @@ def test_warm_up_puts_a_grown_domains_policy_in_the_base_cache(tmp_path: Path) -
     agent = Agent(session_workspace(tmp_path, config, "warm"), params={"transcript": False})
     agent.learn("item", "latte", tokenize("latte"))
     assert agent.policy_origin == "cache"
+
+
+@pytest.mark.parametrize("module", ["dialog.web.study", "dialog.web.report"])
+def test_docstring_examples_run(module: str) -> None:
+    """The examples in the study modules' docstrings run as written."""
+    import doctest
+    import importlib
+
+    result = doctest.testmod(importlib.import_module(module))
+    assert result.attempted > 0 and result.failed == 0

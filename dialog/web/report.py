@@ -44,8 +44,17 @@ from typing import Any
 
 from dialog.web.study import QUESTIONS, SCALE, StudyConfig
 
-__all__ = ["ALPHA", "CSV_COLUMNS", "ConditionSummary", "EXACT_LIMIT", "Rating", "StudyReport", "TestResult",
-           "session_success", "study_report"]
+__all__ = [
+    "ALPHA",
+    "CSV_COLUMNS",
+    "Comparison",
+    "ConditionSummary",
+    "EXACT_LIMIT",
+    "Rating",
+    "StudyReport",
+    "session_success",
+    "study_report",
+]
 
 #: The paper's significance level.
 ALPHA = 0.1
@@ -117,7 +126,7 @@ class ConditionSummary:
 
 
 @dataclass(frozen=True, slots=True)
-class TestResult:
+class Comparison:
     """A two-sided test of one measure between two conditions.
 
     Attributes:
@@ -176,7 +185,7 @@ class StudyReport:
         left_out: sessions not counted (with a study: sessions without a participant, e.g. an
             experimenter trying the page; and sessions of agents that are no condition).
         summaries: one :class:`ConditionSummary` per condition.
-        tests: one :class:`TestResult` per measure and condition other than the first.
+        tests: one :class:`Comparison` per measure and condition other than the first.
         note: ``"no surveys yet"`` and the like, or ``""``.
     """
 
@@ -191,7 +200,7 @@ class StudyReport:
     surveys: int
     left_out: int
     summaries: tuple[ConditionSummary, ...]
-    tests: tuple[TestResult, ...]
+    tests: tuple[Comparison, ...]
     note: str
 
     def summary(self, condition: str) -> ConditionSummary:
@@ -205,7 +214,7 @@ class StudyReport:
                 return s
         raise KeyError(f"no condition {condition!r} (the study compares {', '.join(self.conditions) or 'none'})")
 
-    def test(self, measure: str, b: str | None = None) -> TestResult:
+    def test(self, measure: str, b: str | None = None) -> Comparison:
         """The test of ``measure`` between the first condition and ``b`` (default: the second).
 
         Raises:
@@ -221,7 +230,7 @@ class StudyReport:
         "alpha", "participants", "dialogs", "surveys", "left_out", "note", "table", "turns",
         "success", "tests"}`` where ``table[condition][q]`` is ``{"n", "mean", "median", "counts"}``,
         ``turns[condition]`` ``{"n", "mean", "median"}``, ``success[condition]``
-        ``{"dialogs", "finished", "successes", "rate"}`` and ``tests`` a list of :meth:`TestResult.to_json`."""
+        ``{"dialogs", "finished", "successes", "rate"}`` and ``tests`` a list of :meth:`Comparison.to_json`."""
         return {
             "preset": self.preset,
             "design": self.design,
@@ -425,17 +434,17 @@ def _mean(values: Sequence[float]) -> float | None:
 # --------------------------------------------------------------------------- the tests
 
 
-def _wilcoxon(measure: str, a: str, b: str, pairs: Sequence[tuple[float, float]]) -> TestResult:
+def _wilcoxon(measure: str, a: str, b: str, pairs: Sequence[tuple[float, float]]) -> Comparison:
     name = "Wilcoxon signed-rank"
     if not pairs:
-        return TestResult(measure, a, b, name, "–", 0, None, None, "no participant has values for both conditions yet")
+        return Comparison(measure, a, b, name, "–", 0, None, None, "no participant has values for both conditions yet")
     if len(pairs) < _MIN_SAMPLE:
-        return TestResult(measure, a, b, name, "–", len(pairs), None, None,
+        return Comparison(measure, a, b, name, "–", len(pairs), None, None,
                           f"only {len(pairs)} pair so far; the test needs at least {_MIN_SAMPLE}")
     untied = [(x, y) for x, y in pairs if x != y]
     m = len(untied)
     if m == 0:
-        return TestResult(measure, a, b, name, "–", len(pairs), None, None,
+        return Comparison(measure, a, b, name, "–", len(pairs), None, None,
                           f"all {len(pairs)} pairs are equal (no difference to test)")
     import numpy as np
     from scipy import stats
@@ -454,22 +463,22 @@ def _wilcoxon(measure: str, a: str, b: str, pairs: Sequence[tuple[float, float]]
     smallest = 2.0 / 2**m
     if exact and smallest >= ALPHA:
         note = "; ".join(filter(None, [note, f"{m} untied {'pair' if m == 1 else 'pairs'}: p cannot fall below {smallest:.3g}"]))
-    return TestResult(measure, a, b, name, "exact" if exact else "normal approximation", len(pairs), w_plus,
+    return Comparison(measure, a, b, name, "exact" if exact else "normal approximation", len(pairs), w_plus,
                       float(min(1.0, result.pvalue)), note)
 
 
-def _mann_whitney(measure: str, a: str, b: str, xs: Sequence[float], ys: Sequence[float]) -> TestResult:
+def _mann_whitney(measure: str, a: str, b: str, xs: Sequence[float], ys: Sequence[float]) -> Comparison:
     name = "Mann-Whitney U"
     n = len(xs) + len(ys)
     if not xs or not ys:
         what = "finished dialogs" if measure == "turns" else "surveys"
-        return TestResult(measure, a, b, name, "–", n, None, None, f"no {what} of {a if not xs else b} yet")
+        return Comparison(measure, a, b, name, "–", n, None, None, f"no {what} of {a if not xs else b} yet")
     if min(len(xs), len(ys)) < _MIN_SAMPLE:
-        return TestResult(measure, a, b, name, "–", n, None, None,
+        return Comparison(measure, a, b, name, "–", n, None, None,
                           f"only {min(len(xs), len(ys))} value for {a if len(xs) < _MIN_SAMPLE else b} so far; "
                           f"the test needs at least {_MIN_SAMPLE} per condition")
     if len(set(xs) | set(ys)) == 1:
-        return TestResult(measure, a, b, name, "–", n, None, None, f"all {n} values are equal (no difference to test)")
+        return Comparison(measure, a, b, name, "–", n, None, None, f"all {n} values are equal (no difference to test)")
     import numpy as np
     from scipy import stats
 
@@ -477,32 +486,32 @@ def _mann_whitney(measure: str, a: str, b: str, xs: Sequence[float], ys: Sequenc
     method: Any = stats.PermutationMethod(n_resamples=np.inf) if exact else "asymptotic"
     result = stats.mannwhitneyu(np.asarray(xs, dtype=float), np.asarray(ys, dtype=float), alternative="two-sided",
                                 method=method)
-    return TestResult(measure, a, b, name, "exact" if exact else "normal approximation", n, float(result.statistic),
+    return Comparison(measure, a, b, name, "exact" if exact else "normal approximation", n, float(result.statistic),
                       float(min(1.0, result.pvalue)))
 
 
-def _mcnemar(a: str, b: str, pairs: Sequence[tuple[bool, bool]]) -> TestResult:
+def _mcnemar(a: str, b: str, pairs: Sequence[tuple[bool, bool]]) -> Comparison:
     if not pairs:
-        return TestResult("success", a, b, "McNemar", "–", 0, None, None, "no participant has dialogs in both conditions yet")
+        return Comparison("success", a, b, "McNemar", "–", 0, None, None, "no participant has dialogs in both conditions yet")
     from dialog.experiments.stats import mcnemar
 
     t = mcnemar([x for x, _ in pairs], [y for _, y in pairs])
     note = f"{_count(t.only_a, 'pair')} only {a} succeeded, {t.only_b} only {b}"
     if t.only_a + t.only_b == 0:
         note = "no pair where only one condition succeeded"
-    return TestResult("success", a, b, "McNemar", "exact", len(pairs), float(t.only_a), t.p_value, note)
+    return Comparison("success", a, b, "McNemar", "exact", len(pairs), float(t.only_a), t.p_value, note)
 
 
-def _fisher(a: str, b: str, xs: Sequence[bool], ys: Sequence[bool]) -> TestResult:
+def _fisher(a: str, b: str, xs: Sequence[bool], ys: Sequence[bool]) -> Comparison:
     n = len(xs) + len(ys)
     if not xs or not ys:
-        return TestResult("success", a, b, "Fisher exact", "–", n, None, None, f"no dialogs of {a if not xs else b} yet")
+        return Comparison("success", a, b, "Fisher exact", "–", n, None, None, f"no dialogs of {a if not xs else b} yet")
     from scipy import stats
 
     table = [[sum(xs), len(xs) - sum(xs)], [sum(ys), len(ys) - sum(ys)]]
     result = stats.fisher_exact(table, alternative="two-sided")
     odds = float(result.statistic)
-    return TestResult("success", a, b, "Fisher exact", "exact", n, None if math.isnan(odds) else odds,
+    return Comparison("success", a, b, "Fisher exact", "exact", n, None if math.isnan(odds) else odds,
                       float(min(1.0, result.pvalue)), f"{table[0][0]}/{len(xs)} against {table[1][0]}/{len(ys)}")
 
 
@@ -582,7 +591,7 @@ def study_report(source: Any, config: StudyConfig | None = None) -> StudyReport:
             _mean(turns), _median(turns), wins, wins / len(rows) if rows else None,
         ))
 
-    tests: list[TestResult] = []
+    tests: list[Comparison] = []
     a = conditions[0] if conditions else None
     for b in conditions[1:]:
         assert a is not None

@@ -60,6 +60,7 @@ __all__ = [
     "base_workspace",
     "init_study",
     "load_study",
+    "parse_study",
     "session_workspace",
     "study_dir",
     "validate_session_id",
