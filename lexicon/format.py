@@ -494,6 +494,25 @@ def compile_entries(files: Sequence[LexiconFile], hierarchy: TypeHierarchy) -> t
             meaning does not take its parameter types, or a lexeme that no
             template fits — at the position of the offending statement.
     """
+    # The writer compiles a lexicon to check a change and the loader compiles the same parsed files
+    # right after (both get them from the parse cache): the second gets the first's entries.
+    files = tuple(files)
+    key = (tuple(id(f) for f in files), hierarchy)
+    hit = _COMPILED.get(key)
+    if hit is not None and all(a is b for a, b in zip(hit[0], files)):
+        return hit[1]
+    entries = _compile(files, hierarchy)
+    _COMPILED[key] = (files, entries)  # holding the files keeps their ids from being reused
+    while len(_COMPILED) > 4:
+        _COMPILED.pop(next(iter(_COMPILED)))
+    return entries
+
+
+#: The last few compilations, by the identity of their parsed files and the hierarchy.
+_COMPILED: dict[tuple[tuple[int, ...], TypeHierarchy], tuple[tuple[LexiconFile, ...], tuple[LexicalEntry, ...]]] = {}
+
+
+def _compile(files: tuple[LexiconFile, ...], hierarchy: TypeHierarchy) -> tuple[LexicalEntry, ...]:
     templates: list[tuple[Template, LexiconFile]] = []
     for file in files:
         for t in file.templates:
