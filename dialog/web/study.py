@@ -575,12 +575,9 @@ def init_study(
         raise StudyError(f"{config_path}: a study exists already; pass --force to replace its config and base "
                          "domain (the stored sessions and surveys are kept)")
     folder.mkdir(parents=True, exist_ok=True)
-    if kb == "per-session":
-        domain = base_workspace(root)
-        if domain.exists():
-            shutil.rmtree(domain)
-    else:
-        domain = root
+    if base_workspace(root).exists():  # a new base (per-session), or none at all (shared)
+        shutil.rmtree(base_workspace(root))
+    domain = base_workspace(root) if kb == "per-session" else root
     tell(f"study init: preparing the base domain in {domain}")
     started = time.monotonic()
     items, people = _cards(open_kb(domain))  # refuses a shared KB that knows a card's name, before any solve
