@@ -9,7 +9,8 @@ made (loopback only) and its console (no errors) are checked.
 
 Without playwright or chromium the tests are skipped, except when ``CCGDIALOG_REQUIRE_BROWSER=1``
 (``.ci/run`` sets it), when they fail. ``CCGDIALOG_CHROMIUM`` names another chromium binary;
-``CCGDIALOG_WEB_SCREENSHOT=FILE`` saves a mid-dialog view of the page (docs/img/web-page.png).
+``CCGDIALOG_WEB_SCREENSHOT=FILE`` saves a mid-dialog view of the page (docs/img/web-page.png is one,
+taken the same way on a ``study init --preset paper-robot`` workspace, whose cards are the study's).
 """
 
 from __future__ import annotations
@@ -194,9 +195,9 @@ def _answer(robot: str) -> str:
         pytest.fail(f"the robot asked for an unknown item's name, but coffee is known: {robot!r}")
     if "is that right?" in line:
         return "yes" if "coffee" in line and "nate" in line else "no"
-    if "what item" in line:
+    if "what item" in line or "which item" in line:
         return "coffee"
-    if "who should i bring" in line:
+    if "who should i bring" in line or "which person" in line:
         return "Nate"
     if "what can i do for you" in line:
         return "a delivery"
