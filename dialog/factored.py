@@ -37,9 +37,9 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 
@@ -91,7 +91,7 @@ class FactoredModel:
     Args:
         items, recipients: the known entities (any order; kept sorted, as the flat model sorts them).
         task: the one task.
-        params: the POMDP parameters (``None``: the shipped ones).
+        params: the POMDP parameters, a dict of overrides of the shipped ones, or ``None`` for them.
         knowledge: the knowledge track: each slot also has :data:`UNKNOWN`.
         both_unknown: with ``knowledge``, also the state whose item and recipient are both unknown.
 
@@ -102,10 +102,10 @@ class FactoredModel:
     track: str
 
     def __init__(self, items: Sequence[str], recipients: Sequence[str], task: str = "delivery",
-                 params: ModelParams | None = None, *, knowledge: bool = False, both_unknown: bool = False) -> None:
+                 params: ModelParams | Mapping[str, Any] | None = None, *, knowledge: bool = False, both_unknown: bool = False) -> None:
         if not items or not recipients:
             raise ValueError("a factored model needs at least one item and one recipient")
-        self.params = params if params is not None else load_params()
+        self.params = params if isinstance(params, ModelParams) else load_params(params)
         self.knowledge = knowledge
         self.both_unknown = bool(knowledge and both_unknown)
         self.track = "knowledge" if knowledge else "dialog"
