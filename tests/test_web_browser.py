@@ -43,7 +43,7 @@ CHROMIUM_ARGS = [
     "--no-first-run",
     "--disable-quic",
 ]
-TURN_TIMEOUT_MS = 30_000  # a turn that learns a name re-solves the dialog policy (1-2 s on a quiet machine)
+TURN_TIMEOUT_MS = 60_000  # a turn that learns a name re-solves the dialog policy (1-2 s on a quiet machine, 10 s busy)
 MAX_TURNS = 14
 INPUT_LABEL = "Your message to the robot"
 
