@@ -221,6 +221,7 @@ class SessionPool:
         self._guard = threading.Lock()  # the dicts and counters below
         self._builders: dict[Path, threading.Lock] = {}
         self._confirmed: dict[Path, set[str]] = {}
+        self._param_cache: dict[str, Any] = {}
         self._closed = False
 
     # ----------------------------------------------------------------- helpers
@@ -253,11 +254,19 @@ class SessionPool:
             return len(self._live)
 
     def _agent_params(self, spec: Any, workspace: Path) -> Any:
+        """The agent parameters of ``spec`` (read once per agent name: every session's workspace has the
+        same ``agent.yaml``, the workspace's own or the study base's copy)."""
         from dialog.agent import load_agent_params
 
+        with self._guard:
+            cached = self._param_cache.get(spec.name)
+        if cached is not None:
+            return cached
         params = load_agent_params(self._params, workspace=workspace)
         if spec.params is not None:  # a registered variant with manager parameters of its own
             params = dataclasses.replace(params, manager=dataclasses.replace(spec.params, max_turns=params.max_turns))
+        with self._guard:
+            self._param_cache[spec.name] = params
         return params
 
     def _build(self, workspace: Path, agent_name: str, session_id: str, seed: int) -> Any:
@@ -284,7 +293,11 @@ class SessionPool:
         return any(x.identifier == learned.identifier for s in others for x in list(s.agent.learned))
 
     def warm(self) -> str:
-        """Build one agent (and throw it away) so the first session does not wait for a policy; return its origin."""
+        """Build one agent (and throw it away) so the first session does not wait for a policy; return its origin.
+
+        A policy the agent took from the shipped ones is also written to the workspace's policy cache,
+        which later agents read faster than the shipped (compressed) file.
+        """
         config = self.study
         workspace = self.workspace
         if config is not None and getattr(config, "kb", "shared") == "per-session":
@@ -292,6 +305,16 @@ class SessionPool:
 
             workspace = base_workspace(self.workspace)
         agent = self._build(workspace, self.default_agent, "warm-up", self._seed)
+        from dialog.pomdp.cache import store_policy
+
+        manager = agent.manager
+        for origin, model, policy in ((agent.policy_origin, manager.dialog, manager.policy),
+                                      (agent.knowledge_policy_origin, manager.knowledge, agent.knowledge_policy)):
+            if origin == "shipped" and policy is not None:
+                try:
+                    store_policy(model.pomdp, policy, workspace)
+                except (OSError, ValueError):  # a read-only workspace: later agents read the shipped file
+                    pass
         return str(agent.policy_origin)
 
     # ----------------------------------------------------------------- participants
