@@ -339,12 +339,19 @@ def solve_summary(kernels: Sequence[SlotKernel], params: ModelParams, slots: Seq
     report = params.reward_wrong_report + (params.reward_correct_report - params.reward_wrong_report) * top
     value = report.copy()
     q = np.zeros(shape + (2 * k + 1,))
+    # contiguous transposes: a product with a transposed view takes a slow path in numpy's matmul
+    flipped = [[np.ascontiguousarray(kern.transitions[a].T) for a in range(2)] for kern in kernels]
     iterations = 0
     for iterations in range(1, max_iterations + 1):
         for s, kern in enumerate(kernels):
             for a, cost in ((0, params.reward_wh), (1, params.reward_confirm)):
                 # E[V] over the acted slot's next bin: contract axis s of V with T_s[a]
-                nxt = np.moveaxis(np.tensordot(kern.transitions[a], value, axes=([1], [s])), 0, s)
+                if k == 1:
+                    nxt = kern.transitions[a] @ value
+                elif k == 2:
+                    nxt = kern.transitions[a] @ value if s == 0 else value @ flipped[s][a]
+                else:
+                    nxt = np.moveaxis(np.tensordot(kern.transitions[a], value, axes=([1], [s])), 0, s)
                 q[..., a * k + s] = cost + gamma * nxt
         q[..., 2 * k] = report
         new = q.max(axis=-1)
