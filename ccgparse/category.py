@@ -14,9 +14,10 @@ the same category with any features (as in CCGbank).
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from typing import Any, Union
 
+from ._state import init_names
 from .errors import CategorySyntaxError
 
 __all__ = [
@@ -73,7 +74,7 @@ class AtomicCategory:
 
     def __reduce__(self) -> tuple[Any, tuple[Any, ...]]:
         # a constructor call: the cached hash hashes strings, which differ from process to process
-        return (type(self), tuple(getattr(self, f.name) for f in fields(self) if f.init))
+        return (type(self), tuple(getattr(self, name) for name in init_names(type(self))))
 
     @property
     def arity(self) -> int:
@@ -121,7 +122,7 @@ class ComplexCategory:
 
     def __reduce__(self) -> tuple[Any, tuple[Any, ...]]:
         # a constructor call: the cached hash hashes strings, which differ from process to process
-        return (type(self), tuple(getattr(self, f.name) for f in fields(self) if f.init))
+        return (type(self), tuple(getattr(self, name) for name in init_names(type(self))))
 
     @property
     def arity(self) -> int:

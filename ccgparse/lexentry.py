@@ -4,12 +4,14 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from ._state import quick_pickle
 from .category import AtomicCategory, Category, ComplexCategory
 from .logic import Application, Conjunction, Constant, Lambda, Term, Variable
 
 __all__ = ["LexicalEntry"]
 
 
+@quick_pickle
 @dataclass(frozen=True, slots=True)
 class LexicalEntry:
     """One lexicon entry ``tokens :- category : semantics``.

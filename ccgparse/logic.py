@@ -18,9 +18,10 @@ from __future__ import annotations
 
 import re
 from collections.abc import Iterable, Iterator
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from typing import Any, Union
 
+from ._state import init_names, quick_pickle
 from .errors import LogicSyntaxError, LogicTypeError, TypeFileError
 
 __all__ = [
@@ -54,6 +55,7 @@ _VAR_NAME_RE = re.compile(r"\w+")
 # --------------------------------------------------------------------------- types
 
 
+@quick_pickle
 @dataclass(frozen=True, slots=True)
 class AtomicType:
     """A basic semantic type such as ``e``, ``t``, ``pe`` (person) or ``it`` (item)."""
@@ -68,6 +70,7 @@ class AtomicType:
         return self.name
 
 
+@quick_pickle
 @dataclass(frozen=True, slots=True)
 class FunctionType:
     """The type of functions from ``arg`` to ``result``, printed ``<arg,result>``."""
@@ -271,7 +274,7 @@ class _TermBase:
     def __reduce__(self) -> tuple[Any, tuple[Any, ...]]:
         # Pickled as a constructor call, never with the cached hash: a hash of strings differs
         # from one process to the next (hash randomisation), so a stored one would be wrong.
-        return (type(self), tuple(getattr(self, f.name) for f in fields(self) if f.init))  # type: ignore[arg-type]
+        return (type(self), tuple(getattr(self, name) for name in init_names(type(self))))
 
     def __hash__(self) -> int:
         return self._hash  # type: ignore[attr-defined, no-any-return]

@@ -34,6 +34,7 @@ from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
 
+from ccgparse._state import quick_pickle
 from ccgparse.category import Category, ComplexCategory
 from ccgparse.errors import CCGParseError
 from ccgparse.lexentry import LexicalEntry
@@ -100,6 +101,7 @@ def _format_weight(weight: float) -> str:
     return "" if weight == 0.0 else f" @ {weight!r}"
 
 
+@quick_pickle
 @dataclass(frozen=True, slots=True)
 class Entry:
     """A plain entry ``words :- category : meaning [@ weight]``.
@@ -120,6 +122,7 @@ class Entry:
         return f"{format_words(self.words)} :- {self.category} : {self.semantics}{_format_weight(self.weight)}"
 
 
+@quick_pickle
 @dataclass(frozen=True, slots=True)
 class Lexeme:
     """A lexeme ``words :: constant:type, ... [@ weight]`` that templates turn into entries."""
@@ -140,6 +143,7 @@ class Lexeme:
         return f"{format_words(self.words)} :: {consts}{_format_weight(self.weight)}"
 
 
+@quick_pickle
 @dataclass(frozen=True, slots=True)
 class Template:
     """A template ``template name(type, ...) :- category : meaning [@ weight]``.
@@ -168,6 +172,7 @@ class Template:
 Statement = Entry | Lexeme | Template
 
 
+@quick_pickle
 @dataclass(frozen=True, slots=True)
 class LexiconFile:
     """The statements of one lexicon file, in file order (comments are not kept; the writer keeps them)."""
@@ -288,7 +293,7 @@ def _parse_inserted(old: LexiconFile, after: int, line: str, text: str) -> Lexic
         fast = len(new) == 1
     if not fast:
         return _parse_lexicon(text, old.path)
-    inserted = dataclasses.replace(new[0], line=position + 1)
+    inserted: Statement | None = dataclasses.replace(new[0], line=position + 1)
     statements: list[Statement] = []
     for statement in old.statements:
         if statement.line > position:

@@ -151,3 +151,15 @@ def test_positions_after_the_insertion_move_down(tmp_path: Path) -> None:
     assert any(s.line > nate.line for s in parsed.statements)
     for statement in parsed.statements:
         assert _fresh_parse(lines[statement.line - 1], "one.ccg").statements == (statement,)
+
+
+def test_the_compiled_lexicon_pickles_back_exactly(tmp_path: Path) -> None:
+    """What the compile cache stores (entries, hierarchy, parsed files) reads back equal, origins and positions included."""
+    import pickle
+
+    grammar = load(_workspace(tmp_path, 5))
+    entries, hierarchy, files = pickle.loads(pickle.dumps((grammar.entries, grammar.hierarchy, grammar.files)))
+    assert [(e, e.origin, e.weight) for e in entries] == [(e, e.origin, e.weight) for e in grammar.entries]
+    assert hierarchy == grammar.hierarchy and hierarchy.is_subtype(*grammar.lexemes_of_type("pe")[0].types, *grammar.lexemes_of_type("pe")[0].types)
+    assert [_positions(f) for f in files] == [_positions(f) for f in grammar.files]
+    assert [(f.path, f.source) for f in files] == [(f.path, f.source) for f in grammar.files]
