@@ -5,7 +5,9 @@ Starts ``python -m dialog.cli serve`` on a fresh workspace of the shipped domain
 HTTP connection each: every thread opens a session (timed) and sends ``--turns`` lines (each
 timed), answering the robot's moves as a scripted person who wants a known item for a known
 person and says "no" to the robot's report until its last turns, so every dialog really has
-about ``--turns`` turns of parsing and belief updates. ``--learners K`` of the people want a
+about ``--turns`` turns of parsing and belief updates. By default the lines come back to back (the
+worst case: every dialog wants the processor at once); ``--think S`` waits 0.5-1.5 S before each
+line, as a person reading the reply and typing does. ``--learners K`` of the people want a
 person the robot does not know, so their dialogs learn a name (a KB and lexicon write and a
 policy re-solve while the others talk).
 
@@ -17,6 +19,7 @@ in-process turn.
 Usage::
 
     python benchmarks/bench_serve.py                       # 50 sessions x 10 turns
+    python benchmarks/bench_serve.py --think 5                # people who read and type
     python benchmarks/bench_serve.py --sessions 20 --learners 5 --json
 """
 
@@ -26,6 +29,7 @@ import argparse
 import http.client
 import json
 import os
+import random
 import statistics
 import subprocess
 import sys
@@ -71,8 +75,14 @@ class _Client:
 
     def call(self, method: str, path: str, body: dict[str, Any] | None = None) -> tuple[int, dict[str, Any]]:
         data = None if body is None else json.dumps(body).encode()
-        self.conn.request(method, path, body=data, headers={"content-type": "application/json"})
-        response = self.conn.getresponse()
+        try:
+            self.conn.request(method, path, body=data, headers={"content-type": "application/json"})
+            response = self.conn.getresponse()
+        except (BrokenPipeError, ConnectionResetError, http.client.RemoteDisconnected):
+            # the server closed a keep-alive connection that sat idle (a person thinking): a new one
+            self.conn.close()
+            self.conn.request(method, path, body=data, headers={"content-type": "application/json"})
+            response = self.conn.getresponse()
         return response.status, json.loads(response.read() or b"{}")
 
 
@@ -89,7 +99,7 @@ def _start_server(workspace: Path, sessions: int) -> tuple[subprocess.Popen[str]
     return server, port
 
 
-def _served(port: int, sessions: int, turns: int, learners: int) -> dict[str, Any]:
+def _served(port: int, sessions: int, turns: int, learners: int, think: float = 0.0) -> dict[str, Any]:
     opens: list[float] = []
     latencies: list[float] = []
     errors: list[str] = []
@@ -100,6 +110,7 @@ def _served(port: int, sessions: int, turns: int, learners: int) -> dict[str, An
     def participant(k: int) -> None:
         person = _person(k, learners)
         client = _Client(port)
+        pauses = random.Random(k)
         try:
             start.wait()
             began = time.perf_counter()
@@ -113,6 +124,8 @@ def _served(port: int, sessions: int, turns: int, learners: int) -> dict[str, An
             session, action = opened["session"], opened.get("action")
             for turn in range(turns):
                 line = _line(person, action, turn, turns)
+                if think > 0:  # a person reads the reply and types: 0.5 to 1.5 times --think
+                    time.sleep(think * pauses.uniform(0.5, 1.5))
                 began = time.perf_counter()
                 status, reply = client.call("POST", f"/api/sessions/{session}/turns", {"text": line})
                 seconds = time.perf_counter() - began
@@ -179,6 +192,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--sessions", type=int, default=50, help="dialogs at once (default 50)")
     parser.add_argument("--turns", type=int, default=10, help="lines per dialog (default 10)")
     parser.add_argument("--learners", type=int, default=0, help="how many of the dialogs teach an unknown person (default 0)")
+    parser.add_argument("--think", type=float, default=0.0,
+                        help="seconds a person takes before each line, on average (default 0: lines back to back)")
     parser.add_argument("--peer-sessions", type=int, default=10, help="dialogs of the in-process peer (default 10)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     args = parser.parse_args(argv)
@@ -187,7 +202,7 @@ def main(argv: list[str] | None = None) -> int:
         server, port = _start_server(workspace, args.sessions)
         try:
             idle_health = _health(port)
-            served = _served(port, args.sessions, args.turns, args.learners)
+            served = _served(port, args.sessions, args.turns, args.learners, args.think)
         finally:
             server.send_signal(2)
             try:
@@ -197,7 +212,8 @@ def main(argv: list[str] | None = None) -> int:
     peer = _in_process(args.peer_sessions, args.turns, min(args.learners, args.peer_sessions))
     ratio = served["turn"]["p50"] / peer["p50"] if peer["p50"] > 0 else float("nan")
     result = {
-        "sessions": args.sessions, "turns": args.turns, "learners": args.learners, "cpus": os.cpu_count(),
+        "sessions": args.sessions, "turns": args.turns, "learners": args.learners, "think": args.think,
+        "cpus": os.cpu_count(),
         "served_turn": served["turn"], "session_open": served["open"], "errors": len(served["errors"]),
         "error_examples": served["errors"][:5], "wall_seconds": round(served["wall_seconds"], 2),
         "learned": served["learned"], "in_process_turn": peer, "health": idle_health,
@@ -210,8 +226,8 @@ def main(argv: list[str] | None = None) -> int:
     def row(label: str, p: dict[str, float]) -> str:
         return f"{label:<34} {p['n']:>6} {1000 * p['p50']:>9.1f} {1000 * p['p95']:>9.1f} {1000 * p['max']:>9.1f}"
 
-    print(f"{args.sessions} sessions x {args.turns} turns at once over loopback ({args.learners} teach a name), "
-          f"{os.cpu_count()} CPUs, {result['wall_seconds']} s wall")
+    print(f"{args.sessions} sessions x {args.turns} turns at once over loopback ({args.learners} teach a name, "
+          f"{args.think:g} s to think), {os.cpu_count()} CPUs, {result['wall_seconds']} s wall")
     print(f"{'':<34} {'n':>6} {'p50 ms':>9} {'p95 ms':>9} {'max ms':>9}")
     print(row("turn over HTTP (all at once)", served["turn"]))
     print(row("session open over HTTP", served["open"]))

@@ -123,7 +123,10 @@ def _serve(args: argparse.Namespace, sock: socket.socket) -> int:
     print(f"admin token: {token}", flush=True)
     if args.host not in ("127.0.0.1", "::1", "localhost"):
         print(f"ccgdialog serve: listening on {args.host}: other machines can reach this service", file=sys.stderr, flush=True)
-    config = uvicorn.Config(app, log_level="warning", access_log=False, lifespan="on", timeout_graceful_shutdown=5)
+    # keep-alive for 30 s (uvicorn's default is 5): a robot or page sends the next line after the
+    # person has read the reply and typed, and should not need a new connection for it
+    config = uvicorn.Config(app, log_level="warning", access_log=False, lifespan="on", timeout_graceful_shutdown=5,
+                            timeout_keep_alive=30)
     server = uvicorn.Server(config)
     try:
         server.run(sockets=[sock])

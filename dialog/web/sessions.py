@@ -384,8 +384,7 @@ class SessionPool:
             workspace = _session_workspace(self.workspace, self.study, session_id)
             bot = self._build(workspace, name, session_id, seed)
             text = bot.start()
-            pending = bot.pending
-            action = bot._action_name(pending) if pending is not None else None
+            action = bot.turns[-1].get("action") if bot.turns else None  # start() logged its move
             self.store.add_turn(session_id, 0, None, text, action)
         except BaseException:
             with self._guard:
