@@ -358,7 +358,8 @@ def create_app(
     def open_session(body: Optional[SessionBody] = Body(None)) -> dict[str, Any]:
         """The robot's first line and the session id to send the person's lines to. With a participant,
         the agent is their next trial's condition (409 when all trials are done)."""
-        body = body or SessionBody()
+        if body is None:
+            return pool.open().to_json()
         return pool.open(agent=body.agent, participant=body.participant).to_json()
 
     @app.post("/api/sessions/{session}/turns", summary="Say one line")
