@@ -108,8 +108,9 @@ def test_scripted_client_gets_coffee_for_unknown_nate(client: TestClient, worksp
         assert report.status_code == 200 and report.json()["surveys"] == 1
 
 
-def test_transcript_has_every_turn(client: TestClient) -> None:
-    """GET /api/sessions/{id}: the robot's first line (user null), then each user line with its reply."""
+def test_transcript_has_every_turn(client: TestClient, workspace: Path) -> None:
+    """GET /api/sessions/{id}: the robot's first line (user null), then each user line with its reply;
+    the store has the turns, so the agents write no JSON-lines transcripts of their own."""
     session, last = converse(client, ScriptedPerson("delivery", "coffee", "Bob"))
     data = client.get(f"/api/sessions/{session}").json()
     assert data["session"] == session and data["done"] is True
@@ -118,6 +119,7 @@ def test_transcript_has_every_turn(client: TestClient) -> None:
     assert all(t["user"] for t in data["turns"][1:])
     assert data["request"] == {"task": "delivery", "item": "coffee", "recipient": "bob"} == last["request"]
     assert client.app.state.store.session(session)["turns"] == len(data["turns"]) - 1
+    assert not (workspace / "transcripts").exists()
 
 
 # ------------------------------------------------------------------------- states and errors
@@ -445,7 +447,8 @@ def _call(url: str, body: dict[str, Any] | None = None, method: str | None = Non
 
 def test_ccgdialog_serve_answers_on_loopback(tmp_path: Path) -> None:
     """`ccgdialog serve` in a subprocess: it prints the URL and token, answers on 127.0.0.1, runs a whole
-    dialog that teaches Nate, refuses a second server on the same port, and stops on SIGINT."""
+    dialog that teaches Nate, refuses a second server on the same port and stops on SIGINT; Nate is in
+    the KB and the lexicon, and `ccgdialog study report --json` counts the survey."""
     workspace = tmp_path / "w"
     workspace.mkdir()
     (workspace / "agent.yaml").write_text("agent:\n  policy: report\n  learn_words: false\n", encoding="utf-8")
@@ -482,3 +485,9 @@ def test_ccgdialog_serve_answers_on_loopback(tmp_path: Path) -> None:
             server.wait()
     assert server.returncode == 0, server.stderr.read()
     assert "nate" in {e.identifier for e in KnowledgeBase(workspace).entities("recipient")}
+    assert parses_to(workspace, "bring coffee to nate", "nate")
+    report = subprocess.run([sys.executable, "-m", "dialog.cli", "study", "report", "--workspace", str(workspace), "--json"],
+                            capture_output=True, text=True, timeout=120)
+    if "invalid choice" not in report.stderr:  # `study report` is the study's command
+        assert report.returncode == 0, report.stderr
+        assert json.loads(report.stdout)["surveys"] == 1

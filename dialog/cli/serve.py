@@ -46,6 +46,8 @@ def register(subparsers: Any) -> None:
     p.add_argument("--idle-minutes", type=float, default=30.0, help="a dialog without a turn for this long ends (default 30)")
     p.add_argument("--seed", type=int, default=0, help="seed of the agents (the k-th dialog gets seed + k)")
     p.add_argument("--no-warm", action="store_true", help="do not build an agent before serving (start faster, first dialog slower)")
+    p.add_argument("--transcripts", action="store_true",
+                   help="also write each dialog's JSON-lines transcript to W/transcripts/ (the store has every turn anyway)")
     p.set_defaults(func=_handler)
 
 
@@ -110,7 +112,8 @@ def _serve(args: argparse.Namespace, sock: socket.socket) -> int:
 
     token = args.admin_token or os.environ.get(ADMIN_TOKEN_ENV) or secrets.token_urlsafe(24)
     limits = Limits(max_sessions=args.max_sessions, idle_seconds=60.0 * args.idle_minutes)
-    app = create_app(args.workspace, admin_token=token, limits=limits, seed=args.seed)
+    app = create_app(args.workspace, admin_token=token, limits=limits, seed=args.seed,
+                     agent_params={"transcript": True} if args.transcripts else None)
     pool = app.state.pool
     if not args.no_warm:
         print("ccgdialog serve: preparing the agent ...", file=sys.stderr, flush=True)
