@@ -108,6 +108,17 @@ def test_scripted_client_gets_coffee_for_unknown_nate(client: TestClient, worksp
         assert report.status_code == 200 and report.json()["surveys"] == 1
 
 
+def test_nate_with_the_solved_policy(tmp_path: Path) -> None:
+    """The same dialog with the agent's own policy (shipped, then re-solved for the grown KB with a short
+    time cap instead of the report policy): Nate learned, the delivery confirmed."""
+    workspace = tmp_path / "w"
+    params = {"learn_words": False, "augment_solve_seconds": 0.5, "knowledge_solve_seconds": 0}
+    with TestClient(create_app(workspace, admin_token=TOKEN, agent_params=params)) as c:
+        _, last = converse(c, ScriptedPerson("delivery", "coffee", "Nate"))
+    assert last["confirmed"] and last["request"] == {"task": "delivery", "item": "coffee", "recipient": "nate"}
+    assert "nate" in {e.identifier for e in KnowledgeBase(workspace).entities("recipient")}
+
+
 def test_transcript_has_every_turn(client: TestClient, workspace: Path) -> None:
     """GET /api/sessions/{id}: the robot's first line (user null), then each user line with its reply;
     the store has the turns, so the agents write no JSON-lines transcripts of their own."""
