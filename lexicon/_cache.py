@@ -25,7 +25,7 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
-__all__ = ["cache_dir", "cached"]
+__all__ = ["cache_dir", "cached", "lookup", "store"]
 
 #: How many compiled lexicons the cache keeps (the newest by modification time).
 KEEP = 8
@@ -111,3 +111,19 @@ def cached(
     value = build()
     _write(directory, path, value)
     return value
+
+
+def lookup(lexicons: Sequence[tuple[str | None, str]], types: tuple[str | None, str], check: Callable[[Any], bool]) -> Any:
+    """What the cache holds for these files (as :func:`cached` would return it), or ``None``."""
+    directory = cache_dir()
+    if directory is None:
+        return None
+    value = _read(directory / f"{_key(lexicons, types)}.pickle")
+    return value if value is not None and check(value) else None
+
+
+def store(lexicons: Sequence[tuple[str | None, str]], types: tuple[str | None, str], value: Any) -> None:
+    """Keep ``value`` as the compiled lexicon of these files (what :func:`cached`'s ``build`` would have made)."""
+    directory = cache_dir()
+    if directory is not None:
+        _write(directory, directory / f"{_key(lexicons, types)}.pickle", value)

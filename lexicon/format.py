@@ -41,6 +41,7 @@ from ccgparse.lexentry import LexicalEntry
 from ccgparse.tokenizer import split_clitics
 from ccgparse.logic import (
     Application,
+    AtomicType,
     Conjunction,
     Constant,
     FunctionType,
@@ -244,6 +245,11 @@ def _remember(key: tuple[str, str | None], file: LexiconFile) -> LexiconFile:
     return file
 
 
+def _is_parsed(text: str, path: str | None) -> bool:
+    """Whether the parse cache holds ``parse_lexicon(text, path)``."""
+    return (text, path) in _PARSED
+
+
 def _parse_lexicon(text: str, path: str | None) -> LexiconFile:
     key = (text, path)
     hit = _PARSED.get(key)
@@ -284,12 +290,16 @@ def _parse_inserted(old: LexiconFile, after: int, line: str, text: str) -> Lexic
         and text.splitlines() == lines[:position] + [line] + lines[position:]
     )
     if fast:
-        from lexicon._reader import read_statements
+        plain = _plain_lexeme(line)
+        if plain is not None:
+            new: tuple[Statement, ...] = (plain,)
+        else:
+            from lexicon._reader import read_statements
 
-        try:
-            new = read_statements(line, old.path)
-        except LexiconSyntaxError:
-            new = ()
+            try:
+                new = read_statements(line, old.path)
+            except LexiconSyntaxError:
+                new = ()
         fast = len(new) == 1
     if not fast:
         return _parse_lexicon(text, old.path)
@@ -305,6 +315,34 @@ def _parse_inserted(old: LexiconFile, after: int, line: str, text: str) -> Lexic
     if inserted is not None:
         statements.append(inserted)
     return _remember(key, LexiconFile(tuple(statements), path=old.path, source=text))
+
+
+_PLAIN_WORD = r"[^\W_](?:[\w'\-]*\w)?"  # the lark grammar's WORD
+_PLAIN_LEXEME_LINE = re.compile(
+    rf"(?P<words>{_PLAIN_WORD}(?: {_PLAIN_WORD})*) :: (?P<name>[A-Za-z_][A-Za-z0-9_]*):(?P<type>[A-Za-z_][A-Za-z0-9_]*)"
+)
+
+
+def _plain_lexeme(line: str) -> Lexeme | None:
+    """The statement of a line such as ``person 137 :: person_137:pe`` (what the writer adds for a name),
+    read without lark; ``None`` for any other line.
+
+    Only a line whose every word reads back as itself (bare, already normalised, no clitic, not the
+    keyword ``template``), one constant of an atomic type and no weight, comment or extra space is
+    taken, which is where the lark grammar's reading is plain to see: the words as written, the
+    constant as written, its column just after ``" :: "``.
+    """
+    match = _PLAIN_LEXEME_LINE.fullmatch(line)
+    if match is None:
+        return None
+    words = tuple(match["words"].split(" "))
+    if any(w in _KEYWORDS or normalize_word(w) != w or split_clitics(w) != (w,) for w in words):
+        return None
+    try:
+        constant = Constant(match["name"], AtomicType(match["type"]))
+    except CCGParseError:
+        return None
+    return Lexeme(words, (constant,), 0.0, line=1, constants_column=match.start("name") + 1)
 
 
 def _parse_text(text: str, path: str | None) -> LexiconFile:

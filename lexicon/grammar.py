@@ -171,6 +171,31 @@ def _grammar_of(lexicons: tuple[tuple[str | None, str], ...], types: tuple[str |
     return grammar
 
 
+def _cached_files(lexicons: Sequence[tuple[str, str]], types: tuple[str, str]) -> tuple[LexiconFile, ...] | None:
+    """The parsed lexicon files of these ``(path, text)`` files from the compile cache (with these paths), or None.
+
+    For the lexicon writer, which reads every file of a directory before it changes one: a lexicon
+    the cache holds needs no lark parse.
+    """
+    from lexicon._cache import lookup
+
+    value = lookup(_by_name(lexicons), _by_name((types,))[0], _compiled_ok)
+    if value is None:
+        return None
+    return tuple(f if f.path == name else dataclasses.replace(f, path=name) for f, (name, _) in zip(value[2], lexicons))
+
+
+def _store_compiled(
+    files: Sequence[LexiconFile], types: tuple[str, str], entries: tuple[LexicalEntry, ...], hierarchy: TypeHierarchy
+) -> None:
+    """Put the compiled lexicon of ``files`` (each with its path and text) into the compile cache, as
+    :func:`_grammar_of` would on its next load: the lexicon writer has it right after a change."""
+    from lexicon._cache import store
+
+    lexicons = tuple((f.path, f.source) for f in files)
+    store(_by_name(lexicons), _by_name((types,))[0], (entries, hierarchy, tuple(files)))
+
+
 def _by_name(files: Sequence[tuple[str | None, str]]) -> tuple[tuple[str | None, str], ...]:
     """``(name, text)`` with each name cut to its last component (the cache key's view of the files)."""
     return tuple((None if name is None else os.path.basename(name), text) for name, text in files)

@@ -43,7 +43,19 @@ from ccgparse.tokenizer import tokenize
 from ccgparse.logic import AtomicType, Constant, Term, TypeHierarchy, constants, parse_term
 from grammars import atomic_write, file_lock
 from lexicon.errors import LexiconError, LexiconWriteError
-from lexicon.format import Entry, Lexeme, LexiconFile, _parse_inserted, compile_entries, parse_lexicon, read_lexicon, read_types
+from lexicon.format import (
+    Entry,
+    Lexeme,
+    LexiconFile,
+    _is_parsed,
+    _parse_inserted,
+    _read_utf8,
+    _remember,
+    compile_entries,
+    parse_lexicon,
+    parse_types,
+    read_lexicon,
+)
 
 __all__ = [
     "Insertion",
@@ -114,11 +126,21 @@ def _load_all(directory: Path, target: Path | None) -> tuple[TypeHierarchy, dict
     types_path = directory / _TYPES_FILE
     if not types_path.is_file():
         raise LexiconWriteError(f"{types_path}: no types file beside the lexicon")
-    hierarchy = read_types(types_path)
+    types_text = _read_utf8(types_path)
+    hierarchy = parse_types(types_text, path=str(types_path))
     paths = _files(directory)
+    texts = {q: _read_utf8(q) for q in paths}
+    if not all(_is_parsed(text, str(q)) for q, text in texts.items()):
+        # A process that has not read these files yet (``ccgdialog kb add``): the compile cache may
+        # hold their parse, written by the last change or load, which spares a lark parse of each.
+        from lexicon.grammar import _cached_files
+
+        known = _cached_files(tuple((str(q), text) for q, text in texts.items()), (str(types_path), types_text))
+        for file in known or ():
+            _remember((file.source, file.path), file)
     if target is not None and target not in paths:
         paths.append(target)
-    parsed = {q: read_lexicon(q) if q.exists() else parse_lexicon("", path=str(q)) for q in paths}
+    parsed = {q: parse_lexicon(texts[q], path=str(q)) if q in texts else read_lexicon(q) if q.exists() else parse_lexicon("", path=str(q)) for q in paths}
     return hierarchy, parsed
 
 
@@ -191,10 +213,18 @@ def _commit(
         else:
             new_file = parse_lexicon(new_text, path=str(target))
         files = [new_file if q == target else f for q, f in parsed.items()]
-        compile_entries(files, hierarchy)
+        entries = compile_entries(files, hierarchy)
     except LexiconError as exc:
         raise LexiconWriteError(f"refusing a change after which the lexicon would not load: {exc}") from exc
     atomic_write(target, new_text)
+    if target in parsed and list(parsed) == _files(directory):
+        # The next load of this lexicon, in this process or another, finds it compiled.
+        from lexicon.grammar import _store_compiled
+
+        types_path = directory / _TYPES_FILE
+        types_text = _read_utf8(types_path)
+        if parse_types(types_text, path=str(types_path)) == hierarchy:  # not edited since it was read
+            _store_compiled(files, (str(types_path), types_text), entries, hierarchy)
 
 
 def plan_lexeme(

@@ -77,13 +77,24 @@ _STATEMENTS = [
     "  ",
     "# only a comment",
 ]
+# Lines like the writer's own (`person 137 :: person_137:pe`), which are read without lark, and near misses.
+_word = st.one_of(st.sampled_from(["template", "it's", "ﬁ", "Nate", "o'brien", "a-b", "x_"]), st.text("aZé1'-_", min_size=1, max_size=5))
+_lexeme_line = st.builds(
+    lambda words, gap, name, colon, type_: f"{gap.join(words)} :: {name}{colon}{type_}",
+    st.lists(_word, min_size=1, max_size=3),
+    st.sampled_from([" ", "  ", "\t"]),
+    st.text("ab_Z1", min_size=1, max_size=4),
+    st.sampled_from([":", " : ", ": "]),
+    st.sampled_from(["pe", "it", "Pe", "<pe,t>", "pe @ 0.5", "pe # note"]),
+)
 line_text = st.one_of(
     st.sampled_from(_STATEMENTS),
+    _lexeme_line,
     st.text(alphabet=st.sampled_from("ab :-@#\"'\\()<>,$N/01.\r\x0c\u2028"), max_size=30),
 )
 
 
-@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.integers(min_value=-2, max_value=60), line_text, st.sampled_from(["\n", "\r\n"]), st.booleans())
 def test_inserting_any_line_anywhere_is_a_full_parse(after: int, line: str, newline: str, final_newline: bool) -> None:
     """The one-line parse gives the full parse's statements and positions, or the full parse's error."""
@@ -163,3 +174,44 @@ def test_the_compiled_lexicon_pickles_back_exactly(tmp_path: Path) -> None:
     assert hierarchy == grammar.hierarchy and hierarchy.is_subtype(*grammar.lexemes_of_type("pe")[0].types, *grammar.lexemes_of_type("pe")[0].types)
     assert [_positions(f) for f in files] == [_positions(f) for f in grammar.files]
     assert [(f.path, f.source) for f in files] == [(f.path, f.source) for f in grammar.files]
+
+
+_ADD_IN_A_FRESH_PROCESS = """
+import json, sys
+from lexicon.writer import add_lexeme
+add_lexeme(sys.argv[1], sys.argv[2], sys.argv[3], "pe")
+print(json.dumps({"lark": "lark" in sys.modules}))
+"""
+
+_DUMP = """
+import json, sys
+from lexicon.grammar import load
+g = load(sys.argv[1])
+print(json.dumps([[e.phrase, str(e.category), str(e.semantics), e.weight, e.origin] for e in g.entries]))
+"""
+
+
+def test_a_word_added_in_a_fresh_process_needs_no_lark_and_leaves_the_cache_right(tmp_path: Path) -> None:
+    """The writer stores what it compiled: the next process adding a name reads the lexicon from the
+    compile cache and the name's line without lark, and a load from that cache equals a compile without one."""
+    import json
+    import os
+    import subprocess
+    import sys
+
+    directory = _workspace(tmp_path, 3)
+    env = {**os.environ, "XDG_CACHE_HOME": str(tmp_path / "cache")}
+    env.pop("CCGDIALOG_NO_CACHE", None)
+
+    def run(code: str, *args: str, **extra: str) -> str:
+        done = subprocess.run([sys.executable, "-c", code, str(directory), *args], env={**env, **extra}, capture_output=True, text=True)
+        assert done.returncode == 0, done.stderr
+        return done.stdout
+
+    run(_ADD_IN_A_FRESH_PROCESS, "person 90", "person_90")  # parses with lark, stores the compiled lexicon
+    second = json.loads(run(_ADD_IN_A_FRESH_PROCESS, "person 91", "person_91"))
+    assert second == {"lark": False}
+    assert "person_91" in (directory / "lexicon.ccg").read_text(encoding="utf-8")
+    cached = json.loads(run(_DUMP))
+    assert cached == json.loads(run(_DUMP, CCGDIALOG_NO_CACHE="1"))
+    assert any(row[2] == "person_91:pe" for row in cached)
