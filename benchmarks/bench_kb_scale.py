@@ -23,6 +23,8 @@ interpreter, imports included, and is the median over ``--runs`` processes):
   in a process that has read the lexicon before, as the agent has; the peer is reading and
   compiling the same lexicon files from scratch (lark parse + ``compile_entries``) in this process;
   the grammar reload after it is ``lexicon.grammar.workspace_lexicon`` as the agent calls it;
+* lexicon add, fresh process: the same insertion in a new interpreter (imports included) after a process
+  that loaded the grammar, as ``ccgdialog kb add`` does it without the KB and the ``dialog`` imports;
 * grammar load, fresh process: ``workspace_lexicon(ws)`` with the compile cache off
   (``CCGDIALOG_NO_CACHE=1``: lark imported, every file parsed and compiled) and from a warm cache;
 * parse: ``bring item K to person M`` and ``bring coffee to person M`` with the workspace grammar
@@ -66,6 +68,15 @@ g = workspace_lexicon(sys.argv[1]); n = len(g.entries)
 print((time.perf_counter() - t) * 1000)
 """
 
+_CHILD_ADD_WORD = """
+import sys, time
+t = time.perf_counter()
+from lexicon.grammar import workspace_lexicon_dir
+from lexicon.writer import add_lexeme
+add_lexeme(workspace_lexicon_dir(sys.argv[1]), "fresh person " + sys.argv[2], "fresh_person_" + sys.argv[2], "pe")
+print((time.perf_counter() - t) * 1000)
+"""
+
 _CHILD_STARTUP = """
 import sys, time
 from pathlib import Path
@@ -104,8 +115,8 @@ def build(workspace: Path, items: int, people: int) -> float:
 
 def _child(code: str, workspace: Path, env: dict[str, str], runs: int) -> float:
     times = []
-    for _ in range(runs):
-        out = subprocess.run([sys.executable, "-c", code, str(workspace)], env=env, capture_output=True, text=True)
+    for run in range(runs):
+        out = subprocess.run([sys.executable, "-c", code, str(workspace), str(run)], env=env, capture_output=True, text=True)
         if out.returncode != 0:
             raise SystemExit(f"a measuring process failed:\n{out.stderr}")
         times.append(float(out.stdout.strip().splitlines()[-1]))
@@ -221,6 +232,8 @@ def measure(shape: tuple[int, int], additions: int, runs: int, root: Path, env: 
         lexicon_scratch_ms=statistics.median(scratch),
         grammar_reload_ms=statistics.median(reloads),
     )
+    _child(_CHILD_GRAMMAR, workspace, env, 1)  # the cache as a session that loaded the grammar leaves it
+    row["lexicon_add_fresh_process_ms"] = _child(_CHILD_ADD_WORD, workspace, env, runs)
     cold_env = {**env, "CCGDIALOG_NO_CACHE": "1"}
     row["grammar_cold_ms"] = _child(_CHILD_GRAMMAR, workspace, cold_env, runs)
     _child(_CHILD_GRAMMAR, workspace, env, 1)  # fills the cache
@@ -258,9 +271,9 @@ def table(rows: list[dict[str, object]]) -> str:
         "|---|---:|---:|---:|---:|---:|---:|---:|",
     ]
     lexicon = [
-        "| shape | lexemes / entries | lexicon add ms: wall / CPU | from scratch ms | ratio | grammar reload after add ms "
+        "| shape | lexemes / entries | lexicon add ms: wall / CPU | from scratch ms | ratio | lexicon add, fresh process ms | grammar reload after add ms "
         "| grammar load ms, fresh process: cold / cached | parse ms: median (max; first) | start-up, KB + lexicon, fresh process ms |",
-        "|---|---:|---:|---:|---:|---:|---:|---:|---:|",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for r in rows:
         f: dict[str, Any] = dict(r)
@@ -273,7 +286,7 @@ def table(rows: list[dict[str, object]]) -> str:
         )
         lexicon.append(
             f"| {f['shape']} | {f['lexemes']} / {f['entries']} | {f['lexicon_add_ms']:.1f} / {f['lexicon_add_cpu_ms']:.1f} "
-            f"| {f['lexicon_scratch_ms']:.1f} | {f['lexicon_scratch_ms'] / f['lexicon_add_ms']:.1f}x "
+            f"| {f['lexicon_scratch_ms']:.1f} | {f['lexicon_scratch_ms'] / f['lexicon_add_ms']:.1f}x | {f['lexicon_add_fresh_process_ms']:.0f} "
             f"| {f['grammar_reload_ms']:.1f} | {f['grammar_cold_ms']:.0f} / {f['grammar_cached_ms']:.0f} "
             f"| {f['parse_ms']:.2f} ({f['parse_max_ms']:.2f}; {f['parse_first_ms']:.1f}) | {f['startup_kb_lexicon_ms']:.0f} |"
         )
