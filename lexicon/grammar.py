@@ -186,14 +186,26 @@ def _cached_files(lexicons: Sequence[tuple[str, str]], types: tuple[str, str]) -
 
 
 def _store_compiled(
-    files: Sequence[LexiconFile], types: tuple[str, str], entries: tuple[LexicalEntry, ...], hierarchy: TypeHierarchy
+    files: Sequence[LexiconFile],
+    types: tuple[str, str],
+    entries: tuple[LexicalEntry, ...],
+    hierarchy: TypeHierarchy,
+    source: str,
 ) -> None:
-    """Put the compiled lexicon of ``files`` (each with its path and text) into the compile cache, as
-    :func:`_grammar_of` would on its next load: the lexicon writer has it right after a change."""
+    """Keep the compiled lexicon of ``files`` (each with its path and text) as :func:`_grammar_of` would on
+    its next load of the directory ``source``: in the compile cache, and as the grammar this process made
+    of them. The lexicon writer has it right after a change."""
     from lexicon._cache import store
 
     lexicons = tuple((f.path, f.source) for f in files)
     store(_by_name(lexicons), _by_name((types,))[0], (entries, hierarchy, tuple(files)))
+    if any(f.path is None for f in files):
+        return
+    key = (lexicons, types, source)
+    if key not in _MADE:
+        if len(_MADE) >= _MADE_MAX:
+            _MADE.pop(next(iter(_MADE)))
+        _MADE[key] = Grammar(entries, hierarchy, tuple(files), source)
 
 
 def _by_name(files: Sequence[tuple[str | None, str]]) -> tuple[tuple[str | None, str], ...]:

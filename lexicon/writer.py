@@ -224,7 +224,7 @@ def _commit(
         types_path = directory / _TYPES_FILE
         types_text = _read_utf8(types_path)
         if parse_types(types_text, path=str(types_path)) == hierarchy:  # not edited since it was read
-            _store_compiled(files, (str(types_path), types_text), entries, hierarchy)
+            _store_compiled(files, (str(types_path), types_text), entries, hierarchy, str(directory))
 
 
 def plan_lexeme(
