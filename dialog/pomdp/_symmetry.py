@@ -207,3 +207,80 @@ class Canonicalizer:
             inv[f] = np.arange(f.size)
             orders.append(inv)
         return self.real_action(action, orders)
+
+
+@dataclass(frozen=True, eq=False, slots=True)
+class RenamedVectors:
+    """Alpha vectors written as renamed copies of a few base vectors: the compact form of an
+    unfolded symmetric policy.
+
+    Plain vector ``k`` is ``base[base_index[k]][state_map]``, where ``state_map`` sends each state
+    to the state whose slot values are ``renaming``'s images of its own (``renamings[frame_index[k]]``
+    holds, slot after slot, the image of each value). Expanding is a gather, so the vectors come
+    back bit for bit: the same values and the same argmax as the explicit vectors.
+
+    Attributes:
+        base: ``(B, |S|)`` the base (canonical) vectors over all states.
+        base_index: ``(K,)`` the base vector of each plain vector.
+        frame_index: ``(K,)`` the renaming of each plain vector, a row of ``renamings``.
+        renamings: ``(F, sum(n_values))`` the distinct renamings used.
+        n_values: the number of values of each slot.
+        state_fixed, state_values: the states' classes and slot values (as in
+            :class:`PermutationSymmetry`), over all states.
+    """
+
+    base: np.ndarray
+    base_index: np.ndarray
+    frame_index: np.ndarray
+    renamings: np.ndarray
+    n_values: tuple[int, ...]
+    state_fixed: np.ndarray
+    state_values: tuple[np.ndarray, ...]
+
+    @property
+    def n_vectors(self) -> int:
+        return int(self.base_index.size)
+
+    def state_maps(self) -> np.ndarray:
+        """``(F, |S|)``: for each renaming, the state each state's value is read from."""
+        keys = _Keys(self.state_fixed, self.state_values, self.n_values)
+        n_f = self.renamings.shape[0]
+        code = np.broadcast_to(keys.base, (n_f, keys.base.size)).copy()
+        start = 0
+        for v, size, stride in zip(keys.values, self.n_values, keys.strides):
+            perm = self.renamings[:, start:start + size]
+            start += size
+            new = np.where(v[None, :] >= 0, np.take_along_axis(perm, np.broadcast_to(np.maximum(v, 0), (n_f, v.size)), 1), -1)
+            code += (new + 1) * stride
+        maps = keys.lookup(code)
+        if (maps < 0).any():
+            raise ValueError("a renaming sends some state outside the model")
+        return maps
+
+    def expand(self) -> np.ndarray:
+        """The plain vectors ``(K, |S|)``."""
+        maps = self.state_maps()
+        return np.take_along_axis(self.base[self.base_index], maps[self.frame_index], axis=1)
+
+
+def renamed_vectors(canon: Canonicalizer, keep_full: np.ndarray, n_full: int, base_kept: np.ndarray,
+                    base_index: np.ndarray, frames: list[np.ndarray]) -> RenamedVectors:
+    """The compact form of plain vectors ``base_kept[base_index[k]][frames[k]]`` (over the kept
+    states ``keep_full``, zero on the other states of the ``n_full``)."""
+    sym = canon.sym
+    base = np.zeros((base_kept.shape[0], n_full))
+    base[:, keep_full] = base_kept
+    rows = []
+    for frame in frames:
+        parts = []
+        for v, rep in zip(canon.values, canon.rep):
+            parts.append(v[frame[rep]])  # the value each real value is read from
+        rows.append(np.concatenate(parts))
+    table = np.asarray(rows, dtype=np.int64).reshape(len(frames), sum(canon.n_values))
+    renamings, frame_index = np.unique(table, axis=0, return_inverse=True)
+    small = np.int16 if max(canon.n_values) < 1 << 15 else np.int32
+    return RenamedVectors(
+        base=base, base_index=np.asarray(base_index, dtype=np.int32), frame_index=frame_index.ravel().astype(np.int32),
+        renamings=renamings.astype(small), n_values=tuple(int(x) for x in sym.n_values),
+        state_fixed=np.asarray(sym.state_fixed, dtype=np.int64), state_values=tuple(np.asarray(v, dtype=np.int64) for v in sym.state_values),
+    )

@@ -4,7 +4,13 @@ A policy is stored under the SHA-256 fingerprint of its POMDP
 (:meth:`dialog.POMDP.fingerprint`), in SARSOP's XML format (so ``pomdpeval``
 can check it), written atomically, with a binary copy ``<fingerprint>.npz``
 beside it that loads in milliseconds even for thousands of long vectors (the
-XML is the reference: without the ``.npz``, or if it does not fit, the XML is read). A model seen before — the default domain at
+XML is the reference: without the ``.npz``, or if it does not fit, the XML is read). The XML always
+holds the explicit vectors (SARSOP reads nothing else); the ``.npz`` of a symmetric solve's policy is
+compact (``format`` 2): the few canonical vectors and, per plain vector, its canonical vector and
+the renaming of slot values that unfolds it (:class:`dialog.pomdp._symmetry.RenamedVectors`);
+expanding it is a gather, so the loaded vectors equal the solved ones bit for bit. An ``.npz`` of
+the older plain layout (``vectors``, ``actions``) is still read; one of an unknown ``format`` is
+ignored (the XML is read instead). A model seen before — the default domain at
 start-up, a KB that grew back to a known size — then loads in milliseconds
 instead of being solved again. A cached file that cannot be read, or that does
 not fit the model, is solved again and replaced.
@@ -16,8 +22,9 @@ made it (a text naming the solve, such as ``"solve(max_iterations=8)"``). On a w
 fingerprint *and* recipe match — so it is the policy that solve would have computed, and never
 one for a changed model — and reports ``origin="shipped"``. It is read in place each time (not
 copied: the workspace's XML copy of a large policy takes longer to write than the shipped file
-to read). The file is compact and exact: the distinct numbers of the vectors (float64) and, per
-entry, the index of its number (xz-compressed); write one with :func:`ship_policy`.
+to read). The file is compact and exact: for a symmetric solve the compact form above, else the
+distinct numbers of the vectors (float64) and, per entry, the index of its number (xz-compressed);
+write one with :func:`ship_policy`.
 """
 
 from __future__ import annotations
@@ -36,6 +43,7 @@ from typing import Any
 
 import numpy as np
 
+from dialog.pomdp._symmetry import RenamedVectors
 from dialog.pomdp.errors import PolicyFileError
 from dialog.pomdp.policy import AlphaVectorPolicy
 from dialog.pomdp.policyfile import read_policy, write_policy
@@ -104,13 +112,65 @@ def _load(path: Path, pomdp: POMDP) -> AlphaVectorPolicy | None:
 def _load_npz(path: Path, pomdp: POMDP) -> AlphaVectorPolicy | None:
     try:
         with np.load(path, allow_pickle=False) as data:
+            if "format" in data:
+                return _from_compact(data, pomdp)
             vectors = np.asarray(data["vectors"], dtype=np.float64)
             actions = np.asarray(data["actions"], dtype=np.int64)
         if vectors.ndim != 2 or vectors.shape[1] != pomdp.n_states:
             return None
         return AlphaVectorPolicy(vectors, actions, pomdp.n_actions)
-    except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile):
+    except (OSError, KeyError, ValueError, TypeError, IndexError, EOFError, zipfile.BadZipFile):
         return None
+
+
+#: The ``format`` of a compact ``.npz`` (canonical vectors and renamings); a file of another
+#: format is not read (the XML, or a new solve, stands in).
+COMPACT_FORMAT = 2
+
+
+def _compact_arrays(policy: AlphaVectorPolicy) -> dict[str, Any]:
+    """The arrays of a compact ``.npz`` for a policy with a compact form (see :class:`RenamedVectors`)."""
+    rv = policy.renamed
+    assert rv is not None
+    return {
+        "format": np.asarray(COMPACT_FORMAT),
+        "base": np.asarray(rv.base, dtype=np.float64),
+        "base_index": rv.base_index,
+        "frame_index": rv.frame_index,
+        "renamings": rv.renamings,
+        "n_values": np.asarray(rv.n_values, dtype=np.int64),
+        "state_fixed": rv.state_fixed,
+        "state_values": np.stack(rv.state_values).astype(np.int64),
+        "actions": np.asarray(policy.actions, dtype=np.int32),
+    }
+
+
+def _from_compact(data: Any, pomdp: POMDP) -> AlphaVectorPolicy | None:
+    """The policy of a compact ``.npz`` (``None`` for another format or one that does not fit ``pomdp``)."""
+    if int(data["format"]) != COMPACT_FORMAT:
+        return None
+    n_values = tuple(int(x) for x in data["n_values"])
+    state_values = np.asarray(data["state_values"], dtype=np.int64)
+    rv = RenamedVectors(
+        base=np.asarray(data["base"], dtype=np.float64),
+        base_index=np.asarray(data["base_index"], dtype=np.int64),
+        frame_index=np.asarray(data["frame_index"], dtype=np.int64),
+        renamings=np.asarray(data["renamings"], dtype=np.int64),
+        n_values=n_values,
+        state_fixed=np.asarray(data["state_fixed"], dtype=np.int64),
+        state_values=tuple(state_values),
+    )
+    actions = np.asarray(data["actions"], dtype=np.int64)
+    n_s = pomdp.n_states
+    if (rv.base.ndim != 2 or rv.base.shape[1] != n_s or rv.state_fixed.shape != (n_s,)
+            or state_values.shape != (len(n_values), n_s) or rv.renamings.ndim != 2
+            or rv.renamings.shape[1] != sum(n_values) or rv.base_index.shape != actions.shape
+            or rv.frame_index.shape != actions.shape or actions.size == 0):
+        return None
+    if (rv.base_index.min() < 0 or rv.base_index.max() >= rv.base.shape[0] or rv.frame_index.min() < 0
+            or rv.frame_index.max() >= rv.renamings.shape[0]):
+        return None
+    return AlphaVectorPolicy(rv.expand(), actions, pomdp.n_actions, rv)
 
 
 def _check_fits(pomdp: POMDP, policy: AlphaVectorPolicy) -> None:
@@ -134,10 +194,19 @@ def store_policy(pomdp: POMDP, policy: AlphaVectorPolicy, workspace: str | os.Pa
 
 def _store(path: Path, policy: AlphaVectorPolicy) -> Path:
     write_policy(policy, path, model=f"{path.stem}.pomdp")
-    buffer = io.BytesIO()
-    np.savez(buffer, vectors=policy.vectors, actions=policy.actions)
-    atomic_write(path.with_suffix(".npz"), buffer.getvalue())
+    atomic_write(path.with_suffix(".npz"), npz_bytes(policy))
     return path
+
+
+def npz_bytes(policy: AlphaVectorPolicy) -> bytes:
+    """The cache's ``.npz`` of ``policy``: compact (format 2) when it has a compact form, else the plain
+    ``vectors`` and ``actions``."""
+    buffer = io.BytesIO()
+    if policy.renamed is not None:
+        np.savez_compressed(buffer, **_compact_arrays(policy))
+    else:
+        np.savez(buffer, vectors=policy.vectors, actions=policy.actions)
+    return buffer.getvalue()
 
 
 def _shipped_file(directory: ShippedDir, pomdp: POMDP) -> Traversable:
@@ -155,6 +224,8 @@ def shipped_policy(pomdp: POMDP, directory: ShippedDir, recipe: str) -> AlphaVec
         with _shipped_file(directory, pomdp).open("rb") as handle, np.load(handle, allow_pickle=False) as data:
             if str(data["recipe"]) != recipe or str(data["fingerprint"]) != pomdp.fingerprint():
                 return None
+            if "format" in data:
+                return _from_compact(data, pomdp)
             values = np.asarray(data["values"], dtype=np.float64)
             shape = tuple(int(x) for x in data["shape"])
             index = np.frombuffer(lzma.decompress(data["index_xz"].tobytes()), dtype=np.dtype(str(data["index_dtype"])))
@@ -167,7 +238,7 @@ def shipped_policy(pomdp: POMDP, directory: ShippedDir, recipe: str) -> AlphaVec
         if actions.size and (actions.min() < 0 or actions.max() >= pomdp.n_actions):
             return None
         return AlphaVectorPolicy(vectors, actions, pomdp.n_actions)
-    except (OSError, KeyError, ValueError, TypeError, EOFError, lzma.LZMAError, zipfile.BadZipFile):
+    except (OSError, KeyError, ValueError, TypeError, IndexError, EOFError, lzma.LZMAError, zipfile.BadZipFile):
         return None
 
 
@@ -180,11 +251,16 @@ def ship_policy(pomdp: POMDP, policy: AlphaVectorPolicy, directory: str | os.Pat
     """
     _check_fits(pomdp, policy)
     path = Path(directory) / f"{pomdp.fingerprint()}.npz"
+    buffer = io.BytesIO()
+    if policy.renamed is not None:
+        np.savez_compressed(buffer, **_compact_arrays(policy), recipe=np.str_(recipe), fingerprint=np.str_(pomdp.fingerprint()))
+        path.parent.mkdir(parents=True, exist_ok=True)
+        atomic_write(path, buffer.getvalue())
+        return path
     vectors = np.asarray(policy.vectors, dtype=np.float64)
     values, inverse = np.unique(vectors, return_inverse=True)
     dtype = np.uint16 if values.size <= 1 << 16 else np.uint32
     index = np.ascontiguousarray(inverse.reshape(vectors.shape), dtype=dtype)
-    buffer = io.BytesIO()
     np.savez_compressed(
         buffer,
         values=values,

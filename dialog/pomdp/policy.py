@@ -6,6 +6,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from dialog.pomdp._symmetry import RenamedVectors
+
 __all__ = ["AlphaVectorPolicy"]
 
 
@@ -17,11 +19,16 @@ class AlphaVectorPolicy:
         vectors: array ``(K, |S|)``; the value of belief ``b`` is ``max_k vectors[k] @ b``.
         actions: array ``(K,)`` of action indices.
         n_actions: the number of actions of the model the policy was made for.
+        renamed: the same vectors in compact form (a symmetric solve's few canonical vectors and
+            the renamings that unfold them, see :class:`dialog.pomdp._symmetry.RenamedVectors`),
+            which the policy cache writes instead of ``vectors``; ``None`` when there is none. It
+            must expand exactly to ``vectors``; :func:`dialog.pomdp.solver.solve` checks that.
     """
 
     vectors: np.ndarray
     actions: np.ndarray
     n_actions: int
+    renamed: RenamedVectors | None = None
 
     def __post_init__(self) -> None:
         if self.vectors.ndim != 2 or self.actions.shape != (self.vectors.shape[0],):
@@ -32,6 +39,8 @@ class AlphaVectorPolicy:
             raise ValueError("a policy needs at least one alpha vector")
         if self.actions.size and not (0 <= self.actions.min() and self.actions.max() < self.n_actions):
             raise ValueError("an alpha vector names an action outside the model")
+        if self.renamed is not None and self.renamed.n_vectors != self.vectors.shape[0]:
+            raise ValueError(f"the compact form has {self.renamed.n_vectors} vectors, the policy {self.vectors.shape[0]}")
 
     @property
     def n_states(self) -> int:

@@ -44,7 +44,7 @@ from dialog.pomdp._bounds import (
     working_bytes,
 )
 from dialog.pomdp.errors import SolverError, SolverTooLargeError, SymmetryError
-from dialog.pomdp._symmetry import Canonicalizer, PermutationSymmetry
+from dialog.pomdp._symmetry import Canonicalizer, PermutationSymmetry, RenamedVectors, renamed_vectors
 from dialog.pomdp._compiled import MASS_EPS, SolverModel, blind_lower_bound, fast_informed_bound, mdp_values
 from dialog.pomdp.policy import AlphaVectorPolicy
 from dialog.pomdp.problem import POMDP
@@ -289,7 +289,8 @@ class _Search:
 
     def unfold(self, deadline: float, rng: np.random.Generator, batch: int = 512,
                max_steps: int = 100, max_batches: int | None = None,
-               on_batch: Callable[[int], None] | None = None) -> tuple[np.ndarray, np.ndarray, bool]:
+               on_batch: Callable[[int], None] | None = None
+               ) -> tuple[np.ndarray, np.ndarray, bool, list[tuple[int, np.ndarray]]]:
         """Plain (real-frame) vectors that make the final policy act like the canonical one.
 
         A renamed alpha vector is the value of a renamed policy tree, so every vector moved from
@@ -300,7 +301,8 @@ class _Search:
         one step further) and its action taken instead. The blind-policy vectors come first. Stops
         at ``deadline``, after ``max_batches`` batches, or after four batches in a row that needed
         nothing new; ``complete`` says whether the last batch was such a clean one. ``on_batch``
-        is called with the number of batches done after each.
+        is called with the number of batches done after each. Also returns, per plain vector, the
+        index of its canonical vector in ``lower`` and its frame (it is ``vectors[index][frame]``).
         """
         m, lower, canon = self.m, self.lower, self.canon
         assert canon is not None
@@ -420,7 +422,23 @@ class _Search:
                 on_batch(batches)
             if clean >= 4:
                 break
-        return buf[: len(out_a)].copy(), np.array(out_a, dtype=np.intp), complete
+        sources = [(pos[vid], frame) for vid, frame in origin]
+        return buf[: len(out_a)].copy(), np.array(out_a, dtype=np.intp), complete, sources
+
+
+def _compact(model: SolverModel, canon: Canonicalizer, canonical: np.ndarray, sources: list[tuple[int, np.ndarray]],
+             vectors: np.ndarray) -> RenamedVectors | None:
+    """The unfolded ``vectors`` as renamed copies of the ``canonical`` vectors they came from, or
+    ``None`` if that form does not expand to exactly the same numbers (then the plain vectors are
+    what the cache writes)."""
+    used, base_index = np.unique(np.array([i for i, _ in sources], dtype=np.int64), return_inverse=True)
+    try:
+        renamed = renamed_vectors(canon, model.keep, model.n_full, canonical[used], base_index.ravel(),
+                                  [frame for _, frame in sources])
+        same = np.array_equal(renamed.expand(), model.to_full(vectors))
+    except ValueError:
+        return None
+    return renamed if same else None
 
 
 def _warm_vectors(model: SolverModel, warm: AlphaVectorPolicy, leaf: np.ndarray, deadline: float,
@@ -693,6 +711,7 @@ def solve(
         iterations += 1
         snap = snapshot(iterations)
 
+    renamed = None
     if canon is None:
         vectors, actions = lower.vectors, lower.actions.copy()
     else:
@@ -705,11 +724,13 @@ def solve(
                 progress(dataclasses.replace(last, seconds=time.perf_counter() - t0, phase="unfold", unfold_batches=batches))
 
         if counted:
-            vectors, actions, complete = search.unfold(deadline, rng, batch, max_batches=UNFOLD_BATCHES, on_batch=unfolded)
+            vectors, actions, complete, sources = search.unfold(deadline, rng, batch, max_batches=UNFOLD_BATCHES,
+                                                                on_batch=unfolded)
         else:
-            vectors, actions, complete = search.unfold(max(min(deadline, now + 0.25 * time_limit), now + 0.05), rng, batch,
-                                                       on_batch=unfolded)
-    policy = AlphaVectorPolicy(model.to_full(vectors), actions, pomdp.n_actions)
+            vectors, actions, complete, sources = search.unfold(max(min(deadline, now + 0.25 * time_limit), now + 0.05), rng,
+                                                                batch, on_batch=unfolded)
+        renamed = _compact(model, canon, lower.vectors, sources, vectors)
+    policy = AlphaVectorPolicy(model.to_full(vectors), actions, pomdp.n_actions, renamed)
     final = history[-1]
     low = policy.value(np.asarray(pomdp.start, dtype=np.float64))
     if progress is not None:
