@@ -3,13 +3,18 @@
 For each synthetic dialog domain (n items x n recipients, one task, the shipped parameters:
 gamma 0.99, reports +-30) it prints |S|, |A|, |Z|, the solve time, the lower and upper bound at the
 initial belief, the simulated discounted reward of the policy (seeded runs, 95% interval) and the
-success rate, beside the SARSOP 60 s reference numbers quoted in issue 4. Then the classic files
+success rate, beside the SARSOP 60 s reference numbers quoted in issue 4. A second table gives what
+the policy cache writes for it: the vectors of the policy (a symmetric solve's unfolded set), the
+vectors the cache's ``.npz`` holds (the canonical ones, with the renamings that unfold them) and its
+size, the SARSOP ``.policy`` XML's size (always the explicit vectors), the time to write and read
+each, and the time of one action lookup (``policy.action(b)``) on beliefs of simulated dialogs. Then the classic files
 (Tiger, Hallway, Hallway2, TagAvoid from ``../shared/pomdp`` next to the repository, if present)
 with their published values. When a ``pomdpsol`` binary (SARSOP) is on PATH, it solves the same
 exported ``.pomdp`` files with the same time limit, and its policy is simulated the same way.
 
     python benchmarks/bench_solver.py                 # 4x4 .. 10x10 and the shared files, 10 s each
     python benchmarks/bench_solver.py --sizes 4,5,6,10,20 --time 10 --sims 2000 --json
+    python benchmarks/bench_solver.py --sizes 4,6,8,10 --no-files   # the tables in docs/performance.md
 """
 
 from __future__ import annotations
@@ -21,6 +26,7 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
 import argparse
+import dataclasses
 import json
 import re
 import shutil
@@ -30,15 +36,22 @@ import tempfile
 import time
 from pathlib import Path
 
+import numpy as np
+
+from dialog.pomdp.belief import update
+from dialog.pomdp.cache import cached_policy, npz_bytes, policy_path
 from dialog.pomdp.cassandra import read_pomdp, write_pomdp
 from dialog.pomdp.evaluate import simulate
 from dialog.model import build_dialog_model, synthetic_requests
-from dialog.pomdp.policyfile import read_policy
+from dialog.pomdp.policyfile import read_policy, write_policy
 from dialog.pomdp import POMDP
 from dialog.pomdp.solver import solve
 
 # Issue 4: SARSOP given 60 s on the dialog POMDPs (lower, upper, simulated reward).
 SARSOP_60S = {4: (16.7, 24.7, 17.5), 5: (12.6, 25.5, 16.1), 6: (3.9, 25.9, 13.2), 10: (-21.7, 26.8, -7.1)}
+
+# Issue 15: SARSOP's policy for the 10x10 dialog POMDP after 30 s (vectors, .policy file in MB).
+SARSOP_10X10_30S = (761, 0.66)
 
 # Published reward per run for the classic files (the HSVI2 / SARSOP papers' tables; Tiger: the
 # exact optimum at the uniform start). Hallway runs end at the goal in those papers.
@@ -80,6 +93,74 @@ def _row(name: str, pomdp, result, ev, ref: str) -> dict:
     }
 
 
+def _beliefs(pomdp: POMDP, policy, runs: int = 20, steps: int = 15, seed: int = 0) -> list[np.ndarray]:
+    """Beliefs of simulated dialogs that follow ``policy`` (seeded), start belief first."""
+    rng = np.random.default_rng(seed)
+    start = np.asarray(pomdp.start, dtype=np.float64)
+    out = []
+    for _ in range(runs):
+        b, s = start.copy(), int(rng.choice(pomdp.n_states, p=start))
+        for _ in range(steps):
+            out.append(b)
+            a = policy.action(b)
+            row = pomdp.transitions[a][[s]].toarray().ravel() if hasattr(pomdp.transitions[a], "toarray") else np.asarray(pomdp.transitions[a][s])
+            if row.sum() <= 0:
+                break
+            s = int(rng.choice(pomdp.n_states, p=row / row.sum()))
+            o = pomdp.observation_probs[a, s]
+            z = int(rng.choice(o.size, p=o / o.sum()))
+            try:
+                b = update(pomdp, b, a, z)
+            except ValueError:
+                break
+    return out
+
+
+def _files(name: str, pomdp: POMDP, policy, tmp: Path) -> dict:
+    """What the policy cache writes for ``policy``: vectors, sizes, write / read / lookup times."""
+    xml = policy_path(pomdp, tmp)
+    xml.parent.mkdir(parents=True, exist_ok=True)
+    t = time.perf_counter()
+    write_policy(policy, xml, model=f"{xml.stem}.pomdp")
+    xml_write = time.perf_counter() - t
+    t = time.perf_counter()
+    data = npz_bytes(policy)
+    xml.with_suffix(".npz").write_bytes(data)
+    npz_write = time.perf_counter() - t
+    t = time.perf_counter()
+    loaded = cached_policy(pomdp, tmp)
+    npz_read = time.perf_counter() - t
+    t = time.perf_counter()
+    read_policy(xml, pomdp=pomdp)
+    xml_read = time.perf_counter() - t
+    assert loaded is not None and np.array_equal(loaded.vectors, policy.vectors)
+    beliefs = _beliefs(pomdp, policy)
+    t = time.perf_counter()
+    for b in beliefs:
+        loaded.action(b)
+    lookup = (time.perf_counter() - t) / len(beliefs)
+    plain = len(npz_bytes(dataclasses.replace(policy, renamed=None)))  # the .npz before the compact form
+    written = policy.renamed.base.shape[0] if policy.renamed is not None else policy.vectors.shape[0]
+    return {"domain": name, "vectors": int(policy.vectors.shape[0]), "written": int(written),
+            "npz_bytes": len(data), "plain_npz_bytes": plain, "xml_bytes": xml.stat().st_size, "npz_write": round(npz_write, 4),
+            "npz_read": round(npz_read, 4), "xml_write": round(xml_write, 3), "xml_read": round(xml_read, 3),
+            "lookup_ms": round(1e3 * lookup, 4)}
+
+
+def _print_files(rows: list[dict]) -> None:
+    head = f"{'domain':<16}{'vectors':>9}{'plain .npz':>12}{'.npz vectors':>14}{'.npz':>10}{'write s':>9}{'read s':>8}" \
+           f"{'.policy XML':>13}{'write s':>9}{'read s':>8}{'lookup ms':>11}"
+    print(head)
+    print("-" * len(head))
+    for r in rows:
+        print(f"{r['domain']:<16}{r['vectors']:>9}{_size(r['plain_npz_bytes']):>12}{r['written']:>14}{_size(r['npz_bytes']):>10}{r['npz_write']:>9.3f}"
+              f"{r['npz_read']:>8.3f}{_size(r['xml_bytes']):>13}{r['xml_write']:>9.2f}{r['xml_read']:>8.2f}{r['lookup_ms']:>11.3f}")
+
+
+def _size(n: int) -> str:
+    return f"{n / 1e6:.2f} MB" if n >= 1e5 else f"{n / 1e3:.1f} kB"
+
+
 def _print_table(rows: list[dict]) -> None:
     head = f"{'domain':<16}{'|S|':>5}{'|A|':>5}{'|Z|':>5}{'time s':>8}{'lower':>9}{'upper':>9}{'gap':>8}" \
            f"{'reward (95% CI)':>20}{'success':>9}{'turns':>7}   reference"
@@ -106,6 +187,7 @@ def main(argv: list[str] | None = None) -> int:
     rows: list[dict] = []
     tmp = Path(tempfile.mkdtemp(prefix="bench_solver_"))
     jobs: list[tuple[str, POMDP, bool, str]] = []
+    files: list[dict] = []
     for n in (int(x) for x in args.sizes.split(",") if x.strip()):
         pomdp = build_dialog_model(synthetic_requests(n, n)).pomdp
         sarsop_ref = SARSOP_60S.get(n)
@@ -123,6 +205,7 @@ def main(argv: list[str] | None = None) -> int:
         result = solve(pomdp, time_limit=limit)
         ev = simulate(pomdp, result.policy, sims=args.sims, seed=args.seed, end_on_positive_reward=end_at_goal)
         rows.append(_row(name, pomdp, result, ev, ref))
+        files.append(_files(name, pomdp, result.policy, tmp / re.sub(r"\W+", "_", name)))
         if sarsop:
             file = tmp / (re.sub(r"\W+", "_", name) + ".pomdp")
             write_pomdp(pomdp, file)
@@ -139,14 +222,24 @@ def main(argv: list[str] | None = None) -> int:
                              "reward": round(sev.mean, 3), "half_width": round(sev.half_width, 3),
                              "success": None if sev.success_rate is None else round(sev.success_rate, 4),
                              "turns": round(sev.mean_turns, 2), "vectors": policy.vectors.shape[0], "reference": ""})
+                files.append({**_files(f"  SARSOP {limit:g}s", pomdp, policy, tmp / (file.stem + "_sarsop")),
+                              "xml_bytes": out.stat().st_size})
     shutil.rmtree(tmp, ignore_errors=True)
     if args.json:
-        print(json.dumps(rows, indent=1))
+        print(json.dumps({"solves": rows, "files": files}, indent=1))
     else:
         print(f"ccgdialog solver, time limit {args.time:g} s, {args.sims} simulated runs (seed {args.seed}); "
               f"pomdpsol {'found' if sarsop else 'not on PATH'}")
         _print_table(rows)
         print("Hallway/Hallway2: bounds are for the file's reset-at-goal model; rewards are per run ending at the goal.")
+        print()
+        print("What the policy cache writes (vectors: the policy's; .npz vectors: those the .npz holds, a symmetric")
+        print("solve's canonical ones with the renamings that unfold them; plain .npz: the same policy in the layout")
+        print("before the compact form; the .policy XML holds every vector explicitly).")
+        if not sarsop:
+            print(f"Issue 15's SARSOP reference at 10x10 (30 s, its own figures): {SARSOP_10X10_30S[0]} vectors, "
+                  f"{SARSOP_10X10_30S[1]} MB .policy file.")
+        _print_files(files)
     return 0
 
 
