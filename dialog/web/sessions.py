@@ -21,7 +21,8 @@ no other dialog confirmed it or still uses it.
 Concurrency: the pool is thread-safe. Turns of one session run one at a time (a lock per
 session); different sessions run in parallel. Agents for one workspace are built one at a time,
 so a policy that is not cached yet is solved once while the other builders wait for it and
-then read it from the cache. Ids are ``secrets.token_urlsafe(16)`` (128 random bits), so a
+then read it from the cache; likewise the answers to "what is their name?" (which may learn the
+name and re-solve the policy) of one workspace go one at a time. Ids are ``secrets.token_urlsafe(16)`` (128 random bits), so a
 session cannot be found by guessing. At most ``Limits.max_sessions`` dialogs are live; one
 idle for ``Limits.idle_seconds`` ends as if the person said "bye".
 """
@@ -220,6 +221,7 @@ class SessionPool:
         self._created = 0
         self._guard = threading.Lock()  # the dicts and counters below
         self._builders: dict[Path, threading.Lock] = {}
+        self._learners: dict[Path, threading.Lock] = {}
         self._confirmed: dict[Path, set[str]] = {}
         self._param_cache: dict[str, Any] = {}
         self._closed = False
@@ -282,6 +284,10 @@ class SessionPool:
                 workspace, seed=seed, params=self._agent_params(spec, workspace), trigger=spec.trigger_factory(),
                 keep_learned=lambda learned: self._keeps(session_id, key, learned),
             )
+
+    def _learner(self, key: Path) -> threading.Lock:
+        with self._guard:
+            return self._learners.setdefault(key, threading.Lock())
 
     def _keeps(self, session_id: str, key: Path, learned: Any) -> bool:
         """Whether an unconfirmed dialog must leave ``learned`` in the workspace: another dialog confirmed
@@ -431,7 +437,16 @@ class SessionPool:
             if agent.done:
                 raise SessionDone("this dialog has ended; start a new one")
             live.last_used = self._clock()
-            response = agent.respond(text)
+            from dialog.manager import Augment
+
+            if isinstance(agent.pending, Augment):
+                # the answer to "what is their name?" may learn it: a KB and lexicon write and a policy
+                # re-solve. Learners on one workspace go one at a time, so each solve has the processor
+                # to itself (parallel solves share it and each may stop at its time cap, with a worse policy)
+                with self._learner(live.key):
+                    response = agent.respond(text)
+            else:
+                response = agent.respond(text)
             live.turns += 1
             live.last_used = self._clock()
             reply = Reply(response.text, response.done, request_json(response.request), tuple(learned_json(response.learned)),
