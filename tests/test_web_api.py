@@ -316,6 +316,26 @@ def test_internal_error_is_a_json_500(workspace: Path) -> None:
     assert "internal error" in r.json()["error"] and "secret" not in r.text
 
 
+@pytest.mark.parametrize(
+    ("field", "value"),
+    [("max_sessions", 0), ("max_sessions", 1.5), ("max_body_bytes", -1), ("idle_seconds", 0), ("max_input_chars", 0),
+     ("max_input_chars", True)],
+)
+def test_limits_out_of_range_name_the_field(field: str, value: Any) -> None:
+    """Limits refuses a value out of range with a ValueError naming the field."""
+    with pytest.raises(ValueError, match=f"Limits.{field}"):
+        Limits(**{field: value})
+
+
+def test_line_limit_follows_the_limits(workspace: Path) -> None:
+    """Limits(max_input_chars=10): an 11-character line is a 422 naming text; 10 characters are answered."""
+    with TestClient(create_app(workspace, admin_token=TOKEN, agent_params=FAST, limits=Limits(max_input_chars=10))) as c:
+        session = c.post("/api/sessions").json()["session"]
+        too_long = c.post(f"/api/sessions/{session}/turns", json={"text": "a" * 11})
+        assert too_long.status_code == 422 and "text" in too_long.json()["error"]
+        assert c.post(f"/api/sessions/{session}/turns", json={"text": "a" * 10}).status_code == 200
+
+
 # ------------------------------------------------------------------------- admin
 
 

@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING
 from grammars import lazy_face
 
 __all__ = [
+    "InvalidRequest",
     "Limits",
     "ParticipantExists",
     "SessionDone",
@@ -34,6 +35,7 @@ __all__ = [
 
 #: Where each public name is defined; the module is imported when the name is first read.
 _EXPORTS = {
+    "InvalidRequest": "dialog.web.errors",
     "Limits": "dialog.web.sessions",
     "ParticipantExists": "dialog.web.errors",
     "SessionDone": "dialog.web.errors",
@@ -55,6 +57,7 @@ __getattr__, __dir__ = lazy_face(__name__, _EXPORTS)
 if TYPE_CHECKING:  # the names as type checkers and editors see them
     from dialog.web.app import create_app
     from dialog.web.errors import (
+        InvalidRequest,
         ParticipantExists,
         SessionDone,
         SessionExists,

@@ -40,6 +40,7 @@ from pydantic import BaseModel, ConfigDict, Field, StrictInt, StrictStr
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from dialog.web.errors import (
+    InvalidRequest,
     SessionDone,
     StoreError,
     SurveyExists,
@@ -49,7 +50,7 @@ from dialog.web.errors import (
     UnknownSession,
     WebError,
 )
-from dialog.web.sessions import InvalidRequest, Limits, SessionPool
+from dialog.web.sessions import Limits, SessionPool
 from dialog.web.store import StudyStore
 
 __all__ = ["create_app"]

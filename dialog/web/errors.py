@@ -11,6 +11,7 @@ from __future__ import annotations
 from dialog.errors import DialogError
 
 __all__ = [
+    "InvalidRequest",
     "ParticipantExists",
     "SessionDone",
     "SessionExists",
@@ -50,6 +51,10 @@ class ParticipantExists(StoreError, ValueError):
 
 class SurveyExists(StoreError, ValueError):
     """A session's survey was already stored; each dialog has one survey."""
+
+
+class InvalidRequest(WebError, ValueError):
+    """A request that names an unknown agent, gives an agent with a participant, or has a bad value."""
 
 
 class SessionDone(WebError, ValueError):

@@ -39,12 +39,19 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from dialog.web.errors import SessionDone, TooManySessions, TrialsDone, UnknownParticipant, UnknownSession, WebError
+from dialog.web.errors import (
+    InvalidRequest,
+    SessionDone,
+    TooManySessions,
+    TrialsDone,
+    UnknownParticipant,
+    UnknownSession,
+    WebError,
+)
 from dialog.web.store import StudyStore, utc_now
 
 __all__ = [
     "DEFAULT_AGENT",
-    "InvalidRequest",
     "Limits",
     "Opened",
     "Reply",
@@ -55,10 +62,6 @@ __all__ = [
 
 #: The agent of a session that names none.
 DEFAULT_AGENT = "dual-track"
-
-
-class InvalidRequest(WebError, ValueError):
-    """A request that names an unknown agent, mixes an agent with a participant, or has a bad value."""
 
 
 @dataclass(frozen=True, slots=True)
