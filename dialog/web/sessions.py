@@ -227,6 +227,7 @@ class SessionPool:
         self._learners: dict[Path, threading.Lock] = {}
         self._confirmed: dict[Path, set[str]] = {}
         self._param_cache: dict[str, Any] = {}
+        self._max_chars: int | None = None
         self._closed = False
 
     # ----------------------------------------------------------------- helpers
@@ -246,12 +247,14 @@ class SessionPool:
 
     @property
     def max_input_chars(self) -> int:
-        """The longest user line: the limit's, else the agents' ``max_input_chars``."""
+        """The longest user line: the limit's, else the agents' ``max_input_chars`` (read once)."""
         if self.limits.max_input_chars is not None:
             return self.limits.max_input_chars
-        from dialog.agent import load_agent_params
+        if self._max_chars is None:
+            from dialog.agent import load_agent_params
 
-        return load_agent_params(self._params, workspace=self.workspace).max_input_chars
+            self._max_chars = load_agent_params(self._params, workspace=self.workspace).max_input_chars
+        return self._max_chars
 
     def live_count(self) -> int:
         """How many dialogs are live (not ended, not expired)."""
