@@ -84,3 +84,6 @@ def test_cli_experiment_with_shapes(policies, tmp_path, capsys):
     capsys.readouterr()
     assert main(["experiment", "--shapes", "20by50", "--out", str(out)]) == 2
     assert "bad shape '20by50'" in capsys.readouterr().err
+    assert main(["simulate", "--kb-size", "20x50", "--trials", "1", "--policies", policies, "--policy", "summary"]) == 0
+    text = capsys.readouterr().out
+    assert "|KB| 1001" in text and "robot: reword" in text and "success" in text

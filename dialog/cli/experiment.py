@@ -55,6 +55,10 @@ def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--solve-iterations", type=int, default=DEFAULT_SOLVE_ITERATIONS, metavar="N",
                    help="search trials per domain shape: a counted solve, so the same command gives the "
                         f"same numbers on any machine (default {DEFAULT_SOLVE_ITERATIONS}; 0: timed by --solve-seconds)")
+    p.add_argument("--policy", choices=("auto", "flat", "summary"), default="auto",
+                   help="the dialog policy: flat = the point-based solver's on the flat POMDP; summary = factored "
+                        "beliefs and the summary-space policy (observation level); auto (default): flat up to "
+                        "100 requests (10x10), summary above")
     p.add_argument("--drop", type=float, default=0.05, help="language level: share of lines that lose a word (default 0.05)")
     p.add_argument("--swap", type=float, default=0.05, help="language level: share of lines with two words swapped (default 0.05)")
     p.add_argument("--mishear", type=float, default=0.0,
@@ -94,10 +98,6 @@ def register(subparsers: Any) -> None:
     e.add_argument("--shapes", default=None, metavar="IxP,...",
                    help="comma-separated domain shapes, items x people, e.g. 20x50,50x200 (instead of --kb-sizes); "
                         "shapes above 10x10 requests get the summary policy unless --policy says otherwise")
-    e.add_argument("--policy", choices=("auto", "flat", "summary"), default="auto",
-                   help="the dialog policy: flat = the point-based solver's on the flat POMDP; summary = factored "
-                        "beliefs and the summary-space policy (observation level); auto (default): flat up to "
-                        "100 requests (10x10), summary above")
     e.add_argument("--batches", type=int, default=5, help="batches for mean/std (default 5)")
     e.add_argument("--agents", default="all", help="comma-separated agent names or 'all' (default all)")
     e.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="worker processes (default: all cores)")
@@ -205,7 +205,7 @@ def _simulate(args: argparse.Namespace) -> int:
                                   unknown_share=args.unknown_share, both_share=args.both_share,
                                   goal_mix=args.goal_mix, solve_seconds=args.solve_seconds,
                                   solve_iterations=args.solve_iterations or None, policy_dir=policies,
-                                  noise=_noise(args))
+                                  noise=_noise(args), policy=args.policy)
     except (ValueError, KeyError) as exc:
         print(f"ccgdialog simulate: {exc}", file=sys.stderr)
         return 2
