@@ -56,6 +56,7 @@ if TYPE_CHECKING:
 __all__ = [
     "AUTO_FLAT_MAX_REQUESTS",
     "LOGIT_EDGES",
+    "N_FEATURES",
     "SHARE_EDGES",
     "SlotKernel",
     "SummaryPolicy",
