@@ -433,13 +433,14 @@ class FactoredBelief:
 
     def update(self, model: FactoredModel, action: int, observation: int, weight: float = 1.0) -> FactoredBelief:
         """The Bayes update after ``action`` and ``observation``, tempered by ``weight`` (as
-        :func:`dialog.pomdp.belief.update`): ``O(values)`` per component.
+        :func:`dialog.pomdp.belief.update`: the likelihood raised to ``weight``, below 1 weaker
+        evidence, above 1 stronger): ``O(values)`` per component.
 
         Raises:
-            BeliefError: for a zero-likelihood observation, a report, or a weight outside ``[0, 1]``.
+            BeliefError: for a zero-likelihood observation, a report, or a negative or non-finite weight.
         """
-        if not 0.0 <= weight <= 1.0:
-            raise BeliefError(f"an evidence weight must be in [0, 1], found {weight!r}")
+        if not (math.isfinite(weight) and weight >= 0.0):
+            raise BeliefError(f"an evidence weight must be a non-negative number, found {weight!r}")
         found = model.likelihood(action, observation)
         if found is None:
             raise BeliefError("a report moves the dialog to the terminal state; no belief is kept there")
