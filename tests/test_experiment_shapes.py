@@ -87,3 +87,24 @@ def test_cli_experiment_with_shapes(policies, tmp_path, capsys):
     assert main(["simulate", "--kb-size", "20x50", "--trials", "1", "--policies", policies, "--policy", "summary"]) == 0
     text = capsys.readouterr().out
     assert "|KB| 1001" in text and "robot: reword" in text and "success" in text
+
+
+def test_bench_scale_runs_on_tiny_shapes(policies, capsys):
+    """benchmarks/bench_scale.py runs end to end (flat where allowed, summary, POUCT when pomdp-py is
+    installed, the agent table) and prints one JSON object with a row per shape and policy."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_scale.py"
+    spec = importlib.util.spec_from_file_location("bench_scale", path)
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    code = bench.main(["--shapes", "2x2,3x40", "--trials", "20", "--flat-max-requests", "4", "--flat-iterations", "3",
+                       "--pouct-trials", "1", "--pouct-seconds", "0.02", "--agent-shapes", "3x40", "--agent-trials", "5",
+                       "--policies", policies, "--json"])
+    assert code == 0
+    data = json.loads(capsys.readouterr().out)
+    kinds = {(r["shape"], r["policy"]) for r in data["policies"]}
+    assert {("2x2", "flat"), ("2x2", "summary"), ("3x40", "summary")} <= kinds
+    assert ("3x40", "flat") not in kinds and any("3x40: flat solver skipped" in n for n in data["notes"])
+    assert [r["shape"] for r in data["agent"]] == ["3x40"]
