@@ -19,6 +19,10 @@ or a recipient), stored in ``OUT/policies/`` and reused by every process and
 every later run with the same policy directory; results are a deterministic
 function of the seed and those policies. (A policy is solved under a time limit,
 so re-solving it from scratch can change a few decisions.)
+
+Shapes above 10 x 10 requests (or any shape with ``policy="summary"``) run through
+:mod:`dialog.experiments.scale` instead: factored beliefs and the summary-space policy of
+:mod:`dialog.summary`, with the same seeds, goals and records.
 """
 
 from __future__ import annotations
