@@ -142,18 +142,19 @@ def _files(name: str, pomdp: POMDP, policy, tmp: Path) -> dict:
     plain = len(npz_bytes(dataclasses.replace(policy, renamed=None)))  # the .npz before the compact form
     written = policy.renamed.base.shape[0] if policy.renamed is not None else policy.vectors.shape[0]
     return {"domain": name, "vectors": int(policy.vectors.shape[0]), "written": int(written),
+            "renamings": 0 if policy.renamed is None else int(policy.renamed.renamings.shape[0]),
             "npz_bytes": len(data), "plain_npz_bytes": plain, "xml_bytes": xml.stat().st_size, "npz_write": round(npz_write, 4),
             "npz_read": round(npz_read, 4), "xml_write": round(xml_write, 3), "xml_read": round(xml_read, 3),
             "lookup_ms": round(1e3 * lookup, 4)}
 
 
 def _print_files(rows: list[dict]) -> None:
-    head = f"{'domain':<16}{'vectors':>9}{'plain .npz':>12}{'.npz vectors':>14}{'.npz':>10}{'write s':>9}{'read s':>8}" \
+    head = f"{'domain':<16}{'vectors':>9}{'plain .npz':>12}{'.npz vectors':>14}{'renamings':>11}{'.npz':>10}{'write s':>9}{'read s':>8}" \
            f"{'.policy XML':>13}{'write s':>9}{'read s':>8}{'lookup ms':>11}"
     print(head)
     print("-" * len(head))
     for r in rows:
-        print(f"{r['domain']:<16}{r['vectors']:>9}{_size(r['plain_npz_bytes']):>12}{r['written']:>14}{_size(r['npz_bytes']):>10}{r['npz_write']:>9.3f}"
+        print(f"{r['domain']:<16}{r['vectors']:>9}{_size(r['plain_npz_bytes']):>12}{r['written']:>14}{r['renamings']:>11}{_size(r['npz_bytes']):>10}{r['npz_write']:>9.3f}"
               f"{r['npz_read']:>8.3f}{_size(r['xml_bytes']):>13}{r['xml_write']:>9.2f}{r['xml_read']:>8.2f}{r['lookup_ms']:>11.3f}")
 
 
