@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from dialog.pomdp._symmetry import RenamedVectors
+if TYPE_CHECKING:  # the policy itself needs only numpy
+    from dialog.pomdp._symmetry import RenamedVectors
 
 __all__ = ["AlphaVectorPolicy"]
 
