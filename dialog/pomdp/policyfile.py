@@ -257,14 +257,18 @@ def dumps_policy(policy: AlphaVectorPolicy, model: str = "", *, sparse: bool | N
         'xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" xsi:noNamespaceSchemaLocation="policyx.xsd">',
         f'<AlphaVector vectorLength="{n}" numObsValue="1" numVectors="{k}">',
     ]
-    for vec, action in zip(policy.vectors, policy.actions):
+    # format each distinct number once: an unfolded symmetric policy repeats a few thousand numbers
+    # over tens of thousands of vectors
+    values, inverse = np.unique(policy.vectors, return_inverse=True)
+    texts = np.array([_fmt(v) for v in values], dtype=object)[inverse.reshape(policy.vectors.shape)]
+    for vec, text, action in zip(policy.vectors, texts, policy.actions):
         nz = np.flatnonzero(vec)
         use_sparse = (nz.size * 3 < n) if sparse is None else sparse
         if use_sparse:
-            entries = "".join(f"<Entry>{i} {_fmt(vec[i])}</Entry>" for i in nz)
+            entries = "".join(f"<Entry>{i} {text[i]}</Entry>" for i in nz)
             out.append(f'<SparseVector action="{int(action)}" obsValue="0">{entries}</SparseVector>')
         else:
-            out.append(f'<Vector action="{int(action)}" obsValue="0">' + " ".join(_fmt(v) for v in vec) + " </Vector>")
+            out.append(f'<Vector action="{int(action)}" obsValue="0">' + " ".join(text) + " </Vector>")
     out.append("</AlphaVector>")
     out.append("</Policy>")
     return "\n".join(out) + "\n"
