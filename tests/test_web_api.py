@@ -476,6 +476,20 @@ def _call(url: str, body: dict[str, Any] | None = None, method: str | None = Non
         return exc.code, json.loads(exc.read())
 
 
+def test_bind_socket_says_what_to_do() -> None:
+    """A port that is taken and an address that is not this machine's each give an OSError saying what to do."""
+    from dialog.cli.serve import bind_socket
+
+    taken = bind_socket("127.0.0.1", 0)
+    try:
+        with pytest.raises(OSError, match="already in use; stop the other server or pick another with --port"):
+            bind_socket("127.0.0.1", taken.getsockname()[1])
+    finally:
+        taken.close()
+    with pytest.raises(OSError, match="not an address of this machine"):
+        bind_socket("203.0.113.7", 0)  # TEST-NET-3: never a local address
+
+
 def test_ccgdialog_serve_answers_on_loopback(tmp_path: Path) -> None:
     """`ccgdialog serve` in a subprocess: it prints the URL and token, answers on 127.0.0.1, runs a whole
     dialog that teaches Nate, refuses a second server on the same port and stops on SIGINT; Nate is in
