@@ -119,6 +119,18 @@ def test_nate_with_the_solved_policy(tmp_path: Path) -> None:
     assert "nate" in {e.identifier for e in KnowledgeBase(workspace).entities("recipient")}
 
 
+def test_warm_up_puts_the_shipped_policy_in_the_workspace_cache(tmp_path: Path) -> None:
+    """serve's warm-up builds one agent from the shipped policies and writes them to the workspace's
+    cache, so the agents of the sessions read the cache ('cache', not the compressed shipped file)."""
+    workspace = tmp_path / "w"
+    app = create_app(workspace, admin_token=TOKEN, agent_params={"learn_words": False})
+    assert app.state.pool.warm() == "shipped"
+    assert list((workspace / "policies").glob("*.npz"))
+    app.state.pool.open()
+    [live] = app.state.pool._live.values()
+    assert live.agent.policy_origin == "cache"
+
+
 def test_transcript_has_every_turn(client: TestClient, workspace: Path) -> None:
     """GET /api/sessions/{id}: the robot's first line (user null), then each user line with its reply;
     the store has the turns, so the agents write no JSON-lines transcripts of their own."""
