@@ -10,6 +10,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import grammars
+from ccgparse.logic import AtomicType
 from lexicon.errors import LexiconWriteError
 from lexicon.format import Entry, Lexeme, LexiconFile, Template, compile_entries, parse_lexicon, parse_types
 from lexicon.grammar import load
@@ -164,6 +165,9 @@ def test_positions_after_the_insertion_move_down(tmp_path: Path) -> None:
         assert _fresh_parse(lines[statement.line - 1], "one.ccg").statements == (statement,)
 
 
+_TYPE_PAIRS = [(AtomicType(a), AtomicType(b)) for a in ("pe", "it", "ro", "e") for b in ("pe", "de", "th", "e")]
+
+
 def test_the_compiled_lexicon_pickles_back_exactly(tmp_path: Path) -> None:
     """What the compile cache stores (entries, hierarchy, parsed files) reads back equal, origins and positions included."""
     import pickle
@@ -171,7 +175,8 @@ def test_the_compiled_lexicon_pickles_back_exactly(tmp_path: Path) -> None:
     grammar = load(_workspace(tmp_path, 5))
     entries, hierarchy, files = pickle.loads(pickle.dumps((grammar.entries, grammar.hierarchy, grammar.files)))
     assert [(e, e.origin, e.weight) for e in entries] == [(e, e.origin, e.weight) for e in grammar.entries]
-    assert hierarchy == grammar.hierarchy and hierarchy.is_subtype(*grammar.lexemes_of_type("pe")[0].types, *grammar.lexemes_of_type("pe")[0].types)
+    assert hierarchy == grammar.hierarchy
+    assert [(t, u, hierarchy.is_subtype(t, u)) for t, u in _TYPE_PAIRS] == [(t, u, grammar.hierarchy.is_subtype(t, u)) for t, u in _TYPE_PAIRS]
     assert [_positions(f) for f in files] == [_positions(f) for f in grammar.files]
     assert [(f.path, f.source) for f in files] == [(f.path, f.source) for f in grammar.files]
 
