@@ -270,13 +270,9 @@ def renamed_vectors(canon: Canonicalizer, keep_full: np.ndarray, n_full: int, ba
     sym = canon.sym
     base = np.zeros((base_kept.shape[0], n_full))
     base[:, keep_full] = base_kept
-    rows = []
-    for frame in frames:
-        parts = []
-        for v, rep in zip(canon.values, canon.rep):
-            parts.append(v[frame[rep]])  # the value each real value is read from
-        rows.append(np.concatenate(parts))
-    table = np.asarray(rows, dtype=np.int64).reshape(len(frames), sum(canon.n_values))
+    stacked = np.asarray(frames, dtype=np.int64).reshape(len(frames), canon.keep.size)
+    # per slot, the value each real value is read from
+    table = np.concatenate([v[stacked[:, rep]] for v, rep in zip(canon.values, canon.rep)], axis=1)
     renamings, frame_index = np.unique(table, axis=0, return_inverse=True)
     small = np.int16 if max(canon.n_values) < 1 << 15 else np.int32
     return RenamedVectors(
