@@ -560,7 +560,9 @@ def solve(
             item/recipient symmetry with :func:`detect_symmetry`, ``None`` turns it off. It is checked
             exactly against the model first. Both bounds are then kept in a canonical frame, and at the end
             the canonical policy is unfolded into plain vectors for the beliefs simulated runs
-            reach (in the last quarter of ``time_limit``).
+            reach (in the last quarter of ``time_limit``); the policy also carries them in compact
+            form (``policy.renamed``: the canonical vectors and the renamings that unfold them,
+            exactly), which is what the policy cache writes.
 
         memory_limit: bytes the solver may use (default: ``$CCGDIALOG_SOLVER_MEMORY``, else 80 % of
             the free memory; see :func:`dialog.pomdp._bounds.memory_budget`).
