@@ -190,3 +190,17 @@ def test_a_solve_without_symmetry_has_no_compact_form() -> None:
     """Without the symmetry there is nothing to unfold: the policy's vectors are written as they are."""
     pomdp = build_dialog_model(synthetic_requests(2, 2)).pomdp
     assert solve(pomdp, max_iterations=3, symmetry=None).policy.renamed is None
+
+
+def test_a_compact_file_with_a_renaming_out_of_range_is_not_used(solved, tmp_path: Path) -> None:
+    """A renaming that names a value the slot does not have makes the .npz unusable (the XML is read)."""
+    pomdp, policy = solved
+    path = store_policy(pomdp, policy, tmp_path)
+    with np.load(path.with_suffix(".npz")) as data:
+        arrays = dict(data)
+    arrays["renamings"] = arrays["renamings"].copy()
+    arrays["renamings"][0, 0] = -1
+    np.savez(path.with_suffix(".npz"), **arrays)
+    back = cached_policy(pomdp, tmp_path)
+    assert back is not None and back.renamed is None
+    assert np.array_equal(back.vectors, policy.vectors)

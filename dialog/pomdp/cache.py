@@ -170,6 +170,9 @@ def _from_compact(data: Any, pomdp: POMDP) -> AlphaVectorPolicy | None:
     if (rv.base_index.min() < 0 or rv.base_index.max() >= rv.base.shape[0] or rv.frame_index.min() < 0
             or rv.frame_index.max() >= rv.renamings.shape[0]):
         return None
+    bounds = np.repeat(np.asarray(n_values, dtype=np.int64), n_values)  # each slot's values name its own values
+    if rv.renamings.size and (rv.renamings.min() < 0 or (rv.renamings >= bounds[None, :]).any()):
+        return None
     return AlphaVectorPolicy(rv.expand(), actions, pomdp.n_actions, rv)
 
 
