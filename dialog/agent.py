@@ -115,6 +115,8 @@ class AgentParams:
     max_name_words: int = 3
     max_name_attempts: int = 3
     n_best: int = 5
+    ask_heard_min: float = 0.5
+    typed_weight: float = 1.0
     transcript: bool = True
     learn_words: bool = True
     name_fillers: tuple[str, ...] = ()
@@ -410,6 +412,7 @@ class Agent:
         self._name_attempts = 0
         self._asked_speaker = False
         self._speaker_reasked = False
+        self._last_checked: tuple[str | None, str | None] | None = None  # (slot, value) the last question named
         self._quit = False
         self._started = False
         self._done = False
@@ -551,8 +554,28 @@ class Agent:
         if isinstance(decision, (Report, Stop)):
             self._done = True
             self._request = decision.request if isinstance(decision, Report) else None
-        text = self._again(decision) if repeated else self.templates.render(decision, task=self._likely_task())
+        if repeated:
+            text = self._again(decision)
+        else:
+            heard = self._heard(decision)
+            text = self.templates.render(decision, task=self._likely_task(), heard=heard)
+            checked = (decision.slot, decision.value if heard is None else heard) if isinstance(decision, Ask) else None
+            if isinstance(decision, Ask) and checked == self._last_checked and decision.kind == "confirm":
+                # The value the last question named, asked about again: say why it is asked twice.
+                text = f"{self._line('confirm_to_be_sure', 'Just to be sure:')} {text[:1].lower()}{text[1:]}"
+            self._last_checked = checked
         return f"{prefix} {text}".strip() if prefix else text
+
+    def _heard(self, decision: Decision) -> str | None:
+        """The value a wh-question's slot has been heard as: its single most likely value, holding
+        at least ``ask_heard_min`` of the belief (``None`` for other decisions and unheard slots)."""
+        if not isinstance(decision, Ask) or decision.kind != "ask" or decision.slot is None:
+            return None
+        value = self.manager.top_values().get(decision.slot)
+        if value is None or value == UNKNOWN:
+            return None
+        share = self.manager.dialog.marginal(self.manager.belief, decision.slot).get(value, 0.0)
+        return value if share >= self.params.ask_heard_min else None
 
     def _check_line(self) -> str:
         return self._line("report_check", "Is that right?")
@@ -817,7 +840,7 @@ class Agent:
             # "no, it is for bob": what the rest of the answer says, as an answer to the whole request
             interpretation = interpret(
                 Reword(), result, self.manager.dialog, self.rng, knowledge=self.manager.knowledge,
-                speaker=self.speaker, hierarchy=getattr(self.grammar, "hierarchy", None),
+                speaker=self.speaker, hierarchy=getattr(self.grammar, "hierarchy", None), full_weight=self.params.typed_weight,
             )
             if interpretation.reading is not None and interpretation.observations:
                 observations = interpretation.observations
@@ -869,7 +892,8 @@ class Agent:
         question = Ask(ask, "ask", "recipient")
         result, problem = self._parse(line)
         interpretation = interpret(
-            question, result, d, self.rng, knowledge=self.manager.knowledge, hierarchy=getattr(self.grammar, "hierarchy", None)
+            question, result, d, self.rng, knowledge=self.manager.knowledge, hierarchy=getattr(self.grammar, "hierarchy", None),
+            full_weight=self.params.typed_weight,
         )
         if interpretation.no_information and not self._speaker_reasked:
             # "yes" to "Who are you?": ask once more, saying what is wanted.
@@ -892,6 +916,7 @@ class Agent:
         interpretation = interpret(
             asked, result, self.manager.dialog, self.rng, knowledge=self.manager.knowledge,
             top_values=self.manager.top_values(), speaker=self.speaker, hierarchy=getattr(self.grammar, "hierarchy", None),
+            full_weight=self.params.typed_weight,
         )
         if interpretation.no_information:
             # "yes" to a wh-question: nothing heard; the question again, put another way.

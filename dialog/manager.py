@@ -235,14 +235,15 @@ class Observation:
             ``b'(s) ∝ b(s) · O(s, a, z)^w`` (:func:`dialog.pomdp.belief.update`). 1 is the plain Bayes
             update; less is weaker evidence (a value read through a typo correction or from a
             reading that left a word out; the manager then confirms that value before it
-            reports it); 0 leaves ``b`` as it is, for an observation that only carries
+            reports it), more is stronger (a typed answer read in full, trusted more than the
+            model's speech-grade accuracy: the agent's ``typed_weight``, at most 4); 0 leaves ``b`` as it is, for an observation that only carries
             knowledge-track evidence in ``plus_observation`` (``ẑ`` for a slot the answer left
             open while it had unknown words), which then updates ``b+`` at full weight. When
             ``b+`` takes the same-named observation (after a confirming question) it is
             tempered by the same ``w``.
 
     Raises:
-        ValueError: for a weight outside ``[0, 1]``.
+        ValueError: for a weight outside ``[0, 4]``.
     """
 
     action: int
@@ -252,8 +253,8 @@ class Observation:
     weight: float = 1.0
 
     def __post_init__(self) -> None:
-        if not 0.0 <= self.weight <= 1.0:
-            raise ValueError(f"an observation's weight must be in [0, 1], found {self.weight!r}")
+        if not 0.0 <= self.weight <= 4.0:
+            raise ValueError(f"an observation's weight must be in [0, 4], found {self.weight!r}")
 
 
 @dataclass(frozen=True, slots=True)

@@ -173,10 +173,13 @@ class Templates:
         """The first line of a dialog ("How can I help you?")."""
         return str(self.data["opening"])
 
-    def question(self, decision: Ask | Reword, task: str | None = None) -> str:
+    def question(self, decision: Ask | Reword, task: str | None = None, heard: str | None = None) -> str:
         """The question for ``decision``; ``task`` (the most likely task) picks the task's own lines.
 
-        A wh-question uses ``ask.SLOT_TASK``, else ``ask.SLOT``. A confirmation of the task
+        A wh-question uses ``ask.SLOT_TASK``, else ``ask.SLOT``; with ``heard`` (the value of the
+        slot the robot has heard already) ``ask_heard.SLOT_TASK_KIND`` .. ``ask_heard.SLOT``
+        instead, which names it ("Should I bring the coke, or another item?"), falling back to
+        the plain question when the templates have no such line. A confirmation of the task
         uses ``confirm.task_VALUE``, else ``confirm.task``; of another slot ``SLOT_TASK_KIND``,
         ``SLOT_TASK``, ``SLOT_KIND``, ``SLOT`` (KIND: the KB kind of the confirmed value).
         """
@@ -185,6 +188,15 @@ class Templates:
         slot = decision.slot or ""
         named_task = self.say(task) or str(self.data.get("unnamed_task", "request"))
         if decision.kind == "ask":
+            heard_lines = self.data.get("ask_heard")
+            if heard is not None and isinstance(heard_lines, Mapping):
+                heard_keys = self._keys(slot, task, self.kinds.get(heard))
+                line = next((heard_lines[k] for k in heard_keys if k in heard_lines), None)
+                if line is not None:
+                    said = self.say(heard)
+                    if slot == "task":
+                        named_task = said
+                    return self._fill(str(line), **{"task": named_task, "tasks": self.tasks(), slot: said})
             return self._fill(self._line("ask", *self._keys(slot, task, None)), task=named_task, tasks=self.tasks())
         value = decision.value
         if slot == "task":
@@ -250,10 +262,11 @@ class Templates:
         """The end of a dialog that reached the turn cap."""
         return self._fill(self.data["give_up"], turns=turns)
 
-    def render(self, decision: Decision, task: str | None = None) -> str:
-        """Any decision as text (``task``: the most likely task, for confirmations)."""
+    def render(self, decision: Decision, task: str | None = None, heard: str | None = None) -> str:
+        """Any decision as text (``task``: the most likely task, for confirmations; ``heard``: the
+        value a wh-question's slot was heard as, see :meth:`question`)."""
         if isinstance(decision, (Ask, Reword)):
-            return self.question(decision, task)
+            return self.question(decision, task, heard)
         if isinstance(decision, Augment):
             return self.augment(decision.kind)
         if isinstance(decision, Report):

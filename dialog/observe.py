@@ -407,6 +407,7 @@ def _slot_observations(
     wanted: Sequence[str],
     open_plus: Callable[[str], int | None],
     weak_weight: float,
+    full_weight: float = 1.0,
 ) -> list[Observation]:
     """Observations for every slot ``values`` names (known values); a ``wanted`` slot it leaves
     open gets only ``open_plus(slot)`` for ``b+`` (weight 0), if that is not ``None``."""
@@ -424,7 +425,7 @@ def _slot_observations(
         if action is None:
             continue
         value = given.get(slot)
-        weight = weak_weight if slot in weak else 1.0
+        weight = weak_weight if slot in weak else full_weight
         if slot == "item" and value is None and given.get("task") and not _task_has_items(model, given["task"]):
             value = ""
         if value == "":
@@ -484,6 +485,7 @@ def interpret_meanings(
     top_values: Mapping[str, str] | None = None,
     speaker: str | None = None,
     weak_weight: float = WEAK_WEIGHT,
+    full_weight: float = 1.0,
 ) -> Interpretation:
     """The observations for ``question`` from ``readings`` (text, values), best first.
 
@@ -503,6 +505,9 @@ def interpret_meanings(
             top left out), for a yes or no to a wh-question.
         speaker: the identifier of the person talking, if known, for speaker readings.
         weak_weight: the weight of weaker evidence (corrections, partial readings).
+        full_weight: the weight of the rest (1: the model's own observation accuracy; above 1:
+            typed words trusted more than the model's noise, a tempered update b'(s) ∝
+            b(s)·O(s,a,z)^w). Random observations always have weight 1.
 
     Raises:
         ValueError: if ``question`` is not something a user answers (Ask or Reword).
@@ -535,7 +540,7 @@ def interpret_meanings(
             # The speaker is a person, not an unknown word: no ẑ for their slot.
             return None if (slot == "recipient" and needs_speaker) else unknown_plus(slot)
 
-        answer_weight = weak_weight if "answer" in values.weak else 1.0
+        answer_weight = weak_weight if "answer" in values.weak else full_weight
         observations: list[Observation] = []
         what = "reading"
         if isinstance(question, Ask) and question.kind == "confirm":
@@ -543,13 +548,13 @@ def interpret_meanings(
             stated = known.get(question.slot)
             if answer is None and stated is not None:
                 answer = stated == question.value
-                answer_weight = weak_weight if question.slot in values.weak else 1.0
+                answer_weight = weak_weight if question.slot in values.weak else full_weight
             elif answer is None and question.slot in values.wants:
                 answer = False  # "it is for nate" to "is it for ellen?": an unknown name is not ellen
             if answer is not None:
                 observations.append(Observation(question.action, model.yes if answer else model.no, weight=answer_weight))
             others = tuple(s for s in values.wants if s != question.slot)
-            observations += _slot_observations(model, values, others, open_plus, weak_weight)
+            observations += _slot_observations(model, values, others, open_plus, weak_weight, full_weight)
             if answer is False and question.slot not in values.slots():
                 # "no, it is for nate": the correction names something unknown, which is the
                 # knowledge track's ẑ; the dialog track has heard only the no.
@@ -568,7 +573,7 @@ def interpret_meanings(
                     observations.append(obs)
             what = f"{'yes' if values.answer else 'no'} to the top {question.slot} {top}: reading"
         else:
-            observations = _slot_observations(model, values, (*wanted, *values.wants), open_plus, weak_weight)
+            observations = _slot_observations(model, values, (*wanted, *values.wants), open_plus, weak_weight, full_weight)
         weak_slots = tuple(dict.fromkeys(s for s in (*SLOTS, "answer") if s in values.weak and (s in known or s == "answer")))
         note = f"{what} {text}"
         if isinstance(question, Ask) and question.kind == "ask" and question.slot not in known and known:
@@ -746,6 +751,7 @@ def interpret(
     speaker: str | None = None,
     weak_weight: float = WEAK_WEIGHT,
     hierarchy: TypeHierarchy | None = None,
+    full_weight: float = 1.0,
 ) -> Interpretation:
     """The observations for ``question`` from a ``ccgparse.ParseResult`` (or ``None`` for no parse).
 
@@ -796,5 +802,6 @@ def interpret(
                     values = dataclasses.replace(values, wants=wants)
             readings.append((str(reading.semantics), values))
     return interpret_meanings(
-        question, readings, model, rng, unknown, knowledge, top_values=top_values, speaker=speaker, weak_weight=weak_weight
+        question, readings, model, rng, unknown, knowledge, top_values=top_values, speaker=speaker, weak_weight=weak_weight,
+        full_weight=full_weight,
     )

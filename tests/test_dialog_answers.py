@@ -226,8 +226,9 @@ def test_bring_coffee_to_alice_then_yes_confirms_alice(tmp_path: Path) -> None:
 
 
 def test_agent_passes_the_top_values(tmp_path: Path) -> None:
-    """In the chat agent a "yes" to a wh-question is the yes to the confirmation of that slot's top value."""
-    agent = Agent(tmp_path / "ws", params=PARAMS)
+    """In the chat agent a "yes" to a wh-question is the yes to the confirmation of that slot's top value.
+    (Typed answers at the model's own weight, so the robot still has a wh-question to ask.)"""
+    agent = Agent(tmp_path / "ws", params={**PARAMS, "typed_weight": 1.0})
     user = ScriptedUser("delivery", "coffee", "alice")
     agent.start()
     agent.respond("bring coffee to alice")
@@ -479,15 +480,19 @@ def test_chat_ends_on_bye(tmp_path: Path) -> None:
 
 def test_tempered_update_by_hand() -> None:
     """Two states, O(z0) = 0.8 / 0.2, uniform prior: the plain update gives 0.8 / 0.2; at w = 0.5 the
-    likelihoods become √0.8 : √0.2 = 2 : 1, so 2/3 and 1/3; at w = 0 the prior stays."""
+    likelihoods become √0.8 : √0.2 = 2 : 1, so 2/3 and 1/3; at w = 2 they are 0.64 : 0.04 = 16 : 1,
+    so 16/17 and 1/17 (two plain answers); at w = 0 the prior stays; above 4 is refused."""
     m = POMDP(("s0", "s1"), ("a",), ("z0", "z1"), (sp.csr_array(np.eye(2)),),
               np.array([[[0.8, 0.2], [0.2, 0.8]]]), np.zeros((1, 2)), 0.95, np.array([0.5, 0.5]))
     prior = np.array([0.5, 0.5])
     assert belief_mod.update(m, prior, 0, 0).tolist() == pytest.approx([0.8, 0.2])
     assert belief_mod.update(m, prior, 0, 0, weight=0.5).tolist() == pytest.approx([2 / 3, 1 / 3])
+    assert belief_mod.update(m, prior, 0, 0, weight=2.0).tolist() == pytest.approx([16 / 17, 1 / 17])
+    twice = belief_mod.update(m, belief_mod.update(m, prior, 0, 0), 0, 0)
+    assert belief_mod.update(m, prior, 0, 0, weight=2.0).tolist() == pytest.approx(twice.tolist())
     assert belief_mod.update(m, prior, 0, 0, weight=0.0).tolist() == pytest.approx([0.5, 0.5])
     with pytest.raises(BeliefError):
-        belief_mod.update(m, prior, 0, 0, weight=1.5)
+        belief_mod.update(m, prior, 0, 0, weight=4.5)
 
 
 def test_weak_observation_moves_the_belief_less() -> None:
@@ -503,9 +508,11 @@ def test_weak_observation_moves_the_belief_less() -> None:
 
 
 def test_bad_weight_is_refused() -> None:
-    """An observation's weight must be in [0, 1]."""
+    """An observation's weight must be in [0, 4]."""
     with pytest.raises(ValueError):
-        Observation(0, 0, weight=1.5)
+        Observation(0, 0, weight=4.5)
+    with pytest.raises(ValueError):
+        Observation(0, 0, weight=-0.1)
     with pytest.raises(ValueError):
         Observation(0, 0, weight=float("nan"))
 
@@ -736,3 +743,55 @@ def test_a_request_with_two_unknown_names_keeps_both(tmp_path: Path, line: str) 
     assert "the unknown words name the item and the recipient" in response.note
     after = unknown()
     assert after[0] > before[0] + 0.3 and after[1] > before[1] + 0.3
+
+
+@pytest.mark.parametrize("weight", [2.0, 3.0])
+def test_typed_weight_is_a_power_of_the_likelihood(tmp_path: Path, weight: float) -> None:
+    """typed_weight w: "bring coffee to alice" read in full moves the odds of coffee against apple
+    (two items of the same tasks, equal under the uniform prior) to the w-th power of their odds
+    at w = 1, as if the answer had been heard w times; a typo-corrected word stays weaker evidence."""
+    def odds(w: float, line: str) -> float:
+        agent = Agent(tmp_path / f"ws{w}", params={**PARAMS, "typed_weight": w})
+        agent.start()
+        agent.respond(line)
+        items = agent.manager.dialog.marginal(agent.manager.belief, "item")
+        return items["coffee"] / items["apple"]
+
+    plain = odds(1.0, "bring coffee to alice")
+    assert plain > 1.5
+    assert odds(weight, "bring coffee to alice") == pytest.approx(plain**weight, rel=1e-9)
+    # "cofee" is corrected: weaker evidence (w = 0.5) whatever typed_weight says
+    assert odds(weight, "bring cofee to alice") == pytest.approx(plain**0.5, rel=1e-9)
+
+
+# --------------------------------------------------------------------------- 7. questions that say what was heard
+
+
+def test_a_wh_question_names_the_value_heard() -> None:
+    """ask_heard: the item question names the item heard ("Should I bring the coke, or another
+    item?"); a room heard as the destination of a delivery gets the room line; without a heard
+    value the plain question is asked."""
+    from dialog.nlg import Templates
+
+    t = Templates.load(kinds={"kitchen": "room", "coke": "item", "delivery": "task"})
+    item = Ask(0, "ask", "item", None)
+    recipient = Ask(1, "ask", "recipient", None)
+    assert t.question(item, "delivery", heard="coke") == "Should I bring the coke, or another item?"
+    assert t.question(recipient, "delivery", heard="kitchen") == "Should I bring it to the kitchen, or somewhere else?"
+    assert t.question(item, "delivery") == "What item should I bring?"
+
+
+def test_the_agent_names_a_value_only_once_it_is_likely(tmp_path: Path) -> None:
+    """The agent's heard value is the slot's top value when it holds at least ask_heard_min of the
+    belief: coffee after one plain "coffee" answer on the default domain (well above 0.5), nothing
+    at the uniform start or with ask_heard_min above 1."""
+    agent = Agent(tmp_path / "ws", params={**PARAMS, "typed_weight": 1.0})
+    d = agent.manager.dialog
+    ask_item = Ask(d.ask("item"), "ask", "item", None)  # type: ignore[arg-type]
+    assert agent._heard(ask_item) is None
+    agent.manager.observe([Observation(d.ask("item"), d.value_observation("item", "coffee"))])  # type: ignore[arg-type]
+    assert d.marginal(agent.manager.belief, "item")["coffee"] > 0.5
+    assert agent._heard(ask_item) == "coffee"
+    never = Agent(tmp_path / "ws2", params={**PARAMS, "typed_weight": 1.0, "ask_heard_min": 1.01})
+    never.manager.observe([Observation(d.ask("item"), d.value_observation("item", "coffee"))])  # type: ignore[arg-type]
+    assert never._heard(ask_item) is None

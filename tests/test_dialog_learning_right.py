@@ -91,7 +91,8 @@ def test_a_random_draw_does_not_outlive_the_augmentation(tmp_path: Path) -> None
     is learned, b is rebuilt from the real answers only: no known item keeps the random draw's mass,
     and latte, the name just learned from the unknown word of those answers, is the top item."""
     ws = tmp_path / "ws"
-    agent = Agent(ws, seed=1, params=PARAMS)
+    # typed answers at the model's own weight: the dialog then reaches the random draw this test is about
+    agent = Agent(ws, seed=1, params={**PARAMS, "typed_weight": 1.0})
     user = ScriptedUser("delivery", "latte", "Bob")
     until(agent, user, Augment)
     assert isinstance(agent.pending, Augment) and agent.pending.kind == "item"

@@ -79,7 +79,8 @@ def update(pomdp: POMDP, belief: np.ndarray, action: int, observation: int, weig
         pomdp: the model.
         belief: the current belief ``(|S|,)``.
         action, observation: indices of the action taken and the observation made.
-        weight: the evidence weight ``w`` in ``[0, 1]``.
+        weight: the evidence weight ``w`` in ``[0, 4]``: below 1 weaker evidence than the model's
+            observation probabilities say, above 1 stronger (as if heard ``w`` times).
 
     Returns:
         A new belief summing to one.
@@ -87,14 +88,14 @@ def update(pomdp: POMDP, belief: np.ndarray, action: int, observation: int, weig
     Raises:
         BeliefError: if the observation has zero likelihood under ``belief`` and ``action``
             (the model says it cannot happen), for a shape or index out of range, or a
-            weight outside ``[0, 1]``.
+            weight outside ``[0, 4]``.
     """
     belief = np.asarray(belief, dtype=np.float64)
     _check(pomdp, belief, action, observation)
     if not np.all(np.isfinite(belief)) or np.any(belief < 0.0):
         raise BeliefError("belief holds a negative or non-finite probability")
-    if not 0.0 <= weight <= 1.0:
-        raise BeliefError(f"an evidence weight must be in [0, 1], found {weight!r}")
+    if not 0.0 <= weight <= 4.0:
+        raise BeliefError(f"an evidence weight must be in [0, 4], found {weight!r}")
     likelihood = pomdp.observation_probs[action, :, observation]
     if weight != 1.0:
         likelihood = likelihood**weight

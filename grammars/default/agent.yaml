@@ -43,6 +43,13 @@ agent:
   max_name_attempts: 3
   # Readings considered per answer.
   n_best: 5
+  # A wh-question about a slot whose most likely value holds at least this much of the belief
+  # names it ("Should I bring the coke, or another item?", nlg.yaml ask_heard); above 1: never.
+  ask_heard_min: 0.5
+  # How much more a typed answer read in full (no typo corrected, no word skipped) is trusted than
+  # the model's observation accuracy says (which is set for noisy speech): the weight w of the
+  # tempered update b'(s) ∝ b(s)·O(s,a,z)^w. 1: the model as it is; weaker evidence keeps 0.5.
+  typed_weight: 2.0
   # Write a JSON-lines transcript of every dialog to WORKSPACE/transcripts/.
   transcript: true
   # After a dialog that ends with a report, store (first request, its meaning) in

@@ -33,6 +33,20 @@ ask:
   recipient_guidance: "Where should I take you?"
   recipient_navigation: "Where should I go?"
 
+# A wh-question about a slot whose value the robot has heard already (its most likely value holds at
+# least the agent's ask_heard_min of the belief): the question says what was heard, so a yes or a
+# no answers it (a yes confirms that value, a no denies it) as well as a name does. Same keys as ask.
+ask_heard:
+  task: "Is it a {task} you want, or something else?"
+  item: "Should I bring the {item}, or another item?"
+  recipient: "Is the {task} for {recipient}, or for someone else?"
+  recipient_room: "Should I bring it to {destination}, or somewhere else?"
+  recipient_guidance: "Should I take you to {destination}, or somewhere else?"
+  recipient_navigation: "Should I go to {destination}, or somewhere else?"
+
+# Before a confirming question about the value the previous question named already.
+confirm_to_be_sure: "Just to be sure:"
+
 # Confirming questions, per slot; per-task (TASK_VALUE for the task slot) and
 # per-kind variants.
 confirm:
