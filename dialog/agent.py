@@ -412,6 +412,7 @@ class Agent:
         self._name_attempts = 0
         self._asked_speaker = False
         self._speaker_reasked = False
+        self._check_attempts = 0  # answers to "Is that right?" that were no yes or no, in a row
         self._last_checked: tuple[str | None, str | None] | None = None  # (slot, value) the last question named
         self._quit = False
         self._started = False
@@ -559,11 +560,11 @@ class Agent:
         else:
             heard = self._heard(decision)
             text = self.templates.render(decision, task=self._likely_task(), heard=heard)
-            checked = (decision.slot, decision.value if heard is None else heard) if isinstance(decision, Ask) else None
-            if isinstance(decision, Ask) and checked == self._last_checked and decision.kind == "confirm":
-                # The value the last question named, asked about again: say why it is asked twice.
+            if isinstance(decision, Ask) and decision.kind == "confirm" and self._last_checked == (decision.slot, decision.value):
+                # The value the last question named ("Should I bring the coke, or another item?"),
+                # confirmed right after it: say why it is asked twice.
                 text = f"{self._line('confirm_to_be_sure', 'Just to be sure:')} {text[:1].lower()}{text[1:]}"
-            self._last_checked = checked
+            self._last_checked = (decision.slot, heard) if isinstance(decision, Ask) and heard is not None else None
         return f"{prefix} {text}".strip() if prefix else text
 
     def _heard(self, decision: Decision) -> str | None:
@@ -823,17 +824,32 @@ class Agent:
     def _answer_check(self, asked: ReportCheck, line: str, act: str | None) -> tuple[Response, dict[str, Any]]:
         """The answer to "Is that right?": yes ends the dialog confirmed, no reopens it."""
         answer = None if act is not None else self._yes_no(line)
+        restated = ""
+        if answer is None and act is None:
+            # "bring coffee to alice" again: the same request is a yes; another one is a no with a correction
+            answer = self._same_request(asked.request, line)
+            if answer is not None:
+                restated = "; the answer restates the request" if answer else "; the answer names another request"
         if answer is None:
+            self._check_attempts += 1
+            if self._check_attempts >= self.params.max_name_attempts or len(self.turns) + 1 >= self.params.max_turns:
+                # no yes after several tries: nothing is done, and nothing from this dialog is kept
+                self._done = True
+                self._request = None
+                self._pending = Stop(self.manager.turn)
+                text = self._line("report_unanswered", "I am not sure that is what you want, so I will not do it. Goodbye.")
+                return self._response(text, note="no yes or no to the report after several tries"), {"kb_changes": []}
             text = f"{self._line('confirm_again', 'Please just say yes or no.')} {self._check_line()}"
             return self._response(text, note="no yes or no to the report"), {"kb_changes": []}
+        self._check_attempts = 0
         if answer:
             self.confirmed = True
             self._done = True
             self._request = asked.request
             text = self._line("report_confirmed", "Great, I will do that.")
-            return self._response(text, note=f"the user confirmed {asked.request}"), {"kb_changes": []}
+            return self._response(text, note=f"the user confirmed {asked.request}{restated}"), {"kb_changes": []}
         self.manager.reopen(asked.request)
-        note = f"the user said {asked.request} is not right; the dialog goes on"
+        note = f"the user said {asked.request} is not right{restated}; the dialog goes on"
         observations: tuple[Observation, ...] = ()
         result, _ = self._parse(line)
         if result is not None:
@@ -848,6 +864,26 @@ class Agent:
                 note += f"; {interpretation.note}"
         text = self._next(self._line("report_denied", "Sorry, let me get it right."))
         return self._response(text, note=note, observations=observations), {"kb_changes": []}
+
+    def _same_request(self, request: Request, line: str) -> bool | None:
+        """Whether ``line``, read as a whole request, says ``request`` again (``True``: every slot it
+        names has the reported value), says another (``False``) or names nothing (``None``)."""
+        result, _ = self._parse(line)
+        if result is None:
+            return None
+        interpretation = interpret(
+            Reword(), result, self.manager.dialog, self.rng, knowledge=self.manager.knowledge,
+            speaker=self.speaker, hierarchy=getattr(self.grammar, "hierarchy", None),
+        )
+        values = interpretation.values
+        if interpretation.reading is None or values is None or interpretation.unknown_words:
+            return None
+        named = values.slots()
+        if values.speaker and values.recipient is None and self.speaker is not None:
+            named = {**named, "recipient": self.speaker}
+        if not named:
+            return None
+        return all(getattr(request, slot) == value for slot, value in named.items())
 
     def _goodbye(self) -> tuple[Response, dict[str, Any]]:
         """The user ends the dialog ("bye"): a polite goodbye, no report, nothing learned from it."""
@@ -926,6 +962,10 @@ class Agent:
             return self._response(text, interpretation, interpretation.note), {"kb_changes": [], "skipped": len(record.skipped)}
         record = self.manager.observe(interpretation.observations, unknown_words=interpretation.unknown_words)
         note = interpretation.note if problem is None else f"{problem}; {interpretation.note}"
+        if isinstance(asked, Ask) and asked.kind == "confirm" and not any(o.weight > 0 for o in interpretation.observations):
+            # "latte" to "Do you want a delivery?": no yes or no was heard; if the robot asks the
+            # same again, it says a yes or no is wanted
+            self._unanswered = asked
         if interpretation.needs_speaker and self.speaker is None and not self._asked_speaker:
             # "get me a coffee": the recipient is the person talking; ask who that is.
             self._asked_speaker = True

@@ -22,7 +22,7 @@ import scipy.sparse as sp
 from dialog.pomdp import belief as belief_mod
 from dialog.cli.chat import run_chat
 from dialog.experiments.demo import ScriptedUser
-from dialog.agent import Agent, AgentError, SpeakerQuestion
+from dialog.agent import Agent, AgentError, ReportCheck, SpeakerQuestion
 from dialog.errors import BeliefError
 from dialog.manager import Ask, Augment, DialogManager, ManagerParams, Observation, Report, Reword, never, report_policy
 from dialog.model import build_dialog_model, build_knowledge_model, synthetic_requests
@@ -795,3 +795,41 @@ def test_the_agent_names_a_value_only_once_it_is_likely(tmp_path: Path) -> None:
     never = Agent(tmp_path / "ws2", params={**PARAMS, "typed_weight": 1.0, "ask_heard_min": 1.01})
     never.manager.observe([Observation(d.ask("item"), d.value_observation("item", "coffee"))])  # type: ignore[arg-type]
     assert never._heard(ask_item) is None
+
+
+# --------------------------------------------------------------------------- 8. answers to "Is that right?"
+
+
+def test_restating_the_request_at_the_report_check_is_a_yes(tmp_path: Path) -> None:
+    """ "bring coffee to alice" again to "I will bring the coffee to Alice. Is that right?" confirms it."""
+    agent = Agent(tmp_path / "ws", params=PARAMS)
+    agent.start()
+    agent.respond("bring coffee to alice")
+    assert isinstance(agent.pending, ReportCheck)
+    response = agent.respond("bring coffee to alice")
+    assert response.done and response.confirmed and response.request == Request("delivery", "coffee", "alice")
+
+
+def test_another_request_at_the_report_check_is_a_no_with_a_correction(tmp_path: Path) -> None:
+    """ "bring coffee to bob" to the report of coffee for alice: not confirmed, the dialog goes on
+    with bob heard as the recipient."""
+    agent = Agent(tmp_path / "ws", params=PARAMS)
+    agent.start()
+    agent.respond("bring coffee to alice")
+    assert isinstance(agent.pending, ReportCheck)
+    response = agent.respond("bring coffee to bob")
+    assert not response.done and not agent.confirmed
+    assert ("ask-recipient", "recipient-bob") in response.observations
+
+
+def test_no_yes_or_no_at_the_report_check_ends_the_dialog_unconfirmed(tmp_path: Path) -> None:
+    """Answers that are no yes or no to "Is that right?" get "Please just say yes or no." and, after
+    max_name_attempts of them in a row, the dialog ends with nothing done and nothing kept (it used
+    to ask forever)."""
+    agent = Agent(tmp_path / "ws", params={**PARAMS, "max_name_attempts": 3})
+    agent.start()
+    agent.respond("bring coffee to alice")
+    texts = [agent.respond("hmm blorp").text for _ in range(3)]
+    assert texts[0].startswith("Please just say yes or no.") and texts[1].startswith("Please just say yes or no.")
+    assert agent.done and not agent.confirmed
+    assert texts[2] == "I am not sure that is what you want, so I will not do it. Goodbye."

@@ -107,13 +107,17 @@ def test_a_random_draw_does_not_outlive_the_augmentation(tmp_path: Path) -> None
 
 
 def test_unknown_word_to_a_confirming_question_is_only_knowledge_evidence(tmp_path: Path) -> None:
-    """"priya" to "Is this delivery for Alice?" changes no dialog belief (no random yes or no), only b+."""
-    agent = Agent(tmp_path / "ws", params=PARAMS)
+    """"priya" to "Is this delivery for Alice?" changes no dialog belief (no random yes or no), only b+.
+    (Typed answers at the model's own weight, so the robot asks a confirming question at all.)"""
+    agent = Agent(tmp_path / "ws", params={**PARAMS, "typed_weight": 1.0})
     agent.start()
     agent.respond("bring coffee to alice")
-    while not (agent.pending is not None and getattr(agent.pending, "kind", None) == "confirm"):
+    for _ in range(20):
+        if agent.pending is not None and getattr(agent.pending, "kind", None) == "confirm":
+            break
         assert not agent.done
         agent.respond("bring coffee to alice")
+    assert getattr(agent.pending, "kind", None) == "confirm"
     before = agent.manager.belief.copy()
     plus_before = agent.manager.trigger_state().unknown_recipient
     response = agent.respond("priya")
@@ -125,9 +129,10 @@ def test_unknown_word_to_a_confirming_question_is_only_knowledge_evidence(tmp_pa
 
 def test_no_drift_after_i_dont_know_at_the_name_prompt(tmp_path: Path) -> None:
     """The reported story: "i don't know" (twice) at the person prompt, then "priya" to every confirming
-    question: the robot never reports alice (or anyone) without a yes; it asks for the name again."""
+    question: the robot never reports alice (or anyone) without a yes; it asks for the name again.
+    (Typed answers at the model's own weight: the story's path.)"""
     ws = tmp_path / "ws"
-    agent = Agent(ws, params=PARAMS)
+    agent = Agent(ws, params={**PARAMS, "typed_weight": 1.0})
     agent.start()
     agent.respond("bring a latte to priya")
     for _ in range(30):

@@ -113,6 +113,8 @@ report_check: "Is that right?"
 report_confirmed: "Great, I will do that."
 # "no" to it: the dialog goes on (followed by the next question).
 report_denied: "Sorry, let me get it right."
+# No yes or no to it after several tries (agent max_name_attempts): nothing is done or kept.
+report_unanswered: "I am not sure that is what you want, so I will not do it. Goodbye."
 # At the name prompt: an answer that is no name ({name}: why), then the prompt again.
 name_refused: "Sorry, I cannot learn that as a name: {name}."
 name_again: "Please write only the {kind_noun}'s name (at most {max_words} words)."
