@@ -92,6 +92,25 @@ def test_ship_and_read_back_exactly(small, tmp_path: Path) -> None:
     assert shipped_policy(other, tmp_path, "solve(max_iterations=3)") is None  # another model
 
 
+def test_a_shipped_file_is_read_once_until_it_changes(small, tmp_path: Path) -> None:
+    """The same shipped file gives the same policy object again (a web service starts one agent
+    per dialog); a file written anew is read anew, and a file taken away gives None."""
+    import os
+
+    pomdp, policy = small
+    path = ship_policy(pomdp, policy, tmp_path, "r")
+    first = shipped_policy(pomdp, tmp_path, "r")
+    assert first is not None and shipped_policy(pomdp, tmp_path, "r") is first
+    ship_policy(pomdp, policy, tmp_path, "r")
+    stat = path.stat()
+    os.utime(path, ns=(stat.st_atime_ns, stat.st_mtime_ns + 10**9))
+    again = shipped_policy(pomdp, tmp_path, "r")
+    assert again is not None and again is not first
+    assert np.array_equal(again.vectors, policy.vectors)
+    path.unlink()
+    assert shipped_policy(pomdp, tmp_path, "r") is None
+
+
 def test_get_or_solve_prefers_the_workspace_then_the_shipped_then_solves(small, tmp_path: Path) -> None:
     pomdp, policy = small
     shipped = tmp_path / "shipped"

@@ -217,12 +217,34 @@ def _shipped_file(directory: ShippedDir, pomdp: POMDP) -> Traversable:
     return root.joinpath(f"{pomdp.fingerprint()}.npz")
 
 
+#: Shipped policies read so far in this process, by file, its size and time of change, and recipe
+#: (a web service starts one agent per dialog, each of which would read and unpack the same file).
+_SHIPPED_READ: dict[tuple[str, int, int, str], AlphaVectorPolicy | None] = {}
+
+
 def shipped_policy(pomdp: POMDP, directory: ShippedDir, recipe: str) -> AlphaVectorPolicy | None:
     """The policy of ``pomdp`` shipped in ``directory`` and made with ``recipe``, or ``None``.
 
     ``None`` when there is no ``<fingerprint>.npz`` for the model, when it was made with another
-    recipe, or when it is unreadable or does not fit the model's states and actions.
+    recipe, or when it is unreadable or does not fit the model's states and actions. A file on
+    disk is read once per process while its size and time of change stay the same.
     """
+    file = _shipped_file(directory, pomdp)
+    if not isinstance(file, Path):
+        return _read_shipped(pomdp, directory, recipe)
+    try:
+        stat = file.stat()
+    except OSError:
+        return None
+    key = (str(file), stat.st_size, stat.st_mtime_ns, recipe)
+    if key not in _SHIPPED_READ:
+        if len(_SHIPPED_READ) > 64:
+            _SHIPPED_READ.clear()
+        _SHIPPED_READ[key] = _read_shipped(pomdp, directory, recipe)
+    return _SHIPPED_READ[key]
+
+
+def _read_shipped(pomdp: POMDP, directory: ShippedDir, recipe: str) -> AlphaVectorPolicy | None:
     try:
         with _shipped_file(directory, pomdp).open("rb") as handle, np.load(handle, allow_pickle=False) as data:
             if str(data["recipe"]) != recipe or str(data["fingerprint"]) != pomdp.fingerprint():
