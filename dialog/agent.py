@@ -301,12 +301,27 @@ def extract_name(
                 end += 1
             words = words[starts[0] : end]
     if not words or len(words) > max_words or not any(ch.isalpha() for w in words for ch in w):
-        return None
+        return _after_comma(text, fillers, trailers, max_words, known_words)
     surface = " ".join(words)
     tokens = backends.tokenize(surface)
     if not tokens or len(tokens) > max_words:
-        return None
+        return _after_comma(text, fillers, trailers, max_words, known_words)
     return surface, tokens
+
+
+def _after_comma(
+    text: str, fillers: tuple[str, ...], trailers: tuple[str, ...], max_words: int, known_words: frozenset[str] | None
+) -> tuple[str, tuple[str, ...]] | None:
+    """The name in the last or else the first comma-separated part of an answer that has no name
+    as a whole ("i don't know how you spell it, croissant"; "Priya, I think"), else ``None``."""
+    if "," not in text:
+        return None
+    head, tail = text.split(",", 1)[0], text.rsplit(",", 1)[1]
+    for part in (tail, head):
+        found = extract_name(part, fillers, trailers, max_words, known_words)
+        if found is not None:
+            return found
+    return None
 
 
 # --------------------------------------------------------------------------- the agent
@@ -1014,6 +1029,9 @@ class Agent:
             problem = name_problem(tokens, vocabulary) if tokens else None
             return self._name_refused(kind, problem or f"I found no name of at most {p.max_name_words} words, in letters")
         surface, words = found
+        if kind == "recipient" and surface == surface.lower():
+            # a person's name typed in lower case is kept as a name is written ("nate": Nate)
+            surface = " ".join(w[:1].upper() + w[1:] for w in surface.split())
         named = self._entity_named(words)
         if named is not None and named[0] != kind:
             other, value = named

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import io
 import math
+import tempfile
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -833,3 +834,55 @@ def test_no_yes_or_no_at_the_report_check_ends_the_dialog_unconfirmed(tmp_path: 
     assert texts[0].startswith("Please just say yes or no.") and texts[1].startswith("Please just say yes or no.")
     assert agent.done and not agent.confirmed
     assert texts[2] == "I am not sure that is what you want, so I will not do it. Goodbye."
+
+
+# --------------------------------------------------------------------------- 9. names in longer answers
+
+
+@pytest.mark.parametrize(
+    ("answer", "name"),
+    [
+        ("i don't know how you spell it, croissant", "croissant"),
+        ("croissant, a french pastry with lots of butter", "croissant"),
+        ("Priya, I think", "Priya"),
+        ("priya i guess", "priya"),
+        ("her name is Priya", "Priya"),
+    ],
+)
+def test_a_name_is_found_in_a_longer_answer(answer: str, name: str) -> None:
+    """The name prompt takes the name from an answer with a comma (the last part, else the first)
+    and without hedges ("i think", "i guess"), when the answer as a whole is no name."""
+    from dialog.agent import extract_name, load_agent_params
+
+    p = load_agent_params()
+    vocabulary = frozenset(Agent(tempfile.mkdtemp(), params=PARAMS).grammar.words())
+    found = extract_name(answer, p.name_fillers, p.name_trailers, p.max_name_words, vocabulary)
+    assert found is not None and found[0] == name
+
+
+def test_a_person_named_in_lower_case_is_kept_capitalised(tmp_path: Path) -> None:
+    """ "nate" at the person prompt is learned as Nate (identifier nate); an item keeps the
+    spelling it was given ("latte")."""
+    agent = Agent(tmp_path / "ws", params=PARAMS)
+    user = ScriptedUser("delivery", "coffee", "nate")
+    agent.start()
+    agent.respond("bring coffee to nate")
+    for _ in range(10):
+        if isinstance(agent.pending, Augment):
+            break
+        agent.respond(user.answer(agent.pending))  # type: ignore[arg-type]
+    assert isinstance(agent.pending, Augment) and agent.pending.kind == "recipient"
+    response = agent.respond("nate")
+    assert response.text.startswith("Thank you, now I know Nate.")
+    assert [(l.identifier, l.surface) for l in agent.learned] == [("nate", "Nate")]
+    other = Agent(tmp_path / "ws2", params=PARAMS)
+    user = ScriptedUser("delivery", "latte", "bob")
+    other.start()
+    other.respond("bring a latte to bob")
+    for _ in range(10):
+        if isinstance(other.pending, Augment):
+            break
+        other.respond(user.answer(other.pending))  # type: ignore[arg-type]
+    assert isinstance(other.pending, Augment) and other.pending.kind == "item"
+    other.respond("latte")
+    assert [(l.identifier, l.surface) for l in other.learned] == [("latte", "latte")]

@@ -110,6 +110,11 @@ agent:
     - "please"
     - "thanks"
     - "thank you"
+    - "i think"
+    - "i guess"
+    - "i believe"
+    - "maybe"
+    - "probably"
 
 # Algorithm 1 (dialog/manager.py ManagerParams). null = the paper's formula.
 manager:
