@@ -312,14 +312,15 @@ def extract_name(
 def _after_comma(
     text: str, fillers: tuple[str, ...], trailers: tuple[str, ...], max_words: int, known_words: frozenset[str] | None
 ) -> tuple[str, tuple[str, ...]] | None:
-    """The name in the last or else the first comma-separated part of an answer that has no name
-    as a whole ("i don't know how you spell it, croissant"; "Priya, I think"), else ``None``."""
+    """The name in the first or the last comma-separated part of an answer that has no name as a
+    whole, the shorter part first ("Priya, with a y"; "i don't know how you spell it, croissant"),
+    else ``None``; a part of one letter is no name ("with a y")."""
     if "," not in text:
         return None
     head, tail = text.split(",", 1)[0], text.rsplit(",", 1)[1]
-    for part in (tail, head):
+    for part in sorted((head, tail), key=lambda t: len(t.split())):
         found = extract_name(part, fillers, trailers, max_words, known_words)
-        if found is not None:
+        if found is not None and sum(ch.isalpha() for ch in found[0]) >= 2:
             return found
     return None
 

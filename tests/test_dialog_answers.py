@@ -845,13 +845,15 @@ def test_no_yes_or_no_at_the_report_check_ends_the_dialog_unconfirmed(tmp_path: 
         ("i don't know how you spell it, croissant", "croissant"),
         ("croissant, a french pastry with lots of butter", "croissant"),
         ("Priya, I think", "Priya"),
+        ("priya, with a y", "priya"),
         ("priya i guess", "priya"),
         ("her name is Priya", "Priya"),
     ],
 )
 def test_a_name_is_found_in_a_longer_answer(answer: str, name: str) -> None:
-    """The name prompt takes the name from an answer with a comma (the last part, else the first)
-    and without hedges ("i think", "i guess"), when the answer as a whole is no name."""
+    """The name prompt takes the name from an answer with a comma (the first part, else the last;
+    never a lone letter: "with a y") and without hedges ("i think", "i guess"), when the answer as
+    a whole is no name."""
     from dialog.agent import extract_name, load_agent_params
 
     p = load_agent_params()
