@@ -862,29 +862,29 @@ def test_a_name_is_found_in_a_longer_answer(answer: str, name: str) -> None:
     assert found is not None and found[0] == name
 
 
-def test_a_person_named_in_lower_case_is_kept_capitalised(tmp_path: Path) -> None:
-    """ "nate" at the person prompt is learned as Nate (identifier nate); an item keeps the
-    spelling it was given ("latte")."""
-    agent = Agent(tmp_path / "ws", params=PARAMS)
-    user = ScriptedUser("delivery", "coffee", "nate")
+def _at_the_name_prompt(workspace: Path, first: str, item: str, person: str) -> Agent:
+    """An agent after ``first`` and truthful answers, stopped at its first name prompt."""
+    agent = Agent(workspace, params=PARAMS)
+    user = ScriptedUser("delivery", item, person)
     agent.start()
-    agent.respond("bring coffee to nate")
+    agent.respond(first)
     for _ in range(10):
         if isinstance(agent.pending, Augment):
             break
         agent.respond(user.answer(agent.pending))  # type: ignore[arg-type]
-    assert isinstance(agent.pending, Augment) and agent.pending.kind == "recipient"
+    assert isinstance(agent.pending, Augment)
+    return agent
+
+
+def test_a_person_named_in_lower_case_is_kept_capitalised(tmp_path: Path) -> None:
+    """ "nate" at the person prompt is learned as Nate (identifier nate); an item keeps the
+    spelling it was given ("latte")."""
+    agent = _at_the_name_prompt(tmp_path / "ws", "bring coffee to nate", "coffee", "nate")
+    assert agent.pending.kind == "recipient"  # type: ignore[union-attr]
     response = agent.respond("nate")
     assert response.text.startswith("Thank you, now I know Nate.")
     assert [(l.identifier, l.surface) for l in agent.learned] == [("nate", "Nate")]
-    other = Agent(tmp_path / "ws2", params=PARAMS)
-    user = ScriptedUser("delivery", "latte", "bob")
-    other.start()
-    other.respond("bring a latte to bob")
-    for _ in range(10):
-        if isinstance(other.pending, Augment):
-            break
-        other.respond(user.answer(other.pending))  # type: ignore[arg-type]
-    assert isinstance(other.pending, Augment) and other.pending.kind == "item"
+    other = _at_the_name_prompt(tmp_path / "ws2", "bring a latte to bob", "latte", "bob")
+    assert other.pending.kind == "item"  # type: ignore[union-attr]
     other.respond("latte")
     assert [(l.identifier, l.surface) for l in other.learned] == [("latte", "latte")]
