@@ -840,10 +840,12 @@ class Agent:
     def _answer_check(self, asked: ReportCheck, line: str, act: str | None) -> tuple[Response, dict[str, Any]]:
         """The answer to "Is that right?": yes ends the dialog confirmed, no reopens it."""
         answer = None if act is not None else self._yes_no(line)
+        # What the answer says as a whole request: "no, it is for bob" corrects the report, and
+        # "bring coffee to alice" again is a yes (the same request) or a no (another one).
+        said = self._as_request(line) if act is None and answer is not True else None
         restated = ""
-        if answer is None and act is None:
-            # "bring coffee to alice" again: the same request is a yes; another one is a no with a correction
-            answer = self._same_request(asked.request, line)
+        if answer is None and said is not None:
+            answer = self._same_request(asked.request, said)
             if answer is not None:
                 restated = "; the answer restates the request" if answer else "; the answer names another request"
         if answer is None:
@@ -867,32 +869,29 @@ class Agent:
         self.manager.reopen(asked.request)
         note = f"the user said {asked.request} is not right{restated}; the dialog goes on"
         observations: tuple[Observation, ...] = ()
-        result, _ = self._parse(line)
-        if result is not None:
-            # "no, it is for bob": what the rest of the answer says, as an answer to the whole request
-            interpretation = interpret(
-                Reword(), result, self.manager.dialog, self.rng, knowledge=self.manager.knowledge,
-                speaker=self.speaker, hierarchy=getattr(self.grammar, "hierarchy", None), full_weight=self.params.typed_weight,
-            )
-            if interpretation.reading is not None and interpretation.observations:
-                observations = interpretation.observations
-                self.manager.observe(observations, unknown_words=interpretation.unknown_words)
-                note += f"; {interpretation.note}"
+        if said is not None and said.reading is not None and said.observations:
+            observations = said.observations
+            self.manager.observe(observations, unknown_words=said.unknown_words)
+            note += f"; {said.note}"
         text = self._next(self._line("report_denied", "Sorry, let me get it right."))
         return self._response(text, note=note, observations=observations), {"kb_changes": []}
 
-    def _same_request(self, request: Request, line: str) -> bool | None:
-        """Whether ``line``, read as a whole request, says ``request`` again (``True``: every slot it
-        names has the reported value), says another (``False``) or names nothing (``None``)."""
+    def _as_request(self, line: str) -> Interpretation | None:
+        """``line`` read as an answer to the whole request (``None``: it does not parse)."""
         result, _ = self._parse(line)
         if result is None:
             return None
-        interpretation = interpret(
+        return interpret(
             Reword(), result, self.manager.dialog, self.rng, knowledge=self.manager.knowledge,
-            speaker=self.speaker, hierarchy=getattr(self.grammar, "hierarchy", None),
+            speaker=self.speaker, hierarchy=getattr(self.grammar, "hierarchy", None), full_weight=self.params.typed_weight,
         )
-        values = interpretation.values
-        if interpretation.reading is None or values is None or interpretation.unknown_words:
+
+    def _same_request(self, request: Request, said: Interpretation) -> bool | None:
+        """Whether an answer read as a whole request (``said``) says ``request`` again (``True``:
+        every slot it names has the reported value), says another (``False``) or names nothing
+        (``None``)."""
+        values = said.values
+        if said.reading is None or values is None or said.unknown_words:
             return None
         named = values.slots()
         if values.speaker and values.recipient is None and self.speaker is not None:

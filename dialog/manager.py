@@ -253,8 +253,8 @@ class Observation:
     weight: float = 1.0
 
     def __post_init__(self) -> None:
-        if not 0.0 <= self.weight <= 4.0:
-            raise ValueError(f"an observation's weight must be in [0, 4], found {self.weight!r}")
+        if not 0.0 <= self.weight <= _belief.MAX_WEIGHT:
+            raise ValueError(f"an observation's weight must be in [0, {_belief.MAX_WEIGHT:g}], found {self.weight!r}")
 
 
 @dataclass(frozen=True, slots=True)

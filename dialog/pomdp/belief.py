@@ -20,6 +20,7 @@ from dialog.pomdp.problem import POMDP
 
 __all__ = [
     "BeliefError",
+    "MAX_WEIGHT",
     "entropy",
     "entropy_fluctuation",
     "lookahead_action",
@@ -28,6 +29,10 @@ __all__ = [
     "uniform",
     "update",
 ]
+
+
+#: The largest evidence weight ``w`` of a tempered update (:func:`update`): as if heard four times.
+MAX_WEIGHT = 4.0
 
 
 def uniform(n: int) -> np.ndarray:
@@ -94,8 +99,8 @@ def update(pomdp: POMDP, belief: np.ndarray, action: int, observation: int, weig
     _check(pomdp, belief, action, observation)
     if not np.all(np.isfinite(belief)) or np.any(belief < 0.0):
         raise BeliefError("belief holds a negative or non-finite probability")
-    if not 0.0 <= weight <= 4.0:
-        raise BeliefError(f"an evidence weight must be in [0, 4], found {weight!r}")
+    if not 0.0 <= weight <= MAX_WEIGHT:
+        raise BeliefError(f"an evidence weight must be in [0, {MAX_WEIGHT:g}], found {weight!r}")
     likelihood = pomdp.observation_probs[action, :, observation]
     if weight != 1.0:
         likelihood = likelihood**weight
