@@ -423,6 +423,10 @@ def test_study_mode_runs_each_trial_on_its_own_copy(tmp_path: Path) -> None:
         assert agents == conditions
         assert c.post("/api/sessions", json={"participant": participant}).status_code == 409
         assert c.get("/api/health").json()["study"] == "paper-robot"
+        # the admin report is the study's, as `ccgdialog study report` gives it: its preset and design
+        report = c.get("/api/admin/report", headers={"Authorization": f"Bearer {TOKEN}"}).json()
+        assert (report["preset"], report["design"]) == ("paper-robot", "within")
+        assert report["conditions"] == ["dual-track", "static"]
 
 
 # ------------------------------------------------------------------------- page, assets, docs

@@ -50,8 +50,9 @@ from dialog.web.errors import (
     UnknownSession,
     WebError,
 )
-from dialog.web.sessions import Limits, SessionPool
+from dialog.web.sessions import DEFAULT_AGENT, Limits, SessionPool
 from dialog.web.store import StudyStore
+from dialog.web.study import QUESTIONS, SCALE
 
 __all__ = ["create_app"]
 
@@ -74,9 +75,6 @@ _TYPES = {".js": "text/javascript; charset=utf-8", ".css": "text/css; charset=ut
           ".json": "application/json", ".ico": "image/x-icon", ".txt": "text/plain; charset=utf-8"}
 _PLACEHOLDER = """<!doctype html><html lang="en"><head><meta charset="utf-8"><title>ccgdialog</title></head>
 <body><h1>ccgdialog</h1><p>The browser page is not installed; the API is described at <a href="/docs">/docs</a>.</p></body></html>"""
-_DEFAULT_QUESTIONS = ("The task was easy", "The robot understood me", "The robot frustrated me",
-                      "I would use the robot in the future")
-_DEFAULT_SCALE = ("strongly disagree", "disagree", "neutral", "agree", "strongly agree")
 
 
 def _error(status: int, message: str, detail: Any = None) -> JSONResponse:
@@ -158,7 +156,7 @@ def create_app(
     limits: Limits | None = None,
     seed: int = 0,
     agent_params: dict[str, Any] | None = None,
-    default_agent: str = "dual-track",
+    default_agent: str = DEFAULT_AGENT,
     store: StudyStore | None = None,
 ) -> FastAPI:
     """The web service on ``workspace`` (default :func:`grammars.default_workspace`).
@@ -336,8 +334,8 @@ def create_app(
         study: ``preset`` null and the workspace KB's items and people as cards."""
         config = pool.study
         if config is None:
-            return {"preset": None, "design": None, "cards": kb_cards(), "questions": list(_DEFAULT_QUESTIONS),
-                    "scale": list(_DEFAULT_SCALE), "trials": 1}
+            return {"preset": None, "design": None, "cards": kb_cards(), "questions": list(QUESTIONS),
+                    "scale": list(SCALE), "trials": 1}
         return {"preset": config.preset, "design": config.design, "cards": config.cards,
                 "questions": list(config.questions), "scale": list(config.scale), "trials": config.trials_per_participant}
 
@@ -391,7 +389,7 @@ def create_app(
             from dialog.web.report import study_report
         except ImportError:
             return _error(501, "the study report is not installed in this version")
-        return JSONResponse(study_report(store).to_json())
+        return JSONResponse(study_report(store, pool.study).to_json())
 
     @app.get("/api/admin/export", summary="Everything stored (admin)")
     def export(request: Request, token: Optional[str] = Query(None, max_length=256)) -> dict[str, Any]:

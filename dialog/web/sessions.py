@@ -163,11 +163,9 @@ class _Live:
 
 
 def _load_study(workspace: Path) -> Any:
-    """The workspace's study config, or ``None`` (no study, or the study module not installed)."""
-    try:
-        from dialog.web import study
-    except ImportError:
-        return None
+    """The workspace's study config, or ``None`` (no study)."""
+    from dialog.web import study
+
     return study.load_study(workspace)
 
 
