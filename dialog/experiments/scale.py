@@ -31,6 +31,7 @@ import numpy as np
 from dialog.experiments.agents import AgentSpec, get_agent
 from dialog.experiments.metrics import TrialRecord
 from dialog.experiments.profiles import get_profile
+from dialog.experiments.runner import _rng  # the runner's per-trial streams, so both paths draw alike
 from dialog.experiments.simulate import Domain, Goal, _slots_of, sample_goal
 from dialog.factored import FactoredBelief, FactoredManager, FactoredModel
 from dialog.manager import Ask, Augment, Decision, Observation, Report, Reword, Stop
@@ -47,10 +48,6 @@ __all__ = [
     "run_factored_trial",
     "summary_chooser",
 ]
-
-
-def _rng(seed: int, key: tuple[int, ...]) -> np.random.Generator:
-    return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=key))
 
 
 class FactoredCache:
