@@ -122,16 +122,25 @@ def test_two_dialogs_teaching_the_same_name_at_once_both_succeed(tmp_path: Path)
         assert sorted(p for p in _people(workspace) if p.startswith("nate")) == ["nate"]
 
 
-def _teach_then(client: TestClient, person: ScriptedPerson) -> tuple[str, str]:
-    """Open a dialog and answer until it has learned the person's name; return the session and next move."""
-    opened = client.post("/api/sessions").json()
-    session, action = opened["session"], opened["action"]
+def _answer_until_learned(client: TestClient, session: str, action: str, person: ScriptedPerson) -> tuple[dict, str]:
+    """Answer ``session`` as ``person`` (at most 10 lines) until a reply has learned a name; return
+    the last reply and the robot's next move."""
+    reply: dict = {}
     for _ in range(10):
         reply = client.post(f"/api/sessions/{session}/turns", json={"text": person.answer(action)}).json()
         action = reply["action"]
         if reply["learned"]:
-            return session, action
-    raise AssertionError("no name learned")
+            break
+    return reply, action
+
+
+def _teach_then(client: TestClient, person: ScriptedPerson) -> tuple[str, str]:
+    """Open a dialog and answer until it has learned the person's name; return the session and next move."""
+    opened = client.post("/api/sessions").json()
+    reply, action = _answer_until_learned(client, opened["session"], opened["action"], person)
+    if not reply.get("learned"):
+        raise AssertionError("no name learned")
+    return opened["session"], action
 
 
 def test_leaving_never_takes_back_a_name_another_dialog_uses_or_confirmed(tmp_path: Path) -> None:
@@ -143,12 +152,8 @@ def test_leaving_never_takes_back_a_name_another_dialog_uses_or_confirmed(tmp_pa
         nate = ScriptedPerson("delivery", "coffee", "Nate")
         b_open = client.post("/api/sessions").json()
         a, _ = _teach_then(client, nate)
-        b, b_action = b_open["session"], b_open["action"]
-        for _ in range(10):
-            reply = client.post(f"/api/sessions/{b}/turns", json={"text": nate.answer(b_action)}).json()
-            b_action = reply["action"]
-            if reply["learned"]:
-                break
+        b = b_open["session"]
+        reply, b_action = _answer_until_learned(client, b, b_open["action"], nate)
         assert [x["identifier"] for x in reply["learned"]] == ["nate"]
         assert client.post(f"/api/sessions/{a}/turns", json={"text": "bye"}).json()["done"]
         assert "nate" in _people(workspace)
@@ -159,12 +164,8 @@ def test_leaving_never_takes_back_a_name_another_dialog_uses_or_confirmed(tmp_pa
         priya = ScriptedPerson("delivery", "coffee", "Priya")
         d_open = client.post("/api/sessions").json()
         c, _ = _teach_then(client, priya)
-        d, d_action = d_open["session"], d_open["action"]
-        for _ in range(10):
-            reply = client.post(f"/api/sessions/{d}/turns", json={"text": priya.answer(d_action)}).json()
-            d_action = reply["action"]
-            if reply["learned"]:
-                break
+        d = d_open["session"]
+        _answer_until_learned(client, d, d_open["action"], priya)
         assert client.post(f"/api/sessions/{c}/turns", json={"text": "bye"}).json()["done"]
         assert "priya" in _people(workspace)  # D still uses it
         assert client.post(f"/api/sessions/{d}/turns", json={"text": "bye"}).json()["done"]

@@ -414,9 +414,7 @@ class SessionPool:
             live = self._live.get(session_id)
         if live is not None:
             return live
-        row = self.store.session(session_id) if isinstance(session_id, str) else None
-        if row is None:
-            raise UnknownSession(f"no session {session_id!r}")
+        row = self._stored(session_id)
         if row["done"]:
             raise SessionDone("this dialog has ended; start a new one")
         raise UnknownSession(f"session {session_id!r} has expired; start a new one")
@@ -519,12 +517,21 @@ class SessionPool:
         Raises:
             UnknownSession: no such session.
         """
-        row = self.store.session(session_id) if isinstance(session_id, str) else None
-        if row is None:
-            raise UnknownSession(f"no session {session_id!r}")
+        row = self._stored(session_id)
         turns = [{"user": t["user"], "robot": t["robot"]} for t in self.store.turns(session_id)]
         return {"session": session_id, "done": row["done"], "confirmed": row["confirmed"], "turns": turns,
                 "request": row["request"], "learned": row["learned"], "trial": row["trial"]}
+
+    def _stored(self, session_id: str) -> dict[str, Any]:
+        """The stored row of ``session_id``.
+
+        Raises:
+            UnknownSession: no such session (or an id that is not a string).
+        """
+        row = self.store.session(session_id) if isinstance(session_id, str) else None
+        if row is None:
+            raise UnknownSession(f"no session {session_id!r}")
+        return row
 
     def survey(
         self,
@@ -543,9 +550,7 @@ class SessionPool:
             SessionDone: the dialog has not ended yet.
             SurveyExists: the dialog has its survey.
         """
-        row = self.store.session(session_id) if isinstance(session_id, str) else None
-        if row is None:
-            raise UnknownSession(f"no session {session_id!r}")
+        row = self._stored(session_id)
         if not row["done"]:
             raise SessionDone("the survey comes after the dialog; finish the dialog first")
         self.store.add_survey(session_id, q1, q2, q3, q4, intended_item=intended_item, intended_recipient=intended_recipient)
