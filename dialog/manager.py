@@ -53,6 +53,7 @@ manager.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from collections import deque
 from collections.abc import Callable, Mapping, Sequence
@@ -415,7 +416,7 @@ def report_policy(dialog: DialogModel, confidence: float = 0.8) -> AlphaVectorPo
         raise ValueError(f"confidence must be in (0, 1), found {confidence}")
     reports = dialog.actions_of_kind("report")
     asks = dialog.actions_of_kind("ask")
-    rewards = np.array(dialog.pomdp.rewards[reports], dtype=np.float64)
+    rewards = np.array(dialog.pomdp.reward_rows(reports), dtype=np.float64)
     params = dialog.params
     floor = params.reward_wrong_report + confidence * (params.reward_correct_report - params.reward_wrong_report)
     if asks.size == 0:
@@ -426,6 +427,19 @@ def report_policy(dialog: DialogModel, confidence: float = 0.8) -> AlphaVectorPo
 
 
 # --------------------------------------------------------------------------- the manager
+
+
+@functools.lru_cache(maxsize=8)
+def _track_maps(dialog: DialogModel, knowledge: KnowledgeModel) -> tuple[np.ndarray, np.ndarray]:
+    """Dialog-track action and observation index -> knowledge-track index, by value (``-1``: none).
+
+    Kept for the last few model pairs: a large domain has ten thousand actions, and experiments
+    start a manager per dialog on the same models."""
+    actions = np.array([knowledge._action_index.get(a, -1) for a in dialog.action_info], dtype=np.int64)
+    observations = np.array([knowledge._observation_index.get(o, -1) for o in dialog.observation_info], dtype=np.int64)
+    actions.flags.writeable = False
+    observations.flags.writeable = False
+    return actions, observations
 
 
 class DialogManager:
@@ -489,13 +503,7 @@ class DialogManager:
         self.dialog = dialog
         self.knowledge = knowledge
         self.policy = policy
-        # Dialog-track action / observation index -> knowledge-track index, by value.
-        self._plus_action = np.array(
-            [knowledge._action_index.get(a, -1) for a in dialog.action_info], dtype=np.int64
-        )
-        self._plus_observation = np.array(
-            [knowledge._observation_index.get(o, -1) for o in dialog.observation_info], dtype=np.int64
-        )
+        self._plus_action, self._plus_observation = _track_maps(dialog, knowledge)
 
     @property
     def kb_size(self) -> int:
@@ -702,33 +710,33 @@ class DialogManager:
         (``chosen`` if no candidate beats it)."""
         d = self.dialog
         pomdp = d.pomdp
-        vectors = self.policy.vectors
-        report_action = np.array([info.kind == "report" for info in d.action_info], dtype=bool)
-        is_report = report_action[self.policy.actions]
         actions = list(dict.fromkeys(candidates))
-        n_z = pomdp.n_observations
-        # One matrix product for every candidate's successor beliefs: (K, |S|) @ (|S|, C·|Z|).
-        joints = np.hstack(
-            [_belief.predict(pomdp, self.belief, a)[:, None] * pomdp.observation_probs[a] for a in actions]
-        )
+        # Each candidate's successor beliefs, one column per observation it can give:
+        # P(z | b, a) · b_az = O(z | a, ·) ⊙ T_a^T b, all candidates side by side.
+        blocks = [pomdp.observation_block(a)[1] for a in actions]
+        owner = np.repeat(np.arange(len(actions)), [block.shape[1] for block in blocks])
+        joints = np.hstack([_belief.predict(pomdp, self.belief, a)[:, None] * block for a, block in zip(actions, blocks)])
         # Most (action, observation) pairs cannot happen (an item question is never answered
-        # "yes"): their successor is the zero vector, worth 0 under every alpha vector, so only the
-        # columns with mass go through the product.
+        # "yes"): their successor is the zero vector, worth 0, so only the columns with mass are valued.
         live = np.flatnonzero(joints.sum(axis=0) > 0.0)
-        values = vectors @ joints[:, live]
         best_values = np.zeros(joints.shape[1])
-        best_values[live] = values.max(axis=0)
-        future = best_values.reshape(len(actions), n_z).sum(axis=1)
-        immediate = pomdp.rewards[actions] @ self.belief
+        report_values = np.zeros(joints.shape[1])
+        vectors = getattr(self.policy, "vectors", None)
+        if vectors is not None:
+            values = vectors @ joints[:, live]
+            best_values[live] = values.max(axis=0)
+            report_action = np.array([info.kind == "report" for info in d.action_info], dtype=bool)
+            is_report = report_action[self.policy.actions]
+            if is_report.any():
+                report_values[live] = values[is_report].max(axis=0)
+        else:  # a policy that values beliefs itself (the summary policy)
+            best_values[live], report_values[live] = self.policy.successor_values(joints[:, live])
+        future = np.bincount(owner, weights=best_values, minlength=len(actions))
+        immediate = pomdp.reward_rows(actions) @ self.belief
         q = immediate + pomdp.discount * future
         # Ties (e.g. under the report policy's constant vector) go to the action whose answers
         # most raise the value of reporting.
-        if is_report.any():
-            report_values = np.zeros(joints.shape[1])
-            report_values[live] = values[is_report].max(axis=0)
-            informative = report_values.reshape(len(actions), n_z).sum(axis=1)
-        else:
-            informative = np.zeros(len(actions))
+        informative = np.bincount(owner, weights=report_values, minlength=len(actions))
         best_action, best_key = chosen, (-np.inf, -np.inf)
         for a, value, info in zip(actions, q, informative):
             key = (round(float(value), 9), float(info))

@@ -48,7 +48,7 @@ import scipy.sparse as sp
 from dialog._yaml import read_yaml
 from dialog.pomdp.belief import marginal
 from dialog.errors import ModelParamsError
-from dialog.pomdp import POMDP
+from dialog.pomdp import POMDP, POMDPError
 from grammars import domain_file
 from kb.request import Request
 
@@ -59,6 +59,7 @@ __all__ = [
     "DialogAction",
     "DialogModel",
     "DialogObservation",
+    "ImplicitDialogPOMDP",
     "KnowledgeModel",
     "MAX_OBSERVATION_CELLS",
     "ModelParams",
@@ -326,6 +327,204 @@ def synthetic_requests(n_items: int, n_recipients: int, tasks: Sequence[str] = (
 MAX_OBSERVATION_CELLS = 2**27
 
 
+# --------------------------------------------------------------------------- implicit models
+
+
+class ImplicitDialogPOMDP:
+    """A dialog- or knowledge-track POMDP too large for dense arrays, computed from its slots on demand.
+
+    A domain of 50 items x 200 people has 10,000 requests: its dense observation array
+    ``|A| x |S| x |Z|`` would hold 2.8e10 cells and its rewards 1e8. Every number of the model
+    follows from each state's slot values (:attr:`DialogModel.state_values`) and the parameters,
+    so this class gives what belief tracking and the lookahead read, one action at a time and in
+    ``O(|S|)``: :meth:`likelihood`, :meth:`observation_block`, :meth:`reward_rows` and the
+    transitions (two shared sparse matrices). The numbers are those of the dense model built
+    from the same requests (rounded to 12 decimals alike; a test compares every cell). It cannot
+    be solved or written to a file: :attr:`observation_probs` and :attr:`rewards` raise
+    :class:`~dialog.pomdp.POMDPError`; such a domain is planned by the summary policy
+    (:mod:`dialog.summary`).
+    """
+
+    def __init__(self, *, states: tuple[str, ...], actions: tuple[str, ...], observations: tuple[str, ...],
+                 transitions: tuple[sp.csr_array, ...], discount: float, start: np.ndarray, terminal: int,
+                 params: ModelParams, knowledge: bool, asked: Sequence[str], slot_values: Mapping[str, tuple[str, ...]],
+                 state_values: Mapping[str, np.ndarray], offset: Mapping[str, int],
+                 action_info: Sequence[DialogAction], z_yes: int) -> None:
+        self.states, self.actions, self.observations = states, actions, observations
+        self.transitions = transitions
+        self.discount = discount
+        self.start = start
+        self.terminal = (terminal,)
+        self._term = terminal
+        self._params = params
+        self._knowledge = knowledge
+        self._z_yes, self._z_no, self._z_none = z_yes, z_yes + 1, z_yes + 2
+        self._live = np.arange(len(states)) != terminal
+        self._n_ask = len(asked)
+        self._n_report = sum(1 for a in action_info if a.kind == "report")
+        n_conf = len(action_info) - self._n_ask - self._n_report
+        self._asked = tuple(asked)
+        self._values = {slot: state_values[slot] for slot in asked}
+        self._n_values = {slot: len(slot_values[slot]) for slot in asked}
+        self._offset = {slot: offset[slot] for slot in asked}
+        self._has_unknown = {slot: slot_values[slot][-1] == UNKNOWN for slot in asked}
+        # confirm action -> (slot, the confirmed value's index)
+        self._confirms = [
+            (str(a.slot), slot_values[str(a.slot)].index(str(a.value)))
+            for a in action_info[self._n_ask : self._n_ask + n_conf]
+        ]
+        self._first_report = self._n_ask + n_conf
+        self._fingerprint: str | None = None
+
+    @property
+    def n_states(self) -> int:
+        return len(self.states)
+
+    @property
+    def n_actions(self) -> int:
+        return len(self.actions)
+
+    @property
+    def n_observations(self) -> int:
+        return len(self.observations)
+
+    @property
+    def observation_probs(self) -> np.ndarray:
+        raise POMDPError(
+            f"this model ({self.n_states:,} states) is implicit: it has no dense observation array, so it cannot "
+            "be solved or written to a file; its dialogs are planned by the summary policy"
+        )
+
+    @property
+    def rewards(self) -> np.ndarray:
+        raise POMDPError(f"this model ({self.n_states:,} states) is implicit: it has no dense reward array")
+
+    # -- the views of dialog.pomdp.POMDP -------------------------------------------
+
+    def _kind(self, action: int) -> str:
+        if not 0 <= action < self.n_actions:
+            raise POMDPError(f"action index {action} out of range 0..{self.n_actions - 1}")
+        if action < self._n_ask:
+            return "ask"
+        return "confirm" if action < self._first_report else "report"
+
+    def _ask_columns(self, slot: str) -> tuple[np.ndarray, np.ndarray]:
+        """The wh-question's observations (the slot's values, then none) and their ``(|S|, n + 1)`` matrix."""
+        p0 = self._params
+        v = self._values[slot]
+        n = self._n_values[slot]
+        p = np.full(v.shape, p0.wh_accuracy_for(n))
+        if self._knowledge and p0.unknown_accuracy is not None and self._has_unknown[slot]:
+            p[v == n - 1] = p0.unknown_accuracy
+        has = v >= 0
+        absent = ~has & self._live
+        out = np.zeros((v.size, n + 1))
+        out[has, :n] = ((1.0 - p[has]) / (n - 1))[:, None]
+        rows = np.flatnonzero(has)
+        out[rows, v[rows]] = p[rows]
+        out[absent, :n] = (1.0 - p0.none_when_absent) / n
+        out[absent, n] = p0.none_when_absent
+        out[self._term] = 0.0
+        out[self._term, n] = 1.0
+        cols = np.append(np.arange(self._offset[slot], self._offset[slot] + n), self._z_none)
+        return cols, np.round(out, 12)
+
+    def _ask_column(self, slot: str, k: int | None) -> np.ndarray:
+        """One column of :meth:`_ask_columns` (value ``k`` of the slot, ``None`` for none) in ``O(|S|)``."""
+        p0 = self._params
+        v = self._values[slot]
+        n = self._n_values[slot]
+        has = v >= 0
+        absent = ~has & self._live
+        out = np.zeros(v.shape)
+        if k is None:
+            out[absent] = round(p0.none_when_absent, 12)
+            out[self._term] = 1.0
+            return out
+        out[absent] = round((1.0 - p0.none_when_absent) / n, 12)
+        p = p0.wh_accuracy_for(n)
+        out[has] = round((1.0 - p) / (n - 1), 12)
+        out[v == k] = round(p, 12)
+        if self._knowledge and p0.unknown_accuracy is not None and self._has_unknown[slot]:
+            u = p0.unknown_accuracy
+            unknown = v == n - 1
+            out[unknown] = round(u, 12) if k == n - 1 else round((1.0 - u) / (n - 1), 12)
+        return out
+
+    def _p_yes(self, action: int) -> np.ndarray:
+        slot, wanted = self._confirms[action - self._n_ask]
+        v = self._values[slot]
+        q = self._params.yes_no_accuracy
+        p_yes = np.where(v == wanted, q, 1.0 - q) * self._live
+        unknown = self._n_values[slot] - 1
+        c = self._params.confirm_yes_when_unknown
+        if self._knowledge and c is not None and self._has_unknown[slot] and wanted != unknown:
+            p_yes = np.where(v == unknown, c, p_yes) * self._live
+        return p_yes
+
+    def observation_block(self, action: int) -> tuple[np.ndarray, np.ndarray]:
+        """The observations ``action`` can give and their probabilities, ``(indices, matrix (|S|, k))``:
+        a wh-question's slot values and none, a confirmation's yes, no and none, a report's none."""
+        kind = self._kind(action)
+        if kind == "ask":
+            return self._ask_columns(self._asked[action])
+        if kind == "confirm":
+            p_yes = self._p_yes(action)
+            block = np.stack([p_yes, (1.0 - p_yes) * self._live, (~self._live).astype(np.float64)], axis=1)
+            return np.array([self._z_yes, self._z_no, self._z_none]), np.round(block, 12)
+        return np.array([self._z_none]), np.ones((self.n_states, 1))
+
+    def likelihood(self, action: int, observation: int) -> np.ndarray:
+        """``O(z | a, s')`` for every state ``s'``: array ``(|S|,)``, in ``O(|S|)``."""
+        if not 0 <= observation < self.n_observations:
+            raise POMDPError(f"observation index {observation} out of range 0..{self.n_observations - 1}")
+        kind = self._kind(action)
+        if kind == "confirm":
+            p_yes = self._p_yes(action)
+            if observation == self._z_yes:
+                return np.round(p_yes, 12)
+            if observation == self._z_no:
+                return np.round((1.0 - p_yes) * self._live, 12)
+        if kind == "ask":
+            slot = self._asked[action]
+            off, n = self._offset[slot], self._n_values[slot]
+            if off <= observation < off + n or observation == self._z_none:
+                return self._ask_column(slot, None if observation == self._z_none else observation - off)
+        if observation == self._z_none:
+            return (~self._live).astype(np.float64) if kind != "report" else np.ones(self.n_states)
+        return np.zeros(self.n_states)
+
+    def reward_rows(self, actions: np.ndarray | list[int]) -> np.ndarray:
+        """``R(a, s)`` for the given actions: array ``(len(actions), |S|)``."""
+        p = self._params
+        actions = [int(a) for a in np.asarray(actions, dtype=np.int64).ravel()]
+        out = np.zeros((len(actions), self.n_states))
+        for row, a in enumerate(actions):
+            kind = self._kind(a)
+            if kind == "ask":
+                out[row] = p.reward_wh
+            elif kind == "confirm":
+                out[row] = p.reward_confirm
+            else:
+                out[row] = p.reward_wrong_report
+                out[row, a - self._first_report] = p.reward_correct_report
+            out[row, self._term] = 0.0
+        return out
+
+    def fingerprint(self) -> str:
+        """A SHA-256 digest of the names and numbers that define the model."""
+        if self._fingerprint is None:
+            import hashlib
+
+            digest = hashlib.sha256(b"implicit-dialog-pomdp\x1e")
+            for names in (self.states, self.actions, self.observations):
+                digest.update("\x1f".join(names).encode("utf-8"))
+                digest.update(b"\x1e")
+            digest.update(repr((dataclasses.astuple(self._params), self._knowledge)).encode())
+            self._fingerprint = digest.hexdigest()
+        return self._fingerprint
+
+
 # --------------------------------------------------------------------------- models
 
 
@@ -334,7 +533,8 @@ class DialogModel:
     """A dialog-track POMDP together with what each index means.
 
     Attributes:
-        pomdp: the POMDP; states ``0 .. len(requests)-1`` are ``requests``, the last state is the terminal.
+        pomdp: the POMDP (an :class:`ImplicitDialogPOMDP` for a domain too large for dense arrays); states
+            ``0 .. len(requests)-1`` are ``requests``, the last state is the terminal.
         params: the parameters it was built with.
         requests: the request of each non-terminal state, in state order (sorted, duplicates removed).
         slot_values: for each slot present in some state, its values in observation order
@@ -345,7 +545,7 @@ class DialogModel:
         terminal: the terminal state's index.
     """
 
-    pomdp: POMDP
+    pomdp: POMDP | ImplicitDialogPOMDP
     params: ModelParams
     requests: tuple[Request, ...]
     slot_values: Mapping[str, tuple[str, ...]]
@@ -471,7 +671,7 @@ def _canonical(requests: Iterable[Request]) -> tuple[Request, ...]:
     return tuple(sorted(unique, key=_sort_key))
 
 
-def _build(requests: tuple[Request, ...], params: ModelParams, knowledge: bool) -> dict[str, Any]:
+def _build(requests: tuple[Request, ...], params: ModelParams, knowledge: bool, implicit: bool | None = None) -> dict[str, Any]:
     n_req = len(requests)
     n_s = n_req + 1
     term = n_req
@@ -519,12 +719,36 @@ def _build(requests: tuple[Request, ...], params: ModelParams, knowledge: bool) 
     transitions = (stay,) * (n_ask + n_conf) + (to_term,) * n_req
 
     cells = n_a * n_s * n_z
-    if cells > MAX_OBSERVATION_CELLS:
+    if implicit is None:
+        implicit = cells > MAX_OBSERVATION_CELLS
+    if cells > MAX_OBSERVATION_CELLS and not implicit:
         # POMDP.observation_probs is dense (A, S', Z): refuse before numpy fails deep inside
         raise ValueError(
             f"the model is too large: its observation array would have |A| {n_a} x |S| {n_s} x |Z| {n_z} = "
             f"{cells:,} cells ({cells * 8 / 2**30:.1f} GiB); at most {MAX_OBSERVATION_CELLS:,} are built"
         )
+    states = tuple(_request_name(r) for r in requests) + ("TERMINAL",)
+    start = np.where(np.arange(n_s) != term, 1.0 / n_req, 0.0)
+    indices = dict(
+        params=params,
+        requests=requests,
+        slot_values=slot_values,
+        state_values=state_values,
+        action_info=tuple(action_info),
+        observation_info=tuple(observation_info),
+        terminal=term,
+        _state_index={r: i for i, r in enumerate(requests)},
+        _action_index={a: i for i, a in enumerate(action_info)},
+        _observation_index={o: i for i, o in enumerate(observation_info)},
+    )
+    if implicit:
+        pomdp: POMDP | ImplicitDialogPOMDP = ImplicitDialogPOMDP(
+            states=states, actions=tuple(a.name for a in action_info), observations=tuple(o.name for o in observation_info),
+            transitions=transitions, discount=params.discount, start=start, terminal=term, params=params,
+            knowledge=knowledge, asked=asked, slot_values=slot_values, state_values=state_values, offset=offset,
+            action_info=action_info, z_yes=z_yes,
+        )
+        return dict(pomdp=pomdp, **indices)
     obs = np.zeros((n_a, n_s, n_z))
     live = np.arange(n_s) != term
 
@@ -579,8 +803,6 @@ def _build(requests: tuple[Request, ...], params: ModelParams, knowledge: bool) 
     rewards[n_ask + n_conf + np.arange(n_req), np.arange(n_req)] = params.reward_correct_report
     rewards[:, term] = 0.0
 
-    start = np.where(live, 1.0 / n_req, 0.0)
-    states = tuple(_request_name(r) for r in requests) + ("TERMINAL",)
     pomdp = POMDP(
         states=states,
         actions=tuple(a.name for a in action_info),
@@ -592,23 +814,11 @@ def _build(requests: tuple[Request, ...], params: ModelParams, knowledge: bool) 
         start=start,
         terminal=(term,),
     )
-    return dict(
-        pomdp=pomdp,
-        params=params,
-        requests=requests,
-        slot_values=slot_values,
-        state_values=state_values,
-        action_info=tuple(action_info),
-        observation_info=tuple(observation_info),
-        terminal=term,
-        _state_index={r: i for i, r in enumerate(requests)},
-        _action_index={a: i for i, a in enumerate(action_info)},
-        _observation_index={o: i for i, o in enumerate(observation_info)},
-    )
+    return dict(pomdp=pomdp, **indices)
 
 
 def build_dialog_model(
-    requests: Iterable[Request], params: ModelParams | Mapping[str, Any] | None = None
+    requests: Iterable[Request], params: ModelParams | Mapping[str, Any] | None = None, *, implicit: bool | None = None
 ) -> DialogModel:
     """The dialog-track POMDP (paper section III-A) over ``requests``.
 
@@ -617,18 +827,22 @@ def build_dialog_model(
             do not matter, states are sorted.
         params: a :class:`ModelParams`, a dict of overrides of the shipped parameters, or
             ``None`` for the shipped ones.
+        implicit: ``True`` builds an :class:`ImplicitDialogPOMDP` (no dense arrays; belief tracking
+            only, for the summary policy), ``False`` the dense POMDP, ``None`` the dense one unless
+            its observation array would exceed :data:`MAX_OBSERVATION_CELLS`.
 
     Raises:
-        ValueError: for no requests; ModelParamsError for bad parameters.
+        ValueError: for no requests, or a dense model too large to build; ModelParamsError for bad parameters.
     """
     known = tuple(r for r in _canonical(requests) if UNKNOWN not in (r.item, r.recipient))
     if not known:
         raise ValueError("a dialog model needs at least one request without unknown entities")
-    return DialogModel(**_build(known, _as_params(params), knowledge=False))
+    return DialogModel(**_build(known, _as_params(params), knowledge=False, implicit=implicit))
 
 
 def build_knowledge_model(
-    requests: Iterable[Request], params: ModelParams | Mapping[str, Any] | None = None, *, both_unknown: bool = False
+    requests: Iterable[Request], params: ModelParams | Mapping[str, Any] | None = None, *, both_unknown: bool = False,
+    implicit: bool | None = None,
 ) -> KnowledgeModel:
     """The knowledge-track POMDP (paper section III-B) over ``requests`` and their unknown-entity variants.
 
@@ -639,8 +853,8 @@ def build_knowledge_model(
     with ``both_unknown`` also ``(task, UNKNOWN, UNKNOWN)`` for every task whose requests carry an
     item and a recipient (both unknown at once: "bring a latte to priya" with neither known; the
     chat agent's track; the paper's S+ has none, so experiments keep it off), plus the terminal
-    state. A both-unknown state counts in both unknown marginals. Arguments and errors as
-    :func:`build_dialog_model`.
+    state. A both-unknown state counts in both unknown marginals. Arguments (``implicit`` too) and
+    errors as :func:`build_dialog_model`.
     """
     known = tuple(r for r in _canonical(requests) if UNKNOWN not in (r.item, r.recipient))
     if not known:
@@ -652,7 +866,7 @@ def build_knowledge_model(
     if both_unknown:
         extra |= {Request(r.task, UNKNOWN, UNKNOWN) for r in known if r.item is not None and r.recipient is not None}
     states = tuple(sorted(set(known) | extra, key=_sort_key))
-    parts = _build(states, _as_params(params), knowledge=True)
+    parts = _build(states, _as_params(params), knowledge=True, implicit=implicit)
     reqs = parts["requests"]
     item_unknown = np.array([r.item == UNKNOWN for r in reqs] + [False])
     recipient_unknown = np.array([r.recipient == UNKNOWN for r in reqs] + [False])

@@ -55,6 +55,9 @@ if TYPE_CHECKING:
 
 __all__ = [
     "AUTO_FLAT_MAX_REQUESTS",
+    "BUCKET_RATIO",
+    "BoundSummaryPolicy",
+    "EXACT_SIZES",
     "LOGIT_EDGES",
     "N_FEATURES",
     "SHARE_EDGES",
@@ -62,6 +65,7 @@ __all__ = [
     "SummaryPolicy",
     "choose_policy",
     "sample_kernel",
+    "size_bucket",
     "slot_feature",
     "solve_summary",
     "summary_action_names",
@@ -79,7 +83,7 @@ N_FEATURES = (LOGIT_EDGES.size + 1) * (SHARE_EDGES.size + 1)
 AUTO_FLAT_MAX_REQUESTS = 100
 
 #: Bumped whenever the sampling or the solution changes, so cached policies are not reused.
-_RECIPE = 1
+_RECIPE = 2
 
 
 def choose_policy(n_requests: int, policy: Literal["flat", "summary", "auto"] = "auto") -> Literal["flat", "summary"]:
@@ -309,6 +313,10 @@ class SummaryPolicy:
         top = belief.top_request(model)[0] if summary == 2 * len(self.slots) else Request(model.task, None, None)
         return self.concrete(summary, marginals, model.slot_values, top, model)
 
+    def bind(self, model: Any) -> BoundSummaryPolicy:
+        """This policy for the flat dialog model ``model`` (dense or implicit), as the manager uses policies."""
+        return BoundSummaryPolicy(self, model)
+
     def flat_action(self, belief: np.ndarray, model: Any) -> int:
         """The concrete action of a flat :class:`dialog.model.DialogModel` for a flat belief (``O(|S|)``)."""
         from dialog.pomdp.belief import marginal
@@ -317,6 +325,68 @@ class SummaryPolicy:
         summary = self.summary_action(marginals)
         s = int(np.argmax(belief[: model.terminal]))
         return self.concrete(summary, marginals, model.slot_values, model.requests[s], model)
+
+
+class BoundSummaryPolicy:
+    """A :class:`SummaryPolicy` bound to one flat dialog model, usable where an alpha-vector policy is.
+
+    :class:`dialog.manager.DialogManager` asks a policy for :attr:`n_states`, :attr:`n_actions`,
+    :meth:`action` of a belief and, for its one-step lookahead, :meth:`successor_values` of
+    many unnormalised successor beliefs at once. The model may be implicit
+    (:class:`dialog.model.ImplicitDialogPOMDP`): everything here is ``O(|S|)`` per belief.
+    """
+
+    def __init__(self, policy: SummaryPolicy, model: Any) -> None:
+        import scipy.sparse as sp
+
+        self.summary = policy
+        self.model = model
+        self.n_states = int(model.pomdp.n_states)
+        self.n_actions = int(model.pomdp.n_actions)
+        self._terminal = int(model.terminal)
+        # per slot: the one-hot (values x states) matrix that sums a belief into the slot's marginal
+        self._onehot = {}
+        for slot in policy.slots:
+            v = np.asarray(model.state_values[slot])
+            keep = np.flatnonzero(v >= 0)
+            self._onehot[slot] = sp.csr_array(
+                (np.ones(keep.size), (v[keep], keep)), shape=(len(model.slot_values[slot]), self.n_states)
+            )
+
+    def __repr__(self) -> str:
+        return f"BoundSummaryPolicy(slots={self.summary.slots}, states={self.n_states})"
+
+    def action(self, belief: np.ndarray) -> int:
+        """The concrete action of the bound model at ``belief`` (a flat belief over its states)."""
+        if belief.shape != (self.n_states,):
+            raise ValueError(f"belief has shape {belief.shape}, the policy expects ({self.n_states},)")
+        return self.summary.flat_action(belief, self.model)
+
+    def value(self, belief: np.ndarray) -> float:
+        """The summary value at ``belief``."""
+        return float(self.successor_values(np.asarray(belief, dtype=np.float64)[:, None])[0][0])
+
+    def successor_values(self, joints: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """For columns ``P(z | b, a) · b_az`` (unnormalised successor beliefs, ``(|S|, C)``): the mass times
+        the summary value of the normalised belief, and the mass times the report action's value.
+        A column whose mass is all in the terminal state (after a report) is worth 0."""
+        live = np.delete(np.arange(self.n_states), self._terminal)
+        mass = joints[live].sum(axis=0)
+        ok = mass > 0.0
+        safe = np.where(ok, mass, 1.0)
+        index = []
+        for slot in self.summary.slots:
+            marg = (self._onehot[slot] @ joints) / safe
+            if marg.shape[0] == 1:
+                p1, p2 = marg[0], np.zeros(marg.shape[1])
+            else:
+                part = np.partition(marg, marg.shape[0] - 2, axis=0)
+                p1, p2 = part[-1], part[-2]
+            index.append(_features(p1, p2))
+        q = self.summary.q[tuple(index)]  # (C, actions)
+        best = np.where(ok, q.max(axis=1) * mass, 0.0)
+        report = np.where(ok, q[:, -1] * mass, 0.0)
+        return best, report
 
 
 def solve_summary(kernels: Sequence[SlotKernel], params: ModelParams, slots: Sequence[str], *,
@@ -339,27 +409,28 @@ def solve_summary(kernels: Sequence[SlotKernel], params: ModelParams, slots: Seq
         top = top * kern.top.reshape((1,) * s + (N_FEATURES,) + (1,) * (k - s - 1))
     report = params.reward_wrong_report + (params.reward_correct_report - params.reward_wrong_report) * top
     value = report.copy()
-    q = np.zeros(shape + (2 * k + 1,))
-    # contiguous transposes: a product with a transposed view takes a slow path in numpy's matmul
-    flipped = [[np.ascontiguousarray(kern.transitions[a].T) for a in range(2)] for kern in kernels]
+    costs = ((0, params.reward_wh), (1, params.reward_confirm))
+
+    def expected(value: np.ndarray, s: int, a: int) -> np.ndarray:
+        # E[V] over the acted slot's next bin: V viewed as (before, F, after), one batched product
+        before = N_FEATURES ** s
+        return np.matmul(kernels[s].transitions[a], value.reshape(before, N_FEATURES, -1)).reshape(shape)
+
     iterations = 0
     for iterations in range(1, max_iterations + 1):
-        for s, kern in enumerate(kernels):
-            for a, cost in ((0, params.reward_wh), (1, params.reward_confirm)):
-                # E[V] over the acted slot's next bin: contract axis s of V with T_s[a]
-                if k == 1:
-                    nxt = kern.transitions[a] @ value
-                elif k == 2:
-                    nxt = kern.transitions[a] @ value if s == 0 else value @ flipped[s][a]
-                else:
-                    nxt = np.moveaxis(np.tensordot(kern.transitions[a], value, axes=([1], [s])), 0, s)
-                q[..., a * k + s] = cost + gamma * nxt
-        q[..., 2 * k] = report
-        new = q.max(axis=-1)
+        new = report.copy()
+        for s in range(k):
+            for a, cost in costs:
+                np.maximum(new, cost + gamma * expected(value, s, a), out=new)
         delta = float(np.max(np.abs(new - value)))
         value = new
         if delta < tolerance:
             break
+    q = np.empty(shape + (2 * k + 1,))
+    for s in range(k):
+        for a, cost in costs:
+            q[..., a * k + s] = cost + gamma * expected(value, s, a)
+    q[..., 2 * k] = report
     return SummaryPolicy(tuple(slots), q, iterations, key)
 
 
@@ -384,6 +455,31 @@ def _key(sizes: Sequence[tuple[str, int, float]], params: ModelParams, episodes:
     return json.dumps(data, sort_keys=True)
 
 
+#: Slots of up to this many values are planned for their own size; larger ones share a policy per size bucket.
+EXACT_SIZES = 24
+#: The ratio between neighbouring size buckets above :data:`EXACT_SIZES`.
+BUCKET_RATIO = 1.1
+
+
+def size_bucket(n: int) -> int:
+    """The slot size a policy is sampled for: ``n`` up to :data:`EXACT_SIZES`, else the nearest size
+    of the geometric grid ``EXACT_SIZES · BUCKET_RATIO^k``.
+
+    The summary state (the logit of the top value and the second's share) barely changes between
+    a slot of 200 values and one of 205, so learning a name rarely needs a new policy: at 200
+    people the bucket changes about every twentieth name (the grid: ..., 178, 195, 215, ...).
+
+    >>> [size_bucket(n) for n in (3, 24, 25, 50, 200, 201, 10000)]
+    [3, 24, 24, 51, 195, 195, 9726]
+    """
+    if n < 1:
+        raise ValueError(f"a slot needs at least one value, found {n}")
+    if n <= EXACT_SIZES:
+        return n
+    k = round(math.log(n / EXACT_SIZES) / math.log(BUCKET_RATIO))
+    return max(EXACT_SIZES, round(EXACT_SIZES * BUCKET_RATIO**k))
+
+
 def summary_policy(model: Any, directory: str | os.PathLike[str] | None = None, *, episodes: int = 4000,
                    steps: int = 30, seed: int = 0) -> SummaryPolicy:
     """The summary policy of a dialog model's slot sizes and numbers: from memory, from
@@ -396,7 +492,8 @@ def summary_policy(model: Any, directory: str | os.PathLike[str] | None = None, 
     slots = tuple(s for s in ("task", "item", "recipient") if len(model.slot_values.get(s, ())) >= 2)
     if not slots:
         raise ValueError("the model has no slot to ask about")
-    sizes = [(s, len(model.slot_values[s]), params.wh_accuracy_for(len(model.slot_values[s]))) for s in slots]
+    sizes = [(s, size_bucket(len(model.slot_values[s])), round(params.wh_accuracy_for(len(model.slot_values[s])), 6))
+             for s in slots]
     key = _key(sizes, params, episodes, steps, seed)
     hit = _MEMORY.get(key)
     if hit is not None:

@@ -101,7 +101,7 @@ def update(pomdp: POMDP, belief: np.ndarray, action: int, observation: int, weig
         raise BeliefError("belief holds a negative or non-finite probability")
     if not 0.0 <= weight <= MAX_WEIGHT:
         raise BeliefError(f"an evidence weight must be in [0, {MAX_WEIGHT:g}], found {weight!r}")
-    likelihood = pomdp.observation_probs[action, :, observation]
+    likelihood = pomdp.likelihood(action, observation)
     if weight != 1.0:
         likelihood = likelihood**weight
     joint = predict(pomdp, belief, action) * likelihood
@@ -164,9 +164,9 @@ def lookahead_action(pomdp: POMDP, policy: AlphaVectorPolicy, belief: np.ndarray
     best_value = -np.inf
     best = 0
     for a in range(pomdp.n_actions):
-        joint = predict(pomdp, belief, a)[:, None] * pomdp.observation_probs[a]  # (|S|, |Z|)
+        joint = predict(pomdp, belief, a)[:, None] * pomdp.observation_block(a)[1]  # (|S|, |Z_a|)
         future = float(np.max(vectors @ joint, axis=0).sum())
-        value = float(pomdp.rewards[a] @ belief) + pomdp.discount * future
+        value = float(pomdp.reward_rows([a])[0] @ belief) + pomdp.discount * future
         if value > best_value + 1e-12:
             best_value, best = value, a
     return best

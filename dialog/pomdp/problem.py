@@ -98,6 +98,21 @@ class POMDP:
             if not 0 <= s < n_s:
                 raise POMDPError(f"terminal state index {s} out of range")
 
+    # -- the three views belief tracking and the lookahead use (an implicit model gives the same) --
+
+    def likelihood(self, action: int, observation: int) -> np.ndarray:
+        """``O(z | a, s')`` for every state ``s'``: array ``(|S|,)``."""
+        return self.observation_probs[action, :, observation]
+
+    def observation_block(self, action: int) -> tuple[np.ndarray, np.ndarray]:
+        """The observations ``action`` can give and their probabilities: ``(indices, matrix (|S|, k))``
+        (here every observation; a model that knows which are impossible may leave them out)."""
+        return np.arange(self.n_observations), self.observation_probs[action]
+
+    def reward_rows(self, actions: np.ndarray | list[int]) -> np.ndarray:
+        """``R(a, s)`` for the given actions: array ``(len(actions), |S|)``."""
+        return self.rewards[np.asarray(actions, dtype=np.int64)]
+
     def fingerprint(self) -> str:
         """A SHA-256 hex digest of everything that defines the model (names, numbers, discount).
 
