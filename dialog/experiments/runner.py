@@ -20,9 +20,11 @@ every later run with the same policy directory; results are a deterministic
 function of the seed and those policies. (A policy is solved under a time limit,
 so re-solving it from scratch can change a few decisions.)
 
-Shapes above 10 x 10 requests (or any shape with ``policy="summary"``) run through
-:mod:`dialog.experiments.scale` instead: factored beliefs and the summary-space policy of
-:mod:`dialog.summary`, with the same seeds, goals and records.
+Shapes above 10 x 10 requests (or any shape with ``policy="summary"``) have the summary-space
+policy of :mod:`dialog.summary` instead of a solved one: the same loop and the same
+:class:`~dialog.manager.DialogManager`, over implicit models (no dense arrays,
+:class:`~dialog.model.ImplicitDialogPOMDP`) with the policy bound to the dialog model, so both
+policies meet the same seeds, goals and answers.
 """
 
 from __future__ import annotations
@@ -144,9 +146,8 @@ class ExperimentConfig:
         policy_dir: directory whose ``policies/`` holds the policy cache.
         model_overrides: overrides of the profile's POMDP parameters (``dialog.yaml``'s ``pomdp`` section).
         policy: the dialog policy: ``"flat"`` (the point-based solver's, on the flat POMDP), ``"summary"``
-            (factored beliefs and the summary-space policy, :mod:`dialog.summary`; observation level
-            only) or ``"auto"`` (flat up to 10 x 10 requests, summary above:
-            :func:`dialog.summary.choose_policy`).
+            (the summary-space policy of :mod:`dialog.summary` over implicit models) or ``"auto"``
+            (flat up to 10 x 10 requests, summary above: :func:`dialog.summary.choose_policy`).
     """
 
     trials: int = 3000
@@ -176,14 +177,11 @@ class ExperimentConfig:
         if self.max_turns is not None and self.max_turns < 1:
             raise ValueError(f"max_turns must be at least 1, found {self.max_turns}")
         get_profile(self.profile)
-        from dialog.summary import choose_policy
-
+        if self.policy not in ("auto", "flat", "summary"):
+            raise ValueError(f"policy must be 'auto', 'flat' or 'summary', found {self.policy!r}")
         for n_i, n_r in self.sizes:
             if n_i < 1 or n_r < 1:
                 raise ValueError(f"a domain needs at least 1 item and 1 recipient, found {n_i}x{n_r}")
-            if choose_policy(n_i * n_r, self.policy) == "summary" and self.level != "observation":  # type: ignore[arg-type]
-                raise ValueError(f"the summary policy ({n_i}x{n_r}) runs at the observation level only; "
-                                 "use --policy flat for the language level")
         self.mix(1, 1)  # a bad share or mix name fails here, not in a worker
         for name in self.agents:
             get_agent(name)
@@ -242,10 +240,12 @@ def _same_structure(a: DialogModel, b: DialogModel) -> bool:
 class ModelCache:
     """Per-process cache of models, policies and (language level) grammars, keyed by domain.
 
-    A policy depends only on the domain's shape (every item with every recipient, all
+    A flat policy depends only on the domain's shape (every item with every recipient, all
     values treated alike), so it is solved once per ``(n_items, n_recipients)`` on the
     synthetic model, kept in ``policy_dir/policies/`` (:mod:`dialog.pomdp.cache`) and used for
-    every domain of that shape (checked: same matrices). ``progress``, if set, is called as
+    every domain of that shape (checked: same matrices). A summary policy depends on the
+    slots' size buckets alone (:func:`dialog.summary.summary_policy`, kept in the same
+    directory) and is bound to each domain's own dialog model. ``progress``, if set, is called as
     ``progress(label, p)`` while a policy is solved (label ``"solving the 4x4 dialog policy"``, ``p``
     a ``dialog.pomdp.solver.SolveProgress``), e.g. a ``dialog.pomdp.progress.SolveBars``.
     """
@@ -263,18 +263,9 @@ class ModelCache:
         self.profile = get_profile(profile)
         self.params = self.profile.model_params(model_overrides)
         self._policies: dict[tuple[int, int], tuple[DialogModel, AlphaVectorPolicy]] = {}
-        self._models: dict[Domain, tuple[DialogModel, KnowledgeModel, AlphaVectorPolicy]] = {}
+        self._models: dict[tuple[Domain, str], tuple[DialogModel, KnowledgeModel, Any]] = {}
         self._grammars: dict[Domain, Any] = {}
-        self._factored: Any = None
         self.solve_log: list[tuple[tuple[int, int], str, float]] = []
-
-    def factored(self) -> Any:
-        """The :class:`dialog.experiments.scale.FactoredCache` of the summary policy (same directory and parameters)."""
-        if self._factored is None:
-            from dialog.experiments.scale import FactoredCache
-
-            self._factored = FactoredCache(self.policy_dir, self.params, self.both_unknown)
-        return self._factored
 
     def policy(self, n_items: int, n_recipients: int) -> tuple[DialogModel, AlphaVectorPolicy]:
         """The synthetic dialog model of that shape and its policy (from the disk cache, else solved)."""
@@ -309,19 +300,47 @@ class ModelCache:
             self._policies[key] = hit
         return hit
 
-    def models(self, domain: Domain) -> tuple[DialogModel, KnowledgeModel, AlphaVectorPolicy]:
-        """Dialog model, knowledge model and policy of ``domain``."""
-        hit = self._models.get(domain)
+    def models(self, domain: Domain, kind: str = "flat") -> tuple[DialogModel, KnowledgeModel, Any]:
+        """Dialog model, knowledge model and policy of ``domain``.
+
+        Args:
+            kind: ``"flat"``: dense models and the solved alpha-vector policy of the domain's shape
+                (:meth:`policy`); ``"summary"``: implicit models (:class:`~dialog.model.ImplicitDialogPOMDP`,
+                whatever the size) and the summary policy bound to the dialog model
+                (:class:`~dialog.summary.BoundSummaryPolicy`). The manager takes either.
+
+        Raises:
+            ValueError: for another ``kind``.
+        """
+        if kind not in ("flat", "summary"):
+            raise ValueError(f"a policy kind is 'flat' or 'summary', found {kind!r}")
+        hit = self._models.get((domain, kind))
         if hit is None:
             requests = domain.requests()
-            dialog = build_dialog_model(requests, self.params)
-            knowledge = build_knowledge_model(requests, self.params, both_unknown=self.both_unknown)
-            synthetic, policy = self.policy(len(domain.items), len(domain.recipients))
-            if not _same_structure(dialog, synthetic):
-                raise RuntimeError(f"the model of {domain} differs from the synthetic model of its shape")
-            hit = (dialog, knowledge, policy)
-            self._models[domain] = hit
+            implicit = kind == "summary"
+            dialog = build_dialog_model(requests, self.params, implicit=implicit)
+            knowledge = build_knowledge_model(requests, self.params, both_unknown=self.both_unknown, implicit=implicit)
+            if implicit:
+                hit = (dialog, knowledge, self.summary(dialog).bind(dialog))
+            else:
+                synthetic, policy = self.policy(len(domain.items), len(domain.recipients))
+                if not _same_structure(dialog, synthetic):
+                    raise RuntimeError(f"the model of {domain} differs from the synthetic model of its shape")
+                hit = (dialog, knowledge, policy)
+            self._models[(domain, kind)] = hit
         return hit
+
+    def summary(self, dialog: DialogModel) -> Any:
+        """The :class:`~dialog.summary.SummaryPolicy` of ``dialog``'s slot sizes (memory, ``policy_dir``, else
+        sampled and solved); the first time a shape is met its time is logged with origin ``"summary"``."""
+        from dialog.summary import summary_policy
+
+        began = time.perf_counter()
+        policy = summary_policy(dialog, self.policy_dir)
+        shape = (len(dialog.slot_values.get("item", ())), len(dialog.slot_values.get("recipient", ())))
+        if not any(entry[0] == shape for entry in self.solve_log):
+            self.solve_log.append((shape, "summary", time.perf_counter() - began))
+        return policy
 
     def grammar(self, domain: Domain) -> Any:
         """A grammar of the shipped lexicon whose items and people are exactly the domain's."""
@@ -402,10 +421,7 @@ def run_trial(
     unknown mass of ``b+`` dropped. ``transcript``, if given, receives one line per move.
     """
     spec = get_agent(agent) if isinstance(agent, str) else agent
-    if config.policy_for(n_items, n_recipients) == "summary":
-        from dialog.experiments.scale import run_factored_trial
-
-        return run_factored_trial(config, spec, n_items, n_recipients, trial, cache.factored(), transcript)
+    policy_kind = config.policy_for(n_items, n_recipients)  # a dialog keeps the kind of its start shape
     began = time.perf_counter()
     domain = Domain.of_size(n_items, n_recipients)
     key = (n_items, n_recipients, trial)
@@ -414,7 +430,7 @@ def run_trial(
     user_rng, robot_rng = _rng(config.seed, key + (1,)), _rng(config.seed, key + (2,))
     language = config.level == "language"
     user: Any = LanguageUser(goal, user_rng, config.noise, domain) if language else ObservationUser(goal, user_rng)
-    dialog, knowledge, policy = cache.models(domain)
+    dialog, knowledge, policy = cache.models(domain, policy_kind)
     shared = spec.params if spec.params is not None else get_profile(config.profile).manager
     params = dataclasses.replace(shared, max_turns=None)
     manager = DialogManager(dialog, knowledge, policy, params, spec.trigger_factory())
@@ -476,7 +492,7 @@ def run_trial(
                 log(f"  {name} is a known {kind}: nothing added")
             elif name and not domain.knows("item" if kind == "recipient" else "recipient", name):
                 domain = domain.with_entity(kind, name)
-                dialog, knowledge, policy = cache.models(domain)
+                dialog, knowledge, policy = cache.models(domain, policy_kind)
                 manager.augment(kind, name, dialog, knowledge, policy)  # type: ignore[arg-type]
                 added.append((kind, name))
                 log(f"  added {kind} {name} to the KB ({len(domain.items)} items x {len(domain.recipients)} recipients)")
@@ -584,11 +600,8 @@ def _solve_shape(job: tuple[ExperimentConfig, int, int, str],
     config, n_i, n_r, kind = job
     cache = _cache_for(config)
     if kind == "summary":
-        from dialog.experiments.scale import FactoredCache
-
-        factored: FactoredCache = cache.factored()
         began = time.perf_counter()
-        factored.models(Domain.of_size(n_i, n_r))
+        cache.models(Domain.of_size(n_i, n_r), "summary")
         return ((n_i, n_r), "summary", time.perf_counter() - began)
     cache.progress = progress if progress is not None else (_send_progress if _PROGRESS_QUEUE is not None else None)
     try:
@@ -762,8 +775,9 @@ def _solves_text(result: ExperimentResult) -> str:
             f"Policies: {len(result.solves)} shapes, solved by time ({result.config.solve_seconds:g} s): the numbers depend on the machine.")
     summary = [f"{n_i}x{n_r}" for (n_i, n_r), origin, _ in result.solves if origin == "summary"]
     if summary:
-        text += (f" Of them {', '.join(summary)} have the summary-space policy (dialog/summary.py: factored beliefs, "
-                 "sampled per-slot summary dynamics; solved on a miss in seconds, no search trials).")
+        text += (f" Of them {', '.join(summary)} have the summary-space policy (dialog/summary.py: the exact belief "
+                 "over implicit models, planning on sampled per-slot summary dynamics; solved on a miss in seconds, "
+                 "no search trials).")
     if capped:
         text += (f" **Stopped by the time cap: {', '.join(capped)}** — these policies, and so the numbers, may "
                  "differ on another machine.")

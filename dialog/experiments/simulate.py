@@ -31,6 +31,7 @@ All randomness comes from the ``numpy.random.Generator`` passed in.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Literal
@@ -38,7 +39,8 @@ from typing import Literal
 import numpy as np
 
 from dialog.manager import Ask, Augment, Decision, Observation, Reword
-from dialog.model import UNKNOWN, DialogModel, DialogObservation, KnowledgeModel
+from dialog.model import UNKNOWN, DialogModel, DialogObservation, ImplicitDialogPOMDP, KnowledgeModel
+from dialog.pomdp import POMDP
 from kb.request import Request
 
 __all__ = [
@@ -53,6 +55,7 @@ __all__ = [
     "ObservationUser",
     "UNKNOWN_ITEMS",
     "UNKNOWN_RECIPIENTS",
+    "draw_observation",
     "goal_mix",
     "sample_goal",
 ]
@@ -255,6 +258,30 @@ def sample_goal(
 # --------------------------------------------------------------------------- observation level
 
 
+@functools.lru_cache(maxsize=32)
+def _implicit_block(pomdp: ImplicitDialogPOMDP, action: int) -> tuple[np.ndarray, np.ndarray]:
+    cols, block = pomdp.observation_block(action)
+    cols.flags.writeable = False
+    block.flags.writeable = False
+    return cols, block
+
+
+def draw_observation(pomdp: POMDP | ImplicitDialogPOMDP, action: int, state: int, rng: np.random.Generator) -> int:
+    """One observation index drawn from ``O(· | action, state)`` of a dense or implicit model.
+
+    Only the observations the action can give take part (:meth:`~dialog.pomdp.POMDP.observation_block`,
+    in index order); the others have probability 0, so the draw is the one a full row gives. An
+    implicit model's blocks are kept for the last few actions: one is ``|S| x |Z_a|`` numbers, and
+    the experiments ask the same few questions of the same models thousands of times.
+    """
+    if isinstance(pomdp, ImplicitDialogPOMDP):
+        cols, block = _implicit_block(pomdp, action)
+    else:
+        cols, block = pomdp.observation_block(action)
+    p = block[state]
+    return int(cols[rng.choice(p.size, p=p / p.sum())])
+
+
 def _slots_of(decision: Decision, dialog: DialogModel) -> list[tuple[int, str]]:
     """The (dialog action, slot) pairs a decision's answer observes: a full request gives one per asked slot."""
     if isinstance(decision, Reword):
@@ -287,8 +314,7 @@ class ObservationUser:
 
     def draw(self, knowledge: KnowledgeModel, plus_action: int, state: int) -> int:
         """One observation index of Z+ drawn from ``O+(· | plus_action, state)``."""
-        p = knowledge.pomdp.observation_probs[plus_action, state]
-        return int(self.rng.choice(p.size, p=p / p.sum()))
+        return draw_observation(knowledge.pomdp, plus_action, state, self.rng)
 
     def answer(self, decision: Decision, dialog: DialogModel, knowledge: KnowledgeModel, domain: Domain) -> list[Observation]:
         """The observations of the user's answer to ``decision`` (an :class:`Ask` or :class:`Reword`).
