@@ -4,8 +4,9 @@ Two tables, one run:
 
 1. **The policy alone** on each shape's dialog POMDP (``n_items x n_people`` requests, one task,
    the tuned profile's model): every goal known and uniform, the user's answers drawn from the
-   model, the belief updated exactly (the factored belief of ``dialog/factored.py``), a 30-turn
-   cap costing the wrong-report penalty. Trial ``t`` of a shape draws its goal and answers from
+   model, the flat belief updated exactly by Bayes' rule (on the implicit model of
+   ``dialog.model.ImplicitDialogPOMDP``: no dense arrays at any size), a 30-turn cap costing the
+   wrong-report penalty. Trial ``t`` of a shape draws its goal and answers from
    ``SeedSequence(seed, spawn_key=(n_items, n_people, t, k))``, the same for every policy.
    Policies: ``flat`` — the point-based solver's (the experiments' counted solve,
    ``--flat-iterations`` search trials, cached in ``--policies``), only up to
@@ -17,9 +18,12 @@ Two tables, one run:
    ratio against the flat policy on the same trials.
 2. **Algorithm 1 at scale**: the dual-track agent of the experiments (``ccgdialog experiment``,
    tuned profile, observation level, half the goals naming an item or a person the robot lacks)
-   with the summary policy: success, F1 of the KB update, turns, reward, the mean time of a
-   turn, and the time of an augmentation (the new shape's models and summary policy, cold when it
-   is solved and warm when it is cached, plus the belief mapping).
+   with the summary policy, through the runner's ``run_trial`` and the one ``DialogManager``:
+   success, F1 of the KB update, turns, reward, the mean time of a turn (the manager's decision
+   and belief updates; and the whole trial's time per turn, the simulated user and model look-ups
+   included), and an augmentation end to end on the manager's side: both models of the grown KB
+   built, the summary policy got (``hit``: its size bucket already cached; ``miss``: sampled and
+   solved) and bound, and ``manager.augment``.
 
 Usage::
 
@@ -50,27 +54,34 @@ def _shape(text: str) -> tuple[int, int]:
 def _model(n_i: int, n_r: int):
     from dialog.experiments.profiles import get_profile
     from dialog.experiments.simulate import Domain
-    from dialog.factored import FactoredModel
+    from dialog.model import build_dialog_model
 
     d = Domain.of_size(n_i, n_r)
-    return FactoredModel(d.items, d.recipients, d.task, get_profile("tuned").model_params())
+    return build_dialog_model(d.requests(), get_profile("tuned").model_params(), implicit=True)
 
 
 # --------------------------------------------------------------------------- pomdp-py's POUCT
 
 
 def _pouct_chooser(model, seconds: float, depth: int, seed: int):
-    """A ``choose(belief)`` that plans each turn with pomdp-py's POUCT on ``model`` (factored sampling)."""
+    """A ``choose(belief)`` that plans each turn with pomdp-py's POUCT on ``model`` (a flat dialog model,
+    implicit or dense: states sampled from the flat belief, answers from the model's observation blocks)."""
     import random
 
     import pomdp_py
 
-    from dialog.factored import FactoredBelief
-
     p = model.params
+    pomdp = model.pomdp
     rnd = random.Random(seed)
-    actions = list(range(model.n_actions))
-    n_r = len(model.slot_values["recipient"])
+    actions = list(range(pomdp.n_actions))
+    n_requests = len(model.requests)
+    blocks: dict[int, tuple[list[int], np.ndarray]] = {}  # per action, once: |S| x |Z_a| numbers
+
+    def block(a: int) -> tuple[list[int], np.ndarray]:
+        if a not in blocks:
+            cols, matrix = pomdp.observation_block(a)
+            blocks[a] = ([int(z) for z in cols], matrix)
+        return blocks[a]
 
     class S(pomdp_py.State):
         def __init__(self, s):
@@ -103,7 +114,7 @@ def _pouct_chooser(model, seconds: float, depth: int, seed: int):
             return isinstance(other, Z) and other.z == self.z
 
     all_actions = [A(a) for a in actions]
-    report_from = model.n_actions - model.n_requests
+    report_from = pomdp.n_actions - n_requests
 
     class Transition(pomdp_py.TransitionModel):
         def sample(self, state, action):
@@ -113,8 +124,8 @@ def _pouct_chooser(model, seconds: float, depth: int, seed: int):
         def sample(self, next_state, action):
             if next_state.s == model.terminal or action.a >= report_from:
                 return Z(model.none)
-            row = model.observation_row(action.a, model.request_of(next_state.s))
-            return Z(rnd.choices(range(row.size), weights=row.tolist())[0])
+            cols, matrix = block(action.a)
+            return Z(rnd.choices(cols, weights=matrix[next_state.s].tolist())[0])
 
     class Reward(pomdp_py.RewardModel):
         def sample(self, state, action, next_state):
@@ -122,7 +133,7 @@ def _pouct_chooser(model, seconds: float, depth: int, seed: int):
                 return 0.0
             if action.a >= report_from:
                 return p.reward_correct_report if action.a - report_from == state.s else p.reward_wrong_report
-            return p.reward_wh if action.a < len(model.asked) else p.reward_confirm
+            return p.reward_wh if model.action_info[action.a].kind == "ask" else p.reward_confirm
 
     class Policy(pomdp_py.RolloutPolicy):
         def sample(self, state):
@@ -139,15 +150,12 @@ def _pouct_chooser(model, seconds: float, depth: int, seed: int):
             self.belief = belief
 
         def random(self):
-            v = self.belief.vectors[0]  # the pure-policy runs keep one product component
-            i = rnd.choices(range(v["item"].size), weights=v["item"].tolist())[0]
-            r = rnd.choices(range(v["recipient"].size), weights=v["recipient"].tolist())[0]
-            return S(i * n_r + r)
+            return S(rnd.choices(range(n_requests), weights=self.belief[:n_requests].tolist())[0])
 
         def mpe(self):
             return self.random()
 
-    def choose(belief: FactoredBelief) -> int:
+    def choose(belief: np.ndarray) -> int:
         agent = pomdp_py.Agent(Belief(belief), Policy(), Transition(), Obs(), Reward())
         planner = pomdp_py.POUCT(max_depth=depth, planning_time=seconds, discount_factor=p.discount,
                                  exploration_const=abs(p.reward_correct_report - p.reward_wrong_report),
@@ -193,7 +201,7 @@ def policy_rows(shapes, trials: int, seed: int, policies: str, flat_max: int, fl
             policy, seconds, origin = _flat_policy(n_i, n_r, policies, flat_iterations)
             stats = evaluate_policy(model, flat_chooser(model, policy), "flat", trials=trials, seed=seed)
             flat_reward, flat_stats = stats.reward, stats
-            rows.append(dict(shape=label, states=model.n_states, policy="flat", solve_seconds=seconds, origin=origin,
+            rows.append(dict(shape=label, states=model.pomdp.n_states, policy="flat", solve_seconds=seconds, origin=origin,
                              vectors=int(policy.vectors.shape[0]), **_stats(stats)))
         else:
             notes.append(f"{label}: flat solver skipped ({n_i * n_r:,} requests > --flat-max-requests {flat_max}: "
@@ -203,7 +211,7 @@ def policy_rows(shapes, trials: int, seed: int, policies: str, flat_max: int, fl
         summary = summary_policy(model, policies)
         seconds = time.perf_counter() - began
         stats = evaluate_policy(model, summary_chooser(model, summary), "summary", trials=trials, seed=seed)
-        row = dict(shape=label, states=model.n_states, policy="summary", solve_seconds=seconds, origin="summary",
+        row = dict(shape=label, states=model.pomdp.n_states, policy="summary", solve_seconds=seconds, origin="summary",
                    vectors=None, **_stats(stats))
         if flat_reward:
             row["vs_flat"] = stats.reward / flat_reward
@@ -213,7 +221,7 @@ def policy_rows(shapes, trials: int, seed: int, policies: str, flat_max: int, fl
             sys.stderr.write(f"{label}: POUCT ({pouct_trials} trials, {pouct_seconds:g} s a turn)\n")
             stats = evaluate_policy(model, _pouct_chooser(model, pouct_seconds, pouct_depth, seed), "pouct",
                                     trials=pouct_trials, seed=seed)
-            row = dict(shape=label, states=model.n_states, policy="pouct", solve_seconds=0.0, origin="plans each turn",
+            row = dict(shape=label, states=model.pomdp.n_states, policy="pouct", solve_seconds=0.0, origin="plans each turn",
                        vectors=None, **_stats(stats))
             if flat_reward:
                 row["vs_flat"] = stats.reward / flat_reward
@@ -222,7 +230,7 @@ def policy_rows(shapes, trials: int, seed: int, policies: str, flat_max: int, fl
 
 
 def _flat_cells(model) -> int:
-    return model.n_actions * model.n_states * model.n_observations
+    return model.pomdp.n_actions * model.pomdp.n_states * model.pomdp.n_observations
 
 
 def _paired(a, b) -> tuple[float, float]:
@@ -241,15 +249,72 @@ def _stats(stats) -> dict:
 # --------------------------------------------------------------------------- table 2
 
 
+def _timed_manager():
+    """A ``DialogManager`` subclass that adds up the time of its decisions and belief updates."""
+    from dialog.manager import DialogManager
+
+    class TimedManager(DialogManager):
+        spent = 0.0
+        turns = 0
+
+        def decide(self):
+            began = time.perf_counter()
+            try:
+                return super().decide()
+            finally:
+                TimedManager.spent += time.perf_counter() - began
+                TimedManager.turns += 1
+
+        def observe(self, *args, **kwargs):
+            began = time.perf_counter()
+            try:
+                return super().observe(*args, **kwargs)
+            finally:
+                TimedManager.spent += time.perf_counter() - began
+
+    return TimedManager
+
+
+def augmentation_seconds(n_i: int, n_r: int, seed: int, policies: str, mode: str) -> float:
+    """One augmentation end to end on the manager's side at ``n_i x n_r``: a dual-track dialog about an
+    unknown person runs to the augmentation, then the grown KB's two models are built, the summary
+    policy got and bound (``mode`` ``"hit"``: its bucket cached in ``policies``; ``"miss"``: nothing
+    cached, sampled and solved) and ``manager.augment`` maps the beliefs."""
+    import dialog.summary as summary
+    from dialog.experiments.profiles import get_profile
+    from dialog.experiments.runner import ModelCache
+    from dialog.experiments.simulate import Domain, Goal, ObservationUser
+    from dialog.manager import Augment, DialogManager
+    from kb.request import Request
+
+    domain = Domain.of_size(n_i, n_r)
+    grown = domain.with_entity("recipient", "nate")
+    if mode == "hit":
+        ModelCache(policies).models(grown, "summary")  # the grown shape's policy into the caches
+    directory = policies if mode == "hit" else tempfile.mkdtemp(prefix="bench-scale-miss-")
+    cache = ModelCache(directory)
+    dialog, knowledge, policy = cache.models(domain, "summary")
+    manager = DialogManager(dialog, knowledge, policy, get_profile("tuned").manager)
+    user = ObservationUser(Goal(Request(domain.task, domain.items[0], "nate"), "recipient"), np.random.default_rng(seed))
+    for _ in range(100):
+        decision = manager.decide()
+        if isinstance(decision, Augment):
+            break
+        manager.observe(user.answer(decision, dialog, knowledge, domain))
+    else:
+        raise RuntimeError(f"{n_i}x{n_r}: the dialog about an unknown person never asked to add one")
+    if mode == "miss":
+        summary._MEMORY.clear()  # and the directory is new: the grown shape's policy is sampled and solved
+    began = time.perf_counter()
+    new_dialog, new_knowledge, new_policy = cache.models(grown, "summary")
+    manager.augment("recipient", "nate", new_dialog, new_knowledge, new_policy)
+    return time.perf_counter() - began
+
+
 def agent_rows(shapes, trials: int, seed: int, policies: str) -> list[dict]:
+    import dialog.experiments.runner as runner
     from dialog.experiments.metrics import success
     from dialog.experiments.runner import ExperimentConfig, aggregate, run_experiment
-    from dialog.experiments.scale import FactoredCache, FactoredObservationUser
-    from dialog.experiments.profiles import get_profile
-    from dialog.experiments.simulate import Domain, Goal
-    from dialog.factored import FactoredManager
-    from dialog.manager import Augment
-    from kb.request import Request
 
     rows = []
     for n_i, n_r in shapes:
@@ -257,37 +322,22 @@ def agent_rows(shapes, trials: int, seed: int, policies: str) -> list[dict]:
         sys.stderr.write(f"{label}: {trials} dual-track trials with the summary policy\n")
         config = ExperimentConfig(trials=trials, sizes=((n_i, n_r),), batches=5, agents=("dual-track",),
                                   policy_dir=policies, policy="summary", seed=seed)
-        result = run_experiment(config, jobs=1, progress=False)
+        timed = _timed_manager()
+        plain, runner.DialogManager = runner.DialogManager, timed  # type: ignore[misc]
+        try:
+            result = run_experiment(config, jobs=1, progress=False)
+        finally:
+            runner.DialogManager = plain  # type: ignore[misc]
         agg = next(iter(aggregate(result.records).values()))
         turns = sum(r.turns + 1 for r in result.records)
-        # an augmentation: cold (the new shape's policy solved into a fresh directory) and warm (cached)
-        domain = Domain.of_size(n_i, n_r)
-        timings = {}
-        for mode in ("cold", "warm"):
-            directory = tempfile.mkdtemp() if mode == "cold" else policies
-            import dialog.summary as summary
-
-            if mode == "cold":
-                summary._MEMORY.clear()
-            cache = FactoredCache(directory, get_profile("tuned").model_params())
-            dialog, knowledge, policy = cache.models(domain)
-            manager = FactoredManager(dialog, knowledge, policy, get_profile("tuned").manager)
-            goal = Goal(Request(domain.task, domain.items[0], "nate"), "recipient")
-            user = FactoredObservationUser(goal, np.random.default_rng(seed))
-            while True:
-                decision = manager.decide()
-                if isinstance(decision, Augment):
-                    break
-                manager.observe(user.answer(decision, dialog, knowledge, domain))
-            began = time.perf_counter()
-            grown = domain.with_entity("recipient", "nate")
-            new_dialog, new_knowledge, new_policy = cache.models(grown)
-            manager.augment("recipient", "nate", new_dialog, new_knowledge, new_policy)
-            timings[mode] = time.perf_counter() - began
+        sys.stderr.write(f"{label}: augmentations (policy cached, then not)\n")
+        hit = augmentation_seconds(n_i, n_r, seed, policies, "hit")
+        miss = augmentation_seconds(n_i, n_r, seed, policies, "miss")
         rows.append(dict(shape=label, kb_size=n_i * n_r + 1, trials=trials, success=agg["success"][0],
                          f1=agg["f1"][0], turns=agg["turns"][0], reward=agg["reward"][0],
-                         ms_per_turn=1000.0 * sum(r.seconds for r in result.records) / max(turns, 1),
-                         augment_cold_s=timings["cold"], augment_warm_s=timings["warm"],
+                         manager_ms_per_turn=1000.0 * timed.spent / max(timed.turns, 1),
+                         trial_ms_per_turn=1000.0 * sum(r.seconds for r in result.records) / max(turns, 1),
+                         augment_hit_s=hit, augment_miss_s=miss,
                          success_share=sum(success(r) for r in result.records) / len(result.records)))
     return rows
 
@@ -310,12 +360,13 @@ def markdown(rows1, notes, rows2) -> str:
                    f"{_fmt(r.get('vs_flat'), 3)} | {paired} |")
     out += [""] + [f"- {n}" for n in notes]
     if rows2:
-        out += ["", "| shape | \\|KB\\| | trials | success | F1 | turns | reward | ms / turn | augmentation cold / warm s |",
-                "|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
+        out += ["", "| shape | \\|KB\\| | trials | success | F1 | turns | reward | manager ms / turn | trial ms / turn | "
+                "augmentation s, policy cached / solved |",
+                "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
         for r in rows2:
             out.append(f"| {r['shape']} | {r['kb_size']:,} | {r['trials']} | {_fmt(r['success'])} | {_fmt(r['f1'])} | "
-                       f"{_fmt(r['turns'])} | {_fmt(r['reward'])} | {_fmt(r['ms_per_turn'], 2)} | "
-                       f"{_fmt(r['augment_cold_s'], 2)} / {_fmt(r['augment_warm_s'], 3)} |")
+                       f"{_fmt(r['turns'])} | {_fmt(r['reward'])} | {_fmt(r['manager_ms_per_turn'], 2)} | "
+                       f"{_fmt(r['trial_ms_per_turn'], 2)} | {_fmt(r['augment_hit_s'], 2)} / {_fmt(r['augment_miss_s'], 2)} |")
     return "\n".join(out) + "\n"
 
 

@@ -162,6 +162,10 @@ def test_bench_scale_runs_on_tiny_shapes(policies, capsys):
     assert {("2x2", "flat"), ("2x2", "summary"), ("3x40", "summary")} <= kinds
     assert ("3x40", "flat") not in kinds and any("3x40: flat solver skipped" in n for n in data["notes"])
     assert [r["shape"] for r in data["agent"]] == ["3x40"]
+    agent = data["agent"][0]
+    # the manager's share of a turn is part of the whole trial's time per turn; both augmentations were timed
+    assert 0 < agent["manager_ms_per_turn"] <= agent["trial_ms_per_turn"]
+    assert agent["augment_hit_s"] > 0 and agent["augment_miss_s"] > 0
 
 
 # --------------------------------------------------------------------------- a policy alone (dialog.experiments.scale)
