@@ -56,9 +56,9 @@ def _common(p: argparse.ArgumentParser) -> None:
                    help="search trials per domain shape: a counted solve, so the same command gives the "
                         f"same numbers on any machine (default {DEFAULT_SOLVE_ITERATIONS}; 0: timed by --solve-seconds)")
     p.add_argument("--policy", choices=("auto", "flat", "summary"), default="auto",
-                   help="the dialog policy: flat = the point-based solver's on the flat POMDP; summary = factored "
-                        "beliefs and the summary-space policy (observation level); auto (default): flat up to "
-                        "100 requests (10x10), summary above")
+                   help="the dialog policy: flat = the point-based solver's on the flat POMDP; summary = the "
+                        "summary-space policy over the exact belief of implicit models (either level); auto "
+                        "(default): flat up to 100 requests (10x10), summary above")
     p.add_argument("--drop", type=float, default=0.05, help="language level: share of lines that lose a word (default 0.05)")
     p.add_argument("--swap", type=float, default=0.05, help="language level: share of lines with two words swapped (default 0.05)")
     p.add_argument("--mishear", type=float, default=0.0,

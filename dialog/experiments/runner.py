@@ -52,6 +52,7 @@ from dialog.experiments.metrics import METRICS, TrialRecord, batch_summary, by_s
 from dialog.experiments.profiles import Profile, differences, get_profile
 from dialog.experiments.report import interval_text, metric_interval, summary_sections
 from dialog.model import DialogModel, KnowledgeModel, build_dialog_model, build_knowledge_model, synthetic_requests
+from dialog.pomdp import POMDP
 from dialog.pomdp.policy import AlphaVectorPolicy
 from dialog.experiments.simulate import Domain, Goal, GoalMix, LanguageUser, NoiseModel, ObservationUser, goal_mix, sample_goal
 from grammars import atomic_write
@@ -293,6 +294,8 @@ class ModelCache:
                 capped.append(iterations is not None and (result.iterations < iterations or result.seconds >= 0.99 * seconds))
                 return result
 
+            if not isinstance(model.pomdp, POMDP):  # a shape this large gets the summary policy (policy_for)
+                raise ValueError(f"the {n_items}x{n_recipients} model is implicit: it has no flat policy")
             got = get_or_solve(model.pomdp, workspace=self.policy_dir, solve_fn=solve_fn)
             origin = f"{got.origin} (stopped by the {seconds:g} s cap)" if any(capped) else got.origin
             self.solve_log.append((key, origin, got.seconds))

@@ -79,6 +79,7 @@ def evaluate_policy(model: DialogModel, choose: Callable[[np.ndarray], int], nam
     """
     n_i, n_r = len(model.slot_values.get("item", ())), len(model.slot_values.get("recipient", ()))
     p = model.params
+    pomdp: Any = model.pomdp  # dense or implicit: the belief update reads likelihoods and transitions alone
     rewards, turns_all, wins = [], [], 0
     spent, moves = 0.0, 0
     for t in range(trials):
@@ -102,8 +103,8 @@ def evaluate_policy(model: DialogModel, choose: Callable[[np.ndarray], int], nam
                 reward += p.reward_correct_report if ok else p.reward_wrong_report
                 break
             reward += p.reward_wh if info.kind == "ask" else p.reward_confirm
-            z = draw_observation(model.pomdp, a, state, user_rng)
-            belief = update(model.pomdp, belief, a, z)
+            z = draw_observation(pomdp, a, state, user_rng)
+            belief = update(pomdp, belief, a, z)
             spent += time.perf_counter() - began
             moves += 1
             turns += 1
