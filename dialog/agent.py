@@ -78,11 +78,13 @@ __all__ = [
     "AgentError",
     "AgentParams",
     "Learned",
+    "POLICIES",
     "ReportCheck",
     "Response",
     "SpeakerQuestion",
     "extract_name",
     "load_agent_params",
+    "policy_kind",
 ]
 
 
@@ -94,6 +96,12 @@ class AgentError(DialogError, RuntimeError):
 
 
 _DEFAULT_MAX_TURNS = 30
+
+#: The agent's dialog policies: ``auto`` (by the domain's size: ``solve`` up to
+#: :data:`dialog.summary.AUTO_FLAT_MAX_REQUESTS` requests, ``summary`` above), ``solve`` (the flat
+#: POMDP solved, cached per model), ``summary`` (planned in the summary space, any size, on an
+#: implicit model) and ``report`` (no solving: the reports' values and the lookahead).
+POLICIES = ("auto", "solve", "summary", "report")
 
 
 @dataclass(frozen=True, slots=True)
@@ -109,7 +117,7 @@ class AgentParams:
     solve_iterations: int | None = None
     augment_solve_iterations: int | None = None
     confirm_report: bool = True
-    policy: str = "solve"
+    policy: str = "auto"
     max_turns: int = _DEFAULT_MAX_TURNS
     max_input_chars: int = 400
     max_name_words: int = 3
@@ -168,8 +176,8 @@ def load_agent_params(
         if key in agent:
             agent[key] = tuple(str(w).lower() for w in agent[key] or ())
     manager.setdefault("max_turns", agent.get("max_turns", _DEFAULT_MAX_TURNS))
-    if agent.get("policy", "solve") not in ("solve", "report"):
-        raise AgentError(f"policy must be 'solve' or 'report', found {agent.get('policy')!r}")
+    if agent.get("policy", "auto") not in POLICIES:
+        raise AgentError(f"policy must be one of {', '.join(POLICIES)}, found {agent.get('policy')!r}")
     if agent.get("policy") == "report":
         manager["lookahead"] = True  # the report policy acts only through the lookahead
     try:
@@ -340,10 +348,32 @@ def solve_recipe(iterations: int | None, seconds: float) -> str:
     return f"solve(max_iterations={iterations})" if iterations is not None else f"solve(time_limit={seconds:g})"
 
 
-def _models(requests: tuple[Request, ...], workspace: Path) -> tuple[DialogModel, KnowledgeModel]:
+def policy_kind(policy: str, n_requests: int) -> str:
+    """The policy an agent with parameter ``policy`` uses for a domain of ``n_requests`` dialog requests:
+    ``auto`` resolves by size (:func:`dialog.summary.choose_policy`), the others stand.
+
+    >>> policy_kind("auto", 63), policy_kind("auto", 10_000), policy_kind("report", 10_000)
+    ('solve', 'summary', 'report')
+    """
+    if policy != "auto":
+        return policy
+    from dialog.summary import choose_policy
+
+    return "solve" if choose_policy(n_requests) == "flat" else "summary"
+
+
+def _models(requests: tuple[Request, ...], workspace: Path, policy: str) -> tuple[DialogModel, KnowledgeModel, str]:
+    """Both tracks' models and the policy kind they are planned with (see :func:`policy_kind`).
+
+    Under the summary policy both are implicit (no dense arrays: an office building's 10,000
+    requests cost a second, not gigabytes)."""
     params = load_params(workspace=workspace)
+    n_requests = len({r for r in requests if UNKNOWN not in (r.item, r.recipient)})
+    kind = policy_kind(policy, n_requests)
+    implicit = True if kind == "summary" else None
     # Item and person may both be unknown in one request ("bring a latte to priya").
-    return build_dialog_model(requests, params), build_knowledge_model(requests, params, both_unknown=True)
+    return (build_dialog_model(requests, params, implicit=implicit),
+            build_knowledge_model(requests, params, both_unknown=True, implicit=implicit), kind)
 
 
 class Agent:
@@ -408,7 +438,7 @@ class Agent:
         if give_words_to_roles(self.workspace, self.kb, self.grammar) or self.repaired:
             self.grammar = backends.load_grammar(self.workspace)
         self.templates = Templates.load(self.workspace, backends.kb_names(self.kb), backends.kb_kinds(self.kb))
-        dialog, knowledge = _models(backends.kb_requests(self.kb), self.workspace)
+        dialog, knowledge, self.policy_kind = _models(backends.kb_requests(self.kb), self.workspace, self.params.policy)
         self._say("preparing the dialog policy")
         policy, self.policy_origin = self._policy(dialog, self.params.solve_seconds, None, self.params.solve_iterations,
                                                   "solving the dialog policy")
@@ -1181,7 +1211,7 @@ class Agent:
         self.grammar = backends.load_grammar(self.workspace)
         self.templates = self.templates.with_names(backends.kb_names(self.kb), backends.kb_kinds(self.kb))
         old = self.manager.dialog
-        dialog, knowledge = _models(backends.kb_requests(self.kb), self.workspace)
+        dialog, knowledge, self.policy_kind = _models(backends.kb_requests(self.kb), self.workspace, self.params.policy)
         warm = self._warm_start(old, dialog)
         self._say(f"learning {stored}: re-solving the dialog policy")
         iterations = self.params.augment_solve_iterations
@@ -1229,13 +1259,19 @@ class Agent:
         (``ccgdialog pomdp``) alongside the dialog track's.
         """
         seconds = self.params.knowledge_solve_seconds
-        if self.params.policy == "report" or seconds <= 0:
+        if self.policy_kind in ("report", "summary") or seconds <= 0:
             return None, "not solved"
         return self._solve(knowledge, seconds, None, None, "solving the knowledge-track policy")
 
     def _policy(self, dialog: DialogModel, seconds: float, warm: Any, iterations: int | None, label: str) -> tuple[Any, str]:
-        if self.params.policy == "report":
+        if self.policy_kind == "report":
             return report_policy(dialog), "report values + lookahead (not solved)"
+        if self.policy_kind == "summary":
+            from dialog.summary import summary_policy
+
+            start = time.perf_counter()
+            policy = summary_policy(dialog, self.workspace)
+            return policy.bind(dialog), f"summary policy ({time.perf_counter() - start:.2f} s)"
         return self._solve(dialog, seconds, warm, iterations, label)
 
     def _solve(self, model: DialogModel | KnowledgeModel, seconds: float, warm: Any, iterations: int | None,
@@ -1278,7 +1314,7 @@ class Agent:
         return cached.policy, origin
 
     def _warm_start(self, old: DialogModel, new: DialogModel) -> Any:
-        if self.params.policy == "report":
+        if self.policy_kind != "solve" or not hasattr(self.manager.policy, "vectors"):
             return None
         try:
             from dialog.pomdp.solver import extend_policy

@@ -6,31 +6,37 @@ dialog policy has to know of the belief is small: how sure it is of each slot's 
 whether a second value competes. This module plans there, in the spirit of Williams and Young's
 summary POMDP (2005):
 
-* **Exact:** the belief itself. Under our observation model every answer depends on one slot's
-  value, so the belief stays a product of per-slot distributions and is tracked exactly in
-  ``O(values)`` per answer (:class:`dialog.factored.FactoredBelief`).
+* **Exact:** the belief itself, a vector over the domain's requests updated by Bayes' rule. A domain
+  too large for dense arrays has an implicit model (:class:`dialog.model.ImplicitDialogPOMDP`) that
+  computes each answer's likelihood from the slots in ``O(|S|)``: 10,000 requests cost
+  microseconds per answer, for any request set (several tasks, tasks without an item, rooms).
 * **Summary state:** per asked slot, the bin of ``logit P(top value)`` (half-unit bins from −5 to 9)
   and the bin of the second value's share of the rest, ``P(second) / (1 − P(top))`` (below 1/3,
   below 2/3, above): :func:`slot_feature`. The joint summary state is the tuple over the slots
-  (87 x 87 states for item and recipient).
+  (90 x 90 states for item and recipient; a third slot, such as the task, on 10 coarse bins:
+  :func:`coarse_map`).
 * **Summary actions:** ask slot ``s``, confirm slot ``s``'s top value, report the top request;
-  mapped back to the concrete action of the model (:meth:`SummaryPolicy.action`).
+  mapped back to the concrete action of the model (:meth:`SummaryPolicy.concrete`).
 * **Approximate:** the planning. Each slot's summary dynamics (:class:`SlotKernel`) are estimated
   by sampling: many simulated slots of ``n`` values, the exact Bayes update, random asks and
   confirmations, the bins before and after counted. An action on one slot leaves the others'
-  beliefs as they are, so the joint summary MDP is the product of the slot kernels; the report's
-  reward is the expected one, ``r− + (r+ − r−) · Π_s E[P(top_s) | bin_s]`` (the belief is a
-  product, so the top request's probability is the product of the slots' tops). Value
-  iteration on it (:func:`solve_summary`) takes well under a second; the result is kept in
-  memory and, with a directory, on disk (:func:`summary_policy`), keyed by the slots' sizes and
-  the model's numbers. Where the sampled model or the bins are coarse, the policy can be worse
-  than the flat optimum: the benchmark ``benchmarks/bench_scale.py`` measures how much.
+  marginals as they are, so the joint summary MDP is the product of the slot kernels; the report's
+  reward is the expected one, ``r− + (r+ − r−) · Π_s E[P(top_s) | bin_s]`` (exact for a product
+  belief, where the top request's probability is the product of the slots' tops). Value
+  iteration on it (:func:`solve_summary`) takes about a second; the result is kept in memory and,
+  with a directory, on disk (:func:`summary_policy`), keyed by the slots' size buckets
+  (:func:`size_bucket`) and the model's numbers. Where the sampled model or the bins are coarse,
+  the policy can be worse than the flat optimum: the benchmark ``benchmarks/bench_scale.py``
+  measures how much.
+* **Used** through :meth:`SummaryPolicy.bind`: a :class:`BoundSummaryPolicy` acts where an
+  alpha-vector policy does, so one :class:`dialog.manager.DialogManager` runs Algorithm 1 with
+  either.
 
->>> from dialog.factored import FactoredBelief, FactoredModel
->>> m = FactoredModel(("coffee", "tea"), ("alice", "bob"))
+>>> from dialog.manager import Ask, DialogManager, Reword
+>>> from dialog.model import build_dialog_model, build_knowledge_model, synthetic_requests
+>>> m = build_dialog_model(synthetic_requests(2, 2))
 >>> policy = summary_policy(m)
->>> b = FactoredBelief.uniform(m)
->>> m.action_name(policy.action(b, m)).startswith(("ask-", "confirm-"))
+>>> m.pomdp.actions[policy.bind(m).action(m.uniform_belief())].startswith(("ask-", "confirm-"))
 True
 """
 
@@ -43,20 +49,19 @@ import os
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Literal
+from typing import Any, Literal
 
 import numpy as np
 
 from dialog.model import ModelParams
 from kb.request import Request
 
-if TYPE_CHECKING:
-    from dialog.factored import FactoredBelief, FactoredModel
 
 __all__ = [
     "AUTO_FLAT_MAX_REQUESTS",
     "BUCKET_RATIO",
     "BoundSummaryPolicy",
+    "COARSE_LOGIT_BINS",
     "EXACT_SIZES",
     "LOGIT_EDGES",
     "N_FEATURES",
@@ -64,6 +69,8 @@ __all__ = [
     "SlotKernel",
     "SummaryPolicy",
     "choose_policy",
+    "coarse_map",
+    "coarsen",
     "sample_kernel",
     "size_bucket",
     "slot_feature",
@@ -83,7 +90,7 @@ N_FEATURES = (LOGIT_EDGES.size + 1) * (SHARE_EDGES.size + 1)
 AUTO_FLAT_MAX_REQUESTS = 100
 
 #: Bumped whenever the sampling or the solution changes, so cached policies are not reused.
-_RECIPE = 2
+_RECIPE = 3
 
 
 def choose_policy(n_requests: int, policy: Literal["flat", "summary", "auto"] = "auto") -> Literal["flat", "summary"]:
@@ -246,6 +253,49 @@ def sample_kernel(n: int, wh_accuracy: float, yes_no_accuracy: float, *, episode
 # --------------------------------------------------------------------------- the summary MDP and its policy
 
 
+#: Logit bins merged into one coarse bin of a coarse slot (the share bins are merged too).
+COARSE_LOGIT_BINS = 3
+
+
+def coarse_map() -> np.ndarray:
+    """Fine feature -> coarse bin: ``logit bin // COARSE_LOGIT_BINS`` (the share of the second value dropped).
+
+    With three slots the joint summary space would be 90^3 states: its value iteration takes
+    seconds to minutes. Every slot but the two largest (in the shipped domain: the task, 3
+    values, which the first sentence nearly always settles) is planned on these 10 coarse bins.
+
+    >>> m = coarse_map(); int(m.max()) + 1, int(m[0]), int(m[3 * 3]), int(m[-1])
+    (10, 0, 1, 9)
+    """
+    logit = np.arange(N_FEATURES) // (SHARE_EDGES.size + 1)
+    return (logit // COARSE_LOGIT_BINS).astype(np.int64)
+
+
+_COARSE = coarse_map()
+
+
+def coarsen(kernel: SlotKernel) -> SlotKernel:
+    """``kernel`` on the coarse bins of :func:`coarse_map`: each coarse row is the visit-weighted mean
+    of its fine rows, lumped into coarse columns; the top probability is averaged alike."""
+    m = _COARSE
+    c = int(m.max()) + 1
+    lump = np.zeros((N_FEATURES, c))
+    lump[np.arange(N_FEATURES), m] = 1.0
+    transitions = np.zeros((2, c, c))
+    visits = np.zeros((2, c))
+    for a in range(2):
+        w = kernel.visits[a]
+        rows = lump.T @ (w[:, None] * (kernel.transitions[a] @ lump))
+        visits[a] = lump.T @ w
+        seen = visits[a] > 0
+        transitions[a, seen] = rows[seen] / visits[a, seen, None]
+        unseen = np.flatnonzero(~seen)
+        transitions[a, unseen, unseen] = 1.0
+    weight = lump.T @ (kernel.visits.sum(axis=0) + 1e-9)
+    top = (lump.T @ ((kernel.visits.sum(axis=0) + 1e-9) * kernel.top)) / weight
+    return SlotKernel(kernel.n, kernel.wh_accuracy, kernel.yes_no_accuracy, transitions, top, visits)
+
+
 def summary_action_names(slots: Sequence[str]) -> tuple[str, ...]:
     """The summary actions over ``slots``: ``ask-<slot>`` for each, ``confirm-<slot>`` (its top value) for
     each, then ``report`` (the top request).
@@ -272,6 +322,12 @@ class SummaryPolicy:
     q: np.ndarray
     iterations: int
     key: str
+    coarse: tuple[bool, ...] = ()
+
+    def _index(self, features: Sequence[np.ndarray | int]) -> tuple[Any, ...]:
+        """The indices into :attr:`q` of per-slot fine features (a coarse slot's mapped by :func:`coarse_map`)."""
+        coarse = self.coarse or (False,) * len(self.slots)
+        return tuple(_COARSE[f] if c else f for f, c in zip(features, coarse))
 
     @property
     def action_names(self) -> tuple[str, ...]:
@@ -280,7 +336,7 @@ class SummaryPolicy:
 
     def state(self, marginals: Mapping[str, np.ndarray]) -> tuple[int, ...]:
         """The joint summary state of per-slot marginal distributions."""
-        return tuple(slot_feature(marginals[s]) for s in self.slots)
+        return tuple(int(i) for i in self._index([slot_feature(marginals[s]) for s in self.slots]))
 
     def summary_action(self, marginals: Mapping[str, np.ndarray]) -> int:
         """The index (into :attr:`action_names`) of the best summary action for these marginals."""
@@ -292,9 +348,9 @@ class SummaryPolicy:
 
     def concrete(self, summary: int, marginals: Mapping[str, np.ndarray], slot_values: Mapping[str, Sequence[str]],
                  top_request: Request, model: Any) -> int:
-        """The concrete action of ``model`` (a :class:`dialog.factored.FactoredModel` or a flat
-        :class:`dialog.model.DialogModel`) for summary action ``summary``: the slot's wh-question,
-        the confirmation of the slot's top value, or the report of ``top_request``."""
+        """The concrete action of ``model`` (a flat :class:`dialog.model.DialogModel`, dense or implicit) for
+        summary action ``summary``: the slot's wh-question, the confirmation of the slot's top value, or
+        the report of ``top_request``."""
         k = len(self.slots)
         if summary < k:
             a = model.ask(self.slots[summary])
@@ -305,13 +361,6 @@ class SummaryPolicy:
             values = slot_values[slot]
             return int(model.confirm(slot, values[int(np.argmax(marginals[slot]))]))
         return int(model.report(top_request))
-
-    def action(self, belief: FactoredBelief, model: FactoredModel) -> int:
-        """The concrete action index of ``model`` for a factored belief (``O(values)``)."""
-        marginals = {s: belief.marginal_vector(s) for s in self.slots}
-        summary = self.summary_action(marginals)
-        top = belief.top_request(model)[0] if summary == 2 * len(self.slots) else Request(model.task, None, None)
-        return self.concrete(summary, marginals, model.slot_values, top, model)
 
     def bind(self, model: Any) -> BoundSummaryPolicy:
         """This policy for the flat dialog model ``model`` (dense or implicit), as the manager uses policies."""
@@ -383,14 +432,15 @@ class BoundSummaryPolicy:
                 part = np.partition(marg, marg.shape[0] - 2, axis=0)
                 p1, p2 = part[-1], part[-2]
             index.append(_features(p1, p2))
-        q = self.summary.q[tuple(index)]  # (C, actions)
+        q = self.summary.q[self.summary._index(index)]  # (C, actions)
         best = np.where(ok, q.max(axis=1) * mass, 0.0)
         report = np.where(ok, q[:, -1] * mass, 0.0)
         return best, report
 
 
 def solve_summary(kernels: Sequence[SlotKernel], params: ModelParams, slots: Sequence[str], *,
-                  tolerance: float = 1e-6, max_iterations: int = 20000, key: str = "") -> SummaryPolicy:
+                  tolerance: float = 1e-6, max_iterations: int = 20000, key: str = "",
+                  coarse: Sequence[bool] = ()) -> SummaryPolicy:
     """Value iteration on the joint summary MDP of independent slots.
 
     ``V(f) = max(R_report(f), max_s r_wh + γ Σ T_s(f'_s | f_s, ask) V(f'), max_s r_confirm + γ Σ ...)``
@@ -403,18 +453,23 @@ def solve_summary(kernels: Sequence[SlotKernel], params: ModelParams, slots: Seq
         raise ValueError(f"need one kernel per slot, found {len(kernels)} kernels for slots {tuple(slots)}")
     k = len(slots)
     gamma = params.discount
-    shape = (N_FEATURES,) * k
+    shape = tuple(int(kern.transitions.shape[1]) for kern in kernels)
     top = np.ones(shape)
     for s, kern in enumerate(kernels):
-        top = top * kern.top.reshape((1,) * s + (N_FEATURES,) + (1,) * (k - s - 1))
+        top = top * kern.top.reshape((1,) * s + (shape[s],) + (1,) * (k - s - 1))
     report = params.reward_wrong_report + (params.reward_correct_report - params.reward_wrong_report) * top
     value = report.copy()
     costs = ((0, params.reward_wh), (1, params.reward_confirm))
 
+    flipped = [np.ascontiguousarray(kern.transitions.transpose(0, 2, 1)) for kern in kernels]
+
     def expected(value: np.ndarray, s: int, a: int) -> np.ndarray:
-        # E[V] over the acted slot's next bin: V viewed as (before, F, after), one batched product
-        before = N_FEATURES ** s
-        return np.matmul(kernels[s].transitions[a], value.reshape(before, N_FEATURES, -1)).reshape(shape)
+        # E[V] over the acted slot's next bin: one matrix product on the first and last axes,
+        # a batched one over (before, F, after) in between
+        if s == k - 1:
+            return (value.reshape(-1, shape[s]) @ flipped[s][a]).reshape(shape)
+        before = math.prod(shape[:s])
+        return np.matmul(kernels[s].transitions[a], value.reshape(before, shape[s], -1)).reshape(shape)
 
     iterations = 0
     for iterations in range(1, max_iterations + 1):
@@ -431,7 +486,7 @@ def solve_summary(kernels: Sequence[SlotKernel], params: ModelParams, slots: Seq
         for a, cost in costs:
             q[..., a * k + s] = cost + gamma * expected(value, s, a)
     q[..., 2 * k] = report
-    return SummaryPolicy(tuple(slots), q, iterations, key)
+    return SummaryPolicy(tuple(slots), q, iterations, key, tuple(bool(c) for c in coarse))
 
 
 # --------------------------------------------------------------------------- solved once, kept
@@ -485,8 +540,8 @@ def summary_policy(model: Any, directory: str | os.PathLike[str] | None = None, 
     """The summary policy of a dialog model's slot sizes and numbers: from memory, from
     ``directory/policies/summary-<hash>.npz``, else sampled and solved (about a second) and kept.
 
-    ``model`` is a :class:`dialog.factored.FactoredModel` or a flat :class:`dialog.model.DialogModel`
-    (its asked slots, their value counts and ``params``); the dialog track's accuracies are used.
+    ``model`` is a flat :class:`dialog.model.DialogModel`, dense or implicit (its asked slots, their
+    value counts and ``params``); the dialog track's accuracies are used.
     """
     params: ModelParams = model.params
     slots = tuple(s for s in ("task", "item", "recipient") if len(model.slot_values.get(s, ())) >= 2)
@@ -494,7 +549,10 @@ def summary_policy(model: Any, directory: str | os.PathLike[str] | None = None, 
         raise ValueError("the model has no slot to ask about")
     sizes = [(s, size_bucket(len(model.slot_values[s])), round(params.wh_accuracy_for(len(model.slot_values[s])), 6))
              for s in slots]
-    key = _key(sizes, params, episodes, steps, seed)
+    # every slot but the two largest is planned on coarse bins (see coarse_map)
+    largest = sorted(range(len(slots)), key=lambda i: -sizes[i][1])[:2]
+    coarse = tuple(i not in largest for i in range(len(slots)))
+    key = _key(sizes, params, episodes, steps, seed) + json.dumps({"coarse": coarse})
     hit = _MEMORY.get(key)
     if hit is not None:
         return hit
@@ -504,13 +562,14 @@ def summary_policy(model: Any, directory: str | os.PathLike[str] | None = None, 
         try:
             with np.load(path, allow_pickle=False) as data:
                 if str(data["key"]) == key:
-                    hit = SummaryPolicy(slots, np.array(data["q"]), int(data["iterations"]), key)
+                    hit = SummaryPolicy(slots, np.array(data["q"]), int(data["iterations"]), key, coarse)
         except (OSError, ValueError, KeyError):
             hit = None  # unreadable: solved again and replaced
     if hit is None:
         kernels = [sample_kernel(n, p, params.yes_no_accuracy, episodes=episodes, steps=steps, seed=seed)
                    for _, n, p in sizes]
-        hit = solve_summary(kernels, params, slots, key=key)
+        kernels = [coarsen(kern) if c else kern for kern, c in zip(kernels, coarse)]
+        hit = solve_summary(kernels, params, slots, key=key, coarse=coarse)
         if path is not None:
             _store(path, hit)
     _MEMORY[key] = hit

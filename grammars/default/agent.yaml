@@ -25,9 +25,13 @@ agent:
   # augmentation). Algorithm 1 never acts on it, so it does not change a dialog; its policy is
   # cached in WORKSPACE/policies/ beside the dialog track's. 0: do not solve it.
   knowledge_solve_seconds: 0.3
-  # "solve": the dialog POMDP's policy (cached per model). "report": no solving; alpha vectors
-  # of the reports only, acted on by the one-step lookahead (instant for any domain size).
-  policy: solve
+  # "solve": the dialog POMDP's policy (cached per model). "summary": planned in a small summary
+  # space (per slot: how sure the top value is, and whether a second competes), solved once per
+  # slot-size bucket and kept in WORKSPACE/policies/; both tracks are then implicit models, so a
+  # building of 50 items x 200 people (10,000 requests) starts in seconds (docs/scale.md).
+  # "report": no solving; alpha vectors of the reports only, acted on by the one-step lookahead.
+  # "auto": "solve" up to 100 requests (a 10 x 10 domain), "summary" above.
+  policy: auto
   # After the report the robot asks "Is that right?": yes ends the dialog and only then are
   # its words, its pair and the entities it added kept; no reopens the dialog. false: the
   # report ends the dialog, and what it taught is kept only when every slot's value was
