@@ -11,7 +11,8 @@ regenerated with this script.
 This runs the agent on a fresh temporary workspace with ``shipped=False`` (so it solves exactly
 as a user's agent would), takes the policies it solved and writes them, compressed, as
 ``<fingerprint>.npz``; files of older fingerprints are removed. The dialog policy is a counted
-solve (``solve_iterations`` in ``agent.yaml``): the same on every machine. The knowledge-track
+solve (``solve_iterations`` in ``agent.yaml``): the same on every run of one machine (another
+CPU or numpy/BLAS build may take the search elsewhere, to a policy of about the same value). The knowledge-track
 policy is a short timed solve (``knowledge_solve_seconds``) that Algorithm 1 never acts on.
 
 Usage::

@@ -1279,7 +1279,7 @@ class Agent:
         """A policy for ``model``: the workspace's policy cache, else solved and cached.
 
         With ``iterations`` the solve is counted (that many search trials; the same policy on
-        every machine) and ``seconds`` is only a safety cap; a solve stopped by the cap says so
+        every run of one machine) and ``seconds`` is only a safety cap; a solve stopped by the cap says so
         in the returned origin (and so in the transcript's notes). Without: timed, ``seconds``.
         A solve from scratch (no warm start) may take the shipped policy of the same model and
         recipe instead.

@@ -547,7 +547,9 @@ def solve(
         max_iterations: stop after this many search trials. The solve is then counted, not timed:
             every phase runs to its own end (the upper bound's fixed point, at most
             ``UNFOLD_BATCHES`` batches of unfolding runs) and ``time_limit`` is only a cap, so the
-            same call returns the same policy on any machine as long as the cap is not reached.
+            same call returns the same policy on one machine, however busy, as long as the cap is
+            not reached (another CPU or numpy/BLAS build rounds differently and may lead the search
+            elsewhere).
         progress: called with a :class:`SolveProgress` after every trial (``iterations`` 0, 1,
             2, ...), after every batch of a symmetric solve's unfolding (``phase="unfold"``) and
             once more with ``done=True`` when the policy is complete (see
@@ -613,7 +615,7 @@ def solve(
         symmetry.verify(pomdp)
         canon = Canonicalizer(symmetry, model.keep)
     # With max_iterations the work is counted, not timed (time_limit is only a cap), so the same
-    # call gives the same policy on any machine: each phase runs to its own end.
+    # call gives the same policy on one machine however busy: each phase runs to its own end.
     counted = max_iterations is not None
     search_deadline = deadline if canon is None else t0 + 0.75 * (deadline - t0)
     span = deadline - t0
