@@ -7,7 +7,12 @@ success rate, beside the SARSOP 60 s reference numbers quoted in issue 4. A seco
 the policy cache writes for it: the vectors of the policy (a symmetric solve's unfolded set), the
 vectors the cache's ``.npz`` holds (the canonical ones, with the renamings that unfold them) and its
 size, the SARSOP ``.policy`` XML's size (always the explicit vectors), the time to write and read
-each, and the time of one action lookup (``policy.action(b)``) on beliefs of simulated dialogs. Then the classic files
+each, and the time of one action lookup (``policy.action(b)``) on beliefs of simulated dialogs. A third table
+gives the SARSOP ``.policy`` export, full and pruned to the witnesses of reachable beliefs
+(``dialog.pomdp.prune.prune_policy``, the default of ``ccgdialog pomdp solve``): vectors and file size of
+each, the prune's time, the simulated reward of each (the pruned one read back from its file) on the
+same seeded runs, the paired difference (common random numbers: run ``j`` draws the same numbers
+under both policies) with its 95% interval, and the ratio of the rewards. Then the classic files
 (Tiger, Hallway, Hallway2, TagAvoid from ``../shared/pomdp`` next to the repository, if present)
 with their published values. When a ``pomdpsol`` binary (SARSOP) is on PATH, it solves the same
 exported ``.pomdp`` files with the same time limit, and its policy is simulated the same way.
@@ -41,10 +46,11 @@ import numpy as np
 from dialog.pomdp.belief import update
 from dialog.pomdp.cache import cached_policy, npz_bytes, policy_path
 from dialog.pomdp.cassandra import read_pomdp, write_pomdp
-from dialog.pomdp.evaluate import simulate
+from dialog.pomdp.evaluate import _default_steps, _World, simulate
 from dialog.model import build_dialog_model, synthetic_requests
 from dialog.pomdp.policyfile import read_policy, write_policy
 from dialog.pomdp import POMDP
+from dialog.pomdp.prune import MAX_VECTORS, prune_policy
 from dialog.pomdp.solver import solve
 
 # Issue 4: SARSOP given 60 s on the dialog POMDPs (lower, upper, simulated reward).
@@ -148,6 +154,74 @@ def _files(name: str, pomdp: POMDP, policy, tmp: Path) -> dict:
             "lookup_ms": round(1e3 * lookup, 4)}
 
 
+def _paired_returns(pomdp: POMDP, policy, sims: int, seed: int) -> np.ndarray:
+    """The discounted return of each of ``sims`` runs of ``policy``, run ``j`` drawing its start state,
+    successor states and observations from its own row of numbers drawn once from ``seed`` (so two
+    policies meet the same dialog in run ``j`` and their returns can be compared run by run). The
+    draws follow :func:`dialog.pomdp.simulate` (the same sampling tables)."""
+    world = _World(pomdp)
+    steps = _default_steps(pomdp)
+    rng = np.random.default_rng(seed)
+    u_start, u = rng.random(sims), rng.random((steps, 2, sims))
+    states = np.minimum(np.searchsorted(world.cum_start, u_start * world.cum_start[-1], side="right"), world.n_s - 1)
+    beliefs = np.repeat(np.asarray(pomdp.start, dtype=np.float64)[None, :], sims, axis=0)
+    ret = np.zeros(sims)
+    active = ~world.terminal[states]
+    discount = 1.0
+    for t in range(steps):
+        idx = np.flatnonzero(active)
+        if idx.size == 0:
+            break
+        b = beliefs[idx]
+        acts = policy.actions[np.argmax(b @ policy.vectors.T, axis=1)]
+        ret[idx] += discount * world.R[acts, states[idx]]
+        s2 = world.next_states(acts, states[idx], u[t, 0, idx])
+        z = world.observations(acts, s2, u[t, 1, idx])
+        nb = world.propagate(b, acts) * world.O[acts, :, z]
+        mass = nb.sum(axis=1)
+        beliefs[idx] = nb / np.where(mass > 0, mass, 1.0)[:, None]
+        states[idx] = s2
+        active[idx[world.terminal[s2]]] = False
+        discount *= pomdp.discount
+    return ret
+
+
+def _export(name: str, pomdp: POMDP, policy, tmp: Path, sims: int, seed: int, end_at_goal: bool) -> dict:
+    """The SARSOP export of ``policy``, all vectors and pruned: vectors, sizes, rewards, paired difference."""
+    tmp.mkdir(parents=True, exist_ok=True)
+    t = time.perf_counter()
+    pruned = prune_policy(pomdp, policy, "reachable")
+    prune_s = time.perf_counter() - t
+    full_file, pruned_file = tmp / "full.policy", tmp / "pruned.policy"
+    write_policy(policy, full_file)
+    write_policy(pruned, pruned_file)
+    back = read_policy(pruned_file, pomdp=pomdp)  # the file, through the project's own reader
+    assert np.array_equal(back.vectors, pruned.vectors) and np.array_equal(back.actions, pruned.actions)
+    full_ev = simulate(pomdp, policy, sims=sims, seed=seed, end_on_positive_reward=end_at_goal)
+    pruned_ev = simulate(pomdp, back, sims=sims, seed=seed, end_on_positive_reward=end_at_goal)
+    diff = _paired_returns(pomdp, back, sims, seed) - _paired_returns(pomdp, policy, sims, seed)
+    half = 1.96 * float(diff.std(ddof=1)) / np.sqrt(sims)
+    return {"domain": name, "vectors": int(policy.vectors.shape[0]), "pruned_vectors": int(pruned.vectors.shape[0]),
+            "xml_bytes": full_file.stat().st_size, "pruned_xml_bytes": pruned_file.stat().st_size,
+            "prune_s": round(prune_s, 2), "reward": round(full_ev.mean, 3), "half_width": round(full_ev.half_width, 3),
+            "pruned_reward": round(pruned_ev.mean, 3), "pruned_half_width": round(pruned_ev.half_width, 3),
+            "paired_diff": round(float(diff.mean()), 3), "paired_half_width": round(half, 3),
+            "runs_differing": int(np.count_nonzero(diff)),
+            "reward_ratio": round(pruned_ev.mean / full_ev.mean, 4) if full_ev.mean else None}
+
+
+def _print_export(rows: list[dict]) -> None:
+    head = f"{'domain':<16}{'vectors':>9}{'pruned':>8}{'.policy':>11}{'pruned':>10}{'prune s':>9}" \
+           f"{'reward (95% CI)':>18}{'pruned':>16}{'paired diff':>16}{'differ':>8}{'ratio':>8}"
+    print(head)
+    print("-" * len(head))
+    for r in rows:
+        ratio = "-" if r["reward_ratio"] is None else f"{r['reward_ratio']:.3f}"
+        print(f"{r['domain']:<16}{r['vectors']:>9}{r['pruned_vectors']:>8}{_size(r['xml_bytes']):>11}{_size(r['pruned_xml_bytes']):>10}"
+              f"{r['prune_s']:>9.1f}{r['reward']:>10.2f} ± {r['half_width']:<5.2f}{r['pruned_reward']:>9.2f} ± {r['pruned_half_width']:<5.2f}"
+              f"{r['paired_diff']:>+9.2f} ± {r['paired_half_width']:<5.2f}{r['runs_differing']:>7}{ratio:>8}")
+
+
 def _print_files(rows: list[dict]) -> None:
     head = f"{'domain':<16}{'vectors':>9}{'plain .npz':>12}{'.npz vectors':>14}{'renamings':>11}{'.npz':>10}{'write s':>9}{'read s':>8}" \
            f"{'.policy XML':>13}{'write s':>9}{'read s':>8}{'lookup ms':>11}"
@@ -189,6 +263,7 @@ def main(argv: list[str] | None = None) -> int:
     tmp = Path(tempfile.mkdtemp(prefix="bench_solver_"))
     jobs: list[tuple[str, POMDP, bool, str]] = []
     files: list[dict] = []
+    exports: list[dict] = []
     for n in (int(x) for x in args.sizes.split(",") if x.strip()):
         pomdp = build_dialog_model(synthetic_requests(n, n)).pomdp
         sarsop_ref = SARSOP_60S.get(n)
@@ -207,6 +282,8 @@ def main(argv: list[str] | None = None) -> int:
         ev = simulate(pomdp, result.policy, sims=args.sims, seed=args.seed, end_on_positive_reward=end_at_goal)
         rows.append(_row(name, pomdp, result, ev, ref))
         files.append(_files(name, pomdp, result.policy, tmp / re.sub(r"\W+", "_", name)))
+        exports.append(_export(name, pomdp, result.policy, tmp / (re.sub(r"\W+", "_", name) + "_export"),
+                               args.sims, args.seed, end_at_goal))
         if sarsop:
             file = tmp / (re.sub(r"\W+", "_", name) + ".pomdp")
             write_pomdp(pomdp, file)
@@ -227,7 +304,7 @@ def main(argv: list[str] | None = None) -> int:
                               "xml_bytes": out.stat().st_size})
     shutil.rmtree(tmp, ignore_errors=True)
     if args.json:
-        print(json.dumps({"solves": rows, "files": files}, indent=1))
+        print(json.dumps({"solves": rows, "files": files, "export": exports}, indent=1))
     else:
         print(f"ccgdialog solver, time limit {args.time:g} s, {args.sims} simulated runs (seed {args.seed}); "
               f"pomdpsol {'found' if sarsop else 'not on PATH'}")
@@ -241,6 +318,12 @@ def main(argv: list[str] | None = None) -> int:
             print(f"Issue 15's SARSOP reference at 10x10 (30 s, its own figures): {SARSOP_10X10_30S[0]} vectors, "
                   f"{SARSOP_10X10_30S[1]} MB .policy file.")
         _print_files(files)
+        print()
+        print("The SARSOP .policy export: every vector, and pruned to the witnesses of reachable beliefs (the")
+        print(f"default of 'ccgdialog pomdp solve', at most {MAX_VECTORS} vectors); rewards on the same seeded runs, the pruned")
+        print("policy read back from its file; paired diff: pruned minus full, run by run on common random numbers;")
+        print("differ: runs whose return changed; ratio: pruned / full mean reward.")
+        _print_export(exports)
     return 0
 
 

@@ -62,6 +62,10 @@ def register(subparsers: Any) -> None:
     s.add_argument("--precision", type=float, default=1e-3, metavar="E", help="stop when upper - lower <= E (default 0.001)")
     s.add_argument("--seed", type=int, default=0, help="seed of the solver's tie-breaking")
     s.add_argument("-o", "--output", type=Path, required=True, metavar="FILE.policy", help="the policy file to write")
+    s.add_argument("--prune", choices=("auto", "reachable", "none"), default="auto",
+                   help="write only the witnesses of the beliefs of seeded runs, at most 1,500 vectors (reachable; "
+                        "see dialog.pomdp.prune), or every vector (none); auto (default): prune a symmetric "
+                        "solve's unfolded set of more than 1,500 vectors")
     from dialog.pomdp.progress import PROGRESS_STYLES
 
     s.add_argument("--progress", choices=PROGRESS_STYLES, default="auto",
@@ -216,8 +220,11 @@ def _solve(args: argparse.Namespace) -> int:
         bars.close()
     for note in result.notes:  # how the precomputation was cut to fit --time or the memory
         sys.stderr.write(f"ccgdialog pomdp: note: {note}\n")
+    from dialog.pomdp.prune import prune_policy
+
+    written = prune_policy(pomdp, result.policy, args.prune, seed=args.seed)
     try:
-        write_policy(result.policy, args.output, model=args.file.name)
+        write_policy(written, args.output, model=args.file.name)
     except OSError as exc:
         return _fail(f"{args.output}: cannot write: {exc.strerror or exc}")
     data = {
@@ -227,13 +234,15 @@ def _solve(args: argparse.Namespace) -> int:
         "upper": result.upper,
         "gap": result.gap,
         "n_vectors": result.n_vectors,
+        "written_vectors": int(written.vectors.shape[0]),
         "seconds": result.seconds,
         "iterations": result.iterations,
         "converged": result.converged,
         "notes": list(result.notes),
     }
     _emit(args, data, [
-        f"wrote {args.output}",
+        f"wrote {args.output}" + ("" if written is result.policy else
+                                  f": {written.vectors.shape[0]} of {result.n_vectors} vectors (pruned to reachable beliefs)"),
         f"bounds at the start belief: lower {result.lower:.4f}  upper {result.upper:.4f}  gap {result.gap:.4f}",
         f"{result.n_vectors} vectors, {result.iterations} trials, {result.seconds:.2f} s"
         + (" (converged)" if result.converged else ""),

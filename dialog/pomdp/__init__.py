@@ -3,7 +3,8 @@
 It knows nothing of dialogs: a :class:`POMDP` is states, actions and observations
 with sparse transition, observation and reward matrices; :func:`update` is the
 Bayes filter; :func:`read_pomdp` / :func:`write_pomdp` speak Cassandra's ``.pomdp``
-format and :func:`read_policy` / :func:`write_policy` SARSOP's ``.policy`` XML;
+format and :func:`read_policy` / :func:`write_policy` SARSOP's ``.policy`` XML
+(:func:`prune_policy` cuts a large policy to the witnesses of its reachable beliefs for it);
 :func:`solve` is a point-based solver with upper and lower bounds (warm starts,
 symmetry, counted trials) whose progress :class:`SolveBars` shows on stderr;
 :func:`simulate` runs a policy; :func:`get_or_solve` keeps solved policies under
@@ -49,6 +50,7 @@ __all__ = [
     "policy_path",
     "predict",
     "progress_style",
+    "prune_policy",
     "read_policy",
     "read_pomdp",
     "ship_policy",
@@ -98,6 +100,7 @@ _EXPORTS = {
     "policy_path": "dialog.pomdp.cache",
     "predict": "dialog.pomdp.belief",
     "progress_style": "dialog.pomdp.progress",
+    "prune_policy": "dialog.pomdp.prune",
     "read_policy": "dialog.pomdp.policyfile",
     "read_pomdp": "dialog.pomdp.cassandra",
     "ship_policy": "dialog.pomdp.cache",
@@ -124,4 +127,5 @@ if TYPE_CHECKING:  # the names as type checkers and editors see them
     from dialog.pomdp.policyfile import dumps_policy, loads_policy, read_policy, write_policy
     from dialog.pomdp.problem import POMDP
     from dialog.pomdp.progress import SolveBars, progress_style
+    from dialog.pomdp.prune import prune_policy
     from dialog.pomdp.solver import PermutationSymmetry, SolveProgress, SolveResult, detect_symmetry, extend_policy, solve, stderr_progress
