@@ -90,3 +90,16 @@ def test_a_grown_workspace_switches_to_the_summary_policy_by_itself(tmp_path: Pa
     # the words of the six entities were written at start, so the parser knows them
     responses = play(agent, ScriptedUser("delivery", "muffin", "Priya"))
     assert responses[-1].confirmed and responses[-1].request == Request("delivery", "muffin", "priya")
+
+
+def test_chat_policy_option(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]):
+    import io
+
+    from dialog.cli import main
+
+    monkeypatch.setattr(solver_module, "solve", _no_solving)
+    monkeypatch.setattr("sys.stdin", io.StringIO("bring coffee to alice\nyes\n"))
+    code = main(["chat", "--workspace", str(tmp_path / "ws"), "--policy", "summary", "--no-transcript", "--progress", "none"])
+    out = capsys.readouterr().out
+    assert code == 0
+    assert "request: <delivery, coffee, alice>" in out and "confirmed: yes" in out

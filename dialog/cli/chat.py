@@ -44,6 +44,11 @@ def register(subparsers: Any) -> None:
         "without it the robot asks who you are when a request is for you",
     )
     p.add_argument("--no-transcript", action="store_true", help="do not write a transcript")
+    p.add_argument(
+        "--policy", choices=("auto", "solve", "summary", "report"), default=None,
+        help="the dialog policy: auto (by the domain's size: solved up to 100 requests, the summary policy "
+             "above), solve, summary, or report (no solving); default: the workspace's agent.yaml (auto)",
+    )
     _progress_option(p)
     p.set_defaults(func=_handler)
 
@@ -68,6 +73,7 @@ def _handler(args: argparse.Namespace) -> int:
         transcript=not args.no_transcript,
         speaker=args.speaker,
         progress=args.progress,
+        params=None if args.policy is None else {"policy": args.policy},
     )
 
 
