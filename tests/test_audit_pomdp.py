@@ -64,9 +64,10 @@ def test_loads_policy_needs_text():
 
 
 def test_too_large_model_is_refused_before_numpy():
-    """A 300x300 synthetic dialog model (about 5·10^12 observation cells) raises ValueError naming the sizes."""
+    """A dense 300x300 synthetic dialog model (about 5·10^12 observation cells) raises ValueError naming the
+    sizes (without ``implicit=False`` such a model is built implicit: tests/test_implicit_model.py)."""
     with pytest.raises(ValueError, match="too large") as info:
-        build_dialog_model(synthetic_requests(300, 300))
+        build_dialog_model(synthetic_requests(300, 300), implicit=False)
     assert "|S| 90001" in str(info.value)  # 300 * 300 requests + the terminal state
 
 
