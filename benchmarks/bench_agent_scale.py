@@ -96,7 +96,9 @@ def _answer(agent, goal: dict[str, str]) -> str:
 def _dialog(agent, goal: dict[str, str], first: str, limit: int = 20) -> tuple[list[float], list, float | None]:
     """Play a dialog; return each respond's seconds, the responses and the seconds of the learning turn."""
     agent.start()
-    times, responses, learning = [], [], None
+    times: list[float] = []
+    responses: list = []
+    learning: float | None = None
     line = first
     while not agent.done and len(responses) < limit:
         known = len(agent.learned)
@@ -152,7 +154,7 @@ def measure(shape: tuple[int, int], runs: int, root: Path, env: dict[str, str]) 
     }
 
 
-def table(rows: list[dict[str, object]], python_s: float) -> str:
+def table(rows: list[dict], python_s: float) -> str:
     head = ("| shape | requests | policy | first prompt, first start | first prompt, later (x python -c pass) | Agent() "
             "| turn median / max | turns | augmentation | confirmed (known / learned) |")
     lines = [head, "|" + "---|" * 10]

@@ -97,7 +97,7 @@ def _bench(n: int, turns: int, solve_seconds: float, augment_seconds: float, kno
         agent.grammar = backends.load_grammar(ws)
         steps["reload"] = time.perf_counter() - t
         t = time.perf_counter()
-        new_dialog, new_knowledge = _models(backends.kb_requests(agent.kb), ws)
+        new_dialog, new_knowledge, _ = _models(backends.kb_requests(agent.kb), ws, agent.params.policy)
         steps["rebuild"] = time.perf_counter() - t
         t = time.perf_counter()
         warm = agent._warm_start(dialog, new_dialog)

@@ -111,6 +111,7 @@ def solve_policy(
     only the time limit.
     Returns the policy and where it came from (``"cache"`` or ``"solved in N s"``).
     """
+    from dialog.pomdp import POMDP
     from dialog.pomdp.cache import get_or_solve
     from dialog.pomdp.solver import solve
 
@@ -119,5 +120,8 @@ def solve_policy(
             return solve(pomdp, time_limit=seconds, warm_start=warm_start)
         return solve(pomdp, time_limit=4.0 * seconds, max_iterations=iterations, warm_start=warm_start)
 
-    result = get_or_solve(model.pomdp, workspace, run, warm_start)
+    pomdp = model.pomdp
+    if not isinstance(pomdp, POMDP):
+        raise ValueError(f"a model of {pomdp.n_states:,} states is implicit: it is planned by the summary policy, not solved")
+    result = get_or_solve(pomdp, workspace, run, warm_start)
     return result.policy, result.origin

@@ -1284,8 +1284,15 @@ class Agent:
         A solve from scratch (no warm start) may take the shipped policy of the same model and
         recipe instead.
         """
+        from dialog.pomdp import POMDP
         from dialog.pomdp.cache import get_or_solve
 
+        pomdp = model.pomdp
+        if not isinstance(pomdp, POMDP):  # an implicit model (policy: solve on a domain too large for arrays)
+            raise AgentError(
+                f"the domain's {len(model.requests):,} requests are too many to solve as one POMDP; "
+                "use policy: auto or summary (WORKSPACE/agent.yaml, or ccgdialog chat --policy summary)"
+            )
         capped: list[str] = []
         report = self._solve_progress
         progress = None if report is None else (lambda p: report(label, p))
@@ -1305,16 +1312,19 @@ class Agent:
 
         recipe = solve_recipe(iterations, seconds) if warm is None else None
         if recipe is not None:
-            self.recipes[model.pomdp.fingerprint()] = recipe
+            self.recipes[pomdp.fingerprint()] = recipe
         shipped = SHIPPED_POLICIES if self._shipped and recipe is not None else None
-        cached = get_or_solve(model.pomdp, self.workspace, run, warm, shipped=shipped, recipe=recipe)
+        cached = get_or_solve(pomdp, self.workspace, run, warm, shipped=shipped, recipe=recipe)
         origin = cached.origin if not capped else f"{cached.origin}, {capped[0]}"
         if capped:
             self._say(capped[0])
         return cached.policy, origin
 
     def _warm_start(self, old: DialogModel, new: DialogModel) -> Any:
-        if self.policy_kind != "solve" or not hasattr(self.manager.policy, "vectors"):
+        from dialog.pomdp.policy import AlphaVectorPolicy
+
+        policy = self.manager.policy
+        if self.policy_kind != "solve" or not isinstance(policy, AlphaVectorPolicy):
             return None
         try:
             from dialog.pomdp.solver import extend_policy
@@ -1323,6 +1333,6 @@ class Agent:
         state_map = [new._state_index.get(r, -1) for r in old.requests] + [new.terminal]
         action_map = [new._action_index.get(a, -1) for a in old.action_info]
         try:
-            return extend_policy(self.manager.policy, state_map, new.pomdp.n_states, action_map, new.pomdp.n_actions)
+            return extend_policy(policy, state_map, new.pomdp.n_states, action_map, new.pomdp.n_actions)
         except Exception:
             return None

@@ -58,7 +58,7 @@ import math
 from collections import deque
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal, TypeAlias
 
 import numpy as np
 
@@ -67,6 +67,12 @@ from dialog.errors import BeliefError, DialogError
 from dialog.model import UNKNOWN, DialogAction, DialogModel, DialogObservation, KnowledgeModel
 from dialog.pomdp.policy import AlphaVectorPolicy
 from kb.request import Request
+
+if TYPE_CHECKING:
+    from dialog.summary import BoundSummaryPolicy
+
+#: What the manager acts on: a solved (or report) alpha-vector policy, or the summary policy bound to the model.
+Policy: TypeAlias = "AlphaVectorPolicy | BoundSummaryPolicy"
 
 __all__ = [
     "Ask",
@@ -448,7 +454,8 @@ class DialogManager:
     Args:
         dialog: the dialog-track model (:func:`dialog.model.build_dialog_model`).
         knowledge: the knowledge-track model built from the same requests.
-        policy: an alpha-vector policy for ``dialog.pomdp``.
+        policy: an alpha-vector policy for ``dialog.pomdp``, or a summary policy bound to ``dialog``
+            (:meth:`dialog.summary.SummaryPolicy.bind`, for domains of any size).
         params: thresholds and options (:class:`ManagerParams`).
         trigger: the augmentation strategy (default :func:`dual_track`).
 
@@ -463,7 +470,7 @@ class DialogManager:
         self,
         dialog: DialogModel,
         knowledge: KnowledgeModel,
-        policy: AlphaVectorPolicy,
+        policy: Policy,
         params: ManagerParams | None = None,
         trigger: AugmentationTrigger = dual_track,
     ) -> None:
@@ -494,7 +501,7 @@ class DialogManager:
 
     # -- models ----------------------------------------------------------------
 
-    def _install(self, dialog: DialogModel, knowledge: KnowledgeModel, policy: AlphaVectorPolicy) -> None:
+    def _install(self, dialog: DialogModel, knowledge: KnowledgeModel, policy: Policy) -> None:
         if policy.n_states != dialog.pomdp.n_states or policy.n_actions != dialog.pomdp.n_actions:
             raise ValueError(
                 f"the policy ({policy.n_states} states, {policy.n_actions} actions) does not fit the dialog "
@@ -721,9 +728,8 @@ class DialogManager:
         live = np.flatnonzero(joints.sum(axis=0) > 0.0)
         best_values = np.zeros(joints.shape[1])
         report_values = np.zeros(joints.shape[1])
-        vectors = getattr(self.policy, "vectors", None)
-        if vectors is not None:
-            values = vectors @ joints[:, live]
+        if isinstance(self.policy, AlphaVectorPolicy):
+            values = self.policy.vectors @ joints[:, live]
             best_values[live] = values.max(axis=0)
             report_action = np.array([info.kind == "report" for info in d.action_info], dtype=bool)
             is_report = report_action[self.policy.actions]
@@ -889,7 +895,7 @@ class DialogManager:
         entity: str,
         dialog: DialogModel,
         knowledge: KnowledgeModel,
-        policy: AlphaVectorPolicy,
+        policy: Policy,
         words: Sequence[str] = (),
     ) -> None:
         """Switch to models that know the new entity ``entity`` (an ASP identifier) of ``kind``.
@@ -984,7 +990,7 @@ class DialogManager:
         return Observation(a, z, plus_observation=plus, weight=e.weight)
 
     def _rebuild(
-        self, kind: Kind, entity: str, dialog: DialogModel, knowledge: KnowledgeModel, policy: AlphaVectorPolicy,
+        self, kind: Kind, entity: str, dialog: DialogModel, knowledge: KnowledgeModel, policy: Policy,
         words: tuple[str, ...],
     ) -> None:
         """``augment_belief == "evidence"``: both beliefs from the dialog's real evidence on the new models."""

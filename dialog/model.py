@@ -930,4 +930,6 @@ def dialog_symmetry(model: DialogModel | KnowledgeModel) -> PermutationSymmetry 
     """
     from dialog.pomdp.solver import detect_symmetry
 
+    if not isinstance(model.pomdp, POMDP):
+        return None  # an implicit model is never solved, so it needs no symmetry
     return detect_symmetry(model.pomdp)

@@ -29,6 +29,7 @@ from typing import Any
 
 from dialog.errors import ModelParamsError
 from dialog.pomdp.errors import POMDPFileError
+from dialog.pomdp.problem import POMDP
 
 __all__ = ["register"]
 
@@ -155,9 +156,10 @@ def _export(args: argparse.Namespace) -> int:
         source = f"workspace {workspace}"
     build = build_knowledge_model if args.track == "knowledge" else build_dialog_model
     try:
-        model = build(requests, params)
+        model = build(requests, params, implicit=False)  # a file holds the dense arrays
     except ValueError as exc:
         return _fail(str(exc))
+    assert isinstance(model.pomdp, POMDP)
     text = dumps(model.pomdp)
     try:
         atomic_write(args.output, text)

@@ -16,7 +16,7 @@ import numpy as np
 
 from dialog.pomdp.errors import BeliefError
 from dialog.pomdp.policy import AlphaVectorPolicy
-from dialog.pomdp.problem import POMDP
+from dialog.pomdp.problem import POMDP, BeliefModel  # POMDP: the doctests build one
 
 __all__ = [
     "BeliefError",
@@ -46,12 +46,12 @@ def uniform(n: int) -> np.ndarray:
     return np.full(n, 1.0 / n)
 
 
-def predict(pomdp: POMDP, belief: np.ndarray, action: int) -> np.ndarray:
+def predict(pomdp: BeliefModel, belief: np.ndarray, action: int) -> np.ndarray:
     """The distribution of the next state after ``action`` from ``belief``: ``b'(s') = Σ_s T(s, a, s') b(s)``."""
     return np.asarray(pomdp.transitions[action].T @ belief, dtype=np.float64)
 
 
-def _check(pomdp: POMDP, belief: np.ndarray, action: int, observation: int | None = None) -> None:
+def _check(pomdp: BeliefModel, belief: np.ndarray, action: int, observation: int | None = None) -> None:
     if belief.shape != (pomdp.n_states,):
         raise BeliefError(f"belief has shape {belief.shape}, the POMDP has {pomdp.n_states} states")
     if not 0 <= action < pomdp.n_actions:
@@ -60,7 +60,7 @@ def _check(pomdp: POMDP, belief: np.ndarray, action: int, observation: int | Non
         raise BeliefError(f"observation index {observation} out of range 0..{pomdp.n_observations - 1}")
 
 
-def update(pomdp: POMDP, belief: np.ndarray, action: int, observation: int, weight: float = 1.0) -> np.ndarray:
+def update(pomdp: BeliefModel, belief: np.ndarray, action: int, observation: int, weight: float = 1.0) -> np.ndarray:
     """The Bayes update ``b'(s') ∝ O(z | a, s')^w Σ_s T(s, a, s') b(s)``, tempered by ``w = weight``.
 
     ``w = 1`` is the plain Bayes update. ``0 < w < 1`` treats ``z`` as weaker evidence (a
@@ -151,7 +151,7 @@ def marginal(belief: np.ndarray, labels: np.ndarray, n_labels: int) -> np.ndarra
     return np.bincount(labels[keep], weights=belief[keep], minlength=n_labels)
 
 
-def lookahead_action(pomdp: POMDP, policy: AlphaVectorPolicy, belief: np.ndarray) -> int:
+def lookahead_action(pomdp: BeliefModel, policy: AlphaVectorPolicy, belief: np.ndarray) -> int:
     """The action of a one-step lookahead on the policy's value function.
 
     ``argmax_a R(b, a) + γ Σ_z max_k α_k · (O(z|a,·) ⊙ T_a^T b)``, i.e. the expected reward now

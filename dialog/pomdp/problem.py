@@ -4,13 +4,42 @@ from __future__ import annotations
 
 import hashlib
 from dataclasses import dataclass, field
+from typing import Protocol
 
 import numpy as np
 import scipy.sparse as sp
 
 from dialog.pomdp.errors import POMDPError
 
-__all__ = ["POMDP", "POMDPError"]
+__all__ = ["BeliefModel", "POMDP", "POMDPError"]
+
+
+class BeliefModel(Protocol):
+    """What belief tracking and the one-step lookahead read of a model: a dense :class:`POMDP`, or a
+    model too large for dense arrays that computes the same numbers per action
+    (``dialog.model.ImplicitDialogPOMDP``)."""
+
+    @property
+    def n_states(self) -> int: ...
+    @property
+    def n_actions(self) -> int: ...
+    @property
+    def n_observations(self) -> int: ...
+
+    @property
+    def states(self) -> tuple[str, ...]: ...
+    @property
+    def actions(self) -> tuple[str, ...]: ...
+    @property
+    def observations(self) -> tuple[str, ...]: ...
+    @property
+    def transitions(self) -> tuple[sp.csr_array, ...]: ...
+    @property
+    def discount(self) -> float: ...
+
+    def likelihood(self, action: int, observation: int) -> np.ndarray: ...
+    def observation_block(self, action: int) -> tuple[np.ndarray, np.ndarray]: ...
+    def reward_rows(self, actions: np.ndarray | list[int]) -> np.ndarray: ...
 
 
 @dataclass(frozen=True, eq=False, slots=True)
