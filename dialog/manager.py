@@ -159,6 +159,12 @@ class ManagerParams:
         ef_threshold: Δ, the EF count that must be *exceeded*; ``None``: :func:`ef_threshold`.
         entropy_threshold: h in nats; ``None``: :func:`entropy_threshold` of the known items
             (of the current dialog model, so it grows with the KB).
+        entropy_cap: with the formula's ``h`` (``entropy_threshold`` ``None``), at most this share of
+            ``ln`` of the number of requests. The formula grows linearly with the items and the
+            entropy only with their logarithm: at 50 items ``h`` is 21 nats and ``H(b)`` at most
+            ``ln 10,608 = 9.3``, so the robot would never ask for the whole request. ``None``: no cap
+            (the paper); the chat agent sets 0.9, above the formula's share at the paper's sizes
+            (0.86 / 0.87 / 0.89 at |KB| 17 / 26 / 37), so it changes nothing there.
         kb_size: ``|KB|`` for the formulas; ``None``: the dialog model's state count
             (requests + terminal), re-read after every augmentation.
         update_plus_on_wh: also update ``b+`` after wh-questions and full requests
@@ -196,6 +202,7 @@ class ManagerParams:
     tau_b: float | None = None
     ef_threshold: int | None = None
     entropy_threshold: float | None = None
+    entropy_cap: float | None = None
     kb_size: int | None = None
     update_plus_on_wh: bool = False
     update_plus_on_unknown: bool = False
@@ -532,7 +539,10 @@ class DialogManager:
         """h in force (nats)."""
         if self.params.entropy_threshold is not None:
             return self.params.entropy_threshold
-        return entropy_threshold(len(self.dialog.slot_values.get("item", ())))
+        h = entropy_threshold(len(self.dialog.slot_values.get("item", ())))
+        if self.params.entropy_cap is not None:
+            h = min(h, self.params.entropy_cap * math.log(max(len(self.dialog.requests), 2)))
+        return h
 
     # -- observables -------------------------------------------------------------
 

@@ -118,3 +118,23 @@ def test_algorithm_1_at_50x200_reports_the_request_told(lookahead):
         z = d.value_observation(decision.slot, value) if decision.kind == "ask" else (d.yes if decision.value == value else d.no)
         manager.observe([Observation(decision.action, z)])
     assert isinstance(decision, Report) and decision.request == goal
+
+
+def test_the_entropy_cap_keeps_the_first_reword_in_a_building():
+    """h = 0.40358 · 50 + 0.771449 = 20.95 nats at 50 items, above H(uniform) = ln 10,000 = 9.21: no reword
+    ever. With entropy_cap 0.9, h = 0.9 · ln 10,000 = 8.29 < 9.21, so the first turn asks for the request."""
+    reqs = synthetic_requests(50, 200)
+    d = build_dialog_model(reqs)
+    k = build_knowledge_model(reqs, both_unknown=True)
+    policy = summary_policy(d).bind(d)
+    plain = DialogManager(d, k, policy, ManagerParams())
+    assert plain.entropy_threshold == pytest.approx(0.40358 * 50 + 0.771449)
+    assert isinstance(plain.decide(), Ask)
+    capped = DialogManager(d, k, policy, ManagerParams(entropy_cap=0.9))
+    assert capped.entropy_threshold == pytest.approx(0.9 * np.log(10_000))
+    assert capped.decide() == Reword(first=True)
+    # at the paper's 4 x 4 the formula (2.386) is below the cap (0.9 · ln 16 = 2.495): unchanged
+    small = build_dialog_model(synthetic_requests(4, 4))
+    m = DialogManager(small, build_knowledge_model(synthetic_requests(4, 4)), summary_policy(small).bind(small),
+                      ManagerParams(entropy_cap=0.9))
+    assert m.entropy_threshold == pytest.approx(2.386, abs=1e-3)

@@ -125,6 +125,10 @@ manager:
   tau_b: null            # τ_b(|KB|) = 1/(1+e^(−⌊√|KB|⌋)) − 1/⌊√|KB|⌋
   ef_threshold: null     # Δ(|KB|) = max(0, ⌊√|KB|⌋)
   entropy_threshold: null  # h = 0.40358·|items| + 0.771449 (the authors' code)
+  # Not in the paper: h is at most this share of ln(requests), so a building of 50 items still asks
+  # for the whole request when nothing is known (the linear formula would give 21 nats there, more
+  # than any belief's entropy). 0.9 is above the formula's share at the paper's sizes. null: no cap.
+  entropy_cap: 0.9
   kb_size: null          # |KB| = dialog-track states (requests + terminal)
   update_plus_on_wh: false
   # Not in the paper: an answer whose name the parser does not know is, for b+, the
