@@ -29,7 +29,6 @@ from typing import Any
 
 from dialog.errors import ModelParamsError
 from dialog.pomdp.errors import POMDPFileError
-from dialog.pomdp.problem import POMDP
 
 __all__ = ["register"]
 
@@ -159,6 +158,8 @@ def _export(args: argparse.Namespace) -> int:
         model = build(requests, params, implicit=False)  # a file holds the dense arrays
     except ValueError as exc:
         return _fail(str(exc))
+    from dialog.pomdp.problem import POMDP
+
     assert isinstance(model.pomdp, POMDP)
     text = dumps(model.pomdp)
     try:
