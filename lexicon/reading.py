@@ -312,6 +312,10 @@ def _read_request(call: tuple[Constant, tuple[Term, ...]], found: dict[str, Cons
                 room = head.name
     if room is None and "room" in found:
         room = found["room"].name
+    if item is None and "item" in found and not any(_is(t, "it", h) for t in _param_types(task.type)):
+        # A task without an item that the utterance mentions an item with ("take a coffee to my friend",
+        # read as a navigation): the item is said all the same, and says the task may be another one.
+        item = found["item"].name
     return Meaning(
         task=task.name,
         item=item,

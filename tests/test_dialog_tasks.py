@@ -292,3 +292,19 @@ def test_kb_add_role_command_writes_both(tmp_path: Path, capsys: pytest.CaptureF
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "was not kept" in err[0] and "function word 'the'" in err[0]
     assert [r.identifier for r in KnowledgeBase(ws).roles("bob")] == ["lab_manager", "lab_supervisor"]
+
+
+def test_an_item_said_with_an_item_less_task_keeps_the_deliveries(tmp_path: Path) -> None:
+    """"take a coffee to my friend hiroshi" reads best as a navigation that mentions coffee. Observing the
+    item as "none" would give every delivery likelihood 0 for good (a wh-answer "none" happens only where
+    the slot is absent), so no later answer could bring the coffee back; the coffee is observed instead,
+    and the deliveries of coffee are the most likely requests."""
+    from dialog.agent import Agent
+
+    agent = Agent(tmp_path / "ws", params={"transcript": False, "policy": "report"})
+    agent.start()
+    response = agent.respond("can you take a coffee to my friend hiroshi")
+    assert ("ask-item", "item-coffee") in response.observations
+    assert ("ask-item", "none") not in response.observations
+    top = agent.manager.top_beliefs(1)[0][0]
+    assert (top.task, top.item) == ("delivery", "coffee")

@@ -54,6 +54,12 @@ SHAPES: list[tuple[str, tuple[object, ...]]] = [
         "(delivery:<it,<pe,ta>> (from:<it,<ro,it>> coffee:it kitchen:ro) (in:<pe,<ro,pe>> alice:pe lab:ro))",
         ("delivery", "coffee", "alice", None, None, "kitchen", False),
     ),
+    # a task without an item, with an item mentioned ("take a coffee to my friend"): the item is said
+    (
+        "(lambda $0:de (mention:<ta,<th,ta>> (navigation:<de,ta> $0) coffee:it))",
+        ("navigation", "coffee", None, None, None, None, False),
+    ),
+    ("(navigation:<de,ta> lab:ro)", ("navigation", None, "lab", None, None, "lab", False)),
     # constants of no role read as nothing
     ("pronoun:rf", (None, None, None, None, None, None, False)),
     ("(lambda $0:ta $0)", (None, None, None, None, None, None, False)),
