@@ -362,6 +362,11 @@ def policy_kind(policy: str, n_requests: int) -> str:
     return "solve" if choose_policy(n_requests) == "flat" else "summary"
 
 
+def _summary_slots(dialog: DialogModel) -> tuple[str, ...]:
+    """The slots a summary policy of ``dialog`` plans over (those with a choice)."""
+    return tuple(s for s in ("task", "item", "recipient") if len(dialog.slot_values.get(s, ())) >= 2)
+
+
 def _models(requests: tuple[Request, ...], workspace: Path, policy: str) -> tuple[DialogModel, KnowledgeModel, str]:
     """Both tracks' models and the policy kind they are planned with (see :func:`policy_kind`).
 
@@ -1213,7 +1218,7 @@ class Agent:
         old = self.manager.dialog
         dialog, knowledge, self.policy_kind = _models(backends.kb_requests(self.kb), self.workspace, self.params.policy)
         warm = self._warm_start(old, dialog)
-        self._say(f"learning {stored}: re-solving the dialog policy")
+        self._say(f"learning {stored}: " + ("re-solving the dialog policy" if self.policy_kind == "solve" else "updating the models"))
         iterations = self.params.augment_solve_iterations
         if iterations is None:
             iterations = self.params.solve_iterations
@@ -1267,10 +1272,17 @@ class Agent:
         if self.policy_kind == "report":
             return report_policy(dialog), "report values + lookahead (not solved)"
         if self.policy_kind == "summary":
-            from dialog.summary import summary_policy
+            from dialog.summary import BoundSummaryPolicy, kept_summary_policy, solve_in_background, summary_policy
 
             start = time.perf_counter()
-            policy = summary_policy(dialog, self.workspace)
+            kept = kept_summary_policy(dialog, self.workspace)
+            current = getattr(getattr(self, "manager", None), "policy", None)
+            if kept is None and isinstance(current, BoundSummaryPolicy) and current.summary.slots == _summary_slots(dialog):
+                # Learning a name moved a slot into a size bucket not solved yet: the person is not kept
+                # waiting; the neighbouring bucket's policy goes on, and this one is solved meanwhile.
+                solve_in_background(dialog, self.workspace)
+                return current.summary.bind(dialog), "summary policy of the neighbouring size (this size's is being solved)"
+            policy = kept if kept is not None else summary_policy(dialog, self.workspace)
             return policy.bind(dialog), f"summary policy ({time.perf_counter() - start:.2f} s)"
         return self._solve(dialog, seconds, warm, iterations, label)
 

@@ -46,6 +46,7 @@ import hashlib
 import json
 import math
 import os
+import threading
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -71,9 +72,11 @@ __all__ = [
     "choose_policy",
     "coarse_map",
     "coarsen",
+    "kept_summary_policy",
     "sample_kernel",
     "size_bucket",
     "slot_feature",
+    "solve_in_background",
     "solve_summary",
     "summary_action_names",
     "summary_policy",
@@ -535,6 +538,64 @@ def size_bucket(n: int) -> int:
     return max(EXACT_SIZES, round(EXACT_SIZES * BUCKET_RATIO**k))
 
 
+@dataclass(frozen=True, slots=True)
+class _Plan:
+    """Where the summary policy of one model's slot sizes is kept, and how it is made."""
+
+    slots: tuple[str, ...]
+    sizes: tuple[tuple[str, int, float], ...]
+    coarse: tuple[bool, ...]
+    key: str
+    path: Path | None
+    params: ModelParams
+    episodes: int
+    steps: int
+    seed: int
+
+
+def _plan(model: Any, directory: str | os.PathLike[str] | None, episodes: int, steps: int, seed: int) -> _Plan:
+    params: ModelParams = model.params
+    slots = tuple(s for s in ("task", "item", "recipient") if len(model.slot_values.get(s, ())) >= 2)
+    if not slots:
+        raise ValueError("the model has no slot to ask about")
+    sizes = tuple((s, size_bucket(len(model.slot_values[s])), round(params.wh_accuracy_for(len(model.slot_values[s])), 6))
+                  for s in slots)
+    # every slot but the two largest is planned on coarse bins (see coarse_map)
+    largest = sorted(range(len(slots)), key=lambda i: -sizes[i][1])[:2]
+    coarse = tuple(i not in largest for i in range(len(slots)))
+    key = _key(sizes, params, episodes, steps, seed) + json.dumps({"coarse": coarse})
+    digest = hashlib.sha256(key.encode()).hexdigest()[:20]
+    path = None if directory is None else Path(directory) / "policies" / f"summary-{digest}.npz"
+    return _Plan(slots, sizes, coarse, key, path, params, episodes, steps, seed)
+
+
+def _kept(plan: _Plan) -> SummaryPolicy | None:
+    hit = _MEMORY.get(plan.key)
+    if hit is not None or plan.path is None or not plan.path.exists():
+        return hit
+    try:
+        with np.load(plan.path, allow_pickle=False) as data:
+            if str(data["key"]) == plan.key:
+                hit = SummaryPolicy(plan.slots, np.array(data["q"]), int(data["iterations"]), plan.key, plan.coarse)
+    except (OSError, ValueError, KeyError):
+        return None  # unreadable: solved again and replaced
+    if hit is not None:
+        _MEMORY[plan.key] = hit
+    return hit
+
+
+def _solve(plan: _Plan) -> SummaryPolicy:
+    p = plan.params
+    kernels = [sample_kernel(n, acc, p.yes_no_accuracy, episodes=plan.episodes, steps=plan.steps, seed=plan.seed)
+               for _, n, acc in plan.sizes]
+    kernels = [coarsen(kern) if c else kern for kern, c in zip(kernels, plan.coarse)]
+    hit = solve_summary(kernels, p, plan.slots, key=plan.key, coarse=plan.coarse)
+    if plan.path is not None:
+        _store(plan.path, hit)
+    _MEMORY[plan.key] = hit
+    return hit
+
+
 def summary_policy(model: Any, directory: str | os.PathLike[str] | None = None, *, episodes: int = 4000,
                    steps: int = 30, seed: int = 0) -> SummaryPolicy:
     """The summary policy of a dialog model's slot sizes and numbers: from memory, from
@@ -543,37 +604,34 @@ def summary_policy(model: Any, directory: str | os.PathLike[str] | None = None, 
     ``model`` is a flat :class:`dialog.model.DialogModel`, dense or implicit (its asked slots, their
     value counts and ``params``); the dialog track's accuracies are used.
     """
-    params: ModelParams = model.params
-    slots = tuple(s for s in ("task", "item", "recipient") if len(model.slot_values.get(s, ())) >= 2)
-    if not slots:
-        raise ValueError("the model has no slot to ask about")
-    sizes = [(s, size_bucket(len(model.slot_values[s])), round(params.wh_accuracy_for(len(model.slot_values[s])), 6))
-             for s in slots]
-    # every slot but the two largest is planned on coarse bins (see coarse_map)
-    largest = sorted(range(len(slots)), key=lambda i: -sizes[i][1])[:2]
-    coarse = tuple(i not in largest for i in range(len(slots)))
-    key = _key(sizes, params, episodes, steps, seed) + json.dumps({"coarse": coarse})
-    hit = _MEMORY.get(key)
-    if hit is not None:
-        return hit
-    digest = hashlib.sha256(key.encode()).hexdigest()[:20]
-    path = None if directory is None else Path(directory) / "policies" / f"summary-{digest}.npz"
-    if path is not None and path.exists():
-        try:
-            with np.load(path, allow_pickle=False) as data:
-                if str(data["key"]) == key:
-                    hit = SummaryPolicy(slots, np.array(data["q"]), int(data["iterations"]), key, coarse)
-        except (OSError, ValueError, KeyError):
-            hit = None  # unreadable: solved again and replaced
-    if hit is None:
-        kernels = [sample_kernel(n, p, params.yes_no_accuracy, episodes=episodes, steps=steps, seed=seed)
-                   for _, n, p in sizes]
-        kernels = [coarsen(kern) if c else kern for kern, c in zip(kernels, coarse)]
-        hit = solve_summary(kernels, params, slots, key=key, coarse=coarse)
-        if path is not None:
-            _store(path, hit)
-    _MEMORY[key] = hit
-    return hit
+    plan = _plan(model, directory, episodes, steps, seed)
+    return _kept(plan) or _solve(plan)
+
+
+def kept_summary_policy(model: Any, directory: str | os.PathLike[str] | None = None, *, episodes: int = 4000,
+                        steps: int = 30, seed: int = 0) -> SummaryPolicy | None:
+    """:func:`summary_policy` if it is in memory or on disk, else ``None`` (nothing is solved)."""
+    return _kept(_plan(model, directory, episodes, steps, seed))
+
+
+_BACKGROUND: dict[str, threading.Thread] = {}
+
+
+def solve_in_background(model: Any, directory: str | os.PathLike[str] | None = None, *, episodes: int = 4000,
+                        steps: int = 30, seed: int = 0) -> threading.Thread | None:
+    """Start solving :func:`summary_policy` of ``model`` in a daemon thread, unless it is kept or already
+    being solved; return the thread (``None`` when there is nothing to do). The result goes to memory and
+    ``directory`` as :func:`summary_policy` keeps it (an atomic write, so a process that ends meanwhile
+    leaves no half file), and the next call finds it. Used when a learned name moves a slot into a size
+    bucket not solved yet: the dialog goes on with the neighbouring bucket's policy instead of waiting."""
+    plan = _plan(model, directory, episodes, steps, seed)
+    running = _BACKGROUND.get(plan.key)
+    if _kept(plan) is not None or (running is not None and running.is_alive()):
+        return None
+    thread = threading.Thread(target=_solve, args=(plan,), name="summary-policy", daemon=True)
+    _BACKGROUND[plan.key] = thread
+    thread.start()
+    return thread
 
 
 def _store(path: Path, policy: SummaryPolicy) -> None:

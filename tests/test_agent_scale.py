@@ -3,6 +3,7 @@ implicit models, with the whole of Algorithm 1 and learning a name without a re-
 
 from __future__ import annotations
 
+import threading
 from pathlib import Path
 
 import pytest
@@ -11,7 +12,7 @@ import dialog.pomdp.solver as solver_module
 from dialog.agent import Agent, AgentError, policy_kind
 from dialog.experiments.demo import ScriptedUser
 from dialog.model import ImplicitDialogPOMDP
-from dialog.summary import AUTO_FLAT_MAX_REQUESTS, BoundSummaryPolicy
+from dialog.summary import AUTO_FLAT_MAX_REQUESTS, BoundSummaryPolicy, kept_summary_policy
 from kb import KnowledgeBase
 from kb.request import Request
 
@@ -62,7 +63,10 @@ def test_summary_option_runs_a_whole_dialog_without_solving(tmp_path: Path, monk
 
 
 def test_summary_policy_learns_a_name_with_no_resolve(tmp_path: Path, monkeypatch: pytest.MonkeyPatch):
+    import dialog.summary as summary_module
+
     monkeypatch.setattr(solver_module, "solve", _no_solving)
+    monkeypatch.setattr(summary_module, "_MEMORY", {})  # what other tests of this process solved is not kept
     agent = Agent(tmp_path / "ws", params={"policy": "summary", "transcript": False})
     responses = play(agent, ScriptedUser("delivery", "coffee", "Nate"))
     last = responses[-1]
@@ -72,6 +76,14 @@ def test_summary_policy_learns_a_name_with_no_resolve(tmp_path: Path, monkeypatc
     # the grown models are implicit too, and the policy is bound to the grown dialog model
     assert agent.manager.policy.model is agent.manager.dialog
     assert "nate" in agent.manager.dialog.slot_values["recipient"]
+    # 9 -> 10 people and rooms is another size bucket: the dialog went on with the neighbouring one's
+    # policy while this one was solved in the background, and the next agent finds it kept
+    assert agent.policy_origin.startswith("summary policy of the neighbouring size")
+    for thread in threading.enumerate():
+        if thread.name == "summary-policy":
+            thread.join(timeout=120)
+    assert kept_summary_policy(agent.manager.dialog, tmp_path / "ws") is not None
+    assert Agent(tmp_path / "ws", params={"policy": "summary", "transcript": False}).policy_origin.startswith("summary policy (")
 
 
 def test_a_grown_workspace_switches_to_the_summary_policy_by_itself(tmp_path: Path, monkeypatch: pytest.MonkeyPatch):
