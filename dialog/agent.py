@@ -935,6 +935,14 @@ class Agent:
             return None
         return all(getattr(request, slot) == value for slot, value in named.items())
 
+    def abandon(self) -> Response | None:
+        """End the dialog as "bye" does, for a person who left without ending it (the input ended, the
+        program was interrupted or told to stop): nothing it taught is kept (:attr:`undone` lists the
+        entities removed again). ``None`` when the dialog had ended already."""
+        if self.done:
+            return None
+        return self.respond("bye")
+
     def _goodbye(self) -> tuple[Response, dict[str, Any]]:
         """The user ends the dialog ("bye"): a polite goodbye, no report, nothing learned from it."""
         self._quit = True

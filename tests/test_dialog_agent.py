@@ -374,3 +374,46 @@ def test_lexicon_refusal_rolls_back_kb(workspace: Path, monkeypatch: pytest.Monk
     while not agent.done:
         last = agent.respond(user.answer(agent.pending))
     assert last.request == Request("delivery", "coffee", "nate")
+
+
+def test_input_that_ends_before_the_dialog_takes_back_what_it_taught(workspace: Path) -> None:
+    """The person learns Nate to the robot and leaves before "Is that right?" is answered: nate is
+    removed from the KB and the lexicon again (nothing is learned from an unconfirmed dialog)."""
+    out, err = io.StringIO(), io.StringIO()
+    code = run_chat(workspace=workspace, transcript=False, params=PARAMS, stdin=io.StringIO("bring coffee to nate\nit is for nate\nnate\n"),
+                    stdout=out, stderr=err)
+    assert code == 1 and "input ended before the dialog did" in err.getvalue()
+    assert "Thank you, now I know Nate" in out.getvalue()
+    assert "undone: recipient nate (Nate) removed" in out.getvalue()
+    assert "nate" not in {e.identifier for e in KnowledgeBase(workspace).entities("recipient")}
+    assert workspace_lexicon(workspace).parse("bring coffee to nate").unknown_words == ("nate",)
+
+
+def test_a_terminated_chat_takes_back_what_it_taught(tmp_path: Path) -> None:
+    """SIGTERM (or SIGHUP, a closed terminal) in the middle of a dialog ends it as "bye" does."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    ws = tmp_path / "ws"
+    (ws).mkdir()
+    (ws / "agent.yaml").write_text("agent:\n  policy: report\n", encoding="utf-8")
+    chat = subprocess.Popen([sys.executable, "-m", "dialog.cli", "chat", "--workspace", str(ws), "--no-transcript"],
+                            stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    assert chat.stdin is not None and chat.stdout is not None
+    for line in ("bring coffee to nate", "it is for nate", "nate"):
+        chat.stdin.write(line + "\n")
+    chat.stdin.flush()
+    deadline = time.monotonic() + 120
+    seen = ""
+    while "now I know Nate" not in seen and time.monotonic() < deadline:
+        seen += chat.stdout.readline()
+    assert "now I know Nate" in seen
+    assert "nate" in {e.identifier for e in KnowledgeBase(ws).entities("recipient")}
+    os.kill(chat.pid, signal.SIGTERM)
+    rest, _ = chat.communicate(timeout=60)
+    assert chat.returncode == 130
+    assert "undone: recipient nate (Nate) removed" in rest
+    assert "nate" not in {e.identifier for e in KnowledgeBase(ws).entities("recipient")}

@@ -12,7 +12,10 @@ import argparse
 import sys
 import tempfile
 from pathlib import Path
-from typing import Any, TextIO
+from typing import TYPE_CHECKING, Any, TextIO
+
+if TYPE_CHECKING:
+    from dialog.agent import Agent
 
 __all__ = ["register", "run_chat"]
 
@@ -125,6 +128,8 @@ def run_chat(
             import readline  # noqa: F401  (line editing and history for input())
         except ImportError:  # pragma: no cover - platform without readline
             pass
+    agent: Agent | None = None
+    previous = _stop_on_signals()
     try:
         try:
             agent = Agent(workspace, seed=seed, params=params, progress=lambda text: _print(err, f"({text} ...)"), speaker=speaker,
@@ -149,11 +154,13 @@ def run_chat(
                     line = input("you:   ")
                 except EOFError:
                     _print(err, "\n(input ended before the dialog did)")
+                    _abandon(agent, out)
                     return 1
             else:
                 raw = inp.readline()
                 if raw == "":
                     _print(err, "(input ended before the dialog did)")
+                    _abandon(agent, out)
                     return 1
                 line = raw.rstrip("\r\n")
                 _print(out, f"you:   {line}")
@@ -177,12 +184,7 @@ def run_chat(
             _print(out, "confirmed: yes" if agent.confirmed else "confirmed: no (nothing from this dialog is kept)")
         for learned in agent.learned:
             _print(out, f"learned: {learned.kind} {learned.identifier} ({learned.surface}), word '{' '.join(learned.words)}'")
-        for undone in agent.undone:
-            _print(
-                out,
-                f"undone: {undone.kind} {undone.identifier} ({undone.surface}) removed from the KB and the lexicon "
-                "again (the dialog ended unconfirmed)",
-            )
+        _print_undone(agent, out)
         words = agent.turns[-1].get("words_learned") if agent.turns else None
         for statement in words or ():
             _print(out, f"learned word: {statement}")
@@ -191,8 +193,57 @@ def run_chat(
         return 0
     except KeyboardInterrupt:
         _print(err, "\n(interrupted)")
+        if agent is not None:
+            _abandon(agent, out)
         return 130
     finally:
+        _restore_signals(previous)
         bars.close()
         if tmp is not None:
             tmp.cleanup()
+
+
+def _print_undone(agent: Agent, out: TextIO) -> None:
+    for undone in agent.undone:
+        _print(
+            out,
+            f"undone: {undone.kind} {undone.identifier} ({undone.surface}) removed from the KB and the lexicon "
+            "again (the dialog ended unconfirmed)",
+        )
+
+
+def _abandon(agent: Agent, out: TextIO) -> None:
+    """The person left before the dialog ended: end it as "bye" does, so nothing it taught is kept."""
+    try:
+        agent.abandon()
+    except Exception as exc:  # the workspace stays as it is; say so rather than hide it
+        _print(out, f"(could not end the dialog cleanly: {type(exc).__name__}: {exc})")
+        return
+    _print_undone(agent, out)
+
+
+def _stop_on_signals() -> dict[int, Any]:
+    """SIGTERM and SIGHUP (a closed terminal) end the chat as Ctrl-C does, so an unconfirmed dialog's
+    lessons are taken back; returns the handlers to restore (none outside the main thread)."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return {}
+
+    def stop(signum: int, frame: Any) -> None:
+        raise KeyboardInterrupt
+
+    previous = {}
+    for name in ("SIGTERM", "SIGHUP"):
+        number = getattr(signal, name, None)
+        if number is not None:
+            previous[number] = signal.signal(number, stop)
+    return previous
+
+
+def _restore_signals(previous: dict[int, Any]) -> None:
+    import signal
+
+    for number, handler in previous.items():
+        signal.signal(number, handler)
