@@ -69,7 +69,15 @@ from dialog.manager import (
 )
 from dialog.model import UNKNOWN, DialogModel, KnowledgeModel, build_dialog_model, build_knowledge_model, load_params
 from dialog.nlg import Templates
-from dialog.observe import ANSWER_WORDS, Interpretation, interpret, name_problem, slot_values_of, utterance_act
+from dialog.observe import (
+    ANSWER_WORDS,
+    Interpretation,
+    interpret,
+    name_problem,
+    opens_with_dont_know,
+    slot_values_of,
+    utterance_act,
+)
 from grammars import atomic_write, default_workspace, domain_file
 from kb.request import Request
 
@@ -1066,6 +1074,13 @@ class Agent:
         whole = name_problem(tokens)  # the whole answer: a greeting, a yes or no, only fillers
         if whole is not None:
             return self._name_refused(kind, whole)
+        if opens_with_dont_know(tokens):
+            # "i don't know how to spell it": no name in it ("spell" is no person), unless another part
+            # of the answer gives one ("i don't know how you spell it, croissant")
+            others = [part for part in line.split(",") if not opens_with_dont_know(backends.tokenize(part))
+                      and name_problem(backends.tokenize(part)) is None]
+            if not others:
+                return self._name_refused(kind, "you do not know the name", dont_know=True)
         found = extract_name(line, p.name_fillers, p.name_trailers, p.max_name_words, vocabulary)
         if found is None:
             # "the": nothing is left once fillers are stripped; say why the words are no name

@@ -94,6 +94,7 @@ from dialog.model import SLOTS, UNKNOWN, DialogModel, DialogObservation
 __all__ = [
     "ANSWER_WORDS",
     "DEFAULT_TYPE_SLOTS",
+    "DONT_KNOW_OPENINGS",
     "GREETINGS",
     "HELP",
     "Interpretation",
@@ -105,6 +106,7 @@ __all__ = [
     "interpret",
     "interpret_meanings",
     "name_problem",
+    "opens_with_dont_know",
     "slot_values_of",
     "utterance_act",
 ]
@@ -137,6 +139,30 @@ NO_INFORMATION: frozenset[tuple[str, ...]] = _phrases(
     "i don't care", "don't care", "i do not care", "up to you", "you choose", "you decide",
     "i forgot", "i don't remember", "i can't remember", "can't remember", "no matter",
 )
+
+#: How an answer that does not know (a name, its spelling) starts: "i don't know how to spell it",
+#: "not sure how you write that" (:func:`opens_with_dont_know`).
+DONT_KNOW_OPENINGS: frozenset[tuple[str, ...]] = _phrases(
+    "i don't know", "i do not know", "i dont know", "don't know", "dont know", "i really don't know",
+    "dunno", "i dunno", "idk", "not sure", "i'm not sure", "im not sure", "i am not sure", "no idea",
+    "i have no idea", "no clue", "i have no clue", "i forgot", "i don't remember", "i can't remember",
+    "can't remember", "i can't spell", "i cannot spell", "i cant spell",
+)
+
+
+def opens_with_dont_know(tokens: Sequence[str]) -> bool:
+    """The answer starts by saying the person does not know (:data:`DONT_KNOW_OPENINGS`), after
+    words such as "sorry" or "um".
+
+    >>> from ccgparse import tokenize
+    >>> opens_with_dont_know(tokenize("sorry, i don't know how to spell it")), opens_with_dont_know(tokenize("Takeshi"))
+    (True, False)
+    """
+    words = list(tokens)
+    while words and words[0] in _FRAME:
+        words.pop(0)
+    return any(tuple(words[: len(p)]) == p for p in DONT_KNOW_OPENINGS)
+
 
 #: Whole answers that ask what the robot can do.
 HELP: frozenset[tuple[str, ...]] = _phrases(

@@ -245,3 +245,34 @@ def test_start_up_repair_gives_no_word_to_a_name_that_is_no_name(tmp_path: Path)
     Agent(ws, params={"policy": "report"})
     people = {c.name for lx in workspace_lexicon(ws).lexemes for c in lx.constants}
     assert "zoe" in people and not {"to", "a", "bring"} & people
+
+
+@pytest.mark.parametrize(
+    ("answer", "learned"),
+    [
+        ("i don't know how to spell it", None),
+        ("sorry, i'm not sure how you write that", None),
+        ("no idea, sorry", None),
+        ("i dont know how you spell it, Takeshi", "Takeshi"),
+        ("Takeshi", "Takeshi"),
+    ],
+)
+def test_not_knowing_the_name_in_a_longer_answer(tmp_path, answer, learned):
+    """An answer that opens by not knowing the name ("i don't know how to spell it") is "i don't know",
+    not a name ("spell" was learned as a person): unless another part of it gives the name."""
+    from dialog.agent import Agent
+    from dialog.manager import Augment
+
+    agent = Agent(tmp_path / "ws", params={"transcript": False, "policy": "report"})
+    agent.start()
+    agent.respond("bring a coffee to takeshi")
+    for line in ("it is for takeshi", "bring coffee to takeshi"):
+        if isinstance(agent.pending, Augment):
+            break
+        agent.respond(line)
+    assert isinstance(agent.pending, Augment) and agent.pending.kind == "recipient"
+    response = agent.respond(answer)
+    if learned is None:
+        assert agent.learned == [] and "That is all right" in response.text
+    else:
+        assert [l.surface for l in agent.learned] == [learned]
