@@ -270,6 +270,13 @@ class Response:
 _ALLOWED_NAME = re.compile(r"^[\w\s.,!?'’-]*$", re.UNICODE)
 
 
+#: Words that join a name to the rest of a sentence, never the end of a name (see :func:`extract_name`).
+_JOINING_WORDS = frozenset(
+    "to for from of in on at with and or but the a an my your his her their its is are was it this that "
+    "please bring get take give me i you he she they them him who which when where".split()
+)
+
+
 def extract_name(
     text: str,
     fillers: tuple[str, ...],
@@ -315,6 +322,12 @@ def extract_name(
             end = starts[0]
             while end < len(words) and unknown[end]:
                 end += 1
+            # a name may end in a word the grammar knows ("a flat white", "iced green tea"): the run
+            # goes on to the end of the answer over such words, unless one only joins a sentence
+            # ("latte for alice", "priya from the lab")
+            rest = [w.lower() for w in words[end:]]
+            if rest and len(words) - starts[0] <= max_words and not any(w in _JOINING_WORDS for w in rest):
+                end = len(words)
             words = words[starts[0] : end]
     if not words or len(words) > max_words or not any(ch.isalpha() for w in words for ch in w):
         return _after_comma(text, fillers, trailers, max_words, known_words)

@@ -284,6 +284,11 @@ def test_extract_name(text: str, expected) -> None:
         ("Mary Ann", "Mary Ann"),
         ("please take me to Mary Ann", "Mary Ann"),
         ("it is bob", "bob"),
+        # a name that ends in a word the grammar knows keeps it, unless the word joins a sentence
+        ("it's called a flat white", "flat white"),
+        ("flat white please", "flat white"),
+        ("latte for alice", "latte"),
+        ("priya from the lab", "priya"),
     ],
 )
 def test_extract_name_keeps_the_unknown_run(text: str, expected: str) -> None:
