@@ -921,7 +921,7 @@ class DialogManager:
         With ``params.augment_belief == "evidence"`` both beliefs are rebuilt from
         :attr:`evidence` instead (see :class:`ManagerParams`); ``words`` are the new entity's
         words: an unknown-entity observation of ``kind`` made for an answer whose unknown words
-        include them becomes the observation of ``entity`` (without ``words``: every one does).
+        include one of them becomes the observation of ``entity`` (without ``words``: every one does).
 
         Raises:
             ManagerError: after the dialog ended, or if the new dialog model lacks ``entity``.
@@ -977,8 +977,9 @@ class DialogManager:
         for e in self._evidence:
             if e.plus != unknown:
                 out.append(e)
-            elif not words or set(words) <= set(e.words):
-                # The unknown word was the name just learned: that slot's value, plainly heard.
+            elif not words or set(words) & set(e.words):
+                # The unknown word was (part of) the name just learned: that slot's value, plainly heard
+                # ("a flat white" has only "flat" unknown; the name learned is "flat white").
                 out.append(Evidence(DialogAction("ask", kind), DialogObservation("value", kind, entity), 1.0, None, ()))
                 if e.weight > 0.0 and e.action.kind == "confirm":
                     out.append(dataclasses.replace(e, plus=None))  # keep the no of "no, it is for nate"

@@ -413,3 +413,26 @@ def test_report_policy_thresholds() -> None:
     assert d.action_info[policy.action(np.array([0.85, 0.15, 0.0]))].kind == "report"
     assert d.action_info[policy.action(np.array([0.75, 0.25, 0.0]))].kind == "ask"
     assert policy.value(np.array([0.75, 0.25, 0.0])) == pytest.approx(18.0)
+
+
+def test_an_unknown_word_that_is_part_of_the_learned_name_counts_for_it():
+    """"a flat white" has one unknown word ("white" is a word the grammar knows); the name learned is
+    "flat white". Rebuilding b from the evidence, that answer is the new item's value plainly heard:
+    with the item's wh-accuracy p(3) = 0.8 (the others 0.1 each) the new item has 0.8 of the item
+    marginal, not 1/3."""
+    from dialog.manager import report_policy
+
+    old = [Request("delivery", "coffee", "alice"), Request("delivery", "tea", "alice")]
+    new = old + [Request("delivery", "flat_white", "alice")]
+    d, k = build_dialog_model(old), build_knowledge_model(old)
+    m = DialogManager(d, k, report_policy(d), ManagerParams(augment_belief="evidence"))
+    unknown_item = k.value_observation("item", "UNKNOWN")
+    m.observe([Observation(d.ask("item"), d.none, plus_observation=unknown_item, weight=0.0)], unknown_words=("flat",))
+    d2, k2 = build_dialog_model(new), build_knowledge_model(new)
+    m.augment("item", "flat_white", d2, k2, report_policy(d2), words=("flat", "white"))
+    assert d2.marginal(m.belief, "item")["flat_white"] == pytest.approx(0.8)
+    # a learned name that shares no word with the answer's unknown words leaves that answer unread
+    m2 = DialogManager(d, k, report_policy(d), ManagerParams(augment_belief="evidence"))
+    m2.observe([Observation(d.ask("item"), d.none, plus_observation=unknown_item, weight=0.0)], unknown_words=("latte",))
+    m2.augment("item", "flat_white", d2, k2, report_policy(d2), words=("flat", "white"))
+    assert d2.marginal(m2.belief, "item")["flat_white"] == pytest.approx(1 / 3)
