@@ -35,30 +35,12 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from bench_kb_scale import build  # noqa: E402  (the same grown workspaces as the KB benchmark)
+from bench_startup import first_prompt  # noqa: E402
 
 
 def _first_prompt(workspace: Path, env: dict[str, str], timeout: float = 300.0) -> float:
-    start = time.perf_counter()
-    chat = subprocess.Popen(
-        [sys.executable, "-m", "dialog.cli", "chat", "--workspace", str(workspace), "--no-transcript", "--progress", "none"],
-        env=env, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True,
-    )
-    try:
-        assert chat.stdout is not None and chat.stdin is not None
-        while True:
-            line = chat.stdout.readline()
-            if line.startswith("robot:"):
-                seconds = time.perf_counter() - start
-                break
-            if line == "" or time.perf_counter() - start > timeout:
-                raise SystemExit("ccgdialog chat ended (or timed out) before its first prompt")
-        chat.stdin.close()
-        chat.wait(timeout=60)
-    finally:
-        if chat.poll() is None:
-            chat.kill()
-            chat.wait()
-    return seconds
+    argv = [sys.executable, "-m", "dialog.cli", "chat", "--workspace", str(workspace), "--no-transcript", "--progress", "none"]
+    return first_prompt(argv, env, timeout)
 
 
 def _python_pass(env: dict[str, str], runs: int) -> float:

@@ -73,35 +73,33 @@ def _once(argv: list[str], env: dict[str, str]) -> float | None:
     return seconds
 
 
+def first_prompt(argv: list[str], env: dict[str, str], timeout: float) -> float:
+    """Seconds from starting the chat command ``argv`` to its first robot line (then its input is closed)."""
+    start = time.perf_counter()
+    chat = subprocess.Popen(argv, env=env, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    try:
+        assert chat.stdout is not None and chat.stdin is not None
+        while True:
+            line = chat.stdout.readline()
+            if line.startswith("robot:"):
+                seconds = time.perf_counter() - start
+                break
+            if line == "" or time.perf_counter() - start > timeout:
+                raise SystemExit("ccgdialog chat ended (or timed out) before its first prompt")
+        chat.stdin.close()
+        chat.wait(timeout=60)
+    finally:
+        if chat.poll() is None:
+            chat.kill()
+            chat.wait()
+    return seconds
+
+
 def _first_prompt(base_env: dict[str, str], timeout: float) -> float:
     """Seconds from starting ``ccgdialog chat`` on a fresh workspace to its first robot line."""
     with tempfile.TemporaryDirectory(prefix="bench-chat-") as workspace:
         env = {**base_env, "CCGDIALOG_WORKSPACE": workspace}
-        start = time.perf_counter()
-        chat = subprocess.Popen(
-            [*_script("ccgdialog", "dialog.cli"), "chat", "--no-transcript"],
-            env=env,
-            stdin=subprocess.PIPE,
-            stdout=subprocess.PIPE,
-            stderr=subprocess.DEVNULL,
-            text=True,
-        )
-        try:
-            assert chat.stdout is not None and chat.stdin is not None
-            while True:
-                line = chat.stdout.readline()
-                if line.startswith("robot:"):
-                    seconds = time.perf_counter() - start
-                    break
-                if line == "" or time.perf_counter() - start > timeout:
-                    raise SystemExit("ccgdialog chat ended (or timed out) before its first prompt")
-            chat.stdin.close()
-            chat.wait(timeout=60)
-        finally:
-            if chat.poll() is None:
-                chat.kill()
-                chat.wait()
-    return seconds
+        return first_prompt([*_script("ccgdialog", "dialog.cli"), "chat", "--no-transcript"], env, timeout)
 
 
 def measure(runs: int, chat_runs: int, chat_timeout: float) -> list[dict[str, object]]:
