@@ -93,7 +93,7 @@ N_FEATURES = (LOGIT_EDGES.size + 1) * (SHARE_EDGES.size + 1)
 AUTO_FLAT_MAX_REQUESTS = 100
 
 #: Bumped whenever the sampling or the solution changes, so cached policies are not reused.
-_RECIPE = 3
+_RECIPE = 4
 
 
 def choose_policy(n_requests: int, policy: Literal["flat", "summary", "auto"] = "auto") -> Literal["flat", "summary"]:
@@ -119,8 +119,13 @@ def choose_policy(n_requests: int, policy: Literal["flat", "summary", "auto"] = 
 
 
 def _features(p1: np.ndarray, p2: np.ndarray) -> np.ndarray:
-    """Vectorised :func:`slot_feature` from the top and second probabilities."""
-    p1 = np.clip(p1, 1e-300, 1.0)
+    """Vectorised :func:`slot_feature` from the top and second probabilities.
+
+    Both are rounded to 12 decimals first: a uniform slot of 4 values has a second share of exactly
+    1/3, a bin edge, and a marginal summed from a flat belief lands a rounding error above or below
+    it (into a bin the sampled kernels never reached, where the policy reported at once)."""
+    p1 = np.clip(np.round(p1, 12), 1e-300, 1.0)
+    p2 = np.round(p2, 12)
     rest = np.maximum(1.0 - p1, 0.0)
     with np.errstate(divide="ignore", invalid="ignore"):
         logit = np.where(rest > 0.0, np.log(p1) - np.log(np.where(rest > 0.0, rest, 1.0)), np.inf)
