@@ -193,7 +193,9 @@ class ManagerParams:
             the confirmation of each slot's most likely value, the report of the most likely
             request) by a one-step lookahead on the policy's value function instead of taking
             ``π(b)`` as it is; guards against a report a weakly solved policy makes too early.
-            Not in the paper (default off); the chat agent turns it on.
+            Not in the paper (default off); the chat agent turns it on. For alpha-vector policies
+            only: the summary policy plans the whole dialog itself, and its lookahead would cost
+            a product with every successor belief (0.2 s a turn at 10,000 requests).
         max_turns: after this many answered turns :meth:`DialogManager.decide` returns
             :class:`Stop`; ``None``: no cap.
         ef_atol: entropy differences up to this count as no change in the EF test.
@@ -653,7 +655,7 @@ class DialogManager:
         if self.entropy > self.entropy_threshold and not self._fruitless_reword:
             return self._remember(Reword(first=self.turn == 0))
         a = self.policy.action(self.belief)
-        if self.params.lookahead:
+        if self.params.lookahead and isinstance(self.policy, AlphaVectorPolicy):
             a = self._lookahead(a)
         if a == self._unanswered:
             # The user could not answer this question a moment ago: ask the best other one.

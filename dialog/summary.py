@@ -427,8 +427,7 @@ class BoundSummaryPolicy:
         """For columns ``P(z | b, a) · b_az`` (unnormalised successor beliefs, ``(|S|, C)``): the mass times
         the summary value of the normalised belief, and the mass times the report action's value.
         A column whose mass is all in the terminal state (after a report) is worth 0."""
-        live = np.delete(np.arange(self.n_states), self._terminal)
-        mass = joints[live].sum(axis=0)
+        mass = joints.sum(axis=0) - joints[self._terminal]
         ok = mass > 0.0
         safe = np.where(ok, mass, 1.0)
         index = []

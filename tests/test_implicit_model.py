@@ -99,16 +99,27 @@ def test_bound_summary_values_are_the_summary_values_times_the_mass():
     assert bound.successor_values(terminal)[0].tolist() == [0.0]  # after a report nothing more is worth anything
 
 
-@pytest.mark.parametrize("lookahead", [False, True])
-def test_algorithm_1_at_50x200_reports_the_request_told(lookahead):
+@pytest.mark.parametrize("dont_know_first", [False, True])
+def test_algorithm_1_at_50x200_reports_the_request_told(dont_know_first):
     reqs = synthetic_requests(50, 200)
     d = build_dialog_model(reqs)
     k = build_knowledge_model(reqs, both_unknown=True)
     goal = Request("delivery", "item7", "person35")
-    manager = DialogManager(d, k, summary_policy(d).bind(d), ManagerParams(lookahead=lookahead))
+    manager = DialogManager(d, k, summary_policy(d).bind(d), ManagerParams(lookahead=True))
     assert isinstance(manager.decide(), (Ask, Reword))
     manager.observe([Observation(d.ask("item"), d.value_observation("item", "item7")),
                      Observation(d.ask("recipient"), d.value_observation("recipient", "person35"))])
+    if dont_know_first:
+        # "i don't know" to the first question: the next is another question, chosen by the one-step
+        # lookahead on the summary values (successor_values), never a report in its place
+        first = manager.decide()
+        assert isinstance(first, Ask)
+        manager.observe([], answered=False)
+        second = manager.decide()
+        assert isinstance(second, Ask) and second.action != first.action
+        value = getattr(goal, second.slot)
+        z = d.value_observation(second.slot, value) if second.kind == "ask" else (d.yes if second.value == value else d.no)
+        manager.observe([Observation(second.action, z)])
     for _ in range(20):
         decision = manager.decide()
         if isinstance(decision, Report):
