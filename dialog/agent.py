@@ -277,19 +277,35 @@ _JOINING_WORDS = frozenset(
 )
 
 
+#: Words that never end a name: yes and no, fillers, greetings (see :func:`extract_name`).
+_NOT_NAME_ENDINGS = frozenset(ANSWER_WORDS[True] | ANSWER_WORDS[False]) | frozenset(
+    "um uh erm hmm well oh sorry ok okay so then thanks thank now again too also hi hello hey bye".split()
+)
+
+
+def _after_word(text: str, word: str) -> str:
+    """What follows the last occurrence of ``word`` in ``text`` (case-insensitive)."""
+    at = text.lower().rfind(word.lower())
+    return text[at + len(word):] if at >= 0 else ""
+
+
 def extract_name(
     text: str,
     fillers: tuple[str, ...],
     trailers: tuple[str, ...],
     max_words: int,
     known_words: frozenset[str] | None = None,
+    *,
+    known_ending: bool = False,
 ) -> tuple[str, tuple[str, ...]] | None:
     """The name in an answer such as "his name is Nate." -> ``("Nate", ("nate",))``, else ``None``.
 
     Returns the surface form (the user's spelling, fillers and end punctuation stripped) and
     its parser tokens. With ``known_words`` (the grammar's words), an answer of several words
     whose unknown words form one run keeps just that run ("it is for Nate", "bring coffee to
-    Nate" -> "Nate"). ``None`` when nothing is left, the name has more than ``max_words``
+    Nate" -> "Nate"); with ``known_ending`` (an item's name) the run goes on over known words to the
+    end of the answer ("a flat white"), but not across punctuation, over a yes, no or filler, or over a
+    word that joins a sentence ("latte for alice"). ``None`` when nothing is left, the name has more than ``max_words``
     words, has no letter, or contains characters other than letters, digits, spaces and
     ``. , ! ? ' -`` (so ASP or lexicon syntax is never taken as a name).
     """
@@ -326,20 +342,23 @@ def extract_name(
             # goes on to the end of the answer over such words, unless one only joins a sentence
             # ("latte for alice", "priya from the lab")
             rest = [w.lower() for w in words[end:]]
-            if rest and len(words) - starts[0] <= max_words and not any(w in _JOINING_WORDS for w in rest):
+            if (known_ending and rest and len(words) - starts[0] <= max_words
+                    and not any(w in _JOINING_WORDS or w in _NOT_NAME_ENDINGS for w in rest)
+                    and not re.search(r"[,.;:!?]", _after_word(text, words[end - 1]).rstrip(" .!?"))):
                 end = len(words)
             words = words[starts[0] : end]
     if not words or len(words) > max_words or not any(ch.isalpha() for w in words for ch in w):
-        return _after_comma(text, fillers, trailers, max_words, known_words)
+        return _after_comma(text, fillers, trailers, max_words, known_words, known_ending)
     surface = " ".join(words)
     tokens = backends.tokenize(surface)
     if not tokens or len(tokens) > max_words:
-        return _after_comma(text, fillers, trailers, max_words, known_words)
+        return _after_comma(text, fillers, trailers, max_words, known_words, known_ending)
     return surface, tokens
 
 
 def _after_comma(
-    text: str, fillers: tuple[str, ...], trailers: tuple[str, ...], max_words: int, known_words: frozenset[str] | None
+    text: str, fillers: tuple[str, ...], trailers: tuple[str, ...], max_words: int, known_words: frozenset[str] | None,
+    known_ending: bool = False,
 ) -> tuple[str, tuple[str, ...]] | None:
     """The name in the first or the last comma-separated part of an answer that has no name as a
     whole, the shorter part first ("Priya, with a y"; "i don't know how you spell it, croissant"),
@@ -348,7 +367,7 @@ def _after_comma(
         return None
     head, tail = text.split(",", 1)[0], text.rsplit(",", 1)[1]
     for part in sorted((head, tail), key=lambda t: len(t.split())):
-        found = extract_name(part, fillers, trailers, max_words, known_words)
+        found = extract_name(part, fillers, trailers, max_words, known_words, known_ending=known_ending)
         if found is not None and sum(ch.isalpha() for ch in found[0]) >= 2:
             return found
     return None
@@ -1094,7 +1113,8 @@ class Agent:
                       and name_problem(backends.tokenize(part)) is None]
             if not others:
                 return self._name_refused(kind, "you do not know the name", dont_know=True)
-        found = extract_name(line, p.name_fillers, p.name_trailers, p.max_name_words, vocabulary)
+            line = ", ".join(others)  # "i forgot, it is hiroshi": the name is in the other part
+        found = extract_name(line, p.name_fillers, p.name_trailers, p.max_name_words, vocabulary, known_ending=kind == "item")
         if found is None:
             # "the": nothing is left once fillers are stripped; say why the words are no name
             problem = name_problem(tokens, vocabulary) if tokens else None
@@ -1306,6 +1326,13 @@ class Agent:
 
     def _policy(self, dialog: DialogModel, seconds: float, warm: Any, iterations: int | None, label: str) -> tuple[Any, str]:
         if self.policy_kind == "report":
+            from dialog.pomdp import POMDP
+
+            if not isinstance(dialog.pomdp, POMDP):
+                raise AgentError(
+                    f"policy: report keeps a vector per request, too many at {len(dialog.requests):,} requests; "
+                    "use policy: auto or summary"
+                )
             return report_policy(dialog), "report values + lookahead (not solved)"
         if self.policy_kind == "summary":
             from dialog.summary import BoundSummaryPolicy, kept_summary_policy, solve_in_background, summary_policy

@@ -444,12 +444,12 @@ def report_policy(dialog: DialogModel, confidence: float = 0.8) -> AlphaVectorPo
 # --------------------------------------------------------------------------- the manager
 
 
-@functools.lru_cache(maxsize=8)
+@functools.lru_cache(maxsize=2)
 def _track_maps(dialog: DialogModel, knowledge: KnowledgeModel) -> tuple[np.ndarray, np.ndarray]:
     """Dialog-track action and observation index -> knowledge-track index, by value (``-1``: none).
 
-    Kept for the last few model pairs: a large domain has ten thousand actions, and experiments
-    start a manager per dialog on the same models."""
+    Kept for the last two model pairs (which it keeps alive): a large domain has ten thousand
+    actions, and experiments start a manager per dialog on the same models."""
     actions = np.array([knowledge._action_index.get(a, -1) for a in dialog.action_info], dtype=np.int64)
     observations = np.array([knowledge._observation_index.get(o, -1) for o in dialog.observation_info], dtype=np.int64)
     actions.flags.writeable = False

@@ -47,6 +47,7 @@ import json
 import math
 import os
 import threading
+import zipfile
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -581,8 +582,8 @@ def _kept(plan: _Plan) -> SummaryPolicy | None:
         with np.load(plan.path, allow_pickle=False) as data:
             if str(data["key"]) == plan.key:
                 hit = SummaryPolicy(plan.slots, np.array(data["q"]), int(data["iterations"]), plan.key, plan.coarse)
-    except (OSError, ValueError, KeyError):
-        return None  # unreadable: solved again and replaced
+    except (OSError, ValueError, KeyError, zipfile.BadZipFile):
+        return None  # unreadable (a cut file too): solved again and replaced
     if hit is not None:
         _MEMORY[plan.key] = hit
     return hit

@@ -6,6 +6,7 @@ from __future__ import annotations
 import threading
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import dialog.pomdp.solver as solver_module
@@ -115,3 +116,19 @@ def test_chat_policy_option(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, cap
     out = capsys.readouterr().out
     assert code == 0
     assert "request: <delivery, coffee, alice>" in out and "confirmed: yes" in out
+
+
+def test_a_cut_summary_policy_file_is_solved_again(tmp_path: Path, monkeypatch: pytest.MonkeyPatch):
+    import dialog.summary as summary_module
+    from dialog.model import build_dialog_model, synthetic_requests
+
+    monkeypatch.setattr(summary_module, "_MEMORY", {})
+    m = build_dialog_model(synthetic_requests(3, 4))
+    policy = summary_module.summary_policy(m, tmp_path)
+    (path,) = (tmp_path / "policies").glob("summary-*.npz")
+    path.write_bytes(path.read_bytes()[: path.stat().st_size // 2])  # a crash mid-copy, say
+    summary_module._MEMORY.clear()
+    assert summary_module.kept_summary_policy(m, tmp_path) is None
+    again = summary_module.summary_policy(m, tmp_path)
+    assert np.array_equal(again.q, policy.q)
+    assert summary_module.kept_summary_policy(m, tmp_path) is not None  # and written whole again

@@ -284,10 +284,10 @@ def test_extract_name(text: str, expected) -> None:
         ("Mary Ann", "Mary Ann"),
         ("please take me to Mary Ann", "Mary Ann"),
         ("it is bob", "bob"),
-        # a name that ends in a word the grammar knows keeps it, unless the word joins a sentence
-        ("it's called a flat white", "flat white"),
-        ("flat white please", "flat white"),
-        ("latte for alice", "latte"),
+        # a person's name never takes a known word after it
+        ("Hiroshi, yes", "Hiroshi"),
+        ("hiroshi bob", "hiroshi"),
+        ("hiroshi now", "hiroshi"),
         ("priya from the lab", "priya"),
     ],
 )
@@ -298,6 +298,30 @@ def test_extract_name_keeps_the_unknown_run(text: str, expected: str) -> None:
 
     p = load_agent_params()
     found = extract_name(text, p.name_fillers, p.name_trailers, p.max_name_words, load_default().words())
+    assert found is not None and found[0] == expected
+
+
+@pytest.mark.parametrize(
+    ("text", "expected"),
+    [
+        ("it's called a flat white", "flat white"),
+        ("flat white please", "flat white"),
+        ("a flat white.", "flat white"),
+        ("latte for alice", "latte"),
+        ("zorp, yes", "zorp"),
+        ("zorp. no", "zorp"),
+        ("zorp ok", "zorp"),
+        ("zorp, coffee", "zorp"),
+    ],
+)
+def test_an_items_name_may_end_in_a_known_word(text: str, expected: str) -> None:
+    """An item's name keeps the known words after its unknown run ("a flat white"), but not across
+    punctuation, over a yes, no or filler, or over a word that joins a sentence."""
+    from dialog.agent import load_agent_params
+    from lexicon.grammar import load_default
+
+    p = load_agent_params()
+    found = extract_name(text, p.name_fillers, p.name_trailers, p.max_name_words, load_default().words(), known_ending=True)
     assert found is not None and found[0] == expected
 
 
@@ -422,3 +446,33 @@ def test_a_terminated_chat_takes_back_what_it_taught(tmp_path: Path) -> None:
     assert chat.returncode == 130
     assert "undone: recipient nate (Nate) removed" in rest
     assert "nate" not in {e.identifier for e in KnowledgeBase(ws).entities("recipient")}
+
+
+def test_an_interrupt_with_the_terminal_gone_still_takes_back_what_was_taught(workspace: Path) -> None:
+    """A closed terminal: SIGHUP arrives (as KeyboardInterrupt) and writing to the terminal fails with
+    EIO. The undo comes first, so nate is removed all the same."""
+
+    class Terminal(io.StringIO):
+        gone = False
+
+        def write(self, text: str) -> int:
+            if self.gone:
+                raise OSError(5, "Input/output error")
+            return super().write(text)
+
+    err = Terminal()
+
+    class Lines(io.StringIO):
+        def readline(self, *args: object) -> str:  # type: ignore[override]
+            line = super().readline()
+            if not line:  # the terminal closes while the robot waits for "Is that right?"
+                err.gone = True
+                raise KeyboardInterrupt
+            return line
+
+    out = io.StringIO()
+    code = run_chat(workspace=workspace, transcript=False, params=PARAMS, stdin=Lines("bring coffee to nate\nit is for nate\nnate\n"),
+                    stdout=out, stderr=err)
+    assert code == 130
+    assert "Thank you, now I know Nate" in out.getvalue()
+    assert "nate" not in {e.identifier for e in KnowledgeBase(workspace).entities("recipient")}

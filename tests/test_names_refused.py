@@ -254,6 +254,7 @@ def test_start_up_repair_gives_no_word_to_a_name_that_is_no_name(tmp_path: Path)
         ("sorry, i'm not sure how you write that", None),
         ("no idea, sorry", None),
         ("i dont know how you spell it, Takeshi", "Takeshi"),
+        ("i forgot, it is takeshi", "Takeshi"),
         ("Takeshi", "Takeshi"),
     ],
 )

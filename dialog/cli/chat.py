@@ -153,14 +153,14 @@ def run_chat(
                 try:
                     line = input("you:   ")
                 except EOFError:
-                    _print(err, "\n(input ended before the dialog did)")
                     _abandon(agent, out)
+                    _quietly(err, "\n(input ended before the dialog did)")
                     return 1
             else:
                 raw = inp.readline()
                 if raw == "":
-                    _print(err, "(input ended before the dialog did)")
                     _abandon(agent, out)
+                    _quietly(err, "(input ended before the dialog did)")
                     return 1
                 line = raw.rstrip("\r\n")
                 _print(out, f"you:   {line}")
@@ -192,9 +192,9 @@ def run_chat(
             _print(err, f"transcript: {agent.transcript_path}")
         return 0
     except KeyboardInterrupt:
-        _print(err, "\n(interrupted)")
         if agent is not None:
             _abandon(agent, out)
+        _quietly(err, "\n(interrupted)")
         return 130
     finally:
         _restore_signals(previous)
@@ -212,14 +212,40 @@ def _print_undone(agent: Agent, out: TextIO) -> None:
         )
 
 
+def _quietly(stream: TextIO, text: str) -> None:
+    """Print, unless the terminal is gone (a closed terminal's SIGHUP: writing raises EIO)."""
+    try:
+        _print(stream, text)
+    except OSError:
+        pass
+
+
 def _abandon(agent: Agent, out: TextIO) -> None:
-    """The person left before the dialog ended: end it as "bye" does, so nothing it taught is kept."""
+    """The person left before the dialog ended: end it as "bye" does, so nothing it taught is kept.
+
+    First, before anything is printed to a terminal that may be gone, and with SIGTERM and SIGHUP
+    ignored meanwhile (a closed terminal sends SIGHUP and then SIGTERM), so the undo runs to its end."""
+    import signal
+
+    ignored = {}
+    for name in ("SIGTERM", "SIGHUP"):
+        number = getattr(signal, name, None)
+        if number is not None:
+            try:
+                ignored[number] = signal.signal(number, signal.SIG_IGN)
+            except ValueError:  # not the main thread: nothing to ignore
+                break
     try:
         agent.abandon()
-    except Exception as exc:  # the workspace stays as it is; say so rather than hide it
-        _print(out, f"(could not end the dialog cleanly: {type(exc).__name__}: {exc})")
+    except BaseException as exc:  # the workspace stays as it is; say so rather than hide it
+        _quietly(out, f"(could not end the dialog cleanly: {type(exc).__name__}: {exc})")
         return
-    _print_undone(agent, out)
+    finally:
+        _restore_signals(ignored)
+    try:
+        _print_undone(agent, out)
+    except OSError:
+        pass
 
 
 def _stop_on_signals() -> dict[int, Any]:
