@@ -576,7 +576,14 @@ def _plan(model: Any, directory: str | os.PathLike[str] | None, episodes: int, s
 
 def _kept(plan: _Plan) -> SummaryPolicy | None:
     hit = _MEMORY.get(plan.key)
-    if hit is not None or plan.path is None or not plan.path.exists():
+    if hit is not None:
+        if plan.path is not None and not plan.path.exists():
+            try:  # solved for another workspace of this process: kept in this one too, for its next agent
+                _store(plan.path, hit)
+            except OSError:
+                pass  # a read-only workspace: the next agent solves it again
+        return hit
+    if plan.path is None or not plan.path.exists():
         return hit
     try:
         with np.load(plan.path, allow_pickle=False) as data:

@@ -132,3 +132,15 @@ def test_a_cut_summary_policy_file_is_solved_again(tmp_path: Path, monkeypatch: 
     again = summary_module.summary_policy(m, tmp_path)
     assert np.array_equal(again.q, policy.q)
     assert summary_module.kept_summary_policy(m, tmp_path) is not None  # and written whole again
+
+
+def test_a_policy_solved_for_one_workspace_is_kept_in_another(tmp_path: Path, monkeypatch: pytest.MonkeyPatch):
+    import dialog.summary as summary_module
+    from dialog.model import build_dialog_model, synthetic_requests
+
+    monkeypatch.setattr(summary_module, "_MEMORY", {})
+    m = build_dialog_model(synthetic_requests(3, 5))
+    summary_module.summary_policy(m, tmp_path / "a")
+    assert summary_module.kept_summary_policy(m, tmp_path / "b") is not None  # from this process's memory
+    assert [p.name for p in (tmp_path / "a" / "policies").glob("summary-*.npz")] == \
+        [p.name for p in (tmp_path / "b" / "policies").glob("summary-*.npz")]
