@@ -474,6 +474,38 @@ class ImplicitDialogPOMDP:
             return np.array([self._z_yes, self._z_no, self._z_none]), np.round(block, 12)
         return np.array([self._z_none]), np.ones((self.n_states, 1))
 
+    def observation_row(self, action: int, state: int) -> tuple[np.ndarray, np.ndarray]:
+        """``O(· | a, s')`` at one state: the indices and probabilities of :meth:`observation_block`'s row
+        ``state``, without the block (``O(values)`` for a wh-question)."""
+        kind = self._kind(action)
+        if not 0 <= state < self.n_states:
+            raise POMDPError(f"state index {state} out of range 0..{self.n_states - 1}")
+        if kind == "confirm":
+            p_yes = float(self._p_yes(action)[state])
+            live = state != self._term
+            row = np.round([p_yes, (1.0 - p_yes) * live, float(not live)], 12)
+            return np.array([self._z_yes, self._z_no, self._z_none]), row
+        if kind == "report":
+            return np.array([self._z_none]), np.ones(1)
+        slot = self._asked[action]
+        p0 = self._params
+        n = self._n_values[slot]
+        value = int(self._values[slot][state])
+        cols = np.append(np.arange(self._offset[slot], self._offset[slot] + n), self._z_none)
+        row = np.zeros(n + 1)
+        if state == self._term:
+            row[n] = 1.0
+        elif value >= 0:
+            p = p0.wh_accuracy_for(n)
+            if self._knowledge and p0.unknown_accuracy is not None and self._has_unknown[slot] and value == n - 1:
+                p = p0.unknown_accuracy
+            row[:n] = (1.0 - p) / (n - 1)
+            row[value] = p
+        else:
+            row[:n] = (1.0 - p0.none_when_absent) / n
+            row[n] = p0.none_when_absent
+        return cols, np.round(row, 12)
+
     def likelihood(self, action: int, observation: int) -> np.ndarray:
         """``O(z | a, s')`` for every state ``s'``: array ``(|S|,)``, in ``O(|S|)``."""
         if not 0 <= observation < self.n_observations:
@@ -510,19 +542,6 @@ class ImplicitDialogPOMDP:
                 out[row, a - self._first_report] = p.reward_correct_report
             out[row, self._term] = 0.0
         return out
-
-    def fingerprint(self) -> str:
-        """A SHA-256 digest of the names and numbers that define the model."""
-        if self._fingerprint is None:
-            import hashlib
-
-            digest = hashlib.sha256(b"implicit-dialog-pomdp\x1e")
-            for names in (self.states, self.actions, self.observations):
-                digest.update("\x1f".join(names).encode("utf-8"))
-                digest.update(b"\x1e")
-            digest.update(repr((dataclasses.astuple(self._params), self._knowledge)).encode())
-            self._fingerprint = digest.hexdigest()
-        return self._fingerprint
 
 
 # --------------------------------------------------------------------------- models

@@ -47,6 +47,11 @@ def test_every_cell_is_the_dense_models(index):
         assert not p.observation_probs[a][:, np.setdiff1d(np.arange(p.n_observations), cols)].any()
         for z in range(p.n_observations):
             assert np.array_equal(q.likelihood(a, z), p.likelihood(a, z)), (p.actions[a], p.observations[z])
+        for state in range(p.n_states):
+            cols, row = q.observation_row(a, state)
+            full_row = np.zeros(p.n_observations)
+            full_row[cols] = row
+            assert np.array_equal(full_row, p.observation_probs[a, state]), (p.actions[a], p.states[state])
         assert (q.transitions[a] != p.transitions[a]).nnz == 0
     assert np.array_equal(q.reward_rows(np.arange(p.n_actions)), p.rewards)
 

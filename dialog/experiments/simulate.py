@@ -31,7 +31,6 @@ All randomness comes from the ``numpy.random.Generator`` passed in.
 
 from __future__ import annotations
 
-import functools
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Literal
@@ -39,8 +38,8 @@ from typing import Literal
 import numpy as np
 
 from dialog.manager import Ask, Augment, Decision, Observation, Reword
-from dialog.model import UNKNOWN, DialogModel, DialogObservation, ImplicitDialogPOMDP, KnowledgeModel
-from dialog.pomdp import POMDP
+from dialog.model import UNKNOWN, DialogModel, DialogObservation, KnowledgeModel
+from dialog.pomdp.problem import BeliefModel
 from kb.request import Request
 
 __all__ = [
@@ -258,27 +257,13 @@ def sample_goal(
 # --------------------------------------------------------------------------- observation level
 
 
-@functools.lru_cache(maxsize=32)
-def _implicit_block(pomdp: ImplicitDialogPOMDP, action: int) -> tuple[np.ndarray, np.ndarray]:
-    cols, block = pomdp.observation_block(action)
-    cols.flags.writeable = False
-    block.flags.writeable = False
-    return cols, block
-
-
-def draw_observation(pomdp: POMDP | ImplicitDialogPOMDP, action: int, state: int, rng: np.random.Generator) -> int:
+def draw_observation(pomdp: BeliefModel, action: int, state: int, rng: np.random.Generator) -> int:
     """One observation index drawn from ``O(· | action, state)`` of a dense or implicit model.
 
-    Only the observations the action can give take part (:meth:`~dialog.pomdp.POMDP.observation_block`,
-    in index order); the others have probability 0, so the draw is the one a full row gives. An
-    implicit model's blocks are kept for the last few actions: one is ``|S| x |Z_a|`` numbers, and
-    the experiments ask the same few questions of the same models thousands of times.
+    Only the observations the action can give take part (:meth:`~dialog.pomdp.POMDP.observation_row`,
+    in index order); the others have probability 0, so the draw is the one a full row gives.
     """
-    if isinstance(pomdp, ImplicitDialogPOMDP):
-        cols, block = _implicit_block(pomdp, action)
-    else:
-        cols, block = pomdp.observation_block(action)
-    p = block[state]
+    cols, p = pomdp.observation_row(action, state)
     return int(cols[rng.choice(p.size, p=p / p.sum())])
 
 

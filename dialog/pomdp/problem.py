@@ -39,6 +39,7 @@ class BeliefModel(Protocol):
 
     def likelihood(self, action: int, observation: int) -> np.ndarray: ...
     def observation_block(self, action: int) -> tuple[np.ndarray, np.ndarray]: ...
+    def observation_row(self, action: int, state: int) -> tuple[np.ndarray, np.ndarray]: ...
     def reward_rows(self, actions: np.ndarray | list[int]) -> np.ndarray: ...
 
 
@@ -127,7 +128,7 @@ class POMDP:
             if not 0 <= s < n_s:
                 raise POMDPError(f"terminal state index {s} out of range")
 
-    # -- the three views belief tracking and the lookahead use (an implicit model gives the same) --
+    # -- the views belief tracking, the lookahead and simulated users use (an implicit model gives the same) --
 
     def likelihood(self, action: int, observation: int) -> np.ndarray:
         """``O(z | a, s')`` for every state ``s'``: array ``(|S|,)``."""
@@ -137,6 +138,10 @@ class POMDP:
         """The observations ``action`` can give and their probabilities: ``(indices, matrix (|S|, k))``
         (here every observation; a model that knows which are impossible may leave them out)."""
         return np.arange(self.n_observations), self.observation_probs[action]
+
+    def observation_row(self, action: int, state: int) -> tuple[np.ndarray, np.ndarray]:
+        """``O(· | a, s')`` at one state: ``(indices, probabilities)``, here of every observation."""
+        return np.arange(self.n_observations), self.observation_probs[action, state]
 
     def reward_rows(self, actions: np.ndarray | list[int]) -> np.ndarray:
         """``R(a, s)`` for the given actions: array ``(len(actions), |S|)``."""
