@@ -71,6 +71,7 @@ from dialog.model import UNKNOWN, DialogModel, KnowledgeModel, build_dialog_mode
 from dialog.nlg import Templates
 from dialog.observe import (
     ANSWER_WORDS,
+    FRAME_WORDS,
     Interpretation,
     interpret,
     name_problem,
@@ -277,9 +278,10 @@ _JOINING_WORDS = frozenset(
 )
 
 
-#: Words that never end a name: yes and no, fillers, greetings (see :func:`extract_name`).
-_NOT_NAME_ENDINGS = frozenset(ANSWER_WORDS[True] | ANSWER_WORDS[False]) | frozenset(
-    "um uh erm hmm well oh sorry ok okay so then thanks thank now again too also hi hello hey bye".split()
+#: Words that never end a name: yes and no, the words that frame an answer ("sorry", "ok"), and a few
+#: more that only close a sentence (see :func:`extract_name`).
+_NOT_NAME_ENDINGS = ANSWER_WORDS[True] | ANSWER_WORDS[False] | FRAME_WORDS | frozenset(
+    "now again too also hi hello hey bye".split()
 )
 
 
@@ -400,11 +402,6 @@ def policy_kind(policy: str, n_requests: int) -> str:
     from dialog.summary import choose_policy
 
     return "solve" if choose_policy(n_requests) == "flat" else "summary"
-
-
-def _summary_slots(dialog: DialogModel) -> tuple[str, ...]:
-    """The slots a summary policy of ``dialog`` plans over (those with a choice)."""
-    return tuple(s for s in ("task", "item", "recipient") if len(dialog.slot_values.get(s, ())) >= 2)
 
 
 def _models(requests: tuple[Request, ...], workspace: Path, policy: str) -> tuple[DialogModel, KnowledgeModel, str]:
@@ -1335,12 +1332,12 @@ class Agent:
                 )
             return report_policy(dialog), "report values + lookahead (not solved)"
         if self.policy_kind == "summary":
-            from dialog.summary import BoundSummaryPolicy, kept_summary_policy, solve_in_background, summary_policy
+            from dialog.summary import BoundSummaryPolicy, kept_summary_policy, solve_in_background, summary_policy, summary_slots
 
             start = time.perf_counter()
             kept = kept_summary_policy(dialog, self.workspace)
             current = getattr(getattr(self, "manager", None), "policy", None)
-            if kept is None and isinstance(current, BoundSummaryPolicy) and current.summary.slots == _summary_slots(dialog):
+            if kept is None and isinstance(current, BoundSummaryPolicy) and current.summary.slots == summary_slots(dialog):
                 # Learning a name moved a slot into a size bucket not solved yet: the person is not kept
                 # waiting; the neighbouring bucket's policy goes on, and this one is solved meanwhile.
                 solve_in_background(dialog, self.workspace)

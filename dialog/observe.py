@@ -95,6 +95,7 @@ __all__ = [
     "ANSWER_WORDS",
     "DEFAULT_TYPE_SLOTS",
     "DONT_KNOW_OPENINGS",
+    "FRAME_WORDS",
     "GREETINGS",
     "HELP",
     "Interpretation",
@@ -159,7 +160,7 @@ def opens_with_dont_know(tokens: Sequence[str]) -> bool:
     (True, False)
     """
     words = list(tokens)
-    while words and words[0] in _FRAME:
+    while words and words[0] in FRAME_WORDS:
         words.pop(0)
     return any(tuple(words[: len(p)]) == p for p in DONT_KNOW_OPENINGS)
 
@@ -182,8 +183,8 @@ GREETINGS: frozenset[tuple[str, ...]] = _phrases(
     "good evening", "greetings", "howdy", "hiya", "yo",
 )
 
-# Words around a phrase that do not change it ("sorry, i don't know", "help please", "ok bye").
-_FRAME = frozenset(tokenize("um uh erm hmm well oh sorry ok okay so please then thanks thank you"))
+#: Words around a phrase that do not change it ("sorry, i don't know", "help please", "ok bye").
+FRAME_WORDS: frozenset[str] = frozenset(tokenize("um uh erm hmm well oh sorry ok okay so please then thanks thank you"))
 
 UtteranceAct = Literal["no_information", "help", "quit", "greeting"]
 
@@ -208,9 +209,9 @@ def utterance_act(text: str) -> UtteranceAct | None:
     tokens = tokenize(text)
     candidates = [tokens]
     lo, hi = 0, len(tokens)
-    while lo < hi and tokens[lo] in _FRAME:
+    while lo < hi and tokens[lo] in FRAME_WORDS:
         lo += 1
-    while hi > lo and tokens[hi - 1] in _FRAME:
+    while hi > lo and tokens[hi - 1] in FRAME_WORDS:
         hi -= 1
     if lo < hi and (lo, hi) != (0, len(tokens)):
         candidates.append(tokens[lo:hi])
@@ -252,7 +253,7 @@ def name_problem(words: Sequence[str], vocabulary: frozenset[str] | None = None)
         return f"'{phrase}' is something people say to a robot, not a name"
     if all(w in ANSWER_WORDS[True] | ANSWER_WORDS[False] for w in words):
         return f"'{phrase}' is a yes or no, not a name"
-    if all(w in _FRAME for w in words):
+    if all(w in FRAME_WORDS for w in words):
         return f"'{phrase}' is only a filler, not a name"
     if vocabulary is not None and all(w in vocabulary for w in words):
         return f"'{phrase}' {'is a word' if len(words) == 1 else 'are words'} I use in requests, not a name"

@@ -81,6 +81,7 @@ __all__ = [
     "solve_summary",
     "summary_action_names",
     "summary_policy",
+    "summary_slots",
 ]
 
 #: Bin edges of ``logit P(top value)``: bins below -5, [-5, -4.5), ..., [8.5, 9), 9 and above.
@@ -558,9 +559,14 @@ class _Plan:
     seed: int
 
 
+def summary_slots(model: Any) -> tuple[str, ...]:
+    """The slots a summary policy of ``model`` plans over: those with a choice, in the model's order."""
+    return tuple(s for s in ("task", "item", "recipient") if len(model.slot_values.get(s, ())) >= 2)
+
+
 def _plan(model: Any, directory: str | os.PathLike[str] | None, episodes: int, steps: int, seed: int) -> _Plan:
     params: ModelParams = model.params
-    slots = tuple(s for s in ("task", "item", "recipient") if len(model.slot_values.get(s, ())) >= 2)
+    slots = summary_slots(model)
     if not slots:
         raise ValueError("the model has no slot to ask about")
     sizes = tuple((s, size_bucket(len(model.slot_values[s])), round(params.wh_accuracy_for(len(model.slot_values[s])), 6))
