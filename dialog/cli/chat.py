@@ -227,14 +227,7 @@ def _abandon(agent: Agent, out: TextIO) -> None:
     ignored meanwhile (a closed terminal sends SIGHUP and then SIGTERM), so the undo runs to its end."""
     import signal
 
-    ignored = {}
-    for name in ("SIGTERM", "SIGHUP"):
-        number = getattr(signal, name, None)
-        if number is not None:
-            try:
-                ignored[number] = signal.signal(number, signal.SIG_IGN)
-            except ValueError:  # not the main thread: nothing to ignore
-                break
+    ignored = _handle_signals(signal.SIG_IGN)
     try:
         agent.abandon()
     except BaseException as exc:  # the workspace stays as it is; say so rather than hide it
@@ -248,24 +241,30 @@ def _abandon(agent: Agent, out: TextIO) -> None:
         pass
 
 
-def _stop_on_signals() -> dict[int, Any]:
-    """SIGTERM and SIGHUP (a closed terminal) end the chat as Ctrl-C does, so an unconfirmed dialog's
-    lessons are taken back; returns the handlers to restore (none outside the main thread)."""
+def _handle_signals(handler: Any) -> dict[int, Any]:
+    """Handle SIGTERM and SIGHUP with ``handler``; return the handlers to restore (none outside the main
+    thread, where signals cannot be handled)."""
     import signal
     import threading
 
     if threading.current_thread() is not threading.main_thread():
         return {}
-
-    def stop(signum: int, frame: Any) -> None:
-        raise KeyboardInterrupt
-
     previous = {}
     for name in ("SIGTERM", "SIGHUP"):
         number = getattr(signal, name, None)
         if number is not None:
-            previous[number] = signal.signal(number, stop)
+            previous[number] = signal.signal(number, handler)
     return previous
+
+
+def _stop_on_signals() -> dict[int, Any]:
+    """SIGTERM and SIGHUP (a closed terminal) end the chat as Ctrl-C does, so an unconfirmed dialog's
+    lessons are taken back; returns the handlers to restore."""
+
+    def stop(signum: int, frame: Any) -> None:
+        raise KeyboardInterrupt
+
+    return _handle_signals(stop)
 
 
 def _restore_signals(previous: dict[int, Any]) -> None:
