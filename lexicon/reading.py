@@ -7,7 +7,10 @@ action constant whose result type is a task, ``delivery:<it,<de,ta>>`` or
 ``guidance:<th,ta>``. :func:`read_meaning` walks the constants of any term —
 a full request, a partial one still waiting for arguments (a lambda), a bare
 entity, a conjunction such as ``(and no:yn bob:pe)`` — and fills the slots it
-finds; it never raises on a well-formed term.
+finds; it never raises on a well-formed term. A self-correction inside the
+request, ``(instead:<ta,<th,ta>> REQUEST THING)`` ("bring coffee to bob, i mean
+alice"), replaces the value of THING's kind; ``(instead:<ta,<ta,ta>> REQUEST
+AGAIN)`` ("go to the lab, no wait, go to the kitchen") replaces the request.
 
 >>> from ccgparse.logic import parse_term
 >>> m = read_meaning(parse_term("(delivery:<it,<de,ta>> coffee:it alice:pe)"))
@@ -15,11 +18,13 @@ finds; it never raises on a well-formed term.
 (('delivery', 'coffee', 'alice'), '<delivery, coffee, alice>')
 >>> read_meaning(parse_term("(and no:yn bob:pe)")).answer
 'no'
+>>> str(read_meaning(parse_term("(instead:<ta,<th,ta>> (delivery:<it,<de,ta>> coffee:it bob:pe) alice:pe)")))
+'<delivery, coffee, alice>'
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import lru_cache
 
 from ccgparse.logic import (
@@ -36,7 +41,7 @@ from ccgparse.logic import (
     constants,
 )
 
-__all__ = ["ANAPHOR_TYPES", "Meaning", "OPEN_TYPES", "ROLE_TYPES", "read_meaning"]
+__all__ = ["ANAPHOR_TYPES", "CORRECTION", "Meaning", "OPEN_TYPES", "ROLE_TYPES", "read_meaning"]
 
 #: Which field a constant fills, by the type it is a subtype of (checked in this order).
 ROLE_TYPES: tuple[tuple[str, str], ...] = (
@@ -169,24 +174,92 @@ def _special(c: Constant, h: TypeHierarchy) -> str | None:
     return None
 
 
-def _task_call(term: Term, h: TypeHierarchy) -> tuple[Constant, tuple[Term, ...]] | None:
-    """The first (outermost, then left to right) application of a task constant, or the
-    bare task constant itself."""
+#: The name of the self-correction constant: ``(instead:<ta,<th,ta>> REQUEST THING)`` says THING
+#: replaces the value of its kind in REQUEST ("bring coffee to bob, i mean alice");
+#: ``(instead:<ta,<ta,ta>> REQUEST AGAIN)`` says the request AGAIN replaces REQUEST.
+CORRECTION = "instead"
+
+
+def _correction(t: Term, h: TypeHierarchy) -> tuple[Term, Term, bool] | None:
+    """``(request, replacement, replacement_is_a_request)`` when ``t`` applies the correction
+    constant to its two arguments, else ``None``."""
+    if not (isinstance(t, Application) and isinstance(t.function, Constant) and t.function.name == CORRECTION):
+        return None
+    params = _param_types(t.function.type)
+    if len(t.args) != 2 or len(params) != 2:
+        return None
+    return t.args[0], t.args[1], _is(params[1], "ta", h)
+
+
+def _read_task(term: Term, found: dict[str, Constant], h: TypeHierarchy) -> Meaning | None:
+    """The request ``term`` states, its self-corrections applied, or ``None`` without a task.
+
+    The request is the first (outermost, then left to right) application of a task
+    constant, or the bare task constant itself; a correction met on the way applies to the
+    request in its first argument, the inner one first, so the last said wins."""
     stack = [term]
     while stack:
         t = stack.pop()
+        fix = _correction(_strip_lambdas(t), h)
+        if fix is not None:
+            request, replacement, again = fix
+            meaning = _read_task(request, found, h)
+            if again:
+                # the request said again: its own values, with "it" / "her" still standing for
+                # what the whole utterance names
+                said = {}
+                for c in constants(replacement):
+                    role = _role(c, h)
+                    if role is not None and _special(c, h) is None:
+                        said.setdefault(role, c)
+                for role in ("item", "recipient"):
+                    if role in found:
+                        said.setdefault(role, found[role])
+                return _read_task(replacement, said, h) or meaning
+            if meaning is None:
+                # a correction of no request ("i mean alice" alone): the request part tells nothing
+                stack.append(request)
+                continue
+            return _replaced(meaning, replacement, found, h)
         if isinstance(t, Lambda):
             stack.append(t.body)
         elif isinstance(t, Application):
             f = t.function
             if isinstance(f, Constant) and _role(f, h) == "task":
-                return f, t.args
+                return _read_request((f, t.args), found, h)
             stack.extend(reversed((t.function, *t.args)))
         elif isinstance(t, Conjunction):
             stack.extend(reversed(t.args))
         elif isinstance(t, Constant) and _role(t, h) == "task":
-            return t, ()
+            return _read_request((t, ()), found, h)
     return None
+
+
+def _replaced(meaning: Meaning, replacement: Term, found: dict[str, Constant], h: TypeHierarchy) -> Meaning:
+    """``meaning`` with the value of ``replacement``'s kind replaced by it: an item the item, a
+    person or a room the destination (a room also the room), the speaker the destination."""
+    head = _head(_strip_lambdas(replacement))
+    if head is None:
+        return meaning
+    special = _special(head, h)
+    if special is not None and special.startswith("anaphor-"):
+        head = found.get(special.removeprefix("anaphor-"))
+        if head is None:
+            return meaning
+    elif special is not None:
+        return meaning  # "i mean someone" says nothing new
+    role = _role(head, h)
+    # the room the request named goes with the destination it replaces
+    room = None if meaning.room is not None and meaning.room == meaning.recipient else meaning.room
+    if role == "item":
+        return replace(meaning, item=head.name)
+    if role == "speaker":
+        return replace(meaning, recipient=None, room=room, speaker=True)
+    if role == "recipient":
+        return replace(meaning, recipient=head.name, room=room, speaker=False)
+    if role == "room":
+        return replace(meaning, recipient=head.name, room=head.name, speaker=False)
+    return meaning
 
 
 def _head(term: Term) -> Constant | None:
@@ -231,6 +304,10 @@ def read_meaning(term: Term, hierarchy: TypeHierarchy | None = None) -> Meaning:
             (default: the shipped domain's ``types.txt``), so a learned type such as
             ``drink < it`` still reads as an item.
 
+    A self-correction (:data:`CORRECTION`) replaces the value of its kind, the last said
+    winning: ``(instead:<ta,<th,ta>> (delivery:<it,<de,ta>> coffee:it alice:pe) coke:it)``
+    ("bring alice a coffee, no wait, a coke") reads as coke for alice.
+
     Returns:
         the :class:`Meaning`; when a role is filled twice (a coordination) the first
         constant, left to right, wins. Variables (arguments not given yet) fill nothing:
@@ -257,9 +334,9 @@ def read_meaning(term: Term, hierarchy: TypeHierarchy | None = None) -> Meaning:
         found.setdefault(role, c)
         if role in ("recipient", "item", "room"):
             entities.append(c)
-    call = _task_call(term, h)
-    if call is not None:
-        return _read_request(call, found, h)
+    request = _read_task(term, found, h)
+    if request is not None:
+        return request
     entity: Constant | None = None
     head = _head(_strip_lambdas(term))
     if head is not None and _role(head, h) in ("recipient", "item", "room") and _special(head, h) is None:

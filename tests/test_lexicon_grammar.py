@@ -27,13 +27,15 @@ def test_default_grammar_has_the_domain_words() -> None:
 
 
 def test_default_grammar_lexemes_by_type() -> None:
-    """lexemes_of_type finds the five people and the two roles (th: also the 15 item words and 5 room words)."""
+    """lexemes_of_type finds the five people and the two roles (th: also the 15 item words and 13 room words)."""
     g = load_default()
     assert [lx.words for lx in g.lexemes_of_type("pe")] == [
         ("alice",), ("bob",), ("carol",), ("dave",), ("ellen",), ("lab", "supervisor"), ("pr", "director")
     ]
-    # items: 5 names, 10 other words (plurals, burger, cola, coca cola, coca-cola); rooms: 4 and laboratory
-    assert len(g.lexemes_of_type("th")) == 7 + (5 + 10) + (4 + 1)
+    # items: 5 names, 10 other words (plurals, burger, cola, coca cola, coca-cola); rooms: 4, laboratory,
+    # and 8 other words (conference, conf room, meeting room, conference hall, boardroom, kitchenette,
+    # labs, laboratories)
+    assert len(g.lexemes_of_type("th")) == 7 + (5 + 10) + (4 + 1 + 8)
 
 
 def test_load_directory_reads_every_lexicon_file_in_name_order(tmp_path: Path) -> None:
