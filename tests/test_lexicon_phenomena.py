@@ -165,6 +165,8 @@ MUST_NOT_MISREAD: list[Row] = [
     ("bring a coffee, i will wait here", "delivery", "coffee", "-"),  # "i will wait here" is no destination
     ("go to the lab, he is expecting you", "navigation", "-", "lab"),  # "he" is nobody the request names
     ("bring coffee to bob, i mean", "delivery", "coffee", "bob"),  # a correction that says nothing new
+    ("take the coffee that belongs to alice to bob", "delivery", "coffee", "bob"),  # alice owns it, bob gets it
+    ("bring me the coffee owned by bob", "delivery", "coffee", "me"),
 ]
 
 ROWS: list[Row] = GOING + OWNERS + REMARKS + SECOND_MENTION + CORRECTIONS + WISHES + MUST_NOT_MISREAD
@@ -230,6 +232,28 @@ def test_a_contraction_leaves_no_stray_letter(text: str) -> None:
     result = lexicon.parse(text)
     clitics = {"d", "ll"}
     assert not clitics & set(result.unknown_words) and not clitics & set(result.skipped_words)
+
+
+# answers with a correction word: (text, answer, entity), what the person answers
+ANSWERS: list[tuple[str, str | None, str | None]] = [
+    ("no wait", "no", None),  # still a no: the correction words take nothing
+    ("no no", "no", None),
+    ("no, bob", "no", "bob:pe"),
+    ("no, not alice", "no", None),  # alice is ruled out, not given
+    ("it is for bob, i mean alice", None, "alice:pe"),  # the answer corrected in the same line
+    ("it is for bob, actually for carol", None, "carol:pe"),
+    ("it's coffee, no wait, a coke", None, "coke:it"),
+]
+
+
+@pytest.mark.parametrize("text, answer, entity", ANSWERS, ids=[row[0] for row in ANSWERS])
+def test_an_answer_with_a_correction_word_reads_as_meant(text: str, answer: str | None, entity: str | None) -> None:
+    """A correction word alone never outscores the answer it comes with ("no wait" is a no), and an
+    answer corrected in the same line is the later one."""
+    result = lexicon.parse(text)
+    assert result.best is not None
+    m = read_meaning(result.best.semantics)
+    assert (m.task, m.answer, str(m.entity) if m.entity else None) == (None, answer, entity)
 
 
 # (logical form, (task, item, recipient, room, speaker)) worked out from what the correction says
