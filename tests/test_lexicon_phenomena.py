@@ -64,6 +64,11 @@ GOING: list[Row] = [
     ("i need you in the lab", "navigation", "-", "lab"),
     ("step into the kitchen", "navigation", "-", "kitchen"),
     ("stay in the lab", "navigation", "-", "lab"),
+    ("head on over to the lab", "navigation", "-", "lab"),
+    ("get yourself to the kitchen", "navigation", "-", "kitchen"),
+    ("go to the lab and wait there", "navigation", "-", "lab"),
+    ("swing by bob's office and give him a coffee", "delivery", "coffee", "bob"),
+    ("stop by the kitchen and get a coke for alice", "delivery", "coke", "alice"),
 ]
 
 # offices named by their owner (the owner is where the robot goes), clipped room names
@@ -152,6 +157,9 @@ WISHES: list[Row] = [
     ("alice would really love a hamburger", "delivery", "hamburger", "alice"),
     ("i just want a coffee", "delivery", "coffee", "me"),
     ("i'd like a coffee", "delivery", "coffee", "me"),
+    ("i'd really appreciate a coffee", "delivery", "coffee", "me"),
+    ("honestly i just want a coke", "delivery", "coke", "me"),
+    ("i'll need a sandwich", "delivery", "sandwich", "me"),
 ]
 
 # each of these invites a wrong reading, named in its comment
