@@ -207,7 +207,7 @@ def _read_task(term: Term, found: dict[str, Constant], h: TypeHierarchy) -> Mean
             if again:
                 # the request said again: its own values, with "it" / "her" still standing for
                 # what the whole utterance names
-                said = {}
+                said: dict[str, Constant] = {}
                 for c in constants(replacement):
                     role = _role(c, h)
                     if role is not None and _special(c, h) is None:
@@ -217,9 +217,7 @@ def _read_task(term: Term, found: dict[str, Constant], h: TypeHierarchy) -> Mean
                         said.setdefault(role, found[role])
                 return _read_task(replacement, said, h) or meaning
             if meaning is None:
-                # a correction of no request ("i mean alice" alone): the request part tells nothing
-                stack.append(request)
-                continue
+                continue  # a correction of no request ("i mean alice" alone) corrects nothing
             return _replaced(meaning, replacement, found, h)
         if isinstance(t, Lambda):
             stack.append(t.body)
