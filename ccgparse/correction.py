@@ -23,21 +23,68 @@ up its own deletions, and only the words found there have their distance compute
 ((('the', 1),), ())
 >>> edit_distance("alcie", "alice")
 1
+
+**Real English words.** A token that is not a lexicon word may still be a word of English:
+"my friend hiroshi" is not "my find hiroshi", and "the new intern" is not "the new enter". A
+token whose Zipf frequency in English (:func:`is_common_word`, from the maintained
+``wordfreq`` lists) is at least :data:`COMMON_ZIPF` = 3.6 (about four uses per million words)
+is a *common word*: it is read as a different lexicon word only when that gives the only
+full reading (no reading that leaves it unread uses every other token) and keeps its part of
+speech (:func:`keeps_part_of_speech`). The threshold sits between the typos people make
+often enough to appear in web text and the real words of requests: "teh" 3.04, "tot" 3.16,
+"fro" 3.32 and "somethin" 3.51 are below it and corrected as before, as are "coffe" 2.13,
+"sandwhich" 1.97, "cofee" 1.49 and "alcie" (not listed, 0); "intern" 3.67, "form" 5.31 and
+"friend" 5.37 are above it. A lower threshold would guard the typos above ("teh" is a word
+only of web text); a higher one would leave "intern" unguarded.
+
+*Part of speech* of the typed word comes from ``lemminflect``'s English lemma tables (an
+offline resource shipped in its wheel): the universal tags it knows the word under, NOUN and
+PROPN as ``noun``, VERB and AUX as ``verb``, ADJ as ``adj``, ADV as ``adv``; a common word
+those open-class tables do not know ("from", "than", a name such as "nate") is ``function``.
+The part of speech of the lexicon word comes from the categories of its entries
+(:func:`category_class`): ``N``/``NP`` a noun, ``N/N`` and ``NP/NP`` an adjective, ``S/S``
+and ``S\\S`` an adverb, any other category with the result ``S`` a verb, everything else
+(``PP/NP``, ``NP/N``, ``(NP\\NP)/NP``, ...) a function word. The part of speech is kept
+when the two sets share a class: "friend" (noun) is never "find" (verb), "form" (noun,
+verb) never "from" (function word); "intern" (noun, verb) could be "enter" (verb), but only
+where that is the only full reading. Both lists are loaded on first use, when a correction
+of a common word is considered, so starting the parser never pays for them.
+
+**Very short tokens and joined words.** Tokens under :data:`MIN_LENGTH` letters ("t", "g",
+"ot") are read only as the lexicon's short function words (:func:`is_short_function_word`:
+two or three letters, no noun or name entry), at distance 1 and a higher cost, and only
+where that yields a full reading: "go t the lab", "g to the lab", "go ot the lab". A single
+letter that could be the article "a", the pronoun "i" or an initial (it stands next to a word
+the lexicon does not know, the name it would be the initial of) is never corrected. A token
+that is two lexicon words typed together ("tothe") may be read as both
+(:func:`split_token`), again only where that yields a full reading.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+import functools
+from collections.abc import Collection, Mapping, Sequence
 from dataclasses import dataclass
 
+from .category import AtomicCategory, Category, ComplexCategory
+
 __all__ = [
+    "COMMON_ZIPF",
     "Correction",
     "LONG_WORD",
     "MIN_LENGTH",
     "SpellingIndex",
+    "category_class",
     "corrected_matches",
+    "could_be_initial",
     "edit_distance",
+    "is_common_word",
+    "is_short_function_word",
+    "keeps_part_of_speech",
     "max_distance",
+    "short_candidates",
+    "split_token",
+    "typed_classes",
 ]
 
 #: Tokens (and lexicon words) shorter than this are never corrected (nor offered).
@@ -48,6 +95,14 @@ LONG_WORD = 6
 _DEPTH = 2
 # the per-token candidate cache is dropped when it grows past this (a long-running parser)
 _CACHE_LIMIT = 50_000
+#: Tokens at least this frequent in English (Zipf scale of ``wordfreq``) are common words.
+COMMON_ZIPF = 3.6
+#: The longest lexicon word a token under :data:`MIN_LENGTH` letters may be read as.
+SHORT_MAX = 3
+# lemminflect's open-class tags and the class each stands for
+_UPOS_CLASS = {"NOUN": "noun", "PROPN": "noun", "VERB": "verb", "AUX": "verb", "ADJ": "adj", "ADV": "adv"}
+# single letters that are words themselves, never a typo of another one
+_LETTER_WORDS = frozenset({"a", "i"})
 
 
 @dataclass(frozen=True, slots=True)
@@ -184,6 +239,143 @@ class SpellingIndex:
         return word if word in self.frequency else None
 
 
+# --------------------------------------------------------------------------- real English words
+
+
+@functools.lru_cache(maxsize=1)
+def _zipf():  # type: ignore[no-untyped-def]
+    # imported here: the lists take a fifth of a second to load, and only a parse with an
+    # unknown word of MIN_LENGTH letters or more ever asks for them
+    from wordfreq import zipf_frequency
+
+    return zipf_frequency
+
+
+@functools.lru_cache(maxsize=1)
+def _lemmas():  # type: ignore[no-untyped-def]
+    # imported here for the same reason (its tables take about half a second)
+    from lemminflect import getAllLemmas
+
+    return getAllLemmas
+
+
+@functools.lru_cache(maxsize=8192)
+def is_common_word(token: str) -> bool:
+    """Whether ``token`` is a common English word: :data:`MIN_LENGTH` letters or more, no
+    digit, and a Zipf frequency in English of at least :data:`COMMON_ZIPF`.
+
+    Shorter tokens are never common words here: one or two letters are frequent as initials
+    and abbreviations, and the rule for them is :func:`short_candidates`.
+
+    >>> is_common_word("friend"), is_common_word("intern"), is_common_word("teh"), is_common_word("coffe")
+    (True, True, False, False)
+    """
+    if len(token) < MIN_LENGTH or any(ch.isdigit() for ch in token):
+        return False
+    return bool(_zipf()(token, "en") >= COMMON_ZIPF)
+
+
+@functools.lru_cache(maxsize=8192)
+def typed_classes(token: str) -> frozenset[str]:
+    """The parts of speech a typed English word may have: ``noun``, ``verb``, ``adj``, ``adv``
+    from lemminflect's lemma tables, or ``{"function"}`` for a word those open-class tables do
+    not know (a preposition, determiner, pronoun or conjunction, or a name).
+
+    >>> sorted(typed_classes("friend")), sorted(typed_classes("intern")), sorted(typed_classes("from"))
+    (['noun'], ['noun', 'verb'], ['function'])
+    """
+    found = frozenset(_UPOS_CLASS[tag] for tag in _lemmas()(token) if tag in _UPOS_CLASS)
+    return found or frozenset({"function"})
+
+
+def category_class(category: Category) -> str:
+    """The part of speech a lexical category stands for: ``noun`` (``N``, ``NP``), ``adj``
+    (``N/N``, ``NP/NP``), ``adv`` (``S/S``, ``S\\S``), ``verb`` (any other category whose
+    result is ``S``) or ``function`` (the rest: ``PP/NP``, ``NP/N``, ``(NP\\NP)/NP``, ...).
+
+    >>> from ccgparse.category import parse_category as c
+    >>> [category_class(c(t)) for t in ("NP", "N/N", "S/S", "(S/PP)/NP", "PP/NP", "NP/N")]
+    ['noun', 'adj', 'adv', 'verb', 'function', 'function']
+    """
+    if isinstance(category, AtomicCategory):
+        return "noun" if category.name in ("N", "NP") else ("verb" if category.name == "S" else "function")
+    if (
+        isinstance(category, ComplexCategory)
+        and isinstance(category.result, AtomicCategory)
+        and category.result == category.argument
+        and category.result.name in ("N", "NP", "S")
+    ):
+        return "adv" if category.result.name == "S" else "adj"
+    result: Category = category
+    while isinstance(result, ComplexCategory):
+        result = result.result
+    return "verb" if isinstance(result, AtomicCategory) and result.name == "S" else "function"
+
+
+def keeps_part_of_speech(token: str, target: Collection[str]) -> bool:
+    """Whether reading the typed word ``token`` as a lexicon word whose entries have the
+    classes ``target`` (:func:`category_class`) keeps its part of speech: the word's
+    :func:`typed_classes` and ``target`` share one.
+
+    >>> keeps_part_of_speech("friend", {"verb"}), keeps_part_of_speech("intern", {"verb"})
+    (False, True)
+    """
+    return not typed_classes(token).isdisjoint(target)
+
+
+def is_short_function_word(word: str, classes: Collection[str]) -> bool:
+    """Whether the lexicon word ``word`` (its entries of the classes ``classes``) is one a
+    token under :data:`MIN_LENGTH` letters may be read as: two to :data:`SHORT_MAX` letters,
+    and no entry a noun or an adjective (a name, an item or a room is never read from one or
+    two letters).
+
+    >>> is_short_function_word("to", {"function"}), is_short_function_word("bob", {"noun"})
+    (True, False)
+    """
+    return 2 <= len(word) <= SHORT_MAX and not {"noun", "adj"} & set(classes)
+
+
+def short_candidates(token: str, words: Mapping[str, int]) -> tuple[tuple[str, int], ...]:
+    """The short function words that the token ``token`` of fewer than :data:`MIN_LENGTH`
+    letters may be read as, with their distance (always 1): ``words`` maps each short function
+    word to how many lexical entries use it, and the more used come first, then
+    alphabetically. ``()`` for a longer token, one with a digit, or the words "a" and "i".
+
+    >>> short_candidates("t", {"to": 9, "at": 2, "the": 5}), short_candidates("g", {"to": 9, "go": 4})
+    ((('to', 1), ('at', 1)), (('go', 1),))
+    >>> short_candidates("a", {"an": 1}), short_candidates("7", {"to": 1})
+    ((), ())
+    """
+    if not token or len(token) >= MIN_LENGTH or token in _LETTER_WORDS or any(ch.isdigit() for ch in token):
+        return ()
+    near = [w for w in words if w != token and edit_distance(token, w, 1) == 1]
+    return tuple((w, 1) for w in sorted(near, key=lambda w: (-words[w], w)))
+
+
+def could_be_initial(tokens: Sequence[str], p: int, covered: Sequence[int]) -> bool:
+    """Whether the token at ``p`` could be an initial: one letter next to a token no lexical
+    entry covers (the name it would be the initial of: "j smith", "hiroshi t").
+
+    >>> could_be_initial(("to", "j", "smith"), 1, (1, 0, 0)), could_be_initial(("go", "t", "the"), 1, (1, 0, 1))
+    (True, False)
+    """
+    if len(tokens[p]) != 1:
+        return False
+    return (p > 0 and not covered[p - 1]) or (p + 1 < len(tokens) and not covered[p + 1])
+
+
+def split_token(token: str, words: Collection[str]) -> tuple[tuple[str, str], ...]:
+    """The ways to read ``token`` as two lexicon words ``words`` typed together, each of two
+    letters or more, left piece shortest first; ``()`` for a token with a digit.
+
+    >>> split_token("tothe", {"to", "the", "go"}), split_token("alice", {"al", "ice"}), split_token("lab", {"la"})
+    ((('to', 'the'),), (('al', 'ice'),), ())
+    """
+    if any(ch.isdigit() for ch in token):
+        return ()
+    return tuple((token[:k], token[k:]) for k in range(2, len(token) - 1) if token[:k] in words and token[k:] in words)
+
+
 #: A lexical match made through corrections: (start, end, entry index, cost, corrections).
 CorrectedMatch = tuple[int, int, int, float, tuple[Correction, ...]]
 
@@ -196,6 +388,7 @@ def corrected_matches(
     *,
     cost_per_edit: float,
     per_token: int,
+    alternatives: Mapping[int, Sequence[tuple[str, float]]] | None = None,
 ) -> list[CorrectedMatch]:
     """The lexical matches that read tokens no entry covers as lexicon words.
 
@@ -205,38 +398,42 @@ def corrected_matches(
     entry whose tokens are typed exactly or corrected ("conferance room"), or an entry whose
     first word was typed as two tokens ("ham burger") with any further words typed exactly;
     at least one of the two split tokens must be uncovered, so known words are never joined.
-    Each correction costs ``cost_per_edit`` per edit (a split is one edit). Deterministic:
-    positions left to right, candidates in :meth:`SpellingIndex.candidates` order.
+    Each correction costs ``cost_per_edit`` per edit (a split is one edit). ``alternatives``,
+    when given, replaces the index's candidates: position -> ``(lexicon word, cost)`` pairs
+    (the caller's choice of which tokens may be read as what, and at which cost).
+    Deterministic: positions left to right, candidates in :meth:`SpellingIndex.candidates`
+    order (or the order given).
     """
     ntok = len(tokens)
-    alternatives: dict[int, tuple[tuple[str, int], ...]] = {}
-    for p in range(ntok):
-        if not covered[p]:
-            found = index.candidates(tokens[p], per_token)
-            if found:
-                alternatives[p] = found
+    if alternatives is None:
+        alternatives = {}
+        for p in range(ntok):
+            if not covered[p]:
+                found = index.candidates(tokens[p], per_token)
+                if found:
+                    alternatives[p] = tuple((w, cost_per_edit * d) for w, d in found)
     out: list[CorrectedMatch] = []
     if alternatives:
         for p in range(ntok):
-            firsts = ((tokens[p], 0),) + alternatives.get(p, ())
-            for word, distance in firsts:
+            firsts = ((tokens[p], 0.0),) + tuple(alternatives.get(p, ()))
+            for word, cost in firsts:
                 for etoks, idx in lex_index.get(word, ()):
                     length = len(etoks)
-                    if p + length > ntok or (length == 1 and distance == 0):
+                    if p + length > ntok or (length == 1 and not cost):
                         continue
-                    fixes = [(p, word, distance)] if distance else []
+                    fixes = [(p, word, cost)] if cost else []
                     for k in range(1, length):
                         typed, wanted = tokens[p + k], etoks[k]
                         if typed == wanted:
                             continue
-                        d = next((d for w, d in alternatives.get(p + k, ()) if w == wanted), 0)
-                        if not d:
+                        c = next((c for w, c in alternatives.get(p + k, ()) if w == wanted), 0.0)
+                        if not c:
                             break
-                        fixes.append((p + k, wanted, d))
+                        fixes.append((p + k, wanted, c))
                     else:
                         if fixes:
-                            corr = tuple(Correction(q, q + 1, tokens[q], w, cost_per_edit * d) for q, w, d in fixes)
-                            out.append((p, p + length, idx, sum(c.cost for c in corr), corr))
+                            corr = tuple(Correction(q, q + 1, tokens[q], w, c) for q, w, c in fixes)
+                            out.append((p, p + length, idx, sum(x.cost for x in corr), corr))
     for p in range(ntok - 1):
         if covered[p] and covered[p + 1]:
             continue

@@ -20,13 +20,26 @@ import gc
 import heapq
 import math
 import numbers
+import time
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 
 from ._tables import RULE_CODE, Tables
 from .chart import Budget, Chart
 from .combinators import RULES, AnyCategory, Raising
-from .correction import Correction, corrected_matches
+from .correction import (
+    MIN_LENGTH,
+    CorrectedMatch,
+    Correction,
+    category_class,
+    corrected_matches,
+    could_be_initial,
+    is_common_word,
+    is_short_function_word,
+    keeps_part_of_speech,
+    short_candidates,
+    split_token,
+)
 from .derivation import Derivation
 from .errors import ParserConfigError, ParserInputError
 from .lexentry import LexicalEntry
@@ -102,6 +115,16 @@ class ParserConfig:
             a cost at or below ``skip_cost`` makes skipping win instead.
         max_corrections_per_token: how many lexicon words one token may be read as (the
             nearest, then those more lexical entries use, then alphabetically).
+        english_words: respect English (see :mod:`ccgparse.correction`): a common English
+            word is read as another lexicon word only with its part of speech and only when
+            no reading that leaves it out uses every other word; tokens under three letters
+            ("t", "g") are read as the lexicon's short function words, and a token that is two
+            lexicon words typed together ("tothe") as both, only where that gives a full
+            reading. ``False``: every unknown token of three letters or more is corrected as
+            the spelling index offers, and nothing else.
+        short_correction_cost: score added per edit of a very short token's correction
+            (costlier than ``correction_cost``: one or two letters say less about the word
+            meant).
     """
 
     composition: bool = True
@@ -122,6 +145,8 @@ class ParserConfig:
     corrections: bool = True
     correction_cost: float = -0.4
     max_corrections_per_token: int = 3
+    english_words: bool = True
+    short_correction_cost: float = -0.7
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "rule_weights", _pairs(self.rule_weights, "rule weights"))
@@ -164,6 +189,17 @@ class ParserConfig:
                 f"expected max_corrections_per_token >= 1 (a whole number), found {self.max_corrections_per_token!r}"
             )
         object.__setattr__(self, "max_corrections_per_token", int(self.max_corrections_per_token))
+        if not isinstance(self.english_words, bool):
+            raise ParserConfigError(f"expected english_words to be True or False, found {self.english_words!r}")
+        if (
+            not _is_number(self.short_correction_cost)
+            or not math.isfinite(self.short_correction_cost)
+            or not self.short_correction_cost < 0
+        ):
+            raise ParserConfigError(
+                f"expected short_correction_cost to be a finite negative number, found {self.short_correction_cost!r}"
+            )
+        object.__setattr__(self, "short_correction_cost", float(self.short_correction_cost))
 
 
 @dataclass(frozen=True, slots=True)
@@ -288,6 +324,7 @@ class Parser:
         self._rule_w = [weights.get(r, 0.0) for r in RULES]
         self._root_w = dict(cfg.root_weights)
         self._root_cache: dict[int, float] = {}
+        self._lexicon_words: _LexiconWords | None = None
 
     @property
     def type_raisings(self) -> tuple[Raising, ...]:
@@ -356,48 +393,36 @@ class Parser:
                         covered[q] = 1
         unknown_idx = tuple(p for p in range(ntok) if not covered[p])
         unknown = tuple(dict.fromkeys(tokens[p] for p in unknown_idx))
-        fixes = []
         if unknown_idx and cfg.corrections:
+            began = time.perf_counter()
+            plan = self._plan(tokens, covered)
+            # the first plan that meets a common word loads the word lists (about half a
+            # second, once per process): that is not parsing time, so the budget moves on
+            spent = time.perf_counter() - began
+            budget.deadline += spent
+            budget.chart_deadline += spent
             fixes = corrected_matches(tokens, covered, tables.spelling, index, cost_per_edit=cfg.correction_cost,
-                                      per_token=cfg.max_corrections_per_token)
-        in_chart = covered
-        if fixes:
-            in_chart = bytearray(covered)
-            for s, e, _idx, _cost, _corr in fixes:
-                for q in range(s, e):
-                    in_chart[q] = 1
-        positions = tuple(p for p in range(ntok) if in_chart[p])
-        cpos = {p: i for i, p in enumerate(positions)}
-        lexical = [(cpos[s], cpos[e - 1] + 1, idx) for s, e, idx in matches]
-        corrected = [(cpos[s], cpos[e - 1] + 1, idx, cost, k) for k, (s, e, idx, cost, _c) in enumerate(fixes)]
-        found = tuple(corr for *_m, corr in fixes)
-        optional = tuple(cpos[p] for p in positions if not covered[p])
-        n_left_out = ntok - len(positions)
-
-        chart = Chart(tables, tokens, positions, cfg.normal_form, optional=optional, corrections=found)
-        chart.fill(lexical, rule_weights=self._rule_w, skip_cost=cfg.skip_cost,
-                   skip_inside=cfg.skipping == "always", budget=budget, max_skip_run=cfg.max_skip_run,
-                   corrected=corrected)
-        truncated = chart.truncated
-        npos = chart.n
-        if (
-            cfg.skipping == "auto"
-            and not truncated
-            and 1 < npos <= cfg.skip_search_max_tokens
-            and not chart.spans_known()
-        ):
-            second = Chart(tables, tokens, positions, cfg.normal_form, optional=optional, corrections=found)
-            second.fill(lexical, rule_weights=self._rule_w, skip_cost=cfg.skip_cost, skip_inside=True, budget=budget,
-                        max_skip_run=cfg.max_skip_run, corrected=corrected)
-            if second.truncated:
-                truncated = True
-            else:
-                chart = second
-
-        readings = self._extract(chart, want, n_left_out, budget)
-        if budget.exceeded:
-            truncated = True
-        chart.truncated = truncated
+                                      per_token=cfg.max_corrections_per_token, alternatives=plan.free)
+            chart, readings, truncated = self._fill(tokens, matches, covered, fixes, {}, want, budget)
+            if plan.restricted() and not budget.exceeded and not (readings and _reads_everything(readings[0], chart)):
+                # A common English word is read as another word only when no reading that
+                # leaves it unread uses every other token; a very short token or a joined
+                # pair only where that gives a full reading: a second chart with them.
+                guarded = set(plan.guarded)
+                around = any(set(r.skipped) <= guarded for r in readings)
+                alternatives = dict(plan.free)
+                extra = {**plan.short, **({} if around else plan.guarded)}
+                for p, found in extra.items():
+                    alternatives[p] = tuple(alternatives.get(p, ())) + tuple(found)
+                if alternatives != plan.free or plan.splits:
+                    fixes = corrected_matches(tokens, covered, tables.spelling, index,
+                                              cost_per_edit=cfg.correction_cost,
+                                              per_token=cfg.max_corrections_per_token, alternatives=alternatives)
+                    second = self._fill(tokens, matches, covered, fixes, plan.splits, want, budget)
+                    if second[1] and _reads_everything(second[1][0], second[0]):
+                        chart, readings, truncated = second
+        else:
+            chart, readings, truncated = self._fill(tokens, matches, covered, [], {}, want, budget)
         best = readings[0] if readings else None
         skipped_words = tuple(tokens[p] for p in best.skipped) if best else tuple(tokens)
         diagnosis = None
@@ -414,6 +439,143 @@ class Parser:
             diagnosis=diagnosis,
             seconds=budget.elapsed(),
         )
+
+    def _plan(self, tokens: tuple[str, ...], covered: bytearray) -> _CorrectionPlan:
+        """Which unknown tokens may be read as which lexicon words, and at what cost.
+
+        ``free``: tokens of :data:`~ccgparse.correction.MIN_LENGTH` letters or more that are
+        not common English words, read as the spelling index offers. ``guarded``: common
+        English words, read only as lexicon words of their part of speech (and only where no
+        reading leaves them out, :meth:`_parse_inner`). ``short``: shorter tokens that cannot be
+        an initial, read as short function words at ``short_correction_cost`` per edit.
+        ``splits``: tokens that are two lexicon words typed together.
+        """
+        cfg = self.config
+        spelling = self._tables.spelling
+        free: dict[int, tuple[tuple[str, float], ...]] = {}
+        guarded: dict[int, tuple[tuple[str, float], ...]] = {}
+        short: dict[int, tuple[tuple[str, float], ...]] = {}
+        splits: dict[int, tuple[str, str]] = {}
+        for p, tok in enumerate(tokens):
+            if covered[p]:
+                continue
+            if len(tok) < MIN_LENGTH:
+                if cfg.english_words and not could_be_initial(tokens, p, covered):
+                    found = short_candidates(tok, self._words().short)[:cfg.max_corrections_per_token]
+                    if found:
+                        short[p] = tuple((w, cfg.short_correction_cost * d) for w, d in found)
+                continue
+            found = spelling.candidates(tok, cfg.max_corrections_per_token)
+            pieces = split_token(tok, self._words().single) if cfg.english_words and len(tok) > 3 else ()
+            # wordfreq is consulted (and loaded) only for a token some correction could read
+            common = cfg.english_words and bool(found or pieces) and is_common_word(tok)
+            if found:
+                if not common:
+                    free[p] = tuple((w, cfg.correction_cost * d) for w, d in found)
+                else:
+                    classes = self._words().classes
+                    kept = tuple((w, cfg.correction_cost * d) for w, d in found if keeps_part_of_speech(tok, classes[w]))
+                    if kept:
+                        guarded[p] = kept
+            if pieces and not common:
+                splits[p] = pieces[0]
+        return _CorrectionPlan(free, guarded, short, splits)
+
+    def _words(self) -> _LexiconWords:
+        """The lexicon's words by part of speech (built on first use, then kept)."""
+        if self._lexicon_words is None:
+            classes: dict[str, set[str]] = {}
+            used: dict[str, int] = {}
+            single: set[str] = set()
+            for e in self.entries:
+                cls = category_class(e.category)
+                for tok in dict.fromkeys(e.tokens):
+                    classes.setdefault(tok, set()).add(cls)
+                    used[tok] = used.get(tok, 0) + 1
+                if len(e.tokens) == 1 and len(e.tokens[0]) >= 2:
+                    single.add(e.tokens[0])
+            # a word the grammar uses as a function word (a preposition, a determiner) is one,
+            # whatever its other entries: "for" and "to" also head a request fragment ("coffee
+            # for bob") with a verb's category, and "form" is still not "for"
+            frozen = {w: frozenset({"function"} if "function" in c else c) for w, c in classes.items()}
+            short = {w: used[w] for w, c in frozen.items() if is_short_function_word(w, c)}
+            self._lexicon_words = _LexiconWords(frozen, short, frozenset(single))
+        return self._lexicon_words
+
+    def _fill(
+        self,
+        tokens: tuple[str, ...],
+        matches: list[tuple[int, int, int]],
+        covered: bytearray,
+        fixes: list[CorrectedMatch],
+        splits: Mapping[int, tuple[str, str]],
+        want: int,
+        budget: Budget,
+    ) -> tuple[Chart, list[Reading], bool]:
+        """Fill a chart with the exact matches, the corrected ones and the split tokens (a
+        token read as two words has two chart positions), then extract the readings."""
+        cfg = self.config
+        tables = self._tables
+        ntok = len(tokens)
+        in_chart = bytearray(covered)
+        for s, e, _idx, _cost, _corr in fixes:
+            for q in range(s, e):
+                in_chart[q] = 1
+        halves: list[tuple[int, str, str, Correction]] = []
+        for p, (left, right) in sorted(splits.items()):
+            fix = Correction(p, p + 1, tokens[p], f"{left} {right}", cfg.correction_cost)
+            halves.append((p, left, right, fix))
+            in_chart[p] = 1
+        split_at = {p for p, *_rest in halves}
+        positions_l: list[int] = []
+        first: dict[int, int] = {}
+        last: dict[int, int] = {}
+        for p in range(ntok):
+            if in_chart[p]:
+                first[p] = len(positions_l)
+                positions_l.append(p)
+                if p in split_at:
+                    positions_l.append(p)
+                last[p] = len(positions_l) - 1
+        positions = tuple(positions_l)
+        lexical = [(first[s], last[e - 1] + 1, idx) for s, e, idx in matches]
+        corrected = [(first[s], last[e - 1] + 1, idx, cost, k) for k, (s, e, idx, cost, _c) in enumerate(fixes)]
+        found = [corr for *_m, corr in fixes]
+        for p, left, right, fix in halves:
+            k = len(found)
+            found.append((fix,))
+            for offset, word in enumerate((left, right)):
+                for etoks, idx in tables.lex_index.get(word, ()):
+                    if len(etoks) == 1:
+                        corrected.append((first[p] + offset, first[p] + offset + 1, idx, fix.cost / 2, k))
+        optional = tuple(i for i, p in enumerate(positions) if not covered[p])
+        n_left_out = ntok - len(set(positions))
+
+        chart = Chart(tables, tokens, positions, cfg.normal_form, optional=optional, corrections=tuple(found))
+        chart.fill(lexical, rule_weights=self._rule_w, skip_cost=cfg.skip_cost,
+                   skip_inside=cfg.skipping == "always", budget=budget, max_skip_run=cfg.max_skip_run,
+                   corrected=corrected)
+        truncated = chart.truncated
+        npos = chart.n
+        if (
+            cfg.skipping == "auto"
+            and not truncated
+            and 1 < npos <= cfg.skip_search_max_tokens
+            and not chart.spans_known()
+        ):
+            second = Chart(tables, tokens, positions, cfg.normal_form, optional=optional, corrections=tuple(found))
+            second.fill(lexical, rule_weights=self._rule_w, skip_cost=cfg.skip_cost, skip_inside=True, budget=budget,
+                        max_skip_run=cfg.max_skip_run, corrected=corrected)
+            if second.truncated:
+                truncated = True
+            else:
+                chart = second
+
+        readings = self._extract(chart, want, n_left_out, budget)
+        if budget.exceeded:
+            truncated = True
+        chart.truncated = truncated
+        return chart, readings, truncated
 
     def _root_weight(self, cat: int) -> float:
         w = self._root_cache.get(cat)
@@ -459,11 +621,53 @@ class Parser:
             e = -neg_e
             used = chart.used_tokens(e)
             skipped = tuple(p for p in range(ntok) if p not in used)
-            readings.append(Reading(tables.terms[sems[e]], tables.cats[cats[e]], total, skipped, e, chart,
-                                    chart.corrections_of(e)))
+            # the two halves of a split token share one correction
+            fixes = tuple(dict.fromkeys(chart.corrections_of(e)))
+            readings.append(Reading(tables.terms[sems[e]], tables.cats[cats[e]], total, skipped, e, chart, fixes))
             if budget.out_of_time():
                 break
         return readings
+
+
+@dataclass(frozen=True, slots=True)
+class _CorrectionPlan:
+    """The corrections one input may be read through (see :meth:`Parser._plan`)."""
+
+    free: dict[int, tuple[tuple[str, float], ...]]
+    guarded: dict[int, tuple[tuple[str, float], ...]]
+    short: dict[int, tuple[tuple[str, float], ...]]
+    splits: dict[int, tuple[str, str]]
+
+    def restricted(self) -> bool:
+        """Whether some correction may be used only where it gives a full reading."""
+        return bool(self.guarded or self.short or self.splits)
+
+
+@dataclass(frozen=True, slots=True)
+class _LexiconWords:
+    """The lexicon's words as the correction rules see them: each word's parts of speech
+    (:func:`~ccgparse.correction.category_class` of its entries), the short function words
+    with how many entries use each, and the words of single-word entries (the pieces a joined token may be split into)."""
+
+    classes: dict[str, frozenset[str]]
+    short: dict[str, int]
+    single: frozenset[str]
+
+
+def _reads_everything(reading: Reading, chart: Chart) -> bool:
+    """Whether ``reading`` reads every token: nothing skipped, and its derivation passes over
+    no chart position (a split token has two, and one could be passed over alone)."""
+    if reading.skipped:
+        return False
+    if not chart.optional:
+        return True
+    stack = [reading.derivation]
+    while stack:
+        node = stack.pop()
+        if node.rule in ("skip", "+skip"):
+            return False
+        stack.extend(node.children)
+    return True
 
 
 def build_derivation(chart: Chart, eid: int) -> Derivation:
