@@ -15,6 +15,10 @@ skipped words, a diagnosis when no reading uses every word, and the chart itself
 unknown word close to a lexicon word ("coffe", "alcie", "ham burger") may be read as it at
 a cost, as one more lexical edge; each reading lists such a
 :class:`~ccgparse.correction.Correction` and says whether it is ``partial`` (skips words).
+Corrections respect English: a common English word ("friend", "intern") is read as another
+word only with its part of speech and only where nothing else reads the rest, and one or two
+letters ("go t the lab") or two words typed together ("tothe") only where that gives a full
+reading.
 One budget of time and edges bounds every parse. :mod:`ccgparse.render` prints derivations in
 the usual CCG layout, charts as text, results as JSON and derivations as Graphviz DOT.
 

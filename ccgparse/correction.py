@@ -63,7 +63,7 @@ that is two lexicon words typed together ("tothe") may be read as both
 from __future__ import annotations
 
 import functools
-from collections.abc import Collection, Mapping, Sequence
+from collections.abc import Callable, Collection, Mapping, Sequence
 from dataclasses import dataclass
 
 from .category import AtomicCategory, Category, ComplexCategory
@@ -243,20 +243,20 @@ class SpellingIndex:
 
 
 @functools.lru_cache(maxsize=1)
-def _zipf():  # type: ignore[no-untyped-def]
+def _zipf() -> Callable[[str, str], float]:
     # imported here: the lists take a fifth of a second to load, and only a parse with an
     # unknown word of MIN_LENGTH letters or more ever asks for them
     from wordfreq import zipf_frequency
 
-    return zipf_frequency
+    return zipf_frequency  # type: ignore[no-any-return]
 
 
 @functools.lru_cache(maxsize=1)
-def _lemmas():  # type: ignore[no-untyped-def]
+def _lemmas() -> Callable[[str], Mapping[str, tuple[str, ...]]]:
     # imported here for the same reason (its tables take about half a second)
     from lemminflect import getAllLemmas
 
-    return getAllLemmas
+    return getAllLemmas  # type: ignore[no-any-return]
 
 
 @functools.lru_cache(maxsize=8192)
