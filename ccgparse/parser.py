@@ -409,7 +409,8 @@ class Parser:
                 # leaves it unread uses every other token; a very short token or a joined
                 # pair only where that gives a full reading: a second chart with them.
                 guarded = set(plan.guarded)
-                around = any(set(r.skipped) <= guarded for r in readings)
+                # with no other word at all, the empty reading reads every other word
+                around = len(guarded) == ntok or any(set(r.skipped) <= guarded for r in readings)
                 alternatives = dict(plan.free)
                 extra = {**plan.short, **({} if around else plan.guarded)}
                 for p, found in extra.items():
