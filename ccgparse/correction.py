@@ -35,7 +35,9 @@ often enough to appear in web text and the real words of requests: "teh" 3.04, "
 "fro" 3.32 and "somethin" 3.51 are below it and corrected as before, as are "coffe" 2.13,
 "sandwhich" 1.97, "cofee" 1.49 and "alcie" (not listed, 0); "intern" 3.67, "form" 5.31 and
 "friend" 5.37 are above it. A lower threshold would guard the typos above ("teh" is a word
-only of web text); a higher one would leave "intern" unguarded.
+only of web text); a higher one would leave "intern" unguarded. (The figures are wordfreq's
+large list; the parser reads its ``small`` list, which has every word from Zipf 3 on with the
+same figures and answers its first look-up some fifteen times sooner.)
 
 *Part of speech* of the typed word comes from ``lemminflect``'s English lemma tables (an
 offline resource shipped in its wheel): the universal tags it knows the word under, NOUN and
@@ -243,7 +245,7 @@ class SpellingIndex:
 
 
 @functools.lru_cache(maxsize=1)
-def _zipf() -> Callable[[str, str], float]:
+def _zipf() -> Callable[..., float]:
     # imported here: the lists take a fifth of a second to load, and only a parse with an
     # unknown word of MIN_LENGTH letters or more ever asks for them
     from wordfreq import zipf_frequency
@@ -272,7 +274,7 @@ def is_common_word(token: str) -> bool:
     """
     if len(token) < MIN_LENGTH or any(ch.isdigit() for ch in token):
         return False
-    return bool(_zipf()(token, "en") >= COMMON_ZIPF)
+    return bool(_zipf()(token, "en", wordlist="small") >= COMMON_ZIPF)
 
 
 @functools.lru_cache(maxsize=8192)
