@@ -9,8 +9,9 @@ a :class:`Correction`; the parser adds it to the chart as one more lexical edge 
 Closeness is the Damerau-Levenshtein distance in its optimal-string-alignment form (an
 insertion, deletion, substitution or transposition of two adjacent letters each counts 1):
 distance 1 for a typed word of 3 to 5 characters, up to 2 from 6 characters on
-(:func:`max_distance`). Shorter tokens and tokens with a digit are never corrected. A
-four-letter name such as "nate" is thus never read as "dave" (distance 2).
+(:func:`max_distance`). Tokens with a digit are never corrected, and shorter tokens only by
+the stricter rule for very short tokens below. A four-letter name such as "nate" is thus
+never read as "dave" (distance 2).
 
 Candidates come from a deletion-neighbourhood index (symmetric delete): every lexicon word
 is stored under each string made by deleting up to two of its characters, a typed word looks
@@ -89,7 +90,8 @@ __all__ = [
     "typed_classes",
 ]
 
-#: Tokens (and lexicon words) shorter than this are never corrected (nor offered).
+#: Tokens (and lexicon words) shorter than this are never corrected (nor offered) by the
+#: spelling index; only :func:`short_candidates` reads them, as short function words.
 MIN_LENGTH = 3
 #: From this length on a typed word may be corrected at distance 2 (below it, distance 1 only).
 LONG_WORD = 6

@@ -105,8 +105,8 @@ class ParserConfig:
         n_best: how many distinct meanings to return.
         max_edges, max_seconds: the one budget for chart building and extraction.
         corrections: read an unknown token as a lexicon word close to it (Damerau-Levenshtein
-            distance 1, or 2 for typed words of 6+ characters; never below 3 characters or
-            with a digit), and two adjacent tokens as the lexicon word they make together
+            distance 1, or 2 for typed words of 6+ characters; never with a digit, and below 3
+            characters only as ``english_words`` says), and two adjacent tokens as the lexicon word they make together
             ("ham burger"); see :mod:`ccgparse.correction`. Each is one more lexical edge in
             the chart, not a replacement: readings with and without it compete by score.
         correction_cost: score added per edit of a correction (a split word is one edit).
