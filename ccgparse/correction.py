@@ -46,16 +46,19 @@ PROPN as ``noun``, VERB and AUX as ``verb``, ADJ as ``adj``, ADV as ``adv``; a c
 those open-class tables do not know ("from", "than", a name such as "nate") is ``function``.
 The part of speech of the lexicon word comes from the categories of its entries
 (:func:`category_class`): ``N``/``NP`` a noun, ``N/N`` and ``NP/NP`` an adjective, ``S/S``
-and ``S\\S`` an adverb, any other category with the result ``S`` a verb, everything else
-(``PP/NP``, ``NP/N``, ``(NP\\NP)/NP``, ...) a function word. The part of speech is kept
+and ``S\\S`` an adverb, any other functor with the result ``S`` a verb, everything else
+(``PP/NP``, ``NP/N``, ``(NP\\NP)/NP``, an answer word ``S``, ...) a function word; a word
+with one entry of a function word is a function word whatever its other entries (the
+grammar lets "for" head "coffee for bob" with a verb's category). The part of speech is kept
 when the two sets share a class: "friend" (noun) is never "find" (verb), "form" (noun,
 verb) never "from" (function word); "intern" (noun, verb) could be "enter" (verb), but only
-where that is the only full reading. Both lists are loaded on first use, when a correction
-of a common word is considered, so starting the parser never pays for them.
+where that is the only full reading. Both lists are loaded on first use: wordfreq when an
+unknown word first has a correction to weigh, lemminflect when such a word is first a common
+one; starting the parser, or parsing words the lexicon has, never pays for them.
 
 **Very short tokens and joined words.** Tokens under :data:`MIN_LENGTH` letters ("t", "g",
 "ot") are read only as the lexicon's short function words (:func:`is_short_function_word`:
-two or three letters, no noun or name entry), at distance 1 and a higher cost, and only
+two or three letters, no entry a noun or an adjective), at distance 1 and a higher cost, and only
 where that yields a full reading: "go t the lab", "g to the lab", "go ot the lab". A single
 letter that could be the article "a", the pronoun "i" or an initial (it stands next to a word
 the lexicon does not know, the name it would be the initial of) is never corrected. A token
@@ -294,15 +297,16 @@ def typed_classes(token: str) -> frozenset[str]:
 
 def category_class(category: Category) -> str:
     """The part of speech a lexical category stands for: ``noun`` (``N``, ``NP``), ``adj``
-    (``N/N``, ``NP/NP``), ``adv`` (``S/S``, ``S\\S``), ``verb`` (any other category whose
-    result is ``S``) or ``function`` (the rest: ``PP/NP``, ``NP/N``, ``(NP\\NP)/NP``, ...).
+    (``N/N``, ``NP/NP``), ``adv`` (``S/S``, ``S\\S``), ``verb`` (any other functor whose
+    result is ``S``) or ``function`` (the rest: ``PP/NP``, ``NP/N``, ``(NP\\NP)/NP``, and
+    ``S`` alone, the category of answer words and greetings such as "yes" and "hello").
 
     >>> from ccgparse.category import parse_category as c
     >>> [category_class(c(t)) for t in ("NP", "N/N", "S/S", "(S/PP)/NP", "PP/NP", "NP/N")]
     ['noun', 'adj', 'adv', 'verb', 'function', 'function']
     """
     if isinstance(category, AtomicCategory):
-        return "noun" if category.name in ("N", "NP") else ("verb" if category.name == "S" else "function")
+        return "noun" if category.name in ("N", "NP") else "function"
     if (
         isinstance(category, ComplexCategory)
         and isinstance(category.result, AtomicCategory)

@@ -158,6 +158,8 @@ CATEGORY_CLASSES = [
     ("NP/N", "function"),
     ("(NP\\NP)/NP", "function"),
     ("PP", "function"),
+    ("S", "function"),  # "yes", "hello": answer words, not verbs
+    ("S[to]/S", "verb"),  # a functor with the result S (the grammar's "to" is also PP/NP)
 ]
 
 
