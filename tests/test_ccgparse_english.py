@@ -186,18 +186,55 @@ def test_keeping_the_part_of_speech(token: str, target: set[str], kept: bool) ->
     assert keeps_part_of_speech(token, target) is kept
 
 
-def test_short_tokens_initials_and_joined_words() -> None:
-    """Short candidates are distance 1, most used first; 'a' and 'i' are words; a letter next
-    to an unknown word could be an initial; a joined token splits into two listed words."""
-    words = {"to": 5, "go": 3, "at": 1}
-    assert short_candidates("t", words) == (("to", 1), ("at", 1))
-    assert short_candidates("g", words) == (("go", 1),)
-    assert short_candidates("i", words) == () and short_candidates("a", {"at": 1}) == ()
-    assert could_be_initial(("bring", "j", "smith"), 1, (1, 0, 0))
-    assert not could_be_initial(("go", "t", "the"), 1, (1, 0, 1))
-    assert not could_be_initial(("go", "ot", "the"), 1, (1, 0, 0))  # two letters
-    assert split_token("tothe", {"to", "the"}) == (("to", "the"),)
-    assert split_token("tothe", {"to"}) == ()
+SHORT = [
+    # (token, short function words with the entries using each, the candidates in order)
+    ("t", {"to": 5, "go": 3, "at": 1}, (("to", 1), ("at", 1))),  # most used first
+    ("g", {"to": 5, "go": 3}, (("go", 1),)),  # 'g' -> 'to' is two edits
+    ("ot", {"to": 5, "go": 3}, (("to", 1),)),  # a swap is one edit
+    ("i", {"in": 2, "it": 2}, ()),  # the pronoun is a word
+    ("a", {"at": 1, "an": 1}, ()),  # and so is the article
+    ("2", {"to": 5}, ()),  # a digit
+    ("tot", {"to": 5}, ()),  # three letters: the spelling index's rule, not this one
+]
+
+
+@pytest.mark.parametrize("token, words, expected", SHORT)
+def test_short_candidates(token: str, words: dict[str, int], expected: tuple[tuple[str, int], ...]) -> None:
+    """short_candidates: distance 1 only, the more used first, never 'a', 'i' or a digit."""
+    assert short_candidates(token, words) == expected
+
+
+INITIALS = [
+    # (tokens, position, covered by an entry, could be an initial)
+    (("bring", "j", "smith"), 1, (1, 0, 0), True),  # before an unknown word
+    (("to", "hiroshi", "t"), 2, (1, 0, 0), True),  # after one
+    (("go", "t", "the"), 1, (1, 0, 1), False),  # between known words
+    (("go", "ot", "smith"), 1, (1, 0, 0), False),  # two letters are no initial
+]
+
+
+@pytest.mark.parametrize("tokens, p, covered, initial", INITIALS)
+def test_a_single_letter_next_to_an_unknown_word_could_be_an_initial(
+    tokens: tuple[str, ...], p: int, covered: tuple[int, ...], initial: bool
+) -> None:
+    """could_be_initial: one letter beside a token no entry covers."""
+    assert could_be_initial(tokens, p, covered) is initial
+
+
+SPLITS = [
+    ("tothe", {"to", "the"}, (("to", "the"),)),
+    ("tothe", {"to"}, ()),
+    ("goto", {"go", "to", "got", "o"}, (("go", "to"),)),  # pieces of two letters or more
+    ("to2the", {"to", "the"}, ()),
+]
+
+
+@pytest.mark.parametrize("token, words, expected", SPLITS)
+def test_a_joined_token_splits_into_two_lexicon_words(
+    token: str, words: set[str], expected: tuple[tuple[str, str], ...]
+) -> None:
+    """split_token: every cut into two listed words of two letters or more."""
+    assert split_token(token, words) == expected
 
 
 # --------------------------------------------------------------------------- a toy lexicon
@@ -238,6 +275,14 @@ def test_a_common_word_is_corrected_when_that_is_the_only_full_reading() -> None
     assert r.best.semantics == GO_LAB and r.best.skipped == ()
     assert [str(c) for c in r.corrections] == ["intern -> enter"]
     assert r.best.score == pytest.approx(-0.8)
+
+
+def test_a_common_word_alone_is_not_corrected() -> None:
+    """'intern' alone: there is no other word, so the empty reading reads every other word
+    and the common word is not read as 'enter'; without the English rules it is (-0.8)."""
+    assert P.parse("intern").readings == ()
+    old = P.with_config(ParserConfig(english_words=False)).parse("intern")
+    assert [str(c) for c in old.corrections] == ["intern -> enter"] and old.best.score == pytest.approx(-0.8)
 
 
 def test_a_common_noun_is_never_read_as_a_verb() -> None:
