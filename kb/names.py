@@ -30,8 +30,11 @@ Rules, in order:
 A name is also *checked for meaning* before it is kept (:func:`is_refused_name`): the words
 people say at a name prompt instead of a name — a yes or no, a filler ("um"), a refusal
 ("i don't know"), a greeting or farewell, a word of the request itself ("to", "the",
-"bring", "please") — are refused with the reason. The list is the shipped data file
-``grammars/default/not_names.txt``.
+"bring", "please"), a lone letter or the end of a contraction (the "d" of "i'd") — are
+refused with the reason. The list is the shipped data file ``grammars/default/not_names.txt``,
+the one list of never-names: the dialog's name prompt, the reading of unknown words and the KB
+all ask :func:`is_refused_name` (each may word the refusal its own way with ``message``), and
+:func:`is_stray_word` tells the pieces a tokenizer leaves of a contraction.
 
 A *role phrase* ("lab supervisor", "PR director") is stricter, since it becomes
 words of the lexicon: :func:`normalize_role_phrase` accepts only letters, single
@@ -50,15 +53,18 @@ import grammars
 from kb.errors import UnsafeNameError
 
 __all__ = [
+    "CONTRACTION_REASON",
     "IDENTIFIER_PATTERN",
     "MAX_NAME_LENGTH",
     "MAX_ROLE_LENGTH",
     "MAX_ROLE_WORDS",
     "MAX_SLUG_LENGTH",
     "NOT_NAMES_FILE",
+    "REFUSAL_MESSAGE",
     "RESERVED",
     "is_identifier",
     "is_refused_name",
+    "is_stray_word",
     "make_identifier",
     "normalize_role_phrase",
     "normalize_surface",
@@ -82,6 +88,15 @@ RESERVED: frozenset[str] = frozenset({"not", "none"})
 
 #: The shipped data file of words and phrases that are never names (see :func:`is_refused_name`).
 NOT_NAMES_FILE = "not_names.txt"
+#: The reason of the group of :data:`NOT_NAMES_FILE` that lists what a tokenizer leaves of a
+#: contraction ("i'd" is read "i d"): :func:`is_stray_word` reads that group.
+CONTRACTION_REASON = "the end of a contraction"
+#: How :func:`is_refused_name` words a refusal by default: ``{text}`` is what was said, quoted,
+#: and ``{reason}`` the reason of its group in :data:`NOT_NAMES_FILE`.
+REFUSAL_MESSAGE = "{text} is {reason}, not a name"
+# The group of the words that only join a request; a phrase of several never-names is refused with
+# the reason of its first word of another group.
+_JOINING_REASON = "a word that joins the parts of a request"
 
 _WHITESPACE = re.compile(r"\s+")
 _UNDERSCORES = re.compile(r"_+")
@@ -156,17 +171,22 @@ def not_names() -> dict[str, tuple[str, frozenset[str]]]:
     return found
 
 
-def is_refused_name(text: str, kind: str | None = None) -> str | None:
-    """Why ``text`` is not a name (a yes or no, a filler, a refusal, a greeting, a word of the request); ``None`` if it may be one.
+def is_refused_name(text: str, kind: str | None = None, *, message: str = REFUSAL_MESSAGE) -> str | None:
+    """Why ``text`` is not a name (a yes or no, a filler, a refusal, a greeting, a word of the request,
+    a lone letter); ``None`` if it may be one.
 
     The whole phrase is looked up in :func:`not_names` ignoring case, apostrophes and punctuation
     at the ends of words; a phrase made only of one-word entries ("yes please", "to the") is
-    refused too. ``kind`` is the kind of entity the name is for: the words of a request
-    ("bring", "fetch") may name a ``task``; without a kind every entry counts. Only the meaning
-    is checked here: :func:`normalize_surface` checks the characters.
+    refused too, and so is a single letter ("d", what "i'd" leaves). ``kind`` is the kind of entity
+    the name is for: the words of a request ("bring", "fetch") may name a ``task``; without a kind
+    every entry counts. ``message`` words the refusal (see :data:`REFUSAL_MESSAGE`: ``{text}`` and
+    ``{reason}``), so every caller uses this one list however it says no. Only the meaning is
+    checked here: :func:`normalize_surface` checks the characters.
 
     >>> is_refused_name("I dont know.")
     "'I dont know.' is a refusal to answer, not a name"
+    >>> is_refused_name("d", message="{reason}"), is_refused_name("J", message="{reason}")
+    ('the end of a contraction', 'a single letter')
     >>> is_refused_name("Nate") is None, is_refused_name("Fetch", "task") is None
     (True, True)
     """
@@ -175,7 +195,11 @@ def is_refused_name(text: str, kind: str | None = None) -> str | None:
     key = _phrase_key(text)
     if not key:
         return None
+    shown = repr(_WHITESPACE.sub(" ", text).strip())
     table = not_names()
+    if len(key) == 1 and key.isalpha() and key not in table:
+        # what a contraction leaves ("i'd" is read "i d") or an initial on its own: never a whole name
+        return message.format(text=shown, reason="a single letter")
 
     def refused(phrase: str) -> str | None:
         entry = table.get(phrase)
@@ -188,11 +212,32 @@ def is_refused_name(text: str, kind: str | None = None) -> str | None:
         words = key.split(" ")
         reasons = [refused(word) for word in words]
         if len(words) > 1 and all(reasons):
-            reason = reasons[0]
+            # the first reason that says more than "a joining word": "the new intern" is a description
+            said = [r for r in reasons if r != _JOINING_REASON]
+            reason = said[0] if said else reasons[0]
     if reason is None:
         return None
-    shown = _WHITESPACE.sub(" ", text).strip()
-    return f"{shown!r} is {reason}, not a name"
+    return message.format(text=shown, reason=reason)
+
+
+def is_stray_word(word: str) -> bool:
+    """Whether ``word`` (one parser token) is what a tokenizer leaves of a contraction or a lone letter
+    ("i'd" is read "i d", "we'll" "we ll"): never a name, never evidence of an unknown entity.
+
+    The contraction endings are the group :data:`CONTRACTION_REASON` of :data:`NOT_NAMES_FILE`.
+
+    >>> is_stray_word("d"), is_stray_word("ll"), is_stray_word("re"), is_stray_word("nate")
+    (True, True, True, False)
+    """
+    if not isinstance(word, str):
+        return False
+    key = _phrase_key(word)
+    if not key:
+        return False
+    if len(key) == 1 and key.isalpha():
+        return True
+    entry = not_names().get(key)
+    return entry is not None and entry[0] == CONTRACTION_REASON
 
 
 # A word of a role phrase: letters, with single hyphens inside ("co-pilot"); no digits, no "_".
