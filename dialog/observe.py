@@ -90,6 +90,7 @@ from ccgparse import tokenize
 from ccgparse.logic import AtomicType, Lambda, TypeHierarchy
 from dialog.manager import Ask, Decision, Observation, Reword
 from dialog.model import SLOTS, UNKNOWN, DialogModel, DialogObservation
+from kb.names import is_refused_name, is_stray_word
 
 __all__ = [
     "ANSWER_WORDS",
@@ -231,14 +232,15 @@ def name_problem(words: Sequence[str], vocabulary: frozenset[str] | None = None)
     """Why ``words`` (parser tokens) cannot be learned as a new name, or ``None`` if they can.
 
     Refused: "i don't know" and the like, "help", a farewell, a greeting (:func:`utterance_act`),
-    only yes / no words (:data:`ANSWER_WORDS`), only spoken fillers ("um", "please"), and, with
-    the grammar's ``vocabulary``, only words the grammar already has ("to", "the", "bring").
-    Known entities are the caller's to find first (their words are in the vocabulary too).
+    what the one list of never-names refuses (:func:`kb.names.is_refused_name`: a yes or no, a
+    filler, a lone letter, "somethin"), and, with the grammar's ``vocabulary``, only words the
+    grammar already has ("to", "the", "bring"). Known entities are the caller's to find first
+    (their words are in the vocabulary too).
 
     >>> name_problem(("priya",)), name_problem(("yes",))
     (None, "'yes' is a yes or no, not a name")
-    >>> name_problem(("the",), frozenset({"the"}))
-    "'the' is a word I use in requests, not a name"
+    >>> name_problem(("flat",), frozenset({"flat"}))
+    "'flat' is a word I use in requests, not a name"
     """
     words = tuple(words)
     if not words:
@@ -251,10 +253,10 @@ def name_problem(words: Sequence[str], vocabulary: frozenset[str] | None = None)
         return f"'{phrase}' is a greeting, not a name"
     if act is not None:
         return f"'{phrase}' is something people say to a robot, not a name"
-    if all(w in ANSWER_WORDS[True] | ANSWER_WORDS[False] for w in words):
-        return f"'{phrase}' is a yes or no, not a name"
-    if all(w in FRAME_WORDS for w in words):
-        return f"'{phrase}' is only a filler, not a name"
+    # the one list of words that are never names (a yes or no, a filler, "d" of "i'd", "somethin")
+    refused = is_refused_name(phrase)
+    if refused is not None:
+        return refused
     if vocabulary is not None and all(w in vocabulary for w in words):
         return f"'{phrase}' {'is a word' if len(words) == 1 else 'are words'} I use in requests, not a name"
     return None
@@ -765,6 +767,11 @@ def _argument_slots(term: Any, hierarchy: TypeHierarchy | None, type_slots: Mapp
     return frozenset(slots)
 
 
+def _never_an_entity(word: str) -> bool:
+    """An unknown word that can name nothing: what a contraction leaves, a lone letter, a never-name."""
+    return is_stray_word(word) or is_refused_name(word) is not None
+
+
 def interpret(
     question: Decision,
     result: Any,
@@ -804,7 +811,9 @@ def interpret(
     readings: list[tuple[str, SlotValues]] = []
     unknown: tuple[str, ...] = ()
     if result is not None:
-        unknown = tuple(getattr(result, "unknown_words", ()) or ())
+        # A word that is never a name is no evidence of an unknown entity: the "d" of "i'd", the
+        # "ll" of "we'll", "hiya", "somethin" (the one list, kb.names)
+        unknown = tuple(w for w in getattr(result, "unknown_words", ()) or () if not _never_an_entity(w))
         tokens = tuple(getattr(result, "tokens", ()) or ())
         for rank, reading in enumerate(getattr(result, "readings", ()) or ()):
             try:

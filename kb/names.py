@@ -96,7 +96,7 @@ CONTRACTION_REASON = "the end of a contraction"
 REFUSAL_MESSAGE = "{text} is {reason}, not a name"
 # The group of the words that only join a request; a phrase of several never-names is refused with
 # the reason of its first word of another group.
-_JOINING_REASON = "a word that joins the parts of a request"
+_JOINING_REASON = "a word I use in requests to join their parts"
 
 _WHITESPACE = re.compile(r"\s+")
 _UNDERSCORES = re.compile(r"_+")

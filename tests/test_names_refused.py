@@ -19,10 +19,10 @@ from lexicon.writer import add_entry, add_lexeme
 
 # (what a person said at the name prompt, fragment of the reason)
 NOT_NAMES = [
-    ("yes", "yes-or-no answer"),
-    ("No.", "yes-or-no answer"),
-    ("yes please", "yes-or-no answer"),
-    ("okay", "yes-or-no answer"),
+    ("yes", "a yes or no"),
+    ("No.", "a yes or no"),
+    ("yes please", "a yes or no"),
+    ("okay", "a yes or no"),
     ("um", "filler"),
     ("uh...", "filler"),
     ("I don't know", "refusal to answer"),
@@ -35,13 +35,13 @@ NOT_NAMES = [
     ("Good morning!", "greeting"),
     ("bye", "farewell"),
     ("thank you", "farewell"),
-    ("to", "joins the parts of a request"),
-    ("a", "joins the parts of a request"),
-    ("the", "joins the parts of a request"),
-    ("to the", "joins the parts of a request"),
-    ("me", "joins the parts of a request"),
-    ("bring", "word of the request itself"),
-    ("please", "word of the request itself"),
+    ("to", "I use in requests to join"),
+    ("a", "I use in requests to join"),
+    ("the", "I use in requests to join"),
+    ("to the", "I use in requests to join"),
+    ("me", "I use in requests to join"),
+    ("bring", "I use in requests for what to do"),
+    ("please", "I use in requests for what to do"),
 ]
 
 # Names that must stay possible: the shipped entities and ordinary names near the refused words.
@@ -70,7 +70,7 @@ def test_every_shipped_entity_name_passes() -> None:
 def test_a_task_may_be_named_by_a_verb() -> None:
     """The words of a request may name a task ("fetch"), but not a person or item."""
     assert is_refused_name("Fetch", "task") is None
-    assert "word of the request" in (is_refused_name("Fetch", "recipient") or "")
+    assert "I use in requests for what to do" in (is_refused_name("Fetch", "recipient") or "")
     assert is_refused_name("bye", "task") is not None
 
 
@@ -97,9 +97,9 @@ def test_rename_and_role_refuse_what_is_no_name() -> None:
     """A rename to "yes" and a role called "please" are refused like a new name."""
     kb = KnowledgeBase.in_memory()
     kb.add_entity("recipient", "Nate")
-    with pytest.raises(UnsafeNameError, match="yes-or-no"):
+    with pytest.raises(UnsafeNameError, match="a yes or no"):
         kb.rename_entity("nate", "yes")
-    with pytest.raises(UnsafeNameError, match="word of the request"):
+    with pytest.raises(UnsafeNameError, match="I use in requests for what to do"):
         kb.add_role("bob", "please")
     assert kb.surface("nate") == "Nate" and not kb.roles("bob")[1:]
 
@@ -118,7 +118,7 @@ def test_a_known_name_is_refused_unless_another_is_asked_for() -> None:
 @pytest.mark.parametrize(
     ("argv", "status", "fragment"),
     [
-        (["recipient", "yes"], 1, "yes-or-no answer"),
+        (["recipient", "yes"], 1, "a yes or no"),
         (["recipient", "i don't know"], 1, "refusal to answer"),
         (["recipient", "bye"], 1, "farewell"),
         (["recipient", "Alice"], 1, "already known: the recipient `alice`"),
