@@ -37,9 +37,7 @@ import dataclasses
 import datetime as _dt
 import json
 import os
-import re
 import time
-import unicodedata
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from importlib import resources
@@ -68,14 +66,13 @@ from dialog.manager import (
     report_policy,
 )
 from dialog.model import UNKNOWN, DialogModel, KnowledgeModel, build_dialog_model, build_knowledge_model, load_params
+from dialog.names import NameAnswer, extract_name, read_name_answer
 from dialog.nlg import Templates
 from dialog.observe import (
     ANSWER_WORDS,
-    FRAME_WORDS,
     Interpretation,
     interpret,
     name_problem,
-    opens_with_dont_know,
     slot_values_of,
     utterance_act,
 )
@@ -85,6 +82,7 @@ from kb.request import Request
 __all__ = [
     "Agent",
     "AgentError",
+    "AliasQuestion",
     "AgentParams",
     "Learned",
     "POLICIES",
@@ -215,6 +213,23 @@ class SpeakerQuestion:
 
 
 @dataclass(frozen=True, slots=True)
+class AliasQuestion:
+    """The robot asks "Is 'joe' another word for coffee?": the answer at the name prompt (``augment``)
+    was a sentence about a known thing ("joe means coffee", "it's a kind of coffee").
+
+    A yes keeps ``words`` as a word for the known ``value`` of slot ``kind`` (a lexeme, taken back
+    like a learned name if the dialog ends unconfirmed) and counts as the answer; a no asks for the
+    name again.
+    """
+
+    augment: Augment
+    kind: str
+    value: str
+    surface: str
+    words: tuple[str, ...]
+
+
+@dataclass(frozen=True, slots=True)
 class ReportCheck:
     """The robot has said its report and asks "Is that right?" (``confirm_report``).
 
@@ -267,112 +282,8 @@ class Response:
 
 
 # --------------------------------------------------------------------------- names
-
-_ALLOWED_NAME = re.compile(r"^[\w\s.,!?'’-]*$", re.UNICODE)
-
-
-#: Words that join a name to the rest of a sentence, never the end of a name (see :func:`extract_name`).
-_JOINING_WORDS = frozenset(
-    "to for from of in on at with and or but the a an my your his her their its is are was it this that "
-    "please bring get take give me i you he she they them him who which when where".split()
-)
-
-
-#: Words that never end a name: yes and no, the words that frame an answer ("sorry", "ok"), and a few
-#: more that only close a sentence (see :func:`extract_name`).
-_NOT_NAME_ENDINGS = ANSWER_WORDS[True] | ANSWER_WORDS[False] | FRAME_WORDS | frozenset(
-    "now again too also hi hello hey bye".split()
-)
-
-
-def _after_word(text: str, word: str) -> str:
-    """What follows the last occurrence of ``word`` in ``text`` (case-insensitive)."""
-    at = text.lower().rfind(word.lower())
-    return text[at + len(word):] if at >= 0 else ""
-
-
-def extract_name(
-    text: str,
-    fillers: tuple[str, ...],
-    trailers: tuple[str, ...],
-    max_words: int,
-    known_words: frozenset[str] | None = None,
-    *,
-    known_ending: bool = False,
-) -> tuple[str, tuple[str, ...]] | None:
-    """The name in an answer such as "his name is Nate." -> ``("Nate", ("nate",))``, else ``None``.
-
-    Returns the surface form (the user's spelling, fillers and end punctuation stripped) and
-    its parser tokens. With ``known_words`` (the grammar's words), an answer of several words
-    whose unknown words form one run keeps just that run ("it is for Nate", "bring coffee to
-    Nate" -> "Nate"); with ``known_ending`` (an item's name) the run goes on over known words to the
-    end of the answer ("a flat white"), but not across punctuation, over a yes, no or filler, or over a
-    word that joins a sentence ("latte for alice"). ``None`` when nothing is left, the name has more than ``max_words``
-    words, has no letter, or contains characters other than letters, digits, spaces and
-    ``. , ! ? ' -`` (so ASP or lexicon syntax is never taken as a name).
-    """
-    text = unicodedata.normalize("NFKC", text or "").strip()
-    if not text or len(text) > 200 or not _ALLOWED_NAME.match(text) or "_" in text:
-        return None
-    words = re.findall(r"[^\s.,!?]+", text)
-    lowered = [w.lower() for w in words]
-    changed = True
-    while changed and lowered:
-        changed = False
-        for filler in sorted(fillers, key=lambda f: -len(f.split())):
-            parts = filler.split()
-            if parts and lowered[: len(parts)] == parts:
-                words, lowered = words[len(parts) :], lowered[len(parts) :]
-                changed = True
-                break
-        for trailer in sorted(trailers, key=lambda f: -len(f.split())):
-            parts = trailer.split()
-            if parts and lowered[-len(parts) :] == parts:
-                words, lowered = words[: -len(parts)], lowered[: -len(parts)]
-                changed = True
-                break
-    words = [w.strip("'’-") for w in words]
-    words = [w for w in words if w]
-    if known_words is not None and len(words) > 1:
-        unknown = [not all(t in known_words for t in backends.tokenize(w)) for w in words]
-        starts = [i for i, u in enumerate(unknown) if u and (i == 0 or not unknown[i - 1])]
-        if len(starts) == 1:
-            end = starts[0]
-            while end < len(words) and unknown[end]:
-                end += 1
-            # a name may end in a word the grammar knows ("a flat white", "iced green tea"): the run
-            # goes on to the end of the answer over such words, unless one only joins a sentence
-            # ("latte for alice", "priya from the lab")
-            rest = [w.lower() for w in words[end:]]
-            if (known_ending and rest and len(words) - starts[0] <= max_words
-                    and not any(w in _JOINING_WORDS or w in _NOT_NAME_ENDINGS for w in rest)
-                    and not re.search(r"[,.;:!?]", _after_word(text, words[end - 1]).rstrip(" .!?"))):
-                end = len(words)
-            words = words[starts[0] : end]
-    if not words or len(words) > max_words or not any(ch.isalpha() for w in words for ch in w):
-        return _after_comma(text, fillers, trailers, max_words, known_words, known_ending)
-    surface = " ".join(words)
-    tokens = backends.tokenize(surface)
-    if not tokens or len(tokens) > max_words:
-        return _after_comma(text, fillers, trailers, max_words, known_words, known_ending)
-    return surface, tokens
-
-
-def _after_comma(
-    text: str, fillers: tuple[str, ...], trailers: tuple[str, ...], max_words: int, known_words: frozenset[str] | None,
-    known_ending: bool = False,
-) -> tuple[str, tuple[str, ...]] | None:
-    """The name in the first or the last comma-separated part of an answer that has no name as a
-    whole, the shorter part first ("Priya, with a y"; "i don't know how you spell it, croissant"),
-    else ``None``; a part of one letter is no name ("with a y")."""
-    if "," not in text:
-        return None
-    head, tail = text.split(",", 1)[0], text.rsplit(",", 1)[1]
-    for part in sorted((head, tail), key=lambda t: len(t.split())):
-        found = extract_name(part, fillers, trailers, max_words, known_words, known_ending=known_ending)
-        if found is not None and sum(ch.isalpha() for ch in found[0]) >= 2:
-            return found
-    return None
+# The name prompt's answers are read by dialog.names (one reader, through the grammar's frames);
+# extract_name stays importable from here for the callers that strip words themselves.
 
 
 # --------------------------------------------------------------------------- the agent
@@ -491,11 +402,16 @@ class Agent:
         self.undone: list[Learned] = []
         self.confirmed = False
         self._insertions: dict[str, Any] = {}  # identifier -> the lexicon line written for it
+        # Words kept for known things after a yes to "Is 'joe' another word for coffee?": (word, the
+        # lexicon line written), taken out again like a learned name if the dialog ends unconfirmed.
+        self.aliases: list[tuple[str, str]] = []
+        self._alias_plans: list[Any] = []
+        self._alias_attempts = 0
         # Names another dialog on the workspace added while this one ran, taken over (see learn).
         self._adopted: set[str] = set()
         self._keep_learned = keep_learned
         self.turns: list[dict[str, Any]] = []
-        self._pending: Decision | SpeakerQuestion | ReportCheck | None = None
+        self._pending: Decision | SpeakerQuestion | ReportCheck | AliasQuestion | None = None
         self._unanswered: Decision | SpeakerQuestion | None = None  # answered "i don't know" just now
         self._name_attempts = 0
         self._asked_speaker = False
@@ -526,7 +442,7 @@ class Agent:
         return self._done
 
     @property
-    def pending(self) -> Decision | SpeakerQuestion | ReportCheck | None:
+    def pending(self) -> Decision | SpeakerQuestion | ReportCheck | AliasQuestion | None:
         """The decision (or "Who are you?", or "Is that right?") whose answer the agent is waiting for."""
         return self._pending
 
@@ -552,7 +468,7 @@ class Agent:
         marg = dialog.marginal(self.manager.belief, "task")
         return max(marg.items(), key=lambda kv: kv[1])[0]
 
-    def _action_name(self, decision: Decision | SpeakerQuestion | ReportCheck) -> str:
+    def _action_name(self, decision: Decision | SpeakerQuestion | ReportCheck | AliasQuestion) -> str:
         if isinstance(decision, ReportCheck):
             return self.manager.dialog.pomdp.actions[decision.action]
         if isinstance(decision, (Ask, Report)):
@@ -563,6 +479,8 @@ class Agent:
             return f"augment-{decision.kind}"
         if isinstance(decision, SpeakerQuestion):
             return "ask-speaker"
+        if isinstance(decision, AliasQuestion):
+            return f"ask-alias-{decision.kind}"
         return "quit" if self._quit else "stop"
 
     @staticmethod
@@ -765,6 +683,8 @@ class Agent:
             response, extra = self._answer_help(asked)
         elif isinstance(asked, ReportCheck):
             response, extra = self._answer_check(asked, line, act)
+        elif isinstance(asked, AliasQuestion):
+            response, extra = self._answer_alias(asked, line, act)
         elif isinstance(asked, Augment):
             response, extra = self._answer_name(asked, line, act == "no_information")
         elif isinstance(asked, SpeakerQuestion):
@@ -841,7 +761,7 @@ class Agent:
                 self._keep_confirmed()
             words = self._learn_words(request)
             kept = tuple(self.learned)
-        elif self.learned:
+        elif self.learned or self._alias_plans:
             self._undo()
         extra = {
             **extra,
@@ -878,6 +798,10 @@ class Agent:
                 self._remove_line(plan)
             self.undone.append(learned)
         self.learned = []
+        for plan in reversed(self._alias_plans):  # words kept for known things ("joe" for coffee)
+            self._remove_line(plan)
+        self._alias_plans = []
+        self.aliases = []
         try:
             self.grammar = backends.load_grammar(self.workspace)
         except Exception:  # the workspace is what later sessions read; this session has ended
@@ -989,9 +913,11 @@ class Agent:
         text = self._line("goodbye", "Goodbye.")
         return self._response(text, note="the user ended the dialog"), {"kb_changes": []}
 
-    def _pending_text(self, asked: Decision | SpeakerQuestion | ReportCheck | None) -> str:
+    def _pending_text(self, asked: Decision | SpeakerQuestion | ReportCheck | AliasQuestion | None) -> str:
         if isinstance(asked, SpeakerQuestion):
             return self._who()
+        if isinstance(asked, AliasQuestion):
+            return self._alias_line("alias_question", "Is '{word}' another word for {known}?", asked)
         if isinstance(asked, ReportCheck):
             report = Report(asked.action, asked.request)
             return f"{self.templates.render(report, task=self._likely_task())} {self._check_line()}"
@@ -999,7 +925,7 @@ class Agent:
             return ""
         return self.templates.render(asked, task=self._likely_task())
 
-    def _answer_help(self, asked: Decision | SpeakerQuestion | ReportCheck | None) -> tuple[Response, dict[str, Any]]:
+    def _answer_help(self, asked: Decision | SpeakerQuestion | ReportCheck | AliasQuestion | None) -> tuple[Response, dict[str, Any]]:
         """ "help": what the robot can do, then the pending question again (no turn, no belief update)."""
         text = f"{self._help()} {self._pending_text(asked)}".strip()
         return self._response(text, note="help"), {"kb_changes": []}
@@ -1081,45 +1007,39 @@ class Agent:
         return self._response(text, interpretation, note, interpretation.observations), extra
 
     def _answer_name(self, asked: Augment, line: str, no_information: bool = False) -> tuple[Response, dict[str, Any]]:
-        """The answer to "Please write their name": learn it, take a known entity, or refuse with a reason.
+        """The answer to "Please write their name": learn it, take a known entity, ask about an alias,
+        or refuse with a reason.
 
-        A name is taken from answers such as "her name is Priya", "it is called latte", "it's
-        Priya", "Priya please", "call her Priya" (``name_fillers`` / ``name_trailers``). Refused,
-        with the reason said and the name asked again (after ``max_name_attempts`` the robot goes
-        on without it; after a second "i don't know" at once): "i don't know" and the like, a yes
-        or no, a greeting, only fillers, only words of the grammar, a known entity of the other
-        kind ("Bob" when an item is asked for). A known entity of the asked kind is the answer
-        (nothing is learned).
+        The answer is read by :func:`dialog.names.read_name_answer` (the grammar's answer frames:
+        "her name is Priya", "it is called latte", "it's Priya", "Priya please", "call her Priya",
+        "Priya, I think"). Refused, with the reason said and the name asked again (after
+        ``max_name_attempts`` the robot goes on without it; after a second "i don't know" at once):
+        "i don't know" and the like, a never-name (a yes or no, a greeting, a filler, a lone letter),
+        only words of the grammar, a known entity of the other kind ("Bob" when an item is asked
+        for). A known entity of the asked kind is the answer (nothing is learned). A sentence
+        about a known thing ("joe means coffee") is no name: the robot asks whether the word is
+        another word for it (:class:`AliasQuestion`).
         """
         kind = asked.kind
         p = self.params
         if no_information:
             return self._name_refused(kind, "you do not know the name", dont_know=True)
+        read = read_name_answer(line, self.grammar, kind=kind, fillers=p.name_fillers, trailers=p.name_trailers,
+                                max_words=p.max_name_words)
+        if read.kind == "dont_know":
+            return self._name_refused(kind, read.reason or "you do not know the name", dont_know=True)
+        if read.kind == "refused":
+            return self._name_refused(kind, read.reason)
+        if read.kind == "alias":
+            return self._alias_asked(asked, read)
+        surface, words = read.surface, read.words
+        if kind == "recipient" and surface == surface.lower():
+            # a person's name typed in lower case is kept as a name is written ("nate": Nate)
+            surface = " ".join(w[:1].upper() + w[1:] for w in surface.split())
         try:
             vocabulary: frozenset[str] | None = frozenset(self.grammar.words())
         except Exception:
             vocabulary = None
-        tokens = backends.tokenize(line)
-        whole = name_problem(tokens)  # the whole answer: a greeting, a yes or no, only fillers
-        if whole is not None:
-            return self._name_refused(kind, whole)
-        if opens_with_dont_know(tokens):
-            # "i don't know how to spell it": no name in it ("spell" is no person), unless another part
-            # of the answer gives one ("i don't know how you spell it, croissant")
-            others = [part for part in line.split(",") if not opens_with_dont_know(backends.tokenize(part))
-                      and name_problem(backends.tokenize(part)) is None]
-            if not others:
-                return self._name_refused(kind, "you do not know the name", dont_know=True)
-            line = ", ".join(others)  # "i forgot, it is hiroshi": the name is in the other part
-        found = extract_name(line, p.name_fillers, p.name_trailers, p.max_name_words, vocabulary, known_ending=kind == "item")
-        if found is None:
-            # "the": nothing is left once fillers are stripped; say why the words are no name
-            problem = name_problem(tokens, vocabulary) if tokens else None
-            return self._name_refused(kind, problem or f"I found no name of at most {p.max_name_words} words, in letters")
-        surface, words = found
-        if kind == "recipient" and surface == surface.lower():
-            # a person's name typed in lower case is kept as a name is written ("nate": Nate)
-            surface = " ".join(w[:1].upper() + w[1:] for w in surface.split())
         named = self._entity_named(words)
         if named is not None and named[0] != kind:
             other, value = named
@@ -1129,16 +1049,11 @@ class Agent:
         if named is not None:
             # The user named a known entity of this kind: no new entity; take it as the answer.
             value = named[1]
-            self.manager.dismiss(kind)
-            d = self.manager.dialog
-            ask = d.ask(kind)
-            obs = (Observation(ask, d.value_observation(kind, value)),) if ask is not None else ()
-            self.manager.observe(obs)
-            text = self._next(self.templates.known_name(self.templates.say(value)))
-            return self._response(text, note=f"{surface} is the known {kind} {value}", observations=obs), {"kb_changes": []}
+            return self._known_answer(kind, value, self.templates.known_name(self.templates.say(value)),
+                                      f"{surface} is the known {kind} {value}")
         problem = name_problem(words, vocabulary)
         if problem is None:
-            from kb import is_refused_name  # the KB's own list of words that are never names
+            from kb.names import is_refused_name  # the one list of words that are never names
 
             problem = is_refused_name(surface, kind)
         if problem is not None:
@@ -1153,6 +1068,95 @@ class Agent:
         change = {"kind": learned.kind, "identifier": learned.identifier, "surface": learned.surface, "words": list(learned.words)}
         note = f"learned {kind} {learned.identifier} ({' '.join(words)}) in {seconds:.2f} s; policy {self.policy_origin}"
         return self._response(text, note=note), {"kb_changes": [change], "augment_seconds": round(seconds, 3)}
+
+    def _known_answer(self, kind: str, value: str, prefix: str, note: str,
+                      extra: dict[str, Any] | None = None) -> tuple[Response, dict[str, Any]]:
+        """The name prompt answered with the known ``value`` of slot ``kind``: no new entity; ``value``
+        is observed as the answer to the slot's question and the dialog goes on after ``prefix``."""
+        self.manager.dismiss(kind)
+        d = self.manager.dialog
+        ask = d.ask(kind)
+        obs = (Observation(ask, d.value_observation(kind, value)),) if ask is not None else ()
+        self.manager.observe(obs)
+        text = self._next(prefix)
+        return self._response(text, note=note, observations=obs), (extra or {"kb_changes": []})
+
+    # -- "Is 'joe' another word for coffee?" -------------------------------------------
+
+    def _alias_line(self, key: str, default: str, asked: AliasQuestion) -> str:
+        """The template ``key`` filled with the alias word and the known thing's name."""
+        text = self.templates.data.get(key, default)
+        text = text if isinstance(text, str) else default
+        return text.format_map({"word": asked.surface, "known": self.templates.say(asked.value)})
+
+    def _dialog_unknown_words(self, kind: str) -> tuple[str, ...]:
+        """The words the dialog did not know that made it ask for the ``kind``'s name: the unknown
+        words of the latest answer that was evidence of an unknown ``kind`` (never-names left out)."""
+        from kb.names import is_refused_name, is_stray_word
+
+        for evidence in reversed(self.manager.evidence):
+            plus = evidence.plus
+            if plus is not None and plus.slot == kind and plus.value == UNKNOWN and evidence.words:
+                return tuple(w for w in evidence.words if not is_stray_word(w) and is_refused_name(w) is None)
+        return ()
+
+    def _alias_asked(self, asked: Augment, read: NameAnswer) -> tuple[Response, dict[str, Any]]:
+        """The answer at the name prompt was a sentence about the known ``read.target`` ("joe means
+        coffee"): ask whether its word is another word for it, or refuse when it cannot be."""
+        kind = asked.kind
+        d = self.manager.dialog
+        value = read.target
+        noun = "person" if kind == "recipient" else "item"
+        if value not in d.slot_values.get(kind, ()) or value == UNKNOWN:
+            other = next((slot for slot in ("recipient", "item") if value in d.slot_values.get(slot, ())), None)
+            if other is not None:
+                what = "a person" if other == "recipient" else "an item"
+                wanted = "a person" if kind == "recipient" else "an item"
+                return self._name_refused(kind, f"{self.templates.say(value)} is {what} I know, not {wanted}")
+            return self._name_refused(kind, f"I do not know {value} as a {noun}")
+        words = read.words or self._dialog_unknown_words(kind)
+        if not words or len(words) > self.params.max_name_words:
+            reason = self._line("alias_no_word", "it says what the {kind_noun} is like, not its name", kind_noun=noun)
+            return self._name_refused(kind, reason)
+        surface = read.surface or " ".join(words)
+        question = AliasQuestion(asked, kind, value, surface, tuple(words))
+        self._pending = question
+        self._alias_attempts = 0
+        text = self._alias_line("alias_question", "Is '{word}' another word for {known}?", question)
+        return self._response(text, note=f"not a name: a sentence about the known {kind} {value}"), {"kb_changes": []}
+
+    def _answer_alias(self, asked: AliasQuestion, line: str, act: str | None) -> tuple[Response, dict[str, Any]]:
+        """The answer to "Is 'joe' another word for coffee?": a yes keeps the word for the known thing
+        and takes it as the answer; a no (or "i don't know") asks for the name again."""
+        answer = False if act == "no_information" else self._yes_no(line)
+        if answer is None:
+            self._alias_attempts += 1
+            if self._alias_attempts < 2:
+                text = f"{self._line('confirm_again', 'Please just say yes or no.')} {self._pending_text(asked)}"
+                return self._response(text, note="no yes or no to the alias question"), {"kb_changes": []}
+            answer = False  # no yes after asking twice: the word is not kept
+        if not answer:
+            self._pending = asked.augment
+            text = f"{self._alias_line('alias_denied', 'All right, it is something else.', asked)} {self.templates.render(asked.augment)}"
+            return self._response(text, note=f"{asked.surface!r} is not another word for {asked.value}"), {"kb_changes": []}
+        from lexicon.grammar import workspace_lexicon_dir
+        from lexicon.writer import plan_lexeme
+
+        type_name = backends.ENTITY_TYPES[asked.kind]
+        change = {"kind": asked.kind, "alias": list(asked.words), "identifier": asked.value}
+        try:
+            # Where the lexeme line goes, so an unconfirmed dialog can take it out again (as a learned name's).
+            plan = plan_lexeme(workspace_lexicon_dir(self.workspace), list(asked.words), asked.value, type_name)
+            if backends.add_word(self.workspace, asked.words, asked.value, type_name) and plan is not None:
+                self._alias_plans.append(plan)
+                self.aliases.append((" ".join(asked.words), asked.value))
+            self.grammar = backends.load_grammar(self.workspace)
+        except Exception as exc:  # the word could not be kept; the known thing is still the answer
+            note = f"{asked.value} is the answer; the word {asked.surface!r} was not kept: {type(exc).__name__}: {exc}"
+            return self._known_answer(asked.kind, asked.value, self.templates.known_name(self.templates.say(asked.value)), note)
+        prefix = self._alias_line("alias_learned", "Thank you, now I know that '{word}' means {known}.", asked)
+        note = f"{' '.join(asked.words)} :: {asked.value}:{type_name} (another word for the known {asked.kind})"
+        return self._known_answer(asked.kind, asked.value, prefix, note, {"kb_changes": [change]})
 
     def _name_refused(self, kind: str, reason: str, *, dont_know: bool = False, note: str = "") -> tuple[Response, dict[str, Any]]:
         """Say why the answer is not a name and ask again, or go on without the name."""

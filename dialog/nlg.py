@@ -43,7 +43,7 @@ class NLGError(DialogError, ValueError):
     """A template file that cannot be read, or a template with an unknown placeholder."""
 
 
-_PLACEHOLDERS = {"task", "item", "recipient", "destination", "tasks", "name", "kind_noun", "turns", "max_words"}
+_PLACEHOLDERS = {"task", "item", "recipient", "destination", "tasks", "name", "kind_noun", "turns", "max_words", "word", "known"}
 
 
 def _merge(base: dict[str, Any], extra: Mapping[str, Any], origin: str) -> None:

@@ -70,6 +70,16 @@ learned: "Thank you, now I know {name}."
 bad_name: "Sorry, I could not use that as a name. Please write only the name, in letters (at most {max_words} words)."
 # The "new" name is one the robot already knows.
 known_name: "I already know {name}."
+# An answer at the name prompt that says a known thing under another word ("joe means coffee"):
+# the robot asks before it keeps the word ({word}: the new word, {known}: the known thing).
+alias_question: "Is '{word}' another word for {known}?"
+# A yes: the word is kept for the known thing (followed by the next question).
+alias_learned: "Thank you, now I know that '{word}' means {known}."
+# A no: the name is asked for again.
+alias_denied: "All right, it is something else."
+# An answer about a known thing with no word the robot did not know ("it's a kind of coffee" when
+# the request named it in known words).
+alias_no_word: "it says what the {kind_noun} is like, not its name"
 
 # Reports, per task: the end of the dialog.
 report:
