@@ -90,7 +90,7 @@ from ccgparse import tokenize
 from ccgparse.logic import AtomicType, Lambda, TypeHierarchy
 from dialog.manager import Ask, Decision, Observation, Reword
 from dialog.model import SLOTS, UNKNOWN, DialogModel, DialogObservation
-from kb.names import is_refused_name, is_stray_word
+from kb.names import DESCRIPTION_REASON, is_refused_name, is_stray_word
 
 __all__ = [
     "ANSWER_WORDS",
@@ -140,6 +140,12 @@ NO_INFORMATION: frozenset[tuple[str, ...]] = _phrases(
     "it doesn't matter", "does not matter", "it does not matter", "doesnt matter", "no preference",
     "i don't care", "don't care", "i do not care", "up to you", "you choose", "you decide",
     "i forgot", "i don't remember", "i can't remember", "can't remember", "no matter",
+    # the person cannot name who or what they mean ("the new intern": "i don't know his name")
+    "i don't know his name", "i don't know her name", "i don't know their name", "i don't know the name",
+    "i don't know its name", "don't know his name", "don't know her name", "i forgot his name",
+    "i forgot her name", "i forgot the name", "i don't remember his name", "i don't remember her name",
+    "no idea what his name is", "no idea what her name is", "no idea what it is called", "i don't know what it is called",
+    "i don't know what it's called", "i don't know who", "no idea who",
 )
 
 #: How an answer that does not know (a name, its spelling) starts: "i don't know how to spell it",
@@ -768,8 +774,13 @@ def _argument_slots(term: Any, hierarchy: TypeHierarchy | None, type_slots: Mapp
 
 
 def _never_an_entity(word: str) -> bool:
-    """An unknown word that can name nothing: what a contraction leaves, a lone letter, a never-name."""
-    return is_stray_word(word) or is_refused_name(word) is not None
+    """An unknown word that can name nothing: what a contraction leaves, a lone letter, a never-name
+    ("hiya", "somethin"); a description of a person ("intern") is no name but may well be someone
+    the robot does not know, so it stays evidence."""
+    if is_stray_word(word):
+        return True
+    reason = is_refused_name(word, message="{reason}")
+    return reason is not None and reason != DESCRIPTION_REASON
 
 
 def interpret(

@@ -54,6 +54,7 @@ from kb.errors import UnsafeNameError
 
 __all__ = [
     "CONTRACTION_REASON",
+    "DESCRIPTION_REASON",
     "IDENTIFIER_PATTERN",
     "MAX_NAME_LENGTH",
     "MAX_ROLE_LENGTH",
@@ -91,6 +92,9 @@ NOT_NAMES_FILE = "not_names.txt"
 #: The reason of the group of :data:`NOT_NAMES_FILE` that lists what a tokenizer leaves of a
 #: contraction ("i'd" is read "i d"): :func:`is_stray_word` reads that group.
 CONTRACTION_REASON = "the end of a contraction"
+#: The reason of the group of :data:`NOT_NAMES_FILE` of words that say who a person is ("my friend",
+#: "the new intern"): never a name, but a person the robot may not know.
+DESCRIPTION_REASON = "a description of a person"
 #: How :func:`is_refused_name` words a refusal by default: ``{text}`` is what was said, quoted,
 #: and ``{reason}`` the reason of its group in :data:`NOT_NAMES_FILE`.
 REFUSAL_MESSAGE = "{text} is {reason}, not a name"
