@@ -1092,12 +1092,12 @@ class Agent:
     def _dialog_unknown_words(self, kind: str) -> tuple[str, ...]:
         """The words the dialog did not know that made it ask for the ``kind``'s name: the unknown
         words of the latest answer that was evidence of an unknown ``kind`` (never-names left out)."""
-        from kb.names import is_refused_name, is_stray_word
+        from kb.names import stands_for_nothing
 
         for evidence in reversed(self.manager.evidence):
             plus = evidence.plus
             if plus is not None and plus.slot == kind and plus.value == UNKNOWN and evidence.words:
-                return tuple(w for w in evidence.words if not is_stray_word(w) and is_refused_name(w) is None)
+                return tuple(w for w in evidence.words if not stands_for_nothing(w))
         return ()
 
     def _alias_asked(self, asked: Augment, read: NameAnswer) -> tuple[Response, dict[str, Any]]:

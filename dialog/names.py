@@ -30,12 +30,12 @@ import re
 import unicodedata
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import Any, Literal, TypeGuard
 
 from ccgparse import tokenize
 from ccgparse.logic import Application, Constant, Lambda, Variable
 from dialog.observe import name_problem, opens_with_dont_know, utterance_act
-from kb.names import is_refused_name, is_stray_word
+from kb.names import is_refused_name, is_stray_word, stands_for_nothing
 
 __all__ = [
     "ALIAS_PREDICATE",
@@ -222,7 +222,7 @@ def _is_frame(term: Any) -> bool:
 _ENTITY_TYPES = frozenset({"pe", "it", "ro"})
 
 
-def _is_entity(term: Any) -> bool:
+def _is_entity(term: Any) -> TypeGuard[Constant]:
     """A constant of a person, an item or a room (``coffee:it``)."""
     return isinstance(term, Constant) and getattr(term.type, "name", None) in _ENTITY_TYPES
 
@@ -271,10 +271,10 @@ def _read_by_grammar(text: str, result: Any, max_words: int) -> NameAnswer | Non
             span = _run(skipped)
             if span is None or span[0] != 0:
                 continue
-            named = [tokens[i] for i in range(*span) if not _never_in_a_name(tokens[i])]
+            named = [tokens[i] for i in range(*span) if not stands_for_nothing(tokens[i])]
             if not named or not all(w in unknown for w in named) or len(named) > max_words:
                 continue
-            start = span[0] + next(i for i, w in enumerate(tokens[span[0]:span[1]]) if not _never_in_a_name(w))
+            start = span[0] + next(i for i, w in enumerate(tokens[span[0]:span[1]]) if not stands_for_nothing(w))
             surface = _surface(text, tokens, start, span[1])
             if surface is None:
                 continue

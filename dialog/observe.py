@@ -90,7 +90,7 @@ from ccgparse import tokenize
 from ccgparse.logic import AtomicType, Lambda, TypeHierarchy
 from dialog.manager import Ask, Decision, Observation, Reword
 from dialog.model import SLOTS, UNKNOWN, DialogModel, DialogObservation
-from kb.names import DESCRIPTION_REASON, is_refused_name, is_stray_word
+from kb.names import is_refused_name, stands_for_nothing
 
 __all__ = [
     "ANSWER_WORDS",
@@ -773,16 +773,6 @@ def _argument_slots(term: Any, hierarchy: TypeHierarchy | None, type_slots: Mapp
     return frozenset(slots)
 
 
-def _never_an_entity(word: str) -> bool:
-    """An unknown word that can name nothing: what a contraction leaves, a lone letter, a never-name
-    ("hiya", "somethin"); a description of a person ("intern") is no name but may well be someone
-    the robot does not know, so it stays evidence."""
-    if is_stray_word(word):
-        return True
-    reason = is_refused_name(word, message="{reason}")
-    return reason is not None and reason != DESCRIPTION_REASON
-
-
 def interpret(
     question: Decision,
     result: Any,
@@ -824,7 +814,7 @@ def interpret(
     if result is not None:
         # A word that is never a name is no evidence of an unknown entity: the "d" of "i'd", the
         # "ll" of "we'll", "hiya", "somethin" (the one list, kb.names)
-        unknown = tuple(w for w in getattr(result, "unknown_words", ()) or () if not _never_an_entity(w))
+        unknown = tuple(w for w in getattr(result, "unknown_words", ()) or () if not stands_for_nothing(w))
         tokens = tuple(getattr(result, "tokens", ()) or ())
         for rank, reading in enumerate(getattr(result, "readings", ()) or ()):
             try:

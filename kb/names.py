@@ -72,6 +72,7 @@ __all__ = [
     "not_names",
     "quote_string",
     "slug",
+    "stands_for_nothing",
     "unquote_string",
 ]
 
@@ -346,3 +347,21 @@ def unquote_string(literal: str) -> str:
     """Invert :func:`quote_string`: ``'"a\\\\"b"'`` → ``'a"b'``."""
     body = literal[1:-1]
     return _ESCAPE.sub(lambda m: "\n" if m.group(1) == "n" else m.group(1), body)
+
+
+def stands_for_nothing(word: str) -> bool:
+    """Whether ``word`` (one parser token) can never stand for a person, an item or a room: what a
+    contraction leaves, a lone letter, or a never-name other than a description of a person.
+
+    A description ("the boss", "the new intern") is no name, yet it may be someone the robot does
+    not know, or another word for someone it knows ("the boss is alice"); "hiya", "somethin",
+    "the" and the "d" of "i'd" never are. The dialog weighs no such word as evidence of an unknown
+    entity and never keeps one as a word for a thing.
+
+    >>> stands_for_nothing("d"), stands_for_nothing("hiya"), stands_for_nothing("boss"), stands_for_nothing("joe")
+    (True, True, False, False)
+    """
+    if is_stray_word(word):
+        return True
+    reason = is_refused_name(word, message="{reason}")
+    return reason is not None and reason != DESCRIPTION_REASON

@@ -17,7 +17,7 @@ from dialog.manager import Augment
 from dialog.names import NameAnswer, read_name_answer
 from dialog.observe import interpret
 from kb import KnowledgeBase
-from kb.names import is_refused_name, is_stray_word
+from kb.names import is_refused_name, is_stray_word, stands_for_nothing
 from lexicon.grammar import load_default
 
 P, I = "recipient", "item"
@@ -91,6 +91,7 @@ ANSWERS = [
     (P, "hello", ("refused", "greeting")),
     (P, "the new intern", ("refused", "description of a person")),
     (P, "my friend", ("refused", "description of a person")),
+    (P, "the boss", ("refused", "description of a person")),
     (P, "d", ("refused", "end of a contraction")),
     (P, "x", ("refused", "single letter")),
     (P, "the", ("refused", "I use in requests")),
@@ -276,6 +277,34 @@ def test_the_alias_of_a_person_at_the_item_prompt_is_refused(tmp_path: Path) -> 
     response = agent.respond("joe means alice")
     assert "Alice is a person I know, not an item" in response.text
     assert isinstance(agent.pending, Augment)
+
+
+def test_the_boss_is_alice_at_the_person_prompt(tmp_path: Path) -> None:
+    """"bring a coffee to the boss", then "the boss is alice" at the person prompt: "boss" may become a
+    word for alice (a description is no name, but it may be another word for someone); the yes keeps
+    ``boss :: alice:pe``, no person is added, and the report is for Alice."""
+    ws = tmp_path / "ws"
+    agent = Agent(ws, params=PARAMS)
+    agent.start()
+    people = {e.identifier for e in KnowledgeBase(ws).entities("recipient")}
+    for line in ("bring a coffee to the boss", "the boss", "the boss"):
+        if isinstance(agent.pending, Augment):
+            break
+        agent.respond(line)
+    assert isinstance(agent.pending, Augment) and agent.pending.kind == "recipient"
+    assert agent.respond("the boss is alice").text == "Is 'boss' another word for Alice?"
+    agent.respond("yes")
+    _finish_with_yes(agent)
+    assert agent.confirmed and agent.turns[-1]["request"] == "<delivery, coffee, alice>"
+    assert _words_for(ws, "boss") == ["boss :: alice:pe"]
+    assert {e.identifier for e in KnowledgeBase(ws).entities("recipient")} == people
+
+
+@pytest.mark.parametrize(("word", "nothing"), [("d", True), ("ll", True), ("hiya", True), ("somethin", True),
+                                               ("the", True), ("boss", False), ("intern", False), ("joe", False)])
+def test_what_stands_for_nothing(word: str, nothing: bool) -> None:
+    """Stray pieces and never-names stand for nothing; a description of a person may stand for someone."""
+    assert stands_for_nothing(word) is nothing
 
 
 def test_the_report_is_the_known_thing_not_a_new_item(tmp_path: Path) -> None:
