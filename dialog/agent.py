@@ -14,9 +14,9 @@ Each answer is parsed with the workspace's grammar, turned into observations
 (:mod:`dialog.observe`) for the question just asked, and given to the
 :class:`~dialog.manager.DialogManager`, whose decision becomes the next line
 (:mod:`dialog.nlg`). When the manager decides that the KB lacks an entity, the
-robot asks for its name; the answer's words (not a parse: names are unknown
-words; fillers such as "his name is" are stripped) become the name, which is
-added to the KB (safely: the KB makes the ASP identifier and escapes the surface
+robot asks for its name; the answer is read by :func:`dialog.names.read_name_answer`
+(the grammar's answer frames, "his name is X", "it's called X", leave the unknown
+words of the name), and the name is added to the KB (safely: the KB makes the ASP identifier and escapes the surface
 form), inserted into the workspace lexicon as a lexeme of type ``pe`` / ``it``,
 and the grammar is reloaded. Both POMDPs are rebuilt from the KB, the dialog
 track is re-solved (policy cache, warm start from the previous policy — the
@@ -26,6 +26,10 @@ the new word — if the dialog's request was confirmed: after the report the rob
 asks "Is that right?" (``confirm_report``); a yes keeps what the dialog taught
 (entities, the training pair, learned words), a no reopens the dialog, and a dialog
 that ends unconfirmed has its entities removed from the KB and the lexicon again.
+An answer at the name prompt that is a sentence about a known thing ("joe means
+coffee") teaches no name: the robot asks "Is 'joe' another word for coffee?"
+(:class:`AliasQuestion`), and a yes keeps the word as a lexeme of the known thing,
+taken back like a learned name if the dialog ends unconfirmed.
 
 The agent keeps no global state and prints nothing; it may write a JSON-lines
 transcript to ``WORKSPACE/transcripts/``.
