@@ -863,7 +863,7 @@ class KnowledgeBase:
         >>> kb.add_role("alice", "lab supervisor").identifier
         'lab_supervisor'
         """
-        text = self._check_name(normalize_role_phrase(phrase), "recipient")
+        text = self._check_name(normalize_role_phrase(phrase), "role")  # a description ("the boss") may be a role
         with self._store.lock():
             self._refresh()
             state = self._state
