@@ -7,6 +7,7 @@
     ccgdialog experiment --trials 3000 --kb-sizes 17,26,37 --batches 5 --agents all \\
         --level observation --seed 0 --jobs 2 --out results/observation
     ccgdialog experiment --shapes 20x50,50x200 --trials 1000 --agents dual-track --out results/scale
+    ccgdialog experiment learning --from tests/data/learning_commands.tsv --seed 0 --json learning.json
 
 Transcripts and tables go to stdout (``--json`` for machines), progress to stderr: a bar per
 policy solve ("solving the 4x4 dialog policy", trials done of the total and the bounds) and, for
@@ -110,9 +111,12 @@ def register(subparsers: Any) -> None:
     kinds = e.add_subparsers(dest="experiment_kind", metavar="KIND")
     learning = kinds.add_parser(
         "learning",
-        help="measure lexicon learning with simulated users (table, --png curve)",
+        help="measure lexicon learning with simulated users or from a file of labelled commands",
         description="Simulated users teach the robot words in dialogs; after N learning dialogs (each "
-                    "checkpoint) measure parse accuracy on held-out paraphrases and the agent's dialogs.",
+                    "checkpoint) measure parse accuracy on held-out paraphrases and the agent's dialogs. "
+                    "With --from FILE: confirmed dialogs on the file's training half, then exact parses "
+                    "of its test half before and after, the learned statements judged against the "
+                    "file's labels, and the development set read before and after.",
     )
     _learning_arguments(learning)
     learning.set_defaults(func=_learning)
@@ -122,19 +126,36 @@ def _learning_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int, default=0, help="seed of the simulated users and the agent (default 0)")
     p.add_argument("--checkpoints", default="0,10,50,200", help="N values, comma-separated (default 0,10,50,200)")
     p.add_argument("--held-out", type=int, default=200, help="held-out paraphrases for parse accuracy (default 200)")
-    p.add_argument("--eval-dialogs", type=int, default=30, help="held-out agent dialogs per checkpoint (default 30; 0: none)")
+    p.add_argument("--eval-dialogs", type=int, default=30,
+                   help="held-out agent dialogs per checkpoint (default 30; 0: none); with --from: 0 skips the "
+                        "test half's dialogs, any other number runs them all")
     p.add_argument("--dialogs", choices=("agent", "pairs"), default="agent", help="run learning dialogs with the agent, or use ideal pairs")
     p.add_argument("--p-own", type=float, default=0.7, help="probability that a user says a slot in words the robot lacks (0.7)")
     p.add_argument("--solve-iterations", type=int, default=8, help="solver trials for the dialog policy (default 8)")
     p.add_argument("--png", type=Path, default=None, help="write the learning curve here")
     p.add_argument("--keep", type=Path, default=None, metavar="DIR", help="keep the robot's workspace in DIR/robot (to inspect)")
-    p.add_argument("--json", action="store_true", default=False, help="print JSON on stdout")
+    p.add_argument("--json", nargs="?", const="-", default=None, metavar="FILE",
+                   help="write everything as JSON to FILE (alone: print JSON on stdout instead of the table)")
+    p.add_argument("--from", dest="from_file", type=Path, default=None, metavar="FILE",
+                   help="learn from dialogs on the training half of a file of labelled commands (columns text, "
+                        "task, item, recipient, words, kind, half; see tests/data/learning_commands.tsv) and "
+                        "measure its test half before and after")
+    p.add_argument("--ask-words", action=argparse.BooleanOptionalAction, default=True,
+                   help="with --from: let the robot ask what a word it did not know means (default: on)")
+    p.add_argument("--agent-policy", choices=("shipped", "report"), default="shipped",
+                   help="with --from: the robot's dialog policy: the shipped solved one, as in chat (default), "
+                        "or report, which skips the solved policy")
+    p.add_argument("--dev", type=Path, default=None, metavar="FILE",
+                   help="with --from: the development set read before and after learning (default: "
+                        "tests/data/commands.tsv of the source tree, when there)")
 
 
 def _learning(args: argparse.Namespace) -> int:
-    """``experiment learning``: table (or JSON) on stdout, PNG if asked."""
+    """``experiment learning``: table (or JSON) on stdout, PNG if asked; ``--from FILE``: the file's experiment."""
     from dataclasses import asdict
 
+    if args.from_file is not None:
+        return _learning_from_file(args)
     from dialog.experiments.learning import plot, run_experiment, table
 
     checkpoints = sorted({int(x) for x in str(args.checkpoints).split(",") if x.strip()})
@@ -150,10 +171,42 @@ def _learning(args: argparse.Namespace) -> int:
     )
     if args.png is not None:
         plot(rows, args.png, f"learning from dialogs (seed {args.seed}, {args.dialogs})")
-    if args.json:
-        print(json.dumps([asdict(r) for r in rows]))
-    else:
-        print(table(rows))
+    data = [asdict(r) for r in rows]
+    if args.json == "-":
+        print(json.dumps(data))
+        return 0
+    if args.json is not None:
+        Path(args.json).write_text(json.dumps(data, indent=1) + "\n", encoding="utf-8")
+    print(table(rows))
+    return 0
+
+
+def _learning_from_file(args: argparse.Namespace) -> int:
+    """``experiment learning --from FILE``: the table on stdout, everything in ``--json FILE``, progress on stderr."""
+    from dialog.experiments.learning import DEV_SET, CommandFileError, file_table, run_from_file
+
+    try:
+        report = run_from_file(
+            args.from_file,
+            seed=args.seed,
+            ask_words=args.ask_words,
+            policy=None if args.agent_policy == "shipped" else args.agent_policy,
+            eval_dialogs=args.eval_dialogs > 0,
+            dev_set=args.dev if args.dev is not None else DEV_SET,
+            workspace=args.keep,
+            progress=True,
+        )
+    except (CommandFileError, OSError) as exc:
+        print(f"ccgdialog experiment learning: {exc}", file=sys.stderr)
+        return 2
+    data = report.to_json()
+    data["command"] = "ccgdialog " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv[1:2] == ["experiment"] else ""
+    if args.json == "-":
+        print(json.dumps(data, indent=1))
+        return 0
+    if args.json is not None:
+        Path(args.json).write_text(json.dumps(data, indent=1) + "\n", encoding="utf-8")
+    print(file_table(report))
     return 0
 
 
