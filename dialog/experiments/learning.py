@@ -24,6 +24,16 @@ dialog (faster; dialog lengths are then still measured with the agent when
 
 Everything is seeded (``random.Random(seed)`` for the users, agent seeds from it,
 solver bounded by iterations), so a run repeats exactly.
+
+From a file (:func:`run_from_file`, ``ccgdialog experiment learning --from FILE``): labelled
+commands of our own (tests/data/learning_commands.tsv, read by :func:`read_commands`) in
+phrasings the shipped grammar does not read. Each training command opens a dialog with the
+agent (its shipped policy unless told otherwise) and a :class:`FileUser` who answers truthfully;
+the agent learns after each confirmed dialog as it does in use. The test half's exact parses
+(the best reading's request is the label) are read before and after, its dialogs run on copies
+of the workspace that learn nothing, the learned statements are judged against the labels
+(:func:`judge_statements`) and the development set is read before and after
+(:class:`FileReport`, :func:`file_table`).
 """
 
 from __future__ import annotations
