@@ -248,3 +248,26 @@ def test_a_learned_statement_is_right_when_a_label_says_it(line: str, right: boo
     labels = frozenset({("canteen", "kitchen"), ("scoot", "navigation")})
     (judged,) = judge_statements([statement], labels, lexicon.load_default(), "kept")
     assert judged.right is right
+
+
+def test_the_command_line_writes_the_table_and_the_json(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """``experiment learning --from FILE --json OUT``: the table on stdout, the same numbers in OUT; a
+    file that cannot be read is one line on stderr and exit code 2."""
+    import json
+
+    from dialog.cli.app import main
+
+    data, dev, rows = _slice(tmp_path)
+    out = tmp_path / "report.json"
+    argv = ["experiment", "learning", "--from", str(data), "--dev", str(dev), "--eval-dialogs", "0",
+            "--no-ask-words", "--agent-policy", "report", "--json", str(out)]
+    assert main(argv) == 0
+    table = capsys.readouterr().out
+    report = json.loads(out.read_text(encoding="utf-8"))
+    assert report["train"] == sum(r.half == "train" for r in rows) and report["ask_words"] is False
+    assert report["policy"] == "report" and report["eval_before"] is None
+    assert f"| {report['right_before']} ({report['accuracy_before']:.3f}) | {report['right_after']} " in table
+    bad = tmp_path / "bad.tsv"
+    bad.write_text("text\ttask\n", encoding="utf-8")
+    assert main(["experiment", "learning", "--from", str(bad)]) == 2
+    assert "expected a header" in capsys.readouterr().err
