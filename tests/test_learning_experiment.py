@@ -60,6 +60,7 @@ from pathlib import Path  # noqa: E402
 import pytest  # noqa: E402
 
 from dialog.experiments.learning import (  # noqa: E402
+    FileReport,
     FileUser,
     LabelledCommand,
     judge_statements,
@@ -90,7 +91,7 @@ def _slice(tmp_path: Path) -> tuple[Path, Path, list[LabelledCommand]]:
 
 
 @pytest.fixture(scope="module")
-def small_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[object, Path, list[LabelledCommand]]:
+def small_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[FileReport, Path, list[LabelledCommand]]:
     """One from-file run on the slice with the shipped policy, its workspace kept."""
     tmp = tmp_path_factory.mktemp("run")
     data, dev, rows = _slice(tmp)
@@ -98,7 +99,7 @@ def small_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[object, Path, l
     return report, tmp / "keep" / "robot", rows
 
 
-def test_the_file_run_reports_its_halves_and_dialogs(small_run: tuple[object, Path, list[LabelledCommand]]) -> None:
+def test_the_file_run_reports_its_halves_and_dialogs(small_run: tuple[FileReport, Path, list[LabelledCommand]]) -> None:
     """Counts come from the file; every training dialog has an outcome; a truthful user confirms no wrong
     request; accuracies are the shares of their counts."""
     report, _, rows = small_run
@@ -108,6 +109,7 @@ def test_the_file_run_reports_its_halves_and_dialogs(small_run: tuple[object, Pa
     d = report.dialogs
     assert d.dialogs == len(train) == d.right + d.wrong + d.unconfirmed and d.wrong == 0
     assert [r.text for r in report.dialog_records] == [r.text for r in train]
+    assert report.eval_before is not None and report.eval_after is not None
     assert report.eval_before.dialogs == report.eval_after.dialogs == len(test)
     assert report.accuracy_before == round(report.right_before / len(test), 4)
     assert report.accuracy_after == round(report.right_after / len(test), 4)
@@ -115,7 +117,7 @@ def test_the_file_run_reports_its_halves_and_dialogs(small_run: tuple[object, Pa
 
 
 def test_the_file_run_reads_the_test_half_with_the_grown_lexicon(
-    small_run: tuple[object, Path, list[LabelledCommand]],
+    small_run: tuple[FileReport, Path, list[LabelledCommand]],
 ) -> None:
     """Before: the shipped grammar's readings; after: the kept workspace's, the same as reading it again."""
     import lexicon
@@ -129,7 +131,7 @@ def test_the_file_run_reads_the_test_half_with_the_grown_lexicon(
     assert report.right_after == sum(t[1] == t[3] for t in report.test_rows)
 
 
-def test_the_file_run_learns_and_judges_what_it_learned(small_run: tuple[object, Path, list[LabelledCommand]]) -> None:
+def test_the_file_run_learns_and_judges_what_it_learned(small_run: tuple[FileReport, Path, list[LabelledCommand]]) -> None:
     """The training dialogs teach statements (kept or tentative); each judged right exactly when a label
     pairs its words with its constant; precision is the share of kept ones that are right."""
     from kb import KnowledgeBase
@@ -146,7 +148,7 @@ def test_the_file_run_learns_and_judges_what_it_learned(small_run: tuple[object,
     assert report.precision_kept == (round(sum(s.right for s in kept) / len(kept), 4) if kept else None)
 
 
-def test_the_file_run_checks_the_development_set(small_run: tuple[object, Path, list[LabelledCommand]]) -> None:
+def test_the_file_run_checks_the_development_set(small_run: tuple[FileReport, Path, list[LabelledCommand]]) -> None:
     """All of the development slice reads right before; the ones worse after are listed by name."""
     report, _, _ = small_run
     g = report.regression
@@ -155,7 +157,7 @@ def test_the_file_run_checks_the_development_set(small_run: tuple[object, Path, 
     assert {t for t, _ in g.worse} <= {line.split("\t")[0] for line in DEV}
 
 
-def test_evaluation_dialogs_teach_nothing(tmp_path: Path, small_run: tuple[object, Path, list[LabelledCommand]]) -> None:
+def test_evaluation_dialogs_teach_nothing(tmp_path: Path, small_run: tuple[FileReport, Path, list[LabelledCommand]]) -> None:
     """The same run without the test half's dialogs learns the same lexicon, and the learned pairs hold
     only training commands: dialogs on the test half, before or after, leave nothing behind."""
     import json
