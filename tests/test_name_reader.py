@@ -141,8 +141,8 @@ def test_a_contraction_leaves_no_name(answer: str) -> None:
 @pytest.mark.parametrize(
     ("line", "stray"),
     [
-        ("i'd really like a hamburger", "d"),
-        ("we'll need coffee for bob", "ll"),
+        ("i'd rather have a hamburger", "d"),
+        ("we'll probably want coffee for bob", "ll"),
         ("they're waiting for coffee, bring it to bob", "re"),
         ("i've got to get coffee to bob", "ve"),
         ("you'd better bring coffee to bob", "d"),
