@@ -1,4 +1,4 @@
-"""Learning from a dialog that ended well: store the training pair, learn new words at once.
+"""Learning from a dialog that ended well: store the training pair, align its new words at once.
 
 The agent calls :func:`learn_from_dialog` after a dialog that ended with a
 confirmed or executed request. It turns the request into its logical form
@@ -6,8 +6,10 @@ confirmed or executed request. It turns the request into its logical form
 the constants' types taken from the workspace lexicon), appends the pair (the
 user's first utterance, that form, the transcript) to ``WORKSPACE/pairs/``, and
 runs :func:`lexicon.learn.learn` on the workspace lexicon with that pair as the
-new one (the perceptron and the evidence run over every stored pair). The next
-dialog loads the grown lexicon, so "fetch java for bob" needs fewer turns.
+new one: the words the line's reading could not read are aligned with the gap of
+the confirmed request they fill, and start tentative; a statement two dialogs
+aligned the same way (or that the person confirmed) is kept, so the next dialog
+loads the grown lexicon and "scoot to the lab" needs fewer turns.
 
 It never raises for learning's own reasons: a request the lexicon cannot
 express, a corrupt pair store, a write that would break the lexicon — each comes
@@ -43,10 +45,15 @@ def _constants_by_name(grammar: Grammar) -> dict[str, list[Constant]]:
 
 
 def _entity(name: str, slot: str, known: dict[str, list[Constant]], h: TypeHierarchy) -> Constant:
+    """The lexicon's constant for the entity ``name`` with its own type (a room stays ``ro``, never
+    ``pe``); a name the lexicon lacks gets the slot's default type."""
     want = AtomicType(_DEFAULT_TYPES[slot])
-    for c in known.get(name, ()):
-        if not isinstance(c.type, FunctionType) and h.is_subtype(c.type, want):
+    entities = [c for c in known.get(name, ()) if not isinstance(c.type, FunctionType)]
+    for c in entities:
+        if h.is_subtype(c.type, want):
             return c
+    if entities:  # a destination that is a room: the action's argument type decides if it fits
+        return entities[0]
     return Constant(name, want)
 
 
@@ -97,8 +104,13 @@ def learn_from_dialog(
     transcript_ref: str | os.PathLike[str] | None = None,
     *,
     params: LearnParams | None = None,
+    corrected: bool = False,
 ) -> LearnReport:
-    """Store the pair of a successful dialog and learn from it at once.
+    """Store the pair of a confirmed dialog and learn from it at once.
+
+    The line's aligned statements start tentative (:attr:`LearnReport.tentative`); those
+    that now have enough evidence (another dialog aligned them the same way) are kept
+    (:attr:`LearnReport.added`) and parsed by every later dialog.
 
     Args:
         workspace: the robot's workspace (default :func:`grammars.default_workspace`).
@@ -106,11 +118,13 @@ def learn_from_dialog(
         request: the confirmed or executed request.
         transcript_ref: the dialog's transcript file (stored relative to the workspace).
         params: learning parameters (default :class:`lexicon.learn.LearnParams`).
+        corrected: a later answer of the dialog contradicted what the first line said (the
+            person took back a value of it); the pair is stored, but the line teaches nothing.
 
     Returns:
-        the :class:`lexicon.learn.LearnReport`: what was added and pruned, how many
-        stored pairs parse right before and after, and any problems (skipped pair-store
-        lines, a request that could not be stored). Never raises for those.
+        the :class:`lexicon.learn.LearnReport`: what became kept, what is tentative, what was
+        pruned, how many stored pairs parse right before and after, and any problems (skipped
+        pair-store lines, a request that could not be stored). Never raises for those.
     """
     root = Path(workspace) if workspace is not None else default_workspace()
     problems: list[str] = []
@@ -121,7 +135,10 @@ def learn_from_dialog(
         store = PairStore(root)
         pair = store.append(first_utterance, meaning, transcript=transcript_ref, source="dialog", hierarchy=grammar.hierarchy)
         loaded = store.load(grammar.hierarchy)
-        return learn(directory, loaded.pairs, new=[pair], params=params, problems=[str(p) for p in loaded.problems])
+        return learn(
+            directory, loaded.pairs, new=[pair], params=params, problems=[str(p) for p in loaded.problems],
+            corrected=[pair.id] if corrected else (),
+        )
     except (LexiconError, ValueError, OSError) as exc:
         problems.append(f"not learned: {exc}")
         return LearnReport(problems=tuple(problems))

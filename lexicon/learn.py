@@ -1,53 +1,59 @@
-"""Lexicon learning from confirmed dialogs: template GENLEX induction and perceptron weights.
+'''Lexicon learning from confirmed dialogs: aligned, typed statements that need evidence before trust.
 
 A training pair (:mod:`lexicon.pairs`) is an utterance and the meaning the
 robot confirmed for it. Learning has three steps:
 
-1. **Induction** (:func:`induce`, in the spirit of template GENLEX). Parse the
-   utterance; if the best reading is not the confirmed meaning, take the tokens
-   the parser could not use — words the base lexicon does not know (and so also
-   words covered only by earlier learned entries) — and form every n-gram of up
-   to ``max_ngram`` tokens that holds at least one of them and at most
-   ``max_known_words`` known words ("the big boss"). Phrases of known words
-   alone are never learned, so a sentence of known words parses as before.
-   Pair each n-gram with
+1. **Alignment** (:func:`align`). Parse the utterance with the base lexicon and
+   the kept learned statements. When the line does not already read as the
+   confirmed meaning, take the best reading that *agrees* with it (every task,
+   item, person or room it reads, and every known entity word it skips, is one of
+   the confirmed request's), and find
 
-   - every *entity constant* of the meaning, as a lexeme ``java :: coffee:it``
-     that the lexicon's templates turn into entries (``N`` and ``NP`` for an
-     item; ``NP`` for a person, so ``the big boss :: alice:pe``);
-   - every base entry whose meaning uses only constants of the confirmed meaning
-     and at least one action constant (the verb categories of ``bring``: a new
-     verb ``fetch`` gets ``(S/PP)/NP`` and ``(S/NP)/NP`` with ``delivery``);
-   - every base entry with no constant at all whose category is a modifier
-     ``X/X`` or ``X\\X`` (``please :- S/S``), for n-grams of up to
-     ``function_ngram`` words (so "kindly" can be learned as a politeness word).
+   - the *gaps*: the slots of the confirmed request (its task's action constant,
+     its item, its recipient or room) that no word of the line says — if "alice"
+     is read (or even only typed) as alice, the recipient is no gap;
+   - the *spans*: the runs of tokens that reading skips, cut at every token that
+     must never be learned (a known entity word, a yes/no word, a negation, a
+     self-correction marker such as "wait" or "i mean", a lone letter or the
+     residue of a contraction), keeping the runs that hold a word the lexicon
+     does not know.
 
-   Every candidate's meaning is type-checked; ill-typed ones are dropped. The
-   parser then runs with all candidates at once (each at ``initial_weight``); the
-   candidates used by the best reading that has the confirmed meaning are kept,
-   and a verb kept in one frame also gets the other frames of the verb it copied
-   ("fetch java for bob" teaches "fetch bob a java").
+   With as many spans as gaps (at most three), each span is tried for each gap
+   with the gap's own type: a task gap gets copies of the known verb entries of
+   that task (and their sibling frames, so "scoot to the lab" also teaches "scoot
+   into the lab"), an entity gap a lexeme of the entity's own constant and type
+   (``big boss :: alice:pe``; a room stays ``ro``). A phrase holds every unknown
+   word of its span and at most ``max_known_words`` known ones. An assignment
+   holds when the best agreeing reading with the candidates reads every span
+   through its candidate. Exactly one assignment must hold; otherwise (two spans
+   for one gap, one span for two gaps, fillers beside the gap, a line with a
+   self-correction, a line the person corrected later) nothing is learned.
+   Words without a constant (fillers, modifiers) are never learned: they fill no
+   gap, and skipping them costs little.
 
-2. **Weights** (:func:`train`): a structured perceptron with a margin over all
-   stored pairs, one batch step per epoch. Whenever a reading with the confirmed
-   meaning exists but does not beat the best wrong reading by ``margin``, the
-   learned entries of the
-   right derivation gain ``learning_rate`` and those of the wrong one lose it (so
-   an entry learned from one mistaken dialog loses to the one that many dialogs
-   support, instead of the two taking turns). Only learned entries change; the
-   shipped lexicon's weights are never touched.
+2. **Evidence before trust.** An aligned statement starts *tentative*: stored
+   with the ids of the pairs that aligned it, but not used by the parser. It is
+   *kept* (written to ``learned.ccg``, so parsed) once ``min_dialogs`` distinct
+   pairs aligned it, or at once when a person confirms it (:func:`confirm`, the
+   agent's "Does 'scoot' mean go?"). A no (:func:`refuse`) drops it and it is
+   never proposed again.
 
-3. **Pruning**: a final pass counts, per learned statement, the pairs whose
-   best reading is right and uses it (its *evidence*). Statements with no
-   evidence are dropped.
+3. **Weights** (:func:`train`): a structured perceptron with a margin over all
+   stored pairs for the kept statements, one batch step per epoch. Whenever a
+   reading with the confirmed meaning exists but does not beat the best wrong
+   reading by ``margin``, the learned entries of the right derivation gain
+   ``learning_rate`` and those of the wrong one lose it. The shipped lexicon's
+   weights are never touched. A kept statement's evidence is the pairs that
+   aligned it and the pairs whose best reading is right and uses it; one that no
+   stored pair supports any more (and that no person confirmed) is dropped.
 
-Learned statements live in their own file, ``learned.ccg`` in the lexicon
-directory, each with a trailing comment ``# learned evidence=N pairs=ID,...``;
-``# forgotten: WORDS`` lines list phrases never to learn again
-(:func:`forget`). The file is rewritten whole, validated together with the
-other lexicon files (syntax and types) and written with
-:func:`grammars.atomic_write` under the lexicon directory's lock, so it is
-never left invalid.
+Kept statements live in ``learned.ccg`` in the lexicon directory, each with a
+trailing comment ``# learned evidence=N pairs=ID,... [confirmed]``; ``# forgotten:
+WORDS`` lines list phrases never to learn again (:func:`forget`). Tentative and
+refused statements are JSON lines in ``tentative.jsonl`` beside it. Both files
+are rewritten whole with :func:`grammars.atomic_write` under the lexicon
+directory's lock, ``learned.ccg`` only after it compiled together with the other
+lexicon files (syntax and types), so the lexicon is never left invalid.
 
 >>> from ccgparse import LexicalEntry, TypeHierarchy, parse_category as c, parse_term as t
 >>> h = TypeHierarchy.from_text("pe < e\\nit < e\\nta < e\\n")
@@ -55,12 +61,21 @@ never left invalid.
 ...         LexicalEntry(("to",), c("PP/NP"), t("(lambda $0:pe $0)")),
 ...         LexicalEntry(("coffee",), c("NP"), t("coffee:it")), LexicalEntry(("bob",), c("NP"), t("bob:pe"))]
 >>> ctx = LearningContext(tuple(base), h)
->>> [str(s) for s in induce("fetch java to bob", t("(delivery:<it,<pe,ta>> coffee:it bob:pe)"), ctx)]
-['fetch :- (S/PP)/NP : (lambda $0:it (lambda $1:pe (delivery:<it,<pe,ta>> $0 $1))) @ -0.5', 'java :- NP : coffee:it @ -0.5']
-"""
+>>> coffee_for_bob = t("(delivery:<it,<pe,ta>> coffee:it bob:pe)")
+>>> [str(s) for s in induce("fetch coffee to bob", coffee_for_bob, ctx)]
+['fetch :- (S/PP)/NP : (lambda $0:it (lambda $1:pe (delivery:<it,<pe,ta>> $0 $1))) @ -0.5']
+>>> [str(s) for s in induce("bring java to bob", coffee_for_bob, ctx)]
+['java :- NP : coffee:it @ -0.5']
+>>> align("bring java to bob kindly", coffee_for_bob, ctx).reason
+'ambiguous: 2 spans (java; kindly) for 1 gap (coffee)'
+>>> align("fetch java to bob", coffee_for_bob, ctx).reason
+'ambiguous: 1 span (fetch java) for 2 gaps (delivery, coffee)'
+'''
 
 from __future__ import annotations
 
+import itertools
+import json
 import os
 import random
 import re
@@ -69,10 +84,9 @@ from dataclasses import dataclass, field, replace
 from functools import lru_cache
 from pathlib import Path
 
-from ccgparse.category import ComplexCategory
 from ccgparse.errors import CCGParseError
 from ccgparse.lexentry import LexicalEntry
-from ccgparse.logic import Constant, FunctionType, Lambda, Term, TypeHierarchy, constants, normalize, type_of
+from ccgparse.logic import AtomicType, Constant, FunctionType, Lambda, Term, TypeHierarchy, constants, normalize, type_of
 from ccgparse.parser import ParseResult, Parser, ParserConfig, Reading
 from ccgparse.tokenizer import tokenize
 from grammars import atomic_write, file_lock
@@ -89,41 +103,66 @@ from lexicon.format import (
     read_types,
 )
 from lexicon.pairs import TrainingPair
-from lexicon.reading import read_meaning
+from lexicon.reading import ANAPHOR_TYPES, OPEN_TYPES, ROLE_TYPES, read_meaning
 
 __all__ = [
     "LEARNED_FILE",
+    "NEGATIONS",
+    "SELF_CORRECTIONS",
+    "STATUSES",
+    "TENTATIVE_FILE",
+    "Alignment",
     "LearnError",
     "LearnParams",
     "LearnReport",
     "LearnedLexicon",
     "LearnedStatement",
     "LearningContext",
+    "align",
+    "confirm",
     "forget",
     "induce",
     "learn",
     "meaning_matches",
+    "never_learned",
     "read_learned",
+    "refuse",
     "render_learned",
     "train",
     "write_learned",
 ]
 
-#: The file of learned statements inside a lexicon directory.
+#: The file of kept learned statements inside a lexicon directory.
 LEARNED_FILE = "learned.ccg"
+#: The file of tentative and refused statements (JSON lines) beside it.
+TENTATIVE_FILE = "tentative.jsonl"
+#: What a learned statement can be: used by the parser, waiting for evidence, or refused by a person.
+STATUSES = ("kept", "tentative", "refused")
+#: Words and phrases by which a person takes back what they just said: a line holding one teaches
+#: nothing ("bring alice a coffee, no wait, a coke": the coffee was never meant).
+SELF_CORRECTIONS: tuple[tuple[str, ...], ...] = (
+    ("no", "wait"), ("wait",), ("i", "mean"), ("actually",), ("sorry",), ("make", "that"), ("rather",), ("instead",),
+)
+#: Negations: never part of a learned phrase ("not the kitchen" is no name of the kitchen).
+NEGATIONS = frozenset("no not never nope nah don't dont doesn't isn't aren't won't can't cannot without".split())
+#: What a contraction leaves when the tokenizer splits it ("i'd" -> "i", "d").
+_CONTRACTION_RESIDUE = frozenset("ll re ve nt".split())
 _TYPES_FILE = "types.txt"
 _MAX_WORD_LENGTH = 64
-_MARK = re.compile(r"#\s*learned\s+evidence=(\d+)(?:\s+pairs=([0-9A-Za-z_,-]*))?")
+_MAX_GAPS = 3
+_MARK = re.compile(r"#\s*learned\s+evidence=(\d+)(?:\s+pairs=([0-9A-Za-z_,-]*))?(?:\s+(confirmed))?")
 _FORGOTTEN = re.compile(r"^#\s*forgotten:\s*(.*?)\s*$")
 _MAX_PAIR_IDS = 12
+_VERSION = 1
 
 _HEADER = """\
 # Words learned from confirmed dialogs (lexicon/learn.py).
-# This file is rewritten by `ccgdialog lexicon learn` and after every successful dialog;
+# This file is rewritten by `ccgdialog lexicon learn` and after every confirmed dialog;
 # `ccgdialog lexicon forget WORDS` removes a phrase and lists it below as forgotten.
 # A statement whose line ends in "# learned evidence=N pairs=ID,..." is a learned one:
-# N is the number of stored pairs it helps parse, the ids are some of those pairs.
-# Lines without that mark are kept as they are.
+# N is the number of stored pairs that aligned it or that it helps parse, the ids are some
+# of those pairs; "confirmed" means a person said yes to it. Statements still waiting for
+# evidence are in tentative.jsonl. Lines without that mark are kept as they are.
 """
 
 
@@ -133,17 +172,18 @@ class LearnError(LexiconError, ValueError):
 
 @dataclass(frozen=True, slots=True)
 class LearnParams:
-    """Knobs of induction and weight learning.
+    """Knobs of alignment and weight learning.
 
     Attributes:
-        max_ngram: longest phrase (in words) a new entry may have.
-        max_known_words: how many words the base lexicon knows a new phrase may hold ("the" of
-            "the big boss"); more lets a mistaken dialog teach nonsense such as "to the janitor".
-        function_ngram: longest phrase that may copy a constant-free entry (a function word).
+        max_ngram: longest phrase (in words) a new statement may have.
+        max_known_words: how many words the base lexicon knows a new phrase may hold ("big" of
+            "big boss"); more lets a dialog teach phrases such as "to the janitor".
+        min_dialogs: how many distinct pairs must align a statement before it is kept (used by
+            the parser); a person's yes keeps it at once.
         initial_weight: weight of a new entry (low: below the shipped ones).
         learning_rate: perceptron step.
         margin: a pair is updated until its right reading beats the best wrong one by this much.
-        phrase_penalty: while inducing, each word of a candidate phrase beyond the first lowers
+        phrase_penalty: while aligning, each word of a candidate phrase beyond the first lowers
             its weight by this much (the shorter of two equally good phrases wins).
         epochs: perceptron passes over the stored pairs.
         min_weight, max_weight: learned weights are clipped to this range.
@@ -153,7 +193,7 @@ class LearnParams:
 
     max_ngram: int = 3
     max_known_words: int = 1
-    function_ngram: int = 1
+    min_dialogs: int = 2
     initial_weight: float = -0.5
     learning_rate: float = 0.25
     margin: float = 1.0
@@ -169,6 +209,8 @@ class LearnParams:
             raise ValueError(f"expected 1 <= max_ngram <= 8, found {self.max_ngram!r}")
         if self.epochs < 0 or self.n_best < 1:
             raise ValueError(f"expected epochs >= 0 and n_best >= 1, found {self.epochs!r}, {self.n_best!r}")
+        if self.min_dialogs < 1:
+            raise ValueError(f"expected min_dialogs >= 1, found {self.min_dialogs!r}")
         if not self.min_weight <= self.initial_weight <= self.max_weight:
             raise ValueError("expected min_weight <= initial_weight <= max_weight")
 
@@ -182,19 +224,34 @@ def _statement_key(s: Entry | Lexeme) -> tuple[object, ...]:
     return ("entry", s.words, s.category, s.semantics)
 
 
+def _family(s: Entry | Lexeme) -> tuple[tuple[str, ...], frozenset[Constant]]:
+    """A phrase and the constants it means: the frames of one learned verb are one family."""
+    cs = s.constants if isinstance(s, Lexeme) else constants(s.semantics)
+    return s.words, frozenset(cs)
+
+
 @dataclass(frozen=True, slots=True)
 class LearnedStatement:
     """A learned lexeme or entry with its evidence.
 
     Attributes:
         statement: the :class:`~lexicon.format.Lexeme` or :class:`~lexicon.format.Entry` (its weight included).
-        evidence: how many stored pairs it helps parse to their confirmed meaning.
+        evidence: how many distinct stored pairs support it (aligned it, or parse right with it).
         pairs: ids of (some of) those pairs.
+        confirmed: a person said yes to it ("Does 'scoot' mean go?").
+        status: ``"kept"`` (in ``learned.ccg``, used by the parser), ``"tentative"`` (waiting for
+            evidence, not used) or ``"refused"`` (a person said no; never proposed again).
     """
 
     statement: Entry | Lexeme
     evidence: int = 0
     pairs: tuple[str, ...] = ()
+    confirmed: bool = False
+    status: str = "kept"
+
+    def __post_init__(self) -> None:
+        if self.status not in STATUSES:
+            raise ValueError(f"expected a status among {', '.join(STATUSES)}, found {self.status!r}")
 
     @property
     def words(self) -> tuple[str, ...]:
@@ -211,11 +268,28 @@ class LearnedStatement:
         """Identity of the statement without its weight."""
         return _statement_key(self.statement)
 
+    @property
+    def family(self) -> tuple[tuple[str, ...], frozenset[Constant]]:
+        """Its phrase and the constants it means (the frames of one learned verb share it)."""
+        return _family(self.statement)
+
     def render(self) -> str:
         """The statement's line in ``learned.ccg`` with its ``# learned`` mark."""
         ids = ",".join(self.pairs[:_MAX_PAIR_IDS])
-        mark = f"# learned evidence={self.evidence}" + (f" pairs={ids}" if ids else "")
+        mark = f"# learned evidence={self.evidence}" + (f" pairs={ids}" if ids else "") + (" confirmed" if self.confirmed else "")
         return f"{self.statement}  {mark}"
+
+    def to_json(self) -> str:
+        """The statement as one JSON line of ``tentative.jsonl`` (without the line break)."""
+        record = {
+            "v": _VERSION,
+            "status": self.status,
+            "statement": str(self.statement),
+            "evidence": self.evidence,
+            "pairs": list(self.pairs),
+            "confirmed": self.confirmed,
+        }
+        return json.dumps(record, ensure_ascii=False, sort_keys=True)
 
     def __str__(self) -> str:
         return str(self.statement)
@@ -223,20 +297,36 @@ class LearnedStatement:
 
 @dataclass(frozen=True, slots=True)
 class LearnedLexicon:
-    """The content of ``learned.ccg``: learned statements, forgotten phrases, and other lines kept verbatim."""
+    """What learning keeps in a lexicon directory.
+
+    Attributes:
+        statements: the kept statements (``learned.ccg``; what the parser uses).
+        forgotten: phrases never to learn again.
+        foreign: other lines of ``learned.ccg``, kept verbatim.
+        tentative: statements waiting for evidence (``tentative.jsonl``; not used by the parser).
+        refused: statements a person said no to (never proposed again).
+        problems: lines of ``tentative.jsonl`` that were skipped, as ``path:line: message``.
+    """
 
     statements: tuple[LearnedStatement, ...] = ()
     forgotten: tuple[tuple[str, ...], ...] = ()
     foreign: tuple[str, ...] = ()
+    tentative: tuple[LearnedStatement, ...] = ()
+    refused: tuple[LearnedStatement, ...] = ()
+    problems: tuple[str, ...] = field(default=(), compare=False)
 
 
 def render_learned(learned: LearnedLexicon) -> str:
-    """The text of ``learned.ccg`` for ``learned`` (header, forgotten phrases, statements, kept lines)."""
+    """The text of ``learned.ccg`` for ``learned`` (header, forgotten phrases, kept statements, other lines)."""
     lines = [_HEADER.rstrip("\n")]
     lines += [f"# forgotten: {' '.join(words)}" for words in learned.forgotten]
     lines += list(learned.foreign)
     lines += [s.render() for s in learned.statements]
     return "\n".join(lines) + "\n"
+
+
+def _render_tentative(learned: LearnedLexicon) -> str:
+    return "".join(s.to_json() + "\n" for s in learned.tentative + learned.refused)
 
 
 def _parse_learned(text: str, path: str) -> LearnedLexicon:
@@ -256,23 +346,62 @@ def _parse_learned(text: str, path: str) -> LearnedLexicon:
         m = _MARK.search(line)
         if isinstance(s, (Entry, Lexeme)) and m:
             ids = tuple(i for i in (m.group(2) or "").split(",") if i)
-            statements.append(LearnedStatement(s, int(m.group(1)), ids))
+            statements.append(LearnedStatement(s, int(m.group(1)), ids, confirmed=bool(m.group(3))))
         else:
             foreign.append(line)
     return LearnedLexicon(tuple(statements), tuple(forgotten), tuple(foreign))
 
 
+def _parse_tentative(text: str, path: str) -> tuple[list[LearnedStatement], list[str]]:
+    """The statements of ``tentative.jsonl``; a line that is no valid record is skipped and reported."""
+    out: list[LearnedStatement] = []
+    problems: list[str] = []
+    for number, line in enumerate(text.splitlines(), start=1):
+        if not line.strip():
+            continue
+        try:
+            record = json.loads(line)
+            if not isinstance(record, dict):
+                raise ValueError("expected a JSON object")
+            parsed = parse_lexicon(str(record["statement"]) + "\n", path=path).statements
+            if len(parsed) != 1 or not isinstance(parsed[0], (Entry, Lexeme)):
+                raise ValueError("expected one lexeme or entry in 'statement'")
+            pairs = tuple(str(i) for i in record.get("pairs") or ())
+            out.append(
+                LearnedStatement(
+                    parsed[0], int(record.get("evidence", len(pairs))), pairs, bool(record.get("confirmed", False)),
+                    str(record.get("status", "tentative")),
+                )
+            )
+        except (ValueError, KeyError, TypeError, LexiconError) as exc:
+            problems.append(f"{path}:{number}: {exc}; line skipped")
+    return out, problems
+
+
 def read_learned(directory: str | os.PathLike[str]) -> LearnedLexicon:
-    """Read ``learned.ccg`` of a lexicon directory (an empty :class:`LearnedLexicon` when missing).
+    """Read what learning keeps in a lexicon directory (an empty :class:`LearnedLexicon` when nothing).
+
+    ``learned.ccg`` holds the kept statements, ``tentative.jsonl`` the tentative and refused
+    ones; a tentative statement that is also kept counts as kept.
 
     Raises:
-        LexiconSyntaxError: if someone broke the file's syntax.
+        LexiconSyntaxError: if someone broke the syntax of ``learned.ccg`` (a bad line of
+            ``tentative.jsonl`` is skipped and listed in ``problems`` instead).
     """
-    path = Path(directory) / LEARNED_FILE
-    if not path.is_file():
-        return LearnedLexicon()
-    with open(path, encoding="utf-8", newline="") as handle:
-        return _parse_learned(handle.read(), str(path))
+    d = Path(directory)
+    path = d / LEARNED_FILE
+    learned = LearnedLexicon()
+    if path.is_file():
+        with open(path, encoding="utf-8", newline="") as handle:
+            learned = _parse_learned(handle.read(), str(path))
+    extra = d / TENTATIVE_FILE
+    if not extra.is_file():
+        return learned
+    records, problems = _parse_tentative(extra.read_bytes().decode("utf-8", errors="replace"), str(extra))
+    kept = {s.key for s in learned.statements}
+    tentative = tuple(s for s in records if s.status == "tentative" and s.key not in kept)
+    refused = tuple(s for s in records if s.status == "refused")
+    return replace(learned, tentative=tentative, refused=refused, problems=tuple(problems))
 
 
 def _base_paths(directory: Path) -> list[Path]:
@@ -291,11 +420,18 @@ def _write_unlocked(directory: Path, learned: LearnedLexicon) -> None:
         compile_entries(files, hierarchy)
     except LexiconError as exc:
         raise LearnError(f"refusing to write learned words after which the lexicon would not load: {exc}") from exc
+    # learned.ccg first: a crash between the two writes leaves a promoted statement in both files,
+    # and a kept statement wins over its tentative copy when read.
     atomic_write(path, text)
+    extra = directory / TENTATIVE_FILE
+    body = _render_tentative(learned)
+    if body or extra.exists():
+        atomic_write(extra, body)
 
 
 def write_learned(directory: str | os.PathLike[str], learned: LearnedLexicon) -> None:
-    """Write ``learned.ccg`` (validated with the other files of ``directory``, atomic, under its lock).
+    """Write ``learned.ccg`` and ``tentative.jsonl`` (validated with the other files of ``directory``,
+    atomic, under its lock).
 
     Raises:
         LearnError: if the lexicon would not load afterwards (nothing is written then).
@@ -421,26 +557,7 @@ def _correct(result: ParseResult, target: Term, hierarchy: TypeHierarchy) -> Rea
     return None
 
 
-def _leaf_entries(reading: Reading) -> list[LexicalEntry]:
-    return [d.entry for d in reading.derivation.leaves() if d.rule == "lex" and d.entry is not None]
-
-
-# --------------------------------------------------------------------------- induction
-
-
-def _ngrams(tokens: tuple[str, ...], base_words: frozenset[str], max_n: int, max_known: int) -> list[tuple[str, ...]]:
-    out: list[tuple[str, ...]] = []
-    for i in range(len(tokens)):
-        for n in range(1, max_n + 1):
-            if i + n > len(tokens):
-                break
-            words = tokens[i : i + n]
-            if any(len(w) > _MAX_WORD_LENGTH for w in words):
-                break
-            known = sum(w in base_words for w in words)
-            if known < len(words) and known <= max_known and words not in out:
-                out.append(words)
-    return out
+# --------------------------------------------------------------------------- alignment
 
 
 @lru_cache(maxsize=4096)
@@ -448,49 +565,306 @@ def _is_entity(c: Constant) -> bool:
     return not isinstance(c.type, FunctionType) and str(c.type) != "t"
 
 
-def _is_modifier(category: object) -> bool:
-    """``X/X`` or ``X\\X`` (``please :- S/S``): a word that leaves its argument's meaning as it is.
-
-    Only such constant-free entries are copied to new words ("kindly"); copying ``NP/N``
-    or ``PP/NP`` to any unknown word lets GENLEX explain a sentence it cannot parse with
-    nonsense ("take [the big]=coffee [boss]=to [a cuppa]=alice").
-    """
-    return isinstance(category, ComplexCategory) and category.result == category.argument
+#: The slots of a request an entity constant can fill (the roles of :data:`lexicon.reading.ROLE_TYPES`).
+_SLOT_ROLES = frozenset({"recipient", "item", "room"})
 
 
-def _candidate_statements(
-    words: tuple[str, ...], target: Term, ctx: LearningContext, params: LearnParams
-) -> list[Entry | Lexeme]:
-    target_consts = constants(target)
-    wanted = set(target_consts)
-    out: list[Entry | Lexeme] = []
-    seen: set[tuple[object, ...]] = set()
+def _role(c: Constant, h: TypeHierarchy) -> str | None:
+    """What an entity constant is, by its type: ``"speaker"``, ``"recipient"``, ``"item"``, ``"room"``,
+    ``"answer"``, or ``None`` for an open or anaphoric one ("someone", "it") and any other."""
+    if not _is_entity(c):
+        return None
+    special = [name for name, _ in ANAPHOR_TYPES] + list(OPEN_TYPES)
+    if any(h.is_subtype(c.type, AtomicType(name)) for name in special):
+        return None
+    for name, role in ROLE_TYPES:
+        if h.is_subtype(c.type, AtomicType(name)):
+            return role
+    return None
 
-    def add(s: Entry | Lexeme) -> None:
-        k = _statement_key(s)
-        if k not in seen:
-            seen.add(k)
-            out.append(s)
 
-    w0 = params.initial_weight
-    for c in target_consts:
-        if not _is_entity(c):
+@dataclass(frozen=True, slots=True)
+class _Words:
+    """What the lexicon says about single tokens, for alignment."""
+
+    known: frozenset[str]  # every token some entry covers
+    values: dict[str, frozenset[Constant]]  # token -> the entities (of a slot role) or tasks it names
+    answers: frozenset[str]  # tokens of yes/no entries
+
+
+def _words(ctx: LearningContext, current: Sequence[LexicalEntry]) -> _Words:
+    key = ("words-of", tuple(current))
+    hit = ctx._cache.get(key)
+    if isinstance(hit, _Words):
+        return hit
+    values: dict[str, set[Constant]] = {}
+    answers: set[str] = set()
+    for e in tuple(ctx.entries) + tuple(current):
+        cs = constants(e.semantics)
+        if len(e.tokens) == 1 and any(not _is_entity(c) for c in cs):
+            # a verb ("bring"): a word of its tasks, even where a reading skips it
+            values.setdefault(e.tokens[0], set()).update(c for c in cs if not _is_entity(c))
             continue
-        lexeme = Lexeme(words, (c,), w0)
+        if not cs or not all(_is_entity(c) for c in cs):
+            continue
+        for c in cs:
+            role = _role(c, ctx.hierarchy)
+            if role == "answer":
+                answers.update(e.tokens)
+            elif role in _SLOT_ROLES:
+                for tok in e.tokens:
+                    values.setdefault(tok, set()).add(c)
+    known = ctx.words | frozenset(t for e in current for t in e.tokens)
+    out = _Words(known, {k: frozenset(v) for k, v in values.items()}, frozenset(answers))
+    ctx._cache[key] = out
+    return out
+
+
+def _blocked(token: str, words: _Words) -> str | None:
+    """Why ``token`` may never be part of a learned phrase, or ``None``."""
+    if token in words.values:
+        return "a known name or verb"
+    if token in words.answers:
+        return "a yes or no"
+    if token in NEGATIONS:
+        return "a negation"
+    if any(token in marker for marker in SELF_CORRECTIONS):
+        return "a self-correction"
+    if len(token) == 1 or token in _CONTRACTION_RESIDUE:
+        return "a lone letter"
+    if len(token) > _MAX_WORD_LENGTH or not any(ch.isalpha() for ch in token):
+        return "no word"
+    return None
+
+
+def _self_correction(tokens: tuple[str, ...]) -> tuple[str, ...] | None:
+    for marker in SELF_CORRECTIONS:
+        n = len(marker)
+        if any(tokens[i : i + n] == marker for i in range(len(tokens) - n + 1)):
+            return marker
+    return None
+
+
+def _leaf_entries(reading: Reading) -> list[LexicalEntry]:
+    return [d.entry for d in reading.derivation.leaves() if d.rule == "lex" and d.entry is not None]
+
+
+def _agrees(
+    reading: Reading, tokens: tuple[str, ...], allowed: frozenset[Constant], words: _Words, h: TypeHierarchy
+) -> tuple[frozenset[Constant], bool] | None:
+    """``(constants the reading's words say, whether it names the speaker)`` when every task and entity
+    it reads, and every known name it skips, is one of ``allowed``; else ``None``."""
+    read: set[Constant] = set()
+    speaker = False
+    for e in _leaf_entries(reading):
+        for c in constants(e.semantics):
+            if not _is_entity(c):
+                if c not in allowed:  # another task ("take" read as mention)
+                    return None
+                read.add(c)
+                continue
+            role = _role(c, h)
+            if role == "speaker":
+                speaker = True
+            elif role in _SLOT_ROLES:
+                if c not in allowed:  # another item, person or room
+                    return None
+                read.add(c)
+    for i in reading.skipped:
+        named = words.values.get(tokens[i])
+        if named:
+            if not named & allowed:  # "alice" skipped in a request for bob, "find" in a delivery
+                return None
+            read.update(named & allowed)
+    return frozenset(read), speaker
+
+
+@dataclass(frozen=True, slots=True)
+class Alignment:
+    """What :func:`align` found in one line.
+
+    Attributes:
+        statements: what the line teaches (``()`` when it teaches nothing).
+        reason: ``"aligned"``, or why nothing is learned.
+        gaps: the confirmed request's constants that no word of the line says.
+        spans: the unread spans that could fill them.
+    """
+
+    statements: tuple[Entry | Lexeme, ...] = ()
+    reason: str = ""
+    gaps: tuple[Constant, ...] = ()
+    spans: tuple[tuple[str, ...], ...] = ()
+
+
+def _phrases(piece: Sequence[int], tokens: tuple[str, ...], words: _Words, p: LearnParams) -> list[tuple[str, ...]]:
+    """Sub-spans of ``piece`` holding every unknown word of it (at most ``max_known_words`` known ones)."""
+    unknown = [i for i in piece if tokens[i] not in words.known]
+    lo, hi = unknown[0], unknown[-1] + 1
+    out: list[tuple[str, ...]] = []
+    for start in range(piece[0], lo + 1):
+        for end in range(hi, piece[-1] + 2):
+            phrase = tokens[start:end]
+            if len(phrase) <= p.max_ngram and sum(w in words.known for w in phrase) <= p.max_known_words:
+                out.append(phrase)
+    return out
+
+
+def _typed(words: tuple[str, ...], gap: Constant, allowed: frozenset[Constant], ctx: LearningContext, w0: float) -> list[Entry | Lexeme]:
+    """The statements that let ``words`` mean ``gap`` with its own type: a lexeme of the entity (its
+    entries' copies when no template fits), or copies of the known verb entries of the task."""
+    if _is_entity(gap):
+        lexeme = Lexeme(words, (gap,), w0)
         if ctx.expand(lexeme):
-            add(lexeme)
-        else:  # no template for the type: copy the entity's own entries
-            for e in ctx.entries:
-                if constants(e.semantics) == (c,):
-                    add(Entry(words, e.category, e.semantics, w0))
+            return [lexeme]
+        return [Entry(words, e.category, e.semantics, w0) for e in ctx.entries if constants(e.semantics) == (gap,)]
+    out: list[Entry | Lexeme] = []
     for e in ctx.entries:
         cs = constants(e.semantics)
-        if cs:
-            if all(c in wanted for c in cs) and any(not _is_entity(c) for c in cs):
-                add(Entry(words, e.category, e.semantics, w0))
-        elif len(words) <= params.function_ngram and _is_modifier(e.category):
-            add(Entry(words, e.category, e.semantics, w0))
+        if gap in cs and all(c in allowed for c in cs):
+            s = Entry(words, e.category, e.semantics, w0)
+            if s not in out:
+                out.append(s)
     return out
+
+
+def _show(c: Constant) -> str:
+    return c.name
+
+
+def align(
+    utterance: str,
+    meaning: Term,
+    ctx: LearningContext,
+    learned: Sequence[LearnedStatement] = (),
+    params: LearnParams | None = None,
+    *,
+    forgotten: Iterable[tuple[str, ...]] = (),
+    refused: Iterable[LearnedStatement] = (),
+    corrected: bool = False,
+) -> Alignment:
+    """Align the unread words of ``utterance`` with the gaps of the confirmed ``meaning`` (see the module docstring).
+
+    Args:
+        utterance: what the person said.
+        meaning: the confirmed logical form.
+        ctx: the base lexicon.
+        learned: learned statements; the kept ones are in the parser while aligning.
+        params: see :class:`LearnParams`.
+        forgotten: phrases never to propose.
+        refused: statements a person refused (their phrase is never proposed for that meaning again).
+        corrected: the person corrected this line later in its dialog: it teaches nothing.
+
+    Returns:
+        an :class:`Alignment`: the statements (weight ``initial_weight``) the line teaches, or
+        none and why.
+    """
+    p = params or LearnParams()
+    if corrected:
+        return Alignment(reason="the person corrected this line later in the dialog")
+    target = normalize(meaning)
+    h = ctx.hierarchy
+    current = [e for s in learned if s.status == "kept" for e in ctx.expand(s.statement)]
+    result = ctx.parser(current, p.n_best).parse(utterance)
+    tokens = result.tokens
+    if result.best is not None and meaning_matches(result.best.semantics, target, h):
+        return Alignment(reason="the line already reads as the confirmed request")
+    marker = _self_correction(tokens)
+    if marker is not None:
+        return Alignment(reason=f"the line corrects itself ({' '.join(marker)!r})")
+    allowed = frozenset(constants(target))
+    slots = [c for c in constants(target) if not _is_entity(c) or _role(c, h) in _SLOT_ROLES]
+    words = _words(ctx, current)
+    base: tuple[Reading | None, frozenset[Constant], bool] | None = None
+    for reading in result.readings:
+        agreed = _agrees(reading, tokens, allowed, words, h)
+        if agreed is not None:
+            base = (reading, *agreed)
+            break
+    if base is None and result.readings:
+        return Alignment(reason="no reading of the line agrees with the confirmed request")
+    reading0, said, speaker = base if base is not None else (None, frozenset(), False)
+    skipped = sorted(reading0.skipped) if reading0 is not None else list(range(len(tokens)))
+    if reading0 is None:  # no reading at all: the known names the line holds must agree too
+        for tok in tokens:
+            named = words.values.get(tok)
+            if named and not named & allowed:
+                return Alignment(reason="the line names another thing than the confirmed request")
+            said = said | (named or frozenset()) & allowed
+    gaps = tuple(
+        c for c in slots
+        if c not in said and not (speaker and _role(c, h) == "recipient")
+    )
+    if not gaps:
+        return Alignment(reason="every slot of the request is said by a known word; the unread words fill no gap")
+    pieces: list[list[int]] = []
+    run: list[int] = []
+    for i in skipped:
+        if run and i != run[-1] + 1:
+            pieces.append(run)
+            run = []
+        if _blocked(tokens[i], words) is not None:
+            if run:
+                pieces.append(run)
+            run = []
+            continue
+        run.append(i)
+    if run:
+        pieces.append(run)
+    pieces = [piece for piece in pieces if any(tokens[i] not in words.known for i in piece)]
+    spans = tuple(tuple(tokens[i] for i in piece) for piece in pieces)
+    shown = f"{len(pieces)} span{'s' if len(pieces) != 1 else ''} ({'; '.join(' '.join(s) for s in spans) or 'none'}) " \
+            f"for {len(gaps)} gap{'s' if len(gaps) != 1 else ''} ({', '.join(_show(c) for c in gaps)})"
+    if len(pieces) != len(gaps) or len(gaps) > _MAX_GAPS:
+        return Alignment(reason=f"ambiguous: {shown}", gaps=gaps, spans=spans)
+    banned = set(forgotten)
+    refused_families = {s.family for s in refused}
+    known = {_entry_key(e) for e in ctx.entries} | {_entry_key(e) for e in current}
+    found: list[tuple[Entry | Lexeme, ...]] = []
+    for order in itertools.permutations(gaps):
+        owners: dict[tuple[object, ...], tuple[int, Entry | Lexeme]] = {}
+        extra: list[LexicalEntry] = []
+        for k, (piece, gap) in enumerate(zip(pieces, order)):
+            for phrase in _phrases(piece, tokens, words, p):
+                if phrase in banned:
+                    continue
+                # A longer phrase costs a little more, so that of two equally good readings the one
+                # with the shorter new statement wins: "soda", not "a soda".
+                tie_break = p.phrase_penalty * (len(phrase) - 1)
+                for s in _typed(phrase, gap, allowed, ctx, p.initial_weight):
+                    if _family(s) in refused_families:
+                        continue
+                    for e in ctx.expand(replace(s, weight=s.weight - tie_break)):
+                        ek = _entry_key(e)
+                        if ek not in known and ek not in owners:
+                            owners[ek] = (k, s)
+                            extra.append(e)
+        if len({k for k, _ in owners.values()}) < len(pieces):
+            continue
+        parsed = ctx.parser(current + extra, p.n_best).parse(utterance)
+        for reading in parsed.readings:
+            agreed = _agrees(reading, tokens, allowed, words, h)
+            if agreed is None:
+                continue
+            used: dict[int, list[Entry | Lexeme]] = {}
+            for e in _leaf_entries(reading):
+                owner = owners.get(_entry_key(e))
+                if owner is not None and owner[1] not in used.setdefault(owner[0], []):
+                    used[owner[0]].append(owner[1])
+            if len(used) == len(pieces) and all(len(v) == 1 for v in used.values()):
+                found.append(tuple(used[k][0] for k in range(len(pieces))))
+            break  # only the best agreeing reading counts
+    if not found:
+        return Alignment(reason=f"no typed statement for {shown} gives a reading that agrees", gaps=gaps, spans=spans)
+    if len(set(found)) > 1:
+        return Alignment(reason=f"ambiguous: {shown} align in {len(set(found))} ways", gaps=gaps, spans=spans)
+    kept = list(found[0])
+    for s in list(kept):
+        for sibling in _siblings(s, ctx, p):
+            if sibling not in kept and _family(sibling) not in refused_families and all(
+                _entry_key(e) not in known for e in ctx.expand(sibling)
+            ):
+                kept.append(sibling)
+    return Alignment(tuple(kept), "aligned", gaps, spans)
 
 
 def induce(
@@ -501,63 +875,14 @@ def induce(
     params: LearnParams | None = None,
     *,
     forgotten: Iterable[tuple[str, ...]] = (),
+    refused: Iterable[LearnedStatement] = (),
+    corrected: bool = False,
 ) -> tuple[Entry | Lexeme, ...]:
-    """Propose new statements that let ``utterance`` parse to ``meaning`` (template GENLEX).
+    """The statements :func:`align` finds for ``utterance`` and ``meaning`` (``()`` when it teaches nothing).
 
-    Args:
-        utterance: what the user said.
-        meaning: the confirmed logical form.
-        ctx: the base lexicon.
-        learned: statements learned so far (in the parser while inducing, and their words
-            may be re-learned when they led to a wrong reading).
-        params: see :class:`LearnParams`.
-        forgotten: phrases never to propose.
-
-    Returns:
-        the new statements (weight ``initial_weight``) that the best reading with the
-        confirmed meaning uses; ``()`` when the utterance already parses to it, or when
-        no candidate makes it parse.
+    Takes the arguments of :func:`align`.
     """
-    p = params or LearnParams()
-    target = normalize(meaning)
-    h = ctx.hierarchy
-    current = [e for s in learned for e in ctx.expand(s.statement)]
-    learned_keys = {_entry_key(e) for e in current}
-    result = ctx.parser(current, p.n_best).parse(utterance)
-    if result.best is not None and meaning_matches(result.best.semantics, target, h):
-        return ()
-    banned = set(forgotten)
-    known = {_entry_key(e) for e in ctx.entries} | learned_keys
-    owners: dict[tuple[object, ...], Entry | Lexeme] = {}
-    extra: list[LexicalEntry] = []
-    for words in _ngrams(result.tokens, ctx.words, p.max_ngram, p.max_known_words):
-        if words in banned:
-            continue
-        # While inducing, a longer phrase costs a little more, so that of two equally good
-        # parses the one with the shorter (more general) new entry wins: "soda", not "a soda".
-        tie_break = p.phrase_penalty * (len(words) - 1)
-        for s in _candidate_statements(words, target, ctx, p):
-            for e in ctx.expand(replace(s, weight=s.weight - tie_break)):
-                k = _entry_key(e)
-                if k in known or k in owners:
-                    continue
-                owners[k] = s
-                extra.append(e)
-    if not extra:
-        return ()
-    reading = _correct(ctx.parser(current + extra, p.n_best).parse(utterance), target, h)
-    if reading is None:
-        return ()
-    kept: list[Entry | Lexeme] = []
-    for e in _leaf_entries(reading):
-        owner = owners.get(_entry_key(e))
-        if owner is not None and owner not in kept:
-            kept.append(owner)
-    for s in list(kept):
-        for sibling in _siblings(s, ctx, p):
-            if all(_entry_key(e) not in known for e in ctx.expand(sibling)) and sibling not in kept:
-                kept.append(sibling)
-    return tuple(kept)
+    return align(utterance, meaning, ctx, learned, params, forgotten=forgotten, refused=refused, corrected=corrected).statements
 
 
 def _actions(term: Term) -> frozenset[Constant]:
@@ -606,7 +931,11 @@ def train(
     learned: Sequence[LearnedStatement],
     params: LearnParams | None = None,
 ) -> tuple[tuple[LearnedStatement, ...], int]:
-    """Perceptron weights, evidence counts and pruning for ``learned`` over ``pairs``.
+    """Perceptron weights, evidence counts and pruning for the kept statements ``learned`` over ``pairs``.
+
+    A statement's evidence is the stored pairs among its :attr:`LearnedStatement.pairs` (those that
+    aligned it) and the pairs whose best reading is right and uses it; without any (and without
+    a person's yes) it is dropped.
 
     Returns:
         the surviving statements (new weights, evidence, supporting pair ids), in the
@@ -663,7 +992,12 @@ def train(
         right += 1
         for k in dict.fromkeys(owner[_entry_key(e)] for e in _leaf_entries(best) if _entry_key(e) in owner):
             support[k].append(pair.id)
-    # A frame with no evidence of its own stays while another frame of the same verb has some.
+    # Evidence: the stored pairs that aligned a statement and those whose best reading is right and
+    # uses it. A frame with no evidence of its own stays while another frame of the same verb has
+    # some; a statement a person confirmed always stays.
+    stored = {pair.id for pair in pairs}
+    for s in learned:
+        support[s.key] = list(dict.fromkeys([i for i in s.pairs if i in stored] + support[s.key]))
     families = {
         (s.words, _actions(s.statement.semantics))
         for s in learned
@@ -673,12 +1007,13 @@ def train(
     for s in learned:
         ids = support[s.key]
         family = isinstance(s.statement, Entry) and (s.words, _actions(s.statement.semantics)) in families
-        if ids or family:
-            out.append(LearnedStatement(replace(s.statement, weight=round(weights[s.key], 6)), len(ids), tuple(ids)))
+        if ids or family or s.confirmed:
+            statement = replace(s.statement, weight=round(weights[s.key], 6))
+            out.append(LearnedStatement(statement, len(ids), tuple(ids), confirmed=s.confirmed))
     return tuple(out), right
 
 
-# --------------------------------------------------------------------------- learn / forget
+# --------------------------------------------------------------------------- learn / confirm / forget
 
 
 @dataclass(frozen=True, slots=True)
@@ -686,27 +1021,32 @@ class LearnReport:
     """What one learning step did.
 
     Attributes:
-        added: statements that are new in ``learned.ccg``.
-        removed: statements that were pruned (or forgotten).
-        learned: every learned statement afterwards.
+        added: statements that became kept in this step (now in ``learned.ccg``, used by the parser).
+        removed: kept statements that were pruned (or forgotten).
+        learned: every kept statement afterwards.
+        tentative: the tentative statements this step aligned (new ones, or old ones with more
+            evidence that is still not enough).
         pairs: how many pairs were used.
         parsed_before, parsed_after: how many of them parsed to their confirmed meaning before and after.
-        problems: lines of the pair store that were skipped, as ``path:line: message``.
+        problems: lines of the pair store (or of ``tentative.jsonl``) that were skipped, as ``path:line: message``.
         path: the ``learned.ccg`` written.
+        reasons: for each pair learned from, ``(pair id, why it taught what it taught)``.
     """
 
     added: tuple[LearnedStatement, ...] = ()
     removed: tuple[LearnedStatement, ...] = ()
     learned: tuple[LearnedStatement, ...] = ()
+    tentative: tuple[LearnedStatement, ...] = ()
     pairs: int = 0
     parsed_before: int = 0
     parsed_after: int = 0
     problems: tuple[str, ...] = ()
     path: str = ""
+    reasons: tuple[tuple[str, str], ...] = ()
 
     @property
     def changed(self) -> bool:
-        """True when statements were added or removed."""
+        """True when kept statements were added or removed."""
         return bool(self.added or self.removed)
 
 
@@ -730,52 +1070,146 @@ def learn(
     params: LearnParams | None = None,
     problems: Sequence[str] = (),
     config: ParserConfig | None = None,
+    corrected: Iterable[str] = (),
 ) -> LearnReport:
-    """Learn from ``pairs`` into ``directory/learned.ccg`` (induction, perceptron, pruning; one locked step).
+    """Learn from ``pairs`` into ``directory`` (alignment, evidence, perceptron, pruning; one locked step).
+
+    Every statement a new pair aligns gets that pair as evidence; a tentative statement with
+    ``min_dialogs`` distinct pairs becomes kept.
 
     Args:
         directory: the lexicon directory (e.g. ``WORKSPACE/lexicon``).
         pairs: every stored pair (the perceptron and the evidence run over all of them).
-        new: the pairs to induce from (default: all of ``pairs``); the agent passes just the
+        new: the pairs to align (default: all of ``pairs``); the agent passes just the
             pair of the dialog that ended.
-        reset: start from no learned statements (forgotten phrases stay forgotten).
+        reset: start from no learned statements, kept or tentative (forgotten phrases stay
+            forgotten, refused statements refused).
         params: see :class:`LearnParams`.
         problems: pair-store problems to pass through into the report.
         config: the parser configuration.
+        corrected: ids of pairs whose line the person corrected later in its dialog (they teach nothing).
 
     Raises:
         LearnError: no usable lexicon directory, or a result that would not load.
     """
     p = params or LearnParams()
     d = Path(directory)
+    bad = set(corrected)
     with file_lock(d / ".lock"):
         ctx = LearningContext.from_directory(d, config)
         old = read_learned(d)
-        start = () if reset else old.statements
+        kept = [] if reset else list(old.statements)
+        tentative = {} if reset else {s.key: s for s in old.tentative}
         before = _count_right(pairs, ctx, old.statements, p.n_best)
-        current = list(start)
+        touched: list[tuple[object, ...]] = []
+        reasons: list[tuple[str, str]] = []
         for pair in pairs if new is None else new:
-            for s in induce(pair.utterance, pair.meaning, ctx, current, p, forgotten=old.forgotten):
-                current.append(LearnedStatement(s, 0, ()))
-        kept, after = train(pairs, ctx, current, p)
+            found = align(pair.utterance, pair.meaning, ctx, kept, p, forgotten=old.forgotten, refused=old.refused,
+                          corrected=pair.id in bad)
+            reasons.append((pair.id, found.reason))
+            kept_keys = {s.key for s in kept}
+            for s in found.statements:
+                k = _statement_key(s)
+                if k in kept_keys:
+                    continue
+                prior = tentative.get(k)
+                ids = prior.pairs if prior is not None else ()
+                if pair.id not in ids:
+                    ids = ids + (pair.id,)
+                tentative[k] = LearnedStatement(s, len(ids), ids, prior.confirmed if prior else False, "tentative")
+                if k not in touched:
+                    touched.append(k)
+            # Evidence before trust: a statement aligned by enough distinct dialogs is kept (used by the parser).
+            for k, s in list(tentative.items()):
+                if s.evidence >= p.min_dialogs:
+                    kept.append(replace(s, status="kept"))
+                    del tentative[k]
+        trained, after = train(pairs, ctx, kept, p)
         old_keys = {s.key for s in old.statements}
-        new_keys = {s.key for s in kept}
-        result = LearnedLexicon(kept, old.forgotten, old.foreign)
+        new_keys = {s.key for s in trained}
+        result = LearnedLexicon(trained, old.forgotten, old.foreign, tuple(tentative.values()), old.refused)
         _write_unlocked(d, result)
     return LearnReport(
-        added=tuple(s for s in kept if s.key not in old_keys),
+        added=tuple(s for s in trained if s.key not in old_keys),
         removed=tuple(s for s in old.statements if s.key not in new_keys),
-        learned=kept,
+        learned=trained,
+        tentative=tuple(tentative[k] for k in touched if k in tentative),
         pairs=len(pairs),
         parsed_before=before,
         parsed_after=after,
-        problems=tuple(str(x) for x in problems),
+        problems=tuple(str(x) for x in problems) + old.problems,
         path=str(d / LEARNED_FILE),
+        reasons=tuple(reasons),
     )
 
 
+def _family_of(statement: LearnedStatement | Entry | Lexeme) -> tuple[tuple[str, ...], frozenset[Constant]]:
+    return statement.family if isinstance(statement, LearnedStatement) else _family(statement)
+
+
+def confirm(directory: str | os.PathLike[str], statement: LearnedStatement | Entry | Lexeme) -> tuple[LearnedStatement, ...]:
+    """A person said yes to ``statement``: it and the other frames of its phrase and meaning are kept at once.
+
+    Args:
+        directory: the lexicon directory.
+        statement: a tentative (or kept) statement; every tentative statement with its phrase and
+            constants (the frames of one learned verb) is confirmed with it.
+
+    Returns:
+        the statements now kept as confirmed by a person (``()`` when none matched).
+
+    Raises:
+        LearnError: if the lexicon would not load with them (nothing is written then).
+    """
+    family = _family_of(statement)
+    d = Path(directory)
+    with file_lock(d / ".lock"):
+        old = read_learned(d)
+        moved = tuple(replace(s, status="kept", confirmed=True) for s in old.tentative if s.family == family)
+        kept = [replace(s, confirmed=True) if s.family == family else s for s in old.statements]
+        marked = tuple(s for s in kept if s.family == family)
+        if not moved and not marked:
+            return ()
+        rest = tuple(s for s in old.tentative if s.family != family)
+        _write_unlocked(d, replace(old, statements=tuple(kept) + moved, tentative=rest))
+    return marked + moved
+
+
+def refuse(directory: str | os.PathLike[str], statement: LearnedStatement | Entry | Lexeme) -> tuple[LearnedStatement, ...]:
+    """A person said no to ``statement``: its phrase and meaning (all frames) are dropped and never proposed again.
+
+    Returns:
+        the statements dropped (tentative or kept), now listed as refused.
+
+    Raises:
+        LearnError: if the lexicon would not load afterwards (nothing is written then).
+    """
+    family = _family_of(statement)
+    d = Path(directory)
+    with file_lock(d / ".lock"):
+        old = read_learned(d)
+        dropped = tuple(s for s in old.tentative + old.statements if s.family == family)
+        refused = old.refused + tuple(replace(s, status="refused", confirmed=False) for s in dropped
+                                      if s.key not in {r.key for r in old.refused})
+        if not dropped:
+            if isinstance(statement, LearnedStatement):
+                refused = old.refused + (replace(statement, status="refused", confirmed=False),)
+            else:
+                refused = old.refused + (LearnedStatement(statement, status="refused"),)
+        _write_unlocked(
+            d,
+            replace(
+                old,
+                statements=tuple(s for s in old.statements if s.family != family),
+                tentative=tuple(s for s in old.tentative if s.family != family),
+                refused=refused,
+            ),
+        )
+    return dropped
+
+
 def forget(directory: str | os.PathLike[str], words: str | Sequence[str]) -> tuple[LearnedStatement, ...]:
-    """Remove every learned statement for the phrase ``words`` and never learn it again.
+    """Remove every learned statement for the phrase ``words``, kept or tentative, and never learn it again.
 
     Returns:
         the removed statements (``()`` when there was none; the phrase is listed as forgotten anyway).
@@ -789,8 +1223,15 @@ def forget(directory: str | os.PathLike[str], words: str | Sequence[str]) -> tup
     d = Path(directory)
     with file_lock(d / ".lock"):
         old = read_learned(d)
-        removed = tuple(s for s in old.statements if s.words == phrase)
+        removed = tuple(s for s in old.statements + old.tentative if s.words == phrase)
         forgotten = old.forgotten if phrase in old.forgotten else old.forgotten + (phrase,)
-        kept = tuple(s for s in old.statements if s.words != phrase)
-        _write_unlocked(d, LearnedLexicon(kept, forgotten, old.foreign))
+        _write_unlocked(
+            d,
+            replace(
+                old,
+                statements=tuple(s for s in old.statements if s.words != phrase),
+                tentative=tuple(s for s in old.tentative if s.words != phrase),
+                forgotten=forgotten,
+            ),
+        )
     return removed

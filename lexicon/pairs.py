@@ -28,6 +28,7 @@ import datetime as _dt
 import hashlib
 import json
 import os
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -71,7 +72,11 @@ class PairStoreError(LexiconError, ValueError):
 
 
 def pair_id(utterance: str, meaning: Term | str, transcript: str | None) -> str:
-    """A short stable id of a pair: the first 12 hex digits of a SHA-1 of its three fields."""
+    """A short stable id of a pair: the first 12 hex digits of a SHA-1 of its three fields.
+
+    :meth:`PairStore.append` gives a pair whose id the store holds already (the same line
+    confirmed again) the id of ``transcript`` + ``#2``, ``#3`` ..., so each dialog has its own id.
+    """
     text = f"{utterance}\x1f{meaning}\x1f{transcript or ''}"
     return hashlib.sha1(text.encode("utf-8")).hexdigest()[:12]
 
@@ -212,9 +217,16 @@ class PairStore:
         text = _check_utterance(utterance)
         term = _check_meaning(meaning, hierarchy)
         ref = self._transcript_ref(transcript)
-        pair = TrainingPair(text, term, ref, str(source), _now(), pair_id(text, term, ref))
         with file_lock(self.directory / ".lock"):
             old = self.path.read_bytes().decode("utf-8", errors="replace") if self.path.exists() else ""
+            # Each stored pair is one dialog: the same line confirmed again (without a transcript
+            # to tell the two apart) gets its own id, so evidence can count distinct dialogs.
+            taken = set(re.findall(r'"id":\s*"([^"]*)"', old))
+            ident, n = pair_id(text, term, ref), 1
+            while ident in taken:
+                n += 1
+                ident = pair_id(text, term, f"{ref or ''}#{n}")
+            pair = TrainingPair(text, term, ref, str(source), _now(), ident)
             if old and not old.endswith("\n"):
                 old += "\n"
             atomic_write(self.path, old + pair.to_json() + "\n")
