@@ -1,6 +1,6 @@
 """The learning commands of ``ccgdialog lexicon``: list learned words, forget one, re-learn from all pairs.
 
-    ccgdialog lexicon list --learned     learned statements with weight and evidence, and forgotten phrases
+    ccgdialog lexicon list --learned     kept and tentative statements with their evidence, refused and forgotten ones
     ccgdialog lexicon forget WORDS       remove the learned statements of a phrase and never learn it again
     ccgdialog lexicon learn [--keep]     re-learn from every stored pair (WORKSPACE/pairs/)
 
@@ -43,7 +43,10 @@ def _row(s: object) -> dict[str, object]:
 
     assert isinstance(s, LearnedStatement)
     st = s.statement
-    row: dict[str, object] = {"words": list(s.words), "weight": s.weight, "evidence": s.evidence, "pairs": list(s.pairs)}
+    row: dict[str, object] = {
+        "words": list(s.words), "weight": s.weight, "status": s.status, "evidence": s.evidence,
+        "pairs": list(s.pairs), "confirmed": s.confirmed,
+    }
     if isinstance(st, Lexeme):
         row["constants"] = [str(c) for c in st.constants]
     else:
@@ -52,25 +55,46 @@ def _row(s: object) -> dict[str, object]:
     return row
 
 
+def _evidence(s: object) -> str:
+    """``kept, evidence 2 (pairs a1,b2)`` and ``, confirmed by a person`` when one said yes."""
+    from lexicon.learn import LearnedStatement
+
+    assert isinstance(s, LearnedStatement)
+    shown = ",".join(s.pairs[:6]) + (",..." if len(s.pairs) > 6 else "")
+    text = f"{s.status}, evidence {s.evidence}" + (f" (pairs {shown})" if shown else "")
+    return text + (", confirmed by a person" if s.confirmed else "")
+
+
 def list_learned(args: argparse.Namespace) -> int:
-    """``lexicon list --learned``: one learned statement a line with its evidence, then the forgotten phrases."""
+    """``lexicon list --learned``: the kept statements (what the parser uses), then the tentative ones
+    (waiting for a second dialog or a person's yes), one a line with its evidence; then the refused
+    statements and the forgotten phrases. Skipped lines of the tentative file are warnings on stderr."""
     from lexicon.learn import read_learned
 
     learned = read_learned(_directory(args))
+    for problem in learned.problems:
+        print(f"warning: {problem}", file=sys.stderr)
     if getattr(args, "json", False):
         print(
             dump(
                 args,
-                {"learned": [_row(s) for s in learned.statements], "forgotten": [list(w) for w in learned.forgotten]},
+                {
+                    "learned": [_row(s) for s in learned.statements],
+                    "tentative": [_row(s) for s in learned.tentative],
+                    "refused": [_row(s) for s in learned.refused],
+                    "forgotten": [list(w) for w in learned.forgotten],
+                },
                 ensure_ascii=False,
             )
         )
         return 0
-    for s in learned.statements:
-        print(f"{s.statement}    # evidence {s.evidence}")
+    for s in learned.statements + learned.tentative:
+        print(f"{s.statement}    # {_evidence(s)}")
+    for s in learned.refused:
+        print(f"# refused: {s.statement}")
     for words in learned.forgotten:
         print(f"# forgotten: {' '.join(words)}")
-    if not learned.statements and not learned.forgotten:
+    if not (learned.statements or learned.tentative or learned.refused or learned.forgotten):
         print("no learned words", file=sys.stderr)
     return 0
 
@@ -88,7 +112,7 @@ def _forget(args: argparse.Namespace) -> int:
     else:
         for s in removed:
             print(f"removed {s.statement}")
-        print(f"forgot {' '.join(args.words)!r} ({len(removed)} learned statement(s) removed; it will not be learned again)")
+        print(f"forgot {' '.join(args.words)!r} ({len(removed)} kept or tentative statement(s) removed; it will not be learned again)")
     return 0
 
 
@@ -102,7 +126,7 @@ def _learn(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
     from grammars import default_workspace
-    from lexicon.learn import LearnParams, learn
+    from lexicon.learn import LearnParams, learn, read_learned
     from lexicon.pairs import PairStore
     from lexicon.format import read_types
 
@@ -129,19 +153,23 @@ def _learn(args: argparse.Namespace) -> int:
                     "added": [_row(s) for s in report.added],
                     "removed": [_row(s) for s in report.removed],
                     "learned": [_row(s) for s in report.learned],
+                    "tentative": [_row(s) for s in read_learned(directory).tentative],
                     "problems": list(report.problems),
                 },
                 ensure_ascii=False,
             )
         )
     else:
+        waiting = read_learned(directory).tentative
         print(
             f"{report.pairs} pair(s); {report.parsed_before} parsed to their confirmed meaning before, "
-            f"{report.parsed_after} after; {len(report.learned)} learned statement(s) "
-            f"(+{len(report.added)} -{len(report.removed)})"
+            f"{report.parsed_after} after; {len(report.learned)} kept statement(s) "
+            f"(+{len(report.added)} -{len(report.removed)}), {len(waiting)} tentative"
         )
         for s in report.added:
-            print(f"+ {s.statement}    # evidence {s.evidence}")
+            print(f"+ {s.statement}    # {_evidence(s)}")
+        for s in waiting:
+            print(f"? {s.statement}    # {_evidence(s)}")
         for s in report.removed:
             print(f"- {s.statement}")
     return 0
@@ -149,6 +177,6 @@ def _learn(args: argparse.Namespace) -> int:
 
 #: (name, help, add-arguments, handler) rows for ``lexicon/_cli_lexicon.py``'s command table.
 COMMANDS: tuple[tuple[str, str, Callable[[argparse.ArgumentParser], None], Callable[[argparse.Namespace], int]], ...] = (
-    ("forget", "remove a learned word or phrase and never learn it again", _forget_args, _forget),
+    ("forget", "remove a learned word or phrase (kept or tentative) and never learn it again", _forget_args, _forget),
     ("learn", "re-learn words from every stored training pair", _learn_args, _learn),
 )

@@ -27,7 +27,7 @@ The words the robot understands: its lexicon, kept in the workspace. Examples:
 
     ccgdialog lexicon list                     every lexeme (word :: meaning)
     ccgdialog lexicon list --type pe           only people (a type and its subtypes)
-    ccgdialog lexicon list --learned           the words learned from dialogs, with their evidence
+    ccgdialog lexicon list --learned           the words learned from dialogs (kept and tentative), with their evidence
     ccgdialog lexicon add "nate" nate pe       "nate" means the person nate
     ccgdialog lexicon check                    load the lexicon and report the first error
     ccgdialog lexicon forget java              remove a learned word and never learn it again
@@ -50,7 +50,8 @@ def _where(args: argparse.Namespace) -> Path:
 
 def _list_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--type", dest="type_name", metavar="T", default=None, help="only lexemes of type T (or a subtype)")
-    p.add_argument("--learned", action="store_true", help="list the learned words (learned.ccg) with their evidence")
+    p.add_argument("--learned", action="store_true",
+                   help="list the learned words, kept (learned.ccg) and tentative (tentative.jsonl), with their evidence")
 
 
 def _list(args: argparse.Namespace) -> int:

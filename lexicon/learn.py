@@ -25,7 +25,8 @@ robot confirmed for it. Learning has three steps:
    (``big boss :: alice:pe``; a room stays ``ro``). A phrase holds every unknown
    word of its span and at most ``max_known_words`` known ones. An assignment
    holds when the best agreeing reading with the candidates reads every span
-   through its candidate. Exactly one assignment must hold; otherwise (two spans
+   through its candidate; of several, the one whose reading skips fewest tokens wins.
+   Exactly one assignment must win; otherwise (two spans
    for one gap, one span for two gaps, fillers beside the gap, a line with a
    self-correction, a line the person corrected later) nothing is learned.
    Words without a constant (fillers, modifiers) are never learned: they fill no
@@ -727,6 +728,11 @@ def _typed(words: tuple[str, ...], gap: Constant, allowed: frozenset[Constant], 
     return out
 
 
+def _holds(phrase: tuple[str, ...], part: tuple[str, ...]) -> bool:
+    n = len(part)
+    return any(phrase[i : i + n] == part for i in range(len(phrase) - n + 1))
+
+
 def _show(c: Constant) -> str:
     return c.name
 
@@ -750,7 +756,7 @@ def align(
         ctx: the base lexicon.
         learned: learned statements; the kept ones are in the parser while aligning.
         params: see :class:`LearnParams`.
-        forgotten: phrases never to propose.
+        forgotten: phrases never to propose (nor any phrase that holds one).
         refused: statements a person refused (their phrase is never proposed for that meaning again).
         corrected: the person corrected this line later in its dialog: it teaches nothing.
 
@@ -819,20 +825,21 @@ def align(
     banned = set(forgotten)
     refused_families = {s.family for s in refused}
     known = {_entry_key(e) for e in ctx.entries} | {_entry_key(e) for e in current}
-    found: list[tuple[Entry | Lexeme, ...]] = []
+    found: list[tuple[int, tuple[Entry | Lexeme, ...]]] = []  # (tokens the reading skips, statements)
     for order in itertools.permutations(gaps):
         owners: dict[tuple[object, ...], tuple[int, Entry | Lexeme]] = {}
         extra: list[LexicalEntry] = []
         for k, (piece, gap) in enumerate(zip(pieces, order)):
             for phrase in _phrases(piece, tokens, words, p):
-                if phrase in banned:
+                if any(_holds(phrase, f) for f in banned):  # "java" forgotten: no "java to" either
                     continue
                 # A longer phrase costs a little more, so that of two equally good readings the one
                 # with the shorter new statement wins: "soda", not "a soda".
                 tie_break = p.phrase_penalty * (len(phrase) - 1)
                 for s in _typed(phrase, gap, allowed, ctx, p.initial_weight):
-                    if _family(s) in refused_families:
-                        continue
+                    meant = _family(s)[1]
+                    if any(_holds(phrase, w) and meant == c for w, c in refused_families):
+                        continue  # "soda" refused as coke: no "a soda" as coke either
                     for e in ctx.expand(replace(s, weight=s.weight - tie_break)):
                         ek = _entry_key(e)
                         if ek not in known and ek not in owners:
@@ -851,13 +858,18 @@ def align(
                 if owner is not None and owner[1] not in used.setdefault(owner[0], []):
                     used[owner[0]].append(owner[1])
             if len(used) == len(pieces) and all(len(v) == 1 for v in used.values()):
-                found.append(tuple(used[k][0] for k in range(len(pieces))))
+                found.append((len(reading.skipped), tuple(used[k][0] for k in range(len(pieces)))))
             break  # only the best agreeing reading counts
     if not found:
         return Alignment(reason=f"no typed statement for {shown} gives a reading that agrees", gaps=gaps, spans=spans)
-    if len(set(found)) > 1:
-        return Alignment(reason=f"ambiguous: {shown} align in {len(set(found))} ways", gaps=gaps, spans=spans)
-    kept = list(found[0])
+    # Of two ways to fill the gaps, the one whose reading reads more of the line wins ("bring a
+    # [soda] to the [top dog]" reads "a" and "to"; soda as the person and top dog as the item
+    # would skip both); a tie is ambiguous.
+    fewest = min(n for n, _ in found)
+    best = {statements for n, statements in found if n == fewest}
+    if len(best) > 1:
+        return Alignment(reason=f"ambiguous: {shown} align in {len(best)} ways", gaps=gaps, spans=spans)
+    kept = list(best.pop())
     for s in list(kept):
         for sibling in _siblings(s, ctx, p):
             if sibling not in kept and _family(sibling) not in refused_families and all(

@@ -17,43 +17,60 @@ DELIVERY = "(delivery:<it,<de,ta>> {}:it {}:pe)"
 
 
 def _ws(tmp_path: Path) -> Path:
+    """Two dialogs each for 'java' and for 'a soda to the top dog'; one for 'a cuppa'."""
     store = PairStore(tmp_path)
-    store.append("bring java to bob", DELIVERY.format("coffee", "bob"))
-    store.append("bring a soda to the top dog", DELIVERY.format("coke", "alice"))
+    for _ in range(2):
+        store.append("bring java to bob", DELIVERY.format("coffee", "bob"))
+        store.append("bring a soda to the top dog", DELIVERY.format("coke", "alice"))
+    store.append("bring a cuppa to bob", DELIVERY.format("tea", "bob"))
     return tmp_path
 
 
 def test_learn_relearns_from_all_stored_pairs(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    """`lexicon learn` learns java, soda and the top dog from the two stored pairs; both then parse."""
+    """`lexicon learn` keeps java, soda and top dog (two dialogs each) and leaves cuppa tentative (one)."""
     ws = _ws(tmp_path)
     assert main(["lexicon", "learn", "--workspace", str(ws), "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
-    assert (out["pairs"], out["parsed_before"], out["parsed_after"]) == (2, 0, 2)
-    assert sorted(" ".join(r["words"]) for r in out["learned"]) == ["java", "soda", "the top dog"]
+    assert (out["pairs"], out["parsed_before"], out["parsed_after"]) == (5, 0, 4)
+    assert sorted(" ".join(r["words"]) for r in out["learned"]) == ["java", "soda", "top dog"]
+    assert [(r["words"], r["status"], r["evidence"]) for r in out["tentative"]] == [(["cuppa"], "tentative", 1)]
     assert workspace_lexicon(ws).parse("bring java to the top dog").best is not None
 
 
 def test_list_learned_shows_evidence(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    """`lexicon list --learned` prints every learned statement with its evidence count."""
+    """`lexicon list --learned` prints every kept and tentative statement with its status and evidence."""
     ws = _ws(tmp_path)
     main(["lexicon", "learn", "--workspace", str(ws)])
     capsys.readouterr()
     assert main(["lexicon", "list", "--learned", "--workspace", str(ws)]) == 0
     lines = capsys.readouterr().out.splitlines()
-    assert "java :: coffee:it @ -0.5    # evidence 1" in lines
-    assert len(lines) == 3
+    java = next(line for line in lines if line.startswith("java "))
+    assert java.startswith("java :: coffee:it @ ") and "# kept, evidence 2 (pairs " in java
+    assert any(line.startswith("cuppa :: tea:it @ -0.5    # tentative, evidence 1 (pairs ") for line in lines)
+    assert len(lines) == 4
 
 
 def test_forget_removes_a_multi_word_name(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    """`lexicon forget the top dog` removes that lexeme; `list --learned --json` shows it as forgotten."""
+    """`lexicon forget top dog` removes that lexeme; `list --learned --json` shows it as forgotten."""
     ws = _ws(tmp_path)
     main(["lexicon", "learn", "--workspace", str(ws)])
-    assert main(["lexicon", "forget", "the", "top", "dog", "--workspace", str(ws)]) == 0
+    assert main(["lexicon", "forget", "top", "dog", "--workspace", str(ws)]) == 0
     capsys.readouterr()
     main(["lexicon", "list", "--learned", "--json", "--workspace", str(ws)])
     out = json.loads(capsys.readouterr().out)
-    assert ["the", "top", "dog"] in out["forgotten"]
-    assert all(r["words"] != ["the", "top", "dog"] for r in out["learned"])
+    assert ["top", "dog"] in out["forgotten"]
+    assert all(r["words"] != ["top", "dog"] for r in out["learned"] + out["tentative"])
+
+
+def test_forget_takes_back_a_tentative_statement(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """`lexicon forget cuppa` removes the tentative statement; the list no longer shows it."""
+    ws = _ws(tmp_path)
+    main(["lexicon", "learn", "--workspace", str(ws)])
+    capsys.readouterr()
+    assert main(["lexicon", "forget", "cuppa", "--workspace", str(ws), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert [(r["words"], r["status"]) for r in out["removed"]] == [(["cuppa"], "tentative")]
+    assert read_learned(workspace_lexicon_dir(ws)).tentative == ()
 
 
 def test_learn_reports_a_corrupt_pair_store_and_goes_on(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -63,7 +80,7 @@ def test_learn_reports_a_corrupt_pair_store_and_goes_on(tmp_path: Path, capsys: 
         handle.write("not a pair\n")
     assert main(["lexicon", "learn", "--workspace", str(ws)]) == 0
     err = capsys.readouterr().err
-    assert f"{PairStore(ws).path}:3: not JSON" in err
+    assert f"{PairStore(ws).path}:6: not JSON" in err
     assert len(read_learned(workspace_lexicon_dir(ws)).statements) == 3
 
 

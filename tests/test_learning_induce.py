@@ -1,4 +1,4 @@
-"""Lexical induction (template GENLEX) against a small hand-built lexicon."""
+"""Alignment of unread words with the gaps of a confirmed request, against a small hand-built lexicon."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import pytest
 
 from ccgparse import LexicalEntry, TypeHierarchy, parse_category, parse_term
 from lexicon.format import Entry, Lexeme, compile_entries, parse_lexicon
-from lexicon.learn import LearnedStatement, LearningContext, LearnParams, induce, meaning_matches
+from lexicon.learn import LearnedStatement, LearningContext, LearnParams, align, induce, meaning_matches
 
 TYPES = "th < e\npe < th\nsp < pe\nob < th\nit < ob\nta < e\n"
 LEXICON = """\
@@ -83,13 +83,19 @@ def test_phrases_hold_at_most_max_known_words_known_words() -> None:
     assert got == (_lexeme("big boss", "alice:pe"),)
 
 
-def test_two_unknown_words_are_learned_together() -> None:
-    """'fetch java for bob': neither word alone makes the parse; GENLEX proposes both at once."""
-    got = induce("fetch java for bob", _d("coffee", "bob"), _ctx())  # type: ignore[arg-type]
-    assert set(got) == {
-        _entry("fetch", "(S/PP)/NP", BRING_PP),
-        _entry("fetch", "(S/NP)/NP", BRING_NP),
-        _lexeme("java", "coffee:it"),
+def test_one_span_for_two_gaps_teaches_nothing() -> None:
+    """'fetch java for bob': one unread span ('fetch java') would have to fill the verb and the item
+    at once, so the alignment is ambiguous and nothing is learned."""
+    found = align("fetch java for bob", _d("coffee", "bob"), _ctx())  # type: ignore[arg-type]
+    assert found.statements == ()
+    assert found.reason == "ambiguous: 1 span (fetch java) for 2 gaps (delivery, coffee)"
+
+
+def test_two_spans_for_two_gaps_each_get_their_own_type() -> None:
+    """'fetch coffee for bob' and 'bring java for bob' teach the verb and the item one at a time;
+    'grab a coffee for bob' (the verb alone unread) gets both frames of bring."""
+    assert set(induce("grab a coffee for bob", _d("coffee", "bob"), _ctx())) == {  # type: ignore[arg-type]
+        _entry("grab", "(S/PP)/NP", BRING_PP), _entry("grab", "(S/NP)/NP", BRING_NP),
     }
 
 
@@ -99,10 +105,12 @@ def test_words_are_learned_as_the_tokenizer_sees_them() -> None:
     assert got == (_lexeme("java", "coffee:it"),)
 
 
-def test_a_new_politeness_word_copies_a_modifier() -> None:
-    """'kindly' in a sentence that needs learning becomes please's S/S (the one constant-free entry that fits)."""
-    got = induce("kindly bring java to bob", _d("coffee", "bob"), _ctx())  # type: ignore[arg-type]
-    assert set(got) == {_entry("kindly", "S/S", "(lambda $0:ta $0)"), _lexeme("java", "coffee:it")}
+def test_a_filler_beside_the_gap_makes_the_line_ambiguous() -> None:
+    """'kindly bring java to bob': two unread spans ('kindly', 'java') for the one gap (the item):
+    either could be the item's word, so nothing is learned, and no filler is ever learned."""
+    found = align("kindly bring java to bob", _d("coffee", "bob"), _ctx())  # type: ignore[arg-type]
+    assert found.statements == ()
+    assert found.reason.startswith("ambiguous: 2 spans (kindly; java") and found.reason.endswith("for 1 gap (coffee)")
 
 
 def test_a_skipped_word_that_does_not_matter_is_not_learned() -> None:
@@ -141,11 +149,19 @@ def test_no_entry_when_no_candidate_gives_the_confirmed_meaning() -> None:
     assert induce("bring java to bob", parse_term("(guidance:<th,ta> bob:pe)"), _ctx()) == ()
 
 
-def test_a_wrong_learned_word_can_be_relearned() -> None:
-    """If 'java' was learned as coke, a pair with coffee proposes java :: coffee (the word is not locked)."""
-    wrong = LearnedStatement(_lexeme("java", "coke:it"), 1)
+def test_a_tentative_wrong_word_does_not_block_the_right_one() -> None:
+    """If 'java' is tentative as coke (not parsed), a pair with coffee proposes java :: coffee."""
+    wrong = LearnedStatement(_lexeme("java", "coke:it"), 1, ("p0",), status="tentative")
     got = induce("bring java to bob", _d("coffee", "bob"), _ctx(), [wrong])  # type: ignore[arg-type]
     assert got == (_lexeme("java", "coffee:it"),)
+
+
+def test_a_kept_word_read_as_another_value_teaches_nothing() -> None:
+    """If 'java' is kept as coke, 'bring java to bob' confirmed as coffee reads an item the request
+    does not have: no reading agrees, so nothing is learned (nothing is learned over a contradiction)."""
+    wrong = LearnedStatement(_lexeme("java", "coke:it"), 2, ("p0", "p1"))
+    found = align("bring java to bob", _d("coffee", "bob"), _ctx(), [wrong])  # type: ignore[arg-type]
+    assert found.statements == () and found.reason == "no reading of the line agrees with the confirmed request"
 
 
 def test_plain_entries_without_templates_copy_the_entity_entry() -> None:
