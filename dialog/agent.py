@@ -91,6 +91,7 @@ __all__ = [
     "ReportCheck",
     "Response",
     "SpeakerQuestion",
+    "WordCheck",
     "extract_name",
     "load_agent_params",
     "policy_kind",
@@ -136,6 +137,7 @@ class AgentParams:
     typed_weight: float = 1.0
     transcript: bool = True
     learn_words: bool = True
+    ask_new_words: bool = True
     name_fillers: tuple[str, ...] = ()
     name_trailers: tuple[str, ...] = ()
     manager: ManagerParams = field(default_factory=ManagerParams)
@@ -224,6 +226,30 @@ class ReportCheck:
 
     request: Request
     action: int
+
+
+@dataclass(frozen=True, slots=True)
+class WordCheck:
+    """A confirmed dialog taught a new tentative statement, and the robot asks the person about it
+    ("I did not know 'scoot'. Does it mean go?"; agent.yaml ``ask_new_words``).
+
+    The dialog's request is decided already: a yes keeps the statement at once
+    (:func:`lexicon.learn.confirm`), a no refuses it for good (:func:`lexicon.learn.refuse`),
+    anything else (a bye, the input ending) ends the dialog with the statement still tentative.
+
+    Attributes:
+        words: the word or phrase the robot did not know.
+        slot: what it would fill: ``"task"``, ``"item"`` or ``"recipient"``.
+        value: what it would mean there: the task's name or the entity's identifier.
+        request: the dialog's confirmed request.
+        statement: the tentative :class:`lexicon.learn.LearnedStatement` asked about.
+    """
+
+    words: tuple[str, ...]
+    slot: str
+    value: str
+    request: Request
+    statement: Any = field(default=None, compare=False)
 
 
 @dataclass(frozen=True, slots=True)
@@ -495,7 +521,7 @@ class Agent:
         self._adopted: set[str] = set()
         self._keep_learned = keep_learned
         self.turns: list[dict[str, Any]] = []
-        self._pending: Decision | SpeakerQuestion | ReportCheck | None = None
+        self._pending: Decision | SpeakerQuestion | ReportCheck | WordCheck | None = None
         self._unanswered: Decision | SpeakerQuestion | None = None  # answered "i don't know" just now
         self._name_attempts = 0
         self._asked_speaker = False
@@ -509,6 +535,7 @@ class Agent:
         self._first_utterance: str | None = None
         self.validation: str | None = None
         self.learning: Any = None
+        self._words_learned: tuple[str, ...] = ()  # statements kept at the end, before the word question
         stamp = _dt.datetime.now(_dt.timezone.utc).strftime("%Y%m%dT%H%M%S%fZ")
         self.transcript_path: Path | None = (
             self.workspace / "transcripts" / f"{stamp}-seed{seed}.jsonl" if self.params.transcript else None
@@ -526,8 +553,9 @@ class Agent:
         return self._done
 
     @property
-    def pending(self) -> Decision | SpeakerQuestion | ReportCheck | None:
-        """The decision (or "Who are you?", or "Is that right?") whose answer the agent is waiting for."""
+    def pending(self) -> Decision | SpeakerQuestion | ReportCheck | WordCheck | None:
+        """The decision (or "Who are you?", "Is that right?", "Does 'scoot' mean go?") whose answer the
+        agent is waiting for."""
         return self._pending
 
     def _person(self, name: str) -> str:
@@ -552,7 +580,9 @@ class Agent:
         marg = dialog.marginal(self.manager.belief, "task")
         return max(marg.items(), key=lambda kv: kv[1])[0]
 
-    def _action_name(self, decision: Decision | SpeakerQuestion | ReportCheck) -> str:
+    def _action_name(self, decision: Decision | SpeakerQuestion | ReportCheck | WordCheck) -> str:
+        if isinstance(decision, WordCheck):
+            return "word-check"
         if isinstance(decision, ReportCheck):
             return self.manager.dialog.pomdp.actions[decision.action]
         if isinstance(decision, (Ask, Report)):
@@ -759,7 +789,9 @@ class Agent:
         act = utterance_act(line)
         if isinstance(asked, Reword) and self._first_utterance is None and line.strip() and act is None:
             self._first_utterance = line
-        if act == "quit":
+        if isinstance(asked, WordCheck):  # the request is decided; any answer ends the dialog
+            response, extra = self._answer_word_check(asked, line, act)
+        elif act == "quit":
             response, extra = self._goodbye()
         elif act == "help":
             response, extra = self._answer_help(asked)
@@ -778,7 +810,7 @@ class Agent:
         else:
             assert isinstance(asked, (Ask, Reword))
             response, extra = self._answer(asked, line)
-        if response.done:
+        if response.done and not isinstance(asked, WordCheck):
             response, extra = self._finish(response, extra)
         self._log(
             {
@@ -860,6 +892,21 @@ class Agent:
             response, words_learned=words, learned=tuple(self.learned), undone=tuple(self.undone),
             confirmed=self.confirmed, note=note,
         )
+        check = self._word_check(request) if self.confirmed and request is not None else None
+        if check is not None:
+            # The request stands; one more question about a word this dialog taught, the way people
+            # teach. The dialog ends with its answer (whatever it is).
+            self._pending = check
+            self._done = False
+            self._words_learned = words
+            question = self._word_line("word_check", "I did not know '{name}'. Does it mean {item}?", check)
+            # Like every turn before the end, this one carries no request: the answer's turn does.
+            response = dataclasses.replace(
+                response, text=f"{response.text} {question}", done=False, action=self._action_name(check),
+                request=None, confirmed=False,
+                note=f"{response.note}; asks about the new word {' '.join(check.words)!r}".lstrip("; "),
+            )
+            extra = {**extra, "word_check": {"words": list(check.words), "slot": check.slot, "value": check.value}}
         return response, extra
 
     def _undo(self) -> None:
@@ -1217,12 +1264,104 @@ class Agent:
 
         self._say("learning from this dialog")
         try:
-            self.learning = learn_from_dialog(self.workspace, self._first_utterance, request, self.transcript_path)
+            self.learning = learn_from_dialog(
+                self.workspace, self._first_utterance, request, self.transcript_path,
+                corrected=self._first_line_corrected(request),
+            )
         except Exception as exc:  # a report must stand whatever learning does
             self.learning = None
             self.validation = f"{self.validation or ''} (not learned: {type(exc).__name__}: {exc})".strip()
             return ()
         return tuple(str(statement) for statement in getattr(self.learning, "added", ()))
+
+    def _first_line_corrected(self, request: Request) -> bool:
+        """True when the first request's reading gave a task, item or recipient that the confirmed
+        ``request`` does not have: a later answer corrected it, so the line teaches nothing."""
+        from ccgparse.logic import parse_term
+        from lexicon.reading import read_meaning
+
+        first = next((t for t in self.turns if t.get("user") == self._first_utterance), None)
+        readings = first.get("readings") if first else None
+        if not readings:
+            return False
+        try:
+            said = read_meaning(parse_term(readings[0]), getattr(self.grammar, "hierarchy", None))
+        except Exception:  # a reading the transcript could not keep: nothing to compare
+            return False
+        for slot in ("task", "item", "recipient"):
+            value = getattr(said, slot)
+            if value is not None and value != getattr(request, slot):
+                return True
+        return False
+
+    def _word_check(self, request: Request) -> WordCheck | None:
+        """The question about a new tentative statement of this dialog (``None``: nothing to ask)."""
+        if not self.params.ask_new_words or self.learning is None:
+            return None
+        from ccgparse.logic import FunctionType
+        from lexicon.reading import read_meaning
+
+        for statement in getattr(self.learning, "tentative", ()):
+            _, meant = statement.family
+            tasks = sorted(c.name for c in meant if isinstance(c.type, FunctionType))
+            if tasks:
+                return WordCheck(statement.words, "task", tasks[0], request, statement)
+            for c in sorted(meant, key=lambda c: c.name):
+                m = read_meaning(c, getattr(self.grammar, "hierarchy", None))
+                if m.item:
+                    return WordCheck(statement.words, "item", m.item, request, statement)
+                value = m.recipient or m.room
+                if value:
+                    return WordCheck(statement.words, "recipient", value, request, statement)
+        return None
+
+    def _word_line(self, key: str, default: str, check: WordCheck) -> str:
+        """Template ``key`` for ``check``: ``{name}`` the words, ``{item}`` what they would mean."""
+        if check.slot == "task":
+            glosses = self.templates.data.get("word_check_gloss")
+            gloss = glosses.get(check.value) if isinstance(glosses, Mapping) else None
+            meaning = str(gloss) if gloss else self.templates.say(check.value)
+        else:
+            meaning = self.templates.say(check.value)
+        return self._line(key, default, name=" ".join(check.words), item=meaning)
+
+    def _answer_word_check(self, check: WordCheck, line: str, act: str | None) -> tuple[Response, dict[str, Any]]:
+        """The answer to "Does 'scoot' mean go?": yes keeps the statement, no refuses it, anything else
+        leaves it tentative. Each ends the dialog with its request confirmed as it was."""
+        from lexicon.grammar import workspace_lexicon_dir
+        from lexicon.learn import confirm, refuse
+
+        answer = self._yes_no(line) if act is None else None
+        words = self._words_learned
+        note = "the person did not say whether the word is right; it stays tentative"
+        key, default = "word_check_other", "All right, I will keep it in mind. Goodbye!"
+        if act == "quit":
+            key, default = "word_check_bye", "Goodbye!"
+        try:
+            directory = workspace_lexicon_dir(self.workspace)
+            if answer is True:
+                kept = confirm(directory, check.statement)
+                words = tuple(words) + tuple(str(s) for s in kept)
+                key, default = "word_check_yes", "Thank you, now I know that '{name}' means {item}."
+                note = f"the person confirmed {' '.join(check.words)!r}: kept"
+            elif answer is False:
+                refuse(directory, check.statement)
+                key, default = "word_check_no", "All right, I will not take '{name}' to mean {item}."
+                note = f"the person refused {' '.join(check.words)!r}: never proposed again"
+        except Exception as exc:  # the request stands whatever the lexicon does
+            note = f"the word's answer could not be stored: {type(exc).__name__}: {exc}"
+        try:
+            self.grammar = backends.load_grammar(self.workspace)
+        except Exception:  # later sessions read the workspace; this one is ending
+            pass
+        self._done = True
+        self._request = check.request
+        text = self._word_line(key, default, check)
+        response = dataclasses.replace(self._response(text, note=note), words_learned=tuple(words))
+        extra: dict[str, Any] = {"kb_changes": [], "confirmed": self.confirmed, "kept": [lr.identifier for lr in self.learned]}
+        if words:
+            extra["words_learned"] = list(words)
+        return response, extra
 
     def learn(self, kind: str, surface: str, words: tuple[str, ...]) -> Learned:
         """Add a new ``kind`` ("recipient" or "item") named ``surface`` / ``words`` and switch models.

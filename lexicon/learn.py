@@ -226,9 +226,11 @@ def _statement_key(s: Entry | Lexeme) -> tuple[object, ...]:
 
 
 def _family(s: Entry | Lexeme) -> tuple[tuple[str, ...], frozenset[Constant]]:
-    """A phrase and the constants it means: the frames of one learned verb are one family."""
+    """A phrase and what it means: its task constants for a verb (so all frames of one learned verb,
+    "bring a coffee" with its open destination included, are one family), else its entities."""
     cs = s.constants if isinstance(s, Lexeme) else constants(s.semantics)
-    return s.words, frozenset(cs)
+    tasks = frozenset(c for c in cs if isinstance(c.type, FunctionType))
+    return s.words, tasks or frozenset(cs)
 
 
 @dataclass(frozen=True, slots=True)
@@ -271,7 +273,7 @@ class LearnedStatement:
 
     @property
     def family(self) -> tuple[tuple[str, ...], frozenset[Constant]]:
-        """Its phrase and the constants it means (the frames of one learned verb share it)."""
+        """Its phrase and what it means: a verb's task constants (all its frames share them), else its entities."""
         return _family(self.statement)
 
     def render(self) -> str:
@@ -697,12 +699,15 @@ class Alignment:
     spans: tuple[tuple[str, ...], ...] = ()
 
 
-def _phrases(piece: Sequence[int], tokens: tuple[str, ...], words: _Words, p: LearnParams) -> list[tuple[str, ...]]:
-    """Sub-spans of ``piece`` holding every unknown word of it (at most ``max_known_words`` known ones)."""
+def _phrases(
+    piece: Sequence[int], tokens: tuple[str, ...], words: _Words, p: LearnParams, left: int = 0
+) -> list[tuple[str, ...]]:
+    """Sub-spans of ``piece`` holding every unknown word of it (at most ``max_known_words`` known ones),
+    reaching up to ``left`` tokens further left ("big" of "the big boss", which a reading read alone)."""
     unknown = [i for i in piece if tokens[i] not in words.known]
     lo, hi = unknown[0], unknown[-1] + 1
     out: list[tuple[str, ...]] = []
-    for start in range(piece[0], lo + 1):
+    for start in range(piece[0] - left, lo + 1):
         for end in range(hi, piece[-1] + 2):
             phrase = tokens[start:end]
             if len(phrase) <= p.max_ngram and sum(w in words.known for w in phrase) <= p.max_known_words:
@@ -830,7 +835,16 @@ def align(
         owners: dict[tuple[object, ...], tuple[int, Entry | Lexeme]] = {}
         extra: list[LexicalEntry] = []
         for k, (piece, gap) in enumerate(zip(pieces, order)):
-            for phrase in _phrases(piece, tokens, words, p):
+            # A name may take in the plain words just before it that the first reading read ("the big
+            # [boss]": "big boss"); a verb never does ("please [scoot]" is no verb "please scoot").
+            left = 0
+            if _is_entity(gap):
+                while left < p.max_known_words and piece[0] - left - 1 >= 0:
+                    prev = piece[0] - left - 1
+                    if prev in skipped or tokens[prev] not in words.known or _blocked(tokens[prev], words) is not None:
+                        break
+                    left += 1
+            for phrase in _phrases(piece, tokens, words, p, left):
                 if any(_holds(phrase, f) for f in banned):  # "java" forgotten: no "java to" either
                     continue
                 # A longer phrase costs a little more, so that of two equally good readings the one

@@ -7,9 +7,11 @@ from pathlib import Path
 import pytest
 
 from dialog import Agent
-from dialog.agent import Response
+from dialog.agent import Response, WordCheck
 from kb import Request
 from lexicon import workspace_lexicon
+from lexicon.grammar import workspace_lexicon_dir
+from lexicon.learn import read_learned
 from lexicon.reading import read_meaning
 
 PARAMS = {"policy": "report"}
@@ -44,19 +46,98 @@ def _talk(agent: Agent, answers: dict[str, str], first: str, max_turns: int = 20
     raise AssertionError("the dialog did not end")
 
 
-def test_a_reported_dialog_teaches_the_unknown_words_of_its_first_request(workspace: Path) -> None:
-    """"ferry java for bob" (ferry and java unknown) ends as <delivery, coffee, bob>; afterwards both words parse."""
-    before = workspace_lexicon(workspace).parse("ferry java for bob")
-    assert set(before.unknown_words) == {"ferry", "java"}
+ANSWERS = {"task": "bring it", "item": "coffee", "recipient": "bob"}
+
+
+def _until_word_check(agent: Agent, first: str) -> Response:
+    """Talk as in :func:`_talk` until the robot asks about a word (or the dialog ends)."""
+    agent.start()
+    response = agent.respond(first)
+    for _ in range(20):
+        if response.done or isinstance(agent.pending, WordCheck):
+            return response
+        kind, _, rest = response.action.partition("-")
+        if kind == "report":
+            line = "yes"
+        elif kind == "ask":
+            line = ANSWERS[rest]
+        elif kind == "confirm":
+            line = "yes" if rest.split("-", 1)[1] in ANSWERS.values() or rest.split("-", 1)[1] == "delivery" else "no"
+        elif kind == "reword":
+            line = "please bring a coffee to bob"  # the request again, in words the robot knows
+        else:
+            raise AssertionError(f"unexpected question {response.action}: {response.text}")
+        response = agent.respond(line)
+    raise AssertionError("the dialog did not end")
+
+
+def _meaning(workspace: Path, text: str) -> tuple[str | None, str | None, str | None]:
+    result = workspace_lexicon(workspace).parse(text)
+    assert result.best is not None
+    m = read_meaning(result.best.semantics)
+    return m.task, m.item, m.recipient
+
+
+def test_a_confirmed_dialog_asks_about_its_new_word_and_a_yes_keeps_it(workspace: Path) -> None:
+    """"ferry bob a coffee" (ferry unknown) is confirmed as <delivery, coffee, bob>; the robot then asks
+    "I did not know 'ferry'. Does it mean bring?" (nlg.yaml word_check with the delivery gloss);
+    the yes ends the dialog with the same request and ferry parses from then on."""
+    assert workspace_lexicon(workspace).parse("ferry bob a coffee").unknown_words == ("ferry",)
     agent = Agent(workspace, params=PARAMS)
-    response = _talk(agent, {"task": "bring it", "item": "coffee", "recipient": "bob"}, "ferry java for bob")
-    assert response.request == Request("delivery", "coffee", "bob")
-    learned_words = " ".join(response.words_learned)
-    assert "java" in learned_words and "ferry" in learned_words
-    after = workspace_lexicon(workspace).parse("ferry java for bob")
-    assert after.unknown_words == ()
-    meaning = read_meaning(after.best.semantics)
-    assert (meaning.task, meaning.item, meaning.recipient) == ("delivery", "coffee", "bob")
+    asked = _until_word_check(agent, "ferry bob a coffee")
+    assert agent.pending == WordCheck(("ferry",), "task", "delivery", Request("delivery", "coffee", "bob"))
+    assert asked.text.endswith("I did not know 'ferry'. Does it mean bring?")
+    assert not asked.done and asked.request is None and asked.action == "word-check"
+    response = agent.respond("yes")
+    assert response.done and response.confirmed and response.request == Request("delivery", "coffee", "bob")
+    assert any(w.startswith("ferry :- ") for w in response.words_learned)
+    kept = read_learned(workspace_lexicon_dir(workspace)).statements
+    assert kept and all(s.words == ("ferry",) and s.confirmed for s in kept)
+    assert workspace_lexicon(workspace).parse("ferry alice a coke").unknown_words == ()
+    assert _meaning(workspace, "ferry alice a coke") == ("delivery", "coke", "alice")
+
+
+def test_a_no_to_the_word_question_refuses_the_word_for_good(workspace: Path) -> None:
+    """A no drops the statement and lists it as refused; the same dialog again teaches nothing
+    and asks nothing (it ends at "Great, I will do that.")."""
+    agent = Agent(workspace, params=PARAMS)
+    _until_word_check(agent, "ferry bob a coffee")
+    response = agent.respond("no")
+    assert response.done and response.confirmed and response.request == Request("delivery", "coffee", "bob")
+    learned = read_learned(workspace_lexicon_dir(workspace))
+    assert learned.statements == () and learned.tentative == ()
+    assert learned.refused and all(s.words == ("ferry",) for s in learned.refused)
+    again = Agent(workspace, params=PARAMS)
+    final = _until_word_check(again, "ferry bob a coffee")
+    assert final.done and not isinstance(again.pending, WordCheck)
+    assert again.learning.tentative == () and again.learning.added == ()
+
+
+@pytest.mark.parametrize("end", ["bye", "what do you mean", "abandon"])
+def test_ending_at_the_word_question_keeps_the_request_and_the_word_tentative(workspace: Path, end: str) -> None:
+    """A bye, an answer that is no yes or no, or the input ending (abandon, as the chat does on EOF or
+    Ctrl-C) while the word question is pending: the dialog ends with its request confirmed as it
+    was, the learned entities kept, and the word still tentative (not parsed)."""
+    agent = Agent(workspace, params=PARAMS)
+    _until_word_check(agent, "ferry bob a coffee")
+    response = agent.abandon() if end == "abandon" else agent.respond(end)
+    assert response is not None and response.done and response.confirmed
+    assert response.request == Request("delivery", "coffee", "bob") and agent.confirmed
+    learned = read_learned(workspace_lexicon_dir(workspace))
+    assert learned.statements == () and [s.words for s in learned.tentative] == [("ferry",)] * len(learned.tentative)
+    assert learned.tentative and workspace_lexicon(workspace).parse("ferry bob a coffee").unknown_words == ("ferry",)
+    assert agent.turns[-1]["request"] == "<delivery, coffee, bob>"
+
+
+def test_the_word_question_can_be_switched_off(workspace: Path) -> None:
+    """With ask_new_words false the dialog ends at the confirmation and the word stays tentative;
+    a second such dialog keeps it (two dialogs are evidence enough)."""
+    for dialog in range(2):
+        agent = Agent(workspace, params={**PARAMS, "ask_new_words": False})
+        response = _until_word_check(agent, "ferry bob a coffee")
+        assert response.done and response.request == Request("delivery", "coffee", "bob")
+    kept = read_learned(workspace_lexicon_dir(workspace)).statements
+    assert kept and all(s.words == ("ferry",) and not s.confirmed and s.evidence == 2 for s in kept)
 
 
 def test_learning_can_be_switched_off(workspace: Path) -> None:

@@ -15,6 +15,7 @@ from dialog.agent import Agent
 from dialog.learning import learn_from_dialog, request_meaning
 from kb.request import Request
 from lexicon.grammar import workspace_lexicon, workspace_lexicon_dir
+from lexicon.learn import read_learned
 from lexicon.pairs import PairStore
 from lexicon.reading import read_meaning
 from lexicon.writer import add_lexeme
@@ -40,14 +41,19 @@ SYNONYMS = [
 
 
 @pytest.mark.parametrize("first, request_, probe, expected", SYNONYMS, ids=[s[0] for s in SYNONYMS])
-def test_each_kind_of_new_word_is_learned_from_one_dialog(
+def test_each_kind_of_new_word_is_kept_after_two_dialogs(
     tmp_path: Path, first: str, request_: Request, probe: str, expected: tuple[str | None, ...]
 ) -> None:
-    """Entity synonyms (java, soda), verbs (ferry, haul, usher) and a multi-word name (the big boss)
-    are learned from one confirmed dialog and understood in a new sentence."""
+    """Entity synonyms (java, soda), verbs (ferry, haul, usher) and a multi-word name (big boss)
+    are tentative after one confirmed dialog (not parsed yet), kept after a second one, and then
+    understood in a new sentence."""
     assert _triple(tmp_path, probe) != expected
     report = learn_from_dialog(tmp_path, first, request_, None)
-    assert report.added and not report.problems
+    assert report.tentative and not report.added and not report.problems
+    assert _triple(tmp_path, probe) != expected
+    report = learn_from_dialog(tmp_path, first, request_, None)
+    assert report.added and not report.tentative and not report.problems
+    assert {s.key for s in report.added} == {s.key for s in report.learned}
     assert _triple(tmp_path, probe) == expected
 
 
@@ -96,7 +102,7 @@ def test_a_corrupt_pair_store_is_reported_and_learning_goes_on(tmp_path: Path) -
     report = learn_from_dialog(tmp_path, "bring java to bob", Request("delivery", "coffee", "bob"), None)
     (problem,) = report.problems
     assert problem.startswith(f"{store.path}:1: not JSON") and problem.endswith("line skipped")
-    assert [" ".join(s.words) for s in report.added] == ["java"]
+    assert [" ".join(s.words) for s in report.tentative] == ["java"]
 
 
 def _devset() -> list[tuple[str, str | None, str | None, str | None, str | None, tuple[str, ...]]]:
@@ -109,9 +115,10 @@ def _devset() -> list[tuple[str, str | None, str | None, str | None, str | None,
 
 
 def test_the_development_set_still_parses_after_learning(tmp_path: Path) -> None:
-    """After learning every synonym above, each development sentence still reads exactly as listed (100%)."""
-    for first, request_, _, _ in SYNONYMS:
+    """After learning (keeping) every synonym above, each development sentence still reads exactly as listed (100%)."""
+    for first, request_, _, _ in SYNONYMS + SYNONYMS:
         learn_from_dialog(tmp_path, first, request_, None)
+    assert len(read_learned(workspace_lexicon_dir(tmp_path)).statements) >= len(SYNONYMS)
     grammar = workspace_lexicon(tmp_path)
     wrong = []
     for text, task, item, recipient, answer, unknown in _devset():
@@ -131,7 +138,7 @@ def policies(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 def _dialog(workspace: Path, first: str, user: ScriptedUser) -> tuple[int, Request | None, Path | None, Any]:
-    agent = Agent(workspace, seed=0, params=PARAMS)
+    agent = Agent(workspace, seed=0, params={**PARAMS, "ask_new_words": False})
     agent.start()
     response = agent.respond(first)
     turns = 1
@@ -141,18 +148,21 @@ def _dialog(workspace: Path, first: str, user: ScriptedUser) -> tuple[int, Reque
     return turns, response.request, agent.transcript_path, agent.learning
 
 
-def test_after_one_learning_dialog_the_same_request_needs_fewer_turns(tmp_path: Path, policies: Path) -> None:
-    """'ferry java for bob': the first dialog must ask for the item and, once it has reported, the
-    agent learns at once; then the utterance is read whole as all three slots and the robot reports
-    no later, with the same request."""
+def test_after_two_learning_dialogs_the_same_request_needs_fewer_turns(tmp_path: Path, policies: Path) -> None:
+    """'ferry bob a coffee': the first dialog leaves 'ferry' tentative (the line still does not
+    parse), the second keeps it; then the utterance is read whole as all three slots and the robot
+    reports no later, with the same request."""
     shutil.copytree(policies, tmp_path / "policies")
     user = ScriptedUser("delivery", "coffee", "bob")
-    before, request_, transcript, report = _dialog(tmp_path, "ferry java for bob", user)
+    before, request_, transcript, report = _dialog(tmp_path, "ferry bob a coffee", user)
     assert request_ == Request("delivery", "coffee", "bob")
-    assert {" ".join(s.words) for s in report.added} == {"ferry", "java"}
+    assert {" ".join(s.words) for s in report.tentative} == {"ferry"} and report.added == ()
     assert PairStore(tmp_path).load().pairs[0].transcript == transcript.relative_to(tmp_path).as_posix()  # type: ignore[union-attr]
-    result = workspace_lexicon(tmp_path).parse("ferry java for bob")
+    assert workspace_lexicon(tmp_path).parse("ferry bob a coffee").partial
+    second, again, _, report = _dialog(tmp_path, "ferry bob a coffee", user)
+    assert again == request_ and {" ".join(s.words) for s in report.added} == {"ferry"}
+    result = workspace_lexicon(tmp_path).parse("ferry bob a coffee")
     assert result.best is not None and not result.partial
     assert read_meaning(result.best.semantics).triple() == ("delivery", "coffee", "bob")
-    after, again, _, _ = _dialog(tmp_path, "ferry java for bob", user)
+    after, again, _, _ = _dialog(tmp_path, "ferry bob a coffee", user)
     assert again == request_ and after <= before

@@ -56,9 +56,14 @@ agent:
   typed_weight: 2.0
   # Write a JSON-lines transcript of every dialog to WORKSPACE/transcripts/.
   transcript: true
-  # After a dialog that ends with a report, store (first request, its meaning) in
-  # WORKSPACE/pairs/ and learn new words from it at once (lexicon learning).
+  # After a dialog that ends with a confirmed report, store (first request, its meaning) in
+  # WORKSPACE/pairs/ and align its unread words at once (lexicon learning, docs/learning.md):
+  # a new statement is tentative until a second dialog aligns it the same way.
   learn_words: true
+  # When a confirmed dialog taught a new tentative statement, ask once at the end "I did not
+  # know 'scoot'. Does it mean go?": yes keeps it at once, no refuses it for good, anything
+  # else leaves it tentative. The dialog's request is decided before; the answer never changes it.
+  ask_new_words: true
   # Words stripped from the start of a name answer ("his name is Nate" -> "Nate"), longest first.
   name_fillers:
     - "oh"

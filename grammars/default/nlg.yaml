@@ -111,6 +111,18 @@ greet_back: "Hello!"
 report_check: "Is that right?"
 # "yes" to it: the dialog ends and what it taught is kept.
 report_confirmed: "Great, I will do that."
+# After a confirmed dialog that taught a word the robot did not know (agent.yaml ask_new_words):
+# {name} is the word or phrase, {item} what it would mean (word_check_gloss for a task, the
+# item's or person's name otherwise).
+word_check: "I did not know '{name}'. Does it mean {item}?"
+word_check_gloss:
+  delivery: bring
+  navigation: go
+  guidance: take you
+word_check_yes: "Thank you, now I know that '{name}' means {item}."
+word_check_no: "All right, I will not take '{name}' to mean {item}."
+word_check_other: "All right, I will keep it in mind. Goodbye!"
+word_check_bye: "Goodbye!"
 # "no" to it: the dialog goes on (followed by the next question).
 report_denied: "Sorry, let me get it right."
 # No yes or no to it after several tries (agent max_name_attempts): nothing is done or kept.
