@@ -1,0 +1,163 @@
+"""Aligned, typed learning with evidence before trust, on the shipped lexicon (fresh workspace per row).
+
+Each row is a confirmed dialog's first line and its confirmed request; the expected statements were
+worked out by hand from the shipped lexicon (grammars/default/lexicon.ccg) and the rules of
+lexicon/learn.py: which words the line's reading cannot read, which slots of the request no known
+word says, and the type of the entity or the verb frames of the task that fill the gap.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from dialog.learning import learn_from_dialog
+from kb.request import Request
+from lexicon.grammar import workspace_lexicon, workspace_lexicon_dir
+from lexicon.learn import read_learned
+from lexicon.reading import read_meaning
+
+# The one navigation frame of "go" (lexicon.ccg: go :- S/PP : ... @ 0.2), copied at the initial weight.
+SCOOT = "scoot :- S/PP : (lambda $0:de (navigation:<de,ta> $0)) @ -0.5"
+
+# (first line, confirmed request, why nothing may be learned from it)
+NOTHING = [
+    # "puedes traerle un café" would have to be the verb and the item at once; "alice" is a known
+    # name, so "alice por favor" is no span; "por favor" fills no gap the first span leaves.
+    ("puedes traerle un café a alice por favor", Request("delivery", "coffee", "alice"), "no typed statement"),
+    # the person takes the coffee back in the same line: nothing of it is learned ("no wait" never is)
+    ("Could you bring Alice a coffee? No wait, a coke", Request("delivery", "coke", "alice"), "corrects itself"),
+    # 'giv' and 'somethin' are read through corrections (give, something); 'hiya' and 'sandwhich' are
+    # two unread spans for the one gap (the sandwich): either could be it, so neither is learned
+    ("hiya, could you giv bob somethin to eat, maybe a sandwhich", Request("delivery", "sandwich", "bob"), "ambiguous: 2 spans"),
+    # the office is read as the office: no gap ("owned by alice" fills nothing, alice is a known name)
+    ("go to the office owned by alice", Request("navigation", None, "office"), "already reads"),
+    ("go to the office only", Request("navigation", None, "office"), "already reads"),
+    # confirmed as alice, the line reads the office (another destination): no reading agrees
+    ("go to the office owned by alice", Request("navigation", None, "alice"), "no reading"),
+    ("go to the kitchen, no the lab", Request("navigation", None, "lab"), "no reading"),
+    # "i'd" leaves a lone 'd', never a word; nothing else is unread
+    ("i'd really like a hamburger", Request("delivery", "hamburger", "alice"), "ambiguous: 0 spans"),
+    # known words only: take is a delivery verb as well, nothing is unread
+    ("take a coffee to alice", Request("delivery", "coffee", "alice"), "already reads"),
+]
+
+
+@pytest.mark.parametrize("line, request_, why", NOTHING, ids=[row[0] for row in NOTHING])
+def test_a_line_that_shows_no_single_gap_teaches_nothing(tmp_path: Path, line: str, request_: Request, why: str) -> None:
+    """The junk the old learner took from these lines (puedes :: alice, alice por favor :: coffee,
+    no wait :: alice, somethin to = deliver, hiya as a filler, office owned :: alice:pe, office only
+    :: office:pe, a stray 'd') is neither kept nor tentative: nothing is learned, for the reason given."""
+    report = learn_from_dialog(tmp_path, line, request_)
+    assert not report.problems
+    assert report.added == () and report.tentative == ()
+    (reason,) = [why_not for _, why_not in report.reasons]
+    assert why in reason
+    learned = read_learned(workspace_lexicon_dir(tmp_path))
+    assert learned.statements == () and learned.tentative == ()
+
+
+def test_a_corrected_first_line_teaches_nothing(tmp_path: Path) -> None:
+    """A line the person corrected later in its dialog (the agent passes corrected=True) teaches
+    nothing, although it would align alone."""
+    report = learn_from_dialog(tmp_path, "scoot to the lab", Request("navigation", None, "lab"), corrected=True)
+    assert report.tentative == () and report.reasons[0][1] == "the person corrected this line later in the dialog"
+
+
+# (first line, confirmed request, the tentative statements by hand)
+RIGHT = [
+    # 'scoot' is the one unread word, the task the one slot no word says: go's frame
+    ("scoot to the lab", Request("navigation", None, "lab"), [SCOOT]),
+    # "a cup of" is a measure phrase, alice and get are read: joe is the item
+    ("could alice get a cup of joe", Request("delivery", "coffee", "alice"), ["joe :: coffee:it @ -0.5"]),
+    # take ... to is read as a delivery; boss is unknown and "big" only modifies items: the big boss is alice
+    ("take a coffee to the big boss", Request("delivery", "coffee", "alice"), ["big boss :: alice:pe @ -0.5"]),
+    # a room's new word gets the room's own type (ro), never a person's
+    ("go to the workshop", Request("navigation", None, "lab"), ["workshop :: lab:ro @ -0.5"]),
+]
+
+
+@pytest.mark.parametrize("line, request_, expected", RIGHT, ids=[row[0] for row in RIGHT])
+def test_one_dialog_leaves_the_right_statement_tentative(tmp_path: Path, line: str, request_: Request, expected: list[str]) -> None:
+    """One confirmed dialog aligns exactly the expected statement; it is tentative (stored with its
+    pair as evidence), not kept, and the parser does not use it yet."""
+    before = workspace_lexicon(tmp_path).parse(line).best
+    report = learn_from_dialog(tmp_path, line, request_)
+    assert [str(s) for s in report.tentative] == expected and report.added == ()
+    learned = read_learned(workspace_lexicon_dir(tmp_path))
+    assert learned.statements == ()
+    assert [(str(s), s.status, s.evidence, s.confirmed) for s in learned.tentative] == [(e, "tentative", 1, False) for e in expected]
+    after = workspace_lexicon(tmp_path).parse(line).best
+    assert (after and after.semantics) == (before and before.semantics)
+
+
+@pytest.mark.parametrize("line, request_, expected", RIGHT, ids=[row[0] for row in RIGHT])
+def test_a_second_dialog_keeps_it_and_the_line_reads_right(tmp_path: Path, line: str, request_: Request, expected: list[str]) -> None:
+    """The same span aligned the same way in a second confirmed dialog: the statement is kept
+    (learned.ccg, evidence 2, two distinct pairs) and the line's reading now says the gap's value,
+    and nothing the request does not say ("could alice get ..." still leaves alice unread: no frame
+    of the grammar takes the recipient before "get", which is no gap of a word)."""
+    learn_from_dialog(tmp_path, line, request_)
+    report = learn_from_dialog(tmp_path, line, request_)
+    assert sorted(str(s.statement.words) for s in report.added) == sorted(
+        str(tuple(e.split(" :")[0].split())) for e in expected
+    )
+    (kept,) = read_learned(workspace_lexicon_dir(tmp_path)).statements
+    assert kept.status == "kept" and kept.evidence == 2 and len(set(kept.pairs)) == 2 and not kept.confirmed
+    assert read_learned(workspace_lexicon_dir(tmp_path)).tentative == ()
+    best = workspace_lexicon(tmp_path).parse(line).best
+    assert best is not None
+    m = read_meaning(best.semantics)
+    said = {"task": m.task, "item": m.item, "recipient": m.recipient or m.room}
+    wanted = {"task": request_.task, "item": request_.item, "recipient": request_.recipient}
+    gap = {"scoot": "task", "joe": "item", "big boss": "recipient", "workshop": "recipient"}[expected[0].split(" :")[0]]
+    assert said[gap] == wanted[gap]
+    assert all(value is None or value == wanted[slot] for slot, value in said.items())
+
+
+def test_scoot_kept_is_a_navigation_verb_in_new_sentences(tmp_path: Path) -> None:
+    """After two 'scoot to the lab' dialogs, 'scoot to the kitchen' reads as navigation to the kitchen."""
+    for _ in range(2):
+        learn_from_dialog(tmp_path, "scoot to the lab", Request("navigation", None, "lab"))
+    best = workspace_lexicon(tmp_path).parse("scoot to the kitchen").best
+    assert best is not None and str(best.semantics) == "(navigation:<de,ta> kitchen:ro)"
+
+
+def test_two_different_lines_are_two_pieces_of_evidence(tmp_path: Path) -> None:
+    """'joe' aligned by two different lines (two dialogs) is kept; its evidence names both pairs."""
+    a = learn_from_dialog(tmp_path, "could alice get a cup of joe", Request("delivery", "coffee", "alice"))
+    b = learn_from_dialog(tmp_path, "bring bob a cup of joe", Request("delivery", "coffee", "bob"))
+    assert [str(s) for s in a.tentative] == ["joe :: coffee:it @ -0.5"]
+    assert [s.words for s in b.added] == [("joe",)]
+    (kept,) = read_learned(workspace_lexicon_dir(tmp_path)).statements
+    assert kept.evidence == 2 and len(kept.pairs) == 2
+
+
+def test_a_known_name_is_never_learned_as_another_value(tmp_path: Path) -> None:
+    """'bring coffee to alice' confirmed as bob: alice is read as alice, so no reading agrees and
+    nothing (above all no 'alice :: bob') is learned, in any number of dialogs."""
+    for _ in range(2):
+        report = learn_from_dialog(tmp_path, "bring coffee to alice", Request("delivery", "coffee", "bob"))
+        assert report.tentative == () and report.added == ()
+
+
+def test_the_robot_asks_about_an_item_word_by_the_item_s_name(tmp_path: Path) -> None:
+    """At the end of the confirmed "could alice get a cup of joe" dialog the robot asks "I did not
+    know 'joe'. Does it mean coffee?" (WordCheck of the item slot, the value the item's identifier)."""
+    from dialog.agent import Agent, WordCheck
+
+    agent = Agent(tmp_path, seed=0, params={"policy": "report"})
+    agent.start()
+    response = agent.respond("could alice get a cup of joe")
+    for _ in range(10):
+        if isinstance(agent.pending, WordCheck) or response.done:
+            break
+        line = "yes" if response.action.startswith("report") else "please bring a coffee to alice"
+        response = agent.respond(line)
+    assert agent.pending == WordCheck(("joe",), "item", "coffee", Request("delivery", "coffee", "alice"))
+    assert response.text.endswith("I did not know 'joe'. Does it mean coffee?")
+    final = agent.respond("yes, it does")
+    assert final.done and final.request == Request("delivery", "coffee", "alice")
+    (kept,) = read_learned(workspace_lexicon_dir(tmp_path)).statements
+    assert str(kept.statement) == "joe :: coffee:it @ -0.5" and kept.confirmed
