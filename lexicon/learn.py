@@ -1146,9 +1146,9 @@ def learn(
                 if k not in touched:
                     touched.append(k)
             # Evidence before trust: a statement aligned by enough distinct dialogs is kept (used by the parser).
-            for k, s in list(tentative.items()):
-                if s.evidence >= p.min_dialogs:
-                    kept.append(replace(s, status="kept"))
+            for k, waiting in list(tentative.items()):
+                if waiting.evidence >= p.min_dialogs:
+                    kept.append(replace(waiting, status="kept"))
                     del tentative[k]
         trained, after = train(pairs, ctx, kept, p)
         old_keys = {s.key for s in old.statements}
