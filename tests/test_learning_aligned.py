@@ -161,3 +161,26 @@ def test_the_robot_asks_about_an_item_word_by_the_item_s_name(tmp_path: Path) ->
     assert final.done and final.request == Request("delivery", "coffee", "alice")
     (kept,) = read_learned(workspace_lexicon_dir(tmp_path)).statements
     assert str(kept.statement) == "joe :: coffee:it @ -0.5" and kept.confirmed
+
+
+def test_a_first_line_the_person_corrected_in_the_dialog_teaches_nothing(tmp_path: Path) -> None:
+    """"bring java to alice", then "no, it is for bob" at the report: the confirmed request is for bob,
+    the first line said alice, so the agent passes corrected=True and java is not learned from it."""
+    from dialog.agent import Agent
+
+    answers = [  # (the robot's action starts with, the person's answer), first match wins
+        ("report-delivery-coffee-bob", "yes"), ("report", "no, it is for bob"), ("confirm-item-coffee", "yes"),
+        ("confirm-task-delivery", "yes"), ("confirm-recipient-bob", "yes"), ("confirm", "no"),
+        ("ask-item", "coffee"), ("ask-recipient", "bob"), ("", "please bring a coffee to bob"),
+    ]
+    agent = Agent(tmp_path, seed=0, params={"policy": "report"})
+    agent.start()
+    response = agent.respond("bring java to alice")
+    for _ in range(15):
+        if response.done:
+            break
+        response = agent.respond(next(line for prefix, line in answers if response.action.startswith(prefix)))
+    assert response.done and response.confirmed and response.request == Request("delivery", "coffee", "bob")
+    assert agent.learning.reasons[0][1] == "the person corrected this line later in the dialog"
+    learned = read_learned(workspace_lexicon_dir(tmp_path))
+    assert learned.statements == () and learned.tentative == ()

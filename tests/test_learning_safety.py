@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 
 from ccgparse.category import parse_category
 from ccgparse.logic import parse_term, type_of
-from lexicon.format import Entry, read_lexicon
+from lexicon.format import Entry, parse_lexicon, read_lexicon
 from lexicon.grammar import load
 from lexicon.learn import LEARNED_FILE, LearnedLexicon, LearnedStatement, LearnError, forget, learn, read_learned, write_learned
 from lexicon.pairs import TrainingPair
@@ -102,3 +102,20 @@ def test_the_lexicon_stays_valid_after_any_sequence_of_learn_and_forget(ops: lis
                 read_lexicon(d / LEARNED_FILE)
             for e in grammar.entries:
                 type_of(e.semantics, grammar.hierarchy)
+
+
+def test_a_broken_line_of_the_tentative_file_is_reported_and_skipped(tmp_path: Path) -> None:
+    """tentative.jsonl with a line that is no record: read_learned skips it with path:line in
+    problems, keeps the good records (which round-trip through their JSON), and learning goes on."""
+    from lexicon.learn import TENTATIVE_FILE
+
+    d = _lexdir(tmp_path)
+    good = LearnedStatement(parse_lexicon("soda :: coke:it @ -0.5\n").lexemes[0], 1, ("p9",), status="tentative")
+    (d / TENTATIVE_FILE).write_text(good.to_json() + "\n{broken\n", encoding="utf-8")
+    learned = read_learned(d)
+    assert [(str(s), s.pairs, s.status) for s in learned.tentative] == [("soda :: coke:it @ -0.5", ("p9",), "tentative")]
+    (problem,) = learned.problems
+    assert problem.startswith(f"{d / TENTATIVE_FILE}:2: ") and problem.endswith("line skipped")
+    report = learn(d, [TrainingPair("bring java to bob", parse_term("(delivery:<it,<pe,ta>> coffee:it bob:pe)"), id="p1")])
+    assert report.problems == learned.problems and [s.words for s in report.tentative] == [("java",)]
+    assert {s.words for s in read_learned(d).tentative} == {("soda",), ("java",)} and read_learned(d).problems == ()
