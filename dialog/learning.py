@@ -27,7 +27,7 @@ from grammars import default_workspace
 from kb.request import Request
 from lexicon.errors import LexiconError
 from lexicon.grammar import Grammar, workspace_lexicon, workspace_lexicon_dir
-from lexicon.learn import LearnParams, LearnReport, learn
+from lexicon.learn import LearnParams, LearnReport, learn, read_learned
 from lexicon.pairs import PairStore
 
 __all__ = ["learn_from_dialog", "request_meaning"]
@@ -119,7 +119,8 @@ def learn_from_dialog(
         transcript_ref: the dialog's transcript file (stored relative to the workspace).
         params: learning parameters (default :class:`lexicon.learn.LearnParams`).
         corrected: a later answer of the dialog contradicted what the first line said (the
-            person took back a value of it); the pair is stored, but the line teaches nothing.
+            person took back a value of it): the line is no example of the request, so it is
+            not stored and teaches nothing (the report's ``reasons`` says so).
 
     Returns:
         the :class:`lexicon.learn.LearnReport`: what became kept, what is tentative, what was
@@ -132,13 +133,15 @@ def learn_from_dialog(
         directory = workspace_lexicon_dir(root)
         grammar = workspace_lexicon(root)
         meaning = request_meaning(request, grammar)
+        if corrected:
+            return LearnReport(
+                learned=read_learned(directory).statements,
+                reasons=(("", "the person corrected this line later in the dialog"),),
+            )
         store = PairStore(root)
         pair = store.append(first_utterance, meaning, transcript=transcript_ref, source="dialog", hierarchy=grammar.hierarchy)
         loaded = store.load(grammar.hierarchy)
-        return learn(
-            directory, loaded.pairs, new=[pair], params=params, problems=[str(p) for p in loaded.problems],
-            corrected=[pair.id] if corrected else (),
-        )
+        return learn(directory, loaded.pairs, new=[pair], params=params, problems=[str(p) for p in loaded.problems])
     except (LexiconError, ValueError, OSError) as exc:
         problems.append(f"not learned: {exc}")
         return LearnReport(problems=tuple(problems))

@@ -16,6 +16,7 @@ from dialog.learning import learn_from_dialog
 from kb.request import Request
 from lexicon.grammar import workspace_lexicon, workspace_lexicon_dir
 from lexicon.learn import read_learned
+from lexicon.pairs import PairStore
 from lexicon.reading import read_meaning
 
 # The one navigation frame of "go" (lexicon.ccg: go :- S/PP : ... @ 0.2), copied at the initial weight.
@@ -60,9 +61,10 @@ def test_a_line_that_shows_no_single_gap_teaches_nothing(tmp_path: Path, line: s
 
 def test_a_corrected_first_line_teaches_nothing(tmp_path: Path) -> None:
     """A line the person corrected later in its dialog (the agent passes corrected=True) teaches
-    nothing, although it would align alone."""
+    nothing, although it would align alone, and is not stored as a pair (it is no example of the request)."""
     report = learn_from_dialog(tmp_path, "scoot to the lab", Request("navigation", None, "lab"), corrected=True)
     assert report.tentative == () and report.reasons[0][1] == "the person corrected this line later in the dialog"
+    assert PairStore(tmp_path).load().pairs == ()
 
 
 # (first line, confirmed request, the tentative statements by hand)
