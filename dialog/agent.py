@@ -261,8 +261,9 @@ class Response:
         done: the dialog is over (a report, or the turn cap).
         action: the robot's move: ``"reword"``, an action name of the dialog POMDP
             (``ask-item``, ``confirm-recipient-bob``, ``report-...``), ``"augment-recipient"`` /
-            ``"augment-item"`` (asking for a name), ``"ask-speaker"`` ("Who are you?"), ``"stop"``
-            (the turn cap) or ``"quit"`` (the user ended the dialog). After "help" it is the
+            ``"augment-item"`` (asking for a name), ``"ask-speaker"`` ("Who are you?"), ``"word-check"``
+            ("Does 'scoot' mean go?", :class:`WordCheck`), ``"stop"`` (the turn cap) or ``"quit"``
+            (the user ended the dialog). After "help" it is the
             pending question's, asked again.
         observations: ``(action, observation)`` names applied for the user's line.
         note: how the line was understood (reading used, random observations, unknown words).
