@@ -23,7 +23,8 @@ robot confirmed for it. Learning has three steps:
    that task (and their sibling frames, so "scoot to the lab" also teaches "scoot
    into the lab"), an entity gap a lexeme of the entity's own constant and type
    (``big boss :: alice:pe``; a room stays ``ro``). A phrase holds every unknown
-   word of its span and at most ``max_known_words`` known ones. An assignment
+   word of its span and at most ``max_known_words`` known ones; a verb's span holds
+   one unknown word ("hiya scoot" is a greeting and a verb, not a verb). An assignment
    holds when the best agreeing reading with the candidates reads every span
    through its candidate; of several, the one whose reading skips fewest tokens wins.
    Exactly one assignment must win; otherwise (two spans
@@ -833,6 +834,8 @@ def align(
         owners: dict[tuple[object, ...], tuple[int, Entry | Lexeme]] = {}
         extra: list[LexicalEntry] = []
         for k, (piece, gap) in enumerate(zip(pieces, order)):
+            if not _is_entity(gap) and sum(tokens[i] not in words.known for i in piece) > 1:
+                continue  # a new verb is one new word ("zip over"); "hiya scoot" holds a filler too
             # A name may take in the plain words just before it that the first reading read ("the big
             # [boss]": "big boss"); a verb never does ("please [scoot]" is no verb "please scoot").
             left = 0

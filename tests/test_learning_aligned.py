@@ -40,6 +40,8 @@ NOTHING = [
     ("go to the kitchen, no the lab", Request("navigation", None, "lab"), "no reading"),
     # "i'd" leaves a lone 'd', never a word; nothing else is unread
     ("i'd really like a hamburger", Request("delivery", "hamburger", "alice"), "ambiguous: 0 spans"),
+    # one span "hiya scoot" (the comma is no token) for the verb: a new verb is one new word
+    ("hiya, scoot to the lab", Request("navigation", None, "lab"), "no typed statement"),
     # known words only: take is a delivery verb as well, nothing is unread
     ("take a coffee to alice", Request("delivery", "coffee", "alice"), "already reads"),
 ]
