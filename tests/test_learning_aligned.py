@@ -19,8 +19,10 @@ from lexicon.learn import read_learned
 from lexicon.pairs import PairStore
 from lexicon.reading import read_meaning
 
-# The one navigation frame of "go" (lexicon.ccg: go :- S/PP : ... @ 0.2), copied at the initial weight.
-SCOOT = "scoot :- S/PP : (lambda $0:de (navigation:<de,ta> $0)) @ -0.5"
+# The navigation frames of "go" (lexicon.ccg: go :- S/PP, and S/NP for a dropped "to": "go the
+# kitchen"), copied at the initial weight.
+SCOOT = ["scoot :- S/PP : (lambda $0:de (navigation:<de,ta> $0)) @ -0.5",
+         "scoot :- S/NP : (lambda $0:de (navigation:<de,ta> $0)) @ -0.5"]
 
 # (first line, confirmed request, why nothing may be learned from it)
 NOTHING = [
@@ -32,14 +34,14 @@ NOTHING = [
     # 'giv' and 'somethin' are read through corrections (give, something); 'hiya' and 'sandwhich' are
     # two unread spans for the one gap (the sandwich): either could be it, so neither is learned
     ("hiya, could you giv bob somethin to eat, maybe a sandwhich", Request("delivery", "sandwich", "bob"), "ambiguous: 2 spans"),
-    # the office is read as the office: no gap ("owned by alice" fills nothing, alice is a known name)
-    ("go to the office owned by alice", Request("navigation", None, "office"), "already reads"),
+    # the grammar reads an owner's office as its owner: no gap ("owned by" is a frame, alice a known name)
+    ("go to the office owned by alice", Request("navigation", None, "alice"), "already reads"),
     ("go to the office only", Request("navigation", None, "office"), "already reads"),
-    # confirmed as alice, the line reads the office (another destination): no reading agrees
-    ("go to the office owned by alice", Request("navigation", None, "alice"), "no reading"),
+    # confirmed as the room, the line reads alice (another destination): no reading agrees
+    ("go to the office owned by alice", Request("navigation", None, "office"), "no reading"),
     ("go to the kitchen, no the lab", Request("navigation", None, "lab"), "no reading"),
-    # "i'd" leaves a lone 'd', never a word; nothing else is unread
-    ("i'd really like a hamburger", Request("delivery", "hamburger", "alice"), "ambiguous: 0 spans"),
+    # "i d really like" is a wish of the speaker, who may be anyone: nothing is unread, no stray 'd'
+    ("i'd really like a hamburger", Request("delivery", "hamburger", "alice"), "already reads"),
     # one span "hiya scoot" (the comma is no token) for the verb: a new verb is one new word
     ("hiya, scoot to the lab", Request("navigation", None, "lab"), "no typed statement"),
     # known words only: take is a delivery verb as well, nothing is unread
@@ -72,7 +74,7 @@ def test_a_corrected_first_line_teaches_nothing(tmp_path: Path) -> None:
 # (first line, confirmed request, the tentative statements by hand)
 RIGHT = [
     # 'scoot' is the one unread word, the task the one slot no word says: go's frame
-    ("scoot to the lab", Request("navigation", None, "lab"), [SCOOT]),
+    ("scoot to the lab", Request("navigation", None, "lab"), SCOOT),
     # "a cup of" is a measure phrase, alice and get are read: joe is the item
     ("could alice get a cup of joe", Request("delivery", "coffee", "alice"), ["joe :: coffee:it @ -0.5"]),
     # take ... to is read as a delivery; boss is unknown and "big" only modifies items: the big boss is alice
@@ -107,8 +109,11 @@ def test_a_second_dialog_keeps_it_and_the_line_reads_right(tmp_path: Path, line:
     assert sorted(str(s.statement.words) for s in report.added) == sorted(
         str(tuple(e.split(" :")[0].split())) for e in expected
     )
-    (kept,) = read_learned(workspace_lexicon_dir(tmp_path)).statements
-    assert kept.status == "kept" and kept.evidence == 2 and len(set(kept.pairs)) == 2 and not kept.confirmed
+    kept = read_learned(workspace_lexicon_dir(tmp_path)).statements
+    # the weights move once kept (the perceptron); the statements are the tentative ones
+    assert sorted(str(k).split(" @ ")[0] for k in kept) == sorted(e.split(" @ ")[0] for e in expected)
+    for k in kept:
+        assert k.status == "kept" and k.evidence == 2 and len(set(k.pairs)) == 2 and not k.confirmed
     assert read_learned(workspace_lexicon_dir(tmp_path)).tentative == ()
     best = workspace_lexicon(tmp_path).parse(line).best
     assert best is not None
