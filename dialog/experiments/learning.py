@@ -38,7 +38,6 @@ of the workspace that learn nothing, the learned statements are judged against t
 
 from __future__ import annotations
 
-import dataclasses
 import os
 import random
 import shutil
@@ -833,8 +832,8 @@ def run_from_file(
     copy), judge the learned statements against the labels, and read the development set ``dev_set``
     before and after (``None``: no regression check).
 
-    ``ask_words`` sets the agent's ``ask_words`` parameter when it has one (the word question "Does
-    'scoot' mean go?"); ``policy`` its ``policy`` (``None``: the shipped solved policy, as in chat).
+    ``ask_words`` sets the agent's ``ask_new_words`` parameter (the word question "I did not know
+    'scoot'. Does it mean go?"); ``policy`` its ``policy`` (``None``: the shipped solved policy, as in chat).
     Dialogs are seeded from ``seed``; the run repeats exactly.
 
     Raises:
@@ -844,7 +843,6 @@ def run_from_file(
 
     from tqdm import tqdm
 
-    from dialog.agent import AgentParams
     from lexicon.grammar import workspace_lexicon_dir
     from lexicon.learn import read_learned
 
@@ -859,9 +857,7 @@ def run_from_file(
     params: dict[str, Any] = {}
     if policy is not None:
         params["policy"] = policy
-    # The word question is another part's parameter; set it only where the agent has it.
-    if "ask_words" in {f.name for f in dataclasses.fields(AgentParams)}:
-        params["ask_words"] = ask_words
+    params["ask_new_words"] = ask_words
     owned = workspace is None
     root = Path(tempfile.mkdtemp(prefix="ccgdialog-learning-")) if workspace is None else Path(workspace)
     ws = root / "robot"

@@ -1,0 +1,216 @@
+"""Dialogs that taught junk before, replayed: each ends right and keeps no wrong word, entity or correction.
+
+Each case is a person as real users were seen to talk to the robot: a Spanish request, a
+self-correction inside the first line, slang and typos, an item-name prompt answered with a
+sentence about a known item, a contraction, a friend with a name the robot lacks, and a
+person nobody can name. The person answers the robot's questions from their own script and
+says yes to "Is that right?" only for the request they meant. After the dialog the workspace
+grammar is compared with the shipped one: every compiled lexical entry it gained must be on
+the case's list of words it may keep, and every entity the KB gained on its list of entities.
+Tentative statements (evidence the parser does not use yet) may hold nothing of a forbidden
+word either.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import pytest
+
+import lexicon
+from ccgparse.logic import constants
+from dialog.agent import Agent, ReportCheck, SpeakerQuestion
+from dialog.manager import Ask, Augment, Reword
+from kb import KnowledgeBase
+from kb.request import Request
+from lexicon.grammar import workspace_lexicon, workspace_lexicon_dir
+from lexicon.learn import read_learned
+
+SHIPPED_ENTITIES = {
+    "item": {"coffee", "coke", "hamburger", "sandwich", "apple"},
+    "recipient": {"alice", "bob", "carol", "dave", "ellen"},
+}
+
+
+@dataclass(frozen=True)
+class Person:
+    """Someone with a request in mind who answers from a script.
+
+    ``answers`` maps a kind of question to the lines given, in turn (the last one repeats):
+    ``"item"``, ``"recipient"``, ``"task"`` (wh-questions), ``"reword"``, ``"name-item"`` and
+    ``"name-recipient"`` (the name prompt), ``"speaker"`` ("Who are you?"), ``"word"`` (a
+    question about what a new word means). A yes/no question about a value is answered
+    truthfully against ``goal``; so is "Is that right?".
+    """
+
+    opening: str
+    goal: Request
+    answers: dict[str, tuple[str, ...]] = field(default_factory=dict)
+    #: a yes/no question whose value is in here is answered yes (an alias the person offered)
+    also_yes: tuple[str, ...] = ()
+
+    def reply(self, pending: object, counts: dict[str, int]) -> str:
+        def scripted(kind: str, default: str) -> str:
+            lines = self.answers.get(kind)
+            if not lines:
+                return default
+            k = counts.get(kind, 0)
+            counts[kind] = k + 1
+            return lines[min(k, len(lines) - 1)]
+
+        g = self.goal
+        if isinstance(pending, ReportCheck):
+            return "yes" if pending.request == g else "no"
+        if isinstance(pending, SpeakerQuestion):
+            return scripted("speaker", f"i am {g.recipient}")
+        if isinstance(pending, Reword):
+            return scripted("reword", self.opening)
+        if isinstance(pending, Augment):
+            return scripted(f"name-{pending.kind}", "i don't know")
+        if isinstance(pending, Ask):
+            if pending.kind == "ask":
+                if pending.slot == "item":
+                    return scripted("item", f"a {g.item}" if g.item else "nothing")
+                if pending.slot == "recipient":
+                    return scripted("recipient", f"it is for {g.recipient}")
+                return scripted("task", self.opening)
+            value = pending.value
+            wanted = {"task": g.task, "item": g.item, "recipient": g.recipient}.get(pending.slot)
+            return "yes" if value == wanted or value in self.also_yes else "no"
+        words = getattr(pending, "words", None)
+        if words is not None:  # "Does 'joe' mean coffee?": yes only when it does
+            return scripted("word", "no")
+        return "yes"
+
+
+@dataclass(frozen=True)
+class Case:
+    person: Person
+    #: phrases (space-joined words) the grammar may gain, each with the one constant it may mean
+    may_keep: dict[str, str] = field(default_factory=dict)
+    #: entities the KB may gain: (kind, identifier)
+    new_entities: frozenset[tuple[str, str]] = frozenset()
+    #: words no statement, kept or tentative, may hold
+    forbidden: tuple[str, ...] = ()
+    #: (sentence, request or None) the grown grammar must read so (None: not as a whole request)
+    reads: tuple[tuple[str, Request | None], ...] = ()
+
+
+CASES = {
+    "spanish": Case(
+        Person(
+            "¿Puedes traerle un café a Alice, por favor?",
+            Request("delivery", "coffee", "alice"),
+            {"item": ("un café", "coffee"), "recipient": ("alice",), "reword": ("bring a coffee to alice",),
+             "task": ("bring a coffee to alice",)},
+        ),
+        forbidden=("puedes", "por", "favor", "traerle", "alice", "a", "un"),
+        reads=(("bring coffee to alice", Request("delivery", "coffee", "alice")),),
+    ),
+    "no wait": Case(
+        Person("Could you bring Alice a coffee? No wait, a coke", Request("delivery", "coke", "alice"),
+               {"item": ("a coke",), "recipient": ("alice",)}),
+        forbidden=("no", "wait"),
+        reads=(("bring a coke to alice", Request("delivery", "coke", "alice")),),
+    ),
+    "giv bob somethin": Case(
+        Person("hiya, could you giv bob somethin to eat, maybe a sandwhich", Request("delivery", "sandwich", "bob"),
+               {"item": ("a sandwich",), "recipient": ("bob",)}),
+        forbidden=("hiya", "somethin", "giv", "maybe", "eat"),
+    ),
+    "cup of joe": Case(
+        Person("could alice get a cup of joe", Request("delivery", "coffee", "alice"),
+               {"item": ("joe", "coffee"), "name-item": ("joe means coffee", "coffee"), "word": ("yes",),
+                "recipient": ("alice",)},
+               also_yes=("coffee",)),
+        may_keep={"joe": "coffee"},
+        forbidden=("means", "joe_means_coffee", "cup"),
+        reads=(("bring a coke to alice", Request("delivery", "coke", "alice")),),
+    ),
+    "i'd really like": Case(
+        Person("i'd really like a hamburger", Request("delivery", "hamburger", "dave"),
+               {"speaker": ("i'm dave",), "recipient": ("it is for me, dave",)}),
+        forbidden=("d", "really"),
+    ),
+    "my friend yusuf": Case(
+        Person("can you take a coffee to my friend yusuf", Request("delivery", "coffee", "yusuf"),
+               {"name-recipient": ("his name is Yusuf",), "recipient": ("yusuf",), "item": ("a coffee",)}),
+        may_keep={"yusuf": "yusuf"},
+        new_entities=frozenset({("recipient", "yusuf")}),
+        forbidden=("friend", "find", "my"),
+        reads=(("bring a coke to yusuf", Request("delivery", "coke", "yusuf")),),
+    ),
+    "the new intern": Case(
+        Person("bring a sandwich to the new intern", Request("delivery", "sandwich", "bob"),
+               {"name-recipient": ("i don't know his name", "sorry, no idea"),
+                "recipient": ("i don't know his name", "ok then bring it to bob"),
+                "reword": ("bring a sandwich to bob",)}),
+        forbidden=("intern", "new", "enter"),
+        reads=(("bring a sandwich to the new intern", None),),
+    ),
+}
+
+
+def play(ws: Path, person: Person, seed: int, limit: int = 30) -> tuple[Agent, object]:
+    agent = Agent(ws, seed=seed)
+    agent.start()
+    agent.respond(person.opening)
+    counts: dict[str, int] = {}
+    last = None
+    for _ in range(limit):
+        if agent.done:
+            break
+        assert agent.pending is not None
+        last = agent.respond(person.reply(agent.pending, counts))
+    assert agent.done, f"the dialog did not end in {limit} turns"
+    return agent, last
+
+
+def gained_entries(ws: Path) -> set[tuple[str, frozenset[str]]]:
+    """(phrase, names of the constants it means) of every compiled entry the workspace gained."""
+    shipped = {(e.tokens, e.category, e.semantics) for e in lexicon.load_default().entries}
+    out = set()
+    for e in workspace_lexicon(ws).entries:
+        if (e.tokens, e.category, e.semantics) not in shipped:
+            out.add((" ".join(e.tokens), frozenset(c.name for c in constants(e.semantics))))
+    return out
+
+
+def all_statements(ws: Path) -> list[object]:
+    learned = read_learned(workspace_lexicon_dir(ws))
+    return [s.statement for s in (*learned.statements, *getattr(learned, "tentative", ()))]
+
+
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_replayed_dialog_ends_right_and_keeps_nothing_wrong(tmp_path: Path, name: str) -> None:
+    """The dialog ends with the person's request confirmed; what the robot kept is right."""
+    case = CASES[name]
+    ws = tmp_path / "ws"
+    agent, last = play(ws, case.person, seed=0)
+    assert getattr(last, "confirmed", False), f"{name}: not confirmed; ended with {getattr(last, 'text', last)!r}"
+    assert last.request == case.person.goal
+
+    kb = KnowledgeBase(ws)
+    gained = {(kind, e.identifier) for kind in SHIPPED_ENTITIES for e in kb.entities(kind)
+              if e.identifier not in SHIPPED_ENTITIES[kind]}
+    assert gained == set(case.new_entities)
+
+    for phrase, names in gained_entries(ws):
+        assert phrase in case.may_keep, f"{name}: kept a word nobody taught: {phrase!r} = {sorted(names)}"
+        assert names == {case.may_keep[phrase]}, f"{name}: {phrase!r} kept as {sorted(names)}"
+    for statement in all_statements(ws):
+        words = set(statement.words)
+        assert not words & set(case.forbidden), f"{name}: a statement of a forbidden word: {statement}"
+
+    grammar = workspace_lexicon(ws)
+    for sentence, want in case.reads:
+        result = grammar.parse(sentence)
+        got = None
+        if result.best is not None and not result.partial:
+            m = lexicon.read_meaning(result.best.semantics)
+            got = Request(m.task, m.item, m.recipient)
+        if want is None:
+            assert got is None or got.recipient not in SHIPPED_ENTITIES["recipient"], f"{sentence!r} read as {got}"
+        else:
+            assert got == want, f"{sentence!r} read as {got}"
