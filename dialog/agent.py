@@ -445,6 +445,7 @@ class Agent:
         self._pending: Decision | SpeakerQuestion | ReportCheck | AliasQuestion | WordCheck | None = None
         self._unanswered: Decision | SpeakerQuestion | None = None  # answered "i don't know" just now
         self._name_attempts = 0
+        self._unnamed: set[str] = set()  # slots the person said they cannot name ("i don't know his name")
         self._asked_speaker = False
         self._speaker_reasked = False
         self._check_attempts = 0  # answers to "Is that right?" that were no yes or no, in a row
@@ -985,6 +986,8 @@ class Agent:
     def _no_answer(self, asked: Ask | Reword) -> tuple[Response, dict[str, Any]]:
         """ "i don't know": no observation; the manager asks something else (or the same, reworded)."""
         record = self.manager.observe([], answered=False)
+        if isinstance(asked, Ask) and asked.slot in ("item", "recipient"):
+            self._unnamed.add(asked.slot)
         self._unanswered = asked
         text = self._next(self._line("no_answer", "No problem."))
         return self._response(text, note="no information in the answer"), {"kb_changes": [], "skipped": len(record.skipped)}
@@ -1214,6 +1217,8 @@ class Agent:
         """Say why the answer is not a name and ask again, or go on without the name."""
         p = self.params
         self._name_attempts += 1
+        if dont_know:
+            self._unnamed.add(kind)
         noun = "person" if kind == "recipient" else "item"
         note = note or f"not a name: {reason}"
         if self._name_attempts >= p.max_name_attempts or (dont_know and self._name_attempts >= 2):
@@ -1276,6 +1281,7 @@ class Agent:
             self.learning = learn_from_dialog(
                 self.workspace, self._first_utterance, request, self.transcript_path,
                 corrected=self._first_line_corrected(request),
+                unnamed=frozenset(self._unnamed),
             )
         except Exception as exc:  # a report must stand whatever learning does
             self.learning = None

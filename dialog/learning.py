@@ -105,6 +105,7 @@ def learn_from_dialog(
     *,
     params: LearnParams | None = None,
     corrected: bool = False,
+    unnamed: frozenset[str] = frozenset(),
 ) -> LearnReport:
     """Store the pair of a confirmed dialog and learn from it at once.
 
@@ -121,6 +122,10 @@ def learn_from_dialog(
         corrected: a later answer of the dialog contradicted what the first line said (the
             person took back a value of it): the line is no example of the request, so it is
             not stored and teaches nothing (the report's ``reasons`` says so).
+        unnamed: the slots ("item", "recipient") whose value the person said they could not name
+            in the dialog ("i don't know his name"): what the first line said of them is someone
+            or something the robot was not told, so the line is not stored and teaches nothing
+            ("the new intern" is not Bob because the dialog ended with Bob).
 
     Returns:
         the :class:`lexicon.learn.LearnReport`: what became kept, what is tentative, what was
@@ -137,6 +142,11 @@ def learn_from_dialog(
             return LearnReport(
                 learned=read_learned(directory).statements,
                 reasons=(("", "the person corrected this line later in the dialog"),),
+            )
+        if unnamed:
+            return LearnReport(
+                learned=read_learned(directory).statements,
+                reasons=(("", f"the person could not name the {' or the '.join(sorted(unnamed))} of this line"),),
             )
         store = PairStore(root)
         pair = store.append(first_utterance, meaning, transcript=transcript_ref, source="dialog", hierarchy=grammar.hierarchy)

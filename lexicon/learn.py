@@ -117,6 +117,7 @@ __all__ = [
     "LearningContext",
     "NEGATIONS",
     "SELF_CORRECTIONS",
+    "SPEAKER_RELATIVE",
     "STATUSES",
     "TENTATIVE_FILE",
     "align",
@@ -145,6 +146,9 @@ SELF_CORRECTIONS: tuple[tuple[str, ...], ...] = (
 )
 #: Negations: never part of a learned phrase ("not the kitchen" is no name of the kitchen).
 NEGATIONS = frozenset("no not never nope nah don't dont doesn't isn't aren't won't can't cannot without".split())
+#: Words whose meaning depends on who speaks or who was named before: never part of a learned
+#: phrase ("my buddy" confirmed as Bob is Bob for this speaker only; "her desk" for whoever "her" is).
+SPEAKER_RELATIVE = frozenset("i me my mine you your yours he him his she her hers we us our ours they them their theirs".split())
 #: What a contraction leaves when the tokenizer splits it ("i'd" -> "i", "d").
 _CONTRACTION_RESIDUE = frozenset("ll re ve nt".split())
 _TYPES_FILE = "types.txt"
@@ -632,6 +636,8 @@ def _blocked(token: str, words: _Words) -> str | None:
         return "a negation"
     if any(token in marker for marker in SELF_CORRECTIONS):
         return "a self-correction"
+    if token in SPEAKER_RELATIVE:
+        return "a word that depends on who speaks"
     if len(token) == 1 or token in _CONTRACTION_RESIDUE:
         return "a lone letter"
     if len(token) > _MAX_WORD_LENGTH or not any(ch.isalpha() for ch in token):
@@ -839,6 +845,10 @@ def align(
             # A name may take in the plain words just before it that the first reading read ("the big
             # [boss]": "big boss"); a verb never does ("please [scoot]" is no verb "please scoot").
             left = 0
+            if _is_entity(gap) and any(
+                0 <= piece[0] - d and tokens[piece[0] - d] in SPEAKER_RELATIVE for d in (1, 2)
+            ):
+                continue  # "my buddy", "her new boss": whom it names depends on who speaks
             if _is_entity(gap):
                 while left < p.max_known_words and piece[0] - left - 1 >= 0:
                     prev = piece[0] - left - 1

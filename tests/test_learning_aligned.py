@@ -44,6 +44,9 @@ NOTHING = [
     ("i'd really like a hamburger", Request("delivery", "hamburger", "alice"), "already reads"),
     # one span "hiya scoot" (the comma is no token) for the verb: a new verb is one new word
     ("hiya, scoot to the lab", Request("navigation", None, "lab"), "no typed statement"),
+    # whom "my buddy" names depends on who speaks: never a name of bob
+    ("bring coffee to my buddy", Request("delivery", "coffee", "bob"), "no typed statement"),
+    ("bring coffee to my old buddy", Request("delivery", "coffee", "bob"), "no typed statement"),
     # known words only: take is a delivery verb as well, nothing is unread
     ("take a coffee to alice", Request("delivery", "coffee", "alice"), "already reads"),
 ]
@@ -193,3 +196,16 @@ def test_a_first_line_the_person_corrected_in_the_dialog_teaches_nothing(tmp_pat
     assert agent.learning.reasons[0][1] == "the person corrected this line later in the dialog"
     learned = read_learned(workspace_lexicon_dir(tmp_path))
     assert learned.statements == () and learned.tentative == ()
+
+
+def test_a_line_whose_slot_the_person_could_not_name_teaches_nothing(tmp_path: Path) -> None:
+    """"bring a sandwich to the new intern", then "i don't know his name", then Bob: the intern is
+    someone the robot was not told about, not Bob, so the line is not stored and teaches nothing."""
+    report = learn_from_dialog(tmp_path, "bring a sandwich to the new intern", Request("delivery", "sandwich", "bob"),
+                               unnamed=frozenset({"recipient"}))
+    assert report.added == () and report.tentative == ()
+    assert [why for _, why in report.reasons] == ["the person could not name the recipient of this line"]
+    assert read_learned(workspace_lexicon_dir(tmp_path)).tentative == ()
+    # the same line without the "i don't know" is an ordinary example: the new intern is Bob
+    other = learn_from_dialog(tmp_path / "other", "bring a sandwich to the new intern", Request("delivery", "sandwich", "bob"))
+    assert [str(s) for s in other.tentative] == ["new intern :: bob:pe @ -0.5"]

@@ -199,6 +199,10 @@ def test_replayed_dialog_ends_right_and_keeps_nothing_wrong(tmp_path: Path, name
     for phrase, names in gained_entries(ws):
         assert phrase in case.may_keep, f"{name}: kept a word nobody taught: {phrase!r} = {sorted(names)}"
         assert names == {case.may_keep[phrase]}, f"{name}: {phrase!r} kept as {sorted(names)}"
+    for turn in agent.turns:  # nor does the robot ask what such a word means
+        if turn.get("action") == "word-check":
+            asked = set(str(turn.get("robot", "")).lower().replace("'", " ").replace(".", " ").split())
+            assert not asked & set(case.forbidden) - {"a"}, f"{name}: asked about a forbidden word: {turn['robot']!r}"
     for statement in all_statements(ws):
         words = set(statement.words)
         assert not words & set(case.forbidden), f"{name}: a statement of a forbidden word: {statement}"
