@@ -162,3 +162,23 @@ def test_an_entity_the_kb_knows_without_a_word_gets_its_word(workspace: Path) ->
     meaning = read_meaning(result.best.semantics)
     assert (meaning.task, meaning.item, meaning.recipient) == ("delivery", "coffee", "mary_ann")
     assert Agent(workspace, params=PARAMS).repaired == ()
+
+
+def test_chat_input_ending_at_the_word_question_keeps_the_confirmed_request(tmp_path) -> None:
+    """Input that ends while "Does it mean go?" waits: the request was confirmed before the question,
+    so the chat prints it as confirmed and exits 0; the word stays tentative (nobody said yes)."""
+    import io
+
+    from dialog.cli.chat import run_chat
+    from lexicon.grammar import workspace_lexicon_dir
+    from lexicon.learn import read_learned
+
+    out, err = io.StringIO(), io.StringIO()
+    lines = "scoot to the lab\nno item, just go to the lab\nyes\n"
+    status = run_chat(workspace=tmp_path / "ws", stdin=io.StringIO(lines), stdout=out, stderr=err,
+                      params={"policy": "report"}, progress="none")
+    text = out.getvalue()
+    assert "Does it mean go?" in text
+    assert status == 0 and "request: <navigation, -, lab>" in text and "confirmed: yes" in text
+    learned = read_learned(workspace_lexicon_dir(tmp_path / "ws"))
+    assert learned.statements == () and {s.statement.words for s in learned.tentative} == {("scoot",)}

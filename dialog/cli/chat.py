@@ -154,12 +154,16 @@ def run_chat(
                     line = input("you:   ")
                 except EOFError:
                     _abandon(agent, out)
+                    if agent.confirmed:  # only the word question was left: the request stands
+                        break
                     _quietly(err, "\n(input ended before the dialog did)")
                     return 1
             else:
                 raw = inp.readline()
                 if raw == "":
                     _abandon(agent, out)
+                    if agent.confirmed:  # only the word question was left: the request stands
+                        break
                     _quietly(err, "(input ended before the dialog did)")
                     return 1
                 line = raw.rstrip("\r\n")
