@@ -149,6 +149,10 @@ NEGATIONS = frozenset("no not never nope nah don't dont doesn't isn't aren't won
 #: Words whose meaning depends on who speaks or who was named before: never part of a learned
 #: phrase ("my buddy" confirmed as Bob is Bob for this speaker only; "her desk" for whoever "her" is).
 SPEAKER_RELATIVE = frozenset("i me my mine you your yours he him his she her hers we us our ours they them their theirs".split())
+#: Possessive determiners: the noun after one names someone only for this speaker ("my buddy").
+_POSSESSIVES = frozenset("my your his her our their".split())
+#: Articles: a learned phrase never starts with one (the lexicon's N templates take "the", "a").
+_ARTICLES = frozenset("the a an some this that these those".split())
 #: What a contraction leaves when the tokenizer splits it ("i'd" -> "i", "d").
 _CONTRACTION_RESIDUE = frozenset("ll re ve nt".split())
 _TYPES_FILE = "types.txt"
@@ -645,6 +649,14 @@ def _blocked(token: str, words: _Words) -> str | None:
     return None
 
 
+def _after_possessive(i: int, tokens: tuple[str, ...]) -> bool:
+    """Whether token ``i`` is the noun (or an adjective's noun) of a possessive ("my buddy", "her new
+    boss"); "give her a soda" is no possessive (an article comes between)."""
+    if i >= 1 and tokens[i - 1] in _POSSESSIVES:
+        return True
+    return i >= 2 and tokens[i - 2] in _POSSESSIVES and tokens[i - 1] not in _ARTICLES
+
+
 def _self_correction(tokens: tuple[str, ...]) -> tuple[str, ...] | None:
     for marker in SELF_CORRECTIONS:
         n = len(marker)
@@ -715,6 +727,8 @@ def _phrases(
     for start in range(piece[0] - left, lo + 1):
         for end in range(hi, piece[-1] + 2):
             phrase = tokens[start:end]
+            if phrase[0] in _ARTICLES and len(phrase) > 1:
+                continue  # "the janitor" is "the" and a word for the janitor, read by the N template
             if len(phrase) <= p.max_ngram and sum(w in words.known for w in phrase) <= p.max_known_words:
                 out.append(phrase)
     return out
@@ -845,9 +859,7 @@ def align(
             # A name may take in the plain words just before it that the first reading read ("the big
             # [boss]": "big boss"); a verb never does ("please [scoot]" is no verb "please scoot").
             left = 0
-            if _is_entity(gap) and any(
-                0 <= piece[0] - d and tokens[piece[0] - d] in SPEAKER_RELATIVE for d in (1, 2)
-            ):
+            if _is_entity(gap) and _after_possessive(piece[0], tokens):
                 continue  # "my buddy", "her new boss": whom it names depends on who speaks
             if _is_entity(gap):
                 while left < p.max_known_words and piece[0] - left - 1 >= 0:

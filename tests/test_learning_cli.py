@@ -27,13 +27,13 @@ def _ws(tmp_path: Path) -> Path:
 
 
 def test_learn_relearns_from_all_stored_pairs(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    """`lexicon learn` keeps java, soda and the top dog (two dialogs each; a name takes in the "the"
-    before it, as a person has no noun entry for "the" to determine) and leaves cuppa tentative (one)."""
+    """`lexicon learn` keeps java, soda and top dog (two dialogs each; a learned phrase never starts
+    with an article: "the" is read by the person N template) and leaves cuppa tentative (one)."""
     ws = _ws(tmp_path)
     assert main(["lexicon", "learn", "--workspace", str(ws), "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert (out["pairs"], out["parsed_before"], out["parsed_after"]) == (5, 0, 4)
-    assert sorted(" ".join(r["words"]) for r in out["learned"]) == ["java", "soda", "the top dog"]
+    assert sorted(" ".join(r["words"]) for r in out["learned"]) == ["java", "soda", "top dog"]
     assert [(r["words"], r["status"], r["evidence"]) for r in out["tentative"]] == [(["cuppa"], "tentative", 1)]
     assert workspace_lexicon(ws).parse("bring java to the top dog").best is not None
 
@@ -52,14 +52,14 @@ def test_list_learned_shows_evidence(tmp_path: Path, capsys: pytest.CaptureFixtu
 
 
 def test_forget_removes_a_multi_word_name(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    """`lexicon forget the top dog` removes that lexeme; `list --learned --json` shows it as forgotten."""
+    """`lexicon forget top dog` removes that lexeme; `list --learned --json` shows it as forgotten."""
     ws = _ws(tmp_path)
     main(["lexicon", "learn", "--workspace", str(ws)])
-    assert main(["lexicon", "forget", "the", "top", "dog", "--workspace", str(ws)]) == 0
+    assert main(["lexicon", "forget", "top", "dog", "--workspace", str(ws)]) == 0
     capsys.readouterr()
     main(["lexicon", "list", "--learned", "--json", "--workspace", str(ws)])
     out = json.loads(capsys.readouterr().out)
-    assert ["the", "top", "dog"] in out["forgotten"]
+    assert ["top", "dog"] in out["forgotten"]
     assert all("dog" not in r["words"] for r in out["learned"] + out["tentative"])
 
 

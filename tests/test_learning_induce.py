@@ -72,9 +72,10 @@ def test_soda_for_coke_with_a_new_verb_and_the_speaker() -> None:
 
 
 def test_multi_word_name_for_a_person() -> None:
-    """'the big boss' meaning alice is one three-word lexeme (no person template makes an N for 'the')."""
+    """'the big boss' meaning alice is the two-word lexeme 'big boss': a learned phrase never starts
+    with an article (in this small lexicon, with no person N template, 'the' is left unread)."""
     got = induce("bring coffee to the big boss", _d("coffee", "alice"), _ctx())  # type: ignore[arg-type]
-    assert got == (_lexeme("the big boss", "alice:pe"),)
+    assert got == (_lexeme("big boss", "alice:pe"),)
 
 
 def test_phrases_hold_at_most_max_known_words_known_words() -> None:
