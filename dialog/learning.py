@@ -19,6 +19,7 @@ back in the report's ``problems`` and the dialog's result stands.
 from __future__ import annotations
 
 import os
+from dataclasses import replace
 from pathlib import Path
 
 from ccgparse.errors import CCGParseError
@@ -27,7 +28,7 @@ from grammars import default_workspace
 from kb.request import Request
 from lexicon.errors import LexiconError
 from lexicon.grammar import Grammar, workspace_lexicon, workspace_lexicon_dir
-from lexicon.learn import LearnParams, LearnReport, learn, read_learned
+from lexicon.learn import LearnParams, LearnReport, contradict, learn, read_learned
 from lexicon.pairs import PairStore
 
 __all__ = ["learn_from_dialog", "request_meaning"]
@@ -138,8 +139,13 @@ def learn_from_dialog(
         directory = workspace_lexicon_dir(root)
         grammar = workspace_lexicon(root)
         meaning = request_meaning(request, grammar)
+        # A kept word that nobody confirmed and that reads this line as something the confirmed request
+        # does not have is wrong: the person's outcome contradicts it ("treat" kept as the apple, the
+        # person wanted the sandwich). It is refused before the line is learned from.
+        refused = contradict(directory, first_utterance, meaning)
         if corrected:
             return LearnReport(
+                removed=refused,
                 learned=read_learned(directory).statements,
                 reasons=(("", "the person corrected this line later in the dialog"),),
             )
@@ -151,7 +157,8 @@ def learn_from_dialog(
         store = PairStore(root)
         pair = store.append(first_utterance, meaning, transcript=transcript_ref, source="dialog", hierarchy=grammar.hierarchy)
         loaded = store.load(grammar.hierarchy)
-        return learn(directory, loaded.pairs, new=[pair], params=params, problems=[str(p) for p in loaded.problems])
+        report = learn(directory, loaded.pairs, new=[pair], params=params, problems=[str(p) for p in loaded.problems])
+        return replace(report, removed=refused + report.removed) if refused else report
     except (LexiconError, ValueError, OSError) as exc:
         problems.append(f"not learned: {exc}")
         return LearnReport(problems=tuple(problems))

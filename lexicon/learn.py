@@ -122,6 +122,7 @@ __all__ = [
     "TENTATIVE_FILE",
     "align",
     "confirm",
+    "contradict",
     "forget",
     "induce",
     "learn",
@@ -1168,9 +1169,17 @@ def learn(
                 tentative[k] = LearnedStatement(s, len(ids), ids, prior.confirmed if prior else False, "tentative")
                 if k not in touched:
                     touched.append(k)
-            # Evidence before trust: a statement aligned by enough distinct dialogs is kept (used by the parser).
+            # A phrase confirmed dialogs showed with two meanings ("treat" as the apple twice and the
+            # sandwich once) is trusted with neither until a person says which: a kept statement a
+            # person did not confirm goes back to waiting when another meaning of its phrase turns up.
+            for held in list(kept):
+                if not held.confirmed and _contested(held, tentative.values(), kept):
+                    kept.remove(held)
+                    tentative[held.key] = replace(held, status="tentative")
+            # Evidence before trust: a statement aligned by enough distinct dialogs is kept (used by the
+            # parser), unless its phrase has another meaning too.
             for k, waiting in list(tentative.items()):
-                if waiting.evidence >= p.min_dialogs:
+                if waiting.evidence >= p.min_dialogs and not _contested(waiting, tentative.values(), kept):
                     kept.append(replace(waiting, status="kept"))
                     del tentative[k]
         trained, after = train(pairs, ctx, kept, p)
@@ -1190,6 +1199,51 @@ def learn(
         path=str(d / LEARNED_FILE),
         reasons=tuple(reasons),
     )
+
+
+def _contested(statement: LearnedStatement, *others: Iterable[LearnedStatement]) -> bool:
+    """Whether another statement of the same phrase means something else (another entity or task)."""
+    words, meaning = statement.family
+    return any(o.words == words and o.family[1] != meaning for group in others for o in group)
+
+
+def contradict(directory: str | os.PathLike[str], utterance: str, meaning: Term) -> tuple[LearnedStatement, ...]:
+    """A person corrected a reading of ``utterance`` to ``meaning``: the kept statements nobody confirmed
+    whose phrase the line holds and whose meaning ``meaning`` does not have are refused (never used or
+    proposed again), so a wrong word the robot trusted is unlearned by talking.
+
+    ("bring a treat to ellen" read with a learned ``treat :: apple:it``, the person said no and
+    confirmed the sandwich: ``treat`` as the apple is refused.)
+
+    Returns:
+        the statements refused.
+
+    Raises:
+        LearnError: if the lexicon would not load afterwards (nothing is written then).
+    """
+    tokens = tuple(tokenize(utterance))
+    wanted = frozenset(constants(meaning))
+    d = Path(directory)
+    with file_lock(d / ".lock"):
+        old = read_learned(d)
+
+        def wrong(s: LearnedStatement) -> bool:
+            n = len(s.words)
+            held = any(tokens[i : i + n] == s.words for i in range(len(tokens) - n + 1))
+            return held and not s.confirmed and not (s.family[1] & wanted)
+
+        dropped = tuple(s for s in old.statements if wrong(s))
+        if not dropped:
+            return ()
+        families = {s.family for s in dropped}
+        refused = old.refused + tuple(replace(s, status="refused") for s in dropped)
+        _write_unlocked(d, replace(
+            old,
+            statements=tuple(s for s in old.statements if s.family not in families),
+            tentative=tuple(s for s in old.tentative if s.family not in families),
+            refused=refused,
+        ))
+    return dropped
 
 
 def _family_of(statement: LearnedStatement | Entry | Lexeme) -> tuple[tuple[str, ...], frozenset[Constant]]:

@@ -15,7 +15,7 @@ import pytest
 from dialog.learning import learn_from_dialog
 from kb.request import Request
 from lexicon.grammar import workspace_lexicon, workspace_lexicon_dir
-from lexicon.learn import read_learned
+from lexicon.learn import confirm, read_learned
 from lexicon.pairs import PairStore
 from lexicon.reading import read_meaning
 
@@ -209,3 +209,51 @@ def test_a_line_whose_slot_the_person_could_not_name_teaches_nothing(tmp_path: P
     # the same line without the "i don't know" is an ordinary example: the new intern is Bob
     other = learn_from_dialog(tmp_path / "other", "bring a sandwich to the new intern", Request("delivery", "sandwich", "bob"))
     assert [str(s) for s in other.tentative] == ["new intern :: bob:pe @ -0.5"]
+
+
+def test_a_phrase_shown_with_two_meanings_is_trusted_with_neither(tmp_path: Path) -> None:
+    """'treat' confirmed as the apple, then as the sandwich, then as the apple again: the apple has the
+    two dialogs that would keep it, but a word shown with two meanings is no word the robot can trust,
+    so both stay tentative and the parser does not read 'treat'; a person's yes settles it."""
+    learn_from_dialog(tmp_path, "bring a treat to bob", Request("delivery", "apple", "bob"))
+    learn_from_dialog(tmp_path, "bring a treat to carol", Request("delivery", "sandwich", "carol"))
+    third = learn_from_dialog(tmp_path, "bring a treat to dave", Request("delivery", "apple", "dave"))
+    assert third.added == ()
+    learned = read_learned(workspace_lexicon_dir(tmp_path))
+    assert learned.statements == ()
+    assert sorted((str(s.statement).split(" @")[0], s.evidence) for s in learned.tentative) == [
+        ("treat :: apple:it", 2), ("treat :: sandwich:it", 1)]
+    assert workspace_lexicon(tmp_path).parse("bring a treat to ellen").unknown_words == ("treat",)
+    apple = next(s for s in learned.tentative if "apple" in str(s.statement))
+    confirm(workspace_lexicon_dir(tmp_path), apple)
+    assert [str(s.statement).split(" @")[0] for s in read_learned(workspace_lexicon_dir(tmp_path)).statements] == [
+        "treat :: apple:it"]
+
+
+def test_a_trusted_word_the_person_corrects_is_unlearned(tmp_path: Path) -> None:
+    """'treat' kept as the apple (two dialogs); then 'bring a treat to ellen' is read as the apple, the
+    person says no and confirms the sandwich: the line is corrected, so it teaches nothing, and the
+    word it relied on, which nobody confirmed, is refused (never used or proposed again). A confirmed
+    line that a kept word misreads is such a correction too, whoever flagged it."""
+    for who in ("bob", "carol"):
+        learn_from_dialog(tmp_path, f"bring a treat to {who}", Request("delivery", "apple", who))
+    assert read_learned(workspace_lexicon_dir(tmp_path)).statements
+    report = learn_from_dialog(tmp_path, "bring a treat to ellen", Request("delivery", "sandwich", "ellen"), corrected=True)
+    assert [str(s.statement).split(" @")[0] for s in report.removed] == ["treat :: apple:it"]
+    learned = read_learned(workspace_lexicon_dir(tmp_path))
+    assert learned.statements == () and learned.tentative == ()
+    assert [str(s.statement).split(" @")[0] for s in learned.refused] == ["treat :: apple:it"]
+    assert workspace_lexicon(tmp_path).parse("bring a treat to bob").unknown_words == ("treat",)
+    misread = tmp_path / "misread"
+    for who in ("bob", "carol"):
+        learn_from_dialog(misread, f"bring a treat to {who}", Request("delivery", "apple", who))
+    report = learn_from_dialog(misread, "bring a treat to dave", Request("delivery", "sandwich", "dave"))
+    assert [str(s.statement).split(" @")[0] for s in report.removed] == ["treat :: apple:it"]
+    assert [str(s).split(" @")[0] for s in report.tentative] == ["treat :: sandwich:it"]
+    # a confirmed word is the person's own: a correction does not take it back
+    other = tmp_path / "other"
+    learn_from_dialog(other, "bring a treat to bob", Request("delivery", "apple", "bob"))
+    (word,) = read_learned(workspace_lexicon_dir(other)).tentative
+    confirm(workspace_lexicon_dir(other), word)
+    again = learn_from_dialog(other, "bring a treat to ellen", Request("delivery", "sandwich", "ellen"), corrected=True)
+    assert again.removed == () and len(read_learned(workspace_lexicon_dir(other)).statements) == 1
