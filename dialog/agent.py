@@ -1420,22 +1420,45 @@ class Agent:
             raise
         if adopted:
             self._adopted.add(identifier)
-        self.grammar = backends.load_grammar(self.workspace)
-        self.templates = self.templates.with_names(backends.kb_names(self.kb), backends.kb_kinds(self.kb))
-        old = self.manager.dialog
-        dialog, knowledge, self.policy_kind = _models(backends.kb_requests(self.kb), self.workspace, self.params.policy)
-        warm = self._warm_start(old, dialog)
-        self._say(f"learning {stored}: " + ("re-solving the dialog policy" if self.policy_kind == "solve" else "updating the models"))
-        iterations = self.params.augment_solve_iterations
-        if iterations is None:
-            iterations = self.params.solve_iterations
-        policy, self.policy_origin = self._policy(dialog, self.params.augment_solve_seconds, warm, iterations,
-                                                  f"learning {stored}: re-solving the dialog policy")
-        self.knowledge_policy, self.knowledge_policy_origin = self._knowledge_policy(knowledge)
-        self.manager.augment(kind, identifier, dialog, knowledge, policy, words)  # type: ignore[arg-type]
         learned = Learned(kind, identifier, stored, tuple(words))
+        # From here the name is in the KB and the lexicon: it is one of this dialog's lessons at once, so
+        # a dialog stopped while the models are rebuilt (Ctrl-C or a closed terminal during the re-solve)
+        # takes it back like any unconfirmed name; any other failure here takes it back at once.
         self.learned.append(learned)
+        try:
+            self.grammar = backends.load_grammar(self.workspace)
+            self.templates = self.templates.with_names(backends.kb_names(self.kb), backends.kb_kinds(self.kb))
+            old = self.manager.dialog
+            dialog, knowledge, self.policy_kind = _models(backends.kb_requests(self.kb), self.workspace, self.params.policy)
+            warm = self._warm_start(old, dialog)
+            self._say(f"learning {stored}: " + ("re-solving the dialog policy" if self.policy_kind == "solve" else "updating the models"))
+            iterations = self.params.augment_solve_iterations
+            if iterations is None:
+                iterations = self.params.solve_iterations
+            policy, self.policy_origin = self._policy(dialog, self.params.augment_solve_seconds, warm, iterations,
+                                                      f"learning {stored}: re-solving the dialog policy")
+            self.knowledge_policy, self.knowledge_policy_origin = self._knowledge_policy(knowledge)
+            self.manager.augment(kind, identifier, dialog, knowledge, policy, words)  # type: ignore[arg-type]
+        except Exception:
+            self._take_back(learned)
+            raise
         return learned
+
+    def _take_back(self, learned: Learned) -> None:
+        """Undo one lesson of this dialog now (its KB entity and its lexeme), as :meth:`_undo` does."""
+        self.learned = [x for x in self.learned if x is not learned]
+        if learned.identifier not in self._adopted:
+            try:
+                self.kb.remove_entity(learned.identifier)
+            except Exception:  # removed already: nothing to undo
+                pass
+            plan = self._insertions.pop(learned.identifier, None)
+            if plan is not None:
+                self._remove_line(plan)
+        try:
+            self.grammar = backends.load_grammar(self.workspace)
+        except Exception:
+            pass
 
     def _taken_over(self, exc: Exception, kind: str) -> tuple[str, str] | None:
         """``(identifier, surface)`` of the entity of ``kind`` another dialog on this workspace added

@@ -218,3 +218,36 @@ def test_replayed_dialog_ends_right_and_keeps_nothing_wrong(tmp_path: Path, name
             assert got is None or got.recipient not in SHIPPED_ENTITIES["recipient"], f"{sentence!r} read as {got}"
         else:
             assert got == want, f"{sentence!r} read as {got}"
+
+
+@pytest.mark.parametrize("stop", [KeyboardInterrupt, RuntimeError])
+def test_a_dialog_stopped_while_it_learns_a_name_keeps_nothing(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, stop: type) -> None:
+    """Ctrl-C (or a failure) while the robot rebuilds its models for a name it just wrote to the KB and
+    the lexicon: a KeyboardInterrupt leaves the name among the dialog's lessons, so ending the dialog
+    (what the chat does on Ctrl-C) takes it back; any other failure takes it back at once."""
+    ws = tmp_path / "ws"
+    agent = Agent(ws, seed=0, params={"policy": "report"})
+    agent.start()
+    agent.respond("bring a coke to zara")
+    counts: dict[str, int] = {}
+    person = Person("bring a coke to zara", Request("delivery", "coke", "zara"), {"name-recipient": ("Zara",), "recipient": ("zara",)})
+    for _ in range(10):
+        if isinstance(agent.pending, Augment):
+            break
+        agent.respond(person.reply(agent.pending, counts))
+    assert isinstance(agent.pending, Augment)
+
+    def interrupted(*args: object, **kwargs: object) -> object:
+        raise stop("stopped while re-solving")
+
+    monkeypatch.setattr(Agent, "_policy", interrupted)
+    if stop is KeyboardInterrupt:
+        with pytest.raises(KeyboardInterrupt):
+            agent.respond("her name is Zara")
+        monkeypatch.undo()
+        agent.abandon()
+    else:
+        agent.respond("her name is Zara")  # the name prompt says it could not store it
+        monkeypatch.undo()
+    assert "zara" not in {e.identifier for e in KnowledgeBase(ws).entities("recipient")}
+    assert workspace_lexicon(ws).parse("bring a coke to zara").unknown_words == ("zara",)
