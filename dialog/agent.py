@@ -435,8 +435,8 @@ class Agent:
         self._insertions: dict[str, Any] = {}  # identifier -> the lexicon line written for it
         # Words kept for known things after a yes to "Is 'joe' another word for coffee?": (word, the
         # lexicon line written), taken out again like a learned name if the dialog ends unconfirmed.
-        self.aliases: list[tuple[str, str]] = []
-        self._alias_plans: list[Any] = []
+        self.aliases: list[tuple[str, str]] = []  # (words, identifier) a confirmed dialog kept
+        self._taught: list[tuple[str, str, tuple[str, ...]]] = []  # (kind, identifier, words) said yes to
         self._alias_attempts = 0
         # Names another dialog on the workspace added while this one ran, taken over (see learn).
         self._adopted: set[str] = set()
@@ -797,9 +797,9 @@ class Agent:
         if self.confirmed and request is not None:
             if self.learned:
                 self._keep_confirmed()
-            words = self._learn_words(request)
+            words = self._learn_words(request) + self._keep_taught(request)
             kept = tuple(self.learned)
-        elif self.learned or self._alias_plans:
+        elif self.learned:
             self._undo()
         extra = {
             **extra,
@@ -851,14 +851,42 @@ class Agent:
                 self._remove_line(plan)
             self.undone.append(learned)
         self.learned = []
-        for plan in reversed(self._alias_plans):  # words kept for known things ("joe" for coffee)
-            self._remove_line(plan)
-        self._alias_plans = []
-        self.aliases = []
+        self._taught = []
         try:
             self.grammar = backends.load_grammar(self.workspace)
         except Exception:  # the workspace is what later sessions read; this session has ended
             pass
+
+    def _keep_taught(self, request: Request) -> tuple[str, ...]:
+        """After a confirmed dialog: keep the words the person said yes to ("Is 'joe' another word for
+        coffee?") whose value the confirmed request has, as statements a person confirmed
+        (:func:`lexicon.learn.teach`); one whose value the person changed later ("soda" for coffee,
+        then the coke confirmed) is not kept. Returns the statements kept."""
+        from ccgparse.logic import AtomicType, Constant
+        from lexicon.format import Lexeme
+        from lexicon.grammar import workspace_lexicon_dir
+        from lexicon.learn import teach
+
+        out: list[str] = []
+        for kind, value, words in self._taught:
+            if getattr(request, kind, None) != value:
+                continue
+            lexeme = Lexeme(words, (Constant(value, AtomicType(backends.ENTITY_TYPES[kind])),), -0.5)
+            try:
+                kept = teach(workspace_lexicon_dir(self.workspace), lexeme)
+            except Exception as exc:  # the request stands whatever the word does
+                self.validation = f"{self.validation or ''} (not kept: {' '.join(words)}: {type(exc).__name__}: {exc})".strip()
+                continue
+            if kept:
+                self.aliases.append((" ".join(words), value))
+                out += [str(k.statement) for k in kept]
+        self._taught = []
+        if out:
+            try:
+                self.grammar = backends.load_grammar(self.workspace)
+            except Exception:
+                pass
+        return tuple(out)
 
     def _remove_line(self, plan: Any) -> None:
         """Take the lexeme line :func:`lexicon.writer.add_lexeme` wrote (``plan``) out of its file again."""
@@ -1194,21 +1222,11 @@ class Agent:
             self._pending = asked.augment
             text = f"{self._alias_line('alias_denied', 'All right, it is something else.', asked)} {self.templates.render(asked.augment)}"
             return self._response(text, note=f"{asked.surface!r} is not another word for {asked.value}"), {"kb_changes": []}
-        from lexicon.grammar import workspace_lexicon_dir
-        from lexicon.writer import plan_lexeme
-
         type_name = backends.ENTITY_TYPES[asked.kind]
         change = {"kind": asked.kind, "alias": list(asked.words), "identifier": asked.value}
-        try:
-            # Where the lexeme line goes, so an unconfirmed dialog can take it out again (as a learned name's).
-            plan = plan_lexeme(workspace_lexicon_dir(self.workspace), list(asked.words), asked.value, type_name)
-            if backends.add_word(self.workspace, asked.words, asked.value, type_name) and plan is not None:
-                self._alias_plans.append(plan)
-                self.aliases.append((" ".join(asked.words), asked.value))
-            self.grammar = backends.load_grammar(self.workspace)
-        except Exception as exc:  # the word could not be kept; the known thing is still the answer
-            note = f"{asked.value} is the answer; the word {asked.surface!r} was not kept: {type(exc).__name__}: {exc}"
-            return self._known_answer(asked.kind, asked.value, self.templates.known_name(self.templates.say(asked.value)), note)
+        # The word is kept when the dialog ends confirmed with this value (nothing is written before:
+        # a dialog that ends otherwise, or stops, leaves nothing to take back).
+        self._taught.append((asked.kind, asked.value, tuple(asked.words)))
         prefix = self._alias_line("alias_learned", "Thank you, now I know that '{word}' means {known}.", asked)
         note = f"{' '.join(asked.words)} :: {asked.value}:{type_name} (another word for the known {asked.kind})"
         return self._known_answer(asked.kind, asked.value, prefix, note, {"kb_changes": [change]})

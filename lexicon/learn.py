@@ -130,6 +130,7 @@ __all__ = [
     "read_learned",
     "refuse",
     "render_learned",
+    "teach",
     "train",
     "write_learned",
 ]
@@ -1276,6 +1277,34 @@ def confirm(directory: str | os.PathLike[str], statement: LearnedStatement | Ent
         rest = tuple(s for s in old.tentative if s.family != family)
         _write_unlocked(d, replace(old, statements=tuple(kept) + moved, tentative=rest))
     return marked + moved
+
+
+def teach(directory: str | os.PathLike[str], statement: Entry | Lexeme) -> tuple[LearnedStatement, ...]:
+    """A person taught ``statement`` in so many words ("joe means coffee", then a yes to "Is 'joe' another
+    word for coffee?"): it is kept at once as confirmed by a person, like a tentative one :func:`confirm`
+    keeps. A phrase the workspace forgot, or refused with that meaning, is not taught again.
+
+    Returns:
+        the statements now kept as confirmed (``()`` for a forgotten or refused phrase).
+
+    Raises:
+        LearnError: if the lexicon would not load with it (nothing is written then).
+    """
+    family = _family(statement)
+    d = Path(directory)
+    with file_lock(d / ".lock"):
+        old = read_learned(d)
+        if any(_holds(statement.words, f) for f in old.forgotten) or any(r.family == family for r in old.refused):
+            return ()
+    found = confirm(d, statement)
+    if found:
+        return found
+    with file_lock(d / ".lock"):
+        old = read_learned(d)
+        taught = LearnedStatement(statement, 0, (), True, "kept")
+        rest = tuple(s for s in old.tentative if s.words != statement.words)  # its other meanings wait no more
+        _write_unlocked(d, replace(old, statements=old.statements + (taught,), tentative=rest))
+    return (taught,)
 
 
 def refuse(directory: str | os.PathLike[str], statement: LearnedStatement | Entry | Lexeme) -> tuple[LearnedStatement, ...]:

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from dialog.agent import Agent, AliasQuestion, load_agent_params
+from dialog.agent import Agent, AliasQuestion, ReportCheck, load_agent_params
 from dialog.manager import Augment
 from dialog.names import NameAnswer, read_name_answer
 from dialog.observe import interpret
@@ -196,10 +196,11 @@ def _finish_with_yes(agent: Agent, limit: int = 6) -> None:
 
 
 def _words_for(workspace: Path, word: str) -> list[str]:
-    """The lexicon lines of the workspace that give ``word`` a meaning."""
+    """The lexicon lines of the workspace that give ``word`` a meaning (weights and marks left out)."""
     lines = []
     for path in sorted((workspace / "lexicon").glob("*.ccg")):
-        lines += [line.strip() for line in path.read_text(encoding="utf-8").splitlines() if line.startswith(f"{word} ::")]
+        lines += [line.split("#")[0].split(" @")[0].strip() for line in path.read_text(encoding="utf-8").splitlines()
+                  if line.startswith(f"{word} ::")]
     return lines
 
 
@@ -243,12 +244,13 @@ def test_a_no_to_the_alias_question_asks_for_the_name_again(tmp_path: Path) -> N
 
 
 def test_an_alias_is_taken_back_when_the_dialog_ends_unconfirmed(tmp_path: Path) -> None:
-    """A yes keeps "joe" for coffee while the dialog runs; "bye" before a confirmed report takes it back."""
+    """A yes to "Is 'joe' another word for coffee?" is kept only when the dialog ends confirmed: nothing
+    is written while it runs, and "bye" before a confirmed report leaves nothing."""
     ws = tmp_path / "ws"
     agent = _at_item_prompt(ws)
     agent.respond("joe means coffee")
     agent.respond("yes")
-    assert _words_for(ws, "joe") == ["joe :: coffee:it"]
+    assert _words_for(ws, "joe") == []
     response = agent.respond("bye")
     assert response.done and not response.confirmed
     assert _words_for(ws, "joe") == [] and agent.aliases == []
@@ -316,3 +318,48 @@ def test_the_report_is_the_known_thing_not_a_new_item(tmp_path: Path) -> None:
     assert agent.manager.top_values().get("item") == "coffee"
     identifiers = {e.identifier for e in KnowledgeBase(ws).entities()}
     assert not any(i.startswith("joe") for i in identifiers)
+
+
+def test_a_taught_word_is_a_learned_statement_that_forget_takes_back(tmp_path: Path) -> None:
+    """The yes to "Is 'joe' another word for coffee?" keeps ``joe`` as a learned statement a person
+    confirmed: `lexicon list --learned` shows it, `lexicon forget joe` removes it, and a later
+    "joe means coffee" does not teach it again."""
+    from lexicon.grammar import workspace_lexicon_dir
+    from lexicon.learn import forget, read_learned
+
+    ws = tmp_path / "ws"
+    agent = _at_item_prompt(ws)
+    agent.respond("joe means coffee")
+    agent.respond("yes")
+    _finish_with_yes(agent)
+    assert agent.confirmed and agent.aliases == [("joe", "coffee")]
+    (kept,) = read_learned(workspace_lexicon_dir(ws)).statements
+    assert str(kept.statement).startswith("joe :: coffee:it") and kept.confirmed
+    forget(workspace_lexicon_dir(ws), "joe")
+    again = _at_item_prompt(tmp_path / "ws")
+    again.respond("joe means coffee")
+    again.respond("yes")
+    _finish_with_yes(again)
+    assert again.confirmed and again.aliases == [] and _words_for(ws, "joe") == []
+
+
+def test_a_taught_word_the_confirmed_request_contradicts_is_not_kept(tmp_path: Path) -> None:
+    """"joe means coffee", yes; then the person changes the item and confirms the coke: 'joe' for coffee
+    did not hold in this dialog, so it is not kept."""
+    ws = tmp_path / "ws"
+    agent = _at_item_prompt(ws)
+    agent.respond("joe means coffee")
+    agent.respond("yes")
+    for _ in range(8):
+        if agent.done:
+            break
+        pending = agent.pending
+        if isinstance(pending, ReportCheck):
+            line = "yes" if pending.request.item == "coke" else "no, a coke"
+        elif getattr(pending, "slot", None) == "item":
+            line = "yes" if getattr(pending, "value", None) == "coke" else "no, a coke"
+        else:
+            line = "yes"
+        agent.respond(line)
+    assert agent.done and agent.confirmed and agent.turns[-1]["request"] == "<delivery, coke, alice>"
+    assert agent.aliases == [] and _words_for(ws, "joe") == []
