@@ -160,5 +160,7 @@ def test_lexicon_check_reports_ok(tmp_path: Path, capsys: pytest.CaptureFixture[
 
     assert ccgdialog(["lexicon", "--workspace", str(tmp_path), "--json", "check"]) == 0
     data = json.loads(capsys.readouterr().out)
-    # 5 items and 10 other words for them, 5 people and 2 roles, 4 rooms and "laboratory"
-    assert data["ok"] is True and data["lexemes"] == 15 + 7 + 5
+    # 5 items and 10 other words for them, 5 people and 2 roles, 4 rooms and "laboratory", and 8
+    # clipped or other room names ("conference", "conf room", "meeting room", "conference hall",
+    # "boardroom", "kitchenette", "labs", "laboratories")
+    assert data["ok"] is True and data["lexemes"] == 15 + 7 + 5 + 8

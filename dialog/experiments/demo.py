@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from dialog.agent import ReportCheck, SpeakerQuestion
+from dialog.agent import AliasQuestion, ReportCheck, SpeakerQuestion, WordCheck
 from dialog.manager import Ask, Augment, Decision, Reword
 
 __all__ = ["ScriptedUser"]
@@ -41,7 +41,7 @@ class ScriptedUser:
             return f"Please take me to {self.recipient}."
         return f"Please bring a {self.item} to {self.recipient}."
 
-    def answer(self, decision: Decision | SpeakerQuestion | ReportCheck) -> str:
+    def answer(self, decision: Decision | SpeakerQuestion | ReportCheck | AliasQuestion | WordCheck) -> str:
         """The user's reply to the robot's ``decision`` ("Is that right?": yes only for its own request)."""
         if isinstance(decision, ReportCheck):
             r = decision.request
