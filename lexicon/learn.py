@@ -651,6 +651,31 @@ def _blocked(token: str, words: _Words) -> str | None:
     return None
 
 
+def _fits_part_of_speech(phrase: tuple[str, ...], entity: bool) -> bool:
+    """Whether English lets ``phrase`` fill a gap of its kind: no word of it is only an adverb or an
+    adjective of manner ("pronto", "rapidly", "later"), a name's last word may be a noun, and a verb
+    may be a verb or a noun (people verb nouns: "ferry", "courier"). A word the part-of-speech tables
+    do not know (a name, slang: "joe", "schlep") may be anything.
+
+    >>> _fits_part_of_speech(("pronto",), True), _fits_part_of_speech(("java",), True), _fits_part_of_speech(("scoot",), False)
+    (False, True, True)
+    """
+    from ccgparse.correction import typed_classes
+
+    def known(word: str) -> frozenset[str]:
+        classes = typed_classes(word)
+        return frozenset() if classes == {"function"} else classes
+
+    for word in phrase:
+        classes = known(word)
+        if "adv" in classes and not classes & {"noun", "verb"}:
+            return False
+    head = known(phrase[-1])
+    if not head:
+        return True
+    return "noun" in head if entity else bool(head & {"verb", "noun"})
+
+
 def _after_possessive(i: int, tokens: tuple[str, ...]) -> bool:
     """Whether token ``i`` is the noun (or an adjective's noun) of a possessive ("my buddy", "her new
     boss"); "give her a soda" is no possessive (an article comes between)."""
@@ -875,6 +900,8 @@ def align(
                 # A longer phrase costs a little more, so that of two equally good readings the one
                 # with the shorter new statement wins: "soda", not "a soda".
                 tie_break = p.phrase_penalty * (len(phrase) - 1)
+                if not _fits_part_of_speech(phrase, _is_entity(gap)):
+                    continue  # "pronto" is no item, "rapidly" no verb: English says what they are
                 for s in _typed(phrase, gap, allowed, ctx, p.initial_weight):
                     meant = _family(s)[1]
                     if any(_holds(phrase, w) and meant == c for w, c in refused_families):

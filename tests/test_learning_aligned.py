@@ -47,6 +47,9 @@ NOTHING = [
     # whom "my buddy" names depends on who speaks: never a name of bob
     ("bring coffee to my buddy", Request("delivery", "coffee", "bob"), "no typed statement"),
     ("bring coffee to my old buddy", Request("delivery", "coffee", "bob"), "no typed statement"),
+    # English says what an unread word is: "pronto" and "rapidly" are adverbs, never an item
+    ("bring bob pronto", Request("delivery", "coffee", "bob"), "no typed statement"),
+    ("bring java rapidly to bob", Request("delivery", "coffee", "bob"), "no typed statement"),
     # known words only: take is a delivery verb as well, nothing is unread
     ("take a coffee to alice", Request("delivery", "coffee", "alice"), "already reads"),
 ]
