@@ -100,6 +100,10 @@ __all__ = [
 ]
 
 
+#: Words after which a yes says more than yes ("yes but bring a coke"): the rest is read as an answer.
+_RESERVATIONS = frozenset({"but", "except", "although", "though", "however", "only"})
+
+
 class AgentError(DialogError, RuntimeError):
     """The agent cannot go on (e.g. ``respond`` after the dialog ended, or a broken workspace)."""
 
@@ -906,11 +910,20 @@ class Agent:
 
     @staticmethod
     def _yes_no(line: str) -> bool | None:
-        """A yes (True) or a no (False) in ``line`` by its words; a no word wins ("not right")."""
-        tokens = set(backends.tokenize(line))
+        """A yes (True) or a no (False) in ``line`` by its words; a no word wins ("not right").
+
+        Neither (``None``) when the yes is asked back ("yes?") or comes with a reservation that says
+        more ("yes but bring a coke", "yes, except to carol"): what follows is read on its own."""
+        words = backends.tokenize(line)
+        tokens = set(words)
         if tokens & ANSWER_WORDS[False]:
             return False
         if tokens & ANSWER_WORDS[True]:
+            if line.rstrip().endswith("?"):
+                return None
+            cut = next((i for i, w in enumerate(words) if w in _RESERVATIONS), None)
+            if cut is not None and cut + 1 < len(words):
+                return None
             return True
         return None
 
@@ -1263,17 +1276,22 @@ class Agent:
         return name_problem(words, vocabulary) is not None
 
     def _entity_named(self, words: tuple[str, ...]) -> tuple[str, str] | None:
-        """``(slot, identifier)`` when ``words`` alone parse as a known item or recipient, else ``None``."""
+        """``(slot, identifier)`` when ``words`` alone parse as a known item or recipient, else ``None``.
+
+        A reading that reads every word, a misspelt one through a correction, counts too: "hamburgr"
+        or "Bobb" typed at the name prompt is the hamburger or Bob, never a new item or person (the
+        parser corrects no common English word, so "Carl" is not Carol)."""
         try:
             result = self.grammar.parse(" ".join(words), n=3)
         except Exception:
             return None
-        if getattr(result, "unknown_words", ()):
-            return None
+        typos = bool(getattr(result, "unknown_words", ()))
         from lexicon.reading import read_meaning
 
         d = self.manager.dialog
         for reading in getattr(result, "readings", ()):
+            if typos and (reading.skipped or not reading.corrections):
+                continue
             try:
                 values = slot_values_of(read_meaning(reading.semantics), d)
             except Exception:

@@ -251,3 +251,31 @@ def test_a_dialog_stopped_while_it_learns_a_name_keeps_nothing(tmp_path: Path, m
         monkeypatch.undo()
     assert "zara" not in {e.identifier for e in KnowledgeBase(ws).entities("recipient")}
     assert workspace_lexicon(ws).parse("bring a coke to zara").unknown_words == ("zara",)
+
+
+@pytest.mark.parametrize(
+    ("answers", "want"),
+    [
+        (("yes but bring coke",), Request("delivery", "coke", "bob")),
+        (("yes, but to carol",), Request("delivery", "coffee", "carol")),
+        (("yes?", "yes"), Request("delivery", "coffee", "bob")),
+    ],
+)
+def test_a_yes_with_a_reservation_is_no_confirmation(tmp_path: Path, answers: tuple[str, ...], want: Request) -> None:
+    """"Is that right?" answered "yes but bring coke" or "yes, but to carol" is the correction it
+    carries, not a confirmation of the coffee for Bob; "yes?" asks back and is asked again."""
+    agent = Agent(tmp_path / "ws", seed=0, params={"policy": "report"})
+    agent.start()
+    first = agent.respond("bring coffee to bob")
+    assert first.text == "I will bring the coffee to Bob. Is that right?"
+    second = agent.respond(answers[0])
+    assert not agent.done and not getattr(second, "confirmed", False)
+    person = Person("bring coffee to bob", want)
+    counts: dict[str, int] = {}
+    for line in answers[1:]:
+        agent.respond(line)
+    for _ in range(10):
+        if agent.done:
+            break
+        agent.respond(person.reply(agent.pending, counts))
+    assert agent.done and agent.confirmed and agent.turns[-1]["request"] == str(want)
