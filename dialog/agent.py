@@ -42,7 +42,7 @@ import datetime as _dt
 import json
 import os
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -1129,6 +1129,17 @@ class Agent:
         if read.kind == "alias":
             return self._alias_asked(asked, read)
         surface, words = read.surface, read.words
+        beside = self._beside_name(line, words)
+        if kind == "recipient" and "the" in beside[:1]:
+            # "the lounge", "the new guy": a place or a description, not a person's name
+            return self._name_refused(kind, self._line(
+                "name_with_article", "a person's name comes without 'the' (I can learn people and items, not rooms)"))
+        for word in filter(None, beside):
+            known = self._entity_named((word,))
+            if known is not None:  # "bob jr", "Coffee Smith": part of it names what the robot knows
+                return self._name_refused(kind, self._line(
+                    "name_with_known", "it holds '{name}', a name I already know for something else",
+                    name=word))
         if kind == "recipient" and surface == surface.lower():
             # a person's name typed in lower case is kept as a name is written ("nate": Nate)
             surface = " ".join(w[:1].upper() + w[1:] for w in surface.split())
@@ -1274,6 +1285,18 @@ class Agent:
     def _not_a_name(self, words: tuple[str, ...], vocabulary: frozenset[str] | None) -> bool:
         """True for words that must never become a name (:func:`dialog.observe.name_problem`)."""
         return name_problem(words, vocabulary) is not None
+
+    @staticmethod
+    def _beside_name(line: str, words: Sequence[str]) -> tuple[str, ...]:
+        """``(before, after)``: the tokens of ``line`` right before and right after the name ``words``
+        (``""`` for none, or when the name is not a run of its tokens): what the reader left out."""
+        tokens = [t.lower() for t in backends.tokenize(line)]
+        name = [w.lower() for w in words]
+        n = len(name)
+        for i in range(len(tokens) - n + 1):
+            if tokens[i : i + n] == name:
+                return (tokens[i - 1] if i else "", tokens[i + n] if i + n < len(tokens) else "")
+        return ("", "")
 
     def _entity_named(self, words: tuple[str, ...]) -> tuple[str, str] | None:
         """``(slot, identifier)`` when ``words`` alone parse as a known item or recipient, else ``None``.

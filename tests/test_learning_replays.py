@@ -279,3 +279,30 @@ def test_a_yes_with_a_reservation_is_no_confirmation(tmp_path: Path, answers: tu
             break
         agent.respond(person.reply(agent.pending, counts))
     assert agent.done and agent.confirmed and agent.turns[-1]["request"] == str(want)
+
+
+@pytest.mark.parametrize(
+    ("answer", "refusal"),
+    [
+        ("the lounge", "a person's name comes without 'the'"),
+        ("the new guy", "a person's name comes without 'the'"),
+        ("his name is bob jr", "it holds 'bob', a name I already know"),
+        ("Coffee Smith", "it holds 'coffee', a name I already know"),
+        ("Alice Cooper", "it holds 'alice', a name I already know"),
+    ],
+)
+def test_a_name_prompt_answer_that_is_no_new_persons_name_is_refused(tmp_path: Path, answer: str, refusal: str) -> None:
+    """At "Please write their name": a place or description with "the" is no person (the robot learns no
+    rooms, and "lounge" must not become a person), and a name holding a known name ("bob jr") is not
+    cut down to its unknown part ("Jr"); nothing is added, and the robot asks again."""
+    ws = tmp_path / "ws"
+    agent = Agent(ws, seed=0, params={"policy": "report"})
+    agent.start()
+    for line in ("bring a coke to zara", "zara"):
+        if not isinstance(agent.pending, Augment):
+            agent.respond(line)
+    assert isinstance(agent.pending, Augment) and agent.pending.kind == "recipient"
+    response = agent.respond(answer)
+    assert refusal in response.text and isinstance(agent.pending, Augment)
+    assert {e.identifier for e in KnowledgeBase(ws).entities("recipient")} == SHIPPED_ENTITIES["recipient"]
+    assert agent.respond("Zara").text.startswith("Thank you, now I know Zara.")
