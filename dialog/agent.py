@@ -450,6 +450,7 @@ class Agent:
         self._unanswered: Decision | SpeakerQuestion | None = None  # answered "i don't know" just now
         self._name_attempts = 0
         self._unnamed: set[str] = set()  # slots the person said they cannot name ("i don't know his name")
+        self._asked_names: set[str] = set()  # kinds the robot asked a name for
         self._asked_speaker = False
         self._speaker_reasked = False
         self._check_attempts = 0  # answers to "Is that right?" that were no yes or no, in a row
@@ -586,6 +587,7 @@ class Agent:
         self._pending = decision
         if isinstance(decision, Augment):
             self._name_attempts = 0
+            self._asked_names.add(decision.kind)
         if isinstance(decision, Report):
             # The report is checked against the KB (clingo); the states come from it, so a
             # failure means the KB changed under the dialog, and the transcript says so.
@@ -1340,7 +1342,9 @@ class Agent:
             self.learning = learn_from_dialog(
                 self.workspace, self._first_utterance, request, self.transcript_path,
                 corrected=self._first_line_corrected(request),
-                unnamed=frozenset(self._unnamed),
+                # a kind the robot asked a name for and learned none of: the first line's words for it
+                # were someone or something unknown to the robot, whatever value the dialog ended with
+                unnamed=frozenset(self._unnamed | {k for k in self._asked_names if not any(x.kind == k for x in self.learned)}),
             )
         except Exception as exc:  # a report must stand whatever learning does
             self.learning = None

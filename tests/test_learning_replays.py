@@ -306,3 +306,25 @@ def test_a_name_prompt_answer_that_is_no_new_persons_name_is_refused(tmp_path: P
     assert refusal in response.text and isinstance(agent.pending, Augment)
     assert {e.identifier for e in KnowledgeBase(ws).entities("recipient")} == SHIPPED_ENTITIES["recipient"]
     assert agent.respond("Zara").text.startswith("Thank you, now I know Zara.")
+
+
+def test_a_name_asked_for_and_not_learned_teaches_the_first_line_nothing(tmp_path: Path) -> None:
+    """"bring a coffee to the boss": the robot takes "boss" for someone it does not know and asks for
+    the name; the person answers with a known name ("Bobb", read as Bob). The boss may or may not be
+    Bob: the first line's words for the person teach nothing, and no "Does 'boss' mean Bob?" is asked."""
+    ws = tmp_path / "ws"
+    agent = Agent(ws, seed=0, params={"policy": "report"})
+    agent.start()
+    for line in ("bring a coffee to the boss", "the boss"):
+        if not isinstance(agent.pending, Augment):
+            agent.respond(line)
+    assert isinstance(agent.pending, Augment) and agent.pending.kind == "recipient"
+    assert agent.respond("Bobb").text.startswith("I already know Bob.")
+    for _ in range(6):
+        if agent.done:
+            break
+        agent.respond("yes")
+    assert agent.done and agent.confirmed and agent.turns[-1]["request"] == "<delivery, coffee, bob>"
+    assert all(t.get("action") != "word-check" for t in agent.turns)
+    learned = read_learned(workspace_lexicon_dir(ws))
+    assert learned.statements == () and learned.tentative == ()
