@@ -50,6 +50,11 @@ GOING: list[Row] = [
     ("goto bob's office", "navigation", "-", "bob"),
     ("please goto the kitchen", "navigation", "-", "kitchen"),
     ("go the kitchen", "navigation", "-", "kitchen"),
+    # a verb of going with an object carries it there
+    ("zip a coke over to carol", "delivery", "coke", "carol"),
+    ("rush the coffee to bob", "delivery", "coffee", "bob"),
+    ("race a sandwich to ellen", "delivery", "sandwich", "ellen"),
+    ("zip to the kitchen", "navigation", "-", "kitchen"),
     ("head the lab", "navigation", "-", "lab"),
     ("go the conference room", "navigation", "-", "conference_room"),
     ("can you go the lab please", "navigation", "-", "lab"),
