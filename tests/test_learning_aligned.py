@@ -108,8 +108,7 @@ def test_one_dialog_leaves_the_right_statement_tentative(tmp_path: Path, line: s
 def test_a_second_dialog_keeps_it_and_the_line_reads_right(tmp_path: Path, line: str, request_: Request, expected: list[str]) -> None:
     """The same span aligned the same way in a second confirmed dialog: the statement is kept
     (learned.ccg, evidence 2, two distinct pairs) and the line's reading now says the gap's value,
-    and nothing the request does not say ("could alice get ..." still leaves alice unread: no frame
-    of the grammar takes the recipient before "get", which is no gap of a word)."""
+    and nothing the request does not say."""
     learn_from_dialog(tmp_path, line, request_)
     report = learn_from_dialog(tmp_path, line, request_)
     assert sorted(str(s.statement.words) for s in report.added) == sorted(

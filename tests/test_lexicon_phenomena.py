@@ -50,6 +50,9 @@ GOING: list[Row] = [
     ("goto bob's office", "navigation", "-", "bob"),
     ("please goto the kitchen", "navigation", "-", "kitchen"),
     ("go the kitchen", "navigation", "-", "kitchen"),
+    # the one who gets it is the recipient
+    ("could alice get a cup of coffee", "delivery", "coffee", "alice"),
+    ("can dave get a sandwich please", "delivery", "sandwich", "dave"),
     # a verb of going with an object carries it there
     ("zip a coke over to carol", "delivery", "coke", "carol"),
     ("rush the coffee to bob", "delivery", "coffee", "bob"),
