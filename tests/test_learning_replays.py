@@ -281,6 +281,17 @@ def test_a_yes_with_a_reservation_is_no_confirmation(tmp_path: Path, answers: tu
     assert agent.done and agent.confirmed and agent.turns[-1]["request"] == str(want)
 
 
+def at_name_prompt(ws: Path, lines: tuple[str, ...]) -> Agent:
+    """An agent (the instant report policy) that asks for a person's name after ``lines``."""
+    agent = Agent(ws, seed=0, params={"policy": "report"})
+    agent.start()
+    for line in lines:
+        if not isinstance(agent.pending, Augment):
+            agent.respond(line)
+    assert isinstance(agent.pending, Augment) and agent.pending.kind == "recipient"
+    return agent
+
+
 @pytest.mark.parametrize(
     ("answer", "refusal"),
     [
@@ -296,12 +307,7 @@ def test_a_name_prompt_answer_that_is_no_new_persons_name_is_refused(tmp_path: P
     rooms, and "lounge" must not become a person), and a name holding a known name ("bob jr") is not
     cut down to its unknown part ("Jr"); nothing is added, and the robot asks again."""
     ws = tmp_path / "ws"
-    agent = Agent(ws, seed=0, params={"policy": "report"})
-    agent.start()
-    for line in ("bring a coke to zara", "zara"):
-        if not isinstance(agent.pending, Augment):
-            agent.respond(line)
-    assert isinstance(agent.pending, Augment) and agent.pending.kind == "recipient"
+    agent = at_name_prompt(ws, ("bring a coke to zara", "zara"))
     response = agent.respond(answer)
     assert refusal in response.text and isinstance(agent.pending, Augment)
     assert {e.identifier for e in KnowledgeBase(ws).entities("recipient")} == SHIPPED_ENTITIES["recipient"]
@@ -313,12 +319,7 @@ def test_a_name_asked_for_and_not_learned_teaches_the_first_line_nothing(tmp_pat
     the name; the person answers with a known name ("Bobb", read as Bob). The boss may or may not be
     Bob: the first line's words for the person teach nothing, and no "Does 'boss' mean Bob?" is asked."""
     ws = tmp_path / "ws"
-    agent = Agent(ws, seed=0, params={"policy": "report"})
-    agent.start()
-    for line in ("bring a coffee to the boss", "the boss"):
-        if not isinstance(agent.pending, Augment):
-            agent.respond(line)
-    assert isinstance(agent.pending, Augment) and agent.pending.kind == "recipient"
+    agent = at_name_prompt(ws, ("bring a coffee to the boss", "the boss"))
     assert agent.respond("Bobb").text.startswith("I already know Bob.")
     for _ in range(6):
         if agent.done:
