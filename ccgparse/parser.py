@@ -25,6 +25,7 @@ from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 
 from ._tables import RULE_CODE, Tables
+from .category import AtomicCategory
 from .chart import Budget, Chart
 from .combinators import RULES, AnyCategory, Raising
 from .correction import (
@@ -404,7 +405,7 @@ class Parser:
             fixes = corrected_matches(tokens, covered, tables.spelling, index, cost_per_edit=cfg.correction_cost,
                                       per_token=cfg.max_corrections_per_token, alternatives=plan.free)
             chart, readings, truncated = self._fill(tokens, matches, covered, fixes, {}, want, budget)
-            if plan.restricted() and not budget.exceeded and not (readings and _reads_everything(readings[0], chart)):
+            if plan.restricted() and not budget.exceeded and not (readings and _complete(readings[0], chart)):
                 # A common English word is read as another word only when no reading that
                 # leaves it unread uses every other token; a very short token or a joined
                 # pair only where that gives a full reading: a second chart with them.
@@ -420,7 +421,10 @@ class Parser:
                                               cost_per_edit=cfg.correction_cost,
                                               per_token=cfg.max_corrections_per_token, alternatives=alternatives)
                     second = self._fill(tokens, matches, covered, fixes, plan.splits, want, budget)
-                    if second[1] and _reads_everything(second[1][0], second[0]):
+                    first_complete = bool(readings) and _complete(readings[0], chart)
+                    if second[1] and (
+                        _complete(second[1][0], second[0]) or (not first_complete and _reads_everything(second[1][0], second[0]))
+                    ):
                         chart, readings, truncated = second
         else:
             chart, readings, truncated = self._fill(tokens, matches, covered, [], {}, want, budget)
@@ -653,6 +657,13 @@ class _LexiconWords:
     classes: dict[str, frozenset[str]]
     short: dict[str, int]
     single: frozenset[str]
+
+
+def _complete(reading: Reading, chart: Chart) -> bool:
+    """Whether ``reading`` reads every token as one sentence (category ``S``): a full reading. One of
+    another category ("take the apple tote kitchen" as ``S/NP``, a typo read as a learned verb) still
+    waits for its argument, so the corrections that need a full reading are tried too."""
+    return isinstance(reading.category, AtomicCategory) and reading.category.name == "S" and _reads_everything(reading, chart)
 
 
 def _reads_everything(reading: Reading, chart: Chart) -> bool:

@@ -259,3 +259,16 @@ def test_a_trusted_word_the_person_corrects_is_unlearned(tmp_path: Path) -> None
     confirm(workspace_lexicon_dir(other), word)
     again = learn_from_dialog(other, "bring a treat to ellen", Request("delivery", "sandwich", "ellen"), corrected=True)
     assert again.removed == () and len(read_learned(workspace_lexicon_dir(other)).statements) == 1
+
+
+def test_a_learned_verb_does_not_take_a_joined_typo_from_the_words_it_stands_for(tmp_path: Path) -> None:
+    """'tote' learned as a delivery verb is one edit from 'tothe': "take the apple tothe kitchen" is
+    still read by splitting 'tothe' into "to the" (a whole sentence), not as the verb 'tote' waiting
+    for an argument (it read <delivery, -, kitchen> in the learning experiment before this)."""
+    for who in ("bob", "carol"):
+        learn_from_dialog(tmp_path, f"tote {who} a coke", Request("delivery", "coke", who))
+    assert any(s.words == ("tote",) for s in read_learned(workspace_lexicon_dir(tmp_path)).statements)
+    best = workspace_lexicon(tmp_path).parse("take the apple tothe kitchen").best
+    assert best is not None and not best.skipped
+    m = read_meaning(best.semantics)
+    assert (m.task, m.item, m.room) == ("delivery", "apple", "kitchen")
