@@ -61,8 +61,8 @@ def _words(d: Path) -> dict[str, str]:
 
 def test_one_mistaken_dialog_never_reaches_the_parser(tmp_path: Path) -> None:
     """java confirmed as coke once, then as coffee three times: the coke reading stays tentative with
-    its one pair (p0) and is never parsed; coffee is kept after its second dialog (p1, p2 aligned it)
-    and then also supports p3, which it parses (evidence 3)."""
+    its one pair (p0) and is never parsed; and since the phrase was shown with two meanings, coffee is
+    not trusted either (three pairs, still tentative) until a person says which one it is."""
     d = _lexdir(tmp_path)
     pairs = [_pair("bring java to bob", _d("coke", "bob"), 0)]
     learn(d, pairs, new=pairs[-1:])
@@ -71,10 +71,14 @@ def test_one_mistaken_dialog_never_reaches_the_parser(tmp_path: Path) -> None:
     for i, person in enumerate(["alice", "bob", "alice"], start=1):
         pairs.append(_pair(f"bring java to {person}", _d("coffee", person), i))
         learn(d, pairs, new=pairs[-1:])
+    assert read_learned(d).statements == () and _words(d) == {}
+    waiting = {str(s): (s.pairs, s.status) for s in read_learned(d).tentative}
+    assert waiting == {"java :: coke:it @ -0.5": (("p0",), "tentative"),
+                       "java :: coffee:it @ -0.5": (("p1", "p2", "p3"), "tentative")}
+    coffee = next(s for s in read_learned(d).tentative if "coffee" in str(s))
+    confirm(d, coffee)
     (only,) = read_learned(d).statements
-    assert str(only.statement.constants[0]) == "coffee:it"  # type: ignore[union-attr]
-    assert only.evidence == 3 and set(only.pairs) == {"p1", "p2", "p3"} and only.status == "kept"
-    assert [str(s) for s in read_learned(d).tentative] == ["java :: coke:it @ -0.5"]
+    assert str(only.statement.constants[0]) == "coffee:it" and only.confirmed  # type: ignore[union-attr]
 
 
 def test_two_dialogs_keep_a_word_and_one_leaves_it_tentative(tmp_path: Path) -> None:
