@@ -91,6 +91,7 @@ from ccgparse.logic import AtomicType, Lambda, TypeHierarchy
 from dialog.manager import Ask, Decision, Observation, Reword
 from dialog.model import SLOTS, UNKNOWN, DialogModel, DialogObservation
 from kb.names import is_refused_name, stands_for_nothing
+from lexicon.learn import NEGATIONS
 
 __all__ = [
     "ANSWER_WORDS",
@@ -123,6 +124,10 @@ ANSWER_WORDS: Mapping[bool, frozenset[str]] = {
 #: Which slot a constant of each semantic type fills.
 DEFAULT_TYPE_SLOTS: Mapping[str, str] = {"pe": "recipient", "it": "item", "ta": "task", "task": "task"}
 
+#: Negations (the learner's one list, less the answer words "no", "nope", "nah"): a reading that
+#: leaves one out says its values only as weaker evidence ("do not bring coffee to bob" is no plain
+#: request for coffee), while "no, bring a coke" is an answer and a correction.
+_NEGATIONS = NEGATIONS - {"no", "nope", "nah"}
 #: The evidence weight of a value read through a typo correction or from a partial reading.
 WEAK_WEIGHT = 0.5
 
@@ -735,7 +740,8 @@ def _weak_slots(
             0 <= i < len(tokens) and tokens[i] not in unknown and _names_something(result, i, read, model, type_slots)
             for i in skipped
         )
-    if partial:
+    if partial or (skipped and any(0 <= i < len(tokens) and tokens[i] in _NEGATIONS for i in skipped)):
+        # a negation the reading leaves out ("do not bring coffee to bob") may turn it around
         weak |= named
     return frozenset(weak)
 

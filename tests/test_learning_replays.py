@@ -329,3 +329,15 @@ def test_a_name_asked_for_and_not_learned_teaches_the_first_line_nothing(tmp_pat
     assert all(t.get("action") != "word-check" for t in agent.turns)
     learned = read_learned(workspace_lexicon_dir(ws))
     assert learned.statements == () and learned.tentative == ()
+
+
+@pytest.mark.parametrize("line", ["do not bring coffee to bob", "don't bring coffee to bob", "never bring coffee to bob"])
+def test_a_request_said_with_a_negation_the_parse_leaves_out_is_not_reported_at_once(tmp_path: Path, line: str) -> None:
+    """The reading of "do not bring coffee to bob" leaves out the negation: its values are weaker
+    evidence, so the robot asks before it reports (it reported the coffee for Bob at once)."""
+    agent = Agent(tmp_path / "ws", seed=0, params={"policy": "report"})
+    agent.start()
+    plain = Agent(tmp_path / "plain", seed=0, params={"policy": "report"})
+    plain.start()
+    assert plain.respond("bring coffee to bob").text == "I will bring the coffee to Bob. Is that right?"
+    assert not agent.respond(line).text.startswith("I will bring the coffee to Bob.")
