@@ -28,8 +28,9 @@ asks "Is that right?" (``confirm_report``); a yes keeps what the dialog taught
 that ends unconfirmed has its entities removed from the KB and the lexicon again.
 An answer at the name prompt that is a sentence about a known thing ("joe means
 coffee") teaches no name: the robot asks "Is 'joe' another word for coffee?"
-(:class:`AliasQuestion`), and a yes keeps the word as a lexeme of the known thing,
-taken back like a learned name if the dialog ends unconfirmed.
+(:class:`AliasQuestion`); a yes is remembered, and the word is kept as a word of the
+known thing (a statement a person confirmed, :func:`lexicon.learn.teach`) only when the
+dialog ends confirmed with that value: nothing is written before.
 
 The agent keeps no global state and prints nothing; it may write a JSON-lines
 transcript to ``WORKSPACE/transcripts/``.
@@ -227,9 +228,9 @@ class AliasQuestion:
     """The robot asks "Is 'joe' another word for coffee?": the answer at the name prompt (``augment``)
     was a sentence about a known thing ("joe means coffee", "it's a kind of coffee").
 
-    A yes keeps ``words`` as a word for the known ``value`` of slot ``kind`` (a lexeme, taken back
-    like a learned name if the dialog ends unconfirmed) and counts as the answer; a no asks for the
-    name again.
+    A yes counts as the answer and remembers ``words`` as a word for the known ``value`` of slot
+    ``kind``, kept only if the dialog ends confirmed with that value (nothing is written before); a
+    no asks for the name again.
     """
 
     augment: Augment
@@ -437,8 +438,8 @@ class Agent:
         self.undone: list[Learned] = []
         self.confirmed = False
         self._insertions: dict[str, Any] = {}  # identifier -> the lexicon line written for it
-        # Words kept for known things after a yes to "Is 'joe' another word for coffee?": (word, the
-        # lexicon line written), taken out again like a learned name if the dialog ends unconfirmed.
+        # Words kept for known things after a yes to "Is 'joe' another word for coffee?", written only
+        # at a confirmed end (_keep_taught).
         self.aliases: list[tuple[str, str]] = []  # (words, identifier) a confirmed dialog kept
         self._taught: list[tuple[str, str, tuple[str, ...]]] = []  # (kind, identifier, words) said yes to
         self._alias_attempts = 0
@@ -844,40 +845,46 @@ class Agent:
     def _undo(self) -> None:
         """Remove the entities learned in this dialog from the KB and the lexicon (newest first)."""
         for learned in reversed(self.learned):
-            keep = self._keep_learned(learned) if self._keep_learned is not None else learned.identifier in self._adopted
-            if keep:  # not this dialog's alone to take back
-                self._insertions.pop(learned.identifier, None)
-                continue
-            try:
-                self.kb.remove_entity(learned.identifier)
-            except Exception as exc:  # an entity someone else removed already: nothing to undo
-                self.validation = f"{self.validation or ''} (not removed from the KB: {learned.identifier}: {exc})".strip()
-            plan = self._insertions.pop(learned.identifier, None)
-            if plan is not None:
-                self._remove_line(plan)
-            self.undone.append(learned)
+            if self._undo_one(learned):
+                self.undone.append(learned)
         self.learned = []
-        self._taught = []
         try:
             self.grammar = backends.load_grammar(self.workspace)
         except Exception:  # the workspace is what later sessions read; this session has ended
             pass
+
+    def _undo_one(self, learned: Learned) -> bool:
+        """Take one lesson of this dialog out of the KB and the lexicon; ``False`` (and nothing
+        removed) when it is not this dialog's alone to take back (another dialog adopted the name)."""
+        keep = self._keep_learned(learned) if self._keep_learned is not None else learned.identifier in self._adopted
+        if keep:
+            self._insertions.pop(learned.identifier, None)
+            return False
+        try:
+            self.kb.remove_entity(learned.identifier)
+        except Exception as exc:  # an entity someone else removed already: nothing to undo
+            self.validation = f"{self.validation or ''} (not removed from the KB: {learned.identifier}: {exc})".strip()
+        plan = self._insertions.pop(learned.identifier, None)
+        if plan is not None:
+            self._remove_line(plan)
+        return True
 
     def _keep_taught(self, request: Request) -> tuple[str, ...]:
         """After a confirmed dialog: keep the words the person said yes to ("Is 'joe' another word for
         coffee?") whose value the confirmed request has, as statements a person confirmed
         (:func:`lexicon.learn.teach`); one whose value the person changed later ("soda" for coffee,
         then the coke confirmed) is not kept. Returns the statements kept."""
-        from ccgparse.logic import AtomicType, Constant
+        from dialog.learning import entity_constant
         from lexicon.format import Lexeme
         from lexicon.grammar import workspace_lexicon_dir
-        from lexicon.learn import teach
+        from lexicon.learn import LearnParams, teach
 
         out: list[str] = []
         for kind, value, words in self._taught:
             if getattr(request, kind, None) != value:
                 continue
-            lexeme = Lexeme(words, (Constant(value, AtomicType(backends.ENTITY_TYPES[kind])),), -0.5)
+            # The entity's own type (a room named as a recipient stays a room), at a new word's weight.
+            lexeme = Lexeme(words, (entity_constant(value, kind, self.grammar),), LearnParams().initial_weight)
             try:
                 kept = teach(workspace_lexicon_dir(self.workspace), lexeme)
             except Exception as exc:  # the request stands whatever the word does
@@ -1160,11 +1167,7 @@ class Agent:
             value = named[1]
             return self._known_answer(kind, value, self.templates.known_name(self.templates.say(value)),
                                       f"{surface} is the known {kind} {value}")
-        problem = name_problem(words, vocabulary)
-        if problem is None:
-            from kb.names import is_refused_name  # the one list of words that are never names
-
-            problem = is_refused_name(surface, kind)
+        problem = name_problem(words, vocabulary)  # with the never-name list of every kind (kb.names)
         if problem is not None:
             return self._name_refused(kind, problem)
         t0 = time.perf_counter()
@@ -1510,14 +1513,7 @@ class Agent:
     def _take_back(self, learned: Learned) -> None:
         """Undo one lesson of this dialog now (its KB entity and its lexeme), as :meth:`_undo` does."""
         self.learned = [x for x in self.learned if x is not learned]
-        if learned.identifier not in self._adopted:
-            try:
-                self.kb.remove_entity(learned.identifier)
-            except Exception:  # removed already: nothing to undo
-                pass
-            plan = self._insertions.pop(learned.identifier, None)
-            if plan is not None:
-                self._remove_line(plan)
+        self._undo_one(learned)
         try:
             self.grammar = backends.load_grammar(self.workspace)
         except Exception:

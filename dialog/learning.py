@@ -31,7 +31,7 @@ from lexicon.grammar import Grammar, workspace_lexicon, workspace_lexicon_dir
 from lexicon.learn import LearnParams, LearnReport, contradict, learn, read_learned
 from lexicon.pairs import PairStore
 
-__all__ = ["learn_from_dialog", "request_meaning"]
+__all__ = ["entity_constant", "learn_from_dialog", "request_meaning"]
 
 _DEFAULT_TYPES = {"item": "it", "recipient": "pe"}
 
@@ -56,6 +56,12 @@ def _entity(name: str, slot: str, known: dict[str, list[Constant]], h: TypeHiera
     if entities:  # a destination that is a room: the action's argument type decides if it fits
         return entities[0]
     return Constant(name, want)
+
+
+def entity_constant(name: str, slot: str, grammar: Grammar) -> Constant:
+    """The constant of ``grammar`` for the entity ``name`` filling ``slot`` ("item" or "recipient"),
+    with the entity's own type (a room stays ``ro``); a name the lexicon lacks gets the slot's type."""
+    return _entity(name, slot, _constants_by_name(grammar), grammar.hierarchy)
 
 
 def request_meaning(request: Request, grammar: Grammar) -> Term:
@@ -143,17 +149,10 @@ def learn_from_dialog(
         # does not have is wrong: the person's outcome contradicts it ("treat" kept as the apple, the
         # person wanted the sandwich). It is refused before the line is learned from.
         refused = contradict(directory, first_utterance, meaning)
-        if corrected:
-            return LearnReport(
-                removed=refused,
-                learned=read_learned(directory).statements,
-                reasons=(("", "the person corrected this line later in the dialog"),),
-            )
-        if unnamed:
-            return LearnReport(
-                learned=read_learned(directory).statements,
-                reasons=(("", f"the person could not name the {' or the '.join(sorted(unnamed))} of this line"),),
-            )
+        if corrected or unnamed:
+            why = ("the person corrected this line later in the dialog" if corrected
+                   else f"the person could not name the {' or the '.join(sorted(unnamed))} of this line")
+            return LearnReport(removed=refused, learned=read_learned(directory).statements, reasons=(("", why),))
         store = PairStore(root)
         pair = store.append(first_utterance, meaning, transcript=transcript_ref, source="dialog", hierarchy=grammar.hierarchy)
         loaded = store.load(grammar.hierarchy)

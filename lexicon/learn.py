@@ -685,11 +685,7 @@ def _after_possessive(i: int, tokens: tuple[str, ...]) -> bool:
 
 
 def _self_correction(tokens: tuple[str, ...]) -> tuple[str, ...] | None:
-    for marker in SELF_CORRECTIONS:
-        n = len(marker)
-        if any(tokens[i : i + n] == marker for i in range(len(tokens) - n + 1)):
-            return marker
-    return None
+    return next((marker for marker in SELF_CORRECTIONS if _holds(tokens, marker)), None)
 
 
 def _leaf_entries(reading: Reading) -> list[LexicalEntry]:
@@ -797,7 +793,6 @@ def align(
     *,
     forgotten: Iterable[tuple[str, ...]] = (),
     refused: Iterable[LearnedStatement] = (),
-    corrected: bool = False,
 ) -> Alignment:
     """Align the unread words of ``utterance`` with the gaps of the confirmed ``meaning`` (see the module docstring).
 
@@ -809,15 +804,12 @@ def align(
         params: see :class:`LearnParams`.
         forgotten: phrases never to propose (nor any phrase that holds one).
         refused: statements a person refused (their phrase is never proposed for that meaning again).
-        corrected: the person corrected this line later in its dialog: it teaches nothing.
 
     Returns:
         an :class:`Alignment`: the statements (weight ``initial_weight``) the line teaches, or
         none and why.
     """
     p = params or LearnParams()
-    if corrected:
-        return Alignment(reason="the person corrected this line later in the dialog")
     target = normalize(meaning)
     h = ctx.hierarchy
     current = [e for s in learned if s.status == "kept" for e in ctx.expand(s.statement)]
@@ -954,13 +946,12 @@ def induce(
     *,
     forgotten: Iterable[tuple[str, ...]] = (),
     refused: Iterable[LearnedStatement] = (),
-    corrected: bool = False,
 ) -> tuple[Entry | Lexeme, ...]:
     """The statements :func:`align` finds for ``utterance`` and ``meaning`` (``()`` when it teaches nothing).
 
     Takes the arguments of :func:`align`.
     """
-    return align(utterance, meaning, ctx, learned, params, forgotten=forgotten, refused=refused, corrected=corrected).statements
+    return align(utterance, meaning, ctx, learned, params, forgotten=forgotten, refused=refused).statements
 
 
 def _actions(term: Term) -> frozenset[Constant]:
@@ -1148,7 +1139,6 @@ def learn(
     params: LearnParams | None = None,
     problems: Sequence[str] = (),
     config: ParserConfig | None = None,
-    corrected: Iterable[str] = (),
 ) -> LearnReport:
     """Learn from ``pairs`` into ``directory`` (alignment, evidence, perceptron, pruning; one locked step).
 
@@ -1165,14 +1155,12 @@ def learn(
         params: see :class:`LearnParams`.
         problems: pair-store problems to pass through into the report.
         config: the parser configuration.
-        corrected: ids of pairs whose line the person corrected later in its dialog (they teach nothing).
 
     Raises:
         LearnError: no usable lexicon directory, or a result that would not load.
     """
     p = params or LearnParams()
     d = Path(directory)
-    bad = set(corrected)
     with file_lock(d / ".lock"):
         ctx = LearningContext.from_directory(d, config)
         old = read_learned(d)
@@ -1182,8 +1170,7 @@ def learn(
         touched: list[tuple[object, ...]] = []
         reasons: list[tuple[str, str]] = []
         for pair in pairs if new is None else new:
-            found = align(pair.utterance, pair.meaning, ctx, kept, p, forgotten=old.forgotten, refused=old.refused,
-                          corrected=pair.id in bad)
+            found = align(pair.utterance, pair.meaning, ctx, kept, p, forgotten=old.forgotten, refused=old.refused)
             reasons.append((pair.id, found.reason))
             kept_keys = {s.key for s in kept}
             for s in found.statements:
@@ -1254,24 +1241,31 @@ def contradict(directory: str | os.PathLike[str], utterance: str, meaning: Term)
     d = Path(directory)
     with file_lock(d / ".lock"):
         old = read_learned(d)
-
-        def wrong(s: LearnedStatement) -> bool:
-            n = len(s.words)
-            held = any(tokens[i : i + n] == s.words for i in range(len(tokens) - n + 1))
-            return held and not s.confirmed and not (s.family[1] & wanted)
-
-        dropped = tuple(s for s in old.statements if wrong(s))
-        if not dropped:
-            return ()
-        families = {s.family for s in dropped}
-        refused = old.refused + tuple(replace(s, status="refused") for s in dropped)
-        _write_unlocked(d, replace(
-            old,
-            statements=tuple(s for s in old.statements if s.family not in families),
-            tentative=tuple(s for s in old.tentative if s.family not in families),
-            refused=refused,
-        ))
+        dropped = tuple(
+            s for s in old.statements
+            if _holds(tokens, s.words) and not s.confirmed and not (s.family[1] & wanted)
+        )
+        if dropped:
+            _write_unlocked(d, _refused(old, dropped))
     return dropped
+
+
+def _refused(old: LearnedLexicon, dropped: Sequence[LearnedStatement]) -> LearnedLexicon:
+    """``old`` with the phrases and meanings (all frames) of ``dropped`` taken out of the kept and
+    tentative statements and listed as refused (each once)."""
+    families = {s.family for s in dropped}
+    seen = {r.key for r in old.refused}
+    refused = list(old.refused)
+    for s in dropped:
+        if s.key not in seen:
+            seen.add(s.key)
+            refused.append(replace(s, status="refused", confirmed=False))
+    return replace(
+        old,
+        statements=tuple(s for s in old.statements if s.family not in families),
+        tentative=tuple(s for s in old.tentative if s.family not in families),
+        refused=tuple(refused),
+    )
 
 
 def _family_of(statement: LearnedStatement | Entry | Lexeme) -> tuple[tuple[str, ...], frozenset[Constant]]:
@@ -1292,18 +1286,26 @@ def confirm(directory: str | os.PathLike[str], statement: LearnedStatement | Ent
     Raises:
         LearnError: if the lexicon would not load with them (nothing is written then).
     """
-    family = _family_of(statement)
     d = Path(directory)
     with file_lock(d / ".lock"):
-        old = read_learned(d)
-        moved = tuple(replace(s, status="kept", confirmed=True) for s in old.tentative if s.family == family)
-        kept = [replace(s, confirmed=True) if s.family == family else s for s in old.statements]
-        marked = tuple(s for s in kept if s.family == family)
-        if not moved and not marked:
-            return ()
-        rest = tuple(s for s in old.tentative if s.family != family)
-        _write_unlocked(d, replace(old, statements=tuple(kept) + moved, tentative=rest))
-    return marked + moved
+        new, confirmed = _confirmed(read_learned(d), _family_of(statement))
+        if confirmed:
+            _write_unlocked(d, new)
+    return confirmed
+
+
+def _confirmed(
+    old: LearnedLexicon, family: tuple[tuple[str, ...], frozenset[Constant]]
+) -> tuple[LearnedLexicon, tuple[LearnedStatement, ...]]:
+    """``old`` with every kept or tentative statement of ``family`` kept as confirmed by a person, and
+    those statements (``()``, and ``old`` as it is, when none has that family)."""
+    moved = tuple(replace(s, status="kept", confirmed=True) for s in old.tentative if s.family == family)
+    kept = [replace(s, confirmed=True) if s.family == family else s for s in old.statements]
+    marked = tuple(s for s in kept if s.family == family)
+    if not moved and not marked:
+        return old, ()
+    rest = tuple(s for s in old.tentative if s.family != family)
+    return replace(old, statements=tuple(kept) + moved, tentative=rest), marked + moved
 
 
 def teach(directory: str | os.PathLike[str], statement: Entry | Lexeme) -> tuple[LearnedStatement, ...]:
@@ -1323,15 +1325,13 @@ def teach(directory: str | os.PathLike[str], statement: Entry | Lexeme) -> tuple
         old = read_learned(d)
         if any(_holds(statement.words, f) for f in old.forgotten) or any(r.family == family for r in old.refused):
             return ()
-    found = confirm(d, statement)
-    if found:
-        return found
-    with file_lock(d / ".lock"):
-        old = read_learned(d)
-        taught = LearnedStatement(statement, 0, (), True, "kept")
-        rest = tuple(s for s in old.tentative if s.words != statement.words)  # its other meanings wait no more
-        _write_unlocked(d, replace(old, statements=old.statements + (taught,), tentative=rest))
-    return (taught,)
+        new, confirmed = _confirmed(old, family)
+        if not confirmed:
+            confirmed = (LearnedStatement(statement, 0, (), True, "kept"),)
+            rest = tuple(s for s in old.tentative if s.words != statement.words)  # its other meanings wait no more
+            new = replace(old, statements=old.statements + confirmed, tentative=rest)
+        _write_unlocked(d, new)
+    return confirmed
 
 
 def refuse(directory: str | os.PathLike[str], statement: LearnedStatement | Entry | Lexeme) -> tuple[LearnedStatement, ...]:
@@ -1348,22 +1348,12 @@ def refuse(directory: str | os.PathLike[str], statement: LearnedStatement | Entr
     with file_lock(d / ".lock"):
         old = read_learned(d)
         dropped = tuple(s for s in old.tentative + old.statements if s.family == family)
-        refused = old.refused + tuple(replace(s, status="refused", confirmed=False) for s in dropped
-                                      if s.key not in {r.key for r in old.refused})
-        if not dropped:
-            if isinstance(statement, LearnedStatement):
-                refused = old.refused + (replace(statement, status="refused", confirmed=False),)
-            else:
-                refused = old.refused + (LearnedStatement(statement, status="refused"),)
-        _write_unlocked(
-            d,
-            replace(
-                old,
-                statements=tuple(s for s in old.statements if s.family != family),
-                tentative=tuple(s for s in old.tentative if s.family != family),
-                refused=refused,
-            ),
-        )
+        if dropped:
+            new = _refused(old, dropped)
+        else:  # a statement the workspace no longer holds: it is still never proposed again
+            own = statement if isinstance(statement, LearnedStatement) else LearnedStatement(statement)
+            new = _refused(old, (own,))
+        _write_unlocked(d, new)
     return dropped
 
 

@@ -12,7 +12,7 @@ import pytest
 from ccgparse.logic import parse_term
 from dialog.experiments.demo import ScriptedUser
 from dialog.agent import Agent
-from dialog.learning import learn_from_dialog, request_meaning
+from dialog.learning import entity_constant, learn_from_dialog, request_meaning
 from kb.request import Request
 from lexicon.grammar import workspace_lexicon, workspace_lexicon_dir
 from lexicon.learn import read_learned
@@ -85,6 +85,17 @@ def test_request_meaning_of_a_newly_added_person(tmp_path: Path) -> None:
     add_lexeme(workspace_lexicon_dir(tmp_path), "nate", "nate", "pe")
     got = request_meaning(Request("delivery", "coke", "nate"), workspace_lexicon(tmp_path))
     assert got == parse_term("(delivery:<it,<de,ta>> coke:it nate:pe)")
+
+
+@pytest.mark.parametrize(
+    ("name", "slot", "expected"),
+    [("lab", "recipient", "lab:ro"), ("bob", "recipient", "bob:pe"), ("coffee", "item", "coffee:it"),
+     ("zed", "recipient", "zed:pe"), ("kumquat", "item", "kumquat:it")],
+)
+def test_an_entity_keeps_its_own_type_whatever_slot_names_it(tmp_path: Path, name: str, slot: str, expected: str) -> None:
+    """A word taught for a known thing gets that thing's type: the lab named as a recipient stays a
+    room (ro), never a person; a name the lexicon lacks takes the slot's type."""
+    assert entity_constant(name, slot, workspace_lexicon(tmp_path)) == parse_term(expected)
 
 
 def test_a_request_the_lexicon_cannot_express_is_reported_not_raised(tmp_path: Path) -> None:
