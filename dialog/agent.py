@@ -90,6 +90,7 @@ __all__ = [
     "AliasQuestion",
     "AgentParams",
     "Learned",
+    "NOISE_MODELS",
     "POLICIES",
     "ReportCheck",
     "Response",
@@ -120,6 +121,11 @@ _DEFAULT_MAX_TURNS = 30
 #: implicit model) and ``report`` (no solving: the reports' values and the lookahead).
 POLICIES = ("auto", "solve", "summary", "report")
 
+#: The observation noise the models are built with (``agent.yaml``'s ``noise_model``, ``chat --profile``):
+#: ``fitted`` from transcripts (``ccgdialog model fit``; a typed answer is then trusted as the fit
+#: measured it, so ``typed_weight`` is not applied), ``tuned`` the ``pomdp`` section's numbers.
+NOISE_MODELS = ("fitted", "tuned")
+
 
 @dataclass(frozen=True, slots=True)
 class AgentParams:
@@ -142,6 +148,7 @@ class AgentParams:
     n_best: int = 5
     ask_heard_min: float = 0.5
     typed_weight: float = 1.0
+    noise_model: str = "tuned"
     transcript: bool = True
     learn_words: bool = True
     ask_new_words: bool = True
@@ -194,6 +201,8 @@ def load_agent_params(
         if key in agent:
             agent[key] = tuple(str(w).lower() for w in agent[key] or ())
     manager.setdefault("max_turns", agent.get("max_turns", _DEFAULT_MAX_TURNS))
+    if agent.get("noise_model", "tuned") not in NOISE_MODELS:
+        raise AgentError(f"noise_model must be one of {', '.join(NOISE_MODELS)}, found {agent.get('noise_model')!r}")
     if agent.get("policy", "auto") not in POLICIES:
         raise AgentError(f"policy must be one of {', '.join(POLICIES)}, found {agent.get('policy')!r}")
     if agent.get("policy") == "report":
@@ -351,12 +360,14 @@ def policy_kind(policy: str, n_requests: int) -> str:
     return "solve" if choose_policy(n_requests) == "flat" else "summary"
 
 
-def _models(requests: tuple[Request, ...], workspace: Path, policy: str) -> tuple[DialogModel, KnowledgeModel, str]:
+def _models(requests: tuple[Request, ...], workspace: Path, policy: str, noise_model: str = "tuned") -> tuple[DialogModel, KnowledgeModel, str]:
     """Both tracks' models and the policy kind they are planned with (see :func:`policy_kind`).
 
+    ``noise_model`` ``"fitted"`` takes the observation noise fitted from transcripts
+    (:func:`dialog.model.fitted_noise`), ``"tuned"`` the ``pomdp`` section's numbers as they are.
     Under the summary policy both are implicit (no dense arrays: an office building's 10,000
     requests cost a second, not gigabytes)."""
-    params = load_params(workspace=workspace)
+    params = load_params(workspace=workspace, fitted=noise_model == "fitted")
     n_requests = len({r for r in requests if UNKNOWN not in (r.item, r.recipient)})
     kind = policy_kind(policy, n_requests)
     implicit = True if kind == "summary" else None
@@ -427,7 +438,7 @@ class Agent:
         if give_words_to_roles(self.workspace, self.kb, self.grammar) or self.repaired:
             self.grammar = backends.load_grammar(self.workspace)
         self.templates = Templates.load(self.workspace, backends.kb_names(self.kb), backends.kb_kinds(self.kb))
-        dialog, knowledge, self.policy_kind = _models(backends.kb_requests(self.kb), self.workspace, self.params.policy)
+        dialog, knowledge, self.policy_kind = _models(backends.kb_requests(self.kb), self.workspace, self.params.policy, self.params.noise_model)
         self._say("preparing the dialog policy")
         policy, self.policy_origin = self._policy(dialog, self.params.solve_seconds, None, self.params.solve_iterations,
                                                   "solving the dialog policy")
@@ -479,6 +490,12 @@ class Agent:
     def done(self) -> bool:
         """True once the dialog has ended."""
         return self._done
+
+    @property
+    def _full_weight(self) -> float:
+        """The weight of a typed answer read in full: ``typed_weight`` over a guessed noise model, 1
+        over a fitted one (it measured typed answers already)."""
+        return 1.0 if self.params.noise_model == "fitted" else self.params.typed_weight
 
     @property
     def pending(self) -> Decision | SpeakerQuestion | ReportCheck | AliasQuestion | WordCheck | None:
@@ -982,7 +999,7 @@ class Agent:
             return None
         return interpret(
             Reword(), result, self.manager.dialog, self.rng, knowledge=self.manager.knowledge,
-            speaker=self.speaker, hierarchy=getattr(self.grammar, "hierarchy", None), full_weight=self.params.typed_weight,
+            speaker=self.speaker, hierarchy=getattr(self.grammar, "hierarchy", None), full_weight=self._full_weight,
         )
 
     def _same_request(self, request: Request, said: Interpretation) -> bool | None:
@@ -1055,7 +1072,7 @@ class Agent:
         result, problem = self._parse(line)
         interpretation = interpret(
             question, result, d, self.rng, knowledge=self.manager.knowledge, hierarchy=getattr(self.grammar, "hierarchy", None),
-            full_weight=self.params.typed_weight,
+            full_weight=self._full_weight,
         )
         if interpretation.no_information and not self._speaker_reasked:
             # "yes" to "Who are you?": ask once more, saying what is wanted.
@@ -1078,7 +1095,7 @@ class Agent:
         interpretation = interpret(
             asked, result, self.manager.dialog, self.rng, knowledge=self.manager.knowledge,
             top_values=self.manager.top_values(), speaker=self.speaker, hierarchy=getattr(self.grammar, "hierarchy", None),
-            full_weight=self.params.typed_weight,
+            full_weight=self._full_weight,
         )
         if interpretation.no_information:
             # "yes" to a wh-question: nothing heard; the question again, put another way.
@@ -1495,7 +1512,7 @@ class Agent:
             self.grammar = backends.load_grammar(self.workspace)
             self.templates = self.templates.with_names(backends.kb_names(self.kb), backends.kb_kinds(self.kb))
             old = self.manager.dialog
-            dialog, knowledge, self.policy_kind = _models(backends.kb_requests(self.kb), self.workspace, self.params.policy)
+            dialog, knowledge, self.policy_kind = _models(backends.kb_requests(self.kb), self.workspace, self.params.policy, self.params.noise_model)
             warm = self._warm_start(old, dialog)
             self._say(f"learning {stored}: " + ("re-solving the dialog policy" if self.policy_kind == "solve" else "updating the models"))
             iterations = self.params.augment_solve_iterations

@@ -64,10 +64,12 @@ __all__ = [
     "MAX_OBSERVATION_CELLS",
     "ModelParams",
     "SLOTS",
+    "SlotNoise",
     "UNKNOWN",
     "build_dialog_model",
     "build_knowledge_model",
     "dialog_symmetry",
+    "fitted_noise",
     "load_params",
     "synthetic_requests",
     "transfer_belief",
@@ -84,6 +86,40 @@ _NONE_NAME = "NONE"  # the name of an absent slot (the item of a task that carri
 
 
 # --------------------------------------------------------------------------- parameters
+
+
+@dataclass(frozen=True, slots=True)
+class SlotNoise:
+    """The wh-answer noise of one slot, estimated from transcripts (``dialog.yaml``'s ``fitted`` section).
+
+    Attributes:
+        slot: ``task``, ``item`` or ``recipient``.
+        right: P(the answer names the true value | the true entity is known).
+        unknown_when_known: P(the answer is an unknown word, ``ẑ`` | the true entity is known): how
+            often a known name comes out as a word the robot does not know (a typo nothing corrects).
+        unknown_when_unknown: P(``ẑ`` | the true entity is unknown); ``None``: no dialog showed one.
+
+    Whatever is left goes to the slot's other known values, evenly. In the dialog track, which has
+    no unknown entity and ignores ``ẑ``, a known value is right with ``right / (1 − unknown_when_known)``.
+    """
+
+    slot: str
+    right: float
+    unknown_when_known: float
+    unknown_when_unknown: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.slot not in SLOTS:
+            raise ModelParamsError(f"fitted noise for an unknown slot {self.slot!r} (known: {', '.join(SLOTS)})")
+        for name in ("right", "unknown_when_known", "unknown_when_unknown"):
+            value = getattr(self, name)
+            if value is not None and not 0.0 <= value <= 1.0:
+                raise ModelParamsError(f"fitted {self.slot} {name} must be in [0, 1], found {value}")
+        if self.right + self.unknown_when_known > 1.0 + 1e-9:
+            raise ModelParamsError(
+                f"fitted {self.slot}: right ({self.right}) and unknown_when_known ({self.unknown_when_known}) "
+                "add up to more than 1"
+            )
 
 
 @dataclass(frozen=True, slots=True)
@@ -111,6 +147,7 @@ class ModelParams:
     unknown_accuracy: float | None = None
     wh_accuracy_exponent: float | None = None
     confirm_yes_when_unknown: float | None = None
+    slot_noise: tuple[SlotNoise, ...] = ()
 
     def __post_init__(self) -> None:
         if not 0.0 < self.discount <= 1.0:
@@ -133,6 +170,37 @@ class ModelParams:
             raise ModelParamsError(f"wh_reference_size must be at least 1, found {self.wh_reference_size}")
         if self.wh_accuracy_decay < 0:
             raise ModelParamsError(f"wh_accuracy_decay must be non-negative, found {self.wh_accuracy_decay}")
+        slots = [n.slot for n in self.slot_noise]
+        if len(set(slots)) != len(slots):
+            raise ModelParamsError(f"fitted noise given twice for a slot: {', '.join(slots)}")
+
+    def wh_noise(self, slot: str, n_values: int, knowledge: bool, has_unknown: bool) -> tuple[float, float | None, float]:
+        """A wh-answer's noise for ``slot`` with ``n_values`` values (the unknown entity counted):
+        ``(p, e, u)`` = P(the true value | it is known), P(``ẑ`` | it is known) — ``None`` when the
+        unknown entity is just one more wrong value, as in the paper — and P(``ẑ`` | it is unknown).
+
+        Without fitted noise for the slot: ``(p(n), None, unknown_accuracy or p(n))``
+        (:meth:`wh_accuracy_for`). With it (:class:`SlotNoise`), in the knowledge track (``knowledge``
+        and ``has_unknown``) the fitted numbers as they are; in the dialog track, which hears no
+        ``ẑ``, ``right / (1 − unknown_when_known)``.
+
+        >>> fit = load_params({"slot_noise": [{"slot": "recipient", "right": 0.9, "unknown_when_known": 0.02,
+        ...                                    "unknown_when_unknown": 0.85}]})
+        >>> fit.wh_noise("recipient", 6, True, True), round(fit.wh_noise("recipient", 5, False, False)[0], 4)
+        ((0.9, 0.02, 0.85), 0.9184)
+        """
+        noise = next((x for x in self.slot_noise if x.slot == slot), None)
+        if noise is None:
+            p = self.wh_accuracy_for(n_values)
+            u = self.unknown_accuracy if self.unknown_accuracy is not None else p
+            return p, None, u
+        if knowledge and has_unknown:
+            u = noise.unknown_when_unknown
+            if u is None:
+                u = self.unknown_accuracy if self.unknown_accuracy is not None else noise.right
+            return noise.right, noise.unknown_when_known, u
+        p = noise.right / (1.0 - noise.unknown_when_known) if noise.unknown_when_known < 1.0 else noise.right
+        return min(1.0, p), None, p
 
     def wh_accuracy_for(self, n_values: int) -> float:
         """P(a wh-answer names the true value) for a slot with ``n_values`` values.
@@ -161,7 +229,30 @@ class ModelParams:
 _PARAM_FIELDS = {f.name: f for f in dataclasses.fields(ModelParams)}
 
 
+def _slot_noise(value: Any, origin: str) -> tuple[SlotNoise, ...]:
+    if isinstance(value, tuple) and all(isinstance(x, SlotNoise) for x in value):
+        return value
+    if not isinstance(value, (list, tuple)):
+        raise ModelParamsError(f"{origin}: parameter 'slot_noise' must be a list of slots' noise, found {value!r}")
+    out = []
+    for x in value:
+        if isinstance(x, SlotNoise):
+            out.append(x)
+            continue
+        if not isinstance(x, Mapping) or set(x) - {"slot", "right", "unknown_when_known", "unknown_when_unknown"}:
+            raise ModelParamsError(f"{origin}: a slot's noise must have slot, right, unknown_when_known "
+                                   f"(and unknown_when_unknown), found {x!r}")
+        try:
+            out.append(SlotNoise(str(x["slot"]), float(x["right"]), float(x["unknown_when_known"]),
+                                 None if x.get("unknown_when_unknown") is None else float(x["unknown_when_unknown"])))
+        except (KeyError, TypeError, ValueError) as exc:
+            raise ModelParamsError(f"{origin}: a slot's noise {x!r}: {exc}") from None
+    return tuple(out)
+
+
 def _coerce(name: str, value: Any, origin: str) -> Any:
+    if name == "slot_noise":
+        return _slot_noise(value, origin)
     kind = _PARAM_FIELDS[name].type
     if value is None and "None" in str(kind):
         return None
@@ -196,19 +287,89 @@ def _yaml_section(text: str, origin: str) -> Mapping[str, Any]:
     return section if section is not None else {}
 
 
+def _read_workspace_yaml(workspace: str | os.PathLike[str] | None) -> tuple[str, str] | None:
+    """``(text, path)`` of ``WORKSPACE/dialog.yaml``, ``None`` when there is none."""
+    if workspace is None:
+        return None
+    path = Path(workspace) / "dialog.yaml"
+    if not path.exists():
+        return None
+    try:  # a directory or an unreadable file is an error, never silently the defaults
+        return path.read_text(encoding="utf-8"), str(path)
+    except (OSError, UnicodeDecodeError) as exc:
+        reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
+        raise ModelParamsError(f"{path}: cannot read: {reason}") from None
+
+
+def _estimate(section: Any, origin: str, *keys: str) -> float | None:
+    node = section
+    for key in keys:
+        if not isinstance(node, Mapping) or key not in node:
+            return None
+        node = node[key]
+    value = node.get("estimate") if isinstance(node, Mapping) else node
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(float(value)):
+        raise ModelParamsError(f"{origin}: fitted {'.'.join(keys)} must have a finite estimate, found {node!r}")
+    return float(value)
+
+
+def fitted_noise(workspace: str | os.PathLike[str] | None = None) -> tuple[dict[str, Any], str] | None:
+    """The noise model fitted from transcripts (``ccgdialog model fit``) as parameter overrides, and
+    where it came from: the ``fitted`` section of ``WORKSPACE/dialog.yaml`` if it has one, else the
+    shipped domain's; ``None`` when neither has one.
+
+    The overrides are ``yes_no_accuracy`` and ``slot_noise`` (one :class:`SlotNoise` per slot with a
+    fitted ``known`` condition); a condition the transcripts never showed keeps the formula's value.
+
+    Raises:
+        ModelParamsError: a ``fitted`` section that is not the shape ``model fit`` writes.
+
+    >>> overrides, origin = fitted_noise()
+    >>> sorted(overrides), origin
+    (['slot_noise', 'yes_no_accuracy'], 'grammars/default/dialog.yaml')
+    """
+    found = _read_workspace_yaml(workspace)
+    candidates = ([found] if found is not None else []) + [(domain_file("dialog.yaml"), "grammars/default/dialog.yaml")]
+    for text, origin in candidates:
+        data = read_yaml(text, origin, ModelParamsError)
+        section = data.get("fitted") if isinstance(data, Mapping) else None
+        if section is None:
+            continue
+        if not isinstance(section, Mapping) or not isinstance(section.get("slots", {}), Mapping):
+            raise ModelParamsError(f"{origin}: the fitted section must be a mapping with 'slots' (see ccgdialog model fit)")
+        overrides: dict[str, Any] = {}
+        accuracy = _estimate(section, origin, "yes_no_accuracy")
+        if accuracy is not None:
+            overrides["yes_no_accuracy"] = accuracy
+        noise = []
+        for slot in SLOTS:
+            right = _estimate(section, origin, "slots", slot, "known", "right")
+            if right is None:
+                continue
+            unknown = _estimate(section, origin, "slots", slot, "known", "unknown") or 0.0
+            noise.append({"slot": slot, "right": right, "unknown_when_known": unknown,
+                          "unknown_when_unknown": _estimate(section, origin, "slots", slot, "unknown", "unknown")})
+        overrides["slot_noise"] = noise
+        return overrides, origin
+    return None
+
+
 def load_params(
-    overrides: Mapping[str, Any] | None = None, *, workspace: str | os.PathLike[str] | None = None
+    overrides: Mapping[str, Any] | None = None, *, workspace: str | os.PathLike[str] | None = None,
+    fitted: bool = False,
 ) -> ModelParams:
-    """The model parameters: shipped defaults, then ``WORKSPACE/dialog.yaml``, then ``overrides``.
+    """The model parameters: shipped defaults, then ``WORKSPACE/dialog.yaml``, then (with ``fitted``)
+    the noise model fitted from transcripts (:func:`fitted_noise`), then ``overrides``.
 
     Args:
         overrides: ``{parameter: value}`` taking precedence over both files.
         workspace: a workspace directory whose ``dialog.yaml`` (section ``pomdp``), if present,
             overrides the shipped values. ``None``: the shipped values only.
+        fitted: use the fitted noise model (the workspace's ``fitted`` section, else the shipped one).
 
     Raises:
-        ModelParamsError: for an unknown parameter name, a wrong type, a value out of range or
-            a workspace file that is not valid YAML.
+        ModelParamsError: for an unknown parameter name, a wrong type, a value out of range,
+            a workspace file that is not valid YAML, or ``fitted`` with no fitted section anywhere.
 
     >>> load_params({"discount": 0.9}).discount
     0.9
@@ -216,20 +377,23 @@ def load_params(
     values: dict[str, Any] = {}
     _merge(values, _yaml_section(domain_file("dialog.yaml"), "grammars/default/dialog.yaml"), "grammars/default/dialog.yaml")
     changed_by: list[str] = []
-    if workspace is not None:
-        path = Path(workspace) / "dialog.yaml"
-        if path.exists():  # a directory or an unreadable file is an error, never silently the defaults
-            try:
-                text = path.read_text(encoding="utf-8")
-            except (OSError, UnicodeDecodeError) as exc:
-                reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
-                raise ModelParamsError(f"{path}: cannot read: {reason}") from None
-            _merge(values, _yaml_section(text, str(path)), str(path))
-            changed_by.append(str(path))
+    found = _read_workspace_yaml(workspace)
+    if found is not None:
+        text, path = found
+        _merge(values, _yaml_section(text, path), path)
+        changed_by.append(path)
+    if fitted:
+        noise = fitted_noise(workspace)
+        if noise is None:
+            raise ModelParamsError("no fitted noise model: neither the workspace's dialog.yaml nor the shipped one "
+                                   "has a 'fitted' section (write one with: ccgdialog model fit --workspace W)")
+        _merge(values, noise[0], noise[1])
+        changed_by.append(noise[1])
     if overrides:
         _merge(values, overrides, "overrides")
         changed_by.append("overrides")
-    missing = sorted(set(_PARAM_FIELDS) - set(values) - {"unknown_accuracy", "wh_accuracy_exponent", "confirm_yes_when_unknown"})
+    missing = sorted(set(_PARAM_FIELDS) - set(values)
+                     - {"unknown_accuracy", "wh_accuracy_exponent", "confirm_yes_when_unknown", "slot_noise"})
     if missing:
         raise ModelParamsError(f"missing parameters: {', '.join(missing)}")
     try:
@@ -327,6 +491,43 @@ def synthetic_requests(n_items: int, n_recipients: int, tasks: Sequence[str] = (
 MAX_OBSERVATION_CELLS = 2**27
 
 
+def _wh_matrix(params: ModelParams, slot: str, n: int, knowledge: bool, has_unknown: bool, truth: np.ndarray) -> np.ndarray:
+    """``O(value | ask slot, s')`` for states whose true values of ``slot`` are ``truth`` (indices, the
+    unknown entity last when ``has_unknown``): an array ``(len(truth), n)``, each row summing to one
+    (:meth:`ModelParams.wh_noise`; the unknown entity's column gets ``e`` from a known truth when the
+    noise is fitted, else what every other wrong value gets)."""
+    p, e, u = params.wh_noise(slot, n, knowledge, has_unknown)
+    rows = np.arange(truth.size)
+    out = np.empty((truth.size, n))
+    unknown_truth = (truth == n - 1) if has_unknown else np.zeros(truth.size, dtype=bool)
+    if e is None or not has_unknown:
+        q = np.where(unknown_truth, u, p) if has_unknown else np.full(truth.size, p)
+        out[:] = ((1.0 - q) / (n - 1))[:, None]
+        out[rows, truth] = q
+        return out
+    rest = (1.0 - p - e) / (n - 2) if n > 2 else 0.0
+    out[:] = rest
+    out[:, n - 1] = e if n > 2 else 1.0 - p
+    out[rows, truth] = p
+    out[unknown_truth] = (1.0 - u) / (n - 1)
+    out[unknown_truth, n - 1] = u
+    return out
+
+
+def _wh_column(params: ModelParams, slot: str, n: int, knowledge: bool, has_unknown: bool, truth: np.ndarray, k: int) -> np.ndarray:
+    """Column ``k`` of :func:`_wh_matrix` in ``O(len(truth))``."""
+    p, e, u = params.wh_noise(slot, n, knowledge, has_unknown)
+    unknown_truth = (truth == n - 1) if has_unknown else np.zeros(truth.size, dtype=bool)
+    if e is None or not has_unknown:
+        q = np.where(unknown_truth, u, p) if has_unknown else np.full(truth.size, p)
+        return np.where(truth == k, q, (1.0 - q) / (n - 1))
+    if k == n - 1:
+        wrong = e if n > 2 else 1.0 - p
+        return np.where(unknown_truth, u, wrong)
+    rest = (1.0 - p - e) / (n - 2) if n > 2 else 0.0
+    return np.where(unknown_truth, (1.0 - u) / (n - 1), np.where(truth == k, p, rest))
+
+
 # --------------------------------------------------------------------------- implicit models
 
 
@@ -413,15 +614,10 @@ class ImplicitDialogPOMDP:
         p0 = self._params
         v = self._values[slot]
         n = self._n_values[slot]
-        p = np.full(v.shape, p0.wh_accuracy_for(n))
-        if self._knowledge and p0.unknown_accuracy is not None and self._has_unknown[slot]:
-            p[v == n - 1] = p0.unknown_accuracy
         has = v >= 0
         absent = ~has & self._live
         out = np.zeros((v.size, n + 1))
-        out[has, :n] = ((1.0 - p[has]) / (n - 1))[:, None]
-        rows = np.flatnonzero(has)
-        out[rows, v[rows]] = p[rows]
+        out[has, :n] = _wh_matrix(p0, slot, n, self._knowledge, self._has_unknown[slot], v[has])
         out[absent, :n] = (1.0 - p0.none_when_absent) / n
         out[absent, n] = p0.none_when_absent
         out[self._term] = 0.0
@@ -442,13 +638,7 @@ class ImplicitDialogPOMDP:
             out[self._term] = 1.0
             return out
         out[absent] = round((1.0 - p0.none_when_absent) / n, 12)
-        p = p0.wh_accuracy_for(n)
-        out[has] = round((1.0 - p) / (n - 1), 12)
-        out[v == k] = round(p, 12)
-        if self._knowledge and p0.unknown_accuracy is not None and self._has_unknown[slot]:
-            u = p0.unknown_accuracy
-            unknown = v == n - 1
-            out[unknown] = round(u, 12) if k == n - 1 else round((1.0 - u) / (n - 1), 12)
+        out[has] = np.round(_wh_column(p0, slot, n, self._knowledge, self._has_unknown[slot], v[has], k), 12)
         return out
 
     def _p_yes(self, action: int) -> np.ndarray:
@@ -496,11 +686,7 @@ class ImplicitDialogPOMDP:
         if state == self._term:
             row[n] = 1.0
         elif value >= 0:
-            p = p0.wh_accuracy_for(n)
-            if self._knowledge and p0.unknown_accuracy is not None and self._has_unknown[slot] and value == n - 1:
-                p = p0.unknown_accuracy
-            row[:n] = (1.0 - p) / (n - 1)
-            row[value] = p
+            row[:n] = _wh_matrix(p0, slot, n, self._knowledge, self._has_unknown[slot], np.array([value]))[0]
         else:
             row[:n] = (1.0 - p0.none_when_absent) / n
             row[n] = p0.none_when_absent
@@ -777,13 +963,9 @@ def _build(requests: tuple[Request, ...], params: ModelParams, knowledge: bool, 
         v = state_values[slot]
         n = len(slot_values[slot])
         off = offset[slot]
-        p = np.full(n_s, params.wh_accuracy_for(n))
-        if knowledge and params.unknown_accuracy is not None and slot_values[slot][-1] == UNKNOWN:
-            p[v == n - 1] = params.unknown_accuracy
         has = np.flatnonzero(v >= 0)
         absent = np.flatnonzero((v < 0) & live)
-        obs[a, has, off : off + n] = ((1.0 - p[has]) / (n - 1))[:, None]
-        obs[a, has, off + v[has]] = p[has]
+        obs[a, has, off : off + n] = _wh_matrix(params, slot, n, knowledge, slot_values[slot][-1] == UNKNOWN, v[has])
         obs[a, absent, off : off + n] = (1.0 - params.none_when_absent) / n
         obs[a, absent, z_none] = params.none_when_absent
 

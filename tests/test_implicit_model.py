@@ -21,7 +21,9 @@ MIXED = (
     Request("navigation", None, "room1"),
     Request("delivery", "item1", "room1"),
 )
-PARAMS = (None, {"confirm_yes_when_unknown": 0.0, "unknown_accuracy": 0.6}, {"none_when_absent": 0.3, "yes_no_accuracy": 0.7})
+PARAMS = (None, {"confirm_yes_when_unknown": 0.0, "unknown_accuracy": 0.6}, {"none_when_absent": 0.3, "yes_no_accuracy": 0.7},
+          {"slot_noise": [{"slot": "item", "right": 0.9, "unknown_when_known": 0.02, "unknown_when_unknown": 0.85},
+                          {"slot": "recipient", "right": 0.7, "unknown_when_known": 0.1, "unknown_when_unknown": None}]})
 
 
 def _pairs():

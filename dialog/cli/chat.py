@@ -52,6 +52,12 @@ def register(subparsers: Any) -> None:
         help="the dialog policy: auto (by the domain's size: solved up to 100 requests, the summary policy "
              "above), solve, summary, or report (no solving); default: the workspace's agent.yaml (auto)",
     )
+    p.add_argument(
+        "--profile", choices=("fitted", "tuned"), default=None,
+        help="the observation noise of the dialog models: fitted from transcripts (ccgdialog model fit; the "
+             "workspace's, else the shipped one) or tuned (the dialog.yaml pomdp section's guessed numbers); "
+             "default: the workspace's agent.yaml (noise_model)",
+    )
     _progress_option(p)
     p.set_defaults(func=_handler)
 
@@ -76,7 +82,7 @@ def _handler(args: argparse.Namespace) -> int:
         transcript=not args.no_transcript,
         speaker=args.speaker,
         progress=args.progress,
-        params=None if args.policy is None else {"policy": args.policy},
+        params={k: v for k, v in (("policy", args.policy), ("noise_model", args.profile)) if v is not None} or None,
     )
 
 

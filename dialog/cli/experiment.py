@@ -36,7 +36,7 @@ def _common(p: argparse.ArgumentParser) -> None:
                    help="observation: answers drawn from the knowledge-track model (as the paper); "
                         "language: answers in words through the parser (default: observation)")
     p.add_argument("--seed", type=int, default=0, help="root seed (default 0)")
-    p.add_argument("--profile", choices=("paper", "tuned"), default="tuned",
+    p.add_argument("--profile", choices=("paper", "tuned", "fitted"), default="tuned",
                    help="what every agent shares: paper = the paper's Algorithm 1 on its authors' simulator's model "
                         "(rewards +-100, wh-answers right with 1/n^0.3, b+ only after confirming questions, "
                         "thresholds by the paper's formulas, 50 turns); tuned = ours (default)")

@@ -16,6 +16,11 @@ for updating ``b`` and ``b+``; only the augmentation trigger differs
     Ours (the shipped ``dialog.yaml``): reports ±30, discount 0.99, wh-answers right
     with 0.8 falling 0.02 per value past 4, a 30-turn cap; ``b+`` also updated after
     wh-answers and full requests, ``τ_b = 0.8`` at every size, ``h = 0.5`` nats.
+``fitted``
+    ``tuned`` with the observation noise fitted from transcripts instead of guessed
+    (:func:`dialog.model.fitted_noise`: the shipped domain's ``fitted`` section, written by
+    ``ccgdialog model fit``): per slot how often an answer names the true value, and how often
+    an unknown word comes for a known and for an unknown entity; the fitted yes/no accuracy.
 
 :func:`differences` lists every parameter in which a profile departs from ``paper``,
 for the summary's table.
@@ -45,6 +50,8 @@ class Profile:
         manager: the manager's parameters: belief-update rules and thresholds (the turn cap is
             the experiment's).
         max_turns: the turn cap; a dialog reaching it costs the wrong-report penalty.
+        fitted: the observation noise is the fitted one (:func:`dialog.model.fitted_noise`), with
+            ``model`` on top.
     """
 
     name: str
@@ -52,10 +59,11 @@ class Profile:
     model: tuple[tuple[str, Any], ...]
     manager: ManagerParams
     max_turns: int
+    fitted: bool = False
 
     def model_params(self, overrides: Mapping[str, Any] | None = None) -> ModelParams:
         """The profile's POMDP parameters, with ``overrides`` on top."""
-        return load_params({**dict(self.model), **dict(overrides or {})})
+        return load_params({**dict(self.model), **dict(overrides or {})}, fitted=self.fitted)
 
 
 #: The authors' public simulator's POMDP numbers (its generator and simulator scripts).
@@ -85,6 +93,14 @@ PROFILES: dict[str, Profile] = {
         ManagerParams(update_plus_on_wh=True, tau_b=0.8, entropy_threshold=0.5),
         30,
     ),
+    "fitted": Profile(
+        "fitted",
+        "tuned, with the observation noise fitted from transcripts (ccgdialog model fit)",
+        (),
+        ManagerParams(update_plus_on_wh=True, tau_b=0.8, entropy_threshold=0.5),
+        30,
+        fitted=True,
+    ),
 }
 
 
@@ -112,8 +128,13 @@ class Difference:
 
 
 def _show(value: Any) -> str:
-    if value is None:
+    if value is None or value == ():
         return "–"
+    if isinstance(value, (list, tuple)) and all(isinstance(x, Mapping) and "slot" in x for x in value):
+        # fitted slot noise: right / unknown word when known / unknown word when unknown, per slot
+        return "; ".join(f"{x['slot']} {x['right']:.3g}/{x['unknown_when_known']:.3g}/"
+                         f"{'–' if x['unknown_when_unknown'] is None else format(x['unknown_when_unknown'], '.3g')}"
+                         for x in value)
     if isinstance(value, float):
         return f"{value:g}"
     return str(value)
