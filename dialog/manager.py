@@ -254,9 +254,12 @@ class Observation:
             reports it), more is stronger (a typed answer read in full, trusted more than the
             model's speech-grade accuracy: the agent's ``typed_weight``, at most 4); 0 leaves ``b`` as it is, for an observation that only carries
             knowledge-track evidence in ``plus_observation`` (``ẑ`` for a slot the answer left
-            open while it had unknown words), which then updates ``b+`` at full weight. When
+            open while it had unknown words), which then updates ``b+`` with ``plus_weight``. When
             ``b+`` takes the same-named observation (after a confirming question) it is
             tempered by the same ``w``.
+        plus_weight: the weight of ``plus_observation`` in ``b+``'s update: 1 for an unknown word
+            that can be a name; less for one that cannot quite ("my colleague", "everyone": a
+            description or a common word may be someone the robot knows).
 
     Raises:
         ValueError: for a weight outside ``[0, 4]``.
@@ -267,10 +270,13 @@ class Observation:
     random: bool = False
     plus_observation: int | None = None
     weight: float = 1.0
+    plus_weight: float = 1.0
 
     def __post_init__(self) -> None:
-        if not 0.0 <= self.weight <= _belief.MAX_WEIGHT:
-            raise ValueError(f"an observation's weight must be in [0, {_belief.MAX_WEIGHT:g}], found {self.weight!r}")
+        for name in ("weight", "plus_weight"):
+            value = getattr(self, name)
+            if not 0.0 <= value <= _belief.MAX_WEIGHT:
+                raise ValueError(f"an observation's {name} must be in [0, {_belief.MAX_WEIGHT:g}], found {value!r}")
 
 
 @dataclass(frozen=True, slots=True)
@@ -844,7 +850,7 @@ class DialogManager:
                 z_plus = obs.plus_observation if own else int(self._plus_observation[obs.observation])
                 if a_plus >= 0 and z_plus is not None and z_plus >= 0:
                     try:
-                        weight = 1.0 if own else obs.weight
+                        weight = obs.plus_weight if own else obs.weight
                         self.belief_plus = _belief.update(self.knowledge.pomdp, self.belief_plus, a_plus, z_plus, weight)
                         plus_updated += 1
                     except BeliefError:

@@ -80,6 +80,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import re
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, Literal
@@ -91,7 +92,7 @@ from ccgparse.logic import AtomicType, Lambda, TypeHierarchy
 from dialog.manager import Ask, Decision, Observation, Reword
 from dialog.model import SLOTS, UNKNOWN, DialogModel, DialogObservation
 from kb.names import is_refused_name, stands_for_nothing
-from lexicon.learn import NEGATIONS
+from lexicon.learn import DETERMINERS, NEGATIONS
 
 __all__ = [
     "ANSWER_WORDS",
@@ -106,7 +107,9 @@ __all__ = [
     "SlotValues",
     "UtteranceAct",
     "WEAK_WEIGHT",
+    "could_be_name",
     "interpret",
+    "could_be_name",
     "interpret_meanings",
     "name_problem",
     "opens_with_dont_know",
@@ -817,6 +820,7 @@ def interpret(
         return Interpretation((), None, None, unknown_words, (), f"no information: {text!r}", no_information=True)
     readings: list[tuple[str, SlotValues]] = []
     unknown: tuple[str, ...] = ()
+    tokens: tuple[str, ...] = ()
     if result is not None:
         # A word that is never a name is no evidence of an unknown entity: the "d" of "i'd", the
         # "ll" of "we'll", "hiya", "somethin" (the one list, kb.names)
@@ -844,7 +848,61 @@ def interpret(
                 if wants:
                     values = dataclasses.replace(values, wants=wants)
             readings.append((str(reading.semantics), values))
-    return interpret_meanings(
+    found = interpret_meanings(
         question, readings, model, rng, unknown, knowledge, top_values=top_values, speaker=speaker, weak_weight=weak_weight,
         full_weight=full_weight,
     )
+    return _weigh_unknown(found, knowledge, tokens, text if isinstance(text, str) else "", weak_weight)
+
+
+def could_be_name(word: str, slot: str, tokens: Sequence[str] = (), text: str = "") -> bool:
+    """Whether the unknown ``word`` (a parser token of ``tokens``, typed in ``text``) can be the name
+    of a new entity of ``slot``: what makes an unknown word strong evidence that the robot lacks
+    someone or something (``ẑ`` at full weight).
+
+    Not when it is a description or a refusal ("intern", "somebody": :func:`kb.names.is_refused_name`).
+    For a person, not after an article or a possessive ("the new guy", "my colleague"), and not an
+    English noun, verb, adjective or adverb unless it was typed with a capital ("Rose", not "rose";
+    "everyone" and "whoever" are nouns to the word tables; names are in none of them). An item's
+    name is a noun ("a kombucha", "some latte"): only the first rule holds for it.
+
+    >>> could_be_name("nate", "recipient"), could_be_name("everyone", "recipient")
+    (True, False)
+    >>> could_be_name("colleague", "recipient", ("bring", "my", "colleague")), could_be_name("latte", "item")
+    (False, True)
+    >>> could_be_name("rose", "recipient", ("to", "rose"), "to Rose"), could_be_name("rose", "recipient", ("to", "rose"), "to rose")
+    (True, False)
+    """
+    if is_refused_name(word) is not None:
+        return False
+    if slot != "recipient":
+        return True
+    positions = [i for i, t in enumerate(tokens) if t == word]
+    if positions and all(i > 0 and tokens[i - 1] in DETERMINERS for i in positions):
+        return False
+    from ccgparse.correction import typed_classes
+
+    if typed_classes(word) == frozenset({"function"}):
+        return True
+    return any(w[:1].isupper() and w.casefold() == word for w in re.findall(r"[^\W\d_]+", text))
+
+
+def _weigh_unknown(found: Interpretation, knowledge: DialogModel | None, tokens: Sequence[str], text: str,
+                   weak_weight: float) -> Interpretation:
+    """``found`` with the knowledge-track weight of each unknown-entity observation ``ẑ`` set: 1 when
+    an unknown word of the answer can be a name of that slot (:func:`could_be_name`), else
+    ``weak_weight``."""
+    if knowledge is None or not found.unknown_words:
+        return found
+    changed = False
+    out = []
+    for obs in found.observations:
+        plus = obs.plus_observation
+        if plus is not None:
+            z = knowledge.observation_info[plus]
+            if z.kind == "value" and z.value == UNKNOWN and z.slot is not None and not any(
+                    could_be_name(w, z.slot, tokens, text) for w in found.unknown_words):
+                obs = dataclasses.replace(obs, plus_weight=weak_weight)
+                changed = True
+        out.append(obs)
+    return dataclasses.replace(found, observations=tuple(out)) if changed else found

@@ -108,6 +108,7 @@ from lexicon.reading import ANAPHOR_TYPES, OPEN_TYPES, ROLE_TYPES, read_meaning
 
 __all__ = [
     "Alignment",
+    "DETERMINERS",
     "LEARNED_FILE",
     "LearnError",
     "LearnParams",
@@ -157,6 +158,9 @@ _POSSESSIVES = frozenset("my your his her our their".split())
 _ARTICLES = frozenset("the a an some this that these those".split())
 #: What a contraction leaves when the tokenizer splits it ("i'd" -> "i", "d").
 _CONTRACTION_RESIDUE = frozenset("ll re ve nt".split())
+#: Articles and possessive determiners: a noun after one describes someone or something ("the
+#: intern", "my colleague"); a name does not take one.
+DETERMINERS = _ARTICLES | _POSSESSIVES
 _TYPES_FILE = "types.txt"
 _MAX_WORD_LENGTH = 64
 _MAX_GAPS = 3

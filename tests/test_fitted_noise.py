@@ -108,3 +108,34 @@ def test_every_row_sums_to_one_with_fitted_noise() -> None:
     k = build_knowledge_model(REQUESTS, NOISE, both_unknown=True)
     sums = k.pomdp.observation_probs.sum(axis=2)
     assert np.allclose(sums, 1.0, atol=1e-9)
+
+
+@pytest.mark.parametrize(
+    ("word", "slot", "tokens", "text", "expected"),
+    [("nate", "recipient", ("bring", "coffee", "to", "nate"), "bring coffee to nate", True),
+     ("priya", "recipient", (), "", True),
+     ("intern", "recipient", ("to", "the", "intern"), "to the intern", False),      # a description
+     ("guy", "recipient", ("to", "the", "new", "guy"), "to the new guy", False),    # an English noun
+     ("everyone", "recipient", ("to", "everyone"), "to everyone", False),
+     ("rose", "recipient", ("to", "rose"), "to Rose", True),                        # typed as a name
+     ("rose", "recipient", ("to", "rose"), "to rose", False),
+     ("zed", "recipient", ("to", "my", "zed"), "to my Zed", False),                 # after a possessive
+     ("kombucha", "item", ("a", "kombucha"), "a kombucha", True),                   # items take articles
+     ("somebody", "item", (), "", False)],
+)
+def test_an_unknown_word_is_a_possible_name_only_when_it_looks_like_one(word, slot, tokens, text, expected) -> None:
+    from dialog.observe import could_be_name
+
+    assert could_be_name(word, slot, tokens, text) is expected
+
+
+def test_a_weaker_unknown_word_moves_b_plus_by_the_tempered_likelihood() -> None:
+    """plus_weight 0.5: the unknown-recipient states weigh 0.85^0.5, the others 0.02^0.5."""
+    from dialog.manager import DialogManager, ManagerParams, Observation, report_policy
+
+    d, k = build_dialog_model(REQUESTS, NOISE), build_knowledge_model(REQUESTS, NOISE)
+    for weight, expected in ((1.0, 1.7 / 1.82), (0.5, 2 * 0.85**0.5 / (2 * 0.85**0.5 + 6 * 0.02**0.5))):
+        m = DialogManager(d, k, report_policy(d), params=ManagerParams(update_plus_on_unknown=True))
+        z = k.value_observation("recipient", "UNKNOWN")
+        m.observe([Observation(d.ask("recipient"), d.none, plus_observation=z, weight=0.0, plus_weight=weight)])
+        assert k.unknown_recipient_marginal(m.belief_plus) == pytest.approx(expected, abs=1e-9)

@@ -317,9 +317,10 @@ def test_a_name_prompt_answer_that_is_no_new_persons_name_is_refused(tmp_path: P
 def test_a_name_asked_for_and_not_learned_teaches_the_first_line_nothing(tmp_path: Path) -> None:
     """"bring a coffee to the boss": the robot takes "boss" for someone it does not know and asks for
     the name; the person answers with a known name ("Bobb", read as Bob). The boss may or may not be
-    Bob: the first line's words for the person teach nothing, and no "Does 'boss' mean Bob?" is asked."""
+    Bob: the first line's words for the person teach nothing, and no "Does 'boss' mean Bob?" is asked.
+    (A description is weaker evidence of someone unknown than a name: it takes a third mention.)"""
     ws = tmp_path / "ws"
-    agent = at_name_prompt(ws, ("bring a coffee to the boss", "the boss"))
+    agent = at_name_prompt(ws, ("bring a coffee to the boss", "the boss", "the boss"))
     assert agent.respond("Bobb").text.startswith("I already know Bob.")
     for _ in range(6):
         if agent.done:
