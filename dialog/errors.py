@@ -4,6 +4,7 @@ Every error derives from :class:`DialogError` and from the builtin that fits it,
 so callers can catch either. A ``dialog.yaml`` that cannot be read is a
 :class:`DialogFileError`, rendered like the toolkit's file errors as
 ``path:line:col: message`` followed by the offending source line and a caret.
+A transcript line that cannot be read is a :class:`TranscriptError`, one of them.
 The POMDP toolkit's own errors (:class:`dialog.pomdp.POMDPError` and its
 subclasses) are re-exported here for callers that catch them from one place.
 """
@@ -20,6 +21,7 @@ __all__ = [
     "ModelParamsError",
     "POMDPError",
     "PolicyFileError",
+    "TranscriptError",
 ]
 
 
@@ -34,3 +36,8 @@ class ModelParamsError(DialogError, ValueError):
 class DialogFileError(DialogError, POMDPFileError):
     """A dialog file (``dialog.yaml``, ``agent.yaml``, templates) that cannot be read; positioned like
     the toolkit's file errors."""
+
+
+class TranscriptError(DialogFileError):
+    """A transcript (``WORKSPACE/transcripts/*.jsonl``) that cannot be read: a line that is not a
+    JSON object, or a field of the wrong form; positioned ``path:line:col``."""
