@@ -1,4 +1,4 @@
-"""The ``ccgdialog`` command: chat, kb, lexicon, pomdp, simulate, experiment, serve, study.
+"""The ``ccgdialog`` command: chat, kb, lexicon, pomdp, model, simulate, experiment, serve, study.
 
 Each subcommand lives in the module of the layer it serves and exposes
 ``register(subparsers)``, which adds its parser and sets ``func`` to a handler
@@ -53,6 +53,7 @@ _SUBCOMMANDS: tuple[str, ...] = (
     "dialog.cli.kb",
     "lexicon._cli_lexicon",
     "dialog.cli.pomdp",
+    "dialog.cli.model",
     "dialog.cli.experiment",
     "dialog.cli.serve",
     "dialog.cli.study",
