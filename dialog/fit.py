@@ -118,6 +118,7 @@ class Turn:
         observations: the ``(action, observation)`` pairs applied for the person's line.
         random_slots: the slots whose observation was a random draw (no evidence).
         learned: the identifiers of the entities learned at this turn (not new words for known things).
+        request, confirmed: the line's ``request`` and ``confirmed`` (the last line of a dialog has them).
     """
 
     number: int
@@ -126,6 +127,8 @@ class Turn:
     observations: tuple[tuple[str, str], ...] = ()
     random_slots: tuple[str, ...] = ()
     learned: tuple[str, ...] = ()
+    request: Request | None = None
+    confirmed: bool = False
 
 
 @dataclass(frozen=True, slots=True)
@@ -225,6 +228,10 @@ def _turn(entry: Mapping[str, Any], number: int) -> Turn:
         isinstance(p, list) and len(p) == 2 and all(isinstance(x, str) for x in p) for p in pairs
     ):
         raise ValueError(f"'observations' must be a list of [action, observation] pairs, found {json.dumps(pairs)[:60]}")
+    for action, observation in pairs:
+        kind, _, slot = action.partition("-")
+        if kind == "ask" and slot in SLOTS:
+            _observed_value(slot, observation)  # raises for a value of another slot
     random_slots = _strings(entry.get("random_slots") or [], "'random_slots'")
     changes = entry.get("kb_changes") or []
     if not isinstance(changes, list) or not all(isinstance(c, Mapping) for c in changes):
@@ -236,7 +243,14 @@ def _turn(entry: Mapping[str, Any], number: int) -> Turn:
             raise ValueError(f"a 'kb_changes' entry needs an 'identifier', found {json.dumps(change)[:60]}")
         if "alias" not in change:  # a new word for a known thing leaves the thing known
             learned.append(identifier)
-    return Turn(turn, number, asked, tuple((a, z) for a, z in pairs), random_slots, tuple(learned))
+    raw = entry.get("request")
+    if raw is not None and not isinstance(raw, str):
+        raise ValueError(f"'request' must be a string or null, found {json.dumps(raw)}")
+    request = parse_request(raw) if raw is not None else None
+    confirmed = entry.get("confirmed")
+    if confirmed is not None and not isinstance(confirmed, bool):
+        raise ValueError(f"'confirmed' must be true, false or null, found {json.dumps(confirmed)}")
+    return Turn(turn, number, asked, tuple((a, z) for a, z in pairs), random_slots, tuple(learned), request, bool(confirmed))
 
 
 def parse_transcripts(text: str, path: str | os.PathLike[str] = "<string>", *, skip_bad: bool = False) -> Transcripts:
@@ -253,38 +267,20 @@ def parse_transcripts(text: str, path: str | os.PathLike[str] = "<string>", *, s
             instead of raising.
 
     Raises:
-        TranscriptError: ``path:line:col: why`` for a line that is not a JSON object or has a
-            field of the wrong form (unless ``skip_bad``).
+        TranscriptError: ``path:line:col: why`` for a line that is not a JSON object, has a
+            field of the wrong form or an observation that does not fit its action (a recipient
+            for ``ask-item``), unless ``skip_bad``.
     """
     where = os.fspath(path)
     dialogs: list[Transcript] = []
     skipped: list[str] = []
-    current: list[tuple[Turn, Mapping[str, Any]]] = []
+    current: list[Turn] = []
 
     def close() -> None:
-        if not current:
-            return
-        last_turn, last = current[-1]
-        request: Request | None = None
-        confirmed = False
-        try:
-            raw = last.get("request")
-            if raw is not None:
-                if not isinstance(raw, str):
-                    raise ValueError(f"'request' must be a string or null, found {json.dumps(raw)}")
-                request = parse_request(raw)
-            flag = last.get("confirmed", False)
-            if flag is not None and not isinstance(flag, bool):
-                raise ValueError(f"'confirmed' must be true, false or null, found {json.dumps(flag)}")
-            confirmed = bool(flag)
-        except ValueError as exc:
-            error = _bad(where, last_turn.line, lines[last_turn.line - 1], str(exc))
-            if not skip_bad:
-                raise error from None
-            skipped.append(error.headline)
-            request, confirmed = None, False
-        dialogs.append(Transcript(where, current[0][0].line, tuple(t for t, _ in current), request, confirmed))
-        current.clear()
+        if current:
+            last = current[-1]
+            dialogs.append(Transcript(where, current[0].line, tuple(current), last.request, last.confirmed))
+            current.clear()
 
     lines = text.splitlines()
     for number, source in enumerate(lines, 1):
@@ -310,7 +306,7 @@ def parse_transcripts(text: str, path: str | os.PathLike[str] = "<string>", *, s
             continue
         if turn.number == 0:
             close()
-        current.append((turn, entry))
+        current.append(turn)
     close()
     return Transcripts(tuple(dialogs), 1, tuple(skipped))
 
@@ -446,10 +442,7 @@ def _dialog_counts(dialog: Transcript, wh: dict[tuple[str, str, str], int], yes_
                 slot = rest
                 if slot in turn.random_slots:
                     continue
-                try:
-                    value = _observed_value(slot, observation)
-                except ValueError as exc:
-                    raise TranscriptError(str(exc), dialog.path, turn.line) from None
+                value = _observed_value(slot, observation)  # checked when the line was read
                 true_value = getattr(truth, slot)
                 if value is None or true_value is None:
                     continue  # "none", or a value of a slot the request lacks: not in the fitted model
@@ -478,12 +471,7 @@ def _dialog_counts(dialog: Transcript, wh: dict[tuple[str, str, str], int], yes_
 
 
 def count_noise(dialogs: Iterable[Transcript]) -> NoiseCounts:
-    """Count the outcomes of the slot observations of the confirmed dialogs among ``dialogs``.
-
-    Raises:
-        TranscriptError: for an observation that does not fit its action (a recipient value
-            given for ``ask-item``), at its line.
-    """
+    """Count the outcomes of the slot observations of the confirmed dialogs among ``dialogs``."""
     wh: dict[tuple[str, str, str], int] = {}
     yes_no = [0, 0]
     n = 0
