@@ -662,10 +662,10 @@ def write_fitted(workspace: str | os.PathLike[str], fit: NoiseFit) -> Path:
         same = new is not None and yaml.safe_load(new) == wanted
     except yaml.YAMLError:
         same = False
-    if not same:
+    if new is None or not same:
         rest = {k: v for k, v in data.items() if k != "fitted"}
         new = (_dump(rest) if rest else "") + _dump({"fitted": section})
-    atomic_write(path, new)  # type: ignore[arg-type]
+    atomic_write(path, new)
     return path
 
 
