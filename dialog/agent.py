@@ -653,7 +653,8 @@ class Agent:
 
         def name(o: Observation) -> str:
             if o.weight == 0.0 and o.plus_observation is not None:
-                return f"{k.pomdp.observations[o.plus_observation]} (b+ only)"
+                weaker = ", weaker" if o.plus_weight < 1.0 else ""
+                return f"{k.pomdp.observations[o.plus_observation]} (b+ only{weaker})"
             return d.pomdp.observations[o.observation]
 
         pairs = tuple((d.pomdp.actions[o.action], name(o)) for o in observations)

@@ -23,7 +23,10 @@ out.
   that turn. An entity learned in the dialog (an entry of ``kb_changes`` naming it; a new word
   for a known thing is not a new entity) was unknown on every turn up to and including the one
   that learned it. ``none`` (an absent slot) is not counted, nor is any value of a slot the
-  true request lacks.
+  true request lacks, nor a *weaker* ``ẑ`` (``SLOT-UNKNOWN (b+ only, weaker)``: an unknown word
+  that cannot quite be a name — a description, a common noun, a slip in a known name — which the
+  agent weighs down itself, :func:`dialog.observe.could_be_name`): the fitted ``unknown`` rates
+  are those of unknown words that can be names.
 * A ``yes`` or ``no`` to ``confirm-SLOT-VALUE`` is right when (VALUE is the true value) equals
   (the answer is yes); one accuracy for every slot.
 
@@ -98,8 +101,10 @@ OUTCOMES: Mapping[str, tuple[str, ...]] = {"known": ("right", "wrong", "unknown"
 #: What the ``source`` line of the section says wrote it.
 _WRITER = "ccgdialog model fit"
 
-# The observation name of an unknown-entity observation given to b+ only ("recipient-UNKNOWN (b+ only)").
+# The observation name of an unknown-entity observation given to b+ only ("recipient-UNKNOWN (b+ only)"),
+# and of one the agent weighed down ("recipient-UNKNOWN (b+ only, weaker)": not counted).
 _PLUS_ONLY = " (b+ only)"
+_PLUS_ONLY_WEAKER = " (b+ only, weaker)"
 
 _REQUEST = re.compile(r"<\s*([^,<>\s]+)\s*,\s*([^,<>\s]+)\s*,\s*([^,<>\s]+)\s*>")
 
@@ -415,7 +420,11 @@ def _observed_value(action_slot: str, observation: str) -> str | None:
     """The value an ``ask-SLOT`` observation names (``UNKNOWN`` for ẑ); ``None`` for ``none``.
 
     Raises ``ValueError`` for an observation that is not a value of the action's slot."""
-    name = observation[: -len(_PLUS_ONLY)] if observation.endswith(_PLUS_ONLY) else observation
+    for suffix in (_PLUS_ONLY, _PLUS_ONLY_WEAKER):
+        if observation.endswith(suffix):
+            observation = observation[: -len(suffix)]
+            break
+    name = observation
     if name == "none":
         return None
     slot, sep, value = name.partition("-")
@@ -440,7 +449,7 @@ def _dialog_counts(dialog: Transcript, wh: dict[tuple[str, str, str], int], yes_
             kind, _, rest = action.partition("-")
             if kind == "ask" and rest in SLOTS:
                 slot = rest
-                if slot in turn.random_slots:
+                if slot in turn.random_slots or observation.endswith(_PLUS_ONLY_WEAKER):
                     continue
                 value = _observed_value(slot, observation)  # checked when the line was read
                 true_value = getattr(truth, slot)

@@ -96,6 +96,7 @@ __all__ = [
     "marginal_test",
     "never",
     "report_policy",
+    "report_test",
     "tau_b",
 ]
 
@@ -196,6 +197,9 @@ class ManagerParams:
             Not in the paper (default off); the chat agent turns it on. For alpha-vector policies
             only: the summary policy plans the whole dialog itself, and its lookahead would cost
             a product with every successor belief (0.2 s a turn at 10,000 requests).
+        report_check: before a report, ask the trigger once more with ``b+`` of the request and of
+            its unknown-entity variants (:attr:`TriggerState.reporting`; :func:`report_test`). Not in
+            the paper (default off).
         max_turns: after this many answered turns :meth:`DialogManager.decide` returns
             :class:`Stop`; ``None``: no cap.
         ef_atol: entropy differences up to this count as no change in the EF test.
@@ -212,6 +216,7 @@ class ManagerParams:
     plus_reset_mix: float = 0.1
     confirm_random: bool = False
     lookahead: bool = False
+    report_check: bool = False
     max_turns: int | None = None
     ef_atol: float = 1e-9
 
@@ -322,7 +327,7 @@ class Augment:
     """Add a new entity of ``kind`` to the KB (ask its name, then call :meth:`DialogManager.augment`)."""
 
     kind: Kind
-    reason: Literal["marginal", "ef", "other"] = "other"
+    reason: Literal["marginal", "ef", "report", "other"] = "other"
 
 
 @dataclass(frozen=True, slots=True)
@@ -354,6 +359,11 @@ class TriggerState:
         turn: answered turns so far in this dialog.
         augmentations: entities added so far in this dialog.
         has_unknown_item, has_unknown_recipient: whether S+ has such states at all.
+        reporting: ``None`` at the start of an iteration; when the policy is about to report a
+            request and :attr:`ManagerParams.report_check` is on, ``b+`` of that request and of its
+            two unknown-entity variants: ``(known, recipient unknown, item unknown)`` (0 for a
+            variant S+ does not have). The trigger is asked once more then; a trigger that does
+            not read this field gives the same answer as at the start of the iteration.
     """
 
     unknown_item: float
@@ -365,6 +375,7 @@ class TriggerState:
     augmentations: int
     has_unknown_item: bool = True
     has_unknown_recipient: bool = True
+    reporting: tuple[float, float, float] | None = None
 
     def more_likely(self) -> Kind:
         """The kind whose unknown marginal is larger (recipient on a tie, as Algorithm 1 tests it first)."""
@@ -395,9 +406,26 @@ def ef_test(state: TriggerState) -> Augment | None:
     return None
 
 
+def report_test(state: TriggerState) -> Augment | None:
+    """Not in the paper: at the report, the knowledge track doubts what the dialog track is sure of.
+
+    ``b`` knows only the KB's requests, so a goal with an entity the KB lacks can end in a confident
+    report of a known request (the unknown name misheard as a known one twice). ``b+`` models that
+    case: when it gives the request about to be reported less than one half (``reporting[0]``), the
+    request is more likely not what the person wants, and the kind whose unknown marginal is larger
+    is added (:meth:`TriggerState.more_likely`).
+    """
+    if state.reporting is None or state.reporting[0] >= 0.5:
+        return None
+    if not (state.has_unknown_item or state.has_unknown_recipient):
+        return None
+    return Augment(state.more_likely(), "report")
+
+
 def dual_track(state: TriggerState) -> Augment | None:
-    """The paper's trigger: :func:`marginal_test`, else :func:`ef_test`."""
-    return marginal_test(state) or ef_test(state)
+    """The paper's trigger: :func:`marginal_test`, else :func:`ef_test`; with the manager's
+    ``report_check`` also :func:`report_test` before a report (both tracks' beliefs compared)."""
+    return marginal_test(state) or ef_test(state) or report_test(state)
 
 
 def never(state: TriggerState) -> Augment | None:
@@ -670,10 +698,28 @@ class DialogManager:
         info = self.dialog.action_info[a]
         if info.kind == "report":
             assert info.request is not None
+            if self.params.report_check:
+                augment = self.trigger(dataclasses.replace(self.trigger_state(), reporting=self._reporting(info.request)))
+                if augment is not None:
+                    return self._remember(augment)
             self.done = True
             return self._remember(Report(a, info.request))
         assert info.slot is not None
         return self._remember(Ask(a, info.kind, info.slot, info.value))  # type: ignore[arg-type]
+
+    def _reporting(self, request: Request) -> tuple[float, float, float]:
+        """``b+`` of ``request`` and of its unknown-recipient and unknown-item variants (0 where S+ has none)."""
+        k = self.knowledge
+
+        def mass(r: Request) -> float:
+            try:
+                return float(self.belief_plus[k.state_index(r)])
+            except KeyError:
+                return 0.0
+
+        recipient = mass(Request(request.task, request.item, UNKNOWN)) if request.recipient is not None else 0.0
+        item = mass(Request(request.task, UNKNOWN, request.recipient)) if request.item is not None else 0.0
+        return mass(request), recipient, item
 
     def _confirm_weak(self, a: int) -> int:
         """``a``, unless it reports a value heard only as weaker evidence: then the question confirming it."""

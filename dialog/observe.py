@@ -890,10 +890,19 @@ def could_be_name(word: str, slot: str, tokens: Sequence[str] = (), text: str = 
 def _weigh_unknown(found: Interpretation, knowledge: DialogModel | None, tokens: Sequence[str], text: str,
                    weak_weight: float) -> Interpretation:
     """``found`` with the knowledge-track weight of each unknown-entity observation ``ẑ`` set: 1 when
-    an unknown word of the answer can be a name of that slot (:func:`could_be_name`), else
+    an unknown word of the answer can be a name of that slot (:func:`could_be_name`) and is no slip
+    in a known one (within the corrections' edit distance of a value of the slot), else
     ``weak_weight``."""
     if knowledge is None or not found.unknown_words:
         return found
+    from ccgparse.correction import edit_distance, max_distance
+
+    def near_known(word: str, slot: str) -> bool:
+        # a slip in a known name the corrections did not dare to read ("sandwih" when "sandwich" is known)
+        names = {part for v in knowledge.slot_values.get(slot, ()) if v != UNKNOWN for part in (v, *v.split("_"))}
+        limit = max(1, max_distance(word))
+        return any(edit_distance(word, name, limit) <= limit for name in names if len(name) >= 3)
+
     changed = False
     out = []
     for obs in found.observations:
@@ -901,7 +910,7 @@ def _weigh_unknown(found: Interpretation, knowledge: DialogModel | None, tokens:
         if plus is not None:
             z = knowledge.observation_info[plus]
             if z.kind == "value" and z.value == UNKNOWN and z.slot is not None and not any(
-                    could_be_name(w, z.slot, tokens, text) for w in found.unknown_words):
+                    could_be_name(w, z.slot, tokens, text) and not near_known(w, z.slot) for w in found.unknown_words):
                 obs = dataclasses.replace(obs, plus_weight=weak_weight)
                 changed = True
         out.append(obs)

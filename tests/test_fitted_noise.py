@@ -139,3 +139,33 @@ def test_a_weaker_unknown_word_moves_b_plus_by_the_tempered_likelihood() -> None
         z = k.value_observation("recipient", "UNKNOWN")
         m.observe([Observation(d.ask("recipient"), d.none, plus_observation=z, weight=0.0, plus_weight=weight)])
         assert k.unknown_recipient_marginal(m.belief_plus) == pytest.approx(expected, abs=1e-9)
+
+
+def _reporting_manager(report_check: bool, trigger):
+    from dialog.manager import DialogManager, ManagerParams, report_policy
+
+    d, k = build_dialog_model(REQUESTS), build_knowledge_model(REQUESTS)
+    m = DialogManager(d, k, report_policy(d), params=ManagerParams(report_check=report_check, tau_b=0.8,
+                                                                    entropy_threshold=10.0), trigger=trigger)
+    wanted = Request("delivery", "coffee", "bob")
+    m.belief = np.zeros_like(m.belief)
+    m.belief[d.state_index(wanted)] = 1.0  # the dialog track is sure of it
+    plus = np.zeros_like(m.belief_plus)
+    plus[k.state_index(wanted)] = 0.4  # the knowledge track gives it less than one half
+    plus[k.state_index(Request("delivery", "coffee", "UNKNOWN"))] = 0.35
+    plus[k.state_index(Request("delivery", "UNKNOWN", "bob"))] = 0.25
+    m.belief_plus = plus
+    return m, wanted
+
+
+def test_before_a_report_the_dual_track_adds_what_b_plus_doubts() -> None:
+    """b+ gives the request 0.4 (< 1/2), the unknown recipient 0.35 against the unknown item 0.25: no
+    marginal reaches τ_b 0.8, so only the report check adds — the recipient."""
+    from dialog.manager import Augment, Report, dual_track, marginal_test
+
+    m, wanted = _reporting_manager(True, dual_track)
+    assert m.decide() == Augment("recipient", "report")
+    m, wanted = _reporting_manager(False, dual_track)  # the paper: no second look
+    assert m.decide() == Report(m.dialog.report(wanted), wanted)
+    m, wanted = _reporting_manager(True, marginal_test)  # Baseline I does not read the report state
+    assert m.decide() == Report(m.dialog.report(wanted), wanted)

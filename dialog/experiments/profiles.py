@@ -15,7 +15,9 @@ for updating ``b`` and ``b+``; only the augmentation trigger differs
 ``tuned``
     Ours (the shipped ``dialog.yaml``): reports ±30, discount 0.99, wh-answers right
     with 0.8 falling 0.02 per value past 4, a 30-turn cap; ``b+`` also updated after
-    wh-answers and full requests, ``τ_b = 0.8`` at every size, ``h = 0.5`` nats.
+    wh-answers and full requests, ``τ_b = 0.8`` at every size, ``h = 0.5`` nats, and the trigger
+    is asked once more before a report (``report_check``: the dual track then adds an entity when
+    ``b+`` gives the request less than one half, :func:`dialog.manager.report_test`).
 ``fitted``
     ``tuned`` with the observation noise fitted from transcripts instead of guessed
     (:func:`dialog.model.fitted_noise`: the shipped domain's ``fitted`` section, written by
@@ -88,16 +90,16 @@ PROFILES: dict[str, Profile] = {
     ),
     "tuned": Profile(
         "tuned",
-        "ours: the shipped model, b+ updated on every answer, tau_b 0.8, h 0.5",
+        "ours: the shipped model, b+ updated on every answer, tau_b 0.8, h 0.5, the report check",
         (),
-        ManagerParams(update_plus_on_wh=True, tau_b=0.8, entropy_threshold=0.5),
+        ManagerParams(update_plus_on_wh=True, tau_b=0.8, entropy_threshold=0.5, report_check=True),
         30,
     ),
     "fitted": Profile(
         "fitted",
         "tuned, with the observation noise fitted from transcripts (ccgdialog model fit)",
         (),
-        ManagerParams(update_plus_on_wh=True, tau_b=0.8, entropy_threshold=0.5),
+        ManagerParams(update_plus_on_wh=True, tau_b=0.8, entropy_threshold=0.5, report_check=True),
         30,
         fitted=True,
     ),
