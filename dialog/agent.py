@@ -623,6 +623,10 @@ class Agent:
             self._request = decision.request if isinstance(decision, Report) else None
         if repeated:
             text = self._again(decision)
+        elif isinstance(decision, Augment) and self._heard_name(decision.kind):
+            # The word the robot did not know, said back: "I don't know Nate yet. Please write their name ..."
+            text = self._line(f"augment_heard_{decision.kind}", self.templates.augment(decision.kind),
+                              name=self._heard_name(decision.kind))
         else:
             heard = self._heard(decision)
             text = self.templates.render(decision, task=self._likely_task(), heard=heard)
@@ -1218,6 +1222,16 @@ class Agent:
         text = self.templates.data.get(key, default)
         text = text if isinstance(text, str) else default
         return text.format_map({"word": asked.surface, "known": self.templates.say(asked.value)})
+
+    def _heard_name(self, kind: str) -> str | None:
+        """The unknown word that made the robot ask for the ``kind``'s name, as it would be written
+        ("Nate"), when it can be a name of that kind (:func:`dialog.observe.could_be_name`)."""
+        from dialog.observe import could_be_name
+
+        words = self._dialog_unknown_words(kind)
+        if not words or len(words) > self.params.max_name_words or not all(could_be_name(w, kind) for w in words):
+            return None
+        return " ".join(w[:1].upper() + w[1:] if kind == "recipient" else w for w in words)
 
     def _dialog_unknown_words(self, kind: str) -> tuple[str, ...]:
         """The words the dialog did not know that made it ask for the ``kind``'s name: the unknown

@@ -64,6 +64,9 @@ confirm:
 augment:
   recipient: "It seems I do not know the person you are talking about. Please write their name so I can learn it."
   item: "It seems I do not know the item you are talking about. Please write its name so I can learn it."
+# The same, when the word the robot did not know can be a name ({name}: that word, as written).
+augment_heard_recipient: "I don't know {name} yet. Please write their name so I can learn it."
+augment_heard_item: "I don't know {name} yet. Please write its name so I can learn it."
 # After the name was learned (followed by the next question).
 learned: "Thank you, now I know {name}."
 # The name the user gave could not be used; the robot asks again.

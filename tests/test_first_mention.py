@@ -1,0 +1,49 @@
+"""First mention: a clear request with one unknown name makes the robot ask for that name in its first
+reply (the shipped domain, its fitted noise model), and an unknown word that cannot be a name does not."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from dialog.agent import Agent
+
+# Five phrasings, each with one name the shipped domain lacks; everything else the parser reads.
+CLEAR = [
+    ("please bring a coffee to nate", "recipient", "Nate"),
+    ("give dennis a coke", "recipient", "Dennis"),
+    ("could you take an apple to priya", "recipient", "Priya"),
+    ("get a sandwich for marco please", "recipient", "Marco"),
+    ("bring a kombucha to bob", "item", "kombucha"),
+]
+
+
+def _first_reply(workspace: Path, line: str, seed: int):
+    agent = Agent(workspace, seed=seed)
+    agent.start()
+    return agent.respond(line)
+
+
+def test_a_clear_request_with_one_unknown_name_asks_for_it_at_once(tmp_path: Path) -> None:
+    """At least 8 of the 10 dialogs (five phrasings, two seeds) ask for the name in the first reply,
+    saying the word back."""
+    asked = []
+    for seed in (0, 1):
+        for i, (line, kind, shown) in enumerate(CLEAR):
+            reply = _first_reply(tmp_path / f"ws-{seed}-{i}", line, seed)
+            if reply.action == f"augment-{kind}":
+                assert shown in reply.text, reply.text
+                asked.append((seed, line))
+    assert len(asked) >= 8, asked
+
+
+@pytest.mark.parametrize(
+    "line",
+    ["bring a coffee to my colleague",   # a description after a possessive
+     "bring coffee to everyone",          # an English word, not a name
+     "bring a coffee to bbo"],            # a slip in a known name (read as Bob, or weaker)
+)
+def test_an_unknown_word_that_cannot_be_a_name_is_not_asked_for_at_once(tmp_path: Path, line: str) -> None:
+    reply = _first_reply(tmp_path / "ws", line, 0)
+    assert not reply.action.startswith("augment"), (reply.action, reply.text)
