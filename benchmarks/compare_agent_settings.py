@@ -48,7 +48,7 @@ def main(argv: list[str] | None = None) -> int:
                 for user in users:
                     ws = Path(tempfile.mkdtemp(dir=tmp))
                     os.symlink(shared, ws / "policies")
-                    agent = Agent(ws, seed=seed, params={"solve_iterations": args.iterations, "transcript": False, "manager": manager})
+                    agent = Agent(ws, seed=seed, params={"solve_iterations": args.iterations, "transcript": False, "background_solve": False, "manager": manager})
                     agent.start()
                     n = 0
                     while not agent.done:

@@ -81,6 +81,7 @@ from dialog.observe import (
     slot_values_of,
     utterance_act,
 )
+from dialog.ready import BackgroundSolve
 from grammars import atomic_write, default_workspace, domain_file
 from kb.request import Request
 
@@ -140,6 +141,7 @@ class AgentParams:
     max_name_words: int = 3
     max_name_attempts: int = 3
     n_best: int = 5
+    background_solve: bool = False
     ask_heard_min: float = 0.5
     typed_weight: float = 1.0
     transcript: bool = True
@@ -374,7 +376,9 @@ class Agent:
         params: overrides of the agent's parameters (see :func:`load_agent_params`), or an
             :class:`AgentParams`.
         trigger: the augmentation strategy (default: the paper's dual-track test).
-        progress: called with a short text before long steps (solving), e.g. to print on stderr.
+        progress: called with a short plain-words line for the person ("learning Nate ...": a step
+            under way ends in "...", "getting better at dialogs with Nate in the background" is a
+            note), e.g. to print on stderr.
         solve_progress: called as ``solve_progress(label, p)`` while a policy is solved, with a
             label such as ``"solving the dialog policy"`` and a ``dialog.pomdp.solver.SolveProgress``
             ``p`` after every trial and once with ``p.done``; a
@@ -408,6 +412,7 @@ class Agent:
         solve_progress: Callable[[str, Any], None] | None = None,
         shipped: bool = True,
         keep_learned: Callable[[Learned], bool] | None = None,
+        background_progress: Callable[[str, Any], None] | None = None,
     ) -> None:
         self.workspace = Path(workspace) if workspace is not None else default_workspace()
         self.workspace.mkdir(parents=True, exist_ok=True)
@@ -416,6 +421,9 @@ class Agent:
         self.rng = np.random.default_rng(seed)
         self._progress = progress
         self._solve_progress = solve_progress
+        self._background_progress = background_progress
+        #: The re-solve after a learned name running in the background (``background_solve``), if any.
+        self.background: BackgroundSolve | None = None
         self._shipped = shipped and not os.environ.get("CCGDIALOG_NO_SHIPPED_POLICIES")
         #: The recipe of the last solve from scratch per model fingerprint (see :func:`solve_recipe`).
         self.recipes: dict[str, str] = {}
@@ -428,7 +436,7 @@ class Agent:
             self.grammar = backends.load_grammar(self.workspace)
         self.templates = Templates.load(self.workspace, backends.kb_names(self.kb), backends.kb_kinds(self.kb))
         dialog, knowledge, self.policy_kind = _models(backends.kb_requests(self.kb), self.workspace, self.params.policy)
-        self._say("preparing the dialog policy")
+        self._say("getting ready ...")
         policy, self.policy_origin = self._policy(dialog, self.params.solve_seconds, None, self.params.solve_iterations,
                                                   "solving the dialog policy")
         self.knowledge_policy, self.knowledge_policy_origin = self._knowledge_policy(knowledge)
@@ -713,6 +721,8 @@ class Agent:
             raise AgentError("call start() first")
         if self._done:
             raise AgentError("the dialog has ended; start a new agent")
+        # A policy solved in the background since the last turn takes over now, between turns.
+        replaced = self._take_background()
         raw = "" if text is None else str(text)
         line = raw[: self.params.max_input_chars]
         truncated = len(raw) > len(line)
@@ -745,6 +755,10 @@ class Agent:
             response, extra = self._answer(asked, line)
         if response.done and not isinstance(asked, WordCheck):
             response, extra = self._finish(response, extra)
+        if self._done and not self.confirmed:
+            self._cancel_background()  # nothing of an unconfirmed dialog is kept, nor solved for
+        if replaced is not None:
+            extra = {**extra, "policy_replaced": replaced}
         self._log(
             {
                 "turn": len(self.turns),
@@ -1340,7 +1354,7 @@ class Agent:
             return ()
         from dialog.learning import learn_from_dialog
 
-        self._say("learning from this dialog")
+        self._say("learning from this dialog ...")
         try:
             self.learning = learn_from_dialog(
                 self.workspace, self._first_utterance, request, self.transcript_path,
@@ -1497,18 +1511,108 @@ class Agent:
             old = self.manager.dialog
             dialog, knowledge, self.policy_kind = _models(backends.kb_requests(self.kb), self.workspace, self.params.policy)
             warm = self._warm_start(old, dialog)
-            self._say(f"learning {stored}: " + ("re-solving the dialog policy" if self.policy_kind == "solve" else "updating the models"))
+            self._say(f"learning {stored} ...")
             iterations = self.params.augment_solve_iterations
             if iterations is None:
                 iterations = self.params.solve_iterations
-            policy, self.policy_origin = self._policy(dialog, self.params.augment_solve_seconds, warm, iterations,
-                                                      f"learning {stored}: re-solving the dialog policy")
-            self.knowledge_policy, self.knowledge_policy_origin = self._knowledge_policy(knowledge)
+            job = None
+            if self.params.background_solve and self.policy_kind == "solve" and warm is not None:
+                # The person gets the next line at once, from the old policy mapped onto the grown model;
+                # the re-solve runs in the background and replaces it at the start of a later turn.
+                policy, job = self._ready_policy(old, dialog, warm, iterations, kind, identifier, stored)
+            else:
+                policy, self.policy_origin = self._policy(dialog, self.params.augment_solve_seconds, warm, iterations,
+                                                          f"learning {stored}")
+                self.knowledge_policy, self.knowledge_policy_origin = self._knowledge_policy(knowledge)
             self.manager.augment(kind, identifier, dialog, knowledge, policy, words)  # type: ignore[arg-type]
+            if job is not None:
+                self._cancel_background()  # a solve for the model before this name is of no use now
+                self.background = job.start()
+                self._say(f"getting better at dialogs with {stored} in the background")
         except Exception:
             self._take_back(learned)
             raise
         return learned
+
+    # -- the re-solve in the background (background_solve) -----------------------------
+
+    def _ready_policy(self, old: DialogModel, dialog: DialogModel, warm: Any, iterations: int | None, kind: str,
+                      identifier: str, stored: str) -> tuple[Any, BackgroundSolve]:
+        """The policy to answer with at once after learning ``identifier`` (the previous one mapped
+        onto ``dialog``, :func:`dialog.ready.mapped_policy`) and the background re-solve (not started
+        yet) that replaces it: today's warm-started solve and the knowledge track's, on models of its
+        own built from the same KB, writing the policy cache as the solve in the foreground does."""
+        from dialog.pomdp.errors import SolverError
+        from dialog.ready import mapped_policy
+
+        try:
+            ready = mapped_policy(self.manager.policy, old, dialog, kind, identifier)
+        except SolverError:
+            ready = warm
+        self.policy_origin = "the previous policy mapped onto the new states (re-solving in the background)"
+        self.knowledge_policy, self.knowledge_policy_origin = None, "being solved in the background"
+        requests = backends.kb_requests(self.kb)
+        seconds = self.params.augment_solve_seconds
+        label = f"in the background: solving the dialog policy with {stored}"
+
+        def work(checkpoint: Any) -> tuple[Any, str, Any, str]:
+            # Models of its own (the same KB, so the same states and actions as the manager's).
+            own_dialog, own_knowledge, _ = _models(requests, self.workspace, "solve")
+            policy, origin = self._solve(own_dialog, seconds, warm, iterations, label, background=job)
+            knowledge_policy, knowledge_origin = None, "not solved"
+            if self.params.knowledge_solve_seconds > 0:
+                knowledge_policy, knowledge_origin = self._solve(
+                    own_knowledge, self.params.knowledge_solve_seconds, None, None,
+                    "in the background: solving the knowledge-track policy", background=job)
+            return policy, origin, knowledge_policy, knowledge_origin
+
+        job = BackgroundSolve(work, dialog, name=f"background-solve-{identifier}")
+        return ready, job
+
+    def _take_background(self) -> str | None:
+        """At the start of a turn: put the policy the background re-solve finished in place of the ready
+        one (one assignment under the solve's lock), if it is for the manager's current model.
+        Returns the new policy's origin, or ``None`` when nothing changed."""
+        job = self.background
+        if job is None or job.running:
+            return None
+        self.background = None
+        if job.error is not None:
+            self._say(f"could not finish getting better at dialogs in the background ({type(job.error).__name__}: {job.error})")
+            return None
+        origins: list[str] = []
+
+        def use(result: tuple[Any, str, Any, str]) -> None:
+            policy, origin, knowledge_policy, knowledge_origin = result
+            m = self.manager
+            if job.target is not m.dialog or policy.n_states != m.dialog.pomdp.n_states or policy.n_actions != m.dialog.pomdp.n_actions:
+                return
+            m.policy = policy
+            self.policy_origin = f"{origin} in the background"
+            self.knowledge_policy, self.knowledge_policy_origin = knowledge_policy, knowledge_origin
+            self.recipes.update(job.recipes)
+            origins.append(self.policy_origin)
+
+        job.install(use)
+        return origins[0] if origins else None
+
+    def _cancel_background(self) -> None:
+        """Cancel the background re-solve, if any (the dialog ended, or another name grew the model)."""
+        job, self.background = self.background, None
+        if job is not None:
+            job.cancel()
+
+    def finish_background(self, timeout: float | None = None) -> bool:
+        """Wait for the background re-solve a confirmed dialog left running (it writes the solved
+        policy to the workspace's policy cache, so a later session on the grown KB starts at once).
+        Returns whether it ended (``True`` when there was none)."""
+        job = self.background
+        if job is None:
+            return True
+        done = job.wait(timeout)
+        if done:
+            self.background = None
+        return done
 
     def _take_back(self, learned: Learned) -> None:
         """Undo one lesson of this dialog now (its KB entity and its lexeme), as :meth:`_undo` does."""
@@ -1583,14 +1687,16 @@ class Agent:
         return self._solve(dialog, seconds, warm, iterations, label)
 
     def _solve(self, model: DialogModel | KnowledgeModel, seconds: float, warm: Any, iterations: int | None,
-               label: str) -> tuple[Any, str]:
+               label: str, *, background: BackgroundSolve | None = None) -> tuple[Any, str]:
         """A policy for ``model``: the workspace's policy cache, else solved and cached.
 
         With ``iterations`` the solve is counted (that many search trials; the same policy on
         every run of one machine) and ``seconds`` is only a safety cap; a solve stopped by the cap says so
         in the returned origin (and so in the transcript's notes). Without: timed, ``seconds``.
         A solve from scratch (no warm start) may take the shipped policy of the same model and
-        recipe instead.
+        recipe instead. With ``background`` (the solve runs in that :class:`~dialog.ready.BackgroundSolve`'s
+        thread) progress goes to ``background_progress``, every trial is a checkpoint where a cancel
+        stops it, and what it would say and record goes to the job instead of the agent.
         """
         from dialog.pomdp import POMDP
         from dialog.pomdp.cache import get_or_solve
@@ -1602,15 +1708,27 @@ class Agent:
                 "use policy: auto or summary (WORKSPACE/agent.yaml, or ccgdialog chat --policy summary)"
             )
         capped: list[str] = []
-        report = self._solve_progress
+        report = self._solve_progress if background is None else self._background_progress
         progress = None if report is None else (lambda p: report(label, p))
+        if background is not None:
+            shown = progress
+
+            def progress(p: Any) -> None:
+                background.checkpoint()
+                if shown is not None:
+                    shown(p)
 
         def run(pomdp: Any, warm_start: Any = None) -> Any:
             from dialog.pomdp.solver import solve  # imported late: a cached or shipped policy needs no solver (scipy.linalg)
 
             if iterations is None:
-                return solve(pomdp, time_limit=seconds, warm_start=warm_start, progress=progress)
+                timed = solve(pomdp, time_limit=seconds, warm_start=warm_start, progress=progress)
+                if background is not None:
+                    background.checkpoint()
+                return timed
             result = solve(pomdp, time_limit=seconds, max_iterations=iterations, warm_start=warm_start, progress=progress)
+            if background is not None:
+                background.checkpoint()  # cancelled during its last step: nothing goes to the cache
             if result.seconds >= 0.98 * seconds or (result.iterations < iterations and not result.converged):
                 capped.append(
                     f"stopped by the {seconds:g} s safety cap after {result.iterations} of {iterations} trials "
@@ -1620,12 +1738,15 @@ class Agent:
 
         recipe = solve_recipe(iterations, seconds) if warm is None else None
         if recipe is not None:
-            self.recipes[pomdp.fingerprint()] = recipe
+            (self.recipes if background is None else background.recipes)[pomdp.fingerprint()] = recipe
         shipped = SHIPPED_POLICIES if self._shipped and recipe is not None else None
         cached = get_or_solve(pomdp, self.workspace, run, warm, shipped=shipped, recipe=recipe)
         origin = cached.origin if not capped else f"{cached.origin}, {capped[0]}"
         if capped:
-            self._say(capped[0])
+            if background is None:
+                self._say(capped[0])
+            else:
+                background.notes.append(capped[0])
         return cached.policy, origin
 
     def _warm_start(self, old: DialogModel, new: DialogModel) -> Any:

@@ -178,14 +178,32 @@ def test_agent_reports_its_solves_with_labels(tmp_path: Path) -> None:
 
 
 def test_chat_shows_the_solve_on_a_terminal_stderr(tmp_path: Path, monkeypatch) -> None:
+    """On a terminal the chat's bar says what is solved and how far it is, in plain words: none of the
+    solver's numbers (trials, unfolding, bounds), which a person cannot act on."""
     from dialog.cli.chat import run_chat
 
     monkeypatch.delenv("CCGDIALOG_PROGRESS", raising=False)
     out, err = io.StringIO(), _Tty()
     params = {"solve_iterations": 2, "knowledge_solve_seconds": 0}
     assert run_chat(workspace=tmp_path / "ws", stdin=io.StringIO("bye\n"), stdout=out, stderr=err, params=params) == 0
-    assert "solving the dialog policy" in err.getvalue() and "trials 2/2" in err.getvalue()
+    assert "solving the dialog policy" in err.getvalue() and "100%" in err.getvalue()
+    for jargon in ("trials", "unfolding", "lower", "upper"):
+        assert jargon not in err.getvalue(), jargon
     assert "solving" not in out.getvalue() and out.getvalue().startswith("robot: How can I help you?")
+
+
+def test_plain_lines_label_the_solver_numbers_for_developers() -> None:
+    """SolveBars(plain=True) in the lines style: the numbers stay, inside a bracket marked 'solver:'."""
+    out = io.StringIO()
+    bars = SolveBars(out, "lines", plain=True)
+    bars("learning Nate", _snap(0))
+    bars("learning Nate", _snap(4, done=True))
+    lines = out.getvalue().splitlines()
+    assert lines[0] == "learning Nate: started [solver: 4 trials]"
+    assert lines[-1].startswith("learning Nate: done in ") and "[solver: 4/4 trials; bounds at the start belief: lower" in lines[-1]
+    for line in lines:
+        head = line.split("[solver:")[0]
+        assert not any(w in head for w in ("trials", "unfolding", "lower", "upper")), line
 
 
 def test_get_or_solve_passes_progress_to_the_default_solver(small_pomdp, tmp_path: Path) -> None:

@@ -113,7 +113,8 @@ def run_chat(
     inp = stdin if stdin is not None else sys.stdin
     out = stdout if stdout is not None else sys.stdout
     err = stderr if stderr is not None else sys.stderr
-    bars = SolveBars(err, progress)
+    # A person sees plain words: a bar without the solver's numbers (those are in --progress lines).
+    bars = SolveBars(err, progress, plain=True)
     tmp: tempfile.TemporaryDirectory[str] | None = None
     if demo and workspace is None:
         tmp = tempfile.TemporaryDirectory(prefix="ccgdialog-demo-")
@@ -132,8 +133,11 @@ def run_chat(
     previous = _stop_on_signals()
     try:
         try:
-            agent = Agent(workspace, seed=seed, params=params, progress=lambda text: _print(err, f"({text} ...)"), speaker=speaker,
-                          solve_progress=bars if bars.enabled else None)
+            # The re-solve after a learned name runs in the background: only the developers' plain
+            # lines show it (a bar would redraw under the person's typing).
+            agent = Agent(workspace, seed=seed, params=params, progress=lambda text: _print(err, f"({text})"), speaker=speaker,
+                          solve_progress=bars if bars.enabled else None,
+                          background_progress=bars if bars.style == "lines" else None)
         except AgentError as exc:
             if speaker is None or "speaker" not in str(exc):
                 raise
@@ -176,6 +180,7 @@ def run_chat(
                     _print(out, f"  [explain]   observation {z} after {a}")
                 for text in agent.explain().splitlines():
                     _print(out, f"  [explain] {text}")
+        _finish_background(agent, err)
         final = agent.turns[-1] if agent.turns else {}
         request = final.get("request")
         if request:
@@ -205,6 +210,16 @@ def run_chat(
         bars.close()
         if tmp is not None:
             tmp.cleanup()
+
+
+def _finish_background(agent: Agent, err: TextIO) -> None:
+    """A confirmed dialog may leave the re-solve after a learned name running: wait for it, so the
+    solved policy is in the workspace's cache and the next chat on the grown KB starts at once."""
+    if agent.background is None or not agent.confirmed:
+        return
+    names = " and ".join(learned.surface for learned in agent.learned) or "what I learned"
+    _print(err, f"(keeping what I learned for dialogs with {names} ...)")
+    agent.finish_background()
 
 
 def _print_undone(agent: Agent, out: TextIO) -> None:

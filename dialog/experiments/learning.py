@@ -195,7 +195,8 @@ def _dialog(workspace: Path, user: SimUser, seed: int, params: dict[str, Any],
             solve_progress: Any = None) -> tuple[int, Request | None, Path | None]:
     from dialog.agent import Agent
 
-    agent = Agent(workspace, seed=seed, params=params, solve_progress=solve_progress)
+    # turn for turn reproducible: a name learned is re-solved before the next line, never in the background
+    agent = Agent(workspace, seed=seed, params={"background_solve": False, **params}, solve_progress=solve_progress)
     agent.start()
     response = agent.respond(user.utterance)
     turns = 1
@@ -764,7 +765,7 @@ def judge_statements(
 def _dialog_record(workspace: Path, user: FileUser, seed: int, params: dict[str, Any], max_turns: int) -> DialogRecord:
     from dialog.agent import Agent
 
-    agent = Agent(workspace, seed=seed, params=params)
+    agent = Agent(workspace, seed=seed, params={"background_solve": False, **params})  # reproducible, as above
     agent.start()
     response = agent.respond(user.command.text)
     turns, asked, yes = 1, 0, 0

@@ -22,6 +22,10 @@ The style (:func:`progress_style`):
   ``"bar"`` when the stream is a terminal and ``"none"`` when it is not (a pipe or a log file
   stays clean).
 
+``SolveBars(plain=True)`` is for what a person sees (``ccgdialog chat``): the bar shows the label,
+the share done and the time only, and the plain lines put the solver's numbers (trials,
+unfolding, the bounds) in brackets marked ``solver:``, for the developer reading a log.
+
 Progress never goes to stdout.
 """
 
@@ -90,6 +94,13 @@ def _bounds(p: SolveProgress) -> str:
     return f"lower {p.lower:.3f} upper {p.upper:.3f}"
 
 
+def _solver(p: SolveProgress) -> str:
+    """The solver's numbers of ``p``, labelled for developers (the plain style's lines)."""
+    total = f"/{p.max_iterations}" if p.max_iterations else ""
+    unfolding = f", unfolding batch {p.unfold_batches}" if p.phase == "unfold" and not p.done else ""
+    return f"[solver: {p.iterations}{total} trials{unfolding}; bounds at the start belief: {_bounds(p)}]"
+
+
 class SolveBars:
     """One progress bar (or plain line, or nothing) per solve, on ``stream`` (default ``sys.stderr``).
 
@@ -103,10 +114,14 @@ class SolveBars:
         stream: where to write (default: ``sys.stderr`` at construction).
         style: see :func:`progress_style` (default ``"auto"``).
         every: seconds between two plain lines in the ``"lines"`` style.
+        plain: for a person rather than a developer (see the module docstring): no solver numbers
+            on the bar, and labelled ones on the lines.
     """
 
-    def __init__(self, stream: TextIO | None = None, style: str | bool | None = "auto", every: float = 10.0) -> None:
+    def __init__(self, stream: TextIO | None = None, style: str | bool | None = "auto", every: float = 10.0,
+                 *, plain: bool = False) -> None:
         self.stream = stream if stream is not None else sys.stderr
+        self.plain = plain
         self.style = progress_style(style, self.stream)
         self.every = float(every)
         self._bars: dict[str, Any] = {}  # label -> its tqdm bar (style "bar") or None (style "lines")
@@ -153,6 +168,10 @@ class SolveBars:
     def _start(self, label: str, p: SolveProgress) -> Any:
         self._last_line[label] = time.monotonic()
         if self.style == "lines":
+            if self.plain:
+                kind = f"up to {p.time_limit or 0:g} s" if not p.max_iterations else f"[solver: {p.max_iterations} trials]"
+                self._write(f"{label}: started {kind}")
+                return None
             kind = f"{p.max_iterations} trials" if p.max_iterations else f"up to {p.time_limit or 0:g} s"
             self._write(f"{label}: {kind} ...")
             return None
@@ -179,6 +198,12 @@ class SolveBars:
             position = float(bar.total if p.done else min(p.seconds, bar.total))
             trials = f"trials {p.iterations}"
         bar.n = min(position, float(bar.total))
+        if self.plain:  # the share done and the time say enough to a person
+            if p.done:
+                bar.refresh()
+            else:
+                bar.update(0)
+            return
         postfix = trials
         if p.phase == "unfold" and not p.done:
             postfix += f", unfolding {p.unfold_batches}" + (f"/{p.max_unfold_batches}" if p.max_unfold_batches else "")
@@ -190,6 +215,13 @@ class SolveBars:
 
     def _line(self, label: str, p: SolveProgress) -> None:
         now = time.monotonic()
+        if self.plain:
+            if p.done:
+                self._write(f"{label}: done in {p.seconds:.1f} s {_solver(p)}")
+            elif now - self._last_line.get(label, 0.0) >= self.every:
+                self._last_line[label] = now
+                self._write(f"{label}: {p.seconds:.1f} s so far {_solver(p)}")
+            return
         if p.done:
             self._write(f"{label}: done, {p.iterations} trials in {p.seconds:.1f} s, {_bounds(p)}")
         elif now - self._last_line.get(label, 0.0) >= self.every:

@@ -513,7 +513,8 @@ def _warm_up(workspace: Path, items: tuple[Card, ...], people: tuple[Card, ...],
         say(f"study init: the policy for a dialog that learns {names} ({k} of {len(plans)})")
         copy = scratch / f"grow-{k}"
         _copy_workspace(workspace, copy)
-        agent = Agent(copy, solve_progress=solve_progress, params={"transcript": False})
+        # the re-solve in the foreground: its policy is what this warm-up is for
+        agent = Agent(copy, solve_progress=solve_progress, params={"transcript": False, "background_solve": False})
         for kind, card in plan:
             agent.learn(kind, card.name, tokenize(card.name))
         for entry in sorted((copy / "policies").iterdir()):

@@ -32,6 +32,13 @@ agent:
   # "report": no solving; alpha vectors of the reports only, acted on by the one-step lookahead.
   # "auto": "solve" up to 100 requests (a 10 x 10 domain), "summary" above.
   policy: auto
+  # After the robot learns a name under the "solve" policy, answer at once with the previous
+  # policy mapped onto the new states (dialog/ready.py) and re-solve in a background thread; the
+  # solved policy takes over at the start of a later turn (and goes to WORKSPACE/policies/ as
+  # before). Which turn that is depends on the machine's speed, so a dialog that goes on after
+  # learning a name can differ between runs. false: re-solve before answering (the person waits
+  # seconds), the same dialog on every run; experiments and simulations turn it off.
+  background_solve: true
   # After the report the robot asks "Is that right?": yes ends the dialog and only then are
   # its words, its pair and the entities it added kept; no reopens the dialog. false: the
   # report ends the dialog, and what it taught is kept only when every slot's value was

@@ -1,0 +1,200 @@
+"""A dialog policy ready at once after the robot learns a name, and the solve that replaces it.
+
+Learning a name grows the dialog POMDP: every request that names the new entity is a new state,
+its confirmation and its reports are new actions. Re-solving the grown model takes seconds on an
+idle machine and tens of seconds on a busy one, and the person should not wait for it. So the agent
+answers at once with :func:`mapped_policy` — the previous policy carried onto the grown model —
+while a :class:`BackgroundSolve` runs the re-solve in a daemon thread, on objects of its own; the
+agent takes its result at the start of a later turn, never in the middle of one
+(:meth:`BackgroundSolve.install`).
+
+The mapped policy holds every old vector twice. Once as it is, on the states it knew, the new
+states valued at the vector's minimum (the warm start of :func:`dialog.pomdp.solver.extend_policy`).
+Once renamed: a known entity of the same kind that takes part in exactly the same requests (an
+*analog*; for a new person another person, not a room) is renamed to the new entity in states and
+actions. The dialog models are symmetric in such values (the solver relies on it, see
+:mod:`dialog.pomdp._symmetry`), so the renamed vectors are what the old policy knew about the
+analog, said of the new entity: "is the delivery for Nate?" is valued as "is it for Bob?" was.
+Without an analog the mapped policy is the plain warm start.
+
+>>> from dialog.model import build_dialog_model
+>>> from dialog.pomdp.solver import solve
+>>> from kb import Request
+>>> old = build_dialog_model([Request("delivery", i, r) for i in ("coffee", "tea") for r in ("ann", "bob")])
+>>> new = build_dialog_model([Request("delivery", i, r) for i in ("coffee", "tea") for r in ("ann", "bob", "nate")])
+>>> policy = mapped_policy(solve(old.pomdp, max_iterations=2).policy, old, new, "recipient", "nate")
+>>> (policy.n_states, policy.n_actions) == (new.pomdp.n_states, new.pomdp.n_actions)
+True
+>>> analog(old, new, "recipient", "nate")
+'ann'
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import threading
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from dialog.model import UNKNOWN, DialogAction, DialogModel
+from dialog.pomdp.policy import AlphaVectorPolicy
+from kb.request import Request
+
+__all__ = ["BackgroundSolve", "SolveCancelled", "analog", "mapped_policy"]
+
+
+class SolveCancelled(Exception):
+    """Raised inside a background solve (at its next checkpoint) once it was cancelled."""
+
+
+# --------------------------------------------------------------------------- the ready policy
+
+
+def _without(request: Request, slot: str) -> Request:
+    return dataclasses.replace(request, **{slot: None})
+
+
+def analog(old: DialogModel, new: DialogModel, kind: str, entity: str) -> str | None:
+    """A known value of slot ``kind`` of ``old`` that takes part in the same requests as ``entity``
+    does in ``new`` (the first in the model's sorted order), or ``None`` when there is none.
+
+    ``kind`` is the slot (``"item"`` or ``"recipient"``), ``entity`` the new value's identifier.
+    """
+    wanted = {_without(r, kind) for r in new.requests if getattr(r, kind) == entity}
+    if not wanted:
+        return None
+    for value in old.slot_values.get(kind, ()):
+        if value in (UNKNOWN, entity):
+            continue
+        if {_without(r, kind) for r in old.requests if getattr(r, kind) == value} == wanted:
+            return value
+    return None
+
+
+def _renamed_action(action: DialogAction, kind: str, source: str, entity: str) -> DialogAction:
+    if action.kind == "confirm" and action.slot == kind and action.value == source:
+        return dataclasses.replace(action, value=entity)
+    if action.request is not None and getattr(action.request, kind) == source:
+        return dataclasses.replace(action, request=dataclasses.replace(action.request, **{kind: entity}))
+    return action
+
+
+def _maps(old: DialogModel, new: DialogModel, rename: Callable[[Request], Request],
+          rename_action: Callable[[DialogAction], DialogAction]) -> tuple[list[int], list[int]]:
+    """For each old state and action, its index in ``new`` after renaming (``-1``: none)."""
+    states = [new._state_index.get(rename(r), -1) for r in old.requests] + [new.terminal]
+    actions = [new._action_index.get(rename_action(a), -1) for a in old.action_info]
+    return states, actions
+
+
+def mapped_policy(policy: AlphaVectorPolicy, old: DialogModel, new: DialogModel, kind: str, entity: str) -> AlphaVectorPolicy:
+    """``policy`` (of ``old``) carried onto ``new``, which adds ``entity`` to slot ``kind`` (see the
+    module docstring): the old vectors as they are plus, when :func:`analog` finds a value to
+    rename, the same vectors renamed to the new entity. Instant: no solving.
+
+    Raises:
+        dialog.pomdp.SolverError: when no vector survives the mapping (no action of ``policy``
+            is left in ``new``).
+    """
+    from dialog.pomdp.solver import extend_policy  # late: the solver module loads scipy.linalg
+
+    same_states, same_actions = _maps(old, new, lambda r: r, lambda a: a)
+    plain = extend_policy(policy, same_states, new.pomdp.n_states, same_actions, new.pomdp.n_actions)
+    source = analog(old, new, kind, entity)
+    if source is None:
+        return plain
+
+    def rename(request: Request) -> Request:
+        return dataclasses.replace(request, **{kind: entity}) if getattr(request, kind) == source else request
+
+    states, actions = _maps(old, new, rename, lambda a: _renamed_action(a, kind, source, entity))
+    renamed = extend_policy(policy, states, new.pomdp.n_states, actions, new.pomdp.n_actions)
+    return AlphaVectorPolicy(np.vstack([plain.vectors, renamed.vectors]),
+                             np.concatenate([plain.actions, renamed.actions]), new.pomdp.n_actions)
+
+
+# --------------------------------------------------------------------------- the solve behind it
+
+
+class BackgroundSolve:
+    """One solve running in a daemon thread for one agent (mutable; the agent owns it).
+
+    ``work(checkpoint)`` runs in the thread and returns the result; it calls ``checkpoint()``
+    now and then (the solver's progress callback does), which raises :class:`SolveCancelled`
+    once :meth:`cancel` was called, so a cancelled solve stops at its next trial and keeps nothing.
+    The result is published, taken (:meth:`install`) and cancelled under one lock, so after
+    :meth:`cancel` returns nothing of the solve is installed, and an install is never half done.
+
+    Attributes:
+        target: what the result is for (the agent keeps the dialog model it was started on, and
+            installs only while that model is still the manager's).
+        notes: lines the work wants said (a safety cap reached), read with the result.
+        recipes: solve recipes per model fingerprint the work recorded (see :func:`dialog.agent.solve_recipe`).
+    """
+
+    def __init__(self, work: Callable[[Callable[[], None]], Any], target: Any = None, *, name: str = "background-solve") -> None:
+        self.target = target
+        self.notes: list[str] = []
+        self.recipes: dict[str, str] = {}
+        self._work = work
+        self._cancelled = threading.Event()
+        self._lock = threading.Lock()
+        self._result: Any = None
+        self._ready = False
+        self._installed = False
+        self.error: BaseException | None = None
+        self._thread = threading.Thread(target=self._run, name=name, daemon=True)
+
+    def start(self) -> BackgroundSolve:
+        """Start the thread; return ``self``."""
+        self._thread.start()
+        return self
+
+    def checkpoint(self) -> None:
+        """Raise :class:`SolveCancelled` if the solve was cancelled (called by the work)."""
+        if self._cancelled.is_set():
+            raise SolveCancelled("the background solve was cancelled")
+
+    def _run(self) -> None:
+        try:
+            result = self._work(self.checkpoint)
+        except SolveCancelled:
+            return
+        except BaseException as exc:  # kept for the agent to report; the dialog goes on with the ready policy
+            self.error = exc
+            return
+        with self._lock:
+            if not self._cancelled.is_set():
+                self._result, self._ready = result, True
+
+    @property
+    def running(self) -> bool:
+        """The thread has not ended yet."""
+        return self._thread.is_alive()
+
+    @property
+    def cancelled(self) -> bool:
+        return self._cancelled.is_set()
+
+    def install(self, use: Callable[[Any], None]) -> bool:
+        """Call ``use(result)`` if the solve finished, was not cancelled and was not installed
+        before; all under the lock. Returns whether it did."""
+        with self._lock:
+            if not self._ready or self._installed or self._cancelled.is_set():
+                return False
+            use(self._result)
+            self._installed = True
+            return True
+
+    def cancel(self) -> None:
+        """Stop the solve at its next checkpoint; its result, if any, is never installed."""
+        with self._lock:
+            self._cancelled.set()
+
+    def wait(self, timeout: float | None = None) -> bool:
+        """Wait for the thread to end (at most ``timeout`` seconds); return whether it has."""
+        if self._thread.ident is not None:
+            self._thread.join(timeout)
+        return not self._thread.is_alive()
