@@ -1566,7 +1566,7 @@ class Agent:
                     "in the background: solving the knowledge-track policy", background=job)
             return policy, origin, knowledge_policy, knowledge_origin
 
-        job = BackgroundSolve(work, dialog, name=f"background-solve-{identifier}")
+        job = BackgroundSolve(work, dialog, name=f"background-solve-{identifier}", workspace=self.workspace)
         return ready, job
 
     def _take_background(self) -> str | None:
@@ -1699,7 +1699,8 @@ class Agent:
         stops it, and what it would say and record goes to the job instead of the agent.
         """
         from dialog.pomdp import POMDP
-        from dialog.pomdp.cache import get_or_solve
+        from dialog.pomdp.cache import get_or_solve, policy_path
+        from dialog.ready import running_solves
 
         pomdp = model.pomdp
         if not isinstance(pomdp, POMDP):  # an implicit model (policy: solve on a domain too large for arrays)
@@ -1740,6 +1741,11 @@ class Agent:
         if recipe is not None:
             (self.recipes if background is None else background.recipes)[pomdp.fingerprint()] = recipe
         shipped = SHIPPED_POLICIES if self._shipped and recipe is not None else None
+        if background is None and not policy_path(pomdp, self.workspace).exists():
+            # A name learned on this workspace is being solved in the background (another dialog of
+            # this process): its policy is likely the one missing here, and it comes sooner than a solve.
+            for job in running_solves(self.workspace):
+                job.wait(seconds)
         cached = get_or_solve(pomdp, self.workspace, run, warm, shipped=shipped, recipe=recipe)
         origin = cached.origin if not capped else f"{cached.origin}, {capped[0]}"
         if capped:

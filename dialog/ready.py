@@ -32,8 +32,10 @@ True
 from __future__ import annotations
 
 import dataclasses
+import os
 import threading
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -42,7 +44,7 @@ from dialog.model import UNKNOWN, DialogAction, DialogModel
 from dialog.pomdp.policy import AlphaVectorPolicy
 from kb.request import Request
 
-__all__ = ["BackgroundSolve", "SolveCancelled", "analog", "mapped_policy"]
+__all__ = ["BackgroundSolve", "SolveCancelled", "analog", "mapped_policy", "running_solves"]
 
 
 class SolveCancelled(Exception):
@@ -118,6 +120,21 @@ def mapped_policy(policy: AlphaVectorPolicy, old: DialogModel, new: DialogModel,
 # --------------------------------------------------------------------------- the solve behind it
 
 
+_RUNNING: dict[str, set[BackgroundSolve]] = {}
+_RUNNING_LOCK = threading.Lock()
+
+
+def running_solves(workspace: str | os.PathLike[str]) -> list[BackgroundSolve]:
+    """The background solves of this process that write to ``workspace``'s policy cache and have not ended.
+
+    An agent that is about to solve a model the cache lacks waits for them first: after a name was
+    learned, the next agent on the grown KB (the web service's next session) would otherwise solve
+    from scratch the model the background is about to cache.
+    """
+    with _RUNNING_LOCK:
+        return [job for job in _RUNNING.get(str(Path(workspace).resolve()), ()) if job.running]
+
+
 class BackgroundSolve:
     """One solve running in a daemon thread for one agent (mutable; the agent owns it).
 
@@ -134,8 +151,10 @@ class BackgroundSolve:
         recipes: solve recipes per model fingerprint the work recorded (see :func:`dialog.agent.solve_recipe`).
     """
 
-    def __init__(self, work: Callable[[Callable[[], None]], Any], target: Any = None, *, name: str = "background-solve") -> None:
+    def __init__(self, work: Callable[[Callable[[], None]], Any], target: Any = None, *, name: str = "background-solve",
+                 workspace: str | os.PathLike[str] | None = None) -> None:
         self.target = target
+        self._key = None if workspace is None else str(Path(workspace).resolve())
         self.notes: list[str] = []
         self.recipes: dict[str, str] = {}
         self._work = work
@@ -148,7 +167,10 @@ class BackgroundSolve:
         self._thread = threading.Thread(target=self._run, name=name, daemon=True)
 
     def start(self) -> BackgroundSolve:
-        """Start the thread; return ``self``."""
+        """Start the thread; return ``self``. With a ``workspace`` it is listed by :func:`running_solves` until it ends."""
+        if self._key is not None:
+            with _RUNNING_LOCK:
+                _RUNNING.setdefault(self._key, set()).add(self)
         self._thread.start()
         return self
 
@@ -165,6 +187,10 @@ class BackgroundSolve:
         except BaseException as exc:  # kept for the agent to report; the dialog goes on with the ready policy
             self.error = exc
             return
+        finally:
+            if self._key is not None:
+                with _RUNNING_LOCK:
+                    _RUNNING.get(self._key, set()).discard(self)
         with self._lock:
             if not self._cancelled.is_set():
                 self._result, self._ready = result, True

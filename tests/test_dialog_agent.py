@@ -21,7 +21,8 @@ from lexicon.grammar import workspace_lexicon, workspace_lexicon_dir
 #: the agent, not the solver; test_story_with_solved_policy runs the solver path (a fixed number of
 #: trials, so the policy does not depend on the machine's speed).
 PARAMS = {"policy": "report"}
-SOLVED = {"solve_iterations": 2, "solve_seconds": 5.0, "augment_solve_seconds": 1.0}
+# The re-solve after learning a name in the foreground, before the reply (tests/test_background_solve.py has the other way).
+SOLVED = {"solve_iterations": 2, "solve_seconds": 5.0, "augment_solve_seconds": 1.0, "background_solve": False}
 DEFAULT_PEOPLE = {"alice", "bob", "carol", "dave", "ellen"}
 DEFAULT_ITEMS = {"coffee", "coke", "hamburger", "sandwich", "apple"}
 

@@ -22,6 +22,7 @@ import socket
 import sqlite3
 import subprocess
 import sys
+import threading
 import time
 import urllib.error
 import urllib.request
@@ -403,3 +404,46 @@ def test_a_reload_takes_up_the_open_dialog(server: Server, watched: Watched) -> 
     assert page.locator("#transcript li").all_text_contents() == before
     assert len(_get_json(server.url + "/api/admin/sessions", token=ADMIN_TOKEN)["sessions"]) == count
     assert _focused(page)["id"] == "chat-input"
+
+
+def test_what_is_typed_while_the_robot_thinks_is_kept_and_sent_after_its_answer(server: Server, watched: Watched) -> None:
+    """While a reply is pending (held back here) the input stays enabled and keeps the focus; a line
+    sent then is queued (the status says so), goes to the server after the robot's answer, and text
+    typed but not sent stays in the input: nothing the person typed is lost."""
+    page = watched.page
+    page.goto(server.url + "/")
+    _wait_for_robot_line(page, 0)
+    held: list[Any] = []
+    release = threading.Event()
+
+    def hold(route: Any) -> None:
+        if release.is_set():
+            route.continue_()
+        else:
+            held.append(route)
+
+    page.route("**/api/sessions/*/turns", hold)
+    page.keyboard.type("Please bring a coffee to Nate.")
+    page.keyboard.press("Enter")
+    page.wait_for_function("() => document.getElementById('transcript').getAttribute('aria-busy') === 'true'")
+    assert held and len(held) == 1
+    assert page.locator("#chat-input").is_enabled() and page.locator("#chat-input").is_editable()
+    assert _focused(page)["id"] == "chat-input"
+
+    page.keyboard.type("it is for Nate")
+    page.keyboard.press("Enter")  # queued, not lost
+    assert page.input_value("#chat-input") == ""
+    assert "it is for Nate" in (page.text_content("#status") or "")
+    page.keyboard.type("and thanks")  # typed, not sent
+    assert len(held) == 1, "nothing more is sent while the first reply is pending"
+
+    release.set()
+    held[0].continue_()
+    _wait_for_robot_line(page, 2)  # the answer to the first line, then to the queued one
+    users = [str(t) for t in page.locator("#transcript li.user .said").all_text_contents()]
+    assert users == ["Please bring a coffee to Nate.", "it is for Nate"]
+    assert page.input_value("#chat-input") == "and thanks"
+    assert page.get_attribute("#transcript", "aria-busy") == "false"
+    assert "it is for Nate" not in (page.text_content("#status") or "")
+    turns = _get_json(server.url + "/api/admin/sessions", token=ADMIN_TOKEN)
+    assert watched.console_errors == [], turns

@@ -44,6 +44,8 @@
     trials: null,
     done: false,
     busy: false,
+    busyMessage: "",
+    queue: [],       // lines sent while the robot was thinking: each goes after the robot's answer
     generation: 0,   // startSession calls so far: an older one's late answer is dropped
   };
 
@@ -121,15 +123,39 @@
 
   function setBusy(busy, message) {
     state.busy = busy;
+    state.busyMessage = busy ? message : "";
     // On the transcript, not the whole section: the status line outside it is still announced.
     el.transcript.setAttribute("aria-busy", busy ? "true" : "false");
-    el.status.textContent = busy ? message : "";
     el.status.classList.toggle("busy", busy);
-    const closed = busy || state.done || state.session === null;
-    // readOnly rather than disabled while busy, so the input keeps the keyboard focus.
-    el.input.readOnly = busy;
-    el.input.disabled = !busy && closed;
+    showStatus();
+    // The person may type (and send) while the robot thinks: what is sent then waits in the queue
+    // and goes after the robot's answer. Only an ended dialog closes the input.
+    const closed = !busy && (state.done || state.session === null);
+    el.input.readOnly = false;
+    el.input.disabled = closed;
     el.send.disabled = closed;
+  }
+
+  function showStatus() {
+    let text = state.busyMessage;
+    if (state.queue.length === 1) {
+      text += " Your message \u201c" + state.queue[0] + "\u201d will be sent when the robot has answered.";
+    } else if (state.queue.length > 1) {
+      text += " Your " + state.queue.length + " messages will be sent one by one when the robot has answered.";
+    }
+    el.status.textContent = text.trim();
+  }
+
+  // After the robot's answer: the next line sent meanwhile goes now (or, if the dialog ended, the
+  // person is told which lines were not sent, word for word).
+  function sendQueued() {
+    if (state.queue.length === 0) return;
+    if (state.done || state.session === null) {
+      const left = state.queue.splice(0);
+      showError(el.error, "The dialog ended before this was sent: " + left.join(" / "));
+      return;
+    }
+    sendLine(state.queue.shift());
   }
 
   function addLine(who, text) {
@@ -275,6 +301,7 @@
 
   async function startSession() {
     const generation = ++state.generation;
+    state.queue = []; // lines queued for the dialog before
     state.session = null;
     state.done = false;
     el.transcript.replaceChildren();
@@ -295,6 +322,7 @@
       setBusy(false);
       addLine("robot", data.text);
       el.input.focus();
+      sendQueued();
     } catch (e) {
       if (generation !== state.generation) return;
       setBusy(false);
@@ -309,16 +337,28 @@
 
   async function sendTurn(event) {
     event.preventDefault();
-    if (state.busy || state.done || state.session === null) return;
     const text = el.input.value.trim();
     if (!text) {
-      showError(el.error, "Type a message first.");
+      if (!state.busy) showError(el.error, "Type a message first.");
       el.input.focus();
       return;
     }
+    if (state.busy) {
+      // The robot is still thinking: keep the line and send it after the answer.
+      state.queue.push(text);
+      el.input.value = "";
+      showStatus();
+      el.input.focus();
+      return;
+    }
+    if (state.done || state.session === null) return;
+    el.input.value = "";
+    await sendLine(text);
+  }
+
+  async function sendLine(text) {
     showError(el.error, "");
     addLine("user", text);
-    el.input.value = "";
     setBusy(true, "The robot is thinking ...");
     const session = state.session;
     try {
@@ -329,9 +369,11 @@
       setBusy(false);
       addLine("robot", data.text);
       if (state.done) {
+        sendQueued(); // says what could not be sent any more
         showSurvey();
       } else {
         el.input.focus();
+        sendQueued();
       }
     } catch (e) {
       if (state.session !== session) return;
@@ -341,11 +383,14 @@
         // The server says this dialog is over: go on with the survey.
         state.done = true;
         setBusy(false);
+        sendQueued();
         await refreshCards();
         showSurvey();
         return;
       }
-      el.input.value = text; // keep what was typed, to send again
+      // Keep what was typed, to send again, with whatever the person typed since.
+      const since = el.input.value.trim();
+      el.input.value = since ? text + " " + since : text;
       el.input.focus();
     }
   }
