@@ -123,8 +123,7 @@ _DEFAULT_MAX_TURNS = 30
 POLICIES = ("auto", "solve", "summary", "report")
 
 #: The observation noise the models are built with (``agent.yaml``'s ``noise_model``, ``chat --profile``):
-#: ``fitted`` from transcripts (``ccgdialog model fit``; a typed answer is then trusted as the fit
-#: measured it, so ``typed_weight`` is not applied), ``tuned`` the ``pomdp`` section's numbers.
+#: ``fitted`` from transcripts (``ccgdialog model fit``), ``tuned`` the ``pomdp`` section's numbers.
 NOISE_MODELS = ("fitted", "tuned")
 
 
@@ -501,9 +500,10 @@ class Agent:
 
     @property
     def _full_weight(self) -> float:
-        """The weight of a typed answer read in full: ``typed_weight`` over a guessed noise model, 1
-        over a fitted one (it measured typed answers already)."""
-        return 1.0 if self.params.noise_model == "fitted" else self.params.typed_weight
+        """The weight of a typed answer read in full (``typed_weight``). The shipped fitted model was
+        fitted on simulated people who mishear and mistype more than a person typing does, so it is
+        applied over either noise model."""
+        return self.params.typed_weight
 
     @property
     def pending(self) -> Decision | SpeakerQuestion | ReportCheck | AliasQuestion | WordCheck | None:

@@ -31,12 +31,12 @@ PARAMS = {"transcript": False, "knowledge_solve_seconds": 0}
 # The dialog of docs/agent.md ("Chatting"), the robot's lines in order.
 DOCUMENTED = [
     "How can I help you?",
-    "Who should I bring the item to?",
-    "It seems I do not know the person you are talking about. Please write their name so I can learn it.",
-    "Thank you, now I know Nate. I will bring the coffee to Nate. Is that right?",
+    "I don't know Nate yet. Please write their name so I can learn it.",
+    "Thank you, now I know Nate. Is this delivery for Nate?",
+    "I will bring the coffee to Nate. Is that right?",
     "Great, I will do that.",
 ]
-ANSWERS = ["Please bring a coffee to Nate.", "it is for Nate", "Their name is Nate.", "yes"]
+ANSWERS = ["Please bring a coffee to Nate.", "Their name is Nate.", "yes", "yes"]
 
 
 class Gate:
@@ -64,7 +64,7 @@ def gate(monkeypatch: pytest.MonkeyPatch) -> Gate:
 
 def _to_name_prompt(agent: Agent) -> None:
     assert agent.start() == DOCUMENTED[0]
-    for answer, line in zip(ANSWERS[:2], DOCUMENTED[1:3]):
+    for answer, line in zip(ANSWERS[:1], DOCUMENTED[1:2]):
         assert agent.respond(answer).text == line
     assert isinstance(agent.pending, Augment)
 
@@ -76,8 +76,8 @@ def test_the_reply_after_learning_comes_before_the_solve_and_the_solved_policy_r
     quick = {**PARAMS, "augment_solve_iterations": 1}  # one trial: the same in both modes, and quicker
     agent = Agent(tmp_path / "on", seed=0, params={**quick, "background_solve": True})
     _to_name_prompt(agent)
-    reply = agent.respond(ANSWERS[2])
-    assert reply.text == DOCUMENTED[3]
+    reply = agent.respond(ANSWERS[1])
+    assert reply.text == DOCUMENTED[2]
     job = agent.background
     assert job is not None and job.running and "mapped" in agent.policy_origin
     ready = agent.manager.policy
@@ -87,9 +87,10 @@ def test_the_reply_after_learning_comes_before_the_solve_and_the_solved_policy_r
     gate.open.set()
     assert job.wait(120) and job.error is None
     assert agent.manager.policy is ready  # never swapped between turns by the thread itself
+    assert agent.respond(ANSWERS[2]).text == DOCUMENTED[3]
+    assert agent.turns[-1]["policy_replaced"] == agent.policy_origin and "in the background" in agent.policy_origin
     final = agent.respond(ANSWERS[3])
     assert final.text == DOCUMENTED[4] and final.confirmed
-    assert agent.turns[-1]["policy_replaced"] == agent.policy_origin and "in the background" in agent.policy_origin
     assert agent.manager.policy is not ready
     assert gate.threads == ["background-solve-nate"]
     assert policy_path(grown, tmp_path / "on").exists()
@@ -97,7 +98,7 @@ def test_the_reply_after_learning_comes_before_the_solve_and_the_solved_policy_r
     # The same dialog solving in the foreground: the same policy.
     off = Agent(tmp_path / "off", seed=0, params={**quick, "background_solve": False})
     _to_name_prompt(off)
-    assert off.respond(ANSWERS[2]).text == DOCUMENTED[3]
+    assert off.respond(ANSWERS[1]).text == DOCUMENTED[2]
     assert off.background is None
     np.testing.assert_array_equal(off.manager.policy.vectors, agent.manager.policy.vectors)
     np.testing.assert_array_equal(off.manager.policy.actions, agent.manager.policy.actions)
@@ -136,7 +137,7 @@ def test_an_unconfirmed_end_during_the_background_solve_keeps_nothing(tmp_path: 
     ws = tmp_path / "ws"
     agent = Agent(ws, seed=0, params={**PARAMS, "background_solve": True})
     _to_name_prompt(agent)
-    agent.respond(ANSWERS[2])
+    agent.respond(ANSWERS[1])
     job = agent.background
     grown = agent.manager.dialog.pomdp
     assert job is not None and job.running

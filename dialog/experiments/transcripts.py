@@ -161,7 +161,9 @@ def simulate_transcripts(
     mix = mix if mix is not None else GoalMix()
     target = Path(out)
     target.mkdir(parents=True, exist_ok=True)
-    params = {"learn_words": False, "solve_iterations": solve_iterations, "augment_solve_iterations": min(2, solve_iterations)}
+    # The same dialogs on every run: no policy solved behind the person's back (background_solve off).
+    params = {"learn_words": False, "solve_iterations": solve_iterations, "augment_solve_iterations": min(2, solve_iterations),
+              "background_solve": False}
     written: list[Path] = []
     with tempfile.TemporaryDirectory(prefix="ccgdialog-transcripts-") as tmp:
         root = Path(tmp)

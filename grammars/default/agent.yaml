@@ -61,6 +61,10 @@ agent:
   # the model's observation accuracy says (which is set for noisy speech): the weight w of the
   # tempered update b'(s) ∝ b(s)·O(s,a,z)^w. 1: the model as it is; weaker evidence keeps 0.5.
   typed_weight: 2.0
+  # The observation noise of both POMDPs: "fitted" (the fitted section of dialog.yaml, measured on
+  # simulated people who mistype and mishear more than typing does, so typed_weight still applies)
+  # or "tuned" (the pomdp section's guessed numbers). chat --profile overrides it.
+  noise_model: fitted
   # Write a JSON-lines transcript of every dialog to WORKSPACE/transcripts/.
   transcript: true
   # After a dialog that ends with a confirmed report, store (first request, its meaning) in
@@ -154,6 +158,10 @@ manager:
   # answers, the unknown word read as the learned name), so no random observation outlives an
   # augmentation.
   augment_belief: evidence
+  # Not in the paper: before a report, the dual track looks at b+ once more and adds an entity
+  # when b+ gives the request less than one half (the knowledge track doubts what the dialog track
+  # is sure of: the unknown name misheard as a known one). false = the paper's Algorithm 1.
+  report_check: true
   # A value heard only through a random observation is confirmed before it is reported.
   confirm_random: true
   plus_reset_mix: 0.1
