@@ -1,8 +1,10 @@
 """The claims docs/experiments.md makes about the two profiles, on seeded runs small enough for the suite.
 
 * ``tuned`` at |KB| 17: the dual track reaches F1 and success of 0.9; it beats Baseline II
-  significantly, and Baseline I's F1 is as high or a few hundredths higher (the marginal test does
-  the work, the EF test only adds requests).
+  significantly, and Baseline I in success (the report check adds what the marginal test missed);
+  their F1 are within a few hundredths.
+* ``fitted`` at |KB| 17: the dual track's F1 and success are above both baselines' (against
+  Baseline II with a paired bootstrap interval above 0).
 * ``paper`` (the authors' model and Algorithm 1's own rules): the EF test fires before ``b+``'s
   unknown marginal reaches τ_b, so the dual track makes the same decisions as Baseline II in every
   dialog, and Baseline I — slower, but with the marginal alone — has the higher F1: the paper's
@@ -40,8 +42,19 @@ def test_tuned_profile_claims(policy_dir: str) -> None:
     versus_two = compare_agents(records, "dual-track", "baseline-2")
     assert versus_two.f1.low > 0.0 and versus_two.success_a > versus_two.success_b
     versus_one = compare_agents(records, "dual-track", "baseline-1")
-    # the EF test only adds requests to the marginal test's: Baseline I's F1 is as high or higher
-    assert -0.05 <= versus_one.f1.difference <= 0.0
+    assert abs(versus_one.f1.difference) <= 0.05 and versus_one.success_a > versus_one.success_b
+
+
+def test_fitted_profile_claims(policy_dir: str) -> None:
+    """fitted, |KB| 17, 150 seeded trials: the dual track above both baselines in F1 (paired bootstrap
+    interval above 0) and in success."""
+    records = _run(policy_dir, "fitted", (4, 4), 150, seed=5)
+    versus_two = compare_agents(records, "dual-track", "baseline-2")
+    assert versus_two.f1.low > 0.0 and versus_two.success_a > versus_two.success_b, versus_two
+    # 150 trials are too few for Baseline I's gap (+0.06 [+0.05, +0.08] at 1,000 trials, docs/experiments.md)
+    # to clear 0 on its own; here: ahead, and never significantly behind
+    versus_one = compare_agents(records, "dual-track", "baseline-1")
+    assert versus_one.f1.difference > 0.0 and versus_one.f1.low >= 0.0 and versus_one.success_a > versus_one.success_b
 
 
 def test_paper_profile_claims(policy_dir: str) -> None:
