@@ -1092,11 +1092,15 @@ class Agent:
             # "latte" to "Do you want a delivery?": no yes or no was heard; if the robot asks the
             # same again, it says a yes or no is wanted
             self._unanswered = asked
+        given_up = self._names_given_up(interpretation)
         if interpretation.needs_speaker and self.speaker is None and not self._asked_speaker:
             # "get me a coffee": the recipient is the person talking; ask who that is.
             self._asked_speaker = True
             self._pending = SpeakerQuestion()
             text = self._who()
+        elif given_up is not None:
+            # the one the person could not name, again: say what the robot can do instead
+            text = self._next_given_up(given_up)
         else:
             text = self._next()
         readings = []
@@ -1269,9 +1273,13 @@ class Agent:
         noun = "person" if kind == "recipient" else "item"
         note = note or f"not a name: {reason}"
         if self._name_attempts >= p.max_name_attempts or (dont_know and self._name_attempts >= 2):
-            self.manager.dismiss(kind)
+            # No entity of this kind is added in this dialog: asking for the name again would loop.
+            self.manager.dismiss(kind, final=True)
             note = f"{note}; going on without adding after {self._name_attempts} tries"
-            text = self._next(self._line("name_unknown", "No problem, let us go on without it."))
+            if dont_know:
+                text = self._next_given_up(kind)
+            else:
+                text = self._next(self._line("name_unknown", "No problem, let us go on without it."))
             return self._response(text, note=note), {"kb_changes": []}
         if dont_know:
             text = self._line(
@@ -1286,6 +1294,29 @@ class Agent:
                            kind_noun=noun, max_words=str(p.max_name_words)),
             ))
         return self._response(text, note=note), {"kb_changes": []}
+
+    def _next_given_up(self, kind: str) -> str:
+        """The next question after the person cannot name the new ``kind``, said with what the robot
+        can do instead (nlg.yaml ``name_given_up``): "I can't take it to someone I don't know; who
+        else should get it?" in place of the slot's own wh-question, else before the question."""
+        text = self._next()
+        decision = self._pending
+        task = self._likely_task()
+        if isinstance(decision, Ask) and decision.kind == "ask" and decision.slot == kind:
+            return self.templates.given_up(kind, task, asking=True)
+        return f"{self.templates.given_up(kind, task)} {text}"
+
+    def _names_given_up(self, interpretation: Interpretation) -> str | None:
+        """The kind the answer names only as the unknown one the person could not name before
+        ("the new intern" again, after "i don't know his name"), else ``None``."""
+        if any(o.weight > 0.0 for o in interpretation.observations):
+            return None
+        d = self.manager.dialog
+        for o in interpretation.observations:
+            slot = d.action_info[o.action].slot
+            if o.plus_observation is not None and slot in self.manager.given_up:
+                return slot
+        return None
 
     def _not_a_name(self, words: tuple[str, ...], vocabulary: frozenset[str] | None) -> bool:
         """True for words that must never become a name (:func:`dialog.observe.name_problem`)."""

@@ -199,6 +199,16 @@ class ManagerParams:
         max_turns: after this many answered turns :meth:`DialogManager.decide` returns
             :class:`Stop`; ``None``: no cap.
         ef_atol: entropy differences up to this count as no change in the EF test.
+        likelihood_floor: in every update of ``b`` and ``b+``, the likelihood ``O(z | s, a)`` of
+            a state that is not terminal is at least this (:func:`dialog.pomdp.belief.update`), so
+            an answer the model calls impossible for a request ("none" to "What item should I
+            bring?" for a delivery) makes it unlikely, never impossible. 0: the paper's exact
+            update. Not in the paper; the chat agent sets it (``agent.yaml``).
+        belief_mix: after every update of ``b``, ``b`` becomes ``(1 − ε)·b + ε·uniform`` over the
+            requests (``ε`` this value): no history of answers holds a request below ``ε / |S|``, so
+            a few consistent answers bring it back whatever was heard before (the person may
+            have changed their mind, or the parser misread them). 0: the paper's update. Not in
+            the paper; the chat agent sets it (``agent.yaml``).
     """
 
     tau_b: float | None = None
@@ -214,10 +224,16 @@ class ManagerParams:
     lookahead: bool = False
     max_turns: int | None = None
     ef_atol: float = 1e-9
+    likelihood_floor: float = 0.0
+    belief_mix: float = 0.0
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.plus_reset_mix <= 1.0:
             raise ValueError(f"plus_reset_mix must be in [0, 1], found {self.plus_reset_mix}")
+        if not 0.0 <= self.likelihood_floor < 1.0:
+            raise ValueError(f"likelihood_floor must be in [0, 1), found {self.likelihood_floor}")
+        if not 0.0 <= self.belief_mix < 1.0:
+            raise ValueError(f"belief_mix must be in [0, 1), found {self.belief_mix}")
         if self.max_turns is not None and self.max_turns < 1:
             raise ValueError(f"max_turns must be at least 1, found {self.max_turns}")
         if self.augment_belief not in ("plus", "combined", "evidence"):
@@ -347,7 +363,8 @@ class TriggerState:
         tau_b, ef_threshold: the thresholds in force.
         turn: answered turns so far in this dialog.
         augmentations: entities added so far in this dialog.
-        has_unknown_item, has_unknown_recipient: whether S+ has such states at all.
+        has_unknown_item, has_unknown_recipient: whether S+ has such states at all (and the
+            person has not said they cannot name one of that kind, :meth:`DialogManager.dismiss`).
     """
 
     unknown_item: float
@@ -383,7 +400,9 @@ def marginal_test(state: TriggerState) -> Augment | None:
 
 
 def ef_test(state: TriggerState) -> Augment | None:
-    """Algorithm 1 lines 9-10: ``δ > Δ`` adds the more likely kind."""
+    """Algorithm 1 lines 9-10: ``δ > Δ`` adds the more likely kind (none when neither kind can be added)."""
+    if not (state.has_unknown_item or state.has_unknown_recipient):
+        return None
     if state.ef_count > state.ef_threshold:
         return Augment(state.more_likely(), "ef")
     return None
@@ -507,6 +526,8 @@ class DialogManager:
         self._evidence: list[Evidence] = []
         # kinds the user could not name ("i don't know" at the name prompt)
         self._dismissed: set[str] = set()
+        # kinds no longer added in this dialog (the user cannot give the name: dismiss(kind, final=True))
+        self._given_up: set[str] = set()
 
     # -- models ----------------------------------------------------------------
 
@@ -575,8 +596,8 @@ class DialogManager:
             ef_threshold=self.ef_threshold,
             turn=self.turn,
             augmentations=len(self.augmentations),
-            has_unknown_item=bool(k.unknown_item_states.size),
-            has_unknown_recipient=bool(k.unknown_recipient_states.size),
+            has_unknown_item=bool(k.unknown_item_states.size) and "item" not in self._given_up,
+            has_unknown_recipient=bool(k.unknown_recipient_states.size) and "recipient" not in self._given_up,
         )
 
     def top_beliefs(self, n: int = 3) -> list[tuple[Request, float]]:
@@ -599,6 +620,12 @@ class DialogManager:
     def confirmed(self) -> frozenset[tuple[str, str]]:
         """The ``(slot, value)`` pairs the user confirmed with a plain yes in this dialog."""
         return frozenset(self._confirmed)
+
+    @property
+    def given_up(self) -> frozenset[str]:
+        """The kinds whose new entity the person cannot name: none is added in this dialog
+        (:meth:`dismiss` with ``final=True``)."""
+        return frozenset(self._given_up)
 
     @property
     def evidence(self) -> tuple[Evidence, ...]:
@@ -826,10 +853,12 @@ class DialogManager:
             if obs.weight > 0.0:
                 if dialog_track:
                     try:
-                        self.belief = _belief.update(self.dialog.pomdp, self.belief, obs.action, obs.observation, obs.weight)
+                        self.belief = _belief.update(self.dialog.pomdp, self.belief, obs.action, obs.observation, obs.weight,
+                                                     floor=self.params.likelihood_floor)
                     except BeliefError:
                         skipped.append(obs)
                         continue
+                    self._mix()
                     self._note_evidence(obs)
             elif obs.plus_observation is None:
                 continue  # no evidence for either track
@@ -845,11 +874,18 @@ class DialogManager:
                 if a_plus >= 0 and z_plus is not None and z_plus >= 0:
                     try:
                         weight = 1.0 if own else obs.weight
-                        self.belief_plus = _belief.update(self.knowledge.pomdp, self.belief_plus, a_plus, z_plus, weight)
+                        self.belief_plus = _belief.update(self.knowledge.pomdp, self.belief_plus, a_plus, z_plus, weight,
+                                                          floor=self.params.likelihood_floor)
                         plus_updated += 1
                     except BeliefError:
                         pass
         return applied, skipped, plus_updated
+
+    def _mix(self) -> None:
+        """``b := (1 − ε)·b + ε·uniform`` with ``ε = params.belief_mix`` (nothing when it is 0)."""
+        eps = self.params.belief_mix
+        if eps > 0.0:
+            self.belief = (1.0 - eps) * self.belief + eps * self.dialog.uniform_belief()
 
     def _note_evidence(self, obs: Observation) -> None:
         """Keep track of the values heard only as weaker evidence (see :attr:`unconfirmed`)
@@ -1091,10 +1127,17 @@ class DialogManager:
         plus = (1 - eps) * (plus / total if total > 0 else uniform) + eps * uniform
         self.belief_plus = plus / plus.sum()
 
-    def dismiss(self, kind: str) -> None:
+    def dismiss(self, kind: str, *, final: bool = False) -> None:
         """The user cannot name the new ``kind`` ("i don't know" at the name prompt): the unknown
         ``kind`` mass of ``b+`` is dropped (then mixed with ``ε``·uniform, ``ε = plus_reset_mix``),
-        also after a later augmentation of the other kind, and δ is reset to 0."""
+        also after a later augmentation of the other kind, and δ is reset to 0.
+
+        ``final=True``: the person cannot give that name at all, so no entity of ``kind`` is added
+        in this dialog (the trigger sees no unknown ``kind``, :meth:`trigger_state`); the dialog
+        goes on with the known values and ends with one of them, or with the turn cap or a bye.
+        """
+        if final:
+            self._given_up.add(kind)
         self._dismissed.add(kind)
         self._drop_unknown(kind)
         self.ef_count = 0

@@ -231,6 +231,18 @@ class Templates:
         keys.append(slot)
         return tuple(keys)
 
+    def given_up(self, kind: str, task: str | None = None, *, asking: bool = False) -> str:
+        """What the robot can do after the person cannot name the new ``kind`` ("I can't take it
+        to someone I don't know."): ``name_given_up.KIND_TASK``, else ``name_given_up.KIND``; with
+        ``asking`` the line that also asks for another value of the slot (``name_given_up_ask``:
+        "...; who else should get it?"), said in place of that slot's wh-question.
+
+        Raises:
+            NLGError: if the templates have no line for ``kind``.
+        """
+        section = "name_given_up_ask" if asking else "name_given_up"
+        return self._fill(self._line(section, *self._keys(kind, task, None)), task=self.say(task))
+
     def augment(self, kind: str) -> str:
         """Ask for the name of the unknown ``kind`` ("item" or "recipient")."""
         return str(self.data["augment"][kind])

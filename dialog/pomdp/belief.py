@@ -60,7 +60,9 @@ def _check(pomdp: BeliefModel, belief: np.ndarray, action: int, observation: int
         raise BeliefError(f"observation index {observation} out of range 0..{pomdp.n_observations - 1}")
 
 
-def update(pomdp: BeliefModel, belief: np.ndarray, action: int, observation: int, weight: float = 1.0) -> np.ndarray:
+def update(
+    pomdp: BeliefModel, belief: np.ndarray, action: int, observation: int, weight: float = 1.0, *, floor: float = 0.0
+) -> np.ndarray:
     """The Bayes update ``b'(s') ∝ O(z | a, s')^w Σ_s T(s, a, s') b(s)``, tempered by ``w = weight``.
 
     ``w = 1`` is the plain Bayes update. ``0 < w < 1`` treats ``z`` as weaker evidence (a
@@ -72,12 +74,21 @@ def update(pomdp: BeliefModel, belief: np.ndarray, action: int, observation: int
     the belief as ``n·w`` plain ones would, and a state the model rules out (``O = 0``) stays
     ruled out. ``w = 0`` leaves the prediction unchanged.
 
+    With ``floor = f > 0`` the likelihood of every state that is not terminal is at least
+    ``f`` before it is tempered, ``max(O(z | a, s'), f)^w``: an observation the model calls
+    impossible at a state makes it less likely, never impossible, so a later observation can
+    bring it back (terminal states keep their own likelihood). An observation with zero
+    likelihood at every state the belief can reach still raises :class:`BeliefError`: it says
+    nothing about which state is the true one.
+
     >>> import scipy.sparse as sp
     >>> m = POMDP(("s0", "s1"), ("a",), ("z0", "z1"), (sp.csr_array(np.eye(2)),),
     ...           np.array([[[0.8, 0.2], [0.2, 0.8]]]), np.zeros((1, 2)), 0.95, np.array([0.5, 0.5]))
     >>> update(m, np.array([0.5, 0.5]), 0, 0).round(4).tolist()
     [0.8, 0.2]
     >>> update(m, np.array([0.5, 0.5]), 0, 0, weight=0.5).round(4).tolist()   # sqrt(0.8):sqrt(0.2) = 2:1
+    [0.6667, 0.3333]
+    >>> update(m, np.array([0.5, 0.5]), 0, 0, floor=0.4).round(4).tolist()   # 0.8 : max(0.2, 0.4) = 2:1
     [0.6667, 0.3333]
 
     Args:
@@ -86,14 +97,16 @@ def update(pomdp: BeliefModel, belief: np.ndarray, action: int, observation: int
         action, observation: indices of the action taken and the observation made.
         weight: the evidence weight ``w`` in ``[0, 4]``: below 1 weaker evidence than the model's
             observation probabilities say, above 1 stronger (as if heard ``w`` times).
+        floor: the least likelihood of a state that is not terminal, in ``[0, 1)``; 0 is the
+            exact update.
 
     Returns:
         A new belief summing to one.
 
     Raises:
         BeliefError: if the observation has zero likelihood under ``belief`` and ``action``
-            (the model says it cannot happen), for a shape or index out of range, or a
-            weight outside ``[0, 4]``.
+            (the model says it cannot happen), for a shape or index out of range, a
+            weight outside ``[0, 4]`` or a floor outside ``[0, 1)``.
     """
     belief = np.asarray(belief, dtype=np.float64)
     _check(pomdp, belief, action, observation)
@@ -101,10 +114,23 @@ def update(pomdp: BeliefModel, belief: np.ndarray, action: int, observation: int
         raise BeliefError("belief holds a negative or non-finite probability")
     if not 0.0 <= weight <= MAX_WEIGHT:
         raise BeliefError(f"an evidence weight must be in [0, {MAX_WEIGHT:g}], found {weight!r}")
+    if not 0.0 <= floor < 1.0:
+        raise BeliefError(f"a likelihood floor must be in [0, 1), found {floor!r}")
     likelihood = pomdp.likelihood(action, observation)
+    prediction = predict(pomdp, belief, action)
+    if floor > 0.0:
+        if not float(prediction @ likelihood) > 0.0:
+            raise BeliefError(
+                f"observation {pomdp.observations[observation]!r} has zero likelihood after action "
+                f"{pomdp.actions[action]!r} from this belief"
+            )
+        floored = np.maximum(likelihood, floor)
+        terminal = list(getattr(pomdp, "terminal", ()))
+        floored[terminal] = likelihood[terminal]
+        likelihood = floored
     if weight != 1.0:
         likelihood = likelihood**weight
-    joint = predict(pomdp, belief, action) * likelihood
+    joint = prediction * likelihood
     total = float(joint.sum())
     if not total > 0.0 or not np.isfinite(total):
         raise BeliefError(

@@ -154,3 +154,20 @@ manager:
   # top report by a one-step lookahead on the policy's values (guards against early reports).
   lookahead: true
   ef_atol: 1.0e-9
+  # Not in the paper (0 there): in every update of b and b+ the likelihood O(z|s,a) of a request is
+  # at least this. The exact model calls some answers impossible for a request ("none" to "What
+  # item should I bring?" for every delivery, heard when "take me to him" was read as a guidance),
+  # and a request at probability 0 never comes back, whatever the person says after. 0.03 is
+  # below every likelihood the default model gives (the least is 0.2/6 = 0.033, an item heard for
+  # a request without one), so only the impossible answers change: at the typed weight 2 such an
+  # answer now counts against a request (0.8/0.03)^2 = 711 times, about a wrong person's name
+  # ((0.7/0.0375)^2 = 348) twice, and one plain "a delivery please" (64 times for it) nearly undoes it.
+  likelihood_floor: 0.03
+  # Not in the paper (0 there): after every update of b, b := (1 - e)·b + e·uniform. The floor
+  # above cannot bound a long run of wrong answers (their odds multiply), this does: no request
+  # falls below e/|requests| = 0.001/63 = 1.6e-5, and three plain typed answers naming the whole
+  # request multiply its odds against any other by at least (0.8/0.1)^(2·3) = 262,144 (the task
+  # is the least accurate slot: 0.8 right, 0.1 for each other task), so 1.6e-5 · 262,144 = 4.2 > 1:
+  # after any answers, three consistent ones make the request the most likely (up to 262 requests).
+  # The least belief it leaves a request costs nothing a report needs (the top can still hold 0.999).
+  belief_mix: 0.001

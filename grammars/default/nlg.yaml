@@ -101,7 +101,7 @@ help: "I can do these tasks: {task}. Items I know: {item}. People I know: {recip
 goodbye: "All right, I will not do anything. Goodbye!"
 # "i don't know", "no idea", "whatever": said before the next question.
 no_answer: "No problem."
-# "i don't know" when asked for a new name: the robot goes on without learning it.
+# After too many answers at the name prompt that were no usable name: the robot goes on without it.
 name_unknown: "No problem, let us go on without it."
 # The same question right after "i don't know", asked another way.
 reword_again: "Tell me in one sentence what you need, for example: bring coffee to alice."
@@ -140,5 +140,20 @@ report_unanswered: "I am not sure that is what you want, so I will not do it. Go
 # At the name prompt: an answer that is no name ({name}: why), then the prompt again.
 name_refused: "Sorry, I cannot learn that as a name: {name}."
 name_again: "Please write only the {kind_noun}'s name (at most {max_words} words)."
-# The first "i don't know" at the name prompt (the second: name_unknown).
+# After a name the person cannot give (the second "i don't know" at the name prompt): no entity of
+# that kind is added in this dialog, and the robot says what it can do instead, then asks on. Keys
+# as in ask: KIND_TASK, else KIND.
+name_given_up:
+  recipient: "I can't take it to someone I don't know."
+  recipient_guidance: "I can't take you to someone I don't know."
+  recipient_navigation: "I can't go to someone I don't know."
+  item: "I can't bring something I don't know."
+# The same, when the next question is the wh-question of that slot: said in its place. Also the
+# answer when the person names the unknown one again later in the dialog.
+name_given_up_ask:
+  recipient: "I can't take it to someone I don't know; who else should get it?"
+  recipient_guidance: "I can't take you to someone I don't know; where else should I take you?"
+  recipient_navigation: "I can't go to someone I don't know; where else should I go?"
+  item: "I can't bring something I don't know; what else should I bring?"
+# The first "i don't know" at the name prompt (the second: name_given_up).
 name_dont_know: "That is all right. If you can, please write the {kind_noun}'s name; if not, say so and we go on without it."
