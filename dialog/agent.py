@@ -1086,7 +1086,10 @@ class Agent:
             self._unanswered = asked
             text = self._next(self._line("yes_no_to_wh", "Sorry, a yes or no does not tell me that."))
             return self._response(text, interpretation, interpretation.note), {"kb_changes": [], "skipped": len(record.skipped)}
-        record = self.manager.observe(interpretation.observations, unknown_words=interpretation.unknown_words)
+        # An answer to a question that gives nothing to observe ("a latte" to "Do you want a delivery?")
+        # counts as unanswered: the manager asks another question next, not the same one for ever.
+        answered = bool(interpretation.observations) or not isinstance(asked, Ask)
+        record = self.manager.observe(interpretation.observations, answered=answered, unknown_words=interpretation.unknown_words)
         note = interpretation.note if problem is None else f"{problem}; {interpretation.note}"
         if isinstance(asked, Ask) and asked.kind == "confirm" and not any(o.weight > 0 for o in interpretation.observations):
             # "latte" to "Do you want a delivery?": no yes or no was heard; if the robot asks the
@@ -1307,14 +1310,22 @@ class Agent:
         return f"{self.templates.given_up(kind, task)} {text}"
 
     def _names_given_up(self, interpretation: Interpretation) -> str | None:
-        """The kind the answer names only as the unknown one the person could not name before
-        ("the new intern" again, after "i don't know his name"), else ``None``."""
-        if any(o.weight > 0.0 for o in interpretation.observations):
-            return None
+        """The kind of which the answer names an unknown one again after the person could not give
+        its name ("bring a coke to the new intern" after "i don't know his name"), else ``None``.
+
+        An unknown word in it that can be a name ("priya", not "intern") is the name after all: the
+        robot may ask for it again (:meth:`~dialog.manager.DialogManager.resume`), and ``None``."""
         d = self.manager.dialog
         for o in interpretation.observations:
             slot = d.action_info[o.action].slot
             if o.plus_observation is not None and slot in self.manager.given_up:
+                try:
+                    vocabulary: frozenset[str] | None = frozenset(self.grammar.words())
+                except Exception:
+                    vocabulary = None
+                if any(name_problem((w,), vocabulary) is None for w in interpretation.unknown_words):
+                    self.manager.resume(slot)
+                    return None
                 return slot
         return None
 

@@ -1134,10 +1134,16 @@ class DialogManager:
 
         ``final=True``: the person cannot give that name at all, so no entity of ``kind`` is added
         in this dialog (the trigger sees no unknown ``kind``, :meth:`trigger_state`); the dialog
-        goes on with the known values and ends with one of them, or with the turn cap or a bye.
+        goes on with the known values and ends with one of them, or with the turn cap or a bye
+        (until :meth:`resume`).
         """
         if final:
             self._given_up.add(kind)
         self._dismissed.add(kind)
         self._drop_unknown(kind)
         self.ef_count = 0
+
+    def resume(self, kind: str) -> None:
+        """The person names a new ``kind`` after all (a word that can be a name, after "i don't know
+        his name"): an entity of ``kind`` may be added again in this dialog (undoes ``final``)."""
+        self._given_up.discard(kind)

@@ -394,14 +394,15 @@ def test_words_that_are_not_names_are_never_learned(tmp_path: Path) -> None:
 
 def test_i_dont_know_at_the_name_prompt_goes_on_without_learning(tmp_path: Path) -> None:
     """"i don't know" when asked for the name: the robot asks once more (the name may come to
-    mind); a second "i don't know": nothing is added, the robot says so and asks on."""
+    mind); a second "i don't know": nothing is added, the robot says what it can do instead and
+    asks on."""
     ws = tmp_path / "ws"
     agent = _at_name_prompt(ws)
     people = _people(ws)
     response = agent.respond("i don't know")
     assert isinstance(agent.pending, Augment) and "name" in response.text and not response.learned
     response = agent.respond("i don't know")
-    assert response.text.startswith("No problem, let us go on without it.")
+    assert response.text.startswith("I can't take it to someone I don't know")
     assert not response.learned and _people(ws) == people
     assert not isinstance(agent.pending, Augment) or agent.done
 
@@ -752,7 +753,8 @@ def test_typed_weight_is_a_power_of_the_likelihood(tmp_path: Path, weight: float
     (two items of the same tasks, equal under the uniform prior) to the w-th power of their odds
     at w = 1, as if the answer had been heard w times; a typo-corrected word stays weaker evidence."""
     def odds(w: float, line: str) -> float:
-        agent = Agent(tmp_path / f"ws{w}", params={**PARAMS, "typed_weight": w})
+        # without the belief mix, whose uniform share after each update is no power of anything
+        agent = Agent(tmp_path / f"ws{w}", params={**PARAMS, "typed_weight": w, "manager": {"belief_mix": 0.0}})
         agent.start()
         agent.respond(line)
         items = agent.manager.dialog.marginal(agent.manager.belief, "item")

@@ -98,24 +98,31 @@ def test_the_replayed_loops_end_right(tmp_path: Path, lines: list[str]) -> None:
 
 def test_after_the_name_the_robot_says_what_it_can_do(tmp_path: Path) -> None:
     """The second "i don't know his name" at the person prompt: "I can't take it to someone I don't
-    know; who else should get it?" (or that line before another question), and the same line when
+    know; who else should get it?" in place of "Who should I bring the item to?"; the same line when
     the person names the new intern again; "bob" then ends the dialog."""
     agent = Agent(tmp_path / "ws", seed=0)
     agent.start()
-    agent.respond("i need something for the new intern")
-    for _ in range(4):
-        if isinstance(agent.pending, Augment):
-            break
-        agent.respond("i need something for the new intern")
+    for line in ("bring a coke to the new intern", "i don't know", "the intern", "i don't know his name"):
+        agent.respond(line)
     assert isinstance(agent.pending, Augment) and agent.pending.kind == "recipient"
-    agent.respond("i don't know his name")
     response = agent.respond("i don't know his name")
-    assert response.text.startswith("I can't take it to someone I don't know"), response.text
-    assert agent.manager.given_up == frozenset({"recipient"})
-    if not response.text.endswith("who else should get it?"):
-        return  # another question came first; the line was said before it
-    again = agent.respond("the new intern")
+    assert response.text == "I can't take it to someone I don't know; who else should get it?"
+    assert agent.manager.given_up == frozenset({"recipient"}) and response.action == "ask-recipient"
+    again = agent.respond("bring a coke to the new intern")
     assert again.text == "I can't take it to someone I don't know; who else should get it?"
+    agent.respond("bob")
+    assert isinstance(agent.pending, ReportCheck) and agent.pending.request == COKE_FOR_BOB
+
+
+def test_the_line_comes_before_another_question(tmp_path: Path) -> None:
+    """When the next question is not the person's ("Please reword your service request."), the line
+    is said before it."""
+    agent = Agent(tmp_path / "ws", seed=0)
+    agent.start()
+    for line in ("i need something for the new intern", "i need something for the new intern", "i don't know his name"):
+        agent.respond(line)
+    response = agent.respond("i don't know his name")
+    assert response.text == "I can't take it to someone I don't know. Please reword your service request."
 
 
 # --------------------------------------------------------------------------- (b) the property
@@ -137,20 +144,23 @@ def questions(dialog: DialogModel) -> list[int]:
     return [a for a, info in enumerate(dialog.action_info) if info.kind in ("ask", "confirm")]
 
 
-ANSWER = st.tuples(st.integers(0, 10_000), st.integers(0, 10_000), st.sampled_from((0.5, 1.0, 2.0)), st.booleans())
+#: (question, observation, weight, random, how many times in a row): a person who insists is the hard case.
+ANSWER = st.tuples(st.integers(0, 10_000), st.integers(0, 10_000), st.sampled_from((0.5, 1.0, 2.0)), st.booleans(),
+                   st.integers(1, 12))
 
 
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(st.lists(ANSWER, max_size=40), st.integers(0, 10_000))
-def test_three_consistent_answers_win_after_any_history(history: list[tuple[int, int, float, bool]], pick: int) -> None:
+@given(st.lists(ANSWER, max_size=8), st.integers(0, 10_000))
+def test_three_consistent_answers_win_after_any_history(history: list[tuple[int, int, float, bool, int]], pick: int) -> None:
     """After any answers (any question, any observation, even one the model calls impossible, at any
-    weight), three plain typed answers of the whole request (agent.yaml's typed weight) make it the
-    most likely request of b; b stays a distribution with no request at zero."""
+    weight, up to 96 of them), three plain typed answers of the whole request (agent.yaml's typed
+    weight) make it the most likely request of b; b stays a distribution with no request at zero."""
     m = agent_manager()
     d = m.dialog
     asked = questions(d)
-    for a, z, weight, random in history:
-        m.observe([Observation(asked[a % len(asked)], z % d.pomdp.n_observations, random=random, weight=weight)])
+    for a, z, weight, random, times in history:
+        for _ in range(times):
+            m.observe([Observation(asked[a % len(asked)], z % d.pomdp.n_observations, random=random, weight=weight)])
     true = d.requests[pick % len(d.requests)]
     typed = load_agent_params().typed_weight
     for _ in range(3):
@@ -181,21 +191,18 @@ def test_the_paper_update_has_the_trap() -> None:
 # --------------------------------------------------------------------------- (c) the fuzz
 
 
-@functools.lru_cache(maxsize=1)
-def shipped_policy(tmp: str) -> tuple[DialogModel, KnowledgeModel, object]:
-    agent = Agent(Path(tmp) / "ws", seed=0)
-    return agent.manager.dialog, agent.manager.knowledge, agent.manager.policy
-
-
-def test_a_hundred_random_dialogs_end_by_the_turn_cap(tmp_path_factory: pytest.TempPathFactory) -> None:
-    """100 dialogs of the chat agent's manager (its shipped policy and agent.yaml's parameters) with a
+def test_a_hundred_random_dialogs_end_by_the_turn_cap() -> None:
+    """100 dialogs of a manager with the chat agent's parameters (agent.yaml) on the default domain and a
     user who answers random observations (any value, yes or no, "i don't know", unknown-entity
-    evidence, a name it cannot give): each ends with a report or the cap's stop, within the cap."""
-    dialog, knowledge, policy = shipped_policy(str(tmp_path_factory.mktemp("fuzz")))
+    evidence, a name it cannot give): each ends with a report or the cap's stop, within the cap, and
+    never makes more decisions than the cap's turns, two names given up and the last decision.
+    The report policy keeps it fast (0.05 s a dialog); benchmarks/bench_traps.py runs 1,000 dialogs
+    on the shipped solved policy."""
+    dialog, knowledge = default_models()
     params = load_agent_params().manager
     assert params.max_turns is not None
     rng = np.random.default_rng(20260101)
-    outcomes = [fuzz_dialog(dialog, knowledge, policy, params, rng) for _ in range(100)]
+    outcomes = [fuzz_dialog(dialog, knowledge, report_policy(dialog), params, rng) for _ in range(100)]
     assert all(o.ended for o in outcomes)
     assert max(o.turns for o in outcomes) <= params.max_turns
     assert max(o.decisions for o in outcomes) <= params.max_turns + 3
