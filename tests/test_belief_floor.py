@@ -207,3 +207,37 @@ def test_the_ef_test_adds_nothing_when_no_kind_can_be_added() -> None:
     base = dict(unknown_item=0.0, unknown_recipient=0.0, ef_count=9, tau_b=0.7, ef_threshold=4, turn=5, augmentations=0)
     assert ef_test(TriggerState(**base, has_unknown_item=False, has_unknown_recipient=False)) is None
     assert ef_test(TriggerState(**base)) is not None
+
+
+# --------------------------------------------------------------------------- the shipped values
+
+
+def test_the_paper_profile_keeps_the_exact_update() -> None:
+    """The experiments' ``paper`` profile (and ``ManagerParams()``) update exactly: floor and mix 0."""
+    from dialog.experiments.profiles import get_profile
+
+    for params in (get_profile("paper").manager, ManagerParams()):
+        assert params.likelihood_floor == 0.0 and params.belief_mix == 0.0
+
+
+def test_the_agent_values_do_what_agent_yaml_says() -> None:
+    """agent.yaml's floor is below every non-zero likelihood of the default domain's two models (so only
+    impossible answers change), and its mix keeps a request at ε/|requests| while three typed answers
+    of the whole request multiply its odds by at least ((p/q)^w)^3 for the least accurate slot: the
+    product is above 1, so they make it the most likely whatever came before."""
+    from dialog.agent import load_agent_params
+    from kb import KnowledgeBase
+
+    p = load_agent_params()
+    m = p.manager
+    requests = KnowledgeBase.in_memory().requests()
+    dialog, knowledge = build_dialog_model(requests), build_knowledge_model(requests)
+    for model in (dialog, knowledge):
+        o = model.pomdp.observation_probs
+        assert 0.0 < m.likelihood_floor < o[o > 0.0].min()
+    gains = []
+    for slot, values in dialog.slot_values.items():
+        right = dialog.params.wh_accuracy_for(len(values))
+        wrong = (1.0 - right) / (len(values) - 1)
+        gains.append((right / wrong) ** (3 * p.typed_weight))
+    assert m.belief_mix / len(dialog.requests) * min(gains) > 1.0

@@ -73,8 +73,9 @@ VARIANTS = {
     # model calls impossible for every delivery; "a delivery please" then could never bring one back.
     "read as a guidance": ["bring a coke to the new intern", "take me to the new intern", "i don't know his name",
                            "i don't know his name", "a delivery please"],
-    # "the new intern" alone reads "new" as an item's adjective: the robot asks for the item's name.
-    "asked the wrong name": ["a coke for the new intern", "the new intern", "i don't know his name", "i don't know his name"],
+    # "the new intern" alone, to "Who should I bring the item to?" ("new" once read as an item's
+    # adjective, which made the robot ask for the item's name), then the name it cannot give.
+    "the new intern alone": ["a coke for the new intern", "the new intern", "i don't know his name", "i don't know his name"],
     # "i don't know" to the questions too, then the name prompt, then plain answers.
     "does not know much": ["bring a coke to the new intern", "i don't know", "the intern", "i don't know his name",
                            "i don't know his name", "a delivery please"],

@@ -4,7 +4,8 @@
 about a sampled :class:`Goal`; :func:`get_agent` names the agents compared (the
 dual track and the paper's baselines); :func:`run_experiment` runs seeded trials
 over KB sizes and :func:`write_outputs` writes JSON, CSV, a summary and the plots;
-:func:`compare_agents` compares two agents on the same trials (McNemar, paired bootstrap)."""
+:func:`compare_agents` compares two agents on the same trials (McNemar, paired bootstrap);
+:func:`fuzz_dialog` runs the manager against a user who answers at random (every dialog must end)."""
 
 from __future__ import annotations
 
@@ -21,6 +22,7 @@ __all__ = [
     "ExperimentConfig",
     "ExperimentResult",
     "F1Difference",
+    "FuzzOutcome",
     "GOAL_MIXES",
     "Goal",
     "GoalMix",
@@ -52,6 +54,7 @@ __all__ = [
     "differences",
     "f1_score",
     "fixed_turns",
+    "fuzz_dialog",
     "get_agent",
     "get_profile",
     "goal_mix",
@@ -89,6 +92,7 @@ _EXPORTS = {
     "ExperimentConfig": "dialog.experiments.runner",
     "ExperimentResult": "dialog.experiments.runner",
     "F1Difference": "dialog.experiments.stats",
+    "FuzzOutcome": "dialog.experiments.fuzz",
     "GOAL_MIXES": "dialog.experiments.simulate",
     "Goal": "dialog.experiments.simulate",
     "GoalMix": "dialog.experiments.simulate",
@@ -120,6 +124,7 @@ _EXPORTS = {
     "differences": "dialog.experiments.profiles",
     "f1_score": "dialog.experiments.metrics",
     "fixed_turns": "dialog.experiments.agents",
+    "fuzz_dialog": "dialog.experiments.fuzz",
     "get_agent": "dialog.experiments.agents",
     "get_profile": "dialog.experiments.profiles",
     "goal_mix": "dialog.experiments.simulate",
@@ -152,6 +157,7 @@ __getattr__, __dir__ = lazy_face(__name__, _EXPORTS)
 if TYPE_CHECKING:  # the names as type checkers and editors see them
     from dialog.experiments.agents import ALL, AgentSpec, OURS, agent_names, fixed_turns, get_agent, register_agent, resolve_agents
     from dialog.experiments.demo import ScriptedUser
+    from dialog.experiments.fuzz import FuzzOutcome, fuzz_dialog
     from dialog.experiments.learning import Checkpoint, SimUser, make_users
     from dialog.experiments.metrics import METRICS, TrialRecord, accurate, batch_summary, by_size_and_agent, f1_score, mean_std, success, summarize, update_counts, update_turn
     from dialog.experiments.plots import plot_accuracy_turn, plot_cost_success_reward
