@@ -381,6 +381,8 @@ class TriggerState:
             two unknown-entity variants: ``(known, recipient unknown, item unknown)`` (0 for a
             variant S+ does not have). The trigger is asked once more then; a trigger that does
             not read this field gives the same answer as at the start of the iteration.
+        gave_up: the person said in this dialog they cannot name someone or something
+            (:meth:`DialogManager.dismiss`).
     """
 
     unknown_item: float
@@ -393,6 +395,7 @@ class TriggerState:
     has_unknown_item: bool = True
     has_unknown_recipient: bool = True
     reporting: tuple[float, float, float] | None = None
+    gave_up: bool = False
 
     def more_likely(self) -> Kind:
         """The kind whose unknown marginal is larger (recipient on a tie, as Algorithm 1 tests it first)."""
@@ -432,9 +435,10 @@ def report_test(state: TriggerState) -> Augment | None:
     report of a known request (the unknown name misheard as a known one twice). ``b+`` models that
     case: when it gives the request about to be reported less than one half (``reporting[0]``), the
     request is more likely not what the person wants, and the kind whose unknown marginal is larger
-    is added (:meth:`TriggerState.more_likely`).
+    is added — not after the person said they cannot name someone or something (the doubt is then
+    about what the dialog gave up, and the robot goes on with what it knows).
     """
-    if state.reporting is None or state.reporting[0] >= 0.5:
+    if state.reporting is None or state.reporting[0] >= 0.5 or state.gave_up:
         return None
     if not (state.has_unknown_item or state.has_unknown_recipient):
         return None
@@ -632,6 +636,7 @@ class DialogManager:
             augmentations=len(self.augmentations),
             has_unknown_item=bool(k.unknown_item_states.size) and "item" not in self._given_up,
             has_unknown_recipient=bool(k.unknown_recipient_states.size) and "recipient" not in self._given_up,
+            gave_up=bool(self._given_up),
         )
 
     def top_beliefs(self, n: int = 3) -> list[tuple[Request, float]]:

@@ -228,8 +228,8 @@ def test_bring_coffee_to_alice_then_yes_confirms_alice(tmp_path: Path) -> None:
 
 def test_agent_passes_the_top_values(tmp_path: Path) -> None:
     """In the chat agent a "yes" to a wh-question is the yes to the confirmation of that slot's top value.
-    (Typed answers at the model's own weight, so the robot still has a wh-question to ask.)"""
-    agent = Agent(tmp_path / "ws", params={**PARAMS, "typed_weight": 1.0})
+    (Typed answers at the guessed model's own weight, so the robot still has a wh-question to ask.)"""
+    agent = Agent(tmp_path / "ws", params={**PARAMS, "typed_weight": 1.0, "noise_model": "tuned"})
     user = ScriptedUser("delivery", "coffee", "alice")
     agent.start()
     agent.respond("bring coffee to alice")

@@ -100,8 +100,9 @@ def test_the_replayed_loops_end_right(tmp_path: Path, lines: list[str]) -> None:
 def test_after_the_name_the_robot_says_what_it_can_do(tmp_path: Path) -> None:
     """The second "i don't know his name" at the person prompt: "I can't take it to someone I don't
     know; who else should get it?" in place of "Who should I bring the item to?"; the same line when
-    the person names the new intern again; "bob" then ends the dialog."""
-    agent = Agent(tmp_path / "ws", seed=0)
+    the person names the new intern again; "bob" then ends the dialog. (The guessed noise model: its
+    dialog reaches the name prompt on these lines; the fitted one asks sooner.)"""
+    agent = Agent(tmp_path / "ws", seed=0, params={"noise_model": "tuned"})
     agent.start()
     for line in ("bring a coke to the new intern", "i don't know", "the intern", "i don't know his name"):
         agent.respond(line)
@@ -117,8 +118,8 @@ def test_after_the_name_the_robot_says_what_it_can_do(tmp_path: Path) -> None:
 
 def test_the_line_comes_before_another_question(tmp_path: Path) -> None:
     """When the next question is not the person's ("Please reword your service request."), the line
-    is said before it."""
-    agent = Agent(tmp_path / "ws", seed=0)
+    is said before it. (The guessed noise model, whose dialog goes this way on these lines.)"""
+    agent = Agent(tmp_path / "ws", seed=0, params={"noise_model": "tuned"})
     agent.start()
     for line in ("i need something for the new intern", "i need something for the new intern", "i don't know his name"):
         agent.respond(line)

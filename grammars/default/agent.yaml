@@ -160,8 +160,10 @@ manager:
   augment_belief: evidence
   # Not in the paper: before a report, the dual track looks at b+ once more and adds an entity
   # when b+ gives the request less than one half (the knowledge track doubts what the dialog track
-  # is sure of: the unknown name misheard as a known one). false = the paper's Algorithm 1.
-  report_check: true
+  # is sure of: the unknown name misheard as a known one). On in the tuned and fitted experiment
+  # profiles (simulated users); off in chat, where the person confirms every report ("Is that
+  # right?") and b+'s doubt after corrections and weak readings asked for names nobody had said.
+  report_check: false
   # A value heard only through a random observation is confirmed before it is reported.
   confirm_random: true
   plus_reset_mix: 0.1
