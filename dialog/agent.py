@@ -1096,6 +1096,10 @@ class Agent:
             # same again, it says a yes or no is wanted
             self._unanswered = asked
         given_up = self._names_given_up(interpretation)
+        if given_up is not None and self._may_be_a_name(interpretation):
+            # a name after all ("priya", after "i don't know"): the robot may ask for it again
+            self.manager.resume(given_up)
+            given_up = None
         if interpretation.needs_speaker and self.speaker is None and not self._asked_speaker:
             # "get me a coffee": the recipient is the person talking; ask who that is.
             self._asked_speaker = True
@@ -1311,23 +1315,21 @@ class Agent:
 
     def _names_given_up(self, interpretation: Interpretation) -> str | None:
         """The kind of which the answer names an unknown one again after the person could not give
-        its name ("bring a coke to the new intern" after "i don't know his name"), else ``None``.
-
-        An unknown word in it that can be a name ("priya", not "intern") is the name after all: the
-        robot may ask for it again (:meth:`~dialog.manager.DialogManager.resume`), and ``None``."""
+        its name ("bring a coke to the new intern" after "i don't know his name"), else ``None``."""
         d = self.manager.dialog
         for o in interpretation.observations:
             slot = d.action_info[o.action].slot
             if o.plus_observation is not None and slot in self.manager.given_up:
-                try:
-                    vocabulary: frozenset[str] | None = frozenset(self.grammar.words())
-                except Exception:
-                    vocabulary = None
-                if any(name_problem((w,), vocabulary) is None for w in interpretation.unknown_words):
-                    self.manager.resume(slot)
-                    return None
                 return slot
         return None
+
+    def _may_be_a_name(self, interpretation: Interpretation) -> bool:
+        """Whether an unknown word of the answer can be a name ("priya"; not "intern", a description)."""
+        try:
+            vocabulary: frozenset[str] | None = frozenset(self.grammar.words())
+        except Exception:
+            vocabulary = None
+        return any(name_problem((w,), vocabulary) is None for w in interpretation.unknown_words)
 
     def _not_a_name(self, words: tuple[str, ...], vocabulary: frozenset[str] | None) -> bool:
         """True for words that must never become a name (:func:`dialog.observe.name_problem`)."""

@@ -202,6 +202,15 @@ def test_a_final_dismissal_stops_asking_for_that_kind() -> None:
     assert m.given_up == frozenset({"recipient"})
 
 
+def test_resume_undoes_a_final_dismissal() -> None:
+    """resume("recipient") (the person types a name after all): the marginal test asks for it again."""
+    m = manager(tau_b=0.5)
+    m.dismiss("recipient", final=True)
+    m.resume("recipient")
+    all_on_unknown_recipient(m)
+    assert m.given_up == frozenset() and m.decide() == Augment("recipient", "marginal")
+
+
 def test_the_ef_test_adds_nothing_when_no_kind_can_be_added() -> None:
     """δ above Δ with neither kind addable: no augmentation (the paper's domains always have both)."""
     base = dict(unknown_item=0.0, unknown_recipient=0.0, ef_count=9, tau_b=0.7, ef_threshold=4, turn=5, augmentations=0)
