@@ -237,13 +237,18 @@ def test_the_agent_values_do_what_agent_yaml_says() -> None:
     from dialog.agent import load_agent_params
     from kb import KnowledgeBase
 
+    from dialog.model import load_params
+
     p = load_agent_params()
     m = p.manager
     requests = KnowledgeBase.in_memory().requests()
-    dialog, knowledge = build_dialog_model(requests), build_knowledge_model(requests)
-    for model in (dialog, knowledge):
-        o = model.pomdp.observation_probs
-        assert 0.0 < m.likelihood_floor < o[o > 0.0].min()
+    for fitted in (False, True):  # the guessed noise model and the fitted one the agent uses
+        params = load_params(fitted=fitted)
+        dialog, knowledge = build_dialog_model(requests, params), build_knowledge_model(requests, params)
+        for model in (dialog, knowledge):
+            o = model.pomdp.observation_probs
+            assert 0.0 < m.likelihood_floor < o[o > 0.0].min(), fitted
+    dialog = build_dialog_model(requests)  # the guessed model's least accurate slot bounds the mix
     gains = []
     for slot, values in dialog.slot_values.items():
         right = dialog.params.wh_accuracy_for(len(values))

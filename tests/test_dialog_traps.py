@@ -126,9 +126,14 @@ def test_the_line_comes_before_another_question(tmp_path: Path) -> None:
     is said before it."""
     agent = Agent(tmp_path / "ws", seed=0)
     agent.start()
-    for line in ("i need something for the new intern",) * 3 + ("i don't know his name",):
-        agent.respond(line)
+    for _ in range(4):  # the description until the robot asks for the name
+        if isinstance(agent.pending, Augment):
+            break
+        agent.respond("i need something for the new intern")
+    assert isinstance(agent.pending, Augment)
     response = agent.respond("i don't know his name")
+    if isinstance(agent.pending, Augment):  # the first time the prompt is put another way
+        response = agent.respond("i don't know his name")
     assert response.text == "I can't take it to someone I don't know. Please reword your service request."
 
 

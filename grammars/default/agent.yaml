@@ -174,12 +174,12 @@ manager:
   # Not in the paper (0 there): in every update of b and b+ the likelihood O(z|s,a) of a request is
   # at least this. The exact model calls some answers impossible for a request ("none" to "What
   # item should I bring?" for every delivery, heard when "take me to him" was read as a guidance),
-  # and a request at probability 0 never comes back, whatever the person says after. 0.03 is
-  # below every likelihood the default model gives (the least is 0.2/6 = 0.033, an item heard for
-  # a request without one), so only the impossible answers change: at the typed weight 2 such an
-  # answer now counts against a request (0.8/0.03)^2 = 711 times, about a wrong person's name
-  # ((0.7/0.0375)^2 = 348) twice, and one plain "a delivery please" (64 times for it) nearly undoes it.
-  likelihood_floor: 0.03
+  # and a request at probability 0 never comes back, whatever the person says after. 0.001 is
+  # below every likelihood the guessed and the fitted models give (the least: the fitted 0.0027/2
+  # for a wrong task, and 0.010 for an unknown word when the person is known, which a higher floor
+  # would blunt — it is what lets a first mention of a new name be strong evidence), so only the
+  # impossible answers change; the mix below is what brings a request back after any history.
+  likelihood_floor: 0.001
   # Not in the paper (0 there): after every update of b, b := (1 - e)·b + e·uniform. The floor
   # above cannot bound a long run of wrong answers (their odds multiply), this does: no request
   # falls below e/|requests| = 0.001/63 = 1.6e-5, and three plain typed answers naming the whole
