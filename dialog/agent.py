@@ -1176,6 +1176,10 @@ class Agent:
         p = self.params
         if no_information:
             return self._name_refused(kind, "you do not know the name", dont_know=True)
+        heard = self._heard_name(kind)
+        if heard is not None and self._plain_yes(line):
+            # "yes" to "I don't know Nate yet. Please write their name ...": the name said back is it
+            line = heard
         read = read_name_answer(line, self.grammar, kind=kind, fillers=p.name_fillers, trailers=p.name_trailers,
                                 max_words=p.max_name_words)
         if read.kind == "dont_know":
@@ -1247,6 +1251,17 @@ class Agent:
         text = self.templates.data.get(key, default)
         text = text if isinstance(text, str) else default
         return text.format_map({"word": asked.surface, "known": self.templates.say(asked.value)})
+
+    @staticmethod
+    def _plain_yes(line: str) -> bool:
+        """Whether ``line`` only says yes ("yes", "yep, that's it", "yes please"), not asking ("yes?")."""
+        from ccgparse import tokenize
+        from dialog.observe import ANSWER_WORDS
+
+        tokens = tokenize(line)
+        rest = {"that", "thats", "s", "it", "is", "please", "the", "name", "spelling"}
+        return (bool(tokens) and not line.rstrip().endswith("?") and any(t in ANSWER_WORDS[True] for t in tokens)
+                and all(t in ANSWER_WORDS[True] or t in rest for t in tokens))
 
     def _heard_name(self, kind: str) -> str | None:
         """The unknown word that made the robot ask for the ``kind``'s name, as it would be written

@@ -47,3 +47,22 @@ def test_a_clear_request_with_one_unknown_name_asks_for_it_at_once(tmp_path: Pat
 def test_an_unknown_word_that_cannot_be_a_name_is_not_asked_for_at_once(tmp_path: Path, line: str) -> None:
     reply = _first_reply(tmp_path / "ws", line, 0)
     assert not reply.action.startswith("augment"), (reply.action, reply.text)
+
+
+@pytest.mark.parametrize("answer", ["yes", "yep, that's it", "yes please"])
+def test_yes_to_the_name_said_back_is_that_name(tmp_path: Path, answer: str) -> None:
+    """"I don't know Yusuf yet. Please write their name ..." — "yes": the robot learns Yusuf."""
+    agent = Agent(tmp_path / "ws", seed=0)
+    agent.start()
+    assert agent.respond("could you bring a coffee to Yusuf").action == "augment-recipient"
+    reply = agent.respond(answer)
+    assert reply.text.startswith("Thank you, now I know Yusuf."), reply.text
+    assert [x.identifier for x in agent.learned] == ["yusuf"]
+
+
+def test_a_questioning_yes_at_the_name_prompt_is_no_name(tmp_path: Path) -> None:
+    agent = Agent(tmp_path / "ws", seed=0)
+    agent.start()
+    agent.respond("could you bring a coffee to Yusuf")
+    reply = agent.respond("yes?")
+    assert agent.learned == [] and "not a name" in reply.text
