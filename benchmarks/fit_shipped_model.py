@@ -4,7 +4,7 @@ Runs N dialogs of the chat agent (each on a fresh workspace of the shipped domai
 policy cache) with a simulated person who types with typos, drops and swaps words, mishears
 values and names people and items the robot does not know
 (:func:`dialog.experiments.transcripts.simulate_transcripts`); then fits the noise model from
-the transcripts of the confirmed dialogs (:mod:`dialog.fit`) and prints the table.
+the transcripts of the confirmed dialogs (:mod:`dialog.experiments.fit`) and prints the table.
 
 Writes ``OUT/transcripts/*.jsonl``, ``OUT/fit.json`` (the ``fitted`` section) and ``OUT/fit.png``;
 it changes no workspace (``ccgdialog model fit OUT/transcripts --workspace W`` writes one).
@@ -27,7 +27,7 @@ from pathlib import Path
 def main(argv: list[str] | None = None) -> int:
     from dialog.experiments.simulate import NoiseModel
     from dialog.experiments.transcripts import simulate_transcripts
-    from dialog.fit import count_noise, fit_noise, plot_noise_fit, read_transcripts
+    from dialog.experiments.fit import count_noise, fit_noise, plot_noise_fit, read_transcripts
     from grammars import atomic_write
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])

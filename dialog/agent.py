@@ -631,10 +631,9 @@ class Agent:
             self._request = decision.request if isinstance(decision, Report) else None
         if repeated:
             text = self._again(decision)
-        elif isinstance(decision, Augment) and self._heard_name(decision.kind):
+        elif isinstance(decision, Augment) and (said := self._heard_name(decision.kind)) is not None:
             # The word the robot did not know, said back: "I don't know Nate yet. Please write their name ..."
-            text = self._line(f"augment_heard_{decision.kind}", self.templates.augment(decision.kind),
-                              name=self._heard_name(decision.kind))
+            text = self._line(f"augment_heard_{decision.kind}", self.templates.augment(decision.kind), name=said)
         else:
             heard = self._heard(decision)
             text = self.templates.render(decision, task=self._likely_task(), heard=heard)
@@ -1607,7 +1606,12 @@ class Agent:
             if iterations is None:
                 iterations = self.params.solve_iterations
             job = None
-            if self.params.background_solve and self.policy_kind == "solve" and warm is not None:
+            from dialog.pomdp.cache import policy_path
+
+            # a grown model whose policy is cached already (another session learned the name, a study's
+            # warm-up) takes it at once, as before; only a solve goes to the background
+            if (self.params.background_solve and self.policy_kind == "solve" and warm is not None
+                    and not policy_path(dialog.pomdp, self.workspace).exists()):  # type: ignore[arg-type]  # flat here
                 # The person gets the next line at once, from the old policy mapped onto the grown model;
                 # the re-solve runs in the background and replaces it at the start of a later turn.
                 policy, job = self._ready_policy(old, dialog, warm, iterations, kind, identifier, stored)
@@ -1637,7 +1641,7 @@ class Agent:
         from dialog.ready import mapped_policy
 
         try:
-            ready = mapped_policy(self.manager.policy, old, dialog, kind, identifier)
+            ready = mapped_policy(self.manager.policy, old, dialog, kind, identifier)  # type: ignore[arg-type]  # flat policies only here
         except SolverError:
             ready = warm
         self.policy_origin = "the previous policy mapped onto the new states (re-solving in the background)"

@@ -195,10 +195,10 @@ class ModelParams:
             u = self.unknown_accuracy if self.unknown_accuracy is not None else p
             return p, None, u
         if knowledge and has_unknown:
-            u = noise.unknown_when_unknown
-            if u is None:
-                u = self.unknown_accuracy if self.unknown_accuracy is not None else noise.right
-            return noise.right, noise.unknown_when_known, u
+            fitted_u = noise.unknown_when_unknown
+            if fitted_u is None:
+                fitted_u = self.unknown_accuracy if self.unknown_accuracy is not None else noise.right
+            return noise.right, noise.unknown_when_known, fitted_u
         p = noise.right / (1.0 - noise.unknown_when_known) if noise.unknown_when_known < 1.0 else noise.right
         return min(1.0, p), None, p
 

@@ -55,7 +55,7 @@ class SolveCancelled(Exception):
 
 
 def _without(request: Request, slot: str) -> Request:
-    return dataclasses.replace(request, **{slot: None})
+    return dataclasses.replace(request, **{slot: None})  # type: ignore[arg-type]  # an absent slot is None
 
 
 def analog(old: DialogModel, new: DialogModel, kind: str, entity: str) -> str | None:

@@ -44,7 +44,7 @@ def test_built_in_agents_take_the_profile_rules() -> None:
     """Only the trigger tells the built-in agents apart: none brings manager parameters of its own."""
     for name in ("dual-track", "baseline-1", "baseline-2", "static", "fixed-8"):
         assert get_agent(name).params is None
-    assert set(PROFILES) == {"paper", "tuned"}
+    assert set(PROFILES) == {"paper", "tuned", "fitted"}
 
 
 @pytest.fixture(scope="module")

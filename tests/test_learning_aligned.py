@@ -210,7 +210,8 @@ def test_a_line_whose_slot_the_person_could_not_name_teaches_nothing(tmp_path: P
     assert read_learned(workspace_lexicon_dir(tmp_path)).tentative == ()
     # the same line without the "i don't know" is an ordinary example: the new intern is Bob
     other = learn_from_dialog(tmp_path / "other", "bring a sandwich to the new intern", Request("delivery", "sandwich", "bob"))
-    assert [str(s) for s in other.tentative] == ["new intern :: bob:pe @ -0.5"]
+    # ("new" is a word the grammar reads before any noun, so the unread word is "intern")
+    assert [str(s) for s in other.tentative] == ["intern :: bob:pe @ -0.5"]
 
 
 def test_a_phrase_shown_with_two_meanings_is_trusted_with_neither(tmp_path: Path) -> None:

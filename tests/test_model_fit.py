@@ -1,4 +1,4 @@
-"""Fitting the noise model from transcripts (dialog.fit, ``ccgdialog model fit``): what is counted,
+"""Fitting the noise model from transcripts (dialog.experiments.fit, ``ccgdialog model fit``): what is counted,
 the smoothed estimates and their intervals, the fitted section of dialog.yaml, errors and the
 transcripts of the chat agent on the shipped domain."""
 
@@ -17,7 +17,7 @@ from hypothesis import strategies as st
 
 from dialog.cli.app import main
 from dialog.errors import ModelParamsError, TranscriptError
-from dialog.fit import (
+from dialog.experiments.fit import (
     NoiseCounts,
     count_noise,
     fit_noise,
@@ -490,7 +490,7 @@ def test_simulated_chats_are_fitted_and_reproducible(tmp_path: Path) -> None:
     assert counts.condition("task", "known") >= counts.dialogs
 
 
-@pytest.mark.parametrize("module", ["dialog.fit", "dialog.experiments.transcripts"])
+@pytest.mark.parametrize("module", ["dialog.experiments.fit", "dialog.experiments.transcripts"])
 def test_doctests(module: str) -> None:
     result = doctest.testmod(importlib.import_module(module))
     assert result.attempted > 0 and result.failed == 0

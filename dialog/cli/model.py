@@ -1,4 +1,4 @@
-"""``ccgdialog model fit``: estimate the dialog's observation noise from transcripts (:mod:`dialog.fit`).
+"""``ccgdialog model fit``: estimate the dialog's observation noise from transcripts (:mod:`dialog.experiments.fit`).
 
 ::
 
@@ -71,7 +71,7 @@ def _fit(args: argparse.Namespace) -> int:
     import math
 
     from dialog.errors import ModelParamsError, TranscriptError
-    from dialog.fit import count_noise, fit_noise, plot_noise_fit, read_transcripts, write_fitted
+    from dialog.experiments.fit import count_noise, fit_noise, plot_noise_fit, read_transcripts, write_fitted
 
     if not math.isfinite(args.smoothing) or args.smoothing <= 0:
         return _fail(f"--smoothing must be a positive number of pseudo-counts, found {args.smoothing}")

@@ -7,7 +7,7 @@ with a :class:`ChatUser`: the language-level user of :mod:`dialog.experiments.si
 words, misheard values, names the robot does not know) who also answers the agent's own
 questions ("Is that right?", "Who are you?", "Is 'joe' another word for coffee?") and makes
 typos. Each dialog's JSON-lines transcript is written to one directory, the input of
-``ccgdialog model fit`` (:mod:`dialog.fit`).
+``ccgdialog model fit`` (:mod:`dialog.experiments.fit`).
 
 Every draw comes from generators seeded by ``seed`` and the dialog's number; the policies are
 solved with a fixed number of trials, so a run is the same on every machine.
