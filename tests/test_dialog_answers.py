@@ -380,12 +380,13 @@ def _people(workspace: Path) -> set[str]:
 
 
 def test_words_that_are_not_names_are_never_learned(tmp_path: Path) -> None:
-    """At "please write their name": "yes", "no", "to", "please", "i do not", "yes please" are
-    refused (the robot asks again); the KB keeps its people."""
+    """At "please write their name": "yes?", "no", "to", "please", "nope" are refused (the robot asks
+    again); the KB keeps its people. (A plain "yes" is the name the robot said back: "I don't know
+    Nate yet", tests/test_first_mention.py.)"""
     ws = tmp_path / "ws"
     agent = _at_name_prompt(ws, max_name_attempts=100)
     people = _people(ws)
-    for text in ["yes", "no", "to", "please", "yes please", "nope"]:
+    for text in ["yes?", "no", "to", "please", "nope"]:
         response = agent.respond(text)
         assert isinstance(agent.pending, Augment), text
         assert response.text.startswith("Sorry"), text

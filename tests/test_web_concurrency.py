@@ -157,7 +157,11 @@ def test_leaving_never_takes_back_a_name_another_dialog_uses_or_confirmed(tmp_pa
         assert [x["identifier"] for x in reply["learned"]] == ["nate"]
         assert client.post(f"/api/sessions/{a}/turns", json={"text": "bye"}).json()["done"]
         assert "nate" in _people(workspace)
-        last = client.post(f"/api/sessions/{b}/turns", json={"text": nate.answer(b_action)}).json()
+        for _ in range(6):  # the person answers on until the report is confirmed
+            last = client.post(f"/api/sessions/{b}/turns", json={"text": nate.answer(b_action)}).json()
+            b_action = last["action"]
+            if last["done"]:
+                break
         assert last["done"] and last["confirmed"]
         assert "nate" in _people(workspace)
 
