@@ -277,14 +277,31 @@ def _merge(values: dict[str, Any], section: Mapping[str, Any], origin: str) -> N
         values[name] = _coerce(name, value, origin)
 
 
-def _yaml_section(text: str, origin: str) -> Mapping[str, Any]:
+_SHIPPED = "grammars/default/dialog.yaml"
+
+
+def _parsed(text: str, origin: str) -> Mapping[str, Any]:
+    """A ``dialog.yaml`` read once: its sections (``{}`` for an empty file)."""
     data = read_yaml(text, origin, ModelParamsError)
     if data is None:
         return {}
     if not isinstance(data, Mapping):
         raise ModelParamsError(f"{origin}: expected a mapping with a 'pomdp' section, found {type(data).__name__}")
+    return data
+
+
+def _yaml_section(data: Mapping[str, Any]) -> Mapping[str, Any]:
     section = data.get("pomdp", {})
     return section if section is not None else {}
+
+
+def _files(workspace: str | os.PathLike[str] | None) -> list[tuple[Mapping[str, Any], str]]:
+    """The parsed shipped ``dialog.yaml`` and, if there is one, the workspace's, in that order."""
+    files = [(_parsed(domain_file("dialog.yaml"), _SHIPPED), _SHIPPED)]
+    found = _read_workspace_yaml(workspace)
+    if found is not None:
+        files.append((_parsed(*found), found[1]))
+    return files
 
 
 def _read_workspace_yaml(workspace: str | os.PathLike[str] | None) -> tuple[str, str] | None:
@@ -328,11 +345,13 @@ def fitted_noise(workspace: str | os.PathLike[str] | None = None) -> tuple[dict[
     >>> sorted(overrides), origin
     (['slot_noise', 'yes_no_accuracy'], 'grammars/default/dialog.yaml')
     """
-    found = _read_workspace_yaml(workspace)
-    candidates = ([found] if found is not None else []) + [(domain_file("dialog.yaml"), "grammars/default/dialog.yaml")]
-    for text, origin in candidates:
-        data = read_yaml(text, origin, ModelParamsError)
-        section = data.get("fitted") if isinstance(data, Mapping) else None
+    return _fitted(_files(workspace))
+
+
+def _fitted(files: Sequence[tuple[Mapping[str, Any], str]]) -> tuple[dict[str, Any], str] | None:
+    """:func:`fitted_noise` of the parsed files (:func:`_files`): the last one with a fitted section wins."""
+    for data, origin in reversed(files):
+        section = data.get("fitted")
         if section is None:
             continue
         if not isinstance(section, Mapping) or not isinstance(section.get("slots", {}), Mapping):
@@ -375,15 +394,14 @@ def load_params(
     0.9
     """
     values: dict[str, Any] = {}
-    _merge(values, _yaml_section(domain_file("dialog.yaml"), "grammars/default/dialog.yaml"), "grammars/default/dialog.yaml")
+    files = _files(workspace)  # each file read and parsed once, for both sections
     changed_by: list[str] = []
-    found = _read_workspace_yaml(workspace)
-    if found is not None:
-        text, path = found
-        _merge(values, _yaml_section(text, path), path)
-        changed_by.append(path)
+    for data, origin in files:
+        _merge(values, _yaml_section(data), origin)
+        if origin != _SHIPPED:
+            changed_by.append(origin)
     if fitted:
-        noise = fitted_noise(workspace)
+        noise = _fitted(files)
         if noise is None:
             raise ModelParamsError("no fitted noise model: neither the workspace's dialog.yaml nor the shipped one "
                                    "has a 'fitted' section (write one with: ccgdialog model fit --workspace W)")
