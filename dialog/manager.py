@@ -93,6 +93,7 @@ __all__ = [
     "ef_test",
     "ef_threshold",
     "entropy_threshold",
+    "gated_ef_test",
     "marginal_test",
     "never",
     "report_policy",
@@ -200,6 +201,14 @@ class ManagerParams:
         report_check: before a report, ask the trigger once more with ``b+`` of the request and of
             its unknown-entity variants (:attr:`TriggerState.reporting`; :func:`report_test`). Not in
             the paper (default off).
+        report_doubt: what the report check does when ``b+`` doubts the request: ``"add"`` asks for
+            the new entity's name at once; ``"ask"`` first asks that slot's wh-question again (the
+            first doubt of each kind in a dialog) and adds only if ``b+`` still doubts at the next
+            report — a known name heard wrong is then heard right, at the cost of one question,
+            instead of a request for a name nobody lacks.
+        ef_gate: the dual track's EF test adds an entity only when ``b+`` gives that kind's unknown
+            entity a marginal of at least this (:func:`gated_ef_test`; Baseline II's EF test is
+            never gated). Not in the paper (0 there).
         max_turns: after this many answered turns :meth:`DialogManager.decide` returns
             :class:`Stop`; ``None``: no cap.
         ef_atol: entropy differences up to this count as no change in the EF test.
@@ -227,6 +236,8 @@ class ManagerParams:
     confirm_random: bool = False
     lookahead: bool = False
     report_check: bool = False
+    report_doubt: Literal["add", "ask"] = "add"
+    ef_gate: float = 0.0
     max_turns: int | None = None
     ef_atol: float = 1e-9
     likelihood_floor: float = 0.0
@@ -243,6 +254,10 @@ class ManagerParams:
             raise ValueError(f"max_turns must be at least 1, found {self.max_turns}")
         if self.augment_belief not in ("plus", "combined", "evidence"):
             raise ValueError(f"augment_belief must be 'plus', 'combined' or 'evidence', found {self.augment_belief!r}")
+        if not 0.0 <= self.ef_gate <= 1.0:
+            raise ValueError(f"ef_gate must be in [0, 1], found {self.ef_gate}")
+        if self.report_doubt not in ("add", "ask"):
+            raise ValueError(f"report_doubt must be 'add' or 'ask', found {self.report_doubt!r}")
         if self.kb_size is not None and self.kb_size < 1:
             raise ValueError(f"kb_size must be at least 1, found {self.kb_size}")
 
@@ -383,6 +398,7 @@ class TriggerState:
             not read this field gives the same answer as at the start of the iteration.
         gave_up: the person said in this dialog they cannot name someone or something
             (:meth:`DialogManager.dismiss`).
+        ef_gate: :attr:`ManagerParams.ef_gate` (:func:`gated_ef_test`).
     """
 
     unknown_item: float
@@ -396,6 +412,7 @@ class TriggerState:
     has_unknown_recipient: bool = True
     reporting: tuple[float, float, float] | None = None
     gave_up: bool = False
+    ef_gate: float = 0.0
 
     def more_likely(self) -> Kind:
         """The kind whose unknown marginal is larger (recipient on a tie, as Algorithm 1 tests it first)."""
@@ -428,6 +445,17 @@ def ef_test(state: TriggerState) -> Augment | None:
     return None
 
 
+def gated_ef_test(state: TriggerState) -> Augment | None:
+    """:func:`ef_test`, when ``b+`` gives the kind it would add an unknown marginal of at least
+    ``state.ef_gate`` (0, the paper: always). Not in the paper: the entropy of ``b`` also
+    fluctuates in a long dialog about known names misheard, where ``b+`` sees nothing missing."""
+    augment = ef_test(state)
+    if augment is None or state.ef_gate <= 0.0:
+        return augment
+    marginal = state.unknown_item if augment.kind == "item" else state.unknown_recipient
+    return augment if marginal >= state.ef_gate else None
+
+
 def report_test(state: TriggerState) -> Augment | None:
     """Not in the paper: at the report, the knowledge track doubts what the dialog track is sure of.
 
@@ -446,9 +474,10 @@ def report_test(state: TriggerState) -> Augment | None:
 
 
 def dual_track(state: TriggerState) -> Augment | None:
-    """The paper's trigger: :func:`marginal_test`, else :func:`ef_test`; with the manager's
-    ``report_check`` also :func:`report_test` before a report (both tracks' beliefs compared)."""
-    return marginal_test(state) or ef_test(state) or report_test(state)
+    """The paper's trigger: :func:`marginal_test`, else :func:`ef_test` (:func:`gated_ef_test` with the
+    manager's ``ef_gate``); with the manager's ``report_check`` also :func:`report_test` before a
+    report (both tracks' beliefs compared)."""
+    return marginal_test(state) or gated_ef_test(state) or report_test(state)
 
 
 def never(state: TriggerState) -> Augment | None:
@@ -566,6 +595,7 @@ class DialogManager:
         self._dismissed: set[str] = set()
         # kinds no longer added in this dialog (the user cannot give the name: dismiss(kind, final=True))
         self._given_up: set[str] = set()
+        self._doubted: set[str] = set()
 
     # -- models ----------------------------------------------------------------
 
@@ -637,6 +667,7 @@ class DialogManager:
             has_unknown_item=bool(k.unknown_item_states.size) and "item" not in self._given_up,
             has_unknown_recipient=bool(k.unknown_recipient_states.size) and "recipient" not in self._given_up,
             gave_up=bool(self._given_up),
+            ef_gate=self.params.ef_gate,
         )
 
     def top_beliefs(self, n: int = 3) -> list[tuple[Request, float]]:
@@ -668,7 +699,8 @@ class DialogManager:
 
     @property
     def evidence(self) -> tuple[Evidence, ...]:
-        """The dialog's real evidence so far, oldest first (random observations are never kept)."""
+        """The dialog's real evidence so far, oldest first (a random observation is kept only for the
+        unknown-entity observation it carried, at weight 0 for ``b``)."""
         return tuple(self._evidence)
 
     @property
@@ -733,11 +765,21 @@ class DialogManager:
             if self.params.report_check:
                 augment = self.trigger(dataclasses.replace(self.trigger_state(), reporting=self._reporting(info.request)))
                 if augment is not None:
-                    return self._remember(augment)
+                    ask = self._doubt_question(augment)
+                    return self._remember(augment if ask is None else ask)
             self.done = True
             return self._remember(Report(a, info.request))
         assert info.slot is not None
         return self._remember(Ask(a, info.kind, info.slot, info.value))  # type: ignore[arg-type]
+
+    def _doubt_question(self, augment: Augment) -> Ask | None:
+        """With ``report_doubt == "ask"``, the wh-question of the kind ``b+`` doubts at a report, the first
+        time in the dialog it doubts that kind (the answer tells both tracks more); ``None``: add it."""
+        if augment.reason != "report" or self.params.report_doubt != "ask" or augment.kind in self._doubted:
+            return None
+        self._doubted.add(augment.kind)
+        a = self.dialog.ask(augment.kind)
+        return None if a is None else Ask(a, "ask", augment.kind)
 
     def _reporting(self, request: Request) -> tuple[float, float, float]:
         """``b+`` of ``request`` and of its unknown-recipient and unknown-item variants (0 where S+ has none)."""
@@ -886,11 +928,15 @@ class DialogManager:
         self._fruitless_reword = answered and isinstance(self.last_decision, Reword) and self.entropy >= before - 1e-9
         words = tuple(unknown_words)
         for obs in applied:
-            if not obs.random:
-                plus = None if obs.plus_observation is None else self.knowledge.observation_info[obs.plus_observation]
-                self._evidence.append(
-                    Evidence(self.dialog.action_info[obs.action], self.dialog.observation_info[obs.observation], obs.weight, plus, words)
-                )
+            plus = None if obs.plus_observation is None else self.knowledge.observation_info[obs.plus_observation]
+            if obs.random and plus is None:
+                continue
+            # A random observation is not evidence for b, but the unknown-entity observation it
+            # carried is evidence for b+ (and, once that entity is learned, for its value).
+            weight = 0.0 if obs.random else obs.weight
+            self._evidence.append(
+                Evidence(self.dialog.action_info[obs.action], self.dialog.observation_info[obs.observation], weight, plus, words)
+            )
         self._queue.append(self.entropy)
         self.turn += 1
         self._iteration_open = False
@@ -1114,7 +1160,9 @@ class DialogManager:
                 continue
             self._apply([obs], plus_track=False)
             if obs.plus_observation is not None:
-                unresolved.append(obs)
+                # Weight 1 for b+ only (b is not touched below): b+ hears it by the rule it was heard
+                # by, also when b heard a random value then (kept at weight 0 for b).
+                unresolved.append(dataclasses.replace(obs, weight=1.0))
         embedded = np.zeros(knowledge.pomdp.n_states)
         for s, request in enumerate(dialog.requests):
             t = knowledge._state_index.get(request)

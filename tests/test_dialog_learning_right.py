@@ -96,8 +96,9 @@ def test_a_random_draw_does_not_outlive_the_augmentation(tmp_path: Path) -> None
     user = ScriptedUser("delivery", "latte", "Bob")
     until(agent, user, Augment)
     assert isinstance(agent.pending, Augment) and agent.pending.kind == "item"
-    drawn = [o for o in agent.manager.evidence if o.observation.slot == "item" and o.observation.value not in (None, "UNKNOWN")]
-    assert not drawn  # random draws are never kept as evidence
+    drawn = [o for o in agent.manager.evidence
+             if o.weight > 0.0 and o.observation.slot == "item" and o.observation.value not in (None, "UNKNOWN")]
+    assert not drawn  # a random draw is kept only for the unknown word it carried, at weight 0 for b
     agent.respond("It is latte.")
     d = agent.manager.dialog
     items = d.marginal(agent.manager.belief, "item")

@@ -1,8 +1,10 @@
 """The claims docs/experiments.md makes about the two profiles, on seeded runs small enough for the suite.
 
 * ``tuned`` at |KB| 17: the dual track reaches F1 and success of 0.9; it beats Baseline II
-  significantly, and Baseline I in success (the report check adds what the marginal test missed);
-  their F1 are within a few hundredths.
+  and Baseline I in F1 (paired bootstrap intervals above 0) and in success (the report check finds
+  what the marginal test missed, the gated EF test adds no name nobody lacks).
+* ``tuned``, goals lacking both the item and the recipient: the dual track succeeds in at least 0.88
+  (the second unknown name is not forgotten when the first is learned).
 * ``fitted`` at |KB| 17: the dual track's F1 and success are above both baselines' (against
   Baseline II with a paired bootstrap interval above 0).
 * ``paper`` (the authors' model and Algorithm 1's own rules): the EF test fires before ``b+``'s
@@ -34,15 +36,25 @@ def _run(policy_dir: str, profile: str, shape: tuple[int, int], trials: int, see
 
 
 def test_tuned_profile_claims(policy_dir: str) -> None:
-    """tuned, |KB| 17, 150 seeded trials: F1 and success >= 0.9 for the dual track; above Baseline II
-    (paired bootstrap interval above 0); Baseline I's F1 as high or at most 0.05 higher."""
+    """tuned, |KB| 17, 150 seeded trials: F1 and success >= 0.9 for the dual track; above both
+    baselines in F1 (paired bootstrap intervals above 0) and in success."""
     records = _run(policy_dir, "tuned", (4, 4), 150, seed=5)
     dual = summarize([r for r in records if r.agent == "dual-track"])
     assert dual["f1"] >= 0.9 and dual["success"] >= 0.9, dual
     versus_two = compare_agents(records, "dual-track", "baseline-2")
     assert versus_two.f1.low > 0.0 and versus_two.success_a > versus_two.success_b
     versus_one = compare_agents(records, "dual-track", "baseline-1")
-    assert abs(versus_one.f1.difference) <= 0.05 and versus_one.success_a > versus_one.success_b
+    assert versus_one.f1.low > 0.0 and versus_one.success_a > versus_one.success_b, versus_one
+
+
+def test_tuned_both_unknown_goals_succeed(policy_dir: str) -> None:
+    """tuned, |KB| 17, 120 seeded goals that lack both the item and the recipient: the dual track
+    adds both and reports right in at least 0.88 of them (0.73 when learning the first name dropped
+    the second's unknown-word evidence)."""
+    config = ExperimentConfig(trials=120, sizes=((4, 4),), batches=1, agents=("dual-track",), policy_dir=policy_dir,
+                              profile="tuned", seed=5, unknown_share=1.0, both_share=1.0)
+    records = run_experiment(config, jobs=1, progress=False).records
+    assert summarize(records)["success"] >= 0.88
 
 
 def test_fitted_profile_claims(policy_dir: str) -> None:

@@ -16,8 +16,12 @@ for updating ``b`` and ``b+``; only the augmentation trigger differs
     Ours (the shipped ``dialog.yaml``): reports ±30, discount 0.99, wh-answers right
     with 0.8 falling 0.02 per value past 4, a 30-turn cap; ``b+`` also updated after
     wh-answers and full requests, ``τ_b = 0.8`` at every size, ``h = 0.5`` nats, and the trigger
-    is asked once more before a report (``report_check``: the dual track then adds an entity when
-    ``b+`` gives the request less than one half, :func:`dialog.manager.report_test`).
+    is asked once more before a report (``report_check``: when ``b+`` gives the request less than
+    one half, :func:`dialog.manager.report_test`, the dual track asks that slot once more, and adds
+    the entity if ``b+`` still doubts at the next report); after a name is learned both beliefs
+    are rebuilt from the dialog's evidence (``augment_belief="evidence"``, as in chat, so the other
+    slot's unknown word still counts); the dual track's EF test adds only a kind whose unknown
+    marginal under ``b+`` is at least 0.1 (``ef_gate``).
 ``fitted``
     ``tuned`` with the observation noise fitted from transcripts instead of guessed
     (:func:`dialog.model.fitted_noise`: the shipped domain's ``fitted`` section, written by
@@ -80,6 +84,13 @@ _PAPER_MODEL: tuple[tuple[str, Any], ...] = (
     ("confirm_yes_when_unknown", 0.0),
 )
 
+#: The manager of ``tuned`` and ``fitted``: b+ hears wh-answers and full requests, beliefs are rebuilt
+#: from the dialog's evidence after a name is learned (the other slot's unknown word still speaks for
+#: b+), the report check asks the doubted slot again before it adds, and the dual track's EF test adds
+#: only what b+ gives at least 0.1.
+_OURS = ManagerParams(update_plus_on_wh=True, tau_b=0.8, entropy_threshold=0.5, report_check=True,
+                      augment_belief="evidence", report_doubt="ask", ef_gate=0.1)
+
 PROFILES: dict[str, Profile] = {
     "paper": Profile(
         "paper",
@@ -90,16 +101,16 @@ PROFILES: dict[str, Profile] = {
     ),
     "tuned": Profile(
         "tuned",
-        "ours: the shipped model, b+ updated on every answer, tau_b 0.8, h 0.5, the report check",
+        "ours: the shipped model, b+ updated on every answer, tau_b 0.8, h 0.5, the report check, EF gated by b+",
         (),
-        ManagerParams(update_plus_on_wh=True, tau_b=0.8, entropy_threshold=0.5, report_check=True),
+        _OURS,
         30,
     ),
     "fitted": Profile(
         "fitted",
         "tuned, with the observation noise fitted from transcripts (ccgdialog model fit)",
         (),
-        ManagerParams(update_plus_on_wh=True, tau_b=0.8, entropy_threshold=0.5, report_check=True),
+        _OURS,
         30,
         fitted=True,
     ),
