@@ -479,6 +479,7 @@ class Agent:
         self._done = False
         self._request: Request | None = None
         self._first_utterance: str | None = None
+        self._line_now = ""  # the line being answered
         self.validation: str | None = None
         self.learning: Any = None
         self._words_learned: tuple[str, ...] = ()  # statements kept at the end, before the word question
@@ -747,6 +748,7 @@ class Agent:
         raw = "" if text is None else str(text)
         line = raw[: self.params.max_input_chars]
         truncated = len(raw) > len(line)
+        self._line_now = line
         asked = self._pending
         act = utterance_act(line)
         if isinstance(asked, Reword) and self._first_utterance is None and line.strip() and act is None:
@@ -1268,9 +1270,32 @@ class Agent:
         from dialog.observe import could_be_name
 
         words = self._dialog_unknown_words(kind)
-        if not words or len(words) > self.params.max_name_words or not all(could_be_name(w, kind) for w in words):
+        if len(words) > 1 and not self._said_together(words):
+            # "bring kombucha to nate": two unknown words apart are not one name; say one back only
+            # if it alone can be a name of this kind
+            names = tuple(w for w in words if could_be_name(w, kind))
+            words = names if len(names) == 1 and not all(could_be_name(w, kind) for w in words) else ()
+        if words and not all(could_be_name(w, kind) for w in words):
+            # Two unknown words in one request ("a latte to ines"): the one that can be a name of
+            # this kind, if exactly one can.
+            names = tuple(w for w in words if could_be_name(w, kind))
+            words = names if len(names) == 1 else ()
+        if not words or len(words) > self.params.max_name_words:
             return None
         return " ".join(w[:1].upper() + w[1:] if kind == "recipient" else w for w in words)
+
+    def _said_together(self, words: tuple[str, ...]) -> bool:
+        """Whether ``words`` came one after the other in the latest line that had them all (true when
+        no line has them all: nothing to go on)."""
+        import re
+
+        for said in (self._line_now, *(turn.get("user") for turn in reversed(self.turns))):
+            tokens = re.findall(r"[\w'-]+", str(said or "").lower())
+            if not set(words) <= set(tokens):
+                continue
+            n = len(words)
+            return any(tuple(tokens[i:i + n]) == words for i in range(len(tokens) - n + 1))
+        return True
 
     def _dialog_unknown_words(self, kind: str) -> tuple[str, ...]:
         """The words the dialog did not know that made it ask for the ``kind``'s name: the unknown

@@ -30,7 +30,8 @@ Beyond the paper, two things people do in real answers reach the manager:
   and the next decision is not the same question again when another question is
   worth asking (a one-step lookahead picks it; never a report in its place);
 * *evidence that outlives an augmentation* — every observation that is not a random
-  draw is kept by value (:class:`Evidence`), with the answer's unknown words; with
+  draw is kept by value (:class:`Evidence`), with the answer's unknown words (a random
+  draw only for the unknown-entity observation it carried, at weight 0 for ``b``); with
   ``augment_belief="evidence"`` both beliefs are rebuilt from it on the grown models,
   the unknown-entity observation read as the new entity where its name was heard;
 * *a denied report* — :meth:`DialogManager.reopen` goes on after "no" to "Is that
@@ -179,15 +180,18 @@ class ManagerParams:
             rebuilt from the uniform belief on the new states by replaying the dialog's real
             evidence (:attr:`DialogManager.evidence`: every observation that was not a random
             draw, the unknown word now read as the new entity when it was the learned name), and
-            ``b+`` from that ``b`` plus the knowledge-track evidence still unresolved (``ẑ`` of the
-            other slot) — so a random observation never outlives an augmentation. ``"plus"`` (the paper):
+            ``b+`` from its uniform prior on the new S+ by replaying the same evidence by its own
+            rules (the other slot's ``ẑ`` included, also one that came with a random draw for
+            ``b``) — so a random observation never outlives an augmentation, and a second unknown
+            entity is still noticed. ``"plus"`` (the paper):
             the re-initialised ``b+`` mapped onto the new states. ``"combined"``: the other
             slots' joint distribution from ``b`` (which heard every wh-answer) times the
             augmented slot's conditional distribution from the mapped ``b+`` (which knows
             about the unknown entity): ``b(t, i, r) = P_b(t, i) · P_b+(r | t, i)`` for a new
             recipient, ``P_b(t, r) · P_b+(i | t, r)`` for a new item.
-        plus_reset_mix: after an augmentation ``b+`` becomes ``(1 − ε)·b + ε·uniform`` on the
-            new S+, with ``ε`` this value, so a second unknown entity can still be detected.
+        plus_reset_mix: after an augmentation (``"plus"``, ``"combined"``) ``b+`` becomes
+            ``(1 − ε)·b + ε·uniform`` on the new S+, with ``ε`` this value, so a second unknown
+            entity can still be detected; also the mix after a dismissed kind.
         confirm_random: a value heard only through a random observation counts as unconfirmed
             (:attr:`DialogManager.unconfirmed`): a report that names it becomes its confirming
             question. Not in the paper (default off); the chat agent turns it on.
@@ -327,6 +331,7 @@ class Evidence:
         weight: its evidence weight (0: knowledge-track evidence only).
         plus: the knowledge-track observation it carried (``ẑ``), if any.
         words: the answer's unknown words (which name a later learned entity, or not).
+        plus_weight: the weight ``plus`` had in ``b+``'s update.
     """
 
     action: DialogAction
@@ -334,6 +339,7 @@ class Evidence:
     weight: float = 1.0
     plus: DialogObservation | None = None
     words: tuple[str, ...] = ()
+    plus_weight: float = 1.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -935,7 +941,8 @@ class DialogManager:
             # carried is evidence for b+ (and, once that entity is learned, for its value).
             weight = 0.0 if obs.random else obs.weight
             self._evidence.append(
-                Evidence(self.dialog.action_info[obs.action], self.dialog.observation_info[obs.observation], weight, plus, words)
+                Evidence(self.dialog.action_info[obs.action], self.dialog.observation_info[obs.observation], weight, plus, words,
+                         obs.plus_weight)
             )
         self._queue.append(self.entropy)
         self.turn += 1
@@ -1139,18 +1146,23 @@ class DialogManager:
             plus = self.knowledge._observation_index.get(e.plus)
             if plus is None and e.weight == 0.0:
                 return None
-        return Observation(a, z, plus_observation=plus, weight=e.weight)
+        return Observation(a, z, plus_observation=plus, weight=e.weight, plus_weight=e.plus_weight if plus is not None else 1.0)
 
     def _rebuild(
         self, kind: Kind, entity: str, dialog: DialogModel, knowledge: KnowledgeModel, policy: Policy,
         words: tuple[str, ...],
     ) -> None:
         """``augment_belief == "evidence"``: both beliefs from the dialog's real evidence on the new models."""
-        evidence = self._remap(kind, entity, words)
+        # The name the person just gave is an answer naming the slot's value, as a wh-answer is.
+        evidence = [*self._remap(kind, entity, words),
+                    Evidence(DialogAction("ask", kind), DialogObservation("value", kind, entity), 1.0, None, ())]
         self._install(dialog, knowledge, policy)
         self.belief = dialog.uniform_belief()
+        # b+ too starts again from its prior (the unknown entities of S+ at their share) and hears the
+        # evidence by its own rules: the other slot's unknown words still count, and nothing of b's
+        # random draws does.
+        self.belief_plus = knowledge.uniform_belief()
         self._weak, self._plain, self._confirmed = set(), set(), set()
-        unresolved: list[Observation] = []
         for e in evidence:
             if e.action.kind == "report" and e.observation.kind == "no" and e.action.request is not None:
                 self._deny(e.action.request)
@@ -1159,20 +1171,11 @@ class DialogManager:
             if obs is None:
                 continue
             self._apply([obs], plus_track=False)
-            if obs.plus_observation is not None:
-                # Weight 1 for b+ only (b is not touched below): b+ hears it by the rule it was heard
-                # by, also when b heard a random value then (kept at weight 0 for b).
-                unresolved.append(dataclasses.replace(obs, weight=1.0))
-        embedded = np.zeros(knowledge.pomdp.n_states)
-        for s, request in enumerate(dialog.requests):
-            t = knowledge._state_index.get(request)
-            if t is not None:
-                embedded[t] = self.belief[s]
-        eps = self.params.plus_reset_mix
-        plus = (1.0 - eps) * embedded + eps * knowledge.uniform_belief()
-        self.belief_plus = plus / plus.sum()
-        # The unknown evidence not yet resolved (the other slot's ẑ) still speaks for b+.
-        self._apply(unresolved, dialog_track=False)
+            if obs.weight == 0.0 and obs.plus_observation is not None:
+                # weight 0 was for b only (a random draw, or an answer that told b nothing): b+
+                # heard its unknown-entity observation at plus_weight
+                obs = dataclasses.replace(obs, weight=1.0)
+            self._apply([obs], dialog_track=False)
         self._dismissed.discard(kind)
         for other in tuple(self._dismissed):
             self._drop_unknown(other)

@@ -32,11 +32,10 @@ PARAMS = {"transcript": False, "knowledge_solve_seconds": 0}
 DOCUMENTED = [
     "How can I help you?",
     "I don't know Nate yet. Please write their name so I can learn it.",
-    "Thank you, now I know Nate. Is this delivery for Nate?",
-    "I will bring the coffee to Nate. Is that right?",
+    "Thank you, now I know Nate. I will bring the coffee to Nate. Is that right?",
     "Great, I will do that.",
 ]
-ANSWERS = ["Please bring a coffee to Nate.", "Their name is Nate.", "yes", "yes"]
+ANSWERS = ["Please bring a coffee to Nate.", "Their name is Nate.", "yes"]
 
 
 class Gate:
@@ -87,10 +86,9 @@ def test_the_reply_after_learning_comes_before_the_solve_and_the_solved_policy_r
     gate.open.set()
     assert job.wait(120) and job.error is None
     assert agent.manager.policy is ready  # never swapped between turns by the thread itself
-    assert agent.respond(ANSWERS[2]).text == DOCUMENTED[3]
+    final = agent.respond(ANSWERS[2])
     assert agent.turns[-1]["policy_replaced"] == agent.policy_origin and "in the background" in agent.policy_origin
-    final = agent.respond(ANSWERS[3])
-    assert final.text == DOCUMENTED[4] and final.confirmed
+    assert final.text == DOCUMENTED[3] and final.confirmed
     assert agent.manager.policy is not ready
     assert gate.threads == ["background-solve-nate"]
     assert policy_path(grown, tmp_path / "on").exists()

@@ -417,9 +417,10 @@ def test_report_policy_thresholds() -> None:
 
 def test_an_unknown_word_that_is_part_of_the_learned_name_counts_for_it():
     """"a flat white" has one unknown word ("white" is a word the grammar knows); the name learned is
-    "flat white". Rebuilding b from the evidence, that answer is the new item's value plainly heard:
-    with the item's wh-accuracy p(3) = 0.8 (the others 0.1 each) the new item has 0.8 of the item
-    marginal, not 1/3."""
+    "flat white". Rebuilding b from the evidence, that answer is the new item's value plainly heard,
+    and so is the name the person gave: with the item's wh-accuracy p(3) = 0.8 (the others 0.1 each)
+    two such answers give the new item 0.8² / (0.8² + 2·0.1²) = 32/33 of the item marginal; when the
+    answer's unknown word is not part of the name, only the name counts: 0.8 / (0.8 + 2·0.1) = 0.8."""
     from dialog.manager import report_policy
 
     old = [Request("delivery", "coffee", "alice"), Request("delivery", "tea", "alice")]
@@ -430,9 +431,9 @@ def test_an_unknown_word_that_is_part_of_the_learned_name_counts_for_it():
     m.observe([Observation(d.ask("item"), d.none, plus_observation=unknown_item, weight=0.0)], unknown_words=("flat",))
     d2, k2 = build_dialog_model(new), build_knowledge_model(new)
     m.augment("item", "flat_white", d2, k2, report_policy(d2), words=("flat", "white"))
-    assert d2.marginal(m.belief, "item")["flat_white"] == pytest.approx(0.8)
+    assert d2.marginal(m.belief, "item")["flat_white"] == pytest.approx(32 / 33)
     # a learned name that shares no word with the answer's unknown words leaves that answer unread
     m2 = DialogManager(d, k, report_policy(d), ManagerParams(augment_belief="evidence"))
     m2.observe([Observation(d.ask("item"), d.none, plus_observation=unknown_item, weight=0.0)], unknown_words=("latte",))
     m2.augment("item", "flat_white", d2, k2, report_policy(d2), words=("flat", "white"))
-    assert d2.marginal(m2.belief, "item")["flat_white"] == pytest.approx(1 / 3)
+    assert d2.marginal(m2.belief, "item")["flat_white"] == pytest.approx(0.8)
