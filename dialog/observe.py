@@ -579,6 +579,11 @@ def interpret_meanings(
         def open_plus(slot: str, values: SlotValues = values, needs_speaker: bool = needs_speaker) -> int | None:
             if values.wants:
                 # The reading says where the unknown word goes ("it is for nate": the recipient).
+                if (len(values.wants) > 1 and isinstance(question, Ask) and question.kind == "ask"
+                        and question.slot in values.wants):
+                    # "to nate" to "Who should I bring the item to?" reads as a delivery still
+                    # wanting an item and a recipient: the unknown word answers what was asked.
+                    return unknown_plus(slot) if slot == question.slot else None
                 return unknown_plus(slot) if slot in values.wants else None
             # The speaker is a person, not an unknown word: no ẑ for their slot.
             return None if (slot == "recipient" and needs_speaker) else unknown_plus(slot)

@@ -231,3 +231,17 @@ def test_no_with_unknown_name_keeps_no_and_adds_evidence() -> None:
     assert out.observations[1].weight == 0.0
     assert out.observations[1].plus_observation == KNOWLEDGE.value_observation("recipient", "UNKNOWN")
     assert out.random_slots == ()
+
+
+def test_an_unknown_word_answering_a_wh_question_goes_to_the_asked_slot() -> None:
+    """"to nate" to "Who should I bring the item to?" reads as a delivery still wanting an item and a
+    recipient (wants both): the unknown word answers the question, so only the recipient carries ẑ^R;
+    the item gets nothing. To a full request the same reading leaves both open: ẑ for each."""
+    z_item, z_recipient = (KNOWLEDGE.value_observation(slot, "UNKNOWN") for slot in ("item", "recipient"))
+    reading = SlotValues("delivery", None, None, wants=frozenset({"item", "recipient"}))
+    answer = interpret_meanings(ask("recipient"), [("r", reading)], MODEL, np.random.default_rng(0), ("nate",), KNOWLEDGE)
+    plus = {MODEL.pomdp.actions[o.action]: o.plus_observation for o in answer.observations if o.plus_observation is not None}
+    assert plus == {ASK_R: z_recipient}
+    request = interpret_meanings(Reword(True), [("r", reading)], MODEL, np.random.default_rng(0), ("nate",), KNOWLEDGE)
+    plus = {MODEL.pomdp.actions[o.action]: o.plus_observation for o in request.observations if o.plus_observation is not None}
+    assert plus == {ASK_I: z_item, ASK_R: z_recipient}
