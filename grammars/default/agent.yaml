@@ -175,8 +175,8 @@ manager:
   # at least this. The exact model calls some answers impossible for a request ("none" to "What
   # item should I bring?" for every delivery, heard when "take me to him" was read as a guidance),
   # and a request at probability 0 never comes back, whatever the person says after. 0.001 is
-  # below every likelihood the guessed and the fitted models give (the least: the fitted 0.0027/2
-  # for a wrong task, and 0.010 for an unknown word when the person is known, which a higher floor
+  # below every likelihood the guessed and the fitted models give (the least: the fitted 0.0030/2
+  # for a wrong task, and 0.0038 for an unknown word when the person is known, which a higher floor
   # would blunt — it is what lets a first mention of a new name be strong evidence), so only the
   # impossible answers change; the mix below is what brings a request back after any history.
   likelihood_floor: 0.001

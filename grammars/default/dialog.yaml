@@ -59,85 +59,85 @@ pomdp:
 # The chat agent uses it (agent.yaml noise_model: fitted); `ccgdialog model fit --workspace W` on a
 # study's transcripts writes a workspace's own, which takes precedence.
 fitted:
-  source: 300 confirmed dialogs, 1,316 slot observations (ccgdialog model fit)
+  source: 300 confirmed dialogs, 1,108 slot observations (ccgdialog model fit)
   dialogs: 300
   smoothing: 1.0
   yes_no_accuracy:
-    estimate: 0.9690721649484536
-    low: 0.9267631692050123
-    high: 0.9935085452301357
-    count: 93
+    estimate: 0.9183673469387755
+    low: 0.856951544231931
+    high: 0.9637197501798367
+    count: 89
   slots:
     task:
       known:
         right:
-          estimate: 0.9946091644204852
-          low: 0.9850342055649928
-          high: 0.9993447086586411
-          count: 368
+          estimate: 0.9939759036144579
+          low: 0.9832830254270695
+          high: 0.9992674104473208
+          count: 329
         wrong:
-          estimate: 0.0026954177897574125
-          low: 6.842416702554205e-05
-          high: 0.009920409331746914
+          estimate: 0.0030120481927710845
+          low: 7.648592067679817e-05
+          high: 0.011082779355683763
           count: 0
         unknown:
-          estimate: 0.0026954177897574125
-          low: 6.842416702554205e-05
-          high: 0.009920409331746914
+          estimate: 0.0030120481927710845
+          low: 7.648592067679817e-05
+          high: 0.011082779355683763
           count: 0
     item:
       known:
         right:
-          estimate: 0.8861111111111111
-          low: 0.8513773643106852
-          high: 0.9167856885171412
-          count: 318
+          estimate: 0.95
+          low: 0.9204664267068838
+          high: 0.973007032887565
+          count: 246
         wrong:
-          estimate: 0.03611111111111111
-          low: 0.019419540465288255
-          high: 0.05766043126815932
-          count: 12
+          estimate: 0.038461538461538464
+          low: 0.018667674872453355
+          high: 0.06493737832025405
+          count: 9
         unknown:
-          estimate: 0.07777777777777778
-          low: 0.052450386490593186
-          high: 0.10754030305382292
-          count: 27
+          estimate: 0.011538461538461539
+          low: 0.0023950950023359824
+          high: 0.02761460762617643
+          count: 2
       unknown:
         unknown:
-          estimate: 0.9302325581395349
-          low: 0.8680419660451648
-          high: 0.973656069653473
-          count: 79
+          estimate: 0.9340659340659341
+          low: 0.8750973340709829
+          high: 0.9751433337209651
+          count: 84
         wrong:
-          estimate: 0.06976744186046512
-          low: 0.02634393034652706
-          high: 0.13195803395483516
+          estimate: 0.06593406593406594
+          low: 0.02485666627903497
+          high: 0.12490266592901712
           count: 5
     recipient:
       known:
         right:
-          estimate: 0.9351535836177475
-          low: 0.9043238313863052
-          high: 0.9603732632366564
-          count: 273
+          estimate: 0.9431818181818182
+          low: 0.9122979858959724
+          high: 0.9677305371982333
+          count: 248
         wrong:
-          estimate: 0.05460750853242321
-          low: 0.03164057041665393
-          high: 0.08331226223370629
-          count: 15
+          estimate: 0.05303030303030303
+          low: 0.029404473995721547
+          high: 0.08304308177130482
+          count: 13
         unknown:
-          estimate: 0.010238907849829351
-          low: 0.0021237723015665455
-          high: 0.02452171508439114
-          count: 2
+          estimate: 0.003787878787878788
+          low: 9.62607962302715e-05
+          high: 0.013928249364834654
+          count: 0
       unknown:
         unknown:
-          estimate: 0.9516129032258065
-          low: 0.9076843631171047
-          high: 0.9818905878470316
-          count: 117
+          estimate: 0.9358974358974359
+          low: 0.872301396247797
+          high: 0.9785813316405674
+          count: 72
         wrong:
-          estimate: 0.04838709677419355
-          low: 0.018109412152968355
-          high: 0.0923156368828953
-          count: 5
+          estimate: 0.0641025641025641
+          low: 0.021418668359432614
+          high: 0.127698603752203
+          count: 4
