@@ -240,7 +240,9 @@ class AliasQuestion:
 
     A yes counts as the answer and remembers ``words`` as a word for the known ``value`` of slot
     ``kind``, kept only if the dialog ends confirmed with that value (nothing is written before); a
-    no asks for the name again.
+    no asks for the name again. ``named``: the person answered the name prompt with the known
+    ``value`` itself ("it is coffee", after "a latte to ellen"), and the question is about the word
+    the robot did not know; a no then takes ``value`` as the answer and keeps no word.
     """
 
     augment: Augment
@@ -248,6 +250,12 @@ class AliasQuestion:
     value: str
     surface: str
     words: tuple[str, ...]
+    named: bool = False
+
+    @property
+    def slot(self) -> str:
+        """The slot the word would be a value of (the kind asked for)."""
+        return self.kind
 
 
 @dataclass(frozen=True, slots=True)
@@ -1217,6 +1225,15 @@ class Agent:
         if named is not None:
             # The user named a known entity of this kind: no new entity; take it as the answer.
             value = named[1]
+            unknown = self._alias_words(kind)
+            if unknown:
+                # "a latte to ellen" ... "it is coffee": is the word the robot did not know another
+                # word for coffee? Only a yes keeps it (an intern is not always Bob).
+                question = AliasQuestion(asked, kind, value, " ".join(unknown), unknown, named=True)
+                self._pending = question
+                self._alias_attempts = 0
+                text = self._alias_line("alias_question", "Is '{word}' another word for {known}?", question)
+                return self._response(text, note=f"{surface} is the known {kind} {value}; asked about {question.surface!r}"), {"kb_changes": []}
             return self._known_answer(kind, value, self.templates.known_name(self.templates.say(value)),
                                       f"{surface} is the known {kind} {value}")
         problem = name_problem(words, vocabulary)  # with the never-name list of every kind (kb.names)
@@ -1240,12 +1257,25 @@ class Agent:
         self.manager.dismiss(kind)
         d = self.manager.dialog
         ask = d.ask(kind)
-        obs = (Observation(ask, d.value_observation(kind, value)),) if ask is not None else ()
+        # a typed name read in full, as trusted as any typed answer
+        obs = (Observation(ask, d.value_observation(kind, value), weight=self._full_weight),) if ask is not None else ()
         self.manager.observe(obs)
         text = self._next(prefix)
         return self._response(text, note=note, observations=obs), (extra or {"kb_changes": []})
 
     # -- "Is 'joe' another word for coffee?" -------------------------------------------
+
+    def _alias_words(self, kind: str) -> tuple[str, ...]:
+        """The words the robot did not know that made it ask for the ``kind``'s name, when they can be
+        another word for a known thing: said together, at most ``max_name_words``, no never-name."""
+        words = self._dialog_unknown_words(kind)
+        if len(words) > 1 and not self._said_together(words):
+            words = self._slot_run(words, kind)
+        if not words or len(words) > self.params.max_name_words:
+            return ()
+        if self._entity_named(words) is not None or name_problem(words, None) is not None:
+            return ()
+        return words
 
     def _alias_line(self, key: str, default: str, asked: AliasQuestion) -> str:
         """The template ``key`` filled with the alias word and the known thing's name."""
@@ -1271,10 +1301,15 @@ class Agent:
 
         words = self._dialog_unknown_words(kind)
         if len(words) > 1 and not self._said_together(words):
-            # "bring kombucha to nate": two unknown words apart are not one name; say one back only
-            # if it alone can be a name of this kind
+            # "bring kombucha to nate": two unknown words apart are not one name; say back the one
+            # said where this kind goes ("lug a latte to ellen": latte), else the one that alone can
+            # be a name of this kind
+            run = self._slot_run(words, kind)
             names = tuple(w for w in words if could_be_name(w, kind))
-            words = names if len(names) == 1 and not all(could_be_name(w, kind) for w in words) else ()
+            if run and all(could_be_name(w, kind) for w in run):
+                words = run
+            else:
+                words = names if len(names) == 1 and not all(could_be_name(w, kind) for w in words) else ()
         if words and not all(could_be_name(w, kind) for w in words):
             # Two unknown words in one request ("a latte to ines"): the one that can be a name of
             # this kind, if exactly one can.
@@ -1283,6 +1318,34 @@ class Agent:
         if not words or len(words) > self.params.max_name_words:
             return None
         return " ".join(w[:1].upper() + w[1:] if kind == "recipient" else w for w in words)
+
+    def _slot_run(self, words: tuple[str, ...], kind: str) -> tuple[str, ...]:
+        """Of the unknown ``words`` of the line, the one run of them said where a ``kind`` goes: after
+        an article or possessive, or "of", for an item ("lug a latte to ellen": latte); after "to" or
+        "for" for a person. Empty when no run, or more than one, is so placed."""
+        import re
+
+        from lexicon.learn import DETERMINERS
+
+        before = set(DETERMINERS) | {"of", "some"} if kind == "item" else {"to", "for"}
+        for said in (self._line_now, *(turn.get("user") for turn in reversed(self.turns))):
+            tokens = re.findall(r"[\w'-]+", str(said or "").lower())
+            if not set(words) <= set(tokens):
+                continue
+            runs: list[tuple[str, ...]] = []
+            i = 0
+            while i < len(tokens):
+                if tokens[i] in words:
+                    j = i
+                    while j < len(tokens) and tokens[j] in words:
+                        j += 1
+                    if i > 0 and tokens[i - 1] in before:
+                        runs.append(tuple(tokens[i:j]))
+                    i = j
+                else:
+                    i += 1
+            return runs[0] if len(runs) == 1 else ()
+        return ()
 
     def _said_together(self, words: tuple[str, ...]) -> bool:
         """Whether ``words`` came one after the other in the latest line that had them all (true when
@@ -1343,6 +1406,9 @@ class Agent:
                 text = f"{self._line('confirm_again', 'Please just say yes or no.')} {self._pending_text(asked)}"
                 return self._response(text, note="no yes or no to the alias question"), {"kb_changes": []}
             answer = False  # no yes after asking twice: the word is not kept
+        if not answer and asked.named:
+            prefix = self._alias_line("alias_not_kept", "All right, {known} then.", asked)
+            return self._known_answer(asked.kind, asked.value, prefix, f"{asked.surface!r} is not another word for {asked.value}")
         if not answer:
             self._pending = asked.augment
             text = f"{self._alias_line('alias_denied', 'All right, it is something else.', asked)} {self.templates.render(asked.augment)}"

@@ -9,13 +9,17 @@ import pytest
 
 from dialog.agent import Agent
 
-# Five phrasings, each with one name the shipped domain lacks; everything else the parser reads.
+# Eight phrasings, each with one name the shipped domain lacks (four people, four items); everything
+# else the parser reads.
 CLEAR = [
     ("please bring a coffee to nate", "recipient", "Nate"),
     ("give dennis a coke", "recipient", "Dennis"),
     ("could you take an apple to priya", "recipient", "Priya"),
     ("get a sandwich for marco please", "recipient", "Marco"),
     ("bring a kombucha to bob", "item", "kombucha"),
+    ("could you bring a latte to alice", "item", "latte"),
+    ("carol would like a matcha", "item", "matcha"),
+    ("deliver a smoothie to dave please", "item", "smoothie"),
 ]
 
 
@@ -26,8 +30,8 @@ def _first_reply(workspace: Path, line: str, seed: int):
 
 
 def test_a_clear_request_with_one_unknown_name_asks_for_it_at_once(tmp_path: Path) -> None:
-    """At least 8 of the 10 dialogs (five phrasings, two seeds) ask for the name in the first reply,
-    saying the word back."""
+    """At least 15 of the 16 dialogs (eight phrasings, two seeds) ask for the name in the first reply,
+    saying the word back — an unknown item as well as an unknown person."""
     asked = []
     for seed in (0, 1):
         for i, (line, kind, shown) in enumerate(CLEAR):
@@ -35,7 +39,7 @@ def test_a_clear_request_with_one_unknown_name_asks_for_it_at_once(tmp_path: Pat
             if reply.action == f"augment-{kind}":
                 assert shown in reply.text, reply.text
                 asked.append((seed, line))
-    assert len(asked) >= 8, asked
+    assert len(asked) >= 15, asked
 
 
 @pytest.mark.parametrize(

@@ -157,24 +157,31 @@ def test_a_known_name_is_never_learned_as_another_value(tmp_path: Path) -> None:
 
 
 def test_the_robot_asks_about_an_item_word_by_the_item_s_name(tmp_path: Path) -> None:
-    """At the end of the confirmed "could alice get a cup of joe" dialog the robot asks "I did not
-    know 'joe'. Does it mean coffee?" (WordCheck of the item slot, the value the item's identifier)."""
-    from dialog.agent import Agent, WordCheck
+    """"could alice get a cup of joe": the unknown item word is asked for at once ("I don't know joe
+    yet ..."); the person names the known coffee, so the robot asks "Is 'joe' another word for
+    coffee?"; a yes, and the confirmed end, keep "joe :: coffee:it" as a statement a person confirmed.
+    A no instead takes coffee as the answer and keeps nothing."""
+    from dialog.agent import Agent, AliasQuestion
 
-    agent = Agent(tmp_path, seed=0, params={"policy": "report"})
+    agent = Agent(tmp_path / "yes", seed=0, params={"policy": "report"})
     agent.start()
-    response = agent.respond("could alice get a cup of joe")
-    for _ in range(10):
-        if isinstance(agent.pending, WordCheck) or response.done:
-            break
-        line = "yes" if response.action.startswith("report") else "please bring a coffee to alice"
-        response = agent.respond(line)
-    assert agent.pending == WordCheck(("joe",), "item", "coffee", Request("delivery", "coffee", "alice"))
-    assert response.text.endswith("I did not know 'joe'. Does it mean coffee?")
-    final = agent.respond("yes, it does")
+    assert agent.respond("could alice get a cup of joe").text == "I don't know joe yet. Please write its name so I can learn it."
+    assert agent.respond("it is coffee").text == "Is 'joe' another word for coffee?"
+    assert isinstance(agent.pending, AliasQuestion) and agent.pending.slot == "item" and agent.pending.named
+    assert agent.respond("yes").text == "Thank you, now I know that 'joe' means coffee. I will bring the coffee to Alice. Is that right?"
+    final = agent.respond("yes")
     assert final.done and final.request == Request("delivery", "coffee", "alice")
-    (kept,) = read_learned(workspace_lexicon_dir(tmp_path)).statements
-    assert str(kept.statement) == "joe :: coffee:it @ -0.5" and kept.confirmed
+    (kept,) = read_learned(workspace_lexicon_dir(tmp_path / "yes")).statements
+    assert str(kept.statement).startswith("joe :: coffee:it") and kept.confirmed
+
+    agent = Agent(tmp_path / "no", seed=0, params={"policy": "report"})
+    agent.start()
+    agent.respond("could alice get a cup of joe")
+    agent.respond("it is coffee")
+    assert agent.respond("no").text == "All right, coffee then. I will bring the coffee to Alice. Is that right?"
+    final = agent.respond("yes")
+    assert final.done and final.request == Request("delivery", "coffee", "alice")
+    assert not any("joe" in str(s.statement) for s in read_learned(workspace_lexicon_dir(tmp_path / "no")).statements)
 
 
 def test_a_first_line_the_person_corrected_in_the_dialog_teaches_nothing(tmp_path: Path) -> None:

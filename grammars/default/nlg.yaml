@@ -80,6 +80,8 @@ alias_question: "Is '{word}' another word for {known}?"
 alias_learned: "Thank you, now I know that '{word}' means {known}."
 # A no: the name is asked for again.
 alias_denied: "All right, it is something else."
+# a no to "Is 'latte' another word for coffee?" after the person named coffee at the name prompt
+alias_not_kept: "All right, {known} then."
 # An answer about a known thing with no word the robot did not know ("it's a kind of coffee" when
 # the request named it in known words).
 alias_no_word: "it says what the {kind_noun} is like, not its name"
