@@ -1297,9 +1297,17 @@ class Agent:
     def _heard_name(self, kind: str) -> str | None:
         """The unknown word that made the robot ask for the ``kind``'s name, as it would be written
         ("Nate"), when it can be a name of that kind (:func:`dialog.observe.could_be_name`)."""
-        from dialog.observe import could_be_name
+        from dialog.observe import could_be_name as _could_be_name
+
+        import re
 
         words = self._dialog_unknown_words(kind)
+        line = self._line_now or ""
+        tokens = tuple(re.findall(r"[\w'-]+", line.lower()))
+
+        def could_be_name(word: str, slot: str) -> bool:
+            return _could_be_name(word, slot, tokens, line)
+
         if len(words) > 1 and not self._said_together(words):
             # "bring kombucha to nate": two unknown words apart are not one name; say back the one
             # said where this kind goes ("lug a latte to ellen": latte), else the one that alone can

@@ -880,6 +880,10 @@ def could_be_name(word: str, slot: str, tokens: Sequence[str] = (), text: str = 
     """
     if is_refused_name(word) is not None:
         return False
+    capital = any(w[:1].isupper() and w.casefold() == word for w in re.findall(r"[^\W\d_]+", text))
+    if _verb_position(word, tokens) and not capital:
+        # "scoot over to bob", "please usher me to bob": the first word of a command is its verb
+        return False
     if slot != "recipient":
         return True
     positions = [i for i, t in enumerate(tokens) if t == word]
@@ -889,7 +893,24 @@ def could_be_name(word: str, slot: str, tokens: Sequence[str] = (), text: str = 
 
     if typed_classes(word) == frozenset({"function"}):
         return True
-    return any(w[:1].isupper() and w.casefold() == word for w in re.findall(r"[^\W\d_]+", text))
+    return capital
+
+
+#: Words before a command's verb that say nothing about the request ("hey robot, could you please ...").
+_LEAD_FILLERS = frozenset("please pls plz hey hi hello robot could can would will you u kindly ok okay so now just".split())
+
+
+#: Words after a sentence's first word that make that word its subject ("dennis wants a coke").
+_SUBJECT_NEXT = frozenset("wants want needs need would will could can should likes like is has asked wanted needed "
+                          "says said wanna might may must".split())
+
+
+def _verb_position(word: str, tokens: Sequence[str]) -> bool:
+    """Whether ``word`` is the first word of ``tokens`` after lead fillers, with more after it: where an
+    imperative's verb goes ("scoot over to bob"), not a bare answer ("kombucha", "kombucha please") nor
+    a subject ("dennis wants a coke", "nate needs coffee")."""
+    content = [t for t in tokens if t not in _LEAD_FILLERS]
+    return len(content) > 1 and content[0] == word and content[1] not in _SUBJECT_NEXT
 
 
 def _weigh_unknown(found: Interpretation, knowledge: DialogModel | None, tokens: Sequence[str], text: str,

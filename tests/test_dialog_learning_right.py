@@ -217,12 +217,15 @@ def test_not_names_at_the_prompt(tmp_path: Path, answer: str, fragment: str) -> 
 
 
 def test_a_known_person_at_the_person_prompt_is_the_answer(tmp_path: Path) -> None:
-    """"bob" at the person prompt: the robot already knows him; nothing is learned, bob is observed."""
+    """"bob" at the person prompt for the unknown "priya": the robot already knows him, so it asks
+    whether 'priya' is another word for Bob; "no": nothing is learned, bob is observed as the answer."""
     ws = tmp_path / "ws"
     agent = at_person_prompt(ws)
     people = entities(ws, "recipient")
-    response = agent.respond("his name is Bob")
-    assert response.text.startswith("I already know Bob.")
+    asked = agent.respond("his name is Bob")
+    assert asked.text == "Is 'priya' another word for Bob?"
+    response = agent.respond("no")
+    assert response.text.startswith("All right, Bob then.")
     assert not response.learned and entities(ws, "recipient") == people
     assert ("ask-recipient", "recipient-bob") in response.observations
 
