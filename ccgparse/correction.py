@@ -91,6 +91,7 @@ __all__ = [
     "short_candidates",
     "split_token",
     "typed_classes",
+    "word_zipf",
 ]
 
 #: Tokens (and lexicon words) shorter than this are never corrected (nor offered) by the
@@ -264,6 +265,16 @@ def _lemmas() -> Callable[[str], Mapping[str, tuple[str, ...]]]:
     from lemminflect import getAllLemmas
 
     return getAllLemmas  # type: ignore[no-any-return]
+
+
+@functools.lru_cache(maxsize=8192)
+def word_zipf(token: str) -> float:
+    """The Zipf frequency of ``token`` in English (0 for a word the lists do not have; 7 is "the").
+
+    >>> word_zipf("does") > 5.6 > word_zipf("water") > word_zipf("kombucha")
+    True
+    """
+    return float(_zipf()(token, "en", wordlist="small"))
 
 
 @functools.lru_cache(maxsize=8192)

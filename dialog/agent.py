@@ -838,7 +838,7 @@ class Agent:
 
         Confirmed (a yes to "Is that right?", or with ``confirm_report`` off a yes to every
         slot's value during the dialog): the pair is stored and words are learned from it, the
-        learned entities stay. Otherwise the entities learned in this dialog are removed from
+        learned entities the confirmed request holds stay (any other is removed again). Otherwise the entities learned in this dialog are removed from
         the KB and the lexicon again, and nothing is learned from it.
         """
         request = response.request
@@ -847,6 +847,11 @@ class Agent:
         kept: tuple[Learned, ...] = ()
         words: tuple[str, ...] = ()
         if self.confirmed and request is not None:
+            # A name learned in the dialog that the confirmed request does not hold ("Else", taken
+            # from "someone else", then Carol confirmed) was confirmed by nobody: taken back.
+            unused = [lr for lr in self.learned if lr.identifier not in (request.item, request.recipient)]
+            if unused:
+                self._undo(unused)
             if self.learned:
                 self._keep_confirmed()
             words = self._learn_words(request) + self._keep_taught(request)
@@ -887,12 +892,14 @@ class Agent:
             extra = {**extra, "word_check": {"words": list(check.words), "slot": check.slot, "value": check.value}}
         return response, extra
 
-    def _undo(self) -> None:
-        """Remove the entities learned in this dialog from the KB and the lexicon (newest first)."""
-        for learned in reversed(self.learned):
+    def _undo(self, which: Sequence[Learned] | None = None) -> None:
+        """Remove the entities learned in this dialog (``which`` of them; all by default) from the KB
+        and the lexicon (newest first)."""
+        chosen = list(self.learned if which is None else which)
+        for learned in reversed(chosen):
             if self._undo_one(learned):
                 self.undone.append(learned)
-        self.learned = []
+        self.learned = [lr for lr in self.learned if lr not in chosen]
         try:
             self.grammar = backends.load_grammar(self.workspace)
         except Exception:  # the workspace is what later sessions read; this session has ended
@@ -1217,6 +1224,13 @@ class Agent:
         except Exception:
             vocabulary = None
         named = self._entity_named(words)
+        if named is None:
+            # "forget it, bring it to carol instead": the answer names a known one of this kind
+            # elsewhere in the line; that is the answer, and no word of it a new name
+            elsewhere = self._entity_in_line(line, kind, words)
+            if elsewhere is not None:
+                named = (kind, elsewhere)
+                words = self._alias_words(kind) or words
         if named is not None and named[0] != kind:
             other, value = named
             noun = "a person" if other == "recipient" else ("an item" if other == "item" else f"a {other}")
@@ -1323,8 +1337,11 @@ class Agent:
             # this kind, if exactly one can.
             names = tuple(w for w in words if could_be_name(w, kind))
             words = names if len(names) == 1 else ()
-        if not words or len(words) > self.params.max_name_words:
+        if not words or len(words) > self.params.max_name_words or name_problem(words, None) is not None:
             return None
+        if any(not w.isalpha() for w in words) or any(
+                w.endswith("s") and self._entity_named((w[:-1],)) is not None for w in words):
+            return None  # "2 ellens": not in letters, and a known person's possessive
         return " ".join(w[:1].upper() + w[1:] if kind == "recipient" else w for w in words)
 
     def _slot_run(self, words: tuple[str, ...], kind: str) -> tuple[str, ...]:
@@ -1505,6 +1522,19 @@ class Agent:
             if tokens[i : i + n] == name:
                 return (tokens[i - 1] if i else "", tokens[i + n] if i + n < len(tokens) else "")
         return ("", "")
+
+    def _entity_in_line(self, line: str, kind: str, words: tuple[str, ...]) -> str | None:
+        """The one known entity of ``kind`` that a word of ``line`` outside ``words`` names, if any."""
+        import re
+
+        found = set()
+        for token in re.findall(r"[\w'-]+", line.lower()):
+            if token in words:
+                continue
+            named = self._entity_named((token,))
+            if named is not None and named[0] == kind:
+                found.add(named[1])
+        return found.pop() if len(found) == 1 else None
 
     def _entity_named(self, words: tuple[str, ...]) -> tuple[str, str] | None:
         """``(slot, identifier)`` when ``words`` alone parse as a known item or recipient, else ``None``.

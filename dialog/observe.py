@@ -106,10 +106,10 @@ __all__ = [
     "QUIT",
     "SlotValues",
     "UtteranceAct",
+    "VERY_COMMON_ZIPF",
     "WEAK_WEIGHT",
     "could_be_name",
     "interpret",
-    "could_be_name",
     "interpret_meanings",
     "name_problem",
     "opens_with_dont_know",
@@ -880,6 +880,10 @@ def could_be_name(word: str, slot: str, tokens: Sequence[str] = (), text: str = 
     """
     if is_refused_name(word) is not None:
         return False
+    from ccgparse.correction import word_zipf
+
+    if word_zipf(word) >= VERY_COMMON_ZIPF:
+        return False  # "does", "help", "thing": words too common to name someone or something new
     capital = any(w[:1].isupper() and w.casefold() == word for w in re.findall(r"[^\W\d_]+", text))
     if _verb_position(word, tokens) and not capital:
         # "scoot over to bob", "please usher me to bob": the first word of a command is its verb
@@ -895,6 +899,10 @@ def could_be_name(word: str, slot: str, tokens: Sequence[str] = (), text: str = 
         return True
     return capital
 
+
+#: An unknown word at least this frequent in English (Zipf: "does" 5.7, "help" 5.8, "water" 5.5,
+#: "tea" 4.7) is no name of a new person or item.
+VERY_COMMON_ZIPF = 5.6
 
 #: Words before a command's verb that say nothing about the request ("hey robot, could you please ...").
 _LEAD_FILLERS = frozenset("please pls plz hey hi hello robot could can would will you u kindly ok okay so now just".split())
