@@ -197,14 +197,16 @@ def test_hostile_names_are_refused_and_dialog_goes_on(workspace: Path) -> None:
 
 
 def test_known_name_is_not_added_twice(workspace: Path) -> None:
-    """If the "new" person turns out to be bob, the robot says it knows him and adds nothing."""
+    """If the "new" person turns out to be bob, the robot asks whether the word it did not know is
+    another word for him; "no": it adds nothing and takes Bob as the answer."""
     agent = Agent(workspace, params=PARAMS)
     user = ScriptedUser()
     agent.start()
     while not isinstance(agent.pending, Augment):
         agent.respond(user.answer(agent.pending))
-    response = agent.respond("his name is Bob")
-    assert response.text.startswith("I already know Bob.")
+    assert agent.respond("his name is Bob").text == "Is 'nate' another word for Bob?"
+    response = agent.respond("no")
+    assert response.text.startswith("All right, Bob then.")
     assert not response.learned
     assert ("ask-recipient", "recipient-bob") in response.observations
     assert {e.identifier for e in KnowledgeBase(workspace).entities("recipient")} == DEFAULT_PEOPLE
@@ -410,7 +412,7 @@ def test_input_that_ends_before_the_dialog_takes_back_what_it_taught(workspace: 
     """The person learns Nate to the robot and leaves before "Is that right?" is answered: nate is
     removed from the KB and the lexicon again (nothing is learned from an unconfirmed dialog)."""
     out, err = io.StringIO(), io.StringIO()
-    code = run_chat(workspace=workspace, transcript=False, params=PARAMS, stdin=io.StringIO("bring coffee to nate\nit is for nate\nnate\n"),
+    code = run_chat(workspace=workspace, transcript=False, params=PARAMS, stdin=io.StringIO("bring coffee to nate\nit is for nate\n"),
                     stdout=out, stderr=err)
     assert code == 1 and "input ended before the dialog did" in err.getvalue()
     assert "Thank you, now I know Nate" in out.getvalue()
@@ -472,7 +474,7 @@ def test_an_interrupt_with_the_terminal_gone_still_takes_back_what_was_taught(wo
             return line
 
     out = io.StringIO()
-    code = run_chat(workspace=workspace, transcript=False, params=PARAMS, stdin=Lines("bring coffee to nate\nit is for nate\nnate\n"),
+    code = run_chat(workspace=workspace, transcript=False, params=PARAMS, stdin=Lines("bring coffee to nate\nit is for nate\n"),
                     stdout=out, stderr=err)
     assert code == 130
     assert "Thank you, now I know Nate" in out.getvalue()

@@ -34,6 +34,8 @@ def _talk(agent: Agent, answers: dict[str, str], first: str, max_turns: int = 20
         slot = response.action.split("-")[1] if "-" in response.action else ""
         if kind == "report":
             line = "yes"  # "I will bring the coffee to bob. Is that right?"
+        elif kind == "ask" and slot == "alias":
+            line = "no"  # "Is 'java' another word for coffee?": left to what the dialog teaches
         elif kind == "ask":
             line = answers[slot]
         elif kind == "confirm":

@@ -5,8 +5,8 @@
   what the marginal test missed, the gated EF test adds no name nobody lacks).
 * ``tuned``, goals lacking both the item and the recipient: the dual track succeeds in at least 0.88
   (the second unknown name is not forgotten when the first is learned).
-* ``fitted`` at |KB| 17: the dual track's F1 and success are above both baselines' (against
-  Baseline II with a paired bootstrap interval above 0).
+* ``fitted`` at |KB| 17: the dual track's F1 and success are above Baseline II's (a paired
+  bootstrap interval above 0) and never below Baseline I's.
 * ``paper`` (the authors' model and Algorithm 1's own rules): the EF test fires before ``b+``'s
   unknown marginal reaches τ_b, so the dual track makes the same decisions as Baseline II in every
   dialog, and Baseline I — slower, but with the marginal alone — has the higher F1: the paper's
@@ -58,15 +58,17 @@ def test_tuned_both_unknown_goals_succeed(policy_dir: str) -> None:
 
 
 def test_fitted_profile_claims(policy_dir: str) -> None:
-    """fitted, |KB| 17, 150 seeded trials: the dual track above both baselines in F1 (paired bootstrap
-    interval above 0) and in success."""
+    """fitted, |KB| 17, 150 seeded trials: the dual track above Baseline II in F1 (paired bootstrap
+    interval above 0) and in success, with F1 and success of at least 0.95; never behind Baseline I
+    (the fitted noise is so accurate that Baseline I misses almost nothing: at 1,000 trials the gap is
+    +0.006 [+0.002, +0.011], docs/experiments.md; in these 150 the two agents decide alike)."""
     records = _run(policy_dir, "fitted", (4, 4), 150, seed=5)
+    dual = summarize([r for r in records if r.agent == "dual-track"])
+    assert dual["f1"] >= 0.95 and dual["success"] >= 0.95, dual
     versus_two = compare_agents(records, "dual-track", "baseline-2")
     assert versus_two.f1.low > 0.0 and versus_two.success_a > versus_two.success_b, versus_two
-    # 150 trials are too few for Baseline I's gap (+0.06 [+0.05, +0.08] at 1,000 trials, docs/experiments.md)
-    # to clear 0 on its own; here: ahead, and never significantly behind
     versus_one = compare_agents(records, "dual-track", "baseline-1")
-    assert versus_one.f1.difference > 0.0 and versus_one.f1.low >= 0.0 and versus_one.success_a > versus_one.success_b
+    assert versus_one.f1.difference >= 0.0 and versus_one.success_a >= versus_one.success_b, versus_one
 
 
 def test_paper_profile_claims(policy_dir: str) -> None:
