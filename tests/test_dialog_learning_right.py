@@ -391,3 +391,59 @@ def test_a_solve_stopped_by_the_safety_cap_says_so(tmp_path: Path) -> None:
     """Counted solving with a cap too short for the trials: the policy's origin names the cap."""
     agent = Agent(tmp_path / "ws", params={"solve_iterations": 10_000, "solve_seconds": 0.5, "knowledge_solve_seconds": 0})
     assert "safety cap" in agent.policy_origin and "of 10000 trials" in agent.policy_origin
+
+
+def test_a_name_the_confirmed_request_does_not_hold_is_taken_back(tmp_path: Path) -> None:
+    """"bring coffee to nate", "Priya" at the name prompt (learned), then "no, it is for bob" and the
+    report for Bob confirmed: nobody confirmed Priya, so she leaves the KB and the lexicon again, and
+    "nate" is not learned as a word for Bob."""
+    from lexicon.grammar import workspace_lexicon
+
+    ws = tmp_path / "ws"
+    agent = Agent(ws, seed=0, params={"transcript": False, "policy": "report"})
+    agent.start()
+    agent.respond("bring coffee to nate")
+    assert agent.respond("Priya").text.startswith("Thank you, now I know Priya.")
+    assert "priya" in entities(ws, "recipient")
+    assert agent.respond("no, it is for bob").text == "I will bring the coffee to Bob. Is that right?"
+    final = agent.respond("yes")
+    assert final.done and final.confirmed and final.request == Request("delivery", "coffee", "bob")
+    assert [lr.identifier for lr in final.undone] == ["priya"] and final.learned == ()
+    assert "priya" not in entities(ws, "recipient")
+    assert workspace_lexicon(ws).parse("bring coffee to priya").unknown_words == ("priya",)
+    assert workspace_lexicon(ws).parse("bring coffee to nate").unknown_words == ("nate",)
+
+
+@pytest.mark.parametrize("answer", ["i refuse", "someone else", "forget it", "help"])
+def test_refusals_at_the_name_prompt_are_no_names(tmp_path: Path, answer: str) -> None:
+    """No name is learned from a refusal; "forget it" ends the dialog, "help" lists what the robot knows."""
+    agent = Agent(tmp_path / "ws", seed=0, params={"transcript": False, "policy": "report"})
+    agent.start()
+    agent.respond("bring coffee to nate")
+    reply = agent.respond(answer)
+    expected = {"forget it": "All right, I will not do anything.", "help": "I can do these tasks"}
+    assert reply.text.startswith(expected.get(answer, "Sorry, I cannot learn that as a name")), reply.text
+    assert not agent.learned
+
+
+def test_a_request_naming_a_known_person_at_the_name_prompt_is_that_person(tmp_path: Path) -> None:
+    """"forget it, bring it to carol instead": no 'Forget' is learned; the robot asks about the word it
+    did not know and, told no, takes Carol."""
+    agent = Agent(tmp_path / "ws", seed=0, params={"transcript": False, "policy": "report"})
+    agent.start()
+    agent.respond("bring coffee to nate")
+    assert agent.respond("forget it, bring it to carol instead").text == "Is 'nate' another word for Carol?"
+    reply = agent.respond("no")
+    assert reply.text == "All right, Carol then. I will bring the coffee to Carol. Is that right?"
+    assert not agent.learned
+
+
+def test_a_name_said_back_is_in_letters_and_no_known_possessive(tmp_path: Path) -> None:
+    """"pls take me 2 ellens office": the robot does not say "2 Ellens" back, so a plain yes teaches nothing."""
+    agent = Agent(tmp_path / "ws", seed=0, params={"transcript": False, "policy": "report"})
+    agent.start()
+    reply = agent.respond("pls take me 2 ellens office")
+    assert "2 Ellens" not in reply.text
+    if reply.action.startswith("augment"):
+        assert agent.respond("yes").text.startswith("Sorry, I cannot learn that as a name")
+    assert not agent.learned
