@@ -7,7 +7,7 @@
   (the second unknown name is not forgotten when the first is learned).
 * ``fitted`` at |KB| 17: the dual track's F1 and success are above both baselines' (against
   Baseline II with a paired bootstrap interval above 0).
-* ``paper`` (the authors' model and Algorithm 1's own rules): the EF test fires before ``b+``'s
+* ``paper-printed`` (the authors' public model and Algorithm 1's rules as printed): the EF test fires before ``b+``'s
   unknown marginal reaches τ_b, so the dual track makes the same decisions as Baseline II in every
   dialog, and Baseline I — slower, but with the marginal alone — has the higher F1: the paper's
   ordering does not hold.
@@ -70,9 +70,9 @@ def test_fitted_profile_claims(policy_dir: str) -> None:
 
 
 def test_paper_profile_claims(policy_dir: str) -> None:
-    """paper, 3 x 3, 90 seeded trials: the dual track decides as Baseline II in every dialog, and
-    Baseline I's F1 is above both (the paper's ordering does not hold under its own rules)."""
-    records = _run(policy_dir, "paper", (3, 3), 90, seed=5)
+    """paper-printed, 3 x 3, 90 seeded trials: the dual track decides as Baseline II in every dialog, and
+    Baseline I's F1 is above both (the paper's ordering does not hold under its rules as printed)."""
+    records = _run(policy_dir, "paper-printed", (3, 3), 90, seed=5)
     by = {a: {r.trial: r for r in records if r.agent == a} for a in AGENTS}
     assert all((by["dual-track"][t].decisions, by["dual-track"][t].added) == (by["baseline-2"][t].decisions, by["baseline-2"][t].added)
                for t in by["dual-track"])

@@ -36,10 +36,16 @@ def _common(p: argparse.ArgumentParser) -> None:
                    help="observation: answers drawn from the knowledge-track model (as the paper); "
                         "language: answers in words through the parser (default: observation)")
     p.add_argument("--seed", type=int, default=0, help="root seed (default 0)")
-    p.add_argument("--profile", choices=("paper", "tuned", "fitted"), default="tuned",
-                   help="what every agent shares: paper = the paper's Algorithm 1 on its authors' simulator's model "
-                        "(rewards +-100, wh-answers right with 1/n^0.3, b+ only after confirming questions, "
-                        "thresholds by the paper's formulas, 50 turns); tuned = ours (default)")
+    p.add_argument("--profile", choices=("paper", "paper-printed", "tuned", "fitted"), default="tuned",
+                   help="what every agent shares: paper = the authors' experiment code (rewards +-40, "
+                        "tau_b = 1 - the printed formula, h quadratic in |I|*|R|, their EF count and cycle: "
+                        "item and recipient added at once; our solver's policies); paper-printed = the paper's "
+                        "Algorithm 1 as printed on its authors' public simulator's model (rewards +-100, the "
+                        "printed tau_b); tuned = ours (default); fitted = tuned with the fitted noise")
+    p.add_argument("--user-noise", choices=("independent", "per-dialog"), default="independent",
+                   help="the observation-level user's draws: independent (default) or per-dialog = the "
+                        "authors' experiment code's one random number per dialog until the KB grows "
+                        "(a sensitivity option)")
     p.add_argument("--max-turns", type=int, default=None,
                    help="turn cap; reaching it costs the wrong-report penalty (default: the profile's, 50 paper, 30 tuned)")
     p.add_argument("--unknown-share", type=float, default=0.5,
@@ -258,7 +264,7 @@ def _simulate(args: argparse.Namespace) -> int:
                                   unknown_share=args.unknown_share, both_share=args.both_share,
                                   goal_mix=args.goal_mix, solve_seconds=args.solve_seconds,
                                   solve_iterations=args.solve_iterations or None, policy_dir=policies,
-                                  noise=_noise(args), policy=args.policy)
+                                  noise=_noise(args), policy=args.policy, user_noise=args.user_noise)
     except (ValueError, KeyError) as exc:
         print(f"ccgdialog simulate: {exc}", file=sys.stderr)
         return 2
@@ -303,7 +309,7 @@ def _experiment(args: argparse.Namespace) -> int:
                                   unknown_share=args.unknown_share, both_share=args.both_share,
                                   goal_mix=args.goal_mix, solve_seconds=args.solve_seconds, solve_iterations=args.solve_iterations or None,
                                   policy_dir=_policy_dir(args, args.out),
-                                  noise=_noise(args), policy=args.policy)
+                                  noise=_noise(args), policy=args.policy, user_noise=args.user_noise)
     except (ValueError, KeyError) as exc:
         print(f"ccgdialog experiment: {exc}", file=sys.stderr)
         return 2

@@ -13,6 +13,12 @@ is a function of records:
   A trial can count TP and FP (first the wrong kind, then the right one).
   Precision = ΣTP / (ΣTP + ΣFP), recall = ΣTP / (ΣTP + ΣFN), F1 their harmonic mean,
   over the trials of a batch (0 when a denominator is 0).
+* **kind-blind KB-update counts** per trial (:func:`kind_blind_counts`, the authors' experiment
+  code's metric): the trial is positive when the goal lacked an entity (``needed``) and predicted
+  positive when the robot decided to add an entity at any point, of whatever kind; ``TP`` = both,
+  ``FP`` = added without need, ``FN`` = needed and never added (a dialog stopped by the turn cap
+  without adding is one). ``f1_any``, ``precision_any``, ``recall_any`` are their micro ratios over
+  the trials of a batch, as above.
 * **accuracy** of the augmentation decision (:func:`accurate`): the first decision about
   the KB was right — no entity missing and never asked to add one, or one missing and
   the first request to add was for its kind.
@@ -43,6 +49,7 @@ __all__ = [
     "batch_summary",
     "by_size_and_agent",
     "f1_score",
+    "kind_blind_counts",
     "mean_std",
     "success",
     "summarize",
@@ -120,7 +127,8 @@ class TrialRecord:
         row = asdict(self)
         row["decisions"] = ";".join(f"{t}:{k}" for t, k in self.decisions)
         row["added"] = ";".join(f"{k}:{n}" for k, n in self.added)
-        row.update(needed=self.needed, tp=tp, fp=fp, fn=fn, accurate=accurate(self), success=success(self),
+        tp_any, fp_any, fn_any = kind_blind_counts(self)
+        row.update(needed=self.needed, tp=tp, fp=fp, fn=fn, tp_any=tp_any, fp_any=fp_any, fn_any=fn_any, accurate=accurate(self), success=success(self),
                    update_turn="" if turn is None else turn)
         return row
 
@@ -161,6 +169,20 @@ def update_counts(r: TrialRecord) -> tuple[int, int, int]:
     return tp, fp, fn
 
 
+def kind_blind_counts(r: TrialRecord) -> tuple[int, int, int]:
+    """``(TP, FP, FN)`` of one trial by the authors' experiment code's metric: needed against added at any
+    point, the kind and the name not looked at; each 0 or 1.
+
+    >>> base = dict(agent="a", level="observation", kb_size=17, n_items=4, n_recipients=4, trial=0, batch=0,
+    ...             goal="g", report=None, report_correct=False, stopped=False, turns=3, qa_cost=3.0, reward=-3.0)
+    >>> kind_blind_counts(TrialRecord(**base, unknown_kind="item", unknown_name="pop",
+    ...                               decisions=((2, "recipient"),), added=(("recipient", "nate"),)))
+    (1, 0, 0)
+    """
+    augmented = bool(r.decisions)
+    return int(r.needed and augmented), int(augmented and not r.needed), int(r.needed and not augmented)
+
+
 def accurate(r: TrialRecord) -> bool:
     """The first decision about the KB was right (see the module docstring)."""
     if not r.needed:
@@ -194,7 +216,8 @@ def f1_score(tp: float, fp: float, fn: float) -> tuple[float, float, float]:
 
 #: The metrics of :func:`summarize`, in table order.
 METRICS: tuple[str, ...] = (
-    "f1", "precision", "recall", "accuracy", "success", "qa_cost", "reward", "turns", "update_turn", "trials",
+    "f1", "precision", "recall", "f1_any", "precision_any", "recall_any", "accuracy", "success", "qa_cost", "reward",
+    "turns", "update_turn", "trials",
 )
 
 
@@ -208,11 +231,16 @@ def summarize(records: Sequence[TrialRecord]) -> dict[str, float]:
         return {m: math.nan for m in METRICS} | {"trials": 0.0}
     counts = np.array([update_counts(r) for r in records], dtype=float).sum(axis=0)
     precision, recall, f1 = f1_score(*counts)
+    blind = np.array([kind_blind_counts(r) for r in records], dtype=float).sum(axis=0)
+    precision_any, recall_any, f1_any = f1_score(*blind)
     turns = [t for r in records if (t := update_turn(r)) is not None]
     return {
         "f1": f1,
         "precision": precision,
         "recall": recall,
+        "f1_any": f1_any,
+        "precision_any": precision_any,
+        "recall_any": recall_any,
         "accuracy": float(np.mean([accurate(r) for r in records])),
         "success": float(np.mean([success(r) for r in records])),
         "qa_cost": float(np.mean([r.qa_cost for r in records])),

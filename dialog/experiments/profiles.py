@@ -5,13 +5,21 @@ for updating ``b`` and ``b+``; only the augmentation trigger differs
 (:mod:`dialog.experiments.agents`). A profile fixes those shared parts:
 
 ``paper``
-    The paper's setting as its authors' public simulator runs it: rewards ±100 for a
-    report, -1.5 for a wh-question and -1 for a confirming one, discount 0.999, a
-    wh-answer right with ``1 / n^0.3`` for a slot of ``n`` values (wrong answers spread
-    evenly), a yes/no right with 0.8, a known value never confirmed when the entity is
-    unknown, a 50-turn cap; Algorithm 1 exactly: ``b+`` updated only after confirming
-    questions, ``τ_b`` and ``Δ`` by the paper's formulas of ``|KB|``, ``h`` by the
-    authors' linear fit.
+    The authors' own experiment code (the simulation behind the paper's section IV,
+    :mod:`dialog.experiments.authors`) with our solver in place of their SARSOP policies:
+    rewards ±40 for a report, -1.5 for a wh-question and -1 for a confirming one, discount
+    0.999, a wh-answer right with ``1 / n^0.3`` for a slot of ``n`` values (wrong answers spread
+    evenly), a yes/no right with 0.8 and a yes with 0.2 to "is it X?" for a known ``X`` when the
+    entity is the unknown one (their knowledge-track model is the ordinary model of one more item
+    and recipient), S+ with the both-unknown state, a 50-turn cap; their dialog cycle
+    (``cycle="authors"``): ``τ_b = 1/(1+e^n) + 1/n`` (1 − the printed formula), ``h`` quadratic
+    in ``|I|·|R|``, the EF count of sign changes (``sign(0) = +1``) before the trigger, the
+    trigger asked after a question is chosen, adding the item and the recipient at once.
+``paper-printed``
+    The paper's Algorithm 1 as printed, on the authors' public simulator's model: rewards ±100,
+    a known value never confirmed when the entity is unknown, ``b+`` updated only after
+    confirming questions, ``τ_b`` and ``Δ`` by the printed formulas of ``|KB|``, ``h`` by the
+    authors' linear fit, the trigger first in every iteration, one kind added after a naming turn.
 ``tuned``
     Ours (the shipped ``dialog.yaml``): reports ±30, discount 0.99, wh-answers right
     with 0.8 falling 0.02 per value past 4, a 30-turn cap; ``b+`` also updated after
@@ -58,6 +66,9 @@ class Profile:
         max_turns: the turn cap; a dialog reaching it costs the wrong-report penalty.
         fitted: the observation noise is the fitted one (:func:`dialog.model.fitted_noise`), with
             ``model`` on top.
+        cycle: ``"algorithm1"``: the dialog loop of :func:`dialog.experiments.runner.run_trial` over
+            :meth:`dialog.manager.DialogManager.decide`; ``"authors"``: the authors' experiment
+            code's cycle (:func:`dialog.experiments.authors.run_authors_trial`).
     """
 
     name: str
@@ -66,13 +77,31 @@ class Profile:
     manager: ManagerParams
     max_turns: int
     fitted: bool = False
+    cycle: str = "algorithm1"
+
+    def __post_init__(self) -> None:
+        if self.cycle not in ("algorithm1", "authors"):
+            raise ValueError(f"profile {self.name}: cycle must be 'algorithm1' or 'authors', found {self.cycle!r}")
 
     def model_params(self, overrides: Mapping[str, Any] | None = None) -> ModelParams:
         """The profile's POMDP parameters, with ``overrides`` on top."""
         return load_params({**dict(self.model), **dict(overrides or {})}, fitted=self.fitted)
 
 
-#: The authors' public simulator's POMDP numbers (its generator and simulator scripts).
+#: The authors' experiment code's POMDP numbers (the generator writes every model, the knowledge
+#: track's too, as an ordinary model: ±40, and a wrong "is it X?" is a yes with 0.2 whatever the truth).
+_AUTHORS_MODEL: tuple[tuple[str, Any], ...] = (
+    ("discount", 0.999),
+    ("reward_confirm", -1.0),
+    ("reward_wh", -1.5),
+    ("reward_correct_report", 40.0),
+    ("reward_wrong_report", -40.0),
+    ("yes_no_accuracy", 0.8),
+    ("wh_accuracy_exponent", 0.3),
+    ("confirm_yes_when_unknown", 0.2),
+)
+
+#: The authors' public simulator's POMDP numbers (its generator and simulator scripts on a later branch).
 _PAPER_MODEL: tuple[tuple[str, Any], ...] = (
     ("discount", 0.999),
     ("reward_confirm", -1.0),
@@ -94,7 +123,16 @@ _OURS = ManagerParams(update_plus_on_wh=True, tau_b=0.8, entropy_threshold=0.5, 
 PROFILES: dict[str, Profile] = {
     "paper": Profile(
         "paper",
-        "the paper's Algorithm 1 on its authors' simulator's model",
+        "the authors' experiment code: their model (+-40), thresholds (tau_b = 1 - the printed formula, h quadratic "
+        "in |I|*|R|), EF count and dialog cycle (item and recipient added at once), with our solver's policies",
+        _AUTHORS_MODEL,
+        ManagerParams(),
+        50,
+        cycle="authors",
+    ),
+    "paper-printed": Profile(
+        "paper-printed",
+        "the paper's Algorithm 1 as printed (tau_b by the printed formula) on its authors' public simulator's model",
         _PAPER_MODEL,
         ManagerParams(),
         50,
@@ -158,7 +196,8 @@ def differences(profile: str | Profile, model_overrides: Mapping[str, Any] | Non
     """Every model, manager and run parameter in which ``profile`` (with the overrides) differs from ``paper``.
 
     The paper's ``τ_b``, ``Δ`` and ``h`` are formulas of the domain: a fixed value shows as a
-    difference against "formula of |KB|".
+    difference against "formula of |KB|". The dialog cycle (``paper``: the authors', with their
+    formulas of ``τ_b`` and ``h``; the others: Algorithm 1 with the printed ones) shows as ``cycle``.
 
     >>> [d.parameter for d in differences("paper")]
     []
@@ -184,4 +223,6 @@ def differences(profile: str | Profile, model_overrides: Mapping[str, Any] | Non
     turns = mine.max_turns if max_turns is None else max_turns
     if turns != paper.max_turns:
         out.append(Difference("max_turns", str(paper.max_turns), str(turns)))
+    if mine.cycle != paper.cycle:
+        out.append(Difference("cycle", paper.cycle, mine.cycle))
     return tuple(out)

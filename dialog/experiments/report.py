@@ -104,10 +104,12 @@ def summary_sections(
     label: Callable[[str], str],
     tau_b: float | None,
     seed: int = 0,
+    tau_of: Callable[[int], float] | None = None,
 ) -> list[str]:
     """The Markdown lines of the ordering, the paired comparisons and the diagnostics.
 
-    ``tau_b`` is the fixed threshold of the run's profile, ``None`` for the paper's formula.
+    ``tau_b`` is the fixed threshold of the run's profile, ``None`` for a formula of ``|KB|``: ``tau_of``,
+    else the paper's printed one.
     """
     lines: list[str] = []
     others = [a for a in agents if a != "dual-track"] if "dual-track" in agents else []
@@ -147,7 +149,7 @@ def summary_sections(
         "|---|---|---|---|---|---|",
     ]
     for size in sizes:
-        threshold = tau_b if tau_b is not None else paper_tau_b(size)
+        threshold = tau_b if tau_b is not None else (tau_of or paper_tau_b)(size)
         for a in agents:
             found = groups.get((size, a))
             if not found:

@@ -54,7 +54,17 @@ from dialog.experiments.report import interval_text, metric_interval, summary_se
 from dialog.model import DialogModel, KnowledgeModel, build_dialog_model, build_knowledge_model, synthetic_requests
 from dialog.pomdp import POMDP
 from dialog.pomdp.policy import AlphaVectorPolicy
-from dialog.experiments.simulate import Domain, Goal, GoalMix, LanguageUser, NoiseModel, ObservationUser, goal_mix, sample_goal
+from dialog.experiments.simulate import (
+    Domain,
+    Goal,
+    GoalMix,
+    LanguageUser,
+    NoiseModel,
+    ObservationUser,
+    PerDialogUser,
+    goal_mix,
+    sample_goal,
+)
 from grammars import atomic_write
 
 #: The time cap of a counted solve (at least; four times ``solve_seconds`` if that is more): far above
@@ -70,6 +80,7 @@ __all__ = [
     "ExperimentConfig",
     "ExperimentResult",
     "ModelCache",
+    "AUTHORS_CODE_F1",
     "PAPER_F1",
     "aggregate",
     "parse_kb_sizes",
@@ -84,6 +95,18 @@ PAPER_F1: dict[str, dict[int, tuple[float, float]]] = {
     "dual-track": {17: (0.79, 0.020), 26: (0.77, 0.025), 37: (0.62, 0.011)},
     "baseline-1": {17: (0.59, 0.030), 26: (0.52, 0.016), 37: (0.47, 0.019)},
     "baseline-2": {17: (0.61, 0.017), 26: (0.66, 0.007), 37: (0.46, 0.022)},
+}
+
+#: F1 (dual track, Baseline I, Baseline II) that the authors' experiment code itself gives, 2,000 trials,
+#: by its own kind-blind per-trial metric: ``published`` as committed (its user draws one number per
+#: dialog), ``independent`` with every answer its own draw (docs/experiments.md).
+AUTHORS_CODE_F1: dict[str, dict[str, dict[int, float]]] = {
+    "published": {"dual-track": {17: 0.732, 26: 0.603, 37: 0.412},
+                  "baseline-1": {17: 0.665, 26: 0.527, 37: 0.293},
+                  "baseline-2": {17: 0.728, 26: 0.559, 37: 0.374}},
+    "independent": {"dual-track": {17: 0.732, 26: 0.728, 37: 0.552},
+                    "baseline-1": {17: 0.758, 26: 0.688, 37: 0.436},
+                    "baseline-2": {17: 0.733, 26: 0.725, 37: 0.507}},
 }
 
 
@@ -149,6 +172,9 @@ class ExperimentConfig:
         policy: the dialog policy: ``"flat"`` (the point-based solver's, on the flat POMDP), ``"summary"``
             (the summary-space policy of :mod:`dialog.summary` over implicit models) or ``"auto"``
             (flat up to 10 x 10 requests, summary above: :func:`dialog.summary.choose_policy`).
+        user_noise: the observation-level user's draws: ``"independent"`` (every answer its own draw) or
+            ``"per-dialog"`` (:class:`~dialog.experiments.simulate.PerDialogUser`, the authors' experiment
+            code's one number per dialog until the KB grows; a sensitivity option).
     """
 
     trials: int = 3000
@@ -169,6 +195,7 @@ class ExperimentConfig:
     policy_dir: str = "."
     model_overrides: tuple[tuple[str, Any], ...] = ()
     policy: str = "auto"
+    user_noise: str = "independent"
 
     def __post_init__(self) -> None:
         if self.trials < 1 or self.batches < 1 or self.batches > self.trials:
@@ -177,7 +204,13 @@ class ExperimentConfig:
             raise ValueError(f"level must be 'observation' or 'language', found {self.level!r}")
         if self.max_turns is not None and self.max_turns < 1:
             raise ValueError(f"max_turns must be at least 1, found {self.max_turns}")
-        get_profile(self.profile)
+        profile = get_profile(self.profile)
+        if self.user_noise not in ("independent", "per-dialog"):
+            raise ValueError(f"user_noise must be 'independent' or 'per-dialog', found {self.user_noise!r}")
+        if self.user_noise == "per-dialog" and self.level != "observation":
+            raise ValueError("user_noise 'per-dialog' is a user of the observation level")
+        if profile.cycle == "authors" and (self.level != "observation" or self.policy == "summary"):
+            raise ValueError(f"profile {profile.name}: the authors' cycle runs at the observation level with flat policies")
         if self.policy not in ("auto", "flat", "summary"):
             raise ValueError(f"policy must be 'auto', 'flat' or 'summary', found {self.policy!r}")
         for n_i, n_r in self.sizes:
@@ -195,8 +228,9 @@ class ExperimentConfig:
 
     @property
     def both_unknown(self) -> bool:
-        """Whether some goal lacks both entities, so the knowledge track needs its both-unknown state."""
-        return any(self.mix(n_i, n_r).both > 0 for n_i, n_r in self.sizes)
+        """Whether the knowledge track has its both-unknown state: some goal lacks both entities, or the
+        profile runs the authors' cycle (their S+ always has it)."""
+        return get_profile(self.profile).cycle == "authors" or any(self.mix(n_i, n_r).both > 0 for n_i, n_r in self.sizes)
 
     @property
     def turn_cap(self) -> int:
@@ -432,9 +466,18 @@ def run_trial(
     goal: Goal = sample_goal(domain, _rng(config.seed, key + (0,)), mix.unknown, mix.item, mix.both)
     user_rng, robot_rng = _rng(config.seed, key + (1,)), _rng(config.seed, key + (2,))
     language = config.level == "language"
-    user: Any = LanguageUser(goal, user_rng, config.noise, domain) if language else ObservationUser(goal, user_rng)
+    user: Any
+    if language:
+        user = LanguageUser(goal, user_rng, config.noise, domain)
+    else:
+        user = PerDialogUser(goal, user_rng) if config.user_noise == "per-dialog" else ObservationUser(goal, user_rng)
+    profile = get_profile(config.profile)
+    shared = spec.params if spec.params is not None else profile.manager
+    if profile.cycle == "authors":
+        from dialog.experiments.authors import run_authors_trial
+
+        return run_authors_trial(config, spec, n_items, n_recipients, trial, cache, goal, user, shared, transcript)
     dialog, knowledge, policy = cache.models(domain, policy_kind)
-    shared = spec.params if spec.params is not None else get_profile(config.profile).manager
     params = dataclasses.replace(shared, max_turns=None)
     manager = DialogManager(dialog, knowledge, policy, params, spec.trigger_factory())
     p = dialog.params
@@ -498,6 +541,8 @@ def run_trial(
                 dialog, knowledge, policy = cache.models(domain, policy_kind)
                 manager.augment(kind, name, dialog, knowledge, policy)  # type: ignore[arg-type]
                 added.append((kind, name))
+                if isinstance(user, PerDialogUser):
+                    user.augmented()
                 log(f"  added {kind} {name} to the KB ({len(domain.items)} items x {len(domain.recipients)} recipients)")
             else:
                 _dismiss(manager, kind)
@@ -617,9 +662,11 @@ def _solve_shape(job: tuple[ExperimentConfig, int, int, str],
 def _shapes(config: ExperimentConfig) -> list[tuple[int, int, str]]:
     """Every shape a dialog can reach with the kind of policy its start shape has (a dialog keeps it)."""
     out: list[tuple[int, int, str]] = []
+    authors = get_profile(config.profile).cycle == "authors"  # adds the item and the recipient at once
     for n_i, n_r in config.sizes:
         kind = config.policy_for(n_i, n_r)
-        for shape in ((n_i, n_r, kind), (n_i + 1, n_r, kind), (n_i, n_r + 1, kind)):
+        grown = ((n_i + 1, n_r + 1, kind),) if authors else ((n_i + 1, n_r, kind), (n_i, n_r + 1, kind))
+        for shape in ((n_i, n_r, kind), *grown):
             if shape not in out:
                 out.append(shape)
     return out
@@ -812,7 +859,9 @@ def summary_markdown(result: ExperimentResult, command: str = "") -> str:
         lines += ["```", command, "```", ""]
     lines += [
         f"Wall time {result.seconds:.1f} s with {result.jobs} process(es) (policies: {result.solve_seconds:.1f} s). "
-        f"Goal mix {cfg.goal_mix or 'custom'}: {_mix_text(cfg)}; turn cap {cfg.turn_cap}. Values: mean (std) over batches.",
+        f"Goal mix {cfg.goal_mix or 'custom'}: {_mix_text(cfg)}; turn cap {cfg.turn_cap}; user answers "
+        f"{'one random number per dialog until the KB grows (the authors’ code’s user, a sensitivity option)' if cfg.user_noise == 'per-dialog' else 'independent draws'}. "
+        "Values: mean (std) over batches (distinct seeds per batch; the authors' code reran the same seeds in every batch, so its std is 0).",
         "",
         _solves_text(result),
         "",
@@ -825,15 +874,20 @@ def summary_markdown(result: ExperimentResult, command: str = "") -> str:
         lines += ["| parameter | paper | this run |", "|---|---|---|"]
         lines += [f"| {d.parameter} | {d.paper} | {d.value} |" for d in diffs]
     else:
-        lines += ["No parameter differs from the paper's setting (its authors' public simulator's model)."]
+        lines += ["No parameter differs from the profile `paper` (the authors' experiment code's setting)."]
     lines += [
         "",
         "## Table 3: F1 of the KB update",
         "",
-        "Paper: Table 3 of the paper (mean and std over its 5 batches). F1 ± is the 95% t-interval of the mean over this run's batches.",
+        "F1: ours, per entity and kind-aware (a wrong kind or entity added is a false positive). Kind-blind F1: "
+        "the authors' experiment code's, per trial: needed against added at any point, of any kind. "
+        "Paper: Table 3 of the paper (mean and std over its 5 batches; reproduced by no version of the authors' code). "
+        "Authors' code: the kind-blind F1 their experiment code gives at 2,000 trials, with independent answers / "
+        "as published (one random number per dialog). ± is the 95% t-interval of the mean over this run's batches.",
         "",
-        "| Agent | |KB| | F1 (std) | F1 ± 95% | paper F1 (std) | precision | recall |",
-        "|---|---|---|---|---|---|---|",
+        "| Agent | |KB| | F1 (std) | F1 ± 95% | kind-blind F1 (std) | kind-blind F1 ± 95% | paper F1 (std) | "
+        "authors' code: independent / published | precision | recall |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for size in sizes:
         for a in cfg.agents:
@@ -843,7 +897,10 @@ def summary_markdown(result: ExperimentResult, command: str = "") -> str:
             paper = PAPER_F1.get(a, {}).get(size)
             ptxt = f"{paper[0]:.2f} ({paper[1]:.3f})" if paper else "–"
             rs = groups.get((size, a), [])
-            lines.append(f"| {label[a]} | {size} | {_fmt(m['f1'])} | {interval_text(*metric_interval(rs, 'f1'))} | {ptxt} | "
+            code = [AUTHORS_CODE_F1[k].get(a, {}).get(size) for k in ("independent", "published")]
+            ctxt = " / ".join("–" if c is None else f"{c:.3f}" for c in code) if any(c is not None for c in code) else "–"
+            lines.append(f"| {label[a]} | {size} | {_fmt(m['f1'])} | {interval_text(*metric_interval(rs, 'f1'))} | "
+                         f"{_fmt(m['f1_any'])} | {interval_text(*metric_interval(rs, 'f1_any'))} | {ptxt} | {ctxt} | "
                          f"{_fmt(m['precision'])} | {_fmt(m['recall'])} |")
     lines += [
         "",
@@ -861,7 +918,10 @@ def summary_markdown(result: ExperimentResult, command: str = "") -> str:
                 f"| {label[a]} | {size} | {_fmt(m['qa_cost'])} | {_fmt(m['success'])} | {_fmt(m['reward'])} | "
                 f"{_fmt(m['turns'])} | {_fmt(m['accuracy'])} | {_fmt(m['update_turn'])} |"
             )
-    lines += summary_sections(result.records, cfg.agents, sizes, lambda a: label[a], profile.manager.tau_b, cfg.seed)
+    tau_of = None
+    if profile.cycle == "authors":
+        from dialog.experiments.authors import authors_tau_b as tau_of
+    lines += summary_sections(result.records, cfg.agents, sizes, lambda a: label[a], profile.manager.tau_b, cfg.seed, tau_of)
     return "\n".join(lines) + "\n"
 
 

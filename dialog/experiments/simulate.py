@@ -52,6 +52,7 @@ __all__ = [
     "LanguageUser",
     "NoiseModel",
     "ObservationUser",
+    "PerDialogUser",
     "UNKNOWN_ITEMS",
     "UNKNOWN_RECIPIENTS",
     "draw_observation",
@@ -328,6 +329,50 @@ class ObservationUser:
         """The answer to "what is the name of the new ``kind``?": the goal's value of that slot."""
         value = self.goal.value(kind)
         return value if value is not None else ""
+
+
+@dataclass(slots=True)
+class PerDialogUser(ObservationUser):
+    """The authors' experiment code's user: one uniform number per dialog answers every question.
+
+    Their simulator re-seeds the random generator with the trial number before every answer to a
+    question, so within a dialog every such answer is the observation at the same point ``u`` of its
+    distribution's cumulative sum (observations in model order: the slot's values, the unknown one
+    last, then yes, no, none), and a new ``u`` comes only when the KB grows (the seed counts the
+    recipients). So about a fifth of the dialogs answer no to every confirming question (``u`` above
+    0.8) and a fifth yes to every one (``u`` below 0.2). A sensitivity option (``--user-noise
+    per-dialog``), never a default. Answers to a request to reword, and the random value the dialog
+    track hears for an unknown name, are drawn from ``rng`` as they come.
+
+    Args:
+        goal, rng: as :class:`ObservationUser`; ``u`` is drawn from ``rng`` at the start.
+    """
+
+    u: float = field(default=-1.0, init=False)
+    _fixed: bool = field(default=False, init=False)
+
+    def __post_init__(self) -> None:
+        self.u = float(self.rng.random())
+
+    def augmented(self) -> None:
+        """The KB grew: a new number answers the questions from now on."""
+        self.u = float(self.rng.random())
+
+    def answer(self, decision: Decision, dialog: DialogModel, knowledge: KnowledgeModel, domain: Domain) -> list[Observation]:
+        """As :meth:`ObservationUser.answer`; a question's answer is the observation at ``u``."""
+        self._fixed = isinstance(decision, Ask)
+        try:
+            return ObservationUser.answer(self, decision, dialog, knowledge, domain)
+        finally:
+            self._fixed = False
+
+    def draw(self, knowledge: KnowledgeModel, plus_action: int, state: int) -> int:
+        """The observation at ``u`` of ``O+(· | plus_action, state)`` when answering a question, else a fresh draw."""
+        if not self._fixed:
+            return ObservationUser.draw(self, knowledge, plus_action, state)
+        cols, p = knowledge.pomdp.observation_row(plus_action, state)
+        cdf = np.cumsum(p / p.sum())
+        return int(cols[min(int(np.searchsorted(cdf, self.u, side="right")), cols.size - 1)])
 
 
 # --------------------------------------------------------------------------- language level
