@@ -15,6 +15,7 @@ from grammars import lazy_face
 
 __all__ = [
     "ALL",
+    "AUTHORS_CODE_F1",
     "AgentSpec",
     "Checkpoint",
     "Difference",
@@ -38,6 +39,7 @@ __all__ = [
     "PAPER_F1",
     "PROFILES",
     "PairedComparison",
+    "PerDialogUser",
     "Profile",
     "ScriptedUser",
     "SimUser",
@@ -47,6 +49,8 @@ __all__ = [
     "accurate",
     "agent_names",
     "aggregate",
+    "authors_entropy_threshold",
+    "authors_tau_b",
     "batch_summary",
     "bootstrap_f1_difference",
     "by_size_and_agent",
@@ -59,6 +63,7 @@ __all__ = [
     "get_profile",
     "goal_mix",
     "interval_text",
+    "kind_blind_counts",
     "make_users",
     "mcnemar",
     "mean_interval",
@@ -70,6 +75,7 @@ __all__ = [
     "plot_cost_success_reward",
     "register_agent",
     "resolve_agents",
+    "run_authors_trial",
     "run_experiment",
     "run_trial",
     "sample_goal",
@@ -85,6 +91,7 @@ __all__ = [
 #: Where each public name is defined; the module is imported when the name is first read.
 _EXPORTS = {
     "ALL": "dialog.experiments.agents",
+    "AUTHORS_CODE_F1": "dialog.experiments.runner",
     "AgentSpec": "dialog.experiments.agents",
     "Checkpoint": "dialog.experiments.learning",
     "Difference": "dialog.experiments.profiles",
@@ -108,6 +115,7 @@ _EXPORTS = {
     "PAPER_F1": "dialog.experiments.runner",
     "PROFILES": "dialog.experiments.profiles",
     "PairedComparison": "dialog.experiments.stats",
+    "PerDialogUser": "dialog.experiments.simulate",
     "Profile": "dialog.experiments.profiles",
     "ScriptedUser": "dialog.experiments.demo",
     "SimUser": "dialog.experiments.learning",
@@ -117,6 +125,8 @@ _EXPORTS = {
     "accurate": "dialog.experiments.metrics",
     "agent_names": "dialog.experiments.agents",
     "aggregate": "dialog.experiments.runner",
+    "authors_entropy_threshold": "dialog.experiments.authors",
+    "authors_tau_b": "dialog.experiments.authors",
     "batch_summary": "dialog.experiments.metrics",
     "bootstrap_f1_difference": "dialog.experiments.stats",
     "by_size_and_agent": "dialog.experiments.metrics",
@@ -129,6 +139,7 @@ _EXPORTS = {
     "get_profile": "dialog.experiments.profiles",
     "goal_mix": "dialog.experiments.simulate",
     "interval_text": "dialog.experiments.report",
+    "kind_blind_counts": "dialog.experiments.metrics",
     "make_users": "dialog.experiments.learning",
     "mcnemar": "dialog.experiments.stats",
     "mean_interval": "dialog.experiments.stats",
@@ -140,6 +151,7 @@ _EXPORTS = {
     "plot_cost_success_reward": "dialog.experiments.plots",
     "register_agent": "dialog.experiments.agents",
     "resolve_agents": "dialog.experiments.agents",
+    "run_authors_trial": "dialog.experiments.authors",
     "run_experiment": "dialog.experiments.runner",
     "run_trial": "dialog.experiments.runner",
     "sample_goal": "dialog.experiments.simulate",
@@ -159,10 +171,11 @@ if TYPE_CHECKING:  # the names as type checkers and editors see them
     from dialog.experiments.demo import ScriptedUser
     from dialog.experiments.fuzz import FuzzOutcome, fuzz_dialog
     from dialog.experiments.learning import Checkpoint, SimUser, make_users
-    from dialog.experiments.metrics import METRICS, TrialRecord, accurate, batch_summary, by_size_and_agent, f1_score, mean_std, success, summarize, update_counts, update_turn
+    from dialog.experiments.authors import authors_entropy_threshold, authors_tau_b, run_authors_trial
+    from dialog.experiments.metrics import METRICS, TrialRecord, accurate, kind_blind_counts, batch_summary, by_size_and_agent, f1_score, mean_std, success, summarize, update_counts, update_turn
     from dialog.experiments.plots import plot_accuracy_turn, plot_cost_success_reward
-    from dialog.experiments.runner import run_experiment, ExperimentConfig, ExperimentResult, ModelCache, PAPER_F1, aggregate, parse_kb_sizes, run_trial, summary_markdown, write_outputs
+    from dialog.experiments.runner import run_experiment, ExperimentConfig, ExperimentResult, ModelCache, AUTHORS_CODE_F1, PAPER_F1, aggregate, parse_kb_sizes, run_trial, summary_markdown, write_outputs
     from dialog.experiments.stats import F1Difference, McNemar, PairedComparison, bootstrap_f1_difference, compare_agents, mcnemar, mean_interval
     from dialog.experiments.profiles import PROFILES, Difference, Profile, differences, get_profile
     from dialog.experiments.report import interval_text, metric_interval, ordering_verdict, summary_sections
-    from dialog.experiments.simulate import GOAL_MIXES, GoalMix, goal_mix, Domain, Goal, KNOWN_ITEMS, KNOWN_RECIPIENTS, LanguageUser, NoiseModel, ObservationUser, UNKNOWN_ITEMS, UNKNOWN_RECIPIENTS, sample_goal
+    from dialog.experiments.simulate import GOAL_MIXES, GoalMix, goal_mix, Domain, Goal, KNOWN_ITEMS, KNOWN_RECIPIENTS, LanguageUser, NoiseModel, ObservationUser, PerDialogUser, UNKNOWN_ITEMS, UNKNOWN_RECIPIENTS, sample_goal

@@ -152,7 +152,7 @@ class ExperimentConfig:
         agents: agent names (see :mod:`dialog.experiments.agents`).
         level: ``"observation"`` or ``"language"``.
         seed: the root seed.
-        profile: ``"paper"`` or ``"tuned"`` (:mod:`dialog.experiments.profiles`): the model, the
+        profile: ``"paper"``, ``"paper-printed"``, ``"tuned"`` or ``"fitted"`` (:mod:`dialog.experiments.profiles`): the model, the
             belief-update rules and the turn cap every agent of the run shares.
         max_turns: turn cap; a dialog reaching it ends with the wrong-report penalty; ``None``:
             the profile's.
