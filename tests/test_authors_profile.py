@@ -129,7 +129,10 @@ def test_per_dialog_user_answers_every_question_at_one_number() -> None:
     """One uniform number u per dialog: the answer is the observation at u of the cumulative row. Truth coffee,
     "is it coffee?": yes 0.8 comes first, so u = 0.9 answers no every time. "What item?": the 5 values in
     order coffee, coke, hamburger, sandwich, unknown with 0.617, 0.096, ...: u = 0.65 lies in (0.617, 0.713],
-    so coke every time. After the KB grows, u is the generator's next number."""
+    so coke every time. After the KB grows, u (and v) are the generator's next numbers. The goal's item
+    unknown, u = 0.9: "What item?" gives the unknown item (cdf of the four known values 4 x 0.0957 = 0.383
+    < 0.9), which the dialog track hears as the known item at ⌊v·4⌋: v = 0.6 gives the third, hamburger,
+    every time."""
     domain, dialog, knowledge = _models()
     user = PerDialogUser(Goal(Request("delivery", "coffee", "alice")), np.random.default_rng(3))
     assert user.u == np.random.default_rng(3).random()
@@ -143,10 +146,16 @@ def test_per_dialog_user_answers_every_question_at_one_number() -> None:
     assert answers == {dialog.value_observation("item", "coke")}
     rng = np.random.default_rng(7)
     user = PerDialogUser(Goal(Request("delivery", "coffee", "alice")), np.random.default_rng(7))
-    first, second = rng.random(), rng.random()
-    assert user.u == first
+    draws = [rng.random() for _ in range(4)]
+    assert (user.u, user.v) == (draws[0], draws[1])
     user.augmented()
-    assert user.u == second
+    assert (user.u, user.v) == (draws[2], draws[3])
+    user = PerDialogUser(Goal(Request("delivery", "pop", "alice"), "item"), np.random.default_rng(3))
+    user.u, user.v = 0.9, 0.6
+    heard = {user.answer(Ask(ask, "ask", "item"), dialog, knowledge, domain)[0] for _ in range(20)}
+    assert len(heard) == 1
+    (obs,) = heard
+    assert obs.random and obs.observation == dialog.value_observation("item", "hamburger")
 
 
 def test_per_dialog_user_is_a_labelled_option_never_the_default() -> None:

@@ -321,9 +321,13 @@ class ObservationUser:
                 continue
             # ẑ: the dialog track cannot hear an unknown entity; it hears a random known value.
             values = [v for v in dialog.slot_values[slot] if v != UNKNOWN]
-            value = values[int(self.rng.integers(len(values)))]
+            value = values[self.random_index(len(values))]
             out.append(Observation(action, dialog.value_observation(slot, value), random=True, plus_observation=z_plus))
         return out
+
+    def random_index(self, n: int) -> int:
+        """The index of the random known value the dialog track hears for ``ẑ``, of ``n``."""
+        return int(self.rng.integers(n))
 
     def name(self, kind: str) -> str:
         """The answer to "what is the name of the new ``kind``?": the goal's value of that slot."""
@@ -340,23 +344,31 @@ class PerDialogUser(ObservationUser):
     distribution's cumulative sum (observations in model order: the slot's values, the unknown one
     last, then yes, no, none), and a new ``u`` comes only when the KB grows (the seed counts the
     recipients). So about a fifth of the dialogs answer no to every confirming question (``u`` above
-    0.8) and a fifth yes to every one (``u`` below 0.2). A sensitivity option (``--user-noise
-    per-dialog``), never a default. Answers to a request to reword, and the random value the dialog
-    track hears for an unknown name, are drawn from ``rng`` as they come.
+    0.8) and a fifth yes to every one (``u`` below 0.2). Their random value for the dialog track when
+    the answer is the unknown entity is the generator's next number, so it too is one per dialog
+    (``v``: the value at ``⌊v·n⌋`` of the ``n`` known ones). A sensitivity option (``--user-noise
+    per-dialog``), never a default. Answers to a request to reword are drawn from ``rng`` as they come.
 
     Args:
-        goal, rng: as :class:`ObservationUser`; ``u`` is drawn from ``rng`` at the start.
+        goal, rng: as :class:`ObservationUser`; ``u`` and then ``v`` are drawn from ``rng`` at the start.
     """
 
     u: float = field(default=-1.0, init=False)
+    v: float = field(default=-1.0, init=False)
     _fixed: bool = field(default=False, init=False)
 
     def __post_init__(self) -> None:
-        self.u = float(self.rng.random())
+        self.u, self.v = float(self.rng.random()), float(self.rng.random())
 
     def augmented(self) -> None:
-        """The KB grew: a new number answers the questions from now on."""
-        self.u = float(self.rng.random())
+        """The KB grew: new numbers answer the questions from now on."""
+        self.u, self.v = float(self.rng.random()), float(self.rng.random())
+
+    def random_index(self, n: int) -> int:
+        """``⌊v·n⌋`` when answering a question, else a fresh draw."""
+        if not self._fixed:
+            return ObservationUser.random_index(self, n)
+        return min(int(self.v * n), n - 1)
 
     def answer(self, decision: Decision, dialog: DialogModel, knowledge: KnowledgeModel, domain: Domain) -> list[Observation]:
         """As :meth:`ObservationUser.answer`; a question's answer is the observation at ``u``."""
