@@ -918,9 +918,11 @@ def summary_markdown(result: ExperimentResult, command: str = "") -> str:
                 f"| {label[a]} | {size} | {_fmt(m['qa_cost'])} | {_fmt(m['success'])} | {_fmt(m['reward'])} | "
                 f"{_fmt(m['turns'])} | {_fmt(m['accuracy'])} | {_fmt(m['update_turn'])} |"
             )
-    tau_of = None
+    tau_of: Callable[[int], float] | None = None
     if profile.cycle == "authors":
-        from dialog.experiments.authors import authors_tau_b as tau_of
+        from dialog.experiments.authors import authors_tau_b
+
+        tau_of = authors_tau_b
     lines += summary_sections(result.records, cfg.agents, sizes, lambda a: label[a], profile.manager.tau_b, cfg.seed, tau_of)
     return "\n".join(lines) + "\n"
 
