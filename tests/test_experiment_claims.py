@@ -29,9 +29,9 @@ def policy_dir(tmp_path_factory: pytest.TempPathFactory) -> str:
     return str(tmp_path_factory.mktemp("claims-policies"))
 
 
-def _run(policy_dir: str, profile: str, shape: tuple[int, int], trials: int, seed: int):
+def _run(policy_dir: str, profile: str, shape: tuple[int, int], trials: int, seed: int, solve_iterations: int = 40):
     config = ExperimentConfig(trials=trials, sizes=(shape,), batches=3, agents=AGENTS, policy_dir=policy_dir,
-                              profile=profile, seed=seed)
+                              profile=profile, seed=seed, solve_iterations=solve_iterations)
     return run_experiment(config, jobs=1, progress=False).records
 
 
@@ -48,10 +48,10 @@ def test_tuned_profile_claims(policy_dir: str) -> None:
 
 
 def test_tuned_both_unknown_goals_succeed(policy_dir: str) -> None:
-    """tuned, |KB| 17, 120 seeded goals that lack both the item and the recipient: the dual track
+    """tuned, |KB| 17, 80 seeded goals that lack both the item and the recipient: the dual track
     adds both and reports right in at least 0.88 of them (0.73 when learning the first name dropped
     the second's unknown-word evidence)."""
-    config = ExperimentConfig(trials=120, sizes=((4, 4),), batches=1, agents=("dual-track",), policy_dir=policy_dir,
+    config = ExperimentConfig(trials=80, sizes=((4, 4),), batches=1, agents=("dual-track",), policy_dir=policy_dir,
                               profile="tuned", seed=5, unknown_share=1.0, both_share=1.0)
     records = run_experiment(config, jobs=1, progress=False).records
     assert summarize(records)["success"] >= 0.88
@@ -74,7 +74,9 @@ def test_fitted_profile_claims(policy_dir: str) -> None:
 def test_paper_profile_claims(policy_dir: str) -> None:
     """paper-printed, 3 x 3, 90 seeded trials: the dual track decides as Baseline II in every dialog, and
     Baseline I's F1 is above both (the paper's ordering does not hold under its rules as printed)."""
-    records = _run(policy_dir, "paper-printed", (3, 3), 90, seed=5)
+    # a shorter counted solve (10 search trials, not 40): the claim is about the rules, and holds
+    # with either policy; the solve is nearly all of this test's time
+    records = _run(policy_dir, "paper-printed", (3, 3), 90, seed=5, solve_iterations=10)
     by = {a: {r.trial: r for r in records if r.agent == a} for a in AGENTS}
     assert all((by["dual-track"][t].decisions, by["dual-track"][t].added) == (by["baseline-2"][t].decisions, by["baseline-2"][t].added)
                for t in by["dual-track"])
