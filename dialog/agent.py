@@ -82,7 +82,7 @@ from dialog.observe import (
     utterance_act,
 )
 from dialog.ready import BackgroundSolve
-from grammars import atomic_write, default_workspace, domain_file
+from grammars import Journal, Undo, atomic_write, crash_point, default_workspace, domain_file, recover_workspace
 from kb.request import Request
 
 __all__ = [
@@ -434,6 +434,11 @@ class Agent:
     ) -> None:
         self.workspace = Path(workspace) if workspace is not None else default_workspace()
         self.workspace.mkdir(parents=True, exist_ok=True)
+        # What dialogs that died unconfirmed had learned is taken back before anything reads the workspace.
+        self.recovered = recover_workspace(self.workspace)
+        #: How to undo each name this dialog learned, kept in the workspace until the dialog has ended.
+        self.journal = Journal(self.workspace, label="dialog" if keep_learned is None else "service dialog")
+        self._journal_keys: dict[str, str] = {}  # identifier -> journal key
         self.params = params if isinstance(params, AgentParams) else load_agent_params(params, workspace=self.workspace)
         self.seed = seed
         self.rng = np.random.default_rng(seed)
@@ -854,10 +859,19 @@ class Agent:
                 self._undo(unused)
             if self.learned:
                 self._keep_confirmed()
+                crash_point("finish:kept")
+                for lr in self.learned:
+                    key = self._journal_keys.pop(lr.identifier, None)
+                    if key is not None:
+                        self.journal.keep(key)
             words = self._learn_words(request) + self._keep_taught(request)
             kept = tuple(self.learned)
         elif self.learned:
             self._undo()
+        if self._adopted:
+            # A name taken over from a dialog that died unconfirmed is taken back now that this one,
+            # which held it, has ended (unless this one confirmed it).
+            self.recovered = recover_workspace(self.workspace)
         extra = {
             **extra,
             "confirmed": self.confirmed,
@@ -909,8 +923,11 @@ class Agent:
         """Take one lesson of this dialog out of the KB and the lexicon; ``False`` (and nothing
         removed) when it is not this dialog's alone to take back (another dialog adopted the name)."""
         keep = self._keep_learned(learned) if self._keep_learned is not None else learned.identifier in self._adopted
+        key = self._journal_keys.pop(learned.identifier, None)
         if keep:
             self._insertions.pop(learned.identifier, None)
+            if key is not None:
+                self.journal.settle(key)
             return False
         try:
             self.kb.remove_entity(learned.identifier)
@@ -919,6 +936,8 @@ class Agent:
         plan = self._insertions.pop(learned.identifier, None)
         if plan is not None:
             self._remove_line(plan)
+        if key is not None:
+            self.journal.settle(key)
         return True
 
     def _keep_taught(self, request: Request) -> tuple[str, ...]:
@@ -1696,27 +1715,46 @@ class Agent:
             vocabulary = None
         if self._not_a_name(tuple(words), vocabulary):
             raise AgentError(f"{surface!r} cannot be learned as a name")
+        from kb import entity_undo, normalize_surface
+        from lexicon.grammar import workspace_lexicon_dir
+        from lexicon.writer import plan_lexeme
+
+        # The journal says how to take the name back before the KB or the lexicon holds it, so a
+        # dialog killed at any point from here on leaves nothing unconfirmed behind (recover_workspace).
+        key = f"{kind}:{normalize_surface(surface).casefold()}"
+        kb_undo = entity_undo(kind, surface)
+        self.journal.pending(key, [kb_undo])
+        crash_point("learn:journal")
         adopted = False
         try:
             identifier, stored = backends.kb_add(self.kb, kind, surface)
         except Exception as exc:
             taken = self._taken_over(exc, kind)
             if taken is None:
+                self.journal.settle(key)
                 raise
             (identifier, stored), adopted = taken, True
+            self.journal.hold(key)
+        crash_point("learn:kb")
         try:
-            from lexicon.grammar import workspace_lexicon_dir
-            from lexicon.writer import plan_lexeme
-
             # Where the lexeme line goes, so an unconfirmed dialog can take it out again.
-            plan = plan_lexeme(workspace_lexicon_dir(self.workspace), list(words), identifier, backends.ENTITY_TYPES[kind])
+            lexicon_dir = workspace_lexicon_dir(self.workspace)
+            plan = plan_lexeme(lexicon_dir, list(words), identifier, backends.ENTITY_TYPES[kind])
+            if plan is not None and not adopted:
+                line = Undo(str(Path(plan.path).resolve().relative_to(self.workspace.resolve())),
+                            str((lexicon_dir / ".lock").resolve().relative_to(self.workspace.resolve())), line=str(plan.text))
+                self.journal.pending(key, [kb_undo, line])
+                crash_point("learn:journal-lexicon")
             if backends.add_word(self.workspace, words, identifier, backends.ENTITY_TYPES[kind]) and plan is not None:
                 self._insertions[identifier] = plan
+            crash_point("learn:lexicon")
         except Exception:
             # KB and lexicon grow together or not at all.
             if not adopted:
                 self.kb.remove_entity(identifier)
+                self.journal.settle(key)
             raise
+        self._journal_keys[identifier] = key
         if adopted:
             self._adopted.add(identifier)
         learned = Learned(kind, identifier, stored, tuple(words))

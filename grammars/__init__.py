@@ -24,6 +24,11 @@ Layout of a workspace (each part owned by one package)::
     WORKSPACE/transcripts/ JSON-lines dialogs   (dialog)
     WORKSPACE/pairs/       training pairs       (lexicon learning)
     WORKSPACE/dialog.yaml  parameter overrides  (dialog, optional)
+    WORKSPACE/.journal/    pending changes of live dialogs, undone after a crash (grammars)
+
+A dialog records how to undo each name it learns in the workspace's learning journal
+(:class:`Journal`) before it writes it; :func:`recover_workspace`, run when a command opens the
+workspace, takes back what dialogs that died unconfirmed had written.
 """
 
 from __future__ import annotations
@@ -40,18 +45,25 @@ from grammars._files import (
     file_lock,
     resolve_workspace,
 )
+from grammars._journal import JOURNAL_DIR, Journal, Recovery, Undo, crash_point, recover_workspace
 from grammars._lazy import lazy_face
 
 __all__ = [
     "FileLockError",
     "FileLockTimeout",
+    "JOURNAL_DIR",
+    "Journal",
+    "Recovery",
     "ResolvedWorkspace",
+    "Undo",
     "WORKSPACE_ENV",
     "atomic_write",
+    "crash_point",
     "default_workspace",
     "domain_file",
     "domain_files",
     "file_lock",
     "lazy_face",
+    "recover_workspace",
     "resolve_workspace",
 ]

@@ -51,6 +51,7 @@ __all__ = [
     "UnsatisfiableError",
     "Validation",
     "Value",
+    "entity_undo",
     "is_refused_name",
     "make_identifier",
     "normalize_role_phrase",
@@ -83,6 +84,7 @@ _EXPORTS = {
     "UnsatisfiableError": "kb.errors",
     "Validation": "kb.validation",
     "Value": "kb.terms",
+    "entity_undo": "kb._store",
     "is_refused_name": "kb.names",
     "make_identifier": "kb.names",
     "normalize_role_phrase": "kb.names",
@@ -109,6 +111,7 @@ if TYPE_CHECKING:  # the names as type checkers and editors see them
         UnsafeNameError,
         UnsatisfiableError,
     )
+    from kb._store import entity_undo
     from kb.knowledge import KnowledgeBase
     from kb.names import MAX_NAME_LENGTH, is_refused_name, make_identifier, normalize_role_phrase, normalize_surface
     from kb.request import Request

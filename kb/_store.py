@@ -19,10 +19,10 @@ from pathlib import Path
 import grammars
 from kb.entity import KINDS, Entity
 from kb.errors import KBError, KBLockTimeout, KBSyntaxError, UnsafeNameError
-from kb.names import normalize_role_phrase, unquote_string
+from kb.names import normalize_role_phrase, normalize_surface, quote_string, unquote_string
 from kb.role import Role
 
-__all__ = ["ENTITY_FILE", "FileStore", "MemoryStore", "parse_entities", "parse_managed", "render_entities"]
+__all__ = ["ENTITY_FILE", "FileStore", "MemoryStore", "entity_undo", "parse_entities", "parse_managed", "render_entities"]
 
 #: The file of entity facts the knowledge base writes.
 ENTITY_FILE = "domain.lp"
@@ -43,6 +43,15 @@ _ROLE_LINE = re.compile(
     r'(?:\s*name\(\s*(?P<id2>[a-z][A-Za-z0-9_\']*)\s*,\s*(?P<str>"(?:[^"\\\n]|\\.)*")\s*\)\s*\.)?'
     r"\s*(?:%.*)?\Z"
 )
+
+
+def entity_undo(kind: str, surface: str) -> grammars.Undo:
+    """How the learning journal takes back the entity ``kind`` named ``surface`` that
+    ``KnowledgeBase.add_entity`` is about to write: remove its line from the entity file, whatever
+    identifier it gets (the surface form, compared as stored, tells it apart: a name is stored once)."""
+    name = re.escape(quote_string(normalize_surface(surface)))
+    pattern = rf"{re.escape(kind)}\((?P<id>[a-z][A-Za-z0-9_']*)\)\.\s*name\((?P=id),\s*{name}\)\.(?:\s*%.*)?"
+    return grammars.Undo(f"kb/{ENTITY_FILE}", "kb/.lock", pattern=pattern)
 
 
 def render_entities(entities: tuple[Entity, ...], roles: tuple[Role, ...] = ()) -> str:

@@ -182,6 +182,10 @@ def _grammar(args: argparse.Namespace) -> tuple[Any, Any]:
     workspace = resolve_workspace(args.workspace)
     if args.verbose:
         print(f"ccgparse: {workspace.describe()}", file=sys.stderr)
+    from grammars import recover_workspace
+
+    for line in recover_workspace(workspace.path).lines():  # what a dialog killed unconfirmed had learned
+        print(f"ccgparse: {line}", file=sys.stderr)
     return workspace_grammar(workspace.path), workspace
 
 

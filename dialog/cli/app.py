@@ -124,6 +124,17 @@ def _resolve_workspace(args: argparse.Namespace) -> None:
     _say(args, chosen.describe())
 
 
+def _recover(args: argparse.Namespace) -> None:
+    """Take back what dialogs that died before a confirmation had learned in the workspace, and say so."""
+    workspace = getattr(args, "workspace", None)
+    if not isinstance(workspace, Path):
+        return
+    from grammars import recover_workspace
+
+    for line in recover_workspace(workspace).lines():
+        print(f"ccgdialog: {line}", file=sys.stderr)
+
+
 def _say(args: argparse.Namespace, text: str) -> None:
     if getattr(args, "verbose", 0):
         print(f"ccgdialog: {text}", file=sys.stderr)
@@ -149,6 +160,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     try:
         _resolve_workspace(args)
+        _recover(args)
         return int(args.func(args))
     except BrokenPipeError:
         # The reader went away (``ccgdialog kb list | head``): stop quietly, and keep Python from

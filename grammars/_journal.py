@@ -1,0 +1,372 @@
+"""The learning journal: what a live dialog wrote to a workspace that nobody confirmed yet.
+
+A dialog that learns a name writes it to the KB and to the lexicon at once (the parser and the
+models need it for the rest of the dialog), but the name is kept only if the person confirms the
+request at the end. A process killed before that end (SIGKILL, a power cut, a closed laptop) cannot
+take the name back itself. So before it writes, the dialog records in the workspace how to undo the
+write — ``WORKSPACE/.journal/OWNER.json``, one file per dialog, written atomically and fsync'd — and
+clears the record when the dialog ends (kept when confirmed, undone when not). The next command that
+opens the workspace calls :func:`recover_workspace`, which undoes the records of dialogs whose
+process is gone, and removes temporary files that interrupted atomic writes left behind.
+
+The journal knows files and lines only, not what they mean: an :class:`Undo` removes one line (an
+exact text, or the first line matching a regular expression) from one workspace file under that
+file's lock. The layer that wrote the line says how to take it back (the KB its entity line, the
+lexicon its lexeme line), so the journal sits below every layer that writes a workspace.
+
+Several dialogs may use the same name: one learned it, another met it in the KB and took it over.
+The second records a *hold* on the name (:meth:`Journal.hold`) and a dialog that confirms a name
+marks it kept (:meth:`Journal.keep`); a dead dialog's change is undone only when no live dialog
+holds its name and nobody confirmed the name after the change was recorded.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import re
+import signal
+import socket
+import time
+import uuid
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from grammars._files import atomic_write, file_lock
+
+__all__ = ["JOURNAL_DIR", "Journal", "Recovery", "Undo", "crash_point", "recover_workspace"]
+
+#: The journal's directory inside a workspace.
+JOURNAL_DIR = ".journal"
+_KEPT_FILE = "kept.json"
+_LOCK = ".lock"
+_VERSION = 1
+#: Workspace folders whose writers hold a lock (``DIR/.lock``) while they write: a temporary file
+#: found there with the lock held is a dead writer's.
+_LOCKED_DIRS = ("kb", "lexicon")
+#: Other folders' temporary files are removed once they are this old (their writers take no lock).
+_STALE_SECONDS = 3600.0
+#: The environment variable naming a :func:`crash_point` at which the process kills itself (tests).
+CRASH_ENV = "CCGDIALOG_CRASH_AT"
+
+
+def crash_point(name: str) -> None:
+    """Kill this process with SIGKILL here when ``$CCGDIALOG_CRASH_AT`` is ``name``.
+
+    A fault-injection point for the tests that kill a dialog at each phase of learning a name; it
+    does nothing unless that variable names this very point.
+    """
+    if os.environ.get(CRASH_ENV) == name:
+        os.kill(os.getpid(), signal.SIGKILL)
+
+
+@dataclass(frozen=True, slots=True)
+class Undo:
+    """Remove one line from ``file`` (relative to the workspace) under the lock ``lock``.
+
+    The line is the first whose text (stripped) equals ``line``, or, with ``pattern`` instead, the
+    first that the regular expression matches in full (stripped). Nothing happens when no line is.
+    """
+
+    file: str
+    lock: str
+    line: str | None = None
+    pattern: str | None = None
+
+    def __post_init__(self) -> None:
+        if (self.line is None) == (self.pattern is None):
+            raise ValueError("an Undo takes exactly one of line and pattern")
+        for value in (self.file, self.lock):
+            if Path(value).is_absolute() or ".." in Path(value).parts:
+                raise ValueError(f"an Undo names a file inside the workspace, found {value!r}")
+
+    def to_json(self) -> dict[str, str]:
+        out = {"file": self.file, "lock": self.lock}
+        if self.line is not None:
+            out["line"] = self.line
+        if self.pattern is not None:
+            out["pattern"] = self.pattern
+        return out
+
+    @classmethod
+    def from_json(cls, data: Any) -> Undo:
+        if not isinstance(data, dict):
+            raise ValueError("an undo record is an object")
+        return cls(str(data["file"]), str(data["lock"]), data.get("line"), data.get("pattern"))
+
+    def matches(self, text: str) -> bool:
+        stripped = text.strip()
+        if self.line is not None:
+            return stripped == self.line.strip()
+        assert self.pattern is not None
+        return re.fullmatch(self.pattern, stripped) is not None
+
+    def apply(self, workspace: Path) -> bool:
+        """Remove the line; return whether one was removed."""
+        path = workspace / self.file
+        with file_lock(workspace / self.lock):
+            try:
+                if path.is_symlink() or not path.is_file():
+                    return False
+                lines = path.read_text(encoding="utf-8").splitlines(keepends=True)
+            except (OSError, UnicodeDecodeError):
+                return False
+            for i, text in enumerate(lines):
+                if self.matches(text):
+                    atomic_write(path, "".join(lines[:i] + lines[i + 1 :]))
+                    return True
+        return False
+
+
+def _boot_id() -> str | None:
+    try:
+        return Path("/proc/sys/kernel/random/boot_id").read_text(encoding="ascii").strip() or None
+    except OSError:
+        return None
+
+
+def _start_time(pid: int) -> str | None:
+    """The process's start time in clock ticks since boot (Linux), which tells a reused pid apart."""
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text(encoding="ascii", errors="replace")
+    except OSError:
+        return None
+    # The command name (field 2) is in parentheses and may hold spaces: count from its end.
+    fields = stat[stat.rfind(")") + 2 :].split()
+    return fields[19] if len(fields) > 19 else None
+
+
+def _owner() -> dict[str, Any]:
+    pid = os.getpid()
+    return {"pid": pid, "start": _start_time(pid), "boot": _boot_id(), "host": socket.gethostname()}
+
+
+def _alive(owner: Any) -> bool:
+    """Whether the process that wrote a journal file still runs. A file written on another machine
+    (a workspace on a shared disk) counts as alive: this machine cannot tell."""
+    if not isinstance(owner, dict) or not isinstance(owner.get("pid"), int):
+        return False
+    if owner.get("host") != socket.gethostname():
+        return True
+    boot = _boot_id()
+    if owner.get("boot") and boot and owner["boot"] != boot:
+        return False
+    pid = owner["pid"]
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        pass  # another user's process runs under that pid
+    start = owner.get("start")
+    return start is None or _start_time(pid) in (None, start)
+
+
+class Journal:
+    """The journal file of one dialog: its pending changes and the names it holds.
+
+    Each change has a ``key`` (what it is about, e.g. ``"recipient:nate"``) and the undo steps
+    that take it back. The file is rewritten atomically on every change and removed when the
+    dialog holds nothing more (:meth:`close`).
+
+    >>> import tempfile
+    >>> ws = Path(tempfile.mkdtemp())
+    >>> journal = Journal(ws, label="example")
+    >>> journal.pending("recipient:nate", [Undo("kb/domain.lp", "kb/.lock", line="recipient(nate).")])
+    >>> sorted(p.name for p in (ws / JOURNAL_DIR).glob("*.json")) == [journal.path.name]
+    True
+    >>> journal.settle("recipient:nate"); journal.close()
+    >>> journal.path.exists()
+    False
+    """
+
+    def __init__(self, workspace: str | os.PathLike[str], *, label: str = "dialog") -> None:
+        self.workspace = Path(workspace)
+        self.label = label
+        self.path = self.workspace / JOURNAL_DIR / f"{os.getpid()}-{uuid.uuid4().hex[:12]}.json"
+        self._changes: dict[str, dict[str, Any]] = {}
+
+    def _write(self) -> None:
+        if not self._changes:
+            self.close()
+            return
+        record = {"version": _VERSION, "owner": _owner(), "label": self.label,
+                  "changes": [{"key": key, **change} for key, change in self._changes.items()]}
+        atomic_write(self.path, json.dumps(record, indent=1, sort_keys=True) + "\n")
+
+    def pending(self, key: str, undo: Sequence[Undo]) -> None:
+        """Record (or replace) the change ``key`` and how to undo it; durable when this returns."""
+        self._changes[key] = {"hold": False, "time": time.time(), "undo": [u.to_json() for u in undo]}
+        self._write()
+
+    def hold(self, key: str) -> None:
+        """Record that this dialog uses the name ``key`` another dialog wrote (nothing to undo of its own;
+        replaces a change of its own to ``key`` it recorded before it found the name taken)."""
+        self._changes[key] = {"hold": True, "time": time.time(), "undo": []}
+        self._write()
+
+    def settle(self, key: str) -> None:
+        """Forget the change ``key``: it was undone, or the name was kept."""
+        if self._changes.pop(key, None) is not None:
+            self._write()
+
+    def keep(self, key: str) -> None:
+        """The name ``key`` was confirmed: no dead dialog's earlier change to it is undone, and this
+        dialog forgets its own change to it."""
+        folder = self.workspace / JOURNAL_DIR
+        with file_lock(folder / _LOCK):
+            kept = _read_kept(folder)
+            kept[key] = time.time()
+            atomic_write(folder / _KEPT_FILE, json.dumps(kept, indent=1, sort_keys=True) + "\n")
+        self.settle(key)
+
+    @property
+    def keys(self) -> tuple[str, ...]:
+        """The keys of the changes and holds this dialog has recorded and not settled."""
+        return tuple(self._changes)
+
+    def close(self) -> None:
+        """Remove the journal file (what it recorded is settled, or left for recovery on purpose)."""
+        self._changes.clear()
+        with contextlib.suppress(FileNotFoundError):
+            self.path.unlink()
+
+
+def _read_kept(folder: Path) -> dict[str, float]:
+    try:
+        data = json.loads((folder / _KEPT_FILE).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return {}
+    return {str(k): float(v) for k, v in data.items() if isinstance(v, (int, float))} if isinstance(data, dict) else {}
+
+
+@dataclass(frozen=True, slots=True)
+class Recovery:
+    """What :func:`recover_workspace` did: the keys undone per dead dialog (``label``, pid), the keys
+    left because a live dialog holds them or someone confirmed them, the journal files it could not
+    read (removed), and the stale temporary files it removed."""
+
+    undone: tuple[tuple[str, int, str], ...] = ()
+    left: tuple[str, ...] = ()
+    unreadable: tuple[str, ...] = ()
+    temporary: tuple[str, ...] = ()
+
+    def lines(self) -> tuple[str, ...]:
+        """One plain line per dialog whose unconfirmed names were taken back, and per other finding."""
+        out: list[str] = []
+        by_dialog: dict[tuple[str, int], list[str]] = {}
+        for label, pid, key in self.undone:
+            by_dialog.setdefault((label, pid), []).append(key.partition(":")[2] or key)
+        for (label, pid), names in by_dialog.items():
+            out.append(f"a {label} (pid {pid}) ended without a confirmation: took back {', '.join(names)}")
+        if self.unreadable:
+            out.append(f"removed {len(self.unreadable)} unreadable journal file(s)")
+        if self.temporary:
+            out.append(f"removed {len(self.temporary)} temporary file(s) of interrupted writes")
+        return tuple(out)
+
+
+def _records(folder: Path) -> Iterator[tuple[Path, dict[str, Any] | None]]:
+    for path in sorted(folder.glob("*.json")):
+        if path.name == _KEPT_FILE or path.is_symlink():
+            continue
+        try:
+            data = json.loads(path.read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            yield path, None
+            continue
+        yield path, data if isinstance(data, dict) and isinstance(data.get("changes"), list) else None
+
+
+def _stale_temporaries(workspace: Path) -> list[str]:
+    removed: list[str] = []
+    for name in _LOCKED_DIRS:
+        folder = workspace / name
+        if not folder.is_dir() or folder.is_symlink():
+            continue
+        with file_lock(folder / _LOCK):
+            for tmp in folder.glob(".*.tmp"):
+                with contextlib.suppress(OSError):
+                    tmp.unlink()
+                    removed.append(f"{name}/{tmp.name}")
+    now = time.time()
+    for folder in (workspace, workspace / JOURNAL_DIR, workspace / "policies", workspace / "transcripts", workspace / "pairs"):
+        if not folder.is_dir() or folder.is_symlink():
+            continue
+        for tmp in folder.glob(".*.tmp"):
+            with contextlib.suppress(OSError):
+                if now - tmp.lstat().st_mtime > _STALE_SECONDS:
+                    tmp.unlink()
+                    removed.append(str(tmp.relative_to(workspace)))
+    return removed
+
+
+def recover_workspace(workspace: str | os.PathLike[str]) -> Recovery:
+    """Undo what dialogs that are no longer running wrote and nobody confirmed; remove stale temporary files.
+
+    Safe to call at any time and from any number of processes (the journal's lock serialises
+    recoveries; every undo step is idempotent). A workspace that does not exist has nothing to recover.
+    """
+    root = Path(workspace)
+    folder = root / JOURNAL_DIR
+    if not root.is_dir():
+        return Recovery()
+    undone: list[tuple[str, int, str]] = []
+    left: list[str] = []
+    unreadable: list[str] = []
+    if folder.is_dir() and not folder.is_symlink():
+        with file_lock(folder / _LOCK):
+            records = list(_records(folder))
+            live_keys = {
+                str(change.get("key"))
+                for _, data in records
+                if data is not None and _alive(data.get("owner"))
+                for change in data["changes"]
+                if isinstance(change, dict)
+            }
+            kept = _read_kept(folder)
+            for path, data in records:
+                if data is None:
+                    unreadable.append(path.name)
+                    path.unlink(missing_ok=True)
+                    continue
+                if _alive(data.get("owner")):
+                    continue
+                owner = data.get("owner") or {}
+                remaining = []
+                for change in data["changes"]:
+                    if not isinstance(change, dict):
+                        continue
+                    key = str(change.get("key"))
+                    if change.get("hold"):
+                        continue
+                    if key in live_keys:
+                        remaining.append(change)  # a live dialog uses the name: decide when it has ended
+                        left.append(key)
+                        continue
+                    if kept.get(key, -1.0) >= float(change.get("time", 0.0)):
+                        left.append(key)
+                        continue
+                    try:
+                        steps = [Undo.from_json(u) for u in change.get("undo", [])]
+                    except (KeyError, ValueError):
+                        continue
+                    for step in reversed(steps):  # the lexicon line before the KB line: newest write first
+                        step.apply(root)
+                    undone.append((str(data.get("label", "dialog")), int(owner.get("pid", 0) or 0), key))
+                if remaining:
+                    atomic_write(path, json.dumps({**data, "changes": remaining}, indent=1, sort_keys=True) + "\n")
+                else:
+                    path.unlink(missing_ok=True)
+            pending = {str(c.get("key")) for p, d in _records(folder) if d is not None for c in d["changes"] if isinstance(c, dict)}
+            if set(kept) - pending:
+                trimmed = {k: v for k, v in kept.items() if k in pending}
+                if trimmed:
+                    atomic_write(folder / _KEPT_FILE, json.dumps(trimmed, indent=1, sort_keys=True) + "\n")
+                else:
+                    (folder / _KEPT_FILE).unlink(missing_ok=True)
+    temporary = _stale_temporaries(root)
+    return Recovery(tuple(undone), tuple(left), tuple(unreadable), tuple(temporary))

@@ -1,0 +1,181 @@
+"""The learning journal (grammars.Journal, grammars.recover_workspace): what a dialog learned and
+nobody confirmed is taken back after the dialog's process died, whatever point it died at."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import grammars
+from grammars import JOURNAL_DIR, Journal, Undo, recover_workspace
+from kb import entity_undo
+
+NATE_LINE = 'recipient(nate). name(nate, "Nate").'
+LEXEME = 'nate :- NP : nate:pe'
+
+
+def _workspace(tmp_path: Path) -> Path:
+    ws = tmp_path / "ws"
+    (ws / "kb").mkdir(parents=True)
+    (ws / "lexicon").mkdir()
+    (ws / "kb" / "domain.lp").write_text(f'% header\nrecipient(bob). name(bob, "Bob").\n{NATE_LINE}\n', encoding="utf-8")
+    (ws / "lexicon" / "learned.ccg").write_text(f"bob :- NP : bob:pe\n{LEXEME}\n", encoding="utf-8")
+    return ws
+
+
+def _steps() -> list[Undo]:
+    return [entity_undo("recipient", "Nate"), Undo("lexicon/learned.ccg", "lexicon/.lock", line=LEXEME)]
+
+
+def _dead_pid() -> int:
+    """The pid of a process that has ended (and was reaped)."""
+    child = subprocess.Popen([sys.executable, "-c", "pass"])
+    child.wait()
+    return child.pid
+
+
+def _orphan(journal: Journal, pid: int) -> None:
+    """Rewrite ``journal``'s file as if the process ``pid`` had written it."""
+    data = json.loads(journal.path.read_text(encoding="utf-8"))
+    data["owner"]["pid"] = pid
+    data["owner"]["start"] = None
+    journal.path.write_text(json.dumps(data), encoding="utf-8")
+
+
+def test_a_dead_dialogs_pending_name_is_taken_back_from_kb_and_lexicon(tmp_path: Path) -> None:
+    """Both lines of a name whose dialog's process is gone are removed; the other lines stay."""
+    ws = _workspace(tmp_path)
+    journal = Journal(ws, label="dialog")
+    journal.pending("recipient:nate", _steps())
+    pid = _dead_pid()
+    _orphan(journal, pid)
+    found = recover_workspace(ws)
+    assert [key for _, _, key in found.undone] == ["recipient:nate"]
+    assert (ws / "kb" / "domain.lp").read_text(encoding="utf-8") == '% header\nrecipient(bob). name(bob, "Bob").\n'
+    assert (ws / "lexicon" / "learned.ccg").read_text(encoding="utf-8") == "bob :- NP : bob:pe\n"
+    assert not journal.path.exists()
+    assert found.lines() == (f"a dialog (pid {pid}) ended without a confirmation: took back nate",)
+
+
+def test_a_live_dialogs_pending_name_is_left(tmp_path: Path) -> None:
+    """This process is alive: its record and its lines are left for it to settle."""
+    ws = _workspace(tmp_path)
+    journal = Journal(ws)
+    journal.pending("recipient:nate", _steps())
+    assert recover_workspace(ws).undone == ()
+    assert NATE_LINE in (ws / "kb" / "domain.lp").read_text(encoding="utf-8")
+    assert journal.path.exists()
+
+
+def test_a_reused_pid_does_not_keep_a_dead_dialogs_record(tmp_path: Path) -> None:
+    """A record whose pid now belongs to another process (a different start time) is a dead one's."""
+    ws = _workspace(tmp_path)
+    journal = Journal(ws)
+    journal.pending("recipient:nate", _steps())
+    data = json.loads(journal.path.read_text(encoding="utf-8"))
+    if data["owner"]["start"] is None:
+        pytest.skip("no process start times on this system")
+    data["owner"]["start"] = str(int(data["owner"]["start"]) + 1)
+    journal.path.write_text(json.dumps(data), encoding="utf-8")
+    assert [key for _, _, key in recover_workspace(ws).undone] == ["recipient:nate"]
+
+
+def test_a_name_a_live_dialog_holds_is_undone_only_after_that_dialog_ends(tmp_path: Path) -> None:
+    """A dead dialog's name that a live dialog took over stays while the live one holds it; once it
+    lets go without confirming, the next recovery takes the name back."""
+    ws = _workspace(tmp_path)
+    dead = Journal(ws)
+    dead.pending("recipient:nate", _steps())
+    _orphan(dead, _dead_pid())
+    live = Journal(ws)
+    live.hold("recipient:nate")
+    found = recover_workspace(ws)
+    assert found.undone == () and found.left == ("recipient:nate",)
+    assert NATE_LINE in (ws / "kb" / "domain.lp").read_text(encoding="utf-8")
+    live.settle("recipient:nate")
+    assert [key for _, _, key in recover_workspace(ws).undone] == ["recipient:nate"]
+    assert NATE_LINE not in (ws / "kb" / "domain.lp").read_text(encoding="utf-8")
+
+
+def test_a_name_confirmed_after_the_dead_dialog_recorded_it_stays(tmp_path: Path) -> None:
+    """Another dialog confirmed the name: the dead one's record is dropped and the lines stay."""
+    ws = _workspace(tmp_path)
+    dead = Journal(ws)
+    dead.pending("recipient:nate", _steps())
+    _orphan(dead, _dead_pid())
+    other = Journal(ws)
+    other.hold("recipient:nate")
+    other.keep("recipient:nate")
+    found = recover_workspace(ws)
+    assert found.undone == ()
+    assert NATE_LINE in (ws / "kb" / "domain.lp").read_text(encoding="utf-8")
+    assert list((ws / JOURNAL_DIR).glob("*.json")) == []  # records gone, the kept mark trimmed
+
+
+def test_a_mark_older_than_the_change_does_not_keep_it(tmp_path: Path) -> None:
+    """Nate confirmed once, later removed and learned again by a dialog that died: taken back."""
+    ws = _workspace(tmp_path)
+    Journal(ws).keep("recipient:nate")
+    dead = Journal(ws)
+    dead.pending("recipient:nate", _steps())
+    _orphan(dead, _dead_pid())
+    assert [key for _, _, key in recover_workspace(ws).undone] == ["recipient:nate"]
+
+
+def test_undo_is_idempotent_and_touches_only_the_matching_line(tmp_path: Path) -> None:
+    """Undoing a name whose lines are gone already changes nothing; "Nate" does not match "Nathan"."""
+    ws = _workspace(tmp_path)
+    (ws / "kb" / "domain.lp").write_text('recipient(nathan). name(nathan, "Nathan").\n', encoding="utf-8")
+    assert entity_undo("recipient", "Nate").apply(ws) is False
+    assert entity_undo("item", "Nathan").apply(ws) is False  # the kind counts
+    assert entity_undo("recipient", "Nathan").apply(ws) is True
+    assert (ws / "kb" / "domain.lp").read_text(encoding="utf-8") == ""
+
+
+def test_the_kb_undo_matches_whatever_identifier_the_name_got(tmp_path: Path) -> None:
+    """The journal is written before the KB picks the identifier: the step matches nate_2 too."""
+    step = entity_undo("recipient", "Nate")
+    assert step.matches('recipient(nate_2). name(nate_2, "Nate").')
+    assert not step.matches('recipient(nate). name(bob, "Nate").')
+    assert entity_undo("recipient", 'Al "x').matches('recipient(al_x). name(al_x, "Al \\"x").')
+
+
+def test_unreadable_records_and_stale_temporary_files_are_removed(tmp_path: Path) -> None:
+    """A half-written journal file (not JSON) and the temporary files of interrupted writes go."""
+    ws = _workspace(tmp_path)
+    (ws / JOURNAL_DIR).mkdir()
+    (ws / JOURNAL_DIR / "123-abc.json").write_text("{not json", encoding="utf-8")
+    (ws / "kb" / ".domain.lp.x1.tmp").write_text("half", encoding="utf-8")
+    (ws / "lexicon" / ".learned.ccg.x2.tmp").write_text("half", encoding="utf-8")
+    found = recover_workspace(ws)
+    assert found.unreadable == ("123-abc.json",)
+    assert sorted(found.temporary) == ["kb/.domain.lp.x1.tmp", "lexicon/.learned.ccg.x2.tmp"]
+    assert not list(ws.rglob("*.tmp"))
+
+
+def test_an_undo_names_a_file_inside_the_workspace() -> None:
+    """A journal record cannot point an undo outside the workspace."""
+    with pytest.raises(ValueError, match="inside the workspace"):
+        Undo("../elsewhere.lp", "kb/.lock", line="x")
+    with pytest.raises(ValueError, match="inside the workspace"):
+        Undo("/etc/passwd", "kb/.lock", line="x")
+    with pytest.raises(ValueError, match="exactly one"):
+        Undo("kb/domain.lp", "kb/.lock")
+
+
+def test_a_missing_workspace_has_nothing_to_recover(tmp_path: Path) -> None:
+    assert recover_workspace(tmp_path / "none") == grammars.Recovery()
+
+
+def test_crash_point_does_nothing_unless_named() -> None:
+    """Only the point the environment names kills the process."""
+    code = "import grammars; grammars.crash_point('a'); print('alive')"
+    env = {**os.environ, "CCGDIALOG_CRASH_AT": "b"}
+    assert subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True).stdout == "alive\n"
+    env["CCGDIALOG_CRASH_AT"] = "a"
+    assert subprocess.run([sys.executable, "-c", code], env=env, capture_output=True).returncode == -9
