@@ -42,6 +42,7 @@ import dataclasses
 import datetime as _dt
 import json
 import os
+import re
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -215,6 +216,15 @@ def load_agent_params(
 
 
 # --------------------------------------------------------------------------- values
+
+
+def _line_words(line: str) -> tuple[str, ...]:
+    """The words of a line as the name heuristics see them: lower case, apostrophes and hyphens kept
+    inside a word ("o'brien", "jean-luc")."""
+    return tuple(_WORD.findall(line.lower()))
+
+
+_WORD = re.compile(r"[\w'-]+")
 
 
 @dataclass(frozen=True, slots=True)
@@ -1332,11 +1342,9 @@ class Agent:
         ("Nate"), when it can be a name of that kind (:func:`dialog.observe.could_be_name`)."""
         from dialog.observe import could_be_name as _could_be_name
 
-        import re
-
         words = self._dialog_unknown_words(kind)
         line = self._line_now or ""
-        tokens = tuple(re.findall(r"[\w'-]+", line.lower()))
+        tokens = _line_words(line)
 
         def could_be_name(word: str, slot: str) -> bool:
             return _could_be_name(word, slot, tokens, line)
@@ -1367,42 +1375,43 @@ class Agent:
         """Of the unknown ``words`` of the line, the one run of them said where a ``kind`` goes: after
         an article or possessive, or "of", for an item ("lug a latte to ellen": latte); after "to" or
         "for" for a person. Empty when no run, or more than one, is so placed."""
-        import re
-
         from lexicon.learn import DETERMINERS
 
         before = set(DETERMINERS) | {"of", "some"} if kind == "item" else {"to", "for"}
-        for said in (self._line_now, *(turn.get("user") for turn in reversed(self.turns))):
-            tokens = re.findall(r"[\w'-]+", str(said or "").lower())
-            if not set(words) <= set(tokens):
-                continue
-            runs: list[tuple[str, ...]] = []
-            i = 0
-            while i < len(tokens):
-                if tokens[i] in words:
-                    j = i
-                    while j < len(tokens) and tokens[j] in words:
-                        j += 1
-                    if i > 0 and tokens[i - 1] in before:
-                        runs.append(tuple(tokens[i:j]))
-                    i = j
-                else:
-                    i += 1
-            return runs[0] if len(runs) == 1 else ()
-        return ()
+        tokens = self._line_with(words)
+        if tokens is None:
+            return ()
+        runs: list[tuple[str, ...]] = []
+        i = 0
+        while i < len(tokens):
+            if tokens[i] in words:
+                j = i
+                while j < len(tokens) and tokens[j] in words:
+                    j += 1
+                if i > 0 and tokens[i - 1] in before:
+                    runs.append(tuple(tokens[i:j]))
+                i = j
+            else:
+                i += 1
+        return runs[0] if len(runs) == 1 else ()
 
     def _said_together(self, words: tuple[str, ...]) -> bool:
         """Whether ``words`` came one after the other in the latest line that had them all (true when
         no line has them all: nothing to go on)."""
-        import re
+        tokens = self._line_with(words)
+        if tokens is None:
+            return True
+        n = len(words)
+        return any(tuple(tokens[i:i + n]) == words for i in range(len(tokens) - n + 1))
 
+    def _line_with(self, words: tuple[str, ...]) -> tuple[str, ...] | None:
+        """The words of the latest line (the one being answered, then earlier ones) that has all of
+        ``words``; ``None`` when no line has them all."""
         for said in (self._line_now, *(turn.get("user") for turn in reversed(self.turns))):
-            tokens = re.findall(r"[\w'-]+", str(said or "").lower())
-            if not set(words) <= set(tokens):
-                continue
-            n = len(words)
-            return any(tuple(tokens[i:i + n]) == words for i in range(len(tokens) - n + 1))
-        return True
+            tokens = _line_words(str(said or ""))
+            if set(words) <= set(tokens):
+                return tokens
+        return None
 
     def _dialog_unknown_words(self, kind: str) -> tuple[str, ...]:
         """The words the dialog did not know that made it ask for the ``kind``'s name: the unknown
@@ -1544,10 +1553,8 @@ class Agent:
 
     def _entity_in_line(self, line: str, kind: str, words: tuple[str, ...]) -> str | None:
         """The one known entity of ``kind`` that a word of ``line`` outside ``words`` names, if any."""
-        import re
-
         found = set()
-        for token in re.findall(r"[\w'-]+", line.lower()):
+        for token in _line_words(line):
             if token in words:
                 continue
             named = self._entity_named((token,))

@@ -144,6 +144,18 @@ def _owner() -> dict[str, Any]:
     return {"pid": pid, "start": _start_time(pid), "boot": _boot_id(), "host": socket.gethostname()}
 
 
+def _running(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        pass  # another user's process runs under that pid
+    except (OverflowError, ValueError):
+        return False
+    return True
+
+
 def _alive(owner: Any) -> bool:
     """Whether the process that wrote a journal file still runs. A file written on another machine
     (a workspace on a shared disk) counts as alive: this machine cannot tell."""
@@ -155,12 +167,8 @@ def _alive(owner: Any) -> bool:
     if owner.get("boot") and boot and owner["boot"] != boot:
         return False
     pid = owner["pid"]
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
+    if not _running(pid):
         return False
-    except PermissionError:
-        pass  # another user's process runs under that pid
     start = owner.get("start")
     return start is None or _start_time(pid) in (None, start)
 
@@ -186,8 +194,16 @@ class Journal:
     def __init__(self, workspace: str | os.PathLike[str], *, label: str = "dialog") -> None:
         self.workspace = Path(workspace)
         self.label = label
-        self.path = self.workspace / JOURNAL_DIR / f"{os.getpid()}-{uuid.uuid4().hex[:12]}.json"
+        self._path: Path | None = None
         self._changes: dict[str, dict[str, Any]] = {}
+
+    @property
+    def path(self) -> Path:
+        """The journal file, named by the process that first writes it (a dialog forked before it
+        learned anything writes its own file)."""
+        if self._path is None:
+            self._path = self.workspace / JOURNAL_DIR / f"{os.getpid()}-{uuid.uuid4().hex[:12]}.json"
+        return self._path
 
     def _write(self) -> None:
         if not self._changes:
@@ -292,8 +308,17 @@ def _stale_temporaries(workspace: Path) -> list[str]:
                 with contextlib.suppress(OSError):
                     tmp.unlink()
                     removed.append(f"{name}/{tmp.name}")
+    journal = workspace / JOURNAL_DIR
+    if journal.is_dir() and not journal.is_symlink():
+        # ".PID-HEX.json.XXXX.tmp": a journal write of the process PID, stale once that process is gone
+        for tmp in journal.glob(".*.json.*.tmp"):
+            pid = tmp.name[1:].split("-", 1)[0]
+            if pid.isdigit() and not _running(int(pid)):
+                with contextlib.suppress(OSError):
+                    tmp.unlink()
+                    removed.append(f"{JOURNAL_DIR}/{tmp.name}")
     now = time.time()
-    for folder in (workspace, workspace / JOURNAL_DIR, workspace / "policies", workspace / "transcripts", workspace / "pairs"):
+    for folder in (workspace, journal, workspace / "policies", workspace / "transcripts", workspace / "pairs"):
         if not folder.is_dir() or folder.is_symlink():
             continue
         for tmp in folder.glob(".*.tmp"):

@@ -106,8 +106,9 @@ def test_a_confirmed_name_survives_a_kill_after_the_dialog(base: Path, tmp_path:
     assert proc.stdin is not None and proc.stdout is not None
     proc.stdin.write(STORY)
     proc.stdin.flush()
-    while "request:" not in (line := proc.stdout.readline()):
-        assert line, "chat ended before the request"
+    # "Great, I will do that." comes once the dialog has ended confirmed (before the re-solve for Nate)
+    while "Great" not in (line := proc.stdout.readline()):
+        assert line, "chat ended before the confirmation"
     proc.kill()
     proc.wait()
     after = _cli("kb", "list", "--workspace", str(ws))
@@ -163,12 +164,14 @@ def test_serve_killed_while_a_visitor_learns_a_name(base: Path, tmp_path: Path, 
 
 def test_dialogs_killed_at_any_moment_of_learning(base: Path, tmp_path: Path) -> None:
     """30 dialogs, forked at the name prompt, each killed after a delay from 0 to past the end of
-    learning and confirming; after each, the recovery leaves Nate fully learned (the dialog had
+    learning and confirming (the report policy: no solve); after each, the recovery leaves Nate fully learned (the dialog had
     ended confirmed) or not at all."""
     from dialog.agent import Agent
 
     ws = _copy(base, tmp_path)
-    agent = Agent(ws, seed=0, shipped=True)
+    # The "report" policy solves nothing, so one dialog takes a fraction of a second and the sweep
+    # lands kills between the writes; the kills during a re-solve are the CLI tests' above.
+    agent = Agent(ws, seed=0, params={"policy": "report"})
     agent.start()
     agent.respond("bring a coffee to nate")
     assert agent.pending is not None

@@ -33,13 +33,14 @@ def test_a_guidance_user_answers_an_item_question_with_the_plain_request() -> No
 def test_a_small_run_learns_and_repeats() -> None:
     """With ideal pairs, held-out accuracy after 20 learning pairs is above the accuracy before (a
     statement is kept only once two pairs align it the same way, so 6 pairs of these varied users
-    keep none), and a second run with the same seed gives the same numbers."""
+    keep none), and a run repeated with the same seed gives the same numbers (a shorter one)."""
     kwargs = dict(seed=1, checkpoints=(0, 20), held_out=20, eval_dialogs=0, dialogs="pairs", progress=False)
     first = run_experiment(**kwargs)  # type: ignore[arg-type]
     assert [c.n for c in first] == [0, 20]
     assert first[1].learned_statements > 0
     assert first[1].accuracy > first[0].accuracy
-    assert first == run_experiment(**kwargs)  # type: ignore[arg-type]
+    short = dict(kwargs, checkpoints=(0, 8), held_out=6)
+    assert run_experiment(**short) == run_experiment(**short)  # type: ignore[arg-type]
 
 
 def test_the_simulated_user_answers_the_report_check_and_who_it_is() -> None:

@@ -37,7 +37,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from dialog.experiments.metrics import TrialRecord
+from dialog.experiments.metrics import TrialRecord, trial_record
 from dialog.experiments.simulate import UNKNOWN_ITEMS, UNKNOWN_RECIPIENTS, Domain, Goal
 from dialog.manager import Ask, DialogManager, ManagerParams, Reword, TriggerState, ef_threshold, never
 from dialog.model import UNKNOWN, DialogModel, KnowledgeModel
@@ -242,26 +242,5 @@ def run_authors_trial(
             k = manager.knowledge
             plus_peak = max(plus_peak, k.unknown_item_marginal(manager.belief_plus), k.unknown_recipient_marginal(manager.belief_plus))
     log(f"turns {turns}, QA cost {cost:g}, reward {reward:g}")
-    return TrialRecord(
-        agent=spec.name,
-        level=config.level,
-        kb_size=n_items * n_recipients + 1,
-        n_items=n_items,
-        n_recipients=n_recipients,
-        trial=trial,
-        batch=config.batch_of(trial),
-        goal=str(goal.request),
-        unknown_kind=goal.unknown_kind,
-        unknown_name=goal.unknown_name,
-        decisions=tuple(decisions),
-        added=tuple(added),
-        report=report,
-        report_correct=correct,
-        stopped=stopped,
-        turns=turns,
-        qa_cost=cost,
-        reward=reward,
-        seconds=time.perf_counter() - began,
-        confirms=confirms,
-        plus_peak=plus_peak,
-    )
+    return trial_record(spec, config, trial, goal, (n_items, n_recipients), decisions, added, report, correct, stopped,
+                        turns=turns, cost=cost, reward=reward, began=began, confirms=confirms, plus_peak=plus_peak)

@@ -36,6 +36,7 @@ is a function of records:
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import asdict, dataclass
 from typing import Any
@@ -53,6 +54,7 @@ __all__ = [
     "mean_std",
     "success",
     "summarize",
+    "trial_record",
     "update_counts",
     "update_turn",
 ]
@@ -274,3 +276,35 @@ def mean_std(per_batch: Mapping[int, Mapping[str, float]], metric: str) -> tuple
     if values.size == 0:
         return math.nan, math.nan
     return float(values.mean()), float(values.std())
+
+
+def trial_record(
+    spec: Any, config: Any, trial: int, goal: Any, shape: tuple[int, int], decisions: list[Any], added: list[Any],
+    report: Any, correct: bool, stopped: bool, *, turns: int, cost: float, reward: float, began: float, confirms: int,
+    plus_peak: float,
+) -> TrialRecord:
+    """The record of one finished trial (shared by this runner and the authors' cycle)."""
+    n_items, n_recipients = shape
+    return TrialRecord(
+        agent=spec.name,
+        level=config.level,
+        kb_size=n_items * n_recipients + 1,
+        n_items=n_items,
+        n_recipients=n_recipients,
+        trial=trial,
+        batch=config.batch_of(trial),
+        goal=str(goal.request),
+        unknown_kind=goal.unknown_kind,
+        unknown_name=goal.unknown_name,
+        decisions=tuple(decisions),
+        added=tuple(added),
+        report=report,
+        report_correct=correct,
+        stopped=stopped,
+        turns=turns,
+        qa_cost=cost,
+        reward=reward,
+        seconds=time.perf_counter() - began,
+        confirms=confirms,
+        plus_peak=plus_peak,
+    )

@@ -48,7 +48,7 @@ import numpy as np
 
 from dialog.experiments.agents import AgentSpec, get_agent, resolve_agents
 from dialog.manager import Ask, Augment, DialogManager, Observation, Report, Reword, Stop
-from dialog.experiments.metrics import METRICS, TrialRecord, batch_summary, by_size_and_agent, mean_std
+from dialog.experiments.metrics import METRICS, TrialRecord, batch_summary, by_size_and_agent, mean_std, trial_record
 from dialog.experiments.profiles import Profile, differences, get_profile
 from dialog.experiments.report import interval_text, metric_interval, summary_sections
 from dialog.model import DialogModel, KnowledgeModel, build_dialog_model, build_knowledge_model, synthetic_requests
@@ -570,29 +570,8 @@ def run_trial(
             plus_peak = max(plus_peak, k.unknown_item_marginal(manager.belief_plus),
                             k.unknown_recipient_marginal(manager.belief_plus))
     log(f"turns {turns}, QA cost {cost:g}, reward {reward:g}")
-    return TrialRecord(
-        agent=spec.name,
-        level=config.level,
-        kb_size=n_items * n_recipients + 1,
-        n_items=n_items,
-        n_recipients=n_recipients,
-        trial=trial,
-        batch=config.batch_of(trial),
-        goal=str(goal.request),
-        unknown_kind=goal.unknown_kind,
-        unknown_name=goal.unknown_name,
-        decisions=tuple(decisions),
-        added=tuple(added),
-        report=report,
-        report_correct=correct,
-        stopped=stopped,
-        turns=turns,
-        qa_cost=cost,
-        reward=reward,
-        seconds=time.perf_counter() - began,
-        confirms=confirms,
-        plus_peak=plus_peak,
-    )
+    return trial_record(spec, config, trial, goal, (n_items, n_recipients), decisions, added, report, correct, stopped,
+                        turns=turns, cost=cost, reward=reward, began=began, confirms=confirms, plus_peak=plus_peak)
 
 
 # --------------------------------------------------------------------------- the experiment
