@@ -76,6 +76,16 @@ def test_transition_forms_and_overrides():
     assert p.transitions[1].toarray().tolist() == [[1, 0, 0], [0, 1, 0], [0.5, 0.5, 0]]
 
 
+def test_one_full_matrix_per_action():
+    """Each action's T given as one matrix of numbers and nothing else (how the paper authors'
+    generator writes its models): read as given. This once raised a ValueError from comparing the
+    matrix with the word "identity"."""
+    text = HEAD + "T: x\n0 1 0\n0 0 1\n1 0 0\nT: y\n1 0 0\n0 1 0\n0 0 1\nO: * uniform\n"
+    p = read(text)
+    assert p.transitions[0].toarray().tolist() == [[0, 1, 0], [0, 0, 1], [1, 0, 0]]
+    assert p.transitions[1].toarray().tolist() == [[1, 0, 0], [0, 1, 0], [0, 0, 1]]
+
+
 def test_observation_forms():
     """O matrix, row (with uniform), cell and wildcard entries."""
     text = HEAD + "T: * identity\nO: x\n1.0 0.0\n0.0 1.0\n0.5 0.5\nO: y : * uniform\nO: y : a : u 0.9\nO: y : a : v 0.1\n"

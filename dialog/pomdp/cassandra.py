@@ -450,7 +450,9 @@ class _Reader:
             ids = per_action[a]
             last_full = max((k for k, i in enumerate(ids) if self.t_stmts[i].sets_all()), default=-1)
             ids = ids[max(last_full, 0) :]
-            key = ("identity",) if len(ids) == 1 and self.t_stmts[ids[0]].value == "identity" else tuple(ids)
+            # a matrix value is an array: compare it with "identity" only when it is a word
+            only = self.t_stmts[ids[0]].value if len(ids) == 1 else None
+            key = ("identity",) if isinstance(only, str) and only == "identity" else tuple(ids)
             if key not in built:
                 first = self.t_stmts[ids[0]] if ids else None
                 if (
