@@ -15,6 +15,15 @@ run one way), so the lexicon half lives here, in the layer that knows both:
   ``lab supervisor :: bob:pe``): :func:`add_role` (KB role, then lexeme; nothing is kept
   if either refuses), :func:`write_role_word`, :func:`give_words_to_roles`.
 
+* Removing and renaming (:func:`remove_entity`, :func:`rename_entity`): the entity goes or
+  changes with every line of the lexicon that names it (its word, learned words, role words),
+  as one unit: every line edit is recorded in the learning journal before the first one is made,
+  so a crash between the KB write and the lexicon writes is finished by the next start
+  (:func:`grammars.recover_workspace`); a new surface form teaches its word.
+* :func:`word_problem`: why a word may not be written for a constant (``ccgdialog lexicon add
+  ghost ghost pe``, ``lexicon add to bob pe``). :mod:`dialog.drift` finds and repairs what
+  drifted apart anyway.
+
 A name is data. The KB refuses what is no name (:func:`kb.is_refused_name`) and
 anything that could inject a rule (:mod:`kb.names`); the lexicon writer refuses what
 could inject an entry. A role phrase is also refused when it starts or ends with a
@@ -26,20 +35,28 @@ word inside the phrase is fine ("chief of staff").
 
 from __future__ import annotations
 
+import dataclasses
+import re
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ccgparse.logic import AtomicType, constants
+from ccgparse.logic import AtomicType, Constant, constants
 from dialog._agent_backends import ENTITY_TYPES, add_word, load_grammar, tokenize
-from kb import Entity, KnowledgeBase, Role, UnsafeNameError, is_refused_name
+from kb import Entity, KnowledgeBase, Role, UnsafeNameError, is_refused_name, normalize_surface
 
 __all__ = [
+    "NameChange",
+    "WORD_TYPES",
     "add_entity",
     "add_role",
     "give_words_to_entities",
     "give_words_to_roles",
     "open_kb",
+    "remove_entity",
+    "rename_entity",
     "role_phrase_problem",
+    "word_problem",
     "write_entity_word",
     "write_role_word",
 ]
@@ -149,8 +166,10 @@ def give_words_to_roles(workspace: str | Path, kb: KnowledgeBase, grammar: Any =
     return tuple(written)
 
 
-#: The lexicon type of a new entity of each kind (rooms too, unlike the agent's learning).
-_WORD_TYPES = {**ENTITY_TYPES, "room": "ro"}
+#: The lexicon type of the entities of each kind (rooms too, unlike the agent's learning): a constant
+#: of one of these types is a KB entity of that kind, and nothing else.
+WORD_TYPES: dict[str, str] = {**ENTITY_TYPES, "room": "ro"}
+_WORD_TYPES = WORD_TYPES
 
 
 def write_entity_word(workspace: str | Path, entity: Entity) -> bool:
@@ -213,3 +232,226 @@ def give_words_to_entities(workspace: str | Path, kb: KnowledgeBase, grammar: An
             except Exception:  # an odd stored name must not stop the robot; it stays wordless
                 continue
     return tuple(given)
+
+
+# --------------------------------------------------------------------------- removing and renaming
+
+
+@dataclass(frozen=True, slots=True)
+class NameChange:
+    """What :func:`remove_entity` or :func:`rename_entity` did.
+
+    Attributes:
+        entity: the entity removed, or the entity as it is after the rename.
+        removed: the lexicon lines taken out (``file: line``).
+        rewritten: the lexicon lines changed, as ``(file, old line, new line)``.
+        taught: the words taught for the new surface form (``()``: none was needed).
+    """
+
+    entity: Entity
+    removed: tuple[str, ...] = ()
+    rewritten: tuple[tuple[str, str, str], ...] = ()
+    taught: tuple[str, ...] = ()
+
+    def note(self) -> str:
+        """One line saying what changed in the lexicon."""
+        parts = []
+        if self.removed:
+            parts.append(f"{len(self.removed)} word(s) removed from the lexicon")
+        if self.rewritten:
+            parts.append(f"{len(self.rewritten)} lexicon line(s) rewritten")
+        if self.taught:
+            parts.append("the lexicon now reads " + ", ".join(repr(w) for w in self.taught))
+        return "; ".join(parts) if parts else "the lexicon had no word for it"
+
+
+def _lexicon_dir(workspace: Path) -> Path:
+    from lexicon.grammar import workspace_lexicon_dir
+
+    return workspace_lexicon_dir(workspace)
+
+
+def _kb_pattern(kind: str, identifier: str) -> str:
+    return rf"{re.escape(kind)}\(\s*{re.escape(identifier)}\s*\)\s*\..*"
+
+
+def _role_pattern(person: str, role: str) -> str:
+    return rf"role\(\s*{re.escape(person)}\s*,\s*{re.escape(role)}\s*\)\s*\..*"
+
+
+def _run_unit(workspace: Path, label: str, key: str, steps: list[Any], kb_change: Any) -> None:
+    """Record ``steps`` (the KB's line edits first, then the lexicon's) in the journal, make the KB
+    change through the KB (checked by clingo), apply the lexicon steps, and clear the record.
+
+    A crash after the record is written leaves it to the next start, which applies every step
+    (each is idempotent: a step already done finds no line to change). A KB change that fails
+    clears the record and changes nothing.
+    """
+    from grammars import FINISH, Journal, crash_point
+
+    journal = Journal(workspace, label=label)
+    journal.pending(FINISH + key, steps)
+    try:
+        crash_point("names:recorded")
+        kb_change()
+    except BaseException as exc:
+        if not isinstance(exc, Exception):
+            raise  # killed or interrupted: the record stays for the next start to finish
+        journal.close()
+        raise
+    crash_point("names:kb-written")
+    for step in steps:
+        if step.file.startswith("lexicon/"):
+            step.apply(workspace)
+    journal.close()
+
+
+def remove_entity(workspace: str | Path, identifier: str, kb: KnowledgeBase | None = None) -> NameChange:
+    """Remove the entity ``identifier`` from the workspace's KB and every lexicon line that names it.
+
+    Its word, the words learned for it (kept and tentative) and its roles' words go with it, so
+    no word is left that parses to a thing the KB no longer has (and the name can be learned
+    again). The KB and the lexicon change as one unit (see :func:`_run_unit`).
+
+    Raises:
+        UnknownEntityError, NotEditableError: as :meth:`kb.KnowledgeBase.remove_entity` (nothing is changed).
+        LexiconSyntaxError: a lexicon file does not parse (nothing is changed).
+    """
+    from grammars import Undo
+    from lexicon.constants import naming_lines
+
+    where = Path(workspace)
+    kb = kb if kb is not None else KnowledgeBase(where)
+    entity = kb.managed_entity(identifier)
+    lines = naming_lines(_lexicon_dir(where), identifier)
+    steps = [Undo("kb/domain.lp", "kb/.lock", pattern=_kb_pattern(entity.kind, identifier))]
+    steps += [Undo("kb/domain.lp", "kb/.lock", pattern=_role_pattern(identifier, r.identifier)) for r in kb.roles(identifier)]
+    steps += [Undo(f"lexicon/{line.file}", "lexicon/.lock", line=line.text) for line in lines]
+    _run_unit(where, "ccgdialog kb remove", f"remove {identifier}", steps, lambda: kb.remove_entity(identifier))
+    return NameChange(entity, removed=tuple(f"{line.file}: {line.text}" for line in lines))
+
+
+def _word_line(text: str, words: tuple[str, ...], constant: str) -> str:
+    """The lexeme line ``text`` with other words and the constant ``constant``, weight kept."""
+    from lexicon.format import Lexeme, parse_lexicon
+
+    (statement,) = parse_lexicon(text).statements
+    assert isinstance(statement, Lexeme)
+    renamed = tuple(Constant(constant, c.type) for c in statement.constants)
+    return str(dataclasses.replace(statement, words=words, constants=renamed))
+
+
+def rename_entity(
+    workspace: str | Path,
+    identifier: str,
+    new_surface: str | None = None,
+    *,
+    new_identifier: str | None = None,
+    keep_word: bool = False,
+    kb: KnowledgeBase | None = None,
+) -> NameChange:
+    """Rename ``identifier`` in the workspace's KB and keep the lexicon in step; return what changed.
+
+    A new identifier rewrites the constant of every lexicon line that names the entity (its word,
+    learned words, role words): ``zoe :: zoe:pe`` becomes ``zoe :: zoey:pe``. A new surface form
+    teaches its word: by default the entity's own word is *replaced* (``dave :: dave:pe`` becomes
+    ``david :: dave:pe``), since a rename mostly corrects a name or follows a changed one, and an
+    old word kept would still read as this entity a name the KB no longer gives it (which a new
+    person of that name could then never get). ``keep_word`` keeps the old word beside the new
+    one, for a nickname that stays in use. Words learned for the entity always stay.
+
+    The constant rewrites and the word replacement are one unit with the KB change (a crash is
+    finished by the next start). The word of ``keep_word`` (or of an entity that had none) is
+    written first, for the old identifier, and rewritten with the others: a crash leaves at most
+    an extra word for the entity, never a word for a thing the KB lacks.
+
+    Raises:
+        what :meth:`kb.KnowledgeBase.rename_entity` raises (nothing is changed), and
+        LexiconWriteError: the new name cannot be a word (nothing is changed).
+    """
+    from grammars import Undo
+    from lexicon.constants import naming_lines, renamed_line
+    from lexicon.writer import plan_lexeme
+
+    where = Path(workspace)
+    kb = kb if kb is not None else KnowledgeBase(where)
+    old = kb.managed_entity(identifier)
+    if new_surface is None and new_identifier is None:
+        kb.rename_entity(identifier)  # raises the KB's own error
+    target = new_identifier if new_identifier is not None else identifier
+    type_name = WORD_TYPES.get(old.kind)
+    directory = _lexicon_dir(where)
+    old_words = tuple(tokenize(old.surface))
+    new_words: tuple[str, ...] = ()
+    if new_surface is not None and type_name is not None:
+        new_words = tuple(tokenize(normalize_surface(new_surface)))
+        if new_words == old_words:
+            new_words = ()
+        elif new_words:
+            plan_lexeme(directory, list(new_words), identifier, type_name)  # refuses a word that cannot be written
+    lines = naming_lines(directory, identifier)
+    own = next(
+        (
+            line
+            for line in lines
+            if line.file.endswith(".ccg") and line.file != "learned.ccg" and line.words == old_words
+            and line.constants == ((identifier, type_name),) and " :: " in line.text
+        ),
+        None,
+    )
+    if new_words and (keep_word or own is None):
+        add_word(where, new_words, identifier, type_name)  # type: ignore[arg-type]
+        lines = naming_lines(directory, identifier)
+    steps: list[Any] = []
+    rewritten: list[tuple[str, str, str]] = []
+    if target != identifier:
+        steps.append(
+            Undo("kb/domain.lp", "kb/.lock", pattern=_kb_pattern(old.kind, identifier),
+                 replace=Entity(old.kind, target, old.surface if new_surface is None else normalize_surface(new_surface)).facts())
+        )
+        for role in kb.roles(identifier):
+            steps.append(Undo("kb/domain.lp", "kb/.lock", pattern=_role_pattern(identifier, role.identifier),
+                              replace=Role(target, role.identifier, role.phrase).facts()))
+    for line in lines:
+        if new_words and not keep_word and own is not None and line == own:
+            new_text = _word_line(line.text, new_words, target)
+        elif target != identifier:
+            new_text = renamed_line(line.text, identifier, target)
+        else:
+            continue
+        if new_text != line.text:
+            steps.append(Undo(f"lexicon/{line.file}", "lexicon/.lock", line=line.text, replace=new_text))
+            rewritten.append((line.file, line.text, new_text))
+    what = f"rename {identifier}" + (f" to {target}" if target != identifier else "") + (f" ({new_surface!r})" if new_surface else "")
+    changed: list[Entity] = []
+
+    def kb_change() -> None:
+        changed.append(kb.rename_entity(identifier, new_surface, new_identifier=new_identifier))
+
+    _run_unit(where, "ccgdialog kb rename", what, steps, kb_change)
+    return NameChange(changed[0], rewritten=tuple(rewritten), taught=(" ".join(new_words),) if new_words else ())
+
+
+def word_problem(kb: KnowledgeBase, words: str, constant: str, type_name: str) -> str | None:
+    """Why ``words :: constant:type_name`` may not be written into the lexicon of ``kb``'s workspace; ``None``: it may.
+
+    A constant of an entity type (:data:`WORD_TYPES`: ``pe`` people, ``it`` items, ``ro`` rooms)
+    must be an entity of that kind in the KB (else the word would read as a thing the robot
+    cannot act on), and the words must be a name the KB would accept
+    (:func:`kb.is_refused_name`: "to", "yes", "i don't know" are no names).
+    """
+    kinds = {t: k for k, t in WORD_TYPES.items()}
+    kind = kinds.get(type_name)
+    if kind is None:
+        return None
+    nouns = {"recipient": "person", "item": "item", "room": "room"}
+    if constant not in {e.identifier for e in kb.entities(kind)}:
+        other = next((e for e in kb.entities() if e.identifier == constant), None)
+        if other is not None:
+            return f"`{constant}` is the {other.kind} {other.surface!r} of the knowledge base, not a {nouns[kind]} (type {type_name})"
+        return (
+            f"the knowledge base has no {nouns[kind]} `{constant}`: a word of type {type_name} names one; "
+            f"add it first (ccgdialog kb add {kind} NAME), which writes its word too"
+        )
+    refused = is_refused_name(words, kind, message="{text} is {reason}, not a name the knowledge base would accept")
+    return refused

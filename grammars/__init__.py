@@ -28,7 +28,8 @@ Layout of a workspace (each part owned by one package)::
 
 A dialog records how to undo each name it learns in the workspace's learning journal
 (:class:`Journal`) before it writes it; :func:`recover_workspace`, run when a command opens the
-workspace, takes back what dialogs that died unconfirmed had written.
+workspace, takes back what dialogs that died unconfirmed had written, and finishes what a command
+that edits several files as one unit (an entity and its words) had begun (:data:`FINISH`).
 """
 
 from __future__ import annotations
@@ -45,10 +46,11 @@ from grammars._files import (
     file_lock,
     resolve_workspace,
 )
-from grammars._journal import JOURNAL_DIR, Journal, Recovery, Undo, crash_point, recover_workspace
+from grammars._journal import FINISH, JOURNAL_DIR, Journal, Recovery, Undo, crash_point, recover_workspace
 from grammars._lazy import lazy_face
 
 __all__ = [
+    "FINISH",
     "FileLockError",
     "FileLockTimeout",
     "JOURNAL_DIR",

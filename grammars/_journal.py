@@ -37,7 +37,7 @@ from typing import Any
 
 from grammars._files import atomic_write, file_lock
 
-__all__ = ["JOURNAL_DIR", "Journal", "Recovery", "Undo", "crash_point", "recover_workspace"]
+__all__ = ["FINISH", "JOURNAL_DIR", "Journal", "Recovery", "Undo", "crash_point", "recover_workspace"]
 
 #: The journal's directory inside a workspace.
 JOURNAL_DIR = ".journal"
@@ -49,6 +49,11 @@ _VERSION = 1
 _LOCKED_DIRS = ("kb", "lexicon")
 #: Other folders' temporary files are removed once they are this old (their writers take no lock).
 _STALE_SECONDS = 3600.0
+#: The key prefix of a change that the next start finishes rather than takes back: a command that
+#: edits several files as one unit (``kb remove`` takes an entity and its words) records every step
+#: before the first, and a crash between two steps is completed by recovery (every step is
+#: idempotent). Its steps are the edits to *do*, not to undo.
+FINISH = "finish:"
 #: The environment variable naming a :func:`crash_point` at which the process kills itself (tests).
 CRASH_ENV = "CCGDIALOG_CRASH_AT"
 
@@ -69,16 +74,21 @@ class Undo:
 
     The line is the first whose text (stripped) equals ``line``, or, with ``pattern`` instead, the
     first that the regular expression matches in full (stripped). Nothing happens when no line is.
+    With ``replace`` the line is not removed but replaced by that text (which must not match
+    again, so that a step done twice changes nothing the second time).
     """
 
     file: str
     lock: str
     line: str | None = None
     pattern: str | None = None
+    replace: str | None = None
 
     def __post_init__(self) -> None:
         if (self.line is None) == (self.pattern is None):
             raise ValueError("an Undo takes exactly one of line and pattern")
+        if self.replace is not None and ("\n" in self.replace or "\r" in self.replace or self.matches(self.replace)):
+            raise ValueError(f"an Undo replaces a line by one other line, found {self.replace!r}")
         for value in (self.file, self.lock):
             if Path(value).is_absolute() or ".." in Path(value).parts:
                 raise ValueError(f"an Undo names a file inside the workspace, found {value!r}")
@@ -89,13 +99,15 @@ class Undo:
             out["line"] = self.line
         if self.pattern is not None:
             out["pattern"] = self.pattern
+        if self.replace is not None:
+            out["replace"] = self.replace
         return out
 
     @classmethod
     def from_json(cls, data: Any) -> Undo:
         if not isinstance(data, dict):
             raise ValueError("an undo record is an object")
-        return cls(str(data["file"]), str(data["lock"]), data.get("line"), data.get("pattern"))
+        return cls(str(data["file"]), str(data["lock"]), data.get("line"), data.get("pattern"), data.get("replace"))
 
     def matches(self, text: str) -> bool:
         stripped = text.strip()
@@ -105,7 +117,7 @@ class Undo:
         return re.fullmatch(self.pattern, stripped) is not None
 
     def apply(self, workspace: Path) -> bool:
-        """Remove the line; return whether one was removed."""
+        """Remove (or replace) the line; return whether one was changed."""
         path = workspace / self.file
         with file_lock(workspace / self.lock):
             try:
@@ -116,7 +128,12 @@ class Undo:
                 return False
             for i, text in enumerate(lines):
                 if self.matches(text):
-                    atomic_write(path, "".join(lines[:i] + lines[i + 1 :]))
+                    if self.replace is None:
+                        kept = lines[:i] + lines[i + 1 :]
+                    else:
+                        ending = text[len(text.rstrip("\r\n")) :]
+                        kept = lines[:i] + [self.replace + ending] + lines[i + 1 :]
+                    atomic_write(path, "".join(kept))
                     return True
         return False
 
@@ -258,10 +275,15 @@ class Recovery:
         """One plain line per dialog whose unconfirmed names were taken back, and per other finding."""
         out: list[str] = []
         by_dialog: dict[tuple[str, int], list[str]] = {}
+        finished: dict[tuple[str, int], list[str]] = {}
         for label, pid, key in self.undone:
-            by_dialog.setdefault((label, pid), []).append(key.partition(":")[2] or key)
+            # a command's unit of changes is finished, not undone (see FINISH)
+            into = finished if key.startswith(FINISH) else by_dialog
+            into.setdefault((label, pid), []).append(key.partition(":")[2] or key)
         for (label, pid), names in by_dialog.items():
             out.append(f"a {label} (pid {pid}) ended without a confirmation: took back {', '.join(names)}")
+        for (label, pid), names in finished.items():
+            out.append(f"`{label}` (pid {pid}) was interrupted: finished {'; '.join(names)}")
         if self.unreadable:
             out.append(f"removed {len(self.unreadable)} unreadable journal file(s)")
         if self.temporary:
@@ -354,7 +376,11 @@ def recover_workspace(workspace: str | os.PathLike[str]) -> Recovery:
                         steps = [Undo.from_json(u) for u in change.get("undo", [])]
                     except (KeyError, ValueError):
                         continue
-                    for step in reversed(steps):  # the lexicon line before the KB line: newest write first
+                    if key.startswith(FINISH):
+                        ordered = steps  # a command's unit: do what is left, in its order
+                    else:
+                        ordered = list(reversed(steps))  # the lexicon line before the KB line: newest write first
+                    for step in ordered:
                         step.apply(root)
                     undone.append((str(data.get("label", "dialog")), int(owner.get("pid", 0) or 0), key))
                 if remaining:

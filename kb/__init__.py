@@ -54,6 +54,7 @@ __all__ = [
     "entity_undo",
     "is_refused_name",
     "make_identifier",
+    "name_key",
     "normalize_role_phrase",
     "normalize_surface",
 ]
@@ -87,6 +88,7 @@ _EXPORTS = {
     "entity_undo": "kb._store",
     "is_refused_name": "kb.names",
     "make_identifier": "kb.names",
+    "name_key": "kb.names",
     "normalize_role_phrase": "kb.names",
     "normalize_surface": "kb.names",
 }

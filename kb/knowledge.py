@@ -24,6 +24,7 @@ from kb.names import (
     is_identifier,
     is_refused_name,
     make_identifier,
+    name_key,
     normalize_role_phrase,
     normalize_surface,
     quote_string,
@@ -428,6 +429,17 @@ class KnowledgeBase:
                 return Entity(kind, identifier, state.names.get(identifier, identifier))
         raise UnknownEntityError(f"no entity `{identifier}` in the knowledge base")
 
+    def managed_entity(self, identifier: str) -> Entity:
+        """The entity ``identifier`` as the entity file holds it: one this KB may remove or rename.
+
+        Raises:
+            UnknownEntityError: no such entity.
+            NotEditableError: the entity comes from a user file, not from ``domain.lp``.
+        """
+        self._refresh()
+        state = self._state
+        return state.managed[self._managed_index(state, identifier)]
+
     def surface(self, identifier: str) -> str:
         """The surface form of ``identifier`` (its ``name/2`` string, else the identifier itself)."""
         return self.entity(identifier).surface
@@ -646,7 +658,7 @@ class KnowledgeBase:
 
         The identifier is made by :func:`kb.names.make_identifier` (``Nate`` → ``nate``); the
         surface form is stored as a quoted string. A name some entity already has (compared
-        case-insensitively) is refused unless ``another`` asks for a second entity of that name
+        by :func:`kb.names.name_key`: "Alice." and "(Bob)" are Alice's and Bob's names) is refused unless ``another`` asks for a second entity of that name
         (``Nate`` again → ``nate_2``).
 
         Raises:
@@ -683,18 +695,30 @@ class KnowledgeBase:
                 raise
         return entity
 
-    def _check_new_name(self, kind: str, surface: str) -> None:
-        """Refuse ``surface`` when an entity (of any kind) already has it; call with the lock held."""
+    def _check_new_name(self, kind: str, surface: str, *, renaming: str | None = None) -> None:
+        """Refuse ``surface`` when an entity (of any kind) already has it; call with the lock held.
+
+        Names are compared by :func:`kb.names.name_key` (case, punctuation, white space and
+        look-alike letters ignored: "Alice." and "Аlice" with a Cyrillic А are Alice's name).
+        ``renaming`` is the entity being renamed, whose own name does not count.
+        """
         state = self._state
-        wanted = surface.casefold()
+        wanted = name_key(surface)
         for identifier, name in state.names.items():
-            if name.casefold() != wanted:
+            if identifier == renaming or name_key(name) != wanted:
                 continue
             owner = next((k for k in KINDS if identifier in state.kinds[k]), None)
             if owner is None:
                 continue  # the name of a role or of something no kind holds
+            same = "that name" if name == surface else f"that name ({name!r})"
+            if renaming is not None:
+                raise DuplicateNameError(
+                    f"{surface!r} is already known: the {owner} `{identifier}` has {same}; two entities of one "
+                    "name make the name ambiguous",
+                    identifier,
+                )
             raise DuplicateNameError(
-                f"{surface!r} is already known: the {owner} `{identifier}` has that name; to add a second "
+                f"{surface!r} is already known: the {owner} `{identifier}` has {same}; to add a second "
                 f"{kind} of that name ask for another (kb add --another, add_entity(..., another=True))",
                 identifier,
             )
@@ -785,8 +809,13 @@ class KnowledgeBase:
             self._replace(state.managed[:index] + state.managed[index + 1 :], f"removing `{identifier}`", roles)
         return removed
 
-    def rename_entity(self, identifier: str, new_surface: str | None = None, *, new_identifier: str | None = None) -> Entity:
+    def rename_entity(
+        self, identifier: str, new_surface: str | None = None, *, new_identifier: str | None = None, another: bool = False
+    ) -> Entity:
         """Give ``identifier`` a new surface form and/or a new identifier; return the changed entity.
+
+        A new surface form another entity already has (compared as :meth:`add_entity` compares)
+        is refused unless ``another`` allows two entities of one name.
 
         With a new identifier the requests and the person's roles follow (they are derived from
         or written with the facts); rules and facts in user files that name the old identifier
@@ -797,6 +826,7 @@ class KnowledgeBase:
                 also when neither a new surface form nor a new identifier is given.
             UnsafeNameError: an unusable surface form, or a new identifier that is not
                 ``[a-z][a-z0-9_]*``, reserved, or already used.
+            DuplicateNameError: another entity has the new surface form and ``another`` is false.
         """
         if new_surface is None and new_identifier is None:
             raise NotEditableError(f"renaming `{identifier}` needs a new surface form, a new identifier, or both")
@@ -810,6 +840,8 @@ class KnowledgeBase:
             old = state.managed[index]
             if surface is not None:
                 self._check_name(surface, old.kind)
+                if not another:
+                    self._check_new_name(old.kind, surface, renaming=identifier)
             if new_identifier is not None and new_identifier != identifier and new_identifier in state.identifiers():
                 raise UnsafeNameError(f"the identifier `{new_identifier}` is already used")
             changed = Entity(old.kind, new_identifier or old.identifier, surface if surface is not None else old.surface)

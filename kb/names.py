@@ -36,6 +36,11 @@ the one list of never-names: the dialog's name prompt, the reading of unknown wo
 all ask :func:`is_refused_name` (each may word the refusal its own way with ``message``), and
 :func:`is_stray_word` tells the pieces a tokenizer leaves of a contraction.
 
+Two names are *the same name* when their :func:`name_key` is: case, punctuation, white space,
+compatibility forms (NFKC) and the common look-alikes of Latin letters (Cyrillic ``А``, Greek ``Ο``)
+do not tell names apart, so "Alice.", "(Bob)", " bob " and "ВОВ" (Cyrillic) are names the KB
+already has. Accents do (``Zoë`` and ``Zoe`` may be two people), as do the words of a name.
+
 A *role phrase* ("lab supervisor", "PR director") is stricter, since it becomes
 words of the lexicon: :func:`normalize_role_phrase` accepts only letters, single
 spaces between words and hyphens inside a word ("co-pilot"), at most
@@ -67,6 +72,7 @@ __all__ = [
     "is_refused_name",
     "is_stray_word",
     "make_identifier",
+    "name_key",
     "normalize_role_phrase",
     "normalize_surface",
     "not_names",
@@ -276,6 +282,35 @@ def normalize_role_phrase(text: str) -> str:
                 "words and hyphens inside a word only"
             )
     return phrase
+
+
+# Cyrillic and Greek letters that look like a Latin letter in common fonts, upper and lower case.
+_CONFUSABLE_PAIRS = (
+    "АA ВB ЕE ЅS ІI ЈJ КK МM НH ОO РP СC ТT ХX УY ҮY ԚQ ԜW Һh ӀI "
+    "аa еe ѕs іi јj кk оo рp сc уy хx үy ԛq ԝw һh ӏl ԁd ɡg "
+    "ΑA ΒB ΕE ΖZ ΗH ΙI ΚK ΜM ΝN ΟO ΡP ΤT ΥY ΧX "
+    "αa ιi κk νv οo ρp υu χx ϲc ϳj"
+)
+_CONFUSABLES = str.maketrans({pair[0]: pair[1] for pair in _CONFUSABLE_PAIRS.split() if len(pair) == 2})
+_NOT_WORD = re.compile(r"[\W_]+")
+
+
+def name_key(text: str) -> str:
+    """The form in which two names are the same name: what the KB's duplicate check compares.
+
+    NFKC, the Cyrillic and Greek look-alikes of Latin letters read as those letters, case-folded,
+    apostrophes dropped ("O'Neil" is "ONeil"), every other run of punctuation and white space one
+    space, none at the ends. Accents are kept: ``Zoë`` and ``Zoe`` are two names.
+
+    >>> name_key("Alice."), name_key("(Bob)"), name_key(" bob "), name_key("\u0412\u041e\u0412")
+    ('alice', 'bob', 'bob', 'bob')
+    >>> name_key("Anne-Marie  O'Neil") == name_key("anne marie oneil"), name_key("Zoë") == name_key("Zoe")
+    (True, False)
+    """
+    if not isinstance(text, str):
+        return ""
+    folded = unicodedata.normalize("NFKC", text).translate(_CONFUSABLES).casefold().translate(_CONFUSABLES)
+    return _NOT_WORD.sub(" ", folded.translate(_APOSTROPHES)).strip()
 
 
 def _char_slug(char: str) -> str:
