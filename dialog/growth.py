@@ -211,8 +211,11 @@ def add_entity(workspace: str | Path | None, kind: str, name: str, *, another: b
     return open_kb(workspace).add_entity(kind, name, another=another)
 
 
-def give_words_to_entities(workspace: str | Path, kb: KnowledgeBase, grammar: Any = None) -> tuple[str, ...]:
-    """Write the word of every item, person and room of ``kb`` that no entry of the lexicon names.
+def give_words_to_entities(
+    workspace: str | Path, kb: KnowledgeBase, grammar: Any = None, *, only: Any = None
+) -> tuple[str, ...]:
+    """Write the word of every item, person and room of ``kb`` that no entry of the lexicon names
+    (of those in ``only``, a collection of identifiers, when given).
 
     For entities added to the KB alone or left wordless by a crash between the two writes; a
     name the KB would refuse today (``to``, ``bring``) never becomes a word, and a name the lexicon
@@ -224,6 +227,8 @@ def give_words_to_entities(workspace: str | Path, kb: KnowledgeBase, grammar: An
     given = []
     for kind in _WORD_TYPES:
         for entity in kb.entities(kind):
+            if only is not None and entity.identifier not in only:
+                continue
             if entity.identifier in named or is_refused_name(entity.surface, kind) is not None:
                 continue
             try:

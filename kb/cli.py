@@ -22,7 +22,11 @@ The ``--json`` objects carry the workspace the command used (``workspace``, ``wo
 A role phrase is also a word of the workspace lexicon. The kb package knows no
 lexicon, so the layer that knows both registers this command with a
 ``role_words`` hook (:func:`register`) that writes the phrase; the role is
-taken back if the hook refuses it.
+taken back if the hook refuses it. Likewise the :class:`NameHooks` remove and
+rename an entity together with the words that name it (``kb remove ellen`` takes
+the word "ellen" too; ``kb rename dave David`` teaches "david", and ``--keep-word``
+keeps "dave" beside it), and let ``kb check`` report where the KB and the lexicon
+disagree (exit status 1).
 """
 
 from __future__ import annotations
@@ -33,6 +37,7 @@ import json
 import os
 import sys
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 from kb.entity import KINDS, Entity
@@ -45,6 +50,7 @@ if TYPE_CHECKING:  # clingo is loaded by the handlers, not by building the parse
 
 __all__ = [
     "DESCRIPTION",
+    "NameHooks",
     "OpenKB",
     "ROLE",
     "RoleWords",
@@ -65,6 +71,10 @@ requests they make possible. Examples:
     ccgdialog kb list role                         every role
     ccgdialog kb tasks                             what each task takes and where it goes
     ccgdialog kb check                             load the knowledge base and report problems
+    ccgdialog kb remove ellen                      remove a person and the words that name her
+    ccgdialog kb rename dave "David"               a new name: the word "david" replaces "dave"
+    ccgdialog kb rename dave "David" --keep-word   ... and "dave" stays a word for him too
+    ccgdialog kb rename zoe --identifier zoey      a new identifier; the words follow it
 
 A new name is also added to the parser's lexicon, so the robot understands it at once.
 A name is checked before it is kept: what is no name ("yes", "i don't know", "bye",
@@ -87,6 +97,22 @@ RoleWords = Callable[["KnowledgeBase", "Role"], str]
 #: ``open_kb(workspace, solve_seconds=...) -> KnowledgeBase``: how the command opens the KB (the layer
 #: that knows the lexicon gives one whose ``add_entity`` writes the entity's word too).
 OpenKB = Callable[..., "KnowledgeBase"]
+
+
+@dataclass(frozen=True, slots=True)
+class NameHooks:
+    """How ``kb remove``, ``kb rename`` and ``kb check`` keep the lexicon in step (the layer that knows
+    the lexicon provides them).
+
+    Attributes:
+        remove: ``remove(kb, identifier) -> (entity, note)`` removes the entity and its words.
+        rename: ``rename(kb, identifier, new_surface, new_identifier, keep_word) -> (entity, note)``.
+        drift: ``drift(kb) -> [(severity, message), ...]``: where the KB and the lexicon disagree.
+    """
+
+    remove: Callable[[KnowledgeBase, str], tuple[Entity, str]]
+    rename: Callable[[KnowledgeBase, str, "str | None", "str | None", bool], tuple[Entity, str]]
+    drift: Callable[[KnowledgeBase], list[tuple[str, str]]]
 
 
 def _entity_json(entity: Entity) -> dict[str, str]:
@@ -182,8 +208,14 @@ def _remove(args: argparse.Namespace) -> int:
         return 0
     if args.rest:
         raise KBError('`kb remove` takes one identifier, or `role PERSON PHRASE`, e.g. kb remove role bob "lab supervisor"')
-    entity = _open(args).remove_entity(args.identifier)
-    _emit(args, _entity_json(entity), f"removed {entity.kind} {entity.identifier} ({entity.surface})")
+    hooks: NameHooks | None = getattr(args, "kb_names", None)
+    if hooks is None:
+        entity = _open(args).remove_entity(args.identifier)
+        note = ""
+    else:
+        entity, note = hooks.remove(_open(args), args.identifier)
+    data = {**_entity_json(entity), "note": note} if note else _entity_json(entity)
+    _emit(args, data, f"removed {entity.kind} {entity.identifier} ({entity.surface})" + (f"; {note}" if note else ""))
     return 0
 
 
@@ -194,8 +226,14 @@ def _tasks(args: argparse.Namespace) -> int:
 
 
 def _rename(args: argparse.Namespace) -> int:
-    entity = _open(args).rename_entity(args.identifier, args.new, new_identifier=args.identifier_to)
-    _emit(args, _entity_json(entity), f"renamed {args.identifier} to {entity.identifier} ({entity.surface})")
+    hooks: NameHooks | None = getattr(args, "kb_names", None)
+    if hooks is None:
+        entity = _open(args).rename_entity(args.identifier, args.new, new_identifier=args.identifier_to)
+        note = ""
+    else:
+        entity, note = hooks.rename(_open(args), args.identifier, args.new, args.identifier_to, args.keep_word)
+    data = {**_entity_json(entity), "note": note} if note else _entity_json(entity)
+    _emit(args, data, f"renamed {args.identifier} to {entity.identifier} ({entity.surface})" + (f"; {note}" if note else ""))
     return 0
 
 
@@ -217,9 +255,16 @@ def _check(args: argparse.Namespace) -> int:
     warnings = kb.warnings() + kb.task_warnings()
     if not kb.requests():
         warnings = (*warnings, f"warning: {_NO_REQUESTS}")
-    data = {"ok": True, "files": sorted(kb.sources()), "counts": counts, "incremental": kb.incremental, "warnings": list(warnings)}
-    _emit(args, data, "\n".join([*warnings, f"ok: {len(kb.sources())} files; {summary}"]))
-    return 0
+    hooks: NameHooks | None = getattr(args, "kb_names", None)
+    drift = hooks.drift(kb) if hooks is not None else []
+    data = {"ok": not drift, "files": sorted(kb.sources()), "counts": counts, "incremental": kb.incremental, "warnings": list(warnings),
+            "drift": [{"severity": severity, "message": message} for severity, message in drift]}
+    if drift:
+        tail = f"drift: {len(drift)} disagreement(s) between the knowledge base and the lexicon; ccgdialog check --repair fixes what it can"
+    else:
+        tail = f"ok: {len(kb.sources())} files; {summary}"
+    _emit(args, data, "\n".join([*warnings, *(f"{severity}: {message}" for severity, message in drift), tail]))
+    return 1 if drift else 0
 
 
 def _run(handler: Any) -> Any:
@@ -276,12 +321,15 @@ def register(
     *,
     role_words: RoleWords | None = None,
     open_kb: OpenKB | None = None,
+    names: NameHooks | None = None,
 ) -> None:
     """Add the ``kb`` subcommand and its own subcommands to ``subparsers``.
 
     ``role_words`` (see :data:`RoleWords`) writes a new role's phrase into the workspace
     lexicon; without it ``kb add role`` records the role in the KB only and says so.
     ``open_kb`` (see :data:`OpenKB`) opens the KB, e.g. one that writes new names into the lexicon.
+    ``names`` (see :class:`NameHooks`) removes and renames entities with their words and reports
+    drift in ``kb check``; without it those commands change the KB only.
     """
     top = _options(None, False)
     # The subcommands accept the options too; SUPPRESS keeps them from resetting what was given before.
@@ -293,7 +341,7 @@ def register(
         parents=[top],
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    parser.set_defaults(kb_opener=open_kb)
+    parser.set_defaults(kb_opener=open_kb, kb_names=names)
     commands = parser.add_subparsers(dest="kb_command", metavar="KBCOMMAND")
 
     p = commands.add_parser("list", help="list the people, items, rooms and tasks (or the roles)", parents=[common])
@@ -323,6 +371,11 @@ def register(
     p.add_argument("identifier", help="the entity's identifier, e.g. nate")
     p.add_argument("new", nargs="?", default=None, help="the new surface name")
     p.add_argument("--identifier", dest="identifier_to", metavar="ID", default=None, help="a new identifier")
+    p.add_argument(
+        "--keep-word",
+        action="store_true",
+        help="keep the old name as a word for the entity beside the new one (default: the new name's word replaces it)",
+    )
     p.set_defaults(func=_run(_rename))
 
     p = commands.add_parser("requests", help="list the requests the robot can carry out", parents=[common])

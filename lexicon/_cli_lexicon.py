@@ -8,6 +8,12 @@ Each command works on ``--workspace DIR`` (default: the user's workspace; its
 lexicon is copied from the shipped one on first use) or ``--lexicon PATH``
 (a lexicon directory or file). New commands are one ``_COMMANDS`` row: a name,
 a function adding its arguments and a handler ``(args) -> int``.
+
+The lexicon package knows no knowledge base, yet a word for a person, item or room must
+name one the KB has. So the layer that knows both registers this command with hooks
+(:func:`register`): ``word_problem`` refuses ``lexicon add ghost ghost pe`` (no such
+person) and ``lexicon add to bob pe`` ("to" is no name), and ``drift`` lets ``lexicon
+check`` report where the lexicon and the KB disagree (exit status 1).
 """
 
 from __future__ import annotations
@@ -19,7 +25,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-__all__ = ["DESCRIPTION", "register"]
+__all__ = ["DESCRIPTION", "Drift", "WordProblem", "register"]
 
 #: What ``ccgdialog lexicon --help`` says (the module docstring above is for developers).
 DESCRIPTION = """\
@@ -82,8 +88,34 @@ def _add_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--weight", type=float, default=0.0, help="the lexeme's weight (default 0)")
 
 
+#: ``word_problem(workspace, words, constant, type) -> reason | None``: why a word may not be added
+#: (the layer that knows the KB provides it).
+WordProblem = Callable[[Path, str, str, str], "str | None"]
+#: ``drift(workspace) -> [(severity, message), ...]``: where the lexicon and the KB disagree.
+Drift = Callable[[Path], "list[tuple[str, str]]"]
+
+
+def _workspace_of(args: argparse.Namespace) -> Path | None:
+    """The workspace whose KB the lexicon must agree with (``None`` for ``--lexicon PATH``)."""
+    if getattr(args, "lexicon", None):
+        return None
+    from grammars import resolve_workspace
+
+    workspace = getattr(args, "workspace", None)
+    return workspace if isinstance(workspace, Path) else resolve_workspace(workspace).path
+
+
 def _add(args: argparse.Namespace) -> int:
     from lexicon.writer import add_lexeme
+
+    hook: WordProblem | None = getattr(args, "lexicon_word_problem", None)
+    workspace = _workspace_of(args)
+    if hook is not None and workspace is not None:
+        from lexicon.errors import LexiconWriteError
+
+        problem = hook(workspace, args.words, args.constant, args.type_name)
+        if problem is not None:
+            raise LexiconWriteError(f"refusing {args.words!r} :: {args.constant}:{args.type_name}: {problem}")
 
     changed = add_lexeme(_where(args), args.words, args.constant, args.type_name, weight=args.weight)
     if args.json:
@@ -97,11 +129,21 @@ def _check(args: argparse.Namespace) -> int:
     from lexicon.grammar import load
 
     grammar = load(_where(args))
+    hook: Drift | None = getattr(args, "lexicon_drift", None)
+    workspace = _workspace_of(args)
+    drift = hook(workspace) if hook is not None and workspace is not None else []
     if args.json:
-        print(dump(args, {"ok": True, "entries": len(grammar.entries), "lexemes": len(grammar.lexemes)}))
+        print(dump(args, {"ok": not drift, "entries": len(grammar.entries), "lexemes": len(grammar.lexemes),
+                          "drift": [{"severity": severity, "message": message} for severity, message in drift]}))
     else:
-        print(f"ok: {len(grammar.entries)} entries from {len(grammar.lexemes)} lexemes and the plain entries")
-    return 0
+        for severity, message in drift:
+            print(f"{severity}: {message}")
+        if drift:
+            print(f"drift: {len(drift)} disagreement(s) between the lexicon and the knowledge base; "
+                  "ccgdialog check --repair fixes what it can")
+        else:
+            print(f"ok: {len(grammar.entries)} entries from {len(grammar.lexemes)} lexemes and the plain entries")
+    return 1 if drift else 0
 
 
 #: (name, help, add-arguments, handler) of each ``lexicon`` command.
@@ -151,8 +193,18 @@ def _guarded(handler: Callable[[argparse.Namespace], int]) -> Callable[[argparse
     return run
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
-    """Add the ``lexicon`` subcommand and its commands to ``subparsers``."""
+def register(
+    subparsers: argparse._SubParsersAction,  # type: ignore[type-arg]
+    *,
+    word_problem: WordProblem | None = None,
+    drift: Drift | None = None,
+) -> None:
+    """Add the ``lexicon`` subcommand and its commands to ``subparsers``.
+
+    ``word_problem`` (see :data:`WordProblem`) refuses a word ``lexicon add`` must not write;
+    ``drift`` (see :data:`Drift`) makes ``lexicon check`` report disagreements with the KB. Without
+    them the lexicon is checked on its own (as for ``--lexicon PATH`` always).
+    """
     top = _options(None)
     common = _options(argparse.SUPPRESS)
     parser = subparsers.add_parser(
@@ -162,6 +214,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
         parents=[top],
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
+    parser.set_defaults(lexicon_word_problem=word_problem, lexicon_drift=drift)
     commands = parser.add_subparsers(dest="lexicon_command", metavar="LEXCOMMAND")
     for name, help_text, add_args, handler in _COMMANDS:
         p = commands.add_parser(name, help=help_text, parents=[common])

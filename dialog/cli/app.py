@@ -1,4 +1,4 @@
-"""The ``ccgdialog`` command: chat, kb, lexicon, pomdp, model, simulate, experiment, serve, study.
+"""The ``ccgdialog`` command: chat, kb, check, lexicon, pomdp, model, simulate, experiment, serve, study.
 
 Each subcommand lives in the module of the layer it serves and exposes
 ``register(subparsers)``, which adds its parser and sets ``func`` to a handler
@@ -51,7 +51,8 @@ def _reported() -> tuple[type[BaseException], ...]:
 _SUBCOMMANDS: tuple[str, ...] = (
     "dialog.cli.chat",
     "dialog.cli.kb",
-    "lexicon._cli_lexicon",
+    "dialog.cli.check",
+    "dialog.cli.lexicon",
     "dialog.cli.pomdp",
     "dialog.cli.model",
     "dialog.cli.experiment",

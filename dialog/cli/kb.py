@@ -1,8 +1,9 @@
 """``ccgdialog kb``: the kb package's command (:mod:`kb.cli`), with the lexicon kept in step.
 
 ``ccgdialog kb add recipient Zoe`` writes the KB entity and the word ``zoe``;
-``ccgdialog kb add role bob "lab supervisor"`` the role and its phrase
-(:mod:`dialog.growth`).
+``ccgdialog kb add role bob "lab supervisor"`` the role and its phrase;
+``kb remove`` and ``kb rename`` take or rewrite the entity's words with it
+(:mod:`dialog.growth`); ``kb check`` reports drift (:mod:`dialog.drift`).
 """
 
 from __future__ import annotations
@@ -11,6 +12,7 @@ import argparse
 from typing import Any
 
 from kb import cli as kb_cli
+from kb.errors import KBError
 
 __all__ = ["register"]
 
@@ -33,6 +35,47 @@ def _open(workspace: Any, **options: Any) -> Any:
     return open_kb(workspace, **options)
 
 
+def _workspace(kb: Any) -> Any:
+    if kb.workspace is None:
+        raise KBError("the knowledge base has no workspace, so it has no lexicon to keep in step")
+    return kb.workspace
+
+
+def _lexicon_errors(run: Any) -> Any:
+    """``run()``, a lexicon error reported as the kb command reports its own (one line, exit 1)."""
+    from lexicon.errors import LexiconError
+
+    try:
+        return run()
+    except LexiconError as exc:
+        raise KBError(f"the lexicon: {exc}") from exc
+
+
+def _remove(kb: Any, identifier: str) -> tuple[Any, str]:
+    from dialog.growth import remove_entity
+
+    change = _lexicon_errors(lambda: remove_entity(_workspace(kb), identifier, kb))
+    return change.entity, change.note()
+
+
+def _rename(kb: Any, identifier: str, new: str | None, new_identifier: str | None, keep_word: bool) -> tuple[Any, str]:
+    from dialog.growth import rename_entity
+
+    change = _lexicon_errors(
+        lambda: rename_entity(_workspace(kb), identifier, new, new_identifier=new_identifier, keep_word=keep_word, kb=kb)
+    )
+    return change.entity, change.note()
+
+
+def _drift(kb: Any) -> list[tuple[str, str]]:
+    from dialog.drift import find_drift
+
+    if kb.workspace is None:
+        return []
+    return [(d.severity, d.message) for d in _lexicon_errors(lambda: find_drift(kb.workspace, kb))]
+
+
 def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
-    """Add ``ccgdialog kb`` (see :mod:`kb.cli`) with entities and roles written into the workspace lexicon too."""
-    kb_cli.register(subparsers, role_words=_role_words, open_kb=_open)
+    """Add ``ccgdialog kb`` (see :mod:`kb.cli`) with entities and roles written into the workspace lexicon too,
+    removed and renamed with their words, and ``kb check`` reporting drift (:mod:`dialog.drift`)."""
+    kb_cli.register(subparsers, role_words=_role_words, open_kb=_open, names=kb_cli.NameHooks(_remove, _rename, _drift))

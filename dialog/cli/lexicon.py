@@ -1,0 +1,45 @@
+"""``ccgdialog lexicon``: the lexicon package's command (:mod:`lexicon._cli_lexicon`), checked against the KB.
+
+``ccgdialog lexicon add WORDS CONSTANT TYPE`` refuses a word for a person, item or room the
+workspace's knowledge base does not have (``lexicon add ghost ghost pe``) and a word the KB
+refuses as a name (``lexicon add to bob pe``); ``lexicon check`` also reports drift between
+the lexicon and the KB (:mod:`dialog.drift`).
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from lexicon import _cli_lexicon
+
+__all__ = ["register"]
+
+
+def _kb_errors(run: object) -> object:
+    """``run()``, a KB error reported as the lexicon command reports its own (one line, exit 1)."""
+    from kb.errors import KBError
+    from lexicon.errors import LexiconError
+
+    try:
+        return run()  # type: ignore[operator]
+    except KBError as exc:
+        raise LexiconError(f"the knowledge base: {exc}") from exc
+
+
+def _word_problem(workspace: Path, words: str, constant: str, type_name: str) -> str | None:
+    from dialog.growth import word_problem
+    from kb import KnowledgeBase
+
+    return _kb_errors(lambda: word_problem(KnowledgeBase(workspace), words, constant, type_name))  # type: ignore[return-value]
+
+
+def _drift(workspace: Path) -> list[tuple[str, str]]:
+    from dialog.drift import find_drift
+
+    return [(d.severity, d.message) for d in _kb_errors(lambda: find_drift(workspace))]  # type: ignore[attr-defined]
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    """Add ``ccgdialog lexicon`` (see :mod:`lexicon._cli_lexicon`) with its words checked against the workspace KB."""
+    _cli_lexicon.register(subparsers, word_problem=_word_problem, drift=_drift)
