@@ -161,9 +161,7 @@ def repair_drift(workspace: str | Path, drift: tuple[Drift, ...] | None = None, 
         for entity in kb.entities(kind):
             keys[name_key(entity.surface)] = keys.get(name_key(entity.surface), 0) + 1
     shared = {i for i in wordless if keys.get(name_key(kb.entity(i).surface), 0) > 1}
-    for identifier in sorted(shared):
-        done.append(f"left `{identifier}` without a word: another entity has its name {kb.entity(identifier).surface!r}")
-    wordless -= shared
+    wordless -= shared  # its same-name finding stays: which one is meant is the user's to say
     if wordless:
         given = set(give_words_to_entities(where, kb, only=wordless))
         for identifier in sorted(wordless):

@@ -443,7 +443,8 @@ def word_problem(kb: KnowledgeBase, words: str, constant: str, type_name: str) -
     A constant of an entity type (:data:`WORD_TYPES`: ``pe`` people, ``it`` items, ``ro`` rooms)
     must be an entity of that kind in the KB (else the word would read as a thing the robot
     cannot act on), and the words must be a name the KB would accept
-    (:func:`kb.is_refused_name`: "to", "yes", "i don't know" are no names).
+    (:func:`kb.is_refused_name`: "to", "yes", "i don't know" are no names; a description such
+    as "the boss" may be a word for a person, as it may be a role).
     """
     kinds = {t: k for k, t in WORD_TYPES.items()}
     kind = kinds.get(type_name)
@@ -453,10 +454,11 @@ def word_problem(kb: KnowledgeBase, words: str, constant: str, type_name: str) -
     if constant not in {e.identifier for e in kb.entities(kind)}:
         other = next((e for e in kb.entities() if e.identifier == constant), None)
         if other is not None:
-            return f"`{constant}` is the {other.kind} {other.surface!r} of the knowledge base, not a {nouns[kind]} (type {type_name})"
+            article = "an" if nouns[kind][0] in "aeiou" else "a"
+            return f"`{constant}` is the {other.kind} {other.surface!r} of the knowledge base, not {article} {nouns[kind]} (type {type_name})"
         return (
             f"the knowledge base has no {nouns[kind]} `{constant}`: a word of type {type_name} names one; "
             f"add it first (ccgdialog kb add {kind} NAME), which writes its word too"
         )
-    refused = is_refused_name(words, kind, message="{text} is {reason}, not a name the knowledge base would accept")
-    return refused
+    # a description ("the boss") may be a word for a person, as a role is
+    return is_refused_name(words, "role" if kind == "recipient" else kind, message="{text} is {reason}, not a name the knowledge base would accept")

@@ -106,12 +106,14 @@ def _workspace_of(args: argparse.Namespace) -> Path | None:
 
 
 def _add(args: argparse.Namespace) -> int:
-    from lexicon.writer import add_lexeme
+    from lexicon.writer import add_lexeme, plan_lexeme
 
     hook: WordProblem | None = getattr(args, "lexicon_word_problem", None)
     workspace = _workspace_of(args)
     if hook is not None and workspace is not None:
         from lexicon.errors import LexiconWriteError
+
+        plan_lexeme(_where(args), args.words, args.constant, args.type_name, weight=args.weight)  # the lexicon's own refusals first
 
         problem = hook(workspace, args.words, args.constant, args.type_name)
         if problem is not None:

@@ -166,15 +166,16 @@ def test_a_word_lexicon_add_wrote_is_known_to_ccgparse(tmp_path: Path, monkeypat
     monkeypatch.setenv(WORKSPACE_ENV, str(tmp_path / "robot"))
     before = _parse_json(capsys, "bring coffee to zorblax")
     assert "zorblax" in before["unknown_words"]
-    assert ccgdialog(["lexicon", "add", "zorblax", "zorblax", "pe"]) == 0
+    # a new word for a person the KB has (a word for one it lacks is refused: test_names_drift)
+    assert ccgdialog(["lexicon", "add", "zorblax", "alice", "pe"]) == 0
     after = _parse_json(capsys, "bring coffee to zorblax")
     assert after["unknown_words"] == []
-    assert "zorblax:pe" in after["readings"][0]["semantics"]  # type: ignore[index]
+    assert "alice:pe" in after["readings"][0]["semantics"]  # type: ignore[index]
 
 
 def test_a_word_lexicon_add_wrote_is_known_to_ccgparse_across_processes(tmp_path: Path) -> None:
     env = {WORKSPACE_ENV: str(tmp_path / "robot")}
-    added = _run("-m", "dialog.cli", "lexicon", "add", "quuxby", "quuxby", "pe", env=env)
+    added = _run("-m", "dialog.cli", "lexicon", "add", "quuxby", "bob", "pe", env=env)
     assert added.returncode == 0, added.stderr
     parsed = _run("-m", "lexicon.cli", "bring coffee to quuxby", "--json", env=env)
     assert parsed.returncode == 0, parsed.stderr

@@ -70,7 +70,7 @@ HOSTILE = [
     ('#include "/etc/passwd".', '#include "/etc/passwd".', None),
     ("#script (python) import os #end.", "#script (python) import os #end.", None),
     (":- recipient(X).", ":- recipient(X).", None),
-    ("аlice", "аlice", None),
+    ("аnna", "аnna", None),  # a Cyrillic а: stored as typed (a look-alike of a known name is a duplicate, test_names_drift)
     ("ａｌｉｃｅ ｓｍｉｔｈ", "alice smith", None),  # NFKC; plain "alice" is a name the KB already has
     ("Robert'); DROP TABLE kb;--", "Robert'); DROP TABLE kb;--", None),
     ("", None, "empty"),

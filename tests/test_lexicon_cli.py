@@ -137,6 +137,9 @@ def test_workspace_lexicon_is_used_and_grows(tmp_path: Path, capsys: pytest.Capt
     ws = tmp_path / "ws"
     assert main(["bring nate a coffee", "--workspace", str(ws)]) == 0
     assert "unknown words: nate" in capsys.readouterr().out
+    from kb import KnowledgeBase
+
+    KnowledgeBase(ws).add_entity("recipient", "Nate")  # the KB alone: a word is for a person it has
     assert ccgdialog(["lexicon", "--workspace", str(ws), "add", "Nate", "nate", "pe"]) == 0
     assert capsys.readouterr().out.strip() == "added"
     assert main(["bring nate a coffee", "--workspace", str(ws)]) == 0
