@@ -17,7 +17,7 @@ from pathlib import Path
 import pytest
 
 from dialog.cli import main as ccgdialog
-from dialog.drift import find_drift
+from dialog.growth import find_drift
 from kb import KnowledgeBase, name_key
 from lexicon.constants import naming_lines
 

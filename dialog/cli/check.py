@@ -5,7 +5,7 @@
     ccgdialog check --json          the findings (and fixes) as one JSON object
 
 What is checked: the knowledge base loads (its files parse, the program has an answer set);
-the lexicon loads; the two agree (:mod:`dialog.drift`: an entity no word names, a word for an
+the lexicon loads; the two agree (:func:`dialog.growth.find_drift`: an entity no word names, a word for an
 entity the KB lacks, a word the KB would refuse as a name, two entities of one name); the
 learning journal holds only the records of dialogs still running (what dead dialogs left was
 taken back when this command started, and said so on stderr). ``--repair`` gives wordless
@@ -65,7 +65,7 @@ def check_workspace(workspace: Path, *, repair: bool = False) -> dict[str, Any]:
     repair when ``repair`` is given; ``ok`` is whether no error or warning is left.
     """
     from ccgparse.errors import PositionedError
-    from dialog.drift import find_drift, repair_drift
+    from dialog.growth import find_drift, repair_drift
     from kb import KnowledgeBase
     from kb.errors import KBError
     from lexicon.grammar import workspace_lexicon

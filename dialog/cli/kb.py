@@ -3,7 +3,7 @@
 ``ccgdialog kb add recipient Zoe`` writes the KB entity and the word ``zoe``;
 ``ccgdialog kb add role bob "lab supervisor"`` the role and its phrase;
 ``kb remove`` and ``kb rename`` take or rewrite the entity's words with it
-(:mod:`dialog.growth`); ``kb check`` reports drift (:mod:`dialog.drift`).
+(:mod:`dialog.growth`); ``kb check`` reports drift (:func:`dialog.growth.find_drift`).
 """
 
 from __future__ import annotations
@@ -68,7 +68,7 @@ def _rename(kb: Any, identifier: str, new: str | None, new_identifier: str | Non
 
 
 def _drift(kb: Any) -> list[tuple[str, str]]:
-    from dialog.drift import find_drift
+    from dialog.growth import find_drift
 
     if kb.workspace is None:
         return []
@@ -77,5 +77,5 @@ def _drift(kb: Any) -> list[tuple[str, str]]:
 
 def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     """Add ``ccgdialog kb`` (see :mod:`kb.cli`) with entities and roles written into the workspace lexicon too,
-    removed and renamed with their words, and ``kb check`` reporting drift (:mod:`dialog.drift`)."""
+    removed and renamed with their words, and ``kb check`` reporting drift (:func:`dialog.growth.find_drift`)."""
     kb_cli.register(subparsers, role_words=_role_words, open_kb=_open, names=kb_cli.NameHooks(_remove, _rename, _drift))

@@ -3,7 +3,7 @@
 ``ccgdialog lexicon add WORDS CONSTANT TYPE`` refuses a word for a person, item or room the
 workspace's knowledge base does not have (``lexicon add ghost ghost pe``) and a word the KB
 refuses as a name (``lexicon add to bob pe``); ``lexicon check`` also reports drift between
-the lexicon and the KB (:mod:`dialog.drift`).
+the lexicon and the KB (:func:`dialog.growth.find_drift`).
 """
 
 from __future__ import annotations
@@ -35,7 +35,7 @@ def _word_problem(workspace: Path, words: str, constant: str, type_name: str) ->
 
 
 def _drift(workspace: Path) -> list[tuple[str, str]]:
-    from dialog.drift import find_drift
+    from dialog.growth import find_drift
 
     return [(d.severity, d.message) for d in _kb_errors(lambda: find_drift(workspace))]  # type: ignore[attr-defined]
 
