@@ -34,6 +34,8 @@ run one way), so the lexicon half lives here, in the layer that knows both:
   - ``refused`` (error): a word for a person, item or room that the KB refuses as a name ("to",
     "yes": :func:`kb.is_refused_name`; a description such as "the boss" may name a person).
     Repair: the line is removed.
+  - ``unspoken`` (warning): an entity's words do not include its own name (renamed "David" while
+    only "dave" is a word for it). Repair: its name becomes a word too.
   - ``same-name`` (error): two entities whose names are one name (:func:`kb.name_key`: "Alice"
     and "Alice."), so "alice" is ambiguous. Not repaired (which one is meant is the user's to
     say); the message says how (``ccgdialog kb rename`` or ``kb remove``).
@@ -487,8 +489,12 @@ def word_problem(kb: KnowledgeBase, words: str, constant: str, type_name: str) -
 # --------------------------------------------------------------------------- drift
 
 #: The kinds of drift, in report order.
-DRIFT_KINDS = ("same-name", "orphan", "refused", "wordless")
+DRIFT_KINDS = ("same-name", "orphan", "refused", "wordless", "unspoken")
 _NOUNS = {"recipient": "person", "item": "item", "room": "room"}
+
+
+def _a(noun: str) -> str:
+    return f"{'an' if noun[:1] in 'aeiou' else 'a'} {noun}"
 
 
 @dataclass(frozen=True, slots=True)
@@ -556,7 +562,7 @@ def find_drift(workspace: str | Path, kb: KnowledgeBase | None = None) -> tuple[
                 f"(ccgdialog kb rename {same[-1].identifier} NEW) or remove it",
                 same[-1].identifier,
             ))
-    worded: set[str] = set()
+    worded: dict[str, set[tuple[str, ...]]] = {}
     for line in lines:
         where_line = f"{directory / line.file}:{line.number}"
         words = " ".join(line.words)
@@ -566,7 +572,7 @@ def find_drift(workspace: str | Path, kb: KnowledgeBase | None = None) -> tuple[
                 continue
             if constant not in have[kind]:
                 other = next((e for e in kb.entities() if e.identifier == constant), None)
-                what = f"the {other.kind} `{constant}`, not a {_NOUNS[kind]}" if other else f"the {_NOUNS[kind]} `{constant}`, which the knowledge base does not have"
+                what = f"the {other.kind} `{constant}`, not {_a(_NOUNS[kind])}" if other else f"the {_NOUNS[kind]} `{constant}`, which the knowledge base does not have"
                 found.append(Drift("orphan", "error", f"{where_line}: the word {words!r} names {what}", constant, line.file, line.text))
                 break
             reason = is_refused_name(words, "role" if kind == "recipient" else kind, message="{text} is {reason}")
@@ -575,12 +581,21 @@ def find_drift(workspace: str | Path, kb: KnowledgeBase | None = None) -> tuple[
                                    constant, line.file, line.text))
                 break
             if line.file.endswith(".ccg"):
-                worded.add(constant)
+                worded.setdefault(constant, set()).add(tuple(line.words))
     for entity in named:
-        if entity.identifier not in worded:
+        said = worded.get(entity.identifier)
+        if said is None:
             found.append(Drift(
                 "wordless", "warning",
                 f"{entity_file}: no word of the lexicon names the {_NOUNS[entity.kind]} `{entity.identifier}` ({entity.surface!r})",
+                entity.identifier,
+            ))
+        elif tuple(tokenize(entity.surface)) not in said and is_refused_name(entity.surface, entity.kind) is None:
+            known = ", ".join(repr(" ".join(w)) for w in sorted(said))
+            found.append(Drift(
+                "unspoken", "warning",
+                f"{entity_file}: the name {entity.surface!r} of the {_NOUNS[entity.kind]} `{entity.identifier}` is no word of "
+                f"the lexicon (it knows {known})",
                 entity.identifier,
             ))
     order = {k: i for i, k in enumerate(DRIFT_KINDS)}
@@ -608,6 +623,15 @@ def repair_drift(workspace: str | Path, drift: tuple[Drift, ...] | None = None, 
                 removed.add((item.file, item.text))
                 why = "a word for a thing the knowledge base lacks" if item.kind == "orphan" else "a word that is no name"
                 done.append(f"removed {item.file}: {item.text}  ({why})")
+    for item in drift:
+        if item.kind == "unspoken":
+            entity = kb.entity(item.constant)
+            try:
+                write_entity_word(where, entity)
+            except Exception as exc:  # the lexicon refuses it: say so, leave the rest to run
+                done.append(f"could not teach {entity.surface!r} for `{entity.identifier}`: {exc}")
+                continue
+            done.append(f"taught the word {' '.join(tokenize(entity.surface))!r} for the {_NOUNS[entity.kind]} `{entity.identifier}`")
     wordless = {d.constant for d in drift if d.kind == "wordless"}
     keys: dict[str, int] = {}
     for kind in WORD_TYPES:

@@ -255,6 +255,7 @@ def _drift_all_kinds(ws: Path) -> None:
     kb.add_entity("recipient", "Zed")  # no word
     kb.remove_entity("ellen")  # her word stays: an orphan
     kb.add_entity("recipient", "Alice.", another=True)  # one name for two people (and no word)
+    kb.rename_entity("dave", "David")  # his only word is still "dave"
     with (ws / "lexicon" / "lexicon.ccg").open("a", encoding="utf-8") as out:
         out.write("to :: bob:pe\n")  # a word that is no name
 
@@ -268,11 +269,12 @@ def test_kb_check_and_lexicon_check_report_drift_with_exit_1(ws: Path, capsys: p
     assert "'to' is a word I use in requests to join their parts, not a name of the person `bob`" in out
     assert "no word of the lexicon names the person `zed` ('Zed')" in out
     assert "the recipient `alice` ('Alice') and the recipient `alice_2` ('Alice.') have one name" in out
+    assert "the name 'David' of the person `dave` is no word of the lexicon (it knows 'dave')" in out
     assert "ok:" not in out
     assert ccgdialog(["lexicon", "check", "--workspace", str(ws), "--json"]) == 1
     data = json.loads(capsys.readouterr().out)
     assert data["ok"] is False
-    assert sorted(d["severity"] for d in data["drift"]) == ["error", "error", "error", "warning", "warning"]
+    assert sorted(d["severity"] for d in data["drift"]) == ["error", "error", "error", "warning", "warning", "warning"]
     assert f"{ws / 'lexicon' / 'lexicon.ccg'}:" in next(d["message"] for d in data["drift"] if "'ellen'" in d["message"])
 
 
@@ -285,8 +287,8 @@ def test_a_fresh_workspace_has_no_drift(ws: Path, capsys: pytest.CaptureFixture[
 
 
 def test_check_repair_fixes_drift_one_line_per_fix(ws: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    """`ccgdialog check --repair` removes the orphan and the refused word, gives zed his word, says so
-    one line each, and leaves the two Alices for the user (exit 1 while they remain)."""
+    """`ccgdialog check --repair` removes the orphan and the refused word, teaches "david", gives zed
+    his word, says so one line each, and leaves the two Alices for the user (exit 1 while they remain)."""
     _drift_all_kinds(ws)
     assert ccgdialog(["check", "--workspace", str(ws)]) == 1
     assert "problem(s) left; ccgdialog check --repair" in capsys.readouterr().out
@@ -295,6 +297,7 @@ def test_check_repair_fixes_drift_one_line_per_fix(ws: Path, capsys: pytest.Capt
     assert fixed == [
         "fixed: removed lexicon.ccg: ellen :: ellen:pe  (a word for a thing the knowledge base lacks)",
         "fixed: removed lexicon.ccg: to :: bob:pe  (a word that is no name)",
+        "fixed: taught the word 'david' for the person `dave`",
         "fixed: gave the person `zed` its word 'zed'",
     ]
     assert [d.kind for d in find_drift(ws)] == ["same-name", "wordless"]  # alice_2: the user's to settle
