@@ -34,8 +34,9 @@ The words the robot understands: its lexicon, kept in the workspace. Examples:
     ccgdialog lexicon list                     every lexeme (word :: meaning)
     ccgdialog lexicon list --type pe           only people (a type and its subtypes)
     ccgdialog lexicon list --learned           the words learned from dialogs (kept and tentative), with their evidence
-    ccgdialog lexicon add "nate" nate pe       "nate" means the person nate
-    ccgdialog lexicon check                    load the lexicon and report the first error
+    ccgdialog lexicon add "nate" nate pe       "nate" means the person nate (whom the knowledge base must have)
+    ccgdialog lexicon check                    load the lexicon and report the first error, and where it
+                                               and the knowledge base disagree
     ccgdialog lexicon forget java              remove a learned word and never learn it again
     ccgdialog lexicon learn                    learn words anew from every stored training pair
 
