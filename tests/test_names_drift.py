@@ -306,3 +306,19 @@ def test_check_repair_fixes_drift_one_line_per_fix(ws: Path, capsys: pytest.Capt
     assert ccgdialog(["check", "--json", "--workspace", str(ws)]) == 0
     data = json.loads(capsys.readouterr().out)
     assert data["ok"] is True and data["findings"] == [] and data["repairs"] == []
+
+
+def test_a_journal_step_that_replaces_a_line_is_idempotent(tmp_path: Path) -> None:
+    """The unit's rewrite steps survive the journal's JSON and change nothing when done twice (a recovery
+    after a crash may redo a step that was already done); a replacement that would match again is refused."""
+    from grammars import Undo
+
+    (tmp_path / "lexicon").mkdir()
+    path = tmp_path / "lexicon" / "a.ccg"
+    path.write_text("zoe :: zoe:pe\nbob :: bob:pe\n", encoding="utf-8")
+    step = Undo.from_json(Undo("lexicon/a.ccg", "lexicon/.lock", line="zoe :: zoe:pe", replace="zoe :: zoey:pe").to_json())
+    assert step.apply(tmp_path) is True
+    assert step.apply(tmp_path) is False
+    assert path.read_text(encoding="utf-8") == "zoe :: zoey:pe\nbob :: bob:pe\n"
+    with pytest.raises(ValueError, match="one other line"):
+        Undo("lexicon/a.ccg", "lexicon/.lock", pattern=r"zoe :: .*", replace="zoe :: zoey:pe")
