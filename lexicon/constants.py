@@ -31,6 +31,7 @@ import os
 import re
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from ccgparse.logic import AtomicType, constants
 from lexicon.errors import LexiconError
@@ -77,6 +78,25 @@ def statement_constants(statement: Lexeme | Entry) -> tuple[tuple[str, str], ...
     return tuple(found)
 
 
+def _prime(directory: Path, paths: list[Path]) -> None:
+    """Let :func:`parse_lexicon` find the directory's files parsed: the compile cache holds the parse
+    the last load or change wrote, which spares a lark parse of each file in a fresh process."""
+    from lexicon.format import _is_parsed, _remember
+    from lexicon.grammar import _cached_files
+
+    types_path = directory / "types.txt"
+    try:
+        texts = {q: q.read_text(encoding="utf-8") for q in paths}
+        types_text = types_path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError):
+        return  # the parse below reports what is wrong with a file
+    if all(_is_parsed(text, str(q)) for q, text in texts.items()):
+        return
+    known = _cached_files(tuple((str(q), text) for q, text in texts.items()), (str(types_path), types_text))
+    for file in known or ():
+        _remember((file.source, file.path), file)
+
+
 def _statements(path: Path) -> list[tuple[int, str, Lexeme | Entry]]:
     """``(line number, line text, statement)`` of every lexeme and entry of a ``.ccg`` file."""
     text = path.read_text(encoding="utf-8")
@@ -115,7 +135,9 @@ def naming_lines(directory: str | os.PathLike[str], constant: str | None = None)
     """
     d = Path(directory)
     found: list[NamingLine] = []
-    sources = [(p, _statements) for p in sorted(d.glob("*.ccg")) if p.is_file()]
+    ccg = [p for p in sorted(d.glob("*.ccg")) if p.is_file()]
+    _prime(d, ccg)
+    sources: list[tuple[Path, Any]] = [(p, _statements) for p in ccg]
     if (d / TENTATIVE_FILE).is_file():
         sources.append((d / TENTATIVE_FILE, _tentative))
     for path, read in sources:

@@ -108,7 +108,8 @@ def _run(args: argparse.Namespace) -> int:
         if report["ok"]:
             print(f"ok: the knowledge base and the lexicon of {args.workspace} agree" + (f" ({len(report['repairs'])} fix(es))" if report["repairs"] else ""))
         else:
-            hint = "" if args.repair else "; ccgdialog check --repair fixes what it can"
+            drifted = any(f["part"] == "names" for f in report["findings"])
+            hint = "; ccgdialog check --repair fixes what it can" if drifted and not args.repair else ""
             print(f"{problems} problem(s) left{hint}")
     return 0 if report["ok"] else 1
 
