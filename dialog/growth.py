@@ -15,6 +15,33 @@ run one way), so the lexicon half lives here, in the layer that knows both:
   ``lab supervisor :: bob:pe``): :func:`add_role` (KB role, then lexeme; nothing is kept
   if either refuses), :func:`write_role_word`, :func:`give_words_to_roles`.
 
+* Removing and renaming (:func:`remove_entity`, :func:`rename_entity`): the entity goes or
+  changes with every line of the lexicon that names it (its word, learned words, role words),
+  as one unit: every line edit is recorded in the learning journal before the first one is made,
+  so a crash between the KB write and the lexicon writes is finished by the next start
+  (:func:`grammars.recover_workspace`); a new surface form teaches its word.
+* :func:`word_problem`: why a word may not be written for a constant (``ccgdialog lexicon add
+  ghost ghost pe``, ``lexicon add to bob pe``).
+* Drift, where the two disagree anyway (a plain :class:`kb.KnowledgeBase`, a hand-edited file, an
+  older version of this program): :func:`find_drift` lists each disagreement as a :class:`Drift`,
+  :func:`repair_drift` fixes what can be fixed, one line per fix:
+
+  - ``wordless`` (warning): an item, person or room no word of the lexicon names; the robot
+    cannot understand it. Repair: its name becomes its word.
+  - ``orphan`` (error): a word whose meaning is a person, item or room (types ``pe``, ``it``,
+    ``ro``) the KB does not have: it parses to a thing the robot cannot act on, and the name can
+    never be learned again. Repair: the line is removed.
+  - ``refused`` (error): a word for a person, item or room that the KB refuses as a name ("to",
+    "yes": :func:`kb.is_refused_name`; a description such as "the boss" may name a person).
+    Repair: the line is removed.
+  - ``unspoken`` (warning): an entity's words do not include its own name (renamed "David" while
+    only "dave" is a word for it). Repair: its name becomes a word too.
+  - ``same-name`` (error): two entities whose names are one name (:func:`kb.name_key`: "Alice"
+    and "Alice."), so "alice" is ambiguous. Not repaired (which one is meant is the user's to
+    say); the message says how (``ccgdialog kb rename`` or ``kb remove``).
+
+  ``ccgdialog kb check``, ``ccgdialog lexicon check`` and ``ccgdialog check [--repair]`` report it.
+
 A name is data. The KB refuses what is no name (:func:`kb.is_refused_name`) and
 anything that could inject a rule (:mod:`kb.names`); the lexicon writer refuses what
 could inject an entry. A role phrase is also refused when it starts or ends with a
@@ -26,20 +53,32 @@ word inside the phrase is fine ("chief of staff").
 
 from __future__ import annotations
 
+import dataclasses
+import re
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ccgparse.logic import AtomicType, constants
+from ccgparse.logic import AtomicType, Constant, constants
 from dialog._agent_backends import ENTITY_TYPES, add_word, load_grammar, tokenize
-from kb import Entity, KnowledgeBase, Role, UnsafeNameError, is_refused_name
+from kb import Entity, KnowledgeBase, Role, UnsafeNameError, is_refused_name, name_key, normalize_surface
 
 __all__ = [
+    "DRIFT_KINDS",
+    "Drift",
+    "NameChange",
+    "WORD_TYPES",
     "add_entity",
     "add_role",
+    "find_drift",
     "give_words_to_entities",
     "give_words_to_roles",
     "open_kb",
+    "remove_entity",
+    "rename_entity",
+    "repair_drift",
     "role_phrase_problem",
+    "word_problem",
     "write_entity_word",
     "write_role_word",
 ]
@@ -149,8 +188,10 @@ def give_words_to_roles(workspace: str | Path, kb: KnowledgeBase, grammar: Any =
     return tuple(written)
 
 
-#: The lexicon type of a new entity of each kind (rooms too, unlike the agent's learning).
-_WORD_TYPES = {**ENTITY_TYPES, "room": "ro"}
+#: The lexicon type of the entities of each kind (rooms too, unlike the agent's learning): a constant
+#: of one of these types is a KB entity of that kind, and nothing else.
+WORD_TYPES: dict[str, str] = {**ENTITY_TYPES, "room": "ro"}
+_WORD_TYPES = WORD_TYPES
 
 
 def write_entity_word(workspace: str | Path, entity: Entity) -> bool:
@@ -192,8 +233,11 @@ def add_entity(workspace: str | Path | None, kind: str, name: str, *, another: b
     return open_kb(workspace).add_entity(kind, name, another=another)
 
 
-def give_words_to_entities(workspace: str | Path, kb: KnowledgeBase, grammar: Any = None) -> tuple[str, ...]:
-    """Write the word of every item, person and room of ``kb`` that no entry of the lexicon names.
+def give_words_to_entities(
+    workspace: str | Path, kb: KnowledgeBase, grammar: Any = None, *, only: Any = None
+) -> tuple[str, ...]:
+    """Write the word of every item, person and room of ``kb`` that no entry of the lexicon names
+    (of those in ``only``, a collection of identifiers, when given).
 
     For entities added to the KB alone or left wordless by a crash between the two writes; a
     name the KB would refuse today (``to``, ``bring``) never becomes a word, and a name the lexicon
@@ -205,6 +249,8 @@ def give_words_to_entities(workspace: str | Path, kb: KnowledgeBase, grammar: An
     given = []
     for kind in _WORD_TYPES:
         for entity in kb.entities(kind):
+            if only is not None and entity.identifier not in only:
+                continue
             if entity.identifier in named or is_refused_name(entity.surface, kind) is not None:
                 continue
             try:
@@ -213,3 +259,394 @@ def give_words_to_entities(workspace: str | Path, kb: KnowledgeBase, grammar: An
             except Exception:  # an odd stored name must not stop the robot; it stays wordless
                 continue
     return tuple(given)
+
+
+# --------------------------------------------------------------------------- removing and renaming
+
+
+@dataclass(frozen=True, slots=True)
+class NameChange:
+    """What :func:`remove_entity` or :func:`rename_entity` did.
+
+    Attributes:
+        entity: the entity removed, or the entity as it is after the rename.
+        removed: the lexicon lines taken out (``file: line``).
+        rewritten: the lexicon lines changed, as ``(file, old line, new line)``.
+        taught: the words taught for the new surface form (``()``: none was needed).
+    """
+
+    entity: Entity
+    removed: tuple[str, ...] = ()
+    rewritten: tuple[tuple[str, str, str], ...] = ()
+    taught: tuple[str, ...] = ()
+
+    def note(self) -> str:
+        """One line saying what changed in the lexicon."""
+        parts = []
+        if self.removed:
+            parts.append(f"{len(self.removed)} word(s) removed from the lexicon")
+        if self.rewritten:
+            parts.append(f"{len(self.rewritten)} lexicon line(s) rewritten")
+        if self.taught:
+            parts.append("the lexicon now reads " + ", ".join(repr(w) for w in self.taught))
+        return "; ".join(parts) if parts else "the lexicon had no word for it"
+
+
+def _lexicon_dir(workspace: Path) -> Path:
+    from lexicon.grammar import workspace_lexicon_dir
+
+    return workspace_lexicon_dir(workspace)
+
+
+def _kb_pattern(kind: str, identifier: str) -> str:
+    return rf"{re.escape(kind)}\(\s*{re.escape(identifier)}\s*\)\s*\..*"
+
+
+def _role_pattern(person: str, role: str) -> str:
+    return rf"role\(\s*{re.escape(person)}\s*,\s*{re.escape(role)}\s*\)\s*\..*"
+
+
+def _run_unit(workspace: Path, label: str, key: str, steps: list[Any], kb_change: Any) -> None:
+    """Record ``steps`` (the KB's line edits first, then the lexicon's) in the journal, make the KB
+    change through the KB (checked by clingo), apply the lexicon steps, and clear the record.
+
+    A crash after the record is written leaves it to the next start, which applies every step
+    (each is idempotent: a step already done finds no line to change). A KB change that fails
+    clears the record and changes nothing.
+    """
+    from grammars import FINISH, Journal, crash_point
+
+    journal = Journal(workspace, label=label)
+    journal.pending(FINISH + key, steps)
+    try:
+        crash_point("names:recorded")
+        kb_change()
+    except BaseException as exc:
+        if not isinstance(exc, Exception):
+            raise  # killed or interrupted: the record stays for the next start to finish
+        journal.close()
+        raise
+    crash_point("names:kb-written")
+    for step in steps:
+        if step.file.startswith("lexicon/"):
+            step.apply(workspace)
+    journal.close()
+
+
+def remove_entity(workspace: str | Path, identifier: str, kb: KnowledgeBase | None = None) -> NameChange:
+    """Remove the entity ``identifier`` from the workspace's KB and every lexicon line that names it.
+
+    Its word, the words learned for it (kept and tentative) and its roles' words go with it, so
+    no word is left that parses to a thing the KB no longer has (and the name can be learned
+    again). The KB and the lexicon change as one unit (see :func:`_run_unit`).
+
+    Raises:
+        UnknownEntityError, NotEditableError: as :meth:`kb.KnowledgeBase.remove_entity` (nothing is changed).
+        LexiconSyntaxError: a lexicon file does not parse (nothing is changed).
+    """
+    from grammars import Undo
+    from lexicon.constants import naming_lines
+
+    where = Path(workspace)
+    kb = kb if kb is not None else KnowledgeBase(where)
+    entity = kb.managed_entity(identifier)
+    lines = naming_lines(_lexicon_dir(where), identifier)
+    steps = [Undo("kb/domain.lp", "kb/.lock", pattern=_kb_pattern(entity.kind, identifier))]
+    steps += [Undo("kb/domain.lp", "kb/.lock", pattern=_role_pattern(identifier, r.identifier)) for r in kb.roles(identifier)]
+    steps += [Undo(f"lexicon/{line.file}", "lexicon/.lock", line=line.text) for line in lines]
+    _run_unit(where, "ccgdialog kb remove", f"remove {identifier}", steps, lambda: kb.remove_entity(identifier))
+    return NameChange(entity, removed=tuple(f"{line.file}: {line.text}" for line in lines))
+
+
+def _word_line(text: str, words: tuple[str, ...], constant: str) -> str:
+    """The lexeme line ``text`` with other words and the constant ``constant``, weight kept."""
+    from lexicon.format import Lexeme, parse_lexicon
+
+    (statement,) = parse_lexicon(text).statements
+    assert isinstance(statement, Lexeme)
+    renamed = tuple(Constant(constant, c.type) for c in statement.constants)
+    return str(dataclasses.replace(statement, words=words, constants=renamed))
+
+
+def rename_entity(
+    workspace: str | Path,
+    identifier: str,
+    new_surface: str | None = None,
+    *,
+    new_identifier: str | None = None,
+    keep_word: bool = False,
+    kb: KnowledgeBase | None = None,
+) -> NameChange:
+    """Rename ``identifier`` in the workspace's KB and keep the lexicon in step; return what changed.
+
+    A new identifier rewrites the constant of every lexicon line that names the entity (its word,
+    learned words, role words): ``zoe :: zoe:pe`` becomes ``zoe :: zoey:pe``. A new surface form
+    teaches its word: by default the entity's own word is *replaced* (``dave :: dave:pe`` becomes
+    ``david :: dave:pe``), since a rename mostly corrects a name or follows a changed one, and an
+    old word kept would still read as this entity a name the KB no longer gives it (which a new
+    person of that name could then never get). ``keep_word`` keeps the old word beside the new
+    one, for a nickname that stays in use. Words learned for the entity always stay.
+
+    The constant rewrites and the word replacement are one unit with the KB change (a crash is
+    finished by the next start). The word of ``keep_word`` (or of an entity that had none) is
+    written first, for the old identifier, and rewritten with the others: a crash leaves at most
+    an extra word for the entity, never a word for a thing the KB lacks.
+
+    Raises:
+        what :meth:`kb.KnowledgeBase.rename_entity` raises (nothing is changed), and
+        LexiconWriteError: the new name cannot be a word (nothing is changed).
+    """
+    from grammars import Undo
+    from lexicon.constants import naming_lines, renamed_line
+    from lexicon.writer import plan_lexeme
+
+    where = Path(workspace)
+    kb = kb if kb is not None else KnowledgeBase(where)
+    old = kb.managed_entity(identifier)
+    if new_surface is None and new_identifier is None:
+        kb.rename_entity(identifier)  # raises the KB's own error
+    target = new_identifier if new_identifier is not None else identifier
+    type_name = WORD_TYPES.get(old.kind)
+    directory = _lexicon_dir(where)
+    old_words = tuple(tokenize(old.surface))
+    new_words: tuple[str, ...] = ()
+    if new_surface is not None and type_name is not None:
+        new_words = tuple(tokenize(normalize_surface(new_surface)))
+        if new_words == old_words:
+            new_words = ()
+        elif new_words:
+            plan_lexeme(directory, list(new_words), identifier, type_name)  # refuses a word that cannot be written
+    lines = naming_lines(directory, identifier)
+    own = next(
+        (
+            line
+            for line in lines
+            if line.file.endswith(".ccg") and line.file != "learned.ccg" and line.words == old_words
+            and line.constants == ((identifier, type_name),) and " :: " in line.text
+        ),
+        None,
+    )
+    if new_words and (keep_word or own is None):
+        add_word(where, new_words, identifier, type_name)  # type: ignore[arg-type]
+        lines = naming_lines(directory, identifier)
+    steps: list[Any] = []
+    rewritten: list[tuple[str, str, str]] = []
+    if target != identifier:
+        steps.append(
+            Undo("kb/domain.lp", "kb/.lock", pattern=_kb_pattern(old.kind, identifier),
+                 replace=Entity(old.kind, target, old.surface if new_surface is None else normalize_surface(new_surface)).facts())
+        )
+        for role in kb.roles(identifier):
+            steps.append(Undo("kb/domain.lp", "kb/.lock", pattern=_role_pattern(identifier, role.identifier),
+                              replace=Role(target, role.identifier, role.phrase).facts()))
+    for line in lines:
+        if new_words and not keep_word and own is not None and line == own:
+            new_text = _word_line(line.text, new_words, target)
+        elif target != identifier:
+            new_text = renamed_line(line.text, identifier, target)
+        else:
+            continue
+        if new_text != line.text:
+            steps.append(Undo(f"lexicon/{line.file}", "lexicon/.lock", line=line.text, replace=new_text))
+            rewritten.append((line.file, line.text, new_text))
+    what = f"rename {identifier}" + (f" to {target}" if target != identifier else "") + (f" ({new_surface!r})" if new_surface else "")
+    changed: list[Entity] = []
+
+    def kb_change() -> None:
+        changed.append(kb.rename_entity(identifier, new_surface, new_identifier=new_identifier))
+
+    _run_unit(where, "ccgdialog kb rename", what, steps, kb_change)
+    return NameChange(changed[0], rewritten=tuple(rewritten), taught=(" ".join(new_words),) if new_words else ())
+
+
+def word_problem(kb: KnowledgeBase, words: str, constant: str, type_name: str) -> str | None:
+    """Why ``words :: constant:type_name`` may not be written into the lexicon of ``kb``'s workspace; ``None``: it may.
+
+    A constant of an entity type (:data:`WORD_TYPES`: ``pe`` people, ``it`` items, ``ro`` rooms)
+    must be an entity of that kind in the KB (else the word would read as a thing the robot
+    cannot act on), and the words must be a name the KB would accept
+    (:func:`kb.is_refused_name`: "to", "yes", "i don't know" are no names; a description such
+    as "the boss" may be a word for a person, as it may be a role).
+    """
+    kinds = {t: k for k, t in WORD_TYPES.items()}
+    kind = kinds.get(type_name)
+    if kind is None:
+        return None
+    nouns = {"recipient": "person", "item": "item", "room": "room"}
+    if constant not in {e.identifier for e in kb.entities(kind)}:
+        other = next((e for e in kb.entities() if e.identifier == constant), None)
+        if other is not None:
+            article = "an" if nouns[kind][0] in "aeiou" else "a"
+            return f"`{constant}` is the {other.kind} {other.surface!r} of the knowledge base, not {article} {nouns[kind]} (type {type_name})"
+        return (
+            f"the knowledge base has no {nouns[kind]} `{constant}`: a word of type {type_name} names one; "
+            f"add it first (ccgdialog kb add {kind} NAME), which writes its word too"
+        )
+    # a description ("the boss") may be a word for a person, as a role is
+    return is_refused_name(words, "role" if kind == "recipient" else kind, message="{text} is {reason}, not a name the knowledge base would accept")
+
+
+# --------------------------------------------------------------------------- drift
+
+#: The kinds of drift, in report order.
+DRIFT_KINDS = ("same-name", "orphan", "refused", "wordless", "unspoken")
+_NOUNS = {"recipient": "person", "item": "item", "room": "room"}
+
+
+def _a(noun: str) -> str:
+    return f"{'an' if noun[:1] in 'aeiou' else 'a'} {noun}"
+
+
+@dataclass(frozen=True, slots=True)
+class Drift:
+    """One disagreement between the KB and the lexicon.
+
+    Attributes:
+        kind: one of :data:`DRIFT_KINDS`.
+        severity: ``"error"`` or ``"warning"``.
+        message: one line, ``path:line: message`` when a lexicon line is at fault, else ``path: message``.
+        constant: the KB identifier concerned.
+        file: the lexicon file (name inside the lexicon directory) of the line at fault, if any.
+        text: that line, exactly as the file holds it.
+    """
+
+    kind: str
+    severity: str
+    message: str
+    constant: str
+    file: str | None = None
+    text: str | None = None
+
+    def __str__(self) -> str:
+        return f"{self.severity}: {self.message}"
+
+    def to_json(self) -> dict[str, Any]:
+        """The drift as a JSON object."""
+        return {"kind": self.kind, "severity": self.severity, "message": self.message, "constant": self.constant,
+                "file": self.file, "line": self.text}
+
+    @property
+    def repairable(self) -> bool:
+        """Whether :func:`repair_drift` fixes it."""
+        return self.kind != "same-name"
+
+
+def find_drift(workspace: str | Path, kb: KnowledgeBase | None = None) -> tuple[Drift, ...]:
+    """Every disagreement between the workspace's KB and its lexicon, in :data:`DRIFT_KINDS` order.
+
+    Raises what opening the KB or reading the lexicon raises (a broken file is reported as such,
+    not as drift).
+    """
+    from lexicon.constants import naming_lines
+    from lexicon.grammar import workspace_lexicon_dir
+
+    where = Path(workspace)
+    kb = kb if kb is not None else KnowledgeBase(where)
+    directory = workspace_lexicon_dir(where)
+    lines = naming_lines(directory)
+    kinds_of_type = {t: k for k, t in WORD_TYPES.items()}
+    have = {kind: {e.identifier for e in kb.entities(kind)} for kind in WORD_TYPES}
+    found: list[Drift] = []
+    entity_file = where / "kb" / "domain.lp"
+
+    named = [e for kind in WORD_TYPES for e in kb.entities(kind)]
+    by_key: dict[str, list[Any]] = {}
+    for entity in named:
+        by_key.setdefault(name_key(entity.surface), []).append(entity)
+    for key, same in sorted(by_key.items()):
+        if len(same) > 1 and key:
+            shown = " and ".join(f"the {e.kind} `{e.identifier}` ({e.surface!r})" for e in same)
+            found.append(Drift(
+                "same-name", "error",
+                f"{entity_file}: {shown} have one name: {same[0].surface!r} is ambiguous; rename one "
+                f"(ccgdialog kb rename {same[-1].identifier} NEW) or remove it",
+                same[-1].identifier,
+            ))
+    worded: dict[str, set[tuple[str, ...]]] = {}
+    for line in lines:
+        where_line = f"{directory / line.file}:{line.number}"
+        words = " ".join(line.words)
+        for constant, type_name in line.constants:
+            kind = kinds_of_type.get(type_name)
+            if kind is None:
+                continue
+            if constant not in have[kind]:
+                other = next((e for e in kb.entities() if e.identifier == constant), None)
+                what = f"the {other.kind} `{constant}`, not {_a(_NOUNS[kind])}" if other else f"the {_NOUNS[kind]} `{constant}`, which the knowledge base does not have"
+                found.append(Drift("orphan", "error", f"{where_line}: the word {words!r} names {what}", constant, line.file, line.text))
+                break
+            reason = is_refused_name(words, "role" if kind == "recipient" else kind, message="{text} is {reason}")
+            if reason is not None:
+                found.append(Drift("refused", "error", f"{where_line}: {reason}, not a name of the {_NOUNS[kind]} `{constant}`",
+                                   constant, line.file, line.text))
+                break
+            if line.file.endswith(".ccg"):
+                worded.setdefault(constant, set()).add(tuple(line.words))
+    for entity in named:
+        said = worded.get(entity.identifier)
+        if said is None:
+            found.append(Drift(
+                "wordless", "warning",
+                f"{entity_file}: no word of the lexicon names the {_NOUNS[entity.kind]} `{entity.identifier}` ({entity.surface!r})",
+                entity.identifier,
+            ))
+        elif tuple(tokenize(entity.surface)) not in said and is_refused_name(entity.surface, entity.kind) is None:
+            known = ", ".join(repr(" ".join(w)) for w in sorted(said))
+            found.append(Drift(
+                "unspoken", "warning",
+                f"{entity_file}: the name {entity.surface!r} of the {_NOUNS[entity.kind]} `{entity.identifier}` is no word of "
+                f"the lexicon (it knows {known})",
+                entity.identifier,
+            ))
+    order = {k: i for i, k in enumerate(DRIFT_KINDS)}
+    return tuple(sorted(found, key=lambda d: order[d.kind]))
+
+
+def repair_drift(workspace: str | Path, drift: tuple[Drift, ...] | None = None, kb: KnowledgeBase | None = None) -> tuple[str, ...]:
+    """Fix the repairable ``drift`` (default: :func:`find_drift`); return one line per fix.
+
+    Orphan and refused words are removed (each line under the lexicon's lock, so a crash leaves
+    each file whole); wordless entities get their name as their word (a name the lexicon refuses
+    stays wordless, and is said so; so does an entity whose name another has). Same-name
+    entities are left for the user.
+    """
+    from grammars import Undo
+
+    where = Path(workspace)
+    kb = kb if kb is not None else KnowledgeBase(where)
+    drift = find_drift(where, kb) if drift is None else drift
+    done: list[str] = []
+    removed: set[tuple[str | None, str | None]] = set()
+    for item in drift:
+        if item.kind in ("orphan", "refused") and item.file and item.text and (item.file, item.text) not in removed:
+            if Undo(f"lexicon/{item.file}", "lexicon/.lock", line=item.text).apply(where):
+                removed.add((item.file, item.text))
+                why = "a word for a thing the knowledge base lacks" if item.kind == "orphan" else "a word that is no name"
+                done.append(f"removed {item.file}: {item.text}  ({why})")
+    for item in drift:
+        if item.kind == "unspoken":
+            entity = kb.entity(item.constant)
+            try:
+                write_entity_word(where, entity)
+            except Exception as exc:  # the lexicon refuses it: say so, leave the rest to run
+                done.append(f"could not teach {entity.surface!r} for `{entity.identifier}`: {exc}")
+                continue
+            done.append(f"taught the word {' '.join(tokenize(entity.surface))!r} for the {_NOUNS[entity.kind]} `{entity.identifier}`")
+    wordless = {d.constant for d in drift if d.kind == "wordless"}
+    keys: dict[str, int] = {}
+    for kind in WORD_TYPES:
+        for entity in kb.entities(kind):
+            keys[name_key(entity.surface)] = keys.get(name_key(entity.surface), 0) + 1
+    shared = {i for i in wordless if keys.get(name_key(kb.entity(i).surface), 0) > 1}
+    wordless -= shared  # its same-name finding stays: which one is meant is the user's to say
+    if wordless:
+        given = set(give_words_to_entities(where, kb, only=wordless))
+        for identifier in sorted(wordless):
+            entity = kb.entity(identifier)
+            if identifier in given:
+                done.append(f"gave the {_NOUNS.get(entity.kind, entity.kind)} `{identifier}` its word {' '.join(tokenize(entity.surface))!r}")
+            else:
+                done.append(
+                    f"could not give `{identifier}` a word: {entity.surface!r} cannot be one (rename it: ccgdialog kb rename {identifier} NEW)"
+                )
+    return tuple(done)
