@@ -110,6 +110,9 @@ def register(subparsers: Any) -> None:
     e.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="worker processes (default: all cores)")
     e.add_argument("--out", default="experiment-results", help="output directory (default experiment-results)")
     e.add_argument("--policies", default=None, help="directory whose policies/ caches solved policies (default: --out)")
+    e.add_argument("--authors-policies", default=None, metavar="DIR",
+                   help="run with the paper authors' SARSOP policies instead of ours: DIR holds their generator's "
+                        "1NN.pomdp and 1NN.policy files (checked equal to the profile's models; profile paper)")
     e.add_argument("--no-progress", action="store_true", help="no progress on stderr (the same as --progress none)")
     e.add_argument("--list-agents", action="store_true", help="list the agent variants and exit")
     _common(e)
@@ -309,12 +312,19 @@ def _experiment(args: argparse.Namespace) -> int:
                                   unknown_share=args.unknown_share, both_share=args.both_share,
                                   goal_mix=args.goal_mix, solve_seconds=args.solve_seconds, solve_iterations=args.solve_iterations or None,
                                   policy_dir=_policy_dir(args, args.out),
-                                  noise=_noise(args), policy=args.policy, user_noise=args.user_noise)
+                                  noise=_noise(args), policy=args.policy, user_noise=args.user_noise,
+                                  authors_policies=args.authors_policies)
     except (ValueError, KeyError) as exc:
         print(f"ccgdialog experiment: {exc}", file=sys.stderr)
         return 2
     command = "ccgdialog " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv[1:2] == ["experiment"] else ""
-    result = run_experiment(config, jobs=args.jobs, progress="none" if args.no_progress else args.progress)
+    from dialog.experiments.authors_policies import AuthorsPolicyError
+
+    try:
+        result = run_experiment(config, jobs=args.jobs, progress="none" if args.no_progress else args.progress)
+    except AuthorsPolicyError as exc:
+        print(f"ccgdialog experiment: {exc}", file=sys.stderr)
+        return 1
     paths = write_outputs(result, args.out, command)
     if args.json:
         agg = aggregate(result.records)

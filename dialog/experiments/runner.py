@@ -196,6 +196,7 @@ class ExperimentConfig:
     model_overrides: tuple[tuple[str, Any], ...] = ()
     policy: str = "auto"
     user_noise: str = "independent"
+    authors_policies: str | None = None
 
     def __post_init__(self) -> None:
         if self.trials < 1 or self.batches < 1 or self.batches > self.trials:
@@ -216,9 +217,17 @@ class ExperimentConfig:
         for n_i, n_r in self.sizes:
             if n_i < 1 or n_r < 1:
                 raise ValueError(f"a domain needs at least 1 item and 1 recipient, found {n_i}x{n_r}")
+        if self.authors_policies is not None and (self.policy == "summary" or self.level != "observation"):
+            raise ValueError("authors_policies: the authors' policies are flat policies of the observation level")
         self.mix(1, 1)  # a bad share or mix name fails here, not in a worker
         for name in self.agents:
             get_agent(name)
+
+    @property
+    def cache_dir(self) -> str:
+        """The directory whose ``policies/`` holds this run's policies: ``policy_dir``, or with
+        ``authors_policies`` its ``authors-sarsop/`` (their policies never mix with solved ones)."""
+        return self.policy_dir if self.authors_policies is None else os.path.join(self.policy_dir, "authors-sarsop")
 
     def mix(self, n_items: int, n_recipients: int) -> GoalMix:
         """The goal mix on an ``n_items x n_recipients`` domain: the named one, else the three shares."""
@@ -587,6 +596,7 @@ class ExperimentResult:
     solve_seconds: float
     jobs: int
     solves: tuple[tuple[tuple[int, int], str, float], ...] = ()
+    imported: tuple[Any, ...] = ()  # the authors' policies used (ImportedPolicy), with authors_policies
 
 
 _WORKER_CACHES: dict[tuple[Any, ...], ModelCache] = {}
@@ -594,10 +604,10 @@ _WORKER_CACHES: dict[tuple[Any, ...], ModelCache] = {}
 
 def _cache_for(config: ExperimentConfig) -> ModelCache:
     both = config.both_unknown
-    key = (config.policy_dir, config.solve_seconds, config.model_overrides, config.solve_iterations, config.profile, both)
+    key = (config.cache_dir, config.solve_seconds, config.model_overrides, config.solve_iterations, config.profile, both)
     cache = _WORKER_CACHES.get(key)
     if cache is None:
-        cache = ModelCache(config.policy_dir, config.solve_seconds, dict(config.model_overrides), config.solve_iterations,
+        cache = ModelCache(config.cache_dir, config.solve_seconds, dict(config.model_overrides), config.solve_iterations,
                            config.profile, both)
         _WORKER_CACHES[key] = cache
     return cache
@@ -620,6 +630,21 @@ def _init_worker(queue: Any) -> None:
 
 def _send_progress(label: str, p: Any) -> None:
     _PROGRESS_QUEUE.put((label, p))
+
+
+def _import_authors_policies(config: ExperimentConfig, shapes: list[tuple[int, int, str]]) -> tuple[Any, ...]:
+    """With ``authors_policies``: their policy of every flat shape, checked and put in the run's cache."""
+    if config.authors_policies is None:
+        return ()
+    from dialog.experiments.authors_policies import import_authors_policy
+
+    params = get_profile(config.profile).model_params(dict(config.model_overrides))
+    out = []
+    for n_i, n_r, kind in shapes:
+        if kind == "flat":
+            model = build_dialog_model(synthetic_requests(n_i, n_r), params)
+            out.append(import_authors_policy(config.authors_policies, model.pomdp, (n_i, n_r), config.cache_dir))
+    return tuple(out)
 
 
 def _solve_shape(job: tuple[ExperimentConfig, int, int, str],
@@ -678,6 +703,7 @@ def run_experiment(config: ExperimentConfig, jobs: int = 1, progress: bool | str
     began = time.perf_counter()
     jobs = max(1, int(jobs))
     shapes = _shapes(config)
+    imported = _import_authors_policies(config, shapes)
     work = []
     for n_i, n_r in config.sizes:
         for agent in config.agents:
@@ -717,7 +743,7 @@ def run_experiment(config: ExperimentConfig, jobs: int = 1, progress: bool | str
             bars.close()
     order = {n: i for i, n in enumerate(config.agents)}
     records.sort(key=lambda r: (config.sizes.index((r.n_items, r.n_recipients)), order[r.agent], r.trial))
-    return ExperimentResult(config, tuple(records), time.perf_counter() - began, solve_seconds, jobs, tuple(solves))
+    return ExperimentResult(config, tuple(records), time.perf_counter() - began, solve_seconds, jobs, tuple(solves), imported)
 
 
 def _relay_progress(solving: Any, queue: Any, report: Callable[[str, Any], None] | None) -> None:
@@ -797,6 +823,12 @@ def _fmt(ms: tuple[float, float], digits: int = 2) -> str:
 
 
 def _solves_text(result: ExperimentResult) -> str:
+    if result.imported:
+        shapes = ", ".join(f"{i.shape[0]}x{i.shape[1]} ({Path(i.policy_file).name}: {i.vectors} vectors"
+                           + (f", {i.left_out} of the task question left out" if i.left_out else "") + ")" for i in result.imported)
+        return (f"Policies: **the authors' SARSOP policies** from `{result.config.authors_policies}`, not ours: {shapes}. "
+                "Each model file was checked equal to this profile's model of its shape (every transition, observation "
+                "and reward); the vectors were re-indexed to our states and actions.")
     capped = [f"{n_i}x{n_r}" for (n_i, n_r), origin, _ in result.solves if "cap" in origin]
     solved = sum(1 for _, origin, _ in result.solves if origin.startswith("solved"))
     text = (f"Policies: {len(result.solves)} shapes, {solved} solved by this run, the others from the policy cache "
