@@ -226,6 +226,9 @@ class Journal:
         if not self._changes:
             self.close()
             return
+        folder = self.workspace / JOURNAL_DIR
+        if folder.is_symlink():  # a planted link would send the journal's writes out of the workspace
+            raise OSError(f"{folder}: the learning journal is a symbolic link; remove it (it is never a link)")
         record = {"version": _VERSION, "owner": _owner(), "label": self.label,
                   "changes": [{"key": key, **change} for key, change in self._changes.items()]}
         atomic_write(self.path, json.dumps(record, indent=1, sort_keys=True) + "\n")

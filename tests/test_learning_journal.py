@@ -179,3 +179,15 @@ def test_crash_point_does_nothing_unless_named() -> None:
     assert subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True).stdout == "alive\n"
     env["CCGDIALOG_CRASH_AT"] = "a"
     assert subprocess.run([sys.executable, "-c", code], env=env, capture_output=True).returncode == -9
+
+
+def test_a_journal_that_is_a_symbolic_link_is_refused(tmp_path: Path) -> None:
+    """A planted .journal link would send the dialog's records out of the workspace: refused, nothing written there."""
+    ws = _workspace(tmp_path)
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    (ws / JOURNAL_DIR).symlink_to(elsewhere)
+    with pytest.raises(OSError, match="symbolic link"):
+        Journal(ws).pending("recipient:nate", _steps())
+    assert list(elsewhere.iterdir()) == []
+    assert recover_workspace(ws).undone == ()
