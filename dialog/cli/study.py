@@ -157,7 +157,9 @@ def _report(args: argparse.Namespace) -> int:
     if args.png is not None:
         written.append(report.likert_png(args.png))
     if args.json:
-        print(json.dumps(report.to_json(), indent=1))
+        from dialog.web._json import dumps
+
+        print(dumps(report.to_json(), indent=1))
     else:
         print(report.table(), end="")
     for path in written:

@@ -16,7 +16,8 @@ The contract (all JSON; see ``docs/web.md`` and the page at ``/docs``)::
 Every error is ``{"error": "<one sentence>", "detail": ...}`` with a 4xx status: 404 for an
 unknown session, 409 for a turn after the end or a second survey, 401 without the admin token,
 413 for a body over the limit, 422 for a body that does not fit (with the validation errors as
-``detail``), 503 when too many dialogs are live. Bad input is never a 500. Handlers are plain
+``detail``), 503 when too many dialogs are live, 507 when the disk is full (nothing of the request
+is stored and the dialog is as it was: send it again). Bad input is never a 500. Handlers are plain
 functions, so FastAPI runs them in its thread pool: dialogs run in parallel, the turns of one
 dialog one at a time (:class:`~dialog.web.sessions.SessionPool`).
 """
@@ -39,9 +40,11 @@ from fastapi.responses import HTMLResponse, JSONResponse, RedirectResponse, Resp
 from pydantic import BaseModel, ConfigDict, Field, StrictInt, StrictStr
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
+from dialog.web import _json
 from dialog.web.errors import (
     InvalidRequest,
     SessionDone,
+    StorageFull,
     StoreError,
     SurveyExists,
     TooManySessions,
@@ -51,10 +54,10 @@ from dialog.web.errors import (
     WebError,
 )
 from dialog.web.sessions import DEFAULT_AGENT, Limits, SessionPool
-from dialog.web.store import StudyStore
+from dialog.web.store import StudyStore, storage_full
 from dialog.web.study import QUESTIONS, SCALE
 
-__all__ = ["create_app"]
+__all__ = ["StrictJSONResponse", "create_app"]
 
 #: The status of each error of the web layer (the first matching class wins).
 _STATUS: tuple[tuple[type[BaseException], int], ...] = (
@@ -64,12 +67,15 @@ _STATUS: tuple[tuple[type[BaseException], int], ...] = (
     (SurveyExists, 409),
     (TrialsDone, 409),
     (TooManySessions, 503),
+    (StorageFull, 507),
     (InvalidRequest, 422),
     (StoreError, 422),
 )
 
 #: A static asset's name: one file of the package's static folder, no path, no hidden file.
 _ASSET = re.compile(r"[A-Za-z0-9][A-Za-z0-9_-]*(\.[A-Za-z0-9]+)+")
+#: The longest asset name looked up (file systems refuse names over 255 bytes with an error).
+_ASSET_CHARS = 128
 _TYPES = {".js": "text/javascript; charset=utf-8", ".css": "text/css; charset=utf-8",
           ".html": "text/html; charset=utf-8", ".svg": "image/svg+xml", ".png": "image/png",
           ".json": "application/json", ".ico": "image/x-icon", ".txt": "text/plain; charset=utf-8"}
@@ -77,11 +83,19 @@ _PLACEHOLDER = """<!doctype html><html lang="en"><head><meta charset="utf-8"><ti
 <body><h1>ccgdialog</h1><p>The browser page is not installed; the API is described at <a href="/docs">/docs</a>.</p></body></html>"""
 
 
+class StrictJSONResponse(JSONResponse):
+    """A JSON response that is JSON for every reader: non-finite floats become ``null``
+    (:func:`dialog.web._json.finite`), and what still is no JSON is an error here."""
+
+    def render(self, content: Any) -> bytes:
+        return _json.dumps(content, ensure_ascii=False, separators=(",", ":")).encode("utf-8")
+
+
 def _error(status: int, message: str, detail: Any = None) -> JSONResponse:
     body: dict[str, Any] = {"error": message}
     if detail is not None:
         body["detail"] = detail
-    return JSONResponse(body, status_code=status)
+    return StrictJSONResponse(body, status_code=status)
 
 
 class _TooLarge(Exception):
@@ -193,7 +207,7 @@ def create_app(
         version=_version(),
         description="A service robot's dialog agent over HTTP: start a dialog, send the person's lines, "
                     "read the robot's replies and the request it understood, store a survey.",
-        docs_url=None, redoc_url=None, lifespan=lifespan,
+        docs_url=None, redoc_url=None, lifespan=lifespan, default_response_class=StrictJSONResponse,
     )
     app.state.pool = pool
     app.state.store = store
@@ -229,12 +243,16 @@ def create_app(
     async def _web(request: Request, exc: WebError) -> JSONResponse:
         status = next((code for kind, code in _STATUS if isinstance(exc, kind)), 500)
         response = _error(status, str(exc))
-        if status == 503:
+        if status in (503, 507):
             response.headers["Retry-After"] = "60"
         return response
 
     @app.exception_handler(Exception)
     async def _internal(request: Request, exc: Exception) -> JSONResponse:
+        if storage_full(exc):  # a write of the agent or of a study's copy, not through the store
+            response = _error(507, "the server's disk is full: nothing was changed; please try again in a few minutes")
+            response.headers["Retry-After"] = "60"
+            return response
         return _error(500, f"internal error ({type(exc).__name__}); the server log has the details")
 
     # ------------------------------------------------------------------- bodies
@@ -286,15 +304,20 @@ def create_app(
     @app.get("/static/{name}", summary="An asset of the page")
     def asset(name: str) -> Response:
         """A file of the page's folder (scripts, style, images); nothing outside it."""
+        if len(name) > _ASSET_CHARS:
+            raise StarletteHTTPException(404, f"no asset of a name that long ({len(name)} characters)")
         if not _ASSET.fullmatch(name):
             raise StarletteHTTPException(404, f"no asset {name!r}")
         path = _static_dir().joinpath(name)
-        if not path.is_file():
+        try:
+            data = path.read_bytes() if path.is_file() else None
+        except OSError:  # a name the file system refuses, or a file that cannot be read: not an asset
+            data = None
+        if data is None:
             raise StarletteHTTPException(404, f"no asset {name!r}")
         suffix = os.path.splitext(name)[1].lower()
         kind = _TYPES.get(suffix) or mimetypes.guess_type(name)[0] or "application/octet-stream"
-        return Response(path.read_bytes(), media_type=kind, headers={"Cache-Control": "no-cache",
-                                                                     "X-Content-Type-Options": "nosniff"})
+        return Response(data, media_type=kind, headers={"Cache-Control": "no-cache", "X-Content-Type-Options": "nosniff"})
 
     @app.get("/docs", response_class=HTMLResponse, summary="This API as a page")
     def docs() -> Response:
@@ -389,7 +412,7 @@ def create_app(
             from dialog.web.report import study_report
         except ImportError:
             return _error(501, "the study report is not installed in this version")
-        return JSONResponse(study_report(store, pool.study).to_json())
+        return StrictJSONResponse(study_report(store, pool.study).to_json())
 
     @app.get("/api/admin/export", summary="Everything stored (admin)")
     def export(request: Request, token: Optional[str] = Query(None, max_length=256)) -> dict[str, Any]:

@@ -3,7 +3,7 @@
 Every error derives from :class:`WebError` (itself a :class:`dialog.errors.DialogError`) and
 from the builtin that fits it, so callers can catch either. The HTTP layer maps them to
 status codes: an unknown session is a 404, a session or survey in the wrong state a 409, too
-many live sessions a 503.
+many live sessions a 503, a full disk a 507.
 """
 
 from __future__ import annotations
@@ -15,6 +15,7 @@ __all__ = [
     "ParticipantExists",
     "SessionDone",
     "SessionExists",
+    "StorageFull",
     "StoreError",
     "SurveyExists",
     "TooManySessions",
@@ -67,3 +68,8 @@ class TrialsDone(WebError, ValueError):
 
 class TooManySessions(WebError, RuntimeError):
     """The pool holds its maximum of live sessions; try again when some have ended or expired."""
+
+
+class StorageFull(WebError, OSError):
+    """The disk (or the user's quota) is full: nothing of the request was stored, and the dialog is as
+    it was; the same request succeeds once there is room again."""

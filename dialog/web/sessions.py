@@ -42,13 +42,14 @@ from typing import Any
 from dialog.web.errors import (
     InvalidRequest,
     SessionDone,
+    StorageFull,
     TooManySessions,
     TrialsDone,
     UnknownParticipant,
     UnknownSession,
     WebError,
 )
-from dialog.web.store import StudyStore, utc_now
+from dialog.web.store import StudyStore, storage_full, utc_now
 
 __all__ = [
     "DEFAULT_AGENT",
@@ -148,7 +149,7 @@ class Reply:
 class _Live:
     """A live session: its agent, its lock and when it was last used (mutable; the pool's own)."""
 
-    __slots__ = ("agent", "agent_name", "id", "key", "last_used", "lock", "participant", "trial", "turns")
+    __slots__ = ("agent", "agent_name", "id", "key", "last_used", "lock", "participant", "trial", "turns", "unsaved")
 
     def __init__(self, id: str, agent: Any, agent_name: str, key: Path, participant: str | None, trial: int | None) -> None:
         self.id = id
@@ -160,6 +161,9 @@ class _Live:
         self.turns = 0
         self.lock = threading.Lock()
         self.last_used = time.monotonic()
+        #: ``(line, reply, turn stored)`` of a turn the agent answered but the store could not keep
+        #: (a full disk): kept until stored, and answered again when the same line is sent again.
+        self.unsaved: tuple[str, Reply, bool] | None = None
 
 
 def _load_study(workspace: Path) -> Any:
@@ -396,11 +400,16 @@ class SessionPool:
             text = bot.start()
             action = bot.turns[-1].get("action") if bot.turns else None  # start() logged its move
             self.store.add_turn(session_id, 0, None, text, action)
-        except BaseException:
+        except BaseException as exc:
             with self._guard:
                 self._reserved -= 1
-            if self.store.session(session_id) is not None:
-                self.store.update_session(session_id, finished=utc_now())
+            try:
+                if self.store.session(session_id) is not None:
+                    self.store.update_session(session_id, finished=utc_now())
+            except (OSError, WebError):  # a full disk: the row stays unfinished, the error below says why
+                pass
+            if isinstance(exc, OSError) and not isinstance(exc, StorageFull) and storage_full(exc):
+                raise StorageFull("the server's disk is full: no dialog can start now; please try again in a few minutes") from None
             raise
         live = _Live(session_id, bot, name, workspace.resolve(), participant, trial)
         live.last_used = self._clock()
@@ -436,6 +445,10 @@ class SessionPool:
             if gone:
                 self._get(session_id)  # raises SessionDone or UnknownSession (expired)
             agent = live.agent
+            if live.unsaved is not None:
+                kept = self._save_unsaved(live)
+                if kept is not None and kept[0] == text:  # the line sent again after a full disk
+                    return kept[1]
             if agent.done:
                 raise SessionDone("this dialog has ended; start a new one")
             live.last_used = self._clock()
@@ -453,10 +466,32 @@ class SessionPool:
             live.last_used = self._clock()
             reply = Reply(response.text, response.done, request_json(response.request), tuple(learned_json(response.learned)),
                           bool(response.confirmed), response.action)
-            self.store.add_turn(session_id, live.turns, text, response.text, response.action)
-            if response.done:
-                self._finish(live, reply)
+            live.unsaved = (text, reply, False)
+            self._save_unsaved(live)
             return reply
+
+    def _save_unsaved(self, live: _Live) -> tuple[str, Reply, bool] | None:
+        """Store the turn the agent answered last (and the outcome, when it ended the dialog); return
+        what was stored. Call with the session's lock held.
+
+        Raises:
+            StorageFull: the disk is full; the turn stays in ``live.unsaved`` for the next try.
+        """
+        assert live.unsaved is not None
+        text, reply, stored = live.unsaved
+        try:
+            if not stored:
+                self.store.add_turn(live.id, live.turns, text, reply.text, reply.action)
+                live.unsaved = (text, reply, True)
+            if reply.done:
+                self._finish(live, reply)
+        except (OSError, StorageFull) as exc:
+            if not storage_full(exc):
+                raise
+            raise StorageFull("the server's disk is full: your line was heard but could not be stored; "
+                              "please send it again in a few minutes") from None
+        kept, live.unsaved = live.unsaved, None
+        return kept
 
     def _finish(self, live: _Live, reply: Reply) -> None:
         """Record the outcome and let the session go; a confirmed dialog's names are kept from now on."""
@@ -471,6 +506,11 @@ class SessionPool:
 
     def _end(self, live: _Live) -> None:
         """End an abandoned dialog as if the person said "bye" (what it learned unconfirmed is undone)."""
+        if live.unsaved is not None:
+            try:
+                self._save_unsaved(live)
+            except StorageFull:
+                pass
         try:
             if not live.agent.done:
                 live.agent.respond("bye")

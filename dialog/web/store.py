@@ -29,6 +29,7 @@ The tables (``schema_version`` 1)::
 from __future__ import annotations
 
 import datetime as _dt
+import errno
 import json
 import os
 import sqlite3
@@ -38,9 +39,17 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
-from dialog.web.errors import ParticipantExists, SessionExists, StoreError, SurveyExists, UnknownParticipant, UnknownSession
+from dialog.web.errors import (
+    ParticipantExists,
+    SessionExists,
+    StorageFull,
+    StoreError,
+    SurveyExists,
+    UnknownParticipant,
+    UnknownSession,
+)
 
-__all__ = ["SCHEMA_VERSION", "STORE_FILE", "StudyStore", "utc_now"]
+__all__ = ["SCHEMA_VERSION", "STORE_FILE", "StudyStore", "storage_full", "utc_now"]
 
 #: The version of the tables below, kept in ``meta``; a store of another version is refused.
 SCHEMA_VERSION = 1
@@ -93,6 +102,20 @@ CREATE INDEX IF NOT EXISTS sessions_by_participant ON sessions(participant);
 _JSON_COLUMNS = {"conditions", "request", "learned"}
 _BOOL_COLUMNS = {"done", "confirmed"}
 _UPDATABLE = ("done", "confirmed", "request", "learned", "turns", "finished")
+
+
+#: The errnos of a full disk or quota.
+_FULL_ERRNOS = frozenset({errno.ENOSPC, errno.EDQUOT})
+
+
+def storage_full(exc: BaseException) -> bool:
+    """Whether ``exc`` says the disk or the quota is full (an ``OSError`` of ``ENOSPC`` / ``EDQUOT``,
+    or SQLite's ``SQLITE_FULL``)."""
+    if isinstance(exc, StorageFull):
+        return True
+    if isinstance(exc, sqlite3.Error):
+        return getattr(exc, "sqlite_errorcode", None) == sqlite3.SQLITE_FULL or "disk is full" in str(exc)
+    return isinstance(exc, OSError) and exc.errno in _FULL_ERRNOS
 
 
 def utc_now() -> str:
@@ -191,13 +214,26 @@ class StudyStore:
     def _write(self) -> Iterator[sqlite3.Connection]:
         """One write transaction: taken at once (``IMMEDIATE``), committed whole or rolled back."""
         conn = self._connection()
-        conn.execute("BEGIN IMMEDIATE")
         try:
-            yield conn
-        except BaseException:
-            conn.execute("ROLLBACK")
-            raise
-        conn.execute("COMMIT")
+            conn.execute("BEGIN IMMEDIATE")
+            try:
+                yield conn
+            except BaseException:
+                try:
+                    conn.execute("ROLLBACK")
+                except sqlite3.OperationalError:  # SQLite rolled back itself (a full disk does that)
+                    pass
+                raise
+            conn.execute("COMMIT")
+        except (OSError, sqlite3.Error) as exc:
+            if not storage_full(exc) or isinstance(exc, StorageFull):
+                raise
+            if conn.in_transaction:  # a COMMIT that failed leaves the transaction open
+                try:
+                    conn.execute("ROLLBACK")
+                except sqlite3.OperationalError:
+                    pass
+            raise StorageFull(f"{self.path}: the disk is full; nothing of this change was stored") from None
 
     def _query(self, sql: str, args: Sequence[Any] = ()) -> list[dict[str, Any]]:
         cursor = self._connection().execute(sql, tuple(args))

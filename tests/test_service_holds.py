@@ -1,0 +1,230 @@
+"""The web service under faults, bad input and load: no 500, strict JSON, limits that hold.
+
+Each test names the defect it covers (the service's list: a full disk gave 500, one static
+session made the admin report a permanent 500, a long asset name gave 500, ...). The agents run
+with the report policy (no policy solves), as in ``test_web_api.py``.
+"""
+
+from __future__ import annotations
+
+import errno
+import io
+import json
+import sqlite3
+from contextlib import redirect_stdout
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+pytest.importorskip("fastapi")
+pytest.importorskip("httpx")
+
+from fastapi.testclient import TestClient  # noqa: E402
+
+from dialog.web._json import dumps, finite  # noqa: E402
+from dialog.web._script import ScriptedPerson  # noqa: E402
+from dialog.web.app import create_app  # noqa: E402
+from dialog.web.errors import StorageFull  # noqa: E402
+from dialog.web.sessions import Limits  # noqa: E402
+from dialog.web.store import StudyStore  # noqa: E402
+
+FAST = {"policy": "report", "learn_words": False}
+TOKEN = "test-admin-token"
+
+
+def _strict(text: str) -> Any:
+    """``json.loads`` that refuses ``Infinity``, ``-Infinity`` and ``NaN`` (as browsers' JSON.parse does)."""
+
+    def refuse(name: str) -> Any:
+        raise ValueError(f"{name} is not JSON")
+
+    return json.loads(text, parse_constant=refuse)
+
+
+def _no_space(*args: Any, **kwargs: Any) -> None:
+    raise OSError(errno.ENOSPC, "No space left on device")
+
+
+def converse(client: Any, person: ScriptedPerson, body: dict[str, Any] | None = None, limit: int = 20) -> tuple[str, dict[str, Any]]:
+    """A whole dialog over the API, answering each move as ``person``; returns the session id and the last reply."""
+    opened = client.post("/api/sessions", json=body)
+    assert opened.status_code == 201, opened.text
+    session, action = opened.json()["session"], opened.json()["action"]
+    for _ in range(limit):
+        reply = client.post(f"/api/sessions/{session}/turns", json={"text": person.answer(action)})
+        assert reply.status_code == 200, reply.text
+        data = reply.json()
+        if data["done"]:
+            return session, data
+        action = data["action"]
+    raise AssertionError(f"the dialog did not end in {limit} turns")
+
+
+@pytest.fixture
+def workspace(tmp_path: Path) -> Path:
+    return tmp_path / "w"
+
+
+@pytest.fixture
+def app(workspace: Path) -> Any:
+    return create_app(workspace, admin_token=TOKEN, agent_params=FAST)
+
+
+@pytest.fixture
+def client(app: Any) -> TestClient:
+    with TestClient(app, raise_server_exceptions=False) as c:
+        yield c
+
+
+# --------------------------------------------------------------------------- a full disk
+
+
+def test_full_disk_on_a_turn_is_507_and_the_dialog_goes_on(client: TestClient, app: Any, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Defect: a full disk gave HTTP 500. Now the turn is 507 with a plain message and Retry-After; the
+    agent heard the line once, and the same line sent again (room again) gets the reply it made then,
+    stored once, after which the dialog ends as any other."""
+    pool = app.state.pool
+    opened = client.post("/api/sessions").json()
+    session = opened["session"]
+    monkeypatch.setattr(StudyStore, "add_turn", _no_space)
+    refused = client.post(f"/api/sessions/{session}/turns", json={"text": "bring coffee to bob"})
+    assert refused.status_code == 507, refused.text
+    assert "disk is full" in refused.json()["error"] and "send it again" in refused.json()["error"]
+    assert refused.headers["retry-after"] == "60"
+    monkeypatch.undo()
+    agent = pool._live[session].agent
+    heard = len(agent.turns)
+    again = client.post(f"/api/sessions/{session}/turns", json={"text": "bring coffee to bob"})
+    assert again.status_code == 200, again.text
+    assert len(agent.turns) == heard  # answered from what was kept, not asked a second time
+    stored = client.get(f"/api/sessions/{session}").json()["turns"]
+    assert [t["user"] for t in stored] == [None, "bring coffee to bob"]
+    assert stored[1]["robot"] == again.json()["text"]
+    person = ScriptedPerson("delivery", "coffee", "Bob")
+    action = again.json()["action"]
+    for _ in range(10):
+        data = client.post(f"/api/sessions/{session}/turns", json={"text": person.answer(action)}).json()
+        if data["done"]:
+            break
+        action = data["action"]
+    assert data["request"] == {"task": "delivery", "item": "coffee", "recipient": "bob"}
+
+
+def test_full_disk_at_the_end_keeps_the_outcome_for_the_next_try(client: TestClient, app: Any,
+                                                                monkeypatch: pytest.MonkeyPatch) -> None:
+    """Defect: a full disk gave HTTP 500. The last turn (the outcome's write) refused with 507 leaves the
+    session live; sent again, the line gets the same ending and the store then says done."""
+    session = client.post("/api/sessions").json()["session"]
+    monkeypatch.setattr(StudyStore, "finish_session", _no_space)
+    refused = client.post(f"/api/sessions/{session}/turns", json={"text": "bye"})
+    assert refused.status_code == 507
+    assert app.state.pool.live_count() == 1
+    monkeypatch.undo()
+    again = client.post(f"/api/sessions/{session}/turns", json={"text": "bye"})
+    assert again.status_code == 200 and again.json()["done"] is True
+    assert client.get(f"/api/sessions/{session}").json()["done"] is True
+    assert app.state.pool.live_count() == 0
+
+
+def test_full_disk_on_open_and_survey_is_507(client: TestClient, app: Any, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Defect: a full disk gave HTTP 500. Opening a dialog is 507 and leaves nothing live; a survey is 507
+    and can be sent again."""
+    with monkeypatch.context() as m:
+        m.setattr(StudyStore, "add_session", _no_space)
+        refused = client.post("/api/sessions")
+    assert refused.status_code == 507 and "disk is full" in refused.json()["error"]
+    assert app.state.pool.live_count() == 0
+    session = client.post("/api/sessions").json()["session"]
+    assert client.post(f"/api/sessions/{session}/turns", json={"text": "bye"}).json()["done"]
+    answers = {"q1": 4, "q2": 3, "q3": 0, "q4": 4}
+    with monkeypatch.context() as m:
+        m.setattr(StudyStore, "add_survey", _no_space)
+        assert client.post(f"/api/sessions/{session}/survey", json=answers).status_code == 507
+    assert client.post(f"/api/sessions/{session}/survey", json=answers).status_code == 201
+
+
+class _FullConnection:
+    """A SQLite connection whose inserts fail as on a full disk (SQLITE_FULL)."""
+
+    def __init__(self, conn: sqlite3.Connection) -> None:
+        self._conn = conn
+
+    def execute(self, sql: str, *args: Any) -> Any:
+        if sql.lstrip().upper().startswith("INSERT"):
+            raise sqlite3.OperationalError("database or disk is full")
+        return self._conn.execute(sql, *args)
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._conn, name)
+
+
+def test_sqlite_full_is_storage_full_and_rolls_back(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Defect: a full disk gave HTTP 500. SQLite's "database or disk is full" in a store write is
+    :class:`StorageFull` (an ``OSError``), and the transaction is rolled back: nothing half-written."""
+    store = StudyStore(tmp_path / "s.sqlite3")
+    real = store._connection()
+    monkeypatch.setattr(store, "_connection", lambda: _FullConnection(real))
+    with pytest.raises(StorageFull, match="disk is full"):
+        store.add_session("s1", "dual-track")
+    assert not real.in_transaction
+    monkeypatch.undo()
+    assert store.sessions() == []
+    store.add_session("s1", "dual-track")
+    assert [s["id"] for s in store.sessions()] == ["s1"]
+
+
+# --------------------------------------------------------------------------- strict JSON
+
+
+def test_finite_and_dumps_replace_non_finite_floats() -> None:
+    """Defect: ``Infinity`` is not JSON. Every non-finite float becomes null, at any depth."""
+    value = {"a": float("inf"), "b": [1.0, float("-inf"), (float("nan"), 2)], "c": "inf"}
+    assert finite(value) == {"a": None, "b": [1.0, None, [None, 2]], "c": "inf"}
+    assert _strict(dumps(value)) == {"a": None, "b": [1.0, None, [None, 2]], "c": "inf"}
+
+
+def _two_conditions(client: TestClient) -> None:
+    """A dual-track dialog that succeeds and a static one that ends with "bye": Fisher's table [[1, 0], [0, 1]]."""
+    converse(client, ScriptedPerson("delivery", "coffee", "Bob"))
+    session = client.post("/api/sessions", json={"agent": "static"}).json()["session"]
+    assert client.post(f"/api/sessions/{session}/turns", json={"text": "bye"}).json()["done"]
+
+
+def test_admin_report_is_strict_json_after_a_static_session(client: TestClient) -> None:
+    """Defect: one ``{"agent": "static"}`` session made /api/admin/report a permanent 500 (the odds ratio of
+    [[1, 0], [0, 1]] is 1*1 / (0*0) = inf). Now it is 200, the odds ratio null; Fisher's two-sided p of
+    that table is 1 (both tables with these margins have probability 1/2)."""
+    _two_conditions(client)
+    report = client.get("/api/admin/report", params={"token": TOKEN})
+    assert report.status_code == 200, report.text
+    data = _strict(report.text)
+    success = next(t for t in data["tests"] if t["measure"] == "success")
+    assert success["statistic"] is None
+    assert success["p_value"] == pytest.approx(1.0)
+
+
+def test_study_report_json_is_strict(client: TestClient, workspace: Path) -> None:
+    """Defect: ``study report --json`` printed ``Infinity``. Now it prints JSON a strict reader takes."""
+    from dialog.cli.app import main
+
+    _two_conditions(client)
+    out = io.StringIO()
+    with redirect_stdout(out):
+        assert main(["study", "report", "--workspace", str(workspace), "--json"]) == 0
+    assert "Infinity" not in out.getvalue()
+    data = _strict(out.getvalue())
+    assert next(t for t in data["tests"] if t["measure"] == "success")["statistic"] is None
+
+
+# --------------------------------------------------------------------------- odd asset names
+
+
+@pytest.mark.parametrize("name", ["a" * 5000 + ".js", "a" * 300 + ".css", "b" * 120 + ".js", "app.js" + "x" * 4000])
+def test_long_asset_names_are_404(client: TestClient, name: str) -> None:
+    """Defect: a 5,000-character static file name gave 500 (the file system's "File name too long").
+    Every such name is a JSON 404."""
+    response = client.get(f"/static/{name}")
+    assert response.status_code == 404
+    assert "no asset" in response.json()["error"]
+    assert len(response.text) < 500  # the name is not echoed back whole
