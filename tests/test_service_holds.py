@@ -228,3 +228,46 @@ def test_long_asset_names_are_404(client: TestClient, name: str) -> None:
     assert response.status_code == 404
     assert "no asset" in response.json()["error"]
     assert len(response.text) < 500  # the name is not echoed back whole
+
+
+# --------------------------------------------------------------------------- idle dialogs
+
+
+def _wait_for(condition: Any, seconds: float = 20.0) -> bool:
+    """Poll ``condition`` until it holds or ``seconds`` pass (a bound, not a timing assertion)."""
+    import time
+
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        if condition():
+            return True
+        time.sleep(0.02)
+    return bool(condition())
+
+
+def test_idle_dialogs_end_on_a_timer(workspace: Path) -> None:
+    """Defect: idle sessions expired only when another session opened. With nobody opening one, the
+    idle dialog ends on the sweep's timer: no longer live, its turns refused, its row finished."""
+    limits = Limits(idle_seconds=0.2, sweep_seconds=0.05)
+    app = create_app(workspace, admin_token=TOKEN, agent_params=FAST, limits=limits)
+    with TestClient(app, raise_server_exceptions=False) as c:
+        session = c.post("/api/sessions").json()["session"]
+        assert _wait_for(lambda: app.state.pool.live_count() == 0)
+        assert app.state.store.session(session)["finished"] is not None
+        assert c.post(f"/api/sessions/{session}/turns", json={"text": "bye"}).status_code == 404
+
+
+@pytest.mark.parametrize("field, value", [("sweep_seconds", 0), ("sweep_seconds", float("nan")),
+                                          ("idle_seconds", float("inf")), ("idle_seconds", float("nan"))])
+def test_sweep_and_idle_limits_must_be_finite_and_positive(field: str, value: float) -> None:
+    """Defect: ``serve --idle-minutes nan`` was taken. A non-finite or non-positive time is refused, naming the field."""
+    with pytest.raises(ValueError, match=f"Limits.{field}"):
+        Limits(**{field: value})
+
+
+def test_serve_refuses_idle_minutes_nan(capsys: pytest.CaptureFixture[str]) -> None:
+    """Defect: ``serve --idle-minutes nan`` started a server whose dialogs never expire. Now it is a clear option error, exit 2."""
+    from dialog.cli.app import main
+
+    assert main(["serve", "--idle-minutes", "nan", "--port", "0"]) == 2
+    assert "--idle-minutes" in capsys.readouterr().err

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import errno
+import math
 import os
 import secrets
 import socket
@@ -87,8 +88,8 @@ def _url(host: str, port: int) -> str:
 
 
 def _handler(args: argparse.Namespace) -> int:
-    if args.max_sessions < 1 or args.idle_minutes <= 0:
-        print("ccgdialog serve: --max-sessions must be at least 1 and --idle-minutes above 0", file=sys.stderr)
+    if args.max_sessions < 1 or not math.isfinite(args.idle_minutes) or args.idle_minutes <= 0:
+        print("ccgdialog serve: --max-sessions must be at least 1 and --idle-minutes a number above 0", file=sys.stderr)
         return 2
     if not 0 <= args.port <= 65535:
         print(f"ccgdialog serve: --port must be 0..65535, found {args.port}", file=sys.stderr)

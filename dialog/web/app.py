@@ -199,6 +199,7 @@ def create_app(
 
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
+        pool.start_sweeping()
         yield
         pool.close()
 

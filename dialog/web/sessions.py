@@ -24,7 +24,8 @@ so a policy that is not cached yet is solved once while the other builders wait 
 then read it from the cache; likewise the answers to "what is their name?" (which may learn the
 name and re-solve the policy) of one workspace go one at a time. Ids are ``secrets.token_urlsafe(16)`` (128 random bits), so a
 session cannot be found by guessing. At most ``Limits.max_sessions`` dialogs are live; one
-idle for ``Limits.idle_seconds`` ends as if the person said "bye".
+idle for ``Limits.idle_seconds`` ends as if the person said "bye" (:meth:`SessionPool.start_sweeping`
+looks for them on a timer; opening a session looks too).
 """
 
 from __future__ import annotations
@@ -74,6 +75,8 @@ class Limits:
         idle_seconds: a dialog without a turn for this long ends (as if the person said "bye").
         max_body_bytes: the largest request body the HTTP layer reads.
         max_input_chars: the longest user line (the agent's own ``max_input_chars`` by default).
+        sweep_seconds: how often the service looks for idle dialogs (default: a quarter of
+            ``idle_seconds``, at most a minute), so they end on time whether or not anyone opens another.
 
     Raises:
         ValueError: naming the field, for a value out of range.
@@ -83,17 +86,28 @@ class Limits:
     idle_seconds: float = 1800.0
     max_body_bytes: int = 16 * 1024
     max_input_chars: int | None = None
+    sweep_seconds: float | None = None
 
     def __post_init__(self) -> None:
         for name in ("max_sessions", "max_body_bytes"):
             value = getattr(self, name)
             if not isinstance(value, int) or isinstance(value, bool) or value < 1:
                 raise ValueError(f"Limits.{name} must be a positive integer, found {value!r}")
-        if not isinstance(self.idle_seconds, (int, float)) or not self.idle_seconds > 0:
-            raise ValueError(f"Limits.idle_seconds must be a positive number, found {self.idle_seconds!r}")
+        for name in ("idle_seconds", "sweep_seconds"):
+            value = getattr(self, name)
+            if value is None and name == "sweep_seconds":
+                continue
+            if (not isinstance(value, (int, float)) or isinstance(value, bool) or not value > 0
+                    or value == float("inf")):
+                raise ValueError(f"Limits.{name} must be a positive number, found {value!r}")
         chars = self.max_input_chars
         if chars is not None and (not isinstance(chars, int) or isinstance(chars, bool) or chars < 1):
             raise ValueError(f"Limits.max_input_chars must be a positive integer or None, found {chars!r}")
+
+    @property
+    def sweep_interval(self) -> float:
+        """Seconds between two looks for idle dialogs: ``sweep_seconds``, else ``min(60, idle_seconds / 4)``."""
+        return self.sweep_seconds if self.sweep_seconds is not None else min(60.0, self.idle_seconds / 4)
 
 
 def request_json(request: Any) -> dict[str, Any] | None:
@@ -231,6 +245,8 @@ class SessionPool:
         self._param_cache: dict[str, Any] = {}
         self._max_chars: int | None = None
         self._closed = False
+        self._sweeper: threading.Thread | None = None
+        self._stop_sweeping = threading.Event()
 
     # ----------------------------------------------------------------- helpers
 
@@ -540,11 +556,31 @@ class SessionPool:
                 live.lock.release()
         return ended
 
+    def start_sweeping(self) -> None:
+        """End idle dialogs on a timer: a daemon thread calls :meth:`expire` every
+        :attr:`Limits.sweep_interval` seconds until :meth:`close` (a second call does nothing)."""
+        with self._guard:
+            if self._sweeper is not None or self._closed:
+                return
+            self._sweeper = threading.Thread(target=self._sweep, name="ccgdialog-idle-sweep", daemon=True)
+        self._sweeper.start()
+
+    def _sweep(self) -> None:
+        while not self._stop_sweeping.wait(self.limits.sweep_interval):
+            try:
+                self.expire()
+            except Exception:  # a sweep that fails (a store gone) tries again next time
+                pass
+
     def close(self) -> None:
-        """End every live dialog (unconfirmed names are undone) and refuse new ones."""
+        """End every live dialog (unconfirmed names are undone), stop the idle sweep and refuse new dialogs."""
+        self._stop_sweeping.set()
         with self._guard:
             self._closed = True
             live = list(self._live.values())
+            sweeper = self._sweeper
+        if sweeper is not None and sweeper is not threading.current_thread():
+            sweeper.join(timeout=30)
         for session in live:
             with session.lock:
                 self._end(session)
