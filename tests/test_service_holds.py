@@ -271,3 +271,34 @@ def test_serve_refuses_idle_minutes_nan(capsys: pytest.CaptureFixture[str]) -> N
 
     assert main(["serve", "--idle-minutes", "nan", "--port", "0"]) == 2
     assert "--idle-minutes" in capsys.readouterr().err
+
+
+# --------------------------------------------------------------------------- the Host header
+
+
+@pytest.mark.parametrize("host, status", [
+    ("127.0.0.1:8000", 200), ("localhost", 200), ("LOCALHOST:80", 200), ("[::1]:8000", 200), ("localhost.", 200),
+    ("evil.example", 400), ("127.0.0.1.evil.example", 400), ("localhost.evil.example:8000", 400), ("", 400),
+    ("robot.lab", 200),
+])
+def test_host_header_allow_list(workspace: Path, host: str, status: int) -> None:
+    """Defect: no Host-header check (DNS rebinding could drive a local server). Loopback names and the
+    server's own names are answered; any other name is a JSON 400 that says why."""
+    app = create_app(workspace, admin_token=TOKEN, agent_params=FAST, allowed_hosts=("robot.lab",))
+    with TestClient(app, base_url="http://127.0.0.1") as c:
+        response = c.get("/api/health", headers={"host": host})
+        assert response.status_code == status
+        if status == 400:
+            assert "host name" in response.json()["error"]
+            assert c.post("/api/sessions", headers={"host": host}).status_code == 400
+            assert app.state.pool.live_count() == 0
+
+
+def test_served_names_are_the_host_and_extra_names() -> None:
+    """The serve command answers to its --host and --allow-host names; for a wildcard address to this machine's name."""
+    import socket
+
+    from dialog.cli.serve import served_names
+
+    assert served_names("10.1.2.3", ["robot.lab"]) == ("robot.lab", "10.1.2.3")
+    assert socket.gethostname() in served_names("0.0.0.0")

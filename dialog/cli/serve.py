@@ -1,11 +1,13 @@
 """``ccgdialog serve``: the agent as a web service (JSON API and browser page) on loopback.
 
-    ccgdialog serve --workspace W [--host 127.0.0.1] [--port 8000] [--admin-token T]
+    ccgdialog serve --workspace W [--host 127.0.0.1] [--port 8000] [--admin-token T] [--allow-host NAME]
 
 It binds 127.0.0.1 unless told otherwise, builds one agent first so the first person does not
 wait for a policy, prints the URL and the admin token (given, from ``$CCGDIALOG_ADMIN_TOKEN``,
 or made up at random) and serves until interrupted. With ``--port 0`` the system picks a free
-port; the printed URL says which. FastAPI and uvicorn are imported only by the handler, so
+port; the printed URL says which. It answers only requests that name it (``Host`` 127.0.0.1,
+localhost, [::1], ``--host`` or ``--allow-host``), so a web page elsewhere cannot drive it through
+DNS rebinding. FastAPI and uvicorn are imported only by the handler, so
 ``ccgdialog --help`` stays fast.
 """
 
@@ -21,7 +23,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-__all__ = ["ADMIN_TOKEN_ENV", "bind_socket", "register"]
+__all__ = ["ADMIN_TOKEN_ENV", "bind_socket", "register", "served_names"]
 
 #: The environment variable an admin token may come from.
 ADMIN_TOKEN_ENV = "CCGDIALOG_ADMIN_TOKEN"
@@ -40,6 +42,9 @@ def register(subparsers: Any) -> None:
     )
     p.add_argument("--workspace", type=Path, default=None, help="the robot's workspace (default: $CCGDIALOG_WORKSPACE, else the default workspace)")
     p.add_argument("--host", default="127.0.0.1", help="the address to listen on (default 127.0.0.1: this machine only)")
+    p.add_argument("--allow-host", action="append", default=[], metavar="NAME",
+                   help="a host name the service answers to besides 127.0.0.1, localhost, [::1] and --host "
+                        "(e.g. the name participants type; repeat for more); requests naming another host get 400")
     p.add_argument("--port", type=int, default=8000, help="the port (default 8000; 0: any free port)")
     p.add_argument("--admin-token", default=None,
                    help=f"the token of the report and export endpoints (default: ${ADMIN_TOKEN_ENV}, else a random one, printed)")
@@ -80,6 +85,22 @@ def bind_socket(host: str, port: int) -> socket.socket:
     return sock
 
 
+def served_names(host: str, extra: list[str] | tuple[str, ...] = ()) -> tuple[str, ...]:
+    """The ``Host`` names the service answers to besides the loopback ones: ``host`` itself and
+    ``extra``; for a wildcard ``host`` (``0.0.0.0``, ``::``) this machine's name and addresses instead."""
+    names = [*extra]
+    if host in ("0.0.0.0", "::", ""):
+        machine = socket.gethostname()
+        names.append(machine)
+        try:
+            names.extend(str(info[4][0]) for info in socket.getaddrinfo(machine, None))
+        except OSError:  # a machine name without an address: its name and --allow-host only
+            pass
+    else:
+        names.append(host)
+    return tuple(dict.fromkeys(names))
+
+
 def _url(host: str, port: int) -> str:
     shown = host if host not in ("0.0.0.0", "::", "") else "127.0.0.1"
     if ":" in shown:
@@ -114,7 +135,8 @@ def _serve(args: argparse.Namespace, sock: socket.socket) -> int:
     token = args.admin_token or os.environ.get(ADMIN_TOKEN_ENV) or secrets.token_urlsafe(24)
     limits = Limits(max_sessions=args.max_sessions, idle_seconds=60.0 * args.idle_minutes)
     app = create_app(args.workspace, admin_token=token, limits=limits, seed=args.seed,
-                     agent_params={"transcript": True} if args.transcripts else None)
+                     agent_params={"transcript": True} if args.transcripts else None,
+                     allowed_hosts=served_names(args.host, args.allow_host))
     pool = app.state.pool
     if not args.no_warm:
         print("ccgdialog serve: preparing the agent ...", file=sys.stderr, flush=True)

@@ -13,7 +13,8 @@ The contract (all JSON; see ``docs/web.md`` and the page at ``/docs``)::
     GET  /, /static/{name}            the browser page and its assets (package data; no CDN)
     GET  /docs, /openapi.json         this API, as a page and as OpenAPI
 
-Every error is ``{"error": "<one sentence>", "detail": ...}`` with a 4xx status: 404 for an
+Every error is ``{"error": "<one sentence>", "detail": ...}`` with a 4xx status: 400 for a ``Host``
+header that is not the server's (:data:`LOOPBACK_HOSTS` and ``allowed_hosts``), 404 for an
 unknown session, 409 for a turn after the end or a second survey, 401 without the admin token,
 413 for a body over the limit, 422 for a body that does not fit (with the validation errors as
 ``detail``), 503 when too many dialogs are live, 507 when the disk is full (nothing of the request
@@ -32,7 +33,7 @@ import threading
 from contextlib import asynccontextmanager
 from importlib import resources
 from pathlib import Path
-from typing import Any, AsyncIterator, Optional
+from typing import Any, AsyncIterator, Optional, Sequence
 
 from fastapi import Body, FastAPI, Query, Request
 from fastapi.exceptions import RequestValidationError
@@ -57,7 +58,7 @@ from dialog.web.sessions import DEFAULT_AGENT, Limits, SessionPool
 from dialog.web.store import StudyStore, storage_full
 from dialog.web.study import QUESTIONS, SCALE
 
-__all__ = ["StrictJSONResponse", "create_app"]
+__all__ = ["LOOPBACK_HOSTS", "StrictJSONResponse", "create_app"]
 
 #: The status of each error of the web layer (the first matching class wins).
 _STATUS: tuple[tuple[type[BaseException], int], ...] = (
@@ -150,6 +151,48 @@ class _BodyLimit:
                 await refusal(scope, receive, send)
 
 
+#: The names a request may give as its ``Host``, whatever the server's ``--host``: this machine's loopback.
+LOOPBACK_HOSTS: tuple[str, ...] = ("127.0.0.1", "::1", "localhost")
+
+
+def _host_name(value: str) -> str:
+    """The name of a ``Host`` header without its port, lower case: ``[::1]:8000`` -> ``::1``."""
+    value = value.strip().lower()
+    if value.startswith("["):
+        return value[1:value.find("]")] if "]" in value else value
+    if value.count(":") == 1:
+        value = value.split(":", 1)[0]
+    return value.rstrip(".")
+
+
+class _HostCheck:
+    """ASGI middleware: a request whose ``Host`` is not one of ``allowed`` is answered 400.
+
+    A web page from anywhere can make a browser send requests to a server on this machine by a name
+    its own DNS points here (DNS rebinding); such requests carry that page's name as their Host, so
+    a server that answers only its own names cannot be driven that way. The in-process test client
+    (its peer is ``testclient``, which no socket can be) may use its ``testserver`` name.
+    """
+
+    def __init__(self, app: Any, allowed: frozenset[str]) -> None:
+        self.app = app
+        self.allowed = allowed
+
+    async def __call__(self, scope: dict[str, Any], receive: Any, send: Any) -> None:
+        if scope["type"] not in ("http", "websocket"):
+            await self.app(scope, receive, send)
+            return
+        raw = dict(scope.get("headers") or ()).get(b"host")
+        name = _host_name(raw.decode("latin-1")) if raw is not None else ""
+        client = scope.get("client") or ("", 0)
+        if name in self.allowed or (name == "testserver" and client[0] == "testclient"):
+            await self.app(scope, receive, send)
+            return
+        shown = name[:64] or "none"
+        await _error(400, f"this server does not answer to the host name {shown!r}; use one of "
+                          f"{', '.join(sorted(self.allowed))} (serve --allow-host adds more)")(scope, receive, send)
+
+
 def _static_dir() -> Any:
     return resources.files("dialog.web").joinpath("static")
 
@@ -172,6 +215,7 @@ def create_app(
     agent_params: dict[str, Any] | None = None,
     default_agent: str = DEFAULT_AGENT,
     store: StudyStore | None = None,
+    allowed_hosts: Sequence[str] = (),
 ) -> FastAPI:
     """The web service on ``workspace`` (default :func:`grammars.default_workspace`).
 
@@ -184,6 +228,8 @@ def create_app(
         agent_params: overrides of the agents' parameters (e.g. ``{"policy": "report"}`` for fast tests).
         default_agent: the agent of a session that names none.
         store: the study store (default: ``WORKSPACE/study/study.sqlite3``).
+        allowed_hosts: the names requests may give as their ``Host`` besides :data:`LOOPBACK_HOSTS`
+            (the server's own ``--host`` and ``--allow-host`` values); any other is answered 400.
 
     Returns:
         A FastAPI application; ``app.state.pool`` and ``app.state.store`` are its session pool and store.
@@ -214,6 +260,7 @@ def create_app(
     app.state.store = store
     app.state.workspace = root
     app.add_middleware(_BodyLimit, limit=limits.max_body_bytes)
+    app.add_middleware(_HostCheck, allowed=frozenset(_host_name(h) for h in (*LOOPBACK_HOSTS, *allowed_hosts) if h))
 
     # ------------------------------------------------------------------- errors
 
