@@ -36,7 +36,24 @@ from dialog.manager import Ask, Augment, Decision, Report, Reword, Stop
 from grammars import domain_file
 from kb.request import Request
 
-__all__ = ["NLGError", "Templates"]
+__all__ = ["NLGError", "TOO_LONG", "Templates", "too_long"]
+
+#: What the robot says to a line over its limit, the same in chat and on the page (the line is not heard).
+TOO_LONG = "That is too long for me: at most {limit} characters, please say it in fewer words."
+
+
+def too_long(line: str, limit: int) -> str | None:
+    """The robot's refusal of ``line`` when it has more than ``limit`` characters, else ``None``.
+
+    A line over the limit is refused whole rather than cut: a cut line may end in the middle of a
+    name, and the robot would then act on words the person did not say.
+
+    >>> too_long("bring coffee to bob", 400) is None
+    True
+    >>> too_long("x" * 401, 400)
+    'That is too long for me: at most 400 characters, please say it in fewer words.'
+    """
+    return TOO_LONG.format(limit=limit) if len(line) > limit else None
 
 
 class NLGError(DialogError, ValueError):

@@ -302,3 +302,115 @@ def test_served_names_are_the_host_and_extra_names() -> None:
 
     assert served_names("10.1.2.3", ["robot.lab"]) == ("robot.lab", "10.1.2.3")
     assert socket.gethostname() in served_names("0.0.0.0")
+
+
+# --------------------------------------------------------------------------- per-client limits
+
+
+def test_opens_per_minute_per_client_are_limited(workspace: Path) -> None:
+    """Defect: unauthenticated opens had no limit (200 opens: 3 GB, then 503 for everyone). With 3 opens a
+    minute the 4th from one address is 429 with a Retry-After of the seconds left in its window (60 at a
+    frozen clock), and a participant id counts the same; another address is not held back."""
+    app = create_app(workspace, admin_token=TOKEN, agent_params=FAST, limits=Limits(opens_per_minute=3))
+    with TestClient(app, raise_server_exceptions=False) as c:
+        for _ in range(2):
+            assert c.post("/api/sessions").status_code == 201
+        assert c.post("/api/participants").status_code == 201
+        refused = c.post("/api/sessions")
+        assert refused.status_code == 429
+        assert 1 <= int(refused.headers["retry-after"]) <= 60
+        assert "too many dialogs" in refused.json()["error"]
+        assert c.get("/join", follow_redirects=False).status_code == 429
+        assert app.state.pool.live_count() == 2
+        other = TestClient(app, base_url="http://127.0.0.1", client=("10.0.0.7", 5000))  # the lifespan is c's
+        assert other.post("/api/sessions").status_code == 201
+
+
+def test_open_rate_window_slides() -> None:
+    """The window is the last 60 s: an open leaves it 60 s after it was made (worked by hand below)."""
+    from dialog.web.ratelimit import OpenRate
+
+    now = [0.0]
+    rate = OpenRate(2, clock=lambda: now[0])
+    assert rate.take("a") == 0.0          # t = 0
+    now[0] = 10.0
+    assert rate.take("a") == 0.0          # t = 10: window [0, 10] full
+    now[0] = 20.0
+    assert rate.take("a") == pytest.approx(40.0)   # the open at 0 leaves at 60
+    now[0] = 60.0
+    assert rate.take("a") == 0.0          # it has left; now [10, 60]
+    assert rate.take("a") == pytest.approx(10.0)   # the open at 10 leaves at 70
+    now[0] = 200.0
+    assert rate.take("b") == 0.0
+    assert rate.clients() == 1            # "a" had nothing left in its window: forgotten
+
+
+def test_live_dialogs_per_client_are_capped(workspace: Path) -> None:
+    """Defect: one client could hold every place of the pool. With 2 per client the 3rd live dialog of
+    one address is 429; ending one frees its place."""
+    limits = Limits(max_sessions_per_client=2, opens_per_minute=100)
+    app = create_app(workspace, admin_token=TOKEN, agent_params=FAST, limits=limits)
+    with TestClient(app, raise_server_exceptions=False) as c:
+        first = c.post("/api/sessions").json()["session"]
+        assert c.post("/api/sessions").status_code == 201
+        refused = c.post("/api/sessions")
+        assert refused.status_code == 429 and "under way" in refused.json()["error"]
+        assert c.post(f"/api/sessions/{first}/turns", json={"text": "bye"}).json()["done"]
+        assert c.post("/api/sessions").status_code == 201
+
+
+def test_too_many_live_dialogs_is_a_clear_503(workspace: Path) -> None:
+    """The cap on live dialogs of the whole service: one more is a 503 that says to try again, with Retry-After."""
+    limits = Limits(max_sessions=1)
+    app = create_app(workspace, admin_token=TOKEN, agent_params=FAST, limits=limits)
+    with TestClient(app, raise_server_exceptions=False) as c:
+        assert c.post("/api/sessions").status_code == 201
+        other = TestClient(app, base_url="http://127.0.0.1", client=("10.0.0.8", 1))
+        full = other.post("/api/sessions")
+        assert full.status_code == 503 and "try again" in full.json()["error"] and full.headers["retry-after"] == "60"
+
+
+# --------------------------------------------------------------------------- lines over the limit
+
+TOO_LONG_400 = "That is too long for me: at most 400 characters, please say it in fewer words."
+
+
+def test_a_long_line_is_refused_in_plain_words_and_not_heard(client: TestClient, app: Any) -> None:
+    """Defect: the page got the raw "String should have at most 400 characters". A 401-character line is
+    a 422 whose error is the robot's plain sentence; the agent did not hear it and the store has no turn
+    for it; the dialog goes on."""
+    session = client.post("/api/sessions").json()["session"]
+    agent = app.state.pool._live[session].agent
+    heard = len(agent.turns)
+    refused = client.post(f"/api/sessions/{session}/turns", json={"text": "coffee " * 57 + "xx"})  # 401 characters
+    assert refused.status_code == 422
+    assert refused.json()["error"] == TOO_LONG_400
+    assert "String should" not in refused.text
+    assert len(agent.turns) == heard
+    assert [t["user"] for t in client.get(f"/api/sessions/{session}").json()["turns"]] == [None]
+    assert client.post(f"/api/sessions/{session}/turns", json={"text": "x" * 400}).status_code == 200
+    assert client.get("/api/study").json()["max_input_chars"] == 400
+
+
+def test_chat_refuses_a_long_line_the_same_way(tmp_path: Path) -> None:
+    """Defect: chat cut a line over 400 characters silently (and acted on the cut words). Now the robot
+    says the page's sentence, the agent does not hear the line, and the dialog goes on to its end."""
+    from dialog.cli.chat import run_chat
+
+    long_line = "bring the coffee to " + "bob and " * 60  # 500 characters
+    out, err = io.StringIO(), io.StringIO()
+    code = run_chat(tmp_path / "w", stdin=io.StringIO(long_line + "\nbye\n"), stdout=out, stderr=err,
+                    params=FAST, transcript=False)
+    assert code == 0
+    lines = out.getvalue().splitlines()
+    refusal = lines.index(f"robot: {TOO_LONG_400}")
+    assert lines[refusal - 1].startswith("you:   bring the coffee to bob and")
+    assert "request: none (you ended the dialog)" in lines
+
+
+def test_too_long_says_the_limit() -> None:
+    """The refusal names the limit it was given and is ``None`` at or under it."""
+    from dialog.nlg import too_long
+
+    assert too_long("a" * 10, 10) is None
+    assert too_long("a" * 11, 10) == "That is too long for me: at most 10 characters, please say it in fewer words."

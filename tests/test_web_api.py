@@ -49,7 +49,8 @@ def client(workspace: Path) -> TestClient:
 @pytest.fixture(scope="module")
 def shared(tmp_path_factory: pytest.TempPathFactory) -> TestClient:
     """One service for the tests that only send requests (garbage, odd lines, bad ids): fast."""
-    app = create_app(tmp_path_factory.mktemp("shared") / "w", admin_token=TOKEN, agent_params=FAST)
+    app = create_app(tmp_path_factory.mktemp("shared") / "w", admin_token=TOKEN, agent_params=FAST,
+                     limits=Limits(opens_per_minute=10_000))  # one test client opens many
     with TestClient(app) as c:
         yield c
 
@@ -340,11 +341,11 @@ def test_limits_out_of_range_name_the_field(field: str, value: Any) -> None:
 
 
 def test_line_limit_follows_the_limits(workspace: Path) -> None:
-    """Limits(max_input_chars=10): an 11-character line is a 422 naming text; 10 characters are answered."""
+    """Limits(max_input_chars=10): an 11-character line is a 422 that says the limit; 10 characters are answered."""
     with TestClient(create_app(workspace, admin_token=TOKEN, agent_params=FAST, limits=Limits(max_input_chars=10))) as c:
         session = c.post("/api/sessions").json()["session"]
         too_long = c.post(f"/api/sessions/{session}/turns", json={"text": "a" * 11})
-        assert too_long.status_code == 422 and "text" in too_long.json()["error"]
+        assert too_long.status_code == 422 and "at most 10 characters" in too_long.json()["error"]
         assert c.post(f"/api/sessions/{session}/turns", json={"text": "a" * 10}).status_code == 200
 
 

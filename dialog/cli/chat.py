@@ -114,6 +114,7 @@ def run_chat(
     """
     from dialog.experiments.demo import ScriptedUser
     from dialog.agent import Agent, AgentError
+    from dialog.nlg import too_long
     from dialog.pomdp.progress import SolveBars
 
     inp = stdin if stdin is not None else sys.stdin
@@ -178,6 +179,10 @@ def run_chat(
                     return 1
                 line = raw.rstrip("\r\n")
                 _print(out, f"you:   {line}")
+            refusal = too_long(line, agent.params.max_input_chars)
+            if refusal is not None:  # refused whole, not cut: the agent does not hear it
+                _print(out, f"robot: {refusal}")
+                continue
             response = agent.respond(line)
             _print(out, f"robot: {response.text}")
             if explain:

@@ -17,7 +17,8 @@ Every error is ``{"error": "<one sentence>", "detail": ...}`` with a 4xx status:
 header that is not the server's (:data:`LOOPBACK_HOSTS` and ``allowed_hosts``), 404 for an
 unknown session, 409 for a turn after the end or a second survey, 401 without the admin token,
 413 for a body over the limit, 422 for a body that does not fit (with the validation errors as
-``detail``), 503 when too many dialogs are live, 507 when the disk is full (nothing of the request
+``detail``), 429 (with Retry-After) when one client starts too many dialogs, 503 when too many
+dialogs are live, 507 when the disk is full (nothing of the request
 is stored and the dialog is as it was: send it again). Bad input is never a 500. Handlers are plain
 functions, so FastAPI runs them in its thread pool: dialogs run in parallel, the turns of one
 dialog one at a time (:class:`~dialog.web.sessions.SessionPool`).
@@ -25,6 +26,7 @@ dialog one at a time (:class:`~dialog.web.sessions.SessionPool`).
 
 # No ``from __future__ import annotations`` here: FastAPI reads the handlers' annotations at
 # definition time, and the body models are local to create_app (they carry its limits).
+import math
 import mimetypes
 import os
 import re
@@ -48,12 +50,14 @@ from dialog.web.errors import (
     StorageFull,
     StoreError,
     SurveyExists,
+    TooManyOpens,
     TooManySessions,
     TrialsDone,
     UnknownParticipant,
     UnknownSession,
     WebError,
 )
+from dialog.web.ratelimit import OpenRate
 from dialog.web.sessions import DEFAULT_AGENT, Limits, SessionPool
 from dialog.web.store import StudyStore, storage_full
 from dialog.web.study import QUESTIONS, SCALE
@@ -68,6 +72,7 @@ _STATUS: tuple[tuple[type[BaseException], int], ...] = (
     (SurveyExists, 409),
     (TrialsDone, 409),
     (TooManySessions, 503),
+    (TooManyOpens, 429),
     (StorageFull, 507),
     (InvalidRequest, 422),
     (StoreError, 422),
@@ -242,6 +247,20 @@ def create_app(
     store = store if store is not None else StudyStore.open(root)
     pool = SessionPool(root, store, limits=limits, seed=seed, agent_params=agent_params, default_agent=default_agent)
     max_chars = pool.max_input_chars
+    opens = OpenRate(limits.opens_per_minute)
+
+    def client_of(request: Request) -> str:
+        """Who asks: the client address (the in-process test client has none of its own)."""
+        return request.client.host if request.client is not None else "unknown"
+
+    def count_open(request: Request) -> str:
+        """Count one dialog (or participant) ``request``'s client starts; 429 past the per-minute limit."""
+        client = client_of(request)
+        wait = opens.take(client)
+        if wait > 0:
+            raise TooManyOpens(f"too many dialogs started from your address in the last minute (at most "
+                               f"{limits.opens_per_minute}); please wait {math.ceil(wait)} seconds", retry_after=wait)
+        return client
 
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
@@ -293,6 +312,8 @@ def create_app(
         response = _error(status, str(exc))
         if status in (503, 507):
             response.headers["Retry-After"] = "60"
+        elif isinstance(exc, TooManyOpens):
+            response.headers["Retry-After"] = str(max(1, math.ceil(exc.retry_after)))
         return response
 
     @app.exception_handler(Exception)
@@ -316,7 +337,8 @@ def create_app(
         """One line the person says (typed)."""
 
         model_config = ConfigDict(extra="forbid")
-        text: StrictStr = Field(min_length=1, max_length=max_chars, description="what the person says")
+        # the length is checked by the pool, which refuses a long line in the robot's own words
+        text: StrictStr = Field(min_length=1, description=f"what the person says (at most {max_chars} characters)")
 
     class SurveyBody(BaseModel):
         """The survey after a dialog: four answers 0 (strongly disagree) .. 4 (strongly agree)."""
@@ -406,31 +428,37 @@ def create_app(
         config = pool.study
         if config is None:
             return {"preset": None, "design": None, "cards": kb_cards(), "questions": list(QUESTIONS),
-                    "scale": list(SCALE), "trials": 1}
+                    "scale": list(SCALE), "trials": 1, "max_input_chars": max_chars}
         return {"preset": config.preset, "design": config.design, "cards": config.cards,
-                "questions": list(config.questions), "scale": list(config.scale), "trials": config.trials_per_participant}
+                "questions": list(config.questions), "scale": list(config.scale), "trials": config.trials_per_participant,
+                "max_input_chars": max_chars}
 
     # ------------------------------------------------------------------- participants and sessions
 
     @app.post("/api/participants", status_code=201, summary="A new participant")
-    def participants() -> dict[str, Any]:
+    def participants(request: Request) -> dict[str, Any]:
         """A random participant id and its assignment (stored; the condition order is not returned)."""
+        count_open(request)
         participant, trials = pool.add_participant()
         return {"participant": participant, "trials": trials}
 
     @app.get("/join", summary="Join a study", status_code=303, response_class=RedirectResponse)
-    def join() -> RedirectResponse:
+    def join(request: Request) -> RedirectResponse:
         """A fresh participant, redirected to the page with their id (the link to give participants)."""
+        count_open(request)
         participant, _ = pool.add_participant()
         return RedirectResponse(f"/?participant={participant}", status_code=303)
 
     @app.post("/api/sessions", status_code=201, summary="Start a dialog")
-    def open_session(body: Optional[SessionBody] = Body(None)) -> dict[str, Any]:
+    def open_session(request: Request, body: Optional[SessionBody] = Body(None)) -> dict[str, Any]:
         """The robot's first line and the session id to send the person's lines to. With a participant,
-        the agent is their next trial's condition (409 when all trials are done)."""
+        the agent is their next trial's condition (409 when all trials are done). One client address
+        starts at most ``opens_per_minute`` dialogs a minute and holds ``max_sessions_per_client``
+        live ones (429 with Retry-After beyond)."""
+        client = count_open(request)
         if body is None:
-            return pool.open().to_json()
-        return pool.open(agent=body.agent, participant=body.participant).to_json()
+            return pool.open(client=client).to_json()
+        return pool.open(agent=body.agent, participant=body.participant, client=client).to_json()
 
     @app.post("/api/sessions/{session}/turns", summary="Say one line")
     def turn(session: str, body: TurnBody) -> dict[str, Any]:

@@ -3,7 +3,7 @@
 Every error derives from :class:`WebError` (itself a :class:`dialog.errors.DialogError`) and
 from the builtin that fits it, so callers can catch either. The HTTP layer maps them to
 status codes: an unknown session is a 404, a session or survey in the wrong state a 409, too
-many live sessions a 503, a full disk a 507.
+many live sessions a 503, a full disk a 507, a client opening too many a 429.
 """
 
 from __future__ import annotations
@@ -12,12 +12,14 @@ from dialog.errors import DialogError
 
 __all__ = [
     "InvalidRequest",
+    "LineTooLong",
     "ParticipantExists",
     "SessionDone",
     "SessionExists",
     "StorageFull",
     "StoreError",
     "SurveyExists",
+    "TooManyOpens",
     "TooManySessions",
     "TrialsDone",
     "UnknownParticipant",
@@ -73,3 +75,19 @@ class TooManySessions(WebError, RuntimeError):
 class StorageFull(WebError, OSError):
     """The disk (or the user's quota) is full: nothing of the request was stored, and the dialog is as
     it was; the same request succeeds once there is room again."""
+
+
+class TooManyOpens(WebError, RuntimeError):
+    """One client started too many dialogs in the last minute, or holds too many live ones.
+
+    Attributes:
+        retry_after: seconds until it may try again.
+    """
+
+    def __init__(self, message: str, retry_after: float = 60.0) -> None:
+        super().__init__(message)
+        self.retry_after = retry_after
+
+
+class LineTooLong(InvalidRequest):
+    """A user line over the limit: refused whole (never cut), in the robot's words (:func:`dialog.nlg.too_long`)."""

@@ -42,8 +42,10 @@ from typing import Any
 
 from dialog.web.errors import (
     InvalidRequest,
+    LineTooLong,
     SessionDone,
     StorageFull,
+    TooManyOpens,
     TooManySessions,
     TrialsDone,
     UnknownParticipant,
@@ -75,6 +77,8 @@ class Limits:
         idle_seconds: a dialog without a turn for this long ends (as if the person said "bye").
         max_body_bytes: the largest request body the HTTP layer reads.
         max_input_chars: the longest user line (the agent's own ``max_input_chars`` by default).
+        opens_per_minute: dialogs one client address may start in any minute (the HTTP layer's 429).
+        max_sessions_per_client: live dialogs one client address may hold at once.
         sweep_seconds: how often the service looks for idle dialogs (default: a quarter of
             ``idle_seconds``, at most a minute), so they end on time whether or not anyone opens another.
 
@@ -86,10 +90,12 @@ class Limits:
     idle_seconds: float = 1800.0
     max_body_bytes: int = 16 * 1024
     max_input_chars: int | None = None
+    opens_per_minute: int = 30
+    max_sessions_per_client: int = 20
     sweep_seconds: float | None = None
 
     def __post_init__(self) -> None:
-        for name in ("max_sessions", "max_body_bytes"):
+        for name in ("max_sessions", "max_body_bytes", "opens_per_minute", "max_sessions_per_client"):
             value = getattr(self, name)
             if not isinstance(value, int) or isinstance(value, bool) or value < 1:
                 raise ValueError(f"Limits.{name} must be a positive integer, found {value!r}")
@@ -163,7 +169,8 @@ class Reply:
 class _Live:
     """A live session: its agent, its lock and when it was last used (mutable; the pool's own)."""
 
-    __slots__ = ("agent", "agent_name", "id", "key", "last_used", "lock", "participant", "trial", "turns", "unsaved")
+    __slots__ = ("agent", "agent_name", "client", "id", "key", "last_used", "lock", "participant", "trial", "turns",
+                 "unsaved")
 
     def __init__(self, id: str, agent: Any, agent_name: str, key: Path, participant: str | None, trial: int | None) -> None:
         self.id = id
@@ -178,6 +185,7 @@ class _Live:
         #: ``(line, reply, turn stored)`` of a turn the agent answered but the store could not keep
         #: (a full disk): kept until stored, and answered again when the same line is sent again.
         self.unsaved: tuple[str, Reply, bool] | None = None
+        self.client: str | None = None
 
 
 def _load_study(workspace: Path) -> Any:
@@ -237,6 +245,7 @@ class SessionPool:
         self.default_agent = default_agent
         self._live: dict[str, _Live] = {}
         self._reserved = 0
+        self._reserving: dict[str, int] = {}  # opens under way per client
         self._created = 0
         self._guard = threading.Lock()  # the dicts and counters below
         self._builders: dict[Path, threading.Lock] = {}
@@ -378,8 +387,11 @@ class SessionPool:
 
     # ----------------------------------------------------------------- sessions
 
-    def open(self, agent: str | None = None, participant: str | None = None) -> Opened:
+    def open(self, agent: str | None = None, participant: str | None = None, client: str | None = None) -> Opened:
         """Start a dialog: the agent ``agent`` (default :attr:`default_agent`) or the participant's next trial.
+
+        ``client`` is who asks (the HTTP layer passes the client address); one client holds at most
+        :attr:`Limits.max_sessions_per_client` live dialogs.
 
         Raises:
             InvalidRequest: an unknown agent, or an agent given with a participant (the
@@ -387,6 +399,7 @@ class SessionPool:
             UnknownParticipant: no such participant.
             TrialsDone: the participant has had all their dialogs.
             TooManySessions: :attr:`Limits.max_sessions` dialogs are live.
+            TooManyOpens: ``client`` holds :attr:`Limits.max_sessions_per_client` live dialogs.
         """
         if participant is not None and agent is not None:
             raise InvalidRequest("a participant's dialogs use the agent of their assignment; leave 'agent' out")
@@ -399,6 +412,11 @@ class SessionPool:
                 raise TooManySessions("the service is shutting down")
             if len(self._live) + self._reserved >= self.limits.max_sessions:
                 raise TooManySessions(f"{self.limits.max_sessions} dialogs are under way; please try again in a few minutes")
+            if client is not None:
+                held = sum(1 for s in self._live.values() if s.client == client) + self._reserving.get(client, 0)
+                if held >= self.limits.max_sessions_per_client:
+                    raise TooManyOpens(f"you have {held} dialogs under way (at most {self.limits.max_sessions_per_client}); "
+                                       "finish one, or wait until idle ones end", retry_after=min(60.0, self.limits.idle_seconds))
             trial = trials = None
             name = agent or self.default_agent
             if participant is not None:
@@ -406,6 +424,8 @@ class SessionPool:
                 # the session row claims the trial at once, so a second tab gets the next one
                 self.store.add_session(session_id, name, participant=participant, trial=trial)
             self._reserved += 1
+            if client is not None:
+                self._reserving[client] = self._reserving.get(client, 0) + 1
             seed = self._seed + self._created
             self._created += 1
         try:
@@ -419,6 +439,7 @@ class SessionPool:
         except BaseException as exc:
             with self._guard:
                 self._reserved -= 1
+                self._unreserve(client)
             try:
                 if self.store.session(session_id) is not None:
                     self.store.update_session(session_id, finished=utc_now())
@@ -429,10 +450,21 @@ class SessionPool:
             raise
         live = _Live(session_id, bot, name, workspace.resolve(), participant, trial)
         live.last_used = self._clock()
+        live.client = client
         with self._guard:
             self._reserved -= 1
+            self._unreserve(client)
             self._live[session_id] = live
         return Opened(session_id, text, trial, trials, action)
+
+    def _unreserve(self, client: str | None) -> None:
+        """One open of ``client`` is no longer under way (call with the guard held)."""
+        if client is not None:
+            left = self._reserving.get(client, 0) - 1
+            if left > 0:
+                self._reserving[client] = left
+            else:
+                self._reserving.pop(client, None)
 
     def _get(self, session_id: str) -> _Live:
         with self._guard:
@@ -450,10 +482,16 @@ class SessionPool:
         Raises:
             UnknownSession: no such live session (never opened, or expired).
             SessionDone: the dialog has ended.
-            InvalidRequest: ``text`` is not a string of 1 .. max_input_chars characters.
+            InvalidRequest: ``text`` is not a non-empty string.
+            LineTooLong: ``text`` is over :attr:`max_input_chars` (:func:`dialog.nlg.too_long` says so).
         """
-        if not isinstance(text, str) or not text or len(text) > self.max_input_chars:
+        if not isinstance(text, str) or not text:
             raise InvalidRequest(f"text must be 1 to {self.max_input_chars} characters")
+        from dialog.nlg import too_long
+
+        refusal = too_long(text, self.max_input_chars)
+        if refusal is not None:  # refused whole, in the robot's words; the agent does not hear it
+            raise LineTooLong(refusal)
         live = self._get(session_id)
         with live.lock:
             with self._guard:

@@ -47,6 +47,7 @@
     busyMessage: "",
     queue: [],       // lines sent while the robot was thinking: each goes after the robot's answer
     generation: 0,   // startSession calls so far: an older one's late answer is dropped
+    maxChars: 0,     // the longest line the robot hears (GET /api/study), 0: unknown
   };
 
   // A reload (or a phone's browser dropping the tab) must not cost a participant a trial: the
@@ -180,6 +181,15 @@
       el.robotLive.textContent = "";
       window.setTimeout(() => { el.robotLive.textContent = "Robot: " + text; }, 50);
     }
+    return li;
+  }
+
+  // The robot's words for a line over its limit (the server says the same), or null. Counted in
+  // characters as the server counts them (code points, not UTF-16 units).
+  function tooLong(text) {
+    const limit = state.maxChars;
+    if (!limit || [...text].length <= limit) return null;
+    return "That is too long for me: at most " + limit + " characters, please say it in fewer words.";
   }
 
   function fillCards(list, cards) {
@@ -271,6 +281,7 @@
   async function loadStudy() {
     const study = await api("GET", "/api/study");
     state.study = study;
+    state.maxChars = Number.isInteger(study.max_input_chars) ? study.max_input_chars : 0;
     showCards(study);
     const questions = Array.isArray(study.questions) ? study.questions : [];
     const scale = Array.isArray(study.scale) && study.scale.length ? study.scale : DEFAULT_SCALE;
@@ -358,12 +369,24 @@
 
   async function sendLine(text) {
     showError(el.error, "");
-    addLine("user", text);
+    const refusal = tooLong(text);
+    if (refusal !== null) {
+      // Not sent, so not shown as sent: the line stays in the box to be shortened.
+      showError(el.error, refusal);
+      const since = el.input.value.trim();
+      el.input.value = since ? text + " " + since : text;
+      el.input.focus();
+      sendQueued();
+      return;
+    }
+    const mine = addLine("user", text);
+    mine.classList.add("pending");
     setBusy(true, "The robot is thinking ...");
     const session = state.session;
     try {
       const data = await api("POST", "/api/sessions/" + encodeURIComponent(session) + "/turns", { text });
       if (state.session !== session) return; // "New dialog" was pressed meanwhile
+      mine.classList.remove("pending");
       state.done = Boolean(data.done);
       if (state.done) await refreshCards();
       setBusy(false);
@@ -377,6 +400,7 @@
       }
     } catch (e) {
       if (state.session !== session) return;
+      mine.remove(); // the server did not take the line: it is not shown as said
       setBusy(false);
       showError(el.error, e.message);
       if (e.status === 409) {
