@@ -414,3 +414,86 @@ def test_too_long_says_the_limit() -> None:
 
     assert too_long("a" * 10, 10) is None
     assert too_long("a" * 11, 10) == "That is too long for me: at most 10 characters, please say it in fewer words."
+
+
+# --------------------------------------------------------------------------- what a participant sees
+
+
+def _no_hint(text: str) -> None:
+    assert "known" not in text.lower(), "a known/unknown hint in the API"
+
+
+def test_study_cards_have_no_known_hint_and_show_rooms(tmp_path: Path) -> None:
+    """Defects: /api/study sent ``"known": false`` for each card the robot lacks (a participant could see
+    which names to expect questions about), and rooms were missing from the cards. Now each card is
+    ``{"id", "name"}`` sorted by name (Nate and Priya among the people), and the rooms are the study
+    domain's rooms."""
+    from dialog.web.study import base_workspace, init_study
+    from kb import KnowledgeBase
+
+    workspace = tmp_path / "w"
+    init_study(workspace, "paper-robot", warm_up=False)
+    app = create_app(workspace, admin_token=TOKEN, agent_params=FAST)
+    with TestClient(app) as c:
+        response = c.get("/api/study")
+    _no_hint(response.text)
+    cards = response.json()["cards"]
+    assert {"Nate", "Priya"} <= {card["name"] for card in cards["people"]}
+    for kind in ("items", "people", "rooms"):
+        assert all(set(card) == {"id", "name"} for card in cards[kind])
+        names = [card["name"] for card in cards[kind]]
+        assert names == sorted(names, key=str.casefold)
+    rooms = KnowledgeBase(base_workspace(workspace)).entities("room")
+    assert sorted(card["id"] for card in cards["rooms"]) == sorted(e.identifier for e in rooms)
+    assert len(cards["rooms"]) == 4  # the shipped domain's conference room, kitchen, lab and office
+
+
+def test_plain_cards_have_no_hint_and_show_rooms(client: TestClient) -> None:
+    """Defect: plain mode's cards carried ``"known": true``. Now no hint, and the shipped domain's four rooms."""
+    response = client.get("/api/study")
+    _no_hint(response.text)
+    assert [c["name"] for c in response.json()["cards"]["rooms"]] == ["conference room", "kitchen", "lab", "office"]
+
+
+def test_a_name_learned_unconfirmed_is_not_on_other_visitors_cards(client: TestClient, workspace: Path) -> None:
+    """Defect: in the plain service a name one dialog learned, before its person confirmed, showed in
+    other visitors' people list. Now it is hidden while unconfirmed (though in the KB), and shown once
+    the dialog that learned it is confirmed."""
+    from kb import KnowledgeBase
+
+    opened = client.post("/api/sessions").json()
+    session, action = opened["session"], opened["action"]
+    person = ScriptedPerson("delivery", "coffee", "Nate")
+    for _ in range(12):
+        data = client.post(f"/api/sessions/{session}/turns", json={"text": person.answer(action)}).json()
+        action = data["action"]
+        if data["learned"]:
+            break
+    assert "nate" in {e.identifier for e in KnowledgeBase(workspace).entities("recipient")}
+    people = {c["id"] for c in client.get("/api/study").json()["cards"]["people"]}
+    assert "nate" not in people and "bob" in people
+    for _ in range(12):
+        if data["done"]:
+            break
+        data = client.post(f"/api/sessions/{session}/turns", json={"text": person.answer(action)}).json()
+        action = data["action"]
+    assert data["confirmed"] is True
+    assert "nate" in {c["id"] for c in client.get("/api/study").json()["cards"]["people"]}
+
+
+def test_likert_colours_follow_each_questions_good_direction() -> None:
+    """Defect: the Likert plot coloured Q3's good answer ("frustrated": strongly disagree) red. RdYlGn runs
+    red (low) to green (high): for Q1, Q2, Q4 answer 0 is red and 4 green; for Q3 the other way round."""
+    from dialog.web.report import study_report
+
+    report = study_report({"sessions": [], "surveys": [], "participants": []}, None)
+
+    def red(rgba: tuple[float, ...]) -> bool:
+        return rgba[0] > rgba[1]
+
+    for q in (0, 1, 3):
+        colors = report.answer_colors(q)
+        assert red(colors[0]) and not red(colors[4])
+    q3 = report.answer_colors(2)
+    assert not red(q3[0]) and red(q3[4])
+    assert report.questions[2] == "The robot frustrated me"

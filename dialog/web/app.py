@@ -198,6 +198,16 @@ class _HostCheck:
                           f"{', '.join(sorted(self.allowed))} (serve --allow-host adds more)")(scope, receive, send)
 
 
+#: The card lists of GET /api/study and the KB kind of each (rooms only where the domain has them).
+_CARD_KINDS = (("items", "item"), ("people", "recipient"), ("rooms", "room"))
+
+
+def _shown(entities: Any) -> list[dict[str, str]]:
+    """Entities as cards: ``{"id", "name"}`` sorted by name, nothing more (no known/unknown hint)."""
+    cards = [{"id": e.identifier, "name": e.surface} for e in entities]
+    return sorted(cards, key=lambda c: (c["name"].casefold(), c["id"]))
+
+
 def _static_dir() -> Any:
     return resources.files("dialog.web").joinpath("static")
 
@@ -402,7 +412,9 @@ def create_app(
     kb_holder: dict[str, Any] = {}
 
     def kb_cards() -> dict[str, list[dict[str, Any]]]:
-        """The workspace KB's items and people as cards (read again each time: dialogs may have taught new ones)."""
+        """The workspace KB's items, people and rooms as cards (read again each time: dialogs may have taught
+        new ones), without the names live dialogs learned and nobody has confirmed yet: those are one
+        visitor's and may be undone."""
         from kb import KnowledgeBase
 
         with cards_lock:
@@ -411,9 +423,30 @@ def create_app(
                 kb = kb_holder["kb"] = KnowledgeBase(root)
             else:
                 kb.reload()
-            items = [{"id": e.identifier, "name": e.surface, "known": True} for e in kb.entities("item")]
-            people = [{"id": e.identifier, "name": e.surface, "known": True} for e in kb.entities("recipient")]
-        return {"items": items, "people": people}
+            hidden = pool.unconfirmed_names(root)
+            cards = {kind: _shown(e for e in kb.entities(entity) if e.identifier not in hidden) for kind, entity in _CARD_KINDS}
+        return {kind: cards[kind] for kind, _ in _CARD_KINDS if cards[kind] or kind != "rooms"}
+
+    study_rooms: list[list[dict[str, str]]] = []
+
+    def rooms_of_study() -> list[dict[str, str]]:
+        """The rooms of a study's base domain (or of the workspace with a shared KB), read once: a
+        study's cards are fixed."""
+        from kb import KnowledgeBase
+
+        with cards_lock:
+            if not study_rooms:
+                config = pool.study
+                where = root
+                if getattr(config, "kb", "shared") == "per-session":
+                    from dialog.web.study import base_workspace
+
+                    where = base_workspace(root)
+                try:
+                    study_rooms.append(_shown(KnowledgeBase(where).entities("room")))
+                except Exception:  # a base domain that cannot be read: the cards without rooms
+                    study_rooms.append([])
+            return study_rooms[0]
 
     @app.get("/api/health", summary="Is the service up")
     def health() -> dict[str, Any]:
@@ -423,13 +456,19 @@ def create_app(
 
     @app.get("/api/study", summary="The cards and the survey")
     def study() -> dict[str, Any]:
-        """The study's preset, design, cards (items and people), survey questions and scale. Without a
-        study: ``preset`` null and the workspace KB's items and people as cards."""
+        """The study's preset, design, cards (items, people and, where the domain has them, rooms: each
+        ``{"id", "name"}``, sorted by name, with no hint of which names the robot knows), survey
+        questions and scale, and the longest line the robot hears. Without a study: ``preset`` null and
+        the workspace KB's items, people and rooms as cards."""
         config = pool.study
         if config is None:
             return {"preset": None, "design": None, "cards": kb_cards(), "questions": list(QUESTIONS),
                     "scale": list(SCALE), "trials": 1, "max_input_chars": max_chars}
-        return {"preset": config.preset, "design": config.design, "cards": config.cards,
+        cards: dict[str, Any] = config.shown_cards
+        rooms = rooms_of_study()
+        if rooms:
+            cards["rooms"] = rooms
+        return {"preset": config.preset, "design": config.design, "cards": cards,
                 "questions": list(config.questions), "scale": list(config.scale), "trials": config.trials_per_participant,
                 "max_input_chars": max_chars}
 

@@ -329,17 +329,33 @@ class StudyReport:
                 lines.append(f"  {name:<8} {t.test}, {t.method}, n = {t.n},{stat} {p}{why}")
         return "\n".join(lines) + "\n"
 
+    def answer_colors(self, question: int) -> list[tuple[float, float, float, float]]:
+        """The RGBA colour of each answer 0 .. 4 of question ``question`` (0-based) in :meth:`likert_png`:
+        red for the answer that speaks against the robot, green for the one that speaks for it, so
+        for a negative statement (Q3 "frustrated", :func:`dialog.web.study.good_direction`) the
+        scale runs green to red."""
+        from matplotlib import colormaps
+
+        from dialog.web.study import good_direction
+
+        steps = max(len(self.scale) - 1, 1)
+        shades = [0.08 + 0.84 * k / steps for k in range(len(self.scale))]
+        if good_direction(self.questions[question]) < 0:
+            shades.reverse()
+        return [tuple(float(x) for x in colormaps["RdYlGn"](v)) for v in shades]  # type: ignore[misc]
+
     def likert_png(self, path: str | Path) -> Path:
         """Draw the answers as the paper's survey figure: per question and condition a horizontal bar of
         the shares of each answer 0 .. 4, stacked, labelled with the question and ``n``, the scale words
-        in the legend; an empty study gives a figure that says "no surveys yet". Written atomically.
+        in the legend, coloured by :meth:`answer_colors` (green where the answer is good for the robot);
+        an empty study gives a figure that says "no surveys yet". Written atomically.
         """
         from dialog.experiments.plots import _pyplot, _save
 
         plt = _pyplot()
         rows = [(q, s) for q in range(len(self.questions)) for s in self.summaries]
         fig, ax = plt.subplots(figsize=(9.0, 1.2 + 0.42 * max(len(rows), 2)))
-        colors = plt.get_cmap("RdYlGn")([0.08 + 0.84 * k / max(len(self.scale) - 1, 1) for k in range(len(self.scale))])
+        palettes = [self.answer_colors(q) for q in range(len(self.questions))]
         if self.surveys == 0:
             ax.text(0.5, 0.5, "no surveys yet", ha="center", va="center", fontsize=14, transform=ax.transAxes)
             ax.set_axis_off()
@@ -351,7 +367,7 @@ class StudyReport:
                 left = 0.0
                 for k, count in enumerate(r.counts):
                     share = 100.0 * count / r.n if r.n else 0.0
-                    ax.barh(y, share, left=left, color=colors[k], edgecolor="white",
+                    ax.barh(y, share, left=left, color=palettes[q][k], edgecolor="white",
                             label=f"{k} {self.scale[k]}" if row == 0 else None)
                     if share >= 8:
                         ax.text(left + share / 2, y, str(count), ha="center", va="center", fontsize=7)
@@ -361,7 +377,11 @@ class StudyReport:
             ax.set_yticks(ticks, labels, fontsize=8)
             ax.invert_yaxis()
             ax.set_xlim(0, 100)
-            ax.set_xlabel("share of answers (%); the numbers in the bars are counts")
+            from dialog.web.study import good_direction
+
+            flipped = [f"Q{k}" for k, q in enumerate(self.questions, 1) if good_direction(q) < 0]
+            note = f"; green is the good answer ({', '.join(flipped)}: disagreeing is good, colours reversed)" if flipped else ""
+            ax.set_xlabel(f"share of answers (%); the numbers in the bars are counts{note}", fontsize=8)
             ax.legend(ncols=len(self.scale), fontsize=7, loc="lower center", bbox_to_anchor=(0.5, 1.0), frameon=False)
         text = "; ".join(f"Q{k}: {q}" for k, q in enumerate(self.questions, 1))
         ax.set_title(f"Survey answers per question and condition\n{text}", fontsize=8, pad=24)

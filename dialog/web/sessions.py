@@ -331,6 +331,15 @@ class SessionPool:
             others = [s for s in self._live.values() if s.key == key and s.id != session_id]
         return any(x.identifier == learned.identifier for s in others for x in list(s.agent.learned))
 
+    def unconfirmed_names(self, workspace: str | os.PathLike[str]) -> frozenset[str]:
+        """The identifiers live dialogs on ``workspace`` learned and no dialog has confirmed: in its KB
+        for now, but one visitor's, and undone if that dialog ends unconfirmed."""
+        key = Path(workspace).resolve()
+        with self._guard:
+            confirmed = set(self._confirmed.get(key, set()))
+            live = [s for s in self._live.values() if s.key == key]
+        return frozenset(x.identifier for s in live for x in list(s.agent.learned) if x.identifier not in confirmed)
+
     def warm(self) -> str:
         """Build one agent (and throw it away) so the first session does not wait for a policy; return its origin.
 

@@ -48,6 +48,7 @@ __all__ = [
     "Card",
     "DESIGNS",
     "KB_MODES",
+    "NEGATIVE_QUESTIONS",
     "PRESETS",
     "QUESTIONS",
     "SCALE",
@@ -58,6 +59,7 @@ __all__ = [
     "UNKNOWN_PEOPLE",
     "assign",
     "base_workspace",
+    "good_direction",
     "init_study",
     "load_study",
     "parse_study",
@@ -73,6 +75,23 @@ QUESTIONS: tuple[str, ...] = (
     "The robot frustrated me",
     "I would use the robot in the future",
 )
+#: The statements worded against the robot: for these "strongly disagree" is the good answer.
+NEGATIVE_QUESTIONS: frozenset[str] = frozenset({"The robot frustrated me"})
+
+
+def good_direction(question: str) -> int:
+    """``+1`` when agreeing with ``question`` speaks for the robot, ``-1`` when disagreeing does
+    (a statement of :data:`NEGATIVE_QUESTIONS`, or one that says the robot frustrated or annoyed).
+
+    >>> [good_direction(q) for q in QUESTIONS]
+    [1, 1, -1, 1]
+    """
+    text = question.strip().lower()
+    if question in NEGATIVE_QUESTIONS or any(word in text for word in ("frustrat", "annoy", "confus")):
+        return -1
+    return 1
+
+
 #: The response labels, 0 .. 4.
 SCALE: tuple[str, ...] = ("strongly disagree", "disagree", "neutral", "agree", "strongly agree")
 #: The study designs.
@@ -162,6 +181,13 @@ class StudyConfig:
     def cards(self) -> dict[str, list[dict[str, Any]]]:
         """``{"items": [{"id", "name", "known"}, ...], "people": [...]}`` (a fresh dict each time)."""
         return {"items": [c.to_json() for c in self.items], "people": [c.to_json() for c in self.people]}
+
+    @property
+    def shown_cards(self) -> dict[str, list[dict[str, Any]]]:
+        """The cards as participants may see them: ``{"items": [{"id", "name"}, ...], "people": [...]}``,
+        sorted by name, with nothing that tells a name the robot knows from one it does not."""
+        return {kind: sorted(({"id": c.id, "name": c.name} for c in cards), key=lambda c: (c["name"].casefold(), c["id"]))
+                for kind, cards in (("items", self.items), ("people", self.people))}
 
     def assign(self, index: int, rng: random.Random | None = None) -> tuple[str, ...]:
         """The condition order of the ``index``-th participant (0-based); see :func:`assign`."""

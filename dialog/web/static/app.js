@@ -15,6 +15,8 @@
     intro: $("intro"),
     items: $("items"),
     people: $("people"),
+    rooms: $("rooms"),
+    roomsTitle: $("rooms-title"),
     chat: $("chat"),
     transcript: $("transcript"),
     robotLive: $("robot-live"),
@@ -274,6 +276,9 @@
     const cards = study.cards || { items: [], people: [] };
     const items = fillCards(el.items, cards.items || []);
     const people = fillCards(el.people, cards.people || []);
+    // Rooms where the domain has them (a request may go to a room); none: the heading goes too.
+    const rooms = fillCards(el.rooms, cards.rooms || []);
+    el.rooms.hidden = el.roomsTitle.hidden = rooms.length === 0;
     fillSelect(el.intendedItem, items, "(not sure / prefer not to say)");
     fillSelect(el.intendedRecipient, people, "(not sure / prefer not to say)");
   }
