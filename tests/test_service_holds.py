@@ -497,3 +497,94 @@ def test_likert_colours_follow_each_questions_good_direction() -> None:
     q3 = report.answer_colors(2)
     assert not red(q3[0]) and red(q3[4])
     assert report.questions[2] == "The robot frustrated me"
+
+
+# --------------------------------------------------------------------------- the store on disk and study runs
+
+
+def _tables_of_file_alone(path: Path, scratch: Path) -> list[str]:
+    """The tables a copy of ``path`` alone (no -wal, no -shm beside it) holds."""
+    import shutil
+
+    scratch.mkdir()
+    copy = scratch / "copy.sqlite3"
+    shutil.copyfile(path, copy)
+    conn = sqlite3.connect(copy)
+    try:
+        return sorted(r[0] for r in conn.execute("SELECT name FROM sqlite_master WHERE type = 'table'"))
+    finally:
+        conn.close()
+
+
+def test_shutdown_checkpoints_the_wal(workspace: Path, tmp_path: Path) -> None:
+    """Defect: a backup that copied study.sqlite3 without its -wal file held no tables. After the service
+    stops, the log is written into the file: a copy of the file alone has the tables and the sessions."""
+    app = create_app(workspace, admin_token=TOKEN, agent_params=FAST)
+    with TestClient(app) as c:
+        converse(c, ScriptedPerson("delivery", "coffee", "Bob"))
+    path = app.state.store.path
+    wal = path.with_name(path.name + "-wal")
+    assert not wal.exists() or wal.stat().st_size == 0
+    assert {"meta", "participants", "sessions", "surveys", "turns"} <= set(_tables_of_file_alone(path, tmp_path / "copy"))
+    conn = sqlite3.connect(tmp_path / "copy" / "copy.sqlite3")
+    assert conn.execute("SELECT COUNT(*) FROM sessions").fetchone()[0] == 1
+    conn.close()
+
+
+def test_study_backup_is_a_consistent_copy_while_a_writer_holds_the_log(workspace: Path, tmp_path: Path) -> None:
+    """``ccgdialog study backup OUT`` copies with SQLite's backup API: while the store's log is not yet
+    checkpointed (a server running), the copy holds every table and row, in one file of its own."""
+    from dialog.cli.app import main
+
+    store = StudyStore.open(workspace)
+    for k in range(3):
+        store.add_session(f"s{k}", "dual-track")
+        store.add_turn(f"s{k}", 0, None, "How can I help you?", "reword")
+    out = tmp_path / "backup.sqlite3"
+    printed = io.StringIO()
+    with redirect_stdout(printed):
+        assert main(["study", "backup", str(out), "--workspace", str(workspace)]) == 0
+    assert "3 sessions" in printed.getvalue()
+    assert not out.with_name(out.name + "-wal").exists()
+    copy = StudyStore(out)
+    assert [s["id"] for s in copy.sessions()] == ["s0", "s1", "s2"]
+    assert len(copy.turns("s2")) == 1
+    copy.close()
+    store.close()
+
+
+def test_study_backup_refuses_what_it_should_in_one_line(workspace: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """A missing store, an existing OUT without --force: one line saying why, exit 1, never a traceback."""
+    from dialog.cli.app import main
+
+    assert main(["study", "backup", str(tmp_path / "b.sqlite3"), "--workspace", str(tmp_path / "none")]) == 1
+    assert "no study store" in capsys.readouterr().err
+    StudyStore.open(workspace).close()
+    (tmp_path / "taken.sqlite3").write_text("x")
+    assert main(["study", "backup", str(tmp_path / "taken.sqlite3"), "--workspace", str(workspace)]) == 1
+    err = capsys.readouterr().err
+    assert "exists already" in err and "Traceback" not in err
+
+
+def test_study_runs_of_ended_dialogs_are_pruned(tmp_path: Path) -> None:
+    """Defect: in study mode 300 open+bye requests left 300 run directories, never cleaned. With
+    keep_runs=2, after 5 ended dialogs and 1 live one there are 3 copies: the 2 newest ended and the live one."""
+    from dialog.web.study import init_study
+
+    workspace = tmp_path / "w"
+    init_study(workspace, "paper-mturk", warm_up=False)
+    app = create_app(workspace, admin_token=TOKEN, agent_params=FAST, limits=Limits(keep_runs=2))
+    runs = workspace / "study" / "runs"
+    with TestClient(app) as c:
+        ended = []
+        for _ in range(5):
+            participant = c.post("/api/participants").json()["participant"]
+            session = c.post("/api/sessions", json={"participant": participant}).json()["session"]
+            assert c.post(f"/api/sessions/{session}/turns", json={"text": "bye"}).json()["done"]
+            ended.append(session)
+        participant = c.post("/api/participants").json()["participant"]
+        live = c.post("/api/sessions", json={"participant": participant}).json()["session"]
+        left = sorted(p.name for p in runs.iterdir() if not p.name.startswith("."))
+        assert live in left and len(left) == 3
+        assert set(left) - {live} <= set(ended[-3:])
+        assert c.post(f"/api/sessions/{live}/turns", json={"text": "bye"}).status_code == 200

@@ -50,7 +50,7 @@ def client(workspace: Path) -> TestClient:
 def shared(tmp_path_factory: pytest.TempPathFactory) -> TestClient:
     """One service for the tests that only send requests (garbage, odd lines, bad ids): fast."""
     app = create_app(tmp_path_factory.mktemp("shared") / "w", admin_token=TOKEN, agent_params=FAST,
-                     limits=Limits(opens_per_minute=10_000))  # one test client opens many
+                     limits=Limits(opens_per_minute=10_000, max_sessions_per_client=200))  # one test client opens many
     with TestClient(app) as c:
         yield c
 

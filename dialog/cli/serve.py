@@ -50,6 +50,9 @@ def register(subparsers: Any) -> None:
                    help=f"the token of the report and export endpoints (default: ${ADMIN_TOKEN_ENV}, else a random one, printed)")
     p.add_argument("--max-sessions", type=int, default=200, help="live dialogs at once (default 200; one more gets a 503)")
     p.add_argument("--idle-minutes", type=float, default=30.0, help="a dialog without a turn for this long ends (default 30)")
+    p.add_argument("--keep-runs", type=int, default=20, metavar="N",
+                   help="with a per-session study: keep the working copies of the N newest ended dialogs, remove "
+                        "older ones (default 20; the store has every turn)")
     p.add_argument("--seed", type=int, default=0, help="seed of the agents (the k-th dialog gets seed + k)")
     p.add_argument("--no-warm", action="store_true", help="do not build an agent before serving (start faster, first dialog slower)")
     p.add_argument("--transcripts", action="store_true",
@@ -112,6 +115,9 @@ def _handler(args: argparse.Namespace) -> int:
     if args.max_sessions < 1 or not math.isfinite(args.idle_minutes) or args.idle_minutes <= 0:
         print("ccgdialog serve: --max-sessions must be at least 1 and --idle-minutes a number above 0", file=sys.stderr)
         return 2
+    if args.keep_runs < 0:
+        print(f"ccgdialog serve: --keep-runs must be 0 or more, found {args.keep_runs}", file=sys.stderr)
+        return 2
     if not 0 <= args.port <= 65535:
         print(f"ccgdialog serve: --port must be 0..65535, found {args.port}", file=sys.stderr)
         return 2
@@ -133,7 +139,7 @@ def _serve(args: argparse.Namespace, sock: socket.socket) -> int:
     from dialog.web.sessions import Limits
 
     token = args.admin_token or os.environ.get(ADMIN_TOKEN_ENV) or secrets.token_urlsafe(24)
-    limits = Limits(max_sessions=args.max_sessions, idle_seconds=60.0 * args.idle_minutes)
+    limits = Limits(max_sessions=args.max_sessions, idle_seconds=60.0 * args.idle_minutes, keep_runs=args.keep_runs)
     app = create_app(args.workspace, admin_token=token, limits=limits, seed=args.seed,
                      agent_params={"transcript": True} if args.transcripts else None,
                      allowed_hosts=served_names(args.host, args.allow_host))

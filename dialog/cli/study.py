@@ -7,6 +7,7 @@
     ccgdialog serve --workspace W                        # participants open http://HOST:PORT/join
     ccgdialog study report --workspace W                 # Table 1, turns, success, tests
     ccgdialog study report --workspace W --json --csv report.csv --png likert.png
+    ccgdialog study backup OUT --workspace W               # a consistent copy of the store
 
 ``init`` writes ``W/study/study.yaml`` and the study's base domain and solves its policies
 (progress on stderr); ``report`` prints the tables on stdout (``--json``: one JSON object) and
@@ -36,7 +37,7 @@ def _workspace_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def register(subparsers: Any) -> None:
-    """Add the ``study`` subcommand with ``init`` and ``report``."""
+    """Add the ``study`` subcommand with ``init``, ``report`` and ``backup``."""
     from dialog.pomdp.progress import PROGRESS_STYLES
 
     s = subparsers.add_parser(
@@ -82,6 +83,18 @@ def register(subparsers: Any) -> None:
     report.add_argument("--csv", type=Path, default=None, metavar="F", help="also write one row per condition and measure")
     report.add_argument("--png", type=Path, default=None, metavar="F", help="also write the Likert bar chart")
     report.set_defaults(func=_report)
+    backup = kinds.add_parser(
+        "backup",
+        help="a consistent copy of the study's store (safe while the server runs)",
+        description="Copy W/study/study.sqlite3 with SQLite's backup API into OUT: every table as one "
+                    "transaction saw it, in one self-contained file (a plain copy of the file without its -wal "
+                    "file may hold no tables). OUT may be a directory (the copy is OUT/study.sqlite3).",
+    )
+    backup.add_argument("out", type=Path, metavar="OUT", help="the file to write (or a directory to write it into)")
+    backup.add_argument("--workspace", type=Path, default=None,
+                        help="the workspace (default: $CCGDIALOG_WORKSPACE, else the default workspace)")
+    backup.add_argument("--force", action="store_true", help="replace OUT if it exists")
+    backup.set_defaults(func=_backup, workspace_arg=None)
     s.set_defaults(func=_usage(s))
 
 
@@ -164,4 +177,28 @@ def _report(args: argparse.Namespace) -> int:
         print(report.table(), end="")
     for path in written:
         print(f"wrote {path}", file=sys.stderr)
+    return 0
+
+
+def _backup(args: argparse.Namespace) -> int:
+    from dialog.web.store import STORE_FILE, StudyStore
+    from dialog.web.study import StudyError
+
+    where = Path(args.workspace)
+    source = where / STORE_FILE
+    if not source.is_file():
+        raise StudyError(f"{source}: no study store to back up (no dialog has been stored in {where})")
+    target = Path(args.out)
+    if target.is_dir():
+        target = target / source.name
+    if target.exists() and not args.force:
+        raise StudyError(f"{target}: exists already; give another name or --force to replace it")
+    if target.resolve() == source.resolve():
+        raise StudyError(f"{target}: is the store itself; give another name")
+    if not target.parent.is_dir():
+        raise StudyError(f"{target.parent}: no such directory")
+    with StudyStore(source) as store:
+        written = store.backup(target)
+        sessions = len(store.sessions())
+    print(f"backed up {source} to {written} ({sessions} sessions)")
     return 0

@@ -277,6 +277,10 @@ def create_app(
         pool.start_sweeping()
         yield
         pool.close()
+        try:  # the .sqlite3 file alone then holds every row (a copy of it without its -wal is whole)
+            store.checkpoint()
+        except WebError:
+            pass
 
     app = FastAPI(
         title="ccgdialog",

@@ -77,6 +77,8 @@ class Limits:
         idle_seconds: a dialog without a turn for this long ends (as if the person said "bye").
         max_body_bytes: the largest request body the HTTP layer reads.
         max_input_chars: the longest user line (the agent's own ``max_input_chars`` by default).
+        keep_runs: with a per-session study, the working copies of ended dialogs kept (the newest;
+            the older are removed: the store has every turn).
         opens_per_minute: dialogs one client address may start in any minute (the HTTP layer's 429).
         max_sessions_per_client: live dialogs one client address may hold at once.
         sweep_seconds: how often the service looks for idle dialogs (default: a quarter of
@@ -90,6 +92,7 @@ class Limits:
     idle_seconds: float = 1800.0
     max_body_bytes: int = 16 * 1024
     max_input_chars: int | None = None
+    keep_runs: int = 20
     opens_per_minute: int = 30
     max_sessions_per_client: int = 20
     sweep_seconds: float | None = None
@@ -109,6 +112,8 @@ class Limits:
         chars = self.max_input_chars
         if chars is not None and (not isinstance(chars, int) or isinstance(chars, bool) or chars < 1):
             raise ValueError(f"Limits.max_input_chars must be a positive integer or None, found {chars!r}")
+        if not isinstance(self.keep_runs, int) or isinstance(self.keep_runs, bool) or self.keep_runs < 0:
+            raise ValueError(f"Limits.keep_runs must be an integer >= 0, found {self.keep_runs!r}")
 
     @property
     def sweep_interval(self) -> float:
@@ -246,6 +251,7 @@ class SessionPool:
         self._live: dict[str, _Live] = {}
         self._reserved = 0
         self._reserving: dict[str, int] = {}  # opens under way per client
+        self._opening: set[str] = set()  # ids of the sessions being opened
         self._created = 0
         self._guard = threading.Lock()  # the dicts and counters below
         self._builders: dict[Path, threading.Lock] = {}
@@ -433,6 +439,7 @@ class SessionPool:
                 # the session row claims the trial at once, so a second tab gets the next one
                 self.store.add_session(session_id, name, participant=participant, trial=trial)
             self._reserved += 1
+            self._opening.add(session_id)
             if client is not None:
                 self._reserving[client] = self._reserving.get(client, 0) + 1
             seed = self._seed + self._created
@@ -448,6 +455,7 @@ class SessionPool:
         except BaseException as exc:
             with self._guard:
                 self._reserved -= 1
+                self._opening.discard(session_id)
                 self._unreserve(client)
             try:
                 if self.store.session(session_id) is not None:
@@ -462,6 +470,7 @@ class SessionPool:
         live.client = client
         with self._guard:
             self._reserved -= 1
+            self._opening.discard(session_id)
             self._unreserve(client)
             self._live[session_id] = live
         return Opened(session_id, text, trial, trials, action)
@@ -566,6 +575,20 @@ class SessionPool:
             if reply.confirmed:
                 self._confirmed.setdefault(live.key, set()).update(x["identifier"] for x in reply.learned)
             self._live.pop(live.id, None)
+        self._prune_runs()
+
+    def _prune_runs(self) -> None:
+        """With a per-session study: remove the copies of ended dialogs but the newest ``Limits.keep_runs``."""
+        if self.study is None or getattr(self.study, "kb", "shared") != "per-session":
+            return
+        from dialog.web.study import prune_runs
+
+        with self._guard:
+            live = set(self._live) | set(self._opening)
+        try:
+            prune_runs(self.workspace, self.limits.keep_runs, live)
+        except OSError:  # a copy that cannot be removed now goes with a later one
+            pass
 
     def _end(self, live: _Live) -> None:
         """End an abandoned dialog as if the person said "bye" (what it learned unconfirmed is undone)."""
@@ -585,6 +608,7 @@ class SessionPool:
             self.store.update_session(live.id, done=False, confirmed=False, learned=[], turns=live.turns, finished=utc_now())
         except WebError:
             pass
+        self._prune_runs()
 
     def expire(self) -> int:
         """End the dialogs idle for ``Limits.idle_seconds`` or more; return how many ended."""
@@ -605,7 +629,8 @@ class SessionPool:
 
     def start_sweeping(self) -> None:
         """End idle dialogs on a timer: a daemon thread calls :meth:`expire` every
-        :attr:`Limits.sweep_interval` seconds until :meth:`close` (a second call does nothing)."""
+        :attr:`Limits.sweep_interval` seconds until :meth:`close` (a second call does nothing), and
+        removes the per-session copies of ended dialogs past ``Limits.keep_runs``."""
         with self._guard:
             if self._sweeper is not None or self._closed:
                 return
@@ -613,9 +638,11 @@ class SessionPool:
         self._sweeper.start()
 
     def _sweep(self) -> None:
+        self._prune_runs()  # copies an earlier server left
         while not self._stop_sweeping.wait(self.limits.sweep_interval):
             try:
                 self.expire()
+                self._prune_runs()
             except Exception:  # a sweep that fails (a store gone) tries again next time
                 pass
 

@@ -239,8 +239,53 @@ class StudyStore:
         cursor = self._connection().execute(sql, tuple(args))
         return [_row(cursor, values) for values in cursor.fetchall()]
 
+    def checkpoint(self) -> None:
+        """Write the write-ahead log into the database file and empty it (``wal_checkpoint(TRUNCATE)``), so
+        the ``.sqlite3`` file alone holds everything (a copy without its ``-wal`` file is whole).
+
+        Raises:
+            StoreError: the store is closed.
+        """
+        try:
+            self._connection().execute("PRAGMA wal_checkpoint(TRUNCATE)").fetchall()
+        except sqlite3.OperationalError:  # busy readers: SQLite checkpoints what it can, later
+            pass
+
+    def backup(self, target: str | os.PathLike[str]) -> Path:
+        """A consistent copy of the store in ``target`` (SQLite's online backup: the tables as one
+        transaction saw them, whatever writers do meanwhile), written next to it and renamed into place.
+
+        Returns the path written.
+
+        Raises:
+            StoreError: the store is closed, or the copy cannot be written (with the reason).
+        """
+        target = Path(target)
+        partial = target.with_name(f".{target.name}.{os.getpid()}.partial")
+        try:
+            partial.unlink(missing_ok=True)
+            copy = sqlite3.connect(partial)
+            try:
+                self._connection().backup(copy)
+                copy.execute("PRAGMA journal_mode=DELETE")  # one self-contained file, no -wal beside it
+            finally:
+                copy.close()
+            os.replace(partial, target)
+        except (OSError, sqlite3.Error) as exc:
+            partial.unlink(missing_ok=True)
+            if storage_full(exc):
+                raise StorageFull(f"{target}: the disk is full; no backup was written") from None
+            raise StoreError(f"{target}: cannot write the backup ({exc})") from None
+        return target
+
     def close(self) -> None:
-        """Close every connection of the store (any thread's); later calls raise :class:`StoreError`."""
+        """Checkpoint the write-ahead log (:meth:`checkpoint`) and close every connection of the store (any
+        thread's); later calls raise :class:`StoreError`."""
+        if not self._closed:
+            try:
+                self.checkpoint()
+            except (StoreError, sqlite3.Error):
+                pass
         with self._guard:
             self._closed = True
             connections, self._connections = self._connections, []

@@ -35,7 +35,7 @@ import re
 import shutil
 import tempfile
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Collection, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from types import SimpleNamespace
@@ -63,6 +63,7 @@ __all__ = [
     "init_study",
     "load_study",
     "parse_study",
+    "prune_runs",
     "session_workspace",
     "study_dir",
     "validate_session_id",
@@ -515,6 +516,49 @@ def session_workspace(workspace: str | os.PathLike[str], config: StudyConfig | N
     finally:
         shutil.rmtree(staging.parent, ignore_errors=True)
     return target
+
+
+def prune_runs(workspace: str | os.PathLike[str], keep: int, live: Collection[str] = (), *,
+               stale_seconds: float = 3600.0) -> int:
+    """Remove the per-session copies (``W/study/runs/<session>/``) of ended dialogs but the ``keep`` newest,
+    and staging folders of copies that were never finished (older than ``stale_seconds``); return how
+    many were removed.
+
+    A copy is only the dialog's working state: the store has its every turn and outcome, so an ended
+    dialog's copy is kept for a while to look into, not for the record. ``live`` are the sessions
+    still under way, never removed.
+
+    Raises:
+        ValueError: for a negative ``keep``.
+    """
+    if not isinstance(keep, int) or isinstance(keep, bool) or keep < 0:
+        raise ValueError(f"keep must be an integer >= 0, found {keep!r}")
+    runs = study_dir(workspace) / "runs"
+    try:
+        entries = list(os.scandir(runs))
+    except OSError:  # no runs yet
+        return 0
+    now = time.time()
+    ended: list[tuple[float, str, str]] = []
+    stale: list[str] = []
+    for entry in entries:
+        try:
+            if not entry.is_dir(follow_symlinks=False):
+                continue
+            mtime = entry.stat(follow_symlinks=False).st_mtime
+        except OSError:
+            continue
+        if entry.name.startswith("."):
+            if now - mtime > stale_seconds:
+                stale.append(entry.path)
+        elif entry.name not in live:
+            ended.append((mtime, entry.name, entry.path))
+    ended.sort(reverse=True)
+    removed = 0
+    for path in stale + [path for _, _, path in ended[keep:]]:
+        shutil.rmtree(path, ignore_errors=True)
+        removed += not os.path.exists(path)
+    return removed
 
 
 def _warm_up(workspace: Path, items: tuple[Card, ...], people: tuple[Card, ...], scratch: Path,
