@@ -1,26 +1,29 @@
-"""Load on ``ccgdialog serve``: many dialogs at once over loopback.
+"""Load on ``ccgdialog serve``: many participants at once over loopback.
 
 Starts ``python -m dialog.cli serve`` on a fresh workspace of the shipped domain (a free port on
-127.0.0.1), then runs ``--sessions`` dialogs at the same time, one thread and one keep-alive
-HTTP connection each: every thread opens a session (timed) and sends ``--turns`` lines (each
-timed), answering the robot's moves as a scripted person who wants a known item for a known
-person and says "no" to the robot's report until its last turns, so every dialog really has
-about ``--turns`` turns of parsing and belief updates. By default the lines come back to back (the
-worst case: every dialog wants the processor at once); ``--think S`` waits 0.5-1.5 S before each
-line, as a person reading the reply and typing does. ``--learners K`` of the people want a
-person the robot does not know, so their dialogs learn a name (a KB and lexicon write and a
-policy re-solve while the others talk).
+127.0.0.1), then, for each number of ``--participants`` (default 50 and 200), runs that many
+dialogs at the same time, one thread and one keep-alive HTTP connection each: every thread opens a
+session (timed), waits until all sessions are open (the server's resident memory is read then:
+RSS per live session is its growth over the idle server, divided by the sessions), and sends
+``--turns`` lines (each timed), answering the robot's moves as a scripted person who wants a known
+item for a known person and says "no" to the robot's report until its last turns, so every dialog
+really has about ``--turns`` turns of parsing and belief updates. A ``--learner-share`` of the
+people (default 10%) want a person the robot does not know, so their dialogs learn a name (a KB
+and lexicon write and a policy re-solve while the others talk). By default the lines come back to
+back (the worst case: every dialog wants the processor at once); ``--think S`` waits 0.5-1.5 S
+before each line, as a person reading the reply and typing does.
 
 The peer in the same run: the same scripted dialogs through :meth:`dialog.agent.Agent.respond`
 in this process, one at a time (no HTTP, no concurrency), and ``GET /api/health`` over the same
-loopback. The table gives p50 / p95 / max of each and the ratio of the served turn to the
-in-process turn.
+loopback. The table gives, per run, turn p50 / p95, session open p50 / p95 and RSS per live
+session, and the ratio of the served turn to the in-process turn.
 
 Usage::
 
-    python benchmarks/bench_serve.py                       # 50 sessions x 10 turns
-    python benchmarks/bench_serve.py --think 5                # people who read and type
-    python benchmarks/bench_serve.py --sessions 20 --learners 5 --json
+    python benchmarks/bench_serve.py                          # 50 and 200 participants, 10% learners
+    python benchmarks/bench_serve.py --participants 20 --turns 6   # a busy machine
+    python benchmarks/bench_serve.py --think 5                   # people who read and type
+    python benchmarks/bench_serve.py --participants 20 --learner-share 0.25 --json
 """
 
 from __future__ import annotations
@@ -86,9 +89,23 @@ class _Client:
         return response.status, json.loads(response.read() or b"{}")
 
 
+def _rss_mb(pid: int) -> float:
+    """The resident memory of process ``pid`` in MB (Linux ``/proc``; NaN elsewhere)."""
+    try:
+        with open(f"/proc/{pid}/status", encoding="ascii") as status:
+            for line in status:
+                if line.startswith("VmRSS:"):
+                    return int(line.split()[1]) / 1024.0
+    except OSError:
+        pass
+    return float("nan")
+
+
 def _start_server(workspace: Path, sessions: int) -> tuple[subprocess.Popen[str], int]:
+    # every participant comes from this one address: the per-client limits are set out of the way
     command = [sys.executable, "-m", "dialog.cli", "serve", "--workspace", str(workspace), "--port", "0",
-               "--max-sessions", str(max(200, 2 * sessions)), "--admin-token", "bench"]
+               "--max-sessions", str(max(200, 2 * sessions)), "--admin-token", "bench",
+               "--opens-per-minute", str(10 * sessions + 100), "--max-sessions-per-client", str(2 * sessions + 10)]
     server = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     assert server.stdout is not None
     first = server.stdout.readline()
@@ -99,13 +116,16 @@ def _start_server(workspace: Path, sessions: int) -> tuple[subprocess.Popen[str]
     return server, port
 
 
-def _served(port: int, sessions: int, turns: int, learners: int, think: float = 0.0) -> dict[str, Any]:
+def _served(port: int, sessions: int, turns: int, learners: int, think: float = 0.0, pid: int | None = None) -> dict[str, Any]:
     opens: list[float] = []
     latencies: list[float] = []
     errors: list[str] = []
     learned: list[str] = []
     lock = threading.Lock()
     start = threading.Barrier(sessions)
+    opened_all = threading.Barrier(sessions + 1)  # every session open: the main thread reads the RSS
+    go = threading.Barrier(sessions + 1)
+    rss = {"idle": _rss_mb(pid) if pid else float("nan"), "live": float("nan"), "live_sessions": 0}
 
     def participant(k: int) -> None:
         person = _person(k, learners)
@@ -117,9 +137,13 @@ def _served(port: int, sessions: int, turns: int, learners: int, think: float = 
             status, opened = client.call("POST", "/api/sessions", {})
             with lock:
                 opens.append(time.perf_counter() - began)
-            if status != 201:
-                with lock:
+                if status != 201:
                     errors.append(f"open: {status} {opened.get('error')}")
+                else:
+                    rss["live_sessions"] += 1
+            opened_all.wait()
+            go.wait()
+            if status != 201:
                 return
             session, action = opened["session"], opened.get("action")
             for turn in range(turns):
@@ -148,11 +172,17 @@ def _served(port: int, sessions: int, turns: int, learners: int, think: float = 
     began = time.perf_counter()
     for t in threads:
         t.start()
+    opened_all.wait()
+    time.sleep(0.5)  # let the allocator settle before reading
+    rss["live"] = _rss_mb(pid) if pid else float("nan")
+    go.wait()
     for t in threads:
         t.join()
     wall = time.perf_counter() - began
+    per_session = (rss["live"] - rss["idle"]) / rss["live_sessions"] if rss["live_sessions"] else float("nan")
     return {"open": _percentiles(opens), "turn": _percentiles(latencies), "errors": errors, "wall_seconds": wall,
-            "learned": sorted(set(learned))}
+            "learned": sorted(set(learned)), "rss_idle_mb": rss["idle"], "rss_live_mb": rss["live"],
+            "rss_per_session_mb": per_session}
 
 
 def _health(port: int, n: int = 50) -> dict[str, float]:
@@ -187,54 +217,75 @@ def _in_process(sessions: int, turns: int, learners: int) -> dict[str, float]:
     return _percentiles(latencies)
 
 
+def _run(participants: int, turns: int, learners: int, think: float) -> dict[str, Any]:
+    """One fresh server and workspace, ``participants`` dialogs at once; the served measurements."""
+    with tempfile.TemporaryDirectory() as tmp:
+        workspace = Path(tmp) / "w"
+        server, port = _start_server(workspace, participants)
+        try:
+            idle_health = _health(port)
+            served = _served(port, participants, turns, learners, think, pid=server.pid)
+        finally:
+            server.send_signal(2)
+            try:
+                server.wait(timeout=60)
+            except subprocess.TimeoutExpired:
+                server.kill()
+    return {"participants": participants, "learners": learners, "turns": turns, "think": think,
+            "served_turn": served["turn"], "session_open": served["open"], "errors": len(served["errors"]),
+            "error_examples": served["errors"][:5], "wall_seconds": round(served["wall_seconds"], 2),
+            "learned": served["learned"], "health": idle_health, "rss_idle_mb": served["rss_idle_mb"],
+            "rss_live_mb": served["rss_live_mb"], "rss_per_session_mb": served["rss_per_session_mb"]}
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--sessions", type=int, default=50, help="dialogs at once (default 50)")
+    parser.add_argument("--participants", default="50,200",
+                        help="dialogs at once, one run each: a comma-separated list (default 50,200)")
+    parser.add_argument("--learner-share", type=float, default=0.1,
+                        help="the share of participants who teach an unknown person (default 0.1)")
     parser.add_argument("--turns", type=int, default=10, help="lines per dialog (default 10)")
-    parser.add_argument("--learners", type=int, default=0, help="how many of the dialogs teach an unknown person (default 0)")
     parser.add_argument("--think", type=float, default=0.0,
                         help="seconds a person takes before each line, on average (default 0: lines back to back)")
     parser.add_argument("--peer-sessions", type=int, default=10, help="dialogs of the in-process peer (default 10)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     args = parser.parse_args(argv)
-    with tempfile.TemporaryDirectory() as tmp:
-        workspace = Path(tmp) / "w"
-        server, port = _start_server(workspace, args.sessions)
-        try:
-            idle_health = _health(port)
-            served = _served(port, args.sessions, args.turns, args.learners, args.think)
-        finally:
-            server.send_signal(2)
-            try:
-                server.wait(timeout=30)
-            except subprocess.TimeoutExpired:
-                server.kill()
-    peer = _in_process(args.peer_sessions, args.turns, min(args.learners, args.peer_sessions))
-    ratio = served["turn"]["p50"] / peer["p50"] if peer["p50"] > 0 else float("nan")
-    result = {
-        "sessions": args.sessions, "turns": args.turns, "learners": args.learners, "think": args.think,
-        "cpus": os.cpu_count(),
-        "served_turn": served["turn"], "session_open": served["open"], "errors": len(served["errors"]),
-        "error_examples": served["errors"][:5], "wall_seconds": round(served["wall_seconds"], 2),
-        "learned": served["learned"], "in_process_turn": peer, "health": idle_health,
-        "ratio_served_to_in_process_p50": ratio,
-    }
+    try:
+        counts = [int(x) for x in str(args.participants).split(",") if x.strip()]
+    except ValueError:
+        parser.error(f"--participants: expected numbers separated by commas, found {args.participants!r}")
+    if not counts or min(counts) < 1:
+        parser.error("--participants: at least one number, each 1 or more")
+    if not 0.0 <= args.learner_share <= 1.0:
+        parser.error(f"--learner-share: expected 0 .. 1, found {args.learner_share}")
+    runs = []
+    for n in counts:
+        learners = round(args.learner_share * n)
+        print(f"bench_serve: {n} participants ({learners} learners) ...", file=sys.stderr, flush=True)
+        runs.append(_run(n, args.turns, learners, args.think))
+    peer = _in_process(args.peer_sessions, args.turns, min(round(args.learner_share * args.peer_sessions), args.peer_sessions))
+    for run in runs:
+        run["ratio_served_to_in_process_p50"] = run["served_turn"]["p50"] / peer["p50"] if peer["p50"] > 0 else float("nan")
     if args.json:
-        print(json.dumps(result, indent=2, default=float))
+        from dialog.web._json import dumps
+
+        print(dumps({"cpus": os.cpu_count(), "runs": runs, "in_process_turn": peer}, indent=2))
         return 0
 
-    def row(label: str, p: dict[str, float]) -> str:
-        return f"{label:<34} {p['n']:>6} {1000 * p['p50']:>9.1f} {1000 * p['p95']:>9.1f} {1000 * p['max']:>9.1f}"
-
-    print(f"{args.sessions} sessions x {args.turns} turns at once over loopback ({args.learners} teach a name, "
-          f"{args.think:g} s to think), {os.cpu_count()} CPUs, {result['wall_seconds']} s wall")
-    print(f"{'':<34} {'n':>6} {'p50 ms':>9} {'p95 ms':>9} {'max ms':>9}")
-    print(row("turn over HTTP (all at once)", served["turn"]))
-    print(row("session open over HTTP", served["open"]))
-    print(row("turn in process (one at a time)", peer))
-    print(row("GET /api/health (idle)", idle_health))
-    print(f"errors: {result['errors']}" + (f" (e.g. {served['errors'][0]})" if served["errors"] else ""))
-    print(f"served p50 / in-process p50: {ratio:.1f}x")
+    print(f"participants at once over loopback, {args.turns} turns each, {args.think:g} s to think, {os.cpu_count()} CPUs")
+    head = (f"{'participants':>12} {'learners':>8} {'turn p50':>9} {'turn p95':>9} {'open p50':>9} {'open p95':>9} "
+            f"{'RSS/session':>11} {'errors':>6} {'wall s':>7}")
+    print(head)
+    for run in runs:
+        t, o = run["served_turn"], run["session_open"]
+        print(f"{run['participants']:>12} {run['learners']:>8} {1000 * t['p50']:>7.0f}ms {1000 * t['p95']:>7.0f}ms "
+              f"{1000 * o['p50']:>7.0f}ms {1000 * o['p95']:>7.0f}ms {run['rss_per_session_mb']:>9.2f}MB "
+              f"{run['errors']:>6} {run['wall_seconds']:>7.1f}")
+    print(f"in process, one at a time: turn p50 {1000 * peer['p50']:.1f} ms, p95 {1000 * peer['p95']:.1f} ms "
+          f"({peer['n']} turns)")
+    for run in runs:
+        if run["error_examples"]:
+            print(f"errors at {run['participants']}: e.g. {run['error_examples'][0]}")
     return 0
 
 

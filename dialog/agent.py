@@ -42,6 +42,7 @@ import dataclasses
 import datetime as _dt
 import json
 import os
+import threading
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -369,20 +370,39 @@ def policy_kind(policy: str, n_requests: int) -> str:
     return "solve" if choose_policy(n_requests) == "flat" else "summary"
 
 
+#: Models built lately, by what they are built from: agents of one domain (a web service's dialogs)
+#: share them instead of a copy each (models are values: frozen, never changed once built).
+_BUILT: dict[tuple[Any, ...], tuple[DialogModel, KnowledgeModel]] = {}
+_BUILT_LOCK = threading.Lock()
+_BUILT_KEPT = 8
+
+
 def _models(requests: tuple[Request, ...], workspace: Path, policy: str, noise_model: str = "tuned") -> tuple[DialogModel, KnowledgeModel, str]:
     """Both tracks' models and the policy kind they are planned with (see :func:`policy_kind`).
 
     ``noise_model`` ``"fitted"`` takes the observation noise fitted from transcripts
     (:func:`dialog.model.fitted_noise`), ``"tuned"`` the ``pomdp`` section's numbers as they are.
     Under the summary policy both are implicit (no dense arrays: an office building's 10,000
-    requests cost a second, not gigabytes)."""
+    requests cost a second, not gigabytes). Models of the same requests and parameters are built
+    once and shared (the last few kept)."""
     params = load_params(workspace=workspace, fitted=noise_model == "fitted")
     n_requests = len({r for r in requests if UNKNOWN not in (r.item, r.recipient)})
     kind = policy_kind(policy, n_requests)
     implicit = True if kind == "summary" else None
+    key = (tuple(requests), params, implicit)
+    with _BUILT_LOCK:
+        built = _BUILT.pop(key, None)
+        if built is not None:
+            _BUILT[key] = built  # the most recently used last
+            return built[0], built[1], kind
     # Item and person may both be unknown in one request ("bring a latte to priya").
-    return (build_dialog_model(requests, params, implicit=implicit),
-            build_knowledge_model(requests, params, both_unknown=True, implicit=implicit), kind)
+    built = (build_dialog_model(requests, params, implicit=implicit),
+             build_knowledge_model(requests, params, both_unknown=True, implicit=implicit))
+    with _BUILT_LOCK:
+        _BUILT[key] = built
+        while len(_BUILT) > _BUILT_KEPT:
+            del _BUILT[next(iter(_BUILT))]
+    return built[0], built[1], kind
 
 
 class Agent:

@@ -588,3 +588,32 @@ def test_study_runs_of_ended_dialogs_are_pruned(tmp_path: Path) -> None:
         assert live in left and len(left) == 3
         assert set(left) - {live} <= set(ended[-3:])
         assert c.post(f"/api/sessions/{live}/turns", json={"text": "bye"}).status_code == 200
+
+
+# --------------------------------------------------------------------------- session memory
+
+
+def test_sessions_of_one_domain_share_models_and_policies(tmp_path: Path) -> None:
+    """Defect: each live session held its own models and policy (8.6-15 MB a session). Two sessions on
+    one domain now hold the very same model and policy objects (and the policy's arrays are read-only,
+    so neither can change them under the other); each keeps its own belief."""
+    from dialog.web.sessions import SessionPool
+
+    workspace = tmp_path / "w"
+    workspace.mkdir()
+    store = StudyStore.open(workspace)
+    pool = SessionPool(workspace, store, agent_params={"learn_words": False})
+    pool.warm()
+    a, b = (pool._live[pool.open().session].agent for _ in range(2))
+    assert a.manager.dialog is b.manager.dialog
+    assert a.manager.knowledge is b.manager.knowledge
+    assert a.manager.policy is b.manager.policy
+    assert not a.manager.policy.vectors.flags.writeable
+    import numpy as np
+
+    uniform = b.manager.dialog.uniform_belief()
+    a.respond("bring coffee to bob")
+    assert np.allclose(b.manager.belief, uniform)  # b's belief is its own: a's turn did not move it
+    assert not np.allclose(a.manager.belief, uniform)
+    pool.close()
+    store.close()

@@ -49,6 +49,10 @@ def register(subparsers: Any) -> None:
     p.add_argument("--admin-token", default=None,
                    help=f"the token of the report and export endpoints (default: ${ADMIN_TOKEN_ENV}, else a random one, printed)")
     p.add_argument("--max-sessions", type=int, default=200, help="live dialogs at once (default 200; one more gets a 503)")
+    p.add_argument("--opens-per-minute", type=int, default=30, metavar="N",
+                   help="dialogs one client address may start in any minute (default 30; one more gets a 429)")
+    p.add_argument("--max-sessions-per-client", type=int, default=20, metavar="N",
+                   help="live dialogs one client address may hold (default 20; behind a proxy every client has its address)")
     p.add_argument("--idle-minutes", type=float, default=30.0, help="a dialog without a turn for this long ends (default 30)")
     p.add_argument("--keep-runs", type=int, default=20, metavar="N",
                    help="with a per-session study: keep the working copies of the N newest ended dialogs, remove "
@@ -115,6 +119,9 @@ def _handler(args: argparse.Namespace) -> int:
     if args.max_sessions < 1 or not math.isfinite(args.idle_minutes) or args.idle_minutes <= 0:
         print("ccgdialog serve: --max-sessions must be at least 1 and --idle-minutes a number above 0", file=sys.stderr)
         return 2
+    if args.opens_per_minute < 1 or args.max_sessions_per_client < 1:
+        print("ccgdialog serve: --opens-per-minute and --max-sessions-per-client must be at least 1", file=sys.stderr)
+        return 2
     if args.keep_runs < 0:
         print(f"ccgdialog serve: --keep-runs must be 0 or more, found {args.keep_runs}", file=sys.stderr)
         return 2
@@ -139,7 +146,8 @@ def _serve(args: argparse.Namespace, sock: socket.socket) -> int:
     from dialog.web.sessions import Limits
 
     token = args.admin_token or os.environ.get(ADMIN_TOKEN_ENV) or secrets.token_urlsafe(24)
-    limits = Limits(max_sessions=args.max_sessions, idle_seconds=60.0 * args.idle_minutes, keep_runs=args.keep_runs)
+    limits = Limits(max_sessions=args.max_sessions, idle_seconds=60.0 * args.idle_minutes, keep_runs=args.keep_runs,
+                    opens_per_minute=args.opens_per_minute, max_sessions_per_client=args.max_sessions_per_client)
     app = create_app(args.workspace, admin_token=token, limits=limits, seed=args.seed,
                      agent_params={"transcript": True} if args.transcripts else None,
                      allowed_hosts=served_names(args.host, args.allow_host))

@@ -34,8 +34,10 @@ import logging
 import lzma
 from importlib.resources.abc import Traversable
 import os
+import threading
 import time
 import zipfile
+from collections import OrderedDict
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -96,7 +98,50 @@ def cached_policy(pomdp: POMDP, workspace: str | os.PathLike[str] | None = None)
     return _load(policy_path(pomdp, workspace), pomdp)
 
 
+#: Policies read from the cache, by file and version: agents of one domain (a web service's dialogs)
+#: share one policy object instead of a copy each. A policy file is only ever replaced, never changed in
+#: place, so a new version has a new key; the arrays are read-only, so no reader can spoil them for another.
+_READ: OrderedDict[tuple[Any, ...], AlphaVectorPolicy] = OrderedDict()
+_READ_LOCK = threading.Lock()
+_READ_KEPT = 16
+
+
+def _version(path: Path) -> tuple[Any, ...] | None:
+    """``(path, mtime, size, inode)`` of the XML file and of its ``.npz`` beside it; ``None`` without the XML."""
+    key: list[Any] = [str(path)]
+    for part in (path, path.with_suffix(".npz")):
+        try:
+            st = part.stat()
+        except OSError:
+            if part == path:
+                return None
+            key.append(None)
+            continue
+        key.append((st.st_mtime_ns, st.st_size, st.st_ino))
+    return tuple(key)
+
+
 def _load(path: Path, pomdp: POMDP) -> AlphaVectorPolicy | None:
+    version = _version(path)
+    if version is not None:
+        with _READ_LOCK:
+            kept = _READ.get(version)
+            if kept is not None:
+                _READ.move_to_end(version)
+        if kept is not None and kept.n_actions == pomdp.n_actions and kept.vectors.shape[1] == pomdp.n_states:
+            return kept
+    policy = _read(path, pomdp)
+    if policy is not None and version is not None:
+        for array in (policy.vectors, policy.actions):
+            array.flags.writeable = False
+        with _READ_LOCK:
+            _READ[version] = policy
+            while len(_READ) > _READ_KEPT:
+                _READ.popitem(last=False)
+    return policy
+
+
+def _read(path: Path, pomdp: POMDP) -> AlphaVectorPolicy | None:
     fast = _load_npz(path.with_suffix(".npz"), pomdp)
     if fast is not None and path.is_file():
         return fast
