@@ -467,6 +467,8 @@ class Agent:
         self._background_progress = background_progress
         #: The re-solve after a learned name running in the background (``background_solve``), if any.
         self.background: BackgroundSolve | None = None
+        #: Another dialog's background solve whose ready policy this agent borrowed (see ``_borrow``).
+        self._lender: BackgroundSolve | None = None
         self._shipped = shipped and not os.environ.get("CCGDIALOG_NO_SHIPPED_POLICIES")
         #: The recipe of the last solve from scratch per model fingerprint (see :func:`solve_recipe`).
         self.recipes: dict[str, str] = {}
@@ -1849,12 +1851,57 @@ class Agent:
             return policy, origin, knowledge_policy, knowledge_origin
 
         job = BackgroundSolve(work, dialog, name=f"background-solve-{identifier}", workspace=self.workspace)
+        job.ready = ready
         return ready, job
+
+    def _borrow(self, job: BackgroundSolve, model: DialogModel | KnowledgeModel) -> tuple[Any, str] | None:
+        """A policy for ``model`` lent by another dialog's background solve of the same model (a name it
+        learned on this workspace), so this agent starts at once instead of waiting for that solve;
+        ``None`` when ``job`` solves something else. The knowledge track's policy (never used to
+        choose an action) is left to that solve too. The solved policy is taken from the cache at the
+        first turn after the solve ends (:meth:`_take_lent`)."""
+        if model.track == "knowledge":
+            return (None, "being solved in the background by another dialog") if self._lender is not None else None
+        target = job.target
+        if job.ready is None or target is None or getattr(target, "track", None) != "dialog":
+            return None
+        if target is not model and target.pomdp.fingerprint() != model.pomdp.fingerprint():
+            return None
+        self._lender = job
+        return job.ready, "the policy of another dialog that learned the same name (being solved in the background)"
+
+    def _take_lent(self) -> str | None:
+        """At the start of a turn: once the solve this agent borrowed from has ended, its policy from the
+        cache in place of the borrowed one (if still for the manager's model); the origin, or ``None``."""
+        job = self._lender
+        if job is None or job.running:
+            return None
+        from dialog.pomdp.cache import get_or_solve, policy_path
+
+        self._lender = None
+        pomdp = self.manager.dialog.pomdp
+        if job.cancelled or job.error is not None or not policy_path(pomdp, self.workspace).exists():
+            return None  # that dialog's solve did not finish: the borrowed policy goes on
+
+        def no_solve(*args: Any, **kwargs: Any) -> Any:
+            raise LookupError("not cached")
+
+        try:
+            cached = get_or_solve(pomdp, self.workspace, no_solve)
+        except Exception:  # a cache file that went away meanwhile: the borrowed policy goes on
+            return None
+        self.manager.policy = cached.policy
+        self.policy_origin = "cache (after another dialog's background solve)"
+        return self.policy_origin
 
     def _take_background(self) -> str | None:
         """At the start of a turn: put the policy the background re-solve finished in place of the ready
         one (one assignment under the solve's lock), if it is for the manager's current model.
         Returns the new policy's origin, or ``None`` when nothing changed."""
+        if self._lender is not None:
+            lent = self._take_lent()
+            if lent is not None:
+                return lent
         job = self.background
         if job is None or job.running:
             return None
@@ -2027,6 +2074,9 @@ class Agent:
             # A name learned on this workspace is being solved in the background (another dialog of
             # this process): its policy is likely the one missing here, and it comes sooner than a solve.
             for job in running_solves(self.workspace):
+                lent = self._borrow(job, model)
+                if lent is not None:
+                    return lent
                 job.wait(seconds)
         cached = get_or_solve(pomdp, self.workspace, run, warm, shipped=shipped, recipe=recipe)
         origin = cached.origin if not capped else f"{cached.origin}, {capped[0]}"

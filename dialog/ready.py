@@ -154,6 +154,9 @@ class BackgroundSolve:
     def __init__(self, work: Callable[[Callable[[], None]], Any], target: Any = None, *, name: str = "background-solve",
                  workspace: str | os.PathLike[str] | None = None) -> None:
         self.target = target
+        #: The policy the learner answers with while this solve runs; a new agent on the same model may
+        #: borrow it instead of waiting for the solve (:meth:`dialog.agent.Agent`, a web service's next session).
+        self.ready: Any = None
         self._key = None if workspace is None else str(Path(workspace).resolve())
         self.notes: list[str] = []
         self.recipes: dict[str, str] = {}

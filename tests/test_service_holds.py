@@ -617,3 +617,54 @@ def test_sessions_of_one_domain_share_models_and_policies(tmp_path: Path) -> Non
     assert not np.allclose(a.manager.belief, uniform)
     pool.close()
     store.close()
+
+
+def test_a_new_session_borrows_a_running_solve_instead_of_waiting(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Defect: with learners present, opening a session waited behind their policy solves (p50 118 s).
+    An agent whose model another dialog's background solve is solving (the same name learned on the
+    shared workspace) now starts with that dialog's ready policy, never waiting for the solve; once the
+    solve has ended and cached its policy, the next turn takes the cached one."""
+    import threading
+
+    from dialog import _agent_backends as backends
+    from dialog.agent import Agent, _models
+    from dialog.pomdp.cache import store_policy
+    from dialog.ready import BackgroundSolve
+    from kb import KnowledgeBase
+
+    monkeypatch.setenv("CCGDIALOG_NO_SHIPPED_POLICIES", "1")  # nothing cached, nothing shipped: a solve would be needed
+    workspace = tmp_path / "w"
+    KnowledgeBase(workspace)
+    from dialog.agent import load_agent_params
+
+    params = {"transcript": False, "policy": "solve", "learn_words": False}
+    noise = load_agent_params(params, workspace=workspace).noise_model
+    dialog, _, _ = _models(backends.kb_requests(backends.open_kb(workspace)), workspace, "solve", noise)
+    from dialog.agent import report_policy as ready_values
+
+    lent = ready_values(dialog)
+    release = threading.Event()
+
+    def work(checkpoint: Any) -> Any:
+        release.wait(60)
+        return None
+
+    job = BackgroundSolve(work, dialog, workspace=workspace)
+    job.ready = lent
+    job.start()
+
+    def no_waiting(self: Any, timeout: float | None = None) -> bool:
+        raise AssertionError("the new agent waited for another dialog's solve")
+
+    monkeypatch.setattr(BackgroundSolve, "wait", no_waiting)
+    agent = Agent(workspace, params=params)
+    assert agent.manager.policy is lent
+    assert "another dialog" in agent.policy_origin
+    monkeypatch.undo()
+    store_policy(dialog.pomdp, lent, workspace)  # what the finished solve would have cached
+    release.set()
+    job.wait(30)
+    agent.start()
+    agent.respond("bring coffee to bob")
+    assert agent.policy_origin.startswith("cache")
+    assert agent.manager.policy is not lent
