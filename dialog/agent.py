@@ -1865,7 +1865,10 @@ class Agent:
         target = job.target
         if job.ready is None or target is None or getattr(target, "track", None) != "dialog":
             return None
-        if target is not model and target.pomdp.fingerprint() != model.pomdp.fingerprint():
+        from dialog.pomdp import POMDP
+
+        if target is not model and not (isinstance(target.pomdp, POMDP) and isinstance(model.pomdp, POMDP)
+                                        and target.pomdp.fingerprint() == model.pomdp.fingerprint()):
             return None
         self._lender = job
         return job.ready, "the policy of another dialog that learned the same name (being solved in the background)"
@@ -1878,9 +1881,11 @@ class Agent:
             return None
         from dialog.pomdp.cache import get_or_solve, policy_path
 
+        from dialog.pomdp import POMDP
+
         self._lender = None
         pomdp = self.manager.dialog.pomdp
-        if job.cancelled or job.error is not None or not policy_path(pomdp, self.workspace).exists():
+        if not isinstance(pomdp, POMDP) or job.cancelled or job.error is not None or not policy_path(pomdp, self.workspace).exists():
             return None  # that dialog's solve did not finish: the borrowed policy goes on
 
         def no_solve(*args: Any, **kwargs: Any) -> Any:

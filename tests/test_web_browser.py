@@ -365,8 +365,9 @@ def test_cards_show_names_only(server: Server, watched: Watched) -> None:
 
 
 def test_an_api_error_is_shown_and_the_typed_text_kept(server: Server, watched: Watched) -> None:
-    """A line the server refuses (too long) shows the API's JSON error in an alert; the text stays in
-    the input with the focus, and a line with markup appears as text, not as HTML."""
+    """A line over the limit is refused in the robot's plain words in an alert and not shown as sent
+    (the page once showed it, with the validator's "String should have at most 400 characters"); the
+    text stays in the input with the focus, and a line with markup appears as text, not as HTML."""
     page = watched.page
     page.goto(server.url + "/")
     _wait_for_robot_line(page, 0)
@@ -379,6 +380,9 @@ def test_an_api_error_is_shown_and_the_typed_text_kept(server: Server, watched: 
     assert "status" not in alert.lower(), f"the API's own message, not a generic one: {alert!r}"
     assert page.input_value("#chat-input") == long_line.strip()
     assert _focused(page)["id"] == "chat-input"
+    # refused, so not shown as sent, and said in the robot's plain words (not the validator's)
+    assert page.locator("#transcript li.user").count() == 0
+    assert alert == "That is too long for me: at most 400 characters, please say it in fewer words."
 
     page.fill("#chat-input", "<b>hello</b>")
     page.keyboard.press("Enter")
