@@ -668,3 +668,12 @@ def test_a_new_session_borrows_a_running_solve_instead_of_waiting(tmp_path: Path
     agent.respond("bring coffee to bob")
     assert agent.policy_origin.startswith("cache")
     assert agent.manager.policy is not lent
+
+
+def test_every_endpoint_answers_strict_json(client: TestClient, app: Any, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Defect: a non-finite number made a response ``Infinity`` (not JSON) or a 500. Every route's JSON goes
+    through the strict encoder: a non-finite value anywhere is ``null``, and the answer is 200."""
+    monkeypatch.setattr(app.state.pool, "live_count", lambda: float("inf"))
+    response = client.get("/api/health")
+    assert response.status_code == 200
+    assert _strict(response.text)["live"] is None
