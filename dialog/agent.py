@@ -43,6 +43,7 @@ import datetime as _dt
 import json
 import os
 import re
+import threading
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -379,20 +380,39 @@ def policy_kind(policy: str, n_requests: int) -> str:
     return "solve" if choose_policy(n_requests) == "flat" else "summary"
 
 
+#: Models built lately, by what they are built from: agents of one domain (a web service's dialogs)
+#: share them instead of a copy each (models are values: frozen, never changed once built).
+_BUILT: dict[tuple[Any, ...], tuple[DialogModel, KnowledgeModel]] = {}
+_BUILT_LOCK = threading.Lock()
+_BUILT_KEPT = 8
+
+
 def _models(requests: tuple[Request, ...], workspace: Path, policy: str, noise_model: str = "tuned") -> tuple[DialogModel, KnowledgeModel, str]:
     """Both tracks' models and the policy kind they are planned with (see :func:`policy_kind`).
 
     ``noise_model`` ``"fitted"`` takes the observation noise fitted from transcripts
     (:func:`dialog.model.fitted_noise`), ``"tuned"`` the ``pomdp`` section's numbers as they are.
     Under the summary policy both are implicit (no dense arrays: an office building's 10,000
-    requests cost a second, not gigabytes)."""
+    requests cost a second, not gigabytes). Models of the same requests and parameters are built
+    once and shared (the last few kept)."""
     params = load_params(workspace=workspace, fitted=noise_model == "fitted")
     n_requests = len({r for r in requests if UNKNOWN not in (r.item, r.recipient)})
     kind = policy_kind(policy, n_requests)
     implicit = True if kind == "summary" else None
+    key = (tuple(requests), params, implicit)
+    with _BUILT_LOCK:
+        built = _BUILT.pop(key, None)
+        if built is not None:
+            _BUILT[key] = built  # the most recently used last
+            return built[0], built[1], kind
     # Item and person may both be unknown in one request ("bring a latte to priya").
-    return (build_dialog_model(requests, params, implicit=implicit),
-            build_knowledge_model(requests, params, both_unknown=True, implicit=implicit), kind)
+    built = (build_dialog_model(requests, params, implicit=implicit),
+             build_knowledge_model(requests, params, both_unknown=True, implicit=implicit))
+    with _BUILT_LOCK:
+        _BUILT[key] = built
+        while len(_BUILT) > _BUILT_KEPT:
+            del _BUILT[next(iter(_BUILT))]
+    return built[0], built[1], kind
 
 
 class Agent:
@@ -457,6 +477,8 @@ class Agent:
         self._background_progress = background_progress
         #: The re-solve after a learned name running in the background (``background_solve``), if any.
         self.background: BackgroundSolve | None = None
+        #: Another dialog's background solve whose ready policy this agent borrowed (see ``_borrow``).
+        self._lender: BackgroundSolve | None = None
         self._shipped = shipped and not os.environ.get("CCGDIALOG_NO_SHIPPED_POLICIES")
         #: The recipe of the last solve from scratch per model fingerprint (see :func:`solve_recipe`).
         self.recipes: dict[str, str] = {}
@@ -1836,12 +1858,62 @@ class Agent:
             return policy, origin, knowledge_policy, knowledge_origin
 
         job = BackgroundSolve(work, dialog, name=f"background-solve-{identifier}", workspace=self.workspace)
+        job.ready = ready
         return ready, job
+
+    def _borrow(self, job: BackgroundSolve, model: DialogModel | KnowledgeModel) -> tuple[Any, str] | None:
+        """A policy for ``model`` lent by another dialog's background solve of the same model (a name it
+        learned on this workspace), so this agent starts at once instead of waiting for that solve;
+        ``None`` when ``job`` solves something else. The knowledge track's policy (never used to
+        choose an action) is left to that solve too. The solved policy is taken from the cache at the
+        first turn after the solve ends (:meth:`_take_lent`)."""
+        if model.track == "knowledge":
+            return (None, "being solved in the background by another dialog") if self._lender is not None else None
+        target = job.target
+        if job.ready is None or target is None or getattr(target, "track", None) != "dialog":
+            return None
+        from dialog.pomdp import POMDP
+
+        if target is not model and not (isinstance(target.pomdp, POMDP) and isinstance(model.pomdp, POMDP)
+                                        and target.pomdp.fingerprint() == model.pomdp.fingerprint()):
+            return None
+        self._lender = job
+        return job.ready, "the policy of another dialog that learned the same name (being solved in the background)"
+
+    def _take_lent(self) -> str | None:
+        """At the start of a turn: once the solve this agent borrowed from has ended, its policy from the
+        cache in place of the borrowed one (if still for the manager's model); the origin, or ``None``."""
+        job = self._lender
+        if job is None or job.running:
+            return None
+        from dialog.pomdp.cache import get_or_solve, policy_path
+
+        from dialog.pomdp import POMDP
+
+        self._lender = None
+        pomdp = self.manager.dialog.pomdp
+        if not isinstance(pomdp, POMDP) or job.cancelled or job.error is not None or not policy_path(pomdp, self.workspace).exists():
+            return None  # that dialog's solve did not finish: the borrowed policy goes on
+
+        def no_solve(*args: Any, **kwargs: Any) -> Any:
+            raise LookupError("not cached")
+
+        try:
+            cached = get_or_solve(pomdp, self.workspace, no_solve)
+        except Exception:  # a cache file that went away meanwhile: the borrowed policy goes on
+            return None
+        self.manager.policy = cached.policy
+        self.policy_origin = "cache (after another dialog's background solve)"
+        return self.policy_origin
 
     def _take_background(self) -> str | None:
         """At the start of a turn: put the policy the background re-solve finished in place of the ready
         one (one assignment under the solve's lock), if it is for the manager's current model.
         Returns the new policy's origin, or ``None`` when nothing changed."""
+        if self._lender is not None:
+            lent = self._take_lent()
+            if lent is not None:
+                return lent
         job = self.background
         if job is None or job.running:
             return None
@@ -2014,6 +2086,9 @@ class Agent:
             # A name learned on this workspace is being solved in the background (another dialog of
             # this process): its policy is likely the one missing here, and it comes sooner than a solve.
             for job in running_solves(self.workspace):
+                lent = self._borrow(job, model)
+                if lent is not None:
+                    return lent
                 job.wait(seconds)
         cached = get_or_solve(pomdp, self.workspace, run, warm, shipped=shipped, recipe=recipe)
         origin = cached.origin if not capped else f"{cached.origin}, {capped[0]}"

@@ -1,11 +1,13 @@
 """``ccgdialog serve``: the agent as a web service (JSON API and browser page) on loopback.
 
-    ccgdialog serve --workspace W [--host 127.0.0.1] [--port 8000] [--admin-token T]
+    ccgdialog serve --workspace W [--host 127.0.0.1] [--port 8000] [--admin-token T] [--allow-host NAME]
 
 It binds 127.0.0.1 unless told otherwise, builds one agent first so the first person does not
 wait for a policy, prints the URL and the admin token (given, from ``$CCGDIALOG_ADMIN_TOKEN``,
 or made up at random) and serves until interrupted. With ``--port 0`` the system picks a free
-port; the printed URL says which. FastAPI and uvicorn are imported only by the handler, so
+port; the printed URL says which. It answers only requests that name it (``Host`` 127.0.0.1,
+localhost, [::1], ``--host`` or ``--allow-host``), so a web page elsewhere cannot drive it through
+DNS rebinding. FastAPI and uvicorn are imported only by the handler, so
 ``ccgdialog --help`` stays fast.
 """
 
@@ -13,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import errno
+import math
 import os
 import secrets
 import socket
@@ -20,7 +23,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-__all__ = ["ADMIN_TOKEN_ENV", "bind_socket", "register"]
+__all__ = ["ADMIN_TOKEN_ENV", "bind_socket", "register", "served_names"]
 
 #: The environment variable an admin token may come from.
 ADMIN_TOKEN_ENV = "CCGDIALOG_ADMIN_TOKEN"
@@ -39,11 +42,21 @@ def register(subparsers: Any) -> None:
     )
     p.add_argument("--workspace", type=Path, default=None, help="the robot's workspace (default: $CCGDIALOG_WORKSPACE, else the default workspace)")
     p.add_argument("--host", default="127.0.0.1", help="the address to listen on (default 127.0.0.1: this machine only)")
+    p.add_argument("--allow-host", action="append", default=[], metavar="NAME",
+                   help="a host name the service answers to besides 127.0.0.1, localhost, [::1] and --host "
+                        "(e.g. the name participants type; repeat for more); requests naming another host get 400")
     p.add_argument("--port", type=int, default=8000, help="the port (default 8000; 0: any free port)")
     p.add_argument("--admin-token", default=None,
                    help=f"the token of the report and export endpoints (default: ${ADMIN_TOKEN_ENV}, else a random one, printed)")
     p.add_argument("--max-sessions", type=int, default=200, help="live dialogs at once (default 200; one more gets a 503)")
+    p.add_argument("--opens-per-minute", type=int, default=30, metavar="N",
+                   help="dialogs one client address may start in any minute (default 30; one more gets a 429)")
+    p.add_argument("--max-sessions-per-client", type=int, default=20, metavar="N",
+                   help="live dialogs one client address may hold (default 20; behind a proxy every client has its address)")
     p.add_argument("--idle-minutes", type=float, default=30.0, help="a dialog without a turn for this long ends (default 30)")
+    p.add_argument("--keep-runs", type=int, default=20, metavar="N",
+                   help="with a per-session study: keep the working copies of the N newest ended dialogs, remove "
+                        "older ones (default 20; the store has every turn)")
     p.add_argument("--seed", type=int, default=0, help="seed of the agents (the k-th dialog gets seed + k)")
     p.add_argument("--no-warm", action="store_true", help="do not build an agent before serving (start faster, first dialog slower)")
     p.add_argument("--transcripts", action="store_true",
@@ -79,6 +92,22 @@ def bind_socket(host: str, port: int) -> socket.socket:
     return sock
 
 
+def served_names(host: str, extra: list[str] | tuple[str, ...] = ()) -> tuple[str, ...]:
+    """The ``Host`` names the service answers to besides the loopback ones: ``host`` itself and
+    ``extra``; for a wildcard ``host`` (``0.0.0.0``, ``::``) this machine's name and addresses instead."""
+    names = [*extra]
+    if host in ("0.0.0.0", "::", ""):
+        machine = socket.gethostname()
+        names.append(machine)
+        try:
+            names.extend(str(info[4][0]) for info in socket.getaddrinfo(machine, None))
+        except OSError:  # a machine name without an address: its name and --allow-host only
+            pass
+    else:
+        names.append(host)
+    return tuple(dict.fromkeys(names))
+
+
 def _url(host: str, port: int) -> str:
     shown = host if host not in ("0.0.0.0", "::", "") else "127.0.0.1"
     if ":" in shown:
@@ -87,8 +116,14 @@ def _url(host: str, port: int) -> str:
 
 
 def _handler(args: argparse.Namespace) -> int:
-    if args.max_sessions < 1 or args.idle_minutes <= 0:
-        print("ccgdialog serve: --max-sessions must be at least 1 and --idle-minutes above 0", file=sys.stderr)
+    if args.max_sessions < 1 or not math.isfinite(args.idle_minutes) or args.idle_minutes <= 0:
+        print("ccgdialog serve: --max-sessions must be at least 1 and --idle-minutes a number above 0", file=sys.stderr)
+        return 2
+    if args.opens_per_minute < 1 or args.max_sessions_per_client < 1:
+        print("ccgdialog serve: --opens-per-minute and --max-sessions-per-client must be at least 1", file=sys.stderr)
+        return 2
+    if args.keep_runs < 0:
+        print(f"ccgdialog serve: --keep-runs must be 0 or more, found {args.keep_runs}", file=sys.stderr)
         return 2
     if not 0 <= args.port <= 65535:
         print(f"ccgdialog serve: --port must be 0..65535, found {args.port}", file=sys.stderr)
@@ -111,9 +146,11 @@ def _serve(args: argparse.Namespace, sock: socket.socket) -> int:
     from dialog.web.sessions import Limits
 
     token = args.admin_token or os.environ.get(ADMIN_TOKEN_ENV) or secrets.token_urlsafe(24)
-    limits = Limits(max_sessions=args.max_sessions, idle_seconds=60.0 * args.idle_minutes)
+    limits = Limits(max_sessions=args.max_sessions, idle_seconds=60.0 * args.idle_minutes, keep_runs=args.keep_runs,
+                    opens_per_minute=args.opens_per_minute, max_sessions_per_client=args.max_sessions_per_client)
     app = create_app(args.workspace, admin_token=token, limits=limits, seed=args.seed,
-                     agent_params={"transcript": True} if args.transcripts else None)
+                     agent_params={"transcript": True} if args.transcripts else None,
+                     allowed_hosts=served_names(args.host, args.allow_host))
     pool = app.state.pool
     if not args.no_warm:
         print("ccgdialog serve: preparing the agent ...", file=sys.stderr, flush=True)

@@ -13,16 +13,20 @@ The contract (all JSON; see ``docs/web.md`` and the page at ``/docs``)::
     GET  /, /static/{name}            the browser page and its assets (package data; no CDN)
     GET  /docs, /openapi.json         this API, as a page and as OpenAPI
 
-Every error is ``{"error": "<one sentence>", "detail": ...}`` with a 4xx status: 404 for an
+Every error is ``{"error": "<one sentence>", "detail": ...}`` with a 4xx status: 400 for a ``Host``
+header that is not the server's (:data:`LOOPBACK_HOSTS` and ``allowed_hosts``), 404 for an
 unknown session, 409 for a turn after the end or a second survey, 401 without the admin token,
 413 for a body over the limit, 422 for a body that does not fit (with the validation errors as
-``detail``), 503 when too many dialogs are live. Bad input is never a 500. Handlers are plain
+``detail``), 429 (with Retry-After) when one client starts too many dialogs, 503 when too many
+dialogs are live, 507 when the disk is full (nothing of the request
+is stored and the dialog is as it was: send it again). Bad input is never a 500. Handlers are plain
 functions, so FastAPI runs them in its thread pool: dialogs run in parallel, the turns of one
 dialog one at a time (:class:`~dialog.web.sessions.SessionPool`).
 """
 
 # No ``from __future__ import annotations`` here: FastAPI reads the handlers' annotations at
 # definition time, and the body models are local to create_app (they carry its limits).
+import math
 import mimetypes
 import os
 import re
@@ -31,7 +35,7 @@ import threading
 from contextlib import asynccontextmanager
 from importlib import resources
 from pathlib import Path
-from typing import Any, AsyncIterator, Optional
+from typing import Any, AsyncIterator, Optional, Sequence
 
 from fastapi import Body, FastAPI, Query, Request
 from fastapi.exceptions import RequestValidationError
@@ -39,22 +43,26 @@ from fastapi.responses import HTMLResponse, JSONResponse, RedirectResponse, Resp
 from pydantic import BaseModel, ConfigDict, Field, StrictInt, StrictStr
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
+from dialog.web import _json
 from dialog.web.errors import (
     InvalidRequest,
     SessionDone,
+    StorageFull,
     StoreError,
     SurveyExists,
+    TooManyOpens,
     TooManySessions,
     TrialsDone,
     UnknownParticipant,
     UnknownSession,
     WebError,
 )
+from dialog.web.ratelimit import OpenRate
 from dialog.web.sessions import DEFAULT_AGENT, Limits, SessionPool
-from dialog.web.store import StudyStore
+from dialog.web.store import StudyStore, storage_full
 from dialog.web.study import QUESTIONS, SCALE
 
-__all__ = ["create_app"]
+__all__ = ["LOOPBACK_HOSTS", "StrictJSONResponse", "create_app"]
 
 #: The status of each error of the web layer (the first matching class wins).
 _STATUS: tuple[tuple[type[BaseException], int], ...] = (
@@ -64,12 +72,16 @@ _STATUS: tuple[tuple[type[BaseException], int], ...] = (
     (SurveyExists, 409),
     (TrialsDone, 409),
     (TooManySessions, 503),
+    (TooManyOpens, 429),
+    (StorageFull, 507),
     (InvalidRequest, 422),
     (StoreError, 422),
 )
 
 #: A static asset's name: one file of the package's static folder, no path, no hidden file.
 _ASSET = re.compile(r"[A-Za-z0-9][A-Za-z0-9_-]*(\.[A-Za-z0-9]+)+")
+#: The longest asset name looked up (file systems refuse names over 255 bytes with an error).
+_ASSET_CHARS = 128
 _TYPES = {".js": "text/javascript; charset=utf-8", ".css": "text/css; charset=utf-8",
           ".html": "text/html; charset=utf-8", ".svg": "image/svg+xml", ".png": "image/png",
           ".json": "application/json", ".ico": "image/x-icon", ".txt": "text/plain; charset=utf-8"}
@@ -77,11 +89,19 @@ _PLACEHOLDER = """<!doctype html><html lang="en"><head><meta charset="utf-8"><ti
 <body><h1>ccgdialog</h1><p>The browser page is not installed; the API is described at <a href="/docs">/docs</a>.</p></body></html>"""
 
 
+class StrictJSONResponse(JSONResponse):
+    """A JSON response that is JSON for every reader: non-finite floats become ``null``
+    (:func:`dialog.web._json.finite`), and what still is no JSON is an error here."""
+
+    def render(self, content: Any) -> bytes:
+        return _json.dumps(content, ensure_ascii=False, separators=(",", ":")).encode("utf-8")
+
+
 def _error(status: int, message: str, detail: Any = None) -> JSONResponse:
     body: dict[str, Any] = {"error": message}
     if detail is not None:
         body["detail"] = detail
-    return JSONResponse(body, status_code=status)
+    return StrictJSONResponse(body, status_code=status)
 
 
 class _TooLarge(Exception):
@@ -136,6 +156,58 @@ class _BodyLimit:
                 await refusal(scope, receive, send)
 
 
+#: The names a request may give as its ``Host``, whatever the server's ``--host``: this machine's loopback.
+LOOPBACK_HOSTS: tuple[str, ...] = ("127.0.0.1", "::1", "localhost")
+
+
+def _host_name(value: str) -> str:
+    """The name of a ``Host`` header without its port, lower case: ``[::1]:8000`` -> ``::1``."""
+    value = value.strip().lower()
+    if value.startswith("["):
+        return value[1:value.find("]")] if "]" in value else value
+    if value.count(":") == 1:
+        value = value.split(":", 1)[0]
+    return value.rstrip(".")
+
+
+class _HostCheck:
+    """ASGI middleware: a request whose ``Host`` is not one of ``allowed`` is answered 400.
+
+    A web page from anywhere can make a browser send requests to a server on this machine by a name
+    its own DNS points here (DNS rebinding); such requests carry that page's name as their Host, so
+    a server that answers only its own names cannot be driven that way. The in-process test client
+    (its peer is ``testclient``, which no socket can be) may use its ``testserver`` name.
+    """
+
+    def __init__(self, app: Any, allowed: frozenset[str]) -> None:
+        self.app = app
+        self.allowed = allowed
+
+    async def __call__(self, scope: dict[str, Any], receive: Any, send: Any) -> None:
+        if scope["type"] not in ("http", "websocket"):
+            await self.app(scope, receive, send)
+            return
+        raw = dict(scope.get("headers") or ()).get(b"host")
+        name = _host_name(raw.decode("latin-1")) if raw is not None else ""
+        client = scope.get("client") or ("", 0)
+        if name in self.allowed or (name == "testserver" and client[0] == "testclient"):
+            await self.app(scope, receive, send)
+            return
+        shown = name[:64] or "none"
+        await _error(400, f"this server does not answer to the host name {shown!r}; use one of "
+                          f"{', '.join(sorted(self.allowed))} (serve --allow-host adds more)")(scope, receive, send)
+
+
+#: The card lists of GET /api/study and the KB kind of each (rooms only where the domain has them).
+_CARD_KINDS = (("items", "item"), ("people", "recipient"), ("rooms", "room"))
+
+
+def _shown(entities: Any) -> list[dict[str, str]]:
+    """Entities as cards: ``{"id", "name"}`` sorted by name, nothing more (no known/unknown hint)."""
+    cards = [{"id": e.identifier, "name": e.surface} for e in entities]
+    return sorted(cards, key=lambda c: (c["name"].casefold(), c["id"]))
+
+
 def _static_dir() -> Any:
     return resources.files("dialog.web").joinpath("static")
 
@@ -158,6 +230,7 @@ def create_app(
     agent_params: dict[str, Any] | None = None,
     default_agent: str = DEFAULT_AGENT,
     store: StudyStore | None = None,
+    allowed_hosts: Sequence[str] = (),
 ) -> FastAPI:
     """The web service on ``workspace`` (default :func:`grammars.default_workspace`).
 
@@ -170,6 +243,8 @@ def create_app(
         agent_params: overrides of the agents' parameters (e.g. ``{"policy": "report"}`` for fast tests).
         default_agent: the agent of a session that names none.
         store: the study store (default: ``WORKSPACE/study/study.sqlite3``).
+        allowed_hosts: the names requests may give as their ``Host`` besides :data:`LOOPBACK_HOSTS`
+            (the server's own ``--host`` and ``--allow-host`` values); any other is answered 400.
 
     Returns:
         A FastAPI application; ``app.state.pool`` and ``app.state.store`` are its session pool and store.
@@ -182,23 +257,43 @@ def create_app(
     store = store if store is not None else StudyStore.open(root)
     pool = SessionPool(root, store, limits=limits, seed=seed, agent_params=agent_params, default_agent=default_agent)
     max_chars = pool.max_input_chars
+    opens = OpenRate(limits.opens_per_minute)
+
+    def client_of(request: Request) -> str:
+        """Who asks: the client address (the in-process test client has none of its own)."""
+        return request.client.host if request.client is not None else "unknown"
+
+    def count_open(request: Request) -> str:
+        """Count one dialog (or participant) ``request``'s client starts; 429 past the per-minute limit."""
+        client = client_of(request)
+        wait = opens.take(client)
+        if wait > 0:
+            raise TooManyOpens(f"too many dialogs started from your address in the last minute (at most "
+                               f"{limits.opens_per_minute}); please wait {math.ceil(wait)} seconds", retry_after=wait)
+        return client
 
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
+        pool.start_sweeping()
         yield
         pool.close()
+        try:  # the .sqlite3 file alone then holds every row (a copy of it without its -wal is whole)
+            store.checkpoint()
+        except WebError:
+            pass
 
     app = FastAPI(
         title="ccgdialog",
         version=_version(),
         description="A service robot's dialog agent over HTTP: start a dialog, send the person's lines, "
                     "read the robot's replies and the request it understood, store a survey.",
-        docs_url=None, redoc_url=None, lifespan=lifespan,
+        docs_url=None, redoc_url=None, lifespan=lifespan, default_response_class=StrictJSONResponse,
     )
     app.state.pool = pool
     app.state.store = store
     app.state.workspace = root
     app.add_middleware(_BodyLimit, limit=limits.max_body_bytes)
+    app.add_middleware(_HostCheck, allowed=frozenset(_host_name(h) for h in (*LOOPBACK_HOSTS, *allowed_hosts) if h))
 
     # ------------------------------------------------------------------- errors
 
@@ -229,12 +324,18 @@ def create_app(
     async def _web(request: Request, exc: WebError) -> JSONResponse:
         status = next((code for kind, code in _STATUS if isinstance(exc, kind)), 500)
         response = _error(status, str(exc))
-        if status == 503:
+        if status in (503, 507):
             response.headers["Retry-After"] = "60"
+        elif isinstance(exc, TooManyOpens):
+            response.headers["Retry-After"] = str(max(1, math.ceil(exc.retry_after)))
         return response
 
     @app.exception_handler(Exception)
     async def _internal(request: Request, exc: Exception) -> JSONResponse:
+        if storage_full(exc):  # a write of the agent or of a study's copy, not through the store
+            response = _error(507, "the server's disk is full: nothing was changed; please try again in a few minutes")
+            response.headers["Retry-After"] = "60"
+            return response
         return _error(500, f"internal error ({type(exc).__name__}); the server log has the details")
 
     # ------------------------------------------------------------------- bodies
@@ -250,7 +351,8 @@ def create_app(
         """One line the person says (typed)."""
 
         model_config = ConfigDict(extra="forbid")
-        text: StrictStr = Field(min_length=1, max_length=max_chars, description="what the person says")
+        # the length is checked by the pool, which refuses a long line in the robot's own words
+        text: StrictStr = Field(min_length=1, description=f"what the person says (at most {max_chars} characters)")
 
     class SurveyBody(BaseModel):
         """The survey after a dialog: four answers 0 (strongly disagree) .. 4 (strongly agree)."""
@@ -286,15 +388,20 @@ def create_app(
     @app.get("/static/{name}", summary="An asset of the page")
     def asset(name: str) -> Response:
         """A file of the page's folder (scripts, style, images); nothing outside it."""
+        if len(name) > _ASSET_CHARS:
+            raise StarletteHTTPException(404, f"no asset of a name that long ({len(name)} characters)")
         if not _ASSET.fullmatch(name):
             raise StarletteHTTPException(404, f"no asset {name!r}")
         path = _static_dir().joinpath(name)
-        if not path.is_file():
+        try:
+            data = path.read_bytes() if path.is_file() else None
+        except OSError:  # a name the file system refuses, or a file that cannot be read: not an asset
+            data = None
+        if data is None:
             raise StarletteHTTPException(404, f"no asset {name!r}")
         suffix = os.path.splitext(name)[1].lower()
         kind = _TYPES.get(suffix) or mimetypes.guess_type(name)[0] or "application/octet-stream"
-        return Response(path.read_bytes(), media_type=kind, headers={"Cache-Control": "no-cache",
-                                                                     "X-Content-Type-Options": "nosniff"})
+        return Response(data, media_type=kind, headers={"Cache-Control": "no-cache", "X-Content-Type-Options": "nosniff"})
 
     @app.get("/docs", response_class=HTMLResponse, summary="This API as a page")
     def docs() -> Response:
@@ -309,7 +416,9 @@ def create_app(
     kb_holder: dict[str, Any] = {}
 
     def kb_cards() -> dict[str, list[dict[str, Any]]]:
-        """The workspace KB's items and people as cards (read again each time: dialogs may have taught new ones)."""
+        """The workspace KB's items, people and rooms as cards (read again each time: dialogs may have taught
+        new ones), without the names live dialogs learned and nobody has confirmed yet: those are one
+        visitor's and may be undone."""
         from kb import KnowledgeBase
 
         with cards_lock:
@@ -318,9 +427,30 @@ def create_app(
                 kb = kb_holder["kb"] = KnowledgeBase(root)
             else:
                 kb.reload()
-            items = [{"id": e.identifier, "name": e.surface, "known": True} for e in kb.entities("item")]
-            people = [{"id": e.identifier, "name": e.surface, "known": True} for e in kb.entities("recipient")]
-        return {"items": items, "people": people}
+            hidden = pool.unconfirmed_names(root)
+            cards = {kind: _shown(e for e in kb.entities(entity) if e.identifier not in hidden) for kind, entity in _CARD_KINDS}
+        return {kind: cards[kind] for kind, _ in _CARD_KINDS if cards[kind] or kind != "rooms"}
+
+    study_rooms: list[list[dict[str, str]]] = []
+
+    def rooms_of_study() -> list[dict[str, str]]:
+        """The rooms of a study's base domain (or of the workspace with a shared KB), read once: a
+        study's cards are fixed."""
+        from kb import KnowledgeBase
+
+        with cards_lock:
+            if not study_rooms:
+                config = pool.study
+                where = root
+                if getattr(config, "kb", "shared") == "per-session":
+                    from dialog.web.study import base_workspace
+
+                    where = base_workspace(root)
+                try:
+                    study_rooms.append(_shown(KnowledgeBase(where).entities("room")))
+                except Exception:  # a base domain that cannot be read: the cards without rooms
+                    study_rooms.append([])
+            return study_rooms[0]
 
     @app.get("/api/health", summary="Is the service up")
     def health() -> dict[str, Any]:
@@ -330,36 +460,48 @@ def create_app(
 
     @app.get("/api/study", summary="The cards and the survey")
     def study() -> dict[str, Any]:
-        """The study's preset, design, cards (items and people), survey questions and scale. Without a
-        study: ``preset`` null and the workspace KB's items and people as cards."""
+        """The study's preset, design, cards (items, people and, where the domain has them, rooms: each
+        ``{"id", "name"}``, sorted by name, with no hint of which names the robot knows), survey
+        questions and scale, and the longest line the robot hears. Without a study: ``preset`` null and
+        the workspace KB's items, people and rooms as cards."""
         config = pool.study
         if config is None:
             return {"preset": None, "design": None, "cards": kb_cards(), "questions": list(QUESTIONS),
-                    "scale": list(SCALE), "trials": 1}
-        return {"preset": config.preset, "design": config.design, "cards": config.cards,
-                "questions": list(config.questions), "scale": list(config.scale), "trials": config.trials_per_participant}
+                    "scale": list(SCALE), "trials": 1, "max_input_chars": max_chars}
+        cards: dict[str, Any] = config.shown_cards
+        rooms = rooms_of_study()
+        if rooms:
+            cards["rooms"] = rooms
+        return {"preset": config.preset, "design": config.design, "cards": cards,
+                "questions": list(config.questions), "scale": list(config.scale), "trials": config.trials_per_participant,
+                "max_input_chars": max_chars}
 
     # ------------------------------------------------------------------- participants and sessions
 
     @app.post("/api/participants", status_code=201, summary="A new participant")
-    def participants() -> dict[str, Any]:
+    def participants(request: Request) -> dict[str, Any]:
         """A random participant id and its assignment (stored; the condition order is not returned)."""
+        count_open(request)
         participant, trials = pool.add_participant()
         return {"participant": participant, "trials": trials}
 
     @app.get("/join", summary="Join a study", status_code=303, response_class=RedirectResponse)
-    def join() -> RedirectResponse:
+    def join(request: Request) -> RedirectResponse:
         """A fresh participant, redirected to the page with their id (the link to give participants)."""
+        count_open(request)
         participant, _ = pool.add_participant()
         return RedirectResponse(f"/?participant={participant}", status_code=303)
 
     @app.post("/api/sessions", status_code=201, summary="Start a dialog")
-    def open_session(body: Optional[SessionBody] = Body(None)) -> dict[str, Any]:
+    def open_session(request: Request, body: Optional[SessionBody] = Body(None)) -> dict[str, Any]:
         """The robot's first line and the session id to send the person's lines to. With a participant,
-        the agent is their next trial's condition (409 when all trials are done)."""
+        the agent is their next trial's condition (409 when all trials are done). One client address
+        starts at most ``opens_per_minute`` dialogs a minute and holds ``max_sessions_per_client``
+        live ones (429 with Retry-After beyond)."""
+        client = count_open(request)
         if body is None:
-            return pool.open().to_json()
-        return pool.open(agent=body.agent, participant=body.participant).to_json()
+            return pool.open(client=client).to_json()
+        return pool.open(agent=body.agent, participant=body.participant, client=client).to_json()
 
     @app.post("/api/sessions/{session}/turns", summary="Say one line")
     def turn(session: str, body: TurnBody) -> dict[str, Any]:
@@ -389,7 +531,7 @@ def create_app(
             from dialog.web.report import study_report
         except ImportError:
             return _error(501, "the study report is not installed in this version")
-        return JSONResponse(study_report(store, pool.study).to_json())
+        return StrictJSONResponse(study_report(store, pool.study).to_json())
 
     @app.get("/api/admin/export", summary="Everything stored (admin)")
     def export(request: Request, token: Optional[str] = Query(None, max_length=256)) -> dict[str, Any]:

@@ -24,7 +24,8 @@ so a policy that is not cached yet is solved once while the other builders wait 
 then read it from the cache; likewise the answers to "what is their name?" (which may learn the
 name and re-solve the policy) of one workspace go one at a time. Ids are ``secrets.token_urlsafe(16)`` (128 random bits), so a
 session cannot be found by guessing. At most ``Limits.max_sessions`` dialogs are live; one
-idle for ``Limits.idle_seconds`` ends as if the person said "bye".
+idle for ``Limits.idle_seconds`` ends as if the person said "bye" (:meth:`SessionPool.start_sweeping`
+looks for them on a timer; opening a session looks too).
 """
 
 from __future__ import annotations
@@ -41,14 +42,17 @@ from typing import Any
 
 from dialog.web.errors import (
     InvalidRequest,
+    LineTooLong,
     SessionDone,
+    StorageFull,
+    TooManyOpens,
     TooManySessions,
     TrialsDone,
     UnknownParticipant,
     UnknownSession,
     WebError,
 )
-from dialog.web.store import StudyStore, utc_now
+from dialog.web.store import StudyStore, storage_full, utc_now
 
 __all__ = [
     "DEFAULT_AGENT",
@@ -73,6 +77,12 @@ class Limits:
         idle_seconds: a dialog without a turn for this long ends (as if the person said "bye").
         max_body_bytes: the largest request body the HTTP layer reads.
         max_input_chars: the longest user line (the agent's own ``max_input_chars`` by default).
+        keep_runs: with a per-session study, the working copies of ended dialogs kept (the newest;
+            the older are removed: the store has every turn).
+        opens_per_minute: dialogs one client address may start in any minute (the HTTP layer's 429).
+        max_sessions_per_client: live dialogs one client address may hold at once.
+        sweep_seconds: how often the service looks for idle dialogs (default: a quarter of
+            ``idle_seconds``, at most a minute), so they end on time whether or not anyone opens another.
 
     Raises:
         ValueError: naming the field, for a value out of range.
@@ -82,17 +92,33 @@ class Limits:
     idle_seconds: float = 1800.0
     max_body_bytes: int = 16 * 1024
     max_input_chars: int | None = None
+    keep_runs: int = 20
+    opens_per_minute: int = 30
+    max_sessions_per_client: int = 20
+    sweep_seconds: float | None = None
 
     def __post_init__(self) -> None:
-        for name in ("max_sessions", "max_body_bytes"):
+        for name in ("max_sessions", "max_body_bytes", "opens_per_minute", "max_sessions_per_client"):
             value = getattr(self, name)
             if not isinstance(value, int) or isinstance(value, bool) or value < 1:
                 raise ValueError(f"Limits.{name} must be a positive integer, found {value!r}")
-        if not isinstance(self.idle_seconds, (int, float)) or not self.idle_seconds > 0:
-            raise ValueError(f"Limits.idle_seconds must be a positive number, found {self.idle_seconds!r}")
+        for name in ("idle_seconds", "sweep_seconds"):
+            value = getattr(self, name)
+            if value is None and name == "sweep_seconds":
+                continue
+            if (not isinstance(value, (int, float)) or isinstance(value, bool) or not value > 0
+                    or value == float("inf")):
+                raise ValueError(f"Limits.{name} must be a positive number, found {value!r}")
         chars = self.max_input_chars
         if chars is not None and (not isinstance(chars, int) or isinstance(chars, bool) or chars < 1):
             raise ValueError(f"Limits.max_input_chars must be a positive integer or None, found {chars!r}")
+        if not isinstance(self.keep_runs, int) or isinstance(self.keep_runs, bool) or self.keep_runs < 0:
+            raise ValueError(f"Limits.keep_runs must be an integer >= 0, found {self.keep_runs!r}")
+
+    @property
+    def sweep_interval(self) -> float:
+        """Seconds between two looks for idle dialogs: ``sweep_seconds``, else ``min(60, idle_seconds / 4)``."""
+        return self.sweep_seconds if self.sweep_seconds is not None else min(60.0, self.idle_seconds / 4)
 
 
 def request_json(request: Any) -> dict[str, Any] | None:
@@ -148,7 +174,8 @@ class Reply:
 class _Live:
     """A live session: its agent, its lock and when it was last used (mutable; the pool's own)."""
 
-    __slots__ = ("agent", "agent_name", "id", "key", "last_used", "lock", "participant", "trial", "turns")
+    __slots__ = ("agent", "agent_name", "client", "id", "key", "last_used", "lock", "participant", "trial", "turns",
+                 "unsaved")
 
     def __init__(self, id: str, agent: Any, agent_name: str, key: Path, participant: str | None, trial: int | None) -> None:
         self.id = id
@@ -160,6 +187,10 @@ class _Live:
         self.turns = 0
         self.lock = threading.Lock()
         self.last_used = time.monotonic()
+        #: ``(line, reply, turn stored)`` of a turn the agent answered but the store could not keep
+        #: (a full disk): kept until stored, and answered again when the same line is sent again.
+        self.unsaved: tuple[str, Reply, bool] | None = None
+        self.client: str | None = None
 
 
 def _load_study(workspace: Path) -> Any:
@@ -219,6 +250,8 @@ class SessionPool:
         self.default_agent = default_agent
         self._live: dict[str, _Live] = {}
         self._reserved = 0
+        self._reserving: dict[str, int] = {}  # opens under way per client
+        self._opening: set[str] = set()  # ids of the sessions being opened
         self._created = 0
         self._guard = threading.Lock()  # the dicts and counters below
         self._builders: dict[Path, threading.Lock] = {}
@@ -227,6 +260,8 @@ class SessionPool:
         self._param_cache: dict[str, Any] = {}
         self._max_chars: int | None = None
         self._closed = False
+        self._sweeper: threading.Thread | None = None
+        self._stop_sweeping = threading.Event()
 
     # ----------------------------------------------------------------- helpers
 
@@ -302,6 +337,15 @@ class SessionPool:
             others = [s for s in self._live.values() if s.key == key and s.id != session_id]
         return any(x.identifier == learned.identifier for s in others for x in list(s.agent.learned))
 
+    def unconfirmed_names(self, workspace: str | os.PathLike[str]) -> frozenset[str]:
+        """The identifiers live dialogs on ``workspace`` learned and no dialog has confirmed: in its KB
+        for now, but one visitor's, and undone if that dialog ends unconfirmed."""
+        key = Path(workspace).resolve()
+        with self._guard:
+            confirmed = set(self._confirmed.get(key, set()))
+            live = [s for s in self._live.values() if s.key == key]
+        return frozenset(x.identifier for s in live for x in list(s.agent.learned) if x.identifier not in confirmed)
+
     def warm(self) -> str:
         """Build one agent (and throw it away) so the first session does not wait for a policy; return its origin.
 
@@ -358,8 +402,11 @@ class SessionPool:
 
     # ----------------------------------------------------------------- sessions
 
-    def open(self, agent: str | None = None, participant: str | None = None) -> Opened:
+    def open(self, agent: str | None = None, participant: str | None = None, client: str | None = None) -> Opened:
         """Start a dialog: the agent ``agent`` (default :attr:`default_agent`) or the participant's next trial.
+
+        ``client`` is who asks (the HTTP layer passes the client address); one client holds at most
+        :attr:`Limits.max_sessions_per_client` live dialogs.
 
         Raises:
             InvalidRequest: an unknown agent, or an agent given with a participant (the
@@ -367,6 +414,7 @@ class SessionPool:
             UnknownParticipant: no such participant.
             TrialsDone: the participant has had all their dialogs.
             TooManySessions: :attr:`Limits.max_sessions` dialogs are live.
+            TooManyOpens: ``client`` holds :attr:`Limits.max_sessions_per_client` live dialogs.
         """
         if participant is not None and agent is not None:
             raise InvalidRequest("a participant's dialogs use the agent of their assignment; leave 'agent' out")
@@ -379,6 +427,11 @@ class SessionPool:
                 raise TooManySessions("the service is shutting down")
             if len(self._live) + self._reserved >= self.limits.max_sessions:
                 raise TooManySessions(f"{self.limits.max_sessions} dialogs are under way; please try again in a few minutes")
+            if client is not None:
+                held = sum(1 for s in self._live.values() if s.client == client) + self._reserving.get(client, 0)
+                if held >= self.limits.max_sessions_per_client:
+                    raise TooManyOpens(f"you have {held} dialogs under way (at most {self.limits.max_sessions_per_client}); "
+                                       "finish one, or wait until idle ones end", retry_after=min(60.0, self.limits.idle_seconds))
             trial = trials = None
             name = agent or self.default_agent
             if participant is not None:
@@ -386,6 +439,9 @@ class SessionPool:
                 # the session row claims the trial at once, so a second tab gets the next one
                 self.store.add_session(session_id, name, participant=participant, trial=trial)
             self._reserved += 1
+            self._opening.add(session_id)
+            if client is not None:
+                self._reserving[client] = self._reserving.get(client, 0) + 1
             seed = self._seed + self._created
             self._created += 1
         try:
@@ -396,18 +452,37 @@ class SessionPool:
             text = bot.start()
             action = bot.turns[-1].get("action") if bot.turns else None  # start() logged its move
             self.store.add_turn(session_id, 0, None, text, action)
-        except BaseException:
+        except BaseException as exc:
             with self._guard:
                 self._reserved -= 1
-            if self.store.session(session_id) is not None:
-                self.store.update_session(session_id, finished=utc_now())
+                self._opening.discard(session_id)
+                self._unreserve(client)
+            try:
+                if self.store.session(session_id) is not None:
+                    self.store.update_session(session_id, finished=utc_now())
+            except (OSError, WebError):  # a full disk: the row stays unfinished, the error below says why
+                pass
+            if isinstance(exc, OSError) and not isinstance(exc, StorageFull) and storage_full(exc):
+                raise StorageFull("the server's disk is full: no dialog can start now; please try again in a few minutes") from None
             raise
         live = _Live(session_id, bot, name, workspace.resolve(), participant, trial)
         live.last_used = self._clock()
+        live.client = client
         with self._guard:
             self._reserved -= 1
+            self._opening.discard(session_id)
+            self._unreserve(client)
             self._live[session_id] = live
         return Opened(session_id, text, trial, trials, action)
+
+    def _unreserve(self, client: str | None) -> None:
+        """One open of ``client`` is no longer under way (call with the guard held)."""
+        if client is not None:
+            left = self._reserving.get(client, 0) - 1
+            if left > 0:
+                self._reserving[client] = left
+            else:
+                self._reserving.pop(client, None)
 
     def _get(self, session_id: str) -> _Live:
         with self._guard:
@@ -425,10 +500,16 @@ class SessionPool:
         Raises:
             UnknownSession: no such live session (never opened, or expired).
             SessionDone: the dialog has ended.
-            InvalidRequest: ``text`` is not a string of 1 .. max_input_chars characters.
+            InvalidRequest: ``text`` is not a non-empty string.
+            LineTooLong: ``text`` is over :attr:`max_input_chars` (:func:`dialog.nlg.too_long` says so).
         """
-        if not isinstance(text, str) or not text or len(text) > self.max_input_chars:
+        if not isinstance(text, str) or not text:
             raise InvalidRequest(f"text must be 1 to {self.max_input_chars} characters")
+        from dialog.nlg import too_long
+
+        refusal = too_long(text, self.max_input_chars)
+        if refusal is not None:  # refused whole, in the robot's words; the agent does not hear it
+            raise LineTooLong(refusal)
         live = self._get(session_id)
         with live.lock:
             with self._guard:
@@ -436,6 +517,10 @@ class SessionPool:
             if gone:
                 self._get(session_id)  # raises SessionDone or UnknownSession (expired)
             agent = live.agent
+            if live.unsaved is not None:
+                kept = self._save_unsaved(live)
+                if kept is not None and kept[0] == text:  # the line sent again after a full disk
+                    return kept[1]
             if agent.done:
                 raise SessionDone("this dialog has ended; start a new one")
             live.last_used = self._clock()
@@ -453,10 +538,32 @@ class SessionPool:
             live.last_used = self._clock()
             reply = Reply(response.text, response.done, request_json(response.request), tuple(learned_json(response.learned)),
                           bool(response.confirmed), response.action)
-            self.store.add_turn(session_id, live.turns, text, response.text, response.action)
-            if response.done:
-                self._finish(live, reply)
+            live.unsaved = (text, reply, False)
+            self._save_unsaved(live)
             return reply
+
+    def _save_unsaved(self, live: _Live) -> tuple[str, Reply, bool] | None:
+        """Store the turn the agent answered last (and the outcome, when it ended the dialog); return
+        what was stored. Call with the session's lock held.
+
+        Raises:
+            StorageFull: the disk is full; the turn stays in ``live.unsaved`` for the next try.
+        """
+        assert live.unsaved is not None
+        text, reply, stored = live.unsaved
+        try:
+            if not stored:
+                self.store.add_turn(live.id, live.turns, text, reply.text, reply.action)
+                live.unsaved = (text, reply, True)
+            if reply.done:
+                self._finish(live, reply)
+        except (OSError, StorageFull) as exc:
+            if not storage_full(exc):
+                raise
+            raise StorageFull("the server's disk is full: your line was heard but could not be stored; "
+                              "please send it again in a few minutes") from None
+        kept, live.unsaved = live.unsaved, None
+        return kept
 
     def _finish(self, live: _Live, reply: Reply) -> None:
         """Record the outcome and let the session go; a confirmed dialog's names are kept from now on."""
@@ -468,9 +575,28 @@ class SessionPool:
             if reply.confirmed:
                 self._confirmed.setdefault(live.key, set()).update(x["identifier"] for x in reply.learned)
             self._live.pop(live.id, None)
+        self._prune_runs()
+
+    def _prune_runs(self) -> None:
+        """With a per-session study: remove the copies of ended dialogs but the newest ``Limits.keep_runs``."""
+        if self.study is None or getattr(self.study, "kb", "shared") != "per-session":
+            return
+        from dialog.web.study import prune_runs
+
+        with self._guard:
+            live = set(self._live) | set(self._opening)
+        try:
+            prune_runs(self.workspace, self.limits.keep_runs, live)
+        except OSError:  # a copy that cannot be removed now goes with a later one
+            pass
 
     def _end(self, live: _Live) -> None:
         """End an abandoned dialog as if the person said "bye" (what it learned unconfirmed is undone)."""
+        if live.unsaved is not None:
+            try:
+                self._save_unsaved(live)
+            except StorageFull:
+                pass
         try:
             if not live.agent.done:
                 live.agent.respond("bye")
@@ -482,6 +608,7 @@ class SessionPool:
             self.store.update_session(live.id, done=False, confirmed=False, learned=[], turns=live.turns, finished=utc_now())
         except WebError:
             pass
+        self._prune_runs()
 
     def expire(self) -> int:
         """End the dialogs idle for ``Limits.idle_seconds`` or more; return how many ended."""
@@ -500,11 +627,34 @@ class SessionPool:
                 live.lock.release()
         return ended
 
+    def start_sweeping(self) -> None:
+        """End idle dialogs on a timer: a daemon thread calls :meth:`expire` every
+        :attr:`Limits.sweep_interval` seconds until :meth:`close` (a second call does nothing), and
+        removes the per-session copies of ended dialogs past ``Limits.keep_runs``."""
+        with self._guard:
+            if self._sweeper is not None or self._closed:
+                return
+            self._sweeper = threading.Thread(target=self._sweep, name="ccgdialog-idle-sweep", daemon=True)
+        self._sweeper.start()
+
+    def _sweep(self) -> None:
+        self._prune_runs()  # copies an earlier server left
+        while not self._stop_sweeping.wait(self.limits.sweep_interval):
+            try:
+                self.expire()
+                self._prune_runs()
+            except Exception:  # a sweep that fails (a store gone) tries again next time
+                pass
+
     def close(self) -> None:
-        """End every live dialog (unconfirmed names are undone) and refuse new ones."""
+        """End every live dialog (unconfirmed names are undone), stop the idle sweep and refuse new dialogs."""
+        self._stop_sweeping.set()
         with self._guard:
             self._closed = True
             live = list(self._live.values())
+            sweeper = self._sweeper
+        if sweeper is not None and sweeper is not threading.current_thread():
+            sweeper.join(timeout=30)
         for session in live:
             with session.lock:
                 self._end(session)

@@ -29,6 +29,7 @@ The tables (``schema_version`` 1)::
 from __future__ import annotations
 
 import datetime as _dt
+import errno
 import json
 import os
 import sqlite3
@@ -38,9 +39,17 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
-from dialog.web.errors import ParticipantExists, SessionExists, StoreError, SurveyExists, UnknownParticipant, UnknownSession
+from dialog.web.errors import (
+    ParticipantExists,
+    SessionExists,
+    StorageFull,
+    StoreError,
+    SurveyExists,
+    UnknownParticipant,
+    UnknownSession,
+)
 
-__all__ = ["SCHEMA_VERSION", "STORE_FILE", "StudyStore", "utc_now"]
+__all__ = ["SCHEMA_VERSION", "STORE_FILE", "StudyStore", "storage_full", "utc_now"]
 
 #: The version of the tables below, kept in ``meta``; a store of another version is refused.
 SCHEMA_VERSION = 1
@@ -93,6 +102,20 @@ CREATE INDEX IF NOT EXISTS sessions_by_participant ON sessions(participant);
 _JSON_COLUMNS = {"conditions", "request", "learned"}
 _BOOL_COLUMNS = {"done", "confirmed"}
 _UPDATABLE = ("done", "confirmed", "request", "learned", "turns", "finished")
+
+
+#: The errnos of a full disk or quota.
+_FULL_ERRNOS = frozenset({errno.ENOSPC, errno.EDQUOT})
+
+
+def storage_full(exc: BaseException) -> bool:
+    """Whether ``exc`` says the disk or the quota is full (an ``OSError`` of ``ENOSPC`` / ``EDQUOT``,
+    or SQLite's ``SQLITE_FULL``)."""
+    if isinstance(exc, StorageFull):
+        return True
+    if isinstance(exc, sqlite3.Error):
+        return getattr(exc, "sqlite_errorcode", None) == sqlite3.SQLITE_FULL or "disk is full" in str(exc)
+    return isinstance(exc, OSError) and exc.errno in _FULL_ERRNOS
 
 
 def utc_now() -> str:
@@ -191,20 +214,78 @@ class StudyStore:
     def _write(self) -> Iterator[sqlite3.Connection]:
         """One write transaction: taken at once (``IMMEDIATE``), committed whole or rolled back."""
         conn = self._connection()
-        conn.execute("BEGIN IMMEDIATE")
         try:
-            yield conn
-        except BaseException:
-            conn.execute("ROLLBACK")
-            raise
-        conn.execute("COMMIT")
+            conn.execute("BEGIN IMMEDIATE")
+            try:
+                yield conn
+            except BaseException:
+                try:
+                    conn.execute("ROLLBACK")
+                except sqlite3.OperationalError:  # SQLite rolled back itself (a full disk does that)
+                    pass
+                raise
+            conn.execute("COMMIT")
+        except (OSError, sqlite3.Error) as exc:
+            if not storage_full(exc) or isinstance(exc, StorageFull):
+                raise
+            if conn.in_transaction:  # a COMMIT that failed leaves the transaction open
+                try:
+                    conn.execute("ROLLBACK")
+                except sqlite3.OperationalError:
+                    pass
+            raise StorageFull(f"{self.path}: the disk is full; nothing of this change was stored") from None
 
     def _query(self, sql: str, args: Sequence[Any] = ()) -> list[dict[str, Any]]:
         cursor = self._connection().execute(sql, tuple(args))
         return [_row(cursor, values) for values in cursor.fetchall()]
 
+    def checkpoint(self) -> None:
+        """Write the write-ahead log into the database file and empty it (``wal_checkpoint(TRUNCATE)``), so
+        the ``.sqlite3`` file alone holds everything (a copy without its ``-wal`` file is whole).
+
+        Raises:
+            StoreError: the store is closed.
+        """
+        try:
+            self._connection().execute("PRAGMA wal_checkpoint(TRUNCATE)").fetchall()
+        except sqlite3.OperationalError:  # busy readers: SQLite checkpoints what it can, later
+            pass
+
+    def backup(self, target: str | os.PathLike[str]) -> Path:
+        """A consistent copy of the store in ``target`` (SQLite's online backup: the tables as one
+        transaction saw them, whatever writers do meanwhile), written next to it and renamed into place.
+
+        Returns the path written.
+
+        Raises:
+            StoreError: the store is closed, or the copy cannot be written (with the reason).
+        """
+        target = Path(target)
+        partial = target.with_name(f".{target.name}.{os.getpid()}.partial")
+        try:
+            partial.unlink(missing_ok=True)
+            copy = sqlite3.connect(partial)
+            try:
+                self._connection().backup(copy)
+                copy.execute("PRAGMA journal_mode=DELETE")  # one self-contained file, no -wal beside it
+            finally:
+                copy.close()
+            os.replace(partial, target)
+        except (OSError, sqlite3.Error) as exc:
+            partial.unlink(missing_ok=True)
+            if storage_full(exc):
+                raise StorageFull(f"{target}: the disk is full; no backup was written") from None
+            raise StoreError(f"{target}: cannot write the backup ({exc})") from None
+        return target
+
     def close(self) -> None:
-        """Close every connection of the store (any thread's); later calls raise :class:`StoreError`."""
+        """Checkpoint the write-ahead log (:meth:`checkpoint`) and close every connection of the store (any
+        thread's); later calls raise :class:`StoreError`."""
+        if not self._closed:
+            try:
+                self.checkpoint()
+            except (StoreError, sqlite3.Error):
+                pass
         with self._guard:
             self._closed = True
             connections, self._connections = self._connections, []

@@ -35,7 +35,7 @@ import re
 import shutil
 import tempfile
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Collection, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from types import SimpleNamespace
@@ -48,6 +48,7 @@ __all__ = [
     "Card",
     "DESIGNS",
     "KB_MODES",
+    "NEGATIVE_QUESTIONS",
     "PRESETS",
     "QUESTIONS",
     "SCALE",
@@ -58,9 +59,11 @@ __all__ = [
     "UNKNOWN_PEOPLE",
     "assign",
     "base_workspace",
+    "good_direction",
     "init_study",
     "load_study",
     "parse_study",
+    "prune_runs",
     "session_workspace",
     "study_dir",
     "validate_session_id",
@@ -73,6 +76,23 @@ QUESTIONS: tuple[str, ...] = (
     "The robot frustrated me",
     "I would use the robot in the future",
 )
+#: The statements worded against the robot: for these "strongly disagree" is the good answer.
+NEGATIVE_QUESTIONS: frozenset[str] = frozenset({"The robot frustrated me"})
+
+
+def good_direction(question: str) -> int:
+    """``+1`` when agreeing with ``question`` speaks for the robot, ``-1`` when disagreeing does
+    (a statement of :data:`NEGATIVE_QUESTIONS`, or one that says the robot frustrated or annoyed).
+
+    >>> [good_direction(q) for q in QUESTIONS]
+    [1, 1, -1, 1]
+    """
+    text = question.strip().lower()
+    if question in NEGATIVE_QUESTIONS or any(word in text for word in ("frustrat", "annoy", "confus")):
+        return -1
+    return 1
+
+
 #: The response labels, 0 .. 4.
 SCALE: tuple[str, ...] = ("strongly disagree", "disagree", "neutral", "agree", "strongly agree")
 #: The study designs.
@@ -162,6 +182,13 @@ class StudyConfig:
     def cards(self) -> dict[str, list[dict[str, Any]]]:
         """``{"items": [{"id", "name", "known"}, ...], "people": [...]}`` (a fresh dict each time)."""
         return {"items": [c.to_json() for c in self.items], "people": [c.to_json() for c in self.people]}
+
+    @property
+    def shown_cards(self) -> dict[str, list[dict[str, Any]]]:
+        """The cards as participants may see them: ``{"items": [{"id", "name"}, ...], "people": [...]}``,
+        sorted by name, with nothing that tells a name the robot knows from one it does not."""
+        return {kind: sorted(({"id": c.id, "name": c.name} for c in cards), key=lambda c: (c["name"].casefold(), c["id"]))
+                for kind, cards in (("items", self.items), ("people", self.people))}
 
     def assign(self, index: int, rng: random.Random | None = None) -> tuple[str, ...]:
         """The condition order of the ``index``-th participant (0-based); see :func:`assign`."""
@@ -489,6 +516,49 @@ def session_workspace(workspace: str | os.PathLike[str], config: StudyConfig | N
     finally:
         shutil.rmtree(staging.parent, ignore_errors=True)
     return target
+
+
+def prune_runs(workspace: str | os.PathLike[str], keep: int, live: Collection[str] = (), *,
+               stale_seconds: float = 3600.0) -> int:
+    """Remove the per-session copies (``W/study/runs/<session>/``) of ended dialogs but the ``keep`` newest,
+    and staging folders of copies that were never finished (older than ``stale_seconds``); return how
+    many were removed.
+
+    A copy is only the dialog's working state: the store has its every turn and outcome, so an ended
+    dialog's copy is kept for a while to look into, not for the record. ``live`` are the sessions
+    still under way, never removed.
+
+    Raises:
+        ValueError: for a negative ``keep``.
+    """
+    if not isinstance(keep, int) or isinstance(keep, bool) or keep < 0:
+        raise ValueError(f"keep must be an integer >= 0, found {keep!r}")
+    runs = study_dir(workspace) / "runs"
+    try:
+        entries = list(os.scandir(runs))
+    except OSError:  # no runs yet
+        return 0
+    now = time.time()
+    ended: list[tuple[float, str, str]] = []
+    stale: list[str] = []
+    for entry in entries:
+        try:
+            if not entry.is_dir(follow_symlinks=False):
+                continue
+            mtime = entry.stat(follow_symlinks=False).st_mtime
+        except OSError:
+            continue
+        if entry.name.startswith("."):
+            if now - mtime > stale_seconds:
+                stale.append(entry.path)
+        elif entry.name not in live:
+            ended.append((mtime, entry.name, entry.path))
+    ended.sort(reverse=True)
+    removed = 0
+    for path in stale + [path for _, _, path in ended[keep:]]:
+        shutil.rmtree(path, ignore_errors=True)
+        removed += not os.path.exists(path)
+    return removed
 
 
 def _warm_up(workspace: Path, items: tuple[Card, ...], people: tuple[Card, ...], scratch: Path,
