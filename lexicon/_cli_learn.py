@@ -16,6 +16,8 @@ import sys
 from collections.abc import Callable
 from pathlib import Path
 
+from lexicon import _cli_options as options
+
 __all__ = ["COMMANDS", "dump", "list_learned"]
 
 
@@ -119,7 +121,7 @@ def _forget(args: argparse.Namespace) -> int:
 def _learn_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--keep", action="store_true", help="start from the current learned words instead of from none")
     p.add_argument("--epochs", type=int, default=None, help="perceptron passes over the pairs")
-    p.add_argument("--seed", type=int, default=0, help="seed of the pair order (default 0)")
+    p.add_argument("--seed", type=options.seed, default=0, help="seed of the pair order (default 0)")
 
 
 def _learn(args: argparse.Namespace) -> int:

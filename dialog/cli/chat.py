@@ -14,6 +14,8 @@ import tempfile
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, TextIO
 
+from lexicon import _cli_options as options
+
 if TYPE_CHECKING:
     from dialog.agent import Agent
 
@@ -31,7 +33,7 @@ def register(subparsers: Any) -> None:
         ),
     )
     p.add_argument("--workspace", type=Path, default=None, help="the robot's workspace (default: $CCGDIALOG_WORKSPACE, else the default workspace)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the random observations for answers that do not parse")
+    p.add_argument("--seed", type=options.seed, default=0, help="seed of the random observations for answers that do not parse")
     p.add_argument("--explain", action="store_true", help="after each turn show top beliefs, entropies, EF count (lines marked '[explain]')")
     p.add_argument(
         "--demo",
@@ -39,7 +41,7 @@ def register(subparsers: Any) -> None:
         help="run a whole dialog with a built-in scripted user who wants coffee for Nate, a person the robot does not know "
         "(in a fresh temporary workspace unless --workspace is given)",
     )
-    p.add_argument("--max-turns", type=int, default=None, help="end the dialog after this many turns")
+    p.add_argument("--max-turns", type=options.count, default=None, help="end the dialog after this many turns")
     p.add_argument(
         "--speaker",
         default=None,

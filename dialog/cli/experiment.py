@@ -24,6 +24,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from lexicon import _cli_options as options
+
 #: The runner's ``DEFAULT_SOLVE_ITERATIONS``, written out so that building the parser (``--help``)
 #: does not import the runner and with it numpy and the solver (a test checks that the two agree).
 DEFAULT_SOLVE_ITERATIONS = 40
@@ -35,7 +37,7 @@ def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--level", choices=("observation", "language"), default="observation",
                    help="observation: answers drawn from the knowledge-track model (as the paper); "
                         "language: answers in words through the parser (default: observation)")
-    p.add_argument("--seed", type=int, default=0, help="root seed (default 0)")
+    p.add_argument("--seed", type=options.seed, default=0, help="root seed (default 0)")
     p.add_argument("--profile", choices=("paper", "paper-printed", "tuned", "fitted"), default="tuned",
                    help="what every agent shares: paper = the authors' experiment code (rewards +-40, "
                         "tau_b = 1 - the printed formula, h quadratic in |I|*|R|, their EF count and cycle: "
@@ -88,8 +90,8 @@ def register(subparsers: Any) -> None:
     )
     s.add_argument("--kb-size", default="17", help="|KB| (n*n + 1) or a shape such as 4x5 (default 17)")
     s.add_argument("--agent", default="dual-track", help="agent variant ('ccgdialog experiment --list-agents' lists them)")
-    s.add_argument("--trials", type=int, default=1, help="number of dialogs (default 1)")
-    s.add_argument("--first", type=int, default=0, help="index of the first trial (default 0)")
+    s.add_argument("--trials", type=options.count, default=1, help="number of dialogs (default 1)")
+    s.add_argument("--first", type=options.seed, default=0, help="index of the first trial (default 0)")
     s.add_argument("--policies", default=None, help="directory whose policies/ caches solved policies (default: the workspace)")
     _common(s)
     s.set_defaults(func=_simulate)
@@ -100,14 +102,14 @@ def register(subparsers: Any) -> None:
         description="Run trials per agent and |KB| size in parallel; write results.json, results.csv, "
                     "summary.md and PNG figures to --out.",
     )
-    e.add_argument("--trials", type=int, default=3000, help="trials per agent and size (default 3000)")
+    e.add_argument("--trials", type=options.count, default=3000, help="trials per agent and size (default 3000)")
     e.add_argument("--kb-sizes", default="17,26,37", help="comma-separated |KB| sizes or shapes (default 17,26,37)")
     e.add_argument("--shapes", default=None, metavar="IxP,...",
                    help="comma-separated domain shapes, items x people, e.g. 20x50,50x200 (instead of --kb-sizes); "
                         "shapes above 10x10 requests get the summary policy unless --policy says otherwise")
-    e.add_argument("--batches", type=int, default=5, help="batches for mean/std (default 5)")
+    e.add_argument("--batches", type=options.count, default=5, help="batches for mean/std (default 5)")
     e.add_argument("--agents", default="all", help="comma-separated agent names or 'all' (default all)")
-    e.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="worker processes (default: all cores)")
+    e.add_argument("--jobs", type=options.count, default=os.cpu_count() or 1, help="worker processes (default: all cores)")
     e.add_argument("--out", default="experiment-results", help="output directory (default experiment-results)")
     e.add_argument("--policies", default=None, help="directory whose policies/ caches solved policies (default: --out)")
     e.add_argument("--no-progress", action="store_true", help="no progress on stderr (the same as --progress none)")
@@ -129,7 +131,7 @@ def register(subparsers: Any) -> None:
 
 
 def _learning_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--seed", type=int, default=0, help="seed of the simulated users and the agent (default 0)")
+    p.add_argument("--seed", type=options.seed, default=0, help="seed of the simulated users and the agent (default 0)")
     p.add_argument("--checkpoints", default="0,10,50,200", help="N values, comma-separated (default 0,10,50,200)")
     p.add_argument("--held-out", type=int, default=200, help="held-out paraphrases for parse accuracy (default 200)")
     p.add_argument("--eval-dialogs", type=int, default=30,

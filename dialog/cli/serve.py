@@ -20,6 +20,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from lexicon import _cli_options as options
+
 __all__ = ["ADMIN_TOKEN_ENV", "bind_socket", "register"]
 
 #: The environment variable an admin token may come from.
@@ -42,9 +44,9 @@ def register(subparsers: Any) -> None:
     p.add_argument("--port", type=int, default=8000, help="the port (default 8000; 0: any free port)")
     p.add_argument("--admin-token", default=None,
                    help=f"the token of the report and export endpoints (default: ${ADMIN_TOKEN_ENV}, else a random one, printed)")
-    p.add_argument("--max-sessions", type=int, default=200, help="live dialogs at once (default 200; one more gets a 503)")
-    p.add_argument("--idle-minutes", type=float, default=30.0, help="a dialog without a turn for this long ends (default 30)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the agents (the k-th dialog gets seed + k)")
+    p.add_argument("--max-sessions", type=options.count, default=200, help="live dialogs at once (default 200; one more gets a 503)")
+    p.add_argument("--idle-minutes", type=options.positive_number, default=30.0, help="a dialog without a turn for this long ends (default 30)")
+    p.add_argument("--seed", type=options.seed, default=0, help="seed of the agents (the k-th dialog gets seed + k)")
     p.add_argument("--no-warm", action="store_true", help="do not build an agent before serving (start faster, first dialog slower)")
     p.add_argument("--transcripts", action="store_true",
                    help="also write each dialog's JSON-lines transcript to W/transcripts/ (the store has every turn anyway)")

@@ -21,6 +21,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from lexicon import _cli_options as options
+
 __all__ = ["register"]
 
 #: The presets' names, written out so that building the parser imports nothing of the study module.
@@ -56,7 +58,7 @@ def register(subparsers: Any) -> None:
     )
     _workspace_arguments(init)
     init.add_argument("--preset", required=True, choices=_PRESETS, help="the study design")
-    init.add_argument("--seed", type=int, default=0, help="seed of the participants' assignment (default 0)")
+    init.add_argument("--seed", type=options.seed, default=0, help="seed of the participants' assignment (default 0)")
     init.add_argument("--kb", choices=_KB_MODES, default="per-session",
                       help="per-session (default): every dialog on a fresh copy of the base domain, as in the paper; "
                            "shared: dialogs learn into the workspace's own KB")
