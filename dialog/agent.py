@@ -385,6 +385,16 @@ def _models(requests: tuple[Request, ...], workspace: Path, policy: str, noise_m
             build_knowledge_model(requests, params, both_unknown=True, implicit=implicit), kind)
 
 
+def _without_surrogates(text: str) -> str:
+    """``text`` with lone surrogates replaced by U+FFFD: bytes that were not UTF-8 (carried as
+    ``surrogateescape`` code points, or sent as ``"\\udcff"`` in JSON) cannot be written to a
+    transcript or the study's store, and the dialog should go on rather than fail there."""
+    try:
+        return text.encode("utf-8", errors="surrogateescape").decode("utf-8", errors="replace")
+    except UnicodeEncodeError:  # a surrogate that stands for no byte
+        return text.encode("utf-8", errors="surrogatepass").decode("utf-8", errors="replace")
+
+
 class Agent:
     """A dialog agent on a workspace (see the module docstring).
 
@@ -758,7 +768,7 @@ class Agent:
             raise AgentError("the dialog has ended; start a new agent")
         # A policy solved in the background since the last turn takes over now, between turns.
         replaced = self._take_background()
-        raw = "" if text is None else str(text)
+        raw = "" if text is None else _without_surrogates(str(text))
         line = raw[: self.params.max_input_chars]
         truncated = len(raw) > len(line)
         self._line_now = line

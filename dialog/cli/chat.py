@@ -138,6 +138,9 @@ def run_chat(
         except ImportError:  # pragma: no cover - platform without readline
             pass
     agent: Agent | None = None
+    lines_read = 0
+    if interactive:
+        _replace_bad_bytes(inp)
     previous = _stop_on_signals()
     try:
         try:
@@ -171,7 +174,8 @@ def run_chat(
                     _quietly(err, "\n(input ended before the dialog did)")
                     return 1
             else:
-                raw = inp.readline()
+                lines_read += 1
+                raw = _read_line(inp, err, lines_read)
                 if raw == "":
                     _abandon(agent, out)
                     if agent.confirmed:  # only the word question was left: the request stands
@@ -218,6 +222,31 @@ def run_chat(
         bars.close()
         if tmp is not None:
             tmp.cleanup()
+
+
+def _read_line(inp: TextIO, err: TextIO, number: int) -> str:
+    """The next line of ``inp`` (``""`` at its end). Bytes that are not UTF-8 (a file in another
+    encoding, a mangled paste) become U+FFFD replacement characters, with a note on ``err``, and the
+    dialog goes on: the robot hears an unknown word there, as it would for a typo."""
+    buffer = getattr(inp, "buffer", None)
+    if buffer is None:  # a text stream of Python's own (a test's StringIO): it holds text already
+        return inp.readline()
+    raw = buffer.readline()
+    try:
+        return str(raw.decode("utf-8"))
+    except UnicodeDecodeError as exc:
+        _print(err, f"(line {number}: not UTF-8 text (byte 0x{raw[exc.start]:02x}); read with replacement characters)")
+        return str(raw.decode("utf-8", errors="replace"))
+
+
+def _replace_bad_bytes(inp: TextIO) -> None:
+    """Let ``input()`` read bytes that are not UTF-8 as replacement characters instead of failing."""
+    reconfigure = getattr(inp, "reconfigure", None)
+    if reconfigure is not None:
+        try:
+            reconfigure(errors="replace")
+        except (ValueError, OSError):  # pragma: no cover - a stream already read from
+            pass
 
 
 def _finish_background(agent: Agent, err: TextIO) -> None:
