@@ -4,11 +4,26 @@ from __future__ import annotations
 
 import copy
 import functools
+import os
 from typing import Any
 
 import yaml
 
-__all__ = ["read_yaml"]
+from grammars import WorkspaceFileError, read_workspace_text
+
+__all__ = ["read_workspace_yaml_text", "read_yaml"]
+
+
+def read_workspace_yaml_text(path: str | os.PathLike[str], workspace: str | os.PathLike[str], error: type[Exception]) -> str:
+    """The text of the workspace's YAML file ``path``; a symbolic link out of the workspace, bytes that
+    are not UTF-8 or a file that cannot be read become ``error("path: ...")`` (one line, nothing of a
+    link's target quoted)."""
+    try:
+        return read_workspace_text(path, workspace)
+    except WorkspaceFileError as exc:
+        raise error(str(exc)) from None
+    except OSError as exc:
+        raise error(f"{os.fspath(path)}: cannot read: {exc.strerror or exc}") from None
 
 
 def read_yaml(text: str, origin: str, error: type[Exception]) -> Any:

@@ -52,7 +52,7 @@ from typing import Any
 import numpy as np
 
 from dialog import _agent_backends as backends
-from dialog._yaml import read_yaml
+from dialog._yaml import read_workspace_yaml_text, read_yaml
 from dialog.errors import DialogError
 from dialog.growth import give_words_to_entities, give_words_to_roles
 from dialog.manager import (
@@ -83,6 +83,7 @@ from dialog.observe import (
 )
 from dialog.ready import BackgroundSolve
 from grammars import Journal, Undo, atomic_write, crash_point, default_workspace, domain_file, recover_workspace
+from kb.readiness import require_requests
 from kb.request import Request
 
 __all__ = [
@@ -184,7 +185,7 @@ def load_agent_params(
     if workspace is not None:
         path = Path(workspace) / "agent.yaml"
         if path.is_file():
-            sources.append((read_yaml(path.read_text(encoding="utf-8"), str(path), AgentError), str(path)))
+            sources.append((read_yaml(read_workspace_yaml_text(path, workspace, AgentError), str(path), AgentError), str(path)))
     agent: dict[str, Any] = {}
     manager: dict[str, Any] = {}
     for data, origin in sources:
@@ -461,6 +462,7 @@ class Agent:
         #: The recipe of the last solve from scratch per model fingerprint (see :func:`solve_recipe`).
         self.recipes: dict[str, str] = {}
         self.kb = backends.open_kb(self.workspace)
+        require_requests(self.kb)  # one clear line, not a traceback from building an empty model
         self.grammar = backends.load_grammar(self.workspace)
         # Keep KB and lexicon in step: an entity or role the KB knows but no word names (added with a
         # plain KnowledgeBase, a user .lp file, a crash between the two writes) gets its word.

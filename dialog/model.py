@@ -45,7 +45,7 @@ from typing import TYPE_CHECKING, Any, Literal
 import numpy as np
 import scipy.sparse as sp
 
-from dialog._yaml import read_yaml
+from dialog._yaml import read_workspace_yaml_text, read_yaml
 from dialog.pomdp.belief import marginal
 from dialog.errors import ModelParamsError
 from dialog.pomdp import POMDP, POMDPError
@@ -311,11 +311,9 @@ def _read_workspace_yaml(workspace: str | os.PathLike[str] | None) -> tuple[str,
     path = Path(workspace) / "dialog.yaml"
     if not path.exists():
         return None
-    try:  # a directory or an unreadable file is an error, never silently the defaults
-        return path.read_text(encoding="utf-8"), str(path)
-    except (OSError, UnicodeDecodeError) as exc:
-        reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
-        raise ModelParamsError(f"{path}: cannot read: {reason}") from None
+    # a directory, an unreadable file, a link out of the workspace, bytes that are not UTF-8: an
+    # error, never silently the defaults
+    return read_workspace_yaml_text(path, workspace, ModelParamsError), str(path)
 
 
 def _estimate(section: Any, origin: str, *keys: str) -> float | None:

@@ -30,7 +30,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from dialog._yaml import read_yaml
+from dialog._yaml import read_workspace_yaml_text, read_yaml
 from dialog.errors import DialogError
 from dialog.manager import Ask, Augment, Decision, Report, Reword, Stop
 from grammars import domain_file
@@ -130,7 +130,7 @@ class Templates:
         if workspace is not None:
             path = Path(workspace) / "nlg.yaml"
             if path.is_file():
-                _merge(data, _load_yaml(path.read_text(encoding="utf-8"), str(path)), str(path))
+                _merge(data, _load_yaml(read_workspace_yaml_text(path, workspace, NLGError), str(path)), str(path))
         _check(data, "templates")
         return cls(data, dict(names or {}), dict(kinds) if kinds is not None else _entity_kinds(workspace))
 

@@ -47,6 +47,7 @@ from grammars._files import (
 )
 from grammars._journal import JOURNAL_DIR, Journal, Recovery, Undo, crash_point, recover_workspace
 from grammars._lazy import lazy_face
+from grammars._reading import WorkspaceFileError, read_workspace_text, refuse_link_out
 
 __all__ = [
     "FileLockError",
@@ -57,6 +58,7 @@ __all__ = [
     "ResolvedWorkspace",
     "Undo",
     "WORKSPACE_ENV",
+    "WorkspaceFileError",
     "atomic_write",
     "crash_point",
     "default_workspace",
@@ -64,6 +66,8 @@ __all__ = [
     "domain_files",
     "file_lock",
     "lazy_face",
+    "read_workspace_text",
     "recover_workspace",
+    "refuse_link_out",
     "resolve_workspace",
 ]

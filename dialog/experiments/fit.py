@@ -654,11 +654,11 @@ def write_fitted(workspace: str | os.PathLike[str], fit: NoiseFit) -> Path:
     """
     import yaml
 
-    from dialog._yaml import read_yaml
+    from dialog._yaml import read_workspace_yaml_text, read_yaml
     from grammars import atomic_write
 
     path = Path(workspace) / "dialog.yaml"
-    text = path.read_text(encoding="utf-8") if path.exists() else ""
+    text = read_workspace_yaml_text(path, workspace, ModelParamsError) if path.exists() else ""
     data = read_yaml(text, str(path), ModelParamsError) if text.strip() else None
     if data is None:
         data = {}

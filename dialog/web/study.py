@@ -42,7 +42,7 @@ from types import SimpleNamespace
 from typing import Any
 
 from dialog.errors import DialogError, DialogFileError
-from grammars import atomic_write
+from grammars import WorkspaceFileError, atomic_write, read_workspace_text
 
 __all__ = [
     "Card",
@@ -299,9 +299,11 @@ def load_study(workspace: str | os.PathLike[str]) -> StudyConfig | None:
     """
     path = study_dir(workspace) / _CONFIG_FILE
     try:
-        text = path.read_text(encoding="utf-8")
+        text = read_workspace_text(path, workspace)
     except FileNotFoundError:
         return None
+    except WorkspaceFileError as exc:  # a link out of the workspace, bytes that are not UTF-8
+        raise StudyFileError(exc.message, exc.path) from None
     return parse_study(text, str(path))
 
 
