@@ -47,7 +47,7 @@ from grammars._files import (
 )
 from grammars._journal import JOURNAL_DIR, Journal, Recovery, Undo, crash_point, recover_workspace
 from grammars._lazy import lazy_face
-from grammars._reading import WorkspaceFileError, read_workspace_text, refuse_link_out
+from grammars._reading import WorkspaceFileError, link_out_of_workspace, read_workspace_text, refuse_link_out
 
 __all__ = [
     "FileLockError",
@@ -66,6 +66,7 @@ __all__ = [
     "domain_files",
     "file_lock",
     "lazy_face",
+    "link_out_of_workspace",
     "read_workspace_text",
     "recover_workspace",
     "refuse_link_out",

@@ -139,10 +139,12 @@ def atomic_write(path: str | os.PathLike[str], text: str | bytes) -> None:
             handle.flush()
             os.fsync(handle.fileno())
         os.replace(tmp, target)
-    except BaseException:
+    except BaseException as exc:
         # any failure (a full disk, an interrupt, a target that is a directory) leaves no temporary file
         with contextlib.suppress(OSError):
             os.unlink(tmp)
+        if isinstance(exc, IsADirectoryError):  # name the file asked for, not the temporary one
+            raise IsADirectoryError(errno.EISDIR, "expected a file, found a directory", str(target)) from None
         raise
     _fsync_dir(target.parent)
 

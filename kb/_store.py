@@ -241,7 +241,10 @@ class FileStore:
             raise KBError(str(exc)) from None
 
     def initialised(self) -> bool:
-        return (self.directory / ENTITY_FILE).is_file()
+        entities = self.directory / ENTITY_FILE
+        if entities.is_dir():  # never copy the shipped domain "over" it, nor name a temporary file
+            raise KBError(f"{entities}: expected a program file, found a directory; move it out of the kb directory")
+        return entities.is_file()
 
     def initialise(self, texts: Mapping[str, str] | None = None) -> None:
         """Copy the shipped default domain (or ``texts``) into the directory unless it holds a KB already.
@@ -269,6 +272,8 @@ class FileStore:
             return texts
         for name in names:
             path = self.directory / name
+            if grammars.link_out_of_workspace(path, self.workspace):  # never read (nor quote) what it points to
+                raise KBError(f"{path}: a symbolic link out of the workspace; refused")
             try:
                 raw = _read_regular(path)
             except FileNotFoundError:

@@ -30,6 +30,7 @@ __all__ = [
     "Lexeme",
     "LexiconError",
     "LexiconFile",
+    "LexiconFileError",
     "LexiconSyntaxError",
     "LexiconTypeError",
     "LexiconWriteError",
@@ -59,6 +60,7 @@ _EXPORTS = {
     "Lexeme": "lexicon.format",
     "LexiconError": "lexicon.errors",
     "LexiconFile": "lexicon.format",
+    "LexiconFileError": "lexicon.errors",
     "LexiconSyntaxError": "lexicon.errors",
     "LexiconTypeError": "lexicon.errors",
     "LexiconWriteError": "lexicon.errors",
@@ -85,7 +87,7 @@ __getattr__, __dir__ = lazy_face(__name__, _EXPORTS)
 
 
 if TYPE_CHECKING:  # the names as type checkers and editors see them
-    from lexicon.errors import LexiconError, LexiconSyntaxError, LexiconTypeError, LexiconWriteError
+    from lexicon.errors import LexiconError, LexiconFileError, LexiconSyntaxError, LexiconTypeError, LexiconWriteError
     from lexicon.format import (
         Entry,
         Lexeme,

@@ -16,6 +16,7 @@ from ccgparse.errors import PositionedError
 
 __all__ = [
     "LexiconError",
+    "LexiconFileError",
     "LexiconSyntaxError",
     "LexiconTypeError",
     "LexiconWriteError",
@@ -28,6 +29,11 @@ class LexiconError(PositionedError):
     Carries ``message``, ``path``, ``line``, ``column`` and ``source_line`` and renders
     as ``path:line:col: message`` with the line and a caret (:class:`ccgparse.errors.PositionedError`).
     """
+
+
+class LexiconFileError(LexiconError, ValueError):
+    """A workspace lexicon file the robot cannot work with: its base lexicon missing, empty or a
+    directory, or a symbolic link out of the workspace."""
 
 
 class LexiconSyntaxError(LexiconError, ValueError):

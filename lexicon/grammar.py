@@ -23,7 +23,7 @@ from pathlib import Path
 from ccgparse.lexentry import LexicalEntry
 from ccgparse.logic import Type, TypeHierarchy
 from ccgparse.parser import ParseResult, Parser, ParserConfig
-from grammars import atomic_write, default_workspace, domain_files, file_lock
+from grammars import atomic_write, default_workspace, domain_files, file_lock, link_out_of_workspace
 from lexicon.format import Lexeme, LexiconFile, _read_utf8, compile_entries, parse_lexicon, parse_types
 
 __all__ = [
@@ -258,16 +258,53 @@ def workspace_lexicon_dir(workspace: str | os.PathLike[str] | None = None) -> Pa
             raise NotADirectoryError(f"{place}: expected a directory for the lexicon, found a file")
     marker = directory / TYPES_FILE
     if marker.is_file() and lexicon_files(directory):
+        _check_workspace_lexicon(root, directory)
         return directory
     with file_lock(directory / ".lock"):
         if not (marker.is_file() and lexicon_files(directory)):
             for name, text in domain_files(LEXICON_SUFFIX).items():
-                if not (directory / name).exists():
+                if not os.path.lexists(directory / name):
                     atomic_write(directory / name, text)
             # types.txt last: its presence marks a complete copy.
-            if not marker.exists():
+            if not os.path.lexists(marker):
                 atomic_write(marker, domain_files(TYPES_FILE)[TYPES_FILE])
+    _check_workspace_lexicon(root, directory)
     return directory
+
+
+def _check_workspace_lexicon(root: Path, directory: Path) -> None:
+    """Refuse a workspace lexicon the robot cannot work with, instead of loading an empty grammar.
+
+    A lexicon file or ``types.txt`` that is a symbolic link out of the workspace is refused (its
+    target is never read). The shipped base file (``lexicon.ccg``) must be a file; and when it is
+    the only base file (the others being ``learned.ccg``, which holds learned words only), it must
+    be there and hold a statement: without it no request parses and the robot would say nothing
+    about why.
+
+    Raises:
+        LexiconFileError: ``WORKSPACE/lexicon/FILE: ...``, saying how to get the shipped file back.
+    """
+    from lexicon.errors import LexiconFileError
+    from lexicon.learn import LEARNED_FILE
+
+    for path in (*sorted(directory.glob(f"*{LEXICON_SUFFIX}")), directory / TYPES_FILE):
+        if link_out_of_workspace(path, root):
+            raise LexiconFileError("a symbolic link out of the workspace; refused", path=str(path))
+    base = [p for p in lexicon_files(directory) if p.name != LEARNED_FILE]
+    types = directory / TYPES_FILE
+    for name in domain_files(LEXICON_SUFFIX):
+        path = directory / name
+        again = f"to start again from the shipped one, remove it and {types} (learned words are kept)"
+        if path.is_dir():
+            raise LexiconFileError(f"expected the robot's base lexicon file, found a directory; {again}", path=str(path))
+        if any(p != path for p in base):
+            continue  # a lexicon of the workspace's own files: theirs to make
+        if not path.exists():
+            raise LexiconFileError(
+                "missing: the robot's base lexicon is gone (only learned words are left, so no request parses); "
+                f"to get the shipped one back, remove {types} (learned words are kept)", path=str(path))
+        if not any(line.strip() and not line.lstrip().startswith("#") for line in _read_utf8(path).splitlines()):
+            raise LexiconFileError(f"empty: the robot's base lexicon holds no words, so no request parses; {again}", path=str(path))
 
 
 def workspace_lexicon(workspace: str | os.PathLike[str] | None = None) -> Grammar:
