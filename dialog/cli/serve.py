@@ -106,6 +106,20 @@ def _handler(args: argparse.Namespace) -> int:
         sock.close()
 
 
+def _check_domain(pool: Any) -> None:
+    """Refuse to serve a KB that allows no request (one line, exit 1), also with ``--no-warm``: else
+    every session would fail on opening. A per-session study's dialogs run on its base domain."""
+    from kb import KnowledgeBase
+    from kb.readiness import require_requests
+
+    workspace = pool.workspace
+    if getattr(pool.study, "kb", "shared") == "per-session":
+        from dialog.web.study import base_workspace
+
+        workspace = base_workspace(pool.workspace)
+    require_requests(KnowledgeBase(workspace))
+
+
 def _serve(args: argparse.Namespace, sock: socket.socket) -> int:
     import uvicorn
 
@@ -117,6 +131,7 @@ def _serve(args: argparse.Namespace, sock: socket.socket) -> int:
     app = create_app(args.workspace, admin_token=token, limits=limits, seed=args.seed,
                      agent_params={"transcript": True} if args.transcripts else None)
     pool = app.state.pool
+    _check_domain(pool)
     if not args.no_warm:
         print("ccgdialog serve: preparing the agent ...", file=sys.stderr, flush=True)
         origin = pool.warm()
