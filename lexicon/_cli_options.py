@@ -5,8 +5,8 @@ An argparse ``type=`` that refuses a value raises :class:`argparse.ArgumentTypeE
 --seed: expected a whole number 0 or above, found '-5'``, exit status 2) before any file is read,
 instead of a numpy traceback in the middle of a dialog.
 
->>> seed("7"), count("3"), positive_number("0.5")
-(7, 3, 0.5)
+>>> seed("7"), count("3"), positive_number("0.5"), byte_size("512M")
+(7, 3, 0.5, 536870912)
 >>> seed("-5")
 Traceback (most recent call last):
 ...
@@ -22,7 +22,7 @@ from __future__ import annotations
 import argparse
 import math
 
-__all__ = ["count", "positive_number", "seed"]
+__all__ = ["byte_size", "count", "positive_number", "seed"]
 
 
 def _whole(text: str, minimum: int, expected: str) -> int:
@@ -66,3 +66,21 @@ def positive_number(text: str) -> float:
     if not math.isfinite(value) or value <= 0:
         raise argparse.ArgumentTypeError(f"expected a number above 0 (not nan or inf), found {text!r}")
     return value
+
+
+def byte_size(text: str) -> int:
+    """An amount of memory: a number of bytes, or of kibi-, mebi- or gibibytes with ``K``, ``M`` or
+    ``G`` (``512M``, ``2G``, ``1.5G``), above 0.
+
+    Raises:
+        argparse.ArgumentTypeError: for anything else.
+    """
+    raw = text.strip()
+    scale = {"k": 1 << 10, "m": 1 << 20, "g": 1 << 30}.get(raw[-1:].lower(), 1)
+    try:
+        value = float(raw[:-1] if scale != 1 else raw) * scale
+    except ValueError:
+        value = math.nan
+    if not math.isfinite(value) or value < 1:
+        raise argparse.ArgumentTypeError(f"expected an amount of memory such as 2G or 512M, found {text!r}")
+    return int(value)

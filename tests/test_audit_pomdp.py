@@ -164,7 +164,7 @@ def test_binary_dialog_yaml(tmp_path):
     from dialog.model import load_params
 
     (tmp_path / "dialog.yaml").write_bytes(b"\x7fELF\xd0\xff")
-    with pytest.raises(ModelParamsError, match="dialog.yaml: cannot read"):
+    with pytest.raises(ModelParamsError, match=r"dialog.yaml: not UTF-8 text \(byte 0xd0 at line 1, column 5\)"):
         load_params(workspace=tmp_path)
 
 

@@ -29,6 +29,7 @@ from typing import Any
 
 from dialog.errors import ModelParamsError
 from dialog.pomdp.errors import POMDPFileError
+from lexicon import _cli_options as options
 
 __all__ = ["register"]
 
@@ -83,6 +84,15 @@ def register(subparsers: Any) -> None:
     v.add_argument("--seed", type=int, default=0, metavar="K", help="seed of the simulation (default 0)")
     v.add_argument("--max-steps", type=int, default=None, help="longest run (default: until rewards are negligible)")
     v.add_argument("--lookahead", action="store_true", help="choose actions by one-step lookahead on the policy's values")
+    v.add_argument("--time", type=options.positive_number, default=60.0, metavar="S",
+                   help="time limit in seconds (default 60): the runs done by then are reported, with a note")
+    v.add_argument("--memory", type=options.byte_size, default=None, metavar="SIZE",
+                   help="memory the evaluation may use, e.g. 2G or 512M (default: $CCGDIALOG_SOLVER_MEMORY, else 80%% "
+                        "of the free memory): fewer runs at once when needed, a model whose tables do not fit is refused")
+    v.add_argument("--progress", choices=PROGRESS_STYLES, default="auto",
+                   help="progress on stderr: a bar of the runs, plain lines (for logs) or none; auto (default): a bar "
+                        "when stderr is a terminal, else $CCGDIALOG_PROGRESS or none")
+    v.add_argument("--quiet", action="store_true", help="no progress on stderr (the same as --progress none)")
     v.add_argument("--json", action="store_true", help="print a JSON summary")
     v.set_defaults(func=_evaluate)
 
@@ -255,6 +265,10 @@ def _solve(args: argparse.Namespace) -> int:
 
 # --------------------------------------------------------------------------- evaluate
 
+#: Runs simulated at once by ``pomdp evaluate`` (fewer when the memory asks for it): small enough that
+#: a time limit stops between chunks, large enough for numpy to pay.
+_EVALUATION_CHUNK = 256
+
 
 def _evaluate(args: argparse.Namespace) -> int:
     from dialog.pomdp.policyfile import read_policy
@@ -272,11 +286,32 @@ def _evaluate(args: argparse.Namespace) -> int:
         return _fail(exc.headline)
     except OSError as exc:
         return _fail(f"{getattr(exc, 'filename', '') or args.file}: cannot read: {exc.strerror or exc}")
-    from dialog.pomdp.evaluate import simulate
+    from dialog.pomdp._bounds import memory_budget
+    from dialog.pomdp.evaluate import EvaluationTooLarge, fitting_chunk, simulate
+    from dialog.pomdp.progress import EvaluationBar
 
+    try:
+        budget = memory_budget(args.memory)
+        chunk = fitting_chunk(pomdp, policy, budget, _EVALUATION_CHUNK, args.lookahead)
+    except (EvaluationTooLarge, ValueError) as exc:
+        return _fail(f"{args.file}: {exc}")
+    if chunk < _EVALUATION_CHUNK:
+        sys.stderr.write(f"ccgdialog pomdp: note: {chunk} runs at a time to fit the memory (the numbers differ from "
+                         f"those of {_EVALUATION_CHUNK} at a time)\n")
+    bar = EvaluationBar(f"evaluating {args.policy.name}", sys.stderr, "none" if args.quiet else args.progress)
     began = time.perf_counter()
-    ev = simulate(pomdp, policy, sims=args.sims, seed=args.seed, max_steps=args.max_steps, lookahead=args.lookahead)
+    try:
+        ev = simulate(pomdp, policy, sims=args.sims, seed=args.seed, max_steps=args.max_steps, lookahead=args.lookahead,
+                      chunk=chunk, time_limit=args.time, progress=bar)
+    except MemoryError:
+        return _fail(f"{args.file}: out of memory while evaluating; give a smaller --memory so fewer runs go at once")
+    finally:
+        bar.close()
     seconds = time.perf_counter() - began
+    if ev.stopped:
+        done = (f"cut the first {ev.sims} runs after {ev.cut_at} steps" if ev.cut_at is not None
+                else f"stopped the evaluation after {ev.sims} of {args.sims} runs")
+        sys.stderr.write(f"ccgdialog pomdp: note: the time limit of {args.time:g} s {done} (--time S gives it longer)\n")
     data = {
         "file": str(args.file),
         "policy": str(args.policy),
@@ -290,6 +325,10 @@ def _evaluate(args: argparse.Namespace) -> int:
         "success_rate": ev.success_rate,
         "mean_undiscounted": ev.mean_undiscounted,
         "seconds": seconds,
+        "requested": args.sims,
+        "stopped": ev.stopped or None,
+        "cut_at": ev.cut_at,
+        "chunk": chunk,
     }
     success = "n/a (no terminal state)" if ev.success_rate is None else f"{ev.success_rate:.3f}"
     _emit(args, data, [

@@ -39,9 +39,10 @@ from collections.abc import Callable
 from typing import TYPE_CHECKING, Any, TextIO
 
 if TYPE_CHECKING:  # the solver (numpy, scipy) is not needed to show progress
+    from dialog.pomdp.evaluate import EvaluationProgress
     from dialog.pomdp.solver import SolveProgress
 
-__all__ = ["PROGRESS_ENV", "PROGRESS_STYLES", "SolveBars", "progress_style"]
+__all__ = ["EvaluationBar", "PROGRESS_ENV", "PROGRESS_STYLES", "SolveBars", "progress_style"]
 
 #: The environment variable that chooses the style of ``"auto"``.
 PROGRESS_ENV = "CCGDIALOG_PROGRESS"
@@ -229,6 +230,54 @@ class SolveBars:
             total = f"/{p.max_iterations}" if p.max_iterations else ""
             unfolding = f", unfolding batch {p.unfold_batches}" if p.phase == "unfold" else ""
             self._write(f"{label}: {p.iterations}{total} trials{unfolding}, {p.seconds:.1f} s, {_bounds(p)}")
+
+    def _write(self, text: str) -> None:
+        self.stream.write(text + "\n")
+        self.stream.flush()
+
+
+class EvaluationBar:
+    """The progress of one :func:`dialog.pomdp.evaluate.simulate` on ``stream`` (default ``sys.stderr``):
+    a bar of the runs ended of those asked for, plain lines every ``every`` seconds, or nothing.
+
+    Hand the instance itself to ``simulate(progress=...)``; :meth:`close` ends the bar.
+    """
+
+    def __init__(self, label: str, stream: TextIO | None = None, style: str | bool | None = "auto",
+                 every: float = 10.0) -> None:
+        self.label = label
+        self.stream = stream if stream is not None else sys.stderr
+        self.style = progress_style(style, self.stream)
+        self.every = every
+        self._bar: Any = None
+        self._last = 0.0
+
+    def __call__(self, p: EvaluationProgress) -> None:
+        if self.style == "bar":
+            if self._bar is None:
+                from tqdm import tqdm
+
+                sized = _sized(self.stream)
+                self._bar = tqdm(total=p.sims, desc=self.label, file=self.stream, unit=" runs", leave=True,
+                                 mininterval=0.2, dynamic_ncols=sized, ncols=None if sized else 100)
+            self._bar.n = p.runs
+            if p.done:
+                self._bar.refresh()
+            else:
+                self._bar.update(0)
+        elif self.style == "lines":
+            now = time.monotonic()
+            if p.done:
+                self._write(f"{self.label}: {p.runs} of {p.sims} runs in {p.seconds:.1f} s")
+            elif not self._last or now - self._last >= self.every:
+                self._last = now
+                self._write(f"{self.label}: {p.runs} of {p.sims} runs ended, {p.seconds:.1f} s")
+
+    def close(self) -> None:
+        """End the bar (if one is shown)."""
+        if self._bar is not None:
+            self._bar.close()
+            self._bar = None
 
     def _write(self, text: str) -> None:
         self.stream.write(text + "\n")
