@@ -389,11 +389,9 @@ def _models(requests: tuple[Request, ...], workspace: Path, policy: str, noise_m
 def _without_surrogates(text: str) -> str:
     """``text`` with lone surrogates replaced by U+FFFD: bytes that were not UTF-8 (carried as
     ``surrogateescape`` code points, or sent as ``"\\udcff"`` in JSON) cannot be written to a
-    transcript or the study's store, and the dialog should go on rather than fail there."""
-    try:
-        return text.encode("utf-8", errors="surrogateescape").decode("utf-8", errors="replace")
-    except UnicodeEncodeError:  # a surrogate that stands for no byte
-        return text.encode("utf-8", errors="surrogatepass").decode("utf-8", errors="replace")
+    transcript or the study's store, and the dialog should go on rather than fail there. One U+FFFD
+    per surrogate, as decoding with ``errors="replace"`` gives one per bad byte."""
+    return "".join("\ufffd" if "\ud800" <= c <= "\udfff" else c for c in text) if not text.isascii() else text
 
 
 class Agent:
