@@ -54,7 +54,7 @@ from typing import Any
 import numpy as np
 
 from dialog import _agent_backends as backends
-from dialog._yaml import read_yaml
+from dialog._yaml import read_workspace_yaml_text, read_yaml
 from dialog.errors import DialogError
 from dialog.growth import give_words_to_entities, give_words_to_roles
 from dialog.manager import (
@@ -85,6 +85,7 @@ from dialog.observe import (
 )
 from dialog.ready import BackgroundSolve
 from grammars import Journal, Undo, atomic_write, crash_point, default_workspace, domain_file, recover_workspace
+from kb.readiness import require_requests
 from kb.request import Request
 
 __all__ = [
@@ -186,7 +187,7 @@ def load_agent_params(
     if workspace is not None:
         path = Path(workspace) / "agent.yaml"
         if path.is_file():
-            sources.append((read_yaml(path.read_text(encoding="utf-8"), str(path), AgentError), str(path)))
+            sources.append((read_yaml(read_workspace_yaml_text(path, workspace, AgentError), str(path), AgentError), str(path)))
     agent: dict[str, Any] = {}
     manager: dict[str, Any] = {}
     for data, origin in sources:
@@ -415,6 +416,14 @@ def _models(requests: tuple[Request, ...], workspace: Path, policy: str, noise_m
     return built[0], built[1], kind
 
 
+def _without_surrogates(text: str) -> str:
+    """``text`` with lone surrogates replaced by U+FFFD: bytes that were not UTF-8 (carried as
+    ``surrogateescape`` code points, or sent as ``"\\udcff"`` in JSON) cannot be written to a
+    transcript or the study's store, and the dialog should go on rather than fail there. One U+FFFD
+    per surrogate, as decoding with ``errors="replace"`` gives one per bad byte."""
+    return "".join("\ufffd" if "\ud800" <= c <= "\udfff" else c for c in text) if not text.isascii() else text
+
+
 class Agent:
     """A dialog agent on a workspace (see the module docstring).
 
@@ -483,6 +492,7 @@ class Agent:
         #: The recipe of the last solve from scratch per model fingerprint (see :func:`solve_recipe`).
         self.recipes: dict[str, str] = {}
         self.kb = backends.open_kb(self.workspace)
+        require_requests(self.kb)  # one clear line, not a traceback from building an empty model
         self.grammar = backends.load_grammar(self.workspace)
         # Keep KB and lexicon in step: an entity or role the KB knows but no word names (added with a
         # plain KnowledgeBase, a user .lp file, a crash between the two writes) gets its word.
@@ -790,7 +800,7 @@ class Agent:
             raise AgentError("the dialog has ended; start a new agent")
         # A policy solved in the background since the last turn takes over now, between turns.
         replaced = self._take_background()
-        raw = "" if text is None else str(text)
+        raw = "" if text is None else _without_surrogates(str(text))
         line = raw[: self.params.max_input_chars]
         truncated = len(raw) > len(line)
         self._line_now = line

@@ -48,6 +48,7 @@ from grammars._files import (
 )
 from grammars._journal import FINISH, JOURNAL_DIR, Journal, Recovery, Undo, crash_point, recover_workspace
 from grammars._lazy import lazy_face
+from grammars._reading import WorkspaceFileError, link_out_of_workspace, read_workspace_text, refuse_link_out
 
 __all__ = [
     "FINISH",
@@ -59,6 +60,7 @@ __all__ = [
     "ResolvedWorkspace",
     "Undo",
     "WORKSPACE_ENV",
+    "WorkspaceFileError",
     "atomic_write",
     "crash_point",
     "default_workspace",
@@ -66,6 +68,9 @@ __all__ = [
     "domain_files",
     "file_lock",
     "lazy_face",
+    "link_out_of_workspace",
+    "read_workspace_text",
     "recover_workspace",
+    "refuse_link_out",
     "resolve_workspace",
 ]

@@ -14,6 +14,8 @@ import tempfile
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, TextIO
 
+from lexicon import _cli_options as options
+
 if TYPE_CHECKING:
     from dialog.agent import Agent
 
@@ -31,7 +33,7 @@ def register(subparsers: Any) -> None:
         ),
     )
     p.add_argument("--workspace", type=Path, default=None, help="the robot's workspace (default: $CCGDIALOG_WORKSPACE, else the default workspace)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the random observations for answers that do not parse")
+    p.add_argument("--seed", type=options.seed, default=0, help="seed of the random observations for answers that do not parse")
     p.add_argument("--explain", action="store_true", help="after each turn show top beliefs, entropies, EF count (lines marked '[explain]')")
     p.add_argument(
         "--demo",
@@ -39,7 +41,7 @@ def register(subparsers: Any) -> None:
         help="run a whole dialog with a built-in scripted user who wants coffee for Nate, a person the robot does not know "
         "(in a fresh temporary workspace unless --workspace is given)",
     )
-    p.add_argument("--max-turns", type=int, default=None, help="end the dialog after this many turns")
+    p.add_argument("--max-turns", type=options.count, default=None, help="end the dialog after this many turns")
     p.add_argument(
         "--speaker",
         default=None,
@@ -137,6 +139,9 @@ def run_chat(
         except ImportError:  # pragma: no cover - platform without readline
             pass
     agent: Agent | None = None
+    lines_read = 0
+    if interactive:
+        _replace_bad_bytes(inp)
     previous = _stop_on_signals()
     try:
         try:
@@ -170,7 +175,8 @@ def run_chat(
                     _quietly(err, "\n(input ended before the dialog did)")
                     return 1
             else:
-                raw = inp.readline()
+                lines_read += 1
+                raw = _read_line(inp, err, lines_read)
                 if raw == "":
                     _abandon(agent, out)
                     if agent.confirmed:  # only the word question was left: the request stands
@@ -221,6 +227,31 @@ def run_chat(
         bars.close()
         if tmp is not None:
             tmp.cleanup()
+
+
+def _read_line(inp: TextIO, err: TextIO, number: int) -> str:
+    """The next line of ``inp`` (``""`` at its end). Bytes that are not UTF-8 (a file in another
+    encoding, a mangled paste) become U+FFFD replacement characters, with a note on ``err``, and the
+    dialog goes on: the robot hears an unknown word there, as it would for a typo."""
+    buffer = getattr(inp, "buffer", None)
+    if buffer is None:  # a text stream of Python's own (a test's StringIO): it holds text already
+        return inp.readline()
+    raw = buffer.readline()
+    try:
+        return str(raw.decode("utf-8"))
+    except UnicodeDecodeError as exc:
+        _print(err, f"(line {number}: not UTF-8 text (byte 0x{raw[exc.start]:02x}); read with replacement characters)")
+        return str(raw.decode("utf-8", errors="replace"))
+
+
+def _replace_bad_bytes(inp: TextIO) -> None:
+    """Let ``input()`` read bytes that are not UTF-8 as replacement characters instead of failing."""
+    reconfigure = getattr(inp, "reconfigure", None)
+    if reconfigure is not None:
+        try:
+            reconfigure(errors="replace")
+        except (ValueError, OSError):  # pragma: no cover - a stream already read from
+            pass
 
 
 def _finish_background(agent: Agent, err: TextIO) -> None:

@@ -23,6 +23,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from lexicon import _cli_options as options
+
 __all__ = ["ADMIN_TOKEN_ENV", "bind_socket", "register", "served_names"]
 
 #: The environment variable an admin token may come from.
@@ -48,16 +50,16 @@ def register(subparsers: Any) -> None:
     p.add_argument("--port", type=int, default=8000, help="the port (default 8000; 0: any free port)")
     p.add_argument("--admin-token", default=None,
                    help=f"the token of the report and export endpoints (default: ${ADMIN_TOKEN_ENV}, else a random one, printed)")
-    p.add_argument("--max-sessions", type=int, default=200, help="live dialogs at once (default 200; one more gets a 503)")
-    p.add_argument("--opens-per-minute", type=int, default=30, metavar="N",
+    p.add_argument("--max-sessions", type=options.count, default=200, help="live dialogs at once (default 200; one more gets a 503)")
+    p.add_argument("--opens-per-minute", type=options.count, default=30, metavar="N",
                    help="dialogs one client address may start in any minute (default 30; one more gets a 429)")
-    p.add_argument("--max-sessions-per-client", type=int, default=20, metavar="N",
+    p.add_argument("--max-sessions-per-client", type=options.count, default=20, metavar="N",
                    help="live dialogs one client address may hold (default 20; behind a proxy every client has its address)")
-    p.add_argument("--idle-minutes", type=float, default=30.0, help="a dialog without a turn for this long ends (default 30)")
-    p.add_argument("--keep-runs", type=int, default=20, metavar="N",
+    p.add_argument("--idle-minutes", type=options.positive_number, default=30.0, help="a dialog without a turn for this long ends (default 30)")
+    p.add_argument("--keep-runs", type=options.count, default=20, metavar="N",
                    help="with a per-session study: keep the working copies of the N newest ended dialogs, remove "
                         "older ones (default 20; the store has every turn)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the agents (the k-th dialog gets seed + k)")
+    p.add_argument("--seed", type=options.seed, default=0, help="seed of the agents (the k-th dialog gets seed + k)")
     p.add_argument("--no-warm", action="store_true", help="do not build an agent before serving (start faster, first dialog slower)")
     p.add_argument("--transcripts", action="store_true",
                    help="also write each dialog's JSON-lines transcript to W/transcripts/ (the store has every turn anyway)")
@@ -139,6 +141,20 @@ def _handler(args: argparse.Namespace) -> int:
         sock.close()
 
 
+def _check_domain(pool: Any) -> None:
+    """Refuse to serve a KB that allows no request (one line, exit 1), also with ``--no-warm``: else
+    every session would fail on opening. A per-session study's dialogs run on its base domain."""
+    from kb import KnowledgeBase
+    from kb.readiness import require_requests
+
+    workspace = pool.workspace
+    if getattr(pool.study, "kb", "shared") == "per-session":
+        from dialog.web.study import base_workspace
+
+        workspace = base_workspace(pool.workspace)
+    require_requests(KnowledgeBase(workspace))
+
+
 def _serve(args: argparse.Namespace, sock: socket.socket) -> int:
     import uvicorn
 
@@ -152,6 +168,7 @@ def _serve(args: argparse.Namespace, sock: socket.socket) -> int:
                      agent_params={"transcript": True} if args.transcripts else None,
                      allowed_hosts=served_names(args.host, args.allow_host))
     pool = app.state.pool
+    _check_domain(pool)
     if not args.no_warm:
         print("ccgdialog serve: preparing the agent ...", file=sys.stderr, flush=True)
         origin = pool.warm()
