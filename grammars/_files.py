@@ -123,7 +123,9 @@ def atomic_write(path: str | os.PathLike[str], text: str | bytes) -> None:
     target = Path(path)
     target.parent.mkdir(parents=True, exist_ok=True)
     data = text.encode("utf-8") if isinstance(text, str) else text
-    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
+    # ".NAME.PID.RANDOM.tmp": the writer's pid tells a recovery (grammars.recover_workspace) that a
+    # temporary file left behind is a dead writer's
+    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.{os.getpid()}.", suffix=".tmp")
     try:
         # fdopen first: from here on the handle owns the descriptor, so it is closed on every path
         # (an fchmod that fails must not leak it).

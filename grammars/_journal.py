@@ -44,8 +44,7 @@ JOURNAL_DIR = ".journal"
 _KEPT_FILE = "kept.json"
 _LOCK = ".lock"
 _VERSION = 1
-#: Workspace folders whose writers hold a lock (``DIR/.lock``) while they write: a temporary file
-#: found there with the lock held is a dead writer's.
+#: Workspace folders whose writers hold a lock (``DIR/.lock``) while they write.
 _LOCKED_DIRS = ("kb", "lexicon")
 #: Other folders' temporary files are removed once they are this old (their writers take no lock).
 _STALE_SECONDS = 3600.0
@@ -54,6 +53,8 @@ _STALE_SECONDS = 3600.0
 #: before the first, and a crash between two steps is completed by recovery (every step is
 #: idempotent). Its steps are the edits to *do*, not to undo.
 FINISH = "finish:"
+#: The temporary file of an interrupted atomic_write: ".NAME.PID.RANDOM.tmp".
+_WRITER = re.compile(r"\..+\.(\d+)\.[A-Za-z0-9_]+\.tmp")
 #: The environment variable naming a :func:`crash_point` at which the process kills itself (tests).
 CRASH_ENV = "CCGDIALOG_CRASH_AT"
 
@@ -323,34 +324,31 @@ def _records(folder: Path) -> Iterator[tuple[Path, dict[str, Any] | None]]:
 
 
 def _stale_temporaries(workspace: Path) -> list[str]:
+    """Remove the temporary files interrupted writes left in the workspace's folders.
+
+    ``atomic_write`` names its temporary file ``.NAME.PID.RANDOM.tmp``: it is stale once that
+    process is gone; any temporary file is stale once it is an hour old (a pid reused meanwhile, or a
+    writer of another kind). The KB's and the lexicon's folders are swept under their lock.
+    """
     removed: list[str] = []
-    for name in _LOCKED_DIRS:
-        folder = workspace / name
-        if not folder.is_dir() or folder.is_symlink():
-            continue
-        with file_lock(folder / _LOCK):
-            for tmp in folder.glob(".*.tmp"):
-                with contextlib.suppress(OSError):
-                    tmp.unlink()
-                    removed.append(f"{name}/{tmp.name}")
-    journal = workspace / JOURNAL_DIR
-    if journal.is_dir() and not journal.is_symlink():
-        # ".PID-HEX.json.XXXX.tmp": a journal write of the process PID, stale once that process is gone
-        for tmp in journal.glob(".*.json.*.tmp"):
-            pid = tmp.name[1:].split("-", 1)[0]
-            if pid.isdigit() and not _running(int(pid)):
-                with contextlib.suppress(OSError):
-                    tmp.unlink()
-                    removed.append(f"{JOURNAL_DIR}/{tmp.name}")
     now = time.time()
-    for folder in (workspace, journal, workspace / "policies", workspace / "transcripts", workspace / "pairs"):
-        if not folder.is_dir() or folder.is_symlink():
-            continue
+
+    def sweep(folder: Path) -> None:
         for tmp in folder.glob(".*.tmp"):
+            m = _WRITER.fullmatch(tmp.name)
             with contextlib.suppress(OSError):
-                if now - tmp.lstat().st_mtime > _STALE_SECONDS:
+                if (m is not None and not _running(int(m.group(1)))) or now - tmp.lstat().st_mtime > _STALE_SECONDS:
                     tmp.unlink()
                     removed.append(str(tmp.relative_to(workspace)))
+
+    for name in _LOCKED_DIRS:
+        folder = workspace / name
+        if folder.is_dir() and not folder.is_symlink():
+            with file_lock(folder / _LOCK):
+                sweep(folder)
+    for folder in (workspace, workspace / JOURNAL_DIR, workspace / "policies", workspace / "transcripts", workspace / "pairs"):
+        if folder.is_dir() and not folder.is_symlink():
+            sweep(folder)
     return removed
 
 

@@ -150,12 +150,21 @@ def test_unreadable_records_and_stale_temporary_files_are_removed(tmp_path: Path
     ws = _workspace(tmp_path)
     (ws / JOURNAL_DIR).mkdir()
     (ws / JOURNAL_DIR / "123-abc.json").write_text("{not json", encoding="utf-8")
-    (ws / "kb" / ".domain.lp.x1.tmp").write_text("half", encoding="utf-8")
-    (ws / "lexicon" / ".learned.ccg.x2.tmp").write_text("half", encoding="utf-8")
+    dead = _dead_pid()
+    (ws / "kb" / f".domain.lp.{dead}.x1ab_9.tmp").write_text("half", encoding="utf-8")
+    (ws / "lexicon" / f".learned.ccg.{dead}.x2.tmp").write_text("half", encoding="utf-8")
+    (ws / "transcripts").mkdir()
+    (ws / "transcripts" / f".t.jsonl.{dead}.x3.tmp").write_text("half", encoding="utf-8")
+    live = ws / "transcripts" / f".u.jsonl.{os.getpid()}.x4.tmp"  # a write in progress in a live process
+    live.write_text("half", encoding="utf-8")
+    old = ws / "transcripts" / ".v.jsonl.x5.tmp"  # no pid: removed only once an hour old
+    old.write_text("half", encoding="utf-8")
+    os.utime(old, (0, 0))
     found = recover_workspace(ws)
     assert found.unreadable == ("123-abc.json",)
-    assert sorted(found.temporary) == ["kb/.domain.lp.x1.tmp", "lexicon/.learned.ccg.x2.tmp"]
-    assert not list(ws.rglob("*.tmp"))
+    assert sorted(found.temporary) == [f"kb/.domain.lp.{dead}.x1ab_9.tmp", f"lexicon/.learned.ccg.{dead}.x2.tmp",
+                                       f"transcripts/.t.jsonl.{dead}.x3.tmp", "transcripts/.v.jsonl.x5.tmp"]
+    assert list(ws.rglob("*.tmp")) == [live]
 
 
 def test_an_undo_names_a_file_inside_the_workspace() -> None:

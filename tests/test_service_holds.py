@@ -269,7 +269,9 @@ def test_serve_refuses_idle_minutes_nan(capsys: pytest.CaptureFixture[str]) -> N
     """Defect: ``serve --idle-minutes nan`` started a server whose dialogs never expire. Now it is a clear option error, exit 2."""
     from dialog.cli.app import main
 
-    assert main(["serve", "--idle-minutes", "nan", "--port", "0"]) == 2
+    with pytest.raises(SystemExit) as stopped:  # an argparse option error
+        main(["serve", "--idle-minutes", "nan", "--port", "0"])
+    assert stopped.value.code == 2
     assert "--idle-minutes" in capsys.readouterr().err
 
 

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import argparse
 import errno
-import math
 import os
 import secrets
 import socket
@@ -56,7 +55,7 @@ def register(subparsers: Any) -> None:
     p.add_argument("--max-sessions-per-client", type=options.count, default=20, metavar="N",
                    help="live dialogs one client address may hold (default 20; behind a proxy every client has its address)")
     p.add_argument("--idle-minutes", type=options.positive_number, default=30.0, help="a dialog without a turn for this long ends (default 30)")
-    p.add_argument("--keep-runs", type=options.count, default=20, metavar="N",
+    p.add_argument("--keep-runs", type=options.seed, default=20, metavar="N",
                    help="with a per-session study: keep the working copies of the N newest ended dialogs, remove "
                         "older ones (default 20; the store has every turn)")
     p.add_argument("--seed", type=options.seed, default=0, help="seed of the agents (the k-th dialog gets seed + k)")
@@ -118,15 +117,6 @@ def _url(host: str, port: int) -> str:
 
 
 def _handler(args: argparse.Namespace) -> int:
-    if args.max_sessions < 1 or not math.isfinite(args.idle_minutes) or args.idle_minutes <= 0:
-        print("ccgdialog serve: --max-sessions must be at least 1 and --idle-minutes a number above 0", file=sys.stderr)
-        return 2
-    if args.opens_per_minute < 1 or args.max_sessions_per_client < 1:
-        print("ccgdialog serve: --opens-per-minute and --max-sessions-per-client must be at least 1", file=sys.stderr)
-        return 2
-    if args.keep_runs < 0:
-        print(f"ccgdialog serve: --keep-runs must be 0 or more, found {args.keep_runs}", file=sys.stderr)
-        return 2
     if not 0 <= args.port <= 65535:
         print(f"ccgdialog serve: --port must be 0..65535, found {args.port}", file=sys.stderr)
         return 2
