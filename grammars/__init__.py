@@ -48,7 +48,7 @@ from grammars._files import (
 )
 from grammars._journal import FINISH, JOURNAL_DIR, Journal, Recovery, Undo, crash_point, recover_workspace
 from grammars._lazy import lazy_face
-from grammars._reading import WorkspaceFileError, link_out_of_workspace, read_workspace_text, refuse_link_out
+from grammars._reading import WorkspaceFileError, link_out_of_workspace, read_workspace_text, refuse_link_out, utf8_error_position
 
 __all__ = [
     "FINISH",
@@ -73,4 +73,5 @@ __all__ = [
     "recover_workspace",
     "refuse_link_out",
     "resolve_workspace",
+    "utf8_error_position",
 ]

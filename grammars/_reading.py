@@ -17,7 +17,14 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-__all__ = ["WorkspaceFileError", "decode_utf8", "link_out_of_workspace", "read_workspace_text", "refuse_link_out"]
+__all__ = [
+    "WorkspaceFileError",
+    "decode_utf8",
+    "link_out_of_workspace",
+    "read_workspace_text",
+    "refuse_link_out",
+    "utf8_error_position",
+]
 
 
 class WorkspaceFileError(ValueError):
@@ -62,10 +69,23 @@ def decode_utf8(raw: bytes, path: str | os.PathLike[str]) -> str:
     try:
         return raw.decode("utf-8")
     except UnicodeDecodeError as exc:
-        good = raw[: exc.start].decode("utf-8")
-        line = good.count("\n") + 1
-        column = len(good) - (good.rfind("\n") + 1) + 1
+        line, column = utf8_error_position(raw, exc)
         raise WorkspaceFileError(path, f"not UTF-8 text (byte 0x{raw[exc.start]:02x} at line {line}, column {column})") from None
+
+
+def utf8_error_position(raw: bytes, error: UnicodeDecodeError) -> tuple[int, int]:
+    """The line and column (in characters, as an editor counts) of the first byte of ``raw`` that
+    ``error`` found not UTF-8.
+
+    >>> raw = b"\\xc3\\xa9\\nab\\xff"
+    >>> try:
+    ...     raw.decode("utf-8")
+    ... except UnicodeDecodeError as exc:
+    ...     utf8_error_position(raw, exc)
+    (2, 3)
+    """
+    good = raw[: error.start].decode("utf-8")
+    return good.count("\n") + 1, len(good) - (good.rfind("\n") + 1) + 1
 
 
 def read_workspace_text(path: str | os.PathLike[str], workspace: str | os.PathLike[str]) -> str:
