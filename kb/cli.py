@@ -253,13 +253,19 @@ def _check(args: argparse.Namespace) -> int:
     counts = kb.counts()
     summary = ", ".join(f"{v} {k}" for k, v in counts.items())
     warnings = kb.warnings() + kb.task_warnings()
-    if not kb.requests():
-        warnings = (*warnings, f"warning: {_NO_REQUESTS}")
     hooks: NameHooks | None = getattr(args, "kb_names", None)
     drift = hooks.drift(kb) if hooks is not None else []
+    if not kb.requests():
+        # the robot cannot run on it at all (what chat and serve refuse at start): an error, first
+        from kb.readiness import no_request_reason
+
+        drift = [("error", f"the knowledge base allows no request, so the robot cannot run: {no_request_reason(kb) or _NO_REQUESTS}"),
+                 *drift]
     data = {"ok": not drift, "files": sorted(kb.sources()), "counts": counts, "incremental": kb.incremental, "warnings": list(warnings),
             "drift": [{"severity": severity, "message": message} for severity, message in drift]}
-    if drift:
+    if drift and not kb.requests():
+        tail = "not ok: the robot cannot run on this knowledge base"
+    elif drift:
         tail = f"drift: {len(drift)} disagreement(s) between the knowledge base and the lexicon; ccgdialog check --repair fixes what it can"
     else:
         tail = f"ok: {len(kb.sources())} files; {summary}"

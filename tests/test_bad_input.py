@@ -222,6 +222,20 @@ def test_serve_refuses_a_kb_without_requests(ws: Path, name: str, capsys: pytest
     assert "serving" not in captured.out
 
 
+@pytest.mark.parametrize("name", ["empty domain.lp", "domain.lp of tasks only", "delivery alone and no item",
+                                  "a rule that excludes every request"])
+def test_kb_check_says_why_no_request_is_possible(ws: Path, name: str, capsys: pytest.CaptureFixture[str]) -> None:
+    """``ccgdialog kb check`` on a KB with no request: an error with the reason chat gives, exit 1 (it
+    said only a generic warning and exited 0)."""
+    change, message = {row[0]: row[1:] for row in BAD_WORKSPACES}[name]
+    change(ws)
+    assert main(["kb", "check", "--workspace", str(ws)]) == 1
+    out = capsys.readouterr().out
+    reason = message.format(ws=ws).split("so the robot cannot run: ", 1)[1]
+    assert f"error: the knowledge base allows no request, so the robot cannot run: {reason}" in out
+    assert out.rstrip().endswith("not ok: the robot cannot run on this knowledge base")
+
+
 @pytest.mark.parametrize(("content", "message"), [
     (b"preset: paper-robot\nname: \"Caf\xe9\"\n", "{ws}/study/study.yaml: not UTF-8 text (byte 0xe9 at line 2, column 11)"),
     (None, "{ws}/study/study.yaml: " + LINK_OUT),
