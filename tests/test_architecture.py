@@ -107,7 +107,7 @@ def test_every_module_declares_all() -> None:
 
 
 # The floors inside dialog/, lowest first: each may import the ones below it, never one above.
-DIALOG_FLOORS = ("dialog.pomdp", "dialog", "dialog.experiments", "dialog.web", "dialog.cli")
+DIALOG_FLOORS = ("dialog.pomdp", "dialog", "dialog.speech", "dialog.experiments", "dialog.web", "dialog.cli")
 
 
 def _floor(module: str) -> int:
@@ -156,7 +156,7 @@ def test_dialog_keeps_few_modules_at_its_own_level() -> None:
     in sub-packages."""
     own = sorted(p.name for p in (ROOT / "dialog").glob("*.py"))
     assert len(own) <= 14, own
-    assert {p.name for p in (ROOT / "dialog").iterdir() if (p / "__init__.py").exists()} == {"pomdp", "experiments", "web", "cli"}
+    assert {p.name for p in (ROOT / "dialog").iterdir() if (p / "__init__.py").exists()} == {"pomdp", "speech", "experiments", "web", "cli"}
 
 
 def _literal_all(path: Path) -> list[str] | None:

@@ -1,0 +1,47 @@
+"""dialog.speech: the robot hears and speaks, offline.
+
+Speech in: a :class:`Recognizer` decodes 16 kHz mono audio with pocketsphinx, using a language
+model and pronunciation dictionary made from the workspace's lexicon (:func:`prepare`: every word
+the parser knows, the sentence frames of requests and answers filled with its items, people and
+rooms, yes and no, letters for spelling; remade when the lexicon grows), and the generic English
+model as a fallback. It returns a :class:`Recognition`, an n-best list of :class:`Hypothesis`
+values with confidences. Speech out: :func:`synthesize` speaks a line with espeak-ng in a
+:class:`Voice`. Audio is an :class:`Audio` value, read and written as WAV (:func:`read_wav`,
+:func:`write_wav`); :func:`add_noise` mixes white noise at a signal-to-noise ratio.
+
+Nothing here is imported by ``import dialog``: pocketsphinx is the optional extra
+``ccgdialog[voice]``, and espeak-ng is Debian's package.
+"""
+
+from __future__ import annotations
+
+from dialog.speech.audio import RATE, Audio, add_noise, read_wav, resample, wav_bytes, write_wav
+from dialog.speech.errors import AudioFormatError, SpeechError, SpeechToolMissing
+from dialog.speech.grammar import ModelFiles, Vocabulary, prepare, vocabulary
+from dialog.speech.recognizer import Hypothesis, Recognition, Recognizer, pocketsphinx_available
+from dialog.speech.synth import Voice, espeak_available, ipa, synthesize
+
+__all__ = [
+    "RATE",
+    "Audio",
+    "AudioFormatError",
+    "Hypothesis",
+    "ModelFiles",
+    "Recognition",
+    "Recognizer",
+    "SpeechError",
+    "SpeechToolMissing",
+    "Vocabulary",
+    "Voice",
+    "add_noise",
+    "espeak_available",
+    "ipa",
+    "pocketsphinx_available",
+    "prepare",
+    "read_wav",
+    "resample",
+    "synthesize",
+    "vocabulary",
+    "wav_bytes",
+    "write_wav",
+]

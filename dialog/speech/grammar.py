@@ -1,0 +1,322 @@
+"""The recognizer's grammar, made from the workspace's lexicon: vocabulary, language model, dictionary.
+
+The recognizer only hears words it has a pronunciation and a probability for. :func:`vocabulary`
+collects them from a :class:`lexicon.Grammar`: every word an entry covers, the phrases of the items,
+people and rooms (the slots of the sentence frames in ``frames.txt``), and the letters a to z for
+spelling. :func:`corpus` fills the frames with the lexicon's phrases; :func:`arpa` estimates a
+trigram language model from it (Witten-Bell interpolation, written in the ARPA backoff format
+pocketsphinx reads); :func:`dictionary` gives every word its pronunciations, from pocketsphinx's
+CMU dictionary where it has them, else from espeak-ng's phonemes or the word's letters.
+
+:func:`prepare` writes these files once per lexicon into ``WORKSPACE/speech/<fingerprint>/``, the
+fingerprint being a digest of everything they are made from, so a lexicon that grows (a person
+learned) gets new files on the next recognition and an unchanged one reuses them.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import os
+from collections import defaultdict
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+from grammars import atomic_write
+from lexicon import Grammar
+
+from dialog.speech.errors import SpeechError, SpeechToolMissing
+from dialog.speech.pronounce import ARPABET, LETTERS, from_ipa, spelled
+
+__all__ = [
+    "DETERMINERS",
+    "SLOT_TYPES",
+    "ModelFiles",
+    "Vocabulary",
+    "arpa",
+    "corpus",
+    "dictionary",
+    "frames",
+    "prepare",
+    "vocabulary",
+]
+
+#: Bump when the files' recipe changes, so cached files made the old way are not reused.
+RECIPE = "speech-grammar-1"
+
+#: The semantic type whose lexeme phrases fill each slot of a frame.
+SLOT_TYPES: Mapping[str, str] = {"item": "it", "person": "pe", "room": "ro"}
+
+#: What ``{det}`` stands for ("" is no determiner).
+DETERMINERS: tuple[str, ...] = ("", "a", "an", "the", "some")
+
+# How much the lexicon's words and phrases said alone weigh, against 1 for each frame: enough for
+# every word to be heard, little enough not to drown the frames' word order.
+_ALONE = 0.05
+
+
+@dataclass(frozen=True, slots=True)
+class Vocabulary:
+    """What the recognizer can hear, taken from a lexicon.
+
+    Attributes:
+        words: every word, sorted (the lexicon's words and the letters a to z).
+        slots: for each slot of the frames, its phrases (each a tuple of words), sorted.
+        phrases: every multi-word phrase of the lexicon's lexemes, sorted.
+    """
+
+    words: tuple[str, ...]
+    slots: tuple[tuple[str, tuple[tuple[str, ...], ...]], ...]
+    phrases: tuple[tuple[str, ...], ...]
+
+    def slot(self, name: str) -> tuple[tuple[str, ...], ...]:
+        """The phrases of slot ``name``."""
+        return dict(self.slots)[name]
+
+    def fingerprint(self, frames_text: str) -> str:
+        """A digest of this vocabulary, the frames and the recipe: equal inputs, equal files."""
+        h = hashlib.sha256(RECIPE.encode())
+        for part in (frames_text, "\n".join(self.words), repr(self.slots), repr(self.phrases)):
+            h.update(b"\0" + part.encode("utf-8"))
+        return h.hexdigest()[:16]
+
+
+def vocabulary(grammar: Grammar) -> Vocabulary:
+    """The words, slot phrases and phrases of ``grammar``, plus the letters a to z."""
+    words = set(grammar.words()) | set(LETTERS)
+    slots = tuple(
+        (slot, tuple(sorted({tuple(lx.words) for lx in grammar.lexemes_of_type(type_)})))
+        for slot, type_ in sorted(SLOT_TYPES.items())
+    )
+    phrases = tuple(sorted({tuple(lx.words) for lx in grammar.lexemes if len(lx.words) > 1}))
+    return Vocabulary(tuple(sorted(words)), slots, phrases)
+
+
+def frames() -> str:
+    """The text of the shipped sentence frames (``dialog/speech/frames.txt``)."""
+    return resources.files("dialog.speech").joinpath("frames.txt").read_text(encoding="utf-8")
+
+
+def _frame_lines(text: str) -> list[tuple[int, list[str]]]:
+    return [
+        (number, line.split())
+        for number, line in enumerate(text.splitlines(), start=1)
+        if line.strip() and not line.lstrip().startswith("#")
+    ]
+
+
+def corpus(vocab: Vocabulary, frames_text: str | None = None) -> list[tuple[tuple[str, ...], float]]:
+    """Weighted sentences to estimate the language model from.
+
+    Each frame's fillings share a weight of 1; each word and phrase of the lexicon alone has a small
+    weight; each person's name spelled ("n a t e"), and said then spelled, has weight 1, as do the
+    single letters together.
+
+    Raises:
+        SpeechError: for a frame with an unknown slot or a word the lexicon does not know, as
+            ``frames.txt:LINE: ...``.
+    """
+    text = frames() if frames_text is None else frames_text
+    known = set(vocab.words)
+    slots = dict(vocab.slots)
+    out: list[tuple[tuple[str, ...], float]] = []
+    for number, tokens in _frame_lines(text):
+        options: list[list[tuple[str, ...]]] = []
+        for token in tokens:
+            if token == "{det}":
+                options.append([tuple(d.split()) for d in DETERMINERS])
+            elif token.startswith("{") and token.endswith("}"):
+                if token[1:-1] not in slots:
+                    raise SpeechError(f"frames.txt:{number}: unknown slot {token}, expected {{det}} or one of {sorted(slots)}")
+                options.append(list(slots[token[1:-1]]) or [()])
+            elif token not in known:
+                raise SpeechError(f"frames.txt:{number}: the lexicon does not know the word {token!r}")
+            else:
+                options.append([(token,)])
+        fillings = [()]  # type: list[tuple[str, ...]]
+        for choice in options:
+            fillings = [f + c for f in fillings for c in choice]
+        fillings = [f for f in fillings if f]
+        out.extend((f, 1.0 / len(fillings)) for f in fillings)
+    out.extend(((w,), _ALONE) for w in vocab.words)
+    out.extend((p, _ALONE) for p in vocab.phrases)
+    for name in vocab.slot("person"):
+        letters = tuple(c for c in "".join(name) if c in LETTERS)
+        out.append((letters, 0.5))
+        out.append((name + letters, 0.5))
+    out.append((tuple(sorted(LETTERS)), 1.0))
+    return out
+
+
+def arpa(sentences: Iterable[tuple[Sequence[str], float]], order: int = 3) -> str:
+    """A language model of ``order`` estimated from weighted ``sentences``, in ARPA format.
+
+    Witten-Bell interpolation: ``p(w|h) = (c(hw) + T(h) p(w|h')) / (c(h) + T(h))`` with ``T(h)`` the
+    number of distinct words after ``h`` and ``h'`` the history without its first word; the unigram
+    level interpolates with the uniform distribution. In the backoff format this is exactly the
+    listed probabilities with backoff weight ``T(h) / (c(h) + T(h))``.
+
+    Raises:
+        ValueError: for an order below 1 or no sentence.
+    """
+    if order < 1:
+        raise ValueError(f"order: expected 1 or more, found {order}")
+    counts: list[dict[tuple[str, ...], float]] = [defaultdict(float) for _ in range(order + 1)]
+    for words, weight in sentences:
+        s = ("<s>", *words, "</s>")
+        for n in range(1, order + 1):
+            for i in range(len(s) - n + 1):
+                gram = s[i : i + n]
+                if gram == ("<s>",):
+                    continue
+                counts[n][gram] += weight
+    if not counts[1]:
+        raise ValueError("no sentence to estimate a language model from")
+    # histories: total count and number of distinct followers
+    total: list[dict[tuple[str, ...], float]] = [defaultdict(float) for _ in range(order + 1)]
+    types: list[dict[tuple[str, ...], int]] = [defaultdict(int) for _ in range(order + 1)]
+    for n in range(1, order + 1):
+        for gram, c in counts[n].items():
+            total[n][gram[:-1]] += c
+            types[n][gram[:-1]] += 1
+    vocab = sorted(w for (w,) in counts[1])
+    size = len(vocab)
+    memo: dict[tuple[str, ...], float] = {}
+
+    def prob(gram: tuple[str, ...]) -> float:
+        hit = memo.get(gram)
+        if hit is not None:
+            return hit
+        n, history = len(gram), gram[:-1]
+        lower = 1.0 / size if n == 1 else prob(gram[1:])
+        c, t = total[n].get(history, 0.0), types[n].get(history, 0)
+        p = lower if c == 0 else (counts[n].get(gram, 0.0) + t * lower) / (c + t)
+        memo[gram] = p
+        return p
+
+    def backoff(history: tuple[str, ...]) -> float | None:
+        n = len(history) + 1
+        if n > order or history not in total[n]:
+            return None
+        return types[n][history] / (total[n][history] + types[n][history])
+
+    lines = ["\\data\\"]
+    listed: list[list[tuple[str, ...]]] = [[]]
+    for n in range(1, order + 1):
+        grams = sorted(counts[n]) if n > 1 else [("<s>",)] + [(w,) for w in vocab]
+        listed.append(grams)
+        lines.append(f"ngram {n}={len(grams)}")
+    lines.append("")
+    for n in range(1, order + 1):
+        lines.append(f"\\{n}-grams:")
+        for gram in listed[n]:
+            p = -99.0 if gram == ("<s>",) else math.log10(prob(gram))
+            bow = backoff(gram)
+            text = f"{p:.6f}\t{' '.join(gram)}"
+            lines.append(text if bow is None else f"{text}\t{math.log10(bow):.6f}")
+        lines.append("")
+    lines.append("\\end\\")
+    return "\n".join(lines) + "\n"
+
+
+def _cmudict(path: Path) -> dict[str, list[tuple[str, ...]]]:
+    entries: dict[str, list[tuple[str, ...]]] = defaultdict(list)
+    with path.open(encoding="utf-8") as f:
+        for line in f:
+            parts = line.split()
+            if len(parts) >= 2:
+                word = parts[0].split("(")[0]
+                entries[word].append(tuple(p for p in parts[1:] if not p.startswith("#")))
+    return entries
+
+
+def dictionary(words: Iterable[str], base: Path, *, use_espeak: bool = True) -> dict[str, tuple[tuple[str, ...], ...]]:
+    """Pronunciations of ``words``: the CMU dictionary at ``base`` where it has the word, else espeak-ng's
+    phonemes mapped to ARPAbet (``use_espeak``), else the word said letter by letter. A single
+    letter is also said as its name, and the clitic ``s`` ("ellen's" read as "ellen s") as /z/ and /s/.
+    """
+    from dialog.speech.synth import espeak_available, ipa
+
+    cmu = _cmudict(base)
+    espeak = use_espeak and espeak_available()
+    out: dict[str, tuple[tuple[str, ...], ...]] = {}
+    for word in sorted(set(words)):
+        options = list(cmu.get(word, ()))
+        if word in LETTERS and LETTERS[word] not in options:
+            options.append(LETTERS[word])
+        if word == "s":
+            options.extend([("Z",), ("S",)])
+        if not options:
+            made: tuple[str, ...] = ()
+            if espeak:
+                try:
+                    made = from_ipa(ipa(word))
+                except (ValueError, SpeechToolMissing):
+                    made = ()
+            if not made:
+                try:
+                    made = spelled(word)
+                except ValueError:
+                    continue  # nothing to say: a word of punctuation only
+            options.append(made)
+        out[word] = tuple(dict.fromkeys(o for o in options if o and set(o) <= ARPABET))
+    return {w: o for w, o in out.items() if o}
+
+
+@dataclass(frozen=True, slots=True)
+class ModelFiles:
+    """The recognizer's files for one lexicon.
+
+    Attributes:
+        directory: where they are (``WORKSPACE/speech/<fingerprint>``).
+        fingerprint: the digest of what they were made from.
+        language_model: the ARPA trigram model.
+        dictionary: the pronunciation dictionary (CMU format).
+        words: the words of the dictionary, sorted.
+    """
+
+    directory: Path
+    fingerprint: str
+    language_model: Path
+    dictionary: Path
+    words: tuple[str, ...]
+
+
+def _base_dictionary() -> Path:
+    try:
+        from pocketsphinx import get_model_path
+    except ImportError:
+        raise SpeechToolMissing("pocketsphinx is not installed (pip install 'ccgdialog[voice]')") from None
+    return Path(get_model_path("en-us")) / "cmudict-en-us.dict"
+
+
+def prepare(grammar: Grammar, workspace: str | os.PathLike[str], *, frames_text: str | None = None) -> ModelFiles:
+    """The recognizer's files for ``grammar``, made in ``WORKSPACE/speech/<fingerprint>/`` unless there.
+
+    Raises:
+        SpeechToolMissing: when pocketsphinx (whose dictionary is the base) is not installed.
+        SpeechError: for a bad frame.
+    """
+    text = frames() if frames_text is None else frames_text
+    vocab = vocabulary(grammar)
+    fingerprint = vocab.fingerprint(text)
+    directory = Path(workspace) / "speech" / fingerprint
+    lm, dic, listing = directory / "domain.lm", directory / "domain.dict", directory / "words.txt"
+    if not (lm.is_file() and dic.is_file() and listing.is_file()):
+        sentences = corpus(vocab, text)
+        pronunciations = dictionary(vocab.words, _base_dictionary())
+        heard = set(pronunciations)
+        # a sentence with a word that has no pronunciation cannot be heard: leave it out
+        model = arpa([(s, w) for s, w in sentences if set(s) <= heard])
+        directory.mkdir(parents=True, exist_ok=True)
+        atomic_write(dic, "".join(
+            f"{w}{'' if i == 0 else f'({i + 1})'} {' '.join(p)}\n"
+            for w, options in sorted(pronunciations.items())
+            for i, p in enumerate(options)
+        ))
+        atomic_write(lm, model)
+        atomic_write(listing, "\n".join(sorted(pronunciations)) + "\n")  # last: marks a complete set
+    words = tuple(listing.read_text(encoding="utf-8").split())
+    return ModelFiles(directory, fingerprint, lm, dic, words)

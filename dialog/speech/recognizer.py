@@ -1,0 +1,175 @@
+"""Speech recognition: 16 kHz mono audio to an n-best list of what was said, with pocketsphinx.
+
+A :class:`Recognizer` decodes with the language model and dictionary made from the workspace's
+lexicon (:func:`dialog.speech.grammar.prepare`), so it hears the words the parser knows in the
+orders people use; when that gives nothing (speech far from every frame), it decodes again with
+pocketsphinx's generic English model. :meth:`Recognizer.recognize` returns a :class:`Recognition`:
+the distinct hypotheses best first, each with a confidence (its share of the n-best's path
+scores, so near-equal rivals each get little), and the time decoding took.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from lexicon import Grammar
+
+from dialog.speech.audio import RATE, Audio, read_wav
+from dialog.speech.errors import AudioFormatError, SpeechToolMissing
+from dialog.speech.grammar import ModelFiles, prepare
+
+__all__ = ["Hypothesis", "Recognition", "Recognizer", "pocketsphinx_available"]
+
+# Silence around the speech: the front end needs a few frames of it to find where speech starts and ends.
+_PAD = b"\x00\x00" * (RATE // 5)
+
+
+def pocketsphinx_available() -> bool:
+    """Whether the ``pocketsphinx`` package can be imported."""
+    try:
+        import pocketsphinx  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+@dataclass(frozen=True, slots=True)
+class Hypothesis:
+    """One thing the speaker may have said.
+
+    Attributes:
+        text: the words, lower case, separated by single spaces ("" for nothing heard).
+        confidence: in [0, 1]; the confidences of a recognition's hypotheses sum to 1.
+    """
+
+    text: str
+    confidence: float
+
+
+@dataclass(frozen=True, slots=True)
+class Recognition:
+    """What a :class:`Recognizer` heard in one utterance.
+
+    Attributes:
+        hypotheses: distinct hypotheses, most confident first (empty when nothing was heard).
+        model: ``"domain"`` (the lexicon's language model) or ``"generic"`` (the fallback).
+        audio_seconds: how long the utterance is.
+        decode_seconds: how long decoding took.
+    """
+
+    hypotheses: tuple[Hypothesis, ...]
+    model: str
+    audio_seconds: float
+    decode_seconds: float
+
+    @property
+    def best(self) -> Hypothesis | None:
+        """The most confident hypothesis, or ``None``."""
+        return self.hypotheses[0] if self.hypotheses else None
+
+    @property
+    def real_time_factor(self) -> float:
+        """Decoding time over audio time (below 1: faster than real time)."""
+        return self.decode_seconds / self.audio_seconds if self.audio_seconds else 0.0
+
+
+class Recognizer:
+    """A pocketsphinx decoder over a lexicon's language model, with the generic model as fallback.
+
+    Args:
+        files: the language model and dictionary (:func:`dialog.speech.grammar.prepare`).
+        nbest: how many distinct hypotheses to keep at most.
+        fallback: decode with the generic English model when the lexicon's gives nothing.
+
+    Raises:
+        SpeechToolMissing: when pocketsphinx is not installed.
+    """
+
+    def __init__(self, files: ModelFiles, *, nbest: int = 5, fallback: bool = True) -> None:
+        if nbest < 1:
+            raise ValueError(f"nbest: expected 1 or more, found {nbest}")
+        try:
+            import pocketsphinx
+        except ImportError:
+            raise SpeechToolMissing("pocketsphinx is not installed (pip install 'ccgdialog[voice]')") from None
+        self.files = files
+        self.nbest = nbest
+        self.fallback = fallback
+        self._ps = pocketsphinx
+        self._decoder = self._make(str(files.language_model), str(files.dictionary))
+        self._generic: object | None = None
+
+    @classmethod
+    def for_workspace(cls, grammar: Grammar, workspace: str | os.PathLike[str], **options: object) -> Recognizer:
+        """A recognizer for ``grammar``, its files made (or reused) in ``workspace``."""
+        return cls(prepare(grammar, workspace), **options)  # type: ignore[arg-type]
+
+    def _make(self, lm: str, dictionary: str) -> object:
+        ps = self._ps
+        # dither with a fixed seed: synthesized speech has exact digital silence, which the
+        # front end's log energies cannot take; the seed keeps decoding reproducible
+        return ps.Decoder(
+            hmm=ps.get_model_path("en-us/en-us"), lm=lm, dict=dictionary, logfn=os.devnull, dither=True, seed=1
+        )
+
+    def _generic_decoder(self) -> object:
+        if self._generic is None:
+            ps = self._ps
+            self._generic = self._make(ps.get_model_path("en-us/en-us.lm.bin"), ps.get_model_path("en-us/cmudict-en-us.dict"))
+        return self._generic
+
+    def _decode(self, decoder: object, pcm: bytes) -> tuple[Hypothesis, ...]:
+        d = decoder
+        d.start_utt()  # type: ignore[attr-defined]
+        d.process_raw(_PAD + pcm + _PAD, full_utt=True)  # type: ignore[attr-defined]
+        d.end_utt()  # type: ignore[attr-defined]
+        best = d.hyp()  # type: ignore[attr-defined]
+        if best is None or not best.hypstr.strip():
+            return ()
+        scores: dict[str, float] = {}
+        for i, h in enumerate(d.nbest()):  # type: ignore[attr-defined]
+            if i >= 10 * self.nbest:
+                break
+            text = _clean(h.hypstr)
+            if text and h.score > scores.get(text, 0.0):
+                scores[text] = float(h.score)
+        top = _clean(best.hypstr)
+        # the best path leads even when the n-best search ranks it otherwise
+        lead = max(scores.values(), default=1.0) or 1.0
+        scores[top] = max(scores.get(top, 0.0), lead)
+        ranked = [top] + sorted((t for t in scores if t != top), key=lambda t: (-scores[t], t))
+        kept = ranked[: self.nbest]
+        total = sum(scores[t] for t in kept)
+        return tuple(Hypothesis(t, scores[t] / total if total > 0 else 1.0 / len(kept)) for t in kept)
+
+    def recognize(self, audio: Audio) -> Recognition:
+        """What was said in ``audio``.
+
+        Raises:
+            AudioFormatError: for audio at another rate than 16 kHz.
+        """
+        if audio.rate != RATE:
+            raise AudioFormatError(f"expected {RATE} Hz audio, found {audio.rate} Hz")
+        start = time.perf_counter()
+        hypotheses, model = self._decode(self._decoder, audio.pcm), "domain"
+        if not hypotheses and self.fallback:
+            hypotheses, model = self._decode(self._generic_decoder(), audio.pcm), "generic"
+        return Recognition(hypotheses, model, audio.seconds, time.perf_counter() - start)
+
+    def recognize_file(self, path: str | os.PathLike[str]) -> Recognition:
+        """What was said in the 16 kHz mono WAV file at ``path``.
+
+        Raises:
+            AudioFormatError: for a file that is no such WAV, naming it.
+            OSError: for a file that cannot be read.
+        """
+        return self.recognize(read_wav(Path(path)))
+
+
+def _clean(text: str) -> str:
+    # pocketsphinx marks filler and silence words as <sil>, [NOISE], (1) alternatives
+    words = [w.split("(")[0] for w in text.split() if not (w.startswith("<") or w.startswith("["))]
+    return " ".join(words)
