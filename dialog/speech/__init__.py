@@ -22,11 +22,11 @@ from dialog.speech.recognizer import Hypothesis, Recognition, Recognizer, pocket
 from dialog.speech.synth import Voice, espeak_available, ipa, synthesize
 
 __all__ = [
-    "RATE",
     "Audio",
     "AudioFormatError",
     "Hypothesis",
     "ModelFiles",
+    "RATE",
     "Recognition",
     "Recognizer",
     "SpeechError",

@@ -22,7 +22,15 @@ import numpy as np
 
 from dialog.speech.errors import AudioFormatError
 
-__all__ = ["RATE", "Audio", "add_noise", "read_wav", "resample", "wav_bytes", "write_wav"]
+__all__ = [
+    "Audio",
+    "RATE",
+    "add_noise",
+    "read_wav",
+    "resample",
+    "wav_bytes",
+    "write_wav",
+]
 
 #: The sample rate the recognizer's acoustic model was trained on.
 RATE = 16000

@@ -32,8 +32,8 @@ from dialog.speech.pronounce import ARPABET, LETTERS, from_ipa, spelled
 
 __all__ = [
     "DETERMINERS",
-    "SLOT_TYPES",
     "ModelFiles",
+    "SLOT_TYPES",
     "Vocabulary",
     "arpa",
     "corpus",
