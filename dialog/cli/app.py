@@ -58,6 +58,7 @@ _SUBCOMMANDS: tuple[str, ...] = (
     "dialog.cli.experiment",
     "dialog.cli.serve",
     "dialog.cli.study",
+    "dialog.cli.transcribe",
 )
 
 
