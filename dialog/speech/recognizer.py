@@ -133,6 +133,8 @@ class Recognizer:
         for i, h in enumerate(d.nbest()):  # type: ignore[attr-defined]
             if i >= 10 * self.nbest:
                 break
+            if h is None:  # the n-best search can end in an empty entry
+                continue
             text = _clean(h.hypstr)
             if text and h.score > scores.get(text, 0.0):
                 scores[text] = float(h.score)
