@@ -111,11 +111,10 @@ def _kind(data: bytes) -> str:
         return "an empty file"
     if data[:4] == b"RIFF" and data[8:12] == b"WAVE":
         return "a WAV file in a format other than PCM"
-    try:
-        data[:64].decode("ascii")
-    except UnicodeDecodeError:
-        return "binary data that is no WAV"
-    return "text"
+    head = data[:64]
+    if all(b in (9, 10, 13) or 32 <= b < 127 for b in head):
+        return "text"
+    return "binary data that is no WAV"
 
 
 def write_wav(audio: Audio, path: str | os.PathLike[str]) -> Path:

@@ -12,12 +12,14 @@ from __future__ import annotations
 
 import os
 import time
+import zlib
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
 from lexicon import Grammar
 
-from dialog.speech.audio import RATE, Audio, read_wav
+from dialog.speech.audio import RATE, Audio, add_noise, read_wav
 from dialog.speech.errors import AudioFormatError, SpeechToolMissing
 from dialog.speech.grammar import ModelFiles, prepare
 
@@ -83,12 +85,27 @@ class Recognizer:
         files: the language model and dictionary (:func:`dialog.speech.grammar.prepare`).
         nbest: how many distinct hypotheses to keep at most.
         fallback: decode with the generic English model when the lexicon's gives nothing.
+        noise_floor_db: white noise this many decibels below the speech is added before decoding
+            (``None``: none). The acoustic model was trained on recorded speech, which always has a
+            noise floor; synthesized speech has exact digital silence between words, on which the
+            front end's noise estimate and cepstral normalization go wrong (measured on the
+            development set, espeak-ng's en-us voice: 15 of 40 commands read right without a floor,
+            31 of 40 at 30 dB). Recorded speech, already above such a floor, is barely changed.
+        seed: seeds the floor's noise and the front end's dither, so decoding is reproducible.
 
     Raises:
         SpeechToolMissing: when pocketsphinx is not installed.
     """
 
-    def __init__(self, files: ModelFiles, *, nbest: int = 5, fallback: bool = True) -> None:
+    def __init__(
+        self,
+        files: ModelFiles,
+        *,
+        nbest: int = 5,
+        fallback: bool = True,
+        noise_floor_db: float | None = 35.0,
+        seed: int = 1,
+    ) -> None:
         if nbest < 1:
             raise ValueError(f"nbest: expected 1 or more, found {nbest}")
         try:
@@ -98,6 +115,8 @@ class Recognizer:
         self.files = files
         self.nbest = nbest
         self.fallback = fallback
+        self.noise_floor_db = noise_floor_db
+        self.seed = seed
         self._ps = pocketsphinx
         self._decoder = self._make(str(files.language_model), str(files.dictionary))
         self._generic: object | None = None
@@ -109,10 +128,9 @@ class Recognizer:
 
     def _make(self, lm: str, dictionary: str) -> object:
         ps = self._ps
-        # dither with a fixed seed: synthesized speech has exact digital silence, which the
-        # front end's log energies cannot take; the seed keeps decoding reproducible
+        # dither: exact digital silence has no log energy; the seed keeps decoding reproducible
         return ps.Decoder(
-            hmm=ps.get_model_path("en-us/en-us"), lm=lm, dict=dictionary, logfn=os.devnull, dither=True, seed=1
+            hmm=ps.get_model_path("en-us/en-us"), lm=lm, dict=dictionary, logfn=os.devnull, dither=True, seed=self.seed
         )
 
     def _generic_decoder(self) -> object:
@@ -121,10 +139,18 @@ class Recognizer:
             self._generic = self._make(ps.get_model_path("en-us/en-us.lm.bin"), ps.get_model_path("en-us/cmudict-en-us.dict"))
         return self._generic
 
+    def _signal(self, audio: Audio) -> bytes:
+        padded = Audio(audio.rate, _PAD + audio.pcm + _PAD)
+        if self.noise_floor_db is None or not audio.samples.any():
+            return padded.pcm
+        # one generator per utterance, from the seed and the audio, so equal audio decodes equally
+        rng = np.random.default_rng([self.seed, zlib.crc32(audio.pcm)])
+        return add_noise(padded, self.noise_floor_db, rng).pcm
+
     def _decode(self, decoder: object, pcm: bytes) -> tuple[Hypothesis, ...]:
         d = decoder
         d.start_utt()  # type: ignore[attr-defined]
-        d.process_raw(_PAD + pcm + _PAD, full_utt=True)  # type: ignore[attr-defined]
+        d.process_raw(pcm, full_utt=True)  # type: ignore[attr-defined]
         d.end_utt()  # type: ignore[attr-defined]
         best = d.hyp()  # type: ignore[attr-defined]
         if best is None or not best.hypstr.strip():
@@ -156,9 +182,10 @@ class Recognizer:
         if audio.rate != RATE:
             raise AudioFormatError(f"expected {RATE} Hz audio, found {audio.rate} Hz")
         start = time.perf_counter()
-        hypotheses, model = self._decode(self._decoder, audio.pcm), "domain"
+        signal = self._signal(audio)
+        hypotheses, model = self._decode(self._decoder, signal), "domain"
         if not hypotheses and self.fallback:
-            hypotheses, model = self._decode(self._generic_decoder(), audio.pcm), "generic"
+            hypotheses, model = self._decode(self._generic_decoder(), signal), "generic"
         return Recognition(hypotheses, model, audio.seconds, time.perf_counter() - start)
 
     def recognize_file(self, path: str | os.PathLike[str]) -> Recognition:
