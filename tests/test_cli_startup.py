@@ -20,7 +20,7 @@ from lexicon.cli import build_parser as ccgparse_parser
 from lexicon.cli import main as ccgparse
 
 ROOT = Path(__file__).resolve().parent.parent
-SUBCOMMANDS = ("chat", "kb", "lexicon", "pomdp", "simulate", "experiment", "serve", "study")
+SUBCOMMANDS = ("chat", "kb", "lexicon", "pomdp", "simulate", "experiment", "serve", "study", "transcribe")
 
 
 def _run(*args: str, env: dict[str, str] | None = None) -> subprocess.CompletedProcess[str]:

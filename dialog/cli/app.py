@@ -1,4 +1,4 @@
-"""The ``ccgdialog`` command: chat, kb, check, lexicon, pomdp, model, simulate, experiment, serve, study.
+"""The ``ccgdialog`` command: chat, kb, check, lexicon, pomdp, model, simulate, experiment, serve, study, transcribe.
 
 Each subcommand lives in the module of the layer it serves and exposes
 ``register(subparsers)``, which adds its parser and sets ``func`` to a handler

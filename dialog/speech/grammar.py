@@ -135,7 +135,7 @@ def corpus(vocab: Vocabulary, frames_text: str | None = None) -> list[tuple[tupl
                 raise SpeechError(f"frames.txt:{number}: the lexicon does not know the word {token!r}")
             else:
                 options.append([(token,)])
-        fillings = [()]  # type: list[tuple[str, ...]]
+        fillings: list[tuple[str, ...]] = [()]
         for choice in options:
             fillings = [f + c for f in fillings for c in choice]
         fillings = [f for f in fillings if f]
@@ -205,7 +205,7 @@ def arpa(sentences: Iterable[tuple[Sequence[str], float]], order: int = 3) -> st
     lines = ["\\data\\"]
     listed: list[list[tuple[str, ...]]] = [[]]
     for n in range(1, order + 1):
-        grams = sorted(counts[n]) if n > 1 else [("<s>",)] + [(w,) for w in vocab]
+        grams: list[tuple[str, ...]] = sorted(counts[n]) if n > 1 else [("<s>",), *((w,) for w in vocab)]
         listed.append(grams)
         lines.append(f"ngram {n}={len(grams)}")
     lines.append("")
