@@ -115,6 +115,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run the benchmark; print the table (or ``--json``)."""
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--every", type=int, default=1, help="take every N-th command (default: all)")
+    parser.add_argument("--offset", type=int, default=0, help="start at this command (with --every: another subset)")
     parser.add_argument("--voices", nargs="+", default=list(VOICES), help="espeak-ng voices as NAME@WPM")
     parser.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the noise")
@@ -127,7 +128,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     from dialog.speech import prepare
 
-    rows = read_rows()[:: args.every]
+    rows = read_rows()[args.offset :: args.every]
     grammar = lexicon.load_default()
     typed = sum(request(grammar, text) == expected for text, expected in rows) / len(rows)
     results: list[dict[str, Any]] = []

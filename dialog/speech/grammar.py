@@ -32,6 +32,7 @@ from dialog.speech.pronounce import ARPABET, LETTERS, from_ipa, spelled
 
 __all__ = [
     "DETERMINERS",
+    "PRONOUNS",
     "ModelFiles",
     "SLOT_TYPES",
     "Vocabulary",
@@ -44,13 +45,16 @@ __all__ = [
 ]
 
 #: Bump when the files' recipe changes, so cached files made the old way are not reused.
-RECIPE = "speech-grammar-1"
+RECIPE = "speech-grammar-2"
 
 #: The semantic type whose lexeme phrases fill each slot of a frame.
 SLOT_TYPES: Mapping[str, str] = {"item": "it", "person": "pe", "room": "ro"}
 
 #: What ``{det}`` stands for ("" is no determiner).
 DETERMINERS: tuple[str, ...] = ("", "a", "an", "the", "some")
+
+#: What ``{pronoun}`` stands for: the object pronouns a request names its recipient with.
+PRONOUNS: tuple[str, ...] = ("me", "him", "her", "us", "them")
 
 # How much the lexicon's words and phrases said alone weigh, against 1 for each frame: enough for
 # every word to be heard, little enough not to drown the frames' word order.
@@ -127,9 +131,11 @@ def corpus(vocab: Vocabulary, frames_text: str | None = None) -> list[tuple[tupl
         for token in tokens:
             if token == "{det}":
                 options.append([tuple(d.split()) for d in DETERMINERS])
+            elif token == "{pronoun}":
+                options.append([(p,) for p in PRONOUNS])
             elif token.startswith("{") and token.endswith("}"):
                 if token[1:-1] not in slots:
-                    raise SpeechError(f"frames.txt:{number}: unknown slot {token}, expected {{det}} or one of {sorted(slots)}")
+                    raise SpeechError(f"frames.txt:{number}: unknown slot {token}, expected {{det}}, {{pronoun}} or one of {sorted(slots)}")
                 options.append(list(slots[token[1:-1]]) or [()])
             elif token not in known:
                 raise SpeechError(f"frames.txt:{number}: the lexicon does not know the word {token!r}")
