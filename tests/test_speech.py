@@ -244,3 +244,13 @@ def test_transcribe_reports_bad_audio_in_one_line(
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and err.startswith(f"ccgdialog: {path}: {message}")
     assert "Traceback" not in err
+
+
+@pytest.mark.parametrize("module", ["dialog.speech.audio", "dialog.speech.pronounce"])
+def test_the_module_examples_run(module: str) -> None:
+    """The examples in the speech modules' docstrings run as written."""
+    import doctest
+    import importlib
+
+    result = doctest.testmod(importlib.import_module(module))
+    assert result.attempted > 0 and result.failed == 0
