@@ -191,6 +191,11 @@ def load_agent_params(
     agent: dict[str, Any] = {}
     manager: dict[str, Any] = {}
     for data, origin in sources:
+        stray = sorted(str(k) for k in (data or {}) if k not in ("agent", "manager")) if isinstance(data, dict) else []
+        if stray:
+            # "policy: report" at the top is not read: say so, never ignore it
+            raise AgentError(f"{origin}: unknown section(s) {', '.join(stray)}: the parameters go under 'agent:' "
+                             "or 'manager:', indented")
         agent.update(_section(data, "agent", origin))
         manager.update(_section(data, "manager", origin))
     if overrides:

@@ -178,6 +178,8 @@ BAD_WORKSPACES: list[tuple[str, Callable[[Path], None], str]] = [
      "{ws}/nlg.yaml: not UTF-8 text (byte 0xe9 at line 2, column 17)"),
     ("dialog.yaml not UTF-8", _write("dialog.yaml", b"\xfe\xff"), "{ws}/dialog.yaml: not UTF-8 text (byte 0xfe at line 1, column 1)"),
     ("agent.yaml linked out", _link_out("agent.yaml"), "{ws}/agent.yaml: " + LINK_OUT),
+    ("agent.yaml with a key outside its sections", _write("agent.yaml", "policy: report\n"),
+     "{ws}/agent.yaml: unknown section(s) policy: the parameters go under 'agent:' or 'manager:', indented"),
     ("nlg.yaml linked out", _link_out("nlg.yaml"), "{ws}/nlg.yaml: " + LINK_OUT),
     ("dialog.yaml linked out", _link_out("dialog.yaml"), "{ws}/dialog.yaml: " + LINK_OUT),
     # the lexicon, once learned.ccg exists
