@@ -976,12 +976,21 @@ class Agent:
             if key is not None:
                 self.journal.settle(key)
             return False
-        try:
-            self.kb.remove_entity(learned.identifier)
-        except Exception as exc:  # an entity someone else removed already: nothing to undo
-            self.validation = f"{self.validation or ''} (not removed from the KB: {learned.identifier}: {exc})".strip()
         plan = self._insertions.pop(learned.identifier, None)
-        if plan is not None:
+        if plan is None:
+            # A name this dialog took over (another dialog wrote its word, then let go of it): the
+            # KB entity and every word that names it go together, or the word would outlive it.
+            from dialog.growth import remove_entity
+
+            try:
+                remove_entity(self.workspace, learned.identifier, self.kb)
+            except Exception as exc:  # an entity someone else removed already: nothing to undo
+                self.validation = f"{self.validation or ''} (not removed: {learned.identifier}: {exc})".strip()
+        else:
+            try:
+                self.kb.remove_entity(learned.identifier)
+            except Exception as exc:  # an entity someone else removed already: nothing to undo
+                self.validation = f"{self.validation or ''} (not removed from the KB: {learned.identifier}: {exc})".strip()
             self._remove_line(plan)
         if key is not None:
             self.journal.settle(key)

@@ -200,3 +200,31 @@ def test_a_journal_that_is_a_symbolic_link_is_refused(tmp_path: Path) -> None:
         Journal(ws).pending("recipient:nate", _steps())
     assert list(elsewhere.iterdir()) == []
     assert recover_workspace(ws).undone == ()
+
+
+def test_two_dialogs_that_learn_one_name_and_both_end_unconfirmed_leave_no_word(tmp_path: Path) -> None:
+    """Two dialogs of one service learn Priya (the second takes the first's entity over); both say
+    bye. The KB entity and the word go, together (the word had been left behind: the dialog that
+    undid the entity had not written the word, and the one that had let it go to the other)."""
+    from dialog.agent import Agent
+    from lexicon.grammar import workspace_lexicon
+
+    ws = tmp_path / "ws"
+    agents: list[Agent] = []
+
+    def holds(me: int):
+        return lambda learned: any(x.identifier == learned.identifier for i, a in enumerate(agents) if i != me and not a.done
+                                   for x in a.learned)
+
+    agents += [Agent(ws, seed=0, params={"policy": "report"}, keep_learned=holds(0)),
+               Agent(ws, seed=1, params={"policy": "report"}, keep_learned=holds(1))]
+    a, b = agents
+    a.start(), b.start()
+    a.respond("bring a coffee to priya")
+    b.respond("bring a coke to priya")
+    assert "now I know Priya" in a.respond("Priya").text
+    assert "now I know Priya" in b.respond("Priya").text
+    a.respond("bye")
+    b.respond("bye")
+    assert "priya" not in (ws / "kb" / "domain.lp").read_text(encoding="utf-8")
+    assert not [lx for lx in workspace_lexicon(ws).lexemes if "priya" in lx.words]
