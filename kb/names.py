@@ -299,18 +299,20 @@ def name_key(text: str) -> str:
     """The form in which two names are the same name: what the KB's duplicate check compares.
 
     NFKC, the Cyrillic and Greek look-alikes of Latin letters read as those letters, case-folded,
+    accents dropped (people type "jose" for José: one person, as the identifiers already say),
     apostrophes dropped ("O'Neil" is "ONeil"), every other run of punctuation and white space one
-    space, none at the ends. Accents are kept: ``Zoë`` and ``Zoe`` are two names.
+    space, none at the ends.
 
     >>> name_key("Alice."), name_key("(Bob)"), name_key(" bob "), name_key("\u0412\u041e\u0412")
     ('alice', 'bob', 'bob', 'bob')
     >>> name_key("Anne-Marie  O'Neil") == name_key("anne marie oneil"), name_key("Zoë") == name_key("Zoe")
-    (True, False)
+    (True, True)
     """
     if not isinstance(text, str):
         return ""
     folded = unicodedata.normalize("NFKC", text).translate(_CONFUSABLES).casefold().translate(_CONFUSABLES)
-    return _NOT_WORD.sub(" ", folded.translate(_APOSTROPHES)).strip()
+    bare = "".join(c for c in unicodedata.normalize("NFKD", folded) if not unicodedata.combining(c))
+    return _NOT_WORD.sub(" ", unicodedata.normalize("NFC", bare).translate(_APOSTROPHES)).strip()
 
 
 def _char_slug(char: str) -> str:

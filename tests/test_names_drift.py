@@ -63,7 +63,9 @@ def ws(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> Path:
         ("Bob", "\uff22\uff4f\uff42", True),  # fullwidth: NFKC
         ("Anne-Marie", "anne marie", True),  # a hyphen is a separator
         ("O'Neil", "ONeil", True),  # apostrophes are dropped
-        ("Zoë", "Zoe", False),  # an accent makes another name
+        ("Zoë", "Zoe", True),  # accents dropped: "zoe" is how people type Zoë
+        ("José", "JOSE", True),
+        ("Zoë", "Zoey", False),
         ("Al Ice", "Alice", False),  # the words of a name count
     ],
 )
