@@ -324,3 +324,14 @@ def test_a_journal_step_that_replaces_a_line_is_idempotent(tmp_path: Path) -> No
     assert path.read_text(encoding="utf-8") == "zoe :: zoey:pe\nbob :: bob:pe\n"
     with pytest.raises(ValueError, match="one other line"):
         Undo("lexicon/a.ccg", "lexicon/.lock", pattern=r"zoe :: .*", replace="zoe :: zoey:pe")
+
+
+def test_check_repair_never_wipes_the_lexicon_of_an_emptied_kb(ws: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """Defect: an emptied kb/domain.lp made every word an orphan, and `check --repair` removed them
+    all (37 fixes). Now it refuses to repair, says why, and exits 1; the lexicon is untouched."""
+    lexicon = sorted(p.read_text(encoding="utf-8") for p in (ws / "lexicon").glob("*.ccg"))
+    (ws / "kb" / "domain.lp").write_text("", encoding="utf-8")
+    assert ccgdialog(["check", "--repair", "--workspace", str(ws)]) == 1
+    out = capsys.readouterr().out
+    assert "not repaired: with a knowledge base that allows no request" in out and "fixed:" not in out
+    assert sorted(p.read_text(encoding="utf-8") for p in (ws / "lexicon").glob("*.ccg")) == lexicon

@@ -83,6 +83,16 @@ def check_workspace(workspace: Path, *, repair: bool = False) -> dict[str, Any]:
     except (PositionedError, OSError) as exc:
         lexicon_ok = False
         findings.append({"part": "lexicon", "severity": "error", "message": str(exc).splitlines()[0]})
+    if kb is not None and not kb.requests():
+        # An emptied or broken KB makes every word an orphan: a repair would wipe the lexicon.
+        from kb.readiness import no_request_reason
+
+        findings.append({"part": "kb", "severity": "error",
+                         "message": f"the knowledge base allows no request, so the robot cannot run: {no_request_reason(kb)}"})
+        if repair:
+            findings.append({"part": "names", "severity": "error", "message": "not repaired: with a knowledge base that "
+                             "allows no request every word looks orphaned; restore the KB first (kb/domain.lp)"})
+            repair = False
     if kb is not None and lexicon_ok:
         drift = find_drift(workspace, kb)
         if repair and any(d.repairable for d in drift):
