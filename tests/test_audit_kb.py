@@ -121,14 +121,15 @@ def _kb_cli(argv: list[str]) -> int:
 
 def test_no_requests_is_said_not_silent(tmp_path, capsys):
     """With the request rules deleted, `kb requests` says on stderr that no request is derived and
-    `kb check` lists it as a warning (both printed nothing / only '0 requests' before)."""
+    `kb check` says it as an error with the reason, exit 1 (both printed nothing / only '0 requests'
+    before)."""
     KnowledgeBase(tmp_path)
     (tmp_path / "kb" / "requests.lp").unlink()
     assert _kb_cli(["kb", "--workspace", str(tmp_path), "requests"]) == 0
     captured = capsys.readouterr()
     assert captured.out.strip() == "" and "no valid requests" in captured.err
-    assert _kb_cli(["kb", "--workspace", str(tmp_path), "check"]) == 0
-    assert "warning: no valid requests" in capsys.readouterr().out
+    assert _kb_cli(["kb", "--workspace", str(tmp_path), "check"]) == 1
+    assert "error: the knowledge base allows no request, so the robot cannot run: no task has a destination_kind/2" in capsys.readouterr().out
 
 
 def test_requests_of_the_default_domain_print_no_warning(tmp_path, capsys):

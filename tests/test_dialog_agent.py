@@ -435,7 +435,9 @@ def test_a_terminated_chat_takes_back_what_it_taught(tmp_path: Path) -> None:
     chat = subprocess.Popen([sys.executable, "-m", "dialog.cli", "chat", "--workspace", str(ws), "--no-transcript"],
                             stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     assert chat.stdin is not None and chat.stdout is not None
-    for line in ("bring coffee to nate", "it is for nate", "nate"):
+    # nothing after the name: a further "nate" could answer "Is that right?" (a restated request is a
+    # yes) before the signal lands, and a confirmed dialog keeps Nate
+    for line in ("bring coffee to nate", "it is for nate"):
         chat.stdin.write(line + "\n")
     chat.stdin.flush()
     deadline = time.monotonic() + 120
