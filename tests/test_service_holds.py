@@ -28,6 +28,7 @@ from dialog.web.app import create_app  # noqa: E402
 from dialog.web.errors import StorageFull  # noqa: E402
 from dialog.web.sessions import Limits  # noqa: E402
 from dialog.web.store import StudyStore  # noqa: E402
+from test_web_api import converse  # noqa: E402  (one whole dialog over the API, shared with the API tests)
 
 FAST = {"policy": "report", "learn_words": False}
 TOKEN = "test-admin-token"
@@ -44,21 +45,6 @@ def _strict(text: str) -> Any:
 
 def _no_space(*args: Any, **kwargs: Any) -> None:
     raise OSError(errno.ENOSPC, "No space left on device")
-
-
-def converse(client: Any, person: ScriptedPerson, body: dict[str, Any] | None = None, limit: int = 20) -> tuple[str, dict[str, Any]]:
-    """A whole dialog over the API, answering each move as ``person``; returns the session id and the last reply."""
-    opened = client.post("/api/sessions", json=body)
-    assert opened.status_code == 201, opened.text
-    session, action = opened.json()["session"], opened.json()["action"]
-    for _ in range(limit):
-        reply = client.post(f"/api/sessions/{session}/turns", json={"text": person.answer(action)})
-        assert reply.status_code == 200, reply.text
-        data = reply.json()
-        if data["done"]:
-            return session, data
-        action = data["action"]
-    raise AssertionError(f"the dialog did not end in {limit} turns")
 
 
 @pytest.fixture
