@@ -178,6 +178,10 @@ def _special(c: Constant, h: TypeHierarchy) -> str | None:
 #: replaces the value of its kind in REQUEST ("bring coffee to bob, i mean alice");
 #: ``(instead:<ta,<ta,ta>> REQUEST AGAIN)`` says the request AGAIN replaces REQUEST.
 CORRECTION = "instead"
+#: The name of the introduction constant: ``(speaker_is:<ta,<pe,ta>> REQUEST PERSON)`` says the
+#: speaker is PERSON ("i'm alice, bring me a coffee"), so a request for the speaker is for PERSON;
+#: a request for someone else keeps its destination ("i'm alice, bring bob a coke").
+INTRODUCTION = "speaker_is"
 
 
 def _correction(t: Term, h: TypeHierarchy) -> tuple[Term, Term, bool] | None:
@@ -191,6 +195,13 @@ def _correction(t: Term, h: TypeHierarchy) -> tuple[Term, Term, bool] | None:
     return t.args[0], t.args[1], _is(params[1], "ta", h)
 
 
+def _introduction(t: Term) -> tuple[Term, Term] | None:
+    """``(request, person)`` when ``t`` applies the introduction constant to its two arguments."""
+    if not (isinstance(t, Application) and isinstance(t.function, Constant) and t.function.name == INTRODUCTION):
+        return None
+    return (t.args[0], t.args[1]) if len(t.args) == 2 else None
+
+
 def _read_task(term: Term, found: dict[str, Constant], h: TypeHierarchy) -> Meaning | None:
     """The request ``term`` states, its self-corrections applied, or ``None`` without a task.
 
@@ -200,6 +211,16 @@ def _read_task(term: Term, found: dict[str, Constant], h: TypeHierarchy) -> Mean
     stack = [term]
     while stack:
         t = stack.pop()
+        said_by = _introduction(_strip_lambdas(t))
+        if said_by is not None:
+            request, person = said_by
+            meaning = _read_task(request, found, h)
+            head = _head(_strip_lambdas(person))
+            if meaning is None:
+                continue
+            if meaning.speaker and head is not None and _role(head, h) == "recipient" and _special(head, h) is None:
+                return replace(meaning, recipient=head.name, speaker=False)
+            return meaning
         fix = _correction(_strip_lambdas(t), h)
         if fix is not None:
             request, replacement, again = fix

@@ -26,9 +26,9 @@ SCOOT = ["scoot :- S/PP : (lambda $0:de (navigation:<de,ta> $0)) @ -0.5",
 
 # (first line, confirmed request, why nothing may be learned from it)
 NOTHING = [
-    # "puedes traerle un café" would have to be the verb and the item at once; "alice" is a known
-    # name, so "alice por favor" is no span; "por favor" fills no gap the first span leaves.
-    ("puedes traerle un café a alice por favor", Request("delivery", "coffee", "alice"), "no typed statement"),
+    # "café" is a word for coffee and "alice" a known name; the one gap is the verb, and two spans
+    # ("puedes traerle un", "por favor") could be it, so neither is learned
+    ("puedes traerle un café a alice por favor", Request("delivery", "coffee", "alice"), "ambiguous: 2 spans"),
     # the person takes the coffee back in the same line: nothing of it is learned ("no wait" never is)
     ("Could you bring Alice a coffee? No wait, a coke", Request("delivery", "coke", "alice"), "corrects itself"),
     # 'giv' and 'somethin' are read through corrections (give, something); 'hiya' and 'sandwhich' are

@@ -96,10 +96,10 @@ def test_input_without_reading_says_no_parse(text: str, capsys: pytest.CaptureFi
 
 
 def test_non_ascii_input_still_parses_known_words(capsys: pytest.CaptureFixture[str]) -> None:
-    """'Bring coffee to Alice ☕ – café' parses the known words and lists the unknown one."""
-    assert main(["Bring coffee to Alice ☕ – café"]) == 0
+    """'Bring coffee to Alice ☕ – naïveté' parses the known words and lists the unknown one."""
+    assert main(["Bring coffee to Alice ☕ – naïveté"]) == 0
     out = capsys.readouterr().out
-    assert "<delivery, coffee, alice>" in out and "unknown words: café" in out
+    assert "<delivery, coffee, alice>" in out and "unknown words: naïveté" in out
 
 
 def test_application_only_still_parses_devset_sentence(capsys: pytest.CaptureFixture[str]) -> None:
@@ -165,5 +165,6 @@ def test_lexicon_check_reports_ok(tmp_path: Path, capsys: pytest.CaptureFixture[
     data = json.loads(capsys.readouterr().out)
     # 5 items and 10 other words for them, 5 people and 2 roles, 4 rooms and "laboratory", and 8
     # clipped or other room names ("conference", "conf room", "meeting room", "conference hall",
-    # "boardroom", "kitchenette", "labs", "laboratories")
-    assert data["ok"] is True and data["lexemes"] == 15 + 7 + 5 + 8
+    # "boardroom", "kitchenette", "labs", "laboratories"), then 18 words of other languages for the items
+    # ("café", "manzana", ...) and 10 for the rooms ("cocina", "büro", ...)
+    assert data["ok"] is True and data["lexemes"] == 15 + 7 + 5 + 8 + 18 + 10
