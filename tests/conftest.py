@@ -28,3 +28,43 @@ def _isolated_workspace(
     (compiled lexicons) at one shared by the session."""
     monkeypatch.setenv("CCGDIALOG_WORKSPACE", str(tmp_path_factory.mktemp("workspace")))
     monkeypatch.setenv("XDG_CACHE_HOME", _session_cache)
+
+
+# Scheduling for `pytest -n 2 --dist loadgroup` (the README's test command). The longest modules
+# are sent to the workers first, so the short tests left at the end fill both workers evenly instead
+# of one long module running alone at the end. The modules whose tests share an expensive module-scoped
+# fixture (a solved policy set, a small learning run, a server and a browser) run on one worker as one
+# group, so the fixture is built once instead of once per worker. Ranks and groups only order and place
+# tests: each test's verdict is the same in any order.
+SLOW_FIRST = (
+    "test_experiment_claims",
+    "test_web_browser",
+    "test_learning_experiment",
+    "test_fuzz_dialogs",
+    "test_learning_crash",
+    "test_learning_aligned",
+    "test_dialog_learning_right",
+    "test_background_solve",
+    "test_experiment_profiles",
+    "test_agent_scale",
+    "test_authors_profile",
+    "test_speech",
+)
+#: Modules whose tests share an expensive module-scoped fixture: one group each.
+SHARED_FIXTURE = frozenset({
+    "test_authors_profile", "test_dialog_agent", "test_experiment_claims", "test_experiment_profiles",
+    "test_experiment_run", "test_experiment_shapes", "test_learning_agent", "test_learning_crash",
+    "test_learning_experiment", "test_study_config", "test_web_api", "test_web_browser",
+})
+
+
+def _module(item: pytest.Item) -> str:
+    return item.nodeid.split("::", 1)[0].rsplit("/", 1)[-1].removesuffix(".py")
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    rank = {name: i for i, name in enumerate(SLOW_FIRST)}
+    items.sort(key=lambda item: rank.get(_module(item), len(rank)))  # stable: file order otherwise
+    for item in items:
+        if _module(item) in SHARED_FIXTURE:
+            item.add_marker(pytest.mark.xdist_group(_module(item)))
