@@ -70,6 +70,7 @@ __all__ = [
     "WORD_TYPES",
     "add_entity",
     "add_role",
+    "ambiguity",
     "find_drift",
     "give_words_to_entities",
     "give_words_to_roles",
@@ -205,7 +206,8 @@ def write_entity_word(workspace: str | Path, entity: Entity) -> bool:
     type_name = _WORD_TYPES.get(entity.kind)
     if type_name is None:
         return False
-    return add_word(Path(workspace), tuple(tokenize(entity.surface)), entity.identifier, type_name)
+    # the surface as given, not its tokens: the writer refuses a name holding lexicon syntax (":: bad")
+    return add_word(Path(workspace), (entity.surface,), entity.identifier, type_name)
 
 
 def open_kb(workspace: str | Path | None = None, **options: Any) -> KnowledgeBase:
@@ -273,12 +275,15 @@ class NameChange:
         removed: the lexicon lines taken out (``file: line``).
         rewritten: the lexicon lines changed, as ``(file, old line, new line)``.
         taught: the words taught for the new surface form (``()``: none was needed).
+        unchanged: the words of a new surface form that are the entity's words already (a rename
+            of "Bob" to "BOB" or to fullwidth "Ｂｏｂ": the lexicon reads them as before).
     """
 
     entity: Entity
     removed: tuple[str, ...] = ()
     rewritten: tuple[tuple[str, str, str], ...] = ()
     taught: tuple[str, ...] = ()
+    unchanged: tuple[str, ...] = ()
 
     def note(self) -> str:
         """One line saying what changed in the lexicon."""
@@ -289,6 +294,10 @@ class NameChange:
             parts.append(f"{len(self.rewritten)} lexicon line(s) rewritten")
         if self.taught:
             parts.append("the lexicon now reads " + ", ".join(repr(w) for w in self.taught))
+        if self.unchanged and not parts:
+            parts.append("the lexicon reads " + ", ".join(repr(w) for w in self.unchanged) + " as before")
+        if not parts and self.entity.kind == "task":
+            return "the words that ask for it stay in the lexicon (a task's words are its verbs)"
         return "; ".join(parts) if parts else "the lexicon had no word for it"
 
 
@@ -409,11 +418,15 @@ def rename_entity(
     type_name = WORD_TYPES.get(old.kind)
     directory = _lexicon_dir(where)
     old_words = tuple(tokenize(old.surface))
+    if target == identifier and new_surface is not None and normalize_surface(new_surface) == old.surface:
+        # the name it has in another spelling (fullwidth "Ｂｏｂ" is "Bob" once normalised): nothing to do
+        return NameChange(old, unchanged=(" ".join(old_words),) if type_name is not None and old_words else ())
     new_words: tuple[str, ...] = ()
+    unchanged: tuple[str, ...] = ()
     if new_surface is not None and type_name is not None:
         new_words = tuple(tokenize(normalize_surface(new_surface)))
         if new_words == old_words:
-            new_words = ()
+            new_words, unchanged = (), (" ".join(old_words),)
         elif new_words:
             plan_lexeme(directory, list(new_words), identifier, type_name)  # refuses a word that cannot be written
     lines = naming_lines(directory, identifier)
@@ -456,17 +469,20 @@ def rename_entity(
         changed.append(kb.rename_entity(identifier, new_surface, new_identifier=new_identifier))
 
     _run_unit(where, "ccgdialog kb rename", what, steps, kb_change)
-    return NameChange(changed[0], rewritten=tuple(rewritten), taught=(" ".join(new_words),) if new_words else ())
+    return NameChange(changed[0], rewritten=tuple(rewritten), taught=(" ".join(new_words),) if new_words else (),
+                      unchanged=unchanged)
 
 
-def word_problem(kb: KnowledgeBase, words: str, constant: str, type_name: str) -> str | None:
+def word_problem(kb: KnowledgeBase, words: str, constant: str, type_name: str, *, ambiguous: bool = False) -> str | None:
     """Why ``words :: constant:type_name`` may not be written into the lexicon of ``kb``'s workspace; ``None``: it may.
 
     A constant of an entity type (:data:`WORD_TYPES`: ``pe`` people, ``it`` items, ``ro`` rooms)
     must be an entity of that kind in the KB (else the word would read as a thing the robot
     cannot act on), and the words must be a name the KB would accept
     (:func:`kb.is_refused_name`: "to", "yes", "i don't know" are no names; a description such
-    as "the boss" may be a word for a person, as it may be a role).
+    as "the boss" may be a word for a person, as it may be a role). Words that already name
+    another entity of the kind (``lexicon add dave bob pe``: "dave" is Dave's word) are refused
+    unless ``ambiguous`` says one word for two of them is meant (:func:`ambiguity`).
     """
     kinds = {t: k for k, t in WORD_TYPES.items()}
     kind = kinds.get(type_name)
@@ -483,7 +499,38 @@ def word_problem(kb: KnowledgeBase, words: str, constant: str, type_name: str) -
             f"add it first (ccgdialog kb add {kind} NAME), which writes its word too"
         )
     # a description ("the boss") may be a word for a person, as a role is
-    return is_refused_name(words, "role" if kind == "recipient" else kind, message="{text} is {reason}, not a name the knowledge base would accept")
+    refused = is_refused_name(words, "role" if kind == "recipient" else kind, message="{text} is {reason}, not a name the knowledge base would accept")
+    if refused is not None or ambiguous or kb.workspace is None:
+        return refused
+    return ambiguity(kb.workspace, kb, words, constant, kind)
+
+
+def ambiguity(workspace: str | Path, kb: KnowledgeBase, words: str, constant: str, kind: str) -> str | None:
+    """Why ``words`` as a word for ``constant`` (an entity of ``kind``) would be ambiguous; ``None``: it would not.
+
+    It would when a word of the lexicon (a ``.ccg`` line: its own word, a role's, a learned one) or
+    the name of a wordless entity already gives those words to another entity of ``kind``: the
+    parser would read one word as two people, and the dialog could not tell which is meant.
+    """
+    from lexicon.constants import naming_lines
+
+    tokens = tuple(tokenize(words))
+    type_name = WORD_TYPES[kind]
+    others: dict[str, None] = {}
+    for line in naming_lines(_lexicon_dir(Path(workspace))):
+        if line.file.endswith(".ccg") and line.words == tokens:
+            others.update((c, None) for c, t in line.constants if t == type_name and c != constant)
+    others.update((e.identifier, None) for e in kb.entities(kind) if e.identifier != constant and tuple(tokenize(e.surface)) == tokens)
+    if not others:
+        return None
+    noun = _NOUNS[kind]
+    known = {e.identifier: e for e in kb.entities(kind)}
+    shown = ", ".join(f"`{o}`" + (f" ({known[o].surface!r})" if o in known else "") for o in others)
+    return (
+        f"{' '.join(tokens)!r} is already a word for the {noun} {shown}; one word for two {_PLURALS[kind]} is ambiguous "
+        "(the robot could not tell which one is meant): give a word of its own, or add --ambiguous if one word "
+        "for both is meant"
+    )
 
 
 # --------------------------------------------------------------------------- drift
@@ -491,6 +538,7 @@ def word_problem(kb: KnowledgeBase, words: str, constant: str, type_name: str) -
 #: The kinds of drift, in report order.
 DRIFT_KINDS = ("same-name", "orphan", "refused", "wordless", "unspoken")
 _NOUNS = {"recipient": "person", "item": "item", "room": "room"}
+_PLURALS = {"recipient": "people", "item": "items", "room": "rooms"}
 
 
 def _a(noun: str) -> str:

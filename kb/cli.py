@@ -209,14 +209,42 @@ def _remove(args: argparse.Namespace) -> int:
     if args.rest:
         raise KBError('`kb remove` takes one identifier, or `role PERSON PHRASE`, e.g. kb remove role bob "lab supervisor"')
     hooks: NameHooks | None = getattr(args, "kb_names", None)
+    kb = _open(args)
+    _check_removable(kb, args.identifier, task=getattr(args, "task", False))
     if hooks is None:
-        entity = _open(args).remove_entity(args.identifier)
+        entity = kb.remove_entity(args.identifier)
         note = ""
     else:
-        entity, note = hooks.remove(_open(args), args.identifier)
+        entity, note = hooks.remove(kb, args.identifier)
     data = {**_entity_json(entity), "note": note} if note else _entity_json(entity)
     _emit(args, data, f"removed {entity.kind} {entity.identifier} ({entity.surface})" + (f"; {note}" if note else ""))
     return 0
+
+
+def _check_removable(kb: KnowledgeBase, identifier: str, *, task: bool) -> None:
+    """Refuse ``kb remove IDENTIFIER`` of what is no person, item or room: a role's identifier (say how
+    to remove the role) and, unless ``task`` says it is meant, a task (it takes every request it makes)."""
+    from kb.errors import UnknownEntityError
+
+    try:
+        entity: Entity | None = kb.entity(identifier)
+    except UnknownEntityError:
+        entity = None
+    if entity is None:
+        role = next((r for r in kb.roles() if r.identifier == identifier), None)
+        if role is not None:
+            raise KBError(
+                f"`{identifier}` is a role of {role.person} ({role.phrase!r}), not a person, item or room; "
+                f"to take the role away: ccgdialog kb remove role {role.person} {identifier}"
+            )
+        return  # the KB's own error names what is missing
+    if entity.kind == "task" and not task:
+        made = sum(r.task == identifier for r in kb.requests())
+        raise KBError(
+            f"`{identifier}` is a task, not a person, item or room: removing it takes away every request it makes "
+            f"({made} of them) and the words that ask for it stay in the lexicon; to remove it all the same: "
+            f"ccgdialog kb remove {identifier} --task"
+        )
 
 
 def _tasks(args: argparse.Namespace) -> int:
@@ -227,14 +255,36 @@ def _tasks(args: argparse.Namespace) -> int:
 
 def _rename(args: argparse.Namespace) -> int:
     hooks: NameHooks | None = getattr(args, "kb_names", None)
+    kb = _open(args)
+    before = kb.managed_entity(args.identifier)
+    if _same_name(before, args.new, args.identifier_to):
+        # "Ｂｏｂ" (fullwidth) is "Bob" once normalised: say so, and change nothing
+        spelled = "" if args.new == before.surface else f" ({args.new!r} is that name once normalised)"
+        _emit(args, {**_entity_json(before), "note": "nothing changed"},
+              f"nothing changed: the {before.kind} {before.identifier} is already called {before.surface!r}{spelled}")
+        return 0
     if hooks is None:
-        entity = _open(args).rename_entity(args.identifier, args.new, new_identifier=args.identifier_to)
+        entity = kb.rename_entity(args.identifier, args.new, new_identifier=args.identifier_to)
         note = ""
     else:
-        entity, note = hooks.rename(_open(args), args.identifier, args.new, args.identifier_to, args.keep_word)
+        entity, note = hooks.rename(kb, args.identifier, args.new, args.identifier_to, args.keep_word)
     data = {**_entity_json(entity), "note": note} if note else _entity_json(entity)
     _emit(args, data, f"renamed {args.identifier} to {entity.identifier} ({entity.surface})" + (f"; {note}" if note else ""))
     return 0
+
+
+def _same_name(entity: Entity, new: str | None, new_identifier: str | None) -> bool:
+    """Whether renaming ``entity`` to ``new`` (and ``new_identifier``) changes nothing: the identifier stays
+    and the new name is the stored one once normalised (:func:`kb.names.normalize_surface`)."""
+    from kb.errors import UnsafeNameError
+    from kb.names import normalize_surface
+
+    if new is None or new_identifier not in (None, entity.identifier):
+        return False
+    try:
+        return normalize_surface(new) == entity.surface
+    except UnsafeNameError:
+        return False  # the rename itself says why the name is refused
 
 
 _NO_REQUESTS = "no valid requests: no rule derives request/3 (are the shipped requests.lp rules missing?)"
@@ -368,6 +418,8 @@ def register(
     p = commands.add_parser("remove", help="remove a person, item, room or task, or (role PERSON PHRASE) a role", parents=[common])
     p.add_argument("identifier", help="the entity's identifier, e.g. nate (or the word 'role')")
     p.add_argument("rest", nargs="*", metavar="PERSON PHRASE", help="after 'role': the person and the role's phrase or identifier")
+    p.add_argument("--task", action="store_true",
+                   help="remove a task (else refused: a task takes every request it makes with it)")
     p.set_defaults(func=_run(_remove))
 
     p = commands.add_parser("tasks", help="what each task takes and where it goes", parents=[common])

@@ -12,7 +12,8 @@ a function adding its arguments and a handler ``(args) -> int``.
 The lexicon package knows no knowledge base, yet a word for a person, item or room must
 name one the KB has. So the layer that knows both registers this command with hooks
 (:func:`register`): ``word_problem`` refuses ``lexicon add ghost ghost pe`` (no such
-person) and ``lexicon add to bob pe`` ("to" is no name), and ``drift`` lets ``lexicon
+person), ``lexicon add to bob pe`` ("to" is no name) and ``lexicon add dave bob pe`` ("dave"
+already names Dave; ``--ambiguous`` allows it), and ``drift`` lets ``lexicon
 check`` report where the lexicon and the KB disagree (exit status 1).
 """
 
@@ -87,11 +88,14 @@ def _add_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("constant", help="the KB identifier, e.g. nate")
     p.add_argument("type_name", metavar="type", help="its type, e.g. pe (person) or it (item)")
     p.add_argument("--weight", type=float, default=0.0, help="the lexeme's weight (default 0)")
+    p.add_argument("--ambiguous", action="store_true",
+                   help="allow words that already name another entity of the kind (else refused: one word for two "
+                        "people is ambiguous)")
 
 
-#: ``word_problem(workspace, words, constant, type) -> reason | None``: why a word may not be added
-#: (the layer that knows the KB provides it).
-WordProblem = Callable[[Path, str, str, str], "str | None"]
+#: ``word_problem(workspace, words, constant, type, ambiguous) -> reason | None``: why a word may not be
+#: added (the layer that knows the KB provides it); ``ambiguous`` allows words another entity has.
+WordProblem = Callable[[Path, str, str, str, bool], "str | None"]
 #: ``drift(workspace) -> [(severity, message), ...]``: where the lexicon and the KB disagree.
 Drift = Callable[[Path], "list[tuple[str, str]]"]
 
@@ -116,7 +120,7 @@ def _add(args: argparse.Namespace) -> int:
 
         plan_lexeme(_where(args), args.words, args.constant, args.type_name, weight=args.weight)  # the lexicon's own refusals first
 
-        problem = hook(workspace, args.words, args.constant, args.type_name)
+        problem = hook(workspace, args.words, args.constant, args.type_name, getattr(args, "ambiguous", False))
         if problem is not None:
             raise LexiconWriteError(f"refusing {args.words!r} :: {args.constant}:{args.type_name}: {problem}")
 

@@ -9,8 +9,11 @@ replaces the old one with :func:`grammars.atomic_write`, under
 
 A name is data, never code: words are tokenised as the parser tokenises
 utterances and written bare only when they are plain words, else quoted, so no
-word can add a statement; constant names must be ASP identifiers, not one of
-:data:`RESERVED_CONSTANTS` (``not``, the knowledge base's ``none``), and types must
+word can add a statement; words holding the lexicon's own syntax (``::``, ``:-``,
+a ``:`` of ``name:type``, a ``#`` comment, a ``@`` weight, a ``$`` variable, a ``\\``
+lambda: :data:`LEXICON_SYNTAX`) are refused rather than stripped, since
+``lexicon add ":: bad" dave pe`` means a lexicon line, not the word "bad"; constant
+names must be ASP identifiers, not one of :data:`RESERVED_CONSTANTS` (``not``, the knowledge base's ``none``), and types must
 be declared in ``types.txt``. A constant has one type: a constant the lexicon
 already has with another type (``nate:pe`` and then ``nate:it``) is refused,
 since the parser would read the one name as two things the KB cannot tell apart.
@@ -59,6 +62,7 @@ from lexicon.format import (
 
 __all__ = [
     "Insertion",
+    "LEXICON_SYNTAX",
     "MAX_WORDS",
     "MAX_WORD_LENGTH",
     "RESERVED_CONSTANTS",
@@ -74,6 +78,11 @@ MAX_WORD_LENGTH = 64
 #: Constants no lexeme or entry may name: ``not`` is the one lower-case keyword of ASP (clingo's
 #: other keywords start with ``#``), ``none`` the knowledge base's no-item marker.
 RESERVED_CONSTANTS: frozenset[str] = frozenset({"not", "none"})
+
+#: What marks the lexicon's syntax inside words given to the writer: a lexeme's ``::``, an entry's
+#: ``:-``, the ``:`` of ``name:type``, a comment's ``#``, a weight's ``@``, a variable's ``$`` and the
+#: ``\`` of a lambda. The tokenizer would drop each silently (``:: bad`` is the word ``bad``).
+LEXICON_SYNTAX = re.compile(r"::|:-|[:#@$\\]")
 
 _ASP_IDENT = re.compile(r"[a-z][a-z0-9_]{0,63}")
 _TYPES_FILE = "types.txt"
@@ -101,6 +110,13 @@ def _tokens(words: str | Sequence[str]) -> tuple[str, ...]:
     if bad:
         raise LexiconWriteError(f"refusing words with control characters or line breaks: {raw!r}")
     tokens = tuple(tokenize(raw))
+    syntax = LEXICON_SYNTAX.search(unicodedata.normalize("NFKC", raw))
+    if syntax is not None:
+        hint = f"; give the words alone, e.g. {' '.join(tokens)!r}" if tokens else ""
+        raise LexiconWriteError(
+            f"refusing {raw!r}: {syntax.group(0)!r} is lexicon syntax, and a word is what people say, "
+            f"never a piece of a lexicon line{hint}"
+        )
     if not tokens:
         raise LexiconWriteError(f"refusing words without any word in them: {raw!r}")
     if len(tokens) > MAX_WORDS:

@@ -1,8 +1,9 @@
 """``ccgdialog lexicon``: the lexicon package's command (:mod:`lexicon._cli_lexicon`), checked against the KB.
 
 ``ccgdialog lexicon add WORDS CONSTANT TYPE`` refuses a word for a person, item or room the
-workspace's knowledge base does not have (``lexicon add ghost ghost pe``) and a word the KB
-refuses as a name (``lexicon add to bob pe``); ``lexicon check`` also reports drift between
+workspace's knowledge base does not have (``lexicon add ghost ghost pe``), a word the KB
+refuses as a name (``lexicon add to bob pe``) and, unless ``--ambiguous``, a word that already
+names another of its kind (``lexicon add dave bob pe``); ``lexicon check`` also reports drift between
 the lexicon and the KB (:func:`dialog.growth.find_drift`).
 """
 
@@ -27,11 +28,13 @@ def _kb_errors(run: object) -> object:
         raise LexiconError(f"the knowledge base: {exc}") from exc
 
 
-def _word_problem(workspace: Path, words: str, constant: str, type_name: str) -> str | None:
+def _word_problem(workspace: Path, words: str, constant: str, type_name: str, ambiguous: bool = False) -> str | None:
     from dialog.growth import word_problem
     from kb import KnowledgeBase
 
-    return _kb_errors(lambda: word_problem(KnowledgeBase(workspace), words, constant, type_name))  # type: ignore[return-value]
+    return _kb_errors(  # type: ignore[return-value]
+        lambda: word_problem(KnowledgeBase(workspace), words, constant, type_name, ambiguous=ambiguous)
+    )
 
 
 def _drift(workspace: Path) -> list[tuple[str, str]]:

@@ -1,0 +1,172 @@
+"""The commands that manage a robot's workspace (``kb``, ``lexicon``, ``check``) as a stranger uses them.
+
+Each test is one defect found by trying the commands on a fresh workspace, and fails on the code
+before the change: a word given to a second person ("dave" for bob), a word holding lexicon syntax
+kept as its last word (``":: bad"`` became "bad"), ``kb add --another`` leaving a workspace that
+``check`` rejects, an operator's ``kb add`` lost to an unconfirmed dialog, a rename to the same name
+in another spelling that said "the lexicon had no word for it", ``kb remove`` of a task. The
+expected lines are written out by hand, as a person should read them.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from dialog.cli import main as ccgdialog
+from kb import KnowledgeBase
+from lexicon.constants import naming_lines
+
+
+def _lines(ws: Path, constant: str) -> list[str]:
+    return sorted(line.text for line in naming_lines(ws / "lexicon", constant))
+
+
+def _reads(ws: Path, text: str) -> str | None:
+    """The best reading of ``text`` with the workspace's lexicon."""
+    from lexicon.grammar import workspace_lexicon
+
+    result = workspace_lexicon(ws).parser().parse(text, n=1)
+    return str(result.best.semantics) if result.best is not None else None
+
+
+@pytest.fixture()
+def ws(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> Path:
+    """A fresh workspace (the shipped domain: alice, bob, carol, dave, ellen, each with a word)."""
+    where = tmp_path / "ws"
+    assert ccgdialog(["lexicon", "list", "--workspace", str(where)]) == 0
+    assert ccgdialog(["kb", "list", "--workspace", str(where)]) == 0
+    capsys.readouterr()
+    return where
+
+
+def _run(ws: Path, capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
+    status = ccgdialog([*argv, "--workspace", str(ws)])
+    captured = capsys.readouterr()
+    return status, captured.out, captured.err
+
+
+# ------------------------------------------------------------------ lexicon add: one word, one person
+
+
+def test_lexicon_add_refuses_a_word_of_another_person(ws: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """Defect: `lexicon add dave bob pe` was accepted, so "dave" read as Dave or Bob. Refused with the
+    owner named and the way to mean it; nothing written."""
+    status, out, err = _run(ws, capsys, "lexicon", "add", "dave", "bob", "pe")
+    assert status == 1 and out == ""
+    assert err == (
+        "ccgdialog lexicon: error: refusing 'dave' :: bob:pe: 'dave' is already a word for the person `dave` ('Dave'); "
+        "one word for two people is ambiguous (the robot could not tell which one is meant): give a word of its own, "
+        "or add --ambiguous if one word for both is meant\n"
+    )
+    assert _lines(ws, "bob") == ["bob :: bob:pe", "lab supervisor :: bob:pe"]
+
+
+def test_lexicon_add_refuses_a_role_word_of_another_person(ws: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """A role's words count as the person's words: "lab supervisor" is Bob's, so not Carol's too."""
+    status, _, err = _run(ws, capsys, "lexicon", "add", "lab supervisor", "carol", "pe")
+    assert status == 1 and "'lab supervisor' is already a word for the person `bob` ('Bob')" in err
+    assert "lab supervisor :: carol:pe" not in _lines(ws, "carol")
+
+
+def test_lexicon_add_ambiguous_is_meant(ws: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """With --ambiguous the word is written; a word no one has, and a word of another kind's entity
+    ("coffee" names an item, not a person), need no flag."""
+    assert _run(ws, capsys, "lexicon", "add", "dave", "bob", "pe", "--ambiguous")[:2] == (0, "added\n")
+    assert "dave :: bob:pe" in _lines(ws, "bob")
+    assert _run(ws, capsys, "lexicon", "add", "bobby", "bob", "pe")[:2] == (0, "added\n")
+    assert _run(ws, capsys, "lexicon", "add", "latte", "coffee", "it")[:2] == (0, "added\n")
+
+
+# ------------------------------------------------------------------ lexicon syntax is no word
+
+
+@pytest.mark.parametrize(
+    ("words", "syntax", "alone"),
+    [(":: bad", "::", "bad"), ("bad :- N", ":-", "bad n"), ("bad:pe", ":", "bad pe"), ("bad # x", "#", "bad x"),
+     ("bad @ 2", "@", "bad 2"), ("$0 bad", "$", "0 bad"), ("\\x bad", "\\", "x bad")],
+)
+def test_lexicon_add_refuses_lexicon_syntax(
+    ws: Path, capsys: pytest.CaptureFixture[str], words: str, syntax: str, alone: str
+) -> None:
+    """Defect: `lexicon add ":: bad" dave pe` stored the word "bad" (the tokenizer dropped "::"). Words
+    holding the lexicon's syntax are refused, saying which mark and what the words alone would be."""
+    before = _lines(ws, "dave")
+    status, _, err = _run(ws, capsys, "lexicon", "add", words, "dave", "pe")
+    assert status == 1
+    assert err == (
+        f"ccgdialog lexicon: error: refusing {words!r}: {syntax!r} is lexicon syntax, and a word is what people say, "
+        f"never a piece of a lexicon line; give the words alone, e.g. {alone!r}\n"
+    )
+    assert _lines(ws, "dave") == before
+
+
+def test_kb_add_refuses_a_name_with_lexicon_syntax(ws: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """The same name through `kb add` is refused too, and the KB keeps no entity of it; a name with an
+    apostrophe or a full stop is no syntax and is added."""
+    status, _, err = _run(ws, capsys, "kb", "add", "recipient", "nate :: boss")
+    assert status == 1 and "'::' is lexicon syntax" in err and len(err.splitlines()) == 1
+    assert "nate_boss" not in KnowledgeBase(ws).recipients()
+    assert _run(ws, capsys, "kb", "add", "recipient", "O'Neil")[0] == 0
+    assert _run(ws, capsys, "kb", "add", "recipient", "Dr. Who")[0] == 0
+    assert _lines(ws, "dr_who") == ["dr who :: dr_who:pe"]
+
+
+# ------------------------------------------------------------------ kb rename to the same name
+
+
+@pytest.mark.parametrize("spelled", ["\uff22\uff4f\uff42", "Bob", "  Bob "])
+def test_kb_rename_to_the_same_name_changes_nothing(ws: Path, capsys: pytest.CaptureFixture[str], spelled: str) -> None:
+    """Defect: `kb rename bob "Ｂｏｂ"` (fullwidth) said "the lexicon had no word for it", though Bob has
+    the word "bob": fullwidth letters are "Bob" once normalised (NFKC), so nothing is renamed, and it says so."""
+    domain = (ws / "kb" / "domain.lp").read_text(encoding="utf-8")
+    status, out, _ = _run(ws, capsys, "kb", "rename", "bob", spelled)
+    assert status == 0
+    spelling = "" if spelled == "Bob" else f" ({spelled!r} is that name once normalised)"
+    assert out == f"nothing changed: the recipient bob is already called 'Bob'{spelling}\n"
+    assert (ws / "kb" / "domain.lp").read_text(encoding="utf-8") == domain
+    assert _lines(ws, "bob") == ["bob :: bob:pe", "lab supervisor :: bob:pe"]
+
+
+def test_kb_rename_in_capitals_keeps_the_word(ws: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """A new spelling of the same words ("BOB") is a new surface form, and the word "bob" reads it as
+    before: the note says that, not that the lexicon had no word."""
+    status, out, _ = _run(ws, capsys, "kb", "rename", "bob", "BOB")
+    assert status == 0 and out == "renamed bob to bob (BOB); the lexicon reads 'bob' as before\n"
+    assert KnowledgeBase(ws).entity("bob").surface == "BOB"
+    assert _lines(ws, "bob") == ["bob :: bob:pe", "lab supervisor :: bob:pe"]
+
+
+# ------------------------------------------------------------------ kb remove: people, items and rooms
+
+
+def test_kb_remove_refuses_a_task(ws: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """Defect: `kb remove delivery` removed the task without a word, and every request with it. Refused,
+    with the count of requests it makes: the shipped domain's 5 items to 5 people or 4 rooms, 5 x 9 = 45."""
+    status, out, err = _run(ws, capsys, "kb", "remove", "delivery")
+    assert status == 1 and out == ""
+    assert err == (
+        "ccgdialog kb: error: `delivery` is a task, not a person, item or room: removing it takes away every "
+        "request it makes (45 of them) and the words that ask for it stay in the lexicon; to remove it all the "
+        "same: ccgdialog kb remove delivery --task\n"
+    )
+    assert "delivery" in KnowledgeBase(ws).tasks()
+
+
+def test_kb_remove_task_when_meant(ws: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """With --task the task goes, and the note does not claim the lexicon had no word for it."""
+    status, out, _ = _run(ws, capsys, "kb", "remove", "navigation", "--task")
+    assert status == 0
+    assert out == "removed task navigation (navigation); the words that ask for it stay in the lexicon (a task's words are its verbs)\n"
+    assert KnowledgeBase(ws).tasks() == ("delivery", "guidance")
+
+
+def test_kb_remove_of_a_role_identifier_says_how(ws: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """`kb remove lab_supervisor` said the role was "not defined in domain.lp but by another .lp file",
+    which is false: it names the role and the command that removes it."""
+    status, _, err = _run(ws, capsys, "kb", "remove", "lab_supervisor")
+    assert status == 1
+    assert err == ("ccgdialog kb: error: `lab_supervisor` is a role of bob ('lab supervisor'), not a person, item or "
+                   "room; to take the role away: ccgdialog kb remove role bob lab_supervisor\n")
+    assert [r.identifier for r in KnowledgeBase(ws).roles("bob")] == ["lab_supervisor"]
