@@ -16,12 +16,15 @@ __all__ = ["read_workspace_yaml_text", "read_yaml"]
 
 def read_workspace_yaml_text(path: str | os.PathLike[str], workspace: str | os.PathLike[str], error: type[Exception]) -> str:
     """The text of the workspace's YAML file ``path``; a symbolic link out of the workspace, bytes that
-    are not UTF-8 or a file that cannot be read become ``error("path: ...")`` (one line, nothing of a
-    link's target quoted)."""
+    are not UTF-8, a directory of that name or a file that cannot be read become ``error("path: ...")``
+    (one line, nothing of a link's target quoted)."""
     try:
         return read_workspace_text(path, workspace)
     except WorkspaceFileError as exc:
         raise error(str(exc)) from None
+    except IsADirectoryError:
+        raise error(f"{os.fspath(path)}: expected a YAML file, found a directory; remove it or move it out of the "
+                    "workspace (without the file the shipped settings are used)") from None
     except OSError as exc:
         raise error(f"{os.fspath(path)}: cannot read: {exc.strerror or exc}") from None
 

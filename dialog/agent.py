@@ -186,7 +186,7 @@ def load_agent_params(
     sources = [(read_yaml(domain_file("agent.yaml"), "grammars/default/agent.yaml", AgentError), "grammars/default/agent.yaml")]
     if workspace is not None:
         path = Path(workspace) / "agent.yaml"
-        if path.is_file():
+        if path.exists():  # a directory of that name is an error, never silently the shipped parameters
             sources.append((read_yaml(read_workspace_yaml_text(path, workspace, AgentError), str(path), AgentError), str(path)))
     agent: dict[str, Any] = {}
     manager: dict[str, Any] = {}

@@ -146,7 +146,7 @@ class Templates:
         data = _load_yaml(domain_file("nlg.yaml"), "grammars/default/nlg.yaml")
         if workspace is not None:
             path = Path(workspace) / "nlg.yaml"
-            if path.is_file():
+            if path.exists():  # a directory of that name is an error, never silently the shipped templates
                 _merge(data, _load_yaml(read_workspace_yaml_text(path, workspace, NLGError), str(path)), str(path))
         _check(data, "templates")
         return cls(data, dict(names or {}), dict(kinds) if kinds is not None else _entity_kinds(workspace))

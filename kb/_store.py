@@ -18,7 +18,7 @@ from pathlib import Path
 
 import grammars
 from kb.entity import KINDS, Entity
-from kb.errors import KBError, KBLockTimeout, KBSyntaxError, UnsafeNameError
+from kb.errors import KBEncodingError, KBError, KBLockTimeout, KBSyntaxError, UnsafeNameError
 from kb.names import normalize_role_phrase, normalize_surface, quote_string, unquote_string
 from kb.role import Role
 
@@ -149,20 +149,12 @@ def _parse_role(
 
 
 def _decode(raw: bytes, path: str) -> str:
-    """``raw`` as UTF-8; a byte that is not UTF-8 raises :class:`KBSyntaxError` at its line and column."""
+    """``raw`` as UTF-8; a byte that is not UTF-8 raises :class:`KBEncodingError` (one line, with its line and column)."""
     try:
         return raw.decode("utf-8")
     except UnicodeDecodeError as exc:
         line, column = grammars.utf8_error_position(raw, exc)
-        start = raw.rfind(b"\n", 0, exc.start) + 1
-        end = raw.find(b"\n", exc.start)
-        shown = raw[start : end if end >= 0 else len(raw)].decode("utf-8", errors="replace")
-        shown = "".join(c if c == "\t" or c.isprintable() else "\ufffd" for c in shown)
-        # a binary file's "line" can be thousands of bytes: then the position says enough
-        source: str | None = shown if len(shown) <= 200 else None
-        raise KBSyntaxError(
-            path, line, column, f"expected UTF-8 text, found the byte 0x{raw[exc.start]:02x} (is this a binary file?)", source
-        ) from None
+        raise KBEncodingError(path, line, column, raw[exc.start]) from None
 
 
 def _read_regular(path: Path) -> bytes:

@@ -13,6 +13,7 @@ __all__ = [
     "ConstraintViolation",
     "DuplicateNameError",
     "GroundingTimeout",
+    "KBEncodingError",
     "KBError",
     "KBLockTimeout",
     "KBSyntaxError",
@@ -77,6 +78,21 @@ class KBSyntaxError(KBError, ValueError):
                 f"{p}:{ln}:{col}: {msg}" for p, ln, col, msg in others[:5]
             ) + ")"
         super().__init__(text)
+
+
+class KBEncodingError(KBSyntaxError):
+    """A ``.lp`` file that is not UTF-8 text (a binary file, a file saved in Latin-1).
+
+    Renders as one line, ``path: not UTF-8 text (byte 0x.. at line L, column C)``, as the
+    workspace's YAML files do: a binary file's "line" and a caret under it tell nothing more.
+    ``path``, ``line``, ``column`` and ``byte`` (the first byte that is not UTF-8) are kept.
+    """
+
+    def __init__(self, path: str, line: int, column: int, byte: int) -> None:
+        self.byte = byte
+        message = f"not UTF-8 text (byte 0x{byte:02x} at line {line}, column {column})"
+        super().__init__(path, line, column, message)
+        self.args = (f"{path}: {message}",)
 
 
 @dataclass(frozen=True, slots=True)

@@ -119,6 +119,14 @@ def _directory(name: str) -> Callable[[Path], None]:
     return change
 
 
+def _new_directory(name: str) -> Callable[[Path], None]:
+    def change(ws: Path) -> None:
+        (ws / name).unlink(missing_ok=True)
+        (ws / name).mkdir()
+
+    return change
+
+
 def _remove(name: str) -> Callable[[Path], None]:
     return lambda ws: (ws / name).unlink()
 
@@ -148,6 +156,8 @@ NO_PLACE = NO_REQUEST + "it has no person or room for a task to go to (add one w
 NO_ITEM = NO_REQUEST + "it has no item, and every task that can go somewhere carries one (add one with: ccgdialog kb add item NAME)"
 EXCLUDED = NO_REQUEST + "its rules exclude every request (see excluded/3 and the rules of your own .lp files)"
 LINK_OUT = "a symbolic link out of the workspace; refused"
+YAML_DIRECTORY = ("expected a YAML file, found a directory; remove it or move it out of the workspace "
+                  "(without the file the shipped settings are used)")
 LEXICON = "{ws}/lexicon/lexicon.ccg: "
 AGAIN = "to start again from the shipped one, remove it and {ws}/lexicon/types.txt (learned words are kept)"
 
@@ -171,6 +181,11 @@ BAD_WORKSPACES: list[tuple[str, Callable[[Path], None], str]] = [
     ("domain.lp a directory", _directory("kb/domain.lp"),
      "{ws}/kb/domain.lp: expected a program file, found a directory; move it out of the kb directory"),
     ("kb file linked out", _link_out("kb/mine.lp"), "{ws}/kb/mine.lp: " + LINK_OUT),
+    # a .lp file that is not UTF-8: one line, as for the YAML files (it was path:line:col, the line and a caret)
+    ("domain.lp not UTF-8", _write("kb/domain.lp", b"task(delivery).\nitem(coffee). \xff\n"),
+     "{ws}/kb/domain.lp: not UTF-8 text (byte 0xff at line 2, column 15)"),
+    ("domain.lp binary", _write("kb/domain.lp", b"\x1f\x8b\x08\x00\x00\x00"),
+     "{ws}/kb/domain.lp: not UTF-8 text (byte 0x8b at line 1, column 2)"),
     # the YAML files
     ("agent.yaml not UTF-8", _write("agent.yaml", b"agent:\n  max_turns: \xff\n"),
      "{ws}/agent.yaml: not UTF-8 text (byte 0xff at line 2, column 14)"),
@@ -178,6 +193,10 @@ BAD_WORKSPACES: list[tuple[str, Callable[[Path], None], str]] = [
      "{ws}/nlg.yaml: not UTF-8 text (byte 0xe9 at line 2, column 17)"),
     ("dialog.yaml not UTF-8", _write("dialog.yaml", b"\xfe\xff"), "{ws}/dialog.yaml: not UTF-8 text (byte 0xfe at line 1, column 1)"),
     ("agent.yaml linked out", _link_out("agent.yaml"), "{ws}/agent.yaml: " + LINK_OUT),
+    # a directory named like a YAML file: an error, never silently the shipped settings
+    ("agent.yaml a directory", _new_directory("agent.yaml"), "{ws}/agent.yaml: " + YAML_DIRECTORY),
+    ("nlg.yaml a directory", _new_directory("nlg.yaml"), "{ws}/nlg.yaml: " + YAML_DIRECTORY),
+    ("dialog.yaml a directory", _new_directory("dialog.yaml"), "{ws}/dialog.yaml: " + YAML_DIRECTORY),
     ("agent.yaml with a key outside its sections", _write("agent.yaml", "policy: report\n"),
      "{ws}/agent.yaml: unknown section(s) policy: the parameters go under 'agent:' or 'manager:', indented"),
     ("nlg.yaml linked out", _link_out("nlg.yaml"), "{ws}/nlg.yaml: " + LINK_OUT),
