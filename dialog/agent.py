@@ -970,6 +970,7 @@ class Agent:
         """Take one lesson of this dialog out of the KB and the lexicon; ``False`` (and nothing
         removed) when it is not this dialog's alone to take back (another dialog adopted the name)."""
         keep = self._keep_learned(learned) if self._keep_learned is not None else learned.identifier in self._adopted
+        keep = keep or self.journal.kept_since(self._journal_keys.get(learned.identifier))  # an operator's kb add won
         key = self._journal_keys.pop(learned.identifier, None)
         if keep:
             self._insertions.pop(learned.identifier, None)

@@ -37,7 +37,9 @@ run one way), so the lexicon half lives here, in the layer that knows both:
   - ``unspoken`` (warning): an entity's words do not include its own name (renamed "David" while
     only "dave" is a word for it). Repair: its name becomes a word too.
   - ``same-name`` (error): two entities whose names are one name (:func:`kb.name_key`: "Alice"
-    and "Alice."), so "alice" is ambiguous. Not repaired (which one is meant is the user's to
+    and "Alice.") and whose words do not tell them apart, so "alice" is ambiguous (a second Alice
+    added on purpose, ``kb add --another``, has a numbered word of its own, "alice 2", and is no
+    drift). Not repaired (which one is meant is the user's to
     say); the message says how (``ccgdialog kb rename`` or ``kb remove``).
 
   ``ccgdialog kb check``, ``ccgdialog lexicon check`` and ``ccgdialog check [--repair]`` report it.
@@ -69,16 +71,20 @@ __all__ = [
     "NameChange",
     "WORD_TYPES",
     "add_entity",
+    "add_named_entity",
     "add_role",
     "ambiguity",
+    "entity_word",
     "find_drift",
     "give_words_to_entities",
     "give_words_to_roles",
+    "learned_key",
     "open_kb",
     "remove_entity",
     "rename_entity",
     "repair_drift",
     "role_phrase_problem",
+    "same_named",
     "word_problem",
     "write_entity_word",
     "write_role_word",
@@ -195,10 +201,38 @@ WORD_TYPES: dict[str, str] = {**ENTITY_TYPES, "room": "ro"}
 _WORD_TYPES = WORD_TYPES
 
 
-def write_entity_word(workspace: str | Path, entity: Entity) -> bool:
+#: The number a second entity of one name gets in its identifier (``alice_2``), see :func:`kb.make_identifier`.
+_NUMBERED = re.compile(r"_([2-9]|[1-9][0-9]+)\Z")
+
+
+def same_named(kb: KnowledgeBase, entity: Entity) -> tuple[Entity, ...]:
+    """The other items, people and rooms of ``kb`` whose name is ``entity``'s (:func:`kb.name_key`)."""
+    key = name_key(entity.surface)
+    return tuple(
+        e for kind in WORD_TYPES for e in kb.entities(kind) if e.identifier != entity.identifier and name_key(e.surface) == key
+    )
+
+
+def entity_word(entity: Entity, kb: KnowledgeBase | None = None) -> str:
+    """The text of ``entity``'s own word: its name, or, for a second entity of a name another item,
+    person or room of ``kb`` already has (``kb add recipient Alice --another`` makes ``alice_2``),
+    its name and its number: "Alice 2", so that the word reads as this one alone and "alice" stays
+    the first one's.
+
+    >>> entity_word(Entity("recipient", "alice_2", "Alice"))
+    'Alice'
+    """
+    number = _NUMBERED.search(entity.identifier)
+    if kb is None or number is None or entity.kind not in WORD_TYPES or not same_named(kb, entity):
+        return entity.surface
+    return f"{entity.surface} {number.group(1)}"
+
+
+def write_entity_word(workspace: str | Path, entity: Entity, kb: KnowledgeBase | None = None) -> bool:
     """Write ``entity``'s name into the workspace lexicon as a word for it; return whether it changed.
 
-    Tasks and kinds without a lexicon type get no word (``False``).
+    Tasks and kinds without a lexicon type get no word (``False``). With ``kb``, a second entity of
+    one name gets its numbered word (:func:`entity_word`).
 
     Raises:
         LexiconWriteError: the lexicon writer refuses the lexeme; nothing is written.
@@ -207,21 +241,22 @@ def write_entity_word(workspace: str | Path, entity: Entity) -> bool:
     if type_name is None:
         return False
     # the surface as given, not its tokens: the writer refuses a name holding lexicon syntax (":: bad")
-    return add_word(Path(workspace), (entity.surface,), entity.identifier, type_name)
+    return add_word(Path(workspace), (entity_word(entity, kb),), entity.identifier, type_name)
 
 
 def open_kb(workspace: str | Path | None = None, **options: Any) -> KnowledgeBase:
     """The workspace's knowledge base, whose ``add_entity`` writes the new entity's word too.
 
     ``options`` go to :class:`kb.KnowledgeBase`. If the lexicon refuses the word, the entity is
-    taken back and the lexicon's error raised, so KB and lexicon never disagree.
+    taken back and the lexicon's error raised, so KB and lexicon never disagree. A second entity of
+    one name (``another=True``) gets a numbered word (:func:`entity_word`).
     """
     from grammars import default_workspace
 
     where = Path(workspace) if workspace is not None else default_workspace()
 
     def grow(kb: KnowledgeBase, entity: Entity) -> None:
-        write_entity_word(where, entity)
+        write_entity_word(where, entity, kb)
 
     return KnowledgeBase(where, on_added=grow, **options)
 
@@ -233,6 +268,49 @@ def add_entity(workspace: str | Path | None, kind: str, name: str, *, another: b
     entity is then not kept).
     """
     return open_kb(workspace).add_entity(kind, name, another=another)
+
+
+def learned_key(entity: Entity) -> str:
+    """The learning journal's key of a name a dialog learned as ``entity`` (``recipient:nate``)."""
+    return f"{entity.kind}:{entity.surface.casefold()}"
+
+
+def add_named_entity(
+    workspace: str | Path, kind: str, name: str, *, another: bool = False, kb: KnowledgeBase | None = None
+) -> tuple[Entity, str]:
+    """The operator's add (``ccgdialog kb add``): ``kind`` named ``name`` with its word; return the entity
+    and one line saying what the lexicon got.
+
+    A name a running dialog learned and nobody has confirmed yet is in the KB for now, but would go
+    when that dialog ends unconfirmed: the operator's add wins, so the name is marked kept
+    (:func:`grammars.keep_name`) and neither the dialog's end nor a recovery takes it away. A second
+    entity of one name (``another``) gets a numbered word ("alice 2", :func:`entity_word`).
+
+    Raises:
+        what :meth:`kb.KnowledgeBase.add_entity` raises (a name known for good stays refused), and the
+        lexicon writer's error (the entity is then not kept).
+    """
+    from grammars import keep_name, pending_keys
+    from kb import DuplicateNameError
+
+    where = Path(workspace)
+    kb = kb if kb is not None else open_kb(where)
+    try:
+        entity = kb.add_entity(kind, name, another=another)
+    except DuplicateNameError as exc:
+        held = next((e for e in kb.entities(kind) if e.identifier == exc.existing), None)
+        if held is None or learned_key(held) not in pending_keys(where):
+            raise
+        keep_name(where, learned_key(held))
+        return held, "a running dialog had learned it and nobody had confirmed it yet: it is kept now, whatever that dialog's end"
+    if entity.kind not in WORD_TYPES:
+        return entity, ""
+    word = entity_word(entity, kb)
+    if word == entity.surface:
+        return entity, "the lexicon knows its name"
+    firsts = ", ".join(f"the {_NOUNS[e.kind]} `{e.identifier}`" for e in same_named(kb, entity) if entity_word(e, kb) == e.surface)
+    return entity, (f"the lexicon knows it as {' '.join(tokenize(word))!r} ({' '.join(tokenize(entity.surface))!r} "
+                    f"stays the word of {firsts})")
 
 
 def give_words_to_entities(
@@ -256,7 +334,7 @@ def give_words_to_entities(
             if entity.identifier in named or is_refused_name(entity.surface, kind) is not None:
                 continue
             try:
-                if write_entity_word(workspace, entity):
+                if write_entity_word(workspace, entity, kb):
                     given.append(entity.identifier)
             except Exception:  # an odd stored name must not stop the robot; it stays wordless
                 continue
@@ -601,15 +679,6 @@ def find_drift(workspace: str | Path, kb: KnowledgeBase | None = None) -> tuple[
     by_key: dict[str, list[Any]] = {}
     for entity in named:
         by_key.setdefault(name_key(entity.surface), []).append(entity)
-    for key, same in sorted(by_key.items()):
-        if len(same) > 1 and key:
-            shown = " and ".join(f"the {e.kind} `{e.identifier}` ({e.surface!r})" for e in same)
-            found.append(Drift(
-                "same-name", "error",
-                f"{entity_file}: {shown} have one name: {same[0].surface!r} is ambiguous; rename one "
-                f"(ccgdialog kb rename {same[-1].identifier} NEW) or remove it",
-                same[-1].identifier,
-            ))
     worded: dict[str, set[tuple[str, ...]]] = {}
     for line in lines:
         where_line = f"{directory / line.file}:{line.number}"
@@ -630,6 +699,24 @@ def find_drift(workspace: str | Path, kb: KnowledgeBase | None = None) -> tuple[
                 break
             if line.file.endswith(".ccg"):
                 worded.setdefault(constant, set()).add(tuple(line.words))
+    shared: set[str] = set()
+    for key, same in sorted(by_key.items()):
+        if len(same) < 2 or not key:
+            continue
+        shared.update(e.identifier for e in same)
+        # Two entities of one name are fine when each has a word of its own (a second Alice made with
+        # kb add --another is "alice 2"); the same word for both is what makes the name ambiguous.
+        own = [worded.get(e.identifier, set()) - set().union(*(worded.get(o.identifier, set()) for o in same if o is not e))
+               for e in same]
+        if all(own):
+            continue
+        shown = " and ".join(f"the {e.kind} `{e.identifier}` ({e.surface!r})" for e in same)
+        found.append(Drift(
+            "same-name", "error",
+            f"{entity_file}: {shown} have one name: {same[0].surface!r} is ambiguous; rename one "
+            f"(ccgdialog kb rename {same[-1].identifier} NEW) or remove it",
+            same[-1].identifier,
+        ))
     for entity in named:
         said = worded.get(entity.identifier)
         if said is None:
@@ -638,7 +725,8 @@ def find_drift(workspace: str | Path, kb: KnowledgeBase | None = None) -> tuple[
                 f"{entity_file}: no word of the lexicon names the {_NOUNS[entity.kind]} `{entity.identifier}` ({entity.surface!r})",
                 entity.identifier,
             ))
-        elif tuple(tokenize(entity.surface)) not in said and is_refused_name(entity.surface, entity.kind) is None:
+        elif (tuple(tokenize(entity.surface)) not in said and is_refused_name(entity.surface, entity.kind) is None
+              and entity.identifier not in shared):  # a name two have is no one's word alone (see same-name)
             known = ", ".join(repr(" ".join(w)) for w in sorted(said))
             found.append(Drift(
                 "unspoken", "warning",

@@ -46,7 +46,7 @@ from grammars._files import (
     file_lock,
     resolve_workspace,
 )
-from grammars._journal import FINISH, JOURNAL_DIR, Journal, Recovery, Undo, crash_point, recover_workspace
+from grammars._journal import FINISH, JOURNAL_DIR, Journal, Recovery, Undo, crash_point, keep_name, pending_keys, recover_workspace
 from grammars._lazy import lazy_face
 from grammars._reading import WorkspaceFileError, link_out_of_workspace, read_workspace_text, refuse_link_out, utf8_error_position
 
@@ -67,8 +67,10 @@ __all__ = [
     "domain_file",
     "domain_files",
     "file_lock",
+    "keep_name",
     "lazy_face",
     "link_out_of_workspace",
+    "pending_keys",
     "read_workspace_text",
     "recover_workspace",
     "refuse_link_out",

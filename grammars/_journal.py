@@ -17,7 +17,9 @@ lexicon its lexeme line), so the journal sits below every layer that writes a wo
 Several dialogs may use the same name: one learned it, another met it in the KB and took it over.
 The second records a *hold* on the name (:meth:`Journal.hold`) and a dialog that confirms a name
 marks it kept (:meth:`Journal.keep`); a dead dialog's change is undone only when no live dialog
-holds its name and nobody confirmed the name after the change was recorded.
+holds its name and nobody confirmed the name after the change was recorded. An operator who adds
+a name a running dialog learned unconfirmed marks it kept too (:func:`keep_name`): the dialog's own
+undo at an unconfirmed end asks :meth:`Journal.kept_since` and leaves it.
 """
 
 from __future__ import annotations
@@ -37,7 +39,17 @@ from typing import Any
 
 from grammars._files import atomic_write, file_lock
 
-__all__ = ["FINISH", "JOURNAL_DIR", "Journal", "Recovery", "Undo", "crash_point", "recover_workspace"]
+__all__ = [
+    "FINISH",
+    "JOURNAL_DIR",
+    "Journal",
+    "Recovery",
+    "Undo",
+    "crash_point",
+    "keep_name",
+    "pending_keys",
+    "recover_workspace",
+]
 
 #: The journal's directory inside a workspace.
 JOURNAL_DIR = ".journal"
@@ -260,6 +272,14 @@ class Journal:
             atomic_write(folder / _KEPT_FILE, json.dumps(kept, indent=1, sort_keys=True) + "\n")
         self.settle(key)
 
+    def kept_since(self, key: str | None) -> bool:
+        """Whether someone marked the name ``key`` kept (:meth:`keep`, :func:`keep_name`) after this dialog
+        recorded its change to it: then the change is no longer this dialog's to take back."""
+        change = self._changes.get(key) if key is not None else None
+        if change is None:
+            return False
+        return _read_kept(self.workspace / JOURNAL_DIR).get(key, -1.0) >= float(change.get("time", 0.0))
+
     @property
     def keys(self) -> tuple[str, ...]:
         """The keys of the changes and holds this dialog has recorded and not settled."""
@@ -270,6 +290,28 @@ class Journal:
         self._changes.clear()
         with contextlib.suppress(FileNotFoundError):
             self.path.unlink()
+
+
+def pending_keys(workspace: str | os.PathLike[str]) -> frozenset[str]:
+    """The keys of the changes recorded in the workspace's journal and not settled (of running dialogs,
+    once :func:`recover_workspace` has taken back what dead ones left), holds left out."""
+    folder = Path(workspace) / JOURNAL_DIR
+    if not folder.is_dir() or folder.is_symlink():
+        return frozenset()
+    return frozenset(
+        str(change.get("key"))
+        for _, data in _records(folder)
+        if data is not None
+        for change in data["changes"]
+        if isinstance(change, dict) and not change.get("hold")
+    )
+
+
+def keep_name(workspace: str | os.PathLike[str], key: str) -> None:
+    """Mark the name ``key`` kept, as a confirming dialog does (:meth:`Journal.keep`): the unconfirmed
+    change a running dialog recorded to it is not taken back when that dialog ends, nor by recovery.
+    ``ccgdialog kb add`` of a name such a dialog learned does this: the operator's add wins."""
+    Journal(workspace, label="keep").keep(key)
 
 
 def _read_kept(folder: Path) -> dict[str, float]:

@@ -108,11 +108,14 @@ class NameHooks:
         remove: ``remove(kb, identifier) -> (entity, note)`` removes the entity and its words.
         rename: ``rename(kb, identifier, new_surface, new_identifier, keep_word) -> (entity, note)``.
         drift: ``drift(kb) -> [(severity, message), ...]``: where the KB and the lexicon disagree.
+        add: ``add(kb, kind, name, another) -> (entity, note)`` adds the entity with its word (a name a
+            running dialog learned unconfirmed is kept instead of refused); ``None``: the KB's own add.
     """
 
     remove: Callable[[KnowledgeBase, str], tuple[Entity, str]]
     rename: Callable[[KnowledgeBase, str, "str | None", "str | None", bool], tuple[Entity, str]]
     drift: Callable[[KnowledgeBase], list[tuple[str, str]]]
+    add: Callable[[KnowledgeBase, str, str, bool], tuple[Entity, str]] | None = None
 
 
 def _entity_json(entity: Entity) -> dict[str, str]:
@@ -194,6 +197,12 @@ def _add(args: argparse.Namespace, role_words: RoleWords | None = None) -> int:
         return 0
     if args.phrase is not None:
         raise KBError(f"`kb add {args.kind}` takes one name, found also {args.phrase!r} (quote a name of several words)")
+    hooks: NameHooks | None = getattr(args, "kb_names", None)
+    if hooks is not None and hooks.add is not None:
+        entity, note = hooks.add(_open(args), args.kind, args.name, args.another)
+        data = {**_entity_json(entity), "note": note} if note else _entity_json(entity)
+        _emit(args, data, f"added {entity.kind} {entity.identifier} ({entity.surface})" + (f"; {note}" if note else ""))
+        return 0
     entity = _open(args).add_entity(args.kind, args.name, another=args.another)
     words = "" if getattr(args, "kb_opener", None) is None or entity.kind == "task" else "; the lexicon knows its name"
     _emit(args, _entity_json(entity), f"added {entity.kind} {entity.identifier} ({entity.surface}){words}")

@@ -170,3 +170,97 @@ def test_kb_remove_of_a_role_identifier_says_how(ws: Path, capsys: pytest.Captur
     assert err == ("ccgdialog kb: error: `lab_supervisor` is a role of bob ('lab supervisor'), not a person, item or "
                    "room; to take the role away: ccgdialog kb remove role bob lab_supervisor\n")
     assert [r.identifier for r in KnowledgeBase(ws).roles("bob")] == ["lab_supervisor"]
+
+
+# ------------------------------------------------------------------ a second person of one name
+
+
+def test_kb_add_another_is_a_workspace_check_accepts(ws: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """Defect: `kb add recipient --another Alice` made alice_2 with the word "alice", which read as the
+    first Alice only (the second could never be meant), and `check` called the workspace broken. The
+    second Alice gets the word "alice 2" of its own; "alice" stays the first one's; check says ok."""
+    status, out, _ = _run(ws, capsys, "kb", "add", "recipient", "--another", "Alice")
+    assert status == 0
+    assert out == ("added recipient alice_2 (Alice); the lexicon knows it as 'alice 2' "
+                   "('alice' stays the word of the person `alice`)\n")
+    assert _lines(ws, "alice_2") == ["alice 2 :: alice_2:pe"]
+    assert _lines(ws, "alice") == ["alice :: alice:pe"]
+    assert _reads(ws, "bring coffee to alice 2") == "(delivery:<it,<de,ta>> coffee:it alice_2:pe)"
+    assert _reads(ws, "bring coffee to alice") == "(delivery:<it,<de,ta>> coffee:it alice:pe)"
+    status, out, _ = _run(ws, capsys, "check")
+    assert (status, out) == (0, f"ok: the knowledge base and the lexicon of {ws} agree\n")
+    assert _run(ws, capsys, "kb", "check")[0] == 0
+
+
+def test_one_word_for_two_of_one_name_is_still_drift(ws: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """What `--another` now avoids stays an error: a second Alice whose only word is "alice" (an older
+    version's add, or a hand edit) is one word for two people."""
+    KnowledgeBase(ws).add_entity("recipient", "Alice", another=True)  # the KB alone: no word
+    assert ccgdialog(["lexicon", "add", "alice", "alice_2", "pe", "--ambiguous", "--workspace", str(ws)]) == 0
+    capsys.readouterr()
+    status, out, _ = _run(ws, capsys, "check")
+    assert status == 1
+    assert (f"error: {ws}/kb/domain.lp: the recipient `alice` ('Alice') and the recipient `alice_2` ('Alice') have one "
+            "name: 'Alice' is ambiguous; rename one (ccgdialog kb rename alice_2 NEW) or remove it\n") in out
+
+
+# ------------------------------------------------------------------ the operator's add wins over a live dialog
+
+
+FAST = {"policy": "report", "transcript": False, "learn_words": False}
+
+
+def _learning_agent(ws: Path) -> object:
+    """A live dialog (in this process) that has learned the person Nate and not been confirmed."""
+    from dialog.agent import Agent
+    from dialog.experiments.demo import ScriptedUser
+
+    agent = Agent(ws, seed=0, params=FAST)
+    agent.start()
+    user = ScriptedUser(recipient="Nate")
+    for _ in range(8):
+        agent.respond(user.answer(agent.pending))
+        if agent.learned:
+            return agent
+    raise AssertionError("no name learned")
+
+
+def test_kb_add_of_a_name_a_live_dialog_learned_is_kept(ws: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """Defect: `kb add recipient Nate` while a dialog had learned Nate unconfirmed was refused ("already
+    known"), and when that dialog ended without a confirmation Nate was taken away: the operator's add was
+    lost. Now the add marks Nate kept; the dialog's unconfirmed end leaves Nate and his word."""
+    agent = _learning_agent(ws)
+    assert "nate" in KnowledgeBase(ws).recipients()
+    status, out, _ = _run(ws, capsys, "kb", "add", "recipient", "Nate")
+    assert status == 0
+    assert out == ("added recipient nate (Nate); a running dialog had learned it and nobody had confirmed it yet: "
+                   "it is kept now, whatever that dialog's end\n")
+    agent.respond("bye")  # type: ignore[attr-defined]
+    assert agent.done and not agent.confirmed  # type: ignore[attr-defined]
+    assert "nate" in KnowledgeBase(ws).recipients()
+    assert _lines(ws, "nate") == ["nate :: nate:pe"]
+    assert not list((ws / ".journal").glob("*-*.json"))  # the dialog's record is cleared
+
+
+def test_kept_name_survives_the_recovery_of_a_killed_dialog(ws: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """The same for a dialog that dies instead (its record left for recovery): the kept mark, written after
+    its change, makes recovery leave Nate."""
+    import json
+
+    from grammars import recover_workspace
+
+    _learning_agent(ws)
+    assert _run(ws, capsys, "kb", "add", "recipient", "Nate")[0] == 0
+    (record,) = [p for p in (ws / ".journal").glob("*.json") if p.name != "kept.json"]
+    data = json.loads(record.read_text(encoding="utf-8"))
+    data["owner"]["pid"] = 2**22 + 1  # above Linux's pid limit: a process that is gone
+    record.write_text(json.dumps(data), encoding="utf-8")
+    found = recover_workspace(ws)
+    assert found.undone == () and found.left == ("recipient:nate",)
+    assert "nate" in KnowledgeBase(ws).recipients() and _lines(ws, "nate") == ["nate :: nate:pe"]
+
+
+def test_kb_add_of_a_name_known_for_good_is_still_refused(ws: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """No running dialog holds Bob: `kb add recipient Bob` stays the duplicate it always was."""
+    status, _, err = _run(ws, capsys, "kb", "add", "recipient", "Bob")
+    assert status == 1 and "'Bob' is already known: the recipient `bob` has that name" in err

@@ -1,6 +1,8 @@
 """``ccgdialog kb``: the kb package's command (:mod:`kb.cli`), with the lexicon kept in step.
 
-``ccgdialog kb add recipient Zoe`` writes the KB entity and the word ``zoe``;
+``ccgdialog kb add recipient Zoe`` writes the KB entity and the word ``zoe`` (a second Alice,
+``--another``, the word ``alice 2``; a name a running dialog learned unconfirmed is kept, the
+operator's add winning: :func:`dialog.growth.add_named_entity`);
 ``ccgdialog kb add role bob "lab supervisor"`` the role and its phrase;
 ``kb remove`` and ``kb rename`` take or rewrite the entity's words with it
 (:mod:`dialog.growth`); ``kb check`` reports drift (:func:`dialog.growth.find_drift`).
@@ -67,6 +69,12 @@ def _rename(kb: Any, identifier: str, new: str | None, new_identifier: str | Non
     return change.entity, change.note()
 
 
+def _add(kb: Any, kind: str, name: str, another: bool) -> tuple[Any, str]:
+    from dialog.growth import add_named_entity
+
+    return _lexicon_errors(lambda: add_named_entity(_workspace(kb), kind, name, another=another, kb=kb))  # type: ignore[no-any-return]
+
+
 def _drift(kb: Any) -> list[tuple[str, str]]:
     from dialog.growth import find_drift
 
@@ -78,4 +86,4 @@ def _drift(kb: Any) -> list[tuple[str, str]]:
 def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     """Add ``ccgdialog kb`` (see :mod:`kb.cli`) with entities and roles written into the workspace lexicon too,
     removed and renamed with their words, and ``kb check`` reporting drift (:func:`dialog.growth.find_drift`)."""
-    kb_cli.register(subparsers, role_words=_role_words, open_kb=_open, names=kb_cli.NameHooks(_remove, _rename, _drift))
+    kb_cli.register(subparsers, role_words=_role_words, open_kb=_open, names=kb_cli.NameHooks(_remove, _rename, _drift, _add))
