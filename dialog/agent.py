@@ -84,7 +84,7 @@ from dialog.observe import (
     utterance_act,
 )
 from dialog.ready import BackgroundSolve
-from grammars import Journal, Undo, atomic_write, crash_point, default_workspace, domain_file, recover_workspace
+from grammars import Journal, Recovery, Undo, atomic_write, crash_point, default_workspace, domain_file, recover_workspace
 from kb.readiness import require_requests
 from kb.request import Request
 
@@ -456,6 +456,9 @@ class Agent:
             entity an unconfirmed dialog is about to remove again; ``True`` keeps it (another
             dialog confirmed it or still uses it). Default: keep only the entities this dialog
             took over from another (a name another dialog added since this one read the KB).
+        recovered: what the caller's :func:`grammars.recover_workspace` of this workspace found just
+            before (``ccgdialog chat`` recovers at start, as every command does); ``None``: the agent
+            recovers the workspace itself.
 
     Raises:
         AgentError: for bad parameters or a speaker the KB does not know; the KB's and
@@ -475,11 +478,13 @@ class Agent:
         shipped: bool = True,
         keep_learned: Callable[[Learned], bool] | None = None,
         background_progress: Callable[[str, Any], None] | None = None,
+        recovered: Recovery | None = None,
     ) -> None:
         self.workspace = Path(workspace) if workspace is not None else default_workspace()
         self.workspace.mkdir(parents=True, exist_ok=True)
-        # What dialogs that died unconfirmed had learned is taken back before anything reads the workspace.
-        self.recovered = recover_workspace(self.workspace)
+        # What dialogs that died unconfirmed had learned is taken back before anything reads the workspace
+        # (by the caller just now, when it says so: the command line recovers every workspace it opens).
+        self.recovered = recovered if recovered is not None else recover_workspace(self.workspace)
         #: How to undo each name this dialog learned, kept in the workspace until the dialog has ended.
         self.journal = Journal(self.workspace, label="dialog" if keep_learned is None else "service dialog")
         self._journal_keys: dict[str, str] = {}  # identifier -> journal key

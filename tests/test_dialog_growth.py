@@ -62,7 +62,7 @@ def test_a_refused_word_takes_the_entity_back(tmp_path: Path, monkeypatch: pytes
     ws = tmp_path / "ws"
     import dialog.growth as growth
 
-    def refuse(workspace: object, entity: object) -> bool:
+    def refuse(workspace: object, entity: object, kb: object = None) -> bool:
         raise lexicon.LexiconWriteError("refused for the test")
 
     monkeypatch.setattr(growth, "write_entity_word", refuse)

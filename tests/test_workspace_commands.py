@@ -264,3 +264,52 @@ def test_kb_add_of_a_name_known_for_good_is_still_refused(ws: Path, capsys: pyte
     """No running dialog holds Bob: `kb add recipient Bob` stays the duplicate it always was."""
     status, _, err = _run(ws, capsys, "kb", "add", "recipient", "Bob")
     assert status == 1 and "'Bob' is already known: the recipient `bob` has that name" in err
+
+
+# ------------------------------------------------------------------ read-through leftovers
+
+
+def test_chat_recovers_the_workspace_once(ws: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch) -> None:
+    """`ccgdialog chat` recovered the workspace twice (the command at start, then the agent it built):
+    the agent now takes what the command's recovery found."""
+    import io
+    import sys
+
+    import dialog.agent
+    import grammars
+
+    calls: list[Path] = []
+    real = grammars.recover_workspace
+
+    def counted(workspace: object) -> object:
+        calls.append(Path(str(workspace)))
+        return real(workspace)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(grammars, "recover_workspace", counted)
+    monkeypatch.setattr(dialog.agent, "recover_workspace", counted)
+    monkeypatch.setattr(sys, "stdin", io.StringIO("bring coffee to bob\nyes\n"))
+    assert ccgdialog(["chat", "--workspace", str(ws), "--no-transcript", "--policy", "report"]) == 0
+    assert "request: <delivery, coffee, bob>" in capsys.readouterr().out
+    assert calls == [ws]
+
+
+def test_agent_on_its_own_still_recovers(ws: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """An agent built without a recovery of its caller recovers the workspace itself, as before."""
+    import dialog.agent
+
+    calls: list[object] = []
+    real = dialog.agent.recover_workspace
+    monkeypatch.setattr(dialog.agent, "recover_workspace", lambda w: calls.append(w) or real(w))
+    dialog.agent.Agent(ws, params=FAST)
+    assert calls == [ws]
+
+
+@pytest.mark.parametrize(("turns", "cap", "expected"), [(0, 1, None), (4, 5, None), (5, 5, -20.0), (7, 5, -20.0)])
+def test_turn_cap_penalty(turns: int, cap: int, expected: float | None) -> None:
+    """The turn cap shared by the runner's and the authors' cycles: the wrong-report penalty once the
+    answered turns reach the cap (and a transcript line), nothing before."""
+    from dialog.experiments.metrics import turn_cap_penalty
+
+    lines: list[str] = []
+    assert turn_cap_penalty(turns, cap, -20.0, lines.append) == expected
+    assert lines == ([] if expected is None else [f"turn cap {cap} reached: penalty -20.0"])

@@ -127,13 +127,17 @@ def _resolve_workspace(args: argparse.Namespace) -> None:
 
 
 def _recover(args: argparse.Namespace) -> None:
-    """Take back what dialogs that died before a confirmation had learned in the workspace, and say so."""
+    """Take back what dialogs that died before a confirmation had learned in the workspace, and say so.
+
+    What was found is kept in ``args.recovered``: a command that starts a dialog hands it to the agent,
+    which then does not recover the workspace a second time."""
     workspace = getattr(args, "workspace", None)
     if not isinstance(workspace, Path):
         return
     from grammars import recover_workspace
 
-    for line in recover_workspace(workspace).lines():
+    args.recovered = recover_workspace(workspace)
+    for line in args.recovered.lines():
         print(f"ccgdialog: {line}", file=sys.stderr)
 
 

@@ -85,6 +85,7 @@ def _handler(args: argparse.Namespace) -> int:
         speaker=args.speaker,
         progress=args.progress,
         params={k: v for k, v in (("policy", args.policy), ("noise_model", args.profile)) if v is not None} or None,
+        recovered=getattr(args, "recovered", None),
     )
 
 
@@ -106,13 +107,16 @@ def run_chat(
     params: dict[str, Any] | None = None,
     speaker: str | None = None,
     progress: str = "auto",
+    recovered: Any = None,
 ) -> int:
     """Run one dialog; return 0 when it ended (a report, the turn cap, or the user's "bye"), 1 when
     the input ended first, 2 for a speaker the KB does not know.
 
     ``params`` are agent parameter overrides (see :func:`dialog.agent.load_agent_params`);
     ``speaker`` is the person talking (see :class:`dialog.agent.Agent`); ``progress`` is the style
-    of the bar on ``stderr`` while a policy is solved (see :func:`dialog.pomdp.progress.progress_style`).
+    of the bar on ``stderr`` while a policy is solved (see :func:`dialog.pomdp.progress.progress_style`);
+    ``recovered`` is what the command's recovery of ``workspace`` found at start (the agent then does
+    not recover it again; see :class:`dialog.agent.Agent`).
     """
     from dialog.experiments.demo import ScriptedUser
     from dialog.agent import Agent, AgentError
@@ -149,7 +153,8 @@ def run_chat(
             # lines show it (a bar would redraw under the person's typing).
             agent = Agent(workspace, seed=seed, params=params, progress=lambda text: _print(err, f"({text})"), speaker=speaker,
                           solve_progress=bars if bars.enabled else None,
-                          background_progress=bars if bars.style == "lines" else None)
+                          background_progress=bars if bars.style == "lines" else None,
+                          recovered=recovered if tmp is None else None)
         except AgentError as exc:
             if speaker is None or "speaker" not in str(exc):
                 raise

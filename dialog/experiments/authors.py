@@ -37,7 +37,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from dialog.experiments.metrics import TrialRecord, trial_record
+from dialog.experiments.metrics import TrialRecord, trial_record, turn_cap_penalty
 from dialog.experiments.simulate import UNKNOWN_ITEMS, UNKNOWN_RECIPIENTS, Domain, Goal
 from dialog.manager import Ask, DialogManager, ManagerParams, Reword, TriggerState, ef_threshold, never
 from dialog.model import UNKNOWN, DialogModel, KnowledgeModel
@@ -182,10 +182,9 @@ def run_authors_trial(
     report: str | None = None
     correct = stopped = False
     while True:
-        if turns >= config.turn_cap:
-            stopped = True
-            reward += p.reward_wrong_report
-            log(f"turn cap {config.turn_cap} reached: penalty {p.reward_wrong_report}")
+        capped = turn_cap_penalty(turns, config.turn_cap, p.reward_wrong_report, log)
+        if capped is not None:
+            stopped, reward = True, reward + capped
             break
         ef.step(manager.entropy)
         n_i, n_r = len(domain.items), len(domain.recipients)

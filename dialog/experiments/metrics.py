@@ -37,7 +37,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import asdict, dataclass
 from typing import Any
 
@@ -55,6 +55,7 @@ __all__ = [
     "success",
     "summarize",
     "trial_record",
+    "turn_cap_penalty",
     "update_counts",
     "update_turn",
 ]
@@ -276,6 +277,24 @@ def mean_std(per_batch: Mapping[int, Mapping[str, float]], metric: str) -> tuple
     if values.size == 0:
         return math.nan, math.nan
     return float(values.mean()), float(values.std())
+
+
+def turn_cap_penalty(turns: int, cap: int, penalty: float, log: Callable[[str], Any]) -> float | None:
+    """At the head of each turn of a simulated dialog: the reward its end at the turn cap adds (the
+    wrong-report ``penalty``) once ``turns`` answered turns have reached ``cap``, and the transcript
+    line saying so (through ``log``); ``None`` while the dialog may go on. Shared by the runner's
+    cycle and the authors' cycle, so a capped trial counts the same in both.
+
+    >>> lines = []
+    >>> turn_cap_penalty(29, 30, -30.0, lines.append), lines
+    (None, [])
+    >>> turn_cap_penalty(30, 30, -30.0, lines.append), lines
+    (-30.0, ['turn cap 30 reached: penalty -30.0'])
+    """
+    if turns < cap:
+        return None
+    log(f"turn cap {cap} reached: penalty {penalty}")
+    return penalty
 
 
 def trial_record(

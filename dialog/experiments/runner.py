@@ -48,7 +48,7 @@ import numpy as np
 
 from dialog.experiments.agents import AgentSpec, get_agent, resolve_agents
 from dialog.manager import Ask, Augment, DialogManager, Observation, Report, Reword, Stop
-from dialog.experiments.metrics import METRICS, TrialRecord, batch_summary, by_size_and_agent, mean_std, trial_record
+from dialog.experiments.metrics import METRICS, TrialRecord, batch_summary, by_size_and_agent, mean_std, trial_record, turn_cap_penalty
 from dialog.experiments.profiles import Profile, differences, get_profile
 from dialog.experiments.report import interval_text, metric_interval, summary_sections
 from dialog.model import DialogModel, KnowledgeModel, build_dialog_model, build_knowledge_model, synthetic_requests
@@ -501,10 +501,9 @@ def run_trial(
     correct = stopped = False
     fillers = _name_settings() if language else None
     while True:
-        if turns >= config.turn_cap:
-            stopped = True
-            reward += p.reward_wrong_report
-            log(f"turn cap {config.turn_cap} reached: penalty {p.reward_wrong_report}")
+        capped = turn_cap_penalty(turns, config.turn_cap, p.reward_wrong_report, log)
+        if capped is not None:
+            stopped, reward = True, reward + capped
             break
         decision = manager.decide()
         if isinstance(decision, Stop):
