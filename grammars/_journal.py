@@ -276,7 +276,7 @@ class Journal:
         """Whether someone marked the name ``key`` kept (:meth:`keep`, :func:`keep_name`) after this dialog
         recorded its change to it: then the change is no longer this dialog's to take back."""
         change = self._changes.get(key) if key is not None else None
-        if change is None:
+        if key is None or change is None:
             return False
         return _read_kept(self.workspace / JOURNAL_DIR).get(key, -1.0) >= float(change.get("time", 0.0))
 

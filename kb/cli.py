@@ -1,7 +1,7 @@
 """``ccgdialog kb``: list, add, remove, rename entities and roles, list tasks and requests, check the program.
 
     ccgdialog kb add recipient "Nate"              a person (also item, room, task)
-    ccgdialog kb add recipient "Nate" --another    a second person called Nate (nate_2)
+    ccgdialog kb add recipient "Nate" --another    a second person called Nate (nate_2, the word "nate 2")
     ccgdialog kb add role bob "lab supervisor"     bob is also "the lab supervisor"
     ccgdialog kb remove role bob "lab supervisor"  take the role away again
     ccgdialog kb list role                         every role (``kb list KIND``: entities)
@@ -65,20 +65,22 @@ requests they make possible. Examples:
     ccgdialog kb list                              everything the robot knows
     ccgdialog kb list recipient                    only the people (also item, room, task)
     ccgdialog kb add recipient "Nate"              a person (also item, room, task)
-    ccgdialog kb add recipient "Nate" --another    a second person called Nate (nate_2)
+    ccgdialog kb add recipient "Nate" --another    a second person called Nate (nate_2, the word "nate 2")
     ccgdialog kb add role bob "lab supervisor"     bob is also "the lab supervisor"
     ccgdialog kb remove role bob "lab supervisor"  take the role away again
     ccgdialog kb list role                         every role
     ccgdialog kb tasks                             what each task takes and where it goes
     ccgdialog kb check                             load the knowledge base and report problems
     ccgdialog kb remove ellen                      remove a person and the words that name her
+    ccgdialog kb remove cleaning --task            remove a task (and every request it makes)
     ccgdialog kb rename dave "David"               a new name: the word "david" replaces "dave"
     ccgdialog kb rename dave "David" --keep-word   ... and "dave" stays a word for him too
     ccgdialog kb rename zoe --identifier zoey      a new identifier; the words follow it
 
 A new name is also added to the parser's lexicon, so the robot understands it at once.
 A name is checked before it is kept: what is no name ("yes", "i don't know", "bye",
-"to") is refused with the reason, and so is a name the knowledge base already has.
+"to") is refused with the reason, and so is a name the knowledge base already has
+(unless a running dialog learned it and nobody confirmed it yet: then your add keeps it).
 
 Every command takes --workspace DIR (default: $CCGDIALOG_WORKSPACE, else the default
 workspace), --json and --solve-seconds S (the time limit of each solve of the

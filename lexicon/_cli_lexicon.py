@@ -36,6 +36,8 @@ The words the robot understands: its lexicon, kept in the workspace. Examples:
     ccgdialog lexicon list --type pe           only people (a type and its subtypes)
     ccgdialog lexicon list --learned           the words learned from dialogs (kept and tentative), with their evidence
     ccgdialog lexicon add "nate" nate pe       "nate" means the person nate (whom the knowledge base must have)
+    ccgdialog lexicon add "dave" bob pe --ambiguous
+                                               "dave" means bob too (without --ambiguous refused: dave's word)
     ccgdialog lexicon check                    load the lexicon and report the first error, and where it
                                                and the knowledge base disagree
     ccgdialog lexicon forget java              remove a learned word and never learn it again
