@@ -37,7 +37,9 @@ run one way), so the lexicon half lives here, in the layer that knows both:
   - ``unspoken`` (warning): an entity's words do not include its own name (renamed "David" while
     only "dave" is a word for it). Repair: its name becomes a word too.
   - ``same-name`` (error): two entities whose names are one name (:func:`kb.name_key`: "Alice"
-    and "Alice."), so "alice" is ambiguous. Not repaired (which one is meant is the user's to
+    and "Alice.") and whose words do not tell them apart, so "alice" is ambiguous (a second Alice
+    added on purpose, ``kb add --another``, has a numbered word of its own, "alice 2", and is no
+    drift). Not repaired (which one is meant is the user's to
     say); the message says how (``ccgdialog kb rename`` or ``kb remove``).
 
   ``ccgdialog kb check``, ``ccgdialog lexicon check`` and ``ccgdialog check [--repair]`` report it.
@@ -69,15 +71,20 @@ __all__ = [
     "NameChange",
     "WORD_TYPES",
     "add_entity",
+    "add_named_entity",
     "add_role",
+    "ambiguity",
+    "entity_word",
     "find_drift",
     "give_words_to_entities",
     "give_words_to_roles",
+    "learned_key",
     "open_kb",
     "remove_entity",
     "rename_entity",
     "repair_drift",
     "role_phrase_problem",
+    "same_named",
     "word_problem",
     "write_entity_word",
     "write_role_word",
@@ -194,10 +201,38 @@ WORD_TYPES: dict[str, str] = {**ENTITY_TYPES, "room": "ro"}
 _WORD_TYPES = WORD_TYPES
 
 
-def write_entity_word(workspace: str | Path, entity: Entity) -> bool:
+#: The number a second entity of one name gets in its identifier (``alice_2``), see :func:`kb.make_identifier`.
+_NUMBERED = re.compile(r"_([2-9]|[1-9][0-9]+)\Z")
+
+
+def same_named(kb: KnowledgeBase, entity: Entity) -> tuple[Entity, ...]:
+    """The other items, people and rooms of ``kb`` whose name is ``entity``'s (:func:`kb.name_key`)."""
+    key = name_key(entity.surface)
+    return tuple(
+        e for kind in WORD_TYPES for e in kb.entities(kind) if e.identifier != entity.identifier and name_key(e.surface) == key
+    )
+
+
+def entity_word(entity: Entity, kb: KnowledgeBase | None = None) -> str:
+    """The text of ``entity``'s own word: its name, or, for a second entity of a name another item,
+    person or room of ``kb`` already has (``kb add recipient Alice --another`` makes ``alice_2``),
+    its name and its number: "Alice 2", so that the word reads as this one alone and "alice" stays
+    the first one's.
+
+    >>> entity_word(Entity("recipient", "alice_2", "Alice"))
+    'Alice'
+    """
+    number = _NUMBERED.search(entity.identifier)
+    if kb is None or number is None or entity.kind not in WORD_TYPES or not same_named(kb, entity):
+        return entity.surface
+    return f"{entity.surface} {number.group(1)}"
+
+
+def write_entity_word(workspace: str | Path, entity: Entity, kb: KnowledgeBase | None = None) -> bool:
     """Write ``entity``'s name into the workspace lexicon as a word for it; return whether it changed.
 
-    Tasks and kinds without a lexicon type get no word (``False``).
+    Tasks and kinds without a lexicon type get no word (``False``). With ``kb``, a second entity of
+    one name gets its numbered word (:func:`entity_word`).
 
     Raises:
         LexiconWriteError: the lexicon writer refuses the lexeme; nothing is written.
@@ -205,21 +240,23 @@ def write_entity_word(workspace: str | Path, entity: Entity) -> bool:
     type_name = _WORD_TYPES.get(entity.kind)
     if type_name is None:
         return False
-    return add_word(Path(workspace), tuple(tokenize(entity.surface)), entity.identifier, type_name)
+    # the surface as given, not its tokens: the writer refuses a name holding lexicon syntax (":: bad")
+    return add_word(Path(workspace), (entity_word(entity, kb),), entity.identifier, type_name)
 
 
 def open_kb(workspace: str | Path | None = None, **options: Any) -> KnowledgeBase:
     """The workspace's knowledge base, whose ``add_entity`` writes the new entity's word too.
 
     ``options`` go to :class:`kb.KnowledgeBase`. If the lexicon refuses the word, the entity is
-    taken back and the lexicon's error raised, so KB and lexicon never disagree.
+    taken back and the lexicon's error raised, so KB and lexicon never disagree. A second entity of
+    one name (``another=True``) gets a numbered word (:func:`entity_word`).
     """
     from grammars import default_workspace
 
     where = Path(workspace) if workspace is not None else default_workspace()
 
     def grow(kb: KnowledgeBase, entity: Entity) -> None:
-        write_entity_word(where, entity)
+        write_entity_word(where, entity, kb)
 
     return KnowledgeBase(where, on_added=grow, **options)
 
@@ -231,6 +268,49 @@ def add_entity(workspace: str | Path | None, kind: str, name: str, *, another: b
     entity is then not kept).
     """
     return open_kb(workspace).add_entity(kind, name, another=another)
+
+
+def learned_key(entity: Entity) -> str:
+    """The learning journal's key of a name a dialog learned as ``entity`` (``recipient:nate``)."""
+    return f"{entity.kind}:{entity.surface.casefold()}"
+
+
+def add_named_entity(
+    workspace: str | Path, kind: str, name: str, *, another: bool = False, kb: KnowledgeBase | None = None
+) -> tuple[Entity, str]:
+    """The operator's add (``ccgdialog kb add``): ``kind`` named ``name`` with its word; return the entity
+    and one line saying what the lexicon got.
+
+    A name a running dialog learned and nobody has confirmed yet is in the KB for now, but would go
+    when that dialog ends unconfirmed: the operator's add wins, so the name is marked kept
+    (:func:`grammars.keep_name`) and neither the dialog's end nor a recovery takes it away. A second
+    entity of one name (``another``) gets a numbered word ("alice 2", :func:`entity_word`).
+
+    Raises:
+        what :meth:`kb.KnowledgeBase.add_entity` raises (a name known for good stays refused), and the
+        lexicon writer's error (the entity is then not kept).
+    """
+    from grammars import keep_name, pending_keys
+    from kb import DuplicateNameError
+
+    where = Path(workspace)
+    kb = kb if kb is not None else open_kb(where)
+    try:
+        entity = kb.add_entity(kind, name, another=another)
+    except DuplicateNameError as exc:
+        held = next((e for e in kb.entities(kind) if e.identifier == exc.existing), None)
+        if held is None or learned_key(held) not in pending_keys(where):
+            raise
+        keep_name(where, learned_key(held))
+        return held, "a running dialog had learned it and nobody had confirmed it yet: it is kept now, whatever that dialog's end"
+    if entity.kind not in WORD_TYPES:
+        return entity, ""
+    word = entity_word(entity, kb)
+    if word == entity.surface:
+        return entity, "the lexicon knows its name"
+    firsts = ", ".join(f"the {_NOUNS[e.kind]} `{e.identifier}`" for e in same_named(kb, entity) if entity_word(e, kb) == e.surface)
+    return entity, (f"the lexicon knows it as {' '.join(tokenize(word))!r} ({' '.join(tokenize(entity.surface))!r} "
+                    f"stays the word of {firsts})")
 
 
 def give_words_to_entities(
@@ -254,7 +334,7 @@ def give_words_to_entities(
             if entity.identifier in named or is_refused_name(entity.surface, kind) is not None:
                 continue
             try:
-                if write_entity_word(workspace, entity):
+                if write_entity_word(workspace, entity, kb):
                     given.append(entity.identifier)
             except Exception:  # an odd stored name must not stop the robot; it stays wordless
                 continue
@@ -273,12 +353,15 @@ class NameChange:
         removed: the lexicon lines taken out (``file: line``).
         rewritten: the lexicon lines changed, as ``(file, old line, new line)``.
         taught: the words taught for the new surface form (``()``: none was needed).
+        unchanged: the words of a new surface form that are the entity's words already (a rename
+            of "Bob" to "BOB" or to fullwidth "Ｂｏｂ": the lexicon reads them as before).
     """
 
     entity: Entity
     removed: tuple[str, ...] = ()
     rewritten: tuple[tuple[str, str, str], ...] = ()
     taught: tuple[str, ...] = ()
+    unchanged: tuple[str, ...] = ()
 
     def note(self) -> str:
         """One line saying what changed in the lexicon."""
@@ -289,6 +372,10 @@ class NameChange:
             parts.append(f"{len(self.rewritten)} lexicon line(s) rewritten")
         if self.taught:
             parts.append("the lexicon now reads " + ", ".join(repr(w) for w in self.taught))
+        if self.unchanged and not parts:
+            parts.append("the lexicon reads " + ", ".join(repr(w) for w in self.unchanged) + " as before")
+        if not parts and self.entity.kind == "task":
+            return "the words that ask for it stay in the lexicon (a task's words are its verbs)"
         return "; ".join(parts) if parts else "the lexicon had no word for it"
 
 
@@ -409,11 +496,15 @@ def rename_entity(
     type_name = WORD_TYPES.get(old.kind)
     directory = _lexicon_dir(where)
     old_words = tuple(tokenize(old.surface))
+    if target == identifier and new_surface is not None and normalize_surface(new_surface) == old.surface:
+        # the name it has in another spelling (fullwidth "Ｂｏｂ" is "Bob" once normalised): nothing to do
+        return NameChange(old, unchanged=(" ".join(old_words),) if type_name is not None and old_words else ())
     new_words: tuple[str, ...] = ()
+    unchanged: tuple[str, ...] = ()
     if new_surface is not None and type_name is not None:
         new_words = tuple(tokenize(normalize_surface(new_surface)))
         if new_words == old_words:
-            new_words = ()
+            new_words, unchanged = (), (" ".join(old_words),)
         elif new_words:
             plan_lexeme(directory, list(new_words), identifier, type_name)  # refuses a word that cannot be written
     lines = naming_lines(directory, identifier)
@@ -456,17 +547,20 @@ def rename_entity(
         changed.append(kb.rename_entity(identifier, new_surface, new_identifier=new_identifier))
 
     _run_unit(where, "ccgdialog kb rename", what, steps, kb_change)
-    return NameChange(changed[0], rewritten=tuple(rewritten), taught=(" ".join(new_words),) if new_words else ())
+    return NameChange(changed[0], rewritten=tuple(rewritten), taught=(" ".join(new_words),) if new_words else (),
+                      unchanged=unchanged)
 
 
-def word_problem(kb: KnowledgeBase, words: str, constant: str, type_name: str) -> str | None:
+def word_problem(kb: KnowledgeBase, words: str, constant: str, type_name: str, *, ambiguous: bool = False) -> str | None:
     """Why ``words :: constant:type_name`` may not be written into the lexicon of ``kb``'s workspace; ``None``: it may.
 
     A constant of an entity type (:data:`WORD_TYPES`: ``pe`` people, ``it`` items, ``ro`` rooms)
     must be an entity of that kind in the KB (else the word would read as a thing the robot
     cannot act on), and the words must be a name the KB would accept
     (:func:`kb.is_refused_name`: "to", "yes", "i don't know" are no names; a description such
-    as "the boss" may be a word for a person, as it may be a role).
+    as "the boss" may be a word for a person, as it may be a role). Words that already name
+    another entity of the kind (``lexicon add dave bob pe``: "dave" is Dave's word) are refused
+    unless ``ambiguous`` says one word for two of them is meant (:func:`ambiguity`).
     """
     kinds = {t: k for k, t in WORD_TYPES.items()}
     kind = kinds.get(type_name)
@@ -483,7 +577,38 @@ def word_problem(kb: KnowledgeBase, words: str, constant: str, type_name: str) -
             f"add it first (ccgdialog kb add {kind} NAME), which writes its word too"
         )
     # a description ("the boss") may be a word for a person, as a role is
-    return is_refused_name(words, "role" if kind == "recipient" else kind, message="{text} is {reason}, not a name the knowledge base would accept")
+    refused = is_refused_name(words, "role" if kind == "recipient" else kind, message="{text} is {reason}, not a name the knowledge base would accept")
+    if refused is not None or ambiguous or kb.workspace is None:
+        return refused
+    return ambiguity(kb.workspace, kb, words, constant, kind)
+
+
+def ambiguity(workspace: str | Path, kb: KnowledgeBase, words: str, constant: str, kind: str) -> str | None:
+    """Why ``words`` as a word for ``constant`` (an entity of ``kind``) would be ambiguous; ``None``: it would not.
+
+    It would when a word of the lexicon (a ``.ccg`` line: its own word, a role's, a learned one) or
+    the name of a wordless entity already gives those words to another entity of ``kind``: the
+    parser would read one word as two people, and the dialog could not tell which is meant.
+    """
+    from lexicon.constants import naming_lines
+
+    tokens = tuple(tokenize(words))
+    type_name = WORD_TYPES[kind]
+    others: dict[str, None] = {}
+    for line in naming_lines(_lexicon_dir(Path(workspace))):
+        if line.file.endswith(".ccg") and line.words == tokens:
+            others.update((c, None) for c, t in line.constants if t == type_name and c != constant)
+    others.update((e.identifier, None) for e in kb.entities(kind) if e.identifier != constant and tuple(tokenize(e.surface)) == tokens)
+    if not others:
+        return None
+    noun = _NOUNS[kind]
+    known = {e.identifier: e for e in kb.entities(kind)}
+    shown = ", ".join(f"`{o}`" + (f" ({known[o].surface!r})" if o in known else "") for o in others)
+    return (
+        f"{' '.join(tokens)!r} is already a word for the {noun} {shown}; one word for two {_PLURALS[kind]} is ambiguous "
+        "(the robot could not tell which one is meant): give a word of its own, or add --ambiguous if one word "
+        "for both is meant"
+    )
 
 
 # --------------------------------------------------------------------------- drift
@@ -491,6 +616,7 @@ def word_problem(kb: KnowledgeBase, words: str, constant: str, type_name: str) -
 #: The kinds of drift, in report order.
 DRIFT_KINDS = ("same-name", "orphan", "refused", "wordless", "unspoken")
 _NOUNS = {"recipient": "person", "item": "item", "room": "room"}
+_PLURALS = {"recipient": "people", "item": "items", "room": "rooms"}
 
 
 def _a(noun: str) -> str:
@@ -553,15 +679,6 @@ def find_drift(workspace: str | Path, kb: KnowledgeBase | None = None) -> tuple[
     by_key: dict[str, list[Any]] = {}
     for entity in named:
         by_key.setdefault(name_key(entity.surface), []).append(entity)
-    for key, same in sorted(by_key.items()):
-        if len(same) > 1 and key:
-            shown = " and ".join(f"the {e.kind} `{e.identifier}` ({e.surface!r})" for e in same)
-            found.append(Drift(
-                "same-name", "error",
-                f"{entity_file}: {shown} have one name: {same[0].surface!r} is ambiguous; rename one "
-                f"(ccgdialog kb rename {same[-1].identifier} NEW) or remove it",
-                same[-1].identifier,
-            ))
     worded: dict[str, set[tuple[str, ...]]] = {}
     for line in lines:
         where_line = f"{directory / line.file}:{line.number}"
@@ -582,6 +699,24 @@ def find_drift(workspace: str | Path, kb: KnowledgeBase | None = None) -> tuple[
                 break
             if line.file.endswith(".ccg"):
                 worded.setdefault(constant, set()).add(tuple(line.words))
+    shared: set[str] = set()
+    for key, same in sorted(by_key.items()):
+        if len(same) < 2 or not key:
+            continue
+        shared.update(e.identifier for e in same)
+        # Two entities of one name are fine when each has a word of its own (a second Alice made with
+        # kb add --another is "alice 2"); the same word for both is what makes the name ambiguous.
+        own = [worded.get(e.identifier, set()) - set().union(*(worded.get(o.identifier, set()) for o in same if o is not e))
+               for e in same]
+        if all(own):
+            continue
+        shown = " and ".join(f"the {e.kind} `{e.identifier}` ({e.surface!r})" for e in same)
+        found.append(Drift(
+            "same-name", "error",
+            f"{entity_file}: {shown} have one name: {same[0].surface!r} is ambiguous; rename one "
+            f"(ccgdialog kb rename {same[-1].identifier} NEW) or remove it",
+            same[-1].identifier,
+        ))
     for entity in named:
         said = worded.get(entity.identifier)
         if said is None:
@@ -590,7 +725,8 @@ def find_drift(workspace: str | Path, kb: KnowledgeBase | None = None) -> tuple[
                 f"{entity_file}: no word of the lexicon names the {_NOUNS[entity.kind]} `{entity.identifier}` ({entity.surface!r})",
                 entity.identifier,
             ))
-        elif tuple(tokenize(entity.surface)) not in said and is_refused_name(entity.surface, entity.kind) is None:
+        elif (tuple(tokenize(entity.surface)) not in said and is_refused_name(entity.surface, entity.kind) is None
+              and entity.identifier not in shared):  # a name two have is no one's word alone (see same-name)
             known = ", ".join(repr(" ".join(w)) for w in sorted(said))
             found.append(Drift(
                 "unspoken", "warning",
