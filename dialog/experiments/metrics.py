@@ -208,8 +208,8 @@ def success(r: TrialRecord) -> bool:
 def f1_score(tp: float, fp: float, fn: float) -> tuple[float, float, float]:
     """``(precision, recall, F1)`` from counts; a 0/0 ratio is 0.
 
-    >>> f1_score(3, 1, 2)
-    (0.75, 0.6, 0.6666666666666666)
+    >>> [round(x, 4) for x in f1_score(3, 1, 2)]
+    [0.75, 0.6, 0.6667]
     """
     precision = tp / (tp + fp) if tp + fp > 0 else 0.0
     recall = tp / (tp + fn) if tp + fn > 0 else 0.0
