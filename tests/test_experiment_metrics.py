@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import doctest
 import math
 
 import pytest
@@ -101,3 +102,11 @@ def test_record_json_round_trip():
     """to_json / from_json give back an equal record."""
     r = record(**NEEDED, decisions=((2, "recipient"),), added=(("recipient", "nate"),))
     assert TrialRecord.from_json(r.to_json()) == r
+
+
+def test_doctests() -> None:
+    """The examples in dialog.experiments.metrics run as written."""
+    import dialog.experiments.metrics as metrics
+
+    result = doctest.testmod(metrics)
+    assert result.attempted > 0 and result.failed == 0
