@@ -39,30 +39,37 @@ SKIP = -2
 
 
 class Budget:
-    """One budget of wall time and edges for a whole parse (chart building and extraction).
+    """One budget of processor time and edges for a whole parse (chart building and extraction).
 
-    Chart building may use the first 85% of the time (``chart_deadline``), so that reading
-    extraction and the diagnosis still fit in the rest.
+    The time is the parsing thread's own processor time (:func:`time.thread_time`), not the wall
+    clock: a parse gets the same readings on a busy machine, or in a server whose other threads hold
+    the interpreter, as on an idle one. Chart building may use the first 85% of the time
+    (``chart_deadline``), so that reading extraction and the diagnosis still fit in the rest.
     """
 
-    __slots__ = ("deadline", "chart_deadline", "max_edges", "started", "exceeded")
+    __slots__ = ("deadline", "chart_deadline", "max_edges", "started", "wall_started", "exceeded")
 
     CHART_SHARE = 0.85
 
+    #: The clock the deadlines are on.
+    clock = staticmethod(time.thread_time)
+
     def __init__(self, max_seconds: float, max_edges: int) -> None:
-        self.started = time.perf_counter()
+        self.wall_started = time.perf_counter()
+        self.started = self.clock()
         self.deadline = self.started + max_seconds
         self.chart_deadline = self.started + self.CHART_SHARE * max_seconds
         self.max_edges = max_edges
         self.exceeded = False
 
     def out_of_time(self) -> bool:
-        if time.perf_counter() > self.deadline:
+        if self.clock() > self.deadline:
             self.exceeded = True
         return self.exceeded
 
     def elapsed(self) -> float:
-        return time.perf_counter() - self.started
+        """Wall seconds since the parse began (what a caller waited)."""
+        return time.perf_counter() - self.wall_started
 
 
 @dataclass(frozen=True, slots=True)
@@ -524,7 +531,7 @@ class Chart:
         ends_from: list[list[int]] = [[] for _ in range(n + 1)]
         max_edges = budget.max_edges
         deadline = budget.chart_deadline
-        clock = time.perf_counter
+        clock = budget.clock
         pruned = 0
         blocked = 0
         raisings_of = tables.raisings_of

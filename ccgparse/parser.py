@@ -20,7 +20,6 @@ import gc
 import heapq
 import math
 import numbers
-import time
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 
@@ -104,7 +103,8 @@ class ParserConfig:
         max_skip_run: at most this many known tokens in a row are skipped inside a sentence
             (any number may be left out at either end).
         n_best: how many distinct meanings to return.
-        max_edges, max_seconds: the one budget for chart building and extraction.
+        max_edges, max_seconds: the one budget for chart building and extraction (``max_seconds`` of
+            the parsing thread's processor time, so a busy machine gets the same readings).
         corrections: read an unknown token as a lexicon word close to it (Damerau-Levenshtein
             distance 1, or 2 for typed words of 6+ characters; never with a digit, and below 3
             characters only as ``english_words`` says), and two adjacent tokens as the lexicon word they make together
@@ -395,11 +395,11 @@ class Parser:
         unknown_idx = tuple(p for p in range(ntok) if not covered[p])
         unknown = tuple(dict.fromkeys(tokens[p] for p in unknown_idx))
         if unknown_idx and cfg.corrections:
-            began = time.perf_counter()
+            began = budget.clock()
             plan = self._plan(tokens, covered)
             # the first plan that meets a common word loads the word lists (about half a
             # second, once per process): that is not parsing time, so the budget moves on
-            spent = time.perf_counter() - began
+            spent = budget.clock() - began
             budget.deadline += spent
             budget.chart_deadline += spent
             fixes = corrected_matches(tokens, covered, tables.spelling, index, cost_per_edit=cfg.correction_cost,

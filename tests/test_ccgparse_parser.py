@@ -294,13 +294,29 @@ EXPLODE = [
 def test_budget_truncates_a_pathological_sentence() -> None:
     """80 maximally ambiguous words stop at the time budget with truncated=True and some readings."""
     p = Parser(EXPLODE, H, ParserConfig(max_seconds=0.3))
-    t0 = time.perf_counter()
+    t0 = time.thread_time()
     r = p.parse("a " * 80)
-    elapsed = time.perf_counter() - t0
+    spent = time.thread_time() - t0  # the budget is processor time: a busy machine takes longer, not more
     assert r.truncated
     assert r.readings
-    assert elapsed < 3.0
+    assert spent < 3.0
     assert "budget ran out" in r.diagnosis
+
+
+def test_the_time_budget_is_on_the_budget_clock(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The deadline is on Budget.clock (the thread's processor time), not the wall clock: a clock that
+    jumps a second per reading truncates even three words; one that stands still never runs out, so
+    the 80 ambiguous words above stop only at the edge budget."""
+    import itertools
+
+    import ccgparse.chart as chart
+
+    ticks = itertools.count()
+    monkeypatch.setattr(chart.Budget, "clock", staticmethod(lambda: float(next(ticks))))
+    assert Parser(EXPLODE, H, ParserConfig(max_seconds=0.5)).parse("a a a").truncated
+    monkeypatch.setattr(chart.Budget, "clock", staticmethod(lambda: 0.0))
+    r = Parser(EXPLODE, H, ParserConfig(max_seconds=0.001, max_edges=2_000)).parse("a " * 80)
+    assert r.truncated and r.readings
 
 
 def test_edge_budget_truncates() -> None:
