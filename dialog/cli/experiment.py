@@ -8,6 +8,8 @@
         --level observation --seed 0 --jobs 2 --out results/observation
     ccgdialog experiment --shapes 20x50,50x200 --trials 1000 --agents dual-track --out results/scale
     ccgdialog experiment learning --from tests/data/learning_commands.tsv --seed 0 --json learning.json
+    ccgdialog experiment --trials 300 --kb-sizes 26 --backend ray --ray-address auto --out results/ray
+    ccgdialog experiment sweep tau_delta.yaml --out results/sweep --backend ray
 
 Transcripts and tables go to stdout (``--json`` for machines), progress to stderr: a bar per
 policy solve ("solving the 4x4 dialog policy", trials done of the total and the bounds) and, for
@@ -115,6 +117,7 @@ def register(subparsers: Any) -> None:
     e.add_argument("--authors-policies", default=None, metavar="DIR",
                    help="run with the paper authors' SARSOP policies instead of ours: DIR holds their generator's "
                         "1NN.pomdp and 1NN.policy files (checked equal to the profile's models; profile paper)")
+    _backend_arguments(e)
     e.add_argument("--no-progress", action="store_true", help="no progress on stderr (the same as --progress none)")
     e.add_argument("--list-agents", action="store_true", help="list the agent variants and exit")
     _common(e)
@@ -131,6 +134,82 @@ def register(subparsers: Any) -> None:
     )
     _learning_arguments(learning)
     learning.set_defaults(func=_learning)
+    sweep = kinds.add_parser(
+        "sweep",
+        help="run a parameter sweep (a grid or a list of settings) and compare its points",
+        description="Run every point of a sweep file (YAML: base, grid, points, reference, metric; see "
+                    "docs/experiments.md) as an experiment in OUT/points/NAME/, then write OUT/sweep.csv, "
+                    "OUT/sweep.md (the points by the metric; the best and worst against the reference, paired) "
+                    "and PNGs (a heat map over two swept parameters, a line plot over one). A point already "
+                    "finished in OUT is not run again.",
+    )
+    sweep.add_argument("spec", type=Path, metavar="SPEC.yaml", help="the sweep file")
+    sweep.add_argument("--out", default="sweep-results", help="output directory (default sweep-results)")
+    sweep.add_argument("--jobs", type=options.count, default=os.cpu_count() or 1,
+                       help="local: worker processes per point; ray: the CPUs of a local Ray (default: all cores)")
+    _backend_arguments(sweep)
+    from dialog.pomdp.progress import PROGRESS_STYLES
+
+    sweep.add_argument("--progress", choices=PROGRESS_STYLES, default="auto",
+                       help="one bar over all the sweep's trials on stderr, plain lines (for logs) or none (default auto)")
+    sweep.add_argument("--json", action="store_true", help="print the files written and every point's row as JSON")
+    sweep.set_defaults(func=_sweep)
+
+
+def _backend_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--backend", choices=("local", "ray"), default="local",
+                   help="where the trials run: local = this machine's processes (--jobs); ray = tasks on a Ray "
+                        "cluster (pip install 'ccgdialog[ray]'); the records are the same (default local)")
+    p.add_argument("--ray-address", default=None, metavar="auto|HOST:PORT",
+                   help="with --backend ray: the cluster to join (auto: the one this machine belongs to; "
+                        "ray://HOST:PORT: Ray Client); default: a local Ray of --jobs CPUs")
+
+
+def _need_ray(args: argparse.Namespace, prog: str) -> bool:
+    """False (after one line on stderr) when ``--backend ray`` is asked for without Ray installed."""
+    if args.backend != "ray":
+        if args.ray_address is not None:
+            print(f"{prog}: --ray-address is for --backend ray", file=sys.stderr)
+            return False
+        return True
+    from dialog.experiments.cluster import RAY_HINT, ray_available
+
+    if not ray_available():
+        print(f"{prog}: {RAY_HINT}", file=sys.stderr)
+        return False
+    return True
+
+
+def _sweep(args: argparse.Namespace) -> int:
+    """``experiment sweep``: run the points still missing, write the sweep's files, print its table."""
+    if not _need_ray(args, "ccgdialog experiment sweep"):
+        return 2
+    from dialog.experiments.sweep import SweepError, load_sweep, run_sweep, sweep_markdown, write_sweep
+
+    out = Path(args.out)
+    try:
+        spec = load_sweep(args.spec, out)
+    except SweepError as exc:
+        print(f"ccgdialog experiment sweep: {exc}", file=sys.stderr)
+        return 2
+    command = "ccgdialog " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv[1:2] == ["experiment"] else ""
+    try:
+        results = run_sweep(spec, out, backend=args.backend, address=args.ray_address, jobs=args.jobs,
+                            progress=args.progress, command=command)
+    except KeyboardInterrupt:
+        print("ccgdialog experiment sweep: interrupted; the finished points are kept, run the same command to go on",
+              file=sys.stderr)
+        return 130
+    paths = write_sweep(spec, results, out, command)
+    if args.json:
+        from dialog.experiments.sweep import sweep_rows
+
+        rows = [{k: (None if isinstance(v, float) and v != v else v) for k, v in r.items()} for r in sweep_rows(spec, results)]
+        print(json.dumps({"files": {k: str(v) for k, v in paths.items()}, "reference": spec.reference, "rows": rows}, indent=1))
+    else:
+        print(sweep_markdown(spec, results, command), end="")
+        print(f"\nwrote {', '.join(str(p) for p in paths.values())}")
+    return 0
 
 
 def _learning_arguments(p: argparse.ArgumentParser) -> None:
@@ -306,6 +385,8 @@ def _experiment(args: argparse.Namespace) -> int:
         for name in agent_names():
             print(f"{name:12s} {get_agent(name).description}")
         return 0
+    if not _need_ray(args, "ccgdialog experiment"):
+        return 2
     try:
         sizes = _shapes(args.shapes) if args.shapes else parse_kb_sizes(args.kb_sizes)
         agents = tuple(a.name for a in resolve_agents(args.agents))
@@ -315,7 +396,8 @@ def _experiment(args: argparse.Namespace) -> int:
                                   goal_mix=args.goal_mix, solve_seconds=args.solve_seconds, solve_iterations=args.solve_iterations or None,
                                   policy_dir=_policy_dir(args, args.out),
                                   noise=_noise(args), policy=args.policy, user_noise=args.user_noise,
-                                  authors_policies=args.authors_policies)
+                                  authors_policies=args.authors_policies, backend=args.backend,
+                                  ray_address=args.ray_address)
     except (ValueError, KeyError) as exc:
         print(f"ccgdialog experiment: {exc}", file=sys.stderr)
         return 2
@@ -327,6 +409,10 @@ def _experiment(args: argparse.Namespace) -> int:
     except AuthorsPolicyError as exc:
         print(f"ccgdialog experiment: {exc}", file=sys.stderr)
         return 1
+    except KeyboardInterrupt:
+        print("ccgdialog experiment: interrupted (the cluster's tasks were cancelled); the policies solved are kept",
+              file=sys.stderr)
+        return 130
     paths = write_outputs(result, args.out, command)
     if args.json:
         agg = aggregate(result.records)

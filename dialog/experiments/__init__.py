@@ -5,7 +5,10 @@ about a sampled :class:`Goal`; :func:`get_agent` names the agents compared (the
 dual track and the paper's baselines); :func:`run_experiment` runs seeded trials
 over KB sizes and :func:`write_outputs` writes JSON, CSV, a summary and the plots;
 :func:`compare_agents` compares two agents on the same trials (McNemar, paired bootstrap);
-:func:`fuzz_dialog` runs the manager against a user who answers at random (every dialog must end)."""
+:func:`fuzz_dialog` runs the manager against a user who answers at random (every dialog must end);
+:func:`run_sweep` runs a grid of experiments and :func:`write_sweep` compares them; with
+``ExperimentConfig(backend="ray")`` (:func:`run_on_ray`) the trials run on a Ray cluster and give the
+same records."""
 
 from __future__ import annotations
 
@@ -41,8 +44,12 @@ __all__ = [
     "PairedComparison",
     "PerDialogUser",
     "Profile",
+    "RayMissingError",
     "ScriptedUser",
     "SimUser",
+    "SweepError",
+    "SweepPoint",
+    "SweepSpec",
     "TrialRecord",
     "UNKNOWN_ITEMS",
     "UNKNOWN_RECIPIENTS",
@@ -64,6 +71,7 @@ __all__ = [
     "goal_mix",
     "interval_text",
     "kind_blind_counts",
+    "load_sweep",
     "make_users",
     "mcnemar",
     "mean_interval",
@@ -73,19 +81,25 @@ __all__ = [
     "parse_kb_sizes",
     "plot_accuracy_turn",
     "plot_cost_success_reward",
+    "plot_sweep_heatmap",
+    "plot_sweep_lines",
     "register_agent",
     "resolve_agents",
     "run_authors_trial",
     "run_experiment",
+    "run_on_ray",
+    "run_sweep",
     "run_trial",
     "sample_goal",
     "success",
     "summarize",
     "summary_markdown",
     "summary_sections",
+    "sweep_spec",
     "update_counts",
     "update_turn",
     "write_outputs",
+    "write_sweep",
 ]
 
 #: Where each public name is defined; the module is imported when the name is first read.
@@ -117,8 +131,12 @@ _EXPORTS = {
     "PairedComparison": "dialog.experiments.stats",
     "PerDialogUser": "dialog.experiments.simulate",
     "Profile": "dialog.experiments.profiles",
+    "RayMissingError": "dialog.experiments.cluster",
     "ScriptedUser": "dialog.experiments.demo",
     "SimUser": "dialog.experiments.learning",
+    "SweepError": "dialog.experiments.sweep",
+    "SweepPoint": "dialog.experiments.sweep",
+    "SweepSpec": "dialog.experiments.sweep",
     "TrialRecord": "dialog.experiments.metrics",
     "UNKNOWN_ITEMS": "dialog.experiments.simulate",
     "UNKNOWN_RECIPIENTS": "dialog.experiments.simulate",
@@ -140,6 +158,7 @@ _EXPORTS = {
     "goal_mix": "dialog.experiments.simulate",
     "interval_text": "dialog.experiments.report",
     "kind_blind_counts": "dialog.experiments.metrics",
+    "load_sweep": "dialog.experiments.sweep",
     "make_users": "dialog.experiments.learning",
     "mcnemar": "dialog.experiments.stats",
     "mean_interval": "dialog.experiments.stats",
@@ -149,19 +168,25 @@ _EXPORTS = {
     "parse_kb_sizes": "dialog.experiments.runner",
     "plot_accuracy_turn": "dialog.experiments.plots",
     "plot_cost_success_reward": "dialog.experiments.plots",
+    "plot_sweep_heatmap": "dialog.experiments.plots",
+    "plot_sweep_lines": "dialog.experiments.plots",
     "register_agent": "dialog.experiments.agents",
     "resolve_agents": "dialog.experiments.agents",
     "run_authors_trial": "dialog.experiments.authors",
     "run_experiment": "dialog.experiments.runner",
+    "run_on_ray": "dialog.experiments.cluster",
+    "run_sweep": "dialog.experiments.sweep",
     "run_trial": "dialog.experiments.runner",
     "sample_goal": "dialog.experiments.simulate",
     "success": "dialog.experiments.metrics",
     "summarize": "dialog.experiments.metrics",
     "summary_markdown": "dialog.experiments.runner",
     "summary_sections": "dialog.experiments.report",
+    "sweep_spec": "dialog.experiments.sweep",
     "update_counts": "dialog.experiments.metrics",
     "update_turn": "dialog.experiments.metrics",
     "write_outputs": "dialog.experiments.runner",
+    "write_sweep": "dialog.experiments.sweep",
 }
 
 __getattr__, __dir__ = lazy_face(__name__, _EXPORTS)
@@ -173,7 +198,9 @@ if TYPE_CHECKING:  # the names as type checkers and editors see them
     from dialog.experiments.learning import Checkpoint, SimUser, make_users
     from dialog.experiments.authors import authors_entropy_threshold, authors_tau_b, run_authors_trial
     from dialog.experiments.metrics import METRICS, TrialRecord, accurate, kind_blind_counts, batch_summary, by_size_and_agent, f1_score, mean_std, success, summarize, update_counts, update_turn
-    from dialog.experiments.plots import plot_accuracy_turn, plot_cost_success_reward
+    from dialog.experiments.plots import plot_accuracy_turn, plot_cost_success_reward, plot_sweep_heatmap, plot_sweep_lines
+    from dialog.experiments.cluster import RayMissingError, run_on_ray
+    from dialog.experiments.sweep import SweepError, SweepPoint, SweepSpec, load_sweep, run_sweep, sweep_spec, write_sweep
     from dialog.experiments.runner import run_experiment, ExperimentConfig, ExperimentResult, ModelCache, AUTHORS_CODE_F1, PAPER_F1, aggregate, parse_kb_sizes, run_trial, summary_markdown, write_outputs
     from dialog.experiments.stats import F1Difference, McNemar, PairedComparison, bootstrap_f1_difference, compare_agents, mcnemar, mean_interval
     from dialog.experiments.profiles import PROFILES, Difference, Profile, differences, get_profile

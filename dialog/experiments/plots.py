@@ -1,4 +1,4 @@
-"""The experiment's figures (matplotlib, Agg backend): the paper's Fig. 6 and Fig. 8."""
+"""The experiment's figures (matplotlib, Agg backend): the paper's Fig. 6 and Fig. 8, and a sweep's heat map and lines."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ import numpy as np
 from dialog.experiments.agents import get_agent
 from dialog.experiments.metrics import TrialRecord, batch_summary, mean_std
 
-__all__ = ["plot_accuracy_turn", "plot_cost_success_reward"]
+__all__ = ["plot_accuracy_turn", "plot_cost_success_reward", "plot_sweep_heatmap", "plot_sweep_lines"]
 
 
 def _pyplot():  # type: ignore[no-untyped-def]
@@ -113,5 +113,52 @@ def plot_cost_success_reward(records: Sequence[TrialRecord], agents: Sequence[st
             ax.grid(alpha=0.3)
     axes[0].legend(fontsize=8)
     fig.tight_layout()
+    _save(fig, Path(path))
+    plt.close(fig)
+
+
+def plot_sweep_heatmap(x_name: str, xs: Sequence[object], y_name: str, ys: Sequence[object],
+                       values: Sequence[Sequence[float]], metric: str, title: str, path: str | Path) -> None:
+    """A sweep's heat map: ``values[j][i]`` (the metric at ``xs[i]``, ``ys[j]``) as colours, each cell
+    written out; a point that was not run is blank."""
+    plt = _pyplot()
+    grid = np.array(values, dtype=float)
+    fig, ax = plt.subplots(figsize=(1.2 * len(xs) + 2.6, 0.9 * len(ys) + 1.8))
+    image = ax.imshow(np.ma.masked_invalid(grid), origin="lower", cmap="viridis", aspect="auto")
+    finite = grid[np.isfinite(grid)]
+    middle = (finite.min() + finite.max()) / 2 if finite.size else 0.0
+    for j in range(grid.shape[0]):
+        for i in range(grid.shape[1]):
+            if np.isfinite(grid[j, i]):
+                ax.text(i, j, f"{grid[j, i]:.2f}", ha="center", va="center", fontsize=9,
+                        color="black" if grid[j, i] > middle else "white")
+    ax.set_xticks(range(len(xs)), [str(x) for x in xs])
+    ax.set_yticks(range(len(ys)), [str(y) for y in ys])
+    ax.set_xlabel(x_name)
+    ax.set_ylabel(y_name)
+    ax.set_title(title, fontsize=10)
+    fig.colorbar(image, ax=ax, label=metric)
+    fig.tight_layout()
+    _save(fig, Path(path))
+    plt.close(fig)
+
+
+def plot_sweep_lines(x_name: str, xs: Sequence[object], series: dict[str, Sequence[float]], metric: str, title: str,
+                     path: str | Path) -> None:
+    """A sweep's line plot: the metric over one swept parameter, a line per series (e.g. per value of a second)."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    numeric = all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in xs)
+    where = [float(x) for x in xs] if numeric else list(range(len(xs)))  # type: ignore[arg-type]
+    for label, ys in series.items():
+        ax.plot(where, [float(y) for y in ys], marker="o", label=label)
+    if not numeric:
+        ax.set_xticks(where, [str(x) for x in xs])
+    ax.set_xlabel(x_name)
+    ax.set_ylabel(metric)
+    ax.set_title(title, fontsize=10)
+    ax.grid(alpha=0.3)
+    if len(series) > 1:
+        ax.legend(fontsize=8)
     _save(fig, Path(path))
     plt.close(fig)

@@ -47,7 +47,7 @@ from typing import Any
 import numpy as np
 
 from dialog.experiments.agents import AgentSpec, get_agent, resolve_agents
-from dialog.manager import Ask, Augment, DialogManager, Observation, Report, Reword, Stop
+from dialog.manager import Ask, Augment, DialogManager, ManagerParams, Observation, Report, Reword, Stop
 from dialog.experiments.metrics import METRICS, TrialRecord, batch_summary, by_size_and_agent, mean_std, trial_record
 from dialog.experiments.profiles import Profile, differences, get_profile
 from dialog.experiments.report import interval_text, metric_interval, summary_sections
@@ -175,6 +175,15 @@ class ExperimentConfig:
         user_noise: the observation-level user's draws: ``"independent"`` (every answer its own draw) or
             ``"per-dialog"`` (:class:`~dialog.experiments.simulate.PerDialogUser`, the authors' experiment
             code's one number per dialog until the KB grows; a sensitivity option).
+        authors_policies: a directory of the paper authors' SARSOP policies to run with instead of ours.
+        manager_overrides: overrides of the manager's parameters (:class:`~dialog.manager.ManagerParams`
+            fields such as ``tau_b``, ``ef_threshold``, ``entropy_threshold``) on top of the profile's, for
+            every agent; the turn cap is ``max_turns``.
+        backend: where the trials run: ``"local"`` (this machine's processes, ``jobs`` of
+            :func:`run_experiment`) or ``"ray"`` (tasks on a Ray cluster, :mod:`dialog.experiments.cluster`).
+            The records do not depend on it, and it is not part of :meth:`to_json`'s configuration.
+        ray_address: with ``backend="ray"``: the cluster to join (``"auto"``, ``"HOST:PORT"``,
+            ``"ray://HOST:PORT"``); ``None``: a Ray already started in this process, else a local one.
     """
 
     trials: int = 3000
@@ -197,6 +206,9 @@ class ExperimentConfig:
     policy: str = "auto"
     user_noise: str = "independent"
     authors_policies: str | None = None
+    manager_overrides: tuple[tuple[str, Any], ...] = ()
+    backend: str = "local"
+    ray_address: str | None = None
 
     def __post_init__(self) -> None:
         if self.trials < 1 or self.batches < 1 or self.batches > self.trials:
@@ -219,6 +231,14 @@ class ExperimentConfig:
                 raise ValueError(f"a domain needs at least 1 item and 1 recipient, found {n_i}x{n_r}")
         if self.authors_policies is not None and (self.policy == "summary" or self.level != "observation"):
             raise ValueError("authors_policies: the authors' policies are flat policies of the observation level")
+        if self.backend not in ("local", "ray"):
+            raise ValueError(f"backend must be 'local' or 'ray', found {self.backend!r}")
+        if self.ray_address is not None and self.backend != "ray":
+            raise ValueError("ray_address is for backend 'ray'")
+        fields = {f.name for f in dataclasses.fields(ManagerParams)} - {"max_turns"}
+        for name, _ in self.manager_overrides:
+            if name not in fields:
+                raise ValueError(f"manager_overrides: unknown manager parameter {name!r} (known: {', '.join(sorted(fields))})")
         self.mix(1, 1)  # a bad share or mix name fails here, not in a worker
         for name in self.agents:
             get_agent(name)
@@ -261,7 +281,15 @@ class ExperimentConfig:
         d = dataclasses.asdict(self)
         d["sizes"] = [list(s) for s in self.sizes]
         d["model_overrides"] = dict(self.model_overrides)
+        d["manager_overrides"] = dict(self.manager_overrides)
+        del d["backend"], d["ray_address"]  # where it ran is no part of what it is
         return d
+
+    def manager_params(self, spec: AgentSpec) -> ManagerParams:
+        """The manager's parameters of agent ``spec`` in this run: its own, else the profile's, with
+        ``manager_overrides`` on top."""
+        shared = spec.params if spec.params is not None else get_profile(self.profile).manager
+        return dataclasses.replace(shared, **dict(self.manager_overrides)) if self.manager_overrides else shared
 
 
 def _rng(seed: int, key: tuple[int, ...]) -> np.random.Generator:
@@ -345,6 +373,23 @@ class ModelCache:
             hit = (model, got.policy)
             self._policies[key] = hit
         return hit
+
+    def synthetic(self, n_items: int, n_recipients: int) -> DialogModel:
+        """The synthetic dialog model of that shape (every item with every recipient), whose POMDP's
+        fingerprint names its policy in the cache."""
+        return build_dialog_model(synthetic_requests(n_items, n_recipients), self.params)
+
+    def adopt(self, n_items: int, n_recipients: int, policy: AlphaVectorPolicy) -> None:
+        """Use ``policy`` (solved elsewhere, e.g. by another machine of a cluster) for that shape from now on.
+
+        Raises:
+            ValueError: the policy does not fit the shape's model.
+        """
+        model = self.synthetic(n_items, n_recipients)
+        if policy.n_states != model.pomdp.n_states or policy.n_actions != model.pomdp.n_actions:
+            raise ValueError(f"a policy of {policy.n_states} states and {policy.n_actions} actions does not fit "
+                             f"the {n_items}x{n_recipients} model ({model.pomdp.n_states} / {model.pomdp.n_actions})")
+        self._policies[(n_items, n_recipients)] = (model, policy)
 
     def models(self, domain: Domain, kind: str = "flat") -> tuple[DialogModel, KnowledgeModel, Any]:
         """Dialog model, knowledge model and policy of ``domain``.
@@ -481,7 +526,7 @@ def run_trial(
     else:
         user = PerDialogUser(goal, user_rng) if config.user_noise == "per-dialog" else ObservationUser(goal, user_rng)
     profile = get_profile(config.profile)
-    shared = spec.params if spec.params is not None else profile.manager
+    shared = config.manager_params(spec)
     if profile.cycle == "authors":
         from dialog.experiments.authors import run_authors_trial
 
@@ -677,7 +722,8 @@ def _shapes(config: ExperimentConfig) -> list[tuple[int, int, str]]:
 
 
 def run_experiment(config: ExperimentConfig, jobs: int = 1, progress: bool | str = True,
-                   chunk: int = 50, solve_progress: Callable[[str, Any], None] | None = None) -> ExperimentResult:
+                   chunk: int = 50, solve_progress: Callable[[str, Any], None] | None = None,
+                   trials_bar: Any = None) -> ExperimentResult:
     """Run every (size, agent, trial) of ``config`` in ``jobs`` processes.
 
     First the policies of every shape a dialog can reach (the start shape and one more item
@@ -694,8 +740,20 @@ def run_experiment(config: ExperimentConfig, jobs: int = 1, progress: bool | str
             solve, also those in worker processes (``p`` a ``dialog.pomdp.solver.SolveProgress``,
             ``p.done`` on the last call); default: a ``dialog.pomdp.progress.SolveBars`` in the
             ``progress`` style.
+        trials_bar: a bar of your own for the trials (``update(n)``; not closed here), e.g. one over
+            all the runs of a sweep; default: one made in the ``progress`` style.
+
+    With ``config.backend == "ray"`` the same trials run as Ray tasks
+    (:func:`dialog.experiments.cluster.run_on_ray`; ``jobs``: the CPUs of a local Ray this starts)
+    and give the same records.
     """
     from dialog.pomdp.progress import SolveBars, progress_style
+
+    if config.backend == "ray":
+        from dialog.experiments.cluster import run_on_ray
+
+        (result,) = run_on_ray([config], cpus=jobs, progress=progress, chunk=chunk, trials_bar=trials_bar)
+        return result
 
     style = progress_style(progress, sys.stderr)
     bars = SolveBars(sys.stderr, style) if solve_progress is None and style != "none" else None
@@ -704,11 +762,7 @@ def run_experiment(config: ExperimentConfig, jobs: int = 1, progress: bool | str
     jobs = max(1, int(jobs))
     shapes = _shapes(config)
     imported = _import_authors_policies(config, shapes)
-    work = []
-    for n_i, n_r in config.sizes:
-        for agent in config.agents:
-            for start in range(0, config.trials, chunk):
-                work.append((config, agent, n_i, n_r, start, min(config.trials, start + chunk)))
+    work = _work(config, chunk)
     total = config.trials * len(config.sizes) * len(config.agents)
     records: list[TrialRecord] = []
     try:
@@ -717,7 +771,7 @@ def run_experiment(config: ExperimentConfig, jobs: int = 1, progress: bool | str
             solve_seconds = time.perf_counter() - began
             if bars is not None:
                 bars.close()
-            bar = _progress_bar(total, style)
+            bar = _progress_bar(total, style) if trials_bar is None else _Borrowed(trials_bar)
             for job in work:
                 part = _run_chunk(job)
                 records.extend(part)
@@ -733,7 +787,7 @@ def run_experiment(config: ExperimentConfig, jobs: int = 1, progress: bool | str
                 solve_seconds = time.perf_counter() - began
                 if bars is not None:
                     bars.close()
-                bar = _progress_bar(total, style)
+                bar = _progress_bar(total, style) if trials_bar is None else _Borrowed(trials_bar)
                 for part in pool.imap_unordered(_run_chunk, work, chunksize=1):
                     records.extend(part)
                     bar.update(len(part))
@@ -741,9 +795,37 @@ def run_experiment(config: ExperimentConfig, jobs: int = 1, progress: bool | str
     finally:
         if bars is not None:
             bars.close()
+    return ExperimentResult(config, _in_order(config, records), time.perf_counter() - began, solve_seconds, jobs,
+                            tuple(solves), imported)
+
+
+def _work(config: ExperimentConfig, chunk: int) -> list[tuple[ExperimentConfig, str, int, int, int, int]]:
+    """The chunks of trials ``(config, agent, n_items, n_recipients, start, stop)`` of a run, by size and agent."""
+    work = []
+    for n_i, n_r in config.sizes:
+        for agent in config.agents:
+            for start in range(0, config.trials, chunk):
+                work.append((config, agent, n_i, n_r, start, min(config.trials, start + chunk)))
+    return work
+
+
+def _in_order(config: ExperimentConfig, records: Iterable[TrialRecord]) -> tuple[TrialRecord, ...]:
+    """The records sorted by size, agent (in ``config``'s order) and trial, whatever order they came in."""
     order = {n: i for i, n in enumerate(config.agents)}
-    records.sort(key=lambda r: (config.sizes.index((r.n_items, r.n_recipients)), order[r.agent], r.trial))
-    return ExperimentResult(config, tuple(records), time.perf_counter() - began, solve_seconds, jobs, tuple(solves), imported)
+    return tuple(sorted(records, key=lambda r: (config.sizes.index((r.n_items, r.n_recipients)), order[r.agent], r.trial)))
+
+
+class _Borrowed:
+    """Someone else's bar: updated here, closed by its owner."""
+
+    def __init__(self, bar: Any) -> None:
+        self.bar = bar
+
+    def update(self, n: int) -> None:
+        self.bar.update(n)
+
+    def close(self) -> None:
+        pass
 
 
 def _relay_progress(solving: Any, queue: Any, report: Callable[[str, Any], None] | None) -> None:
@@ -886,6 +968,9 @@ def summary_markdown(result: ExperimentResult, command: str = "") -> str:
         lines += [f"| {d.parameter} | {d.paper} | {d.value} |" for d in diffs]
     else:
         lines += ["No parameter differs from the profile `paper` (the authors' experiment code's setting)."]
+    if cfg.manager_overrides:
+        lines += ["", "Manager parameters set for this run (every agent): "
+                  + ", ".join(f"{k} = {v}" for k, v in cfg.manager_overrides) + "."]
     lines += [
         "",
         "## Table 3: F1 of the KB update",
@@ -934,7 +1019,8 @@ def summary_markdown(result: ExperimentResult, command: str = "") -> str:
         from dialog.experiments.authors import authors_tau_b
 
         tau_of = authors_tau_b
-    lines += summary_sections(result.records, cfg.agents, sizes, lambda a: label[a], profile.manager.tau_b, cfg.seed, tau_of)
+    lines += summary_sections(result.records, cfg.agents, sizes, lambda a: label[a],
+                              dict(cfg.manager_overrides).get("tau_b", profile.manager.tau_b), cfg.seed, tau_of)
     return "\n".join(lines) + "\n"
 
 
@@ -948,8 +1034,10 @@ def _csv_text(records: Sequence[TrialRecord]) -> str:
     return out.getvalue()
 
 
-def write_outputs(result: ExperimentResult, out: str | os.PathLike[str], command: str = "") -> dict[str, Path]:
-    """Write ``results.json``, ``results.csv``, ``summary.md``, ``fig6_accuracy_turn.png`` and ``fig8_cost_success_reward.png``."""
+def write_outputs(result: ExperimentResult, out: str | os.PathLike[str], command: str = "",
+                  figures: bool = True) -> dict[str, Path]:
+    """Write ``results.json``, ``results.csv``, ``summary.md``, ``fig6_accuracy_turn.png`` and
+    ``fig8_cost_success_reward.png`` (the figures only with ``figures``)."""
     root = Path(out)
     root.mkdir(parents=True, exist_ok=True)
     agg = aggregate(result.records)
@@ -963,6 +1051,7 @@ def write_outputs(result: ExperimentResult, out: str | os.PathLike[str], command
         "seconds": result.seconds,
         "solve_seconds": result.solve_seconds,
         "jobs": result.jobs,
+        "backend": result.config.backend,
         "summary": summary,
         "trials": [r.to_json() for r in result.records],
     }
@@ -976,6 +1065,9 @@ def write_outputs(result: ExperimentResult, out: str | os.PathLike[str], command
     atomic_write(paths["json"], json.dumps(payload, indent=1, sort_keys=True, default=_json_default) + "\n")
     atomic_write(paths["csv"], _csv_text(result.records))
     atomic_write(paths["summary"], summary_markdown(result, command))
+    if not figures:
+        del paths["fig6"], paths["fig8"]
+        return paths
     from dialog.experiments.plots import plot_accuracy_turn, plot_cost_success_reward
 
     plot_accuracy_turn(result.records, result.config.agents, paths["fig6"])

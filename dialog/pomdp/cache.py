@@ -52,7 +52,8 @@ from dialog.pomdp.policyfile import read_policy, write_policy
 from dialog.pomdp.problem import POMDP
 from grammars import atomic_write, default_workspace
 
-__all__ = ["CachedPolicy", "cached_policy", "get_or_solve", "policy_path", "ship_policy", "shipped_policy", "store_policy"]
+__all__ = ["CachedPolicy", "cached_policy", "get_or_solve", "npz_bytes", "policy_from_npz", "policy_path", "ship_policy",
+           "shipped_policy", "store_policy"]
 
 _log = logging.getLogger(__name__)
 
@@ -255,6 +256,20 @@ def npz_bytes(policy: AlphaVectorPolicy) -> bytes:
     else:
         np.savez(buffer, vectors=policy.vectors, actions=policy.actions)
     return buffer.getvalue()
+
+
+def policy_from_npz(data: bytes, pomdp: POMDP) -> AlphaVectorPolicy:
+    """The policy of ``pomdp`` held in ``data``, the bytes of a cache ``.npz`` (:func:`npz_bytes`): how a
+    policy travels between machines that share no file system.
+
+    Raises:
+        PolicyFileError: the bytes are no such file, or their policy does not fit ``pomdp``.
+    """
+    policy = _load_npz(io.BytesIO(data), pomdp)  # type: ignore[arg-type]
+    if policy is None:
+        raise PolicyFileError(f"the {len(data)} bytes are not a cached policy of this model "
+                              f"({pomdp.n_states} states, {pomdp.n_actions} actions)", "<policy bytes>")
+    return policy
 
 
 def _shipped_file(directory: ShippedDir, pomdp: POMDP) -> Traversable:
