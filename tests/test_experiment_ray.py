@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
+import sys
 from pathlib import Path
 
 import pytest
@@ -62,49 +64,70 @@ def _without_timings(path: Path) -> dict:
     return data
 
 
-def test_an_experiment_has_the_same_records_on_both_backends(ray, tmp_path):
-    """The same config run locally and on Ray, each solving its policies in a cache of its own (the
-    workers share no directory with the driver), gives the same records trial by trial and the same
-    results.json but for the timings; the driver keeps the policies Ray solved in its cache."""
-    local = run_experiment(_config(tmp_path / "local"), jobs=1, progress=False)
+@pytest.fixture(scope="module")
+def local(tmp_path_factory):
+    """The tiny experiment on the local backend, in one process, with its policies solved in a cache of its own."""
+    root = tmp_path_factory.mktemp("local-policies")
+    return root, run_experiment(_config(root), jobs=1, progress=False)
+
+
+def test_an_experiment_has_the_same_records_on_both_backends(ray, local, tmp_path):
+    """The same config run on Ray, whose workers solve the policies in directories of their own (they
+    share none with the driver), gives the local backend's records trial by trial and its results.json
+    but for the timings; the driver keeps the policies Ray solved in its cache."""
+    root, here = local
     remote = run_experiment(_config(tmp_path / "ray", backend="ray"), jobs=2, progress=False)
     assert len(remote.records) == 2 * 8
-    assert _trials(remote) == _trials(local)
-    write_outputs(local, tmp_path / "out-local", figures=False)
+    assert _trials(remote) == _trials(here)
+    write_outputs(here, tmp_path / "out-local", figures=False)
     write_outputs(remote, tmp_path / "out-ray", figures=False)
     assert _without_timings(tmp_path / "out-ray" / "results.json") == _without_timings(tmp_path / "out-local" / "results.json")
     assert json.loads((tmp_path / "out-ray" / "results.json").read_text())["backend"] == "ray"
     kept = sorted(p.name for p in (tmp_path / "ray" / "policies").glob("*.npz"))
-    assert kept == sorted(p.name for p in (tmp_path / "local" / "policies").glob("*.npz")) and len(kept) == 3
+    assert kept == sorted(p.name for p in (root / "policies").glob("*.npz")) and len(kept) == 3
     assert [origin.startswith("solved") for _, origin, _ in remote.solves] == [True, True, True]
 
 
-def test_a_second_run_takes_the_policies_from_the_drivers_cache(ray, tmp_path):
-    """Run again with the same policy directory, Ray solves nothing and the records stay the same."""
-    first = run_experiment(_config(tmp_path, backend="ray"), jobs=2, progress=False)
-    second = run_experiment(_config(tmp_path, backend="ray"), jobs=2, progress=False)
-    assert [origin for _, origin, _ in second.solves] == ["cache"] * 3
-    assert _trials(second) == _trials(first)
+def test_policies_in_the_drivers_cache_are_not_solved_again(ray, local):
+    """With the local run's policy directory, Ray takes every policy from the driver's cache, solves
+    nothing, and the records stay the same."""
+    root, here = local
+    again = run_experiment(_config(root, backend="ray"), jobs=2, progress=False)
+    assert [origin for _, origin, _ in again.solves] == ["cache"] * 3
+    assert _trials(again) == _trials(here)
 
 
-def test_points_of_one_model_share_one_solve(ray, tmp_path):
-    """Two experiments whose models are the same (they differ in a manager threshold only) get each
-    shape's policy from one solve task: the same log entry, seconds included."""
-    from dialog.experiments.cluster import run_on_ray
+def _dying_chunk(job, shapes, *policies):
+    """The chunk task, except that the first to run kills its worker process (a machine lost mid-run)."""
+    from dialog.experiments import cluster
 
-    # solve_seconds of no other test: the workers have solved nothing for this setting yet
-    a = _config(tmp_path, solve_seconds=0.7, manager_overrides=(("tau_b", 0.5),))
-    b = _config(tmp_path, solve_seconds=0.7, manager_overrides=(("tau_b", 0.9),))
-    ra, rb = run_on_ray([a, b], progress=False)
-    assert ra.solves == rb.solves
-    assert all(origin.startswith("solved") for _, origin, _ in ra.solves)
-    assert ra.config == a and rb.config == b
+    marker = Path(job[0].policy_dir) / "a-worker-died"
+    if not marker.exists():
+        marker.write_text("died\n", encoding="utf-8")
+        os._exit(1)
+    return cluster._chunk_task(job, shapes, *policies)
+
+
+def test_a_dead_workers_trials_are_rerun_with_the_same_records(ray, local, tmp_path, monkeypatch):
+    """The first chunk's worker dies (its process exits): Ray reruns the chunk on another worker and
+    the records are those of the local backend."""
+    from dialog.experiments import cluster
+
+    root, here = local
+    shutil.copytree(root / "policies", tmp_path / "policies")
+    ray.cloudpickle.register_pickle_by_value(sys.modules[__name__])  # the workers cannot import this test module
+    monkeypatch.setattr(cluster, "_chunk_task", _dying_chunk)
+    remote = run_experiment(_config(tmp_path, backend="ray"), jobs=2, progress=False, chunk=4)
+    assert (tmp_path / "a-worker-died").is_file()
+    assert _trials(remote) == _trials(here)
 
 
 def test_a_sweep_has_the_same_records_and_table_on_both_backends(ray, tmp_path):
     """A 4-point sweep (tau_b x Delta) run locally and on Ray: every point's records agree trial by trial,
-    and sweep.csv is the same file."""
-    grid = {"base": {"kb_sizes": "5", "trials": 8, "batches": 2, "agents": ["dual-track"], "solve_seconds": 0.5,
+    sweep.csv is the same file, and on Ray the four points (one model: only manager thresholds differ)
+    share each shape's one solve (the same log entry, its seconds included)."""
+    # solve_seconds of no other test: the workers have solved nothing for this setting yet
+    grid = {"base": {"kb_sizes": "5", "trials": 8, "batches": 2, "agents": ["dual-track"], "solve_seconds": 0.7,
                      "solve_iterations": 8},
             "grid": {"manager.tau_b": [0.3, 0.9], "manager.ef_threshold": [1, 3]}}
     out = {}
@@ -113,8 +136,10 @@ def test_a_sweep_has_the_same_records_and_table_on_both_backends(ray, tmp_path):
         spec = sweep_spec(grid, "s.yaml", str(root))
         out[backend] = (spec, run_sweep(spec, root, backend=backend, jobs=2 if backend == "ray" else 1, progress=False))
         write_sweep(spec, out[backend][1], root)
-    (spec, local), (_, remote) = out["local"], out["ray"]
+    (spec, here), (_, remote) = out["local"], out["ray"]
     assert len(spec.points) == 4
     for point in spec.points:
-        assert _trials(remote[point.name]) == _trials(local[point.name])
+        assert _trials(remote[point.name]) == _trials(here[point.name])
     assert (tmp_path / "ray" / "sweep.csv").read_text() == (tmp_path / "local" / "sweep.csv").read_text()
+    solves = {remote[p.name].solves for p in spec.points}
+    assert len(solves) == 1 and all(origin.startswith("solved") for _, origin, _ in solves.pop())
