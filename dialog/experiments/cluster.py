@@ -33,6 +33,7 @@ from contextlib import contextmanager
 from typing import Any
 
 from dialog.experiments.metrics import TrialRecord
+from dialog.pomdp import POMDP
 from dialog.experiments.runner import (
     ExperimentConfig,
     ExperimentResult,
@@ -148,11 +149,19 @@ def _chunk_task(job: tuple[ExperimentConfig, str, int, int, int, int], shapes: t
     cache = _worker_cache(config)
     for (a, b), blob in zip(shapes, policies):
         if (a, b) not in cache._policies:
-            cache.adopt(a, b, policy_from_npz(blob, cache.synthetic(a, b).pomdp))
+            cache.adopt(a, b, policy_from_npz(blob, _flat(cache, a, b)))
     return [run_trial(config, agent, n_i, n_r, t, cache) for t in range(start, stop)]
 
 
 # --------------------------------------------------------------------------- the driver
+
+
+def _flat(cache: ModelCache, n_items: int, n_recipients: int) -> POMDP:
+    """The flat POMDP of a shape's synthetic model (the one its policy is solved on)."""
+    pomdp = cache.synthetic(n_items, n_recipients).pomdp
+    if not isinstance(pomdp, POMDP):
+        raise ValueError(f"the {n_items}x{n_recipients} model is implicit: it has no flat policy")
+    return pomdp
 
 
 def _recipe(config: ExperimentConfig) -> str:
@@ -220,7 +229,7 @@ def run_on_ray(
             cache = ModelCache(point.config.cache_dir, point.config.solve_seconds, dict(point.config.model_overrides),
                                point.config.solve_iterations, point.config.profile, point.config.both_unknown)
             for n_i, n_r in point.flat:
-                pomdp = cache.synthetic(n_i, n_r).pomdp
+                pomdp = _flat(cache, n_i, n_r)
                 key = (pomdp.fingerprint(), _recipe(point.config))
                 if key not in solved:
                     began = time.perf_counter()
@@ -269,6 +278,12 @@ def run_on_ray(
         except KeyboardInterrupt:
             for ref in waiting:
                 ray.cancel(ref, force=True)
+            for ref in list(to_store):  # keep the policies solved so far, stop the solves still running
+                if _ready(ray, ref):
+                    directory, pomdp = to_store.pop(ref)
+                    _keep(ray, ref, directory, pomdp, store_policy)
+                else:
+                    ray.cancel(ref, force=True)
             raise
         finally:
             if trials_bar is None:
@@ -287,9 +302,11 @@ def _keep(ray: Any, ref: Any, directory: str, pomdp: Any, store: Callable[..., A
     """Keep a policy a task solved in the driver's cache (a read-only cache only loses the copy)."""
     from dialog.pomdp.cache import policy_from_npz
 
+    from dialog.pomdp.errors import PolicyFileError
+
     try:
         store(pomdp, policy_from_npz(ray.get(ref), pomdp), directory)
-    except OSError:
+    except (OSError, PolicyFileError, ray.exceptions.RayError):  # a read-only cache, a solve that failed or was cancelled
         pass
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import io
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -143,7 +143,7 @@ def plot_sweep_heatmap(x_name: str, xs: Sequence[object], y_name: str, ys: Seque
     plt.close(fig)
 
 
-def plot_sweep_lines(x_name: str, xs: Sequence[object], series: dict[str, Sequence[float]], metric: str, title: str,
+def plot_sweep_lines(x_name: str, xs: Sequence[object], series: Mapping[str, Sequence[float]], metric: str, title: str,
                      path: str | Path) -> None:
     """A sweep's line plot: the metric over one swept parameter, a line per series (e.g. per value of a second)."""
     plt = _pyplot()
