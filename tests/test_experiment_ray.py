@@ -123,8 +123,8 @@ def test_a_dead_workers_trials_are_rerun_with_the_same_records(ray, local, tmp_p
 
 
 def test_a_sweep_has_the_same_records_and_table_on_both_backends(ray, tmp_path):
-    """A 4-point sweep (tau_b x Delta) run locally and on Ray: every point's records agree trial by trial,
-    sweep.csv is the same file, and on Ray the four points (one model: only manager thresholds differ)
+    """A 4-point sweep (tau_b x Delta) run locally and on Ray: every point's records agree trial by trial
+    (each point's results.json says which backend ran it), sweep.csv is the same file, and on Ray the four points (one model: only manager thresholds differ)
     share each shape's one solve (the same log entry, its seconds included)."""
     # solve_seconds of no other test: the workers have solved nothing for this setting yet
     grid = {"base": {"kb_sizes": "5", "trials": 8, "batches": 2, "agents": ["dual-track"], "solve_seconds": 0.7,
@@ -140,6 +140,8 @@ def test_a_sweep_has_the_same_records_and_table_on_both_backends(ray, tmp_path):
     assert len(spec.points) == 4
     for point in spec.points:
         assert _trials(remote[point.name]) == _trials(here[point.name])
+        written = json.loads((tmp_path / "ray" / "points" / point.name / "results.json").read_text(encoding="utf-8"))
+        assert written["backend"] == "ray"
     assert (tmp_path / "ray" / "sweep.csv").read_text() == (tmp_path / "local" / "sweep.csv").read_text()
     solves = {remote[p.name].solves for p in spec.points}
     assert len(solves) == 1 and all(origin.startswith("solved") for _, origin, _ in solves.pop())

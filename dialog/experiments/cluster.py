@@ -228,7 +228,10 @@ def run_on_ray(
         for point in points:
             cache = ModelCache(point.config.cache_dir, point.config.solve_seconds, dict(point.config.model_overrides),
                                point.config.solve_iterations, point.config.profile, point.config.both_unknown)
-            for n_i, n_r in point.flat:
+            for n_i, n_r, kind in point.shapes:  # the log in the order of the local backend's
+                if kind == "summary":  # solved by each worker that needs it, in seconds (seeded: the same everywhere)
+                    point.logs.append(((n_i, n_r), "summary", 0.0))
+                    continue
                 pomdp = _flat(cache, n_i, n_r)
                 key = (pomdp.fingerprint(), _recipe(point.config))
                 if key not in solved:
@@ -243,9 +246,6 @@ def run_on_ray(
                 policy_ref, log = solved[key]  # a point that needs a policy another point needed shares it
                 point.policies.append(policy_ref)
                 point.logs.append(log)
-            for n_i, n_r, kind in point.shapes:
-                if kind == "summary":
-                    point.logs.append(((n_i, n_r), "summary", 0.0))
         owner: dict[Any, int] = {}
         for index, point in enumerate(points):
             for job in _work(point.config, chunk):

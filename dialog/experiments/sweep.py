@@ -323,7 +323,7 @@ def run_sweep(
 
             configs = [dataclasses.replace(p.config, backend="ray", ray_address=address) for p in todo]
             run_on_ray(configs, address=address, cpus=jobs, trials_bar=bar,
-                       on_done=lambda i, result: finished(todo[i], dataclasses.replace(result, config=todo[i].config)))
+                       on_done=lambda i, result: finished(todo[i], result))
         elif backend == "local":
             from dialog.experiments.runner import run_experiment
 
