@@ -198,3 +198,21 @@ def test_cli_ray_address_needs_the_ray_backend(tmp_path, capsys):
     assert main(["experiment", "--trials", "2", "--batches", "1", "--kb-sizes", "5", "--ray-address", "auto",
                  "--out", str(tmp_path / "x")]) == 2
     assert "--ray-address is for --backend ray" in capsys.readouterr().err
+
+
+def test_the_sweeps_of_the_docs_are_valid():
+    """The example sweep file is the 3 x 3 grid tau_b x Delta at |KB| 26 (5 x 5) with 100 trials a point
+    and the profile's own setting (tau_b 0.8, Delta = floor(sqrt(26)) = 5) as reference; the sweep file
+    shown in docs/experiments.md is a valid sweep too (9 grid points and 2 listed ones)."""
+    import re
+
+    import yaml
+
+    root = Path(__file__).resolve().parents[1]
+    spec = load_sweep(root / "docs" / "examples" / "sweep" / "tau-delta-26.yaml")
+    assert len(spec.points) == 9 and spec.axes == ("manager.tau_b", "manager.ef_threshold")
+    assert all(p.config.sizes == ((5, 5),) and p.config.trials == 100 for p in spec.points)
+    assert dict(spec.point(spec.reference).params) == {"manager.tau_b": 0.8, "manager.ef_threshold": 5}
+    text = (root / "docs" / "experiments.md").read_text(encoding="utf-8")
+    (block,) = re.findall(r"```yaml\n(.*?)```", text, re.S)
+    assert len(sweep_spec(yaml.safe_load(block), "docs").points) == 9 + 2
