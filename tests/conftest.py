@@ -38,6 +38,7 @@ def _isolated_workspace(
 # tests: each test's verdict is the same in any order.
 SLOW_FIRST = (
     "test_experiment_claims",
+    "test_experiment_ray",
     "test_web_browser",
     "test_learning_experiment",
     "test_fuzz_dialogs",
@@ -53,7 +54,7 @@ SLOW_FIRST = (
 #: Modules whose tests share an expensive module-scoped fixture: one group each.
 SHARED_FIXTURE = frozenset({
     "test_authors_profile", "test_dialog_agent", "test_experiment_claims", "test_experiment_profiles",
-    "test_experiment_run", "test_experiment_shapes", "test_learning_agent", "test_learning_crash",
+    "test_experiment_ray", "test_experiment_run", "test_experiment_shapes", "test_learning_agent", "test_learning_crash",
     "test_learning_experiment", "test_study_config", "test_web_api", "test_web_browser",
 })
 
