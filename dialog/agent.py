@@ -40,6 +40,7 @@ from __future__ import annotations
 
 import dataclasses
 import datetime as _dt
+import functools
 import json
 import os
 import re
@@ -475,6 +476,7 @@ class Agent:
         shipped: bool = True,
         keep_learned: Callable[[Learned], bool] | None = None,
         background_progress: Callable[[str, Any], None] | None = None,
+        solve_pool: Any = None,
     ) -> None:
         self.workspace = Path(workspace) if workspace is not None else default_workspace()
         self.workspace.mkdir(parents=True, exist_ok=True)
@@ -489,6 +491,9 @@ class Agent:
         self._progress = progress
         self._solve_progress = solve_progress
         self._background_progress = background_progress
+        #: Where the background re-solve runs: ``None``, a thread of this process; else a process pool
+        #: (:func:`dialog.ready.solve_pool`), so the solve does not slow other dialogs' turns (a server).
+        self.solve_pool = solve_pool
         #: The re-solve after a learned name running in the background (``background_solve``), if any.
         self.background: BackgroundSolve | None = None
         #: Another dialog's background solve whose ready policy this agent borrowed (see ``_borrow``).
@@ -1881,7 +1886,13 @@ class Agent:
                     "in the background: solving the knowledge-track policy", background=job)
             return policy, origin, knowledge_policy, knowledge_origin
 
-        job = BackgroundSolve(work, dialog, name=f"background-solve-{identifier}", workspace=self.workspace)
+        if self.solve_pool is not None:  # the same work in a worker process (it pickles: no agent in it)
+            remote = functools.partial(_solve_in_worker, requests, self.workspace, self.params.noise_model, self._shipped,
+                                       seconds, warm, iterations, self.params.knowledge_solve_seconds, label)
+            job = BackgroundSolve(remote, dialog, name=f"background-solve-{identifier}", workspace=self.workspace,
+                                  pool=self.solve_pool)
+        else:
+            job = BackgroundSolve(work, dialog, name=f"background-solve-{identifier}", workspace=self.workspace)
         job.ready = ready
         return ready, job
 
@@ -2139,3 +2150,34 @@ class Agent:
             return extend_policy(policy, state_map, new.pomdp.n_states, action_map, new.pomdp.n_actions)
         except Exception:
             return None
+
+
+class _WorkerAgent:
+    """The little of an :class:`Agent` that :meth:`Agent._solve` reads, for a background solve in a
+    worker process (no KB, lexicon or dialog: only the workspace and whether shipped policies count)."""
+
+    _solve = Agent._solve
+
+    def __init__(self, workspace: Path, shipped: bool) -> None:
+        self.workspace = workspace
+        self._shipped = shipped
+        self._solve_progress = None
+        self._background_progress = None
+        self.recipes: dict[str, str] = {}
+
+
+def _solve_in_worker(requests: Any, workspace: Path, noise_model: str, shipped: bool, seconds: float, warm: Any,
+                     iterations: int | None, knowledge_seconds: float, label: str, checkpoint: Any) -> tuple[Any, str, Any, str]:
+    """The background re-solve of :meth:`Agent._ready_policy` in a worker process of
+    :func:`dialog.ready.solve_pool`: the models built from ``requests``, the dialog policy
+    warm-started from ``warm`` and the knowledge track's, both written to the policy cache.
+    ``checkpoint`` is the worker's side of the :class:`~dialog.ready.BackgroundSolve`."""
+    own = _WorkerAgent(Path(workspace), shipped)
+    own_dialog, own_knowledge, _ = _models(requests, own.workspace, "solve", noise_model)
+    policy, origin = own._solve(own_dialog, seconds, warm, iterations, label, background=checkpoint)
+    knowledge_policy, knowledge_origin = None, "not solved"
+    if knowledge_seconds > 0:
+        knowledge_policy, knowledge_origin = own._solve(own_knowledge, knowledge_seconds, None, None,
+                                                        "in the background: solving the knowledge-track policy",
+                                                        background=checkpoint)
+    return policy, origin, knowledge_policy, knowledge_origin

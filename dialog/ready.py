@@ -31,8 +31,13 @@ True
 
 from __future__ import annotations
 
+import atexit
+import concurrent.futures
 import dataclasses
+import multiprocessing
 import os
+import secrets
+import tempfile
 import threading
 from collections.abc import Callable
 from pathlib import Path
@@ -44,7 +49,7 @@ from dialog.model import UNKNOWN, DialogAction, DialogModel
 from dialog.pomdp.policy import AlphaVectorPolicy
 from kb.request import Request
 
-__all__ = ["BackgroundSolve", "SolveCancelled", "analog", "mapped_policy", "running_solves"]
+__all__ = ["BackgroundSolve", "SolveCancelled", "analog", "mapped_policy", "running_solves", "solve_pool"]
 
 
 class SolveCancelled(Exception):
@@ -135,14 +140,110 @@ def running_solves(workspace: str | os.PathLike[str]) -> list[BackgroundSolve]:
         return [job for job in _RUNNING.get(str(Path(workspace).resolve()), ()) if job.running]
 
 
+#: How much lower than the server the solve workers run (``os.nice``): a turn never waits behind a solve.
+WORKER_NICENESS = 10
+
+_POOLS: dict[int, concurrent.futures.ProcessPoolExecutor] = {}
+_POOLS_LOCK = threading.Lock()
+_FLAGS: list[str] = []  # the directory of this process's cancel flags, made on first use
+
+
+def _lower_priority(niceness: int) -> None:
+    """A solve worker's initializer: run at a lower priority than the process that serves turns."""
+    try:
+        os.nice(niceness)
+    except (AttributeError, OSError):  # no nice on this platform, or not allowed: the same priority
+        pass
+
+
+def solve_pool(workers: int = 1) -> concurrent.futures.ProcessPoolExecutor:
+    """This process's pool of ``workers`` solve processes (one pool per size, made on first call and
+    shut down at exit), for :class:`BackgroundSolve` ``pool=``.
+
+    The workers are started by a fork server (``spawn`` where there is none) that has imported the
+    agent already, so a new worker is ready in a fraction of a second and never inherits the
+    threads or locks of a running server; each runs :data:`WORKER_NICENESS` steps nicer.
+
+    Raises:
+        ValueError: ``workers`` is not a positive integer.
+    """
+    if not isinstance(workers, int) or isinstance(workers, bool) or workers < 1:
+        raise ValueError(f"solve_pool: workers must be a positive integer, found {workers!r}")
+    with _POOLS_LOCK:
+        pool = _POOLS.get(workers)
+        if pool is None:
+            if "forkserver" in multiprocessing.get_all_start_methods():
+                context = multiprocessing.get_context("forkserver")
+                context.set_forkserver_preload(["dialog.agent"])
+            else:
+                context = multiprocessing.get_context("spawn")
+            pool = concurrent.futures.ProcessPoolExecutor(workers, mp_context=context, initializer=_lower_priority,
+                                                          initargs=(WORKER_NICENESS,))
+            _POOLS[workers] = pool
+        return pool
+
+
+@atexit.register
+def _shut_pools() -> None:
+    with _POOLS_LOCK:
+        pools = list(_POOLS.values())
+        _POOLS.clear()
+    for pool in pools:
+        pool.shutdown(wait=False, cancel_futures=True)
+
+
+def _flag_path() -> str:
+    """A fresh path for one solve's cancel flag (the file exists once the solve is cancelled)."""
+    with _POOLS_LOCK:
+        if not _FLAGS:
+            _FLAGS.append(tempfile.mkdtemp(prefix="ccgdialog-solves-"))
+    return os.path.join(_FLAGS[0], secrets.token_hex(8) + ".cancel")
+
+
+class _WorkerSide:
+    """A background solve as its work sees it in a worker process: the checkpoint (the cancel flag
+    file exists: :class:`SolveCancelled`), and the notes and recipes sent back with the result."""
+
+    def __init__(self, flag: str) -> None:
+        self.flag = flag
+        self.notes: list[str] = []
+        self.recipes: dict[str, str] = {}
+
+    def checkpoint(self) -> None:
+        if os.path.exists(self.flag):
+            raise SolveCancelled("the background solve was cancelled")
+
+    __call__ = checkpoint
+
+
+_CANCELLED = "cancelled"
+
+
+def _in_worker(work: Callable[[Any], Any], flag: str) -> tuple[Any, list[str], dict[str, str]] | str:
+    """Run ``work`` in a worker process: ``(result, notes, recipes)``, or :data:`_CANCELLED`."""
+    side = _WorkerSide(flag)
+    try:
+        side.checkpoint()  # cancelled while it waited for a worker
+        return work(side), side.notes, side.recipes
+    except SolveCancelled:
+        return _CANCELLED
+
+
 class BackgroundSolve:
-    """One solve running in a daemon thread for one agent (mutable; the agent owns it).
+    """One solve running in a daemon thread, or in a worker process, for one agent (mutable; the agent owns it).
 
     ``work(checkpoint)`` runs in the thread and returns the result; it calls ``checkpoint()``
     now and then (the solver's progress callback does), which raises :class:`SolveCancelled`
     once :meth:`cancel` was called, so a cancelled solve stops at its next trial and keeps nothing.
     The result is published, taken (:meth:`install`) and cancelled under one lock, so after
     :meth:`cancel` returns nothing of the solve is installed, and an install is never half done.
+
+    With ``pool`` (a process pool such as :func:`solve_pool`) ``work`` runs in a worker process
+    instead: it must pickle (a module-level function, or a :func:`functools.partial` of one), its
+    ``checkpoint`` looks for a flag file :meth:`cancel` writes, and what it appends to
+    ``checkpoint.notes`` and ``checkpoint.recipes`` comes back with the result into :attr:`notes`
+    and :attr:`recipes`. Everything else (:meth:`install`, :meth:`cancel`, :attr:`ready`,
+    :func:`running_solves`) is the same; :attr:`running` holds until the result is published here.
 
     Attributes:
         target: what the result is for (the agent keeps the dialog model it was started on, and
@@ -152,7 +253,8 @@ class BackgroundSolve:
     """
 
     def __init__(self, work: Callable[[Callable[[], None]], Any], target: Any = None, *, name: str = "background-solve",
-                 workspace: str | os.PathLike[str] | None = None) -> None:
+                 workspace: str | os.PathLike[str] | None = None,
+                 pool: concurrent.futures.Executor | None = None) -> None:
         self.target = target
         #: The policy the learner answers with while this solve runs; a new agent on the same model may
         #: borrow it instead of waiting for the solve (:meth:`dialog.agent.Agent`, a web service's next session).
@@ -168,14 +270,71 @@ class BackgroundSolve:
         self._installed = False
         self.error: BaseException | None = None
         self._thread = threading.Thread(target=self._run, name=name, daemon=True)
+        self._pool = pool
+        self._future: concurrent.futures.Future[Any] | None = None
+        self._flag: str | None = None
+        self._ended = threading.Event()
 
     def start(self) -> BackgroundSolve:
         """Start the thread; return ``self``. With a ``workspace`` it is listed by :func:`running_solves` until it ends."""
         if self._key is not None:
             with _RUNNING_LOCK:
                 _RUNNING.setdefault(self._key, set()).add(self)
-        self._thread.start()
+        if self._pool is None:
+            self._thread.start()
+            return self
+        self._flag = _flag_path()
+        # Submitting may start a worker process (the first one waits for the fork server to import the
+        # agent): a thread of its own does it, so the reply that started the solve is not held up.
+        threading.Thread(target=self._submit, name=self._thread.name, daemon=True).start()
         return self
+
+    def _submit(self) -> None:
+        assert self._pool is not None and self._flag is not None
+        if self._cancelled.is_set():
+            self._end()
+            return
+        try:
+            future = self._pool.submit(_in_worker, self._work, self._flag)
+        except BaseException as exc:  # a pool shut down or broken: no solve, the ready policy goes on
+            self.error = exc
+            self._end()
+            return
+        self._future = future
+        future.add_done_callback(self._collect)
+
+    def _collect(self, future: concurrent.futures.Future[Any]) -> None:
+        """The worker's answer arrived (or the submission was cancelled): publish it unless cancelled."""
+        try:
+            if future.cancelled():
+                return
+            exc = future.exception()
+            if exc is not None:
+                self.error = exc
+                return
+            answer = future.result()
+            if answer == _CANCELLED:
+                return
+            result, notes, recipes = answer
+            with self._lock:
+                if not self._cancelled.is_set():
+                    self.notes.extend(notes)
+                    self.recipes.update(recipes)
+                    self._result, self._ready = result, True
+        finally:
+            self._end()
+
+    def _end(self) -> None:
+        if self._key is not None:
+            with _RUNNING_LOCK:
+                _RUNNING.get(self._key, set()).discard(self)
+        with self._lock:
+            if self._flag is not None:
+                try:
+                    os.unlink(self._flag)
+                except OSError:
+                    pass
+            self._ended.set()
 
     def checkpoint(self) -> None:
         """Raise :class:`SolveCancelled` if the solve was cancelled (called by the work)."""
@@ -200,7 +359,9 @@ class BackgroundSolve:
 
     @property
     def running(self) -> bool:
-        """The thread has not ended yet."""
+        """The thread has not ended yet (with a pool: the worker's answer has not been collected yet)."""
+        if self._pool is not None:
+            return self._flag is not None and not self._ended.is_set()
         return self._thread.is_alive()
 
     @property
@@ -221,9 +382,19 @@ class BackgroundSolve:
         """Stop the solve at its next checkpoint; its result, if any, is never installed."""
         with self._lock:
             self._cancelled.set()
+            if self._flag is not None and not self._ended.is_set():
+                try:  # a running worker sees it at its next checkpoint
+                    Path(self._flag).touch()
+                except OSError:
+                    pass
+        future = self._future
+        if future is not None:
+            future.cancel()  # still waiting for a worker: it never starts
 
     def wait(self, timeout: float | None = None) -> bool:
         """Wait for the thread to end (at most ``timeout`` seconds); return whether it has."""
+        if self._pool is not None:
+            return self._flag is None or self._ended.wait(timeout)
         if self._thread.ident is not None:
             self._thread.join(timeout)
         return not self._thread.is_alive()

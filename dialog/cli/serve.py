@@ -60,6 +60,9 @@ def register(subparsers: Any) -> None:
                         "older ones (default 20; the store has every turn)")
     p.add_argument("--seed", type=options.seed, default=0, help="seed of the agents (the k-th dialog gets seed + k)")
     p.add_argument("--no-warm", action="store_true", help="do not build an agent before serving (start faster, first dialog slower)")
+    p.add_argument("--solve-workers", type=options.seed, default=1, metavar="N",
+                   help="processes that re-solve the dialog policy after a dialog learned a name, at a lower priority "
+                        "(default 1; 0: a thread of the server, which slows every other dialog's turns while it solves)")
     p.add_argument("--transcripts", action="store_true",
                    help="also write each dialog's JSON-lines transcript to W/transcripts/ (the store has every turn anyway)")
     p.set_defaults(func=_handler)
@@ -156,7 +159,7 @@ def _serve(args: argparse.Namespace, sock: socket.socket) -> int:
                     opens_per_minute=args.opens_per_minute, max_sessions_per_client=args.max_sessions_per_client)
     app = create_app(args.workspace, admin_token=token, limits=limits, seed=args.seed,
                      agent_params={"transcript": True} if args.transcripts else None,
-                     allowed_hosts=served_names(args.host, args.allow_host))
+                     allowed_hosts=served_names(args.host, args.allow_host), solve_workers=args.solve_workers)
     pool = app.state.pool
     _check_domain(pool)
     if not args.no_warm:

@@ -231,6 +231,7 @@ def create_app(
     default_agent: str = DEFAULT_AGENT,
     store: StudyStore | None = None,
     allowed_hosts: Sequence[str] = (),
+    solve_workers: int = 1,
 ) -> FastAPI:
     """The web service on ``workspace`` (default :func:`grammars.default_workspace`).
 
@@ -245,6 +246,8 @@ def create_app(
         store: the study store (default: ``WORKSPACE/study/study.sqlite3``).
         allowed_hosts: the names requests may give as their ``Host`` besides :data:`LOOPBACK_HOSTS`
             (the server's own ``--host`` and ``--allow-host`` values); any other is answered 400.
+        solve_workers: processes for the policy re-solves after a learned name (0: a thread of the
+            server; :class:`~dialog.web.sessions.SessionPool`).
 
     Returns:
         A FastAPI application; ``app.state.pool`` and ``app.state.store`` are its session pool and store.
@@ -255,7 +258,8 @@ def create_app(
     root.mkdir(parents=True, exist_ok=True)
     limits = limits or Limits()
     store = store if store is not None else StudyStore.open(root)
-    pool = SessionPool(root, store, limits=limits, seed=seed, agent_params=agent_params, default_agent=default_agent)
+    pool = SessionPool(root, store, limits=limits, seed=seed, agent_params=agent_params, default_agent=default_agent,
+                       solve_workers=solve_workers)
     max_chars = pool.max_input_chars
     opens = OpenRate(limits.opens_per_minute)
 

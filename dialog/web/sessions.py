@@ -222,9 +222,12 @@ class SessionPool:
         default_agent: the agent of a session that names none and has no participant.
         study: the study config; default: read from the workspace (``None`` without a study).
         clock: seconds, for the idle expiry (tests pass a fake one).
+        solve_workers: the processes that re-solve a policy after a dialog learned a name
+            (:func:`dialog.ready.solve_pool`, shared by the pools of this process), so the solve
+            never takes the interpreter from the other dialogs' turns; 0: a thread of this process.
 
     Raises:
-        InvalidRequest: for an unknown ``default_agent``.
+        InvalidRequest: for an unknown ``default_agent``, or ``solve_workers`` not an integer >= 0.
     """
 
     def __init__(
@@ -238,7 +241,11 @@ class SessionPool:
         default_agent: str = DEFAULT_AGENT,
         study: Any = ...,
         clock: Callable[[], float] = time.monotonic,
+        solve_workers: int = 1,
     ) -> None:
+        if not isinstance(solve_workers, int) or isinstance(solve_workers, bool) or solve_workers < 0:
+            raise InvalidRequest(f"solve_workers must be an integer >= 0, found {solve_workers!r}")
+        self.solve_workers = solve_workers
         self.workspace = Path(workspace)
         self.store = store
         self.limits = limits or Limits()
@@ -322,7 +329,16 @@ class SessionPool:
             return Agent(
                 workspace, seed=seed, params=self._agent_params(spec, workspace), trigger=spec.trigger_factory(),
                 keep_learned=lambda learned: self._keeps(session_id, key, learned),
+                solve_pool=self._solve_pool(),
             )
+
+    def _solve_pool(self) -> Any:
+        """The process pool of the agents' background solves, or ``None`` (``solve_workers`` 0: threads)."""
+        if self.solve_workers == 0:
+            return None
+        from dialog.ready import solve_pool
+
+        return solve_pool(self.solve_workers)
 
     def _learner(self, key: Path) -> threading.Lock:
         with self._guard:
@@ -359,6 +375,9 @@ class SessionPool:
 
             workspace = base_workspace(self.workspace)
         agent = self._build(workspace, self.default_agent, "warm-up", self._seed)
+        solver = self._solve_pool()
+        if solver is not None:  # start the solve workers now, not when the first name is learned
+            solver.submit(os.getpid)
         from dialog.pomdp.cache import store_policy
 
         manager = agent.manager
