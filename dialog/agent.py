@@ -509,8 +509,12 @@ class Agent:
         self.repaired: tuple[str, ...] = give_words_to_entities(self.workspace, self.kb, self.grammar)
         if give_words_to_roles(self.workspace, self.kb, self.grammar) or self.repaired:
             self.grammar = backends.load_grammar(self.workspace)
+        #: Entities other running dialogs learned and nobody confirmed yet: this dialog neither parses
+        #: nor models them (see :meth:`_load_grammar`).
+        self.hidden: frozenset[str] = frozenset()
+        self.grammar = self._load_grammar()
         self.templates = Templates.load(self.workspace, backends.kb_names(self.kb), backends.kb_kinds(self.kb))
-        dialog, knowledge, self.policy_kind = _models(backends.kb_requests(self.kb), self.workspace, self.params.policy, self.params.noise_model)
+        dialog, knowledge, self.policy_kind = _models(self._requests(), self.workspace, self.params.policy, self.params.noise_model)
         self._say("getting ready ...")
         policy, self.policy_origin = self._policy(dialog, self.params.solve_seconds, None, self.params.solve_iterations,
                                                   "solving the dialog policy")
@@ -967,7 +971,7 @@ class Agent:
                 self.undone.append(learned)
         self.learned = [lr for lr in self.learned if lr not in chosen]
         try:
-            self.grammar = backends.load_grammar(self.workspace)
+            self.grammar = self._load_grammar()
         except Exception:  # the workspace is what later sessions read; this session has ended
             pass
 
@@ -1028,7 +1032,7 @@ class Agent:
         self._taught = []
         if out:
             try:
-                self.grammar = backends.load_grammar(self.workspace)
+                self.grammar = self._load_grammar()
             except Exception:
                 pass
         return tuple(out)
@@ -1742,7 +1746,7 @@ class Agent:
         except Exception as exc:  # the request stands whatever the lexicon does
             note = f"the word's answer could not be stored: {type(exc).__name__}: {exc}"
         try:
-            self.grammar = backends.load_grammar(self.workspace)
+            self.grammar = self._load_grammar()
         except Exception:  # later sessions read the workspace; this one is ending
             pass
         self._done = True
@@ -1821,10 +1825,10 @@ class Agent:
         # takes it back like any unconfirmed name; any other failure here takes it back at once.
         self.learned.append(learned)
         try:
-            self.grammar = backends.load_grammar(self.workspace)
+            self.grammar = self._load_grammar()
             self.templates = self.templates.with_names(backends.kb_names(self.kb), backends.kb_kinds(self.kb))
             old = self.manager.dialog
-            dialog, knowledge, self.policy_kind = _models(backends.kb_requests(self.kb), self.workspace, self.params.policy, self.params.noise_model)
+            dialog, knowledge, self.policy_kind = _models(self._requests(), self.workspace, self.params.policy, self.params.noise_model)
             warm = self._warm_start(old, dialog)
             self._say(f"learning {stored} ...")
             iterations = self.params.augment_solve_iterations
@@ -1854,6 +1858,28 @@ class Agent:
             raise
         return learned
 
+    # -- names other dialogs learned and nobody confirmed ------------------------------
+
+    def _load_grammar(self) -> Any:
+        """The workspace's grammar without the names other running dialogs learned and nobody confirmed
+        yet (:func:`grammars.unconfirmed_keys`); refreshes :attr:`hidden`, which :meth:`_requests` leaves
+        out of the models. This dialog's own names (learned or taken over) are never hidden from it."""
+        from grammars import unconfirmed_keys
+        from kb import normalize_surface
+
+        keys = unconfirmed_keys(self.workspace, excluding=self.journal)
+        own = {lr.identifier for lr in getattr(self, "learned", ())}
+        self.hidden = frozenset(
+            e.identifier for e in self.kb.entities() if e.identifier not in own
+            and f"{e.kind}:{normalize_surface(e.surface).casefold()}" in keys
+        ) if keys else frozenset()
+        return backends.load_grammar(self.workspace).without_constants(self.hidden)
+
+    def _requests(self) -> tuple[Request, ...]:
+        """The KB's valid requests without those that name a :attr:`hidden` entity."""
+        hidden = self.hidden
+        return tuple(r for r in backends.kb_requests(self.kb) if r.item not in hidden and r.recipient not in hidden)
+
     # -- the re-solve in the background (background_solve) -----------------------------
 
     def _ready_policy(self, old: DialogModel, dialog: DialogModel, warm: Any, iterations: int | None, kind: str,
@@ -1871,7 +1897,7 @@ class Agent:
             ready = warm
         self.policy_origin = "the previous policy mapped onto the new states (re-solving in the background)"
         self.knowledge_policy, self.knowledge_policy_origin = None, "being solved in the background"
-        requests = backends.kb_requests(self.kb)
+        requests = self._requests()
         seconds = self.params.augment_solve_seconds
         label = f"in the background: solving the dialog policy with {stored}"
 
@@ -1995,7 +2021,7 @@ class Agent:
         self.learned = [x for x in self.learned if x is not learned]
         self._undo_one(learned)
         try:
-            self.grammar = backends.load_grammar(self.workspace)
+            self.grammar = self._load_grammar()
         except Exception:
             pass
 

@@ -46,7 +46,7 @@ from grammars._files import (
     file_lock,
     resolve_workspace,
 )
-from grammars._journal import FINISH, JOURNAL_DIR, Journal, Recovery, Undo, crash_point, recover_workspace
+from grammars._journal import FINISH, JOURNAL_DIR, Journal, Recovery, Undo, crash_point, recover_workspace, unconfirmed_keys
 from grammars._lazy import lazy_face
 from grammars._reading import WorkspaceFileError, link_out_of_workspace, read_workspace_text, refuse_link_out, utf8_error_position
 
@@ -73,5 +73,6 @@ __all__ = [
     "recover_workspace",
     "refuse_link_out",
     "resolve_workspace",
+    "unconfirmed_keys",
     "utf8_error_position",
 ]

@@ -37,7 +37,7 @@ from typing import Any
 
 from grammars._files import atomic_write, file_lock
 
-__all__ = ["FINISH", "JOURNAL_DIR", "Journal", "Recovery", "Undo", "crash_point", "recover_workspace"]
+__all__ = ["FINISH", "JOURNAL_DIR", "Journal", "Recovery", "Undo", "crash_point", "recover_workspace", "unconfirmed_keys"]
 
 #: The journal's directory inside a workspace.
 JOURNAL_DIR = ".journal"
@@ -321,6 +321,29 @@ def _records(folder: Path) -> Iterator[tuple[Path, dict[str, Any] | None]]:
             yield path, None
             continue
         yield path, data if isinstance(data, dict) and isinstance(data.get("changes"), list) else None
+
+
+def unconfirmed_keys(workspace: str | os.PathLike[str], *, excluding: Journal | None = None) -> frozenset[str]:
+    """The keys (``"recipient:nate"``) that running dialogs other than ``excluding`` wrote or hold and have
+    not settled: names in the workspace's files that nobody confirmed yet, which other dialogs should
+    neither read nor list (a dialog that confirms a name settles its key; one that dies is ignored
+    here, and the next :func:`recover_workspace` takes its names back).
+
+    Reads the journal without its lock (every record is written atomically); a record that cannot be
+    read counts as nothing. Holds count too: a name one dialog took over from another that left
+    unconfirmed is still unconfirmed. A command's unit of changes (:data:`FINISH`) names no name.
+    """
+    folder = Path(workspace) / JOURNAL_DIR
+    if not folder.is_dir() or folder.is_symlink():
+        return frozenset()
+    own = None if excluding is None or excluding._path is None else excluding._path.name
+    keys: set[str] = set()
+    for path, data in _records(folder):
+        if data is None or path.name == own or not _alive(data.get("owner")):
+            continue
+        keys.update(str(c.get("key")) for c in data["changes"]
+                    if isinstance(c, dict) and not str(c.get("key")).startswith(FINISH))
+    return frozenset(keys)
 
 
 def _stale_temporaries(workspace: Path) -> list[str]:

@@ -61,6 +61,7 @@ class Grammar:
     files: tuple[LexiconFile, ...] = ()
     source: str = ""
     _parsers: dict[object, Parser] = field(default_factory=dict, init=False, repr=False, compare=False)
+    _without: dict[frozenset[str], Grammar] = field(default_factory=dict, init=False, repr=False, compare=False)
 
     @classmethod
     def from_texts(
@@ -105,6 +106,45 @@ class Grammar:
     def words(self) -> frozenset[str]:
         """Every word some entry covers."""
         return frozenset(tok for e in self.entries for tok in e.tokens)
+
+    def without_constants(self, names: frozenset[str] | set[str] | Sequence[str]) -> Grammar:
+        """This grammar without the lexemes that name any constant in ``names`` (and without the entries
+        their templates made of them); ``self`` when no lexeme does. Made once per set of names.
+
+        A service hides the names other dialogs learned and nobody confirmed yet this way: they are in the
+        workspace's lexicon file, but a parser of this grammar reads them as unknown words.
+
+        >>> g = Grammar.from_texts([(None, "template np(pe) :- NP : (lambda $0:pe $0)\\nnate :: nate:pe\\nbob :: bob:pe")], "th\\npe < th")
+        >>> g.without_constants({"nate"}).parse("nate").unknown_words, g.parse("nate").unknown_words
+        (('nate',), ())
+        >>> g.without_constants({"dave"}) is g
+        True
+        """
+        from ccgparse.logic import constants
+
+        hidden = frozenset(names)
+        hit = self._without.get(hidden)
+        if hit is not None:
+            return hit
+
+        def named(lexeme: object) -> bool:
+            return isinstance(lexeme, Lexeme) and any(c.name in hidden for c in lexeme.constants)
+
+        words = {lx.words for f in self.files for lx in f.lexemes if named(lx)}
+        if not words:
+            grammar = self
+        else:
+            # An entry a template made of a hidden lexeme covers its words and means its constant;
+            # dropping those is compiling the files without the lexeme, without compiling them again.
+            entries = tuple(e for e in self.entries
+                            if not (e.tokens in words and any(c.name in hidden for c in constants(e.semantics))))
+            files = tuple(dataclasses.replace(f, statements=tuple(st for st in f.statements if not named(st)))
+                          for f in self.files)
+            grammar = Grammar(entries, self.hierarchy, files, self.source)
+        if len(self._without) >= 8:  # the hidden names change rarely; a few sets are plenty
+            self._without.pop(next(iter(self._without)))
+        self._without[hidden] = grammar
+        return grammar
 
 
 def lexicon_files(directory: str | os.PathLike[str]) -> list[Path]:
