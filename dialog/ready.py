@@ -49,7 +49,8 @@ from dialog.model import UNKNOWN, DialogAction, DialogModel
 from dialog.pomdp.policy import AlphaVectorPolicy
 from kb.request import Request
 
-__all__ = ["BackgroundSolve", "SolveCancelled", "analog", "mapped_policy", "running_solves", "solve_pool"]
+__all__ = ["BackgroundSolve", "SolveCancelled", "analog", "mapped_policy", "running_solves", "shutdown_solve_pools",
+           "solve_pool"]
 
 
 class SolveCancelled(Exception):
@@ -184,10 +185,19 @@ def solve_pool(workers: int = 1) -> concurrent.futures.ProcessPoolExecutor:
 
 
 @atexit.register
-def _shut_pools() -> None:
+def shutdown_solve_pools() -> None:
+    """Cancel this process's background solves in worker processes and shut their pools down (a
+    server that stops; also at exit). A later :func:`solve_pool` call makes a new pool.
+
+    Without it, the interpreter's exit would wait for every queued solve to run to its end.
+    """
     with _POOLS_LOCK:
         pools = list(_POOLS.values())
         _POOLS.clear()
+    with _RUNNING_LOCK:
+        jobs = [job for running in _RUNNING.values() for job in running if job._pool is not None]
+    for job in jobs:
+        job.cancel()
     for pool in pools:
         pool.shutdown(wait=False, cancel_futures=True)
 

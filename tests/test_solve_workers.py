@@ -20,7 +20,7 @@ import pytest
 from dialog.agent import Agent
 from dialog.manager import Augment
 from dialog.pomdp.cache import policy_path
-from dialog.ready import BackgroundSolve, running_solves, solve_pool
+from dialog.ready import BackgroundSolve, running_solves, shutdown_solve_pools, solve_pool
 from dialog.web.errors import InvalidRequest
 from dialog.web.sessions import SessionPool
 
@@ -127,6 +127,23 @@ def test_an_agent_with_a_solve_pool_answers_first_and_takes_the_workers_policy_w
     off.respond("Their name is Nate.")
     np.testing.assert_array_equal(off.manager.policy.vectors, agent.manager.policy.vectors)
     np.testing.assert_array_equal(off.manager.policy.actions, agent.manager.policy.actions)
+
+
+def test_shutting_the_pools_down_cancels_their_running_solves_and_a_new_pool_works(tmp_path: Path) -> None:
+    """A server that stops: its running worker solve is cancelled (installs nothing); solve_pool then
+    makes a fresh pool whose solves run."""
+    started, gate = tmp_path / "started", tmp_path / "gate"
+    old = solve_pool(1)
+    job = BackgroundSolve(functools.partial(_gated, str(started), str(gate)), workspace=tmp_path, pool=old).start()
+    _wait_for(started)
+    shutdown_solve_pools()
+    assert job.cancelled
+    gate.touch()
+    assert job.wait(120) and not job.install(lambda result: pytest.fail("installed after the shutdown"))
+    fresh = solve_pool(1)
+    assert fresh is not old
+    again = BackgroundSolve(functools.partial(_gated, str(tmp_path / "again"), str(gate)), pool=fresh).start()
+    assert again.wait(120) and again.install(lambda result: None)
 
 
 @pytest.mark.parametrize("workers", [0, -1, 1.5, True, "2"])

@@ -281,6 +281,10 @@ def create_app(
         pool.start_sweeping()
         yield
         pool.close()
+        if solve_workers:  # queued re-solves would otherwise hold the exit until they have all run
+            from dialog.ready import shutdown_solve_pools
+
+            shutdown_solve_pools()
         try:  # the .sqlite3 file alone then holds every row (a copy of it without its -wal is whole)
             store.checkpoint()
         except WebError:
