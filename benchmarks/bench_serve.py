@@ -101,11 +101,12 @@ def _rss_mb(pid: int) -> float:
     return float("nan")
 
 
-def _start_server(workspace: Path, sessions: int) -> tuple[subprocess.Popen[str], int]:
+def _start_server(workspace: Path, sessions: int, solve_workers: int = 1) -> tuple[subprocess.Popen[str], int]:
     # every participant comes from this one address: the per-client limits are set out of the way
     command = [sys.executable, "-m", "dialog.cli", "serve", "--workspace", str(workspace), "--port", "0",
                "--max-sessions", str(max(200, 2 * sessions)), "--admin-token", "bench",
-               "--opens-per-minute", str(10 * sessions + 100), "--max-sessions-per-client", str(2 * sessions + 10)]
+               "--opens-per-minute", str(10 * sessions + 100), "--max-sessions-per-client", str(2 * sessions + 10),
+               "--solve-workers", str(solve_workers)]
     server = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     assert server.stdout is not None
     first = server.stdout.readline()
@@ -217,11 +218,11 @@ def _in_process(sessions: int, turns: int, learners: int) -> dict[str, float]:
     return _percentiles(latencies)
 
 
-def _run(participants: int, turns: int, learners: int, think: float) -> dict[str, Any]:
+def _run(participants: int, turns: int, learners: int, think: float, solve_workers: int = 1) -> dict[str, Any]:
     """One fresh server and workspace, ``participants`` dialogs at once; the served measurements."""
     with tempfile.TemporaryDirectory() as tmp:
         workspace = Path(tmp) / "w"
-        server, port = _start_server(workspace, participants)
+        server, port = _start_server(workspace, participants, solve_workers)
         try:
             idle_health = _health(port)
             served = _served(port, participants, turns, learners, think, pid=server.pid)
@@ -248,6 +249,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--think", type=float, default=0.0,
                         help="seconds a person takes before each line, on average (default 0: lines back to back)")
     parser.add_argument("--peer-sessions", type=int, default=10, help="dialogs of the in-process peer (default 10)")
+    parser.add_argument("--solve-workers", type=int, default=1,
+                        help="the server's --solve-workers: processes for the learners' re-solves (default 1; "
+                             "0: a thread of the server)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     args = parser.parse_args(argv)
     try:
@@ -256,23 +260,27 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"--participants: expected numbers separated by commas, found {args.participants!r}")
     if not counts or min(counts) < 1:
         parser.error("--participants: at least one number, each 1 or more")
+    if args.solve_workers < 0:
+        parser.error(f"--solve-workers: expected 0 or more, found {args.solve_workers}")
     if not 0.0 <= args.learner_share <= 1.0:
         parser.error(f"--learner-share: expected 0 .. 1, found {args.learner_share}")
     runs = []
     for n in counts:
         learners = round(args.learner_share * n)
         print(f"bench_serve: {n} participants ({learners} learners) ...", file=sys.stderr, flush=True)
-        runs.append(_run(n, args.turns, learners, args.think))
+        runs.append(_run(n, args.turns, learners, args.think, args.solve_workers))
     peer = _in_process(args.peer_sessions, args.turns, min(round(args.learner_share * args.peer_sessions), args.peer_sessions))
     for run in runs:
         run["ratio_served_to_in_process_p50"] = run["served_turn"]["p50"] / peer["p50"] if peer["p50"] > 0 else float("nan")
     if args.json:
         from dialog.web._json import dumps
 
-        print(dumps({"cpus": os.cpu_count(), "runs": runs, "in_process_turn": peer}, indent=2))
+        print(dumps({"cpus": os.cpu_count(), "solve_workers": args.solve_workers, "load_average": os.getloadavg()[0],
+                     "runs": runs, "in_process_turn": peer}, indent=2))
         return 0
 
-    print(f"participants at once over loopback, {args.turns} turns each, {args.think:g} s to think, {os.cpu_count()} CPUs")
+    print(f"participants at once over loopback, {args.turns} turns each, {args.think:g} s to think, {os.cpu_count()} CPUs, "
+          f"{args.solve_workers} solve worker(s), load average {os.getloadavg()[0]:.1f} at the end")
     head = (f"{'participants':>12} {'learners':>8} {'turn p50':>9} {'turn p95':>9} {'open p50':>9} {'open p95':>9} "
             f"{'RSS/session':>11} {'errors':>6} {'wall s':>7}")
     print(head)

@@ -286,7 +286,8 @@ class BackgroundSolve:
         self._ended = threading.Event()
 
     def start(self) -> BackgroundSolve:
-        """Start the thread; return ``self``. With a ``workspace`` it is listed by :func:`running_solves` until it ends."""
+        """Start the thread (with a pool: hand the work to a worker); return ``self``. With a ``workspace`` it is
+        listed by :func:`running_solves` until it ends."""
         if self._key is not None:
             with _RUNNING_LOCK:
                 _RUNNING.setdefault(self._key, set()).add(self)
