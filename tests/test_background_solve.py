@@ -72,7 +72,8 @@ def test_the_reply_after_learning_comes_before_the_solve_and_the_solved_policy_r
     """The name's reply comes while the (gated) solve has not even begun; the next turn after the solve
     ended runs on the solved policy, which is the one a solve in the foreground gives (the same
     warm start and trials) and the one in the workspace's policy cache."""
-    quick = {**PARAMS, "augment_solve_iterations": 1}  # one trial: the same in both modes, and quicker
+    # one trial: the same in both modes, and quicker; the safety cap out of the way (a loaded machine hit it)
+    quick = {**PARAMS, "augment_solve_iterations": 1, "augment_solve_seconds": 300}
     agent = Agent(tmp_path / "on", seed=0, params={**quick, "background_solve": True})
     _to_name_prompt(agent)
     reply = agent.respond(ANSWERS[1])

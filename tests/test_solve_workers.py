@@ -24,7 +24,9 @@ from dialog.ready import BackgroundSolve, running_solves, shutdown_solve_pools, 
 from dialog.web.errors import InvalidRequest
 from dialog.web.sessions import SessionPool
 
-PARAMS = {"transcript": False, "knowledge_solve_seconds": 0, "augment_solve_iterations": 1, "background_solve": True}
+# One trial decides the policy; the safety cap is out of the way, so a loaded machine solves the same one.
+PARAMS = {"transcript": False, "knowledge_solve_seconds": 0, "augment_solve_iterations": 1, "augment_solve_seconds": 300,
+          "background_solve": True}
 
 
 def _gated(started: str, gate: str, checkpoint) -> tuple[str, int]:
