@@ -40,6 +40,7 @@ from __future__ import annotations
 
 import dataclasses
 import datetime as _dt
+import functools
 import json
 import os
 import re
@@ -479,6 +480,7 @@ class Agent:
         keep_learned: Callable[[Learned], bool] | None = None,
         background_progress: Callable[[str, Any], None] | None = None,
         recovered: Recovery | None = None,
+        solve_pool: Any = None,
     ) -> None:
         self.workspace = Path(workspace) if workspace is not None else default_workspace()
         self.workspace.mkdir(parents=True, exist_ok=True)
@@ -494,6 +496,9 @@ class Agent:
         self._progress = progress
         self._solve_progress = solve_progress
         self._background_progress = background_progress
+        #: Where the background re-solve runs: ``None``, a thread of this process; else a process pool
+        #: (:func:`dialog.ready.solve_pool`), so the solve does not slow other dialogs' turns (a server).
+        self.solve_pool = solve_pool
         #: The re-solve after a learned name running in the background (``background_solve``), if any.
         self.background: BackgroundSolve | None = None
         #: Another dialog's background solve whose ready policy this agent borrowed (see ``_borrow``).
@@ -509,8 +514,12 @@ class Agent:
         self.repaired: tuple[str, ...] = give_words_to_entities(self.workspace, self.kb, self.grammar)
         if give_words_to_roles(self.workspace, self.kb, self.grammar) or self.repaired:
             self.grammar = backends.load_grammar(self.workspace)
+        #: Entities other running dialogs learned and nobody confirmed yet: this dialog neither parses
+        #: nor models them (see :meth:`_load_grammar`).
+        self.hidden: frozenset[str] = frozenset()
+        self.grammar = self._load_grammar()
         self.templates = Templates.load(self.workspace, backends.kb_names(self.kb), backends.kb_kinds(self.kb))
-        dialog, knowledge, self.policy_kind = _models(backends.kb_requests(self.kb), self.workspace, self.params.policy, self.params.noise_model)
+        dialog, knowledge, self.policy_kind = _models(self._requests(), self.workspace, self.params.policy, self.params.noise_model)
         self._say("getting ready ...")
         policy, self.policy_origin = self._policy(dialog, self.params.solve_seconds, None, self.params.solve_iterations,
                                                   "solving the dialog policy")
@@ -967,7 +976,7 @@ class Agent:
                 self.undone.append(learned)
         self.learned = [lr for lr in self.learned if lr not in chosen]
         try:
-            self.grammar = backends.load_grammar(self.workspace)
+            self.grammar = self._load_grammar()
         except Exception:  # the workspace is what later sessions read; this session has ended
             pass
 
@@ -1029,7 +1038,7 @@ class Agent:
         self._taught = []
         if out:
             try:
-                self.grammar = backends.load_grammar(self.workspace)
+                self.grammar = self._load_grammar()
             except Exception:
                 pass
         return tuple(out)
@@ -1743,7 +1752,7 @@ class Agent:
         except Exception as exc:  # the request stands whatever the lexicon does
             note = f"the word's answer could not be stored: {type(exc).__name__}: {exc}"
         try:
-            self.grammar = backends.load_grammar(self.workspace)
+            self.grammar = self._load_grammar()
         except Exception:  # later sessions read the workspace; this one is ending
             pass
         self._done = True
@@ -1822,10 +1831,10 @@ class Agent:
         # takes it back like any unconfirmed name; any other failure here takes it back at once.
         self.learned.append(learned)
         try:
-            self.grammar = backends.load_grammar(self.workspace)
+            self.grammar = self._load_grammar()
             self.templates = self.templates.with_names(backends.kb_names(self.kb), backends.kb_kinds(self.kb))
             old = self.manager.dialog
-            dialog, knowledge, self.policy_kind = _models(backends.kb_requests(self.kb), self.workspace, self.params.policy, self.params.noise_model)
+            dialog, knowledge, self.policy_kind = _models(self._requests(), self.workspace, self.params.policy, self.params.noise_model)
             warm = self._warm_start(old, dialog)
             self._say(f"learning {stored} ...")
             iterations = self.params.augment_solve_iterations
@@ -1855,6 +1864,28 @@ class Agent:
             raise
         return learned
 
+    # -- names other dialogs learned and nobody confirmed ------------------------------
+
+    def _load_grammar(self) -> Any:
+        """The workspace's grammar without the names other running dialogs learned and nobody confirmed
+        yet (:func:`grammars.unconfirmed_keys`); refreshes :attr:`hidden`, which :meth:`_requests` leaves
+        out of the models. This dialog's own names (learned or taken over) are never hidden from it."""
+        from grammars import unconfirmed_keys
+        from kb import normalize_surface
+
+        keys = unconfirmed_keys(self.workspace, excluding=self.journal)
+        own = {lr.identifier for lr in getattr(self, "learned", ())}
+        self.hidden = frozenset(
+            e.identifier for e in self.kb.entities() if e.identifier not in own
+            and f"{e.kind}:{normalize_surface(e.surface).casefold()}" in keys
+        ) if keys else frozenset()
+        return backends.load_grammar(self.workspace).without_constants(self.hidden)
+
+    def _requests(self) -> tuple[Request, ...]:
+        """The KB's valid requests without those that name a :attr:`hidden` entity."""
+        hidden = self.hidden
+        return tuple(r for r in backends.kb_requests(self.kb) if r.item not in hidden and r.recipient not in hidden)
+
     # -- the re-solve in the background (background_solve) -----------------------------
 
     def _ready_policy(self, old: DialogModel, dialog: DialogModel, warm: Any, iterations: int | None, kind: str,
@@ -1872,7 +1903,7 @@ class Agent:
             ready = warm
         self.policy_origin = "the previous policy mapped onto the new states (re-solving in the background)"
         self.knowledge_policy, self.knowledge_policy_origin = None, "being solved in the background"
-        requests = backends.kb_requests(self.kb)
+        requests = self._requests()
         seconds = self.params.augment_solve_seconds
         label = f"in the background: solving the dialog policy with {stored}"
 
@@ -1887,7 +1918,13 @@ class Agent:
                     "in the background: solving the knowledge-track policy", background=job)
             return policy, origin, knowledge_policy, knowledge_origin
 
-        job = BackgroundSolve(work, dialog, name=f"background-solve-{identifier}", workspace=self.workspace)
+        if self.solve_pool is not None:  # the same work in a worker process (it pickles: no agent in it)
+            remote = functools.partial(_solve_in_worker, requests, self.workspace, self.params.noise_model, self._shipped,
+                                       seconds, warm, iterations, self.params.knowledge_solve_seconds, label)
+            job = BackgroundSolve(remote, dialog, name=f"background-solve-{identifier}", workspace=self.workspace,
+                                  pool=self.solve_pool)
+        else:
+            job = BackgroundSolve(work, dialog, name=f"background-solve-{identifier}", workspace=self.workspace)
         job.ready = ready
         return ready, job
 
@@ -1990,7 +2027,7 @@ class Agent:
         self.learned = [x for x in self.learned if x is not learned]
         self._undo_one(learned)
         try:
-            self.grammar = backends.load_grammar(self.workspace)
+            self.grammar = self._load_grammar()
         except Exception:
             pass
 
@@ -2145,3 +2182,34 @@ class Agent:
             return extend_policy(policy, state_map, new.pomdp.n_states, action_map, new.pomdp.n_actions)
         except Exception:
             return None
+
+
+class _WorkerAgent:
+    """The little of an :class:`Agent` that :meth:`Agent._solve` reads, for a background solve in a
+    worker process (no KB, lexicon or dialog: only the workspace and whether shipped policies count)."""
+
+    _solve = Agent._solve
+
+    def __init__(self, workspace: Path, shipped: bool) -> None:
+        self.workspace = workspace
+        self._shipped = shipped
+        self._solve_progress = None
+        self._background_progress = None
+        self.recipes: dict[str, str] = {}
+
+
+def _solve_in_worker(requests: Any, workspace: Path, noise_model: str, shipped: bool, seconds: float, warm: Any,
+                     iterations: int | None, knowledge_seconds: float, label: str, checkpoint: Any) -> tuple[Any, str, Any, str]:
+    """The background re-solve of :meth:`Agent._ready_policy` in a worker process of
+    :func:`dialog.ready.solve_pool`: the models built from ``requests``, the dialog policy
+    warm-started from ``warm`` and the knowledge track's, both written to the policy cache.
+    ``checkpoint`` is the worker's side of the :class:`~dialog.ready.BackgroundSolve`."""
+    own = _WorkerAgent(Path(workspace), shipped)
+    own_dialog, own_knowledge, _ = _models(requests, own.workspace, "solve", noise_model)
+    policy, origin = own._solve(own_dialog, seconds, warm, iterations, label, background=checkpoint)
+    knowledge_policy, knowledge_origin = None, "not solved"
+    if knowledge_seconds > 0:
+        knowledge_policy, knowledge_origin = own._solve(own_knowledge, knowledge_seconds, None, None,
+                                                        "in the background: solving the knowledge-track policy",
+                                                        background=checkpoint)
+    return policy, origin, knowledge_policy, knowledge_origin
