@@ -110,6 +110,30 @@ __all__ = [
 _RESERVATIONS = frozenset({"but", "except", "although", "though", "however", "only"})
 
 
+def _answer_word(token: str) -> bool | None:
+    """Whether the parser token ``token`` says yes (``True``) or no (``False``) by itself: an answer
+    word (:data:`dialog.observe.ANSWER_WORDS`) or a slip in one ("yse", "yess", "yesss", "nopr"),
+    else ``None``. A slip is one edit from an answer word of three letters or more, after repeated
+    letters are taken as one, in a token that is no English word itself ("yet" is not "yes").
+
+    >>> [_answer_word(w) for w in ("yes", "yse", "yesss", "nope", "yet", "coffee", "to")]
+    [True, True, True, False, None, None, None]
+    """
+    for answer in (False, True):
+        if token in ANSWER_WORDS[answer]:
+            return answer
+    from ccgparse.correction import edit_distance, word_zipf
+
+    if len(token) < 2 or not token.isalpha() or word_zipf(token) >= 3.0:
+        return None
+    squeezed = re.sub(r"(.)\1+", r"\1", token)
+    for answer in (False, True):
+        for word in sorted(ANSWER_WORDS[answer]):
+            if len(word) >= 3 and (squeezed == word or edit_distance(squeezed, word, 1) <= 1 or edit_distance(token, word, 1) <= 1):
+                return answer
+    return None
+
+
 class AgentError(DialogError, RuntimeError):
     """The agent cannot go on (e.g. ``respond`` after the dialog ended, or a broken workspace)."""
 
@@ -1046,15 +1070,16 @@ class Agent:
 
     @staticmethod
     def _yes_no(line: str) -> bool | None:
-        """A yes (True) or a no (False) in ``line`` by its words; a no word wins ("not right").
+        """A yes (True) or a no (False) in ``line`` by its words (a slip in one counts,
+        :func:`_answer_word`); a no word wins ("not right").
 
         Neither (``None``) when the yes is asked back ("yes?") or comes with a reservation that says
         more ("yes but bring a coke", "yes, except to carol"): what follows is read on its own."""
         words = backends.tokenize(line)
-        tokens = set(words)
-        if tokens & ANSWER_WORDS[False]:
+        answers = {_answer_word(w) for w in words}
+        if False in answers:
             return False
-        if tokens & ANSWER_WORDS[True]:
+        if True in answers:
             if line.rstrip().endswith("?"):
                 return None
             cut = next((i for i, w in enumerate(words) if w in _RESERVATIONS), None)
@@ -1067,13 +1092,13 @@ class Agent:
         """The answer to "Is that right?": yes ends the dialog confirmed, no reopens it."""
         answer = None if act is not None else self._yes_no(line)
         # What the answer says as a whole request: "no, it is for bob" corrects the report, and
-        # "bring coffee to alice" again is a yes (the same request) or a no (another one).
+        # "a coke" names another request (a no and a correction). Only a yes word is a yes: a line
+        # that says again what the report says ("coffee", "to", "bring") is asked about again.
         said = self._as_request(line) if act is None and answer is not True else None
         restated = ""
         if answer is None and said is not None:
-            answer = self._same_request(asked.request, said)
-            if answer is not None:
-                restated = "; the answer restates the request" if answer else "; the answer names another request"
+            if self._same_request(asked.request, said) is False:
+                answer, restated = False, "; the answer names another request"
         if answer is None:
             self._check_attempts += 1
             if self._check_attempts >= self.params.max_name_attempts or len(self.turns) + 1 >= self.params.max_turns:
@@ -1092,8 +1117,11 @@ class Agent:
             self._request = asked.request
             text = self._line("report_confirmed", "Great, I will do that.")
             return self._response(text, note=f"the user confirmed {asked.request}{restated}"), {"kb_changes": []}
-        self.manager.reopen(asked.request)
+        kept = self._uncorrected(asked.request, said)
+        self.manager.reopen(asked.request, kept=kept)
         note = f"the user said {asked.request} is not right{restated}; the dialog goes on"
+        if kept:
+            note += f"; {', '.join(kept)} as reported"
         observations: tuple[Observation, ...] = ()
         if said is not None and said.reading is not None and said.observations:
             observations = said.observations
@@ -1101,6 +1129,21 @@ class Agent:
             note += f"; {said.note}"
         text = self._next(self._line("report_denied", "Sorry, let me get it right."))
         return self._response(text, note=note, observations=observations), {"kb_changes": []}
+
+    def _uncorrected(self, request: Request, said: Interpretation | None) -> tuple[str, ...]:
+        """The slots of the denied ``request`` that the correction ``said`` leaves as they were: "no
+        wait, a coke" corrects the item, so the task and the person stand; "no, I meant bob" corrects
+        the person. Empty when the answer names no other value (a plain "no": every value is doubted)."""
+        values = said.values if said is not None and said.reading is not None else None
+        if values is None:
+            return ()
+        named = dict(values.slots())
+        if values.speaker and values.recipient is None and self.speaker is not None:
+            named["recipient"] = self.speaker
+        if not any(getattr(request, slot, None) != value for slot, value in named.items()):
+            return ()
+        return tuple(slot for slot in ("task", "item", "recipient")
+                     if getattr(request, slot, None) is not None and slot not in named)
 
     def _as_request(self, line: str) -> Interpretation | None:
         """``line`` read as an answer to the whole request (``None``: it does not parse)."""

@@ -97,6 +97,7 @@ __all__ = [
     "gated_ef_test",
     "marginal_test",
     "never",
+    "placed_test",
     "report_policy",
     "report_test",
     "tau_b",
@@ -226,6 +227,16 @@ class ManagerParams:
             a few consistent answers bring it back whatever was heard before (the person may
             have changed their mind, or the parser misread them). 0: the paper's update. Not in
             the paper; the chat agent sets it (``agent.yaml``).
+        name_placed: an answer whose reading places a word the robot does not know in a slot
+            (an unknown-entity observation ``ẑ`` of that slot that is no random draw, at a
+            ``plus_weight`` of at least 1: the word can be a name and is no slip of a known one)
+            makes the trigger ask that slot's name at once (:func:`placed_test`), until a known
+            value of the slot is heard. The marginal test alone cannot be relied on for it: one
+            ``ẑ`` lifts ``b+``'s unknown marginal to a share bounded below 1 (its prior falls as
+            ``1 / |values|``), while ``τ_b(|KB|)`` rises towards 1 with the KB, so from about 19
+            people on the robot asked to reword a request it had read in full. The name prompt
+            costs no more than the wh-question the dialog would ask next: a known name given
+            there is that slot's answer. Not in the paper (default off); the chat agent turns it on.
     """
 
     tau_b: float | None = None
@@ -246,6 +257,7 @@ class ManagerParams:
     ef_atol: float = 1e-9
     likelihood_floor: float = 0.0
     belief_mix: float = 0.0
+    name_placed: bool = False
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.plus_reset_mix <= 1.0:
@@ -332,6 +344,8 @@ class Evidence:
         plus: the knowledge-track observation it carried (``ẑ``), if any.
         words: the answer's unknown words (which name a later learned entity, or not).
         plus_weight: the weight ``plus`` had in ``b+``'s update.
+        kept: for a denied report, the slots whose values the person did not correct
+            (:meth:`DialogManager.reopen`).
     """
 
     action: DialogAction
@@ -340,6 +354,7 @@ class Evidence:
     plus: DialogObservation | None = None
     words: tuple[str, ...] = ()
     plus_weight: float = 1.0
+    kept: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True, slots=True)
@@ -364,7 +379,7 @@ class Augment:
     """Add a new entity of ``kind`` to the KB (ask its name, then call :meth:`DialogManager.augment`)."""
 
     kind: Kind
-    reason: Literal["marginal", "ef", "report", "other"] = "other"
+    reason: Literal["marginal", "placed", "ef", "report", "other"] = "other"
 
 
 @dataclass(frozen=True, slots=True)
@@ -405,6 +420,8 @@ class TriggerState:
         gave_up: the person said in this dialog they cannot name someone or something
             (:meth:`DialogManager.dismiss`).
         ef_gate: :attr:`ManagerParams.ef_gate` (:func:`gated_ef_test`).
+        placed: the kinds whose unknown word an answer's reading placed in the slot, with no known
+            value of the slot heard since (:attr:`ManagerParams.name_placed`; empty when it is off).
     """
 
     unknown_item: float
@@ -419,6 +436,7 @@ class TriggerState:
     reporting: tuple[float, float, float] | None = None
     gave_up: bool = False
     ef_gate: float = 0.0
+    placed: frozenset[str] = frozenset()
 
     def more_likely(self) -> Kind:
         """The kind whose unknown marginal is larger (recipient on a tie, as Algorithm 1 tests it first)."""
@@ -439,6 +457,17 @@ def marginal_test(state: TriggerState) -> Augment | None:
         return Augment("recipient", "marginal")
     if state.has_unknown_item and state.unknown_item > state.tau_b:
         return Augment("item", "marginal")
+    return None
+
+
+def placed_test(state: TriggerState) -> Augment | None:
+    """Not in the paper: an unknown word an answer placed in a slot is asked for by name
+    (:attr:`ManagerParams.name_placed`), the recipient first as in :func:`marginal_test`; never a kind
+    the person said they cannot name."""
+    if state.has_unknown_recipient and "recipient" in state.placed:
+        return Augment("recipient", "placed")
+    if state.has_unknown_item and "item" in state.placed:
+        return Augment("item", "placed")
     return None
 
 
@@ -482,8 +511,8 @@ def report_test(state: TriggerState) -> Augment | None:
 def dual_track(state: TriggerState) -> Augment | None:
     """The paper's trigger: :func:`marginal_test`, else :func:`ef_test` (:func:`gated_ef_test` with the
     manager's ``ef_gate``); with the manager's ``report_check`` also :func:`report_test` before a
-    report (both tracks' beliefs compared)."""
-    return marginal_test(state) or gated_ef_test(state) or report_test(state)
+    report (both tracks' beliefs compared); with its ``name_placed`` also :func:`placed_test`."""
+    return marginal_test(state) or placed_test(state) or gated_ef_test(state) or report_test(state)
 
 
 def never(state: TriggerState) -> Augment | None:
@@ -602,6 +631,8 @@ class DialogManager:
         # kinds no longer added in this dialog (the user cannot give the name: dismiss(kind, final=True))
         self._given_up: set[str] = set()
         self._doubted: set[str] = set()
+        # kinds whose unknown word an answer placed in the slot (ManagerParams.name_placed)
+        self._placed: set[str] = set()
 
     # -- models ----------------------------------------------------------------
 
@@ -674,6 +705,7 @@ class DialogManager:
             has_unknown_recipient=bool(k.unknown_recipient_states.size) and "recipient" not in self._given_up,
             gave_up=bool(self._given_up),
             ef_gate=self.params.ef_gate,
+            placed=frozenset(self._placed),
         )
 
     def top_beliefs(self, n: int = 3) -> list[tuple[Request, float]]:
@@ -944,6 +976,7 @@ class DialogManager:
                 Evidence(self.dialog.action_info[obs.action], self.dialog.observation_info[obs.observation], weight, plus, words,
                          obs.plus_weight)
             )
+        self._note_placed(applied)
         self._queue.append(self.entropy)
         self.turn += 1
         self._iteration_open = False
@@ -990,6 +1023,24 @@ class DialogManager:
                     except BeliefError:
                         pass
         return applied, skipped, plus_updated
+
+    def _note_placed(self, applied: Sequence[Observation]) -> None:
+        """With ``name_placed``: the kinds whose unknown word these observations place in the slot, and
+        those whose known value they hear (no longer asked for by name)."""
+        if not self.params.name_placed:
+            return
+        for obs in applied:
+            z = self.dialog.observation_info[obs.observation]
+            action = self.dialog.action_info[obs.action]
+            if not obs.random and obs.weight > 0.0 and z.kind == "value" and z.slot in self._placed and z.value != UNKNOWN:
+                self._placed.discard(z.slot)
+            elif not obs.random and obs.weight > 0.0 and z.kind == "yes" and action.kind == "confirm" and action.slot in self._placed:
+                self._placed.discard(action.slot)
+            if obs.random or obs.plus_observation is None or obs.plus_weight < 1.0:
+                continue
+            plus = self.knowledge.observation_info[obs.plus_observation]
+            if plus.kind == "value" and plus.value == UNKNOWN and plus.slot in ("item", "recipient"):
+                self._placed.add(plus.slot)
 
     def _mix(self) -> None:
         """``b := (1 − ε)·b + ε·uniform`` with ``ε = params.belief_mix`` (nothing when it is 0)."""
@@ -1078,6 +1129,7 @@ class DialogManager:
             raise ManagerError("the dialog has ended")
         if entity not in dialog.slot_values.get(kind, ()):
             raise ManagerError(f"the new dialog model has no {kind} {entity!r}")
+        self._placed.discard(kind)
         if self.params.augment_belief == "evidence":
             self._rebuild(kind, entity, dialog, knowledge, policy, tuple(words))
             self.augmentations.append((kind, entity))
@@ -1165,7 +1217,7 @@ class DialogManager:
         self._weak, self._plain, self._confirmed = set(), set(), set()
         for e in evidence:
             if e.action.kind == "report" and e.observation.kind == "no" and e.action.request is not None:
-                self._deny(e.action.request)
+                self._deny(e.action.request, e.kept)
                 continue
             obs = self._indexed(e)
             if obs is None:
@@ -1185,32 +1237,58 @@ class DialogManager:
         self._iteration_open = False
         self._unanswered = None
 
-    def _deny(self, request: Request) -> None:
+    def _deny(self, request: Request, kept: Sequence[str] = ()) -> None:
         """``b`` after "no, that is not right" to the report of ``request``: that state's likelihood is
         ``1 − q`` against ``q`` for every other state (``q`` the yes/no accuracy), and the
-        request's values not confirmed with a yes become unconfirmed (confirmed before a report)."""
+        request's values not confirmed with a yes become unconfirmed (confirmed before a report),
+        but for the slots ``kept`` (the person corrected only the others)."""
         s = self.dialog._state_index.get(request)
         if s is not None:
             q = self.dialog.params.yes_no_accuracy
             likelihood = np.full(self.dialog.pomdp.n_states, q)
             likelihood[s] = 1.0 - q
             belief = self.belief * likelihood
+            if kept:
+                belief = self._corrected(request, tuple(kept), q)
             total = float(belief.sum())
             if total > 0.0:
                 self.belief = belief / total
         for slot in self.dialog.slot_values:
             value = getattr(request, slot, None)
-            if value is not None and (slot, value) not in self._confirmed:
+            if value is not None and (slot, value) not in self._confirmed and slot not in kept:
                 self._plain.discard((slot, value))
                 self._weak.add((slot, value))
 
-    def reopen(self, request: Request) -> None:
+    def _corrected(self, request: Request, kept: tuple[str, ...], q: float) -> np.ndarray:
+        """``b`` (unnormalised) after a no that corrects only the slots of ``request`` outside ``kept``:
+        what ``b`` heard of the kept slots stands (their joint marginal is kept), what it heard of the
+        corrected ones is taken back (uniform given the kept values), and a request with the
+        corrected slots' reported values is denied (``1 − q`` against ``q``)."""
+        requests = self.dialog.requests
+        denied = [slot for slot in self.dialog.slot_values if slot not in kept]
+
+        def key(r: Request) -> tuple[str | None, ...]:
+            return tuple(getattr(r, slot, None) for slot in kept)
+
+        mass: dict[tuple[str | None, ...], float] = {}
+        count: dict[tuple[str | None, ...], int] = {}
+        for t, other in enumerate(requests):
+            mass[key(other)] = mass.get(key(other), 0.0) + float(self.belief[t])
+            count[key(other)] = count.get(key(other), 0) + 1
+        belief = np.zeros(self.dialog.pomdp.n_states)
+        for t, other in enumerate(requests):
+            same = all(getattr(other, slot, None) == getattr(request, slot, None) for slot in denied)
+            belief[t] = mass[key(other)] / count[key(other)] * ((1.0 - q) if same else q)
+        return belief
+
+    def reopen(self, request: Request, *, kept: Sequence[str] = ()) -> None:
         """Go on after the user said the reported ``request`` is wrong ("no" to "Is that right?").
 
         The dialog is open again: ``b`` denies the reported request (:meth:`_deny`: that state is
         weighted ``1 − q`` against ``q``, and its values not confirmed with a yes must be confirmed
         before another report names them); the denial is kept in :attr:`evidence`; the turn
-        counts as answered.
+        counts as answered. ``kept``: the slots the person's correction leaves as reported ("no wait,
+        a coke" corrects only the item): their values stand as heard, not to be confirmed again.
 
         Raises:
             ManagerError: if the dialog has not ended with a report.
@@ -1218,8 +1296,8 @@ class DialogManager:
         if not self.done or not isinstance(self.last_decision, Report):
             raise ManagerError("only a dialog that ended with a report can be reopened")
         self.done = False
-        self._deny(request)
-        self._evidence.append(Evidence(DialogAction("report", request=request), DialogObservation("no")))
+        self._deny(request, tuple(kept))
+        self._evidence.append(Evidence(DialogAction("report", request=request), DialogObservation("no"), kept=tuple(kept)))
         self._queue.append(self.entropy)
         self.turn += 1
         self._iteration_open = False
@@ -1248,6 +1326,7 @@ class DialogManager:
         if final:
             self._given_up.add(kind)
         self._dismissed.add(kind)
+        self._placed.discard(kind)
         self._drop_unknown(kind)
         self.ef_count = 0
 

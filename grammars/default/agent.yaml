@@ -151,6 +151,13 @@ manager:
   # unknown-entity observation of the slot it left open (the dialog track still gets
   # the paper's random observation). Off = the paper's Algorithm 1 exactly.
   update_plus_on_unknown: true
+  # Not in the paper: a word the robot does not know that an answer's reading places in a slot
+  # ("bring a coffee to nate": the reading waits for the recipient where "nate" is) makes the robot
+  # ask that name at once, at any KB size. The marginal test alone stops doing so from about 19
+  # people on: one such answer lifts b+'s unknown marginal to a share that falls with the number of
+  # people, while tau_b rises towards 1 with the KB. A known name given at the name prompt is the
+  # slot's answer, so the question costs no more than the wh-question asked otherwise.
+  name_placed: true
   # What b becomes after an augmentation: "plus" (the paper: the mapped b+, which has
   # not heard the wh-answers) or "combined" (b's distribution of the other slots times
   # b+'s distribution of the new one), so "coffee" need not be asked again.
