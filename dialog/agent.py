@@ -1310,10 +1310,9 @@ class Agent:
         p = self.params
         if no_information:
             return self._name_refused(kind, "you do not know the name", dont_know=True)
-        heard = self._heard_name(kind)
-        if heard is not None and self._plain_yes(line):
-            # "yes" to "I don't know Nate yet. Please write their name ...": the name said back is it
-            line = heard
+        # A bare "yes" to "I don't know Nate yet. Please write their name ..." is no name: the robot's
+        # guess of it may be any unknown words of the request ("apporte un café"), so only a name
+        # the person writes is learned.
         read = read_name_answer(line, self.grammar, kind=kind, fillers=p.name_fillers, trailers=p.name_trailers,
                                 max_words=p.max_name_words)
         if read.kind == "dont_know":
@@ -1414,17 +1413,6 @@ class Agent:
         text = self.templates.data.get(key, default)
         text = text if isinstance(text, str) else default
         return text.format_map({"word": asked.surface, "known": self.templates.say(asked.value)})
-
-    @staticmethod
-    def _plain_yes(line: str) -> bool:
-        """Whether ``line`` only says yes ("yes", "yep, that's it", "yes please"), not asking ("yes?")."""
-        from ccgparse import tokenize
-        from dialog.observe import ANSWER_WORDS
-
-        tokens = tokenize(line)
-        rest = {"that", "thats", "s", "it", "is", "please", "the", "name", "spelling"}
-        return (bool(tokens) and not line.rstrip().endswith("?") and any(t in ANSWER_WORDS[True] for t in tokens)
-                and all(t in ANSWER_WORDS[True] or t in rest for t in tokens))
 
     def _heard_name(self, kind: str) -> str | None:
         """The unknown word that made the robot ask for the ``kind``'s name, as it would be written
@@ -1694,14 +1682,35 @@ class Agent:
                 self.workspace, self._first_utterance, request, self.transcript_path,
                 corrected=self._first_line_corrected(request),
                 # a kind the robot asked a name for and learned none of: the first line's words for it
-                # were someone or something unknown to the robot, whatever value the dialog ended with
-                unnamed=frozenset(self._unnamed | {k for k in self._asked_names if not any(x.kind == k for x in self.learned)}),
+                # were someone or something unknown to the robot, whatever value the dialog ended with;
+                # so were they when the person never named the value the dialog ended with
+                unnamed=frozenset(self._unnamed | {k for k in self._asked_names if not any(x.kind == k for x in self.learned)}
+                                  | self._never_named(request)),
             )
         except Exception as exc:  # a report must stand whatever learning does
             self.learning = None
             self.validation = f"{self.validation or ''} (not learned: {type(exc).__name__}: {exc})".strip()
             return ()
         return tuple(str(statement) for statement in getattr(self.learning, "added", ()))
+
+    def _never_named(self, request: Request) -> frozenset[str]:
+        """The entity slots of the confirmed ``request`` whose value the person never named: the dialog
+        heard a word it did not know there (an unknown-entity observation of the slot), and the value
+        came only from yeses to the robot's own guesses ("Is this for Dave?"). What the first line
+        said there is then no word for that value: a person who says yes to everything would
+        otherwise teach "ximena" as a word for Dave."""
+        from dialog.model import DialogObservation
+
+        evidence = self.manager.evidence
+        out = set()
+        for slot in ("item", "recipient"):
+            value = getattr(request, slot, None)
+            if value is None or not any(e.plus == DialogObservation("value", slot, UNKNOWN) for e in evidence):
+                continue
+            heard = DialogObservation("value", slot, value)
+            if not any(e.weight > 0.0 and e.observation == heard for e in evidence):
+                out.add(slot)
+        return frozenset(out)
 
     def _first_line_corrected(self, request: Request) -> bool:
         """True when the first request's reading gave a task, item or recipient that the confirmed

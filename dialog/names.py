@@ -18,7 +18,12 @@
   it is hiroshi");
 * ``"refused"``: what is no name, with the reason from the one list of never-names
   (:func:`kb.names.is_refused_name`, ``grammars/default/not_names.txt``) or from
-  :func:`dialog.observe.name_problem`.
+  :func:`dialog.observe.name_problem`; an answer holding a character no name may hold (a tab or
+  a line break inside, a control or format character: :func:`kb.names.character_problem`, the
+  KB's own rule) is refused as a whole, before it is read.
+
+A name spelled out letter by letter ("Z-O-E", "z o e", "N.A.T.E.") is read as the word it spells
+(``zoe``, ``nate``): :func:`join_spelled`.
 
 The reader knows words and the grammar, not the KB: whether a name is a known entity (of the
 asked kind or another) is the agent's to check, with the dialog's models.
@@ -35,12 +40,13 @@ from typing import Any, Literal, TypeGuard
 from ccgparse import tokenize
 from ccgparse.logic import Application, Constant, Lambda, Variable
 from dialog.observe import name_problem, opens_with_dont_know, utterance_act
-from kb.names import is_refused_name, is_stray_word, stands_for_nothing
+from kb.names import character_problem, is_refused_name, is_stray_word, stands_for_nothing
 
 __all__ = [
     "ALIAS_PREDICATE",
     "NameAnswer",
     "extract_name",
+    "join_spelled",
     "read_name_answer",
 ]
 
@@ -74,6 +80,24 @@ class NameAnswer:
     target: str = ""
     reason: str = ""
     how: str = ""
+
+
+# --------------------------------------------------------------------------- spelled names
+
+#: Two or more single letters, each apart from the next by spaces, hyphens or dots, standing alone
+#: ("z o e", "Z-O-E", "N.A.T.E."; not the "a" of "a coffee", nor the "J" of "Mary J Blige").
+_SPELLED = re.compile(r"(?<![\w'’-])[^\W\d_](?:(?:\s*[.-]\s*|\s+)[^\W\d_])+\.?(?![\w'’-])")
+
+
+def join_spelled(text: str) -> str:
+    """``text`` with each name spelled out letter by letter written as the word it spells, in lower
+    case (spelling says no case): a run of two or more single letters apart by spaces, hyphens or
+    dots.
+
+    >>> join_spelled("Z-O-E"), join_spelled("her name is n a t e"), join_spelled("N.A.T.E."), join_spelled("a coffee")
+    ('zoe', 'her name is nate', 'nate', 'a coffee')
+    """
+    return _SPELLED.sub(lambda m: "".join(ch for ch in m.group(0) if ch.isalpha()).lower(), text)
 
 
 # --------------------------------------------------------------------------- the fallback: stripped words
@@ -326,6 +350,10 @@ def read_name_answer(
     'Priya'
     """
     text = unicodedata.normalize("NFKC", text if isinstance(text, str) else "")
+    odd = character_problem(text)
+    if odd is not None:
+        return NameAnswer("refused", reason=odd)
+    text = join_spelled(text)
     tokens = tokenize(text)
     if utterance_act(text) == "no_information":
         return NameAnswer("dont_know", reason="you do not know the name")

@@ -11,11 +11,13 @@ the surface form is a quoted string with ``\\`` and ``"`` escaped.
 Rules, in order:
 
 * NFKC normalisation (``ｆｕｌｌ`` becomes ``full``, ``ﬁ`` becomes ``fi``);
-* every run of white space (newlines and tabs too) becomes one space; leading and
-  trailing space is dropped;
-* refused (:class:`~kb.errors.UnsafeNameError`): the empty name, a name longer
-  than :data:`MAX_NAME_LENGTH` characters, a name holding control, format
-  (zero-width, bidirectional overrides), surrogate or unassigned characters,
+* white space at either end (a line's own newline, a tab) is dropped; every run of spaces
+  inside (no-break and other space separators too) becomes one space;
+* refused (:class:`~kb.errors.UnsafeNameError`, :func:`character_problem`): the empty name,
+  a name longer than :data:`MAX_NAME_LENGTH` characters, a name holding control characters
+  inside — a tab or a line break too: a name is one line of data, and a tab inside is a paste
+  of two fields, never a space the person typed ("Zo\te" is not "Zo e") —, format (zero-width,
+  bidirectional overrides), line-separator, surrogate, private-use or unassigned characters,
   and a name with no letter or digit at all;
 * identifier: ASCII letters and digits lower-cased, accented letters reduced to
   their base letter (``é`` → ``e``; ``ß`` → ``ss``), other letters and digits
@@ -68,6 +70,7 @@ __all__ = [
     "NOT_NAMES_FILE",
     "REFUSAL_MESSAGE",
     "RESERVED",
+    "character_problem",
     "is_identifier",
     "is_refused_name",
     "is_stray_word",
@@ -110,31 +113,51 @@ REFUSAL_MESSAGE = "{text} is {reason}, not a name"
 _JOINING_REASON = "a word I use in requests to join their parts"
 
 _WHITESPACE = re.compile(r"\s+")
+_SPACES = re.compile(r"[^\S\t\n\r\x0b\x0c\x1c-\x1f\x85\u2028\u2029]+")
 _UNDERSCORES = re.compile(r"_+")
-_REFUSED_CATEGORIES = {"Cc": "control", "Cf": "format", "Cs": "surrogate", "Co": "private-use", "Cn": "unassigned"}
+_REFUSED_CATEGORIES = {"Cc": "control", "Cf": "format", "Cs": "surrogate", "Co": "private-use", "Cn": "unassigned",
+                       "Zl": "line-separator", "Zp": "paragraph-separator"}
+#: What the control characters people meet are called, in a refusal.
+_CONTROL_NAMES = {"\t": "a tab", "\n": "a line break", "\r": "a carriage return", "\x0b": "a vertical tab",
+                  "\x0c": "a form feed", "\x1b": "an escape", "\x7f": "a delete", "\x00": "a NUL"}
 # Letters NFKD does not decompose to ASCII but that have a customary ASCII spelling.
 _SPECIAL = {"ß": "ss", "æ": "ae", "œ": "oe", "ø": "o", "ł": "l", "đ": "d", "ð": "d", "þ": "th", "ı": "i", "ħ": "h"}
+
+
+def character_problem(text: str) -> str | None:
+    """Why ``text`` (NFKC, its ends trimmed of white space) holds a character no name may hold, or
+    ``None``: a control character inside (a tab and a line break too), a format, line-separator,
+    surrogate, private-use or unassigned one. The one rule of the KB and the dialog's name prompt.
+
+    >>> character_problem("Zoe\\n"), character_problem("Zo\\te")
+    (None, 'the name holds a tab (the control character U+0009), which cannot be part of a name')
+    """
+    for char in unicodedata.normalize("NFKC", text).strip():
+        category = unicodedata.category(char)
+        if category in _REFUSED_CATEGORIES:
+            what = f"the {_REFUSED_CATEGORIES[category]} character U+{ord(char):04X}"
+            if char in _CONTROL_NAMES:
+                what = f"{_CONTROL_NAMES[char]} ({what})"
+            return f"the name holds {what}, which cannot be part of a name"
+    return None
 
 
 def normalize_surface(text: str) -> str:
     """Return the stored surface form of ``text`` or raise :class:`~kb.errors.UnsafeNameError`.
 
-    >>> normalize_surface("  Nate\\n Smith ")
+    >>> normalize_surface("  Nate\\u00a0 Smith\\n")
     'Nate Smith'
     """
     if not isinstance(text, str):
         raise UnsafeNameError(f"a name must be text, not {type(text).__name__}")
-    surface = _WHITESPACE.sub(" ", unicodedata.normalize("NFKC", text)).strip()
+    surface = _SPACES.sub(" ", unicodedata.normalize("NFKC", text).strip())
     if not surface:
         raise UnsafeNameError("the name is empty")
     if len(surface) > MAX_NAME_LENGTH:
         raise UnsafeNameError(f"the name has {len(surface)} characters; at most {MAX_NAME_LENGTH} are allowed")
-    for char in surface:
-        category = unicodedata.category(char)
-        if category in _REFUSED_CATEGORIES:
-            raise UnsafeNameError(
-                f"the name holds the {_REFUSED_CATEGORIES[category]} character U+{ord(char):04X}, which cannot be part of a name"
-            )
+    problem = character_problem(surface)
+    if problem is not None:
+        raise UnsafeNameError(problem)
     if not any(char.isalnum() for char in surface):
         raise UnsafeNameError(f"the name {surface!r} has no letter or digit")
     return surface

@@ -381,8 +381,7 @@ def _people(workspace: Path) -> set[str]:
 
 def test_words_that_are_not_names_are_never_learned(tmp_path: Path) -> None:
     """At "please write their name": "yes?", "no", "to", "please", "nope" are refused (the robot asks
-    again); the KB keeps its people. (A plain "yes" is the name the robot said back: "I don't know
-    Nate yet", tests/test_first_mention.py.)"""
+    again); the KB keeps its people. (So is a plain "yes": tests/test_first_mention.py.)"""
     ws = tmp_path / "ws"
     agent = _at_name_prompt(ws, max_name_attempts=100)
     people = _people(ws)
@@ -804,13 +803,16 @@ def test_the_agent_names_a_value_only_once_it_is_likely(tmp_path: Path) -> None:
 # --------------------------------------------------------------------------- 8. answers to "Is that right?"
 
 
-def test_restating_the_request_at_the_report_check_is_a_yes(tmp_path: Path) -> None:
-    """ "bring coffee to alice" again to "I will bring the coffee to Alice. Is that right?" confirms it."""
+def test_restating_the_request_at_the_report_check_is_no_yes(tmp_path: Path) -> None:
+    """ "bring coffee to alice" again to "I will bring the coffee to Alice. Is that right?" is no yes
+    (only a yes word is): the robot asks for a yes or no, and a yes then confirms."""
     agent = Agent(tmp_path / "ws", params=PARAMS)
     agent.start()
     agent.respond("bring coffee to alice")
     assert isinstance(agent.pending, ReportCheck)
     response = agent.respond("bring coffee to alice")
+    assert not response.done and not agent.confirmed and isinstance(agent.pending, ReportCheck)
+    response = agent.respond("yes")
     assert response.done and response.confirmed and response.request == Request("delivery", "coffee", "alice")
 
 

@@ -176,7 +176,7 @@ REFUSED = [
     # (answer, fragment of the robot's reason); nothing is learned and the name is asked again
     ("the", "I use in requests"),
     ("to", "I use in requests"),
-    ("yes?", "yes or no"),  # a plain "yes" is the name the robot said back (tests/test_first_mention.py)
+    ("yes?", "yes or no"),  # a plain "yes" too (tests/test_first_mention.py)
     ("nope", "yes or no"),
     ("um", "not a name"),
     ("hello", "greeting"),
@@ -247,7 +247,7 @@ def test_giving_up_politely_after_the_attempts(tmp_path: Path) -> None:
     ws = tmp_path / "ws"
     agent = Agent(ws, params={**PARAMS, "max_name_attempts": 2})
     until(agent, ScriptedUser("delivery", "coffee", "Priya"), Augment)
-    agent.respond("no")  # (a "yes" would be the name the robot said back: "I don't know Priya yet")
+    agent.respond("no")
     response = agent.respond("the")
     assert response.text.startswith("No problem, let us go on without it.")
     assert not isinstance(agent.pending, Augment) and not response.learned

@@ -225,3 +225,99 @@ def test_a_correction_keeps_the_belief_of_the_slots_it_leaves():
     assert after == pytest.approx(before, abs=1e-12)
     assert d.marginal(m.belief, "item")["item1"] == pytest.approx(1 / 13, abs=1e-12)
     assert ("recipient", "person1") not in m.unconfirmed and ("item", "item1") in m.unconfirmed
+
+
+# --------------------------------------------------------------------------- 2. a yes-sayer teaches no word
+
+
+@pytest.mark.parametrize(("first", "slot"), [("bring a coffee to ximena", "recipient"), ("fetch a joe for bob", "item")])
+def test_a_yes_sayer_teaches_no_word_for_a_value_they_never_named(tmp_path, first, slot):
+    """A person who says yes to everything, on a robot that adds no one (a static KB): the dialog ends
+    confirmed with the robot's own guess for the slot of the unknown word, and that word is learned
+    for nothing (no word question either; the pair is not stored)."""
+    ws = tmp_path / "ws"
+    agent = Agent(ws, seed=0, params=PARAMS, trigger=never)
+    agent.start()
+    agent.respond(first)
+    asked = []
+    while not agent.done and len(asked) < 12:
+        asked.append(agent.respond("yes").action)
+    assert agent.confirmed
+    assert "word-check" not in asked
+    assert agent.learning is not None and not agent.learning.tentative and not agent.learning.added
+    assert not (ws / "pairs").exists() or not any((ws / "pairs").iterdir())
+
+
+def test_a_value_the_person_named_still_teaches_the_word(tmp_path):
+    """"fetch a joe for bob", then "coffee" to "What item should I bring?": the person named the
+    value, so "joe" is aligned with coffee (tentative, asked about at the end)."""
+    agent = Agent(tmp_path / "ws", seed=0, params=PARAMS, trigger=never)
+    agent.start()
+    agent.respond("fetch a joe for bob")
+    assert agent.respond("coffee").action.startswith("report-delivery-coffee-bob")
+    response = agent.respond("yes")
+    assert response.action == "word-check" and "'joe'" in response.text
+
+
+# --------------------------------------------------------------------------- 3. what is no name at the name prompt
+
+
+def _at_name_prompt(tmp_path: Path, first: str = "bring a coffee to nate") -> Agent:
+    agent = _agent(tmp_path / "ws")
+    assert agent.respond(first).action.startswith("augment-")
+    return agent
+
+
+@pytest.mark.parametrize("line", ["yes", "Yes.", "yes please", "yep, that's it", "no", "i don't know", "dunno", "?",
+                                  "no idea", "not sure"])
+def test_answers_that_are_no_name_teach_nothing_at_the_name_prompt(tmp_path, line):
+    """At "I don't know Nate yet. Please write their name", none of these is learned: the robot asks
+    again (or helps, for "?"), and the KB keeps its people."""
+    agent = _at_name_prompt(tmp_path)
+    people = {e.identifier for e in agent.kb.entities("recipient")}
+    response = agent.respond(line)
+    assert not response.learned and response.action == "augment-recipient"
+    assert {e.identifier for e in KnowledgeBase(tmp_path / "ws").entities("recipient")} == people
+
+
+def test_a_bare_yes_keeps_no_guess_of_an_item(tmp_path):
+    """"bring a kombucha to alice", then "yes" at "I don't know kombucha yet ...": the robot's guess
+    of the name (any unknown words of the request, a whole foreign line too) is not learned."""
+    agent = _at_name_prompt(tmp_path, "bring a kombucha to alice")
+    assert agent.pending == Augment("item", agent.pending.reason)
+    response = agent.respond("yes")
+    assert not response.learned and response.action == "augment-item"
+
+
+# --------------------------------------------------------------------------- 4. control characters in a name
+
+
+@pytest.mark.parametrize(("line", "fragment"), [("Ni\tna", "a tab"), ("her name is Ni\x07na", "U+0007"),
+                                                ("Nina\x1b[31m", "an escape"), ("Ni\u200bna", "U+200B"),
+                                                ("Ni\nna", "a line break")])
+def test_a_name_with_a_control_character_is_refused_with_the_reason(tmp_path, line, fragment):
+    """A control or format character inside the answer: refused, saying which, and asked again."""
+    agent = _at_name_prompt(tmp_path)
+    response = agent.respond(line)
+    assert not response.learned and response.action == "augment-recipient"
+    assert fragment in response.text
+
+
+def test_white_space_at_the_ends_of_a_name_is_dropped(tmp_path):
+    """"\\tNina\\r\\n" is Nina: a line's own end and a stray tab before it are no part of the name."""
+    agent = _at_name_prompt(tmp_path)
+    response = agent.respond("\tNina\r\n")
+    assert [(x.surface, x.words) for x in response.learned] == [("Nina", ("nina",))]
+
+
+# --------------------------------------------------------------------------- 7. spelled names
+
+
+@pytest.mark.parametrize(("line", "surface", "word"), [("Z-O-E", "Zoe", "zoe"), ("z o e", "Zoe", "zoe"),
+                                                       ("n a t e", "Nate", "nate"), ("N.A.T.E.", "Nate", "nate"),
+                                                       ("her name is Z O E", "Zoe", "zoe")])
+def test_a_spelled_name_is_learned_as_the_word_it_spells(tmp_path, line, surface, word):
+    """A name spelled letter by letter is the joined word, written as a name."""
+    agent = _at_name_prompt(tmp_path)
+    response = agent.respond(line)
+    assert [(x.surface, x.words) for x in response.learned] == [(surface, (word,))]

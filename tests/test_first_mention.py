@@ -54,12 +54,16 @@ def test_an_unknown_word_that_cannot_be_a_name_is_not_asked_for_at_once(tmp_path
 
 
 @pytest.mark.parametrize("answer", ["yes", "yep, that's it", "yes please"])
-def test_yes_to_the_name_said_back_is_that_name(tmp_path: Path, answer: str) -> None:
-    """"I don't know Yusuf yet. Please write their name ..." — "yes": the robot learns Yusuf."""
+def test_yes_to_the_name_said_back_is_no_name(tmp_path: Path, answer: str) -> None:
+    """"I don't know Yusuf yet. Please write their name ..." — "yes": no name (the robot's guess may
+    be any unknown words of the request); the robot asks again, and the name typed is learned."""
     agent = Agent(tmp_path / "ws", seed=0)
     agent.start()
     assert agent.respond("could you bring a coffee to Yusuf").action == "augment-recipient"
     reply = agent.respond(answer)
+    assert reply.action == "augment-recipient" and "not a name" in reply.text, reply.text
+    assert agent.learned == []
+    reply = agent.respond("Yusuf")
     assert reply.text.startswith("Thank you, now I know Yusuf."), reply.text
     assert [x.identifier for x in agent.learned] == ["yusuf"]
 

@@ -66,7 +66,9 @@ HOSTILE = [
     ('a") . item(evil). name(evil, "', 'a") . item(evil). name(evil, "', None),
     ("back\\slash\\", "back\\slash\\", None),
     ("% comment", "% comment", None),
-    ("alice\nitem(evil).", "alice item(evil).", None),
+    ("alice\nitem(evil).", None, "a line break"),  # a name is one line of data
+    ("Zo\te", None, "a tab"),  # a tab inside is a paste of two fields, not a space typed
+    ("\tNate\u00a0 Smith\r\n", "Nate Smith", None),  # white space at the ends goes, spaces inside become one
     ('#include "/etc/passwd".', '#include "/etc/passwd".', None),
     ("#script (python) import os #end.", "#script (python) import os #end.", None),
     (":- recipient(X).", ":- recipient(X).", None),
