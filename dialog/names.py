@@ -84,20 +84,31 @@ class NameAnswer:
 
 # --------------------------------------------------------------------------- spelled names
 
-#: Two or more single letters, each apart from the next by spaces, hyphens or dots, standing alone
-#: ("z o e", "Z-O-E", "N.A.T.E."; not the "a" of "a coffee", nor the "J" of "Mary J Blige").
+#: Single letters standing alone, each apart from the next by spaces, hyphens or dots: two or more
+#: with a hyphen or a dot between them ("Z-O-E", "N.A.T.E.", "e-d"), three or more with spaces only
+#: ("z o e"; "with a y" says how a name is spelled, it is no name). Never the "a" of "a coffee", nor
+#: the "J" of "Mary J Blige".
 _SPELLED = re.compile(r"(?<![\w'’-])[^\W\d_](?:(?:\s*[.-]\s*|\s+)[^\W\d_])+\.?(?![\w'’-])")
+
+
+def _spelled(match: re.Match[str]) -> str:
+    run = match.group(0)
+    letters = [ch for ch in run if ch.isalpha()]
+    if len(letters) < 3 and not any(ch in ".-" for ch in run.rstrip(".")):
+        return run
+    return "".join(letters).lower()
 
 
 def join_spelled(text: str) -> str:
     """``text`` with each name spelled out letter by letter written as the word it spells, in lower
-    case (spelling says no case): a run of two or more single letters apart by spaces, hyphens or
-    dots.
+    case (spelling says no case).
 
     >>> join_spelled("Z-O-E"), join_spelled("her name is n a t e"), join_spelled("N.A.T.E."), join_spelled("a coffee")
     ('zoe', 'her name is nate', 'nate', 'a coffee')
+    >>> join_spelled("Priya, with a y"), join_spelled("Mary J Blige"), join_spelled("E-D")
+    ('Priya, with a y', 'Mary J Blige', 'ed')
     """
-    return _SPELLED.sub(lambda m: "".join(ch for ch in m.group(0) if ch.isalpha()).lower(), text)
+    return _SPELLED.sub(_spelled, text)
 
 
 # --------------------------------------------------------------------------- the fallback: stripped words
