@@ -281,13 +281,14 @@ _ROLE_WORD = re.compile(r"[^\W\d_]+(?:-[^\W\d_]+)*\Z")
 def normalize_role_phrase(text: str) -> str:
     """Return the stored form of a role phrase or raise :class:`~kb.errors.UnsafeNameError`.
 
-    The phrase is NFKC-normalised and its white space collapsed, like a name; then every
+    The phrase is NFKC-normalised and its spaces collapsed, like a name (a tab or a line break
+    inside is refused, as in a name: :func:`character_problem`); then every
     word must be letters with at most single inner hyphens. Digits, apostrophes, quotes,
     brackets, dots, ``%``, ``:`` and every other sign are refused, so the phrase can be
     neither ASP nor lexicon syntax (whether a word is a function word of the language is
     for the layer that knows the lexicon to decide).
 
-    >>> normalize_role_phrase("  Lab\tSupervisor ")
+    >>> normalize_role_phrase("  Lab  Supervisor ")
     'Lab Supervisor'
     >>> normalize_role_phrase("co-pilot")
     'co-pilot'

@@ -213,7 +213,7 @@ HOSTILE_ROLES = [
     ('x :- y', "letters, spaces"),
     ('"quoted"', "letters, spaces"),
     ("% comment", "letters, spaces"),
-    ("boss\nrecipient(evil).", "letters, spaces"),
+    ("boss\nrecipient(evil).", "a line break"),
     ("#include x", "letters, spaces"),
     ("agent 007", "letters, spaces"),
     ("boss_man", "letters, spaces"),

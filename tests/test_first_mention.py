@@ -66,6 +66,10 @@ def test_yes_to_the_name_said_back_is_no_name(tmp_path: Path, answer: str) -> No
     reply = agent.respond("Yusuf")
     assert reply.text.startswith("Thank you, now I know Yusuf."), reply.text
     assert [x.identifier for x in agent.learned] == ["yusuf"]
+    # the re-solve after the name runs in a thread: end it, or it slows the parser of the next test
+    # past its time budget
+    agent.abandon()
+    agent.finish_background()
 
 
 def test_a_questioning_yes_at_the_name_prompt_is_no_name(tmp_path: Path) -> None:

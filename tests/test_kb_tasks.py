@@ -190,7 +190,7 @@ HOSTILE_PHRASES = [
     ("boss :: evil:pe", "letters, spaces"),
     ("% comment", "letters, spaces"),
     ("#include x", "letters, spaces"),
-    ("boss\nrecipient(evil).", "letters, spaces"),
+    ("boss\nrecipient(evil).", "a line break"),
     ("back\\slash", "letters, spaces"),
     ("007", "letters, spaces"),
     ("boss_man", "letters, spaces"),
@@ -215,10 +215,11 @@ def test_hostile_role_phrases_are_refused(phrase: str, fragment: str) -> None:
 
 @pytest.mark.parametrize(
     ("phrase", "stored"),
-    [("lab supervisor", "lab supervisor"), ("  PR\tDirector ", "PR Director"), ("co-pilot", "co-pilot"), ("Ärztin", "Ärztin")],
+    [("lab supervisor", "lab supervisor"), ("\t PR  Director \n", "PR Director"), ("co-pilot", "co-pilot"), ("Ärztin", "Ärztin")],
 )
 def test_role_phrases_accepted(phrase: str, stored: str) -> None:
-    """Letters (any script), single spaces and inner hyphens are a role phrase; white space is collapsed."""
+    """Letters (any script), single spaces and inner hyphens are a role phrase; white space at the ends
+    goes and spaces inside are collapsed (a tab inside is refused, as in a name: test_kb_names)."""
     assert normalize_role_phrase(phrase) == stored
 
 
