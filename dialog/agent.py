@@ -111,6 +111,30 @@ __all__ = [
 _RESERVATIONS = frozenset({"but", "except", "although", "though", "however", "only"})
 
 
+def _answer_word(token: str) -> bool | None:
+    """Whether the parser token ``token`` says yes (``True``) or no (``False``) by itself: an answer
+    word (:data:`dialog.observe.ANSWER_WORDS`) or a slip in one ("yse", "yess", "yesss", "nopr"),
+    else ``None``. A slip is one edit from an answer word of three letters or more, after repeated
+    letters are taken as one, in a token that is no English word itself ("yet" is not "yes").
+
+    >>> [_answer_word(w) for w in ("yes", "yse", "yesss", "nope", "yet", "coffee", "to")]
+    [True, True, True, False, None, None, None]
+    """
+    for answer in (False, True):
+        if token in ANSWER_WORDS[answer]:
+            return answer
+    from ccgparse.correction import edit_distance, word_zipf
+
+    if len(token) < 2 or not token.isalpha() or word_zipf(token) >= 3.0:
+        return None
+    squeezed = re.sub(r"(.)\1+", r"\1", token)
+    for answer in (False, True):
+        for word in sorted(ANSWER_WORDS[answer]):
+            if len(word) >= 3 and (squeezed == word or edit_distance(squeezed, word, 1) <= 1 or edit_distance(token, word, 1) <= 1):
+                return answer
+    return None
+
+
 class AgentError(DialogError, RuntimeError):
     """The agent cannot go on (e.g. ``respond`` after the dialog ended, or a broken workspace)."""
 
@@ -1061,15 +1085,16 @@ class Agent:
 
     @staticmethod
     def _yes_no(line: str) -> bool | None:
-        """A yes (True) or a no (False) in ``line`` by its words; a no word wins ("not right").
+        """A yes (True) or a no (False) in ``line`` by its words (a slip in one counts,
+        :func:`_answer_word`); a no word wins ("not right").
 
         Neither (``None``) when the yes is asked back ("yes?") or comes with a reservation that says
         more ("yes but bring a coke", "yes, except to carol"): what follows is read on its own."""
         words = backends.tokenize(line)
-        tokens = set(words)
-        if tokens & ANSWER_WORDS[False]:
+        answers = {_answer_word(w) for w in words}
+        if False in answers:
             return False
-        if tokens & ANSWER_WORDS[True]:
+        if True in answers:
             if line.rstrip().endswith("?"):
                 return None
             cut = next((i for i, w in enumerate(words) if w in _RESERVATIONS), None)
@@ -1082,13 +1107,13 @@ class Agent:
         """The answer to "Is that right?": yes ends the dialog confirmed, no reopens it."""
         answer = None if act is not None else self._yes_no(line)
         # What the answer says as a whole request: "no, it is for bob" corrects the report, and
-        # "bring coffee to alice" again is a yes (the same request) or a no (another one).
+        # "a coke" names another request (a no and a correction). Only a yes word is a yes: a line
+        # that says again what the report says ("coffee", "to", "bring") is asked about again.
         said = self._as_request(line) if act is None and answer is not True else None
         restated = ""
         if answer is None and said is not None:
-            answer = self._same_request(asked.request, said)
-            if answer is not None:
-                restated = "; the answer restates the request" if answer else "; the answer names another request"
+            if self._same_request(asked.request, said) is False:
+                answer, restated = False, "; the answer names another request"
         if answer is None:
             self._check_attempts += 1
             if self._check_attempts >= self.params.max_name_attempts or len(self.turns) + 1 >= self.params.max_turns:
@@ -1107,8 +1132,11 @@ class Agent:
             self._request = asked.request
             text = self._line("report_confirmed", "Great, I will do that.")
             return self._response(text, note=f"the user confirmed {asked.request}{restated}"), {"kb_changes": []}
-        self.manager.reopen(asked.request)
+        kept = self._uncorrected(asked.request, said)
+        self.manager.reopen(asked.request, kept=kept)
         note = f"the user said {asked.request} is not right{restated}; the dialog goes on"
+        if kept:
+            note += f"; {', '.join(kept)} as reported"
         observations: tuple[Observation, ...] = ()
         if said is not None and said.reading is not None and said.observations:
             observations = said.observations
@@ -1116,6 +1144,21 @@ class Agent:
             note += f"; {said.note}"
         text = self._next(self._line("report_denied", "Sorry, let me get it right."))
         return self._response(text, note=note, observations=observations), {"kb_changes": []}
+
+    def _uncorrected(self, request: Request, said: Interpretation | None) -> tuple[str, ...]:
+        """The slots of the denied ``request`` that the correction ``said`` leaves as they were: "no
+        wait, a coke" corrects the item, so the task and the person stand; "no, I meant bob" corrects
+        the person. Empty when the answer names no other value (a plain "no": every value is doubted)."""
+        values = said.values if said is not None and said.reading is not None else None
+        if values is None:
+            return ()
+        named = dict(values.slots())
+        if values.speaker and values.recipient is None and self.speaker is not None:
+            named["recipient"] = self.speaker
+        if not any(getattr(request, slot, None) != value for slot, value in named.items()):
+            return ()
+        return tuple(slot for slot in ("task", "item", "recipient")
+                     if getattr(request, slot, None) is not None and slot not in named)
 
     def _as_request(self, line: str) -> Interpretation | None:
         """``line`` read as an answer to the whole request (``None``: it does not parse)."""
@@ -1282,10 +1325,9 @@ class Agent:
         p = self.params
         if no_information:
             return self._name_refused(kind, "you do not know the name", dont_know=True)
-        heard = self._heard_name(kind)
-        if heard is not None and self._plain_yes(line):
-            # "yes" to "I don't know Nate yet. Please write their name ...": the name said back is it
-            line = heard
+        # A bare "yes" to "I don't know Nate yet. Please write their name ..." is no name: the robot's
+        # guess of it may be any unknown words of the request ("apporte un café"), so only a name
+        # the person writes is learned.
         read = read_name_answer(line, self.grammar, kind=kind, fillers=p.name_fillers, trailers=p.name_trailers,
                                 max_words=p.max_name_words)
         if read.kind == "dont_know":
@@ -1386,17 +1428,6 @@ class Agent:
         text = self.templates.data.get(key, default)
         text = text if isinstance(text, str) else default
         return text.format_map({"word": asked.surface, "known": self.templates.say(asked.value)})
-
-    @staticmethod
-    def _plain_yes(line: str) -> bool:
-        """Whether ``line`` only says yes ("yes", "yep, that's it", "yes please"), not asking ("yes?")."""
-        from ccgparse import tokenize
-        from dialog.observe import ANSWER_WORDS
-
-        tokens = tokenize(line)
-        rest = {"that", "thats", "s", "it", "is", "please", "the", "name", "spelling"}
-        return (bool(tokens) and not line.rstrip().endswith("?") and any(t in ANSWER_WORDS[True] for t in tokens)
-                and all(t in ANSWER_WORDS[True] or t in rest for t in tokens))
 
     def _heard_name(self, kind: str) -> str | None:
         """The unknown word that made the robot ask for the ``kind``'s name, as it would be written
@@ -1666,14 +1697,35 @@ class Agent:
                 self.workspace, self._first_utterance, request, self.transcript_path,
                 corrected=self._first_line_corrected(request),
                 # a kind the robot asked a name for and learned none of: the first line's words for it
-                # were someone or something unknown to the robot, whatever value the dialog ended with
-                unnamed=frozenset(self._unnamed | {k for k in self._asked_names if not any(x.kind == k for x in self.learned)}),
+                # were someone or something unknown to the robot, whatever value the dialog ended with;
+                # so were they when the person never named the value the dialog ended with
+                unnamed=frozenset(self._unnamed | {k for k in self._asked_names if not any(x.kind == k for x in self.learned)}
+                                  | self._never_named(request)),
             )
         except Exception as exc:  # a report must stand whatever learning does
             self.learning = None
             self.validation = f"{self.validation or ''} (not learned: {type(exc).__name__}: {exc})".strip()
             return ()
         return tuple(str(statement) for statement in getattr(self.learning, "added", ()))
+
+    def _never_named(self, request: Request) -> frozenset[str]:
+        """The entity slots of the confirmed ``request`` whose value the person never named: the dialog
+        heard a word it did not know there (an unknown-entity observation of the slot), and the value
+        came only from yeses to the robot's own guesses ("Is this for Dave?"). What the first line
+        said there is then no word for that value: a person who says yes to everything would
+        otherwise teach "ximena" as a word for Dave."""
+        from dialog.model import DialogObservation
+
+        evidence = self.manager.evidence
+        out = set()
+        for slot in ("item", "recipient"):
+            value = getattr(request, slot, None)
+            if value is None or not any(e.plus == DialogObservation("value", slot, UNKNOWN) for e in evidence):
+                continue
+            heard = DialogObservation("value", slot, value)
+            if not any(e.weight > 0.0 and e.observation == heard for e in evidence):
+                out.add(slot)
+        return frozenset(out)
 
     def _first_line_corrected(self, request: Request) -> bool:
         """True when the first request's reading gave a task, item or recipient that the confirmed

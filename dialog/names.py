@@ -18,7 +18,12 @@
   it is hiroshi");
 * ``"refused"``: what is no name, with the reason from the one list of never-names
   (:func:`kb.names.is_refused_name`, ``grammars/default/not_names.txt``) or from
-  :func:`dialog.observe.name_problem`.
+  :func:`dialog.observe.name_problem`; an answer holding a character no name may hold (a tab or
+  a line break inside, a control or format character: :func:`kb.names.character_problem`, the
+  KB's own rule) is refused as a whole, before it is read.
+
+A name spelled out letter by letter ("Z-O-E", "z o e", "N.A.T.E.") is read as the word it spells
+(``zoe``, ``nate``): :func:`join_spelled`.
 
 The reader knows words and the grammar, not the KB: whether a name is a known entity (of the
 asked kind or another) is the agent's to check, with the dialog's models.
@@ -35,12 +40,13 @@ from typing import Any, Literal, TypeGuard
 from ccgparse import tokenize
 from ccgparse.logic import Application, Constant, Lambda, Variable
 from dialog.observe import name_problem, opens_with_dont_know, utterance_act
-from kb.names import is_refused_name, is_stray_word, stands_for_nothing
+from kb.names import character_problem, is_refused_name, is_stray_word, stands_for_nothing
 
 __all__ = [
     "ALIAS_PREDICATE",
     "NameAnswer",
     "extract_name",
+    "join_spelled",
     "read_name_answer",
 ]
 
@@ -74,6 +80,35 @@ class NameAnswer:
     target: str = ""
     reason: str = ""
     how: str = ""
+
+
+# --------------------------------------------------------------------------- spelled names
+
+#: Single letters standing alone, each apart from the next by spaces, hyphens or dots: two or more
+#: with a hyphen or a dot between them ("Z-O-E", "N.A.T.E.", "e-d"), three or more with spaces only
+#: ("z o e"; "with a y" says how a name is spelled, it is no name). Never the "a" of "a coffee", nor
+#: the "J" of "Mary J Blige".
+_SPELLED = re.compile(r"(?<![\w'’-])[^\W\d_](?:(?:\s*[.-]\s*|\s+)[^\W\d_])+\.?(?![\w'’-])")
+
+
+def _spelled(match: re.Match[str]) -> str:
+    run = match.group(0)
+    letters = [ch for ch in run if ch.isalpha()]
+    if len(letters) < 3 and not any(ch in ".-" for ch in run.rstrip(".")):
+        return run
+    return "".join(letters).lower()
+
+
+def join_spelled(text: str) -> str:
+    """``text`` with each name spelled out letter by letter written as the word it spells, in lower
+    case (spelling says no case).
+
+    >>> join_spelled("Z-O-E"), join_spelled("her name is n a t e"), join_spelled("N.A.T.E."), join_spelled("a coffee")
+    ('zoe', 'her name is nate', 'nate', 'a coffee')
+    >>> join_spelled("Priya, with a y"), join_spelled("Mary J Blige"), join_spelled("E-D")
+    ('Priya, with a y', 'Mary J Blige', 'ed')
+    """
+    return _SPELLED.sub(_spelled, text)
 
 
 # --------------------------------------------------------------------------- the fallback: stripped words
@@ -326,6 +361,10 @@ def read_name_answer(
     'Priya'
     """
     text = unicodedata.normalize("NFKC", text if isinstance(text, str) else "")
+    odd = character_problem(text)
+    if odd is not None:
+        return NameAnswer("refused", reason=odd)
+    text = join_spelled(text)
     tokens = tokenize(text)
     if utterance_act(text) == "no_information":
         return NameAnswer("dont_know", reason="you do not know the name")
