@@ -146,7 +146,7 @@ def entropy_threshold(n_items: int) -> float:
     ``H = ln |S|`` for the paper's domains, so the first turn asks for the whole request.
 
     >>> round(entropy_threshold(4), 4)
-    2.386
+    2.3858
     """
     return 0.40358 * n_items + 0.771449
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import doctest
 import math
 
 import numpy as np
@@ -437,3 +438,11 @@ def test_an_unknown_word_that_is_part_of_the_learned_name_counts_for_it():
     m2.observe([Observation(d.ask("item"), d.none, plus_observation=unknown_item, weight=0.0)], unknown_words=("latte",))
     m2.augment("item", "flat_white", d2, k2, report_policy(d2), words=("flat", "white"))
     assert d2.marginal(m2.belief, "item")["flat_white"] == pytest.approx(0.8)
+
+
+def test_doctests() -> None:
+    """The examples in dialog.manager run as written (h at 4 items: 0.40358 * 4 + 0.771449 = 2.385769)."""
+    import dialog.manager as manager
+
+    result = doctest.testmod(manager)
+    assert result.attempted > 0 and result.failed == 0
