@@ -88,16 +88,18 @@ def _init(workspace: str) -> None:
     _STATE["recognizer"] = Recognizer.for_workspace(grammar, workspace)
 
 
-def _job(job: tuple[int, str, str, tuple[str, str, str], int]) -> list[dict[str, Any]]:
+def _job(job: tuple[int, str, str, tuple[str, str, str], int, tuple[str, ...]]) -> list[dict[str, Any]]:
     from dialog.speech import Voice, add_noise, synthesize
 
-    index, voice, text, expected, seed = job
+    index, voice, text, expected, seed, wanted = job
     name, speed = voice.rsplit("@", 1)
     grammar, recognizer = _STATE["grammar"], _STATE["recognizer"]
     clean = synthesize(text, Voice(name, int(speed)))
     reference = list(grammar.parse(text).tokens)
     out = []
     for k, (condition, snr) in enumerate(CONDITIONS):
+        if condition not in wanted:
+            continue
         audio = clean if snr is None else add_noise(clean, snr, np.random.default_rng([seed, index, VOICES.index(voice) if voice in VOICES else 99, k]))
         heard = recognizer.recognize(audio)
         best = heard.best.text if heard.best else ""
@@ -119,6 +121,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--voices", nargs="+", default=list(VOICES), help="espeak-ng voices as NAME@WPM")
     parser.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the noise")
+    parser.add_argument("--conditions", nargs="+", choices=[c for c, _ in CONDITIONS], default=[c for c, _ in CONDITIONS],
+                        help="which of clean, '20 dB' and '10 dB' to run (default: all three)")
     parser.add_argument("--json", action="store_true")
     parser.add_argument("--errors", type=Path, help="write every misrecognized command here (JSON lines)")
     args = parser.parse_args(argv)
@@ -134,12 +138,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     results: list[dict[str, Any]] = []
     with tempfile.TemporaryDirectory() as workspace:
         prepare(grammar, workspace)  # once, before the workers read it
-        jobs = [(i, v, text, expected, args.seed) for v in args.voices for i, (text, expected) in enumerate(rows)]
+        jobs = [(i, v, text, expected, args.seed, tuple(args.conditions)) for v in args.voices for i, (text, expected) in enumerate(rows)]
         with ProcessPoolExecutor(args.jobs, initializer=_init, initargs=(workspace,)) as pool:
             for chunk in tqdm(pool.map(_job, jobs, chunksize=4), total=len(jobs), desc="speech", file=sys.stderr):
                 results.extend(chunk)
     table = []
     for condition, _ in CONDITIONS:
+        if condition not in args.conditions:
+            continue
         for voice in [*args.voices, "all"]:
             part = [r for r in results if r["condition"] == condition and voice in ("all", r["voice"])]
             table.append({

@@ -540,6 +540,8 @@ class Agent:
         self._request: Request | None = None
         self._first_utterance: str | None = None
         self._line_now = ""  # the line being answered
+        self._heard_weight: float | None = None  # a spoken line's weight, from its confidence (respond_heard)
+        self._heard_alternatives: tuple[tuple[str, float], ...] = ()  # its other hypotheses, relative weights
         self.validation: str | None = None
         self.learning: Any = None
         self._words_learned: tuple[str, ...] = ()  # statements kept at the end, before the word question
@@ -563,8 +565,8 @@ class Agent:
     def _full_weight(self) -> float:
         """The weight of a typed answer read in full (``typed_weight``). The shipped fitted model was
         fitted on simulated people who mishear and mistype more than a person typing does, so it is
-        applied over either noise model."""
-        return self.params.typed_weight
+        applied over either noise model. A spoken line's comes from its confidence instead (:meth:`respond_heard`)."""
+        return self.params.typed_weight if self._heard_weight is None else self._heard_weight
 
     @property
     def pending(self) -> Decision | SpeakerQuestion | ReportCheck | AliasQuestion | WordCheck | None:
@@ -864,6 +866,61 @@ class Agent:
             }
         )
         return response
+
+    def respond_heard(self, hypotheses: Sequence[tuple[str, float]], *, trust: float = 0.9) -> Response:
+        """The robot's reply to a spoken line: the recognizer's n-best ``hypotheses``, ``(text,
+        confidence)`` pairs, best first (after rescoring), confidences summing to at most 1.
+
+        The best hypothesis is answered as :meth:`respond` answers a typed line, but its
+        observations weigh ``min(1, confidence / trust)`` instead of ``typed_weight``: at full
+        confidence the dialog model's own observation accuracy (which is speech-grade; typed
+        words are trusted more), below ``trust`` weaker evidence, and a value heard only so is
+        confirmed before it is reported (a misheard name costs a confirming question, not a
+        wrong report). Where the robot asked for the request or a slot,
+        the other hypotheses' readings are observed too, each at its confidence relative to the
+        best's (``b'(s) ∝ b(s) · Π O(s, a, z_i)^w_i``): a runner-up keeps some belief on what it
+        heard. No hypothesis is the empty line.
+
+        Raises:
+            AgentError: before :meth:`start` or after the dialog ended.
+            ValueError: for a confidence outside ``[0, 1]`` or a ``trust`` outside ``(0, 1]``.
+        """
+        if not 0 < trust <= 1:
+            raise ValueError(f"trust: expected a number in (0, 1], found {trust}")
+        for text, confidence in hypotheses:
+            if not 0 <= confidence <= 1:
+                raise ValueError(f"hypothesis {text!r}: confidence expected in [0, 1], found {confidence}")
+        if not hypotheses:
+            return self.respond("")
+        best, confidence = hypotheses[0]
+        self._heard_weight = min(1.0, confidence / trust)
+        if confidence > 0:
+            self._heard_alternatives = tuple((t, min(1.0, c / confidence)) for t, c in hypotheses[1:] if c > 0 and t.strip())
+        try:
+            return self.respond(best)
+        finally:
+            self._heard_weight, self._heard_alternatives = None, ()
+
+    def _alternative_observations(self, asked: Ask | Reword) -> tuple[Observation, ...]:
+        """The observations of a spoken line's other hypotheses (:meth:`respond_heard`), each weight
+        times the hypothesis's confidence relative to the best's; random draws are left out (a
+        hypothesis that reads as nothing is no evidence)."""
+        out: list[Observation] = []
+        for text, scale in self._heard_alternatives:
+            result, problem = self._parse(text)
+            if result is None or problem is not None:
+                continue
+            found = interpret(
+                asked, result, self.manager.dialog, self.rng, knowledge=self.manager.knowledge,
+                top_values=self.manager.top_values(), speaker=self.speaker, hierarchy=getattr(self.grammar, "hierarchy", None),
+                full_weight=self._full_weight,
+            )
+            out.extend(
+                dataclasses.replace(o, weight=o.weight * scale, plus_observation=None)
+                for o in found.observations
+                if not o.random and o.weight > 0
+            )
+        return tuple(out)
 
     def _parse(self, line: str) -> tuple[Any, str | None]:
         if not line.strip():
@@ -1216,7 +1273,9 @@ class Agent:
         # An answer to a question that gives nothing to observe ("a latte" to "Do you want a delivery?")
         # counts as unanswered: the manager asks another question next, not the same one for ever.
         answered = bool(interpretation.observations) or not isinstance(asked, Ask)
-        record = self.manager.observe(interpretation.observations, answered=answered, unknown_words=interpretation.unknown_words)
+        # a spoken line's other hypotheses first: the best's values are the ones left to confirm
+        heard = self._alternative_observations(asked) + interpretation.observations
+        record = self.manager.observe(heard, answered=answered, unknown_words=interpretation.unknown_words)
         note = interpretation.note if problem is None else f"{problem}; {interpretation.note}"
         if isinstance(asked, Ask) and asked.kind == "confirm" and not any(o.weight > 0 for o in interpretation.observations):
             # "latte" to "Do you want a delivery?": no yes or no was heard; if the robot asks the

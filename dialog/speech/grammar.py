@@ -31,6 +31,7 @@ from dialog.speech.errors import SpeechError, SpeechToolMissing
 from dialog.speech.pronounce import ARPABET, LETTERS, from_ipa, spelled
 
 __all__ = [
+    "CLITICS",
     "DETERMINERS",
     "PRONOUNS",
     "ModelFiles",
@@ -45,7 +46,7 @@ __all__ = [
 ]
 
 #: Bump when the files' recipe changes, so cached files made the old way are not reused.
-RECIPE = "speech-grammar-2"
+RECIPE = "speech-grammar-3"
 
 #: The semantic type whose lexeme phrases fill each slot of a frame.
 SLOT_TYPES: Mapping[str, str] = {"item": "it", "person": "pe", "room": "ro"}
@@ -55,6 +56,14 @@ DETERMINERS: tuple[str, ...] = ("", "a", "an", "the", "some")
 
 #: What ``{pronoun}`` stands for: the object pronouns a request names its recipient with.
 PRONOUNS: tuple[str, ...] = ("me", "him", "her", "us", "them")
+
+#: How the pieces of a contraction are said: the tokenizer splits "i'd" into "i d" and "alice's"
+#: into "alice s", and the letter's name ("D IY") is not what anyone says there. Also the weak
+#: form of "her" ("bring her a coffee" as "bring 'er a coffee"), which the CMU dictionary lacks.
+CLITICS: Mapping[str, tuple[tuple[str, ...], ...]] = {
+    "d": (("D",),), "ll": (("L",), ("AH", "L")), "m": (("M",),), "re": (("R",), ("ER",)),
+    "s": (("Z",), ("S",)), "t": (("T",),), "ve": (("V",), ("AH", "V")), "her": (("ER",),),
+}
 
 # How much the lexicon's words and phrases said alone weigh, against 1 for each frame: enough for
 # every word to be heard, little enough not to drown the frames' word order.
@@ -241,7 +250,8 @@ def _cmudict(path: Path) -> dict[str, list[tuple[str, ...]]]:
 def dictionary(words: Iterable[str], base: Path, *, use_espeak: bool = True) -> dict[str, tuple[tuple[str, ...], ...]]:
     """Pronunciations of ``words``: the CMU dictionary at ``base`` where it has the word, else espeak-ng's
     phonemes mapped to ARPAbet (``use_espeak``), else the word said letter by letter. A single
-    letter is also said as its name, and the clitic ``s`` ("ellen's" read as "ellen s") as /z/ and /s/.
+    letter is also said as its name, and the pieces of contractions (:data:`CLITICS`: "ellen's"
+    read as "ellen s", the ``s`` as /z/ and /s/) as they sound.
     """
     from dialog.speech.synth import espeak_available, ipa
 
@@ -252,8 +262,7 @@ def dictionary(words: Iterable[str], base: Path, *, use_espeak: bool = True) -> 
         options = list(cmu.get(word, ()))
         if word in LETTERS and LETTERS[word] not in options:
             options.append(LETTERS[word])
-        if word == "s":
-            options.extend([("Z",), ("S",)])
+        options.extend(o for o in CLITICS.get(word, ()) if o not in options)
         if not options:
             made: tuple[str, ...] = ()
             if espeak:

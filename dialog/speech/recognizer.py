@@ -10,9 +10,11 @@ scores, so near-equal rivals each get little), and the time decoding took.
 
 from __future__ import annotations
 
+import math
 import os
 import time
 import zlib
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -23,7 +25,10 @@ from dialog.speech.audio import RATE, Audio, add_noise, read_wav
 from dialog.speech.errors import AudioFormatError, SpeechToolMissing
 from dialog.speech.grammar import ModelFiles, prepare
 
-__all__ = ["Hypothesis", "Recognition", "Recognizer", "pocketsphinx_available"]
+__all__ = ["TEMPERATURE", "Hypothesis", "Recognition", "Recognizer", "pocketsphinx_available", "posteriors"]
+
+#: The default temperature of the confidences (see :class:`Recognizer`).
+TEMPERATURE = 0.01
 
 # Silence around the speech: the front end needs a few frames of it to find where speech starts and ends.
 _PAD = b"\x00\x00" * (RATE // 5)
@@ -45,10 +50,13 @@ class Hypothesis:
     Attributes:
         text: the words, lower case, separated by single spaces ("" for nothing heard).
         confidence: in [0, 1]; the confidences of a recognition's hypotheses sum to 1.
+        score: the decoder's path score, a natural logarithm (higher is better; only differences
+            between hypotheses of one utterance mean anything).
     """
 
     text: str
     confidence: float
+    score: float = 0.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -92,6 +100,12 @@ class Recognizer:
             development set, espeak-ng's en-us voice: 15 of 40 commands read right without a floor,
             31 of 40 at 30 dB). Recorded speech, already above such a floor, is barely changed.
         seed: seeds the floor's noise and the front end's dither, so decoding is reproducible.
+        temperature: the confidences are the n-best list's posteriors at this temperature,
+            ``softmax(score / temperature)``. The decoder's scores are scaled for its search,
+            not as probabilities: rivals differ by a few hundredths, so at 1 every confidence
+            is nearly equal. The default was fitted on synthesized commands of the development
+            set (``benchmarks/bench_speech.py --fit-temperature``, which maximizes the likelihood
+            of which hypothesis reads as the spoken request).
 
     Raises:
         SpeechToolMissing: when pocketsphinx is not installed.
@@ -105,9 +119,12 @@ class Recognizer:
         fallback: bool = True,
         noise_floor_db: float | None = 35.0,
         seed: int = 1,
+        temperature: float = TEMPERATURE,
     ) -> None:
         if nbest < 1:
             raise ValueError(f"nbest: expected 1 or more, found {nbest}")
+        if not temperature > 0:
+            raise ValueError(f"temperature: expected a positive number, found {temperature}")
         try:
             import pocketsphinx
         except ImportError:
@@ -117,6 +134,7 @@ class Recognizer:
         self.fallback = fallback
         self.noise_floor_db = noise_floor_db
         self.seed = seed
+        self.temperature = temperature
         self._ps = pocketsphinx
         self._decoder = self._make(str(files.language_model), str(files.dictionary))
         self._generic: object | None = None
@@ -155,23 +173,24 @@ class Recognizer:
         best = d.hyp()  # type: ignore[attr-defined]
         if best is None or not best.hypstr.strip():
             return ()
+        # pocketsphinx gives a path score as a probability-like number; its logarithm is the score
         scores: dict[str, float] = {}
         for i, h in enumerate(d.nbest()):  # type: ignore[attr-defined]
             if i >= 10 * self.nbest:
                 break
-            if h is None:  # the n-best search can end in an empty entry
+            if h is None or not h.score > 0:  # the n-best search can end in an empty entry
                 continue
             text = _clean(h.hypstr)
-            if text and h.score > scores.get(text, 0.0):
-                scores[text] = float(h.score)
+            score = math.log(h.score)
+            if text and score > scores.get(text, -math.inf):
+                scores[text] = score
         top = _clean(best.hypstr)
         # the best path leads even when the n-best search ranks it otherwise
-        lead = max(scores.values(), default=1.0) or 1.0
-        scores[top] = max(scores.get(top, 0.0), lead)
+        lead = max(scores.values(), default=0.0)
+        scores[top] = max(scores.get(top, -math.inf), lead)
         ranked = [top] + sorted((t for t in scores if t != top), key=lambda t: (-scores[t], t))
         kept = ranked[: self.nbest]
-        total = sum(scores[t] for t in kept)
-        return tuple(Hypothesis(t, scores[t] / total if total > 0 else 1.0 / len(kept)) for t in kept)
+        return tuple(Hypothesis(t, c, scores[t]) for t, c in zip(kept, posteriors([scores[t] for t in kept], self.temperature)))
 
     def recognize(self, audio: Audio) -> Recognition:
         """What was said in ``audio``.
@@ -196,6 +215,25 @@ class Recognizer:
             OSError: for a file that cannot be read.
         """
         return self.recognize(read_wav(Path(path)))
+
+
+def posteriors(scores: Sequence[float], temperature: float) -> tuple[float, ...]:
+    """``softmax(score / temperature)`` of log ``scores``: non-negative, summing to 1.
+
+    >>> [round(p, 3) for p in posteriors([0.0, -0.01], 0.01)]
+    [0.731, 0.269]
+
+    Raises:
+        ValueError: for a temperature that is not positive.
+    """
+    if not temperature > 0:
+        raise ValueError(f"temperature: expected a positive number, found {temperature}")
+    if not scores:
+        return ()
+    top = max(scores)
+    weights = [math.exp((s - top) / temperature) for s in scores]
+    total = sum(weights)
+    return tuple(w / total for w in weights)
 
 
 def _clean(text: str) -> str:

@@ -1,0 +1,126 @@
+"""Speech in the dialog: the n-best rescored by parse, and recognition confidence tempering the belief.
+
+None of these tests needs pocketsphinx or espeak-ng: they start from recognitions as the
+recognizer returns them (:class:`dialog.speech.Recognition` values written out here).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import pytest
+
+import lexicon
+from dialog.agent import Agent
+from dialog.speech import Hypothesis, Recognition
+from dialog.speech.recognizer import posteriors
+from dialog.speech.rescore import parse_rank, rescore
+
+PARAMS = {"policy": "report"}
+
+
+@pytest.fixture(scope="module")
+def grammar() -> lexicon.Grammar:
+    return lexicon.load_default()
+
+
+def test_posteriors_are_a_softmax_at_the_temperature() -> None:
+    """Scores 0, -0.02, -0.04 at temperature 0.02 weigh 1, e^-1, e^-2 (sum 1.5032): 0.6652,
+    0.2447, 0.0900; at a high temperature they tend to equal shares."""
+    got = posteriors([0.0, -0.02, -0.04], 0.02)
+    total = 1 + math.exp(-1) + math.exp(-2)
+    assert got == pytest.approx((1 / total, math.exp(-1) / total, math.exp(-2) / total))
+    assert got[0] == pytest.approx(0.6652, abs=1e-4)
+    assert posteriors([0.0, -0.02], 1e6) == pytest.approx((0.5, 0.5))
+    with pytest.raises(ValueError, match="temperature"):
+        posteriors([0.0], 0.0)
+
+
+@pytest.mark.parametrize(
+    ("text", "request_expected", "rank"),
+    [
+        ("bring coffee to alice", True, 3),  # a reading, every word used, a task
+        ("bring coffee to lab is", True, 2),  # "is" skipped
+        ("bring coffee to alice", False, 2),  # no request expected: no step for the task
+        ("yes", False, 2),
+        ("the the", True, 0),  # no reading
+        ("", True, 0),
+    ],
+)
+def test_parse_rank_counts_what_the_parse_achieved(grammar: lexicon.Grammar, text: str, request_expected: bool, rank: int) -> None:
+    """One step for a reading, one for using every word, one for a task where a request is asked for."""
+    assert parse_rank(grammar, text, request=request_expected) == rank
+
+
+def test_a_hypothesis_that_parses_to_a_full_request_is_moved_first(grammar: lexicon.Grammar) -> None:
+    """Confidences 0.5, 0.3, 0.2 with parse ranks 2, 3, 0 and a bonus of 3 weigh 0.5·e^6 = 201.71,
+    0.3·e^9 = 2430.92 and 0.2: the full request leads with 2430.92 / 2632.83 = 0.9233."""
+    heard = Recognition(
+        (Hypothesis("bring coffee to lab is", 0.5), Hypothesis("bring coffee to alice", 0.3), Hypothesis("the the", 0.2)),
+        "domain", 1.5, 0.5,
+    )
+    got = rescore(heard, grammar, bonus=3.0)
+    assert [h.text for h in got.hypotheses] == ["bring coffee to alice", "bring coffee to lab is", "the the"]
+    total = 0.5 * math.exp(6) + 0.3 * math.exp(9) + 0.2
+    assert [h.confidence for h in got.hypotheses] == pytest.approx([0.3 * math.exp(9) / total, 0.5 * math.exp(6) / total, 0.2 / total])
+    assert got.hypotheses[0].confidence == pytest.approx(0.9233, abs=1e-4)
+    # a bonus of 0 keeps the recognizer's order and confidences
+    assert rescore(heard, grammar, bonus=0.0) == heard
+
+
+def test_a_sure_hearing_is_the_models_own_evidence(tmp_path: Path) -> None:
+    """Heard with confidence 1 (above the trust of 0.9), "bring coffee to alice" gives the typed
+    line's observations at weight 1, the dialog model's own (speech-grade) accuracy, where typed
+    words weigh ``typed_weight`` (2 in the shipped agent.yaml): typed, the robot reports at once;
+    heard, it first confirms the recipient, yet no value is weaker evidence (unconfirmed)."""
+    typed = Agent(tmp_path / "typed", params=PARAMS, seed=0)
+    typed.start()
+    spoken = Agent(tmp_path / "spoken", params=PARAMS, seed=0)
+    spoken.start()
+    assert typed.params.typed_weight == 2.0
+    a = typed.respond("bring coffee to alice")
+    b = spoken.respond_heard([("bring coffee to alice", 1.0)])
+    assert a.observations == b.observations
+    assert a.action == "report-delivery-coffee-alice" and b.action == "confirm-recipient-alice"
+    assert spoken.manager.unconfirmed == frozenset()
+
+
+def test_an_unsure_hearing_costs_a_confirming_question_not_a_report(tmp_path: Path) -> None:
+    """Heard with confidence 0.5 (weight 0.5 / 0.9 < 1), the same words are weaker evidence: their
+    values are unconfirmed, and the robot asks before it reports."""
+    agent = Agent(tmp_path / "ws", params=PARAMS, seed=0)
+    agent.start()
+    r = agent.respond_heard([("bring coffee to alice", 0.5), ("bring coffee to ellen", 0.3)])
+    assert not r.done and not r.action.startswith("report")
+    assert ("recipient", "alice") in agent.manager.unconfirmed
+
+
+def test_a_runner_up_keeps_belief_on_what_it_heard(tmp_path: Path) -> None:
+    """The second hypothesis's reading is observed at its relative confidence: after hearing alice
+    (0.5) over ellen (0.4), ellen's marginal is higher than after hearing alice alone at 0.5."""
+    marginals = []
+    for hypotheses in ([("bring coffee to alice", 0.5)], [("bring coffee to alice", 0.5), ("bring coffee to ellen", 0.4)]):
+        agent = Agent(tmp_path / f"ws{len(hypotheses)}", params=PARAMS, seed=0)
+        agent.start()
+        agent.respond_heard(hypotheses)
+        d = agent.manager.dialog
+        marginals.append(d.marginal(agent.manager.belief, "recipient"))
+    alone, both = marginals
+    assert both["ellen"] > alone["ellen"]
+    assert both["alice"] > both["ellen"]  # the best hypothesis still leads
+
+
+@pytest.mark.parametrize(
+    ("hypotheses", "trust", "message"),
+    [
+        ([("bring coffee to alice", 1.5)], 0.9, "confidence expected in"),
+        ([("bring coffee to alice", 0.5)], 0.0, "trust: expected"),
+    ],
+)
+def test_bad_hypotheses_are_refused(tmp_path: Path, hypotheses: list[tuple[str, float]], trust: float, message: str) -> None:
+    """A confidence outside [0, 1] or a trust outside (0, 1] is a ValueError naming it."""
+    agent = Agent(tmp_path / "ws", params=PARAMS, seed=0)
+    agent.start()
+    with pytest.raises(ValueError, match=message):
+        agent.respond_heard(hypotheses, trust=trust)
