@@ -8,9 +8,11 @@ generator), the table prints
 
 * WER: word error rate of the best hypothesis against the command's tokens (the parser's tokens,
   so "ellen's" is "ellen s"), edits over reference words, summed over the set;
-* exact: the share of commands whose best hypothesis parses to the request written beside it
-  (task, item, recipient, compared as ``tests/test_lexicon_commands.py`` does), beside the typed
-  accuracy, the same comparison on the typed command;
+* exact: the share of commands whose best hypothesis, after the n-best is rescored by parse
+  (:func:`dialog.speech.rescore.rescore`), parses to the request written beside it (task, item,
+  recipient, compared as ``tests/test_lexicon_commands.py`` does), beside the typed accuracy, the
+  same comparison on the typed command; *first* is the same for the recognizer's own first
+  hypothesis, before rescoring, and *conf* the mean confidence of the best after rescoring;
 * n-best: the share where some hypothesis of the n-best list parses to it;
 * RTF: decoding time over audio time (below 1 is faster than real time), per worker process.
 
@@ -90,6 +92,7 @@ def _init(workspace: str) -> None:
 
 def _job(job: tuple[int, str, str, tuple[str, str, str], int, tuple[str, ...]]) -> list[dict[str, Any]]:
     from dialog.speech import Voice, add_noise, synthesize
+    from dialog.speech.rescore import rescore
 
     index, voice, text, expected, seed, wanted = job
     name, speed = voice.rsplit("@", 1)
@@ -101,13 +104,16 @@ def _job(job: tuple[int, str, str, tuple[str, str, str], int, tuple[str, ...]]) 
         if condition not in wanted:
             continue
         audio = clean if snr is None else add_noise(clean, snr, np.random.default_rng([seed, index, VOICES.index(voice) if voice in VOICES else 99, k]))
-        heard = recognizer.recognize(audio)
+        raw = recognizer.recognize(audio)
+        heard = rescore(raw, grammar)
         best = heard.best.text if heard.best else ""
         readings = [request(grammar, h.text) for h in heard.hypotheses]
+        first = request(grammar, raw.best.text) if raw.best else None
         out.append({
             "row": index, "voice": voice, "condition": condition, "text": text, "heard": best,
             "errors": edits(reference, best.split()), "words": len(reference),
             "exact": bool(readings) and readings[0] == expected, "nbest": expected in readings,
+            "unrescored": first == expected, "confidence": heard.best.confidence if heard.best else 0.0,
             "audio": heard.audio_seconds, "decode": heard.decode_seconds,
         })
     return out
@@ -153,6 +159,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                 "wer": sum(r["errors"] for r in part) / sum(r["words"] for r in part),
                 "exact": sum(r["exact"] for r in part) / len(part),
                 "nbest": sum(r["nbest"] for r in part) / len(part),
+                "unrescored": sum(r["unrescored"] for r in part) / len(part),
+                "confidence": sum(r["confidence"] for r in part) / len(part),
                 "typed": typed,
                 "rtf": sum(r["decode"] for r in part) / sum(r["audio"] for r in part),
             })
@@ -162,9 +170,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(json.dumps({"commands": len(rows), "table": table}, indent=2))
         return 0
     print(f"{len(rows)} commands of {DATA.name}, typed accuracy {typed:.1%}")
-    print(f"{'condition':<9} {'voice':<18} {'WER':>6} {'exact':>7} {'n-best':>7} {'typed':>7} {'RTF':>6}")
+    print(f"{'condition':<9} {'voice':<18} {'WER':>6} {'first':>7} {'exact':>7} {'n-best':>7} {'conf':>6} {'typed':>7} {'RTF':>6}")
     for t in table:
-        print(f"{t['condition']:<9} {t['voice']:<18} {t['wer']:>6.1%} {t['exact']:>7.1%} {t['nbest']:>7.1%} {t['typed']:>7.1%} {t['rtf']:>6.3f}")
+        print(f"{t['condition']:<9} {t['voice']:<18} {t['wer']:>6.1%} {t['unrescored']:>7.1%} {t['exact']:>7.1%} {t['nbest']:>7.1%} "
+              f"{t['confidence']:>6.2f} {t['typed']:>7.1%} {t['rtf']:>6.3f}")
     return 0
 
 

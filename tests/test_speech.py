@@ -246,7 +246,7 @@ def test_transcribe_reports_bad_audio_in_one_line(
     assert "Traceback" not in err
 
 
-@pytest.mark.parametrize("module", ["dialog.speech.audio", "dialog.speech.pronounce", "dialog.speech.recognizer", "dialog.speech.rescore"])
+@pytest.mark.parametrize("module", ["dialog.speech.audio", "dialog.speech.pronounce", "dialog.speech.recognizer", "dialog.speech.rescore", "dialog.speech.listen"])
 def test_the_module_examples_run(module: str) -> None:
     """The examples in the speech modules' docstrings run as written."""
     import doctest

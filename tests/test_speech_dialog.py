@@ -124,3 +124,69 @@ def test_bad_hypotheses_are_refused(tmp_path: Path, hypotheses: list[tuple[str, 
     agent.start()
     with pytest.raises(ValueError, match=message):
         agent.respond_heard(hypotheses, trust=trust)
+
+
+def _need_voice() -> None:
+    """Skip (fail under CCGDIALOG_REQUIRE_VOICE=1) unless espeak-ng and pocketsphinx are there."""
+    import os
+
+    from dialog.speech import espeak_available, pocketsphinx_available
+
+    missing = [m for ok, m in ((espeak_available(), "espeak-ng is not installed (apt-get install espeak-ng)"),
+                               (pocketsphinx_available(), "the Python package pocketsphinx is not installed (pip install '.[voice]')")) if not ok]
+    if missing:
+        if os.environ.get("CCGDIALOG_REQUIRE_VOICE") == "1":
+            pytest.fail(f"CCGDIALOG_REQUIRE_VOICE=1 but {'; '.join(missing)}")
+        pytest.skip("; ".join(missing))
+
+
+def test_the_coffee_for_nate_story_runs_from_audio_files(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """The story spoken: a scripted user who wants coffee for Nate answers every question by voice
+    (espeak-ng, en-us at 150 words a minute), except the name prompt, which asks for the name to be
+    written. First through the API, which tells which question each answer is for, saving each
+    turn as a file; then ``ccgdialog chat --audio-in`` those files in a fresh workspace, with
+    ``--audio-out``. Both end with <delivery, coffee, nate> confirmed and Nate learned; afterwards
+    the grown recognizer hears "bring a coffee to nate" and the grown lexicon reads it."""
+    _need_voice()
+    from dialog.cli import main
+    from dialog.experiments.demo import ScriptedUser
+    from dialog.manager import Augment
+    from dialog.speech import Voice, read_wav, synthesize, write_wav
+    from dialog.speech.listen import Listener, prompt_kind
+    from kb.request import Request
+    from lexicon.reading import read_meaning
+
+    user, voice = ScriptedUser("delivery", "coffee", "Nate"), Voice("en-us", 150)
+    agent = Agent(tmp_path / "first", params=PARAMS, seed=0)
+    agent.start()
+    listener = Listener(agent.workspace)
+    turns: list[Path] = []
+    (tmp_path / "turns").mkdir()
+    while not agent.done:
+        assert len(turns) < 30
+        pending = agent.pending
+        if isinstance(pending, Augment):
+            path = tmp_path / "turns" / f"{len(turns):02d}.txt"
+            path.write_text("nate\n", encoding="utf-8")
+            response = agent.respond("nate")
+        else:
+            path = write_wav(synthesize(user.answer(pending), voice), tmp_path / "turns" / f"{len(turns):02d}.wav")
+            response = agent.respond_heard(listener.hear(agent.grammar, read_wav(path), prompt=prompt_kind(pending)).hypotheses)
+        turns.append(path)
+    assert response.request == Request("delivery", "coffee", "nate") and response.confirmed
+    assert [l.identifier for l in response.learned] == ["nate"]
+
+    out_dir = tmp_path / "said"
+    argv = ["chat", "--workspace", str(tmp_path / "second"), "--policy", "report", "--no-transcript",
+            "--audio-out", str(out_dir), "--audio-in", *map(str, turns)]
+    assert main(argv) == 0
+    printed = capsys.readouterr().out
+    assert "request: <delivery, coffee, nate>" in printed and "confirmed: yes" in printed
+    assert "learned: recipient nate" in printed
+    robot_lines = [line for line in printed.splitlines() if line.startswith("robot: ")]
+    assert len(list(out_dir.glob("*-robot.wav"))) == len(robot_lines)
+
+    grammar = lexicon.workspace_grammar(tmp_path / "second")
+    heard = Listener(tmp_path / "second").hear(grammar, synthesize("bring a coffee to nate", voice))
+    best = grammar.parse(heard.text).best
+    assert best is not None and read_meaning(best.semantics).recipient == "nate"

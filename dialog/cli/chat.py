@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import sys
 import tempfile
+from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, TextIO
 
@@ -60,6 +61,14 @@ def register(subparsers: Any) -> None:
              "workspace's, else the shipped one) or tuned (the dialog.yaml pomdp section's guessed numbers); "
              "default: the workspace's agent.yaml (noise_model)",
     )
+    p.add_argument(
+        "--audio-in", type=Path, nargs="+", default=None, metavar="FILE",
+        help="speak to the robot from 16 kHz mono WAV files, one a turn, in order (needs the voice extra); "
+             "a .txt file among them is a typed turn (the name the robot asks you to write); a name spelled "
+             "at the name prompt ('N. A. T. E.') is read as its letters",
+    )
+    p.add_argument("--audio-out", type=Path, default=None, metavar="DIR",
+                   help="also write each of the robot's lines as a WAV file in DIR (needs espeak-ng)")
     _progress_option(p)
     p.set_defaults(func=_handler)
 
@@ -85,6 +94,8 @@ def _handler(args: argparse.Namespace) -> int:
         speaker=args.speaker,
         progress=args.progress,
         params={k: v for k, v in (("policy", args.policy), ("noise_model", args.profile)) if v is not None} or None,
+        audio_in=args.audio_in or (),
+        audio_out=args.audio_out,
     )
 
 
@@ -106,6 +117,8 @@ def run_chat(
     params: dict[str, Any] | None = None,
     speaker: str | None = None,
     progress: str = "auto",
+    audio_in: Sequence[Path] = (),
+    audio_out: Path | None = None,
 ) -> int:
     """Run one dialog; return 0 when it ended (a report, the turn cap, or the user's "bye"), 1 when
     the input ended first, 2 for a speaker the KB does not know.
@@ -113,6 +126,9 @@ def run_chat(
     ``params`` are agent parameter overrides (see :func:`dialog.agent.load_agent_params`);
     ``speaker`` is the person talking (see :class:`dialog.agent.Agent`); ``progress`` is the style
     of the bar on ``stderr`` while a policy is solved (see :func:`dialog.pomdp.progress.progress_style`).
+    ``audio_in``: WAV files, one user turn each, recognized instead of reading lines (the heard
+    words are printed, and their confidence tempers what the robot believes); ``audio_out``: a
+    folder where each robot line is also written as ``NNN-robot.wav``.
     """
     from dialog.experiments.demo import ScriptedUser
     from dialog.agent import Agent, AgentError
@@ -140,6 +156,7 @@ def run_chat(
             pass
     agent: Agent | None = None
     lines_read = 0
+    voice = _Voice(workspace, audio_in, audio_out, err) if audio_in or audio_out else None
     if interactive:
         _replace_bad_bytes(inp)
     previous = _stop_on_signals()
@@ -156,11 +173,30 @@ def run_chat(
             _print(err, f"ccgdialog chat: {exc}")
             return 2
         user = ScriptedUser() if demo else None
+        if voice is not None:
+            voice.workspace = agent.workspace
+            out = voice.speaking(out)
         _print(out, f"robot: {agent.start()}")
         if explain:
             for line in agent.explain().splitlines():
                 _print(out, f"  [explain] {line}")
         while not agent.done:
+            if voice is not None and voice.files is not None:
+                heard = voice.next(agent)
+                if heard is None:
+                    _abandon(agent, out)
+                    if agent.confirmed:
+                        break
+                    _quietly(err, "(the audio files ended before the dialog did)")
+                    return 1
+                if isinstance(heard, str):  # a typed turn
+                    _print(out, f"you:   {heard}")
+                    response = agent.respond(heard)
+                else:
+                    _print(out, f"you:   {heard.text}   (heard, {heard.hypotheses[0][1]:.2f})" if heard.hypotheses else "you:   (nothing heard)")
+                    response = agent.respond_heard(heard.hypotheses)
+                _print(out, f"robot: {response.text}")
+                continue
             if user is not None:
                 assert agent.pending is not None
                 line = user.answer(agent.pending)
@@ -227,6 +263,65 @@ def run_chat(
         bars.close()
         if tmp is not None:
             tmp.cleanup()
+
+
+class _Voice:
+    """The spoken side of a chat: the next WAV file heard with the agent's current lexicon, and the
+    robot's lines written as WAV files."""
+
+    def __init__(self, workspace: Path | None, audio_in: Sequence[Path], audio_out: Path | None, err: TextIO) -> None:
+        from dialog.speech import read_wav
+
+        self.workspace = workspace
+        # every file read before the dialog starts: a bad one is reported at once, naming it; a
+        # .txt file is a typed turn (the name the robot asks to be written, in a spoken dialog)
+        self.files: list[Any] | None = [
+            Path(f).read_text(encoding="utf-8").strip() if Path(f).suffix == ".txt" else read_wav(Path(f)) for f in audio_in
+        ] if audio_in else None
+        self.out_dir = audio_out
+        self.err = err
+        self.turn = 0
+        self._listener: Any = None
+        if audio_out is not None:
+            audio_out.mkdir(parents=True, exist_ok=True)
+
+    def next(self, agent: Agent) -> Any:
+        """The next file as heard for the agent's pending question (a typed turn's text as it is),
+        or ``None`` after the last."""
+        from dialog.speech.listen import Listener, prompt_kind
+
+        assert self.files is not None
+        if not self.files:
+            return None
+        turn = self.files.pop(0)
+        if isinstance(turn, str):
+            return turn
+        if self._listener is None:
+            self._listener = Listener(agent.workspace)
+        return self._listener.hear(agent.grammar, turn, prompt=prompt_kind(agent.pending))
+
+    def speaking(self, out: TextIO) -> TextIO:
+        """``out``, also speaking each ``robot:`` line into the output folder."""
+        if self.out_dir is None:
+            return out
+        voice = self
+
+        class Speaking:
+            def write(self, text: str) -> int:
+                if text.startswith("robot: "):
+                    from dialog.speech import synthesize, write_wav
+
+                    voice.turn += 1
+                    write_wav(synthesize(text[len("robot: "):].strip()), voice.out_dir / f"{voice.turn:03d}-robot.wav")  # type: ignore[operator]
+                return out.write(text)
+
+            def flush(self) -> None:
+                out.flush()
+
+            def isatty(self) -> bool:
+                return False
+
+        return Speaking()  # type: ignore[return-value]
 
 
 def _read_line(inp: TextIO, err: TextIO, number: int) -> str:

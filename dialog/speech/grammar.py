@@ -35,6 +35,7 @@ __all__ = [
     "DETERMINERS",
     "PRONOUNS",
     "ModelFiles",
+    "PROMPTS",
     "SLOT_TYPES",
     "Vocabulary",
     "arpa",
@@ -42,6 +43,7 @@ __all__ = [
     "dictionary",
     "frames",
     "prepare",
+    "spelling_corpus",
     "vocabulary",
 ]
 
@@ -307,8 +309,37 @@ def _base_dictionary() -> Path:
     return Path(get_model_path("en-us")) / "cmudict-en-us.dict"
 
 
-def prepare(grammar: Grammar, workspace: str | os.PathLike[str], *, frames_text: str | None = None) -> ModelFiles:
+def spelling_corpus(vocab: Vocabulary) -> list[tuple[tuple[str, ...], float]]:
+    """Weighted sentences for the name prompt, where a name the robot does not know is spelled.
+
+    Every pair of letters (so any letter may follow any other, and the model is a loop over
+    letters), the answer frames of ``frames.txt`` that give a name ("her name is {person}") with
+    the lexicon's people, each person's name alone, spelled, and said then spelled.
+    """
+    letters = sorted(LETTERS)
+    out: list[tuple[tuple[str, ...], float]] = [((a, b), 4.0 / len(letters) ** 2) for a in letters for b in letters]
+    out.extend(((a,), 1.0 / len(letters)) for a in letters)
+    known = set(vocab.words)
+    for name in vocab.slot("person"):
+        spelled_letters = tuple(c for c in "".join(name) if c in LETTERS)
+        out.extend([(name, 0.5), (spelled_letters, 0.5), (name + spelled_letters, 0.5)])
+        out.extend((tuple(f.replace("{person}", " ".join(name)).split()), 0.25) for f in _NAME_FRAMES if set(f.split()) - {"{person}"} <= known)
+    return out
+
+
+# How people give a name at the name prompt ("her name is nate"): the frames' words must be the lexicon's.
+_NAME_FRAMES = ("his name is {person}", "her name is {person}", "the name is {person}", "it is {person}")
+
+#: The prompts :func:`prepare` makes a model for: the request and the answers to questions, and
+#: the name prompt (:func:`spelling_corpus`).
+PROMPTS = ("request", "name")
+
+
+def prepare(grammar: Grammar, workspace: str | os.PathLike[str], *, frames_text: str | None = None, prompt: str = "request") -> ModelFiles:
     """The recognizer's files for ``grammar``, made in ``WORKSPACE/speech/<fingerprint>/`` unless there.
+
+    ``prompt``: ``"request"`` for the model of requests and answers (:func:`corpus`), ``"name"``
+    for the name prompt's (:func:`spelling_corpus`); both share the dictionary.
 
     Raises:
         SpeechToolMissing: when pocketsphinx (whose dictionary is the base) is not installed.
@@ -316,11 +347,13 @@ def prepare(grammar: Grammar, workspace: str | os.PathLike[str], *, frames_text:
     """
     text = frames() if frames_text is None else frames_text
     vocab = vocabulary(grammar)
-    fingerprint = vocab.fingerprint(text)
+    if prompt not in PROMPTS:
+        raise ValueError(f"prompt: expected one of {', '.join(PROMPTS)}, found {prompt!r}")
+    fingerprint = vocab.fingerprint(text if prompt == "request" else f"{prompt}\0{text}")
     directory = Path(workspace) / "speech" / fingerprint
     lm, dic, listing = directory / "domain.lm", directory / "domain.dict", directory / "words.txt"
     if not (lm.is_file() and dic.is_file() and listing.is_file()):
-        sentences = corpus(vocab, text)
+        sentences = corpus(vocab, text) if prompt == "request" else spelling_corpus(vocab)
         pronunciations = dictionary(vocab.words, _base_dictionary())
         heard = set(pronunciations)
         # a sentence with a word that has no pronunciation cannot be heard: leave it out
