@@ -7,6 +7,7 @@ recognizer returns them (:class:`dialog.speech.Recognition` values written out h
 from __future__ import annotations
 
 import math
+import os
 from pathlib import Path
 
 import pytest
@@ -128,8 +129,6 @@ def test_bad_hypotheses_are_refused(tmp_path: Path, hypotheses: list[tuple[str, 
 
 def _need_voice() -> None:
     """Skip (fail under CCGDIALOG_REQUIRE_VOICE=1) unless espeak-ng and pocketsphinx are there."""
-    import os
-
     from dialog.speech import espeak_available, pocketsphinx_available
 
     missing = [m for ok, m in ((espeak_available(), "espeak-ng is not installed (apt-get install espeak-ng)"),
@@ -190,3 +189,51 @@ def test_the_coffee_for_nate_story_runs_from_audio_files(tmp_path: Path, capsys:
     heard = Listener(tmp_path / "second").hear(grammar, synthesize("bring a coffee to nate", voice))
     best = grammar.parse(heard.text).best
     assert best is not None and read_meaning(best.semantics).recipient == "nate"
+
+
+@pytest.mark.parametrize(
+    ("text", "name"),
+    [
+        ("n a t e", "nate"),
+        ("nate n a t e", "nate"),  # the spelling wins over the word said beside it
+        ("her name is p r i y a", "priya"),
+        ("m a c e please", "mace"),
+        ("a coffee", None),  # one letter is no spelling
+        ("bring a b", "ab"),
+        ("", None),
+    ],
+)
+def test_a_spelled_name_is_its_longest_run_of_letters(text: str, name: str | None) -> None:
+    """At the name prompt, two or more single letters in a row are the name's written form."""
+    from dialog.speech.listen import spelled_name
+
+    assert spelled_name(text) == name
+
+
+def test_the_name_prompt_has_its_own_spelling_model(tmp_path: Path, grammar: lexicon.Grammar) -> None:
+    """prepare(prompt="name") makes other files than the request model, whose bigrams let any letter
+    follow any other (26 × 26 of them, each sentence of two letters); an unknown prompt is refused."""
+    from dialog.speech.grammar import prepare, spelling_corpus, vocabulary
+
+    sentences = spelling_corpus(vocabulary(grammar))
+    pairs = {s for s, _ in sentences if len(s) == 2 and all(len(w) == 1 for w in s)}
+    assert len(pairs) >= 26 * 26
+    assert (("a", "l", "i", "c", "e"), 0.5) in sentences and (("alice",), 0.5) in sentences
+    if os.environ.get("CCGDIALOG_REQUIRE_VOICE") != "1":
+        pytest.importorskip("pocketsphinx")
+    request, name = prepare(grammar, tmp_path), prepare(grammar, tmp_path, prompt="name")
+    assert request.fingerprint != name.fingerprint and request.words == name.words
+    assert "\tn a\t" in name.language_model.read_text(encoding="utf-8") or "\tn a\n" in name.language_model.read_text(encoding="utf-8")
+    with pytest.raises(ValueError, match="prompt: expected one of request, name"):
+        prepare(grammar, tmp_path, prompt="confirm")
+
+
+def test_chat_audio_in_refuses_a_bad_file_in_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """A file that is no WAV among --audio-in stops chat before the dialog, one line naming it."""
+    from dialog.cli import main
+
+    bad = tmp_path / "turn.wav"
+    bad.write_text("junk", encoding="utf-8")
+    assert main(["chat", "--workspace", str(tmp_path / "ws"), "--policy", "report", "--audio-in", str(bad)]) == 1
+    err = capsys.readouterr().err
+    assert err.strip() == f"ccgdialog: {bad}: expected a WAV file (RIFF, PCM), found text ()"

@@ -28,7 +28,7 @@ from dialog.speech.grammar import ModelFiles, prepare
 __all__ = ["TEMPERATURE", "Hypothesis", "Recognition", "Recognizer", "pocketsphinx_available", "posteriors"]
 
 #: The default temperature of the confidences (see :class:`Recognizer`).
-TEMPERATURE = 0.01
+TEMPERATURE = 0.05
 
 # Silence around the speech: the front end needs a few frames of it to find where speech starts and ends.
 _PAD = b"\x00\x00" * (RATE // 5)
@@ -103,10 +103,11 @@ class Recognizer:
         temperature: the confidences are the n-best list's posteriors at this temperature,
             ``softmax(score / temperature)``. The decoder's scores are scaled for its search,
             not as probabilities: rivals differ by a few hundredths, so at 1 every confidence
-            is nearly equal. The default was fitted on synthesized commands of the development
-            set (``benchmarks/bench_speech.py --fit-temperature``, which maximizes the likelihood
-            of which hypothesis reads as the spoken request).
-
+            is nearly equal. On synthesized commands of the development set (every sixth from
+            the second, three voices) the log loss of "this hypothesis reads as the spoken
+            request" was 1.59 at 0.01, 1.15 at 0.02, 1.006 at 0.05 and 1.001 at 1: beyond their
+            order the scores tell little, so the default 0.05 keeps them mild, and the parse
+            (:func:`dialog.speech.rescore.rescore`) does most of the ranking.
     Raises:
         SpeechToolMissing: when pocketsphinx is not installed.
     """
