@@ -164,6 +164,7 @@ def test_the_coffee_for_nate_story_runs_from_audio_files(tmp_path: Path, capsys:
     while not agent.done:
         assert len(turns) < 30
         pending = agent.pending
+        assert pending is not None
         if isinstance(pending, Augment):
             path = tmp_path / "turns" / f"{len(turns):02d}.txt"
             path.write_text("nate\n", encoding="utf-8")
