@@ -6,7 +6,8 @@
 The file must be a 16 kHz mono 16-bit WAV (``sox IN -r 16000 -c 1 -b 16 OUT.wav`` converts one).
 Recognition uses the language model made from the workspace's lexicon (made on first use, and again
 when the lexicon has grown, in ``WORKSPACE/speech/``); each hypothesis is parsed with that lexicon
-and shown with the request or answer it reads as. Needs the ``voice`` extra (pocketsphinx).
+and shown with the request or answer it reads as, ranked as a dialog ranks them (rescored by
+parse: :func:`dialog.speech.rescore.rescore`). Needs the ``voice`` extra (pocketsphinx).
 """
 
 from __future__ import annotations
@@ -44,11 +45,13 @@ def transcribe(path: Path, workspace: Path, *, nbest: int = 5) -> dict[str, Any]
     """
     import lexicon
     from dialog.speech import Recognizer, read_wav
+    from dialog.speech.rescore import rescore
     from lexicon.reading import read_meaning
 
     audio = read_wav(path)  # before building anything: a bad file is reported at once
     grammar = lexicon.workspace_grammar(workspace)
-    recognition = Recognizer.for_workspace(grammar, workspace, nbest=nbest).recognize(audio)
+    # ranked as the dialog ranks them: rescored by parse, a request expected
+    recognition = rescore(Recognizer.for_workspace(grammar, workspace, nbest=nbest).recognize(audio), grammar)
     hypotheses = []
     for h in recognition.hypotheses:
         parsed = grammar.parse(h.text)
