@@ -55,7 +55,7 @@ def run_dialog(goal: tuple[str, str], workspace: Path, *, spoken: bool, voice: s
         pending = agent.pending
         assert pending is not None
         line = user.answer(pending)
-        if listener is None or isinstance(pending, Augment):
+        if listener is None or isinstance(pending, Augment) or not line.strip():  # nothing to say: typed as it is
             response = agent.respond(line)
             continue
         audio = synthesize(line, Voice(name, int(speed)))
