@@ -5,7 +5,10 @@ model and pronunciation dictionary made from the workspace's lexicon (:func:`pre
 the parser knows, the sentence frames of requests and answers filled with its items, people and
 rooms, yes and no, letters for spelling; remade when the lexicon grows), and the generic English
 model as a fallback. It returns a :class:`Recognition`, an n-best list of :class:`Hypothesis`
-values with confidences. Speech out: :func:`synthesize` speaks a line with espeak-ng in a
+values with confidences; :func:`dialog.speech.rescore.rescore` reranks it by what the parser makes
+of each hypothesis, and :class:`dialog.speech.listen.Listener` does both for a dialog turn, with
+the model of the agent's current lexicon (a spelling model at the name prompt), for
+:meth:`dialog.agent.Agent.respond_heard`. Speech out: :func:`synthesize` speaks a line with espeak-ng in a
 :class:`Voice`. Audio is an :class:`Audio` value, read and written as WAV (:func:`read_wav`,
 :func:`write_wav`); :func:`add_noise` mixes white noise at a signal-to-noise ratio.
 
