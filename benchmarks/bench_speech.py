@@ -8,9 +8,11 @@ generator), the table prints
 
 * WER: word error rate of the best hypothesis against the command's tokens (the parser's tokens,
   so "ellen's" is "ellen s"), edits over reference words, summed over the set;
-* exact: the share of commands whose best hypothesis parses to the request written beside it
-  (task, item, recipient, compared as ``tests/test_lexicon_commands.py`` does), beside the typed
-  accuracy, the same comparison on the typed command;
+* exact: the share of commands whose best hypothesis, after the n-best is rescored by parse
+  (:func:`dialog.speech.rescore.rescore`), parses to the request written beside it (task, item,
+  recipient, compared as ``tests/test_lexicon_commands.py`` does), beside the typed accuracy, the
+  same comparison on the typed command; *first* is the same for the recognizer's own first
+  hypothesis, before rescoring, and *conf* the mean confidence of the best after rescoring;
 * n-best: the share where some hypothesis of the n-best list parses to it;
 * RTF: decoding time over audio time (below 1 is faster than real time), per worker process.
 
@@ -88,24 +90,30 @@ def _init(workspace: str) -> None:
     _STATE["recognizer"] = Recognizer.for_workspace(grammar, workspace)
 
 
-def _job(job: tuple[int, str, str, tuple[str, str, str], int]) -> list[dict[str, Any]]:
+def _job(job: tuple[int, str, str, tuple[str, str, str], int, tuple[str, ...]]) -> list[dict[str, Any]]:
     from dialog.speech import Voice, add_noise, synthesize
+    from dialog.speech.rescore import rescore
 
-    index, voice, text, expected, seed = job
+    index, voice, text, expected, seed, wanted = job
     name, speed = voice.rsplit("@", 1)
     grammar, recognizer = _STATE["grammar"], _STATE["recognizer"]
     clean = synthesize(text, Voice(name, int(speed)))
     reference = list(grammar.parse(text).tokens)
     out = []
     for k, (condition, snr) in enumerate(CONDITIONS):
+        if condition not in wanted:
+            continue
         audio = clean if snr is None else add_noise(clean, snr, np.random.default_rng([seed, index, VOICES.index(voice) if voice in VOICES else 99, k]))
-        heard = recognizer.recognize(audio)
+        raw = recognizer.recognize(audio)
+        heard = rescore(raw, grammar)
         best = heard.best.text if heard.best else ""
         readings = [request(grammar, h.text) for h in heard.hypotheses]
+        first = request(grammar, raw.best.text) if raw.best else None
         out.append({
             "row": index, "voice": voice, "condition": condition, "text": text, "heard": best,
             "errors": edits(reference, best.split()), "words": len(reference),
             "exact": bool(readings) and readings[0] == expected, "nbest": expected in readings,
+            "unrescored": first == expected, "confidence": heard.best.confidence if heard.best else 0.0,
             "audio": heard.audio_seconds, "decode": heard.decode_seconds,
         })
     return out
@@ -119,6 +127,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--voices", nargs="+", default=list(VOICES), help="espeak-ng voices as NAME@WPM")
     parser.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the noise")
+    parser.add_argument("--conditions", nargs="+", choices=[c for c, _ in CONDITIONS], default=[c for c, _ in CONDITIONS],
+                        help="which of clean, '20 dB' and '10 dB' to run (default: all three)")
     parser.add_argument("--json", action="store_true")
     parser.add_argument("--errors", type=Path, help="write every misrecognized command here (JSON lines)")
     args = parser.parse_args(argv)
@@ -134,12 +144,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     results: list[dict[str, Any]] = []
     with tempfile.TemporaryDirectory() as workspace:
         prepare(grammar, workspace)  # once, before the workers read it
-        jobs = [(i, v, text, expected, args.seed) for v in args.voices for i, (text, expected) in enumerate(rows)]
+        jobs = [(i, v, text, expected, args.seed, tuple(args.conditions)) for v in args.voices for i, (text, expected) in enumerate(rows)]
         with ProcessPoolExecutor(args.jobs, initializer=_init, initargs=(workspace,)) as pool:
             for chunk in tqdm(pool.map(_job, jobs, chunksize=4), total=len(jobs), desc="speech", file=sys.stderr):
                 results.extend(chunk)
     table = []
     for condition, _ in CONDITIONS:
+        if condition not in args.conditions:
+            continue
         for voice in [*args.voices, "all"]:
             part = [r for r in results if r["condition"] == condition and voice in ("all", r["voice"])]
             table.append({
@@ -147,6 +159,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                 "wer": sum(r["errors"] for r in part) / sum(r["words"] for r in part),
                 "exact": sum(r["exact"] for r in part) / len(part),
                 "nbest": sum(r["nbest"] for r in part) / len(part),
+                "unrescored": sum(r["unrescored"] for r in part) / len(part),
+                "confidence": sum(r["confidence"] for r in part) / len(part),
                 "typed": typed,
                 "rtf": sum(r["decode"] for r in part) / sum(r["audio"] for r in part),
             })
@@ -156,9 +170,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(json.dumps({"commands": len(rows), "table": table}, indent=2))
         return 0
     print(f"{len(rows)} commands of {DATA.name}, typed accuracy {typed:.1%}")
-    print(f"{'condition':<9} {'voice':<18} {'WER':>6} {'exact':>7} {'n-best':>7} {'typed':>7} {'RTF':>6}")
+    print(f"{'condition':<9} {'voice':<18} {'WER':>6} {'first':>7} {'exact':>7} {'n-best':>7} {'conf':>6} {'typed':>7} {'RTF':>6}")
     for t in table:
-        print(f"{t['condition']:<9} {t['voice']:<18} {t['wer']:>6.1%} {t['exact']:>7.1%} {t['nbest']:>7.1%} {t['typed']:>7.1%} {t['rtf']:>6.3f}")
+        print(f"{t['condition']:<9} {t['voice']:<18} {t['wer']:>6.1%} {t['unrescored']:>7.1%} {t['exact']:>7.1%} {t['nbest']:>7.1%} "
+              f"{t['confidence']:>6.2f} {t['typed']:>7.1%} {t['rtf']:>6.3f}")
     return 0
 
 

@@ -31,9 +31,11 @@ from dialog.speech.errors import SpeechError, SpeechToolMissing
 from dialog.speech.pronounce import ARPABET, LETTERS, from_ipa, spelled
 
 __all__ = [
+    "CLITICS",
     "DETERMINERS",
     "PRONOUNS",
     "ModelFiles",
+    "PROMPTS",
     "SLOT_TYPES",
     "Vocabulary",
     "arpa",
@@ -41,11 +43,12 @@ __all__ = [
     "dictionary",
     "frames",
     "prepare",
+    "spelling_corpus",
     "vocabulary",
 ]
 
 #: Bump when the files' recipe changes, so cached files made the old way are not reused.
-RECIPE = "speech-grammar-2"
+RECIPE = "speech-grammar-3"
 
 #: The semantic type whose lexeme phrases fill each slot of a frame.
 SLOT_TYPES: Mapping[str, str] = {"item": "it", "person": "pe", "room": "ro"}
@@ -55,6 +58,14 @@ DETERMINERS: tuple[str, ...] = ("", "a", "an", "the", "some")
 
 #: What ``{pronoun}`` stands for: the object pronouns a request names its recipient with.
 PRONOUNS: tuple[str, ...] = ("me", "him", "her", "us", "them")
+
+#: How the pieces of a contraction are said: the tokenizer splits "i'd" into "i d" and "alice's"
+#: into "alice s", and the letter's name ("D IY") is not what anyone says there. Also the weak
+#: form of "her" ("bring her a coffee" as "bring 'er a coffee"), which the CMU dictionary lacks.
+CLITICS: Mapping[str, tuple[tuple[str, ...], ...]] = {
+    "d": (("D",),), "ll": (("L",), ("AH", "L")), "m": (("M",),), "re": (("R",), ("ER",)),
+    "s": (("Z",), ("S",)), "t": (("T",),), "ve": (("V",), ("AH", "V")), "her": (("ER",),),
+}
 
 # How much the lexicon's words and phrases said alone weigh, against 1 for each frame: enough for
 # every word to be heard, little enough not to drown the frames' word order.
@@ -241,7 +252,8 @@ def _cmudict(path: Path) -> dict[str, list[tuple[str, ...]]]:
 def dictionary(words: Iterable[str], base: Path, *, use_espeak: bool = True) -> dict[str, tuple[tuple[str, ...], ...]]:
     """Pronunciations of ``words``: the CMU dictionary at ``base`` where it has the word, else espeak-ng's
     phonemes mapped to ARPAbet (``use_espeak``), else the word said letter by letter. A single
-    letter is also said as its name, and the clitic ``s`` ("ellen's" read as "ellen s") as /z/ and /s/.
+    letter is also said as its name, and the pieces of contractions (:data:`CLITICS`: "ellen's"
+    read as "ellen s", the ``s`` as /z/ and /s/) as they sound.
     """
     from dialog.speech.synth import espeak_available, ipa
 
@@ -252,8 +264,7 @@ def dictionary(words: Iterable[str], base: Path, *, use_espeak: bool = True) -> 
         options = list(cmu.get(word, ()))
         if word in LETTERS and LETTERS[word] not in options:
             options.append(LETTERS[word])
-        if word == "s":
-            options.extend([("Z",), ("S",)])
+        options.extend(o for o in CLITICS.get(word, ()) if o not in options)
         if not options:
             made: tuple[str, ...] = ()
             if espeak:
@@ -298,8 +309,37 @@ def _base_dictionary() -> Path:
     return Path(get_model_path("en-us")) / "cmudict-en-us.dict"
 
 
-def prepare(grammar: Grammar, workspace: str | os.PathLike[str], *, frames_text: str | None = None) -> ModelFiles:
+def spelling_corpus(vocab: Vocabulary) -> list[tuple[tuple[str, ...], float]]:
+    """Weighted sentences for the name prompt, where a name the robot does not know is spelled.
+
+    Every pair of letters (so any letter may follow any other, and the model is a loop over
+    letters), the answer frames of ``frames.txt`` that give a name ("her name is {person}") with
+    the lexicon's people, each person's name alone, spelled, and said then spelled.
+    """
+    letters = sorted(LETTERS)
+    out: list[tuple[tuple[str, ...], float]] = [((a, b), 4.0 / len(letters) ** 2) for a in letters for b in letters]
+    out.extend(((a,), 1.0 / len(letters)) for a in letters)
+    known = set(vocab.words)
+    for name in vocab.slot("person"):
+        spelled_letters = tuple(c for c in "".join(name) if c in LETTERS)
+        out.extend([(name, 0.5), (spelled_letters, 0.5), (name + spelled_letters, 0.5)])
+        out.extend((tuple(f.replace("{person}", " ".join(name)).split()), 0.25) for f in _NAME_FRAMES if set(f.split()) - {"{person}"} <= known)
+    return out
+
+
+# How people give a name at the name prompt ("her name is nate"): the frames' words must be the lexicon's.
+_NAME_FRAMES = ("his name is {person}", "her name is {person}", "the name is {person}", "it is {person}")
+
+#: The prompts :func:`prepare` makes a model for: the request and the answers to questions, and
+#: the name prompt (:func:`spelling_corpus`).
+PROMPTS = ("request", "name")
+
+
+def prepare(grammar: Grammar, workspace: str | os.PathLike[str], *, frames_text: str | None = None, prompt: str = "request") -> ModelFiles:
     """The recognizer's files for ``grammar``, made in ``WORKSPACE/speech/<fingerprint>/`` unless there.
+
+    ``prompt``: ``"request"`` for the model of requests and answers (:func:`corpus`), ``"name"``
+    for the name prompt's (:func:`spelling_corpus`); both share the dictionary.
 
     Raises:
         SpeechToolMissing: when pocketsphinx (whose dictionary is the base) is not installed.
@@ -307,11 +347,13 @@ def prepare(grammar: Grammar, workspace: str | os.PathLike[str], *, frames_text:
     """
     text = frames() if frames_text is None else frames_text
     vocab = vocabulary(grammar)
-    fingerprint = vocab.fingerprint(text)
+    if prompt not in PROMPTS:
+        raise ValueError(f"prompt: expected one of {', '.join(PROMPTS)}, found {prompt!r}")
+    fingerprint = vocab.fingerprint(text if prompt == "request" else f"{prompt}\0{text}")
     directory = Path(workspace) / "speech" / fingerprint
     lm, dic, listing = directory / "domain.lm", directory / "domain.dict", directory / "words.txt"
     if not (lm.is_file() and dic.is_file() and listing.is_file()):
-        sentences = corpus(vocab, text)
+        sentences = corpus(vocab, text) if prompt == "request" else spelling_corpus(vocab)
         pronunciations = dictionary(vocab.words, _base_dictionary())
         heard = set(pronunciations)
         # a sentence with a word that has no pronunciation cannot be heard: leave it out
