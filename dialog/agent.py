@@ -1444,6 +1444,14 @@ class Agent:
         problem = name_problem(words, vocabulary)  # with the never-name list of every kind (kb.names)
         if problem is not None:
             return self._name_refused(kind, problem)
+        elsewhere_kind = self._placed_elsewhere(kind, words)
+        if elsewhere_kind is not None:
+            # "a latte to ines" ... "what is their name?" ... "its a latte": the word the request said
+            # where an item goes is no person's name (a word learned for the wrong kind is worse
+            # than none): say so and ask again
+            return self._name_refused(kind, self._line(
+                "name_of_other_slot", "I took '{name}' for the {kind_noun} you asked for", name=" ".join(words),
+                kind_noun="person" if elsewhere_kind == "recipient" else "item"))
         t0 = time.perf_counter()
         try:
             learned = self.learn(kind, surface, words)
@@ -1562,6 +1570,21 @@ class Agent:
             tokens = _line_words(str(said or ""))
             if set(words) <= set(tokens):
                 return tokens
+        return None
+
+    def _placed_elsewhere(self, kind: str, words: tuple[str, ...]) -> str | None:
+        """The other slot whose unknown word the request placed (after an article for an item, after
+        "to" / "for" for a person) is ``words``, when the request placed a different unknown word in
+        the ``kind``'s own slot: the person gave the other one's name at this prompt. Else ``None``."""
+        own = self._dialog_unknown_words(kind)
+        own = self._slot_run(own, kind) if len(own) > 1 else own
+        for other in ("item", "recipient"):
+            if other == kind:
+                continue
+            theirs = self._dialog_unknown_words(other)
+            theirs = self._slot_run(theirs, other) if len(theirs) > 1 else theirs
+            if theirs and tuple(theirs) == tuple(words) and own and tuple(own) != tuple(words):
+                return other
         return None
 
     def _dialog_unknown_words(self, kind: str) -> tuple[str, ...]:

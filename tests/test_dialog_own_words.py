@@ -289,6 +289,21 @@ def test_a_bare_yes_keeps_no_guess_of_an_item(tmp_path):
     assert not response.learned and response.action == "augment-item"
 
 
+@pytest.mark.parametrize("line", ["latte", "its a latte", "Latte"])
+def test_the_other_slots_word_is_no_name_at_the_name_prompt(tmp_path, line):
+    """"could you bring a latte to ines": asked for the person's name, "its a latte" names the word
+    the request said where an item goes (after "a"), not the person (said after "to"): it is not
+    learned as a person, the robot says why and asks again; "ines" then is the person."""
+    agent = _at_name_prompt(tmp_path, "could you bring a latte to ines")
+    assert agent.pending.kind == "recipient"
+    response = agent.respond(line)
+    assert not response.learned and response.action == "augment-recipient"
+    assert "I took 'latte' for the item" in response.text
+    assert "latte" not in {e.identifier for e in KnowledgeBase(tmp_path / "ws").entities("recipient")}
+    learned = agent.respond("ines").learned
+    assert [(x.kind, x.identifier) for x in learned] == [("recipient", "ines")]
+
+
 # --------------------------------------------------------------------------- 4. control characters in a name
 
 
