@@ -2338,7 +2338,7 @@ def _solve_in_worker(requests: Any, workspace: Path, noise_model: str, shipped: 
     :func:`dialog.ready.solve_pool`: the models built from ``requests``, the dialog policy
     warm-started from ``warm`` and the knowledge track's, both written to the policy cache.
     ``checkpoint`` is the worker's side of the :class:`~dialog.ready.BackgroundSolve`."""
-    own = _WorkerAgent(Path(workspace), shipped)
+    own: Any = _WorkerAgent(Path(workspace), shipped)  # Agent._solve reads only what it sets
     own_dialog, own_knowledge, _ = _models(requests, own.workspace, "solve", noise_model)
     policy, origin = own._solve(own_dialog, seconds, warm, iterations, label, background=checkpoint)
     knowledge_policy, knowledge_origin = None, "not solved"

@@ -154,7 +154,7 @@ def test_workspace_dialog_yaml_that_is_a_directory(tmp_path):
     from dialog.model import load_params
 
     (tmp_path / "dialog.yaml").mkdir()
-    with pytest.raises(ModelParamsError, match="dialog.yaml: cannot read"):
+    with pytest.raises(ModelParamsError, match="dialog.yaml: expected a YAML file, found a directory"):
         load_params(workspace=tmp_path)
 
 

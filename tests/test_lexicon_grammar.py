@@ -34,8 +34,11 @@ def test_default_grammar_lexemes_by_type() -> None:
     ]
     # items: 5 names, 10 other words (plurals, burger, cola, coca cola, coca-cola); rooms: 4, laboratory,
     # and 8 other words (conference, conf room, meeting room, conference hall, boardroom, kitchenette,
-    # labs, laboratories)
-    assert len(g.lexemes_of_type("th")) == 7 + (5 + 10) + (4 + 1 + 8)
+    # labs, laboratories); then words of other languages: 18 for the items (café, cafe, caffe, caffè,
+    # kaffee, koffie, kaffe, coca, hamburguesa, hamburguer, sándwich, bocadillo, panino, manzana, pomme,
+    # apfel, mela, maçã) and 10 for the rooms (cocina, cuisine, küche, kueche, oficina, bureau, büro,
+    # buero, laboratorio, labor)
+    assert len(g.lexemes_of_type("th")) == 7 + (5 + 10 + 18) + (4 + 1 + 8 + 10)
 
 
 def test_load_directory_reads_every_lexicon_file_in_name_order(tmp_path: Path) -> None:
