@@ -55,10 +55,11 @@ def test_built_in_agents_take_the_profile_rules() -> None:
 
 @pytest.fixture(scope="module")
 def policy_dir(tmp_path_factory: pytest.TempPathFactory) -> str:
-    """The 2x2 policies (and one more item or recipient) of both profiles, solved once."""
+    """The 2x2 policies (and one more item or recipient) of both profiles, solved once (10 search
+    trials: the claim is about the trigger, which holds with a shorter solve)."""
     root = tmp_path_factory.mktemp("profile-policies")
     for profile in (name for name, p in PROFILES.items() if p.cycle == "algorithm1"):
-        cache = ModelCache(root, 0.5, profile=profile)
+        cache = ModelCache(root, 0.5, profile=profile, solve_iterations=10)
         for shape in ((2, 2), (3, 2), (2, 3)):
             cache.policy(*shape)
     return str(root)
