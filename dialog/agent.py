@@ -1391,6 +1391,9 @@ class Agent:
                                 max_words=p.max_name_words)
         if read.kind == "dont_know":
             return self._name_refused(kind, read.reason or "you do not know the name", dont_know=True)
+        if read.kind == "refused" and kind in self._unnamed:
+            # after "i don't know" the robot said "if not, say so": "no", "i can't", "who knows" say so
+            return self._name_refused(kind, read.reason or "you do not know the name", dont_know=True)
         if read.kind == "refused":
             return self._name_refused(kind, read.reason)
         if read.kind == "alias":

@@ -26,6 +26,8 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from lexicon._cli_options import lexeme_weight
+
 __all__ = ["DESCRIPTION", "Drift", "WordProblem", "register"]
 
 #: What ``ccgdialog lexicon --help`` says (the module docstring above is for developers).
@@ -89,7 +91,7 @@ def _add_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("words", help='what people say, e.g. "nate" or "conference room"')
     p.add_argument("constant", help="the KB identifier, e.g. nate")
     p.add_argument("type_name", metavar="type", help="its type, e.g. pe (person) or it (item)")
-    p.add_argument("--weight", type=float, default=0.0, help="the lexeme's weight (default 0)")
+    p.add_argument("--weight", type=lexeme_weight, default=0.0, help="the lexeme's weight, -10 to 10 (default 0)")
     p.add_argument("--ambiguous", action="store_true",
                    help="allow words that already name another entity of the kind (else refused: one word for two "
                         "people is ambiguous)")

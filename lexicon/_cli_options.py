@@ -22,7 +22,7 @@ from __future__ import annotations
 import argparse
 import math
 
-__all__ = ["byte_size", "count", "positive_number", "seed"]
+__all__ = ["byte_size", "count", "lexeme_weight", "positive_number", "seed"]
 
 
 def _whole(text: str, minimum: int, expected: str) -> int:
@@ -65,6 +65,28 @@ def positive_number(text: str) -> float:
         value = math.nan
     if not math.isfinite(value) or value <= 0:
         raise argparse.ArgumentTypeError(f"expected a number above 0 (not nan or inf), found {text!r}")
+    return value
+
+
+#: The largest weight ``lexicon add --weight`` takes either way: a lexeme's weight is added to the
+#: score of every reading that uses it (the shipped words use -1 .. 0.2), so one word weighted 1e308
+#: would outweigh everything else and tie every reading it is in.
+MAX_LEXEME_WEIGHT = 10.0
+
+
+def lexeme_weight(text: str) -> float:
+    """A lexeme's weight: a number from -10 to 10.
+
+    Raises:
+        argparse.ArgumentTypeError: for anything else, ``nan`` and ``inf`` included.
+    """
+    try:
+        value = float(text.strip())
+    except ValueError:
+        value = math.nan
+    if not math.isfinite(value) or abs(value) > MAX_LEXEME_WEIGHT:
+        raise argparse.ArgumentTypeError(
+            f"expected a weight from -{MAX_LEXEME_WEIGHT:g} to {MAX_LEXEME_WEIGHT:g} (the shipped words use -1 .. 0.2), found {text!r}")
     return value
 
 

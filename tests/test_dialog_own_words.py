@@ -336,3 +336,32 @@ def test_a_spelled_name_is_learned_as_the_word_it_spells(tmp_path, line, surface
     agent = _at_name_prompt(tmp_path)
     response = agent.respond(line)
     assert [(x.surface, x.words) for x in response.learned] == [(surface, (word,))]
+
+
+@pytest.mark.parametrize("line", ["no", "i can't", "who knows", "no idea"])
+def test_after_i_dont_know_saying_so_again_goes_on_without_the_name(tmp_path, line):
+    """"I don't know" at the name prompt is answered "if not, say so and we go on without it": a
+    second "no", "i can't" or "who knows" says so, and the robot goes on without adding anyone."""
+    agent = _at_name_prompt(tmp_path)
+    assert agent.respond("i don't know").action == "augment-recipient"
+    response = agent.respond(line)
+    assert not response.learned and not isinstance(agent.pending, Augment)
+
+
+@pytest.mark.parametrize("first", ["bring un cafe a bob", "trae un cafe a alice", "apporte un café à alice"])
+def test_a_yes_sayer_teaches_no_foreign_article(tmp_path, first):
+    """Foreign articles and joining words ("un", "a", "à") are never names: a person who says yes to
+    everything after a mixed-language request teaches the robot no entity and no word from them."""
+    agent = _agent(tmp_path / "ws")
+    agent.respond(first)
+    for line in ("un", "yes", "yes", "yes", "yes"):
+        if agent.done:
+            break
+        agent.respond(line)
+    kb = KnowledgeBase(tmp_path / "ws")
+    assert not {e.identifier for kind in ("item", "recipient") for e in kb.entities(kind)} & {"un", "trae_un", "apporte_un"}
+    from lexicon.learn import read_learned
+    from lexicon.grammar import workspace_lexicon_dir
+
+    learned = read_learned(workspace_lexicon_dir(tmp_path / "ws"))
+    assert not any("un" in s.words for s in (*learned.statements, *learned.tentative))

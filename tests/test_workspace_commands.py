@@ -313,3 +313,20 @@ def test_turn_cap_penalty(turns: int, cap: int, expected: float | None) -> None:
     lines: list[str] = []
     assert turn_cap_penalty(turns, cap, -20.0, lines.append) == expected
     assert lines == ([] if expected is None else [f"turn cap {cap} reached: penalty -20.0"])
+
+
+@pytest.mark.parametrize("weight", ["1e308", "11", "-10.5", "inf", "nan", "heavy"])
+def test_lexicon_add_refuses_a_weight_beyond_ten(tmp_path: Path, capsys: pytest.CaptureFixture[str], weight: str) -> None:
+    """A weight of 1e308 made every reading with the word score 1e308 (two such words tied every
+    reading): lexicon add takes -10 .. 10 and says so; nothing is written."""
+    ws = tmp_path / "ws"
+    with pytest.raises(SystemExit) as stop:
+        ccgdialog(["lexicon", "--workspace", str(ws), "add", "evil", "alice", "pe", "--weight", weight])
+    assert stop.value.code == 2
+    assert "expected a weight from -10 to 10" in capsys.readouterr().err
+    assert not (ws / "lexicon" / "learned.ccg").exists() or "evil" not in (ws / "lexicon" / "learned.ccg").read_text()
+
+
+def test_lexicon_add_takes_a_weight_within_ten(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    ws = tmp_path / "ws"
+    assert ccgdialog(["lexicon", "--workspace", str(ws), "add", "ally", "alice", "pe", "--weight", "-10"]) == 0
