@@ -99,6 +99,29 @@ def _spelled(match: re.Match[str]) -> str:
     return "".join(letters).lower()
 
 
+#: Where an answer at the name prompt takes itself back or spells what it said: the name is what
+#: follows the last of these ("her name is Naet, sorry, Nate", "it is spelled N-A-T-E").
+_TAKEN_BACK = re.compile(
+    r"(?:\bsorry\b|\bi mean\b|\bi meant\b|\bno wait\b|\bactually\b|\b(?:it is |it's |it s |that is |that's |that s )?"
+    r"(?:spelled|spelt)(?: as| like)?\b)[\s,:;.!-]*", re.IGNORECASE)
+
+
+def _last_said(text: str) -> str:
+    """``text`` from after its last self-correction or "spelled" (:data:`_TAKEN_BACK`), when something
+    follows it; else ``text``.
+
+    >>> _last_said("her name is Naet, sorry, Nate"), _last_said("it is spelled nate"), _last_said("Nate")
+    ('Nate', 'nate', 'Nate')
+    >>> _last_said("nate, sorry")
+    'nate, sorry'
+    """
+    matches = list(_TAKEN_BACK.finditer(text))
+    if not matches:
+        return text
+    rest = text[matches[-1].end():].strip()
+    return rest if any(ch.isalpha() for ch in rest) else text
+
+
 def join_spelled(text: str) -> str:
     """``text`` with each name spelled out letter by letter written as the word it spells, in lower
     case (spelling says no case).
@@ -364,7 +387,7 @@ def read_name_answer(
     odd = character_problem(text)
     if odd is not None:
         return NameAnswer("refused", reason=odd)
-    text = join_spelled(text)
+    text = _last_said(join_spelled(text))
     tokens = tokenize(text)
     if utterance_act(text) == "no_information":
         return NameAnswer("dont_know", reason="you do not know the name")

@@ -365,3 +365,13 @@ def test_a_yes_sayer_teaches_no_foreign_article(tmp_path, first):
 
     learned = read_learned(workspace_lexicon_dir(tmp_path / "ws"))
     assert not any("un" in s.words for s in (*learned.statements, *learned.tentative))
+
+
+@pytest.mark.parametrize("line", ["it is spelled N-A-T-E", "her name is Naet, sorry, Nate", "its Naet, i mean Nate",
+                                  "it's spelt n a t e", "Naet, no wait, Nate", "actually, it is Nate"])
+def test_a_name_taken_back_or_spelled_in_a_sentence_is_the_last_one_said(tmp_path, line):
+    """"it is spelled N-A-T-E" kept the person "Spelled Nate", and "her name is Naet, sorry, Nate" the
+    person "Naet sorry Nate": the name is what follows the last self-correction or "spelled"."""
+    agent = _at_name_prompt(tmp_path)
+    learned = agent.respond(line).learned
+    assert [(x.identifier, x.surface) for x in learned] == [("nate", "Nate")]
