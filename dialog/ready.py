@@ -39,6 +39,7 @@ import os
 import secrets
 import tempfile
 import threading
+import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -149,12 +150,34 @@ _POOLS_LOCK = threading.Lock()
 _FLAGS: list[str] = []  # the directory of this process's cancel flags, made on first use
 
 
-def _lower_priority(niceness: int) -> None:
-    """A solve worker's initializer: run at a lower priority than the process that serves turns."""
+#: How often a solve worker looks whether the process it solves for is still there (seconds).
+OWNER_CHECK_SECONDS = 2.0
+
+
+def _lower_priority(niceness: int, owner: int | None = None) -> None:
+    """A solve worker's initializer: run at a lower priority than the process that serves turns, and
+    end when that process (``owner``) is gone. A server killed with SIGKILL runs no exit handler, and
+    its fork server and workers would otherwise stay, the workers holding the fork server's lifeline
+    open (:func:`_end_with_owner`)."""
     try:
         os.nice(niceness)
     except (AttributeError, OSError):  # no nice on this platform, or not allowed: the same priority
         pass
+    if owner is not None:
+        threading.Thread(target=_end_with_owner, args=(owner,), name="owner-watch", daemon=True).start()
+
+
+def _end_with_owner(owner: int) -> None:
+    """Exit this worker at once when the process ``owner`` has ended (checked every
+    :data:`OWNER_CHECK_SECONDS`); a solve under way is of no use to anyone then."""
+    while True:
+        time.sleep(OWNER_CHECK_SECONDS)
+        try:
+            os.kill(owner, 0)
+        except ProcessLookupError:
+            os._exit(0)
+        except OSError:  # another user's process of that pid: the owner is gone too
+            os._exit(0)
 
 
 def solve_pool(workers: int = 1) -> concurrent.futures.ProcessPoolExecutor:
@@ -180,7 +203,7 @@ def solve_pool(workers: int = 1) -> concurrent.futures.ProcessPoolExecutor:
             else:
                 context = multiprocessing.get_context("spawn")
             pool = concurrent.futures.ProcessPoolExecutor(workers, mp_context=context, initializer=_lower_priority,
-                                                          initargs=(WORKER_NICENESS,))
+                                                          initargs=(WORKER_NICENESS, os.getpid()))
             _POOLS[workers] = pool
         return pool
 

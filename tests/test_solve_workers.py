@@ -160,3 +160,44 @@ def test_the_session_pool_refuses_a_bad_number_of_solve_workers(tmp_path: Path, 
     """SessionPool(solve_workers=...) accepts 0 (threads) and up, nothing else."""
     with pytest.raises(InvalidRequest, match="solve_workers must be an integer >= 0"):
         SessionPool(tmp_path, store=None, solve_workers=workers)  # type: ignore[arg-type]
+
+
+_OWNER = """
+import os, sys
+from dialog.ready import solve_pool
+pool = solve_pool(1)
+print(pool.submit(os.getpid).result(timeout=120), flush=True)
+sys.stdin.read()  # until the test kills this process
+"""
+
+
+def test_a_worker_ends_when_the_process_it_solves_for_is_killed(tmp_path: Path) -> None:
+    """A server killed with SIGKILL runs no exit handler: its solve worker notices the owner is gone
+    (within OWNER_CHECK_SECONDS, 2 s) and ends, instead of staying alive, niced, holding the fork
+    server's lifeline open (so the fork server stayed too)."""
+    import signal
+    import subprocess
+    import sys
+
+    owner = subprocess.Popen([sys.executable, "-c", _OWNER], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True,
+                             cwd=Path(__file__).resolve().parents[1])
+    try:
+        worker = int(owner.stdout.readline())
+        os.kill(worker, 0)  # the worker runs
+    finally:
+        owner.send_signal(signal.SIGKILL)
+        owner.wait(timeout=30)
+    for _ in range(300):  # up to 30 s on a loaded machine; the check runs every 2 s
+        try:
+            os.kill(worker, 0)
+        except ProcessLookupError:
+            break
+        try:  # a zombie child of the fork server counts as ended
+            with open(f"/proc/{worker}/stat", encoding="ascii") as stat:
+                if stat.read().split(")")[-1].split()[0] == "Z":
+                    break
+        except OSError:
+            break
+        time.sleep(0.1)
+    else:
+        pytest.fail(f"the solve worker {worker} outlived its killed owner")
