@@ -375,3 +375,28 @@ def test_a_name_taken_back_or_spelled_in_a_sentence_is_the_last_one_said(tmp_pat
     agent = _at_name_prompt(tmp_path)
     learned = agent.respond(line).learned
     assert [(x.identifier, x.surface) for x in learned] == [("nate", "Nate")]
+
+
+@pytest.mark.parametrize("first", ["bring a coffee to nate", "bring a coffee to \u0412\u043eb"])
+def test_a_look_alike_of_a_known_name_is_that_person_and_teaches_no_look_alike_word(tmp_path, first):
+    """"\u0412\u043eb" (Cyrillic В and о, Latin b) at the name prompt was learned as a word for Bob
+    ("воb :: bob:pe"), a word that reads like "bob" and is not: it is now the known Bob, and no word of
+    mixed letters is kept, asked about or learned."""
+    agent = _at_name_prompt(tmp_path, first)
+    response = agent.respond("\u0412\u043eb")
+    assert not response.learned
+    assert "\u0432\u043eb" not in response.text.lower()
+    assert "Bob" in response.text
+    from lexicon.grammar import workspace_lexicon_dir
+
+    words = " ".join(p.read_text(encoding="utf-8") for p in workspace_lexicon_dir(tmp_path / "ws").glob("*.ccg"))
+    assert "\u0432\u043eb" not in words.lower()
+
+
+def test_an_accented_spelling_of_a_known_name_is_no_look_alike(tmp_path):
+    """Accents are no look-alike: with Zoë in the KB, "Zoe" is not taken for a look-alike (the name
+    prompt learns "zoe" as one more word for her, as before); "Zoe" with a Cyrillic о is."""
+    KnowledgeBase(tmp_path / "ws").add_entity("recipient", "Zoë")
+    agent = _agent(tmp_path / "ws")
+    assert agent._look_alike("recipient", "Zoe") is None
+    assert agent._look_alike("recipient", "Z\u043ee") == "zoe"  # a Cyrillic о
