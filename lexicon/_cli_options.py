@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import math
+from collections.abc import Callable
 
 __all__ = ["byte_size", "count", "lexeme_weight", "positive_number", "seed"]
 
@@ -31,6 +32,17 @@ def _whole(text: str, minimum: int, expected: str) -> int:
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected {expected}, found {text!r}") from None
     if value < minimum:
+        raise argparse.ArgumentTypeError(f"expected {expected}, found {text!r}")
+    return value
+
+
+def _finite(text: str, fits: Callable[[float], bool], expected: str) -> float:
+    """``text`` as a finite number that ``fits``; else the option error "expected EXPECTED"."""
+    try:
+        value = float(text.strip())
+    except ValueError:
+        value = math.nan
+    if not math.isfinite(value) or not fits(value):
         raise argparse.ArgumentTypeError(f"expected {expected}, found {text!r}")
     return value
 
@@ -59,13 +71,7 @@ def positive_number(text: str) -> float:
     Raises:
         argparse.ArgumentTypeError: for anything else, ``nan`` and ``inf`` included.
     """
-    try:
-        value = float(text.strip())
-    except ValueError:
-        value = math.nan
-    if not math.isfinite(value) or value <= 0:
-        raise argparse.ArgumentTypeError(f"expected a number above 0 (not nan or inf), found {text!r}")
-    return value
+    return _finite(text, lambda value: value > 0, "a number above 0 (not nan or inf)")
 
 
 #: The largest weight ``lexicon add --weight`` takes either way: a lexeme's weight is added to the
@@ -80,14 +86,8 @@ def lexeme_weight(text: str) -> float:
     Raises:
         argparse.ArgumentTypeError: for anything else, ``nan`` and ``inf`` included.
     """
-    try:
-        value = float(text.strip())
-    except ValueError:
-        value = math.nan
-    if not math.isfinite(value) or abs(value) > MAX_LEXEME_WEIGHT:
-        raise argparse.ArgumentTypeError(
-            f"expected a weight from -{MAX_LEXEME_WEIGHT:g} to {MAX_LEXEME_WEIGHT:g} (the shipped words use -1 .. 0.2), found {text!r}")
-    return value
+    return _finite(text, lambda value: abs(value) <= MAX_LEXEME_WEIGHT,
+                   f"a weight from -{MAX_LEXEME_WEIGHT:g} to {MAX_LEXEME_WEIGHT:g} (the shipped words use -1 .. 0.2)")
 
 
 def byte_size(text: str) -> int:
