@@ -259,15 +259,6 @@ def _line_words(line: str) -> tuple[str, ...]:
 _WORD = re.compile(r"[\w'-]+")
 
 
-def _mixed_script(word: str) -> bool:
-    """Whether ``word`` mixes the letters of two scripts ("воb": Cyrillic в and о, Latin b), as a
-    look-alike of a name does and no name people write does."""
-    import unicodedata
-
-    scripts = {unicodedata.name(c, "?").split()[0] for c in word if c.isalpha()}
-    return len(scripts) > 1
-
-
 @dataclass(frozen=True, slots=True)
 class Learned:
     """An entity the robot learned in this dialog: KB kind, ASP identifier, surface form, lexicon words."""
@@ -1506,7 +1497,9 @@ class Agent:
             return ()
         if self._entity_named(words) is not None or name_problem(words, None) is not None:
             return ()
-        if self._look_alike(kind, " ".join(words)) is not None or any(_mixed_script(w) for w in words):
+        from kb.names import mixes_scripts
+
+        if self._look_alike(kind, " ".join(words)) is not None or any(mixes_scripts(w) for w in words):
             return ()  # "воb" with Cyrillic в and о: no word of look-alike letters for Bob
         return words
 
@@ -1760,19 +1753,9 @@ class Agent:
         """The known ``kind`` whose name ``surface`` is once look-alike letters of other scripts are
         read as Latin ones (:func:`kb.name_key`: "Воb" with a Cyrillic В and о is "bob"), but not once
         only accents are dropped ("Zoe" is Zoë: one more word for her is learned as before); else ``None``."""
-        import unicodedata
+        from kb.names import looks_alike
 
-        from kb import name_key
-
-        def folded(text: str) -> str:
-            plain = "".join(c for c in unicodedata.normalize("NFKD", text) if not unicodedata.combining(c))
-            return "".join(c for c in plain.casefold() if c.isalnum())
-
-        key = name_key(surface)
-        for entity in self.kb.entities(kind):
-            if name_key(entity.surface) == key and folded(entity.surface) != folded(surface):
-                return entity.identifier
-        return None
+        return next((e.identifier for e in self.kb.entities(kind) if looks_alike(surface, e.surface)), None)
 
     def _entity_named(self, words: tuple[str, ...]) -> tuple[str, str] | None:
         """``(slot, identifier)`` when ``words`` alone parse as a known item or recipient, else ``None``.

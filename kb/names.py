@@ -74,7 +74,9 @@ __all__ = [
     "is_identifier",
     "is_refused_name",
     "is_stray_word",
+    "looks_alike",
     "make_identifier",
+    "mixes_scripts",
     "name_key",
     "normalize_role_phrase",
     "normalize_surface",
@@ -332,11 +334,38 @@ def name_key(text: str) -> str:
     >>> name_key("Anne-Marie  O'Neil") == name_key("anne marie oneil"), name_key("Zoë") == name_key("Zoe")
     (True, True)
     """
+    return _key(text, look_alikes=True)
+
+
+def _key(text: str, *, look_alikes: bool) -> str:
+    """:func:`name_key`, with or without reading the look-alikes of Latin letters as those letters."""
     if not isinstance(text, str):
         return ""
-    folded = unicodedata.normalize("NFKC", text).translate(_CONFUSABLES).casefold().translate(_CONFUSABLES)
+    folded = unicodedata.normalize("NFKC", text)
+    folded = folded.translate(_CONFUSABLES).casefold().translate(_CONFUSABLES) if look_alikes else folded.casefold()
     bare = "".join(c for c in unicodedata.normalize("NFKD", folded) if not unicodedata.combining(c))
     return _NOT_WORD.sub(" ", unicodedata.normalize("NFC", bare).translate(_APOSTROPHES)).strip()
+
+
+def looks_alike(text: str, name: str) -> bool:
+    """Whether ``text`` is the name ``name`` only by letters of another script that look like its
+    Latin ones ("Воb" with a Cyrillic В and о is Bob's :func:`name_key`, and is not Bob's name);
+    accents, case and punctuation make no look-alike ("zoe" is Zoë).
+
+    >>> looks_alike("\u0412\u043eb", "Bob"), looks_alike("zoe", "Zoë"), looks_alike("Bob", "Bob"), looks_alike("Rob", "Bob")
+    (True, False, False, False)
+    """
+    return name_key(text) == name_key(name) and _key(text, look_alikes=False) != _key(name, look_alikes=False)
+
+
+def mixes_scripts(word: str) -> bool:
+    """Whether ``word`` mixes the letters of two scripts ("воb": Cyrillic в and о, Latin b), as a
+    look-alike of a name does and no name people write does.
+
+    >>> mixes_scripts("\u0432\u043eb"), mixes_scripts("josé"), mixes_scripts("Борис"), mixes_scripts("o'brien")
+    (True, False, False, False)
+    """
+    return len({unicodedata.name(c, "?").split()[0] for c in word if c.isalpha()}) > 1
 
 
 def _char_slug(char: str) -> str:
