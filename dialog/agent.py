@@ -74,7 +74,7 @@ from dialog.manager import (
     report_policy,
 )
 from dialog.model import UNKNOWN, DialogModel, KnowledgeModel, build_dialog_model, build_knowledge_model, load_params
-from dialog.names import NameAnswer, extract_name, read_name_answer
+from dialog.names import DECLINED, NameAnswer, extract_name, read_name_answer
 from dialog.nlg import Templates
 from dialog.observe import (
     ANSWER_WORDS,
@@ -1390,6 +1390,9 @@ class Agent:
         read = read_name_answer(line, self.grammar, kind=kind, fillers=p.name_fillers, trailers=p.name_trailers,
                                 max_words=p.max_name_words)
         if read.kind == "dont_know":
+            if read.reason == DECLINED:
+                # "not telling": asking again would only nag; the dialog goes on without the name
+                self._name_attempts = max(self._name_attempts, 1)
             return self._name_refused(kind, read.reason or "you do not know the name", dont_know=True)
         if read.kind == "refused" and kind in self._unnamed:
             # after "i don't know" the robot said "if not, say so": "no", "i can't", "who knows" say so

@@ -15,12 +15,14 @@
   (the dialog's unknown word is meant), ``target`` the known constant (``coffee``);
 * ``"dont_know"``: the person cannot give the name ("i don't know", "no idea", "i don't know
   his name", "i don't know how to spell it"), unless another comma part gives it ("i forgot,
-  it is hiroshi");
+  it is hiroshi"), or will not (":data:`DECLINED`": "not telling", "i'd rather not say", "none of
+  your business");
 * ``"refused"``: what is no name, with the reason from the one list of never-names
   (:func:`kb.names.is_refused_name`, ``grammars/default/not_names.txt``) or from
   :func:`dialog.observe.name_problem`; an answer holding a character no name may hold (a tab or
   a line break inside, a control or format character: :func:`kb.names.character_problem`, the
-  KB's own rule) is refused as a whole, before it is read.
+  KB's own rule) is refused as a whole, before it is read; so is an answer that asks back ("why do
+  you want to know", "who's asking?").
 
 A name spelled out letter by letter ("Z-O-E", "z o e", "N.A.T.E.") is read as the word it spells
 (``zoe``, ``nate``): :func:`join_spelled`.
@@ -39,11 +41,12 @@ from typing import Any, Literal, TypeGuard
 
 from ccgparse import tokenize
 from ccgparse.logic import Application, Constant, Lambda, Variable
-from dialog.observe import name_problem, opens_with_dont_know, utterance_act
+from dialog.observe import name_problem, opens_with_decline, opens_with_dont_know, opens_with_question, utterance_act
 from kb.names import character_problem, is_refused_name, is_stray_word, stands_for_nothing
 
 __all__ = [
     "ALIAS_PREDICATE",
+    "DECLINED",
     "NameAnswer",
     "extract_name",
     "join_spelled",
@@ -52,6 +55,10 @@ __all__ = [
 
 #: The predicate of the lexicon's alias frames: ``(alias:<th,<th,t>> new known)``.
 ALIAS_PREDICATE = "alias"
+
+#: The reason of a ``"dont_know"`` answer that will not give the name ("not telling", "i'd rather
+#: not say"): the dialog goes on without it at once.
+DECLINED = "you would rather not say the name"
 
 #: The readings of an answer the reader looks at, best first.
 _READINGS = 5
@@ -391,6 +398,11 @@ def read_name_answer(
     tokens = tokenize(text)
     if utterance_act(text) == "no_information":
         return NameAnswer("dont_know", reason="you do not know the name")
+    if opens_with_decline(tokens):
+        return NameAnswer("dont_know", reason=DECLINED)
+    if opens_with_question(tokens) and tokens[1:2] != ("about",):
+        # "why do you want to know", "who is asking?": asked back, no name ("how about nate" is one)
+        return NameAnswer("refused", reason=f"{text.strip()!r} is a question; I need the name to know whom you mean")
     whole = name_problem(tokens) if tokens else "there is no name in it"
     if whole is not None:
         if whole == "you do not know the name":

@@ -96,6 +96,7 @@ from lexicon.learn import DETERMINERS, NEGATIONS
 
 __all__ = [
     "ANSWER_WORDS",
+    "DECLINE_OPENINGS",
     "DEFAULT_TYPE_SLOTS",
     "DONT_KNOW_OPENINGS",
     "FRAME_WORDS",
@@ -103,6 +104,7 @@ __all__ = [
     "HELP",
     "Interpretation",
     "NO_INFORMATION",
+    "QUESTION_OPENINGS",
     "QUIT",
     "SlotValues",
     "UtteranceAct",
@@ -112,7 +114,9 @@ __all__ = [
     "interpret",
     "interpret_meanings",
     "name_problem",
+    "opens_with_decline",
     "opens_with_dont_know",
+    "opens_with_question",
     "slot_values_of",
     "utterance_act",
 ]
@@ -153,7 +157,8 @@ NO_INFORMATION: frozenset[tuple[str, ...]] = _phrases(
     "i don't know its name", "don't know his name", "don't know her name", "i forgot his name",
     "i forgot her name", "i forgot the name", "i don't remember his name", "i don't remember her name",
     "no idea what his name is", "no idea what her name is", "no idea what it is called", "i don't know what it is called",
-    "i don't know what it's called", "i don't know who", "no idea who",
+    "i don't know what it's called", "i don't know who", "no idea who", "who knows", "god knows",
+    "nobody knows", "no one knows",
 )
 
 #: How an answer that does not know (a name, its spelling) starts: "i don't know how to spell it",
@@ -164,6 +169,57 @@ DONT_KNOW_OPENINGS: frozenset[tuple[str, ...]] = _phrases(
     "i have no idea", "no clue", "i have no clue", "i forgot", "i don't remember", "i can't remember",
     "can't remember", "i can't spell", "i cannot spell", "i cant spell",
 )
+
+
+#: How an answer that will not give a name starts: "not telling", "i'd rather not say", "none of
+#: your business" (:func:`opens_with_decline`). The person knows the name and keeps it: the robot
+#: goes on without it at once instead of asking again.
+DECLINE_OPENINGS: frozenset[tuple[str, ...]] = _phrases(
+    "not telling", "not saying", "i'm not telling", "im not telling", "i am not telling", "i won't tell",
+    "i wont tell", "i will not tell", "i won't say", "i wont say", "i will not say", "i'm not saying",
+    "i am not saying", "i'd rather not", "id rather not", "i would rather not", "rather not",
+    "i prefer not", "i'd prefer not", "i would prefer not", "prefer not", "none of your business",
+    "not your business", "mind your own business", "that's private", "that is private", "it's private",
+    "it is private", "private", "that's a secret", "it's a secret", "it is a secret", "secret",
+    "no comment", "i can't tell you", "i cannot tell you", "i can't say", "i cannot say", "can't say",
+    "i'm not allowed to say", "i am not allowed to say", "i don't want to say", "i do not want to say",
+    "i don't want to tell you", "i do not want to tell you",
+)
+
+#: The words that open a question ("why do you want to know", "who is asking?"): an answer that
+#: asks back is no name (:func:`opens_with_question`).
+QUESTION_OPENINGS: frozenset[str] = frozenset({"why", "who", "whom", "whose", "what", "which", "how", "when", "where", "wtf"})
+
+
+def _after_frame_words(tokens: Sequence[str]) -> list[str]:
+    words = list(tokens)
+    while words and words[0] in FRAME_WORDS:
+        words.pop(0)
+    return words
+
+
+def opens_with_decline(tokens: Sequence[str]) -> bool:
+    """The answer starts by refusing to give the name (:data:`DECLINE_OPENINGS`), after words such
+    as "sorry" or "um".
+
+    >>> from ccgparse import tokenize
+    >>> opens_with_decline(tokenize("Sorry, I'd rather not say.")), opens_with_decline(tokenize("nate"))
+    (True, False)
+    """
+    words = _after_frame_words(tokens)
+    return any(tuple(words[: len(p)]) == p for p in DECLINE_OPENINGS)
+
+
+def opens_with_question(tokens: Sequence[str]) -> bool:
+    """The answer asks back: it starts with a question word (:data:`QUESTION_OPENINGS`), after words
+    such as "um" ("why do you want to know", "who's asking?", "what?"). "Nate?" is no question.
+
+    >>> from ccgparse import tokenize
+    >>> opens_with_question(tokenize("um, why do you want to know?")), opens_with_question(tokenize("nate?"))
+    (True, False)
+    """
+    words = _after_frame_words(tokens)
+    return bool(words) and words[0] in QUESTION_OPENINGS
 
 
 def opens_with_dont_know(tokens: Sequence[str]) -> bool:

@@ -1,0 +1,101 @@
+"""At the name prompt, a person who will not give the name, or who asks back, teaches nothing.
+
+"not telling", "i'd rather not say", "none of your business" were learned as the people "Telling",
+"Say" and "Business"; "why do you want to know" as "Why"; "how about sara" as "About Sara". The
+dialogs run on the report policy (no solving).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from ccgparse import tokenize
+from dialog.agent import Agent
+from dialog.names import DECLINED, read_name_answer
+from dialog.observe import opens_with_decline, opens_with_question
+from kb import KnowledgeBase
+
+PARAMS = {"policy": "report", "background_solve": False, "transcript": False}
+
+DECLINES = ["not telling", "Not telling!", "i'd rather not say", "I would rather not say.", "none of your business",
+            "sorry, that's private", "no comment", "i don't want to tell you", "mind your own business"]
+QUESTIONS = ["why do you want to know", "who's asking?", "Why?", "um, what do you need it for?",
+             "how should i know"]
+
+
+def _at_name_prompt(tmp_path: Path) -> Agent:
+    agent = Agent(tmp_path / "ws", seed=0, params=PARAMS)
+    agent.start()
+    response = agent.respond("bring a coffee to sara")
+    assert response.action == "augment-recipient" and "Sara" in response.text
+    return agent
+
+
+def _people(tmp_path: Path) -> set[str]:
+    return {e.identifier for e in KnowledgeBase(tmp_path / "ws").entities("recipient")}
+
+
+@pytest.mark.parametrize("line", DECLINES)
+def test_a_decline_is_read_as_no_name_given(line):
+    assert opens_with_decline(tokenize(line))
+    answer = read_name_answer(line)
+    assert (answer.kind, answer.reason) == ("dont_know", DECLINED)
+
+
+@pytest.mark.parametrize("line", QUESTIONS)
+def test_a_question_back_is_refused(line):
+    assert opens_with_question(tokenize(line))
+    answer = read_name_answer(line)
+    assert answer.kind == "refused" and "question" in answer.reason
+
+
+@pytest.mark.parametrize("line", ["nate", "Nate?", "Rather Nate", "Whitney", "Howard", "Priya, I think"])
+def test_names_are_neither_declines_nor_questions(line):
+    tokens = tokenize(line)
+    assert not opens_with_decline(tokens) and not opens_with_question(tokens)
+    assert read_name_answer(line, trailers=("i think",)).kind == "name"
+
+
+@pytest.mark.parametrize("line", DECLINES[:4])
+def test_a_decline_goes_on_without_the_name_at_once(tmp_path, line):
+    """One "not telling" is enough: the robot does not ask for the name again, learns nothing, and asks
+    who else should get the coffee."""
+    agent = _at_name_prompt(tmp_path)
+    before = _people(tmp_path)
+    response = agent.respond(line)
+    assert not response.learned
+    assert not response.action.startswith("augment-")
+    assert "someone I don't know" in response.text
+    assert _people(tmp_path) == before
+    # the dialog goes on with a known person, and nothing of the decline is kept
+    response = agent.respond("carol")
+    assert "Carol" in response.text and not response.learned
+
+
+@pytest.mark.parametrize("line", QUESTIONS[:3])
+def test_a_question_back_is_answered_and_the_name_asked_again(tmp_path, line):
+    agent = _at_name_prompt(tmp_path)
+    before = _people(tmp_path)
+    response = agent.respond(line)
+    assert not response.learned and response.action == "augment-recipient"
+    assert "question" in response.text and "name" in response.text
+    assert _people(tmp_path) == before
+    response = agent.respond("sara")
+    assert [e.identifier for e in response.learned] == ["sara"] or "Sara" in response.text
+
+
+@pytest.mark.parametrize(("line", "name"), [("how about sara", "Sara"), ("what about Sara?", "Sara")])
+def test_how_about_a_name_is_that_name(tmp_path, line, name):
+    """"how about sara": "how" and "about" join the answer; they are never part of the name (it was
+    learned as "About Sara")."""
+    agent = _at_name_prompt(tmp_path)
+    response = agent.respond(line)
+    assert [(e.identifier, e.surface) for e in response.learned] == [("sara", name)]
+
+
+def test_who_knows_is_not_knowing(tmp_path):
+    agent = _at_name_prompt(tmp_path)
+    response = agent.respond("who knows")
+    assert not response.learned and "if not, say so" in response.text
