@@ -142,6 +142,7 @@ CORRECTIONS: list[Row] = [
     ("take a coke to carol, actually to dave", "delivery", "coke", "dave"),
     ("go to the lab, sorry, the kitchen", "navigation", "-", "kitchen"),
     ("bring alice a coffee, no wait, make that a sandwich", "delivery", "sandwich", "alice"),
+    ("bring a coffee to bob. actually make that a coke", "delivery", "coke", "bob"),
     ("take me to the kitchen, i mean the lab", "guidance", "-", "lab"),
     ("bring a hamburger to dave, or rather to ellen", "delivery", "hamburger", "ellen"),
     ("get bob an apple, oh sorry, i meant a coke", "delivery", "coke", "bob"),

@@ -99,3 +99,17 @@ def test_who_knows_is_not_knowing(tmp_path):
     agent = _at_name_prompt(tmp_path)
     response = agent.respond("who knows")
     assert not response.learned and "if not, say so" in response.text
+
+
+@pytest.mark.parametrize("line", ["bring a coffee to dr okonkwo", "take professor okonkwo a sandwich",
+                                  "bring a coke to Mr. Okonkwo"])
+def test_a_title_is_no_part_of_a_new_name(tmp_path, line):
+    """"dr okonkwo": the robot asks for Okonkwo (it asked for "Dr"), and the word learned is
+    "okonkwo"; the title then reads before the known name too."""
+    agent = Agent(tmp_path / "ws", seed=0, params=PARAMS)
+    agent.start()
+    response = agent.respond(line)
+    assert response.action == "augment-recipient"
+    assert "Okonkwo" in response.text and "Dr" not in response.text and "Mr" not in response.text
+    response = agent.respond("Dr. Okonkwo" if "dr" in line else "okonkwo")
+    assert [(e.identifier, e.surface) for e in response.learned] == [("okonkwo", "Okonkwo")]
