@@ -1546,14 +1546,15 @@ class Agent:
             return None  # "2 ellens": not in letters, and a known person's possessive
         return " ".join(w[:1].upper() + w[1:] if kind == "recipient" else w for w in words)
 
-    def _slot_run(self, words: tuple[str, ...], kind: str) -> tuple[str, ...]:
-        """Of the unknown ``words`` of the line, the one run of them said where a ``kind`` goes: after
-        an article or possessive, or "of", for an item ("lug a latte to ellen": latte); after "to" or
-        "for" for a person. Empty when no run, or more than one, is so placed."""
+    def _slot_run(self, words: tuple[str, ...], kind: str, line: tuple[str, ...] | None = None) -> tuple[str, ...]:
+        """Of the unknown ``words`` of the line (``line``'s words, else the latest line that has them
+        all), the one run of them said where a ``kind`` goes: after an article or possessive, or "of",
+        for an item ("lug a latte to ellen": latte); after "to" or "for" for a person. Empty when no
+        run, or more than one, is so placed."""
         from lexicon.learn import DETERMINERS
 
         before = set(DETERMINERS) | {"of", "some"} if kind == "item" else {"to", "for"}
-        tokens = self._line_with(words)
+        tokens = self._line_with(words) if line is None else line
         if tokens is None:
             return ()
         runs: list[tuple[str, ...]] = []
@@ -1592,15 +1593,31 @@ class Agent:
         """The other slot whose unknown word the request placed (after an article for an item, after
         "to" / "for" for a person) is ``words``, when the request placed a different unknown word in
         the ``kind``'s own slot: the person gave the other one's name at this prompt. Else ``None``."""
-        own = self._dialog_unknown_words(kind)
-        own = self._slot_run(own, kind) if len(own) > 1 else own
+        own_all = self._dialog_unknown_words(kind)
+        own = self._slot_run(own_all, kind) if len(own_all) > 1 else own_all
         for other in ("item", "recipient"):
             if other == kind:
                 continue
-            theirs = self._dialog_unknown_words(other)
-            theirs = self._slot_run(theirs, other) if len(theirs) > 1 else theirs
+            theirs_all = self._dialog_unknown_words(other)
+            theirs = self._slot_run(theirs_all, other) if len(theirs_all) > 1 else theirs_all
+            # "yusuf wants a matcha": only the item's word is placed (after "a"); the person's is the
+            # rest of the unknown words, and the other way round
+            if not own and theirs:
+                own = tuple(w for w in own_all if w not in theirs)
+            if not theirs and own:
+                theirs = tuple(w for w in theirs_all if w not in own)
             if theirs and tuple(theirs) == tuple(words) and own and tuple(own) != tuple(words):
                 return other
+        # "could you bring some matcha for yusuf": asked for Yusuf's name, "matcha" is the word an
+        # earlier line of the dialog said where an item goes, and never where a person goes
+        for said in (turn.get("user") for turn in reversed(self.turns)):
+            tokens = _line_words(str(said or ""))
+            if said == self._line_now or not set(words) <= set(tokens):
+                continue
+            placed = {k for k in ("item", "recipient") if self._slot_run(tuple(words), k, tokens) == tuple(words)}
+            if kind not in placed and len(placed) == 1:
+                return placed.pop()
+            break
         return None
 
     def _dialog_unknown_words(self, kind: str) -> tuple[str, ...]:

@@ -113,3 +113,21 @@ def test_a_title_is_no_part_of_a_new_name(tmp_path, line):
     assert "Okonkwo" in response.text and "Dr" not in response.text and "Mr" not in response.text
     response = agent.respond("Dr. Okonkwo" if "dr" in line else "okonkwo")
     assert [(e.identifier, e.surface) for e in response.learned] == [("okonkwo", "Okonkwo")]
+
+
+@pytest.mark.parametrize("first", ["yusuf wants a matcha", "could you bring some matcha for yusuf"])
+def test_the_items_word_is_no_persons_name_wherever_the_person_was_said(tmp_path, first):
+    """Asked for Yusuf's name, "matcha" (said after "a" / "some", where an item goes) is refused and
+    the name asked again; before, "yusuf wants a matcha" ... "matcha" ... "yusuf" kept a person
+    Matcha and an item yusuf after a yes."""
+    agent = Agent(tmp_path / "ws", seed=0, params=PARAMS)
+    agent.start()
+    response = agent.respond(first)
+    assert response.action == "augment-recipient" and "Yusuf" in response.text
+    before = _people(tmp_path)
+    response = agent.respond("matcha")
+    assert not response.learned and response.action == "augment-recipient"
+    assert "I took 'matcha' for the item" in response.text
+    assert _people(tmp_path) == before
+    response = agent.respond("yusuf")
+    assert [(e.kind, e.identifier) for e in response.learned] == [("recipient", "yusuf")]
