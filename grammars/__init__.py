@@ -46,8 +46,8 @@ from grammars._files import (
     file_lock,
     resolve_workspace,
 )
-from grammars._journal import (FINISH, JOURNAL_DIR, Journal, Recovery, Undo, crash_point, keep_name, pending_keys,
-                               recover_workspace, unconfirmed_keys)
+from grammars._journal import (FINISH, JOURNAL_DIR, MARK_FILES, Journal, Recovery, Undo, crash_point, held_keys,
+                               keep_name, pending_keys, recover_workspace, remove_name, restore_removed, unconfirmed_keys)
 from grammars._lazy import lazy_face
 from grammars._reading import WorkspaceFileError, link_out_of_workspace, read_workspace_text, refuse_link_out, utf8_error_position
 
@@ -57,6 +57,7 @@ __all__ = [
     "FileLockTimeout",
     "JOURNAL_DIR",
     "Journal",
+    "MARK_FILES",
     "Recovery",
     "ResolvedWorkspace",
     "Undo",
@@ -68,6 +69,7 @@ __all__ = [
     "domain_file",
     "domain_files",
     "file_lock",
+    "held_keys",
     "keep_name",
     "lazy_face",
     "link_out_of_workspace",
@@ -75,7 +77,9 @@ __all__ = [
     "read_workspace_text",
     "recover_workspace",
     "refuse_link_out",
+    "remove_name",
     "resolve_workspace",
+    "restore_removed",
     "unconfirmed_keys",
     "utf8_error_position",
 ]

@@ -19,7 +19,11 @@ The second records a *hold* on the name (:meth:`Journal.hold`) and a dialog that
 marks it kept (:meth:`Journal.keep`); a dead dialog's change is undone only when no live dialog
 holds its name and nobody confirmed the name after the change was recorded. An operator who adds
 a name a running dialog learned unconfirmed marks it kept too (:func:`keep_name`): the dialog's own
-undo at an unconfirmed end asks :meth:`Journal.kept_since` and leaves it.
+undo at an unconfirmed end asks :meth:`Journal.kept_since` and leaves it. An operator who removes
+a name marks it removed (:func:`remove_name`): a dialog that learned it before neither brings it
+back when it confirms nor takes anything away when it ends (:meth:`Journal.removed_since`; the
+name may be the operator's again by then), and recovery leaves it. Either mark is the operator's
+decision about the name, and a dialog's change recorded before it is no longer the dialog's.
 """
 
 from __future__ import annotations
@@ -43,18 +47,25 @@ __all__ = [
     "FINISH",
     "JOURNAL_DIR",
     "Journal",
+    "MARK_FILES",
     "Recovery",
     "Undo",
     "crash_point",
+    "held_keys",
     "keep_name",
     "pending_keys",
     "recover_workspace",
+    "remove_name",
+    "restore_removed",
     "unconfirmed_keys",
 ]
 
 #: The journal's directory inside a workspace.
 JOURNAL_DIR = ".journal"
 _KEPT_FILE = "kept.json"
+_REMOVED_FILE = "removed.json"
+#: The files of the journal's directory that hold marks on names (key: time), not a dialog's record.
+MARK_FILES = (_KEPT_FILE, _REMOVED_FILE)
 _LOCK = ".lock"
 _VERSION = 1
 #: Workspace folders whose writers hold a lock (``DIR/.lock``) while they write.
@@ -266,20 +277,25 @@ class Journal:
     def keep(self, key: str) -> None:
         """The name ``key`` was confirmed: no dead dialog's earlier change to it is undone, and this
         dialog forgets its own change to it."""
-        folder = self.workspace / JOURNAL_DIR
-        with file_lock(folder / _LOCK):
-            kept = _read_kept(folder)
-            kept[key] = time.time()
-            atomic_write(folder / _KEPT_FILE, json.dumps(kept, indent=1, sort_keys=True) + "\n")
+        _mark(self.workspace / JOURNAL_DIR, _KEPT_FILE, key, time.time())
         self.settle(key)
 
     def kept_since(self, key: str | None) -> bool:
         """Whether someone marked the name ``key`` kept (:meth:`keep`, :func:`keep_name`) after this dialog
         recorded its change to it: then the change is no longer this dialog's to take back."""
+        return self._marked_since(_KEPT_FILE, key)
+
+    def removed_since(self, key: str | None) -> bool:
+        """Whether an operator removed the name ``key`` (:func:`remove_name`) after this dialog recorded its
+        change to it: then the dialog must not bring the name back when it confirms, nor take away what
+        is there under that name when it ends (the operator may have added it again since)."""
+        return self._marked_since(_REMOVED_FILE, key)
+
+    def _marked_since(self, file: str, key: str | None) -> bool:
         change = self._changes.get(key) if key is not None else None
         if key is None or change is None:
             return False
-        return _read_kept(self.workspace / JOURNAL_DIR).get(key, -1.0) >= float(change.get("time", 0.0))
+        return _read_marks(self.workspace / JOURNAL_DIR, file).get(key, -1.0) >= float(change.get("time", 0.0))
 
     @property
     def keys(self) -> tuple[str, ...]:
@@ -315,12 +331,52 @@ def keep_name(workspace: str | os.PathLike[str], key: str) -> None:
     Journal(workspace, label="keep").keep(key)
 
 
-def _read_kept(folder: Path) -> dict[str, float]:
+def remove_name(workspace: str | os.PathLike[str], key: str) -> float | None:
+    """Mark the name ``key`` removed by an operator (``ccgdialog kb remove``), before the removal: a running
+    dialog that learned it unconfirmed does not bring it back when it confirms, nor take anything
+    away when it ends, and recovery leaves it. Returns the mark this one replaced (``None``: none),
+    for :func:`restore_removed` when the removal is refused."""
+    folder = Path(workspace) / JOURNAL_DIR
+    if folder.is_symlink():  # a planted link would send the mark's write out of the workspace
+        raise OSError(f"{folder}: the learning journal is a symbolic link; remove it (it is never a link)")
+    folder.mkdir(parents=True, exist_ok=True)
+    return _mark(folder, _REMOVED_FILE, key, time.time())
+
+
+def restore_removed(workspace: str | os.PathLike[str], key: str, previous: float | None) -> None:
+    """Put back the removed mark of ``key`` that :func:`remove_name` replaced (a removal that did not happen)."""
+    _mark(Path(workspace) / JOURNAL_DIR, _REMOVED_FILE, key, previous)
+
+
+def _mark(folder: Path, file: str, key: str, value: float | None) -> float | None:
+    """Set (``None``: clear) the mark ``key`` of the mark file ``file`` under the journal's lock; return the old one."""
+    with file_lock(folder / _LOCK):
+        marks = _read_marks(folder, file)
+        old = marks.pop(key, None)
+        if value is not None:
+            marks[key] = value
+        if marks:
+            atomic_write(folder / file, json.dumps(marks, indent=1, sort_keys=True) + "\n")
+        else:
+            (folder / file).unlink(missing_ok=True)
+    return old
+
+
+def _read_marks(folder: Path, file: str) -> dict[str, float]:
     try:
-        data = json.loads((folder / _KEPT_FILE).read_text(encoding="utf-8"))
+        data = json.loads((folder / file).read_text(encoding="utf-8"))
     except (OSError, ValueError):
         return {}
     return {str(k): float(v) for k, v in data.items() if isinstance(v, (int, float))} if isinstance(data, dict) else {}
+
+
+def _decided(folder: Path) -> dict[str, float]:
+    """The latest operator's (or confirming dialog's) mark per key: kept or removed, a change recorded
+    before it is no longer its dialog's to take back."""
+    out = _read_marks(folder, _KEPT_FILE)
+    for key, when in _read_marks(folder, _REMOVED_FILE).items():
+        out[key] = max(when, out.get(key, -1.0))
+    return out
 
 
 @dataclass(frozen=True, slots=True)
@@ -356,7 +412,7 @@ class Recovery:
 
 def _records(folder: Path) -> Iterator[tuple[Path, dict[str, Any] | None]]:
     for path in sorted(folder.glob("*.json")):
-        if path.name == _KEPT_FILE or path.is_symlink():
+        if path.name in MARK_FILES or path.is_symlink():
             continue
         try:
             data = json.loads(path.read_text(encoding="utf-8"))
@@ -374,20 +430,33 @@ def unconfirmed_keys(workspace: str | os.PathLike[str], *, excluding: Journal | 
 
     Reads the journal without its lock (every record is written atomically); a record that cannot be
     read counts as nothing. Holds count too: a name one dialog took over from another that left
-    unconfirmed is still unconfirmed. A command's unit of changes (:data:`FINISH`) names no name.
+    unconfirmed is still unconfirmed. A command's unit of changes (:data:`FINISH`) names no name. A
+    name an operator kept or removed after the dialog recorded it (:func:`keep_name`,
+    :func:`remove_name`) is no longer unconfirmed.
     """
-    folder = Path(workspace) / JOURNAL_DIR
+    return _live_keys(Path(workspace), excluding, marks=True)
+
+
+def held_keys(workspace: str | os.PathLike[str]) -> frozenset[str]:
+    """The keys of the names running dialogs have learned or taken over and not settled, whatever an
+    operator marked since: names a live dialog still reads and says as it learned them (``kb rename``
+    of one waits until that dialog has ended)."""
+    return _live_keys(Path(workspace), None, marks=False)
+
+
+def _live_keys(workspace: Path, excluding: Journal | None, *, marks: bool) -> frozenset[str]:
+    folder = workspace / JOURNAL_DIR
     if not folder.is_dir() or folder.is_symlink():
         return frozenset()
     own = None if excluding is None or excluding._path is None else excluding._path.name
-    kept = _read_kept(folder)  # a name marked kept since (an operator's kb add) is no longer unconfirmed
+    decided = _decided(folder) if marks else {}
     keys: set[str] = set()
     for path, data in _records(folder):
         if data is None or path.name == own or not _alive(data.get("owner")):
             continue
         keys.update(str(c.get("key")) for c in data["changes"]
                     if isinstance(c, dict) and not str(c.get("key")).startswith(FINISH)
-                    and kept.get(str(c.get("key")), -1.0) < float(c.get("time", 0.0)))
+                    and decided.get(str(c.get("key")), -1.0) < float(c.get("time", 0.0)))
     return frozenset(keys)
 
 
@@ -443,7 +512,7 @@ def recover_workspace(workspace: str | os.PathLike[str]) -> Recovery:
                 for change in data["changes"]
                 if isinstance(change, dict)
             }
-            kept = _read_kept(folder)
+            kept = _decided(folder)  # kept or removed since: the change is no longer its dialog's
             for path, data in records:
                 if data is None:
                     unreadable.append(path.name)
@@ -482,11 +551,13 @@ def recover_workspace(workspace: str | os.PathLike[str]) -> Recovery:
                 else:
                     path.unlink(missing_ok=True)
             pending = {str(c.get("key")) for p, d in _records(folder) if d is not None for c in d["changes"] if isinstance(c, dict)}
-            if set(kept) - pending:
-                trimmed = {k: v for k, v in kept.items() if k in pending}
-                if trimmed:
-                    atomic_write(folder / _KEPT_FILE, json.dumps(trimmed, indent=1, sort_keys=True) + "\n")
-                else:
-                    (folder / _KEPT_FILE).unlink(missing_ok=True)
+            for file in MARK_FILES:  # a mark no record needs any more goes
+                marks = _read_marks(folder, file)
+                if set(marks) - pending:
+                    trimmed = {k: v for k, v in marks.items() if k in pending}
+                    if trimmed:
+                        atomic_write(folder / file, json.dumps(trimmed, indent=1, sort_keys=True) + "\n")
+                    else:
+                        (folder / file).unlink(missing_ok=True)
     temporary = _stale_temporaries(root)
     return Recovery(tuple(undone), tuple(left), tuple(unreadable), tuple(temporary))

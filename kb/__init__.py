@@ -52,12 +52,14 @@ __all__ = [
     "UnsatisfiableError",
     "Validation",
     "Value",
+    "entity_key",
     "entity_undo",
     "is_refused_name",
     "make_identifier",
     "name_key",
     "normalize_role_phrase",
     "normalize_surface",
+    "unconfirmed_entities",
 ]
 
 #: Where each public name is defined; the module is imported when the name is first read, so
@@ -87,12 +89,14 @@ _EXPORTS = {
     "UnsatisfiableError": "kb.errors",
     "Validation": "kb.validation",
     "Value": "kb.terms",
+    "entity_key": "kb._store",
     "entity_undo": "kb._store",
     "is_refused_name": "kb.names",
     "make_identifier": "kb.names",
     "name_key": "kb.names",
     "normalize_role_phrase": "kb.names",
     "normalize_surface": "kb.names",
+    "unconfirmed_entities": "kb._store",
 }
 
 
@@ -116,7 +120,7 @@ if TYPE_CHECKING:  # the names as type checkers and editors see them
         UnsafeNameError,
         UnsatisfiableError,
     )
-    from kb._store import entity_undo
+    from kb._store import entity_key, entity_undo, unconfirmed_entities
     from kb.knowledge import KnowledgeBase
     from kb.names import MAX_NAME_LENGTH, is_refused_name, make_identifier, normalize_role_phrase, normalize_surface
     from kb.request import Request

@@ -13,7 +13,7 @@ import contextlib
 import os
 import re
 import stat
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterable, Iterator, Mapping
 from pathlib import Path
 
 import grammars
@@ -22,7 +22,8 @@ from kb.errors import KBEncodingError, KBError, KBLockTimeout, KBSyntaxError, Un
 from kb.names import normalize_role_phrase, normalize_surface, quote_string, unquote_string
 from kb.role import Role
 
-__all__ = ["ENTITY_FILE", "FileStore", "MemoryStore", "entity_undo", "parse_entities", "parse_managed", "render_entities"]
+__all__ = ["ENTITY_FILE", "FileStore", "MemoryStore", "entity_key", "entity_undo", "parse_entities", "parse_managed",
+           "render_entities", "unconfirmed_entities"]
 
 #: The file of entity facts the knowledge base writes.
 ENTITY_FILE = "domain.lp"
@@ -52,6 +53,27 @@ def entity_undo(kind: str, surface: str) -> grammars.Undo:
     name = re.escape(quote_string(normalize_surface(surface)))
     pattern = rf"{re.escape(kind)}\((?P<id>[a-z][A-Za-z0-9_']*)\)\.\s*name\((?P=id),\s*{name}\)\.(?:\s*%.*)?"
     return grammars.Undo(f"kb/{ENTITY_FILE}", "kb/.lock", pattern=pattern)
+
+
+def entity_key(kind: str, surface: str) -> str:
+    """The learning journal's key of the entity ``kind`` named ``surface``: what a dialog that learns the
+    name records, and what an operator's add or remove marks (:func:`grammars.keep_name`,
+    :func:`grammars.remove_name`). The surface form as stored, case-folded.
+
+    >>> entity_key("recipient", " Nate ")
+    'recipient:nate'
+    """
+    return f"{kind}:{normalize_surface(surface).casefold()}"
+
+
+def unconfirmed_entities(entities: Iterable[Entity], workspace: str | os.PathLike[str] | None) -> tuple[Entity, ...]:
+    """Those of ``entities`` that running dialogs on ``workspace`` learned (or took over) and nobody has
+    confirmed yet (:func:`grammars.unconfirmed_keys`): in the files for now, gone again if that dialog
+    ends unconfirmed. ``()`` for a knowledge base without a workspace."""
+    if workspace is None:
+        return ()
+    keys = grammars.unconfirmed_keys(workspace)
+    return tuple(e for e in entities if keys and entity_key(e.kind, e.surface) in keys)
 
 
 def render_entities(entities: tuple[Entity, ...], roles: tuple[Role, ...] = ()) -> str:

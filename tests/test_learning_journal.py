@@ -228,3 +228,58 @@ def test_two_dialogs_that_learn_one_name_and_both_end_unconfirmed_leave_no_word(
     b.respond("bye")
     assert "priya" not in (ws / "kb" / "domain.lp").read_text(encoding="utf-8")
     assert not [lx for lx in workspace_lexicon(ws).lexemes if "priya" in lx.words]
+
+
+def test_a_name_removed_after_the_dead_dialog_recorded_it_is_left(tmp_path: Path) -> None:
+    """An operator removed the name after the dialog recorded it (and may have added it again since):
+    what is there under the name is the operator's, so recovery leaves it, and trims the mark."""
+    ws = _workspace(tmp_path)
+    dead = Journal(ws)
+    dead.pending("recipient:nate", _steps())
+    _orphan(dead, _dead_pid())
+    assert grammars.remove_name(ws, "recipient:nate") is None  # no mark before
+    found = recover_workspace(ws)
+    assert found.undone == () and found.left == ("recipient:nate",)
+    assert NATE_LINE in (ws / "kb" / "domain.lp").read_text(encoding="utf-8")
+    assert list((ws / JOURNAL_DIR).glob("*.json")) == []
+
+
+def test_a_removal_older_than_the_change_does_not_keep_it(tmp_path: Path) -> None:
+    """Nate removed once, later learned again by a dialog that died: the old mark is no decision about
+    the new change, which is taken back."""
+    ws = _workspace(tmp_path)
+    grammars.remove_name(ws, "recipient:nate")
+    dead = Journal(ws)
+    dead.pending("recipient:nate", _steps())
+    _orphan(dead, _dead_pid())
+    assert [key for _, _, key in recover_workspace(ws).undone] == ["recipient:nate"]
+
+
+def test_removed_since_and_restore(tmp_path: Path) -> None:
+    """removed_since is true only for a mark written after the change; restore_removed puts the old mark
+    back (a refused removal leaves the journal as it was)."""
+    ws = _workspace(tmp_path)
+    journal = Journal(ws)
+    journal.pending("recipient:nate", _steps())
+    assert not journal.removed_since("recipient:nate") and not journal.removed_since(None)
+    previous = grammars.remove_name(ws, "recipient:nate")
+    assert journal.removed_since("recipient:nate") and not journal.kept_since("recipient:nate")
+    grammars.restore_removed(ws, "recipient:nate", previous)
+    assert not journal.removed_since("recipient:nate")
+    assert not (ws / JOURNAL_DIR / "removed.json").exists()
+
+
+def test_held_keys_ignore_the_operators_marks(tmp_path: Path) -> None:
+    """A live dialog's name kept or removed by an operator is no longer unconfirmed, but the dialog still
+    holds it (held_keys), until it settles it."""
+    ws = _workspace(tmp_path)
+    journal = Journal(ws)
+    journal.pending("recipient:nate", _steps())
+    journal.hold("item:latte")
+    assert grammars.unconfirmed_keys(ws) == grammars.held_keys(ws) == {"recipient:nate", "item:latte"}
+    grammars.keep_name(ws, "recipient:nate")
+    grammars.remove_name(ws, "item:latte")
+    assert grammars.unconfirmed_keys(ws) == frozenset()
+    assert grammars.held_keys(ws) == {"recipient:nate", "item:latte"}
+    journal.close()
+    assert grammars.held_keys(ws) == frozenset()

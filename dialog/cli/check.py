@@ -35,12 +35,12 @@ Exit status 0 when nothing is left to fix, else 1.
 
 
 def _journal_findings(workspace: Path) -> list[dict[str, Any]]:
-    from grammars import JOURNAL_DIR
+    from grammars import JOURNAL_DIR, MARK_FILES
 
     findings = []
     folder = workspace / JOURNAL_DIR
     for path in sorted(folder.glob("*.json")) if folder.is_dir() else ():
-        if path.name == "kept.json":
+        if path.name in MARK_FILES:
             continue
         try:
             data = json.loads(path.read_text(encoding="utf-8"))
