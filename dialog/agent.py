@@ -553,7 +553,6 @@ class Agent:
         self.learned: list[Learned] = []
         self.undone: list[Learned] = []
         self.confirmed = False
-        self._insertions: dict[str, Any] = {}  # identifier -> the lexicon line written for it
         # Words kept for known things after a yes to "Is 'joe' another word for coffee?", written only
         # at a confirmed end (_keep_taught).
         self.aliases: list[tuple[str, str]] = []  # (words, identifier) a confirmed dialog kept
@@ -993,12 +992,14 @@ class Agent:
             self.confirmed = self._all_confirmed(request)
         kept: tuple[Learned, ...] = ()
         words: tuple[str, ...] = ()
+        removed: tuple[Learned, ...] = ()
         if self.confirmed and request is not None:
             # A name learned in the dialog that the confirmed request does not hold ("Else", taken
             # from "someone else", then Carol confirmed) was confirmed by nobody: taken back.
             unused = [lr for lr in self.learned if lr.identifier not in (request.item, request.recipient)]
             if unused:
                 self._undo(unused)
+            removed = self._removed_meanwhile()
             if self.learned:
                 self._keep_confirmed()
                 crash_point("finish:kept")
@@ -1006,7 +1007,13 @@ class Agent:
                     key = self._journal_keys.pop(lr.identifier, None)
                     if key is not None:
                         self.journal.keep(key)
-            words = self._learn_words(request) + self._keep_taught(request)
+            if not {lr.identifier for lr in removed} & {request.item, request.recipient}:
+                words = self._learn_words(request) + self._keep_taught(request)
+            else:  # the request names what the KB no longer has: say so where the check of it is kept
+                try:
+                    self.validation = str(self.kb.validate(request))
+                except Exception as exc:
+                    self.validation = f"not checked: {exc}"
             kept = tuple(self.learned)
         elif self.learned:
             self._undo()
@@ -1020,6 +1027,8 @@ class Agent:
             "kept": [lr.identifier for lr in kept],
             "undone": [lr.identifier for lr in self.undone],
         }
+        if removed:
+            extra["removed_meanwhile"] = [lr.identifier for lr in removed]
         if words:
             extra["words_learned"] = list(words)
         note = response.note
@@ -1027,6 +1036,9 @@ class Agent:
             note = f"{note}; not confirmed, so undone: {', '.join(lr.identifier for lr in self.undone)}".lstrip("; ")
         elif request is not None and not self.confirmed:
             note = f"{note}; not confirmed, so nothing is learned".lstrip("; ")
+        if removed:
+            note = (f"{note}; removed from the knowledge base during the dialog, so neither kept nor learned from: "
+                    f"{', '.join(lr.identifier for lr in removed)}").lstrip("; ")
         response = dataclasses.replace(
             response, words_learned=words, learned=tuple(self.learned), undone=tuple(self.undone),
             confirmed=self.confirmed, note=note,
@@ -1061,33 +1073,49 @@ class Agent:
         except Exception:  # the workspace is what later sessions read; this session has ended
             pass
 
+    def _removed_meanwhile(self) -> tuple[Learned, ...]:
+        """The names this dialog learned that an operator removed since (``ccgdialog kb remove``,
+        :func:`grammars.remove_name`) and that the KB does not have again: a confirmation does not
+        bring them back. They leave :attr:`learned` and the journal (nothing of them is this dialog's
+        to keep or take back any more)."""
+        marked = [lr for lr in self.learned if self.journal.removed_since(self._journal_keys.get(lr.identifier))]
+        if not marked:
+            return ()
+        try:
+            self.kb.reload()
+            present = {e.identifier for e in self.kb.entities()}
+        except Exception:  # the KB cannot be read: bring nothing back
+            present = set()
+        gone = tuple(lr for lr in marked if lr.identifier not in present)
+        for learned in gone:
+            key = self._journal_keys.pop(learned.identifier, None)
+            if key is not None:
+                self.journal.settle(key)
+        self.learned = [lr for lr in self.learned if lr not in gone]
+        return gone
+
     def _undo_one(self, learned: Learned) -> bool:
         """Take one lesson of this dialog out of the KB and the lexicon; ``False`` (and nothing
-        removed) when it is not this dialog's alone to take back (another dialog adopted the name)."""
+        removed) when it is not this dialog's alone to take back (another dialog adopted the name,
+        or an operator kept or removed it since: what is there under that name is theirs)."""
         keep = self._keep_learned(learned) if self._keep_learned is not None else learned.identifier in self._adopted
-        keep = keep or self.journal.kept_since(self._journal_keys.get(learned.identifier))  # an operator's kb add won
         key = self._journal_keys.pop(learned.identifier, None)
+        # an operator's kb add or kb remove since the dialog learned the name won
+        keep = keep or self.journal.kept_since(key) or self.journal.removed_since(key)
         if keep:
-            self._insertions.pop(learned.identifier, None)
             if key is not None:
                 self.journal.settle(key)
             return False
-        plan = self._insertions.pop(learned.identifier, None)
-        if plan is None:
-            # A name this dialog took over (another dialog wrote its word, then let go of it): the
-            # KB entity and every word that names it go together, or the word would outlive it.
-            from dialog.growth import remove_entity
+        # The KB entity and every word that names it go together (the word this dialog wrote, or the
+        # one another dialog wrote for a name this one took over), or a word would outlive it.
+        from dialog.growth import take_back_entity
+        from kb import Entity
 
-            try:
-                remove_entity(self.workspace, learned.identifier, self.kb)
-            except Exception as exc:  # an entity someone else removed already: nothing to undo
-                self.validation = f"{self.validation or ''} (not removed: {learned.identifier}: {exc})".strip()
-        else:
-            try:
-                self.kb.remove_entity(learned.identifier)
-            except Exception as exc:  # an entity someone else removed already: nothing to undo
-                self.validation = f"{self.validation or ''} (not removed from the KB: {learned.identifier}: {exc})".strip()
-            self._remove_line(plan)
+        try:
+            take_back_entity(self.workspace, Entity(learned.kind, learned.identifier, learned.surface), self.kb,
+                             label=self.journal.label)
+        except Exception as exc:  # a broken lexicon file, an entity of a user's own file: the rest of the undo goes on
+            self.validation = f"{self.validation or ''} (not removed: {learned.identifier}: {exc})".strip()
         if key is not None:
             self.journal.settle(key)
         return True
@@ -1123,22 +1151,6 @@ class Agent:
             except Exception:
                 pass
         return tuple(out)
-
-    def _remove_line(self, plan: Any) -> None:
-        """Take the lexeme line :func:`lexicon.writer.add_lexeme` wrote (``plan``) out of its file again."""
-        from grammars import file_lock
-        from lexicon.grammar import workspace_lexicon_dir
-
-        path = Path(plan.path)
-        with file_lock(workspace_lexicon_dir(self.workspace) / ".lock"):
-            try:
-                lines = path.read_text(encoding="utf-8").splitlines(keepends=True)
-            except OSError:
-                return
-            for i, text in enumerate(lines):
-                if text.strip() == str(plan.text).strip():
-                    atomic_write(path, "".join(lines[:i] + lines[i + 1 :]))
-                    return
 
     @staticmethod
     def _yes_no(line: str) -> bool | None:
@@ -1938,13 +1950,13 @@ class Agent:
             vocabulary = None
         if self._not_a_name(tuple(words), vocabulary):
             raise AgentError(f"{surface!r} cannot be learned as a name")
-        from kb import entity_undo, normalize_surface
+        from kb import entity_key, entity_undo
         from lexicon.grammar import workspace_lexicon_dir
         from lexicon.writer import plan_lexeme
 
         # The journal says how to take the name back before the KB or the lexicon holds it, so a
         # dialog killed at any point from here on leaves nothing unconfirmed behind (recover_workspace).
-        key = f"{kind}:{normalize_surface(surface).casefold()}"
+        key = entity_key(kind, surface)
         kb_undo = entity_undo(kind, surface)
         self.journal.pending(key, [kb_undo])
         crash_point("learn:journal")
@@ -1968,8 +1980,7 @@ class Agent:
                             str((lexicon_dir / ".lock").resolve().relative_to(self.workspace.resolve())), line=str(plan.text))
                 self.journal.pending(key, [kb_undo, line])
                 crash_point("learn:journal-lexicon")
-            if backends.add_word(self.workspace, words, identifier, backends.ENTITY_TYPES[kind]) and plan is not None:
-                self._insertions[identifier] = plan
+            backends.add_word(self.workspace, words, identifier, backends.ENTITY_TYPES[kind])
             crash_point("learn:lexicon")
         except Exception:
             # KB and lexicon grow together or not at all.
@@ -2026,13 +2037,13 @@ class Agent:
         yet (:func:`grammars.unconfirmed_keys`); refreshes :attr:`hidden`, which :meth:`_requests` leaves
         out of the models. This dialog's own names (learned or taken over) are never hidden from it."""
         from grammars import unconfirmed_keys
-        from kb import normalize_surface
+        from kb import entity_key
 
         keys = unconfirmed_keys(self.workspace, excluding=self.journal)
         own = {lr.identifier for lr in getattr(self, "learned", ())}
         self.hidden = frozenset(
             e.identifier for e in self.kb.entities() if e.identifier not in own
-            and f"{e.kind}:{normalize_surface(e.surface).casefold()}" in keys
+            and entity_key(e.kind, e.surface) in keys
         ) if keys else frozenset()
         return backends.load_grammar(self.workspace).without_constants(self.hidden)
 

@@ -19,7 +19,13 @@ run one way), so the lexicon half lives here, in the layer that knows both:
   changes with every line of the lexicon that names it (its word, learned words, role words),
   as one unit: every line edit is recorded in the learning journal before the first one is made,
   so a crash between the KB write and the lexicon writes is finished by the next start
-  (:func:`grammars.recover_workspace`); a new surface form teaches its word.
+  (:func:`grammars.recover_workspace`); a new surface form teaches its word. A dialog takes back a
+  name it learned unconfirmed the same way (:func:`take_back_entity`).
+* The operator's commands win over what a running dialog learned and nobody confirmed yet:
+  :func:`add_named_entity` keeps such a name, :func:`remove_named_entity` removes it for good (the
+  dialog's confirmation does not bring it back), and :func:`rename_entity` of a name a running
+  dialog holds is refused until that dialog has ended. Names an operator adds or renames to have at
+  most as many words as the dialog's name prompt takes (:func:`name_words_problem`).
 * :func:`word_problem`: why a word may not be written for a constant (``ccgdialog lexicon add
   ghost ghost pe``, ``lexicon add to bob pe``).
 * Drift, where the two disagree anyway (a plain :class:`kb.KnowledgeBase`, a hand-edited file, an
@@ -63,7 +69,7 @@ from typing import Any
 
 from ccgparse.logic import AtomicType, Constant, constants
 from dialog._agent_backends import ENTITY_TYPES, add_word, load_grammar, tokenize
-from kb import Entity, KnowledgeBase, Role, UnsafeNameError, is_refused_name, name_key, normalize_surface
+from kb import Entity, KnowledgeBase, Role, UnsafeNameError, entity_key, is_refused_name, name_key, normalize_surface
 
 __all__ = [
     "DRIFT_KINDS",
@@ -79,12 +85,15 @@ __all__ = [
     "give_words_to_entities",
     "give_words_to_roles",
     "learned_key",
+    "name_words_problem",
     "open_kb",
     "remove_entity",
+    "remove_named_entity",
     "rename_entity",
     "repair_drift",
     "role_phrase_problem",
     "same_named",
+    "take_back_entity",
     "word_problem",
     "write_entity_word",
     "write_role_word",
@@ -271,12 +280,39 @@ def add_entity(workspace: str | Path | None, kind: str, name: str, *, another: b
 
 
 def learned_key(entity: Entity) -> str:
-    """The learning journal's key of a name a dialog learned as ``entity`` (``recipient:nate``)."""
-    return f"{entity.kind}:{entity.surface.casefold()}"
+    """The learning journal's key of a name a dialog learned as ``entity`` (``recipient:nate``, :func:`kb.entity_key`)."""
+    return entity_key(entity.kind, entity.surface)
+
+
+def name_words_problem(kind: str, name: str, max_words: int | None) -> str | None:
+    """Why ``name`` is too long a name of ``kind`` for people to say; ``None`` when it is not.
+
+    A person, item or room is named by at most ``max_words`` words, as the parser reads them (the
+    words its lexeme gets): the limit of the dialog's name prompt (``max_name_words`` of
+    ``agent.yaml``), so that a name an operator adds is one a person could have taught the robot.
+    Tasks and ``max_words`` ``None`` have no such limit.
+
+    >>> name_words_problem("recipient", "Mary Jane Watson Parker", 3)
+    "the name 'Mary Jane Watson Parker' has 4 words; a name has at most 3 (max_name_words of agent.yaml, the limit of the dialog's name prompt)"
+    >>> name_words_problem("recipient", "Jean-Luc Picard", 3) is None
+    True
+    """
+    if max_words is None or kind not in WORD_TYPES:
+        return None
+    try:
+        surface = normalize_surface(name)
+    except UnsafeNameError:
+        return None  # the KB says why it is no name
+    words = tokenize(surface)
+    if len(words) <= max_words:
+        return None
+    return (f"the name {surface!r} has {len(words)} words; a name has at most {max_words} "
+            "(max_name_words of agent.yaml, the limit of the dialog's name prompt)")
 
 
 def add_named_entity(
-    workspace: str | Path, kind: str, name: str, *, another: bool = False, kb: KnowledgeBase | None = None
+    workspace: str | Path, kind: str, name: str, *, another: bool = False, kb: KnowledgeBase | None = None,
+    max_words: int | None = None,
 ) -> tuple[Entity, str]:
     """The operator's add (``ccgdialog kb add``): ``kind`` named ``name`` with its word; return the entity
     and one line saying what the lexicon got.
@@ -284,15 +320,20 @@ def add_named_entity(
     A name a running dialog learned and nobody has confirmed yet is in the KB for now, but would go
     when that dialog ends unconfirmed: the operator's add wins, so the name is marked kept
     (:func:`grammars.keep_name`) and neither the dialog's end nor a recovery takes it away. A second
-    entity of one name (``another``) gets a numbered word ("alice 2", :func:`entity_word`).
+    entity of one name (``another``) gets a numbered word ("alice 2", :func:`entity_word`). A name of
+    more than ``max_words`` words is refused (:func:`name_words_problem`).
 
     Raises:
+        UnsafeNameError: the name has more than ``max_words`` words (nothing is changed).
         what :meth:`kb.KnowledgeBase.add_entity` raises (a name known for good stays refused), and the
         lexicon writer's error (the entity is then not kept).
     """
     from grammars import keep_name, pending_keys
     from kb import DuplicateNameError
 
+    problem = name_words_problem(kind, name, max_words)
+    if problem is not None:
+        raise UnsafeNameError(problem)
     where = Path(workspace)
     kb = kb if kb is not None else open_kb(where)
     try:
@@ -431,18 +472,84 @@ def remove_entity(workspace: str | Path, identifier: str, kb: KnowledgeBase | No
         UnknownEntityError, NotEditableError: as :meth:`kb.KnowledgeBase.remove_entity` (nothing is changed).
         LexiconSyntaxError: a lexicon file does not parse (nothing is changed).
     """
-    from grammars import Undo
-    from lexicon.constants import naming_lines
+    where = Path(workspace)
+    kb = kb if kb is not None else KnowledgeBase(where)
+    return _remove(where, kb, kb.managed_entity(identifier), "ccgdialog kb remove", in_kb=True)
+
+
+def take_back_entity(workspace: str | Path, entity: Entity, kb: KnowledgeBase | None = None, *, label: str = "dialog") -> NameChange:
+    """A dialog's undo of the name it learned as ``entity`` (its own, or one it took over from another
+    dialog): the entity and every lexicon line that names it, as one unit, as :func:`remove_entity`
+    does (``label`` names the dialog in the journal's record of the unit).
+
+    An entity the KB no longer has (removed from the KB alone, a hand edit) loses its words all the
+    same, so no word is left that reads as a thing the KB lacks. An operator's ``kb remove`` marks the
+    name (:func:`remove_named_entity`), and the dialog then takes nothing back at all.
+
+    Raises:
+        NotEditableError: the entity comes from a user's own file (nothing is changed).
+        LexiconSyntaxError: a lexicon file does not parse (nothing is changed).
+    """
+    from kb import UnknownEntityError
 
     where = Path(workspace)
     kb = kb if kb is not None else KnowledgeBase(where)
-    entity = kb.managed_entity(identifier)
+    try:
+        present: Entity | None = kb.managed_entity(entity.identifier)
+    except UnknownEntityError:
+        present = None
+    return _remove(where, kb, present or entity, label, in_kb=present is not None)
+
+
+def _remove(where: Path, kb: KnowledgeBase, entity: Entity, label: str, *, in_kb: bool) -> NameChange:
+    """Remove ``entity`` (from the KB too when ``in_kb``) and every lexicon line naming it, as one unit."""
+    from grammars import Undo
+    from lexicon.constants import naming_lines
+
+    identifier = entity.identifier
     lines = naming_lines(_lexicon_dir(where), identifier)
-    steps = [Undo("kb/domain.lp", "kb/.lock", pattern=_kb_pattern(entity.kind, identifier))]
-    steps += [Undo("kb/domain.lp", "kb/.lock", pattern=_role_pattern(identifier, r.identifier)) for r in kb.roles(identifier)]
+    steps: list[Any] = []
+    if in_kb:
+        steps.append(Undo("kb/domain.lp", "kb/.lock", pattern=_kb_pattern(entity.kind, identifier)))
+        steps += [Undo("kb/domain.lp", "kb/.lock", pattern=_role_pattern(identifier, r.identifier)) for r in kb.roles(identifier)]
     steps += [Undo(f"lexicon/{line.file}", "lexicon/.lock", line=line.text) for line in lines]
-    _run_unit(where, "ccgdialog kb remove", f"remove {identifier}", steps, lambda: kb.remove_entity(identifier))
+    if steps:
+        _run_unit(where, label, f"remove {identifier}", steps, (lambda: kb.remove_entity(identifier)) if in_kb else (lambda: None))
     return NameChange(entity, removed=tuple(f"{line.file}: {line.text}" for line in lines))
+
+
+def remove_named_entity(workspace: str | Path, identifier: str, kb: KnowledgeBase | None = None) -> tuple[NameChange, str]:
+    """The operator's remove (``ccgdialog kb remove``): :func:`remove_entity`, the name marked removed in the
+    learning journal first (:func:`grammars.remove_name`); return what changed and one line more to say
+    (``""``: nothing more).
+
+    A name a running dialog learned and has not confirmed yet would come back when that dialog
+    confirms (it makes sure what it confirms is there), or, if the operator added the name again
+    meanwhile, be taken away when it ends unconfirmed: the operator's removal wins over both, and
+    the line says so. The mark is written only when a running dialog holds the name
+    (:func:`grammars.held_keys`), and before the removal, so a dialog that confirms in between finds
+    the name there or marked; a removal refused puts the old mark back.
+
+    Raises:
+        what :func:`remove_entity` raises (nothing is changed).
+    """
+    from grammars import held_keys, remove_name, restore_removed, unconfirmed_keys
+
+    where = Path(workspace)
+    kb = kb if kb is not None else KnowledgeBase(where)
+    entity = kb.managed_entity(identifier)  # the KB's own error for what it does not have, before any mark
+    key = learned_key(entity)
+    if key not in held_keys(where):  # no running dialog knows the name: nothing to tell one
+        return remove_entity(where, identifier, kb), ""
+    unconfirmed = key in unconfirmed_keys(where)
+    previous = remove_name(where, key)
+    try:
+        change = remove_entity(where, identifier, kb)
+    except Exception:
+        restore_removed(where, key, previous)
+        raise
+    note = "a running dialog had learned it and nobody had confirmed it yet: it stays removed, whatever that dialog's end"
+    return change, note if unconfirmed else ""
 
 
 def _word_line(text: str, words: tuple[str, ...], constant: str) -> str:
@@ -463,6 +570,7 @@ def rename_entity(
     new_identifier: str | None = None,
     keep_word: bool = False,
     kb: KnowledgeBase | None = None,
+    max_words: int | None = None,
 ) -> NameChange:
     """Rename ``identifier`` in the workspace's KB and keep the lexicon in step; return what changed.
 
@@ -479,8 +587,16 @@ def rename_entity(
     written first, for the old identifier, and rewritten with the others: a crash leaves at most
     an extra word for the entity, never a word for a thing the KB lacks.
 
+    A name a running dialog learned (or took over) is that dialog's until it ends: its parser, its
+    questions and its confirmation or undo know the name as it learned it, so the rename is refused
+    until the dialog has ended (:func:`grammars.held_keys`; a ``kb add`` that kept the name does not
+    change that). A new name of more than ``max_words`` words is
+    refused (:func:`name_words_problem`).
+
     Raises:
-        what :meth:`kb.KnowledgeBase.rename_entity` raises (nothing is changed), and
+        what :meth:`kb.KnowledgeBase.rename_entity` raises (nothing is changed),
+        NotEditableError: a running dialog holds the name (nothing is changed),
+        UnsafeNameError: the new name has more than ``max_words`` words (nothing is changed), and
         LexiconWriteError: the new name cannot be a word (nothing is changed).
     """
     from grammars import Undo
@@ -499,6 +615,11 @@ def rename_entity(
     if target == identifier and new_surface is not None and normalize_surface(new_surface) == old.surface:
         # the name it has in another spelling (fullwidth "Ｂｏｂ" is "Bob" once normalised): nothing to do
         return NameChange(old, unchanged=(" ".join(old_words),) if type_name is not None and old_words else ())
+    _refuse_held_rename(where, old)
+    if new_surface is not None:
+        problem = name_words_problem(old.kind, new_surface, max_words)
+        if problem is not None:
+            raise UnsafeNameError(problem)
     new_words: tuple[str, ...] = ()
     unchanged: tuple[str, ...] = ()
     if new_surface is not None and type_name is not None:
@@ -549,6 +670,20 @@ def rename_entity(
     _run_unit(where, "ccgdialog kb rename", what, steps, kb_change)
     return NameChange(changed[0], rewritten=tuple(rewritten), taught=(" ".join(new_words),) if new_words else (),
                       unchanged=unchanged)
+
+
+def _refuse_held_rename(workspace: Path, entity: Entity) -> None:
+    """Raise NotEditableError when a running dialog learned ``entity``'s name (or took it over) and has not ended."""
+    from grammars import held_keys
+    from kb import NotEditableError
+
+    if learned_key(entity) not in held_keys(workspace):
+        return
+    raise NotEditableError(
+        f"`{entity.identifier}` ({entity.surface!r}) was learned by a running dialog that has not ended: it reads and "
+        f"says the name as it learned it, and keeps it or takes it back at its end, so a rename now would pull the "
+        f"name from under it; rename it once that dialog has ended"
+    )
 
 
 def word_problem(kb: KnowledgeBase, words: str, constant: str, type_name: str, *, ambiguous: bool = False) -> str | None:

@@ -54,6 +54,7 @@ __all__ = [
     "OpenKB",
     "ROLE",
     "RoleWords",
+    "UNCONFIRMED",
     "register",
 ]
 
@@ -81,6 +82,10 @@ A new name is also added to the parser's lexicon, so the robot understands it at
 A name is checked before it is kept: what is no name ("yes", "i don't know", "bye",
 "to") is refused with the reason, and so is a name the knowledge base already has
 (unless a running dialog learned it and nobody confirmed it yet: then your add keeps it).
+kb list marks such a name "(unconfirmed)": it goes again if that dialog ends unconfirmed.
+kb remove of such a name wins over the dialog (its yes does not bring the name back);
+kb rename of it waits until the dialog has ended. A name has at most as many words as
+the dialog's name prompt takes (max_name_words of agent.yaml, 3 by default).
 
 Every command takes --workspace DIR (default: $CCGDIALOG_WORKSPACE, else the default
 workspace), --json and --solve-seconds S (the time limit of each solve of the
@@ -88,6 +93,10 @@ knowledge base; default $CCGDIALOG_SOLVE_SECONDS, else 20 s). An error is one me
 on stderr (for a broken file: path:line:column, the line and a caret) and exit
 status 1.
 """
+
+#: How ``kb list`` marks a name a running dialog learned and nobody has confirmed yet (``"unconfirmed"``
+#: in ``--json``): it is in the files for now, and goes again if that dialog ends unconfirmed.
+UNCONFIRMED = "(unconfirmed)"
 
 #: The pseudo-kind of ``kb add role`` / ``kb list role`` / ``kb remove role``.
 ROLE = "role"
@@ -167,9 +176,13 @@ def _list(args: argparse.Namespace) -> int:
         lines = [f"{r.person:<24} {r.identifier:<24} {r.phrase}" for r in roles]
         _emit(args, [_role_json(r) for r in roles], "\n".join(lines))
         return 0
+    from kb._store import unconfirmed_entities
+
     entities = kb.entities(args.kind)
-    lines = [f"{e.kind:<10} {e.identifier:<24} {e.surface}" for e in entities]
-    _emit(args, [_entity_json(e) for e in entities], "\n".join(lines))
+    # a name a running dialog learned and nobody confirmed yet goes again if that dialog ends unconfirmed
+    unconfirmed = set(unconfirmed_entities(entities, kb.workspace))
+    lines = [f"{e.kind:<10} {e.identifier:<24} {e.surface}" + (f"  {UNCONFIRMED}" if e in unconfirmed else "") for e in entities]
+    _emit(args, [{**_entity_json(e), "unconfirmed": e in unconfirmed} for e in entities], "\n".join(lines))
     return 0
 
 

@@ -28,13 +28,14 @@ from typing import Any
 
 from lexicon._cli_options import lexeme_weight
 
-__all__ = ["DESCRIPTION", "Drift", "WordProblem", "register"]
+__all__ = ["DESCRIPTION", "Drift", "UNCONFIRMED", "Unconfirmed", "WordProblem", "register"]
 
 #: What ``ccgdialog lexicon --help`` says (the module docstring above is for developers).
 DESCRIPTION = """\
 The words the robot understands: its lexicon, kept in the workspace. Examples:
 
-    ccgdialog lexicon list                     every lexeme (word :: meaning)
+    ccgdialog lexicon list                     every lexeme (word :: meaning); a word of a name a running
+                                               dialog learned and nobody confirmed yet is marked unconfirmed
     ccgdialog lexicon list --type pe           only people (a type and its subtypes)
     ccgdialog lexicon list --learned           the words learned from dialogs (kept and tentative), with their evidence
     ccgdialog lexicon add "nate" nate pe       "nate" means the person nate (whom the knowledge base must have)
@@ -78,12 +79,21 @@ def _list(args: argparse.Namespace) -> int:
     if args.type_name and args.type_name not in grammar.hierarchy.declared():
         print(f"ccgdialog lexicon: error: unknown type {args.type_name!r}", file=sys.stderr)
         return 1
+    hook: Unconfirmed | None = getattr(args, "lexicon_unconfirmed", None)
+    workspace = _workspace_of(args) if hook is not None else None
+    unconfirmed = hook(workspace) if hook is not None and workspace is not None else frozenset()
+
+    def pending(lx: Any) -> bool:
+        return any(c.name in unconfirmed for c in lx.constants)
+
     if args.json:
-        rows = [{"words": list(lx.words), "constants": [str(c) for c in lx.constants], "weight": lx.weight} for lx in lexemes]
+        rows = [{"words": list(lx.words), "constants": [str(c) for c in lx.constants], "weight": lx.weight,
+                 "unconfirmed": pending(lx)} for lx in lexemes]
         print(json.dumps(rows, ensure_ascii=False))
     else:
         for lx in lexemes:
-            print(lx)
+            # a comment, so the line still reads as a lexicon line
+            print(f"{lx}  {UNCONFIRMED}" if pending(lx) else lx)
     return 0
 
 
@@ -102,6 +112,12 @@ def _add_args(p: argparse.ArgumentParser) -> None:
 WordProblem = Callable[[Path, str, str, str, bool], "str | None"]
 #: ``drift(workspace) -> [(severity, message), ...]``: where the lexicon and the KB disagree.
 Drift = Callable[[Path], "list[tuple[str, str]]"]
+#: ``unconfirmed(workspace) -> constants``: the entities running dialogs learned and nobody confirmed yet,
+#: whose words ``lexicon list`` marks (:data:`UNCONFIRMED`).
+Unconfirmed = Callable[[Path], frozenset[str]]
+#: How ``lexicon list`` marks a word of a name a running dialog learned and nobody has confirmed yet
+#: (``"unconfirmed"`` in ``--json``): a comment, so the listed line still reads as a lexicon line.
+UNCONFIRMED = "# unconfirmed: a running dialog learned it"
 
 
 def _workspace_of(args: argparse.Namespace) -> Path | None:
@@ -209,12 +225,15 @@ def register(
     *,
     word_problem: WordProblem | None = None,
     drift: Drift | None = None,
+    unconfirmed: Unconfirmed | None = None,
 ) -> None:
     """Add the ``lexicon`` subcommand and its commands to ``subparsers``.
 
     ``word_problem`` (see :data:`WordProblem`) refuses a word ``lexicon add`` must not write;
-    ``drift`` (see :data:`Drift`) makes ``lexicon check`` report disagreements with the KB. Without
-    them the lexicon is checked on its own (as for ``--lexicon PATH`` always).
+    ``drift`` (see :data:`Drift`) makes ``lexicon check`` report disagreements with the KB;
+    ``unconfirmed`` (see :data:`Unconfirmed`) lets ``lexicon list`` mark the words of names running
+    dialogs learned and nobody confirmed yet. Without them the lexicon is checked on its own (as for
+    ``--lexicon PATH`` always).
     """
     top = _options(None)
     common = _options(argparse.SUPPRESS)
@@ -225,7 +244,7 @@ def register(
         parents=[top],
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    parser.set_defaults(lexicon_word_problem=word_problem, lexicon_drift=drift)
+    parser.set_defaults(lexicon_word_problem=word_problem, lexicon_drift=drift, lexicon_unconfirmed=unconfirmed)
     commands = parser.add_subparsers(dest="lexicon_command", metavar="LEXCOMMAND")
     for name, help_text, add_args, handler in _COMMANDS:
         p = commands.add_parser(name, help=help_text, parents=[common])

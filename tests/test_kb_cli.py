@@ -21,11 +21,12 @@ def run(argv: list[str]) -> int:
 
 
 def test_list_json(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    """`kb list item --json` prints the five default items as objects."""
+    """`kb list item --json` prints the five default items as objects (none learned by a running dialog
+    and unconfirmed: no journal in a fresh workspace)."""
     assert run(["kb", "list", "item", "--workspace", str(tmp_path), "--json"]) == 0
     items = json.loads(capsys.readouterr().out)
     assert [i["identifier"] for i in items] == ["apple", "coffee", "coke", "hamburger", "sandwich"]
-    assert items[0] == {"kind": "item", "identifier": "apple", "surface": "apple"}
+    assert items[0] == {"kind": "item", "identifier": "apple", "surface": "apple", "unconfirmed": False}
 
 
 def test_add_remove_rename_roundtrip(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

@@ -6,6 +6,12 @@ operator's add winning: :func:`dialog.growth.add_named_entity`);
 ``ccgdialog kb add role bob "lab supervisor"`` the role and its phrase;
 ``kb remove`` and ``kb rename`` take or rewrite the entity's words with it
 (:mod:`dialog.growth`); ``kb check`` reports drift (:func:`dialog.growth.find_drift`).
+
+What an operator does wins over what a running dialog learned and nobody confirmed yet: ``kb add``
+keeps such a name, ``kb remove`` removes it for good (the dialog's confirmation does not bring it
+back, :func:`dialog.growth.remove_named_entity`), and ``kb rename`` of it is refused with the way
+out (the dialog still reads and says the old name). ``kb add`` and ``kb rename`` take names of at
+most as many words as the dialog's name prompt (``max_name_words`` of ``agent.yaml``).
 """
 
 from __future__ import annotations
@@ -53,18 +59,32 @@ def _lexicon_errors(run: Any) -> Any:
         raise KBError(f"the lexicon: {exc}") from exc
 
 
-def _remove(kb: Any, identifier: str) -> tuple[Any, str]:
-    from dialog.growth import remove_entity
+def _max_name_words(workspace: Any) -> int:
+    """The longest name in words: the dialog's name prompt's limit (``max_name_words`` of the workspace's
+    ``agent.yaml``, else the shipped one), so that ``kb add`` and ``kb rename`` keep the rule it keeps."""
+    from dialog.agent import AgentError, load_agent_params
 
-    change = _lexicon_errors(lambda: remove_entity(_workspace(kb), identifier, kb))
-    return change.entity, change.note()
+    try:
+        return load_agent_params(workspace=workspace).max_name_words
+    except AgentError as exc:  # the limit is read there: say so in one line, as the kb command does
+        raise KBError(f"the agent's parameters (where the longest name is set): {exc}") from exc
+
+
+def _remove(kb: Any, identifier: str) -> tuple[Any, str]:
+    from dialog.growth import remove_named_entity
+
+    change, held = _lexicon_errors(lambda: remove_named_entity(_workspace(kb), identifier, kb))
+    return change.entity, "; ".join(filter(None, (change.note(), held)))
 
 
 def _rename(kb: Any, identifier: str, new: str | None, new_identifier: str | None, keep_word: bool) -> tuple[Any, str]:
     from dialog.growth import rename_entity
 
+    workspace = _workspace(kb)
+    limit = _max_name_words(workspace)
     change = _lexicon_errors(
-        lambda: rename_entity(_workspace(kb), identifier, new, new_identifier=new_identifier, keep_word=keep_word, kb=kb)
+        lambda: rename_entity(workspace, identifier, new, new_identifier=new_identifier, keep_word=keep_word, kb=kb,
+                              max_words=limit)
     )
     return change.entity, change.note()
 
@@ -72,7 +92,10 @@ def _rename(kb: Any, identifier: str, new: str | None, new_identifier: str | Non
 def _add(kb: Any, kind: str, name: str, another: bool) -> tuple[Any, str]:
     from dialog.growth import add_named_entity
 
-    return _lexicon_errors(lambda: add_named_entity(_workspace(kb), kind, name, another=another, kb=kb))  # type: ignore[no-any-return]
+    workspace = _workspace(kb)
+    limit = _max_name_words(workspace)
+    return _lexicon_errors(  # type: ignore[no-any-return]
+        lambda: add_named_entity(workspace, kind, name, another=another, kb=kb, max_words=limit))
 
 
 def _drift(kb: Any) -> list[tuple[str, str]]:

@@ -4,7 +4,8 @@
 workspace's knowledge base does not have (``lexicon add ghost ghost pe``), a word the KB
 refuses as a name (``lexicon add to bob pe``) and, unless ``--ambiguous``, a word that already
 names another of its kind (``lexicon add dave bob pe``); ``lexicon check`` also reports drift between
-the lexicon and the KB (:func:`dialog.growth.find_drift`).
+the lexicon and the KB (:func:`dialog.growth.find_drift`); ``lexicon list`` marks the words of names a
+running dialog learned and nobody confirmed yet (:func:`kb.unconfirmed_entities`).
 """
 
 from __future__ import annotations
@@ -43,6 +44,18 @@ def _drift(workspace: Path) -> list[tuple[str, str]]:
     return [(d.severity, d.message) for d in _kb_errors(lambda: find_drift(workspace))]  # type: ignore[attr-defined]
 
 
+def _unconfirmed(workspace: Path) -> frozenset[str]:
+    """The identifiers of the entities running dialogs learned and nobody confirmed yet (:func:`kb.unconfirmed_entities`)."""
+    from grammars import unconfirmed_keys
+    from kb import KnowledgeBase, unconfirmed_entities
+
+    if not unconfirmed_keys(workspace):  # no running dialog holds a name: no need to read the KB
+        return frozenset()
+    kb = _kb_errors(lambda: KnowledgeBase(workspace))
+    return frozenset(e.identifier for e in unconfirmed_entities(kb.entities(), workspace))  # type: ignore[attr-defined]
+
+
 def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
-    """Add ``ccgdialog lexicon`` (see :mod:`lexicon._cli_lexicon`) with its words checked against the workspace KB."""
-    _cli_lexicon.register(subparsers, word_problem=_word_problem, drift=_drift)
+    """Add ``ccgdialog lexicon`` (see :mod:`lexicon._cli_lexicon`) with its words checked against the workspace KB,
+    and the words of names no one has confirmed yet marked in ``lexicon list``."""
+    _cli_lexicon.register(subparsers, word_problem=_word_problem, drift=_drift, unconfirmed=_unconfirmed)
