@@ -590,8 +590,7 @@ def rename_entity(
     A name a running dialog learned (or took over) is that dialog's until it ends: its parser, its
     questions and its confirmation or undo know the name as it learned it, so the rename is refused
     until the dialog has ended (:func:`grammars.held_keys`; a ``kb add`` that kept the name does not
-    change that). A new name of more than ``max_words`` words is
-    refused (:func:`name_words_problem`).
+    change that). A new name of more than ``max_words`` words is refused (:func:`name_words_problem`).
 
     Raises:
         what :meth:`kb.KnowledgeBase.rename_entity` raises (nothing is changed),
