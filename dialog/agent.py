@@ -1516,7 +1516,14 @@ class Agent:
 
         if self._look_alike(kind, " ".join(words)) is not None or any(mixes_scripts(w) for w in words):
             return ()  # "воb" with Cyrillic в and о: no word of look-alike letters for Bob
+        if len(words) > 1 and any(self._names_other_kind(w, kind) for w in words):
+            return ()  # "bring coffe alis": "coffe" is the coffee misspelt, never part of a word for Alice
         return words
+
+    def _names_other_kind(self, word: str, kind: str) -> bool:
+        """Whether ``word`` alone is (a misspelling of) a known thing of a kind other than ``kind``."""
+        named = self._entity_named((word,))
+        return named is not None and named[0] != kind
 
     def _alias_line(self, key: str, default: str, asked: AliasQuestion) -> str:
         """The template ``key`` filled with the alias word and the known thing's name."""
@@ -1530,6 +1537,9 @@ class Agent:
         from dialog.observe import could_be_name as _could_be_name
 
         words = self._dialog_unknown_words(kind)
+        if len(words) > 1:
+            # "bring coffe alis": the coffee misspelt is no part of the person's name
+            words = tuple(w for w in words if not self._names_other_kind(w, kind))
         line = self._line_now or ""
         tokens = _line_words(line)
 

@@ -131,3 +131,17 @@ def test_the_items_word_is_no_persons_name_wherever_the_person_was_said(tmp_path
     assert _people(tmp_path) == before
     response = agent.respond("yusuf")
     assert [(e.kind, e.identifier) for e in response.learned] == [("recipient", "yusuf")]
+
+
+def test_a_misspelt_known_item_is_no_part_of_a_persons_name(tmp_path):
+    """"bring coffe alis": the robot asked for "Coffe Alis" and then whether 'coffe alis' is another
+    word for Alice (a yes kept that word). "coffe" is the coffee misspelt: it asks for Alis, and
+    "alice" is the known Alice with no word asked about."""
+    agent = Agent(tmp_path / "ws", seed=0, params=PARAMS)
+    agent.start()
+    response = agent.respond("bring coffe alis")
+    assert response.action == "augment-recipient"
+    assert "Alis" in response.text and "Coffe" not in response.text
+    response = agent.respond("alice")
+    assert not response.learned and "another word" not in response.text
+    assert "Alice" in response.text
