@@ -868,15 +868,18 @@ def could_be_name(word: str, slot: str, tokens: Sequence[str] = (), text: str = 
     Not when it is a description or a refusal ("intern", "somebody": :func:`kb.names.is_refused_name`).
     For a person, not after an article or a possessive ("the new guy", "my colleague"), and not an
     English noun, verb, adjective or adverb unless it was typed with a capital ("Rose", not "rose";
-    "everyone" and "whoever" are nouns to the word tables; names are in none of them). An item's
-    name is a noun ("a kombucha", "some latte"): only the first rule holds for it.
+    "everyone" and "whoever" are nouns to the word tables; names are in none of them) or stands
+    where the request names its person, right after "to" or "for" ("bring a coffee to wade"). An
+    item's name is a noun ("a kombucha", "some latte"): only the first rule holds for it.
 
     >>> could_be_name("nate", "recipient"), could_be_name("everyone", "recipient")
     (True, False)
     >>> could_be_name("colleague", "recipient", ("bring", "my", "colleague")), could_be_name("latte", "item")
     (False, True)
     >>> could_be_name("rose", "recipient", ("to", "rose"), "to Rose"), could_be_name("rose", "recipient", ("to", "rose"), "to rose")
-    (True, False)
+    (True, True)
+    >>> could_be_name("rose", "recipient", ("a", "rose", "for", "bob"), "a rose for bob")
+    False
     """
     if is_refused_name(word) is not None:
         return False
@@ -897,7 +900,13 @@ def could_be_name(word: str, slot: str, tokens: Sequence[str] = (), text: str = 
 
     if typed_classes(word) == frozenset({"function"}):
         return True
-    return capital
+    # "bring a coffee to wade": where "to" or "for" leads to the person, a word the grammar does not
+    # know is a name asked for like any other, English word or not (the person writes it, then confirms)
+    return capital or any(i > 0 and tokens[i - 1] in _RECIPIENT_LEADS for i in positions)
+
+
+#: The words after which a request names the person it is for ("to wade", "for wade").
+_RECIPIENT_LEADS = frozenset({"to", "for"})
 
 
 #: An unknown word at least this frequent in English (Zipf: "does" 5.7, "help" 5.8, "water" 5.5,

@@ -118,7 +118,8 @@ def test_every_row_sums_to_one_with_fitted_noise() -> None:
      ("guy", "recipient", ("to", "the", "new", "guy"), "to the new guy", False),    # an English noun
      ("everyone", "recipient", ("to", "everyone"), "to everyone", False),
      ("rose", "recipient", ("to", "rose"), "to Rose", True),                        # typed as a name
-     ("rose", "recipient", ("to", "rose"), "to rose", False),
+     ("rose", "recipient", ("to", "rose"), "to rose", True),                        # where the person goes
+     ("rose", "recipient", ("a", "rose", "please"), "a rose please", False),        # an English noun
      ("zed", "recipient", ("to", "my", "zed"), "to my Zed", False),                 # after a possessive
      ("kombucha", "item", ("a", "kombucha"), "a kombucha", True),                   # items take articles
      ("somebody", "item", (), "", False)],
