@@ -74,7 +74,7 @@ from dialog.manager import (
     report_policy,
 )
 from dialog.model import UNKNOWN, DialogModel, KnowledgeModel, build_dialog_model, build_knowledge_model, load_params
-from dialog.names import NameAnswer, extract_name, read_name_answer
+from dialog.names import NameAnswer, display_name, extract_name, read_name_answer
 from dialog.nlg import Templates
 from dialog.observe import (
     ANSWER_WORDS,
@@ -133,6 +133,11 @@ def _answer_word(token: str) -> bool | None:
             if len(word) >= 3 and (squeezed == word or edit_distance(squeezed, word, 1) <= 1 or edit_distance(token, word, 1) <= 1):
                 return answer
     return None
+
+
+#: Words of a sentence that gives a name ("his name is Nathan", "it is called a latte", "call her
+#: Ines"): said to "Is that right?", such a sentence corrects a name just learned.
+_NAMING_WORDS = frozenset({"name", "named", "called", "call"})
 
 
 class AgentError(DialogError, RuntimeError):
@@ -853,7 +858,9 @@ class Agent:
         act = utterance_act(line)
         if isinstance(asked, Reword) and self._first_utterance is None and line.strip() and act is None:
             self._first_utterance = line
-        if isinstance(asked, WordCheck):  # the request is decided; any answer ends the dialog
+        if not line.strip() and not isinstance(asked, WordCheck):
+            response, extra = self._answer_empty(asked)
+        elif isinstance(asked, WordCheck):  # the request is decided; any answer ends the dialog
             response, extra = self._answer_word_check(asked, line, act)
         elif act == "quit":
             response, extra = self._goodbye()
@@ -1162,6 +1169,9 @@ class Agent:
 
     def _answer_check(self, asked: ReportCheck, line: str, act: str | None) -> tuple[Response, dict[str, Any]]:
         """The answer to "Is that right?": yes ends the dialog confirmed, no reopens it."""
+        corrected = self._name_corrected(asked, line) if act is None else None
+        if corrected is not None:
+            return corrected
         answer = None if act is not None else self._yes_no(line)
         # What the answer says as a whole request: "no, it is for bob" corrects the report, and
         # "a coke" names another request (a no and a correction). Only a yes word is a yes: a line
@@ -1201,6 +1211,51 @@ class Agent:
             note += f"; {said.note}"
         text = self._next(self._line("report_denied", "Sorry, let me get it right."))
         return self._response(text, note=note, observations=observations), {"kb_changes": []}
+
+    def _name_corrected(self, asked: ReportCheck, line: str) -> tuple[Response, dict[str, Any]] | None:
+        """ "no wait, his name is Nathan" to the report of a request for Nate, learned in this dialog and
+        not yet confirmed: the name was wrong, not the request. The unconfirmed Nate is taken back (KB
+        and lexicon), Nathan learned in his place (kept only if this report is confirmed), and the
+        request is reported again with him. ``None`` when the report holds no name learned in this
+        dialog, or the line says no new name in a naming frame ("his name is", "it is called", "call
+        her"): it is answered as any answer to the report."""
+        old = next((lr for lr in reversed(self.learned) if getattr(asked.request, lr.kind, None) == lr.identifier), None)
+        if old is None or not _NAMING_WORDS & set(backends.tokenize(line)):
+            return None
+        p = self.params
+        read = read_name_answer(line, self.grammar, kind=old.kind, fillers=p.name_fillers, trailers=p.name_trailers,
+                                max_words=p.max_name_words)
+        if read.kind != "name" or read.how != "frame" or tuple(read.words) == tuple(old.words):
+            return None
+        try:
+            vocabulary: frozenset[str] | None = frozenset(self.grammar.words())
+        except Exception:
+            vocabulary = None
+        if self._entity_named(read.words) is not None or name_problem(read.words, vocabulary) is not None:
+            return None  # a known one or no name: not a new spelling of this one
+        surface = display_name(read.surface, old.kind)
+        kept = tuple(slot for slot in ("task", "item", "recipient")
+                     if slot != old.kind and getattr(asked.request, slot, None) is not None)
+        self.manager.reopen(asked.request, kept=kept)
+        self._take_back(old)
+        note = f"the person corrected the name {old.surface} to {surface}: {old.identifier} taken back"
+        try:
+            new = self.learn(old.kind, surface, tuple(read.words))
+        except Exception as exc:  # the KB or the lexicon refused it: ask for the name as before
+            text = self._next(self._line("report_denied", "Sorry, let me get it right."))
+            return self._response(text, note=f"{note}; could not learn {surface!r}: {type(exc).__name__}: {exc}"), {"kb_changes": []}
+        if self.speaker == old.identifier:
+            self.speaker = new.identifier
+        # the correction says whom the request is for, as a typed answer to the slot's question does
+        ask = self.manager.dialog.ask(new.kind)
+        if ask is not None:
+            value = self.manager.dialog.value_observation(new.kind, new.identifier)
+            self.manager.observe([Observation(ask, value, weight=self._full_weight)])
+        text = self._next(self._line("name_corrected", "Sorry, I had the name wrong: {name}, not {recipient}.",
+                                     name=new.surface, recipient=old.surface))
+        change = {"kind": new.kind, "identifier": new.identifier, "surface": new.surface, "words": list(new.words)}
+        return (self._response(text, note=f"{note}; learned {new.kind} {new.identifier}"),
+                {"kb_changes": [change], "name_corrected": old.identifier})
 
     def _uncorrected(self, request: Request, said: Interpretation | None) -> tuple[str, ...]:
         """The slots of the denied ``request`` that the correction ``said`` leaves as they were: "no
@@ -1275,6 +1330,12 @@ class Agent:
         text = f"{self._help()} {self._pending_text(asked)}".strip()
         return self._response(text, note="help"), {"kb_changes": []}
 
+    def _answer_empty(self, asked: Decision | SpeakerQuestion | ReportCheck | AliasQuestion | None) -> tuple[Response, dict[str, Any]]:
+        """An empty line (or only spaces): nothing was said, so nothing is observed; the robot says so
+        and asks its question again (no turn of the manager, no change of either belief)."""
+        text = f"{self._line('empty_line', 'Sorry, I did not get that.')} {self._pending_text(asked)}".strip()
+        return self._response(text, note="an empty line: nothing heard"), {"kb_changes": []}
+
     def _no_answer(self, asked: Ask | Reword) -> tuple[Response, dict[str, Any]]:
         """ "i don't know": no observation; the manager asks something else (or the same, reworded)."""
         record = self.manager.observe([], answered=False)
@@ -1313,7 +1374,36 @@ class Agent:
             note += f"; the speaker is {self.speaker}"
         text = self._next()
         extra = {"unknown_words": list(interpretation.unknown_words), "random_slots": list(interpretation.random_slots), "kb_changes": []}
+        introduced = self._introduced(line, interpretation) if self.speaker is None else None
+        if introduced is not None:
+            return introduced
         return self._response(text, interpretation, note, interpretation.observations), extra
+
+    def _introduced(self, line: str, interpretation: Interpretation) -> tuple[Response, dict[str, Any]] | None:
+        """ "i'm nate" (or "it's nate", "this is nate", "my name is nate") to "Who are you?", where the
+        robot does not know Nate and asks for a person's name next: the introduction gave the name, so
+        it is the answer to that prompt (learned as any answer to it is, and the speaker is Nate) rather
+        than asked for again. ``None`` when the robot asks no name or the line gives none of the words
+        it did not know."""
+        asked = self._pending
+        if not isinstance(asked, Augment) or asked.kind != "recipient":
+            return None
+        p = self.params
+        read = read_name_answer(line, self.grammar, kind="recipient", fillers=p.name_fillers, trailers=p.name_trailers,
+                                max_words=p.max_name_words)
+        if read.kind != "name" or not read.words or not set(read.words) <= set(interpretation.unknown_words):
+            return None
+        before = len(self.learned)
+        response, extra = self._answer_name(asked, line)
+        if len(self.learned) == before:
+            return response, extra  # no name after all: the prompt says why and asks again
+        learned = self.learned[-1]
+        self.speaker = learned.identifier
+        thanks = self.templates.learned(learned.surface)
+        if response.text.startswith(thanks):
+            greeting = self._line("introduced", "Nice to meet you, {name}.", name=learned.surface)
+            response = dataclasses.replace(response, text=greeting + response.text[len(thanks):])
+        return dataclasses.replace(response, note=f"{response.note}; the speaker is {learned.identifier}"), extra
 
     def _answer(self, asked: Ask | Reword, line: str) -> tuple[Response, dict[str, Any]]:
         result, problem = self._parse(line)
@@ -1410,9 +1500,8 @@ class Agent:
                 return self._name_refused(kind, self._line(
                     "name_with_known", "it holds '{name}', a name I already know for something else",
                     name=word))
-        if kind == "recipient" and surface == surface.lower():
-            # a person's name typed in lower case is kept as a name is written ("nate": Nate)
-            surface = " ".join(w[:1].upper() + w[1:] for w in surface.split())
+        # a name typed in lower case or in capitals is kept as a name is written ("nate", "NATE": Nate)
+        surface = display_name(surface, kind)
         try:
             vocabulary: frozenset[str] | None = frozenset(self.grammar.words())
         except Exception:

@@ -45,6 +45,7 @@ from kb.names import character_problem, is_refused_name, is_stray_word, stands_f
 __all__ = [
     "ALIAS_PREDICATE",
     "NameAnswer",
+    "display_name",
     "extract_name",
     "join_spelled",
     "read_name_answer",
@@ -132,6 +133,38 @@ def join_spelled(text: str) -> str:
     ('Priya, with a y', 'Mary J Blige', 'ed')
     """
     return _SPELLED.sub(_spelled, text)
+
+
+# --------------------------------------------------------------------------- how a name is shown
+
+_LETTER_RUN = re.compile(r"[^\W\d_]+")
+
+
+def display_name(surface: str, kind: str = "recipient") -> str:
+    """``surface`` as the robot writes it: a person's name typed all in lower case or all in capitals
+    in the usual capitalisation (each run of letters capitalised, so "o'brien" is "O'Brien"), an
+    item's name typed all in capitals in lower case; a deliberate mixed case ("McKay", "DeShawn") and
+    any item typed otherwise are kept as typed. A person's all-capitals word of one or two letters
+    ("JJ") may be initials, an item's of up to three ("BLT") an acronym: kept.
+
+    >>> display_name("nate"), display_name("NATE"), display_name("McKay"), display_name("o'brien")
+    ('Nate', 'Nate', 'McKay', "O'Brien")
+    >>> display_name("mary JANE"), display_name("JJ"), display_name("LATTE", "item"), display_name("BLT", "item")
+    ('Mary Jane', 'JJ', 'latte', 'BLT')
+    """
+
+    def usual(word: str) -> str:
+        return _LETTER_RUN.sub(lambda m: m.group(0)[:1].upper() + m.group(0)[1:].lower(), word)
+
+    def shouted(word: str) -> bool:
+        letters = [ch for ch in word if ch.isalpha()]
+        return len(letters) > (2 if kind == "recipient" else 3) and word == word.upper() and word != word.lower()
+
+    words = surface.split()
+    if kind != "recipient":
+        return " ".join(w.lower() if shouted(w) else w for w in words) if words else surface
+    out = [usual(w) if w == w.lower() or shouted(w) else w for w in words]
+    return " ".join(out) if out else surface
 
 
 # --------------------------------------------------------------------------- the fallback: stripped words

@@ -69,6 +69,11 @@ augment_heard_recipient: "I don't know {name} yet. Please write their name so I 
 augment_heard_item: "I don't know {name} yet. Please write its name so I can learn it."
 # After the name was learned (followed by the next question).
 learned: "Thank you, now I know {name}."
+# The same, when the person gave their own name to "Who are you?" ("i'm Nate").
+introduced: "Nice to meet you, {name}."
+# "no wait, his name is Nathan" after the report of a request for Nate, just learned: Nathan
+# replaces him ({name}: the new name, {recipient}: the one taken back).
+name_corrected: "Sorry, I had the name wrong: {name}, not {recipient}."
 # The name the user gave could not be used; the robot asks again.
 bad_name: "Sorry, I could not use that as a name. Please write only the name, in letters (at most {max_words} words)."
 # The "new" name is one the robot already knows.
@@ -106,6 +111,8 @@ help: "I can do these tasks: {task}. Items I know: {item}. People I know: {recip
 goodbye: "All right, I will not do anything. Goodbye!"
 # "i don't know", "no idea", "whatever": said before the next question.
 no_answer: "No problem."
+# An empty line: nothing is heard; said before the question again.
+empty_line: "Sorry, I did not get that."
 # After too many answers at the name prompt that were no usable name: the robot goes on without it.
 name_unknown: "No problem, let us go on without it."
 # The same question right after "i don't know", asked another way.
