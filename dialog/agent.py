@@ -135,6 +135,9 @@ def _answer_word(token: str) -> bool | None:
     return None
 
 
+#: Words that join two people in one request ("to nate and ines", "alice or bob").
+_JOINING = frozenset({"and", "or", "&", "plus"})
+
 #: Words of a sentence that gives a name ("his name is Nathan", "it is called a latte", "call her
 #: Ines"): said to "Is that right?", such a sentence corrects a name just learned.
 _NAMING_WORDS = frozenset({"name", "named", "called", "call"})
@@ -572,6 +575,7 @@ class Agent:
         self._unanswered: Decision | SpeakerQuestion | None = None  # answered "i don't know" just now
         self._name_attempts = 0
         self._unnamed: set[str] = set()  # slots the person said they cannot name ("i don't know his name")
+        self._renamed: set[str] = set()  # slots whose learned name the person corrected ("his name is Nathan")
         self._asked_names: set[str] = set()  # kinds the robot asked a name for
         self._asked_speaker = False
         self._speaker_reasked = False
@@ -882,7 +886,7 @@ class Agent:
             response, extra = self._response(text, note="a greeting"), {"kb_changes": []}
         else:
             assert isinstance(asked, (Ask, Reword))
-            response, extra = self._answer(asked, line)
+            response, extra = self._answer_one_at_a_time(asked, line)
         if response.done and not isinstance(asked, WordCheck):
             response, extra = self._finish(response, extra)
         if self._done and not self.confirmed:
@@ -1246,6 +1250,8 @@ class Agent:
             return self._response(text, note=f"{note}; could not learn {surface!r}: {type(exc).__name__}: {exc}"), {"kb_changes": []}
         if self.speaker == old.identifier:
             self.speaker = new.identifier
+        # the first line's word for the slot was the wrong name: no word to learn for Nathan
+        self._renamed.add(new.kind)
         # the correction says whom the request is for, as a typed answer to the slot's question does
         ask = self.manager.dialog.ask(new.kind)
         if ask is not None:
@@ -1455,6 +1461,71 @@ class Agent:
             "kb_changes": [],
         }
         return self._response(text, interpretation, note, interpretation.observations), extra
+
+    def _answer_one_at_a_time(self, asked: Ask | Reword, line: str) -> tuple[Response, dict[str, Any]]:
+        """An answer that names two people joined by "and" or "or" ("bring a coffee to nate and ines",
+        "give alice and bob a coffee"): the robot serves one person a dialog, so it reads the line
+        with the first of them only and says so ("... so I will start with Nate; ask me again for
+        Ines"), rather than dropping the other without a word. Any other line is answered as it is."""
+        joined = self._people_joined(line)
+        if joined is None:
+            return self._answer(asked, line)
+        first, second, shorter = joined
+        if self._first_utterance == line:
+            self._first_utterance = shorter  # "and ines" is no word to learn for the request's gaps
+        self._line_now = shorter
+        response, extra = self._answer(asked, shorter)
+        prefix = self._line("one_at_a_time", "I can do that for one person at a time, so I will start with {name}; "
+                            "ask me again for {recipient} after that.", name=first, recipient=second)
+        note = f"two people named ({first}, {second}): read as {shorter!r}; {response.note}"
+        return dataclasses.replace(response, text=f"{prefix} {response.text}", note=note), {**extra, "set_aside": second}
+
+    def _people_joined(self, line: str) -> tuple[str, str, str] | None:
+        """``(first, second, line without the second)`` when ``line`` names two people joined by a
+        word of :data:`_JOINING` ("nate and ines", "alice or to bob"), each a person the robot knows or
+        a word that can be a new person's name there; the names as the robot says them. Else ``None``."""
+        from dialog.observe import could_be_name as _could_be_name
+
+        tokens = backends.tokenize(line)
+        try:
+            vocabulary = frozenset(self.grammar.words())
+        except Exception:
+            return None
+        people = {w: p for p, w in self._person_words().items()}
+
+        def person(word: str) -> str | None:
+            if word in people:
+                return self.templates.say(people[word])
+            if word in vocabulary or not _could_be_name(word, "recipient", ("to", word), line):
+                return None
+            typed = next((w for w in re.findall(r"[^\W\d_]+", line) if w.casefold() == word), word)
+            return display_name(typed)
+
+        for i, token in enumerate(tokens):
+            if token not in _JOINING or i == 0 or i + 1 >= len(tokens):
+                continue
+            j = i + 2 if tokens[i + 1] in ("to", "for") and i + 2 < len(tokens) else i + 1
+            first, second = person(tokens[i - 1]), person(tokens[j])
+            if first is None or second is None or tokens[i - 1] == tokens[j]:
+                continue
+            cut = re.compile(rf"\s*(?:,\s*)?(?:{'|'.join(map(re.escape, sorted(_JOINING)))})\s+(?:(?:to|for)\s+)?"
+                             rf"{re.escape(tokens[j])}(?![\w'’-])", re.IGNORECASE)
+            shorter, n = cut.subn("", line, count=1)
+            if n == 1 and shorter.strip():
+                return first, second, shorter
+        return None
+
+    def _person_words(self) -> dict[str, str]:
+        """The known people (not rooms) of the dialog, each with the one-word name the grammar reads."""
+        kinds = self.templates.kinds
+        out: dict[str, str] = {}
+        for value in self.manager.dialog.slot_values.get("recipient", ()):
+            if value == UNKNOWN or kinds.get(value, "recipient") != "recipient":
+                continue
+            said = self.templates.say(value).casefold()
+            if " " not in said:
+                out[value] = said
+        return out
 
     def _answer_name(self, asked: Augment, line: str, no_information: bool = False) -> tuple[Response, dict[str, Any]]:
         """The answer to "Please write their name": learn it, take a known entity, ask about an alias,
@@ -1892,7 +1963,7 @@ class Agent:
                 # were someone or something unknown to the robot, whatever value the dialog ended with;
                 # so were they when the person never named the value the dialog ended with
                 unnamed=frozenset(self._unnamed | {k for k in self._asked_names if not any(x.kind == k for x in self.learned)}
-                                  | self._never_named(request)),
+                                  | self._never_named(request) | self._renamed),
             )
         except Exception as exc:  # a report must stand whatever learning does
             self.learning = None

@@ -145,3 +145,91 @@ def test_a_name_in_capitals_is_learned_in_the_usual_capitalisation(tmp_path, typ
     assert [lr.surface for lr in agent.learned] == [shown]
     assert f"now I know {shown}." in response.text
     assert {e.surface for e in KnowledgeBase(ws).entities("recipient")} >= {shown}
+
+
+# --------------------------------------------------------------------------- 3. two people at once
+
+
+def test_two_unknown_people_are_served_one_at_a_time_and_said_so(tmp_path):
+    """ "to nate and ines": the robot says it starts with Nate and that Ines must be asked for again;
+    only Nate is asked for and learned, and no word of "and ines" is learned for him."""
+    ws = tmp_path / "ws"
+    agent = _agent(ws)
+    response = agent.respond("bring a coffee to nate and ines")
+    assert response.text.startswith("I can do that for one person at a time, so I will start with Nate; "
+                                     "ask me again for Ines after that.")
+    assert response.action == "augment-recipient" and "I don't know Nate yet." in response.text
+    agent.respond("nate")
+    final = agent.respond("yes")
+    assert final.request.recipient == "nate" and final.confirmed
+    assert "ines" not in _people(ws)
+    assert not any("ines" in word for word in final.words_learned)
+
+
+@pytest.mark.parametrize(
+    ("line", "first", "second"),
+    [("bring a coffee to alice and bob", "alice", "Bob"), ("give alice and nate a coffee", "alice", "Nate"),
+     ("bring a coffee to bob or to carol", "bob", "Carol")],
+)
+def test_two_people_named_start_with_the_first(tmp_path, line, first, second):
+    """Known or not, the first person named is the one served, and the other is named in the answer."""
+    agent = _agent(tmp_path / "ws")
+    response = agent.respond(line)
+    assert f"ask me again for {second} after that." in response.text
+    assert agent.pending.request.recipient == first
+
+
+@pytest.mark.parametrize("line", ["bring a coffee and a coke to bob", "go to the lab and the kitchen",
+                                  "bring a coffee to bob and come back"])
+def test_lines_with_and_that_name_one_person_are_read_as_before(tmp_path, line):
+    """Two items, two rooms or "and come back": no word of serving people one at a time."""
+    agent = _agent(tmp_path / "ws")
+    assert "one person at a time" not in agent.respond(line).text
+
+
+# --------------------------------------------------------------------------- 4. "no wait, his name is Nathan"
+
+
+def _reported_nate(ws) -> Agent:
+    agent = _agent(ws)
+    agent.respond("bring a coffee to nate")
+    response = agent.respond("nate")
+    assert response.text.endswith("I will bring the coffee to Nate. Is that right?")
+    return agent
+
+
+def test_a_name_corrected_after_the_report_replaces_the_unconfirmed_one(tmp_path):
+    """ "no wait, his name is Nathan": Nate is taken out of the KB and the lexicon at once, Nathan is
+    learned in his place, the request is reported again with Nathan, and a yes keeps only Nathan."""
+    ws = tmp_path / "ws"
+    agent = _reported_nate(ws)
+    response = agent.respond("no wait, his name is Nathan")
+    assert "nate" not in _people(ws) and "nathan" in _people(ws)
+    assert response.text == "Sorry, I had the name wrong: Nathan, not Nate. I will bring the coffee to Nathan. Is that right?"
+    assert [lr.identifier for lr in agent.learned] == ["nathan"]
+    final = agent.respond("yes")
+    assert final.confirmed and final.request.recipient == "nathan"
+    assert _people(ws) >= {"nathan"} and "nate" not in _people(ws)
+    from lexicon.grammar import workspace_lexicon
+
+    words = {lx.words for lx in workspace_lexicon(ws).lexemes if any(c.name in ("nate", "nathan") for c in lx.constants)}
+    assert ("nathan",) in words and not any(c.name == "nate" for lx in workspace_lexicon(ws).lexemes for c in lx.constants)
+
+
+def test_a_corrected_name_not_confirmed_is_not_kept(tmp_path):
+    """After the correction a "bye" ends the dialog unconfirmed: neither Nate nor Nathan stays."""
+    ws = tmp_path / "ws"
+    agent = _reported_nate(ws)
+    agent.respond("no wait, his name is Nathan")
+    agent.respond("bye")
+    assert not {"nate", "nathan"} & _people(ws)
+
+
+@pytest.mark.parametrize("line", ["no", "no, bring a coke"])
+def test_a_plain_no_after_the_report_corrects_no_name(tmp_path, line):
+    """A no or a correction of the item leaves the learned Nate in place (it is the request that is
+    wrong, not the name)."""
+    ws = tmp_path / "ws"
+    agent = _reported_nate(ws)
+    agent.respond(line)
+    assert "nate" in _people(ws) and [lr.identifier for lr in agent.learned] == ["nate"]

@@ -71,6 +71,9 @@ augment_heard_item: "I don't know {name} yet. Please write its name so I can lea
 learned: "Thank you, now I know {name}."
 # The same, when the person gave their own name to "Who are you?" ("i'm Nate").
 introduced: "Nice to meet you, {name}."
+# A request for two people ("to nate and ines"): the robot starts with the first ({name}) and says
+# so; {recipient} is the other.
+one_at_a_time: "I can do that for one person at a time, so I will start with {name}; ask me again for {recipient} after that."
 # "no wait, his name is Nathan" after the report of a request for Nate, just learned: Nathan
 # replaces him ({name}: the new name, {recipient}: the one taken back).
 name_corrected: "Sorry, I had the name wrong: {name}, not {recipient}."
