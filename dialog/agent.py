@@ -1229,14 +1229,25 @@ class Agent:
         p = self.params
         read = read_name_answer(line, self.grammar, kind=old.kind, fillers=p.name_fillers, trailers=p.name_trailers,
                                 max_words=p.max_name_words)
-        if read.kind != "name" or read.how != "frame" or tuple(read.words) == tuple(old.words):
+        if read.kind != "name" or read.how not in ("frame", "stripped") or tuple(read.words) == tuple(old.words):
             return None
         try:
             vocabulary: frozenset[str] | None = frozenset(self.grammar.words())
         except Exception:
-            vocabulary = None
+            return None
         if self._entity_named(read.words) is not None or name_problem(read.words, vocabulary) is not None:
             return None  # a known one or no name: not a new spelling of this one
+        if read.how == "stripped" and not any(w not in vocabulary for w in read.words):
+            return None  # only words the grammar knows: no new name
+        at = line.casefold().rfind(read.surface.casefold())
+        rest = " ".join(re.findall(r"[^\W\d_]+", line[at + len(read.surface):].casefold())) if at >= 0 else None
+        if rest is None or (rest and rest not in p.name_trailers):
+            return None  # "no, the name is fine but bring a coke": the sentence goes on; no name ends it
+        from dialog.observe import could_be_name as _could_be_name
+
+        tokens = backends.tokenize(line)
+        if not any(_could_be_name(w, old.kind, tokens, line) for w in read.words if w not in vocabulary):
+            return None  # "no, the name is fine": an English word in lower case, no name
         surface = display_name(read.surface, old.kind)
         kept = tuple(slot for slot in ("task", "item", "recipient")
                      if slot != old.kind and getattr(asked.request, slot, None) is not None)

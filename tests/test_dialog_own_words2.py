@@ -233,3 +233,27 @@ def test_a_plain_no_after_the_report_corrects_no_name(tmp_path, line):
     agent = _reported_nate(ws)
     agent.respond(line)
     assert "nate" in _people(ws) and [lr.identifier for lr in agent.learned] == ["nate"]
+
+
+@pytest.mark.parametrize("line", ["no, the name is fine", "no, the name is fine but bring a coke"])
+def test_a_sentence_about_the_name_that_gives_none_learns_nothing(tmp_path, line):
+    """ "the name is fine" holds a naming frame but no name ("fine" is an English word in lower case,
+    and "but bring a coke" goes on): no "Fine" is learned and Nate is not taken back."""
+    ws = tmp_path / "ws"
+    agent = _reported_nate(ws)
+    agent.respond(line)
+    assert [lr.identifier for lr in agent.learned] == ["nate"]
+    assert "fine" not in _people(ws)
+
+
+def test_a_learned_item_name_can_be_corrected_too(tmp_path):
+    """ "a latte" learned as latte, then "no, it is called a flat white": flat white replaces it."""
+    ws = tmp_path / "ws"
+    agent = _agent(ws)
+    agent.respond("bring a latte to bob")
+    agent.respond("latte")
+    response = agent.respond("no, it is called a flat white")
+    assert response.text.endswith("I will bring the flat white to Bob. Is that right?")
+    assert [lr.identifier for lr in agent.learned] == ["flat_white"]
+    items = {e.identifier for e in KnowledgeBase(ws).entities("item")}
+    assert "flat_white" in items and "latte" not in items
