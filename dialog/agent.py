@@ -1232,7 +1232,7 @@ class Agent:
         if read.kind != "name" or read.how not in ("frame", "stripped") or tuple(read.words) == tuple(old.words):
             return None
         try:
-            vocabulary: frozenset[str] | None = frozenset(self.grammar.words())
+            vocabulary = frozenset(self.grammar.words())
         except Exception:
             return None
         if self._entity_named(read.words) is not None or name_problem(read.words, vocabulary) is not None:
