@@ -4,6 +4,7 @@ The contract (all JSON; see ``docs/web.md`` and the page at ``/docs``)::
 
     POST /api/sessions                {"agent"?: str} | {"participant"?: id}  -> 201 {"session", "text", "trial", "trials"}
     POST /api/sessions/{id}/turns     {"text": str}                          -> {"text", "done", "request", "learned", ...}
+                                      or multipart/form-data, audio=FILE.wav  -> the same, with "heard"
     GET  /api/sessions/{id}           the session's own transcript
     POST /api/sessions/{id}/survey    {"q1".."q4": 0..4, "intended_item"?, "intended_recipient"?} -> 201
     POST /api/participants                                                   -> 201 {"participant", "trials"}
@@ -16,8 +17,11 @@ The contract (all JSON; see ``docs/web.md`` and the page at ``/docs``)::
 Every error is ``{"error": "<one sentence>", "detail": ...}`` with a 4xx status: 400 for a ``Host``
 header that is not the server's (:data:`LOOPBACK_HOSTS` and ``allowed_hosts``), 404 for an
 unknown session, 409 for a turn after the end or a second survey, 401 without the admin token,
-413 for a body over the limit, 422 for a body that does not fit (with the validation errors as
-``detail``), 429 (with Retry-After) when one client starts too many dialogs, 503 when too many
+413 for a body over the limit (a spoken turn's limit is ``Limits.max_audio_bytes``) or a recording
+over ``Limits.max_audio_seconds``, 415 for a turn that is neither JSON nor a form with a WAV file,
+or a recording that is no WAV, 422 for a body that does not fit (with the validation errors as
+``detail``) or an empty or silent recording, 429 (with Retry-After) when one client starts too many
+dialogs, 501 for a spoken turn on a server without the voice extra, 503 when too many
 dialogs are live, 507 when the disk is full (nothing of the request
 is stored and the dialog is as it was: send it again). Bad input is never a 500. Handlers are plain
 functions, so FastAPI runs them in its thread pool: dialogs run in parallel, the turns of one
@@ -40,13 +44,19 @@ from typing import Any, AsyncIterator, Optional, Sequence
 from fastapi import Body, FastAPI, Query, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import HTMLResponse, JSONResponse, RedirectResponse, Response
-from pydantic import BaseModel, ConfigDict, Field, StrictInt, StrictStr
+from pydantic import BaseModel, ConfigDict, Field, StrictInt, StrictStr, ValidationError
+from starlette.concurrency import run_in_threadpool
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from dialog.web import _json
+from dialog.web.audio import AUDIO_FIELD, RATES, read_upload, speech_available, speech_missing
 from dialog.web.errors import (
+    AudioNotWav,
+    AudioRefused,
+    AudioTooLong,
     InvalidRequest,
     SessionDone,
+    SpeechOff,
     StorageFull,
     StoreError,
     SurveyExists,
@@ -74,6 +84,9 @@ _STATUS: tuple[tuple[type[BaseException], int], ...] = (
     (TooManySessions, 503),
     (TooManyOpens, 429),
     (StorageFull, 507),
+    (AudioNotWav, 415),
+    (AudioTooLong, 413),
+    (SpeechOff, 501),
     (InvalidRequest, 422),
     (StoreError, 422),
 )
@@ -108,32 +121,48 @@ class _TooLarge(Exception):
     pass
 
 
+#: The path of a dialog's turns, the one endpoint that takes a recording.
+_TURNS = re.compile(r"/api/sessions/[^/]+/turns")
+
+
+def _multipart(headers: dict[bytes, bytes]) -> bool:
+    """Whether a request's body is ``multipart/form-data`` (a spoken turn's form)."""
+    kind = headers.get(b"content-type", b"").split(b";", 1)[0].strip().lower()
+    return kind == b"multipart/form-data"
+
+
 class _BodyLimit:
     """ASGI middleware: a request body over ``limit`` bytes is answered 413 (by its Content-Length
-    at once, or as soon as a streamed body passes the limit), never read whole."""
+    at once, or as soon as a streamed body passes the limit), never read whole. A turn sent as a
+    form (a recording) may be up to ``audio_limit`` bytes."""
 
-    def __init__(self, app: Any, limit: int) -> None:
+    def __init__(self, app: Any, limit: int, audio_limit: int | None = None) -> None:
         self.app = app
         self.limit = limit
+        self.audio_limit = audio_limit if audio_limit is not None else limit
 
     async def __call__(self, scope: dict[str, Any], receive: Any, send: Any) -> None:
         if scope["type"] != "http":
             await self.app(scope, receive, send)
             return
-        length = dict(scope.get("headers") or ()).get(b"content-length")
-        if length is not None and (not length.isdigit() or int(length) > self.limit):
-            await _error(413, f"the request body is over the limit of {self.limit} bytes")(scope, receive, send)
+        headers = dict(scope.get("headers") or ())
+        spoken = _multipart(headers) and _TURNS.fullmatch(scope.get("path", "")) is not None
+        limit = self.audio_limit if spoken else self.limit
+        what = "the recording" if spoken else "the request body"
+        length = headers.get(b"content-length")
+        if length is not None and (not length.isdigit() or int(length) > limit):
+            await _error(413, f"{what} is over the limit of {limit} bytes")(scope, receive, send)
             return
         received = 0
         started = too_large = False
-        refusal = _error(413, f"the request body is over the limit of {self.limit} bytes")
+        refusal = _error(413, f"{what} is over the limit of {limit} bytes")
 
         async def limited_receive() -> dict[str, Any]:
             nonlocal received, too_large
             message = await receive()
             if message.get("type") == "http.request":
                 received += len(message.get("body", b""))
-                if received > self.limit:
+                if received > limit:
                     too_large = True
                     raise _TooLarge
             return message
@@ -300,7 +329,7 @@ def create_app(
     app.state.pool = pool
     app.state.store = store
     app.state.workspace = root
-    app.add_middleware(_BodyLimit, limit=limits.max_body_bytes)
+    app.add_middleware(_BodyLimit, limit=limits.max_body_bytes, audio_limit=max(limits.max_body_bytes, limits.max_audio_bytes))
     app.add_middleware(_HostCheck, allowed=frozenset(_host_name(h) for h in (*LOOPBACK_HOSTS, *allowed_hosts) if h))
 
     # ------------------------------------------------------------------- errors
@@ -470,19 +499,21 @@ def create_app(
     def study() -> dict[str, Any]:
         """The study's preset, design, cards (items, people and, where the domain has them, rooms: each
         ``{"id", "name"}``, sorted by name, with no hint of which names the robot knows), survey
-        questions and scale, and the longest line the robot hears. Without a study: ``preset`` null and
-        the workspace KB's items, people and rooms as cards."""
+        questions and scale, the longest line the robot hears, and whether it hears speech (``speech``:
+        ``{"enabled", "max_seconds", "field"}``, for the page's microphone button). Without a study:
+        ``preset`` null and the workspace KB's items, people and rooms as cards."""
         config = pool.study
+        speech = {"enabled": speech_available(), "max_seconds": limits.max_audio_seconds, "field": AUDIO_FIELD}
         if config is None:
             return {"preset": None, "design": None, "cards": kb_cards(), "questions": list(QUESTIONS),
-                    "scale": list(SCALE), "trials": 1, "max_input_chars": max_chars}
+                    "scale": list(SCALE), "trials": 1, "max_input_chars": max_chars, "speech": speech}
         cards: dict[str, Any] = config.shown_cards
         rooms = rooms_of_study()
         if rooms:
             cards["rooms"] = rooms
         return {"preset": config.preset, "design": config.design, "cards": cards,
                 "questions": list(config.questions), "scale": list(config.scale), "trials": config.trials_per_participant,
-                "max_input_chars": max_chars}
+                "max_input_chars": max_chars, "speech": speech}
 
     # ------------------------------------------------------------------- participants and sessions
 
@@ -511,11 +542,62 @@ def create_app(
             return pool.open(client=client).to_json()
         return pool.open(agent=body.agent, participant=body.participant, client=client).to_json()
 
-    @app.post("/api/sessions/{session}/turns", summary="Say one line")
-    def turn(session: str, body: TurnBody) -> dict[str, Any]:
+    turn_body = {
+        "required": True,
+        "content": {
+            "application/json": {"schema": TurnBody.model_json_schema()},
+            "multipart/form-data": {"schema": {
+                "type": "object", "required": [AUDIO_FIELD],
+                "properties": {AUDIO_FIELD: {"type": "string", "format": "binary", "description": (
+                    f"a WAV file, 16-bit mono PCM, 16 kHz (or {', '.join(str(r) for r in RATES if r != 16000)} Hz, "
+                    f"resampled), at most {limits.max_audio_seconds:g} seconds and {limits.max_audio_bytes} bytes")}},
+            }},
+        },
+    }
+
+    @app.post("/api/sessions/{session}/turns", summary="Say one line", openapi_extra={"requestBody": turn_body})
+    async def turn(session: str, request: Request) -> dict[str, Any]:
         """The robot's reply; ``done`` once the dialog ended, then ``request`` is what it will do (KB
-        identifiers) and ``learned`` the names it learned. 409 after the end."""
-        return pool.turn(session, body.text).to_json()
+        identifiers) and ``learned`` the names it learned. 409 after the end.
+
+        A typed line is JSON, ``{"text": ...}``. A spoken one is a form (``multipart/form-data``)
+        with the recording as the file field ``audio``: the reply's ``heard`` says what the robot
+        heard (``text``, ``confidence``, the n-best ``hypotheses``), null for a typed line. A
+        recording that is no WAV is a 415, one too long a 413, an empty or silent one a 422; a
+        server without the voice extra answers 501."""
+        headers = {k.lower().encode("latin-1"): v.encode("latin-1") for k, v in request.headers.items()}
+        if _multipart(headers):
+            data = await spoken(request)
+            reply = await run_in_threadpool(
+                lambda: pool.turn_heard(session, read_upload(data, max_seconds=limits.max_audio_seconds)))
+            return reply.to_json()
+        kind = headers.get(b"content-type", b"application/json").split(b";", 1)[0].strip().lower()
+        if kind != b"application/json" and not kind.endswith(b"+json"):
+            raise StarletteHTTPException(415, f"a turn is JSON ({{\"text\": ...}}) or, spoken, multipart/form-data with "
+                                              f"a WAV file in the field {AUDIO_FIELD!r}; found {kind.decode('latin-1')!r}")
+        raw = await request.body()
+        try:
+            body = TurnBody.model_validate_json(raw)
+        except ValidationError as exc:
+            raise RequestValidationError(exc.errors(include_input=False)) from None
+        return (await run_in_threadpool(pool.turn, session, body.text)).to_json()
+
+    async def spoken(request: Request) -> bytes:
+        """The recording of a spoken turn's form, as bytes.
+
+        Raises:
+            SpeechOff: when this server cannot hear speech (:func:`dialog.web.audio.speech_missing`).
+            AudioRefused: for a form without the file field ``audio``.
+        """
+        missing = speech_missing()
+        if missing is not None:  # before the form is read: Starlette reads it with python-multipart
+            raise SpeechOff(missing)
+        async with request.form(max_files=1, max_fields=8) as form:
+            upload = form.get(AUDIO_FIELD)
+            if upload is None or isinstance(upload, str):
+                raise AudioRefused(f"a spoken turn is a form with the recording as the file field {AUDIO_FIELD!r}; "
+                                   f"found the fields {sorted(form.keys()) or 'none'}")
+            return bytes(await upload.read())
 
     @app.get("/api/sessions/{session}", summary="A dialog's transcript")
     def read_session(session: str) -> dict[str, Any]:

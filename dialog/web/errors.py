@@ -3,7 +3,9 @@
 Every error derives from :class:`WebError` (itself a :class:`dialog.errors.DialogError`) and
 from the builtin that fits it, so callers can catch either. The HTTP layer maps them to
 status codes: an unknown session is a 404, a session or survey in the wrong state a 409, too
-many live sessions a 503, a full disk a 507, a client opening too many a 429.
+many live sessions a 503, a full disk a 507, a client opening too many a 429; a recording that is no
+WAV file a 415, one too long a 413, an empty or silent one a 422, and a spoken turn on a server that
+cannot recognize speech a 501.
 """
 
 from __future__ import annotations
@@ -11,11 +13,15 @@ from __future__ import annotations
 from dialog.errors import DialogError
 
 __all__ = [
+    "AudioNotWav",
+    "AudioRefused",
+    "AudioTooLong",
     "InvalidRequest",
     "LineTooLong",
     "ParticipantExists",
     "SessionDone",
     "SessionExists",
+    "SpeechOff",
     "StorageFull",
     "StoreError",
     "SurveyExists",
@@ -91,3 +97,19 @@ class TooManyOpens(WebError, RuntimeError):
 
 class LineTooLong(InvalidRequest):
     """A user line over the limit: refused whole (never cut), in the robot's words (:func:`dialog.nlg.too_long`)."""
+
+
+class AudioRefused(InvalidRequest):
+    """A spoken turn's recording that cannot be heard: empty, silent, or not sent as the ``audio`` field."""
+
+
+class AudioNotWav(AudioRefused):
+    """A recording that is not a 16-bit mono PCM WAV file at a sample rate the service converts from."""
+
+
+class AudioTooLong(AudioRefused):
+    """A recording longer than :attr:`dialog.web.sessions.Limits.max_audio_seconds`: refused whole, not cut."""
+
+
+class SpeechOff(WebError, RuntimeError):
+    """A spoken turn on a server that cannot recognize speech (the ``voice`` extra is not installed)."""

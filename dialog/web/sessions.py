@@ -83,6 +83,9 @@ class Limits:
         max_sessions_per_client: live dialogs one client address may hold at once.
         sweep_seconds: how often the service looks for idle dialogs (default: a quarter of
             ``idle_seconds``, at most a minute), so they end on time whether or not anyone opens another.
+        max_audio_bytes: the largest request body of a spoken turn (its recording); the default
+            holds 20 seconds at 48 kHz, a browser's rate, and 65 at the 16 kHz the page sends.
+        max_audio_seconds: the longest recording a spoken turn may carry (refused whole, not cut).
 
     Raises:
         ValueError: naming the field, for a value out of range.
@@ -96,13 +99,15 @@ class Limits:
     opens_per_minute: int = 30
     max_sessions_per_client: int = 20
     sweep_seconds: float | None = None
+    max_audio_bytes: int = 2 * 1024 * 1024
+    max_audio_seconds: float = 20.0
 
     def __post_init__(self) -> None:
-        for name in ("max_sessions", "max_body_bytes", "opens_per_minute", "max_sessions_per_client"):
+        for name in ("max_sessions", "max_body_bytes", "opens_per_minute", "max_sessions_per_client", "max_audio_bytes"):
             value = getattr(self, name)
             if not isinstance(value, int) or isinstance(value, bool) or value < 1:
                 raise ValueError(f"Limits.{name} must be a positive integer, found {value!r}")
-        for name in ("idle_seconds", "sweep_seconds"):
+        for name in ("idle_seconds", "sweep_seconds", "max_audio_seconds"):
             value = getattr(self, name)
             if value is None and name == "sweep_seconds":
                 continue
@@ -155,8 +160,9 @@ class Opened:
 @dataclass(frozen=True, slots=True)
 class Reply:
     """The robot's answer to one line: its text, whether the dialog ended, the request, what it learned,
-    whether the person confirmed the request, and the robot's move (:attr:`dialog.agent.Response.action`:
-    ``"ask-item"``, ``"confirm-recipient-bob"``, ``"augment-recipient"`` (asking for a name), ...)."""
+    whether the person confirmed the request, the robot's move (:attr:`dialog.agent.Response.action`:
+    ``"ask-item"``, ``"confirm-recipient-bob"``, ``"augment-recipient"`` (asking for a name), ...) and,
+    for a spoken line, what was heard (:func:`dialog.web.audio.heard_json`; ``None`` for a typed one)."""
 
     text: str
     done: bool
@@ -164,11 +170,12 @@ class Reply:
     learned: tuple[dict[str, str], ...]
     confirmed: bool = False
     action: str | None = None
+    heard: dict[str, Any] | None = None
 
     def to_json(self) -> dict[str, Any]:
         """The JSON body of ``POST /api/sessions/{id}/turns``."""
         return {"text": self.text, "done": self.done, "request": self.request, "learned": list(self.learned),
-                "confirmed": self.confirmed, "action": self.action}
+                "confirmed": self.confirmed, "action": self.action, "heard": self.heard}
 
 
 class _Live:
@@ -267,6 +274,7 @@ class SessionPool:
         self._param_cache: dict[str, Any] = {}
         self._max_chars: int | None = None
         self._closed = False
+        self._ears: Any = None
         self._sweeper: threading.Thread | None = None
         self._stop_sweeping = threading.Event()
 
@@ -529,6 +537,37 @@ class SessionPool:
         refusal = too_long(text, self.max_input_chars)
         if refusal is not None:  # refused whole, in the robot's words; the agent does not hear it
             raise LineTooLong(refusal)
+        return self._answer(session_id, text, lambda live: (text, live.agent.respond(text), None))
+
+    def turn_heard(self, session_id: str, audio: Any) -> Reply:
+        """The robot's reply to a spoken line: ``audio`` (16 kHz :class:`dialog.speech.Audio`, see
+        :func:`dialog.web.audio.read_upload`) recognized with the model of the session's lexicon and
+        answered with :meth:`dialog.agent.Agent.respond_heard`; the reply's ``heard`` says what was
+        heard, and the turn is stored with the best hypothesis as the person's line.
+
+        Raises:
+            UnknownSession: no such live session (never opened, or expired).
+            SessionDone: the dialog has ended.
+            SpeechOff: this server cannot recognize speech.
+        """
+        from dialog.web.audio import Ears, heard_json
+
+        with self._guard:
+            if self._ears is None:
+                self._ears = Ears(self.workspace)
+            ears = self._ears
+
+        def respond(live: _Live) -> tuple[str, Any, dict[str, Any]]:
+            heard = ears.hear(live.key, live.agent, audio)
+            return heard.text, live.agent.respond_heard(heard.hypotheses), heard_json(heard)
+
+        return self._answer(session_id, None, respond)
+
+    def _answer(self, session_id: str, text: str | None, respond: Callable[[_Live], tuple[str, Any, Any]]) -> Reply:
+        """The reply ``respond(live)`` makes in session ``session_id``, under the session's lock, stored
+        as its next turn; ``respond`` returns the person's line as stored, the agent's response and
+        what was heard. ``text`` is the typed line (``None`` for a spoken one): sent again after a
+        full disk, it gets the reply it had."""
         live = self._get(session_id)
         with live.lock:
             with self._guard:
@@ -538,7 +577,7 @@ class SessionPool:
             agent = live.agent
             if live.unsaved is not None:
                 kept = self._save_unsaved(live)
-                if kept is not None and kept[0] == text:  # the line sent again after a full disk
+                if kept is not None and text is not None and kept[0] == text:  # the line sent again after a full disk
                     return kept[1]
             if agent.done:
                 raise SessionDone("this dialog has ended; start a new one")
@@ -550,14 +589,14 @@ class SessionPool:
                 # re-solve. Learners on one workspace go one at a time, so each solve has the processor
                 # to itself (parallel solves share it and each may stop at its time cap, with a worse policy)
                 with self._learner(live.key):
-                    response = agent.respond(text)
+                    said, response, heard = respond(live)
             else:
-                response = agent.respond(text)
+                said, response, heard = respond(live)
             live.turns += 1
             live.last_used = self._clock()
             reply = Reply(response.text, response.done, request_json(response.request), tuple(learned_json(response.learned)),
-                          bool(response.confirmed), response.action)
-            live.unsaved = (text, reply, False)
+                          bool(response.confirmed), response.action, heard)
+            live.unsaved = (said, reply, False)
             self._save_unsaved(live)
             return reply
 
