@@ -80,10 +80,15 @@ def render_docs(openapi: dict[str, Any]) -> str:
                 parts.append(f"<tr><td><code>{esc(str(p.get('name')))}</code></td><td>{esc(str(p.get('in')))}</td>"
                              f"<td>{'required' if p.get('required') else 'optional'}</td></tr>")
             parts.append("</table>")
-        body = op.get("requestBody", {}).get("content", {}).get("application/json", {}).get("schema")
+        content = op.get("requestBody", {}).get("content", {})
+        required = "required" if op.get("requestBody", {}).get("required") else "optional"
+        body = content.get("application/json", {}).get("schema")
         if body:
-            required = "required" if op.get("requestBody", {}).get("required") else "optional"
             parts.append(f"<p>JSON body ({required}):</p><pre>{esc(_schema_text(body, components))}</pre>")
+        form = content.get("multipart/form-data", {}).get("schema")
+        if form:
+            lead = "Or a form" if body else f"A form ({required})"
+            parts.append(f"<p>{lead} (<code>multipart/form-data</code>):</p><pre>{esc(_schema_text(form, components))}</pre>")
         responses = op.get("responses") or {}
         if responses:
             parts.append("<p>Responses:</p><table>")
