@@ -7,8 +7,13 @@ by reading its lines, teaches it the name, fills the survey and submits it; then
 (admin export and the SQLite file), the learned name in the workspace's KB, the requests the page
 made (loopback only) and its console (no errors) are checked.
 
+The microphone test speaks "bring a coffee to alice" (espeak-ng) into Chromium's fake capture
+device, presses the page's Speak button and reads what the server heard beside the robot's reply.
+
 Without playwright or chromium the tests are skipped, except when ``CCGDIALOG_REQUIRE_BROWSER=1``
-(``.ci/run`` sets it), when they fail. ``CCGDIALOG_CHROMIUM`` names another chromium binary;
+(``.ci/run`` sets it), when they fail; the microphone test also needs espeak-ng and the voice extra
+(pocketsphinx, python-multipart), and is skipped without them except when ``CCGDIALOG_REQUIRE_VOICE=1``
+(``.ci/run`` sets it too). ``CCGDIALOG_CHROMIUM`` names another chromium binary;
 ``CCGDIALOG_WEB_SCREENSHOT=FILE`` saves a mid-dialog view of the page (docs/img/web-page.png is one,
 taken the same way on a ``study init --preset paper-robot`` workspace, whose cards are the study's).
 """
@@ -139,15 +144,21 @@ def server(chromium_exe: str, tmp_path_factory: pytest.TempPathFactory, _session
 
 
 @pytest.fixture(scope="module")
-def browser(chromium_exe: str) -> Iterator[Any]:
+def driver(chromium_exe: str) -> Iterator[Any]:
+    """Playwright, started once for the module (it cannot be started twice in one thread)."""
     from playwright.sync_api import sync_playwright
 
     with sync_playwright() as p:
-        browser = p.chromium.launch(executable_path=chromium_exe, args=CHROMIUM_ARGS)
-        try:
-            yield browser
-        finally:
-            browser.close()
+        yield p
+
+
+@pytest.fixture(scope="module")
+def browser(chromium_exe: str, driver: Any) -> Iterator[Any]:
+    browser = driver.chromium.launch(executable_path=chromium_exe, args=CHROMIUM_ARGS)
+    try:
+        yield browser
+    finally:
+        browser.close()
 
 
 @dataclass
@@ -451,3 +462,138 @@ def test_what_is_typed_while_the_robot_thinks_is_kept_and_sent_after_its_answer(
     assert "it is for Nate" not in (page.text_content("#status") or "")
     turns = _get_json(server.url + "/api/admin/sessions", token=ADMIN_TOKEN)
     assert watched.console_errors == [], turns
+
+
+# ----------------------------------------------------------------------------- speaking
+
+
+def _need_voice() -> None:
+    """Skip (fail under CCGDIALOG_REQUIRE_VOICE=1) unless espeak-ng speaks and the server can hear."""
+    from dialog.speech import espeak_available
+    from dialog.web.audio import speech_missing
+
+    missing = [m for m in (None if espeak_available() else "espeak-ng is not installed (apt-get install espeak-ng)",
+                           speech_missing()) if m]
+    if missing:
+        if os.environ.get("CCGDIALOG_REQUIRE_VOICE") == "1":
+            pytest.fail(f"CCGDIALOG_REQUIRE_VOICE=1 but {'; '.join(missing)}", pytrace=False)
+        pytest.skip("; ".join(missing))
+
+
+def _answer_for_alice(robot: str) -> str:
+    """What a person who wants coffee brought to Alice says to the robot's line."""
+    line = robot.lower()
+    if "write" in line and "name" in line:
+        pytest.fail(f"the robot asked for a name, but coffee and Alice are known: {robot!r}")
+    if "is that right?" in line:
+        return "yes" if "coffee" in line and "alice" in line else "no"
+    if "what item" in line or "which item" in line:
+        return "coffee"
+    if "who should i bring" in line or "which person" in line:
+        return "Alice"
+    if "do you want me to deliver" in line:
+        return "yes" if "coffee" in line else "no"
+    if line.startswith("is this") or " is this " in line:
+        return "yes" if "alice" in line else "no"
+    if "do you want a" in line:
+        return "yes" if "delivery" in line else "no"
+    if "should i" in line or "do you mean" in line:
+        return "no"
+    return "Please bring a coffee to Alice."
+
+
+def _outline(page: Any) -> dict[str, str]:
+    return dict(page.evaluate(
+        "() => { const s = getComputedStyle(document.activeElement); return {style: s.outlineStyle, width: s.outlineWidth}; }"
+    ))
+
+
+def test_the_microphone_button_sends_a_spoken_request(server: Server, driver: Any, chromium_exe: str, tmp_path: Path) -> None:
+    """Chromium's fake microphone plays "bring a coffee to alice" (espeak-ng, en-us at 150 words a
+    minute). Reached by Tab, with its accessible name and a visible focus ring, the Speak button
+    records on Enter, stops by itself after the pause, and the page sends the recording as a 16 kHz
+    WAV; beside the robot's reply it shows "heard: ..." with words the workspace's lexicon reads as
+    <delivery, coffee, alice>, and the spoken line is the words heard. Typed answers then lead to
+    the robot's report of that request, which is confirmed and stored. No console error."""
+    _need_voice()
+    import lexicon
+    from dialog.speech import RATE, Audio, Voice, synthesize, write_wav
+    from lexicon.reading import read_meaning
+
+    words = synthesize("bring a coffee to alice", Voice("en-us", 150))
+    # half a second of silence first: the recorder starts a moment after the capture device opens
+    wav = write_wav(Audio(RATE, bytes(RATE) + words.pcm + bytes(RATE)), tmp_path / "bring.wav")
+    args = [*CHROMIUM_ARGS, "--use-fake-ui-for-media-stream", "--use-fake-device-for-media-stream",
+            f"--use-file-for-fake-audio-capture={wav}%noloop"]
+    browser = driver.chromium.launch(executable_path=chromium_exe, args=args)
+    try:
+        context = browser.new_context(viewport={"width": 1200, "height": 800}, locale="en-US", permissions=["microphone"])
+        page = context.new_page()
+        page.set_default_timeout(TURN_TIMEOUT_MS)
+        errors: list[str] = []
+        page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
+        page.on("pageerror", lambda e: errors.append(f"uncaught: {e}"))
+        page.goto(server.url + "/")
+        _wait_for_robot_line(page, 0)
+        speak = page.get_by_role("button", name="Speak to the robot")
+        speak.wait_for(state="visible")
+        assert speak.is_enabled() and page.locator("#speak-note").is_hidden()
+
+        assert _focused(page)["id"] == "chat-input"
+        page.keyboard.press("Tab")
+        page.keyboard.press("Tab")
+        assert _focused(page)["id"] == "speak", "the Speak button is reached by keyboard, after Send"
+        assert _outline(page) == {"style": "solid", "width": "3px"}, "a visible focus ring"
+        page.keyboard.press("Enter")
+        page.wait_for_function("() => document.getElementById('speak').textContent === 'Stop'")
+        assert page.get_by_role("button", name="Stop recording and send what you said").is_visible()
+        robot = _wait_for_robot_line(page, 1)
+
+        heard = page.locator("#transcript li.robot").last.locator(".heard").text_content() or ""
+        assert heard.startswith("heard: ") and " (confidence " in heard, heard
+        text = heard[len("heard: "):].rsplit(" (confidence ", 1)[0]
+        best = lexicon.workspace_grammar(server.workspace).parse(text).best
+        assert best is not None, heard
+        m = read_meaning(best.semantics)
+        assert (m.task, m.item, m.recipient) == ("delivery", "coffee", "alice"), heard
+        users = [str(t) for t in page.locator("#transcript li.user .said").all_text_contents()]
+        assert users == [text]
+        assert _focused(page)["id"] == "speak", "the focus back on the button for the next spoken line"
+        assert page.text_content("#speak") == "Speak"
+
+        said = [(robot, text)]
+        for _ in range(MAX_TURNS):
+            if page.locator("#survey").is_visible():
+                break
+            answer = _answer_for_alice(robot)
+            said.append((robot, answer))
+            page.fill("#chat-input", answer)
+            page.keyboard.press("Enter")
+            robot = _wait_for_robot_line(page, len(said))
+        else:
+            pytest.fail(f"no end of the dialog in {MAX_TURNS} turns: {said}")
+        reports = [r for r in _robot_lines(page) if "is that right?" in r.lower()]
+        assert reports and "coffee" in reports[-1].lower() and "alice" in reports[-1].lower(), said
+        sessions = _get_json(server.url + "/api/admin/sessions", token=ADMIN_TOKEN)["sessions"]
+        done = [s for s in sessions if s["request"] == {"task": "delivery", "item": "coffee", "recipient": "alice"}]
+        assert done and done[-1]["confirmed"], sessions
+        assert errors == []
+    finally:
+        browser.close()
+
+
+def test_without_a_microphone_the_page_says_to_type(server: Server, watched: Watched) -> None:
+    """A browser without ``navigator.mediaDevices`` gets no Speak button but a line saying it cannot
+    record and to type; typing still works."""
+    page = watched.page
+    page.add_init_script("delete Navigator.prototype.mediaDevices;")
+    page.goto(server.url + "/")
+    _wait_for_robot_line(page, 0)
+    assert page.locator("#speak").is_hidden()
+    if _get_json(server.url + "/api/study")["speech"]["enabled"]:
+        assert page.text_content("#speak-note") == "This browser cannot record sound here; please type instead."
+        assert page.locator("#speak-note").is_visible()
+    page.keyboard.type("bring a coffee to alice")
+    page.keyboard.press("Enter")
+    _wait_for_robot_line(page, 1)
+    assert watched.console_errors == []

@@ -25,6 +25,8 @@
     chatForm: $("chat-form"),
     input: $("chat-input"),
     send: $("send"),
+    speak: $("speak"),
+    speakNote: $("speak-note"),
     survey: $("survey"),
     surveyForm: $("survey-form"),
     questions: $("questions"),
@@ -50,6 +52,7 @@
     queue: [],       // lines sent while the robot was thinking: each goes after the robot's answer
     generation: 0,   // startSession calls so far: an older one's late answer is dropped
     maxChars: 0,     // the longest line the robot hears (GET /api/study), 0: unknown
+    speech: null,    // {enabled, max_seconds, field} of GET /api/study: the server hears recordings
   };
 
   // A reload (or a phone's browser dropping the tab) must not cost a participant a trial: the
@@ -91,9 +94,13 @@
     }
   }
 
+  // A FormData body (a spoken turn's recording) goes as multipart/form-data, with the boundary
+  // the browser chooses; anything else as JSON.
   async function api(method, path, body) {
     const options = { method, headers: { Accept: "application/json" } };
-    if (body !== undefined) {
+    if (body instanceof FormData) {
+      options.body = body;
+    } else if (body !== undefined) {
       options.headers["Content-Type"] = "application/json";
       options.body = JSON.stringify(body);
     }
@@ -137,10 +144,11 @@
     el.input.readOnly = false;
     el.input.disabled = closed;
     el.send.disabled = closed;
+    updateSpeak();
   }
 
   function showStatus() {
-    let text = state.busyMessage;
+    let text = state.busyMessage || (mic.recording !== null ? LISTENING : "");
     if (state.queue.length === 1) {
       text += " Your message \u201c" + state.queue[0] + "\u201d will be sent when the robot has answered.";
     } else if (state.queue.length > 1) {
@@ -270,6 +278,258 @@
     el.surveySubmit.disabled = false;
   }
 
+  // -- speaking -----------------------------------------------------------------------------
+  //
+  // The microphone button records with MediaRecorder, decodes the recording, resamples it to
+  // 16 kHz mono with an OfflineAudioContext and sends it as a PCM16 WAV file, the form field the
+  // server names (GET /api/study: speech.field). The recording stops when the button is pressed
+  // again, after a pause once speech was heard (the energy of the signal, read from an
+  // AnalyserNode), or at the server's longest recording.
+
+  const RATE = 16000;           // what the recognizer hears
+  const SPEECH_RMS = 0.02;      // a frame louder than this (about -34 dB of full scale) is speech
+  const PAUSE_MS = 1200;        // this long quiet after speech ends the recording
+  const NOTHING_MS = 8000;      // this long without speech ends it with nothing sent
+  const LISTENING = "Listening ... speak now; press Stop when you have finished (a pause stops it too).";
+  const mic = { recording: null };
+
+  // Why this browser cannot record here, or null.
+  function microphoneProblem() {
+    if (!window.isSecureContext) {
+      return "Speaking needs a secure page (https, or this computer's own address); please type instead.";
+    }
+    if (!navigator.mediaDevices || typeof navigator.mediaDevices.getUserMedia !== "function"
+        || typeof window.MediaRecorder !== "function") {
+      return "This browser cannot record sound here; please type instead.";
+    }
+    if (!(window.AudioContext || window.webkitAudioContext) || typeof window.OfflineAudioContext !== "function") {
+      return "This browser cannot convert a recording; please type instead.";
+    }
+    return null;
+  }
+
+  // The button where the server hears speech and the browser has a microphone; else (with a
+  // browser that cannot record) a line saying to type.
+  async function setUpMicrophone(speech) {
+    el.speak.hidden = true;
+    el.speakNote.hidden = true;
+    state.speech = speech && speech.enabled ? speech : null;
+    if (state.speech === null) return; // the server hears typed lines only: nothing to offer
+    let problem = microphoneProblem();
+    if (problem === null) {
+      try {
+        const devices = await navigator.mediaDevices.enumerateDevices();
+        if (!devices.some((d) => d.kind === "audioinput")) problem = "No microphone was found; please type instead.";
+      } catch (e) {
+        problem = "The microphone cannot be found here; please type instead.";
+      }
+    }
+    if (problem !== null) {
+      state.speech = null;
+      el.speakNote.textContent = problem;
+      el.speakNote.hidden = false;
+      return;
+    }
+    el.speak.hidden = false;
+    updateSpeak();
+  }
+
+  function updateSpeak() {
+    const recording = mic.recording !== null;
+    el.speak.textContent = recording ? "Stop" : "Speak";
+    el.speak.setAttribute("aria-label", recording ? "Stop recording and send what you said" : "Speak to the robot");
+    el.speak.classList.toggle("recording", recording);
+    el.speak.disabled = !recording && (state.speech === null || state.busy || state.done || state.session === null);
+  }
+
+  async function toggleRecording() {
+    if (mic.recording !== null) {
+      mic.recording.stop();
+      return;
+    }
+    if (state.speech === null || state.busy || state.done || state.session === null) return;
+    showError(el.error, "");
+    let stream;
+    try {
+      stream = await navigator.mediaDevices.getUserMedia({ audio: true });
+    } catch (e) {
+      showError(el.error, "The microphone could not be opened (" + (e && e.name ? e.name : e) + "); please type instead.");
+      return;
+    }
+    const session = state.session;
+    mic.recording = record(stream, Number(state.speech.max_seconds) || 20);
+    updateSpeak();
+    showStatus();
+    const result = await mic.recording.done;
+    mic.recording = null;
+    updateSpeak();
+    showStatus();
+    if (result.wav !== null && state.session === session && !state.done) {
+      await sendSpoken(result.wav);
+    } else {
+      if (result.problem) showError(el.error, result.problem);
+      el.speak.focus();
+      sendQueued();
+    }
+  }
+
+  // Records ``stream`` until stop() (or a pause, or maxSeconds); done resolves to
+  // {wav: Blob or null, problem: a sentence or null}.
+  function record(stream, maxSeconds) {
+    const recorder = new MediaRecorder(stream);
+    const chunks = [];
+    const context = new (window.AudioContext || window.webkitAudioContext)();
+    const analyser = context.createAnalyser();
+    analyser.fftSize = 2048;
+    context.createMediaStreamSource(stream).connect(analyser);
+    const frame = new Float32Array(analyser.fftSize);
+    const started = performance.now();
+    let spoke = false;
+    let quietSince = null;
+    let cancelled = false;
+    let problem = null;
+    let timer = null;
+
+    const stop = () => {
+      if (recorder.state !== "inactive") recorder.stop();
+    };
+    const done = new Promise((resolve) => {
+      recorder.ondataavailable = (event) => {
+        if (event.data && event.data.size > 0) chunks.push(event.data);
+      };
+      recorder.onstop = async () => {
+        window.clearInterval(timer);
+        for (const track of stream.getTracks()) track.stop();
+        let wav = null;
+        try {
+          if (!cancelled && problem === null && chunks.length > 0) {
+            wav = await toWav(new Blob(chunks, { type: recorder.mimeType || "audio/webm" }), context);
+          }
+        } catch (e) {
+          problem = "The recording could not be converted (" + (e && e.name ? e.name : e) + "); please type instead.";
+        } finally {
+          context.close();
+        }
+        resolve({ wav, problem });
+      };
+    });
+    timer = window.setInterval(() => {
+      analyser.getFloatTimeDomainData(frame);
+      let sum = 0;
+      for (const x of frame) sum += x * x;
+      const loud = Math.sqrt(sum / frame.length) > SPEECH_RMS;
+      const now = performance.now();
+      if (loud) {
+        spoke = true;
+        quietSince = null;
+      } else if (spoke) {
+        if (quietSince === null) quietSince = now;
+        else if (now - quietSince >= PAUSE_MS) stop();
+      } else if (now - started >= NOTHING_MS) {
+        problem = "Nothing was heard: press Speak and talk, or type your message.";
+        stop();
+      }
+      if (now - started >= maxSeconds * 1000 - 250) stop(); // the server refuses a longer recording
+    }, 50);
+    recorder.start();
+    return { done, stop, cancel: () => { cancelled = true; stop(); } };
+  }
+
+  // A recording (any format the browser decodes) as a 16 kHz mono PCM16 WAV file.
+  async function toWav(blob, context) {
+    const decoded = await context.decodeAudioData(await blob.arrayBuffer());
+    const frames = Math.max(1, Math.ceil(decoded.duration * RATE));
+    // One output channel: the source's channels are mixed down to it.
+    const offline = new OfflineAudioContext(1, frames, RATE);
+    const source = offline.createBufferSource();
+    source.buffer = decoded;
+    source.connect(offline.destination);
+    source.start();
+    const rendered = await offline.startRendering();
+    return wavFile(rendered.getChannelData(0), RATE);
+  }
+
+  // Float samples in [-1, 1] as a WAV file: RIFF header, then little-endian 16-bit PCM.
+  function wavFile(samples, rate) {
+    const bytes = new ArrayBuffer(44 + 2 * samples.length);
+    const view = new DataView(bytes);
+    const ascii = (offset, text) => {
+      for (let i = 0; i < text.length; i++) view.setUint8(offset + i, text.charCodeAt(i));
+    };
+    ascii(0, "RIFF");
+    view.setUint32(4, 36 + 2 * samples.length, true);
+    ascii(8, "WAVE");
+    ascii(12, "fmt ");
+    view.setUint32(16, 16, true);        // the size of the fmt chunk
+    view.setUint16(20, 1, true);         // PCM
+    view.setUint16(22, 1, true);         // mono
+    view.setUint32(24, rate, true);
+    view.setUint32(28, 2 * rate, true);  // bytes a second
+    view.setUint16(32, 2, true);         // bytes a frame
+    view.setUint16(34, 16, true);        // bits a sample
+    ascii(36, "data");
+    view.setUint32(40, 2 * samples.length, true);
+    for (let i = 0; i < samples.length; i++) {
+      const x = Math.max(-1, Math.min(1, samples[i]));
+      view.setInt16(44 + 2 * i, Math.round(x < 0 ? x * 0x8000 : x * 0x7fff), true);
+    }
+    return new Blob([bytes], { type: "audio/wav" });
+  }
+
+  // What the robot heard, under its reply: "heard: ..." with the confidence.
+  function showHeard(li, heard, reply) {
+    const span = document.createElement("span");
+    span.className = "heard";
+    span.textContent = heard && heard.text
+      ? "heard: " + heard.text + " (confidence " + Number(heard.confidence).toFixed(2) + ")"
+      : "heard: nothing";
+    li.append(span);
+    window.setTimeout(() => { el.robotLive.textContent = span.textContent + ". Robot: " + reply; }, 60);
+  }
+
+  async function sendSpoken(wav) {
+    showError(el.error, "");
+    const mine = addLine("user", "(speaking ...)");
+    mine.classList.add("pending", "spoken");
+    setBusy(true, "The robot is listening to what you said ...");
+    const session = state.session;
+    const form = new FormData();
+    form.append(state.speech.field || "audio", wav, "turn.wav");
+    try {
+      const data = await api("POST", "/api/sessions/" + encodeURIComponent(session) + "/turns", form);
+      if (state.session !== session) return;
+      mine.classList.remove("pending");
+      const heard = data.heard || null;
+      mine.querySelector(".said").textContent = heard && heard.text ? heard.text : "(nothing heard)";
+      state.done = Boolean(data.done);
+      if (state.done) await refreshCards();
+      setBusy(false);
+      showHeard(addLine("robot", data.text), heard, data.text);
+      if (state.done) {
+        sendQueued();
+        showSurvey();
+      } else {
+        el.speak.focus();
+        sendQueued();
+      }
+    } catch (e) {
+      if (state.session !== session) return;
+      mine.remove(); // the server did not take the recording: nothing is shown as said
+      setBusy(false);
+      showError(el.error, e.message);
+      if (e.status === 409) {
+        state.done = true;
+        setBusy(false);
+        sendQueued();
+        await refreshCards();
+        showSurvey();
+        return;
+      }
+      el.speak.focus();
+      sendQueued();
+    }
+  }
+
   // -- the flow ---------------------------------------------------------------------------
 
   function showCards(study) {
@@ -287,6 +547,7 @@
     const study = await api("GET", "/api/study");
     state.study = study;
     state.maxChars = Number.isInteger(study.max_input_chars) ? study.max_input_chars : 0;
+    await setUpMicrophone(study.speech);
     showCards(study);
     const questions = Array.isArray(study.questions) ? study.questions : [];
     const scale = Array.isArray(study.scale) && study.scale.length ? study.scale : DEFAULT_SCALE;
@@ -317,6 +578,7 @@
 
   async function startSession() {
     const generation = ++state.generation;
+    if (mic.recording !== null) mic.recording.cancel(); // what was said was for the dialog before
     state.queue = []; // lines queued for the dialog before
     state.session = null;
     state.done = false;
@@ -359,8 +621,8 @@
       el.input.focus();
       return;
     }
-    if (state.busy) {
-      // The robot is still thinking: keep the line and send it after the answer.
+    if (state.busy || mic.recording !== null) {
+      // The robot is still thinking (or listening): keep the line and send it after the answer.
       state.queue.push(text);
       el.input.value = "";
       showStatus();
@@ -512,7 +774,7 @@
     showTrial();
     el.transcript.replaceChildren();
     for (const turn of data.turns || []) {
-      if (turn.user !== null && turn.user !== undefined) addLine("user", turn.user);
+      if (turn.user !== null && turn.user !== undefined) addLine("user", turn.user || "(nothing heard)"); // "": a recording nothing was heard in
       if (turn.robot !== null && turn.robot !== undefined) addLine("robot", turn.robot);
     }
     setBusy(false);
@@ -527,6 +789,7 @@
 
   async function main() {
     el.chatForm.addEventListener("submit", sendTurn);
+    el.speak.addEventListener("click", () => { toggleRecording(); });
     el.surveyForm.addEventListener("submit", submitSurvey);
     el.nextTrial.addEventListener("click", () => { startSession(); });
     el.newDialog.addEventListener("click", () => { startSession(); });
