@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+from pathlib import Path
 
 import pytest
 from hypothesis import settings
@@ -18,6 +19,19 @@ settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "repeatable"))
 @pytest.fixture(scope="session")
 def _session_cache(tmp_path_factory: pytest.TempPathFactory) -> str:
     return str(tmp_path_factory.mktemp("cache"))
+
+
+@pytest.fixture(scope="session")
+def speech_models(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A ``speech/`` folder holding the recognizer's files for the shipped lexicon, made once a session
+    (about five seconds of CPU): copied into a fresh workspace, they are reused there, being named by a
+    digest of the vocabulary. Needs pocketsphinx; the tests that use it check for it first."""
+    from dialog.speech import prepare
+    from lexicon import workspace_grammar
+
+    root = tmp_path_factory.mktemp("speech-models")
+    prepare(workspace_grammar(root / "ws"), root)
+    return root / "speech"
 
 
 @pytest.fixture(autouse=True)
@@ -50,6 +64,7 @@ SLOW_FIRST = (
     "test_agent_scale",
     "test_authors_profile",
     "test_speech",
+    "test_web_audio",
 )
 #: Modules whose tests share an expensive module-scoped fixture: one group each.
 SHARED_FIXTURE = frozenset({

@@ -3,7 +3,7 @@
 Through FastAPI's test client, with commands spoken by espeak-ng. The tests that listen need
 espeak-ng and pocketsphinx (the voice extra) and are skipped without them, except when
 ``CCGDIALOG_REQUIRE_VOICE=1`` (``.ci/run`` sets it), when they fail. The recognizer's files for
-the shipped lexicon are made once for the module and copied into each test's workspace (the
+the shipped lexicon are made once for the session and copied into each test's workspace (the
 service reuses files it finds there, named by a digest of the vocabulary).
 """
 
@@ -79,14 +79,10 @@ def _reading(grammar: lexicon.Grammar, text: str) -> tuple[str | None, str | Non
 
 
 @pytest.fixture(scope="module")
-def models(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """A workspace folder holding the recognizer's files for the shipped lexicon (``speech/``)."""
+def models(request: pytest.FixtureRequest) -> Path:
+    """The recognizer's files for the shipped lexicon (``speech/``; conftest's ``speech_models``)."""
     _need_voice()
-    from dialog.speech import prepare
-
-    root = tmp_path_factory.mktemp("models")
-    prepare(lexicon.workspace_grammar(root / "ws"), root)
-    return root / "speech"
+    return Path(request.getfixturevalue("speech_models"))
 
 
 def _service(workspace: Path, models: Path, **options: Any) -> TestClient:

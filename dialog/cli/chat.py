@@ -69,6 +69,16 @@ def register(subparsers: Any) -> None:
     )
     p.add_argument("--audio-out", type=Path, default=None, metavar="DIR",
                    help="also write each of the robot's lines as a WAV file in DIR (needs espeak-ng)")
+    p.add_argument(
+        "--voice", action="store_true",
+        help="talk through the microphone and hear the robot through the speaker (needs the voice extra, "
+             "PortAudio and espeak-ng); at the name prompt you write the name",
+    )
+    p.add_argument(
+        "--listen", choices=("enter", "pause"), default="enter",
+        help="with --voice, when your turn ends: enter (default; push-to-talk: speak, then press Enter, or "
+             "type a line instead) or pause (when you stop speaking, found by the sound's energy)",
+    )
     _progress_option(p)
     p.set_defaults(func=_handler)
 
@@ -84,6 +94,9 @@ def _progress_option(p: argparse.ArgumentParser) -> None:
 
 
 def _handler(args: argparse.Namespace) -> int:
+    if args.voice and (args.audio_in or args.demo):
+        print(f"ccgdialog chat: --voice cannot be combined with {'--audio-in' if args.audio_in else '--demo'}", file=sys.stderr)
+        return 2
     return run_chat(
         workspace=args.workspace,
         seed=args.seed,
@@ -97,6 +110,7 @@ def _handler(args: argparse.Namespace) -> int:
         recovered=getattr(args, "recovered", None),
         audio_in=args.audio_in or (),
         audio_out=args.audio_out,
+        listen=args.listen if args.voice else None,
     )
 
 
@@ -121,6 +135,7 @@ def run_chat(
     recovered: Any = None,
     audio_in: Sequence[Path] = (),
     audio_out: Path | None = None,
+    listen: str | None = None,
 ) -> int:
     """Run one dialog; return 0 when it ended (a report, the turn cap, or the user's "bye"), 1 when
     the input ended first, 2 for a speaker the KB does not know.
@@ -133,6 +148,9 @@ def run_chat(
     ``audio_in``: WAV files, one user turn each, recognized instead of reading lines (the heard
     words are printed, and their confidence tempers what the robot believes); ``audio_out``: a
     folder where each robot line is also written as ``NNN-robot.wav``.
+    ``listen``: talk through the microphone and speaker (``chat --voice``): ``"enter"`` records
+    each turn until Enter (a line typed instead is a typed turn), ``"pause"`` until the speaker
+    pauses; without a microphone this returns 1 at once, saying so in one line on ``stderr``.
     """
     from dialog.experiments.demo import ScriptedUser
     from dialog.agent import Agent, AgentError
@@ -161,6 +179,18 @@ def run_chat(
     agent: Agent | None = None
     lines_read = 0
     voice = _Voice(workspace, audio_in, audio_out, err) if audio_in or audio_out else None
+    talk: _Talk | None = None
+    if listen is not None:
+        from dialog.speech import NoAudioDevice
+
+        try:
+            talk = _Talk(listen, err)
+        except NoAudioDevice as exc:
+            _print(err, f"ccgdialog chat: no microphone found: {exc}")
+            return 1
+        if talk.missing is not None:
+            _print(err, f"ccgdialog chat: --voice needs {talk.missing}")
+            return 1
     if interactive:
         _replace_bad_bytes(inp)
     previous = _stop_on_signals()
@@ -181,11 +211,42 @@ def run_chat(
         if voice is not None:
             voice.workspace = agent.workspace
             out = voice.speaking(out)
+        if talk is not None:
+            out = talk.speaking(out)
         _print(out, f"robot: {agent.start()}")
         if explain:
             for line in agent.explain().splitlines():
                 _print(out, f"  [explain] {line}")
         while not agent.done:
+            if talk is not None:
+
+                def read(prompt: str) -> str | None:
+                    nonlocal lines_read
+                    if interactive:
+                        try:
+                            return input(prompt)
+                        except EOFError:
+                            return None
+                    lines_read += 1
+                    raw = _read_line(inp, err, lines_read)
+                    return raw.rstrip("\r\n") if raw else None
+
+                heard = talk.next(agent, read)
+                if heard is None:
+                    _abandon(agent, out)
+                    if agent.confirmed:
+                        break
+                    _quietly(err, "\n(input ended before the dialog did)")
+                    return 1
+                if isinstance(heard, str):  # a typed turn
+                    if not interactive:
+                        _print(out, f"you:   {heard}")
+                    response = agent.respond(heard)
+                else:
+                    _print(out, f"you:   {heard.text}   (heard, {heard.hypotheses[0][1]:.2f})" if heard.hypotheses else "you:   (nothing heard)")
+                    response = agent.respond_heard(heard.hypotheses)
+                _print(out, f"robot: {response.text}")
+                continue
             if voice is not None and voice.files is not None:
                 heard = voice.next(agent)
                 if heard is None:
@@ -319,6 +380,81 @@ class _Voice:
                     voice.turn += 1
                     write_wav(synthesize(text[len("robot: "):].strip()), voice.out_dir / f"{voice.turn:03d}-robot.wav")  # type: ignore[operator]
                 return out.write(text)
+
+            def flush(self) -> None:
+                out.flush()
+
+            def isatty(self) -> bool:
+                return False
+
+        return Speaking()  # type: ignore[return-value]
+
+
+class _Talk:
+    """The spoken side of ``chat --voice``: each turn recorded from the microphone and heard with the
+    agent's current lexicon, each robot line said through the speaker (espeak-ng's voice).
+
+    Raises:
+        NoAudioDevice: without a microphone (or sounddevice, or PortAudio).
+    """
+
+    def __init__(self, listen: str, err: TextIO) -> None:
+        from dialog.speech import NoAudioDevice, espeak_available, pocketsphinx_available
+        from dialog.speech.microphone import Microphone, Speaker
+
+        self.microphone = Microphone()
+        self.listen = listen
+        self.err = err
+        #: what recognition needs and is not installed, or ``None``
+        self.missing = None if pocketsphinx_available() else "the Python package pocketsphinx (pip install 'ccgdialog[voice]')"
+        self.speaker: Speaker | None = None
+        if not espeak_available():
+            _print(err, "(espeak-ng is not installed, so the robot's lines are printed only: apt-get install espeak-ng)")
+        else:
+            try:
+                self.speaker = Speaker()
+            except NoAudioDevice as exc:
+                _print(err, f"(no speaker found: {exc}; the robot's lines are printed only)")
+        self._listener: Any = None
+
+    def next(self, agent: Agent, read: Any) -> Any:
+        """The person's next turn: what the microphone heard (a :class:`dialog.speech.listen.Heard`),
+        or a line typed (a ``str``: the name the robot asks to be written, or a line typed at the
+        push-to-talk prompt instead of speaking); ``None`` when the input ended."""
+        from dialog.manager import Augment
+        from dialog.speech.listen import Listener, prompt_kind
+
+        if isinstance(agent.pending, Augment):  # an unknown name cannot be heard: it is written
+            line = read("you:   (write the name) ")
+            return None if line is None else line.strip()
+        if self.listen == "enter":
+            audio, line = self.microphone.record_until(lambda: read("you:   (speak, then press Enter; or type) "))
+            if line is None:
+                return None
+            if line.strip():
+                return line.strip()
+        else:
+            _print(self.err, "(listening: speak now)")
+            audio = self.microphone.record_utterance()
+        if self._listener is None:
+            self._listener = Listener(agent.workspace)
+        return self._listener.hear(agent.grammar, audio, prompt=prompt_kind(agent.pending))
+
+    def speaking(self, out: TextIO) -> TextIO:
+        """``out``, also saying each ``robot:`` line through the speaker (once printed)."""
+        if self.speaker is None:
+            return out
+        speaker = self.speaker
+
+        class Speaking:
+            def write(self, text: str) -> int:
+                written = out.write(text)
+                if text.startswith("robot: "):
+                    from dialog.speech import synthesize
+
+                    out.flush()
+                    speaker.play(synthesize(text[len("robot: "):].strip()))
+                return written
 
             def flush(self) -> None:
                 out.flush()

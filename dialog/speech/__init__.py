@@ -10,7 +10,8 @@ of each hypothesis, and :class:`dialog.speech.listen.Listener` does both for a d
 the model of the agent's current lexicon (a spelling model at the name prompt), for
 :meth:`dialog.agent.Agent.respond_heard`. Speech out: :func:`synthesize` speaks a line with espeak-ng in a
 :class:`Voice`. Audio is an :class:`Audio` value, read and written as WAV (:func:`read_wav`,
-:func:`write_wav`); :func:`add_noise` mixes white noise at a signal-to-noise ratio.
+:func:`write_wav`); :func:`add_noise` mixes white noise at a signal-to-noise ratio. The microphone
+and the speaker of ``ccgdialog chat --voice`` are :mod:`dialog.speech.microphone`'s (sounddevice).
 
 Nothing here is imported by ``import dialog``: pocketsphinx is the optional extra
 ``ccgdialog[voice]``, and espeak-ng is Debian's package.
@@ -19,7 +20,7 @@ Nothing here is imported by ``import dialog``: pocketsphinx is the optional extr
 from __future__ import annotations
 
 from dialog.speech.audio import RATE, Audio, add_noise, read_wav, resample, wav_bytes, write_wav
-from dialog.speech.errors import AudioFormatError, SpeechError, SpeechToolMissing
+from dialog.speech.errors import AudioFormatError, NoAudioDevice, SpeechError, SpeechToolMissing
 from dialog.speech.grammar import ModelFiles, Vocabulary, prepare, vocabulary
 from dialog.speech.recognizer import Hypothesis, Recognition, Recognizer, pocketsphinx_available
 from dialog.speech.synth import Voice, espeak_available, ipa, synthesize
@@ -29,6 +30,7 @@ __all__ = [
     "AudioFormatError",
     "Hypothesis",
     "ModelFiles",
+    "NoAudioDevice",
     "RATE",
     "Recognition",
     "Recognizer",
