@@ -74,6 +74,11 @@ SHARED_FIXTURE = frozenset({
 })
 
 
+#: Modules that share a session-scoped fixture: one group for them all, so it is made on one worker only
+#: (``speech_models``: five seconds of CPU).
+SHARED_GROUPS = {"test_web_audio": "speech-models", "test_speech_microphone": "speech-models"}
+
+
 def _module(item: pytest.Item) -> str:
     return item.nodeid.split("::", 1)[0].rsplit("/", 1)[-1].removesuffix(".py")
 
@@ -84,3 +89,5 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
     for item in items:
         if _module(item) in SHARED_FIXTURE:
             item.add_marker(pytest.mark.xdist_group(_module(item)))
+        elif _module(item) in SHARED_GROUPS:
+            item.add_marker(pytest.mark.xdist_group(SHARED_GROUPS[_module(item)]))

@@ -7,6 +7,7 @@ records every turn and the outcome in the :class:`~dialog.web.store.StudyStore`:
     pool = SessionPool(workspace, store)
     opened = pool.open()                      # Opened(session, text, trial, trials)
     reply = pool.turn(opened.session, "bring coffee to nate")
+    reply = pool.turn_heard(opened.session, audio)   # a spoken line: reply.heard says what was heard
     ...                                       # until reply.done
     pool.survey(opened.session, 4, 3, 0, 4)
 

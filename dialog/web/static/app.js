@@ -357,7 +357,13 @@
       return;
     }
     const session = state.session;
-    mic.recording = record(stream, Number(state.speech.max_seconds) || 20);
+    try {
+      mic.recording = record(stream, Number(state.speech.max_seconds) || 20);
+    } catch (e) { // a browser whose MediaRecorder takes no stream of this device
+      for (const track of stream.getTracks()) track.stop();
+      showError(el.error, "The microphone could not be recorded (" + (e && e.name ? e.name : e) + "); please type instead.");
+      return;
+    }
     updateSpeak();
     showStatus();
     const result = await mic.recording.done;
