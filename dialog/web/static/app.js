@@ -351,7 +351,11 @@
     showError(el.error, "");
     let stream;
     try {
-      stream = await navigator.mediaDevices.getUserMedia({ audio: true });
+      // The raw signal: the browser's echo cancellation, noise suppression and gain control
+      // change speech in ways the recognizer was not trained on (docs/speech.md has the numbers).
+      stream = await navigator.mediaDevices.getUserMedia({
+        audio: { echoCancellation: false, noiseSuppression: false, autoGainControl: false },
+      });
     } catch (e) {
       showError(el.error, "The microphone could not be opened (" + (e && e.name ? e.name : e) + "); please type instead.");
       return;
