@@ -81,17 +81,19 @@ def edits(reference: Sequence[str], hypothesis: Sequence[str]) -> int:
 _STATE: dict[str, Any] = {}
 
 
-def _init(workspace: str) -> None:
+def _init(workspace: str, options: dict[str, Any]) -> None:
     import lexicon
     from dialog.speech import Recognizer
 
     grammar = lexicon.load_default()
     _STATE["grammar"] = grammar
-    _STATE["recognizer"] = Recognizer.for_workspace(grammar, workspace)
+    _STATE["use_grammar"] = options.pop("use_grammar", True)
+    _STATE["recognizer"] = Recognizer.for_workspace(grammar, workspace, **options)
 
 
 def _job(job: tuple[int, str, str, tuple[str, str, str], int, tuple[str, ...]]) -> list[dict[str, Any]]:
     from dialog.speech import Voice, add_noise, synthesize
+    from dialog.speech.listen import hear_with_grammar
     from dialog.speech.rescore import rescore
 
     index, voice, text, expected, seed, wanted = job
@@ -106,6 +108,8 @@ def _job(job: tuple[int, str, str, tuple[str, str, str], int, tuple[str, ...]]) 
         audio = clean if snr is None else add_noise(clean, snr, np.random.default_rng([seed, index, VOICES.index(voice) if voice in VOICES else 99, k]))
         raw = recognizer.recognize(audio)
         heard = rescore(raw, grammar)
+        if _STATE["use_grammar"]:
+            heard = hear_with_grammar(recognizer, audio, heard, grammar)
         best = heard.best.text if heard.best else ""
         readings = [request(grammar, h.text) for h in heard.hypotheses]
         first = request(grammar, raw.best.text) if raw.best else None
@@ -114,7 +118,7 @@ def _job(job: tuple[int, str, str, tuple[str, str, str], int, tuple[str, ...]]) 
             "errors": edits(reference, best.split()), "words": len(reference),
             "exact": bool(readings) and readings[0] == expected, "nbest": expected in readings,
             "unrescored": first == expected, "confidence": heard.best.confidence if heard.best else 0.0,
-            "audio": heard.audio_seconds, "decode": heard.decode_seconds,
+            "audio": heard.audio_seconds, "decode": heard.decode_seconds, "model": heard.model,
         })
     return out
 
@@ -129,6 +133,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=0, help="seed of the noise")
     parser.add_argument("--conditions", nargs="+", choices=[c for c, _ in CONDITIONS], default=[c for c, _ in CONDITIONS],
                         help="which of clean, '20 dB' and '10 dB' to run (default: all three)")
+    parser.add_argument("--nbest", type=int, default=10, help="hypotheses the recognizer keeps (default 10)")
+    parser.add_argument("--no-grammar", action="store_true",
+                        help="no second pass with the frames' grammar where no hypothesis is a whole request")
     parser.add_argument("--json", action="store_true")
     parser.add_argument("--errors", type=Path, help="write every misrecognized command here (JSON lines)")
     args = parser.parse_args(argv)
@@ -145,7 +152,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     with tempfile.TemporaryDirectory() as workspace:
         prepare(grammar, workspace)  # once, before the workers read it
         jobs = [(i, v, text, expected, args.seed, tuple(args.conditions)) for v in args.voices for i, (text, expected) in enumerate(rows)]
-        with ProcessPoolExecutor(args.jobs, initializer=_init, initargs=(workspace,)) as pool:
+        with ProcessPoolExecutor(args.jobs, initializer=_init, initargs=(workspace, {"nbest": args.nbest, "use_grammar": not args.no_grammar})) as pool:
             for chunk in tqdm(pool.map(_job, jobs, chunksize=4), total=len(jobs), desc="speech", file=sys.stderr):
                 results.extend(chunk)
     table = []

@@ -42,13 +42,15 @@ __all__ = [
     "corpus",
     "dictionary",
     "frames",
+    "jsgf",
     "prepare",
     "spelling_corpus",
+    "spelling_jsgf",
     "vocabulary",
 ]
 
 #: Bump when the files' recipe changes, so cached files made the old way are not reused.
-RECIPE = "speech-grammar-3"
+RECIPE = "speech-grammar-4"
 
 #: The semantic type whose lexeme phrases fill each slot of a frame.
 SLOT_TYPES: Mapping[str, str] = {"item": "it", "person": "pe", "room": "ro"}
@@ -282,6 +284,77 @@ def dictionary(words: Iterable[str], base: Path, *, use_espeak: bool = True) -> 
     return {w: o for w, o in out.items() if o}
 
 
+def _jsgf_safe(word: str) -> bool:
+    # a JSGF token may not hold these; a word that does is left out of the grammar (not of the model)
+    return bool(word) and not any(c in word for c in ';=|*+<>()[]{}"/\\') and not word.isspace()
+
+
+def jsgf(vocab: Vocabulary, frames_text: str | None = None, heard: Iterable[str] | None = None) -> str:
+    """The frames as a finite-state grammar (JSGF): each frame one alternative, each slot a rule whose
+    phrases are equally likely, so "bring coffee to alice" and "bring burger to dave" are as likely
+    as each other, whatever the number of items and people.
+
+    ``heard``: the words with a pronunciation; a frame or phrase with another word is left out (the
+    decoder cannot say it). Frames are checked as :func:`corpus` checks them.
+
+    >>> import lexicon
+    >>> text = jsgf(vocabulary(lexicon.load_default()), "bring {det} {item} to {person}\\nyes\\n")
+    >>> text.splitlines()[2]
+    'public <utterance> = ( bring [<det>] <item> to <person> ) | ( yes );'
+
+    Raises:
+        SpeechError: for a frame with an unknown slot or a word the lexicon does not know.
+    """
+    text = frames() if frames_text is None else frames_text
+    corpus(vocab, text)  # the same checks, with the same messages
+    sayable = set(vocab.words) if heard is None else set(heard)
+    slots = {
+        name: [p for p in phrases if p and all(w in sayable and _jsgf_safe(w) for w in p)]
+        for name, phrases in vocab.slots
+    }
+    rules: dict[str, list[str]] = {
+        "det": [d for d in DETERMINERS if d and d in sayable],
+        "pronoun": [p for p in PRONOUNS if p in sayable],
+        **{name: sorted(" ".join(p) for p in phrases) for name, phrases in slots.items()},
+    }
+    alternatives: list[str] = []
+    for _, tokens in _frame_lines(text):
+        parts: list[str] = []
+        for token in tokens:
+            if token.startswith("{") and token.endswith("}"):
+                name = token[1:-1]
+                if not rules[name]:
+                    break  # an empty slot (no room in this lexicon): the frame cannot be said
+                parts.append("[<det>]" if name == "det" else f"<{name}>")
+            elif token in sayable and _jsgf_safe(token):
+                parts.append(token)
+            else:
+                break
+        else:
+            alternatives.append(f"( {' '.join(parts)} )")
+    if not alternatives:
+        raise SpeechError("frames.txt: no frame can be said with the lexicon's words")
+    lines = ["#JSGF V1.0;", "grammar utterances;", f"public <utterance> = {' | '.join(alternatives)};"]
+    lines.extend(f"<{name}> = {' | '.join(options)};" for name, options in sorted(rules.items()) if options)
+    return "\n".join(lines) + "\n"
+
+
+def spelling_jsgf(vocab: Vocabulary, heard: Iterable[str] | None = None) -> str:
+    """The grammar of one spelled letter, for the name prompt: a spelling is heard letter by letter,
+    each stretch of speech between pauses decoded alone (:mod:`dialog.speech.spelling`), so a
+    letter cannot run into the next or be heard twice.
+
+    >>> import lexicon
+    >>> spelling_jsgf(vocabulary(lexicon.load_default())).splitlines()[2][:40]
+    'public <letter> = a | b | c | d | e | f '
+    """
+    sayable = set(vocab.words) if heard is None else set(heard)
+    letters = sorted(w for w in LETTERS if w in sayable)
+    if not letters:
+        raise SpeechError("no letter a to z has a pronunciation: nothing to spell with")
+    return "\n".join(["#JSGF V1.0;", "grammar spellings;", f"public <letter> = {' | '.join(letters)};"]) + "\n"
+
+
 @dataclass(frozen=True, slots=True)
 class ModelFiles:
     """The recognizer's files for one lexicon.
@@ -292,6 +365,8 @@ class ModelFiles:
         language_model: the ARPA trigram model.
         dictionary: the pronunciation dictionary (CMU format).
         words: the words of the dictionary, sorted.
+        grammar: the finite-state grammar (JSGF) of the same prompt: the frames' sentences and
+            nothing else (:func:`jsgf`), or the letters of a spelling (:func:`spelling_jsgf`).
     """
 
     directory: Path
@@ -299,6 +374,7 @@ class ModelFiles:
     language_model: Path
     dictionary: Path
     words: tuple[str, ...]
+    grammar: Path | None = None
 
 
 def _base_dictionary() -> Path:
@@ -338,8 +414,9 @@ PROMPTS = ("request", "name")
 def prepare(grammar: Grammar, workspace: str | os.PathLike[str], *, frames_text: str | None = None, prompt: str = "request") -> ModelFiles:
     """The recognizer's files for ``grammar``, made in ``WORKSPACE/speech/<fingerprint>/`` unless there.
 
-    ``prompt``: ``"request"`` for the model of requests and answers (:func:`corpus`), ``"name"``
-    for the name prompt's (:func:`spelling_corpus`); both share the dictionary.
+    ``prompt``: ``"request"`` for the model of requests and answers (:func:`corpus`, and the
+    frames' grammar :func:`jsgf`), ``"name"`` for the name prompt's (:func:`spelling_corpus`, and
+    the grammar of spellings :func:`spelling_jsgf`); both share the dictionary.
 
     Raises:
         SpeechToolMissing: when pocketsphinx (whose dictionary is the base) is not installed.
@@ -352,7 +429,8 @@ def prepare(grammar: Grammar, workspace: str | os.PathLike[str], *, frames_text:
     fingerprint = vocab.fingerprint(text if prompt == "request" else f"{prompt}\0{text}")
     directory = Path(workspace) / "speech" / fingerprint
     lm, dic, listing = directory / "domain.lm", directory / "domain.dict", directory / "words.txt"
-    if not (lm.is_file() and dic.is_file() and listing.is_file()):
+    gram = directory / "domain.gram"
+    if not (lm.is_file() and dic.is_file() and gram.is_file() and listing.is_file()):
         sentences = corpus(vocab, text) if prompt == "request" else spelling_corpus(vocab)
         pronunciations = dictionary(vocab.words, _base_dictionary())
         heard = set(pronunciations)
@@ -365,6 +443,7 @@ def prepare(grammar: Grammar, workspace: str | os.PathLike[str], *, frames_text:
             for i, p in enumerate(options)
         ))
         atomic_write(lm, model)
+        atomic_write(gram, jsgf(vocab, text, heard) if prompt == "request" else spelling_jsgf(vocab, heard))
         atomic_write(listing, "\n".join(sorted(pronunciations)) + "\n")  # last: marks a complete set
     words = tuple(listing.read_text(encoding="utf-8").split())
-    return ModelFiles(directory, fingerprint, lm, dic, words)
+    return ModelFiles(directory, fingerprint, lm, dic, words, gram)

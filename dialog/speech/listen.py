@@ -3,7 +3,8 @@
 A :class:`Listener` keeps one :class:`~dialog.speech.recognizer.Recognizer` per lexicon (a lexicon
 that grew, a person learned, gets its new model on the next utterance), recognizes an utterance,
 rescores the n-best by parse (:func:`dialog.speech.rescore.rescore`, expecting a request where the
-robot asked for one) and, at the name prompt, reads a spelled name: a name the robot does not know
+robot asked for one; there, when no hypothesis reads as a whole request, the frames' grammar hears
+the utterance again, :func:`hear_with_grammar`) and, at the name prompt, reads a spelled name: a name the robot does not know
 cannot be in the recognizer's dictionary, so the person spells it ("N A T E", or "nate, N A T E")
 and the letters become the written form (:func:`spelled_name`). Once learned, the name is in the
 lexicon, so its pronunciation (espeak-ng's phonemes in the recognizer's phones, else its letters)
@@ -23,9 +24,9 @@ from dialog.speech.audio import Audio
 from dialog.speech.grammar import prepare
 from dialog.speech.pronounce import LETTERS
 from dialog.speech.recognizer import Recognition, Recognizer
-from dialog.speech.rescore import rescore
+from dialog.speech.rescore import parse_rank, rescore, with_grammar
 
-__all__ = ["Heard", "Listener", "prompt_kind", "spelled_name"]
+__all__ = ["Heard", "Listener", "hear_with_grammar", "prompt_kind", "spelled_name"]
 
 
 def spelled_name(text: str) -> str | None:
@@ -45,6 +46,17 @@ def spelled_name(text: str) -> str | None:
             runs.append([])
     best = max(runs, key=len)
     return "".join(best) if len(best) >= 2 else None
+
+
+def hear_with_grammar(recognizer: Recognizer, audio: Audio, rescored: Recognition, grammar: Grammar) -> Recognition:
+    """``rescored`` (the request prompt's n-best after :func:`~dialog.speech.rescore.rescore`), with
+    what the frames' grammar hears in ``audio`` first when the best is no whole request and the
+    grammar's sentence is one (:func:`~dialog.speech.rescore.with_grammar`). The grammar decodes
+    only then, so a request heard whole costs no second pass."""
+    best = rescored.best
+    if best is not None and parse_rank(grammar, best.text) >= 3:
+        return rescored
+    return with_grammar(rescored, recognizer.recognize_grammar(audio), grammar)
 
 
 def prompt_kind(pending: Any) -> str:
@@ -86,11 +98,14 @@ class Listener:
 
     Args:
         workspace: where the recognizer's files are made (``WORKSPACE/speech/``).
+        grammar_fallback: where a request was asked for and the language model's best reading is
+            no whole request, decode again with the frames' grammar (:func:`hear_with_grammar`).
         options: passed to :class:`~dialog.speech.recognizer.Recognizer` (``nbest``, ``seed``, ...).
     """
 
-    def __init__(self, workspace: str | os.PathLike[str], **options: Any) -> None:
+    def __init__(self, workspace: str | os.PathLike[str], *, grammar_fallback: bool = True, **options: Any) -> None:
         self.workspace = Path(workspace)
+        self.grammar_fallback = grammar_fallback
         self.options = options
         self._recognizers: dict[str, Recognizer] = {}
 
@@ -113,9 +128,12 @@ class Listener:
         """
         if prompt not in ("request", "name", "answer"):
             raise ValueError(f"prompt: expected request, name or answer, found {prompt!r}")
-        recognition = self.recognizer(grammar, prompt).recognize(audio)
+        recognizer = self.recognizer(grammar, prompt)
+        recognition = recognizer.recognize(audio)
         if prompt != "name":  # a spelling is no reading: the name prompt's n-best keeps its order
             recognition = rescore(recognition, grammar, request=prompt == "request")
+        if prompt == "request" and self.grammar_fallback:
+            recognition = hear_with_grammar(recognizer, audio, recognition, grammar)
         pairs = [(h.text, h.confidence) for h in recognition.hypotheses]
         spelled = None
         if prompt == "name":
@@ -123,8 +141,8 @@ class Listener:
                 spelled = spelled_name(text)
                 if spelled is not None:
                     # the first hypothesis with a spelling is the answer; its confidence is the
-                    # share of every hypothesis spelling the same letters
-                    share = sum(c for t, c in pairs if spelled_name(t) == spelled)
+                    # share of every hypothesis spelling some letters
+                    share = sum(c for t, c in pairs if spelled_name(t) is not None)
                     pairs = [(spelled, share)]
                     break
         return Heard(recognition, tuple(pairs), spelled)

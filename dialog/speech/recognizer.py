@@ -22,7 +22,7 @@ import numpy as np
 from lexicon import Grammar
 
 from dialog.speech.audio import RATE, Audio, add_noise, read_wav
-from dialog.speech.errors import AudioFormatError, SpeechToolMissing
+from dialog.speech.errors import AudioFormatError, SpeechError, SpeechToolMissing
 from dialog.speech.grammar import ModelFiles, prepare
 
 __all__ = ["TEMPERATURE", "Hypothesis", "Recognition", "Recognizer", "pocketsphinx_available", "posteriors"]
@@ -65,7 +65,8 @@ class Recognition:
 
     Attributes:
         hypotheses: distinct hypotheses, most confident first (empty when nothing was heard).
-        model: ``"domain"`` (the lexicon's language model) or ``"generic"`` (the fallback).
+        model: ``"domain"`` (the lexicon's language model), ``"generic"`` (the fallback), or
+            ``"grammar"`` (the lexicon's finite-state grammar, :meth:`Recognizer.recognize_grammar`).
         audio_seconds: how long the utterance is.
         decode_seconds: how long decoding took.
     """
@@ -116,7 +117,7 @@ class Recognizer:
         self,
         files: ModelFiles,
         *,
-        nbest: int = 5,
+        nbest: int = 10,
         fallback: bool = True,
         noise_floor_db: float | None = 35.0,
         seed: int = 1,
@@ -139,6 +140,7 @@ class Recognizer:
         self._ps = pocketsphinx
         self._decoder = self._make(str(files.language_model), str(files.dictionary))
         self._generic: object | None = None
+        self._grammar_added = False
 
     @classmethod
     def for_workspace(cls, grammar: Grammar, workspace: str | os.PathLike[str], **options: object) -> Recognizer:
@@ -207,6 +209,42 @@ class Recognizer:
         if not hypotheses and self.fallback:
             hypotheses, model = self._decode(self._generic_decoder(), signal), "generic"
         return Recognition(hypotheses, model, audio.seconds, time.perf_counter() - start)
+
+    def recognize_grammar(self, audio: Audio) -> Recognition:
+        """What was said in ``audio``, decoded with the files' finite-state grammar instead of the
+        language model: one hypothesis (model ``"grammar"``), a sentence of the grammar, or none.
+
+        The grammar only has the frames' sentences, so what it hears always reads as one of them:
+        on its own it is worse than the language model (on the development set, every twelfth
+        command from the first, three voices: 54% of requests read right against 73%), but where
+        the language model's best reading is no whole request it is often right
+        (:func:`dialog.speech.rescore.with_grammar`).
+
+        Raises:
+            AudioFormatError: for audio at another rate than 16 kHz.
+            SpeechError: when the files have no grammar.
+        """
+        if audio.rate != RATE:
+            raise AudioFormatError(f"expected {RATE} Hz audio, found {audio.rate} Hz")
+        if self.files.grammar is None:
+            raise SpeechError(f"{self.files.directory}: no grammar among the recognizer's files")
+        start = time.perf_counter()
+        d = self._decoder
+        default = d.current_search()  # type: ignore[attr-defined]
+        if not self._grammar_added:
+            d.add_jsgf_string("grammar", self.files.grammar.read_text(encoding="utf-8"))  # type: ignore[attr-defined]
+            self._grammar_added = True
+        d.activate_search("grammar")  # type: ignore[attr-defined]
+        try:
+            d.start_utt()  # type: ignore[attr-defined]
+            d.process_raw(self._signal(audio), full_utt=True)  # type: ignore[attr-defined]
+            d.end_utt()  # type: ignore[attr-defined]
+            best = d.hyp()  # type: ignore[attr-defined]
+        finally:
+            d.activate_search(default)  # type: ignore[attr-defined]
+        text = _clean(best.hypstr) if best is not None else ""
+        hypotheses = (Hypothesis(text, 1.0, math.log(best.score) if best.score > 0 else 0.0),) if text else ()
+        return Recognition(hypotheses, "grammar", audio.seconds, time.perf_counter() - start)
 
     def recognize_file(self, path: str | os.PathLike[str]) -> Recognition:
         """What was said in the 16 kHz mono WAV file at ``path``.
