@@ -100,6 +100,7 @@ __all__ = [
     "ReportCheck",
     "Response",
     "SpeakerQuestion",
+    "SpellingCheck",
     "WordCheck",
     "extract_name",
     "load_agent_params",
@@ -298,6 +299,21 @@ class AliasQuestion:
     def slot(self) -> str:
         """The slot the word would be a value of (the kind asked for)."""
         return self.kind
+
+
+@dataclass(frozen=True, slots=True)
+class SpellingCheck:
+    """The robot reads a spoken spelling back at the name prompt: "Nate, N-A-T-E — is that right?"
+    (:meth:`Agent.respond_heard` with ``spelled``). Letters are easily misheard (m for n, b for e),
+    so a heard spelling is learned only after a yes; a no asks for the spelling again.
+
+    Attributes:
+        augment: the name prompt it answers.
+        name: the letters heard, as one word ("nate").
+    """
+
+    augment: Augment
+    name: str
 
 
 @dataclass(frozen=True, slots=True)
@@ -563,7 +579,7 @@ class Agent:
         self._adopted: set[str] = set()
         self._keep_learned = keep_learned
         self.turns: list[dict[str, Any]] = []
-        self._pending: Decision | SpeakerQuestion | ReportCheck | AliasQuestion | WordCheck | None = None
+        self._pending: Decision | SpeakerQuestion | ReportCheck | AliasQuestion | SpellingCheck | WordCheck | None = None
         self._unanswered: Decision | SpeakerQuestion | None = None  # answered "i don't know" just now
         self._name_attempts = 0
         self._unnamed: set[str] = set()  # slots the person said they cannot name ("i don't know his name")
@@ -580,6 +596,7 @@ class Agent:
         self._line_now = ""  # the line being answered
         self._heard_weight: float | None = None  # a spoken line's weight, from its confidence (respond_heard)
         self._heard_alternatives: tuple[tuple[str, float], ...] = ()  # its other hypotheses, relative weights
+        self._heard_spelling = False  # the spoken line is a name spelled at the name prompt (respond_heard)
         self.validation: str | None = None
         self.learning: Any = None
         self._words_learned: tuple[str, ...] = ()  # statements kept at the end, before the word question
@@ -607,7 +624,7 @@ class Agent:
         return self.params.typed_weight if self._heard_weight is None else self._heard_weight
 
     @property
-    def pending(self) -> Decision | SpeakerQuestion | ReportCheck | AliasQuestion | WordCheck | None:
+    def pending(self) -> Decision | SpeakerQuestion | ReportCheck | AliasQuestion | SpellingCheck | WordCheck | None:
         """The decision (or "Who are you?", "Is that right?", "Is 'joe' another word for coffee?", "Does
         'scoot' mean go?") whose answer the agent is waiting for."""
         return self._pending
@@ -634,7 +651,7 @@ class Agent:
         marg = dialog.marginal(self.manager.belief, "task")
         return max(marg.items(), key=lambda kv: kv[1])[0]
 
-    def _action_name(self, decision: Decision | SpeakerQuestion | ReportCheck | AliasQuestion | WordCheck) -> str:
+    def _action_name(self, decision: Decision | SpeakerQuestion | ReportCheck | AliasQuestion | SpellingCheck | WordCheck) -> str:
         if isinstance(decision, WordCheck):
             return "word-check"
         if isinstance(decision, ReportCheck):
@@ -649,11 +666,13 @@ class Agent:
             return "ask-speaker"
         if isinstance(decision, AliasQuestion):
             return f"ask-alias-{decision.kind}"
+        if isinstance(decision, SpellingCheck):
+            return f"check-spelling-{decision.augment.kind}"
         return "quit" if self._quit else "stop"
 
     @staticmethod
     def _fill(text: str, **values: str) -> str:
-        return text.format_map({k: values.get(k, "") for k in ("task", "item", "recipient", "name", "kind_noun", "turns", "max_words")})
+        return text.format_map({k: values.get(k, "") for k in ("task", "item", "recipient", "name", "kind_noun", "turns", "max_words", "letters")})
 
     def _line(self, key: str, default: str, **values: str) -> str:
         """The template ``key`` of ``nlg.yaml`` (``default`` if a template file lacks it), filled."""
@@ -863,6 +882,10 @@ class Agent:
             response, extra = self._answer_check(asked, line, act)
         elif isinstance(asked, AliasQuestion):
             response, extra = self._answer_alias(asked, line, act)
+        elif isinstance(asked, SpellingCheck):
+            response, extra = self._answer_spelling(asked, line, act)
+        elif isinstance(asked, Augment) and self._heard_spelling and act is None:
+            response, extra = self._read_back(asked, line)
         elif isinstance(asked, Augment):
             response, extra = self._answer_name(asked, line, act == "no_information")
         elif isinstance(asked, SpeakerQuestion):
@@ -905,7 +928,7 @@ class Agent:
         )
         return response
 
-    def respond_heard(self, hypotheses: Sequence[tuple[str, float]], *, trust: float = 0.9) -> Response:
+    def respond_heard(self, hypotheses: Sequence[tuple[str, float]], *, trust: float = 0.9, spelled: bool = False) -> Response:
         """The robot's reply to a spoken line: the recognizer's n-best ``hypotheses``, ``(text,
         confidence)`` pairs, best first (after rescoring), confidences summing to at most 1.
 
@@ -918,6 +941,10 @@ class Agent:
         the other hypotheses' readings are observed too, each at its confidence relative to the
         best's (``b'(s) ∝ b(s) · Π O(s, a, z_i)^w_i``): a runner-up keeps some belief on what it
         heard. No hypothesis is the empty line.
+
+        ``spelled``: at the name prompt, the best hypothesis is a name spelled letter by letter
+        (:func:`dialog.speech.listen.spelled_name`); the robot reads it back ("Nate, N-A-T-E — is
+        that right?", :class:`SpellingCheck`) and learns it after a yes.
 
         Raises:
             AgentError: before :meth:`start` or after the dialog ended.
@@ -934,10 +961,12 @@ class Agent:
         self._heard_weight = min(1.0, confidence / trust)
         if confidence > 0:
             self._heard_alternatives = tuple((t, min(1.0, c / confidence)) for t, c in hypotheses[1:] if c > 0 and t.strip())
+        self._heard_spelling = spelled
         try:
             return self.respond(best)
         finally:
             self._heard_weight, self._heard_alternatives = None, ()
+            self._heard_spelling = False
 
     def _alternative_observations(self, asked: Ask | Reword) -> tuple[Observation, ...]:
         """The observations of a spoken line's other hypotheses (:meth:`respond_heard`), each weight
@@ -1258,11 +1287,13 @@ class Agent:
         text = self._line("goodbye", "Goodbye.")
         return self._response(text, note="the user ended the dialog"), {"kb_changes": []}
 
-    def _pending_text(self, asked: Decision | SpeakerQuestion | ReportCheck | AliasQuestion | None) -> str:
+    def _pending_text(self, asked: Decision | SpeakerQuestion | ReportCheck | AliasQuestion | SpellingCheck | None) -> str:
         if isinstance(asked, SpeakerQuestion):
             return self._who()
         if isinstance(asked, AliasQuestion):
             return self._alias_line("alias_question", "Is '{word}' another word for {known}?", asked)
+        if isinstance(asked, SpellingCheck):
+            return self._spelling_line(asked)
         if isinstance(asked, ReportCheck):
             report = Report(asked.action, asked.request)
             return f"{self.templates.render(report, task=self._likely_task())} {self._check_line()}"
@@ -1270,7 +1301,7 @@ class Agent:
             return ""
         return self.templates.render(asked, task=self._likely_task())
 
-    def _answer_help(self, asked: Decision | SpeakerQuestion | ReportCheck | AliasQuestion | None) -> tuple[Response, dict[str, Any]]:
+    def _answer_help(self, asked: Decision | SpeakerQuestion | ReportCheck | AliasQuestion | SpellingCheck | None) -> tuple[Response, dict[str, Any]]:
         """ "help": what the robot can do, then the pending question again (no turn, no belief update)."""
         text = f"{self._help()} {self._pending_text(asked)}".strip()
         return self._response(text, note="help"), {"kb_changes": []}
@@ -1635,6 +1666,44 @@ class Agent:
         self._alias_attempts = 0
         text = self._alias_line("alias_question", "Is '{word}' another word for {known}?", question)
         return self._response(text, note=f"not a name: a sentence about the known {kind} {value}"), {"kb_changes": []}
+
+    # -- "Nate, N-A-T-E — is that right?" ------------------------------------------
+
+    def _spelling_line(self, asked: SpellingCheck) -> str:
+        """The read-back of a spelling (nlg.yaml ``spelling_check``)."""
+        from dialog.speech.spelling import written
+
+        name = asked.name[:1].upper() + asked.name[1:] if asked.augment.kind == "recipient" else asked.name
+        return self._line("spelling_check", "{name}, {letters} — is that right?", name=name, letters=written(asked.name))
+
+    def _read_back(self, asked: Augment, line: str) -> tuple[Response, dict[str, Any]]:
+        """A name spelled by voice at the name prompt: read it back and ask (:class:`SpellingCheck`);
+        nothing is learned yet. A line that is no single word of letters is answered as typed."""
+        name = line.strip().lower()
+        if not name.isalpha() or not name.isascii():
+            return self._answer_name(asked, line)
+        check = SpellingCheck(asked, name)
+        self._pending = check
+        return self._response(self._spelling_line(check), note=f"heard the spelling {name!r}; read back"), {"kb_changes": []}
+
+    def _answer_spelling(self, asked: SpellingCheck, line: str, act: str | None) -> tuple[Response, dict[str, Any]]:
+        """The answer to the read-back: a yes answers the name prompt with the letters; a no (or "i
+        don't know") asks for the spelling again, which counts as a try of the name prompt; a
+        spelling heard instead is read back in turn; anything else asks for a yes or a no."""
+        if self._heard_spelling and act is None and self._yes_no(line) is None:
+            return self._read_back(asked.augment, line)
+        answer = False if act == "no_information" else self._yes_no(line)
+        if answer is None:
+            text = f"{self._line('confirm_again', 'Please just say yes or no.')} {self._spelling_line(asked)}"
+            return self._response(text, note="no yes or no to the read-back"), {"kb_changes": []}
+        self._pending = asked.augment
+        if answer:
+            return self._answer_name(asked.augment, asked.name)
+        if self._name_attempts + 1 >= self.params.max_name_attempts:
+            return self._name_refused(asked.augment.kind, "the spelling was not heard right")
+        self._name_attempts += 1
+        text = self._line("spelling_again", "Sorry, I heard it wrong. Please spell it again, one letter at a time.")
+        return self._response(text, note=f"the spelling {asked.name!r} was wrong"), {"kb_changes": []}
 
     def _answer_alias(self, asked: AliasQuestion, line: str, act: str | None) -> tuple[Response, dict[str, Any]]:
         """The answer to "Is 'joe' another word for coffee?": a yes keeps the word for the known thing

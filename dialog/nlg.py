@@ -60,7 +60,7 @@ class NLGError(DialogError, ValueError):
     """A template file that cannot be read, or a template with an unknown placeholder."""
 
 
-_PLACEHOLDERS = {"task", "item", "recipient", "destination", "tasks", "name", "kind_noun", "turns", "max_words", "word", "known"}
+_PLACEHOLDERS = {"task", "item", "recipient", "destination", "tasks", "name", "kind_noun", "turns", "max_words", "word", "known", "letters"}
 
 
 def _merge(base: dict[str, Any], extra: Mapping[str, Any], origin: str) -> None:

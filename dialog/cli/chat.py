@@ -199,7 +199,7 @@ def run_chat(
                     response = agent.respond(heard)
                 else:
                     _print(out, f"you:   {heard.text}   (heard, {heard.hypotheses[0][1]:.2f})" if heard.hypotheses else "you:   (nothing heard)")
-                    response = agent.respond_heard(heard.hypotheses)
+                    response = agent.respond_heard(heard.hypotheses, spelled=heard.spelled is not None)
                 _print(out, f"robot: {response.text}")
                 continue
             if user is not None:

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from dialog.agent import AliasQuestion, ReportCheck, SpeakerQuestion, WordCheck
+from dialog.agent import AliasQuestion, ReportCheck, SpeakerQuestion, SpellingCheck, WordCheck
 from dialog.manager import Ask, Augment, Decision, Reword
 
 __all__ = ["ScriptedUser"]
@@ -41,7 +41,7 @@ class ScriptedUser:
             return f"Please take me to {self.recipient}."
         return f"Please bring a {self.item} to {self.recipient}."
 
-    def answer(self, decision: Decision | SpeakerQuestion | ReportCheck | AliasQuestion | WordCheck) -> str:
+    def answer(self, decision: Decision | SpeakerQuestion | ReportCheck | AliasQuestion | SpellingCheck | WordCheck) -> str:
         """The user's reply to the robot's ``decision`` ("Is that right?": yes only for its own request)."""
         if isinstance(decision, ReportCheck):
             r = decision.request
@@ -49,6 +49,9 @@ class ScriptedUser:
             return "yes" if right else "no"
         if isinstance(decision, SpeakerQuestion):
             return f"I am {self.speaker or self.recipient}."
+        if isinstance(decision, SpellingCheck):  # a spelling read back: yes when it is the name's
+            name = self.recipient if decision.augment.kind == "recipient" else (self.item or "")
+            return "yes" if decision.name == name.lower() else "no"
         if isinstance(decision, Reword):
             return self.request()
         if isinstance(decision, Augment):

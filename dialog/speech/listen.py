@@ -6,7 +6,8 @@ rescores the n-best by parse (:func:`dialog.speech.rescore.rescore`, expecting a
 robot asked for one; there, when no hypothesis reads as a whole request, the frames' grammar hears
 the utterance again, :func:`hear_with_grammar`) and, at the name prompt, reads a spelled name: a name the robot does not know
 cannot be in the recognizer's dictionary, so the person spells it ("N A T E", or "nate, N A T E")
-and the letters become the written form (:func:`spelled_name`). Once learned, the name is in the
+and the letters become the written form (:func:`spelled_name`; where the speaker paused between
+the letters, each is heard alone, :func:`dialog.speech.spelling.read_spelling`). Once learned, the name is in the
 lexicon, so its pronunciation (espeak-ng's phonemes in the recognizer's phones, else its letters)
 is in the next model and the name is heard when said.
 """
@@ -25,6 +26,7 @@ from dialog.speech.grammar import prepare
 from dialog.speech.pronounce import LETTERS
 from dialog.speech.recognizer import Recognition, Recognizer
 from dialog.speech.rescore import parse_rank, rescore, with_grammar
+from dialog.speech.spelling import read_spelling
 
 __all__ = ["Heard", "Listener", "hear_with_grammar", "prompt_kind", "spelled_name"]
 
@@ -143,6 +145,8 @@ class Listener:
                     # the first hypothesis with a spelling is the answer; its confidence is the
                     # share of every hypothesis spelling some letters
                     share = sum(c for t, c in pairs if spelled_name(t) is not None)
+                    # letter by letter, where the speaker paused between them, it is heard better
+                    spelled = read_spelling(recognizer, audio) or spelled
                     pairs = [(spelled, share)]
                     break
         return Heard(recognition, tuple(pairs), spelled)

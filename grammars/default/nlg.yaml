@@ -69,6 +69,9 @@ augment_heard_recipient: "I don't know {name} yet. Please write their name so I 
 augment_heard_item: "I don't know {name} yet. Please write its name so I can learn it."
 # After the name was learned (followed by the next question).
 learned: "Thank you, now I know {name}."
+# A name spelled by voice, read back before it is learned; and after a no.
+spelling_check: "{name}, {letters} — is that right?"
+spelling_again: "Sorry, I heard it wrong. Please spell it again, one letter at a time."
 # The name the user gave could not be used; the robot asks again.
 bad_name: "Sorry, I could not use that as a name. Please write only the name, in letters (at most {max_words} words)."
 # The "new" name is one the robot already knows.
