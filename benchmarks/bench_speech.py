@@ -14,7 +14,18 @@ generator), the table prints
   same comparison on the typed command; *first* is the same for the recognizer's own first
   hypothesis, before rescoring, and *conf* the mean confidence of the best after rescoring;
 * n-best: the share where some hypothesis of the n-best list parses to it;
-* RTF: decoding time over audio time (below 1 is faster than real time), per worker process.
+* ECE: the expected calibration error of *conf* (ten equal-width bins; 0 when a confidence of p
+  is right a share p of the time);
+* RTF: decoding time over audio time (below 1 is faster than real time), per worker process,
+  the grammar's second pass included; it grows with the machine's load (printed below the table),
+  so *CPU* gives the processor time of recognition and rescoring over audio time, which does not.
+
+    python benchmarks/bench_speech.py --every 6 --offset 3 --dump held.jsonl   # and its raw n-best
+    python benchmarks/bench_speech.py --fit dev2.jsonl dev4.jsonl --measure held.jsonl
+
+``--fit`` replays dumped n-bests at other temperatures of the confidences (the same rescoring and
+grammar pass), takes the one with the least log loss on the development dumps, and prints the
+measured dumps' exact share, mean confidence and ECE at the default temperature and at that one.
 
     python benchmarks/bench_speech.py                     # every command, 3 voices, 2 processes
     python benchmarks/bench_speech.py --every 3 --json    # every third command
@@ -26,8 +37,10 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import tempfile
+import time
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
@@ -78,6 +91,98 @@ def edits(reference: Sequence[str], hypothesis: Sequence[str]) -> int:
     return previous[-1]
 
 
+def calibration_error(confidences: Sequence[float], correct: Sequence[bool], bins: int = 10) -> float:
+    """Expected calibration error: the confidences cut into ``bins`` equal-width bins, the mean over
+    bins, weighted by their share of the utterances, of |accuracy - mean confidence|.
+
+    >>> round(calibration_error([0.9, 0.9, 0.2, 0.2], [True, False, False, False]), 3)
+    0.3
+    """
+    if len(confidences) != len(correct) or not confidences:
+        raise ValueError("expected as many confidences as outcomes, and at least one")
+    total = 0.0
+    for b in range(bins):
+        inside = [i for i, c in enumerate(confidences) if min(int(c * bins), bins - 1) == b]
+        if inside:
+            accuracy = sum(correct[i] for i in inside) / len(inside)
+            mean = sum(confidences[i] for i in inside) / len(inside)
+            total += len(inside) / len(confidences) * abs(accuracy - mean)
+    return total
+
+
+class _CachedParses:
+    """A grammar whose parses are remembered by text: a replay parses the same hypotheses at every
+    temperature."""
+
+    def __init__(self, grammar: Any) -> None:
+        self._grammar = grammar
+        self._parses: dict[str, Any] = {}
+
+    def parse(self, text: str) -> Any:
+        if text not in self._parses:
+            self._parses[text] = self._grammar.parse(text)
+        return self._parses[text]
+
+
+def replay(record: dict[str, Any], grammar: Any, temperature: float) -> tuple[float, bool]:
+    """The best hypothesis's confidence, and whether it reads as the request, had the recognizer's
+    confidences been at ``temperature``: the record's raw n-best (``--dump``) through the same
+    rescoring and grammar pass as :func:`_job`. The grammar's sentence is there only where the
+    run decoded it (where its best was no whole request); elsewhere it cannot be taken."""
+    from dialog.speech import Hypothesis, Recognition
+    from dialog.speech.recognizer import posteriors
+    from dialog.speech.rescore import parse_rank, rescore, with_grammar
+
+    texts = [t for t, _ in record["raw"]]
+    shares = posteriors([score for _, score in record["raw"]], temperature)
+    raw = Recognition(tuple(Hypothesis(t, c, sc) for t, c, (_, sc) in zip(texts, shares, record["raw"])), record["raw_model"], record["audio"], 0.0)
+    heard = rescore(raw, grammar)
+    if record["framed"] and (heard.best is None or parse_rank(grammar, heard.best.text) < 3):
+        heard = with_grammar(heard, Recognition((Hypothesis(record["framed"], 1.0),), "grammar", record["audio"], 0.0), grammar)
+    if heard.best is None:
+        return 0.0, False
+    return heard.best.confidence, request(grammar, heard.best.text) == tuple(record["expected"])
+
+
+#: The temperatures --fit tries.
+TEMPERATURES = (0.005, 0.01, 0.02, 0.03, 0.05, 0.1, 0.2, 0.5, 1.0, 2.0)
+
+
+def fit(development: Sequence[dict[str, Any]], measured: Sequence[dict[str, Any]], grammar: Any) -> dict[str, Any]:
+    """The temperature of :data:`TEMPERATURES` with the least log loss of "the best reads as the
+    request" on the ``development`` records, and the calibration error and exact share of the
+    ``measured`` records, per condition, at the recognizer's default temperature and at that one."""
+    import math
+
+    from dialog.speech.recognizer import TEMPERATURE
+
+    cached = _CachedParses(grammar)
+
+    def loss(records: Sequence[dict[str, Any]], temperature: float) -> float:
+        total = 0.0
+        for r in records:
+            c, right = replay(r, cached, temperature)
+            c = min(max(c, 1e-6), 1 - 1e-6)
+            total -= math.log(c if right else 1 - c)
+        return total / len(records)
+
+    losses = {t: loss(development, t) for t in TEMPERATURES}
+    best = min(losses, key=lambda t: losses[t])
+    rows = []
+    for condition in sorted({r["condition"] for r in measured}, key=[c for c, _ in CONDITIONS].index):
+        part = [r for r in measured if r["condition"] == condition]
+        row: dict[str, Any] = {"condition": condition, "utterances": len(part)}
+        for name, t in (("default", TEMPERATURE), ("fitted", best)):
+            out = [replay(r, cached, t) for r in part]
+            row[name] = {
+                "temperature": t, "exact": sum(ok for _, ok in out) / len(out),
+                "confidence": sum(c for c, _ in out) / len(out),
+                "ece": calibration_error([c for c, _ in out], [ok for _, ok in out]),
+            }
+        rows.append(row)
+    return {"losses": losses, "temperature": best, "table": rows}
+
+
 _STATE: dict[str, Any] = {}
 
 
@@ -93,8 +198,7 @@ def _init(workspace: str, options: dict[str, Any]) -> None:
 
 def _job(job: tuple[int, str, str, tuple[str, str, str], int, tuple[str, ...]]) -> list[dict[str, Any]]:
     from dialog.speech import Voice, add_noise, synthesize
-    from dialog.speech.listen import hear_with_grammar
-    from dialog.speech.rescore import rescore
+    from dialog.speech.rescore import parse_rank, rescore, with_grammar
 
     index, voice, text, expected, seed, wanted = job
     name, speed = voice.rsplit("@", 1)
@@ -106,10 +210,14 @@ def _job(job: tuple[int, str, str, tuple[str, str, str], int, tuple[str, ...]]) 
         if condition not in wanted:
             continue
         audio = clean if snr is None else add_noise(clean, snr, np.random.default_rng([seed, index, VOICES.index(voice) if voice in VOICES else 99, k]))
+        cpu = time.process_time()
         raw = recognizer.recognize(audio)
         heard = rescore(raw, grammar)
-        if _STATE["use_grammar"]:
-            heard = hear_with_grammar(recognizer, audio, heard, grammar)
+        framed = None  # what the frames' grammar heard, where it was asked
+        if _STATE["use_grammar"] and (heard.best is None or parse_rank(grammar, heard.best.text) < 3):
+            framed = recognizer.recognize_grammar(audio)
+            heard = with_grammar(heard, framed, grammar)
+        cpu = time.process_time() - cpu
         best = heard.best.text if heard.best else ""
         readings = [request(grammar, h.text) for h in heard.hypotheses]
         first = request(grammar, raw.best.text) if raw.best else None
@@ -118,7 +226,10 @@ def _job(job: tuple[int, str, str, tuple[str, str, str], int, tuple[str, ...]]) 
             "errors": edits(reference, best.split()), "words": len(reference),
             "exact": bool(readings) and readings[0] == expected, "nbest": expected in readings,
             "unrescored": first == expected, "confidence": heard.best.confidence if heard.best else 0.0,
-            "audio": heard.audio_seconds, "decode": heard.decode_seconds, "model": heard.model,
+            "audio": heard.audio_seconds, "model": heard.model,
+            "decode": raw.decode_seconds + (framed.decode_seconds if framed is not None else 0.0), "cpu": cpu,
+            "expected": list(expected), "raw": [[h.text, h.score] for h in raw.hypotheses], "raw_model": raw.model,
+            "framed": framed.best.text if framed is not None and framed.best is not None else None,
         })
     return out
 
@@ -138,6 +249,11 @@ def main(argv: Sequence[str] | None = None) -> int:
                         help="no second pass with the frames' grammar where no hypothesis is a whole request")
     parser.add_argument("--json", action="store_true")
     parser.add_argument("--errors", type=Path, help="write every misrecognized command here (JSON lines)")
+    parser.add_argument("--dump", type=Path, help="write every utterance here, with its raw n-best (JSON lines; for --fit)")
+    parser.add_argument("--fit", type=Path, nargs="+", metavar="DUMP",
+                        help="fit the confidences' temperature on these dumps (development subsets) instead of recognizing")
+    parser.add_argument("--measure", type=Path, nargs="+", metavar="DUMP",
+                        help="with --fit: the dumps whose calibration error to report before and after (default: the --fit ones)")
     args = parser.parse_args(argv)
 
     import lexicon
@@ -145,9 +261,26 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     from dialog.speech import prepare
 
-    rows = read_rows()[args.offset :: args.every]
     grammar = lexicon.load_default()
+    if args.fit:
+        def dumped(paths: Sequence[Path]) -> list[dict[str, Any]]:
+            return [json.loads(line) for p in paths for line in p.read_text(encoding="utf-8").splitlines() if line.strip()]
+
+        fitted = fit(dumped(args.fit), dumped(args.measure or args.fit), grammar)
+        if args.json:
+            print(json.dumps(fitted, indent=2))
+            return 0
+        print("log loss on the development dumps: " + ", ".join(f"T={t}: {v:.3f}" for t, v in fitted["losses"].items()))
+        print(f"fitted temperature {fitted['temperature']}")
+        print(f"{'condition':<9} {'T':>6} {'exact':>7} {'conf':>6} {'ECE':>6}   {'T':>6} {'exact':>7} {'conf':>6} {'ECE':>6}")
+        for row in fitted["table"]:
+            d, f = row["default"], row["fitted"]
+            print(f"{row['condition']:<9} {d['temperature']:>6} {d['exact']:>7.1%} {d['confidence']:>6.2f} {d['ece']:>6.3f}   "
+                  f"{f['temperature']:>6} {f['exact']:>7.1%} {f['confidence']:>6.2f} {f['ece']:>6.3f}")
+        return 0
+    rows = read_rows()[args.offset :: args.every]
     typed = sum(request(grammar, text) == expected for text, expected in rows) / len(rows)
+    load = os.getloadavg()
     results: list[dict[str, Any]] = []
     with tempfile.TemporaryDirectory() as workspace:
         prepare(grammar, workspace)  # once, before the workers read it
@@ -168,19 +301,25 @@ def main(argv: Sequence[str] | None = None) -> int:
                 "nbest": sum(r["nbest"] for r in part) / len(part),
                 "unrescored": sum(r["unrescored"] for r in part) / len(part),
                 "confidence": sum(r["confidence"] for r in part) / len(part),
+                "ece": calibration_error([r["confidence"] for r in part], [r["exact"] for r in part]),
                 "typed": typed,
                 "rtf": sum(r["decode"] for r in part) / sum(r["audio"] for r in part),
+                "cpu_rtf": sum(r.get("cpu", 0.0) for r in part) / sum(r["audio"] for r in part),
             })
     if args.errors:
         args.errors.write_text("".join(json.dumps(r) + "\n" for r in results if not r["exact"]), encoding="utf-8")
+    if args.dump:
+        args.dump.write_text("".join(json.dumps(r) + "\n" for r in results), encoding="utf-8")
     if args.json:
-        print(json.dumps({"commands": len(rows), "table": table}, indent=2))
+        print(json.dumps({"commands": len(rows), "table": table, "load": [load[0], os.getloadavg()[0]], "cores": os.cpu_count()}, indent=2))
         return 0
     print(f"{len(rows)} commands of {DATA.name}, typed accuracy {typed:.1%}")
-    print(f"{'condition':<9} {'voice':<18} {'WER':>6} {'first':>7} {'exact':>7} {'n-best':>7} {'conf':>6} {'typed':>7} {'RTF':>6}")
+    print(f"{'condition':<9} {'voice':<18} {'WER':>6} {'first':>7} {'exact':>7} {'n-best':>7} {'conf':>6} {'ECE':>6} {'typed':>7} {'RTF':>6} {'CPU':>6}")
     for t in table:
         print(f"{t['condition']:<9} {t['voice']:<18} {t['wer']:>6.1%} {t['unrescored']:>7.1%} {t['exact']:>7.1%} {t['nbest']:>7.1%} "
-              f"{t['confidence']:>6.2f} {t['typed']:>7.1%} {t['rtf']:>6.3f}")
+              f"{t['confidence']:>6.2f} {t['ece']:>6.3f} {t['typed']:>7.1%} {t['rtf']:>6.3f} {t['cpu_rtf']:>6.3f}")
+    print(f"load average {load[0]:.1f} before, {os.getloadavg()[0]:.1f} after, on {os.cpu_count()} cores; "
+          f"{args.jobs} worker processes")
     return 0
 
 

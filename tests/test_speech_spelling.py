@@ -181,3 +181,38 @@ def test_the_scripted_user_says_yes_only_to_its_own_name_spelled() -> None:
     user = ScriptedUser()
     assert user.answer(SpellingCheck(asked, "nate")) == "yes"
     assert user.answer(SpellingCheck(asked, "mate")) == "no"
+
+
+def _bench() -> object:
+    import importlib.util
+
+    path = Path(__file__).resolve().parent.parent / "benchmarks" / "bench_speech.py"
+    spec = importlib.util.spec_from_file_location("bench_speech", path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_the_calibration_error_weighs_each_bin_by_its_share() -> None:
+    """Confidences 0.95 (right, right, wrong, wrong) and 0.15 (wrong, right): bins 9 and 1;
+    |0.5 - 0.95| · 4/6 + |0.5 - 0.15| · 2/6 = 0.3 + 0.116667 = 0.416667; all right at 1.0: 0."""
+    bench = _bench()
+    got = bench.calibration_error([0.95] * 4 + [0.15] * 2, [True, True, False, False, False, True])  # type: ignore[attr-defined]
+    assert got == pytest.approx(0.3 + 0.35 / 3)
+    assert bench.calibration_error([1.0, 1.0], [True, True]) == 0.0  # type: ignore[attr-defined]
+
+
+def test_a_replay_at_another_temperature_follows_the_posteriors(grammar: lexicon.Grammar) -> None:
+    """Raw scores 0 and -0.05 for "bring coffee to m" (rank 2) and "bring coffee to alice" (rank 3):
+    at T = 0.05 posteriors 1/(1+e^-1) = 0.7311 and 0.2689, rescored 0.7311·e^6 = 294.9 against
+    0.2689·e^9 = 2178.8, so the whole request leads at 0.8808; at T = 0.005 the first's posterior is
+    1/(1+e^-10) and the second's e^-10/(1+e^-10): 0.99995·e^6 against 0.0000454·e^9, so the partial
+    reading leads at 403.4 / 403.8 = 0.9991 and is wrong."""
+    bench = _bench()
+    record = {"raw": [["bring coffee to m", 0.0], ["bring coffee to alice", -0.05]], "raw_model": "domain",
+              "audio": 1.0, "framed": None, "expected": ["delivery", "coffee", "alice"]}
+    confidence, right = bench.replay(record, grammar, 0.05)  # type: ignore[attr-defined]
+    assert right and confidence == pytest.approx(0.8808, abs=1e-4)
+    confidence, right = bench.replay(record, grammar, 0.005)  # type: ignore[attr-defined]
+    assert not right and confidence == pytest.approx(0.9991, abs=1e-4)
