@@ -144,6 +144,35 @@ def replay(record: dict[str, Any], grammar: Any, temperature: float) -> tuple[fl
     return heard.best.confidence, request(grammar, heard.best.text) == tuple(record["expected"])
 
 
+#: Names spelled by --spelling: none is in the shipped lexicon, so none can be heard whole.
+NAMES = ("nate", "ines", "greta", "omar", "priya", "zoe", "liam", "kofi")
+
+
+def spelling(names: Sequence[str], voices: Sequence[str], workspace: str) -> list[dict[str, Any]]:
+    """Each name spelled at the name prompt ("N, A, T, E.", and "nate. N, A, T, E.") in each voice,
+    heard by the name prompt's :class:`dialog.speech.listen.Listener`: the letters read letter by
+    letter (*pieces*) and, as before that, from the whole utterance's best hypothesis (*whole*)."""
+    import lexicon
+    from tqdm import tqdm
+
+    from dialog.speech import Voice, synthesize
+    from dialog.speech.listen import Listener, spelled_name
+
+    grammar = lexicon.load_default()
+    listener = Listener(workspace)
+    out = []
+    for name, voice in tqdm([(n, v) for n in names for v in voices], desc="spelling", file=sys.stderr):
+        letters = ", ".join(c.upper() for c in name) + "."
+        spoken, speed = voice.rsplit("@", 1)
+        for form, text in (("letters", letters), ("name, letters", f"{name}. {letters}")):
+            audio = synthesize(text, Voice(spoken, int(speed)))
+            whole = listener.recognizer(grammar, "name").recognize(audio).best
+            heard = listener.hear(grammar, audio, prompt="name")
+            out.append({"name": name, "voice": voice, "form": form, "pieces": heard.spelled,
+                        "whole": spelled_name(whole.text) if whole is not None else None})
+    return out
+
+
 #: The temperatures --fit tries.
 TEMPERATURES = (0.005, 0.01, 0.02, 0.03, 0.05, 0.1, 0.2, 0.5, 1.0, 2.0)
 
@@ -250,6 +279,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--json", action="store_true")
     parser.add_argument("--errors", type=Path, help="write every misrecognized command here (JSON lines)")
     parser.add_argument("--dump", type=Path, help="write every utterance here, with its raw n-best (JSON lines; for --fit)")
+    parser.add_argument("--spelling", nargs="*", metavar="NAME",
+                        help="measure spelling at the name prompt instead (default names: " + ", ".join(NAMES) + ")")
     parser.add_argument("--fit", type=Path, nargs="+", metavar="DUMP",
                         help="fit the confidences' temperature on these dumps (development subsets) instead of recognizing")
     parser.add_argument("--measure", type=Path, nargs="+", metavar="DUMP",
@@ -262,6 +293,20 @@ def main(argv: Sequence[str] | None = None) -> int:
     from dialog.speech import prepare
 
     grammar = lexicon.load_default()
+    if args.spelling is not None:
+        with tempfile.TemporaryDirectory() as workspace:
+            spelled = spelling(args.spelling or NAMES, args.voices, workspace)
+        if args.json:
+            print(json.dumps(spelled, indent=2))
+            return 0
+        print(f"{'form':<14} {'voice':<18} {'whole':>7} {'pieces':>7}")
+        for form in ("letters", "name, letters"):
+            for voice in [*args.voices, "all"]:
+                part = [r for r in spelled if r["form"] == form and voice in ("all", r["voice"])]
+                whole = sum(r["whole"] == r["name"] for r in part) / len(part)
+                pieces = sum(r["pieces"] == r["name"] for r in part) / len(part)
+                print(f"{form:<14} {voice:<18} {whole:>7.1%} {pieces:>7.1%}")
+        return 0
     if args.fit:
         def dumped(paths: Sequence[Path]) -> list[dict[str, Any]]:
             return [json.loads(line) for p in paths for line in p.read_text(encoding="utf-8").splitlines() if line.strip()]

@@ -6,9 +6,11 @@ the parser knows, the sentence frames of requests and answers filled with its it
 rooms, yes and no, letters for spelling; remade when the lexicon grows), and the generic English
 model as a fallback. It returns a :class:`Recognition`, an n-best list of :class:`Hypothesis`
 values with confidences; :func:`dialog.speech.rescore.rescore` reranks it by what the parser makes
-of each hypothesis, and :class:`dialog.speech.listen.Listener` does both for a dialog turn, with
-the model of the agent's current lexicon (a spelling model at the name prompt), for
-:meth:`dialog.agent.Agent.respond_heard`. Speech out: :func:`synthesize` speaks a line with espeak-ng in a
+of each hypothesis (and where no hypothesis is a whole request, the frames' finite-state grammar
+may complete the best's reading, :func:`dialog.speech.rescore.with_grammar`), and
+:class:`dialog.speech.listen.Listener` does both for a dialog turn, with the model of the agent's
+current lexicon (a spelling model at the name prompt, where a spelling is heard letter by letter,
+:mod:`dialog.speech.spelling`), for :meth:`dialog.agent.Agent.respond_heard`. Speech out: :func:`synthesize` speaks a line with espeak-ng in a
 :class:`Voice`. Audio is an :class:`Audio` value, read and written as WAV (:func:`read_wav`,
 :func:`write_wav`); :func:`add_noise` mixes white noise at a signal-to-noise ratio.
 

@@ -92,7 +92,9 @@ class Recognizer:
 
     Args:
         files: the language model and dictionary (:func:`dialog.speech.grammar.prepare`).
-        nbest: how many distinct hypotheses to keep at most.
+        nbest: how many distinct hypotheses to keep at most (10: on the development set, every
+            twelfth command from the third, the spoken request was among ten for 81.9% of the
+            utterances and among five for 77.1%, and rescoring found it: 72.4% right against 70.5%).
         fallback: decode with the generic English model when the lexicon's gives nothing.
         noise_floor_db: white noise this many decibels below the speech is added before decoding
             (``None``: none). The acoustic model was trained on recorded speech, which always has a
