@@ -28,7 +28,7 @@ from dialog.speech.grammar import ModelFiles, prepare
 __all__ = ["TEMPERATURE", "Hypothesis", "Recognition", "Recognizer", "pocketsphinx_available", "posteriors"]
 
 #: The default temperature of the confidences (see :class:`Recognizer`).
-TEMPERATURE = 0.05
+TEMPERATURE = 0.01
 
 # Silence around the speech: the front end needs a few frames of it to find where speech starts and ends.
 _PAD = b"\x00\x00" * (RATE // 5)
@@ -109,8 +109,13 @@ class Recognizer:
             is nearly equal. On synthesized commands of the development set (every sixth from
             the second, three voices) the log loss of "this hypothesis reads as the spoken
             request" was 1.59 at 0.01, 1.15 at 0.02, 1.006 at 0.05 and 1.001 at 1: beyond their
-            order the scores tell little, so the default 0.05 keeps them mild, and the parse
-            (:func:`dialog.speech.rescore.rescore`) does most of the ranking.
+            order the scores tell little, and the parse (:func:`dialog.speech.rescore.rescore`)
+            does most of the ranking. What the dialog uses is the confidence of the best after
+            rescoring, and that was fitted (``bench_speech.py --fit``: every 36th command from
+            the third, clean, 20 and 10 dB): the log loss of "the best reads as the request" was
+            least at 0.01 (0.816; 0.868 at 0.05), and on the measured subset the expected
+            calibration error fell from 0.36 to 0.20 in clean speech and from 0.40 to 0.22 at
+            20 dB (0.21 and 0.22 at 10 dB).
     Raises:
         SpeechToolMissing: when pocketsphinx is not installed.
     """
