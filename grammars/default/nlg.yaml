@@ -77,6 +77,9 @@ one_at_a_time: "I can do that for one person at a time, so I will start with {na
 # "no wait, his name is Nathan" after the report of a request for Nate, just learned: Nathan
 # replaces him ({name}: the new name, {recipient}: the one taken back).
 name_corrected: "Sorry, I had the name wrong: {name}, not {recipient}."
+# A name spelled by voice, read back before it is learned; and after a no.
+spelling_check: "{name}, {letters} — is that right?"
+spelling_again: "Sorry, I heard it wrong. Please spell it again, one letter at a time."
 # The name the user gave could not be used; the robot asks again.
 bad_name: "Sorry, I could not use that as a name. Please write only the name, in letters (at most {max_words} words)."
 # The "new" name is one the robot already knows.
