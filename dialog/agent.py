@@ -74,7 +74,7 @@ from dialog.manager import (
     report_policy,
 )
 from dialog.model import UNKNOWN, DialogModel, KnowledgeModel, build_dialog_model, build_knowledge_model, load_params
-from dialog.names import DECLINED, NameAnswer, display_name, extract_name, read_name_answer
+from dialog.names import DECLINED, NameAnswer, display_name, extract_name, read_name_answer, written
 from dialog.nlg import Templates
 from dialog.observe import (
     ANSWER_WORDS,
@@ -1390,7 +1390,7 @@ class Agent:
         text = f"{self._help()} {self._pending_text(asked)}".strip()
         return self._response(text, note="help"), {"kb_changes": []}
 
-    def _answer_empty(self, asked: Decision | SpeakerQuestion | ReportCheck | AliasQuestion | None) -> tuple[Response, dict[str, Any]]:
+    def _answer_empty(self, asked: Decision | SpeakerQuestion | ReportCheck | AliasQuestion | SpellingCheck | None) -> tuple[Response, dict[str, Any]]:
         """An empty line (or only spaces): nothing was said, so nothing is observed; the robot says so
         and asks its question again (no turn of the manager, no change of either belief)."""
         text = f"{self._line('empty_line', 'Sorry, I did not get that.')} {self._pending_text(asked)}".strip()
@@ -1884,8 +1884,6 @@ class Agent:
 
     def _spelling_line(self, asked: SpellingCheck) -> str:
         """The read-back of a spelling (nlg.yaml ``spelling_check``)."""
-        from dialog.speech.spelling import written
-
         name = asked.name[:1].upper() + asked.name[1:] if asked.augment.kind == "recipient" else asked.name
         return self._line("spelling_check", "{name}, {letters} — is that right?", name=name, letters=written(asked.name))
 

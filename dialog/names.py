@@ -52,6 +52,7 @@ __all__ = [
     "extract_name",
     "join_spelled",
     "read_name_answer",
+    "written",
 ]
 
 #: The predicate of the lexicon's alias frames: ``(alias:<th,<th,t>> new known)``.
@@ -479,3 +480,12 @@ def read_name_answer(
     if all(is_stray_word(w) for w in words):
         return NameAnswer("refused", reason=is_refused_name(surface) or f"{surface!r} is no name")
     return NameAnswer("name", surface, tuple(words), how="stripped")
+
+
+def written(name: str) -> str:
+    """``name`` as the robot reads a spelling back: its letters in capitals, joined by hyphens.
+
+    >>> written("nate"), written("Mary Ann")
+    ('N-A-T-E', 'M-A-R-Y A-N-N')
+    """
+    return " ".join("-".join(c.upper() for c in word) for word in name.split())

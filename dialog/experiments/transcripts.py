@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from dialog.agent import AliasQuestion, ReportCheck, SpeakerQuestion, WordCheck
+from dialog.agent import AliasQuestion, ReportCheck, SpeakerQuestion, SpellingCheck, WordCheck
 from dialog.experiments.simulate import Domain, Goal, GoalMix, LanguageUser, NoiseModel, sample_goal
 from dialog.manager import Ask, Augment, Decision, Reword
 
@@ -86,7 +86,7 @@ class ChatUser:
             raise ValueError(f"typo must be in [0, 1], found {self.typo}")
         self.words = LanguageUser(self.goal, self.rng, self.noise, self.domain)
 
-    def answer(self, pending: Decision | SpeakerQuestion | ReportCheck | AliasQuestion | WordCheck | None) -> str:
+    def answer(self, pending: Decision | SpeakerQuestion | ReportCheck | AliasQuestion | SpellingCheck | WordCheck | None) -> str:
         """The person's line in answer to the agent's ``pending`` question ("bye" to anything else)."""
         want = self.goal.request
         if isinstance(pending, ReportCheck):

@@ -23,6 +23,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from dialog.names import written
 from dialog.speech.audio import Audio
 from dialog.speech.pronounce import LETTERS
 from dialog.speech.recognizer import Recognizer
@@ -104,10 +105,3 @@ def _longest_run(letters: Sequence[str | None]) -> str | None:
     return "".join(best) if len(best) >= 2 else None
 
 
-def written(name: str) -> str:
-    """``name`` as the robot reads a spelling back: its letters in capitals, joined by hyphens.
-
-    >>> written("nate"), written("Mary Ann")
-    ('N-A-T-E', 'M-A-R-Y A-N-N')
-    """
-    return " ".join("-".join(c.upper() for c in word) for word in name.split())
