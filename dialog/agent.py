@@ -38,6 +38,7 @@ transcript to ``WORKSPACE/transcripts/``.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import datetime as _dt
 import functools
@@ -587,6 +588,58 @@ class Agent:
         self.transcript_path: Path | None = (
             self.workspace / "transcripts" / f"{stamp}-seed{seed}.jsonl" if self.params.transcript else None
         )
+
+    #: Whether :attr:`kb` is another agent's (a :meth:`clone` reads its prototype's until it writes).
+    _kb_shared = False
+
+    def clone(
+        self,
+        seed: int,
+        *,
+        trigger: AugmentationTrigger = dual_track,
+        keep_learned: Callable[[Learned], bool] | None = None,
+        speaker: str | None = None,
+    ) -> Agent:
+        """A new dialog on what this agent read of the workspace, without reading it again.
+
+        The clone shares this agent's values (KB snapshot, grammar, templates, models, policies,
+        :attr:`hidden`) and has a dialog of its own: beliefs and history (a new manager), the
+        random generator of ``seed``, a journal, and copies of every list, dict and set. It reads
+        this agent's KB until it learns a name, and opens a KB of its own then, so what it writes
+        never reaches the agents cloned from the same one. A web service builds one agent per
+        domain and clones it for each session (about a millisecond instead of a build).
+
+        Args:
+            seed, trigger, keep_learned, speaker: as for :class:`Agent`.
+
+        Raises:
+            AgentError: this agent has started a dialog (only a fresh one is a prototype), or an
+                unknown ``speaker``.
+        """
+        if self._started:
+            raise AgentError("only an agent that has not started a dialog can be cloned")
+        twin = copy.copy(self)
+        for name, value in vars(self).items():
+            if isinstance(value, (list, dict, set)):
+                setattr(twin, name, copy.copy(value))
+        twin._kb_shared = True
+        twin.journal = Journal(self.workspace, label="dialog" if keep_learned is None else "service dialog")
+        twin.seed = seed
+        twin.rng = np.random.default_rng(seed)
+        m = self.manager
+        twin.manager = DialogManager(m.dialog, m.knowledge, m.policy, self.params.manager, trigger)
+        twin._keep_learned = keep_learned
+        twin.background = None
+        twin.speaker = None if speaker is None else twin._person(speaker)
+        stamp = _dt.datetime.now(_dt.timezone.utc).strftime("%Y%m%dT%H%M%S%fZ")
+        twin.transcript_path = self.workspace / "transcripts" / f"{stamp}-seed{seed}.jsonl" if self.params.transcript else None
+        return twin
+
+    def _own_kb(self) -> None:
+        """Before a clone writes to the KB: a KB of its own, read from the workspace now."""
+        if self._kb_shared:
+            self.kb = backends.open_kb(self.workspace)
+            self._kb_shared = False
 
     # -- helpers -----------------------------------------------------------------
 
@@ -1942,6 +1995,7 @@ class Agent:
         from lexicon.grammar import workspace_lexicon_dir
         from lexicon.writer import plan_lexeme
 
+        self._own_kb()  # a clone's KB is its prototype's until now
         # The journal says how to take the name back before the KB or the lexicon holds it, so a
         # dialog killed at any point from here on leaves nothing unconfirmed behind (recover_workspace).
         key = f"{kind}:{normalize_surface(surface).casefold()}"

@@ -91,7 +91,9 @@ def test_an_unconfirmed_name_is_unknown_to_another_session_until_its_learner_con
         b, reply = _first_reply(client, REQUEST)
         assert (reply["action"], reply["text"]) == (expected["action"], expected["text"])
         agent = _agent(client, b)
-        assert agent.hidden == frozenset({"nate"})
+        # B is a clone of the workspace's prototype: one built before Nate was learned (no Nate in its KB
+        # snapshot) or since (Nate there but hidden); either way B's robot knows no Nate
+        assert "nate" not in {e.identifier for e in agent.kb.entities()} - agent.hidden
         assert agent.grammar.parse(REQUEST, n=1).unknown_words == ("nate",)
         assert "nate" not in agent.manager.dialog.slot_values["recipient"]
         assert "nate" not in {c["id"] for c in client.get("/api/study").json()["cards"]["people"]}

@@ -193,6 +193,31 @@ class _Live:
         self.client: str | None = None
 
 
+#: The folders of a workspace whose files an agent reads (KB, lexicon, the journal of unconfirmed names).
+_READ_FOLDERS = ("kb", "lexicon", ".journal")
+
+
+def _stamp(workspace: Path) -> tuple[tuple[str, int, int, int], ...]:
+    """What the files an agent reads look like now: ``(path, inode, size, mtime)`` of each file in
+    :data:`_READ_FOLDERS` and of the workspace's YAML files, sorted; a few ``stat`` calls. Any write
+    changes it (writes replace files, so the inode changes even within one clock tick)."""
+    out = []
+    for folder in ("", *_READ_FOLDERS):
+        try:
+            with os.scandir(workspace / folder) as entries:
+                for entry in entries:
+                    if folder == "" and not entry.name.endswith((".yaml", ".yml")):
+                        continue
+                    try:
+                        st = entry.stat(follow_symlinks=False)
+                    except OSError:
+                        continue
+                    out.append((f"{folder}/{entry.name}", st.st_ino, st.st_size, st.st_mtime_ns))
+        except OSError:
+            continue
+    return tuple(sorted(out))
+
+
 def _load_study(workspace: Path) -> Any:
     """The workspace's study config, or ``None`` (no study)."""
     from dialog.web import study
@@ -248,6 +273,7 @@ class SessionPool:
         self.solve_workers = solve_workers
         self.workspace = Path(workspace)
         self.store = store
+        self._root = self.workspace.resolve()
         self.limits = limits or Limits()
         self.study = _load_study(self.workspace) if study is ... else study
         self._seed = seed
@@ -262,6 +288,11 @@ class SessionPool:
         self._created = 0
         self._guard = threading.Lock()  # the dicts and counters below
         self._builders: dict[Path, threading.Lock] = {}
+        # One agent per (workspace, agent name), never started, that each session of a shared workspace
+        # is cloned from: (generation it covers, files' stamp when built, agent); see _prototype.
+        self._prototypes: dict[tuple[Path, str], tuple[int, Any, Any]] = {}
+        self._generation: dict[Path, int] = {}  # confirmed dialogs so far, per workspace
+        self._refreshing: set[Path] = set()  # workspaces with a background rebuild under way
         self._learners: dict[Path, threading.Lock] = {}
         self._confirmed: dict[Path, set[str]] = {}
         self._param_cache: dict[str, Any] = {}
@@ -319,18 +350,110 @@ class SessionPool:
 
     def _build(self, workspace: Path, agent_name: str, session_id: str, seed: int) -> Any:
         """An agent on ``workspace``; agents of one workspace are built one at a time (see the module docstring)."""
-        from dialog.agent import Agent
-
-        spec = self._spec(agent_name)
         key = workspace.resolve()
         with self._guard:
             builder = self._builders.setdefault(key, threading.Lock())
         with builder:
-            return Agent(
-                workspace, seed=seed, params=self._agent_params(spec, workspace), trigger=spec.trigger_factory(),
-                keep_learned=lambda learned: self._keeps(session_id, key, learned),
-                solve_pool=self._solve_pool(),
-            )
+            return self._build_agent(workspace, agent_name, session_id, seed)
+
+    def _build_agent(self, workspace: Path, agent_name: str, session_id: str | None, seed: int) -> Any:
+        """An agent on ``workspace`` (call with the workspace's builder lock held); ``session_id`` ``None``:
+        a prototype, whose clones get their own ``keep_learned``."""
+        from dialog.agent import Agent
+
+        spec = self._spec(agent_name)
+        key = workspace.resolve()
+        keep = None if session_id is None else (lambda learned: self._keeps(session_id, key, learned))
+        return Agent(
+            workspace, seed=seed, params=self._agent_params(spec, workspace), trigger=spec.trigger_factory(),
+            keep_learned=keep, solve_pool=self._solve_pool(),
+        )
+
+    def _shared(self, workspace: Path) -> bool:
+        """Whether sessions on ``workspace`` are cloned from a prototype: every session of a shared
+        workspace (a per-session study's copies are built one by one)."""
+        return workspace.resolve() == self._root
+
+    def _prototype(self, workspace: Path, agent_name: str) -> Any:
+        """The never-started agent of ``agent_name`` on ``workspace`` that sessions are cloned from.
+
+        Built on the first call for that agent (the service builds the default one at start,
+        :meth:`warm`), rebuilt when a dialog ends confirmed (:meth:`_refresh`). When the workspace's
+        KB, lexicon or journal files changed since it was built (an operator's ``kb add``, or a
+        dialog learning a name), a rebuild starts in the background and this one is returned: the
+        open does not wait for it. A name a dialog confirmed is in the prototype before that
+        dialog's last reply is sent, so a session opened after that reply sees it."""
+        key = workspace.resolve()
+        with self._guard:
+            held = self._prototypes.get((key, agent_name))
+        if held is None:
+            return self._rebuild(workspace, agent_name, 0)
+        if held[1] != _stamp(key):
+            self._refresh_later(workspace)
+        return held[2]
+
+    def _rebuild(self, workspace: Path, agent_name: str, wanted: int) -> Any:
+        """The prototype of ``agent_name`` on ``workspace``, built now unless the one held was built
+        after the ``wanted``-th confirmed dialog (its generation); one build at a time per workspace."""
+        key = workspace.resolve()
+        with self._guard:
+            builder = self._builders.setdefault(key, threading.Lock())
+        with builder:
+            with self._guard:
+                held = self._prototypes.get((key, agent_name))
+                if held is not None and held[0] >= wanted:
+                    return held[2]
+                generation = self._generation.get(key, 0)  # every confirmed dialog counted so far is on disk
+            agent = self._build_agent(workspace, agent_name, None, self._seed)
+            stamp = _stamp(key)  # after the build: what it wrote itself (a word for a new entity) is no change
+            with self._guard:
+                held = self._prototypes.get((key, agent_name))
+                if held is None or held[0] <= generation:
+                    self._prototypes[(key, agent_name)] = (generation, stamp, agent)
+            return agent
+
+    def _refresh(self, key: Path) -> None:
+        """A dialog on workspace ``key`` ended confirmed (or confirmed its request): rebuild the
+        workspace's prototypes now, so every session opened from here on sees what it kept. Dialogs
+        confirmed at the same time share one rebuild."""
+        with self._guard:
+            wanted = self._generation[key] = self._generation.get(key, 0) + 1
+            names = sorted(name for k, name in self._prototypes if k == key)
+        for name in names:
+            self._rebuild(key, name, wanted)
+
+    def _refresh_later(self, workspace: Path) -> None:
+        """Rebuild the prototypes of ``workspace`` in a background thread (one at a time per workspace)."""
+        key = workspace.resolve()
+        with self._guard:
+            if key in self._refreshing or self._closed:
+                return
+            self._refreshing.add(key)
+            wanted = self._generation.get(key, 0) + 1
+            names = sorted(name for k, name in self._prototypes if k == key)
+
+        def run() -> None:
+            try:
+                with self._guard:  # a rebuild, not a confirmed dialog: the generation stays
+                    self._generation[key] = max(self._generation.get(key, 0), wanted)
+                for name in names:
+                    self._rebuild(workspace, name, wanted)
+            except Exception:  # a workspace that cannot be read now: the next open tries again
+                pass
+            finally:
+                with self._guard:
+                    self._refreshing.discard(key)
+
+        threading.Thread(target=run, name="ccgdialog-prototype-rebuild", daemon=True).start()
+
+    def _session_agent(self, workspace: Path, agent_name: str, session_id: str, seed: int) -> Any:
+        """The agent of a new session: a clone of the workspace's prototype (a shared workspace), else built."""
+        if not self._shared(workspace):
+            return self._build(workspace, agent_name, session_id, seed)
+        key = workspace.resolve()
+        spec = self._spec(agent_name)
+        return self._prototype(workspace, agent_name).clone(
+            seed, trigger=spec.trigger_factory(), keep_learned=lambda learned: self._keeps(session_id, key, learned))
 
     def _solve_pool(self) -> Any:
         """The process pool of the agents' background solves, or ``None`` (``solve_workers`` 0: threads)."""
@@ -363,10 +486,13 @@ class SessionPool:
         return frozenset(x.identifier for s in live for x in list(s.agent.learned) if x.identifier not in confirmed)
 
     def warm(self) -> str:
-        """Build one agent (and throw it away) so the first session does not wait for a policy; return its origin.
+        """Build the default agent's prototype (:meth:`_prototype`; with a per-session study one agent
+        on the base domain, thrown away) so the first session does not wait for a build or a policy;
+        return the origin of its policy.
 
         A policy the agent took from the shipped ones is also written to the workspace's policy cache,
-        which later agents read faster than the shipped (compressed) file.
+        which later agents read faster than the shipped (compressed) file; the prototype is then built
+        again from the cache, whose arrays are read-only (its sessions share them).
         """
         config = self.study
         workspace = self.workspace
@@ -374,20 +500,29 @@ class SessionPool:
             from dialog.web.study import base_workspace
 
             workspace = base_workspace(self.workspace)
-        agent = self._build(workspace, self.default_agent, "warm-up", self._seed)
+        if self._shared(workspace):  # the prototype the sessions are cloned from
+            agent = self._prototype(workspace, self.default_agent)
+        else:
+            agent = self._build(workspace, self.default_agent, "warm-up", self._seed)
         solver = self._solve_pool()
         if solver is not None:  # start the solve workers now, not when the first name is learned
             solver.submit(os.getpid)
         from dialog.pomdp.cache import store_policy
 
         manager = agent.manager
+        cached = False
         for origin, model, policy in ((agent.policy_origin, manager.dialog, manager.policy),
                                       (agent.knowledge_policy_origin, manager.knowledge, agent.knowledge_policy)):
             if origin == "shipped" and policy is not None:
                 try:
                     store_policy(model.pomdp, policy, workspace)
+                    cached = True
                 except (OSError, ValueError):  # a read-only workspace: later agents read the shipped file
                     pass
+        if cached and self._shared(workspace):
+            with self._guard:
+                self._prototypes.pop((workspace.resolve(), self.default_agent), None)
+            self._prototype(workspace, self.default_agent)
         return str(agent.policy_origin)
 
     # ----------------------------------------------------------------- participants
@@ -467,7 +602,7 @@ class SessionPool:
             if participant is None:
                 self.store.add_session(session_id, name)
             workspace = _session_workspace(self.workspace, self.study, session_id)
-            bot = self._build(workspace, name, session_id, seed)
+            bot = self._session_agent(workspace, name, session_id, seed)
             text = bot.start()
             action = bot.turns[-1].get("action") if bot.turns else None  # start() logged its move
             self.store.add_turn(session_id, 0, None, text, action)
@@ -545,6 +680,7 @@ class SessionPool:
             live.last_used = self._clock()
             from dialog.manager import Augment
 
+            confirmed_before = bool(agent.confirmed)
             if isinstance(agent.pending, Augment):
                 # the answer to "what is their name?" may learn it: a KB and lexicon write and a policy
                 # re-solve. Learners on one workspace go one at a time, so each solve has the processor
@@ -553,6 +689,9 @@ class SessionPool:
                     response = agent.respond(text)
             else:
                 response = agent.respond(text)
+            if agent.confirmed and (not confirmed_before or response.done) and self._shared(live.key):
+                # what the dialog kept is in the workspace now: every session opened after this reply sees it
+                self._refresh(live.key)
             live.turns += 1
             live.last_used = self._clock()
             reply = Reply(response.text, response.done, request_json(response.request), tuple(learned_json(response.learned)),
