@@ -212,3 +212,77 @@ def test_a_file_that_is_not_a_store_is_refused(tmp_path: Path) -> None:
         conn.execute("UPDATE meta SET value = '99' WHERE key = 'schema_version'")
     with pytest.raises(StoreError, match="schema version 99"):
         StudyStore(other)
+
+
+# --------------------------------------------------------------------------- writes under load
+
+
+def test_many_threads_writing_at_once_all_succeed(tmp_path: Path) -> None:
+    """Defect: under load (200 dialogs at once) a write could fail with SQLite's 'database is locked'
+    (an HTTP 500): each thread's connection waited in SQLite's busy loop, which polls, so the
+    luckiest waiters wrote again and again while one waited out the busy timeout. The writes of
+    one process now queue on a lock of their own. With a busy timeout of 1 ms, which any write
+    waiting in SQLite's loop would run out of at once, 24 threads each write a session, 40 turns
+    (reading the session after each) and the outcome; none fails, and every row is there:
+    24 sessions, 24 x 40 = 960 turns, each session's count 39 (the last turn's n)."""
+    store = StudyStore(tmp_path / "s.sqlite3", busy_seconds=0.001)
+    threads, turns = 24, 40
+    errors: list[str] = []
+    start = threading.Barrier(threads)
+
+    def write(k: int) -> None:
+        try:
+            start.wait()
+            store.add_session(f"s{k}", "dual-track")
+            for n in range(turns):
+                store.add_turn(f"s{k}", n, None if n == 0 else "bring coffee to bob", "How can I help you?", "reword")
+                assert store.session(f"s{k}")["turns"] == n
+            store.finish_session(f"s{k}", done=True, confirmed=True, request=REQUEST, learned=[], turns=turns - 1)
+        except Exception as exc:  # every failure is counted, whatever its kind
+            errors.append(f"{type(exc).__name__}: {exc}")
+
+    workers = [threading.Thread(target=write, args=(k,)) for k in range(threads)]
+    for w in workers:
+        w.start()
+    for w in workers:
+        w.join()
+    assert errors == []
+    sessions = store.sessions()
+    assert len(sessions) == threads and {s["turns"] for s in sessions} == {turns - 1}
+    assert all(s["done"] and s["confirmed"] for s in sessions)
+    assert len(store.export()["turns"]) == threads * turns
+    store.close()
+
+
+def test_a_write_waits_for_another_process_holding_the_lock(tmp_path: Path) -> None:
+    """Another process's write lock (a connection of its own holding BEGIN IMMEDIATE) is waited for
+    past SQLite's busy timeout: the store tries again with a growing pause, and the write lands
+    once the other commits."""
+    path = tmp_path / "s.sqlite3"
+    store = StudyStore(path, busy_seconds=0.01, patience=30.0)
+    other = sqlite3.connect(path, isolation_level=None, check_same_thread=False)
+    other.execute("BEGIN IMMEDIATE")
+    released = threading.Timer(0.4, lambda: other.execute("COMMIT"))
+    released.start()
+    store.add_session("s1", "dual-track")  # 40 busy timeouts' worth of waiting
+    released.join()
+    assert [s["id"] for s in store.sessions()] == ["s1"]
+    other.close()
+    store.close()
+
+
+def test_a_lock_held_past_the_patience_is_a_clear_error(tmp_path: Path) -> None:
+    """A write lock another process holds for longer than the store's patience: StoreBusy (the HTTP
+    layer's 503), saying so, and nothing is stored."""
+    from dialog.web.errors import StoreBusy
+
+    path = tmp_path / "s.sqlite3"
+    store = StudyStore(path, busy_seconds=0.01, patience=0.2)
+    other = sqlite3.connect(path, isolation_level=None)
+    other.execute("BEGIN IMMEDIATE")
+    with pytest.raises(StoreBusy, match="held the store's write lock for over 0.2 s"):
+        store.add_session("s1", "dual-track")
+    other.execute("COMMIT")
+    other.close()
+    assert store.sessions() == []
+    store.close()

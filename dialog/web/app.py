@@ -48,6 +48,7 @@ from dialog.web.errors import (
     InvalidRequest,
     SessionDone,
     StorageFull,
+    StoreBusy,
     StoreError,
     SurveyExists,
     TooManyOpens,
@@ -75,6 +76,7 @@ _STATUS: tuple[tuple[type[BaseException], int], ...] = (
     (TooManyOpens, 429),
     (StorageFull, 507),
     (InvalidRequest, 422),
+    (StoreBusy, 503),
     (StoreError, 422),
 )
 

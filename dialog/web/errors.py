@@ -3,7 +3,7 @@
 Every error derives from :class:`WebError` (itself a :class:`dialog.errors.DialogError`) and
 from the builtin that fits it, so callers can catch either. The HTTP layer maps them to
 status codes: an unknown session is a 404, a session or survey in the wrong state a 409, too
-many live sessions a 503, a full disk a 507, a client opening too many a 429.
+many live sessions (or a store another process holds too long) a 503, a full disk a 507, a client opening too many a 429.
 """
 
 from __future__ import annotations
@@ -17,6 +17,7 @@ __all__ = [
     "SessionDone",
     "SessionExists",
     "StorageFull",
+    "StoreBusy",
     "StoreError",
     "SurveyExists",
     "TooManyOpens",
@@ -34,6 +35,10 @@ class WebError(DialogError):
 
 class StoreError(WebError, RuntimeError):
     """The study store cannot do what was asked (a closed store, a value of the wrong type)."""
+
+
+class StoreBusy(StoreError):
+    """Another process held the study store's write lock for longer than the store waits (a 503)."""
 
 
 class UnknownSession(WebError, LookupError):

@@ -10,11 +10,16 @@
                          "item": "coffee", "recipient": "nate"}, learned=[], turns=4)
     store.add_survey("s1", 4, 3, 0, 4)
 
-The file is in write-ahead-log mode (readers never wait for a writer), with foreign keys on
-and a 10 s busy timeout; each write is one ``BEGIN IMMEDIATE`` transaction, so a write is
-all there or not at all and concurrent writers queue instead of failing. Every method is
-thread-safe: each thread has its own connection. Rows come back as plain dicts with the
-tables' column names, JSON columns decoded.
+The file is in write-ahead-log mode (readers never wait for a writer), with foreign keys on;
+each write is one ``BEGIN IMMEDIATE`` transaction, so a write is all there or not at all. Every
+method is thread-safe. The writes of one process go one at a time through one connection, in
+the order they arrive (a lock of this process): a thread never waits in SQLite's busy loop,
+which polls and lets the luckiest of many waiters through, so under load one could wait out
+the busy timeout and fail while others wrote. Another process writing the same file (a
+command of ``ccgdialog study``) is waited for: SQLite's busy timeout, then further tries with
+a growing pause, up to :data:`WRITE_PATIENCE` seconds (then :class:`~dialog.web.errors.StoreBusy`).
+Reads use a connection per thread. Rows come back as plain dicts with the tables' column
+names, JSON columns decoded.
 
 The tables (``schema_version`` 1)::
 
@@ -34,6 +39,7 @@ import json
 import os
 import sqlite3
 import threading
+import time
 from collections.abc import Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from pathlib import Path
@@ -43,19 +49,24 @@ from dialog.web.errors import (
     ParticipantExists,
     SessionExists,
     StorageFull,
+    StoreBusy,
     StoreError,
     SurveyExists,
     UnknownParticipant,
     UnknownSession,
 )
 
-__all__ = ["SCHEMA_VERSION", "STORE_FILE", "StudyStore", "storage_full", "utc_now"]
+__all__ = ["SCHEMA_VERSION", "STORE_FILE", "StudyStore", "WRITE_PATIENCE", "storage_full", "utc_now"]
 
 #: The version of the tables below, kept in ``meta``; a store of another version is refused.
 SCHEMA_VERSION = 1
 
 #: Where a workspace keeps its store.
 STORE_FILE = Path("study") / "study.sqlite3"
+
+#: How long a write waits for another process's write lock in all, in seconds (SQLite's busy
+#: timeout per try, and a growing pause between tries).
+WRITE_PATIENCE = 120.0
 
 #: The answers of a survey question: 0 = strongly disagree .. 4 = strongly agree.
 _SCALE = range(0, 5)
@@ -123,6 +134,14 @@ def utc_now() -> str:
     return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="microseconds")
 
 
+def _busy(exc: sqlite3.OperationalError) -> bool:
+    """Whether ``exc`` says another connection holds the lock (``SQLITE_BUSY`` / ``SQLITE_LOCKED``)."""
+    code = getattr(exc, "sqlite_errorcode", None)
+    if code is not None:
+        return code & 0xFF in (sqlite3.SQLITE_BUSY, sqlite3.SQLITE_LOCKED)
+    return "locked" in str(exc) or "busy" in str(exc)
+
+
 def _row(cursor: sqlite3.Cursor, values: tuple[Any, ...]) -> dict[str, Any]:
     row: dict[str, Any] = {}
     for (name, *_), value in zip(cursor.description, values):
@@ -154,17 +173,24 @@ class StudyStore:
 
     Args:
         path: the database file; its folder is created if missing.
+        busy_seconds: SQLite's busy timeout: how long one try of a write waits for another
+            process's write lock (the writes of this process never wait there).
+        patience: how long a write waits for another process in all (default :data:`WRITE_PATIENCE`).
 
     Raises:
         StoreError: the file is not a store of this schema version (or not SQLite at all).
     """
 
-    def __init__(self, path: str | os.PathLike[str]) -> None:
+    def __init__(self, path: str | os.PathLike[str], *, busy_seconds: float = 10.0, patience: float = WRITE_PATIENCE) -> None:
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._busy_seconds = float(busy_seconds)
+        self._patience = float(patience)
         self._local = threading.local()
         self._connections: list[sqlite3.Connection] = []
         self._guard = threading.Lock()
+        self._writing = threading.Lock()  # one write of this process at a time, on self._writer
+        self._writer: sqlite3.Connection | None = None
         self._closed = False
         try:
             with self._write() as conn:
@@ -194,28 +220,71 @@ class StudyStore:
 
     # ----------------------------------------------------------------- connections
 
+    def _connect(self) -> sqlite3.Connection:
+        """A new connection to the file (kept, so :meth:`close` closes it)."""
+        # Autocommit mode: transactions are opened explicitly (BEGIN IMMEDIATE) by _write.
+        conn = sqlite3.connect(self.path, timeout=self._busy_seconds, isolation_level=None, check_same_thread=False)
+        conn.execute("PRAGMA journal_mode=WAL")
+        conn.execute("PRAGMA foreign_keys=ON")
+        conn.execute(f"PRAGMA busy_timeout={int(1000 * self._busy_seconds)}")
+        conn.execute("PRAGMA synchronous=NORMAL")  # durable at every checkpoint; WAL keeps it consistent
+        with self._guard:
+            self._connections.append(conn)
+        return conn
+
     def _connection(self) -> sqlite3.Connection:
+        """This thread's connection, for reads."""
         if self._closed:
             raise StoreError(f"{self.path}: the store is closed")
         conn = getattr(self._local, "conn", None)
         if conn is None:
-            # Autocommit mode: transactions are opened explicitly (BEGIN IMMEDIATE) by _write.
-            conn = sqlite3.connect(self.path, timeout=10.0, isolation_level=None, check_same_thread=False)
-            conn.execute("PRAGMA journal_mode=WAL")
-            conn.execute("PRAGMA foreign_keys=ON")
-            conn.execute("PRAGMA busy_timeout=10000")
-            conn.execute("PRAGMA synchronous=NORMAL")  # durable at every checkpoint; WAL keeps it consistent
-            self._local.conn = conn
-            with self._guard:
-                self._connections.append(conn)
+            conn = self._local.conn = self._connect()
         return conn
+
+    def _write_connection(self) -> sqlite3.Connection:
+        """The connection of this process's writes (call with ``_writing`` held)."""
+        if self._closed:
+            raise StoreError(f"{self.path}: the store is closed")
+        if self._writer is None:
+            self._writer = self._connect()
+        return self._writer
+
+    def _begin(self, conn: sqlite3.Connection) -> None:
+        """``BEGIN IMMEDIATE``, tried again with a growing pause while another process holds the
+        write lock, for :attr:`_patience` seconds in all.
+
+        Raises:
+            StoreBusy: the lock was still held at the end.
+        """
+        deadline = time.monotonic() + self._patience
+        pause = 0.05
+        while True:
+            try:
+                conn.execute("BEGIN IMMEDIATE")
+                return
+            except sqlite3.OperationalError as exc:
+                if not _busy(exc):
+                    raise
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    raise StoreBusy(f"{self.path}: another process has held the store's write lock for over "
+                                    f"{self._patience:g} s; nothing was stored, please try again") from None
+                time.sleep(min(pause, left))
+                pause = min(2 * pause, 2.0)
 
     @contextmanager
     def _write(self) -> Iterator[sqlite3.Connection]:
-        """One write transaction: taken at once (``IMMEDIATE``), committed whole or rolled back."""
-        conn = self._connection()
+        """One write transaction: taken at once (``IMMEDIATE``), committed whole or rolled back; the
+        writes of this process one at a time (see the module docstring)."""
+        with self._writing:
+            with self._write_transaction() as conn:
+                yield conn
+
+    @contextmanager
+    def _write_transaction(self) -> Iterator[sqlite3.Connection]:
+        conn = self._write_connection()
         try:
-            conn.execute("BEGIN IMMEDIATE")
+            self._begin(conn)
             try:
                 yield conn
             except BaseException:
@@ -246,10 +315,11 @@ class StudyStore:
         Raises:
             StoreError: the store is closed.
         """
-        try:
-            self._connection().execute("PRAGMA wal_checkpoint(TRUNCATE)").fetchall()
-        except sqlite3.OperationalError:  # busy readers: SQLite checkpoints what it can, later
-            pass
+        with self._writing:  # not beside a write of this process
+            try:
+                self._write_connection().execute("PRAGMA wal_checkpoint(TRUNCATE)").fetchall()
+            except sqlite3.OperationalError:  # busy readers: SQLite checkpoints what it can, later
+                pass
 
     def backup(self, target: str | os.PathLike[str]) -> Path:
         """A consistent copy of the store in ``target`` (SQLite's online backup: the tables as one
@@ -286,9 +356,10 @@ class StudyStore:
                 self.checkpoint()
             except (StoreError, sqlite3.Error):
                 pass
-        with self._guard:
+        with self._writing, self._guard:
             self._closed = True
             connections, self._connections = self._connections, []
+            self._writer = None
         for conn in connections:
             try:
                 conn.close()
