@@ -24,6 +24,7 @@ Usage::
     python benchmarks/bench_serve.py --participants 20 --turns 6   # a busy machine
     python benchmarks/bench_serve.py --think 5                   # people who read and type
     python benchmarks/bench_serve.py --participants 20 --learner-share 0.25 --json
+    python benchmarks/bench_serve.py --participants 200 --solve-workers 0 --server-log serve.log
 """
 
 from __future__ import annotations
@@ -101,18 +102,23 @@ def _rss_mb(pid: int) -> float:
     return float("nan")
 
 
-def _start_server(workspace: Path, sessions: int, solve_workers: int = 1) -> tuple[subprocess.Popen[str], int]:
+def _start_server(workspace: Path, sessions: int, solve_workers: int = 1,
+                  log: Path | None = None) -> tuple[subprocess.Popen[str], int]:
     # every participant comes from this one address: the per-client limits are set out of the way
     command = [sys.executable, "-m", "dialog.cli", "serve", "--workspace", str(workspace), "--port", "0",
                "--max-sessions", str(max(200, 2 * sessions)), "--admin-token", "bench",
                "--opens-per-minute", str(10 * sessions + 100), "--max-sessions-per-client", str(2 * sessions + 10),
                "--solve-workers", str(solve_workers)]
-    server = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # the server's log goes to --server-log (appended), else nowhere: a pipe nobody reads could fill and stop it
+    errors: Any = open(log, "a", encoding="utf-8") if log is not None else subprocess.DEVNULL
+    server = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=errors, text=True)
+    if log is not None:
+        errors.close()  # the server has its own copy
     assert server.stdout is not None
     first = server.stdout.readline()
     if not first.startswith("serving"):
         server.kill()
-        raise SystemExit(f"the server did not start: {first!r} {server.stderr.read() if server.stderr else ''}")
+        raise SystemExit(f"the server did not start: {first!r} (its log: --server-log)")
     port = int(first.split("127.0.0.1:")[1].split("/")[0])
     return server, port
 
@@ -218,11 +224,12 @@ def _in_process(sessions: int, turns: int, learners: int) -> dict[str, float]:
     return _percentiles(latencies)
 
 
-def _run(participants: int, turns: int, learners: int, think: float, solve_workers: int = 1) -> dict[str, Any]:
+def _run(participants: int, turns: int, learners: int, think: float, solve_workers: int = 1,
+         log: Path | None = None) -> dict[str, Any]:
     """One fresh server and workspace, ``participants`` dialogs at once; the served measurements."""
     with tempfile.TemporaryDirectory() as tmp:
         workspace = Path(tmp) / "w"
-        server, port = _start_server(workspace, participants, solve_workers)
+        server, port = _start_server(workspace, participants, solve_workers, log)
         try:
             idle_health = _health(port)
             served = _served(port, participants, turns, learners, think, pid=server.pid)
@@ -252,6 +259,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--solve-workers", type=int, default=1,
                         help="the server's --solve-workers: processes for the learners' re-solves (default 1; "
                              "0: a thread of the server)")
+    parser.add_argument("--server-log", type=Path, default=None,
+                        help="append the server's log (its stderr: tracebacks of any HTTP 500) to this file")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     args = parser.parse_args(argv)
     try:
@@ -268,7 +277,7 @@ def main(argv: list[str] | None = None) -> int:
     for n in counts:
         learners = round(args.learner_share * n)
         print(f"bench_serve: {n} participants ({learners} learners) ...", file=sys.stderr, flush=True)
-        runs.append(_run(n, args.turns, learners, args.think, args.solve_workers))
+        runs.append(_run(n, args.turns, learners, args.think, args.solve_workers, args.server_log))
     peer = _in_process(args.peer_sessions, args.turns, min(round(args.learner_share * args.peer_sessions), args.peer_sessions))
     for run in runs:
         run["ratio_served_to_in_process_p50"] = run["served_turn"]["p50"] / peer["p50"] if peer["p50"] > 0 else float("nan")

@@ -2,8 +2,8 @@
 
     ccgdialog serve --workspace W [--host 127.0.0.1] [--port 8000] [--admin-token T] [--allow-host NAME]
 
-It binds 127.0.0.1 unless told otherwise, builds one agent first so the first person does not
-wait for a policy, prints the URL and the admin token (given, from ``$CCGDIALOG_ADMIN_TOKEN``,
+It binds 127.0.0.1 unless told otherwise, builds the domain's prototype agent first (every
+session's agent is a clone of it, so nobody waits for a build or a policy), prints the URL and the admin token (given, from ``$CCGDIALOG_ADMIN_TOKEN``,
 or made up at random) and serves until interrupted. With ``--port 0`` the system picks a free
 port; the printed URL says which. It answers only requests that name it (``Host`` 127.0.0.1,
 localhost, [::1], ``--host`` or ``--allow-host``), so a web page elsewhere cannot drive it through

@@ -18,6 +18,19 @@ workspace locks, an agent that meets a name another dialog added meanwhile takes
 over instead of failing, and a dialog that ends unconfirmed removes what it learned only when
 no other dialog confirmed it or still uses it.
 
+Opening a session on a shared workspace builds no agent: the pool keeps one never-started agent
+per workspace and agent name, the prototype (built at the service's start by :meth:`SessionPool.warm`,
+or by the first open of that agent), and a session's agent is its :meth:`~dialog.agent.Agent.clone`:
+its own beliefs, history and journal over the prototype's KB snapshot, grammar, models and
+policy (about a millisecond, where a build takes tens). So an open waits for no build, no solve
+and no other session. The prototype is built again in the turn that confirms a dialog, before
+that reply is sent, so a session opened after it knows every name confirmed before it opened;
+it never knows a name that is unconfirmed (the prototype hides those like any agent,
+:attr:`dialog.agent.Agent.hidden`). When the workspace's files change otherwise (an operator's
+``kb add``, a dialog learning a name), the next open starts a rebuild in the background and is
+itself a clone of the prototype as it was. A per-session study's sessions each build an agent on
+their own copy.
+
 Concurrency: the pool is thread-safe. Turns of one session run one at a time (a lock per
 session); different sessions run in parallel. Agents for one workspace are built one at a time,
 so a policy that is not cached yet is solved once while the other builders wait for it and
