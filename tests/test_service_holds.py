@@ -149,8 +149,8 @@ def test_sqlite_full_is_storage_full_and_rolls_back(tmp_path: Path, monkeypatch:
     """Defect: a full disk gave HTTP 500. SQLite's "database or disk is full" in a store write is
     :class:`StorageFull` (an ``OSError``), and the transaction is rolled back: nothing half-written."""
     store = StudyStore(tmp_path / "s.sqlite3")
-    real = store._connection()
-    monkeypatch.setattr(store, "_connection", lambda: _FullConnection(real))
+    real = store._write_connection()  # the connection of the store's writes
+    monkeypatch.setattr(store, "_write_connection", lambda: _FullConnection(real))
     with pytest.raises(StorageFull, match="disk is full"):
         store.add_session("s1", "dual-track")
     assert not real.in_transaction

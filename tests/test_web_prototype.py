@@ -74,13 +74,15 @@ def _to_the_end(pool: SessionPool, session: str, action: str, person: ScriptedPe
 
 
 def _counting_builds(pool: SessionPool, monkeypatch: pytest.MonkeyPatch) -> list[str]:
-    """The agent names the pool builds from now on (prototypes and per-session agents alike)."""
+    """The agents the pool builds from now on in this thread (not in its background rebuilds)."""
     built: list[str] = []
     real = pool._build_agent
+    here = threading.current_thread()
 
-    def counted(workspace: Path, agent_name: str, session_id: str | None, seed: int) -> Any:
-        built.append(agent_name)
-        return real(workspace, agent_name, session_id, seed)
+    def counted(workspace: Path, agent_name: str, session_id: str | None, seed: int, recovered: Any = None) -> Any:
+        if threading.current_thread() is here:
+            built.append(agent_name)
+        return real(workspace, agent_name, session_id, seed, recovered)
 
     monkeypatch.setattr(pool, "_build_agent", counted)
     return built
@@ -90,12 +92,13 @@ def test_a_session_knows_exactly_the_names_confirmed_before_it_opened(pool: Sess
     """A learns Nate and has not confirmed: B, opened then, does not know Nate. A confirms: C, opened
     after A's last reply, knows Nate. D learns Priya and has not confirmed: E, opened then, knows Nate
     and not Priya. None of the opens built an agent (each is a clone); the one rebuild was in A's
-    confirming turn."""
+    confirming turn (background rebuilds aside)."""
     built = _counting_builds(pool, monkeypatch)
     nate, priya = ScriptedPerson("delivery", "coffee", "Nate"), ScriptedPerson("delivery", "coffee", "Priya")
     a, a_action = _learn(pool, nate)
     assert _knows(_agent(pool, a), "nate")  # the learner itself knows him
     b = pool.open().session
+    assert built == []  # B is a clone
     assert not _knows(_agent(pool, b), "nate")
     assert "nate" in {e.identifier for e in KnowledgeBase(pool.workspace).entities("recipient")}  # though in the KB file
     opens_before = list(built)
@@ -109,6 +112,7 @@ def test_a_session_knows_exactly_the_names_confirmed_before_it_opened(pool: Sess
 
     d, _ = _learn(pool, priya)
     e = pool.open().session
+    assert built == rebuilt
     assert _knows(_agent(pool, e), "nate") and not _knows(_agent(pool, e), "priya")
     assert _knows(_agent(pool, d), "priya")
 
@@ -121,10 +125,10 @@ def test_an_open_returns_while_a_prototype_rebuild_is_blocked(pool: SessionPool,
     release, entered = threading.Event(), threading.Event()
     real = pool._build_agent
 
-    def slow(workspace: Path, agent_name: str, session_id: str | None, seed: int) -> Any:
+    def slow(workspace: Path, agent_name: str, session_id: str | None, seed: int, recovered: Any = None) -> Any:
         entered.set()
         assert release.wait(120), "the test never let the build go"
-        return real(workspace, agent_name, session_id, seed)
+        return real(workspace, agent_name, session_id, seed, recovered)
 
     monkeypatch.setattr(pool, "_build_agent", slow)
     KnowledgeBase(pool.workspace).add_entity("recipient", "Quentin")

@@ -305,7 +305,7 @@ class SessionPool:
         # is cloned from: (generation it covers, files' stamp when built, agent); see _prototype.
         self._prototypes: dict[tuple[Path, str], tuple[int, Any, Any]] = {}
         self._generation: dict[Path, int] = {}  # confirmed dialogs so far, per workspace
-        self._refreshing: set[Path] = set()  # workspaces with a background rebuild under way
+        self._refreshing: set[Any] = set()  # workspaces with a background rebuild (or recovery) under way
         self._learners: dict[Path, threading.Lock] = {}
         self._confirmed: dict[Path, set[str]] = {}
         self._param_cache: dict[str, Any] = {}
@@ -369,9 +369,10 @@ class SessionPool:
         with builder:
             return self._build_agent(workspace, agent_name, session_id, seed)
 
-    def _build_agent(self, workspace: Path, agent_name: str, session_id: str | None, seed: int) -> Any:
+    def _build_agent(self, workspace: Path, agent_name: str, session_id: str | None, seed: int,
+                     recovered: Any = None) -> Any:
         """An agent on ``workspace`` (call with the workspace's builder lock held); ``session_id`` ``None``:
-        a prototype, whose clones get their own ``keep_learned``."""
+        a prototype, whose clones get their own ``keep_learned``; ``recovered`` as for the agent."""
         from dialog.agent import Agent
 
         spec = self._spec(agent_name)
@@ -379,7 +380,7 @@ class SessionPool:
         keep = None if session_id is None else (lambda learned: self._keeps(session_id, key, learned))
         return Agent(
             workspace, seed=seed, params=self._agent_params(spec, workspace), trigger=spec.trigger_factory(),
-            keep_learned=keep, solve_pool=self._solve_pool(),
+            keep_learned=keep, solve_pool=self._solve_pool(), recovered=recovered,
         )
 
     def _shared(self, workspace: Path) -> bool:
@@ -405,9 +406,10 @@ class SessionPool:
             self._refresh_later(workspace)
         return held[2]
 
-    def _rebuild(self, workspace: Path, agent_name: str, wanted: int) -> Any:
+    def _rebuild(self, workspace: Path, agent_name: str, wanted: int, recovered: Any = None) -> Any:
         """The prototype of ``agent_name`` on ``workspace``, built now unless the one held was built
-        after the ``wanted``-th confirmed dialog (its generation); one build at a time per workspace."""
+        after the ``wanted``-th confirmed dialog (its generation); one build at a time per workspace.
+        ``recovered``: as for :class:`dialog.agent.Agent` (``None``: the build recovers the workspace)."""
         key = workspace.resolve()
         with self._guard:
             builder = self._builders.setdefault(key, threading.Lock())
@@ -417,7 +419,7 @@ class SessionPool:
                 if held is not None and held[0] >= wanted:
                     return held[2]
                 generation = self._generation.get(key, 0)  # every confirmed dialog counted so far is on disk
-            agent = self._build_agent(workspace, agent_name, None, self._seed)
+            agent = self._build_agent(workspace, agent_name, None, self._seed, recovered)
             stamp = _stamp(key)  # after the build: what it wrote itself (a word for a new entity) is no change
             with self._guard:
                 held = self._prototypes.get((key, agent_name))
@@ -428,12 +430,50 @@ class SessionPool:
     def _refresh(self, key: Path) -> None:
         """A dialog on workspace ``key`` ended confirmed (or confirmed its request): rebuild the
         workspace's prototypes now, so every session opened from here on sees what it kept. Dialogs
-        confirmed at the same time share one rebuild."""
+        confirmed at the same time share one rebuild. Never raises: a prototype that cannot be rebuilt
+        now is dropped (the next open of its agent builds one).
+
+        The rebuild skips the recovery of dialogs that died in another process (it takes the
+        lexicon's lock, which the other confirmed dialogs' word learning holds under load); the
+        recovery follows in the background (:meth:`_recover_later`)."""
+        from grammars import Recovery
+
         with self._guard:
             wanted = self._generation[key] = self._generation.get(key, 0) + 1
             names = sorted(name for k, name in self._prototypes if k == key)
         for name in names:
-            self._rebuild(key, name, wanted)
+            try:
+                self._rebuild(key, name, wanted, recovered=Recovery())
+            except Exception:  # the dialog's reply stands; no session may read the stale prototype
+                with self._guard:
+                    held = self._prototypes.get((key, name))
+                    if held is not None and held[0] < wanted:
+                        del self._prototypes[(key, name)]
+        self._recover_later(key)
+
+    def _recover_later(self, key: Path) -> None:
+        """In a background thread: take back what dialogs that died in another process left unconfirmed
+        in workspace ``key`` (:func:`grammars.recover_workspace`), and rebuild the prototypes if that
+        took anything back."""
+        with self._guard:
+            if ("recover", key) in self._refreshing or self._closed:
+                return
+            self._refreshing.add(("recover", key))
+
+        def run() -> None:
+            from grammars import recover_workspace
+
+            try:
+                undone = recover_workspace(key).undone
+            except Exception:  # a lock held long: the next recovery (the next confirmed dialog's) tries again
+                undone = ()
+            finally:
+                with self._guard:
+                    self._refreshing.discard(("recover", key))
+            if undone:
+                self._refresh_later(key)
+
+        threading.Thread(target=run, name="ccgdialog-prototype-recovery", daemon=True).start()
 
     def _refresh_later(self, workspace: Path) -> None:
         """Rebuild the prototypes of ``workspace`` in a background thread (one at a time per workspace)."""
@@ -702,15 +742,18 @@ class SessionPool:
                     response = agent.respond(text)
             else:
                 response = agent.respond(text)
-            if agent.confirmed and (not confirmed_before or response.done) and self._shared(live.key):
-                # what the dialog kept is in the workspace now: every session opened after this reply sees it
-                self._refresh(live.key)
+            # what a confirmed dialog kept is in the workspace now: every session opened after this reply sees it
+            kept = agent.confirmed and (not confirmed_before or response.done) and self._shared(live.key)
             live.turns += 1
             live.last_used = self._clock()
             reply = Reply(response.text, response.done, request_json(response.request), tuple(learned_json(response.learned)),
                           bool(response.confirmed), response.action)
             live.unsaved = (text, reply, False)
-            self._save_unsaved(live)
+            try:
+                self._save_unsaved(live)
+            finally:
+                if kept:
+                    self._refresh(live.key)
             return reply
 
     def _save_unsaved(self, live: _Live) -> tuple[str, Reply, bool] | None:
