@@ -631,8 +631,10 @@ class Agent:
         twin._keep_learned = keep_learned
         twin.background = None
         twin.speaker = None if speaker is None else twin._person(speaker)
-        stamp = _dt.datetime.now(_dt.timezone.utc).strftime("%Y%m%dT%H%M%S%fZ")
-        twin.transcript_path = self.workspace / "transcripts" / f"{stamp}-seed{seed}.jsonl" if self.params.transcript else None
+        twin.transcript_path = None
+        if self.params.transcript:
+            stamp = _dt.datetime.now(_dt.timezone.utc).strftime("%Y%m%dT%H%M%S%fZ")
+            twin.transcript_path = self.workspace / "transcripts" / f"{stamp}-seed{seed}.jsonl"
         return twin
 
     def _own_kb(self) -> None:

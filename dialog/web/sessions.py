@@ -206,6 +206,9 @@ class _Live:
         self.client: str | None = None
 
 
+#: An open looks whether the workspace's files changed (:func:`_stamp`) at most this often, in seconds.
+_STAMP_SECONDS = 0.25
+
 #: The folders of a workspace whose files an agent reads (KB, lexicon, the journal of unconfirmed names).
 _READ_FOLDERS = ("kb", "lexicon", ".journal")
 
@@ -305,6 +308,8 @@ class SessionPool:
         # is cloned from: (generation it covers, files' stamp when built, agent); see _prototype.
         self._prototypes: dict[tuple[Path, str], tuple[int, Any, Any]] = {}
         self._generation: dict[Path, int] = {}  # confirmed dialogs so far, per workspace
+        self._stamped: dict[Path, float] = {}  # when an open last looked at the workspace's files
+        self._expired_at: float | None = None  # when an open last looked for idle dialogs (the pool's clock)
         self._refreshing: set[Any] = set()  # workspaces with a background rebuild (or recovery) under way
         self._learners: dict[Path, threading.Lock] = {}
         self._confirmed: dict[Path, set[str]] = {}
@@ -383,10 +388,14 @@ class SessionPool:
             keep_learned=keep, solve_pool=self._solve_pool(), recovered=recovered,
         )
 
+    def _key(self, workspace: Path) -> Path:
+        """``workspace`` resolved (the pool's own workspace without a system call)."""
+        return self._root if workspace is self.workspace or workspace == self.workspace else workspace.resolve()
+
     def _shared(self, workspace: Path) -> bool:
         """Whether sessions on ``workspace`` are cloned from a prototype: every session of a shared
         workspace (a per-session study's copies are built one by one)."""
-        return workspace.resolve() == self._root
+        return self._key(workspace) == self._root
 
     def _prototype(self, workspace: Path, agent_name: str) -> Any:
         """The never-started agent of ``agent_name`` on ``workspace`` that sessions are cloned from.
@@ -397,12 +406,16 @@ class SessionPool:
         dialog learning a name), a rebuild starts in the background and this one is returned: the
         open does not wait for it. A name a dialog confirmed is in the prototype before that
         dialog's last reply is sent, so a session opened after that reply sees it."""
-        key = workspace.resolve()
+        key = self._key(workspace)
+        now = time.monotonic()
         with self._guard:
             held = self._prototypes.get((key, agent_name))
+            look = now - self._stamped.get(key, -1.0) >= _STAMP_SECONDS
+            if look:
+                self._stamped[key] = now
         if held is None:
             return self._rebuild(workspace, agent_name, 0)
-        if held[1] != _stamp(key):
+        if look and held[1] != _stamp(key):
             self._refresh_later(workspace)
         return held[2]
 
@@ -503,7 +516,7 @@ class SessionPool:
         """The agent of a new session: a clone of the workspace's prototype (a shared workspace), else built."""
         if not self._shared(workspace):
             return self._build(workspace, agent_name, session_id, seed)
-        key = workspace.resolve()
+        key = self._root
         spec = self._spec(agent_name)
         return self._prototype(workspace, agent_name).clone(
             seed, trigger=spec.trigger_factory(), keep_learned=lambda learned: self._keeps(session_id, key, learned))
@@ -627,7 +640,10 @@ class SessionPool:
             raise InvalidRequest("a participant's dialogs use the agent of their assignment; leave 'agent' out")
         if agent is not None:
             self._spec(agent)
-        self.expire()
+        now = self._clock()
+        if self._expired_at is None or now - self._expired_at >= min(1.0, self.limits.idle_seconds / 4):  # the sweep does the rest
+            self._expired_at = now
+            self.expire()
         session_id = secrets.token_urlsafe(16)
         with self._guard:
             if self._closed:
@@ -672,7 +688,7 @@ class SessionPool:
             if isinstance(exc, OSError) and not isinstance(exc, StorageFull) and storage_full(exc):
                 raise StorageFull("the server's disk is full: no dialog can start now; please try again in a few minutes") from None
             raise
-        live = _Live(session_id, bot, name, workspace.resolve(), participant, trial)
+        live = _Live(session_id, bot, name, self._key(workspace), participant, trial)
         live.last_used = self._clock()
         live.client = client
         with self._guard:
