@@ -23,12 +23,14 @@ per workspace and agent name, the prototype (built at the service's start by :me
 or by the first open of that agent), and a session's agent is its :meth:`~dialog.agent.Agent.clone`:
 its own beliefs, history and journal over the prototype's KB snapshot, grammar, models and
 policy (about a millisecond, where a build takes tens). So an open waits for no build, no solve
-and no other session. The prototype is built again in the turn that confirms a dialog, before
-that reply is sent, so a session opened after it knows every name confirmed before it opened;
+and no other session. The prototype is built again in the turn that confirms a dialog that
+learned a name, before that reply is sent, so a session opened after it knows every name
+confirmed before it opened;
 it never knows a name that is unconfirmed (the prototype hides those like any agent,
 :attr:`dialog.agent.Agent.hidden`). When the workspace's files change otherwise (an operator's
-``kb add``, a dialog learning a name), the next open starts a rebuild in the background and is
-itself a clone of the prototype as it was. A per-session study's sessions each build an agent on
+``kb add``, a dialog learning a name, the words a confirmed dialog learned), the next open
+starts a rebuild in the background (at most one every two seconds) and is itself a clone of the
+prototype as it was. A per-session study's sessions each build an agent on
 their own copy.
 
 Concurrency: the pool is thread-safe. Turns of one session run one at a time (a lock per
@@ -209,6 +211,9 @@ class _Live:
 #: An open looks whether the workspace's files changed (:func:`_stamp`) at most this often, in seconds.
 _STAMP_SECONDS = 0.25
 
+#: Background rebuilds of a workspace's prototypes start at most this often, in seconds.
+_REBUILD_SECONDS = 2.0
+
 #: The folders of a workspace whose files an agent reads (KB, lexicon, the journal of unconfirmed names).
 _READ_FOLDERS = ("kb", "lexicon", ".journal")
 
@@ -308,6 +313,7 @@ class SessionPool:
         # is cloned from: (generation it covers, files' stamp when built, agent); see _prototype.
         self._prototypes: dict[tuple[Path, str], tuple[int, Any, Any]] = {}
         self._generation: dict[Path, int] = {}  # confirmed dialogs so far, per workspace
+        self._rebuilt_at: dict[Path, float] = {}  # when a background rebuild last started
         self._stamped: dict[Path, float] = {}  # when an open last looked at the workspace's files
         self._expired_at: float | None = None  # when an open last looked for idle dialogs (the pool's clock)
         self._refreshing: set[Any] = set()  # workspaces with a background rebuild (or recovery) under way
@@ -441,8 +447,9 @@ class SessionPool:
             return agent
 
     def _refresh(self, key: Path) -> None:
-        """A dialog on workspace ``key`` ended confirmed (or confirmed its request): rebuild the
-        workspace's prototypes now, so every session opened from here on sees what it kept. Dialogs
+        """A dialog on workspace ``key`` that learned a name (or a word for a known thing) confirmed
+        its request: rebuild the workspace's prototypes now, so every session opened from here on
+        knows what it kept. Dialogs
         confirmed at the same time share one rebuild. Never raises: a prototype that cannot be rebuilt
         now is dropped (the next open of its agent builds one).
 
@@ -489,18 +496,22 @@ class SessionPool:
         threading.Thread(target=run, name="ccgdialog-prototype-recovery", daemon=True).start()
 
     def _refresh_later(self, workspace: Path) -> None:
-        """Rebuild the prototypes of ``workspace`` in a background thread (one at a time per workspace)."""
+        """Rebuild the prototypes of ``workspace`` in a background thread (one at a time per workspace,
+        at most one start every :data:`_REBUILD_SECONDS`: a busy service learns words at every
+        confirmed dialog, and a later open starts the next rebuild)."""
         key = workspace.resolve()
+        now = time.monotonic()
         with self._guard:
-            if key in self._refreshing or self._closed:
+            if key in self._refreshing or self._closed or now - self._rebuilt_at.get(key, -1e9) < _REBUILD_SECONDS:
                 return
             self._refreshing.add(key)
+            self._rebuilt_at[key] = now
             wanted = self._generation.get(key, 0) + 1
             names = sorted(name for k, name in self._prototypes if k == key)
 
         def run() -> None:
             try:
-                with self._guard:  # a rebuild, not a confirmed dialog: the generation stays
+                with self._guard:  # counted as a change, so the prototypes held now are not new enough
                     self._generation[key] = max(self._generation.get(key, 0), wanted)
                 for name in names:
                     self._rebuild(workspace, name, wanted)
@@ -758,8 +769,11 @@ class SessionPool:
                     response = agent.respond(text)
             else:
                 response = agent.respond(text)
-            # what a confirmed dialog kept is in the workspace now: every session opened after this reply sees it
-            kept = agent.confirmed and (not confirmed_before or response.done) and self._shared(live.key)
+            # a name a confirmed dialog kept is in the workspace now: every session opened after this reply
+            # knows it (the words it learned are written too; the next open sees the files changed and
+            # starts a rebuild in the background)
+            kept = (agent.confirmed and (not confirmed_before or response.done) and bool(agent.learned or agent.aliases)
+                    and self._shared(live.key))
             live.turns += 1
             live.last_used = self._clock()
             reply = Reply(response.text, response.done, request_json(response.request), tuple(learned_json(response.learned)),
