@@ -58,6 +58,7 @@ from dialog.web.errors import (
     SessionDone,
     SpeechOff,
     StorageFull,
+    StoreBusy,
     StoreError,
     SurveyExists,
     TooManyOpens,
@@ -88,6 +89,7 @@ _STATUS: tuple[tuple[type[BaseException], int], ...] = (
     (AudioTooLong, 413),
     (SpeechOff, 501),
     (InvalidRequest, 422),
+    (StoreBusy, 503),
     (StoreError, 422),
 )
 

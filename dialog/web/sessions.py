@@ -19,6 +19,21 @@ workspace locks, an agent that meets a name another dialog added meanwhile takes
 over instead of failing, and a dialog that ends unconfirmed removes what it learned only when
 no other dialog confirmed it or still uses it.
 
+Opening a session on a shared workspace builds no agent: the pool keeps one never-started agent
+per workspace and agent name, the prototype (built at the service's start by :meth:`SessionPool.warm`,
+or by the first open of that agent), and a session's agent is its :meth:`~dialog.agent.Agent.clone`:
+its own beliefs, history and journal over the prototype's KB snapshot, grammar, models and
+policy (about a millisecond, where a build takes tens). So an open waits for no build, no solve
+and no other session. The prototype is built again in the turn that confirms a dialog that
+learned a name, before that reply is sent, so a session opened after it knows every name
+confirmed before it opened;
+it never knows a name that is unconfirmed (the prototype hides those like any agent,
+:attr:`dialog.agent.Agent.hidden`). When the workspace's files change otherwise (an operator's
+``kb add``, a dialog learning a name, the words a confirmed dialog learned), the next open
+starts a rebuild in the background (at most one every two seconds) and is itself a clone of the
+prototype as it was. A per-session study's sessions each build an agent on
+their own copy.
+
 Concurrency: the pool is thread-safe. Turns of one session run one at a time (a lock per
 session); different sessions run in parallel. Agents for one workspace are built one at a time,
 so a policy that is not cached yet is solved once while the other builders wait for it and
@@ -201,6 +216,37 @@ class _Live:
         self.client: str | None = None
 
 
+#: An open looks whether the workspace's files changed (:func:`_stamp`) at most this often, in seconds.
+_STAMP_SECONDS = 0.25
+
+#: Background rebuilds of a workspace's prototypes start at most this often, in seconds.
+_REBUILD_SECONDS = 2.0
+
+#: The folders of a workspace whose files an agent reads (KB, lexicon, the journal of unconfirmed names).
+_READ_FOLDERS = ("kb", "lexicon", ".journal")
+
+
+def _stamp(workspace: Path) -> tuple[tuple[str, int, int, int], ...]:
+    """What the files an agent reads look like now: ``(path, inode, size, mtime)`` of each file in
+    :data:`_READ_FOLDERS` and of the workspace's YAML files, sorted; a few ``stat`` calls. Any write
+    changes it (writes replace files, so the inode changes even within one clock tick)."""
+    out = []
+    for folder in ("", *_READ_FOLDERS):
+        try:
+            with os.scandir(workspace / folder) as entries:
+                for entry in entries:
+                    if folder == "" and not entry.name.endswith((".yaml", ".yml")):
+                        continue
+                    try:
+                        st = entry.stat(follow_symlinks=False)
+                    except OSError:
+                        continue
+                    out.append((f"{folder}/{entry.name}", st.st_ino, st.st_size, st.st_mtime_ns))
+        except OSError:
+            continue
+    return tuple(sorted(out))
+
+
 def _load_study(workspace: Path) -> Any:
     """The workspace's study config, or ``None`` (no study)."""
     from dialog.web import study
@@ -256,6 +302,7 @@ class SessionPool:
         self.solve_workers = solve_workers
         self.workspace = Path(workspace)
         self.store = store
+        self._root = self.workspace.resolve()
         self.limits = limits or Limits()
         self.study = _load_study(self.workspace) if study is ... else study
         self._seed = seed
@@ -270,6 +317,14 @@ class SessionPool:
         self._created = 0
         self._guard = threading.Lock()  # the dicts and counters below
         self._builders: dict[Path, threading.Lock] = {}
+        # One agent per (workspace, agent name), never started, that each session of a shared workspace
+        # is cloned from: (generation it covers, files' stamp when built, agent); see _prototype.
+        self._prototypes: dict[tuple[Path, str], tuple[int, Any, Any]] = {}
+        self._generation: dict[Path, int] = {}  # confirmed dialogs so far, per workspace
+        self._rebuilt_at: dict[Path, float] = {}  # when a background rebuild last started
+        self._stamped: dict[Path, float] = {}  # when an open last looked at the workspace's files
+        self._expired_at: float | None = None  # when an open last looked for idle dialogs (the pool's clock)
+        self._refreshing: set[Any] = set()  # workspaces with a background rebuild (or recovery) under way
         self._learners: dict[Path, threading.Lock] = {}
         self._confirmed: dict[Path, set[str]] = {}
         self._param_cache: dict[str, Any] = {}
@@ -328,18 +383,163 @@ class SessionPool:
 
     def _build(self, workspace: Path, agent_name: str, session_id: str, seed: int) -> Any:
         """An agent on ``workspace``; agents of one workspace are built one at a time (see the module docstring)."""
-        from dialog.agent import Agent
-
-        spec = self._spec(agent_name)
         key = workspace.resolve()
         with self._guard:
             builder = self._builders.setdefault(key, threading.Lock())
         with builder:
-            return Agent(
-                workspace, seed=seed, params=self._agent_params(spec, workspace), trigger=spec.trigger_factory(),
-                keep_learned=lambda learned: self._keeps(session_id, key, learned),
-                solve_pool=self._solve_pool(),
-            )
+            return self._build_agent(workspace, agent_name, session_id, seed)
+
+    def _build_agent(self, workspace: Path, agent_name: str, session_id: str | None, seed: int,
+                     recovered: Any = None) -> Any:
+        """An agent on ``workspace`` (call with the workspace's builder lock held); ``session_id`` ``None``:
+        a prototype, whose clones get their own ``keep_learned``; ``recovered`` as for the agent."""
+        from dialog.agent import Agent
+
+        spec = self._spec(agent_name)
+        key = workspace.resolve()
+        keep = None if session_id is None else (lambda learned: self._keeps(session_id, key, learned))
+        return Agent(
+            workspace, seed=seed, params=self._agent_params(spec, workspace), trigger=spec.trigger_factory(),
+            keep_learned=keep, solve_pool=self._solve_pool(), recovered=recovered,
+        )
+
+    def _key(self, workspace: Path) -> Path:
+        """``workspace`` resolved (the pool's own workspace without a system call)."""
+        return self._root if workspace is self.workspace or workspace == self.workspace else workspace.resolve()
+
+    def _shared(self, workspace: Path) -> bool:
+        """Whether sessions on ``workspace`` are cloned from a prototype: every session of a shared
+        workspace (a per-session study's copies are built one by one)."""
+        return self._key(workspace) == self._root
+
+    def _prototype(self, workspace: Path, agent_name: str) -> Any:
+        """The never-started agent of ``agent_name`` on ``workspace`` that sessions are cloned from.
+
+        Built on the first call for that agent (the service builds the default one at start,
+        :meth:`warm`), rebuilt when a dialog ends confirmed (:meth:`_refresh`). When the workspace's
+        KB, lexicon or journal files changed since it was built (an operator's ``kb add``, or a
+        dialog learning a name), a rebuild starts in the background and this one is returned: the
+        open does not wait for it. A name a dialog confirmed is in the prototype before that
+        dialog's last reply is sent, so a session opened after that reply sees it."""
+        key = self._key(workspace)
+        now = time.monotonic()
+        with self._guard:
+            held = self._prototypes.get((key, agent_name))
+            look = now - self._stamped.get(key, -1.0) >= _STAMP_SECONDS
+            if look:
+                self._stamped[key] = now
+        if held is None:
+            return self._rebuild(workspace, agent_name, 0)
+        if look and held[1] != _stamp(key):
+            self._refresh_later(workspace)
+        return held[2]
+
+    def _rebuild(self, workspace: Path, agent_name: str, wanted: int, recovered: Any = None) -> Any:
+        """The prototype of ``agent_name`` on ``workspace``, built now unless the one held was built
+        after the ``wanted``-th confirmed dialog (its generation); one build at a time per workspace.
+        ``recovered``: as for :class:`dialog.agent.Agent` (``None``: the build recovers the workspace)."""
+        key = workspace.resolve()
+        with self._guard:
+            builder = self._builders.setdefault(key, threading.Lock())
+        with builder:
+            with self._guard:
+                held = self._prototypes.get((key, agent_name))
+                if held is not None and held[0] >= wanted:
+                    return held[2]
+                generation = self._generation.get(key, 0)  # every confirmed dialog counted so far is on disk
+            agent = self._build_agent(workspace, agent_name, None, self._seed, recovered)
+            stamp = _stamp(key)  # after the build: what it wrote itself (a word for a new entity) is no change
+            with self._guard:
+                held = self._prototypes.get((key, agent_name))
+                if held is None or held[0] <= generation:
+                    self._prototypes[(key, agent_name)] = (generation, stamp, agent)
+            return agent
+
+    def _refresh(self, key: Path) -> None:
+        """A dialog on workspace ``key`` that learned a name (or a word for a known thing) confirmed
+        its request: rebuild the workspace's prototypes now, so every session opened from here on
+        knows what it kept. Dialogs
+        confirmed at the same time share one rebuild. Never raises: a prototype that cannot be rebuilt
+        now is dropped (the next open of its agent builds one).
+
+        The rebuild skips the recovery of dialogs that died in another process (it takes the
+        lexicon's lock, which the other confirmed dialogs' word learning holds under load); the
+        recovery follows in the background (:meth:`_recover_later`)."""
+        from grammars import Recovery
+
+        with self._guard:
+            wanted = self._generation[key] = self._generation.get(key, 0) + 1
+            names = sorted(name for k, name in self._prototypes if k == key)
+        for name in names:
+            try:
+                self._rebuild(key, name, wanted, recovered=Recovery())
+            except Exception:  # the dialog's reply stands; no session may read the stale prototype
+                with self._guard:
+                    held = self._prototypes.get((key, name))
+                    if held is not None and held[0] < wanted:
+                        del self._prototypes[(key, name)]
+        self._recover_later(key)
+
+    def _recover_later(self, key: Path) -> None:
+        """In a background thread: take back what dialogs that died in another process left unconfirmed
+        in workspace ``key`` (:func:`grammars.recover_workspace`), and rebuild the prototypes if that
+        took anything back."""
+        with self._guard:
+            if ("recover", key) in self._refreshing or self._closed:
+                return
+            self._refreshing.add(("recover", key))
+
+        def run() -> None:
+            from grammars import recover_workspace
+
+            try:
+                undone = recover_workspace(key).undone
+            except Exception:  # a lock held long: the next recovery (the next confirmed dialog's) tries again
+                undone = ()
+            finally:
+                with self._guard:
+                    self._refreshing.discard(("recover", key))
+            if undone:
+                self._refresh_later(key)
+
+        threading.Thread(target=run, name="ccgdialog-prototype-recovery", daemon=True).start()
+
+    def _refresh_later(self, workspace: Path) -> None:
+        """Rebuild the prototypes of ``workspace`` in a background thread (one at a time per workspace,
+        at most one start every :data:`_REBUILD_SECONDS`: a busy service learns words at every
+        confirmed dialog, and a later open starts the next rebuild)."""
+        key = workspace.resolve()
+        now = time.monotonic()
+        with self._guard:
+            if key in self._refreshing or self._closed or now - self._rebuilt_at.get(key, -1e9) < _REBUILD_SECONDS:
+                return
+            self._refreshing.add(key)
+            self._rebuilt_at[key] = now
+            wanted = self._generation.get(key, 0) + 1
+            names = sorted(name for k, name in self._prototypes if k == key)
+
+        def run() -> None:
+            try:
+                with self._guard:  # counted as a change, so the prototypes held now are not new enough
+                    self._generation[key] = max(self._generation.get(key, 0), wanted)
+                for name in names:
+                    self._rebuild(workspace, name, wanted)
+            except Exception:  # a workspace that cannot be read now: the next open tries again
+                pass
+            finally:
+                with self._guard:
+                    self._refreshing.discard(key)
+
+        threading.Thread(target=run, name="ccgdialog-prototype-rebuild", daemon=True).start()
+
+    def _session_agent(self, workspace: Path, agent_name: str, session_id: str, seed: int) -> Any:
+        """The agent of a new session: a clone of the workspace's prototype (a shared workspace), else built."""
+        if not self._shared(workspace):
+            return self._build(workspace, agent_name, session_id, seed)
+        key = self._root
+        spec = self._spec(agent_name)
+        return self._prototype(workspace, agent_name).clone(
+            seed, trigger=spec.trigger_factory(), keep_learned=lambda learned: self._keeps(session_id, key, learned))
 
     def _solve_pool(self) -> Any:
         """The process pool of the agents' background solves, or ``None`` (``solve_workers`` 0: threads)."""
@@ -372,10 +572,13 @@ class SessionPool:
         return frozenset(x.identifier for s in live for x in list(s.agent.learned) if x.identifier not in confirmed)
 
     def warm(self) -> str:
-        """Build one agent (and throw it away) so the first session does not wait for a policy; return its origin.
+        """Build the default agent's prototype (:meth:`_prototype`; with a per-session study one agent
+        on the base domain, thrown away) so the first session does not wait for a build or a policy;
+        return the origin of its policy.
 
         A policy the agent took from the shipped ones is also written to the workspace's policy cache,
-        which later agents read faster than the shipped (compressed) file.
+        which later agents read faster than the shipped (compressed) file; the prototype is then built
+        again from the cache, whose arrays are read-only (its sessions share them).
         """
         config = self.study
         workspace = self.workspace
@@ -383,20 +586,29 @@ class SessionPool:
             from dialog.web.study import base_workspace
 
             workspace = base_workspace(self.workspace)
-        agent = self._build(workspace, self.default_agent, "warm-up", self._seed)
+        if self._shared(workspace):  # the prototype the sessions are cloned from
+            agent = self._prototype(workspace, self.default_agent)
+        else:
+            agent = self._build(workspace, self.default_agent, "warm-up", self._seed)
         solver = self._solve_pool()
         if solver is not None:  # start the solve workers now, not when the first name is learned
             solver.submit(os.getpid)
         from dialog.pomdp.cache import store_policy
 
         manager = agent.manager
+        cached = False
         for origin, model, policy in ((agent.policy_origin, manager.dialog, manager.policy),
                                       (agent.knowledge_policy_origin, manager.knowledge, agent.knowledge_policy)):
             if origin == "shipped" and policy is not None:
                 try:
                     store_policy(model.pomdp, policy, workspace)
+                    cached = True
                 except (OSError, ValueError):  # a read-only workspace: later agents read the shipped file
                     pass
+        if cached and self._shared(workspace):
+            with self._guard:
+                self._prototypes.pop((workspace.resolve(), self.default_agent), None)
+            self._prototype(workspace, self.default_agent)
         return str(agent.policy_origin)
 
     # ----------------------------------------------------------------- participants
@@ -448,7 +660,10 @@ class SessionPool:
             raise InvalidRequest("a participant's dialogs use the agent of their assignment; leave 'agent' out")
         if agent is not None:
             self._spec(agent)
-        self.expire()
+        now = self._clock()
+        if self._expired_at is None or now - self._expired_at >= min(1.0, self.limits.idle_seconds / 4):  # the sweep does the rest
+            self._expired_at = now
+            self.expire()
         session_id = secrets.token_urlsafe(16)
         with self._guard:
             if self._closed:
@@ -476,7 +691,7 @@ class SessionPool:
             if participant is None:
                 self.store.add_session(session_id, name)
             workspace = _session_workspace(self.workspace, self.study, session_id)
-            bot = self._build(workspace, name, session_id, seed)
+            bot = self._session_agent(workspace, name, session_id, seed)
             text = bot.start()
             action = bot.turns[-1].get("action") if bot.turns else None  # start() logged its move
             self.store.add_turn(session_id, 0, None, text, action)
@@ -493,7 +708,7 @@ class SessionPool:
             if isinstance(exc, OSError) and not isinstance(exc, StorageFull) and storage_full(exc):
                 raise StorageFull("the server's disk is full: no dialog can start now; please try again in a few minutes") from None
             raise
-        live = _Live(session_id, bot, name, workspace.resolve(), participant, trial)
+        live = _Live(session_id, bot, name, self._key(workspace), participant, trial)
         live.last_used = self._clock()
         live.client = client
         with self._guard:
@@ -585,6 +800,7 @@ class SessionPool:
             live.last_used = self._clock()
             from dialog.manager import Augment
 
+            confirmed_before = bool(agent.confirmed)
             if isinstance(agent.pending, Augment):
                 # the answer to "what is their name?" may learn it: a KB and lexicon write and a policy
                 # re-solve. Learners on one workspace go one at a time, so each solve has the processor
@@ -593,12 +809,21 @@ class SessionPool:
                     said, response, heard = respond(live)
             else:
                 said, response, heard = respond(live)
+            # a name a confirmed dialog kept is in the workspace now: every session opened after this reply
+            # knows it (the words it learned are written too; the next open sees the files changed and
+            # starts a rebuild in the background)
+            kept = (agent.confirmed and (not confirmed_before or response.done) and bool(agent.learned or agent.aliases)
+                    and self._shared(live.key))
             live.turns += 1
             live.last_used = self._clock()
             reply = Reply(response.text, response.done, request_json(response.request), tuple(learned_json(response.learned)),
                           bool(response.confirmed), response.action, heard)
             live.unsaved = (said, reply, False)
-            self._save_unsaved(live)
+            try:
+                self._save_unsaved(live)
+            finally:
+                if kept:
+                    self._refresh(live.key)
             return reply
 
     def _save_unsaved(self, live: _Live) -> tuple[str, Reply, bool] | None:
