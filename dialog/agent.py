@@ -1008,8 +1008,9 @@ class Agent:
         heard. No hypothesis is the empty line.
 
         ``spelled``: at the name prompt, the best hypothesis is a name spelled letter by letter
-        (:func:`dialog.speech.listen.spelled_name`); the robot reads it back ("Nate, N-A-T-E — is
-        that right?", :class:`SpellingCheck`) and learns it after a yes.
+        (:func:`dialog.speech.listen.spelled_name`). Spelled or not, a name heard at the name prompt
+        is read back ("Nate, N-A-T-E — is that right?", :class:`SpellingCheck`) and learned only
+        after a yes; one of fewer than three letters ("yes" heard as "b s") is refused.
 
         Raises:
             AgentError: before :meth:`start` or after the dialog ended.
@@ -1026,7 +1027,9 @@ class Agent:
         self._heard_weight = min(1.0, confidence / trust)
         if confidence > 0:
             self._heard_alternatives = tuple((t, min(1.0, c / confidence)) for t, c in hypotheses[1:] if c > 0 and t.strip())
-        self._heard_spelling = spelled
+        # at the name prompt a heard name is always read back before it is learned ("Nate, N-A-T-E —
+        # is that right?"): spelled or not, a name the recognizer made up must not be kept unasked
+        self._heard_spelling = spelled or isinstance(self._pending, Augment)
         try:
             return self.respond(best)
         finally:
@@ -1943,11 +1946,19 @@ class Agent:
         return self._line("spelling_check", "{name}, {letters} — is that right?", name=name, letters=written(asked.name))
 
     def _read_back(self, asked: Augment, line: str) -> tuple[Response, dict[str, Any]]:
-        """A name spelled by voice at the name prompt: read it back and ask (:class:`SpellingCheck`);
-        nothing is learned yet. A line that is no single word of letters is answered as typed."""
-        name = line.strip().lower()
-        if not name.isalpha() or not name.isascii():
-            return self._answer_name(asked, line)
+        """A name heard at the name prompt (spelled or said): read it back and ask
+        (:class:`SpellingCheck`); nothing is learned yet. A line that is no name in letters ("yes",
+        "i don't know") is answered as typed; a name of fewer than three letters is refused."""
+        p = self.params
+        read = read_name_answer(line, self.grammar, kind=asked.kind, fillers=p.name_fillers, trailers=p.name_trailers,
+                                max_words=p.max_name_words)
+        if read.kind != "name" or not all(w.isalpha() and w.isascii() for w in read.surface.split()):
+            return self._answer_name(asked, line)  # "yes", "i don't know", a known thing's alias: as typed
+        name = read.surface.lower()
+        if len(name.replace(" ", "")) < 3:
+            # "yes" heard as the letters "b s": a name of one or two letters is too easily misheard to
+            # be learned by voice (it can be typed)
+            return self._name_refused(asked.kind, f"I heard only {written(name)}; please spell the name, or type it")
         check = SpellingCheck(asked, name)
         self._pending = check
         return self._response(self._spelling_line(check), note=f"heard the spelling {name!r}; read back"), {"kb_changes": []}

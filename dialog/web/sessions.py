@@ -775,7 +775,7 @@ class SessionPool:
 
         def respond(live: _Live) -> tuple[str, Any, dict[str, Any]]:
             heard = ears.hear(live.key, live.agent, audio)
-            return heard.text, live.agent.respond_heard(heard.hypotheses), heard_json(heard)
+            return heard.text, live.agent.respond_heard(heard.hypotheses, spelled=heard.spelled is not None), heard_json(heard)
 
         return self._answer(session_id, None, respond)
 
