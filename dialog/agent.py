@@ -75,7 +75,7 @@ from dialog.manager import (
     report_policy,
 )
 from dialog.model import UNKNOWN, DialogModel, KnowledgeModel, build_dialog_model, build_knowledge_model, load_params
-from dialog.names import DECLINED, NameAnswer, display_name, extract_name, read_name_answer, written
+from dialog.names import DECLINED, TITLES, NameAnswer, display_name, extract_name, read_name_answer, written
 from dialog.nlg import Templates
 from dialog.observe import (
     ANSWER_WORDS,
@@ -1831,11 +1831,11 @@ class Agent:
     def _slot_run(self, words: tuple[str, ...], kind: str, line: tuple[str, ...] | None = None) -> tuple[str, ...]:
         """Of the unknown ``words`` of the line (``line``'s words, else the latest line that has them
         all), the one run of them said where a ``kind`` goes: after an article or possessive, or "of",
-        for an item ("lug a latte to ellen": latte); after "to" or "for" for a person. Empty when no
-        run, or more than one, is so placed."""
+        for an item ("lug a latte to ellen": latte); after "to", "for" or a title ("dr okonkwo") for a
+        person. Empty when no run, or more than one, is so placed."""
         from lexicon.learn import DETERMINERS
 
-        before = set(DETERMINERS) | {"of", "some"} if kind == "item" else {"to", "for"}
+        before = set(DETERMINERS) | {"of", "some"} if kind == "item" else {"to", "for"} | TITLES
         tokens = self._line_with(words) if line is None else line
         if tokens is None:
             return ()

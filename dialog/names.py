@@ -48,6 +48,7 @@ __all__ = [
     "ALIAS_PREDICATE",
     "DECLINED",
     "NameAnswer",
+    "TITLES",
     "display_name",
     "extract_name",
     "join_spelled",
@@ -61,6 +62,10 @@ ALIAS_PREDICATE = "alias"
 #: The reason of a ``"dont_know"`` answer that will not give the name ("not telling", "i'd rather
 #: not say"): the dialog goes on without it at once.
 DECLINED = "you would rather not say the name"
+
+#: Titles said before a person's name ("dr okonkwo", "mrs lee"): the lexicon reads them as the
+#: person, and a word after one is said where a person goes.
+TITLES = frozenset({"dr", "doctor", "mr", "mister", "mrs", "ms", "miss", "prof", "professor"})
 
 #: The readings of an answer the reader looks at, best first.
 _READINGS = 5

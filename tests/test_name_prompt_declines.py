@@ -145,3 +145,17 @@ def test_a_misspelt_known_item_is_no_part_of_a_persons_name(tmp_path):
     response = agent.respond("alice")
     assert not response.learned and "another word" not in response.text
     assert "Alice" in response.text
+
+
+def test_a_name_after_a_title_is_never_learned_as_an_item(tmp_path):
+    """"take dr okonkwo to the lab" read as a delivery asked for an item's name, and "Dr Okonkwo"
+    was learned as an item: a word said after a title is where a person goes, so it is refused there."""
+    agent = Agent(tmp_path / "ws", seed=0, params=PARAMS)
+    agent.start()
+    response = agent.respond("take dr okonkwo to the lab")
+    if response.action == "augment-item":
+        for line in ("Dr Okonkwo", "okonkwo"):
+            response = agent.respond(line)
+            assert not response.learned and "for the person" in response.text
+    items = {e.identifier for e in KnowledgeBase(tmp_path / "ws").entities("item")}
+    assert "okonkwo" not in items
