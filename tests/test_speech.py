@@ -220,6 +220,13 @@ BAD_AUDIO = [
     ("fast.wav", _wav(rate=22050), "expected 16000 Hz audio, found 22050 Hz"),
     ("stereo.wav", _wav(channels=2), "expected mono audio, found 2 channels"),
     ("byte.wav", _wav(width=1), "expected 16-bit samples, found 8-bit"),
+    # sox writes 24- and 32-bit PCM with the extensible header, which the reader cannot take: the
+    # message says what the file holds (it said "a format other than PCM")
+    ("deep.wav", b"RIFF\x3c\x00\x00\x00WAVEfmt \x28\x00\x00\x00\xfe\xff\x01\x00\x80\x3e\x00\x00\x80\xbb\x00\x00"
+     b"\x03\x00\x18\x00\x16\x00\x18\x00\x04\x00\x00\x00\x01\x00\x00\x00\x00\x00\x10\x00\x80\x00\x00\xaa"
+     b"\x00\x38\x9b\x71data\x00\x00\x00\x00", "expected 16-bit mono PCM, found a 24-bit PCM WAV file with 1 channel"),
+    ("float.wav", b"RIFF\x24\x00\x00\x00WAVEfmt \x10\x00\x00\x00\x03\x00\x01\x00\x80\x3e\x00\x00\x00\xfa\x00\x00"
+     b"\x04\x00\x20\x00data\x00\x00\x00\x00", "expected 16-bit mono PCM, found a 32-bit floating-point WAV file with 1 channel"),
 ]
 
 

@@ -94,6 +94,9 @@ def read_wav(source: str | os.PathLike[str] | bytes, *, rate: int | None = RATE)
             channels, width, found_rate, frames = w.getnchannels(), w.getsampwidth(), w.getframerate(), w.getnframes()
             pcm = w.readframes(frames)
     except (wave.Error, EOFError) as exc:
+        if data[:4] == b"RIFF" and data[8:12] == b"WAVE":  # a WAV of another sample format or header
+            raise AudioFormatError(f"{where}: expected 16-bit mono PCM, found {_kind(data)}"
+                                   f" (convert it: sox IN.wav -r {rate or RATE} -c 1 -b 16 OUT.wav)") from None
         raise AudioFormatError(f"{where}: expected a WAV file (RIFF, PCM), found {_kind(data)} ({exc})") from None
     if channels != 1:
         raise AudioFormatError(f"{where}: expected mono audio, found {channels} channels")
@@ -110,7 +113,7 @@ def _kind(data: bytes) -> str:
     if not data:
         return "an empty file"
     if data[:4] == b"RIFF" and data[8:12] == b"WAVE":
-        return "a WAV file in a format other than PCM"
+        return _wav_format(data)
     head = data[:64]
     if all(b in (9, 10, 13) or 32 <= b < 127 for b in head):
         return "text"
@@ -167,3 +170,21 @@ def add_noise(audio: Audio, snr_db: float, rng: np.random.Generator) -> Audio:
     power = float(np.mean(x[loud] ** 2))
     noise = rng.normal(0.0, np.sqrt(power / 10 ** (snr_db / 10)), size=x.shape)
     return Audio.from_samples(x + noise, audio.rate)
+
+
+def _wav_format(data: bytes) -> str:
+    """What a WAV file the reader cannot take holds, from its ``fmt`` chunk: "a 24-bit PCM WAV file
+    with 2 channels" (PCM, said as such, also when the header is the extensible kind)."""
+    at = 12
+    while at + 8 <= len(data):
+        chunk, size = data[at:at + 4], int.from_bytes(data[at + 4:at + 8], "little")
+        if chunk == b"fmt " and size >= 16 and at + 24 <= len(data):
+            tag = int.from_bytes(data[at + 8:at + 10], "little")
+            channels = int.from_bytes(data[at + 10:at + 12], "little")
+            bits = int.from_bytes(data[at + 22:at + 24], "little")
+            if tag == 0xFFFE and size >= 40 and at + 34 <= len(data):  # WAVE_FORMAT_EXTENSIBLE: the sub-format says
+                tag = int.from_bytes(data[at + 32:at + 34], "little")
+            kind = "PCM" if tag == 1 else ("floating-point" if tag == 3 else f"format-{tag}")
+            return f"a {bits}-bit {kind} WAV file with {channels} channel{'s' if channels != 1 else ''}"
+        at += 8 + size + (size & 1)
+    return "a WAV file with no format chunk"
