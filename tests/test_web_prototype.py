@@ -12,6 +12,7 @@ and in the background when the workspace's files change otherwise.
 from __future__ import annotations
 
 import threading
+import time
 from pathlib import Path
 from typing import Any
 
@@ -130,6 +131,13 @@ def test_an_open_returns_while_a_prototype_rebuild_is_blocked(pool: SessionPool,
         assert release.wait(120), "the test never let the build go"
         return real(workspace, agent_name, session_id, seed, recovered)
 
+    # the throttles of looking and of rebuilding, and a start-up recovery still running, would hold
+    # this open's rebuild back
+    monkeypatch.setattr("dialog.web.sessions._REBUILD_SECONDS", 0.0)
+    monkeypatch.setattr("dialog.web.sessions._STAMP_SECONDS", 0.0)
+    deadline = time.monotonic() + 60
+    while pool._refreshing and time.monotonic() < deadline:
+        time.sleep(0.05)
     monkeypatch.setattr(pool, "_build_agent", slow)
     KnowledgeBase(pool.workspace).add_entity("recipient", "Quentin")
     first = pool.open()  # sees the files changed: the rebuild starts in the background

@@ -812,7 +812,7 @@ class SessionPool:
             # a name a confirmed dialog kept is in the workspace now: every session opened after this reply
             # knows it (the words it learned are written too; the next open sees the files changed and
             # starts a rebuild in the background)
-            kept = (agent.confirmed and (not confirmed_before or response.done) and bool(agent.learned or agent.aliases)
+            grew = (agent.confirmed and (not confirmed_before or response.done) and bool(agent.learned or agent.aliases)
                     and self._shared(live.key))
             live.turns += 1
             live.last_used = self._clock()
@@ -822,7 +822,7 @@ class SessionPool:
             try:
                 self._save_unsaved(live)
             finally:
-                if kept:
+                if grew:
                     self._refresh(live.key)
             return reply
 
