@@ -256,6 +256,7 @@ class FileStore:
         entities = self.directory / ENTITY_FILE
         if entities.is_dir():  # never copy the shipped domain "over" it, nor name a temporary file
             raise KBError(f"{entities}: expected a program file, found a directory; move it out of the kb directory")
+        _refuse_dangling(entities)  # else the shipped domain would replace the link, and the KB be lost
         return entities.is_file()
 
     def initialise(self, texts: Mapping[str, str] | None = None) -> None:
@@ -271,7 +272,7 @@ class FileStore:
                 return
             files = dict(texts) if texts is not None else grammars.domain_files(".lp")
             for name, text in files.items():
-                if name != ENTITY_FILE and not (self.directory / name).exists():
+                if name != ENTITY_FILE and not os.path.lexists(self.directory / name):
                     grammars.atomic_write(self.directory / name, text)
             grammars.atomic_write(self.directory / ENTITY_FILE, files.get(ENTITY_FILE, render_entities(())))
 
@@ -289,6 +290,7 @@ class FileStore:
             try:
                 raw = _read_regular(path)
             except FileNotFoundError:
+                _refuse_dangling(path)  # a link to nothing is no missing file: its program would be lost
                 continue
             except OSError as exc:
                 raise KBError(f"{path}: cannot read: {exc.strerror or exc}") from None
@@ -308,3 +310,10 @@ class FileStore:
 
     def __repr__(self) -> str:
         return f"FileStore({str(self.workspace)!r})"
+
+
+def _refuse_dangling(path: Path) -> None:
+    """Raise :class:`KBError` when ``path`` is a symbolic link to nothing (its target is never named)."""
+    if os.path.islink(path) and not os.path.exists(path):
+        raise KBError(f"{path}: a symbolic link to a file that does not exist; restore that file or replace the link"
+                      " with the program file")

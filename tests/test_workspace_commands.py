@@ -10,6 +10,7 @@ expected lines are written out by hand, as a person should read them.
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import pytest
@@ -330,3 +331,24 @@ def test_lexicon_add_refuses_a_weight_beyond_ten(tmp_path: Path, capsys: pytest.
 def test_lexicon_add_takes_a_weight_within_ten(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     ws = tmp_path / "ws"
     assert ccgdialog(["lexicon", "--workspace", str(ws), "add", "ally", "alice", "pe", "--weight", "-10"]) == 0
+
+
+# ------------------------------------------------------------------ a link to nothing is no missing file
+
+
+@pytest.mark.parametrize("target", ["domain.missing", "../../elsewhere/domain.lp"])
+def test_a_dangling_link_for_the_kb_is_refused_and_left_alone(ws: Path, capsys: pytest.CaptureFixture[str], target: str) -> None:
+    """kb/domain.lp as a symbolic link to a file that is gone: `kb list` showed the shipped domain and
+    `kb add` wrote a fresh file over the link, so the people learned were lost for good. Both now
+    refuse in one line, and the link stays as it was."""
+    assert _run(ws, capsys, "kb", "add", "recipient", "Nate")[0] == 0
+    entities = ws / "kb" / "domain.lp"
+    entities.unlink()
+    entities.symlink_to(target)
+    for argv in (("kb", "list"), ("kb", "add", "recipient", "Zora")):
+        status, out, err = _run(ws, capsys, *argv)
+        assert status == 1 and out == ""
+        assert err.strip() == (f"ccgdialog kb: error: {entities}: a symbolic link to a file that does not exist; "
+                               "restore that file or replace the link with the program file")
+        assert "elsewhere" not in err
+    assert entities.is_symlink() and os.readlink(entities) == target
