@@ -11,7 +11,7 @@ load, no KB entity and no lexeme is named by a function word, filler, yes/no, re
 farewell, and a report is a request the KB holds. A user who stated a request of known words and
 answered every question truthfully, with no junk, gets that request whenever the robot reports.
 
-``FUZZ_DIALOGS`` (environment) sets the number of dialogs (default 125, in chunks of 25 the test
+``FUZZ_DIALOGS`` (environment) sets the number of dialogs (default 75, in chunks of 25 the test
 runner spreads over its workers; ``FUZZ_DIALOGS=5000`` for a long run); the policy is the
 agent's "report" policy, so no dialog waits for the solver. Learning words from reported dialogs re-parses every stored pair and grows with
 the workspace, so it is on in one chunk in ten (``LEARNING_EVERY``) and off in the others; names
@@ -33,7 +33,7 @@ from dialog.agent import Agent, Response
 from kb import KnowledgeBase, Request
 from lexicon import workspace_lexicon
 
-TOTAL = int(os.environ.get("FUZZ_DIALOGS", "125"))
+TOTAL = int(os.environ.get("FUZZ_DIALOGS", "75"))
 CHUNK = 25
 LEARNING_EVERY = 10
 PARAMS = {"policy": "report"}

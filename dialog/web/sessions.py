@@ -886,12 +886,12 @@ class SessionPool:
                 live.agent.respond("bye")
         except Exception:  # an agent that cannot say goodbye still lets its session go
             pass
-        with self._guard:
-            self._live.pop(live.id, None)
-        try:
+        try:  # the row first: a session that is no longer live has its end stored
             self.store.update_session(live.id, done=False, confirmed=False, learned=[], turns=live.turns, finished=utc_now())
         except WebError:
             pass
+        with self._guard:
+            self._live.pop(live.id, None)
         self._prune_runs()
 
     def expire(self) -> int:
