@@ -169,6 +169,16 @@
     sendLine(state.queue.shift());
   }
 
+  // The server says this dialog is over (a 409 to a turn): the lines queued are reported as not
+  // sent, and the page goes on with the survey.
+  async function dialogOver() {
+    state.done = true;
+    setBusy(false);
+    sendQueued();
+    await refreshCards();
+    showSurvey();
+  }
+
   function addLine(who, text) {
     const li = document.createElement("li");
     li.className = "line " + who;
@@ -528,11 +538,7 @@
       setBusy(false);
       showError(el.error, e.message);
       if (e.status === 409) {
-        state.done = true;
-        setBusy(false);
-        sendQueued();
-        await refreshCards();
-        showSurvey();
+        await dialogOver();
         return;
       }
       el.speak.focus();
@@ -681,12 +687,7 @@
       setBusy(false);
       showError(el.error, e.message);
       if (e.status === 409) {
-        // The server says this dialog is over: go on with the survey.
-        state.done = true;
-        setBusy(false);
-        sendQueued();
-        await refreshCards();
-        showSurvey();
+        await dialogOver();
         return;
       }
       // Keep what was typed, to send again, with whatever the person typed since.
