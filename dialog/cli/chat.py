@@ -331,7 +331,21 @@ def run_chat(
             tmp.cleanup()
 
 
-class _Voice:
+class _Hearing:
+    """What the spoken chats share: one listener, made at the first spoken turn, that hears with the
+    agent's current lexicon and the question it asked."""
+
+    _listener: Any = None
+
+    def _hear(self, agent: Agent, audio: Any) -> Any:
+        from dialog.speech.listen import Listener, prompt_kind
+
+        if self._listener is None:
+            self._listener = Listener(agent.workspace)
+        return self._listener.hear(agent.grammar, audio, prompt=prompt_kind(agent.pending))
+
+
+class _Voice(_Hearing):
     """The spoken side of a chat: the next WAV file heard with the agent's current lexicon, and the
     robot's lines written as WAV files."""
 
@@ -347,24 +361,19 @@ class _Voice:
         self.out_dir = audio_out
         self.err = err
         self.turn = 0
-        self._listener: Any = None
         if audio_out is not None:
             audio_out.mkdir(parents=True, exist_ok=True)
 
     def next(self, agent: Agent) -> Any:
         """The next file as heard for the agent's pending question (a typed turn's text as it is),
         or ``None`` after the last."""
-        from dialog.speech.listen import Listener, prompt_kind
-
         assert self.files is not None
         if not self.files:
             return None
         turn = self.files.pop(0)
         if isinstance(turn, str):
             return turn
-        if self._listener is None:
-            self._listener = Listener(agent.workspace)
-        return self._listener.hear(agent.grammar, turn, prompt=prompt_kind(agent.pending))
+        return self._hear(agent, turn)
 
     def speaking(self, out: TextIO) -> TextIO:
         """``out``, also speaking each ``robot:`` line into the output folder."""
@@ -390,7 +399,7 @@ class _Voice:
         return Speaking()  # type: ignore[return-value]
 
 
-class _Talk:
+class _Talk(_Hearing):
     """The spoken side of ``chat --voice``: each turn recorded from the microphone and heard with the
     agent's current lexicon, each robot line said through the speaker (espeak-ng's voice).
 
@@ -415,14 +424,12 @@ class _Talk:
                 self.speaker = Speaker()
             except NoAudioDevice as exc:
                 _print(err, f"(no speaker found: {exc}; the robot's lines are printed only)")
-        self._listener: Any = None
 
     def next(self, agent: Agent, read: Any) -> Any:
         """The person's next turn: what the microphone heard (a :class:`dialog.speech.listen.Heard`),
         or a line typed (a ``str``: the name the robot asks to be written, or a line typed at the
         push-to-talk prompt instead of speaking); ``None`` when the input ended."""
         from dialog.manager import Augment
-        from dialog.speech.listen import Listener, prompt_kind
 
         if isinstance(agent.pending, Augment):  # an unknown name cannot be heard: it is written
             line = read("you:   (write the name) ")
@@ -436,9 +443,7 @@ class _Talk:
         else:
             _print(self.err, "(listening: speak now)")
             audio = self.microphone.record_utterance()
-        if self._listener is None:
-            self._listener = Listener(agent.workspace)
-        return self._listener.hear(agent.grammar, audio, prompt=prompt_kind(agent.pending))
+        return self._hear(agent, audio)
 
     def speaking(self, out: TextIO) -> TextIO:
         """``out``, also saying each ``robot:`` line through the speaker (once printed)."""
